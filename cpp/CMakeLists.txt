@@ -1,0 +1,39 @@
+# exoctl C++ core: a plain CMake library a C++ user can embed without Python.
+#   cmake -S cpp -B build/cpp -DCMAKE_PREFIX_PATH=<pinocchio prefix> -DEXOCTL_BUILD_TESTS=ON
+cmake_minimum_required(VERSION 3.22)
+project(exoctl_core LANGUAGES CXX)
+
+option(EXOCTL_BUILD_TESTS "Build the GoogleTest suite" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+find_package(pinocchio REQUIRED)
+
+add_library(exoctl_core STATIC src/kinematics.cpp)
+add_library(exoctl::core ALIAS exoctl_core)
+target_compile_features(exoctl_core PUBLIC cxx_std_17)
+target_include_directories(exoctl_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+# pinocchio_parsers pulls the MJCF reader; the OpenMP-based targets are not needed.
+target_link_libraries(exoctl_core PUBLIC pinocchio::pinocchio_default pinocchio::pinocchio_parsers)
+# Lets tests forbid heap allocation inside update() (Eigen::internal::set_is_malloc_allowed);
+# costs nothing where no allocation happens.
+target_compile_definitions(exoctl_core PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+set_target_properties(exoctl_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(exoctl_core PRIVATE -Wall -Wextra)
+
+install(TARGETS exoctl_core EXPORT exoctl_coreTargets ARCHIVE DESTINATION lib)
+install(DIRECTORY include/ DESTINATION include)
+
+if(EXOCTL_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_executable(exoctl_core_tests tests/test_kinematics.cpp tests/no_malloc.cpp)
+  target_link_libraries(exoctl_core_tests PRIVATE exoctl_core GTest::gtest_main)
+  target_compile_definitions(exoctl_core_tests PRIVATE
+    EXOCTL_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../src/exoctl/models/data")
+  include(GoogleTest)
+  gtest_discover_tests(exoctl_core_tests)
+endif()
