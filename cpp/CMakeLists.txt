@@ -24,8 +24,10 @@ target_compile_definitions(exoctl_core PUBLIC EIGEN_RUNTIME_NO_MALLOC)
 set_target_properties(exoctl_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(exoctl_core PRIVATE -Wall -Wextra)
 
-install(TARGETS exoctl_core EXPORT exoctl_coreTargets ARCHIVE DESTINATION lib)
-install(DIRECTORY include/ DESTINATION include)
+if(PROJECT_IS_TOP_LEVEL)
+  install(TARGETS exoctl_core ARCHIVE DESTINATION lib)
+  install(DIRECTORY include/ DESTINATION include)
+endif()
 
 if(EXOCTL_BUILD_TESTS)
   enable_testing()

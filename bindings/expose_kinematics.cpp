@@ -1,0 +1,88 @@
+#include <nanobind/eigen/dense.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include "exoctl/kinematics.hpp"
+#include "expose.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+
+namespace exoctl::bindings {
+
+namespace {
+
+std::size_t checked_index(const KinematicsState& state, std::size_t i) {
+  if (i >= state.position_base.size()) {
+    throw nb::index_error(("frame index " + std::to_string(i) + " out of range for " +
+                           std::to_string(state.position_base.size()) + " frames")
+                              .c_str());
+  }
+  return i;
+}
+
+}  // namespace
+
+void expose_kinematics(nb::module_& m) {
+  nb::class_<Kinematics>(m, "Kinematics",
+                         "Forward kinematics and base-frame Jacobians of named frames of an MJCF "
+                         "model (pinocchio). Constant; buffers live in a KinematicsState.")
+      .def(
+          "__init__",
+          [](Kinematics* self, const std::string& mjcf_path, std::vector<std::string> frames) {
+            new (self) Kinematics(load_mjcf_model(mjcf_path), KinematicsParams{std::move(frames)});
+          },
+          "mjcf_path"_a, "frames"_a,
+          "Parameters\n----------\nmjcf_path : str\n    MJCF file read by pinocchio.\n"
+          "frames : list of str\n    Frame names (MJCF sites, then bodies, then joints).")
+      .def_prop_ro("nq", [](const Kinematics& k) { return k.model().nq; })
+      .def_prop_ro("nv", [](const Kinematics& k) { return k.model().nv; })
+      .def_prop_ro("frame_names", &Kinematics::frame_names)
+      .def("frame_index", &Kinematics::frame_index, "name"_a)
+      .def(
+          "update",
+          [](const Kinematics& k, const nb::DRef<const Eigen::VectorXd>& q, KinematicsState& state) {
+            if (q.size() != k.model().nq) {
+              throw nb::value_error(("q must have " + std::to_string(k.model().nq) +
+                                     " entries, got " + std::to_string(q.size()))
+                                        .c_str());
+            }
+            if (state.data.oMi.size() != k.model().joints.size() ||
+                state.position_base.size() != k.frame_names().size()) {
+              throw nb::value_error("state was made for another Kinematics");
+            }
+            k.update(q, state);
+          },
+          "q"_a, "state"_a,
+          "Compute every frame's pose and Jacobian at configuration q (shape (nq,), rad) into "
+          "state.");
+
+  nb::class_<KinematicsState>(m, "KinematicsState", "Preallocated buffers of one Kinematics.")
+      .def(nb::init<const Kinematics&>(), "kinematics"_a)
+      .def(
+          "position", [](const KinematicsState& s, std::size_t i) {
+            return Eigen::Vector3d(s.position_base[checked_index(s, i)]);
+          },
+          "index"_a, "Frame origin in the base frame, shape (3,), m.")
+      .def(
+          "rotation", [](const KinematicsState& s, std::size_t i) {
+            return Eigen::Matrix3d(s.rotation_base[checked_index(s, i)]);
+          },
+          "index"_a, "R_base_frame, shape (3, 3).")
+      .def(
+          "jacobian", [](const KinematicsState& s, std::size_t i) {
+            return Eigen::MatrixXd(s.jacobian_base[checked_index(s, i)]);
+          },
+          "index"_a,
+          "Geometric Jacobian [v; w] in base-frame axes, shape (6, nv) (LOCAL_WORLD_ALIGNED).");
+
+  nb::register_exception_translator([](const std::exception_ptr& p, void*) {
+    try {
+      std::rethrow_exception(p);
+    } catch (const std::invalid_argument& e) {
+      PyErr_SetString(PyExc_ValueError, e.what());
+    }
+  });
+}
+
+}  // namespace exoctl::bindings

@@ -1,0 +1,6 @@
+#include "expose.hpp"
+
+NB_MODULE(_core, m) {
+  m.doc() = "exoctl C++ core: real-time kinematics and controllers (see exoctl/*.hpp).";
+  exoctl::bindings::expose_kinematics(m);
+}

@@ -1,0 +1,20 @@
+"""Robot and human-arm models: one MJCF file per robot, read by MuJoCo and by pinocchio.
+
+``load(name_or_path)`` accepts a shipped model name (``shipped()``) or any MJCF path and returns a
+:class:`RobotModel`. Nothing downstream is wired to a particular robot: joints, frames, sensors
+and limits all come from the file.
+"""
+
+from exoctl.models.human_arm import HumanArmParams, human_arm_mjcf, write_human_arm
+from exoctl.models.robot import Joint, RobotModel, Sensor, load, shipped
+
+__all__ = [
+    "HumanArmParams",
+    "Joint",
+    "RobotModel",
+    "Sensor",
+    "human_arm_mjcf",
+    "load",
+    "shipped",
+    "write_human_arm",
+]
