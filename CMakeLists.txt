@@ -14,6 +14,9 @@ execute_process(
   OUTPUT_VARIABLE nanobind_ROOT OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
 find_package(nanobind CONFIG REQUIRED)
 
+# Found here too: imported targets (pinocchio's coal::coal among them) are directory-scoped,
+# and _core links them through exoctl_core.
+find_package(pinocchio REQUIRED)
 add_subdirectory(cpp)
 
 nanobind_add_module(_core NB_STATIC bindings/module.cpp bindings/expose_kinematics.cpp)

@@ -201,7 +201,12 @@ def mj_model_name(mj_model: mujoco.MjModel, path: Path) -> str:
 
 
 def _check_pinocchio_agrees(m: mujoco.MjModel, path: Path, joints: tuple[Joint, ...]) -> None:
-    """The controllers read the file with pinocchio: it must see the same joints and frames."""
+    """The controllers read the file with pinocchio: it must see the same chain as MuJoCo.
+
+    Compared at mid-range: the pose of every body and site and every site's Jacobian (which
+    also pins the joint order and axes). Joint names are not compared: pinocchio merges the
+    joints of one MJCF body into a single composite joint.
+    """
     import pinocchio as pin
 
     try:
@@ -209,30 +214,42 @@ def _check_pinocchio_agrees(m: mujoco.MjModel, path: Path, joints: tuple[Joint, 
     except Exception as e:  # pinocchio raises bare ValueError/RuntimeError with C++ context
         message = str(e).strip().splitlines()[-1] if str(e).strip() else type(e).__name__
         raise ModelError(f"pinocchio cannot read MJCF '{path}': {message}") from None
-    pin_joints = list(pm.names)[1:]
-    if pin_joints != [j.name for j in joints]:
+    if (pm.nq, pm.nv) != (m.nq, m.nv):
         raise ModelError(
             f"pinocchio and MuJoCo read different joints from '{path}': "
-            f"{pin_joints} != {[j.name for j in joints]}"
+            f"nq {pm.nq} != {m.nq} or nv {pm.nv} != {m.nv}"
         )
     q = np.array([0.5 * (lo + hi) if np.isfinite(lo + hi) else 0.0 for lo, hi in (j.range for j in joints)])
     data = mujoco.MjData(m)
     data.qpos[:] = q
-    mujoco.mj_kinematics(m, data)
+    mujoco.mj_forward(m, data)
     pd = pm.createData()
-    pin.framesForwardKinematics(pm, pd, q)
-    for site in range(m.nsite):
-        name = _name(m, mujoco.mjtObj.mjOBJ_SITE, site)
-        if not pm.existFrame(name, pin.FrameType.OP_FRAME):
+    pin.computeJointJacobians(pm, pd, q)
+    pin.updateFramePlacements(pm, pd)
+    jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    frames = [(mujoco.mjtObj.mjOBJ_BODY, pin.FrameType.BODY, b) for b in range(1, m.nbody)]
+    frames += [(mujoco.mjtObj.mjOBJ_SITE, pin.FrameType.OP_FRAME, s) for s in range(m.nsite)]
+    for kind, pin_kind, index in frames:
+        name = _name(m, kind, index)
+        if not pm.existFrame(name, pin_kind):
             continue
-        placement = pd.oMf[pm.getFrameId(name, pin.FrameType.OP_FRAME)]
+        frame = pm.getFrameId(name, pin_kind)
+        placement = pd.oMf[frame]
+        if kind == mujoco.mjtObj.mjOBJ_BODY:
+            position, rotation, jacobian = data.xpos[index], data.xmat[index], None
+        else:
+            mujoco.mj_jacSite(m, data, jacp, jacr, index)
+            position, rotation, jacobian = data.site_xpos[index], data.site_xmat[index], np.vstack([jacp, jacr])
         gap = max(
-            np.abs(placement.translation - data.site_xpos[site]).max(),
-            np.abs(placement.rotation - data.site_xmat[site].reshape(3, 3)).max(),
+            np.abs(placement.translation - position).max(),
+            np.abs(placement.rotation - rotation.reshape(3, 3)).max(),
         )
+        if jacobian is not None:
+            pin_jacobian = pin.getFrameJacobian(pm, pd, frame, pin.LOCAL_WORLD_ALIGNED)
+            gap = max(gap, np.abs(pin_jacobian - jacobian).max())
         if gap > 1e-9:
             raise ModelError(
-                f"pinocchio and MuJoCo place site '{name}' of '{path}' differently (by {gap:.3g}); "
+                f"pinocchio and MuJoCo place '{name}' of '{path}' differently (by {gap:.3g}); "
                 "pinocchio's MJCF reader ignores the placement of a jointless body that has "
                 "jointed children: move that placement onto the first jointed body"
             )
@@ -243,12 +260,12 @@ def _name(m: mujoco.MjModel, kind: mujoco.mjtObj, index: int) -> str:
 
 
 def _joints(m: mujoco.MjModel, path: Path) -> tuple[Joint, ...]:
-    supported = (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)
+    supported = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
     limits = _actuator_torque_limits(m)
     joints = []
     for j in range(m.njnt):
         name = _name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
-        if m.jnt_type[j] not in supported:
+        if int(m.jnt_type[j]) not in supported:
             kind = mujoco.mjtJoint(m.jnt_type[j]).name.removeprefix("mjJNT_").lower()
             raise ModelError(
                 f"cannot use MJCF '{path}': joint '{name}' is a {kind} joint; "
@@ -276,7 +293,7 @@ def _actuator_torque_limits(m: mujoco.MjModel) -> dict[int, float]:
     """Joint index -> largest actuator torque on it, from ctrlrange*gear, forcerange, actfrcrange."""
     limits: dict[int, float] = {}
     for a in range(m.nu):
-        if m.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT:
+        if int(m.actuator_trntype[a]) != int(mujoco.mjtTrn.mjTRN_JOINT):
             continue
         j = int(m.actuator_trnid[a, 0])
         bound = np.inf
@@ -296,10 +313,10 @@ def _sensors(m: mujoco.MjModel, path: Path) -> tuple[Sensor, ...]:
     force: dict[int, int] = {}
     torque: dict[int, int] = {}
     for s in range(m.nsensor):
-        kind = m.sensor_type[s]
-        if kind == mujoco.mjtSensor.mjSENS_FORCE:
+        kind = int(m.sensor_type[s])
+        if kind == int(mujoco.mjtSensor.mjSENS_FORCE):
             force[int(m.sensor_objid[s])] = int(m.sensor_adr[s])
-        elif kind == mujoco.mjtSensor.mjSENS_TORQUE:
+        elif kind == int(mujoco.mjtSensor.mjSENS_TORQUE):
             torque[int(m.sensor_objid[s])] = int(m.sensor_adr[s])
     orphans = set(torque) - set(force)
     if orphans:

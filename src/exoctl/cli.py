@@ -1,0 +1,97 @@
+"""The `exoctl` command line. Bad input gives one line on stderr and exit status 2."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from exoctl.errors import ExoctlError
+
+
+def _models_list(args) -> int:
+    from exoctl import models
+
+    for name, description in models.shipped().items():
+        print(f"{name:10s} {description}")
+    return 0
+
+
+def _models_show(args) -> int:
+    from exoctl import models
+
+    robot = models.load(args.model)
+    print(f"model {robot.name}: {robot.mjcf_path}")
+    print(f"total moving mass {robot.total_mass:.3f} kg, {robot.nq} joints "
+          f"({len(robot.actuated_joints)} actuated, {len(robot.passive_joints)} passive)")
+    print(f"  {'joint':20s} {'kind':8s} {'range (deg)':>20s} {'torque limit (N m)':>19s}")
+    for j in robot.joints:
+        lo, hi = (math.degrees(v) for v in j.range)
+        limit = "-" if not j.actuated else ("unlimited" if math.isinf(j.torque_limit) else f"{j.torque_limit:g}")
+        print(f"  {j.name:20s} {'actuated' if j.actuated else 'passive':8s} "
+              f"{f'[{lo:.1f}, {hi:.1f}]':>20s} {limit:>19s}")
+    print("sensors:" if robot.sensors else "sensors: none")
+    for s in robot.sensors:
+        print(f"  {s.name:20s} {s.axes}-axis {'force/torque' if s.axes == 6 else 'force'} on body {s.body}")
+    print("sites: " + ", ".join(robot.sites))
+    return 0
+
+
+def _models_human_arm(args) -> int:
+    from exoctl import models
+
+    params = models.HumanArmParams(
+        height_m=args.height, mass_kg=args.mass, sex=args.sex,
+        joint_stiffness=args.stiffness, joint_damping=args.damping,
+    )
+    if args.out is None:
+        sys.stdout.write(models.human_arm_mjcf(params))
+    else:
+        path = models.write_human_arm(params, args.out)
+        print(f"wrote {path}")
+    return 0
+
+
+def _demo(args) -> int:
+    from exoctl import demo
+
+    return demo.main()
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="exoctl", description="Control and simulation of upper-limb rehabilitation exoskeletons."
+    )
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    models_parser = commands.add_parser("models", help="list, inspect and generate models")
+    models_parser.set_defaults(run=_models_list)
+    models_commands = models_parser.add_subparsers(dest="models_command")
+    show = models_commands.add_parser("show", help="joints, limits, sensors and mass of a model")
+    show.add_argument("model", help="shipped model name or MJCF path")
+    show.set_defaults(run=_models_show)
+    arm = models_commands.add_parser("human-arm", help="generate a human-arm MJCF (de Leva 1996)")
+    arm.add_argument("--height", type=float, required=True, help="body height, m")
+    arm.add_argument("--mass", type=float, required=True, help="body mass, kg")
+    arm.add_argument("--sex", choices=["male", "female"], default="male")
+    arm.add_argument("--stiffness", type=float, default=0.0, help="passive joint stiffness, N m/rad")
+    arm.add_argument("--damping", type=float, default=0.0, help="passive joint damping, N m s/rad")
+    arm.add_argument("--out", "-o", help="output file (default: standard output)")
+    arm.set_defaults(run=_models_human_arm)
+
+    demo = commands.add_parser("demo", help="short closed-loop run on every shipped model")
+    demo.set_defaults(run=_demo)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except (ExoctlError, OSError) as e:
+        print(f"exoctl: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,72 @@
+"""The command line: output, and one clear line with exit status 2 on bad input."""
+
+import subprocess
+import sys
+
+import pytest
+
+
+def exoctl(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "exoctl.cli", *args], capture_output=True, text=True, timeout=120
+    )
+
+
+def test_models_lists_shipped():
+    result = exoctl("models")
+    assert result.returncode == 0
+    names = [line.split()[0] for line in result.stdout.splitlines()]
+    assert names == ["exo-ul7", "l-exos"]
+
+
+def test_models_show():
+    result = exoctl("models", "show", "l-exos")
+    assert result.returncode == 0
+    assert "total moving mass 11.000 kg, 5 joints (4 actuated, 1 passive)" in result.stdout
+    assert "q5                   passive" in result.stdout
+    assert "handle_sensor        3-axis force on body handle" in result.stdout
+
+
+def test_human_arm_to_file(tmp_path):
+    out = tmp_path / "arm.xml"
+    result = exoctl("models", "human-arm", "--height", "1.6", "--mass", "60", "--sex", "female",
+                    "-o", str(out))
+    assert result.returncode == 0, result.stderr
+    shown = exoctl("models", "show", str(out))
+    assert shown.returncode == 0
+    assert f"total moving mass {(0.0255 + 0.0138 + 0.0056) * 60:.3f} kg" in shown.stdout
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["models", "show", "nope"], "unknown model 'nope'"),
+        (["models", "human-arm", "--height", "9", "--mass", "70"], "height_m must be a number"),
+        (["models", "human-arm", "--height", "1.7", "--mass", "70", "-o", "/nonexistent/a.xml"],
+         "folder '/nonexistent' does not exist"),
+    ],
+)
+def test_bad_input_is_one_line_and_status_2(args, message):
+    result = exoctl(*args)
+    assert result.returncode == 2
+    assert result.stdout == ""
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], result.stderr
+
+
+def test_existing_file_survives_a_failed_write(tmp_path):
+    out = tmp_path / "arm.xml"
+    out.write_text("keep me")
+    result = exoctl("models", "human-arm", "--height", "1.7", "--mass", "-3", "-o", str(out))
+    assert result.returncode == 2
+    assert out.read_text() == "keep me"
+
+
+def test_demo_runs_closed_loop():
+    result = exoctl("demo")
+    assert result.returncode == 0, result.stderr
+    lines = [line for line in result.stdout.splitlines() if "final" in line]
+    assert len(lines) == 2
+    for line in lines:
+        final_deg = float(line.split("final ")[1].split(" deg")[0])
+        assert final_deg < 0.01
