@@ -3,4 +3,6 @@
 NB_MODULE(_core, m) {
   m.doc() = "exoctl C++ core: real-time kinematics and controllers (see exoctl/*.hpp).";
   exoctl::bindings::expose_kinematics(m);
+  exoctl::bindings::expose_controllers(m);
+  exoctl::bindings::expose_pipeline(m);
 }

@@ -11,7 +11,18 @@ endif()
 
 find_package(pinocchio REQUIRED)
 
-add_library(exoctl_core STATIC src/kinematics.cpp)
+add_library(exoctl_core STATIC
+  src/admittance.cpp
+  src/baselines.cpp
+  src/dynamics.cpp
+  src/fusion.cpp
+  src/kinematics.cpp
+  src/output_stage.cpp
+  src/pipeline.cpp
+  src/sliding_mode.cpp
+  src/task_pid.cpp
+  src/task_space.cpp
+  src/time_base_generator.cpp)
 add_library(exoctl::core ALIAS exoctl_core)
 target_compile_features(exoctl_core PUBLIC cxx_std_17)
 target_include_directories(exoctl_core PUBLIC
@@ -32,7 +43,8 @@ endif()
 if(EXOCTL_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
-  add_executable(exoctl_core_tests tests/test_kinematics.cpp tests/no_malloc.cpp)
+  add_executable(exoctl_core_tests tests/test_kinematics.cpp tests/test_controllers.cpp
+    tests/no_malloc.cpp)
   target_link_libraries(exoctl_core_tests PRIVATE exoctl_core GTest::gtest_main)
   target_compile_definitions(exoctl_core_tests PRIVATE
     EXOCTL_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../src/exoctl/models/data")

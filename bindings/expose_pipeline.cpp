@@ -1,0 +1,142 @@
+// Bindings of the AdmittancePipeline and of the C++ timing loops behind `exoctl bench`.
+#include <nanobind/eigen/dense.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include <chrono>
+
+#include "exoctl/pipeline.hpp"
+#include "expose.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+
+namespace exoctl::bindings {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using Samples = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+double elapsed_ns(Clock::time_point start) {
+  return std::chrono::duration<double, std::nano>(Clock::now() - start).count();
+}
+
+void check_samples(const AdmittancePipeline& p, const Samples& q, const Samples& dq,
+                   const Samples& forces, const Samples& torques) {
+  const Eigen::Index n = p.kinematics().model().nq, s = 3 * p.sensor_count();
+  if (q.cols() != n || dq.cols() != n || forces.cols() != s || torques.cols() != s ||
+      dq.rows() != q.rows() || forces.rows() != q.rows() || torques.rows() != q.rows() ||
+      q.rows() == 0) {
+    throw nb::value_error("q, dq: (samples, nq); forces, torques: (samples, 3 * sensors), "
+                          "all with the same number of samples");
+  }
+}
+
+// Per-step time of the whole pipeline and of each of its stages, over `steps` steps cycling
+// through the samples. Stage timings run the stages alone, in pipeline order, on the same data.
+nb::dict benchmark(const AdmittancePipeline& p, const Samples& q, const Samples& dq,
+                   const Samples& forces, const Samples& torques, std::size_t steps) {
+  check_samples(p, q, dq, forces, torques);
+  AdmittancePipelineState state(p);
+  AdmittancePipelineOutput output(p);
+  p.reset(q.row(0).transpose(), state);
+  const Eigen::Index samples = q.rows(), sensors = p.sensor_count();
+  Eigen::VectorXd pipeline_ns(steps), kinematics_ns(steps), fusion_ns(steps), admittance_ns(steps),
+      controller_ns(steps), saturation_ns(steps);
+  Eigen::VectorXd qk(q.cols()), dqk(q.cols());
+  Eigen::Matrix3Xd force(3, sensors), torque(3, sensors);
+  TorqueOutput saturation(p.controller().params().torque_limit);
+  Eigen::VectorXd tau(q.cols());
+  for (std::size_t k = 0; k < steps; ++k) {
+    const Eigen::Index i = static_cast<Eigen::Index>(k) % samples;
+    qk = q.row(i).transpose();
+    dqk = dq.row(i).transpose();
+    for (Eigen::Index s = 0; s < sensors; ++s) {
+      force.col(s) = forces.row(i).segment<3>(3 * s).transpose();
+      torque.col(s) = torques.row(i).segment<3>(3 * s).transpose();
+    }
+    auto start = Clock::now();
+    p.update(qk, dqk, force, torque, state, output);
+    pipeline_ns[k] = elapsed_ns(start);
+
+    start = Clock::now();
+    p.kinematics().update(qk, state.kinematics);
+    kinematics_ns[k] = elapsed_ns(start);
+    start = Clock::now();
+    p.fusion().update(state.sensor_rotations, state.sensor_positions, force, torque,
+                      Eigen::Vector3d::Zero(), output.wrench_base);
+    fusion_ns[k] = elapsed_ns(start);
+    start = Clock::now();
+    p.admittance().update(output.wrench_base, state.admittance, output.reference);
+    admittance_ns[k] = elapsed_ns(start);
+    start = Clock::now();
+    p.controller().update(state.controller_input, state.controller, output.controller);
+    controller_ns[k] = elapsed_ns(start);
+    tau = output.controller.tau;
+    start = Clock::now();
+    saturation.apply(tau);
+    saturation_ns[k] = elapsed_ns(start);
+  }
+  nb::dict result;
+  result["pipeline"] = pipeline_ns;
+  result["kinematics"] = kinematics_ns;
+  result["fusion"] = fusion_ns;
+  result["admittance"] = admittance_ns;
+  result["task_pid"] = controller_ns;
+  result["saturation"] = saturation_ns;
+  return result;
+}
+
+}  // namespace
+
+void expose_pipeline(nb::module_& m) {
+  nb::class_<AdmittancePipelineState>(m, "AdmittancePipelineState")
+      .def(nb::init<const AdmittancePipeline&>(), "pipeline"_a);
+  nb::class_<AdmittancePipelineOutput>(m, "AdmittancePipelineOutput")
+      .def(nb::init<const AdmittancePipeline&>(), "pipeline"_a)
+      .def_ro("tau", &AdmittancePipelineOutput::tau)
+      .def_ro("wrench_base", &AdmittancePipelineOutput::wrench_base)
+      .def_ro("reference", &AdmittancePipelineOutput::reference)
+      .def_ro("controller", &AdmittancePipelineOutput::controller)
+      .def_ro("fault", &AdmittancePipelineOutput::fault);
+  nb::class_<AdmittancePipeline>(
+      m, "AdmittancePipeline",
+      "Seed 000 control step: kinematics -> wrench fusion -> PID admittance -> augmented "
+      "task-space PID -> saturation.")
+      .def(
+          "__init__",
+          [](AdmittancePipeline* self, const std::string& mjcf_path, const std::string& task_frame,
+             std::vector<std::string> sensor_frames, const WrenchFusion& fusion,
+             const PidAdmittance& admittance, const TaskSpacePid& controller,
+             const std::string& torque_reference) {
+            if (torque_reference != "base" && torque_reference != "task_frame") {
+              throw nb::value_error(("torque_reference must be 'base' or 'task_frame', got '" +
+                                     torque_reference + "'")
+                                        .c_str());
+            }
+            new (self) AdmittancePipeline(
+                load_mjcf_model(mjcf_path),
+                {task_frame, std::move(sensor_frames),
+                 torque_reference == "base" ? TorqueReference::Base : TorqueReference::TaskFrame,
+                 fusion.params(), admittance.params(), controller.params()});
+          },
+          "mjcf_path"_a, "task_frame"_a, "sensor_frames"_a, "fusion"_a, "admittance"_a,
+          "controller"_a, "torque_reference"_a = "base")
+      .def("reset", &AdmittancePipeline::reset, "q"_a, "state"_a)
+      .def(
+          "update",
+          [](const AdmittancePipeline& p, const Eigen::VectorXd& q, const Eigen::VectorXd& dq,
+             const Eigen::Matrix3Xd& forces, const Eigen::Matrix3Xd& torques,
+             AdmittancePipelineState& state, AdmittancePipelineOutput& output) {
+            p.update(q, dq, forces, torques, state, output);
+          },
+          "q"_a, "dq"_a, "forces"_a, "torques"_a, "state"_a, "output"_a,
+          "q, dq (nq,); forces, torques (3, N) in each sensor's frame. Writes output.tau (nq,).\n"
+          "Wrong sizes or a non-finite q give output.fault and zero torque.");
+  m.def("benchmark_pipeline", &benchmark, "pipeline"_a, "q"_a, "dq"_a, "forces"_a, "torques"_a,
+        "steps"_a,
+        "Per-step times (ns) of the pipeline and of each stage, timed in C++ with steady_clock.");
+}
+
+}  // namespace exoctl::bindings

@@ -1,0 +1,123 @@
+#pragma once
+// Regressor-free second-order sliding-mode force/position control, seed 003, Eqs. (8)-(16),
+// with the plane constraint of Eq. (21) and the time-base generator of Remark 4.5.
+//
+// Errors:  dq_err = q - q_d;   dlambda = lambda - lambda_d;   Delta_F = int(dlambda);
+//          Delta_F2 = int(Delta_F)
+// Position surfaces (12), (13), (10):
+//   S_p  = (dq - dq_d) + alpha_1(t) dq_err,     S_dp = S_p(t0) exp(-rho_0 (t - t0))
+//   S_qp = S_p - S_dp,                          S_vp = S_qp + gamma_1 int(sgn(S_qp))
+// Force surfaces (14), (15), (11):
+//   S_F  = Delta_F + alpha_2 Delta_F2,          S_dF = S_F(t0) exp(-rho_1 (t - t0))
+//   S_qF = S_F - S_dF,                          S_vF = S_qF + gamma_2 int(sgn(S_qF))
+// Projector onto the null space of J_phi (1 x n):  Q = I - J_phi^T (J_phi J_phi^T)^-1 J_phi
+// Nominal reference (8) and its error (7):
+//   qdot_r = Q (dq_d - alpha_1 dq_err + S_dp - gamma_1 int(sgn(S_qp)))
+//            - beta J_phi^T (S_qF + gamma_2 int(sgn(S_qF)))
+//   S_r    = dq - qdot_r
+// Control (16), second form:
+//   tau = -K_d S_r + J_phi^T / |J_phi J_phi^T| * ( -lambda_d + eta (Delta_F + alpha_2 Delta_F2)
+//                                                  + eta tanh(mu S_qF) + eta gamma_2 int(sgn(S_qF)) )
+//
+// Readings of the garbled seed, stated:
+//  - "J_phi^I" in Eqs. (9) and (16) is read as J_phi^T: the second line of (16) prints J_phi^T,
+//    and (8) uses J_phi^T. S_r is computed from its definition (7) with (8), which on the
+//    constraint (J_phi dq = 0, so Q dq = dq) equals Q S_vp + beta J_phi^T S_vF; Eq. (9)'s minus
+//    sign does not follow from (7)-(8) and is not used.
+//  - Eq. (13) prints p_0 and the text rho_0, rho_1; the experiments give rho_1 = rho_2 = 200. Here
+//    rho_position (rho_0, S_dp) and rho_force (rho_1, S_dF).
+//  - The double integral Delta_F2 integrates Delta_F from t0 (the two lower limits t1, t0 of the
+//    seed coincide).
+//  - lambda is the measured normal force the constraint exerts on the robot along grad(phi), in N,
+//    the Lagrange multiplier of Eq. (3); J_phi = grad(phi)^T J_p(q) with grad(phi) = (A, B, C).
+// Time-base generator: alpha_1(t) = alpha_1 + alpha_tbg(t) when enabled (time_base_generator.hpp):
+// on S_qp = 0 the position error obeys edot = -alpha_1(t) e and reaches the TBG fraction at t_b,
+// and alpha_1 keeps it there after t_b, where alpha_tbg is 0.
+// Position-only mode (Sec. VI-A, force_control = false): Q = I and every force term is 0.
+// Units: q in rad, lambda in N, tau in N m; Kd in N m s/rad; alpha_1, rho in 1/s.
+// Output stage: torque saturation; non-finite input -> zero torque, fault, state untouched.
+// update() is noexcept and allocation-free.
+
+#include <Eigen/Core>
+
+#include "exoctl/output_stage.hpp"
+#include "exoctl/time_base_generator.hpp"
+
+namespace exoctl {
+
+/// phi(x) = A x + B y + C z - D (Eq. 21); J_phi = (A, B, C)^T J_p(q).
+struct PlaneConstraint {
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< (A, B, C)
+  double offset = 0;                                  ///< D, m when |normal| = 1
+  double value(const Eigen::Vector3d& position) const noexcept { return normal.dot(position) - offset; }
+  /// J_phi (as a column, n) from the position Jacobian J_p (3 x n).
+  void jacobian(const Eigen::Ref<const Eigen::MatrixXd>& position_jacobian,
+                Eigen::Ref<Eigen::VectorXd> constraint_jacobian) const noexcept {
+    constraint_jacobian.noalias() = position_jacobian.transpose() * normal;
+  }
+};
+
+struct SlidingModeParams {
+  double dt = 3e-4;               ///< control period, s
+  Eigen::VectorXd Kd;             ///< K_d, diagonal, > 0
+  Eigen::VectorXd alpha1;         ///< alpha_1, diagonal, > 0
+  Eigen::VectorXd gamma1;         ///< gamma_1, diagonal, >= 0
+  double alpha2 = 4;              ///< alpha_2 > 0
+  double gamma2 = 0;              ///< gamma_2 >= 0
+  double rho_position = 200;      ///< rho_0 > 0
+  double rho_force = 200;         ///< rho_1 > 0
+  double eta = 3.1;               ///< eta > 0
+  double beta = 0.8;              ///< beta > 0
+  double mu = 10;                 ///< mu > 0, slope of tanh(mu S_qF)
+  bool force_control = true;
+  bool use_time_base_generator = false;
+  TimeBaseGeneratorParams time_base_generator;
+  Eigen::VectorXd torque_limit;   ///< per joint, N m
+};
+
+struct SlidingModeInput {
+  explicit SlidingModeInput(Eigen::Index joints);
+  double time = 0;                      ///< t, s (t0 is the time of the first update after reset)
+  Eigen::VectorXd q, dq;                ///< measured, rad and rad/s
+  Eigen::VectorXd q_desired, dq_desired;
+  double lambda = 0;                    ///< measured constraint force, N
+  double lambda_desired = 0;            ///< N
+  Eigen::VectorXd constraint_jacobian;  ///< J_phi as a column, n
+};
+
+struct SlidingModeState {
+  explicit SlidingModeState(Eigen::Index joints);
+  bool started = false;
+  double start_time = 0;                ///< t0
+  Eigen::VectorXd surface_position_start;  ///< S_p(t0)
+  Eigen::VectorXd sign_integral_position;  ///< int(sgn(S_qp))
+  double force_integral = 0;            ///< Delta_F
+  double force_double_integral = 0;     ///< Delta_F2
+  double sign_integral_force = 0;       ///< int(sgn(S_qF))
+};
+
+struct SlidingModeOutput {
+  explicit SlidingModeOutput(Eigen::Index joints);
+  Eigen::VectorXd tau;
+  Eigen::VectorXd S_p, S_dp, S_qp, S_vp, S_r, qdot_r, alpha1;
+  double S_F = 0, S_dF = 0, S_qF = 0, S_vF = 0;
+  TorqueFlags flags;
+};
+
+class SlidingModeForcePosition {
+ public:
+  SlidingModeForcePosition(Eigen::Index joints, SlidingModeParams params);
+  void reset(SlidingModeState& state) const noexcept;
+  void update(const SlidingModeInput& input, SlidingModeState& state,
+              SlidingModeOutput& output) const noexcept;
+  Eigen::Index joints() const { return joints_; }
+  const SlidingModeParams& params() const { return params_; }
+
+ private:
+  Eigen::Index joints_;
+  SlidingModeParams params_;
+  TimeBaseGenerator time_base_generator_;
+  TorqueOutput output_stage_;
+};
+
+}  // namespace exoctl

@@ -1,0 +1,426 @@
+// Exact values by hand and allocation-free updates for every controller component.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "exoctl/admittance.hpp"
+#include "exoctl/baselines.hpp"
+#include "exoctl/dynamics.hpp"
+#include "exoctl/fusion.hpp"
+#include "exoctl/kinematics.hpp"
+#include "exoctl/pipeline.hpp"
+#include "exoctl/sliding_mode.hpp"
+#include "exoctl/task_pid.hpp"
+#include "exoctl/time_base_generator.hpp"
+#include "no_malloc.hpp"
+
+namespace {
+
+using exoctl::testing::NoMallocScope;
+const double kNaN = std::numeric_limits<double>::quiet_NaN();
+const double kInf = std::numeric_limits<double>::infinity();
+const std::string kExoUl7 = std::string(EXOCTL_MODELS_DIR) + "/exo-ul7.xml";
+
+exoctl::ReferenceBounds no_bounds(Eigen::Index n) {
+  return {Eigen::VectorXd::Zero(n), Eigen::VectorXd::Constant(n, kInf),
+          Eigen::VectorXd::Constant(n, -kInf), Eigen::VectorXd::Constant(n, kInf)};
+}
+
+// Two sensors: one at (0, 0.1, 0) rotated 90 deg about z with a moment arm, one at the origin.
+TEST(WrenchFusion, HandBuiltExample) {
+  exoctl::WrenchFusion fusion({Eigen::Vector2d(0.5, 2.0), Eigen::Vector2d(1.0, 3.0), {true, false}});
+  Eigen::Matrix3Xd rotations(3, 6), positions(3, 2), forces(3, 2), torques(3, 2);
+  rotations.leftCols<3>() << 0, -1, 0, 1, 0, 0, 0, 0, 1;  // Rz(90): x -> y
+  rotations.rightCols<3>().setIdentity();
+  positions << 0, 0, 0.1, 0, 0, 0;
+  forces << 2, 0, 0, 1, 0, 0;   // sensor 1: 2 N along its x (base y); sensor 2: 1 N along base y
+  torques << 0, 0, 0, 0, 0.5, 0.2;  // sensor 1 none; sensor 2 (0, 0.5, 0.2)... column-wise below
+  torques.col(0) << 0.1, 0, 0;      // sensor 1: 0.1 N m about its x (base y)
+  torques.col(1) << 0, 0, 0.2;
+  Eigen::Matrix<double, 6, 1> wrench;
+  NoMallocScope scope;
+  fusion.update(rotations, positions, forces, torques, Eigen::Vector3d::Zero(), wrench);
+  EXPECT_EQ(scope.allocations(), 0u);
+  // f_0 = 0.5 (0, 2, 0) + 2 (0, 1, 0) = (0, 3, 0).
+  // tau_1 = R (0.1, 0, 0) + (0, 0.1, 0) x (0, 2, 0) = (0, 0.1, 0); tau_2 = (0, 0, 0.2).
+  // tau_0 = 1 (0, 0.1, 0) + 3 (0, 0, 0.2) = (0, 0.1, 0.6).
+  Eigen::Matrix<double, 6, 1> expected;
+  expected << 0, 3, 0, 0, 0.1, 0.6;
+  EXPECT_LT((wrench - expected).norm(), 1e-15);
+  // About the point (0, 0.1, 0) sensor 1's moment arm vanishes and sensor 2 is not affected.
+  fusion.update(rotations, positions, forces, torques, Eigen::Vector3d(0, 0.1, 0), wrench);
+  expected << 0, 3, 0, 0, 0.1, 0.6;
+  EXPECT_LT((wrench - expected).norm(), 1e-15);
+  positions.col(0) << 0.2, 0, 0;  // arm (0.2, 0, 0) x (0, 2, 0) = (0, 0, 0.4) -> tau_0 z += 0.4
+  fusion.update(rotations, positions, forces, torques, Eigen::Vector3d::Zero(), wrench);
+  expected << 0, 3, 0, 0, 0.1, 1.0;
+  EXPECT_LT((wrench - expected).norm(), 1e-15);
+}
+
+TEST(WrenchFusion, RejectsMismatchedWeights) {
+  EXPECT_THROW(exoctl::WrenchFusion({Eigen::Vector2d(1, 1), Eigen::Vector3d(1, 1, 1), {true, true}}),
+               std::invalid_argument);
+}
+
+// One axis, f = 2 constant, B = 1, D = 0.5, M = 0: Tustin of B/s + D/s^2 on a step sampled at
+// t = 0, dt, 2 dt ... with f(-dt) = 0 gives x_k = B f (k + 1/2) dt + D f ((k + 1/2) dt)^2 / 2
+// + D f dt^2 / 8, the closed form shifted by half a sample (trapezoid of the step's first edge).
+TEST(PidAdmittance, StepResponseByHand) {
+  const double dt = 1e-3, f = 2.0;
+  exoctl::PidAdmittance admittance({dt, Eigen::VectorXd::Constant(1, 1.0),
+                                    Eigen::VectorXd::Constant(1, 0.5), Eigen::VectorXd::Zero(1), 20,
+                                    no_bounds(1)});
+  exoctl::PidAdmittanceState state(1);
+  exoctl::ReferenceOutput output(1);
+  admittance.reset(Eigen::VectorXd::Zero(1), state);
+  const Eigen::VectorXd force = Eigen::VectorXd::Constant(1, f);
+  NoMallocScope scope;
+  for (int k = 0; k < 1000; ++k) {
+    admittance.update(force, state, output);
+    const double t = (k + 0.5) * dt;
+    const double expected = 1.0 * f * t + 0.5 * f * t * t / 2 + 0.5 * f * dt * dt / 8;
+    ASSERT_NEAR(output.x_desired[0], expected, 1e-12) << k;
+  }
+  EXPECT_EQ(scope.allocations(), 0u);
+}
+
+TEST(PidAdmittance, BoundsAndDeadband) {
+  const double dt = 1e-3;
+  exoctl::ReferenceBounds bounds{Eigen::VectorXd::Constant(1, 0.5), Eigen::VectorXd::Constant(1, 0.1),
+                                 Eigen::VectorXd::Constant(1, -1.0), Eigen::VectorXd::Constant(1, 0.05)};
+  exoctl::PidAdmittance admittance({dt, Eigen::VectorXd::Constant(1, 1.0),
+                                    Eigen::VectorXd::Constant(1, 1.0), Eigen::VectorXd::Zero(1), 20,
+                                    bounds});
+  exoctl::PidAdmittanceState state(1);
+  exoctl::ReferenceOutput output(1);
+  admittance.reset(Eigen::VectorXd::Zero(1), state);
+  // Inside the deadband nothing moves.
+  admittance.update(Eigen::VectorXd::Constant(1, 0.4), state, output);
+  EXPECT_EQ(output.x_desired[0], 0.0);
+  EXPECT_EQ(output.xdot_desired[0], 0.0);
+  // A large force: the velocity saturates at 0.1 m/s ...
+  admittance.update(Eigen::VectorXd::Constant(1, 10.5), state, output);
+  EXPECT_EQ(output.xdot_desired[0], 0.1);
+  EXPECT_TRUE(output.at_bound);
+  // ... and the reference stops at the workspace bound with the integrator held.
+  for (int k = 0; k < 2000; ++k) admittance.update(Eigen::VectorXd::Constant(1, 10.5), state, output);
+  EXPECT_EQ(output.x_desired[0], 0.05);
+  EXPECT_EQ(output.xdot_desired[0], 0.0);
+  const double held = state.force_integral[0];
+  admittance.update(Eigen::VectorXd::Constant(1, 10.5), state, output);
+  EXPECT_EQ(state.force_integral[0], held);
+}
+
+TEST(PidAdmittance, NonFiniteForceLeavesStateUntouched) {
+  exoctl::PidAdmittance admittance({1e-3, Eigen::VectorXd::Ones(2), Eigen::VectorXd::Ones(2),
+                                    Eigen::VectorXd::Ones(2), 20, no_bounds(2)});
+  exoctl::PidAdmittanceState state(2);
+  exoctl::ReferenceOutput output(2);
+  admittance.reset(Eigen::Vector2d(0.3, 0.4), state);
+  admittance.update(Eigen::Vector2d(1, 1), state, output);
+  const Eigen::VectorXd before = state.x_desired, integral = state.force_integral;
+  admittance.update(Eigen::Vector2d(kNaN, 1), state, output);
+  EXPECT_TRUE(output.fault);
+  EXPECT_EQ(state.x_desired, before);
+  EXPECT_EQ(state.force_integral, integral);
+  EXPECT_EQ(output.xdot_desired, Eigen::Vector2d::Zero());
+}
+
+TEST(PidAdmittance, RejectsBadParamsNamingThem) {
+  try {
+    exoctl::PidAdmittance({1e-3, Eigen::VectorXd::Ones(6), Eigen::VectorXd::Ones(5),
+                           Eigen::VectorXd::Ones(6), 20, no_bounds(6)});
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "D must have 6 entries, got 5");
+  }
+  try {
+    exoctl::PidAdmittance({1e-3, Eigen::VectorXd::Ones(1), Eigen::VectorXd::Ones(1),
+                           Eigen::VectorXd::Ones(1), 600, no_bounds(1)});
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "derivative_cutoff_hz must be below the Nyquist frequency 500 Hz, got 600");
+  }
+}
+
+TEST(ImpedanceFilter, StaticGainAndNoAllocation) {
+  // A constant force settles at f / D_i.
+  exoctl::ImpedanceFilter filter({1e-3, Eigen::VectorXd::Constant(1, 1.0),
+                                  Eigen::VectorXd::Constant(1, 20.0),
+                                  Eigen::VectorXd::Constant(1, 100.0), no_bounds(1)});
+  exoctl::ImpedanceFilterState state(1);
+  exoctl::ReferenceOutput output(1);
+  filter.reset(Eigen::VectorXd::Constant(1, 0.2), state);
+  const Eigen::VectorXd force = Eigen::VectorXd::Constant(1, 5.0);
+  NoMallocScope scope;
+  for (int k = 0; k < 5000; ++k) filter.update(force, state, output);
+  EXPECT_EQ(scope.allocations(), 0u);
+  EXPECT_NEAR(output.x_desired[0], 0.2 + 5.0 / 100.0, 1e-12);
+  EXPECT_NEAR(output.xdot_desired[0], 0.0, 1e-12);
+}
+
+TEST(TimeBaseGenerator, ErrorAtConvergenceTime) {
+  exoctl::TimeBaseGenerator tbg({0.8, 1.5, 0.01});
+  EXPECT_DOUBLE_EQ(tbg.xi(0.8), 1.0);
+  EXPECT_DOUBLE_EQ(tbg.xi(0.4), 0.5);  // 10/8 - 15/16 + 6/32
+  EXPECT_NEAR(tbg.error_ratio(0.8), std::pow(0.01 / 1.01, 1.5), 1e-15);
+  // Integrate edot = -alpha(t) e with RK4 and compare with the closed form at t_b.
+  double e = 1.0;
+  const double h = 1e-5;
+  for (int k = 0; k < 80000; ++k) {
+    const double t = k * h;
+    const double k1 = -tbg.alpha(t) * e;
+    const double k2 = -tbg.alpha(t + h / 2) * (e + h / 2 * k1);
+    const double k3 = -tbg.alpha(t + h / 2) * (e + h / 2 * k2);
+    const double k4 = -tbg.alpha(t + h) * (e + h * k3);
+    e += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+  }
+  EXPECT_NEAR(e, std::pow(0.01 / 1.01, 1.5), 1e-9);
+}
+
+// Pose task on a 7-joint arm: u = J^T (Kp xt + xi + Kd xt_dot) by hand with J = identity-like.
+TEST(TaskSpacePid, OutputByHandAndAntiWindup) {
+  exoctl::TaskSpacePidParams p;
+  p.dt = 0.01;
+  p.task = exoctl::TaskKind::Position;  // 3 rows, 3 joints: no augmentation
+  p.Kp = Eigen::Vector3d(100, 200, 300);
+  p.Ki = Eigen::Vector3d(10, 10, 10);
+  p.Kd = Eigen::Vector3d(1, 2, 3);
+  p.integral_limit = Eigen::Vector3d(kInf, kInf, 0.015);
+  p.torque_limit = Eigen::Vector3d(50, 50, 50);
+  exoctl::TaskSpacePid pid(3, p);
+  auto state = pid.make_state();
+  auto output = pid.make_output();
+  exoctl::TaskSpacePidInput in(3);
+  in.jacobian.topRows<3>() << 2, 0, 0, 0, 1, 0, 0, 0, 1;
+  in.position << 0.1, 0.2, 0.3;
+  in.position_desired << 0.11, 0.19, 0.32;
+  in.dq << 0.5, 0, -1;
+  in.twist_desired << 0.2, 0, 0, 0, 0, 0;
+  NoMallocScope scope;
+  pid.update(in, state, output);
+  EXPECT_EQ(scope.allocations(), 0u);
+  // xt = (0.01, -0.01, 0.02); xt_dot = v_d - J dq = (0.2 - 1, 0, 1);
+  // xi = dt Ki xt = (0.001, -0.001, 0.002), the last clamped to 0.015 -> unchanged;
+  // u_x = (1 + 0.001 - 0.8, -2 - 0.001, 6 + 0.002 + 3); tau = J^T u_x = (2 u_x0, u_x1, u_x2).
+  EXPECT_NEAR(output.tau[0], 2 * (1.0 + 0.001 - 0.8), 1e-12);
+  EXPECT_NEAR(output.tau[1], -2.0 - 0.001, 1e-12);
+  EXPECT_NEAR(output.tau[2], 9.0 + 0.002, 1e-12);
+  for (int k = 0; k < 100; ++k) pid.update(in, state, output);
+  EXPECT_DOUBLE_EQ(state.integral[2], 0.015);
+  // Saturation: a huge error clamps tau at 50 and freezes the integral.
+  in.position_desired << 10, 0.19, 0.32;
+  pid.update(in, state, output);
+  EXPECT_TRUE(output.flags.saturated);
+  EXPECT_EQ(output.tau[0], 50.0);
+  const double held = state.integral[0];
+  pid.update(in, state, output);
+  EXPECT_EQ(state.integral[0], held);
+}
+
+TEST(TaskSpacePid, NonFiniteInputGivesZeroTorque) {
+  exoctl::TaskSpacePidParams p;
+  p.Kp = p.Kd = p.Ki = Eigen::VectorXd::Ones(7);
+  p.integral_limit = Eigen::VectorXd::Constant(7, kInf);
+  p.torque_limit = Eigen::VectorXd::Constant(7, 10);
+  p.augmentation.b = Eigen::VectorXd::Unit(7, 6);
+  exoctl::TaskSpacePid pid(7, p);
+  auto state = pid.make_state();
+  auto output = pid.make_output();
+  exoctl::TaskSpacePidInput in(7);
+  in.jacobian.setRandom();
+  in.dq.setOnes();
+  pid.update(in, state, output);
+  const Eigen::VectorXd integral = state.integral;
+  in.wrench[4] = kInf;
+  pid.update(in, state, output);
+  EXPECT_TRUE(output.flags.fault);
+  EXPECT_EQ(output.tau, Eigen::VectorXd::Zero(7));
+  EXPECT_EQ(state.integral, integral);
+}
+
+TEST(AugmentedTaskSpace, NullRowIsOrthogonalAndDampedNearSingularity) {
+  const auto model = exoctl::load_mjcf_model(kExoUl7);
+  exoctl::Kinematics kinematics(model, {{"end_effector"}});
+  exoctl::KinematicsState ks(kinematics);
+  Eigen::VectorXd q(7);
+  q << 0.3, 0.5, 0.2, 1.2, 0.1, 0.2, -0.1;
+  kinematics.update(q, ks);
+  exoctl::AugmentedTaskSpace augmented(6, 7, {Eigen::VectorXd::Ones(7), 1e-3, 0.05});
+  exoctl::AugmentedTaskSpaceState state(6, 7);
+  exoctl::AugmentedTaskSpaceOutput output(7);
+  NoMallocScope scope;
+  augmented.update(ks.jacobian_base[0], state, output);
+  EXPECT_EQ(scope.allocations(), 0u);
+  EXPECT_LT((ks.jacobian_base[0] * output.null_row).norm(), 1e-12);
+  EXPECT_EQ(output.damping, 0.0);
+  EXPECT_GT(std::abs(output.jacobian.determinant()), 1e-6);
+  // Elbow straight: J_1 loses rank, w = 0, the inverse is damped by lambda_max^2.
+  q[3] = 0.0;
+  kinematics.update(q, ks);
+  augmented.update(ks.jacobian_base[0], state, output);
+  EXPECT_LT(output.manipulability, 1e-9);
+  const double ratio = 1 - output.manipulability / 1e-3;
+  EXPECT_NEAR(output.damping, 0.05 * 0.05 * ratio * ratio, 1e-18);
+  EXPECT_TRUE(output.jacobian.allFinite());
+}
+
+exoctl::SlidingModeParams lexos_gains(Eigen::Index n) {
+  exoctl::SlidingModeParams p;
+  p.dt = 3e-4;
+  p.Kd = Eigen::VectorXd::Constant(n, 10);
+  p.alpha1 = Eigen::VectorXd::Constant(n, 25);
+  p.gamma1 = Eigen::VectorXd::Constant(n, 0.5);
+  p.alpha2 = 4;
+  p.gamma2 = 0.01;
+  p.rho_position = p.rho_force = 200;
+  p.eta = 3.1;
+  p.beta = 0.8;
+  p.mu = 10;
+  p.torque_limit = Eigen::VectorXd::Constant(n, 30);
+  return p;
+}
+
+TEST(SlidingMode, FirstStepByHand) {
+  exoctl::SlidingModeForcePosition smc(2, lexos_gains(2));
+  exoctl::SlidingModeState state(2);
+  exoctl::SlidingModeOutput output(2);
+  exoctl::SlidingModeInput in(2);
+  in.q << 0.1, -0.2;
+  in.dq << 0.5, 0.0;
+  in.q_desired << 0.0, 0.0;
+  in.lambda = 3.0;
+  in.lambda_desired = 2.5;
+  in.constraint_jacobian << 0.6, 0.8;  // |J_phi| = 1
+  NoMallocScope scope;
+  smc.update(in, state, output);
+  EXPECT_EQ(scope.allocations(), 0u);
+  // t = t0: S_dp = S_p, S_qp = 0, sgn(0) = 0. Delta_F = dt * 0.5, Delta_F2 = dt * Delta_F.
+  const double dt = 3e-4, dF = dt * 0.5, dF2 = dt * dF;
+  const double S_qF = dF + 4 * dF2;
+  EXPECT_DOUBLE_EQ(output.S_qF, S_qF);
+  EXPECT_DOUBLE_EQ(output.S_vF, S_qF + 0.01 * dt);  // sgn(S_qF) = 1
+  // qdot_r = Q (-alpha1 dq_err + S_p) - beta J_phi^T S_vF with S_p = dq + alpha1 dq_err:
+  // Q dq, dq = (0.5, 0): J_phi dq = 0.3 -> Q dq = (0.5, 0) - 0.3 (0.6, 0.8) = (0.32, -0.24).
+  const Eigen::Vector2d qdot_r = Eigen::Vector2d(0.32, -0.24) - 0.8 * output.S_vF * Eigen::Vector2d(0.6, 0.8);
+  EXPECT_LT((output.qdot_r - qdot_r).norm(), 1e-14);
+  const double command = -2.5 + 3.1 * (dF + 4 * dF2) + 3.1 * std::tanh(10 * S_qF) + 3.1 * 0.01 * dt;
+  const Eigen::Vector2d tau = -10 * (in.dq - qdot_r) + Eigen::Vector2d(0.6, 0.8) * command;
+  EXPECT_LT((output.tau - tau).norm(), 1e-12);
+}
+
+TEST(SlidingMode, NonFiniteOrOutOfOrderTimeGivesZeroTorque) {
+  exoctl::SlidingModeForcePosition smc(2, lexos_gains(2));
+  exoctl::SlidingModeState state(2);
+  exoctl::SlidingModeOutput output(2);
+  exoctl::SlidingModeInput in(2);
+  in.time = 1.0;
+  in.q << 0.1, 0.1;
+  in.constraint_jacobian << 1, 0;
+  smc.update(in, state, output);
+  in.q[1] = kNaN;
+  smc.update(in, state, output);
+  EXPECT_TRUE(output.flags.fault);
+  EXPECT_EQ(output.tau, Eigen::Vector2d::Zero());
+  in.q[1] = 0.1;
+  in.time = 0.5;  // before t0
+  smc.update(in, state, output);
+  EXPECT_TRUE(output.flags.fault);
+}
+
+TEST(Baselines, JointPdGravityByHand) {
+  exoctl::JointPdGravity pd({Eigen::Vector2d(100, 50), Eigen::Vector2d(10, 5), Eigen::Vector2d(20, 3)});
+  exoctl::JointPdGravityInput in(2);
+  exoctl::JointPdGravityOutput out(2);
+  in.q << 0.1, 0.2;
+  in.q_desired << 0.2, 0.1;
+  in.dq << 1, 0;
+  in.gravity << 1.5, -0.5;
+  NoMallocScope scope;
+  pd.update(in, out);
+  EXPECT_EQ(scope.allocations(), 0u);
+  EXPECT_NEAR(out.tau[0], 100 * 0.1 - 10 + 1.5, 1e-12);
+  EXPECT_EQ(out.tau[1], -3.0);  // 50 * -0.1 - 0.5 = -5.5, saturated at 3
+  EXPECT_TRUE(out.flags.saturated);
+}
+
+TEST(Dynamics, UpdatesDoNotAllocate) {
+  exoctl::Dynamics dynamics(exoctl::load_mjcf_model(kExoUl7));
+  exoctl::DynamicsState state(dynamics);
+  const Eigen::VectorXd q = Eigen::VectorXd::Constant(7, 0.3), dq = Eigen::VectorXd::Ones(7);
+  dynamics.gravity(q, state);
+  NoMallocScope scope;
+  dynamics.gravity(q, state);
+  dynamics.mass_matrix(q, state);
+  dynamics.nonlinear(q, dq, state);
+  EXPECT_EQ(scope.allocations(), 0u);
+  EXPECT_LT((state.mass - state.mass.transpose()).norm(), 1e-15);
+}
+
+TEST(ModelImpedance, UpdateDoesNotAllocate) {
+  const auto model = exoctl::load_mjcf_model(kExoUl7);
+  exoctl::ModelImpedanceParams p;
+  p.M = Eigen::VectorXd::Ones(7);
+  p.B = Eigen::VectorXd::Constant(7, 20);
+  p.D = Eigen::VectorXd::Constant(7, 100);
+  p.torque_limit = Eigen::VectorXd::Constant(7, 40);
+  p.augmentation.b = Eigen::VectorXd::Unit(7, 6);
+  exoctl::ModelImpedance impedance(7, p);
+  exoctl::ModelImpedanceState state(6, 7);
+  exoctl::ModelImpedanceOutput output(7);
+  exoctl::ModelImpedanceInput in(7);
+  exoctl::Kinematics kinematics(model, {{"end_effector"}});
+  exoctl::KinematicsState ks(kinematics);
+  const Eigen::VectorXd q = Eigen::VectorXd::Constant(7, 0.4);
+  kinematics.update(q, ks);
+  in.jacobian = ks.jacobian_base[0];
+  in.position = ks.position_base[0];
+  in.rotation = ks.rotation_base[0];
+  in.position_desired = in.position + Eigen::Vector3d(0.01, 0, 0);
+  in.rotation_desired = in.rotation;
+  NoMallocScope scope;
+  impedance.update(in, state, output);
+  EXPECT_EQ(scope.allocations(), 0u);
+  EXPECT_FALSE(output.flags.fault);
+  EXPECT_TRUE(output.tau.allFinite());
+}
+
+exoctl::AdmittancePipelineParams exo_pipeline_params(bool gravity) {
+  exoctl::AdmittancePipelineParams p;
+  p.sensor_frames = {"upper_arm_sensor", "forearm_sensor", "handle_sensor"};
+  p.fusion = {Eigen::Vector3d::Ones(), Eigen::Vector3d::Ones(), {true, true, false}};
+  p.admittance = {1e-3, Eigen::VectorXd::Constant(6, 0.01), Eigen::VectorXd::Constant(6, 0.001),
+                  Eigen::VectorXd::Constant(6, 1e-4), 20, no_bounds(6)};
+  p.controller.Kp = Eigen::VectorXd::Constant(7, 500);
+  p.controller.Ki = Eigen::VectorXd::Constant(7, 10);
+  p.controller.Kd = Eigen::VectorXd::Constant(7, 20);
+  p.controller.integral_limit = Eigen::VectorXd::Constant(7, kInf);
+  p.controller.torque_limit = Eigen::VectorXd::Constant(7, 40);
+  p.controller.gravity_compensation = gravity;
+  p.controller.augmentation.b = Eigen::VectorXd::Unit(7, 6);
+  return p;
+}
+
+TEST(AdmittancePipeline, UpdateDoesNotAllocateAndFailsSafe) {
+  const auto model = exoctl::load_mjcf_model(kExoUl7);
+  exoctl::AdmittancePipeline pipeline(model, exo_pipeline_params(true));
+  exoctl::AdmittancePipelineState state(pipeline);
+  exoctl::AdmittancePipelineOutput output(pipeline);
+  const Eigen::VectorXd q = Eigen::VectorXd::Constant(7, 0.4), dq = Eigen::VectorXd::Zero(7);
+  Eigen::Matrix3Xd forces = Eigen::Matrix3Xd::Ones(3, 3), torques = Eigen::Matrix3Xd::Zero(3, 3);
+  pipeline.reset(q, state);
+  pipeline.update(q, dq, forces, torques, state, output);
+  {
+    NoMallocScope scope;
+    for (int k = 0; k < 10; ++k) pipeline.update(q, dq, forces, torques, state, output);
+    EXPECT_EQ(scope.allocations(), 0u);
+  }
+  EXPECT_FALSE(output.fault);
+  forces(1, 2) = kNaN;
+  pipeline.update(q, dq, forces, torques, state, output);
+  EXPECT_TRUE(output.fault);
+  EXPECT_EQ(output.tau, Eigen::VectorXd::Zero(7));
+}
+
+}  // namespace
