@@ -1,0 +1,89 @@
+"""Offline inverse kinematics: the joint reference of a Cartesian task (seed 003 leaves it out).
+
+Damped least squares on pinocchio's frame Jacobian, over the actuated joints, with a null-space
+pull toward mid-range and the joint limits enforced; each point starts from the previous
+solution so a path yields a continuous joint trajectory.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from exoctl.errors import ExoctlError
+
+
+class IKError(ExoctlError, ValueError):
+    """A target of the path could not be reached within the joint limits."""
+
+
+def solve_path(robot, frame: str, positions: np.ndarray, q0: np.ndarray | None = None,
+               damping: float = 1e-6, tolerance: float = 1e-9, iterations: int = 200) -> np.ndarray:
+    """Joint configurations that put ``frame`` at each of ``positions``.
+
+    Parameters
+    ----------
+    robot : exoctl.models.RobotModel
+    frame : str
+        Site (or body) whose origin follows the path.
+    positions : ndarray, shape (N, 3)
+        Path points in the base frame, m.
+    q0 : ndarray, shape (nq,), optional
+        Start of the search for the first point (default: mid-range).
+    damping : float
+        lambda^2 of the damped pseudo-inverse J^T (J J^T + lambda^2 I)^-1.
+    tolerance : float
+        Largest position residual accepted, m.
+
+    Returns
+    -------
+    ndarray, shape (N, nq)
+        Passive joints keep their q0 value.
+
+    Raises
+    ------
+    IKError
+        When a point is left with a residual above ``tolerance``.
+    """
+    import pinocchio as pin
+
+    positions = np.atleast_2d(np.asarray(positions, dtype=float))
+    if positions.shape[1] != 3:
+        raise IKError(f"positions must have shape (N, 3), got {positions.shape}")
+    model = pin.buildModelFromMJCF(str(robot.mjcf_path))
+    data = model.createData()
+    frame_id = _frame_id(pin, model, frame)
+    lower, upper = robot.joint_lower, robot.joint_upper
+    middle = np.where(np.isfinite(lower + upper), 0.5 * (lower + upper), 0.0)
+    active = np.array([j.dof_index for j in robot.actuated_joints])
+    q = middle.copy() if q0 is None else np.asarray(q0, dtype=float).copy()
+    result = np.empty((len(positions), robot.nq))
+    for k, target in enumerate(positions):
+        for _ in range(iterations):
+            pin.framesForwardKinematics(model, data, q)
+            error = target - data.oMf[frame_id].translation
+            if np.linalg.norm(error) < tolerance:
+                break
+            J = pin.computeFrameJacobian(model, data, q, frame_id, pin.LOCAL_WORLD_ALIGNED)[:3, active]
+            pseudo_inverse = J.T @ np.linalg.inv(J @ J.T + damping * np.eye(3))
+            # The pull toward mid-range picks the member of the self-motion family; it is
+            # switched off for the last digits, which it would otherwise bias.
+            pull = np.zeros(len(active))
+            if np.linalg.norm(error) > 1e-4:
+                pull = (np.eye(len(active)) - pseudo_inverse @ J) @ (0.1 * (middle[active] - q[active]))
+            q[active] = np.clip(q[active] + pseudo_inverse @ error + pull, lower[active], upper[active])
+        pin.framesForwardKinematics(model, data, q)
+        residual = np.linalg.norm(target - data.oMf[frame_id].translation)
+        if residual > tolerance:
+            raise IKError(
+                f"point {k} {np.round(target, 4).tolist()} m of the path is out of reach of "
+                f"'{frame}' within the joint limits (residual {residual:.3g} m)"
+            )
+        result[k] = q
+    return result
+
+
+def _frame_id(pin, model, frame: str) -> int:
+    for kind in (pin.FrameType.OP_FRAME, pin.FrameType.BODY):
+        if model.existFrame(frame, kind):
+            return model.getFrameId(frame, kind)
+    raise IKError(f"unknown frame '{frame}'")

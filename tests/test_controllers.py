@@ -1,0 +1,393 @@
+"""Control core against independent numpy/scipy computations of the seeds' equations."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy import signal
+from scipy.spatial.transform import Rotation
+
+from exoctl import _core, ik, models
+
+INF = np.inf
+
+
+def run_admittance(admittance, forces, x0=None):
+    axes = admittance.axes
+    state, output = _core.PidAdmittanceState(axes), _core.ReferenceOutput(axes)
+    admittance.reset(np.zeros(axes) if x0 is None else x0, state)
+    xs = []
+    for f in forces:
+        admittance.update(np.atleast_1d(f).astype(float), state, output)
+        xs.append(output.x_desired.copy())
+    return np.array(xs)
+
+
+def tustin(num, den, dt, u):
+    b, a, _ = signal.cont2discrete((num, den), dt, method="bilinear")
+    return signal.lfilter(np.ravel(b), a, u)
+
+
+def test_pid_admittance_is_the_bilinear_transform_of_eq_14():
+    dt, B, D, M, fc = 1e-3, 0.02, 0.3, 0.004, 15.0
+    w = 2 * np.pi * fc
+    admittance = _core.PidAdmittance(dt=dt, B=np.array([B]), D=np.array([D]), M=np.array([M]),
+                                     derivative_cutoff_hz=fc)
+    # B/s + D/s^2 + M w/(s + w) over the common denominator s^2 (s + w).
+    num = [B + M * w, B * w + D, D * w]
+    den = [1.0, w, 0.0, 0.0]
+    u = np.random.default_rng(0).normal(size=2000)
+    expected = tustin(num, den, dt, u)
+    got = run_admittance(admittance, u)[:, 0]
+    # lfilter's direct form accumulates round-off on the double pole at z = 1: ~1e-9 relative
+    # here, while any other discretization (Euler, ZOH) differs by more than 1e-3.
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-8 * np.abs(expected).max())
+
+
+def test_pid_admittance_ramp_matches_closed_form():
+    dt, B, D, M, fc, c = 1e-4, 0.02, 0.3, 0.004, 15.0, 2.0
+    w = 2 * np.pi * fc
+    admittance = _core.PidAdmittance(dt=dt, B=np.array([B]), D=np.array([D]), M=np.array([M]),
+                                     derivative_cutoff_hz=fc)
+    t = np.arange(20000) * dt
+    got = run_admittance(admittance, c * t)[:, 0]
+    expected = B * c * t**2 / 2 + D * c * t**3 / 6 + M * c * (t - (1 - np.exp(-w * t)) / w)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=2e-6 * np.abs(expected).max())
+
+
+def test_pid_admittance_step_matches_closed_form():
+    dt, B, D, M, fc, F = 1e-4, 0.02, 0.3, 0.004, 15.0, 5.0
+    w = 2 * np.pi * fc
+    admittance = _core.PidAdmittance(dt=dt, B=np.array([B]), D=np.array([D]), M=np.array([M]),
+                                     derivative_cutoff_hz=fc)
+    t = np.arange(20000) * dt
+    got = run_admittance(admittance, np.full_like(t, F))[:, 0]
+    expected = B * F * t + D * F * t**2 / 2 + M * F * (1 - np.exp(-w * t))
+    # The sampled step is integrated from half a sample earlier: an O(dt) offset.
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-3 * np.abs(expected).max())
+
+
+def test_impedance_filter_is_the_bilinear_transform_of_eq_13():
+    dt, Mi, Bi, Di = 1e-3, 1.5, 12.0, 150.0
+    f = _core.ImpedanceFilter(dt=dt, M=np.array([Mi]), B=np.array([Bi]), D=np.array([Di]))
+    state, output = _core.ImpedanceFilterState(1), _core.ReferenceOutput(1)
+    x0 = np.array([0.25])
+    f.reset(x0, state)
+    u = np.random.default_rng(1).normal(size=3000) * 10
+    got = []
+    for value in u:
+        f.update(np.array([value]), state, output)
+        got.append(output.x_desired[0])
+    expected = x0[0] + tustin([1.0], [Mi, Bi, Di], dt, u)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-10)
+
+
+def test_time_base_generator_error_at_tb():
+    tbg = _core.TimeBaseGenerator(convergence_time=0.5, alpha0=2.0, delta=0.02)
+    assert tbg.error_ratio(0.5) == pytest.approx((0.02 / 1.02) ** 2.0, rel=1e-14)
+    assert tbg.alpha(0.0) == 0.0 and tbg.alpha(0.6) == 0.0
+    # s = 0.5: xi = 0.5, xi_dot = 30 s^2 (1 - s)^2 / t_b = 3.75.
+    assert tbg.alpha(0.25) == pytest.approx(2.0 * 3.75 / (1 - 0.5 + 0.02), rel=1e-15)
+
+
+def numpy_fusion(rotations, positions, forces, torques, weights_f, weights_t, arm, reference):
+    f0, t0 = np.zeros(3), np.zeros(3)
+    for i in range(len(weights_f)):
+        R = rotations[:, 3 * i: 3 * i + 3]
+        f = R @ forces[:, i]
+        t = R @ torques[:, i] + (np.cross(positions[:, i] - reference, f) if arm[i] else 0)
+        f0 += weights_f[i] * f
+        t0 += weights_t[i] * t
+    return np.r_[f0, t0]
+
+
+def test_fusion_against_numpy():
+    rng = np.random.default_rng(2)
+    wf, wt, arm = np.array([0.2, 0.3, 0.5]), np.array([1.0, 0.5, 2.0]), [True, True, False]
+    fusion = _core.WrenchFusion(force_weights=wf, torque_weights=wt, moment_arm=arm)
+    for _ in range(20):
+        rotations = np.hstack([Rotation.random(random_state=rng).as_matrix() for _ in range(3)])
+        positions, forces, torques = rng.normal(size=(3, 3)), rng.normal(size=(3, 3)), rng.normal(size=(3, 3))
+        reference = rng.normal(size=3)
+        got = fusion.update(rotations, positions, forces, torques, reference)
+        expected = numpy_fusion(rotations, positions, forces, torques, wf, wt, arm, reference)
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-14)
+
+
+def numpy_augmented(J1, b):
+    h = (np.eye(J1.shape[1]) - J1.T @ np.linalg.solve(J1 @ J1.T, J1)) @ b
+    return np.vstack([J1, h]), h
+
+
+def exo_state(q):
+    robot = models.load("exo-ul7")
+    kin = robot.kinematics(["end_effector"])
+    state = _core.KinematicsState(kin)
+    kin.update(q, state)
+    return robot, state.position(0), state.rotation(0), state.jacobian(0)
+
+
+def test_augmented_jacobian_against_numpy():
+    rng = np.random.default_rng(3)
+    b = rng.normal(size=7)
+    aug = _core.AugmentedTaskSpace(task_rows=6, joints=7, b=b)
+    robot = models.load("exo-ul7")
+    for q in rng.uniform(robot.joint_lower + 0.3, robot.joint_upper - 0.3, size=(20, 7)):
+        _, _, _, J1 = exo_state(q)
+        out = aug.update(J1)
+        J, h = numpy_augmented(J1, b)
+        np.testing.assert_allclose(out.jacobian, J, rtol=0, atol=1e-11)
+        np.testing.assert_allclose(J1 @ out.null_row, 0, atol=1e-12)
+        assert out.manipulability == pytest.approx(np.sqrt(np.linalg.det(J1 @ J1.T)), rel=1e-9)
+
+
+def test_task_space_pid_against_numpy():
+    """Eqs. (17)-(19) and (25) over 50 steps at random states of the EXO-UL7."""
+    rng = np.random.default_rng(4)
+    robot = models.load("exo-ul7")
+    pm = pin.buildModelFromMJCF(str(robot.mjcf_path))
+    pd = pm.createData()
+    dt = 1e-3
+    Kp, Ki, Kd = rng.uniform(100, 500, 7), rng.uniform(1, 50, 7), rng.uniform(5, 30, 7)
+    b = np.eye(7)[6]
+    pid = _core.TaskSpacePid(joints=7, dt=dt, Kp=Kp, Ki=Ki, Kd=Kd, torque_limit=np.full(7, 1e6),
+                             force_feedthrough=True, gravity_compensation=True, b=b)
+    state, output = pid.make_state(), pid.make_output()
+    integral, x_a = np.zeros(7), 0.0
+    for _ in range(50):
+        q = rng.uniform(robot.joint_lower + 0.3, robot.joint_upper - 0.3)
+        dq, wrench = rng.normal(size=7), rng.normal(size=6)
+        _, p, R, J1 = exo_state(q)
+        p_d = p + rng.normal(scale=0.02, size=3)
+        R_d = Rotation.from_rotvec(rng.normal(scale=0.2, size=3)).as_matrix() @ R
+        twist_d = rng.normal(size=6)
+        g = pin.computeGeneralizedGravity(pm, pd, q)
+        pid.update(position=p, rotation=R, jacobian=J1, dq=dq, position_desired=p_d,
+                   rotation_desired=R_d, twist_desired=twist_d, wrench=wrench, gravity=g,
+                   state=state, output=output)
+        J, h = numpy_augmented(J1, b)
+        x_a += dt * h @ dq
+        error = np.r_[p_d - p, Rotation.from_matrix(R_d @ R.T).as_rotvec(), -x_a]
+        error_rate = np.r_[twist_d, 0.0] - J @ dq
+        integral += dt * Ki * error
+        u_x = Kp * error + integral + Kd * error_rate + np.r_[wrench, 0.0]
+        np.testing.assert_allclose(output.error, error, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(output.tau, J.T @ u_x + g, rtol=1e-12, atol=1e-9)
+
+
+def numpy_sliding_mode(steps, gains, dt, tbg=None):
+    """Eqs. (7)-(16) as written in sliding_mode.hpp's reading, step by step."""
+    Kd, a1, g1, a2, g2, r0, r1, eta, beta, mu = gains
+    out = []
+    sgn_p = np.zeros(len(Kd))
+    dF = dF2 = sgn_F = 0.0
+    t0 = Sp0 = None
+    for t, q, dq, qd, dqd, lam, lamd, Jphi in steps:
+        alpha1 = a1 + (0.0 if tbg is None or t0 is None else tbg(t - t0))
+        e = q - qd
+        S_p = dq - dqd + alpha1 * e
+        if t0 is None:
+            t0, Sp0 = t, S_p.copy()
+        S_dp = Sp0 * np.exp(-r0 * (t - t0))
+        S_qp = S_p - S_dp
+        sgn_p = sgn_p + dt * np.sign(S_qp)
+        S_vp = S_qp + g1 * sgn_p
+        dF += dt * (lam - lamd)
+        dF2 += dt * dF
+        S_qF = dF + a2 * dF2
+        sgn_F += dt * np.sign(S_qF)
+        S_vF = S_qF + g2 * sgn_F
+        gram = Jphi @ Jphi
+        Q = np.eye(len(Kd)) - np.outer(Jphi, Jphi) / gram
+        assert np.allclose(Q @ Jphi, 0, atol=1e-15)
+        qdot_r = Q @ (dqd - alpha1 * e + S_dp - g1 * sgn_p) - beta * Jphi * S_vF
+        S_r = dq - qdot_r
+        tau = -Kd * S_r + Jphi / gram * (-lamd + eta * (dF + a2 * dF2) + eta * np.tanh(mu * S_qF)
+                                         + eta * g2 * sgn_F)
+        out.append((tau, S_p, S_qp, S_vp, S_qF, S_vF, S_r, Q))
+    return out
+
+
+@pytest.mark.parametrize("use_tbg", [False, True])
+def test_sliding_mode_against_numpy(use_tbg):
+    rng = np.random.default_rng(5)
+    n, dt = 4, 3e-4
+    gains = (np.full(n, 10.0), np.full(n, 25.0), rng.uniform(0.1, 1, n), 4.0, 0.05, 200.0, 200.0,
+             3.1, 0.8, 10.0)
+    Kd, a1, g1, a2, g2, r0, r1, eta, beta, mu = gains
+    kwargs = dict(convergence_time=0.01, tbg_alpha0=1.5, tbg_delta=0.01) if use_tbg else {}
+    smc = _core.SlidingModeForcePosition(dt=dt, Kd=Kd, alpha1=a1, gamma1=g1, alpha2=a2, gamma2=g2,
+                                         rho_position=r0, rho_force=r1, eta=eta, beta=beta, mu=mu,
+                                         force_control=True, torque_limit=np.full(n, 1e6), **kwargs)
+    tbg = _core.TimeBaseGenerator(convergence_time=0.01, alpha0=1.5, delta=0.01) if use_tbg else None
+    steps = [
+        (0.2 + k * dt, rng.normal(size=n), rng.normal(size=n), rng.normal(size=n), rng.normal(size=n),
+         2.5 + rng.normal(), 2.5, rng.normal(size=n))
+        for k in range(60)
+    ]
+    expected = numpy_sliding_mode(steps, gains, dt, None if tbg is None else tbg.alpha)
+    state, output = _core.SlidingModeState(n), _core.SlidingModeOutput(n)
+    for step, (tau, S_p, S_qp, S_vp, S_qF, S_vF, S_r, Q) in zip(steps, expected):
+        t, q, dq, qd, dqd, lam, lamd, Jphi = step
+        smc.update(time=t, q=q, dq=dq, q_desired=qd, dq_desired=dqd, lambda_measured=lam,
+                   lambda_desired=lamd, constraint_jacobian=Jphi, state=state, output=output)
+        np.testing.assert_allclose(output.S_p, S_p, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(output.S_qp, S_qp, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(output.S_vp, S_vp, rtol=1e-12, atol=1e-12)
+        assert output.S_qF == pytest.approx(S_qF, rel=1e-12, abs=1e-15)
+        assert output.S_vF == pytest.approx(S_vF, rel=1e-12, abs=1e-15)
+        np.testing.assert_allclose(output.S_r, S_r, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(output.tau, tau, rtol=1e-11, atol=1e-10)
+        # The C++ projection: qdot_r + beta S_vF J_phi lies in the null space of J_phi.
+        assert abs(Jphi @ (output.qdot_r + beta * output.S_vF * Jphi)) < 1e-12 * np.abs(output.qdot_r).max() + 1e-13
+
+
+def test_sliding_mode_position_only_is_pd_like():
+    """Without force control: tau = -Kd (dq - dq_d + alpha1 e - S_dp + gamma1 int sgn)."""
+    n = 2
+    smc = _core.SlidingModeForcePosition(dt=1e-3, Kd=np.full(n, 10.0), alpha1=np.full(n, 25.0),
+                                         gamma1=np.zeros(n), alpha2=4.0, gamma2=0.0,
+                                         rho_position=200.0, rho_force=200.0, eta=3.1, beta=0.8,
+                                         mu=10.0, force_control=False, torque_limit=np.full(n, 1e6))
+    state, output = _core.SlidingModeState(n), _core.SlidingModeOutput(n)
+    q, qd = np.array([0.1, -0.05]), np.zeros(n)
+    smc.update(time=0.0, q=q, dq=np.zeros(n), q_desired=qd, dq_desired=np.zeros(n), state=state,
+               output=output)
+    np.testing.assert_allclose(output.tau, 0.0, atol=1e-15)  # S_qp(t0) = 0 by construction
+    smc.update(time=0.01, q=q, dq=np.zeros(n), q_desired=qd, dq_desired=np.zeros(n), state=state,
+               output=output)
+    S_dp = 25.0 * q * np.exp(-200 * 0.01)
+    np.testing.assert_allclose(output.tau, -10.0 * (25.0 * q - S_dp), rtol=1e-13)
+
+
+def test_model_impedance_against_numpy():
+    rng = np.random.default_rng(6)
+    robot = models.load("exo-ul7")
+    pm = pin.buildModelFromMJCF(str(robot.mjcf_path))
+    pd = pm.createData()
+    Mi, Bi, Di = rng.uniform(1, 3, 7), rng.uniform(10, 30, 7), rng.uniform(100, 300, 7)
+    b = np.eye(7)[6]
+    dt = 1e-3
+    imp = _core.ModelImpedance(joints=7, dt=dt, M=Mi, B=Bi, D=Di, torque_limit=np.full(7, 1e6), b=b)
+    state, output = _core.ModelImpedanceState(6, 7), _core.ModelImpedanceOutput(7)
+    q = rng.uniform(robot.joint_lower + 0.3, robot.joint_upper - 0.3)
+    dq = rng.normal(size=7)
+    _, p, R, J1 = exo_state(q)
+    p_d = p + rng.normal(scale=0.01, size=3)
+    R_d = Rotation.from_rotvec(rng.normal(scale=0.1, size=3)).as_matrix() @ R
+    v_d, a_d, f, jdot_dq = rng.normal(size=6), rng.normal(size=6), rng.normal(size=6), rng.normal(size=6)
+    M = pin.crba(pm, pd, q)
+    M = np.triu(M) + np.triu(M, 1).T
+    nle = pin.nonLinearEffects(pm, pd, q, dq)
+    imp.update(position=p, rotation=R, jacobian=J1, jacobian_dot_dq=jdot_dq, dq=dq,
+               position_desired=p_d, rotation_desired=R_d, twist_desired=v_d,
+               acceleration_desired=a_d, wrench=f, mass=M, nonlinear=nle, state=state, output=output)
+    J, h = numpy_augmented(J1, b)
+    xdot = J @ dq
+    offset = np.r_[p - p_d, Rotation.from_matrix(R @ R_d.T).as_rotvec()]
+    a = a_d - jdot_dq + (Bi[:6] * (v_d - xdot[:6]) - Di[:6] * offset + f) / Mi[:6]
+    x_a = dt * xdot[6]
+    a = np.r_[a, -(Bi[6] * xdot[6] + Di[6] * x_a) / Mi[6]]
+    expected = M @ np.linalg.solve(J, a) + nle - J1.T @ f
+    np.testing.assert_allclose(output.tau, expected, rtol=1e-10, atol=1e-9)
+
+
+def test_joint_pd_gravity_by_hand():
+    pd = _core.JointPdGravity(Kp=np.array([100.0]), Kd=np.array([10.0]), torque_limit=np.array([50.0]))
+    tau, flags = pd.update(q=np.array([0.1]), dq=np.array([0.2]), q_desired=np.array([0.3]),
+                           dq_desired=np.array([0.0]), gravity=np.array([1.0]))
+    assert tau[0] == pytest.approx(100 * 0.2 - 10 * 0.2 + 1.0) and not flags.saturated
+
+
+def exo_pipeline(gravity=True):
+    robot = models.load("exo-ul7")
+    fusion = _core.WrenchFusion(force_weights=np.ones(3), torque_weights=np.ones(3),
+                                moment_arm=[True, True, False])
+    admittance = _core.PidAdmittance(dt=1e-3, B=np.full(6, 0.01), D=np.full(6, 0.002),
+                                     M=np.full(6, 1e-4), derivative_cutoff_hz=20.0)
+    controller = _core.TaskSpacePid(joints=7, dt=1e-3, Kp=np.full(7, 400.0), Ki=np.full(7, 20.0),
+                                    Kd=np.full(7, 15.0), torque_limit=robot.torque_limits,
+                                    gravity_compensation=gravity, b=np.eye(7)[6])
+    sensors = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
+    pipeline = _core.AdmittancePipeline(str(robot.mjcf_path), "end_effector", sensors, fusion,
+                                        admittance, controller)
+    return robot, sensors, fusion, admittance, controller, pipeline
+
+
+def test_pipeline_equals_its_components_composed():
+    robot, sensors, fusion, admittance, controller, pipeline = exo_pipeline()
+    pm = pin.buildModelFromMJCF(str(robot.mjcf_path))
+    pd = pm.createData()
+    kin = robot.kinematics(["end_effector", *sensors])
+    ks = _core.KinematicsState(kin)
+    state, output = _core.AdmittancePipelineState(pipeline), _core.AdmittancePipelineOutput(pipeline)
+    rng = np.random.default_rng(7)
+    q = np.clip(np.full(7, 0.4), robot.joint_lower, robot.joint_upper)
+    pipeline.reset(q, state)
+    kin.update(q, ks)
+    R0 = ks.rotation(0)
+    a_state, a_out = _core.PidAdmittanceState(6), _core.ReferenceOutput(6)
+    admittance.reset(np.r_[ks.position(0), 0, 0, 0], a_state)
+    c_state, c_out = controller.make_state(), controller.make_output()
+    for _ in range(30):
+        q = q + rng.normal(scale=0.01, size=7)
+        dq = rng.normal(scale=0.1, size=7)
+        forces, torques = rng.normal(size=(3, 3)), rng.normal(scale=0.1, size=(3, 3))
+        pipeline.update(q, dq, forces, torques, state, output)
+        kin.update(q, ks)
+        rotations = np.hstack([ks.rotation(i) for i in (1, 2, 3)])
+        positions = np.column_stack([ks.position(i) for i in (1, 2, 3)])
+        wrench = fusion.update(rotations, positions, forces, torques)
+        admittance.update(wrench, a_state, a_out)
+        R_d = pin.exp3(a_out.x_desired[3:]) @ R0
+        controller.update(position=ks.position(0), rotation=ks.rotation(0), jacobian=ks.jacobian(0),
+                          dq=dq, position_desired=a_out.x_desired[:3], rotation_desired=R_d,
+                          twist_desired=a_out.xdot_desired, wrench=wrench,
+                          gravity=pin.computeGeneralizedGravity(pm, pd, q), state=c_state,
+                          output=c_out)
+        np.testing.assert_allclose(output.wrench_base, wrench, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(output.tau, c_out.tau, rtol=0, atol=1e-11)
+
+
+def test_non_finite_inputs_never_give_non_finite_torque():
+    robot, sensors, *_, pipeline = exo_pipeline()
+    state, output = _core.AdmittancePipelineState(pipeline), _core.AdmittancePipelineOutput(pipeline)
+    rng = np.random.default_rng(8)
+    specials = np.array([np.nan, np.inf, -np.inf, 1e15, -1e15, 5e-324])
+    pipeline.reset(np.full(7, 0.4), state)
+    limits = robot.torque_limits
+    for _ in range(3000):
+        q, dq = rng.normal(size=7), rng.normal(size=7)
+        forces, torques = rng.normal(size=(3, 3)), rng.normal(size=(3, 3))
+        for array in (q, dq, forces.ravel(), torques.ravel()):
+            if rng.random() < 0.3:
+                array[rng.integers(array.size)] = rng.choice(specials)
+        forces, torques = forces.reshape(3, 3), torques.reshape(3, 3)
+        pipeline.update(q, dq, forces, torques, state, output)
+        assert np.all(np.isfinite(output.tau))
+        assert np.all(np.abs(output.tau) <= limits)
+
+
+def test_ik_follows_the_lexos_reaching_line():
+    robot = models.load("l-exos")
+    x0, x1 = np.array([0.225, 0.663, 0.117]), np.array([0.188, 0.882, 0.219])
+    path = x0 + np.linspace(0, 1, 50)[:, None] * (x1 - x0)
+    q = ik.solve_path(robot, "end_effector", path)
+    kin = robot.kinematics(["end_effector"])
+    state = _core.KinematicsState(kin)
+    for qk, target in zip(q, path):
+        kin.update(qk, state)
+        assert np.linalg.norm(state.position(0) - target) < 1e-9
+    assert np.abs(np.diff(q, axis=0)).max() < 0.05  # continuous: no branch switch along the path
+    with pytest.raises(ik.IKError, match="point 0 .* out of reach"):
+        ik.solve_path(robot, "end_effector", [[2.0, 0.0, 0.0]])
+
+
+def test_bad_parameters_name_the_field():
+    with pytest.raises(ValueError, match="D must have 6 entries, got 5"):
+        _core.PidAdmittance(dt=1e-3, B=np.ones(6), D=np.ones(5), M=np.ones(6))
+    with pytest.raises(ValueError, match=r"Kd\[1\] must be > 0, got -1"):
+        _core.TaskSpacePid(joints=3, dt=1e-3, Kp=np.ones(3), Ki=np.ones(3), Kd=np.array([1.0, -1, 1]),
+                           torque_limit=np.ones(3), task="position")
+    with pytest.raises(ValueError, match="joints must be task rows or task rows \\+ 1"):
+        _core.TaskSpacePid(joints=9, dt=1e-3, Kp=np.ones(8), Ki=np.ones(8), Kd=np.ones(8),
+                           torque_limit=np.ones(9))
