@@ -29,12 +29,16 @@ void expose_kinematics(nb::module_& m) {
                          "model (pinocchio). Constant; buffers live in a KinematicsState.")
       .def(
           "__init__",
-          [](Kinematics* self, const std::string& mjcf_path, std::vector<std::string> frames) {
-            new (self) Kinematics(load_mjcf_model(mjcf_path), KinematicsParams{std::move(frames)});
+          [](Kinematics* self, const std::string& mjcf_path, std::vector<std::string> frames,
+             std::vector<std::string> pose_frames) {
+            new (self) Kinematics(load_mjcf_model(mjcf_path),
+                                  KinematicsParams{std::move(frames), std::move(pose_frames)});
           },
-          "mjcf_path"_a, "frames"_a,
+          "mjcf_path"_a, "frames"_a, "pose_frames"_a = std::vector<std::string>{},
           "Parameters\n----------\nmjcf_path : str\n    MJCF file read by pinocchio.\n"
-          "frames : list of str\n    Frame names (MJCF sites, then bodies, then joints).")
+          "frames : list of str\n    Frames with pose and Jacobian (MJCF sites, then bodies, "
+          "then joints).\npose_frames : list of str\n    Frames with pose only; indices follow "
+          "`frames`.")
       .def_prop_ro("nq", [](const Kinematics& k) { return k.model().nq; })
       .def_prop_ro("nv", [](const Kinematics& k) { return k.model().nv; })
       .def_prop_ro("frame_names", &Kinematics::frame_names)
@@ -71,7 +75,13 @@ void expose_kinematics(nb::module_& m) {
           "index"_a, "R_base_frame, shape (3, 3).")
       .def(
           "jacobian", [](const KinematicsState& s, std::size_t i) {
-            return Eigen::MatrixXd(s.jacobian_base[checked_index(s, i)]);
+            if (i >= s.jacobian_base.size()) {
+              throw nb::index_error(("frame " + std::to_string(i) + " has no Jacobian (" +
+                                     std::to_string(s.jacobian_base.size()) +
+                                     " frames with Jacobians)")
+                                        .c_str());
+            }
+            return Eigen::MatrixXd(s.jacobian_base[i]);
           },
           "index"_a,
           "Geometric Jacobian [v; w] in base-frame axes, shape (6, nv) (LOCAL_WORLD_ALIGNED).");

@@ -4,8 +4,11 @@
 #include <nanobind/stl/vector.h>
 
 #include <chrono>
+#include <cmath>
 
+#include "exoctl/admittance.hpp"
 #include "exoctl/pipeline.hpp"
+#include "exoctl/sliding_mode.hpp"
 #include "expose.hpp"
 
 namespace nb = nanobind;
@@ -42,8 +45,10 @@ nb::dict benchmark(const AdmittancePipeline& p, const Samples& q, const Samples&
   AdmittancePipelineOutput output(p);
   p.reset(q.row(0).transpose(), state);
   const Eigen::Index samples = q.rows(), sensors = p.sensor_count();
-  Eigen::VectorXd pipeline_ns(steps), kinematics_ns(steps), fusion_ns(steps), admittance_ns(steps),
-      controller_ns(steps), saturation_ns(steps);
+  // Written now so that no page fault lands inside a timed step.
+  Eigen::VectorXd pipeline_ns = Eigen::VectorXd::Zero(steps), kinematics_ns = pipeline_ns,
+                  fusion_ns = pipeline_ns, admittance_ns = pipeline_ns, controller_ns = pipeline_ns,
+                  saturation_ns = pipeline_ns;
   Eigen::VectorXd qk(q.cols()), dqk(q.cols());
   Eigen::Matrix3Xd force(3, sensors), torque(3, sensors);
   TorqueOutput saturation(p.controller().params().torque_limit);
@@ -86,6 +91,45 @@ nb::dict benchmark(const AdmittancePipeline& p, const Samples& q, const Samples&
   result["task_pid"] = controller_ns;
   result["saturation"] = saturation_ns;
   return result;
+}
+
+// Per-step time of the sliding-mode controller on a smooth, varying input.
+Eigen::VectorXd benchmark_sliding_mode(const SlidingModeForcePosition& c, std::size_t steps) {
+  const Eigen::Index n = c.joints();
+  SlidingModeState state(n);
+  SlidingModeOutput output(n);
+  SlidingModeInput in(n);
+  Eigen::VectorXd times = Eigen::VectorXd::Zero(steps);
+  for (std::size_t k = 0; k < steps; ++k) {
+    const double t = static_cast<double>(k) * c.params().dt;
+    in.time = t;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      in.q[j] = 0.3 * std::sin(t + j);
+      in.dq[j] = 0.3 * std::cos(t + j);
+      in.q_desired[j] = 0.3 * std::sin(t + j + 0.01);
+      in.dq_desired[j] = 0.3 * std::cos(t + j + 0.01);
+      in.constraint_jacobian[j] = 0.2 + 0.1 * std::sin(t + 2 * j);
+    }
+    in.lambda = 2.5 + 0.1 * std::sin(10 * t);
+    in.lambda_desired = 2.5;
+    const auto start = Clock::now();
+    c.update(in, state, output);
+    times[static_cast<Eigen::Index>(k)] = elapsed_ns(start);
+  }
+  return times;
+}
+
+Eigen::VectorXd benchmark_impedance_filter(const ImpedanceFilter& f, std::size_t steps) {
+  ImpedanceFilterState state(f.axes());
+  ReferenceOutput output(f.axes());
+  Eigen::VectorXd force(f.axes()), times = Eigen::VectorXd::Zero(steps);
+  for (std::size_t k = 0; k < steps; ++k) {
+    force.setConstant(std::sin(1e-3 * static_cast<double>(k)));
+    const auto start = Clock::now();
+    f.update(force, state, output);
+    times[static_cast<Eigen::Index>(k)] = elapsed_ns(start);
+  }
+  return times;
 }
 
 }  // namespace
@@ -137,6 +181,10 @@ void expose_pipeline(nb::module_& m) {
   m.def("benchmark_pipeline", &benchmark, "pipeline"_a, "q"_a, "dq"_a, "forces"_a, "torques"_a,
         "steps"_a,
         "Per-step times (ns) of the pipeline and of each stage, timed in C++ with steady_clock.");
+  m.def("benchmark_sliding_mode", &benchmark_sliding_mode, "controller"_a, "steps"_a,
+        "Per-step times (ns) of SlidingModeForcePosition.update, timed in C++.");
+  m.def("benchmark_impedance_filter", &benchmark_impedance_filter, "filter"_a, "steps"_a,
+        "Per-step times (ns) of ImpedanceFilter.update, timed in C++.");
 }
 
 }  // namespace exoctl::bindings

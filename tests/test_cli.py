@@ -70,3 +70,28 @@ def test_demo_runs_closed_loop():
     for line in lines:
         final_deg = float(line.split("final ")[1].split(" deg")[0])
         assert final_deg < 0.01
+
+
+def test_bench_reports_every_stage_as_json():
+    import json
+
+    result = exoctl("bench", "--steps", "2000", "--json")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert set(report["cpp"]) == {
+        "pipeline", "kinematics", "fusion", "admittance", "task_pid", "saturation",
+        "pipeline_gravity_compensated", "impedance_filter", "sliding_mode_4dof",
+    }
+    for section in ("cpp", "python", "numpy"):
+        for s in report[section].values():
+            assert s["steps"] == 2000
+            assert 0 < s["median_us"] <= s["p99_us"] <= s["p99_9_us"]
+    assert report["speedup_cpp_over_numpy"] == pytest.approx(
+        report["numpy"]["pipeline"]["median_us"] / report["cpp"]["pipeline"]["median_us"])
+
+
+@pytest.mark.parametrize("args, message", [(["--steps", "10"], "--steps must be at least 1000"),
+                                           (["--cpu", "99"], "--cpu must be one of")])
+def test_bench_bad_arguments(args, message):
+    result = exoctl("bench", *args)
+    assert result.returncode == 2 and message in result.stderr

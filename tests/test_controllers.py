@@ -391,3 +391,20 @@ def test_bad_parameters_name_the_field():
     with pytest.raises(ValueError, match="joints must be task rows or task rows \\+ 1"):
         _core.TaskSpacePid(joints=9, dt=1e-3, Kp=np.ones(8), Ki=np.ones(8), Kd=np.ones(8),
                            torque_limit=np.ones(9))
+
+
+def test_numpy_benchmark_pipeline_computes_the_same_torque():
+    """The numpy version timed by `exoctl bench` is the same step as the C++ pipeline."""
+    from exoctl import bench
+
+    robot, fusion, admittance, controller, pipeline = bench.build_pipeline()
+    reference = bench.NumpyAdmittancePipeline(robot, fusion, admittance, controller)
+    q, dq, forces, torques = bench.samples(robot, 200)
+    state, output = _core.AdmittancePipelineState(pipeline), _core.AdmittancePipelineOutput(pipeline)
+    pipeline.reset(q[0], state)
+    reference.reset(q[0])
+    for i in range(200):
+        f = np.ascontiguousarray(forces[i].reshape(3, 3).T)
+        t = np.ascontiguousarray(torques[i].reshape(3, 3).T)
+        pipeline.update(q[i], dq[i], f, t, state, output)
+        np.testing.assert_allclose(reference.update(q[i], dq[i], f, t), output.tau, rtol=1e-10, atol=1e-10)

@@ -8,10 +8,7 @@ namespace exoctl {
 
 namespace {
 KinematicsParams kinematics_params(const AdmittancePipelineParams& params) {
-  KinematicsParams kinematics{{params.task_frame}};
-  kinematics.frames.insert(kinematics.frames.end(), params.sensor_frames.begin(),
-                           params.sensor_frames.end());
-  return kinematics;
+  return {{params.task_frame}, params.sensor_frames};
 }
 }  // namespace
 

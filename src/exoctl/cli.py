@@ -58,6 +58,17 @@ def _demo(args) -> int:
     return demo.main()
 
 
+def _bench(args) -> int:
+    from exoctl import bench
+
+    if args.steps < 1000:
+        raise ExoctlError(f"--steps must be at least 1000, got {args.steps}")
+    try:
+        return bench.main(args.steps, args.json, args.cpu)
+    except ValueError as e:
+        raise ExoctlError(str(e)) from None
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="exoctl", description="Control and simulation of upper-limb rehabilitation exoskeletons."
@@ -81,6 +92,12 @@ def _parser() -> argparse.ArgumentParser:
 
     demo = commands.add_parser("demo", help="short closed-loop run on every shipped model")
     demo.set_defaults(run=_demo)
+
+    bench = commands.add_parser("bench", help="per-step time of the control core (C++, Python, numpy)")
+    bench.add_argument("--steps", type=int, default=100_000, help="steps per measurement")
+    bench.add_argument("--json", action="store_true", help="print the report as JSON")
+    bench.add_argument("--cpu", type=int, help="CPU to pin to (default: the quietest one)")
+    bench.set_defaults(run=_bench)
     return parser
 
 

@@ -27,8 +27,12 @@ namespace exoctl {
 pinocchio::Model load_mjcf_model(const std::string& mjcf_path);
 
 struct KinematicsParams {
-  /// Frames to compute, by name: MJCF sites first, then bodies, then joints.
+  /// Frames whose pose and Jacobian are computed, by name: MJCF sites first, then bodies, then
+  /// joints.
   std::vector<std::string> frames;
+  /// Frames whose pose only is computed (sensor frames, say); they follow `frames` in the
+  /// state's position_base and rotation_base.
+  std::vector<std::string> pose_frames = {};
 };
 
 class Kinematics;
@@ -38,9 +42,10 @@ struct KinematicsState {
   explicit KinematicsState(const Kinematics& kinematics);
 
   pinocchio::Data data;
-  std::vector<Eigen::Vector3d> position_base;  ///< frame origin in the base frame, m
+  std::vector<Eigen::Vector3d> position_base;  ///< frame origin in the base frame, m (all frames)
   std::vector<Eigen::Matrix3d> rotation_base;  ///< R_base_frame (columns: frame axes in base)
   std::vector<Eigen::Matrix<double, 6, Eigen::Dynamic>> jacobian_base;  ///< 6 x nv, [v; w]
+                                                                        ///< (params.frames only)
 };
 
 class Kinematics {
@@ -48,19 +53,22 @@ class Kinematics {
   /// Throws std::invalid_argument when a frame name is unknown or listed twice.
   Kinematics(pinocchio::Model model, KinematicsParams params);
 
-  /// Computes, for every frame of the params, position_base, rotation_base and jacobian_base.
+  /// Computes position_base and rotation_base of every frame, jacobian_base of params.frames.
   /// \param[in] q joint configuration (dim model().nq), rad.
   /// \param[in,out] state buffers made by KinematicsState(*this).
   void update(const Eigen::Ref<const Eigen::VectorXd>& q, KinematicsState& state) const noexcept;
 
   const pinocchio::Model& model() const { return model_; }
-  const std::vector<std::string>& frame_names() const { return params_.frames; }
+  /// params.frames followed by params.pose_frames: the order of the state's vectors.
+  const std::vector<std::string>& frame_names() const { return names_; }
+  std::size_t jacobian_count() const { return params_.frames.size(); }
   /// Position of `name` in frame_names(); throws std::invalid_argument when absent.
   std::size_t frame_index(const std::string& name) const;
 
  private:
   pinocchio::Model model_;
   KinematicsParams params_;
+  std::vector<std::string> names_;
   std::vector<pinocchio::FrameIndex> frame_ids_;
 };
 

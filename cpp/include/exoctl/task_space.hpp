@@ -24,11 +24,9 @@ struct AugmentedTaskSpaceParams {
   double damping_max = 0.05;              ///< lambda_max
 };
 
+/// Kept for the Params/Controller/State shape: the factorizations are fixed-size locals.
 struct AugmentedTaskSpaceState {
-  AugmentedTaskSpaceState(Eigen::Index task_rows, Eigen::Index joints);
-  Eigen::MatrixXd gram;                 ///< J_1 J_1^T (+ lambda^2 I)
-  Eigen::LLT<Eigen::MatrixXd> cholesky;
-  Eigen::VectorXd task_of_b;            ///< J_1 b, then (J_1 J_1^T)^-1 J_1 b
+  AugmentedTaskSpaceState(Eigen::Index /*task_rows*/, Eigen::Index /*joints*/) {}
 };
 
 struct AugmentedTaskSpaceOutput {
@@ -43,7 +41,8 @@ struct AugmentedTaskSpaceOutput {
 
 class AugmentedTaskSpace {
  public:
-  /// \param task_rows m, rows of J_1; joints n; n - m must be 0 or 1.
+  /// \param task_rows m, rows of J_1: 3 (position task) or 6 (pose task); joints n; n - m must
+  /// be 0 or 1.
   AugmentedTaskSpace(Eigen::Index task_rows, Eigen::Index joints, AugmentedTaskSpaceParams params);
   void update(const Eigen::Ref<const Eigen::MatrixXd>& jacobian_task, AugmentedTaskSpaceState& state,
               AugmentedTaskSpaceOutput& output) const noexcept;
@@ -53,6 +52,9 @@ class AugmentedTaskSpace {
   const AugmentedTaskSpaceParams& params() const { return params_; }
 
  private:
+  template <int Rows>
+  void update_fixed(const Eigen::Ref<const Eigen::MatrixXd>& jacobian_task,
+                    AugmentedTaskSpaceOutput& output) const noexcept;
   Eigen::Index task_rows_, joints_;
   AugmentedTaskSpaceParams params_;
 };
