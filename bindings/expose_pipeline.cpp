@@ -1,4 +1,4 @@
-// Bindings of the AdmittancePipeline and of the C++ timing loops behind `exoctl bench`.
+// Bindings of the TaskSpacePipeline and of the C++ timing loops behind `exoctl bench`.
 #include <nanobind/eigen/dense.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
@@ -25,7 +25,7 @@ double elapsed_ns(Clock::time_point start) {
   return std::chrono::duration<double, std::nano>(Clock::now() - start).count();
 }
 
-void check_samples(const AdmittancePipeline& p, const Samples& q, const Samples& dq,
+void check_samples(const TaskSpacePipeline& p, const Samples& q, const Samples& dq,
                    const Samples& forces, const Samples& torques) {
   const Eigen::Index n = p.kinematics().model().nq, s = 3 * p.sensor_count();
   if (q.cols() != n || dq.cols() != n || forces.cols() != s || torques.cols() != s ||
@@ -38,11 +38,14 @@ void check_samples(const AdmittancePipeline& p, const Samples& q, const Samples&
 
 // Per-step time of the whole pipeline and of each of its stages, over `steps` steps cycling
 // through the samples. Stage timings run the stages alone, in pipeline order, on the same data.
-nb::dict benchmark(const AdmittancePipeline& p, const Samples& q, const Samples& dq,
+nb::dict benchmark(const TaskSpacePipeline& p, const Samples& q, const Samples& dq,
                    const Samples& forces, const Samples& torques, std::size_t steps) {
   check_samples(p, q, dq, forces, torques);
-  AdmittancePipelineState state(p);
-  AdmittancePipelineOutput output(p);
+  if (p.params().reference != ReferenceKind::PidAdmittance) {
+    throw nb::value_error("benchmark_pipeline times the PID-admittance pipeline");
+  }
+  TaskSpacePipelineState state(p);
+  TaskSpacePipelineOutput output(p);
   p.reset(q.row(0).transpose(), state);
   const Eigen::Index samples = q.rows(), sensors = p.sensor_count();
   // Written now so that no page fault lands inside a timed step.
@@ -135,44 +138,60 @@ Eigen::VectorXd benchmark_impedance_filter(const ImpedanceFilter& f, std::size_t
 }  // namespace
 
 void expose_pipeline(nb::module_& m) {
-  nb::class_<AdmittancePipelineState>(m, "AdmittancePipelineState")
-      .def(nb::init<const AdmittancePipeline&>(), "pipeline"_a);
-  nb::class_<AdmittancePipelineOutput>(m, "AdmittancePipelineOutput")
-      .def(nb::init<const AdmittancePipeline&>(), "pipeline"_a)
-      .def_ro("tau", &AdmittancePipelineOutput::tau)
-      .def_ro("wrench_base", &AdmittancePipelineOutput::wrench_base)
-      .def_ro("reference", &AdmittancePipelineOutput::reference)
-      .def_ro("controller", &AdmittancePipelineOutput::controller)
-      .def_ro("fault", &AdmittancePipelineOutput::fault);
-  nb::class_<AdmittancePipeline>(
-      m, "AdmittancePipeline",
+  nb::class_<TaskSpacePipelineState>(m, "TaskSpacePipelineState")
+      .def(nb::init<const TaskSpacePipeline&>(), "pipeline"_a);
+  nb::class_<TaskSpacePipelineOutput>(m, "TaskSpacePipelineOutput")
+      .def(nb::init<const TaskSpacePipeline&>(), "pipeline"_a)
+      .def_ro("tau", &TaskSpacePipelineOutput::tau)
+      .def_ro("wrench_base", &TaskSpacePipelineOutput::wrench_base)
+      .def_ro("reference", &TaskSpacePipelineOutput::reference)
+      .def_ro("controller", &TaskSpacePipelineOutput::controller)
+      .def_ro("fault", &TaskSpacePipelineOutput::fault);
+  nb::class_<TaskSpacePipeline>(
+      m, "TaskSpacePipeline",
       "Seed 000 control step: kinematics -> wrench fusion -> PID admittance -> augmented "
       "task-space PID -> saturation.")
       .def(
           "__init__",
-          [](AdmittancePipeline* self, const std::string& mjcf_path, const std::string& task_frame,
+          [](TaskSpacePipeline* self, const std::string& mjcf_path, const std::string& task_frame,
              std::vector<std::string> sensor_frames, const WrenchFusion& fusion,
-             const PidAdmittance& admittance, const TaskSpacePid& controller,
+             nb::object reference, const TaskSpacePid& controller,
              const std::string& torque_reference) {
             if (torque_reference != "base" && torque_reference != "task_frame") {
               throw nb::value_error(("torque_reference must be 'base' or 'task_frame', got '" +
                                      torque_reference + "'")
                                         .c_str());
             }
-            new (self) AdmittancePipeline(
-                load_mjcf_model(mjcf_path),
-                {task_frame, std::move(sensor_frames),
-                 torque_reference == "base" ? TorqueReference::Base : TorqueReference::TaskFrame,
-                 fusion.params(), admittance.params(), controller.params()});
+            TaskSpacePipelineParams params{
+                task_frame, std::move(sensor_frames),
+                torque_reference == "base" ? TorqueReference::Base : TorqueReference::TaskFrame,
+                fusion.params()};
+            params.controller = controller.params();
+            if (reference.is_none()) {
+              params.reference = ReferenceKind::Fixed;
+            } else if (nb::isinstance<PidAdmittance>(reference)) {
+              params.reference = ReferenceKind::PidAdmittance;
+              params.admittance = nb::cast<const PidAdmittance&>(reference).params();
+            } else if (nb::isinstance<ImpedanceFilter>(reference)) {
+              params.reference = ReferenceKind::ImpedanceFilter;
+              params.impedance_filter = nb::cast<const ImpedanceFilter&>(reference).params();
+            } else {
+              throw nb::type_error("reference must be a PidAdmittance, an ImpedanceFilter or None");
+            }
+            new (self) TaskSpacePipeline(load_mjcf_model(mjcf_path), std::move(params));
           },
-          "mjcf_path"_a, "task_frame"_a, "sensor_frames"_a, "fusion"_a, "admittance"_a,
-          "controller"_a, "torque_reference"_a = "base")
-      .def("reset", &AdmittancePipeline::reset, "q"_a, "state"_a)
+          "mjcf_path"_a, "task_frame"_a, "sensor_frames"_a, "fusion"_a, "reference"_a.none(),
+          "controller"_a, "torque_reference"_a = "base",
+          "reference: PidAdmittance (Eqs. 14-15), ImpedanceFilter (Eq. 13) or None (a fixed pose: "
+          "position hold, or regulation to set_target()).")
+      .def("reset", &TaskSpacePipeline::reset, "q"_a, "state"_a)
+      .def("set_target", &TaskSpacePipeline::set_target, "position_desired"_a, "rotation_desired"_a,
+           "state"_a, "Fixed reference only: position (3,) m and rotation (3, 3), base frame.")
       .def(
           "update",
-          [](const AdmittancePipeline& p, const Eigen::VectorXd& q, const Eigen::VectorXd& dq,
+          [](const TaskSpacePipeline& p, const Eigen::VectorXd& q, const Eigen::VectorXd& dq,
              const Eigen::Matrix3Xd& forces, const Eigen::Matrix3Xd& torques,
-             AdmittancePipelineState& state, AdmittancePipelineOutput& output) {
+             TaskSpacePipelineState& state, TaskSpacePipelineOutput& output) {
             p.update(q, dq, forces, torques, state, output);
           },
           "q"_a, "dq"_a, "forces"_a, "torques"_a, "state"_a, "output"_a,

@@ -308,7 +308,7 @@ def exo_pipeline(gravity=True):
                                     Kd=np.full(7, 15.0), torque_limit=robot.torque_limits,
                                     gravity_compensation=gravity, b=np.eye(7)[6])
     sensors = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
-    pipeline = _core.AdmittancePipeline(str(robot.mjcf_path), "end_effector", sensors, fusion,
+    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), "end_effector", sensors, fusion,
                                         admittance, controller)
     return robot, sensors, fusion, admittance, controller, pipeline
 
@@ -319,7 +319,7 @@ def test_pipeline_equals_its_components_composed():
     pd = pm.createData()
     kin = robot.kinematics(["end_effector", *sensors])
     ks = _core.KinematicsState(kin)
-    state, output = _core.AdmittancePipelineState(pipeline), _core.AdmittancePipelineOutput(pipeline)
+    state, output = _core.TaskSpacePipelineState(pipeline), _core.TaskSpacePipelineOutput(pipeline)
     rng = np.random.default_rng(7)
     q = np.clip(np.full(7, 0.4), robot.joint_lower, robot.joint_upper)
     pipeline.reset(q, state)
@@ -350,7 +350,7 @@ def test_pipeline_equals_its_components_composed():
 
 def test_non_finite_inputs_never_give_non_finite_torque():
     robot, sensors, *_, pipeline = exo_pipeline()
-    state, output = _core.AdmittancePipelineState(pipeline), _core.AdmittancePipelineOutput(pipeline)
+    state, output = _core.TaskSpacePipelineState(pipeline), _core.TaskSpacePipelineOutput(pipeline)
     rng = np.random.default_rng(8)
     specials = np.array([np.nan, np.inf, -np.inf, 1e15, -1e15, 5e-324])
     pipeline.reset(np.full(7, 0.4), state)
@@ -400,7 +400,7 @@ def test_numpy_benchmark_pipeline_computes_the_same_torque():
     robot, fusion, admittance, controller, pipeline = bench.build_pipeline()
     reference = bench.NumpyAdmittancePipeline(robot, fusion, admittance, controller)
     q, dq, forces, torques = bench.samples(robot, 200)
-    state, output = _core.AdmittancePipelineState(pipeline), _core.AdmittancePipelineOutput(pipeline)
+    state, output = _core.TaskSpacePipelineState(pipeline), _core.TaskSpacePipelineOutput(pipeline)
     pipeline.reset(q[0], state)
     reference.reset(q[0])
     for i in range(200):

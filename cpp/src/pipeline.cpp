@@ -7,62 +7,83 @@
 namespace exoctl {
 
 namespace {
-KinematicsParams kinematics_params(const AdmittancePipelineParams& params) {
+KinematicsParams kinematics_params(const TaskSpacePipelineParams& params) {
   return {{params.task_frame}, params.sensor_frames};
 }
 }  // namespace
 
-AdmittancePipeline::AdmittancePipeline(const pinocchio::Model& model, AdmittancePipelineParams params)
+TaskSpacePipeline::TaskSpacePipeline(const pinocchio::Model& model, TaskSpacePipelineParams params)
     : params_(std::move(params)),
       kinematics_(model, kinematics_params(params_)),
       dynamics_(model),
       fusion_(params_.fusion),
-      admittance_(params_.admittance),
       controller_(model.nv, params_.controller) {
+  if (params_.reference == ReferenceKind::PidAdmittance) admittance_.emplace(params_.admittance);
+  if (params_.reference == ReferenceKind::ImpedanceFilter) {
+    impedance_filter_.emplace(params_.impedance_filter);
+  }
+  const double reference_dt = params_.reference == ReferenceKind::PidAdmittance ? params_.admittance.dt
+                              : params_.reference == ReferenceKind::ImpedanceFilter
+                                  ? params_.impedance_filter.dt
+                                  : params_.controller.dt;
+  const Eigen::Index axes = params_.reference == ReferenceKind::PidAdmittance ? admittance_->axes()
+                            : params_.reference == ReferenceKind::ImpedanceFilter
+                                ? impedance_filter_->axes()
+                                : 6;
   params::require(static_cast<Eigen::Index>(params_.sensor_frames.size()) == fusion_.sensor_count(),
                   "sensor_frames must have " + std::to_string(fusion_.sensor_count()) +
                       " entries (one per fusion weight), got " +
                       std::to_string(params_.sensor_frames.size()));
-  params::require(admittance_.axes() == 6, "the admittance must have 6 axes (position and "
-                                           "orientation), got " + std::to_string(admittance_.axes()));
+  params::require(axes == 6, "the reference generator must have 6 axes (position and "
+                             "orientation), got " + std::to_string(axes));
   params::require(params_.controller.task == TaskKind::Pose, "the controller task must be pose");
   params::require(model.nq == model.nv, "the model must have only hinge or slide joints");
-  params::require(params_.admittance.dt == params_.controller.dt,
-                  "admittance dt and controller dt must be equal, got " +
-                      params::number(params_.admittance.dt) + " and " +
+  params::require(reference_dt == params_.controller.dt,
+                  "reference dt and controller dt must be equal, got " +
+                      params::number(reference_dt) + " and " +
                       params::number(params_.controller.dt));
 }
 
-AdmittancePipelineState::AdmittancePipelineState(const AdmittancePipeline& pipeline)
+TaskSpacePipelineState::TaskSpacePipelineState(const TaskSpacePipeline& pipeline)
     : kinematics(pipeline.kinematics()),
       dynamics(pipeline.dynamics()),
       admittance(6),
+      impedance_filter(6),
       controller(pipeline.controller().make_state()),
       controller_input(pipeline.controller().joints()),
       sensor_rotations(Eigen::Matrix3Xd::Zero(3, 3 * pipeline.sensor_count())),
       sensor_positions(Eigen::Matrix3Xd::Zero(3, pipeline.sensor_count())) {}
 
-AdmittancePipelineOutput::AdmittancePipelineOutput(const AdmittancePipeline& pipeline)
+TaskSpacePipelineOutput::TaskSpacePipelineOutput(const TaskSpacePipeline& pipeline)
     : tau(Eigen::VectorXd::Zero(pipeline.controller().joints())),
       reference(6),
       controller(pipeline.controller().make_output()) {}
 
-void AdmittancePipeline::reset(const Eigen::Ref<const Eigen::VectorXd>& q,
-                               AdmittancePipelineState& state) const noexcept {
+void TaskSpacePipeline::reset(const Eigen::Ref<const Eigen::VectorXd>& q,
+                               TaskSpacePipelineState& state) const noexcept {
   kinematics_.update(q, state.kinematics);
   state.rotation_origin = state.kinematics.rotation_base[0];
   Eigen::Matrix<double, 6, 1> x0 = Eigen::Matrix<double, 6, 1>::Zero();
   x0.head<3>() = state.kinematics.position_base[0];
-  admittance_.reset(x0, state.admittance);
+  if (admittance_) admittance_->reset(x0, state.admittance);
+  if (impedance_filter_) impedance_filter_->reset(x0, state.impedance_filter);
+  state.fixed_reference = x0;
   controller_.reset(state.controller);
 }
 
-void AdmittancePipeline::update(const Eigen::Ref<const Eigen::VectorXd>& q,
+void TaskSpacePipeline::set_target(const Eigen::Vector3d& position_desired,
+                                   const Eigen::Matrix3d& rotation_desired,
+                                   TaskSpacePipelineState& state) const noexcept {
+  state.fixed_reference.head<3>() = position_desired;
+  state.fixed_reference.tail<3>() = pinocchio::log3(Eigen::Matrix3d(rotation_desired * state.rotation_origin.transpose()));
+}
+
+void TaskSpacePipeline::update(const Eigen::Ref<const Eigen::VectorXd>& q,
                                 const Eigen::Ref<const Eigen::VectorXd>& dq,
                                 const Eigen::Ref<const Eigen::Matrix3Xd>& force_sensor,
                                 const Eigen::Ref<const Eigen::Matrix3Xd>& torque_sensor,
-                                AdmittancePipelineState& state,
-                                AdmittancePipelineOutput& output) const noexcept {
+                                TaskSpacePipelineState& state,
+                                TaskSpacePipelineOutput& output) const noexcept {
   const Eigen::Index n_sensors = sensor_count();
   if (q.size() != kinematics_.model().nq || dq.size() != kinematics_.model().nv ||
       force_sensor.cols() != n_sensors || torque_sensor.cols() != n_sensors || !q.allFinite()) {
@@ -81,7 +102,20 @@ void AdmittancePipeline::update(const Eigen::Ref<const Eigen::VectorXd>& q,
                                         : state.kinematics.position_base[0];
   fusion_.update(state.sensor_rotations, state.sensor_positions, force_sensor, torque_sensor,
                  reference, output.wrench_base);
-  admittance_.update(output.wrench_base, state.admittance, output.reference);
+  switch (params_.reference) {
+    case ReferenceKind::PidAdmittance:
+      admittance_->update(output.wrench_base, state.admittance, output.reference);
+      break;
+    case ReferenceKind::ImpedanceFilter:
+      impedance_filter_->update(output.wrench_base, state.impedance_filter, output.reference);
+      break;
+    case ReferenceKind::Fixed:
+      output.reference.fault = !output.wrench_base.allFinite();
+      output.reference.at_bound = false;
+      output.reference.x_desired = state.fixed_reference;
+      output.reference.xdot_desired.setZero();
+      break;
+  }
 
   TaskSpacePidInput& in = state.controller_input;
   in.position = state.kinematics.position_base[0];

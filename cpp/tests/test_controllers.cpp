@@ -386,8 +386,8 @@ TEST(ModelImpedance, UpdateDoesNotAllocate) {
   EXPECT_TRUE(output.tau.allFinite());
 }
 
-exoctl::AdmittancePipelineParams exo_pipeline_params(bool gravity) {
-  exoctl::AdmittancePipelineParams p;
+exoctl::TaskSpacePipelineParams exo_pipeline_params(bool gravity) {
+  exoctl::TaskSpacePipelineParams p;
   p.sensor_frames = {"upper_arm_sensor", "forearm_sensor", "handle_sensor"};
   p.fusion = {Eigen::Vector3d::Ones(), Eigen::Vector3d::Ones(), {true, true, false}};
   p.admittance = {1e-3, Eigen::VectorXd::Constant(6, 0.01), Eigen::VectorXd::Constant(6, 0.001),
@@ -402,11 +402,11 @@ exoctl::AdmittancePipelineParams exo_pipeline_params(bool gravity) {
   return p;
 }
 
-TEST(AdmittancePipeline, UpdateDoesNotAllocateAndFailsSafe) {
+TEST(TaskSpacePipeline, UpdateDoesNotAllocateAndFailsSafe) {
   const auto model = exoctl::load_mjcf_model(kExoUl7);
-  exoctl::AdmittancePipeline pipeline(model, exo_pipeline_params(true));
-  exoctl::AdmittancePipelineState state(pipeline);
-  exoctl::AdmittancePipelineOutput output(pipeline);
+  exoctl::TaskSpacePipeline pipeline(model, exo_pipeline_params(true));
+  exoctl::TaskSpacePipelineState state(pipeline);
+  exoctl::TaskSpacePipelineOutput output(pipeline);
   const Eigen::VectorXd q = Eigen::VectorXd::Constant(7, 0.4), dq = Eigen::VectorXd::Zero(7);
   Eigen::Matrix3Xd forces = Eigen::Matrix3Xd::Ones(3, 3), torques = Eigen::Matrix3Xd::Zero(3, 3);
   pipeline.reset(q, state);

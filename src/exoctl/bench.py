@@ -33,7 +33,7 @@ def build_pipeline(gravity_compensation: bool = False):
                                     Kd=np.full(7, 15.0), torque_limit=robot.torque_limits,
                                     integral_limit=np.full(7, 5.0),
                                     gravity_compensation=gravity_compensation, b=np.eye(7)[6])
-    pipeline = _core.AdmittancePipeline(str(robot.mjcf_path), "end_effector", SENSORS, fusion,
+    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), "end_effector", SENSORS, fusion,
                                         admittance, controller)
     return robot, fusion, admittance, controller, pipeline
 
@@ -205,7 +205,7 @@ def run(steps: int = 100_000, cpu: int | None = None) -> dict:
     report["cpp"]["sliding_mode_4dof"] = stats(_core.benchmark_sliding_mode(lexos_sliding_mode(), steps))
 
     # Through Python: one bound call per step.
-    state, output = _core.AdmittancePipelineState(pipeline), _core.AdmittancePipelineOutput(pipeline)
+    state, output = _core.TaskSpacePipelineState(pipeline), _core.TaskSpacePipelineOutput(pipeline)
     pipeline.reset(q[0], state)
     force_cols = forces.reshape(pool, 3, 3).transpose(0, 2, 1)
     torque_cols = torques.reshape(pool, 3, 3).transpose(0, 2, 1)

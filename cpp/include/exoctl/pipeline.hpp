@@ -4,18 +4,20 @@
 //   q, dq, F_i, Gamma_i
 //     -> kinematics     p, R, J of the task frame; R_i, r_i of every sensor   (kinematics.hpp)
 //     -> fusion         f_d = [f_0; tau_0], base frame                          (fusion.hpp)
-//     -> reference      PID admittance, Eqs. (14)-(15), from f_d                (admittance.hpp)
+//     -> reference      from f_d: PID admittance, Eqs. (14)-(15), or the        (admittance.hpp)
+//                       impedance filter, Eq. (13); or a fixed pose (position hold, regulation)
 //     -> controller     augmented task-space PID, Eqs. (3)-(4), (17)-(19)[, (25)] (task_pid.hpp)
 //     -> output stage   saturation, non-finite -> zero torque                   (output_stage.hpp)
 //
-// The admittance reference is x_d = [p_d; phi_d]: p_d is the task-frame position (m, base
-// frame) and phi_d a rotation vector (rad, base frame) with R_d = exp(phi_d) R_0, R_0 the task
-// frame's rotation at reset(). All joints of the model are actuated here (n = nv); with
-// gravity_compensation the PID adds pinocchio's g(q) (Eq. 25).
-// update() is noexcept and allocation-free.
+// The reference is x_d = [p_d; phi_d]: p_d is the task-frame position (m, base frame) and phi_d
+// a rotation vector (rad, base frame) with R_d = exp(phi_d) R_0. reset() puts p_d and R_0 at
+// the task frame's current pose (phi_d = 0); set_target() moves a fixed reference elsewhere.
+// All joints of the model are actuated here (n = nv); with gravity_compensation the PID adds
+// pinocchio's g(q) (Eq. 25). update() is noexcept and allocation-free.
 
 #include <Eigen/Core>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,33 +30,38 @@
 namespace exoctl {
 
 enum class TorqueReference { Base, TaskFrame };
+enum class ReferenceKind { PidAdmittance, ImpedanceFilter, Fixed };
 
-struct AdmittancePipelineParams {
+struct TaskSpacePipelineParams {
   std::string task_frame = "end_effector";
   std::vector<std::string> sensor_frames;
   /// Point the fused torque is taken about: the base origin (the seed's r_i) or the task frame.
   TorqueReference torque_reference = TorqueReference::Base;
   WrenchFusionParams fusion;
-  PidAdmittanceParams admittance;  ///< 6 axes
-  TaskSpacePidParams controller;   ///< task must be Pose
+  ReferenceKind reference = ReferenceKind::PidAdmittance;
+  PidAdmittanceParams admittance;          ///< 6 axes; used with ReferenceKind::PidAdmittance
+  ImpedanceFilterParams impedance_filter;  ///< 6 axes; used with ReferenceKind::ImpedanceFilter
+  TaskSpacePidParams controller;           ///< task must be Pose
 };
 
-class AdmittancePipeline;
+class TaskSpacePipeline;
 
-struct AdmittancePipelineState {
-  explicit AdmittancePipelineState(const AdmittancePipeline& pipeline);
+struct TaskSpacePipelineState {
+  explicit TaskSpacePipelineState(const TaskSpacePipeline& pipeline);
   KinematicsState kinematics;
   DynamicsState dynamics;
   PidAdmittanceState admittance;
+  ImpedanceFilterState impedance_filter;
   TaskSpacePidState controller;
   TaskSpacePidInput controller_input;
   Eigen::Matrix3Xd sensor_rotations;  ///< 3 x 3N
   Eigen::Matrix3Xd sensor_positions;  ///< 3 x N
   Eigen::Matrix3d rotation_origin = Eigen::Matrix3d::Identity();  ///< R_0
+  Eigen::Matrix<double, 6, 1> fixed_reference = Eigen::Matrix<double, 6, 1>::Zero();  ///< Fixed x_d
 };
 
-struct AdmittancePipelineOutput {
-  explicit AdmittancePipelineOutput(const AdmittancePipeline& pipeline);
+struct TaskSpacePipelineOutput {
+  explicit TaskSpacePipelineOutput(const TaskSpacePipeline& pipeline);
   Eigen::VectorXd tau;
   Eigen::Matrix<double, 6, 1> wrench_base = Eigen::Matrix<double, 6, 1>::Zero();
   ReferenceOutput reference;
@@ -62,12 +69,15 @@ struct AdmittancePipelineOutput {
   bool fault = false;
 };
 
-class AdmittancePipeline {
+class TaskSpacePipeline {
  public:
-  AdmittancePipeline(const pinocchio::Model& model, AdmittancePipelineParams params);
+  TaskSpacePipeline(const pinocchio::Model& model, TaskSpacePipelineParams params);
 
-  /// Puts the admittance reference at the current task pose and clears the integrators.
-  void reset(const Eigen::Ref<const Eigen::VectorXd>& q, AdmittancePipelineState& state) const noexcept;
+  /// Puts the reference at the current task pose and clears the integrators.
+  void reset(const Eigen::Ref<const Eigen::VectorXd>& q, TaskSpacePipelineState& state) const noexcept;
+  /// Moves a fixed reference (ReferenceKind::Fixed) to position p_d (m) and rotation R_d.
+  void set_target(const Eigen::Vector3d& position_desired, const Eigen::Matrix3d& rotation_desired,
+                  TaskSpacePipelineState& state) const noexcept;
 
   /// \param q, dq joint positions and velocities (nq), rad and rad/s
   /// \param force_sensor 3 x N forces, each in its sensor frame, N (human on robot)
@@ -75,22 +85,24 @@ class AdmittancePipeline {
   void update(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& dq,
               const Eigen::Ref<const Eigen::Matrix3Xd>& force_sensor,
               const Eigen::Ref<const Eigen::Matrix3Xd>& torque_sensor,
-              AdmittancePipelineState& state, AdmittancePipelineOutput& output) const noexcept;
+              TaskSpacePipelineState& state, TaskSpacePipelineOutput& output) const noexcept;
 
   const Kinematics& kinematics() const { return kinematics_; }
   const Dynamics& dynamics() const { return dynamics_; }
   const WrenchFusion& fusion() const { return fusion_; }
-  const PidAdmittance& admittance() const { return admittance_; }
+  /// The PID admittance (ReferenceKind::PidAdmittance only).
+  const PidAdmittance& admittance() const { return *admittance_; }
   const TaskSpacePid& controller() const { return controller_; }
   Eigen::Index sensor_count() const { return fusion_.sensor_count(); }
-  const AdmittancePipelineParams& params() const { return params_; }
+  const TaskSpacePipelineParams& params() const { return params_; }
 
  private:
-  AdmittancePipelineParams params_;
+  TaskSpacePipelineParams params_;
   Kinematics kinematics_;
   Dynamics dynamics_;
   WrenchFusion fusion_;
-  PidAdmittance admittance_;
+  std::optional<PidAdmittance> admittance_;
+  std::optional<ImpedanceFilter> impedance_filter_;
   TaskSpacePid controller_;
 };
 
