@@ -19,9 +19,28 @@ find_package(nanobind CONFIG REQUIRED)
 find_package(pinocchio REQUIRED)
 add_subdirectory(cpp)
 
+# MuJoCo's C library and headers ship in the `mujoco` wheel; the simulation links the same
+# libmujoco the Python package loads.
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c "import mujoco, os; print(os.path.dirname(mujoco.__file__))"
+  OUTPUT_VARIABLE MUJOCO_PACKAGE_DIR OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
+file(GLOB MUJOCO_LIBRARY "${MUJOCO_PACKAGE_DIR}/libmujoco.so*")
+add_library(mujoco::mujoco SHARED IMPORTED)
+set_target_properties(mujoco::mujoco PROPERTIES IMPORTED_LOCATION "${MUJOCO_LIBRARY}"
+  INTERFACE_INCLUDE_DIRECTORIES "${MUJOCO_PACKAGE_DIR}/include")
+
+# The simulation: the plant and closed loop on MuJoCo, kept out of the core (controllers never
+# depend on the simulator).
+add_library(exoctl_sim STATIC cpp/sim/src/simulation.cpp cpp/sim/src/controllers.cpp)
+target_include_directories(exoctl_sim PUBLIC cpp/sim/include)
+target_link_libraries(exoctl_sim PUBLIC exoctl_core mujoco::mujoco)
+set_target_properties(exoctl_sim PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(exoctl_sim PRIVATE -Wall -Wextra)
+
 nanobind_add_module(_core NB_STATIC bindings/module.cpp bindings/expose_kinematics.cpp
-  bindings/expose_controllers.cpp bindings/expose_pipeline.cpp)
-target_link_libraries(_core PRIVATE exoctl_core)
-# At run time pinocchio's shared libraries sit in site-packages/cmeel.prefix/lib.
-set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
+  bindings/expose_controllers.cpp bindings/expose_pipeline.cpp bindings/expose_sim.cpp)
+target_link_libraries(_core PRIVATE exoctl_core exoctl_sim)
+# At run time pinocchio's shared libraries sit in site-packages/cmeel.prefix/lib and MuJoCo's in
+# site-packages/mujoco.
+set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib;$ORIGIN/../mujoco")
 install(TARGETS _core LIBRARY DESTINATION exoctl)

@@ -1,0 +1,145 @@
+// Bindings of the simulation (exoctl._core.sim): the plant and loop of cpp/sim on a MuJoCo model
+// compiled by the `mujoco` Python package (same libmujoco).
+#include <nanobind/eigen/dense.h>
+#include <nanobind/stl/pair.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
+#include <nanobind/stl/vector.h>
+
+#include "exoctl/sim/controllers.hpp"
+#include "exoctl/sim/simulation.hpp"
+#include "expose.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+
+namespace exoctl::bindings {
+
+namespace {
+
+template <typename T>
+T* address_of(const nb::object& mujoco_object) {
+  return reinterpret_cast<T*>(nb::cast<std::uintptr_t>(mujoco_object.attr("_address")));
+}
+
+}  // namespace
+
+void expose_sim(nb::module_& parent) {
+  nb::module_ m = parent.def_submodule("sim", "Human-in-the-loop MuJoCo plant and closed loop.");
+  using namespace exoctl::sim;
+
+  nb::class_<Coupling>(m, "Coupling", "Zero-length spring-damper between a cuff and an arm segment.")
+      .def(nb::init<>())
+      .def_rw("robot_body", &Coupling::robot_body)
+      .def_rw("human_body", &Coupling::human_body)
+      .def_rw("robot_point", &Coupling::robot_point)
+      .def_rw("human_point", &Coupling::human_point)
+      .def_rw("stiffness", &Coupling::stiffness)
+      .def_rw("damping", &Coupling::damping)
+      .def_rw("rotational_stiffness", &Coupling::rotational_stiffness)
+      .def_rw("rotational_damping", &Coupling::rotational_damping);
+  nb::class_<ForceSensorModel>(m, "ForceSensorModel")
+      .def(nb::init<>())
+      .def_rw("force_address", &ForceSensorModel::force_address)
+      .def_rw("torque_address", &ForceSensorModel::torque_address)
+      .def_rw("full_scale", &ForceSensorModel::full_scale)
+      .def_rw("noise_std", &ForceSensorModel::noise_std)
+      .def_rw("bias", &ForceSensorModel::bias)
+      .def_rw("adc_bits", &ForceSensorModel::adc_bits)
+      .def_rw("tare", &ForceSensorModel::tare);
+  nb::class_<HumanModel>(m, "HumanModel")
+      .def(nb::init<>())
+      .def_rw("dofs", &HumanModel::dofs)
+      .def_rw("stiffness", &HumanModel::stiffness)
+      .def_rw("damping", &HumanModel::damping)
+      .def_rw("rest", &HumanModel::rest)
+      .def_rw("voluntary", &HumanModel::voluntary)
+      .def_rw("hand_body", &HumanModel::hand_body)
+      .def_rw("hand_point", &HumanModel::hand_point)
+      .def_rw("K_m", &HumanModel::K_m)
+      .def_rw("T_m", &HumanModel::T_m)
+      .def_rw("xi_m", &HumanModel::xi_m)
+      .def_rw("target", &HumanModel::target)
+      .def_rw("tremor_hz", &HumanModel::tremor_hz)
+      .def_rw("tremor_amplitude", &HumanModel::tremor_amplitude)
+      .def_rw("tremor_wander_hz", &HumanModel::tremor_wander_hz)
+      .def_rw("tremor_gain", &HumanModel::tremor_gain);
+  nb::class_<SimulationParams>(m, "SimulationParams")
+      .def(nb::init<>())
+      .def_rw("control_period", &SimulationParams::control_period)
+      .def_rw("robot_dofs", &SimulationParams::robot_dofs)
+      .def_rw("actuated", &SimulationParams::actuated)
+      .def_rw("couplings", &SimulationParams::couplings)
+      .def_rw("sensors", &SimulationParams::sensors)
+      .def_rw("counts_per_revolution", &SimulationParams::counts_per_revolution)
+      .def_rw("gear_ratio", &SimulationParams::gear_ratio)
+      .def_rw("velocity_cutoff_hz", &SimulationParams::velocity_cutoff_hz)
+      .def_rw("viscous_friction", &SimulationParams::viscous_friction)
+      .def_rw("coulomb_friction", &SimulationParams::coulomb_friction)
+      .def_rw("coulomb_velocity", &SimulationParams::coulomb_velocity)
+      .def_rw("human", &SimulationParams::human)
+      .def_rw("delay_samples", &SimulationParams::delay_samples)
+      .def_rw("seed", &SimulationParams::seed)
+      .def_rw("divergence_velocity", &SimulationParams::divergence_velocity)
+      .def_rw("task_site", &SimulationParams::task_site)
+      .def_rw("sensor_names", &SimulationParams::sensor_names)
+      .def_rw("coupling_names", &SimulationParams::coupling_names);
+
+  nb::class_<RunResult>(m, "RunResult")
+      .def_ro("steps", &RunResult::steps)
+      .def_ro("diverged", &RunResult::diverged)
+      .def_ro("time", &RunResult::time)
+      .def_ro("wall_seconds", &RunResult::wall_seconds)
+      .def_ro("reason", &RunResult::reason);
+
+  nb::class_<Controller>(m, "Controller", "A controller the loop can drive.");
+  nb::class_<PipelineController, Controller>(m, "PipelineController")
+      .def(nb::init<TaskSpacePipeline>(), "pipeline"_a)
+      .def("set_target", &PipelineController::set_target, "position"_a, "rotation"_a);
+  nb::class_<SlidingModeController, Controller>(m, "SlidingModeController")
+      .def(
+          "__init__",
+          [](SlidingModeController* self, const SlidingModeForcePosition& controller,
+             const std::string& mjcf_path, const std::string& task_frame,
+             const std::string& sensor_frame, std::vector<int> actuated, int sensor,
+             const Eigen::Vector3d& plane_normal, double plane_offset, Eigen::MatrixXd q_desired,
+             Eigen::MatrixXd dq_desired, Eigen::VectorXd lambda_desired) {
+            new (self) SlidingModeController(
+                controller, Kinematics(load_mjcf_model(mjcf_path), {{task_frame}, {sensor_frame}}),
+                std::move(actuated), sensor, PlaneConstraint{plane_normal, plane_offset},
+                {std::move(q_desired), std::move(dq_desired), std::move(lambda_desired)});
+          },
+          "controller"_a, "mjcf_path"_a, "task_frame"_a, "sensor_frame"_a, "actuated"_a, "sensor"_a,
+          "plane_normal"_a, "plane_offset"_a, "q_desired"_a, "dq_desired"_a, "lambda_desired"_a,
+          "q_desired, dq_desired: (actuated joints, steps); lambda_desired: (steps,) N;\n"
+          "plane phi = normal . p - offset (Eq. 21); lambda = normal . (R_s F_s) of sensor `sensor`.");
+
+  nb::class_<Simulation>(m, "Simulation")
+      .def(
+          "__init__",
+          [](Simulation* self, nb::object model, nb::object data, SimulationParams params) {
+            new (self) Simulation(address_of<const mjModel>(model), address_of<mjData>(data), std::move(params));
+          },
+          "model"_a, "data"_a, "params"_a, nb::keep_alive<1, 2>(), nb::keep_alive<1, 3>(),
+          "model, data: mujoco.MjModel and mujoco.MjData, kept alive by the Simulation.")
+      .def("run", &Simulation::run, "controller"_a, "steps"_a, nb::call_guard<nb::gil_scoped_release>())
+      .def_prop_ro("substeps", &Simulation::substeps)
+      .def("log", [](const Simulation& s) { return Eigen::MatrixXd(s.log()); },
+           "The last run's log, shape (steps, width); columns per channels().")
+      .def(
+          "channels",
+          [](const Simulation& s, const Controller& c) {
+            std::vector<std::tuple<std::string, int, int, std::string, std::string>> out;
+            for (const auto& ch : s.channels(c)) out.emplace_back(ch.name, ch.offset, ch.width, ch.unit, ch.frame);
+            return out;
+          },
+          "controller"_a, "(name, offset, width, unit, frame) per logged channel.");
+  m.def(
+      "raw_step_rate",
+      [](nb::object model, nb::object data, std::size_t steps) {
+        return Simulation::raw_step_rate(address_of<const mjModel>(model), address_of<mjData>(data), steps);
+      },
+      "model"_a, "data"_a, "steps"_a, "Plain mj_step calls per second on a copy of data.");
+}
+
+}  // namespace exoctl::bindings

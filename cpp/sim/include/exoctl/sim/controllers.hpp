@@ -1,0 +1,66 @@
+#pragma once
+// The core's controllers behind the simulation's Controller interface. They see only the
+// Measurement (what a device would give them) and keep their own state.
+
+#include <Eigen/Core>
+
+#include <optional>
+
+#include "exoctl/kinematics.hpp"
+#include "exoctl/pipeline.hpp"
+#include "exoctl/sim/simulation.hpp"
+#include "exoctl/sliding_mode.hpp"
+
+namespace exoctl::sim {
+
+/// Seed 000: TaskSpacePipeline (fusion -> admittance / impedance filter / fixed -> task PID).
+class PipelineController final : public Controller {
+ public:
+  explicit PipelineController(TaskSpacePipeline pipeline);
+  void reset(const Measurement& measurement) override;
+  void compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau,
+               Eigen::Ref<Eigen::VectorXd> internals) override;
+  std::vector<Channel> internal_channels() const override;
+  /// For a fixed reference: the pose to regulate to (applied at reset, and at once if running).
+  void set_target(const Eigen::Vector3d& position, const Eigen::Matrix3d& rotation);
+
+ private:
+  TaskSpacePipeline pipeline_;
+  TaskSpacePipelineState state_;
+  TaskSpacePipelineOutput output_;
+  std::optional<std::pair<Eigen::Vector3d, Eigen::Matrix3d>> target_;
+};
+
+/// Seed 003: SlidingModeForcePosition on the actuated joints, with the joint reference from
+/// offline IK, the constraint force lambda = n . (R_s F_s) from a force sensor and
+/// J_phi = n^T J_p(q) (Eq. 21) from the kinematics of the task frame.
+class SlidingModeController final : public Controller {
+ public:
+  struct Reference {
+    Eigen::MatrixXd q_desired, dq_desired;  ///< actuated joints x steps, rad, rad/s
+    Eigen::VectorXd lambda_desired;         ///< per step, N (ignored without force control)
+  };
+  SlidingModeController(SlidingModeForcePosition controller, Kinematics kinematics,
+                        std::vector<int> actuated, int sensor, PlaneConstraint plane, Reference reference);
+  void reset(const Measurement& measurement) override;
+  void compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau,
+               Eigen::Ref<Eigen::VectorXd> internals) override;
+  std::vector<Channel> internal_channels() const override;
+
+ private:
+  SlidingModeForcePosition controller_;
+  Kinematics kinematics_;
+  KinematicsState kinematics_state_;
+  std::vector<int> actuated_;
+  int sensor_;
+  PlaneConstraint plane_;
+  Reference reference_;
+  SlidingModeState state_;
+  SlidingModeOutput output_;
+  SlidingModeInput input_;
+  Eigen::MatrixXd position_jacobian_;
+  std::size_t step_ = 0;
+  double start_time_ = 0;
+};
+
+}  // namespace exoctl::sim

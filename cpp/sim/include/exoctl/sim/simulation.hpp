@@ -1,0 +1,169 @@
+#pragma once
+// Human-in-the-loop plant on MuJoCo and the closed loop that drives a controller of the core.
+//
+// Physics (every sub-step, after mj_step1 so positions and velocities are current):
+//   couplings  F = K (p_h - p_r) + B (v_h - v_r),  tau = K_r log(R_h R_0^T R_r^T) + B_r (w_h - w_r)
+//              on the robot's cuff body at p_r, the opposite on the human at p_h (zero-length
+//              spring-dampers between the cuff and the arm segment; R_0 the rest rotation)
+//   human      tau_h = -K_j (q_h - q_rest) - B_j dq_h  (passive joint impedance)
+//              + J_hand^T f_m (voluntary: f_m = K_m / (T_m^2 s^2 + 2 xi_m T_m s + 1) (r - x_hand),
+//                the human impedance of seed 000 Fig. 4, updated at the control period)
+//              + tremor: A sin(phase), d(phase)/dt = 2 pi (f_0 + f_w w(t)), w an OU process in [-1, 1]
+//   robot      ctrl = tau_cmd (MuJoCo clamps at ctrlrange); friction -B_0 dq - tau_c tanh(dq / v_c)
+//              (B_0 of seed 003 Eq. 3); rotor inertia is the MJCF armature.
+// Sensing (sample-and-hold at the control period, optional delay of whole samples):
+//   F/T sensors  the wrench the cuff side exerts on the robot link, in the sensor frame
+//                (-MuJoCo force/torque sensor data), + bias + Gaussian noise, ADC quantization of
+//                full scale / 2^(bits-1), clamped at full scale; optional tare at reset
+//   encoders     q quantized to 2 pi / (counts per revolution x gear ratio); dq a first-order
+//                low-pass of the backward difference of the quantized q
+// Divergence: a non-finite state or |dq| above a bound stops the run and reports the time.
+// All randomness comes from one seeded std::mt19937_64: a seed gives a bit-identical run.
+
+#include <mujoco/mujoco.h>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "exoctl/admittance.hpp"
+
+namespace exoctl::sim {
+
+struct Coupling {
+  int robot_body = -1, human_body = -1;
+  Eigen::Vector3d robot_point = Eigen::Vector3d::Zero();  ///< in the robot body's frame, m
+  Eigen::Vector3d human_point = Eigen::Vector3d::Zero();  ///< in the human body's frame, m
+  double stiffness = 0, damping = 0;                       ///< N/m, N s/m
+  double rotational_stiffness = 0, rotational_damping = 0; ///< N m/rad, N m s/rad
+};
+
+struct ForceSensorModel {
+  int force_address = -1;   ///< index of Fx in sensordata
+  int torque_address = -1;  ///< index of Tx, -1 for a 3-axis sensor
+  Eigen::Matrix<double, 6, 1> full_scale = Eigen::Matrix<double, 6, 1>::Constant(1e9);
+  Eigen::Matrix<double, 6, 1> noise_std = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::Matrix<double, 6, 1> bias = Eigen::Matrix<double, 6, 1>::Zero();
+  int adc_bits = 0;   ///< 0: no quantization
+  bool tare = false;  ///< subtract the reading taken at reset
+};
+
+struct HumanModel {
+  std::vector<int> dofs;           ///< human dof indices in qvel (= qpos: hinge joints)
+  Eigen::VectorXd stiffness, damping, rest;  ///< passive joint impedance and its rest posture
+  bool voluntary = false;
+  int hand_body = -1;
+  Eigen::Vector3d hand_point = Eigen::Vector3d::Zero();
+  double K_m = 135, T_m = 0.064, xi_m = 0.37;  ///< N/m, s, -
+  Eigen::Matrix3Xd target;          ///< intended hand position per control step, 3 x steps, m
+  double tremor_hz = 0, tremor_amplitude = 0, tremor_wander_hz = 0;  ///< Hz, N m, Hz
+  Eigen::VectorXd tremor_gain;      ///< per human dof, multiplies the tremor torque
+};
+
+struct SimulationParams {
+  double control_period = 1e-3;   ///< s; the model's timestep must divide it
+  std::vector<int> robot_dofs;    ///< measured robot joints (qpos = dof indices)
+  std::vector<int> actuated;      ///< positions in robot_dofs driven by ctrl[0..], in order
+  std::vector<Coupling> couplings;
+  std::vector<ForceSensorModel> sensors;
+  double counts_per_revolution = 0;  ///< 0: no quantization
+  Eigen::VectorXd gear_ratio;        ///< per robot joint
+  double velocity_cutoff_hz = 0;     ///< 0: raw backward difference
+  Eigen::VectorXd viscous_friction, coulomb_friction;  ///< per robot joint
+  double coulomb_velocity = 0.01;    ///< rad/s of the tanh smoothing
+  HumanModel human;
+  int delay_samples = 0;
+  std::uint64_t seed = 0;
+  double divergence_velocity = 100;  ///< rad/s
+  int task_site = -1;                ///< logged end-effector site
+  std::vector<std::string> sensor_names, coupling_names;  ///< for the log's channel names
+};
+
+/// What a controller sees: measured, delayed, quantized.
+struct Measurement {
+  double time = 0;
+  Eigen::VectorXd q, dq;          ///< robot joints, rad, rad/s
+  Eigen::Matrix3Xd force, torque; ///< per sensor, sensor frame, N and N m
+};
+
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  virtual void reset(const Measurement& measurement) = 0;
+  /// Writes the actuated torques and the internals (same order as internal_channels()).
+  virtual void compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau,
+                       Eigen::Ref<Eigen::VectorXd> internals) = 0;
+  struct Channel {
+    std::string name;
+    int width;
+    std::string unit;
+  };
+  virtual std::vector<Channel> internal_channels() const = 0;
+};
+
+struct RunResult {
+  std::size_t steps = 0;     ///< control steps completed
+  bool diverged = false;
+  double time = 0;           ///< simulated time at the end, s
+  double wall_seconds = 0;
+  std::string reason;
+};
+
+class Simulation {
+ public:
+  /// model and data stay owned by the caller and must outlive the Simulation.
+  Simulation(const mjModel* model, mjData* data, SimulationParams params);
+
+  /// Runs `steps` control periods from the current state; one log row per step.
+  RunResult run(Controller& controller, std::size_t steps);
+
+  struct Channel {
+    std::string name;
+    int offset, width;
+    std::string unit, frame;
+  };
+  std::vector<Channel> channels(const Controller& controller) const;
+  /// steps x width, row-major, one row per control step of the last run.
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& log() const { return log_; }
+  int substeps() const { return substeps_; }
+
+  /// mj_step calls per second of wall time for `steps` plain steps of the same model (a copy of
+  /// the current state, so the simulation itself is not advanced).
+  static double raw_step_rate(const mjModel* model, const mjData* data, std::size_t steps);
+
+ private:
+  void apply_substep_forces();
+  void sample(double time);
+  void update_human(std::size_t step);
+  int fixed_width() const;
+
+  const mjModel* m_;
+  mjData* d_;
+  SimulationParams p_;
+  int substeps_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+  std::vector<Eigen::Matrix3d> rest_rotation_;  // R_r^T R_h at the start, per coupling
+  Eigen::VectorXd human_torque_;                // held between control steps
+  Eigen::VectorXd q_measured_previous_, dq_filtered_;
+  std::vector<Eigen::Matrix<double, 6, 1>> tare_;
+  std::vector<Measurement> delay_line_;
+  std::size_t delay_head_ = 0;
+  bool started_ = false;
+  double tremor_phase_ = 0, tremor_wander_ = 0;
+  std::optional<ImpedanceFilter> human_impedance_;
+  ImpedanceFilterState human_state_{3};
+  ReferenceOutput human_force_{3};
+  Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor> hand_jacobian_;  // MuJoCo's layout
+  bool sampled_ = false;  // the current state was sampled already (at start)
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> log_;
+  // Per-row scratch: true sensor wrenches (robot side), coupling forces on the robot.
+  std::vector<Eigen::Matrix<double, 6, 1>> true_wrench_;
+  std::vector<Eigen::Matrix<double, 6, 1>> coupling_wrench_;
+};
+
+}  // namespace exoctl::sim

@@ -1,0 +1,119 @@
+#include "exoctl/sim/controllers.hpp"
+
+#include "exoctl/params.hpp"
+
+namespace exoctl::sim {
+
+PipelineController::PipelineController(TaskSpacePipeline pipeline)
+    : pipeline_(std::move(pipeline)), state_(pipeline_), output_(pipeline_) {}
+
+void PipelineController::reset(const Measurement& measurement) {
+  pipeline_.reset(measurement.q, state_);
+  if (target_) pipeline_.set_target(target_->first, target_->second, state_);
+}
+
+void PipelineController::set_target(const Eigen::Vector3d& position, const Eigen::Matrix3d& rotation) {
+  target_ = std::make_pair(position, rotation);
+}
+
+void PipelineController::compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau,
+                                 Eigen::Ref<Eigen::VectorXd> internals) {
+  pipeline_.update(measurement.q, measurement.dq, measurement.force, measurement.torque, state_, output_);
+  tau = output_.tau;
+  Eigen::Index c = 0;
+  internals.segment<6>(c) = output_.wrench_base; c += 6;
+  internals.segment(c, 6) = output_.reference.x_desired; c += 6;
+  const Eigen::Index n = output_.controller.error.size();
+  internals.segment(c, n) = output_.controller.error; c += n;
+  internals.segment(c, n) = state_.controller.integral; c += n;
+  internals[c++] = output_.controller.augmentation.manipulability;
+  internals[c++] = output_.fault ? 1.0 : 0.0;
+  internals[c++] = output_.controller.flags.saturated ? 1.0 : 0.0;
+}
+
+std::vector<Controller::Channel> PipelineController::internal_channels() const {
+  const int n = static_cast<int>(pipeline_.controller().coordinates());
+  return {{"wrench_base", 6, "N, N m"},   {"x_desired", 6, "m, rad"}, {"task_error", n, "m, rad"},
+          {"integral", n, "N, N m"},      {"manipulability", 1, ""},  {"fault", 1, ""},
+          {"saturated", 1, ""}};
+}
+
+SlidingModeController::SlidingModeController(SlidingModeForcePosition controller, Kinematics kinematics,
+                                             std::vector<int> actuated, int sensor, PlaneConstraint plane,
+                                             Reference reference)
+    : controller_(std::move(controller)),
+      kinematics_(std::move(kinematics)),
+      kinematics_state_(kinematics_),
+      actuated_(std::move(actuated)),
+      sensor_(sensor),
+      plane_(plane),
+      reference_(std::move(reference)),
+      state_(controller_.joints()),
+      output_(controller_.joints()),
+      input_(controller_.joints()),
+      position_jacobian_(Eigen::MatrixXd::Zero(3, controller_.joints())) {
+  const auto n = controller_.joints();
+  params::require(static_cast<Eigen::Index>(actuated_.size()) == n,
+                  "actuated must list " + std::to_string(n) + " joints, got " + std::to_string(actuated_.size()));
+  params::require(reference_.q_desired.rows() == n && reference_.dq_desired.rows() == n &&
+                      reference_.q_desired.cols() > 0 && reference_.dq_desired.cols() == reference_.q_desired.cols(),
+                  "q_desired and dq_desired must be (actuated joints, steps)");
+  params::require(kinematics_.frame_names().size() == 2 && kinematics_.jacobian_count() == 1,
+                  "kinematics must have the task frame (with Jacobian) and the sensor frame (pose)");
+}
+
+void SlidingModeController::reset(const Measurement& measurement) {
+  controller_.reset(state_);
+  step_ = 0;
+  start_time_ = measurement.time;
+}
+
+void SlidingModeController::compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau,
+                                    Eigen::Ref<Eigen::VectorXd> internals) {
+  const Eigen::Index n = controller_.joints();
+  const Eigen::Index column = std::min<Eigen::Index>(static_cast<Eigen::Index>(step_), reference_.q_desired.cols() - 1);
+  kinematics_.update(measurement.q, kinematics_state_);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const int joint = actuated_[static_cast<std::size_t>(j)];
+    input_.q[j] = measurement.q[joint];
+    input_.dq[j] = measurement.dq[joint];
+    position_jacobian_.col(j) = kinematics_state_.jacobian_base[0].block<3, 1>(0, joint);
+  }
+  input_.time = measurement.time - start_time_;
+  input_.q_desired = reference_.q_desired.col(column);
+  input_.dq_desired = reference_.dq_desired.col(column);
+  plane_.jacobian(position_jacobian_, input_.constraint_jacobian);
+  const Eigen::Vector3d force_base = kinematics_state_.rotation_base[1] * measurement.force.col(sensor_);
+  input_.lambda = plane_.normal.dot(force_base);
+  input_.lambda_desired = reference_.lambda_desired.size() > 0
+                              ? reference_.lambda_desired[std::min<Eigen::Index>(column, reference_.lambda_desired.size() - 1)]
+                              : 0.0;
+  controller_.update(input_, state_, output_);
+  tau = output_.tau;
+  Eigen::Index c = 0;
+  internals.segment(c, n) = output_.S_p; c += n;
+  internals.segment(c, n) = output_.S_qp; c += n;
+  internals.segment(c, n) = output_.S_vp; c += n;
+  internals.segment(c, n) = output_.S_r; c += n;
+  internals.segment(c, n) = input_.q_desired; c += n;
+  internals[c++] = output_.S_F;
+  internals[c++] = output_.S_qF;
+  internals[c++] = output_.S_vF;
+  internals[c++] = input_.lambda;
+  internals[c++] = input_.lambda_desired;
+  internals[c++] = plane_.value(kinematics_state_.position_base[0]);
+  internals[c++] = output_.flags.fault ? 1.0 : 0.0;
+  internals[c++] = output_.flags.saturated ? 1.0 : 0.0;
+  ++step_;
+}
+
+std::vector<Controller::Channel> SlidingModeController::internal_channels() const {
+  const int n = static_cast<int>(controller_.joints());
+  return {{"S_p", n, "rad/s"},      {"S_qp", n, "rad/s"},       {"S_vp", n, "rad/s"},
+          {"S_r", n, "rad/s"},      {"q_desired", n, "rad"},    {"S_F", 1, "N s"},
+          {"S_qF", 1, "N s"},       {"S_vF", 1, "N s"},         {"lambda", 1, "N"},
+          {"lambda_desired", 1, "N"}, {"phi", 1, "m"},          {"fault", 1, ""},
+          {"saturated", 1, ""}};
+}
+
+}  // namespace exoctl::sim

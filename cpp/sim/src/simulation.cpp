@@ -1,0 +1,337 @@
+#include "exoctl/sim/simulation.hpp"
+
+#include <Eigen/Geometry>
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "exoctl/params.hpp"
+
+namespace exoctl::sim {
+
+namespace {
+
+using RowMatrix3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+
+Eigen::Map<const Eigen::Vector3d> vec3(const mjtNum* p) { return Eigen::Map<const Eigen::Vector3d>(p); }
+Eigen::Matrix3d mat3(const mjtNum* p) { return Eigen::Map<const RowMatrix3>(p); }
+
+Eigen::Vector3d rotation_vector(const Eigen::Matrix3d& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
+}
+
+double quantize(double value, double step) { return step > 0 ? std::round(value / step) * step : value; }
+
+}  // namespace
+
+Simulation::Simulation(const mjModel* model, mjData* data, SimulationParams params)
+    : m_(model), d_(data), p_(std::move(params)), rng_(p_.seed) {
+  params::require(m_ != nullptr && d_ != nullptr, "model and data must be given");
+  params::require_positive("control_period", p_.control_period);
+  const double ratio = p_.control_period / m_->opt.timestep;
+  substeps_ = static_cast<int>(std::lround(ratio));
+  params::require(substeps_ >= 1 && std::abs(ratio - substeps_) < 1e-9,
+                  "control_period " + params::number(p_.control_period) +
+                      " s must be a whole number of timesteps of " + params::number(m_->opt.timestep) + " s");
+  const auto nr = static_cast<Eigen::Index>(p_.robot_dofs.size());
+  params::require(nr > 0, "robot_dofs must name at least one joint");
+  for (int dof : p_.robot_dofs) params::require(dof >= 0 && dof < m_->nv, "robot dof out of range");
+  params::require(static_cast<int>(p_.actuated.size()) == m_->nu,
+                  "actuated must list one robot joint per actuator (" + std::to_string(m_->nu) + "), got " +
+                      std::to_string(p_.actuated.size()));
+  if (p_.gear_ratio.size() == 0) p_.gear_ratio = Eigen::VectorXd::Ones(nr);
+  if (p_.viscous_friction.size() == 0) p_.viscous_friction = Eigen::VectorXd::Zero(nr);
+  if (p_.coulomb_friction.size() == 0) p_.coulomb_friction = Eigen::VectorXd::Zero(nr);
+  params::require_size("gear_ratio", p_.gear_ratio, nr);
+  params::require_size("viscous_friction", p_.viscous_friction, nr);
+  params::require_size("coulomb_friction", p_.coulomb_friction, nr);
+  const auto nh = static_cast<Eigen::Index>(p_.human.dofs.size());
+  if (p_.human.stiffness.size() == 0) p_.human.stiffness = Eigen::VectorXd::Zero(nh);
+  if (p_.human.damping.size() == 0) p_.human.damping = Eigen::VectorXd::Zero(nh);
+  if (p_.human.rest.size() == 0) p_.human.rest = Eigen::VectorXd::Zero(nh);
+  if (p_.human.tremor_gain.size() == 0) p_.human.tremor_gain = Eigen::VectorXd::Zero(nh);
+  params::require_size("human stiffness", p_.human.stiffness, nh);
+  params::require_size("human damping", p_.human.damping, nh);
+  params::require_size("human rest", p_.human.rest, nh);
+  params::require_size("human tremor_gain", p_.human.tremor_gain, nh);
+  if (p_.human.voluntary) {
+    params::require(p_.human.hand_body >= 0 && p_.human.hand_body < m_->nbody, "human hand_body out of range");
+    params::require_positive("K_m", p_.human.K_m);
+    params::require_positive("T_m", p_.human.T_m);
+    params::require_positive("xi_m", p_.human.xi_m);
+    const double K = p_.human.K_m, T = p_.human.T_m, xi = p_.human.xi_m;
+    // f / e = K_m / (T^2 s^2 + 2 xi T s + 1) is the impedance filter 1 / (M s^2 + B s + D).
+    ImpedanceFilterParams filter{p_.control_period, Eigen::Vector3d::Constant(T * T / K),
+                                 Eigen::Vector3d::Constant(2 * xi * T / K), Eigen::Vector3d::Constant(1 / K),
+                                 {Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(INFINITY),
+                                  Eigen::Vector3d::Constant(-INFINITY), Eigen::Vector3d::Constant(INFINITY)}};
+    human_impedance_.emplace(filter);
+    human_impedance_->reset(Eigen::Vector3d::Zero(), human_state_);
+  }
+  for (const auto& c : p_.couplings) {
+    params::require(c.robot_body > 0 && c.robot_body < m_->nbody && c.human_body > 0 &&
+                        c.human_body < m_->nbody,
+                    "coupling bodies out of range");
+  }
+  for (const auto& s : p_.sensors) {
+    params::require(s.force_address >= 0 && s.force_address + 3 <= m_->nsensordata, "sensor address out of range");
+  }
+  params::require(p_.delay_samples >= 0, "delay_samples must be >= 0");
+  human_torque_ = Eigen::VectorXd::Zero(nh);
+  q_measured_previous_ = Eigen::VectorXd::Zero(nr);
+  dq_filtered_ = Eigen::VectorXd::Zero(nr);
+  tare_.assign(p_.sensors.size(), Eigen::Matrix<double, 6, 1>::Zero());
+  true_wrench_.assign(p_.sensors.size(), Eigen::Matrix<double, 6, 1>::Zero());
+  coupling_wrench_.assign(p_.couplings.size(), Eigen::Matrix<double, 6, 1>::Zero());
+  const auto ns = static_cast<Eigen::Index>(p_.sensors.size());
+  Measurement blank{0, Eigen::VectorXd::Zero(nr), Eigen::VectorXd::Zero(nr), Eigen::Matrix3Xd::Zero(3, ns),
+                    Eigen::Matrix3Xd::Zero(3, ns)};
+  delay_line_.assign(static_cast<std::size_t>(p_.delay_samples) + 1, blank);
+  hand_jacobian_ = Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, m_->nv);
+}
+
+std::vector<Simulation::Channel> Simulation::channels(const Controller& controller) const {
+  std::vector<Channel> out;
+  int offset = 0;
+  auto add = [&](const std::string& name, int width, const std::string& unit, const std::string& frame) {
+    out.push_back({name, offset, width, unit, frame});
+    offset += width;
+  };
+  const int nr = static_cast<int>(p_.robot_dofs.size()), na = m_->nu;
+  add("time", 1, "s", "");
+  add("q", nr, "rad", "joint");
+  add("dq", nr, "rad/s", "joint");
+  add("q_measured", nr, "rad", "joint");
+  add("dq_measured", nr, "rad/s", "joint");
+  add("tau_command", na, "N m", "actuated joint");
+  add("tau_applied", na, "N m", "actuated joint");
+  add("human/q", static_cast<int>(p_.human.dofs.size()), "rad", "human joint");
+  for (std::size_t i = 0; i < p_.sensors.size(); ++i) {
+    const std::string name = i < p_.sensor_names.size() ? p_.sensor_names[i] : "sensor" + std::to_string(i);
+    add("sensors/" + name + "/wrench_measured", 6, "N, N m", "sensor");
+    add("sensors/" + name + "/wrench_true", 6, "N, N m", "sensor");
+  }
+  for (std::size_t c = 0; c < p_.couplings.size(); ++c) {
+    const std::string name = c < p_.coupling_names.size() ? p_.coupling_names[c] : "coupling" + std::to_string(c);
+    add("couplings/" + name + "/wrench_on_robot", 6, "N, N m", "base (about the robot attachment point)");
+  }
+  add("task/position", 3, "m", "base");
+  add("human/target", 3, "m", "base");
+  add("human/muscle_force", 3, "N", "base");
+  for (const auto& ch : controller.internal_channels()) add("controller/" + ch.name, ch.width, ch.unit, "");
+  return out;
+}
+
+int Simulation::fixed_width() const {
+  const int nr = static_cast<int>(p_.robot_dofs.size());
+  return 1 + 4 * nr + 2 * m_->nu + static_cast<int>(p_.human.dofs.size()) +
+         12 * static_cast<int>(p_.sensors.size()) + 6 * static_cast<int>(p_.couplings.size()) + 9;
+}
+
+void Simulation::apply_substep_forces() {
+  mju_zero(d_->xfrc_applied, 6 * m_->nbody);
+  mju_zero(d_->qfrc_applied, m_->nv);
+  for (std::size_t c = 0; c < p_.couplings.size(); ++c) {
+    const Coupling& k = p_.couplings[c];
+    const Eigen::Matrix3d Rr = mat3(d_->xmat + 9 * k.robot_body), Rh = mat3(d_->xmat + 9 * k.human_body);
+    const Eigen::Vector3d pr = vec3(d_->xpos + 3 * k.robot_body) + Rr * k.robot_point;
+    const Eigen::Vector3d ph = vec3(d_->xpos + 3 * k.human_body) + Rh * k.human_point;
+    mjtNum vel_r[6], vel_h[6];
+    mj_objectVelocity(m_, d_, mjOBJ_BODY, k.robot_body, vel_r, 0);
+    mj_objectVelocity(m_, d_, mjOBJ_BODY, k.human_body, vel_h, 0);
+    const Eigen::Vector3d wr = vec3(vel_r), wh = vec3(vel_h);
+    const Eigen::Vector3d vr = vec3(vel_r + 3) + wr.cross(pr - vec3(d_->xpos + 3 * k.robot_body));
+    const Eigen::Vector3d vh = vec3(vel_h + 3) + wh.cross(ph - vec3(d_->xpos + 3 * k.human_body));
+    const Eigen::Vector3d force = k.stiffness * (ph - pr) + k.damping * (vh - vr);
+    const Eigen::Vector3d torque =
+        k.rotational_stiffness * rotation_vector(Rh * rest_rotation_[c].transpose() * Rr.transpose()) +
+        k.rotational_damping * (wh - wr);
+    coupling_wrench_[c] << force, torque;
+    Eigen::Map<Eigen::Matrix<double, 6, 1>> on_robot(d_->xfrc_applied + 6 * k.robot_body);
+    Eigen::Map<Eigen::Matrix<double, 6, 1>> on_human(d_->xfrc_applied + 6 * k.human_body);
+    on_robot.head<3>() += force;
+    on_robot.tail<3>() += torque + (pr - vec3(d_->xipos + 3 * k.robot_body)).cross(force);
+    on_human.head<3>() -= force;
+    on_human.tail<3>() -= torque + (ph - vec3(d_->xipos + 3 * k.human_body)).cross(force);
+  }
+  for (std::size_t j = 0; j < p_.human.dofs.size(); ++j) {
+    const int dof = p_.human.dofs[j];
+    const auto i = static_cast<Eigen::Index>(j);
+    d_->qfrc_applied[dof] += -p_.human.stiffness[i] * (d_->qpos[dof] - p_.human.rest[i]) -
+                             p_.human.damping[i] * d_->qvel[dof] + human_torque_[i];
+  }
+  for (std::size_t j = 0; j < p_.robot_dofs.size(); ++j) {
+    const int dof = p_.robot_dofs[j];
+    const auto i = static_cast<Eigen::Index>(j);
+    const double v = d_->qvel[dof];
+    d_->qfrc_applied[dof] += -p_.viscous_friction[i] * v - p_.coulomb_friction[i] * std::tanh(v / p_.coulomb_velocity);
+  }
+}
+
+void Simulation::sample(double time) {
+  Measurement& slot = delay_line_[delay_head_];
+  slot.time = time;
+  const auto nr = static_cast<Eigen::Index>(p_.robot_dofs.size());
+  const double alpha = p_.velocity_cutoff_hz > 0
+                           ? 1 - std::exp(-2 * M_PI * p_.velocity_cutoff_hz * p_.control_period)
+                           : 1.0;
+  for (Eigen::Index j = 0; j < nr; ++j) {
+    const int dof = p_.robot_dofs[static_cast<std::size_t>(j)];
+    const double step = p_.counts_per_revolution > 0 ? 2 * M_PI / (p_.counts_per_revolution * p_.gear_ratio[j]) : 0;
+    const double q = quantize(d_->qpos[dof], step);
+    const double raw_velocity = started_ ? (q - q_measured_previous_[j]) / p_.control_period : 0.0;
+    dq_filtered_[j] += alpha * (raw_velocity - dq_filtered_[j]);
+    q_measured_previous_[j] = q;
+    slot.q[j] = q;
+    slot.dq[j] = dq_filtered_[j];
+  }
+  for (std::size_t i = 0; i < p_.sensors.size(); ++i) {
+    const ForceSensorModel& s = p_.sensors[i];
+    Eigen::Matrix<double, 6, 1> wrench = Eigen::Matrix<double, 6, 1>::Zero();
+    // MuJoCo reports the force of the parent (robot link) on the child (cuff): negate it.
+    for (int a = 0; a < 3; ++a) wrench[a] = -d_->sensordata[s.force_address + a];
+    if (s.torque_address >= 0) {
+      for (int a = 0; a < 3; ++a) wrench[3 + a] = -d_->sensordata[s.torque_address + a];
+    }
+    true_wrench_[i] = wrench;
+    const int axes = s.torque_address >= 0 ? 6 : 3;
+    for (int a = 0; a < axes; ++a) {
+      double v = wrench[a] + s.bias[a] + s.noise_std[a] * normal_(rng_);
+      const double fs = s.full_scale[a];
+      if (s.adc_bits > 0) v = quantize(v, fs / std::ldexp(1.0, s.adc_bits - 1));
+      wrench[a] = std::min(std::max(v, -fs), fs);
+    }
+    if (!started_ && s.tare) tare_[i] = wrench;
+    wrench -= tare_[i];
+    slot.force.col(static_cast<Eigen::Index>(i)) = wrench.head<3>();
+    slot.torque.col(static_cast<Eigen::Index>(i)) = wrench.tail<3>();
+  }
+  delay_head_ = (delay_head_ + 1) % delay_line_.size();
+  if (!started_) {
+    for (auto& m : delay_line_) m = slot;  // the line starts full of the first sample
+  }
+}
+
+void Simulation::update_human(std::size_t step) {
+  const auto nh = static_cast<Eigen::Index>(p_.human.dofs.size());
+  human_torque_.setZero();
+  if (p_.human.voluntary && p_.human.target.cols() > 0) {
+    const HumanModel& h = p_.human;
+    const Eigen::Index column = std::min<Eigen::Index>(static_cast<Eigen::Index>(step), h.target.cols() - 1);
+    const Eigen::Matrix3d R = mat3(d_->xmat + 9 * h.hand_body);
+    const Eigen::Vector3d hand = vec3(d_->xpos + 3 * h.hand_body) + R * h.hand_point;
+    const Eigen::Vector3d error = h.target.col(column) - hand;
+    human_impedance_->update(error, human_state_, human_force_);
+    mj_jac(m_, d_, hand_jacobian_.data(), nullptr, hand.data(), h.hand_body);
+    for (Eigen::Index j = 0; j < nh; ++j) {
+      human_torque_[j] = hand_jacobian_.col(h.dofs[static_cast<std::size_t>(j)]).dot(human_force_.x_desired);
+    }
+  }
+  if (p_.human.tremor_amplitude > 0) {
+    const double dt = p_.control_period;
+    // Ornstein-Uhlenbeck wander with a 1 s correlation time, kept in [-1, 1].
+    tremor_wander_ += -tremor_wander_ * dt + std::sqrt(2 * dt) * normal_(rng_);
+    tremor_wander_ = std::min(1.0, std::max(-1.0, tremor_wander_));
+    tremor_phase_ += 2 * M_PI * (p_.human.tremor_hz + p_.human.tremor_wander_hz * tremor_wander_) * dt;
+    human_torque_ += p_.human.tremor_amplitude * std::sin(tremor_phase_) * p_.human.tremor_gain;
+  }
+}
+
+RunResult Simulation::run(Controller& controller, std::size_t steps) {
+  RunResult result;
+  const int width = fixed_width();
+  const auto internal = controller.internal_channels();
+  int internal_width = 0;
+  for (const auto& ch : internal) internal_width += ch.width;
+  log_ = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>::Zero(
+      static_cast<Eigen::Index>(steps), width + internal_width);
+  const auto nr = static_cast<Eigen::Index>(p_.robot_dofs.size());
+  const Eigen::Index na = m_->nu;
+  Eigen::VectorXd tau(na), internals(internal_width);
+  if (!started_) {
+    mj_forward(m_, d_);
+    rest_rotation_.clear();
+    for (const auto& k : p_.couplings) {
+      rest_rotation_.push_back(mat3(d_->xmat + 9 * k.robot_body).transpose() * mat3(d_->xmat + 9 * k.human_body));
+    }
+    sample(d_->time);
+    started_ = true;
+    controller.reset(delay_line_[delay_head_]);
+    sampled_ = true;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  for (std::size_t k = 0; k < steps; ++k) {
+    const double time = d_->time;
+    if (!sampled_) sample(time);
+    sampled_ = false;
+    const Measurement& measurement = delay_line_[delay_head_];  // oldest = delay_samples ago
+    update_human(k);
+    controller.compute(measurement, tau, internals);
+    for (Eigen::Index a = 0; a < na; ++a) d_->ctrl[a] = tau[a];
+
+    auto row = log_.row(static_cast<Eigen::Index>(k));
+    Eigen::Index c = 0;
+    row[c++] = time;
+    for (Eigen::Index j = 0; j < nr; ++j) row[c++] = d_->qpos[p_.robot_dofs[static_cast<std::size_t>(j)]];
+    for (Eigen::Index j = 0; j < nr; ++j) row[c++] = d_->qvel[p_.robot_dofs[static_cast<std::size_t>(j)]];
+    row.segment(c, nr) = measurement.q.transpose(); c += nr;
+    row.segment(c, nr) = measurement.dq.transpose(); c += nr;
+    row.segment(c, na) = tau.transpose(); c += na;
+    for (Eigen::Index a = 0; a < na; ++a) row[c++] = d_->actuator_force[a];
+    for (int dof : p_.human.dofs) row[c++] = d_->qpos[dof];
+    const Measurement& latest = delay_line_[(delay_head_ + delay_line_.size() - 1) % delay_line_.size()];
+    for (std::size_t i = 0; i < p_.sensors.size(); ++i) {
+      const auto col = static_cast<Eigen::Index>(i);
+      row.segment<3>(c) = latest.force.col(col).transpose();
+      row.segment<3>(c + 3) = latest.torque.col(col).transpose();
+      row.segment<6>(c + 6) = true_wrench_[i].transpose();
+      c += 12;
+    }
+    for (const auto& w : coupling_wrench_) { row.segment<6>(c) = w.transpose(); c += 6; }
+    if (p_.task_site >= 0) row.segment<3>(c) = vec3(d_->site_xpos + 3 * p_.task_site).transpose();
+    c += 3;
+    if (p_.human.target.cols() > 0) {
+      row.segment<3>(c) = p_.human.target.col(std::min<Eigen::Index>(static_cast<Eigen::Index>(k), p_.human.target.cols() - 1)).transpose();
+    }
+    c += 3;
+    if (human_impedance_) row.segment<3>(c) = human_force_.x_desired.transpose();
+    c += 3;
+    row.segment(c, internal_width) = internals.transpose();
+
+    for (int s = 0; s < substeps_; ++s) {
+      mj_step1(m_, d_);
+      apply_substep_forces();
+      mj_step2(m_, d_);
+    }
+    result.steps = k + 1;
+    bool finite = true;
+    double fastest = 0;
+    for (int i = 0; i < m_->nv; ++i) {
+      finite = finite && std::isfinite(d_->qvel[i]) && std::isfinite(d_->qpos[i]);
+      fastest = std::max(fastest, std::abs(d_->qvel[i]));
+    }
+    if (!finite || fastest > p_.divergence_velocity) {
+      result.diverged = true;
+      result.reason = !finite ? "non-finite state" : "joint speed " + params::number(fastest) + " rad/s above " +
+                                                          params::number(p_.divergence_velocity) + " rad/s";
+      break;
+    }
+  }
+  result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.time = d_->time;
+  log_.conservativeResize(static_cast<Eigen::Index>(result.steps), Eigen::NoChange);
+  return result;
+}
+
+double Simulation::raw_step_rate(const mjModel* model, const mjData* data, std::size_t steps) {
+  mjData* copy = mj_copyData(nullptr, model, data);
+  const auto start = std::chrono::steady_clock::now();
+  for (std::size_t k = 0; k < steps; ++k) mj_step(model, copy);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  mj_deleteData(copy);
+  return static_cast<double>(steps) / seconds;
+}
+
+}  // namespace exoctl::sim
