@@ -42,25 +42,18 @@ Simulation::Simulation(const mjModel* model, mjData* data, SimulationParams para
                   "actuated must list one robot joint per actuator (" + std::to_string(m_->nu) + "), got " +
                       std::to_string(p_.actuated.size()));
   if (p_.gear_ratio.size() == 0) p_.gear_ratio = Eigen::VectorXd::Ones(nr);
-  if (p_.viscous_friction.size() == 0) p_.viscous_friction = Eigen::VectorXd::Zero(nr);
   if (p_.coulomb_friction.size() == 0) p_.coulomb_friction = Eigen::VectorXd::Zero(nr);
   params::require_size("gear_ratio", p_.gear_ratio, nr);
-  params::require_size("viscous_friction", p_.viscous_friction, nr);
   params::require_size("coulomb_friction", p_.coulomb_friction, nr);
   const auto nh = static_cast<Eigen::Index>(p_.human.dofs.size());
-  if (p_.human.stiffness.size() == 0) p_.human.stiffness = Eigen::VectorXd::Zero(nh);
-  if (p_.human.damping.size() == 0) p_.human.damping = Eigen::VectorXd::Zero(nh);
-  if (p_.human.rest.size() == 0) p_.human.rest = Eigen::VectorXd::Zero(nh);
   if (p_.human.tremor_gain.size() == 0) p_.human.tremor_gain = Eigen::VectorXd::Zero(nh);
-  params::require_size("human stiffness", p_.human.stiffness, nh);
-  params::require_size("human damping", p_.human.damping, nh);
-  params::require_size("human rest", p_.human.rest, nh);
   params::require_size("human tremor_gain", p_.human.tremor_gain, nh);
   if (p_.human.voluntary) {
     params::require(p_.human.hand_body >= 0 && p_.human.hand_body < m_->nbody, "human hand_body out of range");
     params::require_positive("K_m", p_.human.K_m);
     params::require_positive("T_m", p_.human.T_m);
     params::require_positive("xi_m", p_.human.xi_m);
+    params::require_nonnegative("endpoint_damping", p_.human.endpoint_damping);
     const double K = p_.human.K_m, T = p_.human.T_m, xi = p_.human.xi_m;
     // f / e = K_m / (T^2 s^2 + 2 xi T s + 1) is the impedance filter 1 / (M s^2 + B s + D).
     ImpedanceFilterParams filter{p_.control_period, Eigen::Vector3d::Constant(T * T / K),
@@ -119,6 +112,7 @@ std::vector<Simulation::Channel> Simulation::channels(const Controller& controll
   }
   add("task/position", 3, "m", "base");
   add("human/target", 3, "m", "base");
+  add("human/hand_position", 3, "m", "base");
   add("human/muscle_force", 3, "N", "base");
   for (const auto& ch : controller.internal_channels()) add("controller/" + ch.name, ch.width, ch.unit, "");
   return out;
@@ -127,7 +121,7 @@ std::vector<Simulation::Channel> Simulation::channels(const Controller& controll
 int Simulation::fixed_width() const {
   const int nr = static_cast<int>(p_.robot_dofs.size());
   return 1 + 4 * nr + 2 * m_->nu + static_cast<int>(p_.human.dofs.size()) +
-         12 * static_cast<int>(p_.sensors.size()) + 6 * static_cast<int>(p_.couplings.size()) + 9;
+         12 * static_cast<int>(p_.sensors.size()) + 6 * static_cast<int>(p_.couplings.size()) + 12;
 }
 
 void Simulation::apply_substep_forces() {
@@ -157,16 +151,12 @@ void Simulation::apply_substep_forces() {
     on_human.tail<3>() -= torque + (ph - vec3(d_->xipos + 3 * k.human_body)).cross(force);
   }
   for (std::size_t j = 0; j < p_.human.dofs.size(); ++j) {
-    const int dof = p_.human.dofs[j];
-    const auto i = static_cast<Eigen::Index>(j);
-    d_->qfrc_applied[dof] += -p_.human.stiffness[i] * (d_->qpos[dof] - p_.human.rest[i]) -
-                             p_.human.damping[i] * d_->qvel[dof] + human_torque_[i];
+    d_->qfrc_applied[p_.human.dofs[j]] += human_torque_[static_cast<Eigen::Index>(j)];
   }
   for (std::size_t j = 0; j < p_.robot_dofs.size(); ++j) {
     const int dof = p_.robot_dofs[j];
-    const auto i = static_cast<Eigen::Index>(j);
-    const double v = d_->qvel[dof];
-    d_->qfrc_applied[dof] += -p_.viscous_friction[i] * v - p_.coulomb_friction[i] * std::tanh(v / p_.coulomb_velocity);
+    d_->qfrc_applied[dof] -= p_.coulomb_friction[static_cast<Eigen::Index>(j)] *
+                             std::tanh(d_->qvel[dof] / p_.coulomb_velocity);
   }
 }
 
@@ -225,8 +215,14 @@ void Simulation::update_human(std::size_t step) {
     const Eigen::Vector3d error = h.target.col(column) - hand;
     human_impedance_->update(error, human_state_, human_force_);
     mj_jac(m_, d_, hand_jacobian_.data(), nullptr, hand.data(), h.hand_body);
+    const Eigen::Vector3d target_rate =
+        column > 0 ? Eigen::Vector3d((h.target.col(column) - h.target.col(column - 1)) / p_.control_period)
+                   : Eigen::Vector3d::Zero();
+    hand_velocity_.setZero();
+    for (Eigen::Index j = 0; j < m_->nv; ++j) hand_velocity_ += hand_jacobian_.col(j) * d_->qvel[j];
+    muscle_force_ = human_force_.x_desired + h.endpoint_damping * (target_rate - hand_velocity_);
     for (Eigen::Index j = 0; j < nh; ++j) {
-      human_torque_[j] = hand_jacobian_.col(h.dofs[static_cast<std::size_t>(j)]).dot(human_force_.x_desired);
+      human_torque_[j] = hand_jacobian_.col(h.dofs[static_cast<std::size_t>(j)]).dot(muscle_force_);
     }
   }
   if (p_.human.tremor_amplitude > 0) {
@@ -296,7 +292,12 @@ RunResult Simulation::run(Controller& controller, std::size_t steps) {
       row.segment<3>(c) = p_.human.target.col(std::min<Eigen::Index>(static_cast<Eigen::Index>(k), p_.human.target.cols() - 1)).transpose();
     }
     c += 3;
-    if (human_impedance_) row.segment<3>(c) = human_force_.x_desired.transpose();
+    if (p_.human.hand_body >= 0) {
+      const Eigen::Matrix3d R = mat3(d_->xmat + 9 * p_.human.hand_body);
+      row.segment<3>(c) = (vec3(d_->xpos + 3 * p_.human.hand_body) + R * p_.human.hand_point).transpose();
+    }
+    c += 3;
+    if (human_impedance_) row.segment<3>(c) = muscle_force_.transpose();
     c += 3;
     row.segment(c, internal_width) = internals.transpose();
 

@@ -5,12 +5,15 @@
 //   couplings  F = K (p_h - p_r) + B (v_h - v_r),  tau = K_r log(R_h R_0^T R_r^T) + B_r (w_h - w_r)
 //              on the robot's cuff body at p_r, the opposite on the human at p_h (zero-length
 //              spring-dampers between the cuff and the arm segment; R_0 the rest rotation)
-//   human      tau_h = -K_j (q_h - q_rest) - B_j dq_h  (passive joint impedance)
-//              + J_hand^T f_m (voluntary: f_m = K_m / (T_m^2 s^2 + 2 xi_m T_m s + 1) (r - x_hand),
-//                the human impedance of seed 000 Fig. 4, updated at the control period)
+//   human      J_hand^T f_m, voluntary: f_m = K_m / (T_m^2 s^2 + 2 xi_m T_m s + 1) (r - x_hand)
+//                the human impedance of seed 000 Fig. 4, + B_e (rdot - xdot_hand), the arm's
+//                intrinsic endpoint viscosity (updated at the control period)
 //              + tremor: A sin(phase), d(phase)/dt = 2 pi (f_0 + f_w w(t)), w an OU process in [-1, 1]
-//   robot      ctrl = tau_cmd (MuJoCo clamps at ctrlrange); friction -B_0 dq - tau_c tanh(dq / v_c)
-//              (B_0 of seed 003 Eq. 3); rotor inertia is the MJCF armature.
+//              The passive joint stiffness and damping are MuJoCo's own (joint stiffness/damping,
+//              damping integrated implicitly).
+//   robot      ctrl = tau_cmd (MuJoCo clamps at ctrlrange); Coulomb friction -tau_c tanh(dq / v_c);
+//              viscous friction B_0 (seed 003 Eq. 3) and rotor inertia are the MJCF joint damping
+//              and armature.
 // Sensing (sample-and-hold at the control period, optional delay of whole samples):
 //   F/T sensors  the wrench the cuff side exerts on the robot link, in the sensor frame
 //                (-MuJoCo force/torque sensor data), + bias + Gaussian noise, ADC quantization of
@@ -54,11 +57,11 @@ struct ForceSensorModel {
 
 struct HumanModel {
   std::vector<int> dofs;           ///< human dof indices in qvel (= qpos: hinge joints)
-  Eigen::VectorXd stiffness, damping, rest;  ///< passive joint impedance and its rest posture
   bool voluntary = false;
   int hand_body = -1;
   Eigen::Vector3d hand_point = Eigen::Vector3d::Zero();
   double K_m = 135, T_m = 0.064, xi_m = 0.37;  ///< N/m, s, -
+  double endpoint_damping = 6.45;   ///< B_e, N s/m
   Eigen::Matrix3Xd target;          ///< intended hand position per control step, 3 x steps, m
   double tremor_hz = 0, tremor_amplitude = 0, tremor_wander_hz = 0;  ///< Hz, N m, Hz
   Eigen::VectorXd tremor_gain;      ///< per human dof, multiplies the tremor torque
@@ -73,7 +76,7 @@ struct SimulationParams {
   double counts_per_revolution = 0;  ///< 0: no quantization
   Eigen::VectorXd gear_ratio;        ///< per robot joint
   double velocity_cutoff_hz = 0;     ///< 0: raw backward difference
-  Eigen::VectorXd viscous_friction, coulomb_friction;  ///< per robot joint
+  Eigen::VectorXd coulomb_friction;  ///< per robot joint, N m
   double coulomb_velocity = 0.01;    ///< rad/s of the tanh smoothing
   HumanModel human;
   int delay_samples = 0;
@@ -160,6 +163,7 @@ class Simulation {
   ReferenceOutput human_force_{3};
   Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor> hand_jacobian_;  // MuJoCo's layout
   bool sampled_ = false;  // the current state was sampled already (at start)
+  Eigen::Vector3d hand_velocity_ = Eigen::Vector3d::Zero(), muscle_force_ = Eigen::Vector3d::Zero();
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> log_;
   // Per-row scratch: true sensor wrenches (robot side), coupling forces on the robot.
   std::vector<Eigen::Matrix<double, 6, 1>> true_wrench_;

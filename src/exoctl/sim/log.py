@@ -1,0 +1,92 @@
+"""The run log: every control sample, by channel, with units and frames; saved as HDF5."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass
+class Channel:
+    data: np.ndarray
+    unit: str
+    frame: str
+
+
+@dataclass
+class Log:
+    """Channels by name (e.g. "q", "sensors/handle_sensor/wrench_measured", "controller/S_qp")."""
+
+    channels: dict[str, Channel]
+    attributes: dict[str, object] = field(default_factory=dict)
+
+    @classmethod
+    def from_simulation(cls, matrix: np.ndarray, layout, result) -> Log:
+        channels = {}
+        for name, offset, width, unit, frame in layout:
+            block = matrix[:, offset:offset + width]
+            channels[name] = Channel(block[:, 0].copy() if width == 1 else block.copy(), unit, frame)
+        attributes = {"steps": int(result.steps), "final_time_s": float(result.time),
+                      "wall_time_s": float(result.wall_seconds), "diverged": bool(result.diverged)}
+        return cls(channels, attributes)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.channels[name].data
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.channels
+
+    @property
+    def time(self) -> np.ndarray:
+        return self["time"]
+
+    def extend(self, other: Log) -> Log:
+        """This log followed by `other` (same channels)."""
+        channels = {name: Channel(np.concatenate([ch.data, other.channels[name].data]), ch.unit, ch.frame)
+                    for name, ch in self.channels.items()}
+        attributes = dict(other.attributes)
+        attributes["steps"] = int(self.attributes.get("steps", 0)) + int(other.attributes.get("steps", 0))
+        attributes["wall_time_s"] = (float(self.attributes.get("wall_time_s", 0.0))
+                                     + float(other.attributes.get("wall_time_s", 0.0)))
+        return Log(channels, attributes)
+
+    def save(self, path: str | Path, **attributes) -> Path:
+        """Write an HDF5 file atomically: a temporary file in the same folder, then a rename."""
+        import h5py
+
+        path = Path(path)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        os.close(fd)
+        try:
+            with h5py.File(tmp, "w") as f:
+                for key, value in {**self.attributes, **attributes}.items():
+                    f.attrs[key] = value
+                for name, channel in self.channels.items():
+                    dataset = f.create_dataset(name, data=channel.data)
+                    dataset.attrs["unit"] = channel.unit
+                    dataset.attrs["frame"] = channel.frame
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> Log:
+        import h5py
+
+        channels = {}
+        with h5py.File(path, "r") as f:
+            attributes = dict(f.attrs)
+
+            def visit(name, item):
+                if isinstance(item, h5py.Dataset):
+                    channels[name] = Channel(item[()], str(item.attrs.get("unit", "")),
+                                             str(item.attrs.get("frame", "")))
+
+            f.visititems(visit)
+        return cls(channels, attributes)

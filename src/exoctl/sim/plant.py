@@ -1,0 +1,396 @@
+"""The coupled human-exoskeleton plant (MuJoCo) and the closed loop around a core controller.
+
+A `Plant` is built from a robot model (any exoctl model), an optional generated human arm and
+couplings between the robot's cuff bodies and the arm's segments; the loop itself runs in C++
+(`exoctl._core.sim`). Sensors read the coupling wrench that MuJoCo transmits through each cuff
+body, as a physical sensor would; nothing copies a controller's numbers into them.
+
+Named accessors in the style of dm_control: `exo_joint_angles()`, `human_joint_angles()`,
+`cuff_wrench(name)`, `site_position(name)`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from scipy.optimize import least_squares
+
+from exoctl import _core, models
+from exoctl.errors import ExoctlError
+from exoctl.sim.log import Log
+
+# ATI Mini40 SI-40-2 (../shared/REFERENCE.md): full scale and noise at rest (middle of the ranges).
+MINI40_FULL_SCALE = (40.0, 40.0, 120.0, 2.0, 2.0, 2.0)
+MINI40_NOISE_STD = (0.015, 0.015, 0.028, 0.0006, 0.0006, 0.0006)
+
+
+class SimulationDiverged(ExoctlError, RuntimeError):
+    """The simulated state went non-finite or too fast; the message gives the time."""
+
+
+@dataclass(frozen=True)
+class CouplingConfig:
+    """A cuff: robot body <-> human body, a zero-length spring-damper at the cuff point."""
+
+    robot_body: str
+    human_body: str
+    stiffness: float = 2000.0           # N/m            [E] soft-tissue + strap compliance
+    damping: float = 20.0               # N s/m          [E]
+    rotational_stiffness: float = 5.0   # N m/rad        [E]
+    rotational_damping: float = 0.05    # N m s/rad      [E]
+
+
+@dataclass(frozen=True)
+class TremorConfig:
+    frequency_hz: float = 6.0       # 4-12 Hz (REFERENCE.md)
+    amplitude_nm: float = 0.3       # [E] 0.1-1 N m
+    wander_hz: float = 1.5          # frequency wander (REFERENCE.md: about +-1.5 Hz)
+    joints: tuple[str, ...] = ("wrist_flexion", "forearm_pronation")
+
+
+@dataclass(frozen=True)
+class HumanConfig:
+    """The human arm and its model: passive, voluntary (Fig. 4 impedance) and/or tremor."""
+
+    height_m: float = 1.75
+    mass_kg: float = 75.0
+    sex: str = "male"
+    mode: str = "passive"           # "passive" | "voluntary"
+    joint_stiffness: float = 2.0    # N m/rad, about the initial posture [E] relaxed arm
+    joint_damping: float = 0.5      # N m s/rad [E]
+    endpoint_damping: float = 6.45  # N s/m, intrinsic hand viscosity (REFERENCE.md trial B)
+    # Human impedance of seed 000 Fig. 4, f = K_m / (T_m^2 s^2 + 2 xi_m T_m s + 1) (r - x):
+    # from REFERENCE.md's measured endpoint trial M = 0.554 kg, B = 6.45 N s/m, K = 135 N/m as
+    # K_m = K, T_m = sqrt(M / K), xi_m = B / (2 sqrt(K M)).
+    K_m: float = 135.0
+    T_m: float = math.sqrt(0.554 / 135.0)
+    xi_m: float = 6.45 / (2.0 * math.sqrt(135.0 * 0.554))
+    tremor: TremorConfig | None = None
+    shoulder_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # misalignment vs the robot
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    noise: bool = True
+    noise_std: tuple[float, ...] = MINI40_NOISE_STD
+    full_scale: tuple[float, ...] = MINI40_FULL_SCALE
+    bias: tuple[float, ...] = (0.0,) * 6
+    adc_bits: int = 14               # seed 003's acquisition board
+    tare: bool = True                # zeroed in the initial posture, as F/T sensors are
+    counts_per_revolution: float = 2048.0  # seed 003's encoders
+    gear_ratio: float = 20.0         # [E] tendon-pulley / harmonic reduction
+    velocity_cutoff_hz: float = 100.0
+    delay_samples: int = 0
+
+
+@dataclass(frozen=True)
+class PlaneConfig:
+    """A frictionless surface phi(x) = n . x - offset = 0 (seed 003 Eq. 21) under the handle."""
+
+    normal: tuple[float, float, float]
+    offset: float
+    handle_radius: float = 0.01
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    robot: str = "exo-ul7"
+    control_period: float = 1e-3
+    timestep: float = 2.5e-4
+    task_site: str = "end_effector"
+    q0: tuple[float, ...] | None = None
+    human: HumanConfig | None = field(default_factory=HumanConfig)
+    couplings: tuple[CouplingConfig, ...] | None = None  # None: the robot's default cuffs
+    sensors: SensorConfig = field(default_factory=SensorConfig)
+    viscous_friction: float | None = None  # N m s/rad, B_0 of seed 003 Eq. 3 (None: the MJCF damping)
+    coulomb_friction: float = 0.05   # N m [E]
+    plane: PlaneConfig | None = None
+    gravity: bool = True
+    seed: int = 0
+
+
+#: Cuffs of the shipped robots and the human segment each one holds.
+DEFAULT_COUPLINGS = {
+    "exo-ul7": (CouplingConfig("upper_arm_cuff", "upper_arm"),
+                CouplingConfig("forearm_cuff", "forearm"),
+                CouplingConfig("handle", "hand")),
+    "l-exos": (CouplingConfig("handle", "hand"),),
+}
+HUMAN_SITE = {"upper_arm": "upper_arm_cuff", "forearm": "forearm_cuff", "hand": "hand_grip"}
+
+
+class Plant:
+    """The compiled scene, its initial state and the C++ simulation bound to it."""
+
+    def __init__(self, config: PlantConfig):
+        self.config = config
+        self.robot = models.load(config.robot)
+        if config.human is None:
+            self.couplings = ()
+        elif config.couplings is None:
+            self.couplings = DEFAULT_COUPLINGS.get(config.robot, ())
+        else:
+            self.couplings = config.couplings
+        self.model, self._human_prefix = self._compile()
+        self.data = mujoco.MjData(self.model)
+        self._initial_posture()
+        self._simulation = _core.sim.Simulation(self.model, self.data, self._params())
+
+    # --- scene -------------------------------------------------------------------------
+    def _compile(self):
+        spec = mujoco.MjSpec.from_file(str(self.robot.mjcf_path))
+        spec.option.timestep = self.config.timestep
+        if not self.config.gravity:
+            spec.option.gravity = [0.0, 0.0, 0.0]
+        prefix = "human_"
+        human = self.config.human
+        if human is not None:
+            arm = mujoco.MjSpec.from_string(models.human_arm_mjcf(models.HumanArmParams(
+                height_m=human.height_m, mass_kg=human.mass_kg, sex=human.sex,
+                joint_stiffness=human.joint_stiffness, joint_damping=human.joint_damping)))
+            arm.option.timestep = self.config.timestep
+            shoulder = self._robot_shoulder() + np.asarray(human.shoulder_offset_m, dtype=float)
+            frame = spec.worldbody.add_frame(pos=shoulder)
+            frame.attach_body(arm.body("upper_arm"), prefix, "")
+            if human.mode == "voluntary":
+                # The nervous system carries the arm's own weight (MuJoCo gravity compensation).
+                for segment in ("upper_arm", "forearm", "hand"):
+                    spec.body(prefix + segment).gravcomp = 1.0
+        if self.config.plane is not None:
+            self._add_plane(spec, self.config.plane)
+        try:
+            return spec.compile(), prefix
+        except ValueError as e:
+            raise ExoctlError(f"cannot build the scene for '{self.config.robot}': {e}") from None
+
+    def _robot_shoulder(self) -> np.ndarray:
+        """The point the human shoulder is placed at: the robot's first joint anchor on its arm."""
+        m = self.robot.mj_model
+        data = mujoco.MjData(m)
+        data.qpos[:] = self._q0()
+        mujoco.mj_kinematics(m, data)
+        # The shoulder centre is where the first three joint axes meet; for a 3-axis shoulder the
+        # anchor of the joint before the upper arm is on all of them.
+        anchors = []
+        for j in range(min(3, m.njnt)):
+            anchor = data.xpos[m.jnt_bodyid[j]] + data.xmat[m.jnt_bodyid[j]].reshape(3, 3) @ m.jnt_pos[j]
+            anchors.append(anchor)
+        return anchors[-1]
+
+    def _add_plane(self, spec, plane: PlaneConfig):
+        normal = np.asarray(plane.normal, dtype=float)
+        normal /= np.linalg.norm(normal)
+        # The surface is handle_radius below phi = 0, so the handle's centre lies on phi = 0.
+        centre = normal * (plane.offset - plane.handle_radius)
+        z = np.array([0.0, 0.0, 1.0])
+        axis = np.cross(z, normal)
+        angle = math.atan2(np.linalg.norm(axis), z @ normal)
+        quat = np.r_[math.cos(angle / 2), (axis / (np.linalg.norm(axis) or 1.0)) * math.sin(angle / 2)]
+        spec.worldbody.add_geom(name="constraint_surface", type=mujoco.mjtGeom.mjGEOM_PLANE,
+                                size=[0.5, 0.5, 0.01], pos=centre - normal * 0.0, quat=quat,
+                                condim=1, contype=2, conaffinity=2, rgba=[0.4, 0.6, 0.9, 0.4])
+        handle = spec.body("handle")
+        handle.add_geom(name="handle_contact", type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                        size=[plane.handle_radius, 0, 0], condim=1, contype=2, conaffinity=2,
+                        mass=0.0, rgba=[0.9, 0.2, 0.2, 1])
+
+    # --- initial state -----------------------------------------------------------------
+    def _q0(self) -> np.ndarray:
+        if self.config.q0 is not None:
+            q0 = np.asarray(self.config.q0, dtype=float)
+            if q0.shape != (self.robot.nq,):
+                raise ExoctlError(f"q0 must have {self.robot.nq} entries, got {q0.size}")
+            return q0
+        lower, upper = self.robot.joint_lower, self.robot.joint_upper
+        return np.clip(np.zeros(self.robot.nq), lower, upper)
+
+    def _initial_posture(self):
+        m, d = self.model, self.data
+        self.robot_qpos = np.array([m.jnt_qposadr[self._joint(j.name)] for j in self.robot.joints])
+        d.qpos[self.robot_qpos] = self._q0()
+        self.human_joints = []
+        if self.config.human is not None:
+            self.human_joints = [j for j in range(m.njnt)
+                                 if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j).startswith(self._human_prefix)]
+            self._fit_human()
+        mujoco.mj_forward(m, d)
+        self.human_rest = d.qpos[[m.jnt_qposadr[j] for j in self.human_joints]].copy()
+        # The relaxed arm's joint springs pull toward the posture it starts in.
+        m.qpos_spring[[m.jnt_qposadr[j] for j in self.human_joints]] = self.human_rest
+        if self.config.viscous_friction is not None:
+            m.dof_damping[[m.jnt_dofadr[self._joint(j.name)] for j in self.robot.joints]] = \
+                self.config.viscous_friction
+
+    def _fit_human(self):
+        """Initial human joint angles that fit the arm into the robot.
+
+        Joints named like the robot's (the EXO-UL7 and the generated arm share names and axes)
+        copy the robot's angles; otherwise the hand's grip site is placed on the robot's handle
+        by least squares within the joint ranges.
+        """
+        m, d = self.model, self.data
+        addresses = np.array([m.jnt_qposadr[j] for j in self.human_joints])
+        lower, upper = m.jnt_range[self.human_joints, 0], m.jnt_range[self.human_joints, 1]
+        robot_angles = dict(zip([j.name for j in self.robot.joints], self._q0()))
+        names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j).removeprefix(self._human_prefix)
+                 for j in self.human_joints]
+        if set(names) <= set(robot_angles):
+            d.qpos[addresses] = np.clip([robot_angles[n] for n in names], lower, upper)
+            return
+        hands = [c for c in self.couplings if c.human_body == "hand"]
+        if not hands:
+            return
+        body = self._body(hands[0].robot_body)
+        site = self._site(self._human_prefix + HUMAN_SITE["hand"])
+
+        def residual(q):
+            d.qpos[addresses] = q
+            mujoco.mj_kinematics(m, d)
+            return d.site_xpos[site] - d.xpos[body]
+
+        start = np.clip(np.zeros(len(addresses)), lower, upper)
+        d.qpos[addresses] = least_squares(residual, start, bounds=(lower, upper)).x
+
+    # --- C++ parameters ----------------------------------------------------------------
+    def _params(self):
+        m, cfg = self.model, self.config
+        p = _core.sim.SimulationParams()
+        p.control_period = cfg.control_period
+        p.robot_dofs = [int(m.jnt_dofadr[self._joint(j.name)]) for j in self.robot.joints]
+        actuated = []
+        for a in range(m.nu):
+            joint = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, m.actuator_trnid[a, 0])
+            actuated.append([j.name for j in self.robot.joints].index(joint))
+        p.actuated = actuated
+        mujoco.mj_forward(m, self.data)
+        couplings = []
+        for c in self.couplings:
+            k = _core.sim.Coupling()
+            k.robot_body, k.human_body = self._body(c.robot_body), self._body(self._human_prefix + c.human_body)
+            # The cuff holds the arm where it sits at the start: the attachment point on the arm is
+            # the cuff's position expressed in the arm segment's frame.
+            R_h = self.data.xmat[k.human_body].reshape(3, 3)
+            k.robot_point = np.zeros(3)
+            k.human_point = R_h.T @ (self.data.xpos[k.robot_body] - self.data.xpos[k.human_body])
+            k.stiffness, k.damping = c.stiffness, c.damping
+            k.rotational_stiffness, k.rotational_damping = c.rotational_stiffness, c.rotational_damping
+            couplings.append(k)
+        p.couplings = couplings
+        p.coupling_names = [c.robot_body for c in self.couplings]
+        s = cfg.sensors
+        sensors = []
+        for sensor in self.robot.sensors:
+            f = _core.sim.ForceSensorModel()
+            f.force_address = self._sensor_address(sensor.name + "_force", sensor.force_address)
+            f.torque_address = -1 if sensor.torque_address is None else sensor.torque_address
+            f.full_scale = np.asarray(s.full_scale, dtype=float)
+            f.noise_std = np.asarray(s.noise_std, dtype=float) if s.noise else np.zeros(6)
+            f.bias = np.asarray(s.bias, dtype=float)
+            f.adc_bits = s.adc_bits
+            f.tare = s.tare
+            sensors.append(f)
+        p.sensors = sensors
+        p.sensor_names = [sensor.name for sensor in self.robot.sensors]
+        p.counts_per_revolution = s.counts_per_revolution
+        p.gear_ratio = np.full(self.robot.nq, s.gear_ratio)
+        p.velocity_cutoff_hz = s.velocity_cutoff_hz
+        p.delay_samples = s.delay_samples
+        p.coulomb_friction = np.full(self.robot.nq, cfg.coulomb_friction)
+        p.seed = cfg.seed
+        p.task_site = self._site(cfg.task_site)
+        p.human = self._human_params()
+        return p
+
+    def _human_params(self):
+        h = _core.sim.HumanModel()
+        human = self.config.human
+        if human is None:
+            return h
+        m = self.model
+        h.dofs = [int(m.jnt_dofadr[j]) for j in self.human_joints]
+        h.endpoint_damping = human.endpoint_damping
+        h.voluntary = human.mode == "voluntary"
+        h.hand_body = self._body(self._human_prefix + "hand")
+        grip = self.model.site_pos[self._site(self._human_prefix + "hand_grip")]
+        h.hand_point = np.asarray(grip, dtype=float)
+        h.K_m, h.T_m, h.xi_m = human.K_m, human.T_m, human.xi_m
+        if human.tremor is not None:
+            names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j).removeprefix(self._human_prefix)
+                     for j in self.human_joints]
+            unknown = set(human.tremor.joints) - set(names)
+            if unknown:
+                raise ExoctlError(f"tremor joints {sorted(unknown)} are not human joints ({names})")
+            h.tremor_hz = human.tremor.frequency_hz
+            h.tremor_amplitude = human.tremor.amplitude_nm
+            h.tremor_wander_hz = human.tremor.wander_hz
+            h.tremor_gain = np.array([1.0 if name in human.tremor.joints else 0.0 for name in names])
+        return h
+
+    # --- lookups -----------------------------------------------------------------------
+    def _id(self, kind, name):
+        index = mujoco.mj_name2id(self.model, kind, name)
+        if index < 0:
+            raise ExoctlError(f"the scene has no {kind.name.removeprefix('mjOBJ_').lower()} '{name}'")
+        return index
+
+    def _body(self, name):
+        return self._id(mujoco.mjtObj.mjOBJ_BODY, name)
+
+    def _site(self, name):
+        return self._id(mujoco.mjtObj.mjOBJ_SITE, name)
+
+    def _joint(self, name):
+        return self._id(mujoco.mjtObj.mjOBJ_JOINT, name)
+
+    def _sensor_address(self, name, fallback):
+        index = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+        return int(self.model.sensor_adr[index]) if index >= 0 else fallback
+
+    # --- accessors (dm_control style) --------------------------------------------------
+    def exo_joint_angles(self) -> np.ndarray:
+        return self.data.qpos[self.robot_qpos].copy()
+
+    def human_joint_angles(self) -> np.ndarray:
+        return self.data.qpos[[self.model.jnt_qposadr[j] for j in self.human_joints]].copy()
+
+    def site_position(self, name: str) -> np.ndarray:
+        return self.data.site_xpos[self._site(name)].copy()
+
+    def cuff_wrench(self, sensor: str) -> np.ndarray:
+        """Noise-free wrench the cuff side exerts on the robot at `sensor`, sensor frame (6,)."""
+        s = self.robot.sensor(sensor)
+        index = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, sensor + "_force")
+        adr = int(self.model.sensor_adr[index])
+        force = -self.data.sensordata[adr:adr + 3]
+        torque = np.zeros(3)
+        if s.torque_address is not None:
+            t_index = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, sensor + "_torque")
+            t_adr = int(self.model.sensor_adr[t_index])
+            torque = -self.data.sensordata[t_adr:t_adr + 3]
+        return np.r_[force, torque]
+
+    # --- running -----------------------------------------------------------------------
+    def run(self, controller, duration: float) -> Log:
+        """Run `controller` (an exoctl._core.sim controller) for `duration` s; return the log.
+
+        Raises SimulationDiverged, naming the simulated time, when the state blows up.
+        """
+        steps = int(round(duration / self.config.control_period))
+        if steps < 1:
+            raise ExoctlError(f"duration {duration} s is shorter than one control period")
+        result = self._simulation.run(controller, steps)
+        log = Log.from_simulation(self._simulation.log(), self._simulation.channels(controller), result)
+        if result.diverged:
+            raise SimulationDiverged(f"simulation diverged at t = {result.time:.4f} s ({result.reason})")
+        return log
+
+    def raw_step_rate(self, steps: int = 20000) -> float:
+        """Plain mj_step calls per second on this scene (a copy of the current state)."""
+        return _core.sim.raw_step_rate(self.model, self.data, steps)
+
+    @property
+    def substeps(self) -> int:
+        return self._simulation.substeps

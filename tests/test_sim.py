@@ -1,0 +1,238 @@
+"""The human-in-the-loop plant: physical sensor readings, human models, sensors, repeatability."""
+
+import math
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.spatial.transform import Rotation
+
+from exoctl import _core, ik, models, sim
+
+EXO_SENSORS = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
+Q0 = (0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0)
+
+
+def exo_hold(robot, gravity=True, Kp=2000.0, Ki=2000.0):
+    """Position hold of the EXO-UL7 task frame (fixed reference), task-space PID + g(q)."""
+    fusion = _core.WrenchFusion(force_weights=np.ones(3), torque_weights=np.ones(3),
+                                moment_arm=[True, True, False])
+    controller = _core.TaskSpacePid(
+        joints=7, dt=1e-3, Kp=np.array([Kp] * 3 + [60.0] * 3 + [30.0]),
+        Ki=np.array([Ki] * 3 + [60.0] * 3 + [30.0]), Kd=np.array([60.0] * 3 + [1.5] * 3 + [0.5]),
+        torque_limit=robot.torque_limits, integral_limit=np.full(7, 30.0),
+        gravity_compensation=gravity, b=np.eye(7)[6])
+    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), "end_effector", EXO_SENSORS, fusion, None,
+                                       controller)
+    return _core.sim.PipelineController(pipeline)
+
+
+def test_static_cuff_wrench_equals_the_coupling_force():
+    """At rest, each cuff sensor reads the spring-damper force of its coupling plus the cuff's
+    own weight, computed here from the bodies' poses alone."""
+    ideal = sim.SensorConfig(noise=False, adc_bits=0, tare=False, counts_per_revolution=0,
+                             velocity_cutoff_hz=0)
+    config = sim.PlantConfig(robot="exo-ul7", q0=Q0, sensors=ideal)
+    plant = sim.Plant(config)
+    m, d = plant.model, plant.data
+    couplings = plant.couplings
+    start = {}
+    for c in couplings:
+        r, h = plant._body(c.robot_body), plant._body("human_" + c.human_body)
+        R_h = d.xmat[h].reshape(3, 3).copy()
+        start[c.robot_body] = (r, h, R_h.T @ (d.xpos[r] - d.xpos[h]),
+                               d.xmat[r].reshape(3, 3).T @ R_h)
+    plant.run(exo_hold(plant.robot), 4.0)
+    assert np.abs(d.qvel).max() < 1e-3  # at rest
+    sensor_of = {"upper_arm_cuff": "upper_arm_sensor", "forearm_cuff": "forearm_sensor",
+                 "handle": "handle_sensor"}
+    for c in couplings:
+        r, h, human_point, R0 = start[c.robot_body]
+        R_r, R_h = d.xmat[r].reshape(3, 3), d.xmat[h].reshape(3, 3)
+        stretch = d.xpos[h] + R_h @ human_point - d.xpos[r]
+        force = c.stiffness * stretch
+        twist = Rotation.from_matrix(R_h @ R0.T @ R_r.T).as_rotvec()
+        torque = c.rotational_stiffness * twist
+        mass = m.body_mass[r]
+        weight = mass * m.opt.gravity
+        com = d.xipos[r]
+        site = plant._site(sensor_of[c.robot_body])
+        R_s, p_s = d.site_xmat[site].reshape(3, 3), d.site_xpos[site]
+        expected_force = R_s.T @ (force + weight)
+        expected_torque = R_s.T @ (torque + np.cross(com - p_s, weight))
+        reading = plant.cuff_wrench(sensor_of[c.robot_body])
+        assert np.linalg.norm(force) > 0.5  # the arm's weight loads every cuff
+        np.testing.assert_allclose(reading[:3], expected_force, rtol=0, atol=2e-3)
+        np.testing.assert_allclose(reading[3:], expected_torque, rtol=0, atol=2e-4)
+
+
+def test_passive_arm_held_by_gravity_compensated_exoskeleton_stays_put():
+    plant = sim.Plant(sim.PlantConfig(robot="exo-ul7", q0=Q0))
+    start = plant.site_position("end_effector")
+    hand_start = plant.site_position("human_hand_grip")
+    log = plant.run(exo_hold(plant.robot), 5.0)
+    drift = np.linalg.norm(log["task/position"] - start, axis=1)
+    assert drift[-1] < 2e-4  # integral action took the arm's weight
+    # While the integral builds up the sag stays below the arm's weight over K_p (2000 N/m).
+    arm_weight = (0.0271 + 0.0162 + 0.0061) * 75.0 * 9.81
+    assert drift.max() < arm_weight / 2000.0
+    # The arm itself settles on the compliant cuffs: its hand moves less than the arm's weight
+    # stretches one cuff.
+    grip = plant._site("human_hand_grip")
+    assert np.linalg.norm(plant.data.site_xpos[grip] - hand_start) < arm_weight / 2000.0
+
+
+def test_voluntary_human_alone_reaches_its_target_along_minimum_jerk():
+    """No couplings, exoskeleton holding itself away: the arm moves under its own muscles."""
+    config = sim.PlantConfig(robot="exo-ul7", q0=Q0, couplings=(),
+                             human=sim.HumanConfig(mode="voluntary", joint_stiffness=0.0,
+                                                   joint_damping=1.0))
+    plant = sim.Plant(config)
+    grip = plant._site("human_hand_grip")
+    start = plant.data.site_xpos[grip].copy()
+    goal = start + np.array([0.10, 0.05, 0.08])
+    duration, dt = 1.5, 1e-3
+    t = np.arange(int(3.0 / dt)) * dt
+    target, _ = sim.minimum_jerk(start, goal, duration, t)
+    plant._simulation  # the target goes in through the params: rebuild with it
+    params = plant._params()
+    params.human.target = target.T.copy()
+    plant._simulation = _core.sim.Simulation(plant.model, plant.data, params)
+    log = plant.run(exo_hold(plant.robot), 3.0)
+    assert "human/muscle_force" in log
+    hand = np.array(log["human/target"])  # logged target equals the one given
+    np.testing.assert_allclose(hand, target, atol=1e-15)
+    final = plant.data.site_xpos[grip]
+    assert np.linalg.norm(final - goal) < 2e-3
+    # Along the way the hand follows the profile with the lag of the human impedance.
+    lag = np.linalg.norm(log["human/hand_position"] - target, axis=1)
+    assert lag.max() < 0.03
+    assert np.linalg.norm(log["human/muscle_force"][-1]) < 0.5
+
+
+def test_sensor_noise_and_quantization_have_the_specified_statistics():
+    sensors = sim.SensorConfig(noise=True, bias=(0.2, -0.1, 0.05, 0.0, 0.0, 0.0), tare=False,
+                               adc_bits=14, counts_per_revolution=2048, gear_ratio=20)
+    plant = sim.Plant(sim.PlantConfig(robot="exo-ul7", q0=Q0, sensors=sensors, seed=3))
+    log = plant.run(exo_hold(plant.robot), 8.0)
+    residual = (log["sensors/handle_sensor/wrench_measured"] - log["sensors/handle_sensor/wrench_true"])[1000:]
+    lsb = np.array(sim.plant.MINI40_FULL_SCALE) / 2**13
+    expected_std = np.sqrt(np.array(sim.plant.MINI40_NOISE_STD) ** 2 + lsb**2 / 12)
+    np.testing.assert_allclose(residual.std(axis=0), expected_std, rtol=0.05)
+    standard_error = expected_std / np.sqrt(len(residual))
+    assert np.all(np.abs(residual.mean(axis=0) - np.array(sensors.bias)) < 5 * standard_error)
+    measured = log["sensors/handle_sensor/wrench_measured"]
+    np.testing.assert_allclose(measured / lsb, np.round(measured / lsb), atol=1e-9)
+    counts = log["q_measured"] * 2048 * 20 / (2 * math.pi)
+    np.testing.assert_allclose(counts, np.round(counts), atol=1e-6)
+    assert np.abs(log["q_measured"] - log["q"]).max() <= math.pi / (2048 * 20) + 1e-12
+
+
+def lexos_plane():
+    x0, x1 = np.array([0.225, 0.663, 0.117]), np.array([0.188, 0.882, 0.219])
+    direction = (x1 - x0) / np.linalg.norm(x1 - x0)
+    up = np.array([0.0, 0.0, 1.0])
+    normal = up - (up @ direction) * direction
+    normal /= np.linalg.norm(normal)
+    return x0, normal, float(normal @ x0)
+
+
+def test_handle_sensor_reads_the_constraint_force_of_a_static_balance():
+    """L-Exos held 5 mm into a frictionless plane: the joint torques balance gravity and the
+    contact force, so lambda = -(J_p^T n)^+ (tau - g(q)) predicts the handle sensor's reading."""
+    robot = models.load("l-exos")
+    x0, normal, offset = lexos_plane()
+    q_line = ik.solve_path(robot, "end_effector", [x0])[0]
+    dt = 3e-4
+    plant = sim.Plant(sim.PlantConfig(robot="l-exos", control_period=dt, timestep=1e-4,
+                                      q0=tuple(q_line), human=None,
+                                      sensors=sim.SensorConfig(noise=False, adc_bits=0, tare=False,
+                                                               counts_per_revolution=0,
+                                                               velocity_cutoff_hz=0),
+                                      plane=sim.PlaneConfig(tuple(normal), offset)))
+    q_in = ik.solve_path(robot, "end_effector", [x0 - 0.003 * normal], q0=q_line)[0]
+    steps = int(3.0 / dt)
+    reference = np.repeat(q_in[:4, None], steps, axis=1)
+    smc = _core.SlidingModeForcePosition(
+        dt=dt, Kd=np.full(4, 3.0), alpha1=np.full(4, 10.0), gamma1=np.zeros(4), alpha2=4.0,
+        gamma2=0.0, rho_position=200.0, rho_force=200.0, eta=3.1, beta=0.8, mu=10.0,
+        force_control=False, torque_limit=robot.torque_limits[:4])
+    controller = _core.sim.SlidingModeController(smc, str(robot.mjcf_path), "end_effector",
+                                                 "handle_sensor", [0, 1, 2, 3], 0, normal, offset,
+                                                 reference, np.zeros_like(reference), np.zeros(steps))
+    log = plant.run(controller, 3.0)
+    assert np.abs(plant.data.qvel).max() < 1e-3
+    pm = pin.buildModelFromMJCF(str(robot.mjcf_path))
+    pd = pm.createData()
+    q = plant.exo_joint_angles()
+    gravity = pin.computeGeneralizedGravity(pm, pd, q)[:4]
+    frame = pm.getFrameId("end_effector", pin.FrameType.OP_FRAME)
+    J = pin.computeFrameJacobian(pm, pd, q, frame, pin.LOCAL_WORLD_ALIGNED)[:3, :4]
+    tau = log["tau_applied"][-1]
+    # tau + J^T n lambda - g = 0 (the contact pushes the handle along +n).
+    j_phi = J.T @ normal
+    predicted = -j_phi @ (tau - gravity) / (j_phi @ j_phi)
+    R = plant.data.site_xmat[plant._site("handle_sensor")].reshape(3, 3)
+    measured = normal @ (R @ plant.cuff_wrench("handle_sensor")[:3])
+    handle_weight = normal @ (plant.model.body_mass[plant._body("handle")] * plant.model.opt.gravity)
+    assert predicted > 1.0
+    assert measured == pytest.approx(predicted + handle_weight, rel=1e-5)
+
+
+def test_same_seed_gives_identical_logs():
+    def run(seed):
+        config = sim.PlantConfig(robot="exo-ul7", q0=Q0, seed=seed,
+                                 human=sim.HumanConfig(tremor=sim.TremorConfig()))
+        plant = sim.Plant(config)
+        return plant.run(exo_hold(plant.robot), 0.5)
+
+    a, b, c = run(7), run(7), run(8)
+    for name in a.channels:
+        np.testing.assert_array_equal(a[name], b[name])
+    assert not np.array_equal(a["sensors/handle_sensor/wrench_measured"],
+                              c["sensors/handle_sensor/wrench_measured"])
+
+
+def test_tremor_shows_at_its_frequency():
+    config = sim.PlantConfig(robot="exo-ul7", q0=Q0, human=sim.HumanConfig(
+        tremor=sim.TremorConfig(frequency_hz=8.0, amplitude_nm=0.5, wander_hz=0.0)))
+    plant = sim.Plant(config)
+    log = plant.run(exo_hold(plant.robot), 4.0)
+    force = log["sensors/handle_sensor/wrench_true"][1000:, :3]
+    spectrum = np.abs(np.fft.rfft(force - force.mean(axis=0), axis=0)).sum(axis=1)
+    frequencies = np.fft.rfftfreq(len(force), 1e-3)
+    assert frequencies[np.argmax(spectrum[1:]) + 1] == pytest.approx(8.0, abs=0.3)
+
+
+def test_divergence_stops_with_the_simulated_time():
+    """A cuff far too stiff for the timestep (explicit spring): the state blows up."""
+    stiff = tuple(sim.CouplingConfig(c.robot_body, c.human_body, stiffness=1e8)
+                  for c in sim.plant.DEFAULT_COUPLINGS["exo-ul7"])
+    plant = sim.Plant(sim.PlantConfig(robot="exo-ul7", q0=Q0, couplings=stiff))
+    with pytest.raises(sim.SimulationDiverged, match=r"simulation diverged at t = \d+\.\d{4} s"):
+        plant.run(exo_hold(plant.robot), 2.0)
+
+
+def test_log_round_trips_through_hdf5(tmp_path):
+    plant = sim.Plant(sim.PlantConfig(robot="exo-ul7", q0=Q0))
+    log = plant.run(exo_hold(plant.robot), 0.2)
+    path = log.save(tmp_path / "log.h5", robot="exo-ul7")
+    loaded = sim.Log.load(path)
+    assert set(loaded.channels) == set(log.channels)
+    np.testing.assert_array_equal(loaded["q"], log["q"])
+    assert loaded.channels["sensors/handle_sensor/wrench_measured"].unit == "N, N m"
+    assert loaded.channels["sensors/handle_sensor/wrench_measured"].frame == "sensor"
+    assert loaded.attributes["robot"] == "exo-ul7"
+    assert not list(tmp_path.glob(".*tmp"))
+
+
+def test_trajectories():
+    t = np.linspace(0, 5, 11)
+    x, v = sim.minimum_jerk([0.0], [1.0], 5.0, t)
+    assert x[5, 0] == pytest.approx(0.5) and x[-1, 0] == 1.0 and v[0, 0] == 0.0
+    assert v[5, 0] == pytest.approx(30 * 0.25 * 0.25 / 5.0)
+    t, x, v = sim.back_and_forth([0.0], [1.0], 1.0, 4, 0.01)
+    assert len(t) == 400 and x[99, 0] == pytest.approx(1.0, abs=1e-3) and x[-1, 0] == pytest.approx(0.0, abs=1e-3)
+    f = sim.sinusoidal_force(2.5, 0.23, 6.0, np.array([0.0, 1.5]))
+    np.testing.assert_allclose(f, [2.5, 2.73])
