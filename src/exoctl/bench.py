@@ -255,3 +255,52 @@ def main(steps: int, as_json: bool, cpu: int | None = None) -> int:
     report = run(steps, cpu)
     print(json.dumps(report, indent=2) if as_json else format_report(report))
     return 0
+
+
+def exo_admittance_plant(seconds: float):
+    """EXO-UL7 + voluntary human reaching, fused 3-sensor PID admittance: the seed 000 loop."""
+    from exoctl import _core, sim
+
+    q0 = (0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0)
+    plant = sim.Plant(sim.PlantConfig(robot="exo-ul7", q0=q0,
+                                      human=sim.HumanConfig(mode="voluntary",
+                                                            tremor=sim.TremorConfig())))
+    robot, fusion, admittance, controller, _ = build_pipeline(gravity_compensation=True)
+    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), "end_effector", SENSORS, fusion,
+                                       admittance, controller)
+    params = plant._params()
+    start = plant.site_position("human_hand_grip")
+    steps = int(round(seconds / plant.config.control_period))
+    t = np.arange(steps) * plant.config.control_period
+    target, _ = _minimum_jerk_back_and_forth(start, start + np.array([0.08, 0.04, 0.06]), t)
+    params.human.target = target.T.copy()
+    plant._simulation = _core.sim.Simulation(plant.model, plant.data, params)
+    return plant, _core.sim.PipelineController(pipeline)
+
+
+def _minimum_jerk_back_and_forth(a, b, t):
+    from exoctl import sim
+
+    period = 2.0
+    phase = (t // period).astype(int) % 2
+    local = t % period
+    forward, _ = sim.minimum_jerk(a, b, period, local)
+    backward, _ = sim.minimum_jerk(b, a, period, local)
+    return np.where(phase[:, None] == 0, forward, backward), None
+
+
+def run_sim(seconds: float = 5.0, repeats: int = 3) -> dict:
+    """Closed-loop physics steps per second against plain mj_step on the same scene, alternated."""
+    plant, controller = exo_admittance_plant(seconds * repeats)
+    rows = []
+    for _ in range(repeats):
+        raw = plant.raw_step_rate(int(seconds / plant.config.timestep))
+        log = plant.run(controller, seconds)
+        loop = log.attributes["steps"] * plant.substeps / log.attributes["wall_time_s"]
+        rows.append({"raw_steps_per_s": raw, "loop_steps_per_s": loop, "ratio": loop / raw})
+    ratios = [r["ratio"] for r in rows]
+    return {"scene": "exo-ul7 + voluntary human with tremor, 3 cuffs, PID admittance + task PID",
+            "timestep_s": plant.config.timestep, "control_period_s": plant.config.control_period,
+            "substeps": plant.substeps, "nv": plant.model.nv, "runs": rows,
+            "median_ratio": float(np.median(ratios)),
+            "realtime_factor": float(np.median([r["loop_steps_per_s"] for r in rows]) * plant.config.timestep)}
