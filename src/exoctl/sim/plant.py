@@ -58,7 +58,9 @@ class HumanConfig:
     height_m: float = 1.75
     mass_kg: float = 75.0
     sex: str = "male"
-    mode: str = "passive"           # "passive" | "voluntary"
+    # "passive": a relaxed arm hanging on the cuffs; "compliant": a healthy user who carries the
+    # arm's own weight but lets the robot guide it; "voluntary": the user moves toward targets.
+    mode: str = "passive"
     joint_stiffness: float = 2.0    # N m/rad, about the initial posture [E] relaxed arm
     joint_damping: float = 0.5      # N m s/rad [E]
     endpoint_damping: float = 6.45  # N s/m, intrinsic hand viscosity (REFERENCE.md trial B)
@@ -70,6 +72,9 @@ class HumanConfig:
     xi_m: float = 6.45 / (2.0 * math.sqrt(135.0 * 0.554))
     tremor: TremorConfig | None = None
     shoulder_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # misalignment vs the robot
+    # Heading of the person about the vertical (deg): 0 faces +x of the robot's base frame; None
+    # takes the robot's default (the L-Exos user of seed 003 Sec. VI faces +y).
+    yaw_deg: float | None = None
 
 
 @dataclass(frozen=True)
@@ -120,6 +125,7 @@ DEFAULT_COUPLINGS = {
     "l-exos": (CouplingConfig("handle", "hand"),),
 }
 HUMAN_SITE = {"upper_arm": "upper_arm_cuff", "forearm": "forearm_cuff", "hand": "hand_grip"}
+DEFAULT_HUMAN_YAW_DEG = {"exo-ul7": 0.0, "l-exos": 90.0}
 
 
 class Plant:
@@ -153,9 +159,13 @@ class Plant:
                 joint_stiffness=human.joint_stiffness, joint_damping=human.joint_damping)))
             arm.option.timestep = self.config.timestep
             shoulder = self._robot_shoulder() + np.asarray(human.shoulder_offset_m, dtype=float)
-            frame = spec.worldbody.add_frame(pos=shoulder)
+            yaw = math.radians(human.yaw_deg if human.yaw_deg is not None
+                               else DEFAULT_HUMAN_YAW_DEG.get(self.config.robot, 0.0))
+            frame = spec.worldbody.add_frame(pos=shoulder, quat=[math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
             frame.attach_body(arm.body("upper_arm"), prefix, "")
-            if human.mode == "voluntary":
+            if human.mode not in ("passive", "compliant", "voluntary"):
+                raise ExoctlError(f"human mode must be passive, compliant or voluntary, got '{human.mode}'")
+            if human.mode in ("compliant", "voluntary"):
                 # The nervous system carries the arm's own weight (MuJoCo gravity compensation).
                 for segment in ("upper_arm", "forearm", "hand"):
                     spec.body(prefix + segment).gravcomp = 1.0
@@ -251,8 +261,13 @@ class Plant:
             mujoco.mj_kinematics(m, d)
             return d.site_xpos[site] - d.xpos[body]
 
-        start = np.clip(np.zeros(len(addresses)), lower, upper)
-        d.qpos[addresses] = least_squares(residual, start, bounds=(lower, upper)).x
+        # From a slightly bent arm: the straight arm is singular and sits on the elbow's bound.
+        start = np.clip(np.where(np.array(names) == "elbow_flexion", 0.5, 0.0), lower, upper)
+        fit = least_squares(residual, start, bounds=(lower, upper))
+        if np.linalg.norm(fit.fun) > 1e-4:
+            raise ExoctlError(f"the human arm cannot reach the robot's handle "
+                              f"({np.linalg.norm(fit.fun) * 1000:.1f} mm short); check the body size")
+        d.qpos[addresses] = fit.x
 
     # --- C++ parameters ----------------------------------------------------------------
     def _params(self):
