@@ -52,6 +52,67 @@ def _models_human_arm(args) -> int:
     return 0
 
 
+def _scenarios(args) -> int:
+    from exoctl import scenarios
+
+    for name, description in scenarios.list_scenarios().items():
+        print(f"{name:22s} {description}")
+    return 0
+
+
+def _run(args) -> int:
+    from pathlib import Path
+
+    from exoctl import scenarios
+
+    config = scenarios.load(args.scenario, args.set or [])
+    out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
+    if args.out is None:
+        out.parent.mkdir(exist_ok=True)
+    metrics = scenarios.run(config, out, progress=not args.quiet)
+    print(f"wrote {out}/ (config.toml, log.h5, metrics.json, figures, report.html)")
+    for key in ("position_rmse_m", "force_rmse_n", "constraint_max_m", "user_force_max_n",
+                "convergence_time_s", "realtime_factor"):
+        if key in metrics and not isinstance(metrics[key], dict):
+            value = metrics[key]
+            print(f"  {key:22s} {'never' if value is None else f'{value:.6g}'}")
+    print(f"report: {(out / 'report.html').resolve()}")
+    return 0
+
+
+def _report(args) -> int:
+    from exoctl import scenarios
+
+    path = scenarios.rebuild_report(args.folder)
+    print(f"wrote {path}")
+    return 0
+
+
+def _compare(args) -> int:
+    import json
+    from pathlib import Path
+
+    from exoctl.scenarios.schema import ConfigError
+
+    columns = []
+    for folder in args.folders:
+        path = Path(folder) / "metrics.json"
+        if not path.is_file():
+            raise ConfigError(f"{folder}: not a run folder (no metrics.json)")
+        columns.append(json.loads(path.read_text()))
+    keys = sorted({k for m in columns for k, v in m.items() if not isinstance(v, (dict, list))})
+    width = max(len(k) for k in keys) if keys else 10
+    print(f"{'metric':{width}s} " + " ".join(f"{Path(f).name[:18]:>18s}" for f in args.folders))
+    for key in keys:
+        cells = []
+        for m in columns:
+            value = m.get(key)
+            cells.append(f"{value:18.6g}" if isinstance(value, (int, float)) and not isinstance(value, bool)
+                         else f"{str(value):>18s}")
+        print(f"{key:{width}s} " + " ".join(cells))
+    return 0
+
+
 def _demo(args) -> int:
     from exoctl import demo
 
@@ -108,6 +169,21 @@ def _parser() -> argparse.ArgumentParser:
     arm.add_argument("--damping", type=float, default=0.0, help="passive joint damping, N m s/rad")
     arm.add_argument("--out", "-o", help="output file (default: standard output)")
     arm.set_defaults(run=_models_human_arm)
+
+    listing = commands.add_parser("scenarios", help="list the shipped scenarios")
+    listing.set_defaults(run=_scenarios)
+    run = commands.add_parser("run", help="simulate a scenario and write its run folder")
+    run.add_argument("scenario", help="shipped scenario name or TOML file")
+    run.add_argument("--out", help="run folder (default: runs/SCENARIO)")
+    run.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a value, e.g. task.repetitions=2")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.set_defaults(run=_run)
+    rep = commands.add_parser("report", help="rebuild a run folder's figures and report.html from its log")
+    rep.add_argument("folder")
+    rep.set_defaults(run=_report)
+    compare = commands.add_parser("compare", help="metrics of several run folders side by side")
+    compare.add_argument("folders", nargs="+")
+    compare.set_defaults(run=_compare)
 
     demo = commands.add_parser("demo", help="short closed-loop run on every shipped model")
     demo.set_defaults(run=_demo)

@@ -66,7 +66,7 @@ class Log:
                 for key, value in {**self.attributes, **attributes}.items():
                     f.attrs[key] = value
                 for name, channel in self.channels.items():
-                    dataset = f.create_dataset(name, data=channel.data)
+                    dataset = f.create_dataset(name, data=channel.data, compression="lzf")
                     dataset.attrs["unit"] = channel.unit
                     dataset.attrs["frame"] = channel.frame
             os.replace(tmp, path)

@@ -85,9 +85,10 @@ class SensorConfig:
     bias: tuple[float, ...] = (0.0,) * 6
     adc_bits: int = 14               # seed 003's acquisition board
     tare: bool = True                # zeroed in the initial posture, as F/T sensors are
-    counts_per_revolution: float = 2048.0  # seed 003's encoders
+    # Seed 003's 2048-CPR encoders read in quadrature: 4 x 2048 counts per motor revolution.
+    counts_per_revolution: float = 8192.0
     gear_ratio: float = 20.0         # [E] tendon-pulley / harmonic reduction
-    velocity_cutoff_hz: float = 100.0
+    velocity_cutoff_hz: float = 50.0  # [E] low-pass of the differentiated encoder position
     delay_samples: int = 0
 
 

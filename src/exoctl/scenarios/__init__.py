@@ -1,0 +1,208 @@
+"""Shipped scenarios that reproduce the papers' experiments, and `exoctl run`.
+
+A scenario is a TOML file (see data/*.toml); `load` validates it (unknown keys, wrong types and
+out-of-range values are rejected naming the key), `run` simulates it and writes a run folder:
+config.toml, log.h5, metrics.json, figures (PNG) and report.html, all written into a temporary
+folder first and moved into place at the end, so an interrupted run leaves no half result.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from exoctl.scenarios import report
+from exoctl.scenarios.runners import RUNNERS
+from exoctl.scenarios.schema import ConfigError, apply_override, parse_file, to_toml, validate
+
+DATA = Path(__file__).parent / "data"
+
+__all__ = ["ConfigError", "list_scenarios", "load", "run", "rebuild_report"]
+
+
+def list_scenarios() -> dict[str, str]:
+    """Shipped scenario names and descriptions."""
+    out = {}
+    for path in sorted(DATA.glob("*.toml")):
+        out[path.stem] = parse_file(path).get("scenario", {}).get("description", "")
+    return out
+
+
+def load(name_or_path: str, overrides: list[str] = ()) -> dict:
+    path = DATA / f"{name_or_path}.toml"
+    if not path.is_file():
+        path = Path(name_or_path)
+        if not path.is_file():
+            known = ", ".join(list_scenarios())
+            raise ConfigError(f"unknown scenario '{name_or_path}': not a shipped scenario ({known}) and no such file")
+    raw = parse_file(path)
+    for assignment in overrides:
+        raw = apply_override(raw, assignment)
+    return validate(raw)
+
+
+def _progress_bar(stream=sys.stderr):
+    start = time.time()
+
+    def show(fraction: float):
+        width = 30
+        filled = int(width * min(max(fraction, 0.0), 1.0))
+        stream.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f}%  {time.time() - start:6.1f} s")
+        stream.flush()
+        if fraction >= 1.0:
+            stream.write("\n")
+
+    return show
+
+
+def _check_writable(out: Path):
+    parent = out.parent if str(out.parent) else Path(".")
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out}: exists and is not a folder")
+    if not parent.is_dir():
+        raise ConfigError(f"--out {out}: folder {parent} does not exist")
+    if not os.access(parent, os.W_OK) or (out.is_dir() and not os.access(out, os.W_OK)):
+        raise ConfigError(f"--out {out}: not writable")
+
+
+def run(config: dict, out: Path, progress: bool = True) -> dict:
+    """Simulate `config` and write the run folder `out`; returns the metrics."""
+    out = Path(out)
+    _check_writable(out)
+    kind = config["scenario"]["kind"]
+    show = _progress_bar() if progress else (lambda fraction: None)
+    started = time.time()
+    result = RUNNERS[kind](config, show)
+    wall = time.time() - started
+    metrics = _common_metrics(config, result, wall)
+    metrics.update(result["metrics"])
+    tmp = Path(tempfile.mkdtemp(dir=out.parent if str(out.parent) else ".", prefix=f".{out.name}."))
+    umask = os.umask(0)
+    os.umask(umask)
+    tmp.chmod(0o777 & ~umask)  # mkdtemp makes it private; the run folder is an ordinary one
+    try:
+        (tmp / "config.toml").write_text(to_toml(config))
+        _save_logs(result["logs"], tmp / "log.h5")
+        (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+        names = report.figures(kind, result["logs"], tmp, result.get("reference_path"))
+        report.write_html(tmp, config, metrics, names, paper_notes(kind, config, metrics))
+        _move_into_place(tmp, out)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return metrics
+
+
+def _common_metrics(config, result, wall):
+    logs = result["logs"]
+    duration = sum(float(log.time[-1] - log.time[0]) + config["plant"]["control_period_s"] for log in logs.values())
+    return {"duration_s": duration, "control_period_s": config["plant"]["control_period_s"],
+            "wall_time_s": wall, "realtime_factor": duration / wall if wall > 0 else None}
+
+
+def _save_logs(logs: dict, path: Path):
+    if len(logs) == 1:
+        next(iter(logs.values())).save(path)
+        return
+    import h5py
+
+    with h5py.File(path, "w") as f:
+        for label, log in logs.items():
+            group = f.create_group(label)
+            for key, value in log.attributes.items():
+                group.attrs[key] = value
+            for name, channel in log.channels.items():
+                dataset = group.create_dataset(name, data=channel.data, compression="lzf")
+                dataset.attrs["unit"] = channel.unit
+                dataset.attrs["frame"] = channel.frame
+
+
+def _move_into_place(tmp: Path, out: Path):
+    if not out.exists():
+        os.replace(tmp, out)
+        return
+    for item in tmp.iterdir():
+        os.replace(item, out / item.name)
+
+
+def rebuild_report(folder: Path) -> Path:
+    """`exoctl report DIR`: figures and report.html again from log.h5, config.toml, metrics.json."""
+    from exoctl.sim.log import Log
+
+    folder = Path(folder)
+    for name in ("config.toml", "log.h5", "metrics.json"):
+        if not (folder / name).is_file():
+            raise ConfigError(f"{folder}: not a run folder (no {name})")
+    config = validate(parse_file(folder / "config.toml"))
+    metrics = json.loads((folder / "metrics.json").read_text())
+    import h5py
+
+    with h5py.File(folder / "log.h5", "r") as f:
+        grouped = all(isinstance(f[k], h5py.Group) and "time" in f[k] for k in f.keys()) and "time" not in f
+        labels = list(f.keys()) if grouped else None
+    if labels:
+        logs = {label: _load_group(folder / "log.h5", label) for label in labels}
+    else:
+        logs = {"run": Log.load(folder / "log.h5")}
+    names = report.figures(config["scenario"]["kind"], logs, folder)
+    return report.write_html(folder, config, metrics, names, paper_notes(config["scenario"]["kind"], config, metrics))
+
+
+def _load_group(path, label):
+    import h5py
+
+    from exoctl.sim.log import Channel, Log
+
+    channels = {}
+    with h5py.File(path, "r") as f:
+        group = f[label]
+
+        def visit(name, item):
+            if isinstance(item, h5py.Dataset):
+                channels[name] = Channel(item[()], str(item.attrs.get("unit", "")), str(item.attrs.get("frame", "")))
+
+        group.visititems(visit)
+        attributes = dict(group.attrs)
+    return Log(channels, attributes)
+
+
+def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
+    """The papers' own numbers next to this run's, stated plainly."""
+    notes = []
+    if kind == "lexos":
+        if config["task"]["force_control"]:
+            notes.append("Seed 003 Sec. VI-B reports force tracking with a 'physically achievable tracking "
+                         "error of zero' and gives no number; targets here: force RMS <= 0.05 N, |phi| <= 1 mm, "
+                         "position RMS <= 2 mm.")
+            for key, target in (("force_rmse_n", 0.05), ("constraint_max_m", 0.001), ("position_rmse_m", 0.002)):
+                value = metrics.get(key)
+                verdict = "met" if value is not None and value <= target else "NOT met"
+                notes.append(f"{key} = {report._format(value)} against the target {target}: {verdict}.")
+        else:
+            notes.append("Seed 003 Sec. VI-A: without force control the user's force peaked at 3.75 N.")
+            if "user_force_max_n" in metrics:
+                notes.append(f"Here the simulated user's peak force is {metrics['user_force_max_n']:.2f} N "
+                             f"(RMS {metrics['user_force_rms_n']:.2f} N).")
+            value = metrics["position_rmse_m"]
+            notes.append(f"position RMS error {value * 1000:.3f} mm against the target 2 mm: "
+                         f"{'met' if value <= 0.002 else 'NOT met'}.")
+    elif kind == "exoul7-admittance":
+        rms = metrics["interaction_force_rms_n"]
+        if "pid-admittance" in rms:
+            for sensor in rms["pid-admittance"]:
+                others = {m: v[sensor] for m, v in rms.items() if m != "pid-admittance"}
+                lower = all(rms["pid-admittance"][sensor] < v for v in others.values())
+                notes.append(f"{sensor}: RMS interaction force with PID admittance "
+                             f"{rms['pid-admittance'][sensor]:.3f} N; "
+                             + ", ".join(f"{m} {v:.3f} N" for m, v in others.items())
+                             + (" - lowest, as seed 000 claims." if lower else " - NOT the lowest."))
+    elif kind == "exoul7-regulation":
+        for variant, ok in metrics["all_converged"].items():
+            notes.append(f"{variant}: {'every run converged' if ok else 'NOT every run converged'} "
+                         f"(largest final error {metrics['final_error_max_m'][variant] * 1000:.4f} mm); "
+                         "Theorem 1 of seed 000 claims semiglobal asymptotic stability.")
+    return notes

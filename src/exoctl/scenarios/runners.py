@@ -1,0 +1,255 @@
+"""What each scenario kind simulates, and the metrics it reports."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from exoctl import _core, ik, models, sim
+
+
+def plant_config(config: dict, robot: str, q0, human: bool = True, plane=None, **overrides):
+    p, h, s = config["plant"], config["plant"]["human"], config["plant"]["sensors"]
+    tremor = None
+    if h["tremor_amplitude_nm"] > 0:
+        tremor = sim.TremorConfig(frequency_hz=h["tremor_hz"], amplitude_nm=h["tremor_amplitude_nm"],
+                                  wander_hz=h["tremor_wander_hz"])
+    human_config = sim.HumanConfig(
+        height_m=h["height_m"], mass_kg=h["mass_kg"], sex=h["sex"], mode=h["mode"],
+        joint_stiffness=h["joint_stiffness"], joint_damping=h["joint_damping"],
+        endpoint_damping=h["endpoint_damping"], K_m=h["K_m"], T_m=h["T_m"], xi_m=h["xi_m"],
+        tremor=tremor) if human else None
+    couplings = None
+    if human:
+        couplings = tuple(sim.CouplingConfig(c.robot_body, c.human_body, stiffness=p["coupling_stiffness"],
+                                             damping=p["coupling_damping"])
+                          for c in sim.plant.DEFAULT_COUPLINGS[robot])
+    sensors = sim.SensorConfig(noise=s["noise"], adc_bits=s["adc_bits"], tare=s["tare"],
+                               counts_per_revolution=s["counts_per_revolution"],
+                               gear_ratio=s["gear_ratio"], velocity_cutoff_hz=s["velocity_cutoff_hz"],
+                               delay_samples=s["delay_samples"])
+    return sim.PlantConfig(robot=robot, control_period=p["control_period_s"], timestep=p["timestep_s"],
+                           q0=tuple(q0), human=human_config, couplings=couplings, sensors=sensors,
+                           coulomb_friction=p["coulomb_friction_nm"], plane=plane,
+                           seed=config["scenario"]["seed"], **overrides)
+
+
+def run_in_chunks(plant, controller, duration, progress):
+    """Run `duration` s in chunks of about a second so that the progress bar moves; one log."""
+    dt = plant.config.control_period
+    total = int(round(duration / dt))
+    chunk = max(1, int(round(1.0 / dt)))
+    log, done = None, 0
+    while done < total:
+        steps = min(chunk, total - done)
+        part = plant.run(controller, steps * dt)
+        log = part if log is None else log.extend(part)
+        done += steps
+        progress(done / total)
+    return log
+
+
+# ----------------------------------------------------------------------------- L-Exos (seed 003)
+def lexos_plane(start, end):
+    """The plane of Eq. (21) through the reaching line, its normal the upward vertical made
+    orthogonal to the line: a table-like surface the handle slides on."""
+    direction = (end - start) / np.linalg.norm(end - start)
+    up = np.array([0.0, 0.0, 1.0])
+    normal = up - (up @ direction) * direction
+    normal /= np.linalg.norm(normal)
+    return normal, float(normal @ start)
+
+
+def run_lexos(config: dict, progress) -> dict:
+    task, gains = config["task"], config["controller"]
+    robot = models.load("l-exos")
+    dt = config["plant"]["control_period_s"]
+    start, end = np.array(task["start_mm"]) / 1000.0, np.array(task["end_mm"]) / 1000.0
+    t, path, _ = sim.back_and_forth(start, end, task["move_time_s"], task["repetitions"], dt, hold=task["hold_s"])
+    q_path = ik.solve_path(robot, "end_effector", path)
+    dq_path = np.gradient(q_path, dt, axis=0)
+    normal, offset = lexos_plane(start, end)
+    force_control = task["force_control"]
+    plane = sim.PlaneConfig(tuple(normal), offset) if force_control else None
+    plant = sim.Plant(plant_config(config, "l-exos", q_path[0], plane=plane))
+    actuated = [i for i, j in enumerate(robot.joints) if j.actuated]
+    n = len(actuated)
+    lambda_desired = (sim.sinusoidal_force(task["force_constant_n"], task["force_amplitude_n"],
+                                           task["force_period_s"], t)
+                      if force_control else np.zeros_like(t))
+    tbg = {}
+    if gains["tbg_convergence_time_s"] > 0:
+        tbg = dict(convergence_time=gains["tbg_convergence_time_s"], tbg_alpha0=gains["tbg_alpha0"],
+                   tbg_delta=gains["tbg_delta"])
+    smc = _core.SlidingModeForcePosition(
+        dt=dt, Kd=np.full(n, gains["Kd"]), alpha1=np.full(n, gains["alpha1"]),
+        gamma1=np.full(n, gains["gamma1"]), alpha2=gains["alpha2"], gamma2=gains["gamma2"],
+        rho_position=gains["rho_position"], rho_force=gains["rho_force"], eta=gains["eta"],
+        beta=gains["beta"], mu=gains["mu"], force_control=force_control,
+        torque_limit=robot.torque_limits[actuated], **tbg)
+    controller = _core.sim.SlidingModeController(
+        smc, str(robot.mjcf_path), "end_effector", "handle_sensor", actuated, 0, normal, offset,
+        np.ascontiguousarray(q_path[:, actuated].T), np.ascontiguousarray(dq_path[:, actuated].T),
+        lambda_desired)
+    log = run_in_chunks(plant, controller, t[-1] + dt, progress)
+
+    steps = len(log.time)
+    error = np.linalg.norm(log["task/position"] - path[:steps], axis=1)
+    settled = log.time >= task["settle_s"]
+    metrics = {
+        "position_rmse_m": float(np.sqrt(np.mean(error[settled] ** 2))),
+        "position_max_error_m": float(error[settled].max()),
+        "interaction_force_max_n": {
+            "handle_sensor": float(np.linalg.norm(log["sensors/handle_sensor/wrench_measured"][:, :3], axis=1).max())},
+    }
+    if "couplings/handle/wrench_on_robot" in log:
+        # The force the user exerts on the handle, during the task (after the start-up transient).
+        user = np.linalg.norm(log["couplings/handle/wrench_on_robot"][:, :3], axis=1)
+        metrics["user_force_max_n"] = float(user[settled].max())
+        metrics["user_force_rms_n"] = float(np.sqrt(np.mean(user[settled] ** 2)))
+        metrics["user_force_max_with_startup_n"] = float(user.max())
+    if force_control:
+        force_error = log["controller/lambda"] - log["controller/lambda_desired"]
+        phi = log["controller/phi"]
+        metrics.update({
+            "force_rmse_n": float(np.sqrt(np.mean(force_error[settled] ** 2))),
+            "force_max_error_n": float(np.abs(force_error[settled]).max()),
+            "constraint_rms_m": float(np.sqrt(np.mean(phi[settled] ** 2))),
+            "constraint_max_m": float(np.abs(phi[settled]).max()),
+            "convergence_time_s": _convergence_time(log.time, np.abs(force_error), 0.05),
+        })
+    else:
+        metrics["convergence_time_s"] = _convergence_time(log.time, error, 0.002)
+    return {"logs": {"run": log}, "metrics": metrics, "reference_path": path[:steps]}
+
+
+def _convergence_time(t, error, tolerance):
+    """First time after which the error stays within tolerance (None if it never does)."""
+    outside = np.nonzero(error > tolerance)[0]
+    if len(outside) == 0:
+        return float(t[0])
+    if outside[-1] == len(t) - 1:
+        return None
+    return float(t[outside[-1] + 1])
+
+
+# ----------------------------------------------------------------------------- EXO-UL7 (seed 000)
+EXO_SENSORS = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
+
+
+def exo_pipeline(robot, gains, dt, method):
+    fusion = _core.WrenchFusion(force_weights=np.ones(3), torque_weights=np.ones(3),
+                                moment_arm=[True, True, False])
+    controller = _core.TaskSpacePid(
+        joints=7, dt=dt, Kp=np.array(gains["Kp"]), Ki=np.array(gains["Ki"]), Kd=np.array(gains["Kd"]),
+        torque_limit=robot.torque_limits, integral_limit=np.full(7, gains["integral_limit"]),
+        gravity_compensation=gains.get("gravity_compensation", True), b=np.eye(7)[6])
+    tr, rot = np.ones(3), np.ones(3)
+    if method == "pid-admittance":
+        reference = _core.PidAdmittance(
+            dt=dt, B=np.r_[gains["B_translation"] * tr, gains["B_rotation"] * rot],
+            D=np.r_[gains["D_translation"] * tr, gains["D_rotation"] * rot],
+            M=np.r_[gains["M_translation"] * tr, gains["M_rotation"] * rot],
+            derivative_cutoff_hz=gains["derivative_cutoff_hz"], deadband=np.full(6, gains["deadband_n"]),
+            velocity_limit=np.full(6, gains["velocity_limit_m_s"]))
+    elif method == "impedance-filter":
+        reference = _core.ImpedanceFilter(
+            dt=dt, M=np.r_[gains["impedance_M"] * tr, gains["impedance_M_rotation"] * rot],
+            B=np.r_[gains["impedance_B"] * tr, gains["impedance_B_rotation"] * rot],
+            D=np.r_[gains["impedance_D"] * tr, gains["impedance_D_rotation"] * rot],
+            deadband=np.full(6, gains["deadband_n"]), velocity_limit=np.full(6, gains["velocity_limit_m_s"]))
+    else:
+        reference = None
+    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), "end_effector", EXO_SENSORS, fusion,
+                                       reference, controller)
+    return _core.sim.PipelineController(pipeline)
+
+
+def run_exoul7_admittance(config: dict, progress) -> dict:
+    task, gains = config["task"], config["controller"]
+    robot = models.load("exo-ul7")
+    dt = config["plant"]["control_period_s"]
+    logs, metrics = {}, {"interaction_force_rms_n": {}, "interaction_force_max_n": {}}
+    methods = task["methods"]
+    for index, method in enumerate(methods):
+        cfg = dict(config)
+        cfg["plant"] = dict(config["plant"], human=dict(config["plant"]["human"], mode="voluntary"))
+        plant = sim.Plant(plant_config(cfg, "exo-ul7", task["q0"]))
+        hand = plant.site_position("human_hand_grip")
+        targets = [hand] + [hand + np.array(p) / 1000.0 for p in task["targets_mm"]]
+        segment = int(round((task["move_time_s"] + task["hold_s"]) / dt))
+        pieces = []
+        for a, b in zip(targets[:-1], targets[1:]):
+            x, _ = sim.minimum_jerk(a, b, task["move_time_s"], np.arange(segment) * dt)
+            pieces.append(x)
+        target = np.vstack(pieces)
+        params = plant._params()
+        params.human.target = np.ascontiguousarray(target.T)
+        plant._simulation = _core.sim.Simulation(plant.model, plant.data, params)
+        controller = exo_pipeline(robot, gains, dt, method)
+        duration = len(target) * dt
+        log = run_in_chunks(plant, controller, duration,
+                            lambda f, i=index: progress((i + f) / len(methods)))
+        logs[method] = log
+        rms, peak = {}, {}
+        for sensor in EXO_SENSORS:
+            force = np.linalg.norm(log[f"sensors/{sensor}/wrench_true"][:, :3], axis=1)
+            rms[sensor], peak[sensor] = float(np.sqrt(np.mean(force ** 2))), float(force.max())
+        metrics["interaction_force_rms_n"][method] = rms
+        metrics["interaction_force_max_n"][method] = peak
+        hand_error = np.linalg.norm(log["human/hand_position"] - target[:len(log.time)], axis=1)
+        metrics.setdefault("hand_tracking_rmse_m", {})[method] = float(np.sqrt(np.mean(hand_error ** 2)))
+        ee = log["task/position"]
+        follow = np.linalg.norm(ee - log["human/hand_position"] + (ee[0] - log["human/hand_position"][0]), axis=1)
+        metrics.setdefault("position_rmse_m", {})[method] = float(np.sqrt(np.mean(follow ** 2)))
+        metrics.setdefault("position_max_error_m", {})[method] = float(follow.max())
+    return {"logs": logs, "metrics": metrics}
+
+
+def run_exoul7_regulation(config: dict, progress) -> dict:
+    task, gains = config["task"], config["controller"]
+    robot = models.load("exo-ul7")
+    dt = config["plant"]["control_period_s"]
+    rng = np.random.default_rng(config["scenario"]["seed"])
+    q_target = np.array(task["q_target"])
+    kin = robot.kinematics(["end_effector"])
+    state = _core.KinematicsState(kin)
+    kin.update(q_target, state)
+    p_target, R_target = state.position(0), state.rotation(0)
+    results, logs = {}, {}
+    variants = gains["variants"]
+    total = task["runs"] * len(variants)
+    done = 0
+    for variant in variants:
+        finals, converged_at = [], []
+        for run in range(task["runs"]):
+            # A random start within the offset ball, reached through IK of a displaced target.
+            offset = rng.normal(size=3)
+            offset *= task["initial_offset_m"] * rng.uniform(0.3, 1.0) / np.linalg.norm(offset)
+            q0 = ik.solve_path(robot, "end_effector", [p_target + offset], q0=q_target)[0]
+            plant = sim.Plant(plant_config(config, "exo-ul7", q0, human=False))
+            g = dict(gains, gravity_compensation=(variant == "pid-gravity"))
+            controller = exo_pipeline(robot, g, dt, "position-hold")
+            controller.set_target(p_target, R_target)
+            log = plant.run(controller, task["duration_s"])
+            error = np.linalg.norm(log["task/position"] - p_target, axis=1)
+            finals.append(float(error[-1]))
+            converged_at.append(_convergence_time(log.time, error, task["tolerance_m"]))
+            if run == 0:
+                logs[variant] = log
+            done += 1
+            progress(done / total)
+        results[variant] = {"final_error_m": finals, "convergence_time_s": converged_at,
+                            "converged": all(c is not None for c in converged_at)}
+    metrics = {
+        "runs": task["runs"],
+        "final_error_max_m": {v: max(r["final_error_m"]) for v, r in results.items()},
+        "convergence_time_max_s": {v: (max(r["convergence_time_s"]) if r["converged"] else None)
+                                   for v, r in results.items()},
+        "all_converged": {v: r["converged"] for v, r in results.items()},
+        "per_run": results,
+    }
+    return {"logs": logs, "metrics": metrics}
+
+
+RUNNERS = {"lexos": run_lexos, "exoul7-admittance": run_exoul7_admittance,
+           "exoul7-regulation": run_exoul7_regulation}
