@@ -20,7 +20,7 @@ find_package(pinocchio REQUIRED)
 add_subdirectory(cpp)
 
 nanobind_add_module(_core NB_STATIC bindings/module.cpp bindings/expose_kinematics.cpp
-  bindings/expose_controllers.cpp bindings/expose_pipeline.cpp)
+  bindings/expose_controllers.cpp bindings/expose_pipeline.cpp bindings/expose_design.cpp)
 target_link_libraries(_core PRIVATE exoctl_core)
 # At run time pinocchio's shared libraries sit in site-packages/cmeel.prefix/lib.
 set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")

@@ -5,4 +5,5 @@ namespace exoctl::bindings {
 void expose_kinematics(nanobind::module_& m);
 void expose_controllers(nanobind::module_& m);
 void expose_pipeline(nanobind::module_& m);
+void expose_design(nanobind::module_& m);
 }

@@ -5,4 +5,5 @@ NB_MODULE(_core, m) {
   exoctl::bindings::expose_kinematics(m);
   exoctl::bindings::expose_controllers(m);
   exoctl::bindings::expose_pipeline(m);
+  exoctl::bindings::expose_design(m);
 }

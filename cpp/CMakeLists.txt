@@ -14,6 +14,7 @@ find_package(pinocchio REQUIRED)
 add_library(exoctl_core STATIC
   src/admittance.cpp
   src/baselines.cpp
+  src/certify.cpp
   src/dynamics.cpp
   src/fusion.cpp
   src/kinematics.cpp

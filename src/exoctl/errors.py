@@ -7,3 +7,7 @@ class ExoctlError(Exception):
 
 class ModelError(ExoctlError, ValueError):
     """A robot model name, file or generator argument is wrong."""
+
+
+class ConfigError(ExoctlError, ValueError):
+    """A configuration file (gains TOML, log) or a design argument is wrong."""
