@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 
@@ -69,8 +70,267 @@ def _bench(args) -> int:
         raise ExoctlError(str(e)) from None
 
 
+def _floats(text: str, name: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ExoctlError(f"{name} must be comma-separated numbers, got '{text}'") from None
+    if not values:
+        raise ExoctlError(f"{name} must list at least one number")
+    return values
+
+
+def _print_json(obj) -> None:
+    print(json.dumps(obj, indent=2, default=float))
+
+
+def _design_admittance(args) -> int:
+    from exoctl.design import admittance, gains
+
+    if args.axes < 1:
+        raise ExoctlError(f"--axes must be >= 1, got {args.axes}")
+    human = admittance.HumanImpedance(args.km, args.tm, args.xi, args.tau_m)
+    tuned = admittance.tune(human, args.rule, zn_a=args.zn_a)
+    report = {"human": {"K_m": human.K_m, "T_m": human.T_m, "xi_m": human.xi_m,
+                        "tau_m": human.tau_m},
+              **tuned.as_dict(), "frequency": admittance.frequency_report(human, tuned)}
+    written = []
+    if args.out:
+        g = gains.make({"rule": args.rule, "source": "exoctl design admittance"},
+                       admittance={"B": [tuned.B_a] * args.axes, "D": [tuned.D_a] * args.axes,
+                                   "M": [tuned.M_a] * args.axes})
+        written.append(str(gains.write(g, args.out)))
+    if args.figures:
+        written += [str(p) for p in admittance.save_figures(human, tuned, args.figures)]
+    report["written"] = written
+    if args.json:
+        _print_json(report)
+        return 0
+    f = report["frequency"]
+    print(f"rule {tuned.rule}: K_c = {tuned.K_c:.6g}, T_i = {tuned.T_i:.6g} s, T_d = {tuned.T_d:.6g} s")
+    print(f"Eq. (14): B_a = {tuned.B_a:.6g} (m/s)/N, D_a = {tuned.D_a:.6g} m/(N s), "
+          f"M_a = {tuned.M_a:.6g} m/N")
+    gm = "inf" if f["gain_margin"] is None else f"{f['gain_margin']:.4g}"
+    pm = "inf" if f["phase_margin_deg"] is None else f"{f['phase_margin_deg']:.4g} deg"
+    print(f"loop (Fig. 4): gain margin {gm}, phase margin {pm}, "
+          f"closed loop {'stable' if f['stable'] else 'UNSTABLE'}")
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
+def _design_identify(args) -> int:
+    from exoctl.design import admittance, gains, identify
+
+    record = identify.read(args.log, sensor=args.sensor, axis=args.axis)
+    result = identify.identify(record)
+    report = {"log": record.source, "sensor": record.sensor, "axis": record.axis,
+              **result.as_dict()}
+    if args.out:
+        human = admittance.HumanImpedance(result.K_m, result.T_m, result.xi_m)
+        tuned = admittance.tune(human, "yu2011")
+        g = gains.make({"rule": "yu2011", "source": f"exoctl design identify {record.source}"},
+                       admittance={"B": [tuned.B_a], "D": [tuned.D_a], "M": [tuned.M_a]})
+        report["written"] = str(gains.write(g, args.out))
+    if args.json:
+        _print_json(report)
+        return 0
+    where = f" (sensor {record.sensor}, axis {record.axis})" if record.sensor else ""
+    print(f"{record.source}{where}: {result.samples} samples, R^2 = {result.r_squared:.4f}")
+    for name, unit in (("K_m", "N/m"), ("T_m", "s"), ("xi_m", "")):
+        print(f"  {name:5s} = {getattr(result, name):.6g} +- {result.std[name]:.2g} {unit} (1 sigma)")
+    if args.out:
+        print(f"wrote {report['written']}")
+    return 0
+
+
+def _design_theorem1(args) -> int:
+    from exoctl import models
+    from exoctl.design import gains, theorem1
+
+    robot = models.load(args.robot)
+    lower = _floats(args.lower, "--lower") if args.lower else None
+    upper = _floats(args.upper, "--upper") if args.upper else None
+    center = None
+    if lower is not None and upper is not None and len(lower) == len(upper):
+        center = [0.5 * (a + b) for a, b in zip(lower, upper, strict=True)]
+    task = theorem1.make_task(robot, frame=args.frame, center=center)
+    workspace = theorem1.make_workspace(robot, task, margin=args.margin, lower=lower, upper=upper,
+                                        singularity_fraction=args.singularity_fraction)
+    if args.threads < 1:
+        raise ExoctlError(f"--threads must be >= 1, got {args.threads}")
+    check = None
+    if args.check:
+        table = gains.load(args.check).get("task_pid")
+        if table is None:
+            raise ExoctlError(f"{args.check}: no [task_pid] table to check")
+        check = table
+    estimate = theorem1.estimate(task, workspace, samples=args.samples, seed=args.seed,
+                                 threads=args.threads, refine=not args.no_refine,
+                                 safety_margin=args.safety_margin)
+    report = theorem1.report(estimate, kp=args.kp, kp_factor=args.kp_factor,
+                             mass_scale=args.mass_scale, check=check)
+    if args.out:
+        table = {"Kp": report["Kp"], "Ki": report["Ki"], "Kd": report["Kd"]}
+        if task.b is not None:
+            table["b"] = task.b.tolist()
+        g = gains.make({"robot": robot.name, "rule": "theorem1", "task": task.kind,
+                        "frame": task.frame, "joints": list(task.joint_names),
+                        "source": "exoctl design theorem1"}, task_pid=table)
+        report["written"] = str(gains.write(g, args.out))
+    if args.json:
+        _print_json(report)
+        return 0
+    ws = report["workspace"]["singularity_exclusion"]
+    print(f"{robot.name}: {task.kind} task at {task.frame}, {task.n} coordinates"
+          f"{' (augmented, Eqs. 3-4)' if task.augmented else ''}; {report['samples']} samples in "
+          f"{report['sampling_seconds']:.2f} s ({report['threads']} threads)")
+    print(f"workspace: joint limits - {args.margin:g} rad, excluding sigma_min(J) < "
+          f"{ws['sigma_min_J_threshold']:.3g} ({ws['excluded_fraction']:.1%} of samples; lambda_max(M_x) "
+          f"reaches {ws['lambda_max_Mx_in_excluded_region']:.3g} there: unbounded near singularities)")
+    print(f"safety margin {report['safety_margin']:.0%}: lambda_min(M_x) = {report['lambda_min_Mx']:.6g}, "
+          f"lambda_max(M_x) = {report['lambda_max_Mx']:.6g}, k_g = {report['k_g']:.6g}, "
+          f"k_c = {report['k_c']:.6g}")
+    print(f"Remark 1: n max|m_ij| = {report['remark1']['bound']:.6g} >= lambda_max "
+          f"({'holds' if report['remark1']['holds'] else 'FAILS'})")
+    print(f"proposed: Kp = {report['Kp'][0]:.6g}, Ki = {report['Ki'][0]:.6g}, Kd = {report['Kd'][0]:.6g} "
+          f"(x I); beta = {report['beta']:.6g}, alpha = {report['alpha']:.6g}, sigma = {report['sigma']:.6g}")
+    rows = [("proposed", report["conditions"])]
+    if "check" in report:
+        rows.append((f"check {args.check}", report["check"]["conditions"]))
+    for label, conds in rows:
+        for c in conds:
+            print(f"  {label}: {c['inequality']}: {c['lhs']:.6g} vs {c['rhs']:.6g} "
+                  f"{'holds' if c['holds'] else 'FAILS'}")
+    comp = report["gravity_compensated"]
+    print(f"Remark 2 (g_hat = {comp['mass_scale']:g} g): k~_g = {comp['k_g_tilde']:.6g}, "
+          f"Kp >= {comp['Kp_min']:.6g}")
+    if "written" in report:
+        print(f"wrote {report['written']}")
+    return 0
+
+
+def _design_sliding_mode(args) -> int:
+    from exoctl.design import gains, sliding_mode
+
+    if args.joints < 1:
+        raise ExoctlError(f"--joints must be >= 1, got {args.joints}")
+    alpha1 = _floats(args.alpha1, "--alpha1")
+    proposed = sliding_mode.propose(args.joints, alpha1=alpha1, alpha2=args.alpha2, eta=args.eta,
+                                    beta=args.beta, rho=args.rho, much=args.much)
+    given = {"alpha1": alpha1, "alpha2": args.alpha2, "eta": args.eta, "beta": args.beta,
+             "rho_position": args.rho, "rho_force": args.rho}
+    if args.kd:
+        given["Kd"] = _floats(args.kd, "--kd")
+    if args.gamma1:
+        given["gamma1"] = _floats(args.gamma1, "--gamma1")
+    if args.gamma2 is not None:
+        given["gamma2"] = args.gamma2
+    report = {"proposed": proposed,
+              "proposed_conditions": sliding_mode.check(proposed, args.joints, args.much),
+              "much_factor": args.much}
+    if args.kd or args.gamma1 or args.gamma2 is not None:
+        report["given"] = given
+        report["given_conditions"] = sliding_mode.check(given, args.joints, args.much)
+    if args.check:
+        table = gains.load(args.check).get("sliding_mode")
+        if table is None:
+            raise ExoctlError(f"{args.check}: no [sliding_mode] table to check")
+        report["check"] = {k: list(v) if isinstance(v, tuple) else v for k, v in table.items()}
+        report["check_conditions"] = sliding_mode.check(report["check"], None, args.much)
+    if args.out:
+        g = gains.make({"rule": "remark-4.2", "source": "exoctl design sliding-mode"},
+                       sliding_mode=proposed)
+        report["written"] = str(gains.write(g, args.out))
+    if args.json:
+        _print_json(report)
+        return 0
+    p = proposed
+    print(f"proposed (Remark 4.2, '>>' = x{args.much:g}): Kd = {p['Kd']}, alpha1 = {p['alpha1']}, "
+          f"gamma1 = {p['gamma1']}, alpha2 = {p['alpha2']:g}, eta = {p['eta']:g}, "
+          f"beta = {p['beta']:g}, gamma2 = {p['gamma2']:g}, rho = {p['rho_position']:g}")
+    for key in ("given_conditions", "check_conditions"):
+        for c in report.get(key, []):
+            state = {True: "holds", False: "FAILS", None: "not given"}[c["holds"]]
+            print(f"  {key.split('_')[0]}: {c['condition']}: {state}")
+    if "written" in report:
+        print(f"wrote {report['written']}")
+    return 0
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors and exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"exoctl: error: {message}\n")
+
+
+def _add_design(commands) -> None:
+    design = commands.add_parser("design", help="gain design (seed 000 Eq. 16, Theorem 1; seed 003)")
+    sub = design.add_subparsers(dest="design_command", required=True)
+
+    adm = sub.add_parser("admittance", help="PID admittance gains from the human impedance (Eq. 16)")
+    adm.add_argument("--km", type=float, required=True, help="human stiffness K_m, N/m")
+    adm.add_argument("--tm", type=float, required=True, help="human time constant T_m, s")
+    adm.add_argument("--xi", type=float, required=True, help="human damping ratio xi_m")
+    adm.add_argument("--rule", choices=["yu2011", "ziegler-nichols", "cohen-coon"], default="yu2011")
+    adm.add_argument("--tau-m", type=float, help="dead time tau_m, s (Ziegler-Nichols, Cohen-Coon)")
+    adm.add_argument("--zn-a", type=float, default=1.2, help="the constant a of the ZN form")
+    adm.add_argument("--axes", type=int, default=6, help="admittance axes written to --out")
+    adm.add_argument("--out", "-o", help="write the gains TOML here")
+    adm.add_argument("--figures", help="folder for step-response and Bode PNG figures")
+    adm.add_argument("--json", action="store_true")
+    adm.set_defaults(run=_design_admittance)
+
+    ident = sub.add_parser("identify", help="human impedance K_m, T_m, xi_m from a log")
+    ident.add_argument("log", help="CSV (time,target,position,force) or exoctl HDF5 log")
+    ident.add_argument("--sensor", help="HDF5: sensor under /sensors (default: the first)")
+    ident.add_argument("--axis", help="HDF5: x, y or z (default: the largest target motion)")
+    ident.add_argument("--out", "-o", help="write Eq. 16 admittance gains for the estimate here")
+    ident.add_argument("--json", action="store_true")
+    ident.set_defaults(run=_design_identify)
+
+    t1 = sub.add_parser("theorem1", help="certified task-space PID gains (seed 000, Eq. 21)")
+    t1.add_argument("--robot", required=True, help="shipped model name or MJCF path")
+    t1.add_argument("--frame", help="task frame (default: site end_effector)")
+    t1.add_argument("--samples", type=int, default=100_000)
+    t1.add_argument("--seed", type=int, default=0)
+    t1.add_argument("--threads", type=int, default=2)
+    t1.add_argument("--margin", type=float, default=0.05, help="joint-limit margin of the box, rad")
+    t1.add_argument("--lower", help="box lower bounds, comma-separated rad (replaces the limits)")
+    t1.add_argument("--upper", help="box upper bounds, comma-separated rad")
+    t1.add_argument("--singularity-fraction", type=float, default=0.25,
+                    help="exclude sigma_min(J) < fraction * its max over the box")
+    t1.add_argument("--safety-margin", type=float, default=0.1, help="relative margin on estimates")
+    t1.add_argument("--kp", type=float, help="proposed Kp (default: kp-factor * 1.5 k_g)")
+    t1.add_argument("--kp-factor", type=float, default=2.0)
+    t1.add_argument("--mass-scale", type=float, default=0.9,
+                    help="Remark 2: the gravity model's masses are this times the true ones")
+    t1.add_argument("--no-refine", action="store_true", help="skip the local optimisation")
+    t1.add_argument("--check", help="gains TOML whose [task_pid] is checked")
+    t1.add_argument("--out", "-o", help="write the proposed gains TOML here")
+    t1.add_argument("--json", action="store_true")
+    t1.set_defaults(run=_design_theorem1)
+
+    sm = sub.add_parser("sliding-mode", help="sliding-mode gains by seed 003 Remark 4.2")
+    sm.add_argument("--joints", type=int, default=4)
+    sm.add_argument("--alpha1", default="25", help="alpha_1 per joint (comma-separated or one)")
+    sm.add_argument("--kd", help="K_d to check (comma-separated or one)")
+    sm.add_argument("--gamma1", help="gamma_1 to check")
+    sm.add_argument("--alpha2", type=float, default=4.0)
+    sm.add_argument("--gamma2", type=float)
+    sm.add_argument("--eta", type=float, default=3.1)
+    sm.add_argument("--beta", type=float, default=0.8)
+    sm.add_argument("--rho", type=float, default=200.0, help="rho_1 = rho_2")
+    sm.add_argument("--much", type=float, default=10.0, help="factor read for '>>'")
+    sm.add_argument("--check", help="gains TOML whose [sliding_mode] is checked")
+    sm.add_argument("--out", "-o", help="write the proposed gains TOML here")
+    sm.add_argument("--json", action="store_true")
+    sm.set_defaults(run=_design_sliding_mode)
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="exoctl", description="Control and simulation of upper-limb rehabilitation exoskeletons."
     )
     commands = parser.add_subparsers(dest="command", required=True)
@@ -98,6 +358,7 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", action="store_true", help="print the report as JSON")
     bench.add_argument("--cpu", type=int, help="CPU to pin to (default: the quietest one)")
     bench.set_defaults(run=_bench)
+    _add_design(commands)
     return parser
 
 

@@ -20,6 +20,7 @@ Schema (every table optional, at least one gains table; unknown tables and keys 
     Kp = [..]                   # N/m (N m/rad)
     Ki = [..]                   # N/(m s)
     Kd = [..]                   # N s/m
+    b = [..]                    # optional: Eq. (4)'s vector the gains were certified with
 
     [sliding_mode]              # seed 003, Eqs. (8)-(16), Remark 4.2
     Kd = [..]                   # per joint, N m s/rad
@@ -51,7 +52,7 @@ _META_KEYS = {"robot", "rule", "source", "task", "frame", "joints", "note"}
 #: table -> {key: "vector" | "scalar"}
 _GAIN_TABLES = {
     "admittance": {"B": "vector", "D": "vector", "M": "vector"},
-    "task_pid": {"Kp": "vector", "Ki": "vector", "Kd": "vector"},
+    "task_pid": {"Kp": "vector", "Ki": "vector", "Kd": "vector", "b": "vector"},
     "sliding_mode": {
         "Kd": "vector", "alpha1": "vector", "gamma1": "vector", "alpha2": "scalar",
         "gamma2": "scalar", "eta": "scalar", "beta": "scalar", "rho_position": "scalar",
@@ -59,6 +60,7 @@ _GAIN_TABLES = {
     },
 }
 _MAY_BE_ZERO = {("sliding_mode", "gamma1"), ("sliding_mode", "gamma2")}
+_SIGNED = {("task_pid", "b")}
 _REQUIRED = {
     "admittance": {"B", "D", "M"},
     "task_pid": {"Kp", "Ki", "Kd"},
@@ -153,6 +155,11 @@ def validate(document: dict, origin: str = "gains") -> Gains:
                 continue
             if not isinstance(value, list) or not value:
                 raise ConfigError(f"{where} must be a non-empty list of numbers, got {value!r}")
+            if (name, key) in _SIGNED:
+                values[key] = tuple(_number(f"{where}[{i}]", v) for i, v in enumerate(value))
+                if not all(math.isfinite(v) for v in values[key]) or not any(values[key]):
+                    raise ConfigError(f"{where} must be finite and not all zero, got {list(value)}")
+                continue
             values[key] = tuple(
                 _check_gain(f"{where}[{i}]", _number(f"{where}[{i}]", v), zero_ok)
                 for i, v in enumerate(value)

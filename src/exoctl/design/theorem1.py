@@ -90,8 +90,11 @@ class Task:
         from exoctl import _core
 
         kwargs = {"b": self.b} if self.b is not None else {}
-        return _core.Certifier(self.mjcf_path, self.frame, list(self.rows), list(self.dof),
-                               self.q_fixed, **kwargs)
+        try:
+            return _core.Certifier(self.mjcf_path, self.frame, list(self.rows), list(self.dof),
+                                   self.q_fixed, **kwargs)
+        except ValueError as e:
+            raise ConfigError(f"certifier: {e}") from None
 
 
 def make_task(robot, frame: str | None = None, b=None, center=None) -> Task:
