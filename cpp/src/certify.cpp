@@ -42,6 +42,7 @@ CertifierState::CertifierState(const Certifier& certifier)
       coriolis(gravity),
       work(gravity),
       gram(jacobian),
+      identity(Eigen::MatrixXd::Identity(certifier.joints(), certifier.joints())),
       lu(certifier.joints()),
       eigen(certifier.joints()) {}
 
@@ -133,7 +134,7 @@ void Certifier::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q_joints,
   // J, J^-1, g_x at q.
   gravity_task_at(state, state.gravity_task);
   state.lu.compute(state.jacobian);
-  state.jacobian_inverse = state.lu.inverse();
+  state.jacobian_inverse.noalias() = state.lu.solve(state.identity);
   for (Eigen::Index c = 0; c < n; ++c) state.gravity[c] = state.data.g[params_.joints[c]];
 
   // sigma_min(J) from the eigenvalues of J^T J.
@@ -150,8 +151,8 @@ void Certifier::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q_joints,
       state.mass(r, c) = state.data.M(a, b);  // crba fills the upper triangle
     }
   }
-  state.gram.noalias() = state.mass * state.jacobian_inverse;
-  state.mass_task.noalias() = state.jacobian_inverse.transpose() * state.gram;
+  state.jacobian_plus.noalias() = state.mass * state.jacobian_inverse;  // scratch
+  state.mass_task.noalias() = state.jacobian_inverse.transpose() * state.jacobian_plus;
   state.eigen.compute(state.mass_task, Eigen::EigenvaluesOnly);
   sample.lambda_min = state.eigen.eigenvalues()[0];
   sample.lambda_max = state.eigen.eigenvalues()[n - 1];

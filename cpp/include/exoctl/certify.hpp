@@ -64,6 +64,10 @@ struct CertifierSample {
 
 class Certifier;
 
+/// At most 7 x 7 (6 task rows + 1): the eigensolver's workspace lives on the stack, as Eigen's
+/// tridiagonalisation allocates a temporary for a fully dynamic matrix.
+using SmallMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 7, 7>;
+
 struct CertifierState {
   explicit CertifierState(const Certifier& certifier);
   KinematicsState kinematics;
@@ -79,9 +83,10 @@ struct CertifierState {
   Eigen::MatrixXd gravity_gradient;    ///< dg_x/dx
   Eigen::MatrixXd jacobian_plus, jacobian_minus;
   Eigen::VectorXd dq, jdot_dq, coriolis, work;
-  Eigen::MatrixXd gram;
+  SmallMatrix gram;
+  Eigen::MatrixXd identity;
   Eigen::PartialPivLU<Eigen::MatrixXd> lu;
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen;
+  Eigen::SelfAdjointEigenSolver<SmallMatrix> eigen;
 };
 
 class Certifier {

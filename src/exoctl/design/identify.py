@@ -6,7 +6,7 @@ hand position x, and f the force the human applies:
     T_m^2 fddot + 2 xi_m T_m fdot + f = K_m e          f(s) = K_m / (T_m^2 s^2 + 2 xi_m T_m s + 1) e(s)
 
 Method: output-error nonlinear least squares (scipy.optimize.least_squares) of the simulated
-force (scipy.signal.lsim, e held linearly between samples) against the measured one, over
+force (e linear between samples, as scipy.signal.lsim; run with lfilter) against the measured one, over
 (K_m, T_m, xi_m) and the two initial states f(0), fdot(0); initial guess from a discrete ARX(2, 2)
 fit mapped to continuous time. Uncertainty: parameter covariance s^2 (J^T J)^-1 from the
 Jacobian at the optimum, s^2 = RSS / (N - 5) the residual variance; standard errors and
@@ -188,20 +188,33 @@ def _arx_guess(t, e, f) -> tuple[float, float, float]:
 
 def identify(record: Record) -> Identification:
     """Fit K_m, T_m, xi_m to a record (output-error least squares, see the module docstring)."""
-    from scipy import optimize, signal
+    from scipy import linalg, optimize, signal
 
     t, e, f = _uniform(record)
 
+    dt = t[1] - t[0]
+    impulse = np.zeros(t.size + 1)
+    impulse[0] = 1.0
+
     def simulate(p):
+        # Forced response: the exact discretisation for e linear between samples (first-order
+        # hold, as lsim), run by lfilter; free response from (f(0), fdot(0)): C Ad^k x0 with
+        # Ad = expm(A dt), the impulse response of (Ad, x0, C) shifted by one sample.
         K, T, xi, f0, fd0 = p
-        system = signal.StateSpace([[0, 1], [-1 / T**2, -2 * xi / T]], [[0], [K / T**2]],
-                                   [[1, 0]], [[0]])
-        _, y, _ = signal.lsim(system, e, t, X0=[f0, fd0])
-        return y
+        A = np.array([[0.0, 1.0], [-1 / T**2, -2 * xi / T]])
+        B = np.array([[0.0], [K / T**2]])
+        C = np.array([[1.0, 0.0]])
+        Ad, Bd, Cd, Dd, _ = signal.cont2discrete((A, B, C, np.zeros((1, 1))), dt, method="foh")
+        b, a = signal.ss2tf(Ad, Bd, Cd, Dd)
+        forced = signal.lfilter(b[0], a, e)
+        Az = linalg.expm(A * dt)
+        bf, af = signal.ss2tf(Az, np.array([[f0], [fd0]]), C, np.zeros((1, 1)))
+        free = signal.lfilter(bf[0], af, impulse)[1:]
+        return forced + free
 
     K0, T0, xi0 = _arx_guess(t, e, f)
     best = None
-    for T_start in (T0, 0.5 * T0, 2 * T0):
+    for T_start in (T0, 0.5 * T0, 2 * T0):  # further starts only when the first fit is poor
         start = [K0, T_start, xi0, f[0], 0.0]
         try:
             fit = optimize.least_squares(
@@ -212,6 +225,8 @@ def identify(record: Record) -> Identification:
             continue
         if best is None or fit.cost < best.cost:
             best = fit
+        if 1 - 2 * best.cost / max(float(np.sum((f - f.mean()) ** 2)), 1e-300) > 0.9:
+            break
     if best is None:
         raise ConfigError(f"'{record.source}': the second-order fit failed")
     residual = best.fun
