@@ -190,7 +190,7 @@ def _two_link_closed_form(q1, q2):
     g = -G * np.array([(M1 * LC1 + M2 * L1) * c1 + M2 * LC2 * c12, M2 * LC2 * c12])
     J = np.array([[-L1 * s1 - L2 * s12, -L2 * s12], [-L1 * c1 - L2 * c12, -L2 * c12]])
 
-    def jdot(dq):
+    def jdot(dq):  # (2, 2) or, for dq (2, K), (2, 2, K)
         w1, w12 = dq[0], dq[0] + dq[1]
         return np.array([[-L1 * c1 * w1 - L2 * c12 * w12, -L2 * c12 * w12],
                          [L1 * s1 * w1 + L2 * s12 * w12, L2 * s12 * w12]])
@@ -207,10 +207,11 @@ def _two_link_truth(lo, hi):
         Ji = np.linalg.inv(J)
         ev = np.linalg.eigvalsh(Ji.T @ M @ Ji)
         lam_min, lam_max = min(lam_min, ev[0]), max(lam_max, ev[1])
-        for th in thetas:
-            u = np.array([np.cos(th), np.sin(th)])
-            dq = Ji @ u
-            kc = max(kc, np.linalg.norm(Ji.T @ (cor(dq) - M @ Ji @ jdot(dq) @ dq)))
+        U = np.vstack([np.cos(thetas), np.sin(thetas)])
+        dq = Ji @ U
+        jd_dq = np.einsum("ijk,jk->ik", jdot(dq), dq)
+        h = Ji.T @ (cor(dq) - M @ Ji @ jd_dq)
+        kc = max(kc, np.linalg.norm(h, axis=0).max())
     kg = 0.0
     h = 1e-6
     for q1 in np.linspace(lo[0], hi[0], 161):
