@@ -6,4 +6,5 @@ void expose_kinematics(nanobind::module_& m);
 void expose_controllers(nanobind::module_& m);
 void expose_pipeline(nanobind::module_& m);
 void expose_sim(nanobind::module_& m);
+void expose_design(nanobind::module_& m);
 }

@@ -8,11 +8,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from exoctl.errors import ExoctlError
-
-
-class ConfigError(ExoctlError, ValueError):
-    """A scenario file or a --set override is wrong; the message names the key."""
+from exoctl.errors import ConfigError
 
 
 @dataclass(frozen=True)
