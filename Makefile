@@ -1,5 +1,5 @@
 # The two commands of the README:
-#   make demo  - create .venv, install exoctl into it, run the main job
+#   make demo  - create .venv, install exoctl into it, run the main job (lexos-force-position)
 #   make test  - create/update .venv with the test extras, run the C++ and Python test suites
 PYTHON ?= python3
 VENV := .venv
@@ -7,12 +7,16 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.build-deps
 BUILD_DEPS = $$($(PY) -c "import tomllib; print(' '.join(tomllib.load(open('pyproject.toml', 'rb'))['build-system']['requires']))")
 
-.PHONY: demo test install cpp-test py-test clean
+.PHONY: demo test install browser cpp-test py-test clean
 
 demo: install
-	$(VENV)/bin/exoctl demo
+	$(VENV)/bin/exoctl run lexos-force-position --out runs/lexos-force-position
 
-test: install cpp-test py-test
+test: install browser cpp-test py-test
+
+# The report test renders report.html in Debian's headless Chromium.
+browser:
+	@command -v chromium > /dev/null || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium > /dev/null)
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -34,4 +38,4 @@ py-test: install
 	$(PY) -m pytest -q
 
 clean:
-	rm -rf build $(VENV) build-cpp.log
+	rm -rf build $(VENV) build-cpp.log runs

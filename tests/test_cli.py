@@ -62,16 +62,6 @@ def test_existing_file_survives_a_failed_write(tmp_path):
     assert out.read_text() == "keep me"
 
 
-def test_demo_runs_closed_loop():
-    result = exoctl("demo")
-    assert result.returncode == 0, result.stderr
-    lines = [line for line in result.stdout.splitlines() if "final" in line]
-    assert len(lines) == 2
-    for line in lines:
-        final_deg = float(line.split("final ")[1].split(" deg")[0])
-        assert final_deg < 0.01
-
-
 def test_bench_reports_every_stage_as_json():
     import json
 

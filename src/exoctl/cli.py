@@ -114,12 +114,6 @@ def _compare(args) -> int:
     return 0
 
 
-def _demo(args) -> int:
-    from exoctl import demo
-
-    return demo.main()
-
-
 def _bench(args) -> int:
     from exoctl import bench
 
@@ -445,8 +439,6 @@ def _parser() -> argparse.ArgumentParser:
     compare.add_argument("folders", nargs="+")
     compare.set_defaults(run=_compare)
 
-    demo = commands.add_parser("demo", help="short closed-loop run on every shipped model")
-    demo.set_defaults(run=_demo)
 
     bench = commands.add_parser(
         "bench", help="per-step time of the control core (C++, Python, numpy), or the simulation's throughput")

@@ -106,6 +106,15 @@ img{{max-width:100%}}table{{border-collapse:collapse}}tr:nth-child(even){{backgr
 <h2>Against the paper</h2><ul>{note_items}</ul>
 <h2>Figures</h2>{''.join(images)}
 <h2>Configuration</h2><pre>{html.escape(json.dumps(config, indent=2))}</pre>
+<p id="figure-check"></p>
+<script>
+// States how many figures the browser decoded (read by the test that renders this page).
+window.addEventListener("load", function () {{
+  var images = document.images, decoded = 0;
+  for (var i = 0; i < images.length; i++) if (images[i].complete && images[i].naturalWidth > 0) decoded++;
+  document.getElementById("figure-check").textContent = "figures decoded: " + decoded + "/" + images.length;
+}});
+</script>
 </body></html>
 """
     path = folder / "report.html"

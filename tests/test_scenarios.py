@@ -1,0 +1,138 @@
+"""Scenarios: validation, `exoctl run` outputs and bad input, shortened runs against targets."""
+
+import json
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from exoctl import scenarios
+from exoctl.errors import ConfigError
+
+SHIPPED = ["exoul7-admittance", "exoul7-regulation", "lexos-force-position", "lexos-reaching"]
+
+
+def exoctl(*args, timeout=600):
+    return subprocess.run([sys.executable, "-m", "exoctl.cli", *args], capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def test_shipped_scenarios_are_listed_and_valid():
+    assert sorted(scenarios.list_scenarios()) == SHIPPED
+    for name in SHIPPED:
+        config = scenarios.load(name)
+        assert config["scenario"]["kind"] in ("lexos", "exoul7-admittance", "exoul7-regulation")
+    paper = scenarios.load("lexos-reaching")
+    assert paper["task"]["start_mm"] == [225.0, 663.0, 117.0]
+    assert paper["task"]["end_mm"] == [188.0, 882.0, 219.0]
+    assert (paper["task"]["move_time_s"], paper["task"]["repetitions"]) == (5.0, 10)
+    gains = paper["controller"]
+    assert (gains["Kd"], gains["alpha1"], gains["alpha2"], gains["rho_position"], gains["eta"],
+            gains["beta"]) == (10.0, 25.0, 4.0, 200.0, 3.1, 0.8)
+
+
+@pytest.mark.parametrize("override, message", [
+    ("task.repetitons=2", "task.repetitons: unknown key"),
+    ("task.repetitions=2.5", "task.repetitions: expected an integer, got 2.5"),
+    ("controller.Kd=-1", "controller.Kd: must be >= 1e-06, got -1"),
+    ("plant.human.mode=asleep", "plant.human.mode: expected one of passive, compliant, voluntary"),
+    ("task.start_mm=[1, 2]", "task.start_mm: expected a list of 3 numbers"),
+    ("scenario.kind=dance", "scenario.kind: expected one of"),
+])
+def test_bad_values_name_the_key(override, message):
+    with pytest.raises(ConfigError, match=message.replace("[", r"\[").replace("+", r"\+")):
+        scenarios.load("lexos-reaching", [override])
+
+
+def test_unknown_scenario_and_malformed_file(tmp_path):
+    with pytest.raises(ConfigError, match="unknown scenario 'lexos-dance'"):
+        scenarios.load("lexos-dance")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[scenario\nkind = 1")
+    with pytest.raises(ConfigError, match="malformed TOML"):
+        scenarios.load(str(bad))
+
+
+@pytest.mark.parametrize("args, message", [
+    (["run", "nope"], "unknown scenario 'nope'"),
+    (["run", "lexos-reaching", "--set", "task.nope=1"], "task.nope: unknown key"),
+    (["run", "lexos-reaching", "--set", "novalue"], "expected KEY=VALUE"),
+    (["run", "lexos-reaching", "--out", "/nonexistent/dir/run"], "does not exist"),
+    (["report", "/tmp"], "not a run folder"),
+])
+def test_bad_input_is_one_line_status_2_and_overwrites_nothing(tmp_path, args, message):
+    keep = tmp_path / "run"
+    keep.mkdir()
+    (keep / "metrics.json").write_text("previous")
+    result = exoctl(*args) if "--out" in args or args[0] == "report" else exoctl(*args, "--out", str(keep))
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], result.stderr
+    assert (keep / "metrics.json").read_text() == "previous"
+    assert sorted(p.name for p in keep.iterdir()) == ["metrics.json"]
+
+
+def run_scenario(tmp_path, name, *overrides):
+    out = tmp_path / name
+    args = ["run", name, "--out", str(out), "--quiet"]
+    for o in overrides:
+        args += ["--set", o]
+    result = exoctl(*args)
+    assert result.returncode == 0, result.stderr
+    assert {"config.toml", "log.h5", "metrics.json", "report.html"} <= {p.name for p in out.iterdir()}
+    assert not list(tmp_path.glob(f".{name}.*"))  # the temporary folder was moved into place
+    return out, json.loads((out / "metrics.json").read_text())
+
+
+def test_lexos_reaching_short(tmp_path):
+    out, m = run_scenario(tmp_path, "lexos-reaching", "task.repetitions=2")
+    for key in ("duration_s", "control_period_s", "wall_time_s", "realtime_factor", "position_rmse_m",
+                "position_max_error_m", "interaction_force_max_n", "user_force_max_n"):
+        assert key in m
+    assert m["control_period_s"] == 0.0003
+    assert m["duration_s"] == pytest.approx(11.0, abs=1e-3)
+    assert m["position_rmse_m"] <= 0.002
+    assert 0.0 < m["user_force_max_n"] < 20.0
+
+
+def test_lexos_force_position_short(tmp_path):
+    out, m = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=2")
+    assert m["position_rmse_m"] <= 0.002
+    assert m["constraint_max_m"] <= 0.001
+    # Force tracking is reported, against the 0.05 N target that it does not meet (see README).
+    assert m["force_rmse_n"] > 0 and m["force_max_error_n"] >= m["force_rmse_n"]
+    report = (out / "report.html").read_text()
+    assert "force_rmse_n" in report and "against the target 0.05" in report
+
+
+def test_exoul7_regulation_short(tmp_path):
+    out, m = run_scenario(tmp_path, "exoul7-regulation", "task.runs=3", "task.duration_s=3.0")
+    assert m["all_converged"] == {"pid": True, "pid-gravity": True}
+    assert max(m["final_error_max_m"].values()) < 1e-3
+
+
+def test_exoul7_admittance_short_and_report_rebuild(tmp_path):
+    out, m = run_scenario(tmp_path, "exoul7-admittance", "task.targets_mm=[[60.0, 30.0, 40.0]]",
+                          "task.move_time_s=1.0", "task.hold_s=0.5")
+    assert set(m["interaction_force_rms_n"]) == {"pid-admittance", "impedance-filter", "position-hold"}
+    (out / "report.html").unlink()
+    result = exoctl("report", str(out))
+    assert result.returncode == 0, result.stderr
+    assert (out / "report.html").is_file()
+    compare = exoctl("compare", str(out), str(out))
+    assert compare.returncode == 0 and "realtime_factor" in compare.stdout
+
+
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="chromium is installed by make test")
+def test_report_renders_in_headless_chromium(tmp_path):
+    out, _ = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=1")
+    figures = len(list(out.glob("*.png")))
+    result = subprocess.run(
+        ["chromium", "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+         f"--user-data-dir={tmp_path / 'profile'}", "--virtual-time-budget=5000", "--dump-dom",
+         (out / "report.html").as_uri()],
+        capture_output=True, text=True, timeout=120)
+    assert f"figures decoded: {figures}/{figures}" in result.stdout, result.stderr[-2000:]
+    assert figures >= 4
