@@ -10,7 +10,7 @@ BUILD_DEPS = $$($(PY) -c "import tomllib; print(' '.join(tomllib.load(open('pypr
 .PHONY: demo test install browser cpp-test py-test clean
 
 demo: install
-	$(VENV)/bin/exoctl run lexos-force-position --out runs/lexos-force-position
+	$(VENV)/bin/exoctl run lexos-force-position
 
 test: install browser cpp-test py-test
 
