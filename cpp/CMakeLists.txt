@@ -20,6 +20,7 @@ add_library(exoctl_core STATIC
   src/kinematics.cpp
   src/output_stage.cpp
   src/pipeline.cpp
+  src/safety.cpp
   src/sliding_mode.cpp
   src/task_pid.cpp
   src/task_space.cpp
@@ -45,7 +46,7 @@ if(EXOCTL_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_executable(exoctl_core_tests tests/test_kinematics.cpp tests/test_controllers.cpp
-    tests/test_certify.cpp tests/no_malloc.cpp)
+    tests/test_certify.cpp tests/test_safety.cpp tests/no_malloc.cpp)
   target_link_libraries(exoctl_core_tests PRIVATE exoctl_core GTest::gtest_main)
   target_compile_definitions(exoctl_core_tests PRIVATE
     EXOCTL_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../src/exoctl/models/data")

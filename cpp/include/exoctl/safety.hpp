@@ -1,0 +1,195 @@
+#pragma once
+// Safety supervisor: the last component between any controller and the actuators.
+//
+//   level   running -> degraded -> safe stop -> emergency stop      (only ever rises; latched
+//                                                                    until reset())
+//   tau_out = tau_cmd, limited             running, degraded  (clamped to +-tau_max, rate limited
+//                                                               to +-rate_max dt per cycle,
+//                                                               blended after a switch)
+//   tau_out = clamp(g(q) - D dq, +-tau_max) safe stop           (damped hold with gravity
+//                                                               compensation: the patient can move
+//                                                               the arm, it does not fall)
+//   tau_out = 0                             emergency stop      (when even the hold can not be
+//                                                               computed or does not brake)
+//
+// Every check trips when its value exceeds its limit (value == limit passes); a sensor reading
+// at its full scale counts as saturated. What each fault does:
+//   degraded   torque above its limit (clamped), torque rate above its limit (rate limited), one
+//              loop overrun, force-sensor bias drift
+//   safe stop  joint velocity, joint out of the patient's range of motion, encoder reading outside
+//              the robot's range or jumping more than a physical bound in one cycle, interaction
+//              force or torque per cuff sensor, force sensor non-finite or saturated, stale sensor
+//              data, command loss, non-finite command, task-space reference outside the workspace,
+//              time stamp not increasing, more than overrun_limit consecutive overruns, more than
+//              saturation_limit consecutive saturated cycles
+//   emergency  non-finite joint data or gravity torque (no hold possible), emergency request,
+//              safe stop still above the velocity limit after brake_time
+// Freshness: the driver increments sensor_counter with each new sample and the controller
+// increments command_counter with each new command; a counter that does not move for more than
+// stale_cycles (command_timeout_cycles) updates is a stale sensor (lost command). The measured
+// period is the difference of consecutive time stamps.
+// Bumpless switching: when controller_id changes (another controller or gain set) or after
+// reset(), the output blends linearly from the last output to the new command over switch_time.
+// Faults are recorded, on their rising edge, into a ring preallocated in the state.
+// update() is noexcept and allocation-free.
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace exoctl {
+
+enum class SafetyLevel : std::uint8_t { running = 0, degraded = 1, safe_stop = 2, emergency_stop = 3 };
+
+enum class FaultKind : std::uint8_t {
+  torque_limit,        ///< index: actuated joint; value: |tau_cmd|, N m
+  torque_rate,         ///< index: actuated joint; value: |dtau|/dt, N m/s
+  velocity_limit,      ///< index: joint; value: |dq|, rad/s
+  joint_range,         ///< index: joint; value: q, rad (patient range of motion)
+  encoder_range,       ///< index: joint; value: q, rad (outside the robot's own range)
+  encoder_jump,        ///< index: joint; value: |q - q_previous|, rad
+  interaction_force,   ///< index: sensor; value: |F|, N
+  interaction_torque,  ///< index: sensor; value: |T|, N m
+  sensor_saturated,    ///< index: 6 sensor + axis; value: |reading|
+  sensor_non_finite,   ///< index: sensor (force/torque)
+  joint_non_finite,    ///< index: joint (q or dq)
+  sensor_stale,        ///< value: cycles without a new sample
+  command_loss,        ///< value: cycles without a new command
+  command_non_finite,  ///< index: actuated joint
+  gravity_non_finite,  ///< index: actuated joint
+  bias_drift,          ///< index: sensor; value: |low-passed F|, N
+  workspace,           ///< index: axis (x, y, z); value: reference, m
+  timestamp,           ///< value: measured period, s (not finite or <= 0)
+  loop_overrun,        ///< value: measured period, s
+  brake_failure,       ///< index: joint; value: |dq| after brake_time, rad/s
+  emergency_request,
+  count_
+};
+constexpr int kFaultKinds = static_cast<int>(FaultKind::count_);
+
+/// Name of a fault kind ("torque_limit", ...) and of a level ("running", ...).
+const char* fault_name(FaultKind kind) noexcept;
+const char* level_name(SafetyLevel level) noexcept;
+
+struct SafetyParams {
+  double dt = 1e-3;                      ///< nominal control period, s
+  std::vector<int> actuated;             ///< joint index of each torque (empty: all joints)
+  Eigen::VectorXd torque_limit;          ///< per actuated joint, > 0, N m
+  Eigen::VectorXd torque_rate_limit;     ///< per actuated joint, > 0 (inf none), N m/s
+  Eigen::VectorXd velocity_limit;        ///< per joint, > 0 (inf none), rad/s
+  Eigen::VectorXd joint_lower, joint_upper;  ///< the patient's range of motion per joint, rad
+  Eigen::VectorXd robot_lower, robot_upper;  ///< the robot's range per joint (contains the patient's), rad
+  double encoder_jump = 0.05;            ///< largest physical change of q in one cycle, rad
+  Eigen::VectorXd force_limit;           ///< per cuff sensor, |F| > 0, N
+  Eigen::VectorXd moment_limit;          ///< per cuff sensor, |T| > 0 (inf none), N m
+  Eigen::MatrixXd full_scale;            ///< 6 x sensors, reading saturated at |value| >= full scale
+  double bias_drift_limit = 10.0;        ///< N, on the force low-passed over bias_time_constant
+  double bias_time_constant = 10.0;      ///< s
+  Eigen::Vector3d workspace_lower = Eigen::Vector3d::Constant(-1.0);  ///< task-space references, m
+  Eigen::Vector3d workspace_upper = Eigen::Vector3d::Constant(1.0);
+  int stale_cycles = 0;                  ///< updates without a new sample tolerated
+  int command_timeout_cycles = 0;        ///< updates without a new command tolerated
+  double overrun_tolerance = 0.5;        ///< a period above dt (1 + tolerance) is an overrun
+  int overrun_limit = 2;                 ///< consecutive overruns tolerated in degraded
+  int saturation_limit = 5;              ///< consecutive cycles of clamped torque tolerated
+  Eigen::VectorXd hold_damping;          ///< D per actuated joint, >= 0, N m s/rad
+  double brake_time = 0.2;               ///< s in safe stop before the velocity must be in limit
+  double switch_time = 0.05;             ///< s, bumpless blend after a switch or reset
+  int fault_capacity = 64;               ///< records kept (oldest overwritten)
+};
+
+struct FaultRecord {
+  std::uint64_t cycle = 0;  ///< update() count, from 1
+  double time = 0;          ///< time stamp of that update, s
+  FaultKind kind = FaultKind::count_;
+  int index = -1;           ///< joint, sensor or axis (see FaultKind)
+  double value = 0, limit = 0;
+  SafetyLevel action = SafetyLevel::running;  ///< level the fault asks for
+};
+
+class SafetySupervisor;
+
+/// The caller fills these preallocated buffers in place each cycle.
+struct SafetyInput {
+  explicit SafetyInput(const SafetySupervisor& supervisor);
+  double time = 0;                       ///< time stamp of this cycle, s
+  std::uint64_t sensor_counter = 0;      ///< incremented by the driver per new sample
+  std::uint64_t command_counter = 0;     ///< incremented by the controller per new command
+  Eigen::VectorXd q, dq;                 ///< joints, rad, rad/s
+  Eigen::Matrix3Xd force, moment;        ///< per sensor, sensor frame, N, N m
+  Eigen::VectorXd tau_command;           ///< controller output per actuated joint, N m
+  Eigen::VectorXd gravity;               ///< g(q) per actuated joint, N m (e.g. Dynamics::gravity)
+  bool has_reference = false;            ///< x_reference is given this cycle
+  Eigen::Vector3d x_reference = Eigen::Vector3d::Zero();  ///< task-space reference, base, m
+  int controller_id = 0;                 ///< controller / gain set in charge
+  bool emergency = false;                ///< an external emergency stop request
+};
+
+struct SafetyOutput {
+  explicit SafetyOutput(const SafetySupervisor& supervisor);
+  Eigen::VectorXd tau;                   ///< to the actuators, N m
+  SafetyLevel level = SafetyLevel::running;
+  std::uint32_t active = 0;              ///< bit k: FaultKind k seen this cycle
+};
+
+struct SafetyState {
+  explicit SafetyState(const SafetySupervisor& supervisor);
+  SafetyLevel level = SafetyLevel::running;
+  std::uint64_t cycle = 0;
+  double last_time = 0;                  ///< last valid time stamp, s
+  std::uint64_t last_sensor_counter = 0, last_command_counter = 0;
+  int stale = 0, command_age = 0, overruns = 0, saturated = 0;
+  double safe_stop_since = 0;            ///< time stamp of entering safe stop, s
+  Eigen::VectorXd q_previous;            ///< last finite q
+  Eigen::VectorXd tau_previous;          ///< last output
+  Eigen::VectorXd blend_from;            ///< output held at the last switch
+  int blend_cycle;                       ///< updates since the last switch (capped)
+  int controller_id = 0;
+  bool primed = false;                   ///< a previous update exists (timing, jumps, rates)
+  Eigen::Matrix3Xd force_mean;           ///< low-passed force per sensor, N
+  std::uint32_t previous_active = 0;
+  std::array<SafetyLevel, kFaultKinds> previous_action;  ///< per kind, while it stays active
+  std::vector<FaultRecord> ring;         ///< capacity fault_capacity
+  std::uint64_t recorded = 0;            ///< faults recorded in total
+  /// Record i, oldest first, of the min(recorded, capacity) kept.
+  const FaultRecord& fault(std::size_t i) const;
+  std::size_t faults() const;
+};
+
+class SafetySupervisor {
+ public:
+  /// Validates every limit (sizes, signs, patient range inside the robot's); throws
+  /// std::invalid_argument naming the field and the numbers.
+  explicit SafetySupervisor(SafetyParams params);
+
+  void update(const SafetyInput& input, SafetyState& state, SafetyOutput& output) const noexcept;
+  /// Unlatches: back to running, counters cleared, the output blending from the last one.
+  void reset(SafetyState& state) const noexcept;
+
+  Eigen::Index joints() const { return params_.velocity_limit.size(); }
+  Eigen::Index actuated() const { return params_.torque_limit.size(); }
+  Eigen::Index sensors() const { return params_.force_limit.size(); }
+  const SafetyParams& params() const { return params_; }
+
+ private:
+  SafetyParams params_;
+};
+
+/// What a fuzz run of the supervisor saw (see fuzz_supervisor).
+struct FuzzReport {
+  std::uint64_t inputs = 0;
+  std::uint64_t non_finite_torque = 0;     ///< outputs with a NaN or Inf entry
+  std::uint64_t torque_over_limit = 0;     ///< outputs with |tau_j| > torque_limit_j
+  std::uint64_t per_level[4] = {0, 0, 0, 0};
+  double max_torque_ratio = 0;             ///< max_j |tau_j| / torque_limit_j seen
+};
+
+/// Feeds `inputs` random inputs (uniform values, NaN, +-Inf, +-1e15, denormals, repeated and
+/// out-of-order time stamps and counters, random resets) through a controller (joint PD with
+/// gravity compensation, itself fuzzed) and the supervisor; counts the outputs that break the
+/// guarantees. Deterministic for a seed.
+FuzzReport fuzz_supervisor(const SafetySupervisor& supervisor, std::uint64_t inputs, std::uint64_t seed);
+
+}  // namespace exoctl

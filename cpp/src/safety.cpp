@@ -1,0 +1,433 @@
+#include "exoctl/safety.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "exoctl/baselines.hpp"
+#include "exoctl/params.hpp"
+
+namespace exoctl {
+
+namespace {
+
+constexpr SafetyLevel kRunning = SafetyLevel::running;
+constexpr SafetyLevel kDegraded = SafetyLevel::degraded;
+constexpr SafetyLevel kSafeStop = SafetyLevel::safe_stop;
+constexpr SafetyLevel kEmergency = SafetyLevel::emergency_stop;
+
+SafetyLevel higher(SafetyLevel a, SafetyLevel b) { return a > b ? a : b; }
+
+// What one update() found: the first occurrence of each kind and the level asked for.
+struct Findings {
+  std::uint32_t active = 0;
+  SafetyLevel request = kRunning;
+  std::array<FaultRecord, kFaultKinds> first{};
+
+  void flag(FaultKind kind, int index, double value, double limit, SafetyLevel action) {
+    const auto k = static_cast<int>(kind);
+    if (!(active & (1u << k))) {
+      active |= 1u << k;
+      first[k].kind = kind;
+      first[k].index = index;
+      first[k].value = value;
+      first[k].limit = limit;
+      first[k].action = action;
+    }
+    first[k].action = higher(first[k].action, action);
+    request = higher(request, action);
+  }
+};
+
+int blend_cycles(const SafetyParams& p) {
+  return p.switch_time > 0 ? std::max(1, static_cast<int>(std::lround(p.switch_time / p.dt))) : 0;
+}
+
+}  // namespace
+
+const char* fault_name(FaultKind kind) noexcept {
+  static const char* const names[] = {
+      "torque_limit",       "torque_rate",        "velocity_limit",     "joint_range",
+      "encoder_range",      "encoder_jump",       "interaction_force",  "interaction_torque",
+      "sensor_saturated",   "sensor_non_finite",  "joint_non_finite",   "sensor_stale",
+      "command_loss",       "command_non_finite", "gravity_non_finite", "bias_drift",
+      "workspace",          "timestamp",          "loop_overrun",       "brake_failure",
+      "emergency_request"};
+  static_assert(sizeof names / sizeof names[0] == kFaultKinds, "one name per fault kind");
+  const auto k = static_cast<int>(kind);
+  return k >= 0 && k < kFaultKinds ? names[k] : "none";
+}
+
+const char* level_name(SafetyLevel level) noexcept {
+  switch (level) {
+    case kRunning: return "running";
+    case kDegraded: return "degraded";
+    case kSafeStop: return "safe_stop";
+    case kEmergency: return "emergency_stop";
+  }
+  return "unknown";
+}
+
+SafetySupervisor::SafetySupervisor(SafetyParams params) : params_(std::move(params)) {
+  SafetyParams& p = params_;
+  params::require_positive("dt", p.dt);
+  const Eigen::Index nj = p.velocity_limit.size(), na = p.torque_limit.size(), ns = p.force_limit.size();
+  params::require(nj > 0, "velocity_limit must have at least one joint");
+  params::require(na > 0, "torque_limit must have at least one actuated joint");
+  if (p.actuated.empty()) {
+    params::require(na == nj, "actuated may be empty only when every joint is actuated (" +
+                                  std::to_string(nj) + " joints, " + std::to_string(na) + " torques)");
+    for (int j = 0; j < nj; ++j) p.actuated.push_back(j);
+  }
+  params::require(static_cast<Eigen::Index>(p.actuated.size()) == na,
+                  "actuated must have " + std::to_string(na) + " entries, got " + std::to_string(p.actuated.size()));
+  for (std::size_t a = 0; a < p.actuated.size(); ++a) {
+    params::require(p.actuated[a] >= 0 && p.actuated[a] < nj,
+                    "actuated[" + std::to_string(a) + "] must be a joint in [0, " + std::to_string(nj) + "), got " +
+                        std::to_string(p.actuated[a]));
+  }
+  params::require_positive("torque_limit", p.torque_limit);
+  if (p.torque_rate_limit.size() == 0) p.torque_rate_limit = Eigen::VectorXd::Constant(na, INFINITY);
+  params::require_size("torque_rate_limit", p.torque_rate_limit, na);
+  params::require_bound("torque_rate_limit", p.torque_rate_limit);
+  params::require_bound("velocity_limit", p.velocity_limit);
+  for (const char* name : {"joint_lower", "joint_upper", "robot_lower", "robot_upper"}) {
+    const std::string field = name;
+    Eigen::VectorXd& v = field == "joint_lower" ? p.joint_lower : field == "joint_upper" ? p.joint_upper
+                         : field == "robot_lower" ? p.robot_lower : p.robot_upper;
+    if (v.size() == 0) v = Eigen::VectorXd::Constant(nj, field.find("lower") != std::string::npos ? -INFINITY : INFINITY);
+    params::require_size(field, v, nj);
+    for (Eigen::Index j = 0; j < nj; ++j) params::require(!std::isnan(v[j]), field + "[" + std::to_string(j) + "] is NaN");
+  }
+  for (Eigen::Index j = 0; j < nj; ++j) {
+    const std::string at = "[" + std::to_string(j) + "]";
+    params::require(p.joint_lower[j] < p.joint_upper[j], "joint_lower" + at + " " + params::number(p.joint_lower[j]) +
+                                                             " must be below joint_upper" + at + " " +
+                                                             params::number(p.joint_upper[j]));
+    params::require(p.robot_lower[j] <= p.joint_lower[j] && p.joint_upper[j] <= p.robot_upper[j],
+                    "the patient's range of motion" + at + " [" + params::number(p.joint_lower[j]) + ", " +
+                        params::number(p.joint_upper[j]) + "] rad must lie within the robot's [" +
+                        params::number(p.robot_lower[j]) + ", " + params::number(p.robot_upper[j]) + "] rad");
+  }
+  params::require_positive("encoder_jump", p.encoder_jump);
+  params::require_positive("force_limit", p.force_limit);
+  if (p.moment_limit.size() == 0) p.moment_limit = Eigen::VectorXd::Constant(ns, INFINITY);
+  params::require_size("moment_limit", p.moment_limit, ns);
+  params::require_bound("moment_limit", p.moment_limit);
+  if (p.full_scale.size() == 0) p.full_scale = Eigen::MatrixXd::Constant(6, ns, INFINITY);
+  params::require(p.full_scale.rows() == 6 && p.full_scale.cols() == ns,
+                  "full_scale must be 6 x " + std::to_string(ns) + ", got " + std::to_string(p.full_scale.rows()) +
+                      " x " + std::to_string(p.full_scale.cols()));
+  for (Eigen::Index i = 0; i < ns; ++i) params::require_bound("full_scale column " + std::to_string(i), p.full_scale.col(i));
+  params::require_positive("bias_drift_limit", p.bias_drift_limit);
+  params::require_positive("bias_time_constant", p.bias_time_constant);
+  for (int a = 0; a < 3; ++a) {
+    params::require(std::isfinite(p.workspace_lower[a]) && std::isfinite(p.workspace_upper[a]) &&
+                        p.workspace_lower[a] < p.workspace_upper[a],
+                    "workspace_lower[" + std::to_string(a) + "] " + params::number(p.workspace_lower[a]) +
+                        " must be finite and below workspace_upper " + params::number(p.workspace_upper[a]));
+  }
+  params::require(p.stale_cycles >= 0, "stale_cycles must be >= 0, got " + std::to_string(p.stale_cycles));
+  params::require(p.command_timeout_cycles >= 0,
+                  "command_timeout_cycles must be >= 0, got " + std::to_string(p.command_timeout_cycles));
+  params::require_nonnegative("overrun_tolerance", p.overrun_tolerance);
+  params::require(p.overrun_limit >= 0, "overrun_limit must be >= 0, got " + std::to_string(p.overrun_limit));
+  params::require(p.saturation_limit >= 0, "saturation_limit must be >= 0, got " + std::to_string(p.saturation_limit));
+  if (p.hold_damping.size() == 0) p.hold_damping = Eigen::VectorXd::Zero(na);
+  params::require_size("hold_damping", p.hold_damping, na);
+  params::require_positive("hold_damping", p.hold_damping, true);
+  params::require_positive("brake_time", p.brake_time);
+  params::require_nonnegative("switch_time", p.switch_time);
+  params::require(p.fault_capacity >= 1, "fault_capacity must be >= 1, got " + std::to_string(p.fault_capacity));
+}
+
+SafetyInput::SafetyInput(const SafetySupervisor& s)
+    : q(Eigen::VectorXd::Zero(s.joints())),
+      dq(Eigen::VectorXd::Zero(s.joints())),
+      force(Eigen::Matrix3Xd::Zero(3, s.sensors())),
+      moment(Eigen::Matrix3Xd::Zero(3, s.sensors())),
+      tau_command(Eigen::VectorXd::Zero(s.actuated())),
+      gravity(Eigen::VectorXd::Zero(s.actuated())) {}
+
+SafetyOutput::SafetyOutput(const SafetySupervisor& s) : tau(Eigen::VectorXd::Zero(s.actuated())) {}
+
+SafetyState::SafetyState(const SafetySupervisor& s)
+    : q_previous(Eigen::VectorXd::Zero(s.joints())),
+      tau_previous(Eigen::VectorXd::Zero(s.actuated())),
+      blend_from(Eigen::VectorXd::Zero(s.actuated())),
+      blend_cycle(blend_cycles(s.params())),
+      force_mean(Eigen::Matrix3Xd::Zero(3, s.sensors())),
+      ring(static_cast<std::size_t>(s.params().fault_capacity)) {
+  previous_action.fill(kRunning);
+}
+
+std::size_t SafetyState::faults() const {
+  return static_cast<std::size_t>(std::min<std::uint64_t>(recorded, ring.size()));
+}
+
+const FaultRecord& SafetyState::fault(std::size_t i) const {
+  const std::size_t start = recorded > ring.size() ? static_cast<std::size_t>(recorded % ring.size()) : 0;
+  return ring.at((start + i) % ring.size());
+}
+
+void SafetySupervisor::reset(SafetyState& state) const noexcept {
+  state.level = kRunning;
+  state.primed = false;
+  state.stale = state.command_age = state.overruns = state.saturated = 0;
+  state.blend_from = state.tau_previous;
+  state.blend_cycle = 0;
+  state.force_mean.setZero();
+  state.previous_active = 0;
+  state.previous_action.fill(kRunning);
+}
+
+void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyOutput& out) const noexcept {
+  const SafetyParams& p = params_;
+  const Eigen::Index nj = joints(), na = actuated(), ns = sensors();
+  Findings f;
+  ++state.cycle;
+  const double time = in.time;
+
+  // Timing and freshness need a previous update.
+  if (state.primed) {
+    const double period = time - state.last_time;
+    const double overrun = p.dt * (1 + p.overrun_tolerance);
+    if (!(std::isfinite(time) && period > 0)) {
+      f.flag(FaultKind::timestamp, -1, period, 0, kSafeStop);
+    } else if (period > overrun) {
+      ++state.overruns;
+      f.flag(FaultKind::loop_overrun, -1, period, overrun, state.overruns > p.overrun_limit ? kSafeStop : kDegraded);
+    } else {
+      state.overruns = 0;
+    }
+    state.stale = in.sensor_counter > state.last_sensor_counter ? 0 : state.stale + 1;
+    if (state.stale > p.stale_cycles) f.flag(FaultKind::sensor_stale, -1, state.stale, p.stale_cycles, kSafeStop);
+    state.command_age = in.command_counter > state.last_command_counter ? 0 : state.command_age + 1;
+    if (state.command_age > p.command_timeout_cycles) {
+      f.flag(FaultKind::command_loss, -1, state.command_age, p.command_timeout_cycles, kSafeStop);
+    }
+  }
+  if (std::isfinite(time) && (!state.primed || time > state.last_time)) state.last_time = time;
+  state.last_sensor_counter = std::max(state.last_sensor_counter, in.sensor_counter);
+  state.last_command_counter = std::max(state.last_command_counter, in.command_counter);
+  if (!state.primed) {
+    state.last_sensor_counter = in.sensor_counter;
+    state.last_command_counter = in.command_counter;
+  }
+
+  // Joints: without finite q and dq no hold torque can be computed.
+  for (Eigen::Index j = 0; j < nj; ++j) {
+    const double q = in.q[j], dq = in.dq[j];
+    const int jj = static_cast<int>(j);
+    if (!std::isfinite(q) || !std::isfinite(dq)) {
+      f.flag(FaultKind::joint_non_finite, jj, std::isfinite(q) ? dq : q, 0, kEmergency);
+      continue;
+    }
+    if (q < p.robot_lower[j] || q > p.robot_upper[j]) {
+      f.flag(FaultKind::encoder_range, jj, q, q < p.robot_lower[j] ? p.robot_lower[j] : p.robot_upper[j], kSafeStop);
+    } else if (q < p.joint_lower[j] || q > p.joint_upper[j]) {
+      f.flag(FaultKind::joint_range, jj, q, q < p.joint_lower[j] ? p.joint_lower[j] : p.joint_upper[j], kSafeStop);
+    }
+    if (state.primed && std::abs(q - state.q_previous[j]) > p.encoder_jump) {
+      f.flag(FaultKind::encoder_jump, jj, std::abs(q - state.q_previous[j]), p.encoder_jump, kSafeStop);
+    }
+    if (std::abs(dq) > p.velocity_limit[j]) f.flag(FaultKind::velocity_limit, jj, std::abs(dq), p.velocity_limit[j], kSafeStop);
+    state.q_previous[j] = q;
+  }
+
+  // Cuff sensors.
+  const double alpha = 1 - std::exp(-p.dt / p.bias_time_constant);
+  for (Eigen::Index i = 0; i < ns; ++i) {
+    const int ii = static_cast<int>(i);
+    if (!in.force.col(i).allFinite() || !in.moment.col(i).allFinite()) {
+      f.flag(FaultKind::sensor_non_finite, ii, std::numeric_limits<double>::quiet_NaN(), 0, kSafeStop);
+      continue;
+    }
+    for (int a = 0; a < 6; ++a) {
+      const double v = a < 3 ? in.force(a, i) : in.moment(a - 3, i);
+      if (std::abs(v) >= p.full_scale(a, i)) f.flag(FaultKind::sensor_saturated, 6 * ii + a, v, p.full_scale(a, i), kSafeStop);
+    }
+    const double force = in.force.col(i).norm(), moment = in.moment.col(i).norm();
+    if (force > p.force_limit[i]) f.flag(FaultKind::interaction_force, ii, force, p.force_limit[i], kSafeStop);
+    if (moment > p.moment_limit[i]) f.flag(FaultKind::interaction_torque, ii, moment, p.moment_limit[i], kSafeStop);
+    state.force_mean.col(i) += alpha * (in.force.col(i) - state.force_mean.col(i));
+    const double drift = state.force_mean.col(i).norm();
+    if (drift > p.bias_drift_limit) f.flag(FaultKind::bias_drift, ii, drift, p.bias_drift_limit, kDegraded);
+  }
+
+  if (in.has_reference) {
+    for (int a = 0; a < 3; ++a) {
+      const double x = in.x_reference[a];
+      if (!(x >= p.workspace_lower[a] && x <= p.workspace_upper[a])) {
+        f.flag(FaultKind::workspace, a, x, x < p.workspace_lower[a] ? p.workspace_lower[a] : p.workspace_upper[a], kSafeStop);
+      }
+    }
+  }
+  if (in.emergency) f.flag(FaultKind::emergency_request, -1, 1, 0, kEmergency);
+
+  bool clamped = false;
+  for (Eigen::Index a = 0; a < na; ++a) {
+    const int aa = static_cast<int>(a);
+    const double tau = in.tau_command[a];
+    if (!std::isfinite(tau)) {
+      f.flag(FaultKind::command_non_finite, aa, tau, 0, kSafeStop);
+    } else if (std::abs(tau) > p.torque_limit[a]) {
+      f.flag(FaultKind::torque_limit, aa, std::abs(tau), p.torque_limit[a], kDegraded);
+      clamped = true;
+    }
+    if (!std::isfinite(in.gravity[a])) f.flag(FaultKind::gravity_non_finite, aa, in.gravity[a], 0, kEmergency);
+  }
+  state.saturated = clamped ? state.saturated + 1 : 0;
+  if (state.saturated > p.saturation_limit) f.flag(FaultKind::torque_limit, -1, state.saturated, p.saturation_limit, kSafeStop);
+
+  const SafetyLevel before = state.level;
+  state.level = higher(state.level, f.request);
+  if (state.level >= kSafeStop && before < kSafeStop) state.safe_stop_since = state.last_time;
+  if (state.level == kSafeStop && state.last_time - state.safe_stop_since > p.brake_time) {
+    for (Eigen::Index j = 0; j < nj; ++j) {
+      if (std::abs(in.dq[j]) > p.velocity_limit[j]) {
+        f.flag(FaultKind::brake_failure, static_cast<int>(j), std::abs(in.dq[j]), p.velocity_limit[j], kEmergency);
+        state.level = kEmergency;
+        break;
+      }
+    }
+  }
+
+  if (state.level == kSafeStop) {
+    for (Eigen::Index a = 0; a < na; ++a) {
+      const double hold = in.gravity[a] - p.hold_damping[a] * in.dq[p.actuated[static_cast<std::size_t>(a)]];
+      out.tau[a] = std::clamp(hold, -p.torque_limit[a], p.torque_limit[a]);
+    }
+    if (!out.tau.allFinite()) state.level = kEmergency;  // unreachable with finite q, dq, g; kept as the last guard
+  }
+  if (state.level == kEmergency) out.tau.setZero();
+  if (state.level <= kDegraded) {
+    if (in.controller_id != state.controller_id) {
+      state.controller_id = in.controller_id;
+      state.blend_from = state.tau_previous;
+      state.blend_cycle = 0;
+    }
+    const int total = blend_cycles(p);
+    if (state.blend_cycle < total) ++state.blend_cycle;
+    const double s = total > 0 ? static_cast<double>(state.blend_cycle) / total : 1.0;
+    for (Eigen::Index a = 0; a < na; ++a) {
+      const double limit = p.torque_limit[a];
+      double tau = (1 - s) * state.blend_from[a] + s * std::clamp(in.tau_command[a], -limit, limit);
+      const double step = p.torque_rate_limit[a] * p.dt;
+      const double change = tau - state.tau_previous[a];
+      if (state.primed && std::abs(change) > step) {
+        f.flag(FaultKind::torque_rate, static_cast<int>(a), std::abs(change) / p.dt, p.torque_rate_limit[a], kDegraded);
+        tau = state.tau_previous[a] + (change > 0 ? step : -step);
+      }
+      out.tau[a] = std::clamp(tau, -limit, limit);
+    }
+    state.level = higher(state.level, f.request);
+  }
+
+  for (int k = 0; k < kFaultKinds; ++k) {
+    const bool active = f.active & (1u << k);
+    if (active && (!(state.previous_active & (1u << k)) || f.first[k].action > state.previous_action[k])) {
+      FaultRecord record = f.first[k];
+      record.cycle = state.cycle;
+      record.time = time;
+      state.ring[static_cast<std::size_t>(state.recorded % state.ring.size())] = record;
+      ++state.recorded;
+    }
+    state.previous_action[k] = active ? higher(state.previous_action[k], f.first[k].action) : kRunning;
+  }
+  state.previous_active = f.active;
+  state.tau_previous = out.tau;
+  state.primed = true;
+  out.level = state.level;
+  out.active = f.active;
+}
+
+FuzzReport fuzz_supervisor(const SafetySupervisor& supervisor, std::uint64_t inputs, std::uint64_t seed) {
+  const SafetyParams& p = supervisor.params();
+  const Eigen::Index nj = supervisor.joints(), na = supervisor.actuated();
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  std::uniform_int_distribution<int> pick(0, 99);
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  const double denormal = std::numeric_limits<double>::denorm_min();
+  // Mostly plausible values (so deep states are reached), else the hostile ones.
+  bool hostile = false;
+  auto value = [&](double scale) {
+    const int r = pick(rng);
+    if (!hostile || r < 80) return scale * uniform(rng);
+    switch (r % 10) {
+      case 0: return nan;
+      case 1: return inf;
+      case 2: return -inf;
+      case 3: return 1e15;
+      case 4: return -1e15;
+      case 5: return denormal * (1 + pick(rng));
+      case 6: return -denormal;
+      case 7: return 0.0;
+      case 8: return std::nextafter(scale, inf);
+      default: return scale * 1e3 * uniform(rng);
+    }
+  };
+  Eigen::VectorXd kp = Eigen::VectorXd::Constant(nj, 50.0), kd = Eigen::VectorXd::Constant(nj, 2.0);
+  JointPdGravity controller({kp, kd, Eigen::VectorXd::Constant(nj, 1e6)});
+  JointPdGravityInput pd_in(nj);
+  JointPdGravityOutput pd_out(nj);
+  SafetyInput in(supervisor);
+  SafetyState state(supervisor);
+  SafetyOutput out(supervisor);
+  FuzzReport report;
+  double time = 0;
+  for (std::uint64_t k = 0; k < inputs; ++k) {
+    hostile = pick(rng) < 30;
+    const int t = pick(rng);
+    time = t < 90 ? time + p.dt : t < 93 ? time : t < 96 ? time - p.dt * pick(rng) : t < 98 ? value(10.0) : time + 1.0;
+    in.time = time;
+    if (pick(rng) < 97) ++in.sensor_counter;
+    if (pick(rng) < 97) ++in.command_counter;
+    if (pick(rng) == 0) in.sensor_counter -= static_cast<std::uint64_t>(pick(rng));
+    for (Eigen::Index j = 0; j < nj; ++j) {
+      pd_in.q[j] = value(2.0);
+      pd_in.dq[j] = value(3.0);
+      pd_in.q_desired[j] = value(2.0);
+      pd_in.dq_desired[j] = value(1.0);
+      pd_in.gravity[j] = value(20.0);
+    }
+    controller.update(pd_in, pd_out);
+    in.q = pd_in.q;
+    in.dq = pd_in.dq;
+    for (Eigen::Index a = 0; a < na; ++a) {
+      const auto j = p.actuated[static_cast<std::size_t>(a)];
+      in.tau_command[a] = pick(rng) < 50 ? pd_out.tau[j] : value(2 * p.torque_limit[a]);
+      in.gravity[a] = pick(rng) < 95 ? std::clamp(pd_in.gravity[j], -1e3, 1e3) : value(20.0);
+    }
+    for (Eigen::Index i = 0; i < in.force.cols(); ++i) {
+      for (int a = 0; a < 3; ++a) {
+        in.force(a, i) = value(p.force_limit[i]);
+        in.moment(a, i) = value(2.0);
+      }
+    }
+    in.has_reference = pick(rng) < 50;
+    for (int a = 0; a < 3; ++a) in.x_reference[a] = value(1.0);
+    if (pick(rng) == 0) in.controller_id = pick(rng);
+    in.emergency = pick(rng) == 0 && pick(rng) < 5;
+    if (pick(rng) < 2) supervisor.reset(state);
+    supervisor.update(in, state, out);
+    ++report.inputs;
+    ++report.per_level[static_cast<int>(out.level)];
+    if (!out.tau.allFinite()) {
+      ++report.non_finite_torque;
+      continue;
+    }
+    bool over = false;
+    for (Eigen::Index a = 0; a < na; ++a) {
+      over = over || std::abs(out.tau[a]) > p.torque_limit[a];
+      report.max_torque_ratio = std::max(report.max_torque_ratio, std::abs(out.tau[a]) / p.torque_limit[a]);
+    }
+    if (over) ++report.torque_over_limit;
+  }
+  return report;
+}
+
+}  // namespace exoctl
