@@ -39,7 +39,7 @@ target_compile_options(exoctl_sim PRIVATE -Wall -Wextra)
 
 nanobind_add_module(_core NB_STATIC bindings/module.cpp bindings/expose_kinematics.cpp
   bindings/expose_controllers.cpp bindings/expose_pipeline.cpp bindings/expose_sim.cpp
-  bindings/expose_design.cpp)
+  bindings/expose_design.cpp bindings/expose_safety.cpp)
 target_link_libraries(_core PRIVATE exoctl_core exoctl_sim)
 # At run time pinocchio's shared libraries sit in site-packages/cmeel.prefix/lib and MuJoCo's in
 # site-packages/mujoco.

@@ -7,4 +7,5 @@ void expose_controllers(nanobind::module_& m);
 void expose_pipeline(nanobind::module_& m);
 void expose_sim(nanobind::module_& m);
 void expose_design(nanobind::module_& m);
+void expose_safety(nanobind::module_& m);
 }

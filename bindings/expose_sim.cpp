@@ -6,6 +6,7 @@
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
+#include "exoctl/kinematics.hpp"
 #include "exoctl/sim/controllers.hpp"
 #include "exoctl/sim/simulation.hpp"
 #include "expose.hpp"
@@ -23,6 +24,8 @@ T* address_of(const nb::object& mujoco_object) {
 }
 
 }  // namespace
+
+nb::list fault_records(const SafetyState& state);
 
 void expose_sim(nb::module_& parent) {
   nb::module_ m = parent.def_submodule("sim", "Human-in-the-loop MuJoCo plant and closed loop.");
@@ -82,6 +85,25 @@ void expose_sim(nb::module_& parent) {
       .def_rw("sensor_names", &SimulationParams::sensor_names)
       .def_rw("coupling_names", &SimulationParams::coupling_names);
 
+  nb::class_<FaultInjection> injection(m, "FaultInjection", "A fault injected while time is in [time, time + duration).");
+  nb::enum_<FaultInjection::Kind>(injection, "Kind")
+      .value("sensor_nan", FaultInjection::Kind::sensor_nan)
+      .value("encoder_nan", FaultInjection::Kind::encoder_nan)
+      .value("stuck_sensor", FaultInjection::Kind::stuck_sensor)
+      .value("force_spike", FaultInjection::Kind::force_spike)
+      .value("encoder_jump", FaultInjection::Kind::encoder_jump)
+      .value("bias_drift", FaultInjection::Kind::bias_drift)
+      .value("actuator_saturation", FaultInjection::Kind::actuator_saturation)
+      .value("command_loss", FaultInjection::Kind::command_loss)
+      .value("loop_overrun", FaultInjection::Kind::loop_overrun)
+      .value("spasm", FaultInjection::Kind::spasm);
+  injection.def(nb::init<>())
+      .def_rw("kind", &FaultInjection::kind)
+      .def_rw("time", &FaultInjection::time)
+      .def_rw("duration", &FaultInjection::duration)
+      .def_rw("param", &FaultInjection::param)
+      .def_rw("index", &FaultInjection::index);
+
   nb::class_<RunResult>(m, "RunResult")
       .def_ro("steps", &RunResult::steps)
       .def_ro("diverged", &RunResult::diverged)
@@ -121,6 +143,20 @@ void expose_sim(nb::module_& parent) {
           "model, data: mujoco.MjModel and mujoco.MjData, kept alive by the Simulation.")
       .def("run", &Simulation::run, "controller"_a, "steps"_a, nb::call_guard<nb::gil_scoped_release>())
       .def_prop_ro("substeps", &Simulation::substeps)
+      .def(
+          "set_supervisor",
+          [](Simulation& s, const SafetySupervisor& supervisor, const std::string& mjcf_path) {
+            s.set_supervisor(supervisor, load_mjcf_model(mjcf_path));
+          },
+          "supervisor"_a, "mjcf_path"_a, "Supervise the actuators; g(q) of the hold from the robot's MJCF.")
+      .def("set_faults", &Simulation::set_faults, "faults"_a)
+      .def(
+          "safety_faults",
+          [](const Simulation& s) {
+            const SafetyState* state = s.safety_state();
+            return state ? fault_records(*state) : nb::list();
+          },
+          "The supervisor's recorded faults, oldest first (empty without a supervisor).")
       .def("log", [](const Simulation& s) { return Eigen::MatrixXd(s.log()); },
            "The last run's log, shape (steps, width); columns per channels().")
       .def(

@@ -5,6 +5,7 @@ NB_MODULE(_core, m) {
   exoctl::bindings::expose_kinematics(m);
   exoctl::bindings::expose_controllers(m);
   exoctl::bindings::expose_pipeline(m);
+  exoctl::bindings::expose_safety(m);
   exoctl::bindings::expose_sim(m);
   exoctl::bindings::expose_design(m);
 }

@@ -379,37 +379,45 @@ FuzzReport fuzz_supervisor(const SafetySupervisor& supervisor, std::uint64_t inp
   SafetyOutput out(supervisor);
   FuzzReport report;
   double time = 0;
+  // A benign value: well inside [lower, upper] (or +-1 where unbounded).
+  auto inside = [&](double lower, double upper) {
+    const double mid = std::isfinite(lower + upper) ? (lower + upper) / 2 : 0;
+    const double half = std::isfinite(upper - lower) ? (upper - lower) / 2 : 1;
+    return value(0.0) + mid + 0.4 * half * uniform(rng);
+  };
   for (std::uint64_t k = 0; k < inputs; ++k) {
     hostile = pick(rng) < 30;
-    const int t = pick(rng);
+    const int t = hostile ? pick(rng) : 0;
     time = t < 90 ? time + p.dt : t < 93 ? time : t < 96 ? time - p.dt * pick(rng) : t < 98 ? value(10.0) : time + 1.0;
     in.time = time;
-    if (pick(rng) < 97) ++in.sensor_counter;
-    if (pick(rng) < 97) ++in.command_counter;
-    if (pick(rng) == 0) in.sensor_counter -= static_cast<std::uint64_t>(pick(rng));
+    if (!hostile || pick(rng) < 90) ++in.sensor_counter;
+    if (!hostile || pick(rng) < 90) ++in.command_counter;
+    if (hostile && pick(rng) == 0) in.sensor_counter -= std::min<std::uint64_t>(in.sensor_counter, pick(rng));
     for (Eigen::Index j = 0; j < nj; ++j) {
-      pd_in.q[j] = value(2.0);
-      pd_in.dq[j] = value(3.0);
-      pd_in.q_desired[j] = value(2.0);
+      pd_in.q[j] = inside(p.joint_lower[j], p.joint_upper[j]);
+      pd_in.dq[j] = inside(-p.velocity_limit[j], p.velocity_limit[j]);
+      pd_in.q_desired[j] = inside(p.joint_lower[j], p.joint_upper[j]);
       pd_in.dq_desired[j] = value(1.0);
-      pd_in.gravity[j] = value(20.0);
+      pd_in.gravity[j] = value(0.1);
     }
     controller.update(pd_in, pd_out);
     in.q = pd_in.q;
     in.dq = pd_in.dq;
     for (Eigen::Index a = 0; a < na; ++a) {
       const auto j = p.actuated[static_cast<std::size_t>(a)];
-      in.tau_command[a] = pick(rng) < 50 ? pd_out.tau[j] : value(2 * p.torque_limit[a]);
-      in.gravity[a] = pick(rng) < 95 ? std::clamp(pd_in.gravity[j], -1e3, 1e3) : value(20.0);
+      const double limit = p.torque_limit[a];
+      in.tau_command[a] = pick(rng) < 50 ? pd_out.tau[j] : hostile ? value(2 * limit) : inside(-limit, limit);
+      in.gravity[a] = hostile ? value(limit) : inside(-limit, limit);
     }
     for (Eigen::Index i = 0; i < in.force.cols(); ++i) {
+      const double force = std::min(p.force_limit[i], p.bias_drift_limit) / 2, moment = std::min(p.moment_limit[i], 1.0) / 2;
       for (int a = 0; a < 3; ++a) {
-        in.force(a, i) = value(p.force_limit[i]);
-        in.moment(a, i) = value(2.0);
+        in.force(a, i) = value(0.0) + force * uniform(rng);
+        in.moment(a, i) = value(0.0) + moment * uniform(rng);
       }
     }
     in.has_reference = pick(rng) < 50;
-    for (int a = 0; a < 3; ++a) in.x_reference[a] = value(1.0);
+    for (int a = 0; a < 3; ++a) in.x_reference[a] = inside(p.workspace_lower[a], p.workspace_upper[a]);
     if (pick(rng) == 0) in.controller_id = pick(rng);
     in.emergency = pick(rng) == 0 && pick(rng) < 5;
     if (pick(rng) < 2) supervisor.reset(state);

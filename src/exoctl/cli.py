@@ -66,7 +66,7 @@ def _run(args) -> int:
 
     from exoctl import scenarios
 
-    config = scenarios.load(args.scenario, args.set or [])
+    config = scenarios.load(args.scenario, args.set or [], args.fault or [])
     out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
     if args.out is None:
         out.parent.mkdir(exist_ok=True)
@@ -77,6 +77,11 @@ def _run(args) -> int:
         if key in metrics and not isinstance(metrics[key], dict):
             value = metrics[key]
             print(f"  {key:22s} {'never' if value is None else f'{value:.6g}'}")
+    for f in metrics.get("faults", []):
+        latency = f["detection_latency_s"]
+        print(f"  fault {f['kind']}@{f['time_s']:g} s ({f['run']}): "
+              + (f"detected in {latency * 1000:.3g} ms as {', '.join(f['detected_as'])}" if f["detected"]
+                 else "not detected") + f", action {f['action']}")
     print(f"report: {(out / 'report.html').resolve()}")
     return 0
 
@@ -403,6 +408,45 @@ def _add_design(commands) -> None:
     sm.set_defaults(run=_design_sliding_mode)
 
 
+_FAULT_KINDS = ("sensor-nan", "encoder-nan", "stuck-sensor", "force-spike", "encoder-jump", "bias-drift",
+                "actuator-saturation", "command-loss", "loop-overrun", "spasm")
+
+
+def _safety_sweep(args) -> int:
+    from exoctl.scenarios import sweep
+
+    report = sweep.run(time=args.time, duration=args.duration)
+    if args.json:
+        _print_json(report)
+    else:
+        sweep.print_table(report)
+    return 0 if report["all_targets_met"] else 1
+
+
+def _safety_fuzz(args) -> int:
+    from exoctl.scenarios import sweep
+
+    if args.inputs < 1:
+        raise ExoctlError(f"--inputs must be >= 1, got {args.inputs}")
+    report = sweep.fuzz(args.inputs, args.seed)
+    _print_json(report)
+    return 0 if report["non_finite_torque"] == 0 and report["torque_over_limit"] == 0 else 1
+
+
+def _add_safety(commands) -> None:
+    safety = commands.add_parser("safety", help="fault-injection sweep and fuzzing of the safety supervisor")
+    sub = safety.add_subparsers(dest="safety_command", required=True)
+    sweep = sub.add_parser("sweep", help="inject every fault class into a short EXO-UL7 run; check the targets")
+    sweep.add_argument("--time", type=float, default=0.3, help="injection time, s")
+    sweep.add_argument("--duration", type=float, default=0.5, help="run length, s")
+    sweep.add_argument("--json", action="store_true")
+    sweep.set_defaults(run=_safety_sweep)
+    fuzz = sub.add_parser("fuzz", help="random, NaN, Inf, 1e15, denormal, out-of-order inputs (C++)")
+    fuzz.add_argument("--inputs", type=int, default=1_000_000)
+    fuzz.add_argument("--seed", type=int, default=0)
+    fuzz.set_defaults(run=_safety_fuzz)
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="exoctl", description="Control and simulation of upper-limb rehabilitation exoskeletons."
@@ -431,6 +475,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", help="run folder (default: runs/SCENARIO)")
     run.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a value, e.g. task.repetitions=2")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--fault", action="append", metavar="KIND@TIME[:PARAM[:DURATION]]",
+                     help="inject a fault (repeatable), e.g. sensor-nan@0.5, spasm@1.0:12:0.2; "
+                          "kinds: " + ", ".join(_FAULT_KINDS))
     run.set_defaults(run=_run)
     rep = commands.add_parser("report", help="rebuild a run folder's figures and report.html from its log")
     rep.add_argument("folder")
@@ -448,6 +495,7 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--cpu", type=int, help="CPU to pin to (default: the quietest one)")
     bench.set_defaults(run=_bench)
     _add_design(commands)
+    _add_safety(commands)
     return parser
 
 

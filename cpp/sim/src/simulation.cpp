@@ -82,6 +82,9 @@ Simulation::Simulation(const mjModel* model, mjData* data, SimulationParams para
   Measurement blank{0, Eigen::VectorXd::Zero(nr), Eigen::VectorXd::Zero(nr), Eigen::Matrix3Xd::Zero(3, ns),
                     Eigen::Matrix3Xd::Zero(3, ns)};
   delay_line_.assign(static_cast<std::size_t>(p_.delay_samples) + 1, blank);
+  faulted_ = blank;
+  stuck_ = blank;
+  tau_controller_ = Eigen::VectorXd::Zero(m_->nu);
   hand_jacobian_ = Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, m_->nv);
 }
 
@@ -115,7 +118,84 @@ std::vector<Simulation::Channel> Simulation::channels(const Controller& controll
   add("human/hand_position", 3, "m", "base");
   add("human/muscle_force", 3, "N", "base");
   for (const auto& ch : controller.internal_channels()) add("controller/" + ch.name, ch.width, ch.unit, "");
+  if (!faults_.empty()) add("faults/injected", 1, "bit mask of FaultInjection::Kind", "");
+  if (supervisor_) {
+    add("supervisor/level", 1, "0 running, 1 degraded, 2 safe stop, 3 emergency stop", "");
+    add("supervisor/active", 1, "bit mask of FaultKind", "");
+    add("supervisor/tau_controller", na, "N m", "actuated joint");
+  }
   return out;
+}
+
+int Simulation::safety_width() const {
+  return (faults_.empty() ? 0 : 1) + (supervisor_ ? 2 + m_->nu : 0);
+}
+
+void Simulation::set_supervisor(SafetySupervisor supervisor, pinocchio::Model robot) {
+  const auto nr = static_cast<Eigen::Index>(p_.robot_dofs.size());
+  params::require(supervisor.joints() == nr, "the supervisor must watch the " + std::to_string(nr) +
+                                                  " robot joints, got " + std::to_string(supervisor.joints()));
+  params::require(supervisor.actuated() == m_->nu, "the supervisor must limit the " + std::to_string(m_->nu) +
+                                                       " actuators, got " + std::to_string(supervisor.actuated()));
+  params::require(supervisor.sensors() == static_cast<Eigen::Index>(p_.sensors.size()),
+                  "the supervisor must watch the " + std::to_string(p_.sensors.size()) + " force sensors, got " +
+                      std::to_string(supervisor.sensors()));
+  for (std::size_t a = 0; a < p_.actuated.size(); ++a) {
+    params::require(supervisor.params().actuated[a] == p_.actuated[a], "the supervisor's actuated joints differ from the plant's");
+  }
+  params::require(robot.nv == nr, "the robot model must have " + std::to_string(nr) + " dofs, got " + std::to_string(robot.nv));
+  supervisor_.emplace(std::move(supervisor));
+  safety_input_.emplace(*supervisor_);
+  safety_state_.emplace(*supervisor_);
+  safety_output_.emplace(*supervisor_);
+  dynamics_.emplace(std::move(robot));
+  dynamics_state_.emplace(*dynamics_);
+}
+
+void Simulation::set_faults(std::vector<FaultInjection> faults) {
+  const auto nr = static_cast<int>(p_.robot_dofs.size()), ns = static_cast<int>(p_.sensors.size());
+  const auto nh = static_cast<int>(p_.human.dofs.size());
+  for (std::size_t i = 0; i < faults.size(); ++i) {
+    const FaultInjection& f = faults[i];
+    const std::string name = "fault " + std::to_string(i);
+    params::require(std::isfinite(f.time) && f.time >= 0, name + ": time must be >= 0, got " + params::number(f.time));
+    params::require(!std::isnan(f.duration) && f.duration > 0, name + ": duration must be > 0, got " + params::number(f.duration));
+    params::require_finite(name + ": param", f.param);
+    using K = FaultInjection::Kind;
+    const bool sensor = f.kind == K::sensor_nan || f.kind == K::force_spike || f.kind == K::bias_drift;
+    const bool joint = f.kind == K::encoder_nan || f.kind == K::encoder_jump;
+    const int count = sensor ? ns : joint ? nr : f.kind == K::spasm ? nh : 1;
+    params::require(f.index >= 0 && f.index < std::max(count, 1) && (count > 0 || !(sensor || joint || f.kind == K::spasm)),
+                    name + ": index " + std::to_string(f.index) + " out of range [0, " + std::to_string(count) + ")");
+    if (f.kind == K::loop_overrun) params::require(f.param >= 0, name + ": overrun must be >= 0 s, got " + params::number(f.param));
+  }
+  faults_ = std::move(faults);
+}
+
+void Simulation::inject_measurement_faults(double time, const Measurement& measured) {
+  using K = FaultInjection::Kind;
+  faulted_ = measured;
+  injected_ = 0;
+  bool stuck = false;
+  for (const FaultInjection& f : faults_) {
+    if (!fault_active(f, time)) continue;
+    injected_ |= 1u << static_cast<int>(f.kind);
+    switch (f.kind) {
+      case K::sensor_nan: faulted_.force(0, f.index) = NAN; break;
+      case K::encoder_nan: faulted_.q[f.index] = NAN; break;
+      case K::stuck_sensor: stuck = true; break;
+      case K::force_spike: faulted_.force(2, f.index) += f.param; break;
+      case K::encoder_jump: faulted_.q[f.index] += f.param; break;
+      case K::bias_drift: faulted_.force(2, f.index) += f.param * (time - f.time); break;
+      default: break;
+    }
+  }
+  if (stuck) {
+    faulted_ = stuck_;  // the driver repeats its last sample
+  } else {
+    stuck_ = faulted_;
+    ++sensor_counter_;
+  }
 }
 
 int Simulation::fixed_width() const {
@@ -242,10 +322,10 @@ RunResult Simulation::run(Controller& controller, std::size_t steps) {
   int internal_width = 0;
   for (const auto& ch : internal) internal_width += ch.width;
   log_ = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>::Zero(
-      static_cast<Eigen::Index>(steps), width + internal_width);
+      static_cast<Eigen::Index>(steps), width + internal_width + safety_width());
   const auto nr = static_cast<Eigen::Index>(p_.robot_dofs.size());
   const Eigen::Index na = m_->nu;
-  Eigen::VectorXd tau(na), internals(internal_width);
+  Eigen::VectorXd tau(na), internals = Eigen::VectorXd::Zero(internal_width);
   if (!started_) {
     mj_forward(m_, d_);
     rest_rotation_.clear();
@@ -262,9 +342,53 @@ RunResult Simulation::run(Controller& controller, std::size_t steps) {
     const double time = d_->time;
     if (!sampled_) sample(time);
     sampled_ = false;
-    const Measurement& measurement = delay_line_[delay_head_];  // oldest = delay_samples ago
+    inject_measurement_faults(time, delay_line_[delay_head_]);  // oldest = delay_samples ago
+    const Measurement& measurement = faulted_;
     update_human(k);
-    controller.compute(measurement, tau, internals);
+    bool command_lost = false;
+    double overrun = 0, saturation = 0;
+    for (const FaultInjection& f : faults_) {
+      if (!fault_active(f, time)) continue;
+      using K = FaultInjection::Kind;
+      if (f.kind == K::spasm) human_torque_[f.index] += f.param;
+      if (f.kind == K::command_loss) command_lost = true;
+      if (f.kind == K::loop_overrun) overrun += f.param;
+      if (f.kind == K::actuator_saturation) saturation = f.param;
+      injected_ |= 1u << static_cast<int>(f.kind);
+    }
+    if (!command_lost) {  // a lost command: the bus repeats the last one
+      controller.compute(measurement, tau_controller_, internals);
+      ++command_counter_;
+    }
+    if (saturation != 0) {
+      for (Eigen::Index a = 0; a < na; ++a) {
+        const double range = std::max(std::abs(m_->actuator_ctrlrange[2 * a]), std::abs(m_->actuator_ctrlrange[2 * a + 1]));
+        const double limit = m_->actuator_ctrllimited[a] ? range : supervisor_ ? supervisor_->params().torque_limit[a] : 1.0;
+        tau_controller_[a] = saturation * limit * (tau_controller_[a] < 0 ? -1.0 : 1.0);
+      }
+    }
+    // An overrun: the physics runs on with the previous command before this one arrives.
+    for (long s = 0, extra = std::lround(overrun / m_->opt.timestep); s < extra; ++s) {
+      mj_step1(m_, d_);
+      apply_substep_forces();
+      mj_step2(m_, d_);
+    }
+    tau = tau_controller_;
+    if (supervisor_) {
+      SafetyInput& in = *safety_input_;
+      in.time = d_->time;
+      in.sensor_counter = sensor_counter_;
+      in.command_counter = command_counter_;
+      in.q = measurement.q;
+      in.dq = measurement.dq;
+      in.force = measurement.force;
+      in.moment = measurement.torque;
+      in.tau_command = tau_controller_;
+      dynamics_->gravity(measurement.q, *dynamics_state_);
+      for (Eigen::Index a = 0; a < na; ++a) in.gravity[a] = dynamics_state_->gravity[p_.actuated[static_cast<std::size_t>(a)]];
+      supervisor_->update(in, *safety_state_, *safety_output_);
+      tau = safety_output_->tau;
+    }
     for (Eigen::Index a = 0; a < na; ++a) d_->ctrl[a] = tau[a];
 
     auto row = log_.row(static_cast<Eigen::Index>(k));
@@ -300,6 +424,13 @@ RunResult Simulation::run(Controller& controller, std::size_t steps) {
     if (human_impedance_) row.segment<3>(c) = muscle_force_.transpose();
     c += 3;
     row.segment(c, internal_width) = internals.transpose();
+    c += internal_width;
+    if (!faults_.empty()) row[c++] = injected_;
+    if (supervisor_) {
+      row[c++] = static_cast<double>(safety_output_->level);
+      row[c++] = safety_output_->active;
+      row.segment(c, na) = tau_controller_.transpose();
+    }
 
     for (int s = 0; s < substeps_; ++s) {
       mj_step1(m_, d_);

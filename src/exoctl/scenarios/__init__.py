@@ -33,7 +33,8 @@ def list_scenarios() -> dict[str, str]:
     return out
 
 
-def load(name_or_path: str, overrides: list[str] = ()) -> dict:
+def load(name_or_path: str, overrides: list[str] = (), faults: list[str] = ()) -> dict:
+    """A validated scenario; overrides are `KEY=VALUE`, faults `KIND@TIME[:PARAM[:DURATION]]`."""
     path = DATA / f"{name_or_path}.toml"
     if not path.is_file():
         path = Path(name_or_path)
@@ -43,6 +44,18 @@ def load(name_or_path: str, overrides: list[str] = ()) -> dict:
     raw = parse_file(path)
     for assignment in overrides:
         raw = apply_override(raw, assignment)
+    if faults:
+        from exoctl.sim.faults import FaultSpec
+
+        raw = dict(raw, faults=list(raw.get("faults", [])))
+        for text in faults:
+            spec = FaultSpec.parse(text)
+            entry = {"kind": spec.kind, "time_s": spec.time}
+            if spec.param is not None:
+                entry["param"] = spec.param
+            if spec.duration is not None:
+                entry["duration_s"] = spec.duration
+            raw["faults"].append(entry)
     return validate(raw)
 
 
@@ -81,6 +94,7 @@ def run(config: dict, out: Path, progress: bool = True) -> dict:
     wall = time.time() - started
     metrics = _common_metrics(config, result, wall)
     metrics.update(result["metrics"])
+    metrics.update(safety_metrics(config, result["logs"]))
     tmp = Path(tempfile.mkdtemp(dir=out.parent if str(out.parent) else ".", prefix=f".{out.name}."))
     umask = os.umask(0)
     os.umask(umask)
@@ -95,6 +109,24 @@ def run(config: dict, out: Path, progress: bool = True) -> dict:
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return metrics
+
+
+def safety_metrics(config: dict, logs: dict) -> dict:
+    """`faults` (per injected fault and run: detection latency, action, peak force) and the
+    supervisor's final level per run; empty when nothing was supervised or injected."""
+    from exoctl.scenarios.runners import safety_setup
+    from exoctl.sim.faults import fault_report, level_of
+
+    safety, faults = safety_setup(config)
+    if safety is None and not faults:
+        return {}
+    entries, final = [], {}
+    for name, log in logs.items():
+        for entry in fault_report(log, faults, config["safety"]["force_limit_n"], config["plant"]["control_period_s"]):
+            entries.append({"run": name, **entry})
+        if "supervisor/level" in log:
+            final[name] = level_of(log["supervisor/level"][-1])
+    return {"faults": entries, "supervisor_final_level": final}
 
 
 def _common_metrics(config, result, wall):

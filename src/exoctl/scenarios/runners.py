@@ -33,6 +33,22 @@ def plant_config(config: dict, robot: str, q0, human: bool = True, plane=None, *
                            seed=config["scenario"]["seed"], **overrides)
 
 
+def safety_setup(config: dict):
+    """(SafetyConfig or None, [FaultSpec]) of a validated configuration."""
+    faults = [sim.FaultSpec(f["kind"], f["time_s"], f.get("param"), f.get("duration_s"), f["index"])
+              for f in config.get("faults", [])]
+    s = config["safety"]
+    enabled = s["enabled"] == "on" or (s["enabled"] == "auto" and bool(faults))
+    safety = sim.SafetyConfig(**{k: v for k, v in s.items() if k != "enabled"}) if enabled else None
+    return safety, faults
+
+
+def supervise(plant, config: dict):
+    safety, faults = safety_setup(config)
+    if safety is not None or faults:
+        plant.supervise(safety, faults)
+
+
 def run_in_chunks(plant, controller, duration, progress):
     """Run `duration` s in chunks of about a second so that the progress bar moves; one log."""
     dt = plant.config.control_period
@@ -71,6 +87,7 @@ def run_lexos(config: dict, progress) -> dict:
     force_control = task["force_control"]
     plane = sim.PlaneConfig(tuple(normal), offset) if force_control else None
     plant = sim.Plant(plant_config(config, "l-exos", q_path[0], plane=plane))
+    supervise(plant, config)
     actuated = [i for i, j in enumerate(robot.joints) if j.actuated]
     n = len(actuated)
     lambda_desired = (sim.sinusoidal_force(task["force_constant_n"], task["force_amplitude_n"],
@@ -185,6 +202,7 @@ def run_exoul7_admittance(config: dict, progress) -> dict:
         params = plant._params()
         params.human.target = np.ascontiguousarray(target.T)
         plant._simulation = _core.sim.Simulation(plant.model, plant.data, params)
+        supervise(plant, config)
         controller = exo_pipeline(robot, gains, dt, method)
         duration = len(target) * dt
         log = run_in_chunks(plant, controller, duration,
@@ -227,6 +245,7 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
             offset *= task["initial_offset_m"] * rng.uniform(0.3, 1.0) / np.linalg.norm(offset)
             q0 = ik.solve_path(robot, "end_effector", [p_target + offset], q0=q_target)[0]
             plant = sim.Plant(plant_config(config, "exo-ul7", q0, human=False))
+            supervise(plant, config)
             g = dict(gains, gravity_compensation=(variant == "pid-gravity"))
             controller = exo_pipeline(robot, g, dt, "position-hold")
             controller.set_target(p_target, R_target)

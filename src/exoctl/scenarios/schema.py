@@ -62,6 +62,26 @@ PLANT = {
     "coulomb_friction_nm": F(0.05, 0.0, 100.0),
     "human": HUMAN, "sensors": SENSORS,
 }
+# The supervisor's limits for this patient (exoctl.sim.faults.SafetyConfig). "auto": on when
+# faults are injected. ISO/TS 15066's hand limit (140 N) bounds the cuff force limit.
+SAFETY = {
+    "enabled": S("auto", ("auto", "on", "off")),
+    "force_limit_n": F(30.0, 0.1, 140.0), "moment_limit_nm": F(1.8, 1e-3, 100.0),
+    "velocity_limit_rad_s": F(3.0, 1e-3, 100.0), "torque_rate_limit_nm_s": F(5000.0, 1e-3, 1e7),
+    "rom_margin_deg": F(2.0, 0.0, 90.0), "encoder_jump_rad": F(0.05, 1e-6, 10.0),
+    "bias_drift_limit_n": F(10.0, 1e-3, 1e3), "bias_time_constant_s": F(10.0, 1e-3, 1e4),
+    "stale_cycles": I(0, 0, 10000), "command_timeout_cycles": I(0, 0, 10000),
+    "overrun_tolerance": F(0.5, 0.0, 100.0), "overrun_limit": I(2, 0, 10000),
+    "saturation_limit": I(5, 0, 10000), "hold_damping_nm_s_rad": F(2.0, 0.0, 1e3),
+    "brake_time_s": F(0.2, 1e-3, 60.0), "switch_time_s": F(0.05, 0.0, 10.0),
+}
+# One [[faults]] entry; param and duration_s default per kind (exoctl.sim.faults.FAULT_KINDS).
+FAULT_KIND_NAMES = ("sensor-nan", "encoder-nan", "stuck-sensor", "force-spike", "encoder-jump", "bias-drift",
+                    "actuator-saturation", "command-loss", "loop-overrun", "spasm")
+FAULT = {"kind": S(None, FAULT_KIND_NAMES), "time_s": F(None, 0.0, 1e6), "param": F(None),
+         "duration_s": F(None, 1e-9, 1e6), "index": I(0, 0, 1000)}
+FAULT_REQUIRED = ("kind", "time_s")
+
 SCENARIO = {
     "kind": S("lexos", ("lexos", "exoul7-admittance", "exoul7-regulation")),
     "description": S(""), "seed": I(0, 0, 2**63 - 1),
@@ -127,7 +147,7 @@ KINDS = {
 
 
 def schema_for(kind: str) -> dict:
-    return {"scenario": SCENARIO, "plant": PLANT, **KINDS[kind]}
+    return {"scenario": SCENARIO, "plant": PLANT, "safety": SAFETY, **KINDS[kind]}
 
 
 def _check(key: str, field: Field, value):
@@ -189,7 +209,25 @@ def validate(raw: dict) -> dict:
     kind = raw.get("scenario", {}).get("kind", "lexos")
     if kind not in KINDS:
         raise ConfigError(f"scenario.kind: expected one of {', '.join(KINDS)}, got {kind!r}")
-    return _validate_table("", schema_for(kind), raw)
+    raw = dict(raw)
+    faults = raw.pop("faults", [])
+    out = _validate_table("", schema_for(kind), raw)
+    out["faults"] = _validate_faults(faults)
+    return out
+
+
+def _validate_faults(faults) -> list[dict]:
+    if not isinstance(faults, list) or not all(isinstance(f, dict) for f in faults):
+        raise ConfigError("faults: expected an array of tables ([[faults]])")
+    out = []
+    for i, fault in enumerate(faults):
+        where = f"faults[{i}]"
+        for key in FAULT_REQUIRED:
+            if key not in fault:
+                raise ConfigError(f"{where}.{key}: required")
+        entry = _validate_table(where + ".", FAULT, fault)
+        out.append({k: v for k, v in entry.items() if v is not None})
+    return out
 
 
 def _validate_table(prefix: str, spec: dict, raw: dict) -> dict:
@@ -257,7 +295,12 @@ def to_toml(config: dict) -> str:
         for k, v in tables.items():
             emit(f"{prefix}.{k}" if prefix else k, v)
 
-    emit("", config)
+    arrays = {k: v for k, v in config.items() if isinstance(v, list) and v and all(isinstance(x, dict) for x in v)}
+    emit("", {k: v for k, v in config.items() if k not in arrays})
+    for key, entries in arrays.items():
+        for entry in entries:
+            lines.append(f"\n[[{key}]]")
+            lines.extend(f"{k} = {_toml_value(v)}" for k, v in entry.items())
     return "\n".join(lines).lstrip() + "\n"
 
 

@@ -403,6 +403,38 @@ class Plant:
             raise SimulationDiverged(f"simulation diverged at t = {result.time:.4f} s ({result.reason})")
         return log
 
+    def supervise(self, safety, faults=()) -> None:
+        """Put a safety supervisor between the controller and the actuators and inject faults.
+
+        safety : exoctl.sim.faults.SafetyConfig or None (no supervisor, faults still injected).
+        faults : FaultSpec sequence; a spasm without an explicit index acts on the human elbow.
+        Call again after replacing the simulation; the supervisor's state carries across runs.
+        """
+        params = self._params()
+        if safety is not None:
+            supervisor = _core.SafetySupervisor(safety.params(
+                self.robot, self.config.control_period, params.actuated, self.config.sensors.full_scale))
+            try:
+                self._simulation.set_supervisor(supervisor, str(self.robot.mjcf_path))
+            except ValueError as e:
+                raise ExoctlError(f"safety: {e}") from None
+        names = [mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, j).removeprefix(self._human_prefix)
+                 for j in self.human_joints]
+        injections = []
+        for f in faults:
+            index = None
+            if f.kind == "spasm" and f.index == 0 and "elbow_flexion" in names:
+                index = names.index("elbow_flexion")
+            injections.append(f.injection(index))
+        try:
+            self._simulation.set_faults(injections)
+        except ValueError as e:
+            raise ExoctlError(str(e)) from None
+
+    def safety_faults(self) -> list[dict]:
+        """The supervisor's fault ring, oldest first: cycle, time, kind, index, value, limit, action."""
+        return self._simulation.safety_faults()
+
     def raw_step_rate(self, steps: int = 20000) -> float:
         """Plain mj_step calls per second on this scene (a copy of the current state)."""
         return _core.sim.raw_step_rate(self.model, self.data, steps)

@@ -20,6 +20,11 @@
 //                full scale / 2^(bits-1), clamped at full scale; optional tare at reset
 //   encoders     q quantized to 2 pi / (counts per revolution x gear ratio); dq a first-order
 //                low-pass of the backward difference of the quantized q
+// Safety (optional): a SafetySupervisor between the controller's torque and ctrl, with g(q) from
+// the robot's own model (Dynamics); faults injected at given times into what the controller and
+// the supervisor see (sensor NaN, stuck sensor, force spike, encoder glitch, bias drift), into the
+// command (saturation, command loss), into the loop timing (overrun: the physics runs on with the
+// old command) and into the human (a spasm: a joint torque burst against the robot).
 // Divergence: a non-finite state or |dq| above a bound stops the run and reports the time.
 // All randomness comes from one seeded std::mt19937_64: a seed gives a bit-identical run.
 
@@ -27,6 +32,7 @@
 
 #include <Eigen/Core>
 
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <random>
@@ -34,6 +40,8 @@
 #include <vector>
 
 #include "exoctl/admittance.hpp"
+#include "exoctl/dynamics.hpp"
+#include "exoctl/safety.hpp"
 
 namespace exoctl::sim {
 
@@ -108,6 +116,26 @@ class Controller {
   virtual std::vector<Channel> internal_channels() const = 0;
 };
 
+/// A fault injected while time is in [time, time + duration).
+struct FaultInjection {
+  enum class Kind {
+    sensor_nan,           ///< force sensor `index` reads NaN
+    encoder_nan,          ///< joint `index` reads NaN
+    stuck_sensor,         ///< the sample in effect at `time` is delivered again, counter frozen
+    force_spike,          ///< `param` N added to Fz of sensor `index`
+    encoder_jump,         ///< `param` rad added to joint `index`
+    bias_drift,           ///< Fz of sensor `index` drifts by `param` N/s
+    actuator_saturation,  ///< command driven to `param` x the actuator's ctrl range, same sign
+    command_loss,         ///< the controller stops answering: the last command is repeated
+    loop_overrun,         ///< each cycle takes `param` s longer, with the previous command applied
+    spasm,                ///< `param` N m on human dof `index` (position in HumanModel::dofs)
+  };
+  Kind kind = Kind::sensor_nan;
+  double time = 0, duration = INFINITY;  ///< s
+  double param = 0;
+  int index = 0;
+};
+
 struct RunResult {
   std::size_t steps = 0;     ///< control steps completed
   bool diverged = false;
@@ -134,6 +162,14 @@ class Simulation {
   const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& log() const { return log_; }
   int substeps() const { return substeps_; }
 
+  /// Puts `supervisor` between the controller and the actuators; `robot` is the robot's model
+  /// (joints in robot_dofs order) for the hold's g(q). Adds the supervisor/* log channels.
+  void set_supervisor(SafetySupervisor supervisor, pinocchio::Model robot);
+  /// Faults for the next runs (times are simulated times); adds the faults/injected channel.
+  void set_faults(std::vector<FaultInjection> faults);
+  /// The supervisor's state (its fault ring), nullptr without a supervisor.
+  const SafetyState* safety_state() const { return safety_state_ ? &*safety_state_ : nullptr; }
+
   /// mj_step calls per second of wall time for `steps` plain steps of the same model (a copy of
   /// the current state, so the simulation itself is not advanced).
   static double raw_step_rate(const mjModel* model, const mjData* data, std::size_t steps);
@@ -143,6 +179,11 @@ class Simulation {
   void sample(double time);
   void update_human(std::size_t step);
   int fixed_width() const;
+  int safety_width() const;
+  bool fault_active(const FaultInjection& f, double time) const {
+    return time >= f.time - 1e-12 && time < f.time + f.duration - 1e-12;
+  }
+  void inject_measurement_faults(double time, const Measurement& measured);
 
   const mjModel* m_;
   mjData* d_;
@@ -168,6 +209,19 @@ class Simulation {
   // Per-row scratch: true sensor wrenches (robot side), coupling forces on the robot.
   std::vector<Eigen::Matrix<double, 6, 1>> true_wrench_;
   std::vector<Eigen::Matrix<double, 6, 1>> coupling_wrench_;
+  // Safety and fault injection.
+  std::optional<SafetySupervisor> supervisor_;
+  std::optional<SafetyInput> safety_input_;
+  std::optional<SafetyState> safety_state_;
+  std::optional<SafetyOutput> safety_output_;
+  std::optional<Dynamics> dynamics_;
+  std::optional<DynamicsState> dynamics_state_;
+  std::vector<FaultInjection> faults_;
+  Measurement faulted_, stuck_;       // what the controller sees; the frozen sample
+  bool stuck_taken_ = false;
+  std::uint64_t sensor_counter_ = 0, command_counter_ = 0;
+  Eigen::VectorXd tau_controller_;
+  std::uint32_t injected_ = 0;        // bit k: FaultInjection::Kind k active this step
 };
 
 }  // namespace exoctl::sim

@@ -1,0 +1,135 @@
+// Bindings of safety.hpp: the supervisor, its buffers and fault ring, and the fuzzer.
+#include <nanobind/eigen/dense.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include "exoctl/safety.hpp"
+#include "expose.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+
+namespace exoctl::bindings {
+
+nb::dict fault_record_dict(const FaultRecord& r) {
+  nb::dict d;
+  d["cycle"] = r.cycle;
+  d["time"] = r.time;
+  d["kind"] = fault_name(r.kind);
+  d["index"] = r.index;
+  d["value"] = r.value;
+  d["limit"] = r.limit;
+  d["action"] = level_name(r.action);
+  return d;
+}
+
+nb::list fault_records(const SafetyState& state) {
+  nb::list out;
+  for (std::size_t i = 0; i < state.faults(); ++i) out.append(fault_record_dict(state.fault(i)));
+  return out;
+}
+
+void expose_safety(nb::module_& m) {
+  nb::enum_<SafetyLevel>(m, "SafetyLevel")
+      .value("running", SafetyLevel::running)
+      .value("degraded", SafetyLevel::degraded)
+      .value("safe_stop", SafetyLevel::safe_stop)
+      .value("emergency_stop", SafetyLevel::emergency_stop);
+  nb::list names;
+  for (int k = 0; k < kFaultKinds; ++k) names.append(fault_name(static_cast<FaultKind>(k)));
+  m.attr("FAULT_KINDS") = names;
+
+  nb::class_<SafetyParams>(m, "SafetyParams", "Limits of the supervisor (see exoctl/safety.hpp).")
+      .def(nb::init<>())
+      .def_rw("dt", &SafetyParams::dt)
+      .def_rw("actuated", &SafetyParams::actuated)
+      .def_rw("torque_limit", &SafetyParams::torque_limit)
+      .def_rw("torque_rate_limit", &SafetyParams::torque_rate_limit)
+      .def_rw("velocity_limit", &SafetyParams::velocity_limit)
+      .def_rw("joint_lower", &SafetyParams::joint_lower)
+      .def_rw("joint_upper", &SafetyParams::joint_upper)
+      .def_rw("robot_lower", &SafetyParams::robot_lower)
+      .def_rw("robot_upper", &SafetyParams::robot_upper)
+      .def_rw("encoder_jump", &SafetyParams::encoder_jump)
+      .def_rw("force_limit", &SafetyParams::force_limit)
+      .def_rw("moment_limit", &SafetyParams::moment_limit)
+      .def_rw("full_scale", &SafetyParams::full_scale)
+      .def_rw("bias_drift_limit", &SafetyParams::bias_drift_limit)
+      .def_rw("bias_time_constant", &SafetyParams::bias_time_constant)
+      .def_rw("workspace_lower", &SafetyParams::workspace_lower)
+      .def_rw("workspace_upper", &SafetyParams::workspace_upper)
+      .def_rw("stale_cycles", &SafetyParams::stale_cycles)
+      .def_rw("command_timeout_cycles", &SafetyParams::command_timeout_cycles)
+      .def_rw("overrun_tolerance", &SafetyParams::overrun_tolerance)
+      .def_rw("overrun_limit", &SafetyParams::overrun_limit)
+      .def_rw("saturation_limit", &SafetyParams::saturation_limit)
+      .def_rw("hold_damping", &SafetyParams::hold_damping)
+      .def_rw("brake_time", &SafetyParams::brake_time)
+      .def_rw("switch_time", &SafetyParams::switch_time)
+      .def_rw("fault_capacity", &SafetyParams::fault_capacity);
+
+  nb::class_<SafetySupervisor> supervisor(m, "SafetySupervisor");
+  nb::class_<SafetyInput>(m, "SafetyInput")
+      .def(nb::init<const SafetySupervisor&>(), "supervisor"_a)
+      .def_rw("time", &SafetyInput::time)
+      .def_rw("sensor_counter", &SafetyInput::sensor_counter)
+      .def_rw("command_counter", &SafetyInput::command_counter)
+      .def_rw("q", &SafetyInput::q)
+      .def_rw("dq", &SafetyInput::dq)
+      .def_rw("force", &SafetyInput::force)
+      .def_rw("moment", &SafetyInput::moment)
+      .def_rw("tau_command", &SafetyInput::tau_command)
+      .def_rw("gravity", &SafetyInput::gravity)
+      .def_rw("has_reference", &SafetyInput::has_reference)
+      .def_rw("x_reference", &SafetyInput::x_reference)
+      .def_rw("controller_id", &SafetyInput::controller_id)
+      .def_rw("emergency", &SafetyInput::emergency);
+  nb::class_<SafetyOutput>(m, "SafetyOutput")
+      .def(nb::init<const SafetySupervisor&>(), "supervisor"_a)
+      .def_ro("tau", &SafetyOutput::tau)
+      .def_ro("level", &SafetyOutput::level)
+      .def_prop_ro("active", [](const SafetyOutput& o) {
+        nb::list kinds;
+        for (int k = 0; k < kFaultKinds; ++k)
+          if (o.active & (1u << k)) kinds.append(fault_name(static_cast<FaultKind>(k)));
+        return kinds;
+      }, "Names of the fault kinds seen in the last update.");
+  nb::class_<SafetyState>(m, "SafetyState")
+      .def(nb::init<const SafetySupervisor&>(), "supervisor"_a)
+      .def_ro("level", &SafetyState::level)
+      .def_ro("cycle", &SafetyState::cycle)
+      .def_ro("recorded", &SafetyState::recorded)
+      .def("faults", &fault_records, "Recorded faults, oldest first: dicts of cycle, time, kind, index, "
+                                     "value, limit, action.");
+  supervisor.def(nb::init<SafetyParams>(), "params"_a)
+      .def("update", &SafetySupervisor::update, "input"_a, "state"_a, "output"_a)
+      .def("reset", &SafetySupervisor::reset, "state"_a)
+      .def_prop_ro("params", &SafetySupervisor::params)
+      .def_prop_ro("joints", &SafetySupervisor::joints)
+      .def_prop_ro("actuated", &SafetySupervisor::actuated)
+      .def_prop_ro("sensors", &SafetySupervisor::sensors);
+
+  m.def(
+      "fuzz_supervisor",
+      [](const SafetySupervisor& s, std::uint64_t inputs, std::uint64_t seed) {
+        FuzzReport r;
+        {
+          nb::gil_scoped_release release;
+          r = fuzz_supervisor(s, inputs, seed);
+        }
+        nb::dict d;
+        d["inputs"] = r.inputs;
+        d["non_finite_torque"] = r.non_finite_torque;
+        d["torque_over_limit"] = r.torque_over_limit;
+        d["max_torque_ratio"] = r.max_torque_ratio;
+        nb::dict levels;
+        for (int k = 0; k < 4; ++k) levels[level_name(static_cast<SafetyLevel>(k))] = r.per_level[k];
+        d["per_level"] = levels;
+        return d;
+      },
+      "supervisor"_a, "inputs"_a, "seed"_a = 0,
+      "Random, NaN, Inf, 1e15, denormal and out-of-order inputs through a joint PD controller and the "
+      "supervisor; counts of non-finite and over-limit torques (both must be 0).");
+}
+
+}  // namespace exoctl::bindings

@@ -1,0 +1,425 @@
+// SafetySupervisor: every limit and fault at its exact threshold (the limit passes, the next
+// double trips), the levels and their torques, latching, bumpless switching, the fault ring, no
+// allocation in update(), and a short fuzz run.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "exoctl/safety.hpp"
+#include "no_malloc.hpp"
+
+namespace {
+
+using exoctl::FaultKind;
+using exoctl::SafetyLevel;
+using exoctl::testing::NoMallocScope;
+const double kNaN = std::numeric_limits<double>::quiet_NaN();
+const double kInf = std::numeric_limits<double>::infinity();
+
+double above(double x) { return std::nextafter(x, kInf); }
+
+// Three joints (the last one passive), two torques, one cuff sensor; dt = 1/1024 s so that time
+// stamps are exact.
+exoctl::SafetyParams params() {
+  exoctl::SafetyParams p;
+  p.dt = 1.0 / 1024;
+  p.actuated = {0, 1};
+  p.torque_limit = Eigen::Vector2d(10, 5);
+  p.torque_rate_limit = Eigen::Vector2d(2048, 2048);  // 2 N m per cycle
+  p.velocity_limit = Eigen::Vector3d(2, 2, 4);
+  p.joint_lower = Eigen::Vector3d(-1, -1, -1);
+  p.joint_upper = Eigen::Vector3d(1, 1, 1);
+  p.robot_lower = Eigen::Vector3d(-2, -2, -2);
+  p.robot_upper = Eigen::Vector3d(2, 2, 2);
+  p.encoder_jump = 0.0625;
+  p.force_limit = Eigen::VectorXd::Constant(1, 30);
+  p.moment_limit = Eigen::VectorXd::Constant(1, 1.5);
+  p.full_scale = Eigen::MatrixXd::Constant(6, 1, 40);
+  p.full_scale.block(3, 0, 3, 1).setConstant(2);
+  p.bias_drift_limit = 5;
+  p.bias_time_constant = 1e-9;  // alpha = 1: the low-passed force is the force itself
+  p.workspace_lower = Eigen::Vector3d(-0.5, -0.5, 0);
+  p.workspace_upper = Eigen::Vector3d(0.5, 0.5, 1);
+  p.stale_cycles = 3;
+  p.command_timeout_cycles = 2;
+  p.overrun_tolerance = 0.5;
+  p.overrun_limit = 2;
+  p.saturation_limit = 5;
+  p.hold_damping = Eigen::Vector2d(4, 8);
+  p.brake_time = 8.0 / 1024;
+  p.switch_time = 4.0 / 1024;  // 4 cycles
+  p.fault_capacity = 4;
+  return p;
+}
+
+struct Loop {
+  explicit Loop(exoctl::SafetyParams p = params()) : supervisor(std::move(p)), in(supervisor), state(supervisor), out(supervisor) {}
+  // One cycle on time: new sample, new command.
+  SafetyLevel cycle() {
+    in.time += supervisor.params().dt;
+    ++in.sensor_counter;
+    ++in.command_counter;
+    supervisor.update(in, state, out);
+    return out.level;
+  }
+  bool active(FaultKind kind) const { return out.active & (1u << static_cast<int>(kind)); }
+  exoctl::SafetySupervisor supervisor;
+  exoctl::SafetyInput in;
+  exoctl::SafetyState state;
+  exoctl::SafetyOutput out;
+};
+
+TEST(SafetySupervisor, ValidationNamesTheFieldAndNumbers) {
+  auto p = params();
+  p.joint_upper[1] = 2.5;
+  try {
+    exoctl::SafetySupervisor s(p);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "the patient's range of motion[1] [-1, 2.5] rad must lie within the robot's [-2, 2] rad");
+  }
+  p = params();
+  p.hold_damping = Eigen::Vector3d::Ones();
+  EXPECT_THROW(exoctl::SafetySupervisor{p}, std::invalid_argument);
+  p = params();
+  p.force_limit[0] = 0;
+  try {
+    exoctl::SafetySupervisor s(p);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "force_limit[0] must be > 0, got 0");
+  }
+}
+
+TEST(SafetySupervisor, TorqueLimitClampsAtTheExactLimitThenEscalates) {
+  Loop l;
+  l.in.tau_command << 10, -5;
+  EXPECT_EQ(l.cycle(), SafetyLevel::running);
+  EXPECT_EQ(l.out.tau, Eigen::Vector2d(10, -5));
+  l.in.tau_command << 10, -above(5);
+  EXPECT_EQ(l.cycle(), SafetyLevel::degraded);
+  EXPECT_TRUE(l.active(FaultKind::torque_limit));
+  EXPECT_EQ(l.out.tau, Eigen::Vector2d(10, -5));
+  // saturation_limit = 5 consecutive clamped cycles stay degraded; the 6th stops.
+  for (int k = 2; k <= 5; ++k) EXPECT_EQ(l.cycle(), SafetyLevel::degraded) << k;
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+}
+
+TEST(SafetySupervisor, TorqueRateLimitedAtTheExactStep) {
+  Loop l;
+  l.cycle();
+  l.in.tau_command << 2, 0;  // 2048 N m/s x 1/1024 s
+  EXPECT_EQ(l.cycle(), SafetyLevel::running);
+  l.in.tau_command << 4, above(2);
+  EXPECT_EQ(l.cycle(), SafetyLevel::degraded);
+  EXPECT_TRUE(l.active(FaultKind::torque_rate));
+  EXPECT_EQ(l.out.tau, Eigen::Vector2d(4, 2));
+}
+
+TEST(SafetySupervisor, VelocityLimitGivesTheDampedGravityHold) {
+  Loop l;
+  l.in.dq << 2, -2, 4;
+  l.in.gravity << 3, -1;
+  l.in.tau_command << 1, 1;
+  EXPECT_EQ(l.cycle(), SafetyLevel::running);
+  l.in.dq << 0.5, -0.25, above(4);
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+  EXPECT_TRUE(l.active(FaultKind::velocity_limit));
+  // tau = g - D dq = (3 - 4 * 0.5, -1 + 8 * 0.25)
+  EXPECT_EQ(l.out.tau, Eigen::Vector2d(1, 1));
+  EXPECT_EQ(l.state.fault(0).index, 2);
+  // Latched: clean inputs keep the hold until reset().
+  l.in.dq.setZero();
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+  EXPECT_EQ(l.out.tau, Eigen::Vector2d(3, -1));
+}
+
+TEST(SafetySupervisor, HoldTorqueIsClampedToTheLimit) {
+  Loop l;
+  l.in.gravity << 30, 0;
+  l.in.q[0] = above(1);
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+  EXPECT_EQ(l.out.tau, Eigen::Vector2d(10, 0));
+}
+
+TEST(SafetySupervisor, JointRangeOfMotionAndEncoderRange) {
+  Loop l;
+  l.in.q << 1, -1, 0;
+  EXPECT_EQ(l.cycle(), SafetyLevel::running);
+  l.in.q << 1, -above(1), 0;
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+  EXPECT_TRUE(l.active(FaultKind::joint_range));
+  EXPECT_FALSE(l.active(FaultKind::encoder_range));
+  Loop r;
+  r.in.q << 0, 0, 2;  // at the robot's bound: outside the patient's range only
+  r.cycle();
+  EXPECT_TRUE(r.active(FaultKind::joint_range));
+  EXPECT_FALSE(r.active(FaultKind::encoder_range));
+  Loop e;
+  e.in.q << 0, 0, above(2);
+  e.cycle();
+  EXPECT_TRUE(e.active(FaultKind::encoder_range));
+  EXPECT_EQ(e.out.level, SafetyLevel::safe_stop);
+}
+
+TEST(SafetySupervisor, EncoderJumpAtThePhysicalBound) {
+  Loop l;
+  l.cycle();
+  l.in.q[1] = 0.0625;
+  EXPECT_EQ(l.cycle(), SafetyLevel::running);
+  Loop j;
+  j.cycle();
+  j.in.q[1] = -above(0.0625);
+  EXPECT_EQ(j.cycle(), SafetyLevel::safe_stop);
+  EXPECT_TRUE(j.active(FaultKind::encoder_jump));
+  EXPECT_EQ(j.state.fault(0).value, above(0.0625));
+}
+
+TEST(SafetySupervisor, InteractionForceTrips) {
+  auto p = params();
+  p.bias_drift_limit = 100;
+  Loop l(p);
+  l.in.force.col(0) << 0, 30, 0;
+  EXPECT_EQ(l.cycle(), SafetyLevel::running);
+  l.in.force.col(0) << 0, above(30), 0;
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+  EXPECT_TRUE(l.active(FaultKind::interaction_force));
+  Loop m(p);
+  m.in.moment.col(0) << 0, 0, -1.5;
+  EXPECT_EQ(m.cycle(), SafetyLevel::running);
+  m.in.moment.col(0) << 0, 0, -above(1.5);
+  EXPECT_EQ(m.cycle(), SafetyLevel::safe_stop);
+  EXPECT_TRUE(m.active(FaultKind::interaction_torque));
+}
+
+TEST(SafetySupervisor, SaturatedReadingAtFullScale) {
+  auto p = params();
+  p.force_limit[0] = 100;
+  p.moment_limit[0] = 100;
+  p.bias_drift_limit = 100;
+  Loop l(p);
+  l.in.moment.col(0) << std::nextafter(2.0, 0.0), 0, 0;
+  EXPECT_EQ(l.cycle(), SafetyLevel::running);
+  l.in.moment.col(0) << 2, 0, 0;
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+  EXPECT_TRUE(l.active(FaultKind::sensor_saturated));
+  EXPECT_EQ(l.state.fault(0).index, 3);  // sensor 0, axis Tx
+}
+
+TEST(SafetySupervisor, BiasDrift) {
+  Loop l;  // alpha = 1, drift limit 5 N
+  l.in.force.col(0) << 3, 4, 0;
+  EXPECT_EQ(l.cycle(), SafetyLevel::running);
+  l.in.force.col(0) << 3, above(4), 0;
+  EXPECT_EQ(l.cycle(), SafetyLevel::degraded);
+  EXPECT_TRUE(l.active(FaultKind::bias_drift));
+  // With a time constant the low-pass is exact: after k cycles F (1 - (1 - alpha)^k).
+  auto p = params();
+  p.bias_time_constant = 1.0;
+  p.bias_drift_limit = 10;
+  Loop slow(p);
+  slow.in.force.col(0) << 0, 0, 20;
+  const double alpha = 1 - std::exp(-p.dt / p.bias_time_constant);
+  const int k_trip = static_cast<int>(std::ceil(std::log(0.5) / std::log(1 - alpha)));
+  for (int k = 1; k < k_trip; ++k) ASSERT_EQ(slow.cycle(), SafetyLevel::running) << k;
+  EXPECT_EQ(slow.cycle(), SafetyLevel::degraded);
+}
+
+TEST(SafetySupervisor, NonFiniteSensorsAndCommands) {
+  Loop f;
+  f.in.force(2, 0) = kNaN;
+  EXPECT_EQ(f.cycle(), SafetyLevel::safe_stop);
+  EXPECT_TRUE(f.active(FaultKind::sensor_non_finite));
+  Loop q;
+  q.in.tau_command << 1, 1;
+  q.in.dq[2] = kInf;
+  EXPECT_EQ(q.cycle(), SafetyLevel::emergency_stop);
+  EXPECT_TRUE(q.active(FaultKind::joint_non_finite));
+  EXPECT_EQ(q.out.tau, Eigen::Vector2d::Zero());
+  Loop c;
+  c.in.gravity << 2, 1;
+  c.in.tau_command << kNaN, 1;
+  EXPECT_EQ(c.cycle(), SafetyLevel::safe_stop);
+  EXPECT_TRUE(c.active(FaultKind::command_non_finite));
+  EXPECT_EQ(c.out.tau, Eigen::Vector2d(2, 1));
+  Loop g;
+  g.in.gravity << 1, -kInf;
+  EXPECT_EQ(g.cycle(), SafetyLevel::emergency_stop);
+  EXPECT_EQ(g.out.tau, Eigen::Vector2d::Zero());
+}
+
+TEST(SafetySupervisor, StaleSensorAfterExactlyStaleCycles) {
+  Loop l;
+  l.cycle();
+  for (int k = 1; k <= 3; ++k) {  // stale_cycles = 3 updates without a new sample pass
+    l.in.time += l.supervisor.params().dt;
+    ++l.in.command_counter;
+    l.supervisor.update(l.in, l.state, l.out);
+    ASSERT_EQ(l.out.level, SafetyLevel::running) << k;
+  }
+  l.in.time += l.supervisor.params().dt;
+  ++l.in.command_counter;
+  l.supervisor.update(l.in, l.state, l.out);
+  EXPECT_EQ(l.out.level, SafetyLevel::safe_stop);
+  EXPECT_TRUE(l.active(FaultKind::sensor_stale));
+  EXPECT_EQ(l.state.fault(0).value, 4);
+}
+
+TEST(SafetySupervisor, CommandLossAfterTheTimeout) {
+  Loop l;
+  l.cycle();
+  for (int k = 1; k <= 2; ++k) {
+    l.in.time += l.supervisor.params().dt;
+    ++l.in.sensor_counter;
+    l.supervisor.update(l.in, l.state, l.out);
+    ASSERT_EQ(l.out.level, SafetyLevel::running) << k;
+  }
+  l.in.time += l.supervisor.params().dt;
+  ++l.in.sensor_counter;
+  l.in.command_counter = 0;  // out of order counts as no new command
+  l.supervisor.update(l.in, l.state, l.out);
+  EXPECT_EQ(l.out.level, SafetyLevel::safe_stop);
+  EXPECT_TRUE(l.active(FaultKind::command_loss));
+}
+
+TEST(SafetySupervisor, WorkspaceBoundsOnTheReference) {
+  Loop l;
+  l.in.has_reference = true;
+  l.in.x_reference << 0.5, -0.5, 1;
+  EXPECT_EQ(l.cycle(), SafetyLevel::running);
+  l.in.x_reference << 0.5, -0.5, above(1);
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+  EXPECT_TRUE(l.active(FaultKind::workspace));
+  EXPECT_EQ(l.state.fault(0).index, 2);
+  Loop n;
+  n.in.has_reference = true;
+  n.in.x_reference << kNaN, 0, 0.5;
+  EXPECT_EQ(n.cycle(), SafetyLevel::safe_stop);
+}
+
+TEST(SafetySupervisor, LoopOverrunWatchdog) {
+  const double dt = params().dt;
+  for (const double period : {1.5 * dt, above(1.5 * dt)}) {  // dt (1 + tolerance) is on time
+    Loop l;
+    l.in.time = -dt;
+    l.cycle();  // at t = 0
+    l.in.time = period - dt;
+    l.cycle();
+    EXPECT_EQ(l.out.level, period == 1.5 * dt ? SafetyLevel::running : SafetyLevel::degraded);
+  }
+  Loop l;
+  l.cycle();
+  for (int k = 1; k <= 3; ++k) {
+    l.in.time += dt;  // a period of 2 dt
+    l.cycle();
+    EXPECT_TRUE(l.active(FaultKind::loop_overrun));
+    // overrun_limit = 2 consecutive overruns are degraded, the 3rd stops.
+    EXPECT_EQ(l.out.level, k <= 2 ? SafetyLevel::degraded : SafetyLevel::safe_stop) << k;
+  }
+  EXPECT_EQ(l.state.faults(), 2u);  // the overrun, then its escalation
+  EXPECT_EQ(l.state.fault(1).action, SafetyLevel::safe_stop);
+  EXPECT_EQ(l.state.fault(1).value, 2 * dt);
+}
+
+TEST(SafetySupervisor, TimeStampsMustIncrease) {
+  Loop l;
+  l.cycle();
+  ++l.in.sensor_counter, ++l.in.command_counter;
+  l.supervisor.update(l.in, l.state, l.out);  // same time stamp
+  EXPECT_EQ(l.out.level, SafetyLevel::safe_stop);
+  EXPECT_TRUE(l.active(FaultKind::timestamp));
+  EXPECT_EQ(l.state.fault(0).value, 0);
+}
+
+TEST(SafetySupervisor, BrakeFailureEscalatesToEmergencyStop) {
+  Loop l;
+  l.in.dq << above(2), 0, 0;
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+  for (int k = 1; k <= 8; ++k) ASSERT_EQ(l.cycle(), SafetyLevel::safe_stop) << k;  // brake_time = 8 cycles
+  EXPECT_EQ(l.cycle(), SafetyLevel::emergency_stop);
+  EXPECT_TRUE(l.active(FaultKind::brake_failure));
+  EXPECT_EQ(l.out.tau, Eigen::Vector2d::Zero());
+}
+
+TEST(SafetySupervisor, EmergencyRequestZeroesTorqueUntilReset) {
+  Loop l;
+  l.in.tau_command << 4, 2;
+  l.in.emergency = true;
+  EXPECT_EQ(l.cycle(), SafetyLevel::emergency_stop);
+  EXPECT_EQ(l.out.tau, Eigen::Vector2d::Zero());
+  l.in.emergency = false;
+  EXPECT_EQ(l.cycle(), SafetyLevel::emergency_stop);
+  l.supervisor.reset(l.state);
+  // After reset the command comes back in switch_time = 4 cycles, from zero: no torque step.
+  for (int k = 1; k <= 4; ++k) {
+    EXPECT_EQ(l.cycle(), SafetyLevel::running);
+    EXPECT_EQ(l.out.tau, Eigen::Vector2d(k, 0.5 * k)) << k;
+  }
+}
+
+TEST(SafetySupervisor, BumplessSwitchBetweenControllers) {
+  Loop l;
+  l.in.tau_command << 1, 1;
+  l.cycle();
+  l.in.controller_id = 1;
+  l.in.tau_command << -1, 3;  // the new controller starts 2 N m away
+  const double expected[4][2] = {{0.5, 1.5}, {0, 2}, {-0.5, 2.5}, {-1, 3}};
+  for (const auto& e : expected) {
+    EXPECT_EQ(l.cycle(), SafetyLevel::running);
+    EXPECT_EQ(l.out.tau, Eigen::Vector2d(e[0], e[1]));
+  }
+}
+
+TEST(SafetySupervisor, FaultRingKeepsTheNewestOldestFirst) {
+  Loop l;
+  l.in.has_reference = true;
+  // Six separate workspace excursions (rising edges), each reset: the ring keeps the last four.
+  for (int k = 0; k < 6; ++k) {
+    l.in.x_reference << 0, 0, 2 + k;
+    l.cycle();
+    l.supervisor.reset(l.state);
+    l.in.x_reference << 0, 0, 0.5;
+    l.cycle();
+  }
+  EXPECT_EQ(l.state.recorded, 6u);
+  ASSERT_EQ(l.state.faults(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(l.state.fault(i).kind, FaultKind::workspace);
+    EXPECT_EQ(l.state.fault(i).value, 4.0 + i);
+    EXPECT_EQ(l.state.fault(i).cycle, 5u + 2 * i);
+    EXPECT_EQ(l.state.fault(i).action, SafetyLevel::safe_stop);
+  }
+  EXPECT_STREQ(exoctl::fault_name(FaultKind::workspace), "workspace");
+}
+
+TEST(SafetySupervisor, UpdateAndResetDoNotAllocate) {
+  Loop l;
+  l.in.tau_command << 20, -1;
+  l.in.has_reference = true;
+  l.in.x_reference << 0, 0, 0.5;
+  NoMallocScope scope;
+  for (int k = 0; k < 20; ++k) l.cycle();           // running -> degraded -> safe stop
+  l.in.force(0, 0) = kNaN;
+  l.cycle();
+  l.in.q[0] = kNaN;                                 // -> emergency stop
+  l.cycle();
+  l.supervisor.reset(l.state);
+  for (int k = 0; k < 70; ++k) l.cycle();           // the ring wraps
+  EXPECT_EQ(scope.allocations(), 0u);
+  EXPECT_EQ(l.out.level, SafetyLevel::emergency_stop);
+}
+
+TEST(SafetySupervisor, ShortFuzzKeepsEveryGuarantee) {
+  const exoctl::SafetySupervisor supervisor(params());
+  const auto report = exoctl::fuzz_supervisor(supervisor, 20000, 7);
+  EXPECT_EQ(report.inputs, 20000u);
+  EXPECT_EQ(report.non_finite_torque, 0u);
+  EXPECT_EQ(report.torque_over_limit, 0u);
+  EXPECT_LE(report.max_torque_ratio, 1.0);
+  for (int level = 0; level < 4; ++level) EXPECT_GT(report.per_level[level], 0u) << level;
+}
+
+}  // namespace

@@ -1,0 +1,196 @@
+"""Safety supervision and fault injection for the simulated plant.
+
+`SafetyConfig` holds one patient's limits and becomes the C++ `SafetySupervisor` that sits between
+the controller and the actuators (exoctl/safety.hpp): running -> degraded -> safe stop (damped
+hold with gravity compensation, tau = g(q) - D dq) -> emergency stop (zero torque), latched.
+`FaultSpec` is one injected fault, `KIND@TIME[:PARAM[:DURATION]]` on the command line.
+`fault_report` reads a run log and says, per injected fault, when it was detected, what the
+supervisor did and how large the interaction force got.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from exoctl import _core
+from exoctl.errors import ConfigError
+
+#: ISO/TS 15066 quasi-static contact limits (REFERENCE.md), N: the ceiling, not the default.
+ISO_TS_15066_N = {"hand": 140.0, "forearm": 160.0, "upper_arm": 150.0}
+
+Kind = _core.sim.FaultInjection.Kind
+
+#: name -> (C++ kind, default param, default duration s, meaning of param)
+FAULT_KINDS = {
+    "sensor-nan": (Kind.sensor_nan, 0.0, math.inf, "unused (index: sensor)"),
+    "encoder-nan": (Kind.encoder_nan, 0.0, math.inf, "unused (index: joint)"),
+    "stuck-sensor": (Kind.stuck_sensor, 0.0, math.inf, "unused"),
+    "force-spike": (Kind.force_spike, 60.0, math.inf, "N added to Fz of the sensor"),
+    "encoder-jump": (Kind.encoder_jump, 0.2, math.inf, "rad added to the joint"),
+    "bias-drift": (Kind.bias_drift, 20.0, math.inf, "N/s of drift on Fz"),
+    "actuator-saturation": (Kind.actuator_saturation, 2.0, math.inf, "x the actuator's torque range"),
+    "command-loss": (Kind.command_loss, 0.0, math.inf, "unused"),
+    "loop-overrun": (Kind.loop_overrun, 1e-3, math.inf, "s added to every cycle"),
+    "spasm": (Kind.spasm, 10.0, 0.3, "N m on the human elbow (index: human joint)"),
+}
+LEVELS = ("running", "degraded", "safe_stop", "emergency_stop")
+
+
+@dataclass(frozen=True)
+class FaultSpec:
+    kind: str
+    time: float
+    param: float | None = None      # None: the kind's default
+    duration: float | None = None   # s; None: the kind's default
+    index: int = 0
+
+    def __post_init__(self):
+        if self.kind not in FAULT_KINDS:
+            raise ConfigError(f"fault kind '{self.kind}' is unknown (known: {', '.join(FAULT_KINDS)})")
+        if not (math.isfinite(self.time) and self.time >= 0):
+            raise ConfigError(f"fault {self.kind}: time must be >= 0 s, got {self.time}")
+        if self.param is not None and not math.isfinite(self.param):
+            raise ConfigError(f"fault {self.kind}: param must be finite, got {self.param}")
+        if self.duration is not None and not (self.duration > 0):
+            raise ConfigError(f"fault {self.kind}: duration must be > 0 s, got {self.duration}")
+
+    @classmethod
+    def parse(cls, text: str) -> FaultSpec:
+        """`KIND@TIME[:PARAM[:DURATION]]`, e.g. `spasm@1.0:12:0.2`."""
+        kind, at, rest = text.partition("@")
+        if not at or not rest:
+            raise ConfigError(f"--fault {text}: expected KIND@TIME[:PARAM[:DURATION]]")
+        parts = rest.split(":")
+        if len(parts) > 3:
+            raise ConfigError(f"--fault {text}: expected KIND@TIME[:PARAM[:DURATION]]")
+        try:
+            numbers = [float(p) for p in parts]
+        except ValueError:
+            raise ConfigError(f"--fault {text}: TIME, PARAM and DURATION must be numbers") from None
+        return cls(kind.strip(), numbers[0], *numbers[1:])
+
+    def injection(self, index: int | None = None):
+        kind, param, duration, _ = FAULT_KINDS[self.kind]
+        f = _core.sim.FaultInjection()
+        f.kind, f.time = kind, self.time
+        f.param = param if self.param is None else self.param
+        f.duration = duration if self.duration is None else self.duration
+        f.index = self.index if index is None else index
+        return f
+
+    def as_dict(self) -> dict:
+        kind, param, duration, _ = FAULT_KINDS[self.kind]
+        return {"kind": self.kind, "time_s": self.time,
+                "param": param if self.param is None else self.param,
+                "duration_s": duration if self.duration is None else self.duration}
+
+
+@dataclass(frozen=True)
+class SafetyConfig:
+    """One patient's limits. Defaults are far below ISO/TS 15066 (hand 140 N, forearm 160 N,
+    upper arm 150 N): 30 N at every cuff, about a fifth of them [E]."""
+
+    force_limit_n: float = 30.0
+    moment_limit_nm: float = 1.8          # below the Mini40's 2 N m full scale
+    velocity_limit_rad_s: float = 3.0     # [E]
+    torque_rate_limit_nm_s: float = 5000.0
+    rom_margin_deg: float = 2.0           # patient range = robot range narrowed by this on each side
+    encoder_jump_rad: float = 0.05        # 50 rad/s for one 1 ms cycle: no arm moves like that
+    bias_drift_limit_n: float = 10.0
+    bias_time_constant_s: float = 10.0
+    stale_cycles: int = 0
+    command_timeout_cycles: int = 0
+    overrun_tolerance: float = 0.5
+    overrun_limit: int = 2
+    saturation_limit: int = 5
+    hold_damping_nm_s_rad: float = 2.0   # on the strongest actuator, scaled by torque limit
+    brake_time_s: float = 0.2
+    switch_time_s: float = 0.05
+
+    def params(self, robot, dt: float, actuated, full_scale) -> _core.SafetyParams:
+        """C++ parameters for `robot` (an exoctl model) at control period dt."""
+        p = _core.SafetyParams()
+        n, sensors = robot.nq, len(robot.sensors)
+        margin = math.radians(self.rom_margin_deg)
+        lower, upper = np.asarray(robot.joint_lower, float), np.asarray(robot.joint_upper, float)
+        if np.any(upper - lower <= 2 * margin):
+            raise ConfigError(f"safety.rom_margin_deg: {self.rom_margin_deg} deg leaves no range of motion")
+        p.dt = dt
+        p.actuated = list(actuated)
+        p.torque_limit = np.asarray(robot.torque_limits, float)[list(actuated)]
+        p.torque_rate_limit = np.full(len(actuated), self.torque_rate_limit_nm_s)
+        p.velocity_limit = np.full(n, self.velocity_limit_rad_s)
+        p.robot_lower, p.robot_upper = lower, upper
+        p.joint_lower, p.joint_upper = lower + margin, upper - margin
+        p.encoder_jump = self.encoder_jump_rad
+        p.force_limit = np.full(sensors, self.force_limit_n)
+        p.moment_limit = np.full(sensors, self.moment_limit_nm)
+        p.full_scale = np.tile(np.asarray(full_scale, float)[:, None], (1, sensors))
+        p.bias_drift_limit, p.bias_time_constant = self.bias_drift_limit_n, self.bias_time_constant_s
+        p.stale_cycles, p.command_timeout_cycles = self.stale_cycles, self.command_timeout_cycles
+        p.overrun_tolerance, p.overrun_limit = self.overrun_tolerance, self.overrun_limit
+        p.saturation_limit = self.saturation_limit
+        # Scaled with each actuator's size: the light wrist joints, sampled once per cycle, would
+        # ring under the shoulder's damping.
+        p.hold_damping = self.hold_damping_nm_s_rad * p.torque_limit / p.torque_limit.max()
+        p.brake_time, p.switch_time = self.brake_time_s, self.switch_time_s
+        return p
+
+
+def level_of(code: float) -> str:
+    return LEVELS[int(code)]
+
+
+def fault_report(log, faults: list[FaultSpec], force_limit_n: float, dt: float) -> list[dict]:
+    """Per injected fault: detection latency, action, time to the safe state, peak force.
+
+    Read from the log: detection is the first control step at or after the injection whose
+    supervisor/active mask is not empty (latency 0 = detected in the cycle the fault appears);
+    a spasm becomes a fault only when the measured cuff force exceeds its limit, so its latency
+    counts from that step (`limit_crossed_s`);
+    the safe state is safe stop or emergency stop, or degraded for faults that only degrade.
+    The peak interaction force is the largest true cuff force from the injection to the end.
+    """
+    t = log.time
+    level = log["supervisor/level"] if "supervisor/level" in log else np.zeros_like(t)
+    active = (log["supervisor/active"] if "supervisor/active" in log else np.zeros_like(t)).astype(np.int64)
+    names = list(_core.FAULT_KINDS)
+    sensors = [name.split("/")[1] for name in log.channels if name.endswith("/wrench_true")]
+    out = []
+    for fault in faults:
+        after = np.nonzero(t >= fault.time - 1e-9)[0]
+        entry = {**fault.as_dict(), "detected": False, "detection_latency_s": None, "detected_as": [],
+                 "action": "none", "safe_state_latency_s": None}
+        if len(after) == 0:
+            entry["action"] = "not reached (run ended first)"
+            out.append(entry)
+            continue
+        first = after[0]
+        # A fault already latched before this one: the device is in its safe state already.
+        already = level[first - 1] >= 2 if first > 0 else False
+        if fault.kind == "spasm":
+            measured = np.max([np.linalg.norm(log[f"sensors/{s}/wrench_measured"][:, :3], axis=1) for s in sensors], axis=0)
+            crossed = after[measured[after] > force_limit_n]
+            entry["limit_crossed_s"] = float(t[crossed[0]]) if len(crossed) else None
+            if len(crossed):
+                after, first = after[after >= crossed[0]], crossed[0]
+        hits = after[active[after] != 0]
+        if len(hits):
+            k = hits[0]
+            entry.update(detected=True, detection_latency_s=float(t[k] - t[first]),
+                         detected_as=[names[b] for b in range(len(names)) if active[k] >> b & 1])
+        top = int(level[after].max())
+        entry["action"] = "already latched: " + level_of(level[first - 1]) if already else level_of(top)
+        target = 2 if top >= 2 else 1
+        reached = after[level[after] >= target]
+        if len(reached) and top >= 1:
+            entry["safe_state_latency_s"] = float(t[reached[0]] - t[first])
+        peak = {s: float(np.linalg.norm(log[f"sensors/{s}/wrench_true"][after, :3], axis=1).max()) for s in sensors}
+        entry["peak_interaction_force_n"] = peak
+        entry["force_limit_n"] = force_limit_n
+        entry["force_within_limit"] = all(v <= force_limit_n for v in peak.values())
+        out.append(entry)
+    return out
