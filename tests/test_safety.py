@@ -1,0 +1,98 @@
+"""Safety supervisor from Python: exact thresholds through the bindings, the fault-injection
+sweep (detection latency, safe state, peak force), a short fuzz run, bad input on the CLI/TOML."""
+
+import math
+
+import numpy as np
+import pytest
+
+from exoctl import _core, cli, models, scenarios
+from exoctl.errors import ConfigError
+from exoctl.scenarios import sweep
+from exoctl.sim import FaultSpec, SafetyConfig
+from exoctl.sim.plant import MINI40_FULL_SCALE
+
+
+def exo_supervisor(**limits):
+    robot = models.load("exo-ul7")
+    return _core.SafetySupervisor(SafetyConfig(**limits).params(robot, 1e-3, list(range(7)), MINI40_FULL_SCALE))
+
+
+def test_force_limit_exact_threshold_through_the_bindings():
+    s = exo_supervisor(force_limit_n=25.0, bias_drift_limit_n=100.0)
+    for force, level in ((25.0, _core.SafetyLevel.running),
+                         (math.nextafter(25.0, math.inf), _core.SafetyLevel.safe_stop)):
+        inp, state, out = _core.SafetyInput(s), _core.SafetyState(s), _core.SafetyOutput(s)
+        inp.q = (np.asarray(s.params.joint_lower) + np.asarray(s.params.joint_upper)) / 2
+        f = np.zeros((3, 3))
+        f[1, 2] = force
+        inp.force = f
+        inp.gravity = np.full(7, 0.5)
+        s.update(inp, state, out)
+        assert out.level == level
+    assert out.active == ["interaction_force"]
+    np.testing.assert_array_equal(out.tau, np.full(7, 0.5))  # the hold: g(q) at rest
+    [record] = state.faults()
+    assert record["kind"] == "interaction_force" and record["index"] == 2
+    assert record["value"] == math.nextafter(25.0, math.inf) and record["limit"] == 25.0
+    assert record["action"] == "safe_stop" and record["cycle"] == 1
+
+
+def test_sweep_detects_every_fault_within_one_cycle():
+    report = sweep.run()
+    rows = {r["kind"]: r for r in report["faults"]}
+    assert set(rows) == set(sweep.SWEEP_KINDS)
+    for kind, r in rows.items():
+        assert r["detected"], kind
+        assert r["detection_latency_s"] <= r["control_period_s"], kind
+        assert r["safe_state_latency_s"] <= sweep.SAFE_STATE_S, kind
+    # Injected into what the supervisor sees, the sensor and timing faults never load the patient.
+    for kind in set(rows) - {"spasm"}:
+        assert rows[kind]["force_within_limit"], kind
+    assert rows["encoder-nan"]["action"] == "emergency_stop"
+    assert rows["actuator-saturation"]["safe_state_latency_s"] == pytest.approx(0.005)  # 5 clamped cycles
+    assert rows["loop-overrun"]["safe_state_latency_s"] == pytest.approx(0.004)  # 2 overruns of 2 ms
+
+
+def test_short_fuzz():
+    report = sweep.fuzz(20_000, seed=3)
+    assert report["inputs"] == 20_000
+    assert report["non_finite_torque"] == 0
+    assert report["torque_over_limit"] == 0
+    assert report["max_torque_ratio"] <= 1.0
+
+
+def test_fault_spec_parsing_and_validation():
+    assert FaultSpec.parse("spasm@1.5:12:0.2") == FaultSpec("spasm", 1.5, 12.0, 0.2)
+    with pytest.raises(ConfigError, match="unknown"):
+        FaultSpec.parse("meteor@1")
+    with pytest.raises(ConfigError, match="KIND@TIME"):
+        FaultSpec.parse("spasm")
+    with pytest.raises(ConfigError, match=r"faults\[0\]\.time_s: required"):
+        scenarios.schema.validate({"scenario": {"kind": "lexos"}, "faults": [{"kind": "spasm"}]})
+    with pytest.raises(ConfigError, match=r"faults\[0\]\.colour: unknown key"):
+        scenarios.schema.validate({"faults": [{"kind": "spasm", "time_s": 1.0, "colour": 1}]})
+    with pytest.raises(ConfigError, match=r"safety\.force_limit_n: must be <= 140"):
+        scenarios.schema.validate({"safety": {"force_limit_n": 200.0}})
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", "lexos-reaching", "--fault", "meteor@1"],
+    ["run", "lexos-reaching", "--fault", "spasm@soon"],
+    ["run", "lexos-reaching", "--set", "safety.stale_cycles=-1"],
+    ["safety", "fuzz", "--inputs", "0"],
+])
+def test_bad_fault_input_is_one_line_and_status_2(argv, capsys):
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("exoctl: error:") and "Traceback" not in err
+
+
+def test_run_folder_records_faults(tmp_path):
+    config = sweep.scenario("command-loss", 0.1, 0.3)
+    metrics = scenarios.run(config, tmp_path / "run", progress=False)
+    [entry] = metrics["faults"]
+    assert entry["kind"] == "command-loss" and entry["detected_as"] == ["command_loss"]
+    assert entry["detection_latency_s"] == 0.0 and entry["action"] == "safe_stop"
+    assert metrics["supervisor_final_level"] == {"pid-admittance": "safe_stop"}
+    assert "[[faults]]" in (tmp_path / "run" / "config.toml").read_text()
