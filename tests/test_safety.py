@@ -1,6 +1,7 @@
 """Safety supervisor from Python: exact thresholds through the bindings, the fault-injection
 sweep (detection latency, safe state, peak force), a short fuzz run, bad input on the CLI/TOML."""
 
+import json
 import math
 
 import numpy as np
@@ -96,3 +97,9 @@ def test_run_folder_records_faults(tmp_path):
     assert entry["detection_latency_s"] == 0.0 and entry["action"] == "safe_stop"
     assert metrics["supervisor_final_level"] == {"pid-admittance": "safe_stop"}
     assert "[[faults]]" in (tmp_path / "run" / "config.toml").read_text()
+
+    def strict(constant):
+        raise AssertionError(f"metrics.json holds {constant}, not valid JSON")
+
+    written = json.loads((tmp_path / "run" / "metrics.json").read_text(), parse_constant=strict)
+    assert written["faults"][0]["duration_s"] is None  # lasts to the end of the run

@@ -82,7 +82,11 @@ def run_scenario(tmp_path, name, *overrides):
     assert result.returncode == 0, result.stderr
     assert {"config.toml", "log.h5", "metrics.json", "report.html"} <= {p.name for p in out.iterdir()}
     assert not list(tmp_path.glob(f".{name}.*"))  # the temporary folder was moved into place
-    return out, json.loads((out / "metrics.json").read_text())
+
+    def strict(constant):
+        raise AssertionError(f"metrics.json holds {constant}, not valid JSON")
+
+    return out, json.loads((out / "metrics.json").read_text(), parse_constant=strict)
 
 
 def test_lexos_reaching_short(tmp_path):

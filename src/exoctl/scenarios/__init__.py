@@ -9,6 +9,7 @@ folder first and moved into place at the end, so an interrupted run leaves no ha
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import sys
@@ -102,7 +103,7 @@ def run(config: dict, out: Path, progress: bool = True) -> dict:
     try:
         (tmp / "config.toml").write_text(to_toml(config))
         _save_logs(result["logs"], tmp / "log.h5")
-        (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+        (tmp / "metrics.json").write_text(json.dumps(_json_ready(metrics), indent=2, allow_nan=False) + "\n")
         names = report.figures(kind, result["logs"], tmp, result.get("reference_path"))
         report.write_html(tmp, config, metrics, names, paper_notes(kind, config, metrics))
         _move_into_place(tmp, out)
@@ -127,6 +128,17 @@ def safety_metrics(config: dict, logs: dict) -> dict:
         if "supervisor/level" in log:
             final[name] = level_of(log["supervisor/level"][-1])
     return {"faults": entries, "supervisor_final_level": final}
+
+
+def _json_ready(value):
+    """Strict JSON: a non-finite number (a limit never reached, say) becomes null."""
+    if isinstance(value, dict):
+        return {k: _json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_ready(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def _common_metrics(config, result, wall):

@@ -82,10 +82,12 @@ class FaultSpec:
         return f
 
     def as_dict(self) -> dict:
+        """JSON-ready: a fault that lasts to the end of the run has duration_s null."""
         kind, param, duration, _ = FAULT_KINDS[self.kind]
+        duration = duration if self.duration is None else self.duration
         return {"kind": self.kind, "time_s": self.time,
                 "param": param if self.param is None else self.param,
-                "duration_s": duration if self.duration is None else self.duration}
+                "duration_s": duration if math.isfinite(duration) else None}
 
 
 @dataclass(frozen=True)
