@@ -7,16 +7,17 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.build-deps
 BUILD_DEPS = $$($(PY) -c "import tomllib; print(' '.join(tomllib.load(open('pyproject.toml', 'rb'))['build-system']['requires']))")
 
-.PHONY: demo test install browser cpp-test py-test clean
+.PHONY: demo test install system-deps cpp-test py-test clean
 
 demo: install
 	$(VENV)/bin/exoctl run lexos-force-position
 
-test: install browser cpp-test py-test
+test: install system-deps cpp-test py-test
 
-# The report test renders report.html in Debian's headless Chromium.
-browser:
-	@command -v chromium > /dev/null || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium > /dev/null)
+# Debian packages the tests need: GoogleTest for the C++ suite, Chromium to render report.html.
+system-deps:
+	@test -f /usr/include/gtest/gtest.h && command -v chromium > /dev/null || \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libgtest-dev chromium > /dev/null)
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -28,7 +29,7 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 	$(PY) -m pip install --quiet --no-build-isolation '.[test]'
 
-cpp-test: $(STAMP)
+cpp-test: $(STAMP) system-deps
 	cmake -S cpp -B build/cpp -DCMAKE_BUILD_TYPE=Release -DEXOCTL_BUILD_TESTS=ON \
 	  -DCMAKE_PREFIX_PATH="$$($(PY) -m cmeel cmake 2>/dev/null)" > build-cpp.log || (cat build-cpp.log; exit 1)
 	cmake --build build/cpp -j2
