@@ -95,10 +95,7 @@ def test_voluntary_human_alone_reaches_its_target_along_minimum_jerk():
     duration, dt = 1.5, 1e-3
     t = np.arange(int(3.0 / dt)) * dt
     target, _ = sim.minimum_jerk(start, goal, duration, t)
-    plant._simulation  # the target goes in through the params: rebuild with it
-    params = plant._params()
-    params.human.target = target.T.copy()
-    plant._simulation = _core.sim.Simulation(plant.model, plant.data, params)
+    plant.set_human_target(target)
     log = plant.run(exo_hold(plant.robot), 3.0)
     assert "human/muscle_force" in log
     hand = np.array(log["human/target"])  # logged target equals the one given

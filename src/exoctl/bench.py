@@ -268,25 +268,13 @@ def exo_admittance_plant(seconds: float):
     robot, fusion, admittance, controller, _ = build_pipeline(gravity_compensation=True)
     pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), "end_effector", SENSORS, fusion,
                                        admittance, controller)
-    params = plant._params()
     start = plant.site_position("human_hand_grip")
-    steps = int(round(seconds / plant.config.control_period))
-    t = np.arange(steps) * plant.config.control_period
-    target, _ = _minimum_jerk_back_and_forth(start, start + np.array([0.08, 0.04, 0.06]), t)
-    params.human.target = target.T.copy()
-    plant._simulation = _core.sim.Simulation(plant.model, plant.data, params)
+    dt = plant.config.control_period
+    steps = int(round(seconds / dt))
+    moves = int(np.ceil(seconds / 2.0))
+    _, target, _ = sim.back_and_forth(start, start + np.array([0.08, 0.04, 0.06]), 2.0, moves, dt)
+    plant.set_human_target(target[:steps])
     return plant, _core.sim.PipelineController(pipeline)
-
-
-def _minimum_jerk_back_and_forth(a, b, t):
-    from exoctl import sim
-
-    period = 2.0
-    phase = (t // period).astype(int) % 2
-    local = t % period
-    forward, _ = sim.minimum_jerk(a, b, period, local)
-    backward, _ = sim.minimum_jerk(b, a, period, local)
-    return np.where(phase[:, None] == 0, forward, backward), None
 
 
 def run_sim(seconds: float = 5.0, repeats: int = 3) -> dict:

@@ -199,9 +199,7 @@ def run_exoul7_admittance(config: dict, progress) -> dict:
             x, _ = sim.minimum_jerk(a, b, task["move_time_s"], np.arange(segment) * dt)
             pieces.append(x)
         target = np.vstack(pieces)
-        params = plant._params()
-        params.human.target = np.ascontiguousarray(target.T)
-        plant._simulation = _core.sim.Simulation(plant.model, plant.data, params)
+        plant.set_human_target(target)
         supervise(plant, config)
         controller = exo_pipeline(robot, gains, dt, method)
         duration = len(target) * dt

@@ -141,6 +141,7 @@ class Plant:
             self.couplings = DEFAULT_COUPLINGS.get(config.robot, ())
         else:
             self.couplings = config.couplings
+        self._human_target = None
         self.model, self._human_prefix = self._compile()
         self.data = mujoco.MjData(self.model)
         self._initial_posture()
@@ -333,6 +334,8 @@ class Plant:
         grip = self.model.site_pos[self._site(self._human_prefix + "hand_grip")]
         h.hand_point = np.asarray(grip, dtype=float)
         h.K_m, h.T_m, h.xi_m = human.K_m, human.T_m, human.xi_m
+        if self._human_target is not None:
+            h.target = self._human_target
         if human.tremor is not None:
             names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j).removeprefix(self._human_prefix)
                      for j in self.human_joints]
@@ -402,6 +405,17 @@ class Plant:
         if result.diverged:
             raise SimulationDiverged(f"simulation diverged at t = {result.time:.4f} s ({result.reason})")
         return log
+
+    def set_human_target(self, positions) -> None:
+        """The voluntary human's intended hand positions, one per control step (N, 3), m, base frame.
+
+        Call before the first run and before supervise(): the simulation is rebuilt with them.
+        """
+        positions = np.asarray(positions, dtype=float)
+        if positions.ndim != 2 or positions.shape[1] != 3 or len(positions) == 0:
+            raise ExoctlError(f"human target must have shape (N, 3), got {positions.shape}")
+        self._human_target = np.ascontiguousarray(positions.T)
+        self._simulation = _core.sim.Simulation(self.model, self.data, self._params())
 
     def supervise(self, safety, faults=()) -> None:
         """Put a safety supervisor between the controller and the actuators and inject faults.
