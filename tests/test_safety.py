@@ -103,3 +103,14 @@ def test_run_folder_records_faults(tmp_path):
 
     written = json.loads((tmp_path / "run" / "metrics.json").read_text(), parse_constant=strict)
     assert written["faults"][0]["duration_s"] is None  # lasts to the end of the run
+
+
+def test_a_spasm_within_the_limit_is_not_blamed_for_a_later_fault(tmp_path):
+    overrides = ['task.methods=["pid-admittance"]', "task.targets_mm=[[60.0, 30.0, 40.0]]",
+                 "task.move_time_s=0.4", "task.hold_s=0.4", "scenario.seed=1"]
+    config = scenarios.load("exoul7-admittance", overrides, ["spasm@0.1:5:0.2", "sensor-nan@0.5"])
+    metrics = scenarios.run(config, tmp_path / "run", progress=False)
+    spasm, nan = metrics["faults"]
+    assert spasm["kind"] == "spasm" and spasm["limit_crossed_s"] is None
+    assert not spasm["detected"] and spasm["action"] == "none: the cuff force stayed within its limit"
+    assert nan["detected"] and nan["detection_latency_s"] == 0.0 and nan["action"] == "safe_stop"

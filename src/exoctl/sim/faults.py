@@ -179,13 +179,18 @@ def fault_report(log, faults: list[FaultSpec], force_limit_n: float, dt: float) 
             entry["limit_crossed_s"] = float(t[crossed[0]]) if len(crossed) else None
             if len(crossed):
                 after, first = after[after >= crossed[0]], crossed[0]
-        hits = after[active[after] != 0]
+        spasm_within_limit = fault.kind == "spasm" and entry["limit_crossed_s"] is None
+        # A spasm that never loads a cuff past its limit is no fault: a later detection belongs
+        # to whatever else was injected.
+        hits = after[active[after] != 0] if not spasm_within_limit else after[:0]
         if len(hits):
             k = hits[0]
             entry.update(detected=True, detection_latency_s=float(t[k] - t[first]),
                          detected_as=[names[b] for b in range(len(names)) if active[k] >> b & 1])
-        top = int(level[after].max())
+        top = int(level[after].max()) if not spasm_within_limit else 0
         entry["action"] = "already latched: " + level_of(level[first - 1]) if already else level_of(top)
+        if spasm_within_limit:
+            entry["action"] = "none: the cuff force stayed within its limit"
         target = 2 if top >= 2 else 1
         reached = after[level[after] >= target]
         if len(reached) and top >= 1:
