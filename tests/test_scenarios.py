@@ -60,6 +60,7 @@ def test_unknown_scenario_and_malformed_file(tmp_path):
     (["run", "lexos-reaching", "--set", "novalue"], "expected KEY=VALUE"),
     (["run", "lexos-reaching", "--out", "/nonexistent/dir/run"], "does not exist"),
     (["report", "/tmp"], "not a run folder"),
+    (["run", "exoul7-admittance", "--set", "plant.human.mode=passive"], "needs a voluntary human"),
 ])
 def test_bad_input_is_one_line_status_2_and_overwrites_nothing(tmp_path, args, message):
     keep = tmp_path / "run"

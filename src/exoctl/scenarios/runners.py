@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from exoctl import _core, ik, models, sim
+from exoctl.errors import ConfigError
 
 
 def plant_config(config: dict, robot: str, q0, human: bool = True, plane=None, **overrides):
@@ -187,10 +188,12 @@ def run_exoul7_admittance(config: dict, progress) -> dict:
     dt = config["plant"]["control_period_s"]
     logs, metrics = {}, {"interaction_force_rms_n": {}, "interaction_force_max_n": {}}
     methods = task["methods"]
+    if config["plant"]["human"]["mode"] != "voluntary":
+        # The user drives the motion here; any other human would leave nothing to follow.
+        raise ConfigError("plant.human.mode: exoul7-admittance needs a voluntary human, got "
+                          f"'{config['plant']['human']['mode']}'")
     for index, method in enumerate(methods):
-        cfg = dict(config)
-        cfg["plant"] = dict(config["plant"], human=dict(config["plant"]["human"], mode="voluntary"))
-        plant = sim.Plant(plant_config(cfg, "exo-ul7", task["q0"]))
+        plant = sim.Plant(plant_config(config, "exo-ul7", task["q0"]))
         hand = plant.site_position("human_hand_grip")
         targets = [hand] + [hand + np.array(p) / 1000.0 for p in task["targets_mm"]]
         segment = int(round((task["move_time_s"] + task["hold_s"]) / dt))

@@ -186,11 +186,9 @@ class Plant:
         mujoco.mj_kinematics(m, data)
         # The shoulder centre is where the first three joint axes meet; for a 3-axis shoulder the
         # anchor of the joint before the upper arm is on all of them.
-        anchors = []
-        for j in range(min(3, m.njnt)):
-            anchor = data.xpos[m.jnt_bodyid[j]] + data.xmat[m.jnt_bodyid[j]].reshape(3, 3) @ m.jnt_pos[j]
-            anchors.append(anchor)
-        return anchors[-1]
+        j = min(3, m.njnt) - 1
+        body = m.jnt_bodyid[j]
+        return data.xpos[body] + data.xmat[body].reshape(3, 3) @ m.jnt_pos[j]
 
     def _add_plane(self, spec, plane: PlaneConfig):
         normal = np.asarray(plane.normal, dtype=float)
@@ -202,7 +200,7 @@ class Plant:
         angle = math.atan2(np.linalg.norm(axis), z @ normal)
         quat = np.r_[math.cos(angle / 2), (axis / (np.linalg.norm(axis) or 1.0)) * math.sin(angle / 2)]
         spec.worldbody.add_geom(name="constraint_surface", type=mujoco.mjtGeom.mjGEOM_PLANE,
-                                size=[0.5, 0.5, 0.01], pos=centre - normal * 0.0, quat=quat,
+                                size=[0.5, 0.5, 0.01], pos=centre, quat=quat,
                                 condim=1, contype=2, conaffinity=2, rgba=[0.4, 0.6, 0.9, 0.4])
         handle = spec.body("handle")
         handle.add_geom(name="handle_contact", type=mujoco.mjtGeom.mjGEOM_SPHERE,
