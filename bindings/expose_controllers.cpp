@@ -336,6 +336,17 @@ void expose_sliding_mode(nb::module_& m) {
       .def_prop_ro("joints", &SlidingModeForcePosition::joints)
       .def("reset", &SlidingModeForcePosition::reset, "state"_a)
       .def(
+          "engage",
+          [](const SlidingModeForcePosition& c, const Vector& torque, const Vector& constraint_jacobian,
+             SlidingModeState& state) {
+            require_size("torque", torque.size(), c.joints());
+            require_size("constraint_jacobian", constraint_jacobian.size(), c.joints());
+            c.engage(torque, constraint_jacobian, state);
+          },
+          "torque"_a, "constraint_jacobian"_a, "state"_a,
+          "Preset the sign integrals so that the first update commands torque (n,) N m plus the\n"
+          "-lambda_d push along J_phi (after reset, before the first update).")
+      .def(
           "update",
           [](const SlidingModeForcePosition& c, double time, const Vector& q, const Vector& dq,
              const Vector& q_desired, const Vector& dq_desired, SlidingModeState& state,

@@ -75,6 +75,7 @@ void expose_sim(nb::module_& parent) {
       .def_rw("counts_per_revolution", &SimulationParams::counts_per_revolution)
       .def_rw("gear_ratio", &SimulationParams::gear_ratio)
       .def_rw("velocity_cutoff_hz", &SimulationParams::velocity_cutoff_hz)
+      .def_rw("velocity_filter_order", &SimulationParams::velocity_filter_order)
       .def_rw("coulomb_friction", &SimulationParams::coulomb_friction)
       .def_rw("coulomb_velocity", &SimulationParams::coulomb_velocity)
       .def_rw("human", &SimulationParams::human)
@@ -122,15 +123,18 @@ void expose_sim(nb::module_& parent) {
              const std::string& mjcf_path, const std::string& task_frame,
              const std::string& sensor_frame, std::vector<int> actuated, int sensor,
              const Eigen::Vector3d& plane_normal, double plane_offset, Eigen::MatrixXd q_desired,
-             Eigen::MatrixXd dq_desired, Eigen::VectorXd lambda_desired) {
+             Eigen::MatrixXd dq_desired, Eigen::VectorXd lambda_desired, Eigen::VectorXd engage_torque) {
             new (self) SlidingModeController(
                 controller, Kinematics(load_mjcf_model(mjcf_path), {{task_frame}, {sensor_frame}}),
                 std::move(actuated), sensor, PlaneConstraint{plane_normal, plane_offset},
-                {std::move(q_desired), std::move(dq_desired), std::move(lambda_desired)});
+                {std::move(q_desired), std::move(dq_desired), std::move(lambda_desired),
+                 std::move(engage_torque)});
           },
           "controller"_a, "mjcf_path"_a, "task_frame"_a, "sensor_frame"_a, "actuated"_a, "sensor"_a,
           "plane_normal"_a, "plane_offset"_a, "q_desired"_a, "dq_desired"_a, "lambda_desired"_a,
+          "engage_torque"_a = Eigen::VectorXd(),
           "q_desired, dq_desired: (actuated joints, steps); lambda_desired: (steps,) N;\n"
+          "engage_torque: (actuated joints,) N m held before the first step, or empty (bumpless start);\n"
           "plane phi = normal . p - offset (Eq. 21); lambda = normal . (R_s F_s) of sensor `sensor`.");
 
   nb::class_<Simulation>(m, "Simulation")

@@ -175,7 +175,7 @@ def test_task_space_pid_against_numpy():
 
 
 def numpy_sliding_mode(steps, gains, dt, tbg=None):
-    """Eqs. (7)-(16) as written in sliding_mode.hpp's reading, step by step."""
+    """Eqs. (8)-(16) as written in sliding_mode.hpp's reading, step by step."""
     Kd, a1, g1, a2, g2, r0, r1, eta, beta, mu = gains
     out = []
     sgn_p = np.zeros(len(Kd))
@@ -190,6 +190,9 @@ def numpy_sliding_mode(steps, gains, dt, tbg=None):
         S_dp = Sp0 * np.exp(-r0 * (t - t0))
         S_qp = S_p - S_dp
         sgn_p = sgn_p + dt * np.sign(S_qp)
+        gram = Jphi @ Jphi
+        w = g1 * sgn_p
+        sgn_p = (w - Jphi * (Jphi @ w) / gram) / g1   # the integral kept tangent to the surface
         S_vp = S_qp + g1 * sgn_p
         dF += dt * (lam - lamd)
         dF2 += dt * dF
@@ -199,8 +202,8 @@ def numpy_sliding_mode(steps, gains, dt, tbg=None):
         gram = Jphi @ Jphi
         Q = np.eye(len(Kd)) - np.outer(Jphi, Jphi) / gram
         assert np.allclose(Q @ Jphi, 0, atol=1e-15)
-        qdot_r = Q @ (dqd - alpha1 * e + S_dp - g1 * sgn_p) - beta * Jphi * S_vF
-        S_r = dq - qdot_r
+        qdot_r = Q @ (dqd - alpha1 * e + S_dp - g1 * sgn_p) + beta * Jphi * S_vF
+        S_r = Q @ S_vp - beta * Jphi * S_vF
         tau = -Kd * S_r + Jphi / gram * (-lamd + eta * (dF + a2 * dF2) + eta * np.tanh(mu * S_qF)
                                          + eta * g2 * sgn_F)
         out.append((tau, S_p, S_qp, S_vp, S_qF, S_vF, S_r, Q))
@@ -237,8 +240,37 @@ def test_sliding_mode_against_numpy(use_tbg):
         assert output.S_vF == pytest.approx(S_vF, rel=1e-12, abs=1e-15)
         np.testing.assert_allclose(output.S_r, S_r, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(output.tau, tau, rtol=1e-11, atol=1e-10)
-        # The C++ projection: qdot_r + beta S_vF J_phi lies in the null space of J_phi.
-        assert abs(Jphi @ (output.qdot_r + beta * output.S_vF * Jphi)) < 1e-12 * np.abs(output.qdot_r).max() + 1e-13
+        # The C++ projection: qdot_r - beta S_vF J_phi lies in the null space of J_phi, and
+        # S_r = dq - qdot_r wherever the measured velocity is tangent (J_phi dq = 0).
+        assert abs(Jphi @ (output.qdot_r - beta * output.S_vF * Jphi)) < 1e-12 * np.abs(output.qdot_r).max() + 1e-13
+        np.testing.assert_allclose(output.S_r, Q @ dq - output.qdot_r, rtol=1e-12, atol=1e-12)
+
+
+def test_sliding_mode_engage_solves_for_a_general_jacobian():
+    """engage() on a non-unit J_phi with unequal K_d: the first torque is the hold torque plus
+    -lambda_d J_phi / |J_phi|^2, checked by solving the (n + 1) linear conditions with numpy."""
+    n = 4
+    Kd, g1 = np.array([10.0, 8.0, 12.0, 5.0]), np.array([0.5, 0.4, 0.3, 0.6])
+    eta, beta, g2 = 3.1, 0.8, 1.0
+    smc = _core.SlidingModeForcePosition(dt=3e-4, Kd=Kd, alpha1=np.full(n, 25.0), gamma1=g1, alpha2=4.0,
+                                         gamma2=g2, rho_position=200.0, rho_force=200.0, eta=eta,
+                                         beta=beta, mu=10.0, force_control=True, torque_limit=np.full(n, 1e6))
+    J = np.array([0.3, -0.2, 0.45, 0.1])
+    hold = np.array([-5.0, 11.0, -1.5, 0.2])
+    state, output = _core.SlidingModeState(n), _core.SlidingModeOutput(n)
+    smc.engage(torque=hold, constraint_jacobian=J, state=state)
+    # Unknowns w = gamma1 int sgn(S_qp) (n) and I = int sgn(S_qF): -Kd w + I v = hold, J.w = 0.
+    gram = J @ J
+    v = g2 * (beta * Kd * J + eta * J / gram)
+    A = np.zeros((n + 1, n + 1))
+    A[:n, :n], A[:n, n], A[n, :n] = -np.diag(Kd), v, J
+    x = np.linalg.solve(A, np.r_[hold, 0.0])
+    np.testing.assert_allclose(g1 * np.array(state.sign_integral_position), x[:n], rtol=1e-12)
+    assert state.sign_integral_force == pytest.approx(x[n], rel=1e-12)
+    q = np.array([0.1, 0.2, -0.1, 0.3])
+    smc.update(time=0.0, q=q, dq=np.zeros(n), q_desired=q, dq_desired=np.zeros(n), lambda_measured=2.5,
+               lambda_desired=2.5, constraint_jacobian=J, state=state, output=output)
+    np.testing.assert_allclose(output.tau, hold - 2.5 * J / gram, rtol=1e-12, atol=1e-12)
 
 
 def test_sliding_mode_position_only_is_pd_like():

@@ -91,15 +91,23 @@ void SlidingModeForcePosition::update(const SlidingModeInput& input, SlidingMode
   const double elapsed = input.time - state.start_time;
   output.S_dp = state.surface_position_start * std::exp(-params_.rho_position * elapsed);
   output.S_qp = output.S_p - output.S_dp;
-  for (Eigen::Index i = 0; i < joints_; ++i) {
-    state.sign_integral_position[i] += dt * sign(output.S_qp[i]);
-  }
-  output.S_vp = output.S_qp + params_.gamma1.cwiseProduct(state.sign_integral_position);
-
-  // Force surfaces; S_F(t0) = 0 because the integrals start at zero, so S_dF = 0.
   const Eigen::VectorXd& j_phi = input.constraint_jacobian;
   const double gram = params_.force_control ? j_phi.squaredNorm() : 0.0;
   const bool constrained = params_.force_control && gram > 1e-12;
+  Eigen::VectorXd& sign_integral = state.sign_integral_position;
+  for (Eigen::Index i = 0; i < joints_; ++i) sign_integral[i] += dt * sign(output.S_qp[i]);
+  if (constrained) {
+    // The J_phi part of gamma_1 int(sgn(S_qp)) never acts (Q removes it in (9)), but it would grow
+    // unobserved and leak into the surface's tangent space as J_phi turns with q: keep it tangent.
+    const double normal =
+        (j_phi.array() * params_.gamma1.array() * sign_integral.array()).sum() / gram;
+    for (Eigen::Index i = 0; i < joints_; ++i) {
+      if (params_.gamma1[i] > 0) sign_integral[i] -= normal * j_phi[i] / params_.gamma1[i];
+    }
+  }
+  output.S_vp = output.S_qp + params_.gamma1.cwiseProduct(sign_integral);
+
+  // Force surfaces; S_F(t0) = 0 because the integrals start at zero, so S_dF = 0.
   if (constrained) {
     const double force_error = input.lambda - input.lambda_desired;
     state.force_integral += dt * force_error;
@@ -116,9 +124,16 @@ void SlidingModeForcePosition::update(const SlidingModeInput& input, SlidingMode
                   output.S_dp - params_.gamma1.cwiseProduct(state.sign_integral_position);
   if (constrained) {
     output.qdot_r -= j_phi * (j_phi.dot(output.qdot_r) / gram);
-    output.qdot_r -= params_.beta * output.S_vF * j_phi;
+    output.qdot_r += params_.beta * output.S_vF * j_phi;
   }
-  output.S_r = input.dq - output.qdot_r;
+  // S_r by (9), Q S_vp - beta J_phi^T S_vF: equal to (7) dq - qdot_r on the constraint, where
+  // J_phi dq = 0; off it (measurement noise, contact compliance) it keeps the measured normal
+  // velocity out of the force channel, so K_d damps only motion along the surface.
+  output.S_r = output.S_vp;
+  if (constrained) {
+    output.S_r -= j_phi * (j_phi.dot(output.S_vp) / gram);
+    output.S_r -= params_.beta * output.S_vF * j_phi;
+  }
 
   output.tau = -params_.Kd.cwiseProduct(output.S_r);
   if (constrained) {
@@ -130,6 +145,36 @@ void SlidingModeForcePosition::update(const SlidingModeInput& input, SlidingMode
     output.tau += j_phi * (force_command / gram);
   }
   output.flags = output_stage_.apply(output.tau);
+}
+
+void SlidingModeForcePosition::engage(const Eigen::Ref<const Eigen::VectorXd>& torque,
+                                      const Eigen::Ref<const Eigen::VectorXd>& constraint_jacobian,
+                                      SlidingModeState& state) const noexcept {
+  if (state.started || torque.size() != joints_ || constraint_jacobian.size() != joints_ ||
+      !torque.allFinite() || !constraint_jacobian.allFinite()) {
+    return;
+  }
+  // At t0, S_qp = S_qF = 0 and the force integrals are 0, so with w = gamma_1 int(sgn(S_qp)),
+  // J w = 0 (then Q w = w) and I = int(sgn(S_qF)):
+  //   tau(t0) = -K_d w + I v - J_phi lambda_d / gram,  v = gamma_2 (beta K_d J_phi + eta J_phi / gram).
+  // tau(t0) = torque - J_phi lambda_d / gram gives w = (I v - torque) / K_d and, from J w = 0,
+  //   I = J.(torque / K_d) / J.(v / K_d).
+  const auto& j_phi = constraint_jacobian;
+  const double gram = params_.force_control ? j_phi.squaredNorm() : 0.0;
+  const bool constrained = params_.force_control && gram > 1e-12 && params_.gamma2 > 0;
+  double integral = 0;
+  if (constrained) {
+    const double numerator = (j_phi.array() * torque.array() / params_.Kd.array()).sum();
+    const double denominator = params_.gamma2 * (params_.beta * gram +
+                                                 params_.eta * (j_phi.array().square() / params_.Kd.array()).sum() / gram);
+    integral = numerator / denominator;
+    state.sign_integral_force = integral;
+  }
+  for (Eigen::Index i = 0; i < joints_; ++i) {
+    const double v = constrained ? params_.gamma2 * (params_.beta * params_.Kd[i] + params_.eta / gram) * j_phi[i] : 0.0;
+    const double w = (integral * v - torque[i]) / params_.Kd[i];
+    state.sign_integral_position[i] = params_.gamma1[i] > 0 ? w / params_.gamma1[i] : 0.0;
+  }
 }
 
 }  // namespace exoctl

@@ -301,13 +301,43 @@ TEST(SlidingMode, FirstStepByHand) {
   const double S_qF = dF + 4 * dF2;
   EXPECT_DOUBLE_EQ(output.S_qF, S_qF);
   EXPECT_DOUBLE_EQ(output.S_vF, S_qF + 0.01 * dt);  // sgn(S_qF) = 1
-  // qdot_r = Q (-alpha1 dq_err + S_p) - beta J_phi^T S_vF with S_p = dq + alpha1 dq_err:
+  // qdot_r = Q (-alpha1 dq_err + S_p) + beta J_phi^T S_vF with S_p = dq + alpha1 dq_err:
   // Q dq, dq = (0.5, 0): J_phi dq = 0.3 -> Q dq = (0.5, 0) - 0.3 (0.6, 0.8) = (0.32, -0.24).
-  const Eigen::Vector2d qdot_r = Eigen::Vector2d(0.32, -0.24) - 0.8 * output.S_vF * Eigen::Vector2d(0.6, 0.8);
+  const Eigen::Vector2d qdot_r = Eigen::Vector2d(0.32, -0.24) + 0.8 * output.S_vF * Eigen::Vector2d(0.6, 0.8);
   EXPECT_LT((output.qdot_r - qdot_r).norm(), 1e-14);
+  // (9): S_r = Q S_vp - beta J_phi^T S_vF, S_vp = S_qp = 0 at t0; it leaves out J_phi dq = 0.3.
+  const Eigen::Vector2d S_r = -0.8 * output.S_vF * Eigen::Vector2d(0.6, 0.8);
+  EXPECT_LT((output.S_r - S_r).norm(), 1e-15);
   const double command = -2.5 + 3.1 * (dF + 4 * dF2) + 3.1 * std::tanh(10 * S_qF) + 3.1 * 0.01 * dt;
-  const Eigen::Vector2d tau = -10 * (in.dq - qdot_r) + Eigen::Vector2d(0.6, 0.8) * command;
+  const Eigen::Vector2d tau = -10 * S_r + Eigen::Vector2d(0.6, 0.8) * command;
   EXPECT_LT((output.tau - tau).norm(), 1e-12);
+}
+
+TEST(SlidingMode, EngageStartsFromTheGivenTorque) {
+  exoctl::SlidingModeParams p = lexos_gains(2);
+  p.gamma1 << 0.5, 0.25;
+  p.gamma2 = 0.5;
+  exoctl::SlidingModeForcePosition smc(2, p);
+  exoctl::SlidingModeState state(2);
+  exoctl::SlidingModeOutput output(2);
+  exoctl::SlidingModeInput in(2);
+  in.q << 0.1, -0.2;
+  in.dq << 0.5, 0.0;
+  in.lambda = 2.5;
+  in.lambda_desired = 2.5;
+  in.constraint_jacobian << 0.6, 0.8;  // |J_phi| = 1: the J_phi part of a torque is its force
+  const Eigen::Vector2d hold(4.0, -3.0);
+  NoMallocScope scope;
+  smc.engage(hold, in.constraint_jacobian, state);
+  smc.update(in, state, output);
+  EXPECT_EQ(scope.allocations(), 0u);
+  // At t0 every surface is zero and lambda = lambda_d: the command is the hold torque plus the
+  // -lambda_d push along J_phi.
+  EXPECT_LT((output.tau - (hold - 2.5 * Eigen::Vector2d(0.6, 0.8))).norm(), 1e-12);
+  // The J_phi part (J.hold = 0) is carried by the position integral alone: Q w = w = -hold / Kd.
+  EXPECT_NEAR(state.sign_integral_force, 0.0, 1e-15);
+  EXPECT_NEAR(0.5 * state.sign_integral_position[0], -0.4, 1e-15);
+  EXPECT_NEAR(0.25 * state.sign_integral_position[1], 0.3, 1e-15);
 }
 
 TEST(SlidingMode, NonFiniteOrOutOfOrderTimeGivesZeroTorque) {

@@ -11,19 +11,29 @@
 //   S_F  = Delta_F + alpha_2 Delta_F2,          S_dF = S_F(t0) exp(-rho_1 (t - t0))
 //   S_qF = S_F - S_dF,                          S_vF = S_qF + gamma_2 int(sgn(S_qF))
 // Projector onto the null space of J_phi (1 x n):  Q = I - J_phi^T (J_phi J_phi^T)^-1 J_phi
-// Nominal reference (8) and its error (7):
+// Nominal reference (8) and the orthogonalized sliding surface (9):
 //   qdot_r = Q (dq_d - alpha_1 dq_err + S_dp - gamma_1 int(sgn(S_qp)))
-//            - beta J_phi^T (S_qF + gamma_2 int(sgn(S_qF)))
-//   S_r    = dq - qdot_r
+//            + beta J_phi^T (S_qF + gamma_2 int(sgn(S_qF)))
+//   S_r    = Q S_vp - beta J_phi^T S_vF
 // Control (16), second form:
 //   tau = -K_d S_r + J_phi^T / |J_phi J_phi^T| * ( -lambda_d + eta (Delta_F + alpha_2 Delta_F2)
 //                                                  + eta tanh(mu S_qF) + eta gamma_2 int(sgn(S_qF)) )
 //
 // Readings of the garbled seed, stated:
 //  - "J_phi^I" in Eqs. (9) and (16) is read as J_phi^T: the second line of (16) prints J_phi^T,
-//    and (8) uses J_phi^T. S_r is computed from its definition (7) with (8), which on the
-//    constraint (J_phi dq = 0, so Q dq = dq) equals Q S_vp + beta J_phi^T S_vF; Eq. (9)'s minus
-//    sign does not follow from (7)-(8) and is not used.
+//    and (8) uses J_phi^T. (8) with (7) gives S_r = Q S_vp + beta J_phi^T S_vF on the
+//    constraint, (9) prints Q S_vp - beta J_phi^T S_vF: one sign is a misprint. (9)'s is kept:
+//    with (6)'s J_phi^T lambda (lambda pushes the robot along +J_phi) and (16)'s + eta Delta_F,
+//    a force above lambda_d must push the robot along +J_phi, which -K_d S_r does only with
+//    (9)'s sign; with (8)'s, K_d beta S_vF pushes the other way and cancels most of eta's
+//    feedback (eta / |J_phi|^2 ~ 10 against K_d beta = 8 N/(N s) on the L-Exos). qdot_r is
+//    output with (9)'s sign, + beta J_phi^T S_vF.
+//  - gamma_1 int(sgn(S_qp)) is kept tangent to the surface (its J_phi part removed each step):
+//    Q removes that part in (9) anyway, but unremoved it would grow unobserved and leak into the
+//    tangent space as J_phi turns with q (position error growing over repetitions).
+//  - S_r is computed from (9), not as dq - qdot_r: the two differ off the constraint by the
+//    measured normal velocity J_phi^T (J_phi dq) / |J_phi|^2, physically zero on the surface but
+//    in a measurement encoder noise that K_d would feed straight into the contact force.
 //  - Eq. (13) prints p_0 and the text rho_0, rho_1; the experiments give rho_1 = rho_2 = 200. Here
 //    rho_position (rho_0, S_dp) and rho_force (rho_1, S_dF).
 //  - The double integral Delta_F2 integrates Delta_F from t0 (the two lower limits t1, t0 of the
@@ -108,6 +118,14 @@ class SlidingModeForcePosition {
  public:
   SlidingModeForcePosition(Eigen::Index joints, SlidingModeParams params);
   void reset(SlidingModeState& state) const noexcept;
+  /// Bumpless engagement, after reset and before the first update: presets the sign integrals so
+  /// that the first command is `torque` (what the device applied before, e.g. its gravity-
+  /// compensated hold) plus the -lambda_d push along J_phi. Only what the integrals carry is
+  /// preset: nothing along joints with gamma_1 = 0, nothing along J_phi when gamma_2 = 0.
+  /// Ignored after the first update or for non-finite input.
+  void engage(const Eigen::Ref<const Eigen::VectorXd>& torque,
+              const Eigen::Ref<const Eigen::VectorXd>& constraint_jacobian,
+              SlidingModeState& state) const noexcept;
   void update(const SlidingModeInput& input, SlidingModeState& state,
               SlidingModeOutput& output) const noexcept;
   Eigen::Index joints() const { return joints_; }

@@ -58,6 +58,8 @@ SlidingModeController::SlidingModeController(SlidingModeForcePosition controller
   params::require(reference_.q_desired.rows() == n && reference_.dq_desired.rows() == n &&
                       reference_.q_desired.cols() > 0 && reference_.dq_desired.cols() == reference_.q_desired.cols(),
                   "q_desired and dq_desired must be (actuated joints, steps)");
+  params::require(reference_.engage_torque.size() == 0 || reference_.engage_torque.size() == n,
+                  "engage_torque must be empty or list " + std::to_string(n) + " joints");
   params::require(kinematics_.frame_names().size() == 2 && kinematics_.jacobian_count() == 1,
                   "kinematics must have the task frame (with Jacobian) and the sensor frame (pose)");
 }
@@ -88,6 +90,9 @@ void SlidingModeController::compute(const Measurement& measurement, Eigen::Ref<E
   input_.lambda_desired = reference_.lambda_desired.size() > 0
                               ? reference_.lambda_desired[std::min<Eigen::Index>(column, reference_.lambda_desired.size() - 1)]
                               : 0.0;
+  if (step_ == 0 && reference_.engage_torque.size() > 0) {
+    controller_.engage(reference_.engage_torque, input_.constraint_jacobian, state_);
+  }
   controller_.update(input_, state_, output_);
   tau = output_.tau;
   Eigen::Index c = 0;

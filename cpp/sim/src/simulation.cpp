@@ -72,9 +72,11 @@ Simulation::Simulation(const mjModel* model, mjData* data, SimulationParams para
     params::require(s.force_address >= 0 && s.force_address + 3 <= m_->nsensordata, "sensor address out of range");
   }
   params::require(p_.delay_samples >= 0, "delay_samples must be >= 0");
+  params::require(p_.velocity_filter_order >= 1 && p_.velocity_filter_order <= 4,
+                  "velocity_filter_order must be 1..4, got " + std::to_string(p_.velocity_filter_order));
   human_torque_ = Eigen::VectorXd::Zero(nh);
   q_measured_previous_ = Eigen::VectorXd::Zero(nr);
-  dq_filtered_ = Eigen::VectorXd::Zero(nr);
+  dq_filtered_ = Eigen::MatrixXd::Zero(nr, p_.velocity_filter_order);
   tare_.assign(p_.sensors.size(), Eigen::Matrix<double, 6, 1>::Zero());
   true_wrench_.assign(p_.sensors.size(), Eigen::Matrix<double, 6, 1>::Zero());
   coupling_wrench_.assign(p_.couplings.size(), Eigen::Matrix<double, 6, 1>::Zero());
@@ -252,10 +254,14 @@ void Simulation::sample(double time) {
     const double step = p_.counts_per_revolution > 0 ? 2 * M_PI / (p_.counts_per_revolution * p_.gear_ratio[j]) : 0;
     const double q = quantize(d_->qpos[dof], step);
     const double raw_velocity = started_ ? (q - q_measured_previous_[j]) / p_.control_period : 0.0;
-    dq_filtered_[j] += alpha * (raw_velocity - dq_filtered_[j]);
     q_measured_previous_[j] = q;
+    double velocity = raw_velocity;
+    for (Eigen::Index k = 0; k < dq_filtered_.cols(); ++k) {
+      dq_filtered_(j, k) += alpha * (velocity - dq_filtered_(j, k));
+      velocity = dq_filtered_(j, k);
+    }
     slot.q[j] = q;
-    slot.dq[j] = dq_filtered_[j];
+    slot.dq[j] = velocity;
   }
   for (std::size_t i = 0; i < p_.sensors.size(); ++i) {
     const ForceSensorModel& s = p_.sensors[i];

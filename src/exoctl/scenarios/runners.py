@@ -27,6 +27,7 @@ def plant_config(config: dict, robot: str, q0, human: bool = True, plane=None, *
     sensors = sim.SensorConfig(noise=s["noise"], adc_bits=s["adc_bits"], tare=s["tare"],
                                counts_per_revolution=s["counts_per_revolution"],
                                gear_ratio=s["gear_ratio"], velocity_cutoff_hz=s["velocity_cutoff_hz"],
+                               velocity_filter_order=s["velocity_filter_order"],
                                delay_samples=s["delay_samples"])
     return sim.PlantConfig(robot=robot, control_period=p["control_period_s"], timestep=p["timestep_s"],
                            q0=tuple(q0), human=human_config, couplings=couplings, sensors=sensors,
@@ -76,6 +77,14 @@ def lexos_plane(start, end):
     return normal, float(normal @ start)
 
 
+def gravity_torque(robot, q) -> np.ndarray:
+    """g(q) by pinocchio, N m: the gravity-compensated hold the device is in before a controller
+    engages (the controllers start bumpless from it)."""
+    import pinocchio as pin
+    model = pin.buildModelFromMJCF(str(robot.mjcf_path))
+    return pin.computeGeneralizedGravity(model, model.createData(), np.asarray(q, dtype=float))
+
+
 def run_lexos(config: dict, progress) -> dict:
     task, gains = config["task"], config["controller"]
     robot = models.load("l-exos")
@@ -107,7 +116,7 @@ def run_lexos(config: dict, progress) -> dict:
     controller = _core.sim.SlidingModeController(
         smc, str(robot.mjcf_path), "end_effector", "handle_sensor", actuated, 0, normal, offset,
         np.ascontiguousarray(q_path[:, actuated].T), np.ascontiguousarray(dq_path[:, actuated].T),
-        lambda_desired)
+        lambda_desired, engage_torque=gravity_torque(robot, q_path[0])[actuated])
     log = run_in_chunks(plant, controller, t[-1] + dt, progress)
 
     steps = len(log.time)
@@ -133,11 +142,18 @@ def run_lexos(config: dict, progress) -> dict:
             "force_max_error_n": float(np.abs(force_error[settled]).max()),
             "constraint_rms_m": float(np.sqrt(np.mean(phi[settled] ** 2))),
             "constraint_max_m": float(np.abs(phi[settled]).max()),
-            "convergence_time_s": _convergence_time(log.time, np.abs(force_error), 0.05),
+            # Sensor noise alone exceeds 0.05 N in single samples: converged is the 0.1 s moving
+            # average of the error (its bias) staying within the force target.
+            "convergence_time_s": _convergence_time(log.time, np.abs(_moving_average(force_error, 0.1, dt)), 0.05),
         })
     else:
         metrics["convergence_time_s"] = _convergence_time(log.time, error, 0.002)
     return {"logs": {"run": log}, "metrics": metrics, "reference_path": path[:steps]}
+
+
+def _moving_average(x, window_s, dt):
+    n = max(1, int(round(window_s / dt)))
+    return np.convolve(x, np.ones(n) / n, mode="same")
 
 
 def _convergence_time(t, error, tolerance):

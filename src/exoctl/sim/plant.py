@@ -89,6 +89,7 @@ class SensorConfig:
     counts_per_revolution: float = 8192.0
     gear_ratio: float = 20.0         # [E] tendon-pulley / harmonic reduction
     velocity_cutoff_hz: float = 50.0  # [E] low-pass of the differentiated encoder position
+    velocity_filter_order: int = 1    # [E] identical first-order stages of that low-pass
     delay_samples: int = 0
 
 
@@ -312,6 +313,7 @@ class Plant:
         p.counts_per_revolution = s.counts_per_revolution
         p.gear_ratio = np.full(self.robot.nq, s.gear_ratio)
         p.velocity_cutoff_hz = s.velocity_cutoff_hz
+        p.velocity_filter_order = s.velocity_filter_order
         p.delay_samples = s.delay_samples
         p.coulomb_friction = np.full(self.robot.nq, cfg.coulomb_friction)
         p.seed = cfg.seed

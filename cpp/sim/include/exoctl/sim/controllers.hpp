@@ -39,6 +39,8 @@ class SlidingModeController final : public Controller {
   struct Reference {
     Eigen::MatrixXd q_desired, dq_desired;  ///< actuated joints x steps, rad, rad/s
     Eigen::VectorXd lambda_desired;         ///< per step, N (ignored without force control)
+    Eigen::VectorXd engage_torque;          ///< actuated joints, N m: the torque before the first
+                                            ///< step (SlidingModeForcePosition::engage); empty: none
   };
   SlidingModeController(SlidingModeForcePosition controller, Kinematics kinematics,
                         std::vector<int> actuated, int sensor, PlaneConstraint plane, Reference reference);

@@ -84,6 +84,7 @@ struct SimulationParams {
   double counts_per_revolution = 0;  ///< 0: no quantization
   Eigen::VectorXd gear_ratio;        ///< per robot joint
   double velocity_cutoff_hz = 0;     ///< 0: raw backward difference
+  int velocity_filter_order = 1;     ///< identical first-order stages in cascade, 1..4
   Eigen::VectorXd coulomb_friction;  ///< per robot joint, N m
   double coulomb_velocity = 0.01;    ///< rad/s of the tanh smoothing
   HumanModel human;
@@ -193,7 +194,8 @@ class Simulation {
   std::normal_distribution<double> normal_{0.0, 1.0};
   std::vector<Eigen::Matrix3d> rest_rotation_;  // R_r^T R_h at the start, per coupling
   Eigen::VectorXd human_torque_;                // held between control steps
-  Eigen::VectorXd q_measured_previous_, dq_filtered_;
+  Eigen::VectorXd q_measured_previous_;
+  Eigen::MatrixXd dq_filtered_;  // (robot joints, filter stages)
   std::vector<Eigen::Matrix<double, 6, 1>> tare_;
   std::vector<Measurement> delay_line_;
   std::size_t delay_head_ = 0;
