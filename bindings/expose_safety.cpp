@@ -64,6 +64,8 @@ void expose_safety(nb::module_& m) {
       .def_rw("overrun_limit", &SafetyParams::overrun_limit)
       .def_rw("saturation_limit", &SafetyParams::saturation_limit)
       .def_rw("hold_damping", &SafetyParams::hold_damping)
+      .def_rw("yield_gain", &SafetyParams::yield_gain)
+      .def_rw("rom_stiffness", &SafetyParams::rom_stiffness)
       .def_rw("brake_time", &SafetyParams::brake_time)
       .def_rw("switch_time", &SafetyParams::switch_time)
       .def_rw("fault_capacity", &SafetyParams::fault_capacity);
@@ -80,6 +82,7 @@ void expose_safety(nb::module_& m) {
       .def_rw("moment", &SafetyInput::moment)
       .def_rw("tau_command", &SafetyInput::tau_command)
       .def_rw("gravity", &SafetyInput::gravity)
+      .def_rw("sensor_jacobian", &SafetyInput::sensor_jacobian)
       .def_rw("has_reference", &SafetyInput::has_reference)
       .def_rw("x_reference", &SafetyInput::x_reference)
       .def_rw("controller_id", &SafetyInput::controller_id)
@@ -88,6 +91,7 @@ void expose_safety(nb::module_& m) {
       .def(nb::init<const SafetySupervisor&>(), "supervisor"_a)
       .def_ro("tau", &SafetyOutput::tau)
       .def_ro("level", &SafetyOutput::level)
+      .def_ro("yielding", &SafetyOutput::yielding)
       .def_prop_ro("active", [](const SafetyOutput& o) {
         nb::list kinds;
         for (int k = 0; k < kFaultKinds; ++k)
@@ -97,6 +101,7 @@ void expose_safety(nb::module_& m) {
   nb::class_<SafetyState>(m, "SafetyState")
       .def(nb::init<const SafetySupervisor&>(), "supervisor"_a)
       .def_ro("level", &SafetyState::level)
+      .def_ro("yielding", &SafetyState::yielding)
       .def_ro("cycle", &SafetyState::cycle)
       .def_ro("recorded", &SafetyState::recorded)
       .def("faults", &fault_records, "Recorded faults, oldest first: dicts of cycle, time, kind, index, "

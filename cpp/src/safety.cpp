@@ -41,6 +41,14 @@ struct Findings {
   }
 };
 
+constexpr std::uint32_t bit(FaultKind kind) { return 1u << static_cast<int>(kind); }
+// The faults that start a yielding safe stop, and those it survives (they say nothing against
+// the force data or the joint readings it moves by).
+constexpr std::uint32_t kYieldTriggers = bit(FaultKind::interaction_force) | bit(FaultKind::interaction_torque);
+constexpr std::uint32_t kYieldCompatible = kYieldTriggers | bit(FaultKind::joint_range) | bit(FaultKind::torque_limit) |
+                                           bit(FaultKind::torque_rate) | bit(FaultKind::command_loss) | bit(FaultKind::velocity_limit) |
+                                           bit(FaultKind::command_non_finite) | bit(FaultKind::workspace);
+
 int blend_cycles(const SafetyParams& p) {
   return p.switch_time > 0 ? std::max(1, static_cast<int>(std::lround(p.switch_time / p.dt))) : 0;
 }
@@ -138,6 +146,11 @@ SafetySupervisor::SafetySupervisor(SafetyParams params) : params_(std::move(para
   if (p.hold_damping.size() == 0) p.hold_damping = Eigen::VectorXd::Zero(na);
   params::require_size("hold_damping", p.hold_damping, na);
   params::require_positive("hold_damping", p.hold_damping, true);
+  params::require(std::isfinite(p.yield_gain) && p.yield_gain >= 0,
+                  "yield_gain must be finite and >= 0, got " + params::number(p.yield_gain));
+  if (p.rom_stiffness.size() == 0) p.rom_stiffness = Eigen::VectorXd::Zero(na);
+  params::require_size("rom_stiffness", p.rom_stiffness, na);
+  params::require_positive("rom_stiffness", p.rom_stiffness, true);
   params::require_positive("brake_time", p.brake_time);
   params::require_nonnegative("switch_time", p.switch_time);
   params::require(p.fault_capacity >= 1, "fault_capacity must be >= 1, got " + std::to_string(p.fault_capacity));
@@ -149,7 +162,8 @@ SafetyInput::SafetyInput(const SafetySupervisor& s)
       force(Eigen::Matrix3Xd::Zero(3, s.sensors())),
       moment(Eigen::Matrix3Xd::Zero(3, s.sensors())),
       tau_command(Eigen::VectorXd::Zero(s.actuated())),
-      gravity(Eigen::VectorXd::Zero(s.actuated())) {}
+      gravity(Eigen::VectorXd::Zero(s.actuated())),
+      sensor_jacobian(Eigen::MatrixXd::Zero(6 * s.sensors(), s.joints())) {}
 
 SafetyOutput::SafetyOutput(const SafetySupervisor& s) : tau(Eigen::VectorXd::Zero(s.actuated())) {}
 
@@ -174,6 +188,7 @@ const FaultRecord& SafetyState::fault(std::size_t i) const {
 
 void SafetySupervisor::reset(SafetyState& state) const noexcept {
   state.level = kRunning;
+  state.yielding = false;
   state.primed = false;
   state.stale = state.command_age = state.overruns = state.saturated = 0;
   state.blend_from = state.tau_previous;
@@ -284,7 +299,10 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyO
 
   const SafetyLevel before = state.level;
   state.level = higher(state.level, f.request);
-  if (state.level >= kSafeStop && before < kSafeStop) state.safe_stop_since = state.last_time;
+  if (state.level >= kSafeStop && before < kSafeStop) {
+    state.safe_stop_since = state.last_time;
+    state.yielding = p.yield_gain > 0 && (f.active & kYieldTriggers);
+  }
   if (state.level == kSafeStop && state.last_time - state.safe_stop_since > p.brake_time) {
     for (Eigen::Index j = 0; j < nj; ++j) {
       if (std::abs(in.dq[j]) > p.velocity_limit[j]) {
@@ -295,10 +313,14 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyO
     }
   }
 
+  if (state.level != kSafeStop || (f.active & ~kYieldCompatible)) state.yielding = false;
+
   if (state.level == kSafeStop) {
+    // out.tau first holds the yield's feed-through; a non-finite one falls back to the plain hold.
+    if (state.yielding) state.yielding = yield_torque(in, out.tau);
     for (Eigen::Index a = 0; a < na; ++a) {
       const double hold = in.gravity[a] - p.hold_damping[a] * in.dq[p.actuated[static_cast<std::size_t>(a)]];
-      out.tau[a] = std::clamp(hold, -p.torque_limit[a], p.torque_limit[a]);
+      out.tau[a] = std::clamp(hold + (state.yielding ? out.tau[a] : 0.0), -p.torque_limit[a], p.torque_limit[a]);
     }
     if (!out.tau.allFinite()) state.level = kEmergency;  // unreachable with finite q, dq, g; kept as the last guard
   }
@@ -342,6 +364,32 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyO
   state.primed = true;
   out.level = state.level;
   out.active = f.active;
+  out.yielding = state.yielding;
+}
+
+bool SafetySupervisor::yield_torque(const SafetyInput& in, Eigen::VectorXd& tau) const noexcept {
+  const SafetyParams& p = params_;
+  for (Eigen::Index a = 0; a < actuated(); ++a) {
+    const Eigen::Index j = p.actuated[static_cast<std::size_t>(a)];
+    double feed = 0;
+    for (Eigen::Index i = 0; i < sensors(); ++i) {
+      Eigen::Matrix<double, 6, 1> wrench;
+      wrench << in.force.col(i), in.moment.col(i);
+      feed += in.sensor_jacobian.col(j).segment<6>(6 * i).dot(wrench);
+    }
+    feed *= p.yield_gain;
+    double rom = 0;
+    if (in.q[j] >= p.joint_upper[j]) {
+      feed = std::min(feed, 0.0);
+      rom = -p.rom_stiffness[a] * (in.q[j] - p.joint_upper[j]);
+    } else if (in.q[j] <= p.joint_lower[j]) {
+      feed = std::max(feed, 0.0);
+      rom = -p.rom_stiffness[a] * (in.q[j] - p.joint_lower[j]);
+    }
+    tau[a] = feed + rom;
+    if (!std::isfinite(tau[a])) return false;
+  }
+  return true;
 }
 
 FuzzReport fuzz_supervisor(const SafetySupervisor& supervisor, std::uint64_t inputs, std::uint64_t seed) {
@@ -409,8 +457,14 @@ FuzzReport fuzz_supervisor(const SafetySupervisor& supervisor, std::uint64_t inp
       in.tau_command[a] = pick(rng) < 50 ? pd_out.tau[j] : hostile ? value(2 * limit) : inside(-limit, limit);
       in.gravity[a] = hostile ? value(limit) : inside(-limit, limit);
     }
+    for (Eigen::Index r = 0; r < in.sensor_jacobian.rows(); ++r) {
+      for (Eigen::Index j = 0; j < nj; ++j) in.sensor_jacobian(r, j) = value(1.0);
+    }
+    // Now and then past the force limit, so that the yielding safe stop is exercised.
+    const double scale = pick(rng) < 5 ? 4.0 : 1.0;
     for (Eigen::Index i = 0; i < in.force.cols(); ++i) {
-      const double force = std::min(p.force_limit[i], p.bias_drift_limit) / 2, moment = std::min(p.moment_limit[i], 1.0) / 2;
+      const double force = scale * std::min(p.force_limit[i], p.bias_drift_limit) / 2;
+      const double moment = std::min(p.moment_limit[i], 1.0) / 2;
       for (int a = 0; a < 3; ++a) {
         in.force(a, i) = value(0.0) + force * uniform(rng);
         in.moment(a, i) = value(0.0) + moment * uniform(rng);

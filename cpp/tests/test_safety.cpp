@@ -85,6 +85,17 @@ TEST(SafetySupervisor, ValidationNamesTheFieldAndNumbers) {
   p.hold_damping = Eigen::Vector3d::Ones();
   EXPECT_THROW(exoctl::SafetySupervisor{p}, std::invalid_argument);
   p = params();
+  p.yield_gain = -1;
+  try {
+    exoctl::SafetySupervisor s(p);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "yield_gain must be finite and >= 0, got -1");
+  }
+  p = params();
+  p.rom_stiffness = Eigen::Vector3d::Ones();
+  EXPECT_THROW(exoctl::SafetySupervisor{p}, std::invalid_argument);
+  p = params();
   p.force_limit[0] = 0;
   try {
     exoctl::SafetySupervisor s(p);
@@ -193,6 +204,122 @@ TEST(SafetySupervisor, InteractionForceTrips) {
   m.in.moment.col(0) << 0, 0, -above(1.5);
   EXPECT_EQ(m.cycle(), SafetyLevel::safe_stop);
   EXPECT_TRUE(m.active(FaultKind::interaction_torque));
+}
+
+// Yielding: k = 2; J columns of joints 0 and 1 chosen so that J^T w is exact in binary.
+exoctl::SafetyParams yielding_params() {
+  auto p = params();
+  p.bias_drift_limit = 100;
+  p.yield_gain = 2;
+  p.rom_stiffness = Eigen::Vector2d(8, 4);
+  return p;
+}
+
+void set_yield_inputs(Loop& l) {
+  l.in.gravity << 3, -1;
+  l.in.dq << 0.5, -0.25, 0;
+  l.in.sensor_jacobian.setZero();
+  l.in.sensor_jacobian.col(0) << 0, 0.125, 0, 0, 0, -1;
+  l.in.sensor_jacobian.col(1) << 0, -0.0625, 0, 0, 0, 2;
+  l.in.sensor_jacobian.col(2) << 1, 1, 1, 1, 1, 1;  // passive joint: not used
+  l.in.force.col(0) << 0, 32, 0;
+  l.in.moment.col(0) << 0, 0, 0.5;
+}
+
+TEST(SafetySupervisor, YieldingSafeStopFeedsTheCuffWrenchThrough) {
+  Loop l(yielding_params());
+  set_yield_inputs(l);
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+  EXPECT_TRUE(l.out.yielding);
+  // J^T w = (0.125 * 32 - 0.5, -0.0625 * 32 + 2 * 0.5) = (3.5, -1); hold g - D dq = (1, 1);
+  // tau = hold + 2 J^T w = (8, -1).
+  EXPECT_EQ(l.out.tau, Eigen::Vector2d(8, -1));
+  // Latched: with the force back under its limit the robot still yields to it.
+  l.in.force.col(0) << 0, 16, 0;
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+  EXPECT_EQ(l.out.tau, Eigen::Vector2d(1 + 2 * 1.5, 1 + 2 * 0.0));
+  // Clamped to the torque limit like any other output: hold (7, 1) + (7, -2).
+  l.in.force.col(0) << 0, 32, 0;
+  l.in.gravity << 9, -1;
+  l.cycle();
+  EXPECT_EQ(l.out.tau, Eigen::Vector2d(10, -1));
+  // A reading at full scale (40 N) is no force to follow: the plain hold from then on.
+  l.in.force.col(0) << 0, 40, 0;
+  l.cycle();
+  EXPECT_TRUE(l.active(FaultKind::sensor_saturated));
+  EXPECT_FALSE(l.out.yielding);
+  EXPECT_EQ(l.out.tau, Eigen::Vector2d(7, 1));
+  auto p = yielding_params();
+  p.yield_gain = 0;  // k = 0: the plain hold
+  Loop h(p);
+  set_yield_inputs(h);
+  h.cycle();
+  EXPECT_FALSE(h.out.yielding);
+  EXPECT_EQ(h.out.tau, Eigen::Vector2d(1, 1));
+}
+
+TEST(SafetySupervisor, YieldStopsAtTheRangeOfMotion) {
+  Loop l(yielding_params());
+  set_yield_inputs(l);
+  l.in.q << 1, 0, 0;  // at joint_upper[0]: the outward feed (+7) is cut, no spring yet
+  l.cycle();
+  EXPECT_EQ(l.out.tau, Eigen::Vector2d(1, -1));
+  Loop b(yielding_params());
+  set_yield_inputs(b);
+  b.in.q << 1.25, -1.25, 0;  // beyond both bounds: both feeds point out (+7, -2) and are cut;
+  b.cycle();                 // springs -8 (1.25 - 1) and -4 (-1.25 + 1) push back in
+  EXPECT_TRUE(b.active(FaultKind::joint_range));
+  EXPECT_TRUE(b.out.yielding);
+  EXPECT_EQ(b.out.tau, Eigen::Vector2d(1 - 2, 1 + 1));
+  b.in.sensor_jacobian.col(0) *= -1;  // a feed back inside (-7) is kept
+  b.cycle();
+  EXPECT_EQ(b.out.tau, Eigen::Vector2d(1 - 7 - 2, 1 + 1));
+}
+
+TEST(SafetySupervisor, YieldEndsForGoodOnAnyFaultAgainstItsData) {
+  // A velocity trip does not yield (only an interaction force or torque starts it).
+  Loop v(yielding_params());
+  set_yield_inputs(v);
+  v.in.force.col(0) << 0, 0, 0;
+  v.in.dq[2] = above(4);
+  v.cycle();
+  EXPECT_FALSE(v.out.yielding);
+  EXPECT_EQ(v.out.tau, Eigen::Vector2d(1, 1));
+  // A force-sensor fault ends the yield: the plain hold, latched after the sensor recovers.
+  Loop s(yielding_params());
+  set_yield_inputs(s);
+  s.cycle();
+  EXPECT_TRUE(s.out.yielding);
+  s.in.force(0, 0) = kNaN;
+  s.cycle();
+  EXPECT_FALSE(s.out.yielding);
+  EXPECT_EQ(s.out.tau, Eigen::Vector2d(1, 1));
+  s.in.force(0, 0) = 0;
+  s.cycle();
+  EXPECT_FALSE(s.out.yielding);
+  EXPECT_EQ(s.out.tau, Eigen::Vector2d(1, 1));
+  // So does a non-finite Jacobian, and a stale sample.
+  Loop j(yielding_params());
+  set_yield_inputs(j);
+  j.in.sensor_jacobian(1, 1) = kInf;
+  j.cycle();
+  EXPECT_EQ(j.out.level, SafetyLevel::safe_stop);
+  EXPECT_FALSE(j.out.yielding);
+  EXPECT_EQ(j.out.tau, Eigen::Vector2d(1, 1));
+  Loop t(yielding_params());
+  set_yield_inputs(t);
+  t.cycle();
+  for (int k = 0; k < 4; ++k) {
+    t.in.time += t.supervisor.params().dt;
+    ++t.in.command_counter;
+    t.supervisor.update(t.in, t.state, t.out);
+    EXPECT_EQ(t.out.yielding, k < 3) << k;  // stale_cycles = 3
+  }
+  // reset() unlatches; the next trip yields again.
+  t.supervisor.reset(t.state);
+  EXPECT_FALSE(t.state.yielding);
+  t.cycle();
+  EXPECT_TRUE(t.out.yielding);
 }
 
 TEST(SafetySupervisor, SaturatedReadingAtFullScale) {
@@ -400,6 +527,8 @@ TEST(SafetySupervisor, UpdateAndResetDoNotAllocate) {
   l.in.tau_command << 20, -1;
   l.in.has_reference = true;
   l.in.x_reference << 0, 0, 0.5;
+  Loop y(yielding_params());
+  set_yield_inputs(y);
   NoMallocScope scope;
   for (int k = 0; k < 20; ++k) l.cycle();           // running -> degraded -> safe stop
   l.in.force(0, 0) = kNaN;
@@ -408,12 +537,17 @@ TEST(SafetySupervisor, UpdateAndResetDoNotAllocate) {
   l.cycle();
   l.supervisor.reset(l.state);
   for (int k = 0; k < 70; ++k) l.cycle();           // the ring wraps
+  for (int k = 0; k < 5; ++k) y.cycle();            // the yielding safe stop
   EXPECT_EQ(scope.allocations(), 0u);
+  EXPECT_TRUE(y.out.yielding);
   EXPECT_EQ(l.out.level, SafetyLevel::emergency_stop);
 }
 
 TEST(SafetySupervisor, ShortFuzzKeepsEveryGuarantee) {
-  const exoctl::SafetySupervisor supervisor(params());
+  auto p = params();
+  p.yield_gain = 2;
+  p.rom_stiffness = Eigen::Vector2d(8, 4);
+  const exoctl::SafetySupervisor supervisor(p);
   const auto report = exoctl::fuzz_supervisor(supervisor, 20000, 7);
   EXPECT_EQ(report.inputs, 20000u);
   EXPECT_EQ(report.non_finite_torque, 0u);

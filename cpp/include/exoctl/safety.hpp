@@ -9,6 +9,10 @@
 //   tau_out = clamp(g(q) - D dq, +-tau_max) safe stop           (damped hold with gravity
 //                                                               compensation: the patient can move
 //                                                               the arm, it does not fall)
+//   tau_out = clamp(g(q) - D dq + k sum_i J_i^T w_i + tau_rom, +-tau_max)
+//                                           yielding safe stop  (tripped by interaction force or
+//                                                               torque alone: the robot moves with
+//                                                               the patient, see below)
 //   tau_out = 0                             emergency stop      (when even the hold can not be
 //                                                               computed or does not brake)
 //
@@ -24,6 +28,17 @@
 //              saturation_limit consecutive saturated cycles
 //   emergency  non-finite joint data or gravity torque (no hold possible), emergency request,
 //              safe stop still above the velocity limit after brake_time
+// Yielding safe stop (yield_gain k > 0): when the cycle that enters safe stop finds only
+// interaction_force / interaction_torque faults, the hold also feeds the measured cuff wrenches
+// w_i = [F_i; T_i] (sensor frame, about its origin) through to the joints, tau = k J_i^T w_i with
+// J_i the sensor frame's Jacobian in its own axes: the actuators push the way the patient pushes,
+// which takes force off the cuffs (k = 1 doubles what the patient's force alone would move).
+// At a patient range-of-motion bound the yield stops: on a joint at or beyond joint_lower /
+// joint_upper the feed-through may only push back inside, and a one-sided spring
+// tau_rom = -rom_stiffness (q - bound) holds the joint at the bound. Yielding trusts the force
+// data, so any fault other than interaction force or torque, range of motion, or the
+// controller's command (torque limit or rate, command loss or non-finite, workspace) ends it for
+// good, as does a non-finite feed-through: the plain damped hold takes over until reset().
 // Freshness: the driver increments sensor_counter with each new sample and the controller
 // increments command_counter with each new command; a counter that does not move for more than
 // stale_cycles (command_timeout_cycles) updates is a stale sensor (lost command). The measured
@@ -95,6 +110,8 @@ struct SafetyParams {
   int overrun_limit = 2;                 ///< consecutive overruns tolerated in degraded
   int saturation_limit = 5;              ///< consecutive cycles of clamped torque tolerated
   Eigen::VectorXd hold_damping;          ///< D per actuated joint, >= 0, N m s/rad
+  double yield_gain = 0;                 ///< k of the yielding safe stop, >= 0 (0: never yields)
+  Eigen::VectorXd rom_stiffness;         ///< per actuated joint, >= 0, N m/rad: the yield's bound
   double brake_time = 0.2;               ///< s in safe stop before the velocity must be in limit
   double switch_time = 0.05;             ///< s, bumpless blend after a switch or reset
   int fault_capacity = 64;               ///< records kept (oldest overwritten)
@@ -121,6 +138,10 @@ struct SafetyInput {
   Eigen::Matrix3Xd force, moment;        ///< per sensor, sensor frame, N, N m
   Eigen::VectorXd tau_command;           ///< controller output per actuated joint, N m
   Eigen::VectorXd gravity;               ///< g(q) per actuated joint, N m (e.g. Dynamics::gravity)
+  /// 6 sensors x joints: rows 6i..6i+5 are J_i, the Jacobian of sensor i's frame origin in the
+  /// sensor frame's own axes ([v; w] = J_i dq, pinocchio's LOCAL), so that J_i^T [F_i; T_i] is
+  /// the joint torque of sensor i's wrench. Read only by the yielding safe stop.
+  Eigen::MatrixXd sensor_jacobian;
   bool has_reference = false;            ///< x_reference is given this cycle
   Eigen::Vector3d x_reference = Eigen::Vector3d::Zero();  ///< task-space reference, base, m
   int controller_id = 0;                 ///< controller / gain set in charge
@@ -132,6 +153,7 @@ struct SafetyOutput {
   Eigen::VectorXd tau;                   ///< to the actuators, N m
   SafetyLevel level = SafetyLevel::running;
   std::uint32_t active = 0;              ///< bit k: FaultKind k seen this cycle
+  bool yielding = false;                 ///< the safe stop yields (see the header)
 };
 
 struct SafetyState {
@@ -142,6 +164,7 @@ struct SafetyState {
   std::uint64_t last_sensor_counter = 0, last_command_counter = 0;
   int stale = 0, command_age = 0, overruns = 0, saturated = 0;
   double safe_stop_since = 0;            ///< time stamp of entering safe stop, s
+  bool yielding = false;                 ///< in the yielding safe stop
   Eigen::VectorXd q_previous;            ///< last finite q
   Eigen::VectorXd tau_previous;          ///< last output
   Eigen::VectorXd blend_from;            ///< output held at the last switch
@@ -174,6 +197,8 @@ class SafetySupervisor {
   const SafetyParams& params() const { return params_; }
 
  private:
+  /// k sum_i J_i^T w_i + tau_rom per actuated joint into tau; false when it is not finite.
+  bool yield_torque(const SafetyInput& input, Eigen::VectorXd& tau) const noexcept;
   SafetyParams params_;
 };
 

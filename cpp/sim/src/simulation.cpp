@@ -122,13 +122,14 @@ std::vector<Simulation::Channel> Simulation::channels(const Controller& controll
   if (supervisor_) {
     add("supervisor/level", 1, "0 running, 1 degraded, 2 safe stop, 3 emergency stop", "");
     add("supervisor/active", 1, "bit mask of FaultKind", "");
+    add("supervisor/yielding", 1, "1 while the safe stop yields", "");
     add("supervisor/tau_controller", na, "N m", "actuated joint");
   }
   return out;
 }
 
 int Simulation::safety_width() const {
-  return (faults_.empty() ? 0 : 1) + (supervisor_ ? 2 + m_->nu : 0);
+  return (faults_.empty() ? 0 : 1) + (supervisor_ ? 3 + m_->nu : 0);
 }
 
 void Simulation::set_supervisor(SafetySupervisor supervisor, pinocchio::Model robot) {
@@ -144,6 +145,9 @@ void Simulation::set_supervisor(SafetySupervisor supervisor, pinocchio::Model ro
     params::require(supervisor.params().actuated[a] == p_.actuated[a], "the supervisor's actuated joints differ from the plant's");
   }
   params::require(robot.nv == nr, "the robot model must have " + std::to_string(nr) + " dofs, got " + std::to_string(robot.nv));
+  params::require(p_.sensor_names.size() == p_.sensors.size(), "every force sensor needs a name (its frame in the model)");
+  sensor_kinematics_.emplace(robot, KinematicsParams{p_.sensor_names});
+  sensor_kinematics_state_.emplace(*sensor_kinematics_);
   supervisor_.emplace(std::move(supervisor));
   safety_input_.emplace(*supervisor_);
   safety_state_.emplace(*supervisor_);
@@ -386,6 +390,17 @@ RunResult Simulation::run(Controller& controller, std::size_t steps) {
       in.tau_command = tau_controller_;
       dynamics_->gravity(measurement.q, *dynamics_state_);
       for (Eigen::Index a = 0; a < na; ++a) in.gravity[a] = dynamics_state_->gravity[p_.actuated[static_cast<std::size_t>(a)]];
+      if (supervisor_->params().yield_gain > 0) {
+        // J_i in sensor i's axes: the base-axes Jacobian rotated by R_base_sensor^T.
+        sensor_kinematics_->update(measurement.q, *sensor_kinematics_state_);
+        for (std::size_t i = 0; i < p_.sensors.size(); ++i) {
+          const Eigen::Matrix3d& R = sensor_kinematics_state_->rotation_base[i];
+          const auto& J = sensor_kinematics_state_->jacobian_base[i];
+          const auto r = static_cast<Eigen::Index>(6 * i);
+          in.sensor_jacobian.middleRows<3>(r).noalias() = R.transpose() * J.topRows<3>();
+          in.sensor_jacobian.middleRows<3>(r + 3).noalias() = R.transpose() * J.bottomRows<3>();
+        }
+      }
       supervisor_->update(in, *safety_state_, *safety_output_);
       tau = safety_output_->tau;
     }
@@ -429,6 +444,7 @@ RunResult Simulation::run(Controller& controller, std::size_t steps) {
     if (supervisor_) {
       row[c++] = static_cast<double>(safety_output_->level);
       row[c++] = safety_output_->active;
+      row[c++] = safety_output_->yielding ? 1.0 : 0.0;
       row.segment(c, na) = tau_controller_.transpose();
     }
 

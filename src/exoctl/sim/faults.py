@@ -109,6 +109,11 @@ class SafetyConfig:
     overrun_limit: int = 2
     saturation_limit: int = 5
     hold_damping_nm_s_rad: float = 2.0   # on the strongest actuator, scaled by torque limit
+    # Yielding safe stop after an interaction-force trip: tau += k J^T F of the cuffs [E]
+    # (0: the plain damped hold), and the one-sided spring that stops the yield at the patient's
+    # range of motion [E], on the strongest actuator, scaled by torque limit.
+    yield_gain: float = 2.0            # chosen with `exoctl safety sweep` (BENCHMARKS.md)
+    rom_stiffness_nm_rad: float = 400.0
     brake_time_s: float = 0.2
     switch_time_s: float = 0.05
 
@@ -138,6 +143,8 @@ class SafetyConfig:
         # Scaled with each actuator's size: the light wrist joints, sampled once per cycle, would
         # ring under the shoulder's damping.
         p.hold_damping = self.hold_damping_nm_s_rad * p.torque_limit / p.torque_limit.max()
+        p.yield_gain = self.yield_gain
+        p.rom_stiffness = self.rom_stiffness_nm_rad * p.torque_limit / p.torque_limit.max()
         p.brake_time, p.switch_time = self.brake_time_s, self.switch_time_s
         return p
 

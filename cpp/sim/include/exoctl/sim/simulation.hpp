@@ -20,8 +20,9 @@
 //                full scale / 2^(bits-1), clamped at full scale; optional tare at reset
 //   encoders     q quantized to 2 pi / (counts per revolution x gear ratio); dq a first-order
 //                low-pass of the backward difference of the quantized q
-// Safety (optional): a SafetySupervisor between the controller's torque and ctrl, with g(q) from
-// the robot's own model (Dynamics); faults injected at given times into what the controller and
+// Safety (optional): a SafetySupervisor between the controller's torque and ctrl, with g(q) and
+// the sensor frames' Jacobians (for the yielding safe stop) from the robot's own model, at the
+// measured q; faults injected at given times into what the controller and
 // the supervisor see (sensor NaN, stuck sensor, force spike, encoder glitch, bias drift), into the
 // command (saturation, command loss), into the loop timing (overrun: the physics runs on with the
 // old command) and into the human (a spasm: a joint torque burst against the robot).
@@ -41,6 +42,7 @@
 
 #include "exoctl/admittance.hpp"
 #include "exoctl/dynamics.hpp"
+#include "exoctl/kinematics.hpp"
 #include "exoctl/safety.hpp"
 
 namespace exoctl::sim {
@@ -163,7 +165,8 @@ class Simulation {
   int substeps() const { return substeps_; }
 
   /// Puts `supervisor` between the controller and the actuators; `robot` is the robot's model
-  /// (joints in robot_dofs order) for the hold's g(q). Adds the supervisor/* log channels.
+  /// (joints in robot_dofs order, a frame per sensor named as in sensor_names) for the hold's
+  /// g(q) and the yield's sensor Jacobians. Adds the supervisor/* log channels.
   void set_supervisor(SafetySupervisor supervisor, pinocchio::Model robot);
   /// Faults for the next runs (times are simulated times); adds the faults/injected channel.
   void set_faults(std::vector<FaultInjection> faults);
@@ -216,6 +219,8 @@ class Simulation {
   std::optional<SafetyOutput> safety_output_;
   std::optional<Dynamics> dynamics_;
   std::optional<DynamicsState> dynamics_state_;
+  std::optional<Kinematics> sensor_kinematics_;       // the sensor frames, for the yield
+  std::optional<KinematicsState> sensor_kinematics_state_;
   std::vector<FaultInjection> faults_;
   Measurement faulted_, stuck_;       // what the controller sees; the frozen sample
   bool stuck_taken_ = false;
