@@ -51,6 +51,7 @@ void expose_safety(nb::module_& m) {
       .def_rw("robot_lower", &SafetyParams::robot_lower)
       .def_rw("robot_upper", &SafetyParams::robot_upper)
       .def_rw("encoder_jump", &SafetyParams::encoder_jump)
+      .def_rw("force_jump", &SafetyParams::force_jump)
       .def_rw("force_limit", &SafetyParams::force_limit)
       .def_rw("moment_limit", &SafetyParams::moment_limit)
       .def_rw("full_scale", &SafetyParams::full_scale)

@@ -10,6 +10,7 @@ import pytest
 from exoctl import _core, cli, models, scenarios
 from exoctl.errors import ConfigError
 from exoctl.scenarios import sweep
+from exoctl.scenarios.runners import RUNNERS
 from exoctl.sim import FaultSpec, SafetyConfig
 from exoctl.sim.plant import MINI40_FULL_SCALE
 
@@ -114,3 +115,17 @@ def test_a_spasm_within_the_limit_is_not_blamed_for_a_later_fault(tmp_path):
     assert spasm["kind"] == "spasm" and spasm["limit_crossed_s"] is None
     assert not spasm["detected"] and spasm["action"] == "none: the cuff force stayed within its limit"
     assert nan["detected"] and nan["detection_latency_s"] == 0.0 and nan["action"] == "safe_stop"
+
+
+def test_a_spasm_is_yielded_to_within_the_force_limit():
+    # 20 N m on the elbow for 0.1 s: short enough not to carry the elbow to its range of motion.
+    config = scenarios.load("exoul7-admittance", [
+        'task.methods=["pid-admittance"]', "task.targets_mm=[[60.0, 30.0, 40.0]]",
+        "task.move_time_s=0.3", "task.hold_s=0.2", "scenario.seed=1"], ["spasm@0.3:20:0.1"])
+    [entry] = scenarios.safety_metrics(config, RUNNERS["exoul7-admittance"](config, lambda f: None)["logs"])["faults"]
+    assert entry["detected_as"] == ["interaction_force"] and entry["detection_latency_s"] == 0.0
+    assert entry["action"] == "safe_stop" and entry["yielded"]
+    # The sample that trips is over the limit by definition; from the next cycle on the yield
+    # keeps every cuff under it.
+    assert 30.0 < max(entry["peak_interaction_force_n"].values()) < 30.5
+    assert entry["peak_force_in_safe_state_n"] <= 30.0

@@ -58,11 +58,11 @@ int blend_cycles(const SafetyParams& p) {
 const char* fault_name(FaultKind kind) noexcept {
   static const char* const names[] = {
       "torque_limit",       "torque_rate",        "velocity_limit",     "joint_range",
-      "encoder_range",      "encoder_jump",       "interaction_force",  "interaction_torque",
-      "sensor_saturated",   "sensor_non_finite",  "joint_non_finite",   "sensor_stale",
-      "command_loss",       "command_non_finite", "gravity_non_finite", "bias_drift",
-      "workspace",          "timestamp",          "loop_overrun",       "brake_failure",
-      "emergency_request"};
+      "encoder_range",      "encoder_jump",       "force_jump",         "interaction_force",
+      "interaction_torque", "sensor_saturated",   "sensor_non_finite",  "joint_non_finite",
+      "sensor_stale",       "command_loss",       "command_non_finite", "gravity_non_finite",
+      "bias_drift",         "workspace",          "timestamp",          "loop_overrun",
+      "brake_failure",      "emergency_request"};
   static_assert(sizeof names / sizeof names[0] == kFaultKinds, "one name per fault kind");
   const auto k = static_cast<int>(kind);
   return k >= 0 && k < kFaultKinds ? names[k] : "none";
@@ -120,6 +120,7 @@ SafetySupervisor::SafetySupervisor(SafetyParams params) : params_(std::move(para
                         params::number(p.robot_lower[j]) + ", " + params::number(p.robot_upper[j]) + "] rad");
   }
   params::require_positive("encoder_jump", p.encoder_jump);
+  params::require(p.force_jump > 0, "force_jump must be > 0, got " + params::number(p.force_jump));
   params::require_positive("force_limit", p.force_limit);
   if (p.moment_limit.size() == 0) p.moment_limit = Eigen::VectorXd::Constant(ns, INFINITY);
   params::require_size("moment_limit", p.moment_limit, ns);
@@ -173,6 +174,7 @@ SafetyState::SafetyState(const SafetySupervisor& s)
       blend_from(Eigen::VectorXd::Zero(s.actuated())),
       blend_cycle(blend_cycles(s.params())),
       force_mean(Eigen::Matrix3Xd::Zero(3, s.sensors())),
+      force_previous(Eigen::Matrix3Xd::Zero(3, s.sensors())),
       ring(static_cast<std::size_t>(s.params().fault_capacity)) {
   previous_action.fill(kRunning);
 }
@@ -264,6 +266,9 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyO
       const double v = a < 3 ? in.force(a, i) : in.moment(a - 3, i);
       if (std::abs(v) >= p.full_scale(a, i)) f.flag(FaultKind::sensor_saturated, 6 * ii + a, v, p.full_scale(a, i), kSafeStop);
     }
+    const double jump = (in.force.col(i) - state.force_previous.col(i)).norm();
+    if (state.primed && jump > p.force_jump) f.flag(FaultKind::force_jump, ii, jump, p.force_jump, kSafeStop);
+    state.force_previous.col(i) = in.force.col(i);
     const double force = in.force.col(i).norm(), moment = in.moment.col(i).norm();
     if (force > p.force_limit[i]) f.flag(FaultKind::interaction_force, ii, force, p.force_limit[i], kSafeStop);
     if (moment > p.moment_limit[i]) f.flag(FaultKind::interaction_torque, ii, moment, p.moment_limit[i], kSafeStop);

@@ -72,6 +72,26 @@ struct Loop {
   exoctl::SafetyOutput out;
 };
 
+// Yielding: k = 2; J columns of joints 0 and 1 chosen so that J^T w is exact in binary.
+exoctl::SafetyParams yielding_params() {
+  auto p = params();
+  p.bias_drift_limit = 100;
+  p.yield_gain = 2;
+  p.rom_stiffness = Eigen::Vector2d(8, 4);
+  return p;
+}
+
+void set_yield_inputs(Loop& l) {
+  l.in.gravity << 3, -1;
+  l.in.dq << 0.5, -0.25, 0;
+  l.in.sensor_jacobian.setZero();
+  l.in.sensor_jacobian.col(0) << 0, 0.125, 0, 0, 0, -1;
+  l.in.sensor_jacobian.col(1) << 0, -0.0625, 0, 0, 0, 2;
+  l.in.sensor_jacobian.col(2) << 1, 1, 1, 1, 1, 1;  // passive joint: not used
+  l.in.force.col(0) << 0, 32, 0;
+  l.in.moment.col(0) << 0, 0, 0.5;
+}
+
 TEST(SafetySupervisor, ValidationNamesTheFieldAndNumbers) {
   auto p = params();
   p.joint_upper[1] = 2.5;
@@ -189,6 +209,20 @@ TEST(SafetySupervisor, EncoderJumpAtThePhysicalBound) {
   EXPECT_EQ(j.state.fault(0).value, above(0.0625));
 }
 
+TEST(SafetySupervisor, ForceJumpAtThePhysicalBound) {
+  auto p = yielding_params();
+  p.force_jump = 16;
+  Loop l(p);
+  l.cycle();
+  l.in.force.col(0) << 0, 0, 16;
+  EXPECT_EQ(l.cycle(), SafetyLevel::running);
+  l.in.force.col(0) << 0, 0, above(32);  // past the force limit too, but a spike: no yield
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+  EXPECT_TRUE(l.active(FaultKind::force_jump));
+  EXPECT_TRUE(l.active(FaultKind::interaction_force));
+  EXPECT_FALSE(l.out.yielding);
+}
+
 TEST(SafetySupervisor, InteractionForceTrips) {
   auto p = params();
   p.bias_drift_limit = 100;
@@ -204,26 +238,6 @@ TEST(SafetySupervisor, InteractionForceTrips) {
   m.in.moment.col(0) << 0, 0, -above(1.5);
   EXPECT_EQ(m.cycle(), SafetyLevel::safe_stop);
   EXPECT_TRUE(m.active(FaultKind::interaction_torque));
-}
-
-// Yielding: k = 2; J columns of joints 0 and 1 chosen so that J^T w is exact in binary.
-exoctl::SafetyParams yielding_params() {
-  auto p = params();
-  p.bias_drift_limit = 100;
-  p.yield_gain = 2;
-  p.rom_stiffness = Eigen::Vector2d(8, 4);
-  return p;
-}
-
-void set_yield_inputs(Loop& l) {
-  l.in.gravity << 3, -1;
-  l.in.dq << 0.5, -0.25, 0;
-  l.in.sensor_jacobian.setZero();
-  l.in.sensor_jacobian.col(0) << 0, 0.125, 0, 0, 0, -1;
-  l.in.sensor_jacobian.col(1) << 0, -0.0625, 0, 0, 0, 2;
-  l.in.sensor_jacobian.col(2) << 1, 1, 1, 1, 1, 1;  // passive joint: not used
-  l.in.force.col(0) << 0, 32, 0;
-  l.in.moment.col(0) << 0, 0, 0.5;
 }
 
 TEST(SafetySupervisor, YieldingSafeStopFeedsTheCuffWrenchThrough) {

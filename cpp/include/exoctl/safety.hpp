@@ -22,7 +22,8 @@
 //              loop overrun, force-sensor bias drift
 //   safe stop  joint velocity, joint out of the patient's range of motion, encoder reading outside
 //              the robot's range or jumping more than a physical bound in one cycle, interaction
-//              force or torque per cuff sensor, force sensor non-finite or saturated, stale sensor
+//              force or torque per cuff sensor, force sensor non-finite, saturated or jumping more
+//              than a physical bound in one cycle (a spike, never a force to yield to), stale sensor
 //              data, command loss, non-finite command, task-space reference outside the workspace,
 //              time stamp not increasing, more than overrun_limit consecutive overruns, more than
 //              saturation_limit consecutive saturated cycles
@@ -51,6 +52,7 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -65,6 +67,7 @@ enum class FaultKind : std::uint8_t {
   joint_range,         ///< index: joint; value: q, rad (patient range of motion)
   encoder_range,       ///< index: joint; value: q, rad (outside the robot's own range)
   encoder_jump,        ///< index: joint; value: |q - q_previous|, rad
+  force_jump,          ///< index: sensor; value: |F - F_previous|, N
   interaction_force,   ///< index: sensor; value: |F|, N
   interaction_torque,  ///< index: sensor; value: |T|, N m
   sensor_saturated,    ///< index: 6 sensor + axis; value: |reading|
@@ -97,6 +100,7 @@ struct SafetyParams {
   Eigen::VectorXd joint_lower, joint_upper;  ///< the patient's range of motion per joint, rad
   Eigen::VectorXd robot_lower, robot_upper;  ///< the robot's range per joint (contains the patient's), rad
   double encoder_jump = 0.05;            ///< largest physical change of q in one cycle, rad
+  double force_jump = INFINITY;          ///< largest physical change of a cuff force in one cycle, N
   Eigen::VectorXd force_limit;           ///< per cuff sensor, |F| > 0, N
   Eigen::VectorXd moment_limit;          ///< per cuff sensor, |T| > 0 (inf none), N m
   Eigen::MatrixXd full_scale;            ///< 6 x sensors, reading saturated at |value| >= full scale
@@ -172,6 +176,7 @@ struct SafetyState {
   int controller_id = 0;
   bool primed = false;                   ///< a previous update exists (timing, jumps, rates)
   Eigen::Matrix3Xd force_mean;           ///< low-passed force per sensor, N
+  Eigen::Matrix3Xd force_previous;       ///< last finite force per sensor, N
   std::uint32_t previous_active = 0;
   std::array<SafetyLevel, kFaultKinds> previous_action;  ///< per kind, while it stays active
   std::vector<FaultRecord> ring;         ///< capacity fault_capacity

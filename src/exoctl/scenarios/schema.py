@@ -69,6 +69,7 @@ SAFETY = {
     "force_limit_n": F(30.0, 0.1, 140.0), "moment_limit_nm": F(1.8, 1e-3, 100.0),
     "velocity_limit_rad_s": F(3.0, 1e-3, 100.0), "torque_rate_limit_nm_s": F(5000.0, 1e-3, 1e7),
     "rom_margin_deg": F(2.0, 0.0, 90.0), "encoder_jump_rad": F(0.05, 1e-6, 10.0),
+    "force_jump_n": F(20.0, 1e-3, 1e4),
     "bias_drift_limit_n": F(10.0, 1e-3, 1e3), "bias_time_constant_s": F(10.0, 1e-3, 1e4),
     "stale_cycles": I(0, 0, 10000), "command_timeout_cycles": I(0, 0, 10000),
     "overrun_tolerance": F(0.5, 0.0, 100.0), "overrun_limit": I(2, 0, 10000),

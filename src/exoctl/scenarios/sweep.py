@@ -58,13 +58,15 @@ def run(time: float = 0.3, duration: float = 0.5, kinds=SWEEP_KINDS) -> dict:
 
 def print_table(report: dict) -> None:
     print(f"{'fault':20s} {'detected as':28s} {'latency':>9s} {'safe state':>11s} {'action':>15s} "
-          f"{'peak force':>11s} {'limit':>6s}  targets")
+          f"{'peak force':>11s} {'in safe st.':>11s} {'limit':>6s}  targets")
     for r in report["faults"]:
         latency = "-" if r["detection_latency_s"] is None else f"{r['detection_latency_s'] * 1e3:.3g} ms"
         safe = "-" if r["safe_state_latency_s"] is None else f"{r['safe_state_latency_s'] * 1e3:.3g} ms"
         peak = max(r.get("peak_interaction_force_n", {0: 0.0}).values())
-        print(f"{r['kind']:20s} {','.join(r['detected_as'])[:28]:28s} {latency:>9s} {safe:>11s} {r['action']:>15s} "
-              f"{peak:9.2f} N {r['force_limit_n']:4.0f} N  {'met' if r['targets_met'] else 'NOT met'}")
+        held = "-" if r.get("peak_force_in_safe_state_n") is None else f"{r['peak_force_in_safe_state_n']:.2f} N"
+        action = r["action"] + (" (yield)" if r.get("yielded") else "")
+        print(f"{r['kind']:20s} {','.join(r['detected_as'])[:28]:28s} {latency:>9s} {safe:>11s} {action:>15s} "
+              f"{peak:9.2f} N {held:>11s} {r['force_limit_n']:4.0f} N  {'met' if r['targets_met'] else 'NOT met'}")
     print("all targets met" if report["all_targets_met"] else "SOME TARGETS NOT MET")
 
 

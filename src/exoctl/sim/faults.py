@@ -2,7 +2,8 @@
 
 `SafetyConfig` holds one patient's limits and becomes the C++ `SafetySupervisor` that sits between
 the controller and the actuators (exoctl/safety.hpp): running -> degraded -> safe stop (damped
-hold with gravity compensation, tau = g(q) - D dq) -> emergency stop (zero torque), latched.
+hold with gravity compensation, tau = g(q) - D dq, yielding to the cuff forces,
++ k J^T F, after an interaction-force trip) -> emergency stop (zero torque), latched.
 `FaultSpec` is one injected fault, `KIND@TIME[:PARAM[:DURATION]]` on the command line.
 `fault_report` reads a run log and says, per injected fault, when it was detected, what the
 supervisor did and how large the interaction force got.
@@ -101,6 +102,8 @@ class SafetyConfig:
     torque_rate_limit_nm_s: float = 5000.0
     rom_margin_deg: float = 2.0           # patient range = robot range narrowed by this on each side
     encoder_jump_rad: float = 0.05        # 50 rad/s for one 1 ms cycle: no arm moves like that
+    # [E] per cycle: through a 2000 N/m cuff 20 N in 1 ms takes 10 m/s; a step like it is a spike.
+    force_jump_n: float = 20.0
     bias_drift_limit_n: float = 10.0
     bias_time_constant_s: float = 10.0
     stale_cycles: int = 0
@@ -133,6 +136,7 @@ class SafetyConfig:
         p.robot_lower, p.robot_upper = lower, upper
         p.joint_lower, p.joint_upper = lower + margin, upper - margin
         p.encoder_jump = self.encoder_jump_rad
+        p.force_jump = self.force_jump_n
         p.force_limit = np.full(sensors, self.force_limit_n)
         p.moment_limit = np.full(sensors, self.moment_limit_nm)
         p.full_scale = np.tile(np.asarray(full_scale, float)[:, None], (1, sensors))
@@ -161,7 +165,9 @@ def fault_report(log, faults: list[FaultSpec], force_limit_n: float, dt: float) 
     a spasm becomes a fault only when the measured cuff force exceeds its limit, so its latency
     counts from that step (`limit_crossed_s`);
     the safe state is safe stop or emergency stop, or degraded for faults that only degrade.
-    The peak interaction force is the largest true cuff force from the injection to the end.
+    The peak interaction force is the largest true cuff force from the injection to the end;
+    `peak_force_in_safe_state_n` the largest from the cycle after the safe stop was reached
+    (when its torque first acts); `yielded`: the safe stop yielded to the cuff forces.
     """
     t = log.time
     level = log["supervisor/level"] if "supervisor/level" in log else np.zeros_like(t)
@@ -204,6 +210,13 @@ def fault_report(log, faults: list[FaultSpec], force_limit_n: float, dt: float) 
             entry["safe_state_latency_s"] = float(t[reached[0]] - t[first])
         peak = {s: float(np.linalg.norm(log[f"sensors/{s}/wrench_true"][after, :3], axis=1).max()) for s in sensors}
         entry["peak_interaction_force_n"] = peak
+        # What the safe state lets through: from the first cycle its torque acts (the one after
+        # it is reached) to the end.
+        held = reached[1:] if len(reached) and top >= 2 else after[:0]
+        entry["peak_force_in_safe_state_n"] = (
+            max(float(np.linalg.norm(log[f"sensors/{s}/wrench_true"][held, :3], axis=1).max()) for s in sensors)
+            if len(held) and sensors else None)
+        entry["yielded"] = bool("supervisor/yielding" in log and log["supervisor/yielding"][after].max() > 0)
         entry["force_limit_n"] = force_limit_n
         entry["force_within_limit"] = all(v <= force_limit_n for v in peak.values())
         out.append(entry)
