@@ -39,8 +39,7 @@ def safety_setup(config: dict):
     faults = [sim.FaultSpec(f["kind"], f["time_s"], f.get("param"), f.get("duration_s"), f["index"])
               for f in config.get("faults", [])]
     s = config["safety"]
-    enabled = s["enabled"] == "on" or (s["enabled"] == "auto" and bool(faults))
-    safety = sim.SafetyConfig(**{k: v for k, v in s.items() if k != "enabled"}) if enabled else None
+    safety = sim.SafetyConfig(**{k: v for k, v in s.items() if k != "enabled"}) if s["enabled"] == "on" else None
     return safety, faults
 
 

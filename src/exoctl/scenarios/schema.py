@@ -62,10 +62,12 @@ PLANT = {
     "coulomb_friction_nm": F(0.05, 0.0, 100.0),
     "human": HUMAN, "sensors": SENSORS,
 }
-# The supervisor's limits for this patient (exoctl.sim.faults.SafetyConfig). "auto": on when
-# faults are injected. ISO/TS 15066's hand limit (140 N) bounds the cuff force limit.
+# The supervisor's limits for this patient (exoctl.sim.faults.SafetyConfig). Every run is
+# supervised; "off" is for debugging a controller without it (injected faults still act, and
+# metrics.json says the run was unsupervised). ISO/TS 15066's hand limit (140 N) bounds the cuff
+# force limit.
 SAFETY = {
-    "enabled": S("auto", ("auto", "on", "off")),
+    "enabled": S("on", ("on", "off")),
     "force_limit_n": F(30.0, 0.1, 140.0), "moment_limit_nm": F(1.8, 1e-3, 100.0),
     "velocity_limit_rad_s": F(3.0, 1e-3, 100.0), "torque_rate_limit_nm_s": F(5000.0, 1e-3, 1e7),
     "rom_margin_deg": F(2.0, 0.0, 90.0), "encoder_jump_rad": F(0.05, 1e-6, 10.0),
