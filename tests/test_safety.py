@@ -93,9 +93,14 @@ def test_bad_fault_input_is_one_line_and_status_2(argv, capsys):
 def test_run_folder_records_faults(tmp_path):
     config = sweep.scenario("command-loss", 0.1, 0.3)
     metrics = scenarios.run(config, tmp_path / "run", progress=False)
-    [entry] = metrics["faults"]
+    entry, record = metrics["faults"]
+    assert entry["source"] == "injected"
     assert entry["kind"] == "command-loss" and entry["detected_as"] == ["command_loss"]
     assert entry["detection_latency_s"] == 0.0 and entry["action"] == "safe_stop"
+    # The supervisor's own record of it, tied to the injection.
+    assert record["source"] == "supervisor" and record["kind"] == "command_loss" and record["injection"] == 0
+    assert record["time_s"] == pytest.approx(0.1) and record["detection_latency_s"] == pytest.approx(0.0)
+    assert record["action"] == "safe_stop"
     assert metrics["supervisor_final_level"] == {"pid-admittance": "safe_stop"}
     assert "[[faults]]" in (tmp_path / "run" / "config.toml").read_text()
 
@@ -111,7 +116,7 @@ def test_a_spasm_within_the_limit_is_not_blamed_for_a_later_fault(tmp_path):
                  "task.move_time_s=0.4", "task.hold_s=0.4", "scenario.seed=1"]
     config = scenarios.load("exoul7-admittance", overrides, ["spasm@0.1:5:0.2", "sensor-nan@0.5"])
     metrics = scenarios.run(config, tmp_path / "run", progress=False)
-    spasm, nan = metrics["faults"]
+    spasm, nan = [e for e in metrics["faults"] if e["source"] == "injected"]
     assert spasm["kind"] == "spasm" and spasm["limit_crossed_s"] is None
     assert not spasm["detected"] and spasm["action"] == "none: the cuff force stayed within its limit"
     assert nan["detected"] and nan["detection_latency_s"] == 0.0 and nan["action"] == "safe_stop"
@@ -122,10 +127,38 @@ def test_a_spasm_is_yielded_to_within_the_force_limit():
     config = scenarios.load("exoul7-admittance", [
         'task.methods=["pid-admittance"]', "task.targets_mm=[[60.0, 30.0, 40.0]]",
         "task.move_time_s=0.3", "task.hold_s=0.2", "scenario.seed=1"], ["spasm@0.3:20:0.1"])
-    [entry] = scenarios.safety_metrics(config, RUNNERS["exoul7-admittance"](config, lambda f: None)["logs"])["faults"]
+    result = RUNNERS["exoul7-admittance"](config, lambda f: None)
+    [entry] = [e for e in scenarios.safety_metrics(config, result["logs"], result["recorded_faults"])["faults"]
+               if e["source"] == "injected"]
     assert entry["detected_as"] == ["interaction_force"] and entry["detection_latency_s"] == 0.0
     assert entry["action"] == "safe_stop" and entry["yielded"]
     # The sample that trips is over the limit by definition; from the next cycle on the yield
     # keeps every cuff under it.
     assert 30.0 < max(entry["peak_interaction_force_n"].values()) < 30.5
     assert entry["peak_force_in_safe_state_n"] <= 30.0
+
+
+def test_a_fault_the_supervisor_finds_on_its_own_is_in_metrics_and_report(tmp_path):
+    # No injection; a patient limit of 1 N that the user's reach exceeds.
+    config = scenarios.load("exoul7-admittance", [
+        'task.methods=["pid-admittance"]', "task.targets_mm=[[60.0, 30.0, 40.0]]",
+        "task.move_time_s=0.3", "task.hold_s=0.1", "scenario.seed=1", "safety.force_limit_n=1.0"])
+    metrics = scenarios.run(config, tmp_path / "run", progress=False)
+    written = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert written["supervised"] and written["faults"] == metrics["faults"]
+    first = written["faults"][0]
+    assert first["source"] == "supervisor" and first["kind"] == "interaction_force"
+    assert first["injection"] is None and first["detection_latency_s"] is None
+    assert first["action"] == "safe_stop" and first["limit"] == 1.0 and first["value"] > 1.0
+    # The time is the log's first safe-stop cycle.
+    from exoctl.sim.log import Log
+
+    log = Log.load(tmp_path / "run" / "log.h5")
+    assert first["time_s"] == pytest.approx(log.time[np.argmax(log["supervisor/level"] >= 2)])
+    page = (tmp_path / "run" / "report.html").read_text()
+    assert "<h2>Safety</h2>" in page and "interaction_force" in page
+
+
+def test_every_shipped_scenario_is_supervised_by_default():
+    for name in scenarios.list_scenarios():
+        assert scenarios.load(name)["safety"]["enabled"] == "on", name

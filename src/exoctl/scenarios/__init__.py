@@ -95,7 +95,7 @@ def run(config: dict, out: Path, progress: bool = True) -> dict:
     wall = time.time() - started
     metrics = _common_metrics(config, result, wall)
     metrics.update(result["metrics"])
-    metrics.update(safety_metrics(config, result["logs"]))
+    metrics.update(safety_metrics(config, result["logs"], result["recorded_faults"]))
     tmp = Path(tempfile.mkdtemp(dir=out.parent if str(out.parent) else ".", prefix=f".{out.name}."))
     umask = os.umask(0)
     os.umask(umask)
@@ -112,22 +112,40 @@ def run(config: dict, out: Path, progress: bool = True) -> dict:
     return metrics
 
 
-def safety_metrics(config: dict, logs: dict) -> dict:
-    """`faults` (per injected fault and run: detection latency, action, peak force) and the
-    supervisor's final level per run; empty when nothing was supervised or injected."""
+def safety_metrics(config: dict, logs: dict, recorded: dict) -> dict:
+    """`faults`: per injected fault and run (source "injected": detection latency, action, peak
+    force), then every fault the supervisor recorded (source "supervisor": kind, time, index,
+    value, limit, action; `injection` the index of the injected fault active at that time, with
+    `detection_latency_s` from its start, or null with a null latency for a fault the supervisor
+    found on its own). `recorded` maps a run to its supervisor's fault ring (Plant.safety_faults),
+    runs without a log included. Also the supervisor's final level per logged run, and
+    `supervised`."""
     from exoctl.scenarios.runners import safety_setup
     from exoctl.sim.faults import fault_report, level_of
 
     safety, faults = safety_setup(config)
-    if safety is None and not faults:
-        return {}
     entries, final = [], {}
     for name, log in logs.items():
         for entry in fault_report(log, faults, config["safety"]["force_limit_n"], config["plant"]["control_period_s"]):
-            entries.append({"run": name, **entry})
+            entries.append({"run": name, "source": "injected", **entry})
         if "supervisor/level" in log:
             final[name] = level_of(log["supervisor/level"][-1])
-    return {"faults": entries, "supervisor_final_level": final}
+    for name, records in recorded.items():
+        injected = {e["kind"]: e for e in entries if e["run"] == name}
+        for record in records:
+            cause = None
+            for i, fault in enumerate(faults):
+                end = math.inf if fault.as_dict()["duration_s"] is None else fault.time + fault.as_dict()["duration_s"]
+                if fault.time - 1e-9 <= record["time"] < end + 1e-9:
+                    cause = i
+            latency = None
+            if cause is not None:
+                start = injected.get(faults[cause].kind, {}).get("limit_crossed_s") or faults[cause].time
+                latency = max(record["time"] - start, 0.0)
+            entries.append({"run": name, "source": "supervisor", "kind": record["kind"], "time_s": record["time"],
+                            "index": record["index"], "value": record["value"], "limit": record["limit"],
+                            "action": record["action"], "injection": cause, "detection_latency_s": latency})
+    return {"supervised": safety is not None, "faults": entries, "supervisor_final_level": final}
 
 
 def _json_ready(value):

@@ -71,12 +71,27 @@ def figures(kind: str, logs: dict, folder: Path, reference_path=None) -> list[st
 
 def _rows(metrics: dict, prefix=""):
     for key, value in metrics.items():
-        if key == "per_run":
+        if key in ("per_run", "faults"):
             continue
         if isinstance(value, dict):
             yield from _rows(value, f"{prefix}{key} / ")
         else:
             yield f"{prefix}{key}", value
+
+
+def _faults_table(metrics: dict) -> str:
+    """Every fault of metrics.json: injected ones, then what the supervisor recorded."""
+    if not metrics.get("supervised", False) and not metrics.get("faults"):
+        return "<p>Not supervised (safety.enabled = off).</p>"
+    faults = metrics.get("faults", [])
+    if not faults:
+        return "<p>No fault recorded: the supervisor stayed in running.</p>"
+    head = "<tr><th>run</th><th>source</th><th>kind</th><th>time (s)</th><th>detection latency (s)</th><th>action</th></tr>"
+    rows = [f"<tr><td>{html.escape(str(f['run']))}</td><td>{f['source']}</td><td>{html.escape(f['kind'])}</td>"
+            f"<td>{_format(f['time_s'])}</td>"
+            f"<td>{'-' if f.get('detection_latency_s') is None else _format(f['detection_latency_s'])}</td>"
+            f"<td>{html.escape(str(f['action']))}</td></tr>" for f in faults]
+    return f"<table>{head}{''.join(rows)}</table>"
 
 
 def _format(value):
@@ -95,6 +110,7 @@ def write_html(folder: Path, config: dict, metrics: dict, figure_names: list[str
         images.append(f'<figure><img alt="{html.escape(name)}" src="data:image/png;base64,{data}">'
                       f"<figcaption>{html.escape(name)}</figcaption></figure>")
     note_items = "\n".join(f"<li>{html.escape(n)}</li>" for n in notes)
+    safety = _faults_table(metrics)
     scenario = config["scenario"]
     page = f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>exoctl run: {html.escape(scenario['kind'])}</title>
@@ -103,6 +119,7 @@ img{{max-width:100%}}table{{border-collapse:collapse}}tr:nth-child(even){{backgr
 <body><h1>exoctl run: {html.escape(scenario['kind'])}</h1>
 <p>{html.escape(scenario['description'])}</p>
 <h2>Metrics</h2><table>{rows}</table>
+<h2>Safety</h2>{safety}
 <h2>Against the paper</h2><ul>{note_items}</ul>
 <h2>Figures</h2>{''.join(images)}
 <h2>Configuration</h2><pre>{html.escape(json.dumps(config, indent=2))}</pre>

@@ -108,6 +108,7 @@ def run_lexos(config: dict, progress) -> dict:
         np.ascontiguousarray(q_path[:, actuated].T), np.ascontiguousarray(dq_path[:, actuated].T),
         lambda_desired)
     log = run_in_chunks(plant, controller, t[-1] + dt, progress)
+    recorded = {"run": plant.safety_faults()}
 
     steps = len(log.time)
     error = np.linalg.norm(log["task/position"] - path[:steps], axis=1)
@@ -136,7 +137,7 @@ def run_lexos(config: dict, progress) -> dict:
         })
     else:
         metrics["convergence_time_s"] = _convergence_time(log.time, error, 0.002)
-    return {"logs": {"run": log}, "metrics": metrics, "reference_path": path[:steps]}
+    return {"logs": {"run": log}, "metrics": metrics, "reference_path": path[:steps], "recorded_faults": recorded}
 
 
 def _convergence_time(t, error, tolerance):
@@ -185,7 +186,7 @@ def run_exoul7_admittance(config: dict, progress) -> dict:
     task, gains = config["task"], config["controller"]
     robot = models.load("exo-ul7")
     dt = config["plant"]["control_period_s"]
-    logs, metrics = {}, {"interaction_force_rms_n": {}, "interaction_force_max_n": {}}
+    logs, metrics, recorded = {}, {"interaction_force_rms_n": {}, "interaction_force_max_n": {}}, {}
     methods = task["methods"]
     if config["plant"]["human"]["mode"] != "voluntary":
         # The user drives the motion here; any other human would leave nothing to follow.
@@ -208,6 +209,7 @@ def run_exoul7_admittance(config: dict, progress) -> dict:
         log = run_in_chunks(plant, controller, duration,
                             lambda f, i=index: progress((i + f) / len(methods)))
         logs[method] = log
+        recorded[method] = plant.safety_faults()
         rms, peak = {}, {}
         for sensor in EXO_SENSORS:
             force = np.linalg.norm(log[f"sensors/{sensor}/wrench_true"][:, :3], axis=1)
@@ -220,7 +222,7 @@ def run_exoul7_admittance(config: dict, progress) -> dict:
         follow = np.linalg.norm(ee - log["human/hand_position"] + (ee[0] - log["human/hand_position"][0]), axis=1)
         metrics.setdefault("position_rmse_m", {})[method] = float(np.sqrt(np.mean(follow ** 2)))
         metrics.setdefault("position_max_error_m", {})[method] = float(follow.max())
-    return {"logs": logs, "metrics": metrics}
+    return {"logs": logs, "metrics": metrics, "recorded_faults": recorded}
 
 
 def run_exoul7_regulation(config: dict, progress) -> dict:
@@ -233,7 +235,7 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
     state = _core.KinematicsState(kin)
     kin.update(q_target, state)
     p_target, R_target = state.position(0), state.rotation(0)
-    results, logs = {}, {}
+    results, logs, recorded = {}, {}, {}
     variants = gains["variants"]
     total = task["runs"] * len(variants)
     done = 0
@@ -250,6 +252,7 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
             controller = exo_pipeline(robot, g, dt, "position-hold")
             controller.set_target(p_target, R_target)
             log = plant.run(controller, task["duration_s"])
+            recorded[variant if run == 0 else f"{variant}/run{run}"] = plant.safety_faults()
             error = np.linalg.norm(log["task/position"] - p_target, axis=1)
             finals.append(float(error[-1]))
             converged_at.append(_convergence_time(log.time, error, task["tolerance_m"]))
@@ -267,7 +270,7 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
         "all_converged": {v: r["converged"] for v, r in results.items()},
         "per_run": results,
     }
-    return {"logs": logs, "metrics": metrics}
+    return {"logs": logs, "metrics": metrics, "recorded_faults": recorded}
 
 
 RUNNERS = {"lexos": run_lexos, "exoul7-admittance": run_exoul7_admittance,

@@ -43,7 +43,7 @@ def run(time: float = 0.3, duration: float = 0.5, kinds=SWEEP_KINDS) -> dict:
         config = scenario(kind, time, duration)
         started = clock.time()
         result = RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None)
-        entry = safety_metrics(config, result["logs"])["faults"][0]
+        entry = safety_metrics(config, result["logs"], result["recorded_faults"])["faults"][0]
         dt = config["plant"]["control_period_s"]
         entry["wall_s"] = clock.time() - started
         entry["control_period_s"] = dt
