@@ -79,9 +79,13 @@ def _run(args) -> int:
             print(f"  {key:22s} {'never' if value is None else f'{value:.6g}'}")
     for f in metrics.get("faults", []):
         latency = f["detection_latency_s"]
-        print(f"  fault {f['kind']}@{f['time_s']:g} s ({f['run']}): "
-              + (f"detected in {latency * 1000:.3g} ms as {', '.join(f['detected_as'])}" if f["detected"]
-                 else "not detected") + f", action {f['action']}")
+        if f["source"] == "injected":
+            print(f"  fault {f['kind']}@{f['time_s']:g} s ({f['run']}): "
+                  + (f"detected in {latency * 1000:.3g} ms as {', '.join(f['detected_as'])}" if f["detected"]
+                     else "not detected") + f", action {f['action']}")
+        else:
+            cause = "on its own" if f["injection"] is None else f"injected fault {f['injection']}"
+            print(f"  supervisor: {f['kind']} at {f['time_s']:g} s ({f['run']}, {cause}), action {f['action']}")
     print(f"report: {(out / 'report.html').resolve()}")
     return 0
 
