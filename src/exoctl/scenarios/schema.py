@@ -62,18 +62,22 @@ PLANT = {
     "coulomb_friction_nm": F(0.05, 0.0, 100.0),
     "human": HUMAN, "sensors": SENSORS,
 }
-# The supervisor's limits for this patient (exoctl.sim.faults.SafetyConfig). "auto": on when
-# faults are injected. ISO/TS 15066's hand limit (140 N) bounds the cuff force limit.
+# The supervisor's limits for this patient (exoctl.sim.faults.SafetyConfig). Every run is
+# supervised; "off" is for debugging a controller without it (injected faults still act, and
+# metrics.json says the run was unsupervised). ISO/TS 15066's hand limit (140 N) bounds the cuff
+# force limit.
 SAFETY = {
-    "enabled": S("auto", ("auto", "on", "off")),
+    "enabled": S("on", ("on", "off")),
     "force_limit_n": F(30.0, 0.1, 140.0), "moment_limit_nm": F(1.8, 1e-3, 100.0),
     "velocity_limit_rad_s": F(3.0, 1e-3, 100.0), "torque_rate_limit_nm_s": F(5000.0, 1e-3, 1e7),
     "rom_margin_deg": F(2.0, 0.0, 90.0), "encoder_jump_rad": F(0.05, 1e-6, 10.0),
+    "force_jump_n": F(20.0, 1e-3, 1e4),
     "bias_drift_limit_n": F(10.0, 1e-3, 1e3), "bias_time_constant_s": F(10.0, 1e-3, 1e4),
     "stale_cycles": I(0, 0, 10000), "command_timeout_cycles": I(0, 0, 10000),
     "overrun_tolerance": F(0.5, 0.0, 100.0), "overrun_limit": I(2, 0, 10000),
     "saturation_limit": I(5, 0, 10000), "hold_damping_nm_s_rad": F(2.0, 0.0, 1e3),
     "brake_time_s": F(0.2, 1e-3, 60.0), "switch_time_s": F(0.05, 0.0, 10.0),
+    "yield_gain": F(2.0, 0.0, 100.0), "rom_stiffness_nm_rad": F(400.0, 0.0, 1e5),
 }
 # One [[faults]] entry; param and duration_s default per kind (exoctl.sim.faults.FAULT_KINDS).
 FAULT_KIND_NAMES = ("sensor-nan", "encoder-nan", "stuck-sensor", "force-spike", "encoder-jump", "bias-drift",

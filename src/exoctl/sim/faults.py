@@ -2,7 +2,8 @@
 
 `SafetyConfig` holds one patient's limits and becomes the C++ `SafetySupervisor` that sits between
 the controller and the actuators (exoctl/safety.hpp): running -> degraded -> safe stop (damped
-hold with gravity compensation, tau = g(q) - D dq) -> emergency stop (zero torque), latched.
+hold with gravity compensation, tau = g(q) - D dq, yielding to the cuff forces,
++ k J^T F, after an interaction-force trip) -> emergency stop (zero torque), latched.
 `FaultSpec` is one injected fault, `KIND@TIME[:PARAM[:DURATION]]` on the command line.
 `fault_report` reads a run log and says, per injected fault, when it was detected, what the
 supervisor did and how large the interaction force got.
@@ -101,6 +102,8 @@ class SafetyConfig:
     torque_rate_limit_nm_s: float = 5000.0
     rom_margin_deg: float = 2.0           # patient range = robot range narrowed by this on each side
     encoder_jump_rad: float = 0.05        # 50 rad/s for one 1 ms cycle: no arm moves like that
+    # [E] per cycle: through a 2000 N/m cuff 20 N in 1 ms takes 10 m/s; a step like it is a spike.
+    force_jump_n: float = 20.0
     bias_drift_limit_n: float = 10.0
     bias_time_constant_s: float = 10.0
     stale_cycles: int = 0
@@ -109,6 +112,11 @@ class SafetyConfig:
     overrun_limit: int = 2
     saturation_limit: int = 5
     hold_damping_nm_s_rad: float = 2.0   # on the strongest actuator, scaled by torque limit
+    # Yielding safe stop after an interaction-force trip: tau += k J^T F of the cuffs [E]
+    # (0: the plain damped hold), and the one-sided spring that stops the yield at the patient's
+    # range of motion [E], on the strongest actuator, scaled by torque limit.
+    yield_gain: float = 2.0            # chosen with `exoctl safety sweep` (BENCHMARKS.md)
+    rom_stiffness_nm_rad: float = 400.0
     brake_time_s: float = 0.2
     switch_time_s: float = 0.05
 
@@ -128,6 +136,7 @@ class SafetyConfig:
         p.robot_lower, p.robot_upper = lower, upper
         p.joint_lower, p.joint_upper = lower + margin, upper - margin
         p.encoder_jump = self.encoder_jump_rad
+        p.force_jump = self.force_jump_n
         p.force_limit = np.full(sensors, self.force_limit_n)
         p.moment_limit = np.full(sensors, self.moment_limit_nm)
         p.full_scale = np.tile(np.asarray(full_scale, float)[:, None], (1, sensors))
@@ -138,6 +147,8 @@ class SafetyConfig:
         # Scaled with each actuator's size: the light wrist joints, sampled once per cycle, would
         # ring under the shoulder's damping.
         p.hold_damping = self.hold_damping_nm_s_rad * p.torque_limit / p.torque_limit.max()
+        p.yield_gain = self.yield_gain
+        p.rom_stiffness = self.rom_stiffness_nm_rad * p.torque_limit / p.torque_limit.max()
         p.brake_time, p.switch_time = self.brake_time_s, self.switch_time_s
         return p
 
@@ -154,7 +165,9 @@ def fault_report(log, faults: list[FaultSpec], force_limit_n: float, dt: float) 
     a spasm becomes a fault only when the measured cuff force exceeds its limit, so its latency
     counts from that step (`limit_crossed_s`);
     the safe state is safe stop or emergency stop, or degraded for faults that only degrade.
-    The peak interaction force is the largest true cuff force from the injection to the end.
+    The peak interaction force is the largest true cuff force from the injection to the end;
+    `peak_force_in_safe_state_n` the largest from the cycle after the safe stop was reached
+    (when its torque first acts); `yielded`: the safe stop yielded to the cuff forces.
     """
     t = log.time
     level = log["supervisor/level"] if "supervisor/level" in log else np.zeros_like(t)
@@ -197,6 +210,13 @@ def fault_report(log, faults: list[FaultSpec], force_limit_n: float, dt: float) 
             entry["safe_state_latency_s"] = float(t[reached[0]] - t[first])
         peak = {s: float(np.linalg.norm(log[f"sensors/{s}/wrench_true"][after, :3], axis=1).max()) for s in sensors}
         entry["peak_interaction_force_n"] = peak
+        # What the safe state lets through: from the first cycle its torque acts (the one after
+        # it is reached) to the end.
+        held = reached[1:] if len(reached) and top >= 2 else after[:0]
+        entry["peak_force_in_safe_state_n"] = (
+            max(float(np.linalg.norm(log[f"sensors/{s}/wrench_true"][held, :3], axis=1).max()) for s in sensors)
+            if len(held) and sensors else None)
+        entry["yielded"] = bool("supervisor/yielding" in log and log["supervisor/yielding"][after].max() > 0)
         entry["force_limit_n"] = force_limit_n
         entry["force_within_limit"] = all(v <= force_limit_n for v in peak.values())
         out.append(entry)
