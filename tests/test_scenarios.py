@@ -101,20 +101,19 @@ def test_lexos_reaching_short(tmp_path):
     assert 0.0 < m["user_force_max_n"] < 20.0
 
 
-@pytest.mark.xfail(strict=True, reason="the sliding-mode start-up transient (42 N onto the plane) trips the "
-                   "supervisor; being fixed on main, remove this mark when it lands")
 def test_lexos_force_position_runs_clean_under_the_supervisor(tmp_path):
     out, m = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=1")
     assert m["faults"] == [] and m["supervisor_final_level"] == {"run": "running"}
 
 
 def test_lexos_force_position_short(tmp_path):
-    # Unsupervised until the start-up transient is fixed (the test above).
-    out, m = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=2", "safety.enabled=off")
+    out, m = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=2")
+    assert m["faults"] == [] and m["supervisor_final_level"] == {"run": "running"}
     assert m["position_rmse_m"] <= 0.002
     assert m["constraint_max_m"] <= 0.001
-    # Force tracking is reported, against the 0.05 N target that it does not meet (see README).
-    assert m["force_rmse_n"] > 0 and m["force_max_error_n"] >= m["force_rmse_n"]
+    # Force tracking is reported, against the 0.05 N target that it does not meet (see README):
+    # 0.07 N over the full run, the sliding-mode law's noise floor with the modelled encoders.
+    assert 0 < m["force_rmse_n"] < 0.1 and m["force_max_error_n"] >= m["force_rmse_n"]
     report = (out / "report.html").read_text()
     assert "force_rmse_n" in report and "against the target 0.05" in report
 
