@@ -148,3 +148,11 @@ def test_report_renders_in_headless_chromium(tmp_path):
         capture_output=True, text=True, timeout=120)
     assert f"figures decoded: {figures}/{figures}" in result.stdout, result.stderr[-2000:]
     assert figures >= 4
+
+
+def test_settle_time_longer_than_the_run_is_one_line(tmp_path):
+    result = exoctl("run", "lexos-reaching", "--out", str(tmp_path / "r"), "--set", "task.repetitions=1",
+                    "--set", "task.move_time_s=1", "--set", "task.hold_s=0")
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [result.stderr.strip()] and "task.settle_s" in result.stderr
+    assert not (tmp_path / "r").exists()

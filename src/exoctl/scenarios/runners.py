@@ -90,6 +90,8 @@ def run_lexos(config: dict, progress) -> dict:
     dt = config["plant"]["control_period_s"]
     start, end = np.array(task["start_mm"]) / 1000.0, np.array(task["end_mm"]) / 1000.0
     t, path, _ = sim.back_and_forth(start, end, task["move_time_s"], task["repetitions"], dt, hold=task["hold_s"])
+    if task["settle_s"] >= t[-1]:
+        raise ConfigError(f"task.settle_s: {task['settle_s']:g} s leaves nothing of the {t[-1]:.3g} s run to measure")
     q_path = ik.solve_path(robot, "end_effector", path)
     dq_path = np.gradient(q_path, dt, axis=0)
     normal, offset = lexos_plane(start, end)
