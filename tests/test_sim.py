@@ -126,6 +126,45 @@ def test_sensor_noise_and_quantization_have_the_specified_statistics():
     assert np.abs(log["q_measured"] - log["q"]).max() <= math.pi / (2048 * 20) + 1e-12
 
 
+@pytest.mark.parametrize("order", [1, 2, 3])
+def test_encoder_velocity_is_the_filtered_backward_difference(order):
+    """dq_measured = `order` identical first-order low-passes of (q_k - q_k-1) / T, by scipy, while
+    the L-Exos follows a joint ramp."""
+    from scipy.signal import lfilter
+    robot = models.load("l-exos")
+    x0, normal, offset = lexos_plane()
+    q0 = ik.solve_path(robot, "end_effector", [x0])[0]
+    T, steps = 3e-4, 1500
+    sensors = sim.SensorConfig(noise=False, counts_per_revolution=2048, gear_ratio=20, velocity_cutoff_hz=40.0,
+                               velocity_filter_order=order)
+    plant = sim.Plant(sim.PlantConfig(robot="l-exos", control_period=T, timestep=1e-4, q0=tuple(q0), human=None,
+                                      sensors=sensors))
+    ramp = np.linspace(0.0, 0.1, steps)
+    reference = q0[:4, None] + ramp[None, :]
+    smc = _core.SlidingModeForcePosition(
+        dt=T, Kd=np.full(4, 10.0), alpha1=np.full(4, 25.0), gamma1=np.full(4, 0.5), alpha2=4.0, gamma2=0.0,
+        rho_position=200.0, rho_force=200.0, eta=3.1, beta=0.8, mu=10.0, force_control=False,
+        torque_limit=robot.torque_limits[:4])
+    controller = _core.sim.SlidingModeController(smc, str(robot.mjcf_path), "end_effector", "handle_sensor",
+                                                 [0, 1, 2, 3], 0, normal, offset, reference,
+                                                 np.full_like(reference, 0.1 / (steps * T)), np.zeros(steps))
+    log = plant.run(controller, steps * T)
+    q = log["q_measured"]
+    raw = np.vstack([np.zeros((1, q.shape[1])), np.diff(q, axis=0) / T])
+    a = 1 - math.exp(-2 * math.pi * 40.0 * T)
+    expected = raw
+    for _ in range(order):
+        expected = lfilter([a], [1, a - 1], expected, axis=0)
+    assert np.abs(raw).max() > 0.1  # the joints move: a non-trivial check
+    np.testing.assert_allclose(log["dq_measured"], expected, rtol=0, atol=1e-9)
+
+
+def test_velocity_filter_order_out_of_range_is_refused():
+    with pytest.raises(Exception, match="velocity_filter_order must be 1..4, got 5"):
+        sim.Plant(sim.PlantConfig(robot="exo-ul7", q0=Q0, human=None,
+                                  sensors=sim.SensorConfig(velocity_filter_order=5)))
+
+
 def lexos_plane():
     x0, x1 = np.array([0.225, 0.663, 0.117]), np.array([0.188, 0.882, 0.219])
     direction = (x1 - x0) / np.linalg.norm(x1 - x0)
