@@ -338,14 +338,14 @@ void expose_sliding_mode(nb::module_& m) {
       .def(
           "engage",
           [](const SlidingModeForcePosition& c, const Vector& torque, const Vector& constraint_jacobian,
-             SlidingModeState& state) {
+             double lambda_desired, SlidingModeState& state) {
             require_size("torque", torque.size(), c.joints());
             require_size("constraint_jacobian", constraint_jacobian.size(), c.joints());
-            c.engage(torque, constraint_jacobian, state);
+            c.engage(torque, constraint_jacobian, lambda_desired, state);
           },
-          "torque"_a, "constraint_jacobian"_a, "state"_a,
-          "Preset the sign integrals so that the first update commands torque (n,) N m plus the\n"
-          "-lambda_d push along J_phi (after reset, before the first update).")
+          "torque"_a, "constraint_jacobian"_a, "lambda_desired"_a, "state"_a,
+          "Preset the sign integrals so that the first update, with lambda_desired, commands\n"
+          "torque (n,) N m (after reset, before the first update).")
       .def(
           "update",
           [](const SlidingModeForcePosition& c, double time, const Vector& q, const Vector& dq,

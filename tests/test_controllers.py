@@ -247,8 +247,8 @@ def test_sliding_mode_against_numpy(use_tbg):
 
 
 def test_sliding_mode_engage_solves_for_a_general_jacobian():
-    """engage() on a non-unit J_phi with unequal K_d: the first torque is the hold torque plus
-    -lambda_d J_phi / |J_phi|^2, checked by solving the (n + 1) linear conditions with numpy."""
+    """engage() on a non-unit J_phi with unequal K_d: the first command is the given torque,
+    checked by solving the (n + 1) linear conditions with numpy."""
     n = 4
     Kd, g1 = np.array([10.0, 8.0, 12.0, 5.0]), np.array([0.5, 0.4, 0.3, 0.6])
     eta, beta, g2 = 3.1, 0.8, 1.0
@@ -258,19 +258,20 @@ def test_sliding_mode_engage_solves_for_a_general_jacobian():
     J = np.array([0.3, -0.2, 0.45, 0.1])
     hold = np.array([-5.0, 11.0, -1.5, 0.2])
     state, output = _core.SlidingModeState(n), _core.SlidingModeOutput(n)
-    smc.engage(torque=hold, constraint_jacobian=J, state=state)
-    # Unknowns w = gamma1 int sgn(S_qp) (n) and I = int sgn(S_qF): -Kd w + I v = hold, J.w = 0.
+    smc.engage(torque=hold, constraint_jacobian=J, lambda_desired=2.5, state=state)
+    # Unknowns w = gamma1 int sgn(S_qp) (n) and I = int sgn(S_qF):
+    # -Kd w + I v - J lambda_d / gram = hold, J.w = 0.
     gram = J @ J
     v = g2 * (beta * Kd * J + eta * J / gram)
     A = np.zeros((n + 1, n + 1))
     A[:n, :n], A[:n, n], A[n, :n] = -np.diag(Kd), v, J
-    x = np.linalg.solve(A, np.r_[hold, 0.0])
+    x = np.linalg.solve(A, np.r_[hold + 2.5 * J / gram, 0.0])
     np.testing.assert_allclose(g1 * np.array(state.sign_integral_position), x[:n], rtol=1e-12)
     assert state.sign_integral_force == pytest.approx(x[n], rel=1e-12)
     q = np.array([0.1, 0.2, -0.1, 0.3])
     smc.update(time=0.0, q=q, dq=np.zeros(n), q_desired=q, dq_desired=np.zeros(n), lambda_measured=2.5,
                lambda_desired=2.5, constraint_jacobian=J, state=state, output=output)
-    np.testing.assert_allclose(output.tau, hold - 2.5 * J / gram, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(output.tau, hold, rtol=1e-12, atol=1e-12)
 
 
 def test_sliding_mode_position_only_is_pd_like():

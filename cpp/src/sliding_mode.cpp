@@ -149,32 +149,37 @@ void SlidingModeForcePosition::update(const SlidingModeInput& input, SlidingMode
 
 void SlidingModeForcePosition::engage(const Eigen::Ref<const Eigen::VectorXd>& torque,
                                       const Eigen::Ref<const Eigen::VectorXd>& constraint_jacobian,
-                                      SlidingModeState& state) const noexcept {
+                                      double lambda_desired, SlidingModeState& state) const noexcept {
   if (state.started || torque.size() != joints_ || constraint_jacobian.size() != joints_ ||
-      !torque.allFinite() || !constraint_jacobian.allFinite()) {
+      !torque.allFinite() || !constraint_jacobian.allFinite() || !std::isfinite(lambda_desired)) {
     return;
   }
   // At t0, S_qp = S_qF = 0 and the force integrals are 0, so with w = gamma_1 int(sgn(S_qp)),
   // J w = 0 (then Q w = w) and I = int(sgn(S_qF)):
   //   tau(t0) = -K_d w + I v - J_phi lambda_d / gram,  v = gamma_2 (beta K_d J_phi + eta J_phi / gram).
-  // tau(t0) = torque - J_phi lambda_d / gram gives w = (I v - torque) / K_d and, from J w = 0,
-  //   I = J.(torque / K_d) / J.(v / K_d).
+  // tau(t0) = torque: -K_d w + I v = r with r = torque + J_phi lambda_d / gram, so
+  //   w = (I v - r) / K_d and, from J w = 0, I = J.(r / K_d) / J.(v / K_d).
   const auto& j_phi = constraint_jacobian;
   const double gram = params_.force_control ? j_phi.squaredNorm() : 0.0;
-  const bool constrained = params_.force_control && gram > 1e-12 && params_.gamma2 > 0;
+  const bool constrained = params_.force_control && gram > 1e-12;
+  const bool force_integral = constrained && params_.gamma2 > 0;
+  const double push = constrained ? lambda_desired / gram : 0.0;
   double integral = 0;
-  if (constrained) {
-    const double numerator = (j_phi.array() * torque.array() / params_.Kd.array()).sum();
+  if (force_integral) {
+    double numerator = 0;
+    for (Eigen::Index i = 0; i < joints_; ++i) numerator += j_phi[i] * (torque[i] + j_phi[i] * push) / params_.Kd[i];
     const double denominator = params_.gamma2 * (params_.beta * gram +
                                                  params_.eta * (j_phi.array().square() / params_.Kd.array()).sum() / gram);
     integral = numerator / denominator;
     state.sign_integral_force = integral;
   }
+  Eigen::VectorXd& w = state.sign_integral_position;  // w first, then divided by gamma_1
   for (Eigen::Index i = 0; i < joints_; ++i) {
-    const double v = constrained ? params_.gamma2 * (params_.beta * params_.Kd[i] + params_.eta / gram) * j_phi[i] : 0.0;
-    const double w = (integral * v - torque[i]) / params_.Kd[i];
-    state.sign_integral_position[i] = params_.gamma1[i] > 0 ? w / params_.gamma1[i] : 0.0;
+    const double v = force_integral ? params_.gamma2 * (params_.beta * params_.Kd[i] + params_.eta / gram) * j_phi[i] : 0.0;
+    w[i] = (integral * v - (torque[i] + j_phi[i] * push)) / params_.Kd[i];
   }
+  if (constrained && !force_integral) w -= j_phi * (j_phi.dot(w) / gram);  // the tangent part only
+  for (Eigen::Index i = 0; i < joints_; ++i) w[i] = params_.gamma1[i] > 0 ? w[i] / params_.gamma1[i] : 0.0;
 }
 
 }  // namespace exoctl

@@ -326,18 +326,23 @@ TEST(SlidingMode, EngageStartsFromTheGivenTorque) {
   in.lambda = 2.5;
   in.lambda_desired = 2.5;
   in.constraint_jacobian << 0.6, 0.8;  // |J_phi| = 1: the J_phi part of a torque is its force
-  const Eigen::Vector2d hold(4.0, -3.0);
+  const Eigen::Vector2d hold(4.0, -3.0);  // J.hold = 0: all of it along the surface
   NoMallocScope scope;
-  smc.engage(hold, in.constraint_jacobian, state);
+  smc.engage(hold, in.constraint_jacobian, 2.5, state);
   smc.update(in, state, output);
   EXPECT_EQ(scope.allocations(), 0u);
-  // At t0 every surface is zero and lambda = lambda_d: the command is the hold torque plus the
-  // -lambda_d push along J_phi.
-  EXPECT_LT((output.tau - (hold - 2.5 * Eigen::Vector2d(0.6, 0.8))).norm(), 1e-12);
-  // The J_phi part (J.hold = 0) is carried by the position integral alone: Q w = w = -hold / Kd.
-  EXPECT_NEAR(state.sign_integral_force, 0.0, 1e-15);
-  EXPECT_NEAR(0.5 * state.sign_integral_position[0], -0.4, 1e-15);
-  EXPECT_NEAR(0.25 * state.sign_integral_position[1], 0.3, 1e-15);
+  // At t0 every surface is zero and lambda = lambda_d: the command is the given torque.
+  EXPECT_LT((output.tau - hold).norm(), 1e-12);
+  // By hand (|J_phi| = 1, K_d = 10): -K_d w + I v = hold + 2.5 J_phi with J.w = 0, so
+  // I = J.(hold + 2.5 J) / K_d / (gamma_2 (beta + eta / K_d)) = 0.25 / (0.5 * 1.11) and
+  // w = (I v - hold - 2.5 J) / K_d with v = gamma_2 (beta K_d + eta) J = 0.5 * 11.1 J.
+  const double I = 0.25 / (0.5 * 1.11);
+  EXPECT_NEAR(state.sign_integral_force, I, 1e-14);
+  const Eigen::Vector2d J(0.6, 0.8);
+  const Eigen::Vector2d w = (I * 0.5 * 11.1 * J - hold - 2.5 * J) / 10;
+  EXPECT_NEAR(J.dot(w), 0.0, 1e-14);
+  EXPECT_NEAR(0.5 * state.sign_integral_position[0], w[0], 1e-14);
+  EXPECT_NEAR(0.25 * state.sign_integral_position[1], w[1], 1e-14);
 }
 
 TEST(SlidingMode, NonFiniteOrOutOfOrderTimeGivesZeroTorque) {

@@ -25,9 +25,9 @@
 //    constraint, (9) prints Q S_vp - beta J_phi^T S_vF: one sign is a misprint. (9)'s is kept:
 //    with (6)'s J_phi^T lambda (lambda pushes the robot along +J_phi) and (16)'s + eta Delta_F,
 //    a force above lambda_d must push the robot along +J_phi, which -K_d S_r does only with
-//    (9)'s sign; with (8)'s, K_d beta S_vF pushes the other way and cancels most of eta's
-//    feedback (eta / |J_phi|^2 ~ 10 against K_d beta = 8 N/(N s) on the L-Exos). qdot_r is
-//    output with (9)'s sign, + beta J_phi^T S_vF.
+//    (9)'s sign; with (8)'s, K_d beta S_vF pushes the other way against eta's feedback
+//    (eta / |J_phi|^2 ~ 31 against K_d beta = 8 N/(N s) on the L-Exos: 23 instead of 39).
+//    qdot_r is output with (9)'s sign, + beta J_phi^T S_vF.
 //  - gamma_1 int(sgn(S_qp)) is kept tangent to the surface (its J_phi part removed each step):
 //    Q removes that part in (9) anyway, but unremoved it would grow unobserved and leak into the
 //    tangent space as J_phi turns with q (position error growing over repetitions).
@@ -119,12 +119,14 @@ class SlidingModeForcePosition {
   SlidingModeForcePosition(Eigen::Index joints, SlidingModeParams params);
   void reset(SlidingModeState& state) const noexcept;
   /// Bumpless engagement, after reset and before the first update: presets the sign integrals so
-  /// that the first command is `torque` (what the device applied before, e.g. its gravity-
-  /// compensated hold) plus the -lambda_d push along J_phi. Only what the integrals carry is
-  /// preset: nothing along joints with gamma_1 = 0, nothing along J_phi when gamma_2 = 0.
+  /// that the first command, with lambda_desired at t0, is `torque` (e.g. the device's gravity
+  /// hold plus the push -J_phi lambda_d). Without it the first command is (16)'s feed-forward
+  /// -J_phi lambda_d / |J_phi|^2 alone: on the L-Exos (|J_phi|^2 ~ 0.1 m^2) a 26 N push for
+  /// lambda_d = 2.5 N, and no gravity support. Only what the integrals carry is preset: nothing
+  /// along joints with gamma_1 = 0, nothing along J_phi when gamma_2 = 0.
   /// Ignored after the first update or for non-finite input.
   void engage(const Eigen::Ref<const Eigen::VectorXd>& torque,
-              const Eigen::Ref<const Eigen::VectorXd>& constraint_jacobian,
+              const Eigen::Ref<const Eigen::VectorXd>& constraint_jacobian, double lambda_desired,
               SlidingModeState& state) const noexcept;
   void update(const SlidingModeInput& input, SlidingModeState& state,
               SlidingModeOutput& output) const noexcept;

@@ -51,7 +51,8 @@ SlidingModeController::SlidingModeController(SlidingModeForcePosition controller
       state_(controller_.joints()),
       output_(controller_.joints()),
       input_(controller_.joints()),
-      position_jacobian_(Eigen::MatrixXd::Zero(3, controller_.joints())) {
+      position_jacobian_(Eigen::MatrixXd::Zero(3, controller_.joints())),
+      engage_command_(Eigen::VectorXd::Zero(controller_.joints())) {
   const auto n = controller_.joints();
   params::require(static_cast<Eigen::Index>(actuated_.size()) == n,
                   "actuated must list " + std::to_string(n) + " joints, got " + std::to_string(actuated_.size()));
@@ -91,7 +92,10 @@ void SlidingModeController::compute(const Measurement& measurement, Eigen::Ref<E
                               ? reference_.lambda_desired[std::min<Eigen::Index>(column, reference_.lambda_desired.size() - 1)]
                               : 0.0;
   if (step_ == 0 && reference_.engage_torque.size() > 0) {
-    controller_.engage(reference_.engage_torque, input_.constraint_jacobian, state_);
+    // The hold the device was in, plus pressing with lambda_d(t0) along the surface normal.
+    engage_command_ = reference_.engage_torque;
+    if (controller_.params().force_control) engage_command_ -= input_.constraint_jacobian * input_.lambda_desired;
+    controller_.engage(engage_command_, input_.constraint_jacobian, input_.lambda_desired, state_);
   }
   controller_.update(input_, state_, output_);
   tau = output_.tau;

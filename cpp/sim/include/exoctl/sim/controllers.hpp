@@ -61,6 +61,7 @@ class SlidingModeController final : public Controller {
   SlidingModeOutput output_;
   SlidingModeInput input_;
   Eigen::MatrixXd position_jacobian_;
+  Eigen::VectorXd engage_command_;
   std::size_t step_ = 0;
   double start_time_ = 0;
 };
