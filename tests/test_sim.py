@@ -230,6 +230,26 @@ def test_same_seed_gives_identical_logs():
                               c["sensors/handle_sensor/wrench_measured"])
 
 
+def test_consecutive_runs_continue_the_voluntary_human_target():
+    """Two runs of 0.3 s and 0.5 s log exactly what one run of 0.8 s logs: the human's intended
+    path goes on where the previous run stopped (scenarios run in chunks for the progress bar)."""
+    def plant():
+        p = sim.Plant(sim.PlantConfig(robot="exo-ul7", q0=Q0, seed=4, human=sim.HumanConfig(mode="voluntary")))
+        hand = p.site_position("human_hand_grip")
+        target, _ = sim.minimum_jerk(hand, hand + np.array([0.08, 0.04, 0.06]), 0.8, np.arange(800) * 1e-3)
+        p.set_human_target(target)
+        return p, target
+
+    p1, target = plant()
+    whole = p1.run(exo_hold(p1.robot), 0.8)
+    p2, _ = plant()
+    controller = exo_hold(p2.robot)
+    split = p2.run(controller, 0.3).extend(p2.run(controller, 0.5))
+    np.testing.assert_allclose(whole["human/target"], target, atol=1e-15)
+    for name in whole.channels:
+        np.testing.assert_array_equal(split[name], whole[name])
+
+
 def test_tremor_shows_at_its_frequency():
     config = sim.PlantConfig(robot="exo-ul7", q0=Q0, human=sim.HumanConfig(
         tremor=sim.TremorConfig(frequency_hz=8.0, amplitude_nm=0.5, wander_hz=0.0)))

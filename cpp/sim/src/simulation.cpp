@@ -354,7 +354,7 @@ RunResult Simulation::run(Controller& controller, std::size_t steps) {
     sampled_ = false;
     inject_measurement_faults(time, delay_line_[delay_head_]);  // oldest = delay_samples ago
     const Measurement& measurement = faulted_;
-    update_human(k);
+    update_human(control_step_);  // the step since the start: runs continue one another
     bool command_lost = false;
     double overrun = 0, saturation = 0;
     for (const FaultInjection& f : faults_) {
@@ -434,7 +434,7 @@ RunResult Simulation::run(Controller& controller, std::size_t steps) {
     if (p_.task_site >= 0) row.segment<3>(c) = vec3(d_->site_xpos + 3 * p_.task_site).transpose();
     c += 3;
     if (p_.human.target.cols() > 0) {
-      row.segment<3>(c) = p_.human.target.col(std::min<Eigen::Index>(static_cast<Eigen::Index>(k), p_.human.target.cols() - 1)).transpose();
+      row.segment<3>(c) = p_.human.target.col(std::min<Eigen::Index>(static_cast<Eigen::Index>(control_step_), p_.human.target.cols() - 1)).transpose();
     }
     c += 3;
     if (p_.human.hand_body >= 0) {
@@ -460,6 +460,7 @@ RunResult Simulation::run(Controller& controller, std::size_t steps) {
       mj_step2(m_, d_);
     }
     result.steps = k + 1;
+    ++control_step_;
     bool finite = true;
     double fastest = 0;
     for (int i = 0; i < m_->nv; ++i) {

@@ -197,6 +197,7 @@ class Simulation {
   std::normal_distribution<double> normal_{0.0, 1.0};
   std::vector<Eigen::Matrix3d> rest_rotation_;  // R_r^T R_h at the start, per coupling
   Eigen::VectorXd human_torque_;                // held between control steps
+  std::size_t control_step_ = 0;                // control steps since the start, over all runs
   Eigen::VectorXd q_measured_previous_;
   Eigen::MatrixXd dq_filtered_;  // (robot joints, filter stages)
   std::vector<Eigen::Matrix<double, 6, 1>> tare_;
