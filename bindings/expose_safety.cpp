@@ -67,6 +67,8 @@ void expose_safety(nb::module_& m) {
       .def_rw("hold_damping", &SafetyParams::hold_damping)
       .def_rw("yield_gain", &SafetyParams::yield_gain)
       .def_rw("rom_stiffness", &SafetyParams::rom_stiffness)
+      .def_rw("brake_zone", &SafetyParams::brake_zone)
+      .def_rw("brake_damping", &SafetyParams::brake_damping)
       .def_rw("brake_time", &SafetyParams::brake_time)
       .def_rw("switch_time", &SafetyParams::switch_time)
       .def_rw("fault_capacity", &SafetyParams::fault_capacity);

@@ -152,6 +152,10 @@ SafetySupervisor::SafetySupervisor(SafetyParams params) : params_(std::move(para
   if (p.rom_stiffness.size() == 0) p.rom_stiffness = Eigen::VectorXd::Zero(na);
   params::require_size("rom_stiffness", p.rom_stiffness, na);
   params::require_positive("rom_stiffness", p.rom_stiffness, true);
+  params::require_nonnegative("brake_zone", p.brake_zone);
+  if (p.brake_damping.size() == 0) p.brake_damping = Eigen::VectorXd::Zero(na);
+  params::require_size("brake_damping", p.brake_damping, na);
+  params::require_positive("brake_damping", p.brake_damping, true);
   params::require_positive("brake_time", p.brake_time);
   params::require_nonnegative("switch_time", p.switch_time);
   params::require(p.fault_capacity >= 1, "fault_capacity must be >= 1, got " + std::to_string(p.fault_capacity));
@@ -374,8 +378,14 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyO
 
 bool SafetySupervisor::yield_torque(const SafetyInput& in, Eigen::VectorXd& tau) const noexcept {
   const SafetyParams& p = params_;
+  // s(d): 1 outside the braking zone, falling linearly to 0 at the bound (0 at and beyond it).
+  const auto share = [&](double distance) {
+    if (distance <= 0) return 0.0;
+    return distance >= p.brake_zone ? 1.0 : distance / p.brake_zone;
+  };
   for (Eigen::Index a = 0; a < actuated(); ++a) {
     const Eigen::Index j = p.actuated[static_cast<std::size_t>(a)];
+    const double q = in.q[j], dq = in.dq[j];
     double feed = 0;
     for (Eigen::Index i = 0; i < sensors(); ++i) {
       Eigen::Matrix<double, 6, 1> wrench;
@@ -383,15 +393,15 @@ bool SafetySupervisor::yield_torque(const SafetyInput& in, Eigen::VectorXd& tau)
       feed += in.sensor_jacobian.col(j).segment<6>(6 * i).dot(wrench);
     }
     feed *= p.yield_gain;
+    if (feed > 0) feed *= share(p.joint_upper[j] - q);
+    if (feed < 0) feed *= share(q - p.joint_lower[j]);
+    double brake = 0;
+    if (dq > 0) brake = -(1 - share(p.joint_upper[j] - q)) * p.brake_damping[a] * dq;
+    if (dq < 0) brake = -(1 - share(q - p.joint_lower[j])) * p.brake_damping[a] * dq;
     double rom = 0;
-    if (in.q[j] >= p.joint_upper[j]) {
-      feed = std::min(feed, 0.0);
-      rom = -p.rom_stiffness[a] * (in.q[j] - p.joint_upper[j]);
-    } else if (in.q[j] <= p.joint_lower[j]) {
-      feed = std::max(feed, 0.0);
-      rom = -p.rom_stiffness[a] * (in.q[j] - p.joint_lower[j]);
-    }
-    tau[a] = feed + rom;
+    if (q >= p.joint_upper[j]) rom = -p.rom_stiffness[a] * (q - p.joint_upper[j]);
+    if (q <= p.joint_lower[j]) rom = -p.rom_stiffness[a] * (q - p.joint_lower[j]);
+    tau[a] = feed + brake + rom;
     if (!std::isfinite(tau[a])) return false;
   }
   return true;

@@ -34,8 +34,21 @@
 // w_i = [F_i; T_i] (sensor frame, about its origin) through to the joints, tau = k J_i^T w_i with
 // J_i the sensor frame's Jacobian in its own axes: the actuators push the way the patient pushes,
 // which takes force off the cuffs (k = 1 doubles what the patient's force alone would move).
+// Braking zone (brake_zone z > 0 rad): the yield reaches a bound slowly. Per actuated joint,
+// with d_f the distance left to the bound the feed-through pushes towards and d_v the distance
+// left to the bound the joint moves towards (dq > 0: joint_upper - q, dq < 0: q - joint_lower),
+// s(d) = clamp(d / z, 0, 1):
+//   tau_yield = s(d_f) k sum_i J_i^T w_i  -  (1 - s(d_v)) B dq  +  tau_rom          B = brake_damping
+// Why: the feed-through does positive work on the arm's motion (power k tau_cuff dq), so with
+// k > 1 the robot pushes the arm along and it arrives at the bound fast. Fading the feed-through
+// linearly to 0 over the zone stops that work before the bound, and the damping, 0 at the zone's
+// entry and B at the bound, takes kinetic energy out over the zone (power (1 - s) B dq^2) rather
+// than in the impact at the bound. Both terms are continuous in q (no torque step entering the
+// zone or at the bound); the damping acts only on motion towards the bound, never on the patient
+// moving back into range. Outside the zones s = 1: the plain yield. z = 0: the feed-through is
+// cut at the bound exactly, and B damps only motion beyond it.
 // At a patient range-of-motion bound the yield stops: on a joint at or beyond joint_lower /
-// joint_upper the feed-through may only push back inside, and a one-sided spring
+// joint_upper the feed-through may only push back inside (s = 0 above), and a one-sided spring
 // tau_rom = -rom_stiffness (q - bound) holds the joint at the bound. Yielding trusts the force
 // data, so any fault other than interaction force or torque, range of motion, or the
 // controller's command (torque limit or rate, command loss or non-finite, workspace) ends it for
@@ -116,6 +129,8 @@ struct SafetyParams {
   Eigen::VectorXd hold_damping;          ///< D per actuated joint, >= 0, N m s/rad
   double yield_gain = 0;                 ///< k of the yielding safe stop, >= 0 (0: never yields)
   Eigen::VectorXd rom_stiffness;         ///< per actuated joint, >= 0, N m/rad: the yield's bound
+  double brake_zone = 0;                 ///< z, rad before each patient bound where the yield brakes, >= 0
+  Eigen::VectorXd brake_damping;         ///< B per actuated joint, >= 0, N m s/rad (see the header)
   double brake_time = 0.2;               ///< s in safe stop before the velocity must be in limit
   double switch_time = 0.05;             ///< s, bumpless blend after a switch or reset
   int fault_capacity = 64;               ///< records kept (oldest overwritten)
@@ -202,7 +217,8 @@ class SafetySupervisor {
   const SafetyParams& params() const { return params_; }
 
  private:
-  /// k sum_i J_i^T w_i + tau_rom per actuated joint into tau; false when it is not finite.
+  /// s(d_f) k sum_i J_i^T w_i - (1 - s(d_v)) B dq + tau_rom per actuated joint into tau (see the
+  /// header); false when it is not finite.
   bool yield_torque(const SafetyInput& input, Eigen::VectorXd& tau) const noexcept;
   SafetyParams params_;
 };

@@ -117,6 +117,14 @@ class SafetyConfig:
     # range of motion [E], on the strongest actuator, scaled by torque limit.
     yield_gain: float = 2.0            # chosen with `exoctl safety sweep` (BENCHMARKS.md)
     rom_stiffness_nm_rad: float = 400.0
+    # Braking zone before each bound of the patient's range of motion [E]: the yield's feed-through
+    # fades linearly to 0 over it and a damping that grows to brake_damping at the bound takes the
+    # arm's kinetic energy out (exoctl/safety.hpp); damping on the strongest actuator, scaled by
+    # torque limit.
+    brake_zone_deg: float = 40.0          # chosen with `exoctl safety sweep` (BENCHMARKS.md)
+    # 40 N m / 8 rad/s: the damping reaches the torque limit at the bound only at the speed a spasm
+    # gives the yield (8-10 rad/s); a larger one saturates early in the zone, a hard stop.
+    brake_damping_nm_s_rad: float = 5.0
     brake_time_s: float = 0.2
     switch_time_s: float = 0.05
 
@@ -149,6 +157,8 @@ class SafetyConfig:
         p.hold_damping = self.hold_damping_nm_s_rad * p.torque_limit / p.torque_limit.max()
         p.yield_gain = self.yield_gain
         p.rom_stiffness = self.rom_stiffness_nm_rad * p.torque_limit / p.torque_limit.max()
+        p.brake_zone = math.radians(self.brake_zone_deg)
+        p.brake_damping = self.brake_damping_nm_s_rad * p.torque_limit / p.torque_limit.max()
         p.brake_time, p.switch_time = self.brake_time_s, self.switch_time_s
         return p
 
