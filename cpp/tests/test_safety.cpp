@@ -116,6 +116,24 @@ TEST(SafetySupervisor, ValidationNamesTheFieldAndNumbers) {
   p.rom_stiffness = Eigen::Vector3d::Ones();
   EXPECT_THROW(exoctl::SafetySupervisor{p}, std::invalid_argument);
   p = params();
+  p.brake_zone = -1;
+  try {
+    exoctl::SafetySupervisor s(p);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "brake_zone must be >= 0, got -1");
+  }
+  p = params();
+  p.brake_damping = Eigen::Vector2d(1, -1);
+  try {
+    exoctl::SafetySupervisor s(p);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "brake_damping[1] must be >= 0, got -1");
+  }
+  p.brake_damping = Eigen::Vector3d::Ones();
+  EXPECT_THROW(exoctl::SafetySupervisor{p}, std::invalid_argument);
+  p = params();
   p.force_limit[0] = 0;
   try {
     exoctl::SafetySupervisor s(p);
@@ -288,6 +306,66 @@ TEST(SafetySupervisor, YieldStopsAtTheRangeOfMotion) {
   b.in.sensor_jacobian.col(0) *= -1;  // a feed back inside (-7) is kept
   b.cycle();
   EXPECT_EQ(b.out.tau, Eigen::Vector2d(1 - 7 - 2, 1 + 1));
+}
+
+// Braking zone z = 0.5 rad before the bounds -1 and 1, B = (4, 8). With set_yield_inputs: hold
+// g - D dq = (1, 1), feed-through 2 J^T w = (7, -2) (joint 0 pushed up, joint 1 down), dq = (0.5,
+// -0.25) (joint 0 moving up, joint 1 down), springs (8, 4).
+exoctl::SafetyParams braking_params() {
+  auto p = yielding_params();
+  p.brake_zone = 0.5;
+  p.brake_damping = Eigen::Vector2d(4, 8);
+  return p;
+}
+
+TEST(SafetySupervisor, BrakingZoneFadesTheYieldAndDampsTowardsTheBound) {
+  // Outside the zones (distance 1 >= 0.5): the plain yield, hold + feed = (8, -1).
+  Loop o(braking_params());
+  set_yield_inputs(o);
+  o.cycle();
+  EXPECT_TRUE(o.out.yielding);
+  EXPECT_EQ(o.out.tau, Eigen::Vector2d(8, -1));
+  // Inside, moving towards the bound. Joint 0 at 0.75: d = 0.25, s = 0.5: feed 0.5 * 7 = 3.5,
+  // brake -(1 - 0.5) 4 * 0.5 = -1. Joint 1 at -0.875: d = 0.125, s = 0.25: feed 0.25 * -2 = -0.5,
+  // brake -(1 - 0.25) 8 * -0.25 = 1.5. tau = (1 + 3.5 - 1, 1 - 0.5 + 1.5).
+  Loop z(braking_params());
+  set_yield_inputs(z);
+  z.in.q << 0.75, -0.875, 0;
+  z.cycle();
+  EXPECT_EQ(z.out.tau, Eigen::Vector2d(3.5, 2));
+  // Inside, moving and pushed away from the near bound (joint 0 at 0.75, dq -0.5, feed -7): the
+  // far bound is 1.75 away, s = 1: no fade, no brake; hold 3 - 4 * -0.5 = 5, tau0 = 5 - 7.
+  z.in.dq[0] = -0.5;
+  z.in.sensor_jacobian.col(0) *= -1;
+  z.cycle();
+  EXPECT_EQ(z.out.tau[0], -2);
+  // At the bounds (q = 1, -1: s = 0): no feed towards them, the full brake -4 * 0.5 = -2 and
+  // -8 * -0.25 = 2, no spring yet.
+  Loop b(braking_params());
+  set_yield_inputs(b);
+  b.in.q << 1, -1, 0;
+  b.cycle();
+  EXPECT_EQ(b.out.tau, Eigen::Vector2d(1 - 2, 1 + 2));
+  // Beyond them (1.25, -1.25): the brake and the springs -8 * 0.25 = -2, -4 * -0.25 = 1. (A fresh
+  // loop each time: a step of q by more than encoder_jump would end the yield.)
+  Loop c(braking_params());
+  set_yield_inputs(c);
+  c.in.q << 1.25, -1.25, 0;
+  c.cycle();
+  EXPECT_EQ(c.out.tau, Eigen::Vector2d(1 - 2 - 2, 1 + 2 + 1));
+  // brake_zone = 0: the feed is cut at the bound only; the brake acts at and beyond it.
+  auto p = braking_params();
+  p.brake_zone = 0;
+  Loop e(p);
+  set_yield_inputs(e);
+  e.in.q << 0.75, -0.875, 0;
+  e.cycle();
+  EXPECT_EQ(e.out.tau, Eigen::Vector2d(8, -1));
+  Loop f(p);
+  set_yield_inputs(f);
+  f.in.q << 1, -1, 0;
+  f.cycle();
+  EXPECT_EQ(f.out.tau, Eigen::Vector2d(-1, 3));
 }
 
 TEST(SafetySupervisor, YieldEndsForGoodOnAnyFaultAgainstItsData) {
@@ -541,8 +619,9 @@ TEST(SafetySupervisor, UpdateAndResetDoNotAllocate) {
   l.in.tau_command << 20, -1;
   l.in.has_reference = true;
   l.in.x_reference << 0, 0, 0.5;
-  Loop y(yielding_params());
+  Loop y(braking_params());
   set_yield_inputs(y);
+  y.in.q << 0.75, -0.875, 0;  // inside the braking zones
   NoMallocScope scope;
   for (int k = 0; k < 20; ++k) l.cycle();           // running -> degraded -> safe stop
   l.in.force(0, 0) = kNaN;
