@@ -138,6 +138,23 @@ def test_a_spasm_is_yielded_to_within_the_force_limit():
     assert entry["peak_force_in_safe_state_n"] <= 30.0
 
 
+@pytest.mark.parametrize("zone_deg, damping, expected_peak_n", [(0.0, 0.0, 45.80), (40.0, 5.0, 32.10)])
+def test_the_braking_zone_softens_a_long_spasm(zone_deg, damping, expected_peak_n):
+    # The sweep's 20 N m spasm of 0.3 s: it carries the yielding elbow to its range of motion.
+    # Without the zone (the law before it) it arrives at 8.5 rad/s (45.8 N at the bound); with it,
+    # the feed-through fades and the damping brakes over 40 deg (BENCHMARKS.md): below the plain
+    # hold's 39.74 N.
+    from exoctl.scenarios import sweep
+
+    config = sweep.scenario("spasm", 0.3, 0.5)
+    config["safety"].update(brake_zone_deg=zone_deg, brake_damping_nm_s_rad=damping)
+    result = RUNNERS["exoul7-admittance"](config, lambda f: None)
+    [entry] = [e for e in scenarios.safety_metrics(config, result["logs"], result["recorded_faults"])["faults"]
+               if e["source"] == "injected"]
+    assert entry["yielded"] and entry["action"] == "safe_stop"
+    assert max(entry["peak_interaction_force_n"].values()) == pytest.approx(expected_peak_n, abs=0.01)
+
+
 def test_a_fault_the_supervisor_finds_on_its_own_is_in_metrics_and_report(tmp_path):
     # No injection; a patient limit of 1 N that the user's reach exceeds.
     config = scenarios.load("exoul7-admittance", [

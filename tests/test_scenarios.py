@@ -39,6 +39,8 @@ def test_shipped_scenarios_are_listed_and_valid():
     ("plant.human.mode=asleep", "plant.human.mode: expected one of passive, compliant, voluntary"),
     ("task.start_mm=[1, 2]", "task.start_mm: expected a list of 3 numbers"),
     ("scenario.kind=dance", "scenario.kind: expected one of"),
+    ("safety.brake_zone_deg=-1", "safety.brake_zone_deg: must be >= 0, got -1"),
+    ("safety.brake_damping_nm_s_rad=-2", "safety.brake_damping_nm_s_rad: must be >= 0, got -2"),
 ])
 def test_bad_values_name_the_key(override, message):
     with pytest.raises(ConfigError, match=message.replace("[", r"\[").replace("+", r"\+")):
