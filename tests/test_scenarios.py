@@ -158,3 +158,21 @@ def test_settle_time_longer_than_the_run_is_one_line(tmp_path):
     assert result.returncode == 2
     assert result.stderr.strip().splitlines() == [result.stderr.strip()] and "task.settle_s" in result.stderr
     assert not (tmp_path / "r").exists()
+
+
+def test_an_initial_offset_off_the_plane_is_refused_in_one_line(tmp_path):
+    result = exoctl("run", "lexos-force-position", "--out", str(tmp_path / "r"),
+                    "--set", "task.initial_offset_mm=[0.0, 0.0, 5.0]")
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [result.stderr.strip()]
+    assert "task.initial_offset_mm" in result.stderr and "along its normal" in result.stderr
+    assert not (tmp_path / "r").exists()
+
+
+def test_an_initial_offset_in_the_plane_converges(tmp_path):
+    # 10 mm behind X(t0) along the reaching line (in the plane); the time-base generator's t_b is 1 s.
+    out, m = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=1",
+                          "task.initial_offset_mm=[1.52, -8.97, -4.18]")
+    assert m["faults"] == []
+    assert m["position_convergence_time_s"] is not None and m["position_convergence_time_s"] <= 1.0
+    assert m["position_rmse_m"] <= 0.002

@@ -96,8 +96,16 @@ def run_lexos(config: dict, progress) -> dict:
     dq_path = np.gradient(q_path, dt, axis=0)
     normal, offset = lexos_plane(start, end)
     force_control = task["force_control"]
+    # A start away from X(t0) shows the convergence of the position error (time-base generator).
+    start_offset = np.array(task["initial_offset_mm"]) / 1000.0
+    if force_control and abs(start_offset @ normal) > 5e-5:
+        raise ConfigError(f"task.initial_offset_mm: with force control the start must lie on the plane; "
+                          f"this offset has {1000 * start_offset @ normal:.3g} mm along its normal")
+    q0 = q_path[0]
+    if start_offset.any():
+        q0 = ik.solve_path(robot, "end_effector", [path[0] + start_offset], q0=q_path[0])[0]
     plane = sim.PlaneConfig(tuple(normal), offset) if force_control else None
-    plant = sim.Plant(plant_config(config, "l-exos", q_path[0], plane=plane))
+    plant = sim.Plant(plant_config(config, "l-exos", q0, plane=plane))
     supervise(plant, config)
     actuated = [i for i, j in enumerate(robot.joints) if j.actuated]
     n = len(actuated)
@@ -117,7 +125,7 @@ def run_lexos(config: dict, progress) -> dict:
     controller = _core.sim.SlidingModeController(
         smc, str(robot.mjcf_path), "end_effector", "handle_sensor", actuated, 0, normal, offset,
         np.ascontiguousarray(q_path[:, actuated].T), np.ascontiguousarray(dq_path[:, actuated].T),
-        lambda_desired, engage_torque=gravity_torque(robot, q_path[0])[actuated])
+        lambda_desired, engage_torque=gravity_torque(robot, q0)[actuated])
     log = run_in_chunks(plant, controller, t[-1] + dt, progress)
     recorded = {"run": plant.safety_faults()}
 
@@ -148,8 +156,9 @@ def run_lexos(config: dict, progress) -> dict:
             # average of the error (its bias) staying within the force target.
             "convergence_time_s": _convergence_time(log.time, np.abs(_moving_average(force_error, 0.1, dt)), 0.05),
         })
-    else:
-        metrics["convergence_time_s"] = _convergence_time(log.time, error, 0.002)
+    position_tolerance = task["position_tolerance_mm"] / 1000.0
+    key = "position_convergence_time_s" if force_control else "convergence_time_s"
+    metrics[key] = _convergence_time(log.time, error, position_tolerance)
     return {"logs": {"run": log}, "metrics": metrics, "reference_path": path[:steps], "recorded_faults": recorded}
 
 

@@ -100,6 +100,7 @@ KINDS = {
             "force_control": B(False), "force_constant_n": F(2.5, 0.0, 100.0),
             "force_amplitude_n": F(0.23, 0.0, 100.0), "force_period_s": F(6.0, 0.01, 600.0),
             "settle_s": F(2.0, 0.0, 600.0),
+            "initial_offset_mm": V([0.0, 0.0, 0.0], 3, -200.0, 200.0), "position_tolerance_mm": F(1.0, 1e-6, 100.0),
         },
         "controller": {
             "Kd": F(10.0, 1e-6, 1e4), "alpha1": F(25.0, 1e-6, 1e4), "alpha2": F(4.0, 1e-6, 1e4),
