@@ -175,4 +175,4 @@ def test_an_initial_offset_in_the_plane_converges(tmp_path):
                           "task.initial_offset_mm=[1.52, -8.97, -4.18]")
     assert m["faults"] == []
     assert m["position_convergence_time_s"] is not None and m["position_convergence_time_s"] <= 1.0
-    assert m["position_rmse_m"] <= 0.002
+    assert m["position_rmse_m"] <= 0.0005  # after the 2 s settling: as small as from a start on the path

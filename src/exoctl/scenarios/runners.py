@@ -98,9 +98,11 @@ def run_lexos(config: dict, progress) -> dict:
     force_control = task["force_control"]
     # A start away from X(t0) shows the convergence of the position error (time-base generator).
     start_offset = np.array(task["initial_offset_mm"]) / 1000.0
-    if force_control and abs(start_offset @ normal) > 5e-5:
-        raise ConfigError(f"task.initial_offset_mm: with force control the start must lie on the plane; "
-                          f"this offset has {1000 * start_offset @ normal:.3g} mm along its normal")
+    if force_control:
+        if abs(start_offset @ normal) > 5e-5:
+            raise ConfigError(f"task.initial_offset_mm: with force control the start must lie on the plane; "
+                              f"this offset has {1000 * start_offset @ normal:.3g} mm along its normal")
+        start_offset -= (start_offset @ normal) * normal  # exactly on it
     q0 = q_path[0]
     if start_offset.any():
         q0 = ik.solve_path(robot, "end_effector", [path[0] + start_offset], q0=q_path[0])[0]

@@ -194,8 +194,10 @@ class Plant:
     def _add_plane(self, spec, plane: PlaneConfig):
         normal = np.asarray(plane.normal, dtype=float)
         normal /= np.linalg.norm(normal)
-        # The surface is handle_radius below phi = 0, so the handle's centre lies on phi = 0.
-        centre = normal * (plane.offset - plane.handle_radius)
+        # The surface is handle_radius below phi = 0, so the handle's centre lies on phi = 0, and
+        # 1 um more: MuJoCo counts a contact at distance 0, which would let the surface carry the
+        # unpowered arm in the first sample and the sensors' tare take that load for zero.
+        centre = normal * (plane.offset - plane.handle_radius - 1e-6)
         z = np.array([0.0, 0.0, 1.0])
         axis = np.cross(z, normal)
         angle = math.atan2(np.linalg.norm(axis), z @ normal)
