@@ -92,55 +92,40 @@ void set_yield_inputs(Loop& l) {
   l.in.moment.col(0) << 0, 0, 0.5;
 }
 
+// The supervisor refuses `p` with exactly `message`.
+void expect_refused(const exoctl::SafetyParams& p, const std::string& message) {
+  try {
+    exoctl::SafetySupervisor s(p);
+    FAIL() << "accepted; expected: " << message;
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), message);
+  }
+}
+
 TEST(SafetySupervisor, ValidationNamesTheFieldAndNumbers) {
   auto p = params();
   p.joint_upper[1] = 2.5;
-  try {
-    exoctl::SafetySupervisor s(p);
-    FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()), "the patient's range of motion[1] [-1, 2.5] rad must lie within the robot's [-2, 2] rad");
-  }
+  expect_refused(p, "the patient's range of motion[1] [-1, 2.5] rad must lie within the robot's [-2, 2] rad");
   p = params();
   p.hold_damping = Eigen::Vector3d::Ones();
   EXPECT_THROW(exoctl::SafetySupervisor{p}, std::invalid_argument);
   p = params();
   p.yield_gain = -1;
-  try {
-    exoctl::SafetySupervisor s(p);
-    FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()), "yield_gain must be finite and >= 0, got -1");
-  }
+  expect_refused(p, "yield_gain must be finite and >= 0, got -1");
   p = params();
   p.rom_stiffness = Eigen::Vector3d::Ones();
   EXPECT_THROW(exoctl::SafetySupervisor{p}, std::invalid_argument);
   p = params();
   p.brake_zone = -1;
-  try {
-    exoctl::SafetySupervisor s(p);
-    FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()), "brake_zone must be >= 0, got -1");
-  }
+  expect_refused(p, "brake_zone must be >= 0, got -1");
   p = params();
   p.brake_damping = Eigen::Vector2d(1, -1);
-  try {
-    exoctl::SafetySupervisor s(p);
-    FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()), "brake_damping[1] must be >= 0, got -1");
-  }
+  expect_refused(p, "brake_damping[1] must be >= 0, got -1");
   p.brake_damping = Eigen::Vector3d::Ones();
   EXPECT_THROW(exoctl::SafetySupervisor{p}, std::invalid_argument);
   p = params();
   p.force_limit[0] = 0;
-  try {
-    exoctl::SafetySupervisor s(p);
-    FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()), "force_limit[0] must be > 0, got 0");
-  }
+  expect_refused(p, "force_limit[0] must be > 0, got 0");
 }
 
 TEST(SafetySupervisor, TorqueLimitClampsAtTheExactLimitThenEscalates) {

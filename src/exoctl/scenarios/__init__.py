@@ -135,7 +135,8 @@ def safety_metrics(config: dict, logs: dict, recorded: dict) -> dict:
         for record in records:
             cause = None
             for i, fault in enumerate(faults):
-                end = math.inf if fault.as_dict()["duration_s"] is None else fault.time + fault.as_dict()["duration_s"]
+                duration = fault.as_dict()["duration_s"]
+                end = math.inf if duration is None else fault.time + duration
                 if fault.time - 1e-9 <= record["time"] < end + 1e-9:
                     cause = i
             latency = None
