@@ -123,18 +123,27 @@ void expose_sim(nb::module_& parent) {
              const std::string& mjcf_path, const std::string& task_frame,
              const std::string& sensor_frame, std::vector<int> actuated, int sensor,
              const Eigen::Vector3d& plane_normal, double plane_offset, Eigen::MatrixXd q_desired,
-             Eigen::MatrixXd dq_desired, Eigen::VectorXd lambda_desired, Eigen::VectorXd engage_torque) {
+             Eigen::MatrixXd dq_desired, Eigen::VectorXd lambda_desired, Eigen::VectorXd engage_torque,
+             double velocity_observer_hz) {
+            std::optional<VelocityObserver> observer;
+            if (velocity_observer_hz > 0) {
+              observer.emplace(load_mjcf_model(mjcf_path),
+                               VelocityObserverParams{controller.params().dt, velocity_observer_hz, sensor_frame});
+            }
             new (self) SlidingModeController(
                 controller, Kinematics(load_mjcf_model(mjcf_path), {{task_frame}, {sensor_frame}}),
                 std::move(actuated), sensor, PlaneConstraint{plane_normal, plane_offset},
                 {std::move(q_desired), std::move(dq_desired), std::move(lambda_desired),
-                 std::move(engage_torque)});
+                 std::move(engage_torque)},
+                std::move(observer));
           },
           "controller"_a, "mjcf_path"_a, "task_frame"_a, "sensor_frame"_a, "actuated"_a, "sensor"_a,
           "plane_normal"_a, "plane_offset"_a, "q_desired"_a, "dq_desired"_a, "lambda_desired"_a,
-          "engage_torque"_a = Eigen::VectorXd(),
+          "engage_torque"_a = Eigen::VectorXd(), "velocity_observer_hz"_a = 0.0,
           "q_desired, dq_desired: (actuated joints, steps); lambda_desired: (steps,) N;\n"
           "engage_torque: (actuated joints,) N m held before the first step, or empty (bumpless start);\n"
+          "velocity_observer_hz: > 0 estimates the joint velocity with a VelocityObserver of that\n"
+          "bandwidth (model from mjcf_path, force from sensor_frame); 0 uses the measured velocity;\n"
           "plane phi = normal . p - offset (Eq. 21); lambda = normal . (R_s F_s) of sensor `sensor`.");
 
   nb::class_<Simulation>(m, "Simulation")

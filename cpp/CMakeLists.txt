@@ -24,7 +24,8 @@ add_library(exoctl_core STATIC
   src/sliding_mode.cpp
   src/task_pid.cpp
   src/task_space.cpp
-  src/time_base_generator.cpp)
+  src/time_base_generator.cpp
+  src/velocity_observer.cpp)
 add_library(exoctl::core ALIAS exoctl_core)
 target_compile_features(exoctl_core PUBLIC cxx_std_17)
 target_include_directories(exoctl_core PUBLIC

@@ -40,7 +40,7 @@ std::vector<Controller::Channel> PipelineController::internal_channels() const {
 
 SlidingModeController::SlidingModeController(SlidingModeForcePosition controller, Kinematics kinematics,
                                              std::vector<int> actuated, int sensor, PlaneConstraint plane,
-                                             Reference reference)
+                                             Reference reference, std::optional<VelocityObserver> observer)
     : controller_(std::move(controller)),
       kinematics_(std::move(kinematics)),
       kinematics_state_(kinematics_),
@@ -48,6 +48,7 @@ SlidingModeController::SlidingModeController(SlidingModeForcePosition controller
       sensor_(sensor),
       plane_(plane),
       reference_(std::move(reference)),
+      observer_(std::move(observer)),
       state_(controller_.joints()),
       output_(controller_.joints()),
       input_(controller_.joints()),
@@ -63,10 +64,21 @@ SlidingModeController::SlidingModeController(SlidingModeForcePosition controller
                   "engage_torque must be empty or list " + std::to_string(n) + " joints");
   params::require(kinematics_.frame_names().size() == 2 && kinematics_.jacobian_count() == 1,
                   "kinematics must have the task frame (with Jacobian) and the sensor frame (pose)");
+  if (observer_) {
+    params::require(observer_->model().nv == kinematics_.model().nv,
+                    "the velocity observer's model must have the kinematics' " + std::to_string(kinematics_.model().nv) +
+                        " joints, got " + std::to_string(observer_->model().nv));
+    params::require(observer_->params().dt == controller_.params().dt,
+                    "the velocity observer's dt must be the controller's " + params::number(controller_.params().dt) +
+                        " s, got " + params::number(observer_->params().dt));
+    observer_state_.emplace(*observer_);
+    observer_torque_ = Eigen::VectorXd::Zero(observer_->model().nv);
+  }
 }
 
 void SlidingModeController::reset(const Measurement& measurement) {
   controller_.reset(state_);
+  if (observer_) observer_->reset(measurement.q, *observer_state_);
   step_ = 0;
   start_time_ = measurement.time;
 }
@@ -76,10 +88,12 @@ void SlidingModeController::compute(const Measurement& measurement, Eigen::Ref<E
   const Eigen::Index n = controller_.joints();
   const Eigen::Index column = std::min<Eigen::Index>(static_cast<Eigen::Index>(step_), reference_.q_desired.cols() - 1);
   kinematics_.update(measurement.q, kinematics_state_);
+  if (observer_) observer_->correct(measurement.q, *observer_state_);
+  const Eigen::VectorXd& dq = observer_ ? observer_state_->v : measurement.dq;
   for (Eigen::Index j = 0; j < n; ++j) {
     const int joint = actuated_[static_cast<std::size_t>(j)];
     input_.q[j] = measurement.q[joint];
-    input_.dq[j] = measurement.dq[joint];
+    input_.dq[j] = dq[joint];
     position_jacobian_.col(j) = kinematics_state_.jacobian_base[0].block<3, 1>(0, joint);
   }
   input_.time = measurement.time - start_time_;
@@ -99,12 +113,17 @@ void SlidingModeController::compute(const Measurement& measurement, Eigen::Ref<E
   }
   controller_.update(input_, state_, output_);
   tau = output_.tau;
+  if (observer_) {
+    for (Eigen::Index j = 0; j < n; ++j) observer_torque_[actuated_[static_cast<std::size_t>(j)]] = output_.tau[j];
+    observer_->predict(observer_torque_, measurement.force.col(sensor_), *observer_state_);
+  }
   Eigen::Index c = 0;
   internals.segment(c, n) = output_.S_p; c += n;
   internals.segment(c, n) = output_.S_qp; c += n;
   internals.segment(c, n) = output_.S_vp; c += n;
   internals.segment(c, n) = output_.S_r; c += n;
   internals.segment(c, n) = input_.q_desired; c += n;
+  internals.segment(c, n) = input_.dq; c += n;
   internals[c++] = output_.S_F;
   internals[c++] = output_.S_qF;
   internals[c++] = output_.S_vF;
@@ -119,7 +138,8 @@ void SlidingModeController::compute(const Measurement& measurement, Eigen::Ref<E
 std::vector<Controller::Channel> SlidingModeController::internal_channels() const {
   const int n = static_cast<int>(controller_.joints());
   return {{"S_p", n, "rad/s"},      {"S_qp", n, "rad/s"},       {"S_vp", n, "rad/s"},
-          {"S_r", n, "rad/s"},      {"q_desired", n, "rad"},    {"S_F", 1, "N s"},
+          {"S_r", n, "rad/s"},      {"q_desired", n, "rad"},    {"dq", n, "rad/s"},
+          {"S_F", 1, "N s"},
           {"S_qF", 1, "N s"},       {"S_vF", 1, "N s"},         {"lambda", 1, "N"},
           {"lambda_desired", 1, "N"}, {"phi", 1, "m"},          {"fault", 1, ""},
           {"saturated", 1, ""}};

@@ -124,10 +124,14 @@ def run_lexos(config: dict, progress) -> dict:
         rho_position=gains["rho_position"], rho_force=gains["rho_force"], eta=gains["eta"],
         beta=gains["beta"], mu=gains["mu"], force_control=force_control,
         torque_limit=robot.torque_limits[actuated], **tbg)
+    observer_hz = gains["velocity_observer_hz"]
+    if observer_hz >= 1.0 / (2.0 * np.pi * dt):
+        raise ConfigError(f"controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = "
+                          f"{1.0 / (2.0 * np.pi * dt):.4g} Hz, got {observer_hz:g}")
     controller = _core.sim.SlidingModeController(
         smc, str(robot.mjcf_path), "end_effector", "handle_sensor", actuated, 0, normal, offset,
         np.ascontiguousarray(q_path[:, actuated].T), np.ascontiguousarray(dq_path[:, actuated].T),
-        lambda_desired, engage_torque=gravity_torque(robot, q0)[actuated])
+        lambda_desired, engage_torque=gravity_torque(robot, q0)[actuated], velocity_observer_hz=observer_hz)
     log = run_in_chunks(plant, controller, t[-1] + dt, progress)
     recorded = {"run": plant.safety_faults()}
 

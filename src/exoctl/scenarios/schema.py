@@ -108,6 +108,7 @@ KINDS = {
             "rho_force": F(200.0, 1e-6, 1e5), "eta": F(3.1, 1e-6, 1e4), "beta": F(0.8, 1e-6, 1e4),
             "mu": F(10.0, 1e-6, 1e5), "tbg_convergence_time_s": F(0.0, 0.0, 600.0),
             "tbg_alpha0": F(1.5, 1e-6, 100.0), "tbg_delta": F(1e-3, 1e-9, 0.999),
+            "velocity_observer_hz": F(0.0, 0.0, 1e4),
         },
         "targets": {
             "position_rmse_m": F(0.002, 0.0), "force_rmse_n": F(0.05, 0.0), "constraint_max_m": F(0.001, 0.0),

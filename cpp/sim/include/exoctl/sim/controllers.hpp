@@ -10,6 +10,7 @@
 #include "exoctl/pipeline.hpp"
 #include "exoctl/sim/simulation.hpp"
 #include "exoctl/sliding_mode.hpp"
+#include "exoctl/velocity_observer.hpp"
 
 namespace exoctl::sim {
 
@@ -33,7 +34,9 @@ class PipelineController final : public Controller {
 
 /// Seed 003: SlidingModeForcePosition on the actuated joints, with the joint reference from
 /// offline IK, the constraint force lambda = n . (R_s F_s) from a force sensor and
-/// J_phi = n^T J_p(q) (Eq. 21) from the kinematics of the task frame.
+/// J_phi = n^T J_p(q) (Eq. 21) from the kinematics of the task frame. The joint velocity is the
+/// measurement's, or with an observer its estimate from the encoder positions, the torque this
+/// controller commanded and the sensor's force.
 class SlidingModeController final : public Controller {
  public:
   struct Reference {
@@ -43,7 +46,8 @@ class SlidingModeController final : public Controller {
                                             ///< step (SlidingModeForcePosition::engage); empty: none
   };
   SlidingModeController(SlidingModeForcePosition controller, Kinematics kinematics,
-                        std::vector<int> actuated, int sensor, PlaneConstraint plane, Reference reference);
+                        std::vector<int> actuated, int sensor, PlaneConstraint plane, Reference reference,
+                        std::optional<VelocityObserver> observer = std::nullopt);
   void reset(const Measurement& measurement) override;
   void compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau,
                Eigen::Ref<Eigen::VectorXd> internals) override;
@@ -57,6 +61,9 @@ class SlidingModeController final : public Controller {
   int sensor_;
   PlaneConstraint plane_;
   Reference reference_;
+  std::optional<VelocityObserver> observer_;
+  std::optional<VelocityObserverState> observer_state_;
+  Eigen::VectorXd observer_torque_;
   SlidingModeState state_;
   SlidingModeOutput output_;
   SlidingModeInput input_;
