@@ -63,6 +63,8 @@ def test_unknown_scenario_and_malformed_file(tmp_path):
     (["run", "lexos-reaching", "--out", "/nonexistent/dir/run"], "does not exist"),
     (["report", "/tmp"], "not a run folder"),
     (["run", "exoul7-admittance", "--set", "plant.human.mode=passive"], "needs a voluntary human"),
+    (["run", "lexos-reaching", "--set", "controller.velocity_observer_hz=600"],
+     "controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = 530.5 Hz, got 600"),
 ])
 def test_bad_input_is_one_line_status_2_and_overwrites_nothing(tmp_path, args, message):
     keep = tmp_path / "run"
@@ -113,9 +115,9 @@ def test_lexos_force_position_short(tmp_path):
     assert m["faults"] == [] and m["supervisor_final_level"] == {"run": "running"}
     assert m["position_rmse_m"] <= 0.002
     assert m["constraint_max_m"] <= 0.001
-    # Force tracking is reported, against the 0.05 N target that it does not meet (see README):
-    # 0.07 N over the full run, the sliding-mode law's noise floor with the modelled encoders.
-    assert 0 < m["force_rmse_n"] < 0.1 and m["force_max_error_n"] >= m["force_rmse_n"]
+    # With the velocity observer (0.032 N over these 11 s); the encoders' filtered difference
+    # gave 0.058 N, over the target.
+    assert 0 < m["force_rmse_n"] <= 0.05 and m["force_max_error_n"] >= m["force_rmse_n"]
     report = (out / "report.html").read_text()
     assert "force_rmse_n" in report and "against the target 0.05" in report
 
