@@ -9,6 +9,7 @@
 #include "exoctl/admittance.hpp"
 #include "exoctl/pipeline.hpp"
 #include "exoctl/sliding_mode.hpp"
+#include "exoctl/velocity_observer.hpp"
 #include "expose.hpp"
 
 namespace nb = nanobind;
@@ -122,6 +123,29 @@ Eigen::VectorXd benchmark_sliding_mode(const SlidingModeForcePosition& c, std::s
   return times;
 }
 
+// Per-step time of the velocity observer (correct + predict) on a smooth, varying input.
+Eigen::VectorXd benchmark_velocity_observer(const std::string& mjcf_path, double dt, double bandwidth_hz,
+                                            const std::string& force_frame, std::size_t steps) {
+  const VelocityObserver observer(load_mjcf_model(mjcf_path), {dt, bandwidth_hz, force_frame});
+  VelocityObserverState state(observer);
+  const Eigen::Index n = observer.model().nv;
+  Eigen::VectorXd q = Eigen::VectorXd::Constant(n, 0.3), tau(n), times = Eigen::VectorXd::Zero(steps);
+  observer.reset(q, state);
+  for (std::size_t k = 0; k < steps; ++k) {
+    const double t = static_cast<double>(k) * dt;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      q[j] = 0.3 + 0.2 * std::sin(t + j);
+      tau[j] = std::cos(t + j);
+    }
+    const Eigen::Vector3d force(0.5, -0.2, 2.5 + 0.1 * std::sin(10 * t));
+    const auto start = Clock::now();
+    observer.correct(q, state);
+    observer.predict(tau, force, state);
+    times[static_cast<Eigen::Index>(k)] = elapsed_ns(start);
+  }
+  return times;
+}
+
 Eigen::VectorXd benchmark_impedance_filter(const ImpedanceFilter& f, std::size_t steps) {
   ImpedanceFilterState state(f.axes());
   ReferenceOutput output(f.axes());
@@ -202,6 +226,8 @@ void expose_pipeline(nb::module_& m) {
         "Per-step times (ns) of the pipeline and of each stage, timed in C++ with steady_clock.");
   m.def("benchmark_sliding_mode", &benchmark_sliding_mode, "controller"_a, "steps"_a,
         "Per-step times (ns) of SlidingModeForcePosition.update, timed in C++.");
+  m.def("benchmark_velocity_observer", &benchmark_velocity_observer, "mjcf_path"_a, "dt"_a, "bandwidth_hz"_a,
+        "force_frame"_a, "steps"_a, "Per-step times (ns) of VelocityObserver.correct + predict, timed in C++.");
   m.def("benchmark_impedance_filter", &benchmark_impedance_filter, "filter"_a, "steps"_a,
         "Per-step times (ns) of ImpedanceFilter.update, timed in C++.");
 }

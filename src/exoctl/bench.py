@@ -40,7 +40,7 @@ def build_pipeline(gravity_compensation: bool = False):
 
 def lexos_sliding_mode():
     """Seed 003's controller with its Sec. VI gains on the 4 actuated L-Exos joints."""
-    from exoctl import _core
+    from exoctl import _core, models
 
     n = 4
     return _core.SlidingModeForcePosition(
@@ -184,7 +184,7 @@ def stats(ns: np.ndarray) -> dict:
 
 
 def run(steps: int = 100_000, cpu: int | None = None) -> dict:
-    from exoctl import _core
+    from exoctl import _core, models
 
     placement = pin_to_quietest_cpu(cpu)
     robot, fusion, admittance, controller, pipeline = build_pipeline()
@@ -203,6 +203,8 @@ def run(steps: int = 100_000, cpu: int | None = None) -> dict:
         _core.ImpedanceFilter(dt=1e-3, M=np.full(6, 1.0), B=np.full(6, 20.0), D=np.full(6, 100.0)),
         steps))
     report["cpp"]["sliding_mode_4dof"] = stats(_core.benchmark_sliding_mode(lexos_sliding_mode(), steps))
+    report["cpp"]["velocity_observer_5dof"] = stats(_core.benchmark_velocity_observer(
+        str(models.load("l-exos").mjcf_path), 3e-4, 10.0, "handle_sensor", steps))
 
     # Through Python: one bound call per step.
     state, output = _core.TaskSpacePipelineState(pipeline), _core.TaskSpacePipelineOutput(pipeline)
