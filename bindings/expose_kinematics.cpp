@@ -3,6 +3,7 @@
 #include <nanobind/stl/vector.h>
 
 #include "exoctl/kinematics.hpp"
+#include "exoctl/velocity_observer.hpp"
 #include "expose.hpp"
 
 namespace nb = nanobind;
@@ -21,9 +22,77 @@ std::size_t checked_index(const KinematicsState& state, std::size_t i) {
   return i;
 }
 
+void require_joints(const VelocityObserver& o, const char* name, Eigen::Index size) {
+  if (size != o.model().nv) {
+    throw nb::value_error((std::string(name) + " must have " + std::to_string(o.model().nv) + " entries, got " +
+                           std::to_string(size))
+                              .c_str());
+  }
+}
+
+void require_own_state(const VelocityObserver& o, const VelocityObserverState& state) {
+  if (state.v.size() != o.model().nv || state.data.oMi.size() != o.model().joints.size()) {
+    throw nb::value_error("state was made for another VelocityObserver");
+  }
+}
+
+void expose_velocity_observer(nb::module_& m) {
+  nb::class_<VelocityObserver>(m, "VelocityObserver",
+                               "Model-based joint velocity observer (exoctl/velocity_observer.hpp): "
+                               "pinocchio's ABA under the applied torque and a 3-axis force sensor's "
+                               "reading, corrected by the encoder positions with an alpha-beta-gamma "
+                               "gain whose error poles sit at bandwidth_hz.")
+      .def(
+          "__init__",
+          [](VelocityObserver* self, const std::string& mjcf_path, double dt, double bandwidth_hz,
+             const std::string& force_frame) {
+            new (self) VelocityObserver(load_mjcf_model(mjcf_path), {dt, bandwidth_hz, force_frame});
+          },
+          "mjcf_path"_a, "dt"_a, "bandwidth_hz"_a, "force_frame"_a = std::string(),
+          "dt: control period, s; bandwidth_hz: the estimation error's poles, Hz;\n"
+          "force_frame: frame of the force sensor whose reading predict() takes ('' for none).")
+      .def_prop_ro("nv", [](const VelocityObserver& o) { return o.model().nv; })
+      .def_prop_ro("gains", [](const VelocityObserver& o) { return Eigen::Vector3d(o.gains()); },
+                   "(alpha, beta, gamma): q^ += alpha e, v^ += beta / dt e, d^ += 2 gamma / dt^2 e.")
+      .def(
+          "reset",
+          [](const VelocityObserver& o, const nb::DRef<const Eigen::VectorXd>& q, VelocityObserverState& state) {
+            require_joints(o, "q", q.size());
+            require_own_state(o, state);
+            o.reset(q, state);
+          },
+          "q"_a, "state"_a, "Start at rest at q (nv,), rad.")
+      .def(
+          "correct",
+          [](const VelocityObserver& o, const nb::DRef<const Eigen::VectorXd>& q, VelocityObserverState& state) {
+            require_joints(o, "q", q.size());
+            require_own_state(o, state);
+            o.correct(q, state);
+          },
+          "q_measured"_a, "state"_a, "Correct with the encoder reading (nv,), rad; the estimate is then state.v.")
+      .def(
+          "predict",
+          [](const VelocityObserver& o, const nb::DRef<const Eigen::VectorXd>& tau, const Eigen::Vector3d& force,
+             VelocityObserverState& state) {
+            require_joints(o, "tau", tau.size());
+            require_own_state(o, state);
+            o.predict(tau, force, state);
+          },
+          "tau"_a, "force"_a, "state"_a,
+          "Predict one period under tau (nv,), N m, and the sensor's force (3,), sensor frame, N.");
+
+  nb::class_<VelocityObserverState>(m, "VelocityObserverState", "Preallocated buffers of one VelocityObserver.")
+      .def(nb::init<const VelocityObserver&>(), "observer"_a)
+      .def_prop_ro("q", [](const VelocityObserverState& s) { return Eigen::VectorXd(s.q); }, "q^, rad.")
+      .def_prop_ro("v", [](const VelocityObserverState& s) { return Eigen::VectorXd(s.v); }, "v^, rad/s.")
+      .def_prop_ro("disturbance", [](const VelocityObserverState& s) { return Eigen::VectorXd(s.disturbance); },
+                   "d^, rad/s^2.");
+}
+
 }  // namespace
 
 void expose_kinematics(nb::module_& m) {
+  expose_velocity_observer(m);
   nb::class_<Kinematics>(m, "Kinematics",
                          "Forward kinematics and base-frame Jacobians of named frames of an MJCF "
                          "model (pinocchio). Constant; buffers live in a KinematicsState.")

@@ -70,7 +70,7 @@ def test_bench_reports_every_stage_as_json():
     report = json.loads(result.stdout)
     assert set(report["cpp"]) == {
         "pipeline", "kinematics", "fusion", "admittance", "task_pid", "saturation",
-        "pipeline_gravity_compensated", "impedance_filter", "sliding_mode_4dof",
+        "pipeline_gravity_compensated", "impedance_filter", "sliding_mode_4dof", "velocity_observer_5dof",
     }
     for section in ("cpp", "python", "numpy"):
         for s in report[section].values():

@@ -441,3 +441,50 @@ def test_numpy_benchmark_pipeline_computes_the_same_torque():
         t = np.ascontiguousarray(torques[i].reshape(3, 3).T)
         pipeline.update(q[i], dq[i], f, t, state, output)
         np.testing.assert_allclose(reference.update(q[i], dq[i], f, t), output.tau, rtol=1e-10, atol=1e-10)
+
+
+def numpy_velocity_observer(model, frame, gains, dt, q_measured, tau, force):
+    """The recursion of exoctl/velocity_observer.hpp, with pinocchio's Python bindings."""
+    data = model.createData()
+    alpha, beta, gamma = gains
+    q, v, d = q_measured[0].copy(), np.zeros(model.nv), np.zeros(model.nv)
+    estimates = []
+    for k in range(len(q_measured)):
+        e = q_measured[k] - q
+        q, v, d = q + alpha * e, v + beta / dt * e, d + 2 * gamma / dt**2 * e
+        estimates.append(v.copy())
+        J = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL)
+        a = d + pin.aba(model, data, q, v, tau[k] - model.damping * v + J[:3].T @ force[k])
+        q, v = q + dt * v + 0.5 * dt * dt * a, v + dt * a
+    return np.array(estimates)
+
+
+def test_velocity_observer_against_numpy():
+    path, dt = str(models.load("l-exos").mjcf_path), 3e-4
+    observer = _core.VelocityObserver(path, dt, 10.0, "handle_sensor")
+    # Its error poles: the characteristic polynomial of the error recursion is (z - p)^3.
+    alpha, beta, gamma = observer.gains
+    A = np.array([[1, dt, dt * dt / 2], [0, 1, dt], [0, 0, 1]])
+    E = (np.eye(3) - np.outer([alpha, beta / dt, 2 * gamma / dt**2], [1, 0, 0])) @ A
+    p = np.exp(-2 * np.pi * 10.0 * dt)
+    np.testing.assert_allclose(np.poly(E), [1, -3 * p, 3 * p * p, -p**3], atol=1e-12)
+    # Quantized sinusoids, random torques and forces.
+    rng = np.random.default_rng(3)
+    t = np.arange(2000) * dt
+    step = 2 * np.pi / 163840
+    q_measured = np.round((0.5 + 0.3 * np.sin(np.outer(t, [1.0, 1.3, 0.7, 2.0, 0.4]))) / step) * step
+    tau = rng.normal(0, 2, (len(t), 5))
+    force = rng.normal(0, 3, (len(t), 3))
+    state = _core.VelocityObserverState(observer)
+    observer.reset(q_measured[0], state)
+    estimates = []
+    for k in range(len(t)):
+        observer.correct(q_measured[k], state)
+        estimates.append(state.v)
+        observer.predict(tau[k], force[k], state)
+    model = pin.buildModelFromMJCF(path)
+    expected = numpy_velocity_observer(model, model.getFrameId("handle_sensor"), (alpha, beta, gamma), dt,
+                                       q_measured, tau, force)
+    np.testing.assert_allclose(np.array(estimates), expected, rtol=0, atol=1e-9)
+    with pytest.raises(ValueError, match="tau must have 5 entries, got 4"):
+        observer.predict(np.zeros(4), np.zeros(3), state)

@@ -178,3 +178,33 @@ def test_an_initial_offset_in_the_plane_converges(tmp_path):
     assert m["faults"] == []
     assert m["position_convergence_time_s"] is not None and m["position_convergence_time_s"] <= 1.0
     assert m["position_rmse_m"] <= 0.0005  # after the 2 s settling: as small as from a start on the path
+
+
+def test_the_sliding_mode_controller_uses_the_observed_velocity():
+    # Re-running the observer on what the log says the controller read (encoder positions, the
+    # handle force, the torque the actuators applied) gives the velocity it used, sample for
+    # sample. The 0.5 s reach is fast enough for the supervisor to limit the torque rate.
+    import numpy as np
+
+    from exoctl import _core, models
+    from exoctl.scenarios import runners
+
+    config = scenarios.load("lexos-force-position", ["task.repetitions=1", "task.move_time_s=0.5",
+                                                     "task.hold_s=0", "task.settle_s=0.1"])
+    log = runners.run_lexos(config, lambda fraction: None)["logs"]["run"]
+    observer = _core.VelocityObserver(str(models.load("l-exos").mjcf_path), 3e-4,
+                                      config["controller"]["velocity_observer_hz"], "handle_sensor")
+    state = _core.VelocityObserverState(observer)
+    q, force = log["q_measured"], log["sensors/handle_sensor/wrench_measured"][:, :3]
+    tau = np.zeros_like(q)
+    tau[:, :4] = log["tau_applied"]
+    assert np.abs(log["supervisor/tau_controller"] - log["tau_command"]).max() > 1.0
+    observer.reset(q[0], state)
+    used = []
+    for k in range(len(q)):
+        if k > 0:  # the log's tau_applied[k] is the actuator force over the period before sample k
+            observer.predict(tau[k], force[k - 1], state)
+        observer.correct(q[k], state)
+        used.append(state.v[:4])
+    np.testing.assert_allclose(log["controller/dq"], np.array(used), rtol=0, atol=1e-12)
+    assert np.abs(log["controller/dq"] - log["dq_measured"][:, :4]).max() > 1e-3  # not the filtered one

@@ -1,5 +1,8 @@
 #include "exoctl/sim/controllers.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "exoctl/params.hpp"
 
 namespace exoctl::sim {
@@ -78,7 +81,14 @@ SlidingModeController::SlidingModeController(SlidingModeForcePosition controller
 
 void SlidingModeController::reset(const Measurement& measurement) {
   controller_.reset(state_);
-  if (observer_) observer_->reset(measurement.q, *observer_state_);
+  if (observer_) {
+    params::require(measurement.tau_applied.size() == controller_.joints(),
+                    "the velocity observer needs the applied torque of the " + std::to_string(controller_.joints()) +
+                        " actuated joints, the measurement has " + std::to_string(measurement.tau_applied.size()));
+    observer_->reset(measurement.q, *observer_state_);
+    force_previous_ = measurement.force.col(sensor_);
+    observed_time_ = measurement.time;
+  }
   step_ = 0;
   start_time_ = measurement.time;
 }
@@ -88,7 +98,17 @@ void SlidingModeController::compute(const Measurement& measurement, Eigen::Ref<E
   const Eigen::Index n = controller_.joints();
   const Eigen::Index column = std::min<Eigen::Index>(static_cast<Eigen::Index>(step_), reference_.q_desired.cols() - 1);
   kinematics_.update(measurement.q, kinematics_state_);
-  if (observer_) observer_->correct(measurement.q, *observer_state_);
+  if (observer_) {
+    // Over the periods since the last reading (more than one when commands were lost): the
+    // torque the drives applied (the supervisor's, when it acts) and the force read at their
+    // start; then the new encoder reading.
+    const double periods = std::round((measurement.time - observed_time_) / observer_->params().dt);
+    for (Eigen::Index j = 0; j < n; ++j) observer_torque_[actuated_[static_cast<std::size_t>(j)]] = measurement.tau_applied[j];
+    for (int i = 0; i < std::min(periods, 1000.0); ++i) observer_->predict(observer_torque_, force_previous_, *observer_state_);
+    observer_->correct(measurement.q, *observer_state_);
+    force_previous_ = measurement.force.col(sensor_);
+    observed_time_ = measurement.time;
+  }
   const Eigen::VectorXd& dq = observer_ ? observer_state_->v : measurement.dq;
   for (Eigen::Index j = 0; j < n; ++j) {
     const int joint = actuated_[static_cast<std::size_t>(j)];
@@ -113,10 +133,6 @@ void SlidingModeController::compute(const Measurement& measurement, Eigen::Ref<E
   }
   controller_.update(input_, state_, output_);
   tau = output_.tau;
-  if (observer_) {
-    for (Eigen::Index j = 0; j < n; ++j) observer_torque_[actuated_[static_cast<std::size_t>(j)]] = output_.tau[j];
-    observer_->predict(observer_torque_, measurement.force.col(sensor_), *observer_state_);
-  }
   Eigen::Index c = 0;
   internals.segment(c, n) = output_.S_p; c += n;
   internals.segment(c, n) = output_.S_qp; c += n;

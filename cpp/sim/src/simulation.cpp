@@ -82,7 +82,7 @@ Simulation::Simulation(const mjModel* model, mjData* data, SimulationParams para
   coupling_wrench_.assign(p_.couplings.size(), Eigen::Matrix<double, 6, 1>::Zero());
   const auto ns = static_cast<Eigen::Index>(p_.sensors.size());
   Measurement blank{0, Eigen::VectorXd::Zero(nr), Eigen::VectorXd::Zero(nr), Eigen::Matrix3Xd::Zero(3, ns),
-                    Eigen::Matrix3Xd::Zero(3, ns)};
+                    Eigen::Matrix3Xd::Zero(3, ns), Eigen::VectorXd::Zero(m_->nu)};
   delay_line_.assign(static_cast<std::size_t>(p_.delay_samples) + 1, blank);
   faulted_ = blank;
   stuck_ = blank;
@@ -267,6 +267,7 @@ void Simulation::sample(double time) {
     slot.q[j] = q;
     slot.dq[j] = velocity;
   }
+  for (int a = 0; a < m_->nu; ++a) slot.tau_applied[a] = started_ ? d_->actuator_force[a] : 0.0;
   for (std::size_t i = 0; i < p_.sensors.size(); ++i) {
     const ForceSensorModel& s = p_.sensors[i];
     Eigen::Matrix<double, 6, 1> wrench = Eigen::Matrix<double, 6, 1>::Zero();

@@ -35,8 +35,8 @@ class PipelineController final : public Controller {
 /// Seed 003: SlidingModeForcePosition on the actuated joints, with the joint reference from
 /// offline IK, the constraint force lambda = n . (R_s F_s) from a force sensor and
 /// J_phi = n^T J_p(q) (Eq. 21) from the kinematics of the task frame. The joint velocity is the
-/// measurement's, or with an observer its estimate from the encoder positions, the torque this
-/// controller commanded and the sensor's force.
+/// measurement's, or with an observer its estimate from the encoder positions, the torque the
+/// drives applied and the sensor's force.
 class SlidingModeController final : public Controller {
  public:
   struct Reference {
@@ -64,6 +64,8 @@ class SlidingModeController final : public Controller {
   std::optional<VelocityObserver> observer_;
   std::optional<VelocityObserverState> observer_state_;
   Eigen::VectorXd observer_torque_;
+  Eigen::Vector3d force_previous_ = Eigen::Vector3d::Zero();
+  double observed_time_ = 0;
   SlidingModeState state_;
   SlidingModeOutput output_;
   SlidingModeInput input_;

@@ -102,6 +102,7 @@ struct Measurement {
   double time = 0;
   Eigen::VectorXd q, dq;          ///< robot joints, rad, rad/s
   Eigen::Matrix3Xd force, torque; ///< per sensor, sensor frame, N and N m
+  Eigen::VectorXd tau_applied;    ///< per actuator, N m: what the drives applied over the last period
 };
 
 class Controller {
