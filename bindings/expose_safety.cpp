@@ -69,9 +69,6 @@ void expose_safety(nb::module_& m) {
       .def_rw("rom_stiffness", &SafetyParams::rom_stiffness)
       .def_rw("brake_zone", &SafetyParams::brake_zone)
       .def_rw("brake_damping", &SafetyParams::brake_damping)
-      .def_rw("brake_release_from", &SafetyParams::brake_release_from)
-      .def_rw("brake_release_to", &SafetyParams::brake_release_to)
-      .def_rw("brake_reengage_time", &SafetyParams::brake_reengage_time)
       .def_rw("brake_time", &SafetyParams::brake_time)
       .def_rw("switch_time", &SafetyParams::switch_time)
       .def_rw("fault_capacity", &SafetyParams::fault_capacity);

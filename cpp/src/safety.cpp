@@ -156,11 +156,6 @@ SafetySupervisor::SafetySupervisor(SafetyParams params) : params_(std::move(para
   if (p.brake_damping.size() == 0) p.brake_damping = Eigen::VectorXd::Zero(na);
   params::require_size("brake_damping", p.brake_damping, na);
   params::require_positive("brake_damping", p.brake_damping, true);
-  params::require(p.brake_release_from > 0 && p.brake_release_from <= p.brake_release_to &&
-                      (std::isfinite(p.brake_release_to) || std::isinf(p.brake_release_from)),
-                  "brake_release_from " + params::number(p.brake_release_from) + " and brake_release_to " +
-                      params::number(p.brake_release_to) + " must satisfy 0 < from <= to, to finite unless from is inf");
-  params::require_positive("brake_reengage_time", p.brake_reengage_time);
   params::require_positive("brake_time", p.brake_time);
   params::require_nonnegative("switch_time", p.switch_time);
   params::require(p.fault_capacity >= 1, "fault_capacity must be >= 1, got " + std::to_string(p.fault_capacity));
@@ -200,7 +195,6 @@ const FaultRecord& SafetyState::fault(std::size_t i) const {
 void SafetySupervisor::reset(SafetyState& state) const noexcept {
   state.level = kRunning;
   state.yielding = false;
-  state.resistance = 1;
   state.primed = false;
   state.stale = state.command_age = state.overruns = state.saturated = 0;
   state.blend_from = state.tau_previous;
@@ -317,7 +311,6 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyO
   if (state.level >= kSafeStop && before < kSafeStop) {
     state.safe_stop_since = state.last_time;
     state.yielding = p.yield_gain > 0 && (f.active & kYieldTriggers);
-    state.resistance = 1;
   }
   if (state.level == kSafeStop && state.last_time - state.safe_stop_since > p.brake_time) {
     for (Eigen::Index j = 0; j < nj; ++j) {
@@ -333,10 +326,10 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyO
 
   if (state.level == kSafeStop) {
     // out.tau first holds the yield's feed-through; a non-finite one falls back to the plain hold.
-    if (state.yielding) state.yielding = yield_torque(in, state.resistance, out.tau);
+    if (state.yielding) state.yielding = yield_torque(in, out.tau);
     for (Eigen::Index a = 0; a < na; ++a) {
-      const double hold = state.yielding ? out.tau[a] : -p.hold_damping[a] * in.dq[p.actuated[static_cast<std::size_t>(a)]];
-      out.tau[a] = std::clamp(in.gravity[a] + hold, -p.torque_limit[a], p.torque_limit[a]);
+      const double hold = in.gravity[a] - p.hold_damping[a] * in.dq[p.actuated[static_cast<std::size_t>(a)]];
+      out.tau[a] = std::clamp(hold + (state.yielding ? out.tau[a] : 0.0), -p.torque_limit[a], p.torque_limit[a]);
     }
     if (!out.tau.allFinite()) state.level = kEmergency;  // unreachable with finite q, dq, g; kept as the last guard
   }
@@ -383,22 +376,13 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyO
   out.yielding = state.yielding;
 }
 
-bool SafetySupervisor::yield_torque(const SafetyInput& in, double& resistance, Eigen::VectorXd& tau) const noexcept {
+bool SafetySupervisor::yield_torque(const SafetyInput& in, Eigen::VectorXd& tau) const noexcept {
   const SafetyParams& p = params_;
   // s(d): 1 outside the braking zone, falling linearly to 0 at the bound (0 at and beyond it).
   const auto share = [&](double distance) {
     if (distance <= 0) return 0.0;
     return distance >= p.brake_zone ? 1.0 : distance / p.brake_zone;
   };
-  // c: 1 (full resistance) while every measured cuff force is below r0 of its limit, 0 from r1.
-  double ratio = 0;
-  for (Eigen::Index i = 0; i < sensors(); ++i) ratio = std::max(ratio, in.force.col(i).norm() / p.force_limit[i]);
-  const double target = ratio <= p.brake_release_from ? 1.0
-                        : ratio >= p.brake_release_to ? 0.0
-                                                      : (p.brake_release_to - ratio) / (p.brake_release_to - p.brake_release_from);
-  // Released at once, re-engaged at the rate 1 / brake_reengage_time.
-  resistance = std::min(target, resistance + p.dt / p.brake_reengage_time);
-  const double c = resistance;
   for (Eigen::Index a = 0; a < actuated(); ++a) {
     const Eigen::Index j = p.actuated[static_cast<std::size_t>(a)];
     const double q = in.q[j], dq = in.dq[j];
@@ -409,15 +393,15 @@ bool SafetySupervisor::yield_torque(const SafetyInput& in, double& resistance, E
       feed += in.sensor_jacobian.col(j).segment<6>(6 * i).dot(wrench);
     }
     feed *= p.yield_gain;
-    if (feed > 0) feed *= 1 - c * (1 - share(p.joint_upper[j] - q));
-    if (feed < 0) feed *= 1 - c * (1 - share(q - p.joint_lower[j]));
-    double brake = -p.hold_damping[a] * dq;
-    if (dq > 0) brake -= (1 - share(p.joint_upper[j] - q)) * p.brake_damping[a] * dq;
-    if (dq < 0) brake -= (1 - share(q - p.joint_lower[j])) * p.brake_damping[a] * dq;
+    if (feed > 0) feed *= share(p.joint_upper[j] - q);
+    if (feed < 0) feed *= share(q - p.joint_lower[j]);
+    double brake = 0;
+    if (dq > 0) brake = -(1 - share(p.joint_upper[j] - q)) * p.brake_damping[a] * dq;
+    if (dq < 0) brake = -(1 - share(q - p.joint_lower[j])) * p.brake_damping[a] * dq;
     double rom = 0;
     if (q >= p.joint_upper[j]) rom = -p.rom_stiffness[a] * (q - p.joint_upper[j]);
     if (q <= p.joint_lower[j]) rom = -p.rom_stiffness[a] * (q - p.joint_lower[j]);
-    tau[a] = feed + c * (brake + rom);
+    tau[a] = feed + brake + rom;
     if (!std::isfinite(tau[a])) return false;
   }
   return true;

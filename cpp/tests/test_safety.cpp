@@ -124,17 +124,6 @@ TEST(SafetySupervisor, ValidationNamesTheFieldAndNumbers) {
   p.brake_damping = Eigen::Vector3d::Ones();
   EXPECT_THROW(exoctl::SafetySupervisor{p}, std::invalid_argument);
   p = params();
-  p.brake_release_from = 0;
-  expect_refused(p, "brake_release_from 0 and brake_release_to inf must satisfy 0 < from <= to, to finite unless from is inf");
-  p.brake_release_from = 0.9;
-  p.brake_release_to = 0.8;
-  expect_refused(p, "brake_release_from 0.9 and brake_release_to 0.8 must satisfy 0 < from <= to, to finite unless from is inf");
-  p.brake_release_to = kInf;
-  expect_refused(p, "brake_release_from 0.9 and brake_release_to inf must satisfy 0 < from <= to, to finite unless from is inf");
-  p = params();
-  p.brake_reengage_time = 0;
-  expect_refused(p, "brake_reengage_time must be > 0, got 0");
-  p = params();
   p.force_limit[0] = 0;
   expect_refused(p, "force_limit[0] must be > 0, got 0");
 }
@@ -362,60 +351,6 @@ TEST(SafetySupervisor, BrakingZoneFadesTheYieldAndDampsTowardsTheBound) {
   f.in.q << 1, -1, 0;
   f.cycle();
   EXPECT_EQ(f.out.tau, Eigen::Vector2d(-1, 3));
-}
-
-// Force release r0 = 0.5, r1 = 1 of the 30 N limit, re-engaged over 4 cycles (0.25 per cycle), in
-// the braking zone of braking_params: joint 0 at 0.75 (s = 0.5), joint 1 at -0.875 (s = 0.25).
-TEST(SafetySupervisor, BrakeIsReleasedAsTheCuffForceNearsItsLimit) {
-  auto p = braking_params();
-  p.brake_release_from = 0.5;
-  p.brake_release_to = 1;
-  p.brake_reengage_time = 4.0 / 1024;
-  Loop l(p);
-  set_yield_inputs(l);
-  l.in.q << 0.75, -0.875, 0;
-  // 32 N > r1 30 N: c = 0, no resistance, the whole feed-through: g + 2 J^T w = (3 + 7, -1 - 2).
-  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
-  EXPECT_EQ(l.state.resistance, 0);
-  EXPECT_EQ(l.out.tau, Eigen::Vector2d(10, -3));
-  // 15 N (ratio 0.5): target 1, re-engaged to 0.25. 2 J^T w = (2.75, 0.125); joint 0's feed
-  // towards its bound scaled by 1 - c (1 - s) = 0.875; joint 1's points away from its bound
-  // (s = 1). Resistance -D dq - (1 - s) B dq = (-2 - 1, 2 + 1.5), times c.
-  l.in.force.col(0) << 0, 15, 0;
-  l.cycle();
-  EXPECT_EQ(l.state.resistance, 0.25);
-  EXPECT_EQ(l.out.tau, Eigen::Vector2d(3 + 0.875 * 2.75 - 0.25 * 3, -1 + 0.125 + 0.25 * 3.5));
-  l.cycle();
-  EXPECT_EQ(l.state.resistance, 0.5);
-  EXPECT_EQ(l.out.tau, Eigen::Vector2d(3 + 0.75 * 2.75 - 0.5 * 3, -1 + 0.125 + 0.5 * 3.5));
-  // 22.5 N (ratio 0.75): target (1 - 0.75) / 0.5 = 0.5 caps the re-engagement. 2 J^T w = (4.625,
-  // -0.8125), both towards a bound: scaled by 1 - 0.5 (1 - 0.5) and 1 - 0.5 (1 - 0.25).
-  l.in.force.col(0) << 0, 22.5, 0;
-  l.cycle();
-  EXPECT_EQ(l.state.resistance, 0.5);
-  EXPECT_EQ(l.out.tau, Eigen::Vector2d(3 + 0.75 * 4.625 - 0.5 * 3, -1 - 0.625 * 0.8125 + 0.5 * 3.5));
-  // Past r1 again: released within the cycle.
-  l.in.force.col(0) << 0, 32, 0;
-  l.cycle();
-  EXPECT_EQ(l.state.resistance, 0);
-  EXPECT_EQ(l.out.tau, Eigen::Vector2d(10, -3));
-  // Exactly at r0 (15 N = 0.5 of 30 N) the target is 1; one ulp above it is below 1.
-  Loop e(p);
-  set_yield_inputs(e);
-  e.cycle();
-  e.in.force.col(0) << 0, 15, 0;
-  for (int k = 0; k < 4; ++k) e.cycle();
-  EXPECT_EQ(e.state.resistance, 1);
-  e.in.force.col(0) << 0, above(15), 0;
-  e.cycle();
-  EXPECT_LT(e.state.resistance, 1);
-  // r0 = r1 = inf (the default): never released, the braking zone's law exactly (see above).
-  Loop d(braking_params());
-  set_yield_inputs(d);
-  d.in.q << 0.75, -0.875, 0;
-  d.cycle();
-  EXPECT_EQ(d.state.resistance, 1);
-  EXPECT_EQ(d.out.tau, Eigen::Vector2d(3.5, 2));
 }
 
 TEST(SafetySupervisor, YieldEndsForGoodOnAnyFaultAgainstItsData) {

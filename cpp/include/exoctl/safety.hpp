@@ -47,12 +47,6 @@
 // zone or at the bound); the damping acts only on motion towards the bound, never on the patient
 // moving back into range. Outside the zones s = 1: the plain yield. z = 0: the feed-through is
 // cut at the bound exactly, and B damps only motion beyond it.
-// Force release (brake_release_from r0 <= brake_release_to r1): with r the largest measured cuff
-// force ratio |F_i| / force_limit_i, the target c* = 1 for r <= r0, 0 for r >= r1, linear between;
-// c follows c* down at once and up at dt / brake_reengage_time per cycle, and
-//   tau_yield = (1 - c (1 - s(d_f))) k sum_i J_i^T w_i  +  c (-D dq - (1 - s(d_v)) B dq + tau_rom)
-// (the hold's own damping included): as a cuff nears its limit the robot stops resisting and
-// yields fully. r0 = r1 = inf: c = 1, the law above.
 // At a patient range-of-motion bound the yield stops: on a joint at or beyond joint_lower /
 // joint_upper the feed-through may only push back inside (s = 0 above), and a one-sided spring
 // tau_rom = -rom_stiffness (q - bound) holds the joint at the bound. Yielding trusts the force
@@ -137,12 +131,6 @@ struct SafetyParams {
   Eigen::VectorXd rom_stiffness;         ///< per actuated joint, >= 0, N m/rad: the yield's bound
   double brake_zone = 0;                 ///< z, rad before each patient bound where the yield brakes, >= 0
   Eigen::VectorXd brake_damping;         ///< B per actuated joint, >= 0, N m s/rad (see the header)
-  /// r0, r1: the yield's resistance (hold damping, brake, spring) is released as the largest
-  /// measured cuff force ratio |F_i| / force_limit_i rises from r0 to r1 (see the header);
-  /// 0 < r0 <= r1, r1 finite unless r0 is infinite (inf, inf: never released).
-  double brake_release_from = INFINITY;
-  double brake_release_to = INFINITY;
-  double brake_reengage_time = 0.05;     ///< s for the released resistance to come back from 0 to full, > 0
   double brake_time = 0.2;               ///< s in safe stop before the velocity must be in limit
   double switch_time = 0.05;             ///< s, bumpless blend after a switch or reset
   int fault_capacity = 64;               ///< records kept (oldest overwritten)
@@ -196,7 +184,6 @@ struct SafetyState {
   int stale = 0, command_age = 0, overruns = 0, saturated = 0;
   double safe_stop_since = 0;            ///< time stamp of entering safe stop, s
   bool yielding = false;                 ///< in the yielding safe stop
-  double resistance = 1;                 ///< c of the yield's force release, in [0, 1] (see the header)
   Eigen::VectorXd q_previous;            ///< last finite q
   Eigen::VectorXd tau_previous;          ///< last output
   Eigen::VectorXd blend_from;            ///< output held at the last switch
@@ -230,9 +217,9 @@ class SafetySupervisor {
   const SafetyParams& params() const { return params_; }
 
  private:
-  /// The yielding safe stop's torque less g(q) per actuated joint into tau (see the header);
-  /// false when it is not finite.
-  bool yield_torque(const SafetyInput& input, double& resistance, Eigen::VectorXd& tau) const noexcept;
+  /// s(d_f) k sum_i J_i^T w_i - (1 - s(d_v)) B dq + tau_rom per actuated joint into tau (see the
+  /// header); false when it is not finite.
+  bool yield_torque(const SafetyInput& input, Eigen::VectorXd& tau) const noexcept;
   SafetyParams params_;
 };
 

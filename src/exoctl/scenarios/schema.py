@@ -79,8 +79,6 @@ SAFETY = {
     "brake_time_s": F(0.2, 1e-3, 60.0), "switch_time_s": F(0.05, 0.0, 10.0),
     "yield_gain": F(2.0, 0.0, 100.0), "rom_stiffness_nm_rad": F(400.0, 0.0, 1e5),
     "brake_zone_deg": F(40.0, 0.0, 90.0), "brake_damping_nm_s_rad": F(5.0, 0.0, 1e4),
-    "brake_release_from": F(0.8, 1e-3, 10.0), "brake_release_to": F(0.9, 1e-3, 10.0),
-    "brake_reengage_time_s": F(0.05, 1e-4, 10.0),
 }
 # One [[faults]] entry; param and duration_s default per kind (exoctl.sim.faults.FAULT_KINDS).
 FAULT_KIND_NAMES = ("sensor-nan", "encoder-nan", "stuck-sensor", "force-spike", "encoder-jump", "bias-drift",

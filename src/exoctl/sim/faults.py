@@ -125,14 +125,6 @@ class SafetyConfig:
     # 40 N m / 8 rad/s: the damping reaches the torque limit at the bound only at the speed a spasm
     # gives the yield (8-10 rad/s); a larger one saturates early in the zone, a hard stop.
     brake_damping_nm_s_rad: float = 5.0
-    # Force-limited yield [E]: its resistance (hold damping, brake, spring) is released linearly
-    # as the largest measured cuff force rises from brake_release_from to brake_release_to of
-    # force_limit_n (exoctl/safety.hpp), so that braking never loads a cuff past the limit.
-    brake_release_from: float = 0.8
-    brake_release_to: float = 0.9
-    # Released at once, re-engaged over this [E]: a release that follows the force both ways
-    # chatters at half the control rate (the force answers the torque within one cycle).
-    brake_reengage_time_s: float = 0.05
     brake_time_s: float = 0.2
     switch_time_s: float = 0.05
 
@@ -167,11 +159,6 @@ class SafetyConfig:
         p.rom_stiffness = self.rom_stiffness_nm_rad * p.torque_limit / p.torque_limit.max()
         p.brake_zone = math.radians(self.brake_zone_deg)
         p.brake_damping = self.brake_damping_nm_s_rad * p.torque_limit / p.torque_limit.max()
-        if not 0 < self.brake_release_from <= self.brake_release_to:
-            raise ConfigError(f"safety.brake_release_from {self.brake_release_from} must be > 0 and <= "
-                              f"safety.brake_release_to {self.brake_release_to}")
-        p.brake_release_from, p.brake_release_to = self.brake_release_from, self.brake_release_to
-        p.brake_reengage_time = self.brake_reengage_time_s
         p.brake_time, p.switch_time = self.brake_time_s, self.switch_time_s
         return p
 
