@@ -107,7 +107,7 @@ void SlidingModeController::compute(const Measurement& measurement, Eigen::Ref<E
     for (int i = 0; i < std::min(periods, 1000.0); ++i) observer_->predict(observer_torque_, force_previous_, *observer_state_);
     observer_->correct(measurement.q, *observer_state_);
     force_previous_ = measurement.force.col(sensor_);
-    observed_time_ = measurement.time;
+    if (std::isfinite(measurement.time)) observed_time_ = measurement.time;  // else count on from the last good one
   }
   const Eigen::VectorXd& dq = observer_ ? observer_state_->v : measurement.dq;
   for (Eigen::Index j = 0; j < n; ++j) {
