@@ -36,6 +36,16 @@ void require_own_state(const VelocityObserver& o, const VelocityObserverState& s
   }
 }
 
+// reset and correct: a joint vector and the observer's own state, both checked.
+template <void (VelocityObserver::*method)(const Eigen::Ref<const Eigen::VectorXd>&, VelocityObserverState&)
+              const noexcept>
+void with_joint_vector(const VelocityObserver& o, const nb::DRef<const Eigen::VectorXd>& q,
+                       VelocityObserverState& state) {
+  require_joints(o, "q", q.size());
+  require_own_state(o, state);
+  (o.*method)(q, state);
+}
+
 void expose_velocity_observer(nb::module_& m) {
   nb::class_<VelocityObserver>(m, "VelocityObserver",
                                "Model-based joint velocity observer (exoctl/velocity_observer.hpp): "
@@ -54,22 +64,9 @@ void expose_velocity_observer(nb::module_& m) {
       .def_prop_ro("nv", [](const VelocityObserver& o) { return o.model().nv; })
       .def_prop_ro("gains", [](const VelocityObserver& o) { return Eigen::Vector3d(o.gains()); },
                    "(alpha, beta, gamma): q^ += alpha e, v^ += beta / dt e, d^ += 2 gamma / dt^2 e.")
-      .def(
-          "reset",
-          [](const VelocityObserver& o, const nb::DRef<const Eigen::VectorXd>& q, VelocityObserverState& state) {
-            require_joints(o, "q", q.size());
-            require_own_state(o, state);
-            o.reset(q, state);
-          },
-          "q"_a, "state"_a, "Start at rest at q (nv,), rad.")
-      .def(
-          "correct",
-          [](const VelocityObserver& o, const nb::DRef<const Eigen::VectorXd>& q, VelocityObserverState& state) {
-            require_joints(o, "q", q.size());
-            require_own_state(o, state);
-            o.correct(q, state);
-          },
-          "q_measured"_a, "state"_a, "Correct with the encoder reading (nv,), rad; the estimate is then state.v.")
+      .def("reset", &with_joint_vector<&VelocityObserver::reset>, "q"_a, "state"_a, "Start at rest at q (nv,), rad.")
+      .def("correct", &with_joint_vector<&VelocityObserver::correct>, "q_measured"_a, "state"_a,
+           "Correct with the encoder reading (nv,), rad; the estimate is then state.v.")
       .def(
           "predict",
           [](const VelocityObserver& o, const nb::DRef<const Eigen::VectorXd>& tau, const Eigen::Vector3d& force,
