@@ -125,13 +125,13 @@ void expose_sim(nb::module_& parent) {
              const Eigen::Vector3d& plane_normal, double plane_offset, Eigen::MatrixXd q_desired,
              Eigen::MatrixXd dq_desired, Eigen::VectorXd lambda_desired, Eigen::VectorXd engage_torque,
              double velocity_observer_hz) {
+            pinocchio::Model model = load_mjcf_model(mjcf_path);
             std::optional<VelocityObserver> observer;
             if (velocity_observer_hz > 0) {
-              observer.emplace(load_mjcf_model(mjcf_path),
-                               VelocityObserverParams{controller.params().dt, velocity_observer_hz, sensor_frame});
+              observer.emplace(model, VelocityObserverParams{controller.params().dt, velocity_observer_hz, sensor_frame});
             }
             new (self) SlidingModeController(
-                controller, Kinematics(load_mjcf_model(mjcf_path), {{task_frame}, {sensor_frame}}),
+                controller, Kinematics(std::move(model), {{task_frame}, {sensor_frame}}),
                 std::move(actuated), sensor, PlaneConstraint{plane_normal, plane_offset},
                 {std::move(q_desired), std::move(dq_desired), std::move(lambda_desired),
                  std::move(engage_torque)},

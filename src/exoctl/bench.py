@@ -40,7 +40,7 @@ def build_pipeline(gravity_compensation: bool = False):
 
 def lexos_sliding_mode():
     """Seed 003's controller with its Sec. VI gains on the 4 actuated L-Exos joints."""
-    from exoctl import _core, models
+    from exoctl import _core
 
     n = 4
     return _core.SlidingModeForcePosition(

@@ -18,7 +18,7 @@
 //
 // What is modelled follows the joints without the lag of a low-pass of differentiated counts;
 // only what is not (here: the moments the 3-axis sensor does not measure, Coulomb friction) is
-// followed at bandwidth_hz. reset() and update() are noexcept and allocation-free.
+// followed at bandwidth_hz. reset(), correct() and predict() are noexcept and allocation-free.
 
 #include <Eigen/Core>
 #include <pinocchio/multibody/data.hpp>
