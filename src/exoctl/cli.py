@@ -451,6 +451,54 @@ def _add_safety(commands) -> None:
     fuzz.set_defaults(run=_safety_fuzz)
 
 
+def _studies(args) -> int:
+    from exoctl import studies
+
+    for name, description in studies.list_studies().items():
+        print(f"{name:32s} {description}")
+    return 0
+
+
+def _study(args) -> int:
+    from pathlib import Path
+
+    from exoctl import studies
+
+    if args.cases is not None and args.cases < 1:
+        raise ExoctlError(f"--cases must be >= 1, got {args.cases}")
+    study = studies.load(args.study, args.cases)
+    try:
+        summary = studies.run(study, Path(args.out), workers=args.workers, ray=args.ray, progress=not args.quiet)
+    except KeyboardInterrupt:
+        print(f"exoctl: interrupted; the finished cases are kept in {args.out}/cases, run the same command "
+              "again to resume", file=sys.stderr)
+        return 130
+    except studies.WorkerLost as e:
+        print(f"exoctl: {e}; the finished cases are kept, run the same command again to resume", file=sys.stderr)
+        return 1
+    counts = summary["counts"]
+    print(f"{summary['cases']} cases: {summary['ran']} run now ({counts.get('failed', 0)} failed, "
+          f"{counts.get('diverged', 0)} diverged), {summary['skipped']} already done")
+    print(f"wrote {summary['parquet']}")
+    print(f"report: {summary['report'].resolve()}")
+    return 0
+
+
+def _add_studies(commands) -> None:
+    listing = commands.add_parser("studies", help="list the shipped population studies")
+    listing.set_defaults(run=_studies)
+    study = commands.add_parser("study", help="run a population study: many users, controllers and faults")
+    study.add_argument("study", help="shipped study name or study TOML file")
+    study.add_argument("--out", required=True, help="study folder (rerunning into it resumes)")
+    study.add_argument("--cases", type=int, help="number of cases (overrides the file's design.cases)")
+    study.add_argument("--workers", type=int, help="local worker processes (default: the machine's cores); "
+                                                   "with --ray, the number of actors (default: the cluster's CPUs)")
+    study.add_argument("--ray", metavar="ADDRESS|auto|local",
+                       help="run on a Ray cluster: its address, 'auto', or 'local' (started and stopped here)")
+    study.add_argument("--quiet", action="store_true", help="no progress bar")
+    study.set_defaults(run=_study)
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="exoctl", description="Control and simulation of upper-limb rehabilitation exoskeletons."
@@ -500,6 +548,7 @@ def _parser() -> argparse.ArgumentParser:
     bench.set_defaults(run=_bench)
     _add_design(commands)
     _add_safety(commands)
+    _add_studies(commands)
     return parser
 
 

@@ -2,7 +2,8 @@
 
 Damped least squares on pinocchio's frame Jacobian, over the actuated joints, with a null-space
 pull toward mid-range and the joint limits enforced; each point starts from the previous
-solution so a path yields a continuous joint trajectory.
+solution so a path yields a continuous joint trajectory. Solutions are kept per process (the
+last few distinct paths), so the cases of a study that share a reference path solve it once.
 """
 
 from __future__ import annotations
@@ -44,11 +45,26 @@ def solve_path(robot, frame: str, positions: np.ndarray, q0: np.ndarray | None =
     IKError
         When a point is left with a residual above ``tolerance``.
     """
-    import pinocchio as pin
-
     positions = np.atleast_2d(np.asarray(positions, dtype=float))
     if positions.shape[1] != 3:
         raise IKError(f"positions must have shape (N, 3), got {positions.shape}")
+    # The model file names the robot: the key holds its path, its contents and the arguments.
+    key = (str(robot.mjcf_path), robot.mjcf_path.stat().st_mtime_ns, frame, positions.tobytes(),
+           None if q0 is None else np.asarray(q0, dtype=float).tobytes(), damping, tolerance, iterations)
+    if key not in _SOLVED:
+        if len(_SOLVED) >= _KEEP:
+            del _SOLVED[next(iter(_SOLVED))]
+        _SOLVED[key] = _solve(robot, frame, positions, q0, damping, tolerance, iterations)
+    return _SOLVED[key].copy()
+
+
+_SOLVED: dict = {}
+_KEEP = 8
+
+
+def _solve(robot, frame, positions, q0, damping, tolerance, iterations):
+    import pinocchio as pin
+
     model = pin.buildModelFromMJCF(str(robot.mjcf_path))
     data = model.createData()
     frame_id = _frame_id(pin, model, frame)

@@ -23,7 +23,7 @@ from exoctl.scenarios.schema import ConfigError, apply_override, parse_file, to_
 
 DATA = Path(__file__).parent / "data"
 
-__all__ = ["ConfigError", "list_scenarios", "load", "run", "rebuild_report"]
+__all__ = ["ConfigError", "evaluate", "list_scenarios", "load", "run", "rebuild_report"]
 
 
 def list_scenarios() -> dict[str, str]:
@@ -89,13 +89,7 @@ def run(config: dict, out: Path, progress: bool = True) -> dict:
     out = Path(out)
     _check_writable(out)
     kind = config["scenario"]["kind"]
-    show = _progress_bar() if progress else (lambda fraction: None)
-    started = time.time()
-    result = RUNNERS[kind](config, show)
-    wall = time.time() - started
-    metrics = _common_metrics(config, result, wall)
-    metrics.update(result["metrics"])
-    metrics.update(safety_metrics(config, result["logs"], result["recorded_faults"]))
+    result, metrics = evaluate(config, _progress_bar() if progress else (lambda fraction: None))
     tmp = Path(tempfile.mkdtemp(dir=out.parent if str(out.parent) else ".", prefix=f".{out.name}."))
     umask = os.umask(0)
     os.umask(umask)
@@ -110,6 +104,16 @@ def run(config: dict, out: Path, progress: bool = True) -> dict:
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return metrics
+
+
+def evaluate(config: dict, progress=lambda fraction: None) -> tuple[dict, dict]:
+    """Simulate `config` without writing anything: (the runner's result with its logs, metrics)."""
+    started = time.time()
+    result = RUNNERS[config["scenario"]["kind"]](config, progress)
+    metrics = _common_metrics(config, result, time.time() - started)
+    metrics.update(result["metrics"])
+    metrics.update(safety_metrics(config, result["logs"], result["recorded_faults"]))
+    return result, metrics
 
 
 def safety_metrics(config: dict, logs: dict, recorded: dict) -> dict:

@@ -18,13 +18,15 @@ def plant_config(config: dict, robot: str, q0, human: bool = True, plane=None, *
         height_m=h["height_m"], mass_kg=h["mass_kg"], sex=h["sex"], mode=h["mode"],
         joint_stiffness=h["joint_stiffness"], joint_damping=h["joint_damping"],
         endpoint_damping=h["endpoint_damping"], K_m=h["K_m"], T_m=h["T_m"], xi_m=h["xi_m"],
-        tremor=tremor) if human else None
+        tremor=tremor, shoulder_offset_m=tuple(np.array(h["shoulder_offset_mm"]) / 1000.0),
+        yaw_deg=sim.plant.DEFAULT_HUMAN_YAW_DEG.get(robot, 0.0) + h["heading_offset_deg"]) if human else None
     couplings = None
     if human:
         couplings = tuple(sim.CouplingConfig(c.robot_body, c.human_body, stiffness=p["coupling_stiffness"],
                                              damping=p["coupling_damping"])
                           for c in sim.plant.DEFAULT_COUPLINGS[robot])
-    sensors = sim.SensorConfig(noise=s["noise"], adc_bits=s["adc_bits"], tare=s["tare"],
+    sensors = sim.SensorConfig(noise=s["noise"], noise_std=tuple(s["noise_scale"] * np.array(sim.plant.MINI40_NOISE_STD)),
+                               bias=(*s["force_bias_n"], 0.0, 0.0, 0.0), adc_bits=s["adc_bits"], tare=s["tare"],
                                counts_per_revolution=s["counts_per_revolution"],
                                gear_ratio=s["gear_ratio"], velocity_cutoff_hz=s["velocity_cutoff_hz"],
                                velocity_filter_order=s["velocity_filter_order"],

@@ -50,6 +50,10 @@ HUMAN = {
     "xi_m": F(6.45 / (2.0 * math.sqrt(135.0 * 0.554)), 1e-3, 10.0),
     "tremor_hz": F(0.0, 0.0, 20.0), "tremor_amplitude_nm": F(0.0, 0.0, 10.0),
     "tremor_wander_hz": F(1.5, 0.0, 5.0),
+    # Cuff misalignment of the human shoulder against the robot's (REFERENCE.md: 1-3 cm typical,
+    # up to 5 cm [E]), base frame, and the person's heading about the vertical relative to the
+    # robot's default one.
+    "shoulder_offset_mm": V([0.0, 0.0, 0.0], 3, -100.0, 100.0), "heading_offset_deg": F(0.0, -90.0, 90.0),
 }
 SENSORS = {
     "noise": B(True), "adc_bits": I(14, 0, 32), "tare": B(True),

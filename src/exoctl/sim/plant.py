@@ -12,6 +12,7 @@ Named accessors in the style of dm_control: `exo_joint_angles()`, `human_joint_a
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import mujoco
@@ -25,6 +26,16 @@ from exoctl.sim.log import Log
 # ATI Mini40 SI-40-2 (../shared/REFERENCE.md): full scale and noise at rest (middle of the ranges).
 MINI40_FULL_SCALE = (40.0, 40.0, 120.0, 2.0, 2.0, 2.0)
 MINI40_NOISE_STD = (0.015, 0.015, 0.028, 0.0006, 0.0006, 0.0006)
+
+
+# Wall time this process has spent in Plant.run, s: the simulation's own time, against which a
+# study measures the overhead of its cases (exoctl.studies).
+_run_wall_s = 0.0
+
+
+def run_wall_s() -> float:
+    """Total wall time spent in Plant.run by this process so far, s."""
+    return _run_wall_s
 
 
 class SimulationDiverged(ExoctlError, RuntimeError):
@@ -402,8 +413,11 @@ class Plant:
         steps = int(round(duration / self.config.control_period))
         if steps < 1:
             raise ExoctlError(f"duration {duration} s is shorter than one control period")
+        global _run_wall_s
+        started = time.perf_counter()
         result = self._simulation.run(controller, steps)
         log = Log.from_simulation(self._simulation.log(), self._simulation.channels(controller), result)
+        _run_wall_s += time.perf_counter() - started
         if result.diverged:
             raise SimulationDiverged(f"simulation diverged at t = {result.time:.4f} s ({result.reason})")
         return log

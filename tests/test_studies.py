@@ -1,0 +1,265 @@
+"""exoctl.studies: design against scipy.stats.qmc, bad study files, identical cases whichever way
+they run (one process, two, a real local Ray cluster), resume, failing cases."""
+
+from __future__ import annotations
+
+import math
+import os
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from exoctl import cli, studies
+from exoctl.studies import design
+
+# Eight short cases: 2 methods x 4 people; one reach of 0.25 s and a 0.05 s hold each.
+SMALL = """
+[study]
+description = "test"
+scenario = "exoul7-admittance"
+set = ["task.targets_mm=[[40.0, 20.0, 30.0]]", "task.move_time_s=0.25", "task.hold_s=0.05"]
+
+[design]
+sampling = "lhs"
+cases = 8
+seed = 11
+
+[[factors]]
+name = "method"
+key = "task.methods"
+values = [["pid-admittance"], ["position-hold"]]
+
+[[factors]]
+name = "height_percentile"
+key = "human.height_percentile"
+uniform = [5.0, 95.0]
+
+[[factors]]
+name = "co_contraction"
+key = "human.co_contraction"
+uniform = [0.0, 1.0]
+
+[[factors]]
+name = "Kp_scale"
+key = "controller.Kp"
+scale = true
+uniform = [0.8, 1.2]
+
+[report]
+group_by = "method"
+metrics = ["interaction_force_rms_n.{method}.forearm_sensor"]
+"""
+MACHINE_COLUMNS = ("wall_time_s", "sim_wall_s")
+
+
+def write(tmp_path: Path, text: str, name: str = "study.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def table(folder: Path) -> list[dict]:
+    import pyarrow.parquet as pq
+
+    rows = pq.read_table(folder / "cases.parquet").to_pylist()
+    return [{k: v for k, v in r.items() if k not in MACHINE_COLUMNS} for r in rows]
+
+
+# ----------------------------------------------------------------------------- the design
+def test_lhs_samples_are_scipys_and_map_through_the_population(tmp_path):
+    from scipy.stats import norm, qmc
+
+    study = studies.load(str(write(tmp_path, SMALL)))
+    expected = qmc.LatinHypercube(d=3, seed=11).random(4)
+    np.testing.assert_array_equal(design.unit_samples(study), expected)
+    cases = studies.expand(study)
+    assert [c.factors["method"] for c in cases] == [["pid-admittance"], ["position-hold"]] * 4
+    for case in cases:
+        u = expected[case.sample]
+        percentile = 5.0 + 90.0 * u[0]
+        assert case.factors["height_percentile"] == pytest.approx(percentile, abs=1e-9)
+        sets = dict(s.split("=", 1) for s in case.overrides)
+        # de Leva scaled by a male stature of mean 1.75 m, SD 0.07 m (REFERENCE.md), by hand:
+        assert float(sets["plant.human.height_m"]) == pytest.approx(1.75 + 0.07 * norm.ppf(percentile / 100), abs=1e-9)
+        c = u[1]
+        k, b = 100.0 * 10.0 ** c, 5.0 * 10.0 ** c
+        assert float(sets["plant.human.K_m"]) == pytest.approx(k, rel=1e-10)
+        assert float(sets["plant.human.T_m"]) == pytest.approx(math.sqrt(0.554 / k), rel=1e-10)
+        assert float(sets["plant.human.xi_m"]) == pytest.approx(b / (2 * math.sqrt(0.554 * k)), rel=1e-10)
+        scale = 0.8 + 0.4 * u[2]
+        kp = [float(v) for v in sets["controller.Kp"].strip("[]").split(",")]
+        np.testing.assert_allclose(kp, np.array([2000.0] * 3 + [60.0] * 3 + [30.0]) * scale, rtol=1e-10)
+    # The two methods of one sample meet the same person with the same seed.
+    assert cases[0].seed == cases[1].seed != cases[2].seed
+    assert len({c.key for c in cases}) == 8
+
+
+def test_sobol_samples_are_scipys(tmp_path):
+    from scipy.stats import qmc
+
+    study = studies.load(str(write(tmp_path, SMALL.replace('"lhs"', '"sobol"'))))
+    np.testing.assert_array_equal(design.unit_samples(study), qmc.Sobol(d=3, scramble=True, seed=11).random(4))
+
+
+def test_shipped_studies_load_and_expand():
+    assert set(studies.list_studies()) == {"exoul7-admittance-population", "lexos-force-position-faults"}
+    lexos = studies.load("lexos-force-position-faults")
+    cases = studies.expand(lexos)
+    assert len(cases) == 64
+    faults = {c.factors["fault"]: c.faults for c in cases[:8]}
+    assert faults["none"] == ()
+    spike = [c for c in cases if c.factors["fault"] == "force-spike"][0]
+    assert spike.faults == (f"force-spike@{spike.factors['fault_time_s']!r}",)
+    sets = dict(s.split("=", 1) for s in spike.overrides)
+    assert float(sets["controller.Kd"]) == pytest.approx(10.0 * spike.factors["Kd_scale"], rel=1e-11)
+    assert spike.command("lexos-force-position").startswith(
+        "exoctl run lexos-force-position --set task.repetitions=1 --set ")
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda s: s.replace("seed = 11", "seed = 11\nbogus = 1"), "design.bogus: unknown key"),
+    (lambda s: s.replace("cases = 8", "cases = 7"), "7 cases is not a multiple of the 2"),
+    (lambda s: s.replace('"lhs"', '"sobol"').replace("cases = 8", "cases = 6"), "power of 2"),
+    (lambda s: s.replace("uniform = [5.0, 95.0]", "uniform = [5.0, 100.0]"), "strictly between 0 and 100"),
+    (lambda s: s.replace("uniform = [0.8, 1.2]", "uniform = [1.2, 0.8]"), "low < high"),
+    (lambda s: s.replace('key = "controller.Kp"', 'key = "controller.Kq"'), "controller.Kq: unknown key"),
+    (lambda s: s.replace('"human.co_contraction"', '"human.stubbornness"'), "unknown derived key"),
+    (lambda s: s.replace('values = [["pid-admittance"], ["position-hold"]]', 'values = [["pid-admittance"], ["none"]]'),
+     "task.methods: expected items from"),
+    (lambda s: s.replace('"task.move_time_s=0.25"', '"task.move_time_s=0.01"'), "must be >= 0.1"),
+    (lambda s: s + "\n[[factors]]\nname = 'method'\nkey = 'plant.human.tremor_hz'\nvalues = [1.0]\n", "unique"),
+    (lambda s: s.replace("[design]", "[desing]"), "desing: unknown table"),
+    (lambda s: s.replace("[[factors]]", "[[factors]", 1), "malformed TOML"),
+])
+def test_bad_study_file_one_line_exit_2(tmp_path, capsys, edit, message):
+    path = write(tmp_path, edit(SMALL))
+    assert cli.main(["study", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err, err
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_unedited_small_study_is_valid(tmp_path):
+    assert len(studies.expand(studies.load(str(write(tmp_path, SMALL))))) == 8
+
+
+def test_bad_command_line_exit_2(tmp_path, capsys):
+    path = write(tmp_path, SMALL)
+    assert cli.main(["study", str(path), "--out", str(tmp_path / "o"), "--cases", "0"]) == 2
+    assert cli.main(["study", "no-such-study", "--out", str(tmp_path / "o")]) == 2
+    assert cli.main(["study", str(path), "--out", str(tmp_path / "o"), "--workers", "0"]) == 2
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "x").write_text("")
+    assert cli.main(["study", str(path), "--out", str(tmp_path / "other")]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 4 and all(line.startswith("exoctl: error: ") for line in lines)
+
+
+# ----------------------------------------------------------------------------- running
+@pytest.fixture(scope="module")
+def one_worker(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("one")
+    path = write(tmp, SMALL)
+    assert cli.main(["study", str(path), "--out", str(tmp / "out"), "--workers", "1", "--quiet"]) == 0
+    return path, tmp / "out"
+
+
+def test_one_worker_writes_every_case(one_worker):
+    path, out = one_worker
+    rows = table(out)
+    assert [r["case"] for r in rows] == list(range(8))
+    assert all(r["status"] == "ok" and r["error"] is None for r in rows)
+    # Each case's row has its metric and the line that reproduces it.
+    first = rows[0]
+    assert first["metric.interaction_force_rms_n.pid-admittance.forearm_sensor"] > 0
+    assert first["metric.interaction_force_rms_n.position-hold.forearm_sensor"] is None
+    assert first["command"].startswith(f"exoctl run exoul7-admittance --set 'task.targets_mm=[[40.0, 20.0, 30.0]]'")
+    assert len(list((out / "cases").glob("*.json"))) == 8
+    html = (out / "report.html").read_text()
+    assert "Worst cases" in html and "projected" in html.lower() and "data:image/png;base64," in html
+
+
+def test_a_worst_case_reruns_to_the_same_metric(one_worker, tmp_path):
+    """The reproduction line of a case, run by `exoctl run`, gives the case's metric."""
+    import json
+    import shlex
+
+    path, out = one_worker
+    row = table(out)[3]
+    words = shlex.split(row["command"])
+    assert words[:3] == ["exoctl", "run", "exoul7-admittance"]
+    assert cli.main(words[1:] + ["--out", str(tmp_path / "rerun"), "--quiet"]) == 0
+    metrics = json.loads((tmp_path / "rerun" / "metrics.json").read_text())
+    method = json.loads(row["factor.method"])[0]
+    assert metrics["interaction_force_rms_n"][method]["forearm_sensor"] == \
+        row[f"metric.interaction_force_rms_n.{method}.forearm_sensor"]
+
+
+def test_two_workers_give_identical_rows(one_worker, tmp_path):
+    path, out = one_worker
+    assert cli.main(["study", str(path), "--out", str(tmp_path / "two"), "--workers", "2", "--quiet"]) == 0
+    assert table(tmp_path / "two") == table(out)
+
+
+def test_resume_runs_only_the_missing_cases(one_worker, tmp_path, capsys):
+    import shutil
+
+    path, out = one_worker
+    copy = tmp_path / "resumed"
+    shutil.copytree(out, copy)
+    files = sorted((copy / "cases").glob("*.json"))
+    for f in files[:3]:
+        f.unlink()  # as if the study had been interrupted before these three
+    kept = {f.name: f.stat().st_mtime_ns for f in files[3:]}
+    capsys.readouterr()
+    assert cli.main(["study", str(path), "--out", str(copy), "--workers", "1", "--quiet"]) == 0
+    assert "8 cases: 3 run now (0 failed, 0 diverged), 5 already done" in capsys.readouterr().out
+    assert {f.name: f.stat().st_mtime_ns for f in files[3:]} == kept
+    assert table(copy) == table(out)
+    assert cli.main(["study", str(path), "--out", str(copy), "--workers", "1", "--quiet"]) == 0
+    assert "0 run now" in capsys.readouterr().out
+
+
+def test_a_raising_case_is_recorded_as_failed(tmp_path):
+    # A passive human passes the scenario schema, but the exoul7-admittance runner refuses it.
+    text = SMALL.replace("cases = 8", "cases = 4").replace(
+        'values = [["pid-admittance"], ["position-hold"]]', 'values = [["pid-admittance"]]').replace(
+        "[report]", "[[factors]]\nname = 'mode'\nkey = 'plant.human.mode'\nvalues = ['voluntary', 'passive']\n\n[report]")
+    path = write(tmp_path, text)
+    assert cli.main(["study", str(path), "--out", str(tmp_path / "out"), "--workers", "2", "--quiet"]) == 0
+    rows = table(tmp_path / "out")
+    assert [r["factor.mode"] for r in rows] == ["voluntary", "passive"] * 2
+    assert [r["status"] for r in rows] == ["ok", "failed"] * 2
+    assert rows[1]["error"] == "ConfigError: plant.human.mode: exoul7-admittance needs a voluntary human, got 'passive'"
+    assert rows[1]["metric.interaction_force_rms_n.pid-admittance.forearm_sensor"] is None
+    assert "2 failed" in (tmp_path / "out" / "report.html").read_text()
+
+
+@pytest.fixture
+def no_ray_left():
+    """Whatever happens, no Ray process of this test outlives it."""
+    import psutil
+    import ray
+
+    before = {p.pid for p in psutil.Process().children(recursive=True)}
+    try:
+        yield
+    finally:
+        ray.shutdown()
+        survivors = [p for p in psutil.Process().children(recursive=True) if p.pid not in before]
+        for p in survivors:
+            p.kill()
+        assert not survivors, f"Ray processes left behind: {[p.name() for p in survivors]}"
+
+
+def test_a_local_ray_cluster_gives_identical_rows(one_worker, tmp_path, no_ray_left):
+    path, out = one_worker
+    assert cli.main(["study", str(path), "--out", str(tmp_path / "ray"), "--ray", "local", "--workers", "2",
+                     "--quiet"]) == 0
+    assert table(tmp_path / "ray") == table(out)
+    import ray
+
+    assert not ray.is_initialized()  # --ray local stops the cluster it started
+    assert os.path.isfile(tmp_path / "ray" / "report.html")
