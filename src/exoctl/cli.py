@@ -479,6 +479,11 @@ def _study(args) -> int:
     counts = summary["counts"]
     print(f"{summary['cases']} cases: {summary['ran']} run now ({counts.get('failed', 0)} failed, "
           f"{counts.get('diverged', 0)} diverged), {summary['skipped']} already done")
+    if summary["ran"]:
+        print(f"  {summary['elapsed_s']:.1f} s for {summary['ran']} cases: "
+              f"{3600 * summary['ran'] / summary['elapsed_s']:.0f} cases/hour; mean case "
+              f"{summary['case_wall_s'] / summary['ran']:.3f} s, {100 * summary['overhead_fraction']:.1f} % of it "
+              "outside the simulation loop")
     print(f"wrote {summary['parquet']}")
     print(f"report: {summary['report'].resolve()}")
     return 0

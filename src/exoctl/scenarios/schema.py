@@ -59,6 +59,9 @@ SENSORS = {
     "noise": B(True), "adc_bits": I(14, 0, 32), "tare": B(True),
     "counts_per_revolution": F(8192.0, 0.0, 1e7), "gear_ratio": F(20.0, 1e-3, 1e4),
     "velocity_cutoff_hz": F(50.0, 0.0, 1e4), "velocity_filter_order": I(1, 1, 4), "delay_samples": I(0, 0, 1000),
+    # The F/T sensors' noise as a multiple of the Mini40's (REFERENCE.md), and a constant force
+    # offset of every sensor, N, sensor frame (a tared sensor removes it at the start).
+    "noise_scale": F(1.0, 0.0, 100.0), "force_bias_n": V([0.0, 0.0, 0.0], 3, -40.0, 40.0),
 }
 PLANT = {
     "control_period_s": F(1e-3, 1e-5, 0.1), "timestep_s": F(2.5e-4, 1e-6, 0.01),

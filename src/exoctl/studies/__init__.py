@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 from pathlib import Path
 
 from exoctl.errors import ConfigError, ExoctlError
@@ -32,15 +33,16 @@ def run(study: Study, out: Path, workers: int | None = None, ray: str | None = N
     """
     from exoctl.studies import report
 
+    if workers is not None and workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {workers}")
     out = Path(out)
     _prepare(out, study)
     cases = expand(study)
     finished = read_cases(out / "cases")
     todo = [c for c in cases if c.key not in finished]
-    if workers is not None and workers < 1:
-        raise ConfigError(f"--workers must be >= 1, got {workers}")
     counts = {"done": 0, "failed": 0, "diverged": 0}
     lost = None
+    started = time.perf_counter()
     if todo:
         show = progress_bar(len(cases), len(cases) - len(todo)) if progress else (lambda counts: None)
         pool = RayPool(ray, workers) if ray else LocalPool(workers or os.cpu_count() or 1)
@@ -50,12 +52,17 @@ def run(study: Study, out: Path, workers: int | None = None, ray: str | None = N
             lost = e
         finally:
             pool.close()
+    elapsed = time.perf_counter() - started
     results = read_cases(out / "cases")
     table = report.write_table(study, cases, results, out / "cases.parquet")
     path = report.write_html(study, cases, results, table, out / "report.html")
     if lost is not None:
         raise lost
+    ran = [results[c.key] for c in todo if c.key in results]
+    wall = sum(r["wall_time_s"] for r in ran)
     return {"cases": len(cases), "ran": len(todo), "skipped": len(cases) - len(todo), "counts": counts,
+            "elapsed_s": elapsed, "case_wall_s": wall,
+            "overhead_fraction": 1.0 - sum(r["sim_wall_s"] for r in ran) / wall if wall > 0 else None,
             "parquet": out / "cases.parquet", "report": path}
 
 

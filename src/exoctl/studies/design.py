@@ -270,21 +270,23 @@ def _factor(i: int, raw: dict, fail) -> Factor:
 
 def _check_base(study: Study, fail):
     """The base scenario loads, and every list value and both ends of every distribution give a
-    valid scenario: a typo in a key or a value out of the scenario's bounds fails here, at once."""
+    valid scenario (the other factors at their first value or mid-range): a typo in a key or a
+    value out of the scenario's bounds fails here, at once."""
     from exoctl import scenarios
 
     try:
         base = scenarios.load(study.scenario, list(study.base_set), list(study.base_faults))
     except ConfigError as e:
         fail(f"study: the base scenario: {e}")
+    typical = {f.name: f.values[0] if f.values is not None else f.from_unit(0.5) for f in study.factors}
     for factor in study.factors:
         if factor.values is not None:
             probes = factor.values
         else:
             probes = (factor.from_unit(0.0), factor.from_unit(1.0))
         for value in probes:
-            overrides, faults = _settings(study, base, {factor.name: value}, seed=None)
             try:
+                overrides, faults = _settings(study, base, {**typical, factor.name: value}, seed=None)
                 scenarios.load(study.scenario, overrides, faults)
             except ConfigError as e:
                 fail(f"factor {factor.name} = {value!r}: {e}")

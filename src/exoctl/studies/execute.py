@@ -106,11 +106,16 @@ class RayPool:
         self._ray = ray
         self._started_here = not ray.is_initialized()
         if self._started_here:
-            if address == "local":
-                ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False,
-                         _node_ip_address="127.0.0.1", log_to_driver=False, logging_level="ERROR")
-            else:
-                ray.init(address=address, log_to_driver=False, logging_level="ERROR")
+            try:
+                if address == "local":
+                    ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False,
+                             _node_ip_address="127.0.0.1", log_to_driver=False, logging_level="ERROR")
+                else:
+                    ray.init(address=address, log_to_driver=False, logging_level="ERROR")
+            except Exception as e:  # Ray raises ConnectionError, ValueError, RuntimeError, ...
+                ray.shutdown()
+                raise ExoctlError(f"--ray {address}: cannot start or reach the cluster: "
+                                  f"{(str(e).strip().splitlines() or [type(e).__name__])[0]}") from None
         self.workers = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
         # A lost actor (a killed worker, a lost node) is restarted and its batch retried by Ray.
         actor = ray.remote(num_cpus=1, max_restarts=2, max_task_retries=2)(CaseRunner)
@@ -119,7 +124,7 @@ class RayPool:
         self._busy = {}
 
     def submit(self, scenario, cases):
-        actor = self._idle.pop() if self._idle else self._actors[len(self._busy) % len(self._actors)]
+        actor = self._idle.pop()  # execute() keeps at most one batch per worker in flight
         ref = actor.run.remote(scenario, cases)
         self._busy[ref] = actor
         return ref

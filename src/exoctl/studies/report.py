@@ -183,7 +183,7 @@ def write_html(study, cases, results, table_rows, path: Path) -> Path:
             continue
         fig, ax = plt.subplots(figsize=(7, 0.6 + 0.5 * len(groups)))
         labels = [g for g in groups if data[g]]
-        ax.boxplot([data[g] for g in labels], vert=False, tick_labels=labels)
+        ax.boxplot([data[g] for g in labels], orientation="horizontal", tick_labels=labels)
         for i, g in enumerate(labels):
             ax.plot(data[g], np.full(len(data[g]), i + 1) + np.linspace(-0.15, 0.15, len(data[g])), ".",
                     alpha=0.4, color="k")
