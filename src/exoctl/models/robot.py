@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -176,12 +177,20 @@ def load(name_or_path: str | Path) -> RobotModel:
         message names the file and what is wrong.
     """
     path = resolve(name_or_path)
+    name = str(name_or_path) if str(name_or_path) in _SHIPPED else None
+    return _load(path, path.stat().st_mtime_ns, name)
+
+
+@functools.lru_cache(maxsize=16)
+def _load(path: Path, mtime_ns: int, name: str | None) -> RobotModel:
+    """The model of one file version, read and cross-checked once per process (a study's worker
+    loads the same robot for every case). Nothing mutates a RobotModel after loading."""
     try:
         mj_model = mujoco.MjModel.from_xml_path(str(path))
     except ValueError as e:
         first_line = str(e).strip().splitlines()[0] if str(e).strip() else "unknown error"
         raise ModelError(f"cannot load MJCF '{path}': {first_line}") from None
-    name = str(name_or_path) if str(name_or_path) in _SHIPPED else mj_model_name(mj_model, path)
+    name = name or mj_model_name(mj_model, path)
     joints = _joints(mj_model, path)
     _check_pinocchio_agrees(mj_model, path, joints)
     return RobotModel(
