@@ -263,3 +263,34 @@ def test_a_local_ray_cluster_gives_identical_rows(one_worker, tmp_path, no_ray_l
 
     assert not ray.is_initialized()  # --ray local stops the cluster it started
     assert os.path.isfile(tmp_path / "ray" / "report.html")
+
+
+def test_ctrl_c_keeps_the_finished_cases_and_a_rerun_resumes(one_worker, tmp_path):
+    """A real interruption: SIGINT to the running `exoctl study` once some cases are written."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    path, out = one_worker
+    folder = tmp_path / "interrupted"
+    process = subprocess.Popen([sys.executable, "-m", "exoctl.cli", "study", str(path), "--out", str(folder),
+                                "--workers", "1", "--quiet"], stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)
+    try:
+        deadline = time.time() + 120
+        while len(list((folder / "cases").glob("*.json"))) < 2 and time.time() < deadline:
+            time.sleep(0.05)
+        os.killpg(process.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the process group
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+    kept = sorted(p.name for p in (folder / "cases").glob("*.json"))
+    assert process.returncode == 130, err
+    assert "interrupted; the finished cases are kept" in err and err.count("\n") == 1, err
+    assert 2 <= len(kept) < 8
+    summary = studies.run(studies.load(str(path)), folder, workers=1, progress=False)
+    assert (summary["ran"], summary["skipped"]) == (8 - len(kept), len(kept))
+    assert table(folder) == table(out)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import signal
 import sys
 import tempfile
 import time
@@ -24,6 +25,7 @@ from pathlib import Path
 from exoctl.errors import ExoctlError
 
 BATCH_S = 1.0
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 # Metrics that measure the machine, not the case: kept out of the per-case metrics so that a
 # case's row is the same wherever it ran (its wall time has a column of its own).
 MACHINE_METRICS = ("wall_time_s", "realtime_factor")
@@ -66,6 +68,12 @@ class CaseRunner:
         return run_batch(scenario, cases)
 
 
+def _leave_ctrl_c_to_the_parent():
+    """A worker ignores the terminal's SIGINT: the parent stops handing out batches, the worker
+    ends the batch it has and exits (no traceback from every process)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 class LocalPool:
     """Worker processes on this machine (spawned: nothing of the parent's state is shared)."""
 
@@ -74,7 +82,13 @@ class LocalPool:
         from concurrent.futures import ProcessPoolExecutor
 
         self.workers = workers
-        self._executor = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+        # One thread per worker, as Ray sets for its workers: the workers are the parallelism, and
+        # a BLAS thread pool in each of them (OpenBLAS spins while waiting) would oversubscribe
+        # the cores. Children take the environment when they are spawned.
+        for name in THREAD_VARIABLES:
+            os.environ.setdefault(name, "1")
+        self._executor = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                             initializer=_leave_ctrl_c_to_the_parent)
 
     def submit(self, scenario, cases):
         return self._executor.submit(run_batch, scenario, cases)
@@ -108,7 +122,7 @@ class RayPool:
         if self._started_here:
             try:
                 if address == "local":
-                    ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False,
+                    ray.init(address="local", num_cpus=workers or os.cpu_count(), include_dashboard=False,
                              _node_ip_address="127.0.0.1", log_to_driver=False, logging_level="ERROR")
                 else:
                     ray.init(address=address, log_to_driver=False, logging_level="ERROR")
