@@ -194,7 +194,16 @@ def write_case(cases_dir: Path, result: dict) -> None:
     with os.fdopen(fd, "w") as f:
         json.dump(result, f, indent=1, allow_nan=False)
         f.write("\n")
-    os.replace(tmp, cases_dir / f"{result['key']}.json")
+    move_into_place(tmp, cases_dir / f"{result['key']}.json")
+
+
+def move_into_place(tmp: str, path: Path) -> None:
+    """Rename a finished temporary file onto `path`, readable as an ordinary file (mkstemp makes
+    it private)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
+    os.replace(tmp, path)
 
 
 def read_cases(cases_dir: Path) -> dict[str, dict]:

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from exoctl.studies.execute import move_into_place
+
 #: Cluster sizes the report projects the study's time onto, from the measured per-case cost.
 PROJECTED_CORES = (1, 2, 8, 32, 128)
 WORST = 3
@@ -83,7 +85,7 @@ def write_table(study, cases, results, path: Path):
     os.close(fd)
     try:
         pq.write_table(pa.table(columns), tmp)
-        os.replace(tmp, path)
+        move_into_place(tmp, path)
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
@@ -236,7 +238,7 @@ def write_html(study, cases, results, table_rows, path: Path) -> Path:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".", suffix=".html")
     with os.fdopen(fd, "w") as f:
         f.write(text)
-    os.replace(tmp, path)
+    move_into_place(tmp, path)
     return path
 
 
