@@ -124,7 +124,8 @@ def test_shipped_studies_load_and_expand():
     (lambda s: s.replace('"lhs"', '"sobol"').replace("cases = 8", "cases = 6"), "power of 2"),
     (lambda s: s.replace("uniform = [5.0, 95.0]", "uniform = [5.0, 100.0]"), "strictly between 0 and 100"),
     (lambda s: s.replace("uniform = [0.8, 1.2]", "uniform = [1.2, 0.8]"), "low < high"),
-    (lambda s: s.replace('key = "controller.Kp"', 'key = "controller.Kq"'), "controller.Kq is not a key of the scenario"),
+    (lambda s: s.replace('key = "controller.Kp"', 'key = "controller.Kq"'),
+     "controller.Kq is not a key of the scenario"),
     (lambda s: s.replace('"human.co_contraction"', '"human.stubbornness"'), "unknown derived key"),
     (lambda s: s.replace('values = [["pid-admittance"], ["position-hold"]]', 'values = [["pid-admittance"], ["none"]]'),
      "task.methods: expected items from"),
@@ -226,7 +227,8 @@ def test_a_raising_case_is_recorded_as_failed(tmp_path):
     # A passive human passes the scenario schema, but the exoul7-admittance runner refuses it.
     text = SMALL.replace("cases = 8", "cases = 4").replace(
         'values = [["pid-admittance"], ["position-hold"]]', 'values = [["pid-admittance"]]').replace(
-        "[report]", "[[factors]]\nname = 'mode'\nkey = 'plant.human.mode'\nvalues = ['voluntary', 'passive']\n\n[report]")
+        "[report]",
+        "[[factors]]\nname = 'mode'\nkey = 'plant.human.mode'\nvalues = ['voluntary', 'passive']\n\n[report]")
     path = write(tmp_path, text)
     assert cli.main(["study", str(path), "--out", str(tmp_path / "out"), "--workers", "2", "--quiet"]) == 0
     rows = table(tmp_path / "out")

@@ -25,7 +25,8 @@ def plant_config(config: dict, robot: str, q0, human: bool = True, plane=None, *
         couplings = tuple(sim.CouplingConfig(c.robot_body, c.human_body, stiffness=p["coupling_stiffness"],
                                              damping=p["coupling_damping"])
                           for c in sim.plant.DEFAULT_COUPLINGS[robot])
-    sensors = sim.SensorConfig(noise=s["noise"], noise_std=tuple(s["noise_scale"] * np.array(sim.plant.MINI40_NOISE_STD)),
+    sensors = sim.SensorConfig(noise=s["noise"],
+                               noise_std=tuple(s["noise_scale"] * np.array(sim.plant.MINI40_NOISE_STD)),
                                bias=(*s["force_bias_n"], 0.0, 0.0, 0.0), adc_bits=s["adc_bits"], tare=s["tare"],
                                counts_per_revolution=s["counts_per_revolution"],
                                gear_ratio=s["gear_ratio"], velocity_cutoff_hz=s["velocity_cutoff_hz"],

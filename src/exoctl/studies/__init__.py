@@ -17,7 +17,7 @@ import os
 import time
 from pathlib import Path
 
-from exoctl.errors import ConfigError, ExoctlError
+from exoctl.errors import ConfigError
 from exoctl.studies.design import Case, Study, expand, list_studies, load
 from exoctl.studies.execute import LocalPool, RayPool, WorkerLost, execute, progress_bar, read_cases
 

@@ -230,7 +230,9 @@ def write_html(study, cases, results, table_rows, path: Path) -> Path:
         parts.append("<h2>Failed, diverged and tripped cases</h2><ul>" + "".join(
             f"<li>case {r['case']} {r['status']}{' (supervisor tripped)' if r['tripped'] else ''}"
             f"{': ' + e(r['error']) if r['error'] else ''}<br><code>{e(r['command'])}</code></li>"
-            for r in bad[:50]) + "</ul>" + (f"<p>... and {len(bad) - 50} more (cases.parquet).</p>" if len(bad) > 50 else ""))
+            for r in bad[:50]) + "</ul>")
+        if len(bad) > 50:
+            parts.append(f"<p>... and {len(bad) - 50} more (cases.parquet).</p>")
     style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto}table{border-collapse:collapse}"
              "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}code{font-size:85%}")
     text = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>Study {e(study.name)}</title>"
