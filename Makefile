@@ -7,12 +7,12 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.build-deps
 BUILD_DEPS = $$($(PY) -c "import tomllib; print(' '.join(tomllib.load(open('pyproject.toml', 'rb'))['build-system']['requires']))")
 
-.PHONY: demo test install system-deps cpp-test py-test clean
+.PHONY: demo test install install-with-tests system-deps cpp-test py-test clean
 
 demo: install
 	$(VENV)/bin/exoctl run lexos-force-position
 
-test: install system-deps cpp-test py-test
+test: install-with-tests cpp-test py-test
 
 # Debian packages the tests need: GoogleTest for the C++ suite, Chromium to render report.html.
 system-deps:
@@ -26,17 +26,19 @@ $(STAMP): pyproject.toml
 	touch $@
 
 # Built without isolation against the venv's own pin, so the module links the pinocchio it runs with.
+# One build folder (pyproject's build-dir) holds the core for the module and, for `make test`, the
+# GoogleTest suite too: the core is compiled once.
 install: $(STAMP)
 	$(PY) -m pip install --quiet --no-build-isolation '.[test]'
 
-cpp-test: $(STAMP) system-deps
-	cmake -S cpp -B build/cpp -DCMAKE_BUILD_TYPE=Release -DEXOCTL_BUILD_TESTS=ON \
-	  -DCMAKE_PREFIX_PATH="$$($(PY) -m cmeel cmake 2>/dev/null)" > build-cpp.log || (cat build-cpp.log; exit 1)
-	cmake --build build/cpp -j2
-	LD_LIBRARY_PATH="$$($(PY) -m cmeel cmake 2>/dev/null)/lib" ctest --test-dir build/cpp --output-on-failure
+install-with-tests: $(STAMP) system-deps
+	$(PY) -m pip install --quiet --no-build-isolation --config-settings=cmake.define.EXOCTL_BUILD_TESTS=ON '.[test]'
 
-py-test: install
+cpp-test: install-with-tests
+	LD_LIBRARY_PATH="$$($(PY) -m cmeel cmake 2>/dev/null)/lib" ctest --test-dir build/core/cpp --output-on-failure
+
+py-test: install-with-tests
 	$(PY) -m pytest -q
 
 clean:
-	rm -rf build $(VENV) build-cpp.log runs
+	rm -rf build $(VENV) runs

@@ -1,5 +1,6 @@
-// Bindings of the controllers: parameters as keyword arguments (validated by the C++
-// constructors), numpy arrays in and out, state and output objects as in C++.
+// Bindings of the controllers: each C++ Params struct bound field by field by name (def_rw), its
+// C++ defaults the only defaults; a controller is built from its Params and validates them in its
+// constructor. numpy arrays in and out, state and output objects as in C++.
 #include <nanobind/eigen/dense.h>
 #include <nanobind/stl/optional.h>
 #include <nanobind/stl/string.h>
@@ -29,18 +30,6 @@ namespace {
 using Vector = Eigen::VectorXd;
 using Vector6 = Eigen::Matrix<double, 6, 1>;
 using OptionalVector = std::optional<Vector>;
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-Vector or_fill(const OptionalVector& value, Eigen::Index n, double fill) {
-  return value ? *value : Vector::Constant(n, fill);
-}
-
-ReferenceBounds make_bounds(Eigen::Index n, const OptionalVector& deadband,
-                            const OptionalVector& velocity_limit, const OptionalVector& lower,
-                            const OptionalVector& upper) {
-  return {or_fill(deadband, n, 0.0), or_fill(velocity_limit, n, kInf), or_fill(lower, n, -kInf),
-          or_fill(upper, n, kInf)};
-}
 
 void require_size(const char* name, Eigen::Index got, Eigen::Index expected) {
   if (got != expected) {
@@ -48,12 +37,6 @@ void require_size(const char* name, Eigen::Index got, Eigen::Index expected) {
                            " entries, got " + std::to_string(got))
                               .c_str());
   }
-}
-
-TaskKind task_kind(const std::string& task) {
-  if (task == "pose") return TaskKind::Pose;
-  if (task == "position") return TaskKind::Position;
-  throw nb::value_error(("task must be 'pose' or 'position', got '" + task + "'").c_str());
 }
 
 void expose_flags(nb::module_& m) {
@@ -73,16 +56,15 @@ void expose_flags(nb::module_& m) {
 }
 
 void expose_fusion(nb::module_& m) {
+  nb::class_<WrenchFusionParams>(m, "WrenchFusionParams")
+      .def(nb::init<>())
+      .def_rw("force_weights", &WrenchFusionParams::force_weights, "w_i, one per sensor, >= 0")
+      .def_rw("torque_weights", &WrenchFusionParams::torque_weights, "v_i, one per sensor, >= 0")
+      .def_rw("moment_arm", &WrenchFusionParams::moment_arm, "per sensor: add r_i x f_i to its torque");
   nb::class_<WrenchFusion>(m, "WrenchFusion",
                            "Multi-sensor wrench fusion (seed 000, Sec. III): f_0 = sum w_i R_i F_i, "
                            "tau_0 = sum v_i (R_i Gamma_i [+ r_i x R_i F_i]).")
-      .def(
-          "__init__",
-          [](WrenchFusion* self, Vector force_weights, Vector torque_weights,
-             std::vector<bool> moment_arm) {
-            new (self) WrenchFusion({std::move(force_weights), std::move(torque_weights), std::move(moment_arm)});
-          },
-          "force_weights"_a, "torque_weights"_a, "moment_arm"_a)
+      .def(nb::init<WrenchFusionParams>(), "params"_a)
       .def_prop_ro("sensor_count", &WrenchFusion::sensor_count)
       .def(
           "update",
@@ -105,6 +87,34 @@ void expose_fusion(nb::module_& m) {
 }
 
 void expose_reference_generators(nb::module_& m) {
+  nb::class_<ReferenceBounds>(m, "ReferenceBounds", "Per-axis bounds; empty vectors: no bound.")
+      .def(nb::init<>())
+      .def_rw("deadband", &ReferenceBounds::deadband, "N, >= 0")
+      .def_rw("velocity_limit", &ReferenceBounds::velocity_limit, "> 0, inf for none")
+      .def_rw("workspace_lower", &ReferenceBounds::workspace_lower, "-inf for none")
+      .def_rw("workspace_upper", &ReferenceBounds::workspace_upper, "inf for none");
+  nb::class_<PidAdmittanceParams>(m, "PidAdmittanceParams")
+      .def(nb::init<>())
+      .def_rw("dt", &PidAdmittanceParams::dt, "control period, s")
+      .def_rw("B", &PidAdmittanceParams::B, "B_a, proportional (Eq. 14), m/(N s)")
+      .def_rw("D", &PidAdmittanceParams::D, "D_a, integral, m/(N s^2)")
+      .def_rw("M", &PidAdmittanceParams::M, "M_a, derivative, m/N")
+      .def_rw("derivative_cutoff_hz", &PidAdmittanceParams::derivative_cutoff_hz,
+              "omega_c / (2 pi) of the derivative filter, Hz")
+      .def_rw("bounds", &PidAdmittanceParams::bounds);
+  nb::class_<ImpedanceFilterParams>(m, "ImpedanceFilterParams")
+      .def(nb::init<>())
+      .def_rw("dt", &ImpedanceFilterParams::dt, "control period, s")
+      .def_rw("M", &ImpedanceFilterParams::M, "M_i, N s^2/m, > 0")
+      .def_rw("B", &ImpedanceFilterParams::B, "B_i, N s/m, >= 0")
+      .def_rw("D", &ImpedanceFilterParams::D, "D_i, N/m, >= 0")
+      .def_rw("bounds", &ImpedanceFilterParams::bounds);
+  nb::class_<TimeBaseGeneratorParams>(m, "TimeBaseGeneratorParams")
+      .def(nb::init<>())
+      .def_rw("convergence_time", &TimeBaseGeneratorParams::convergence_time, "t_b, s, > 0")
+      .def_rw("alpha0", &TimeBaseGeneratorParams::alpha0, "> 0")
+      .def_rw("delta", &TimeBaseGeneratorParams::delta, "in (0, 1)");
+
   nb::class_<ReferenceOutput>(m, "ReferenceOutput")
       .def(nb::init<Eigen::Index>(), "axes"_a)
       .def_ro("x_desired", &ReferenceOutput::x_desired)
@@ -119,19 +129,7 @@ void expose_reference_generators(nb::module_& m) {
       .def_ro("x_desired", &PidAdmittanceState::x_desired);
   nb::class_<PidAdmittance>(m, "PidAdmittance",
                             "PID admittance, seed 000 Eqs. (14)-(15), Tustin-discretized.")
-      .def(
-          "__init__",
-          [](PidAdmittance* self, double dt, Vector B, Vector D, Vector M, double derivative_cutoff_hz,
-             OptionalVector deadband, OptionalVector velocity_limit, OptionalVector workspace_lower,
-             OptionalVector workspace_upper) {
-            const Eigen::Index n = B.size();
-            new (self) PidAdmittance({dt, std::move(B), std::move(D), std::move(M), derivative_cutoff_hz,
-                                      make_bounds(n, deadband, velocity_limit, workspace_lower,
-                                                  workspace_upper)});
-          },
-          "dt"_a, "B"_a, "D"_a, "M"_a, "derivative_cutoff_hz"_a = 20.0, "deadband"_a = nb::none(),
-          "velocity_limit"_a = nb::none(), "workspace_lower"_a = nb::none(),
-          "workspace_upper"_a = nb::none())
+      .def(nb::init<PidAdmittanceParams>(), "params"_a)
       .def_prop_ro("axes", &PidAdmittance::axes)
       .def("reset", &PidAdmittance::reset, "x0"_a, "state"_a)
       .def(
@@ -148,18 +146,7 @@ void expose_reference_generators(nb::module_& m) {
       .def_ro("velocity", &ImpedanceFilterState::velocity);
   nb::class_<ImpedanceFilter>(m, "ImpedanceFilter",
                               "Impedance filter, seed 000 Eq. (13), Tustin-discretized.")
-      .def(
-          "__init__",
-          [](ImpedanceFilter* self, double dt, Vector M, Vector B, Vector D, OptionalVector deadband,
-             OptionalVector velocity_limit, OptionalVector workspace_lower,
-             OptionalVector workspace_upper) {
-            const Eigen::Index n = M.size();
-            new (self) ImpedanceFilter({dt, std::move(M), std::move(B), std::move(D),
-                                        make_bounds(n, deadband, velocity_limit, workspace_lower,
-                                                    workspace_upper)});
-          },
-          "dt"_a, "M"_a, "B"_a, "D"_a, "deadband"_a = nb::none(), "velocity_limit"_a = nb::none(),
-          "workspace_lower"_a = nb::none(), "workspace_upper"_a = nb::none())
+      .def(nb::init<ImpedanceFilterParams>(), "params"_a)
       .def_prop_ro("axes", &ImpedanceFilter::axes)
       .def("reset", &ImpedanceFilter::reset, "x0"_a, "state"_a)
       .def(
@@ -173,26 +160,37 @@ void expose_reference_generators(nb::module_& m) {
 
   nb::class_<TimeBaseGenerator>(m, "TimeBaseGenerator",
                                 "Time-base generator: alpha(t) = alpha0 xi_dot / (1 - xi + delta).")
-      .def(
-          "__init__",
-          [](TimeBaseGenerator* self, double convergence_time, double alpha0, double delta) {
-            new (self) TimeBaseGenerator({convergence_time, alpha0, delta});
-          },
-          "convergence_time"_a, "alpha0"_a, "delta"_a = 1e-3)
+      .def(nb::init<TimeBaseGeneratorParams>(), "params"_a)
       .def("xi", &TimeBaseGenerator::xi, "t"_a)
       .def("xi_dot", &TimeBaseGenerator::xi_dot, "t"_a)
       .def("alpha", &TimeBaseGenerator::alpha, "t"_a)
       .def("error_ratio", &TimeBaseGenerator::error_ratio, "t"_a);
 }
 
-AugmentedTaskSpaceParams augmentation_params(OptionalVector b, Eigen::Index joints,
-                                             double threshold, double damping_max) {
-  // Default b: a unit vector along the last joint, a choice that only fixes the sign and scale
-  // of the self-motion coordinate.
-  return {b ? *b : Vector::Unit(joints, joints - 1), threshold, damping_max};
-}
-
 void expose_task_space(nb::module_& m) {
+  nb::enum_<TaskKind>(m, "TaskKind").value("position", TaskKind::Position).value("pose", TaskKind::Pose);
+  nb::class_<AugmentedTaskSpaceParams>(m, "AugmentedTaskSpaceParams")
+      .def(nb::init<>())
+      .def_rw("b", &AugmentedTaskSpaceParams::b,
+              "n, the small vector of Eq. (4) (empty: the unit vector along the last joint)")
+      .def_rw("manipulability_threshold", &AugmentedTaskSpaceParams::manipulability_threshold,
+              "w_0, units of det(J_1 J_1^T)^(1/2)")
+      .def_rw("damping_max", &AugmentedTaskSpaceParams::damping_max, "lambda_max");
+  nb::class_<TaskSpacePidParams>(m, "TaskSpacePidParams")
+      .def(nb::init<>())
+      .def_rw("dt", &TaskSpacePidParams::dt, "control period, s")
+      .def_rw("task", &TaskSpacePidParams::task)
+      .def_rw("Kp", &TaskSpacePidParams::Kp, "one per task coordinate (incl. augmented)")
+      .def_rw("Ki", &TaskSpacePidParams::Ki)
+      .def_rw("Kd", &TaskSpacePidParams::Kd)
+      .def_rw("integral_limit", &TaskSpacePidParams::integral_limit,
+              "bound on |xi| per coordinate (empty: none)")
+      .def_rw("torque_limit", &TaskSpacePidParams::torque_limit, "per joint, N m")
+      .def_rw("force_feedthrough", &TaskSpacePidParams::force_feedthrough,
+              "add the measured wrench f of Eq. (17)")
+      .def_rw("gravity_compensation", &TaskSpacePidParams::gravity_compensation,
+              "Eq. (25): add g_hat(q) given in the input")
+      .def_rw("augmentation", &TaskSpacePidParams::augmentation);
   nb::class_<AugmentedTaskSpaceOutput>(m, "AugmentedTaskSpaceOutput")
       .def_ro("jacobian", &AugmentedTaskSpaceOutput::jacobian)
       .def_ro("null_row", &AugmentedTaskSpaceOutput::null_row)
@@ -201,15 +199,8 @@ void expose_task_space(nb::module_& m) {
       .def_ro("null_norm", &AugmentedTaskSpaceOutput::null_norm);
   nb::class_<AugmentedTaskSpace>(m, "AugmentedTaskSpace",
                                  "Augmented Jacobian J = [J_1; hdot^T], seed 000 Eqs. (3)-(4).")
-      .def(
-          "__init__",
-          [](AugmentedTaskSpace* self, Eigen::Index task_rows, Eigen::Index joints, OptionalVector b,
-             double manipulability_threshold, double damping_max) {
-            new (self) AugmentedTaskSpace(
-                task_rows, joints, augmentation_params(b, joints, manipulability_threshold, damping_max));
-          },
-          "task_rows"_a, "joints"_a, "b"_a = nb::none(), "manipulability_threshold"_a = 1e-3,
-          "damping_max"_a = 0.05)
+      .def(nb::init<Eigen::Index, Eigen::Index, AugmentedTaskSpaceParams>(), "task_rows"_a, "joints"_a,
+           "params"_a)
       .def(
           "update",
           [](const AugmentedTaskSpace& a, const Eigen::MatrixXd& jacobian_task) {
@@ -234,23 +225,7 @@ void expose_task_space(nb::module_& m) {
       .def_ro("flags", &TaskSpacePidOutput::flags);
   nb::class_<TaskSpacePid>(m, "TaskSpacePid",
                            "Linear task-space PID, seed 000 Eqs. (17)-(19), (25).")
-      .def(
-          "__init__",
-          [](TaskSpacePid* self, Eigen::Index joints, double dt, Vector Kp, Vector Ki, Vector Kd,
-             Vector torque_limit, const std::string& task, OptionalVector integral_limit,
-             bool force_feedthrough, bool gravity_compensation, OptionalVector b,
-             double manipulability_threshold, double damping_max) {
-            const Eigen::Index n = Kp.size();
-            new (self) TaskSpacePid(
-                joints, {dt, task_kind(task), std::move(Kp), std::move(Ki), std::move(Kd),
-                         or_fill(integral_limit, n, kInf), std::move(torque_limit), force_feedthrough,
-                         gravity_compensation,
-                         augmentation_params(b, joints, manipulability_threshold, damping_max)});
-          },
-          "joints"_a, "dt"_a, "Kp"_a, "Ki"_a, "Kd"_a, "torque_limit"_a, "task"_a = "pose",
-          "integral_limit"_a = nb::none(), "force_feedthrough"_a = false,
-          "gravity_compensation"_a = false, "b"_a = nb::none(), "manipulability_threshold"_a = 1e-3,
-          "damping_max"_a = 0.05)
+      .def(nb::init<Eigen::Index, TaskSpacePidParams>(), "joints"_a, "params"_a)
       .def_prop_ro("coordinates", &TaskSpacePid::coordinates)
       .def("make_state", &TaskSpacePid::make_state)
       .def("make_output", &TaskSpacePid::make_output)
@@ -290,6 +265,23 @@ void expose_task_space(nb::module_& m) {
 }
 
 void expose_sliding_mode(nb::module_& m) {
+  nb::class_<SlidingModeParams>(m, "SlidingModeParams")
+      .def(nb::init<>())
+      .def_rw("dt", &SlidingModeParams::dt, "control period, s")
+      .def_rw("Kd", &SlidingModeParams::Kd, "K_d, diagonal, > 0")
+      .def_rw("alpha1", &SlidingModeParams::alpha1, "alpha_1, diagonal, > 0")
+      .def_rw("gamma1", &SlidingModeParams::gamma1, "gamma_1, diagonal, >= 0")
+      .def_rw("alpha2", &SlidingModeParams::alpha2, "alpha_2 > 0")
+      .def_rw("gamma2", &SlidingModeParams::gamma2, "gamma_2 >= 0")
+      .def_rw("rho_position", &SlidingModeParams::rho_position, "rho_0 > 0")
+      .def_rw("rho_force", &SlidingModeParams::rho_force, "rho_1 > 0")
+      .def_rw("eta", &SlidingModeParams::eta, "eta > 0")
+      .def_rw("beta", &SlidingModeParams::beta, "beta > 0")
+      .def_rw("mu", &SlidingModeParams::mu, "mu > 0, slope of tanh(mu S_qF)")
+      .def_rw("force_control", &SlidingModeParams::force_control)
+      .def_rw("use_time_base_generator", &SlidingModeParams::use_time_base_generator)
+      .def_rw("time_base_generator", &SlidingModeParams::time_base_generator)
+      .def_rw("torque_limit", &SlidingModeParams::torque_limit, "per joint, N m");
   nb::class_<SlidingModeState>(m, "SlidingModeState")
       .def(nb::init<Eigen::Index>(), "joints"_a)
       .def_ro("started", &SlidingModeState::started)
@@ -315,24 +307,7 @@ void expose_sliding_mode(nb::module_& m) {
   nb::class_<SlidingModeForcePosition>(
       m, "SlidingModeForcePosition",
       "Regressor-free second-order sliding-mode force/position control, seed 003 Eqs. (8)-(16).")
-      .def(
-          "__init__",
-          [](SlidingModeForcePosition* self, double dt, Vector Kd, Vector alpha1, Vector gamma1,
-             double alpha2, double gamma2, double rho_position, double rho_force, double eta,
-             double beta, double mu, bool force_control, Vector torque_limit,
-             std::optional<double> convergence_time, double tbg_alpha0, double tbg_delta) {
-            const Eigen::Index n = Kd.size();
-            SlidingModeParams p{dt, std::move(Kd), std::move(alpha1), std::move(gamma1), alpha2,
-                                gamma2, rho_position, rho_force, eta, beta, mu, force_control,
-                                convergence_time.has_value(),
-                                {convergence_time.value_or(1.0), tbg_alpha0, tbg_delta},
-                                std::move(torque_limit)};
-            new (self) SlidingModeForcePosition(n, std::move(p));
-          },
-          "dt"_a, "Kd"_a, "alpha1"_a, "gamma1"_a, "alpha2"_a, "gamma2"_a, "rho_position"_a,
-          "rho_force"_a, "eta"_a, "beta"_a, "mu"_a, "force_control"_a, "torque_limit"_a,
-          "convergence_time"_a = nb::none(), "tbg_alpha0"_a = 1.0, "tbg_delta"_a = 1e-3,
-          "convergence_time: t_b of the time-base generator (None: no TBG).")
+      .def(nb::init<Eigen::Index, SlidingModeParams>(), "joints"_a, "params"_a)
       .def_prop_ro("joints", &SlidingModeForcePosition::joints)
       .def("reset", &SlidingModeForcePosition::reset, "state"_a)
       .def(
@@ -377,14 +352,23 @@ void expose_sliding_mode(nb::module_& m) {
 }
 
 void expose_baselines(nb::module_& m) {
+  nb::class_<JointPdGravityParams>(m, "JointPdGravityParams")
+      .def(nb::init<>())
+      .def_rw("Kp", &JointPdGravityParams::Kp, "N m/rad, > 0")
+      .def_rw("Kd", &JointPdGravityParams::Kd, "N m s/rad, > 0")
+      .def_rw("torque_limit", &JointPdGravityParams::torque_limit, "N m");
+  nb::class_<ModelImpedanceParams>(m, "ModelImpedanceParams")
+      .def(nb::init<>())
+      .def_rw("dt", &ModelImpedanceParams::dt, "control period, s")
+      .def_rw("task", &ModelImpedanceParams::task)
+      .def_rw("M", &ModelImpedanceParams::M, "target inertia per coordinate, > 0")
+      .def_rw("B", &ModelImpedanceParams::B, "target damping, >= 0")
+      .def_rw("D", &ModelImpedanceParams::D, "target stiffness, >= 0")
+      .def_rw("torque_limit", &ModelImpedanceParams::torque_limit, "N m")
+      .def_rw("augmentation", &ModelImpedanceParams::augmentation);
   nb::class_<JointPdGravity>(m, "JointPdGravity",
                              "Joint PD with gravity compensation: Kp (q_d - q) + Kd (dq_d - dq) + g.")
-      .def(
-          "__init__",
-          [](JointPdGravity* self, Vector Kp, Vector Kd, Vector torque_limit) {
-            new (self) JointPdGravity({std::move(Kp), std::move(Kd), std::move(torque_limit)});
-          },
-          "Kp"_a, "Kd"_a, "torque_limit"_a)
+      .def(nb::init<JointPdGravityParams>(), "params"_a)
       .def(
           "update",
           [](const JointPdGravity& c, const Vector& q, const Vector& dq, const Vector& q_desired,
@@ -417,18 +401,7 @@ void expose_baselines(nb::module_& m) {
       .def_ro("flags", &ModelImpedanceOutput::flags);
   nb::class_<ModelImpedance>(m, "ModelImpedance",
                              "Model-based impedance control, seed 000 Sec. III (first equations).")
-      .def(
-          "__init__",
-          [](ModelImpedance* self, Eigen::Index joints, double dt, Vector M, Vector B, Vector D,
-             Vector torque_limit, const std::string& task, OptionalVector b,
-             double manipulability_threshold, double damping_max) {
-            new (self) ModelImpedance(
-                joints, {dt, task_kind(task), std::move(M), std::move(B), std::move(D),
-                         std::move(torque_limit),
-                         augmentation_params(b, joints, manipulability_threshold, damping_max)});
-          },
-          "joints"_a, "dt"_a, "M"_a, "B"_a, "D"_a, "torque_limit"_a, "task"_a = "pose",
-          "b"_a = nb::none(), "manipulability_threshold"_a = 1e-3, "damping_max"_a = 0.05)
+      .def(nb::init<Eigen::Index, ModelImpedanceParams>(), "joints"_a, "params"_a)
       .def(
           "update",
           [](const ModelImpedance& c, const Eigen::Vector3d& position, const Eigen::Matrix3d& rotation,

@@ -171,43 +171,36 @@ void expose_pipeline(nb::module_& m) {
       .def_ro("reference", &TaskSpacePipelineOutput::reference)
       .def_ro("controller", &TaskSpacePipelineOutput::controller)
       .def_ro("fault", &TaskSpacePipelineOutput::fault);
+  nb::enum_<TorqueReference>(m, "TorqueReference")
+      .value("base", TorqueReference::Base)
+      .value("task_frame", TorqueReference::TaskFrame);
+  nb::enum_<ReferenceKind>(m, "ReferenceKind")
+      .value("pid_admittance", ReferenceKind::PidAdmittance)
+      .value("impedance_filter", ReferenceKind::ImpedanceFilter)
+      .value("fixed", ReferenceKind::Fixed);
+  nb::class_<TaskSpacePipelineParams>(m, "TaskSpacePipelineParams")
+      .def(nb::init<>())
+      .def_rw("task_frame", &TaskSpacePipelineParams::task_frame)
+      .def_rw("sensor_frames", &TaskSpacePipelineParams::sensor_frames)
+      .def_rw("torque_reference", &TaskSpacePipelineParams::torque_reference)
+      .def_rw("fusion", &TaskSpacePipelineParams::fusion)
+      .def_rw("reference", &TaskSpacePipelineParams::reference)
+      .def_rw("admittance", &TaskSpacePipelineParams::admittance, "6 axes; with ReferenceKind.pid_admittance")
+      .def_rw("impedance_filter", &TaskSpacePipelineParams::impedance_filter,
+              "6 axes; with ReferenceKind.impedance_filter")
+      .def_rw("controller", &TaskSpacePipelineParams::controller, "task must be pose");
   nb::class_<TaskSpacePipeline>(
       m, "TaskSpacePipeline",
       "Seed 000 control step: kinematics -> wrench fusion -> PID admittance -> augmented "
       "task-space PID -> saturation.")
       .def(
           "__init__",
-          [](TaskSpacePipeline* self, const std::string& mjcf_path, const std::string& task_frame,
-             std::vector<std::string> sensor_frames, const WrenchFusion& fusion,
-             nb::object reference, const TaskSpacePid& controller,
-             const std::string& torque_reference) {
-            if (torque_reference != "base" && torque_reference != "task_frame") {
-              throw nb::value_error(("torque_reference must be 'base' or 'task_frame', got '" +
-                                     torque_reference + "'")
-                                        .c_str());
-            }
-            TaskSpacePipelineParams params{
-                task_frame, std::move(sensor_frames),
-                torque_reference == "base" ? TorqueReference::Base : TorqueReference::TaskFrame,
-                fusion.params()};
-            params.controller = controller.params();
-            if (reference.is_none()) {
-              params.reference = ReferenceKind::Fixed;
-            } else if (nb::isinstance<PidAdmittance>(reference)) {
-              params.reference = ReferenceKind::PidAdmittance;
-              params.admittance = nb::cast<const PidAdmittance&>(reference).params();
-            } else if (nb::isinstance<ImpedanceFilter>(reference)) {
-              params.reference = ReferenceKind::ImpedanceFilter;
-              params.impedance_filter = nb::cast<const ImpedanceFilter&>(reference).params();
-            } else {
-              throw nb::type_error("reference must be a PidAdmittance, an ImpedanceFilter or None");
-            }
+          [](TaskSpacePipeline* self, const std::string& mjcf_path, TaskSpacePipelineParams params) {
             new (self) TaskSpacePipeline(load_mjcf_model(mjcf_path), std::move(params));
           },
-          "mjcf_path"_a, "task_frame"_a, "sensor_frames"_a, "fusion"_a, "reference"_a.none(),
-          "controller"_a, "torque_reference"_a = "base",
-          "reference: PidAdmittance (Eqs. 14-15), ImpedanceFilter (Eq. 13) or None (a fixed pose: "
-          "position hold, or regulation to set_target()).")
+          "mjcf_path"_a, "params"_a,
+          "params.reference: pid_admittance (Eqs. 14-15), impedance_filter (Eq. 13) or fixed (a "
+          "fixed pose: position hold, or regulation to set_target()).")
       .def("reset", &TaskSpacePipeline::reset, "q"_a, "state"_a)
       .def("set_target", &TaskSpacePipeline::set_target, "position_desired"_a, "rotation_desired"_a,
            "state"_a, "Fixed reference only: position (3,) m and rotation (3, 3), base frame.")

@@ -7,6 +7,7 @@ from scipy import signal
 from scipy.spatial.transform import Rotation
 
 from exoctl import _core, ik, models
+from exoctl.params import make
 
 INF = np.inf
 
@@ -30,8 +31,8 @@ def tustin(num, den, dt, u):
 def test_pid_admittance_is_the_bilinear_transform_of_eq_14():
     dt, B, D, M, fc = 1e-3, 0.02, 0.3, 0.004, 15.0
     w = 2 * np.pi * fc
-    admittance = _core.PidAdmittance(dt=dt, B=np.array([B]), D=np.array([D]), M=np.array([M]),
-                                     derivative_cutoff_hz=fc)
+    admittance = _core.PidAdmittance(make(_core.PidAdmittanceParams, dt=dt, B=np.array([B]),
+            D=np.array([D]), M=np.array([M]), derivative_cutoff_hz=fc))
     # B/s + D/s^2 + M w/(s + w) over the common denominator s^2 (s + w).
     num = [B + M * w, B * w + D, D * w]
     den = [1.0, w, 0.0, 0.0]
@@ -46,8 +47,8 @@ def test_pid_admittance_is_the_bilinear_transform_of_eq_14():
 def test_pid_admittance_ramp_matches_closed_form():
     dt, B, D, M, fc, c = 1e-4, 0.02, 0.3, 0.004, 15.0, 2.0
     w = 2 * np.pi * fc
-    admittance = _core.PidAdmittance(dt=dt, B=np.array([B]), D=np.array([D]), M=np.array([M]),
-                                     derivative_cutoff_hz=fc)
+    admittance = _core.PidAdmittance(make(_core.PidAdmittanceParams, dt=dt, B=np.array([B]),
+            D=np.array([D]), M=np.array([M]), derivative_cutoff_hz=fc))
     t = np.arange(20000) * dt
     got = run_admittance(admittance, c * t)[:, 0]
     expected = B * c * t**2 / 2 + D * c * t**3 / 6 + M * c * (t - (1 - np.exp(-w * t)) / w)
@@ -57,8 +58,8 @@ def test_pid_admittance_ramp_matches_closed_form():
 def test_pid_admittance_step_matches_closed_form():
     dt, B, D, M, fc, F = 1e-4, 0.02, 0.3, 0.004, 15.0, 5.0
     w = 2 * np.pi * fc
-    admittance = _core.PidAdmittance(dt=dt, B=np.array([B]), D=np.array([D]), M=np.array([M]),
-                                     derivative_cutoff_hz=fc)
+    admittance = _core.PidAdmittance(make(_core.PidAdmittanceParams, dt=dt, B=np.array([B]),
+            D=np.array([D]), M=np.array([M]), derivative_cutoff_hz=fc))
     t = np.arange(20000) * dt
     got = run_admittance(admittance, np.full_like(t, F))[:, 0]
     expected = B * F * t + D * F * t**2 / 2 + M * F * (1 - np.exp(-w * t))
@@ -68,7 +69,8 @@ def test_pid_admittance_step_matches_closed_form():
 
 def test_impedance_filter_is_the_bilinear_transform_of_eq_13():
     dt, Mi, Bi, Di = 1e-3, 1.5, 12.0, 150.0
-    f = _core.ImpedanceFilter(dt=dt, M=np.array([Mi]), B=np.array([Bi]), D=np.array([Di]))
+    f = _core.ImpedanceFilter(make(_core.ImpedanceFilterParams, dt=dt, M=np.array([Mi]),
+            B=np.array([Bi]), D=np.array([Di])))
     state, output = _core.ImpedanceFilterState(1), _core.ReferenceOutput(1)
     x0 = np.array([0.25])
     f.reset(x0, state)
@@ -82,7 +84,8 @@ def test_impedance_filter_is_the_bilinear_transform_of_eq_13():
 
 
 def test_time_base_generator_error_at_tb():
-    tbg = _core.TimeBaseGenerator(convergence_time=0.5, alpha0=2.0, delta=0.02)
+    tbg = _core.TimeBaseGenerator(make(_core.TimeBaseGeneratorParams, convergence_time=0.5,
+            alpha0=2.0, delta=0.02))
     assert tbg.error_ratio(0.5) == pytest.approx((0.02 / 1.02) ** 2.0, rel=1e-14)
     assert tbg.alpha(0.0) == 0.0 and tbg.alpha(0.6) == 0.0
     # s = 0.5: xi = 0.5, xi_dot = 30 s^2 (1 - s)^2 / t_b = 3.75.
@@ -103,7 +106,8 @@ def numpy_fusion(rotations, positions, forces, torques, weights_f, weights_t, ar
 def test_fusion_against_numpy():
     rng = np.random.default_rng(2)
     wf, wt, arm = np.array([0.2, 0.3, 0.5]), np.array([1.0, 0.5, 2.0]), [True, True, False]
-    fusion = _core.WrenchFusion(force_weights=wf, torque_weights=wt, moment_arm=arm)
+    fusion = _core.WrenchFusion(make(_core.WrenchFusionParams, force_weights=wf, torque_weights=wt,
+            moment_arm=arm))
     for _ in range(20):
         rotations = np.hstack([Rotation.random(random_state=rng).as_matrix() for _ in range(3)])
         positions, forces, torques = rng.normal(size=(3, 3)), rng.normal(size=(3, 3)), rng.normal(size=(3, 3))
@@ -129,7 +133,7 @@ def exo_state(q):
 def test_augmented_jacobian_against_numpy():
     rng = np.random.default_rng(3)
     b = rng.normal(size=7)
-    aug = _core.AugmentedTaskSpace(task_rows=6, joints=7, b=b)
+    aug = _core.AugmentedTaskSpace(6, 7, make(_core.AugmentedTaskSpaceParams, b=b))
     robot = models.load("exo-ul7")
     for q in rng.uniform(robot.joint_lower + 0.3, robot.joint_upper - 0.3, size=(20, 7)):
         _, _, _, J1 = exo_state(q)
@@ -149,8 +153,9 @@ def test_task_space_pid_against_numpy():
     dt = 1e-3
     Kp, Ki, Kd = rng.uniform(100, 500, 7), rng.uniform(1, 50, 7), rng.uniform(5, 30, 7)
     b = np.eye(7)[6]
-    pid = _core.TaskSpacePid(joints=7, dt=dt, Kp=Kp, Ki=Ki, Kd=Kd, torque_limit=np.full(7, 1e6),
-                             force_feedthrough=True, gravity_compensation=True, b=b)
+    pid = _core.TaskSpacePid(7, make(_core.TaskSpacePidParams, dt=dt, Kp=Kp, Ki=Ki, Kd=Kd,
+            torque_limit=np.full(7, 1e6), force_feedthrough=True, gravity_compensation=True,
+            augmentation=make(_core.AugmentedTaskSpaceParams, b=b)))
     state, output = pid.make_state(), pid.make_output()
     integral, x_a = np.zeros(7), 0.0
     for _ in range(50):
@@ -217,11 +222,12 @@ def test_sliding_mode_against_numpy(use_tbg):
     gains = (np.full(n, 10.0), np.full(n, 25.0), rng.uniform(0.1, 1, n), 4.0, 0.05, 200.0, 200.0,
              3.1, 0.8, 10.0)
     Kd, a1, g1, a2, g2, r0, r1, eta, beta, mu = gains
-    kwargs = dict(convergence_time=0.01, tbg_alpha0=1.5, tbg_delta=0.01) if use_tbg else {}
-    smc = _core.SlidingModeForcePosition(dt=dt, Kd=Kd, alpha1=a1, gamma1=g1, alpha2=a2, gamma2=g2,
-                                         rho_position=r0, rho_force=r1, eta=eta, beta=beta, mu=mu,
-                                         force_control=True, torque_limit=np.full(n, 1e6), **kwargs)
-    tbg = _core.TimeBaseGenerator(convergence_time=0.01, alpha0=1.5, delta=0.01) if use_tbg else None
+    tbg_params = make(_core.TimeBaseGeneratorParams, convergence_time=0.01, alpha0=1.5, delta=0.01)
+    smc = _core.SlidingModeForcePosition(n, make(
+        _core.SlidingModeParams, dt=dt, Kd=Kd, alpha1=a1, gamma1=g1, alpha2=a2, gamma2=g2,
+        rho_position=r0, rho_force=r1, eta=eta, beta=beta, mu=mu, force_control=True,
+        torque_limit=np.full(n, 1e6), use_time_base_generator=use_tbg, time_base_generator=tbg_params))
+    tbg = _core.TimeBaseGenerator(tbg_params) if use_tbg else None
     steps = [
         (0.2 + k * dt, rng.normal(size=n), rng.normal(size=n), rng.normal(size=n), rng.normal(size=n),
          2.5 + rng.normal(), 2.5, rng.normal(size=n))
@@ -252,9 +258,10 @@ def test_sliding_mode_engage_solves_for_a_general_jacobian():
     n = 4
     Kd, g1 = np.array([10.0, 8.0, 12.0, 5.0]), np.array([0.5, 0.4, 0.3, 0.6])
     eta, beta, g2 = 3.1, 0.8, 1.0
-    smc = _core.SlidingModeForcePosition(dt=3e-4, Kd=Kd, alpha1=np.full(n, 25.0), gamma1=g1, alpha2=4.0,
-                                         gamma2=g2, rho_position=200.0, rho_force=200.0, eta=eta,
-                                         beta=beta, mu=10.0, force_control=True, torque_limit=np.full(n, 1e6))
+    smc = _core.SlidingModeForcePosition(n, make(_core.SlidingModeParams, dt=3e-4, Kd=Kd,
+            alpha1=np.full(n, 25.0), gamma1=g1, alpha2=4.0, gamma2=g2, rho_position=200.0,
+            rho_force=200.0, eta=eta, beta=beta, mu=10.0, force_control=True,
+            torque_limit=np.full(n, 1e6)))
     J = np.array([0.3, -0.2, 0.45, 0.1])
     hold = np.array([-5.0, 11.0, -1.5, 0.2])
     state, output = _core.SlidingModeState(n), _core.SlidingModeOutput(n)
@@ -277,10 +284,10 @@ def test_sliding_mode_engage_solves_for_a_general_jacobian():
 def test_sliding_mode_position_only_is_pd_like():
     """Without force control: tau = -Kd (dq - dq_d + alpha1 e - S_dp + gamma1 int sgn)."""
     n = 2
-    smc = _core.SlidingModeForcePosition(dt=1e-3, Kd=np.full(n, 10.0), alpha1=np.full(n, 25.0),
-                                         gamma1=np.zeros(n), alpha2=4.0, gamma2=0.0,
-                                         rho_position=200.0, rho_force=200.0, eta=3.1, beta=0.8,
-                                         mu=10.0, force_control=False, torque_limit=np.full(n, 1e6))
+    smc = _core.SlidingModeForcePosition(n, make(_core.SlidingModeParams, dt=1e-3, Kd=np.full(n,
+            10.0), alpha1=np.full(n, 25.0), gamma1=np.zeros(n), alpha2=4.0, gamma2=0.0,
+            rho_position=200.0, rho_force=200.0, eta=3.1, beta=0.8, mu=10.0, force_control=False,
+            torque_limit=np.full(n, 1e6)))
     state, output = _core.SlidingModeState(n), _core.SlidingModeOutput(n)
     q, qd = np.array([0.1, -0.05]), np.zeros(n)
     smc.update(time=0.0, q=q, dq=np.zeros(n), q_desired=qd, dq_desired=np.zeros(n), state=state,
@@ -300,7 +307,8 @@ def test_model_impedance_against_numpy():
     Mi, Bi, Di = rng.uniform(1, 3, 7), rng.uniform(10, 30, 7), rng.uniform(100, 300, 7)
     b = np.eye(7)[6]
     dt = 1e-3
-    imp = _core.ModelImpedance(joints=7, dt=dt, M=Mi, B=Bi, D=Di, torque_limit=np.full(7, 1e6), b=b)
+    imp = _core.ModelImpedance(7, make(_core.ModelImpedanceParams, dt=dt, M=Mi, B=Bi, D=Di,
+            torque_limit=np.full(7, 1e6), augmentation=make(_core.AugmentedTaskSpaceParams, b=b)))
     state, output = _core.ModelImpedanceState(6, 7), _core.ModelImpedanceOutput(7)
     q = rng.uniform(robot.joint_lower + 0.3, robot.joint_upper - 0.3)
     dq = rng.normal(size=7)
@@ -325,25 +333,31 @@ def test_model_impedance_against_numpy():
 
 
 def test_joint_pd_gravity_by_hand():
-    pd = _core.JointPdGravity(Kp=np.array([100.0]), Kd=np.array([10.0]), torque_limit=np.array([50.0]))
+    pd = _core.JointPdGravity(make(_core.JointPdGravityParams, Kp=np.array([100.0]),
+            Kd=np.array([10.0]), torque_limit=np.array([50.0])))
     tau, flags = pd.update(q=np.array([0.1]), dq=np.array([0.2]), q_desired=np.array([0.3]),
                            dq_desired=np.array([0.0]), gravity=np.array([1.0]))
     assert tau[0] == pytest.approx(100 * 0.2 - 10 * 0.2 + 1.0) and not flags.saturated
 
 
 def exo_pipeline(gravity=True):
+    """The seed-000 pipeline and, built from the same Params, each of its components."""
     robot = models.load("exo-ul7")
-    fusion = _core.WrenchFusion(force_weights=np.ones(3), torque_weights=np.ones(3),
-                                moment_arm=[True, True, False])
-    admittance = _core.PidAdmittance(dt=1e-3, B=np.full(6, 0.01), D=np.full(6, 0.002),
-                                     M=np.full(6, 1e-4), derivative_cutoff_hz=20.0)
-    controller = _core.TaskSpacePid(joints=7, dt=1e-3, Kp=np.full(7, 400.0), Ki=np.full(7, 20.0),
-                                    Kd=np.full(7, 15.0), torque_limit=robot.torque_limits,
-                                    gravity_compensation=gravity, b=np.eye(7)[6])
     sensors = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
-    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), "end_effector", sensors, fusion,
-                                        admittance, controller)
-    return robot, sensors, fusion, admittance, controller, pipeline
+    params = make(
+        _core.TaskSpacePipelineParams, task_frame="end_effector", sensor_frames=sensors,
+        fusion=make(_core.WrenchFusionParams, force_weights=np.ones(3), torque_weights=np.ones(3),
+                    moment_arm=[True, True, False]),
+        reference=_core.ReferenceKind.pid_admittance,
+        admittance=make(_core.PidAdmittanceParams, dt=1e-3, B=np.full(6, 0.01), D=np.full(6, 0.002),
+                        M=np.full(6, 1e-4), derivative_cutoff_hz=20.0),
+        controller=make(_core.TaskSpacePidParams, dt=1e-3, Kp=np.full(7, 400.0), Ki=np.full(7, 20.0),
+                        Kd=np.full(7, 15.0), torque_limit=robot.torque_limits,
+                        gravity_compensation=gravity,
+                        augmentation=make(_core.AugmentedTaskSpaceParams, b=np.eye(7)[6])))
+    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), params)
+    return (robot, sensors, _core.WrenchFusion(params.fusion), _core.PidAdmittance(params.admittance),
+            _core.TaskSpacePid(7, params.controller), pipeline)
 
 
 def test_pipeline_equals_its_components_composed():
@@ -417,13 +431,14 @@ def test_ik_follows_the_lexos_reaching_line():
 
 def test_bad_parameters_name_the_field():
     with pytest.raises(ValueError, match="D must have 6 entries, got 5"):
-        _core.PidAdmittance(dt=1e-3, B=np.ones(6), D=np.ones(5), M=np.ones(6))
+        _core.PidAdmittance(make(_core.PidAdmittanceParams, dt=1e-3, B=np.ones(6), D=np.ones(5),
+                M=np.ones(6)))
     with pytest.raises(ValueError, match=r"Kd\[1\] must be > 0, got -1"):
-        _core.TaskSpacePid(joints=3, dt=1e-3, Kp=np.ones(3), Ki=np.ones(3), Kd=np.array([1.0, -1, 1]),
-                           torque_limit=np.ones(3), task="position")
+        _core.TaskSpacePid(3, make(_core.TaskSpacePidParams, dt=1e-3, Kp=np.ones(3), Ki=np.ones(3),
+                Kd=np.array([1.0, -1, 1]), torque_limit=np.ones(3), task=_core.TaskKind.position))
     with pytest.raises(ValueError, match="joints must be task rows or task rows \\+ 1"):
-        _core.TaskSpacePid(joints=9, dt=1e-3, Kp=np.ones(8), Ki=np.ones(8), Kd=np.ones(8),
-                           torque_limit=np.ones(9))
+        _core.TaskSpacePid(9, make(_core.TaskSpacePidParams, dt=1e-3, Kp=np.ones(8), Ki=np.ones(8),
+                Kd=np.ones(8), torque_limit=np.ones(9)))
 
 
 def test_numpy_benchmark_pipeline_computes_the_same_torque():

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from exoctl import _core, models
+from exoctl.params import make
 from exoctl.design import admittance, gains, identify, sliding_mode, theorem1
 from exoctl.errors import ConfigError
 
@@ -329,10 +330,10 @@ def _regulate(robot, task, gains_, q_start, q_goal, gravity_scale, seconds=10.0)
     ks = _core.KinematicsState(kin)
     idx = list(task.dof)
     comp = gravity_scale is not None
-    pid = _core.TaskSpacePid(joints=task.n, dt=1e-3, Kp=np.array(gains_["Kp"]),
-                             Ki=np.array(gains_["Ki"]), Kd=np.array(gains_["Kd"]),
-                             torque_limit=np.full(task.n, np.inf), task="position",
-                             gravity_compensation=comp, b=task.b)
+    pid = _core.TaskSpacePid(task.n, make(_core.TaskSpacePidParams, dt=1e-3,
+            Kp=np.array(gains_["Kp"]), Ki=np.array(gains_["Ki"]), Kd=np.array(gains_["Kd"]),
+            torque_limit=np.full(task.n, np.inf), task=_core.TaskKind.position,
+            gravity_compensation=comp, augmentation=make(_core.AugmentedTaskSpaceParams, b=task.b)))
     d.qpos[:] = task.q_fixed
     d.qpos[idx] = q_goal
     kin.update(d.qpos, ks)

@@ -9,6 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from exoctl import _core, ik, models, sim
+from exoctl.params import make
 
 EXO_SENSORS = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
 Q0 = (0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0)
@@ -16,15 +17,17 @@ Q0 = (0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0)
 
 def exo_hold(robot, gravity=True, Kp=2000.0, Ki=2000.0):
     """Position hold of the EXO-UL7 task frame (fixed reference), task-space PID + g(q)."""
-    fusion = _core.WrenchFusion(force_weights=np.ones(3), torque_weights=np.ones(3),
-                                moment_arm=[True, True, False])
-    controller = _core.TaskSpacePid(
-        joints=7, dt=1e-3, Kp=np.array([Kp] * 3 + [60.0] * 3 + [30.0]),
-        Ki=np.array([Ki] * 3 + [60.0] * 3 + [30.0]), Kd=np.array([60.0] * 3 + [1.5] * 3 + [0.5]),
-        torque_limit=robot.torque_limits, integral_limit=np.full(7, 30.0),
-        gravity_compensation=gravity, b=np.eye(7)[6])
-    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), "end_effector", EXO_SENSORS, fusion, None,
-                                       controller)
+    params = make(
+        _core.TaskSpacePipelineParams, task_frame="end_effector", sensor_frames=EXO_SENSORS,
+        fusion=make(_core.WrenchFusionParams, force_weights=np.ones(3), torque_weights=np.ones(3),
+                    moment_arm=[True, True, False]),
+        reference=_core.ReferenceKind.fixed,
+        controller=make(_core.TaskSpacePidParams, dt=1e-3, Kp=np.array([Kp] * 3 + [60.0] * 3 + [30.0]),
+                        Ki=np.array([Ki] * 3 + [60.0] * 3 + [30.0]), Kd=np.array([60.0] * 3 + [1.5] * 3 + [0.5]),
+                        torque_limit=robot.torque_limits, integral_limit=np.full(7, 30.0),
+                        gravity_compensation=gravity,
+                        augmentation=make(_core.AugmentedTaskSpaceParams, b=np.eye(7)[6])))
+    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), params)
     return _core.sim.PipelineController(pipeline)
 
 
@@ -141,10 +144,10 @@ def test_encoder_velocity_is_the_filtered_backward_difference(order):
                                       sensors=sensors))
     ramp = np.linspace(0.0, 0.1, steps)
     reference = q0[:4, None] + ramp[None, :]
-    smc = _core.SlidingModeForcePosition(
-        dt=T, Kd=np.full(4, 10.0), alpha1=np.full(4, 25.0), gamma1=np.full(4, 0.5), alpha2=4.0, gamma2=0.0,
-        rho_position=200.0, rho_force=200.0, eta=3.1, beta=0.8, mu=10.0, force_control=False,
-        torque_limit=robot.torque_limits[:4])
+    smc = _core.SlidingModeForcePosition(4, make(_core.SlidingModeParams, dt=T, Kd=np.full(4, 10.0),
+            alpha1=np.full(4, 25.0), gamma1=np.full(4, 0.5), alpha2=4.0, gamma2=0.0,
+            rho_position=200.0, rho_force=200.0, eta=3.1, beta=0.8, mu=10.0, force_control=False,
+            torque_limit=robot.torque_limits[:4]))
     controller = _core.sim.SlidingModeController(smc, str(robot.mjcf_path), "end_effector", "handle_sensor",
                                                  [0, 1, 2, 3], 0, normal, offset, reference,
                                                  np.full_like(reference, 0.1 / (steps * T)), np.zeros(steps))
@@ -190,10 +193,10 @@ def test_handle_sensor_reads_the_constraint_force_of_a_static_balance():
     q_in = ik.solve_path(robot, "end_effector", [x0 - 0.003 * normal], q0=q_line)[0]
     steps = int(3.0 / dt)
     reference = np.repeat(q_in[:4, None], steps, axis=1)
-    smc = _core.SlidingModeForcePosition(
-        dt=dt, Kd=np.full(4, 3.0), alpha1=np.full(4, 10.0), gamma1=np.zeros(4), alpha2=4.0,
-        gamma2=0.0, rho_position=200.0, rho_force=200.0, eta=3.1, beta=0.8, mu=10.0,
-        force_control=False, torque_limit=robot.torque_limits[:4])
+    smc = _core.SlidingModeForcePosition(4, make(_core.SlidingModeParams, dt=dt, Kd=np.full(4, 3.0),
+            alpha1=np.full(4, 10.0), gamma1=np.zeros(4), alpha2=4.0, gamma2=0.0, rho_position=200.0,
+            rho_force=200.0, eta=3.1, beta=0.8, mu=10.0, force_control=False,
+            torque_limit=robot.torque_limits[:4]))
     controller = _core.sim.SlidingModeController(smc, str(robot.mjcf_path), "end_effector",
                                                  "handle_sensor", [0, 1, 2, 3], 0, normal, offset,
                                                  reference, np.zeros_like(reference), np.zeros(steps))

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 
 #include <cmath>
+#include <limits>
 
 #include "exoctl/params.hpp"
 
@@ -11,6 +12,11 @@ namespace exoctl {
 namespace {
 
 void validate_bounds(ReferenceBounds& bounds, Eigen::Index n) {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  params::fill_if_empty(bounds.deadband, n, 0.0);
+  params::fill_if_empty(bounds.velocity_limit, n, inf);
+  params::fill_if_empty(bounds.workspace_lower, n, -inf);
+  params::fill_if_empty(bounds.workspace_upper, n, inf);
   params::require_size("deadband", bounds.deadband, n);
   params::require_size("velocity_limit", bounds.velocity_limit, n);
   params::require_size("workspace_lower", bounds.workspace_lower, n);

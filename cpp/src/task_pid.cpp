@@ -1,5 +1,7 @@
 #include "exoctl/task_pid.hpp"
 
+#include <limits>
+
 #include <pinocchio/spatial/explog.hpp>
 
 #include "exoctl/params.hpp"
@@ -36,6 +38,7 @@ TaskSpacePid::TaskSpacePid(Eigen::Index joints, TaskSpacePidParams params)
       augmentation_(checked_task_rows(params_.task), joints, params_.augmentation),
       output_stage_(params_.torque_limit) {
   const Eigen::Index n = coordinates();
+  params::fill_if_empty(params_.integral_limit, n, std::numeric_limits<double>::infinity());
   params::require_positive("dt", params_.dt);
   params::require_size("Kp", params_.Kp, n);
   params::require_size("Ki", params_.Ki, n);

@@ -17,6 +17,9 @@ AugmentedTaskSpace::AugmentedTaskSpace(Eigen::Index task_rows, Eigen::Index join
                       std::to_string(joints) + " joints for " + std::to_string(task_rows) +
                       " task rows");
   if (augmented()) {
+    // Empty b: a unit vector along the last joint, a choice that only fixes the sign and scale
+    // of the self-motion coordinate.
+    if (params_.b.size() == 0) params_.b = Eigen::VectorXd::Unit(joints, joints - 1);
     params::require_size("b", params_.b, joints);
     params::require(params_.b.allFinite() && params_.b.norm() > 0, "b must be finite and nonzero");
   }

@@ -20,39 +20,43 @@ SENSORS = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
 
 
 def build_pipeline(gravity_compensation: bool = False):
-    """The benchmark's EXO-UL7 pipeline and its components (C++)."""
+    """The benchmark's EXO-UL7 robot and pipeline (C++)."""
     from exoctl import _core, models
+    from exoctl.params import make
 
     robot = models.load("exo-ul7")
-    fusion = _core.WrenchFusion(force_weights=np.ones(3), torque_weights=np.ones(3),
-                                moment_arm=[True, True, False])
-    admittance = _core.PidAdmittance(dt=1e-3, B=np.full(6, 0.01), D=np.full(6, 0.002),
-                                     M=np.full(6, 1e-4), derivative_cutoff_hz=20.0,
-                                     velocity_limit=np.full(6, 0.5))
-    controller = _core.TaskSpacePid(joints=7, dt=1e-3, Kp=np.full(7, 400.0), Ki=np.full(7, 20.0),
-                                    Kd=np.full(7, 15.0), torque_limit=robot.torque_limits,
-                                    integral_limit=np.full(7, 5.0),
-                                    gravity_compensation=gravity_compensation, b=np.eye(7)[6])
-    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), "end_effector", SENSORS, fusion,
-                                        admittance, controller)
-    return robot, fusion, admittance, controller, pipeline
+    params = make(
+        _core.TaskSpacePipelineParams, task_frame="end_effector", sensor_frames=SENSORS,
+        fusion=make(_core.WrenchFusionParams, force_weights=np.ones(3), torque_weights=np.ones(3),
+                    moment_arm=[True, True, False]),
+        reference=_core.ReferenceKind.pid_admittance,
+        admittance=make(_core.PidAdmittanceParams, dt=1e-3, B=np.full(6, 0.01), D=np.full(6, 0.002),
+                        M=np.full(6, 1e-4), derivative_cutoff_hz=20.0,
+                        bounds=make(_core.ReferenceBounds, velocity_limit=np.full(6, 0.5))),
+        controller=make(_core.TaskSpacePidParams, dt=1e-3, Kp=np.full(7, 400.0), Ki=np.full(7, 20.0),
+                        Kd=np.full(7, 15.0), torque_limit=robot.torque_limits,
+                        integral_limit=np.full(7, 5.0), gravity_compensation=gravity_compensation,
+                        augmentation=make(_core.AugmentedTaskSpaceParams, b=np.eye(7)[6])))
+    return robot, _core.TaskSpacePipeline(str(robot.mjcf_path), params)
 
 
 def lexos_sliding_mode():
     """Seed 003's controller with its Sec. VI gains on the 4 actuated L-Exos joints."""
     from exoctl import _core
+    from exoctl.params import make
 
     n = 4
-    return _core.SlidingModeForcePosition(
-        dt=3e-4, Kd=np.full(n, 10.0), alpha1=np.full(n, 25.0), gamma1=np.full(n, 0.5), alpha2=4.0,
-        gamma2=0.01, rho_position=200.0, rho_force=200.0, eta=3.1, beta=0.8, mu=10.0,
-        force_control=True, torque_limit=np.full(n, 30.0), convergence_time=1.0, tbg_alpha0=1.5)
+    return _core.SlidingModeForcePosition(n, make(
+        _core.SlidingModeParams, dt=3e-4, Kd=np.full(n, 10.0), alpha1=np.full(n, 25.0),
+        gamma1=np.full(n, 0.5), alpha2=4.0, gamma2=0.01, rho_position=200.0, rho_force=200.0, eta=3.1,
+        beta=0.8, mu=10.0, force_control=True, torque_limit=np.full(n, 30.0), use_time_base_generator=True,
+        time_base_generator=make(_core.TimeBaseGeneratorParams, convergence_time=1.0, alpha0=1.5)))
 
 
 class NumpyAdmittancePipeline:
     """The benchmark pipeline in plain numpy + pinocchio's Python bindings (no gravity term)."""
 
-    def __init__(self, robot, fusion, admittance, controller):
+    def __init__(self, robot):
         import pinocchio as pin
 
         self.pin = pin
@@ -185,9 +189,10 @@ def stats(ns: np.ndarray) -> dict:
 
 def run(steps: int = 100_000, cpu: int | None = None) -> dict:
     from exoctl import _core, models
+    from exoctl.params import make
 
     placement = pin_to_quietest_cpu(cpu)
-    robot, fusion, admittance, controller, pipeline = build_pipeline()
+    robot, pipeline = build_pipeline()
     pool = min(steps, 10_000)
     q, dq, forces, torques = samples(robot, pool)
     report = {"machine": {"cpu_count": os.cpu_count(), "python": platform.python_version(),
@@ -196,12 +201,12 @@ def run(steps: int = 100_000, cpu: int | None = None) -> dict:
     # C++: timing loops inside the extension.
     cpp = _core.benchmark_pipeline(pipeline, q, dq, forces, torques, steps)
     report["cpp"] = {name: stats(values) for name, values in cpp.items()}
-    _, _, _, _, gravity_pipeline = build_pipeline(gravity_compensation=True)
+    _, gravity_pipeline = build_pipeline(gravity_compensation=True)
     report["cpp"]["pipeline_gravity_compensated"] = stats(
         _core.benchmark_pipeline(gravity_pipeline, q, dq, forces, torques, steps)["pipeline"])
     report["cpp"]["impedance_filter"] = stats(_core.benchmark_impedance_filter(
-        _core.ImpedanceFilter(dt=1e-3, M=np.full(6, 1.0), B=np.full(6, 20.0), D=np.full(6, 100.0)),
-        steps))
+        _core.ImpedanceFilter(make(_core.ImpedanceFilterParams, dt=1e-3, M=np.full(6, 1.0),
+                                   B=np.full(6, 20.0), D=np.full(6, 100.0))), steps))
     report["cpp"]["sliding_mode_4dof"] = stats(_core.benchmark_sliding_mode(lexos_sliding_mode(), steps))
     report["cpp"]["velocity_observer_5dof"] = stats(_core.benchmark_velocity_observer(
         str(models.load("l-exos").mjcf_path), 3e-4, 10.0, "handle_sensor", steps))
@@ -223,7 +228,7 @@ def run(steps: int = 100_000, cpu: int | None = None) -> dict:
     report["python"] = {"pipeline": stats(times)}
 
     # numpy + pinocchio Python bindings.
-    reference = NumpyAdmittancePipeline(robot, fusion, admittance, controller)
+    reference = NumpyAdmittancePipeline(robot)
     reference.reset(q[0])
     times = np.full(steps, 0.0)
     for k in range(steps):
@@ -267,9 +272,7 @@ def exo_admittance_plant(seconds: float):
     plant = sim.Plant(sim.PlantConfig(robot="exo-ul7", q0=q0,
                                       human=sim.HumanConfig(mode="voluntary",
                                                             tremor=sim.TremorConfig())))
-    robot, fusion, admittance, controller, _ = build_pipeline(gravity_compensation=True)
-    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), "end_effector", SENSORS, fusion,
-                                       admittance, controller)
+    robot, pipeline = build_pipeline(gravity_compensation=True)
     start = plant.site_position("human_hand_grip")
     dt = plant.config.control_period
     steps = int(round(seconds / dt))

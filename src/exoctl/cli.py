@@ -61,6 +61,30 @@ def _scenarios(args) -> int:
     return 0
 
 
+def _scenarios_describe(args) -> int:
+    from exoctl import scenarios
+
+    rows = scenarios.describe(args.scenario)
+    if args.json:
+        _print_json(rows)
+        return 0
+
+    def bounds(row):
+        if row["type"] in ("str", "strs"):
+            return "|".join(row["bounds"]) if row["bounds"] and row["bounds"][0] is not None else ""
+        low, high = row["bounds"]
+        return f"[{'' if low is None else f'{low:g}'}, {'' if high is None else f'{high:g}'}]"
+
+    width = max(len(r["key"]) for r in rows)
+    for r in rows:
+        value = "" if r["value"] is None else str(r["value"])
+        if r["value"] != r["default"]:
+            value += f" (default {r['default']})"
+        origin = f" [C++ {r['cpp_default']}]" if r["cpp_default"] else ""
+        print(f"{r['key']:{width}s}  {value}  {r['unit']}  {bounds(r)}  {r['description']}{origin}".rstrip())
+    return 0
+
+
 def _run(args) -> int:
     from pathlib import Path
 
@@ -472,8 +496,13 @@ def _parser() -> argparse.ArgumentParser:
     arm.add_argument("--out", "-o", help="output file (default: standard output)")
     arm.set_defaults(run=_models_human_arm)
 
-    listing = commands.add_parser("scenarios", help="list the shipped scenarios")
+    listing = commands.add_parser("scenarios", help="list the shipped scenarios, or describe one")
     listing.set_defaults(run=_scenarios)
+    describe = listing.add_subparsers(dest="scenarios_command").add_parser(
+        "describe", help="every parameter of a scenario: value, default, unit, bounds, description")
+    describe.add_argument("scenario", help="shipped scenario name or TOML file")
+    describe.add_argument("--json", action="store_true", help="print the table as JSON")
+    describe.set_defaults(run=_scenarios_describe)
     run = commands.add_parser("run", help="simulate a scenario and write its run folder")
     run.add_argument("scenario", help="shipped scenario name or TOML file")
     run.add_argument("--out", help="run folder (default: runs/SCENARIO)")

@@ -25,11 +25,12 @@
 
 namespace exoctl {
 
+/// Each bound per axis; an empty vector (the default) means no bound on any axis.
 struct ReferenceBounds {
-  Eigen::VectorXd deadband;         ///< per axis, >= 0, N
-  Eigen::VectorXd velocity_limit;   ///< per axis, > 0 (inf for none)
-  Eigen::VectorXd workspace_lower;  ///< per axis (-inf for none)
-  Eigen::VectorXd workspace_upper;  ///< per axis (+inf for none), > workspace_lower
+  Eigen::VectorXd deadband;         ///< per axis, >= 0, N (empty: 0)
+  Eigen::VectorXd velocity_limit;   ///< per axis, > 0 (inf for none; empty: inf)
+  Eigen::VectorXd workspace_lower;  ///< per axis (-inf for none; empty: -inf)
+  Eigen::VectorXd workspace_upper;  ///< per axis (+inf for none; empty: inf), > workspace_lower
 };
 
 struct ReferenceOutput {

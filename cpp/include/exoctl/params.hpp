@@ -50,6 +50,11 @@ inline void require_positive(const std::string& name, const Eigen::Ref<const Eig
   }
 }
 
+/// An empty vector means "the default for every entry": it becomes `size` copies of `fill`.
+inline void fill_if_empty(Eigen::VectorXd& value, Eigen::Index size, double fill) {
+  if (value.size() == 0) value = Eigen::VectorXd::Constant(size, fill);
+}
+
 /// Each entry > 0, +inf allowed (meaning "no bound").
 inline void require_bound(const std::string& name, const Eigen::Ref<const Eigen::VectorXd>& value) {
   for (Eigen::Index i = 0; i < value.size(); ++i) {

@@ -34,7 +34,7 @@ struct TaskSpacePidParams {
   double dt = 1e-3;                ///< control period, s
   TaskKind task = TaskKind::Pose;
   Eigen::VectorXd Kp, Ki, Kd;      ///< diagonal gains, one per task coordinate (incl. augmented)
-  Eigen::VectorXd integral_limit;  ///< bound on |xi| per coordinate, > 0 (inf for none)
+  Eigen::VectorXd integral_limit;  ///< bound on |xi| per coordinate, > 0 (inf for none; empty: inf)
   Eigen::VectorXd torque_limit;    ///< per joint, N m
   bool force_feedthrough = false;  ///< add the measured wrench f of Eq. (17)
   bool gravity_compensation = false;  ///< Eq. (25): add g_hat(q) given in the input

@@ -19,7 +19,8 @@
 namespace exoctl {
 
 struct AugmentedTaskSpaceParams {
-  Eigen::VectorXd b;                      ///< n, the "small vector" of Eq. (4); |b| > 0
+  Eigen::VectorXd b;                      ///< n, the "small vector" of Eq. (4); |b| > 0 (empty:
+                                          ///< the unit vector along the last joint)
   double manipulability_threshold = 1e-3; ///< w_0, units of det(J_1 J_1^T)^(1/2)
   double damping_max = 0.05;              ///< lambda_max
 };

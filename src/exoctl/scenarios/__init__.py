@@ -23,7 +23,7 @@ from exoctl.scenarios.schema import ConfigError, apply_override, parse_file, to_
 
 DATA = Path(__file__).parent / "data"
 
-__all__ = ["ConfigError", "list_scenarios", "load", "run", "rebuild_report"]
+__all__ = ["ConfigError", "describe", "list_scenarios", "load", "run", "rebuild_report"]
 
 
 def list_scenarios() -> dict[str, str]:
@@ -60,6 +60,23 @@ def load(name_or_path: str, overrides: list[str] = (), faults: list[str] = ()) -
     return validate(raw)
 
 
+def describe(name_or_path: str) -> list[dict]:
+    """Every parameter of a scenario: its key, value here, default, unit, bounds and description."""
+    from exoctl.params import walk, schema_for
+
+    config = load(name_or_path)
+    rows = []
+    for key, field in walk(schema_for(config["scenario"]["kind"])):
+        value = config
+        for part in key.split("."):
+            value = value[part]
+        bounds = field.choices or (field.low, field.high)
+        rows.append({"key": key, "value": value, "default": field.default, "unit": field.unit,
+                     "type": field.kind, "bounds": list(bounds), "description": field.doc,
+                     "cpp_default": field.cpp})
+    return rows
+
+
 def _progress_bar(stream=sys.stderr):
     start = time.time()
 
@@ -74,33 +91,37 @@ def _progress_bar(stream=sys.stderr):
     return show
 
 
-def _check_writable(out: Path):
+def _make_staging_folder(out: Path) -> Path:
+    """The temporary folder beside `out` that the run is written into, made before the run starts:
+    creating it is the writability check (os.access says yes to root on a read-only folder)."""
     parent = out.parent if str(out.parent) else Path(".")
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a folder")
     if not parent.is_dir():
         raise ConfigError(f"--out {out}: folder {parent} does not exist")
-    if not os.access(parent, os.W_OK) or (out.is_dir() and not os.access(out, os.W_OK)):
-        raise ConfigError(f"--out {out}: not writable")
+    try:
+        tmp = Path(tempfile.mkdtemp(dir=parent, prefix=f".{out.name}."))
+    except OSError as e:
+        raise ConfigError(f"--out {out}: not writable ({e.strerror})") from None
+    umask = os.umask(0)
+    os.umask(umask)
+    tmp.chmod(0o777 & ~umask)  # mkdtemp makes it private; the run folder is an ordinary one
+    return tmp
 
 
 def run(config: dict, out: Path, progress: bool = True) -> dict:
     """Simulate `config` and write the run folder `out`; returns the metrics."""
     out = Path(out)
-    _check_writable(out)
-    kind = config["scenario"]["kind"]
-    show = _progress_bar() if progress else (lambda fraction: None)
-    started = time.time()
-    result = RUNNERS[kind](config, show)
-    wall = time.time() - started
-    metrics = _common_metrics(config, result, wall)
-    metrics.update(result["metrics"])
-    metrics.update(safety_metrics(config, result["logs"], result["recorded_faults"]))
-    tmp = Path(tempfile.mkdtemp(dir=out.parent if str(out.parent) else ".", prefix=f".{out.name}."))
-    umask = os.umask(0)
-    os.umask(umask)
-    tmp.chmod(0o777 & ~umask)  # mkdtemp makes it private; the run folder is an ordinary one
+    tmp = _make_staging_folder(out)
     try:
+        kind = config["scenario"]["kind"]
+        show = _progress_bar() if progress else (lambda fraction: None)
+        started = time.time()
+        result = RUNNERS[kind](config, show)
+        wall = time.time() - started
+        metrics = _common_metrics(config, result, wall)
+        metrics.update(result["metrics"])
+        metrics.update(safety_metrics(config, result["logs"], result["recorded_faults"]))
         (tmp / "config.toml").write_text(to_toml(config))
         _save_logs(result["logs"], tmp / "log.h5")
         (tmp / "metrics.json").write_text(json.dumps(_json_ready(metrics), indent=2, allow_nan=False) + "\n")
@@ -237,22 +258,26 @@ def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
     """The papers' own numbers next to this run's, stated plainly."""
     notes = []
     if kind == "lexos":
+        targets = config["targets"]
         if config["task"]["force_control"]:
             notes.append("Seed 003 Sec. VI-B reports force tracking with a 'physically achievable tracking "
-                         "error of zero' and gives no number; targets here: force RMS <= 0.05 N, |phi| <= 1 mm, "
-                         "position RMS <= 2 mm.")
-            for key, target in (("force_rmse_n", 0.05), ("constraint_max_m", 0.001), ("position_rmse_m", 0.002)):
+                         "error of zero' and gives no number; targets here: force RMS <= "
+                         f"{targets['force_rmse_n']:g} N, |phi| <= {targets['constraint_max_m'] * 1000:g} mm, "
+                         f"position RMS <= {targets['position_rmse_m'] * 1000:g} mm.")
+            for key in ("force_rmse_n", "constraint_max_m", "position_rmse_m"):
                 value = metrics.get(key)
-                verdict = "met" if value is not None and value <= target else "NOT met"
-                notes.append(f"{key} = {report._format(value)} against the target {target}: {verdict}.")
+                verdict = "met" if value is not None and value <= targets[key] else "NOT met"
+                notes.append(f"{key} = {report._format(value)} against the target {targets[key]:g}: {verdict}.")
         else:
-            notes.append("Seed 003 Sec. VI-A: without force control the user's force peaked at 3.75 N.")
+            notes.append(f"Seed 003 Sec. VI-A: without force control the user's force peaked at "
+                         f"{targets['user_force_max_n']:g} N.")
             if "user_force_max_n" in metrics:
                 notes.append(f"Here the simulated user's peak force is {metrics['user_force_max_n']:.2f} N "
                              f"(RMS {metrics['user_force_rms_n']:.2f} N).")
             value = metrics["position_rmse_m"]
-            notes.append(f"position RMS error {value * 1000:.3f} mm against the target 2 mm: "
-                         f"{'met' if value <= 0.002 else 'NOT met'}.")
+            notes.append(f"position RMS error {value * 1000:.3f} mm against the target "
+                         f"{targets['position_rmse_m'] * 1000:g} mm: "
+                         f"{'met' if value <= targets['position_rmse_m'] else 'NOT met'}.")
     elif kind == "exoul7-admittance":
         rms = metrics["interaction_force_rms_n"]
         if "pid-admittance" in rms:

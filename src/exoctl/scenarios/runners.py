@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from exoctl import _core, ik, models, sim
-from exoctl.errors import ConfigError
+from exoctl.scenarios.schema import lexos_plane_normal
+from exoctl.params import make
 
 
 def plant_config(config: dict, robot: str, q0, human: bool = True, plane=None, **overrides):
@@ -67,12 +68,8 @@ def run_in_chunks(plant, controller, duration, progress):
 
 # ----------------------------------------------------------------------------- L-Exos (seed 003)
 def lexos_plane(start, end):
-    """The plane of Eq. (21) through the reaching line, its normal the upward vertical made
-    orthogonal to the line: a table-like surface the handle slides on."""
-    direction = (end - start) / np.linalg.norm(end - start)
-    up = np.array([0.0, 0.0, 1.0])
-    normal = up - (up @ direction) * direction
-    normal /= np.linalg.norm(normal)
+    """(normal, offset) of the plane of Eq. (21) through the reaching line, in m."""
+    normal = np.array(lexos_plane_normal(start, end))
     return normal, float(normal @ start)
 
 
@@ -90,8 +87,6 @@ def run_lexos(config: dict, progress) -> dict:
     dt = config["plant"]["control_period_s"]
     start, end = np.array(task["start_mm"]) / 1000.0, np.array(task["end_mm"]) / 1000.0
     t, path, _ = sim.back_and_forth(start, end, task["move_time_s"], task["repetitions"], dt, hold=task["hold_s"])
-    if task["settle_s"] >= t[-1]:
-        raise ConfigError(f"task.settle_s: {task['settle_s']:g} s leaves nothing of the {t[-1]:.3g} s run to measure")
     q_path = ik.solve_path(robot, "end_effector", path)
     dq_path = np.gradient(q_path, dt, axis=0)
     normal, offset = lexos_plane(start, end)
@@ -99,10 +94,7 @@ def run_lexos(config: dict, progress) -> dict:
     # A start away from X(t0) shows the convergence of the position error (time-base generator).
     start_offset = np.array(task["initial_offset_mm"]) / 1000.0
     if force_control:
-        if abs(start_offset @ normal) > 5e-5:
-            raise ConfigError(f"task.initial_offset_mm: with force control the start must lie on the plane; "
-                              f"this offset has {1000 * start_offset @ normal:.3g} mm along its normal")
-        start_offset -= (start_offset @ normal) * normal  # exactly on it
+        start_offset -= (start_offset @ normal) * normal  # exactly on it (checked within 0.05 mm at load)
     q0 = q_path[0]
     if start_offset.any():
         q0 = ik.solve_path(robot, "end_effector", [path[0] + start_offset], q0=q_path[0])[0]
@@ -114,20 +106,17 @@ def run_lexos(config: dict, progress) -> dict:
     lambda_desired = (sim.sinusoidal_force(task["force_constant_n"], task["force_amplitude_n"],
                                            task["force_period_s"], t)
                       if force_control else np.zeros_like(t))
-    tbg = {}
-    if gains["tbg_convergence_time_s"] > 0:
-        tbg = dict(convergence_time=gains["tbg_convergence_time_s"], tbg_alpha0=gains["tbg_alpha0"],
-                   tbg_delta=gains["tbg_delta"])
-    smc = _core.SlidingModeForcePosition(
-        dt=dt, Kd=np.full(n, gains["Kd"]), alpha1=np.full(n, gains["alpha1"]),
+    smc = _core.SlidingModeForcePosition(n, make(
+        _core.SlidingModeParams, dt=dt, Kd=np.full(n, gains["Kd"]), alpha1=np.full(n, gains["alpha1"]),
         gamma1=np.full(n, gains["gamma1"]), alpha2=gains["alpha2"], gamma2=gains["gamma2"],
         rho_position=gains["rho_position"], rho_force=gains["rho_force"], eta=gains["eta"],
         beta=gains["beta"], mu=gains["mu"], force_control=force_control,
-        torque_limit=robot.torque_limits[actuated], **tbg)
+        torque_limit=robot.torque_limits[actuated], use_time_base_generator=gains["tbg_convergence_time_s"] > 0,
+        time_base_generator=make(_core.TimeBaseGeneratorParams, alpha0=gains["tbg_alpha0"],
+                                 delta=gains["tbg_delta"],
+                                 **({"convergence_time": gains["tbg_convergence_time_s"]}
+                                    if gains["tbg_convergence_time_s"] > 0 else {}))))
     observer_hz = gains["velocity_observer_hz"]
-    if observer_hz >= 1.0 / (2.0 * np.pi * dt):
-        raise ConfigError(f"controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = "
-                          f"{1.0 / (2.0 * np.pi * dt):.4g} Hz, got {observer_hz:g}")
     controller = _core.sim.SlidingModeController(
         smc, str(robot.mjcf_path), "end_effector", "handle_sensor", actuated, 0, normal, offset,
         np.ascontiguousarray(q_path[:, actuated].T), np.ascontiguousarray(dq_path[:, actuated].T),
@@ -158,9 +147,10 @@ def run_lexos(config: dict, progress) -> dict:
             "force_max_error_n": float(np.abs(force_error[settled]).max()),
             "constraint_rms_m": float(np.sqrt(np.mean(phi[settled] ** 2))),
             "constraint_max_m": float(np.abs(phi[settled]).max()),
-            # Sensor noise alone exceeds 0.05 N in single samples: converged is the 0.1 s moving
-            # average of the error (its bias) staying within the force target.
-            "convergence_time_s": _convergence_time(log.time, np.abs(_moving_average(force_error, 0.1, dt)), 0.05),
+            # Sensor noise alone exceeds the force target in single samples: converged is the 0.1 s
+            # moving average of the error (its bias) staying within it.
+            "convergence_time_s": _convergence_time(log.time, np.abs(_moving_average(force_error, 0.1, dt)),
+                                                    config["targets"]["force_rmse_n"]),
         })
     position_tolerance = task["position_tolerance_mm"] / 1000.0
     key = "position_convergence_time_s" if force_control else "convergence_time_s"
@@ -185,33 +175,39 @@ def _convergence_time(t, error, tolerance):
 
 # ----------------------------------------------------------------------------- EXO-UL7 (seed 000)
 EXO_SENSORS = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
+REFERENCE_KIND = {"pid-admittance": _core.ReferenceKind.pid_admittance,
+                  "impedance-filter": _core.ReferenceKind.impedance_filter,
+                  "position-hold": _core.ReferenceKind.fixed}
 
 
 def exo_pipeline(robot, gains, dt, method):
-    fusion = _core.WrenchFusion(force_weights=np.ones(3), torque_weights=np.ones(3),
-                                moment_arm=[True, True, False])
-    controller = _core.TaskSpacePid(
-        joints=7, dt=dt, Kp=np.array(gains["Kp"]), Ki=np.array(gains["Ki"]), Kd=np.array(gains["Kd"]),
-        torque_limit=robot.torque_limits, integral_limit=np.full(7, gains["integral_limit"]),
-        gravity_compensation=gains.get("gravity_compensation", True), b=np.eye(7)[6])
+    """The seed-000 pipeline of a scenario: its Params built from the gains, then the controller."""
     tr, rot = np.ones(3), np.ones(3)
+    bounds = make(_core.ReferenceBounds, deadband=np.full(6, gains["deadband_n"]),
+                  velocity_limit=np.full(6, gains["velocity_limit_m_s"])) if method != "position-hold" else None
+    params = make(
+        _core.TaskSpacePipelineParams, task_frame="end_effector", sensor_frames=EXO_SENSORS,
+        fusion=make(_core.WrenchFusionParams, force_weights=np.ones(3), torque_weights=np.ones(3),
+                    moment_arm=[True, True, False]),
+        reference=REFERENCE_KIND[method],
+        controller=make(_core.TaskSpacePidParams, dt=dt, Kp=np.array(gains["Kp"]), Ki=np.array(gains["Ki"]),
+                        Kd=np.array(gains["Kd"]), torque_limit=robot.torque_limits,
+                        integral_limit=np.full(7, gains["integral_limit"]),
+                        gravity_compensation=gains.get("gravity_compensation", True),
+                        augmentation=make(_core.AugmentedTaskSpaceParams, b=np.eye(7)[6])))
     if method == "pid-admittance":
-        reference = _core.PidAdmittance(
-            dt=dt, B=np.r_[gains["B_translation"] * tr, gains["B_rotation"] * rot],
+        params.admittance = make(
+            _core.PidAdmittanceParams, dt=dt, B=np.r_[gains["B_translation"] * tr, gains["B_rotation"] * rot],
             D=np.r_[gains["D_translation"] * tr, gains["D_rotation"] * rot],
             M=np.r_[gains["M_translation"] * tr, gains["M_rotation"] * rot],
-            derivative_cutoff_hz=gains["derivative_cutoff_hz"], deadband=np.full(6, gains["deadband_n"]),
-            velocity_limit=np.full(6, gains["velocity_limit_m_s"]))
+            derivative_cutoff_hz=gains["derivative_cutoff_hz"], bounds=bounds)
     elif method == "impedance-filter":
-        reference = _core.ImpedanceFilter(
-            dt=dt, M=np.r_[gains["impedance_M"] * tr, gains["impedance_M_rotation"] * rot],
+        params.impedance_filter = make(
+            _core.ImpedanceFilterParams, dt=dt,
+            M=np.r_[gains["impedance_M"] * tr, gains["impedance_M_rotation"] * rot],
             B=np.r_[gains["impedance_B"] * tr, gains["impedance_B_rotation"] * rot],
-            D=np.r_[gains["impedance_D"] * tr, gains["impedance_D_rotation"] * rot],
-            deadband=np.full(6, gains["deadband_n"]), velocity_limit=np.full(6, gains["velocity_limit_m_s"]))
-    else:
-        reference = None
-    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), "end_effector", EXO_SENSORS, fusion,
-                                       reference, controller)
+            D=np.r_[gains["impedance_D"] * tr, gains["impedance_D_rotation"] * rot], bounds=bounds)
+    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), params)
     return _core.sim.PipelineController(pipeline)
 
 
@@ -221,10 +217,6 @@ def run_exoul7_admittance(config: dict, progress) -> dict:
     dt = config["plant"]["control_period_s"]
     logs, metrics, recorded = {}, {"interaction_force_rms_n": {}, "interaction_force_max_n": {}}, {}
     methods = task["methods"]
-    if config["plant"]["human"]["mode"] != "voluntary":
-        # The user drives the motion here; any other human would leave nothing to follow.
-        raise ConfigError("plant.human.mode: exoul7-admittance needs a voluntary human, got "
-                          f"'{config['plant']['human']['mode']}'")
     for index, method in enumerate(methods):
         plant = sim.Plant(plant_config(config, "exo-ul7", task["q0"]))
         hand = plant.site_position("human_hand_grip")

@@ -1,160 +1,14 @@
-"""Scenario files: TOML validated against a schema; errors name the key."""
+"""Scenario files: TOML validated against the declarations of exoctl.params; errors name the key."""
 
 from __future__ import annotations
 
 import copy
 import math
 import tomllib
-from dataclasses import dataclass
 from pathlib import Path
 
 from exoctl.errors import ConfigError
-
-
-@dataclass(frozen=True)
-class Field:
-    kind: str                     # "float", "int", "bool", "str", "floats" (list), "points" (list of 3-lists)
-    default: object
-    low: float | None = None
-    high: float | None = None
-    choices: tuple | None = None
-    length: int | None = None     # for "floats"
-
-
-def F(default, low=None, high=None):
-    return Field("float", default, low, high)
-
-
-def I(default, low=None, high=None):
-    return Field("int", default, low, high)
-
-
-def B(default):
-    return Field("bool", default)
-
-
-def S(default, choices=None):
-    return Field("str", default, choices=choices)
-
-
-def V(default, length=None, low=None, high=None):
-    return Field("floats", default, low, high, length=length)
-
-
-HUMAN = {
-    "mode": S("passive", ("passive", "compliant", "voluntary")),
-    "height_m": F(1.75, 0.5, 2.5), "mass_kg": F(75.0, 10.0, 300.0), "sex": S("male", ("male", "female")),
-    "joint_stiffness": F(2.0, 0.0, 1e3), "joint_damping": F(0.5, 0.0, 1e2),
-    "endpoint_damping": F(6.45, 0.0, 1e3),
-    "K_m": F(135.0, 1e-3, 1e5), "T_m": F(math.sqrt(0.554 / 135.0), 1e-4, 10.0),
-    "xi_m": F(6.45 / (2.0 * math.sqrt(135.0 * 0.554)), 1e-3, 10.0),
-    "tremor_hz": F(0.0, 0.0, 20.0), "tremor_amplitude_nm": F(0.0, 0.0, 10.0),
-    "tremor_wander_hz": F(1.5, 0.0, 5.0),
-}
-SENSORS = {
-    "noise": B(True), "adc_bits": I(14, 0, 32), "tare": B(True),
-    "counts_per_revolution": F(8192.0, 0.0, 1e7), "gear_ratio": F(20.0, 1e-3, 1e4),
-    "velocity_cutoff_hz": F(50.0, 0.0, 1e4), "velocity_filter_order": I(1, 1, 4), "delay_samples": I(0, 0, 1000),
-}
-PLANT = {
-    "control_period_s": F(1e-3, 1e-5, 0.1), "timestep_s": F(2.5e-4, 1e-6, 0.01),
-    "coupling_stiffness": F(2000.0, 1.0, 1e6), "coupling_damping": F(20.0, 0.0, 1e4),
-    "coulomb_friction_nm": F(0.05, 0.0, 100.0),
-    "human": HUMAN, "sensors": SENSORS,
-}
-# The supervisor's limits for this patient (exoctl.sim.faults.SafetyConfig). Every run is
-# supervised; "off" is for debugging a controller without it (injected faults still act, and
-# metrics.json says the run was unsupervised). ISO/TS 15066's hand limit (140 N) bounds the cuff
-# force limit.
-SAFETY = {
-    "enabled": S("on", ("on", "off")),
-    "force_limit_n": F(30.0, 0.1, 140.0), "moment_limit_nm": F(1.8, 1e-3, 100.0),
-    "velocity_limit_rad_s": F(3.0, 1e-3, 100.0), "torque_rate_limit_nm_s": F(5000.0, 1e-3, 1e7),
-    "rom_margin_deg": F(2.0, 0.0, 90.0), "encoder_jump_rad": F(0.05, 1e-6, 10.0),
-    "force_jump_n": F(20.0, 1e-3, 1e4),
-    "bias_drift_limit_n": F(10.0, 1e-3, 1e3), "bias_time_constant_s": F(10.0, 1e-3, 1e4),
-    "stale_cycles": I(0, 0, 10000), "command_timeout_cycles": I(0, 0, 10000),
-    "overrun_tolerance": F(0.5, 0.0, 100.0), "overrun_limit": I(2, 0, 10000),
-    "saturation_limit": I(5, 0, 10000), "hold_damping_nm_s_rad": F(2.0, 0.0, 1e3),
-    "brake_time_s": F(0.2, 1e-3, 60.0), "switch_time_s": F(0.05, 0.0, 10.0),
-    "yield_gain": F(2.0, 0.0, 100.0), "rom_stiffness_nm_rad": F(400.0, 0.0, 1e5),
-    "brake_zone_deg": F(40.0, 0.0, 90.0), "brake_damping_nm_s_rad": F(5.0, 0.0, 1e4),
-}
-# One [[faults]] entry; param and duration_s default per kind (exoctl.sim.faults.FAULT_KINDS).
-FAULT_KIND_NAMES = ("sensor-nan", "encoder-nan", "stuck-sensor", "force-spike", "encoder-jump", "bias-drift",
-                    "actuator-saturation", "command-loss", "loop-overrun", "spasm")
-FAULT = {"kind": S(None, FAULT_KIND_NAMES), "time_s": F(None, 0.0, 1e6), "param": F(None),
-         "duration_s": F(None, 1e-9, 1e6), "index": I(0, 0, 1000)}
-FAULT_REQUIRED = ("kind", "time_s")
-
-SCENARIO = {
-    "kind": S("lexos", ("lexos", "exoul7-admittance", "exoul7-regulation")),
-    "description": S(""), "seed": I(0, 0, 2**63 - 1),
-}
-
-KINDS = {
-    "lexos": {
-        "task": {
-            "start_mm": V([225.0, 663.0, 117.0], 3), "end_mm": V([188.0, 882.0, 219.0], 3),
-            "move_time_s": F(5.0, 0.1, 600.0), "repetitions": I(10, 1, 1000), "hold_s": F(1.0, 0.0, 60.0),
-            "force_control": B(False), "force_constant_n": F(2.5, 0.0, 100.0),
-            "force_amplitude_n": F(0.23, 0.0, 100.0), "force_period_s": F(6.0, 0.01, 600.0),
-            "settle_s": F(2.0, 0.0, 600.0),
-            "initial_offset_mm": V([0.0, 0.0, 0.0], 3, -200.0, 200.0), "position_tolerance_mm": F(1.0, 1e-6, 100.0),
-        },
-        "controller": {
-            "Kd": F(10.0, 1e-6, 1e4), "alpha1": F(25.0, 1e-6, 1e4), "alpha2": F(4.0, 1e-6, 1e4),
-            "gamma1": F(0.5, 0.0, 1e4), "gamma2": F(0.01, 0.0, 1e4), "rho_position": F(200.0, 1e-6, 1e5),
-            "rho_force": F(200.0, 1e-6, 1e5), "eta": F(3.1, 1e-6, 1e4), "beta": F(0.8, 1e-6, 1e4),
-            "mu": F(10.0, 1e-6, 1e5), "tbg_convergence_time_s": F(0.0, 0.0, 600.0),
-            "tbg_alpha0": F(1.5, 1e-6, 100.0), "tbg_delta": F(1e-3, 1e-9, 0.999),
-            "velocity_observer_hz": F(0.0, 0.0, 1e4),
-        },
-        "targets": {
-            "position_rmse_m": F(0.002, 0.0), "force_rmse_n": F(0.05, 0.0), "constraint_max_m": F(0.001, 0.0),
-        },
-    },
-    "exoul7-admittance": {
-        "task": {
-            "targets_mm": Field("points", [[80.0, 40.0, 60.0], [0.0, 0.0, 0.0]]),
-            "move_time_s": F(2.0, 0.1, 60.0), "hold_s": F(1.0, 0.0, 60.0),
-            "q0": V([0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0], 7),
-            "methods": Field("strs", ["pid-admittance", "impedance-filter", "position-hold"],
-                             choices=("pid-admittance", "impedance-filter", "position-hold")),
-        },
-        "controller": {
-            "B_translation": F(0.00354, 0.0, 10.0), "D_translation": F(0.00988, 0.0, 100.0),
-            "M_translation": F(1.45e-6, 0.0, 1.0), "B_rotation": F(0.2, 0.0, 100.0),
-            "D_rotation": F(0.0, 0.0, 1000.0), "M_rotation": F(0.0, 0.0, 10.0),
-            "derivative_cutoff_hz": F(20.0, 1e-3, 499.0), "deadband_n": F(0.0, 0.0, 100.0),
-            "velocity_limit_m_s": F(0.5, 1e-6, 10.0),
-            "impedance_M": F(1.0, 1e-6, 1e3), "impedance_B": F(20.0, 0.0, 1e5), "impedance_D": F(100.0, 0.0, 1e6),
-            "impedance_M_rotation": F(0.01, 1e-6, 1e3), "impedance_B_rotation": F(0.5, 0.0, 1e5),
-            "impedance_D_rotation": F(2.0, 0.0, 1e6),
-            "Kp": V([2000.0] * 3 + [60.0] * 3 + [30.0], 7, 0.0), "Ki": V([2000.0] * 3 + [60.0] * 3 + [30.0], 7, 0.0),
-            "Kd": V([60.0] * 3 + [1.5] * 3 + [0.5], 7, 0.0), "integral_limit": F(30.0, 1e-9, 1e6),
-            "gravity_compensation": B(True),
-        },
-        "targets": {},
-    },
-    "exoul7-regulation": {
-        "task": {
-            "runs": I(20, 1, 1000), "duration_s": F(4.0, 0.1, 600.0),
-            "q_target": V([0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0], 7),
-            "initial_offset_m": F(0.05, 0.0, 1.0), "tolerance_m": F(1e-3, 0.0, 1.0),
-        },
-        "controller": {
-            "Kp": V([2000.0] * 3 + [60.0] * 3 + [30.0], 7, 0.0), "Ki": V([2000.0] * 3 + [60.0] * 3 + [30.0], 7, 0.0),
-            "Kd": V([60.0] * 3 + [1.5] * 3 + [0.5], 7, 0.0), "integral_limit": F(30.0, 1e-9, 1e6),
-            "variants": Field("strs", ["pid", "pid-gravity"], choices=("pid", "pid-gravity")),
-        },
-        "targets": {},
-    },
-}
-
-
-def schema_for(kind: str) -> dict:
-    return {"scenario": SCENARIO, "plant": PLANT, "safety": SAFETY, **KINDS[kind]}
+from exoctl.params import FAULT, FAULT_REQUIRED, KINDS, Field, schema_for
 
 
 def _check(key: str, field: Field, value):
@@ -220,7 +74,50 @@ def validate(raw: dict) -> dict:
     faults = raw.pop("faults", [])
     out = _validate_table("", schema_for(kind), raw)
     out["faults"] = _validate_faults(faults)
+    check_consistency(out)
     return out
+
+
+def check_consistency(config: dict) -> None:
+    """The rules between fields, checked when the file is loaded (never mid-run)."""
+    plant, kind = config["plant"], config["scenario"]["kind"]
+    dt, timestep = plant["control_period_s"], plant["timestep_s"]
+    substeps = dt / timestep
+    if abs(substeps - round(substeps)) > 1e-9 * substeps or round(substeps) < 1:
+        raise ConfigError(f"plant.control_period_s: must be a whole number of plant.timestep_s "
+                          f"({timestep:g} s), got {dt:g} s ({substeps:.4g} timesteps)")
+    if kind == "lexos":
+        task, controller = config["task"], config["controller"]
+        nyquist = 1.0 / (2.0 * math.pi * dt)
+        if controller["velocity_observer_hz"] >= nyquist:
+            raise ConfigError(f"controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = "
+                              f"{nyquist:.4g} Hz, got {controller['velocity_observer_hz']:g}")
+        steps = task["repetitions"] * int(round(task["move_time_s"] / dt))
+        steps += int(round(task["hold_s"] / dt)) if task["hold_s"] > 0 else 0
+        if task["settle_s"] >= (steps - 1) * dt:
+            raise ConfigError(f"task.settle_s: {task['settle_s']:g} s leaves nothing of the "
+                              f"{(steps - 1) * dt:.3g} s run to measure")
+        if task["force_control"]:
+            normal = lexos_plane_normal(task["start_mm"], task["end_mm"])
+            along = sum(n * o for n, o in zip(normal, task["initial_offset_mm"]))
+            if abs(along) > 5e-2:
+                raise ConfigError(f"task.initial_offset_mm: with force control the start must lie on the plane; "
+                                  f"this offset has {along:.3g} mm along its normal")
+    if kind == "exoul7-admittance" and plant["human"]["mode"] != "voluntary":
+        # The user drives the motion here; any other human would leave nothing to follow.
+        raise ConfigError("plant.human.mode: exoul7-admittance needs a voluntary human, got "
+                          f"'{plant['human']['mode']}'")
+
+
+def lexos_plane_normal(start, end) -> list[float]:
+    """Normal of the plane of Eq. (21) through the reaching line start -> end: the upward vertical
+    made orthogonal to the line (a table-like surface the handle slides on)."""
+    d = [b - a for a, b in zip(start, end)]
+    norm = math.sqrt(sum(x * x for x in d))
+    d = [x / norm for x in d]
+    normal = [(1.0 if i == 2 else 0.0) - d[2] * d[i] for i in range(3)]
+    norm = math.sqrt(sum(x * x for x in normal))
+    return [x / norm for x in normal]
 
 
 def _validate_faults(faults) -> list[dict]:

@@ -93,40 +93,32 @@ class FaultSpec:
 
 @dataclass(frozen=True)
 class SafetyConfig:
-    """One patient's limits. Defaults are far below ISO/TS 15066 (hand 140 N, forearm 160 N,
-    upper arm 150 N): 30 N at every cuff, about a fifth of them [E]."""
+    """One patient's limits (exoctl.params.SAFETY declares each one: unit, bounds, source).
+    Defaults are far below ISO/TS 15066 (hand 140 N, forearm 160 N, upper arm 150 N): 30 N at
+    every cuff, about a fifth of them [E]."""
 
-    force_limit_n: float = 30.0
-    moment_limit_nm: float = 1.8          # below the Mini40's 2 N m full scale
-    velocity_limit_rad_s: float = 3.0     # [E]
-    torque_rate_limit_nm_s: float = 5000.0
-    rom_margin_deg: float = 2.0           # patient range = robot range narrowed by this on each side
-    encoder_jump_rad: float = 0.05        # 50 rad/s for one 1 ms cycle: no arm moves like that
-    # [E] per cycle: through a 2000 N/m cuff 20 N in 1 ms takes 10 m/s; a step like it is a spike.
-    force_jump_n: float = 20.0
-    bias_drift_limit_n: float = 10.0
-    bias_time_constant_s: float = 10.0
-    stale_cycles: int = 0
-    command_timeout_cycles: int = 0
-    overrun_tolerance: float = 0.5
-    overrun_limit: int = 2
-    saturation_limit: int = 5
-    hold_damping_nm_s_rad: float = 2.0   # on the strongest actuator, scaled by torque limit
-    # Yielding safe stop after an interaction-force trip: tau += k J^T F of the cuffs [E]
-    # (0: the plain damped hold), and the one-sided spring that stops the yield at the patient's
-    # range of motion [E], on the strongest actuator, scaled by torque limit.
-    yield_gain: float = 2.0            # chosen with `exoctl safety sweep` (BENCHMARKS.md)
-    rom_stiffness_nm_rad: float = 400.0
-    # Braking zone before each bound of the patient's range of motion [E]: the yield's feed-through
-    # fades linearly to 0 over it and a damping that grows to brake_damping at the bound takes the
-    # arm's kinetic energy out (exoctl/safety.hpp); damping on the strongest actuator, scaled by
-    # torque limit.
-    brake_zone_deg: float = 40.0          # chosen with `exoctl safety sweep` (BENCHMARKS.md)
-    # 40 N m / 8 rad/s: the damping reaches the torque limit at the bound only at the speed a spasm
-    # gives the yield (8-10 rad/s); a larger one saturates early in the zone, a hard stop.
-    brake_damping_nm_s_rad: float = 5.0
-    brake_time_s: float = 0.2
-    switch_time_s: float = 0.05
+    # Defaults, units and sources: exoctl.params.SAFETY.
+    force_limit_n: float = SAFETY["force_limit_n"].default
+    moment_limit_nm: float = SAFETY["moment_limit_nm"].default
+    velocity_limit_rad_s: float = SAFETY["velocity_limit_rad_s"].default
+    torque_rate_limit_nm_s: float = SAFETY["torque_rate_limit_nm_s"].default
+    rom_margin_deg: float = SAFETY["rom_margin_deg"].default
+    encoder_jump_rad: float = SAFETY["encoder_jump_rad"].default
+    force_jump_n: float = SAFETY["force_jump_n"].default
+    bias_drift_limit_n: float = SAFETY["bias_drift_limit_n"].default
+    bias_time_constant_s: float = SAFETY["bias_time_constant_s"].default
+    stale_cycles: int = SAFETY["stale_cycles"].default
+    command_timeout_cycles: int = SAFETY["command_timeout_cycles"].default
+    overrun_tolerance: float = SAFETY["overrun_tolerance"].default
+    overrun_limit: int = SAFETY["overrun_limit"].default
+    saturation_limit: int = SAFETY["saturation_limit"].default
+    hold_damping_nm_s_rad: float = SAFETY["hold_damping_nm_s_rad"].default
+    yield_gain: float = SAFETY["yield_gain"].default
+    rom_stiffness_nm_rad: float = SAFETY["rom_stiffness_nm_rad"].default
+    brake_zone_deg: float = SAFETY["brake_zone_deg"].default
+    brake_damping_nm_s_rad: float = SAFETY["brake_damping_nm_s_rad"].default
+    brake_time_s: float = SAFETY["brake_time_s"].default
+    switch_time_s: float = SAFETY["switch_time_s"].default
 
     def params(self, robot, dt: float, actuated, full_scale) -> _core.SafetyParams:
         """C++ parameters for `robot` (an exoctl model) at control period dt."""

@@ -20,6 +20,7 @@ from scipy.optimize import least_squares
 
 from exoctl import _core, models
 from exoctl.errors import ExoctlError
+from exoctl.params import HUMAN, PLANT, SENSORS
 from exoctl.sim.log import Log
 
 # ATI Mini40 SI-40-2 (../shared/REFERENCE.md): full scale and noise at rest (middle of the ranges).
@@ -37,8 +38,8 @@ class CouplingConfig:
 
     robot_body: str
     human_body: str
-    stiffness: float = 2000.0           # N/m            [E] soft-tissue + strap compliance
-    damping: float = 20.0               # N s/m          [E]
+    stiffness: float = PLANT["coupling_stiffness"].default   # N/m   [E] soft-tissue + strap compliance
+    damping: float = PLANT["coupling_damping"].default       # N s/m [E]
     rotational_stiffness: float = 5.0   # N m/rad        [E]
     rotational_damping: float = 0.05    # N m s/rad      [E]
 
@@ -47,7 +48,7 @@ class CouplingConfig:
 class TremorConfig:
     frequency_hz: float = 6.0       # 4-12 Hz (REFERENCE.md)
     amplitude_nm: float = 0.3       # [E] 0.1-1 N m
-    wander_hz: float = 1.5          # frequency wander (REFERENCE.md: about +-1.5 Hz)
+    wander_hz: float = HUMAN["tremor_wander_hz"].default  # frequency wander (REFERENCE.md)
     joints: tuple[str, ...] = ("wrist_flexion", "forearm_pronation")
 
 
@@ -55,21 +56,20 @@ class TremorConfig:
 class HumanConfig:
     """The human arm and its model: passive, voluntary (Fig. 4 impedance) and/or tremor."""
 
-    height_m: float = 1.75
-    mass_kg: float = 75.0
-    sex: str = "male"
+    # Defaults: the declarations of exoctl.params (units and sources there).
+    height_m: float = HUMAN["height_m"].default
+    mass_kg: float = HUMAN["mass_kg"].default
+    sex: str = HUMAN["sex"].default
     # "passive": a relaxed arm hanging on the cuffs; "compliant": a healthy user who carries the
     # arm's own weight but lets the robot guide it; "voluntary": the user moves toward targets.
-    mode: str = "passive"
-    joint_stiffness: float = 2.0    # N m/rad, about the initial posture [E] relaxed arm
-    joint_damping: float = 0.5      # N m s/rad [E]
-    endpoint_damping: float = 6.45  # N s/m, intrinsic hand viscosity (REFERENCE.md trial B)
-    # Human impedance of seed 000 Fig. 4, f = K_m / (T_m^2 s^2 + 2 xi_m T_m s + 1) (r - x):
-    # from REFERENCE.md's measured endpoint trial M = 0.554 kg, B = 6.45 N s/m, K = 135 N/m as
-    # K_m = K, T_m = sqrt(M / K), xi_m = B / (2 sqrt(K M)).
-    K_m: float = 135.0
-    T_m: float = math.sqrt(0.554 / 135.0)
-    xi_m: float = 6.45 / (2.0 * math.sqrt(135.0 * 0.554))
+    mode: str = HUMAN["mode"].default
+    joint_stiffness: float = HUMAN["joint_stiffness"].default
+    joint_damping: float = HUMAN["joint_damping"].default
+    endpoint_damping: float = HUMAN["endpoint_damping"].default
+    # Human impedance of seed 000 Fig. 4, f = K_m / (T_m^2 s^2 + 2 xi_m T_m s + 1) (r - x).
+    K_m: float = HUMAN["K_m"].default
+    T_m: float = HUMAN["T_m"].default
+    xi_m: float = HUMAN["xi_m"].default
     tremor: TremorConfig | None = None
     shoulder_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # misalignment vs the robot
     # Heading of the person about the vertical (deg): 0 faces +x of the robot's base frame; None
@@ -79,18 +79,17 @@ class HumanConfig:
 
 @dataclass(frozen=True)
 class SensorConfig:
-    noise: bool = True
+    noise: bool = SENSORS["noise"].default
     noise_std: tuple[float, ...] = MINI40_NOISE_STD
     full_scale: tuple[float, ...] = MINI40_FULL_SCALE
     bias: tuple[float, ...] = (0.0,) * 6
-    adc_bits: int = 14               # seed 003's acquisition board
-    tare: bool = True                # zeroed in the initial posture, as F/T sensors are
-    # Seed 003's 2048-CPR encoders read in quadrature: 4 x 2048 counts per motor revolution.
-    counts_per_revolution: float = 8192.0
-    gear_ratio: float = 20.0         # [E] tendon-pulley / harmonic reduction
-    velocity_cutoff_hz: float = 50.0  # [E] low-pass of the differentiated encoder position
-    velocity_filter_order: int = 1    # [E] identical first-order stages of that low-pass
-    delay_samples: int = 0
+    adc_bits: int = SENSORS["adc_bits"].default
+    tare: bool = SENSORS["tare"].default
+    counts_per_revolution: float = SENSORS["counts_per_revolution"].default
+    gear_ratio: float = SENSORS["gear_ratio"].default
+    velocity_cutoff_hz: float = SENSORS["velocity_cutoff_hz"].default
+    velocity_filter_order: int = SENSORS["velocity_filter_order"].default
+    delay_samples: int = SENSORS["delay_samples"].default
 
 
 @dataclass(frozen=True)
@@ -105,15 +104,15 @@ class PlaneConfig:
 @dataclass(frozen=True)
 class PlantConfig:
     robot: str = "exo-ul7"
-    control_period: float = 1e-3
-    timestep: float = 2.5e-4
+    control_period: float = PLANT["control_period_s"].default
+    timestep: float = PLANT["timestep_s"].default
     task_site: str = "end_effector"
     q0: tuple[float, ...] | None = None
     human: HumanConfig | None = field(default_factory=HumanConfig)
     couplings: tuple[CouplingConfig, ...] | None = None  # None: the robot's default cuffs
     sensors: SensorConfig = field(default_factory=SensorConfig)
     viscous_friction: float | None = None  # N m s/rad, B_0 of seed 003 Eq. 3 (None: the MJCF damping)
-    coulomb_friction: float = 0.05   # N m [E]
+    coulomb_friction: float = PLANT["coulomb_friction_nm"].default
     plane: PlaneConfig | None = None
     gravity: bool = True
     seed: int = 0

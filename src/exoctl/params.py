@@ -1,0 +1,312 @@
+"""Parameters: the C++ Params structs filled by field name, and every scenario parameter
+declared once.
+
+Every Params struct of the core is bound field by field (nanobind ``def_rw``); a default-constructed
+one carries the C++ defaults, the only defaults of the C++ side. ``make`` sets the named fields
+and refuses a name the struct does not have, so a misspelt field never passes silently.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+def make(params_type, **fields):
+    """A ``params_type()`` with ``fields`` set by name.
+
+    Parameters
+    ----------
+    params_type : type
+        A bound C++ Params struct, e.g. ``exoctl._core.PidAdmittanceParams``.
+    **fields
+        Field values (numpy arrays for Eigen vectors, nested Params for nested structs).
+
+    Raises
+    ------
+    TypeError
+        A field name the struct does not have.
+    """
+    params = params_type()
+    for name, value in fields.items():
+        if name.startswith("_") or not hasattr(params, name):
+            raise TypeError(f"{params_type.__name__} has no field '{name}'")
+        setattr(params, name, value)
+    return params
+
+
+# ----------------------------------------------------------------------------- declarations
+# Every scenario parameter is declared once below: type, unit, bounds, default and a one-line
+# description. TOML validation, the defaults, --set and `exoctl scenarios describe` derive from
+# these tables, and so do the defaults of the simulation's config objects (exoctl.sim). Where the
+# C++ core has the same parameter with the same meaning, the default is read from a
+# default-constructed C++ Params struct (`cpp=`), so the two cannot differ.
+
+@dataclass(frozen=True)
+class Field:
+    """One parameter.
+
+    kind: "float", "int", "bool", "str", "strs" (list of strings), "floats" (list of numbers,
+    `length` of them when given), "points" (list of [x, y, z]).
+    """
+
+    kind: str
+    default: object
+    unit: str = ""
+    doc: str = ""
+    low: float | None = None
+    high: float | None = None
+    choices: tuple | None = None
+    length: int | None = None
+    cpp: str | None = None          # "Struct.field" whose C++ default this is
+    cpp_scale: float = 1.0          # C++ value = declared value x cpp_scale (deg -> rad, say)
+
+
+def _cpp_default(cpp: str, scale: float):
+    from exoctl import _core
+
+    struct, name = cpp.split(".")
+    return getattr(getattr(_core, struct)(), name) / scale
+
+
+def F(default, low=None, high=None, unit="", doc="", cpp=None, cpp_scale=1.0):
+    if cpp is not None:
+        default = _cpp_default(cpp, cpp_scale)
+    return Field("float", default, unit, doc, low, high, cpp=cpp, cpp_scale=cpp_scale)
+
+
+def I(default, low=None, high=None, unit="", doc="", cpp=None):  # noqa: E743 (int field)
+    if cpp is not None:
+        default = int(_cpp_default(cpp, 1.0))
+    return Field("int", default, unit, doc, low, high, cpp=cpp)
+
+
+def B(default, doc=""):
+    return Field("bool", default, doc=doc)
+
+
+def S(default, choices=None, doc=""):
+    return Field("str", default, doc=doc, choices=choices)
+
+
+def V(default, length=None, low=None, high=None, unit="", doc=""):
+    return Field("floats", default, unit, doc, low, high, length=length)
+
+
+# REFERENCE.md's measured endpoint trial M = 0.554 kg, B = 6.45 N s/m, K = 135 N/m, read as the
+# human impedance of seed 000 Fig. 4: K_m = K, T_m = sqrt(M / K), xi_m = B / (2 sqrt(K M)).
+_ARM_M, _ARM_B, _ARM_K = 0.554, 6.45, 135.0
+
+HUMAN = {
+    "mode": S("passive", ("passive", "compliant", "voluntary"),
+              doc="passive: relaxed arm on the cuffs; compliant: carries its weight, lets the robot guide; "
+                  "voluntary: moves toward its targets"),
+    "height_m": F(1.75, 0.5, 2.5, "m", "body height (de Leva segment model)"),
+    "mass_kg": F(75.0, 10.0, 300.0, "kg", "body mass (de Leva segment model)"),
+    "sex": S("male", ("male", "female"), doc="de Leva segment table"),
+    "joint_stiffness": F(2.0, 0.0, 1e3, "N m/rad", "passive joint stiffness about the initial posture [E]"),
+    "joint_damping": F(0.5, 0.0, 1e2, "N m s/rad", "passive joint damping [E]"),
+    "endpoint_damping": F(_ARM_B, 0.0, 1e3, "N s/m", "B_e, intrinsic hand viscosity (REFERENCE.md trial B)"),
+    "K_m": F(_ARM_K, 1e-3, 1e5, "N/m", "K_m of the Fig. 4 human impedance (REFERENCE.md)"),
+    "T_m": F(math.sqrt(_ARM_M / _ARM_K), 1e-4, 10.0, "s", "T_m = sqrt(M / K) of the Fig. 4 human impedance"),
+    "xi_m": F(_ARM_B / (2.0 * math.sqrt(_ARM_K * _ARM_M)), 1e-3, 10.0, "",
+              "xi_m = B / (2 sqrt(K M)) of the Fig. 4 human impedance"),
+    "tremor_hz": F(0.0, 0.0, 20.0, "Hz", "tremor centre frequency (4-12 Hz pathological, REFERENCE.md)"),
+    "tremor_amplitude_nm": F(0.0, 0.0, 10.0, "N m", "tremor torque amplitude (0: no tremor) [E]"),
+    "tremor_wander_hz": F(1.5, 0.0, 5.0, "Hz", "tremor frequency wander (REFERENCE.md: about 1.5 Hz)"),
+}
+SENSORS = {
+    "noise": B(True, "Gaussian F/T noise at the ATI Mini40's rest levels (REFERENCE.md)"),
+    "adc_bits": I(14, 0, 32, "bit", "F/T acquisition resolution (seed 003's board); 0: none"),
+    "tare": B(True, "F/T sensors zeroed in the initial posture"),
+    "counts_per_revolution": F(8192.0, 0.0, 1e7, "count/rev",
+                               "motor encoder counts (seed 003: 2048 CPR in quadrature); 0: exact"),
+    "gear_ratio": F(20.0, 1e-3, 1e4, "", "motor-to-joint reduction [E]"),
+    "velocity_cutoff_hz": F(50.0, 0.0, 1e4, "Hz", "low-pass of the differentiated encoder position [E]; 0: none"),
+    "velocity_filter_order": I(1, 1, 4, "", "identical first-order stages of that low-pass [E]"),
+    "delay_samples": I(0, 0, 1000, "sample", "whole control samples of sensor delay"),
+}
+PLANT = {
+    "control_period_s": F(1e-3, 1e-5, 0.1, "s", "controller period; a whole number of timesteps"),
+    "timestep_s": F(2.5e-4, 1e-6, 0.01, "s", "MuJoCo integration step"),
+    "coupling_stiffness": F(2000.0, 1.0, 1e6, "N/m", "cuff strap and soft-tissue stiffness [E]"),
+    "coupling_damping": F(20.0, 0.0, 1e4, "N s/m", "cuff damping [E]"),
+    "coulomb_friction_nm": F(0.05, 0.0, 100.0, "N m", "joint Coulomb friction [E]"),
+    "human": HUMAN, "sensors": SENSORS,
+}
+# The supervisor's limits for this patient (exoctl.sim.faults.SafetyConfig). Every run is
+# supervised; "off" is for debugging a controller without it (injected faults still act, and
+# metrics.json says the run was unsupervised). ISO/TS 15066's hand limit (140 N) bounds the cuff
+# force limit.
+SAFETY = {
+    "enabled": S("on", ("on", "off"), doc="off: unsupervised (debugging only)"),
+    "force_limit_n": F(30.0, 0.1, 140.0, "N",
+                       "cuff force limit, a fifth of ISO/TS 15066's hand limit [E]"),
+    "moment_limit_nm": F(1.8, 1e-3, 100.0, "N m", "cuff moment limit, below the Mini40's 2 N m full scale"),
+    "velocity_limit_rad_s": F(3.0, 1e-3, 100.0, "rad/s", "joint speed limit [E]"),
+    "torque_rate_limit_nm_s": F(5000.0, 1e-3, 1e7, "N m/s", "commanded torque rate limit"),
+    "rom_margin_deg": F(2.0, 0.0, 90.0, "deg", "patient range = robot range narrowed by this on each side"),
+    "encoder_jump_rad": F(0.05, 1e-6, 10.0, "rad", "largest physical change of q in one cycle",
+                          cpp="SafetyParams.encoder_jump"),
+    "force_jump_n": F(20.0, 1e-3, 1e4, "N",
+                      "largest physical change of a cuff force in one cycle [E] (C++ default: off)"),
+    "bias_drift_limit_n": F(10.0, 1e-3, 1e3, "N", "limit on the slowly low-passed cuff force",
+                            cpp="SafetyParams.bias_drift_limit"),
+    "bias_time_constant_s": F(10.0, 1e-3, 1e4, "s", "time constant of that low-pass",
+                              cpp="SafetyParams.bias_time_constant"),
+    "stale_cycles": I(0, 0, 10000, "cycle", "updates without a new sample tolerated",
+                      cpp="SafetyParams.stale_cycles"),
+    "command_timeout_cycles": I(0, 0, 10000, "cycle", "updates without a new command tolerated",
+                                cpp="SafetyParams.command_timeout_cycles"),
+    "overrun_tolerance": F(0.5, 0.0, 100.0, "", "a period above dt (1 + this) is an overrun",
+                           cpp="SafetyParams.overrun_tolerance"),
+    "overrun_limit": I(2, 0, 10000, "cycle", "consecutive overruns tolerated in degraded",
+                       cpp="SafetyParams.overrun_limit"),
+    "saturation_limit": I(5, 0, 10000, "cycle", "consecutive cycles of clamped torque tolerated",
+                          cpp="SafetyParams.saturation_limit"),
+    "hold_damping_nm_s_rad": F(2.0, 0.0, 1e3, "N m s/rad",
+                               "safe-stop hold damping on the strongest actuator, scaled by torque limit"),
+    "brake_time_s": F(0.2, 1e-3, 60.0, "s", "time in safe stop before the speed must be within its limit",
+                      cpp="SafetyParams.brake_time"),
+    "switch_time_s": F(0.05, 0.0, 10.0, "s", "bumpless blend after a switch or reset",
+                       cpp="SafetyParams.switch_time"),
+    "yield_gain": F(2.0, 0.0, 100.0, "",
+                    "k of the yielding safe stop, tau += k J^T F [E] (C++ default 0: never yields)"),
+    "rom_stiffness_nm_rad": F(400.0, 0.0, 1e5, "N m/rad",
+                              "one-sided spring stopping the yield at the patient's range [E]"),
+    "brake_zone_deg": F(40.0, 0.0, 90.0, "deg",
+                        "braking zone before each bound of the patient's range [E] (C++ default 0)"),
+    "brake_damping_nm_s_rad": F(5.0, 0.0, 1e4, "N m s/rad",
+                                "damping at the bound of the braking zone, strongest actuator [E]"),
+}
+# One [[faults]] entry; param and duration_s default per kind (exoctl.sim.faults.FAULT_KINDS).
+FAULT_KIND_NAMES = ("sensor-nan", "encoder-nan", "stuck-sensor", "force-spike", "encoder-jump", "bias-drift",
+                    "actuator-saturation", "command-loss", "loop-overrun", "spasm")
+FAULT = {"kind": S(None, FAULT_KIND_NAMES, doc="fault class"),
+         "time_s": F(None, 0.0, 1e6, "s", "injection time (simulated)"),
+         "param": F(None, unit="per kind", doc="magnitude (default per kind)"),
+         "duration_s": F(None, 1e-9, 1e6, "s", "duration (default per kind)"),
+         "index": I(0, 0, 1000, "", "sensor, joint or human dof it acts on")}
+FAULT_REQUIRED = ("kind", "time_s")
+
+SCENARIO = {
+    "kind": S("lexos", ("lexos", "exoul7-admittance", "exoul7-regulation"), doc="which experiment runs"),
+    "description": S("", doc="one line shown by `exoctl scenarios`"),
+    "seed": I(0, 0, 2**63 - 1, "", "seed of every random number of the run"),
+}
+
+_EXO_KP = [2000.0] * 3 + [60.0] * 3 + [30.0]
+_EXO_KD = [60.0] * 3 + [1.5] * 3 + [0.5]
+_TASK_PID = {
+    "Kp": V(_EXO_KP, 7, 0.0, unit="N/m, N m/rad", doc="task PID proportional gains (x, y, z, rx, ry, rz, aug) [E]"),
+    "Ki": V(_EXO_KP, 7, 0.0, unit="N/(m s), N m/(rad s)", doc="task PID integral gains [E]"),
+    "Kd": V(_EXO_KD, 7, 0.0, unit="N s/m, N m s/rad", doc="task PID derivative gains [E]"),
+    "integral_limit": F(30.0, 1e-9, 1e6, "N, N m", "bound on each integral term"),
+}
+
+KINDS = {
+    "lexos": {
+        "task": {
+            "start_mm": V([225.0, 663.0, 117.0], 3, unit="mm", doc="X(t0), start of the reaching line (seed 003 Sec. VI)"),
+            "end_mm": V([188.0, 882.0, 219.0], 3, unit="mm", doc="X(T), end of the reaching line"),
+            "move_time_s": F(5.0, 0.1, 600.0, "s", "T, duration of one move"),
+            "repetitions": I(10, 1, 1000, "", "m, moves back and forth"),
+            "hold_s": F(1.0, 0.0, 60.0, "s", "hold at each end"),
+            "force_control": B(False, "regulate the plane's contact force (Sec. VI-B)"),
+            "force_constant_n": F(2.5, 0.0, 100.0, "N", "constant part of lambda_d"),
+            "force_amplitude_n": F(0.23, 0.0, 100.0, "N", "sinusoidal part of lambda_d"),
+            "force_period_s": F(6.0, 0.01, 600.0, "s", "period of lambda_d"),
+            "settle_s": F(2.0, 0.0, 600.0, "s", "start-up excluded from the metrics"),
+            "initial_offset_mm": V([0.0, 0.0, 0.0], 3, -200.0, 200.0, "mm", "start away from X(t0)"),
+            "position_tolerance_mm": F(1.0, 1e-6, 100.0, "mm", "band of the position convergence time"),
+        },
+        "controller": {
+            "Kd": F(10.0, 1e-6, 1e4, "N m s/rad", "K_d, Eq. (12)"),
+            "alpha1": F(25.0, 1e-6, 1e4, "1/s", "alpha_1 of S_qp, Eq. (9)"),
+            "alpha2": F(4.0, 1e-6, 1e4, "1/s", "alpha_2 of S_qF", cpp="SlidingModeParams.alpha2"),
+            "gamma1": F(0.5, 0.0, 1e4, "rad/s", "gamma_1, sign-integral gain of the position surface"),
+            "gamma2": F(0.0, 0.0, 1e4, "", "gamma_2, sign-integral gain of the force surface",
+                        cpp="SlidingModeParams.gamma2"),
+            "rho_position": F(200.0, 1e-6, 1e5, "1/s", "rho_0, decay of S_dp", cpp="SlidingModeParams.rho_position"),
+            "rho_force": F(200.0, 1e-6, 1e5, "1/s", "rho_1, decay of S_dF", cpp="SlidingModeParams.rho_force"),
+            "eta": F(3.1, 1e-6, 1e4, "", "eta of the force term", cpp="SlidingModeParams.eta"),
+            "beta": F(0.8, 1e-6, 1e4, "", "beta of the force term", cpp="SlidingModeParams.beta"),
+            "mu": F(10.0, 1e-6, 1e5, "1/N", "slope of tanh(mu S_qF)", cpp="SlidingModeParams.mu"),
+            "tbg_convergence_time_s": F(0.0, 0.0, 600.0, "s", "t_b of the time-base generator; 0: no TBG"),
+            "tbg_alpha0": F(1.0, 1e-6, 100.0, "", "alpha_0 of the time-base generator",
+                            cpp="TimeBaseGeneratorParams.alpha0"),
+            "tbg_delta": F(1e-3, 1e-9, 0.999, "", "delta of the time-base generator",
+                           cpp="TimeBaseGeneratorParams.delta"),
+            "velocity_observer_hz": F(0.0, 0.0, 1e4, "Hz",
+                                      "model-based velocity observer bandwidth; 0: filtered encoder difference"),
+        },
+        "targets": {
+            "position_rmse_m": F(0.002, 0.0, unit="m", doc="position RMS error target"),
+            "force_rmse_n": F(0.05, 0.0, unit="N", doc="force RMS error target (with force control)"),
+            "constraint_max_m": F(0.001, 0.0, unit="m", doc="largest |phi| target (with force control)"),
+            "user_force_max_n": F(3.75, 0.0, unit="N", doc="the paper's peak user force (Sec. VI-A)"),
+        },
+    },
+    "exoul7-admittance": {
+        "task": {
+            "targets_mm": Field("points", [[80.0, 40.0, 60.0], [0.0, 0.0, 0.0]], "mm",
+                                "the user's intended hand targets, from its start"),
+            "move_time_s": F(2.0, 0.1, 60.0, "s", "minimum-jerk move to each target"),
+            "hold_s": F(1.0, 0.0, 60.0, "s", "hold at each target"),
+            "q0": V([0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0], 7, unit="rad", doc="initial joint configuration"),
+            "methods": Field("strs", ["pid-admittance", "impedance-filter", "position-hold"],
+                             doc="reference generators compared, one run each",
+                             choices=("pid-admittance", "impedance-filter", "position-hold")),
+        },
+        "controller": {
+            "B_translation": F(0.00354, 0.0, 10.0, "m/(N s)", "B_a, proportional admittance (Eq. 14)"),
+            "D_translation": F(0.00988, 0.0, 100.0, "m/(N s^2)", "D_a, integral admittance"),
+            "M_translation": F(1.45e-6, 0.0, 1.0, "m/N", "M_a, derivative admittance"),
+            "B_rotation": F(0.2, 0.0, 100.0, "rad/(N m s)", "rotational B_a"),
+            "D_rotation": F(0.0, 0.0, 1000.0, "rad/(N m s^2)", "rotational D_a"),
+            "M_rotation": F(0.0, 0.0, 10.0, "rad/(N m)", "rotational M_a"),
+            "derivative_cutoff_hz": F(20.0, 1e-3, 499.0, "Hz", "derivative filter cut-off",
+                                      cpp="PidAdmittanceParams.derivative_cutoff_hz"),
+            "deadband_n": F(0.0, 0.0, 100.0, "N", "force deadband of the reference generator"),
+            "velocity_limit_m_s": F(0.5, 1e-6, 10.0, "m/s", "bound on the reference velocity"),
+            "impedance_M": F(1.0, 1e-6, 1e3, "kg", "M_i, Eq. (13) [E]"),
+            "impedance_B": F(20.0, 0.0, 1e5, "N s/m", "B_i, Eq. (13) [E]"),
+            "impedance_D": F(100.0, 0.0, 1e6, "N/m", "D_i, Eq. (13) [E]"),
+            "impedance_M_rotation": F(0.01, 1e-6, 1e3, "kg m^2", "rotational M_i [E]"),
+            "impedance_B_rotation": F(0.5, 0.0, 1e5, "N m s/rad", "rotational B_i [E]"),
+            "impedance_D_rotation": F(2.0, 0.0, 1e6, "N m/rad", "rotational D_i [E]"),
+            **_TASK_PID,
+            "gravity_compensation": B(True, "Eq. (25): add g(q)"),
+        },
+        "targets": {},
+    },
+    "exoul7-regulation": {
+        "task": {
+            "runs": I(20, 1, 1000, "", "random starts"),
+            "duration_s": F(4.0, 0.1, 600.0, "s", "length of each run"),
+            "q_target": V([0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0], 7, unit="rad", doc="configuration regulated to"),
+            "initial_offset_m": F(0.05, 0.0, 1.0, "m", "largest start offset of the task frame"),
+            "tolerance_m": F(1e-3, 0.0, 1.0, "m", "band of the convergence time"),
+        },
+        "controller": {
+            **_TASK_PID,
+            "variants": Field("strs", ["pid", "pid-gravity"], doc="pid: Eq. (17); pid-gravity: with Eq. (25)",
+                              choices=("pid", "pid-gravity")),
+        },
+        "targets": {},
+    },
+}
+
+
+def schema_for(kind: str) -> dict:
+    """The declaration tree of one scenario kind."""
+    return {"scenario": SCENARIO, "plant": PLANT, "safety": SAFETY, **KINDS[kind]}
+
+
+def walk(tree: dict, prefix: str = ""):
+    """(dotted key, Field) of every parameter of a declaration tree, in declaration order."""
+    for key, value in tree.items():
+        if isinstance(value, dict):
+            yield from walk(value, f"{prefix}{key}.")
+        else:
+            yield prefix + key, value

@@ -1,0 +1,181 @@
+"""One declaration per parameter: C++ Params bound by name, defaults from one place, the rules
+between fields checked at load, and bad input as one line with exit status 2."""
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from exoctl import _core, cli, scenarios
+from exoctl.params import KINDS, FAULT, PLANT, SAFETY, SCENARIO, make, schema_for, walk
+from exoctl.scenarios import schema
+
+HEADERS = Path(__file__).parents[1] / "cpp" / "include" / "exoctl"
+
+
+def params_structs():
+    """(struct, [field names]) of every `struct ...Params` and ReferenceBounds in the core's
+    headers, read from the C++ source (one member declaration a line)."""
+    found = []
+    for header in sorted(HEADERS.glob("*.hpp")):
+        text = header.read_text()
+        for match in re.finditer(r"^struct (\w*Params|ReferenceBounds) \{\n(.*?)^\};", text, re.M | re.S):
+            fields = []
+            for line in match.group(2).splitlines():
+                code = line.split("//")[0].strip()
+                if not code or code.startswith(("///", "//")):
+                    continue
+                declaration = re.match(r"^[\w:<>, ]+?\s+(\w+(?:\s*,\s*\w+)*)\s*(?:=[^;]*)?;$", code)
+                assert declaration, f"{header.name}: cannot read the member line '{code}'"
+                fields += [name.strip() for name in declaration.group(1).split(",")]
+            found.append((match.group(1), fields))
+    return found
+
+
+# Structs built only on the C++ side, from a robot model (no Python construction path).
+NOT_BOUND = {"KinematicsParams", "CertifierParams"}
+
+
+def test_every_params_field_is_bound_by_name():
+    structs = params_structs()
+    assert {name for name, _ in structs} >= {"SlidingModeParams", "TaskSpacePidParams", "SafetyParams",
+                                             "PidAdmittanceParams", "ReferenceBounds"}
+    missing = [f"{name}.{field}" for name, fields in structs if name not in NOT_BOUND
+               for field in fields if not hasattr(getattr(_core, name, None), field)]
+    assert not missing, f"C++ Params fields without a binding: {', '.join(missing)}"
+
+
+def test_make_sets_fields_by_name_and_refuses_unknown_ones():
+    p = make(_core.SlidingModeParams, alpha2=7.5, mu=3.0)
+    assert (p.alpha2, p.mu, p.eta) == (7.5, 3.0, 3.1)  # eta: the C++ default
+    with pytest.raises(TypeError, match="SlidingModeParams has no field 'alpah2'"):
+        make(_core.SlidingModeParams, alpah2=1.0)
+
+
+def test_empty_bounds_mean_none_in_cpp():
+    admittance = _core.PidAdmittance(make(_core.PidAdmittanceParams, B=[1.0], D=[0.0], M=[0.0]))
+    state, output = _core.PidAdmittanceState(1), _core.ReferenceOutput(1)
+    admittance.reset([0.0], state)
+    for _ in range(3):
+        admittance.update([1e6], state, output)
+    # No velocity bound: xdot_d = B f exactly, x_d its trapezoidal integral (first sample from 0).
+    assert output.xdot_desired[0] == 1e6 and output.x_desired[0] == pytest.approx(1e-3 * 1e6 * 2.5)
+
+
+def test_defaults_linked_to_cpp_equal_the_cpp_defaults():
+    linked = 0
+    for kind in KINDS:
+        for key, field in walk(schema_for(kind)):
+            if field.cpp:
+                struct, name = field.cpp.split(".")
+                assert field.default * field.cpp_scale == getattr(getattr(_core, struct)(), name), key
+                linked += 1
+    assert linked >= 20
+
+
+def test_every_shipped_scenario_loads_and_describes_every_key():
+    for name in scenarios.list_scenarios():
+        config = scenarios.load(name)
+        rows = scenarios.describe(name)
+        keys = [row["key"] for row in rows]
+        assert keys == [key for key, _ in walk(schema_for(config["scenario"]["kind"]))]
+        assert all(row["description"] for row in rows), [r["key"] for r in rows if not r["description"]]
+        units = {row["key"]: row["unit"] for row in rows}
+        assert units["plant.control_period_s"] == "s" and units["safety.force_limit_n"] == "N"
+
+
+def test_simulation_defaults_come_from_the_declarations():
+    from exoctl import sim
+
+    human, sensors = sim.HumanConfig(), sim.SensorConfig()
+    for key, field in walk({"human": PLANT["human"], "sensors": PLANT["sensors"]}):
+        group, name = key.split(".")
+        config = human if group == "human" else sensors
+        if hasattr(config, name):
+            assert getattr(config, name) == field.default, key
+    safety = sim.SafetyConfig()
+    for key, field in SAFETY.items():
+        if key != "enabled":
+            assert getattr(safety, key) == field.default, key
+    assert sim.PlantConfig().control_period == PLANT["control_period_s"].default
+    assert SCENARIO["seed"].default == 0 and FAULT["index"].default == 0
+
+
+def exoctl(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "exoctl.cli", *args], capture_output=True, text=True,
+                          timeout=120, cwd=cwd)
+
+
+def test_describe_prints_value_default_unit_bounds_and_description():
+    result = exoctl("scenarios", "describe", "lexos-force-position")
+    assert result.returncode == 0, result.stderr
+    lines = {line.split()[0]: line for line in result.stdout.splitlines()}
+    assert re.fullmatch(r"plant\.human\.K_m +135\.0  N/m  \[0\.001, 100000\]  K_m of the Fig\. 4 human "
+                        r"impedance \(REFERENCE\.md\)", lines["plant.human.K_m"])
+    assert "controller.gamma2" in lines and "0.08 (default 0.0)" in lines["controller.gamma2"]
+    assert lines["controller.eta"].endswith("[C++ SlidingModeParams.eta]")
+
+
+# (override, error): each rule between fields just outside its bound; the case just inside
+# is in test_rules_between_fields_just_inside.
+OUTSIDE = [
+    ("lexos-reaching", ["plant.timestep_s=0.00007"],
+     "plant.control_period_s: must be a whole number of plant.timestep_s"),
+    ("lexos-reaching", ["plant.timestep_s=0.01"], "plant.control_period_s: must be a whole number"),
+    ("lexos-reaching", ["controller.velocity_observer_hz=530.5165"],
+     "controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = 530.5 Hz"),
+    ("lexos-reaching", ["task.repetitions=1", "task.settle_s=5.9997"], "task.settle_s: 5.9997 s leaves nothing"),
+    ("lexos-force-position", ["task.initial_offset_mm=[0.0, 0.0, 0.052]"],
+     "task.initial_offset_mm: with force control the start must lie on the plane"),
+    ("exoul7-admittance", ["plant.human.mode=passive"], "plant.human.mode: exoul7-admittance needs a voluntary"),
+]
+INSIDE = [
+    ("lexos-reaching", ["plant.timestep_s=0.00005"]),
+    ("lexos-reaching", ["controller.velocity_observer_hz=530.5"]),
+    ("lexos-reaching", ["task.repetitions=1", "task.settle_s=5.9996"]),
+    ("lexos-force-position", ["task.initial_offset_mm=[0.0, 0.0, 0.048]"]),
+]
+
+
+@pytest.mark.parametrize("name, overrides", INSIDE)
+def test_rules_between_fields_just_inside(name, overrides):
+    scenarios.load(name, overrides)
+
+
+@pytest.mark.parametrize("name, overrides, message", OUTSIDE)
+def test_rules_between_fields_at_load_one_line_exit_2_nothing_written(tmp_path, name, overrides, message):
+    args = ["run", name, "--out", str(tmp_path / "out")]
+    for o in overrides:
+        args += ["--set", o]
+    result = exoctl(*args)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], result.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_unwritable_out_fails_before_the_run(tmp_path, monkeypatch, capsys):
+    def must_not_run(config, progress):
+        raise AssertionError("the simulation ran before --out was checked")
+
+    monkeypatch.setitem(scenarios.RUNNERS, "lexos", must_not_run)
+    # /proc takes no new folders, not even from root (for whom os.access always says yes).
+    assert cli.main(["run", "lexos-reaching", "--out", "/proc/exoctl-run", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("exoctl: error: --out /proc/exoctl-run: not writable"), err
+
+
+def test_offset_tolerance_of_the_rule_is_the_runners_projection():
+    """The plane rule reads the same normal the runner projects the start with."""
+    from exoctl.scenarios.runners import lexos_plane
+    import numpy as np
+
+    config = scenarios.load("lexos-force-position")
+    start, end = np.array(config["task"]["start_mm"]) / 1000, np.array(config["task"]["end_mm"]) / 1000
+    normal, offset = lexos_plane(start, end)
+    direction = (end - start) / np.linalg.norm(end - start)
+    assert abs(normal @ direction) < 1e-15 and abs(np.linalg.norm(normal) - 1) < 1e-15
+    assert normal[2] > 0.9 and offset == pytest.approx(normal @ end, abs=1e-15)
+    assert schema.lexos_plane_normal(config["task"]["start_mm"], config["task"]["end_mm"]) == list(normal)
