@@ -19,6 +19,15 @@ using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::R
 }
 
 void expose_design(nb::module_& m) {
+  nb::class_<CertifierParams>(m, "CertifierParams")
+      .def(nb::init<>())
+      .def_rw("frame", &CertifierParams::frame, "task frame (MJCF site, body or joint)")
+      .def_rw("task_rows", &CertifierParams::task_rows, "rows of [v; w] forming J_1: 2, 3 or 6 of 0..5")
+      .def_rw("joints", &CertifierParams::joints,
+              "velocity indices of the moving joints (n = rows or rows + 1)")
+      .def_rw("q_fixed", &CertifierParams::q_fixed, "nq, configuration of the other joints")
+      .def_rw("augmentation", &CertifierParams::augmentation, "b: Eq. (4)'s vector (empty: unit last joint)")
+      .def_rw("fd_step", &CertifierParams::fd_step, "finite-difference step in joint space, rad");
   nb::class_<Certifier>(
       m, "Certifier",
       "Pointwise quantities of Theorem 1 (seed 000, Eq. 21): eigenvalues of M_x = J^-T M J^-1, "
@@ -26,26 +35,10 @@ void expose_design(nb::module_& m) {
       "sigma_min(J), with J the augmented Jacobian (Eqs. 3-4) or a plain square J_1.")
       .def(
           "__init__",
-          [](Certifier* self, const std::string& mjcf_path, const std::string& frame,
-             std::vector<int> task_rows, std::vector<int> joints, Eigen::VectorXd q_fixed,
-             std::optional<Eigen::VectorXd> b, double manipulability_threshold, double damping_max,
-             double fd_step) {
-            const auto n = static_cast<Eigen::Index>(joints.size());
-            AugmentedTaskSpaceParams augmentation{
-                b ? *b : Eigen::VectorXd(Eigen::VectorXd::Unit(n, n - 1)),
-                manipulability_threshold, damping_max};
-            new (self) Certifier(load_mjcf_model(mjcf_path),
-                                 CertifierParams{frame, std::move(task_rows), std::move(joints),
-                                                 std::move(q_fixed), std::move(augmentation),
-                                                 fd_step});
+          [](Certifier* self, const std::string& mjcf_path, CertifierParams params) {
+            new (self) Certifier(load_mjcf_model(mjcf_path), std::move(params));
           },
-          "mjcf_path"_a, "frame"_a, "task_rows"_a, "joints"_a, "q_fixed"_a, "b"_a = nb::none(),
-          "manipulability_threshold"_a = 1e-3, "damping_max"_a = 0.05, "fd_step"_a = 1e-6,
-          "Parameters\n----------\nmjcf_path : str\nframe : str\n    Task frame.\n"
-          "task_rows : list of int\n    Rows of [v; w] forming J_1 (2, 3 or 6 of 0..5).\n"
-          "joints : list of int\n    Velocity indices of the moving joints (n = rows or rows + 1).\n"
-          "q_fixed : ndarray, shape (nq,)\n    Configuration of the other joints.\n"
-          "b : ndarray, shape (n,), optional\n    Eq. (4)'s vector (default: unit last joint).")
+          "mjcf_path"_a, "params"_a)
       .def_prop_ro("joints", &Certifier::joints)
       .def_prop_ro("augmented", &Certifier::augmented)
       .def(

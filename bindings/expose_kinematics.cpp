@@ -47,6 +47,13 @@ void with_joint_vector(const VelocityObserver& o, const nb::DRef<const Eigen::Ve
 }
 
 void expose_velocity_observer(nb::module_& m) {
+  nb::class_<VelocityObserverParams>(m, "VelocityObserverParams")
+      .def(nb::init<>())
+      .def_rw("dt", &VelocityObserverParams::dt, "control period T, s")
+      .def_rw("bandwidth_hz", &VelocityObserverParams::bandwidth_hz,
+              "f_o, the estimation error's poles, Hz; below 1 / (2 pi T)")
+      .def_rw("force_frame", &VelocityObserverParams::force_frame,
+              "frame of the 3-axis force sensor whose reading predict() takes ('' for none)");
   nb::class_<VelocityObserver>(m, "VelocityObserver",
                                "Model-based joint velocity observer (exoctl/velocity_observer.hpp): "
                                "pinocchio's ABA under the applied torque and a 3-axis force sensor's "
@@ -54,13 +61,10 @@ void expose_velocity_observer(nb::module_& m) {
                                "gain whose error poles sit at bandwidth_hz.")
       .def(
           "__init__",
-          [](VelocityObserver* self, const std::string& mjcf_path, double dt, double bandwidth_hz,
-             const std::string& force_frame) {
-            new (self) VelocityObserver(load_mjcf_model(mjcf_path), {dt, bandwidth_hz, force_frame});
+          [](VelocityObserver* self, const std::string& mjcf_path, VelocityObserverParams params) {
+            new (self) VelocityObserver(load_mjcf_model(mjcf_path), std::move(params));
           },
-          "mjcf_path"_a, "dt"_a, "bandwidth_hz"_a, "force_frame"_a = std::string(),
-          "dt: control period, s; bandwidth_hz: the estimation error's poles, Hz;\n"
-          "force_frame: frame of the force sensor whose reading predict() takes ('' for none).")
+          "mjcf_path"_a, "params"_a)
       .def_prop_ro("nv", [](const VelocityObserver& o) { return o.model().nv; })
       .def_prop_ro("gains", [](const VelocityObserver& o) { return Eigen::Vector3d(o.gains()); },
                    "(alpha, beta, gamma): q^ += alpha e, v^ += beta / dt e, d^ += 2 gamma / dt^2 e.")

@@ -340,24 +340,13 @@ def test_joint_pd_gravity_by_hand():
     assert tau[0] == pytest.approx(100 * 0.2 - 10 * 0.2 + 1.0) and not flags.saturated
 
 
-def exo_pipeline(gravity=True):
-    """The seed-000 pipeline and, built from the same Params, each of its components."""
-    robot = models.load("exo-ul7")
-    sensors = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
-    params = make(
-        _core.TaskSpacePipelineParams, task_frame="end_effector", sensor_frames=sensors,
-        fusion=make(_core.WrenchFusionParams, force_weights=np.ones(3), torque_weights=np.ones(3),
-                    moment_arm=[True, True, False]),
-        reference=_core.ReferenceKind.pid_admittance,
-        admittance=make(_core.PidAdmittanceParams, dt=1e-3, B=np.full(6, 0.01), D=np.full(6, 0.002),
-                        M=np.full(6, 1e-4), derivative_cutoff_hz=20.0),
-        controller=make(_core.TaskSpacePidParams, dt=1e-3, Kp=np.full(7, 400.0), Ki=np.full(7, 20.0),
-                        Kd=np.full(7, 15.0), torque_limit=robot.torque_limits,
-                        gravity_compensation=gravity,
-                        augmentation=make(_core.AugmentedTaskSpaceParams, b=np.eye(7)[6])))
-    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), params)
-    return (robot, sensors, _core.WrenchFusion(params.fusion), _core.PidAdmittance(params.admittance),
-            _core.TaskSpacePid(7, params.controller), pipeline)
+def exo_pipeline():
+    """The benchmark's seed-000 pipeline and, built from the same Params, each of its components."""
+    from exoctl import bench
+
+    robot, params, pipeline = bench.build_pipeline(gravity_compensation=True)
+    return (robot, list(params.sensor_frames), _core.WrenchFusion(params.fusion),
+            _core.PidAdmittance(params.admittance), _core.TaskSpacePid(7, params.controller), pipeline)
 
 
 def test_pipeline_equals_its_components_composed():
@@ -445,8 +434,8 @@ def test_numpy_benchmark_pipeline_computes_the_same_torque():
     """The numpy version timed by `exoctl bench` is the same step as the C++ pipeline."""
     from exoctl import bench
 
-    robot, fusion, admittance, controller, pipeline = bench.build_pipeline()
-    reference = bench.NumpyAdmittancePipeline(robot, fusion, admittance, controller)
+    robot, _, pipeline = bench.build_pipeline()
+    reference = bench.NumpyAdmittancePipeline(robot)
     q, dq, forces, torques = bench.samples(robot, 200)
     state, output = _core.TaskSpacePipelineState(pipeline), _core.TaskSpacePipelineOutput(pipeline)
     pipeline.reset(q[0], state)
@@ -476,7 +465,8 @@ def numpy_velocity_observer(model, frame, gains, dt, q_measured, tau, force):
 
 def test_velocity_observer_against_numpy():
     path, dt = str(models.load("l-exos").mjcf_path), 3e-4
-    observer = _core.VelocityObserver(path, dt, 10.0, "handle_sensor")
+    observer = _core.VelocityObserver(path, make(_core.VelocityObserverParams, dt=dt, bandwidth_hz=10.0,
+                                                 force_frame="handle_sensor"))
     # Its error poles: the characteristic polynomial of the error recursion is (z - p)^3.
     alpha, beta, gamma = observer.gains
     A = np.array([[1, dt, dt * dt / 2], [0, 1, dt], [0, 0, 1]])

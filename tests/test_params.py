@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from exoctl import _core, cli, scenarios
@@ -35,7 +36,7 @@ def params_structs():
 
 
 # Structs built only on the C++ side, from a robot model (no Python construction path).
-NOT_BOUND = {"KinematicsParams", "CertifierParams"}
+NOT_BOUND = {"KinematicsParams"}
 
 
 def test_every_params_field_is_bound_by_name():
@@ -55,11 +56,12 @@ def test_make_sets_fields_by_name_and_refuses_unknown_ones():
 
 
 def test_empty_bounds_mean_none_in_cpp():
-    admittance = _core.PidAdmittance(make(_core.PidAdmittanceParams, B=[1.0], D=[0.0], M=[0.0]))
+    admittance = _core.PidAdmittance(make(_core.PidAdmittanceParams, B=np.ones(1), D=np.zeros(1),
+                                          M=np.zeros(1)))
     state, output = _core.PidAdmittanceState(1), _core.ReferenceOutput(1)
-    admittance.reset([0.0], state)
+    admittance.reset(np.zeros(1), state)
     for _ in range(3):
-        admittance.update([1e6], state, output)
+        admittance.update(np.full(1, 1e6), state, output)
     # No velocity bound: xdot_d = B f exactly, x_d its trapezoidal integral (first sample from 0).
     assert output.xdot_desired[0] == 1e6 and output.x_desired[0] == pytest.approx(1e-3 * 1e6 * 2.5)
 
@@ -70,7 +72,7 @@ def test_defaults_linked_to_cpp_equal_the_cpp_defaults():
         for key, field in walk(schema_for(kind)):
             if field.cpp:
                 struct, name = field.cpp.split(".")
-                assert field.default * field.cpp_scale == getattr(getattr(_core, struct)(), name), key
+                assert field.default == getattr(getattr(_core, struct)(), name), key
                 linked += 1
     assert linked >= 20
 
@@ -111,11 +113,27 @@ def exoctl(*args, cwd=None):
 def test_describe_prints_value_default_unit_bounds_and_description():
     result = exoctl("scenarios", "describe", "lexos-force-position")
     assert result.returncode == 0, result.stderr
-    lines = {line.split()[0]: line for line in result.stdout.splitlines()}
-    assert re.fullmatch(r"plant\.human\.K_m +135\.0  N/m  \[0\.001, 100000\]  K_m of the Fig\. 4 human "
-                        r"impedance \(REFERENCE\.md\)", lines["plant.human.K_m"])
-    assert "controller.gamma2" in lines and "0.08 (default 0.0)" in lines["controller.gamma2"]
-    assert lines["controller.eta"].endswith("[C++ SlidingModeParams.eta]")
+    rows = {line.split()[0]: line.split("  ") for line in result.stdout.splitlines()}
+
+    def cells(key):
+        return [cell.strip() for cell in rows[key] if cell.strip()]
+
+    assert cells("key")[:5] == ["key", "value", "default", "unit", "bounds"]
+    assert cells("plant.human.K_m") == ["plant.human.K_m", "135.0", "N/m", "[0.001, 100000]",
+                                        "K_m of the Fig. 4 human impedance (REFERENCE.md)"]
+    assert cells("controller.gamma2")[:3] == ["controller.gamma2", "0.08", "0.0"]  # value, then default
+    assert cells("controller.eta")[-1].endswith("[C++ SlidingModeParams.eta]")
+    assert len(rows) == 1 + len(scenarios.describe("lexos-force-position"))
+
+
+def along_normal_mm(distance_mm):
+    """An offset `distance_mm` along the force-position plane's normal, as TOML."""
+    config = schema.parse_file(scenarios.DATA / "lexos-force-position.toml")
+    start, end = np.array(config["task"]["start_mm"]), np.array(config["task"]["end_mm"])
+    direction = (end - start) / np.linalg.norm(end - start)
+    up = np.array([0.0, 0.0, 1.0])
+    normal = up - (up @ direction) * direction
+    return repr([float(x) for x in distance_mm * normal / np.linalg.norm(normal)])
 
 
 # (override, error): each rule between fields just outside its bound; the case just inside
@@ -127,7 +145,7 @@ OUTSIDE = [
     ("lexos-reaching", ["controller.velocity_observer_hz=530.5165"],
      "controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = 530.5 Hz"),
     ("lexos-reaching", ["task.repetitions=1", "task.settle_s=5.9997"], "task.settle_s: 5.9997 s leaves nothing"),
-    ("lexos-force-position", ["task.initial_offset_mm=[0.0, 0.0, 0.052]"],
+    ("lexos-force-position", ["task.initial_offset_mm=" + along_normal_mm(0.0501)],
      "task.initial_offset_mm: with force control the start must lie on the plane"),
     ("exoul7-admittance", ["plant.human.mode=passive"], "plant.human.mode: exoul7-admittance needs a voluntary"),
 ]
@@ -135,7 +153,7 @@ INSIDE = [
     ("lexos-reaching", ["plant.timestep_s=0.00005"]),
     ("lexos-reaching", ["controller.velocity_observer_hz=530.5"]),
     ("lexos-reaching", ["task.repetitions=1", "task.settle_s=5.9996"]),
-    ("lexos-force-position", ["task.initial_offset_mm=[0.0, 0.0, 0.048]"]),
+    ("lexos-force-position", ["task.initial_offset_mm=" + along_normal_mm(0.0499)]),
 ]
 
 
@@ -167,15 +185,15 @@ def test_unwritable_out_fails_before_the_run(tmp_path, monkeypatch, capsys):
     assert len(err) == 1 and err[0].startswith("exoctl: error: --out /proc/exoctl-run: not writable"), err
 
 
-def test_offset_tolerance_of_the_rule_is_the_runners_projection():
-    """The plane rule reads the same normal the runner projects the start with."""
+def test_the_plane_rule_and_the_runner_share_one_normal():
+    """The plane is n . x = offset with n the upward vertical made orthogonal to the reaching line."""
     from exoctl.scenarios.runners import lexos_plane
-    import numpy as np
 
     config = scenarios.load("lexos-force-position")
     start, end = np.array(config["task"]["start_mm"]) / 1000, np.array(config["task"]["end_mm"]) / 1000
     normal, offset = lexos_plane(start, end)
     direction = (end - start) / np.linalg.norm(end - start)
-    assert abs(normal @ direction) < 1e-15 and abs(np.linalg.norm(normal) - 1) < 1e-15
-    assert normal[2] > 0.9 and offset == pytest.approx(normal @ end, abs=1e-15)
-    assert schema.lexos_plane_normal(config["task"]["start_mm"], config["task"]["end_mm"]) == list(normal)
+    up = np.array([0.0, 0.0, 1.0])
+    expected = (up - (up @ direction) * direction) / np.linalg.norm(up - (up @ direction) * direction)
+    np.testing.assert_allclose(normal, expected, rtol=0, atol=1e-15)
+    assert offset == pytest.approx(expected @ end, abs=1e-15)

@@ -8,6 +8,7 @@ import sys
 import pytest
 
 from exoctl import scenarios
+from exoctl.params import make
 from exoctl.errors import ConfigError
 
 SHIPPED = ["exoul7-admittance", "exoul7-regulation", "lexos-force-position", "lexos-reaching"]
@@ -192,8 +193,9 @@ def test_the_sliding_mode_controller_uses_the_observed_velocity():
     config = scenarios.load("lexos-force-position", ["task.repetitions=1", "task.move_time_s=0.5",
                                                      "task.hold_s=0", "task.settle_s=0.1"])
     log = runners.run_lexos(config, lambda fraction: None)["logs"]["run"]
-    observer = _core.VelocityObserver(str(models.load("l-exos").mjcf_path), 3e-4,
-                                      config["controller"]["velocity_observer_hz"], "handle_sensor")
+    observer = _core.VelocityObserver(str(models.load("l-exos").mjcf_path), make(
+        _core.VelocityObserverParams, dt=3e-4, bandwidth_hz=config["controller"]["velocity_observer_hz"],
+        force_frame="handle_sensor"))
     state = _core.VelocityObserverState(observer)
     q, force = log["q_measured"], log["sensors/handle_sensor/wrench_measured"][:, :3]
     tau = np.zeros_like(q)

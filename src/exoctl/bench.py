@@ -20,7 +20,7 @@ SENSORS = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
 
 
 def build_pipeline(gravity_compensation: bool = False):
-    """The benchmark's EXO-UL7 robot and pipeline (C++)."""
+    """The benchmark's EXO-UL7 robot, pipeline Params and pipeline (C++)."""
     from exoctl import _core, models
     from exoctl.params import make
 
@@ -37,7 +37,7 @@ def build_pipeline(gravity_compensation: bool = False):
                         Kd=np.full(7, 15.0), torque_limit=robot.torque_limits,
                         integral_limit=np.full(7, 5.0), gravity_compensation=gravity_compensation,
                         augmentation=make(_core.AugmentedTaskSpaceParams, b=np.eye(7)[6])))
-    return robot, _core.TaskSpacePipeline(str(robot.mjcf_path), params)
+    return robot, params, _core.TaskSpacePipeline(str(robot.mjcf_path), params)
 
 
 def lexos_sliding_mode():
@@ -192,7 +192,7 @@ def run(steps: int = 100_000, cpu: int | None = None) -> dict:
     from exoctl.params import make
 
     placement = pin_to_quietest_cpu(cpu)
-    robot, pipeline = build_pipeline()
+    robot, _, pipeline = build_pipeline()
     pool = min(steps, 10_000)
     q, dq, forces, torques = samples(robot, pool)
     report = {"machine": {"cpu_count": os.cpu_count(), "python": platform.python_version(),
@@ -201,7 +201,7 @@ def run(steps: int = 100_000, cpu: int | None = None) -> dict:
     # C++: timing loops inside the extension.
     cpp = _core.benchmark_pipeline(pipeline, q, dq, forces, torques, steps)
     report["cpp"] = {name: stats(values) for name, values in cpp.items()}
-    _, gravity_pipeline = build_pipeline(gravity_compensation=True)
+    _, _, gravity_pipeline = build_pipeline(gravity_compensation=True)
     report["cpp"]["pipeline_gravity_compensated"] = stats(
         _core.benchmark_pipeline(gravity_pipeline, q, dq, forces, torques, steps)["pipeline"])
     report["cpp"]["impedance_filter"] = stats(_core.benchmark_impedance_filter(
@@ -272,7 +272,7 @@ def exo_admittance_plant(seconds: float):
     plant = sim.Plant(sim.PlantConfig(robot="exo-ul7", q0=q0,
                                       human=sim.HumanConfig(mode="voluntary",
                                                             tremor=sim.TremorConfig())))
-    robot, pipeline = build_pipeline(gravity_compensation=True)
+    robot, _, pipeline = build_pipeline(gravity_compensation=True)
     start = plant.site_position("human_hand_grip")
     dt = plant.config.control_period
     steps = int(round(seconds / dt))

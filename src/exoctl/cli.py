@@ -69,19 +69,26 @@ def _scenarios_describe(args) -> int:
         _print_json(rows)
         return 0
 
+    def text(value, width=32):
+        value = "" if value is None else str(value)
+        return value if len(value) <= width else value[:width - 3] + "..."  # the JSON has it whole
+
     def bounds(row):
         if row["type"] in ("str", "strs"):
             return "|".join(row["bounds"]) if row["bounds"] and row["bounds"][0] is not None else ""
         low, high = row["bounds"]
+        if low is None and high is None:
+            return ""
         return f"[{'' if low is None else f'{low:g}'}, {'' if high is None else f'{high:g}'}]"
 
-    width = max(len(r["key"]) for r in rows)
+    table = [("key", "value", "default", "unit", "bounds", "description")]
     for r in rows:
-        value = "" if r["value"] is None else str(r["value"])
-        if r["value"] != r["default"]:
-            value += f" (default {r['default']})"
         origin = f" [C++ {r['cpp_default']}]" if r["cpp_default"] else ""
-        print(f"{r['key']:{width}s}  {value}  {r['unit']}  {bounds(r)}  {r['description']}{origin}".rstrip())
+        default = "" if r["value"] == r["default"] else text(r["default"])
+        table.append((r["key"], text(r["value"]), default, r["unit"], bounds(r), r["description"] + origin))
+    widths = [max(len(row[i]) for row in table) for i in range(5)]
+    for row in table:
+        print("  ".join(cell.ljust(width) for cell, width in zip(row, widths)) + "  " + row[5])
     return 0
 
 

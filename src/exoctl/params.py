@@ -40,7 +40,7 @@ def make(params_type, **fields):
 # description. TOML validation, the defaults, --set and `exoctl scenarios describe` derive from
 # these tables, and so do the defaults of the simulation's config objects (exoctl.sim). Where the
 # C++ core has the same parameter with the same meaning, the default is read from a
-# default-constructed C++ Params struct (`cpp=`), so the two cannot differ.
+# default-constructed C++ Params struct (CF, CI), so the two cannot differ.
 
 @dataclass(frozen=True)
 class Field:
@@ -59,26 +59,31 @@ class Field:
     choices: tuple | None = None
     length: int | None = None
     cpp: str | None = None          # "Struct.field" whose C++ default this is
-    cpp_scale: float = 1.0          # C++ value = declared value x cpp_scale (deg -> rad, say)
 
 
-def _cpp_default(cpp: str, scale: float):
+def _cpp_default(cpp: str):
     from exoctl import _core
 
     struct, name = cpp.split(".")
-    return getattr(getattr(_core, struct)(), name) / scale
+    return getattr(getattr(_core, struct)(), name)
 
 
-def F(default, low=None, high=None, unit="", doc="", cpp=None, cpp_scale=1.0):
-    if cpp is not None:
-        default = _cpp_default(cpp, cpp_scale)
-    return Field("float", default, unit, doc, low, high, cpp=cpp, cpp_scale=cpp_scale)
+def F(default, low=None, high=None, unit="", doc=""):
+    return Field("float", default, unit, doc, low, high)
 
 
-def I(default, low=None, high=None, unit="", doc="", cpp=None):  # noqa: E743 (int field)
-    if cpp is not None:
-        default = int(_cpp_default(cpp, 1.0))
-    return Field("int", default, unit, doc, low, high, cpp=cpp)
+def I(default, low=None, high=None, unit="", doc=""):  # noqa: E743 (an int field)
+    return Field("int", default, unit, doc, low, high)
+
+
+def CF(cpp, low=None, high=None, unit="", doc=""):
+    """A float whose default is the C++ default of `cpp` ("Struct.field")."""
+    return Field("float", float(_cpp_default(cpp)), unit, doc, low, high, cpp=cpp)
+
+
+def CI(cpp, low=None, high=None, unit="", doc=""):
+    """An int whose default is the C++ default of `cpp` ("Struct.field")."""
+    return Field("int", int(_cpp_default(cpp)), unit, doc, low, high, cpp=cpp)
 
 
 def B(default, doc=""):
@@ -122,7 +127,8 @@ SENSORS = {
     "counts_per_revolution": F(8192.0, 0.0, 1e7, "count/rev",
                                "motor encoder counts (seed 003: 2048 CPR in quadrature); 0: exact"),
     "gear_ratio": F(20.0, 1e-3, 1e4, "", "motor-to-joint reduction [E]"),
-    "velocity_cutoff_hz": F(50.0, 0.0, 1e4, "Hz", "low-pass of the differentiated encoder position [E]; 0: none"),
+    "velocity_cutoff_hz": F(50.0, 0.0, 1e4, "Hz",
+                            "low-pass of the differentiated encoder position [E]; 0: none"),
     "velocity_filter_order": I(1, 1, 4, "", "identical first-order stages of that low-pass [E]"),
     "delay_samples": I(0, 0, 1000, "sample", "whole control samples of sensor delay"),
 }
@@ -146,30 +152,29 @@ SAFETY = {
     "velocity_limit_rad_s": F(3.0, 1e-3, 100.0, "rad/s", "joint speed limit [E]"),
     "torque_rate_limit_nm_s": F(5000.0, 1e-3, 1e7, "N m/s", "commanded torque rate limit"),
     "rom_margin_deg": F(2.0, 0.0, 90.0, "deg", "patient range = robot range narrowed by this on each side"),
-    "encoder_jump_rad": F(0.05, 1e-6, 10.0, "rad", "largest physical change of q in one cycle",
-                          cpp="SafetyParams.encoder_jump"),
+    "encoder_jump_rad": CF("SafetyParams.encoder_jump", 1e-6, 10.0, "rad",
+                           "largest physical change of q in one cycle"),
     "force_jump_n": F(20.0, 1e-3, 1e4, "N",
                       "largest physical change of a cuff force in one cycle [E] (C++ default: off)"),
-    "bias_drift_limit_n": F(10.0, 1e-3, 1e3, "N", "limit on the slowly low-passed cuff force",
-                            cpp="SafetyParams.bias_drift_limit"),
-    "bias_time_constant_s": F(10.0, 1e-3, 1e4, "s", "time constant of that low-pass",
-                              cpp="SafetyParams.bias_time_constant"),
-    "stale_cycles": I(0, 0, 10000, "cycle", "updates without a new sample tolerated",
-                      cpp="SafetyParams.stale_cycles"),
-    "command_timeout_cycles": I(0, 0, 10000, "cycle", "updates without a new command tolerated",
-                                cpp="SafetyParams.command_timeout_cycles"),
-    "overrun_tolerance": F(0.5, 0.0, 100.0, "", "a period above dt (1 + this) is an overrun",
-                           cpp="SafetyParams.overrun_tolerance"),
-    "overrun_limit": I(2, 0, 10000, "cycle", "consecutive overruns tolerated in degraded",
-                       cpp="SafetyParams.overrun_limit"),
-    "saturation_limit": I(5, 0, 10000, "cycle", "consecutive cycles of clamped torque tolerated",
-                          cpp="SafetyParams.saturation_limit"),
+    "bias_drift_limit_n": CF("SafetyParams.bias_drift_limit", 1e-3, 1e3, "N",
+                             "limit on the slowly low-passed cuff force"),
+    "bias_time_constant_s": CF("SafetyParams.bias_time_constant", 1e-3, 1e4, "s",
+                               "time constant of that low-pass"),
+    "stale_cycles": CI("SafetyParams.stale_cycles", 0, 10000, "cycle",
+                       "updates without a new sample tolerated"),
+    "command_timeout_cycles": CI("SafetyParams.command_timeout_cycles", 0, 10000, "cycle",
+                                 "updates without a new command tolerated"),
+    "overrun_tolerance": CF("SafetyParams.overrun_tolerance", 0.0, 100.0, "",
+                            "a period above dt (1 + this) is an overrun"),
+    "overrun_limit": CI("SafetyParams.overrun_limit", 0, 10000, "cycle",
+                        "consecutive overruns tolerated in degraded"),
+    "saturation_limit": CI("SafetyParams.saturation_limit", 0, 10000, "cycle",
+                           "consecutive cycles of clamped torque tolerated"),
     "hold_damping_nm_s_rad": F(2.0, 0.0, 1e3, "N m s/rad",
                                "safe-stop hold damping on the strongest actuator, scaled by torque limit"),
-    "brake_time_s": F(0.2, 1e-3, 60.0, "s", "time in safe stop before the speed must be within its limit",
-                      cpp="SafetyParams.brake_time"),
-    "switch_time_s": F(0.05, 0.0, 10.0, "s", "bumpless blend after a switch or reset",
-                       cpp="SafetyParams.switch_time"),
+    "brake_time_s": CF("SafetyParams.brake_time", 1e-3, 60.0, "s",
+                       "time in safe stop before the speed must be within its limit"),
+    "switch_time_s": CF("SafetyParams.switch_time", 0.0, 10.0, "s", "bumpless blend after a switch or reset"),
     "yield_gain": F(2.0, 0.0, 100.0, "",
                     "k of the yielding safe stop, tau += k J^T F [E] (C++ default 0: never yields)"),
     "rom_stiffness_nm_rad": F(400.0, 0.0, 1e5, "N m/rad",
@@ -197,6 +202,11 @@ SCENARIO = {
 
 _EXO_KP = [2000.0] * 3 + [60.0] * 3 + [30.0]
 _EXO_KD = [60.0] * 3 + [1.5] * 3 + [0.5]
+_FUSION = {
+    "force_weights": V([1.0, 1.0, 1.0], 3, 0.0, unit="", doc="w_i of the wrench fusion (Sec. III), "
+                       "upper arm, forearm, handle"),
+    "torque_weights": V([1.0, 1.0, 1.0], 3, 0.0, unit="", doc="v_i of the wrench fusion (Sec. III)"),
+}
 _TASK_PID = {
     "Kp": V(_EXO_KP, 7, 0.0, unit="N/m, N m/rad", doc="task PID proportional gains (x, y, z, rx, ry, rz, aug) [E]"),
     "Ki": V(_EXO_KP, 7, 0.0, unit="N/(m s), N m/(rad s)", doc="task PID integral gains [E]"),
@@ -223,20 +233,20 @@ KINDS = {
         "controller": {
             "Kd": F(10.0, 1e-6, 1e4, "N m s/rad", "K_d, Eq. (12)"),
             "alpha1": F(25.0, 1e-6, 1e4, "1/s", "alpha_1 of S_qp, Eq. (9)"),
-            "alpha2": F(4.0, 1e-6, 1e4, "1/s", "alpha_2 of S_qF", cpp="SlidingModeParams.alpha2"),
+            "alpha2": CF("SlidingModeParams.alpha2", 1e-6, 1e4, "1/s", "alpha_2 of S_qF"),
             "gamma1": F(0.5, 0.0, 1e4, "rad/s", "gamma_1, sign-integral gain of the position surface"),
-            "gamma2": F(0.0, 0.0, 1e4, "", "gamma_2, sign-integral gain of the force surface",
-                        cpp="SlidingModeParams.gamma2"),
-            "rho_position": F(200.0, 1e-6, 1e5, "1/s", "rho_0, decay of S_dp", cpp="SlidingModeParams.rho_position"),
-            "rho_force": F(200.0, 1e-6, 1e5, "1/s", "rho_1, decay of S_dF", cpp="SlidingModeParams.rho_force"),
-            "eta": F(3.1, 1e-6, 1e4, "", "eta of the force term", cpp="SlidingModeParams.eta"),
-            "beta": F(0.8, 1e-6, 1e4, "", "beta of the force term", cpp="SlidingModeParams.beta"),
-            "mu": F(10.0, 1e-6, 1e5, "1/N", "slope of tanh(mu S_qF)", cpp="SlidingModeParams.mu"),
+            "gamma2": CF("SlidingModeParams.gamma2", 0.0, 1e4, "",
+                         "gamma_2, sign-integral gain of the force surface"),
+            "rho_position": CF("SlidingModeParams.rho_position", 1e-6, 1e5, "1/s", "rho_0, decay of S_dp"),
+            "rho_force": CF("SlidingModeParams.rho_force", 1e-6, 1e5, "1/s", "rho_1, decay of S_dF"),
+            "eta": CF("SlidingModeParams.eta", 1e-6, 1e4, "", "eta of the force term"),
+            "beta": CF("SlidingModeParams.beta", 1e-6, 1e4, "", "beta of the force term"),
+            "mu": CF("SlidingModeParams.mu", 1e-6, 1e5, "1/N", "slope of tanh(mu S_qF)"),
             "tbg_convergence_time_s": F(0.0, 0.0, 600.0, "s", "t_b of the time-base generator; 0: no TBG"),
-            "tbg_alpha0": F(1.0, 1e-6, 100.0, "", "alpha_0 of the time-base generator",
-                            cpp="TimeBaseGeneratorParams.alpha0"),
-            "tbg_delta": F(1e-3, 1e-9, 0.999, "", "delta of the time-base generator",
-                           cpp="TimeBaseGeneratorParams.delta"),
+            "tbg_alpha0": CF("TimeBaseGeneratorParams.alpha0", 1e-6, 100.0, "",
+                             "alpha_0 of the time-base generator"),
+            "tbg_delta": CF("TimeBaseGeneratorParams.delta", 1e-9, 0.999, "",
+                            "delta of the time-base generator"),
             "velocity_observer_hz": F(0.0, 0.0, 1e4, "Hz",
                                       "model-based velocity observer bandwidth; 0: filtered encoder difference"),
         },
@@ -265,8 +275,8 @@ KINDS = {
             "B_rotation": F(0.2, 0.0, 100.0, "rad/(N m s)", "rotational B_a"),
             "D_rotation": F(0.0, 0.0, 1000.0, "rad/(N m s^2)", "rotational D_a"),
             "M_rotation": F(0.0, 0.0, 10.0, "rad/(N m)", "rotational M_a"),
-            "derivative_cutoff_hz": F(20.0, 1e-3, 499.0, "Hz", "derivative filter cut-off",
-                                      cpp="PidAdmittanceParams.derivative_cutoff_hz"),
+            "derivative_cutoff_hz": CF("PidAdmittanceParams.derivative_cutoff_hz", 1e-3, 499.0, "Hz",
+                                       "derivative filter cut-off"),
             "deadband_n": F(0.0, 0.0, 100.0, "N", "force deadband of the reference generator"),
             "velocity_limit_m_s": F(0.5, 1e-6, 10.0, "m/s", "bound on the reference velocity"),
             "impedance_M": F(1.0, 1e-6, 1e3, "kg", "M_i, Eq. (13) [E]"),
@@ -275,6 +285,7 @@ KINDS = {
             "impedance_M_rotation": F(0.01, 1e-6, 1e3, "kg m^2", "rotational M_i [E]"),
             "impedance_B_rotation": F(0.5, 0.0, 1e5, "N m s/rad", "rotational B_i [E]"),
             "impedance_D_rotation": F(2.0, 0.0, 1e6, "N m/rad", "rotational D_i [E]"),
+            **_FUSION,
             **_TASK_PID,
             "gravity_compensation": B(True, "Eq. (25): add g(q)"),
         },
@@ -289,6 +300,7 @@ KINDS = {
             "tolerance_m": F(1e-3, 0.0, 1.0, "m", "band of the convergence time"),
         },
         "controller": {
+            **_FUSION,
             **_TASK_PID,
             "variants": Field("strs", ["pid", "pid-gravity"], doc="pid: Eq. (17); pid-gravity: with Eq. (25)",
                               choices=("pid", "pid-gravity")),

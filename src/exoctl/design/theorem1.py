@@ -89,10 +89,13 @@ class Task:
     def certifier(self):
         from exoctl import _core
 
-        kwargs = {"b": self.b} if self.b is not None else {}
+        from exoctl.params import make
+
+        augmentation = make(_core.AugmentedTaskSpaceParams, **({"b": self.b} if self.b is not None else {}))
         try:
-            return _core.Certifier(self.mjcf_path, self.frame, list(self.rows), list(self.dof),
-                                   self.q_fixed, **kwargs)
+            return _core.Certifier(self.mjcf_path, make(
+                _core.CertifierParams, frame=self.frame, task_rows=list(self.rows), joints=list(self.dof),
+                q_fixed=self.q_fixed, augmentation=augmentation))
         except ValueError as e:
             raise ConfigError(f"certifier: {e}") from None
 

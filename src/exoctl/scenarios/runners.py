@@ -187,8 +187,8 @@ def exo_pipeline(robot, gains, dt, method):
                   velocity_limit=np.full(6, gains["velocity_limit_m_s"])) if method != "position-hold" else None
     params = make(
         _core.TaskSpacePipelineParams, task_frame="end_effector", sensor_frames=EXO_SENSORS,
-        fusion=make(_core.WrenchFusionParams, force_weights=np.ones(3), torque_weights=np.ones(3),
-                    moment_arm=[True, True, False]),
+        fusion=make(_core.WrenchFusionParams, force_weights=np.array(gains["force_weights"]),
+                    torque_weights=np.array(gains["torque_weights"]), moment_arm=[True, True, False]),
         reference=REFERENCE_KIND[method],
         controller=make(_core.TaskSpacePidParams, dt=dt, Kp=np.array(gains["Kp"]), Ki=np.array(gains["Ki"]),
                         Kd=np.array(gains["Kd"]), torque_limit=robot.torque_limits,

@@ -18,6 +18,7 @@ import numpy as np
 
 from exoctl import _core
 from exoctl.errors import ConfigError
+from exoctl.params import SAFETY
 
 #: ISO/TS 15066 quasi-static contact limits (REFERENCE.md), N: the ceiling, not the default.
 ISO_TS_15066_N = {"hand": 140.0, "forearm": 160.0, "upper_arm": 150.0}
