@@ -70,8 +70,9 @@ struct HumanModel {
   bool voluntary = false;
   int hand_body = -1;
   Eigen::Vector3d hand_point = Eigen::Vector3d::Zero();
-  double K_m = 135, T_m = 0.064, xi_m = 0.37;  ///< N/m, s, -
-  double endpoint_damping = 6.45;   ///< B_e, N s/m
+  // Set by the caller; exoctl.params declares their defaults (one source).
+  double K_m = 0, T_m = 0, xi_m = 0;  ///< N/m, s, -
+  double endpoint_damping = 0;        ///< B_e, N s/m
   Eigen::Matrix3Xd target;          ///< intended hand position per control step, 3 x steps, m
   double tremor_hz = 0, tremor_amplitude = 0, tremor_wander_hz = 0;  ///< Hz, N m, Hz
   Eigen::VectorXd tremor_gain;      ///< per human dof, multiplies the tremor torque
