@@ -224,18 +224,25 @@ def test_resume_runs_only_the_missing_cases(one_worker, tmp_path, capsys):
 
 
 def test_a_raising_case_is_recorded_as_failed(tmp_path):
-    # A passive human passes the scenario schema, but the exoul7-admittance runner refuses it.
-    text = SMALL.replace("cases = 8", "cases = 4").replace(
-        'values = [["pid-admittance"], ["position-hold"]]', 'values = [["pid-admittance"]]').replace(
-        "[report]",
-        "[[factors]]\nname = 'mode'\nkey = 'plant.human.mode'\nvalues = ['voluntary', 'passive']\n\n[report]")
-    path = write(tmp_path, text)
+    # A start at (0.9, 0.9, 0.9) m passes the scenario's validation but lies far beyond the L-Exos's
+    # reach (its reaching points are ~0.5 m from the shoulder): the path's inverse kinematics raises.
+    path = write(tmp_path, """
+        [study]
+        scenario = "lexos-reaching"
+        set = ["task.repetitions=1", "task.move_time_s=0.2", "task.hold_s=0.0", "task.settle_s=0.1"]
+        [design]
+        cases = 4
+        [[factors]]
+        name = "start_mm"
+        key = "task.start_mm"
+        values = [[225.0, 663.0, 117.0], [900.0, 900.0, 900.0]]
+        """)
     assert cli.main(["study", str(path), "--out", str(tmp_path / "out"), "--workers", "2", "--quiet"]) == 0
     rows = table(tmp_path / "out")
-    assert [r["factor.mode"] for r in rows] == ["voluntary", "passive"] * 2
+    assert [r["factor.start_mm"] for r in rows] == ["[225.0, 663.0, 117.0]", "[900.0, 900.0, 900.0]"] * 2
     assert [r["status"] for r in rows] == ["ok", "failed"] * 2
-    assert rows[1]["error"] == "ConfigError: plant.human.mode: exoul7-admittance needs a voluntary human, got 'passive'"
-    assert rows[1]["metric.interaction_force_rms_n.pid-admittance.forearm_sensor"] is None
+    assert rows[1]["error"].startswith("IKError: point 0 [0.9, 0.9, 0.9] m of the path is out of reach"), rows[1]
+    assert rows[0]["metric.position_rmse_m"] > 0 and rows[1]["metric.position_rmse_m"] is None
     assert "2 failed" in (tmp_path / "out" / "report.html").read_text()
 
 
@@ -267,14 +274,15 @@ def test_a_local_ray_cluster_gives_identical_rows(one_worker, tmp_path, no_ray_l
     assert os.path.isfile(tmp_path / "ray" / "report.html")
 
 
-def test_ctrl_c_keeps_the_finished_cases_and_a_rerun_resumes(one_worker, tmp_path):
+def test_ctrl_c_keeps_the_finished_cases_and_a_rerun_resumes(tmp_path):
     """A real interruption: SIGINT to the running `exoctl study` once some cases are written."""
     import signal
     import subprocess
     import sys
     import time
 
-    path, out = one_worker
+    # Cases of ~1 s each (not the 0.3 s ones of SMALL), so that the signal lands mid-study.
+    path = write(tmp_path, SMALL.replace('"task.move_time_s=0.25"', '"task.move_time_s=1.5"'))
     folder = tmp_path / "interrupted"
     process = subprocess.Popen([sys.executable, "-m", "exoctl.cli", "study", str(path), "--out", str(folder),
                                 "--workers", "1", "--quiet"], stderr=subprocess.PIPE, text=True,
@@ -282,17 +290,18 @@ def test_ctrl_c_keeps_the_finished_cases_and_a_rerun_resumes(one_worker, tmp_pat
     try:
         deadline = time.time() + 120
         while len(list((folder / "cases").glob("*.json"))) < 2 and time.time() < deadline:
-            time.sleep(0.05)
+            time.sleep(0.02)
         os.killpg(process.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the process group
         _, err = process.communicate(timeout=60)
     finally:
         if process.poll() is None:
             os.killpg(process.pid, signal.SIGKILL)
             process.wait()
-    kept = sorted(p.name for p in (folder / "cases").glob("*.json"))
+    kept = {p.name: p.stat().st_mtime_ns for p in (folder / "cases").glob("*.json")}
     assert process.returncode == 130, err
     assert "interrupted; the finished cases are kept" in err and err.count("\n") == 1, err
     assert 2 <= len(kept) < 8
     summary = studies.run(studies.load(str(path)), folder, workers=1, progress=False)
     assert (summary["ran"], summary["skipped"]) == (8 - len(kept), len(kept))
-    assert table(folder) == table(out)
+    assert {name: (folder / "cases" / name).stat().st_mtime_ns for name in kept} == kept
+    assert [r["status"] for r in table(folder)] == ["ok"] * 8
