@@ -299,6 +299,7 @@ void expose_sliding_mode(nb::module_& m) {
       .def_ro("S_r", &SlidingModeOutput::S_r)
       .def_ro("qdot_r", &SlidingModeOutput::qdot_r)
       .def_ro("alpha1", &SlidingModeOutput::alpha1)
+      .def_ro("alpha2", &SlidingModeOutput::alpha2)
       .def_ro("S_F", &SlidingModeOutput::S_F)
       .def_ro("S_dF", &SlidingModeOutput::S_dF)
       .def_ro("S_qF", &SlidingModeOutput::S_qF)

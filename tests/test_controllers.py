@@ -187,7 +187,8 @@ def numpy_sliding_mode(steps, gains, dt, tbg=None):
     dF = dF2 = sgn_F = 0.0
     t0 = Sp0 = None
     for t, q, dq, qd, dqd, lam, lamd, Jphi in steps:
-        alpha1 = a1 + (0.0 if tbg is None or t0 is None else tbg(t - t0))
+        shaping = 0.0 if tbg is None or t0 is None else tbg(t - t0)  # Remark 4.5: alpha_1 and alpha_2
+        alpha1, alpha2 = a1 + shaping, a2 + shaping
         e = q - qd
         S_p = dq - dqd + alpha1 * e
         if t0 is None:
@@ -201,7 +202,7 @@ def numpy_sliding_mode(steps, gains, dt, tbg=None):
         S_vp = S_qp + g1 * sgn_p
         dF += dt * (lam - lamd)
         dF2 += dt * dF
-        S_qF = dF + a2 * dF2
+        S_qF = dF + alpha2 * dF2
         sgn_F += dt * np.sign(S_qF)
         S_vF = S_qF + g2 * sgn_F
         gram = Jphi @ Jphi
@@ -209,7 +210,7 @@ def numpy_sliding_mode(steps, gains, dt, tbg=None):
         assert np.allclose(Q @ Jphi, 0, atol=1e-15)
         qdot_r = Q @ (dqd - alpha1 * e + S_dp - g1 * sgn_p) + beta * Jphi * S_vF
         S_r = Q @ S_vp - beta * Jphi * S_vF
-        tau = -Kd * S_r + Jphi / gram * (-lamd + eta * (dF + a2 * dF2) + eta * np.tanh(mu * S_qF)
+        tau = -Kd * S_r + Jphi / gram * (-lamd + eta * (dF + alpha2 * dF2) + eta * np.tanh(mu * S_qF)
                                          + eta * g2 * sgn_F)
         out.append((tau, S_p, S_qp, S_vp, S_qF, S_vF, S_r, Q))
     return out

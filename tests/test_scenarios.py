@@ -96,7 +96,8 @@ def run_scenario(tmp_path, name, *overrides):
 
 
 def test_lexos_reaching_short(tmp_path):
-    out, m = run_scenario(tmp_path, "lexos-reaching", "task.repetitions=2")
+    # One round trip: the same 1 s hold + 2 x 5 s moves as task.repetitions=2 single moves.
+    out, m = run_scenario(tmp_path, "lexos-reaching", "task.repetitions=1", "task.repetition=round-trip")
     for key in ("duration_s", "control_period_s", "wall_time_s", "realtime_factor", "position_rmse_m",
                 "position_max_error_m", "interaction_force_max_n", "user_force_max_n"):
         assert key in m
@@ -104,6 +105,9 @@ def test_lexos_reaching_short(tmp_path):
     assert m["duration_s"] == pytest.approx(11.0, abs=1e-3)
     assert m["position_rmse_m"] <= 0.002
     assert 0.0 < m["user_force_max_n"] < 20.0
+    assert m["uses_plant_model"] is True and m["plant_model_uses"] == [
+        "g(q0) from the plant's model for the bumpless start (engage)",
+        "model-based velocity observer (pinocchio ABA on the plant's model)"]
 
 
 def test_lexos_force_position_runs_clean_under_the_supervisor(tmp_path):
@@ -126,6 +130,7 @@ def test_lexos_force_position_short(tmp_path):
 def test_exoul7_regulation_short(tmp_path):
     out, m = run_scenario(tmp_path, "exoul7-regulation", "task.runs=3", "task.duration_s=3.0")
     assert m["all_converged"] == {"pid": True, "pid-gravity": True}
+    assert m["uses_plant_model"] is True
     assert max(m["final_error_max_m"].values()) < 1e-3
 
 

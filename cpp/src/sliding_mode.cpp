@@ -80,6 +80,7 @@ void SlidingModeForcePosition::update(const SlidingModeInput& input, SlidingMode
                          ? time_base_generator_.alpha(state.started ? input.time - state.start_time : 0.0)
                          : 0.0;
   output.alpha1 = (params_.alpha1.array() + tbg).matrix();
+  output.alpha2 = params_.alpha2 + tbg;
 
   // Position surfaces. The position error is q - q_d (seed convention).
   output.S_p = (input.dq - input.dq_desired) + output.alpha1.cwiseProduct(input.q - input.q_desired);
@@ -113,7 +114,7 @@ void SlidingModeForcePosition::update(const SlidingModeInput& input, SlidingMode
     state.force_integral += dt * force_error;
     state.force_double_integral += dt * state.force_integral;
   }
-  output.S_F = state.force_integral + params_.alpha2 * state.force_double_integral;
+  output.S_F = state.force_integral + output.alpha2 * state.force_double_integral;
   output.S_dF = 0.0;
   output.S_qF = output.S_F - output.S_dF;
   if (constrained) state.sign_integral_force += dt * sign(output.S_qF);
@@ -139,7 +140,7 @@ void SlidingModeForcePosition::update(const SlidingModeInput& input, SlidingMode
   if (constrained) {
     const double force_command =
         -input.lambda_desired +
-        params_.eta * (state.force_integral + params_.alpha2 * state.force_double_integral) +
+        params_.eta * (state.force_integral + output.alpha2 * state.force_double_integral) +
         params_.eta * std::tanh(params_.mu * output.S_qF) +
         params_.eta * params_.gamma2 * state.sign_integral_force;
     output.tau += j_phi * (force_command / gram);

@@ -220,7 +220,10 @@ KINDS = {
             "start_mm": V([225.0, 663.0, 117.0], 3, unit="mm", doc="X(t0), start of the reaching line (seed 003 Sec. VI)"),
             "end_mm": V([188.0, 882.0, 219.0], 3, unit="mm", doc="X(T), end of the reaching line"),
             "move_time_s": F(5.0, 0.1, 600.0, "s", "T, duration of one move"),
-            "repetitions": I(10, 1, 1000, "", "m, moves back and forth"),
+            "repetitions": I(10, 1, 1000, "", "m of Sec. VI's 'back and forth m = 10' (see task.repetition)"),
+            "repetition": S("move", ("move", "round-trip"),
+                            doc="what one of task.repetitions is: a single move (our reading of Sec. VI) "
+                                "or a round trip"),
             "hold_s": F(1.0, 0.0, 60.0, "s", "hold at each end"),
             "force_control": B(False, "regulate the plane's contact force (Sec. VI-B)"),
             "force_constant_n": F(2.5, 0.0, 100.0, "N", "constant part of lambda_d"),

@@ -40,9 +40,11 @@
 //    seed coincide).
 //  - lambda is the measured normal force the constraint exerts on the robot along grad(phi), in N,
 //    the Lagrange multiplier of Eq. (3); J_phi = grad(phi)^T J_p(q) with grad(phi) = (A, B, C).
-// Time-base generator: alpha_1(t) = alpha_1 + alpha_tbg(t) when enabled (time_base_generator.hpp):
-// on S_qp = 0 the position error obeys edot = -alpha_1(t) e and reaches the TBG fraction at t_b,
-// and alpha_1 keeps it there after t_b, where alpha_tbg is 0.
+// Time-base generator (Remark 4.5: it shapes alpha_1 and alpha_2): alpha_1(t) = alpha_1 +
+// alpha_tbg(t) and alpha_2(t) = alpha_2 + alpha_tbg(t) when enabled (time_base_generator.hpp).
+// On S_qp = 0 the position error obeys edot = -alpha_1(t) e and reaches the TBG fraction at t_b;
+// on S_qF = 0 the force integral obeys d(Delta_F)/dt = -alpha_2(t) Delta_F likewise; alpha_1 and
+// alpha_2 keep them there after t_b, where alpha_tbg is 0.
 // Position-only mode (Sec. VI-A, force_control = false): Q = I and every force term is 0.
 // Units: q in rad, lambda in N, tau in N m; Kd in N m s/rad; alpha_1, rho in 1/s.
 // Output stage: torque saturation; non-finite input -> zero torque, fault, state untouched.
@@ -111,6 +113,7 @@ struct SlidingModeOutput {
   Eigen::VectorXd tau;
   Eigen::VectorXd S_p, S_dp, S_qp, S_vp, S_r, qdot_r, alpha1;
   double S_F = 0, S_dF = 0, S_qF = 0, S_vF = 0;
+  double alpha2 = 0;  ///< alpha_2(t) used this step (with the time-base generator's part)
   TorqueFlags flags;
 };
 

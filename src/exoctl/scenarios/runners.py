@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from exoctl import _core, ik, models, sim
-from exoctl.scenarios.schema import lexos_plane_normal
+from exoctl.scenarios.schema import lexos_plane_normal, moves
 from exoctl.params import make
 
 
@@ -86,7 +86,7 @@ def run_lexos(config: dict, progress) -> dict:
     robot = models.load("l-exos")
     dt = config["plant"]["control_period_s"]
     start, end = np.array(task["start_mm"]) / 1000.0, np.array(task["end_mm"]) / 1000.0
-    t, path, _ = sim.back_and_forth(start, end, task["move_time_s"], task["repetitions"], dt, hold=task["hold_s"])
+    t, path, _ = sim.back_and_forth(start, end, task["move_time_s"], moves(task), dt, hold=task["hold_s"])
     q_path = ik.solve_path(robot, "end_effector", path)
     dq_path = np.gradient(q_path, dt, axis=0)
     normal, offset = lexos_plane(start, end)
@@ -155,6 +155,12 @@ def run_lexos(config: dict, progress) -> dict:
     position_tolerance = task["position_tolerance_mm"] / 1000.0
     key = "position_convergence_time_s" if force_control else "convergence_time_s"
     metrics[key] = _convergence_time(log.time, error, position_tolerance)
+    # The robot's dynamic model (the plant's own MJCF) in the controller: seed 003's law is
+    # regressor-free, so each use is a departure from its premise, stated.
+    model_uses = ["g(q0) from the plant's model for the bumpless start (engage)"]
+    if observer_hz > 0:
+        model_uses.append("model-based velocity observer (pinocchio ABA on the plant's model)")
+    metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
     return {"logs": {"run": log}, "metrics": metrics, "reference_path": path[:steps], "recorded_faults": recorded}
 
 
@@ -247,6 +253,8 @@ def run_exoul7_admittance(config: dict, progress) -> dict:
         follow = np.linalg.norm(ee - log["human/hand_position"] + (ee[0] - log["human/hand_position"][0]), axis=1)
         metrics.setdefault("position_rmse_m", {})[method] = float(np.sqrt(np.mean(follow ** 2)))
         metrics.setdefault("position_max_error_m", {})[method] = float(follow.max())
+    model_uses = ["gravity compensation g(q), Eq. (25)"] if gains["gravity_compensation"] else []
+    metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
     return {"logs": logs, "metrics": metrics, "recorded_faults": recorded}
 
 
@@ -295,6 +303,8 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
         "all_converged": {v: r["converged"] for v, r in results.items()},
         "per_run": results,
     }
+    model_uses = ["gravity compensation g(q), Eq. (25) (variant pid-gravity)"] if "pid-gravity" in variants else []
+    metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
     return {"logs": logs, "metrics": metrics, "recorded_faults": recorded}
 
 

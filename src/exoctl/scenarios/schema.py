@@ -92,7 +92,7 @@ def check_consistency(config: dict) -> None:
         if controller["velocity_observer_hz"] >= nyquist:
             raise ConfigError(f"controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = "
                               f"{nyquist:.4g} Hz, got {controller['velocity_observer_hz']:g}")
-        steps = task["repetitions"] * int(round(task["move_time_s"] / dt))
+        steps = moves(task) * int(round(task["move_time_s"] / dt))
         steps += int(round(task["hold_s"] / dt)) if task["hold_s"] > 0 else 0
         if task["settle_s"] >= (steps - 1) * dt:
             raise ConfigError(f"task.settle_s: {task['settle_s']:g} s leaves nothing of the "
@@ -107,6 +107,11 @@ def check_consistency(config: dict) -> None:
         # The user drives the motion here; any other human would leave nothing to follow.
         raise ConfigError("plant.human.mode: exoul7-admittance needs a voluntary human, got "
                           f"'{plant['human']['mode']}'")
+
+
+def moves(task: dict) -> int:
+    """Single moves of a lexos task: task.repetitions of them, or twice as many round trips."""
+    return task["repetitions"] * (2 if task["repetition"] == "round-trip" else 1)
 
 
 def lexos_plane_normal(start, end) -> list[float]:
