@@ -274,6 +274,16 @@ def test_a_local_ray_cluster_gives_identical_rows(one_worker, tmp_path, no_ray_l
     assert os.path.isfile(tmp_path / "ray" / "report.html")
 
 
+def _default_sigint():
+    """SIGINT unblocked and at its default disposition, as a shell starts a command: the child
+    would otherwise inherit whatever the libraries of earlier tests left in this process (in the
+    full suite, the interrupted study once ran to its end)."""
+    import signal
+
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_keeps_the_finished_cases_and_a_rerun_resumes(tmp_path):
     """A real interruption: SIGINT to the running `exoctl study` once some cases are written."""
     import signal
@@ -286,7 +296,7 @@ def test_ctrl_c_keeps_the_finished_cases_and_a_rerun_resumes(tmp_path):
     folder = tmp_path / "interrupted"
     process = subprocess.Popen([sys.executable, "-m", "exoctl.cli", "study", str(path), "--out", str(folder),
                                 "--workers", "1", "--quiet"], stderr=subprocess.PIPE, text=True,
-                               start_new_session=True)
+                               start_new_session=True, preexec_fn=_default_sigint)
     try:
         deadline = time.time() + 120
         while len(list((folder / "cases").glob("*.json"))) < 2 and time.time() < deadline:
