@@ -31,7 +31,7 @@ set_target_properties(mujoco::mujoco PROPERTIES IMPORTED_LOCATION "${MUJOCO_LIBR
 
 # The simulation: the plant and closed loop on MuJoCo, kept out of the core (controllers never
 # depend on the simulator).
-add_library(exoctl_sim STATIC cpp/sim/src/simulation.cpp cpp/sim/src/controllers.cpp)
+add_library(exoctl_sim STATIC cpp/sim/src/simulation.cpp)
 target_include_directories(exoctl_sim PUBLIC cpp/sim/include)
 target_link_libraries(exoctl_sim PUBLIC exoctl_core mujoco::mujoco)
 set_target_properties(exoctl_sim PROPERTIES POSITION_INDEPENDENT_CODE ON)

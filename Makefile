@@ -14,10 +14,12 @@ demo: install
 
 test: install system-deps cpp-test py-test
 
-# Debian packages the tests need: GoogleTest for the C++ suite, Chromium to render report.html.
+# Debian packages the tests need: GoogleTest for the C++ suite, Chromium to render report.html,
+# zlib (the device protocol's CRC-32) and rt-tests (cyclictest, the device benchmarks' floor).
 system-deps:
-	@test -f /usr/include/gtest/gtest.h && command -v chromium > /dev/null || \
-	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libgtest-dev chromium > /dev/null)
+	@test -f /usr/include/gtest/gtest.h && command -v chromium > /dev/null && test -f /usr/include/zlib.h && \
+	  command -v cyclictest > /dev/null || \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libgtest-dev chromium zlib1g-dev rt-tests > /dev/null)
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,7 +28,7 @@ $(STAMP): pyproject.toml
 	touch $@
 
 # Built without isolation against the venv's own pin, so the module links the pinocchio it runs with.
-install: $(STAMP)
+install: system-deps $(STAMP)
 	$(PY) -m pip install --quiet --no-build-isolation '.[test]'
 
 cpp-test: $(STAMP) system-deps

@@ -6,8 +6,8 @@
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
+#include "exoctl/controllers.hpp"
 #include "exoctl/kinematics.hpp"
-#include "exoctl/sim/controllers.hpp"
 #include "exoctl/sim/simulation.hpp"
 #include "expose.hpp"
 

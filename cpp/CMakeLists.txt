@@ -15,13 +15,16 @@ add_library(exoctl_core STATIC
   src/admittance.cpp
   src/baselines.cpp
   src/certify.cpp
+  src/controllers.cpp
   src/dynamics.cpp
   src/fusion.cpp
   src/kinematics.cpp
+  src/log_layout.cpp
   src/output_stage.cpp
   src/pipeline.cpp
   src/safety.cpp
   src/sliding_mode.cpp
+  src/step.cpp
   src/task_pid.cpp
   src/task_space.cpp
   src/time_base_generator.cpp
@@ -38,17 +41,30 @@ target_compile_definitions(exoctl_core PUBLIC EIGEN_RUNTIME_NO_MALLOC)
 set_target_properties(exoctl_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(exoctl_core PRIVATE -Wall -Wextra)
 
+# The device runtime (protocol codec, logger ring): the core plus POSIX threads,
+# no MuJoCo.
+find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)  # crc32 of the device protocol
+add_library(exoctl_device STATIC device/src/protocol.cpp device/src/row_ring.cpp)
+add_library(exoctl::device ALIAS exoctl_device)
+target_include_directories(exoctl_device PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/device/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(exoctl_device PUBLIC exoctl_core Threads::Threads PRIVATE ZLIB::ZLIB)
+set_target_properties(exoctl_device PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(exoctl_device PRIVATE -Wall -Wextra)
+
 if(PROJECT_IS_TOP_LEVEL)
-  install(TARGETS exoctl_core ARCHIVE DESTINATION lib)
-  install(DIRECTORY include/ DESTINATION include)
+  install(TARGETS exoctl_core exoctl_device ARCHIVE DESTINATION lib)
+  install(DIRECTORY include/ device/include/ DESTINATION include)
 endif()
 
 if(EXOCTL_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_executable(exoctl_core_tests tests/test_kinematics.cpp tests/test_controllers.cpp
-    tests/test_certify.cpp tests/test_safety.cpp tests/test_velocity_observer.cpp tests/no_malloc.cpp)
-  target_link_libraries(exoctl_core_tests PRIVATE exoctl_core GTest::gtest_main)
+    tests/test_certify.cpp tests/test_safety.cpp tests/test_velocity_observer.cpp tests/test_step.cpp
+    tests/test_row_ring.cpp tests/test_protocol.cpp tests/no_malloc.cpp)
+  target_link_libraries(exoctl_core_tests PRIVATE exoctl_core exoctl_device GTest::gtest_main)
   target_compile_definitions(exoctl_core_tests PRIVATE
     EXOCTL_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../src/exoctl/models/data")
   include(GoogleTest)

@@ -27,7 +27,11 @@ double quantize(double value, double step) { return step > 0 ? std::round(value 
 }  // namespace
 
 Simulation::Simulation(const mjModel* model, mjData* data, SimulationParams params)
-    : m_(model), d_(data), p_(std::move(params)), rng_(p_.seed) {
+    : m_(model),
+      d_(data),
+      p_(std::move(params)),
+      rng_(p_.seed),
+      step_(static_cast<Eigen::Index>(p_.robot_dofs.size()), p_.actuated) {
   params::require(m_ != nullptr && d_ != nullptr, "model and data must be given");
   params::require_positive("control_period", p_.control_period);
   const double ratio = p_.control_period / m_->opt.timestep;
@@ -81,81 +85,90 @@ Simulation::Simulation(const mjModel* model, mjData* data, SimulationParams para
   true_wrench_.assign(p_.sensors.size(), Eigen::Matrix<double, 6, 1>::Zero());
   coupling_wrench_.assign(p_.couplings.size(), Eigen::Matrix<double, 6, 1>::Zero());
   const auto ns = static_cast<Eigen::Index>(p_.sensors.size());
-  Measurement blank{0, Eigen::VectorXd::Zero(nr), Eigen::VectorXd::Zero(nr), Eigen::Matrix3Xd::Zero(3, ns),
-                    Eigen::Matrix3Xd::Zero(3, ns), Eigen::VectorXd::Zero(m_->nu)};
+  const Measurement blank(nr, ns, m_->nu);
   delay_line_.assign(static_cast<std::size_t>(p_.delay_samples) + 1, blank);
   faulted_ = blank;
   stuck_ = blank;
-  tau_controller_ = Eigen::VectorXd::Zero(m_->nu);
   hand_jacobian_ = Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, m_->nv);
 }
 
-std::vector<Simulation::Channel> Simulation::channels(const Controller& controller) const {
-  std::vector<Channel> out;
-  int offset = 0;
-  auto add = [&](const std::string& name, int width, const std::string& unit, const std::string& frame) {
-    out.push_back({name, offset, width, unit, frame});
-    offset += width;
+std::vector<LogLayout::Channel> Simulation::channels(const Controller& controller) const {
+  return layout(controller).channels();
+}
+
+LogLayout Simulation::layout(const Controller& controller) const {
+  LogLayout out;
+  const int nr = static_cast<int>(p_.robot_dofs.size()), na = m_->nu, nh = static_cast<int>(p_.human.dofs.size());
+  auto vec = [](const auto& source) {
+    return [&source](double* v) { Eigen::Map<Eigen::VectorXd>(v, source.size()) = source; };
   };
-  const int nr = static_cast<int>(p_.robot_dofs.size()), na = m_->nu;
-  add("time", 1, "s", "");
-  add("q", nr, "rad", "joint");
-  add("dq", nr, "rad/s", "joint");
-  add("q_measured", nr, "rad", "joint");
-  add("dq_measured", nr, "rad/s", "joint");
-  add("tau_command", na, "N m", "actuated joint");
-  add("tau_applied", na, "N m", "actuated joint");
-  add("human/q", static_cast<int>(p_.human.dofs.size()), "rad", "human joint");
+  // A point of the model in base coordinates, zero where the scenario has none.
+  auto point = [this](int body, const Eigen::Vector3d& offset) {
+    return [this, body, &offset](double* v) {
+      Eigen::Map<Eigen::Vector3d> out(v);
+      out.setZero();
+      if (body >= 0) out = vec3(d_->xpos + 3 * body) + mat3(d_->xmat + 9 * body) * offset;
+    };
+  };
+  out.add("time", 1, "s", "", [this](double* v) { *v = cycle_time_; });
+  out.add("q", nr, "rad", "joint", [this](double* v) {
+    for (std::size_t j = 0; j < p_.robot_dofs.size(); ++j) v[j] = d_->qpos[p_.robot_dofs[j]];
+  });
+  out.add("dq", nr, "rad/s", "joint", [this](double* v) {
+    for (std::size_t j = 0; j < p_.robot_dofs.size(); ++j) v[j] = d_->qvel[p_.robot_dofs[j]];
+  });
+  step_.declare_channels(out, controller);
+  out.add("tau_applied", na, "N m", "actuated joint", [this](double* v) {
+    for (int a = 0; a < m_->nu; ++a) v[a] = d_->actuator_force[a];
+  });
+  if (nh > 0) {
+    out.add("human/q", nh, "rad", "human joint", [this](double* v) {
+      for (std::size_t j = 0; j < p_.human.dofs.size(); ++j) v[j] = d_->qpos[p_.human.dofs[j]];
+    });
+  }
   for (std::size_t i = 0; i < p_.sensors.size(); ++i) {
     const std::string name = i < p_.sensor_names.size() ? p_.sensor_names[i] : "sensor" + std::to_string(i);
-    add("sensors/" + name + "/wrench_measured", 6, "N, N m", "sensor");
-    add("sensors/" + name + "/wrench_true", 6, "N, N m", "sensor");
+    const auto col = static_cast<Eigen::Index>(i);
+    // The newest sample (before the delay line and the injected faults).
+    out.add("sensors/" + name + "/wrench_measured", 6, "N, N m", "sensor", [this, col](double* v) {
+      const Measurement& latest = delay_line_[(delay_head_ + delay_line_.size() - 1) % delay_line_.size()];
+      Eigen::Map<Eigen::Vector3d> force(v), torque(v + 3);
+      force = latest.force.col(col);
+      torque = latest.torque.col(col);
+    });
+    out.add("sensors/" + name + "/wrench_true", 6, "N, N m", "sensor", vec(true_wrench_[i]));
   }
   for (std::size_t c = 0; c < p_.couplings.size(); ++c) {
     const std::string name = c < p_.coupling_names.size() ? p_.coupling_names[c] : "coupling" + std::to_string(c);
-    add("couplings/" + name + "/wrench_on_robot", 6, "N, N m", "base (about the robot attachment point)");
+    out.add("couplings/" + name + "/wrench_on_robot", 6, "N, N m", "base (about the robot attachment point)",
+            vec(coupling_wrench_[c]));
   }
-  add("task/position", 3, "m", "base");
-  add("human/target", 3, "m", "base");
-  add("human/hand_position", 3, "m", "base");
-  add("human/muscle_force", 3, "N", "base");
-  for (const auto& ch : controller.internal_channels()) add("controller/" + ch.name, ch.width, ch.unit, "");
-  if (!faults_.empty()) add("faults/injected", 1, "bit mask of FaultInjection::Kind", "");
-  if (supervisor_) {
-    add("supervisor/level", 1, "0 running, 1 degraded, 2 safe stop, 3 emergency stop", "");
-    add("supervisor/active", 1, "bit mask of FaultKind", "");
-    add("supervisor/yielding", 1, "1 while the safe stop yields", "");
-    add("supervisor/tau_controller", na, "N m", "actuated joint");
+  out.add("task/position", 3, "m", "base", [this](double* v) {
+    Eigen::Map<Eigen::Vector3d> position(v);
+    position.setZero();
+    if (p_.task_site >= 0) position = vec3(d_->site_xpos + 3 * p_.task_site);
+  });
+  out.add("human/target", 3, "m", "base", [this](double* v) {
+    Eigen::Map<Eigen::Vector3d> target(v);
+    target.setZero();
+    const Eigen::Index columns = p_.human.target.cols();
+    if (columns > 0) target = p_.human.target.col(std::min<Eigen::Index>(static_cast<Eigen::Index>(control_step_), columns - 1));
+  });
+  out.add("human/hand_position", 3, "m", "base", point(p_.human.hand_body, p_.human.hand_point));
+  out.add("human/muscle_force", 3, "N", "base", [this](double* v) {
+    Eigen::Map<Eigen::Vector3d> force(v);
+    force.setZero();
+    if (human_impedance_) force = muscle_force_;
+  });
+  if (!faults_.empty()) {
+    out.add("faults/injected", 1, "bit mask of FaultInjection::Kind", "", [this](double* v) { *v = injected_; });
   }
   return out;
 }
 
-int Simulation::safety_width() const {
-  return (faults_.empty() ? 0 : 1) + (supervisor_ ? 3 + m_->nu : 0);
-}
-
 void Simulation::set_supervisor(SafetySupervisor supervisor, pinocchio::Model robot) {
-  const auto nr = static_cast<Eigen::Index>(p_.robot_dofs.size());
-  params::require(supervisor.joints() == nr, "the supervisor must watch the " + std::to_string(nr) +
-                                                  " robot joints, got " + std::to_string(supervisor.joints()));
-  params::require(supervisor.actuated() == m_->nu, "the supervisor must limit the " + std::to_string(m_->nu) +
-                                                       " actuators, got " + std::to_string(supervisor.actuated()));
-  params::require(supervisor.sensors() == static_cast<Eigen::Index>(p_.sensors.size()),
-                  "the supervisor must watch the " + std::to_string(p_.sensors.size()) + " force sensors, got " +
-                      std::to_string(supervisor.sensors()));
-  for (std::size_t a = 0; a < p_.actuated.size(); ++a) {
-    params::require(supervisor.params().actuated[a] == p_.actuated[a], "the supervisor's actuated joints differ from the plant's");
-  }
-  params::require(robot.nv == nr, "the robot model must have " + std::to_string(nr) + " dofs, got " + std::to_string(robot.nv));
   params::require(p_.sensor_names.size() == p_.sensors.size(), "every force sensor needs a name (its frame in the model)");
-  sensor_kinematics_.emplace(robot, KinematicsParams{p_.sensor_names});
-  sensor_kinematics_state_.emplace(*sensor_kinematics_);
-  supervisor_.emplace(std::move(supervisor));
-  safety_input_.emplace(*supervisor_);
-  safety_state_.emplace(*supervisor_);
-  safety_output_.emplace(*supervisor_);
-  dynamics_.emplace(std::move(robot));
-  dynamics_state_.emplace(*dynamics_);
+  step_.set_supervisor(std::move(supervisor), std::move(robot), p_.sensor_names);
 }
 
 void Simulation::set_faults(std::vector<FaultInjection> faults) {
@@ -202,12 +215,6 @@ void Simulation::inject_measurement_faults(double time, const Measurement& measu
     stuck_ = faulted_;
     ++sensor_counter_;
   }
-}
-
-int Simulation::fixed_width() const {
-  const int nr = static_cast<int>(p_.robot_dofs.size());
-  return 1 + 4 * nr + 2 * m_->nu + static_cast<int>(p_.human.dofs.size()) +
-         12 * static_cast<int>(p_.sensors.size()) + 6 * static_cast<int>(p_.couplings.size()) + 12;
 }
 
 void Simulation::apply_substep_forces() {
@@ -328,15 +335,10 @@ void Simulation::update_human(std::size_t step) {
 
 RunResult Simulation::run(Controller& controller, std::size_t steps) {
   RunResult result;
-  const int width = fixed_width();
-  const auto internal = controller.internal_channels();
-  int internal_width = 0;
-  for (const auto& ch : internal) internal_width += ch.width;
-  log_ = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>::Zero(
-      static_cast<Eigen::Index>(steps), width + internal_width + safety_width());
-  const auto nr = static_cast<Eigen::Index>(p_.robot_dofs.size());
+  const LogLayout layout = this->layout(controller);
+  log_ = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>::Zero(static_cast<Eigen::Index>(steps),
+                                                                                      layout.width());
   const Eigen::Index na = m_->nu;
-  Eigen::VectorXd tau(na), internals = Eigen::VectorXd::Zero(internal_width);
   if (!started_) {
     mj_forward(m_, d_);
     rest_rotation_.clear();
@@ -350,16 +352,16 @@ RunResult Simulation::run(Controller& controller, std::size_t steps) {
   }
   const auto start = std::chrono::steady_clock::now();
   for (std::size_t k = 0; k < steps; ++k) {
-    const double time = d_->time;
-    if (!sampled_) sample(time);
+    cycle_time_ = d_->time;
+    if (!sampled_) sample(cycle_time_);
     sampled_ = false;
-    inject_measurement_faults(time, delay_line_[delay_head_]);  // oldest = delay_samples ago
+    inject_measurement_faults(cycle_time_, delay_line_[delay_head_]);  // oldest = delay_samples ago
     const Measurement& measurement = faulted_;
     update_human(control_step_);  // the step since the start: runs continue one another
     bool command_lost = false;
     double overrun = 0, saturation = 0;
     for (const FaultInjection& f : faults_) {
-      if (!fault_active(f, time)) continue;
+      if (!fault_active(f, cycle_time_)) continue;
       using K = FaultInjection::Kind;
       if (f.kind == K::spasm) human_torque_[f.index] += f.param;
       if (f.kind == K::command_loss) command_lost = true;
@@ -367,15 +369,15 @@ RunResult Simulation::run(Controller& controller, std::size_t steps) {
       if (f.kind == K::actuator_saturation) saturation = f.param;
       injected_ |= 1u << static_cast<int>(f.kind);
     }
-    if (!command_lost) {  // a lost command: the bus repeats the last one
-      controller.compute(measurement, tau_controller_, internals);
-      ++command_counter_;
-    }
+    if (!command_lost) step_.command(controller, measurement);  // a lost command: the bus repeats the last one
     if (saturation != 0) {
+      Eigen::VectorXd& tau_controller = step_.tau_controller();
       for (Eigen::Index a = 0; a < na; ++a) {
         const double range = std::max(std::abs(m_->actuator_ctrlrange[2 * a]), std::abs(m_->actuator_ctrlrange[2 * a + 1]));
-        const double limit = m_->actuator_ctrllimited[a] ? range : supervisor_ ? supervisor_->params().torque_limit[a] : 1.0;
-        tau_controller_[a] = saturation * limit * (tau_controller_[a] < 0 ? -1.0 : 1.0);
+        const double limit = m_->actuator_ctrllimited[a] ? range
+                             : step_.supervisor()   ? step_.supervisor()->params().torque_limit[a]
+                                                    : 1.0;
+        tau_controller[a] = saturation * limit * (tau_controller[a] < 0 ? -1.0 : 1.0);
       }
     }
     // An overrun: the physics runs on with the previous command before this one arrives.
@@ -384,76 +386,9 @@ RunResult Simulation::run(Controller& controller, std::size_t steps) {
       apply_substep_forces();
       mj_step2(m_, d_);
     }
-    tau = tau_controller_;
-    if (supervisor_) {
-      SafetyInput& in = *safety_input_;
-      in.time = d_->time;
-      in.sensor_counter = sensor_counter_;
-      in.command_counter = command_counter_;
-      in.q = measurement.q;
-      in.dq = measurement.dq;
-      in.force = measurement.force;
-      in.moment = measurement.torque;
-      in.tau_command = tau_controller_;
-      dynamics_->gravity(measurement.q, *dynamics_state_);
-      for (Eigen::Index a = 0; a < na; ++a) in.gravity[a] = dynamics_state_->gravity[p_.actuated[static_cast<std::size_t>(a)]];
-      if (supervisor_->params().yield_gain > 0) {
-        // J_i in sensor i's axes: the base-axes Jacobian rotated by R_base_sensor^T.
-        sensor_kinematics_->update(measurement.q, *sensor_kinematics_state_);
-        for (std::size_t i = 0; i < p_.sensors.size(); ++i) {
-          const Eigen::Matrix3d& R = sensor_kinematics_state_->rotation_base[i];
-          const auto& J = sensor_kinematics_state_->jacobian_base[i];
-          const auto r = static_cast<Eigen::Index>(6 * i);
-          in.sensor_jacobian.middleRows<3>(r).noalias() = R.transpose() * J.topRows<3>();
-          in.sensor_jacobian.middleRows<3>(r + 3).noalias() = R.transpose() * J.bottomRows<3>();
-        }
-      }
-      supervisor_->update(in, *safety_state_, *safety_output_);
-      tau = safety_output_->tau;
-    }
+    const Eigen::VectorXd& tau = step_.supervise(measurement, d_->time, sensor_counter_);
     for (Eigen::Index a = 0; a < na; ++a) d_->ctrl[a] = tau[a];
-
-    auto row = log_.row(static_cast<Eigen::Index>(k));
-    Eigen::Index c = 0;
-    row[c++] = time;
-    for (Eigen::Index j = 0; j < nr; ++j) row[c++] = d_->qpos[p_.robot_dofs[static_cast<std::size_t>(j)]];
-    for (Eigen::Index j = 0; j < nr; ++j) row[c++] = d_->qvel[p_.robot_dofs[static_cast<std::size_t>(j)]];
-    row.segment(c, nr) = measurement.q.transpose(); c += nr;
-    row.segment(c, nr) = measurement.dq.transpose(); c += nr;
-    row.segment(c, na) = tau.transpose(); c += na;
-    for (Eigen::Index a = 0; a < na; ++a) row[c++] = d_->actuator_force[a];
-    for (int dof : p_.human.dofs) row[c++] = d_->qpos[dof];
-    const Measurement& latest = delay_line_[(delay_head_ + delay_line_.size() - 1) % delay_line_.size()];
-    for (std::size_t i = 0; i < p_.sensors.size(); ++i) {
-      const auto col = static_cast<Eigen::Index>(i);
-      row.segment<3>(c) = latest.force.col(col).transpose();
-      row.segment<3>(c + 3) = latest.torque.col(col).transpose();
-      row.segment<6>(c + 6) = true_wrench_[i].transpose();
-      c += 12;
-    }
-    for (const auto& w : coupling_wrench_) { row.segment<6>(c) = w.transpose(); c += 6; }
-    if (p_.task_site >= 0) row.segment<3>(c) = vec3(d_->site_xpos + 3 * p_.task_site).transpose();
-    c += 3;
-    if (p_.human.target.cols() > 0) {
-      row.segment<3>(c) = p_.human.target.col(std::min<Eigen::Index>(static_cast<Eigen::Index>(control_step_), p_.human.target.cols() - 1)).transpose();
-    }
-    c += 3;
-    if (p_.human.hand_body >= 0) {
-      const Eigen::Matrix3d R = mat3(d_->xmat + 9 * p_.human.hand_body);
-      row.segment<3>(c) = (vec3(d_->xpos + 3 * p_.human.hand_body) + R * p_.human.hand_point).transpose();
-    }
-    c += 3;
-    if (human_impedance_) row.segment<3>(c) = muscle_force_.transpose();
-    c += 3;
-    row.segment(c, internal_width) = internals.transpose();
-    c += internal_width;
-    if (!faults_.empty()) row[c++] = injected_;
-    if (supervisor_) {
-      row[c++] = static_cast<double>(safety_output_->level);
-      row[c++] = safety_output_->active;
-      row[c++] = safety_output_->yielding ? 1.0 : 0.0;
-      row.segment(c, na) = tau_controller_.transpose();
-    }
+    layout.write(log_.row(static_cast<Eigen::Index>(k)).data());
 
     for (int s = 0; s < substeps_; ++s) {
       mj_step1(m_, d_);

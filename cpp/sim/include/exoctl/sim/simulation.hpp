@@ -20,9 +20,9 @@
 //                full scale / 2^(bits-1), clamped at full scale; optional tare at reset
 //   encoders     q quantized to 2 pi / (counts per revolution x gear ratio); dq a first-order
 //                low-pass of the backward difference of the quantized q
-// Safety (optional): a SafetySupervisor between the controller's torque and ctrl, with g(q) and
-// the sensor frames' Jacobians (for the yielding safe stop) from the robot's own model, at the
-// measured q; faults injected at given times into what the controller and
+// Control: each period one SupervisedStep of the core (step.hpp: measurement -> controller ->
+// optional SafetySupervisor with its inputs from the robot's own model -> ctrl), the same step a
+// device runner calls; faults injected at given times into what the controller and
 // the supervisor see (sensor NaN, stuck sensor, force spike, encoder glitch, bias drift), into the
 // command (saturation, command loss), into the loop timing (overrun: the physics runs on with the
 // old command) and into the human (a spasm: a joint torque burst against the robot).
@@ -43,7 +43,9 @@
 #include "exoctl/admittance.hpp"
 #include "exoctl/dynamics.hpp"
 #include "exoctl/kinematics.hpp"
+#include "exoctl/log_layout.hpp"
 #include "exoctl/safety.hpp"
+#include "exoctl/step.hpp"
 
 namespace exoctl::sim {
 
@@ -97,29 +99,6 @@ struct SimulationParams {
   std::vector<std::string> sensor_names, coupling_names;  ///< for the log's channel names
 };
 
-/// What a controller sees: measured, delayed, quantized.
-struct Measurement {
-  double time = 0;
-  Eigen::VectorXd q, dq;          ///< robot joints, rad, rad/s
-  Eigen::Matrix3Xd force, torque; ///< per sensor, sensor frame, N and N m
-  Eigen::VectorXd tau_applied;    ///< per actuator, N m: what the drives applied over the last period
-};
-
-class Controller {
- public:
-  virtual ~Controller() = default;
-  virtual void reset(const Measurement& measurement) = 0;
-  /// Writes the actuated torques and the internals (same order as internal_channels()).
-  virtual void compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau,
-                       Eigen::Ref<Eigen::VectorXd> internals) = 0;
-  struct Channel {
-    std::string name;
-    int width;
-    std::string unit;
-  };
-  virtual std::vector<Channel> internal_channels() const = 0;
-};
-
 /// A fault injected while time is in [time, time + duration).
 struct FaultInjection {
   enum class Kind {
@@ -156,12 +135,9 @@ class Simulation {
   /// Runs `steps` control periods from the current state; one log row per step.
   RunResult run(Controller& controller, std::size_t steps);
 
-  struct Channel {
-    std::string name;
-    int offset, width;
-    std::string unit, frame;
-  };
-  std::vector<Channel> channels(const Controller& controller) const;
+  /// The log's channels for runs of `controller`: the step's (SupervisedStep::declare_channels)
+  /// and the plant's.
+  std::vector<LogLayout::Channel> channels(const Controller& controller) const;
   /// steps x width, row-major, one row per control step of the last run.
   const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& log() const { return log_; }
   int substeps() const { return substeps_; }
@@ -173,7 +149,7 @@ class Simulation {
   /// Faults for the next runs (times are simulated times); adds the faults/injected channel.
   void set_faults(std::vector<FaultInjection> faults);
   /// The supervisor's state (its fault ring), nullptr without a supervisor.
-  const SafetyState* safety_state() const { return safety_state_ ? &*safety_state_ : nullptr; }
+  const SafetyState* safety_state() const { return step_.safety_state(); }
 
   /// mj_step calls per second of wall time for `steps` plain steps of the same model (a copy of
   /// the current state, so the simulation itself is not advanced).
@@ -183,8 +159,8 @@ class Simulation {
   void apply_substep_forces();
   void sample(double time);
   void update_human(std::size_t step);
-  int fixed_width() const;
-  int safety_width() const;
+  /// Every channel, declared once with its writer (the step's and the plant's).
+  LogLayout layout(const Controller& controller) const;
   bool fault_active(const FaultInjection& f, double time) const {
     return time >= f.time - 1e-12 && time < f.time + f.duration - 1e-12;
   }
@@ -216,20 +192,13 @@ class Simulation {
   // Per-row scratch: true sensor wrenches (robot side), coupling forces on the robot.
   std::vector<Eigen::Matrix<double, 6, 1>> true_wrench_;
   std::vector<Eigen::Matrix<double, 6, 1>> coupling_wrench_;
-  // Safety and fault injection.
-  std::optional<SafetySupervisor> supervisor_;
-  std::optional<SafetyInput> safety_input_;
-  std::optional<SafetyState> safety_state_;
-  std::optional<SafetyOutput> safety_output_;
-  std::optional<Dynamics> dynamics_;
-  std::optional<DynamicsState> dynamics_state_;
-  std::optional<Kinematics> sensor_kinematics_;       // the sensor frames, for the yield
-  std::optional<KinematicsState> sensor_kinematics_state_;
+  // Control and fault injection.
+  SupervisedStep step_;
+  double cycle_time_ = 0;  // time stamp of the current cycle, s (logged)
   std::vector<FaultInjection> faults_;
   Measurement faulted_, stuck_;       // what the controller sees; the frozen sample
   bool stuck_taken_ = false;
-  std::uint64_t sensor_counter_ = 0, command_counter_ = 0;
-  Eigen::VectorXd tau_controller_;
+  std::uint64_t sensor_counter_ = 0;
   std::uint32_t injected_ = 0;        // bit k: FaultInjection::Kind k active this step
 };
 

@@ -1,27 +1,30 @@
 #pragma once
-// The core's controllers behind the simulation's Controller interface. They see only the
-// Measurement (what a device would give them) and keep their own state.
+// The seed pipelines as Controllers of the loop contract (step.hpp). They see only the
+// Measurement (what a device gives them) and keep their own state; the simulation and the device
+// runner drive the same objects.
 
 #include <Eigen/Core>
 
 #include <optional>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "exoctl/kinematics.hpp"
 #include "exoctl/pipeline.hpp"
-#include "exoctl/sim/simulation.hpp"
 #include "exoctl/sliding_mode.hpp"
+#include "exoctl/step.hpp"
 #include "exoctl/velocity_observer.hpp"
 
-namespace exoctl::sim {
+namespace exoctl {
 
 /// Seed 000: TaskSpacePipeline (fusion -> admittance / impedance filter / fixed -> task PID).
 class PipelineController final : public Controller {
  public:
   explicit PipelineController(TaskSpacePipeline pipeline);
   void reset(const Measurement& measurement) override;
-  void compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau,
-               Eigen::Ref<Eigen::VectorXd> internals) override;
-  std::vector<Channel> internal_channels() const override;
+  void compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau) noexcept override;
+  void declare_channels(LogLayout& layout, const std::string& prefix) const override;
   /// For a fixed reference: the pose to regulate to (applied at reset, and at once if running).
   void set_target(const Eigen::Vector3d& position, const Eigen::Matrix3d& rotation);
 
@@ -49,9 +52,8 @@ class SlidingModeController final : public Controller {
                         std::vector<int> actuated, int sensor, PlaneConstraint plane, Reference reference,
                         std::optional<VelocityObserver> observer = std::nullopt);
   void reset(const Measurement& measurement) override;
-  void compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau,
-               Eigen::Ref<Eigen::VectorXd> internals) override;
-  std::vector<Channel> internal_channels() const override;
+  void compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau) noexcept override;
+  void declare_channels(LogLayout& layout, const std::string& prefix) const override;
 
  private:
   SlidingModeForcePosition controller_;
@@ -71,8 +73,9 @@ class SlidingModeController final : public Controller {
   SlidingModeInput input_;
   Eigen::MatrixXd position_jacobian_;
   Eigen::VectorXd engage_command_;
+  double phi_ = 0;  // plane value at the task frame, m (logged)
   std::size_t step_ = 0;
   double start_time_ = 0;
 };
 
-}  // namespace exoctl::sim
+}  // namespace exoctl

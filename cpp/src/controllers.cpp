@@ -1,11 +1,11 @@
-#include "exoctl/sim/controllers.hpp"
+#include "exoctl/controllers.hpp"
 
 #include <algorithm>
 #include <cmath>
 
 #include "exoctl/params.hpp"
 
-namespace exoctl::sim {
+namespace exoctl {
 
 PipelineController::PipelineController(TaskSpacePipeline pipeline)
     : pipeline_(std::move(pipeline)), state_(pipeline_), output_(pipeline_) {}
@@ -19,26 +19,38 @@ void PipelineController::set_target(const Eigen::Vector3d& position, const Eigen
   target_ = std::make_pair(position, rotation);
 }
 
-void PipelineController::compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau,
-                                 Eigen::Ref<Eigen::VectorXd> internals) {
+void PipelineController::compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau) noexcept {
   pipeline_.update(measurement.q, measurement.dq, measurement.force, measurement.torque, state_, output_);
   tau = output_.tau;
-  Eigen::Index c = 0;
-  internals.segment<6>(c) = output_.wrench_base; c += 6;
-  internals.segment(c, 6) = output_.reference.x_desired; c += 6;
-  const Eigen::Index n = output_.controller.error.size();
-  internals.segment(c, n) = output_.controller.error; c += n;
-  internals.segment(c, n) = state_.controller.integral; c += n;
-  internals[c++] = output_.controller.augmentation.manipulability;
-  internals[c++] = output_.fault ? 1.0 : 0.0;
-  internals[c++] = output_.controller.flags.saturated ? 1.0 : 0.0;
 }
 
-std::vector<Controller::Channel> PipelineController::internal_channels() const {
+namespace {
+
+// A writer copying `source` (its size fixed before the loop) into the row.
+template <typename Vector>
+LogLayout::Writer copy_of(const Vector& source) {
+  return [&source](double* out) { Eigen::Map<Eigen::VectorXd>(out, source.size()) = source; };
+}
+
+LogLayout::Writer value_of(const double& source) {
+  return [&source](double* out) { *out = source; };
+}
+
+LogLayout::Writer flag_of(const bool& source) {
+  return [&source](double* out) { *out = source ? 1.0 : 0.0; };
+}
+
+}  // namespace
+
+void PipelineController::declare_channels(LogLayout& layout, const std::string& prefix) const {
   const int n = static_cast<int>(pipeline_.controller().coordinates());
-  return {{"wrench_base", 6, "N, N m"},   {"x_desired", 6, "m, rad"}, {"task_error", n, "m, rad"},
-          {"integral", n, "N, N m"},      {"manipulability", 1, ""},  {"fault", 1, ""},
-          {"saturated", 1, ""}};
+  layout.add(prefix + "wrench_base", 6, "N, N m", "", copy_of(output_.wrench_base));
+  layout.add(prefix + "x_desired", 6, "m, rad", "", copy_of(output_.reference.x_desired));
+  layout.add(prefix + "task_error", n, "m, rad", "", copy_of(output_.controller.error));
+  layout.add(prefix + "integral", n, "N, N m", "", copy_of(state_.controller.integral));
+  layout.add(prefix + "manipulability", 1, "", "", value_of(output_.controller.augmentation.manipulability));
+  layout.add(prefix + "fault", 1, "", "", flag_of(output_.fault));
+  layout.add(prefix + "saturated", 1, "", "", flag_of(output_.controller.flags.saturated));
 }
 
 SlidingModeController::SlidingModeController(SlidingModeForcePosition controller, Kinematics kinematics,
@@ -93,8 +105,7 @@ void SlidingModeController::reset(const Measurement& measurement) {
   start_time_ = measurement.time;
 }
 
-void SlidingModeController::compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau,
-                                    Eigen::Ref<Eigen::VectorXd> internals) {
+void SlidingModeController::compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau) noexcept {
   const Eigen::Index n = controller_.joints();
   const Eigen::Index column = std::min<Eigen::Index>(static_cast<Eigen::Index>(step_), reference_.q_desired.cols() - 1);
   kinematics_.update(measurement.q, kinematics_state_);
@@ -133,32 +144,26 @@ void SlidingModeController::compute(const Measurement& measurement, Eigen::Ref<E
   }
   controller_.update(input_, state_, output_);
   tau = output_.tau;
-  Eigen::Index c = 0;
-  internals.segment(c, n) = output_.S_p; c += n;
-  internals.segment(c, n) = output_.S_qp; c += n;
-  internals.segment(c, n) = output_.S_vp; c += n;
-  internals.segment(c, n) = output_.S_r; c += n;
-  internals.segment(c, n) = input_.q_desired; c += n;
-  internals.segment(c, n) = input_.dq; c += n;
-  internals[c++] = output_.S_F;
-  internals[c++] = output_.S_qF;
-  internals[c++] = output_.S_vF;
-  internals[c++] = input_.lambda;
-  internals[c++] = input_.lambda_desired;
-  internals[c++] = plane_.value(kinematics_state_.position_base[0]);
-  internals[c++] = output_.flags.fault ? 1.0 : 0.0;
-  internals[c++] = output_.flags.saturated ? 1.0 : 0.0;
+  phi_ = plane_.value(kinematics_state_.position_base[0]);
   ++step_;
 }
 
-std::vector<Controller::Channel> SlidingModeController::internal_channels() const {
+void SlidingModeController::declare_channels(LogLayout& layout, const std::string& prefix) const {
   const int n = static_cast<int>(controller_.joints());
-  return {{"S_p", n, "rad/s"},      {"S_qp", n, "rad/s"},       {"S_vp", n, "rad/s"},
-          {"S_r", n, "rad/s"},      {"q_desired", n, "rad"},    {"dq", n, "rad/s"},
-          {"S_F", 1, "N s"},
-          {"S_qF", 1, "N s"},       {"S_vF", 1, "N s"},         {"lambda", 1, "N"},
-          {"lambda_desired", 1, "N"}, {"phi", 1, "m"},          {"fault", 1, ""},
-          {"saturated", 1, ""}};
+  layout.add(prefix + "S_p", n, "rad/s", "", copy_of(output_.S_p));
+  layout.add(prefix + "S_qp", n, "rad/s", "", copy_of(output_.S_qp));
+  layout.add(prefix + "S_vp", n, "rad/s", "", copy_of(output_.S_vp));
+  layout.add(prefix + "S_r", n, "rad/s", "", copy_of(output_.S_r));
+  layout.add(prefix + "q_desired", n, "rad", "", copy_of(input_.q_desired));
+  layout.add(prefix + "dq", n, "rad/s", "", copy_of(input_.dq));
+  layout.add(prefix + "S_F", 1, "N s", "", value_of(output_.S_F));
+  layout.add(prefix + "S_qF", 1, "N s", "", value_of(output_.S_qF));
+  layout.add(prefix + "S_vF", 1, "N s", "", value_of(output_.S_vF));
+  layout.add(prefix + "lambda", 1, "N", "", value_of(input_.lambda));
+  layout.add(prefix + "lambda_desired", 1, "N", "", value_of(input_.lambda_desired));
+  layout.add(prefix + "phi", 1, "m", "", value_of(phi_));
+  layout.add(prefix + "fault", 1, "", "", flag_of(output_.flags.fault));
+  layout.add(prefix + "saturated", 1, "", "", flag_of(output_.flags.saturated));
 }
 
-}  // namespace exoctl::sim
+}  // namespace exoctl

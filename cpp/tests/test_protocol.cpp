@@ -1,0 +1,145 @@
+// The device protocol's codec: the CRC is the standard one, every field survives a round trip
+// bit for bit, any single flipped bit is caught, and the header's checks name what is wrong.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "exoctl/device/protocol.hpp"
+#include "no_malloc.hpp"
+
+namespace {
+
+using namespace exoctl::device;
+using exoctl::testing::NoMallocScope;
+
+const Shape kShape{5, 4, 1};  // the L-Exos: 5 joints, 4 drives, the handle sensor
+
+TEST(Protocol, Crc32IsTheIeeeCheckValue) {
+  const char* check = "123456789";  // the CRC-32/ISO-HDLC check string
+  EXPECT_EQ(crc32(reinterpret_cast<const std::uint8_t*>(check), 9), 0xCBF43926u);
+}
+
+StatePacket sample_state() {
+  StatePacket s = make_state(kShape);
+  s.sequence = 0xA1B2C3D4;
+  s.device_time_ns = 0x0102030405060708ull;
+  s.status = kStatusWatchdogHold;
+  s.command_sequence = 77;
+  s.q << 0.1, -0.2, 0.3, 1.0, std::nextafter(0.2, 1.0);
+  s.dq << -1e-300, 2, 3, 4, -5;
+  s.wrench.col(0) << 1, -2, 3, 0.5, -0.25, 1e9;
+  s.tau_applied << -30, 30, 19.999, -0.0;
+  return s;
+}
+
+TEST(Protocol, StateRoundTripIsExactAndLittleEndian) {
+  const StatePacket sent = sample_state();
+  std::vector<std::uint8_t> bytes(state_bytes(kShape));
+  // 16 header + 8 + 4 + 4 + 8 (2 * 5 + 6 + 4) + 4 CRC
+  ASSERT_EQ(bytes.size(), 16u + 16u + 160u + 4u);
+  StatePacket got = make_state(kShape);
+  {
+    NoMallocScope scope;
+    EXPECT_EQ(encode_state(sent, kShape, bytes.data()), bytes.size());
+    EXPECT_EQ(decode_state(bytes.data(), bytes.size(), kShape, got), DecodeError::none);
+    EXPECT_EQ(scope.allocations(), 0u);
+  }
+  EXPECT_EQ(bytes[0], 'E');
+  EXPECT_EQ(bytes[3], 'C');
+  EXPECT_EQ(bytes[12], 0xD4);  // the sequence's low byte first
+  EXPECT_EQ(bytes[16], 0x08);  // the device time's low byte first
+  EXPECT_EQ(got.sequence, sent.sequence);
+  EXPECT_EQ(got.device_time_ns, sent.device_time_ns);
+  EXPECT_EQ(got.status, sent.status);
+  EXPECT_EQ(got.command_sequence, sent.command_sequence);
+  EXPECT_EQ(got.q, sent.q);
+  EXPECT_EQ(got.dq, sent.dq);
+  EXPECT_EQ(got.wrench, sent.wrench);
+  EXPECT_EQ(got.tau_applied, sent.tau_applied);
+  EXPECT_TRUE(std::signbit(got.tau_applied[3]));
+}
+
+TEST(Protocol, CommandRoundTripIsExact) {
+  CommandPacket sent = make_command(kShape);
+  sent.sequence = 9;
+  sent.state_sequence = 8;
+  sent.mode = CommandMode::hold;
+  sent.tau << 1.5, -2.25, 1e-12, -20;
+  std::vector<std::uint8_t> bytes(command_bytes(kShape));
+  ASSERT_EQ(bytes.size(), 16u + 8u + 32u + 4u);
+  encode_command(sent, kShape, bytes.data());
+  CommandPacket got = make_command(kShape);
+  ASSERT_EQ(decode_command(bytes.data(), bytes.size(), kShape, got), DecodeError::none);
+  EXPECT_EQ(got.sequence, 9u);
+  EXPECT_EQ(got.state_sequence, 8u);
+  EXPECT_EQ(got.mode, CommandMode::hold);
+  EXPECT_EQ(got.tau, sent.tau);
+}
+
+TEST(Protocol, EveryFlippedBitIsCaught) {
+  std::vector<std::uint8_t> bytes(state_bytes(kShape));
+  encode_state(sample_state(), kShape, bytes.data());
+  StatePacket got = make_state(kShape);
+  for (std::size_t bit = 0; bit < 8 * bytes.size(); ++bit) {
+    bytes[bit / 8] ^= static_cast<std::uint8_t>(1u << (bit % 8));
+    ASSERT_EQ(decode_state(bytes.data(), bytes.size(), kShape, got), DecodeError::bad_crc) << "bit " << bit;
+    bytes[bit / 8] ^= static_cast<std::uint8_t>(1u << (bit % 8));
+  }
+  EXPECT_EQ(decode_state(bytes.data(), bytes.size(), kShape, got), DecodeError::none);
+}
+
+TEST(Protocol, HeaderChecksNameTheProblem) {
+  StatePacket got = make_state(kShape);
+  std::vector<std::uint8_t> bytes(state_bytes(kShape));
+  encode_state(sample_state(), kShape, bytes.data());
+  EXPECT_EQ(decode_state(bytes.data(), 19, kShape, got), DecodeError::too_short);  // header + CRC is 20
+  EXPECT_EQ(decode_state(bytes.data(), bytes.size() - 1, kShape, got), DecodeError::bad_crc);
+  // A well-formed packet of another shape or type (CRC valid).
+  const Shape other{5, 4, 2};
+  std::vector<std::uint8_t> wide(state_bytes(other));
+  StatePacket two = make_state(other);
+  encode_state(two, other, wide.data());
+  EXPECT_EQ(decode_state(wide.data(), wide.size(), kShape, got), DecodeError::wrong_length);
+  std::vector<std::uint8_t> command(command_bytes(kShape));
+  encode_command(make_command(kShape), kShape, command.data());
+  EXPECT_EQ(decode_state(command.data(), command.size(), kShape, got), DecodeError::wrong_type);
+  // Version 2 and a wrong magic, re-sealed with a valid CRC.
+  auto reseal = [](std::vector<std::uint8_t>& b) {
+    const std::uint32_t crc = crc32(b.data(), b.size() - 4);
+    for (int i = 0; i < 4; ++i) b[b.size() - 4 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
+  };
+  bytes[4] = 2;
+  reseal(bytes);
+  EXPECT_EQ(decode_state(bytes.data(), bytes.size(), kShape, got), DecodeError::bad_version);
+  bytes[4] = 1;
+  bytes[0] = 'X';
+  reseal(bytes);
+  EXPECT_EQ(decode_state(bytes.data(), bytes.size(), kShape, got), DecodeError::bad_magic);
+}
+
+TEST(Protocol, HandshakeMismatchNamesTheFirstDifferingField) {
+  const Description lexos = describe("l-exos", 5, 4, 1, 300000);
+  std::vector<std::uint8_t> bytes(description_bytes());
+  encode_description(PacketType::welcome, 1, lexos, bytes.data());
+  Description got;
+  std::uint32_t sequence = 0;
+  ASSERT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::welcome, sequence, got), DecodeError::none);
+  EXPECT_EQ(sequence, 1u);
+  EXPECT_EQ(mismatch(lexos, got), "");
+  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got), DecodeError::wrong_type);
+  EXPECT_EQ(mismatch(lexos, describe("exo-ul7", 5, 4, 1, 300000)), "the device is robot exo-ul7, the scenario's is l-exos");
+  EXPECT_EQ(mismatch(lexos, describe("l-exos", 5, 4, 2, 300000)), "the device has 2 force sensors, the scenario 1");
+  EXPECT_EQ(mismatch(lexos, describe("l-exos", 5, 4, 1, 300001)),
+            "the device's control period is 300001 ns, the scenario's 300000 ns");
+  EXPECT_THROW(describe(std::string(32, 'x'), 5, 4, 1, 1), std::invalid_argument);
+  EXPECT_NO_THROW(describe(std::string(31, 'x'), 5, 4, 1, 1));  // 31 characters + NUL fit
+  char reason[kReasonBytes];
+  std::vector<std::uint8_t> refuse(refuse_bytes());
+  encode_refuse(2, "the device is robot exo-ul7, the scenario's is l-exos", refuse.data());
+  ASSERT_EQ(decode_refuse(refuse.data(), refuse.size(), reason), DecodeError::none);
+  EXPECT_STREQ(reason, "the device is robot exo-ul7, the scenario's is l-exos");
+}
+
+}  // namespace

@@ -1,0 +1,190 @@
+// The loop contract: the log layout's declarations, the supervised step's inputs from the robot's
+// own model (checked against pinocchio directly), and an allocation-free cycle with the seed-003
+// controller on the L-Exos.
+#include <gtest/gtest.h>
+
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+
+#include <stdexcept>
+
+#include "exoctl/controllers.hpp"
+#include "exoctl/kinematics.hpp"
+#include "exoctl/log_layout.hpp"
+#include "exoctl/step.hpp"
+#include "no_malloc.hpp"
+
+namespace {
+
+using exoctl::testing::NoMallocScope;
+const std::string kLExos = std::string(EXOCTL_MODELS_DIR) + "/l-exos.xml";
+
+void expect_refused(exoctl::LogLayout& layout, const std::string& name, int width, bool writer,
+                    const std::string& message) {
+  try {
+    layout.add(name, width, "", "", writer ? exoctl::LogLayout::Writer([](double*) {}) : exoctl::LogLayout::Writer());
+    FAIL() << "accepted " << name;
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), message);
+  }
+}
+
+TEST(LogLayout, OffsetsFollowTheDeclarationsAndWritersFillTheirColumns) {
+  exoctl::LogLayout layout;
+  layout.add("a", 1, "s", "", [](double* v) { v[0] = 1.5; });
+  layout.add("b", 3, "m", "base", [](double* v) { v[0] = 2, v[1] = 3, v[2] = 4; });
+  layout.add("c", 2, "N", "sensor", [](double* v) { v[0] = -1, v[1] = -2; });
+  ASSERT_EQ(layout.channels().size(), 3u);
+  EXPECT_EQ(layout.width(), 6);
+  EXPECT_EQ(layout.channels()[1].offset, 1);
+  EXPECT_EQ(layout.channels()[2].offset, 4);
+  EXPECT_EQ(layout.channels()[1].frame, "base");
+  double row[6] = {0, 0, 0, 0, 0, 0};
+  layout.write(row);
+  const double expected[6] = {1.5, 2, 3, 4, -1, -2};
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(row[i], expected[i]) << i;
+  expect_refused(layout, "b", 1, true, "log channel b is declared twice");
+  expect_refused(layout, "", 1, true, "a log channel needs a name");
+  expect_refused(layout, "d", 0, true, "log channel d: width must be >= 1, got 0");
+  expect_refused(layout, "d", 1, false, "log channel d needs a writer");
+  layout.add("d", 1, "", "", [](double* v) { *v = 0; });  // width 1 is the smallest accepted
+  EXPECT_EQ(layout.width(), 7);
+}
+
+// A controller with a fixed torque and one internal channel.
+class FixedTorque final : public exoctl::Controller {
+ public:
+  explicit FixedTorque(Eigen::VectorXd tau) : tau_(std::move(tau)) {}
+  void reset(const exoctl::Measurement&) override { calls_ = 0; }
+  void compute(const exoctl::Measurement&, Eigen::Ref<Eigen::VectorXd> tau) noexcept override {
+    tau = tau_;
+    ++calls_;
+  }
+  void declare_channels(exoctl::LogLayout& layout, const std::string& prefix) const override {
+    layout.add(prefix + "calls", 1, "", "", [this](double* v) { *v = calls_; });
+  }
+
+ private:
+  Eigen::VectorXd tau_;
+  double calls_ = 0;
+};
+
+// L-Exos: 5 joints, the first 4 driven, one 3-axis sensor at the handle.
+exoctl::SafetyParams lexos_safety() {
+  exoctl::SafetyParams p;
+  p.dt = 1.0 / 1024;
+  p.actuated = {0, 1, 2, 3};
+  p.torque_limit = Eigen::VectorXd::Constant(4, 100);
+  p.torque_rate_limit = Eigen::VectorXd::Constant(4, INFINITY);
+  p.velocity_limit = Eigen::VectorXd::Constant(5, 5);
+  p.joint_lower = Eigen::VectorXd::Constant(5, -1.5);
+  p.joint_upper = Eigen::VectorXd::Constant(5, 1.5);
+  p.joint_lower[3] = 0;
+  p.joint_upper[3] = 2.2;
+  p.robot_lower = p.joint_lower.array() - 0.05;
+  p.robot_upper = p.joint_upper.array() + 0.05;
+  p.force_limit = Eigen::VectorXd::Constant(1, 30);
+  p.moment_limit = Eigen::VectorXd::Constant(1, INFINITY);
+  p.full_scale = Eigen::MatrixXd::Constant(6, 1, 200);
+  p.force_jump = INFINITY;
+  p.hold_damping = Eigen::VectorXd::Constant(4, 2);
+  p.yield_gain = 0.5;
+  return p;
+}
+
+exoctl::Measurement lexos_measurement() {
+  exoctl::Measurement m(5, 1, 4);
+  m.q << 0.1, -0.2, 0.3, 1.0, 0.2;
+  m.force.col(0) << 3, -2, 5;
+  return m;
+}
+
+TEST(SupervisedStep, WithoutSupervisorTheCommandIsTheControllersTorque) {
+  exoctl::SupervisedStep step(5, {0, 1, 2, 3});
+  FixedTorque controller(Eigen::Vector4d(1, -2, 3, -4));
+  exoctl::Measurement m = lexos_measurement();
+  exoctl::LogLayout layout;
+  step.declare_channels(layout, controller);
+  ASSERT_EQ(layout.width(), 5 + 5 + 4 + 1);
+  EXPECT_EQ(layout.channels()[3].name, "controller/calls");
+  std::vector<double> row(static_cast<std::size_t>(layout.width()));
+  step.update(controller, m, 0, 1);
+  layout.write(row.data());
+  EXPECT_EQ(step.tau_command(), Eigen::Vector4d(1, -2, 3, -4));
+  EXPECT_EQ(Eigen::Map<Eigen::VectorXd>(row.data(), 5), m.q);
+  EXPECT_EQ(Eigen::Map<Eigen::VectorXd>(row.data() + 10, 4), Eigen::Vector4d(1, -2, 3, -4));
+  EXPECT_EQ(row[14], 1.0);
+}
+
+// Entering the yielding safe stop on an interaction force at rest: tau = g(q) + k J^T [F; 0] on the
+// driven joints, with g and the handle frame's LOCAL Jacobian computed here by pinocchio directly.
+TEST(SupervisedStep, SupervisorInputsComeFromTheRobotsModel) {
+  pinocchio::Model model = exoctl::load_mjcf_model(kLExos);
+  exoctl::SupervisedStep step(5, {0, 1, 2, 3});
+  step.set_supervisor(exoctl::SafetySupervisor(lexos_safety()), model, {"handle_sensor"});
+  FixedTorque controller(Eigen::Vector4d(1, -2, 3, -4));
+  exoctl::Measurement m = lexos_measurement();
+  step.update(controller, m, 1.0 / 1024, 1);
+  EXPECT_EQ(step.safety_output()->level, exoctl::SafetyLevel::running);
+  EXPECT_EQ(step.tau_command(), Eigen::Vector4d(1, -2, 3, -4));
+  m.force.col(0) << 30, 0, 1;  // |F| just above 30 N
+  step.update(controller, m, 2.0 / 1024, 2);
+  ASSERT_EQ(step.safety_output()->level, exoctl::SafetyLevel::safe_stop);
+  ASSERT_TRUE(step.safety_output()->yielding);
+
+  pinocchio::Data data(model);
+  const Eigen::VectorXd g = pinocchio::computeGeneralizedGravity(model, data, m.q);
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(6, model.nv);
+  pinocchio::computeFrameJacobian(model, data, m.q, model.getFrameId("handle_sensor"), pinocchio::LOCAL, J);
+  Eigen::Matrix<double, 6, 1> wrench;
+  wrench << m.force.col(0), Eigen::Vector3d::Zero();
+  const Eigen::VectorXd expected = (g + 0.5 * J.transpose() * wrench).head(4);
+  EXPECT_LT((step.tau_command() - expected).norm(), 1e-12) << step.tau_command().transpose();
+  // The sign matters: the feed-through pushes the way the patient pushes.
+  EXPECT_GT((step.tau_command() - g.head(4)).dot((J.transpose() * wrench).head(4)), 0);
+}
+
+TEST(SupervisedStep, SeedThreeCycleDoesNotAllocate) {
+  pinocchio::Model model = exoctl::load_mjcf_model(kLExos);
+  exoctl::SlidingModeParams gains;
+  gains.dt = 3e-4;
+  gains.Kd = Eigen::VectorXd::Constant(4, 10);
+  gains.alpha1 = Eigen::VectorXd::Constant(4, 25);
+  gains.gamma1 = Eigen::VectorXd::Constant(4, 0.5);
+  gains.alpha2 = 4;
+  gains.gamma2 = 0.01;
+  gains.rho_position = gains.rho_force = 200;
+  gains.eta = 3.1;
+  gains.beta = 0.8;
+  gains.mu = 10;
+  gains.torque_limit = Eigen::VectorXd::Constant(4, 30);
+  exoctl::SlidingModeController::Reference reference{Eigen::MatrixXd::Constant(4, 20, 0.3),
+                                                     Eigen::MatrixXd::Zero(4, 20), Eigen::VectorXd::Constant(20, 5),
+                                                     Eigen::VectorXd()};
+  exoctl::SlidingModeController controller(
+      exoctl::SlidingModeForcePosition(4, gains), exoctl::Kinematics(model, {{"end_effector"}, {"handle_sensor"}}),
+      {0, 1, 2, 3}, 0, exoctl::PlaneConstraint{Eigen::Vector3d::UnitZ(), 0.0}, reference,
+      exoctl::VelocityObserver(model, exoctl::VelocityObserverParams{3e-4, 10.0, "handle_sensor"}));
+  exoctl::SupervisedStep step(5, {0, 1, 2, 3});
+  exoctl::SafetyParams safety = lexos_safety();
+  safety.dt = 3e-4;
+  step.set_supervisor(exoctl::SafetySupervisor(safety), model, {"handle_sensor"});
+  exoctl::LogLayout layout;
+  step.declare_channels(layout, controller);
+  std::vector<double> row(static_cast<std::size_t>(layout.width()));
+  exoctl::Measurement m = lexos_measurement();
+  controller.reset(m);
+  NoMallocScope scope;
+  for (int k = 1; k <= 10; ++k) {
+    m.time = k * 3e-4;
+    m.q[0] += 1e-4;
+    step.update(controller, m, m.time, static_cast<std::uint64_t>(k));
+    layout.write(row.data());
+  }
+  EXPECT_EQ(scope.allocations(), 0u);
+  EXPECT_EQ(step.safety_output()->level, exoctl::SafetyLevel::running);
+  EXPECT_TRUE(step.tau_command().allFinite());
+}
+
+}  // namespace
