@@ -13,19 +13,18 @@
 #include "exoctl/sliding_mode.hpp"
 #include "exoctl/task_pid.hpp"
 #include "exoctl/time_base_generator.hpp"
+#include "fixtures.hpp"
 #include "no_malloc.hpp"
 
 namespace {
 
+using exoctl::testing::exo_pipeline_params;
+using exoctl::testing::lexos_gains;
+using exoctl::testing::no_bounds;
 using exoctl::testing::NoMallocScope;
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 const double kInf = std::numeric_limits<double>::infinity();
 const std::string kExoUl7 = std::string(EXOCTL_MODELS_DIR) + "/exo-ul7.xml";
-
-exoctl::ReferenceBounds no_bounds(Eigen::Index n) {
-  return {Eigen::VectorXd::Zero(n), Eigen::VectorXd::Constant(n, kInf),
-          Eigen::VectorXd::Constant(n, -kInf), Eigen::VectorXd::Constant(n, kInf)};
-}
 
 // Two sensors: one at (0, 0.1, 0) rotated 90 deg about z with a moment arm, one at the origin.
 TEST(WrenchFusion, HandBuiltExample) {
@@ -266,22 +265,6 @@ TEST(AugmentedTaskSpace, NullRowIsOrthogonalAndDampedNearSingularity) {
   EXPECT_TRUE(output.jacobian.allFinite());
 }
 
-exoctl::SlidingModeParams lexos_gains(Eigen::Index n) {
-  exoctl::SlidingModeParams p;
-  p.dt = 3e-4;
-  p.Kd = Eigen::VectorXd::Constant(n, 10);
-  p.alpha1 = Eigen::VectorXd::Constant(n, 25);
-  p.gamma1 = Eigen::VectorXd::Constant(n, 0.5);
-  p.alpha2 = 4;
-  p.gamma2 = 0.01;
-  p.rho_position = p.rho_force = 200;
-  p.eta = 3.1;
-  p.beta = 0.8;
-  p.mu = 10;
-  p.torque_limit = Eigen::VectorXd::Constant(n, 30);
-  return p;
-}
-
 TEST(SlidingMode, FirstStepByHand) {
   exoctl::SlidingModeForcePosition smc(2, lexos_gains(2));
   exoctl::SlidingModeState state(2);
@@ -419,22 +402,6 @@ TEST(ModelImpedance, UpdateDoesNotAllocate) {
   EXPECT_EQ(scope.allocations(), 0u);
   EXPECT_FALSE(output.flags.fault);
   EXPECT_TRUE(output.tau.allFinite());
-}
-
-exoctl::TaskSpacePipelineParams exo_pipeline_params(bool gravity) {
-  exoctl::TaskSpacePipelineParams p;
-  p.sensor_frames = {"upper_arm_sensor", "forearm_sensor", "handle_sensor"};
-  p.fusion = {Eigen::Vector3d::Ones(), Eigen::Vector3d::Ones(), {true, true, false}};
-  p.admittance = {1e-3, Eigen::VectorXd::Constant(6, 0.01), Eigen::VectorXd::Constant(6, 0.001),
-                  Eigen::VectorXd::Constant(6, 1e-4), 20, no_bounds(6)};
-  p.controller.Kp = Eigen::VectorXd::Constant(7, 500);
-  p.controller.Ki = Eigen::VectorXd::Constant(7, 10);
-  p.controller.Kd = Eigen::VectorXd::Constant(7, 20);
-  p.controller.integral_limit = Eigen::VectorXd::Constant(7, kInf);
-  p.controller.torque_limit = Eigen::VectorXd::Constant(7, 40);
-  p.controller.gravity_compensation = gravity;
-  p.controller.augmentation.b = Eigen::VectorXd::Unit(7, 6);
-  return p;
 }
 
 TEST(TaskSpacePipeline, UpdateDoesNotAllocateAndFailsSafe) {

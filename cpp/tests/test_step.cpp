@@ -13,12 +13,14 @@
 #include "exoctl/kinematics.hpp"
 #include "exoctl/log_layout.hpp"
 #include "exoctl/step.hpp"
+#include "fixtures.hpp"
 #include "no_malloc.hpp"
 
 namespace {
 
 using exoctl::testing::NoMallocScope;
 const std::string kLExos = std::string(EXOCTL_MODELS_DIR) + "/l-exos.xml";
+const std::string kExoUl7 = std::string(EXOCTL_MODELS_DIR) + "/exo-ul7.xml";
 
 void expect_refused(exoctl::LogLayout& layout, const std::string& name, int width, bool writer,
                     const std::string& message) {
@@ -147,18 +149,7 @@ TEST(SupervisedStep, SupervisorInputsComeFromTheRobotsModel) {
 
 TEST(SupervisedStep, SeedThreeCycleDoesNotAllocate) {
   pinocchio::Model model = exoctl::load_mjcf_model(kLExos);
-  exoctl::SlidingModeParams gains;
-  gains.dt = 3e-4;
-  gains.Kd = Eigen::VectorXd::Constant(4, 10);
-  gains.alpha1 = Eigen::VectorXd::Constant(4, 25);
-  gains.gamma1 = Eigen::VectorXd::Constant(4, 0.5);
-  gains.alpha2 = 4;
-  gains.gamma2 = 0.01;
-  gains.rho_position = gains.rho_force = 200;
-  gains.eta = 3.1;
-  gains.beta = 0.8;
-  gains.mu = 10;
-  gains.torque_limit = Eigen::VectorXd::Constant(4, 30);
+  const exoctl::SlidingModeParams gains = exoctl::testing::lexos_gains(4);
   exoctl::SlidingModeController::Reference reference{Eigen::MatrixXd::Constant(4, 20, 0.3),
                                                      Eigen::MatrixXd::Zero(4, 20), Eigen::VectorXd::Constant(20, 5),
                                                      Eigen::VectorXd()};
@@ -185,6 +176,29 @@ TEST(SupervisedStep, SeedThreeCycleDoesNotAllocate) {
   EXPECT_EQ(scope.allocations(), 0u);
   EXPECT_EQ(step.safety_output()->level, exoctl::SafetyLevel::running);
   EXPECT_TRUE(step.tau_command().allFinite());
+}
+
+// Seed 000 through the same step (no supervisor here: the supervisor's part is the test above).
+TEST(SupervisedStep, SeedZeroCycleDoesNotAllocate) {
+  const pinocchio::Model model = exoctl::load_mjcf_model(kExoUl7);
+  exoctl::PipelineController controller(exoctl::TaskSpacePipeline(model, exoctl::testing::exo_pipeline_params(true)));
+  exoctl::SupervisedStep step(7, {0, 1, 2, 3, 4, 5, 6});
+  exoctl::LogLayout layout;
+  step.declare_channels(layout, controller);
+  std::vector<double> row(static_cast<std::size_t>(layout.width()));
+  exoctl::Measurement m(7, 3, 7);
+  m.q.setConstant(0.4);
+  m.force.setOnes();
+  controller.reset(m);
+  NoMallocScope scope;
+  for (int k = 1; k <= 10; ++k) {
+    m.time = k * 1e-3;
+    step.update(controller, m, m.time, static_cast<std::uint64_t>(k));
+    layout.write(row.data());
+  }
+  EXPECT_EQ(scope.allocations(), 0u);
+  EXPECT_TRUE(step.tau_command().allFinite());
+  EXPECT_GT(step.tau_command().norm(), 0);  // gravity compensation at least
 }
 
 }  // namespace
