@@ -29,6 +29,14 @@ add_library(mujoco::mujoco SHARED IMPORTED)
 set_target_properties(mujoco::mujoco PROPERTIES IMPORTED_LOCATION "${MUJOCO_LIBRARY}"
   INTERFACE_INCLUDE_DIRECTORIES "${MUJOCO_PACKAGE_DIR}/include")
 
+# The controllers' pinocchio model built from MuJoCo's compiled model (exoctl/models/robot_model.hpp):
+# the core takes a pinocchio::Model and never links MuJoCo.
+add_library(exoctl_models STATIC cpp/models/src/robot_model.cpp)
+target_include_directories(exoctl_models PUBLIC cpp/models/include)
+target_link_libraries(exoctl_models PUBLIC pinocchio::pinocchio_default mujoco::mujoco)
+set_target_properties(exoctl_models PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(exoctl_models PRIVATE -Wall -Wextra)
+
 # The simulation: the plant and closed loop on MuJoCo, kept out of the core (controllers never
 # depend on the simulator).
 add_library(exoctl_sim STATIC cpp/sim/src/simulation.cpp cpp/sim/src/controllers.cpp)
@@ -39,8 +47,8 @@ target_compile_options(exoctl_sim PRIVATE -Wall -Wextra)
 
 nanobind_add_module(_core NB_STATIC bindings/module.cpp bindings/expose_kinematics.cpp
   bindings/expose_controllers.cpp bindings/expose_pipeline.cpp bindings/expose_sim.cpp
-  bindings/expose_design.cpp bindings/expose_safety.cpp)
-target_link_libraries(_core PRIVATE exoctl_core exoctl_sim)
+  bindings/expose_design.cpp bindings/expose_safety.cpp bindings/expose_models.cpp)
+target_link_libraries(_core PRIVATE exoctl_core exoctl_sim exoctl_models)
 # At run time pinocchio's shared libraries sit in site-packages/cmeel.prefix/lib and MuJoCo's in
 # site-packages/mujoco.
 set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib;$ORIGIN/../mujoco")

@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "exoctl/certify.hpp"
+#include "exoctl/models/robot_model.hpp"
 #include "expose.hpp"
 
 namespace nb = nanobind;
@@ -34,7 +35,7 @@ void expose_design(nb::module_& m) {
             AugmentedTaskSpaceParams augmentation{
                 b ? *b : Eigen::VectorXd(Eigen::VectorXd::Unit(n, n - 1)),
                 manipulability_threshold, damping_max};
-            new (self) Certifier(load_mjcf_model(mjcf_path),
+            new (self) Certifier(models::load_robot_model(mjcf_path),
                                  CertifierParams{frame, std::move(task_rows), std::move(joints),
                                                  std::move(q_fixed), std::move(augmentation),
                                                  fd_step});

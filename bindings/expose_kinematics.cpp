@@ -4,6 +4,7 @@
 
 #include "exoctl/kinematics.hpp"
 #include "exoctl/velocity_observer.hpp"
+#include "exoctl/models/robot_model.hpp"
 #include "expose.hpp"
 
 namespace nb = nanobind;
@@ -56,7 +57,7 @@ void expose_velocity_observer(nb::module_& m) {
           "__init__",
           [](VelocityObserver* self, const std::string& mjcf_path, double dt, double bandwidth_hz,
              const std::string& force_frame) {
-            new (self) VelocityObserver(load_mjcf_model(mjcf_path), {dt, bandwidth_hz, force_frame});
+            new (self) VelocityObserver(models::load_robot_model(mjcf_path), {dt, bandwidth_hz, force_frame});
           },
           "mjcf_path"_a, "dt"_a, "bandwidth_hz"_a, "force_frame"_a = std::string(),
           "dt: control period, s; bandwidth_hz: the estimation error's poles, Hz;\n"
@@ -97,7 +98,7 @@ void expose_kinematics(nb::module_& m) {
           "__init__",
           [](Kinematics* self, const std::string& mjcf_path, std::vector<std::string> frames,
              std::vector<std::string> pose_frames) {
-            new (self) Kinematics(load_mjcf_model(mjcf_path),
+            new (self) Kinematics(models::load_robot_model(mjcf_path),
                                   KinematicsParams{std::move(frames), std::move(pose_frames)});
           },
           "mjcf_path"_a, "frames"_a, "pose_frames"_a = std::vector<std::string>{},

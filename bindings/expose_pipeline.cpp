@@ -10,6 +10,7 @@
 #include "exoctl/pipeline.hpp"
 #include "exoctl/sliding_mode.hpp"
 #include "exoctl/velocity_observer.hpp"
+#include "exoctl/models/robot_model.hpp"
 #include "expose.hpp"
 
 namespace nb = nanobind;
@@ -126,7 +127,7 @@ Eigen::VectorXd benchmark_sliding_mode(const SlidingModeForcePosition& c, std::s
 // Per-step time of the velocity observer (correct + predict) on a smooth, varying input.
 Eigen::VectorXd benchmark_velocity_observer(const std::string& mjcf_path, double dt, double bandwidth_hz,
                                             const std::string& force_frame, std::size_t steps) {
-  const VelocityObserver observer(load_mjcf_model(mjcf_path), {dt, bandwidth_hz, force_frame});
+  const VelocityObserver observer(models::load_robot_model(mjcf_path), {dt, bandwidth_hz, force_frame});
   VelocityObserverState state(observer);
   const Eigen::Index n = observer.model().nv;
   Eigen::VectorXd q = Eigen::VectorXd::Constant(n, 0.3), tau(n), times = Eigen::VectorXd::Zero(steps);
@@ -202,7 +203,7 @@ void expose_pipeline(nb::module_& m) {
             } else {
               throw nb::type_error("reference must be a PidAdmittance, an ImpedanceFilter or None");
             }
-            new (self) TaskSpacePipeline(load_mjcf_model(mjcf_path), std::move(params));
+            new (self) TaskSpacePipeline(models::load_robot_model(mjcf_path), std::move(params));
           },
           "mjcf_path"_a, "task_frame"_a, "sensor_frames"_a, "fusion"_a, "reference"_a.none(),
           "controller"_a, "torque_reference"_a = "base",

@@ -9,6 +9,7 @@
 #include "exoctl/kinematics.hpp"
 #include "exoctl/sim/controllers.hpp"
 #include "exoctl/sim/simulation.hpp"
+#include "exoctl/models/robot_model.hpp"
 #include "expose.hpp"
 
 namespace nb = nanobind;
@@ -125,7 +126,7 @@ void expose_sim(nb::module_& parent) {
              const Eigen::Vector3d& plane_normal, double plane_offset, Eigen::MatrixXd q_desired,
              Eigen::MatrixXd dq_desired, Eigen::VectorXd lambda_desired, Eigen::VectorXd engage_torque,
              double velocity_observer_hz) {
-            pinocchio::Model model = load_mjcf_model(mjcf_path);
+            pinocchio::Model model = models::load_robot_model(mjcf_path);
             std::optional<VelocityObserver> observer;
             if (velocity_observer_hz > 0) {
               observer.emplace(model, VelocityObserverParams{controller.params().dt, velocity_observer_hz, sensor_frame});
@@ -159,7 +160,7 @@ void expose_sim(nb::module_& parent) {
       .def(
           "set_supervisor",
           [](Simulation& s, const SafetySupervisor& supervisor, const std::string& mjcf_path) {
-            s.set_supervisor(supervisor, load_mjcf_model(mjcf_path));
+            s.set_supervisor(supervisor, models::load_robot_model(mjcf_path));
           },
           "supervisor"_a, "mjcf_path"_a, "Supervise the actuators; g(q) of the hold from the robot's MJCF.")
       .def("set_faults", &Simulation::set_faults, "faults"_a)

@@ -2,6 +2,7 @@
 
 NB_MODULE(_core, m) {
   m.doc() = "exoctl C++ core: real-time kinematics and controllers (see exoctl/*.hpp).";
+  exoctl::bindings::expose_models(m);
   exoctl::bindings::expose_kinematics(m);
   exoctl::bindings::expose_controllers(m);
   exoctl::bindings::expose_pipeline(m);

@@ -30,8 +30,8 @@ add_library(exoctl::core ALIAS exoctl_core)
 target_compile_features(exoctl_core PUBLIC cxx_std_17)
 target_include_directories(exoctl_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-# pinocchio_parsers pulls the MJCF reader; the OpenMP-based targets are not needed.
-target_link_libraries(exoctl_core PUBLIC pinocchio::pinocchio_default pinocchio::pinocchio_parsers)
+# The OpenMP-based targets are not needed.
+target_link_libraries(exoctl_core PUBLIC pinocchio::pinocchio_default)
 # Lets tests forbid heap allocation inside update() (Eigen::internal::set_is_malloc_allowed);
 # costs nothing where no allocation happens.
 target_compile_definitions(exoctl_core PUBLIC EIGEN_RUNTIME_NO_MALLOC)
@@ -48,7 +48,8 @@ if(EXOCTL_BUILD_TESTS)
   find_package(GTest REQUIRED)
   add_executable(exoctl_core_tests tests/test_kinematics.cpp tests/test_controllers.cpp
     tests/test_certify.cpp tests/test_safety.cpp tests/test_velocity_observer.cpp tests/no_malloc.cpp)
-  target_link_libraries(exoctl_core_tests PRIVATE exoctl_core GTest::gtest_main)
+  # The tests read the shipped models with pinocchio's MJCF reader (tests/mjcf_model.hpp).
+  target_link_libraries(exoctl_core_tests PRIVATE exoctl_core pinocchio::pinocchio_parsers GTest::gtest_main)
   target_compile_definitions(exoctl_core_tests PRIVATE
     EXOCTL_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../src/exoctl/models/data")
   include(GoogleTest)

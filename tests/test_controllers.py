@@ -144,7 +144,7 @@ def test_task_space_pid_against_numpy():
     """Eqs. (17)-(19) and (25) over 50 steps at random states of the EXO-UL7."""
     rng = np.random.default_rng(4)
     robot = models.load("exo-ul7")
-    pm = pin.buildModelFromMJCF(str(robot.mjcf_path))
+    pm = robot.pinocchio_model()
     pd = pm.createData()
     dt = 1e-3
     Kp, Ki, Kd = rng.uniform(100, 500, 7), rng.uniform(1, 50, 7), rng.uniform(5, 30, 7)
@@ -295,7 +295,7 @@ def test_sliding_mode_position_only_is_pd_like():
 def test_model_impedance_against_numpy():
     rng = np.random.default_rng(6)
     robot = models.load("exo-ul7")
-    pm = pin.buildModelFromMJCF(str(robot.mjcf_path))
+    pm = robot.pinocchio_model()
     pd = pm.createData()
     Mi, Bi, Di = rng.uniform(1, 3, 7), rng.uniform(10, 30, 7), rng.uniform(100, 300, 7)
     b = np.eye(7)[6]
@@ -348,7 +348,7 @@ def exo_pipeline(gravity=True):
 
 def test_pipeline_equals_its_components_composed():
     robot, sensors, fusion, admittance, controller, pipeline = exo_pipeline()
-    pm = pin.buildModelFromMJCF(str(robot.mjcf_path))
+    pm = robot.pinocchio_model()
     pd = pm.createData()
     kin = robot.kinematics(["end_effector", *sensors])
     ks = _core.KinematicsState(kin)
@@ -482,7 +482,7 @@ def test_velocity_observer_against_numpy():
         observer.correct(q_measured[k], state)
         estimates.append(state.v)
         observer.predict(tau[k], force[k], state)
-    model = pin.buildModelFromMJCF(path)
+    model = models.load("l-exos").pinocchio_model()
     expected = numpy_velocity_observer(model, model.getFrameId("handle_sensor"), (alpha, beta, gamma), dt,
                                        q_measured, tau, force)
     np.testing.assert_allclose(np.array(estimates), expected, rtol=0, atol=1e-9)

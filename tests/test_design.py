@@ -299,7 +299,7 @@ def test_certifier_agrees_with_pinocchio_on_l_exos():
     task = theorem1.make_task(robot)
     q = np.array([0.2, 0.4, -0.3, 1.3])
     J, Mx, gx = task.certifier().task_quantities(q)
-    model = pin.buildModelFromMJCF(str(robot.mjcf_path))
+    model = robot.pinocchio_model()
     data = model.createData()
     qf = np.zeros(model.nq)
     qf[list(task.dof)] = q

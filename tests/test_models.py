@@ -1,12 +1,22 @@
-"""Robot models: loading, MuJoCo/pinocchio agreement, L-Exos D-H, bad input."""
+"""Robot models: loading, MuJoCo/pinocchio agreement, L-Exos D-H, bad input; the construct
+corpus (tests/robots/), published arms (tests/robots/published/) and URDF."""
+
+import dataclasses
+from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
-from exoctl import ModelError, _core, models
+from exoctl import ModelError, _core, cli, models
+from exoctl.models import robot as robot_module
 
 ROBOTS = ["exo-ul7", "l-exos"]
+CORPUS_DIR = Path(__file__).parent / "robots"
+#: Every file that loads: the construct corpus, the published arms and the URDF.
+CORPUS = sorted(CORPUS_DIR.glob("*.xml")) + sorted((CORPUS_DIR / "published").glob("*.xml")) + [
+    CORPUS_DIR / "two-link.urdf"
+]
 
 
 def random_configurations(robot, count, seed):
@@ -130,7 +140,7 @@ def test_l_exos_reaches_the_sec_vi_line():
     import pinocchio as pin
 
     robot = models.load("l-exos")
-    pm = pin.buildModelFromMJCF(str(robot.mjcf_path))
+    pm = robot.pinocchio_model()
     pd = pm.createData()
     frame = pm.getFrameId("end_effector", pin.FrameType.OP_FRAME)
     x0, x1 = np.array([0.225, 0.663, 0.117]), np.array([0.188, 0.882, 0.219])
@@ -155,7 +165,7 @@ def test_unknown_name():
 def test_malformed_file_names_the_file(tmp_path):
     path = tmp_path / "broken.xml"
     path.write_text("<mujoco><worldbody><body></mujoco>")
-    with pytest.raises(ModelError, match="cannot load MJCF '.*broken.xml'"):
+    with pytest.raises(ModelError, match="cannot load robot file '.*broken.xml'"):
         models.load(path)
 
 
@@ -205,17 +215,157 @@ def test_user_robot_loads_without_any_wiring(tmp_path):
     np.testing.assert_allclose(state.position(0), [0.4, 0.0, 0.7], atol=1e-15)
 
 
-def test_pinocchio_misreading_is_caught(tmp_path):
-    """A jointless parent with a rotation: pinocchio's parser drops it, load() says so."""
+def test_jointless_tilted_mount_loads(tmp_path):
+    """A jointless parent with a rotation (pinocchio's MJCF reader drops it): the tip is where
+    the rotation puts it."""
     path = tmp_path / "tilted.xml"
     path.write_text(
-        '<mujoco><worldbody><body name="mount" quat="0.9238795325112867 0.3826834323650898 0 0">'
+        '<mujoco><worldbody><body name="mount" pos="0 0 0.5" quat="0.9238795325112867 0.3826834323650898 0 0">'
         '<inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>'
         + TWO_LINK.split("<worldbody>")[1].split("</worldbody>")[0].format(placement="")
         + "</body></worldbody></mujoco>"
     )
-    with pytest.raises(ModelError, match="place '.*' of .* differently"):
-        models.load(path)
+    robot = models.load(path)
+    kinematics = robot.kinematics(["tip"])
+    state = _core.KinematicsState(kinematics)
+    kinematics.update(np.array([0.0, np.pi / 2]), state)
+    # In the mount: 0.4 along x, then 0.3 along -z; the mount turns -z by 45 deg about x.
+    np.testing.assert_allclose(state.position(0), [0.4, 0.3 * np.sqrt(0.5), 0.5 - 0.3 * np.sqrt(0.5)],
+                               rtol=0, atol=1e-15)
+
+
+def random_configurations_within(robot, count, seed):
+    """Inside the limits; unlimited joints in [-pi, pi]."""
+    lower = np.where(np.isfinite(robot.joint_lower), robot.joint_lower, -np.pi)
+    upper = np.where(np.isfinite(robot.joint_upper), robot.joint_upper, np.pi)
+    return np.random.default_rng(seed).uniform(lower, upper, size=(count, robot.nq))
+
+
+@pytest.mark.parametrize("path", CORPUS, ids=lambda p: p.name)
+def test_corpus_model_equals_mujoco(path):
+    """The controllers' C++ kinematics of every body and site (poses, site Jacobians) and the
+    pinocchio model's mass matrix and gravity torques equal MuJoCo's at 20 random
+    configurations, to 1e-9."""
+    import pinocchio as pin
+
+    robot = models.load(path)
+    m = robot.mj_model
+    data = mujoco.MjData(m)
+    kinematics = robot.kinematics(list(robot.sites), list(robot.bodies))
+    state = _core.KinematicsState(kinematics)
+    pm = robot.pinocchio_model()
+    pd = pm.createData()
+    jacp, jacr, mass = np.zeros((3, m.nv)), np.zeros((3, m.nv)), np.zeros((m.nv, m.nv))
+    for q in random_configurations_within(robot, 20, seed=5):
+        data.qpos[:] = q
+        mujoco.mj_forward(m, data)
+        kinematics.update(q, state)
+        for i, site in enumerate(robot.sites):
+            mujoco.mj_jacSite(m, data, jacp, jacr, i)
+            np.testing.assert_allclose(state.position(i), data.site_xpos[i], rtol=0, atol=1e-9)
+            np.testing.assert_allclose(state.rotation(i), data.site_xmat[i].reshape(3, 3), rtol=0, atol=1e-9)
+            np.testing.assert_allclose(state.jacobian(i), np.vstack([jacp, jacr]), rtol=0, atol=1e-9)
+        for k, body in enumerate(robot.bodies):
+            i, b = len(robot.sites) + k, k + 1
+            np.testing.assert_allclose(state.position(i), data.xpos[b], rtol=0, atol=1e-9)
+            np.testing.assert_allclose(state.rotation(i), data.xmat[b].reshape(3, 3), rtol=0, atol=1e-9)
+        mujoco.mj_fullM(m, data, mass)
+        pin_mass = pin.crba(pm, pd, q)
+        np.testing.assert_allclose(np.triu(pin_mass) + np.triu(pin_mass, 1).T, mass, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(pin.computeGeneralizedGravity(pm, pd, q), data.qfrc_bias, rtol=0, atol=1e-9)
+    assert pm.nq == m.nq and pm.nv == m.nv
+    assert [pm.names[i] for i in range(1, pm.njoints)] == [j.name for j in robot.joints]
+
+
+def test_corpus_covers_every_euler_sequence():
+    sequences = {a + b + c for a in "xyz" for b in "xyz" for c in "xyz" if a != b and b != c}
+    found = set()
+    for path in CORPUS_DIR.glob("orient-euler-*.xml"):
+        spec = mujoco.MjSpec.from_file(str(path))
+        found.add("".join(spec.compiler.eulerseq))
+    assert found == sequences | {s.upper() for s in sequences}
+
+
+def test_pinocchio_misreading_is_caught():
+    """The load-time check refuses pinocchio's own MJCF reading of a mounted arm (it drops the
+    mount's placement)."""
+    import pinocchio as pin
+
+    robot = models.load(CORPUS_DIR / "mount-offsets.xml")
+    misread = pin.buildModelFromMJCF(str(robot.mjcf_path)).saveToString()
+    with pytest.raises(ModelError, match="pinocchio model of '.*mount-offsets.xml' differs from MuJoCo's in the pose of"):
+        robot_module._check_pinocchio_agrees(dataclasses.replace(robot, pinocchio_archive=misread))
+
+
+@pytest.mark.parametrize("armature_error, caught", [(0.5e-9, False), (2e-9, True)])
+def test_dynamics_check_threshold(armature_error, caught):
+    """An armature error moves the mass matrix's diagonal by exactly that much: 0.5e-9 passes
+    the 1e-9 check, 2e-9 does not."""
+    robot = models.load(CORPUS_DIR / "joint-offsets.xml")
+    pm = robot.pinocchio_model()
+    pm.armature[1] += armature_error
+    tampered = dataclasses.replace(robot, pinocchio_archive=pm.saveToString())
+    if caught:
+        with pytest.raises(ModelError, match="differs from MuJoCo's in the mass matrix by 2e-09"):
+            robot_module._check_pinocchio_agrees(tampered)
+    else:
+        robot_module._check_pinocchio_agrees(tampered)
+
+
+@pytest.mark.parametrize("file, joint, kind", [("ball.xml", "wrist_ball", "ball"), ("free.xml", "root", "free")])
+def test_ball_and_free_joints_are_refused_by_name(file, joint, kind):
+    with pytest.raises(ModelError, match=f"joint '{joint}' is a {kind} joint; exoctl supports hinge and slide"):
+        models.load(CORPUS_DIR / "refused" / file)
+
+
+def test_urdf_equals_pinocchio_urdf_reader():
+    """Every link's pose (fixed-joint children included), the mass matrix and gravity equal
+    pinocchio's own URDF reading at 20 random configurations (its continuous joint takes
+    (cos q, sin q))."""
+    import pinocchio as pin
+
+    robot = models.load(CORPUS_DIR / "two-link.urdf")
+    links = ["base_link", "link1", "bracket", "link2", "link3", "tool_link"]
+    assert robot.bodies == tuple(links)
+    # Effort limits make URDF joints actuated; the continuous joint is unlimited.
+    assert [(j.name, j.actuated, j.torque_limit, j.range) for j in robot.joints] == [
+        ("shoulder_yaw", True, 20.0, (-2.0, 2.0)), ("shoulder_pitch", True, 20.0, (-1.5, 1.5)),
+        ("elbow", True, 10.0, (-np.inf, np.inf)),
+    ]
+    reference = pin.buildModelFromUrdf(str(robot.mjcf_path))
+    reference_data = reference.createData()
+    kinematics = robot.kinematics(["tool_link"], links[:-1])
+    state = _core.KinematicsState(kinematics)
+    pm = robot.pinocchio_model()
+    pd = pm.createData()
+    for q in random_configurations_within(robot, 20, seed=9):
+        q_reference = np.concatenate([q[:2], [np.cos(q[2]), np.sin(q[2])]])
+        pin.framesForwardKinematics(reference, reference_data, q_reference)
+        kinematics.update(q, state)
+        for i, link in enumerate(["tool_link", *links[:-1]]):
+            placement = reference_data.oMf[reference.getFrameId(link, pin.FrameType.BODY)]
+            np.testing.assert_allclose(state.position(i), placement.translation, rtol=0, atol=1e-9)
+            np.testing.assert_allclose(state.rotation(i), placement.rotation, rtol=0, atol=1e-9)
+        tool = reference.getFrameId("tool_link", pin.FrameType.BODY)
+        reference_jacobian = pin.computeFrameJacobian(reference, reference_data, q_reference, tool,
+                                                      pin.LOCAL_WORLD_ALIGNED)
+        np.testing.assert_allclose(state.jacobian(0), reference_jacobian, rtol=0, atol=1e-9)
+        reference_mass = pin.crba(reference, reference_data, q_reference)
+        mass = pin.crba(pm, pd, q)
+        np.testing.assert_allclose(np.triu(mass) + np.triu(mass, 1).T,
+                                   np.triu(reference_mass) + np.triu(reference_mass, 1).T, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(pin.computeGeneralizedGravity(pm, pd, q),
+                                   pin.computeGeneralizedGravity(reference, reference_data, q_reference),
+                                   rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("path", CORPUS, ids=lambda p: p.name)
+def test_models_show_and_theorem1_succeed_on_the_corpus(path, capsys):
+    assert cli.main(["models", "show", str(path)]) == 0
+    assert "joints" in capsys.readouterr().out
+    assert cli.main(["design", "theorem1", "--robot", str(path), "--samples", "2000", "--no-refine",
+                     "--threads", "1", "--json"]) == 0
+    assert '"Kp"' in capsys.readouterr().out
 
 
 def test_kinematics_rejects_bad_input():

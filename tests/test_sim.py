@@ -199,7 +199,7 @@ def test_handle_sensor_reads_the_constraint_force_of_a_static_balance():
                                                  reference, np.zeros_like(reference), np.zeros(steps))
     log = plant.run(controller, 3.0)
     assert np.abs(plant.data.qvel).max() < 1e-3
-    pm = pin.buildModelFromMJCF(str(robot.mjcf_path))
+    pm = robot.pinocchio_model()
     pd = pm.createData()
     q = plant.exo_joint_angles()
     gravity = pin.computeGeneralizedGravity(pm, pd, q)[:4]

@@ -9,6 +9,7 @@
 #include "exoctl/certify.hpp"
 #include "exoctl/kinematics.hpp"
 #include "exoctl/task_space.hpp"
+#include "mjcf_model.hpp"
 #include "no_malloc.hpp"
 
 namespace {

@@ -13,6 +13,7 @@
 #include "exoctl/sliding_mode.hpp"
 #include "exoctl/task_pid.hpp"
 #include "exoctl/time_base_generator.hpp"
+#include "mjcf_model.hpp"
 #include "no_malloc.hpp"
 
 namespace {

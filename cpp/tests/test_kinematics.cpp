@@ -6,6 +6,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "mjcf_model.hpp"
 #include "no_malloc.hpp"
 
 namespace {

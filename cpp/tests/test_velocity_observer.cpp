@@ -12,6 +12,7 @@
 
 #include "exoctl/kinematics.hpp"
 #include "exoctl/velocity_observer.hpp"
+#include "mjcf_model.hpp"
 #include "no_malloc.hpp"
 
 namespace {

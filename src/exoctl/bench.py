@@ -56,7 +56,7 @@ class NumpyAdmittancePipeline:
         import pinocchio as pin
 
         self.pin = pin
-        self.model = pin.buildModelFromMJCF(str(robot.mjcf_path))
+        self.model = robot.pinocchio_model()
         self.data = self.model.createData()
         self.frames = [self.model.getFrameId(name, pin.FrameType.OP_FRAME)
                        for name in ["end_effector", *SENSORS]]

@@ -49,7 +49,7 @@ def solve_path(robot, frame: str, positions: np.ndarray, q0: np.ndarray | None =
     positions = np.atleast_2d(np.asarray(positions, dtype=float))
     if positions.shape[1] != 3:
         raise IKError(f"positions must have shape (N, 3), got {positions.shape}")
-    model = pin.buildModelFromMJCF(str(robot.mjcf_path))
+    model = robot.pinocchio_model()
     data = model.createData()
     frame_id = _frame_id(pin, model, frame)
     lower, upper = robot.joint_lower, robot.joint_upper

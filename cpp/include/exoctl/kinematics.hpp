@@ -1,5 +1,6 @@
 #pragma once
-// Kinematics of named frames on a pinocchio model read from MJCF.
+// Kinematics of named frames on a pinocchio model (exoctl/models/robot_model.hpp builds it from
+// a robot file).
 //
 //   x_frame = K(q):   p_base_frame (m) and R_base_frame, the frame's pose in the base frame
 //   J_frame(q):       6 x nv geometric Jacobian, [v; w] = J dq, where v is the velocity of the
@@ -21,10 +22,6 @@
 #include <vector>
 
 namespace exoctl {
-
-/// Builds a pinocchio model from an MJCF file (MJCF sites become frames).
-/// Throws std::invalid_argument naming the file when it cannot be read or parsed.
-pinocchio::Model load_mjcf_model(const std::string& mjcf_path);
 
 struct KinematicsParams {
   /// Frames whose pose and Jacobian are computed, by name: MJCF sites first, then bodies, then

@@ -56,7 +56,7 @@ class Task:
     ----------
     mjcf_path : str
     frame : str
-        Task frame (MJCF site).
+        Task frame (a site, or a body: a URDF link).
     kind : {"pose", "position", "planar"}
     rows : tuple of int
         Rows of the geometric Jacobian [v; w] forming J_1.
@@ -113,9 +113,8 @@ def make_task(robot, frame: str | None = None, b=None, center=None) -> Task:
                           "4, 6 or 7 (pose task for 6-7, position for 3-4, planar for 2)")
     kind, m = kinds[n]
     if frame is None:
-        frame = "end_effector" if "end_effector" in robot.sites else (robot.sites[-1] if robot.sites else None)
-        if frame is None:
-            raise ConfigError(f"model '{robot.name}' has no site to use as task frame; pass --frame")
+        # The last site or, without sites (a URDF), the last body: the tip of the chain in file order.
+        frame = "end_effector" if "end_effector" in robot.sites else (robot.sites or robot.bodies)[-1]
     elif frame not in robot.sites and frame not in robot.bodies:
         raise ConfigError(f"model '{robot.name}' has no site or body '{frame}'")
     q_fixed = np.zeros(robot.nq)

@@ -1,7 +1,8 @@
-"""Robot and human-arm models: one MJCF file per robot, read by MuJoCo and by pinocchio.
+"""Robot and human-arm models: one MJCF or URDF file per robot, compiled by MuJoCo; the
+controllers' pinocchio model is built from MuJoCo's compiled model.
 
-``load(name_or_path)`` accepts a shipped model name (``shipped()``) or any MJCF path and returns a
-:class:`RobotModel`. Nothing downstream is wired to a particular robot: joints, frames, sensors
+``load(name_or_path)`` accepts a shipped model name (``shipped()``) or any MJCF or URDF path and
+returns a :class:`RobotModel`. Nothing downstream is wired to a particular robot: joints, frames, sensors
 and limits all come from the file.
 """
 

@@ -1,8 +1,9 @@
-"""Loading an MJCF robot into one object: MuJoCo model, joints, frames, sensors, limits."""
+"""Loading a robot file (MJCF or URDF) into one object: MuJoCo model, the controllers' pinocchio
+model, joints, frames, sensors, limits."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
@@ -76,7 +77,8 @@ class Sensor:
 
 @dataclass(frozen=True)
 class RobotModel:
-    """Everything downstream needs to know about a robot, read from its MJCF file."""
+    """Everything downstream needs to know about a robot, read from its MJCF or URDF file
+    (``mjcf_path``)."""
 
     name: str
     mjcf_path: Path
@@ -85,6 +87,8 @@ class RobotModel:
     sites: tuple[str, ...]
     bodies: tuple[str, ...]
     sensors: tuple[Sensor, ...]
+    #: pinocchio's text archive of the controllers' model (``_core.robot_model_archive``).
+    pinocchio_archive: str = field(repr=False)
 
     @property
     def nq(self) -> int:
@@ -129,11 +133,21 @@ class RobotModel:
         known = ", ".join(s.name for s in self.sensors) or "none"
         raise ModelError(f"model '{self.name}' has no sensor '{name}'; sensors: {known}")
 
-    def kinematics(self, frames: list[str]):
-        """The C++ kinematics of ``frames`` on this model (pinocchio, same MJCF file)."""
+    def pinocchio_model(self):
+        """A ``pinocchio.Model`` equal to the controllers' (built by the C++ core from MuJoCo's
+        compiled model): frames are the bodies (URDF links), sites and joints by name."""
+        import pinocchio as pin
+
+        model = pin.Model()
+        model.loadFromString(self.pinocchio_archive)
+        return model
+
+    def kinematics(self, frames: list[str], pose_frames: list[str] = ()):
+        """The C++ kinematics of ``frames`` (pose and Jacobian) and ``pose_frames`` (pose only):
+        sites, bodies (URDF links) or joints by name, on the controllers' model."""
         from exoctl import _core
 
-        return _core.Kinematics(str(self.mjcf_path), list(frames))
+        return _core.Kinematics(str(self.mjcf_path), list(frames), list(pose_frames))
 
     def _names(self) -> str:
         return ", ".join(j.name for j in self.joints)
@@ -145,7 +159,7 @@ def shipped() -> dict[str, str]:
 
 
 def resolve(name_or_path: str | Path) -> Path:
-    """Path of a shipped model name, or the given MJCF path if it is a file."""
+    """Path of a shipped model name, or the given robot file path if it is a file."""
     key = str(name_or_path)
     if key in _SHIPPED:
         return _DATA / _SHIPPED[key][0]
@@ -158,12 +172,15 @@ def resolve(name_or_path: str | Path) -> Path:
 
 
 def load(name_or_path: str | Path) -> RobotModel:
-    """Load a shipped model by name or any MJCF file by path.
+    """Load a shipped model by name or any MJCF or URDF file by path.
+
+    MuJoCo compiles the file; the controllers' pinocchio model is built from that compiled
+    model (``exoctl/models/robot_model.hpp``) and checked against MuJoCo before it is returned.
 
     Parameters
     ----------
     name_or_path : str or pathlib.Path
-        ``"exo-ul7"``, ``"l-exos"`` or the path of an MJCF file.
+        ``"exo-ul7"``, ``"l-exos"`` or the path of an MJCF or URDF file.
 
     Returns
     -------
@@ -175,16 +192,21 @@ def load(name_or_path: str | Path) -> RobotModel:
         Unknown name, unreadable or malformed file, or a joint type exoctl does not support; the
         message names the file and what is wrong.
     """
+    from exoctl import _core
+
     path = resolve(name_or_path)
     try:
-        mj_model = mujoco.MjModel.from_xml_path(str(path))
+        mj_model = compile_robot_file(path)
     except ValueError as e:
         first_line = str(e).strip().splitlines()[0] if str(e).strip() else "unknown error"
-        raise ModelError(f"cannot load MJCF '{path}': {first_line}") from None
+        raise ModelError(f"cannot load robot file '{path}': {first_line}") from None
     name = str(name_or_path) if str(name_or_path) in _SHIPPED else mj_model_name(mj_model, path)
-    joints = _joints(mj_model, path)
-    _check_pinocchio_agrees(mj_model, path, joints)
-    return RobotModel(
+    joints = _joints(mj_model, path, urdf=path.suffix.lower() == ".urdf")
+    try:
+        archive = _core.robot_model_archive(str(path))
+    except ValueError as e:
+        raise ModelError(str(e)) from None
+    robot = RobotModel(
         name=name,
         mjcf_path=path,
         mj_model=mj_model,
@@ -192,7 +214,18 @@ def load(name_or_path: str | Path) -> RobotModel:
         sites=tuple(_name(mj_model, mujoco.mjtObj.mjOBJ_SITE, i) for i in range(mj_model.nsite)),
         bodies=tuple(_name(mj_model, mujoco.mjtObj.mjOBJ_BODY, i) for i in range(1, mj_model.nbody)),
         sensors=_sensors(mj_model, path),
+        pinocchio_archive=archive,
     )
+    _check_pinocchio_agrees(robot)
+    return robot
+
+
+def compile_robot_file(path: Path) -> mujoco.MjModel:
+    """MuJoCo's compiled model of an MJCF or URDF file, static bodies kept as the C++ loader
+    keeps them (a URDF's fixed-joint links stay bodies, hence frames)."""
+    spec = mujoco.MjSpec.from_file(str(path))
+    spec.compiler.fusestatic = False
+    return spec.compile()
 
 
 def mj_model_name(mj_model: mujoco.MjModel, path: Path) -> str:
@@ -200,58 +233,65 @@ def mj_model_name(mj_model: mujoco.MjModel, path: Path) -> str:
     return model_name or path.stem
 
 
-def _check_pinocchio_agrees(m: mujoco.MjModel, path: Path, joints: tuple[Joint, ...]) -> None:
-    """The controllers read the file with pinocchio: it must see the same chain as MuJoCo.
+#: Configurations the load-time check compares pinocchio and MuJoCo at (seeded: loading is
+#: deterministic), and the largest difference it accepts.
+_CHECK_CONFIGURATIONS = 8
+_CHECK_TOLERANCE = 1e-9
 
-    Compared at mid-range: the pose of every body and site and every site's Jacobian (which
-    also pins the joint order and axes). Joint names are not compared: pinocchio merges the
-    joints of one MJCF body into a single composite joint.
+
+def _check_pinocchio_agrees(robot: RobotModel) -> None:
+    """The controllers' pinocchio model must be MuJoCo's robot: compared at random
+    configurations inside the joint limits (unlimited joints in [-pi, pi] rad or m), the pose
+    of every body and site, every site's Jacobian, the mass matrix (armature included) and the
+    gravity torques agree to 1e-9.
     """
     import pinocchio as pin
 
-    try:
-        pm = pin.buildModelFromMJCF(str(path))
-    except Exception as e:  # pinocchio raises bare ValueError/RuntimeError with C++ context
-        message = str(e).strip().splitlines()[-1] if str(e).strip() else type(e).__name__
-        raise ModelError(f"pinocchio cannot read MJCF '{path}': {message}") from None
-    if (pm.nq, pm.nv) != (m.nq, m.nv):
-        raise ModelError(
-            f"pinocchio and MuJoCo read different joints from '{path}': "
-            f"nq {pm.nq} != {m.nq} or nv {pm.nv} != {m.nv}"
-        )
-    q = np.array([0.5 * (lo + hi) if np.isfinite(lo + hi) else 0.0 for lo, hi in (j.range for j in joints)])
-    data = mujoco.MjData(m)
-    data.qpos[:] = q
-    mujoco.mj_forward(m, data)
+    m = robot.mj_model
+    pm = robot.pinocchio_model()
     pd = pm.createData()
-    pin.computeJointJacobians(pm, pd, q)
-    pin.updateFramePlacements(pm, pd)
-    jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    data = mujoco.MjData(m)
+    lower = np.where(np.isfinite(robot.joint_lower), robot.joint_lower, -np.pi)
+    upper = np.where(np.isfinite(robot.joint_upper), robot.joint_upper, np.pi)
+    rng = np.random.default_rng(0)
+    jacp, jacr, mass = np.zeros((3, m.nv)), np.zeros((3, m.nv)), np.zeros((m.nv, m.nv))
     frames = [(mujoco.mjtObj.mjOBJ_BODY, pin.FrameType.BODY, b) for b in range(1, m.nbody)]
     frames += [(mujoco.mjtObj.mjOBJ_SITE, pin.FrameType.OP_FRAME, s) for s in range(m.nsite)]
-    for kind, pin_kind, index in frames:
-        name = _name(m, kind, index)
-        if not pm.existFrame(name, pin_kind):
-            continue
-        frame = pm.getFrameId(name, pin_kind)
-        placement = pd.oMf[frame]
-        if kind == mujoco.mjtObj.mjOBJ_BODY:
-            position, rotation, jacobian = data.xpos[index], data.xmat[index], None
-        else:
-            mujoco.mj_jacSite(m, data, jacp, jacr, index)
-            position, rotation, jacobian = data.site_xpos[index], data.site_xmat[index], np.vstack([jacp, jacr])
-        gap = max(
-            np.abs(placement.translation - position).max(),
-            np.abs(placement.rotation - rotation.reshape(3, 3)).max(),
-        )
-        if jacobian is not None:
-            pin_jacobian = pin.getFrameJacobian(pm, pd, frame, pin.LOCAL_WORLD_ALIGNED)
-            gap = max(gap, np.abs(pin_jacobian - jacobian).max())
-        if gap > 1e-9:
+    for _ in range(_CHECK_CONFIGURATIONS):
+        q = rng.uniform(lower, upper)
+        data.qpos[:], data.qvel[:] = q, 0.0
+        mujoco.mj_forward(m, data)
+        pin.computeJointJacobians(pm, pd, q)
+        pin.updateFramePlacements(pm, pd)
+        gaps = []
+        for kind, pin_kind, index in frames:
+            name = _name(m, kind, index)
+            frame = pm.getFrameId(name, pin_kind)
+            placement = pd.oMf[frame]
+            if kind == mujoco.mjtObj.mjOBJ_BODY:
+                position, rotation, jacobian = data.xpos[index], data.xmat[index], None
+            else:
+                mujoco.mj_jacSite(m, data, jacp, jacr, index)
+                position, rotation = data.site_xpos[index], data.site_xmat[index]
+                jacobian = np.vstack([jacp, jacr])
+            gaps.append((f"the pose of '{name}'", max(
+                np.abs(placement.translation - position).max(),
+                np.abs(placement.rotation - rotation.reshape(3, 3)).max(),
+            )))
+            if jacobian is not None:
+                pin_jacobian = pin.getFrameJacobian(pm, pd, frame, pin.LOCAL_WORLD_ALIGNED)
+                gaps.append((f"the Jacobian of '{name}'", np.abs(pin_jacobian - jacobian).max()))
+        mujoco.mj_fullM(m, data, mass)
+        pin_mass = pin.crba(pm, pd, q)
+        pin_mass = np.triu(pin_mass) + np.triu(pin_mass, 1).T
+        gaps.append(("the mass matrix", np.abs(pin_mass - mass).max()))
+        gravity = pin.computeGeneralizedGravity(pm, pd, q)
+        gaps.append(("the gravity torques", np.abs(gravity - data.qfrc_bias).max()))
+        what, gap = max(gaps, key=lambda item: item[1])
+        if not gap <= _CHECK_TOLERANCE:
             raise ModelError(
-                f"pinocchio and MuJoCo place '{name}' of '{path}' differently (by {gap:.3g}); "
-                "pinocchio's MJCF reader ignores the placement of a jointless body that has "
-                "jointed children: move that placement onto the first jointed body"
+                f"exoctl's pinocchio model of '{robot.mjcf_path}' differs from MuJoCo's in {what} "
+                f"by {gap:.3g} at q = {np.round(q, 6).tolist()}"
             )
 
 
@@ -259,9 +299,14 @@ def _name(m: mujoco.MjModel, kind: mujoco.mjtObj, index: int) -> str:
     return mujoco.mj_id2name(m, kind, index) or f"{kind.name.removeprefix('mjOBJ_').lower()}{index}"
 
 
-def _joints(m: mujoco.MjModel, path: Path) -> tuple[Joint, ...]:
+def _joints(m: mujoco.MjModel, path: Path, urdf: bool) -> tuple[Joint, ...]:
+    """The joints; in a URDF (which has no actuators) a joint with an effort limit is actuated up
+    to it (MuJoCo reads the limit as the joint's actfrcrange)."""
     supported = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
     limits = _actuator_torque_limits(m)
+    if urdf:
+        limits.update({j: float(np.max(np.abs(m.jnt_actfrcrange[j]))) for j in range(m.njnt)
+                       if m.jnt_actfrclimited[j]})
     joints = []
     for j in range(m.njnt):
         name = _name(m, mujoco.mjtObj.mjOBJ_JOINT, j)

@@ -80,7 +80,7 @@ def gravity_torque(robot, q) -> np.ndarray:
     """g(q) by pinocchio, N m: the gravity-compensated hold the device is in before a controller
     engages (the controllers start bumpless from it)."""
     import pinocchio as pin
-    model = pin.buildModelFromMJCF(str(robot.mjcf_path))
+    model = robot.pinocchio_model()
     return pin.computeGeneralizedGravity(model, model.createData(), np.asarray(q, dtype=float))
 
 
