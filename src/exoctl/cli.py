@@ -374,7 +374,7 @@ def _add_design(commands) -> None:
     ident.set_defaults(run=_design_identify)
 
     t1 = sub.add_parser("theorem1", help="certified task-space PID gains (seed 000, Eq. 21)")
-    t1.add_argument("--robot", required=True, help="shipped model name or MJCF path")
+    t1.add_argument("--robot", required=True, help="shipped model name or MJCF or URDF path")
     t1.add_argument("--frame", help="task frame (default: site end_effector)")
     t1.add_argument("--samples", type=int, default=100_000)
     t1.add_argument("--seed", type=int, default=0)
@@ -451,6 +451,23 @@ def _add_safety(commands) -> None:
     fuzz.set_defaults(run=_safety_fuzz)
 
 
+def _export(args) -> int:
+    from exoctl import export
+
+    if not args.mcap:
+        raise ExoctlError("choose a format: --mcap")
+    print(f"wrote {export.write_mcap(args.folder)}")
+    return 0
+
+
+def _add_export(commands) -> None:
+    exp = commands.add_parser("export", help="a run folder's log in formats other tools open")
+    exp.add_argument("folder", metavar="RUN", help="run folder (with log.h5)")
+    exp.add_argument("--mcap", action="store_true",
+                     help="RUN/log.mcap with ROS 2 schemas (JointState, WrenchStamped, ...), sim time")
+    exp.set_defaults(run=_export)
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="exoctl", description="Control and simulation of upper-limb rehabilitation exoskeletons."
@@ -461,7 +478,7 @@ def _parser() -> argparse.ArgumentParser:
     models_parser.set_defaults(run=_models_list)
     models_commands = models_parser.add_subparsers(dest="models_command")
     show = models_commands.add_parser("show", help="joints, limits, sensors and mass of a model")
-    show.add_argument("model", help="shipped model name or MJCF path")
+    show.add_argument("model", help="shipped model name or MJCF or URDF path")
     show.set_defaults(run=_models_show)
     arm = models_commands.add_parser("human-arm", help="generate a human-arm MJCF (de Leva 1996)")
     arm.add_argument("--height", type=float, required=True, help="body height, m")
@@ -500,6 +517,7 @@ def _parser() -> argparse.ArgumentParser:
     bench.set_defaults(run=_bench)
     _add_design(commands)
     _add_safety(commands)
+    _add_export(commands)
     return parser
 
 

@@ -23,7 +23,7 @@ from exoctl.scenarios.schema import ConfigError, apply_override, parse_file, to_
 
 DATA = Path(__file__).parent / "data"
 
-__all__ = ["ConfigError", "list_scenarios", "load", "run", "rebuild_report"]
+__all__ = ["ConfigError", "list_scenarios", "load", "load_run_logs", "run", "rebuild_report"]
 
 
 def list_scenarios() -> dict[str, str]:
@@ -194,25 +194,32 @@ def _move_into_place(tmp: Path, out: Path):
 
 def rebuild_report(folder: Path) -> Path:
     """`exoctl report DIR`: figures and report.html again from log.h5, config.toml, metrics.json."""
-    from exoctl.sim.log import Log
-
     folder = Path(folder)
     for name in ("config.toml", "log.h5", "metrics.json"):
         if not (folder / name).is_file():
             raise ConfigError(f"{folder}: not a run folder (no {name})")
     config = validate(parse_file(folder / "config.toml"))
     metrics = json.loads((folder / "metrics.json").read_text())
+    logs = load_run_logs(folder)
+    names = report.figures(config["scenario"]["kind"], logs, folder)
+    return report.write_html(folder, config, metrics, names, paper_notes(config["scenario"]["kind"], config, metrics))
+
+
+def load_run_logs(folder: Path) -> dict:
+    """A run folder's log.h5: {"run": Log} for one run, {method: Log} for a file of groups."""
     import h5py
 
-    with h5py.File(folder / "log.h5", "r") as f:
+    from exoctl.sim.log import Log
+
+    path = Path(folder) / "log.h5"
+    if not path.is_file():
+        raise ConfigError(f"{folder}: not a run folder (no log.h5)")
+    with h5py.File(path, "r") as f:
         grouped = all(isinstance(f[k], h5py.Group) and "time" in f[k] for k in f.keys()) and "time" not in f
         labels = list(f.keys()) if grouped else None
     if labels:
-        logs = {label: _load_group(folder / "log.h5", label) for label in labels}
-    else:
-        logs = {"run": Log.load(folder / "log.h5")}
-    names = report.figures(config["scenario"]["kind"], logs, folder)
-    return report.write_html(folder, config, metrics, names, paper_notes(config["scenario"]["kind"], config, metrics))
+        return {label: _load_group(path, label) for label in labels}
+    return {"run": Log.load(path)}
 
 
 def _load_group(path, label):

@@ -283,6 +283,7 @@ class Plant:
             joint = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, m.actuator_trnid[a, 0])
             actuated.append([j.name for j in self.robot.joints].index(joint))
         p.actuated = actuated
+        self._actuated_joint_names = [self.robot.joints[a].name for a in actuated]
         mujoco.mj_forward(m, self.data)
         couplings = []
         for c in self.couplings:
@@ -404,6 +405,9 @@ class Plant:
             raise ExoctlError(f"duration {duration} s is shorter than one control period")
         result = self._simulation.run(controller, steps)
         log = Log.from_simulation(self._simulation.log(), self._simulation.channels(controller), result)
+        # Names of the columns of the joint channels (q: every joint; tau_*: the actuated ones).
+        log.attributes["joint_names"] = [j.name for j in self.robot.joints]
+        log.attributes["actuated_joint_names"] = self._actuated_joint_names
         if result.diverged:
             raise SimulationDiverged(f"simulation diverged at t = {result.time:.4f} s ({result.reason})")
         return log
