@@ -7,7 +7,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.build-deps
 BUILD_DEPS = $$($(PY) -c "import tomllib; print(' '.join(tomllib.load(open('pyproject.toml', 'rb'))['build-system']['requires']))")
 
-.PHONY: demo test install system-deps cpp-test py-test clean
+.PHONY: demo test install system-deps cpp-test py-test wheel-test clean
 
 demo: install
 	$(VENV)/bin/exoctl run lexos-force-position
@@ -37,6 +37,20 @@ cpp-test: $(STAMP) system-deps
 
 py-test: install
 	$(PY) -m pytest -q
+
+# The wheel alone: `pip wheel .`, installed into a fresh venv with nothing but the wheel (its
+# dependencies from the index), used from a folder outside the source tree. Run by .ci/run.
+WHEEL_DIR := build/wheel
+wheel-test: $(STAMP)
+	rm -rf $(WHEEL_DIR) && mkdir -p $(WHEEL_DIR)/dist
+	$(PY) -m pip wheel --quiet --no-deps --no-build-isolation --wheel-dir $(WHEEL_DIR)/dist .
+	$(PYTHON) -m venv $(WHEEL_DIR)/venv
+	$(WHEEL_DIR)/venv/bin/python -m pip install --quiet $(WHEEL_DIR)/dist/exoctl-*.whl
+	cd $$(mktemp -d) && \
+	  $(CURDIR)/$(WHEEL_DIR)/venv/bin/python -c "import exoctl, exoctl._core; assert exoctl.__file__.startswith('$(CURDIR)/$(WHEEL_DIR)/venv/'), exoctl.__file__" && \
+	  $(CURDIR)/$(WHEEL_DIR)/venv/bin/exoctl scenarios && \
+	  $(CURDIR)/$(WHEEL_DIR)/venv/bin/exoctl run lexos-reaching --set task.repetitions=1 --out run --quiet && \
+	  test -f run/report.html && test -f run/log.h5 && rm -rf "$$PWD"
 
 clean:
 	rm -rf build $(VENV) build-cpp.log runs

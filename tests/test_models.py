@@ -381,3 +381,15 @@ def test_kinematics_rejects_bad_input():
         kinematics.update(np.zeros(7), other)
     with pytest.raises(IndexError):
         state.position(1)
+
+
+@pytest.mark.parametrize("configurations, status", [(1, 0), (0, 2)])
+def test_models_check_prints_the_largest_difference(configurations, status, capsys):
+    assert cli.main(["models", "check", "l-exos", "--configurations", str(configurations)]) == status
+    captured = capsys.readouterr()
+    if status == 0:
+        line = captured.out.strip()
+        assert line.startswith("l-exos: largest difference ") and line.endswith(" over 1 configurations")
+        assert float(line.split()[3]) < 1e-12
+    else:
+        assert captured.err.strip() == "exoctl: error: --configurations must be >= 1, got 0"

@@ -38,6 +38,18 @@ def _models_show(args) -> int:
     return 0
 
 
+def _models_check(args) -> int:
+    from exoctl import models
+    from exoctl.models.robot import largest_gap
+
+    if args.configurations < 1:
+        raise ExoctlError(f"--configurations must be >= 1, got {args.configurations}")
+    for name in args.model:
+        gap, what, _ = largest_gap(models.load(name), configurations=args.configurations, seed=1)
+        print(f"{name}: largest difference {gap:.3g} ({what}) over {args.configurations} configurations")
+    return 0
+
+
 def _models_human_arm(args) -> int:
     from exoctl import models
 
@@ -480,6 +492,11 @@ def _parser() -> argparse.ArgumentParser:
     show = models_commands.add_parser("show", help="joints, limits, sensors and mass of a model")
     show.add_argument("model", help="shipped model name or MJCF or URDF path")
     show.set_defaults(run=_models_show)
+    check = models_commands.add_parser(
+        "check", help="largest difference between the controllers' pinocchio model and MuJoCo")
+    check.add_argument("model", nargs="+", help="shipped model names or MJCF or URDF paths")
+    check.add_argument("--configurations", type=int, default=1000, help="random configurations per model")
+    check.set_defaults(run=_models_check)
     arm = models_commands.add_parser("human-arm", help="generate a human-arm MJCF (de Leva 1996)")
     arm.add_argument("--height", type=float, required=True, help="body height, m")
     arm.add_argument("--mass", type=float, required=True, help="body mass, kg")

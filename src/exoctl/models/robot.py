@@ -240,11 +240,22 @@ _CHECK_TOLERANCE = 1e-9
 
 
 def _check_pinocchio_agrees(robot: RobotModel) -> None:
-    """The controllers' pinocchio model must be MuJoCo's robot: compared at random
-    configurations inside the joint limits (unlimited joints in [-pi, pi] rad or m), the pose
-    of every body and site, every site's Jacobian, the mass matrix (armature included) and the
-    gravity torques agree to 1e-9.
-    """
+    """The controllers' pinocchio model must be MuJoCo's robot: everything largest_gap()
+    compares agrees to 1e-9."""
+    gap, what, q = largest_gap(robot)
+    if not gap <= _CHECK_TOLERANCE:
+        raise ModelError(
+            f"exoctl's pinocchio model of '{robot.mjcf_path}' differs from MuJoCo's in {what} "
+            f"by {gap:.3g} at q = {np.round(q, 6).tolist()}"
+        )
+
+
+def largest_gap(robot: RobotModel, configurations: int = _CHECK_CONFIGURATIONS,
+                seed: int = 0) -> tuple[float, str, np.ndarray]:
+    """The largest difference between the pinocchio model and MuJoCo at random configurations
+    inside the joint limits (unlimited joints in [-pi, pi] rad or m), over the pose of every
+    body and site, every site's Jacobian, the mass matrix (armature included) and the gravity
+    torques: (difference, what differs, the configuration)."""
     import pinocchio as pin
 
     m = robot.mj_model
@@ -253,11 +264,12 @@ def _check_pinocchio_agrees(robot: RobotModel) -> None:
     data = mujoco.MjData(m)
     lower = np.where(np.isfinite(robot.joint_lower), robot.joint_lower, -np.pi)
     upper = np.where(np.isfinite(robot.joint_upper), robot.joint_upper, np.pi)
-    rng = np.random.default_rng(0)
+    rng = np.random.default_rng(seed)
     jacp, jacr, mass = np.zeros((3, m.nv)), np.zeros((3, m.nv)), np.zeros((m.nv, m.nv))
     frames = [(mujoco.mjtObj.mjOBJ_BODY, pin.FrameType.BODY, b) for b in range(1, m.nbody)]
     frames += [(mujoco.mjtObj.mjOBJ_SITE, pin.FrameType.OP_FRAME, s) for s in range(m.nsite)]
-    for _ in range(_CHECK_CONFIGURATIONS):
+    worst = (0.0, "nothing", np.zeros(m.nq))
+    for _ in range(configurations):
         q = rng.uniform(lower, upper)
         data.qpos[:], data.qvel[:] = q, 0.0
         mujoco.mj_forward(m, data)
@@ -288,11 +300,9 @@ def _check_pinocchio_agrees(robot: RobotModel) -> None:
         gravity = pin.computeGeneralizedGravity(pm, pd, q)
         gaps.append(("the gravity torques", np.abs(gravity - data.qfrc_bias).max()))
         what, gap = max(gaps, key=lambda item: item[1])
-        if not gap <= _CHECK_TOLERANCE:
-            raise ModelError(
-                f"exoctl's pinocchio model of '{robot.mjcf_path}' differs from MuJoCo's in {what} "
-                f"by {gap:.3g} at q = {np.round(q, 6).tolist()}"
-            )
+        if gap > worst[0]:
+            worst = (float(gap), what, q)
+    return worst
 
 
 def _name(m: mujoco.MjModel, kind: mujoco.mjtObj, index: int) -> str:
