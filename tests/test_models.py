@@ -393,3 +393,22 @@ def test_models_check_prints_the_largest_difference(configurations, status, caps
         assert float(line.split()[3]) < 1e-12
     else:
         assert captured.err.strip() == "exoctl: error: --configurations must be >= 1, got 0"
+
+
+def test_published_servo_torque_limits_come_from_forcerange():
+    """Position servos: the torque limit is the published forcerange (87 / 12 N m on the
+    Panda, 150 / 28 N m on the UR5e), not the position ctrlrange."""
+    panda = models.load(CORPUS_DIR / "published" / "franka-panda.xml")
+    assert panda.torque_limits.tolist() == [87.0] * 4 + [12.0] * 3
+    ur5e = models.load(CORPUS_DIR / "published" / "ur5e.xml")
+    assert ur5e.torque_limits.tolist() == [150.0] * 3 + [28.0] * 3
+
+
+def test_motor_torque_limit_is_gain_times_ctrlrange_times_gear(tmp_path):
+    path = tmp_path / "geared.xml"
+    path.write_text(TWO_LINK.format(placement="").replace(
+        '<motor joint="j1" ctrlrange="-3 3" gear="2"/>',
+        '<general joint="j1" ctrlrange="-3 3" gainprm="1.5" gear="2"/><motor joint="j2" ctrlrange="-4 4" '
+        'forcerange="-2.5 2.5" gear="3"/>'))
+    robot = models.load(path)
+    assert robot.torque_limits.tolist() == [3 * 1.5 * 2, 2.5 * 3]

@@ -345,18 +345,23 @@ def _joints(m: mujoco.MjModel, path: Path, urdf: bool) -> tuple[Joint, ...]:
 
 
 def _actuator_torque_limits(m: mujoco.MjModel) -> dict[int, float]:
-    """Joint index -> largest actuator torque on it, from ctrlrange*gear, forcerange, actfrcrange."""
+    """Joint index -> largest actuator torque on it: gear times the actuator force, which
+    forcerange bounds and, for a torque motor (fixed gain, no bias), gain times ctrlrange; a
+    servo's (position, velocity: a bias) force depends on the state, so only forcerange bounds
+    it. The joint's actfrcrange bounds the sum."""
     limits: dict[int, float] = {}
     for a in range(m.nu):
         if int(m.actuator_trntype[a]) != int(mujoco.mjtTrn.mjTRN_JOINT):
             continue
         j = int(m.actuator_trnid[a, 0])
-        bound = np.inf
-        if m.actuator_ctrllimited[a]:
-            bound = float(np.max(np.abs(m.actuator_ctrlrange[a]))) * abs(m.actuator_gear[a, 0])
+        force = np.inf
+        motor = (int(m.actuator_gaintype[a]) == int(mujoco.mjtGain.mjGAIN_FIXED)
+                 and int(m.actuator_biastype[a]) == int(mujoco.mjtBias.mjBIAS_NONE))
+        if motor and m.actuator_ctrllimited[a]:
+            force = float(np.max(np.abs(m.actuator_ctrlrange[a]))) * abs(m.actuator_gainprm[a, 0])
         if m.actuator_forcelimited[a]:
-            bound = min(bound, float(np.max(np.abs(m.actuator_forcerange[a]))))
-        limits[j] = limits.get(j, 0.0) + bound
+            force = min(force, float(np.max(np.abs(m.actuator_forcerange[a]))))
+        limits[j] = limits.get(j, 0.0) + force * abs(m.actuator_gear[a, 0])
     for j in limits:
         if m.jnt_actfrclimited[j]:
             limits[j] = min(limits[j], float(np.max(np.abs(m.jnt_actfrcrange[j]))))
