@@ -20,8 +20,8 @@ def run_with_fault(tmp_path_factory):
     active faults change during it."""
     out = tmp_path_factory.mktemp("export") / "run"
     result = exoctl("run", "lexos-force-position", "--out", str(out), "--quiet", "--set", "task.repetitions=1",
-                    "--set", "task.move_time_s=1.0", "--set", "task.hold_s=0.2", "--set", "task.settle_s=0.5",
-                    "--fault", "sensor-nan@0.5")
+                    "--set", "task.move_time_s=0.5", "--set", "task.hold_s=0.1", "--set", "task.settle_s=0.2",
+                    "--fault", "sensor-nan@0.3")
     assert result.returncode == 0, result.stderr
     return out
 
