@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "exoctl/certify.hpp"
+#include "exoctl/models/robot_model.hpp"
 #include "expose.hpp"
 
 namespace nb = nanobind;
@@ -36,7 +37,7 @@ void expose_design(nb::module_& m) {
       .def(
           "__init__",
           [](Certifier* self, const std::string& mjcf_path, CertifierParams params) {
-            new (self) Certifier(load_mjcf_model(mjcf_path), std::move(params));
+            new (self) Certifier(models::load_robot_model(mjcf_path), std::move(params));
           },
           "mjcf_path"_a, "params"_a)
       .def_prop_ro("joints", &Certifier::joints)

@@ -4,6 +4,7 @@
 
 #include "exoctl/kinematics.hpp"
 #include "exoctl/velocity_observer.hpp"
+#include "exoctl/models/robot_model.hpp"
 #include "expose.hpp"
 
 namespace nb = nanobind;
@@ -62,7 +63,7 @@ void expose_velocity_observer(nb::module_& m) {
       .def(
           "__init__",
           [](VelocityObserver* self, const std::string& mjcf_path, VelocityObserverParams params) {
-            new (self) VelocityObserver(load_mjcf_model(mjcf_path), std::move(params));
+            new (self) VelocityObserver(models::load_robot_model(mjcf_path), std::move(params));
           },
           "mjcf_path"_a, "params"_a)
       .def_prop_ro("nv", [](const VelocityObserver& o) { return o.model().nv; })
@@ -101,7 +102,7 @@ void expose_kinematics(nb::module_& m) {
           "__init__",
           [](Kinematics* self, const std::string& mjcf_path, std::vector<std::string> frames,
              std::vector<std::string> pose_frames) {
-            new (self) Kinematics(load_mjcf_model(mjcf_path),
+            new (self) Kinematics(models::load_robot_model(mjcf_path),
                                   KinematicsParams{std::move(frames), std::move(pose_frames)});
           },
           "mjcf_path"_a, "frames"_a, "pose_frames"_a = std::vector<std::string>{},

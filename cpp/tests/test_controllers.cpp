@@ -14,6 +14,7 @@
 #include "exoctl/task_pid.hpp"
 #include "exoctl/time_base_generator.hpp"
 #include "fixtures.hpp"
+#include "mjcf_model.hpp"
 #include "no_malloc.hpp"
 
 namespace {

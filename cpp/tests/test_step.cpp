@@ -14,6 +14,7 @@
 #include "exoctl/log_layout.hpp"
 #include "exoctl/step.hpp"
 #include "fixtures.hpp"
+#include "mjcf_model.hpp"
 #include "no_malloc.hpp"
 
 namespace {

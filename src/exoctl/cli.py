@@ -38,6 +38,18 @@ def _models_show(args) -> int:
     return 0
 
 
+def _models_check(args) -> int:
+    from exoctl import models
+    from exoctl.models.robot import largest_gap
+
+    if args.configurations < 1:
+        raise ExoctlError(f"--configurations must be >= 1, got {args.configurations}")
+    for name in args.model:
+        gap, what, _ = largest_gap(models.load(name), configurations=args.configurations, seed=1)
+        print(f"{name}: largest difference {gap:.3g} ({what}) over {args.configurations} configurations")
+    return 0
+
+
 def _models_human_arm(args) -> int:
     from exoctl import models
 
@@ -405,7 +417,7 @@ def _add_design(commands) -> None:
     ident.set_defaults(run=_design_identify)
 
     t1 = sub.add_parser("theorem1", help="certified task-space PID gains (seed 000, Eq. 21)")
-    t1.add_argument("--robot", required=True, help="shipped model name or MJCF path")
+    t1.add_argument("--robot", required=True, help="shipped model name or MJCF or URDF path")
     t1.add_argument("--frame", help="task frame (default: site end_effector)")
     t1.add_argument("--samples", type=int, default=100_000)
     t1.add_argument("--seed", type=int, default=0)
@@ -533,6 +545,21 @@ def _add_studies(commands) -> None:
                        help="run on a Ray cluster: its address, 'auto', or 'local' (started and stopped here)")
     study.add_argument("--quiet", action="store_true", help="no progress bar")
     study.set_defaults(run=_study)
+def _export(args) -> int:
+    from exoctl import export
+
+    if not args.mcap:
+        raise ExoctlError("choose a format: --mcap")
+    print(f"wrote {export.write_mcap(args.folder)}")
+    return 0
+
+
+def _add_export(commands) -> None:
+    exp = commands.add_parser("export", help="a run folder's log in formats other tools open")
+    exp.add_argument("folder", metavar="RUN", help="run folder (with log.h5)")
+    exp.add_argument("--mcap", action="store_true",
+                     help="RUN/log.mcap with ROS 2 schemas (JointState, WrenchStamped, ...), sim time")
+    exp.set_defaults(run=_export)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -545,8 +572,13 @@ def _parser() -> argparse.ArgumentParser:
     models_parser.set_defaults(run=_models_list)
     models_commands = models_parser.add_subparsers(dest="models_command")
     show = models_commands.add_parser("show", help="joints, limits, sensors and mass of a model")
-    show.add_argument("model", help="shipped model name or MJCF path")
+    show.add_argument("model", help="shipped model name or MJCF or URDF path")
     show.set_defaults(run=_models_show)
+    check = models_commands.add_parser(
+        "check", help="largest difference between the controllers' pinocchio model and MuJoCo")
+    check.add_argument("model", nargs="+", help="shipped model names or MJCF or URDF paths")
+    check.add_argument("--configurations", type=int, default=1000, help="random configurations per model")
+    check.set_defaults(run=_models_check)
     arm = models_commands.add_parser("human-arm", help="generate a human-arm MJCF (de Leva 1996)")
     arm.add_argument("--height", type=float, required=True, help="body height, m")
     arm.add_argument("--mass", type=float, required=True, help="body mass, kg")
@@ -590,6 +622,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_design(commands)
     _add_safety(commands)
     _add_studies(commands)
+    _add_export(commands)
     return parser
 
 

@@ -65,7 +65,7 @@ _KEEP = 8
 def _solve(robot, frame, positions, q0, damping, tolerance, iterations):
     import pinocchio as pin
 
-    model = pin.buildModelFromMJCF(str(robot.mjcf_path))
+    model = robot.pinocchio_model()
     data = model.createData()
     frame_id = _frame_id(pin, model, frame)
     lower, upper = robot.joint_lower, robot.joint_upper
