@@ -45,3 +45,11 @@ target_link_libraries(_core PRIVATE exoctl_core exoctl_sim)
 # site-packages/mujoco.
 set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib;$ORIGIN/../mujoco")
 install(TARGETS _core LIBRARY DESTINATION exoctl)
+
+# Developer tools, not the product: the C++ timing loops of `exoctl bench` and the supervisor
+# fuzzer of `exoctl safety fuzz` (benchmarks/), in a module of their own.
+nanobind_add_module(_devtools NB_STATIC benchmarks/expose_devtools.cpp benchmarks/supervisor_fuzz.cpp)
+target_include_directories(_devtools PRIVATE benchmarks)
+target_link_libraries(_devtools PRIVATE exoctl_core)
+set_target_properties(_devtools PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
+install(TARGETS _devtools LIBRARY DESTINATION exoctl)

@@ -7,7 +7,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.build-deps
 BUILD_DEPS = $$($(PY) -c "import tomllib; print(' '.join(tomllib.load(open('pyproject.toml', 'rb'))['build-system']['requires']))")
 
-.PHONY: demo test install system-deps cpp-test py-test clean
+.PHONY: demo test install system-deps cpp-test py-test clean sanitize sanitize-system-deps
 
 demo: install
 	$(VENV)/bin/exoctl run lexos-force-position
@@ -38,5 +38,19 @@ cpp-test: $(STAMP) system-deps
 py-test: install
 	$(PY) -m pytest -q
 
+# The C++ tests and a short run of every fuzz target under ASan + UBSan (benchmarks/CMakeLists.txt);
+# .ci/run runs it after `make test`. libFuzzer comes with Debian's clang (libclang-rt-dev); pinocchio's
+# CMake package asks for OpenMP, which clang finds in libomp-dev.
+system-deps: sanitize-system-deps
+sanitize-system-deps:
+	@dpkg -s clang libclang-rt-dev libomp-dev > /dev/null 2>&1 || \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq clang libclang-rt-dev libomp-dev > /dev/null)
+
+sanitize: $(STAMP) system-deps
+	cmake -S benchmarks -B build/sanitize -DCMAKE_CXX_COMPILER=clang++ \
+	  -DCMAKE_PREFIX_PATH="$$($(PY) -m cmeel cmake 2>/dev/null)" > build-sanitize.log || (cat build-sanitize.log; exit 1)
+	cmake --build build/sanitize -j2
+	LD_LIBRARY_PATH="$$($(PY) -m cmeel cmake 2>/dev/null)/lib" ctest --test-dir build/sanitize --output-on-failure
+
 clean:
-	rm -rf build $(VENV) build-cpp.log runs
+	rm -rf build $(VENV) build-cpp.log build-sanitize.log runs

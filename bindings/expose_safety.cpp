@@ -1,4 +1,4 @@
-// Bindings of safety.hpp: the supervisor, its buffers and fault ring, and the fuzzer.
+// Bindings of safety.hpp: the supervisor, its buffers and fault ring.
 #include <nanobind/eigen/dense.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
@@ -30,11 +30,11 @@ nb::list fault_records(const SafetyState& state) {
 }
 
 void expose_safety(nb::module_& m) {
-  nb::enum_<SafetyLevel>(m, "SafetyLevel")
-      .value("running", SafetyLevel::running)
-      .value("degraded", SafetyLevel::degraded)
-      .value("safe_stop", SafetyLevel::safe_stop)
-      .value("emergency_stop", SafetyLevel::emergency_stop);
+  // Named by level_name / fault_name: the C++ enums are the one list of levels and fault kinds.
+  nb::enum_<SafetyLevel> levels(m, "SafetyLevel");
+  for (int k = 0; k <= static_cast<int>(SafetyLevel::emergency_stop); ++k) {
+    levels.value(level_name(static_cast<SafetyLevel>(k)), static_cast<SafetyLevel>(k));
+  }
   nb::list names;
   for (int k = 0; k < kFaultKinds; ++k) names.append(fault_name(static_cast<FaultKind>(k)));
   m.attr("FAULT_KINDS") = names;
@@ -71,6 +71,7 @@ void expose_safety(nb::module_& m) {
       .def_rw("brake_damping", &SafetyParams::brake_damping)
       .def_rw("brake_time", &SafetyParams::brake_time)
       .def_rw("switch_time", &SafetyParams::switch_time)
+      .def_rw("holding_brake_delay", &SafetyParams::holding_brake_delay)
       .def_rw("fault_capacity", &SafetyParams::fault_capacity);
 
   nb::class_<SafetySupervisor> supervisor(m, "SafetySupervisor");
@@ -95,6 +96,8 @@ void expose_safety(nb::module_& m) {
       .def_ro("tau", &SafetyOutput::tau)
       .def_ro("level", &SafetyOutput::level)
       .def_ro("yielding", &SafetyOutput::yielding)
+      .def_ro("phases_shorted", &SafetyOutput::phases_shorted)
+      .def_ro("holding_brake", &SafetyOutput::holding_brake)
       .def_prop_ro("active", [](const SafetyOutput& o) {
         nb::list kinds;
         for (int k = 0; k < kFaultKinds; ++k)
@@ -116,28 +119,6 @@ void expose_safety(nb::module_& m) {
       .def_prop_ro("joints", &SafetySupervisor::joints)
       .def_prop_ro("actuated", &SafetySupervisor::actuated)
       .def_prop_ro("sensors", &SafetySupervisor::sensors);
-
-  m.def(
-      "fuzz_supervisor",
-      [](const SafetySupervisor& s, std::uint64_t inputs, std::uint64_t seed) {
-        FuzzReport r;
-        {
-          nb::gil_scoped_release release;
-          r = fuzz_supervisor(s, inputs, seed);
-        }
-        nb::dict d;
-        d["inputs"] = r.inputs;
-        d["non_finite_torque"] = r.non_finite_torque;
-        d["torque_over_limit"] = r.torque_over_limit;
-        d["max_torque_ratio"] = r.max_torque_ratio;
-        nb::dict levels;
-        for (int k = 0; k < 4; ++k) levels[level_name(static_cast<SafetyLevel>(k))] = r.per_level[k];
-        d["per_level"] = levels;
-        return d;
-      },
-      "supervisor"_a, "inputs"_a, "seed"_a = 0,
-      "Random, NaN, Inf, 1e15, denormal and out-of-order inputs through a joint PD controller and the "
-      "supervisor; counts of non-finite and over-limit torques (both must be 0).");
 }
 
 }  // namespace exoctl::bindings

@@ -47,7 +47,9 @@ if(EXOCTL_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_executable(exoctl_core_tests tests/test_kinematics.cpp tests/test_controllers.cpp
-    tests/test_certify.cpp tests/test_safety.cpp tests/test_velocity_observer.cpp tests/no_malloc.cpp)
+    tests/test_certify.cpp tests/test_safety.cpp tests/test_velocity_observer.cpp tests/no_malloc.cpp
+    ../benchmarks/supervisor_fuzz.cpp)
+  target_include_directories(exoctl_core_tests PRIVATE ../benchmarks)
   target_link_libraries(exoctl_core_tests PRIVATE exoctl_core GTest::gtest_main)
   target_compile_definitions(exoctl_core_tests PRIVATE
     EXOCTL_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../src/exoctl/models/data")

@@ -9,9 +9,8 @@ import pytest
 
 from exoctl import _core, cli, models, scenarios
 from exoctl.errors import ConfigError
-from exoctl.scenarios import sweep
+from exoctl.safety import FaultSpec, SafetyConfig, sweep
 from exoctl.scenarios.runners import RUNNERS
-from exoctl.sim import FaultSpec, SafetyConfig
 from exoctl.sim.plant import MINI40_FULL_SCALE
 
 
@@ -56,12 +55,16 @@ def test_sweep_detects_every_fault_within_one_cycle():
     assert rows["loop-overrun"]["safe_state_latency_s"] == pytest.approx(0.004)  # 2 overruns of 2 ms
 
 
-def test_short_fuzz():
+def test_short_fuzz_keeps_every_guarantee_and_reaches_every_level():
     report = sweep.fuzz(20_000, seed=3)
     assert report["inputs"] == 20_000
-    assert report["non_finite_torque"] == 0
-    assert report["torque_over_limit"] == 0
+    assert report["violations"] == dict.fromkeys(report["violations"], 0) and len(report["violations"]) == 6
     assert report["max_torque_ratio"] <= 1.0
+    levels = report["per_level"]
+    assert sum(levels.values()) == 20_000
+    for level in ("running", "degraded", "safe_stop"):
+        assert levels[level] >= 0.25 * 20_000, levels
+    assert levels["emergency_stop"] > 0
 
 
 def test_fault_spec_parsing_and_validation():
@@ -144,8 +147,6 @@ def test_the_braking_zone_softens_a_long_spasm(zone_deg, damping, expected_peak_
     # Without the zone (the law before it) it arrives at 8.5 rad/s (45.8 N at the bound); with it,
     # the feed-through fades and the damping brakes over 40 deg (BENCHMARKS.md): below the plain
     # hold's 39.74 N.
-    from exoctl.scenarios import sweep
-
     config = sweep.scenario("spasm", 0.3, 0.5)
     config["safety"].update(brake_zone_deg=zone_deg, brake_damping_nm_s_rad=damping)
     result = RUNNERS["exoul7-admittance"](config, lambda f: None)

@@ -4,9 +4,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
-#include <random>
 
-#include "exoctl/baselines.hpp"
 #include "exoctl/params.hpp"
 
 namespace exoctl {
@@ -18,7 +16,7 @@ constexpr SafetyLevel kDegraded = SafetyLevel::degraded;
 constexpr SafetyLevel kSafeStop = SafetyLevel::safe_stop;
 constexpr SafetyLevel kEmergency = SafetyLevel::emergency_stop;
 
-SafetyLevel higher(SafetyLevel a, SafetyLevel b) { return a > b ? a : b; }
+SafetyLevel higher(SafetyLevel a, SafetyLevel b) noexcept { return a > b ? a : b; }
 
 // What one update() found: the first occurrence of each kind and the level asked for.
 struct Findings {
@@ -26,7 +24,7 @@ struct Findings {
   SafetyLevel request = kRunning;
   std::array<FaultRecord, kFaultKinds> first{};
 
-  void flag(FaultKind kind, int index, double value, double limit, SafetyLevel action) {
+  void flag(FaultKind kind, int index, double value, double limit, SafetyLevel action) noexcept {
     const auto k = static_cast<int>(kind);
     if (!(active & (1u << k))) {
       active |= 1u << k;
@@ -158,6 +156,8 @@ SafetySupervisor::SafetySupervisor(SafetyParams params) : params_(std::move(para
   params::require_positive("brake_damping", p.brake_damping, true);
   params::require_positive("brake_time", p.brake_time);
   params::require_nonnegative("switch_time", p.switch_time);
+  params::require(std::isfinite(p.holding_brake_delay) && p.holding_brake_delay >= 0,
+                  "holding_brake_delay must be finite and >= 0, got " + params::number(p.holding_brake_delay));
   params::require(p.fault_capacity >= 1, "fault_capacity must be >= 1, got " + std::to_string(p.fault_capacity));
 }
 
@@ -204,14 +204,15 @@ void SafetySupervisor::reset(SafetyState& state) const noexcept {
   state.previous_action.fill(kRunning);
 }
 
-void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyOutput& out) const noexcept {
-  const SafetyParams& p = params_;
-  const Eigen::Index nj = joints(), na = actuated(), ns = sensors();
-  Findings f;
-  ++state.cycle;
-  const double time = in.time;
+namespace {
 
-  // Timing and freshness need a previous update.
+// The checks of update(), in the order it runs them. Each flags what it finds into f; the tests
+// named with each one hold it at its exact thresholds (cpp/tests/test_safety.cpp).
+
+// Period and freshness (they need a previous update). Tests: LoopOverrunWatchdog,
+// TimeStampsMustIncrease, StaleSensorAfterExactlyStaleCycles, CommandLossAfterTheTimeout.
+void check_timing(const SafetyParams& p, const SafetyInput& in, SafetyState& state, Findings& f) noexcept {
+  const double time = in.time;
   if (state.primed) {
     const double period = time - state.last_time;
     const double overrun = p.dt * (1 + p.overrun_tolerance);
@@ -237,9 +238,13 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyO
     state.last_sensor_counter = in.sensor_counter;
     state.last_command_counter = in.command_counter;
   }
+}
 
-  // Joints: without finite q and dq no hold torque can be computed.
-  for (Eigen::Index j = 0; j < nj; ++j) {
+// Joint readings: without finite q and dq no hold torque can be computed. Tests:
+// VelocityLimitGivesTheDampedGravityHold, JointRangeOfMotionAndEncoderRange,
+// EncoderJumpAtThePhysicalBound, NonFiniteSensorsAndCommands.
+void check_joints(const SafetyParams& p, const SafetyInput& in, SafetyState& state, Findings& f) noexcept {
+  for (Eigen::Index j = 0; j < in.q.size(); ++j) {
     const double q = in.q[j], dq = in.dq[j];
     const int jj = static_cast<int>(j);
     if (!std::isfinite(q) || !std::isfinite(dq)) {
@@ -257,10 +262,13 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyO
     if (std::abs(dq) > p.velocity_limit[j]) f.flag(FaultKind::velocity_limit, jj, std::abs(dq), p.velocity_limit[j], kSafeStop);
     state.q_previous[j] = q;
   }
+}
 
-  // Cuff sensors.
+// Cuff sensors. Tests: InteractionForceTrips, ForceJumpAtThePhysicalBound,
+// SaturatedReadingAtFullScale, BiasDrift, NonFiniteSensorsAndCommands.
+void check_sensors(const SafetyParams& p, const SafetyInput& in, SafetyState& state, Findings& f) noexcept {
   const double alpha = 1 - std::exp(-p.dt / p.bias_time_constant);
-  for (Eigen::Index i = 0; i < ns; ++i) {
+  for (Eigen::Index i = 0; i < in.force.cols(); ++i) {
     const int ii = static_cast<int>(i);
     if (!in.force.col(i).allFinite() || !in.moment.col(i).allFinite()) {
       f.flag(FaultKind::sensor_non_finite, ii, std::numeric_limits<double>::quiet_NaN(), 0, kSafeStop);
@@ -280,7 +288,11 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyO
     const double drift = state.force_mean.col(i).norm();
     if (drift > p.bias_drift_limit) f.flag(FaultKind::bias_drift, ii, drift, p.bias_drift_limit, kDegraded);
   }
+}
 
+// The task-space reference and the emergency request. Tests: WorkspaceBoundsOnTheReference,
+// EmergencyRequestZeroesTorqueUntilReset.
+void check_requests(const SafetyParams& p, const SafetyInput& in, Findings& f) noexcept {
   if (in.has_reference) {
     for (int a = 0; a < 3; ++a) {
       const double x = in.x_reference[a];
@@ -290,9 +302,13 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyO
     }
   }
   if (in.emergency) f.flag(FaultKind::emergency_request, -1, 1, 0, kEmergency);
+}
 
+// The controller's command and the gravity torque. Tests:
+// TorqueLimitClampsAtTheExactLimitThenEscalates, NonFiniteSensorsAndCommands.
+void check_command(const SafetyParams& p, const SafetyInput& in, SafetyState& state, Findings& f) noexcept {
   bool clamped = false;
-  for (Eigen::Index a = 0; a < na; ++a) {
+  for (Eigen::Index a = 0; a < in.tau_command.size(); ++a) {
     const int aa = static_cast<int>(a);
     const double tau = in.tau_command[a];
     if (!std::isfinite(tau)) {
@@ -305,7 +321,11 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyO
   }
   state.saturated = clamped ? state.saturated + 1 : 0;
   if (state.saturated > p.saturation_limit) f.flag(FaultKind::torque_limit, -1, state.saturated, p.saturation_limit, kSafeStop);
+}
 
+// Raises the level to what the checks ask for; a safe stop still too fast after brake_time is a
+// brake failure. Tests: BrakeFailureEscalatesToEmergencyStop, YieldEndsForGoodOnAnyFaultAgainstItsData.
+void escalate(const SafetyParams& p, const SafetyInput& in, SafetyState& state, Findings& f) noexcept {
   const SafetyLevel before = state.level;
   state.level = higher(state.level, f.request);
   if (state.level >= kSafeStop && before < kSafeStop) {
@@ -313,7 +333,7 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyO
     state.yielding = p.yield_gain > 0 && (f.active & kYieldTriggers);
   }
   if (state.level == kSafeStop && state.last_time - state.safe_stop_since > p.brake_time) {
-    for (Eigen::Index j = 0; j < nj; ++j) {
+    for (Eigen::Index j = 0; j < in.dq.size(); ++j) {
       if (std::abs(in.dq[j]) > p.velocity_limit[j]) {
         f.flag(FaultKind::brake_failure, static_cast<int>(j), std::abs(in.dq[j]), p.velocity_limit[j], kEmergency);
         state.level = kEmergency;
@@ -321,42 +341,39 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyO
       }
     }
   }
-
   if (state.level != kSafeStop || (f.active & ~kYieldCompatible)) state.yielding = false;
+}
 
-  if (state.level == kSafeStop) {
-    // out.tau first holds the yield's feed-through; a non-finite one falls back to the plain hold.
-    if (state.yielding) state.yielding = yield_torque(in, out.tau);
-    for (Eigen::Index a = 0; a < na; ++a) {
-      const double hold = in.gravity[a] - p.hold_damping[a] * in.dq[p.actuated[static_cast<std::size_t>(a)]];
-      out.tau[a] = std::clamp(hold + (state.yielding ? out.tau[a] : 0.0), -p.torque_limit[a], p.torque_limit[a]);
-    }
-    if (!out.tau.allFinite()) state.level = kEmergency;  // unreachable with finite q, dq, g; kept as the last guard
+// Running and degraded: the command clamped, blended after a switch and rate limited. Tests:
+// TorqueLimitClampsAtTheExactLimitThenEscalates, TorqueRateLimitedAtTheExactStep,
+// BumplessSwitchBetweenControllers, EmergencyRequestZeroesTorqueUntilReset.
+void limited_command(const SafetyParams& p, const SafetyInput& in, SafetyState& state, Findings& f,
+                     Eigen::VectorXd& tau_out) noexcept {
+  if (in.controller_id != state.controller_id) {
+    state.controller_id = in.controller_id;
+    state.blend_from = state.tau_previous;
+    state.blend_cycle = 0;
   }
-  if (state.level == kEmergency) out.tau.setZero();
-  if (state.level <= kDegraded) {
-    if (in.controller_id != state.controller_id) {
-      state.controller_id = in.controller_id;
-      state.blend_from = state.tau_previous;
-      state.blend_cycle = 0;
+  const int total = blend_cycles(p);
+  if (state.blend_cycle < total) ++state.blend_cycle;
+  const double s = total > 0 ? static_cast<double>(state.blend_cycle) / total : 1.0;
+  for (Eigen::Index a = 0; a < tau_out.size(); ++a) {
+    const double limit = p.torque_limit[a];
+    double tau = (1 - s) * state.blend_from[a] + s * std::clamp(in.tau_command[a], -limit, limit);
+    const double step = p.torque_rate_limit[a] * p.dt;
+    const double change = tau - state.tau_previous[a];
+    if (state.primed && std::abs(change) > step) {
+      f.flag(FaultKind::torque_rate, static_cast<int>(a), std::abs(change) / p.dt, p.torque_rate_limit[a], kDegraded);
+      tau = state.tau_previous[a] + (change > 0 ? step : -step);
     }
-    const int total = blend_cycles(p);
-    if (state.blend_cycle < total) ++state.blend_cycle;
-    const double s = total > 0 ? static_cast<double>(state.blend_cycle) / total : 1.0;
-    for (Eigen::Index a = 0; a < na; ++a) {
-      const double limit = p.torque_limit[a];
-      double tau = (1 - s) * state.blend_from[a] + s * std::clamp(in.tau_command[a], -limit, limit);
-      const double step = p.torque_rate_limit[a] * p.dt;
-      const double change = tau - state.tau_previous[a];
-      if (state.primed && std::abs(change) > step) {
-        f.flag(FaultKind::torque_rate, static_cast<int>(a), std::abs(change) / p.dt, p.torque_rate_limit[a], kDegraded);
-        tau = state.tau_previous[a] + (change > 0 ? step : -step);
-      }
-      out.tau[a] = std::clamp(tau, -limit, limit);
-    }
-    state.level = higher(state.level, f.request);
+    tau_out[a] = std::clamp(tau, -limit, limit);
   }
+  state.level = higher(state.level, f.request);
+}
 
+// Each kind on its rising edge, or when it asks for a higher level than it did, into the ring.
+// Test: FaultRingKeepsTheNewestOldestFirst.
+void record_faults(const Findings& f, double time, SafetyState& state) noexcept {
   for (int k = 0; k < kFaultKinds; ++k) {
     const bool active = f.active & (1u << k);
     if (active && (!(state.previous_active & (1u << k)) || f.first[k].action > state.previous_action[k])) {
@@ -369,11 +386,50 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyO
     state.previous_action[k] = active ? higher(state.previous_action[k], f.first[k].action) : kRunning;
   }
   state.previous_active = f.active;
+}
+
+}  // namespace
+
+void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyOutput& out) const noexcept {
+  const SafetyParams& p = params_;
+  Findings f;
+  const SafetyLevel entered = state.level;
+  ++state.cycle;
+  check_timing(p, in, state, f);
+  check_joints(p, in, state, f);
+  check_sensors(p, in, state, f);
+  check_requests(p, in, f);
+  check_command(p, in, state, f);
+  escalate(p, in, state, f);
+  if (state.level == kSafeStop) hold_torque(in, state, out.tau);
+  if (state.level == kEmergency) {
+    if (entered != kEmergency) state.emergency_since = state.last_time;
+    out.tau.setZero();
+  }
+  if (state.level <= kDegraded) limited_command(p, in, state, f, out.tau);
+  out.phases_shorted = state.level == kEmergency;
+  // Engaged once the stop has lasted the delay (elapsed == delay engages).
+  out.holding_brake = out.phases_shorted && !(state.last_time - state.emergency_since < p.holding_brake_delay);
+  record_faults(f, in.time, state);
   state.tau_previous = out.tau;
   state.primed = true;
   out.level = state.level;
   out.active = f.active;
   out.yielding = state.yielding;
+}
+
+// Safe stop: the damped gravity hold, plus the yield's feed-through while yielding (a non-finite
+// one falls back to the plain hold). Tests: VelocityLimitGivesTheDampedGravityHold,
+// HoldTorqueIsClampedToTheLimit, YieldingSafeStopFeedsTheCuffWrenchThrough,
+// YieldStopsAtTheRangeOfMotion, BrakingZoneFadesTheYieldAndDampsTowardsTheBound.
+void SafetySupervisor::hold_torque(const SafetyInput& in, SafetyState& state, Eigen::VectorXd& tau) const noexcept {
+  const SafetyParams& p = params_;
+  if (state.yielding) state.yielding = yield_torque(in, tau);
+  for (Eigen::Index a = 0; a < actuated(); ++a) {
+    const double hold = in.gravity[a] - p.hold_damping[a] * in.dq[p.actuated[static_cast<std::size_t>(a)]];
+    tau[a] = std::clamp(hold + (state.yielding ? tau[a] : 0.0), -p.torque_limit[a], p.torque_limit[a]);
+  }
+  if (!tau.allFinite()) state.level = kEmergency;  // unreachable with finite q, dq, g; kept as the last guard
 }
 
 bool SafetySupervisor::yield_torque(const SafetyInput& in, Eigen::VectorXd& tau) const noexcept {
@@ -405,106 +461,6 @@ bool SafetySupervisor::yield_torque(const SafetyInput& in, Eigen::VectorXd& tau)
     if (!std::isfinite(tau[a])) return false;
   }
   return true;
-}
-
-FuzzReport fuzz_supervisor(const SafetySupervisor& supervisor, std::uint64_t inputs, std::uint64_t seed) {
-  const SafetyParams& p = supervisor.params();
-  const Eigen::Index nj = supervisor.joints(), na = supervisor.actuated();
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
-  std::uniform_int_distribution<int> pick(0, 99);
-  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
-  const double denormal = std::numeric_limits<double>::denorm_min();
-  // Mostly plausible values (so deep states are reached), else the hostile ones.
-  bool hostile = false;
-  auto value = [&](double scale) {
-    const int r = pick(rng);
-    if (!hostile || r < 80) return scale * uniform(rng);
-    switch (r % 10) {
-      case 0: return nan;
-      case 1: return inf;
-      case 2: return -inf;
-      case 3: return 1e15;
-      case 4: return -1e15;
-      case 5: return denormal * (1 + pick(rng));
-      case 6: return -denormal;
-      case 7: return 0.0;
-      case 8: return std::nextafter(scale, inf);
-      default: return scale * 1e3 * uniform(rng);
-    }
-  };
-  Eigen::VectorXd kp = Eigen::VectorXd::Constant(nj, 50.0), kd = Eigen::VectorXd::Constant(nj, 2.0);
-  JointPdGravity controller({kp, kd, Eigen::VectorXd::Constant(nj, 1e6)});
-  JointPdGravityInput pd_in(nj);
-  JointPdGravityOutput pd_out(nj);
-  SafetyInput in(supervisor);
-  SafetyState state(supervisor);
-  SafetyOutput out(supervisor);
-  FuzzReport report;
-  double time = 0;
-  // A benign value: well inside [lower, upper] (or +-1 where unbounded).
-  auto inside = [&](double lower, double upper) {
-    const double mid = std::isfinite(lower + upper) ? (lower + upper) / 2 : 0;
-    const double half = std::isfinite(upper - lower) ? (upper - lower) / 2 : 1;
-    return value(0.0) + mid + 0.4 * half * uniform(rng);
-  };
-  for (std::uint64_t k = 0; k < inputs; ++k) {
-    hostile = pick(rng) < 30;
-    const int t = hostile ? pick(rng) : 0;
-    time = t < 90 ? time + p.dt : t < 93 ? time : t < 96 ? time - p.dt * pick(rng) : t < 98 ? value(10.0) : time + 1.0;
-    in.time = time;
-    if (!hostile || pick(rng) < 90) ++in.sensor_counter;
-    if (!hostile || pick(rng) < 90) ++in.command_counter;
-    if (hostile && pick(rng) == 0) in.sensor_counter -= std::min<std::uint64_t>(in.sensor_counter, pick(rng));
-    for (Eigen::Index j = 0; j < nj; ++j) {
-      pd_in.q[j] = inside(p.joint_lower[j], p.joint_upper[j]);
-      pd_in.dq[j] = inside(-p.velocity_limit[j], p.velocity_limit[j]);
-      pd_in.q_desired[j] = inside(p.joint_lower[j], p.joint_upper[j]);
-      pd_in.dq_desired[j] = value(1.0);
-      pd_in.gravity[j] = value(0.1);
-    }
-    controller.update(pd_in, pd_out);
-    in.q = pd_in.q;
-    in.dq = pd_in.dq;
-    for (Eigen::Index a = 0; a < na; ++a) {
-      const auto j = p.actuated[static_cast<std::size_t>(a)];
-      const double limit = p.torque_limit[a];
-      in.tau_command[a] = pick(rng) < 50 ? pd_out.tau[j] : hostile ? value(2 * limit) : inside(-limit, limit);
-      in.gravity[a] = hostile ? value(limit) : inside(-limit, limit);
-    }
-    for (Eigen::Index r = 0; r < in.sensor_jacobian.rows(); ++r) {
-      for (Eigen::Index j = 0; j < nj; ++j) in.sensor_jacobian(r, j) = value(1.0);
-    }
-    // Now and then past the force limit, so that the yielding safe stop is exercised.
-    const double scale = pick(rng) < 5 ? 4.0 : 1.0;
-    for (Eigen::Index i = 0; i < in.force.cols(); ++i) {
-      const double force = scale * std::min(p.force_limit[i], p.bias_drift_limit) / 2;
-      const double moment = std::min(p.moment_limit[i], 1.0) / 2;
-      for (int a = 0; a < 3; ++a) {
-        in.force(a, i) = value(0.0) + force * uniform(rng);
-        in.moment(a, i) = value(0.0) + moment * uniform(rng);
-      }
-    }
-    in.has_reference = pick(rng) < 50;
-    for (int a = 0; a < 3; ++a) in.x_reference[a] = inside(p.workspace_lower[a], p.workspace_upper[a]);
-    if (pick(rng) == 0) in.controller_id = pick(rng);
-    in.emergency = pick(rng) == 0 && pick(rng) < 5;
-    if (pick(rng) < 2) supervisor.reset(state);
-    supervisor.update(in, state, out);
-    ++report.inputs;
-    ++report.per_level[static_cast<int>(out.level)];
-    if (!out.tau.allFinite()) {
-      ++report.non_finite_torque;
-      continue;
-    }
-    bool over = false;
-    for (Eigen::Index a = 0; a < na; ++a) {
-      over = over || std::abs(out.tau[a]) > p.torque_limit[a];
-      report.max_torque_ratio = std::max(report.max_torque_ratio, std::abs(out.tau[a]) / p.torque_limit[a]);
-    }
-    if (over) ++report.torque_over_limit;
-  }
-  return report;
 }
 
 }  // namespace exoctl

@@ -1,6 +1,6 @@
 // SafetySupervisor: every limit and fault at its exact threshold (the limit passes, the next
 // double trips), the levels and their torques, latching, bumpless switching, the fault ring, no
-// allocation in update(), and a short fuzz run.
+// allocation in update(), and a short run of the supervised-step fuzz.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,6 +10,7 @@
 
 #include "exoctl/safety.hpp"
 #include "no_malloc.hpp"
+#include "supervisor_fuzz.hpp"
 
 namespace {
 
@@ -564,6 +565,41 @@ TEST(SafetySupervisor, EmergencyRequestZeroesTorqueUntilReset) {
   }
 }
 
+// escalate / update: the emergency stop shorts the motor phases at once and engages the holding
+// brakes when it has lasted holding_brake_delay (4 cycles here: engaged at exactly the delay).
+TEST(SafetySupervisor, EmergencyStopShortsThePhasesThenEngagesTheBrakesAfterTheDelay) {
+  auto p = params();
+  p.holding_brake_delay = 4.0 / 1024;
+  Loop l(p);
+  EXPECT_EQ(l.cycle(), SafetyLevel::running);
+  EXPECT_FALSE(l.out.phases_shorted);
+  EXPECT_FALSE(l.out.holding_brake);
+  l.in.emergency = true;
+  EXPECT_EQ(l.cycle(), SafetyLevel::emergency_stop);
+  l.in.emergency = false;
+  EXPECT_TRUE(l.out.phases_shorted);
+  EXPECT_FALSE(l.out.holding_brake);
+  for (int k = 1; k <= 3; ++k) {
+    l.cycle();
+    EXPECT_TRUE(l.out.phases_shorted) << k;
+    EXPECT_FALSE(l.out.holding_brake) << k;  // 1, 2, 3 cycles: below the delay
+  }
+  l.cycle();
+  EXPECT_TRUE(l.out.holding_brake);  // 4 cycles = the delay
+  EXPECT_EQ(l.out.tau, Eigen::Vector2d::Zero());
+  l.supervisor.reset(l.state);
+  EXPECT_EQ(l.cycle(), SafetyLevel::running);
+  EXPECT_FALSE(l.out.phases_shorted);
+  EXPECT_FALSE(l.out.holding_brake);
+  // A safe stop is no emergency: neither.
+  l.in.dq << above(2), 0, 0;
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+  EXPECT_FALSE(l.out.phases_shorted);
+  EXPECT_FALSE(l.out.holding_brake);
+  p.holding_brake_delay = -1.0 / 1024;
+  expect_refused(p, "holding_brake_delay must be finite and >= 0, got -0.000976562");
+}
+
 TEST(SafetySupervisor, BumplessSwitchBetweenControllers) {
   Loop l;
   l.in.tau_command << 1, 1;
@@ -621,17 +657,24 @@ TEST(SafetySupervisor, UpdateAndResetDoNotAllocate) {
   EXPECT_EQ(l.out.level, SafetyLevel::emergency_stop);
 }
 
-TEST(SafetySupervisor, ShortFuzzKeepsEveryGuarantee) {
+// The supervised-step fuzz (benchmarks/supervisor_fuzz.hpp): every guarantee holds, and at least
+// a quarter of the inputs are in each of running, degraded and safe stop.
+TEST(SafetySupervisor, ShortFuzzKeepsEveryGuaranteeAndReachesEveryLevel) {
   auto p = params();
   p.yield_gain = 2;
   p.rom_stiffness = Eigen::Vector2d(8, 4);
   const exoctl::SafetySupervisor supervisor(p);
-  const auto report = exoctl::fuzz_supervisor(supervisor, 20000, 7);
+  const auto report = exoctl::fuzz::fuzz_supervisor(supervisor, 20000, 7);
   EXPECT_EQ(report.inputs, 20000u);
   EXPECT_EQ(report.non_finite_torque, 0u);
   EXPECT_EQ(report.torque_over_limit, 0u);
+  EXPECT_EQ(report.emergency_torque, 0u);
+  EXPECT_EQ(report.level_fell, 0u);
+  EXPECT_EQ(report.fault_in_running, 0u);
+  EXPECT_EQ(report.unrecorded_fault, 0u);
   EXPECT_LE(report.max_torque_ratio, 1.0);
-  for (int level = 0; level < 4; ++level) EXPECT_GT(report.per_level[level], 0u) << level;
+  for (int level = 0; level < 3; ++level) EXPECT_GE(report.per_level[level], 5000u) << level;
+  EXPECT_GT(report.per_level[3], 0u);
 }
 
 }  // namespace

@@ -184,7 +184,7 @@ def stats(ns: np.ndarray) -> dict:
 
 
 def run(steps: int = 100_000, cpu: int | None = None) -> dict:
-    from exoctl import _core, models
+    from exoctl import _devtools, models
 
     placement = pin_to_quietest_cpu(cpu)
     robot, fusion, admittance, controller, pipeline = build_pipeline()
@@ -194,16 +194,16 @@ def run(steps: int = 100_000, cpu: int | None = None) -> dict:
                           "processor": platform.processor() or platform.machine(), **placement}}
 
     # C++: timing loops inside the extension.
-    cpp = _core.benchmark_pipeline(pipeline, q, dq, forces, torques, steps)
+    cpp = _devtools.benchmark_pipeline(pipeline, q, dq, forces, torques, steps)
     report["cpp"] = {name: stats(values) for name, values in cpp.items()}
     _, _, _, _, gravity_pipeline = build_pipeline(gravity_compensation=True)
     report["cpp"]["pipeline_gravity_compensated"] = stats(
-        _core.benchmark_pipeline(gravity_pipeline, q, dq, forces, torques, steps)["pipeline"])
-    report["cpp"]["impedance_filter"] = stats(_core.benchmark_impedance_filter(
+        _devtools.benchmark_pipeline(gravity_pipeline, q, dq, forces, torques, steps)["pipeline"])
+    report["cpp"]["impedance_filter"] = stats(_devtools.benchmark_impedance_filter(
         _core.ImpedanceFilter(dt=1e-3, M=np.full(6, 1.0), B=np.full(6, 20.0), D=np.full(6, 100.0)),
         steps))
-    report["cpp"]["sliding_mode_4dof"] = stats(_core.benchmark_sliding_mode(lexos_sliding_mode(), steps))
-    report["cpp"]["velocity_observer_5dof"] = stats(_core.benchmark_velocity_observer(
+    report["cpp"]["sliding_mode_4dof"] = stats(_devtools.benchmark_sliding_mode(lexos_sliding_mode(), steps))
+    report["cpp"]["velocity_observer_5dof"] = stats(_devtools.benchmark_velocity_observer(
         str(models.load("l-exos").mjcf_path), 3e-4, 10.0, "handle_sensor", steps))
 
     # Through Python: one bound call per step.

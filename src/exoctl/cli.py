@@ -5,9 +5,11 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 
 from exoctl.errors import ExoctlError
+from exoctl.safety.faults import FAULT_KINDS
 
 
 def _models_list(args) -> int:
@@ -412,29 +414,35 @@ def _add_design(commands) -> None:
     sm.set_defaults(run=_design_sliding_mode)
 
 
-_FAULT_KINDS = ("sensor-nan", "encoder-nan", "stuck-sensor", "force-spike", "encoder-jump", "bias-drift",
-                "actuator-saturation", "command-loss", "loop-overrun", "spasm")
-
-
 def _safety_sweep(args) -> int:
-    from exoctl.scenarios import sweep
+    from exoctl.safety import sweep
 
+    if args.figure and (args.spasm_grid == "none" or not os.access(os.path.dirname(os.path.abspath(args.figure)), os.W_OK)):
+        raise ExoctlError(f"--figure {args.figure}: needs --spasm-grid and a writable folder")
     report = sweep.run(time=args.time, duration=args.duration)
+    if args.spasm_grid != "none":
+        report["spasm_grid"] = sweep.spasm_grid(sweep.FULL_GRID if args.spasm_grid == "full" else sweep.SHORT_GRID,
+                                                time=args.time)
+        if args.figure:
+            sweep.grid_figure(report["spasm_grid"], args.figure)
     if args.json:
         _print_json(report)
     else:
         sweep.print_table(report)
+        if "spasm_grid" in report:
+            sweep.print_grid(report["spasm_grid"])
+    # The grid maps where the rule can be met; the exit status holds the sweep's own rows.
     return 0 if report["all_targets_met"] else 1
 
 
 def _safety_fuzz(args) -> int:
-    from exoctl.scenarios import sweep
+    from exoctl.safety import sweep
 
     if args.inputs < 1:
         raise ExoctlError(f"--inputs must be >= 1, got {args.inputs}")
     report = sweep.fuzz(args.inputs, args.seed)
     _print_json(report)
-    return 0 if report["non_finite_torque"] == 0 and report["torque_over_limit"] == 0 else 1
+    return 0 if not any(report["violations"].values()) else 1
 
 
 def _add_safety(commands) -> None:
@@ -442,7 +450,10 @@ def _add_safety(commands) -> None:
     sub = safety.add_subparsers(dest="safety_command", required=True)
     sweep = sub.add_parser("sweep", help="inject every fault class into a short EXO-UL7 run; check the targets")
     sweep.add_argument("--time", type=float, default=0.3, help="injection time, s")
-    sweep.add_argument("--duration", type=float, default=0.5, help="run length, s")
+    sweep.add_argument("--duration", type=float, default=0.5, help="run length, s (the spasm's run: to 0.6 s after it)")
+    sweep.add_argument("--spasm-grid", choices=["none", "short", "full"], default="none",
+                       help="also the spasm grid: magnitude x duration x rom margin (full: 48 runs)")
+    sweep.add_argument("--figure", help="with --spasm-grid: write its heat map (PNG) here")
     sweep.add_argument("--json", action="store_true")
     sweep.set_defaults(run=_safety_sweep)
     fuzz = sub.add_parser("fuzz", help="random, NaN, Inf, 1e15, denormal, out-of-order inputs (C++)")
@@ -481,7 +492,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--fault", action="append", metavar="KIND@TIME[:PARAM[:DURATION]]",
                      help="inject a fault (repeatable), e.g. sensor-nan@0.5, spasm@1.0:12:0.2; "
-                          "kinds: " + ", ".join(_FAULT_KINDS))
+                          "kinds: " + ", ".join(FAULT_KINDS))
     run.set_defaults(run=_run)
     rep = commands.add_parser("report", help="rebuild a run folder's figures and report.html from its log")
     rep.add_argument("folder")

@@ -15,6 +15,11 @@
 //                                                               the patient, see below)
 //   tau_out = 0                             emergency stop      (when even the hold can not be
 //                                                               computed or does not brake)
+// An emergency stop is what a drive does on its safe-torque-off input, not a limp arm: the output
+// asks for the motor phases shorted (the back-EMF then brakes every joint with a damping torque
+// that needs no sensor and no power) from the first emergency cycle, and for the holding brakes
+// once the stop has lasted holding_brake_delay (the brakes take that long to engage). The drive
+// and the plant model apply both (exoctl/sim/simulation.hpp); tau_out is then 0.
 //
 // Every check trips when its value exceeds its limit (value == limit passes); a sensor reading
 // at its full scale counts as saturated. What each fault does:
@@ -133,6 +138,7 @@ struct SafetyParams {
   Eigen::VectorXd brake_damping;         ///< B per actuated joint, >= 0, N m s/rad (see the header)
   double brake_time = 0.2;               ///< s in safe stop before the velocity must be in limit
   double switch_time = 0.05;             ///< s, bumpless blend after a switch or reset
+  double holding_brake_delay = 0.05;     ///< s from the emergency stop to the holding brakes, >= 0
   int fault_capacity = 64;               ///< records kept (oldest overwritten)
 };
 
@@ -173,6 +179,8 @@ struct SafetyOutput {
   SafetyLevel level = SafetyLevel::running;
   std::uint32_t active = 0;              ///< bit k: FaultKind k seen this cycle
   bool yielding = false;                 ///< the safe stop yields (see the header)
+  bool phases_shorted = false;           ///< emergency stop: drives off, motor phases shorted
+  bool holding_brake = false;            ///< emergency stop for holding_brake_delay: brakes engaged
 };
 
 struct SafetyState {
@@ -183,6 +191,7 @@ struct SafetyState {
   std::uint64_t last_sensor_counter = 0, last_command_counter = 0;
   int stale = 0, command_age = 0, overruns = 0, saturated = 0;
   double safe_stop_since = 0;            ///< time stamp of entering safe stop, s
+  double emergency_since = 0;            ///< time stamp of entering emergency stop, s
   bool yielding = false;                 ///< in the yielding safe stop
   Eigen::VectorXd q_previous;            ///< last finite q
   Eigen::VectorXd tau_previous;          ///< last output
@@ -220,22 +229,9 @@ class SafetySupervisor {
   /// s(d_f) k sum_i J_i^T w_i - (1 - s(d_v)) B dq + tau_rom per actuated joint into tau (see the
   /// header); false when it is not finite.
   bool yield_torque(const SafetyInput& input, Eigen::VectorXd& tau) const noexcept;
+  /// The safe stop's torque (damped gravity hold, plus the yield while yielding) into tau.
+  void hold_torque(const SafetyInput& input, SafetyState& state, Eigen::VectorXd& tau) const noexcept;
   SafetyParams params_;
 };
-
-/// What a fuzz run of the supervisor saw (see fuzz_supervisor).
-struct FuzzReport {
-  std::uint64_t inputs = 0;
-  std::uint64_t non_finite_torque = 0;     ///< outputs with a NaN or Inf entry
-  std::uint64_t torque_over_limit = 0;     ///< outputs with |tau_j| > torque_limit_j
-  std::uint64_t per_level[4] = {0, 0, 0, 0};
-  double max_torque_ratio = 0;             ///< max_j |tau_j| / torque_limit_j seen
-};
-
-/// Feeds `inputs` random inputs (uniform values, NaN, +-Inf, +-1e15, denormals, repeated and
-/// out-of-order time stamps and counters, random resets) through a controller (joint PD with
-/// gravity compensation, itself fuzzed) and the supervisor; counts the outputs that break the
-/// guarantees. Deterministic for a seed.
-FuzzReport fuzz_supervisor(const SafetySupervisor& supervisor, std::uint64_t inputs, std::uint64_t seed);
 
 }  // namespace exoctl

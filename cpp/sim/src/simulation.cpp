@@ -45,6 +45,16 @@ Simulation::Simulation(const mjModel* model, mjData* data, SimulationParams para
   if (p_.coulomb_friction.size() == 0) p_.coulomb_friction = Eigen::VectorXd::Zero(nr);
   params::require_size("gear_ratio", p_.gear_ratio, nr);
   params::require_size("coulomb_friction", p_.coulomb_friction, nr);
+  for (auto* brake : {&p_.short_circuit_damping, &p_.holding_brake_torque, &p_.holding_brake_stiffness}) {
+    if (brake->size() == 0) *brake = Eigen::VectorXd::Zero(m_->nu);
+  }
+  params::require_size("short_circuit_damping", p_.short_circuit_damping, m_->nu);
+  params::require_size("holding_brake_torque", p_.holding_brake_torque, m_->nu);
+  params::require_size("holding_brake_stiffness", p_.holding_brake_stiffness, m_->nu);
+  params::require_positive("short_circuit_damping", p_.short_circuit_damping, true);
+  params::require_positive("holding_brake_torque", p_.holding_brake_torque, true);
+  params::require_positive("holding_brake_stiffness", p_.holding_brake_stiffness, true);
+  brake_anchor_ = Eigen::VectorXd::Zero(m_->nu);
   const auto nh = static_cast<Eigen::Index>(p_.human.dofs.size());
   if (p_.human.tremor_gain.size() == 0) p_.human.tremor_gain = Eigen::VectorXd::Zero(nh);
   params::require_size("human tremor_gain", p_.human.tremor_gain, nh);
@@ -244,6 +254,26 @@ void Simulation::apply_substep_forces() {
     d_->qfrc_applied[dof] -= p_.coulomb_friction[static_cast<Eigen::Index>(j)] *
                              std::tanh(d_->qvel[dof] / p_.coulomb_velocity);
   }
+  apply_drive_brakes();
+}
+
+// The emergency stop as the drives do it (SimulationParams::short_circuit_damping, holding_brake_*).
+void Simulation::apply_drive_brakes() {
+  if (!holding_brake_) brake_anchored_ = false;
+  for (Eigen::Index a = 0; a < m_->nu; ++a) {
+    const int dof = p_.robot_dofs[static_cast<std::size_t>(p_.actuated[static_cast<std::size_t>(a)])];
+    if (phases_shorted_) d_->qfrc_applied[dof] -= p_.short_circuit_damping[a] * d_->qvel[dof];
+    if (!holding_brake_) continue;
+    if (!brake_anchored_) brake_anchor_[a] = d_->qpos[dof];
+    const double stiffness = p_.holding_brake_stiffness[a], slip = p_.holding_brake_torque[a];
+    double tau = -stiffness * (d_->qpos[dof] - brake_anchor_[a]);
+    if (std::abs(tau) > slip) {  // slipping: the anchor follows, the brake gives its slip torque
+      tau = std::copysign(slip, tau);
+      brake_anchor_[a] = d_->qpos[dof] + tau / stiffness;
+    }
+    d_->qfrc_applied[dof] += tau;
+  }
+  if (holding_brake_) brake_anchored_ = true;
 }
 
 void Simulation::sample(double time) {
@@ -410,6 +440,8 @@ RunResult Simulation::run(Controller& controller, std::size_t steps) {
       }
       supervisor_->update(in, *safety_state_, *safety_output_);
       tau = safety_output_->tau;
+      phases_shorted_ = safety_output_->phases_shorted;
+      holding_brake_ = safety_output_->holding_brake;
     }
     for (Eigen::Index a = 0; a < na; ++a) d_->ctrl[a] = tau[a];
 

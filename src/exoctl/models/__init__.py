@@ -6,12 +6,13 @@ and limits all come from the file.
 """
 
 from exoctl.models.human_arm import HumanArmParams, human_arm_mjcf, write_human_arm
-from exoctl.models.robot import Joint, RobotModel, Sensor, load, shipped
+from exoctl.models.robot import Joint, RobotModel, SafetyModel, Sensor, load, shipped
 
 __all__ = [
     "HumanArmParams",
     "Joint",
     "RobotModel",
+    "SafetyModel",
     "Sensor",
     "human_arm_mjcf",
     "load",

@@ -75,6 +75,19 @@ class Sensor:
 
 
 @dataclass(frozen=True)
+class SafetyModel:
+    """What the robot's MJCF <custom> says about its safety (`exoctl_*` numerics, [E] in the shipped
+    files): the mechanical range beyond the patient's range of motion, and its drives in an
+    emergency stop, per actuator. A file without them: no margin, no braking (a limp arm)."""
+
+    rom_margin_deg: float = 0.0
+    short_circuit_damping: tuple[float, ...] = ()    # N m s/rad (motor phases shorted)
+    holding_brake_torque: tuple[float, ...] = ()     # N m (slip torque)
+    holding_brake_stiffness: tuple[float, ...] = ()  # N m/rad
+    holding_brake_delay_s: float = 0.0
+
+
+@dataclass(frozen=True)
 class RobotModel:
     """Everything downstream needs to know about a robot, read from its MJCF file."""
 
@@ -85,6 +98,7 @@ class RobotModel:
     sites: tuple[str, ...]
     bodies: tuple[str, ...]
     sensors: tuple[Sensor, ...]
+    safety: SafetyModel = SafetyModel()
 
     @property
     def nq(self) -> int:
@@ -192,7 +206,25 @@ def load(name_or_path: str | Path) -> RobotModel:
         sites=tuple(_name(mj_model, mujoco.mjtObj.mjOBJ_SITE, i) for i in range(mj_model.nsite)),
         bodies=tuple(_name(mj_model, mujoco.mjtObj.mjOBJ_BODY, i) for i in range(1, mj_model.nbody)),
         sensors=_sensors(mj_model, path),
+        safety=_safety(mj_model, path),
     )
+
+
+def _safety(m: mujoco.MjModel, path: Path) -> SafetyModel:
+    def numeric(name: str, size: int | None):
+        try:
+            data = tuple(float(v) for v in m.numeric("exoctl_" + name).data)
+        except KeyError:
+            return None
+        if size is not None and len(data) != size or any(not np.isfinite(v) or v < 0 for v in data):
+            raise ModelError(f"{path}: custom numeric exoctl_{name} must have {size or 1} finite values >= 0, got {data}")
+        return data
+
+    scalar = {name: numeric(name, 1) for name in ("rom_margin_deg", "holding_brake_delay_s")}
+    per_actuator = {name: numeric(name, m.nu) for name in
+                    ("short_circuit_damping", "holding_brake_torque", "holding_brake_stiffness")}
+    return SafetyModel(**{k: v[0] for k, v in scalar.items() if v is not None},
+                       **{k: v for k, v in per_actuator.items() if v is not None})
 
 
 def mj_model_name(mj_model: mujoco.MjModel, path: Path) -> str:

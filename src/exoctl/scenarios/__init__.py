@@ -46,7 +46,7 @@ def load(name_or_path: str, overrides: list[str] = (), faults: list[str] = ()) -
     for assignment in overrides:
         raw = apply_override(raw, assignment)
     if faults:
-        from exoctl.sim.faults import FaultSpec
+        from exoctl.safety import FaultSpec
 
         raw = dict(raw, faults=list(raw.get("faults", [])))
         for text in faults:
@@ -121,7 +121,7 @@ def safety_metrics(config: dict, logs: dict, recorded: dict) -> dict:
     runs without a log included. Also the supervisor's final level per logged run, and
     `supervised`."""
     from exoctl.scenarios.runners import safety_setup
-    from exoctl.sim.faults import fault_report, level_of
+    from exoctl.safety.faults import fault_report, level_of
 
     safety, faults = safety_setup(config)
     entries, final = [], {}

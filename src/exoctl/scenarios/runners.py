@@ -6,6 +6,7 @@ import numpy as np
 
 from exoctl import _core, ik, models, sim
 from exoctl.errors import ConfigError
+from exoctl.safety import FaultSpec, SafetyConfig
 
 
 def plant_config(config: dict, robot: str, q0, human: bool = True, plane=None, **overrides):
@@ -37,10 +38,10 @@ def plant_config(config: dict, robot: str, q0, human: bool = True, plane=None, *
 
 def safety_setup(config: dict):
     """(SafetyConfig or None, [FaultSpec]) of a validated configuration."""
-    faults = [sim.FaultSpec(f["kind"], f["time_s"], f.get("param"), f.get("duration_s"), f["index"])
+    faults = [FaultSpec(f["kind"], f["time_s"], f.get("param"), f.get("duration_s"), f["index"])
               for f in config.get("faults", [])]
     s = config["safety"]
-    safety = sim.SafetyConfig(**{k: v for k, v in s.items() if k != "enabled"}) if s["enabled"] == "on" else None
+    safety = SafetyConfig(**{k: v for k, v in s.items() if k != "enabled"}) if s["enabled"] == "on" else None
     return safety, faults
 
 

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from exoctl.errors import ConfigError
+from exoctl.safety.faults import FAULT_KINDS
 
 
 @dataclass(frozen=True)
@@ -62,15 +63,15 @@ PLANT = {
     "coulomb_friction_nm": F(0.05, 0.0, 100.0),
     "human": HUMAN, "sensors": SENSORS,
 }
-# The supervisor's limits for this patient (exoctl.sim.faults.SafetyConfig). Every run is
+# The supervisor's limits for this patient (exoctl.safety.SafetyConfig). Every run is
 # supervised; "off" is for debugging a controller without it (injected faults still act, and
 # metrics.json says the run was unsupervised). ISO/TS 15066's hand limit (140 N) bounds the cuff
-# force limit.
+# force limit. rom_margin_deg: unset, the robot's own (its MJCF, models.SafetyModel).
 SAFETY = {
     "enabled": S("on", ("on", "off")),
     "force_limit_n": F(30.0, 0.1, 140.0), "moment_limit_nm": F(1.8, 1e-3, 100.0),
     "velocity_limit_rad_s": F(3.0, 1e-3, 100.0), "torque_rate_limit_nm_s": F(5000.0, 1e-3, 1e7),
-    "rom_margin_deg": F(2.0, 0.0, 90.0), "encoder_jump_rad": F(0.05, 1e-6, 10.0),
+    "rom_margin_deg": F(None, 0.0, 90.0), "encoder_jump_rad": F(0.05, 1e-6, 10.0),
     "force_jump_n": F(20.0, 1e-3, 1e4),
     "bias_drift_limit_n": F(10.0, 1e-3, 1e3), "bias_time_constant_s": F(10.0, 1e-3, 1e4),
     "stale_cycles": I(0, 0, 10000), "command_timeout_cycles": I(0, 0, 10000),
@@ -80,10 +81,8 @@ SAFETY = {
     "yield_gain": F(2.0, 0.0, 100.0), "rom_stiffness_nm_rad": F(400.0, 0.0, 1e5),
     "brake_zone_deg": F(40.0, 0.0, 90.0), "brake_damping_nm_s_rad": F(5.0, 0.0, 1e4),
 }
-# One [[faults]] entry; param and duration_s default per kind (exoctl.sim.faults.FAULT_KINDS).
-FAULT_KIND_NAMES = ("sensor-nan", "encoder-nan", "stuck-sensor", "force-spike", "encoder-jump", "bias-drift",
-                    "actuator-saturation", "command-loss", "loop-overrun", "spasm")
-FAULT = {"kind": S(None, FAULT_KIND_NAMES), "time_s": F(None, 0.0, 1e6), "param": F(None),
+# One [[faults]] entry; param and duration_s default per kind (exoctl.safety.FAULT_KINDS).
+FAULT = {"kind": S(None, tuple(FAULT_KINDS)), "time_s": F(None, 0.0, 1e6), "param": F(None),
          "duration_s": F(None, 1e-9, 1e6), "index": I(0, 0, 1000)}
 FAULT_REQUIRED = ("kind", "time_s")
 
@@ -293,7 +292,8 @@ def to_toml(config: dict) -> str:
     lines = []
 
     def emit(prefix, table):
-        scalars = {k: v for k, v in table.items() if not isinstance(v, dict)}
+        # None: a default resolved later (safety.rom_margin_deg: the robot's own); left out.
+        scalars = {k: v for k, v in table.items() if not isinstance(v, dict) and v is not None}
         tables = {k: v for k, v in table.items() if isinstance(v, dict)}
         if prefix and scalars:
             lines.append(f"\n[{prefix}]")

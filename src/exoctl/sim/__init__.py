@@ -3,7 +3,6 @@
 The loop runs in C++ (exoctl._core.sim) and drives the core's controllers; see plant.py.
 """
 
-from exoctl.sim.faults import FaultSpec, SafetyConfig, fault_report
 from exoctl.sim.log import Log
 from exoctl.sim.plant import (
     CouplingConfig,
@@ -18,6 +17,6 @@ from exoctl.sim.plant import (
 from exoctl.sim.trajectories import back_and_forth, minimum_jerk, sinusoidal_force
 
 __all__ = [
-    "CouplingConfig", "FaultSpec", "HumanConfig", "SafetyConfig", "fault_report", "Log", "PlaneConfig", "Plant", "PlantConfig", "SensorConfig",
+    "CouplingConfig", "HumanConfig", "Log", "PlaneConfig", "Plant", "PlantConfig", "SensorConfig",
     "SimulationDiverged", "TremorConfig", "back_and_forth", "minimum_jerk", "sinusoidal_force",
 ]

@@ -318,6 +318,11 @@ class Plant:
         p.velocity_filter_order = s.velocity_filter_order
         p.delay_samples = s.delay_samples
         p.coulomb_friction = np.full(self.robot.nq, cfg.coulomb_friction)
+        # The drives in an emergency stop: the robot's own (models.SafetyModel; empty: none).
+        drives = self.robot.safety
+        p.short_circuit_damping = np.asarray(drives.short_circuit_damping, dtype=float)
+        p.holding_brake_torque = np.asarray(drives.holding_brake_torque, dtype=float)
+        p.holding_brake_stiffness = np.asarray(drives.holding_brake_stiffness, dtype=float)
         p.seed = cfg.seed
         p.task_site = self._site(cfg.task_site)
         p.human = self._human_params()
@@ -422,7 +427,7 @@ class Plant:
     def supervise(self, safety, faults=()) -> None:
         """Put a safety supervisor between the controller and the actuators and inject faults.
 
-        safety : exoctl.sim.faults.SafetyConfig or None (no supervisor, faults still injected).
+        safety : exoctl.safety.SafetyConfig or None (no supervisor, faults still injected).
         faults : FaultSpec sequence; a spasm without an explicit index acts on the human elbow.
         Call again after replacing the simulation; the supervisor's state carries across runs.
         """

@@ -112,6 +112,21 @@
     <motor name="wrist_deviation" joint="wrist_deviation" ctrlrange="-5 5"/>
   </actuator>
 
+  <!-- exoctl's safety model of this robot, all [E] (judged, not sourced):
+       rom_margin_deg          the robot's mechanical range (the joint ranges above, its end stops)
+                               beyond the patient's range of motion, on each side of every joint;
+       emergency stop, per actuator (exoctl/safety.hpp, exoctl/sim/simulation.hpp): the damping of
+       the drive with its motor phases shorted, b = (N k_t)^2 / R, taken as 0.5 N m s/rad per N m
+       of torque limit; the holding brake's slip torque, 1.5 x the torque limit, and torsional
+       stiffness, 100 N m/rad per N m of torque limit; the brake's engagement delay, s. -->
+  <custom>
+    <numeric name="exoctl_rom_margin_deg" data="2"/>
+    <numeric name="exoctl_short_circuit_damping" data="20 20 10 10 2.5 2.5 2.5"/>
+    <numeric name="exoctl_holding_brake_torque" data="60 60 30 30 7.5 7.5 7.5"/>
+    <numeric name="exoctl_holding_brake_stiffness" data="4000 4000 2000 2000 500 500 500"/>
+    <numeric name="exoctl_holding_brake_delay_s" data="0.05"/>
+  </custom>
+
   <sensor>
     <force name="upper_arm_sensor_force" site="upper_arm_sensor"/>
     <torque name="upper_arm_sensor_torque" site="upper_arm_sensor"/>

@@ -88,6 +88,12 @@ struct SimulationParams {
   double velocity_cutoff_hz = 0;     ///< 0: raw backward difference
   int velocity_filter_order = 1;     ///< identical first-order stages in cascade, 1..4
   Eigen::VectorXd coulomb_friction;  ///< per robot joint, N m
+  // The drives in an emergency stop (SafetyOutput::phases_shorted, holding_brake), per actuator;
+  // empty: none. Shorted phases damp the joint (back-EMF, -b dq); an engaged holding brake is a
+  // torsional spring about where it engaged up to its slip torque, then slips (the anchor follows).
+  Eigen::VectorXd short_circuit_damping;    ///< b, N m s/rad, >= 0
+  Eigen::VectorXd holding_brake_torque;     ///< slip torque, N m, >= 0
+  Eigen::VectorXd holding_brake_stiffness;  ///< N m/rad, >= 0
   double coulomb_velocity = 0.01;    ///< rad/s of the tanh smoothing
   HumanModel human;
   int delay_samples = 0;
@@ -189,6 +195,7 @@ class Simulation {
     return time >= f.time - 1e-12 && time < f.time + f.duration - 1e-12;
   }
   void inject_measurement_faults(double time, const Measurement& measured);
+  void apply_drive_brakes();
 
   const mjModel* m_;
   mjData* d_;
@@ -231,6 +238,9 @@ class Simulation {
   std::uint64_t sensor_counter_ = 0, command_counter_ = 0;
   Eigen::VectorXd tau_controller_;
   std::uint32_t injected_ = 0;        // bit k: FaultInjection::Kind k active this step
+  // The drives' emergency stop, from the supervisor's last output (apply_substep_forces).
+  bool phases_shorted_ = false, holding_brake_ = false, brake_anchored_ = false;
+  Eigen::VectorXd brake_anchor_;      // per actuator, rad: where each brake holds
 };
 
 }  // namespace exoctl::sim

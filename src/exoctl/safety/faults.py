@@ -1,9 +1,10 @@
-"""Safety supervision and fault injection for the simulated plant.
+"""Safety supervision and fault injection for the simulated plant (exoctl.safety).
 
 `SafetyConfig` holds one patient's limits and becomes the C++ `SafetySupervisor` that sits between
 the controller and the actuators (exoctl/safety.hpp): running -> degraded -> safe stop (damped
 hold with gravity compensation, tau = g(q) - D dq, yielding to the cuff forces,
-+ k J^T F, after an interaction-force trip) -> emergency stop (zero torque), latched.
++ k J^T F, after an interaction-force trip) -> emergency stop (zero torque, the drives' motor phases
+shorted, their holding brakes engaged after the robot's delay), latched.
 `FaultSpec` is one injected fault, `KIND@TIME[:PARAM[:DURATION]]` on the command line.
 `fault_report` reads a run log and says, per injected fault, when it was detected, what the
 supervisor did and how large the interaction force got.
@@ -24,20 +25,25 @@ ISO_TS_15066_N = {"hand": 140.0, "forearm": 160.0, "upper_arm": 150.0}
 
 Kind = _core.sim.FaultInjection.Kind
 
-#: name -> (C++ kind, default param, default duration s, meaning of param)
-FAULT_KINDS = {
-    "sensor-nan": (Kind.sensor_nan, 0.0, math.inf, "unused (index: sensor)"),
-    "encoder-nan": (Kind.encoder_nan, 0.0, math.inf, "unused (index: joint)"),
-    "stuck-sensor": (Kind.stuck_sensor, 0.0, math.inf, "unused"),
-    "force-spike": (Kind.force_spike, 60.0, math.inf, "N added to Fz of the sensor"),
-    "encoder-jump": (Kind.encoder_jump, 0.2, math.inf, "rad added to the joint"),
-    "bias-drift": (Kind.bias_drift, 20.0, math.inf, "N/s of drift on Fz"),
-    "actuator-saturation": (Kind.actuator_saturation, 2.0, math.inf, "x the actuator's torque range"),
-    "command-loss": (Kind.command_loss, 0.0, math.inf, "unused"),
-    "loop-overrun": (Kind.loop_overrun, 1e-3, math.inf, "s added to every cycle"),
-    "spasm": (Kind.spasm, 10.0, 0.3, "N m on the human elbow (index: human joint)"),
+#: What each injectable kind does by default, keyed by the C++ enum FaultInjection::Kind:
+#: (default param, default duration s, meaning of param). Every kind needs an entry.
+_DEFAULTS = {
+    Kind.sensor_nan: (0.0, math.inf, "unused (index: sensor)"),
+    Kind.encoder_nan: (0.0, math.inf, "unused (index: joint)"),
+    Kind.stuck_sensor: (0.0, math.inf, "unused"),
+    Kind.force_spike: (60.0, math.inf, "N added to Fz of the sensor"),
+    Kind.encoder_jump: (0.2, math.inf, "rad added to the joint"),
+    Kind.bias_drift: (20.0, math.inf, "N/s of drift on Fz"),
+    Kind.actuator_saturation: (2.0, math.inf, "x the actuator's torque range"),
+    Kind.command_loss: (0.0, math.inf, "unused"),
+    Kind.loop_overrun: (1e-3, math.inf, "s added to every cycle"),
+    Kind.spasm: (10.0, 0.3, "N m on the human elbow (index: human joint)"),
 }
-LEVELS = ("running", "degraded", "safe_stop", "emergency_stop")
+#: name -> (C++ kind, default param, default duration s, meaning of param); the names are the
+#: C++ enum's, with hyphens ("actuator-saturation").
+FAULT_KINDS = {kind.name.replace("_", "-"): (kind, *_DEFAULTS[kind]) for kind in Kind}
+#: The supervisor's levels, lowest first (the C++ enum SafetyLevel).
+LEVELS = tuple(level.name for level in sorted(_core.SafetyLevel, key=lambda level: level.value))
 
 
 @dataclass(frozen=True)
@@ -100,7 +106,9 @@ class SafetyConfig:
     moment_limit_nm: float = 1.8          # below the Mini40's 2 N m full scale
     velocity_limit_rad_s: float = 3.0     # [E]
     torque_rate_limit_nm_s: float = 5000.0
-    rom_margin_deg: float = 2.0           # patient range = robot range narrowed by this on each side
+    # Patient range = robot range narrowed by this on each side; None: the robot's own
+    # (models.SafetyModel.rom_margin_deg, in its MJCF).
+    rom_margin_deg: float | None = None
     encoder_jump_rad: float = 0.05        # 50 rad/s for one 1 ms cycle: no arm moves like that
     # [E] per cycle: through a 2000 N/m cuff 20 N in 1 ms takes 10 m/s; a step like it is a spike.
     force_jump_n: float = 20.0
@@ -132,10 +140,11 @@ class SafetyConfig:
         """C++ parameters for `robot` (an exoctl model) at control period dt."""
         p = _core.SafetyParams()
         n, sensors = robot.nq, len(robot.sensors)
-        margin = math.radians(self.rom_margin_deg)
+        margin_deg = robot.safety.rom_margin_deg if self.rom_margin_deg is None else self.rom_margin_deg
+        margin = math.radians(margin_deg)
         lower, upper = np.asarray(robot.joint_lower, float), np.asarray(robot.joint_upper, float)
         if np.any(upper - lower <= 2 * margin):
-            raise ConfigError(f"safety.rom_margin_deg: {self.rom_margin_deg} deg leaves no range of motion")
+            raise ConfigError(f"safety.rom_margin_deg: {margin_deg} deg leaves no range of motion")
         p.dt = dt
         p.actuated = list(actuated)
         p.torque_limit = np.asarray(robot.torque_limits, float)[list(actuated)]
@@ -160,6 +169,7 @@ class SafetyConfig:
         p.brake_zone = math.radians(self.brake_zone_deg)
         p.brake_damping = self.brake_damping_nm_s_rad * p.torque_limit / p.torque_limit.max()
         p.brake_time, p.switch_time = self.brake_time_s, self.switch_time_s
+        p.holding_brake_delay = robot.safety.holding_brake_delay_s
         return p
 
 

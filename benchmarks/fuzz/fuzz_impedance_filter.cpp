@@ -1,0 +1,37 @@
+// libFuzzer target: ImpedanceFilter::update (Eq. 13), six axes with a deadband, velocity and
+// workspace bounds (M, B, D = 1, 20, 100), fed forces as raw doubles. Properties: the reference stays inside the
+// workspace and under the velocity limit, and a non-finite force sets fault and leaves the state
+// untouched.
+#include <cstddef>
+#include <cstdint>
+
+#include "exoctl/admittance.hpp"
+#include "fuzz_check.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static const exoctl::ReferenceBounds bounds{Eigen::VectorXd::Constant(6, 0.5), Eigen::VectorXd::Constant(6, 0.25),
+                                              Eigen::VectorXd::Constant(6, -0.5), Eigen::VectorXd::Constant(6, 0.75)};
+  static const exoctl::ImpedanceFilter filter({1e-3, Eigen::VectorXd::Constant(6, 1.0), Eigen::VectorXd::Constant(6, 20.0),
+                                                   Eigen::VectorXd::Constant(6, 100.0), bounds});
+  exoctl::fuzz::BytesDraw draw(data, size);
+  exoctl::ImpedanceFilterState state(6);
+  exoctl::ReferenceOutput output(6);
+  Eigen::VectorXd force(6), x0(6);
+  exoctl::fuzz::read(draw, x0);
+  x0 = x0.allFinite() ? x0.cwiseMax(bounds.workspace_lower).cwiseMin(bounds.workspace_upper) : Eigen::VectorXd::Zero(6);
+  filter.reset(x0, state);
+  for (int k = 0; k < exoctl::fuzz::kMaxCycles && !draw.empty(); ++k) {
+    exoctl::fuzz::read(draw, force);
+    const Eigen::VectorXd offset_before = state.offset, velocity_before = state.velocity;
+    filter.update(force, state, output);
+    if (!force.allFinite()) {
+      EXOCTL_FUZZ_CHECK(output.fault && state.offset == offset_before && state.velocity == velocity_before);
+      continue;
+    }
+    EXOCTL_FUZZ_CHECK(!output.fault);
+    EXOCTL_FUZZ_CHECK(output.x_desired.allFinite() && (output.x_desired.array() >= bounds.workspace_lower.array()).all() &&
+                      (output.x_desired.array() <= bounds.workspace_upper.array()).all());
+    EXOCTL_FUZZ_CHECK(exoctl::fuzz::within(output.xdot_desired, bounds.velocity_limit));
+  }
+  return 0;
+}

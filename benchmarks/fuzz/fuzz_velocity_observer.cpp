@@ -1,0 +1,38 @@
+// libFuzzer target: VelocityObserver correct() + predict() on the L-Exos (30 Hz, handle force
+// sensor), fed readings q, torques and the sensor force as raw doubles. Properties: no crash, no
+// sanitizer report, and a cycle with non-finite inputs (the others of physical size, |x| <= 1e3)
+// leaves a finite estimate finite.
+#include <cstddef>
+#include <cstdint>
+
+#include "exoctl/kinematics.hpp"
+#include "exoctl/velocity_observer.hpp"
+#include "fuzz_check.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static const exoctl::VelocityObserver observer(exoctl::load_mjcf_model(exoctl::fuzz::kLExos),
+                                                 {1e-3, 30.0, "handle_sensor"});
+  const Eigen::Index n = observer.model().nv;
+  exoctl::fuzz::BytesDraw draw(data, size);
+  exoctl::VelocityObserverState state(observer);
+  Eigen::VectorXd q(n), tau(n);
+  Eigen::Vector3d force;
+  exoctl::fuzz::read(draw, q);
+  if (!q.allFinite()) q.setZero();
+  observer.reset(q, state);
+  for (int k = 0; k < exoctl::fuzz::kMaxCycles && !draw.empty(); ++k) {
+    exoctl::fuzz::read(draw, q);
+    exoctl::fuzz::read(draw, tau);
+    exoctl::fuzz::read(draw, force);
+    const bool was_finite = state.q.allFinite() && state.v.allFinite() && state.disturbance.allFinite();
+    observer.correct(q, state);
+    observer.predict(tau, force, state);
+    // Non-finite entries and entries of physical size only, at least one of them non-finite.
+    const auto physical = [](const auto& v) { return (!v.array().isFinite() || v.array().abs() <= 1e3).all(); };
+    const bool inputs_finite = q.allFinite() && tau.allFinite() && force.allFinite();
+    if (was_finite && !inputs_finite && physical(q) && physical(tau) && physical(force)) {
+      EXOCTL_FUZZ_CHECK(state.q.allFinite() && state.v.allFinite() && state.disturbance.allFinite());
+    }
+  }
+  return 0;
+}

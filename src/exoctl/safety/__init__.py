@@ -1,0 +1,9 @@
+"""Safety in one place: the supervisor's configuration (SafetyConfig -> the C++ SafetySupervisor,
+exoctl/safety.hpp), fault injection (FaultSpec; the kinds are the C++ FaultInjection::Kind, the
+levels the C++ SafetyLevel), the per-fault report of a run (fault_report), and the fault sweep,
+spasm grid and supervised-step fuzz behind `exoctl safety` (exoctl.safety.sweep).
+"""
+
+from exoctl.safety.faults import FAULT_KINDS, ISO_TS_15066_N, LEVELS, FaultSpec, SafetyConfig, fault_report, level_of
+
+__all__ = ["FAULT_KINDS", "ISO_TS_15066_N", "LEVELS", "FaultSpec", "SafetyConfig", "fault_report", "level_of"]
