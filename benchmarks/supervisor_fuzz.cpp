@@ -9,11 +9,12 @@ namespace exoctl::fuzz {
 namespace {
 
 constexpr double kPi = 3.141592653589793;
-// Per cycle: a reset now and then, faults about twice as often (so that about a third of the
-// cycles run before the episode's first fault), most of them ones that only degrade (a degraded
-// episode lasts until a later fault or the reset).
-constexpr int kResetOneIn = 400;
-constexpr int kFaultOneIn = 250;
+// Per cycle: a reset now and then, faults twice as often (so that about a third of the cycles
+// run before the episode's first fault), three in four of them ones that only degrade (a
+// degraded episode lasts until a later fault or the reset): a Markov chain of these rates spends
+// about 1/3 of the cycles in each of running, degraded and safe stop, 3 % in emergency stop.
+constexpr int kResetOneIn = 300;
+constexpr int kFaultOneIn = 150;
 
 double mid(double lower, double upper) { return std::isfinite(lower + upper) ? (lower + upper) / 2 : 0.0; }
 double half(double lower, double upper) { return std::isfinite(upper - lower) ? (upper - lower) / 2 : 1.0; }
@@ -95,15 +96,16 @@ void SupervisedStepFuzz::inject_fault(Draw& draw) {
   const auto a = static_cast<Eigen::Index>(draw.below(static_cast<int>(na)));
   const auto i = static_cast<Eigen::Index>(draw.below(static_cast<int>(std::max<Eigen::Index>(ns, 1))));
   const int r = draw.below(100);
-  if (r < 55) {  // degrade: torque above its limit (clamped) or one loop overrun
-    if (r < 35) {
+  if (r < 74) {  // degrade: torque above its limit (clamped) or one loop overrun
+    if (r < 50) {
       in_.tau_command[a] = (draw.below(2) ? 1 : -1) * p.torque_limit[a] * draw.uniform(1.0, 3.0);
-    } else {
-      in_.time += p.dt * (1 + p.overrun_tolerance) * draw.uniform(1.0, 1.5);
+    } else {  // the clock runs on: the next period is on time again
+      time_ += p.dt * (p.overrun_tolerance + draw.uniform(0.01, 0.5));
+      in_.time = time_;
     }
     return;
   }
-  if (r < 94) {  // safe stop
+  if (r < 96) {  // safe stop
     switch (draw.below(10)) {
       case 0: pd_in_.dq[j] = std::nextafter(p.velocity_limit[j], INFINITY) * (draw.below(2) ? 1 : -1); break;
       case 1: pd_in_.q[j] = draw.below(2) ? std::nextafter(p.joint_upper[j], INFINITY) : std::nextafter(p.joint_lower[j], -INFINITY); break;
@@ -118,7 +120,7 @@ void SupervisedStepFuzz::inject_fault(Draw& draw) {
     }
     return;
   }
-  if (r < 97) {  // emergency stop
+  if (r < 98) {  // emergency stop
     switch (draw.below(3)) {
       case 0: pd_in_.q[j] = std::numeric_limits<double>::quiet_NaN(); break;
       case 1: in_.gravity[a] = std::numeric_limits<double>::infinity(); break;

@@ -180,3 +180,29 @@ def test_a_fault_the_supervisor_finds_on_its_own_is_in_metrics_and_report(tmp_pa
 def test_every_shipped_scenario_is_supervised_by_default():
     for name in scenarios.list_scenarios():
         assert scenarios.load(name)["safety"]["enabled"] == "on", name
+
+
+def test_fault_kinds_and_levels_are_the_cpp_enums():
+    from exoctl.safety import FAULT_KINDS, LEVELS
+
+    kinds = _core.sim.FaultInjection.Kind
+    assert list(FAULT_KINDS) == [k.name.replace("_", "-") for k in kinds]
+    assert all(FAULT_KINDS[k.name.replace("_", "-")][0] == k for k in kinds)
+    assert LEVELS == ("running", "degraded", "safe_stop", "emergency_stop")
+    assert [_core.SafetyLevel[name].value for name in LEVELS] == [0, 1, 2, 3]
+    assert scenarios.schema.FAULT["kind"].choices == tuple(FAULT_KINDS)
+    assert sweep.SWEEP_KINDS == tuple(k for k in FAULT_KINDS if k != "bias-drift")
+
+
+def test_the_robots_safety_model_comes_from_its_mjcf():
+    exo = models.load("exo-ul7")
+    assert exo.safety.rom_margin_deg == 2.0
+    assert exo.safety.short_circuit_damping == (20.0, 20.0, 10.0, 10.0, 2.5, 2.5, 2.5)
+    assert exo.safety.holding_brake_torque == tuple(1.5 * t for t in exo.torque_limits)
+    assert exo.safety.holding_brake_stiffness == tuple(100.0 * t for t in exo.torque_limits)
+    assert exo.safety.holding_brake_delay_s == 0.05
+    s = exo_supervisor()
+    np.testing.assert_allclose(np.asarray(s.params.joint_upper), exo.joint_upper - math.radians(2.0), rtol=0, atol=1e-15)
+    assert s.params.holding_brake_delay == 0.05
+    s = exo_supervisor(rom_margin_deg=10.0)
+    np.testing.assert_allclose(np.asarray(s.params.joint_lower), exo.joint_lower + math.radians(10.0), rtol=0, atol=1e-15)

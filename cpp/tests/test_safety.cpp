@@ -664,8 +664,8 @@ TEST(SafetySupervisor, ShortFuzzKeepsEveryGuaranteeAndReachesEveryLevel) {
   p.yield_gain = 2;
   p.rom_stiffness = Eigen::Vector2d(8, 4);
   const exoctl::SafetySupervisor supervisor(p);
-  const auto report = exoctl::fuzz::fuzz_supervisor(supervisor, 20000, 7);
-  EXPECT_EQ(report.inputs, 20000u);
+  const auto report = exoctl::fuzz::fuzz_supervisor(supervisor, 100000, 7);
+  EXPECT_EQ(report.inputs, 100000u);
   EXPECT_EQ(report.non_finite_torque, 0u);
   EXPECT_EQ(report.torque_over_limit, 0u);
   EXPECT_EQ(report.emergency_torque, 0u);
@@ -673,7 +673,7 @@ TEST(SafetySupervisor, ShortFuzzKeepsEveryGuaranteeAndReachesEveryLevel) {
   EXPECT_EQ(report.fault_in_running, 0u);
   EXPECT_EQ(report.unrecorded_fault, 0u);
   EXPECT_LE(report.max_torque_ratio, 1.0);
-  for (int level = 0; level < 3; ++level) EXPECT_GE(report.per_level[level], 5000u) << level;
+  for (int level = 0; level < 3; ++level) EXPECT_GE(report.per_level[level], 25000u) << level;
   EXPECT_GT(report.per_level[3], 0u);
 }
 
