@@ -206,3 +206,28 @@ def test_the_robots_safety_model_comes_from_its_mjcf():
     assert s.params.holding_brake_delay == 0.05
     s = exo_supervisor(rom_margin_deg=10.0)
     np.testing.assert_allclose(np.asarray(s.params.joint_lower), exo.joint_lower + math.radians(10.0), rtol=0, atol=1e-15)
+
+
+def _estop_run(monkeypatch=None, brakes=True):
+    """The sweep's run with a joint reading lost at 0.3 s (emergency stop), 0.6 s long."""
+    from dataclasses import replace
+
+    if not brakes:
+        load = models.load
+        monkeypatch.setattr(models, "load", lambda name: replace(load(name), safety=models.SafetyModel(rom_margin_deg=2.0)))
+    config = sweep.scenario("encoder-nan", 0.3, 0.6)
+    result = RUNNERS["exoul7-admittance"](config, lambda f: None)
+    return next(iter(result["logs"].values()))
+
+
+def test_an_emergency_stop_brakes_the_arm_instead_of_dropping_it(monkeypatch):
+    log = _estop_run()
+    level, t, dq = log["supervisor/level"], log.time, np.abs(log["dq"])
+    stop = t[np.argmax(level == 3)]
+    assert stop == pytest.approx(0.3, abs=1.5e-3) and level[-1] == 3
+    late = t >= stop + sweep.ESTOP_SETTLE_S
+    braked = dq[late].max()
+    assert braked <= sweep.ESTOP_SPEED_RAD_S
+    # Without the drives' braking (zero torque, a limp arm) the same stop lets the arm fall.
+    limp = np.abs(_estop_run(monkeypatch, brakes=False)["dq"])[late].max()
+    assert limp > 2 * sweep.ESTOP_SPEED_RAD_S and limp > 5 * braked

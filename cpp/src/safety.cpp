@@ -324,7 +324,9 @@ void check_command(const SafetyParams& p, const SafetyInput& in, SafetyState& st
 }
 
 // Raises the level to what the checks ask for; a safe stop still too fast after brake_time is a
-// brake failure. Tests: BrakeFailureEscalatesToEmergencyStop, YieldEndsForGoodOnAnyFaultAgainstItsData.
+// brake failure, unless it yields (then the patient drives the motion: a spasm, not the brake).
+// Tests: BrakeFailureEscalatesToEmergencyStop, YieldEndsForGoodOnAnyFaultAgainstItsData,
+// AYieldingSafeStopIsNoBrakeFailure.
 void escalate(const SafetyParams& p, const SafetyInput& in, SafetyState& state, Findings& f) noexcept {
   const SafetyLevel before = state.level;
   state.level = higher(state.level, f.request);
@@ -332,7 +334,8 @@ void escalate(const SafetyParams& p, const SafetyInput& in, SafetyState& state, 
     state.safe_stop_since = state.last_time;
     state.yielding = p.yield_gain > 0 && (f.active & kYieldTriggers);
   }
-  if (state.level == kSafeStop && state.last_time - state.safe_stop_since > p.brake_time) {
+  if (state.level != kSafeStop || (f.active & ~kYieldCompatible)) state.yielding = false;
+  if (state.level == kSafeStop && !state.yielding && state.last_time - state.safe_stop_since > p.brake_time) {
     for (Eigen::Index j = 0; j < in.dq.size(); ++j) {
       if (std::abs(in.dq[j]) > p.velocity_limit[j]) {
         f.flag(FaultKind::brake_failure, static_cast<int>(j), std::abs(in.dq[j]), p.velocity_limit[j], kEmergency);
@@ -341,7 +344,6 @@ void escalate(const SafetyParams& p, const SafetyInput& in, SafetyState& state, 
       }
     }
   }
-  if (state.level != kSafeStop || (f.active & ~kYieldCompatible)) state.yielding = false;
 }
 
 // Running and degraded: the command clamped, blended after a switch and rate limited. Tests:

@@ -549,6 +549,23 @@ TEST(SafetySupervisor, BrakeFailureEscalatesToEmergencyStop) {
   EXPECT_EQ(l.out.tau, Eigen::Vector2d::Zero());
 }
 
+// escalate: while the safe stop yields the patient drives the motion, so a joint above the
+// velocity limit after brake_time is no brake failure; once the yield ends it is.
+TEST(SafetySupervisor, AYieldingSafeStopIsNoBrakeFailure) {
+  Loop l(yielding_params());
+  set_yield_inputs(l);
+  l.in.dq[0] = above(2);
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+  for (int k = 1; k <= 12; ++k) {
+    ASSERT_EQ(l.cycle(), SafetyLevel::safe_stop) << k;  // brake_time = 8 cycles
+    ASSERT_TRUE(l.out.yielding) << k;
+  }
+  l.in.force(0, 0) = kNaN;  // ends the yield for good
+  EXPECT_EQ(l.cycle(), SafetyLevel::emergency_stop);
+  EXPECT_TRUE(l.active(FaultKind::brake_failure));
+  EXPECT_FALSE(l.out.yielding);
+}
+
 TEST(SafetySupervisor, EmergencyRequestZeroesTorqueUntilReset) {
   Loop l;
   l.in.tau_command << 4, 2;

@@ -33,7 +33,8 @@
 //              time stamp not increasing, more than overrun_limit consecutive overruns, more than
 //              saturation_limit consecutive saturated cycles
 //   emergency  non-finite joint data or gravity torque (no hold possible), emergency request,
-//              safe stop still above the velocity limit after brake_time
+//              safe stop still above the velocity limit after brake_time (not while it yields:
+//              then the patient drives the motion)
 // Yielding safe stop (yield_gain k > 0): when the cycle that enters safe stop finds only
 // interaction_force / interaction_torque faults, the hold also feeds the measured cuff wrenches
 // w_i = [F_i; T_i] (sensor frame, about its origin) through to the joints, tau = k J_i^T w_i with
