@@ -323,19 +323,22 @@ void check_command(const SafetyParams& p, const SafetyInput& in, SafetyState& st
   if (state.saturated > p.saturation_limit) f.flag(FaultKind::torque_limit, -1, state.saturated, p.saturation_limit, kSafeStop);
 }
 
-// Raises the level to what the checks ask for; a safe stop still too fast after brake_time is a
-// brake failure, unless it yields (then the patient drives the motion: a spasm, not the brake).
-// Tests: BrakeFailureEscalatesToEmergencyStop, YieldEndsForGoodOnAnyFaultAgainstItsData,
+// Raises the level to what the checks ask for; a damped hold still too fast brake_time after it
+// began is a brake failure. A yielding safe stop is not braking (the patient drives the motion:
+// a spasm, not a failing brake), so its hold begins when the yield ends. Tests:
+// BrakeFailureEscalatesToEmergencyStop, YieldEndsForGoodOnAnyFaultAgainstItsData,
 // AYieldingSafeStopIsNoBrakeFailure.
 void escalate(const SafetyParams& p, const SafetyInput& in, SafetyState& state, Findings& f) noexcept {
   const SafetyLevel before = state.level;
+  const bool was_yielding = state.yielding;
   state.level = higher(state.level, f.request);
   if (state.level >= kSafeStop && before < kSafeStop) {
-    state.safe_stop_since = state.last_time;
+    state.hold_since = state.last_time;
     state.yielding = p.yield_gain > 0 && (f.active & kYieldTriggers);
   }
   if (state.level != kSafeStop || (f.active & ~kYieldCompatible)) state.yielding = false;
-  if (state.level == kSafeStop && !state.yielding && state.last_time - state.safe_stop_since > p.brake_time) {
+  if (was_yielding && !state.yielding) state.hold_since = state.last_time;
+  if (state.level == kSafeStop && !state.yielding && state.last_time - state.hold_since > p.brake_time) {
     for (Eigen::Index j = 0; j < in.dq.size(); ++j) {
       if (std::abs(in.dq[j]) > p.velocity_limit[j]) {
         f.flag(FaultKind::brake_failure, static_cast<int>(j), std::abs(in.dq[j]), p.velocity_limit[j], kEmergency);

@@ -550,7 +550,7 @@ TEST(SafetySupervisor, BrakeFailureEscalatesToEmergencyStop) {
 }
 
 // escalate: while the safe stop yields the patient drives the motion, so a joint above the
-// velocity limit after brake_time is no brake failure; once the yield ends it is.
+// velocity limit is no brake failure; once the yield ends the hold has brake_time to brake.
 TEST(SafetySupervisor, AYieldingSafeStopIsNoBrakeFailure) {
   Loop l(yielding_params());
   set_yield_inputs(l);
@@ -560,10 +560,13 @@ TEST(SafetySupervisor, AYieldingSafeStopIsNoBrakeFailure) {
     ASSERT_EQ(l.cycle(), SafetyLevel::safe_stop) << k;  // brake_time = 8 cycles
     ASSERT_TRUE(l.out.yielding) << k;
   }
-  l.in.force(0, 0) = kNaN;  // ends the yield for good
-  EXPECT_EQ(l.cycle(), SafetyLevel::emergency_stop);
-  EXPECT_TRUE(l.active(FaultKind::brake_failure));
+  l.in.force(0, 0) = kNaN;  // ends the yield for good: the hold begins
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
   EXPECT_FALSE(l.out.yielding);
+  l.in.force(0, 0) = 0;
+  for (int k = 1; k <= 8; ++k) ASSERT_EQ(l.cycle(), SafetyLevel::safe_stop) << k;
+  EXPECT_EQ(l.cycle(), SafetyLevel::emergency_stop);  // 9 cycles > brake_time after the hold began
+  EXPECT_TRUE(l.active(FaultKind::brake_failure));
 }
 
 TEST(SafetySupervisor, EmergencyRequestZeroesTorqueUntilReset) {

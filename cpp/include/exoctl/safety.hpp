@@ -33,8 +33,9 @@
 //              time stamp not increasing, more than overrun_limit consecutive overruns, more than
 //              saturation_limit consecutive saturated cycles
 //   emergency  non-finite joint data or gravity torque (no hold possible), emergency request,
-//              safe stop still above the velocity limit after brake_time (not while it yields:
-//              then the patient drives the motion)
+//              safe stop still above the velocity limit brake_time after its damped hold began
+//              (not while it yields: then the patient drives the motion; the hold begins at the
+//              yield's end)
 // Yielding safe stop (yield_gain k > 0): when the cycle that enters safe stop finds only
 // interaction_force / interaction_torque faults, the hold also feeds the measured cuff wrenches
 // w_i = [F_i; T_i] (sensor frame, about its origin) through to the joints, tau = k J_i^T w_i with
@@ -137,7 +138,7 @@ struct SafetyParams {
   Eigen::VectorXd rom_stiffness;         ///< per actuated joint, >= 0, N m/rad: the yield's bound
   double brake_zone = 0;                 ///< z, rad before each patient bound where the yield brakes, >= 0
   Eigen::VectorXd brake_damping;         ///< B per actuated joint, >= 0, N m s/rad (see the header)
-  double brake_time = 0.2;               ///< s in safe stop before the velocity must be in limit
+  double brake_time = 0.2;               ///< s of damped hold before the velocity must be in limit
   double switch_time = 0.05;             ///< s, bumpless blend after a switch or reset
   double holding_brake_delay = 0.05;     ///< s from the emergency stop to the holding brakes, >= 0
   int fault_capacity = 64;               ///< records kept (oldest overwritten)
@@ -191,7 +192,7 @@ struct SafetyState {
   double last_time = 0;                  ///< last valid time stamp, s
   std::uint64_t last_sensor_counter = 0, last_command_counter = 0;
   int stale = 0, command_age = 0, overruns = 0, saturated = 0;
-  double safe_stop_since = 0;            ///< time stamp of entering safe stop, s
+  double hold_since = 0;                 ///< time stamp the damped hold began (safe stop, or the yield's end), s
   double emergency_since = 0;            ///< time stamp of entering emergency stop, s
   bool yielding = false;                 ///< in the yielding safe stop
   Eigen::VectorXd q_previous;            ///< last finite q
