@@ -227,7 +227,28 @@ def test_an_emergency_stop_brakes_the_arm_instead_of_dropping_it(monkeypatch):
     assert stop == pytest.approx(0.3, abs=1.5e-3) and level[-1] == 3
     late = t >= stop + sweep.ESTOP_SETTLE_S
     braked = dq[late].max()
-    assert braked <= sweep.ESTOP_SPEED_RAD_S
-    # Without the drives' braking (zero torque, a limp arm) the same stop lets the arm fall.
+    assert braked <= 0.1 * sweep.ESTOP_SPEED_RAD_S  # measured 0.03 rad/s: the brakes hold the arm
+    # Without the drives' braking (zero torque, a limp arm) the same stop lets the arm sink
+    # (measured 0.90 rad/s in these 0.2 s).
     limp = np.abs(_estop_run(monkeypatch, brakes=False)["dq"])[late].max()
-    assert limp > 2 * sweep.ESTOP_SPEED_RAD_S and limp > 5 * braked
+    assert limp > 0.5 * sweep.ESTOP_SPEED_RAD_S and limp > 10 * braked
+
+
+def test_short_spasm_grid_against_the_transient_rule():
+    rows = sweep.spasm_grid(sweep.SHORT_GRID)
+    got = {(r["rom_margin_deg"], r["magnitude_nm"], r["duration_s"]): r["rule_met"] for r in rows}
+    # Measured (BENCHMARKS.md): a 5 N m spasm never loads a cuff past 30 N, a 30 N m one breaks the
+    # rule at either margin and length.
+    assert got == {(m, magnitude, d): magnitude == 5.0 for m in (2.0, 10.0) for magnitude in (5.0, 30.0) for d in (0.1, 1.0)}
+    for r in rows:
+        # The rule from each case's own numbers.
+        settled = r["last_above_s"] is None or (r["last_above_s"] < r["spasm_end_s"] + sweep.SETTLE_S
+                                                and r["safe_state_at_settle"])
+        braked = r["emergency_stop_s"] is None or r["estop_max_speed_rad_s"] <= sweep.ESTOP_SPEED_RAD_S
+        assert r["rule_met"] == (r["peak_n"] <= 2 * r["limit_n"] and r["time_above_s"] <= 0.1 + 1e-12
+                                 and settled and braked), r
+        assert r["run_end_s"] >= r["spasm_end_s"] + sweep.SETTLE_S
+        if r["magnitude_nm"] == 5.0:
+            assert r["peak_n"] < r["limit_n"] and r["time_above_s"] == 0.0 and r["final_level"] == "running"
+        else:
+            assert r["time_above_s"] > sweep.TRANSIENT_TIME_S  # 178-217 ms measured

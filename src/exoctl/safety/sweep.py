@@ -183,12 +183,12 @@ def grid_figure(rows: list[dict], path) -> None:
                 i, j = magnitudes.index(r["magnitude_nm"]), durations.index(r["duration_s"])
                 ratio[i, j] = r["peak_ratio"]
                 ax.text(j, i, f"{r['peak_n']:.0f} N\n{'pass' if r['rule_met'] else 'FAIL'}", ha="center",
-                        va="center", fontsize=7, color="black" if r["rule_met"] else "white")
-        image = ax.imshow(ratio, origin="lower", cmap="RdYlGn_r", vmin=0.0, vmax=2 * TRANSIENT_PEAK, aspect="auto")
+                        va="center", fontsize=7, fontweight="normal" if r["rule_met"] else "bold")
+        image = ax.imshow(ratio, origin="lower", cmap="RdYlGn_r", vmin=0.0, vmax=TRANSIENT_PEAK + 0.5, aspect="auto")
         ax.set_xticks(range(len(durations)), [f"{d:g}" for d in durations])
         ax.set_yticks(range(len(magnitudes)), [f"{m:g}" for m in magnitudes])
         ax.set_xlabel("spasm duration, s")
-        ax.set_title(f"robot range {margin:g} deg beyond the patient's")
+        ax.set_title(f"robot's range: patient's + {margin:g} deg", fontsize=9)
     axes[0][0].set_ylabel("spasm on the elbow, N m")
     fig.colorbar(image, ax=axes[0].tolist(), label="peak true cuff force / limit")
     fig.savefig(path, dpi=120, bbox_inches="tight")
