@@ -94,21 +94,32 @@ void PidAdmittance::reset(const Eigen::Ref<const Eigen::VectorXd>& x0,
 
 void PidAdmittance::update(const Eigen::Ref<const Eigen::VectorXd>& force,
                            PidAdmittanceState& state, ReferenceOutput& output) const noexcept {
+  const double dt = params_.dt;
+  // Eqs. 14-15 on axis i: the integral, the filtered derivative and the velocity before bounds.
+  const auto terms = [&](Eigen::Index i, double& f, double& integral, double& derivative, double& velocity) {
+    f = apply_deadband(force[i], params_.bounds.deadband[i]);
+    const double f_previous = state.force_previous[i];
+    integral = state.force_integral[i] + 0.5 * dt * (f + f_previous);
+    derivative = filter_pole_ * state.force_derivative[i] + filter_gain_ * (f - f_previous);
+    velocity = params_.B[i] * f + params_.D[i] * integral + params_.M[i] * derivative;
+    return std::isfinite(integral) && std::isfinite(derivative) && std::isfinite(velocity);
+  };
+  // A force that is not finite, or so large that the integration overflows (found by fuzzing:
+  // 1e238 N gave an infinite derivative and a NaN reference for good), is a fault.
   output.fault = !force.allFinite();
+  for (Eigen::Index i = 0; i < axes() && !output.fault; ++i) {
+    double f, integral, derivative, velocity;
+    output.fault = !terms(i, f, integral, derivative, velocity);
+  }
   output.at_bound = false;
   if (output.fault) {
     output.x_desired = state.x_desired;
     output.xdot_desired.setZero();
     return;
   }
-  const double dt = params_.dt;
   for (Eigen::Index i = 0; i < axes(); ++i) {
-    const double f = apply_deadband(force[i], params_.bounds.deadband[i]);
-    const double f_previous = state.force_previous[i];
-    const double integral = state.force_integral[i] + 0.5 * dt * (f + f_previous);
-    const double derivative =
-        filter_pole_ * state.force_derivative[i] + filter_gain_ * (f - f_previous);
-    double velocity = params_.B[i] * f + params_.D[i] * integral + params_.M[i] * derivative;
+    double f, integral, derivative, velocity;
+    terms(i, f, integral, derivative, velocity);
     double x = 0.0;
     const bool hold = bound_axis(params_.bounds, i, dt, state.velocity_previous[i],
                                  state.x_desired[i], velocity, x, output.at_bound);
@@ -162,16 +173,25 @@ void ImpedanceFilter::reset(const Eigen::Ref<const Eigen::VectorXd>& x0,
 
 void ImpedanceFilter::update(const Eigen::Ref<const Eigen::VectorXd>& force,
                              ImpedanceFilterState& state, ReferenceOutput& output) const noexcept {
+  // Eq. 13 on axis i, one Tustin step: the offset and the velocity before bounds.
+  const auto step = [&](Eigen::Index i, double& f, double& offset, double& velocity) {
+    f = apply_deadband(force[i], params_.bounds.deadband[i]);
+    const double drive = f + state.force_previous[i];
+    offset = phi_(0, i) * state.offset[i] + phi_(1, i) * state.velocity[i] + gamma_(0, i) * drive;
+    velocity = phi_(2, i) * state.offset[i] + phi_(3, i) * state.velocity[i] + gamma_(1, i) * drive;
+    return std::isfinite(offset) && std::isfinite(velocity);
+  };
+  // A force that is not finite, or so large that the step overflows (found by fuzzing), is a fault.
   output.fault = !force.allFinite();
+  for (Eigen::Index i = 0; i < axes() && !output.fault; ++i) {
+    double f, offset, velocity;
+    output.fault = !step(i, f, offset, velocity);
+  }
   output.at_bound = false;
   if (!output.fault) {
     for (Eigen::Index i = 0; i < axes(); ++i) {
-      const double f = apply_deadband(force[i], params_.bounds.deadband[i]);
-      const double drive = f + state.force_previous[i];
-      const double offset = phi_(0, i) * state.offset[i] + phi_(1, i) * state.velocity[i] +
-                            gamma_(0, i) * drive;
-      double velocity = phi_(2, i) * state.offset[i] + phi_(3, i) * state.velocity[i] +
-                        gamma_(1, i) * drive;
+      double f, offset, velocity;
+      step(i, f, offset, velocity);
       const double limit = params_.bounds.velocity_limit[i];
       if (std::abs(velocity) > limit) {
         velocity = std::copysign(limit, velocity);

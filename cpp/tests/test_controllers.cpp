@@ -127,6 +127,25 @@ TEST(PidAdmittance, NonFiniteForceLeavesStateUntouched) {
   EXPECT_EQ(output.xdot_desired, Eigen::Vector2d::Zero());
 }
 
+// Found by fuzzing (benchmarks/fuzz/regressions/pid_admittance): a finite force so large that the
+// filtered derivative overflows (1e308 N: gain ~250 /s) gave a NaN reference for good.
+TEST(PidAdmittance, AForceTooLargeToIntegrateIsAFault) {
+  exoctl::PidAdmittance admittance({1e-3, Eigen::VectorXd::Ones(2), Eigen::VectorXd::Ones(2),
+                                    Eigen::VectorXd::Ones(2), 20, no_bounds(2)});
+  exoctl::PidAdmittanceState state(2);
+  exoctl::ReferenceOutput output(2);
+  admittance.reset(Eigen::Vector2d(0.3, 0.4), state);
+  admittance.update(Eigen::Vector2d(1, 1), state, output);
+  const Eigen::VectorXd before = state.x_desired, integral = state.force_integral;
+  admittance.update(Eigen::Vector2d(1, 1e308), state, output);
+  EXPECT_TRUE(output.fault);
+  EXPECT_EQ(state.x_desired, before);
+  EXPECT_EQ(state.force_integral, integral);
+  admittance.update(Eigen::Vector2d(1, 1e300), state, output);  // derivative 2.5e302: finite
+  EXPECT_FALSE(output.fault);
+  EXPECT_TRUE(output.x_desired.allFinite());
+}
+
 TEST(PidAdmittance, RejectsBadParamsNamingThem) {
   try {
     exoctl::PidAdmittance({1e-3, Eigen::VectorXd::Ones(6), Eigen::VectorXd::Ones(5),
@@ -142,6 +161,24 @@ TEST(PidAdmittance, RejectsBadParamsNamingThem) {
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "derivative_cutoff_hz must be below the Nyquist frequency 500 Hz, got 600");
   }
+}
+
+// Found by fuzzing (benchmarks/fuzz/regressions/impedance_filter): two samples of 1e308 N sum to
+// an infinite drive, which gave a NaN reference for good.
+TEST(ImpedanceFilter, AForceTooLargeToIntegrateIsAFault) {
+  exoctl::ImpedanceFilter filter({1e-3, Eigen::VectorXd::Constant(1, 1.0), Eigen::VectorXd::Constant(1, 20.0),
+                                  Eigen::VectorXd::Constant(1, 100.0), no_bounds(1)});
+  exoctl::ImpedanceFilterState state(1);
+  exoctl::ReferenceOutput output(1);
+  filter.reset(Eigen::VectorXd::Constant(1, 0.2), state);
+  filter.update(Eigen::VectorXd::Constant(1, 1e308), state, output);
+  EXPECT_FALSE(output.fault);
+  EXPECT_TRUE(output.x_desired.allFinite());
+  const Eigen::VectorXd offset = state.offset, velocity = state.velocity;
+  filter.update(Eigen::VectorXd::Constant(1, 1e308), state, output);
+  EXPECT_TRUE(output.fault);
+  EXPECT_EQ(state.offset, offset);
+  EXPECT_EQ(state.velocity, velocity);
 }
 
 TEST(ImpedanceFilter, StaticGainAndNoAllocation) {

@@ -184,7 +184,7 @@ def stats(ns: np.ndarray) -> dict:
 
 
 def run(steps: int = 100_000, cpu: int | None = None) -> dict:
-    from exoctl import _devtools, models
+    from exoctl import _core, _devtools, models
 
     placement = pin_to_quietest_cpu(cpu)
     robot, fusion, admittance, controller, pipeline = build_pipeline()

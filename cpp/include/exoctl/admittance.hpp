@@ -18,8 +18,8 @@
 //
 // Units: f in N (or N m for rotational axes), x_d in m (rad), xdot_d in m/s (rad/s).
 // B_a in m/(N s), D_a in m/(N s^2), M_a in m/N; M_i in N s^2/m, B_i in N s/m, D_i in N/m.
-// A non-finite f leaves the state untouched and sets fault; update() is noexcept and
-// allocation-free.
+// A non-finite f, or one so large that the integration overflows, leaves the state untouched
+// and sets fault; update() is noexcept and allocation-free.
 
 #include <Eigen/Core>
 
