@@ -18,7 +18,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   Eigen::VectorXd q(n), tau(n);
   Eigen::Vector3d force;
   exoctl::fuzz::read(draw, q);
-  if (!q.allFinite()) q.setZero();
+  // Reset at a physical posture: from q = 1e222 rad any estimate overflows (the first finding,
+  // regressions/velocity_observer/absurd-reset, was this, not the observer).
+  if (!q.allFinite() || (q.array().abs() > 1e3).any()) q.setZero();
   observer.reset(q, state);
   for (int k = 0; k < exoctl::fuzz::kMaxCycles && !draw.empty(); ++k) {
     exoctl::fuzz::read(draw, q);
