@@ -11,6 +11,7 @@ import pytest
 
 from exoctl import _core, cli, scenarios
 from exoctl.params import KINDS, FAULT, PLANT, SAFETY, SCENARIO, make, schema_for, walk
+from exoctl.safety import SafetyConfig
 from exoctl.scenarios import schema
 
 HEADERS = Path(__file__).parents[1] / "cpp" / "include" / "exoctl"
@@ -97,7 +98,7 @@ def test_simulation_defaults_come_from_the_declarations():
         config = human if group == "human" else sensors
         if hasattr(config, name):
             assert getattr(config, name) == field.default, key
-    safety = sim.SafetyConfig()
+    safety = SafetyConfig()
     for key, field in SAFETY.items():
         if key != "enabled":
             assert getattr(safety, key) == field.default, key
