@@ -9,9 +9,8 @@ import pytest
 
 from exoctl import _core, cli, models, scenarios
 from exoctl.errors import ConfigError
-from exoctl.scenarios import sweep
+from exoctl.safety import FaultSpec, SafetyConfig, sweep
 from exoctl.scenarios.runners import RUNNERS
-from exoctl.sim import FaultSpec, SafetyConfig
 from exoctl.sim.plant import MINI40_FULL_SCALE
 
 
@@ -56,12 +55,16 @@ def test_sweep_detects_every_fault_within_one_cycle():
     assert rows["loop-overrun"]["safe_state_latency_s"] == pytest.approx(0.004)  # 2 overruns of 2 ms
 
 
-def test_short_fuzz():
+def test_short_fuzz_keeps_every_guarantee_and_reaches_every_level():
     report = sweep.fuzz(20_000, seed=3)
     assert report["inputs"] == 20_000
-    assert report["non_finite_torque"] == 0
-    assert report["torque_over_limit"] == 0
+    assert report["violations"] == dict.fromkeys(report["violations"], 0) and len(report["violations"]) == 6
     assert report["max_torque_ratio"] <= 1.0
+    levels = report["per_level"]
+    assert sum(levels.values()) == 20_000
+    for level in ("running", "degraded", "safe_stop"):
+        assert levels[level] >= 0.25 * 20_000, levels
+    assert levels["emergency_stop"] > 0
 
 
 def test_fault_spec_parsing_and_validation():
@@ -144,8 +147,6 @@ def test_the_braking_zone_softens_a_long_spasm(zone_deg, damping, expected_peak_
     # Without the zone (the law before it) it arrives at 8.5 rad/s (45.8 N at the bound); with it,
     # the feed-through fades and the damping brakes over 40 deg (BENCHMARKS.md): below the plain
     # hold's 39.74 N.
-    from exoctl.scenarios import sweep
-
     config = sweep.scenario("spasm", 0.3, 0.5)
     config["safety"].update(brake_zone_deg=zone_deg, brake_damping_nm_s_rad=damping)
     result = RUNNERS["exoul7-admittance"](config, lambda f: None)
@@ -179,3 +180,75 @@ def test_a_fault_the_supervisor_finds_on_its_own_is_in_metrics_and_report(tmp_pa
 def test_every_shipped_scenario_is_supervised_by_default():
     for name in scenarios.list_scenarios():
         assert scenarios.load(name)["safety"]["enabled"] == "on", name
+
+
+def test_fault_kinds_and_levels_are_the_cpp_enums():
+    from exoctl.safety import FAULT_KINDS, LEVELS
+
+    kinds = _core.sim.FaultInjection.Kind
+    assert list(FAULT_KINDS) == [k.name.replace("_", "-") for k in kinds]
+    assert all(FAULT_KINDS[k.name.replace("_", "-")][0] == k for k in kinds)
+    assert LEVELS == ("running", "degraded", "safe_stop", "emergency_stop")
+    assert [_core.SafetyLevel[name].value for name in LEVELS] == [0, 1, 2, 3]
+    assert scenarios.schema.FAULT["kind"].choices == tuple(FAULT_KINDS)
+    assert sweep.SWEEP_KINDS == tuple(k for k in FAULT_KINDS if k != "bias-drift")
+
+
+def test_the_robots_safety_model_comes_from_its_mjcf():
+    exo = models.load("exo-ul7")
+    assert exo.safety.rom_margin_deg == 2.0
+    assert exo.safety.short_circuit_damping == (20.0, 20.0, 10.0, 10.0, 2.5, 2.5, 2.5)
+    assert exo.safety.holding_brake_torque == tuple(1.5 * t for t in exo.torque_limits)
+    assert exo.safety.holding_brake_stiffness == tuple(100.0 * t for t in exo.torque_limits)
+    assert exo.safety.holding_brake_delay_s == 0.05
+    s = exo_supervisor()
+    np.testing.assert_allclose(np.asarray(s.params.joint_upper), exo.joint_upper - math.radians(2.0), rtol=0, atol=1e-15)
+    assert s.params.holding_brake_delay == 0.05
+    s = exo_supervisor(rom_margin_deg=10.0)
+    np.testing.assert_allclose(np.asarray(s.params.joint_lower), exo.joint_lower + math.radians(10.0), rtol=0, atol=1e-15)
+
+
+def _estop_run(monkeypatch=None, brakes=True):
+    """The sweep's run with a joint reading lost at 0.3 s (emergency stop), 0.6 s long."""
+    from dataclasses import replace
+
+    if not brakes:
+        load = models.load
+        monkeypatch.setattr(models, "load", lambda name: replace(load(name), safety=models.SafetyModel(rom_margin_deg=2.0)))
+    config = sweep.scenario("encoder-nan", 0.3, 0.6)
+    result = RUNNERS["exoul7-admittance"](config, lambda f: None)
+    return next(iter(result["logs"].values()))
+
+
+def test_an_emergency_stop_brakes_the_arm_instead_of_dropping_it(monkeypatch):
+    log = _estop_run()
+    level, t, dq = log["supervisor/level"], log.time, np.abs(log["dq"])
+    stop = t[np.argmax(level == 3)]
+    assert stop == pytest.approx(0.3, abs=1.5e-3) and level[-1] == 3
+    late = t >= stop + sweep.ESTOP_SETTLE_S
+    braked = dq[late].max()
+    assert braked <= 0.1 * sweep.ESTOP_SPEED_RAD_S  # measured 0.03 rad/s: the brakes hold the arm
+    # Without the drives' braking (zero torque, a limp arm) the same stop lets the arm sink
+    # (measured 0.90 rad/s in these 0.2 s).
+    limp = np.abs(_estop_run(monkeypatch, brakes=False)["dq"])[late].max()
+    assert limp > 0.5 * sweep.ESTOP_SPEED_RAD_S and limp > 10 * braked
+
+
+def test_short_spasm_grid_against_the_transient_rule():
+    rows = sweep.spasm_grid(sweep.SHORT_GRID)
+    got = {(r["rom_margin_deg"], r["magnitude_nm"], r["duration_s"]): r["rule_met"] for r in rows}
+    # Measured (BENCHMARKS.md): a 5 N m spasm never loads a cuff past 30 N, a 30 N m one breaks the
+    # rule at either margin and length.
+    assert got == {(m, magnitude, d): magnitude == 5.0 for m in (2.0, 10.0) for magnitude in (5.0, 30.0) for d in (0.1, 1.0)}
+    for r in rows:
+        # The rule from each case's own numbers.
+        settled = r["last_above_s"] is None or (r["last_above_s"] < r["spasm_end_s"] + sweep.SETTLE_S
+                                                and r["safe_state_at_settle"])
+        braked = r["emergency_stop_s"] is None or r["estop_max_speed_rad_s"] <= sweep.ESTOP_SPEED_RAD_S
+        assert r["rule_met"] == (r["peak_n"] <= 2 * r["limit_n"] and r["time_above_s"] <= 0.1 + 1e-12
+                                 and settled and braked), r
+        assert r["run_end_s"] >= r["spasm_end_s"] + sweep.SETTLE_S
+        if r["magnitude_nm"] == 5.0:
+            assert r["peak_n"] < r["limit_n"] and r["time_above_s"] == 0.0 and r["final_level"] == "running"
+        else:
+            assert r["time_above_s"] > sweep.TRANSIENT_TIME_S  # 178-217 ms measured

@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from exoctl import _core
+
 
 def make(params_type, **fields):
     """A ``params_type()`` with ``fields`` set by name.
@@ -62,8 +64,6 @@ class Field:
 
 
 def _cpp_default(cpp: str):
-    from exoctl import _core
-
     struct, name = cpp.split(".")
     return getattr(getattr(_core, struct)(), name)
 
@@ -160,7 +160,8 @@ SAFETY = {
     "moment_limit_nm": F(1.8, 1e-3, 100.0, "N m", "cuff moment limit, below the Mini40's 2 N m full scale"),
     "velocity_limit_rad_s": F(3.0, 1e-3, 100.0, "rad/s", "joint speed limit [E]"),
     "torque_rate_limit_nm_s": F(5000.0, 1e-3, 1e7, "N m/s", "commanded torque rate limit"),
-    "rom_margin_deg": F(2.0, 0.0, 90.0, "deg", "patient range = robot range narrowed by this on each side"),
+    "rom_margin_deg": F(None, 0.0, 90.0, "deg", "patient range = robot range narrowed by this on each side "
+                        "(unset: the robot's own, exoctl_rom_margin_deg in its MJCF [E])"),
     "encoder_jump_rad": CF("SafetyParams.encoder_jump", 1e-6, 10.0, "rad",
                            "largest physical change of q in one cycle"),
     "force_jump_n": F(20.0, 1e-3, 1e4, "N",
@@ -193,9 +194,9 @@ SAFETY = {
     "brake_damping_nm_s_rad": F(5.0, 0.0, 1e4, "N m s/rad",
                                 "damping at the bound of the braking zone, strongest actuator [E]"),
 }
-# One [[faults]] entry; param and duration_s default per kind (exoctl.sim.faults.FAULT_KINDS).
-FAULT_KIND_NAMES = ("sensor-nan", "encoder-nan", "stuck-sensor", "force-spike", "encoder-jump", "bias-drift",
-                    "actuator-saturation", "command-loss", "loop-overrun", "spasm")
+# One [[faults]] entry; param and duration_s default per kind (exoctl.safety.FAULT_KINDS). The
+# kinds are the C++ enum FaultInjection::Kind's, hyphenated ("actuator-saturation").
+FAULT_KIND_NAMES = tuple(kind.name.replace("_", "-") for kind in _core.sim.FaultInjection.Kind)
 FAULT = {"kind": S(None, FAULT_KIND_NAMES, doc="fault class"),
          "time_s": F(None, 0.0, 1e6, "s", "injection time (simulated)"),
          "param": F(None, unit="per kind", doc="magnitude (default per kind)"),

@@ -195,7 +195,8 @@ def to_toml(config: dict) -> str:
     lines = []
 
     def emit(prefix, table):
-        scalars = {k: v for k, v in table.items() if not isinstance(v, dict)}
+        # None: a default resolved later (safety.rom_margin_deg: the robot's own); left out.
+        scalars = {k: v for k, v in table.items() if not isinstance(v, dict) and v is not None}
         tables = {k: v for k, v in table.items() if isinstance(v, dict)}
         if prefix and scalars:
             lines.append(f"\n[{prefix}]")
