@@ -149,7 +149,7 @@ PLANT = {
     "coulomb_friction_nm": F(0.05, 0.0, 100.0, "N m", "joint Coulomb friction [E]"),
     "human": HUMAN, "sensors": SENSORS,
 }
-# The supervisor's limits for this patient (exoctl.sim.faults.SafetyConfig). Every run is
+# The supervisor's limits for this patient (exoctl.safety.SafetyConfig). Every run is
 # supervised; "off" is for debugging a controller without it (injected faults still act, and
 # metrics.json says the run was unsupervised). ISO/TS 15066's hand limit (140 N) bounds the cuff
 # force limit.
