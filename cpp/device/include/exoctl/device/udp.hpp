@@ -1,0 +1,100 @@
+#pragma once
+// The device protocol's UDP transport on the loopback (127.0.0.1).
+//
+//   UdpSocket      one non-blocking datagram socket: bound at construction (port 0: the system
+//                  picks one, port() reports it), connected to its peer so that send() needs no
+//                  address and the kernel drops datagrams from anyone else.
+//   StateReceiver  the controller side of one cycle: reads the state datagrams of the cycle,
+//                  hands each to the LinkMonitor (fresh, lost gap, duplicated, reordered, late,
+//                  corrupt) and keeps the newest fresh state.
+//
+// Lateness is judged by sequence, not by clock: the device sends one state per period, so the
+// first fresh state pairs a sequence number with a cycle, and a fresh state whose number belongs
+// to an earlier cycle than the one reading it arrived after its cycle's deadline (late). A state
+// ahead of its cycle (the device's clock running faster) moves the pairing forward; the pairing
+// assumes the two clocks' drift stays below one period over a run.
+//
+// Construction and connect() may allocate and throw (std::system_error); the per-cycle calls
+// (send, receive, StateReceiver::read_cycle) are noexcept and allocation-free.
+
+#include <cstddef>
+#include <cstdint>
+#include <ctime>
+#include <vector>
+
+#include "exoctl/device/link_monitor.hpp"
+#include "exoctl/device/protocol.hpp"
+
+namespace exoctl::device {
+
+class UdpSocket {
+ public:
+  enum class Receive {
+    datagram,  ///< one datagram, `size` bytes, in the buffer
+    oversize,  ///< a datagram longer than the buffer (discarded; no valid packet is that long)
+    none,      ///< nothing waiting
+    error,     ///< the socket reported an error (e.g. the peer's port is closed)
+  };
+
+  /// Binds to 127.0.0.1:`port`; 0 lets the system choose.
+  explicit UdpSocket(std::uint16_t port = 0);
+  ~UdpSocket();
+  UdpSocket(UdpSocket&& other) noexcept;
+  UdpSocket& operator=(UdpSocket&&) = delete;
+  UdpSocket(const UdpSocket&) = delete;
+  UdpSocket& operator=(const UdpSocket&) = delete;
+
+  /// The bound port.
+  std::uint16_t port() const noexcept { return port_; }
+  /// Sends to, and receives only from, 127.0.0.1:`peer_port`.
+  void connect(std::uint16_t peer_port);
+
+  /// One datagram to the peer; false when the kernel did not take it whole.
+  bool send(const std::uint8_t* data, std::size_t size) noexcept;
+  /// The next waiting datagram, never blocking.
+  Receive receive(std::uint8_t* buffer, std::size_t capacity, std::size_t& size) noexcept;
+  /// Blocks until a datagram waits or CLOCK_MONOTONIC reaches `deadline`; true if one waits.
+  bool wait_readable(const timespec& deadline) noexcept;
+
+ private:
+  int fd_ = -1;
+  std::uint16_t port_ = 0;
+};
+
+class StateReceiver {
+ public:
+  /// States of `shape` on `socket` (connected to the device), judged by `monitor`.
+  StateReceiver(UdpSocket& socket, const Shape& shape, LinkMonitor& monitor);
+
+  /// One cycle's reading: takes every datagram waiting and, until one is a fresh state, waits
+  /// for more until `deadline` (CLOCK_MONOTONIC). Closes the
+  /// monitor's cycle and returns its events (LinkEvent bits). state() holds the newest fresh
+  /// state; a cycle without one leaves the last.
+  std::uint32_t read_cycle(const timespec& deadline) noexcept;
+
+  /// Whether read_cycle() has ever received a fresh state.
+  bool has_state() const noexcept { return has_state_; }
+  const StatePacket& state() const noexcept { return state_; }
+
+ private:
+  // Classifies one datagram; true if it was a fresh state.
+  bool take(std::size_t size, bool oversize) noexcept;
+
+  UdpSocket& socket_;
+  Shape shape_;
+  LinkMonitor& monitor_;
+  std::uint32_t cycle_ = 0;           // read_cycle() calls so far (mod 2^32)
+  std::uint32_t sequence_offset_ = 0;  // sequence - cycle of the pairing (valid once has_state_)
+  std::vector<std::uint8_t> buffer_;  // one state packet
+  StatePacket incoming_, state_;
+  bool has_state_ = false;
+};
+
+/// CLOCK_MONOTONIC `ns` nanoseconds after `t`.
+timespec add_ns(timespec t, std::int64_t ns) noexcept;
+/// CLOCK_MONOTONIC now.
+timespec monotonic_now() noexcept;
+/// Whether `a` is after `b`.
+bool after(const timespec& a, const timespec& b) noexcept;
+
+}  // namespace exoctl::device

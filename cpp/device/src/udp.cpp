@@ -1,0 +1,142 @@
+#include "exoctl/device/udp.hpp"
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <system_error>
+
+namespace exoctl::device {
+
+namespace {
+
+sockaddr_in loopback(std::uint16_t port) noexcept {
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_port = htons(port);
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  return address;
+}
+
+[[noreturn]] void fail(const char* what) { throw std::system_error(errno, std::generic_category(), what); }
+
+}  // namespace
+
+UdpSocket::UdpSocket(std::uint16_t port) {
+  fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  if (fd_ < 0) fail("UDP socket");
+  sockaddr_in address = loopback(port);
+  socklen_t length = sizeof address;
+  if (::bind(fd_, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0 ||
+      ::getsockname(fd_, reinterpret_cast<sockaddr*>(&address), &length) != 0) {
+    const int error = errno;
+    ::close(fd_);
+    errno = error;
+    fail(port == 0 ? "binding a UDP port on 127.0.0.1" : "binding the UDP port on 127.0.0.1");
+  }
+  port_ = ntohs(address.sin_port);
+}
+
+UdpSocket::~UdpSocket() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+UdpSocket::UdpSocket(UdpSocket&& other) noexcept : fd_(other.fd_), port_(other.port_) { other.fd_ = -1; }
+
+void UdpSocket::connect(std::uint16_t peer_port) {
+  const sockaddr_in peer = loopback(peer_port);
+  if (::connect(fd_, reinterpret_cast<const sockaddr*>(&peer), sizeof peer) != 0) fail("connecting the UDP socket");
+}
+
+bool UdpSocket::send(const std::uint8_t* data, std::size_t size) noexcept {
+  return ::send(fd_, data, size, MSG_DONTWAIT | MSG_NOSIGNAL) == static_cast<ssize_t>(size);
+}
+
+UdpSocket::Receive UdpSocket::receive(std::uint8_t* buffer, std::size_t capacity, std::size_t& size) noexcept {
+  // MSG_TRUNC: the datagram's whole length, to tell an oversize one from a fitting one.
+  const ssize_t length = ::recv(fd_, buffer, capacity, MSG_DONTWAIT | MSG_TRUNC);
+  if (length < 0) return errno == EAGAIN || errno == EWOULDBLOCK ? Receive::none : Receive::error;
+  size = static_cast<std::size_t>(length);
+  return size > capacity ? Receive::oversize : Receive::datagram;
+}
+
+bool UdpSocket::wait_readable(const timespec& deadline) noexcept {
+  pollfd entry{fd_, POLLIN, 0};
+  for (;;) {
+    const timespec now = monotonic_now();
+    timespec left{0, 0};
+    if (after(deadline, now)) {
+      left.tv_sec = deadline.tv_sec - now.tv_sec;
+      left.tv_nsec = deadline.tv_nsec - now.tv_nsec;
+      if (left.tv_nsec < 0) --left.tv_sec, left.tv_nsec += 1000000000L;
+    }
+    const int ready = ::ppoll(&entry, 1, &left, nullptr);
+    if (ready >= 0) return ready > 0;
+    if (errno != EINTR) return false;
+  }
+}
+
+StateReceiver::StateReceiver(UdpSocket& socket, const Shape& shape, LinkMonitor& monitor)
+    : socket_(socket),
+      shape_(shape),
+      monitor_(monitor),
+      buffer_(state_bytes(shape)),
+      incoming_(make_state(shape)),
+      state_(make_state(shape)) {}
+
+bool StateReceiver::take(std::size_t size, bool oversize) noexcept {
+  if (oversize || decode_state(buffer_.data(), size, shape_, incoming_) != DecodeError::none) {
+    monitor_.on_corrupt();
+    return false;
+  }
+  const std::uint32_t sequence = incoming_.sequence;
+  // Fresh when ahead of the last fresh one (LinkMonitor's rule); late when its cycle has passed.
+  const bool ahead = has_state_ && static_cast<std::int32_t>(sequence - state_.sequence) > 0;
+  const bool late = ahead && static_cast<std::int32_t>(sequence - (sequence_offset_ + cycle_)) < 0;
+  if (monitor_.on_state(sequence, late) != LinkMonitor::Arrival::fresh) return false;
+  if (!has_state_ || static_cast<std::int32_t>(sequence - (sequence_offset_ + cycle_)) > 0) {
+    sequence_offset_ = sequence - cycle_;
+  }
+  state_ = incoming_;  // same sizes: a copy, no allocation
+  has_state_ = true;
+  return true;
+}
+
+std::uint32_t StateReceiver::read_cycle(const timespec& deadline) noexcept {
+  bool fresh = false;
+  for (;;) {
+    std::size_t size = 0;
+    for (;;) {
+      const UdpSocket::Receive got = socket_.receive(buffer_.data(), buffer_.size(), size);
+      if (got == UdpSocket::Receive::none) break;
+      if (got == UdpSocket::Receive::error) break;  // e.g. an ICMP "port unreachable": reported once
+      fresh = take(size, got == UdpSocket::Receive::oversize) || fresh;
+    }
+    if (fresh || !socket_.wait_readable(deadline)) break;
+  }
+  ++cycle_;
+  return monitor_.end_cycle();
+}
+
+timespec add_ns(timespec t, std::int64_t ns) noexcept {
+  t.tv_sec += static_cast<time_t>(ns / 1000000000L);
+  t.tv_nsec += static_cast<long>(ns % 1000000000L);
+  if (t.tv_nsec >= 1000000000L) ++t.tv_sec, t.tv_nsec -= 1000000000L;
+  if (t.tv_nsec < 0) --t.tv_sec, t.tv_nsec += 1000000000L;
+  return t;
+}
+
+timespec monotonic_now() noexcept {
+  timespec t;
+  ::clock_gettime(CLOCK_MONOTONIC, &t);
+  return t;
+}
+
+bool after(const timespec& a, const timespec& b) noexcept {
+  return a.tv_sec != b.tv_sec ? a.tv_sec > b.tv_sec : a.tv_nsec > b.tv_nsec;
+}
+
+}  // namespace exoctl::device

@@ -1,0 +1,189 @@
+// The UDP transport on the loopback against a scripted fake device (a thread answering each
+// command with its cycle's datagrams): each link fault kind is reported by LinkMonitor in the
+// cycle it happens, the newest fresh state is the one kept, and the controller's cycle
+// (send, read_cycle) allocates nothing.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <system_error>
+#include <thread>
+#include <vector>
+
+#include "exoctl/device/link_monitor.hpp"
+#include "exoctl/device/protocol.hpp"
+#include "exoctl/device/udp.hpp"
+#include "no_malloc.hpp"
+
+namespace {
+
+using namespace exoctl::device;
+
+const Shape kShape{5, 4, 1};  // the L-Exos
+
+// One datagram the fake device sends.
+struct Datagram {
+  enum Kind { state, flipped_bit, oversize, wrong_type } kind = state;
+  std::uint32_t sequence = 0;
+};
+
+struct Cycle {
+  std::vector<Datagram> datagrams;
+  int delay_ms = 0;  // before sending; the controller then waits inside read_cycle
+};
+
+// Answers the command of cycle k (its sequence number) with script[k]'s datagrams, then counts
+// the cycle answered. Everything is preallocated: the controller's no-malloc scope covers the
+// whole process.
+class FakeDevice {
+ public:
+  FakeDevice(std::vector<Cycle> script)
+      : script_(std::move(script)),
+        state_(make_state(kShape)),
+        command_(make_command(kShape)),
+        out_(state_bytes(kShape) + 8),
+        in_(command_bytes(kShape)) {}
+
+  UdpSocket& socket() { return socket_; }
+  int answered() const { return answered_.load(); }
+  void start() { thread_ = std::thread([this] { run(); }); }
+  void stop() {
+    stop_.store(true);
+    if (thread_.joinable()) thread_.join();
+  }
+  ~FakeDevice() { stop(); }
+
+ private:
+  void run() {
+    while (!stop_.load()) {
+      if (!socket_.wait_readable(add_ns(monotonic_now(), 20'000'000))) continue;
+      std::size_t size = 0;
+      if (socket_.receive(in_.data(), in_.size(), size) != UdpSocket::Receive::datagram ||
+          decode_command(in_.data(), size, kShape, command_) != DecodeError::none) {
+        continue;
+      }
+      const Cycle& cycle = script_[command_.sequence];
+      if (cycle.delay_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(cycle.delay_ms));
+      for (const Datagram& d : cycle.datagrams) send(d);
+      answered_.store(static_cast<int>(command_.sequence) + 1);
+    }
+  }
+
+  void send(const Datagram& d) {
+    state_.sequence = d.sequence;
+    state_.q[0] = 1e-3 * d.sequence;  // tells the kept state apart
+    std::size_t size = encode_state(state_, kShape, out_.data());
+    if (d.kind == Datagram::flipped_bit) out_[40] ^= 0x08;
+    if (d.kind == Datagram::oversize) size += 8;
+    if (d.kind == Datagram::wrong_type) size = encode_command(command_, kShape, out_.data());
+    socket_.send(out_.data(), size);
+  }
+
+  UdpSocket socket_;
+  std::vector<Cycle> script_;
+  StatePacket state_;
+  CommandPacket command_;
+  std::vector<std::uint8_t> out_, in_;
+  std::atomic<int> answered_{0};
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+TEST(Udp, BindsAFreePortAndRefusesATakenOne) {
+  UdpSocket a, b;
+  EXPECT_NE(a.port(), 0);
+  EXPECT_NE(a.port(), b.port());
+  EXPECT_THROW(UdpSocket taken(a.port()), std::system_error);
+}
+
+TEST(Udp, EachLinkFaultIsReportedInTheCycleItHappens) {
+  using D = Datagram;
+  // On time, the device's state of cycle k has sequence 100 + k.
+  const std::vector<Cycle> script = {
+      {{{D::state, 100}}},                                         // 0 the first
+      {{{D::state, 101}}, 20},                                     // 1 waited for within the cycle
+      {{}},                                                        // 2 102 lost on the way: silent
+      {{{D::state, 103}}},                                         // 3 the gap: lost
+      {{{D::state, 104}, {D::state, 104}}},                        // 4 duplicated
+      {{{D::state, 105}, {D::state, 103}}},                        // 5 103 again, behind: reordered
+      {{{D::flipped_bit, 106}, {D::oversize, 106}, {D::wrong_type, 0}, {D::state, 106}}},  // 6 corrupt
+      {{}},                                                        // 7 107 delayed: silent
+      {{{D::state, 107}, {D::state, 108}}},                        // 8 107 after its cycle: late
+      {{}}, {{}},                                                  // 9, 10 silent, tolerated
+      {{}},                                                        // 11 the third: down
+      {{{D::state, 112}}},                                         // 12 back: 109..111 lost
+  };
+  const std::vector<std::uint32_t> expected = {
+      0, 0, kLinkSilent, kLinkLost, kLinkDuplicated, kLinkReordered, kLinkCorrupt, kLinkSilent, kLinkLate,
+      kLinkSilent, kLinkSilent, kLinkSilent | kLinkDown, kLinkLost};
+  ASSERT_EQ(expected.size(), script.size());
+
+  FakeDevice device(script);
+  UdpSocket controller;
+  controller.connect(device.socket().port());
+  device.socket().connect(controller.port());
+  LinkMonitor monitor(2);
+  StateReceiver receiver(controller, kShape, monitor);
+  CommandPacket command = make_command(kShape);
+  std::vector<std::uint8_t> out(command_bytes(kShape));
+  device.start();
+
+  std::vector<std::uint32_t> events(script.size());
+  std::size_t allocations = 0;
+  for (std::size_t k = 0; k < script.size(); ++k) {
+    const bool waits = script[k].delay_ms > 0;
+    exoctl::testing::NoMallocScope scope;
+    command.sequence = static_cast<std::uint32_t>(k);
+    ASSERT_TRUE(controller.send(out.data(), encode_command(command, kShape, out.data())));
+    // Lockstep: the cycle's datagrams are queued before it is read, except in the waiting cycle.
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (!waits && device.answered() <= static_cast<int>(k) && std::chrono::steady_clock::now() < give_up) {
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    const timespec deadline = add_ns(monotonic_now(), waits ? 2'000'000'000 : 2'000'000);
+    events[k] = receiver.read_cycle(deadline);
+    if (events[k] & kLinkSilent) EXPECT_FALSE(after(deadline, monotonic_now())) << k;  // waited it out
+    allocations += scope.allocations();
+  }
+  device.stop();
+  for (std::size_t k = 0; k < script.size(); ++k) EXPECT_EQ(events[k], expected[k]) << "cycle " << k;
+  EXPECT_EQ(allocations, 0u);
+
+  const LinkCounters& c = monitor.counters();
+  EXPECT_EQ(c.received, 11u);  // every decoded state, fresh or not
+  EXPECT_EQ(c.lost, 4u);       // 102, 109, 110, 111
+  EXPECT_EQ(c.late, 1u);
+  EXPECT_EQ(c.duplicated, 1u);
+  EXPECT_EQ(c.reordered, 1u);
+  EXPECT_EQ(c.corrupt, 3u);
+  ASSERT_TRUE(receiver.has_state());
+  EXPECT_EQ(receiver.state().sequence, 112u);
+  EXPECT_DOUBLE_EQ(receiver.state().q[0], 0.112);
+  EXPECT_FALSE(monitor.link_down());
+}
+
+TEST(Udp, ASilentCycleKeepsTheLastState) {
+  FakeDevice device({{{{Datagram::state, 7}}}, {{}}});
+  UdpSocket controller;
+  controller.connect(device.socket().port());
+  device.socket().connect(controller.port());
+  LinkMonitor monitor(0);  // no silent cycle tolerated
+  StateReceiver receiver(controller, kShape, monitor);
+  EXPECT_FALSE(receiver.has_state());
+  CommandPacket command = make_command(kShape);
+  std::vector<std::uint8_t> out(command_bytes(kShape));
+  device.start();
+  std::vector<std::uint32_t> events;
+  for (std::uint32_t k = 0; k < 2; ++k) {
+    command.sequence = k;
+    controller.send(out.data(), encode_command(command, kShape, out.data()));
+    while (device.answered() <= static_cast<int>(k)) std::this_thread::sleep_for(std::chrono::microseconds(200));
+    events.push_back(receiver.read_cycle(add_ns(monotonic_now(), 2'000'000)));
+  }
+  device.stop();
+  EXPECT_EQ(events, (std::vector<std::uint32_t>{0, kLinkSilent | kLinkDown}));
+  EXPECT_EQ(receiver.state().sequence, 7u);
+  EXPECT_DOUBLE_EQ(receiver.state().q[0], 0.007);
+}
+
+}  // namespace
