@@ -37,7 +37,7 @@ struct Cycle {
 // whole process.
 class FakeDevice {
  public:
-  FakeDevice(std::vector<Cycle> script)
+  explicit FakeDevice(std::vector<Cycle> script)
       : script_(std::move(script)),
         state_(make_state(kShape)),
         command_(make_command(kShape)),
@@ -142,7 +142,9 @@ TEST(Udp, EachLinkFaultIsReportedInTheCycleItHappens) {
     }
     const timespec deadline = add_ns(monotonic_now(), waits ? 2'000'000'000 : 2'000'000);
     events[k] = receiver.read_cycle(deadline);
-    if (events[k] & kLinkSilent) EXPECT_FALSE(after(deadline, monotonic_now())) << k;  // waited it out
+    if (events[k] & kLinkSilent) {
+      EXPECT_FALSE(after(deadline, monotonic_now())) << k;  // waited the deadline out
+    }
     allocations += scope.allocations();
   }
   device.stop();
