@@ -44,8 +44,6 @@ UdpSocket::~UdpSocket() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-UdpSocket::UdpSocket(UdpSocket&& other) noexcept : fd_(other.fd_), port_(other.port_) { other.fd_ = -1; }
-
 void UdpSocket::connect(std::uint16_t peer_port) {
   const sockaddr_in peer = loopback(peer_port);
   if (::connect(fd_, reinterpret_cast<const sockaddr*>(&peer), sizeof peer) != 0) fail("connecting the UDP socket");

@@ -39,8 +39,6 @@ class UdpSocket {
   /// Binds to 127.0.0.1:`port`; 0 lets the system choose.
   explicit UdpSocket(std::uint16_t port = 0);
   ~UdpSocket();
-  UdpSocket(UdpSocket&& other) noexcept;
-  UdpSocket& operator=(UdpSocket&&) = delete;
   UdpSocket(const UdpSocket&) = delete;
   UdpSocket& operator=(const UdpSocket&) = delete;
 
