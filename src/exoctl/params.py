@@ -119,6 +119,11 @@ HUMAN = {
     "tremor_hz": F(0.0, 0.0, 20.0, "Hz", "tremor centre frequency (4-12 Hz pathological, REFERENCE.md)"),
     "tremor_amplitude_nm": F(0.0, 0.0, 10.0, "N m", "tremor torque amplitude (0: no tremor) [E]"),
     "tremor_wander_hz": F(1.5, 0.0, 5.0, "Hz", "tremor frequency wander (REFERENCE.md: about 1.5 Hz)"),
+    "shoulder_offset_mm": V([0.0, 0.0, 0.0], 3, -100.0, 100.0, "mm",
+                            "human shoulder centre minus the robot's, base frame (REFERENCE.md: cuff "
+                            "misalignment 1-3 cm typical, up to 5 cm [E])"),
+    "heading_offset_deg": F(0.0, -90.0, 90.0, "deg", "the person's heading about the vertical, relative to "
+                            "the robot's default one"),
 }
 SENSORS = {
     "noise": B(True, "Gaussian F/T noise at the ATI Mini40's rest levels (REFERENCE.md)"),
@@ -131,6 +136,10 @@ SENSORS = {
                             "low-pass of the differentiated encoder position [E]; 0: none"),
     "velocity_filter_order": I(1, 1, 4, "", "identical first-order stages of that low-pass [E]"),
     "delay_samples": I(0, 0, 1000, "sample", "whole control samples of sensor delay"),
+    "noise_scale": F(1.0, 0.0, 100.0, "", "F/T noise as a multiple of the Mini40's rest levels "
+                     "(REFERENCE.md: 15-70x during motion)"),
+    "force_bias_n": V([0.0, 0.0, 0.0], 3, -40.0, 40.0, "N",
+                      "constant force offset of every F/T sensor, sensor frame (a tared sensor removes it)"),
 }
 PLANT = {
     "control_period_s": F(1e-3, 1e-5, 0.1, "s", "controller period; a whole number of timesteps"),
