@@ -179,7 +179,10 @@ TEST(Udp, ASilentCycleKeepsTheLastState) {
   for (std::uint32_t k = 0; k < 2; ++k) {
     command.sequence = k;
     controller.send(out.data(), encode_command(command, kShape, out.data()));
-    while (device.answered() <= static_cast<int>(k)) std::this_thread::sleep_for(std::chrono::microseconds(200));
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (device.answered() <= static_cast<int>(k) && std::chrono::steady_clock::now() < give_up) {
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
     events.push_back(receiver.read_cycle(add_ns(monotonic_now(), 2'000'000)));
   }
   device.stop();
