@@ -25,13 +25,13 @@ import itertools
 import json
 import math
 import shlex
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from exoctl.errors import ConfigError
+from exoctl.scenarios.schema import parse_file
 
 DATA = Path(__file__).parent / "data"
 
@@ -145,7 +145,7 @@ class Case:
 
 def list_studies() -> dict[str, str]:
     """Shipped study names and descriptions."""
-    return {p.stem: _parse_toml(p).get("study", {}).get("description", "") for p in sorted(DATA.glob("*.toml"))}
+    return {p.stem: parse_file(p).get("study", {}).get("description", "") for p in sorted(DATA.glob("*.toml"))}
 
 
 def load(name_or_path: str, cases: int | None = None) -> Study:
@@ -156,21 +156,11 @@ def load(name_or_path: str, cases: int | None = None) -> Study:
         if not path.is_file():
             known = ", ".join(list_studies())
             raise ConfigError(f"unknown study '{name_or_path}': not a shipped study ({known}) and no such file")
-    study = _validate(path.stem, _parse_toml(path), path)
+    study = _validate(path.stem, parse_file(path), path)
     if cases is not None:
         study = Study(**{**study.__dict__, "cases": cases})
     _check_cases(study, "--cases" if cases is not None else f"{path}: design.cases")
     return study
-
-
-def _parse_toml(path: Path) -> dict:
-    try:
-        with open(path, "rb") as f:
-            return tomllib.load(f)
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{path}: malformed TOML: {e}") from None
-    except OSError as e:
-        raise ConfigError(f"{path}: cannot read: {e.strerror}") from None
 
 
 def _validate(name: str, raw: dict, path: Path) -> Study:
