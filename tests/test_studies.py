@@ -291,8 +291,12 @@ def test_ctrl_c_keeps_the_finished_cases_and_a_rerun_resumes(tmp_path):
     import sys
     import time
 
-    # Cases of ~1 s each (not the 0.3 s ones of SMALL), so that the signal lands mid-study.
-    path = write(tmp_path, SMALL.replace('"task.move_time_s=0.25"', '"task.move_time_s=1.5"'))
+    # Longer cases than SMALL's, and 16 of them: batches hold ~1 s of work (execute.BATCH_S), and
+    # the batch in flight when the signal lands is finished, so on an idle machine (0.3 s a case,
+    # batches of 4) the 8 cases of SMALL were all done before the parent stopped.
+    total = 16
+    path = write(tmp_path, SMALL.replace('"task.move_time_s=0.25"', '"task.move_time_s=1.5"')
+                 .replace("cases = 8", f"cases = {total}"))
     folder = tmp_path / "interrupted"
     process = subprocess.Popen([sys.executable, "-m", "exoctl.cli", "study", str(path), "--out", str(folder),
                                 "--workers", "1", "--quiet"], stderr=subprocess.PIPE, text=True,
@@ -310,8 +314,8 @@ def test_ctrl_c_keeps_the_finished_cases_and_a_rerun_resumes(tmp_path):
     kept = {p.name: p.stat().st_mtime_ns for p in (folder / "cases").glob("*.json")}
     assert process.returncode == 130, err
     assert "interrupted; the finished cases are kept" in err and err.count("\n") == 1, err
-    assert 2 <= len(kept) < 8
+    assert 2 <= len(kept) < total
     summary = studies.run(studies.load(str(path)), folder, workers=1, progress=False)
-    assert (summary["ran"], summary["skipped"]) == (8 - len(kept), len(kept))
+    assert (summary["ran"], summary["skipped"]) == (total - len(kept), len(kept))
     assert {name: (folder / "cases" / name).stat().st_mtime_ns for name in kept} == kept
-    assert [r["status"] for r in table(folder)] == ["ok"] * 8
+    assert [r["status"] for r in table(folder)] == ["ok"] * total
