@@ -213,11 +213,14 @@ def test_resume_runs_only_the_missing_cases(one_worker, tmp_path, capsys):
     files = sorted((copy / "cases").glob("*.json"))
     for f in files[:3]:
         f.unlink()  # as if the study had been interrupted before these three
+    half_written = copy / "cases" / f".{files[0].name}.k1ll3d.tmp"  # as a SIGKILL mid-write leaves it
+    half_written.write_text('{"key": ')
     kept = {f.name: f.stat().st_mtime_ns for f in files[3:]}
     capsys.readouterr()
     assert cli.main(["study", str(path), "--out", str(copy), "--workers", "1", "--quiet"]) == 0
     assert "8 cases: 3 run now (0 failed, 0 diverged), 5 already done" in capsys.readouterr().out
     assert {f.name: f.stat().st_mtime_ns for f in files[3:]} == kept
+    assert not half_written.exists()
     assert table(copy) == table(out)
     assert cli.main(["study", str(path), "--out", str(copy), "--workers", "1", "--quiet"]) == 0
     assert "0 run now" in capsys.readouterr().out

@@ -18,13 +18,12 @@ a run with several methods puts each under /<method>):
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from exoctl.errors import ConfigError
+from exoctl.files import replaced_atomically
 
 # ROS 2 message definitions as rosbag2 stores them (the type, then each dependency after a line of
 # 80 '='), from the ROS 2 interface packages.
@@ -68,19 +67,13 @@ def write_mcap(folder: str | Path) -> Path:
             raise ConfigError(f"{folder}/log.h5 ({label}): no joint names (written by an older exoctl); "
                               "run the scenario again")
     out = folder / "log.mcap"
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".log.mcap.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as stream:
-            writer = Writer(stream)
-            schemas = {name: writer.register_msgdef(name, text) for name, text in MESSAGE_DEFINITIONS.items()}
-            for label, log in logs.items():
-                prefix = "" if len(logs) == 1 else f"/{label}"
-                _write_log(writer, schemas, prefix, log, list(_core.FAULT_KINDS))
-            writer.finish()
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with replaced_atomically(out) as tmp, open(tmp, "wb") as stream:
+        writer = Writer(stream)
+        schemas = {name: writer.register_msgdef(name, text) for name, text in MESSAGE_DEFINITIONS.items()}
+        for label, log in logs.items():
+            prefix = "" if len(logs) == 1 else f"/{label}"
+            _write_log(writer, schemas, prefix, log, list(_core.FAULT_KINDS))
+        writer.finish()
     return out
 
 

@@ -25,12 +25,11 @@ radius about the medial-lateral axis (y), the longitudinal radius about the segm
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 from exoctl.errors import ModelError
+from exoctl.files import replaced_atomically
 
 
 @dataclass(frozen=True)
@@ -183,12 +182,6 @@ def write_human_arm(params: HumanArmParams, path: str | Path) -> Path:
     directory = path.parent if str(path.parent) else Path(".")
     if not directory.is_dir():
         raise ModelError(f"cannot write '{path}': folder '{directory}' does not exist")
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with replaced_atomically(path) as tmp:
+        tmp.write_text(text)
     return path

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from exoctl.files import replaced_atomically
 
 
 @dataclass
@@ -59,20 +59,13 @@ class Log:
         import h5py
 
         path = Path(path)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        os.close(fd)
-        try:
-            with h5py.File(tmp, "w") as f:
-                for key, value in {**self.attributes, **attributes}.items():
-                    f.attrs[key] = value
-                for name, channel in self.channels.items():
-                    dataset = f.create_dataset(name, data=channel.data, compression="lzf")
-                    dataset.attrs["unit"] = channel.unit
-                    dataset.attrs["frame"] = channel.frame
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        with replaced_atomically(path) as tmp, h5py.File(tmp, "w") as f:
+            for key, value in {**self.attributes, **attributes}.items():
+                f.attrs[key] = value
+            for name, channel in self.channels.items():
+                dataset = f.create_dataset(name, data=channel.data, compression="lzf")
+                dataset.attrs["unit"] = channel.unit
+                dataset.attrs["frame"] = channel.frame
         return path
 
     @classmethod

@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 from exoctl.errors import ConfigError
+from exoctl.files import TEMPORARY_SUFFIX, replaced_atomically
 from exoctl.studies.design import Case, Study, expand, list_studies, load
 from exoctl.studies.execute import LocalPool, RayPool, WorkerLost, execute, progress_bar, read_cases
 
@@ -84,10 +85,11 @@ def _prepare(out: Path, study: Study) -> None:
             raise ConfigError(f"--out {out}: holds another study or other files; choose an empty or new folder")
     try:
         (out / "cases").mkdir(parents=True, exist_ok=True)
+        for stale in (out / "cases").glob(f".*{TEMPORARY_SUFFIX}"):  # a case killed while written
+            stale.unlink()
         if not marker.is_file():
-            tmp = out / ".study.json.tmp"
-            tmp.write_text(identity)
-            os.replace(tmp, marker)
+            with replaced_atomically(marker) as tmp:
+                tmp.write_text(identity)
     except OSError as e:
         raise ConfigError(f"--out {out}: {e.strerror}") from None
 

@@ -18,11 +18,11 @@ import math
 import os
 import signal
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 from exoctl.errors import ExoctlError
+from exoctl.files import replaced_atomically
 
 BATCH_S = 1.0
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
@@ -190,20 +190,8 @@ def execute(scenario: str, cases: list[dict], cases_dir: Path, pool, progress) -
 
 def write_case(cases_dir: Path, result: dict) -> None:
     """DIR/cases/KEY.json, whole or not at all."""
-    fd, tmp = tempfile.mkstemp(dir=cases_dir, prefix=".", suffix=".json")
-    with os.fdopen(fd, "w") as f:
-        json.dump(result, f, indent=1, allow_nan=False)
-        f.write("\n")
-    move_into_place(tmp, cases_dir / f"{result['key']}.json")
-
-
-def move_into_place(tmp: str, path: Path) -> None:
-    """Rename a finished temporary file onto `path`, readable as an ordinary file (mkstemp makes
-    it private)."""
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)
-    os.replace(tmp, path)
+    with replaced_atomically(cases_dir / f"{result['key']}.json") as tmp:
+        tmp.write_text(json.dumps(result, indent=1, allow_nan=False) + "\n")
 
 
 def read_cases(cases_dir: Path) -> dict[str, dict]:

@@ -7,13 +7,11 @@ import html
 import io
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from exoctl.studies.execute import move_into_place
+from exoctl.files import replaced_atomically
 
 #: Cluster sizes the report projects the study's time onto, from the measured per-case cost.
 PROJECTED_CORES = (1, 2, 8, 32, 128)
@@ -81,14 +79,8 @@ def write_table(study, cases, results, path: Path):
             columns[name] = pa.array(values, pa.uint64() if name == "seed" else pa.int64())
         else:
             columns[name] = pa.array([None if v is None else str(v) for v in values], pa.string())
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".", suffix=".parquet")
-    os.close(fd)
-    try:
+    with replaced_atomically(path) as tmp:
         pq.write_table(pa.table(columns), tmp)
-        move_into_place(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     return table_rows
 
 
@@ -237,10 +229,8 @@ def write_html(study, cases, results, table_rows, path: Path) -> Path:
              "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}code{font-size:85%}")
     text = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>Study {e(study.name)}</title>"
             f"<style>{style}</style></head><body>{''.join(parts)}</body></html>\n")
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".", suffix=".html")
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-    move_into_place(tmp, path)
+    with replaced_atomically(path) as tmp:
+        tmp.write_text(text)
     return path
 
 
