@@ -1,7 +1,8 @@
 #pragma once
 // Counts every heap allocation of the process, including those inside pinocchio's shared
 // libraries, which Eigen's EIGEN_RUNTIME_NO_MALLOC check can not see: malloc, calloc and
-// realloc are interposed in this test binary and forward to glibc.
+// realloc are interposed in this test binary and forward to glibc (under AddressSanitizer, which
+// owns malloc, its allocator's hook counts instead).
 #include <cstddef>
 
 namespace exoctl::testing {

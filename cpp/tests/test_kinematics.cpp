@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <new>
 #include <random>
 #include <stdexcept>
 
@@ -36,6 +37,19 @@ TEST(NoMallocScope, CountsAnAllocation) {
   void* volatile block = std::malloc(64);
   std::free(block);
   EXPECT_EQ(scope.allocations(), 1u);
+}
+
+// Each way to the heap counts once, with or without AddressSanitizer (which replaces the counter).
+TEST(NoMallocScope, CountsCallocReallocAndNew) {
+  exoctl::testing::NoMallocScope scope;
+  void* volatile block = std::calloc(8, 8);
+  EXPECT_EQ(scope.allocations(), 1u);
+  block = std::realloc(block, 4096);
+  EXPECT_EQ(scope.allocations(), 2u);
+  std::free(block);
+  void* volatile object = ::operator new(64);
+  ::operator delete(object);
+  EXPECT_EQ(scope.allocations(), 3u);
 }
 
 TEST(Kinematics, UpdateDoesNotAllocate) {
