@@ -38,7 +38,7 @@ install-with-tests: $(STAMP) system-deps
 	$(PY) -m pip install --quiet --no-build-isolation --config-settings=cmake.define.EXOCTL_BUILD_TESTS=ON '.[test]'
 
 cpp-test: install-with-tests
-	LD_LIBRARY_PATH="$$($(PY) -m cmeel cmake 2>/dev/null)/lib" ctest --test-dir build/core/cpp --output-on-failure
+	LD_LIBRARY_PATH="$$($(PY) -m cmeel cmake 2>/dev/null)/lib" ctest --test-dir build/core/cpp --output-on-failure --no-tests=error
 
 py-test: install-with-tests
 	$(PY) -m pytest -q
@@ -69,7 +69,7 @@ sanitize: $(STAMP) system-deps
 	cmake -S benchmarks -B build/sanitize -DCMAKE_CXX_COMPILER=clang++ \
 	  -DCMAKE_PREFIX_PATH="$$($(PY) -m cmeel cmake 2>/dev/null)" > build-sanitize.log || (cat build-sanitize.log; exit 1)
 	cmake --build build/sanitize -j2
-	LD_LIBRARY_PATH="$$($(PY) -m cmeel cmake 2>/dev/null)/lib" ctest --test-dir build/sanitize --output-on-failure
+	LD_LIBRARY_PATH="$$($(PY) -m cmeel cmake 2>/dev/null)/lib" ctest --test-dir build/sanitize --output-on-failure --no-tests=error
 
 clean:
 	rm -rf build $(VENV) build-sanitize.log runs

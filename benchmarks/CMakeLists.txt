@@ -17,12 +17,14 @@ set(SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-
 add_compile_options(${SANITIZERS} -fsanitize=fuzzer-no-link)
 add_link_options(${SANITIZERS})
 
+# ctest from the top: the core's gtest suite (its own enable_testing) and the fuzz runs below.
+enable_testing()
 set(EXOCTL_BUILD_TESTS ON CACHE BOOL "" FORCE)
 find_package(pinocchio REQUIRED)
 add_subdirectory(../cpp core)
 
 set(FUZZ_SECONDS 10 CACHE STRING "length of each fuzz target's short run in ctest, s")
-set(FUZZ_TARGETS supervised_step pipeline pid_admittance impedance_filter sliding_mode velocity_observer)
+set(FUZZ_TARGETS supervised_step pipeline pid_admittance impedance_filter sliding_mode velocity_observer protocol)
 add_library(exoctl_fuzz_support STATIC supervisor_fuzz.cpp)
 target_include_directories(exoctl_fuzz_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/../cpp/tests)
 target_link_libraries(exoctl_fuzz_support PUBLIC exoctl_core pinocchio::pinocchio_parsers)
@@ -43,3 +45,9 @@ foreach(name IN LISTS FUZZ_TARGETS)
     add_test(NAME fuzz_${name}_regressions COMMAND fuzz_${name} ${findings})
   endif()
 endforeach()
+# The device protocol's target reads CRCs with zlib itself; its seeds are written by the protocol's
+# own encoder: build/sanitize/protocol_seeds fuzz/corpus/protocol
+find_package(ZLIB REQUIRED)
+target_link_libraries(fuzz_protocol PRIVATE exoctl_device ZLIB::ZLIB)
+add_executable(protocol_seeds fuzz/protocol_seeds.cpp)
+target_link_libraries(protocol_seeds PRIVATE exoctl_device)

@@ -215,7 +215,10 @@ void ImpedanceFilter::update(const Eigen::Ref<const Eigen::VectorXd>& force,
       state.force_previous[i] = f;
     }
   }
-  output.x_desired = state.origin + state.offset;
+  // origin + (x - origin) can round one ulp past the bound x was clamped to (found by fuzzing).
+  output.x_desired = (state.origin + state.offset)
+                         .cwiseMax(params_.bounds.workspace_lower)
+                         .cwiseMin(params_.bounds.workspace_upper);
   output.xdot_desired = state.velocity;
 }
 

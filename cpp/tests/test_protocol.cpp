@@ -21,6 +21,12 @@ TEST(Protocol, Crc32IsTheIeeeCheckValue) {
   EXPECT_EQ(crc32(reinterpret_cast<const std::uint8_t*>(check), 9), 0xCBF43926u);
 }
 
+// The CRC made valid again after a field is changed.
+void reseal(std::vector<std::uint8_t>& b) {
+  const std::uint32_t crc = crc32(b.data(), b.size() - 4);
+  for (int i = 0; i < 4; ++i) b[b.size() - 4 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
+}
+
 StatePacket sample_state() {
   StatePacket s = make_state(kShape);
   s.sequence = 0xA1B2C3D4;
@@ -106,10 +112,6 @@ TEST(Protocol, HeaderChecksNameTheProblem) {
   encode_command(make_command(kShape), kShape, command.data());
   EXPECT_EQ(decode_state(command.data(), command.size(), kShape, got), DecodeError::wrong_type);
   // Version 2 and a wrong magic, re-sealed with a valid CRC.
-  auto reseal = [](std::vector<std::uint8_t>& b) {
-    const std::uint32_t crc = crc32(b.data(), b.size() - 4);
-    for (int i = 0; i < 4; ++i) b[b.size() - 4 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
-  };
   bytes[4] = 2;
   reseal(bytes);
   EXPECT_EQ(decode_state(bytes.data(), bytes.size(), kShape, got), DecodeError::bad_version);
@@ -117,6 +119,73 @@ TEST(Protocol, HeaderChecksNameTheProblem) {
   bytes[0] = 'X';
   reseal(bytes);
   EXPECT_EQ(decode_state(bytes.data(), bytes.size(), kShape, got), DecodeError::bad_magic);
+}
+
+// Found by fuzz_protocol (benchmarks/fuzz/regressions/protocol): fields holding what version 1
+// does not define were accepted; each is now rejected whole, the caller's packet untouched.
+TEST(Protocol, ACommandModeOtherThanTorqueOrHoldIsRejected) {
+  CommandPacket sent = make_command(kShape);
+  sent.mode = CommandMode::hold;  // 1, the largest defined
+  std::vector<std::uint8_t> bytes(command_bytes(kShape));
+  encode_command(sent, kShape, bytes.data());
+  CommandPacket got = make_command(kShape);
+  got.sequence = 77;
+  ASSERT_EQ(decode_command(bytes.data(), bytes.size(), kShape, got), DecodeError::none);
+  EXPECT_EQ(got.mode, CommandMode::hold);
+  bytes[20] = 2;  // the mode's low byte (header 16 + state sequence 4)
+  reseal(bytes);
+  got.sequence = 77;
+  EXPECT_EQ(decode_command(bytes.data(), bytes.size(), kShape, got), DecodeError::bad_field);
+  EXPECT_EQ(got.sequence, 77u);
+  EXPECT_STREQ(decode_error_name(DecodeError::bad_field), "bad_field");
+}
+
+TEST(Protocol, ADescriptionMustHoldAOneLineNameAndTheReservedZero) {
+  std::vector<std::uint8_t> bytes(description_bytes());
+  Description got;
+  std::uint32_t sequence = 5;
+  encode_description(PacketType::hello, 1, describe(std::string(31, 'x'), 5, 4, 1, 300000), bytes.data());
+  ASSERT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got), DecodeError::none);
+  EXPECT_EQ(std::string(got.robot.data()), std::string(31, 'x'));
+  const std::vector<std::uint8_t> valid = bytes;
+  bytes[16 + 31] = 'x';  // 32 characters: no NUL left
+  reseal(bytes);
+  sequence = 5;
+  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got), DecodeError::bad_field);
+  EXPECT_EQ(sequence, 5u);
+  bytes = valid;
+  bytes[16 + 3] = '\n';  // a second line in the name
+  reseal(bytes);
+  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got), DecodeError::bad_field);
+  bytes = valid;
+  bytes[16 + 3] = 0x7f;  // DEL, the first byte past printable ASCII
+  reseal(bytes);
+  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got), DecodeError::bad_field);
+  bytes = valid;
+  bytes[16 + 3] = 0x7e;  // '~', the last printable one
+  reseal(bytes);
+  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got), DecodeError::none);
+  bytes = valid;
+  bytes[55] = 1;  // the reserved u16 after the counts, offset 54
+  reseal(bytes);
+  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got), DecodeError::bad_field);
+}
+
+TEST(Protocol, ARefusalMustBeOneLineOfTextPaddedWithNuls) {
+  std::vector<std::uint8_t> bytes(refuse_bytes());
+  char reason[kReasonBytes];
+  encode_refuse(2, std::string(kReasonBytes - 1, 'r').c_str(), bytes.data());  // the longest that fits
+  ASSERT_EQ(decode_refuse(bytes.data(), bytes.size(), reason), DecodeError::none);
+  EXPECT_EQ(std::string(reason), std::string(kReasonBytes - 1, 'r'));
+  bytes[16 + kReasonBytes - 1] = 'r';  // no NUL left
+  reseal(bytes);
+  reason[0] = 'S';
+  EXPECT_EQ(decode_refuse(bytes.data(), bytes.size(), reason), DecodeError::bad_field);
+  EXPECT_EQ(reason[0], 'S');
+  encode_refuse(2, "short", bytes.data());
+  bytes[16 + 10] = 'x';  // a byte after the terminating NUL
+  reseal(bytes);
+  EXPECT_EQ(decode_refuse(bytes.data(), bytes.size(), reason), DecodeError::bad_field);
 }
 
 TEST(Protocol, HandshakeMismatchNamesTheFirstDifferingField) {

@@ -82,6 +82,18 @@ DecodeError open_packet(const std::uint8_t* data, std::size_t size, PacketType t
   return DecodeError::none;
 }
 
+// A text field as encode_* write it: one line of printable ASCII, then NULs to the field's end
+// (at least one).
+bool is_text(const std::uint8_t* p, std::size_t size) noexcept {
+  std::size_t i = 0;
+  while (i < size && p[i] >= 0x20 && p[i] < 0x7f) ++i;
+  if (i == size) return false;
+  for (; i < size; ++i) {
+    if (p[i] != 0) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 const char* decode_error_name(DecodeError error) noexcept {
@@ -93,6 +105,7 @@ const char* decode_error_name(DecodeError error) noexcept {
     case DecodeError::bad_version: return "bad_version";
     case DecodeError::wrong_type: return "wrong_type";
     case DecodeError::wrong_length: return "wrong_length";
+    case DecodeError::bad_field: return "bad_field";
   }
   return "unknown";
 }
@@ -164,10 +177,12 @@ std::size_t encode_command(const CommandPacket& c, const Shape& shape, std::uint
 DecodeError decode_description(const std::uint8_t* data, std::size_t size, PacketType type, std::uint32_t& sequence,
                                Description& d) noexcept {
   const std::uint8_t* p = nullptr;
-  const DecodeError error = open_packet(data, size, type, kDescriptionPayload, p, sequence);
+  std::uint32_t header_sequence = 0;
+  const DecodeError error = open_packet(data, size, type, kDescriptionPayload, p, header_sequence);
   if (error != DecodeError::none) return error;
+  if (!is_text(p, kNameBytes) || p[kNameBytes + 6] != 0 || p[kNameBytes + 7] != 0) return DecodeError::bad_field;
+  sequence = header_sequence;
   std::memcpy(d.robot.data(), p, kNameBytes);
-  d.robot[kNameBytes - 1] = '\0';
   p += kNameBytes;
   d.joints = get_u16(p);
   d.actuators = get_u16(p);
@@ -182,8 +197,8 @@ DecodeError decode_refuse(const std::uint8_t* data, std::size_t size, char* reas
   std::uint32_t sequence = 0;
   const DecodeError error = open_packet(data, size, PacketType::refuse, kReasonBytes, p, sequence);
   if (error != DecodeError::none) return error;
+  if (!is_text(p, kReasonBytes)) return DecodeError::bad_field;
   std::memcpy(reason, p, kReasonBytes);
-  reason[kReasonBytes - 1] = '\0';
   return DecodeError::none;
 }
 
@@ -207,8 +222,15 @@ DecodeError decode_state(const std::uint8_t* data, std::size_t size, const Shape
 
 DecodeError decode_command(const std::uint8_t* data, std::size_t size, const Shape& shape, CommandPacket& c) noexcept {
   const std::uint8_t* p = nullptr;
-  const DecodeError error = open_packet(data, size, PacketType::command, command_payload(shape), p, c.sequence);
+  std::uint32_t sequence = 0;
+  const DecodeError error = open_packet(data, size, PacketType::command, command_payload(shape), p, sequence);
   if (error != DecodeError::none) return error;
+  const std::uint8_t* mode_field = p + 4;
+  const std::uint32_t mode = get_u32(mode_field);
+  if (mode != static_cast<std::uint32_t>(CommandMode::torque) && mode != static_cast<std::uint32_t>(CommandMode::hold)) {
+    return DecodeError::bad_field;
+  }
+  c.sequence = sequence;
   c.state_sequence = get_u32(p);
   c.mode = static_cast<CommandMode>(get_u32(p));
   for (Eigen::Index a = 0; a < shape.actuators; ++a) c.tau[a] = get_f64(p);

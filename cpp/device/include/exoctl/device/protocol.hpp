@@ -75,6 +75,7 @@ enum class DecodeError {
   bad_version,
   wrong_type,      ///< not the type asked for
   wrong_length,    ///< payload length differs from the type's for this shape
+  bad_field,       ///< a field holds what version 1 does not define (docs/device-protocol.md)
 };
 const char* decode_error_name(DecodeError error) noexcept;
 
