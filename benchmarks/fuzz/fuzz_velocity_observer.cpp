@@ -1,7 +1,7 @@
 // libFuzzer target: VelocityObserver correct() + predict() on the L-Exos (30 Hz, handle force
 // sensor), fed readings q, torques and the sensor force as raw doubles. Properties: no crash, no
 // sanitizer report, and a cycle with non-finite inputs (the others of physical size, |x| <= 1e3)
-// leaves a finite estimate finite.
+// leaves a finite estimate of physical size finite.
 #include <cstddef>
 #include <cstdint>
 
@@ -27,13 +27,20 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     exoctl::fuzz::read(draw, q);
     exoctl::fuzz::read(draw, tau);
     exoctl::fuzz::read(draw, force);
-    const bool was_finite = state.q.allFinite() && state.v.allFinite() && state.disturbance.allFinite();
+    // Non-finite entries and entries of physical size only (|x| <= 1e3).
+    const auto physical = [](const auto& v) { return (!v.array().isFinite() || v.array().abs() <= 1e3).all(); };
+    // From a finite estimate of physical size: earlier cycles of absurd readings (q = 1e89 rad)
+    // drive it to 1e247, where any step overflows (regressions/velocity_observer/absurd-state,
+    // a finding of the target, not of the observer).
+    const auto physical_state = [&] {
+      return state.q.allFinite() && state.v.allFinite() && state.disturbance.allFinite() && physical(state.q) &&
+             physical(state.v) && physical(state.disturbance);
+    };
+    const bool was_physical = physical_state();
     observer.correct(q, state);
     observer.predict(tau, force, state);
-    // Non-finite entries and entries of physical size only, at least one of them non-finite.
-    const auto physical = [](const auto& v) { return (!v.array().isFinite() || v.array().abs() <= 1e3).all(); };
     const bool inputs_finite = q.allFinite() && tau.allFinite() && force.allFinite();
-    if (was_finite && !inputs_finite && physical(q) && physical(tau) && physical(force)) {
+    if (was_physical && !inputs_finite && physical(q) && physical(tau) && physical(force)) {
       EXOCTL_FUZZ_CHECK(state.q.allFinite() && state.v.allFinite() && state.disturbance.allFinite());
     }
   }
