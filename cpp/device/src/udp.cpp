@@ -7,17 +7,21 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <stdexcept>
+#include <string>
 #include <system_error>
 
 namespace exoctl::device {
 
 namespace {
 
-sockaddr_in loopback(std::uint16_t port) noexcept {
+sockaddr_in ipv4(const std::string& ip, std::uint16_t port) {
   sockaddr_in address{};
   address.sin_family = AF_INET;
   address.sin_port = htons(port);
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::inet_pton(AF_INET, ip.c_str(), &address.sin_addr) != 1) {
+    throw std::invalid_argument("'" + ip + "' is not an IPv4 address (such as 127.0.0.1)");
+  }
   return address;
 }
 
@@ -25,17 +29,17 @@ sockaddr_in loopback(std::uint16_t port) noexcept {
 
 }  // namespace
 
-UdpSocket::UdpSocket(std::uint16_t port) {
+UdpSocket::UdpSocket(std::uint16_t port, const std::string& ip) {
+  sockaddr_in address = ipv4(ip, port);
   fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd_ < 0) fail("UDP socket");
-  sockaddr_in address = loopback(port);
   socklen_t length = sizeof address;
   if (::bind(fd_, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0 ||
       ::getsockname(fd_, reinterpret_cast<sockaddr*>(&address), &length) != 0) {
     const int error = errno;
     ::close(fd_);
     errno = error;
-    fail(port == 0 ? "binding a UDP port on 127.0.0.1" : "binding the UDP port on 127.0.0.1");
+    fail(("binding UDP " + ip + ":" + std::to_string(port)).c_str());
   }
   port_ = ntohs(address.sin_port);
 }
@@ -44,9 +48,41 @@ UdpSocket::~UdpSocket() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-void UdpSocket::connect(std::uint16_t peer_port) {
-  const sockaddr_in peer = loopback(peer_port);
+void UdpSocket::connect(std::uint16_t peer_port, const std::string& ip) {
+  const sockaddr_in peer = ipv4(ip, peer_port);
   if (::connect(fd_, reinterpret_cast<const sockaddr*>(&peer), sizeof peer) != 0) fail("connecting the UDP socket");
+}
+
+void UdpSocket::disconnect() {
+  sockaddr_in address{};
+  socklen_t length = sizeof address;
+  if (::getsockname(fd_, reinterpret_cast<sockaddr*>(&address), &length) != 0) fail("reading the UDP socket's address");
+  sockaddr none{};
+  none.sa_family = AF_UNSPEC;
+  if (::connect(fd_, &none, sizeof none) != 0) fail("disconnecting the UDP socket");
+  // Linux unbinds a port the system chose (bind to port 0) on a disconnect: bind it again.
+  sockaddr_in now{};
+  length = sizeof now;
+  if (::getsockname(fd_, reinterpret_cast<sockaddr*>(&now), &length) != 0) fail("reading the UDP socket's address");
+  if (now.sin_port != address.sin_port &&
+      ::bind(fd_, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
+    fail(("binding UDP port " + std::to_string(port_) + " again").c_str());
+  }
+}
+
+UdpSocket::Receive UdpSocket::receive_from(std::uint8_t* buffer, std::size_t capacity, std::size_t& size,
+                                           std::string& ip, std::uint16_t& port) {
+  sockaddr_in sender{};
+  socklen_t length = sizeof sender;
+  const ssize_t got = ::recvfrom(fd_, buffer, capacity, MSG_DONTWAIT | MSG_TRUNC, reinterpret_cast<sockaddr*>(&sender),
+                                 &length);
+  if (got < 0) return errno == EAGAIN || errno == EWOULDBLOCK ? Receive::none : Receive::error;
+  char text[INET_ADDRSTRLEN] = {};
+  ::inet_ntop(AF_INET, &sender.sin_addr, text, sizeof text);
+  ip = text;
+  port = ntohs(sender.sin_port);
+  size = static_cast<std::size_t>(got);
+  return size > capacity ? Receive::oversize : Receive::datagram;
 }
 
 bool UdpSocket::send(const std::uint8_t* data, std::size_t size) noexcept {

@@ -1,5 +1,5 @@
 #pragma once
-// The device protocol's UDP transport on the loopback (127.0.0.1).
+// The device protocol's UDP transport (IPv4; the tests use the loopback, 127.0.0.1).
 //
 //   UdpSocket      one non-blocking datagram socket: bound at construction (port 0: the system
 //                  picks one, port() reports it), connected to its peer so that send() needs no
@@ -20,6 +20,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <ctime>
+#include <string>
 #include <vector>
 
 #include "exoctl/device/link_monitor.hpp"
@@ -36,21 +37,27 @@ class UdpSocket {
     error,     ///< the socket reported an error (e.g. the peer's port is closed)
   };
 
-  /// Binds to 127.0.0.1:`port`; 0 lets the system choose.
-  explicit UdpSocket(std::uint16_t port = 0);
+  /// Binds to `ip`:`port` (IPv4, dotted quad); port 0 lets the system choose. Throws
+  /// std::invalid_argument on an address that is not an IPv4 one.
+  explicit UdpSocket(std::uint16_t port = 0, const std::string& ip = "127.0.0.1");
   ~UdpSocket();
   UdpSocket(const UdpSocket&) = delete;
   UdpSocket& operator=(const UdpSocket&) = delete;
 
   /// The bound port.
   std::uint16_t port() const noexcept { return port_; }
-  /// Sends to, and receives only from, 127.0.0.1:`peer_port`.
-  void connect(std::uint16_t peer_port);
+  /// Sends to, and receives only from, `ip`:`peer_port` (again: another peer).
+  void connect(std::uint16_t peer_port, const std::string& ip = "127.0.0.1");
+  /// Accepts datagrams from anyone again (a device waiting for its next controller).
+  void disconnect();
 
   /// One datagram to the peer; false when the kernel did not take it whole.
   bool send(const std::uint8_t* data, std::size_t size) noexcept;
   /// The next waiting datagram, never blocking.
   Receive receive(std::uint8_t* buffer, std::size_t capacity, std::size_t& size) noexcept;
+  /// receive() that also reports the sender (IPv4 address, port), for a socket not connected.
+  Receive receive_from(std::uint8_t* buffer, std::size_t capacity, std::size_t& size, std::string& ip,
+                       std::uint16_t& port);
   /// Blocks until a datagram waits or CLOCK_MONOTONIC reaches `deadline`; true if one waits.
   bool wait_readable(const timespec& deadline) noexcept;
 

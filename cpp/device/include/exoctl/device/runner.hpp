@@ -1,0 +1,123 @@
+#pragma once
+// The real-time runner: one controller cycle per period against a device on UDP.
+//
+//   connect      the handshake (docs/device-protocol.md): hello, then the device's welcome
+//                checked field by field, or its refusal; either failure is one line
+//                (std::runtime_error) and nothing runs.
+//   run          one real-time thread (SCHED_FIFO at a configurable priority, pinned to a
+//                configurable CPU, memory locked; when the process may not have one of these, one
+//                warning line and the loop runs without it, recorded in RealTimeStatus) waits on
+//                absolute deadlines (clock_nanosleep TIMER_ABSTIME) and per cycle:
+//                  read the cycle's states (StateReceiver; a silent cycle holds the last
+//                  measurement) -> SupervisedStep (controller -> supervisor) -> command packet
+//                Each cycle's row goes through a lock-free ring (RowRing) to a logger thread;
+//                a full ring drops the row and counts it, it never blocks the loop.
+// Timing per cycle, in the log: wake-up latency (woken minus scheduled), the wait for the state,
+// compute (state in hand to command sent: exoctl's own work), and a deadline miss (the command
+// left after the cycle's scheduled end).
+//
+// The cycle's phase: cycle 0 is scheduled a quarter period after the first state arrives, so a
+// device sending one state per period has it waiting when each cycle wakes; a cycle waits for its
+// state until half a period after it was scheduled.
+// The link: more than link_tolerance_cycles silent cycles in a row is a lost link. From then on
+// every command asks for the device's own damped hold (mode hold), and the supervisor, whose
+// stale-sample tolerance is the link's, is in its safe stop. A stop request (Ctrl-C) sends hold
+// commands for stop_cycles cycles, then the loop ends.
+// In the cycle: no heap, no lock, no exception, no file system (the malloc counter's test).
+
+#include <Eigen/Core>
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "exoctl/device/link_monitor.hpp"
+#include "exoctl/device/protocol.hpp"
+#include "exoctl/device/row_ring.hpp"
+#include "exoctl/device/udp.hpp"
+#include "exoctl/log_layout.hpp"
+#include "exoctl/step.hpp"
+
+namespace exoctl::device {
+
+struct RealTimeParams {
+  int priority = 80;        ///< SCHED_FIFO priority 1..99; 0: an ordinary thread
+  int cpu = -1;             ///< the CPU the loop is pinned to; -1: not pinned
+  bool lock_memory = true;  ///< mlockall(MCL_CURRENT | MCL_FUTURE)
+};
+
+/// What the loop got of what it asked for.
+struct RealTimeStatus {
+  bool realtime = false, pinned = false, memory_locked = false;
+  std::string warning;  ///< one line per refusal, empty when all was granted
+};
+
+struct RunnerParams {
+  double period = 1e-3;          ///< s, the device's and the controller's
+  RealTimeParams realtime;
+  int link_tolerance_cycles = 10;  ///< silent cycles tolerated before the link is lost
+  double handshake_timeout = 2.0;  ///< s to wait for the welcome, and for the first state
+  int stop_cycles = 10;            ///< hold cycles sent after a stop request before the loop ends
+  std::size_t ring_rows = 16384;   ///< rows the ring holds for the logger thread
+};
+
+struct RunnerResult {
+  std::size_t cycles = 0;  ///< cycles run (the log's rows, with the dropped ones zero)
+  bool stopped = false;    ///< ended by a stop request
+  bool link_lost = false;  ///< the link was lost in the run
+  double link_lost_time = -1;  ///< s since the first cycle, -1: never
+  std::uint64_t ring_overflows = 0;
+  std::uint64_t sent = 0;      ///< commands sent
+  RealTimeStatus realtime;
+};
+
+class DeviceRunner {
+ public:
+  /// Connects to the device at `ip`:`port` and runs the handshake for `expected`; the joints'
+  /// and sensors' names are only for the log. Throws std::runtime_error (one line) on a refusal,
+  /// a mismatch or no answer, std::invalid_argument on a bad address or parameter.
+  DeviceRunner(const std::string& ip, std::uint16_t port, Description expected, std::vector<int> actuated,
+               std::vector<std::string> sensor_names, RunnerParams params);
+
+  /// Puts the supervisor between the controller and the device (SupervisedStep::set_supervisor).
+  void set_supervisor(SafetySupervisor supervisor, pinocchio::Model robot, std::vector<std::string> sensor_frames);
+
+  /// Runs `cycles` cycles of `controller` (or fewer: a stop request), then returns; `stop`
+  /// is polled once a cycle (a signal handler may set it).
+  RunnerResult run(Controller& controller, std::size_t cycles, const std::atomic<bool>& stop);
+
+  /// The log's channels: the step's, the measured wrenches, loop/* and link/*.
+  std::vector<LogLayout::Channel> channels(const Controller& controller) const;
+  /// cycles x width, row-major, one row per cycle of the last run.
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& log() const { return log_; }
+  const LinkCounters& link() const noexcept { return monitor_.counters(); }
+  const Description& device() const noexcept { return device_; }
+  /// The supervisor's state (its fault ring), nullptr without a supervisor.
+  const SafetyState* safety_state() const noexcept { return step_.safety_state(); }
+
+ private:
+  LogLayout layout(const Controller& controller) const;
+  // The loop, on the real-time thread.
+  void loop(Controller& controller, std::size_t cycles, const std::atomic<bool>& stop, RowRing& ring,
+            RunnerResult& result) noexcept;
+
+  RunnerParams p_;
+  Description expected_, device_;
+  Shape shape_;
+  std::vector<std::string> sensor_names_;
+  UdpSocket socket_;
+  LinkMonitor monitor_;
+  StateReceiver receiver_;
+  SupervisedStep step_;
+  Measurement measurement_;
+  CommandPacket command_;
+  std::vector<std::uint8_t> command_bytes_;
+  std::uint64_t sensor_counter_ = 0;
+  // The cycle's values for the log.
+  double cycle_time_ = 0, wakeup_latency_us_ = 0, wait_us_ = 0, compute_us_ = 0, deadline_miss_ = 0;
+  double link_events_ = 0, state_sequence_ = 0, device_status_ = 0, hold_ = 0;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> log_;
+};
+
+}  // namespace exoctl::device

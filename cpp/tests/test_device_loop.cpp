@@ -1,0 +1,213 @@
+// The runner against the device endpoint over the loopback: the handshake (a match runs, a
+// mismatch is refused with its line), every command the device applies is the controller's
+// answer to the state it sent, a silence brings the runner's hold within the link tolerance and
+// the device's watchdog within its time, and neither side's cycle allocates.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include "exoctl/device/endpoint.hpp"
+#include "exoctl/device/runner.hpp"
+#include "no_malloc.hpp"
+
+namespace {
+
+using namespace exoctl;
+using namespace exoctl::device;
+
+constexpr double kPeriod = 1e-3;
+const std::vector<int> kActuated{0, 1, 2, 3};  // 5 joints, 4 actuators, 1 sensor: the L-Exos's shape
+
+Description l_exos() { return describe("l-exos", 5, 4, 1, 1000000); }
+
+// tau_a = 10 q_a + F_z: a torque that names the state it answers.
+class EchoController : public Controller {
+ public:
+  int resets = 0;
+  void reset(const Measurement&) override { ++resets; }
+  void compute(const Measurement& m, Eigen::Ref<Eigen::VectorXd> tau) noexcept override {
+    for (Eigen::Index a = 0; a < tau.size(); ++a) tau[a] = 10.0 * m.q[a] + m.force(2, 0);
+  }
+  void declare_channels(LogLayout&, const std::string&) const override {}
+};
+
+// The device: a plant whose q_j = 0.001 k (k: the period) and F_z = 1, stepping the endpoint once
+// per period; records the torque it applied in each period.
+class Device {
+ public:
+  Device(EndpointParams params, std::size_t periods) : endpoint_(socket_, std::move(params)), applied_(periods) {}
+  std::uint16_t port() const { return socket_.port(); }
+  DeviceEndpoint& endpoint() { return endpoint_; }
+  const std::vector<Eigen::VectorXd>& applied() const { return applied_; }
+  void start(int count_from = -1, int count_to = -1) {
+    thread_ = std::thread([this, count_from, count_to] {
+      if (!endpoint_.accept(stop_)) return;
+      Measurement m(5, 1, 4);
+      m.force(2, 0) = 1.0;
+      endpoint_.reset(m);
+      Eigen::VectorXd tau = Eigen::VectorXd::Zero(4);
+      for (std::size_t k = 0; k < applied_.size(); ++k) applied_[k] = Eigen::VectorXd::Zero(4);  // preallocated
+      std::optional<exoctl::testing::NoMallocScope> scope;
+      for (std::size_t k = 0; k < applied_.size(); ++k) {
+        if (static_cast<int>(k) == count_from) scope.emplace();
+        if (static_cast<int>(k) == count_to) {
+          allocations_ = scope->allocations();
+          scope.reset();
+        }
+        m.q.setConstant(0.001 * static_cast<double>(k));
+        endpoint_.compute(m, tau);
+        applied_[k] = tau;
+      }
+    });
+  }
+  void join() {
+    stop_.store(true);
+    if (thread_.joinable()) thread_.join();
+  }
+  ~Device() { join(); }
+  std::size_t allocations() const { return allocations_; }
+
+ private:
+  UdpSocket socket_;
+  DeviceEndpoint endpoint_;
+  std::vector<Eigen::VectorXd> applied_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+  std::size_t allocations_ = 99;
+};
+
+EndpointParams device_params() {
+  EndpointParams p;
+  p.description = l_exos();
+  p.actuated = kActuated;
+  p.hold_damping = Eigen::VectorXd::Constant(4, 2.0);
+  return p;
+}
+
+RunnerParams runner_params() {
+  RunnerParams p;
+  p.period = kPeriod;
+  p.realtime.priority = 0;  // the test needs no privileges
+  p.realtime.lock_memory = false;
+  return p;
+}
+
+TEST(DeviceLoop, EveryAppliedTorqueAnswersTheStateOfItsPeriodAndNeitherCycleAllocates) {
+  const std::size_t periods = 400;
+  Device device(device_params(), periods);
+  device.start(100, 300);
+  DeviceRunner runner("127.0.0.1", device.port(), l_exos(), kActuated, {"handle_sensor"}, runner_params());
+  EchoController controller;
+  std::atomic<bool> stop{false};
+  const RunnerResult result = runner.run(controller, periods, stop);
+  device.join();
+  EXPECT_EQ(result.cycles, periods);
+  EXPECT_EQ(controller.resets, 1);
+  EXPECT_EQ(device.allocations(), 0u);  // the whole process over 200 periods of both loops
+  // Each command lands in its period's window, but for a few at the machine's floor (a late
+  // wake-up): the device then keeps the last command it has. So period k applies the answer to
+  // state k, or to one older by less than the watchdog's 20 periods, never anything else.
+  // Before the runner's first command (the runner starts after the welcome) the device applies 0.
+  std::size_t first = 0;
+  while (first < periods && device.applied()[first].isZero()) ++first;
+  EXPECT_LT(first, 50u);
+  int in_time = 0;
+  for (std::size_t k = first; k < periods; ++k) {
+    const Eigen::VectorXd& tau = device.applied()[k];
+    int age = -1;
+    for (int j = 0; j < 20 && j <= static_cast<int>(k); ++j) {
+      const double answer = 10.0 * 0.001 * static_cast<double>(k - static_cast<std::size_t>(j)) + 1.0;
+      if ((tau.array() - answer).abs().maxCoeff() < 1e-12) {
+        age = j;
+        break;
+      }
+    }
+    EXPECT_GE(age, 0) << "period " << k << " applied " << tau.transpose();
+    in_time += age == 0;
+  }
+  EXPECT_GE(in_time, static_cast<int>(periods - first) * 9 / 10);
+  EXPECT_EQ(runner.link().lost + runner.link().corrupt + runner.link().duplicated, 0u);
+  // The runner takes the states from its first cycle on, and the device stops after its periods.
+  std::map<std::string, int> column;
+  for (const auto& channel : runner.channels(controller)) column[channel.name] = channel.offset;
+  const auto first_state = static_cast<std::size_t>(runner.log()(0, column["link/state_sequence"]));
+  EXPECT_LT(first_state, 50u);
+  EXPECT_EQ(runner.link().received, periods - first_state);
+  EXPECT_FALSE(result.link_lost);
+  EXPECT_EQ(device.endpoint().counters().watchdog_cycles, 0u);
+}
+
+TEST(DeviceLoop, AMismatchedControllerIsRefusedWithTheFirstDifferingField) {
+  Device device(device_params(), 10);
+  device.start();
+  Description wrong = l_exos();
+  wrong.period_ns = 300000;
+  try {
+    DeviceRunner runner("127.0.0.1", device.port(), wrong, kActuated, {"handle_sensor"}, runner_params());
+    FAIL() << "no refusal";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "the device at 127.0.0.1:" + std::to_string(device.port()) +
+                                         " refused: the device's control period is 1000000 ns, the scenario's 300000 ns");
+  }
+}
+
+TEST(DeviceLoop, NoDeviceIsOneLineAfterTheHandshakeTimeout) {
+  UdpSocket nobody;  // a bound port where nothing answers
+  RunnerParams p = runner_params();
+  p.handshake_timeout = 0.2;
+  try {
+    DeviceRunner runner("127.0.0.1", nobody.port(), l_exos(), kActuated, {"handle_sensor"}, p);
+    FAIL() << "no timeout";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "no device answered at udp://127.0.0.1:" + std::to_string(nobody.port()) +
+                                         " within 0.2 s");
+  }
+}
+
+// A silence of 60 ms from device time 0.1 s: the runner's link is lost after its tolerance of
+// silent cycles (10 at 1 ms) and it asks for the hold from then on; the device's watchdog holds
+// 20 ms after the last command it heard.
+TEST(DeviceLoop, ASilenceLosesTheLinkWithinItsToleranceAndTheDeviceWatchdogHolds) {
+  const std::size_t periods = 300;
+  EndpointParams dp = device_params();
+  dp.link.drop_at = 0.1;
+  dp.link.drop_duration = 0.06;
+  Device device(dp, periods);
+  device.start();
+  DeviceRunner runner("127.0.0.1", device.port(), l_exos(), kActuated, {"handle_sensor"}, runner_params());
+  EchoController controller;
+  std::atomic<bool> stop{false};
+  const RunnerResult result = runner.run(controller, periods, stop);
+  device.join();
+  ASSERT_TRUE(result.link_lost);
+  // The silence starts with state 99 (device time 0.1 s): the runner's cycles from the one that
+  // used state 98 are silent, and the 11th of them (more than the tolerance of 10) loses the link
+  // and asks for the hold.
+  std::map<std::string, int> column;
+  for (const auto& channel : runner.channels(controller)) column[channel.name] = channel.offset;
+  const auto& log = runner.log();
+  const auto lost = static_cast<Eigen::Index>(std::lround(result.link_lost_time / kPeriod));
+  auto events = [&](Eigen::Index row) { return static_cast<std::uint32_t>(log(row, column["link/events"])); };
+  ASSERT_GT(lost, 11);
+  EXPECT_EQ(log(lost - 11, column["link/state_sequence"]), 98.0);
+  EXPECT_FALSE(events(lost - 11) & kLinkSilent);
+  for (Eigen::Index row = lost - 10; row <= lost; ++row) EXPECT_TRUE(events(row) & kLinkSilent) << row;
+  EXPECT_TRUE(events(lost) & kLinkDown);
+  EXPECT_FALSE(events(lost - 1) & kLinkDown);
+  EXPECT_EQ(log(lost, column["link/hold"]), 1.0);
+  EXPECT_EQ(log(lost - 1, column["link/hold"]), 0.0);
+  const EndpointCounters& c = device.endpoint().counters();
+  EXPECT_NEAR(c.watchdog_since, 0.1 + 0.02, 0.0015);
+  // After the silence the commands return, in mode hold: the device damps, -2 dq (dq = 0 here).
+  const auto& applied = device.applied();
+  EXPECT_EQ(applied.back(), Eigen::VectorXd::Zero(4)) << applied.back().transpose();
+  EXPECT_EQ(runner.log().rows(), static_cast<Eigen::Index>(periods));
+}
+
+}  // namespace
