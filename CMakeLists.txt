@@ -47,8 +47,8 @@ target_compile_options(exoctl_sim PRIVATE -Wall -Wextra)
 
 nanobind_add_module(_core NB_STATIC bindings/module.cpp bindings/expose_kinematics.cpp
   bindings/expose_controllers.cpp bindings/expose_pipeline.cpp bindings/expose_sim.cpp
-  bindings/expose_design.cpp bindings/expose_safety.cpp bindings/expose_models.cpp)
-target_link_libraries(_core PRIVATE exoctl_core exoctl_sim exoctl_models)
+  bindings/expose_design.cpp bindings/expose_safety.cpp bindings/expose_models.cpp bindings/expose_device.cpp)
+target_link_libraries(_core PRIVATE exoctl_core exoctl_device exoctl_sim exoctl_models)
 # At run time pinocchio's shared libraries sit in site-packages/cmeel.prefix/lib and MuJoCo's in
 # site-packages/mujoco.
 set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib;$ORIGIN/../mujoco")

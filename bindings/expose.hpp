@@ -9,4 +9,5 @@ void expose_sim(nanobind::module_& m);
 void expose_design(nanobind::module_& m);
 void expose_safety(nanobind::module_& m);
 void expose_models(nanobind::module_& m);
+void expose_device(nanobind::module_& m);
 }

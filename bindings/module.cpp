@@ -8,5 +8,6 @@ NB_MODULE(_core, m) {
   exoctl::bindings::expose_pipeline(m);
   exoctl::bindings::expose_safety(m);
   exoctl::bindings::expose_sim(m);
+  exoctl::bindings::expose_device(m);  // after sim: its endpoint is a sim.Controller
   exoctl::bindings::expose_design(m);
 }

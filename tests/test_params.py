@@ -14,14 +14,23 @@ from exoctl.params import KINDS, FAULT, PLANT, SAFETY, SCENARIO, make, schema_fo
 from exoctl.safety import SafetyConfig
 from exoctl.scenarios import schema
 
-HEADERS = Path(__file__).parents[1] / "cpp" / "include" / "exoctl"
+CPP = Path(__file__).parents[1] / "cpp"
+# The core's headers, and the device runtime's (bound in _core.device).
+HEADERS = {CPP / "include" / "exoctl": _core, CPP / "device" / "include" / "exoctl" / "device": _core.device}
 
 
 def params_structs():
-    """(struct, [field names]) of every `struct ...Params` and ReferenceBounds in the core's
+    """(module, struct, [field names]) of every `struct ...Params` and ReferenceBounds in the
     headers, read from the C++ source (one member declaration a line)."""
     found = []
-    for header in sorted(HEADERS.glob("*.hpp")):
+    for folder, module in HEADERS.items():
+        found += [(module, name, fields) for name, fields in _structs_in(folder)]
+    return found
+
+
+def _structs_in(folder):
+    found = []
+    for header in sorted(folder.glob("*.hpp")):
         text = header.read_text()
         for match in re.finditer(r"^struct (\w*Params|ReferenceBounds) \{\n(.*?)^\};", text, re.M | re.S):
             fields = []
@@ -42,10 +51,11 @@ NOT_BOUND = {"KinematicsParams"}
 
 def test_every_params_field_is_bound_by_name():
     structs = params_structs()
-    assert {name for name, _ in structs} >= {"SlidingModeParams", "TaskSpacePidParams", "SafetyParams",
-                                             "PidAdmittanceParams", "ReferenceBounds"}
-    missing = [f"{name}.{field}" for name, fields in structs if name not in NOT_BOUND
-               for field in fields if not hasattr(getattr(_core, name, None), field)]
+    assert {name for _, name, _ in structs} >= {"SlidingModeParams", "TaskSpacePidParams", "SafetyParams",
+                                                "PidAdmittanceParams", "ReferenceBounds", "RunnerParams",
+                                                "RealTimeParams", "EndpointParams"}
+    missing = [f"{name}.{field}" for module, name, fields in structs if name not in NOT_BOUND
+               for field in fields if not hasattr(getattr(module, name, None), field)]
     assert not missing, f"C++ Params fields without a binding: {', '.join(missing)}"
 
 

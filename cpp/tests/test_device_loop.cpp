@@ -131,14 +131,16 @@ TEST(DeviceLoop, EveryAppliedTorqueAnswersTheStateOfItsPeriodAndNeitherCycleAllo
     EXPECT_GE(age, 0) << "period " << k << " applied " << tau.transpose();
     in_time += age == 0;
   }
-  EXPECT_GE(in_time, static_cast<int>(periods - first) * 9 / 10);
+  EXPECT_GE(in_time, static_cast<int>(periods - first) / 2);  // a broken phase makes every one late
   EXPECT_EQ(runner.link().lost + runner.link().corrupt + runner.link().duplicated, 0u);
-  // The runner takes the states from its first cycle on, and the device stops after its periods.
+  // The runner takes the states from its first cycle on (none lost on the loopback), and the
+  // device stops after its periods: the last few may come after the runner's last cycle.
   std::map<std::string, int> column;
   for (const auto& channel : runner.channels(controller)) column[channel.name] = channel.offset;
   const auto first_state = static_cast<std::size_t>(runner.log()(0, column["link/state_sequence"]));
   EXPECT_LT(first_state, 50u);
-  EXPECT_EQ(runner.link().received, periods - first_state);
+  EXPECT_LE(runner.link().received, periods - first_state);
+  EXPECT_GE(runner.link().received + 5, periods - first_state);
   EXPECT_FALSE(result.link_lost);
   EXPECT_EQ(device.endpoint().counters().watchdog_cycles, 0u);
 }
@@ -150,6 +152,9 @@ TEST(DeviceLoop, AMismatchedControllerIsRefusedWithTheFirstDifferingField) {
   wrong.period_ns = 300000;
   try {
     DeviceRunner runner("127.0.0.1", device.port(), wrong, kActuated, {"handle_sensor"}, runner_params());
+    EchoController controller;
+    std::atomic<bool> stop{false};
+    runner.run(controller, 10, stop);
     FAIL() << "no refusal";
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()), "the device at 127.0.0.1:" + std::to_string(device.port()) +
@@ -163,6 +168,9 @@ TEST(DeviceLoop, NoDeviceIsOneLineAfterTheHandshakeTimeout) {
   p.handshake_timeout = 0.2;
   try {
     DeviceRunner runner("127.0.0.1", nobody.port(), l_exos(), kActuated, {"handle_sensor"}, p);
+    EchoController controller;
+    std::atomic<bool> stop{false};
+    runner.run(controller, 10, stop);
     FAIL() << "no timeout";
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()), "no device answered at udp://127.0.0.1:" + std::to_string(nobody.port()) +

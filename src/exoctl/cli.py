@@ -112,10 +112,17 @@ def _run(args) -> int:
     from exoctl import scenarios
 
     config = scenarios.load(args.scenario, args.set or [], args.fault or [])
+    on_device = None
+    if args.device is not None:
+        from exoctl import device
+
+        device.check_kind(config)
+        on_device = device.OnDevice(args.device, priority=args.priority, cpu=args.cpu,
+                                    link_tolerance_cycles=args.link_tolerance_cycles)
     out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
     if args.out is None:
         out.parent.mkdir(exist_ok=True)
-    metrics = scenarios.run(config, out, progress=not args.quiet)
+    metrics = scenarios.run(config, out, progress=not args.quiet and on_device is None, device=on_device)
     print(f"wrote {out}/ (config.toml, log.h5, metrics.json, figures, report.html)")
     for key in ("position_rmse_m", "force_rmse_n", "constraint_max_m", "user_force_max_n",
                 "convergence_time_s", "realtime_factor"):
@@ -132,6 +139,10 @@ def _run(args) -> int:
             cause = "on its own" if f["injection"] is None else f"injected fault {f['injection']}"
             print(f"  supervisor: {f['kind']} at {f['time_s']:g} s ({f['run']}, {cause}), action {f['action']}")
     print(f"report: {(out / 'report.html').resolve()}")
+    if on_device is not None and on_device.stopped:
+        print("exoctl: interrupted: the device was sent its hold; the run folder has the log up to it",
+              file=sys.stderr)
+        return 130
     return 0
 
 
@@ -565,6 +576,67 @@ def _export(args) -> int:
     return 0
 
 
+def _device_sim(args) -> int:
+    import json
+
+    from exoctl import device, scenarios
+    from exoctl.scenarios.runners import RUNNERS
+
+    config = scenarios.load(args.scenario, args.set or [], args.fault or [])
+    device.check_kind(config)
+    link = {"loss": args.link_loss, "duplicate": args.link_duplicate, "reorder": args.link_reorder,
+            "corrupt": args.link_corrupt, "delay": args.link_delay_us * 1e-6}
+    for name in ("loss", "duplicate", "reorder", "corrupt"):
+        if not 0 <= link[name] <= 1:
+            raise ExoctlError(f"--link-{name} must be a probability in [0, 1], got {link[name]}")
+    if args.link_drop_at is not None:
+        try:
+            at, duration = (float(x) for x in args.link_drop_at.split(":"))
+        except ValueError:
+            raise ExoctlError(f"--link-drop-at '{args.link_drop_at}': expected TIME:DURATION in s, e.g. 1.0:0.05") from None
+        if at < 0 or duration <= 0:
+            raise ExoctlError(f"--link-drop-at '{args.link_drop_at}': TIME must be >= 0 and DURATION > 0")
+        link.update(drop_at=at, drop_duration=duration)
+    warning = device.enter_realtime(args.priority, args.cpu)
+    if warning:
+        print(f"exoctl: warning: device sim: {warning}; it runs without", file=sys.stderr)
+    serve = device.ServeAsDevice(args.listen, link, watchdog_s=args.watchdog_ms * 1e-3,
+                                 announce=lambda line: print(line, flush=True))
+    RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None, execute=serve)
+    for label, session in serve.sessions.items():
+        print(json.dumps({"session": label, **session}), flush=True)
+    return 130 if serve.stopped else 0
+
+
+def _add_device(commands) -> None:
+    dev = commands.add_parser("device", help="serve a scenario's plant as a device (UDP protocol)")
+    sub = dev.add_subparsers(dest="device_command", required=True)
+    serve = sub.add_parser("sim", help="the scenario's plant, paced to the wall clock, as a device for exoctl run --device")
+    serve.add_argument("scenario", help="shipped scenario name or TOML file")
+    serve.add_argument("--listen", required=True, metavar="IP:PORT",
+                       help="address to serve on; port 0 picks a free one (printed on the first line)")
+    serve.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a value, as for exoctl run")
+    serve.add_argument("--fault", action="append", metavar="KIND@TIME[:PARAM[:DURATION]]",
+                       help="inject a fault into the plant, as for exoctl run")
+    from exoctl import _core
+
+    serve.add_argument("--watchdog-ms", type=float, default=_core.device.EndpointParams().watchdog * 1e3,
+                       help="ms without a valid command before the device's damped hold (default %(default)s)")
+    for name, what in (("loss", "lost"), ("duplicate", "sent twice"), ("reorder", "sent after the next one"),
+                       ("corrupt", "sent with one bit flipped")):
+        serve.add_argument(f"--link-{name}", type=float, default=0.0, metavar="P",
+                           help=f"probability of a state packet {what}")
+    serve.add_argument("--link-delay-us", type=float, default=0.0, metavar="D", help="us before each state is sent")
+    defaults = _core.device.RunnerParams().realtime
+    serve.add_argument("--priority", type=int, default=defaults.priority,
+                       help="SCHED_FIFO priority of the device sim, 0: an ordinary process (default %(default)s)")
+    serve.add_argument("--cpu", type=int, default=defaults.cpu,
+                       help="CPU the device sim is pinned to, -1: not pinned (default %(default)s)")
+    serve.add_argument("--link-drop-at", metavar="TIME:DURATION",
+                       help="silence in both directions for DURATION s from device time TIME s")
+    serve.set_defaults(run=_device_sim)
+
+
 def _add_export(commands) -> None:
     exp = commands.add_parser("export", help="a run folder's log in formats other tools open")
     exp.add_argument("folder", metavar="RUN", help="run folder (with log.h5)")
@@ -614,6 +686,17 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--fault", action="append", metavar="KIND@TIME[:PARAM[:DURATION]]",
                      help="inject a fault (repeatable), e.g. sensor-nan@0.5, spasm@1.0:12:0.2; "
                           "kinds: " + ", ".join(FAULT_KINDS))
+    run.add_argument("--device", metavar="udp://IP:PORT",
+                     help="run the controller in the real-time runner against this device (e.g. exoctl device sim)")
+    from exoctl import _core
+
+    defaults = _core.device.RunnerParams()
+    run.add_argument("--priority", type=int, default=defaults.realtime.priority,
+                     help="SCHED_FIFO priority of the device loop, 0: an ordinary thread (default %(default)s)")
+    run.add_argument("--cpu", type=int, default=defaults.realtime.cpu,
+                     help="CPU the device loop is pinned to, -1: not pinned (default %(default)s)")
+    run.add_argument("--link-tolerance-cycles", type=int, default=defaults.link_tolerance_cycles,
+                     help="silent cycles in a row before the link is lost (default %(default)s)")
     run.set_defaults(run=_run)
     rep = commands.add_parser("report", help="rebuild a run folder's figures and report.html from its log")
     rep.add_argument("folder")
@@ -634,6 +717,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_safety(commands)
     _add_studies(commands)
     _add_export(commands)
+    _add_device(commands)
     return parser
 
 

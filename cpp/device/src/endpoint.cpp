@@ -117,6 +117,7 @@ bool DeviceEndpoint::take_commands(std::uint32_t sequence) noexcept {
 
 void DeviceEndpoint::compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau) noexcept {
   const std::uint32_t k = cycle_++;
+  if (watched_ != nullptr && watched_->load(std::memory_order_relaxed)) stopping_ = true;
   const timespec scheduled = add_ns(start_, (static_cast<std::int64_t>(k) + 1) * period_ns_);
   const double device_time = static_cast<double>(k + 1) * static_cast<double>(period_ns_) * 1e-9;
   const LinkFaults& f = p_.link;

@@ -65,6 +65,8 @@ void prefault_stack() noexcept {
 DeviceRunner::DeviceRunner(const std::string& ip, std::uint16_t port, Description expected, std::vector<int> actuated,
                            std::vector<std::string> sensor_names, RunnerParams params)
     : p_(std::move(params)),
+      ip_(ip),
+      port_(port),
       expected_(expected),
       shape_{expected.joints, expected.actuators, expected.sensors},
       sensor_names_(std::move(sensor_names)),
@@ -81,12 +83,15 @@ DeviceRunner::DeviceRunner(const std::string& ip, std::uint16_t port, Descriptio
   params::require(p_.realtime.priority >= 0 && p_.realtime.priority <= 99, "the priority must be in [0, 99]");
   params::require(static_cast<Eigen::Index>(sensor_names_.size()) == shape_.sensors,
                   "one name per force sensor is needed");
-  socket_.connect(port, ip);
+  socket_.connect(port_, ip_);
+}
+
+void DeviceRunner::handshake() {
   std::vector<std::uint8_t> packet(std::max(description_bytes(), refuse_bytes()) + 64);
   const std::size_t hello = encode_description(PacketType::hello, 0, expected_, packet.data());
   std::vector<std::uint8_t> hello_bytes(packet.begin(), packet.begin() + static_cast<long>(hello));
   const timespec give_up = add_ns(monotonic_now(), static_cast<std::int64_t>(p_.handshake_timeout * kNsPerS));
-  const std::string where = ip + ":" + std::to_string(port);
+  const std::string where = ip_ + ":" + std::to_string(port_);
   while (after(give_up, monotonic_now())) {
     socket_.send(hello_bytes.data(), hello_bytes.size());  // again every 100 ms: UDP may lose it
     const timespec retry = add_ns(monotonic_now(), 100000000);
@@ -169,14 +174,22 @@ RunnerResult DeviceRunner::run(Controller& controller, std::size_t cycles, const
       ring.release();
     }
   });
+  std::string failure;
   std::thread realtime([&] {
     result.realtime = enter_realtime(p_.realtime);
     prefault_stack();
-    loop(controller, cycles, stop, ring, result);
+    try {
+      // Last before the loop: the device's clock and watchdog start at its welcome.
+      handshake();
+      loop(controller, cycles, stop, ring, result);
+    } catch (const std::exception& e) {
+      failure = e.what();
+    }
     done.store(true, std::memory_order_release);
   });
   realtime.join();
   logger.join();
+  if (!failure.empty()) throw std::runtime_error(failure);
   result.ring_overflows = ring.overflows();
   log_.conservativeResize(static_cast<Eigen::Index>(result.cycles), Eigen::NoChange);
   return result;
@@ -186,8 +199,9 @@ void DeviceRunner::loop(Controller& controller, std::size_t cycles, const std::a
                         RunnerResult& result) noexcept {
   const LogLayout layout = this->layout(controller);  // its writers are set up before the first cycle
   const auto period_ns = static_cast<std::int64_t>(p_.period * kNsPerS + 0.5);
-  // Cycle 0 a quarter period after a state arrives: the states that waited since the welcome are
-  // dropped (they are old, and they would not tell the device's phase).
+  // Cycles a quarter period before each state is due (cycle 0 at once, with the state in hand):
+  // the states that waited since the welcome are dropped first (they are old, and they would not
+  // tell the device's phase).
   std::vector<std::uint8_t>& scratch = command_bytes_;
   for (std::size_t size = 0; socket_.receive(scratch.data(), scratch.size(), size) != UdpSocket::Receive::none;) {
   }
@@ -196,11 +210,11 @@ void DeviceRunner::loop(Controller& controller, std::size_t cycles, const std::a
     result.link_lost_time = 0;
     return;
   }
-  const timespec start = add_ns(monotonic_now(), period_ns / 4);
+  const timespec arrived = monotonic_now(), start = add_ns(arrived, -period_ns / 4);
   int hold_left = -1;  // cycles of hold before the loop ends, -1: no stop requested
   bool reset = false;
   for (std::size_t k = 0; k < cycles && hold_left != 0; ++k) {
-    const timespec scheduled = add_ns(start, static_cast<std::int64_t>(k) * period_ns);
+    const timespec scheduled = k == 0 ? arrived : add_ns(start, static_cast<std::int64_t>(k) * period_ns);
     sleep_until(scheduled);
     const timespec woke = monotonic_now();
     const std::uint32_t events = receiver_.read_cycle(add_ns(scheduled, period_ns / 2));

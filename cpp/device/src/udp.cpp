@@ -128,12 +128,13 @@ bool StateReceiver::take(std::size_t size, bool oversize) noexcept {
   }
   const std::uint32_t sequence = incoming_.sequence;
   // Fresh when ahead of the last fresh one (LinkMonitor's rule); late when its cycle has passed.
+  // The first fresh state pairs its sequence with its cycle, for the whole run: a state read in a
+  // cycle before its own (the controller's cycle woke late) is fresh and on time, and it does not
+  // move the pairing, or every later state would seem late.
   const bool ahead = has_state_ && static_cast<std::int32_t>(sequence - state_.sequence) > 0;
   const bool late = ahead && static_cast<std::int32_t>(sequence - (sequence_offset_ + cycle_)) < 0;
   if (monitor_.on_state(sequence, late) != LinkMonitor::Arrival::fresh) return false;
-  if (!has_state_ || static_cast<std::int32_t>(sequence - (sequence_offset_ + cycle_)) > 0) {
-    sequence_offset_ = sequence - cycle_;
-  }
+  if (!has_state_) sequence_offset_ = sequence - cycle_;
   state_ = incoming_;  // same sizes: a copy, no allocation
   has_state_ = true;
   return true;

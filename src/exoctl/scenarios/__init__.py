@@ -110,13 +110,14 @@ def _make_staging_folder(out: Path) -> Path:
     return tmp
 
 
-def run(config: dict, out: Path, progress: bool = True) -> dict:
-    """Simulate `config` and write the run folder `out`; returns the metrics."""
+def run(config: dict, out: Path, progress: bool = True, device=None) -> dict:
+    """Simulate `config`, or run its controller on `device` (an exoctl.device.OnDevice), and write
+    the run folder `out`; returns the metrics."""
     out = Path(out)
     tmp = _make_staging_folder(out)
     try:
         kind = config["scenario"]["kind"]
-        result, metrics = evaluate(config, _progress_bar() if progress else (lambda fraction: None))
+        result, metrics = evaluate(config, _progress_bar() if progress else (lambda fraction: None), device)
         (tmp / "config.toml").write_text(to_toml(config))
         _save_logs(result["logs"], tmp / "log.h5")
         (tmp / "metrics.json").write_text(json.dumps(_json_ready(metrics), indent=2, allow_nan=False) + "\n")
@@ -128,11 +129,15 @@ def run(config: dict, out: Path, progress: bool = True) -> dict:
     return metrics
 
 
-def evaluate(config: dict, progress=lambda fraction: None) -> tuple[dict, dict]:
-    """Simulate `config` without writing anything: (the runner's result with its logs, metrics)."""
+def evaluate(config: dict, progress=lambda fraction: None, device=None) -> tuple[dict, dict]:
+    """Simulate `config`, or run its controller on `device` (exoctl.device.OnDevice), without
+    writing anything: (the runner's result with its logs, metrics)."""
     started = time.time()
-    result = RUNNERS[config["scenario"]["kind"]](config, progress)
+    runner = RUNNERS[config["scenario"]["kind"]]
+    result = runner(config, progress) if device is None else runner(config, progress, execute=device)
     metrics = _common_metrics(config, result, time.time() - started)
+    if device is not None:
+        metrics.update(device.metrics())
     metrics.update(result["metrics"])
     metrics.update(safety_metrics(config, result["logs"], result["recorded_faults"]))
     return result, metrics

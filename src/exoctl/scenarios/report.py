@@ -34,7 +34,8 @@ def figures(kind: str, logs: dict, folder: Path, reference_path=None) -> list[st
         t = log.time
         suffix = "" if len(logs) == 1 else f"_{label}"
         fig, ax = plt.subplots(1, 2, figsize=(10, 4))
-        p = log["task/position"] * 1000
+        truth = "task/position" in log  # a simulation's; a device run has what it measured
+        p = log["task/position" if truth else "task/position_measured"] * 1000
         ax[0].plot(p[:, 1], p[:, 2], label="end effector")
         if reference_path is not None:
             r = reference_path * 1000
@@ -43,12 +44,12 @@ def figures(kind: str, logs: dict, folder: Path, reference_path=None) -> list[st
             h = log["human/hand_position"] * 1000
             ax[0].plot(h[:, 1], h[:, 2], ":", label="human hand")
         ax[0].set_xlabel("y (mm)"); ax[0].set_ylabel("z (mm)"); ax[0].set_title("task-space path"); ax[0].legend()
-        ax[1].plot(t, log["q"]); ax[1].set_xlabel("t (s)"); ax[1].set_ylabel("q (rad)"); ax[1].set_title("joint angles")
+        ax[1].plot(t, log["q" if truth else "q_measured"]); ax[1].set_xlabel("t (s)"); ax[1].set_ylabel("q (rad)"); ax[1].set_title("joint angles")
         save(fig, f"path_and_joints{suffix}.png")
 
         fig, ax = plt.subplots(figsize=(10, 3.5))
         for name in log.channels:
-            if name.startswith("sensors/") and name.endswith("wrench_true"):
+            if name.startswith("sensors/") and name.endswith("wrench_true" if truth else "wrench_measured"):
                 ax.plot(t, np.linalg.norm(log[name][:, :3], axis=1), label=name.split("/")[1])
         if "controller/lambda" in log and np.any(log["controller/lambda_desired"]):
             ax.plot(t, log["controller/lambda"], label="lambda (normal force)")

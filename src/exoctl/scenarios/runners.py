@@ -55,6 +55,28 @@ def supervise(plant, config: dict):
         plant.supervise(safety, faults)
 
 
+def simulate(config: dict, label: str, plant, controller, duration: float, progress):
+    """Runs one plant and its controller in this process, supervised as the configuration says:
+    (log, the supervisor's recorded faults). The scenario runners take another such `execute`
+    to run the controller on a device, or to serve the plant as one (exoctl.device)."""
+    supervise(plant, config)
+    log = run_in_chunks(plant, controller, duration, progress)
+    return log, plant.safety_faults()
+
+
+def measured_task_position(robot, log) -> np.ndarray:
+    """The end effector's position by forward kinematics of the measured joint angles, (N, 3) m:
+    what a device run knows of it (the log's task/position_measured; a simulation's task/position
+    is the plant's truth)."""
+    kinematics = robot.kinematics(["end_effector"])
+    state = _core.KinematicsState(kinematics)
+    out = np.empty((len(log.time), 3))
+    for row, q in enumerate(log["q_measured"]):
+        kinematics.update(q, state)
+        out[row] = state.position(0)
+    return out
+
+
 def run_in_chunks(plant, controller, duration, progress):
     """Run `duration` s in chunks of about a second so that the progress bar moves; one log."""
     dt = plant.config.control_period
@@ -85,7 +107,7 @@ def gravity_torque(robot, q) -> np.ndarray:
     return pin.computeGeneralizedGravity(model, model.createData(), np.asarray(q, dtype=float))
 
 
-def run_lexos(config: dict, progress) -> dict:
+def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     task, gains = config["task"], config["controller"]
     robot = models.load("l-exos")
     dt = config["plant"]["control_period_s"]
@@ -104,7 +126,6 @@ def run_lexos(config: dict, progress) -> dict:
         q0 = ik.solve_path(robot, "end_effector", [path[0] + start_offset], q0=q_path[0])[0]
     plane = sim.PlaneConfig(tuple(normal), offset) if force_control else None
     plant = sim.Plant(plant_config(config, "l-exos", q0, plane=plane))
-    supervise(plant, config)
     actuated = [i for i, j in enumerate(robot.joints) if j.actuated]
     n = len(actuated)
     lambda_desired = (sim.sinusoidal_force(task["force_constant_n"], task["force_amplitude_n"],
@@ -125,11 +146,14 @@ def run_lexos(config: dict, progress) -> dict:
         smc, str(robot.mjcf_path), "end_effector", "handle_sensor", actuated, 0, normal, offset,
         np.ascontiguousarray(q_path[:, actuated].T), np.ascontiguousarray(dq_path[:, actuated].T),
         lambda_desired, engage_torque=gravity_torque(robot, q0)[actuated], velocity_observer_hz=observer_hz)
-    log = run_in_chunks(plant, controller, t[-1] + dt, progress)
-    recorded = {"run": plant.safety_faults()}
+    log, faults = execute(config, "run", plant, controller, t[-1] + dt, progress)
+    if log is None:
+        return None
+    recorded = {"run": faults}
 
     steps = len(log.time)
-    error = np.linalg.norm(log["task/position"] - path[:steps], axis=1)
+    position = log["task/position" if "task/position" in log else "task/position_measured"]
+    error = np.linalg.norm(position - path[:steps], axis=1)
     settled = log.time >= task["settle_s"]
     metrics = {
         "position_rmse_m": float(np.sqrt(np.mean(error[settled] ** 2))),
@@ -221,7 +245,7 @@ def exo_pipeline(robot, gains, dt, method):
     return _core.sim.PipelineController(pipeline)
 
 
-def run_exoul7_admittance(config: dict, progress) -> dict:
+def run_exoul7_admittance(config: dict, progress, execute=simulate) -> dict | None:
     task, gains = config["task"], config["controller"]
     robot = models.load("exo-ul7")
     dt = config["plant"]["control_period_s"]
@@ -238,25 +262,33 @@ def run_exoul7_admittance(config: dict, progress) -> dict:
             pieces.append(x)
         target = np.vstack(pieces)
         plant.set_human_target(target)
-        supervise(plant, config)
         controller = exo_pipeline(robot, gains, dt, method)
         duration = len(target) * dt
-        log = run_in_chunks(plant, controller, duration,
-                            lambda f, i=index: progress((i + f) / len(methods)))
+        log, faults = execute(config, method, plant, controller, duration,
+                              lambda f, i=index: progress((i + f) / len(methods)))
+        if log is None:
+            continue
         logs[method] = log
-        recorded[method] = plant.safety_faults()
+        recorded[method] = faults
         rms, peak = {}, {}
         for sensor in EXO_SENSORS:
-            force = np.linalg.norm(log[f"sensors/{sensor}/wrench_true"][:, :3], axis=1)
+            # The true interaction force in a simulation; on a device, the measured one.
+            wrench = f"sensors/{sensor}/wrench_true" if f"sensors/{sensor}/wrench_true" in log \
+                else f"sensors/{sensor}/wrench_measured"
+            force = np.linalg.norm(log[wrench][:, :3], axis=1)
             rms[sensor], peak[sensor] = float(np.sqrt(np.mean(force ** 2))), float(force.max())
         metrics["interaction_force_rms_n"][method] = rms
         metrics["interaction_force_max_n"][method] = peak
+        if "human/hand_position" not in log:
+            continue  # a device does not know where the human's hand is
         hand_error = np.linalg.norm(log["human/hand_position"] - target[:len(log.time)], axis=1)
         metrics.setdefault("hand_tracking_rmse_m", {})[method] = float(np.sqrt(np.mean(hand_error ** 2)))
         ee = log["task/position"]
         follow = np.linalg.norm(ee - log["human/hand_position"] + (ee[0] - log["human/hand_position"][0]), axis=1)
         metrics.setdefault("position_rmse_m", {})[method] = float(np.sqrt(np.mean(follow ** 2)))
         metrics.setdefault("position_max_error_m", {})[method] = float(follow.max())
+    if not logs:
+        return None
     model_uses = ["gravity compensation g(q), Eq. (25)"] if gains["gravity_compensation"] else []
     metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
     return {"logs": logs, "metrics": metrics, "recorded_faults": recorded}

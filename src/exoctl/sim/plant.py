@@ -293,6 +293,7 @@ class Plant:
             joint = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, m.actuator_trnid[a, 0])
             actuated.append([j.name for j in self.robot.joints].index(joint))
         p.actuated = actuated
+        self.actuated = actuated  # the robot joint of each actuator, in ctrl order
         self._actuated_joint_names = [self.robot.joints[a].name for a in actuated]
         mujoco.mj_forward(m, self.data)
         couplings = []

@@ -81,6 +81,8 @@ class DeviceEndpoint : public Controller {
 
   /// Stops pacing (the rest of the session runs as fast as the plant can, in hold).
   void stop() noexcept { stopping_ = true; }
+  /// stop() once `flag` is set (polled each period; a signal handler may set it).
+  void watch(const std::atomic<bool>& flag) noexcept { watched_ = &flag; }
   const EndpointCounters& counters() const noexcept { return counters_; }
 
  private:
@@ -105,6 +107,7 @@ class DeviceEndpoint : public Controller {
   bool hold_mode_ = false;     // it asks for the hold
   timespec last_command_{};
   bool stopping_ = false;
+  const std::atomic<bool>* watched_ = nullptr;
   EndpointCounters counters_;
   // For the log.
   double status_ = 0, round_trip_us_ = NAN, pacing_late_us_ = 0, injected_ = 0;

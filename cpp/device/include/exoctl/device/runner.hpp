@@ -1,10 +1,10 @@
 #pragma once
 // The real-time runner: one controller cycle per period against a device on UDP.
 //
-//   connect      the handshake (docs/device-protocol.md): hello, then the device's welcome
-//                checked field by field, or its refusal; either failure is one line
-//                (std::runtime_error) and nothing runs.
-//   run          one real-time thread (SCHED_FIFO at a configurable priority, pinned to a
+//   run          the handshake (docs/device-protocol.md), last before the first cycle (the
+//                device's clock and watchdog start at its welcome): hello, then the welcome
+//                checked field by field, or the refusal; either failure, or no answer, is one
+//                line (std::runtime_error) and nothing runs. Then one real-time thread (SCHED_FIFO at a configurable priority, pinned to a
 //                configurable CPU, memory locked; when the process may not have one of these, one
 //                warning line and the loop runs without it, recorded in RealTimeStatus) waits on
 //                absolute deadlines (clock_nanosleep TIMER_ABSTIME) and per cycle:
@@ -16,9 +16,9 @@
 // compute (state in hand to command sent: exoctl's own work), and a deadline miss (the command
 // left after the cycle's scheduled end).
 //
-// The cycle's phase: cycle 0 is scheduled a quarter period after the first state arrives, so a
-// device sending one state per period has it waiting when each cycle wakes; a cycle waits for its
-// state until half a period after it was scheduled.
+// The cycle's phase: each cycle is scheduled a quarter period before its state is due (the phase
+// of the first state that arrives) and waits for it until a quarter period after it was due; the
+// command goes out as soon as the state is in (the round trip is the device's wait).
 // The link: more than link_tolerance_cycles silent cycles in a row is a lost link. From then on
 // every command asks for the device's own damped hold (mode hold), and the supervisor, whose
 // stale-sample tolerance is the link's, is in its safe stop. A stop request (Ctrl-C) sends hold
@@ -74,17 +74,18 @@ struct RunnerResult {
 
 class DeviceRunner {
  public:
-  /// Connects to the device at `ip`:`port` and runs the handshake for `expected`; the joints'
-  /// and sensors' names are only for the log. Throws std::runtime_error (one line) on a refusal,
-  /// a mismatch or no answer, std::invalid_argument on a bad address or parameter.
+  /// A runner for the device at `ip`:`port` described by `expected` (checked by the handshake of
+  /// run()); the sensors' names are only for the log. Throws std::invalid_argument on a bad
+  /// address or parameter.
   DeviceRunner(const std::string& ip, std::uint16_t port, Description expected, std::vector<int> actuated,
                std::vector<std::string> sensor_names, RunnerParams params);
 
   /// Puts the supervisor between the controller and the device (SupervisedStep::set_supervisor).
   void set_supervisor(SafetySupervisor supervisor, pinocchio::Model robot, std::vector<std::string> sensor_frames);
 
-  /// Runs `cycles` cycles of `controller` (or fewer: a stop request), then returns; `stop`
-  /// is polled once a cycle (a signal handler may set it).
+  /// The handshake, then `cycles` cycles of `controller` (or fewer: a stop request); `stop` is
+  /// polled once a cycle (a signal handler may set it). Throws std::runtime_error (one line) on a
+  /// refusal, a mismatch or no answer.
   RunnerResult run(Controller& controller, std::size_t cycles, const std::atomic<bool>& stop);
 
   /// The log's channels: the step's, the measured wrenches, loop/* and link/*.
@@ -98,11 +99,14 @@ class DeviceRunner {
 
  private:
   LogLayout layout(const Controller& controller) const;
+  void handshake();
   // The loop, on the real-time thread.
   void loop(Controller& controller, std::size_t cycles, const std::atomic<bool>& stop, RowRing& ring,
             RunnerResult& result) noexcept;
 
   RunnerParams p_;
+  std::string ip_;
+  std::uint16_t port_;
   Description expected_, device_;
   Shape shape_;
   std::vector<std::string> sensor_names_;

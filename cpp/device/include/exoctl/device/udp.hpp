@@ -10,9 +10,9 @@
 //
 // Lateness is judged by sequence, not by clock: the device sends one state per period, so the
 // first fresh state pairs a sequence number with a cycle, and a fresh state whose number belongs
-// to an earlier cycle than the one reading it arrived after its cycle's deadline (late). A state
-// ahead of its cycle (the device's clock running faster) moves the pairing forward; the pairing
-// assumes the two clocks' drift stays below one period over a run.
+// to an earlier cycle than the one reading it arrived after its cycle's deadline (late). The
+// pairing holds for the run (a state read ahead of its cycle, by a cycle that woke late, is on
+// time); it assumes the two clocks drift apart by less than a period over a run.
 //
 // Construction and connect() may allocate and throw (std::system_error); the per-cycle calls
 // (send, receive, StateReceiver::read_cycle) are noexcept and allocation-free.

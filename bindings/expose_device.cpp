@@ -1,0 +1,213 @@
+// Bindings of the device runtime (exoctl._core.device): the real-time runner, the device side of
+// the protocol (the simulation served as a device) and the socket both use.
+//
+// A run or a wait releases the GIL and catches SIGINT and SIGTERM for its duration (the previous
+// handlers come back after): a signal sets the stop flag the loop polls, and the call returns;
+// stop_requested() then tells Python that it was a stop, not the end.
+#include <nanobind/eigen/dense.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
+#include <nanobind/stl/vector.h>
+
+#include <csignal>
+
+#include "exoctl/device/endpoint.hpp"
+#include "exoctl/device/runner.hpp"
+#include "exoctl/models/robot_model.hpp"
+#include "expose.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+
+namespace exoctl::bindings {
+
+nb::list fault_records(const SafetyState& state);
+
+namespace {
+
+std::atomic<bool> stop_flag{false};
+
+void request_stop(int) { stop_flag.store(true); }
+
+// SIGINT and SIGTERM set stop_flag while it lives.
+class CatchStopSignals {
+ public:
+  CatchStopSignals() {
+    stop_flag.store(false);
+    struct sigaction action {};
+    action.sa_handler = request_stop;
+    sigemptyset(&action.sa_mask);
+    ::sigaction(SIGINT, &action, &previous_int_);
+    ::sigaction(SIGTERM, &action, &previous_term_);
+  }
+  ~CatchStopSignals() {
+    ::sigaction(SIGINT, &previous_int_, nullptr);
+    ::sigaction(SIGTERM, &previous_term_, nullptr);
+  }
+
+ private:
+  struct sigaction previous_int_ {}, previous_term_ {};
+};
+
+nb::dict link_counters(const device::LinkCounters& c) {
+  nb::dict d;
+  d["received"] = c.received;
+  d["lost"] = c.lost;
+  d["late"] = c.late;
+  d["duplicated"] = c.duplicated;
+  d["reordered"] = c.reordered;
+  d["corrupt"] = c.corrupt;
+  return d;
+}
+
+nb::dict endpoint_counters(const device::EndpointCounters& c) {
+  nb::dict d;
+  d["states_sent"] = c.states_sent;
+  d["states_dropped"] = c.states_dropped;
+  d["commands"] = c.commands;
+  d["late_commands"] = c.late_commands;
+  d["corrupt_commands"] = c.corrupt_commands;
+  d["pacing_misses"] = c.pacing_misses;
+  d["pacing_late_max_s"] = c.pacing_late_max;
+  d["watchdog_cycles"] = c.watchdog_cycles;
+  d["watchdog_since_s"] = c.watchdog_since < 0 ? nb::none() : nb::cast(c.watchdog_since);
+  return d;
+}
+
+template <typename Loop>
+std::vector<std::tuple<std::string, int, int, std::string, std::string>> channel_tuples(const Loop& loop,
+                                                                                      const Controller& c) {
+  std::vector<std::tuple<std::string, int, int, std::string, std::string>> out;
+  for (const auto& ch : loop.channels(c)) out.emplace_back(ch.name, ch.offset, ch.width, ch.unit, ch.frame);
+  return out;
+}
+
+}  // namespace
+
+void expose_device(nb::module_& parent) {
+  nb::module_ m = parent.def_submodule("device", "The device runtime: real-time runner, protocol, device side.");
+  using namespace exoctl::device;
+  m.attr("PROTOCOL_VERSION") = kProtocolVersion;
+  m.def("stop_requested", [] { return stop_flag.load(); }, "Whether the last run or wait ended on SIGINT/SIGTERM.");
+
+  nb::class_<UdpSocket>(m, "UdpSocket")
+      .def(nb::init<std::uint16_t, const std::string&>(), "port"_a = 0, "ip"_a = "127.0.0.1",
+           "Binds ip:port (port 0: the system picks one).")
+      .def_prop_ro("port", &UdpSocket::port);
+
+  nb::class_<Description>(m, "Description")
+      .def(nb::init<>())
+      .def_prop_ro("robot", [](const Description& d) { return std::string(d.robot.data()); })
+      .def_rw("joints", &Description::joints)
+      .def_rw("actuators", &Description::actuators)
+      .def_rw("sensors", &Description::sensors)
+      .def_rw("period_ns", &Description::period_ns);
+  m.def("describe", &describe, "robot"_a, "joints"_a, "actuators"_a, "sensors"_a, "period_ns"_a);
+
+  nb::class_<LinkFaults>(m, "LinkFaults")
+      .def(nb::init<>())
+      .def_rw("loss", &LinkFaults::loss)
+      .def_rw("duplicate", &LinkFaults::duplicate)
+      .def_rw("reorder", &LinkFaults::reorder)
+      .def_rw("corrupt", &LinkFaults::corrupt)
+      .def_rw("delay", &LinkFaults::delay)
+      .def_rw("drop_at", &LinkFaults::drop_at)
+      .def_rw("drop_duration", &LinkFaults::drop_duration)
+      .def_rw("seed", &LinkFaults::seed);
+  nb::class_<EndpointParams>(m, "EndpointParams")
+      .def(nb::init<>())
+      .def_rw("description", &EndpointParams::description)
+      .def_rw("actuated", &EndpointParams::actuated)
+      .def_rw("watchdog", &EndpointParams::watchdog)
+      .def_rw("hold_damping", &EndpointParams::hold_damping)
+      .def_rw("command_window", &EndpointParams::command_window)
+      .def_rw("link", &EndpointParams::link);
+  nb::class_<DeviceEndpoint, Controller>(m, "DeviceEndpoint")
+      .def(
+          "__init__",
+          [](DeviceEndpoint* self, UdpSocket& socket, EndpointParams params) {
+            new (self) DeviceEndpoint(socket, std::move(params));
+            self->watch(stop_flag);
+          },
+          "socket"_a, "params"_a, nb::keep_alive<1, 2>())
+      .def(
+          "accept",
+          [](DeviceEndpoint& e) {
+            nb::gil_scoped_release release;
+            CatchStopSignals signals;
+            return e.accept(stop_flag);
+          },
+          "Waits for a controller's hello (welcome or refuse); False when stopped by a signal.")
+      .def_prop_ro("peer", &DeviceEndpoint::peer)
+      .def("stop", &DeviceEndpoint::stop)
+      .def("counters", [](const DeviceEndpoint& e) { return endpoint_counters(e.counters()); });
+  // A simulation run serving the endpoint: stops pacing on SIGINT/SIGTERM (see the header).
+  m.def(
+      "catching_stop_signals",
+      [](nb::callable run) {
+        CatchStopSignals signals;
+        return run();
+      },
+      "run"_a, "Calls run() with SIGINT/SIGTERM setting the stop flag instead of raising.");
+
+  nb::class_<RealTimeParams>(m, "RealTimeParams")
+      .def(nb::init<>())
+      .def_rw("priority", &RealTimeParams::priority)
+      .def_rw("cpu", &RealTimeParams::cpu)
+      .def_rw("lock_memory", &RealTimeParams::lock_memory);
+  nb::class_<RunnerParams>(m, "RunnerParams")
+      .def(nb::init<>())
+      .def_rw("period", &RunnerParams::period)
+      .def_rw("realtime", &RunnerParams::realtime)
+      .def_rw("link_tolerance_cycles", &RunnerParams::link_tolerance_cycles)
+      .def_rw("handshake_timeout", &RunnerParams::handshake_timeout)
+      .def_rw("stop_cycles", &RunnerParams::stop_cycles)
+      .def_rw("ring_rows", &RunnerParams::ring_rows);
+  nb::class_<RunnerResult>(m, "RunnerResult")
+      .def_ro("cycles", &RunnerResult::cycles)
+      .def_ro("stopped", &RunnerResult::stopped)
+      .def_ro("link_lost", &RunnerResult::link_lost)
+      .def_ro("link_lost_time", &RunnerResult::link_lost_time)
+      .def_ro("ring_overflows", &RunnerResult::ring_overflows)
+      .def_ro("sent", &RunnerResult::sent)
+      .def_prop_ro("realtime", [](const RunnerResult& r) { return r.realtime.realtime; })
+      .def_prop_ro("pinned", [](const RunnerResult& r) { return r.realtime.pinned; })
+      .def_prop_ro("memory_locked", [](const RunnerResult& r) { return r.realtime.memory_locked; })
+      .def_prop_ro("warning", [](const RunnerResult& r) { return r.realtime.warning; });
+  nb::class_<DeviceRunner>(m, "DeviceRunner")
+      .def(
+          "__init__",
+          [](DeviceRunner* self, const std::string& ip, std::uint16_t port, Description expected,
+             std::vector<int> actuated, std::vector<std::string> sensor_names, RunnerParams params) {
+            nb::gil_scoped_release release;
+            new (self) DeviceRunner(ip, port, expected, std::move(actuated), std::move(sensor_names), std::move(params));
+          },
+          "ip"_a, "port"_a, "expected"_a, "actuated"_a, "sensor_names"_a, "params"_a,
+          "Connects and runs the handshake; RuntimeError (one line) on a refusal, a mismatch or silence.")
+      .def(
+          "set_supervisor",
+          [](DeviceRunner& r, const SafetySupervisor& supervisor, const std::string& mjcf_path,
+             std::vector<std::string> sensor_frames) {
+            r.set_supervisor(supervisor, models::load_robot_model(mjcf_path), std::move(sensor_frames));
+          },
+          "supervisor"_a, "mjcf_path"_a, "sensor_frames"_a)
+      .def(
+          "run",
+          [](DeviceRunner& r, Controller& controller, std::size_t cycles) {
+            nb::gil_scoped_release release;
+            CatchStopSignals signals;
+            return r.run(controller, cycles, stop_flag);
+          },
+          "controller"_a, "cycles"_a)
+      .def("log", [](const DeviceRunner& r) { return Eigen::MatrixXd(r.log()); })
+      .def("channels", &channel_tuples<DeviceRunner>, "controller"_a)
+      .def("link", [](const DeviceRunner& r) { return link_counters(r.link()); })
+      .def(
+          "safety_faults",
+          [](const DeviceRunner& r) {
+            const SafetyState* state = r.safety_state();
+            return state ? fault_records(*state) : nb::list();
+          });
+}
+
+}  // namespace exoctl::bindings

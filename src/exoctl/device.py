@@ -1,0 +1,217 @@
+"""exoctl on a device.
+
+`exoctl run SCENARIO --device udp://HOST:PORT` runs the scenario's controller, references and
+supervisor in the real-time runner (exoctl._core.device.DeviceRunner, cpp/device) against a
+device speaking the protocol of docs/device-protocol.md, and writes the usual run folder.
+`exoctl device sim SCENARIO --listen HOST:PORT` serves the scenario's plant (robot, human,
+sensors, faults) as such a device, paced to the wall clock.
+
+Both sides go through the scenario runners (exoctl.scenarios.runners) with another `execute`:
+the same plants, controllers, references and metrics as a simulation run, one device session
+per plant the scenario makes (the admittance scenario's methods one after another).
+"""
+from __future__ import annotations
+
+import os
+import re
+import sys
+
+import numpy as np
+
+from exoctl import _core
+from exoctl.errors import ConfigError
+from exoctl.scenarios.runners import measured_task_position, safety_setup
+from exoctl.safety import SafetyConfig
+from exoctl.sim.log import Channel, Log
+
+# Scenario kinds whose runner takes an `execute` (the regulation study is a batch of short runs).
+DEVICE_KINDS = ("lexos", "exoul7-admittance")
+RUNNER_DEFAULTS = _core.device.RunnerParams()
+ENDPOINT_DEFAULTS = _core.device.EndpointParams()
+
+
+def parse_address(text: str, what: str) -> tuple[str, int]:
+    """'udp://IP:PORT' or 'IP:PORT' -> (IP, PORT); a ConfigError naming `what` otherwise."""
+    match = re.fullmatch(r"(?:udp://)?(\d{1,3}(?:\.\d{1,3}){3}):(\d{1,5})", text)
+    if not match or int(match.group(2)) > 65535 or any(int(b) > 255 for b in match.group(1).split(".")):
+        raise ConfigError(f"{what} '{text}': expected udp://IPv4:PORT, e.g. udp://127.0.0.1:5000")
+    return match.group(1), int(match.group(2))
+
+
+def enter_realtime(priority: int, cpu: int) -> str:
+    """SCHED_FIFO at `priority` (0: none) and pinning to `cpu` (-1: none) for this process, as the
+    runner's thread asks for them (cpp/device/runner.hpp); what is refused, as one line."""
+    if not 0 <= priority <= 99:
+        raise ConfigError(f"--priority must be in [0, 99], got {priority}")
+    refused = []
+    if cpu >= 0:
+        try:
+            os.sched_setaffinity(0, {cpu})
+        except OSError as e:
+            refused.append(f"pinning to CPU {cpu} refused ({e.strerror})")
+    if priority > 0:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        except OSError as e:
+            refused.append(f"SCHED_FIFO priority {priority} refused ({e.strerror})")
+    return "; ".join(refused)
+
+
+def check_kind(config: dict) -> None:
+    kind = config["scenario"]["kind"]
+    if kind not in DEVICE_KINDS:
+        raise ConfigError(f"scenario kind '{kind}' does not run on a device (kinds that do: {', '.join(DEVICE_KINDS)})")
+
+
+def description(plant) -> _core.device.Description:
+    """What the handshake compares: the robot, its shape and the control period."""
+    return _core.device.describe(plant.config.robot, plant.robot.nq, plant.model.nu, len(plant.robot.sensors),
+                                 int(round(plant.config.control_period * 1e9)))
+
+
+def _percentiles(values, keys=(("p50", 50), ("p99", 99), ("p999", 99.9), ("max", 100))) -> dict:
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return {name: None for name, _ in keys}
+    return {name: float(np.percentile(values, q)) for name, q in keys}
+
+
+class OnDevice:
+    """`execute` of the scenario runners that runs each plant's controller against the device."""
+
+    def __init__(self, url: str, priority: int = RUNNER_DEFAULTS.realtime.priority,
+                 cpu: int = RUNNER_DEFAULTS.realtime.cpu,
+                 link_tolerance_cycles: int = RUNNER_DEFAULTS.link_tolerance_cycles,
+                 handshake_timeout_s: float = RUNNER_DEFAULTS.handshake_timeout):
+        self.url = url
+        self.ip, self.port = parse_address(url, "--device")
+        if not 0 <= priority <= 99:
+            raise ConfigError(f"--priority must be in [0, 99], got {priority}")
+        if link_tolerance_cycles < 0:
+            raise ConfigError(f"--link-tolerance-cycles must be >= 0, got {link_tolerance_cycles}")
+        self.params = _core.device.RunnerParams()
+        self.params.realtime.priority, self.params.realtime.cpu = priority, cpu
+        self.params.link_tolerance_cycles = link_tolerance_cycles
+        self.params.handshake_timeout = handshake_timeout_s
+        self.sessions: dict[str, dict] = {}
+        self.stopped = False
+
+    def __call__(self, config: dict, label: str, plant, controller, duration: float, progress):
+        if self.stopped:
+            return None, []
+        dt = plant.config.control_period
+        self.params.period = dt
+        robot = plant.robot
+        try:
+            runner = _core.device.DeviceRunner(self.ip, self.port, description(plant), plant.actuated,
+                                               [s.name for s in robot.sensors], self.params)
+        except ValueError as e:
+            raise ConfigError(str(e)) from None
+        safety, faults = safety_setup(config)
+        if faults:
+            raise ConfigError("--fault on a device run: faults are injected by the device (exoctl device sim --fault)")
+        if safety is not None:
+            params = safety.params(robot, dt, plant.actuated, plant.config.sensors.full_scale)
+            # A silent cycle is a stale sample: the supervisor's tolerance is the link's.
+            params.stale_cycles = self.params.link_tolerance_cycles
+            runner.set_supervisor(_core.SafetySupervisor(params), str(robot.mjcf_path),
+                                  [s.name for s in robot.sensors])
+        cycles = int(round(duration / dt))
+        try:
+            result = runner.run(controller, cycles)  # the handshake, then the loop
+        except RuntimeError as e:
+            raise ConfigError(str(e)) from None
+        if result.warning:
+            print(f"exoctl: warning: real-time loop: {result.warning}; it ran without", file=sys.stderr)
+        self.stopped = bool(result.stopped)
+        log = Log.from_simulation(runner.log(), runner.channels(controller), _Steps(result.cycles, result.cycles * dt))
+        log.channels["task/position_measured"] = Channel(measured_task_position(robot, log), "m", "base")
+        log.attributes["joint_names"] = [j.name for j in robot.joints]
+        log.attributes["actuated_joint_names"] = [robot.joints[a].name for a in plant.actuated]
+        self.sessions[label] = self._session_metrics(runner, result, log, dt)
+        progress(1.0)
+        return log, runner.safety_faults()
+
+    def _session_metrics(self, runner, result, log, dt) -> dict:
+        events = log["link/events"].astype(np.int64)
+        late = int(np.count_nonzero(events & 2))
+        return {
+            "device": {"url": self.url, "protocol_version": int(_core.device.PROTOCOL_VERSION),
+                       "realtime": bool(result.realtime), "priority": int(self.params.realtime.priority),
+                       "cpu": int(self.params.realtime.cpu), "pinned": bool(result.pinned),
+                       "memory_locked": bool(result.memory_locked)},
+            "loop": {"period_s": dt, "cycles": int(result.cycles),
+                     "deadline_misses": int(np.count_nonzero(log["loop/deadline_miss"])),
+                     "wakeup_latency_us": _percentiles(log["loop/wakeup_latency_us"]),
+                     "compute_us": _percentiles(log["loop/compute_us"]),
+                     "ring_overflows": int(result.ring_overflows), "stopped": bool(result.stopped)},
+            "link": {"sent": int(result.sent), **{k: int(v) for k, v in runner.link().items()}, "late_cycles": late,
+                     "lost_link": bool(result.link_lost),
+                     "lost_link_at_s": float(result.link_lost_time) if result.link_lost else None},
+        }
+
+    def metrics(self) -> dict:
+        """device, loop and link of metrics.json: of the one session, or per session."""
+        if len(self.sessions) == 1:
+            return next(iter(self.sessions.values()))
+        return {key: {label: s[key] for label, s in self.sessions.items()} for key in ("device", "loop", "link")}
+
+
+class _Steps:
+    """The fields of a simulation's RunResult that Log.from_simulation reads."""
+
+    def __init__(self, steps, time):
+        self.steps, self.time, self.wall_seconds, self.diverged = steps, time, time, False
+
+
+class ServeAsDevice:
+    """`execute` of the scenario runners that serves each plant as a device, one session each."""
+
+    def __init__(self, listen: str, link: dict, watchdog_s: float = ENDPOINT_DEFAULTS.watchdog,
+                 announce=print):
+        ip, port = parse_address(listen, "--listen")
+        try:
+            self.socket = _core.device.UdpSocket(port, ip)
+        except (OSError, ValueError) as e:
+            raise ConfigError(f"--listen {listen}: {e}") from None
+        if watchdog_s <= 0:
+            raise ConfigError(f"--watchdog-ms must be > 0, got {watchdog_s * 1000:g}")
+        self.link, self.watchdog_s = link, watchdog_s
+        self.ip = ip
+        self.sessions: dict[str, dict] = {}
+        self.stopped = False
+        announce(f"listening on udp://{ip}:{self.socket.port}")
+
+    def __call__(self, config: dict, label: str, plant, controller, duration: float, progress):
+        if self.stopped:
+            return None, []
+        _, faults = safety_setup(config)
+        if faults:
+            plant.supervise(None, faults)  # injected into what the device measures and does
+        p = _core.device.EndpointParams()
+        p.description = description(plant)
+        p.actuated = plant.actuated
+        safety = SafetyConfig(**{k: v for k, v in config["safety"].items() if k != "enabled"})
+        p.hold_damping = safety.params(plant.robot, plant.config.control_period, p.actuated,
+                                       plant.config.sensors.full_scale).hold_damping
+        p.watchdog = self.watchdog_s
+        link = _core.device.LinkFaults()
+        for key, value in self.link.items():
+            setattr(link, key, value)
+        link.seed = config["scenario"]["seed"]
+        p.link = link
+        try:
+            endpoint = _core.device.DeviceEndpoint(self.socket, p)
+        except ValueError as e:
+            raise ConfigError(str(e)) from None
+        if not endpoint.accept():
+            self.stopped = True
+            return None, []
+        print(f"session {label}: controller {endpoint.peer}", flush=True)
+        log = _core.device.catching_stop_signals(lambda: plant.run(endpoint, duration))
+        self.stopped = _core.device.stop_requested()
+        counters = endpoint.counters()
+        self.sessions[label] = {**counters, "round_trip_us": _percentiles(
+            log["device/round_trip_us"], (("p50", 50), ("p99", 99), ("max", 100)))}
+        return None, []

@@ -1,0 +1,118 @@
+"""The device path end to end: `exoctl device sim` in a second process on the loopback, and
+`exoctl run --device` against it: the same scenario's metrics as the simulation, a silence
+detected and held on both sides, and the handshake's refusal as one line."""
+import json
+import os
+import signal
+import subprocess
+import sys
+from contextlib import contextmanager
+
+import pytest
+
+from exoctl import cli, scenarios
+
+# A short L-Exos force/position run: 1.3 s of reaching at 0.3 ms.
+LEXOS = ["task.repetitions=1", "task.move_time_s=1.0", "task.hold_s=0.3", "task.settle_s=0.5",
+         "task.force_period_s=1.0"]
+EXO = ["task.methods=['pid-admittance']", "task.move_time_s=0.6", "task.hold_s=0.2"]
+
+
+@contextmanager
+def device_sim(scenario, settings, *options):
+    """`exoctl device sim` on 127.0.0.1, a free port; yields (url, process); always stopped."""
+    command = [sys.executable, "-m", "exoctl.cli", "device", "sim", scenario, "--listen", "127.0.0.1:0", "--cpu", "0",
+               *[a for s in settings for a in ("--set", s)], *options]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)
+    try:
+        first = process.stdout.readline()
+        assert first.startswith("listening on udp://127.0.0.1:"), first + process.stderr.read()
+        yield first.split()[-1], process
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+        process.wait(timeout=30)
+
+
+def sessions(process) -> list[dict]:
+    out, err = process.communicate(timeout=60)
+    assert process.returncode == 0, err
+    return [json.loads(line) for line in out.splitlines() if line.startswith("{")]
+
+
+def run_on_device(url, scenario, settings, out, *options):
+    # The device sim on CPU 0, the runner on CPU 1, both SCHED_FIFO (the defaults' priority).
+    return cli.main(["run", scenario, "--device", url, "--out", str(out), "--quiet", "--cpu", "1",
+                     *[a for s in settings for a in ("--set", s)], *options])
+
+
+def within(device_value, simulated, fraction):
+    return abs(device_value - simulated) <= fraction * abs(simulated)
+
+
+def test_lexos_on_the_device_sim_matches_the_simulation(tmp_path, capsys):
+    # This VM stalls a real-time thread for up to ~20 ms now and then (seen once in five runs
+    # here): a tolerance of 30 ms keeps such a stall from a safe stop that would end the comparison.
+    with device_sim("lexos-force-position", LEXOS) as (url, process):
+        assert run_on_device(url, "lexos-force-position", LEXOS, tmp_path / "run",
+                             "--link-tolerance-cycles", "100") == 0
+        served = sessions(process)
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    _, simulated = scenarios.evaluate(scenarios.load("lexos-force-position", LEXOS))
+    for key in ("force_rmse_n", "position_rmse_m"):
+        assert within(metrics[key], simulated[key], 0.25), (key, metrics[key], simulated[key])
+    # A sign error in the force law drives lambda away from 2.5 N by far more than half of it.
+    assert metrics["force_rmse_n"] < 0.5 * 2.5
+    cycles = round(1.3 / 0.0003)  # one move of 1 s and a hold of 0.3 s
+    assert metrics["loop"]["cycles"] == cycles
+    assert metrics["link"]["received"] >= cycles - 50 and not metrics["link"]["lost_link"]
+    assert metrics["device"]["url"] == url and metrics["device"]["protocol_version"] == 1
+    # A wake-up later than half a period is an overrun, which the supervisor reports (degraded:
+    # the same torque, limited); the floor of this VM has them. No safe stop.
+    assert metrics["supervisor_final_level"]["run"] in ("running", "degraded")
+    assert len(served) == 1 and served[0]["watchdog_cycles"] == 0
+    assert {"config.toml", "log.h5", "metrics.json", "report.html"} <= {p.name for p in (tmp_path / "run").iterdir()}
+
+
+def test_a_silence_brings_the_hold_on_both_sides_and_is_counted(tmp_path):
+    # 1 ms periods (the EXO-UL7): the runner's 10-cycle tolerance is 10 ms, the device's watchdog 20 ms.
+    with device_sim("exoul7-admittance", EXO, "--link-drop-at", "0.5:0.2") as (url, process):
+        assert run_on_device(url, "exoul7-admittance", EXO, tmp_path / "run") == 0
+        served = sessions(process)
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    link = metrics["link"]
+    assert link["lost_link"]
+    # The silence starts with the state of device time 0.5 s; the 11th silent cycle loses the link.
+    assert 0.5 + 0.010 - 0.003 <= link["lost_link_at_s"] <= 0.5 + 0.010 + 0.003, link
+    assert metrics["supervisor_final_level"] == {"pid-admittance": "safe_stop"}
+    assert any(f["kind"] == "sensor_stale" for f in metrics["faults"] if f["source"] == "supervisor")
+    assert metrics["loop"]["cycles"] == 3200  # four targets of 0.8 s: the log is complete past the silence
+    assert served[0]["watchdog_since_s"] == pytest.approx(0.5 + 0.020, abs=0.0015)
+
+
+def test_a_mismatched_device_is_refused_in_one_line(tmp_path, capsys):
+    with device_sim("lexos-force-position", LEXOS + ["plant.control_period_s=0.0006"]) as (url, process):
+        assert run_on_device(url, "lexos-force-position", LEXOS, tmp_path / "run") == 2
+        os.killpg(process.pid, signal.SIGTERM)
+    err = capsys.readouterr().err
+    assert err == (f"exoctl: error: the device at {url.removeprefix('udp://')} refused: the device's control period"
+                   " is 600000 ns, the scenario's 300000 ns\n")
+    assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize("url", ["udp://localhost:5000", "udp://127.0.0.1:70000", "tcp://127.0.0.1:5000"])
+def test_a_bad_device_address_is_one_line(tmp_path, capsys, url):
+    assert run_on_device(url, "lexos-force-position", LEXOS, tmp_path / "run") == 2
+    err = capsys.readouterr().err
+    assert err == f"exoctl: error: --device '{url}': expected udp://IPv4:PORT, e.g. udp://127.0.0.1:5000\n"
+
+
+def test_no_device_is_one_line(tmp_path, capsys):
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as quiet:
+        quiet.bind(("127.0.0.1", 0))
+        port = quiet.getsockname()[1]
+        assert run_on_device(f"udp://127.0.0.1:{port}", "lexos-force-position", LEXOS, tmp_path / "run") == 2
+    assert capsys.readouterr().err == f"exoctl: error: no device answered at udp://127.0.0.1:{port} within 2 s\n"
