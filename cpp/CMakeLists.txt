@@ -54,9 +54,18 @@ target_link_libraries(exoctl_device PUBLIC exoctl_core Threads::Threads PRIVATE 
 set_target_properties(exoctl_device PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(exoctl_device PRIVATE -Wall -Wextra)
 
+# Installed alone (cmake -S cpp), the core is a CMake package: find_package(exoctl) gives
+# exoctl::core and exoctl::device (examples/device_runner builds against it).
 if(PROJECT_IS_TOP_LEVEL)
-  install(TARGETS exoctl_core exoctl_device ARCHIVE DESTINATION lib)
+  set_target_properties(exoctl_core PROPERTIES EXPORT_NAME core)
+  set_target_properties(exoctl_device PROPERTIES EXPORT_NAME device)
+  install(TARGETS exoctl_core exoctl_device EXPORT exoctlTargets ARCHIVE DESTINATION lib)
   install(DIRECTORY include/ device/include/ DESTINATION include)
+  install(EXPORT exoctlTargets NAMESPACE exoctl:: DESTINATION lib/cmake/exoctl)
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/exoctlConfig.cmake
+    "include(CMakeFindDependencyMacro)\nfind_dependency(pinocchio)\nfind_dependency(Threads)\n"
+    "find_dependency(ZLIB)\ninclude(\${CMAKE_CURRENT_LIST_DIR}/exoctlTargets.cmake)\n")
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/exoctlConfig.cmake DESTINATION lib/cmake/exoctl)
 endif()
 
 if(EXOCTL_BUILD_TESTS)

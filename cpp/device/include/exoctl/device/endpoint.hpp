@@ -48,7 +48,7 @@ struct EndpointParams {
   std::vector<int> actuated;        ///< the joint of each actuator (measurement order)
   double watchdog = 0.02;           ///< s without a valid command before the damped hold, > 0
   Eigen::VectorXd hold_damping;     ///< per actuator, N m s/rad, >= 0
-  double command_window = 0.75;     ///< fraction of the period the device waits for the command, (0, 1)
+  double command_window = 0.5;      ///< fraction of the period the device waits for the command, (0, 1)
   LinkFaults link;
 };
 

@@ -1,0 +1,143 @@
+"""The device path against this machine's floor (issue 13's targets; results in BENCHMARKS.md).
+
+For each scenario (lexos-force-position at 0.3 ms, exoul7-admittance at 1 ms) and each load
+(none, or a busy process on the device sim's core):
+  1. cyclictest (Debian rt-tests): -m -p PRIORITY -t 1 -a RUNNER_CPU -i PERIOD -D DURATION, the
+     wake-up latency this kernel gives a SCHED_FIFO thread;
+  2. `exoctl device sim` (CPU 0, SCHED_FIFO) and `exoctl run --device` (its loop on CPU 1, the
+     same priority) for the same duration: the runner's wake-up latency, compute time, deadline
+     misses, link counts, the device's round trip, and the scenario's metrics next to the
+     in-process simulation of the same configuration and seed.
+
+    .venv/bin/python benchmarks/device_latency.py --duration 60 --json device-latency.json
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+PRIORITY = 80
+DEVICE_CPU, RUNNER_CPU = 0, 1
+# Settings that make each scenario last about `duration` seconds (one session each).
+SCENARIOS = {
+    "lexos-force-position": lambda d: [f"task.repetitions={max(1, round(d / 6.0))}", "task.move_time_s=5.0",
+                                       "task.hold_s=1.0"],
+    "exoul7-admittance": lambda d: ["task.methods=['pid-admittance']", f"task.move_time_s={d / 4 * 0.75:g}",
+                                    f"task.hold_s={d / 4 * 0.25:g}"],
+}
+METRICS = {"lexos-force-position": ["force_rmse_n", "position_rmse_m", ("interaction_force_max_n", "handle_sensor")],
+           "exoul7-admittance": [("interaction_force_rms_n", "pid-admittance", s)
+                                 for s in ("upper_arm_sensor", "forearm_sensor", "handle_sensor")]}
+
+
+def cyclictest(period_us: int, duration_s: float) -> dict:
+    """Latency percentiles (us) and the wake-ups later than the period, from the histogram."""
+    out = subprocess.run(["cyclictest", "-m", "-p", str(PRIORITY), "-t", "1", "-a", str(RUNNER_CPU),
+                          "-i", str(period_us), "-D", f"{duration_s:g}", "-q", "-h", "20000"],
+                         capture_output=True, text=True, check=True).stdout
+    histogram = [(int(a), int(b)) for a, b in re.findall(r"^(\d+)\s+(\d+)$", out, re.M) if int(b) > 0]
+    values = np.repeat([v for v, _ in histogram], [c for _, c in histogram])
+    overflows = int(re.search(r"# Histogram Overflows: (\d+)", out).group(1))
+    maximum = int(re.search(r"# Max Latencies: (\d+)", out).group(1))
+    return {"samples": int(values.size + overflows), "p50": float(np.percentile(values, 50)),
+            "p99": float(np.percentile(values, 99)), "p999": float(np.percentile(values, 99.9)),
+            "max": float(maximum), "later_than_period": int(np.count_nonzero(values > period_us) + overflows)}
+
+
+def busy(cpu: int) -> subprocess.Popen:
+    """A process spinning on `cpu` (the load of the other core)."""
+    return subprocess.Popen([sys.executable, "-c", f"import os\nos.sched_setaffinity(0, {{{cpu}}})\nwhile True: pass"],
+                            start_new_session=True)
+
+
+def device_run(scenario: str, settings: list[str], out: Path) -> tuple[dict, list[dict]]:
+    sets = [a for s in settings for a in ("--set", s)]
+    exoctl = [sys.executable, "-m", "exoctl.cli"]
+    sim = subprocess.Popen([*exoctl, "device", "sim", scenario, "--listen", "127.0.0.1:0", "--cpu", str(DEVICE_CPU),
+                            "--priority", str(PRIORITY), *sets], stdout=subprocess.PIPE, text=True,
+                           start_new_session=True)
+    try:
+        url = sim.stdout.readline().split()[-1]
+        subprocess.run([*exoctl, "run", scenario, "--device", url, "--cpu", str(RUNNER_CPU), "--priority",
+                        str(PRIORITY), "--out", str(out), "--quiet", *sets], check=True, stdout=subprocess.DEVNULL)
+        sessions = [json.loads(line) for line in sim.communicate(timeout=120)[0].splitlines() if line.startswith("{")]
+    finally:
+        if sim.poll() is None:
+            os.killpg(sim.pid, signal.SIGKILL)
+            sim.wait()
+    return json.loads((out / "metrics.json").read_text()), sessions
+
+
+def metric(metrics: dict, key):
+    for part in (key if isinstance(key, tuple) else (key,)):
+        metrics = metrics[part]
+    return metrics
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=60.0, help="s per run (default 60)")
+    parser.add_argument("--json", help="write every number here")
+    args = parser.parse_args()
+    from exoctl import scenarios
+
+    print(f"kernel {os.uname().release}; loop on CPU {RUNNER_CPU}, device sim on CPU {DEVICE_CPU}, "
+          f"SCHED_FIFO {PRIORITY}; {args.duration:g} s per run")
+    results = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for scenario, settings_for in SCENARIOS.items():
+            settings = settings_for(args.duration)
+            config = scenarios.load(scenario, settings)
+            period_us = round(config["plant"]["control_period_s"] * 1e6)
+            started = time.time()
+            _, simulated = scenarios.evaluate(config)
+            print(f"\n{scenario} ({period_us} us; in-process simulation {time.time() - started:.0f} s)")
+            for load in (False, True):
+                spinner = busy(DEVICE_CPU) if load else None
+                try:
+                    floor = cyclictest(period_us, args.duration)
+                    metrics, sessions = device_run(scenario, settings, Path(tmp) / f"{scenario}-{load}")
+                finally:
+                    if spinner is not None:
+                        os.killpg(spinner.pid, signal.SIGKILL)
+                        spinner.wait()
+                loop, link = metrics["loop"], metrics["link"]
+                row = {"scenario": scenario, "period_us": period_us, "load": load, "cyclictest": floor,
+                       "loop": loop, "link": link, "device": sessions[0] if sessions else None,
+                       "supervisor_final_level": metrics["supervisor_final_level"],
+                       "metrics": {str(k): (metric(metrics, k), metric(simulated, k)) for k in METRICS[scenario]}}
+                results.append(row)
+                w, c = loop["wakeup_latency_us"], loop["compute_us"]
+                print(f"  load {'on CPU %d' % DEVICE_CPU if load else 'none':9s} cyclictest p50/p99/p99.9/max "
+                      f"{floor['p50']:.0f}/{floor['p99']:.0f}/{floor['p999']:.0f}/{floor['max']:.0f} us, "
+                      f"{floor['later_than_period']} of {floor['samples']} later than the period")
+                print(f"  {'':14s} runner     p50/p99/p99.9/max {w['p50']:.0f}/{w['p99']:.0f}/{w['p999']:.0f}/"
+                      f"{w['max']:.0f} us, deadline misses {loop['deadline_misses']} of {loop['cycles']}; "
+                      f"compute p99.9 {c['p999']:.1f} us ({c['p999'] / period_us * 100:.1f} % of the period)")
+                if sessions:
+                    rt = sessions[0]["round_trip_us"]
+                    print(f"  {'':14s} round trip p50/p99/max {rt['p50']:.0f}/{rt['p99']:.0f}/{rt['max']:.0f} us; "
+                          f"device pacing misses {sessions[0]['pacing_misses']}, watchdog cycles "
+                          f"{sessions[0]['watchdog_cycles']}")
+                print(f"  {'':14s} link: received {link['received']}, lost {link['lost']}, late {link['late']}, "
+                      f"link lost {link['lost_link']}; supervisor {metrics['supervisor_final_level']}")
+                for key, (on_device, in_process) in row["metrics"].items():
+                    print(f"  {'':14s} {key}: device {on_device:.4g}, simulation {in_process:.4g} "
+                          f"({(on_device / in_process - 1) * 100:+.1f} %)")
+    if args.json:
+        Path(args.json).write_text(json.dumps(results, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

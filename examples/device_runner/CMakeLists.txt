@@ -1,0 +1,9 @@
+# Builds against the installed core:
+#   cmake -S cpp -B build/cpp-alone -DCMAKE_PREFIX_PATH=<pinocchio prefix> && cmake --build build/cpp-alone
+#   cmake --install build/cpp-alone --prefix <exoctl prefix>
+#   cmake -S examples/device_runner -B build/device_runner -DCMAKE_PREFIX_PATH="<exoctl prefix>;<pinocchio prefix>"
+cmake_minimum_required(VERSION 3.22)
+project(device_runner LANGUAGES CXX)
+find_package(exoctl REQUIRED)
+add_executable(device_runner main.cpp)
+target_link_libraries(device_runner PRIVATE exoctl::device)
