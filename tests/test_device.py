@@ -116,3 +116,37 @@ def test_no_device_is_one_line(tmp_path, capsys):
         port = quiet.getsockname()[1]
         assert run_on_device(f"udp://127.0.0.1:{port}", "lexos-force-position", LEXOS, tmp_path / "run") == 2
     assert capsys.readouterr().err == f"exoctl: error: no device answered at udp://127.0.0.1:{port} within 2 s\n"
+
+
+def test_ctrl_c_ends_the_run_through_the_hold_and_keeps_the_log(tmp_path):
+    """SIGINT to `exoctl run --device` mid-run: hold commands, then the run folder up to there, 130."""
+    import time
+
+    long = ["task.repetitions=1", "task.move_time_s=20.0", "task.hold_s=0.0", "task.settle_s=0.5"]
+    with device_sim("lexos-force-position", long) as (url, sim):
+        run = subprocess.Popen([sys.executable, "-m", "exoctl.cli", "run", "lexos-force-position", "--device", url,
+                                "--cpu", "1", "--out", str(tmp_path / "run"), "--quiet",
+                                *[a for s in long for a in ("--set", s)]],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+        try:
+            # The handshake is the last step before the loop: the device's session line.
+            assert sim.stdout.readline().startswith("session run: controller 127.0.0.1:")
+            time.sleep(1.0)
+            os.killpg(run.pid, signal.SIGINT)
+            _, err = run.communicate(timeout=60)
+        finally:
+            if run.poll() is None:
+                os.killpg(run.pid, signal.SIGKILL)
+                run.wait()
+        os.killpg(sim.pid, signal.SIGTERM)
+    assert run.returncode == 130, err
+    assert err.endswith("exoctl: interrupted: the device was sent its hold; the run folder has the log up to it\n")
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert metrics["loop"]["stopped"]
+    cycles = metrics["loop"]["cycles"]
+    assert 100 < cycles < round(20.0 / 0.0003)
+    from exoctl.sim.log import Log
+
+    hold = Log.load(tmp_path / "run" / "log.h5")["link/hold"]
+    assert len(hold) == cycles
+    assert list(hold[-10:]) == [1.0] * 10 and hold[0] == 0.0  # the last 10 cycles (stop_cycles) held

@@ -728,6 +728,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ExoctlError, OSError) as e:
         print(f"exoctl: error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("exoctl: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":
