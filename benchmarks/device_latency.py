@@ -35,9 +35,16 @@ SCENARIOS = {
     "exoul7-admittance": lambda d: ["task.methods=['pid-admittance']", f"task.move_time_s={d / 4 * 0.75:g}",
                                     f"task.hold_s={d / 4 * 0.25:g}"],
 }
-METRICS = {"lexos-force-position": ["force_rmse_n", "position_rmse_m", ("interaction_force_max_n", "handle_sensor")],
-           "exoul7-admittance": [("interaction_force_rms_n", "pid-admittance", s)
-                                 for s in ("upper_arm_sensor", "forearm_sensor", "handle_sensor")]}
+METRICS = {"lexos-force-position": ["force_rmse_n", "position_rmse_m"], "exoul7-admittance": []}
+SENSORS = {"lexos-force-position": ["handle_sensor"],
+           "exoul7-admittance": ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]}
+
+
+def interaction_force_rms(log, sensor) -> float:
+    """RMS of |F| the sensor measured, N: the same on both sides (the simulation's metric uses the
+    true force, which a device does not have)."""
+    force = np.linalg.norm(log[f"sensors/{sensor}/wrench_measured"][:, :3], axis=1)
+    return float(np.sqrt(np.mean(force ** 2)))
 
 
 def cyclictest(period_us: int, duration_s: float) -> dict:
@@ -90,6 +97,7 @@ def main() -> int:
     parser.add_argument("--json", help="write every number here")
     args = parser.parse_args()
     from exoctl import scenarios
+    from exoctl.sim.log import Log
 
     print(f"kernel {os.uname().release}; loop on CPU {RUNNER_CPU}, device sim on CPU {DEVICE_CPU}, "
           f"SCHED_FIFO {PRIORITY}; {args.duration:g} s per run")
@@ -100,13 +108,15 @@ def main() -> int:
             config = scenarios.load(scenario, settings)
             period_us = round(config["plant"]["control_period_s"] * 1e6)
             started = time.time()
-            _, simulated = scenarios.evaluate(config)
+            result, simulated = scenarios.evaluate(config)
+            simulated_log = next(iter(result["logs"].values()))
             print(f"\n{scenario} ({period_us} us; in-process simulation {time.time() - started:.0f} s)")
             for load in (False, True):
                 spinner = busy(DEVICE_CPU) if load else None
                 try:
                     floor = cyclictest(period_us, args.duration)
-                    metrics, sessions = device_run(scenario, settings, Path(tmp) / f"{scenario}-{load}")
+                    folder = Path(tmp) / f"{scenario}-{load}"
+                    metrics, sessions = device_run(scenario, settings, folder)
                 finally:
                     if spinner is not None:
                         os.killpg(spinner.pid, signal.SIGKILL)
@@ -116,6 +126,10 @@ def main() -> int:
                        "loop": loop, "link": link, "device": sessions[0] if sessions else None,
                        "supervisor_final_level": metrics["supervisor_final_level"],
                        "metrics": {str(k): (metric(metrics, k), metric(simulated, k)) for k in METRICS[scenario]}}
+                device_log = Log.load(folder / "log.h5")
+                for sensor in SENSORS[scenario]:
+                    row["metrics"][f"interaction_force_rms_n/{sensor}"] = (
+                        interaction_force_rms(device_log, sensor), interaction_force_rms(simulated_log, sensor))
                 results.append(row)
                 w, c = loop["wakeup_latency_us"], loop["compute_us"]
                 print(f"  load {'on CPU %d' % DEVICE_CPU if load else 'none':9s} cyclictest p50/p99/p99.9/max "
@@ -123,7 +137,8 @@ def main() -> int:
                       f"{floor['later_than_period']} of {floor['samples']} later than the period")
                 print(f"  {'':14s} runner     p50/p99/p99.9/max {w['p50']:.0f}/{w['p99']:.0f}/{w['p999']:.0f}/"
                       f"{w['max']:.0f} us, deadline misses {loop['deadline_misses']} of {loop['cycles']}; "
-                      f"compute p99.9 {c['p999']:.1f} us ({c['p999'] / period_us * 100:.1f} % of the period)")
+                      f"compute p99.9 {c['p999']:.1f} us ({c['p999'] / period_us * 100:.1f} % of the period), "
+                      f"send p99.9 {loop['send_us']['p999']:.1f} us")
                 if sessions:
                     rt = sessions[0]["round_trip_us"]
                     print(f"  {'':14s} round trip p50/p99/max {rt['p50']:.0f}/{rt['p99']:.0f}/{rt['max']:.0f} us; "

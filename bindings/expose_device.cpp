@@ -64,6 +64,9 @@ nb::dict endpoint_counters(const device::EndpointCounters& c) {
   nb::dict d;
   d["states_sent"] = c.states_sent;
   d["states_dropped"] = c.states_dropped;
+  d["states_duplicated"] = c.states_duplicated;
+  d["states_held_back"] = c.states_held_back;
+  d["states_corrupted"] = c.states_corrupted;
   d["commands"] = c.commands;
   d["late_commands"] = c.late_commands;
   d["corrupt_commands"] = c.corrupt_commands;

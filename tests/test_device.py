@@ -150,3 +150,29 @@ def test_ctrl_c_ends_the_run_through_the_hold_and_keeps_the_log(tmp_path):
     hold = Log.load(tmp_path / "run" / "log.h5")["link/hold"]
     assert len(hold) == cycles
     assert list(hold[-10:]) == [1.0] * 10 and hold[0] == 0.0  # the last 10 cycles (stop_cycles) held
+
+
+# Each link fault the device sim injects (seeded: the same draws each run), against what the
+# runner counted. One state per period at 1 ms, 3.2 s: a dropped, corrupted or held-back state
+# leaves a gap (lost) in the cycle it was due; a held-back one arrives after the next (reordered);
+# a duplicate is counted once more. The last state or two may fall after the runner's last cycle.
+@pytest.mark.parametrize("option, device_count, runner_counts", [
+    ("--link-loss", "states_dropped", {"lost": 1}),
+    ("--link-corrupt", "states_corrupted", {"corrupt": 1, "lost": 1}),
+    ("--link-duplicate", "states_duplicated", {"duplicated": 1}),
+    ("--link-reorder", "states_held_back", {"reordered": 1, "lost": 1}),
+])
+def test_each_injected_link_fault_is_counted_by_the_runner(tmp_path, option, device_count, runner_counts):
+    with device_sim("exoul7-admittance", EXO, option, "0.02") as (url, process):
+        # The tolerance of a VM stall (see the first test): the counts are the point here.
+        assert run_on_device(url, "exoul7-admittance", EXO, tmp_path / "run", "--link-tolerance-cycles", "100") == 0
+        served = sessions(process)
+    link = json.loads((tmp_path / "run" / "metrics.json").read_text())["link"]
+    injected = served[0][device_count]
+    assert 30 <= injected <= 100  # 2 % of 3200
+    for key, per_fault in runner_counts.items():
+        assert injected * per_fault - 2 <= link[key] <= injected * per_fault, (key, link, served[0])
+    for key in {"lost", "corrupt", "duplicated", "reordered"} - set(runner_counts):
+        assert link[key] == 0, (key, link)
+    assert not link["lost_link"]
+

@@ -159,17 +159,20 @@ void DeviceEndpoint::compute(const Measurement& measurement, Eigen::Ref<Eigen::V
         const auto bit = static_cast<std::size_t>(uniform_(rng_) * static_cast<double>(8 * size)) % (8 * size);
         state_bytes_[bit / 8] ^= static_cast<std::uint8_t>(1u << (bit % 8));
         injected_ += kCorrupt;
+        ++counters_.states_corrupted;
       }
       const bool hold_back = !holding_back_ && uniform_(rng_) < f.reorder;
       if (hold_back) {
         std::copy(state_bytes_.begin(), state_bytes_.begin() + static_cast<long>(size), held_bytes_.begin());
         holding_back_ = true;
         injected_ += kHeldBack;
+        ++counters_.states_held_back;
       } else {
         send_state(state_bytes_.data(), size);
         if (uniform_(rng_) < f.duplicate) {
           send_state(state_bytes_.data(), size);
           injected_ += kDuplicated;
+          ++counters_.states_duplicated;
         }
         if (holding_back_) {  // the one held back, after this newer one
           send_state(held_bytes_.data(), size);

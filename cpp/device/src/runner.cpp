@@ -140,7 +140,8 @@ LogLayout DeviceRunner::layout(const Controller& controller) const {
   }
   out.add("loop/wakeup_latency_us", 1, "us", "", scalar(wakeup_latency_us_));
   out.add("loop/wait_us", 1, "us", "", scalar(wait_us_));
-  out.add("loop/compute_us", 1, "us", "", scalar(compute_us_));
+  out.add("loop/compute_us", 1, "us, state in hand to command encoded", "", scalar(compute_us_));
+  out.add("loop/send_us", 1, "us, the send system call", "", scalar(send_us_));
   out.add("loop/deadline_miss", 1, "1: the command left after the cycle's end", "", scalar(deadline_miss_));
   out.add("link/events", 1, "bit mask of LinkEvent", "", scalar(link_events_));
   out.add("link/state_sequence", 1, "sequence number of the state used", "", scalar(state_sequence_));
@@ -255,12 +256,14 @@ void DeviceRunner::loop(Controller& controller, std::size_t cycles, const std::a
     command_.mode = hold ? CommandMode::hold : CommandMode::torque;
     command_.tau = tau;
     const std::size_t bytes = encode_command(command_, shape_, command_bytes_.data());
+    const timespec encoded = monotonic_now();
     if (socket_.send(command_bytes_.data(), bytes)) ++result.sent;
     const timespec sent = monotonic_now();
     if (hold_left > 0) --hold_left;
     wakeup_latency_us_ = static_cast<double>(ns_between(scheduled, woke)) * 1e-3;
     wait_us_ = static_cast<double>(ns_between(woke, got)) * 1e-3;
-    compute_us_ = static_cast<double>(ns_between(got, sent)) * 1e-3;
+    compute_us_ = static_cast<double>(ns_between(got, encoded)) * 1e-3;
+    send_us_ = static_cast<double>(ns_between(encoded, sent)) * 1e-3;
     deadline_miss_ = after(sent, add_ns(scheduled, period_ns)) ? 1.0 : 0.0;
     link_events_ = events;
     hold_ = hold ? 1.0 : 0.0;

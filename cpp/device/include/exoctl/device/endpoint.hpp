@@ -54,7 +54,8 @@ struct EndpointParams {
 
 /// What the device saw over a session.
 struct EndpointCounters {
-  std::uint64_t states_sent = 0, states_dropped = 0;  ///< dropped: by an injected fault
+  std::uint64_t states_sent = 0;  ///< datagrams, duplicates included
+  std::uint64_t states_dropped = 0, states_duplicated = 0, states_held_back = 0, states_corrupted = 0;  ///< injected
   std::uint64_t commands = 0, late_commands = 0, corrupt_commands = 0;
   std::uint64_t pacing_misses = 0;
   double pacing_late_max = 0;       ///< s

@@ -13,8 +13,8 @@
 //                Each cycle's row goes through a lock-free ring (RowRing) to a logger thread;
 //                a full ring drops the row and counts it, it never blocks the loop.
 // Timing per cycle, in the log: wake-up latency (woken minus scheduled), the wait for the state,
-// compute (state in hand to command sent: exoctl's own work), and a deadline miss (the command
-// left after the cycle's scheduled end).
+// compute (state in hand to command encoded: exoctl's own work: controller, supervisor, codec),
+// the send (the kernel's), and a deadline miss (the command left after the cycle's scheduled end).
 //
 // The cycle's phase: each cycle is scheduled a quarter period before its state is due (the phase
 // of the first state that arrives) and waits for it until a quarter period after it was due; the
@@ -119,7 +119,7 @@ class DeviceRunner {
   std::vector<std::uint8_t> command_bytes_;
   std::uint64_t sensor_counter_ = 0;
   // The cycle's values for the log.
-  double cycle_time_ = 0, wakeup_latency_us_ = 0, wait_us_ = 0, compute_us_ = 0, deadline_miss_ = 0;
+  double cycle_time_ = 0, wakeup_latency_us_ = 0, wait_us_ = 0, compute_us_ = 0, send_us_ = 0, deadline_miss_ = 0;
   double link_events_ = 0, state_sequence_ = 0, device_status_ = 0, hold_ = 0;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> log_;
 };
