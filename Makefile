@@ -58,8 +58,9 @@ wheel-test: $(STAMP)
 	  test -f run/report.html && test -f run/log.h5 && rm -rf "$$PWD"
 
 # The C++ tests and a short run of every fuzz target under ASan + UBSan (benchmarks/CMakeLists.txt);
-# .ci/run runs it after `make test`. libFuzzer comes with Debian's clang (libclang-rt-dev); pinocchio's
-# CMake package asks for OpenMP, which clang finds in libomp-dev.
+# not in .ci/run: CI with it does not fit in 25 minutes on the 2-core machine (BENCHMARKS.md).
+# libFuzzer comes with Debian's clang (libclang-rt-dev); pinocchio's CMake package asks for OpenMP,
+# which clang finds in libomp-dev.
 system-deps: sanitize-system-deps
 sanitize-system-deps:
 	@dpkg -s clang libclang-rt-dev libomp-dev > /dev/null 2>&1 || \

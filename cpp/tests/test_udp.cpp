@@ -46,7 +46,15 @@ class FakeDevice {
 
   UdpSocket& socket() { return socket_; }
   int answered() const { return answered_.load(); }
-  void start() { thread_ = std::thread([this] { run(); }); }
+  // Returns once the thread runs: its start allocates (under ASan, pthread_getattr_np in ASan's
+  // thread set-up), which must not land in the controller's first no-malloc scope.
+  void start() {
+    thread_ = std::thread([this] {
+      running_.store(true);
+      run();
+    });
+    while (!running_.load()) std::this_thread::yield();
+  }
   void stop() {
     stop_.store(true);
     if (thread_.joinable()) thread_.join();
@@ -85,7 +93,7 @@ class FakeDevice {
   CommandPacket command_;
   std::vector<std::uint8_t> out_, in_;
   std::atomic<int> answered_{0};
-  std::atomic<bool> stop_{false};
+  std::atomic<bool> running_{false}, stop_{false};
   std::thread thread_;
 };
 
