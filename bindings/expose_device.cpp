@@ -162,7 +162,8 @@ void expose_device(nb::module_& parent) {
       .def(nb::init<>())
       .def_rw("period", &RunnerParams::period)
       .def_rw("realtime", &RunnerParams::realtime)
-      .def_rw("link_tolerance_cycles", &RunnerParams::link_tolerance_cycles)
+      .def_rw("link_tolerance", &RunnerParams::link_tolerance)
+      .def("link_tolerance_cycles", [](const RunnerParams& p) { return link_tolerance_cycles(p); })
       .def_rw("handshake_timeout", &RunnerParams::handshake_timeout)
       .def_rw("stop_cycles", &RunnerParams::stop_cycles)
       .def_rw("ring_rows", &RunnerParams::ring_rows);

@@ -53,10 +53,11 @@ def within(device_value, simulated, fraction):
 
 def test_lexos_on_the_device_sim_matches_the_simulation(tmp_path, capsys):
     # This VM stalls a real-time thread for up to ~20 ms now and then (seen once in five runs
-    # here): a tolerance of 30 ms keeps such a stall from a safe stop that would end the comparison.
+    # under load here): a tolerance of 30 ms keeps such a stall from a safe stop that would end
+    # the comparison.
     with device_sim("lexos-force-position", LEXOS) as (url, process):
         assert run_on_device(url, "lexos-force-position", LEXOS, tmp_path / "run",
-                             "--link-tolerance-cycles", "100") == 0
+                             "--link-tolerance-ms", "30") == 0
         served = sessions(process)
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
     _, simulated = scenarios.evaluate(scenarios.load("lexos-force-position", LEXOS))
@@ -73,6 +74,25 @@ def test_lexos_on_the_device_sim_matches_the_simulation(tmp_path, capsys):
     assert metrics["supervisor_final_level"]["run"] in ("running", "degraded")
     assert len(served) == 1 and served[0]["watchdog_cycles"] == 0
     assert {"config.toml", "log.h5", "metrics.json", "report.html"} <= {p.name for p in (tmp_path / "run").iterdir()}
+
+
+def test_exoul7_admittance_on_the_device_sim_matches_the_simulation(tmp_path):
+    import numpy as np
+
+    from exoctl.sim.log import Log
+
+    with device_sim("exoul7-admittance", EXO) as (url, process):
+        assert run_on_device(url, "exoul7-admittance", EXO, tmp_path / "run", "--link-tolerance-ms", "30") == 0
+        sessions(process)
+    result, _ = scenarios.evaluate(scenarios.load("exoul7-admittance", EXO))
+    simulated, on_device = result["logs"]["pid-admittance"], Log.load(tmp_path / "run" / "log.h5")
+    assert len(on_device.time) == len(simulated.time) == 3200
+    for sensor in ("upper_arm_sensor", "forearm_sensor", "handle_sensor"):
+        # What each side's controller measured (a device has no true force), RMS of |F|.
+        rms = [float(np.sqrt(np.mean(np.sum(log[f"sensors/{sensor}/wrench_measured"][:, :3] ** 2, axis=1))))
+               for log in (on_device, simulated)]
+        assert within(rms[0], rms[1], 0.25), (sensor, rms)
+        assert rms[1] > 0.5  # the human moves the arm: forces of newtons, not noise
 
 
 def test_a_silence_brings_the_hold_on_both_sides_and_is_counted(tmp_path):
@@ -165,7 +185,7 @@ def test_ctrl_c_ends_the_run_through_the_hold_and_keeps_the_log(tmp_path):
 def test_each_injected_link_fault_is_counted_by_the_runner(tmp_path, option, device_count, runner_counts):
     with device_sim("exoul7-admittance", EXO, option, "0.02") as (url, process):
         # The tolerance of a VM stall (see the first test): the counts are the point here.
-        assert run_on_device(url, "exoul7-admittance", EXO, tmp_path / "run", "--link-tolerance-cycles", "100") == 0
+        assert run_on_device(url, "exoul7-admittance", EXO, tmp_path / "run", "--link-tolerance-ms", "30") == 0
         served = sessions(process)
     link = json.loads((tmp_path / "run" / "metrics.json").read_text())["link"]
     injected = served[0][device_count]

@@ -145,6 +145,19 @@ TEST(DeviceLoop, EveryAppliedTorqueAnswersTheStateOfItsPeriodAndNeitherCycleAllo
   EXPECT_EQ(device.endpoint().counters().watchdog_cycles, 0u);
 }
 
+TEST(DeviceLoop, TheLinkToleranceIsTheWholeCyclesOfItsTime) {
+  RunnerParams p;
+  p.period = 3e-4;
+  EXPECT_EQ(link_tolerance_cycles(p), 33);  // the default 10 ms
+  p.link_tolerance = 33 * 3e-4;              // just 33 periods (9.9 ms): 33, not 32 by rounding
+  EXPECT_EQ(link_tolerance_cycles(p), 33);
+  p.link_tolerance = 33 * 3e-4 - 1e-6;       // just under
+  EXPECT_EQ(link_tolerance_cycles(p), 32);
+  p.period = 1e-3;
+  p.link_tolerance = 0.01;
+  EXPECT_EQ(link_tolerance_cycles(p), 10);
+}
+
 TEST(DeviceLoop, AMismatchedControllerIsRefusedWithTheFirstDifferingField) {
   Device device(device_params(), 10);
   device.start();

@@ -30,6 +30,7 @@ struct Datagram {
 struct Cycle {
   std::vector<Datagram> datagrams;
   int delay_ms = 0;  // before sending; the controller then waits inside read_cycle
+  std::vector<Datagram> after_delay = {};  // sent delay_ms after `datagrams` (which go at once)
 };
 
 // Answers the command of cycle k (its sequence number) with script[k]'s datagrams, then counts
@@ -63,8 +64,10 @@ class FakeDevice {
         continue;
       }
       const Cycle& cycle = script_[command_.sequence];
+      const bool split = !cycle.after_delay.empty();
+      if (split) for (const Datagram& d : cycle.datagrams) send(d);
       if (cycle.delay_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(cycle.delay_ms));
-      for (const Datagram& d : cycle.datagrams) send(d);
+      for (const Datagram& d : split ? cycle.after_delay : cycle.datagrams) send(d);
       answered_.store(static_cast<int>(command_.sequence) + 1);
     }
   }
@@ -162,6 +165,36 @@ TEST(Udp, EachLinkFaultIsReportedInTheCycleItHappens) {
   EXPECT_EQ(receiver.state().sequence, 112u);
   EXPECT_DOUBLE_EQ(receiver.state().q[0], 0.112);
   EXPECT_FALSE(monitor.link_down());
+}
+
+// After a late state the next cycle must not stop at its predecessor: 101 comes late, in cycle 2,
+// while 102 is still on its way; cycle 2 waits for 102 and uses it, and cycle 3 is on time again.
+// (A cycle that stopped at the late one would read every later state a cycle behind.)
+TEST(Udp, ALateStateDoesNotEndTheWaitForTheCyclesOwn) {
+  using D = Datagram;
+  FakeDevice device({{{{D::state, 100}}}, {{}}, {{{D::state, 101}}, 20, {{D::state, 102}}}, {{{D::state, 103}}}});
+  UdpSocket controller;
+  controller.connect(device.socket().port());
+  device.socket().connect(controller.port());
+  LinkMonitor monitor(5);
+  StateReceiver receiver(controller, kShape, monitor);
+  CommandPacket command = make_command(kShape);
+  std::vector<std::uint8_t> out(command_bytes(kShape));
+  device.start();
+  std::vector<std::uint32_t> events, used;
+  for (std::uint32_t k = 0; k < 4; ++k) {
+    command.sequence = k;
+    ASSERT_TRUE(controller.send(out.data(), encode_command(command, kShape, out.data())));
+    if (k != 2) {
+      while (device.answered() <= static_cast<int>(k)) std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    const bool silent_cycle = k == 1;
+    events.push_back(receiver.read_cycle(add_ns(monotonic_now(), silent_cycle ? 2'000'000 : 2'000'000'000)));
+    used.push_back(receiver.state().sequence);
+  }
+  device.stop();
+  EXPECT_EQ(events, (std::vector<std::uint32_t>{0, kLinkSilent, kLinkLate, 0}));
+  EXPECT_EQ(used, (std::vector<std::uint32_t>{100, 100, 102, 103}));
 }
 
 TEST(Udp, ASilentCycleKeepsTheLastState) {

@@ -118,7 +118,7 @@ def _run(args) -> int:
 
         device.check_kind(config)
         on_device = device.OnDevice(args.device, priority=args.priority, cpu=args.cpu,
-                                    link_tolerance_cycles=args.link_tolerance_cycles)
+                                    link_tolerance_s=args.link_tolerance_ms * 1e-3)
     out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
     if args.out is None:
         out.parent.mkdir(exist_ok=True)
@@ -695,8 +695,8 @@ def _parser() -> argparse.ArgumentParser:
                      help="SCHED_FIFO priority of the device loop, 0: an ordinary thread (default %(default)s)")
     run.add_argument("--cpu", type=int, default=defaults.realtime.cpu,
                      help="CPU the device loop is pinned to, -1: not pinned (default %(default)s)")
-    run.add_argument("--link-tolerance-cycles", type=int, default=defaults.link_tolerance_cycles,
-                     help="silent cycles in a row before the link is lost (default %(default)s)")
+    run.add_argument("--link-tolerance-ms", type=float, default=defaults.link_tolerance * 1e3,
+                     help="ms of silent cycles in a row before the link is lost (default %(default)g)")
     run.set_defaults(run=_run)
     rep = commands.add_parser("report", help="rebuild a run folder's figures and report.html from its log")
     rep.add_argument("folder")

@@ -82,17 +82,17 @@ class OnDevice:
 
     def __init__(self, url: str, priority: int = RUNNER_DEFAULTS.realtime.priority,
                  cpu: int = RUNNER_DEFAULTS.realtime.cpu,
-                 link_tolerance_cycles: int = RUNNER_DEFAULTS.link_tolerance_cycles,
+                 link_tolerance_s: float = RUNNER_DEFAULTS.link_tolerance,
                  handshake_timeout_s: float = RUNNER_DEFAULTS.handshake_timeout):
         self.url = url
         self.ip, self.port = parse_address(url, "--device")
         if not 0 <= priority <= 99:
             raise ConfigError(f"--priority must be in [0, 99], got {priority}")
-        if link_tolerance_cycles < 0:
-            raise ConfigError(f"--link-tolerance-cycles must be >= 0, got {link_tolerance_cycles}")
+        if not link_tolerance_s >= 0:
+            raise ConfigError(f"--link-tolerance-ms must be >= 0, got {link_tolerance_s * 1e3:g}")
         self.params = _core.device.RunnerParams()
         self.params.realtime.priority, self.params.realtime.cpu = priority, cpu
-        self.params.link_tolerance_cycles = link_tolerance_cycles
+        self.params.link_tolerance = link_tolerance_s
         self.params.handshake_timeout = handshake_timeout_s
         self.sessions: dict[str, dict] = {}
         self.stopped = False
@@ -114,7 +114,7 @@ class OnDevice:
         if safety is not None:
             params = safety.params(robot, dt, plant.actuated, plant.config.sensors.full_scale)
             # A silent cycle is a stale sample: the supervisor's tolerance is the link's.
-            params.stale_cycles = self.params.link_tolerance_cycles
+            params.stale_cycles = self.params.link_tolerance_cycles()
             runner.set_supervisor(_core.SafetySupervisor(params), str(robot.mjcf_path),
                                   [s.name for s in robot.sensors])
         cycles = int(round(duration / dt))

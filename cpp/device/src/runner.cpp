@@ -71,13 +71,14 @@ DeviceRunner::DeviceRunner(const std::string& ip, std::uint16_t port, Descriptio
       shape_{expected.joints, expected.actuators, expected.sensors},
       sensor_names_(std::move(sensor_names)),
       socket_(0, ip == "127.0.0.1" ? "127.0.0.1" : "0.0.0.0"),
-      monitor_(p_.link_tolerance_cycles),
+      monitor_(link_tolerance_cycles(p_)),
       receiver_(socket_, shape_, monitor_),
       step_(expected.joints, std::move(actuated)),
       measurement_(expected.joints, expected.sensors, expected.actuators),
       command_(make_command(shape_)),
       command_bytes_(command_bytes(shape_)) {
   params::require(p_.period > 0, "the period must be > 0 s");
+  params::require(p_.link_tolerance >= 0, "the link tolerance must be >= 0 s");
   params::require(p_.handshake_timeout > 0, "the handshake timeout must be > 0 s");
   params::require(p_.stop_cycles >= 1, "stop_cycles must be >= 1");
   params::require(p_.realtime.priority >= 0 && p_.realtime.priority <= 99, "the priority must be in [0, 99]");

@@ -137,20 +137,20 @@ bool StateReceiver::take(std::size_t size, bool oversize) noexcept {
   if (!has_state_) sequence_offset_ = sequence - cycle_;
   state_ = incoming_;  // same sizes: a copy, no allocation
   has_state_ = true;
-  return true;
+  return !late;
 }
 
 std::uint32_t StateReceiver::read_cycle(const timespec& deadline) noexcept {
-  bool fresh = false;
+  bool on_time = false;  // a late state is used too, but the cycle's own may still come
   for (;;) {
     std::size_t size = 0;
     for (;;) {
       const UdpSocket::Receive got = socket_.receive(buffer_.data(), buffer_.size(), size);
       if (got == UdpSocket::Receive::none) break;
       if (got == UdpSocket::Receive::error) break;  // e.g. an ICMP "port unreachable": reported once
-      fresh = take(size, got == UdpSocket::Receive::oversize) || fresh;
+      on_time = take(size, got == UdpSocket::Receive::oversize) || on_time;
     }
-    if (fresh || !socket_.wait_readable(deadline)) break;
+    if (on_time || !socket_.wait_readable(deadline)) break;
   }
   ++cycle_;
   return monitor_.end_cycle();

@@ -19,7 +19,8 @@
 // The cycle's phase: each cycle is scheduled a quarter period before its state is due (the phase
 // of the first state that arrives) and waits for it until a quarter period after it was due; the
 // command goes out as soon as the state is in (the round trip is the device's wait).
-// The link: more than link_tolerance_cycles silent cycles in a row is a lost link. From then on
+// The link: silent cycles in a row for more than link_tolerance (the cycles of that many seconds,
+// floor) is a lost link (Franka's rule of consecutive lost packets, in time). From then on
 // every command asks for the device's own damped hold (mode hold), and the supervisor, whose
 // stale-sample tolerance is the link's, is in its safe stop. A stop request (Ctrl-C) sends hold
 // commands for stop_cycles cycles, then the loop ends.
@@ -56,11 +57,16 @@ struct RealTimeStatus {
 struct RunnerParams {
   double period = 1e-3;          ///< s, the device's and the controller's
   RealTimeParams realtime;
-  int link_tolerance_cycles = 10;  ///< silent cycles tolerated before the link is lost
+  double link_tolerance = 0.01;    ///< s of silent cycles tolerated before the link is lost, >= 0
   double handshake_timeout = 2.0;  ///< s to wait for the welcome, and for the first state
   int stop_cycles = 10;            ///< hold cycles sent after a stop request before the loop ends
   std::size_t ring_rows = 16384;   ///< rows the ring holds for the logger thread
 };
+
+/// The silent cycles p.link_tolerance tolerates at p.period (the whole cycles of it).
+inline int link_tolerance_cycles(const RunnerParams& p) noexcept {
+  return static_cast<int>(p.link_tolerance / p.period + 1e-6);
+}
 
 struct RunnerResult {
   std::size_t cycles = 0;  ///< cycles run (the log's rows, with the dropped ones zero)

@@ -71,8 +71,9 @@ class StateReceiver {
   /// States of `shape` on `socket` (connected to the device), judged by `monitor`.
   StateReceiver(UdpSocket& socket, const Shape& shape, LinkMonitor& monitor);
 
-  /// One cycle's reading: takes every datagram waiting and, until one is a fresh state, waits
-  /// for more until `deadline` (CLOCK_MONOTONIC). Closes the
+  /// One cycle's reading: takes every datagram waiting and, until one is the cycle's own fresh
+  /// state (a late one is kept, but the cycle's may follow it), waits for more until `deadline`
+  /// (CLOCK_MONOTONIC). Closes the
   /// monitor's cycle and returns its events (LinkEvent bits). state() holds the newest fresh
   /// state; a cycle without one leaves the last.
   std::uint32_t read_cycle(const timespec& deadline) noexcept;
@@ -82,7 +83,7 @@ class StateReceiver {
   const StatePacket& state() const noexcept { return state_; }
 
  private:
-  // Classifies one datagram; true if it was a fresh state.
+  // Classifies one datagram; true if it was a fresh state on time (a fresh late one is kept, false).
   bool take(std::size_t size, bool oversize) noexcept;
 
   UdpSocket& socket_;
