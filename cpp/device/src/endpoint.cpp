@@ -1,6 +1,5 @@
 #include "exoctl/device/endpoint.hpp"
 
-#include <cerrno>
 #include <stdexcept>
 
 #include "exoctl/params.hpp"
@@ -8,17 +7,6 @@
 namespace exoctl::device {
 
 namespace {
-
-constexpr std::int64_t kNsPerS = 1000000000;
-
-std::int64_t ns_between(const timespec& from, const timespec& to) noexcept {
-  return (static_cast<std::int64_t>(to.tv_sec) - from.tv_sec) * kNsPerS + (to.tv_nsec - from.tv_nsec);
-}
-
-void sleep_until(const timespec& deadline) noexcept {
-  while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &deadline, nullptr) == EINTR) {
-  }
-}
 
 enum Injected : std::uint32_t { kLost = 1, kDuplicated = 2, kHeldBack = 4, kCorrupt = 8, kSilent = 16 };
 

@@ -17,15 +17,6 @@ namespace {
 
 constexpr std::int64_t kNsPerS = 1000000000;
 
-std::int64_t ns_between(const timespec& from, const timespec& to) noexcept {
-  return (static_cast<std::int64_t>(to.tv_sec) - from.tv_sec) * kNsPerS + (to.tv_nsec - from.tv_nsec);
-}
-
-void sleep_until(const timespec& deadline) noexcept {
-  while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &deadline, nullptr) == EINTR) {
-  }
-}
-
 // Asks for what RealTimeParams names, on the calling thread; what is refused is a warning.
 RealTimeStatus enter_realtime(const RealTimeParams& p) noexcept {
   RealTimeStatus status;

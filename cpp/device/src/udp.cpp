@@ -174,4 +174,13 @@ bool after(const timespec& a, const timespec& b) noexcept {
   return a.tv_sec != b.tv_sec ? a.tv_sec > b.tv_sec : a.tv_nsec > b.tv_nsec;
 }
 
+std::int64_t ns_between(const timespec& from, const timespec& to) noexcept {
+  return (static_cast<std::int64_t>(to.tv_sec) - from.tv_sec) * 1000000000 + (to.tv_nsec - from.tv_nsec);
+}
+
+void sleep_until(const timespec& deadline) noexcept {
+  while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &deadline, nullptr) == EINTR) {
+  }
+}
+
 }  // namespace exoctl::device

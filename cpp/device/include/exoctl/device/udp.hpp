@@ -102,5 +102,9 @@ timespec add_ns(timespec t, std::int64_t ns) noexcept;
 timespec monotonic_now() noexcept;
 /// Whether `a` is after `b`.
 bool after(const timespec& a, const timespec& b) noexcept;
+/// Nanoseconds from `from` to `to`.
+std::int64_t ns_between(const timespec& from, const timespec& to) noexcept;
+/// Sleeps until CLOCK_MONOTONIC reaches `deadline` (clock_nanosleep TIMER_ABSTIME, again on EINTR).
+void sleep_until(const timespec& deadline) noexcept;
 
 }  // namespace exoctl::device
