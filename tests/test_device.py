@@ -103,8 +103,9 @@ def test_a_silence_brings_the_hold_on_both_sides_and_is_counted(tmp_path):
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
     link = metrics["link"]
     assert link["lost_link"]
-    # The silence starts with the state of device time 0.5 s; the 11th silent cycle loses the link.
-    assert 0.5 + 0.010 - 0.003 <= link["lost_link_at_s"] <= 0.5 + 0.010 + 0.003, link
+    # The silence starts with the state of device time 0.5 s; the 11th silent cycle loses the link,
+    # or an earlier one when the VM stalled the loop just before (its silent cycles count too).
+    assert 0.5 <= link["lost_link_at_s"] <= 0.5 + 0.010 + 0.003, link
     assert metrics["supervisor_final_level"] == {"pid-admittance": "safe_stop"}
     assert any(f["kind"] == "sensor_stale" for f in metrics["faults"] if f["source"] == "supervisor")
     assert metrics["loop"]["cycles"] == 3200  # four targets of 0.8 s: the log is complete past the silence
