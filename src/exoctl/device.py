@@ -20,8 +20,7 @@ import numpy as np
 
 from exoctl import _core
 from exoctl.errors import ConfigError
-from exoctl.scenarios.runners import measured_task_position, safety_setup
-from exoctl.safety import SafetyConfig
+from exoctl.scenarios.runners import measured_task_position, safety_config, safety_setup
 from exoctl.sim.log import Channel, Log
 
 # Scenario kinds whose runner takes an `execute` (the regulation study is a batch of short runs).
@@ -193,8 +192,7 @@ class ServeAsDevice:
         p = _core.device.EndpointParams()
         p.description = description(plant)
         p.actuated = plant.actuated
-        safety = SafetyConfig(**{k: v for k, v in config["safety"].items() if k != "enabled"})
-        p.hold_damping = safety.params(plant.robot, plant.config.control_period, p.actuated,
+        p.hold_damping = safety_config(config).params(plant.robot, plant.config.control_period, p.actuated,
                                        plant.config.sensors.full_scale).hold_damping
         p.watchdog = self.watchdog_s
         link = _core.device.LinkFaults()

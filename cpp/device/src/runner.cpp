@@ -174,7 +174,7 @@ RunnerResult DeviceRunner::run(Controller& controller, std::size_t cycles, const
     try {
       // Last before the loop: the device's clock and watchdog start at its welcome.
       handshake();
-      loop(controller, cycles, stop, ring, result);
+      loop(controller, layout, cycles, stop, ring, result);
     } catch (const std::exception& e) {
       failure = e.what();
     }
@@ -188,9 +188,8 @@ RunnerResult DeviceRunner::run(Controller& controller, std::size_t cycles, const
   return result;
 }
 
-void DeviceRunner::loop(Controller& controller, std::size_t cycles, const std::atomic<bool>& stop, RowRing& ring,
-                        RunnerResult& result) noexcept {
-  const LogLayout layout = this->layout(controller);  // its writers are set up before the first cycle
+void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::size_t cycles,
+                        const std::atomic<bool>& stop, RowRing& ring, RunnerResult& result) noexcept {
   const auto period_ns = static_cast<std::int64_t>(p_.period * kNsPerS + 0.5);
   // Cycles a quarter period before each state is due (cycle 0 at once, with the state in hand):
   // the states that waited since the welcome are dropped first (they are old, and they would not

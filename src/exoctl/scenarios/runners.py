@@ -40,12 +40,16 @@ def plant_config(config: dict, robot: str, q0, human: bool = True, plane=None, *
                            seed=config["scenario"]["seed"], **overrides)
 
 
+def safety_config(config: dict) -> SafetyConfig:
+    """The configuration's safety limits, whether the supervisor is on or not."""
+    return SafetyConfig(**{k: v for k, v in config["safety"].items() if k != "enabled"})
+
+
 def safety_setup(config: dict):
     """(SafetyConfig or None, [FaultSpec]) of a validated configuration."""
     faults = [FaultSpec(f["kind"], f["time_s"], f.get("param"), f.get("duration_s"), f["index"])
               for f in config.get("faults", [])]
-    s = config["safety"]
-    safety = SafetyConfig(**{k: v for k, v in s.items() if k != "enabled"}) if s["enabled"] == "on" else None
+    safety = safety_config(config) if config["safety"]["enabled"] == "on" else None
     return safety, faults
 
 

@@ -107,8 +107,8 @@ class DeviceRunner {
   LogLayout layout(const Controller& controller) const;
   void handshake();
   // The loop, on the real-time thread.
-  void loop(Controller& controller, std::size_t cycles, const std::atomic<bool>& stop, RowRing& ring,
-            RunnerResult& result) noexcept;
+  void loop(Controller& controller, const LogLayout& layout, std::size_t cycles, const std::atomic<bool>& stop,
+            RowRing& ring, RunnerResult& result) noexcept;
 
   RunnerParams p_;
   std::string ip_;
