@@ -19,7 +19,7 @@ from pathlib import Path
 
 from exoctl.scenarios import report
 from exoctl.scenarios.runners import RUNNERS
-from exoctl.scenarios.schema import ConfigError, apply_override, parse_file, to_toml, validate
+from exoctl.scenarios.schema import ConfigError, apply_override, find_file, parse_file, shipped_files, to_toml, validate
 
 DATA = Path(__file__).parent / "data"
 
@@ -29,20 +29,12 @@ __all__ = ["ConfigError", "describe", "evaluate", "list_scenarios", "load", "loa
 
 def list_scenarios() -> dict[str, str]:
     """Shipped scenario names and descriptions."""
-    out = {}
-    for path in sorted(DATA.glob("*.toml")):
-        out[path.stem] = parse_file(path).get("scenario", {}).get("description", "")
-    return out
+    return shipped_files(DATA, "scenario")
 
 
 def load(name_or_path: str, overrides: list[str] = (), faults: list[str] = ()) -> dict:
     """A validated scenario; overrides are `KEY=VALUE`, faults `KIND@TIME[:PARAM[:DURATION]]`."""
-    path = DATA / f"{name_or_path}.toml"
-    if not path.is_file():
-        path = Path(name_or_path)
-        if not path.is_file():
-            known = ", ".join(list_scenarios())
-            raise ConfigError(f"unknown scenario '{name_or_path}': not a shipped scenario ({known}) and no such file")
+    path = find_file(name_or_path, DATA, "scenario")
     raw = parse_file(path)
     for assignment in overrides:
         raw = apply_override(raw, assignment)

@@ -157,6 +157,22 @@ def _validate_table(prefix: str, spec: dict, raw: dict) -> dict:
     return out
 
 
+def shipped_files(data: Path, table: str) -> dict[str, str]:
+    """Names and descriptions of the TOML files shipped in `data` (`[table].description`)."""
+    return {p.stem: parse_file(p).get(table, {}).get("description", "") for p in sorted(data.glob("*.toml"))}
+
+
+def find_file(name_or_path: str, data: Path, table: str) -> Path:
+    """A shipped file by name, or else a path; ConfigError naming the shipped ones otherwise."""
+    path = data / f"{name_or_path}.toml"
+    if path.is_file():
+        return path
+    if Path(name_or_path).is_file():
+        return Path(name_or_path)
+    known = ", ".join(shipped_files(data, table))
+    raise ConfigError(f"unknown {table} '{name_or_path}': not a shipped {table} ({known}) and no such file")
+
+
 def parse_file(path: Path) -> dict:
     try:
         with open(path, "rb") as f:

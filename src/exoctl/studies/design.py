@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from exoctl.errors import ConfigError
-from exoctl.scenarios.schema import parse_file
+from exoctl.scenarios.schema import find_file, parse_file, shipped_files
 
 DATA = Path(__file__).parent / "data"
 
@@ -145,17 +145,12 @@ class Case:
 
 def list_studies() -> dict[str, str]:
     """Shipped study names and descriptions."""
-    return {p.stem: parse_file(p).get("study", {}).get("description", "") for p in sorted(DATA.glob("*.toml"))}
+    return shipped_files(DATA, "study")
 
 
 def load(name_or_path: str, cases: int | None = None) -> Study:
     """A validated study; `cases` overrides the file's design.cases."""
-    path = DATA / f"{name_or_path}.toml"
-    if not path.is_file():
-        path = Path(name_or_path)
-        if not path.is_file():
-            known = ", ".join(list_studies())
-            raise ConfigError(f"unknown study '{name_or_path}': not a shipped study ({known}) and no such file")
+    path = find_file(name_or_path, DATA, "study")
     study = _validate(path.stem, parse_file(path), path)
     if cases is not None:
         study = Study(**{**study.__dict__, "cases": cases})
