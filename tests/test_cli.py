@@ -1,15 +1,9 @@
 """The command line: output, and one clear line with exit status 2 on bad input."""
 
-import subprocess
-import sys
 
 import pytest
+from cli_process import assert_one_line_error, exoctl
 
-
-def exoctl(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "exoctl.cli", *args], capture_output=True, text=True, timeout=120
-    )
 
 
 def test_models_lists_shipped():
@@ -48,10 +42,7 @@ def test_human_arm_to_file(tmp_path):
 )
 def test_bad_input_is_one_line_and_status_2(args, message):
     result = exoctl(*args)
-    assert result.returncode == 2
-    assert result.stdout == ""
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0], result.stderr
+    assert_one_line_error(result, message)
 
 
 def test_existing_file_survives_a_failed_write(tmp_path):

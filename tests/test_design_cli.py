@@ -1,15 +1,10 @@
 """`exoctl design ...`: JSON output with the numbers, gains files, one-line errors with status 2."""
 
 import json
-import subprocess
-import sys
 
 import pytest
+from cli_process import assert_one_line_error, exoctl
 
-
-def exoctl(*args):
-    return subprocess.run([sys.executable, "-m", "exoctl.cli", *args], capture_output=True,
-                          text=True, timeout=300)
 
 
 def test_admittance_json_toml_and_figures(tmp_path):
@@ -67,9 +62,7 @@ def test_sliding_mode_paper_gains():
 )
 def test_bad_input_is_one_line_and_status_2(args, message):
     r = exoctl(*args)
-    assert r.returncode == 2
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0], r.stderr
+    assert_one_line_error(r, message)
 
 
 def test_bad_gains_file_is_one_line(tmp_path):

@@ -1,17 +1,12 @@
 """`exoctl export RUN --mcap`: read back with the mcap reader, counts and values equal log.h5."""
 
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 from exoctl import _core, scenarios
+from cli_process import exoctl
 
-
-def exoctl(*args):
-    return subprocess.run([sys.executable, "-m", "exoctl.cli", *args], capture_output=True, text=True,
-                          timeout=600)
 
 
 @pytest.fixture(scope="module")

@@ -2,8 +2,6 @@
 between fields checked at load, and bad input as one line with exit status 2."""
 
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +11,7 @@ from exoctl import _core, cli, scenarios
 from exoctl.params import KINDS, FAULT, PLANT, SAFETY, SCENARIO, make, schema_for, walk
 from exoctl.safety import SafetyConfig
 from exoctl.scenarios import schema
+from cli_process import assert_one_line_error, exoctl
 
 CPP = Path(__file__).parents[1] / "cpp"
 # The core's headers, and the device runtime's (bound in _core.device).
@@ -116,10 +115,6 @@ def test_simulation_defaults_come_from_the_declarations():
     assert SCENARIO["seed"].default == 0 and FAULT["index"].default == 0
 
 
-def exoctl(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "exoctl.cli", *args], capture_output=True, text=True,
-                          timeout=120, cwd=cwd)
-
 
 def test_describe_prints_value_default_unit_bounds_and_description():
     result = exoctl("scenarios", "describe", "lexos-force-position")
@@ -179,9 +174,7 @@ def test_rules_between_fields_at_load_one_line_exit_2_nothing_written(tmp_path, 
     for o in overrides:
         args += ["--set", o]
     result = exoctl(*args)
-    assert result.returncode == 2
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0], result.stderr
+    assert_one_line_error(result, message)
     assert list(tmp_path.iterdir()) == []
 
 

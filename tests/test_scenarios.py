@@ -3,20 +3,16 @@
 import json
 import shutil
 import subprocess
-import sys
 
 import pytest
 
 from exoctl import scenarios
 from exoctl.params import make
 from exoctl.errors import ConfigError
+from cli_process import assert_one_line_error, exoctl
 
 SHIPPED = ["exoul7-admittance", "exoul7-regulation", "lexos-force-position", "lexos-reaching"]
 
-
-def exoctl(*args, timeout=600):
-    return subprocess.run([sys.executable, "-m", "exoctl.cli", *args], capture_output=True,
-                          text=True, timeout=timeout)
 
 
 def test_shipped_scenarios_are_listed_and_valid():
@@ -72,9 +68,7 @@ def test_bad_input_is_one_line_status_2_and_overwrites_nothing(tmp_path, args, m
     keep.mkdir()
     (keep / "metrics.json").write_text("previous")
     result = exoctl(*args) if "--out" in args or args[0] == "report" else exoctl(*args, "--out", str(keep))
-    assert result.returncode == 2
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0], result.stderr
+    assert_one_line_error(result, message)
     assert (keep / "metrics.json").read_text() == "previous"
     assert sorted(p.name for p in keep.iterdir()) == ["metrics.json"]
 
@@ -163,17 +157,15 @@ def test_report_renders_in_headless_chromium(tmp_path):
 def test_settle_time_longer_than_the_run_is_one_line(tmp_path):
     result = exoctl("run", "lexos-reaching", "--out", str(tmp_path / "r"), "--set", "task.repetitions=1",
                     "--set", "task.move_time_s=1", "--set", "task.hold_s=0")
-    assert result.returncode == 2
-    assert result.stderr.strip().splitlines() == [result.stderr.strip()] and "task.settle_s" in result.stderr
+    assert_one_line_error(result, "task.settle_s")
     assert not (tmp_path / "r").exists()
 
 
 def test_an_initial_offset_off_the_plane_is_refused_in_one_line(tmp_path):
     result = exoctl("run", "lexos-force-position", "--out", str(tmp_path / "r"),
                     "--set", "task.initial_offset_mm=[0.0, 0.0, 5.0]")
-    assert result.returncode == 2
-    assert result.stderr.strip().splitlines() == [result.stderr.strip()]
-    assert "task.initial_offset_mm" in result.stderr and "along its normal" in result.stderr
+    assert_one_line_error(result, "task.initial_offset_mm")
+    assert "along its normal" in result.stderr
     assert not (tmp_path / "r").exists()
 
 
