@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "exoctl/params.hpp"
+#include "exoctl/pinocchio_ref.hpp"
 
 namespace exoctl {
 
@@ -117,7 +118,7 @@ void Certifier::jacobian_at(CertifierState& state, Eigen::MatrixXd& jacobian) co
 
 void Certifier::gravity_task_at(CertifierState& state, Eigen::VectorXd& gravity_task) const noexcept {
   jacobian_at(state, state.jacobian);
-  pinocchio::computeGeneralizedGravity(model_, state.data, state.q_full);
+  pinocchio::computeGeneralizedGravity(model_, state.data, as_ref(state.q_full));
   for (Eigen::Index c = 0; c < joints(); ++c) gravity_task[c] = state.data.g[params_.joints[c]];
   // g_x = J^-T g: solve J^T g_x = g.
   state.lu.compute(state.jacobian.transpose());
@@ -143,7 +144,7 @@ void Certifier::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q_joints,
   sample.sigma_min_J = std::sqrt(std::max(0.0, state.eigen.eigenvalues()[0]));
 
   // M_x = J^-T M J^-1 (P1, Eq. 6).
-  pinocchio::crba(model_, state.data, state.q_full, pinocchio::Convention::WORLD);
+  pinocchio::crba(model_, state.data, as_ref(state.q_full), pinocchio::Convention::WORLD);
   for (Eigen::Index r = 0; r < n; ++r) {
     for (Eigen::Index c = 0; c < n; ++c) {
       const int a = std::min(params_.joints[r], params_.joints[c]);
@@ -163,7 +164,7 @@ void Certifier::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q_joints,
   state.dq /= std::max(direction.norm(), 1e-300);
   state.dq_full.setZero();
   for (Eigen::Index c = 0; c < n; ++c) state.dq_full[params_.joints[c]] = state.dq[c];
-  pinocchio::nonLinearEffects(model_, state.data, state.q_full, state.dq_full);
+  pinocchio::nonLinearEffects(model_, state.data, as_ref(state.q_full), as_ref(state.dq_full));
   for (Eigen::Index c = 0; c < n; ++c) {
     state.coriolis[c] = state.data.nle[params_.joints[c]] - state.gravity[c];
   }

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "exoctl/params.hpp"
+#include "exoctl/pinocchio_ref.hpp"
 
 namespace exoctl {
 
@@ -70,7 +71,8 @@ void VelocityObserver::predict(const Eigen::Ref<const Eigen::VectorXd>& tau, con
       pinocchio::computeFrameJacobian(model_, state.data, state.q, force_frame_, pinocchio::LOCAL, state.jacobian);
       state.torque.noalias() += state.jacobian.topRows<3>().transpose() * force;
     }
-    state.acceleration += pinocchio::aba(model_, state.data, state.q, state.v, state.torque, pinocchio::Convention::WORLD);
+    state.acceleration += pinocchio::aba(model_, state.data, as_ref(state.q), as_ref(state.v), as_ref(state.torque),
+                                         pinocchio::Convention::WORLD);
   }
   state.q += dt * state.v + 0.5 * dt * dt * state.acceleration;
   state.v += dt * state.acceleration;

@@ -8,6 +8,7 @@
 
 #include "exoctl/certify.hpp"
 #include "exoctl/kinematics.hpp"
+#include "exoctl/pinocchio_ref.hpp"
 #include "exoctl/task_space.hpp"
 #include "mjcf_model.hpp"
 #include "no_malloc.hpp"
@@ -35,11 +36,11 @@ void reference(const pinocchio::Model& model, const exoctl::CertifierParams& p,
   aug.update(ks.jacobian_base[0], as, ao);
   J = ao.jacobian;
   pinocchio::Data data(model);
-  pinocchio::crba(model, data, q, pinocchio::Convention::WORLD);
+  pinocchio::crba(model, data, exoctl::as_ref(q), pinocchio::Convention::WORLD);
   Eigen::MatrixXd M = data.M.selfadjointView<Eigen::Upper>();
   const Eigen::MatrixXd Jinv = J.inverse();
   Mx = Jinv.transpose() * M * Jinv;
-  gx = Jinv.transpose() * pinocchio::computeGeneralizedGravity(model, data, q);
+  gx = Jinv.transpose() * pinocchio::computeGeneralizedGravity(model, data, exoctl::as_ref(q));
 }
 
 TEST(Certifier, MatchesDenseComputationAndAllocatesNothing) {

@@ -12,6 +12,7 @@
 #include "exoctl/controllers.hpp"
 #include "exoctl/kinematics.hpp"
 #include "exoctl/log_layout.hpp"
+#include "exoctl/pinocchio_ref.hpp"
 #include "exoctl/step.hpp"
 #include "fixtures.hpp"
 #include "mjcf_model.hpp"
@@ -137,8 +138,8 @@ TEST(SupervisedStep, SupervisorInputsComeFromTheRobotsModel) {
   ASSERT_TRUE(step.safety_output()->yielding);
 
   pinocchio::Data data(model);
-  const Eigen::VectorXd g = pinocchio::computeGeneralizedGravity(model, data, m.q);
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(6, model.nv);
+  const Eigen::VectorXd g = pinocchio::computeGeneralizedGravity(model, data, exoctl::as_ref(m.q));
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J = Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nv);
   pinocchio::computeFrameJacobian(model, data, m.q, model.getFrameId("handle_sensor"), pinocchio::LOCAL, J);
   Eigen::Matrix<double, 6, 1> wrench;
   wrench << m.force.col(0), Eigen::Vector3d::Zero();

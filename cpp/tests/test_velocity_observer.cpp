@@ -11,6 +11,7 @@
 #include <limits>
 
 #include "exoctl/kinematics.hpp"
+#include "exoctl/pinocchio_ref.hpp"
 #include "exoctl/velocity_observer.hpp"
 #include "mjcf_model.hpp"
 #include "no_malloc.hpp"
@@ -44,7 +45,7 @@ struct Truth {
     Eigen::Matrix<double, 6, Eigen::Dynamic> J = Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nv);
     pinocchio::computeFrameJacobian(model, data, q, frame, pinocchio::LOCAL, J);
     const Eigen::VectorXd tau = drive(t) - model.damping.cwiseProduct(v) + J.topRows<3>().transpose() * handle_force(t);
-    return pinocchio::aba(model, data, q, v, tau) + unknown_acceleration;
+    return pinocchio::aba(model, data, exoctl::as_ref(q), exoctl::as_ref(v), exoctl::as_ref(tau)) + unknown_acceleration;
   }
 
   // One control period of RK4 at dt / 20 (the torque held over it, as a device holds it).
