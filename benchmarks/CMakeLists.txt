@@ -25,7 +25,7 @@ add_subdirectory(../cpp core)
 
 set(FUZZ_SECONDS 10 CACHE STRING "length of each fuzz target's short run in ctest, s")
 set(FUZZ_TARGETS supervised_step pipeline pid_admittance impedance_filter sliding_mode velocity_observer protocol)
-add_library(exoctl_fuzz_support STATIC supervisor_fuzz.cpp)
+add_library(exoctl_fuzz_support STATIC supervisor_fuzz.cpp ../cpp/tests/mjcf_model.cpp)
 target_include_directories(exoctl_fuzz_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/../cpp/tests)
 target_link_libraries(exoctl_fuzz_support PUBLIC exoctl_core pinocchio::pinocchio_parsers)
 foreach(name IN LISTS FUZZ_TARGETS)
