@@ -209,6 +209,10 @@ def _bench_sim(bench, as_json: bool) -> int:
     return 0
 
 
+def _fmt(values) -> str:
+    return "[" + ", ".join(f"{v:.4g}" for v in values) + "]"
+
+
 def _floats(text: str, name: str) -> list[float]:
     try:
         values = [float(v) for v in text.split(",") if v.strip()]
@@ -290,12 +294,22 @@ def _design_theorem1(args) -> int:
     robot = models.load(args.robot)
     lower = _floats(args.lower, "--lower") if args.lower else None
     upper = _floats(args.upper, "--upper") if args.upper else None
-    center = None
+    around = _floats(args.around, "--around") if args.around else None
+    if (around is None) != (args.radius is None):
+        raise ExoctlError("--around and --radius go together (a joint box around a working pose)")
+    if around is not None and (lower is not None or upper is not None):
+        raise ExoctlError("--around/--radius or --lower/--upper, not both")
+    center = around
     if lower is not None and upper is not None and len(lower) == len(upper):
         center = [0.5 * (a + b) for a, b in zip(lower, upper, strict=True)]
-    task = theorem1.make_task(robot, frame=args.frame, center=center)
-    workspace = theorem1.make_workspace(robot, task, margin=args.margin, lower=lower, upper=upper,
+    b = _floats(args.b, "--b") if args.b else None
+    task = theorem1.make_task(robot, frame=args.frame, b=b, center=center)
+    if around is not None:
+        workspace = theorem1.box_around(robot, task, around, args.radius,
                                         singularity_fraction=args.singularity_fraction)
+    else:
+        workspace = theorem1.make_workspace(robot, task, margin=args.margin, lower=lower, upper=upper,
+                                            singularity_fraction=args.singularity_fraction)
     if args.threads < 1:
         raise ExoctlError(f"--threads must be >= 1, got {args.threads}")
     check = None
@@ -309,13 +323,19 @@ def _design_theorem1(args) -> int:
                                  safety_margin=args.safety_margin)
     report = theorem1.report(estimate, kp=args.kp, kp_factor=args.kp_factor,
                              mass_scale=args.mass_scale, check=check)
+    if check is not None:
+        report["check"]["margin"] = theorem1.margin(report["check"]["conditions"])
+        if around is not None and not report["check"]["all_hold"]:
+            report["check"]["largest_region"] = theorem1.largest_region(
+                robot, task, around, check, args.radius, seed=args.seed, safety_margin=args.safety_margin)
     if args.out:
         table = {"Kp": report["Kp"], "Ki": report["Ki"], "Kd": report["Kd"]}
         if task.b is not None:
             table["b"] = task.b.tolist()
         g = gains.make({"robot": robot.name, "rule": "theorem1", "task": task.kind,
                         "frame": task.frame, "joints": list(task.joint_names),
-                        "source": "exoctl design theorem1"}, task_pid=table)
+                        "source": "exoctl design theorem1"}, task_pid=table,
+                       certificate=theorem1.certificate_table(estimate))
         report["written"] = str(gains.write(g, args.out))
     if args.json:
         _print_json(report)
@@ -341,6 +361,17 @@ def _design_theorem1(args) -> int:
         for c in conds:
             print(f"  {label}: {c['inequality']}: {c['lhs']:.6g} vs {c['rhs']:.6g} "
                   f"{'holds' if c['holds'] else 'FAILS'}")
+    if "check" in report:
+        verdict = "satisfy" if report["check"]["all_hold"] else "do NOT satisfy"
+        print(f"check: {args.check} {verdict} Eq. (21) on this region (margin {report['check']['margin']:+.3g})")
+        region = report["check"].get("largest_region")
+        if region is not None:
+            if region["radius"] > 0:
+                print(f"  largest certified region around the working pose: +- {region['radius']:.4g} rad "
+                      f"(lower {_fmt(region['lower'])}, upper {_fmt(region['upper'])})")
+            else:
+                print("  no region around the working pose certifies them (they fail Eq. (21) at every radius "
+                      "down to the bisection tolerance)")
     comp = report["gravity_compensated"]
     print(f"Remark 2 (g_hat = {comp['mass_scale']:g} g): k~_g = {comp['k_g_tilde']:.6g}, "
           f"Kp >= {comp['Kp_min']:.6g}")
@@ -438,6 +469,10 @@ def _add_design(commands) -> None:
     t1.add_argument("--margin", type=float, default=0.05, help="joint-limit margin of the box, rad")
     t1.add_argument("--lower", help="box lower bounds, comma-separated rad (replaces the limits)")
     t1.add_argument("--upper", help="box upper bounds, comma-separated rad")
+    t1.add_argument("--around", help="working pose, comma-separated rad: certify the box around it")
+    t1.add_argument("--radius", type=float, help="half width of that box, rad (cut to the joint limits)")
+    t1.add_argument("--b", help="Eq. (4)'s b of the augmented row, comma-separated (default: the null "
+                    "vector of J_1 at the box centre); a scenario runs the b of the gains file")
     t1.add_argument("--singularity-fraction", type=float, default=0.25,
                     help="exclude sigma_min(J) < fraction * its max over the box")
     t1.add_argument("--safety-margin", type=float, default=0.1, help="relative margin on estimates")
@@ -446,7 +481,8 @@ def _add_design(commands) -> None:
     t1.add_argument("--mass-scale", type=float, default=0.9,
                     help="Remark 2: the gravity model's masses are this times the true ones")
     t1.add_argument("--no-refine", action="store_true", help="skip the local optimisation")
-    t1.add_argument("--check", help="gains TOML whose [task_pid] is checked")
+    t1.add_argument("--check", help="gains TOML whose [task_pid] is checked; with --around, the largest "
+                    "region where they satisfy Eq. (21) when they fail on the given one")
     t1.add_argument("--out", "-o", help="write the proposed gains TOML here")
     t1.add_argument("--json", action="store_true")
     t1.set_defaults(run=_design_theorem1)

@@ -222,6 +222,10 @@ _TASK_PID = {
     "Ki": V(_EXO_KP, 7, 0.0, unit="N/(m s), N m/(rad s)", doc="task PID integral gains [E]"),
     "Kd": V(_EXO_KD, 7, 0.0, unit="N s/m, N m s/rad", doc="task PID derivative gains [E]"),
     "integral_limit": F(30.0, 1e-9, 1e6, "N, N m", "bound on each integral term"),
+    "b": V([0.0] * 6 + [1.0], 7, unit="", doc="b of Eq. (4), the augmented row hdot = (I - J_1^+ J_1) b "
+           "(per joint); the controller and the Theorem 1 check read this one"),
+    "gains": S("", doc="gains file written by `exoctl design theorem1` (path; relative: from the scenario's "
+               "folder); its [task_pid] Kp, Ki, Kd and b replace the ones here, its [certificate] is checked"),
 }
 
 KINDS = {

@@ -20,7 +20,16 @@ Schema (every table optional, at least one gains table; unknown tables and keys 
     Kp = [..]                   # N/m (N m/rad)
     Ki = [..]                   # N/(m s)
     Kd = [..]                   # N s/m
-    b = [..]                    # optional: Eq. (4)'s vector the gains were certified with
+    b = [..]                    # optional: Eq. (4)'s vector the gains were certified with; a
+                                # scenario running the file's gains runs this b too
+
+    [certificate]               # optional, with [task_pid]: where Theorem 1 (Eq. 21) was certified
+    lower = [..]                # joint box of the moving joints, rad
+    upper = [..]
+    lambda_min_Mx = 0.1         # design constants of the box (safety margin included)
+    lambda_max_Mx = 5.0
+    k_g = 100.0
+    k_c = 10.0
 
     [sliding_mode]              # seed 003, Eqs. (8)-(16), Remark 4.2
     Kd = [..]                   # per joint, N m s/rad
@@ -34,7 +43,8 @@ Schema (every table optional, at least one gains table; unknown tables and keys 
     rho_force = 200.0
 
 Every gain is finite and > 0, except gamma1 and gamma2 which may be 0 (the controller's sign
-integral switched off). Lists within a table have one length.
+integral switched off), and b, lower and upper, which are signed. Lists within a table have one
+length.
 """
 
 from __future__ import annotations
@@ -58,13 +68,16 @@ _GAIN_TABLES = {
         "gamma2": "scalar", "eta": "scalar", "beta": "scalar", "rho_position": "scalar",
         "rho_force": "scalar",
     },
+    "certificate": {"lower": "vector", "upper": "vector", "lambda_min_Mx": "scalar",
+                    "lambda_max_Mx": "scalar", "k_g": "scalar", "k_c": "scalar"},
 }
 _MAY_BE_ZERO = {("sliding_mode", "gamma1"), ("sliding_mode", "gamma2")}
-_SIGNED = {("task_pid", "b")}
+_SIGNED = {("task_pid", "b"), ("certificate", "lower"), ("certificate", "upper")}
 _REQUIRED = {
     "admittance": {"B", "D", "M"},
     "task_pid": {"Kp", "Ki", "Kd"},
     "sliding_mode": {"Kd", "alpha1"},
+    "certificate": {"lower", "upper", "lambda_min_Mx", "lambda_max_Mx", "k_g", "k_c"},
 }
 
 
@@ -157,8 +170,9 @@ def validate(document: dict, origin: str = "gains") -> Gains:
                 raise ConfigError(f"{where} must be a non-empty list of numbers, got {value!r}")
             if (name, key) in _SIGNED:
                 values[key] = tuple(_number(f"{where}[{i}]", v) for i, v in enumerate(value))
-                if not all(math.isfinite(v) for v in values[key]) or not any(values[key]):
-                    raise ConfigError(f"{where} must be finite and not all zero, got {list(value)}")
+                if not all(math.isfinite(v) for v in values[key]) or (key == "b" and not any(values[key])):
+                    raise ConfigError(f"{where} must be finite{' and not all zero' if key == 'b' else ''}, "
+                                      f"got {list(value)}")
                 continue
             values[key] = tuple(
                 _check_gain(f"{where}[{i}]", _number(f"{where}[{i}]", v), zero_ok)
@@ -172,8 +186,15 @@ def validate(document: dict, origin: str = "gains") -> Gains:
             shown = ", ".join(f"{name}.{k} has {n}" for k, n in lengths.items())
             raise ConfigError(f"{origin}: lists of [{name}] must have one length: {shown}")
         tables[name] = values
-    if not tables:
+    if not set(tables) - {"certificate"}:
         raise ConfigError(f"{origin}: no gains table ([admittance], [task_pid] or [sliding_mode])")
+    if "certificate" in tables:
+        cert = tables["certificate"]
+        if "task_pid" not in tables:
+            raise ConfigError(f"{origin}: [certificate] certifies [task_pid], which is missing")
+        bad = [i for i, (a, b) in enumerate(zip(cert["lower"], cert["upper"], strict=True)) if not a < b]
+        if bad:
+            raise ConfigError(f"{origin}: certificate.lower must be < certificate.upper, not at {bad}")
     return Gains(meta=dict(meta), tables=tables)
 
 

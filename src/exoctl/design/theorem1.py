@@ -468,3 +468,88 @@ def report(est: Estimate, kp: float | None = None, kp_factor: float = 2.0,
             **ball(design, float(Kp.min()), float(Kd.min())),
         }
     return result
+
+
+# ----------------------------------------------------------------------------- regions
+def box_around(robot, task: Task, center, radius: float, singularity_fraction: float = 0.25) -> Workspace:
+    """The joint box center +- radius (rad, every moving joint), cut to the joint limits: the
+    region around a working pose (a patient's range of motion, the configurations a scenario
+    visits) that a certificate holds on."""
+    center = np.asarray(center, dtype=float)
+    if center.shape != (task.n,) or not np.all(np.isfinite(center)):
+        raise ConfigError(f"working pose must have {task.n} finite entries (joints "
+                          f"{', '.join(task.joint_names)}), got {center.tolist()}")
+    if not (math.isfinite(radius) and radius > 0):
+        raise ConfigError(f"region radius must be a finite number > 0 rad, got {radius}")
+    joints = [robot.joint(name) for name in task.joint_names]
+    limit_lo = np.array([j.range[0] for j in joints])
+    limit_hi = np.array([j.range[1] for j in joints])
+    outside = [name for name, c, a, b in zip(task.joint_names, center, limit_lo, limit_hi, strict=True)
+               if not a <= c <= b]
+    if outside:
+        raise ConfigError(f"working pose outside the joint limits at {', '.join(outside)}")
+    lo, hi = np.maximum(center - radius, limit_lo), np.minimum(center + radius, limit_hi)
+    return make_workspace(robot, task, margin=0.0, lower=lo, upper=hi,
+                          singularity_fraction=singularity_fraction)
+
+
+def margin(conds: list[dict]) -> float:
+    """The smallest relative slack of the conditions, (lhs - rhs) / |rhs| for >=, (rhs - lhs) /
+    |rhs| for <=: > 0 when every one holds strictly, < 0 when some fails."""
+    out = math.inf
+    for c in conds:
+        sign = 1.0 if ">=" in c["inequality"] else -1.0
+        out = min(out, sign * (c["lhs"] - c["rhs"]) / abs(c["rhs"]))
+    return out
+
+
+def at_configurations(task: Task, q, seed: int = 0) -> dict:
+    """lambda_m(M_x), lambda_M(M_x), k_g and k_c (random unit directions) over the given
+    configurations (N, n) exactly as sampled, no margin: what a run's log visited."""
+    q = np.atleast_2d(np.asarray(q, dtype=float))
+    rng = np.random.default_rng(seed)
+    u = rng.normal(size=q.shape)
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    out = task.certifier().evaluate(q, u, 1)
+    return {"lambda_min_Mx": float(out[:, 0].min()), "lambda_max_Mx": float(out[:, 1].max()),
+            "k_g": float(out[:, 2].max()), "k_c": float(out[:, 3].max()),
+            "sigma_min_J": float(out[:, 5].min())}
+
+
+def largest_region(robot, task: Task, center, gains: dict, radius_max: float, samples: int = 4000,
+                   seed: int = 0, tolerance: float = 1e-3, safety_margin: float = 0.1) -> dict:
+    """The largest radius r <= radius_max (rad) for which ``gains`` (Kp, Ki, Kd) satisfy Eq. (21)
+    and the proof's alpha condition on box_around(center, r), by bisection (the constants only
+    get worse as the box grows). Each box is estimated with ``samples`` samples and refinement.
+    Returns {"radius": r or 0.0 if even the smallest box fails, "lower", "upper", "conditions"}."""
+    def holds(r):
+        est = estimate(task, box_around(robot, task, center, r), samples=samples, seed=seed,
+                       safety_margin=safety_margin, max_evaluations=150)
+        conds = conditions(est.design, gains["Kp"], gains["Ki"], gains["Kd"])
+        return all(c["holds"] for c in conds), est, conds
+
+    ok, est, conds = holds(radius_max)
+    if ok:
+        return {"radius": radius_max, "lower": est.workspace.lower.tolist(),
+                "upper": est.workspace.upper.tolist(), "conditions": conds}
+    lo, hi, best = 0.0, radius_max, None
+    while hi - lo > tolerance:
+        mid = 0.5 * (lo + hi)
+        ok, est, conds = holds(mid)
+        if ok:
+            lo, best = mid, (est, conds)
+        else:
+            hi = mid
+    if best is None:
+        return {"radius": 0.0, "lower": None, "upper": None, "conditions": conds}
+    est, conds = best
+    return {"radius": lo, "lower": est.workspace.lower.tolist(), "upper": est.workspace.upper.tolist(),
+            "conditions": conds}
+
+
+def certificate_table(est: Estimate) -> dict:
+    """The gains file's [certificate]: the box and the design constants of ``est``."""
+    design = est.design
+    return {"lower": est.workspace.lower.tolist(), "upper": est.workspace.upper.tolist(),
+            "lambda_min_Mx": design["lambda_min_Mx"], "lambda_max_Mx": design["lambda_max_Mx"],
+            "k_g": design["k_g"], "k_c": design["k_c"]}

@@ -36,6 +36,10 @@ def load(name_or_path: str, overrides: list[str] = (), faults: list[str] = ()) -
     """A validated scenario; overrides are `KEY=VALUE`, faults `KIND@TIME[:PARAM[:DURATION]]`."""
     path = find_file(name_or_path, DATA, "scenario")
     raw = parse_file(path)
+    gains = raw.get("controller", {}).get("gains") if isinstance(raw.get("controller"), dict) else None
+    if isinstance(gains, str) and gains:
+        # A scenario names its gains file from its own folder; --set controller.gains from the cwd.
+        raw["controller"] = dict(raw["controller"], gains=str(path.parent / gains))
     for assignment in overrides:
         raw = apply_override(raw, assignment)
     if faults:
@@ -302,4 +306,18 @@ def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
             notes.append(f"{variant}: {'every run converged' if ok else 'NOT every run converged'} "
                          f"(largest final error {metrics['final_error_max_m'][variant] * 1000:.4f} mm); "
                          "Theorem 1 of seed 000 claims semiglobal asymptotic stability.")
+        t1 = metrics.get("theorem1")
+        if t1 is not None:
+            source = t1["gains_file"] or "the scenario's own gains"
+            failed = [c["name"] for c in t1["conditions"] if not c["holds"]]
+            verdict = ("these gains ARE certified by Eq. (21) for every configuration the runs visited"
+                       if t1["certified"] else
+                       "these gains are NOT certified by Eq. (21) for the configurations the runs visited"
+                       + (f" (failing: {', '.join(failed)})" if failed else " (outside the certificate's region)"))
+            notes.append(f"Theorem 1 check of {source}: {verdict}; margin {t1['margin']:+.3g} over "
+                         f"{t1['visited']['configurations']} logged configurations.")
+            radius = t1["region"].get("radius_rad")
+            if radius is not None:
+                notes.append("Largest joint box around q_target on which they satisfy Eq. (21): "
+                             + (f"+- {radius:.3g} rad." if radius > 0 else "none (they fail at the working pose)."))
     return notes

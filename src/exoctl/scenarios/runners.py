@@ -218,13 +218,24 @@ REFERENCE_KIND = {"pid-admittance": _core.ReferenceKind.pid_admittance,
                   "position-hold": _core.ReferenceKind.fixed}
 
 
-def exo_pipeline(robot, gains, dt, method):
-    """The seed-000 pipeline of a scenario: its Params built from the gains, then the controller."""
+def exo_task(robot, gains):
+    """The augmented pose task (frame, rows, b, passive joints) of a seed-000 scenario: the
+    controller runs it and Theorem 1 is certified on it, one object for both."""
+    from exoctl.design import theorem1
+
+    task = theorem1.make_task(robot, b=gains["b"])
+    assert task.kind == "pose" and task.augmented, "the seed-000 pipeline runs the augmented pose task"
+    return task
+
+
+def exo_pipeline_params(robot, gains, dt, method):
+    """The seed-000 pipeline's Params of a scenario, built from its gains and exo_task."""
+    task = exo_task(robot, gains)
     tr, rot = np.ones(3), np.ones(3)
     bounds = make(_core.ReferenceBounds, deadband=np.full(6, gains["deadband_n"]),
                   velocity_limit=np.full(6, gains["velocity_limit_m_s"])) if method != "position-hold" else None
     params = make(
-        _core.TaskSpacePipelineParams, task_frame="end_effector", sensor_frames=EXO_SENSORS,
+        _core.TaskSpacePipelineParams, task_frame=task.frame, sensor_frames=EXO_SENSORS,
         fusion=make(_core.WrenchFusionParams, force_weights=np.array(gains["force_weights"]),
                     torque_weights=np.array(gains["torque_weights"]), moment_arm=[True, True, False]),
         reference=REFERENCE_KIND[method],
@@ -232,7 +243,7 @@ def exo_pipeline(robot, gains, dt, method):
                         Kd=np.array(gains["Kd"]), torque_limit=robot.torque_limits,
                         integral_limit=np.full(7, gains["integral_limit"]),
                         gravity_compensation=gains.get("gravity_compensation", True),
-                        augmentation=make(_core.AugmentedTaskSpaceParams, b=np.eye(7)[6])))
+                        augmentation=make(_core.AugmentedTaskSpaceParams, b=task.b)))
     if method == "pid-admittance":
         params.admittance = make(
             _core.PidAdmittanceParams, dt=dt, B=np.r_[gains["B_translation"] * tr, gains["B_rotation"] * rot],
@@ -245,7 +256,12 @@ def exo_pipeline(robot, gains, dt, method):
             M=np.r_[gains["impedance_M"] * tr, gains["impedance_M_rotation"] * rot],
             B=np.r_[gains["impedance_B"] * tr, gains["impedance_B_rotation"] * rot],
             D=np.r_[gains["impedance_D"] * tr, gains["impedance_D_rotation"] * rot], bounds=bounds)
-    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), params)
+    return params
+
+
+def exo_pipeline(robot, gains, dt, method):
+    """The seed-000 pipeline of a scenario: its Params built from the gains, then the controller."""
+    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), exo_pipeline_params(robot, gains, dt, method))
     return _core.sim.PipelineController(pipeline)
 
 
@@ -308,7 +324,7 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
     state = _core.KinematicsState(kin)
     kin.update(q_target, state)
     p_target, R_target = state.position(0), state.rotation(0)
-    results, logs, recorded = {}, {}, {}
+    results, logs, recorded, visited = {}, {}, {}, []
     variants = gains["variants"]
     total = task["runs"] * len(variants)
     done = 0
@@ -325,6 +341,7 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
             controller = exo_pipeline(robot, g, dt, "position-hold")
             controller.set_target(p_target, R_target)
             log = plant.run(controller, task["duration_s"])
+            visited.append(log["q"][::THEOREM1_LOG_STRIDE])
             recorded[variant if run == 0 else f"{variant}/run{run}"] = plant.safety_faults()
             error = np.linalg.norm(log["task/position"] - p_target, axis=1)
             finals.append(float(error[-1]))
@@ -343,9 +360,53 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
         "all_converged": {v: r["converged"] for v, r in results.items()},
         "per_run": results,
     }
+    metrics["theorem1"] = theorem1_check(robot, gains, np.vstack(visited), q_target, config["scenario"]["seed"])
     model_uses = ["gravity compensation g(q), Eq. (25) (variant pid-gravity)"] if "pid-gravity" in variants else []
     metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
     return {"logs": logs, "metrics": metrics, "recorded_faults": recorded}
+
+
+#: every this many control steps of each run, a logged configuration enters the Theorem 1 check
+THEOREM1_LOG_STRIDE = 10
+
+
+def theorem1_check(robot, gains, q_visited, q_target, seed) -> dict:
+    """Eq. (21) for the gains a run ran, checked against the configurations its log visited.
+
+    certified: the gains satisfy Eq. (21) and the proof's alpha condition with the constants of
+    the visited configurations (no margin) and, when the gains file carries a [certificate],
+    every visited configuration lies in its joint box and the certificate's own constants also
+    give Eq. (21). Without a certificate, `region` is the largest joint box around q_target on
+    which the gains satisfy Eq. (21) (theorem1.largest_region), radius 0 when there is none."""
+    from exoctl.design import gains as gains_files
+    from exoctl.design import theorem1
+
+    task = exo_task(robot, gains)
+    columns = [robot.joint(name).qpos_index for name in task.joint_names]
+    q = np.asarray(q_visited)[:, columns]
+    constants = theorem1.at_configurations(task, q, seed=seed)
+    conds = theorem1.conditions(constants, gains["Kp"], gains["Ki"], gains["Kd"])
+    lower, upper = q.min(axis=0), q.max(axis=0)
+    center = np.asarray(q_target)[columns]
+    out = {"gains_file": gains["gains"] or None, "certificate": None,
+           "visited": {"configurations": int(len(q)), "lower": lower.tolist(), "upper": upper.tolist(),
+                       "radius_rad": float(np.max(np.abs(q - center))), **constants},
+           "conditions": conds, "margin": theorem1.margin(conds)}
+    certified = all(c["holds"] for c in conds)
+    certificate = gains_files.load(gains["gains"]).get("certificate") if gains["gains"] else None
+    if certificate is not None:
+        box_lo, box_hi = np.array(certificate["lower"]), np.array(certificate["upper"])
+        inside = bool(np.all(lower >= box_lo) and np.all(upper <= box_hi))
+        own = theorem1.conditions(certificate, gains["Kp"], gains["Ki"], gains["Kd"])
+        out["certificate"] = {"visited_inside_region": inside, "conditions": own, "margin": theorem1.margin(own)}
+        out["region"] = {"lower": list(certificate["lower"]), "upper": list(certificate["upper"])}
+        certified = certified and inside and all(c["holds"] for c in own)
+    else:
+        largest = theorem1.largest_region(robot, task, center, gains, radius_max=float(np.pi))
+        out["region"] = {"lower": largest["lower"], "upper": largest["upper"], "radius_rad": largest["radius"],
+                         "note": "largest joint box around q_target where these gains satisfy Eq. (21)"}
+    out["certified"] = bool(certified)
+    return out
 
 
 RUNNERS = {"lexos": run_lexos, "exoul7-admittance": run_exoul7_admittance,

@@ -75,7 +75,34 @@ def validate(raw: dict) -> dict:
     out = _validate_table("", schema_for(kind), raw)
     out["faults"] = _validate_faults(faults)
     check_consistency(out)
+    _apply_gains_file(out)
     return out
+
+
+def _apply_gains_file(config: dict) -> None:
+    """controller.gains: the file's [task_pid] (Kp, Ki, Kd and b) replaces the scenario's, so the
+    controller and the Theorem 1 check run what `exoctl design` certified; the path is made
+    absolute so that the run's config.toml names the file it ran."""
+    controller = config.get("controller", {})
+    if not controller.get("gains"):
+        return
+    from exoctl.design import gains
+
+    path = Path(controller["gains"]).resolve()
+    try:
+        table = gains.load(path)
+    except ConfigError as e:
+        raise ConfigError(f"controller.gains: {e}") from None
+    pid = table.get("task_pid")
+    if pid is None:
+        raise ConfigError(f"controller.gains: {path} has no [task_pid] table")
+    if table.meta.get("robot", "exo-ul7") != "exo-ul7":
+        raise ConfigError(f"controller.gains: {path} holds gains for '{table.meta['robot']}', not exo-ul7")
+    for key, values in pid.items():
+        if len(values) != len(controller[key]):
+            raise ConfigError(f"controller.gains: {path}: task_pid.{key} has {len(values)} entries, "
+                              f"controller.{key} takes {len(controller[key])}")
+    controller.update({key: list(values) for key, values in pid.items()}, gains=str(path))
 
 
 def check_consistency(config: dict) -> None:
