@@ -122,10 +122,18 @@ def test_lexos_force_position_short(tmp_path):
 
 
 def test_exoul7_regulation_short(tmp_path):
-    out, m = run_scenario(tmp_path, "exoul7-regulation", "task.runs=3", "task.duration_s=3.0")
+    # The hand-chosen gains (the shipped scenario runs certified ones: tests/test_theorem1.py).
+    out, m = run_scenario(tmp_path, "exoul7-regulation", 'controller.gains=""', "task.runs=3",
+                          "task.duration_s=3.0")
     assert m["all_converged"] == {"pid": True, "pid-gravity": True}
     assert m["uses_plant_model"] is True
     assert max(m["final_error_max_m"].values()) < 1e-3
+    # They are not certified anywhere: Ki = 2000 fails Eq. (21) at q_target itself.
+    t1 = m["theorem1"]
+    assert t1["certified"] is False and t1["gains_file"] is None and t1["margin"] < 0
+    assert {c["name"]: c["holds"] for c in t1["conditions"]}["Ki"] is False
+    assert t1["region"]["radius_rad"] == 0.0
+    assert "NOT certified" in (out / "report.html").read_text()
 
 
 def test_exoul7_admittance_short_and_report_rebuild(tmp_path):

@@ -3,6 +3,7 @@ region certificates against a plain pinocchio sampling, gains files named by a s
 
 import itertools
 import math
+import re
 
 import numpy as np
 import pinocchio as pin
@@ -48,14 +49,13 @@ def test_controller_and_certifier_run_one_augmented_task(b):
     assert np.allclose(certifier_J, np.vstack([J1, hdot]), atol=1e-9)
 
 
-def _pinocchio_constants(q_rows):
+def _pinocchio_constants(q_rows, b):
     """lambda_m, lambda_M of M_x = J^-T M J^-1 and k_g = |d(J^-T g)/dq J^-1|_2 (central
-    differences) at each configuration, with J = [J_1; hdot^T], b = e_7: pinocchio only."""
+    differences) at each configuration, with J = [J_1; hdot^T]: pinocchio only."""
     robot = models.load("exo-ul7")
     model = robot.pinocchio_model()
     data = model.createData()
     frame = model.getFrameId("end_effector")
-    b = np.eye(7)[6]
 
     def jacobian(q):
         pin.computeJointJacobians(model, data, q)
@@ -79,9 +79,19 @@ def _pinocchio_constants(q_rows):
     return np.array(out)
 
 
+def test_augmented_row_of_e7_vanishes_at_the_regulation_pose():
+    # J_1's null vector at q_target has no wrist_deviation component, so hdot = (I - J_1^+ J_1) e_7
+    # is 0 there: the scenarios' default b makes J singular at their own working pose.
+    robot = models.load("exo-ul7")
+    task = theorem1.make_task(robot, center=Q_TARGET)
+    assert abs(task.b[6]) < 1e-12 and np.linalg.norm(task.b) == pytest.approx(1.0)
+    J, _, _ = theorem1.make_task(robot, b=np.eye(7)[6]).certifier().task_quantities(Q_TARGET)
+    assert np.linalg.norm(J[6]) < 1e-12
+
+
 def test_region_certificate_against_pinocchio_sampling():
     robot = models.load("exo-ul7")
-    task = theorem1.make_task(robot, b=np.eye(7)[6])
+    task = theorem1.make_task(robot, center=Q_TARGET)  # b: J_1's null vector at the working pose
     radius = 0.1
     ws = theorem1.box_around(robot, task, Q_TARGET, radius, singularity_fraction=0.0)
     assert np.allclose(ws.lower, Q_TARGET - radius) and np.allclose(ws.upper, Q_TARGET + radius)
@@ -90,7 +100,7 @@ def test_region_certificate_against_pinocchio_sampling():
     corners = np.array(list(itertools.product(*zip(ws.lower, ws.upper))))
     rng = np.random.default_rng(11)
     q = np.vstack([corners, ws.lower + (ws.upper - ws.lower) * rng.random((200, 7))])
-    truth = _pinocchio_constants(q)
+    truth = _pinocchio_constants(q, task.b)
     lam_min, lam_max, k_g = truth[:, 0].min(), truth[:, 1].max(), truth[:, 2].max()
     r = est.refined
     # Sound: no configuration of the box is more extreme than the certificate (to FD error) ...
@@ -115,7 +125,7 @@ def test_region_certificate_against_pinocchio_sampling():
 
 def test_largest_region_of_gains_certified_on_a_smaller_box():
     robot = models.load("exo-ul7")
-    task = theorem1.make_task(robot, b=np.eye(7)[6])
+    task = theorem1.make_task(robot, center=Q_TARGET)
     design = theorem1.estimate(task, theorem1.box_around(robot, task, Q_TARGET, 0.05), samples=4000,
                                seed=0, max_evaluations=150).design
     proposed = theorem1.propose(design, 7)
@@ -125,18 +135,20 @@ def test_largest_region_of_gains_certified_on_a_smaller_box():
     assert all(c["holds"] for c in region["conditions"])
     # Gains that fail Eq. (21) at the working pose itself have no region.
     bad = dict(proposed, Ki=[100 * v for v in proposed["Ki"]])
-    assert theorem1.largest_region(robot, task, Q_TARGET, bad, radius_max=0.8, tolerance=0.05)["radius"] == 0.0
+    none = theorem1.largest_region(robot, task, Q_TARGET, bad, radius_max=0.8, tolerance=0.05)
+    assert none["radius"] == 0.0 and none["reason"] == "Ki, alpha fails at the working pose itself"
 
 
 def test_design_writes_a_certificate_that_a_scenario_runs(tmp_path):
     out = tmp_path / "certified.toml"
     result = exoctl("design", "theorem1", "--robot", "exo-ul7", "--around", ",".join(map(str, Q_TARGET)),
-                        "--radius", "0.1", "--b", "0,0,0,0,0,0,1", "--samples", "3000", "-o", str(out))
+                        "--radius", "0.1", "--samples", "3000", "-o", str(out))
     assert result.returncode == 0, result.stderr
     written = gains.load(out)
     cert = written.get("certificate")
     assert np.allclose(cert["lower"], Q_TARGET - 0.1) and np.allclose(cert["upper"], Q_TARGET + 0.1)
-    assert written.get("task_pid")["b"] == (0.0,) * 6 + (1.0,)
+    b = np.array(written.get("task_pid")["b"])
+    assert np.allclose(b, theorem1.make_task(models.load("exo-ul7"), center=Q_TARGET).b, atol=1e-12)
     config = scenarios.load("exoul7-regulation", [f'controller.gains="{out}"', "task.runs=1",
                                                   "task.duration_s=0.3", 'controller.variants=["pid-gravity"]'])
     assert config["controller"]["Kp"] == list(written.get("task_pid")["Kp"])
@@ -144,9 +156,9 @@ def test_design_writes_a_certificate_that_a_scenario_runs(tmp_path):
     assert t1["gains_file"] == str(out)
     assert t1["region"]["lower"] == list(cert["lower"])
     # The visited configurations, recomputed with pinocchio from the logged q.
-    log = scenarios.load_run_logs(tmp_path / "run")["pid-gravity"]
+    (log,) = scenarios.load_run_logs(tmp_path / "run").values()
     q = np.asarray(log["q"])[::runners.THEOREM1_LOG_STRIDE]
-    truth = _pinocchio_constants(q)
+    truth = _pinocchio_constants(q, b)
     assert t1["visited"]["lambda_min_Mx"] == pytest.approx(truth[:, 0].min(), rel=1e-9)
     assert t1["visited"]["lambda_max_Mx"] == pytest.approx(truth[:, 1].max(), rel=1e-9)
     assert t1["visited"]["k_g"] == pytest.approx(truth[:, 2].max(), rel=1e-5)
@@ -166,8 +178,12 @@ def test_scenario_gains_file_bad_input(tmp_path, content, message):
     path = tmp_path / "gains.toml"
     if content is not None:
         path.write_text(content)
-    with pytest.raises(ConfigError, match="controller.gains"):
+    with pytest.raises(ConfigError, match=f"controller.gains: .*{re.escape(message)}"):
         scenarios.load("exoul7-regulation", [f'controller.gains="{path}"'])
+
+
+def test_run_with_a_missing_gains_file_is_one_line_and_writes_nothing(tmp_path):
+    path, message = tmp_path / "gains.toml", "does not exist"
     assert_one_line_error(exoctl("run", "exoul7-regulation", "--set", f'controller.gains="{path}"',
                                  "--out", str(tmp_path / "run")), message)
     assert not (tmp_path / "run").exists()

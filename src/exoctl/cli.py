@@ -6,6 +6,7 @@ import argparse
 import json
 import math
 import os
+import shlex
 import sys
 
 from exoctl.errors import ExoctlError
@@ -334,7 +335,7 @@ def _design_theorem1(args) -> int:
             table["b"] = task.b.tolist()
         g = gains.make({"robot": robot.name, "rule": "theorem1", "task": task.kind,
                         "frame": task.frame, "joints": list(task.joint_names),
-                        "source": "exoctl design theorem1"}, task_pid=table,
+                        "source": "exoctl " + shlex.join(sys.argv[1:])}, task_pid=table,
                        certificate=theorem1.certificate_table(estimate))
         report["written"] = str(gains.write(g, args.out))
     if args.json:
@@ -344,7 +345,9 @@ def _design_theorem1(args) -> int:
     print(f"{robot.name}: {task.kind} task at {task.frame}, {task.n} coordinates"
           f"{' (augmented, Eqs. 3-4)' if task.augmented else ''}; {report['samples']} samples in "
           f"{report['sampling_seconds']:.2f} s ({report['threads']} threads)")
-    print(f"workspace: joint limits - {args.margin:g} rad, excluding sigma_min(J) < "
+    region = (f"+- {args.radius:g} rad around {_fmt(around)} (cut to the joint limits)" if around is not None
+              else f"joint limits - {args.margin:g} rad" if lower is None and upper is None else "the given box")
+    print(f"workspace: {region}, excluding sigma_min(J) < "
           f"{ws['sigma_min_J_threshold']:.3g} ({ws['excluded_fraction']:.1%} of samples; lambda_max(M_x) "
           f"reaches {ws['lambda_max_Mx_in_excluded_region']:.3g} there: unbounded near singularities)")
     print(f"safety margin {report['safety_margin']:.0%}: lambda_min(M_x) = {report['lambda_min_Mx']:.6g}, "

@@ -519,37 +519,48 @@ def at_configurations(task: Task, q, seed: int = 0) -> dict:
 def largest_region(robot, task: Task, center, gains: dict, radius_max: float, samples: int = 4000,
                    seed: int = 0, tolerance: float = 1e-3, safety_margin: float = 0.1) -> dict:
     """The largest radius r <= radius_max (rad) for which ``gains`` (Kp, Ki, Kd) satisfy Eq. (21)
-    and the proof's alpha condition on box_around(center, r), by bisection (the constants only
-    get worse as the box grows). Each box is estimated with ``samples`` samples and refinement.
-    Returns {"radius": r or 0.0 if even the smallest box fails, "lower", "upper", "conditions"}."""
-    def holds(r):
+    and the proof's alpha condition on box_around(center, r).
+
+    The Kp, Ki and alpha conditions only get harder as the box grows (k_g and lambda_M(M_x) grow,
+    lambda_m(M_x) shrinks), so one of them failing at the working pose itself (exact values, no
+    margin) means no box: radius 0 at once. Otherwise bisection on sampled estimates (``samples``
+    each, no refinement), then the found box is estimated again with refinement and shrunk by
+    ``tolerance`` steps until it holds there too. Returns {"radius" (0.0: none), "lower",
+    "upper", "conditions", "reason"}."""
+    at_pose = conditions(at_configurations(task, np.asarray(center, dtype=float)[None, :], seed=seed),
+                         gains["Kp"], gains["Ki"], gains["Kd"])
+    failing = [c["name"] for c in at_pose if c["name"] != "Kd" and not c["holds"]]
+    if failing:
+        return {"radius": 0.0, "lower": None, "upper": None, "conditions": at_pose,
+                "reason": f"{', '.join(failing)} fails at the working pose itself"}
+
+    def holds(r, refine):
         est = estimate(task, box_around(robot, task, center, r), samples=samples, seed=seed,
-                       safety_margin=safety_margin, max_evaluations=150)
+                       refine=refine, safety_margin=safety_margin, max_evaluations=150)
         conds = conditions(est.design, gains["Kp"], gains["Ki"], gains["Kd"])
         return all(c["holds"] for c in conds), est, conds
 
-    ok, est, conds = holds(radius_max)
-    if ok:
-        return {"radius": radius_max, "lower": est.workspace.lower.tolist(),
-                "upper": est.workspace.upper.tolist(), "conditions": conds}
-    lo, hi, best = 0.0, radius_max, None
+    lo, hi = 0.0, radius_max
+    if holds(radius_max, refine=False)[0]:
+        lo = radius_max
     while hi - lo > tolerance:
         mid = 0.5 * (lo + hi)
-        ok, est, conds = holds(mid)
-        if ok:
-            lo, best = mid, (est, conds)
+        if holds(mid, refine=False)[0]:
+            lo = mid
         else:
             hi = mid
-    if best is None:
-        return {"radius": 0.0, "lower": None, "upper": None, "conditions": conds}
-    est, conds = best
-    return {"radius": lo, "lower": est.workspace.lower.tolist(), "upper": est.workspace.upper.tolist(),
-            "conditions": conds}
+    while lo > 0:
+        ok, est, conds = holds(lo, refine=True)
+        if ok:
+            return {"radius": lo, "lower": est.workspace.lower.tolist(), "upper": est.workspace.upper.tolist(),
+                    "conditions": conds, "reason": "bisection, confirmed with refinement"}
+        lo = lo - tolerance if lo > tolerance else 0.0
+    return {"radius": 0.0, "lower": None, "upper": None, "conditions": at_pose,
+            "reason": f"no box down to {tolerance:g} rad"}
 
 
 def certificate_table(est: Estimate) -> dict:
     """The gains file's [certificate]: the box and the design constants of ``est``."""
     design = est.design
     return {"lower": est.workspace.lower.tolist(), "upper": est.workspace.upper.tolist(),
-            "lambda_min_Mx": design["lambda_min_Mx"], "lambda_max_Mx": design["lambda_max_Mx"],
-            "k_g": design["k_g"], "k_c": design["k_c"]}
+            **{key: float(design[key]) for key in ("lambda_min_Mx", "lambda_max_Mx", "k_g", "k_c")}}

@@ -404,6 +404,7 @@ def theorem1_check(robot, gains, q_visited, q_target, seed) -> dict:
     else:
         largest = theorem1.largest_region(robot, task, center, gains, radius_max=float(np.pi))
         out["region"] = {"lower": largest["lower"], "upper": largest["upper"], "radius_rad": largest["radius"],
+                         "reason": largest["reason"],
                          "note": "largest joint box around q_target where these gains satisfy Eq. (21)"}
     out["certified"] = bool(certified)
     return out
