@@ -15,11 +15,13 @@ demo: install
 test: install-with-tests cpp-test py-test
 
 # Debian packages the tests need: GoogleTest for the C++ suite, Chromium to render report.html,
-# zlib (the device protocol's CRC-32) and rt-tests (cyclictest, the device benchmarks' floor).
+# zlib (the device protocol's CRC-32), rt-tests (cyclictest, the device benchmarks' floor) and
+# Mesa's EGL with its software renderer (exoctl render draws offscreen through EGL).
 system-deps:
 	@test -f /usr/include/gtest/gtest.h && command -v chromium > /dev/null && test -f /usr/include/zlib.h && \
-	  command -v cyclictest > /dev/null || \
-	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libgtest-dev chromium zlib1g-dev rt-tests > /dev/null)
+	  command -v cyclictest > /dev/null && test -f /usr/share/glvnd/egl_vendor.d/50_mesa.json || \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libgtest-dev chromium zlib1g-dev rt-tests \
+	    libegl1 libegl-mesa0 libgl1-mesa-dri > /dev/null)
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)

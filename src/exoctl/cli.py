@@ -122,8 +122,14 @@ def _run(args) -> int:
     out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
     if args.out is None:
         out.parent.mkdir(exist_ok=True)
-    metrics = scenarios.run(config, out, progress=not args.quiet and on_device is None, device=on_device)
-    print(f"wrote {out}/ (config.toml, log.h5, metrics.json, figures, report.html)")
+    video = None
+    if args.video:
+        from exoctl.video import VideoOptions
+
+        video = VideoOptions()
+    metrics = scenarios.run(config, out, progress=not args.quiet and on_device is None, device=on_device,
+                            video=video)
+    print(f"wrote {out}/ (config.toml, log.h5, metrics.json, figures, {'video, ' if video else ''}report.html)")
     for key in ("position_rmse_m", "force_rmse_n", "constraint_max_m", "user_force_max_n",
                 "convergence_time_s", "realtime_factor"):
         if key in metrics and not isinstance(metrics[key], dict):
@@ -152,6 +158,28 @@ def _report(args) -> int:
     path = scenarios.rebuild_report(args.folder)
     print(f"wrote {path}")
     return 0
+
+
+def _render(args) -> int:
+    from exoctl import scenarios
+    from exoctl.video import VideoOptions
+
+    path = scenarios.render_video(args.folder, VideoOptions(args.width, args.height, args.fps))
+    print(f"wrote {path} and {path.parent / 'report.html'}")
+    return 0
+
+
+def _add_render(commands) -> None:
+    from exoctl.video import VideoOptions
+
+    defaults = VideoOptions()
+    render = commands.add_parser("render", help="RUN/video.webm: the run replayed from its log (MuJoCo, EGL), "
+                                                "embedded in RUN/report.html")
+    render.add_argument("folder", metavar="RUN", help="run folder of a simulation (with log.h5)")
+    render.add_argument("--width", type=int, default=defaults.width, help="pixels (even; default %(default)s)")
+    render.add_argument("--height", type=int, default=defaults.height, help="pixels (even; default %(default)s)")
+    render.add_argument("--fps", type=int, default=defaults.fps, help="frames per second (default %(default)s)")
+    render.set_defaults(run=_render)
 
 
 def _compare(args) -> int:
@@ -683,6 +711,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", help="run folder (default: runs/SCENARIO)")
     run.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a value, e.g. task.repetitions=2")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--video", action="store_true",
+                     help="also render video.webm (as exoctl render RUN with its defaults), embedded in the report")
     run.add_argument("--fault", action="append", metavar="KIND@TIME[:PARAM[:DURATION]]",
                      help="inject a fault (repeatable), e.g. sensor-nan@0.5, spasm@1.0:12:0.2; "
                           "kinds: " + ", ".join(FAULT_KINDS))
@@ -717,6 +747,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_safety(commands)
     _add_studies(commands)
     _add_export(commands)
+    _add_render(commands)
     _add_device(commands)
     return parser
 

@@ -2,8 +2,9 @@
 
 A scenario is a TOML file (see data/*.toml); `load` validates it (unknown keys, wrong types and
 out-of-range values are rejected naming the key), `run` simulates it and writes a run folder:
-config.toml, log.h5, metrics.json, figures (PNG) and report.html, all written into a temporary
-folder first and moved into place at the end, so an interrupted run leaves no half result.
+config.toml, log.h5, metrics.json, figures (PNG), optionally video.webm (exoctl.video) and
+report.html, all written into a temporary folder first and moved into place at the end, so an
+interrupted run leaves no half result.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from exoctl.scenarios.schema import ConfigError, apply_override, parse_file, to_
 DATA = Path(__file__).parent / "data"
 
 __all__ = ["ConfigError", "describe", "evaluate", "list_scenarios", "load", "load_run_logs", "run",
-           "rebuild_report"]
+           "rebuild_report", "render_video"]
 
 
 def list_scenarios() -> dict[str, str]:
@@ -110,10 +111,14 @@ def _make_staging_folder(out: Path) -> Path:
     return tmp
 
 
-def run(config: dict, out: Path, progress: bool = True, device=None) -> dict:
+def run(config: dict, out: Path, progress: bool = True, device=None, video=None) -> dict:
     """Simulate `config`, or run its controller on `device` (an exoctl.device.OnDevice), and write
-    the run folder `out`; returns the metrics."""
+    the run folder `out`; `video` (exoctl.video.VideoOptions) renders video.webm into it too, which
+    the report embeds. Returns the metrics."""
     out = Path(out)
+    if video is not None and device is not None:
+        raise ConfigError("--video: a device run cannot be rendered (its log has what the controller measured, "
+                          "not the simulated arm)")
     tmp = _make_staging_folder(out)
     try:
         kind = config["scenario"]["kind"]
@@ -122,6 +127,10 @@ def run(config: dict, out: Path, progress: bool = True, device=None) -> dict:
         _save_logs(result["logs"], tmp / "log.h5")
         (tmp / "metrics.json").write_text(json.dumps(_json_ready(metrics), indent=2, allow_nan=False) + "\n")
         names = report.figures(kind, result["logs"], tmp, result.get("reference_path"))
+        if video is not None:
+            from exoctl import video as rendering
+
+            rendering.render(result["logs"], tmp / rendering.VIDEO_NAME, config["plant"]["control_period_s"], video)
         report.write_html(tmp, config, metrics, names, paper_notes(kind, config, metrics))
         _move_into_place(tmp, out)
     finally:
@@ -234,6 +243,25 @@ def rebuild_report(folder: Path) -> Path:
     logs = load_run_logs(folder)
     names = report.figures(config["scenario"]["kind"], logs, folder)
     return report.write_html(folder, config, metrics, names, paper_notes(config["scenario"]["kind"], config, metrics))
+
+
+def render_video(folder: Path, options=None) -> Path:
+    """`exoctl render RUN`: RUN/video.webm replayed from log.h5 (exoctl.video), then report.html
+    again with the video in it (the figures are kept as they are). Returns the video's path."""
+    from exoctl import video
+
+    folder = Path(folder)
+    for name in ("config.toml", "log.h5", "metrics.json"):
+        if not (folder / name).is_file():
+            raise ConfigError(f"{folder}: not a run folder (no {name})")
+    config = validate(parse_file(folder / "config.toml"))
+    metrics = json.loads((folder / "metrics.json").read_text())
+    logs = load_run_logs(folder)
+    path = video.render(logs, folder / video.VIDEO_NAME, config["plant"]["control_period_s"],
+                        options or video.VideoOptions(), where=str(folder / "log.h5"))
+    kind = config["scenario"]["kind"]
+    report.write_html(folder, config, metrics, report.figure_names(logs, folder), paper_notes(kind, config, metrics))
+    return path
 
 
 def load_run_logs(folder: Path) -> dict:

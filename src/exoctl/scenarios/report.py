@@ -19,12 +19,29 @@ def _pyplot():
     return plt
 
 
+#: The figures of a run, in the report's order; each log of a run of several has its own, named
+#: <figure>_<label>.png.
+FIGURES = ("path_and_joints", "forces", "constraint", "sliding_surfaces")
+
+
+def figure_names(logs: dict, folder: Path) -> list[str]:
+    """The figures of `logs` that `folder` has, in the order figures() wrote them."""
+    names = [f"{figure}{_suffix(logs, label)}.png" for label in logs for figure in FIGURES]
+    return [name for name in names if (folder / name).is_file()]
+
+
+def _suffix(logs: dict, label: str) -> str:
+    return "" if len(logs) == 1 else f"_{label}"
+
+
 def figures(kind: str, logs: dict, folder: Path, reference_path=None) -> list[str]:
     """Write the figures of a run into `folder`; returns their file names."""
     plt = _pyplot()
     names = []
 
-    def save(fig, name):
+    def save(fig, figure):
+        assert figure in FIGURES, figure
+        name = f"{figure}{suffix}.png"
         fig.tight_layout()
         fig.savefig(folder / name, dpi=110)
         plt.close(fig)
@@ -32,7 +49,7 @@ def figures(kind: str, logs: dict, folder: Path, reference_path=None) -> list[st
 
     for label, log in logs.items():
         t = log.time
-        suffix = "" if len(logs) == 1 else f"_{label}"
+        suffix = _suffix(logs, label)
         fig, ax = plt.subplots(1, 2, figsize=(10, 4))
         truth = "task/position" in log  # a simulation's; a device run has what it measured
         p = log["task/position" if truth else "task/position_measured"] * 1000
@@ -45,7 +62,7 @@ def figures(kind: str, logs: dict, folder: Path, reference_path=None) -> list[st
             ax[0].plot(h[:, 1], h[:, 2], ":", label="human hand")
         ax[0].set_xlabel("y (mm)"); ax[0].set_ylabel("z (mm)"); ax[0].set_title("task-space path"); ax[0].legend()
         ax[1].plot(t, log["q" if truth else "q_measured"]); ax[1].set_xlabel("t (s)"); ax[1].set_ylabel("q (rad)"); ax[1].set_title("joint angles")
-        save(fig, f"path_and_joints{suffix}.png")
+        save(fig, "path_and_joints")
 
         fig, ax = plt.subplots(figsize=(10, 3.5))
         for name in log.channels:
@@ -55,18 +72,18 @@ def figures(kind: str, logs: dict, folder: Path, reference_path=None) -> list[st
             ax.plot(t, log["controller/lambda"], label="lambda (normal force)")
             ax.plot(t, log["controller/lambda_desired"], "--", label="lambda_d")
         ax.set_xlabel("t (s)"); ax.set_ylabel("force (N)"); ax.set_title("interaction forces"); ax.legend()
-        save(fig, f"forces{suffix}.png")
+        save(fig, "forces")
 
         if "controller/phi" in log and np.any(log["controller/lambda_desired"]):
             fig, ax = plt.subplots(figsize=(10, 3))
             ax.plot(t, log["controller/phi"] * 1000)
             ax.set_xlabel("t (s)"); ax.set_ylabel("phi (mm)"); ax.set_title("constraint phi = n . x - D (Eq. 21)")
-            save(fig, f"constraint{suffix}.png")
+            save(fig, "constraint")
         if "controller/S_qp" in log:
             fig, ax = plt.subplots(1, 2, figsize=(10, 3.5))
             ax[0].plot(t, log["controller/S_qp"]); ax[0].set_title("S_qp (Eq. 12)"); ax[0].set_xlabel("t (s)")
             ax[1].plot(t, log["controller/S_qF"]); ax[1].set_title("S_qF (Eq. 14)"); ax[1].set_xlabel("t (s)")
-            save(fig, f"sliding_surfaces{suffix}.png")
+            save(fig, "sliding_surfaces")
     return names
 
 
@@ -103,7 +120,100 @@ def _format(value):
     return html.escape(str(value))
 
 
+def _value(value, scale=1.0):
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if value is None:
+        return "never"
+    return f"{value * scale:.4g}"
+
+
+def _verdict(ok: bool) -> str:
+    return "met" if ok else "NOT met"
+
+
+def key_results(kind: str, config: dict, metrics: dict) -> tuple[list[str], list[tuple]]:
+    """The run's key results against the paper's or the issue's targets: (columns: one per method
+    or variant, rows: (quantity, unit, value per column, target, verdict)). Lengths in mm."""
+    rows = []
+    if kind == "lexos":
+        targets, columns = config["targets"], ["this run"]
+
+        def bounded(quantity, key, unit, scale=1.0):
+            value = metrics.get(key)
+            ok = value is not None and value <= targets[key]
+            rows.append((quantity, unit, [_value(value, scale)], f"<= {targets[key] * scale:g}", _verdict(ok)))
+
+        bounded("position RMS error (after task.settle_s)", "position_rmse_m", "mm", 1000)
+        if config["task"]["force_control"]:
+            bounded("force RMS error (after task.settle_s)", "force_rmse_n", "N")
+            bounded("largest |phi| off the surface (Eq. 21)", "constraint_max_m", "mm", 1000)
+            rows.append(("force convergence time", "s", [_value(metrics.get("convergence_time_s"))], "", ""))
+        elif "user_force_max_n" in metrics:
+            rows.append(("peak user force (after task.settle_s)", "N", [_value(metrics["user_force_max_n"])],
+                         f"paper: {targets['user_force_max_n']:g}", "for comparison"))
+        key = "position_convergence_time_s" if config["task"]["force_control"] else "convergence_time_s"
+        rows.append(("position convergence time", "s", [_value(metrics.get(key))], "", ""))
+        rows.append(("peak handle force", "N", [_value(metrics["interaction_force_max_n"]["handle_sensor"])], "", ""))
+    elif kind == "exoul7-admittance":
+        rms, peak = metrics["interaction_force_rms_n"], metrics["interaction_force_max_n"]
+        columns = list(rms)
+        for sensor in next(iter(rms.values()), {}):
+            values = [rms[m][sensor] for m in columns]
+            claim, verdict = "", ""
+            if "pid-admittance" in rms and len(columns) > 1:
+                claim = "lowest with pid-admittance (seed 000)"
+                verdict = _verdict(all(rms["pid-admittance"][sensor] < rms[m][sensor]
+                                       for m in columns if m != "pid-admittance"))
+            rows.append((f"RMS interaction force, {sensor}", "N", [_value(v) for v in values], claim, verdict))
+        for sensor in next(iter(peak.values()), {}):
+            rows.append((f"peak interaction force, {sensor}", "N", [_value(peak[m][sensor]) for m in columns], "", ""))
+        for key, quantity in (("hand_tracking_rmse_m", "hand RMS error to the user's target"),
+                              ("position_rmse_m", "end effector RMS error to the hand")):
+            if key in metrics:
+                rows.append((quantity, "mm", [_value(metrics[key][m], 1000) if m in metrics[key] else "-"
+                                              for m in columns], "", ""))
+    else:  # exoul7-regulation
+        columns = list(metrics["all_converged"])
+        ok = all(metrics["all_converged"].values())
+        rows.append((f"all {metrics['runs']} runs converged", "", [_value(metrics["all_converged"][v]) for v in columns],
+                     "yes (Theorem 1, seed 000)", _verdict(ok)))
+        rows.append(("largest final error", "mm", [_value(metrics["final_error_max_m"][v], 1000) for v in columns],
+                     "", ""))
+        rows.append(("longest convergence time", "s", [_value(metrics["convergence_time_max_s"][v]) for v in columns],
+                     "", ""))
+    return columns, rows
+
+
+def _results_table(kind: str, config: dict, metrics: dict) -> str:
+    columns, rows = key_results(kind, config, metrics)
+    head = "<tr><th>quantity</th><th>unit</th>" + "".join(f"<th>{html.escape(c)}</th>" for c in columns) \
+        + "<th>target</th><th>verdict</th></tr>"
+    body = "".join(
+        f"<tr><td>{html.escape(q)}</td><td>{html.escape(u)}</td>"
+        + "".join(f'<td class="number">{html.escape(v)}</td>' for v in values)
+        + f"<td>{html.escape(target)}</td><td>{html.escape(verdict)}</td></tr>"
+        for q, u, values, target, verdict in rows)
+    return f'<table id="results">{head}{body}</table>'
+
+
+def _video(folder: Path) -> str:
+    """The run's video as a data URI (the report stays one self-contained file), or a note."""
+    from exoctl.video import VIDEO_NAME
+
+    path = folder / VIDEO_NAME
+    if not path.is_file():
+        return f"<p>No video: <code>exoctl render RUN</code> (or <code>exoctl run ... --video</code>) makes one.</p>"
+    data = base64.b64encode(path.read_bytes()).decode()
+    return f'<video id="run-video" controls muted preload="auto" src="data:video/webm;base64,{data}"></video>'
+
+
 def write_html(folder: Path, config: dict, metrics: dict, figure_names: list[str], notes: list[str]) -> Path:
+    """report.html of a run folder: the scenario, its key results against the targets, figures and
+    the video (RUN/video.webm when it exists), then the rest (safety, every metric, the notes
+    against the paper, the configuration). Written atomically."""
+    from exoctl.files import replaced_atomically
+
     rows = "\n".join(f"<tr><td>{html.escape(k)}</td><td>{_format(v)}</td></tr>" for k, v in _rows(metrics))
     images = []
     for name in figure_names:
@@ -113,28 +223,49 @@ def write_html(folder: Path, config: dict, metrics: dict, figure_names: list[str
     note_items = "\n".join(f"<li>{html.escape(n)}</li>" for n in notes)
     safety = _faults_table(metrics)
     scenario = config["scenario"]
+    summary = (f"{metrics['duration_s']:.4g} s simulated, control period {config['plant']['control_period_s'] * 1000:g} ms, "
+               f"seed {scenario['seed']}, safety supervisor {config['safety']['enabled']}")
     page = f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>exoctl run: {html.escape(scenario['kind'])}</title>
-<style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto}}td{{padding:2px 12px}}
-img{{max-width:100%}}table{{border-collapse:collapse}}tr:nth-child(even){{background:#f2f2f2}}</style></head>
+<style>body{{font-family:sans-serif;max-width:1100px;margin:1em auto}}td,th{{padding:2px 12px;text-align:left}}
+img,video{{max-width:100%}}table{{border-collapse:collapse}}tr:nth-child(even){{background:#f2f2f2}}
+th{{background:#dde4ee}}td.number{{text-align:right;font-variant-numeric:tabular-nums}}h1{{margin:0.2em 0}}</style></head>
 <body><h1>exoctl run: {html.escape(scenario['kind'])}</h1>
-<p>{html.escape(scenario['description'])}</p>
-<h2>Metrics</h2><table>{rows}</table>
+<p>{html.escape(scenario['description'])}<br>{html.escape(summary)}</p>
+<h2>Key results</h2>{_results_table(scenario['kind'], config, metrics)}
+<h2>Figures</h2>{''.join(images)}
+<h2>Video</h2>{_video(folder)}
 <h2>Safety</h2>{safety}
 <h2>Against the paper</h2><ul>{note_items}</ul>
-<h2>Figures</h2>{''.join(images)}
+<h2>Every metric</h2><table>{rows}</table>
 <h2>Configuration</h2><pre>{html.escape(json.dumps(config, indent=2))}</pre>
-<p id="figure-check"></p>
+<p id="figure-check"></p><p id="video-check"></p><p id="results-check"></p>
 <script>
-// States how many figures the browser decoded (read by the test that renders this page).
+// States what the browser made of the page (read by the test that renders it): how many figures
+// it decoded, the video's duration, and where the results table lies in the first screen.
 window.addEventListener("load", function () {{
   var images = document.images, decoded = 0;
   for (var i = 0; i < images.length; i++) if (images[i].complete && images[i].naturalWidth > 0) decoded++;
   document.getElementById("figure-check").textContent = "figures decoded: " + decoded + "/" + images.length;
+  var box = document.getElementById("results").getBoundingClientRect();
+  document.getElementById("results-check").textContent = "results table: top " + Math.round(box.top) +
+    " px, bottom " + Math.round(box.bottom) + " px, window " + window.innerWidth + "x" + window.innerHeight;
 }});
+var video = document.getElementById("run-video");
+if (video) {{
+  var shown = function () {{
+    document.getElementById("video-check").textContent = "video duration: " + video.duration + " s, " +
+      video.videoWidth + "x" + video.videoHeight;
+  }};
+  if (video.readyState >= 1) shown(); else video.addEventListener("loadedmetadata", shown);
+  video.addEventListener("error", function () {{
+    document.getElementById("video-check").textContent = "video error: " + (video.error && video.error.code);
+  }});
+}}
 </script>
 </body></html>
 """
     path = folder / "report.html"
-    path.write_text(page)
+    with replaced_atomically(path) as tmp:
+        tmp.write_text(page)
     return path

@@ -153,7 +153,7 @@ class Plant:
         else:
             self.couplings = config.couplings
         self._human_target = None
-        self.model, self._human_prefix = self._compile()
+        self.model, self._human_prefix, self.scene_mjcf = self._compile()
         self.data = mujoco.MjData(self.model)
         self._initial_posture()
         self._simulation = _core.sim.Simulation(self.model, self.data, self._params())
@@ -185,9 +185,10 @@ class Plant:
         if self.config.plane is not None:
             self._add_plane(spec, self.config.plane)
         try:
-            return spec.compile(), prefix
+            model = spec.compile()
         except ValueError as e:
             raise ExoctlError(f"cannot build the scene for '{self.config.robot}': {e}") from None
+        return model, prefix, spec.to_xml()
 
     def _robot_shoulder(self) -> np.ndarray:
         """The point the human shoulder is placed at: the robot's first joint anchor on its arm."""
@@ -427,6 +428,10 @@ class Plant:
         # Names of the columns of the joint channels (q: every joint; tau_*: the actuated ones).
         log.attributes["joint_names"] = [j.name for j in self.robot.joints]
         log.attributes["actuated_joint_names"] = self._actuated_joint_names
+        # What a replay needs (exoctl.video): the scene as compiled, and the columns of human/q.
+        log.attributes["scene_mjcf"] = self.scene_mjcf
+        log.attributes["human_joint_names"] = [mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, j)
+                                               for j in self.human_joints]
         if result.diverged:
             raise SimulationDiverged(f"simulation diverged at t = {result.time:.4f} s ({result.reason})")
         return log
