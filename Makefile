@@ -46,7 +46,8 @@ py-test: install-with-tests
 	$(PY) -m pytest -q
 
 # The wheel alone: `pip wheel .`, installed into a fresh venv with nothing but the wheel (its
-# dependencies from the index), used from a folder outside the source tree. Run by .ci/run.
+# dependencies from the index), used from a folder outside the source tree; then its video extra,
+# and the run rendered. Run by .ci/run.
 WHEEL_DIR := build/wheel
 wheel-test: $(STAMP)
 	rm -rf $(WHEEL_DIR) && mkdir -p $(WHEEL_DIR)/dist
@@ -57,7 +58,10 @@ wheel-test: $(STAMP)
 	  $(CURDIR)/$(WHEEL_DIR)/venv/bin/python -c "import exoctl, exoctl._core; assert exoctl.__file__.startswith('$(CURDIR)/$(WHEEL_DIR)/venv/'), exoctl.__file__" && \
 	  $(CURDIR)/$(WHEEL_DIR)/venv/bin/exoctl scenarios && \
 	  $(CURDIR)/$(WHEEL_DIR)/venv/bin/exoctl run lexos-reaching --set task.repetitions=1 --out run --quiet && \
-	  test -f run/report.html && test -f run/log.h5 && rm -rf "$$PWD"
+	  test -f run/report.html && test -f run/log.h5 && \
+	  $(CURDIR)/$(WHEEL_DIR)/venv/bin/python -m pip install --quiet "$$(ls $(CURDIR)/$(WHEEL_DIR)/dist/exoctl-*.whl)[video]" && \
+	  $(CURDIR)/$(WHEEL_DIR)/venv/bin/exoctl render run --width 64 --height 48 --fps 5 && \
+	  test -f run/video.webm && grep -q 'data:video/webm;base64,' run/report.html && rm -rf "$$PWD"
 
 # The C++ tests and a short run of every fuzz target under ASan + UBSan (benchmarks/CMakeLists.txt);
 # not in .ci/run: CI with it does not fit in 25 minutes on the 2-core machine (BENCHMARKS.md).

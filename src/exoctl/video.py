@@ -27,10 +27,14 @@ from exoctl.errors import ConfigError, ExoctlError
 from exoctl.files import replaced_atomically
 
 VIDEO_NAME = "video.webm"
-#: Length of a cuff-force arrow per newton, m/N [E]: 20 N is 20 cm, about the forearm's length.
-ARROW_M_PER_N = 0.01
-ARROW_WIDTH_M = 0.006
+#: The largest cuff force of a log is drawn this fraction of the bodies' bounding-box diagonal long
+#: (the scale, in cm per N, is written on the frames).
+ARROW_LONGEST_PER_DIAGONAL = 0.3
+ARROW_WIDTH_M = 0.008
 ARROW_RGBA = np.array([0.95, 0.2, 0.1, 1.0], dtype=np.float32)
+# The camera, fixed for the whole video: a three-quarter view (deg) of the bodies' bounding box at
+# the first sample, from this many times its diagonal (chosen by eye on both shipped robots).
+CAMERA_AZIMUTH_DEG, CAMERA_ELEVATION_DEG, CAMERA_DISTANCE_PER_DIAGONAL = 120.0, -20.0, 1.6
 
 
 @dataclass(frozen=True)
@@ -81,9 +85,15 @@ def _replay(label: str, log, where: str) -> _Replay:
         if channel not in log:
             raise ConfigError(f"{where}: no channel '{channel}'")
     try:
-        model = mujoco.MjModel.from_xml_string(str(scene))
+        spec = mujoco.MjSpec.from_string(str(scene))
+        # A light sky behind the scene (the physics has none): nothing of the run changes.
+        spec.add_texture(name="exoctl_video_sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+                         builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.95, 0.95, 0.97],
+                         rgb2=[0.75, 0.8, 0.85], width=64, height=64)
+        model = spec.compile()
     except ValueError as e:
         raise ConfigError(f"{where}: the scene does not compile: {e}") from None
+    model.vis.headlight.ambient[:], model.vis.headlight.diffuse[:] = 0.45, 0.6
 
     def addresses(names, what):
         out = []
@@ -107,6 +117,9 @@ def _replay(label: str, log, where: str) -> _Replay:
             raise ConfigError(f"{where}: channel '{channel}' has {values.shape[1]} columns, "
                               f"its joint names {len(names)}")
         qpos[:, addresses(names, "joint")] = values
+    # The arm half transparent: the cuffs and the force arrows inside it show through.
+    arm = {model.jnt_bodyid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, str(n))] for n in human_names}
+    model.geom_rgba[np.isin(model.geom_bodyid, list(arm)), 3] = 0.45
     cuffs = sorted(name.split("/")[1] for name in log.channels
                    if name.startswith("couplings/") and name.endswith("/wrench_on_robot"))
     bodies = []
@@ -132,8 +145,7 @@ def render(logs: dict, path: str | Path, control_period_s: float, options: Video
     except ImportError:
         raise ExoctlError("rendering a video needs PyAV: pip install 'exoctl[video]'") from None
     replays = [_replay(label, log, f"{where} ({label})" if len(logs) > 1 else where) for label, log in logs.items()]
-    lengths = [len(r.time) * control_period_s for r in replays]
-    frames = frame_count(sum(lengths), options.fps)
+    frames = frame_count(sum(len(r.time) for r in replays) * control_period_s, options.fps)
     path = Path(path)
     with replaced_atomically(path) as tmp:
         container = av.open(str(tmp), mode="w", format="webm")
@@ -142,13 +154,14 @@ def render(logs: dict, path: str | Path, control_period_s: float, options: Video
             stream.width, stream.height, stream.pix_fmt = options.width, options.height, "yuv420p"
             # Constant quality, the fastest of libvpx's speed settings: frames come from a renderer.
             stream.options = {"crf": "32", "b": "0", "deadline": "realtime", "cpu-used": "8"}
-            for index, rows in enumerate(_frame_rows(lengths, [len(r.time) for r in replays], control_period_s,
+            for index, rows in enumerate(_frame_rows([len(r.time) for r in replays], control_period_s,
                                                      frames, options.fps)):
                 if not rows:
                     continue
                 replay = replays[index]
                 renderer = _Renderer(replay.model, options.width, options.height)
                 try:
+                    renderer.aim(replay)
                     for row in rows:
                         rgb = renderer.frame(replay, row, replay.label if len(replays) > 1 else "")
                         for packet in stream.encode(av.VideoFrame.from_ndarray(rgb, format="rgb24")):
@@ -162,15 +175,16 @@ def render(logs: dict, path: str | Path, control_period_s: float, options: Video
     return path
 
 
-def _frame_rows(lengths_s, samples, control_period_s, frames, fps) -> list[list[int]]:
+def _frame_rows(samples: list[int], control_period_s: float, frames: int, fps: int) -> list[list[int]]:
     """Per log, the sample each of its frames shows: frame k is at k / fps s of the logs played
-    one after the other, and shows the last sample at or before that time."""
-    starts = np.concatenate([[0.0], np.cumsum(lengths_s)])
-    rows = [[] for _ in lengths_s]
+    one after the other and shows the last sample at or before that time (counted in samples, so
+    a frame on the boundary between two logs shows the first sample of the second)."""
+    ends = np.cumsum(samples)
+    rows = [[] for _ in samples]
     for k in range(frames):
-        t = k / fps
-        index = min(int(np.searchsorted(starts, t, side="right")) - 1, len(lengths_s) - 1)
-        rows[index].append(min(int(math.floor((t - starts[index]) / control_period_s + 1e-9)), samples[index] - 1))
+        sample = min(int(math.floor(k / (fps * control_period_s) + 1e-9)), int(ends[-1]) - 1)
+        index = int(np.searchsorted(ends, sample, side="right"))
+        rows[index].append(sample - int(ends[index] - samples[index]))
     return rows
 
 
@@ -191,17 +205,33 @@ class _Renderer:
         self._mj = mujoco
         model.vis.global_.offwidth, model.vis.global_.offheight = width, height
         self._model, self._data = model, mujoco.MjData(model)
-        self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
+        # Text scaled with the frame: MuJoCo's 50 % font at 240 lines, 100 % at 480, ...
+        scale = min(max(50, 50 * round(height / 240)), 300)
+        self._context = mujoco.MjrContext(model, mujoco.mjtFontScale(scale))
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._context)
         self._scene = mujoco.MjvScene(model, maxgeom=model.ngeom + 64)
         # Shadows and reflections cost most of a software renderer's time and show nothing of the run.
         self._scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
         self._scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
         self._camera = mujoco.MjvCamera()
-        mujoco.mjv_defaultFreeCamera(model, self._camera)  # the scene's <visual><global> view
+        mujoco.mjv_defaultFreeCamera(model, self._camera)
         self._option = mujoco.MjvOption()
         self._viewport = mujoco.MjrRect(0, 0, width, height)
         self._rgb = np.empty((height, width, 3), dtype=np.uint8)
+
+    def aim(self, replay: _Replay):
+        """Point the camera at the bodies' bounding box at the first sample (CAMERA_*) and scale
+        the force arrows to it (ARROW_LONGEST_PER_DIAGONAL)."""
+        self._data.qpos[:] = replay.qpos[0]
+        self._mj.mj_kinematics(self._model, self._data)
+        bodies = self._data.xpos[1:]
+        low, high = bodies.min(axis=0), bodies.max(axis=0)
+        diagonal = max(float(np.linalg.norm(high - low)), 0.1)
+        self._camera.lookat[:] = (low + high) / 2
+        self._camera.distance = CAMERA_DISTANCE_PER_DIAGONAL * diagonal
+        self._camera.azimuth, self._camera.elevation = CAMERA_AZIMUTH_DEG, CAMERA_ELEVATION_DEG
+        largest = float(np.linalg.norm(replay.cuff_forces, axis=2).max()) if replay.cuff_names else 0.0
+        self._arrow_m_per_n = ARROW_LONGEST_PER_DIAGONAL * diagonal / largest if largest > 0 else 0.0
 
     def frame(self, replay: _Replay, row: int, label: str) -> np.ndarray:
         """The picture of sample `row` (height, width, 3) uint8, top row first."""
@@ -215,18 +245,19 @@ class _Renderer:
             geom = scene.geoms[scene.ngeom]
             mj.mjv_initGeom(geom, mj.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3), np.eye(3).ravel(), ARROW_RGBA)
             start = d.xpos[body].copy()
-            mj.mjv_connector(geom, mj.mjtGeom.mjGEOM_ARROW, ARROW_WIDTH_M, start, start + ARROW_M_PER_N * force)
+            mj.mjv_connector(geom, mj.mjtGeom.mjGEOM_ARROW, ARROW_WIDTH_M, start, start + self._arrow_m_per_n * force)
             scene.ngeom += 1
         mj.mjr_render(self._viewport, scene, self._context)
-        names = ["t"] + [f"{cuff} |F|" for cuff in replay.cuff_names]
+        names = ["t"] + [f"|F| {cuff}" for cuff in replay.cuff_names]
         values = [f"{replay.time[row]:.3f} s"] + [f"{np.linalg.norm(f):.2f} N" for f in replay.cuff_forces[row]]
         if label:
             names, values = [label] + names, [""] + values
-        mj.mjr_overlay(mj.mjtFont.mjFONT_NORMAL, mj.mjtGridPos.mjGRID_TOPLEFT, self._viewport,
+        mj.mjr_overlay(mj.mjtFont.mjFONT_NORMAL, mj.mjtGridPos.mjGRID_TOPRIGHT, self._viewport,
                        "\n".join(names), "\n".join(values), self._context)
-        if replay.cuff_names:
-            mj.mjr_overlay(mj.mjtFont.mjFONT_NORMAL, mj.mjtGridPos.mjGRID_BOTTOMLEFT, self._viewport,
-                           f"arrows: force on each cuff, {ARROW_M_PER_N * 100:g} cm per N", "", self._context)
+        if self._arrow_m_per_n > 0:
+            mj.mjr_overlay(mj.mjtFont.mjFONT_NORMAL, mj.mjtGridPos.mjGRID_BOTTOMRIGHT, self._viewport,
+                           f"arrows: force on each cuff, 1 N = {self._arrow_m_per_n * 100:.2g} cm", "",
+                           self._context)
         mj.mjr_readPixels(self._rgb, None, self._viewport, self._context)
         return np.flipud(self._rgb)
 
