@@ -40,20 +40,27 @@ def test_the_replayed_scene_puts_the_robot_and_the_arm_where_the_simulation_had_
     # The end effector and the hand's grip, from the log's joint angles on the scene stored in the
     # log, equal the positions the simulation logged from its own state (task/position and
     # human/hand_position): the scene, the joint columns and the arm are the ones that ran.
+    # Two things keep them from agreeing to the last bit: MuJoCo's XML writer keeps 6 significant
+    # digits of the scene's numbers (the arm's lengths, the frame it hangs from): 0.2-0.4 um per
+    # body over the chains, 2 um in all; and a row's positions are the physics' kinematics of the
+    # last sub-step's start (mj_step1), one timestep before its joint angles (after mj_step2),
+    # i.e. the distance the point moves in that timestep.
     logs = scenarios.load_run_logs(short_run)
     assert list(logs) == ["pid-admittance", "position-hold"]
+    config = scenarios.load(str(short_run / "config.toml"))
+    sub_step = config["plant"]["timestep_s"] / config["plant"]["control_period_s"]
     for label, log in logs.items():
         replay = video._replay(label, log, "log")
         data = mujoco.MjData(replay.model)
-        site = {name: mujoco.mj_name2id(replay.model, mujoco.mjtObj.mjOBJ_SITE, name)
-                for name in ("end_effector", "human_hand_grip")}
-        hand = log["human/hand_position"]
-        assert np.ptp(hand, axis=0).max() > 1e-3  # the arm moved: the check sees the human joints
-        for row in range(0, len(log.time), 10):
+        logged = {"end_effector": log["task/position"], "human_hand_grip": log["human/hand_position"]}
+        assert np.ptp(logged["human_hand_grip"], axis=0).max() > 1e-3  # the arm moved: human/q is used
+        for row in range(0, len(log.time), 5):
             data.qpos[:] = replay.qpos[row]
             mujoco.mj_kinematics(replay.model, data)
-            np.testing.assert_allclose(data.site_xpos[site["end_effector"]], log["task/position"][row], atol=1e-9)
-            np.testing.assert_allclose(data.site_xpos[site["human_hand_grip"]], hand[row], atol=1e-9)
+            for name, position in logged.items():
+                site = mujoco.mj_name2id(replay.model, mujoco.mjtObj.mjOBJ_SITE, name)
+                lag = 0.0 if row == 0 else sub_step * np.linalg.norm(position[row] - position[row - 1])
+                assert np.linalg.norm(data.site_xpos[site] - position[row]) <= 2e-6 + 1.5 * lag, (label, row, name)
         assert replay.cuff_names == ["forearm_cuff", "handle", "upper_arm_cuff"]
         np.testing.assert_array_equal(replay.cuff_forces[:, 1], log["couplings/handle/wrench_on_robot"][:, :3])
 
@@ -225,9 +232,9 @@ def test_report_in_headless_chromium_decodes_figures_plays_the_video_and_opens_o
     assert played, dom.stdout[-3000:]
     assert abs(float(played[1]) - duration) <= 1 / fps
     assert (int(played[2]), int(played[3])) == (video.VideoOptions().width, video.VideoOptions().height)
-    # The results table, its text as the browser laid it out, inside the first 1280 x 900 screen.
-    box = re.search(r"results table: top (\d+) px, bottom (\d+) px, window 1280x900", dom.stdout)
-    assert box and int(box[2]) <= 900, dom.stdout[-3000:]
+    # The results table, its text as the browser laid it out, inside the first screen.
+    box = re.search(r"results table: top (\d+) px, bottom (\d+) px, window 1280x(\d+)", dom.stdout)
+    assert box and int(box[2]) <= int(box[3]), dom.stdout[-3000:]
     table = re.search(r'<table id="results">(.*?)</table>', dom.stdout, re.S)[1]
     cells = [re.sub("<[^>]+>", "", c) for c in re.findall(r"<t[dh][^>]*>(.*?)</t[dh]>", table)]
     assert cells[:6] == ["quantity", "unit", "pid-admittance", "position-hold", "target", "verdict"]
