@@ -115,10 +115,19 @@ def _copy_run(short_run, tmp_path):
     return copy
 
 
+def cli(capsys, *args):
+    """exoctl in this process (no interpreter start-up): (exit status, stderr)."""
+    from exoctl.cli import main
+
+    status = main(list(args))
+    return status, capsys.readouterr().err
+
+
 def _one_line_status_2(result, message):
-    assert result.returncode == 2, result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0], result.stderr
+    status, stderr = result
+    assert status == 2, stderr
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], stderr
 
 
 @pytest.mark.parametrize("damage, message", [
@@ -126,22 +135,22 @@ def _one_line_status_2(result, message):
     ("human/q", "no channel 'human/q'"),
     ("q", "no channel 'q'"),
 ])
-def test_a_log_that_cannot_be_replayed_is_one_line_and_keeps_the_video(short_run, tmp_path, damage, message):
+def test_a_log_that_cannot_be_replayed_is_one_line_and_keeps_the_video(short_run, tmp_path, capsys, damage, message):
     copy = _copy_run(short_run, tmp_path)
     with h5py.File(copy / "log.h5", "a") as f:
         if damage == "scene":
             del f["position-hold"].attrs["scene_mjcf"]
         else:
             del f["position-hold"][damage]
-    _one_line_status_2(exoctl("render", str(copy), "--width", "32", "--height", "24"), message)
+    _one_line_status_2(cli(capsys, "render", str(copy), "--width", "32", "--height", "24"), message)
     assert (copy / video.VIDEO_NAME).read_bytes() == b"previous"
     assert not list(copy.glob(".*.tmp"))
 
 
-def test_render_refuses_what_is_not_a_run_and_bad_sizes(short_run, tmp_path):
-    _one_line_status_2(exoctl("render", str(tmp_path)), "not a run folder (no config.toml)")
+def test_render_refuses_what_is_not_a_run_and_bad_sizes(short_run, tmp_path, capsys):
+    _one_line_status_2(cli(capsys, "render", str(tmp_path)), "not a run folder (no config.toml)")
     copy = _copy_run(short_run, tmp_path)
-    _one_line_status_2(exoctl("render", str(copy), "--width", "33"), "width must be an even number")
+    _one_line_status_2(cli(capsys, "render", str(copy), "--width", "33"), "width must be an even number")
     assert (copy / video.VIDEO_NAME).read_bytes() == b"previous"
     with pytest.raises(ConfigError, match="--video: a device run cannot be rendered"):
         scenarios.run(scenarios.load("lexos-reaching"), tmp_path / "never", device=object(),
@@ -166,11 +175,11 @@ def test_an_interrupted_render_leaves_the_previous_video(short_run, tmp_path, mo
     assert sorted(p.name for p in copy.iterdir()) == sorted(p.name for p in short_run.iterdir())
 
 
-def test_render_writes_the_video_and_embeds_it(short_run, tmp_path):
+def test_render_writes_the_video_and_embeds_it(short_run, tmp_path, capsys):
     copy = _copy_run(short_run, tmp_path)
     (copy / "report.html").unlink()
-    result = exoctl("render", str(copy), "--width", "32", "--height", "24", "--fps", "10")
-    assert result.returncode == 0, result.stderr
+    status, stderr = cli(capsys, "render", str(copy), "--width", "32", "--height", "24", "--fps", "10")
+    assert status == 0, stderr
     import av
 
     with av.open(str(copy / video.VIDEO_NAME)) as container:
