@@ -2,13 +2,13 @@
 
 import json
 import shutil
-import subprocess
 
 import pytest
 
 from exoctl import scenarios
 from exoctl.params import make
 from exoctl.errors import ConfigError
+from browser import chromium
 from cli_process import assert_one_line_error, exoctl
 
 SHIPPED = ["exoul7-admittance", "exoul7-regulation", "lexos-force-position", "lexos-reaching"]
@@ -144,12 +144,7 @@ def test_exoul7_admittance_short_and_report_rebuild(tmp_path):
 def test_report_renders_in_headless_chromium(tmp_path):
     out, _ = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=1")
     figures = len(list(out.glob("*.png")))
-    result = subprocess.run(
-        ["chromium", "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         f"--user-data-dir={tmp_path / 'profile'}", "--virtual-time-budget=5000", "--dump-dom",
-         (out / "report.html").as_uri()],
-        capture_output=True, text=True, timeout=120)
+    result = chromium(tmp_path / "profile", "--virtual-time-budget=5000", "--dump-dom", (out / "report.html").as_uri())
     assert f"figures decoded: {figures}/{figures}" in result.stdout, result.stderr[-2000:]
     assert figures >= 4
 

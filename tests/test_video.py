@@ -2,8 +2,7 @@
 
 import json
 import shutil
-import subprocess
-import sys
+from types import SimpleNamespace
 
 import h5py
 import mujoco
@@ -14,14 +13,12 @@ from exoctl import scenarios, video
 from exoctl.errors import ConfigError
 from exoctl.scenarios import report
 
+from browser import WINDOW, chromium
+from cli_process import assert_one_line_error, exoctl
+
 # Two methods of 0.15 s each (a 0.1 s move and a 0.05 s hold): the video plays them in a row.
 SHORT_ADMITTANCE = ["task.methods=[\"pid-admittance\", \"position-hold\"]", "task.targets_mm=[[30.0, 20.0, 20.0]]",
                     "task.move_time_s=0.1", "task.hold_s=0.05"]
-
-
-def exoctl(*args, timeout=600):
-    return subprocess.run([sys.executable, "-m", "exoctl.cli", *args], capture_output=True, text=True,
-                          timeout=timeout)
 
 
 @pytest.fixture(scope="module")
@@ -116,18 +113,12 @@ def _copy_run(short_run, tmp_path):
 
 
 def cli(capsys, *args):
-    """exoctl in this process (no interpreter start-up): (exit status, stderr)."""
+    """exoctl in this process (no interpreter start-up), its result as cli_process.exoctl's."""
     from exoctl.cli import main
 
     status = main(list(args))
-    return status, capsys.readouterr().err
-
-
-def _one_line_status_2(result, message):
-    status, stderr = result
-    assert status == 2, stderr
-    lines = stderr.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0], stderr
+    out = capsys.readouterr()
+    return SimpleNamespace(returncode=status, stdout=out.out, stderr=out.err)
 
 
 @pytest.mark.parametrize("damage, message", [
@@ -142,15 +133,15 @@ def test_a_log_that_cannot_be_replayed_is_one_line_and_keeps_the_video(short_run
             del f["position-hold"].attrs["scene_mjcf"]
         else:
             del f["position-hold"][damage]
-    _one_line_status_2(cli(capsys, "render", str(copy), "--width", "32", "--height", "24"), message)
+    assert_one_line_error(cli(capsys, "render", str(copy), "--width", "32", "--height", "24"), message)
     assert (copy / video.VIDEO_NAME).read_bytes() == b"previous"
     assert not list(copy.glob(".*.tmp"))
 
 
 def test_render_refuses_what_is_not_a_run_and_bad_sizes(short_run, tmp_path, capsys):
-    _one_line_status_2(cli(capsys, "render", str(tmp_path)), "not a run folder (no config.toml)")
+    assert_one_line_error(cli(capsys, "render", str(tmp_path)), "not a run folder (no config.toml)")
     copy = _copy_run(short_run, tmp_path)
-    _one_line_status_2(cli(capsys, "render", str(copy), "--width", "33"), "width must be an even number")
+    assert_one_line_error(cli(capsys, "render", str(copy), "--width", "33"), "width must be an even number")
     assert (copy / video.VIDEO_NAME).read_bytes() == b"previous"
     with pytest.raises(ConfigError, match="--video: a device run cannot be rendered"):
         scenarios.run(scenarios.load("lexos-reaching"), tmp_path / "never", device=object(),
@@ -178,8 +169,8 @@ def test_an_interrupted_render_leaves_the_previous_video(short_run, tmp_path, mo
 def test_render_writes_the_video_and_embeds_it(short_run, tmp_path, capsys):
     copy = _copy_run(short_run, tmp_path)
     (copy / "report.html").unlink()
-    status, stderr = cli(capsys, "render", str(copy), "--width", "32", "--height", "24", "--fps", "10")
-    assert status == 0, stderr
+    result = cli(capsys, "render", str(copy), "--width", "32", "--height", "24", "--fps", "10")
+    assert result.returncode == 0, result.stderr
     import av
 
     with av.open(str(copy / video.VIDEO_NAME)) as container:
@@ -217,14 +208,6 @@ def test_key_results_bound_by_the_scenario_targets(value, verdict):
     assert rows[2] == ("position convergence time", "s", ["never"], "", "")
 
 
-def _chromium(tmp_path, *args):
-    return subprocess.run(
-        ["chromium", "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync", "--hide-scrollbars",
-         f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1280,900", *args],
-        capture_output=True, text=True, timeout=120)
-
-
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="chromium is installed by make test")
 def test_report_in_headless_chromium_decodes_figures_plays_the_video_and_opens_on_the_results(short_run, tmp_path):
     import re
@@ -232,7 +215,7 @@ def test_report_in_headless_chromium_decodes_figures_plays_the_video_and_opens_o
     from matplotlib.image import imread
 
     page = (short_run / "report.html").as_uri()
-    dom = _chromium(tmp_path, "--virtual-time-budget=10000", "--dump-dom", page)
+    dom = chromium(tmp_path / "profile", "--virtual-time-budget=10000", "--dump-dom", page)
     figures = len(list(short_run.glob("*.png")))
     assert figures == 4 and f"figures decoded: {figures}/{figures}" in dom.stdout, dom.stderr[-2000:]
     fps = video.VideoOptions().fps
@@ -242,17 +225,23 @@ def test_report_in_headless_chromium_decodes_figures_plays_the_video_and_opens_o
     assert abs(float(played[1]) - duration) <= 1 / fps
     assert (int(played[2]), int(played[3])) == (video.VideoOptions().width, video.VideoOptions().height)
     # The results table, its text as the browser laid it out, inside the first screen.
-    box = re.search(r"results table: top (\d+) px, bottom (\d+) px, window 1280x(\d+)", dom.stdout)
+    box = re.search(rf"results table: top (\d+) px, bottom (\d+) px, window {WINDOW[0]}x(\d+)", dom.stdout)
     assert box and int(box[2]) <= int(box[3]), dom.stdout[-3000:]
     table = re.search(r'<table id="results">(.*?)</table>', dom.stdout, re.S)[1]
     cells = [re.sub("<[^>]+>", "", c) for c in re.findall(r"<t[dh][^>]*>(.*?)</t[dh]>", table)]
     assert cells[:6] == ["quantity", "unit", "pid-admittance", "position-hold", "target", "verdict"]
-    assert "RMS interaction force, handle_sensor" in cells
+    rms = json.loads((short_run / "metrics.json").read_text())["interaction_force_rms_n"]
+    lower = rms["pid-admittance"]["handle_sensor"] < rms["position-hold"]["handle_sensor"]
+    row = cells.index("RMS interaction force, handle_sensor")
+    assert cells[row:row + 6] == ["RMS interaction force, handle_sensor", "N",
+                                  f"{rms['pid-admittance']['handle_sensor']:.4g}",
+                                  f"{rms['position-hold']['handle_sensor']:.4g}",
+                                  "lowest with pid-admittance (seed 000)", "met" if lower else "NOT met"]
     shot = tmp_path / "top.png"
-    result = _chromium(tmp_path, f"--screenshot={shot}", page)
+    result = chromium(tmp_path / "profile", f"--screenshot={shot}", page)
     assert shot.is_file(), result.stderr[-2000:]
     pixels = (imread(shot)[..., :3] * 255).round().astype(int)
-    assert pixels.shape == (900, 1280, 3)
+    assert pixels.shape == (WINDOW[1], WINDOW[0], 3)
     # The table's header row (#dde4ee) is in the picture, between the table's top and bottom.
     header = np.all(pixels == (0xdd, 0xe4, 0xee), axis=2)
     rows = np.nonzero(header.any(axis=1))[0]
