@@ -95,14 +95,12 @@ def _replay(label: str, log, where: str) -> _Replay:
         raise ConfigError(f"{where}: the scene does not compile: {e}") from None
     model.vis.headlight.ambient[:], model.vis.headlight.diffuse[:] = 0.45, 0.6
 
-    def addresses(names, what):
-        out = []
-        for name in names:
-            joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, str(name))
+    def joints(names):
+        ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, str(name)) for name in names]
+        for name, joint in zip(names, ids):
             if joint < 0:
-                raise ConfigError(f"{where}: {what} '{name}' is not a joint of the scene")
-            out.append(model.jnt_qposadr[joint])
-        return np.array(out, dtype=int)
+                raise ConfigError(f"{where}: joint '{name}' is not a joint of the scene")
+        return np.array(ids, dtype=int)
 
     robot_names = log.attributes.get("joint_names", [])
     human_names = log.attributes.get("human_joint_names", [])
@@ -116,10 +114,10 @@ def _replay(label: str, log, where: str) -> _Replay:
         if values.shape[1] != len(names):
             raise ConfigError(f"{where}: channel '{channel}' has {values.shape[1]} columns, "
                               f"its joint names {len(names)}")
-        qpos[:, addresses(names, "joint")] = values
+        qpos[:, model.jnt_qposadr[joints(names)]] = values
     # The arm half transparent: the cuffs and the force arrows inside it show through.
-    arm = {model.jnt_bodyid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, str(n))] for n in human_names}
-    model.geom_rgba[np.isin(model.geom_bodyid, list(arm)), 3] = 0.45
+    arm = model.jnt_bodyid[joints(human_names)] if len(human_names) else []
+    model.geom_rgba[np.isin(model.geom_bodyid, arm), 3] = 0.45
     cuffs = sorted(name.split("/")[1] for name in log.channels
                    if name.startswith("couplings/") and name.endswith("/wrench_on_robot"))
     bodies = []
@@ -152,7 +150,7 @@ def render(logs: dict, path: str | Path, control_period_s: float, options: Video
         try:
             stream = container.add_stream("libvpx-vp9", rate=Fraction(options.fps))
             stream.width, stream.height, stream.pix_fmt = options.width, options.height, "yuv420p"
-            # Constant quality, the fastest of libvpx's speed settings: frames come from a renderer.
+            # Constant quality at libvpx's fastest setting: the renderer, not the encoder, sets the pace.
             stream.options = {"crf": "32", "b": "0", "deadline": "realtime", "cpu-used": "8"}
             for index, rows in enumerate(_frame_rows([len(r.time) for r in replays], control_period_s,
                                                      frames, options.fps)):

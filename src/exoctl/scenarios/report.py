@@ -9,6 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
+from exoctl.files import replaced_atomically
+from exoctl.video import VIDEO_NAME
+
 
 def _pyplot():
     import matplotlib
@@ -199,8 +202,6 @@ def _results_table(kind: str, config: dict, metrics: dict) -> str:
 
 def _video(folder: Path) -> str:
     """The run's video as a data URI (the report stays one self-contained file), or a note."""
-    from exoctl.video import VIDEO_NAME
-
     path = folder / VIDEO_NAME
     if not path.is_file():
         return f"<p>No video: <code>exoctl render RUN</code> (or <code>exoctl run ... --video</code>) makes one.</p>"
@@ -212,8 +213,6 @@ def write_html(folder: Path, config: dict, metrics: dict, figure_names: list[str
     """report.html of a run folder: the scenario, its key results against the targets, figures and
     the video (RUN/video.webm when it exists), then the rest (safety, every metric, the notes
     against the paper, the configuration). Written atomically."""
-    from exoctl.files import replaced_atomically
-
     rows = "\n".join(f"<tr><td>{html.escape(k)}</td><td>{_format(v)}</td></tr>" for k, v in _rows(metrics))
     images = []
     for name in figure_names:
