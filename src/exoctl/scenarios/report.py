@@ -177,10 +177,10 @@ def key_results(kind: str, config: dict, metrics: dict) -> tuple[list[str], list
                 rows.append((quantity, "mm", [_value(metrics[key][m], 1000) if m in metrics[key] else "-"
                                               for m in columns], "", ""))
     else:  # exoul7-regulation
-        columns = list(metrics["all_converged"])
-        ok = all(metrics["all_converged"].values())
-        rows.append((f"all {metrics['runs']} runs converged", "", [_value(metrics["all_converged"][v]) for v in columns],
-                     "yes (Theorem 1, seed 000)", _verdict(ok)))
+        converged = metrics["all_converged"]
+        columns = list(converged)
+        rows.append((f"every run converged ({metrics['runs']} per variant)", "", [_value(converged[v]) for v in columns],
+                     "yes (Theorem 1, seed 000)", _verdict(all(converged.values()))))
         rows.append(("largest final error", "mm", [_value(metrics["final_error_max_m"][v], 1000) for v in columns],
                      "", ""))
         rows.append(("longest convergence time", "s", [_value(metrics["convergence_time_max_s"][v]) for v in columns],
@@ -204,7 +204,7 @@ def _video(folder: Path) -> str:
     """The run's video as a data URI (the report stays one self-contained file), or a note."""
     path = folder / VIDEO_NAME
     if not path.is_file():
-        return f"<p>No video: <code>exoctl render RUN</code> (or <code>exoctl run ... --video</code>) makes one.</p>"
+        return "<p>No video: <code>exoctl render RUN</code> (or <code>exoctl run ... --video</code>) makes one.</p>"
     data = base64.b64encode(path.read_bytes()).decode()
     return f'<video id="run-video" controls muted preload="auto" src="data:video/webm;base64,{data}"></video>'
 
