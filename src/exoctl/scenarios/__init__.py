@@ -226,15 +226,10 @@ def _move_into_place(tmp: Path, out: Path):
 
 def rebuild_report(folder: Path) -> Path:
     """`exoctl report DIR`: figures and report.html again from log.h5, config.toml, metrics.json."""
-    folder = Path(folder)
-    for name in ("config.toml", "log.h5", "metrics.json"):
-        if not (folder / name).is_file():
-            raise ConfigError(f"{folder}: not a run folder (no {name})")
-    config = validate(parse_file(folder / "config.toml"))
-    metrics = json.loads((folder / "metrics.json").read_text())
-    logs = load_run_logs(folder)
-    names = report.figures(config["scenario"]["kind"], logs, folder)
-    return report.write_html(folder, config, metrics, names, paper_notes(config["scenario"]["kind"], config, metrics))
+    config, metrics, logs = _read_run_folder(folder)
+    kind = config["scenario"]["kind"]
+    names = report.figures(kind, logs, Path(folder))
+    return report.write_html(Path(folder), config, metrics, names, paper_notes(kind, config, metrics))
 
 
 def render_video(folder: Path, options=None) -> Path:
@@ -243,17 +238,22 @@ def render_video(folder: Path, options=None) -> Path:
     from exoctl import video
 
     folder = Path(folder)
-    for name in ("config.toml", "log.h5", "metrics.json"):
-        if not (folder / name).is_file():
-            raise ConfigError(f"{folder}: not a run folder (no {name})")
-    config = validate(parse_file(folder / "config.toml"))
-    metrics = json.loads((folder / "metrics.json").read_text())
-    logs = load_run_logs(folder)
+    config, metrics, logs = _read_run_folder(folder)
     path = video.render(logs, folder / video.VIDEO_NAME, config["plant"]["control_period_s"],
                         options or video.VideoOptions(), where=str(folder / "log.h5"))
     kind = config["scenario"]["kind"]
     report.write_html(folder, config, metrics, report.figure_names(logs, folder), paper_notes(kind, config, metrics))
     return path
+
+
+def _read_run_folder(folder: Path) -> tuple[dict, dict, dict]:
+    """(config, metrics, logs) of a run folder; ConfigError naming the file it lacks."""
+    folder = Path(folder)
+    for name in ("config.toml", "log.h5", "metrics.json"):
+        if not (folder / name).is_file():
+            raise ConfigError(f"{folder}: not a run folder (no {name})")
+    config = validate(parse_file(folder / "config.toml"))
+    return config, json.loads((folder / "metrics.json").read_text()), load_run_logs(folder)
 
 
 def load_run_logs(folder: Path) -> dict:
