@@ -15,11 +15,13 @@ demo: install
 test: install-with-tests cpp-test py-test
 
 # Debian packages the tests need: GoogleTest for the C++ suite, Chromium to render report.html,
-# zlib (the device protocol's CRC-32) and rt-tests (cyclictest, the device benchmarks' floor).
+# zlib (the device protocol's CRC-32), rt-tests (cyclictest, the device benchmarks' floor) and
+# Mesa's EGL with its software renderer (exoctl render draws offscreen through EGL).
 system-deps:
 	@test -f /usr/include/gtest/gtest.h && command -v chromium > /dev/null && test -f /usr/include/zlib.h && \
-	  command -v cyclictest > /dev/null || \
-	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libgtest-dev chromium zlib1g-dev rt-tests > /dev/null)
+	  command -v cyclictest > /dev/null && test -f /usr/share/glvnd/egl_vendor.d/50_mesa.json || \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libgtest-dev chromium zlib1g-dev rt-tests \
+	    libegl1 libegl-mesa0 libgl1-mesa-dri > /dev/null)
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -44,7 +46,8 @@ py-test: install-with-tests
 	$(PY) -m pytest -q
 
 # The wheel alone: `pip wheel .`, installed into a fresh venv with nothing but the wheel (its
-# dependencies from the index), used from a folder outside the source tree. Run by .ci/run.
+# dependencies from the index), used from a folder outside the source tree; then its video extra,
+# and the run rendered. Run by .ci/run.
 WHEEL_DIR := build/wheel
 wheel-test: $(STAMP)
 	rm -rf $(WHEEL_DIR) && mkdir -p $(WHEEL_DIR)/dist
@@ -55,7 +58,10 @@ wheel-test: $(STAMP)
 	  $(CURDIR)/$(WHEEL_DIR)/venv/bin/python -c "import exoctl, exoctl._core; assert exoctl.__file__.startswith('$(CURDIR)/$(WHEEL_DIR)/venv/'), exoctl.__file__" && \
 	  $(CURDIR)/$(WHEEL_DIR)/venv/bin/exoctl scenarios && \
 	  $(CURDIR)/$(WHEEL_DIR)/venv/bin/exoctl run lexos-reaching --set task.repetitions=1 --out run --quiet && \
-	  test -f run/report.html && test -f run/log.h5 && rm -rf "$$PWD"
+	  test -f run/report.html && test -f run/log.h5 && \
+	  $(CURDIR)/$(WHEEL_DIR)/venv/bin/python -m pip install --quiet "$$(ls $(CURDIR)/$(WHEEL_DIR)/dist/exoctl-*.whl)[video]" && \
+	  $(CURDIR)/$(WHEEL_DIR)/venv/bin/exoctl render run --width 64 --height 48 --fps 5 && \
+	  test -f run/video.webm && grep -q 'data:video/webm;base64,' run/report.html && rm -rf "$$PWD"
 
 # The C++ tests and a short run of every fuzz target under ASan + UBSan (benchmarks/CMakeLists.txt);
 # not in .ci/run: CI with it does not fit in 25 minutes on the 2-core machine (BENCHMARKS.md).
