@@ -11,6 +11,9 @@ if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "libFuzzer needs clang (-DCMAKE_CXX_COMPILER=clang++), got ${CMAKE_CXX_COMPILER_ID}")
 endif()
 set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+# Line tables are all a sanitizer's report needs (file:line per frame); full debug info of the
+# Eigen and pinocchio templates costs compile time and nothing a report shows.
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -gline-tables-only -DNDEBUG" CACHE STRING "" FORCE)
 # Every translation unit: the sanitizers (a finding aborts: no recovering past UB) and libFuzzer's
 # coverage instrumentation; only the fuzz targets link libFuzzer's main.
 set(SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)

@@ -155,14 +155,17 @@ def spasm_grid(grid: dict = FULL_GRID, time: float = 0.3) -> list[dict]:
     return rows
 
 
+def _estop_speed(rule: dict) -> str:
+    return "-" if rule["estop_max_speed_rad_s"] is None else f"{rule['estop_max_speed_rad_s']:.2f} rad/s"
+
+
 def print_grid(rows: list[dict]) -> None:
     print(f"{'margin':>7s} {'spasm':>8s} {'length':>7s} {'peak':>9s} {'above':>8s} {'ROM over':>9s} "
           f"{'final level':>15s} {'e-stop speed':>13s}  rule")
     for r in rows:
-        speed = "-" if r["estop_max_speed_rad_s"] is None else f"{r['estop_max_speed_rad_s']:.2f} rad/s"
         print(f"{r['rom_margin_deg']:5.0f} deg {r['magnitude_nm']:5.0f} N m {r['duration_s']:5.1f} s "
               f"{r['peak_n']:7.2f} N {r['time_above_s'] * 1e3:5.0f} ms {r['rom_overshoot_deg']:5.2f} deg "
-              f"{r['final_level']:>15s} {speed:>13s}  {'met' if r['rule_met'] else 'NOT met'}")
+              f"{r['final_level']:>15s} {_estop_speed(r):>13s}  {'met' if r['rule_met'] else 'NOT met'}")
 
 
 def grid_figure(rows: list[dict], path) -> None:
@@ -208,12 +211,11 @@ def print_table(report: dict) -> None:
         print(f"{r['kind']:20s} {','.join(r['detected_as'])[:28]:28s} {latency:>9s} {safe:>11s} {action:>15s} "
               f"{peak:9.2f} N {held:>11s} {r['force_limit_n']:4.0f} N  {'met' if r['targets_met'] else 'NOT met'}")
     for rule in spasm:
-        speed = "-" if rule["estop_max_speed_rad_s"] is None else f"{rule['estop_max_speed_rad_s']:.2f} rad/s"
         print(f"spasm (transient rule): peak {rule['peak_n']:.2f} N (<= {TRANSIENT_PEAK:g} x {rule['limit_n']:g} N), "
               f"{rule['time_above_s'] * 1e3:.0f} ms above (<= {TRANSIENT_TIME_S * 1e3:.0f} ms), last above "
               f"{'-' if rule['last_above_s'] is None else format(rule['last_above_s'], '.3f')} s (spasm ends "
               f"{rule['spasm_end_s']:.3f} s), final {rule['final_level']}, joint speed from 100 ms after the "
-              f"emergency stop {speed}: {'met' if rule['rule_met'] else 'NOT met'}")
+              f"emergency stop {_estop_speed(rule)}: {'met' if rule['rule_met'] else 'NOT met'}")
     print("all targets met" if report["all_targets_met"] else "SOME TARGETS NOT MET")
 
 
