@@ -6,25 +6,15 @@
 #include <cstdint>
 
 #include "exoctl/sliding_mode.hpp"
+#include "fixtures.hpp"
 #include "fuzz_check.hpp"
 
 namespace {
 
 exoctl::SlidingModeParams gains(bool time_base_generator) {
-  exoctl::SlidingModeParams p;
-  p.dt = 3e-4;
-  p.Kd = Eigen::VectorXd::Constant(4, 10);
-  p.alpha1 = Eigen::VectorXd::Constant(4, 25);
-  p.gamma1 = Eigen::VectorXd::Constant(4, 0.5);
-  p.alpha2 = 4;
-  p.gamma2 = 0.01;
-  p.rho_position = p.rho_force = 200;
-  p.eta = 3.1;
-  p.beta = 0.8;
-  p.mu = 10;
+  exoctl::SlidingModeParams p = exoctl::testing::lexos_gains(4);
   p.use_time_base_generator = time_base_generator;
   p.time_base_generator = {0.8, 1.5, 0.01};
-  p.torque_limit = Eigen::VectorXd::Constant(4, 30);
   return p;
 }
 
