@@ -187,3 +187,12 @@ def test_run_with_a_missing_gains_file_is_one_line_and_writes_nothing(tmp_path):
     assert_one_line_error(exoctl("run", "exoul7-regulation", "--set", f'controller.gains="{path}"',
                                  "--out", str(tmp_path / "run")), message)
     assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--around", "0.3,0.4", "--radius", "0.2"], "working pose must have 7 entries"),
+    (["--around", "0.3,0.4,0,1.2,0,0,0"], "--around and --radius go together"),
+    (["--around", "0.3,0.4,0,1.2,0,0,0", "--radius", "-1"], "region radius must be a finite number > 0"),
+])
+def test_design_region_bad_input(args, message):
+    assert_one_line_error(exoctl("design", "theorem1", "--robot", "exo-ul7", *args), message)

@@ -126,6 +126,9 @@ def make_task(robot, frame: str | None = None, b=None, center=None) -> Task:
     dof = tuple(j.dof_index for j in actuated)
     if center is None:
         center = np.array([_mid(j.range) for j in actuated])
+    elif len(center) != n:
+        raise ConfigError(f"working pose must have {n} entries (joints {', '.join(j.name for j in actuated)}), "
+                          f"got {len(center)}")
     rows = tuple(range(m))
     if kind == "planar":
         q = q_fixed.copy()
