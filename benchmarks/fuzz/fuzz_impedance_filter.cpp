@@ -1,39 +1,12 @@
-// libFuzzer target: ImpedanceFilter::update (Eq. 13), six axes with a deadband, velocity and
-// workspace bounds (M, B, D = 1, 20, 100), fed forces as raw doubles. Properties: the reference stays inside the
-// workspace and under the velocity limit, and a non-finite force (or one too large to integrate)
-// sets fault and leaves the state untouched. Replayed finding: regressions/<target>/overflowing-force.
-#include <cstddef>
-#include <cstdint>
-
-#include "exoctl/admittance.hpp"
-#include "fuzz_check.hpp"
+// libFuzzer target: ImpedanceFilter::update (Eq. 13, M, B, D = 1, 20, 100), the properties of
+// fuzz_reference.hpp. Replayed finding: regressions/<target>/overflowing-force.
+#include "fuzz_reference.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const exoctl::ReferenceBounds bounds{Eigen::VectorXd::Constant(6, 0.5), Eigen::VectorXd::Constant(6, 0.25),
-                                              Eigen::VectorXd::Constant(6, -0.5), Eigen::VectorXd::Constant(6, 0.75)};
   static const exoctl::ImpedanceFilter filter({1e-3, Eigen::VectorXd::Constant(6, 1.0), Eigen::VectorXd::Constant(6, 20.0),
-                                                   Eigen::VectorXd::Constant(6, 100.0), bounds});
-  exoctl::fuzz::BytesDraw draw(data, size);
-  exoctl::ImpedanceFilterState state(6);
-  exoctl::ReferenceOutput output(6);
-  Eigen::VectorXd force(6), x0(6);
-  exoctl::fuzz::read(draw, x0);
-  if (!x0.allFinite()) x0.setZero();
-  x0 = x0.cwiseMax(bounds.workspace_lower).cwiseMin(bounds.workspace_upper);
-  filter.reset(x0, state);
-  for (int k = 0; k < exoctl::fuzz::kMaxCycles && !draw.empty(); ++k) {
-    exoctl::fuzz::read(draw, force);
-    const Eigen::VectorXd offset_before = state.offset, velocity_before = state.velocity;
-    filter.update(force, state, output);
-    // A non-finite force, or one too large to integrate, is a fault that leaves the state as it was.
-    if (!force.allFinite()) EXOCTL_FUZZ_CHECK(output.fault);
-    if (output.fault) {
-      EXOCTL_FUZZ_CHECK(state.offset == offset_before && state.velocity == velocity_before);
-      continue;
-    }
-    EXOCTL_FUZZ_CHECK(output.x_desired.allFinite() && (output.x_desired.array() >= bounds.workspace_lower.array()).all() &&
-                      (output.x_desired.array() <= bounds.workspace_upper.array()).all());
-    EXOCTL_FUZZ_CHECK(exoctl::fuzz::within(output.xdot_desired, bounds.velocity_limit));
-  }
-  return 0;
+                                               Eigen::VectorXd::Constant(6, 100.0), exoctl::fuzz::kReferenceBounds});
+  return exoctl::fuzz::fuzz_reference<exoctl::ImpedanceFilter, exoctl::ImpedanceFilterState>(
+      filter, data, size, [](const exoctl::ImpedanceFilterState& before, const exoctl::ImpedanceFilterState& after) {
+        return after.offset == before.offset && after.velocity == before.velocity;
+      });
 }

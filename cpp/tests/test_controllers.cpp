@@ -112,38 +112,28 @@ TEST(PidAdmittance, BoundsAndDeadband) {
   EXPECT_EQ(state.force_integral[0], held);
 }
 
-TEST(PidAdmittance, NonFiniteForceLeavesStateUntouched) {
-  exoctl::PidAdmittance admittance({1e-3, Eigen::VectorXd::Ones(2), Eigen::VectorXd::Ones(2),
-                                    Eigen::VectorXd::Ones(2), 20, no_bounds(2)});
-  exoctl::PidAdmittanceState state(2);
-  exoctl::ReferenceOutput output(2);
-  admittance.reset(Eigen::Vector2d(0.3, 0.4), state);
-  admittance.update(Eigen::Vector2d(1, 1), state, output);
-  const Eigen::VectorXd before = state.x_desired, integral = state.force_integral;
-  admittance.update(Eigen::Vector2d(kNaN, 1), state, output);
-  EXPECT_TRUE(output.fault);
-  EXPECT_EQ(state.x_desired, before);
-  EXPECT_EQ(state.force_integral, integral);
-  EXPECT_EQ(output.xdot_desired, Eigen::Vector2d::Zero());
-}
-
-// Found by fuzzing (benchmarks/fuzz/regressions/pid_admittance): a finite force so large that the
-// filtered derivative overflows (1e308 N: gain ~250 /s) gave a NaN reference for good.
+// A non-finite force, and (found by fuzzing, benchmarks/fuzz/regressions/pid_admittance) a finite
+// force so large that the filtered derivative overflows (1e308 N: gain ~250 /s), which gave a NaN
+// reference for good, are faults that leave the state untouched.
 TEST(PidAdmittance, AForceTooLargeToIntegrateIsAFault) {
-  exoctl::PidAdmittance admittance({1e-3, Eigen::VectorXd::Ones(2), Eigen::VectorXd::Ones(2),
-                                    Eigen::VectorXd::Ones(2), 20, no_bounds(2)});
-  exoctl::PidAdmittanceState state(2);
-  exoctl::ReferenceOutput output(2);
-  admittance.reset(Eigen::Vector2d(0.3, 0.4), state);
-  admittance.update(Eigen::Vector2d(1, 1), state, output);
-  const Eigen::VectorXd before = state.x_desired, integral = state.force_integral;
-  admittance.update(Eigen::Vector2d(1, 1e308), state, output);
-  EXPECT_TRUE(output.fault);
-  EXPECT_EQ(state.x_desired, before);
-  EXPECT_EQ(state.force_integral, integral);
-  admittance.update(Eigen::Vector2d(1, 1e300), state, output);  // derivative 2.5e302: finite
-  EXPECT_FALSE(output.fault);
-  EXPECT_TRUE(output.x_desired.allFinite());
+  for (const Eigen::Vector2d& bad : {Eigen::Vector2d(kNaN, 1), Eigen::Vector2d(1, 1e308)}) {
+    SCOPED_TRACE(bad.transpose());
+    exoctl::PidAdmittance admittance({1e-3, Eigen::VectorXd::Ones(2), Eigen::VectorXd::Ones(2),
+                                      Eigen::VectorXd::Ones(2), 20, no_bounds(2)});
+    exoctl::PidAdmittanceState state(2);
+    exoctl::ReferenceOutput output(2);
+    admittance.reset(Eigen::Vector2d(0.3, 0.4), state);
+    admittance.update(Eigen::Vector2d(1, 1), state, output);
+    const Eigen::VectorXd before = state.x_desired, integral = state.force_integral;
+    admittance.update(bad, state, output);
+    EXPECT_TRUE(output.fault);
+    EXPECT_EQ(state.x_desired, before);
+    EXPECT_EQ(state.force_integral, integral);
+    EXPECT_EQ(output.xdot_desired, Eigen::Vector2d::Zero());
+    admittance.update(Eigen::Vector2d(1, 1e300), state, output);  // derivative 2.5e302: finite
+    EXPECT_FALSE(output.fault);
+    EXPECT_TRUE(output.x_desired.allFinite());
+  }
 }
 
 TEST(PidAdmittance, RejectsBadParamsNamingThem) {
