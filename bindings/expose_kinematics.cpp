@@ -3,6 +3,7 @@
 #include <nanobind/stl/vector.h>
 
 #include "exoctl/kinematics.hpp"
+#include "exoctl/levant_differentiator.hpp"
 #include "exoctl/velocity_observer.hpp"
 #include "exoctl/models/robot_model.hpp"
 #include "expose.hpp"
@@ -91,10 +92,63 @@ void expose_velocity_observer(nb::module_& m) {
                    "d^, rad/s^2.");
 }
 
+void require_signals(const LevantDifferentiator& d, const LevantDifferentiatorState& state, Eigen::Index size) {
+  if (size != d.signals()) {
+    throw nb::value_error(("f must have " + std::to_string(d.signals()) + " entries, got " + std::to_string(size)).c_str());
+  }
+  if (state.z.rows() != d.signals() || state.z.cols() != d.params().order + 1) {
+    throw nb::value_error("state was made for another LevantDifferentiator");
+  }
+}
+
+void expose_levant_differentiator(nb::module_& m) {
+  nb::class_<LevantDifferentiatorParams>(m, "LevantDifferentiatorParams")
+      .def(nb::init<>())
+      .def_rw("dt", &LevantDifferentiatorParams::dt, "sampling period T, s")
+      .def_rw("order", &LevantDifferentiatorParams::order, "n, the highest derivative estimated, 1 .. 5")
+      .def_rw("lipschitz", &LevantDifferentiatorParams::lipschitz, "L >= |f^(n+1)|, unit of f / s^(n+1)");
+  nb::class_<LevantDifferentiator>(m, "LevantDifferentiator",
+                                   "Levant's robust exact differentiator of order n "
+                                   "(exoctl/levant_differentiator.hpp), one per signal: no model of what "
+                                   "produces the signal, only L >= |f^(n+1)|.")
+      .def(nb::init<Eigen::Index, LevantDifferentiatorParams>(), "signals"_a, "params"_a)
+      .def_prop_ro("signals", &LevantDifferentiator::signals)
+      .def_prop_ro_static("lambdas", [](nb::handle) {
+        return std::vector<double>(LevantDifferentiator::kLambda.begin(), LevantDifferentiator::kLambda.end());
+      }, "lambda_0 .. lambda_5 of Levant 2003.")
+      .def(
+          "reset",
+          [](const LevantDifferentiator& d, const nb::DRef<const Eigen::VectorXd>& f, LevantDifferentiatorState& state) {
+            require_signals(d, state, f.size());
+            d.reset(f, state);
+          },
+          "f"_a, "state"_a, "z_0 = f (signals,), every derivative 0.")
+      .def(
+          "update",
+          [](const LevantDifferentiator& d, const nb::DRef<const Eigen::VectorXd>& f, LevantDifferentiatorState& state) {
+            require_signals(d, state, f.size());
+            d.update(f, state);
+          },
+          "f"_a, "state"_a, "One sampling period ending with the reading f (signals,); non-finite: predicted.")
+      .def(
+          "predict",
+          [](const LevantDifferentiator& d, LevantDifferentiatorState& state) {
+            require_signals(d, state, d.signals());
+            d.predict(state);
+          },
+          "state"_a, "One sampling period without a reading.");
+  nb::class_<LevantDifferentiatorState>(m, "LevantDifferentiatorState",
+                                        "Preallocated buffers of one LevantDifferentiator.")
+      .def(nb::init<const LevantDifferentiator&>(), "differentiator"_a)
+      .def_prop_ro("z", [](const LevantDifferentiatorState& s) { return Eigen::MatrixXd(s.z); },
+                   "(signals, order + 1): column i the estimate of the i-th derivative.");
+}
+
 }  // namespace
 
 void expose_kinematics(nb::module_& m) {
   expose_velocity_observer(m);
+  expose_levant_differentiator(m);
   nb::class_<Kinematics>(m, "Kinematics",
                          "Forward kinematics and base-frame Jacobians of named frames of an MJCF "
                          "model (pinocchio). Constant; buffers live in a KinematicsState.")

@@ -1,6 +1,7 @@
 // Bindings of the simulation (exoctl._core.sim): the plant and loop of cpp/sim on a MuJoCo model
 // compiled by the `mujoco` Python package (same libmujoco).
 #include <nanobind/eigen/dense.h>
+#include <nanobind/stl/optional.h>
 #include <nanobind/stl/pair.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/tuple.h>
@@ -22,6 +23,22 @@ namespace {
 template <typename T>
 T* address_of(const nb::object& mujoco_object) {
   return reinterpret_cast<T*>(nb::cast<std::uintptr_t>(mujoco_object.attr("_address")));
+}
+
+// The model with every link's mass (and rotational inertia, as for a uniform change of density)
+// scaled and its centre of mass moved in the link's frame: the model-based observer's model made
+// wrong on purpose, to measure what it costs.
+pinocchio::Model with_inertia_error(pinocchio::Model model, double mass_scale, const Eigen::Vector3d& com_shift) {
+  if (!(std::isfinite(mass_scale) && mass_scale > 0) || !com_shift.allFinite()) {
+    throw nb::value_error("observer_mass_scale must be > 0 and observer_com_shift finite");
+  }
+  for (std::size_t i = 1; i < model.inertias.size(); ++i) {
+    const pinocchio::Inertia& link = model.inertias[i];
+    pinocchio::Symmetric3 rotational = link.inertia();  // about the centre of mass
+    rotational.data() *= mass_scale;
+    model.inertias[i] = pinocchio::Inertia(mass_scale * link.mass(), link.lever() + com_shift, rotational);
+  }
+  return model;
 }
 
 }  // namespace
@@ -128,26 +145,35 @@ void expose_sim(nb::module_& parent) {
              const std::string& sensor_frame, std::vector<int> actuated, int sensor,
              const Eigen::Vector3d& plane_normal, double plane_offset, Eigen::MatrixXd q_desired,
              Eigen::MatrixXd dq_desired, Eigen::VectorXd lambda_desired, Eigen::VectorXd engage_torque,
-             double velocity_observer_hz) {
+             std::optional<LevantDifferentiatorParams> differentiator, double velocity_observer_hz,
+             double observer_mass_scale, const Eigen::Vector3d& observer_com_shift) {
             pinocchio::Model model = models::load_robot_model(mjcf_path);
             std::optional<VelocityObserver> observer;
             if (velocity_observer_hz > 0) {
-              observer.emplace(model, VelocityObserverParams{controller.params().dt, velocity_observer_hz, sensor_frame});
+              observer.emplace(with_inertia_error(model, observer_mass_scale, observer_com_shift),
+                               VelocityObserverParams{controller.params().dt, velocity_observer_hz, sensor_frame});
             }
+            std::optional<LevantDifferentiator> levant;
+            if (differentiator) levant.emplace(model.nv, *differentiator);
             new (self) SlidingModeController(
                 controller, Kinematics(std::move(model), {{task_frame}, {sensor_frame}}),
                 std::move(actuated), sensor, PlaneConstraint{plane_normal, plane_offset},
                 {std::move(q_desired), std::move(dq_desired), std::move(lambda_desired),
                  std::move(engage_torque)},
-                std::move(observer));
+                std::move(observer), std::move(levant));
           },
           "controller"_a, "mjcf_path"_a, "task_frame"_a, "sensor_frame"_a, "actuated"_a, "sensor"_a,
           "plane_normal"_a, "plane_offset"_a, "q_desired"_a, "dq_desired"_a, "lambda_desired"_a,
-          "engage_torque"_a = Eigen::VectorXd(), "velocity_observer_hz"_a = 0.0,
+          "engage_torque"_a = Eigen::VectorXd(), "differentiator"_a = nb::none(), "velocity_observer_hz"_a = 0.0,
+          "observer_mass_scale"_a = 1.0, "observer_com_shift"_a = Eigen::Vector3d::Zero(),
           "q_desired, dq_desired: (actuated joints, steps); lambda_desired: (steps,) N;\n"
           "engage_torque: (actuated joints,) N m held before the first step, or empty (bumpless start);\n"
-          "velocity_observer_hz: > 0 estimates the joint velocity with a VelocityObserver of that\n"
-          "bandwidth (model from mjcf_path, force from sensor_frame); 0 uses the measured velocity;\n"
+          "differentiator: LevantDifferentiatorParams: the joint velocity from the encoder positions by\n"
+          "Levant's differentiator (no dynamic model);\n"
+          "velocity_observer_hz: > 0 estimates it with a VelocityObserver of that bandwidth (the dynamic\n"
+          "model from mjcf_path, its link masses times observer_mass_scale and each link's centre of mass\n"
+          "moved by observer_com_shift (3,) m in the link's frame: a wrong model on purpose; force from\n"
+          "sensor_frame); neither: the measured velocity;\n"
           "plane phi = normal . p - offset (Eq. 21); lambda = normal . (R_s F_s) of sensor `sensor`.");
 
   nb::class_<Simulation>(m, "Simulation")

@@ -19,6 +19,7 @@ add_library(exoctl_core STATIC
   src/dynamics.cpp
   src/fusion.cpp
   src/kinematics.cpp
+  src/levant_differentiator.cpp
   src/log_layout.cpp
   src/output_stage.cpp
   src/pipeline.cpp
@@ -72,7 +73,7 @@ if(EXOCTL_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_executable(exoctl_core_tests tests/test_kinematics.cpp tests/test_controllers.cpp
-    tests/test_certify.cpp tests/test_safety.cpp tests/test_velocity_observer.cpp tests/test_step.cpp
+    tests/test_certify.cpp tests/test_safety.cpp tests/test_velocity_observer.cpp tests/test_levant_differentiator.cpp tests/test_step.cpp
     tests/test_row_ring.cpp tests/test_protocol.cpp
     tests/test_link_monitor.cpp tests/test_udp.cpp tests/test_device_loop.cpp tests/no_malloc.cpp ../benchmarks/supervisor_fuzz.cpp)
   target_include_directories(exoctl_core_tests PRIVATE ../benchmarks)

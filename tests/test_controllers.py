@@ -494,3 +494,46 @@ def test_velocity_observer_against_numpy():
     np.testing.assert_allclose(np.array(estimates), expected, rtol=0, atol=1e-9)
     with pytest.raises(ValueError, match="tau must have 5 entries, got 4"):
         observer.predict(np.zeros(4), np.zeros(3), state)
+
+
+def numpy_levant(f, dt, order, lipschitz, lambdas):
+    """Levant's differentiator (2003, Eq. 6) sampled as Livne and Levant (2014) say, written from
+    the papers in numpy: z (steps, signals, order + 1) after each reading of f (steps, signals)."""
+    from math import factorial
+    z = np.zeros((f.shape[1], order + 1))
+    z[:, 0] = f[0]
+    out = []
+    for reading in f:
+        v = np.zeros_like(z)
+        previous = reading
+        for i in range(order):
+            e = z[:, i] - previous
+            layer = order + 1 - i
+            v[:, i] = -lambdas[order - i] * lipschitz ** (1 / layer) * np.abs(e) ** ((layer - 1) / layer) * np.sign(e) \
+                + z[:, i + 1]
+            previous = v[:, i]
+        v[:, order] = -lambdas[0] * lipschitz * np.sign(z[:, order] - previous)
+        z = z + dt * v + np.stack([sum(dt**m / factorial(m) * z[:, i + m] for m in range(2, order + 1 - i))
+                                   + np.zeros(len(reading)) for i in range(order + 1)], axis=1)
+        out.append(z.copy())
+    return np.array(out)
+
+
+@pytest.mark.parametrize("order", [1, 2, 3, 5])
+def test_levant_differentiator_against_numpy(order):
+    dt, lipschitz = 3e-4, 200.0
+    assert list(_core.LevantDifferentiator.lambdas) == [1.1, 1.5, 2.0, 3.0, 5.0, 8.0]  # Levant 2003 Sec. 5
+    d = _core.LevantDifferentiator(3, make(_core.LevantDifferentiatorParams, dt=dt, order=order, lipschitz=lipschitz))
+    t = np.arange(3000) * dt
+    step = 2 * np.pi / 163840
+    f = np.round((0.2 + 0.3 * np.sin(np.outer(t, [1.0, 2.3, 4.1]))) / step) * step
+    state = _core.LevantDifferentiatorState(d)
+    d.reset(f[0], state)
+    got = []
+    for reading in f:
+        d.update(reading, state)
+        got.append(state.z)
+    np.testing.assert_allclose(np.array(got), numpy_levant(f, dt, order, lipschitz, _core.LevantDifferentiator.lambdas),
+                               rtol=1e-10, atol=1e-10)
+    with pytest.raises(ValueError, match="f must have 3 entries, got 2"):
+        d.update(np.zeros(2), state)

@@ -55,7 +55,8 @@ void PipelineController::declare_channels(LogLayout& layout, const std::string& 
 
 SlidingModeController::SlidingModeController(SlidingModeForcePosition controller, Kinematics kinematics,
                                              std::vector<int> actuated, int sensor, PlaneConstraint plane,
-                                             Reference reference, std::optional<VelocityObserver> observer)
+                                             Reference reference, std::optional<VelocityObserver> observer,
+                                             std::optional<LevantDifferentiator> differentiator)
     : controller_(std::move(controller)),
       kinematics_(std::move(kinematics)),
       kinematics_state_(kinematics_),
@@ -64,6 +65,7 @@ SlidingModeController::SlidingModeController(SlidingModeForcePosition controller
       plane_(plane),
       reference_(std::move(reference)),
       observer_(std::move(observer)),
+      differentiator_(std::move(differentiator)),
       state_(controller_.joints()),
       output_(controller_.joints()),
       input_(controller_.joints()),
@@ -89,6 +91,16 @@ SlidingModeController::SlidingModeController(SlidingModeForcePosition controller
     observer_state_.emplace(*observer_);
     observer_torque_ = Eigen::VectorXd::Zero(observer_->model().nv);
   }
+  if (differentiator_) {
+    params::require(!observer_, "one velocity estimate: a velocity observer or a differentiator, not both");
+    params::require(differentiator_->signals() == kinematics_.model().nv,
+                    "the differentiator must take the kinematics' " + std::to_string(kinematics_.model().nv) +
+                        " joints, got " + std::to_string(differentiator_->signals()));
+    params::require(differentiator_->params().dt == controller_.params().dt,
+                    "the differentiator's dt must be the controller's " + params::number(controller_.params().dt) +
+                        " s, got " + params::number(differentiator_->params().dt));
+    differentiator_state_.emplace(*differentiator_);
+  }
 }
 
 void SlidingModeController::reset(const Measurement& measurement) {
@@ -99,8 +111,9 @@ void SlidingModeController::reset(const Measurement& measurement) {
                         " actuated joints, the measurement has " + std::to_string(measurement.tau_applied.size()));
     observer_->reset(measurement.q, *observer_state_);
     force_previous_ = measurement.force.col(sensor_);
-    observed_time_ = measurement.time;
   }
+  if (differentiator_) differentiator_->reset(measurement.q, *differentiator_state_);
+  observed_time_ = measurement.time;
   step_ = 0;
   start_time_ = measurement.time;
 }
@@ -120,7 +133,16 @@ void SlidingModeController::compute(const Measurement& measurement, Eigen::Ref<E
     force_previous_ = measurement.force.col(sensor_);
     if (std::isfinite(measurement.time)) observed_time_ = measurement.time;  // else count on from the last good one
   }
-  const Eigen::VectorXd& dq = observer_ ? observer_state_->v : measurement.dq;
+  if (differentiator_) {
+    // Predicted over the periods without a reading (lost commands), then the new one.
+    const double periods = std::round((measurement.time - observed_time_) / differentiator_->params().dt);
+    for (int i = 1; i < std::min(periods, 1000.0); ++i) differentiator_->predict(*differentiator_state_);
+    differentiator_->update(measurement.q, *differentiator_state_);
+    if (std::isfinite(measurement.time)) observed_time_ = measurement.time;
+  }
+  const Eigen::Ref<const Eigen::VectorXd> dq = observer_        ? Eigen::Ref<const Eigen::VectorXd>(observer_state_->v)
+                                               : differentiator_ ? differentiator_->derivative(1, *differentiator_state_)
+                                                                 : Eigen::Ref<const Eigen::VectorXd>(measurement.dq);
   for (Eigen::Index j = 0; j < n; ++j) {
     const int joint = actuated_[static_cast<std::size_t>(j)];
     input_.q[j] = measurement.q[joint];

@@ -260,8 +260,24 @@ KINDS = {
                              "alpha_0 of the time-base generator"),
             "tbg_delta": CF("TimeBaseGeneratorParams.delta", 1e-9, 0.999, "",
                             "delta of the time-base generator"),
-            "velocity_observer_hz": F(0.0, 0.0, 1e4, "Hz",
-                                      "model-based velocity observer bandwidth; 0: filtered encoder difference"),
+            "velocity_estimate": S("differentiator", ("differentiator", "model-observer", "encoder-filter"),
+                                   doc="the joint velocity the law uses: Levant's differentiator of the encoder "
+                                       "positions (no model); the observer on the plant's own dynamic model; the "
+                                       "encoders' filtered difference (plant.sensors)"),
+            "differentiator_order": CI("LevantDifferentiatorParams.order", 1,
+                                       len(_core.LevantDifferentiator.lambdas) - 1, "",
+                                       "n of Levant's differentiator (velocity_estimate = differentiator)"),
+            "differentiator_lipschitz": CF("LevantDifferentiatorParams.lipschitz", 1e-6, 1e9, "rad/s^(n+1)",
+                                           "L >= |d^(n+1) q / dt^(n+1)| of Levant's differentiator [E]"),
+            "velocity_observer_hz": F(10.0, 1e-6, 1e4, "Hz",
+                                      "bandwidth of the model-based observer (velocity_estimate = model-observer)"),
+            "engage": S("kinematic", ("kinematic", "model-gravity"),
+                        doc="the start: kinematic presses with lambda_d along J_phi and leaves gravity to the "
+                            "law's sign integral (no model); model-gravity adds g(q0) of the plant's model"),
+            "observer_model_mass_scale": F(1.0, 0.1, 10.0, "",
+                                           "every link mass of the observer's model times this (a wrong model)"),
+            "observer_model_com_shift_mm": V([0.0, 0.0, 0.0], 3, -200.0, 200.0, "mm",
+                                             "every link's centre of mass moved by this in the observer's model"),
         },
         "targets": {
             "position_rmse_m": F(0.002, 0.0, unit="m", doc="position RMS error target"),

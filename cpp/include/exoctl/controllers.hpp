@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "exoctl/kinematics.hpp"
+#include "exoctl/levant_differentiator.hpp"
 #include "exoctl/pipeline.hpp"
 #include "exoctl/sliding_mode.hpp"
 #include "exoctl/step.hpp"
@@ -37,9 +38,10 @@ class PipelineController final : public Controller {
 
 /// Seed 003: SlidingModeForcePosition on the actuated joints, with the joint reference from
 /// offline IK, the constraint force lambda = n . (R_s F_s) from a force sensor and
-/// J_phi = n^T J_p(q) (Eq. 21) from the kinematics of the task frame. The joint velocity is the
-/// measurement's, or with an observer its estimate from the encoder positions, the torque the
-/// drives applied and the sensor's force.
+/// J_phi = n^T J_p(q) (Eq. 21) from the kinematics of the task frame. The joint velocity is one
+/// of: the measurement's; a LevantDifferentiator's estimate from the encoder positions alone (no
+/// dynamic model); a VelocityObserver's estimate from the encoder positions, the torque the drives
+/// applied and the sensor's force (the robot's dynamic model).
 class SlidingModeController final : public Controller {
  public:
   struct Reference {
@@ -50,7 +52,8 @@ class SlidingModeController final : public Controller {
   };
   SlidingModeController(SlidingModeForcePosition controller, Kinematics kinematics,
                         std::vector<int> actuated, int sensor, PlaneConstraint plane, Reference reference,
-                        std::optional<VelocityObserver> observer = std::nullopt);
+                        std::optional<VelocityObserver> observer = std::nullopt,
+                        std::optional<LevantDifferentiator> differentiator = std::nullopt);
   void reset(const Measurement& measurement) override;
   void compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau) noexcept override;
   void declare_channels(LogLayout& layout, const std::string& prefix) const override;
@@ -66,8 +69,10 @@ class SlidingModeController final : public Controller {
   std::optional<VelocityObserver> observer_;
   std::optional<VelocityObserverState> observer_state_;
   Eigen::VectorXd observer_torque_;
+  std::optional<LevantDifferentiator> differentiator_;
+  std::optional<LevantDifferentiatorState> differentiator_state_;
   Eigen::Vector3d force_previous_ = Eigen::Vector3d::Zero();
-  double observed_time_ = 0;
+  double observed_time_ = 0;  // time of the last reading an estimator took, s
   SlidingModeState state_;
   SlidingModeOutput output_;
   SlidingModeInput input_;

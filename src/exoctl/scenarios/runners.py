@@ -145,11 +145,31 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
                                  delta=gains["tbg_delta"],
                                  **({"convergence_time": gains["tbg_convergence_time_s"]}
                                     if gains["tbg_convergence_time_s"] > 0 else {}))))
-    observer_hz = gains["velocity_observer_hz"]
+    velocity = gains["velocity_estimate"]
+    model_uses = []
+    estimate = {}
+    if velocity == "differentiator":
+        estimate["differentiator"] = make(_core.LevantDifferentiatorParams, dt=dt, order=gains["differentiator_order"],
+                                          lipschitz=gains["differentiator_lipschitz"])
+    elif velocity == "model-observer":
+        estimate.update(velocity_observer_hz=gains["velocity_observer_hz"],
+                        observer_mass_scale=gains["observer_model_mass_scale"],
+                        observer_com_shift=np.array(gains["observer_model_com_shift_mm"]) / 1000.0)
+        model_uses.append("model-based velocity observer (pinocchio ABA on the plant's model"
+                          + (", made wrong: masses x{:g}, centres of mass moved by {} mm)".format(
+                              gains["observer_model_mass_scale"], gains["observer_model_com_shift_mm"])
+                             if gains["observer_model_mass_scale"] != 1.0 or any(gains["observer_model_com_shift_mm"])
+                             else ")"))
+    # The start (engage): the push with lambda_d along J_phi is kinematics alone; the gravity hold
+    # g(q0) needs the dynamic model.
+    engage_torque = np.zeros(n)
+    if gains["engage"] == "model-gravity":
+        engage_torque = gravity_torque(robot, q0)[actuated]
+        model_uses.append("g(q0) from the plant's model for the bumpless start (engage)")
     controller = _core.sim.SlidingModeController(
         smc, str(robot.mjcf_path), "end_effector", "handle_sensor", actuated, 0, normal, offset,
         np.ascontiguousarray(q_path[:, actuated].T), np.ascontiguousarray(dq_path[:, actuated].T),
-        lambda_desired, engage_torque=gravity_torque(robot, q0)[actuated], velocity_observer_hz=observer_hz)
+        lambda_desired, engage_torque=engage_torque, **estimate)
     log, faults = execute(config, "run", plant, controller, t[-1] + dt, progress)
     if log is None:
         return None
@@ -189,9 +209,6 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     metrics[key] = _convergence_time(log.time, error, position_tolerance)
     # The robot's dynamic model (the plant's own MJCF) in the controller: seed 003's law is
     # regressor-free, so each use is a departure from its premise, stated.
-    model_uses = ["g(q0) from the plant's model for the bumpless start (engage)"]
-    if observer_hz > 0:
-        model_uses.append("model-based velocity observer (pinocchio ABA on the plant's model)")
     metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
     return {"logs": {"run": log}, "metrics": metrics, "reference_path": path[:steps], "recorded_faults": recorded}
 
