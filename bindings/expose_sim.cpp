@@ -7,6 +7,8 @@
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
+#include <pinocchio/algorithm/rnea.hpp>
+
 #include "exoctl/controllers.hpp"
 #include "exoctl/kinematics.hpp"
 #include "exoctl/sim/simulation.hpp"
@@ -30,7 +32,7 @@ T* address_of(const nb::object& mujoco_object) {
 // wrong on purpose, to measure what it costs.
 pinocchio::Model with_inertia_error(pinocchio::Model model, double mass_scale, const Eigen::Vector3d& com_shift) {
   if (!(std::isfinite(mass_scale) && mass_scale > 0) || !com_shift.allFinite()) {
-    throw nb::value_error("observer_mass_scale must be > 0 and observer_com_shift finite");
+    throw nb::value_error("model_mass_scale must be > 0 and model_com_shift finite");
   }
   for (std::size_t i = 1; i < model.inertias.size(); ++i) {
     const pinocchio::Inertia& link = model.inertias[i];
@@ -146,11 +148,11 @@ void expose_sim(nb::module_& parent) {
              const Eigen::Vector3d& plane_normal, double plane_offset, Eigen::MatrixXd q_desired,
              Eigen::MatrixXd dq_desired, Eigen::VectorXd lambda_desired, Eigen::VectorXd engage_torque,
              std::optional<LevantDifferentiatorParams> differentiator, double velocity_observer_hz,
-             double observer_mass_scale, const Eigen::Vector3d& observer_com_shift) {
+             double model_mass_scale, const Eigen::Vector3d& model_com_shift) {
             pinocchio::Model model = models::load_robot_model(mjcf_path);
             std::optional<VelocityObserver> observer;
             if (velocity_observer_hz > 0) {
-              observer.emplace(with_inertia_error(model, observer_mass_scale, observer_com_shift),
+              observer.emplace(with_inertia_error(model, model_mass_scale, model_com_shift),
                                VelocityObserverParams{controller.params().dt, velocity_observer_hz, sensor_frame});
             }
             std::optional<LevantDifferentiator> levant;
@@ -165,16 +167,34 @@ void expose_sim(nb::module_& parent) {
           "controller"_a, "mjcf_path"_a, "task_frame"_a, "sensor_frame"_a, "actuated"_a, "sensor"_a,
           "plane_normal"_a, "plane_offset"_a, "q_desired"_a, "dq_desired"_a, "lambda_desired"_a,
           "engage_torque"_a = Eigen::VectorXd(), "differentiator"_a = nb::none(), "velocity_observer_hz"_a = 0.0,
-          "observer_mass_scale"_a = 1.0, "observer_com_shift"_a = Eigen::Vector3d::Zero(),
+          "model_mass_scale"_a = 1.0, "model_com_shift"_a = Eigen::Vector3d::Zero(),
           "q_desired, dq_desired: (actuated joints, steps); lambda_desired: (steps,) N;\n"
           "engage_torque: (actuated joints,) N m held before the first step, or empty (bumpless start);\n"
           "differentiator: LevantDifferentiatorParams: the joint velocity from the encoder positions by\n"
           "Levant's differentiator (no dynamic model);\n"
           "velocity_observer_hz: > 0 estimates it with a VelocityObserver of that bandwidth (the dynamic\n"
-          "model from mjcf_path, its link masses times observer_mass_scale and each link's centre of mass\n"
-          "moved by observer_com_shift (3,) m in the link's frame: a wrong model on purpose; force from\n"
+          "model from mjcf_path, its link masses times model_mass_scale and each link's centre of mass\n"
+          "moved by model_com_shift (3,) m in the link's frame: a wrong model on purpose; force from\n"
           "sensor_frame); neither: the measured velocity;\n"
           "plane phi = normal . p - offset (Eq. 21); lambda = normal . (R_s F_s) of sensor `sensor`.");
+
+  m.def(
+      "model_gravity",
+      [](const std::string& mjcf_path, const nb::DRef<const Eigen::VectorXd>& q, double model_mass_scale,
+         const Eigen::Vector3d& model_com_shift) {
+        const pinocchio::Model model =
+            with_inertia_error(models::load_robot_model(mjcf_path), model_mass_scale, model_com_shift);
+        if (q.size() != model.nq) {
+          throw nb::value_error(("q must have " + std::to_string(model.nq) + " entries, got " +
+                                 std::to_string(q.size())).c_str());
+        }
+        pinocchio::Data data(model);
+        return Eigen::VectorXd(pinocchio::computeGeneralizedGravity(model, data, q));
+      },
+      "mjcf_path"_a, "q"_a, "model_mass_scale"_a = 1.0, "model_com_shift"_a = Eigen::Vector3d::Zero(),
+      "g(q) (nv,), N m, of the model of mjcf_path made wrong as SlidingModeController's observer's\n"
+      "(link masses x model_mass_scale, centres of mass moved by model_com_shift (3,) m): the gravity\n"
+      "hold of a model-based start.");
 
   nb::class_<Simulation>(m, "Simulation")
       .def(

@@ -156,6 +156,11 @@ OUTSIDE = [
     ("lexos-reaching", ["controller.velocity_observer_hz=530.5165"],
      "controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = 530.5 Hz"),
     ("lexos-reaching", ["task.repetitions=1", "task.settle_s=5.9997"], "task.settle_s: 5.9997 s leaves nothing"),
+    ("lexos-reaching", ["controller.engage=kinematic", "controller.model_mass_scale=1.0001"],
+     "controller.model_mass_scale: the controller uses no dynamic model to make wrong (it needs "
+     "velocity_estimate = \"model-observer\" or engage = \"model-gravity\")"),
+    ("lexos-reaching", ["controller.engage=kinematic", "controller.model_com_shift_mm=[0, 0, 0.001]"],
+     "controller.model_com_shift_mm: the controller uses no dynamic model to make wrong"),
     ("lexos-force-position", ["task.initial_offset_mm=" + along_normal_mm(0.0501)],
      "task.initial_offset_mm: with force control the start must lie on the plane"),
     ("exoul7-admittance", ["plant.human.mode=passive"], "plant.human.mode: exoul7-admittance needs a voluntary"),
@@ -164,6 +169,10 @@ INSIDE = [
     ("lexos-reaching", ["plant.timestep_s=0.00005"]),
     ("lexos-reaching", ["controller.velocity_observer_hz=530.5"]),
     ("lexos-reaching", ["task.repetitions=1", "task.settle_s=5.9996"]),
+    ("lexos-reaching", ["controller.engage=kinematic", "controller.model_mass_scale=1.0"]),
+    ("lexos-reaching", ["controller.engage=kinematic", "controller.velocity_estimate=model-observer",
+                        "controller.model_mass_scale=1.0001", "controller.model_com_shift_mm=[0, 0, 0.001]"]),
+    ("lexos-reaching", ["controller.model_mass_scale=1.0001"]),
     ("lexos-force-position", ["task.initial_offset_mm=" + along_normal_mm(0.0499)]),
 ]
 

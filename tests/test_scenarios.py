@@ -106,8 +106,7 @@ def test_lexos_reaching_short(tmp_path):
     assert m["position_rmse_m"] <= 0.002
     assert 0.0 < m["user_force_max_n"] < 20.0
     assert m["uses_plant_model"] is True and m["plant_model_uses"] == [
-        "g(q0) from the plant's model for the bumpless start (engage)",
-        "model-based velocity observer (pinocchio ABA on the plant's model)"]
+        "g(q0) from the plant's model for the bumpless start (engage)"]
 
 
 def test_lexos_force_position_runs_clean_under_the_supervisor(tmp_path):
@@ -116,15 +115,27 @@ def test_lexos_force_position_runs_clean_under_the_supervisor(tmp_path):
 
 
 def test_lexos_force_position_short(tmp_path):
+    # The default: the joint velocity from Levant's differentiator, no model in the velocity.
+    # These 11 s gave force RMS 0.0597 N (over the 0.05 N target) and position RMS 0.079 mm; a
+    # sign error in the differentiator or the law loses the surface (metres, a safe stop).
     out, m = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=2")
     assert m["faults"] == [] and m["supervisor_final_level"] == {"run": "running"}
-    assert m["position_rmse_m"] <= 0.002
+    assert 0.050 < m["force_rmse_n"] < 0.070 and m["force_max_error_n"] >= m["force_rmse_n"]
+    assert m["position_rmse_m"] < 0.0002
     assert m["constraint_max_m"] <= 0.001
-    # With the velocity observer (0.032 N over these 11 s); the encoders' filtered difference
-    # gave 0.058 N, over the target.
-    assert 0 < m["force_rmse_n"] <= 0.05 and m["force_max_error_n"] >= m["force_rmse_n"]
+    assert m["plant_model_uses"] == ["g(q0) from the plant's model for the bumpless start (engage)"]
     report = (out / "report.html").read_text()
-    assert "force_rmse_n" in report and "against the target 0.05" in report
+    assert "force_rmse_n" in report and "against the target 0.05: NOT met" in report
+    assert "Joint velocity here: Levant&#x27;s differentiator of the encoder positions (no model)" in report
+
+
+def test_lexos_force_position_short_with_the_model_observer(tmp_path):
+    # The model-based observer on the plant's own model: 0.032 N over these 11 s.
+    out, m = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=2",
+                          "controller.velocity_estimate=model-observer")
+    assert m["faults"] == [] and 0 < m["force_rmse_n"] <= 0.04 and m["position_rmse_m"] < 0.0001
+    assert m["plant_model_uses"] == ["model-based velocity observer (pinocchio ABA on the plant's model)",
+                                     "g(q0) from the plant's model for the bumpless start (engage)"]
 
 
 def test_exoul7_regulation_short(tmp_path):
@@ -196,7 +207,8 @@ def test_the_sliding_mode_controller_uses_the_observed_velocity():
     from exoctl.scenarios import runners
 
     config = scenarios.load("lexos-force-position", ["task.repetitions=1", "task.move_time_s=0.5",
-                                                     "task.hold_s=0", "task.settle_s=0.1"])
+                                                     "task.hold_s=0", "task.settle_s=0.1",
+                                                     "controller.velocity_estimate=model-observer"])
     log = runners.run_lexos(config, lambda fraction: None)["logs"]["run"]
     observer = _core.VelocityObserver(str(models.load("l-exos").mjcf_path), make(
         _core.VelocityObserverParams, dt=3e-4, bandwidth_hz=config["controller"]["velocity_observer_hz"],
@@ -214,4 +226,24 @@ def test_the_sliding_mode_controller_uses_the_observed_velocity():
         observer.correct(q[k], state)
         used.append(state.v[:4])
     np.testing.assert_allclose(log["controller/dq"], np.array(used), rtol=0, atol=1e-12)
+    assert np.abs(log["controller/dq"] - log["dq_measured"][:, :4]).max() > 1e-3  # not the filtered one
+
+
+def test_the_sliding_mode_controller_uses_the_differentiated_velocity():
+    # Levant's differentiator re-run in numpy (test_controllers.numpy_levant, from the papers) on
+    # the encoder positions the log says the controller read gives the velocity it used, sample
+    # for sample: the default path's velocity comes from the encoders alone.
+    import numpy as np
+
+    from exoctl import _core
+    from exoctl.scenarios import runners
+    from test_controllers import numpy_levant
+
+    config = scenarios.load("lexos-force-position", ["task.repetitions=1", "task.move_time_s=0.5",
+                                                     "task.hold_s=0", "task.settle_s=0.1"])
+    log = runners.run_lexos(config, lambda fraction: None)["logs"]["run"]
+    c = config["controller"]
+    z = numpy_levant(log["q_measured"], 3e-4, c["differentiator_order"], c["differentiator_lipschitz"],
+                     _core.LevantDifferentiator.lambdas)
+    np.testing.assert_allclose(log["controller/dq"], z[:, :4, 1], rtol=0, atol=1e-9)
     assert np.abs(log["controller/dq"] - log["dq_measured"][:, :4]).max() > 1e-3  # not the filtered one

@@ -274,10 +274,11 @@ KINDS = {
             "engage": S("kinematic", ("kinematic", "model-gravity"),
                         doc="the start: kinematic presses with lambda_d along J_phi and leaves gravity to the "
                             "law's sign integral (no model); model-gravity adds g(q0) of the plant's model"),
-            "observer_model_mass_scale": F(1.0, 0.1, 10.0, "",
-                                           "every link mass of the observer's model times this (a wrong model)"),
-            "observer_model_com_shift_mm": V([0.0, 0.0, 0.0], 3, -200.0, 200.0, "mm",
-                                             "every link's centre of mass moved by this in the observer's model"),
+            "model_mass_scale": F(1.0, 0.1, 10.0, "",
+                                  "every link mass of the controller's dynamic model times this (a wrong model; "
+                                  "model-observer and model-gravity only)"),
+            "model_com_shift_mm": V([0.0, 0.0, 0.0], 3, -200.0, 200.0, "mm",
+                                    "every link's centre of mass moved by this in the controller's dynamic model"),
         },
         "targets": {
             "position_rmse_m": F(0.002, 0.0, unit="m", doc="position RMS error target"),

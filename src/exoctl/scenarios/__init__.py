@@ -276,6 +276,14 @@ def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
     notes = []
     if kind == "lexos":
         targets = config["targets"]
+        velocity = {"differentiator": "Levant's differentiator of the encoder positions (no model)",
+                    "model-observer": "the model-based observer",
+                    "encoder-filter": "the encoders' filtered difference (no model)"}
+        uses = metrics["plant_model_uses"]
+        notes.append("Seed 003's premise is a controller with no model of the exoskeleton (Sec. I-C, Remarks 4.1, "
+                     f"4.4). Joint velocity here: {velocity[config['controller']['velocity_estimate']]}. "
+                     + ("The controller uses the robot's dynamic model for: " + "; ".join(uses) + "."
+                        if uses else "The controller uses no dynamic model of the robot."))
         if config["task"]["force_control"]:
             notes.append("Seed 003 Sec. VI-B reports force tracking with a 'physically achievable tracking "
                          "error of zero' and gives no number; targets here: force RMS <= "

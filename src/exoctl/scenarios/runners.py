@@ -103,14 +103,6 @@ def lexos_plane(start, end):
     return normal, float(normal @ start)
 
 
-def gravity_torque(robot, q) -> np.ndarray:
-    """g(q) by pinocchio, N m: the gravity-compensated hold the device is in before a controller
-    engages (the controllers start bumpless from it)."""
-    import pinocchio as pin
-    model = robot.pinocchio_model()
-    return pin.computeGeneralizedGravity(model, model.createData(), np.asarray(q, dtype=float))
-
-
 def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     task, gains = config["task"], config["controller"]
     robot = models.load("l-exos")
@@ -145,27 +137,25 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
                                  delta=gains["tbg_delta"],
                                  **({"convergence_time": gains["tbg_convergence_time_s"]}
                                     if gains["tbg_convergence_time_s"] > 0 else {}))))
-    velocity = gains["velocity_estimate"]
-    model_uses = []
-    estimate = {}
-    if velocity == "differentiator":
+    # The robot's dynamic model (the plant's own MJCF) in the controller: seed 003's law is
+    # regressor-free, so each use is a departure from its premise, stated. model_* make it wrong.
+    mass_scale, com_shift = gains["model_mass_scale"], np.array(gains["model_com_shift_mm"]) / 1000.0
+    wrong = "" if mass_scale == 1.0 and not com_shift.any() else (
+        f", made wrong: link masses x{mass_scale:g}, centres of mass moved by {gains['model_com_shift_mm']} mm")
+    model_uses, estimate = [], {}
+    if gains["velocity_estimate"] == "differentiator":
         estimate["differentiator"] = make(_core.LevantDifferentiatorParams, dt=dt, order=gains["differentiator_order"],
                                           lipschitz=gains["differentiator_lipschitz"])
-    elif velocity == "model-observer":
-        estimate.update(velocity_observer_hz=gains["velocity_observer_hz"],
-                        observer_mass_scale=gains["observer_model_mass_scale"],
-                        observer_com_shift=np.array(gains["observer_model_com_shift_mm"]) / 1000.0)
-        model_uses.append("model-based velocity observer (pinocchio ABA on the plant's model"
-                          + (", made wrong: masses x{:g}, centres of mass moved by {} mm)".format(
-                              gains["observer_model_mass_scale"], gains["observer_model_com_shift_mm"])
-                             if gains["observer_model_mass_scale"] != 1.0 or any(gains["observer_model_com_shift_mm"])
-                             else ")"))
-    # The start (engage): the push with lambda_d along J_phi is kinematics alone; the gravity hold
-    # g(q0) needs the dynamic model.
+    elif gains["velocity_estimate"] == "model-observer":
+        estimate.update(velocity_observer_hz=gains["velocity_observer_hz"], model_mass_scale=mass_scale,
+                        model_com_shift=com_shift)
+        model_uses.append(f"model-based velocity observer (pinocchio ABA on the plant's model{wrong})")
+    # The start (engage): the push with lambda_d along J_phi needs the kinematics alone; the
+    # gravity hold g(q0) needs the dynamic model.
     engage_torque = np.zeros(n)
     if gains["engage"] == "model-gravity":
-        engage_torque = gravity_torque(robot, q0)[actuated]
-        model_uses.append("g(q0) from the plant's model for the bumpless start (engage)")
+        engage_torque = _core.sim.model_gravity(str(robot.mjcf_path), q0, mass_scale, com_shift)[actuated]
+        model_uses.append(f"g(q0) from the plant's model for the bumpless start (engage{wrong})")
     controller = _core.sim.SlidingModeController(
         smc, str(robot.mjcf_path), "end_effector", "handle_sensor", actuated, 0, normal, offset,
         np.ascontiguousarray(q_path[:, actuated].T), np.ascontiguousarray(dq_path[:, actuated].T),
@@ -207,8 +197,6 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     position_tolerance = task["position_tolerance_mm"] / 1000.0
     key = "position_convergence_time_s" if force_control else "convergence_time_s"
     metrics[key] = _convergence_time(log.time, error, position_tolerance)
-    # The robot's dynamic model (the plant's own MJCF) in the controller: seed 003's law is
-    # regressor-free, so each use is a departure from its premise, stated.
     metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
     return {"logs": {"run": log}, "metrics": metrics, "reference_path": path[:steps], "recorded_faults": recorded}
 

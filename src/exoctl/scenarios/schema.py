@@ -92,12 +92,12 @@ def check_consistency(config: dict) -> None:
         if controller["velocity_observer_hz"] >= nyquist:
             raise ConfigError(f"controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = "
                               f"{nyquist:.4g} Hz, got {controller['velocity_observer_hz']:g}")
-        # A wrong observer model only means something where a model is used.
-        for key, unchanged in (("observer_model_mass_scale", 1.0), ("observer_model_com_shift_mm", [0.0, 0.0, 0.0])):
-            if controller[key] != unchanged and controller["velocity_estimate"] != "model-observer":
-                raise ConfigError(f"controller.{key}: only the model-based observer has a model to make wrong "
-                                  f"(controller.velocity_estimate = \"model-observer\"), got velocity_estimate "
-                                  f"\"{controller['velocity_estimate']}\"")
+        # A wrong dynamic model only means something where the controller uses one.
+        uses_model = controller["velocity_estimate"] == "model-observer" or controller["engage"] == "model-gravity"
+        for key, unchanged in (("model_mass_scale", 1.0), ("model_com_shift_mm", [0.0, 0.0, 0.0])):
+            if controller[key] != unchanged and not uses_model:
+                raise ConfigError(f"controller.{key}: the controller uses no dynamic model to make wrong (it needs "
+                                  f"velocity_estimate = \"model-observer\" or engage = \"model-gravity\")")
         steps = moves(task) * int(round(task["move_time_s"] / dt))
         steps += int(round(task["hold_s"] / dt)) if task["hold_s"] > 0 else 0
         if task["settle_s"] >= (steps - 1) * dt:
