@@ -103,10 +103,12 @@ def test_lexos_reaching_short(tmp_path):
         assert key in m
     assert m["control_period_s"] == 0.0003
     assert m["duration_s"] == pytest.approx(11.0, abs=1e-3)
-    assert m["position_rmse_m"] <= 0.002
+    # No model at all: the arm sags at t0 until the sign integral carries gravity; these 11 s
+    # gave 3.9 mm RMS after the 2 s settling (1.68 mm over the full 61 s run), 0.18 mm with the
+    # model's g(q0). A sign error in the differentiator or the law diverges (metres).
+    assert 0.003 < m["position_rmse_m"] < 0.005
     assert 0.0 < m["user_force_max_n"] < 20.0
-    assert m["uses_plant_model"] is True and m["plant_model_uses"] == [
-        "g(q0) from the plant's model for the bumpless start (engage)"]
+    assert m["uses_plant_model"] is False and m["plant_model_uses"] == []
 
 
 def test_lexos_force_position_runs_clean_under_the_supervisor(tmp_path):
