@@ -13,8 +13,10 @@ import pytest
 from exoctl import cli, scenarios
 
 # A short L-Exos force/position run: 1.3 s of reaching at 0.3 ms.
+# 1 s moves: faster than the scenario's differentiator (L = 1 rad/s^2) follows, so these device
+# runs take the model-based observer's velocity.
 LEXOS = ["task.repetitions=1", "task.move_time_s=1.0", "task.hold_s=0.3", "task.settle_s=0.5",
-         "task.force_period_s=1.0"]
+         "task.force_period_s=1.0", "controller.velocity_estimate=model-observer"]
 EXO = ["task.methods=['pid-admittance']", "task.move_time_s=0.6", "task.hold_s=0.2"]
 
 

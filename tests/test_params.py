@@ -167,7 +167,7 @@ INSIDE = [
     ("lexos-reaching", ["controller.engage=kinematic", "controller.model_mass_scale=1.0"]),
     ("lexos-reaching", ["controller.engage=kinematic", "controller.velocity_estimate=model-observer",
                         "controller.model_mass_scale=1.0001", "controller.model_com_shift_mm=[0, 0, 0.001]"]),
-    ("lexos-reaching", ["controller.model_mass_scale=1.0001"]),
+    ("lexos-force-position", ["controller.model_mass_scale=1.0001"]),
     ("lexos-force-position", ["task.initial_offset_mm=" + along_normal_mm(0.0499)]),
 ]
 
