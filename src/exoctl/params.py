@@ -205,7 +205,8 @@ FAULT = {"kind": S(None, FAULT_KIND_NAMES, doc="fault class"),
 FAULT_REQUIRED = ("kind", "time_s")
 
 SCENARIO = {
-    "kind": S("lexos", ("lexos", "exoul7-admittance", "exoul7-regulation"), doc="which experiment runs"),
+    "kind": S("lexos", ("lexos", "exoul7-admittance", "exoul7-admittance-steady", "exoul7-regulation"),
+              doc="which experiment runs"),
     "description": S("", doc="one line shown by `exoctl scenarios`"),
     "seed": I(0, 0, 2**63 - 1, "", "seed of every random number of the run"),
 }
@@ -222,6 +223,34 @@ _TASK_PID = {
     "Ki": V(_EXO_KP, 7, 0.0, unit="N/(m s), N m/(rad s)", doc="task PID integral gains [E]"),
     "Kd": V(_EXO_KD, 7, 0.0, unit="N s/m, N m s/rad", doc="task PID derivative gains [E]"),
     "integral_limit": F(30.0, 1e-9, 1e6, "N, N m", "bound on each integral term"),
+}
+
+_EXO_ADMITTANCE_START = {
+    "q0": V([0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0], 7, unit="rad", doc="initial joint configuration"),
+    "methods": Field("strs", ["pid-admittance", "impedance-filter", "position-hold"],
+                     doc="reference generators compared, one run each",
+                     choices=("pid-admittance", "impedance-filter", "position-hold")),
+}
+_EXO_ADMITTANCE_CONTROLLER = {
+    "B_translation": F(0.00354, 0.0, 10.0, "m/(N s)", "B_a, proportional admittance (Eq. 14)"),
+    "D_translation": F(0.00988, 0.0, 100.0, "m/(N s^2)", "D_a, integral admittance"),
+    "M_translation": F(1.45e-6, 0.0, 1.0, "m/N", "M_a, derivative admittance"),
+    "B_rotation": F(0.2, 0.0, 100.0, "rad/(N m s)", "rotational B_a"),
+    "D_rotation": F(0.0, 0.0, 1000.0, "rad/(N m s^2)", "rotational D_a"),
+    "M_rotation": F(0.0, 0.0, 10.0, "rad/(N m)", "rotational M_a"),
+    "derivative_cutoff_hz": CF("PidAdmittanceParams.derivative_cutoff_hz", 1e-3, 499.0, "Hz",
+                               "derivative filter cut-off"),
+    "deadband_n": F(0.0, 0.0, 100.0, "N", "force deadband of the reference generator"),
+    "velocity_limit_m_s": F(0.5, 1e-6, 10.0, "m/s", "bound on the reference velocity"),
+    "impedance_M": F(1.0, 1e-6, 1e3, "kg", "M_i, Eq. (13) [E]"),
+    "impedance_B": F(20.0, 0.0, 1e5, "N s/m", "B_i, Eq. (13) [E]"),
+    "impedance_D": F(100.0, 0.0, 1e6, "N/m", "D_i, Eq. (13) [E]"),
+    "impedance_M_rotation": F(0.01, 1e-6, 1e3, "kg m^2", "rotational M_i [E]"),
+    "impedance_B_rotation": F(0.5, 0.0, 1e5, "N m s/rad", "rotational B_i [E]"),
+    "impedance_D_rotation": F(2.0, 0.0, 1e6, "N m/rad", "rotational D_i [E]"),
+    **_FUSION,
+    **_TASK_PID,
+    "gravity_compensation": B(True, "Eq. (25): add g(q)"),
 }
 
 KINDS = {
@@ -276,32 +305,23 @@ KINDS = {
                                 "the user's intended hand targets, from its start"),
             "move_time_s": F(2.0, 0.1, 60.0, "s", "minimum-jerk move to each target"),
             "hold_s": F(1.0, 0.0, 60.0, "s", "hold at each target"),
-            "q0": V([0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0], 7, unit="rad", doc="initial joint configuration"),
-            "methods": Field("strs", ["pid-admittance", "impedance-filter", "position-hold"],
-                             doc="reference generators compared, one run each",
-                             choices=("pid-admittance", "impedance-filter", "position-hold")),
+            **_EXO_ADMITTANCE_START,
         },
-        "controller": {
-            "B_translation": F(0.00354, 0.0, 10.0, "m/(N s)", "B_a, proportional admittance (Eq. 14)"),
-            "D_translation": F(0.00988, 0.0, 100.0, "m/(N s^2)", "D_a, integral admittance"),
-            "M_translation": F(1.45e-6, 0.0, 1.0, "m/N", "M_a, derivative admittance"),
-            "B_rotation": F(0.2, 0.0, 100.0, "rad/(N m s)", "rotational B_a"),
-            "D_rotation": F(0.0, 0.0, 1000.0, "rad/(N m s^2)", "rotational D_a"),
-            "M_rotation": F(0.0, 0.0, 10.0, "rad/(N m)", "rotational M_a"),
-            "derivative_cutoff_hz": CF("PidAdmittanceParams.derivative_cutoff_hz", 1e-3, 499.0, "Hz",
-                                       "derivative filter cut-off"),
-            "deadband_n": F(0.0, 0.0, 100.0, "N", "force deadband of the reference generator"),
-            "velocity_limit_m_s": F(0.5, 1e-6, 10.0, "m/s", "bound on the reference velocity"),
-            "impedance_M": F(1.0, 1e-6, 1e3, "kg", "M_i, Eq. (13) [E]"),
-            "impedance_B": F(20.0, 0.0, 1e5, "N s/m", "B_i, Eq. (13) [E]"),
-            "impedance_D": F(100.0, 0.0, 1e6, "N/m", "D_i, Eq. (13) [E]"),
-            "impedance_M_rotation": F(0.01, 1e-6, 1e3, "kg m^2", "rotational M_i [E]"),
-            "impedance_B_rotation": F(0.5, 0.0, 1e5, "N m s/rad", "rotational B_i [E]"),
-            "impedance_D_rotation": F(2.0, 0.0, 1e6, "N m/rad", "rotational D_i [E]"),
-            **_FUSION,
-            **_TASK_PID,
-            "gravity_compensation": B(True, "Eq. (25): add g(q)"),
+        "controller": _EXO_ADMITTANCE_CONTROLLER,
+        "targets": {},
+    },
+    "exoul7-admittance-steady": {
+        "task": {
+            "offsets_mm": Field("points", [[10.0, 0.0, 0.0]], "mm",
+                                "the user's intended hand offsets from its start, one reach and hold each"),
+            "move_time_s": F(1.0, 0.1, 60.0, "s", "minimum-jerk move to the offset"),
+            "hold_settling_times": F(5.0, 0.1, 100.0, "",
+                                     "hold after the move, in designed settling times of the PID admittance's "
+                                     "Fig. 4 loop (exoctl.design.admittance.settling_time)"),
+            "window_s": F(2.0, 0.01, 600.0, "s", "end of each hold that the steady metrics average over"),
+            **_EXO_ADMITTANCE_START,
         },
+        "controller": _EXO_ADMITTANCE_CONTROLLER,
         "targets": {},
     },
     "exoul7-regulation": {

@@ -130,6 +130,40 @@ def loop(human: HumanImpedance, gains: AdmittanceGains):
     }
 
 
+def impedance_filter_loop(human: HumanImpedance, M_i: float, B_i: float, D_i: float):
+    """The Fig. 4 loop with the impedance filter of Eq. (13) in place of the PID admittance.
+
+    Filter F(s) = x_d / f_d = 1 / (M_i s^2 + B_i s + D_i), loop L = F H, x_d / r = L / (1 + L),
+    f_d / r = H / (1 + L); with M_i = B_i = D_i = 0 read as F = 0 (a position hold: f_d / r = H).
+    Same keys as `loop`, ``admittance`` being F.
+    """
+    import control
+
+    F = control.tf([1.0], [M_i, B_i, D_i]) if (M_i, B_i, D_i) != (0, 0, 0) else control.tf([0.0], [1.0])
+    H = control.tf([human.K_m], [human.T_m**2, 2 * human.xi_m * human.T_m, 1])
+    return {"admittance": F, "human": H, "open_loop": F * H, "position": control.feedback(F * H, 1),
+            "force": control.feedback(H, F)}
+
+
+def steady_force_per_offset(tfs: dict) -> float:
+    """DC gain of f_d / r of a Fig. 4 loop (`loop` or `impedance_filter_loop`), N/m: the steady
+    force per metre of a held offset between the user's intended and the device's position."""
+    import control
+
+    return float(np.real(control.dcgain(tfs["force"])))
+
+
+def settling_time(human: HumanImpedance, gains: AdmittanceGains) -> float:
+    """The designed 2 % settling time of x_d / r (`frequency_report`), s; ConfigError if the loop
+    is unstable and has none."""
+    report = frequency_report(human, gains)
+    value = report["step"]["settling_time_s"]
+    if value is None or not report["stable"]:
+        raise ConfigError(f"the Fig. 4 loop with B_a = {gains.B_a:g}, D_a = {gains.D_a:g}, M_a = {gains.M_a:g} "
+                          "is unstable: it has no settling time")
+    return value
+
+
 def frequency_report(human: HumanImpedance, gains: AdmittanceGains) -> dict:
     """Stability margins of L (python-control), closed-loop poles, step-response figures.
 

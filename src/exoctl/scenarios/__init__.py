@@ -121,8 +121,9 @@ def run(config: dict, out: Path, progress: bool = True, device=None) -> dict:
         (tmp / "config.toml").write_text(to_toml(config))
         _save_logs(result["logs"], tmp / "log.h5")
         (tmp / "metrics.json").write_text(json.dumps(_json_ready(metrics), indent=2, allow_nan=False) + "\n")
-        names = report.figures(kind, result["logs"], tmp, result.get("reference_path"))
-        report.write_html(tmp, config, metrics, names, paper_notes(kind, config, metrics))
+        names = report.figures(kind, result["logs"], tmp, result.get("reference_path"), metrics)
+        report.write_html(tmp, config, metrics, names, paper_notes(kind, config, metrics),
+                          report_sections(kind, metrics))
         _move_into_place(tmp, out)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -232,8 +233,10 @@ def rebuild_report(folder: Path) -> Path:
     config = validate(parse_file(folder / "config.toml"))
     metrics = json.loads((folder / "metrics.json").read_text())
     logs = load_run_logs(folder)
-    names = report.figures(config["scenario"]["kind"], logs, folder)
-    return report.write_html(folder, config, metrics, names, paper_notes(config["scenario"]["kind"], config, metrics))
+    kind = config["scenario"]["kind"]
+    names = report.figures(kind, logs, folder, metrics=metrics)
+    return report.write_html(folder, config, metrics, names, paper_notes(kind, config, metrics),
+                             report_sections(kind, metrics))
 
 
 def load_run_logs(folder: Path) -> dict:
@@ -271,9 +274,22 @@ def _load_group(path, label):
     return Log(channels, attributes)
 
 
+def report_sections(kind: str, metrics: dict) -> list[tuple[str, str]]:
+    """An experiment kind's own sections of report.html, (title, HTML body) each."""
+    if kind == "exoul7-admittance-steady":
+        from exoctl.scenarios.admittance_experiments import steady_section
+
+        return [steady_section(metrics)]
+    return []
+
+
 def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
     """The papers' own numbers next to this run's, stated plainly."""
     notes = []
+    if kind == "exoul7-admittance-steady":
+        from exoctl.scenarios.admittance_experiments import steady_notes
+
+        return steady_notes(config, metrics)
     if kind == "lexos":
         targets = config["targets"]
         if config["task"]["force_control"]:

@@ -19,8 +19,9 @@ def _pyplot():
     return plt
 
 
-def figures(kind: str, logs: dict, folder: Path, reference_path=None) -> list[str]:
-    """Write the figures of a run into `folder`; returns their file names."""
+def figures(kind: str, logs: dict, folder: Path, reference_path=None, metrics=None) -> list[str]:
+    """Write the figures of a run into `folder`; returns their file names. An experiment kind of
+    exoctl.scenarios.admittance_experiments draws its own, from its logs and `metrics`."""
     plt = _pyplot()
     names = []
 
@@ -29,6 +30,12 @@ def figures(kind: str, logs: dict, folder: Path, reference_path=None) -> list[st
         fig.savefig(folder / name, dpi=110)
         plt.close(fig)
         names.append(name)
+
+    if kind == "exoul7-admittance-steady":
+        from exoctl.scenarios.admittance_experiments import steady_figures
+
+        steady_figures(logs, metrics, metrics["window_s"], save)
+        return names
 
     for label, log in logs.items():
         t = log.time
@@ -103,7 +110,9 @@ def _format(value):
     return html.escape(str(value))
 
 
-def write_html(folder: Path, config: dict, metrics: dict, figure_names: list[str], notes: list[str]) -> Path:
+def write_html(folder: Path, config: dict, metrics: dict, figure_names: list[str], notes: list[str],
+               sections: list[tuple[str, str]] = ()) -> Path:
+    """report.html; `sections` are an experiment's own (title, HTML body), after the metrics."""
     rows = "\n".join(f"<tr><td>{html.escape(k)}</td><td>{_format(v)}</td></tr>" for k, v in _rows(metrics))
     images = []
     for name in figure_names:
@@ -120,6 +129,7 @@ img{{max-width:100%}}table{{border-collapse:collapse}}tr:nth-child(even){{backgr
 <body><h1>exoctl run: {html.escape(scenario['kind'])}</h1>
 <p>{html.escape(scenario['description'])}</p>
 <h2>Metrics</h2><table>{rows}</table>
+{''.join(f"<h2>{html.escape(title)}</h2>{body}" for title, body in sections)}
 <h2>Safety</h2>{safety}
 <h2>Against the paper</h2><ul>{note_items}</ul>
 <h2>Figures</h2>{''.join(images)}

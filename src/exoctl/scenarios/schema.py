@@ -103,10 +103,17 @@ def check_consistency(config: dict) -> None:
             if abs(along) > 5e-2:
                 raise ConfigError(f"task.initial_offset_mm: with force control the start must lie on the plane; "
                                   f"this offset has {along:.3g} mm along its normal")
-    if kind == "exoul7-admittance" and plant["human"]["mode"] != "voluntary":
+    if kind in ("exoul7-admittance", "exoul7-admittance-steady") and plant["human"]["mode"] != "voluntary":
         # The user drives the motion here; any other human would leave nothing to follow.
-        raise ConfigError("plant.human.mode: exoul7-admittance needs a voluntary human, got "
+        raise ConfigError(f"plant.human.mode: {kind} needs a voluntary human, got "
                           f"'{plant['human']['mode']}'")
+    if kind == "exoul7-admittance-steady":
+        from exoctl.scenarios.admittance_experiments import hold_s
+
+        hold = hold_s(config)  # ConfigError if the designed loop has no settling time
+        if config["task"]["window_s"] > hold:
+            raise ConfigError(f"task.window_s: {config['task']['window_s']:g} s is longer than the hold "
+                              f"({hold:.4g} s = task.hold_settling_times x the designed settling time)")
 
 
 def moves(task: dict) -> int:
