@@ -110,7 +110,10 @@ def check_consistency(config: dict) -> None:
     if kind == "exoul7-admittance-steady":
         from exoctl.scenarios.admittance_experiments import hold_s
 
-        hold = hold_s(config)  # ConfigError if the designed loop has no settling time
+        try:
+            hold = hold_s(config)
+        except ConfigError as e:  # the designed loop has no settling time
+            raise ConfigError(f"controller.B_translation, D_translation, M_translation: {e}") from None
         if config["task"]["window_s"] > hold:
             raise ConfigError(f"task.window_s: {config['task']['window_s']:g} s is longer than the hold "
                               f"({hold:.4g} s = task.hold_settling_times x the designed settling time)")

@@ -1,0 +1,127 @@
+"""Issue 14's experiments on seed 000's admittance claims: the Fig. 4 loop's steady force in closed
+form, the experiment's limits, and a short steady-state run against the laws it must obey."""
+
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from exoctl import scenarios
+from exoctl.design import admittance
+from exoctl.errors import ConfigError
+from exoctl.scenarios import admittance_experiments as experiments
+
+# The plant's default human (REFERENCE.md's trial M = 0.554 kg, B = 6.45 N s/m, K = 135 N/m).
+HUMAN = admittance.HumanImpedance(K_m=135.0, T_m=math.sqrt(0.554 / 135.0), xi_m=6.45 / (2 * math.sqrt(135.0 * 0.554)))
+
+
+def quartic_stability_limit_D(human, B, M):
+    """The integral gain D_a at which s^2 (T^2 s^2 + 2 xi T s + 1) + K (M s^2 + B s + D) loses
+    stability (Routh-Hurwitz of a4 s^4 + a3 s^3 + a2 s^2 + a1 s + a0: (a3 a2 - a4 a1) a1 = a3^2 a0)."""
+    a4, a3, a2, a1 = human.T_m**2, 2 * human.xi_m * human.T_m, 1 + human.K_m * M, human.K_m * B
+    return (a3 * a2 - a4 * a1) * a1 / (a3**2 * human.K_m)
+
+
+def test_steady_force_per_offset_of_each_reference_generator_in_closed_form():
+    # PID admittance: A(s) has a double integrator, so f_d / r -> 0; impedance filter:
+    # f = K (r - x), x = f / D  =>  f / r = K D / (K + D); position hold: f / r = K.
+    assert admittance.steady_force_per_offset(admittance.loop(HUMAN, admittance.tune(HUMAN))) == 0.0
+    for D in (50.0, 100.0, 400.0):
+        tfs = admittance.impedance_filter_loop(HUMAN, 1.0, 20.0, D)
+        assert admittance.steady_force_per_offset(tfs) == pytest.approx(135.0 * D / (135.0 + D), rel=1e-12)
+    assert admittance.steady_force_per_offset(admittance.impedance_filter_loop(HUMAN, 0, 0, 0)) == \
+        pytest.approx(135.0, rel=1e-12)
+
+
+def test_settling_time_exists_just_inside_the_stability_limit_only():
+    g = admittance.tune(HUMAN)
+    limit = quartic_stability_limit_D(HUMAN, g.B_a, g.M_a)
+    inside = admittance.AdmittanceGains("t", g.K_c, 0, 0, g.B_a, 0.99 * limit, g.M_a)
+    outside = admittance.AdmittanceGains("t", g.K_c, 0, 0, g.B_a, 1.01 * limit, g.M_a)
+    assert admittance.settling_time(HUMAN, inside) > 0
+    with pytest.raises(ConfigError, match="is unstable: it has no settling time"):
+        admittance.settling_time(HUMAN, outside)
+    # Eq. (16)'s loop: the ~17 s that issue 14 quotes.
+    assert admittance.settling_time(HUMAN, g) == pytest.approx(16.93, abs=0.01)
+
+
+def test_offset_slope_is_the_least_squares_line():
+    fit = experiments.offset_slope([(0.0, 0.3), (0.01, 0.8), (0.02, 1.3)])
+    assert fit["slope_n_per_m"] == pytest.approx(50.0, rel=1e-12)
+    assert fit["intercept_n"] == pytest.approx(0.3, rel=1e-12)
+    assert experiments.offset_slope([(0.01, 0.8), (0.01, 0.9)]) is None
+
+
+def test_the_hold_is_the_design_tools_settling_time_and_the_window_fits_in_it():
+    config = scenarios.load("exoul7-admittance-steady")
+    settling = admittance.settling_time(HUMAN, admittance.AdmittanceGains("t", 0, 0, 0, 0.00354, 0.00988, 1.45e-6))
+    assert experiments.hold_s(config) == pytest.approx(5.0 * settling, rel=1e-9)
+    hold = experiments.hold_s(config)
+    scenarios.load("exoul7-admittance-steady", [f"task.window_s={hold - 0.01}"])
+    with pytest.raises(ConfigError, match="task.window_s: .* is longer than the hold"):
+        scenarios.load("exoul7-admittance-steady", [f"task.window_s={hold + 0.01}"])
+    scenarios.load("exoul7-admittance-steady", ["task.hold_settling_times=0.12"])
+    with pytest.raises(ConfigError, match="task.hold_settling_times: must be >= 0.1"):
+        scenarios.load("exoul7-admittance-steady", ["task.hold_settling_times=0.09"])
+    limit = quartic_stability_limit_D(HUMAN, 0.00354, 1.45e-6)
+    scenarios.load("exoul7-admittance-steady", [f"controller.D_translation={0.99 * limit}", "task.window_s=0.5"])
+    with pytest.raises(ConfigError, match="controller.B_translation, D_translation, M_translation: .*unstable"):
+        scenarios.load("exoul7-admittance-steady", [f"controller.D_translation={1.01 * limit}"])
+
+
+def test_an_unstable_design_is_one_line_status_2(tmp_path):
+    result = subprocess.run([sys.executable, "-m", "exoctl.cli", "run", "exoul7-admittance-steady", "--out",
+                             str(tmp_path / "r"), "--set", "controller.D_translation=1.0"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2
+    assert len(result.stderr.strip().splitlines()) == 1 and "is unstable" in result.stderr
+    assert not (tmp_path / "r").exists()
+
+
+# Eq. (16)'s B_a, D_a, M_a scaled by 10: the same loop shape settling in 1.58 s instead of 16.9 s,
+# so a hold of 5 settling times is 7.9 s.
+SHORT = ["controller.B_translation=0.0354", "controller.D_translation=0.0988", "controller.M_translation=1.45e-5",
+         "task.methods=['pid-admittance', 'impedance-filter']", "task.offsets_mm=[[10.0, 0.0, 0.0]]",
+         "task.move_time_s=1.0"]
+
+
+def test_steady_state_short(tmp_path):
+    out = tmp_path / "steady"
+    args = [sys.executable, "-m", "exoctl.cli", "run", "exoul7-admittance-steady", "--out", str(out), "--quiet"]
+    for o in SHORT:
+        args += ["--set", o]
+    result = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["designed_settling_time_s"] == pytest.approx(1.584, abs=1e-3)
+    assert m["duration_s"] == pytest.approx(2 * (1.0 + 5 * m["designed_settling_time_s"]), abs=2e-3)
+    pid, = m["steady"]["pid-admittance"]
+    filt, = m["steady"]["impedance-filter"]
+    # The integral of Eq. (14) leaves no steady fused force; 0.02 N is a bound the filter fails by 30x.
+    assert pid["fused_force_n"] < 0.02 < filt["fused_force_n"]
+    # The filter's own static law x_d = f_d / D_i (D_i = 100 N/m): its steady force is D_i times
+    # how far it moved the reference; a sign error in the filter or fusion would not settle there.
+    assert filt["fused_force_n"] == pytest.approx(100.0 * filt["device_reference_displacement_m"], abs=0.01)
+    assert filt["fused_force_n"] > 0.3
+    # The linear Fig. 4 loop's values beside them: 0 and K D / (K + D) x 10 mm.
+    assert pid["predicted_fused_force_n"] == 0.0
+    assert filt["predicted_fused_force_n"] == pytest.approx(135.0 * 100.0 / 235.0 * 0.01, rel=1e-12)
+    for e in (pid, filt):
+        # At rest the voluntary human's muscle force is K_m (r - x_hand): 135 N/m x the distance.
+        assert e["muscle_force_n"] == pytest.approx(135.0 * e["hand_to_intended_m"], rel=2e-3)
+        assert e["cuff_force_cancelled_n"] == pytest.approx(sum(e["cuff_force_n"].values()) - e["fused_force_n"],
+                                                            abs=1e-12)
+    # With w_i = 1 the cuffs carry forces that cancel in the sum: fused ~0, the cuffs not.
+    assert min(pid["cuff_force_n"].values()) > 10 * pid["fused_force_n"]
+    assert m["offset_slope"]["impedance-filter"]["predicted_n_per_m"] == pytest.approx(13500.0 / 235.0, rel=1e-12)
+    assert m["offset_slope"]["impedance-filter"]["slope_n_per_m"] is None  # one offset: no line
+    page = (out / "report.html").read_text()
+    assert "Steady state (issue 14, E1 / E2)" in page and "hand to intended (mm)" in page
+    assert {"steady_state.png", "offset_slope.png"} <= {p.name for p in out.glob("*.png")}
+    (out / "report.html").unlink()
+    rebuilt = subprocess.run([sys.executable, "-m", "exoctl.cli", "report", str(out)], capture_output=True,
+                             text=True, timeout=120)
+    assert rebuilt.returncode == 0, rebuilt.stderr
+    assert "Steady state (issue 14, E1 / E2)" in (out / "report.html").read_text()
