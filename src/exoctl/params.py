@@ -205,7 +205,8 @@ FAULT = {"kind": S(None, FAULT_KIND_NAMES, doc="fault class"),
 FAULT_REQUIRED = ("kind", "time_s")
 
 SCENARIO = {
-    "kind": S("lexos", ("lexos", "exoul7-admittance", "exoul7-admittance-steady", "exoul7-regulation"),
+    "kind": S("lexos", ("lexos", "exoul7-admittance", "exoul7-admittance-steady",
+                         "exoul7-admittance-tuning", "exoul7-regulation"),
               doc="which experiment runs"),
     "description": S("", doc="one line shown by `exoctl scenarios`"),
     "seed": I(0, 0, 2**63 - 1, "", "seed of every random number of the run"),
@@ -320,6 +321,27 @@ KINDS = {
                                      "Fig. 4 loop (exoctl.design.admittance.settling_time)"),
             "window_s": F(2.0, 0.01, 600.0, "s", "end of each hold that the steady metrics average over"),
             **_EXO_ADMITTANCE_START,
+        },
+        "controller": _EXO_ADMITTANCE_CONTROLLER,
+        "targets": {},
+    },
+    "exoul7-admittance-tuning": {
+        "task": {
+            "offset_mm": V([20.0, 0.0, 0.0], 3, -200.0, 200.0, "mm", "step of the user's intended hand position"),
+            "rules": Field("strs", ["yu2011", "ziegler-nichols", "cohen-coon"],
+                           doc="tuning rules of the PID admittance (exoctl.design.admittance.RULES)",
+                           choices=("yu2011", "ziegler-nichols", "cohen-coon")),
+            "km_readings": Field("strs", ["stiffness", "admittance"],
+                                 doc="K_m of the rules: the arm's stiffness f/x, or the gain of the low-pass "
+                                     "form seed 000 writes (here the arm's admittance x/f = 1 / stiffness)",
+                                 choices=("stiffness", "admittance")),
+            "tau_m_s": F(None, 1e-5, 10.0, "s", "dead time of the Ziegler-Nichols and Cohen-Coon rules; unset: "
+                         "the apparent dead time of the human's step response (reaction-curve tangent) [E]"),
+            "hold_settling_times": F(5.0, 0.1, 100.0, "", "run length in the design tool's settling times"),
+            "hold_max_s": F(90.0, 1.0, 600.0, "s", "longest run of a stable design"),
+            "unstable_hold_s": F(30.0, 0.5, 600.0, "s", "run length of a design the tool finds unstable"),
+            "window_s": F(2.0, 0.01, 600.0, "s", "end of a run whose mean is the simulated final value"),
+            "q0": _EXO_ADMITTANCE_START["q0"],
         },
         "controller": _EXO_ADMITTANCE_CONTROLLER,
         "targets": {},

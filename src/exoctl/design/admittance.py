@@ -104,6 +104,32 @@ def tune(human: HumanImpedance, rule: str = "yu2011", zn_a: float = ZIEGLER_NICH
     return AdmittanceGains(rule, K_c, T_i, T_d, B_a=K_c, D_a=K_c / T_i, M_a=T_d * K_c)
 
 
+def apparent_dead_time(human: HumanImpedance) -> float:
+    """tau_m by Ziegler and Nichols' reaction curve: where the tangent at the inflection point of
+    the human's unit step response K_m / (T_m^2 s^2 + 2 xi_m T_m s + 1) crosses zero, s.
+
+    For xi_m < 1 the inflection (the peak of y' = K w_n / sqrt(1 - xi^2) e^(-xi w_n t) sin(w_d t))
+    is at w_d t_i = atan(sqrt(1 - xi^2) / xi), and tau_m = t_i - y(t_i) / y'(t_i). Overdamped
+    responses are read from a sampled step response.
+    """
+    import control
+
+    if human.xi_m < 1:
+        xi, wn = human.xi_m, 1.0 / human.T_m
+        root = math.sqrt(1 - xi**2)
+        wd = wn * root
+        t_i = math.atan(root / xi) / wd
+        decay = math.exp(-xi * wn * t_i)
+        y = 1 - decay * (math.cos(wd * t_i) + xi / root * math.sin(wd * t_i))
+        slope = wn / root * decay * math.sin(wd * t_i)
+        return t_i - y / slope
+    t = np.linspace(0, 20 * human.xi_m * human.T_m, 20001)
+    y = np.squeeze(control.step_response(control.tf([1.0], [human.T_m**2, 2 * human.xi_m * human.T_m, 1]), T=t).outputs)
+    dy = np.gradient(y, t)
+    i = int(np.argmax(dy))
+    return float(t[i] - y[i] / dy[i])
+
+
 def loop(human: HumanImpedance, gains: AdmittanceGains):
     """Transfer functions of the Fig. 4 loop (python-control).
 

@@ -280,6 +280,10 @@ def report_sections(kind: str, metrics: dict) -> list[tuple[str, str]]:
         from exoctl.scenarios.admittance_experiments import steady_section
 
         return [steady_section(metrics)]
+    if kind == "exoul7-admittance-tuning":
+        from exoctl.scenarios.admittance_experiments import tuning_section
+
+        return [tuning_section(metrics)]
     return []
 
 
@@ -290,6 +294,10 @@ def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
         from exoctl.scenarios.admittance_experiments import steady_notes
 
         return steady_notes(config, metrics)
+    if kind == "exoul7-admittance-tuning":
+        from exoctl.scenarios.admittance_experiments import tuning_notes
+
+        return tuning_notes(metrics)
     if kind == "lexos":
         targets = config["targets"]
         if config["task"]["force_control"]:

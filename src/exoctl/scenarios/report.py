@@ -36,6 +36,11 @@ def figures(kind: str, logs: dict, folder: Path, reference_path=None, metrics=No
 
         steady_figures(logs, metrics, metrics["window_s"], save)
         return names
+    if kind == "exoul7-admittance-tuning":
+        from exoctl.scenarios.admittance_experiments import tuning_figures
+
+        tuning_figures(logs, metrics, save)
+        return names
 
     for label, log in logs.items():
         t = log.time

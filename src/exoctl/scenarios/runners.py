@@ -349,7 +349,8 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
 
 
 # Issue 14's experiments on seed 000's admittance claims; they build on the runners above.
-from exoctl.scenarios.admittance_experiments import run_steady  # noqa: E402
+from exoctl.scenarios.admittance_experiments import run_steady, run_tuning  # noqa: E402
 
 RUNNERS = {"lexos": run_lexos, "exoul7-admittance": run_exoul7_admittance,
-           "exoul7-admittance-steady": run_steady, "exoul7-regulation": run_exoul7_regulation}
+           "exoul7-admittance-steady": run_steady,
+           "exoul7-admittance-tuning": run_tuning, "exoul7-regulation": run_exoul7_regulation}

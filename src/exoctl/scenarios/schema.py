@@ -103,7 +103,7 @@ def check_consistency(config: dict) -> None:
             if abs(along) > 5e-2:
                 raise ConfigError(f"task.initial_offset_mm: with force control the start must lie on the plane; "
                                   f"this offset has {along:.3g} mm along its normal")
-    if kind in ("exoul7-admittance", "exoul7-admittance-steady") and plant["human"]["mode"] != "voluntary":
+    if kind.startswith("exoul7-admittance") and plant["human"]["mode"] != "voluntary":
         # The user drives the motion here; any other human would leave nothing to follow.
         raise ConfigError(f"plant.human.mode: {kind} needs a voluntary human, got "
                           f"'{plant['human']['mode']}'")
