@@ -6,6 +6,7 @@ import math
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from exoctl import scenarios
@@ -125,3 +126,68 @@ def test_steady_state_short(tmp_path):
                              text=True, timeout=120)
     assert rebuilt.returncode == 0, rebuilt.stderr
     assert "Steady state (issue 14, E1 / E2)" in (out / "report.html").read_text()
+
+
+# ----------------------------------------------------------------------------- E4: the tuning rule
+def test_apparent_dead_time_is_the_inflection_tangent_of_a_sampled_step():
+    import control
+
+    for xi in (0.373, 0.7, 1.5):
+        human = admittance.HumanImpedance(K_m=135.0, T_m=0.064, xi_m=xi)
+        t = np.linspace(0, 0.3, 30001)
+        y = np.squeeze(control.step_response(control.tf([1.0], [0.064**2, 2 * xi * 0.064, 1]), T=t).outputs)
+        dy = np.gradient(y, t)
+        i = int(np.argmax(dy))
+        assert admittance.apparent_dead_time(human) == pytest.approx(t[i] - y[i] / dy[i], rel=1e-3)
+
+
+def test_eq16_loop_gain_does_not_depend_on_the_reading_of_K_m():
+    # K_c = 20 xi T / K_m: the designer's loop K_c K_m is the same under either K_m, so the design
+    # tool predicts the same margins; on the simulated arm (135 N/m) the admittance reading's gains
+    # are 135^2 times the loop gain.
+    config = scenarios.load("exoul7-admittance-tuning")
+    designs = {r: admittance.tune(experiments.reading_human(config, r)) for r in experiments.K_M_READINGS}
+    assert designs["admittance"].B_a / designs["stiffness"].B_a == pytest.approx(135.0**2, rel=1e-12)
+    reports = {r: admittance.frequency_report(experiments.reading_human(config, r), g) for r, g in designs.items()}
+    assert reports["admittance"]["phase_margin_deg"] == pytest.approx(reports["stiffness"]["phase_margin_deg"],
+                                                                     rel=1e-9)
+    on_arm = admittance.frequency_report(HUMAN, designs["admittance"])
+    assert not on_arm["stable"] and admittance.frequency_report(HUMAN, designs["stiffness"])["stable"]
+
+
+def test_step_metrics_match_python_control_on_a_second_order_step():
+    import control
+
+    sys2 = control.tf([4.0], [1.0, 0.8, 4.0])  # w_n = 2, zeta = 0.2: overshoot exp(-pi 0.2 / sqrt(0.96))
+    t = np.linspace(0, 60, 60001)
+    y = np.squeeze(control.step_response(sys2, T=t).outputs)
+    got = experiments.step_metrics(t, y, 2.0)
+    info = control.step_info(sys2, T=t)
+    assert got["overshoot_percent"] == pytest.approx(100 * math.exp(-math.pi * 0.2 / math.sqrt(0.96)), abs=1e-3)
+    assert got["settling_time_s"] == pytest.approx(info["SettlingTime"], abs=2e-3)
+    # A ramp reaching 1 at 1 s, then exactly 1: in the 2 % band from 0.98 s. A 3.0 s record
+    # covers the 2 s window after it; a 2.9 s record does not, and shows no settling.
+    ramp_t = np.arange(0, 3001) * 1e-3
+    ramp = np.minimum(ramp_t, 1.0)
+    assert experiments.step_metrics(ramp_t, ramp, 2.0)["settling_time_s"] == pytest.approx(0.981, abs=1e-9)
+    assert experiments.step_metrics(ramp_t[:2901], ramp[:2901], 2.0)["settling_time_s"] is None
+
+
+def test_tuning_short(tmp_path):
+    out = tmp_path / "tuning"
+    result = subprocess.run(
+        [sys.executable, "-m", "exoctl.cli", "run", "exoul7-admittance-tuning", "--out", str(out), "--quiet",
+         "--set", "task.rules=['yu2011']", "--set", "task.km_readings=['stiffness']", "--set", "task.hold_max_s=2"],
+        capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    m = json.loads((out / "metrics.json").read_text())
+    e = m["designs"]["yu2011-stiffness"]
+    assert (e["B_a"], e["D_a"]) == pytest.approx((20 * HUMAN.xi_m * HUMAN.T_m / 135.0,
+                                                  20 * HUMAN.xi_m * HUMAN.T_m / 135.0 / (15 * HUMAN.xi_m * HUMAN.T_m)),
+                                                 rel=1e-12)
+    assert e["hold_s"] == 2.0 and e["safe_stop_at_s"] is None
+    assert e["design"]["phase_margin_deg"] == pytest.approx(20.09, abs=0.01)
+    assert m["duration_s"] == pytest.approx(4.0, abs=2e-3)  # the step run and the rest run
+    assert 0 < e["simulated"]["final_value"] < 1.5
+    assert "Tuning rule (issue 14, E4)" in (out / "report.html").read_text()
+    assert (out / "tuning_steps.png").is_file()

@@ -21,6 +21,7 @@ import numpy as np
 
 from exoctl import models, sim
 from exoctl.design import admittance
+from exoctl.params import KINDS
 from exoctl.safety.faults import LEVELS
 from exoctl.scenarios.runners import EXO_SENSORS, exo_pipeline, plant_config, simulate
 
@@ -246,6 +247,7 @@ def steady_notes(config: dict, metrics: dict) -> list[str]:
 # design runs twice from rest: once with the user's intended point stepped by task.offset_mm and
 # once without; their difference (the loop is linear in the offset) is the simulated x_d / r step,
 # free of the forces the offset does not cause.
+K_M_READINGS = KINDS["exoul7-admittance-tuning"]["task"]["km_readings"].choices
 STOPPED_LEVELS = [LEVELS.index("safe_stop"), LEVELS.index("emergency_stop")]  # supervisor/level codes
 
 
@@ -259,11 +261,14 @@ def reading_human(config: dict, reading: str) -> admittance.HumanImpedance:
 
 def step_metrics(t: np.ndarray, y: np.ndarray, window_s: float) -> dict:
     """Overshoot (% of the final value) and 2 % settling time of a simulated step response y(t),
-    the final value being its mean over the last window_s (control.step_info's definitions)."""
+    the final value being its mean over the last window_s (control.step_info's definitions); the
+    settling time is None unless y stayed in the band for that whole window."""
     final = float(y[t >= t[-1] - window_s + 1e-9].mean())
     outside = np.nonzero(np.abs(y - final) > 0.02 * abs(final))[0]
-    settled = None if len(outside) and outside[-1] == len(t) - 1 else \
-        float(t[outside[-1] + 1] - t[0]) if len(outside) else 0.0
+    settled = float(t[outside[-1] + 1] - t[0]) if len(outside) and outside[-1] < len(t) - 1 else \
+        (0.0 if not len(outside) else None)
+    if settled is not None and settled > t[-1] - t[0] - window_s:
+        settled = None
     return {"final_value": final, "overshoot_percent": float(max(0.0, (y.max() - final) / final * 100)),
             "settling_time_s": settled}
 
