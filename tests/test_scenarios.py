@@ -11,8 +11,8 @@ from exoctl import scenarios
 from exoctl.params import make
 from exoctl.errors import ConfigError
 
-SHIPPED = ["exoul7-admittance", "exoul7-admittance-offsets", "exoul7-admittance-steady", "exoul7-admittance-tuning",
-           "exoul7-regulation", "lexos-force-position", "lexos-reaching"]
+SHIPPED = ["exoul7-admittance", "exoul7-admittance-matched", "exoul7-admittance-offsets", "exoul7-admittance-steady",
+           "exoul7-admittance-tuning", "exoul7-regulation", "lexos-force-position", "lexos-reaching"]
 
 
 def exoctl(*args, timeout=600):
@@ -25,7 +25,8 @@ def test_shipped_scenarios_are_listed_and_valid():
     for name in SHIPPED:
         config = scenarios.load(name)
         assert config["scenario"]["kind"] in ("lexos", "exoul7-admittance", "exoul7-admittance-steady",
-                                              "exoul7-admittance-tuning", "exoul7-regulation")
+                                              "exoul7-admittance-tuning", "exoul7-admittance-matched",
+                                              "exoul7-regulation")
     paper = scenarios.load("lexos-reaching")
     assert paper["task"]["start_mm"] == [225.0, 663.0, 117.0]
     assert paper["task"]["end_mm"] == [188.0, 882.0, 219.0]

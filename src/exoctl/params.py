@@ -206,7 +206,7 @@ FAULT_REQUIRED = ("kind", "time_s")
 
 SCENARIO = {
     "kind": S("lexos", ("lexos", "exoul7-admittance", "exoul7-admittance-steady",
-                         "exoul7-admittance-tuning", "exoul7-regulation"),
+                         "exoul7-admittance-tuning", "exoul7-admittance-matched", "exoul7-regulation"),
               doc="which experiment runs"),
     "description": S("", doc="one line shown by `exoctl scenarios`"),
     "seed": I(0, 0, 2**63 - 1, "", "seed of every random number of the run"),
@@ -342,6 +342,21 @@ KINDS = {
             "unstable_hold_s": F(30.0, 0.5, 600.0, "s", "run length of a design the tool finds unstable"),
             "window_s": F(2.0, 0.01, 600.0, "s", "end of a run whose mean is the simulated final value"),
             "q0": _EXO_ADMITTANCE_START["q0"],
+        },
+        "controller": _EXO_ADMITTANCE_CONTROLLER,
+        "targets": {},
+    },
+    "exoul7-admittance-matched": {
+        "task": {
+            "targets_mm": Field("points", [[80.0, 40.0, 60.0], [0.0, 0.0, 0.0]], "mm",
+                                "the user's intended hand targets, from its start"),
+            "move_time_s": F(2.0, 0.1, 60.0, "s", "minimum-jerk move to each target"),
+            "hold_s": F(1.0, 0.0, 60.0, "s", "hold at each target"),
+            "q0": _EXO_ADMITTANCE_START["q0"],
+            "match": S("phase-margin", ("phase-margin", "bandwidth"),
+                       doc="what the impedance filter's gain matches of the PID admittance's Fig. 4 loop"),
+            "gain_scales": V([0.25, 0.5, 1.0, 2.0, 4.0], None, 1e-3, 1e3, "",
+                             "gain scales of the sweep, each method; 1 is the matched pair"),
         },
         "controller": _EXO_ADMITTANCE_CONTROLLER,
         "targets": {},

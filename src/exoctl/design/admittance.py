@@ -191,18 +191,24 @@ def settling_time(human: HumanImpedance, gains: AdmittanceGains) -> float:
 
 
 def frequency_report(human: HumanImpedance, gains: AdmittanceGains) -> dict:
-    """Stability margins of L (python-control), closed-loop poles, step-response figures.
+    """`loop_report` of the PID admittance's Fig. 4 loop."""
+    return loop_report(loop(human, gains))
+
+
+def loop_report(tfs: dict) -> dict:
+    """Stability margins of L (python-control), closed-loop poles and bandwidth, step-response
+    figures of a Fig. 4 loop (`loop` or `impedance_filter_loop`).
 
     Returns
     -------
     dict
         gain_margin (ratio, inf when the phase never crosses -180 deg), gain_margin_db,
         phase_margin_deg, gain_crossover_rad_s, phase_crossover_rad_s, closed_loop_poles
-        (list of [re, im]), stable, step (rise/settling time, overshoot of x_d for a unit r step).
+        (list of [re, im]), stable, bandwidth_rad_s (x_d / r 3 dB below its DC gain), step
+        (rise/settling time, overshoot of x_d for a unit r step).
     """
     import control
 
-    tfs = loop(human, gains)
     gm, pm, wcg, wcp = control.margin(tfs["open_loop"])
     poles = np.asarray(control.poles(tfs["position"]))
     info = control.step_info(tfs["position"])
@@ -219,6 +225,7 @@ def frequency_report(human: HumanImpedance, gains: AdmittanceGains) -> dict:
         "gain_crossover_rad_s": finite(wcp),
         "closed_loop_poles": [[float(p.real), float(p.imag)] for p in poles],
         "stable": bool(np.all(poles.real < 0)),
+        "bandwidth_rad_s": finite(control.bandwidth(tfs["position"])),
         "step": {
             "rise_time_s": finite(info["RiseTime"]),
             "settling_time_s": finite(info["SettlingTime"]),
@@ -226,6 +233,38 @@ def frequency_report(human: HumanImpedance, gains: AdmittanceGains) -> dict:
             "steady_state": finite(info["SteadyStateValue"]),
         },
     }
+
+
+MATCHES = {"bandwidth": "bandwidth_rad_s", "phase-margin": "phase_margin_deg"}
+
+
+def match_impedance_filter(human: HumanImpedance, gains: AdmittanceGains, M_i: float, B_i: float, D_i: float,
+                           match: str = "bandwidth") -> float:
+    """The gain g of the impedance filter g / (M_i s^2 + B_i s + D_i) whose Fig. 4 loop has the
+    PID admittance loop's closed-loop bandwidth or phase margin (``MATCHES``): the filter keeps
+    its shape (natural frequency, damping), its gain moves. Bracketed on a log grid of g in
+    [1e-3, 1e3] (the first sign change from below), then solved by Brent's method (scipy).
+
+    Raises ConfigError when no gain of that range matches.
+    """
+    from scipy.optimize import brentq
+
+    key = MATCHES[match]
+    goal = frequency_report(human, gains)[key]
+    if goal is None:
+        raise ConfigError(f"the PID admittance loop has no {key}")
+
+    def miss(log_gain):
+        g = 10.0**log_gain
+        value = loop_report(impedance_filter_loop(human, M_i / g, B_i / g, D_i / g))[key]
+        return (value if value is not None else math.inf) - goal
+
+    grid = np.linspace(-3, 3, 61)
+    values = [miss(x) for x in grid]
+    for a, b, fa, fb in zip(grid[:-1], grid[1:], values[:-1], values[1:]):
+        if math.isfinite(fa) and math.isfinite(fb) and fa * fb <= 0:
+            return 10.0 ** brentq(miss, a, b, xtol=1e-12)
+    raise ConfigError(f"no impedance filter gain in [1e-3, 1e3] matches the PID admittance loop's {key} ({goal:.4g})")
 
 
 def save_figures(human: HumanImpedance, gains: AdmittanceGains, folder: str | Path) -> list[Path]:

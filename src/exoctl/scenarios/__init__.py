@@ -284,6 +284,10 @@ def report_sections(kind: str, metrics: dict) -> list[tuple[str, str]]:
         from exoctl.scenarios.admittance_experiments import tuning_section
 
         return [tuning_section(metrics)]
+    if kind == "exoul7-admittance-matched":
+        from exoctl.scenarios.admittance_experiments import matched_section
+
+        return [matched_section(metrics)]
     return []
 
 
@@ -298,6 +302,10 @@ def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
         from exoctl.scenarios.admittance_experiments import tuning_notes
 
         return tuning_notes(metrics)
+    if kind == "exoul7-admittance-matched":
+        from exoctl.scenarios.admittance_experiments import matched_notes
+
+        return matched_notes(metrics)
     if kind == "lexos":
         targets = config["targets"]
         if config["task"]["force_control"]:

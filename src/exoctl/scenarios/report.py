@@ -41,6 +41,11 @@ def figures(kind: str, logs: dict, folder: Path, reference_path=None, metrics=No
 
         tuning_figures(logs, metrics, save)
         return names
+    if kind == "exoul7-admittance-matched":
+        from exoctl.scenarios.admittance_experiments import matched_figures
+
+        matched_figures(logs, metrics, save)
+        return names
 
     for label, log in logs.items():
         t = log.time

@@ -249,6 +249,15 @@ def exo_pipeline(robot, gains, dt, method):
     return _core.sim.PipelineController(pipeline)
 
 
+def exo_reach_targets(task: dict, hand, dt: float) -> np.ndarray:
+    """The voluntary user's intended hand path, (N, 3) m: from `hand`, a minimum-jerk move of
+    task.move_time_s to each of task.targets_mm (from the start), each followed by task.hold_s."""
+    targets = [hand] + [hand + np.array(p) / 1000.0 for p in task["targets_mm"]]
+    segment = int(round((task["move_time_s"] + task["hold_s"]) / dt))
+    return np.vstack([sim.minimum_jerk(a, b, task["move_time_s"], np.arange(segment) * dt)[0]
+                      for a, b in zip(targets[:-1], targets[1:])])
+
+
 def run_exoul7_admittance(config: dict, progress, execute=simulate) -> dict | None:
     task, gains = config["task"], config["controller"]
     robot = models.load("exo-ul7")
@@ -257,14 +266,7 @@ def run_exoul7_admittance(config: dict, progress, execute=simulate) -> dict | No
     methods = task["methods"]
     for index, method in enumerate(methods):
         plant = sim.Plant(plant_config(config, "exo-ul7", task["q0"]))
-        hand = plant.site_position("human_hand_grip")
-        targets = [hand] + [hand + np.array(p) / 1000.0 for p in task["targets_mm"]]
-        segment = int(round((task["move_time_s"] + task["hold_s"]) / dt))
-        pieces = []
-        for a, b in zip(targets[:-1], targets[1:]):
-            x, _ = sim.minimum_jerk(a, b, task["move_time_s"], np.arange(segment) * dt)
-            pieces.append(x)
-        target = np.vstack(pieces)
+        target = exo_reach_targets(task, plant.site_position("human_hand_grip"), dt)
         plant.set_human_target(target)
         controller = exo_pipeline(robot, gains, dt, method)
         duration = len(target) * dt
@@ -349,8 +351,9 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
 
 
 # Issue 14's experiments on seed 000's admittance claims; they build on the runners above.
-from exoctl.scenarios.admittance_experiments import run_steady, run_tuning  # noqa: E402
+from exoctl.scenarios.admittance_experiments import run_matched, run_steady, run_tuning  # noqa: E402
 
 RUNNERS = {"lexos": run_lexos, "exoul7-admittance": run_exoul7_admittance,
            "exoul7-admittance-steady": run_steady,
-           "exoul7-admittance-tuning": run_tuning, "exoul7-regulation": run_exoul7_regulation}
+           "exoul7-admittance-tuning": run_tuning, "exoul7-admittance-matched": run_matched,
+           "exoul7-regulation": run_exoul7_regulation}

@@ -107,6 +107,8 @@ def check_consistency(config: dict) -> None:
         # The user drives the motion here; any other human would leave nothing to follow.
         raise ConfigError(f"plant.human.mode: {kind} needs a voluntary human, got "
                           f"'{plant['human']['mode']}'")
+    if kind == "exoul7-admittance-matched" and not config["task"]["gain_scales"]:
+        raise ConfigError("task.gain_scales: expected at least one scale")
     if kind == "exoul7-admittance-steady":
         from exoctl.scenarios.admittance_experiments import hold_s
 
