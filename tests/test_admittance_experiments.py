@@ -191,3 +191,76 @@ def test_tuning_short(tmp_path):
     assert 0 < e["simulated"]["final_value"] < 1.5
     assert "Tuning rule (issue 14, E4)" in (out / "report.html").read_text()
     assert (out / "tuning_steps.png").is_file()
+
+
+# ----------------------------------------------------------------------------- E3: matched design
+def numpy_loop(human, num, den):
+    """L(jw) = A(jw) H(jw) with A = num / den, by numpy polynomials (no python-control)."""
+    def L(w):
+        s = 1j * w
+        H = human.K_m / (human.T_m**2 * s**2 + 2 * human.xi_m * human.T_m * s + 1)
+        return np.polyval(num, s) / np.polyval(den, s) * H
+    return L
+
+
+def numpy_phase_margin(L):
+    w = np.logspace(-2, 3, 200001)
+    crossing = int(np.argmin(np.abs(np.abs(L(w)) - 1)))
+    return 180.0 + np.degrees(np.angle(L(w[crossing])))
+
+
+def test_the_matched_filter_has_the_pid_admittance_loops_phase_margin_by_numpy():
+    g = admittance.tune(HUMAN)
+    gain = admittance.match_impedance_filter(HUMAN, g, 1.0, 20.0, 100.0, "phase-margin")
+    pid_pm = numpy_phase_margin(numpy_loop(HUMAN, [g.M_a, g.B_a, g.D_a], [1, 0, 0]))
+    filter_pm = numpy_phase_margin(numpy_loop(HUMAN, [gain], [1.0, 20.0, 100.0]))
+    assert pid_pm == pytest.approx(20.085, abs=0.01)
+    assert filter_pm == pytest.approx(pid_pm, abs=0.01)
+
+
+def test_bandwidth_matches_only_a_filter_slow_enough():
+    g = admittance.tune(HUMAN)
+    with pytest.raises(ConfigError, match="no impedance filter gain in"):
+        admittance.match_impedance_filter(HUMAN, g, 1.0, 20.0, 100.0, "bandwidth")  # w_n = 10 rad/s
+    gain = admittance.match_impedance_filter(HUMAN, g, 100.0, 200.0, 100.0, "bandwidth")  # w_n = 1 rad/s
+    # x_d / r = L / (1 + L): 3 dB below its DC value at the PID admittance loop's bandwidth.
+    L = numpy_loop(HUMAN, [gain], [100.0, 200.0, 100.0])
+    T = lambda w: np.abs(L(w) / (1 + L(w)))  # noqa: E731
+    w_b = admittance.frequency_report(HUMAN, g)["bandwidth_rad_s"]
+    # (python-control finds the bandwidth to 0.1 %.)
+    assert T(w_b) == pytest.approx(T(1e-9) / math.sqrt(2), rel=3e-3)
+
+
+@pytest.mark.parametrize("override, message", [
+    ("task.gain_scales=[]", "task.gain_scales: expected at least one scale"),
+    ("task.gain_scales=[0.0009]", "task.gain_scales: must be >= 0.001"),
+])
+def test_matched_limits(override, message):
+    scenarios.load("exoul7-admittance-matched", ["task.gain_scales=[0.001]"])
+    with pytest.raises(ConfigError, match=message):
+        scenarios.load("exoul7-admittance-matched", [override])
+
+
+def test_steady_offsets_must_not_all_be_zero():
+    scenarios.load("exoul7-admittance-steady", ["task.offsets_mm=[[0.0, 0.0, 0.0], [0.0, 0.0, 0.1]]"])
+    with pytest.raises(ConfigError, match="task.offsets_mm: at least one offset must be non-zero"):
+        scenarios.load("exoul7-admittance-steady", ["task.offsets_mm=[[0.0, 0.0, 0.0]]"])
+
+
+def test_matched_short(tmp_path):
+    out = tmp_path / "matched"
+    result = subprocess.run(
+        [sys.executable, "-m", "exoctl.cli", "run", "exoul7-admittance-matched", "--out", str(out), "--quiet",
+         "--set", "task.gain_scales=[1.0]", "--set", "task.targets_mm=[[40.0, 20.0, 30.0]]",
+         "--set", "task.move_time_s=1.0", "--set", "task.hold_s=0.5"],
+        capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    m = json.loads((out / "metrics.json").read_text())
+    pid, = m["sweep"]["pid-admittance"]
+    filt, = m["sweep"]["impedance-filter"]
+    assert filt["phase_margin_deg"] == pytest.approx(pid["phase_margin_deg"], abs=1e-6)
+    assert m["duration_s"] == pytest.approx(2 * 1.5, abs=2e-3)
+    for p in (pid, filt):
+        assert p["force_rms_motion_n"] > 0 and 0 < p["hand_tracking_rmse_m"] < 0.04 and p["safe_stop_at_s"] is None
+    assert "Dynamics at matched design (issue 14, E3)" in (out / "report.html").read_text()
+    assert (out / "pareto.png").is_file()

@@ -314,7 +314,8 @@ KINDS = {
     "exoul7-admittance-steady": {
         "task": {
             "offsets_mm": Field("points", [[10.0, 0.0, 0.0]], "mm",
-                                "the user's intended hand offsets from its start, one reach and hold each"),
+                                "the user's intended hand offsets from its start, one reach and hold each; the "
+                                "fused force is projected on the largest one's direction"),
             "move_time_s": F(1.0, 0.1, 60.0, "s", "minimum-jerk move to the offset"),
             "hold_settling_times": F(5.0, 0.1, 100.0, "",
                                      "hold after the move, in designed settling times of the PID admittance's "

@@ -247,6 +247,7 @@ def match_impedance_filter(human: HumanImpedance, gains: AdmittanceGains, M_i: f
 
     Raises ConfigError when no gain of that range matches.
     """
+    import control
     from scipy.optimize import brentq
 
     key = MATCHES[match]
@@ -256,8 +257,11 @@ def match_impedance_filter(human: HumanImpedance, gains: AdmittanceGains, M_i: f
 
     def miss(log_gain):
         g = 10.0**log_gain
-        value = loop_report(impedance_filter_loop(human, M_i / g, B_i / g, D_i / g))[key]
-        return (value if value is not None else math.inf) - goal
+        tfs = impedance_filter_loop(human, M_i / g, B_i / g, D_i / g)
+        # Only the matched quantity, as loop_report computes it.
+        value = float(control.margin(tfs["open_loop"])[1] if match == "phase-margin"
+                      else control.bandwidth(tfs["position"]))
+        return value - goal if math.isfinite(value) else math.inf
 
     grid = np.linspace(-3, 3, 61)
     values = [miss(x) for x in grid]

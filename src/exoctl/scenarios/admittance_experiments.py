@@ -65,18 +65,17 @@ def steady_window(log, window_s: float) -> np.ndarray:
     return log.time >= log.time[-1] - window_s + 1e-9
 
 
-def steady_state(log, offset_m: np.ndarray, window_s: float) -> dict:
+def steady_state(log, offset_m: np.ndarray, direction: np.ndarray, window_s: float) -> dict:
     """Means over the last window_s of one hold; forces are the norms of the mean vectors (sensor
-    noise averages out instead of adding a bias to a mean of norms)."""
+    noise averages out instead of adding a bias to a mean of norms). `direction`: the unit vector
+    the fused force is projected on (the offsets' common direction, so a 0 mm hold has one too)."""
     w = steady_window(log, window_s)
     fused = log["controller/wrench_base"][w, :3].mean(axis=0)
     cuffs = {s: float(np.linalg.norm(log[f"sensors/{s}/wrench_measured"][w, :3].mean(axis=0))) for s in EXO_SENSORS}
-    distance = offset_m.dot(offset_m) ** 0.5
-    along = float(fused @ offset_m / distance) if distance > 0 else None
     out = {
-        "offset_m": float(distance),
+        "offset_m": float(np.linalg.norm(offset_m)),
         "fused_force_n": float(np.linalg.norm(fused)),
-        "fused_force_along_offset_n": along,
+        "fused_force_along_offset_n": float(fused @ direction),
         "cuff_force_n": cuffs,
         # What the sum can lose: cuff forces that cancel in f_0 = sum w_i f_i.
         "cuff_force_cancelled_n": float(sum(cuffs.values()) - np.linalg.norm(fused)),
@@ -112,6 +111,8 @@ def run_steady(config: dict, progress, execute=simulate) -> dict | None:
     settling = designed_settling_time_s(config)
     hold = hold_s(config)
     offsets = [np.array(p) / 1000.0 for p in task["offsets_mm"]]
+    largest = max(offsets, key=np.linalg.norm)
+    direction = largest / np.linalg.norm(largest)  # check_consistency: not all zero
     steps = int(round((task["move_time_s"] + hold) / dt))
     runs = [(m, i) for m in task["methods"] for i in range(len(offsets))]
     logs, recorded, steady = {}, {}, {m: [] for m in task["methods"]}
@@ -127,7 +128,7 @@ def run_steady(config: dict, progress, execute=simulate) -> dict | None:
             continue
         logs[label], recorded[label] = log, faults
         predicted = admittance.steady_force_per_offset(method_loop(config, method))
-        entry = {"offset_mm": task["offsets_mm"][i], **steady_state(log, offsets[i], task["window_s"])}
+        entry = {"offset_mm": task["offsets_mm"][i], **steady_state(log, offsets[i], direction, task["window_s"])}
         entry["predicted_fused_force_n"] = predicted * entry["offset_m"]
         steady[method].append(entry)
     if not logs:
@@ -135,7 +136,7 @@ def run_steady(config: dict, progress, execute=simulate) -> dict | None:
     slopes = {}
     for method, entries in steady.items():
         predicted = admittance.steady_force_per_offset(method_loop(config, method))
-        fit = offset_slope([(e["offset_m"], e["fused_force_along_offset_n"] or 0.0) for e in entries])
+        fit = offset_slope([(e["offset_m"], e["fused_force_along_offset_n"]) for e in entries])
         slopes[method] = {"predicted_n_per_m": predicted, **(fit or {"slope_n_per_m": None, "intercept_n": None})}
     metrics = {"designed_settling_time_s": settling, "hold_s": hold, "window_s": task["window_s"],
                "steady": steady, "offset_slope": slopes}
@@ -177,7 +178,7 @@ def steady_figures(logs: dict, metrics: dict, window_s: float, save) -> None:
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for method, entries in metrics["steady"].items():
         x = np.array([e["offset_m"] for e in entries]) * 1000
-        y = np.array([e["fused_force_along_offset_n"] or 0.0 for e in entries])
+        y = np.array([e["fused_force_along_offset_n"] for e in entries])
         line = ax.plot(x, y, "o", label=f"{method} (simulated)")[0]
         grid = np.linspace(0, max(x.max(), 1e-3), 20)
         ax.plot(grid, metrics["offset_slope"][method]["predicted_n_per_m"] * grid / 1000, "--",

@@ -110,6 +110,8 @@ def check_consistency(config: dict) -> None:
     if kind == "exoul7-admittance-matched" and not config["task"]["gain_scales"]:
         raise ConfigError("task.gain_scales: expected at least one scale")
     if kind == "exoul7-admittance-steady":
+        if not any(any(v != 0 for v in p) for p in config["task"]["offsets_mm"]):
+            raise ConfigError("task.offsets_mm: at least one offset must be non-zero")
         from exoctl.scenarios.admittance_experiments import hold_s
 
         try:
