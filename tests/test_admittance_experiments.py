@@ -3,11 +3,10 @@ form, the experiment's limits, and a short steady-state run against the laws it 
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from cli_process import assert_one_line_error, exoctl
 
 from exoctl import scenarios
 from exoctl.design import admittance
@@ -73,11 +72,9 @@ def test_the_hold_is_the_design_tools_settling_time_and_the_window_fits_in_it():
 
 
 def test_an_unstable_design_is_one_line_status_2(tmp_path):
-    result = subprocess.run([sys.executable, "-m", "exoctl.cli", "run", "exoul7-admittance-steady", "--out",
-                             str(tmp_path / "r"), "--set", "controller.D_translation=1.0"],
-                            capture_output=True, text=True, timeout=120)
-    assert result.returncode == 2
-    assert len(result.stderr.strip().splitlines()) == 1 and "is unstable" in result.stderr
+    result = exoctl("run", "exoul7-admittance-steady", "--out", str(tmp_path / "r"),
+                    "--set", "controller.D_translation=1.0", timeout=120)
+    assert_one_line_error(result, "is unstable: it has no settling time")
     assert not (tmp_path / "r").exists()
 
 
@@ -90,10 +87,10 @@ SHORT = ["controller.B_translation=0.0354", "controller.D_translation=0.0988", "
 
 def test_steady_state_short(tmp_path):
     out = tmp_path / "steady"
-    args = [sys.executable, "-m", "exoctl.cli", "run", "exoul7-admittance-steady", "--out", str(out), "--quiet"]
+    args = ["run", "exoul7-admittance-steady", "--out", str(out), "--quiet"]
     for o in SHORT:
         args += ["--set", o]
-    result = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    result = exoctl(*args, timeout=300)
     assert result.returncode == 0, result.stderr
     m = json.loads((out / "metrics.json").read_text())
     assert m["designed_settling_time_s"] == pytest.approx(1.584, abs=1e-3)
@@ -122,8 +119,7 @@ def test_steady_state_short(tmp_path):
     assert "Steady state (issue 14, E1 / E2)" in page and "hand to intended (mm)" in page
     assert {"steady_state.png", "offset_slope.png"} <= {p.name for p in out.glob("*.png")}
     (out / "report.html").unlink()
-    rebuilt = subprocess.run([sys.executable, "-m", "exoctl.cli", "report", str(out)], capture_output=True,
-                             text=True, timeout=120)
+    rebuilt = exoctl("report", str(out), timeout=120)
     assert rebuilt.returncode == 0, rebuilt.stderr
     assert "Steady state (issue 14, E1 / E2)" in (out / "report.html").read_text()
 
@@ -175,10 +171,8 @@ def test_step_metrics_match_python_control_on_a_second_order_step():
 
 def test_tuning_short(tmp_path):
     out = tmp_path / "tuning"
-    result = subprocess.run(
-        [sys.executable, "-m", "exoctl.cli", "run", "exoul7-admittance-tuning", "--out", str(out), "--quiet",
-         "--set", "task.rules=['yu2011']", "--set", "task.km_readings=['stiffness']", "--set", "task.hold_max_s=2"],
-        capture_output=True, text=True, timeout=300)
+    result = exoctl("run", "exoul7-admittance-tuning", "--out", str(out), "--quiet", "--set", "task.rules=['yu2011']",
+                    "--set", "task.km_readings=['stiffness']", "--set", "task.hold_max_s=2", timeout=300)
     assert result.returncode == 0, result.stderr
     m = json.loads((out / "metrics.json").read_text())
     e = m["designs"]["yu2011-stiffness"]
@@ -249,11 +243,9 @@ def test_steady_offsets_must_not_all_be_zero():
 
 def test_matched_short(tmp_path):
     out = tmp_path / "matched"
-    result = subprocess.run(
-        [sys.executable, "-m", "exoctl.cli", "run", "exoul7-admittance-matched", "--out", str(out), "--quiet",
-         "--set", "task.gain_scales=[1.0]", "--set", "task.targets_mm=[[40.0, 20.0, 30.0]]",
-         "--set", "task.move_time_s=1.0", "--set", "task.hold_s=0.5"],
-        capture_output=True, text=True, timeout=300)
+    result = exoctl("run", "exoul7-admittance-matched", "--out", str(out), "--quiet", "--set", "task.gain_scales=[1.0]",
+                    "--set", "task.targets_mm=[[40.0, 20.0, 30.0]]", "--set", "task.move_time_s=1.0",
+                    "--set", "task.hold_s=0.5", timeout=300)
     assert result.returncode == 0, result.stderr
     m = json.loads((out / "metrics.json").read_text())
     pid, = m["sweep"]["pid-admittance"]

@@ -377,7 +377,8 @@ def tuning_section(metrics: dict) -> tuple[str, str]:
         d, a, s = e["design"], e["design_on_the_simulated_arm"], e["simulated"] or {}
         rows.append(f"<tr><td>{html.escape(label)}</td><td>{e['K_m_used']:.4g}</td>"
                     f"<td>{e['B_a']:.3g}, {e['D_a']:.3g}, {e['M_a']:.3g}</td>"
-                    f"<td>{_number(d['phase_margin_deg'])}</td><td>{_number(d['overshoot_percent'] if d['stable'] else None)}</td>"
+                    f"<td>{_number(d['phase_margin_deg'])}</td>"
+                    f"<td>{_number(d['overshoot_percent'] if d['stable'] else None)}</td>"
                     f"<td>{_number(d['settling_time_s'] if d['stable'] else None)}</td>"
                     f"<td>{_number(a['phase_margin_deg'])}{'' if a['stable'] else ' (unstable)'}</td>"
                     f"<td>{_number(s.get('overshoot_percent'))}</td><td>{_number(s.get('settling_time_s'))}</td>"
