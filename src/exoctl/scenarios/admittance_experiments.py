@@ -493,7 +493,7 @@ def matched_figures(logs: dict, metrics: dict, save) -> None:
             ax.annotate(f"x{p['gain_scale']:g}", (xi, yi), fontsize=7, xytext=(3, 3), textcoords="offset points",
                         fontweight="bold" if p["gain_scale"] == 1 else "normal", color=line.get_color())
     ax.set_xlabel("hand tracking error, RMS (mm)"); ax.set_ylabel("tared fused force during motion, RMS (N)")
-    ax.set_title(f"matched {metrics['match']} (x1), gain-scale sweep"); ax.legend(loc="upper right")
+    ax.set_title(f"matched {metrics['match']} (x1), gain-scale sweep"); ax.legend(loc="lower right")
     save(fig, "pareto.png")
 
 
