@@ -87,11 +87,7 @@ SHORT = ["controller.B_translation=0.0354", "controller.D_translation=0.0988", "
 
 def test_steady_state_short(tmp_path):
     out = tmp_path / "steady"
-    args = ["run", "exoul7-admittance-steady", "--out", str(out), "--quiet"]
-    for o in SHORT:
-        args += ["--set", o]
-    result = exoctl(*args, timeout=300)
-    assert result.returncode == 0, result.stderr
+    scenarios.run(scenarios.load("exoul7-admittance-steady", SHORT), out, progress=False)
     m = json.loads((out / "metrics.json").read_text())
     assert m["designed_settling_time_s"] == pytest.approx(1.584, abs=1e-3)
     assert m["duration_s"] == pytest.approx(2 * (1.0 + 5 * m["designed_settling_time_s"]), abs=2e-3)
@@ -119,8 +115,7 @@ def test_steady_state_short(tmp_path):
     assert "Steady state (issue 14, E1 / E2)" in page and "hand to intended (mm)" in page
     assert {"steady_state.png", "offset_slope.png"} <= {p.name for p in out.glob("*.png")}
     (out / "report.html").unlink()
-    rebuilt = exoctl("report", str(out), timeout=120)
-    assert rebuilt.returncode == 0, rebuilt.stderr
+    scenarios.rebuild_report(out)
     assert "Steady state (issue 14, E1 / E2)" in (out / "report.html").read_text()
 
 
@@ -171,9 +166,8 @@ def test_step_metrics_match_python_control_on_a_second_order_step():
 
 def test_tuning_short(tmp_path):
     out = tmp_path / "tuning"
-    result = exoctl("run", "exoul7-admittance-tuning", "--out", str(out), "--quiet", "--set", "task.rules=['yu2011']",
-                    "--set", "task.km_readings=['stiffness']", "--set", "task.hold_max_s=2", timeout=300)
-    assert result.returncode == 0, result.stderr
+    scenarios.run(scenarios.load("exoul7-admittance-tuning", ["task.rules=['yu2011']", "task.km_readings=['stiffness']",
+                                                              "task.hold_max_s=2"]), out, progress=False)
     m = json.loads((out / "metrics.json").read_text())
     e = m["designs"]["yu2011-stiffness"]
     assert (e["B_a"], e["D_a"]) == pytest.approx((20 * HUMAN.xi_m * HUMAN.T_m / 135.0,
@@ -243,10 +237,9 @@ def test_steady_offsets_must_not_all_be_zero():
 
 def test_matched_short(tmp_path):
     out = tmp_path / "matched"
-    result = exoctl("run", "exoul7-admittance-matched", "--out", str(out), "--quiet", "--set", "task.gain_scales=[1.0]",
-                    "--set", "task.targets_mm=[[40.0, 20.0, 30.0]]", "--set", "task.move_time_s=1.0",
-                    "--set", "task.hold_s=0.5", timeout=300)
-    assert result.returncode == 0, result.stderr
+    scenarios.run(scenarios.load("exoul7-admittance-matched", [
+        "task.gain_scales=[1.0]", "task.targets_mm=[[40.0, 20.0, 30.0]]", "task.move_time_s=1.0", "task.hold_s=0.5"]),
+        out, progress=False)
     m = json.loads((out / "metrics.json").read_text())
     pid, = m["sweep"]["pid-admittance"]
     filt, = m["sweep"]["impedance-filter"]
@@ -256,3 +249,17 @@ def test_matched_short(tmp_path):
         assert p["force_rms_motion_n"] > 0 and 0 < p["hand_tracking_rmse_m"] < 0.04 and p["safe_stop_at_s"] is None
     assert "Dynamics at matched design (issue 14, E3)" in (out / "report.html").read_text()
     assert (out / "pareto.png").is_file()
+
+
+def test_position_hold_offset_slope_is_K_m():
+    # E2's fit on the method whose steady force the Fig. 4 loop gives exactly: with x_d held, the
+    # user at rest pushes K_m (r - x_hand) into the cuffs, 135 N/m; the 0 mm hold takes up the
+    # force no offset causes. (84.6 s holds: 134.99 N/m, BENCHMARKS.md; this 1.6 s hold: 132.4,
+    # the hand still yielding 0.4 mm into the cuffs.) The impedance filter's 41 N/m would fail it.
+    config = scenarios.load("exoul7-admittance-steady", SHORT[:3] + [
+        "task.methods=['position-hold']", "task.offsets_mm=[[0.0, 0.0, 0.0], [10.0, 0.0, 0.0]]",
+        "task.move_time_s=1.0", "task.hold_settling_times=1.0", "task.window_s=0.5"])
+    _, m = scenarios.evaluate(config)
+    fit = m["offset_slope"]["position-hold"]
+    assert fit["predicted_n_per_m"] == pytest.approx(135.0, rel=1e-12)
+    assert fit["slope_n_per_m"] == pytest.approx(135.0, rel=0.03)
