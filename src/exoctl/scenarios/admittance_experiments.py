@@ -173,7 +173,7 @@ def steady_figures(logs: dict, metrics: dict, window_s: float, save) -> None:
         ax.set_ylabel("hand to intended (mm)"); ax.set_title(f"{method}: the user's hand")
     for ax in axes[-1]:
         ax.set_xlabel("t (s)")
-    save(fig, "steady_state.png")
+    save(fig, "steady_state")
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for method, entries in metrics["steady"].items():
@@ -185,7 +185,7 @@ def steady_figures(logs: dict, metrics: dict, window_s: float, save) -> None:
                 color=line.get_color(), label=f"{method} (linear Fig. 4 loop)")
     ax.set_xlabel("held offset, intended - start (mm)"); ax.set_ylabel("steady fused force along the offset (N)")
     ax.set_title("steady force against offset"); ax.legend(fontsize=7, loc="upper left")
-    save(fig, "offset_slope.png")
+    save(fig, "offset_slope")
 
 
 def steady_section(metrics: dict) -> tuple[str, str]:
@@ -363,7 +363,7 @@ def tuning_figures(logs: dict, metrics: dict, save) -> None:
             ax.axvline(entry["safe_stop_at_s"], color="r", lw=0.8, label="safe stop")
         ax.set_ylabel("x_d / r along the offset"); ax.set_title(label); ax.legend(fontsize=7, loc="upper right")
     axes[-1, 0].set_xlabel("t (s)")
-    save(fig, "tuning_steps.png")
+    save(fig, "tuning_steps")
 
 
 def tuning_section(metrics: dict) -> tuple[str, str]:
@@ -494,7 +494,7 @@ def matched_figures(logs: dict, metrics: dict, save) -> None:
                         fontweight="bold" if p["gain_scale"] == 1 else "normal", color=line.get_color())
     ax.set_xlabel("hand tracking error, RMS (mm)"); ax.set_ylabel("tared fused force during motion, RMS (N)")
     ax.set_title(f"matched {metrics['match']} (x1), gain-scale sweep"); ax.legend(loc="lower right")
-    save(fig, "pareto.png")
+    save(fig, "pareto")
 
 
 def matched_section(metrics: dict) -> tuple[str, str]:
@@ -519,3 +519,55 @@ def matched_notes(metrics: dict) -> list[str]:
             f"x{p['gain_scale']:g} force RMS {p['force_rms_motion_n']:.3f} N, hand RMS "
             f"{_number(p.get('hand_tracking_rmse_m') and 1000 * p['hand_tracking_rmse_m'])} mm" for p in points) + ".")
     return notes
+
+
+# ----------------------------------------------------------------------------- key results
+def key_results(kind: str, metrics: dict, value) -> tuple[list[str], list[tuple]]:
+    """The report's key-results table of an experiment kind, as exoctl.scenarios.report.key_results
+    has it: (columns, rows of (quantity, unit, values, target, verdict)); `value` formats a number
+    (and a scale). The paper's expectations are stated as targets; no verdict is computed."""
+    rows = []
+    if kind == "exoul7-admittance-steady":
+        columns = list(metrics["steady"])
+        offsets = [e["offset_m"] for e in metrics["steady"][columns[0]]]
+        for i, offset in enumerate(offsets):
+            entries = [metrics["steady"][m][i] for m in columns]
+            rows.append((f"steady fused tared force, {offset * 1000:g} mm offset", "N",
+                         [value(e["fused_force_n"]) for e in entries],
+                         "linear Fig. 4 loop: " + ", ".join(value(e["predicted_fused_force_n"]) for e in entries), ""))
+        largest = max(range(len(offsets)), key=offsets.__getitem__)
+        entries = [metrics["steady"][m][largest] for m in columns]
+        for sensor in EXO_SENSORS:
+            rows.append((f"steady {sensor} force, {offsets[largest] * 1000:g} mm", "N",
+                         [value(e["cuff_force_n"][sensor]) for e in entries], "", ""))
+        if "hand_to_intended_m" in entries[0]:
+            rows.append((f"hand to its intended point, {offsets[largest] * 1000:g} mm", "mm",
+                         [value(e["hand_to_intended_m"], 1000) for e in entries], "", ""))
+        slopes = [metrics["offset_slope"][m] for m in columns]
+        if slopes[0]["slope_n_per_m"] is not None:
+            rows.append(("slope of steady force against offset", "N/m", [value(s["slope_n_per_m"]) for s in slopes],
+                         "linear Fig. 4 loop: " + ", ".join(value(s["predicted_n_per_m"]) for s in slopes), ""))
+    elif kind == "exoul7-admittance-tuning":
+        columns = list(metrics["designs"])
+        designs = [metrics["designs"][c] for c in columns]
+        rows.append(("design: phase margin", "deg", [value(d["design"]["phase_margin_deg"]) for d in designs], "", ""))
+        rows.append(("phase margin on the simulated arm", "deg",
+                     [value(d["design_on_the_simulated_arm"]["phase_margin_deg"]) for d in designs], "", ""))
+        for key, unit in (("overshoot_percent", "%"), ("settling_time_s", "s")):
+            rows.append((f"design: {key.rsplit('_', 1)[0].replace('_', ' ')}", unit,
+                         [value(d["design"][key]) if d["design"]["stable"] else "unstable" for d in designs], "", ""))
+            rows.append((f"simulated: {key.rsplit('_', 1)[0].replace('_', ' ')}", unit,
+                         [value(d["simulated"][key]) if d["simulated"] else "-" for d in designs], "", ""))
+        rows.append(("safe stop at", "s", [value(d["safe_stop_at_s"]) for d in designs], "", ""))
+    else:  # exoul7-admittance-matched
+        columns = list(metrics["sweep"])
+        scales = [p["gain_scale"] for p in metrics["sweep"][columns[0]]]
+        for i, scale in enumerate(scales):
+            points = [metrics["sweep"][m][i] for m in columns]
+            rows.append((f"x{scale:g}: force RMS during motion", "N", [value(p["force_rms_motion_n"]) for p in points],
+                         "", ""))
+            rows.append((f"x{scale:g}: hand tracking RMS", "mm",
+                         [value(p.get("hand_tracking_rmse_m"), 1000) for p in points], "", ""))
+            rows.append((f"x{scale:g}: phase margin of the Fig. 4 loop", "deg",
+                         [value(p["phase_margin_deg"]) for p in points], "", ""))
+    return columns, rows
