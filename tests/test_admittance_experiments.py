@@ -113,6 +113,7 @@ def test_steady_state_short(tmp_path):
     assert m["offset_slope"]["impedance-filter"]["slope_n_per_m"] is None  # one offset: no line
     page = (out / "report.html").read_text()
     assert "Steady state (issue 14, E1 / E2)" in page and "hand to intended (mm)" in page
+    assert "steady fused tared force, 10 mm offset" in page  # the key-results table
     assert {"steady_state.png", "offset_slope.png"} <= {p.name for p in out.glob("*.png")}
     (out / "report.html").unlink()
     scenarios.rebuild_report(out)
@@ -178,6 +179,7 @@ def test_tuning_short(tmp_path):
     assert m["duration_s"] == pytest.approx(4.0, abs=2e-3)  # the step run and the rest run
     assert 0 < e["simulated"]["final_value"] < 1.5
     assert "Tuning rule (issue 14, E4)" in (out / "report.html").read_text()
+    assert "phase margin on the simulated arm" in (out / "report.html").read_text()
     assert (out / "tuning_steps.png").is_file()
 
 
@@ -248,6 +250,7 @@ def test_matched_short(tmp_path):
     for p in (pid, filt):
         assert p["force_rms_motion_n"] > 0 and 0 < p["hand_tracking_rmse_m"] < 0.04 and p["safe_stop_at_s"] is None
     assert "Dynamics at matched design (issue 14, E3)" in (out / "report.html").read_text()
+    assert "x1: force RMS during motion" in (out / "report.html").read_text()
     assert (out / "pareto.png").is_file()
 
 

@@ -526,6 +526,9 @@ def key_results(kind: str, metrics: dict, value) -> tuple[list[str], list[tuple]
     """The report's key-results table of an experiment kind, as exoctl.scenarios.report.key_results
     has it: (columns, rows of (quantity, unit, values, target, verdict)); `value` formats a number
     (and a scale). The paper's expectations are stated as targets; no verdict is computed."""
+    def show(x, scale=1.0):
+        return "-" if x is None else value(x, scale)
+
     rows = []
     if kind == "exoul7-admittance-steady":
         columns = list(metrics["steady"])
@@ -533,41 +536,41 @@ def key_results(kind: str, metrics: dict, value) -> tuple[list[str], list[tuple]
         for i, offset in enumerate(offsets):
             entries = [metrics["steady"][m][i] for m in columns]
             rows.append((f"steady fused tared force, {offset * 1000:g} mm offset", "N",
-                         [value(e["fused_force_n"]) for e in entries],
-                         "linear Fig. 4 loop: " + ", ".join(value(e["predicted_fused_force_n"]) for e in entries), ""))
+                         [show(e["fused_force_n"]) for e in entries],
+                         "linear Fig. 4 loop: " + ", ".join(show(e["predicted_fused_force_n"]) for e in entries), ""))
         largest = max(range(len(offsets)), key=offsets.__getitem__)
         entries = [metrics["steady"][m][largest] for m in columns]
         for sensor in EXO_SENSORS:
             rows.append((f"steady {sensor} force, {offsets[largest] * 1000:g} mm", "N",
-                         [value(e["cuff_force_n"][sensor]) for e in entries], "", ""))
+                         [show(e["cuff_force_n"][sensor]) for e in entries], "", ""))
         if "hand_to_intended_m" in entries[0]:
             rows.append((f"hand to its intended point, {offsets[largest] * 1000:g} mm", "mm",
-                         [value(e["hand_to_intended_m"], 1000) for e in entries], "", ""))
+                         [show(e["hand_to_intended_m"], 1000) for e in entries], "", ""))
         slopes = [metrics["offset_slope"][m] for m in columns]
         if slopes[0]["slope_n_per_m"] is not None:
-            rows.append(("slope of steady force against offset", "N/m", [value(s["slope_n_per_m"]) for s in slopes],
-                         "linear Fig. 4 loop: " + ", ".join(value(s["predicted_n_per_m"]) for s in slopes), ""))
+            rows.append(("slope of steady force against offset", "N/m", [show(s["slope_n_per_m"]) for s in slopes],
+                         "linear Fig. 4 loop: " + ", ".join(show(s["predicted_n_per_m"]) for s in slopes), ""))
     elif kind == "exoul7-admittance-tuning":
         columns = list(metrics["designs"])
         designs = [metrics["designs"][c] for c in columns]
-        rows.append(("design: phase margin", "deg", [value(d["design"]["phase_margin_deg"]) for d in designs], "", ""))
+        rows.append(("design: phase margin", "deg", [show(d["design"]["phase_margin_deg"]) for d in designs], "", ""))
         rows.append(("phase margin on the simulated arm", "deg",
-                     [value(d["design_on_the_simulated_arm"]["phase_margin_deg"]) for d in designs], "", ""))
+                     [show(d["design_on_the_simulated_arm"]["phase_margin_deg"]) for d in designs], "", ""))
         for key, unit in (("overshoot_percent", "%"), ("settling_time_s", "s")):
             rows.append((f"design: {key.rsplit('_', 1)[0].replace('_', ' ')}", unit,
-                         [value(d["design"][key]) if d["design"]["stable"] else "unstable" for d in designs], "", ""))
+                         [show(d["design"][key]) if d["design"]["stable"] else "unstable" for d in designs], "", ""))
             rows.append((f"simulated: {key.rsplit('_', 1)[0].replace('_', ' ')}", unit,
-                         [value(d["simulated"][key]) if d["simulated"] else "-" for d in designs], "", ""))
+                         [show(d["simulated"][key]) if d["simulated"] else "-" for d in designs], "", ""))
         rows.append(("safe stop at", "s", [value(d["safe_stop_at_s"]) for d in designs], "", ""))
     else:  # exoul7-admittance-matched
         columns = list(metrics["sweep"])
         scales = [p["gain_scale"] for p in metrics["sweep"][columns[0]]]
         for i, scale in enumerate(scales):
             points = [metrics["sweep"][m][i] for m in columns]
-            rows.append((f"x{scale:g}: force RMS during motion", "N", [value(p["force_rms_motion_n"]) for p in points],
+            rows.append((f"x{scale:g}: force RMS during motion", "N", [show(p["force_rms_motion_n"]) for p in points],
                          "", ""))
             rows.append((f"x{scale:g}: hand tracking RMS", "mm",
-                         [value(p.get("hand_tracking_rmse_m"), 1000) for p in points], "", ""))
+                         [show(p.get("hand_tracking_rmse_m"), 1000) for p in points], "", ""))
             rows.append((f"x{scale:g}: phase margin of the Fig. 4 loop", "deg",
-                         [value(p["phase_margin_deg"]) for p in points], "", ""))
+                         [show(p["phase_margin_deg"]) for p in points], "", ""))
     return columns, rows
