@@ -104,6 +104,32 @@ def tune(human: HumanImpedance, rule: str = "yu2011", zn_a: float = ZIEGLER_NICH
     return AdmittanceGains(rule, K_c, T_i, T_d, B_a=K_c, D_a=K_c / T_i, M_a=T_d * K_c)
 
 
+def apparent_dead_time(human: HumanImpedance) -> float:
+    """tau_m by Ziegler and Nichols' reaction curve: where the tangent at the inflection point of
+    the human's unit step response K_m / (T_m^2 s^2 + 2 xi_m T_m s + 1) crosses zero, s.
+
+    For xi_m < 1 the inflection (the peak of y' = K w_n / sqrt(1 - xi^2) e^(-xi w_n t) sin(w_d t))
+    is at w_d t_i = atan(sqrt(1 - xi^2) / xi), and tau_m = t_i - y(t_i) / y'(t_i). Overdamped
+    responses are read from a sampled step response.
+    """
+    import control
+
+    if human.xi_m < 1:
+        xi, wn = human.xi_m, 1.0 / human.T_m
+        root = math.sqrt(1 - xi**2)
+        wd = wn * root
+        t_i = math.atan(root / xi) / wd
+        decay = math.exp(-xi * wn * t_i)
+        y = 1 - decay * (math.cos(wd * t_i) + xi / root * math.sin(wd * t_i))
+        slope = wn / root * decay * math.sin(wd * t_i)
+        return t_i - y / slope
+    t = np.linspace(0, 20 * human.xi_m * human.T_m, 20001)
+    y = np.squeeze(control.step_response(control.tf([1.0], [human.T_m**2, 2 * human.xi_m * human.T_m, 1]), T=t).outputs)
+    dy = np.gradient(y, t)
+    i = int(np.argmax(dy))
+    return float(t[i] - y[i] / dy[i])
+
+
 def loop(human: HumanImpedance, gains: AdmittanceGains):
     """Transfer functions of the Fig. 4 loop (python-control).
 
@@ -130,19 +156,59 @@ def loop(human: HumanImpedance, gains: AdmittanceGains):
     }
 
 
+def impedance_filter_loop(human: HumanImpedance, M_i: float, B_i: float, D_i: float):
+    """The Fig. 4 loop with the impedance filter of Eq. (13) in place of the PID admittance.
+
+    Filter F(s) = x_d / f_d = 1 / (M_i s^2 + B_i s + D_i), loop L = F H, x_d / r = L / (1 + L),
+    f_d / r = H / (1 + L); with M_i = B_i = D_i = 0 read as F = 0 (a position hold: f_d / r = H).
+    Same keys as `loop`, ``admittance`` being F.
+    """
+    import control
+
+    F = control.tf([1.0], [M_i, B_i, D_i]) if (M_i, B_i, D_i) != (0, 0, 0) else control.tf([0.0], [1.0])
+    H = control.tf([human.K_m], [human.T_m**2, 2 * human.xi_m * human.T_m, 1])
+    return {"admittance": F, "human": H, "open_loop": F * H, "position": control.feedback(F * H, 1),
+            "force": control.feedback(H, F)}
+
+
+def steady_force_per_offset(tfs: dict) -> float:
+    """DC gain of f_d / r of a Fig. 4 loop (`loop` or `impedance_filter_loop`), N/m: the steady
+    force per metre of a held offset between the user's intended and the device's position."""
+    import control
+
+    return float(np.real(control.dcgain(tfs["force"])))
+
+
+def settling_time(human: HumanImpedance, gains: AdmittanceGains) -> float:
+    """The designed 2 % settling time of x_d / r (`frequency_report`), s; ConfigError if the loop
+    is unstable and has none."""
+    report = frequency_report(human, gains)
+    value = report["step"]["settling_time_s"]
+    if value is None or not report["stable"]:
+        raise ConfigError(f"the Fig. 4 loop with B_a = {gains.B_a:g}, D_a = {gains.D_a:g}, M_a = {gains.M_a:g} "
+                          "is unstable: it has no settling time")
+    return value
+
+
 def frequency_report(human: HumanImpedance, gains: AdmittanceGains) -> dict:
-    """Stability margins of L (python-control), closed-loop poles, step-response figures.
+    """`loop_report` of the PID admittance's Fig. 4 loop."""
+    return loop_report(loop(human, gains))
+
+
+def loop_report(tfs: dict) -> dict:
+    """Stability margins of L (python-control), closed-loop poles and bandwidth, step-response
+    figures of a Fig. 4 loop (`loop` or `impedance_filter_loop`).
 
     Returns
     -------
     dict
         gain_margin (ratio, inf when the phase never crosses -180 deg), gain_margin_db,
         phase_margin_deg, gain_crossover_rad_s, phase_crossover_rad_s, closed_loop_poles
-        (list of [re, im]), stable, step (rise/settling time, overshoot of x_d for a unit r step).
+        (list of [re, im]), stable, bandwidth_rad_s (x_d / r 3 dB below its DC gain), step
+        (rise/settling time, overshoot of x_d for a unit r step).
     """
     import control
 
-    tfs = loop(human, gains)
     gm, pm, wcg, wcp = control.margin(tfs["open_loop"])
     poles = np.asarray(control.poles(tfs["position"]))
     info = control.step_info(tfs["position"])
@@ -159,6 +225,7 @@ def frequency_report(human: HumanImpedance, gains: AdmittanceGains) -> dict:
         "gain_crossover_rad_s": finite(wcp),
         "closed_loop_poles": [[float(p.real), float(p.imag)] for p in poles],
         "stable": bool(np.all(poles.real < 0)),
+        "bandwidth_rad_s": finite(control.bandwidth(tfs["position"])),
         "step": {
             "rise_time_s": finite(info["RiseTime"]),
             "settling_time_s": finite(info["SettlingTime"]),
@@ -166,6 +233,42 @@ def frequency_report(human: HumanImpedance, gains: AdmittanceGains) -> dict:
             "steady_state": finite(info["SteadyStateValue"]),
         },
     }
+
+
+MATCHES = {"bandwidth": "bandwidth_rad_s", "phase-margin": "phase_margin_deg"}
+
+
+def match_impedance_filter(human: HumanImpedance, gains: AdmittanceGains, M_i: float, B_i: float, D_i: float,
+                           match: str = "bandwidth") -> float:
+    """The gain g of the impedance filter g / (M_i s^2 + B_i s + D_i) whose Fig. 4 loop has the
+    PID admittance loop's closed-loop bandwidth or phase margin (``MATCHES``): the filter keeps
+    its shape (natural frequency, damping), its gain moves. Bracketed on a log grid of g in
+    [1e-3, 1e3] (the first sign change from below), then solved by Brent's method (scipy).
+
+    Raises ConfigError when no gain of that range matches.
+    """
+    import control
+    from scipy.optimize import brentq
+
+    key = MATCHES[match]
+    goal = frequency_report(human, gains)[key]
+    if goal is None:
+        raise ConfigError(f"the PID admittance loop has no {key}")
+
+    def miss(log_gain):
+        g = 10.0**log_gain
+        tfs = impedance_filter_loop(human, M_i / g, B_i / g, D_i / g)
+        # Only the matched quantity, as loop_report computes it.
+        value = float(control.margin(tfs["open_loop"])[1] if match == "phase-margin"
+                      else control.bandwidth(tfs["position"]))
+        return value - goal if math.isfinite(value) else math.inf
+
+    grid = np.linspace(-3, 3, 61)
+    values = [miss(x) for x in grid]
+    for a, b, fa, fb in zip(grid[:-1], grid[1:], values[:-1], values[1:]):
+        if math.isfinite(fa) and math.isfinite(fb) and fa * fb <= 0:
+            return 10.0 ** brentq(miss, a, b, xtol=1e-12)
+    raise ConfigError(f"no impedance filter gain in [1e-3, 1e3] matches the PID admittance loop's {key} ({goal:.4g})")
 
 
 def save_figures(human: HumanImpedance, gains: AdmittanceGains, folder: str | Path) -> list[Path]:
