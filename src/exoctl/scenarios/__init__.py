@@ -122,12 +122,12 @@ def run(config: dict, out: Path, progress: bool = True, device=None, video=None)
         (tmp / "config.toml").write_text(to_toml(config))
         _save_logs(result["logs"], tmp / "log.h5")
         (tmp / "metrics.json").write_text(json.dumps(_json_ready(metrics), indent=2, allow_nan=False) + "\n")
-        names = report.figures(kind, result["logs"], tmp, result.get("reference_path"))
+        names = report.figures(kind, result["logs"], tmp, result.get("reference_path"), metrics)
         if video is not None:
             from exoctl import video as rendering
 
             rendering.render(result["logs"], tmp / rendering.VIDEO_NAME, config["plant"]["control_period_s"], video)
-        report.write_html(tmp, config, metrics, names, paper_notes(kind, config, metrics))
+        _write_report(tmp, config, metrics, names)
         _move_into_place(tmp, out)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -231,9 +231,15 @@ def _move_into_place(tmp: Path, out: Path):
 def rebuild_report(folder: Path) -> Path:
     """`exoctl report DIR`: figures and report.html again from log.h5, config.toml, metrics.json."""
     config, metrics, logs = _read_run_folder(folder)
+    names = report.figures(config["scenario"]["kind"], logs, Path(folder), metrics=metrics)
+    return _write_report(Path(folder), config, metrics, names)
+
+
+def _write_report(folder: Path, config: dict, metrics: dict, figure_names: list[str]) -> Path:
+    """report.html with the notes against the paper and an experiment kind's own sections."""
     kind = config["scenario"]["kind"]
-    names = report.figures(kind, logs, Path(folder))
-    return report.write_html(Path(folder), config, metrics, names, paper_notes(kind, config, metrics))
+    return report.write_html(folder, config, metrics, figure_names, paper_notes(kind, config, metrics),
+                             report_sections(kind, metrics))
 
 
 def render_video(folder: Path, options=None) -> Path:
@@ -245,8 +251,7 @@ def render_video(folder: Path, options=None) -> Path:
     config, metrics, logs = _read_run_folder(folder)
     path = video.render(logs, folder / video.VIDEO_NAME, config["plant"]["control_period_s"],
                         options or video.VideoOptions(), where=str(folder / "log.h5"))
-    kind = config["scenario"]["kind"]
-    report.write_html(folder, config, metrics, report.figure_names(logs, folder), paper_notes(kind, config, metrics))
+    _write_report(folder, config, metrics, report.figure_names(logs, folder))
     return path
 
 
@@ -295,11 +300,48 @@ def _load_group(path, label):
     return Log(channels, attributes)
 
 
+def report_sections(kind: str, metrics: dict) -> list[tuple[str, str]]:
+    """An experiment kind's own sections of report.html, (title, HTML body) each."""
+    if kind == "exoul7-admittance-steady":
+        from exoctl.scenarios.admittance_experiments import steady_section
+
+        return [steady_section(metrics)]
+    if kind == "exoul7-admittance-tuning":
+        from exoctl.scenarios.admittance_experiments import tuning_section
+
+        return [tuning_section(metrics)]
+    if kind == "exoul7-admittance-matched":
+        from exoctl.scenarios.admittance_experiments import matched_section
+
+        return [matched_section(metrics)]
+    return []
+
+
 def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
     """The papers' own numbers next to this run's, stated plainly."""
     notes = []
+    if kind == "exoul7-admittance-steady":
+        from exoctl.scenarios.admittance_experiments import steady_notes
+
+        return steady_notes(config, metrics)
+    if kind == "exoul7-admittance-tuning":
+        from exoctl.scenarios.admittance_experiments import tuning_notes
+
+        return tuning_notes(metrics)
+    if kind == "exoul7-admittance-matched":
+        from exoctl.scenarios.admittance_experiments import matched_notes
+
+        return matched_notes(metrics)
     if kind == "lexos":
         targets = config["targets"]
+        velocity = {"differentiator": "Levant's differentiator of the encoder positions (no model)",
+                    "model-observer": "the model-based observer",
+                    "encoder-filter": "the encoders' filtered difference (no model)"}
+        uses = metrics["plant_model_uses"]
+        notes.append("Seed 003's premise is a controller with no model of the exoskeleton (Sec. I-C, Remarks 4.1, "
+                     f"4.4). Joint velocity here: {velocity[config['controller']['velocity_estimate']]}. "
+                     + ("The controller uses the robot's dynamic model for: " + "; ".join(uses) + "."
+                        if uses else "The controller uses no dynamic model of the robot."))
         if config["task"]["force_control"]:
             notes.append("Seed 003 Sec. VI-B reports force tracking with a 'physically achievable tracking "
                          "error of zero' and gives no number; targets here: force RMS <= "

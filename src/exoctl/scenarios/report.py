@@ -25,11 +25,14 @@ def _pyplot():
 #: The figures of a run, in the report's order; each log of a run of several has its own, named
 #: <figure>_<label>.png.
 FIGURES = ("path_and_joints", "forces", "constraint", "sliding_surfaces")
+#: The figures of the experiment kinds of exoctl.scenarios.admittance_experiments, one per run.
+EXPERIMENT_FIGURES = ("steady_state", "offset_slope", "tuning_steps", "pareto")
 
 
 def figure_names(logs: dict, folder: Path) -> list[str]:
     """The figures of `logs` that `folder` has, in the order figures() wrote them."""
     names = [f"{figure}{_suffix(logs, label)}.png" for label in logs for figure in FIGURES]
+    names += [f"{figure}.png" for figure in EXPERIMENT_FIGURES]
     return [name for name in names if (folder / name).is_file()]
 
 
@@ -37,8 +40,9 @@ def _suffix(logs: dict, label: str) -> str:
     return "" if len(logs) == 1 else f"_{label}"
 
 
-def figures(kind: str, logs: dict, folder: Path, reference_path=None) -> list[str]:
-    """Write the figures of a run into `folder`; returns their file names."""
+def figures(kind: str, logs: dict, folder: Path, reference_path=None, metrics=None) -> list[str]:
+    """Write the figures of a run into `folder`; returns their file names. An experiment kind of
+    exoctl.scenarios.admittance_experiments draws its own, from its logs and `metrics`."""
     plt = _pyplot()
     names = []
 
@@ -49,6 +53,29 @@ def figures(kind: str, logs: dict, folder: Path, reference_path=None) -> list[st
         fig.savefig(folder / name, dpi=110)
         plt.close(fig)
         names.append(name)
+
+    def save_experiment(fig, figure):
+        assert figure in EXPERIMENT_FIGURES, figure
+        fig.tight_layout()
+        fig.savefig(folder / f"{figure}.png", dpi=110)
+        plt.close(fig)
+        names.append(f"{figure}.png")
+
+    if kind == "exoul7-admittance-steady":
+        from exoctl.scenarios.admittance_experiments import steady_figures
+
+        steady_figures(logs, metrics, metrics["window_s"], save_experiment)
+        return names
+    if kind == "exoul7-admittance-tuning":
+        from exoctl.scenarios.admittance_experiments import tuning_figures
+
+        tuning_figures(logs, metrics, save_experiment)
+        return names
+    if kind == "exoul7-admittance-matched":
+        from exoctl.scenarios.admittance_experiments import matched_figures
+
+        matched_figures(logs, metrics, save_experiment)
+        return names
 
     for label, log in logs.items():
         t = log.time
@@ -176,6 +203,10 @@ def key_results(kind: str, config: dict, metrics: dict) -> tuple[list[str], list
             if key in metrics:
                 rows.append((quantity, "mm", [_value(metrics[key][m], 1000) if m in metrics[key] else "-"
                                               for m in columns], "", ""))
+    elif kind.startswith("exoul7-admittance-"):
+        from exoctl.scenarios.admittance_experiments import key_results as experiment_results
+
+        columns, rows = experiment_results(kind, metrics, _value)
     else:  # exoul7-regulation
         converged = metrics["all_converged"]
         columns = list(converged)
@@ -209,10 +240,12 @@ def _video(folder: Path) -> str:
     return f'<video id="run-video" controls muted preload="auto" src="data:video/webm;base64,{data}"></video>'
 
 
-def write_html(folder: Path, config: dict, metrics: dict, figure_names: list[str], notes: list[str]) -> Path:
-    """report.html of a run folder: the scenario, its key results against the targets, figures and
-    the video (RUN/video.webm when it exists), then the rest (safety, every metric, the notes
-    against the paper, the configuration). Written atomically."""
+def write_html(folder: Path, config: dict, metrics: dict, figure_names: list[str], notes: list[str],
+               sections: list[tuple[str, str]] = ()) -> Path:
+    """report.html of a run folder: the scenario, its key results against the targets, an
+    experiment kind's own `sections` ((title, HTML body) each), figures and the video
+    (RUN/video.webm when it exists), then the rest (safety, every metric, the notes against the
+    paper, the configuration). Written atomically."""
     rows = "\n".join(f"<tr><td>{html.escape(k)}</td><td>{_format(v)}</td></tr>" for k, v in _rows(metrics))
     images = []
     for name in figure_names:
@@ -232,6 +265,7 @@ th{{background:#dde4ee}}td.number{{text-align:right;font-variant-numeric:tabular
 <body><h1>exoctl run: {html.escape(scenario['kind'])}</h1>
 <p>{html.escape(scenario['description'])}<br>{html.escape(summary)}</p>
 <h2>Key results</h2>{_results_table(scenario['kind'], config, metrics)}
+{''.join(f"<h2>{html.escape(title)}</h2>{body}" for title, body in sections)}
 <h2>Figures</h2>{''.join(images)}
 <h2>Video</h2>{_video(folder)}
 <h2>Safety</h2>{safety}

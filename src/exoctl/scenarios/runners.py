@@ -103,14 +103,6 @@ def lexos_plane(start, end):
     return normal, float(normal @ start)
 
 
-def gravity_torque(robot, q) -> np.ndarray:
-    """g(q) by pinocchio, N m: the gravity-compensated hold the device is in before a controller
-    engages (the controllers start bumpless from it)."""
-    import pinocchio as pin
-    model = robot.pinocchio_model()
-    return pin.computeGeneralizedGravity(model, model.createData(), np.asarray(q, dtype=float))
-
-
 def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     task, gains = config["task"], config["controller"]
     robot = models.load("l-exos")
@@ -145,11 +137,29 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
                                  delta=gains["tbg_delta"],
                                  **({"convergence_time": gains["tbg_convergence_time_s"]}
                                     if gains["tbg_convergence_time_s"] > 0 else {}))))
-    observer_hz = gains["velocity_observer_hz"]
+    # The robot's dynamic model (the plant's own MJCF) in the controller: seed 003's law is
+    # regressor-free, so each use is a departure from its premise, stated. model_* make it wrong.
+    mass_scale, com_shift = gains["model_mass_scale"], np.array(gains["model_com_shift_mm"]) / 1000.0
+    wrong = "" if mass_scale == 1.0 and not com_shift.any() else (
+        f", made wrong: link masses x{mass_scale:g}, centres of mass moved by {gains['model_com_shift_mm']} mm")
+    model_uses, estimate = [], {}
+    if gains["velocity_estimate"] == "differentiator":
+        estimate["differentiator"] = make(_core.LevantDifferentiatorParams, dt=dt, order=gains["differentiator_order"],
+                                          lipschitz=gains["differentiator_lipschitz"])
+    elif gains["velocity_estimate"] == "model-observer":
+        estimate.update(velocity_observer_hz=gains["velocity_observer_hz"], model_mass_scale=mass_scale,
+                        model_com_shift=com_shift)
+        model_uses.append(f"model-based velocity observer (pinocchio ABA on the plant's model{wrong})")
+    # The start (engage): the push with lambda_d along J_phi needs the kinematics alone; the
+    # gravity hold g(q0) needs the dynamic model.
+    engage_torque = np.zeros(n)
+    if gains["engage"] == "model-gravity":
+        engage_torque = _core.sim.model_gravity(str(robot.mjcf_path), q0, mass_scale, com_shift)[actuated]
+        model_uses.append(f"g(q0) from the plant's model for the bumpless start (engage{wrong})")
     controller = _core.sim.SlidingModeController(
         smc, str(robot.mjcf_path), "end_effector", "handle_sensor", actuated, 0, normal, offset,
         np.ascontiguousarray(q_path[:, actuated].T), np.ascontiguousarray(dq_path[:, actuated].T),
-        lambda_desired, engage_torque=gravity_torque(robot, q0)[actuated], velocity_observer_hz=observer_hz)
+        lambda_desired, engage_torque=engage_torque, **estimate)
     log, faults = execute(config, "run", plant, controller, t[-1] + dt, progress)
     if log is None:
         return None
@@ -187,11 +197,6 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     position_tolerance = task["position_tolerance_mm"] / 1000.0
     key = "position_convergence_time_s" if force_control else "convergence_time_s"
     metrics[key] = _convergence_time(log.time, error, position_tolerance)
-    # The robot's dynamic model (the plant's own MJCF) in the controller: seed 003's law is
-    # regressor-free, so each use is a departure from its premise, stated.
-    model_uses = ["g(q0) from the plant's model for the bumpless start (engage)"]
-    if observer_hz > 0:
-        model_uses.append("model-based velocity observer (pinocchio ABA on the plant's model)")
     metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
     return {"logs": {"run": log}, "metrics": metrics, "reference_path": path[:steps], "recorded_faults": recorded}
 
@@ -265,6 +270,15 @@ def exo_pipeline(robot, gains, dt, method):
     return _core.sim.PipelineController(pipeline)
 
 
+def exo_reach_targets(task: dict, hand, dt: float) -> np.ndarray:
+    """The voluntary user's intended hand path, (N, 3) m: from `hand`, a minimum-jerk move of
+    task.move_time_s to each of task.targets_mm (from the start), each followed by task.hold_s."""
+    targets = [hand] + [hand + np.array(p) / 1000.0 for p in task["targets_mm"]]
+    segment = int(round((task["move_time_s"] + task["hold_s"]) / dt))
+    return np.vstack([sim.minimum_jerk(a, b, task["move_time_s"], np.arange(segment) * dt)[0]
+                      for a, b in zip(targets[:-1], targets[1:])])
+
+
 def run_exoul7_admittance(config: dict, progress, execute=simulate) -> dict | None:
     task, gains = config["task"], config["controller"]
     robot = models.load("exo-ul7")
@@ -273,14 +287,7 @@ def run_exoul7_admittance(config: dict, progress, execute=simulate) -> dict | No
     methods = task["methods"]
     for index, method in enumerate(methods):
         plant = sim.Plant(plant_config(config, "exo-ul7", task["q0"]))
-        hand = plant.site_position("human_hand_grip")
-        targets = [hand] + [hand + np.array(p) / 1000.0 for p in task["targets_mm"]]
-        segment = int(round((task["move_time_s"] + task["hold_s"]) / dt))
-        pieces = []
-        for a, b in zip(targets[:-1], targets[1:]):
-            x, _ = sim.minimum_jerk(a, b, task["move_time_s"], np.arange(segment) * dt)
-            pieces.append(x)
-        target = np.vstack(pieces)
+        target = exo_reach_targets(task, plant.site_position("human_hand_grip"), dt)
         plant.set_human_target(target)
         controller = exo_pipeline(robot, gains, dt, method)
         duration = len(target) * dt
@@ -410,5 +417,10 @@ def theorem1_check(robot, gains, q_visited, q_target, seed) -> dict:
     return out
 
 
+# Issue 14's experiments on seed 000's admittance claims; they build on the runners above.
+from exoctl.scenarios.admittance_experiments import run_matched, run_steady, run_tuning  # noqa: E402
+
 RUNNERS = {"lexos": run_lexos, "exoul7-admittance": run_exoul7_admittance,
+           "exoul7-admittance-steady": run_steady,
+           "exoul7-admittance-tuning": run_tuning, "exoul7-admittance-matched": run_matched,
            "exoul7-regulation": run_exoul7_regulation}

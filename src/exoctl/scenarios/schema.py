@@ -119,6 +119,12 @@ def check_consistency(config: dict) -> None:
         if controller["velocity_observer_hz"] >= nyquist:
             raise ConfigError(f"controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = "
                               f"{nyquist:.4g} Hz, got {controller['velocity_observer_hz']:g}")
+        # A wrong dynamic model only means something where the controller uses one.
+        uses_model = controller["velocity_estimate"] == "model-observer" or controller["engage"] == "model-gravity"
+        for key, unchanged in (("model_mass_scale", 1.0), ("model_com_shift_mm", [0.0, 0.0, 0.0])):
+            if controller[key] != unchanged and not uses_model:
+                raise ConfigError(f"controller.{key}: the controller uses no dynamic model to make wrong (it needs "
+                                  f"velocity_estimate = \"model-observer\" or engage = \"model-gravity\")")
         steps = moves(task) * int(round(task["move_time_s"] / dt))
         steps += int(round(task["hold_s"] / dt)) if task["hold_s"] > 0 else 0
         if task["settle_s"] >= (steps - 1) * dt:
@@ -130,10 +136,24 @@ def check_consistency(config: dict) -> None:
             if abs(along) > 5e-2:
                 raise ConfigError(f"task.initial_offset_mm: with force control the start must lie on the plane; "
                                   f"this offset has {along:.3g} mm along its normal")
-    if kind == "exoul7-admittance" and plant["human"]["mode"] != "voluntary":
+    if kind.startswith("exoul7-admittance") and plant["human"]["mode"] != "voluntary":
         # The user drives the motion here; any other human would leave nothing to follow.
-        raise ConfigError("plant.human.mode: exoul7-admittance needs a voluntary human, got "
+        raise ConfigError(f"plant.human.mode: {kind} needs a voluntary human, got "
                           f"'{plant['human']['mode']}'")
+    if kind == "exoul7-admittance-matched" and not config["task"]["gain_scales"]:
+        raise ConfigError("task.gain_scales: expected at least one scale")
+    if kind == "exoul7-admittance-steady":
+        if not any(any(v != 0 for v in p) for p in config["task"]["offsets_mm"]):
+            raise ConfigError("task.offsets_mm: at least one offset must be non-zero")
+        from exoctl.scenarios.admittance_experiments import hold_s
+
+        try:
+            hold = hold_s(config)
+        except ConfigError as e:  # the designed loop has no settling time
+            raise ConfigError(f"controller.B_translation, D_translation, M_translation: {e}") from None
+        if config["task"]["window_s"] > hold:
+            raise ConfigError(f"task.window_s: {config['task']['window_s']:g} s is longer than the hold "
+                              f"({hold:.4g} s = task.hold_settling_times x the designed settling time)")
 
 
 def moves(task: dict) -> int:
