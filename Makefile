@@ -64,7 +64,7 @@ wheel-test: $(STAMP)
 	  test -f run/video.webm && grep -q 'data:video/webm;base64,' run/report.html && rm -rf "$$PWD"
 
 # The C++ tests and a short run of every fuzz target under ASan + UBSan (benchmarks/CMakeLists.txt);
-# not in .ci/run: CI with it does not fit in 25 minutes on the 2-core machine (BENCHMARKS.md).
+# run by .ci/run after the README's test command (CI's time with it: BENCHMARKS.md, issue 17).
 # libFuzzer comes with Debian's clang (libclang-rt-dev); pinocchio's CMake package asks for OpenMP,
 # which clang finds in libomp-dev.
 system-deps: sanitize-system-deps
