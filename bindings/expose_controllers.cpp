@@ -187,7 +187,7 @@ void expose_task_space(nb::module_& m) {
               "bound on |xi| per coordinate (empty: none)")
       .def_rw("torque_limit", &TaskSpacePidParams::torque_limit, "per joint, N m")
       .def_rw("force_feedthrough", &TaskSpacePidParams::force_feedthrough,
-              "add the measured wrench f of Eq. (17)")
+              "Eq. (17)'s f term: subtract the user's measured wrench f_h = -f")
       .def_rw("gravity_compensation", &TaskSpacePidParams::gravity_compensation,
               "Eq. (25): add g_hat(q) given in the input")
       .def_rw("augmentation", &TaskSpacePidParams::augmentation);

@@ -174,7 +174,9 @@ def test_task_space_pid_against_numpy():
         error = np.r_[p_d - p, Rotation.from_matrix(R_d @ R.T).as_rotvec(), -x_a]
         error_rate = np.r_[twist_d, 0.0] - J @ dq
         integral += dt * Ki * error
-        u_x = Kp * error + integral + Kd * error_rate + np.r_[wrench, 0.0]
+        # Eq. (17)'s +f, with f the device's force on its environment (Eq. 2): the measured wrench
+        # is the user's force on the device, f_h = -f.
+        u_x = Kp * error + integral + Kd * error_rate - np.r_[wrench, 0.0]
         np.testing.assert_allclose(output.error, error, rtol=0, atol=1e-12)
         np.testing.assert_allclose(output.tau, J.T @ u_x + g, rtol=1e-12, atol=1e-9)
 

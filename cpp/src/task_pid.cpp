@@ -90,7 +90,7 @@ void TaskSpacePid::update(const TaskSpacePidInput& input, TaskSpacePidState& sta
   }
   output.task_command = params_.Kp.cwiseProduct(output.error) + state.integral +
                         params_.Kd.cwiseProduct(output.error_rate);
-  if (params_.force_feedthrough) output.task_command.head(m) += input.wrench.head(m);
+  if (params_.force_feedthrough) output.task_command.head(m) -= input.wrench.head(m);  // +f = -f_h
   output.tau.noalias() = jacobian.transpose() * output.task_command;
   if (params_.gravity_compensation) output.tau += input.gravity;
   output.flags = output_stage_.apply(output.tau);

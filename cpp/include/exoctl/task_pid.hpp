@@ -2,8 +2,12 @@
 // Linear PID in the (augmented) task space, seed 000, Eqs. (17)-(19), and its gravity-compensated
 // variant, Eq. (25):
 //
-//   u_x = K_p xt + xi + K_d xt_dot [+ f]         (17),(19)   xi_dot = K_i xt, xi(0) = 0
+//   u_x = K_p xt + xi + K_d xt_dot [- f_h]       (17),(19)   xi_dot = K_i xt, xi(0) = 0
 //   u   = J^T u_x [+ g_hat(q)]                   (18),(25)   (J^T g_hat_x = g_hat)
+//
+// Eq. (17)'s +f cancels the -f of the dynamics (2) and (5), where f is the force the device
+// applies to its environment. The sensors, and the admittance that moves along their force, give
+// the force the user applies to the device, f_h = -f: the term is -f_h.
 //
 // xt = x_d - x, per task coordinate:
 //   position     p_d - p                           (m, base frame)
@@ -36,7 +40,7 @@ struct TaskSpacePidParams {
   Eigen::VectorXd Kp, Ki, Kd;      ///< diagonal gains, one per task coordinate (incl. augmented)
   Eigen::VectorXd integral_limit;  ///< bound on |xi| per coordinate, > 0 (inf for none; empty: inf)
   Eigen::VectorXd torque_limit;    ///< per joint, N m
-  bool force_feedthrough = false;  ///< add the measured wrench f of Eq. (17)
+  bool force_feedthrough = false;  ///< Eq. (17)'s f term: subtract the user's wrench f_h
   bool gravity_compensation = false;  ///< Eq. (25): add g_hat(q) given in the input
   AugmentedTaskSpaceParams augmentation;
 };
@@ -50,7 +54,7 @@ struct TaskSpacePidInput {
   Eigen::Vector3d position_desired = Eigen::Vector3d::Zero();   ///< p_d
   Eigen::Matrix3d rotation_desired = Eigen::Matrix3d::Identity();  ///< R_d
   Eigen::Matrix<double, 6, 1> twist_desired = Eigen::Matrix<double, 6, 1>::Zero();  ///< [v_d; w_d]
-  Eigen::Matrix<double, 6, 1> wrench = Eigen::Matrix<double, 6, 1>::Zero();  ///< f of Eq. (17)
+  Eigen::Matrix<double, 6, 1> wrench = Eigen::Matrix<double, 6, 1>::Zero();  ///< f_h = -f of Eq. (17)
   Eigen::VectorXd gravity;                                      ///< g_hat(q), n, N m
 };
 
