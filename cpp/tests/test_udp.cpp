@@ -100,6 +100,34 @@ class FakeDevice {
   std::thread thread_;
 };
 
+// The controller's side of a test: its socket connected to a fake device and back, the receiver,
+// and one command a cycle (its sequence number is the cycle, which picks the device's answer).
+struct ControllerLink {
+  FakeDevice device;
+  UdpSocket controller;
+  LinkMonitor monitor;
+  StateReceiver receiver{controller, kShape, monitor};
+  CommandPacket command = make_command(kShape);
+  std::vector<std::uint8_t> out = std::vector<std::uint8_t>(command_bytes(kShape));
+
+  ControllerLink(std::vector<Cycle> script, int silent_cycles_tolerated)
+      : device(std::move(script)), monitor(silent_cycles_tolerated) {
+    controller.connect(device.socket().port());
+    device.socket().connect(controller.port());
+  }
+  bool send_command(std::uint32_t cycle) {
+    command.sequence = cycle;
+    return controller.send(out.data(), encode_command(command, kShape, out.data()));
+  }
+  // Lockstep: returns once the device has answered `cycle` (or after 5 s).
+  void wait_answered(std::uint32_t cycle) {
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (device.answered() <= static_cast<int>(cycle) && std::chrono::steady_clock::now() < give_up) {
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+  }
+};
+
 TEST(Udp, BindsAFreePortAndRefusesATakenOne) {
   UdpSocket a, b;
   EXPECT_NE(a.port(), 0);
@@ -129,28 +157,19 @@ TEST(Udp, EachLinkFaultIsReportedInTheCycleItHappens) {
       kLinkSilent, kLinkSilent, kLinkSilent | kLinkDown, kLinkLost};
   ASSERT_EQ(expected.size(), script.size());
 
-  FakeDevice device(script);
-  UdpSocket controller;
-  controller.connect(device.socket().port());
-  device.socket().connect(controller.port());
-  LinkMonitor monitor(2);
-  StateReceiver receiver(controller, kShape, monitor);
-  CommandPacket command = make_command(kShape);
-  std::vector<std::uint8_t> out(command_bytes(kShape));
-  device.start();
+  ControllerLink link(script, 2);
+  LinkMonitor& monitor = link.monitor;
+  StateReceiver& receiver = link.receiver;
+  link.device.start();
 
   std::vector<std::uint32_t> events(script.size());
   std::size_t allocations = 0;
-  for (std::size_t k = 0; k < script.size(); ++k) {
+  for (std::uint32_t k = 0; k < script.size(); ++k) {
     const bool waits = script[k].delay_ms > 0;
     exoctl::testing::NoMallocScope scope;
-    command.sequence = static_cast<std::uint32_t>(k);
-    ASSERT_TRUE(controller.send(out.data(), encode_command(command, kShape, out.data())));
-    // Lockstep: the cycle's datagrams are queued before it is read, except in the waiting cycle.
-    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-    while (!waits && device.answered() <= static_cast<int>(k) && std::chrono::steady_clock::now() < give_up) {
-      std::this_thread::sleep_for(std::chrono::microseconds(200));
-    }
+    ASSERT_TRUE(link.send_command(k));
+    // The cycle's datagrams are queued before it is read, except in the waiting cycle.
+    if (!waits) link.wait_answered(k);
     const timespec deadline = add_ns(monotonic_now(), waits ? 2'000'000'000 : 2'000'000);
     events[k] = receiver.read_cycle(deadline);
     if (events[k] & kLinkSilent) {
@@ -158,7 +177,7 @@ TEST(Udp, EachLinkFaultIsReportedInTheCycleItHappens) {
     }
     allocations += scope.allocations();
   }
-  device.stop();
+  link.device.stop();
   for (std::size_t k = 0; k < script.size(); ++k) EXPECT_EQ(events[k], expected[k]) << "cycle " << k;
   EXPECT_EQ(allocations, 0u);
 
@@ -180,56 +199,35 @@ TEST(Udp, EachLinkFaultIsReportedInTheCycleItHappens) {
 // (A cycle that stopped at the late one would read every later state a cycle behind.)
 TEST(Udp, ALateStateDoesNotEndTheWaitForTheCyclesOwn) {
   using D = Datagram;
-  FakeDevice device({{{{D::state, 100}}}, {{}}, {{{D::state, 101}}, 20, {{D::state, 102}}}, {{{D::state, 103}}}});
-  UdpSocket controller;
-  controller.connect(device.socket().port());
-  device.socket().connect(controller.port());
-  LinkMonitor monitor(5);
-  StateReceiver receiver(controller, kShape, monitor);
-  CommandPacket command = make_command(kShape);
-  std::vector<std::uint8_t> out(command_bytes(kShape));
-  device.start();
+  ControllerLink link({{{{D::state, 100}}}, {{}}, {{{D::state, 101}}, 20, {{D::state, 102}}}, {{{D::state, 103}}}}, 5);
+  link.device.start();
   std::vector<std::uint32_t> events, used;
   for (std::uint32_t k = 0; k < 4; ++k) {
-    command.sequence = k;
-    ASSERT_TRUE(controller.send(out.data(), encode_command(command, kShape, out.data())));
-    if (k != 2) {
-      while (device.answered() <= static_cast<int>(k)) std::this_thread::sleep_for(std::chrono::microseconds(200));
-    }
+    ASSERT_TRUE(link.send_command(k));
+    if (k != 2) link.wait_answered(k);
     const bool silent_cycle = k == 1;
-    events.push_back(receiver.read_cycle(add_ns(monotonic_now(), silent_cycle ? 2'000'000 : 2'000'000'000)));
-    used.push_back(receiver.state().sequence);
+    events.push_back(link.receiver.read_cycle(add_ns(monotonic_now(), silent_cycle ? 2'000'000 : 2'000'000'000)));
+    used.push_back(link.receiver.state().sequence);
   }
-  device.stop();
+  link.device.stop();
   EXPECT_EQ(events, (std::vector<std::uint32_t>{0, kLinkSilent, kLinkLate, 0}));
   EXPECT_EQ(used, (std::vector<std::uint32_t>{100, 100, 102, 103}));
 }
 
 TEST(Udp, ASilentCycleKeepsTheLastState) {
-  FakeDevice device({{{{Datagram::state, 7}}}, {{}}});
-  UdpSocket controller;
-  controller.connect(device.socket().port());
-  device.socket().connect(controller.port());
-  LinkMonitor monitor(0);  // no silent cycle tolerated
-  StateReceiver receiver(controller, kShape, monitor);
-  EXPECT_FALSE(receiver.has_state());
-  CommandPacket command = make_command(kShape);
-  std::vector<std::uint8_t> out(command_bytes(kShape));
-  device.start();
+  ControllerLink link({{{{Datagram::state, 7}}}, {{}}}, 0);  // no silent cycle tolerated
+  EXPECT_FALSE(link.receiver.has_state());
+  link.device.start();
   std::vector<std::uint32_t> events;
   for (std::uint32_t k = 0; k < 2; ++k) {
-    command.sequence = k;
-    controller.send(out.data(), encode_command(command, kShape, out.data()));
-    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-    while (device.answered() <= static_cast<int>(k) && std::chrono::steady_clock::now() < give_up) {
-      std::this_thread::sleep_for(std::chrono::microseconds(200));
-    }
-    events.push_back(receiver.read_cycle(add_ns(monotonic_now(), 2'000'000)));
+    link.send_command(k);
+    link.wait_answered(k);
+    events.push_back(link.receiver.read_cycle(add_ns(monotonic_now(), 2'000'000)));
   }
-  device.stop();
+  link.device.stop();
   EXPECT_EQ(events, (std::vector<std::uint32_t>{0, kLinkSilent | kLinkDown}));
-  EXPECT_EQ(receiver.state().sequence, 7u);
-  EXPECT_DOUBLE_EQ(receiver.state().q[0], 0.007);
+  EXPECT_EQ(link.receiver.state().sequence, 7u);
+  EXPECT_DOUBLE_EQ(link.receiver.state().q[0], 0.007);
 }
 
 }  // namespace
