@@ -302,36 +302,16 @@ def _load_group(path, label):
 
 def report_sections(kind: str, metrics: dict) -> list[tuple[str, str]]:
     """An experiment kind's own sections of report.html, (title, HTML body) each."""
-    if kind == "exoul7-admittance-steady":
-        from exoctl.scenarios.admittance_experiments import steady_section
-
-        return [steady_section(metrics)]
-    if kind == "exoul7-admittance-tuning":
-        from exoctl.scenarios.admittance_experiments import tuning_section
-
-        return [tuning_section(metrics)]
-    if kind == "exoul7-admittance-matched":
-        from exoctl.scenarios.admittance_experiments import matched_section
-
-        return [matched_section(metrics)]
-    return []
+    experiment = report.experiment_report(kind)
+    return [] if experiment is None else [experiment[1](metrics)]
 
 
 def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
     """The papers' own numbers next to this run's, stated plainly."""
     notes = []
-    if kind == "exoul7-admittance-steady":
-        from exoctl.scenarios.admittance_experiments import steady_notes
-
-        return steady_notes(config, metrics)
-    if kind == "exoul7-admittance-tuning":
-        from exoctl.scenarios.admittance_experiments import tuning_notes
-
-        return tuning_notes(metrics)
-    if kind == "exoul7-admittance-matched":
-        from exoctl.scenarios.admittance_experiments import matched_notes
-
-        return matched_notes(metrics)
+    experiment = report.experiment_report(kind)
+    if experiment is not None:
+        return experiment[2](config, metrics)
     if kind == "lexos":
         targets = config["targets"]
         velocity = {"differentiator": "Levant's differentiator of the encoder positions (no model)",

@@ -146,13 +146,14 @@ def run_steady(config: dict, progress, execute=simulate) -> dict | None:
 
 
 # ----------------------------------------------------------------------------- report
-def steady_figures(logs: dict, metrics: dict, window_s: float, save) -> None:
+def steady_figures(logs: dict, metrics: dict, save) -> None:
     """E1: fused and per-cuff force and the hand's distance from its intended point against time
     (first offset of each method); E2: steady force along the offset against the offset, with the
     linear loop's line."""
     from exoctl.scenarios.report import _pyplot
 
     plt = _pyplot()
+    window_s = metrics["window_s"]
     methods = list(metrics["steady"])
     fig, axes = plt.subplots(len(methods), 2, figsize=(11, 3.2 * len(methods)), squeeze=False)
     for row, method in enumerate(methods):
@@ -390,7 +391,7 @@ def tuning_section(metrics: dict) -> tuple[str, str]:
     return "Tuning rule (issue 14, E4)", body
 
 
-def tuning_notes(metrics: dict) -> list[str]:
+def tuning_notes(config: dict, metrics: dict) -> list[str]:
     """Which reading of K_m the simulation supports, and how each rule fared, with numbers."""
     notes = []
     for label, e in metrics["designs"].items():
@@ -512,13 +513,22 @@ def matched_section(metrics: dict) -> tuple[str, str]:
     return "Dynamics at matched design (issue 14, E3)", body
 
 
-def matched_notes(metrics: dict) -> list[str]:
+def matched_notes(config: dict, metrics: dict) -> list[str]:
     notes = ["Seed 000 claims nothing about the force during motion; this sweep only measures the trade-off."]
     for method, points in metrics["sweep"].items():
         notes.append(f"{method}: " + "; ".join(
             f"x{p['gain_scale']:g} force RMS {p['force_rms_motion_n']:.3f} N, hand RMS "
             f"{_number(p.get('hand_tracking_rmse_m') and 1000 * p['hand_tracking_rmse_m'])} mm" for p in points) + ".")
     return notes
+
+
+# What each experiment kind adds to its run folder's report: figures(logs, metrics, save),
+# section(metrics) -> (title, HTML body), notes(config, metrics) -> list of lines.
+REPORTS = {
+    "exoul7-admittance-steady": (steady_figures, steady_section, steady_notes),
+    "exoul7-admittance-tuning": (tuning_figures, tuning_section, tuning_notes),
+    "exoul7-admittance-matched": (matched_figures, matched_section, matched_notes),
+}
 
 
 # ----------------------------------------------------------------------------- key results

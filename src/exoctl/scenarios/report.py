@@ -40,6 +40,15 @@ def _suffix(logs: dict, label: str) -> str:
     return "" if len(logs) == 1 else f"_{label}"
 
 
+def experiment_report(kind: str):
+    """(figures, section, notes) of an experiment kind (admittance_experiments.REPORTS), or None.
+    Imported at the call: that module and the runners import each other, and this module is
+    imported before both."""
+    from exoctl.scenarios.admittance_experiments import REPORTS
+
+    return REPORTS.get(kind)
+
+
 def figures(kind: str, logs: dict, folder: Path, reference_path=None, metrics=None) -> list[str]:
     """Write the figures of a run into `folder`; returns their file names. An experiment kind of
     exoctl.scenarios.admittance_experiments draws its own, from its logs and `metrics`."""
@@ -61,20 +70,10 @@ def figures(kind: str, logs: dict, folder: Path, reference_path=None, metrics=No
         plt.close(fig)
         names.append(f"{figure}.png")
 
-    if kind == "exoul7-admittance-steady":
-        from exoctl.scenarios.admittance_experiments import steady_figures
-
-        steady_figures(logs, metrics, metrics["window_s"], save_experiment)
-        return names
-    if kind == "exoul7-admittance-tuning":
-        from exoctl.scenarios.admittance_experiments import tuning_figures
-
-        tuning_figures(logs, metrics, save_experiment)
-        return names
-    if kind == "exoul7-admittance-matched":
-        from exoctl.scenarios.admittance_experiments import matched_figures
-
-        matched_figures(logs, metrics, save_experiment)
+    experiment = experiment_report(kind)
+    if experiment is not None:
+        draw, _, _ = experiment
+        draw(logs, metrics, save_experiment)
         return names
 
     for label, log in logs.items():
