@@ -45,12 +45,14 @@ class Device {
   std::uint16_t port() const { return socket_.port(); }
   DeviceEndpoint& endpoint() { return endpoint_; }
   const std::vector<Eigen::VectorXd>& applied() const { return applied_; }
-  void start(int count_from = -1, int count_to = -1) {
-    thread_ = std::thread([this, count_from, count_to] {
+  // first_state_late: s the first state goes out after its time (the others keep theirs).
+  void start(int count_from = -1, int count_to = -1, double first_state_late = 0) {
+    thread_ = std::thread([this, count_from, count_to, first_state_late] {
       if (!endpoint_.accept(stop_)) return;
       Measurement m(5, 1, 4);
       m.force(2, 0) = 1.0;
       endpoint_.reset(m);
+      if (first_state_late > 0) sleep_until(add_ns(monotonic_now(), std::llround((kPeriod + first_state_late) * 1e9)));
       Eigen::VectorXd tau = Eigen::VectorXd::Zero(4);
       for (std::size_t k = 0; k < applied_.size(); ++k) applied_[k] = Eigen::VectorXd::Zero(4);  // preallocated
       std::optional<exoctl::testing::NoMallocScope> scope;
@@ -98,23 +100,15 @@ RunnerParams runner_params() {
   return p;
 }
 
-TEST(DeviceLoop, EveryAppliedTorqueAnswersTheStateOfItsPeriodAndNeitherCycleAllocates) {
-  const std::size_t periods = 400;
-  Device device(device_params(), periods);
-  device.start(100, 300);
-  DeviceRunner runner("127.0.0.1", device.port(), l_exos(), kActuated, {"handle_sensor"}, runner_params());
-  EchoController controller;
-  std::atomic<bool> stop{false};
-  const RunnerResult result = runner.run(controller, periods, stop);
-  device.join();
-  EXPECT_EQ(result.cycles, periods);
-  EXPECT_EQ(controller.resets, 1);
-  EXPECT_EQ(device.allocations(), 0u);  // the whole process over 200 periods of both loops
-  // Each command lands in its period's window, but for a few at the machine's floor (a late
-  // wake-up): the device then keeps the last command it has. So period k applies the answer to
-  // state k, or to one older by less than the watchdog's 20 periods, never anything else.
-  // Before the runner's first command (the runner starts after the welcome) the device applies 0.
-  std::size_t first = 0;
+// Each command lands in its period's window, but for a few at the machine's floor (a late
+// wake-up): the device then keeps the last command it has. So period k applies the answer to
+// state k, or to one older by less than the watchdog's 20 periods, never anything else.
+// Before the runner's first command (the runner starts after the welcome) the device applies 0.
+// Returns the periods that applied their own state's answer, and sets `first` to the first period
+// with a command.
+int periods_in_time(const Device& device, std::size_t& first) {
+  const std::size_t periods = device.applied().size();
+  first = 0;
   while (first < periods && device.applied()[first].isZero()) ++first;
   EXPECT_LT(first, 50u);
   int in_time = 0;
@@ -131,18 +125,54 @@ TEST(DeviceLoop, EveryAppliedTorqueAnswersTheStateOfItsPeriodAndNeitherCycleAllo
     EXPECT_GE(age, 0) << "period " << k << " applied " << tau.transpose();
     in_time += age == 0;
   }
+  return in_time;
+}
+
+TEST(DeviceLoop, EveryAppliedTorqueAnswersTheStateOfItsPeriodAndNeitherCycleAllocates) {
+  const std::size_t periods = 400;
+  Device device(device_params(), periods);
+  device.start(100, 300);
+  DeviceRunner runner("127.0.0.1", device.port(), l_exos(), kActuated, {"handle_sensor"}, runner_params());
+  EchoController controller;
+  std::atomic<bool> stop{false};
+  const RunnerResult result = runner.run(controller, periods, stop);
+  device.join();
+  EXPECT_EQ(result.cycles, periods);
+  EXPECT_EQ(controller.resets, 1);
+  EXPECT_EQ(device.allocations(), 0u);  // the whole process over 200 periods of both loops
+  std::size_t first = 0;
+  const int in_time = periods_in_time(device, first);
   EXPECT_GE(in_time, static_cast<int>(periods - first) / 2);  // a broken phase makes every one late
   EXPECT_EQ(runner.link().lost + runner.link().corrupt + runner.link().duplicated, 0u);
-  // The runner takes the states from its first cycle on (none lost on the loopback), and the
-  // device stops after its periods: the last few may come after the runner's last cycle.
+  // The runner takes the states from its first cycle on (none lost on the loopback; its first
+  // cycle may read two and use the newer), and the device stops after its periods: the last few
+  // may come after the runner's last cycle.
   std::map<std::string, int> column;
   for (const auto& channel : runner.channels(controller)) column[channel.name] = channel.offset;
   const auto first_state = static_cast<std::size_t>(runner.log()(0, column["link/state_sequence"]));
   EXPECT_LT(first_state, 50u);
-  EXPECT_LE(runner.link().received, periods - first_state);
+  EXPECT_LE(runner.link().received, periods - first_state + 1);
   EXPECT_GE(runner.link().received + 5, periods - first_state);
   EXPECT_FALSE(result.link_lost);
   EXPECT_EQ(device.endpoint().counters().watchdog_cycles, 0u);
+}
+
+// The device's first state 0.7 periods late, the next on time: locked to the first, every cycle
+// would wake after its state and answer after the device's window (half a period); the lock on
+// the earliest reception brings the phase back within a few cycles.
+TEST(DeviceLoop, AFirstStateComingLateDoesNotMakeEveryLaterCycleLate) {
+  const std::size_t periods = 200;
+  Device device(device_params(), periods);
+  device.start(-1, -1, 0.7 * kPeriod);
+  DeviceRunner runner("127.0.0.1", device.port(), l_exos(), kActuated, {"handle_sensor"}, runner_params());
+  EchoController controller;
+  std::atomic<bool> stop{false};
+  const RunnerResult result = runner.run(controller, periods, stop);
+  device.join();
+  std::size_t first = 0;
+  const int in_time = periods_in_time(device, first);
+  EXPECT_GE(in_time, static_cast<int>(periods - first) / 2);
+  EXPECT_FALSE(result.link_lost);
 }
 
 TEST(DeviceLoop, TheLinkToleranceIsTheWholeCyclesOfItsTime) {

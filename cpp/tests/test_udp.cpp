@@ -230,4 +230,23 @@ TEST(Udp, ASilentCycleKeepsTheLastState) {
   EXPECT_DOUBLE_EQ(link.receiver.state().q[0], 0.007);
 }
 
+// A controller's cycle that wakes 3 periods late finds 4 states waiting (1-4) and runs 3 more
+// cycles at once to catch up: those have their states in hand already, so they are not silent
+// (no silent cycle is tolerated here), and the cycle after them, with nothing, is.
+TEST(Udp, CyclesCatchingUpAfterALateWakeUpHaveTheirStatesInHand) {
+  using D = Datagram;
+  ControllerLink link({{{{D::state, 0}}}, {{{D::state, 1}, {D::state, 2}, {D::state, 3}, {D::state, 4}}}, {{}}, {{}}, {{}}, {{}}}, 0);
+  link.device.start();
+  std::vector<std::uint32_t> events, used;
+  for (std::uint32_t k = 0; k < 6; ++k) {
+    ASSERT_TRUE(link.send_command(k));
+    link.wait_answered(k);
+    events.push_back(link.receiver.read_cycle(monotonic_now()));  // the deadline has passed
+    used.push_back(link.receiver.state().sequence);
+  }
+  link.device.stop();
+  EXPECT_EQ(events, (std::vector<std::uint32_t>{0, 0, 0, 0, 0, kLinkSilent | kLinkDown}));
+  EXPECT_EQ(used, (std::vector<std::uint32_t>{0, 4, 4, 4, 4, 4}));
+}
+
 }  // namespace

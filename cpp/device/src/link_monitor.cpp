@@ -44,9 +44,10 @@ void LinkMonitor::on_corrupt() noexcept {
   events_ |= kLinkCorrupt;
 }
 
-std::uint32_t LinkMonitor::end_cycle() noexcept {
-  silent_cycles_ = fresh_ ? 0 : silent_cycles_ + 1;
-  if (!fresh_) events_ |= kLinkSilent;
+std::uint32_t LinkMonitor::end_cycle(bool in_hand) noexcept {
+  const bool heard = fresh_ || in_hand;
+  silent_cycles_ = heard ? 0 : silent_cycles_ + 1;
+  if (!heard) events_ |= kLinkSilent;
   if (link_down()) events_ |= kLinkDown;
   const std::uint32_t events = events_;
   events_ = 0;

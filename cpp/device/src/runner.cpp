@@ -202,7 +202,14 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
     result.link_lost_time = 0;
     return;
   }
-  const timespec arrived = monotonic_now(), start = add_ns(arrived, -period_ns / 4);
+  const timespec arrived = monotonic_now(), origin = add_ns(arrived, -period_ns / 4);
+  // The phase lock: cycle k is scheduled at start + k period. A state is never received before
+  // the device sends it, so each one received gives an upper bound of start (its reception less
+  // its due cycle's time); start is the least of them, so a first state noticed late (a slow
+  // wake-up) does not make every later cycle late. It rises by kDriftFollowed of a period per
+  // cycle, so that it follows a device clock up to that much slower than ours.
+  constexpr std::int64_t kDriftFollowed = 10000;  // 1e-4, twice a quartz clock's tolerance [E]
+  timespec start = origin;
   int hold_left = -1;  // cycles of hold before the loop ends, -1: no stop requested
   bool reset = false;
   for (std::size_t k = 0; k < cycles && hold_left != 0; ++k) {
@@ -211,7 +218,10 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
     const timespec woke = monotonic_now();
     const std::uint32_t events = receiver_.read_cycle(add_ns(scheduled, period_ns / 2));
     const timespec got = monotonic_now();
+    start = add_ns(start, period_ns / kDriftFollowed);
     if (!(events & kLinkSilent)) {
+      const timespec bound = add_ns(got, -static_cast<std::int64_t>(receiver_.due_cycle()) * period_ns - period_ns / 4);
+      if (after(start, bound)) start = bound;
       const StatePacket& state = receiver_.state();
       measurement_.time = static_cast<double>(state.device_time_ns) * 1e-9;
       measurement_.q = state.q;
@@ -223,7 +233,7 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
       state_sequence_ = state.sequence;
       ++sensor_counter_;
     }
-    cycle_time_ = static_cast<double>(ns_between(start, woke)) * 1e-9;
+    cycle_time_ = static_cast<double>(ns_between(origin, woke)) * 1e-9;
     if (!receiver_.has_state()) {  // nothing valid yet: no command until there is a state
       result.cycles = k + 1;
       continue;

@@ -152,8 +152,9 @@ std::uint32_t StateReceiver::read_cycle(const timespec& deadline) noexcept {
     }
     if (on_time || !socket_.wait_readable(deadline)) break;
   }
+  const bool in_hand = has_state_ && static_cast<std::int32_t>(due_cycle() - cycle_) >= 0;
   ++cycle_;
-  return monitor_.end_cycle();
+  return monitor_.end_cycle(in_hand);
 }
 
 timespec add_ns(timespec t, std::int64_t ns) noexcept {

@@ -10,7 +10,10 @@
 //                             `late`: it arrived after the cycle's deadline (counted; a fresh
 //                             late state is still used)
 //   on_corrupt()              a datagram the codec refused
-//   end_cycle()               closes the cycle; a cycle without a fresh state is silent
+//   end_cycle(in_hand)        closes the cycle; a cycle without a fresh state is silent, unless
+//                             `in_hand`: the newest state, read in an earlier cycle, is due in
+//                             this one or later (a controller that woke late read a burst, and
+//                             the cycles that catch up have their states)
 //
 // The link is lost when more than `tolerance_cycles` consecutive cycles are silent (Franka's
 // rule of consecutive lost packets). Sequence numbers compare modulo 2^32. noexcept and
@@ -45,7 +48,7 @@ class LinkMonitor {
   Arrival on_state(std::uint32_t sequence, bool late) noexcept;
   void on_corrupt() noexcept;
   /// Closes the cycle; returns its events (LinkEvent bits) and starts the next one.
-  std::uint32_t end_cycle() noexcept;
+  std::uint32_t end_cycle(bool in_hand = false) noexcept;
 
   bool link_down() const noexcept { return silent_cycles_ > tolerance_cycles_; }
   int silent_cycles() const noexcept { return silent_cycles_; }

@@ -16,9 +16,11 @@
 // compute (state in hand to command encoded: exoctl's own work: controller, supervisor, codec),
 // the send (the kernel's), and a deadline miss (the command left after the cycle's scheduled end).
 //
-// The cycle's phase: each cycle is scheduled a quarter period before its state is due (the phase
-// of the first state that arrives) and waits for it until a quarter period after it was due; the
-// command goes out as soon as the state is in (the round trip is the device's wait).
+// The cycle's phase: each cycle is scheduled a quarter period before its state is due and waits
+// for it until a quarter period after it was due; the command goes out as soon as the state is in
+// (the round trip is the device's wait). When a state is due is locked to the earliest reception
+// seen (a state cannot come before it is sent), so one state noticed late does not make every
+// later cycle late; the lock follows a device clock up to 1e-4 slower than ours.
 // The link: silent cycles in a row for more than link_tolerance (the cycles of that many seconds,
 // floor) is a lost link (Franka's rule of consecutive lost packets, in time). From then on
 // every command asks for the device's own damped hold (mode hold), and the supervisor, whose

@@ -81,6 +81,9 @@ class StateReceiver {
   /// Whether read_cycle() has ever received a fresh state.
   bool has_state() const noexcept { return has_state_; }
   const StatePacket& state() const noexcept { return state_; }
+  /// The read_cycle() call state() is due in: its sequence under the pairing of the first fresh
+  /// state (valid once has_state()).
+  std::uint32_t due_cycle() const noexcept { return state_.sequence - sequence_offset_; }
 
  private:
   // Classifies one datagram; true if it was a fresh state on time (a fresh late one is kept, false).
