@@ -70,7 +70,11 @@ def test_lexos_on_the_device_sim_matches_the_simulation(tmp_path, capsys):
     cycles = round(1.3 / 0.0003)  # one move of 1 s and a hold of 0.3 s
     assert metrics["loop"]["cycles"] == cycles
     assert metrics["link"]["received"] >= cycles - 50 and not metrics["link"]["lost_link"]
-    assert metrics["device"]["url"] == url and metrics["device"]["protocol_version"] == 1
+    assert metrics["device"]["url"] == url and metrics["device"]["protocol_version"] == 2
+    # The device's round trips reach the controller in its states: the same samples but the last.
+    ours, theirs = metrics["link"]["round_trip_us"], served[0]["round_trip_us"]
+    assert set(ours) == {"p50", "p99", "max"} and ours["max"] <= theirs["max"]
+    assert abs(ours["p50"] - theirs["p50"]) <= 0.01 * theirs["p50"], (ours, theirs)
     # A wake-up later than half a period is an overrun, which the supervisor reports (degraded:
     # the same torque, limited); the floor of this VM has them. No safe stop.
     assert metrics["supervisor_final_level"]["run"] in ("running", "degraded")

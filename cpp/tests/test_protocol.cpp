@@ -33,6 +33,7 @@ StatePacket sample_state() {
   s.device_time_ns = 0x0102030405060708ull;
   s.status = kStatusWatchdogHold;
   s.command_sequence = 77;
+  s.round_trip = 41.25e-6;
   s.q << 0.1, -0.2, 0.3, 1.0, std::nextafter(0.2, 1.0);
   s.dq << -1e-300, 2, 3, 4, -5;
   s.wrench.col(0) << 1, -2, 3, 0.5, -0.25, 1e9;
@@ -43,8 +44,8 @@ StatePacket sample_state() {
 TEST(Protocol, StateRoundTripIsExactAndLittleEndian) {
   const StatePacket sent = sample_state();
   std::vector<std::uint8_t> bytes(state_bytes(kShape));
-  // 16 header + 8 + 4 + 4 + 8 (2 * 5 + 6 + 4) + 4 CRC
-  ASSERT_EQ(bytes.size(), 16u + 16u + 160u + 4u);
+  // 16 header + 8 + 4 + 4 + 8 + 8 (2 * 5 + 6 + 4) + 4 CRC
+  ASSERT_EQ(bytes.size(), 16u + 24u + 160u + 4u);
   StatePacket got = make_state(kShape);
   {
     NoMallocScope scope;
@@ -60,6 +61,7 @@ TEST(Protocol, StateRoundTripIsExactAndLittleEndian) {
   EXPECT_EQ(got.device_time_ns, sent.device_time_ns);
   EXPECT_EQ(got.status, sent.status);
   EXPECT_EQ(got.command_sequence, sent.command_sequence);
+  EXPECT_EQ(got.round_trip, sent.round_trip);
   EXPECT_EQ(got.q, sent.q);
   EXPECT_EQ(got.dq, sent.dq);
   EXPECT_EQ(got.wrench, sent.wrench);
@@ -111,17 +113,19 @@ TEST(Protocol, HeaderChecksNameTheProblem) {
   std::vector<std::uint8_t> command(command_bytes(kShape));
   encode_command(make_command(kShape), kShape, command.data());
   EXPECT_EQ(decode_state(command.data(), command.size(), kShape, got), DecodeError::wrong_type);
-  // Version 2 and a wrong magic, re-sealed with a valid CRC.
+  // Version 1 (whose state had no round trip) and 3, and a wrong magic, re-sealed with a valid CRC.
+  for (std::uint8_t version : {1, 3}) {
+    bytes[4] = version;
+    reseal(bytes);
+    EXPECT_EQ(decode_state(bytes.data(), bytes.size(), kShape, got), DecodeError::bad_version) << int{version};
+  }
   bytes[4] = 2;
-  reseal(bytes);
-  EXPECT_EQ(decode_state(bytes.data(), bytes.size(), kShape, got), DecodeError::bad_version);
-  bytes[4] = 1;
   bytes[0] = 'X';
   reseal(bytes);
   EXPECT_EQ(decode_state(bytes.data(), bytes.size(), kShape, got), DecodeError::bad_magic);
 }
 
-// Found by fuzz_protocol (benchmarks/fuzz/regressions/protocol): fields holding what version 1
+// Found by fuzz_protocol (benchmarks/fuzz/regressions/protocol): fields holding what the protocol
 // does not define were accepted; each is now rejected whole, the caller's packet untouched.
 TEST(Protocol, ACommandModeOtherThanTorqueOrHoldIsRejected) {
   CommandPacket sent = make_command(kShape);

@@ -68,6 +68,9 @@ def description(plant) -> _core.device.Description:
                                  int(round(plant.config.control_period * 1e9)))
 
 
+ROUND_TRIP_PERCENTILES = (("p50", 50), ("p99", 99), ("max", 100))  # metrics.json's link.round_trip_us
+
+
 def _percentiles(values, keys=(("p50", 50), ("p99", 99), ("p999", 99.9), ("max", 100))) -> dict:
     values = np.asarray(values, dtype=float)
     values = values[np.isfinite(values)]
@@ -147,6 +150,7 @@ class OnDevice:
                      "send_us": _percentiles(log["loop/send_us"]),
                      "ring_overflows": int(result.ring_overflows), "stopped": bool(result.stopped)},
             "link": {"sent": int(result.sent), **{k: int(v) for k, v in runner.link().items()}, "late_cycles": late,
+                     "round_trip_us": _percentiles(log["link/device_round_trip_us"], ROUND_TRIP_PERCENTILES),
                      "lost_link": bool(result.link_lost),
                      "lost_link_at_s": float(result.link_lost_time) if result.link_lost else None},
         }
@@ -212,5 +216,5 @@ class ServeAsDevice:
         self.stopped = _core.device.stop_requested()
         counters = endpoint.counters()
         self.sessions[label] = {**counters, "round_trip_us": _percentiles(
-            log["device/round_trip_us"], (("p50", 50), ("p99", 99), ("max", 100)))}
+            log["device/round_trip_us"], ROUND_TRIP_PERCENTILES)}
         return None, []

@@ -121,6 +121,7 @@ void DeviceEndpoint::compute(const Measurement& measurement, Eigen::Ref<Eigen::V
     }
     sleep_until(add_ns(scheduled, static_cast<std::int64_t>(f.delay * 1e9)));
   }
+  state_.round_trip = round_trip_us_ * 1e-6;  // the last period's
   round_trip_us_ = NAN;
   if (silent) {
     std::size_t size = 0;  // nothing heard, nothing said

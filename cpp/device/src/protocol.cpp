@@ -49,7 +49,7 @@ double get_f64(const std::uint8_t*& p) noexcept {
 constexpr std::size_t kDescriptionPayload = kNameBytes + 4 * 2 + 4;
 
 std::size_t state_payload(const Shape& s) noexcept {
-  return 8 + 4 + 4 + 8 * static_cast<std::size_t>(2 * s.joints + 6 * s.sensors + s.actuators);
+  return 8 + 4 + 4 + 8 + 8 * static_cast<std::size_t>(2 * s.joints + 6 * s.sensors + s.actuators);
 }
 std::size_t command_payload(const Shape& s) noexcept { return 4 + 4 + 8 * static_cast<std::size_t>(s.actuators); }
 
@@ -155,6 +155,7 @@ std::size_t encode_state(const StatePacket& s, const Shape& shape, std::uint8_t*
   put_u64(p, s.device_time_ns);
   put_u32(p, s.status);
   put_u32(p, s.command_sequence);
+  put_f64(p, s.round_trip);
   for (Eigen::Index j = 0; j < shape.joints; ++j) {
     put_f64(p, s.q[j]);
     put_f64(p, s.dq[j]);
@@ -209,6 +210,7 @@ DecodeError decode_state(const std::uint8_t* data, std::size_t size, const Shape
   s.device_time_ns = get_u64(p);
   s.status = get_u32(p);
   s.command_sequence = get_u32(p);
+  s.round_trip = get_f64(p);
   for (Eigen::Index j = 0; j < shape.joints; ++j) {
     s.q[j] = get_f64(p);
     s.dq[j] = get_f64(p);

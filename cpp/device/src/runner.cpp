@@ -138,6 +138,9 @@ LogLayout DeviceRunner::layout(const Controller& controller) const {
   out.add("link/events", 1, "bit mask of LinkEvent", "", scalar(link_events_));
   out.add("link/state_sequence", 1, "sequence number of the state used", "", scalar(state_sequence_));
   out.add("link/device_status", 1, "status word of the last state", "", scalar(device_status_));
+  out.add("link/device_round_trip_us", 1, "us, the device's round trip of the period before this cycle's state (its "
+          "state sent to the command received); NaN: none in its window, or a silent cycle", "",
+          scalar(device_round_trip_us_));
   out.add("link/hold", 1, "1: the command asked for the device's hold", "", scalar(hold_));
   return out;
 }
@@ -219,6 +222,7 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
     const std::uint32_t events = receiver_.read_cycle(add_ns(scheduled, period_ns / 2));
     const timespec got = monotonic_now();
     start = add_ns(start, period_ns / kDriftFollowed);
+    device_round_trip_us_ = NAN;
     if (!(events & kLinkSilent)) {
       const timespec bound = add_ns(got, -static_cast<std::int64_t>(receiver_.due_cycle()) * period_ns - period_ns / 4);
       if (after(start, bound)) start = bound;
@@ -230,6 +234,7 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
       measurement_.torque = state.wrench.bottomRows<3>();
       measurement_.tau_applied = state.tau_applied;
       device_status_ = state.status;
+      device_round_trip_us_ = state.round_trip * 1e6;
       state_sequence_ = state.sequence;
       ++sensor_counter_;
     }

@@ -1,5 +1,5 @@
 #pragma once
-// The UDP device protocol, version 1 (docs/device-protocol.md is the reference; this header
+// The UDP device protocol, version 2 (docs/device-protocol.md is the reference; this header
 // follows it field by field). Every packet: a 16-byte header, a fixed payload per type and robot
 // (joint, actuator and sensor counts fixed by the handshake), and the CRC-32 (IEEE 802.3, zlib's
 // crc32) of all bytes before it. Every field little-endian; reals are IEEE-754 binary64.
@@ -9,7 +9,7 @@
 //            char[32] robot name | u16 joints | u16 actuators | u16 sensors | u16 0 | u32 period, ns
 //   refuse   (device -> controller): char[96] the reason, one line
 //   state    (device -> controller): u64 device time, ns | u32 status | u32 last command sequence
-//            | joints x (q rad, dq rad/s) | sensors x (Fx Fy Fz N, Tx Ty Tz N m) in the sensor frame
+//            | f64 the last period's round trip, s (NaN: none) | joints x (q rad, dq rad/s) | sensors x (Fx Fy Fz N, Tx Ty Tz N m) in the sensor frame
 //            | actuators x applied torque N m
 //   command  (controller -> device): u32 state sequence answered | u32 mode | actuators x torque N m
 //
@@ -20,12 +20,13 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <string>
 
 namespace exoctl::device {
 
 constexpr std::uint32_t kMagic = 0x434F5845;  // "EXOC" in the wire's byte order
-constexpr std::uint16_t kProtocolVersion = 1;
+constexpr std::uint16_t kProtocolVersion = 2;
 constexpr std::size_t kHeaderBytes = 16, kCrcBytes = 4, kNameBytes = 32, kReasonBytes = 96;
 
 enum class PacketType : std::uint16_t { hello = 1, welcome = 2, refuse = 3, state = 4, command = 5 };
@@ -55,6 +56,9 @@ struct StatePacket {
   std::uint64_t device_time_ns = 0;
   std::uint32_t status = 0;
   std::uint32_t command_sequence = 0;  ///< the last command the device applied
+  /// s, the device's round trip of the last period: its state sent to the command answering it
+  /// received; NaN when none came within the command window
+  double round_trip = std::numeric_limits<double>::quiet_NaN();
   Eigen::VectorXd q, dq;               ///< joints, rad, rad/s
   Eigen::Matrix<double, 6, Eigen::Dynamic> wrench;  ///< per sensor [F; T], sensor frame, N, N m
   Eigen::VectorXd tau_applied;         ///< actuators, N m
@@ -75,7 +79,7 @@ enum class DecodeError {
   bad_version,
   wrong_type,      ///< not the type asked for
   wrong_length,    ///< payload length differs from the type's for this shape
-  bad_field,       ///< a field holds what version 1 does not define (docs/device-protocol.md)
+  bad_field,       ///< a field holds what version 2 does not define (docs/device-protocol.md)
 };
 const char* decode_error_name(DecodeError error) noexcept;
 
