@@ -114,6 +114,7 @@ void SlidingModeController::reset(const Measurement& measurement) {
   }
   if (differentiator_) differentiator_->reset(measurement.q, *differentiator_state_);
   observed_time_ = measurement.time;
+  reading_taken_ = false;
   step_ = 0;
   start_time_ = measurement.time;
 }
@@ -122,7 +123,12 @@ void SlidingModeController::compute(const Measurement& measurement, Eigen::Ref<E
   const Eigen::Index n = controller_.joints();
   const Eigen::Index column = std::min<Eigen::Index>(static_cast<Eigen::Index>(step_), reference_.q_desired.cols() - 1);
   kinematics_.update(measurement.q, kinematics_state_);
-  if (observer_) {
+  // A cycle without a new state (the device runner holds the last measurement) gives the
+  // estimators nothing new: they hold their estimate rather than take the same reading again as
+  // if it came a period later. A non-finite time counts as new (counted on from the last good one).
+  const bool new_reading = !reading_taken_ || !(measurement.time - observed_time_ < 0.5 * controller_.params().dt);
+  reading_taken_ = true;
+  if (observer_ && new_reading) {
     // Over the periods since the last reading (more than one when commands were lost): the
     // torque the drives applied (the supervisor's, when it acts) and the force read at their
     // start; then the new encoder reading.
@@ -133,7 +139,7 @@ void SlidingModeController::compute(const Measurement& measurement, Eigen::Ref<E
     force_previous_ = measurement.force.col(sensor_);
     if (std::isfinite(measurement.time)) observed_time_ = measurement.time;  // else count on from the last good one
   }
-  if (differentiator_) {
+  if (differentiator_ && new_reading) {
     // Predicted over the periods without a reading (lost commands), then the new one.
     const double periods = std::round((measurement.time - observed_time_) / differentiator_->params().dt);
     for (int i = 1; i < std::min(periods, 1000.0); ++i) differentiator_->predict(*differentiator_state_);

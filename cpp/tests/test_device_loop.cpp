@@ -27,14 +27,28 @@ const std::vector<int> kActuated{0, 1, 2, 3};  // 5 joints, 4 actuators, 1 senso
 Description l_exos() { return describe("l-exos", 5, 4, 1, 1000000); }
 
 // tau_a = 10 q_a + F_z: a torque that names the state it answers.
+// With stall_at >= 0, its cycle answering state stall_at takes stall_s longer (once).
 class EchoController : public Controller {
  public:
   int resets = 0;
+  long stall_at = -1;
+  double stall_s = 0;
   void reset(const Measurement&) override { ++resets; }
   void compute(const Measurement& m, Eigen::Ref<Eigen::VectorXd> tau) noexcept override {
     for (Eigen::Index a = 0; a < tau.size(); ++a) tau[a] = 10.0 * m.q[a] + m.force(2, 0);
+    if (stall_at >= 0 && std::lround(1000 * m.q[0]) == stall_at) {
+      sleep_until(add_ns(monotonic_now(), std::llround(stall_s * 1e9)));
+      stall_at = -1;
+    }
   }
   void declare_channels(LogLayout&, const std::string&) const override {}
+};
+
+struct DeviceScript {
+  int count_from = -1, count_to = -1;  // the periods the malloc counter covers
+  double first_state_late = 0;         // s the first state goes out after its time (the others keep theirs)
+  int stall_after = -1;                // the period after which the device stalls for stall_s
+  double stall_s = 0;
 };
 
 // The device: a plant whose q_j = 0.001 k (k: the period) and F_z = 1, stepping the endpoint once
@@ -45,14 +59,16 @@ class Device {
   std::uint16_t port() const { return socket_.port(); }
   DeviceEndpoint& endpoint() { return endpoint_; }
   const std::vector<Eigen::VectorXd>& applied() const { return applied_; }
-  // first_state_late: s the first state goes out after its time (the others keep theirs).
-  void start(int count_from = -1, int count_to = -1, double first_state_late = 0) {
-    thread_ = std::thread([this, count_from, count_to, first_state_late] {
+  void start(DeviceScript script = {}) {
+    thread_ = std::thread([this, script] {
+      const int count_from = script.count_from, count_to = script.count_to;
       if (!endpoint_.accept(stop_)) return;
       Measurement m(5, 1, 4);
       m.force(2, 0) = 1.0;
       endpoint_.reset(m);
-      if (first_state_late > 0) sleep_until(add_ns(monotonic_now(), std::llround((kPeriod + first_state_late) * 1e9)));
+      if (script.first_state_late > 0) {
+        sleep_until(add_ns(monotonic_now(), std::llround((kPeriod + script.first_state_late) * 1e9)));
+      }
       Eigen::VectorXd tau = Eigen::VectorXd::Zero(4);
       for (std::size_t k = 0; k < applied_.size(); ++k) applied_[k] = Eigen::VectorXd::Zero(4);  // preallocated
       std::optional<exoctl::testing::NoMallocScope> scope;
@@ -65,6 +81,7 @@ class Device {
         m.q.setConstant(0.001 * static_cast<double>(k));
         endpoint_.compute(m, tau);
         applied_[k] = tau;
+        if (static_cast<int>(k) == script.stall_after) sleep_until(add_ns(monotonic_now(), std::llround(script.stall_s * 1e9)));
       }
     });
   }
@@ -131,7 +148,7 @@ int periods_in_time(const Device& device, std::size_t& first) {
 TEST(DeviceLoop, EveryAppliedTorqueAnswersTheStateOfItsPeriodAndNeitherCycleAllocates) {
   const std::size_t periods = 400;
   Device device(device_params(), periods);
-  device.start(100, 300);
+  device.start({100, 300});
   DeviceRunner runner("127.0.0.1", device.port(), l_exos(), kActuated, {"handle_sensor"}, runner_params());
   EchoController controller;
   std::atomic<bool> stop{false};
@@ -163,7 +180,7 @@ TEST(DeviceLoop, EveryAppliedTorqueAnswersTheStateOfItsPeriodAndNeitherCycleAllo
 TEST(DeviceLoop, AFirstStateComingLateDoesNotMakeEveryLaterCycleLate) {
   const std::size_t periods = 200;
   Device device(device_params(), periods);
-  device.start(-1, -1, 0.7 * kPeriod);
+  device.start({-1, -1, 0.7 * kPeriod});
   DeviceRunner runner("127.0.0.1", device.port(), l_exos(), kActuated, {"handle_sensor"}, runner_params());
   EchoController controller;
   std::atomic<bool> stop{false};
@@ -173,6 +190,26 @@ TEST(DeviceLoop, AFirstStateComingLateDoesNotMakeEveryLaterCycleLate) {
   const int in_time = periods_in_time(device, first);
   EXPECT_GE(in_time, static_cast<int>(periods - first) / 2);
   EXPECT_FALSE(result.link_lost);
+}
+
+// The whole machine stalls for about 15 ms (more than the link tolerance of 10 cycles): the
+// runner's cycle answering state 100 sleeps 14.5 ms, the device 15 ms from the end of that
+// period's window, so the runner resumes a millisecond (4 cycles) before the device. Its late
+// cycles then wait for each state a quarter period from waking and catch up as the device does:
+// not a lost link. (Cycles run through at once would find nothing, and be 15 silent cycles.)
+TEST(DeviceLoop, AStallOfTheWholeMachineIsNotALostLink) {
+  const std::size_t periods = 200;
+  Device device(device_params(), periods);
+  device.start({-1, -1, 0, 100, 0.015});
+  DeviceRunner runner("127.0.0.1", device.port(), l_exos(), kActuated, {"handle_sensor"}, runner_params());
+  EchoController controller;
+  controller.stall_at = 100;
+  controller.stall_s = 0.015 - 0.5 * kPeriod;
+  std::atomic<bool> stop{false};
+  const RunnerResult result = runner.run(controller, periods, stop);
+  device.join();
+  EXPECT_FALSE(result.link_lost);
+  EXPECT_LE(runner.link().lost, 0u);
 }
 
 TEST(DeviceLoop, TheLinkToleranceIsTheWholeCyclesOfItsTime) {

@@ -180,6 +180,55 @@ TEST(SupervisedStep, SeedThreeCycleDoesNotAllocate) {
   EXPECT_TRUE(step.tau_command().allFinite());
 }
 
+// A cycle that repeats the last measurement (the device runner's hold when no state came) gives
+// the differentiator nothing new: its estimate holds, and the run after it is the run without the
+// repeat. A measurement at least half a period newer is a new reading.
+TEST(SlidingModeController, ARepeatedMeasurementLeavesTheVelocityEstimateAsItWas) {
+  const pinocchio::Model model = exoctl::load_mjcf_model(kLExos);
+  const double dt = 3e-4;
+  auto make = [&] {
+    exoctl::SlidingModeController::Reference reference{Eigen::MatrixXd::Constant(4, 20, 0.3),
+                                                       Eigen::MatrixXd::Zero(4, 20), Eigen::VectorXd::Constant(20, 5),
+                                                       Eigen::VectorXd()};
+    return exoctl::SlidingModeController(
+        exoctl::SlidingModeForcePosition(4, exoctl::testing::lexos_gains(4)),
+        exoctl::Kinematics(model, {{"end_effector"}, {"handle_sensor"}}), {0, 1, 2, 3}, 0,
+        exoctl::PlaneConstraint{Eigen::Vector3d::UnitZ(), 0.0}, reference, std::nullopt,
+        exoctl::LevantDifferentiator(5, exoctl::LevantDifferentiatorParams{dt, 2, 1000.0}));
+  };
+  // The velocity estimate after readings 0..101 of a ramp (1e-3 rad a period on joint 0), with
+  // reading 100 given a second time `repeat_after` s later (< 0: not repeated).
+  auto estimate = [&](double repeat_after) {
+    exoctl::SlidingModeController controller = make();
+    exoctl::LogLayout layout;
+    controller.declare_channels(layout, "");
+    std::vector<double> row(static_cast<std::size_t>(layout.width()));
+    int dq_column = -1;
+    for (const auto& channel : layout.channels()) {
+      if (channel.name == "dq") dq_column = channel.offset;
+    }
+    exoctl::Measurement m = lexos_measurement();
+    Eigen::Vector4d tau;
+    controller.reset(m);
+    for (int k = 0; k <= 101; ++k) {
+      m.time = k * dt;
+      m.q[0] = 0.1 + 1e-3 * k;
+      controller.compute(m, tau);
+      if (k == 100 && repeat_after >= 0) {
+        m.time += repeat_after;
+        controller.compute(m, tau);
+      }
+    }
+    layout.write(row.data());
+    return row[static_cast<std::size_t>(dq_column)];
+  };
+  const double once = estimate(-1);
+  EXPECT_GT(once, 1.0);  // on its way to the ramp's 3.33 rad/s
+  EXPECT_EQ(estimate(0.0), once);
+  EXPECT_EQ(estimate(0.49 * dt), once);  // just under half a period: the same reading
+  EXPECT_GT(std::abs(estimate(0.51 * dt) - once), 1e-5);  // just over: a new one (a stale value)
+}
+
 // Seed 000 through the same step (no supervisor here: the supervisor's part is the test above).
 TEST(SupervisedStep, SeedZeroCycleDoesNotAllocate) {
   const pinocchio::Model model = exoctl::load_mjcf_model(kExoUl7);

@@ -73,6 +73,7 @@ class SlidingModeController final : public Controller {
   std::optional<LevantDifferentiatorState> differentiator_state_;
   Eigen::Vector3d force_previous_ = Eigen::Vector3d::Zero();
   double observed_time_ = 0;  // time of the last reading an estimator took, s
+  bool reading_taken_ = false;  // the estimators took a reading since reset()
   SlidingModeState state_;
   SlidingModeOutput output_;
   SlidingModeInput input_;
