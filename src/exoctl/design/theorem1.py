@@ -567,3 +567,135 @@ def certificate_table(est: Estimate) -> dict:
     design = est.design
     return {"lower": est.workspace.lower.tolist(), "upper": est.workspace.upper.tolist(),
             **{key: float(design[key]) for key in ("lambda_min_Mx", "lambda_max_Mx", "k_g", "k_c")}}
+
+
+# ----------------------------------------------------------------------------- Lyapunov function
+#: V increments at or below this fraction of max |V| along the run count as rounding, not as an
+#: increase: V's terms are evaluated to ~1e-15 relative, their sum to ~1e-13; 1e-9 leaves room.
+LYAPUNOV_RTOL = 1e-9
+
+
+def lyapunov(task: Task, log, Kp, Ki, Kd, alpha: float, q_desired, gravity_compensated: bool) -> dict:
+    """The proof's Lyapunov function V of Eqs. (22)-(23) along a logged run of the task-space PID
+    in regulation (Eq. 19: xdot_d = 0, so xt_dot = -xdot = -J dq).
+
+    Per logged sample, from the log's channels:
+      q, dq                    "q", "dq" (the plant's joint state, the model's qpos order)
+      xt = x_d - x             "controller/task_error" (Eq. 19's xt as the controller computed
+                               it: p_d - p, log(R_d R^T), -x_a)
+      xi                       "controller/integral" (Eq. 19's xi, xi_dot = K_i xt)
+      xt_dot = -J(q) dq        J = [J_1; hdot^T] of Eqs. (3)-(4), the task's augmented Jacobian
+      M_x(q) = J^-T M(q) J^-1  Eq. (5), M the robot model's inertia matrix (CRBA, armature included)
+    with J, M_x and g_x = J^-T g from the certifier's task_quantities (the same quantities Eq. (21)
+    is certified on) and U_x(x) = P(q), the robot's gravitational potential energy (pinocchio):
+    d/dt P = dq^T g = xdot^T g_x, which is the proof's defining property of U_x.
+
+    Eq. (22), term by term (xi~ = xi - g_x(x^d), the equilibrium of Eq. 20 at xi = g_x(x^d)):
+      kinetic      1/2 xt_dot^T M_x xt_dot
+      proportional 1/2 xt^T K_p xt
+      potential    U_x(x) - k_u
+      gravity      xt^T g_x(x^d) + 3/2 g_x(x^d)^T K_p^-1 g_x(x^d)
+      integral     alpha/2 xi~^T K_i^-1 xi~ + xt^T xi~
+      cross        -alpha xt^T M_x xt_dot
+      damping      alpha/2 xt^T K_d xt
+    Eq. (23) splits the same sum into V_1..V_4 (returned as well). The proof defines k_u twice
+    (min U_x, and "such that V(0) = 0"); the second is used, k_u = U_x(x^d) + 3/2 g_x^T K_p^-1 g_x,
+    so V = 0 at the equilibrium. A constant changes neither V_dot nor monotonicity.
+
+    x^d's configuration ``q_desired`` (n,): the augmented coordinate x_a is the integral of
+    hdot^T dq along the path, so the configuration where xt = 0 is where the run settles, not a
+    function of the pose alone. With gravity compensation (Eq. 25, the controller adds g_hat(q) of
+    this same model) the proof runs with g~_x = g_x - g_hat_x = 0 and U~_x = 0: the potential and
+    gravity terms vanish and xi~ = xi.
+
+    Returns {"time", "V", "terms" {name: (N,)}, "V1".."V4", "task_error_norm", "q" (N, n)}.
+    """
+    from exoctl import models
+
+    import pinocchio as pin
+
+    Kp, Ki, Kd = (np.asarray(v, dtype=float) for v in (Kp, Ki, Kd))
+    if not (math.isfinite(alpha) and alpha > 0):
+        raise ConfigError(f"alpha must be a finite number > 0, got {alpha}")
+    if np.any(Ki <= 0):
+        raise ConfigError("the Lyapunov function needs K_i > 0 (its K_i^-1 term)")
+    q_all, dq_all = np.asarray(log["q"], dtype=float), np.asarray(log["dq"], dtype=float)
+    xt, xi = np.asarray(log["controller/task_error"], dtype=float), np.asarray(log["controller/integral"], dtype=float)
+    columns = list(task.dof)
+    if xt.shape[1] != task.n or xi.shape[1] != task.n:
+        raise ConfigError(f"the log's controller/task_error has {xt.shape[1]} coordinates, the task {task.n}")
+    certifier = task.certifier()
+    model = models.load(task.mjcf_path).pinocchio_model()
+    data = model.createData()
+
+    def full(q_joints):
+        q = task.q_fixed.copy()
+        q[columns] = q_joints
+        return q
+
+    q_desired = np.asarray(q_desired, dtype=float)
+    J_d, _, g_d = certifier.task_quantities(q_desired)
+    g_d = np.zeros(task.n) if gravity_compensated else np.asarray(g_d)
+    U_d = 0.0 if gravity_compensated else pin.computePotentialEnergy(model, data, full(q_desired))
+    gravity_constant = 1.5 * g_d @ (g_d / Kp)
+    k_u = U_d + gravity_constant
+
+    N = len(xt)
+    xt_dot = np.empty((N, task.n))
+    Mx_xt_dot = np.empty((N, task.n))
+    U = np.zeros(N)
+    q = q_all[:, columns]
+    for k in range(N):
+        J, Mx, _ = certifier.task_quantities(q[k])
+        xt_dot[k] = -J @ dq_all[k, columns]
+        Mx_xt_dot[k] = Mx @ xt_dot[k]
+        if not gravity_compensated:
+            U[k] = pin.computePotentialEnergy(model, data, q_all[k])
+    xi_t = xi - g_d
+    quad = lambda K, v: np.einsum("ij,j,ij->i", v, K, v)  # noqa: E731 - v_k^T diag(K) v_k per row
+    terms = {
+        "kinetic": 0.5 * np.einsum("ij,ij->i", xt_dot, Mx_xt_dot),
+        "proportional": 0.5 * quad(Kp, xt),
+        "potential": U - k_u,
+        "gravity": xt @ g_d + gravity_constant,
+        "integral": 0.5 * alpha * quad(1 / Ki, xi_t) + np.einsum("ij,ij->i", xt, xi_t),
+        "cross": -alpha * np.einsum("ij,ij->i", xt, Mx_xt_dot),
+        "damping": 0.5 * alpha * quad(Kd, xt),
+    }
+    sixth = quad(Kp, xt) / 6
+    parts = {  # Eq. (23)
+        "V1": sixth + xt @ g_d + gravity_constant,
+        "V2": sixth + np.einsum("ij,ij->i", xt, xi_t) + 0.5 * alpha * quad(1 / Ki, xi_t),
+        "V3": sixth + terms["cross"] + terms["kinetic"],
+        "V4": terms["potential"] + terms["damping"],
+    }
+    return {"time": np.asarray(log["time"], dtype=float), "V": sum(terms.values()), "terms": terms, **parts,
+            "task_error_norm": np.linalg.norm(xt, axis=1), "q": q}
+
+
+def lyapunov_verdict(time, V, inside, rtol: float = LYAPUNOV_RTOL) -> dict:
+    """Whether V is non-increasing between consecutive samples that both lie inside the proof's
+    region (``inside``, bool (N,)): an increment counts as an increase when it exceeds
+    rtol * max |V| (rounding, LYAPUNOV_RTOL). Also the largest increment there, when it happened
+    and how many samples were inside; non_increasing_inside_sigma is None when no two
+    consecutive samples are inside."""
+    time, V, inside = (np.asarray(time, dtype=float), np.asarray(V, dtype=float),
+                       np.asarray(inside, dtype=bool))
+    step = np.diff(V)
+    both = inside[1:] & inside[:-1]
+    tolerance = rtol * float(np.max(np.abs(V)))
+    rising = both & (step > tolerance)
+    out = {
+        "non_increasing_inside_sigma": bool(not np.any(rising)) if np.any(both) else None,
+        "samples": int(V.size),
+        "samples_inside_sigma": int(np.count_nonzero(inside)),
+        "increases_inside_sigma": int(np.count_nonzero(rising)),
+        "tolerance": tolerance,
+        "max_increase": None, "max_increase_time_s": None, "max_increase_relative_to_V0": None,
+        "V0": float(V[0]), "V_final": float(V[-1]), "V_min": float(V.min()),
+    }
+    if np.any(both):
+        worst = int(np.argmax(np.where(both, step, -np.inf)))
+        out.update(max_increase=float(step[worst]), max_increase_time_s=float(time[worst + 1]),
+                   max_increase_relative_to_V0=float(step[worst] / abs(V[0])) if V[0] != 0 else None)
+    return out

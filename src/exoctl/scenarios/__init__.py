@@ -122,7 +122,7 @@ def run(config: dict, out: Path, progress: bool = True, device=None, video=None)
         (tmp / "config.toml").write_text(to_toml(config))
         _save_logs(result["logs"], tmp / "log.h5")
         (tmp / "metrics.json").write_text(json.dumps(_json_ready(metrics), indent=2, allow_nan=False) + "\n")
-        names = report.figures(kind, result["logs"], tmp, result.get("reference_path"), metrics)
+        names = report.figures(kind, result["logs"], tmp, result.get("reference_path"), metrics, config)
         if video is not None:
             from exoctl import video as rendering
 
@@ -231,7 +231,7 @@ def _move_into_place(tmp: Path, out: Path):
 def rebuild_report(folder: Path) -> Path:
     """`exoctl report DIR`: figures and report.html again from log.h5, config.toml, metrics.json."""
     config, metrics, logs = _read_run_folder(folder)
-    names = report.figures(config["scenario"]["kind"], logs, Path(folder), metrics=metrics)
+    names = report.figures(config["scenario"]["kind"], logs, Path(folder), metrics=metrics, config=config)
     return _write_report(Path(folder), config, metrics, names)
 
 
@@ -370,4 +370,6 @@ def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
             if radius is not None:
                 notes.append("Largest joint box around q_target on which they satisfy Eq. (21): "
                              + (f"+- {radius:.3g} rad." if radius > 0 else "none (they fail at the working pose)."))
+            for variant, entry in t1.get("lyapunov", {}).items():
+                notes.append(report.lyapunov_sentence(variant, entry))
     return notes

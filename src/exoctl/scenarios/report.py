@@ -24,7 +24,7 @@ def _pyplot():
 
 #: The figures of a run, in the report's order; each log of a run of several has its own, named
 #: <figure>_<label>.png.
-FIGURES = ("path_and_joints", "forces", "constraint", "sliding_surfaces")
+FIGURES = ("path_and_joints", "forces", "constraint", "sliding_surfaces", "lyapunov")
 #: The figures of the experiment kinds of exoctl.scenarios.admittance_experiments, one per run.
 EXPERIMENT_FIGURES = ("steady_state", "offset_slope", "tuning_steps", "pareto")
 
@@ -49,9 +49,10 @@ def experiment_report(kind: str):
     return REPORTS.get(kind)
 
 
-def figures(kind: str, logs: dict, folder: Path, reference_path=None, metrics=None) -> list[str]:
+def figures(kind: str, logs: dict, folder: Path, reference_path=None, metrics=None, config=None) -> list[str]:
     """Write the figures of a run into `folder`; returns their file names. An experiment kind of
-    exoctl.scenarios.admittance_experiments draws its own, from its logs and `metrics`."""
+    exoctl.scenarios.admittance_experiments draws its own, from its logs and `metrics`. The
+    Lyapunov figure of a run with metrics theorem1.lyapunov needs its `config` (the gains)."""
     plt = _pyplot()
     names = []
 
@@ -113,7 +114,51 @@ def figures(kind: str, logs: dict, folder: Path, reference_path=None, metrics=No
             ax[0].plot(t, log["controller/S_qp"]); ax[0].set_title("S_qp (Eq. 12)"); ax[0].set_xlabel("t (s)")
             ax[1].plot(t, log["controller/S_qF"]); ax[1].set_title("S_qF (Eq. 14)"); ax[1].set_xlabel("t (s)")
             save(fig, "sliding_surfaces")
+        lyapunov = ((metrics or {}).get("theorem1") or {}).get("lyapunov", {}).get(label)
+        if lyapunov is not None and config is not None:
+            save(_lyapunov_figure(plt, config, log, lyapunov), "lyapunov")
     return names
+
+
+def _lyapunov_figure(plt, config, log, entry):
+    """V(t) of Eqs. (22)-(23) (log scale), samples outside sigma marked, and V's increments."""
+    from exoctl import models
+    from exoctl.scenarios.runners import lyapunov_series
+
+    series, inside = lyapunov_series(models.load("exo-ul7"), config["controller"], entry, log)
+    t, V = series["time"], series["V"]
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.5))
+    positive = V > 0
+    ax[0].semilogy(t[positive], V[positive], lw=0.8, label=f"V ({inside.sum()} of {V.size} samples inside sigma)")
+    if np.any(~inside):
+        ax[0].semilogy(t[~inside & positive], V[~inside & positive], "r.", ms=2, label="outside sigma")
+    ax[0].set_xlabel("t (s)"); ax[0].set_ylabel("V (J)"); ax[0].legend()
+    ax[0].set_title(f"Lyapunov V, Eqs. (22)-(23), alpha = {entry['alpha']:.3g}")
+    step = np.diff(V)
+    both = inside[1:] & inside[:-1]
+    rising = both & (step > entry["tolerance"])
+    ax[1].semilogy(t[1:][rising], step[rising], "r.", ms=2, label=f"increases inside sigma ({rising.sum()})")
+    ax[1].semilogy(t[1:][both & ~rising], -step[both & ~rising], "b.", ms=1, alpha=0.3, label="-(decreases)")
+    ax[1].set_xlabel("t (s)"); ax[1].set_ylabel("|V(t_k+1) - V(t_k)| (J)"); ax[1].legend()
+    ax[1].set_title("V's increments between control samples")
+    return fig
+
+
+def lyapunov_sentence(variant: str, entry: dict) -> str:
+    """The report's one-sentence verdict on V along a logged run."""
+    head = (f"{variant}: the Lyapunov function V of Eqs. (22)-(23) (alpha = {entry['alpha']:.3g}, sigma = "
+            f"{entry['sigma']:.3g})")
+    verdict = entry["non_increasing_inside_sigma"]
+    if verdict is None:
+        return head + " cannot be judged: no logged sample lies inside sigma (no certified region)."
+    if verdict:
+        return (head + f" is non-increasing at every one of the {entry['samples_inside_sigma']} samples inside "
+                f"sigma, as the proof says (from {entry['V0']:.4g} J to {entry['V_final']:.4g} J).")
+    return (head + f" is NOT non-increasing inside sigma: it rises at {entry['increases_inside_sigma']} of "
+            f"{entry['samples_inside_sigma']} samples, by at most {entry['max_increase']:.3g} J (at t = "
+            f"{entry['max_increase_time_s']:.4g} s, {entry['max_increase_relative_to_V0']:.2g} of V(0)), while it "
+            f"falls from {entry['V0']:.4g} J to {entry['V_final']:.4g} J over the run; the torque was saturated "
+            f"at {entry['saturated_samples_inside_sigma']} of those samples.")
 
 
 def _rows(metrics: dict, prefix=""):
@@ -215,6 +260,12 @@ def key_results(kind: str, config: dict, metrics: dict) -> tuple[list[str], list
                      "", ""))
         rows.append(("longest convergence time", "s", [_value(metrics["convergence_time_max_s"][v]) for v in columns],
                      "", ""))
+        lyapunov = metrics.get("theorem1", {}).get("lyapunov")
+        if lyapunov:
+            verdicts = [lyapunov[v]["non_increasing_inside_sigma"] if v in lyapunov else None for v in columns]
+            rows.append(("V of Eqs. (22)-(23) non-increasing inside sigma (logged run)", "",
+                         ["no sample inside" if ok is None else _value(ok) for ok in verdicts],
+                         "yes (proof of Theorem 1)", _verdict(all(ok is True for ok in verdicts))))
     return columns, rows
 
 

@@ -368,6 +368,9 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
         "per_run": results,
     }
     metrics["theorem1"] = theorem1_check(robot, gains, np.vstack(visited), q_target, config["scenario"]["seed"])
+    metrics["theorem1"]["lyapunov"] = {variant: theorem1_lyapunov(robot, gains, metrics["theorem1"], log,
+                                                                  variant == "pid-gravity", q_target)
+                                       for variant, log in logs.items()}
     model_uses = ["gravity compensation g(q), Eq. (25) (variant pid-gravity)"] if "pid-gravity" in variants else []
     metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
     return {"logs": logs, "metrics": metrics, "recorded_faults": recorded}
@@ -415,6 +418,56 @@ def theorem1_check(robot, gains, q_visited, q_target, seed) -> dict:
                          "note": "largest joint box around q_target where these gains satisfy Eq. (21)"}
     out["certified"] = bool(certified)
     return out
+
+
+def theorem1_lyapunov(robot, gains, t1, log, gravity_compensated: bool, q_target) -> dict:
+    """metrics.json theorem1.lyapunov of one logged run: the proof's V (Eqs. 22-23) along it and
+    whether it is non-increasing inside the proof's region.
+
+    alpha = beta / lambda_M(M_x), the largest value for which V >= 0 (theorem1.ball), with the
+    constants the gains are certified with: the gains file's [certificate], else the visited
+    configurations' (t1["visited"]). Inside sigma: the proof's ball |xt| <= sigma = lambda_M(M_x) /
+    (alpha k_c) (after Eq. 24), intersected with the joint box those constants hold on (the
+    certificate's, else the largest certified box t1["region"]); without such a box no sample is
+    inside. x^d's configuration: one Newton step from the run's last logged configuration q_f
+    along its last task error, q_f + J(q_f)^-1 xt(q_f) (q_f itself once xt has gone to 0)."""
+    from exoctl.design import gains as gains_files
+    from exoctl.design import theorem1
+
+    certificate = gains_files.load(gains["gains"]).get("certificate") if gains["gains"] else None
+    constants = certificate if certificate is not None else t1["visited"]
+    task = exo_task(robot, gains)
+    columns = [robot.joint(name).qpos_index for name in task.joint_names]
+    q_final = np.asarray(log["q"][-1])[columns]
+    J_final = task.certifier().task_quantities(q_final)[0]
+    q_desired = q_final + np.linalg.solve(J_final, np.asarray(log["controller/task_error"][-1]))
+    ball = theorem1.ball(constants, float(min(gains["Kp"])), float(min(gains["Kd"])), constants["k_c"])
+    entry = {"alpha": ball["alpha"], "sigma": ball["sigma"], "sigma_with_Kd": ball["sigma_with_Kd"],
+             "constants": "gains file [certificate]" if certificate is not None else "visited configurations",
+             "gravity_compensated": gravity_compensated, "q_desired": q_desired.tolist(),
+             "q_desired_from_q_target_rad": float(np.max(np.abs(q_desired - np.asarray(q_target)[columns]))),
+             "region": {"lower": t1["region"]["lower"], "upper": t1["region"]["upper"]}}
+    series, inside = lyapunov_series(robot, gains, entry, log)
+    entry.update(theorem1.lyapunov_verdict(series["time"], series["V"], inside))
+    entry["saturated_samples_inside_sigma"] = int(np.count_nonzero(inside & (log["controller/saturated"] > 0)))
+    return entry
+
+
+def lyapunov_series(robot, gains, entry, log):
+    """(theorem1.lyapunov of `log` with the alpha, x^d and compensation `entry` records, the
+    samples inside sigma) - what theorem1_lyapunov judged and the report plots."""
+    from exoctl.design import theorem1
+
+    task = exo_task(robot, gains)
+    series = theorem1.lyapunov(task, log, gains["Kp"], gains["Ki"], gains["Kd"], entry["alpha"],
+                               entry["q_desired"], entry["gravity_compensated"])
+    inside = series["task_error_norm"] <= entry["sigma"]
+    lower, upper = entry["region"]["lower"], entry["region"]["upper"]
+    if lower is None:
+        inside[:] = False
+    else:
+        inside &= np.all((series["q"] >= np.asarray(lower)) & (series["q"] <= np.asarray(upper)), axis=1)
+    return series, inside
 
 
 # Issue 14's experiments on seed 000's admittance claims; they build on the runners above.
