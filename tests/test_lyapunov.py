@@ -14,6 +14,8 @@ from exoctl import models, scenarios
 from exoctl.design import theorem1
 from exoctl.scenarios import runners
 
+from pinocchio_task import PinocchioTask
+
 #: The near-continuous loop: 4 kHz control (the physics step), exact encoders, no velocity
 #: low-pass. The shipped loop (1 kHz, 8192-count encoders, 50 Hz low-pass) is the other case.
 FINE_LOOP = ["plant.control_period_s=0.00025", "plant.sensors.counts_per_revolution=0",
@@ -42,24 +44,18 @@ def _independent_V(config, out, variant, alpha, q_desired):
     """Eq. (22) term by term from log.h5's arrays: pinocchio's CRBA, J_1 and hdot^T =
     (I - J_1^+ J_1) b, g(q), the potential energy; numpy for the rest."""
     c = config["controller"]
-    Kp, Ki, Kd, b = (np.array(c[k]) for k in ("Kp", "Ki", "Kd", "b"))
+    Kp, Ki, Kd = (np.array(c[k]) for k in ("Kp", "Ki", "Kd"))
     with h5py.File(out / "log.h5") as f:
         group = f[variant] if variant in f else f  # one logged run: no groups
         q, dq = group["q"][()], group["dq"][()]
         xt, xi = group["controller/task_error"][()], group["controller/integral"][()]
-    model = models.load("exo-ul7").pinocchio_model()
-    data = model.createData()
-    frame = model.getFrameId("end_effector")
+    task = PinocchioTask(c["b"])
+    model, data = task.model, task.data
 
     def at(qk):
-        pin.computeJointJacobians(model, data, qk)
-        pin.updateFramePlacements(model, data)
-        J1 = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
-        J = np.vstack([J1, (np.eye(7) - np.linalg.pinv(J1) @ J1) @ b])
-        M = pin.crba(model, data, qk)
-        M = np.triu(M) + np.triu(M, 1).T
+        J = task.jacobian(qk)
         Jinv = np.linalg.inv(J)
-        return J, Jinv.T @ M @ Jinv, Jinv.T @ pin.computeGeneralizedGravity(model, data, qk), \
+        return J, Jinv.T @ task.inertia(qk) @ Jinv, Jinv.T @ pin.computeGeneralizedGravity(model, data, qk), \
             pin.computePotentialEnergy(model, data, qk)
 
     compensated = variant == "pid-gravity"
@@ -94,12 +90,7 @@ def test_V_recomputed_from_the_log_matches_and_is_non_increasing_in_the_fine_loo
     assert entry["sigma"] == pytest.approx(sigma, rel=1e-12)
     V, q, xt = _independent_V(config, out, variant, alpha, entry["q_desired"])
     # x^d's configuration: one Newton step from the last logged q along the last task error.
-    model = models.load("exo-ul7").pinocchio_model()
-    data = model.createData()
-    pin.computeJointJacobians(model, data, q[-1])
-    pin.updateFramePlacements(model, data)
-    J1 = pin.getFrameJacobian(model, data, model.getFrameId("end_effector"), pin.LOCAL_WORLD_ALIGNED)
-    J = np.vstack([J1, (np.eye(7) - np.linalg.pinv(J1) @ J1) @ np.array(config["controller"]["b"])])
+    J = PinocchioTask(config["controller"]["b"]).jacobian(q[-1])
     assert np.allclose(entry["q_desired"], q[-1] + np.linalg.solve(J, xt[-1]), rtol=0, atol=1e-9)
 
     (log,) = [l for label, l in scenarios.load_run_logs(out).items() if label == variant]

@@ -150,6 +150,10 @@ def test_exoul7_regulation_short(tmp_path):
     assert {c["name"]: c["holds"] for c in t1["conditions"]}["Ki"] is False
     assert t1["region"]["radius_rad"] == 0.0
     assert "NOT certified" in (out / "report.html").read_text()
+    # No certified region, so no sample is inside the proof's sigma: V is not judged.
+    verdicts = {v: e["non_increasing_inside_sigma"] for v, e in t1["lyapunov"].items()}
+    assert verdicts == {"pid": None, "pid-gravity": None}
+    assert "cannot be judged: no logged sample lies inside sigma" in (out / "report.html").read_text()
 
 
 def test_exoul7_admittance_short_and_report_rebuild(tmp_path):

@@ -15,6 +15,7 @@ from exoctl.errors import ConfigError
 from exoctl.scenarios import runners
 
 from cli_process import assert_one_line_error, exoctl
+from pinocchio_task import PinocchioTask
 
 Q_TARGET = np.array([0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0])
 
@@ -52,26 +53,15 @@ def test_controller_and_certifier_run_one_augmented_task(b):
 def _pinocchio_constants(q_rows, b):
     """lambda_m, lambda_M of M_x = J^-T M J^-1 and k_g = |d(J^-T g)/dq J^-1|_2 (central
     differences) at each configuration, with J = [J_1; hdot^T]: pinocchio only."""
-    robot = models.load("exo-ul7")
-    model = robot.pinocchio_model()
-    data = model.createData()
-    frame = model.getFrameId("end_effector")
-
-    def jacobian(q):
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        J1 = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
-        return np.vstack([J1, (np.eye(7) - np.linalg.pinv(J1) @ J1) @ b])
+    task = PinocchioTask(b)
 
     def gx(q):
-        return np.linalg.solve(jacobian(q).T, pin.computeGeneralizedGravity(model, data, q))
+        return np.linalg.solve(task.jacobian(q).T, pin.computeGeneralizedGravity(task.model, task.data, q))
 
     out = []
     for q in q_rows:
-        J = jacobian(q)
-        Ji = np.linalg.inv(J)
-        M = pin.crba(model, data, q)
-        M = np.triu(M) + np.triu(M, 1).T
+        Ji = np.linalg.inv(task.jacobian(q))
+        M = task.inertia(q)
         eig = np.linalg.eigvalsh(Ji.T @ M @ Ji)
         h = 1e-6
         D = np.column_stack([(gx(q + h * d) - gx(q - h * d)) / (2 * h) for d in Ji.T])

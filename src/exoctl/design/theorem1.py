@@ -634,7 +634,7 @@ def lyapunov(task: Task, log, Kp, Ki, Kd, alpha: float, q_desired, gravity_compe
         return q
 
     q_desired = np.asarray(q_desired, dtype=float)
-    J_d, _, g_d = certifier.task_quantities(q_desired)
+    _, _, g_d = certifier.task_quantities(q_desired)
     g_d = np.zeros(task.n) if gravity_compensated else np.asarray(g_d)
     U_d = 0.0 if gravity_compensated else pin.computePotentialEnergy(model, data, full(q_desired))
     gravity_constant = 1.5 * g_d @ (g_d / Kp)
@@ -652,7 +652,10 @@ def lyapunov(task: Task, log, Kp, Ki, Kd, alpha: float, q_desired, gravity_compe
         if not gravity_compensated:
             U[k] = pin.computePotentialEnergy(model, data, q_all[k])
     xi_t = xi - g_d
-    quad = lambda K, v: np.einsum("ij,j,ij->i", v, K, v)  # noqa: E731 - v_k^T diag(K) v_k per row
+
+    def quad(K, v):  # v_k^T diag(K) v_k for every row k
+        return np.einsum("ij,j,ij->i", v, K, v)
+
     terms = {
         "kinetic": 0.5 * np.einsum("ij,ij->i", xt_dot, Mx_xt_dot),
         "proportional": 0.5 * quad(Kp, xt),
