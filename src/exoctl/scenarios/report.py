@@ -154,11 +154,12 @@ def lyapunov_sentence(variant: str, entry: dict) -> str:
     if verdict:
         return (head + f" is non-increasing at every one of the {entry['samples_inside_sigma']} samples inside "
                 f"sigma, as the proof says (from {entry['V0']:.4g} J to {entry['V_final']:.4g} J).")
+    relative = entry["max_increase_relative_to_V0"]
     return (head + f" is NOT non-increasing inside sigma: it rises at {entry['increases_inside_sigma']} of "
             f"{entry['samples_inside_sigma']} samples, by at most {entry['max_increase']:.3g} J (at t = "
-            f"{entry['max_increase_time_s']:.4g} s, {entry['max_increase_relative_to_V0']:.2g} of V(0)), while it "
-            f"falls from {entry['V0']:.4g} J to {entry['V_final']:.4g} J over the run; the torque was saturated "
-            f"at {entry['saturated_samples_inside_sigma']} of those samples.")
+            f"{entry['max_increase_time_s']:.4g} s" + ("" if relative is None else f", {relative:.2g} of V(0)")
+            + f"), while it falls from {entry['V0']:.4g} J to {entry['V_final']:.4g} J over the run; the torque "
+            f"was saturated at {entry['saturated_samples_inside_sigma']} of those samples.")
 
 
 def _rows(metrics: dict, prefix=""):
