@@ -124,6 +124,10 @@ def test_V_rises_in_the_shipped_1khz_loop(shipped_loop_run):
     assert entry["max_increase"] == pytest.approx(np.max(np.diff(V)), rel=1e-6)
     assert entry["V_final"] < 0.01 * entry["V0"]  # while it falls over the run
     assert "is NOT non-increasing inside sigma" in (out / "report.html").read_text()
+    # `exoctl report DIR` draws the figure again from log.h5, config.toml and metrics.json.
+    (out / "lyapunov.png").unlink()
+    scenarios.rebuild_report(out)
+    assert (out / "lyapunov.png").is_file() and "lyapunov.png" in (out / "report.html").read_text()
 
 
 def test_injected_energy_in_a_log_is_detected(fine_run):

@@ -114,9 +114,11 @@ def figures(kind: str, logs: dict, folder: Path, reference_path=None, metrics=No
             ax[0].plot(t, log["controller/S_qp"]); ax[0].set_title("S_qp (Eq. 12)"); ax[0].set_xlabel("t (s)")
             ax[1].plot(t, log["controller/S_qF"]); ax[1].set_title("S_qF (Eq. 14)"); ax[1].set_xlabel("t (s)")
             save(fig, "sliding_surfaces")
-        lyapunov = ((metrics or {}).get("theorem1") or {}).get("lyapunov", {}).get(label)
-        if lyapunov is not None and config is not None:
-            save(_lyapunov_figure(plt, config, log, lyapunov), "lyapunov")
+        entries = ((metrics or {}).get("theorem1") or {}).get("lyapunov", {})
+        if len(logs) == 1 and len(entries) == 1:  # log.h5 of one run has no label: it loads as "run"
+            entries = {label: next(iter(entries.values()))}
+        if label in entries and config is not None:
+            save(_lyapunov_figure(plt, config, log, entries[label]), "lyapunov")
     return names
 
 
