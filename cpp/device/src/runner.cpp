@@ -219,11 +219,13 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
     const timespec scheduled = k == 0 ? arrived : add_ns(start, static_cast<std::int64_t>(k) * period_ns);
     sleep_until(scheduled);
     const timespec woke = monotonic_now();
-    // Its state until a quarter period after it is due, and at least a quarter period from waking:
-    // after a stall of the whole machine the device catches up as the cycles do, and cycles that
-    // ran through at once would each find nothing.
-    const timespec due_end = add_ns(scheduled, period_ns / 2), woke_end = add_ns(woke, period_ns / 4);
-    const std::uint32_t events = receiver_.read_cycle(after(woke_end, due_end) ? woke_end : due_end);
+    // Its state until a quarter period after it is due; a cycle that wakes after that (catching up
+    // after a stall) waits up to a period from waking. After a stall of the whole machine the
+    // device catches up as the cycles do, and the silent cycles of a device that is silent still
+    // take a period each, so that the link's tolerance stays a time (cycles that ran through at
+    // once would find nothing, and count a short silence as a long one).
+    const timespec due_end = add_ns(scheduled, period_ns / 2);
+    const std::uint32_t events = receiver_.read_cycle(after(woke, due_end) ? add_ns(woke, period_ns) : due_end);
     const timespec got = monotonic_now();
     start = add_ns(start, period_ns / kDriftFollowed);
     device_round_trip_us_ = NAN;

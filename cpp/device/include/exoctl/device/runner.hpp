@@ -17,9 +17,9 @@
 // the send (the kernel's), and a deadline miss (the command left after the cycle's scheduled end).
 //
 // The cycle's phase: each cycle is scheduled a quarter period before its state is due and waits
-// for it until a quarter period after it was due, and at least a quarter period from its wake-up
-// (after a stall of the machine the cycles catch up as the device does); the command goes out as
-// soon as the state is in
+// for it until a quarter period after it was due (a cycle that wakes after that, catching up after
+// a stall, up to a period from waking: the cycles catch up as the device does, and a silence still
+// counts a period a cycle); the command goes out as soon as the state is in
 // (the round trip is the device's wait). When a state is due is locked to the earliest reception
 // seen (a state cannot come before it is sent), so one state noticed late does not make every
 // later cycle late; the lock follows a device clock up to 1e-4 slower than ours.
