@@ -232,7 +232,8 @@ TEST(Udp, ASilentCycleKeepsTheLastState) {
 
 // A controller's cycle that wakes 3 periods late finds 4 states waiting (1-4) and runs 3 more
 // cycles at once to catch up: those have their states in hand already, so they are not silent
-// (no silent cycle is tolerated here), and the cycle after them, with nothing, is.
+// (no silent cycle is tolerated here) and do not wait (their deadline is 2 s away: waiting, the
+// cycles would never catch up), and the cycle after them, with nothing, is silent.
 TEST(Udp, CyclesCatchingUpAfterALateWakeUpHaveTheirStatesInHand) {
   using D = Datagram;
   ControllerLink link({{{{D::state, 0}}}, {{{D::state, 1}, {D::state, 2}, {D::state, 3}, {D::state, 4}}}, {{}}, {{}}, {{}}, {{}}}, 0);
@@ -241,7 +242,10 @@ TEST(Udp, CyclesCatchingUpAfterALateWakeUpHaveTheirStatesInHand) {
   for (std::uint32_t k = 0; k < 6; ++k) {
     ASSERT_TRUE(link.send_command(k));
     link.wait_answered(k);
-    events.push_back(link.receiver.read_cycle(monotonic_now()));  // the deadline has passed
+    const bool in_hand = k >= 2 && k <= 4;
+    const timespec before = monotonic_now();
+    events.push_back(link.receiver.read_cycle(in_hand ? add_ns(before, 2'000'000'000) : before));
+    if (in_hand) EXPECT_LT(ns_between(before, monotonic_now()), 1'000'000'000) << k;
     used.push_back(link.receiver.state().sequence);
   }
   link.device.stop();

@@ -121,10 +121,10 @@ StateReceiver::StateReceiver(UdpSocket& socket, const Shape& shape, LinkMonitor&
       incoming_(make_state(shape)),
       state_(make_state(shape)) {}
 
-bool StateReceiver::take(std::size_t size, bool oversize) noexcept {
+void StateReceiver::take(std::size_t size, bool oversize) noexcept {
   if (oversize || decode_state(buffer_.data(), size, shape_, incoming_) != DecodeError::none) {
     monitor_.on_corrupt();
-    return false;
+    return;
   }
   const std::uint32_t sequence = incoming_.sequence;
   // Fresh when ahead of the last fresh one (LinkMonitor's rule); late when its cycle has passed.
@@ -133,26 +133,28 @@ bool StateReceiver::take(std::size_t size, bool oversize) noexcept {
   // move the pairing, or every later state would seem late.
   const bool ahead = has_state_ && static_cast<std::int32_t>(sequence - state_.sequence) > 0;
   const bool late = ahead && static_cast<std::int32_t>(sequence - (sequence_offset_ + cycle_)) < 0;
-  if (monitor_.on_state(sequence, late) != LinkMonitor::Arrival::fresh) return false;
+  if (monitor_.on_state(sequence, late) != LinkMonitor::Arrival::fresh) return;
   if (!has_state_) sequence_offset_ = sequence - cycle_;
   state_ = incoming_;  // same sizes: a copy, no allocation
   has_state_ = true;
-  return !late;
 }
 
 std::uint32_t StateReceiver::read_cycle(const timespec& deadline) noexcept {
-  bool on_time = false;  // a late state is used too, but the cycle's own may still come
+  // In hand: the newest fresh state is this cycle's or a later one's (read in a burst by an
+  // earlier cycle that woke late). A late state is used too, but the cycle's own may still come;
+  // a cycle with its state in hand does not wait, or cycles catching up would never catch up.
+  bool in_hand = false;
   for (;;) {
     std::size_t size = 0;
     for (;;) {
       const UdpSocket::Receive got = socket_.receive(buffer_.data(), buffer_.size(), size);
       if (got == UdpSocket::Receive::none) break;
       if (got == UdpSocket::Receive::error) break;  // e.g. an ICMP "port unreachable": reported once
-      on_time = take(size, got == UdpSocket::Receive::oversize) || on_time;
+      take(size, got == UdpSocket::Receive::oversize);
     }
-    if (on_time || !socket_.wait_readable(deadline)) break;
+    in_hand = has_state_ && static_cast<std::int32_t>(due_cycle() - cycle_) >= 0;
+    if (in_hand || !socket_.wait_readable(deadline)) break;
   }
-  const bool in_hand = has_state_ && static_cast<std::int32_t>(due_cycle() - cycle_) >= 0;
   ++cycle_;
   return monitor_.end_cycle(in_hand);
 }

@@ -71,9 +71,9 @@ class StateReceiver {
   /// States of `shape` on `socket` (connected to the device), judged by `monitor`.
   StateReceiver(UdpSocket& socket, const Shape& shape, LinkMonitor& monitor);
 
-  /// One cycle's reading: takes every datagram waiting and, until one is the cycle's own fresh
-  /// state (a late one is kept, but the cycle's may follow it), waits for more until `deadline`
-  /// (CLOCK_MONOTONIC). Closes the
+  /// One cycle's reading: takes every datagram waiting and, until the newest fresh state is the
+  /// cycle's own or a later one's (a late one is kept, but the cycle's may follow it), waits for
+  /// more until `deadline` (CLOCK_MONOTONIC). Closes the
   /// monitor's cycle and returns its events (LinkEvent bits). state() holds the newest fresh
   /// state; a cycle without one leaves the last.
   std::uint32_t read_cycle(const timespec& deadline) noexcept;
@@ -86,8 +86,8 @@ class StateReceiver {
   std::uint32_t due_cycle() const noexcept { return state_.sequence - sequence_offset_; }
 
  private:
-  // Classifies one datagram; true if it was a fresh state on time (a fresh late one is kept, false).
-  bool take(std::size_t size, bool oversize) noexcept;
+  // Classifies one datagram; a fresh state (late or not) becomes state().
+  void take(std::size_t size, bool oversize) noexcept;
 
   UdpSocket& socket_;
   Shape shape_;
