@@ -148,7 +148,9 @@ void expose_sim(nb::module_& parent) {
              const Eigen::Vector3d& plane_normal, double plane_offset, Eigen::MatrixXd q_desired,
              Eigen::MatrixXd dq_desired, Eigen::VectorXd lambda_desired, Eigen::VectorXd engage_torque,
              std::optional<LevantDifferentiatorParams> differentiator, double velocity_observer_hz,
-             double model_mass_scale, const Eigen::Vector3d& model_com_shift) {
+             double model_mass_scale, const Eigen::Vector3d& model_com_shift,
+             std::optional<SlidingModeForcePosition> start_controller, Eigen::MatrixXd start_q_desired,
+             Eigen::MatrixXd start_dq_desired, Eigen::Index start_average_steps) {
             pinocchio::Model model = models::load_robot_model(mjcf_path);
             std::optional<VelocityObserver> observer;
             if (velocity_observer_hz > 0) {
@@ -157,17 +159,24 @@ void expose_sim(nb::module_& parent) {
             }
             std::optional<LevantDifferentiator> levant;
             if (differentiator) levant.emplace(model.nv, *differentiator);
+            std::optional<SlidingModeController::Start> start;
+            if (start_controller) {
+              start.emplace(SlidingModeController::Start{*start_controller, std::move(start_q_desired),
+                                                         std::move(start_dq_desired), start_average_steps});
+            }
             new (self) SlidingModeController(
                 controller, Kinematics(std::move(model), {{task_frame}, {sensor_frame}}),
                 std::move(actuated), sensor, PlaneConstraint{plane_normal, plane_offset},
                 {std::move(q_desired), std::move(dq_desired), std::move(lambda_desired),
                  std::move(engage_torque)},
-                std::move(observer), std::move(levant));
+                std::move(observer), std::move(levant), std::move(start));
           },
           "controller"_a, "mjcf_path"_a, "task_frame"_a, "sensor_frame"_a, "actuated"_a, "sensor"_a,
           "plane_normal"_a, "plane_offset"_a, "q_desired"_a, "dq_desired"_a, "lambda_desired"_a,
           "engage_torque"_a = Eigen::VectorXd(), "differentiator"_a = nb::none(), "velocity_observer_hz"_a = 0.0,
           "model_mass_scale"_a = 1.0, "model_com_shift"_a = Eigen::Vector3d::Zero(),
+          "start_controller"_a = nb::none(), "start_q_desired"_a = Eigen::MatrixXd(),
+          "start_dq_desired"_a = Eigen::MatrixXd(), "start_average_steps"_a = 1,
           "q_desired, dq_desired: (actuated joints, steps); lambda_desired: (steps,) N;\n"
           "engage_torque: (actuated joints,) N m held before the first step, or empty (bumpless start);\n"
           "differentiator: LevantDifferentiatorParams: the joint velocity from the encoder positions by\n"
@@ -176,7 +185,10 @@ void expose_sim(nb::module_& parent) {
           "model from mjcf_path, its link masses times model_mass_scale and each link's centre of mass\n"
           "moved by model_com_shift (3,) m in the link's frame: a wrong model on purpose; force from\n"
           "sensor_frame); neither: the measured velocity;\n"
-          "plane phi = normal . p - offset (Eq. 21); lambda = normal . (R_s F_s) of sensor `sensor`.");
+          "plane phi = normal . p - offset (Eq. 21); lambda = normal . (R_s F_s) of sensor `sensor`;\n"
+          "start_controller: a position-only SlidingModeForcePosition run first along start_q_desired,\n"
+          "start_dq_desired (actuated joints, start steps); the task's law then engages from the mean\n"
+          "applied torque of the start's last start_average_steps measurements (engage_torque empty).");
 
   m.def(
       "model_gravity",

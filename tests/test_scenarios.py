@@ -65,6 +65,8 @@ def test_unknown_scenario_and_malformed_file(tmp_path):
     (["run", "exoul7-admittance", "--set", "plant.human.mode=passive"], "needs a voluntary human"),
     (["run", "lexos-reaching", "--set", "controller.velocity_observer_hz=600"],
      "controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = 530.5 Hz, got 600"),
+    (["run", "lexos-reaching", "--set", "controller.engage=approach"],
+     "controller.engage: \"approach\" brings the handle onto the surface of force control"),
 ])
 def test_bad_input_is_one_line_status_2_and_overwrites_nothing(tmp_path, args, message):
     keep = tmp_path / "run"
@@ -114,25 +116,36 @@ def test_lexos_force_position_runs_clean_under_the_supervisor(tmp_path):
 
 
 def test_lexos_force_position_short(tmp_path):
-    # The default: the joint velocity from Levant's differentiator, no model in the velocity.
-    # These 11 s gave force RMS 0.0597 N (over the 0.05 N target) and position RMS 0.079 mm; a
-    # sign error in the differentiator or the law loses the surface (metres, a safe stop).
+    # The default, no dynamic model anywhere: Levant's differentiator for the velocity, and the
+    # start above the surface, set on it by the law position-only, engaged from the measured
+    # applied torque (4.5 s before the task). These 11 s of task gave force RMS 0.0420 N and
+    # position RMS 0.080 mm; a sign error in the differentiator, the law or the engaged hold loses
+    # the surface (metres, a safe stop).
     out, m = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=2")
     assert m["faults"] == [] and m["supervisor_final_level"] == {"run": "running"}
-    assert 0.050 < m["force_rmse_n"] < 0.070 and m["force_max_error_n"] >= m["force_rmse_n"]
+    assert m["start_s"] == pytest.approx(4.5, abs=1e-9)
+    assert m["duration_s"] == pytest.approx(4.5 + 11.0, abs=1e-3)
+    assert 0.035 < m["force_rmse_n"] < 0.050 and m["force_max_error_n"] >= m["force_rmse_n"]
     assert m["position_rmse_m"] < 0.0002
     assert m["constraint_max_m"] <= 0.001
-    assert m["plant_model_uses"] == ["g(q0) from the plant's model for the bumpless start (engage)"]
+    assert m["uses_plant_model"] is False and m["plant_model_uses"] == []
+    # The cost of the model-free start: the user's hand takes the sag of its first 0.2 s (12.6 N).
+    assert 8.0 < m["user_force_max_with_startup_n"] < 16.0 and m["user_force_max_n"] < 3.75
     report = (out / "report.html").read_text()
-    assert "force_rmse_n" in report and "against the target 0.05: NOT met" in report
+    assert "force_rmse_n" in report and "against the target 0.05: met" in report
     assert "Joint velocity here: Levant&#x27;s differentiator of the encoder positions (no model)" in report
+    assert "The controller uses no dynamic model of the robot." in report
+    assert "The start (no model): the handle starts 30 mm above the surface" in report
 
 
-def test_lexos_force_position_short_with_the_model_observer(tmp_path):
-    # The model-based observer on the plant's own model: 0.032 N over these 11 s.
+def test_lexos_force_position_short_with_the_model_observer_and_the_model_gravity_start(tmp_path):
+    # The model-based options, labelled as such: the observer on the plant's own model and the
+    # start on the surface holding g(q0). 0.0294 N over these 11 s; no start before the task.
     out, m = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=2",
-                          "controller.velocity_estimate=model-observer")
-    assert m["faults"] == [] and 0 < m["force_rmse_n"] <= 0.04 and m["position_rmse_m"] < 0.0001
+                          "controller.velocity_estimate=model-observer", "controller.engage=model-gravity")
+    assert m["faults"] == [] and 0 < m["force_rmse_n"] <= 0.035 and m["position_rmse_m"] < 0.0001
+    assert "start_s" not in m and m["duration_s"] == pytest.approx(11.0, abs=1e-3)
+    assert m["uses_plant_model"] is True
     assert m["plant_model_uses"] == ["model-based velocity observer (pinocchio ABA on the plant's model)",
                                      "g(q0) from the plant's model for the bumpless start (engage)"]
 

@@ -9,6 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from exoctl import _core, ik, models, sim
+from exoctl.errors import ExoctlError
 from exoctl.params import make
 
 EXO_SENSORS = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
@@ -295,3 +296,40 @@ def test_trajectories():
     assert len(t) == 400 and x[99, 0] == pytest.approx(1.0, abs=1e-3) and x[-1, 0] == pytest.approx(0.0, abs=1e-3)
     f = sim.sinusoidal_force(2.5, 0.23, 6.0, np.array([0.0, 1.5]))
     np.testing.assert_allclose(f, [2.5, 2.73])
+
+
+def test_a_user_fitted_in_another_pose_first_keeps_that_pose_s_shoulder_rest_and_hand_rotation():
+    # PlantConfig.human_fit_q0: the L-Exos started 30 mm above q0 holds the user of a run started in
+    # q0 (its rest posture, shoulder and hand rotation on the handle), with the hand on the handle.
+    robot = models.load("l-exos")
+    point = np.array([0.225, 0.663, 0.117])
+    q0 = ik.solve_path(robot, "end_effector", [point])[0]
+    q_above = ik.solve_path(robot, "end_effector", [point + [0.0, 0.0, 0.03]], q0=q0)[0]
+    human = sim.HumanConfig(mode="compliant")
+
+    def hand_on_handle(plant):
+        m, d = plant.model, plant.data
+        handle = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "handle")
+        hand = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "human_hand")
+        grip = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "human_hand_grip")
+        rotation = d.xmat[handle].reshape(3, 3).T @ d.xmat[hand].reshape(3, 3)
+        return rotation, np.linalg.norm(d.site_xpos[grip] - d.xpos[handle])
+
+    def turn(a, b):
+        return np.linalg.norm(Rotation.from_matrix(a.T @ b).as_rotvec())
+
+    reference = sim.Plant(sim.PlantConfig(robot="l-exos", q0=tuple(q0), human=human))
+    above = sim.Plant(sim.PlantConfig(robot="l-exos", q0=tuple(q_above), human=human, human_fit_q0=tuple(q0)))
+    plain = sim.Plant(sim.PlantConfig(robot="l-exos", q0=tuple(q_above), human=human))
+    rotation, _ = hand_on_handle(reference)
+    rotation_above, gap_above = hand_on_handle(above)
+    rotation_plain, _ = hand_on_handle(plain)
+    np.testing.assert_allclose(above.human_rest, reference.human_rest, rtol=0, atol=1e-9)
+    assert gap_above < 1e-4  # the fit's tolerance
+    assert turn(rotation, rotation_above) < 0.005  # measured 0.0027 rad
+    assert 0.01 < np.abs(above.human_joint_angles() - above.human_rest).max() < 0.3  # moved 30 mm with the hand
+    # Without it the fit from the bent arm lands elsewhere: 0.37 rad of hand rotation, 0.23 rad of rest posture.
+    assert turn(rotation, rotation_plain) > 0.1
+    assert np.abs(plain.human_rest - reference.human_rest).max() > 0.1
+    with pytest.raises(ExoctlError, match="human_fit_q0 must have 5 entries, got 4"):
+        sim.Plant(sim.PlantConfig(robot="l-exos", q0=tuple(q_above), human=human, human_fit_q0=tuple(q0[:4])))

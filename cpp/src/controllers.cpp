@@ -56,7 +56,8 @@ void PipelineController::declare_channels(LogLayout& layout, const std::string& 
 SlidingModeController::SlidingModeController(SlidingModeForcePosition controller, Kinematics kinematics,
                                              std::vector<int> actuated, int sensor, PlaneConstraint plane,
                                              Reference reference, std::optional<VelocityObserver> observer,
-                                             std::optional<LevantDifferentiator> differentiator)
+                                             std::optional<LevantDifferentiator> differentiator,
+                                             std::optional<Start> start)
     : controller_(std::move(controller)),
       kinematics_(std::move(kinematics)),
       kinematics_state_(kinematics_),
@@ -70,7 +71,10 @@ SlidingModeController::SlidingModeController(SlidingModeForcePosition controller
       output_(controller_.joints()),
       input_(controller_.joints()),
       position_jacobian_(Eigen::MatrixXd::Zero(3, controller_.joints())),
-      engage_command_(Eigen::VectorXd::Zero(controller_.joints())) {
+      engage_command_(Eigen::VectorXd::Zero(controller_.joints())),
+      start_(std::move(start)),
+      start_state_(controller_.joints()),
+      measured_torque_sum_(Eigen::VectorXd::Zero(controller_.joints())) {
   const auto n = controller_.joints();
   params::require(static_cast<Eigen::Index>(actuated_.size()) == n,
                   "actuated must list " + std::to_string(n) + " joints, got " + std::to_string(actuated_.size()));
@@ -81,6 +85,20 @@ SlidingModeController::SlidingModeController(SlidingModeForcePosition controller
                   "engage_torque must be empty or list " + std::to_string(n) + " joints");
   params::require(kinematics_.frame_names().size() == 2 && kinematics_.jacobian_count() == 1,
                   "kinematics must have the task frame (with Jacobian) and the sensor frame (pose)");
+  if (start_) {
+    params::require(start_->controller.joints() == n && !start_->controller.params().force_control &&
+                        start_->controller.params().dt == controller_.params().dt,
+                    "the start's controller must be position-only, with " + std::to_string(n) +
+                        " joints and dt " + params::number(controller_.params().dt) + " s");
+    params::require(start_->q_desired.rows() == n && start_->dq_desired.rows() == n &&
+                        start_->q_desired.cols() > 0 && start_->dq_desired.cols() == start_->q_desired.cols(),
+                    "the start's q_desired and dq_desired must be (actuated joints, steps)");
+    params::require(start_->average_steps >= 1 && start_->average_steps <= start_->q_desired.cols(),
+                    "the start's average_steps must be in [1, " + std::to_string(start_->q_desired.cols()) +
+                        "], got " + std::to_string(start_->average_steps));
+    params::require(reference_.engage_torque.size() == 0,
+                    "engage_torque must be empty with a start: the start measures the hold");
+  }
   if (observer_) {
     params::require(observer_->model().nv == kinematics_.model().nv,
                     "the velocity observer's model must have the kinematics' " + std::to_string(kinematics_.model().nv) +
@@ -105,6 +123,13 @@ SlidingModeController::SlidingModeController(SlidingModeForcePosition controller
 
 void SlidingModeController::reset(const Measurement& measurement) {
   controller_.reset(state_);
+  if (start_) {
+    params::require(measurement.tau_applied.size() == controller_.joints(),
+                    "the start needs the applied torque of the " + std::to_string(controller_.joints()) +
+                        " actuated joints, the measurement has " + std::to_string(measurement.tau_applied.size()));
+    start_->controller.reset(start_state_);
+  }
+  measured_torque_sum_.setZero();
   if (observer_) {
     params::require(measurement.tau_applied.size() == controller_.joints(),
                     "the velocity observer needs the applied torque of the " + std::to_string(controller_.joints()) +
@@ -120,7 +145,10 @@ void SlidingModeController::reset(const Measurement& measurement) {
 
 void SlidingModeController::compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau) noexcept {
   const Eigen::Index n = controller_.joints();
-  const Eigen::Index column = std::min<Eigen::Index>(static_cast<Eigen::Index>(step_), reference_.q_desired.cols() - 1);
+  const auto start_steps = static_cast<std::size_t>(start_ ? start_->q_desired.cols() : 0);
+  const bool starting = step_ < start_steps;
+  const Eigen::Index column = std::min<Eigen::Index>(static_cast<Eigen::Index>(step_ - (starting ? 0 : start_steps)),
+                                                     reference_.q_desired.cols() - 1);
   kinematics_.update(measurement.q, kinematics_state_);
   if (observer_) {
     // Over the periods since the last reading (more than one when commands were lost): the
@@ -150,21 +178,38 @@ void SlidingModeController::compute(const Measurement& measurement, Eigen::Ref<E
     position_jacobian_.col(j) = kinematics_state_.jacobian_base[0].block<3, 1>(0, joint);
   }
   input_.time = measurement.time - start_time_;
-  input_.q_desired = reference_.q_desired.col(column);
-  input_.dq_desired = reference_.dq_desired.col(column);
   plane_.jacobian(position_jacobian_, input_.constraint_jacobian);
   const Eigen::Vector3d force_base = kinematics_state_.rotation_base[1] * measurement.force.col(sensor_);
   input_.lambda = plane_.normal.dot(force_base);
-  input_.lambda_desired = reference_.lambda_desired.size() > 0
-                              ? reference_.lambda_desired[std::min<Eigen::Index>(column, reference_.lambda_desired.size() - 1)]
-                              : 0.0;
-  if (step_ == 0 && reference_.engage_torque.size() > 0) {
-    // The hold the device was in, plus pressing with lambda_d(t0) along the surface normal.
-    engage_command_ = reference_.engage_torque;
-    if (controller_.params().force_control) engage_command_ -= input_.constraint_jacobian * input_.lambda_desired;
-    controller_.engage(engage_command_, input_.constraint_jacobian, input_.lambda_desired, state_);
+  if (starting) {
+    input_.q_desired = start_->q_desired.col(static_cast<Eigen::Index>(step_));
+    input_.dq_desired = start_->dq_desired.col(static_cast<Eigen::Index>(step_));
+    input_.lambda_desired = 0.0;
+    // The hold the start ends in, as the drives report it (a non-finite reading counts as 0).
+    if (step_ + static_cast<std::size_t>(start_->average_steps) >= start_steps && measurement.tau_applied.allFinite()) {
+      measured_torque_sum_ += measurement.tau_applied;
+    }
+    start_->controller.update(input_, start_state_, output_);
+  } else {
+    input_.q_desired = reference_.q_desired.col(column);
+    input_.dq_desired = reference_.dq_desired.col(column);
+    input_.lambda_desired =
+        reference_.lambda_desired.size() > 0
+            ? reference_.lambda_desired[std::min<Eigen::Index>(column, reference_.lambda_desired.size() - 1)]
+            : 0.0;
+    if (step_ == start_steps && (start_ || reference_.engage_torque.size() > 0)) {
+      // The hold the device was in (given, or measured over the start's end), plus pressing with
+      // lambda_d(t0) along the surface normal.
+      if (start_) {
+        engage_command_ = measured_torque_sum_ / static_cast<double>(start_->average_steps);
+      } else {
+        engage_command_ = reference_.engage_torque;
+      }
+      if (controller_.params().force_control) engage_command_ -= input_.constraint_jacobian * input_.lambda_desired;
+      controller_.engage(engage_command_, input_.constraint_jacobian, input_.lambda_desired, state_);
+    }
+    controller_.update(input_, state_, output_);
   }
-  controller_.update(input_, state_, output_);
   tau = output_.tau;
   phi_ = plane_.value(kinematics_state_.position_base[0]);
   ++step_;

@@ -7,6 +7,8 @@
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 
+#include <array>
+#include <optional>
 #include <stdexcept>
 
 #include "exoctl/controllers.hpp"
@@ -178,6 +180,105 @@ TEST(SupervisedStep, SeedThreeCycleDoesNotAllocate) {
   EXPECT_EQ(scope.allocations(), 0u);
   EXPECT_EQ(step.safety_output()->level, exoctl::SafetyLevel::running);
   EXPECT_TRUE(step.tau_command().allFinite());
+}
+
+// The start of SlidingModeController: the law position-only along the start's reference, then the
+// task's law engaged from the mean applied torque the measurements reported over the start's end.
+TEST(SlidingModeController, StartIsPositionOnlyThenEngagesFromTheMeasuredTorque) {
+  pinocchio::Model model = exoctl::load_mjcf_model(kLExos);
+  const exoctl::SlidingModeParams gains = exoctl::testing::lexos_gains(4);
+  exoctl::SlidingModeParams start_gains = gains;
+  start_gains.force_control = false;
+  const double lambda_d = 2.5;
+  exoctl::Measurement m = lexos_measurement();
+  m.dq.setZero();
+  const Eigen::Vector4d q_task = m.q.head<4>();
+  exoctl::SlidingModeController::Reference reference{
+      q_task.replicate(1, 5), Eigen::MatrixXd::Zero(4, 5), Eigen::VectorXd::Constant(5, lambda_d), Eigen::VectorXd()};
+  // Three start steps regulating 0.01 rad away from the task's start; the mean of the last two counts.
+  const exoctl::SlidingModeController::Start start{exoctl::SlidingModeForcePosition(4, start_gains),
+                                                   (q_task + Eigen::Vector4d::Constant(0.01)).replicate(1, 3),
+                                                   Eigen::MatrixXd::Zero(4, 3), 2};
+  auto make = [&](std::optional<exoctl::SlidingModeController::Start> with) {
+    return exoctl::SlidingModeController(
+        exoctl::SlidingModeForcePosition(4, gains), exoctl::Kinematics(model, {{"end_effector"}, {"handle_sensor"}}),
+        {0, 1, 2, 3}, 0, exoctl::PlaneConstraint{Eigen::Vector3d::UnitZ(), 0.0}, reference, std::nullopt,
+        std::nullopt, std::move(with));
+  };
+  exoctl::SlidingModeController controller = make(start);
+  exoctl::SlidingModeController same_without_force = make(start);
+  // The measured force: lambda = lambda_d along the normal in the base frame, so the task's force
+  // integrals stay 0 at its t0 and its first command is the engaged hold exactly.
+  pinocchio::Data data(model);
+  pinocchio::framesForwardKinematics(model, data, m.q);
+  m.force.col(0) = data.oMf[model.getFrameId("handle_sensor")].rotation().transpose() * Eigen::Vector3d(0, 0, lambda_d);
+  exoctl::Measurement no_force = m;
+  no_force.force.setZero();
+  controller.reset(m);
+  same_without_force.reset(no_force);
+  const std::array<Eigen::Vector4d, 3> applied = {Eigen::Vector4d(9, 9, 9, 9), Eigen::Vector4d(-4.0, 11.0, -2.0, 0.5),
+                                                  Eigen::Vector4d(-6.0, 12.0, -1.0, 0.1)};
+  // The same law alone, fed the start's reference: what the start must command.
+  const exoctl::SlidingModeForcePosition start_law(4, start_gains);
+  exoctl::SlidingModeState start_state(4);
+  exoctl::SlidingModeInput start_input(4);
+  exoctl::SlidingModeOutput start_output(4);
+  start_law.reset(start_state);
+  start_input.q = q_task;
+  start_input.q_desired = start.q_desired.col(0);
+  std::array<Eigen::VectorXd, 3> tau_start, tau_start_without_force;
+  for (std::size_t k = 0; k < 3; ++k) {
+    tau_start[k].setZero(4);
+    tau_start_without_force[k].setZero(4);
+  }
+  Eigen::VectorXd tau(4);
+  {
+    NoMallocScope scope;
+    for (std::size_t k = 0; k < 3; ++k) {
+      m.time = no_force.time = static_cast<double>(k) * 3e-4;
+      m.tau_applied = no_force.tau_applied = applied[k];
+      controller.compute(m, tau_start[k]);
+      same_without_force.compute(no_force, tau_start_without_force[k]);
+    }
+    m.time = 3 * 3e-4;
+    controller.compute(m, tau);
+    EXPECT_EQ(scope.allocations(), 0u);
+  }
+  for (std::size_t k = 0; k < 3; ++k) {
+    start_input.time = static_cast<double>(k) * 3e-4;
+    start_law.update(start_input, start_state, start_output);
+    // Position-only, on the start's reference: the force reading changes nothing.
+    EXPECT_EQ(tau_start[k], tau_start_without_force[k]) << k;
+    EXPECT_LT((tau_start[k] - start_output.tau).norm(), 1e-12) << k << ": " << tau_start[k].transpose();
+  }
+  EXPECT_GT(tau_start[2].norm(), 0.1);  // the 0.01 rad error acts once S_dp has decayed a little
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J = Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nv);
+  pinocchio::computeFrameJacobian(model, data, m.q, model.getFrameId("end_effector"), pinocchio::LOCAL_WORLD_ALIGNED, J);
+  const Eigen::Vector4d j_phi = J.row(2).head<4>().transpose();
+  const Eigen::Vector4d expected = (applied[1] + applied[2]) / 2 - j_phi * lambda_d;
+  EXPECT_LT((tau - expected).norm(), 1e-3) << tau.transpose() << " / " << expected.transpose();
+}
+
+TEST(SlidingModeController, StartRejectsAForceControlledLawAndAGivenHold) {
+  pinocchio::Model model = exoctl::load_mjcf_model(kLExos);
+  const exoctl::SlidingModeParams gains = exoctl::testing::lexos_gains(4);
+  exoctl::SlidingModeParams start_gains = gains;
+  start_gains.force_control = false;
+  auto make = [&](const exoctl::SlidingModeParams& start_law, Eigen::VectorXd hold, Eigen::Index average_steps) {
+    return exoctl::SlidingModeController(
+        exoctl::SlidingModeForcePosition(4, gains), exoctl::Kinematics(model, {{"end_effector"}, {"handle_sensor"}}),
+        {0, 1, 2, 3}, 0, exoctl::PlaneConstraint{},
+        {Eigen::MatrixXd::Zero(4, 2), Eigen::MatrixXd::Zero(4, 2), Eigen::VectorXd::Zero(2), std::move(hold)},
+        std::nullopt, std::nullopt,
+        exoctl::SlidingModeController::Start{exoctl::SlidingModeForcePosition(4, start_law),
+                                             Eigen::MatrixXd::Zero(4, 3), Eigen::MatrixXd::Zero(4, 3), average_steps});
+  };
+  EXPECT_NO_THROW(make(start_gains, Eigen::VectorXd(), 3));
+  EXPECT_NO_THROW(make(start_gains, Eigen::VectorXd(), 1));
+  EXPECT_THROW(make(start_gains, Eigen::VectorXd(), 4), std::invalid_argument);
+  EXPECT_THROW(make(start_gains, Eigen::VectorXd(), 0), std::invalid_argument);
+  EXPECT_THROW(make(gains, Eigen::VectorXd(), 3), std::invalid_argument);
+  EXPECT_THROW(make(start_gains, Eigen::VectorXd::Zero(4), 3), std::invalid_argument);
 }
 
 // Seed 000 through the same step (no supervisor here: the supervisor's part is the test above).

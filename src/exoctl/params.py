@@ -273,7 +273,8 @@ KINDS = {
             "force_constant_n": F(2.5, 0.0, 100.0, "N", "constant part of lambda_d"),
             "force_amplitude_n": F(0.23, 0.0, 100.0, "N", "sinusoidal part of lambda_d"),
             "force_period_s": F(6.0, 0.01, 600.0, "s", "period of lambda_d"),
-            "settle_s": F(2.0, 0.0, 600.0, "s", "start-up excluded from the metrics"),
+            "settle_s": F(2.0, 0.0, 600.0, "s", "start-up excluded from the metrics, from where the task's law "
+                          "engages (after engage = approach's start)"),
             "initial_offset_mm": V([0.0, 0.0, 0.0], 3, -200.0, 200.0, "mm", "start away from X(t0)"),
             "position_tolerance_mm": F(1.0, 1e-6, 100.0, "mm", "band of the position convergence time"),
         },
@@ -305,9 +306,20 @@ KINDS = {
                                            "L >= |d^(n+1) q / dt^(n+1)| of Levant's differentiator [E]"),
             "velocity_observer_hz": F(10.0, 1e-6, 1e4, "Hz",
                                       "bandwidth of the model-based observer (velocity_estimate = model-observer)"),
-            "engage": S("kinematic", ("kinematic", "model-gravity"),
+            "engage": S("kinematic", ("kinematic", "model-gravity", "approach"),
                         doc="the start: kinematic presses with lambda_d along J_phi and leaves gravity to the "
-                            "law's sign integral (no model); model-gravity adds g(q0) of the plant's model"),
+                            "law's sign integral (no model); model-gravity adds g(q0) of the plant's model; "
+                            "approach starts above the surface, brings the handle onto it with the law "
+                            "position-only and engages from the applied torque measured there (no model)"),
+            "approach_clearance_mm": F(30.0, 0.0, 200.0, "mm",
+                                       "engage = approach: start this far above the surface, along its normal [E] "
+                                       "(the arm sags 12 mm before the sign integral takes up gravity)"),
+            "approach_hold_s": F(3.0, 0.0, 60.0, "s",
+                                 "engage = approach: hold there while the sign integral takes up gravity [E]"),
+            "approach_time_s": F(1.0, 0.01, 60.0, "s", "engage = approach: minimum-jerk move onto the surface [E]"),
+            "approach_dwell_s": F(0.5, 0.001, 60.0, "s",
+                                  "engage = approach: at rest on the surface; its mean applied torque is the hold "
+                                  "the task's law engages from [E]"),
             "model_mass_scale": F(1.0, 0.1, 10.0, "",
                                   "every link mass of the controller's dynamic model times this (a wrong model; "
                                   "model-observer and model-gravity only)"),

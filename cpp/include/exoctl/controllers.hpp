@@ -42,18 +42,29 @@ class PipelineController final : public Controller {
 /// of: the measurement's; a LevantDifferentiator's estimate from the encoder positions alone (no
 /// dynamic model); a VelocityObserver's estimate from the encoder positions, the torque the drives
 /// applied and the sensor's force (the robot's dynamic model).
+/// An optional start runs before the task: the same law, position-only (Sec. VI-A), from a pose in
+/// free space onto the constraint along its own reference; the task's law then engages
+/// (SlidingModeForcePosition::engage) from the mean applied torque the measurements reported over
+/// the start's last average_steps: a measured hold, no gravity model.
 class SlidingModeController final : public Controller {
  public:
+  struct Start {
+    SlidingModeForcePosition controller;    ///< position-only (force_control false), same joints and dt
+    Eigen::MatrixXd q_desired, dq_desired;  ///< actuated joints x start steps, rad, rad/s
+    Eigen::Index average_steps = 1;         ///< 1 .. start steps
+  };
   struct Reference {
     Eigen::MatrixXd q_desired, dq_desired;  ///< actuated joints x steps, rad, rad/s
     Eigen::VectorXd lambda_desired;         ///< per step, N (ignored without force control)
     Eigen::VectorXd engage_torque;          ///< actuated joints, N m: the torque before the first
                                             ///< step (SlidingModeForcePosition::engage); empty: none
+                                            ///< (must be empty with a Start: it measures the hold)
   };
   SlidingModeController(SlidingModeForcePosition controller, Kinematics kinematics,
                         std::vector<int> actuated, int sensor, PlaneConstraint plane, Reference reference,
                         std::optional<VelocityObserver> observer = std::nullopt,
-                        std::optional<LevantDifferentiator> differentiator = std::nullopt);
+                        std::optional<LevantDifferentiator> differentiator = std::nullopt,
+                        std::optional<Start> start = std::nullopt);
   void reset(const Measurement& measurement) override;
   void compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau) noexcept override;
   void declare_channels(LogLayout& layout, const std::string& prefix) const override;
@@ -78,6 +89,9 @@ class SlidingModeController final : public Controller {
   SlidingModeInput input_;
   Eigen::MatrixXd position_jacobian_;
   Eigen::VectorXd engage_command_;
+  std::optional<Start> start_;
+  SlidingModeState start_state_;
+  Eigen::VectorXd measured_torque_sum_;  // applied torque summed over the start's last average_steps, N m s/step
   double phi_ = 0;  // plane value at the task frame, m (logged)
   std::size_t step_ = 0;
   double start_time_ = 0;

@@ -322,6 +322,14 @@ def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
                      f"4.4). Joint velocity here: {velocity[config['controller']['velocity_estimate']]}. "
                      + ("The controller uses the robot's dynamic model for: " + "; ".join(uses) + "."
                         if uses else "The controller uses no dynamic model of the robot."))
+        gains = config["controller"]
+        if gains["engage"] == "approach":
+            notes.append(f"The start (no model): the handle starts {gains['approach_clearance_mm']:g} mm above the "
+                         f"surface; the law, position-only, holds it there {gains['approach_hold_s']:g} s while its "
+                         f"sign integral takes up gravity, sets it on the surface in {gains['approach_time_s']:g} s "
+                         f"and rests {gains['approach_dwell_s']:g} s; the force/position law then engages from the "
+                         f"mean applied torque measured over that rest. The task and its metrics start there, "
+                         f"{metrics['start_s']:g} s into the run.")
         if config["task"]["force_control"]:
             notes.append("Seed 003 Sec. VI-B reports force tracking with a 'physically achievable tracking "
                          "error of zero' and gives no number; targets here: force RMS <= "

@@ -120,15 +120,23 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     q0 = q_path[0]
     if start_offset.any():
         q0 = ik.solve_path(robot, "end_effector", [path[0] + start_offset], q0=q_path[0])[0]
+    start_path = approach_path(path[0] + start_offset, normal, gains, dt) if gains["engage"] == "approach" else None
+    if start_path is not None:
+        # Solved from the task's start backwards: the arm is redundant, and the start must end in q0
+        # itself, not in another posture with the same handle position.
+        q_start = ik.solve_path(robot, "end_effector", start_path[::-1], q0=q0)[::-1]
+        dq_start = np.gradient(q_start, dt, axis=0)
     plane = sim.PlaneConfig(tuple(normal), offset) if force_control else None
-    plant = sim.Plant(plant_config(config, "l-exos", q0, plane=plane))
+    # With a start above the surface the user is fitted in q0 first: the posture of a run starting there.
+    plant = sim.Plant(plant_config(config, "l-exos", q0, plane=plane) if start_path is None else
+                      plant_config(config, "l-exos", q_start[0], plane=plane, human_fit_q0=tuple(q0)))
     actuated = [i for i, j in enumerate(robot.joints) if j.actuated]
     n = len(actuated)
     lambda_desired = (sim.sinusoidal_force(task["force_constant_n"], task["force_amplitude_n"],
                                            task["force_period_s"], t)
                       if force_control else np.zeros_like(t))
-    smc = _core.SlidingModeForcePosition(n, make(
-        _core.SlidingModeParams, dt=dt, Kd=np.full(n, gains["Kd"]), alpha1=np.full(n, gains["alpha1"]),
+    smc_fields = dict(
+        dt=dt, Kd=np.full(n, gains["Kd"]), alpha1=np.full(n, gains["alpha1"]),
         gamma1=np.full(n, gains["gamma1"]), alpha2=gains["alpha2"], gamma2=gains["gamma2"],
         rho_position=gains["rho_position"], rho_force=gains["rho_force"], eta=gains["eta"],
         beta=gains["beta"], mu=gains["mu"], force_control=force_control,
@@ -136,7 +144,8 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
         time_base_generator=make(_core.TimeBaseGeneratorParams, alpha0=gains["tbg_alpha0"],
                                  delta=gains["tbg_delta"],
                                  **({"convergence_time": gains["tbg_convergence_time_s"]}
-                                    if gains["tbg_convergence_time_s"] > 0 else {}))))
+                                    if gains["tbg_convergence_time_s"] > 0 else {})))
+    smc = _core.SlidingModeForcePosition(n, make(_core.SlidingModeParams, **smc_fields))
     # The robot's dynamic model (the plant's own MJCF) in the controller: seed 003's law is
     # regressor-free, so each use is a departure from its premise, stated. model_* make it wrong.
     mass_scale, com_shift = gains["model_mass_scale"], np.array(gains["model_com_shift_mm"]) / 1000.0
@@ -156,19 +165,31 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     if gains["engage"] == "model-gravity":
         engage_torque = _core.sim.model_gravity(str(robot.mjcf_path), q0, mass_scale, com_shift)[actuated]
         model_uses.append(f"g(q0) from the plant's model for the bumpless start (engage{wrong})")
+    start = {}
+    if start_path is not None:
+        # The law itself, position-only (Sec. VI-A), brings the handle from free space onto the surface;
+        # the task's law engages from the torque the drives report over the dwell there.
+        start_smc = _core.SlidingModeForcePosition(n, make(
+            _core.SlidingModeParams, **{**smc_fields, "force_control": False, "use_time_base_generator": False}))
+        start = dict(start_controller=start_smc, start_q_desired=np.ascontiguousarray(q_start[:, actuated].T),
+                     start_dq_desired=np.ascontiguousarray(dq_start[:, actuated].T),
+                     start_average_steps=int(round(gains["approach_dwell_s"] / dt)), engage_torque=np.zeros(0))
     controller = _core.sim.SlidingModeController(
         smc, str(robot.mjcf_path), "end_effector", "handle_sensor", actuated, 0, normal, offset,
         np.ascontiguousarray(q_path[:, actuated].T), np.ascontiguousarray(dq_path[:, actuated].T),
-        lambda_desired, engage_torque=engage_torque, **estimate)
-    log, faults = execute(config, "run", plant, controller, t[-1] + dt, progress)
+        lambda_desired, **{"engage_torque": engage_torque, **estimate, **start})
+    start_s = 0.0 if start_path is None else len(start_path) * dt
+    log, faults = execute(config, "run", plant, controller, start_s + t[-1] + dt, progress)
     if log is None:
         return None
     recorded = {"run": faults}
 
     steps = len(log.time)
+    reference_path = path if start_path is None else np.vstack([start_path, path])
     position = log["task/position" if "task/position" in log else "task/position_measured"]
-    error = np.linalg.norm(position - path[:steps], axis=1)
-    settled = log.time >= task["settle_s"]
+    error = np.linalg.norm(position - reference_path[:steps], axis=1)
+    task_time = log.time - log.time[0] - start_s  # 0 when the task's law engages
+    engaged, settled = task_time >= 0, task_time >= task["settle_s"]
     metrics = {
         "position_rmse_m": float(np.sqrt(np.mean(error[settled] ** 2))),
         "position_max_error_m": float(error[settled].max()),
@@ -191,14 +212,29 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
             "constraint_max_m": float(np.abs(phi[settled]).max()),
             # Sensor noise alone exceeds the force target in single samples: converged is the 0.1 s
             # moving average of the error (its bias) staying within it.
-            "convergence_time_s": _convergence_time(log.time, np.abs(_moving_average(force_error, 0.1, dt)),
-                                                    config["targets"]["force_rmse_n"]),
+            "convergence_time_s": _convergence_time(task_time[engaged], np.abs(_moving_average(
+                force_error, 0.1, dt))[engaged], config["targets"]["force_rmse_n"]),
         })
     position_tolerance = task["position_tolerance_mm"] / 1000.0
     key = "position_convergence_time_s" if force_control else "convergence_time_s"
-    metrics[key] = _convergence_time(log.time, error, position_tolerance)
+    metrics[key] = _convergence_time(task_time[engaged], error[engaged], position_tolerance)
+    if start_path is not None:
+        metrics["start_s"] = start_s
     metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
-    return {"logs": {"run": log}, "metrics": metrics, "reference_path": path[:steps], "recorded_faults": recorded}
+    return {"logs": {"run": log}, "metrics": metrics, "reference_path": reference_path[:steps],
+            "recorded_faults": recorded}
+
+
+def approach_path(surface_point, normal, gains, dt) -> np.ndarray:
+    """The task frame's path of engage = "approach", (steps, 3) m: held approach_clearance_mm above
+    the surface point (along the normal, in free space) for approach_hold_s, a minimum-jerk move
+    of approach_time_s onto it, and approach_dwell_s at rest there."""
+    above = surface_point + normal * gains["approach_clearance_mm"] / 1000.0
+    hold = np.repeat(above[None], int(round(gains["approach_hold_s"] / dt)), axis=0)
+    move = sim.minimum_jerk(above, surface_point, gains["approach_time_s"],
+                            np.arange(int(round(gains["approach_time_s"] / dt))) * dt)[0]
+    dwell = np.repeat(surface_point[None], int(round(gains["approach_dwell_s"] / dt)), axis=0)
+    return np.vstack([hold, move, dwell])
 
 
 def _moving_average(x, window_s, dt):

@@ -125,6 +125,9 @@ def check_consistency(config: dict) -> None:
             if controller[key] != unchanged and not uses_model:
                 raise ConfigError(f"controller.{key}: the controller uses no dynamic model to make wrong (it needs "
                                   f"velocity_estimate = \"model-observer\" or engage = \"model-gravity\")")
+        if controller["engage"] == "approach" and not task["force_control"]:
+            raise ConfigError("controller.engage: \"approach\" brings the handle onto the surface of force "
+                              "control; without it (task.force_control = false) there is none")
         steps = moves(task) * int(round(task["move_time_s"] / dt))
         steps += int(round(task["hold_s"] / dt)) if task["hold_s"] > 0 else 0
         if task["settle_s"] >= (steps - 1) * dt:

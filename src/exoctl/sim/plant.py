@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 from scipy.optimize import least_squares
+from scipy.spatial.transform import Rotation
 
 from exoctl import _core, models
 from exoctl.errors import ExoctlError
@@ -125,6 +126,12 @@ class PlantConfig:
     viscous_friction: float | None = None  # N m s/rad, B_0 of seed 003 Eq. 3 (None: the MJCF damping)
     coulomb_friction: float = PLANT["coulomb_friction_nm"].default
     plane: PlaneConfig | None = None
+    # The robot posture the human arm is placed and fitted in first (None: q0): its shoulder, the
+    # rest posture of its joint springs and the hand's rotation on the handle come from there, and
+    # the fit in q0 is the nearest one that keeps that rotation. The fit of a redundant arm depends on
+    # where it starts: with this, a run that starts elsewhere (e.g. above a surface) has the user
+    # of a run starting here.
+    human_fit_q0: tuple[float, ...] | None = None
     gravity: bool = True
     seed: int = 0
 
@@ -194,7 +201,8 @@ class Plant:
         """The point the human shoulder is placed at: the robot's first joint anchor on its arm."""
         m = self.robot.mj_model
         data = mujoco.MjData(m)
-        data.qpos[:] = self._q0()
+        data.qpos[:] = self._q0() if self.config.human_fit_q0 is None else self._checked_q(
+            self.config.human_fit_q0, "human_fit_q0")
         mujoco.mj_kinematics(m, data)
         # The shoulder centre is where the first three joint axes meet; for a 3-axis shoulder the
         # anchor of the joint before the upper arm is on all of them.
@@ -222,12 +230,15 @@ class Plant:
                         mass=0.0, rgba=[0.9, 0.2, 0.2, 1])
 
     # --- initial state -----------------------------------------------------------------
+    def _checked_q(self, q, name: str) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.robot.nq,):
+            raise ExoctlError(f"{name} must have {self.robot.nq} entries, got {q.size}")
+        return q
+
     def _q0(self) -> np.ndarray:
         if self.config.q0 is not None:
-            q0 = np.asarray(self.config.q0, dtype=float)
-            if q0.shape != (self.robot.nq,):
-                raise ExoctlError(f"q0 must have {self.robot.nq} entries, got {q0.size}")
-            return q0
+            return self._checked_q(self.config.q0, "q0")
         lower, upper = self.robot.joint_lower, self.robot.joint_upper
         return np.clip(np.zeros(self.robot.nq), lower, upper)
 
@@ -235,25 +246,28 @@ class Plant:
         m, d = self.model, self.data
         self.robot_qpos = np.array([m.jnt_qposadr[self._joint(j.name)] for j in self.robot.joints])
         d.qpos[self.robot_qpos] = self._q0()
-        self.human_joints = []
+        self.human_joints, rest = [], None
         if self.config.human is not None:
             self.human_joints = [j for j in range(m.njnt)
                                  if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j).startswith(self._human_prefix)]
-            self._fit_human()
+            rest = self._fit_human()
         mujoco.mj_forward(m, d)
         self.human_rest = d.qpos[[m.jnt_qposadr[j] for j in self.human_joints]].copy()
-        # The relaxed arm's joint springs pull toward the posture it starts in.
+        if rest is not None:
+            self.human_rest = rest
+        # The relaxed arm's joint springs pull toward the posture it starts in (or is fitted in first).
         m.qpos_spring[[m.jnt_qposadr[j] for j in self.human_joints]] = self.human_rest
         if self.config.viscous_friction is not None:
             m.dof_damping[[m.jnt_dofadr[self._joint(j.name)] for j in self.robot.joints]] = \
                 self.config.viscous_friction
 
-    def _fit_human(self):
+    def _fit_human(self) -> np.ndarray | None:
         """Initial human joint angles that fit the arm into the robot.
 
         Joints named like the robot's (the EXO-UL7 and the generated arm share names and axes)
         copy the robot's angles; otherwise the hand's grip site is placed on the robot's handle
-        by least squares within the joint ranges.
+        by least squares within the joint ranges. Returns the fit in human_fit_q0 when that is set
+        (the rest posture of the arm's joint springs), else None.
         """
         m, d = self.model, self.data
         addresses = np.array([m.jnt_qposadr[j] for j in self.human_joints])
@@ -263,25 +277,48 @@ class Plant:
                  for j in self.human_joints]
         if set(names) <= set(robot_angles):
             d.qpos[addresses] = np.clip([robot_angles[n] for n in names], lower, upper)
-            return
+            return None
         hands = [c for c in self.couplings if c.human_body == "hand"]
         if not hands:
-            return
+            return None
         body = self._body(hands[0].robot_body)
         site = self._site(self._human_prefix + HUMAN_SITE["hand"])
+
+        hand = self._body(self._human_prefix + hands[0].human_body)
 
         def residual(q):
             d.qpos[addresses] = q
             mujoco.mj_kinematics(m, d)
             return d.site_xpos[site] - d.xpos[body]
 
+        def relative_rotation():  # the hand's rotation in the handle's frame: the cuff's rest rotation
+            return d.xmat[body].reshape(3, 3).T @ d.xmat[hand].reshape(3, 3)
+
+        def fit(robot_q, start, rotation=None):
+            d.qpos[self.robot_qpos] = robot_q
+            if rotation is not None:
+                # The hand on the handle as in the first fit, in position and rotation, nearest to
+                # that fit's posture (1 mm of hand error weighing as 0.1 rad of posture change).
+                def held(q):
+                    position = residual(q)  # also places the arm
+                    turn = Rotation.from_matrix(rotation.T @ relative_rotation()).as_rotvec()
+                    return np.r_[position, 0.1 * turn, 1e-2 * (q - start)]
+                start = least_squares(held, start, bounds=(lower, upper)).x
+            result = least_squares(residual, start, bounds=(lower, upper))
+            if np.linalg.norm(result.fun) > 1e-4:
+                raise ExoctlError(f"the human arm cannot reach the robot's handle "
+                                  f"({np.linalg.norm(result.fun) * 1000:.1f} mm short); check the body size")
+            return result.x
+
         # From a slightly bent arm: the straight arm is singular and sits on the elbow's bound.
         start = np.clip(np.where(np.array(names) == "elbow_flexion", 0.5, 0.0), lower, upper)
-        fit = least_squares(residual, start, bounds=(lower, upper))
-        if np.linalg.norm(fit.fun) > 1e-4:
-            raise ExoctlError(f"the human arm cannot reach the robot's handle "
-                              f"({np.linalg.norm(fit.fun) * 1000:.1f} mm short); check the body size")
-        d.qpos[addresses] = fit.x
+        rest = rotation = None
+        if self.config.human_fit_q0 is not None:
+            rest = start = fit(self._checked_q(self.config.human_fit_q0, "human_fit_q0"), start)
+            residual(rest)
+            rotation = relative_rotation()
+        d.qpos[addresses] = fit(self._q0(), start, rotation)
+        return rest
 
     # --- C++ parameters ----------------------------------------------------------------
     def _params(self):
