@@ -158,6 +158,10 @@ OUTSIDE = [
      "controller.model_com_shift_mm: the controller uses no dynamic model to make wrong"),
     ("lexos-force-position", ["task.initial_offset_mm=" + along_normal_mm(0.0501)],
      "task.initial_offset_mm: with force control the start must lie on the plane"),
+    ("lexos-force-position", ["controller.model_mass_scale=1.0001"],
+     "controller.model_mass_scale: the controller uses no dynamic model to make wrong"),
+    ("lexos-force-position", ["task.force_control=false"],
+     "controller.engage: \"approach\" brings the handle onto the surface of force control"),
     ("exoul7-admittance", ["plant.human.mode=passive"], "plant.human.mode: exoul7-admittance needs a voluntary"),
 ]
 INSIDE = [
@@ -167,7 +171,8 @@ INSIDE = [
     ("lexos-reaching", ["controller.engage=kinematic", "controller.model_mass_scale=1.0"]),
     ("lexos-reaching", ["controller.engage=kinematic", "controller.velocity_estimate=model-observer",
                         "controller.model_mass_scale=1.0001", "controller.model_com_shift_mm=[0, 0, 0.001]"]),
-    ("lexos-force-position", ["controller.model_mass_scale=1.0001"]),
+    ("lexos-force-position", ["controller.engage=model-gravity", "controller.model_mass_scale=1.0001"]),
+    ("lexos-force-position", ["task.force_control=false", "controller.engage=kinematic"]),
     ("lexos-force-position", ["task.initial_offset_mm=" + along_normal_mm(0.0499)]),
 ]
 

@@ -178,7 +178,8 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
         smc, str(robot.mjcf_path), "end_effector", "handle_sensor", actuated, 0, normal, offset,
         np.ascontiguousarray(q_path[:, actuated].T), np.ascontiguousarray(dq_path[:, actuated].T),
         lambda_desired, **{"engage_torque": engage_torque, **estimate, **start})
-    start_s = 0.0 if start_path is None else len(start_path) * dt
+    start_steps = 0 if start_path is None else len(start_path)
+    start_s = start_steps * dt
     log, faults = execute(config, "run", plant, controller, start_s + t[-1] + dt, progress)
     if log is None:
         return None
@@ -188,7 +189,7 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     reference_path = path if start_path is None else np.vstack([start_path, path])
     position = log["task/position" if "task/position" in log else "task/position_measured"]
     error = np.linalg.norm(position - reference_path[:steps], axis=1)
-    task_time = log.time - log.time[0] - start_s  # 0 when the task's law engages
+    task_time = log.time - log.time[min(start_steps, steps - 1)]  # 0 when the task's law engages
     engaged, settled = task_time >= 0, task_time >= task["settle_s"]
     metrics = {
         "position_rmse_m": float(np.sqrt(np.mean(error[settled] ** 2))),
@@ -213,7 +214,7 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
             # Sensor noise alone exceeds the force target in single samples: converged is the 0.1 s
             # moving average of the error (its bias) staying within it.
             "convergence_time_s": _convergence_time(task_time[engaged], np.abs(_moving_average(
-                force_error, 0.1, dt))[engaged], config["targets"]["force_rmse_n"]),
+                force_error[engaged], 0.1, dt)), config["targets"]["force_rmse_n"]),
         })
     position_tolerance = task["position_tolerance_mm"] / 1000.0
     key = "position_convergence_time_s" if force_control else "convergence_time_s"
