@@ -189,28 +189,29 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     reference_path = path if start_path is None else np.vstack([start_path, path])
     position = log["task/position" if "task/position" in log else "task/position_measured"]
     error = np.linalg.norm(position - reference_path[:steps], axis=1)
-    task_time = log.time - log.time[min(start_steps, steps - 1)]  # 0 when the task's law engages
+    task_time = (np.arange(steps) - start_steps) * dt  # 0 when the task's law engages
+    # A log that ends before them (an interrupted device run) has no task metrics: None.
     engaged, settled = task_time >= 0, task_time >= task["settle_s"]
     metrics = {
-        "position_rmse_m": float(np.sqrt(np.mean(error[settled] ** 2))),
-        "position_max_error_m": float(error[settled].max()),
+        "position_rmse_m": _rms(error[settled]),
+        "position_max_error_m": _peak(error[settled]),
         "interaction_force_max_n": {
             "handle_sensor": float(np.linalg.norm(log["sensors/handle_sensor/wrench_measured"][:, :3], axis=1).max())},
     }
     if "couplings/handle/wrench_on_robot" in log:
         # The force the user exerts on the handle, during the task (after the start-up transient).
         user = np.linalg.norm(log["couplings/handle/wrench_on_robot"][:, :3], axis=1)
-        metrics["user_force_max_n"] = float(user[settled].max())
-        metrics["user_force_rms_n"] = float(np.sqrt(np.mean(user[settled] ** 2)))
+        metrics["user_force_max_n"] = _peak(user[settled])
+        metrics["user_force_rms_n"] = _rms(user[settled])
         metrics["user_force_max_with_startup_n"] = float(user.max())
     if force_control:
         force_error = log["controller/lambda"] - log["controller/lambda_desired"]
         phi = log["controller/phi"]
         metrics.update({
-            "force_rmse_n": float(np.sqrt(np.mean(force_error[settled] ** 2))),
-            "force_max_error_n": float(np.abs(force_error[settled]).max()),
-            "constraint_rms_m": float(np.sqrt(np.mean(phi[settled] ** 2))),
-            "constraint_max_m": float(np.abs(phi[settled]).max()),
+            "force_rmse_n": _rms(force_error[settled]),
+            "force_max_error_n": _peak(force_error[settled]),
+            "constraint_rms_m": _rms(phi[settled]),
+            "constraint_max_m": _peak(phi[settled]),
             # Sensor noise alone exceeds the force target in single samples: converged is the 0.1 s
             # moving average of the error (its bias) staying within it.
             "convergence_time_s": _convergence_time(task_time[engaged], np.abs(_moving_average(
@@ -238,13 +239,25 @@ def approach_path(surface_point, normal, gains, dt) -> np.ndarray:
     return np.vstack([hold, move, dwell])
 
 
+def _rms(x) -> float | None:
+    return float(np.sqrt(np.mean(x ** 2))) if len(x) else None
+
+
+def _peak(x) -> float | None:
+    return float(np.abs(x).max()) if len(x) else None
+
+
 def _moving_average(x, window_s, dt):
+    if len(x) == 0:
+        return x
     n = max(1, int(round(window_s / dt)))
     return np.convolve(x, np.ones(n) / n, mode="same")
 
 
 def _convergence_time(t, error, tolerance):
     """First time after which the error stays within tolerance (None if it never does)."""
+    if len(t) == 0:
+        return None
     outside = np.nonzero(error > tolerance)[0]
     if len(outside) == 0:
         return float(t[0])
