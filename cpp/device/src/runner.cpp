@@ -138,6 +138,9 @@ LogLayout DeviceRunner::layout(const Controller& controller) const {
   out.add("link/events", 1, "bit mask of LinkEvent", "", scalar(link_events_));
   out.add("link/state_sequence", 1, "sequence number of the state used", "", scalar(state_sequence_));
   out.add("link/device_status", 1, "status word of the last state", "", scalar(device_status_));
+  out.add("link/device_round_trip_us", 1, "us, the device's round trip of the period before this cycle's state (its "
+          "state sent to the command received); NaN: none in its window, or a silent cycle", "",
+          scalar(device_round_trip_us_));
   out.add("link/hold", 1, "1: the command asked for the device's hold", "", scalar(hold_));
   return out;
 }
@@ -202,7 +205,14 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
     result.link_lost_time = 0;
     return;
   }
-  const timespec arrived = monotonic_now(), start = add_ns(arrived, -period_ns / 4);
+  const timespec arrived = monotonic_now(), origin = add_ns(arrived, -period_ns / 4);
+  // The phase lock: cycle k is scheduled at start + k period. A state is never received before
+  // the device sends it, so each one received gives an upper bound of start (its reception less
+  // its due cycle's time); start is the least of them, so a first state noticed late (a slow
+  // wake-up) does not make every later cycle late. It rises by kDriftFollowed of a period per
+  // cycle, so that it follows a device clock up to that much slower than ours.
+  constexpr std::int64_t kDriftFollowed = 10000;  // 1e-4, twice a quartz clock's tolerance [E]
+  timespec start = origin;
   int hold_left = -1;  // cycles of hold before the loop ends, -1: no stop requested
   bool reset = false;
   for (std::size_t k = 0; k < cycles && hold_left != 0; ++k) {
@@ -211,7 +221,11 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
     const timespec woke = monotonic_now();
     const std::uint32_t events = receiver_.read_cycle(add_ns(scheduled, period_ns / 2));
     const timespec got = monotonic_now();
+    start = add_ns(start, period_ns / kDriftFollowed);
+    device_round_trip_us_ = NAN;
     if (!(events & kLinkSilent)) {
+      const timespec bound = add_ns(got, -static_cast<std::int64_t>(receiver_.due_cycle()) * period_ns - period_ns / 4);
+      if (after(start, bound)) start = bound;
       const StatePacket& state = receiver_.state();
       measurement_.time = static_cast<double>(state.device_time_ns) * 1e-9;
       measurement_.q = state.q;
@@ -220,10 +234,11 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
       measurement_.torque = state.wrench.bottomRows<3>();
       measurement_.tau_applied = state.tau_applied;
       device_status_ = state.status;
+      device_round_trip_us_ = state.round_trip * 1e6;
       state_sequence_ = state.sequence;
       ++sensor_counter_;
     }
-    cycle_time_ = static_cast<double>(ns_between(start, woke)) * 1e-9;
+    cycle_time_ = static_cast<double>(ns_between(origin, woke)) * 1e-9;
     if (!receiver_.has_state()) {  // nothing valid yet: no command until there is a state
       result.cycles = k + 1;
       continue;
