@@ -15,11 +15,14 @@ from exoctl import cli, scenarios
 # A short L-Exos force/position run: 1.3 s of reaching at 0.3 ms.
 # 1 s moves: faster than the scenario's differentiator (L = 1 rad/s^2) follows, so these device
 # runs take the model-based observer's velocity.
-# One 2 s move: with 1 s moves and a 1 s force period the handle bounces on the surface at 0.6 s
-# (a 48,000 N m/s torque command the supervisor limits), which the scenario's defaults do not
-# survive: a force_jump safe stop (BENCHMARKS.md, issue 14).
-LEXOS = ["task.repetitions=1", "task.move_time_s=2.0", "task.hold_s=0.3", "task.settle_s=0.5",
-         "task.force_period_s=2.0", "controller.velocity_estimate=model-observer"]
+# 1.3 s of real time with the earlier defaults, mu = 10 and the start from g(q0): the scenario's
+# model-free start adds 4.5 s, and longer real-time runs meet more of this VM's stalls (20 % of
+# the cycles late under load, a safe stop); with mu = 30 these fast moves, which bounce the handle,
+# end in a force-jump safe stop (BENCHMARKS.md, issue 14). The start itself runs on the device in
+# test_ctrl_c_ends_the_run_through_the_hold_and_keeps_the_log.
+LEXOS = ["task.repetitions=1", "task.move_time_s=1.0", "task.hold_s=0.3", "task.settle_s=0.5",
+         "task.force_period_s=1.0", "controller.velocity_estimate=model-observer",
+         "controller.engage=model-gravity", "controller.mu=10"]
 EXO = ["task.methods=['pid-admittance']", "task.move_time_s=0.6", "task.hold_s=0.2"]
 
 
@@ -70,7 +73,7 @@ def test_lexos_on_the_device_sim_matches_the_simulation(tmp_path, capsys):
         assert within(metrics[key], simulated[key], 0.25), (key, metrics[key], simulated[key])
     # A sign error in the force law drives lambda away from 2.5 N by far more than half of it.
     assert metrics["force_rmse_n"] < 0.5 * 2.5
-    cycles = round((metrics["start_s"] + 2.3) / 0.0003)  # the model-free start, a hold of 0.3 s and one 2 s move
+    cycles = round(1.3 / 0.0003)  # one move of 1 s and a hold of 0.3 s
     assert metrics["loop"]["cycles"] == cycles
     assert metrics["link"]["received"] >= cycles - 50 and not metrics["link"]["lost_link"]
     assert metrics["device"]["url"] == url and metrics["device"]["protocol_version"] == 2

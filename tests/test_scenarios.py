@@ -118,8 +118,8 @@ def test_lexos_force_position_runs_clean_under_the_supervisor(tmp_path):
 def test_lexos_force_position_short(tmp_path):
     # The default, no dynamic model anywhere: Levant's differentiator for the velocity, and the
     # start above the surface, set on it by the law position-only, engaged from the measured
-    # applied torque (4.5 s before the task). These 11 s of task gave force RMS 0.0420 N and
-    # position RMS 0.080 mm; a sign error in the differentiator, the law or the engaged hold loses
+    # applied torque (4.5 s before the task). These 11 s of task gave force RMS 0.0424 N and
+    # position RMS 0.075 mm; a sign error in the differentiator, the law or the engaged hold loses
     # the surface (metres, a safe stop).
     out, m = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=2")
     assert m["faults"] == [] and m["supervisor_final_level"] == {"run": "running"}
@@ -140,7 +140,7 @@ def test_lexos_force_position_short(tmp_path):
 
 def test_lexos_force_position_short_with_the_model_observer_and_the_model_gravity_start(tmp_path):
     # The model-based options, labelled as such: the observer on the plant's own model and the
-    # start on the surface holding g(q0). 0.0294 N over these 11 s; no start before the task.
+    # start on the surface holding g(q0). 0.0296 N over these 11 s; no start before the task.
     out, m = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=2",
                           "controller.velocity_estimate=model-observer", "controller.engage=model-gravity")
     assert m["faults"] == [] and 0 < m["force_rmse_n"] <= 0.035 and m["position_rmse_m"] < 0.0001

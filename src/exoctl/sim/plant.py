@@ -283,7 +283,6 @@ class Plant:
             return None
         body = self._body(hands[0].robot_body)
         site = self._site(self._human_prefix + HUMAN_SITE["hand"])
-
         hand = self._body(self._human_prefix + hands[0].human_body)
 
         def residual(q):
@@ -315,7 +314,7 @@ class Plant:
         rest = rotation = None
         if self.config.human_fit_q0 is not None:
             rest = start = fit(self._checked_q(self.config.human_fit_q0, "human_fit_q0"), start)
-            residual(rest)
+            residual(rest)  # the arm placed in that fit, to read its hand's rotation on the handle
             rotation = relative_rotation()
         d.qpos[addresses] = fit(self._q0(), start, rotation)
         return rest
