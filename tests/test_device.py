@@ -15,8 +15,14 @@ from exoctl import cli, scenarios
 # A short L-Exos force/position run: 1.3 s of reaching at 0.3 ms.
 # 1 s moves: faster than the scenario's differentiator (L = 1 rad/s^2) follows, so these device
 # runs take the model-based observer's velocity.
+# 1.3 s of real time with the earlier defaults, mu = 10 and the start from g(q0): the scenario's
+# model-free start adds 4.5 s, and longer real-time runs meet more of this VM's stalls (20 % of
+# the cycles late under load, a safe stop); with mu = 30 these fast moves, which bounce the handle,
+# end in a force-jump safe stop (BENCHMARKS.md, issue 14). The start itself runs on the device in
+# test_ctrl_c_ends_the_run_through_the_hold_and_keeps_the_log.
 LEXOS = ["task.repetitions=1", "task.move_time_s=1.0", "task.hold_s=0.3", "task.settle_s=0.5",
-         "task.force_period_s=1.0", "controller.velocity_estimate=model-observer"]
+         "task.force_period_s=1.0", "controller.velocity_estimate=model-observer",
+         "controller.engage=model-gravity", "controller.mu=10"]
 EXO = ["task.methods=['pid-admittance']", "task.move_time_s=0.6", "task.hold_s=0.2"]
 
 
