@@ -138,7 +138,7 @@ LogLayout DeviceRunner::layout(const Controller& controller) const {
   out.add("link/events", 1, "bit mask of LinkEvent", "", scalar(link_events_));
   out.add("link/state_sequence", 1, "sequence number of the state used", "", scalar(state_sequence_));
   out.add("link/device_status", 1, "status word of the last state", "", scalar(device_status_));
-  out.add("link/device_round_trip_us", 1, "us, the device's round trip of the period before this cycle's state (its "
+  out.add("link/device_round_trip_us", 1, "us, the device's round trip of the period before the state used (its "
           "state sent to the command received); NaN: none in its window, or a silent cycle", "",
           scalar(device_round_trip_us_));
   out.add("link/hold", 1, "1: the command asked for the device's hold", "", scalar(hold_));
