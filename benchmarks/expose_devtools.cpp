@@ -181,12 +181,7 @@ nb::dict fuzz_report(const SafetySupervisor& s, std::uint64_t inputs, std::uint6
   for (int k = 0; k < 4; ++k) levels[level_name(static_cast<SafetyLevel>(k))] = r.per_level[k];
   d["per_level"] = levels;
   nb::dict violations;
-  violations["non_finite_torque"] = r.non_finite_torque;
-  violations["torque_over_limit"] = r.torque_over_limit;
-  violations["emergency_torque"] = r.emergency_torque;
-  violations["level_fell"] = r.level_fell;
-  violations["fault_in_running"] = r.fault_in_running;
-  violations["unrecorded_fault"] = r.unrecorded_fault;
+  for (const fuzz::Guarantee& g : fuzz::kGuarantees) violations[g.name] = r.*g.violations;
   d["violations"] = violations;
   return d;
 }

@@ -33,10 +33,26 @@ struct FuzzReport {
   std::uint64_t level_fell = 0;            ///< the level went down without reset()
   std::uint64_t fault_in_running = 0;      ///< a fault active while the output says running
   std::uint64_t unrecorded_fault = 0;      ///< a kind became active and the ring did not grow
-  std::uint64_t violations() const {
-    return non_finite_torque + torque_over_limit + emergency_torque + level_fell + fault_in_running + unrecorded_fault;
-  }
+  std::uint64_t violations() const;
 };
+
+/// The guarantees by name, each with its violation counter: the one list that the sum, the
+/// report of `exoctl safety fuzz` and the tests read.
+struct Guarantee {
+  const char* name;
+  std::uint64_t FuzzReport::*violations;
+};
+inline constexpr Guarantee kGuarantees[] = {
+    {"non_finite_torque", &FuzzReport::non_finite_torque}, {"torque_over_limit", &FuzzReport::torque_over_limit},
+    {"emergency_torque", &FuzzReport::emergency_torque},   {"level_fell", &FuzzReport::level_fell},
+    {"fault_in_running", &FuzzReport::fault_in_running},   {"unrecorded_fault", &FuzzReport::unrecorded_fault},
+};
+
+inline std::uint64_t FuzzReport::violations() const {
+  std::uint64_t total = 0;
+  for (const Guarantee& g : kGuarantees) total += this->*g.violations;
+  return total;
+}
 
 class SupervisedStepFuzz {
  public:

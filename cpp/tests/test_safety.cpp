@@ -4,9 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "exoctl/safety.hpp"
 #include "no_malloc.hpp"
@@ -59,10 +62,14 @@ exoctl::SafetyParams params() {
 struct Loop {
   explicit Loop(exoctl::SafetyParams p = params()) : supervisor(std::move(p)), in(supervisor), state(supervisor), out(supervisor) {}
   // One cycle on time: new sample, new command.
-  SafetyLevel cycle() {
+  SafetyLevel cycle() { return cycle(true, true); }
+  // One cycle on time, the sensor's sample or the command not renewed.
+  SafetyLevel cycle_without_new_sample() { return cycle(false, true); }
+  SafetyLevel cycle_without_new_command() { return cycle(true, false); }
+  SafetyLevel cycle(bool new_sample, bool new_command) {
     in.time += supervisor.params().dt;
-    ++in.sensor_counter;
-    ++in.command_counter;
+    if (new_sample) ++in.sensor_counter;
+    if (new_command) ++in.command_counter;
     supervisor.update(in, state, out);
     return out.level;
   }
@@ -104,29 +111,24 @@ void expect_refused(const exoctl::SafetyParams& p, const std::string& message) {
 }
 
 TEST(SafetySupervisor, ValidationNamesTheFieldAndNumbers) {
-  auto p = params();
-  p.joint_upper[1] = 2.5;
-  expect_refused(p, "the patient's range of motion[1] [-1, 2.5] rad must lie within the robot's [-2, 2] rad");
-  p = params();
-  p.hold_damping = Eigen::Vector3d::Ones();
-  EXPECT_THROW(exoctl::SafetySupervisor{p}, std::invalid_argument);
-  p = params();
-  p.yield_gain = -1;
-  expect_refused(p, "yield_gain must be finite and >= 0, got -1");
-  p = params();
-  p.rom_stiffness = Eigen::Vector3d::Ones();
-  EXPECT_THROW(exoctl::SafetySupervisor{p}, std::invalid_argument);
-  p = params();
-  p.brake_zone = -1;
-  expect_refused(p, "brake_zone must be >= 0, got -1");
-  p = params();
-  p.brake_damping = Eigen::Vector2d(1, -1);
-  expect_refused(p, "brake_damping[1] must be >= 0, got -1");
-  p.brake_damping = Eigen::Vector3d::Ones();
-  EXPECT_THROW(exoctl::SafetySupervisor{p}, std::invalid_argument);
-  p = params();
-  p.force_limit[0] = 0;
-  expect_refused(p, "force_limit[0] must be > 0, got 0");
+  // One change each to the valid params(), and its exact refusal.
+  using Change = std::function<void(exoctl::SafetyParams&)>;
+  const std::vector<std::pair<Change, std::string>> cases = {
+      {[](auto& p) { p.joint_upper[1] = 2.5; },
+       "the patient's range of motion[1] [-1, 2.5] rad must lie within the robot's [-2, 2] rad"},
+      {[](auto& p) { p.hold_damping = Eigen::Vector3d::Ones(); }, "hold_damping must have 2 entries, got 3"},
+      {[](auto& p) { p.yield_gain = -1; }, "yield_gain must be finite and >= 0, got -1"},
+      {[](auto& p) { p.rom_stiffness = Eigen::Vector3d::Ones(); }, "rom_stiffness must have 2 entries, got 3"},
+      {[](auto& p) { p.brake_zone = -1; }, "brake_zone must be >= 0, got -1"},
+      {[](auto& p) { p.brake_damping = Eigen::Vector2d(1, -1); }, "brake_damping[1] must be >= 0, got -1"},
+      {[](auto& p) { p.brake_damping = Eigen::Vector3d::Ones(); }, "brake_damping must have 2 entries, got 3"},
+      {[](auto& p) { p.force_limit[0] = 0; }, "force_limit[0] must be > 0, got 0"},
+  };
+  for (const auto& [change, message] : cases) {
+    auto p = params();
+    change(p);
+    expect_refused(p, message);
+  }
 }
 
 TEST(SafetySupervisor, TorqueLimitClampsAtTheExactLimitThenEscalates) {
@@ -460,15 +462,9 @@ TEST(SafetySupervisor, StaleSensorAfterExactlyStaleCycles) {
   Loop l;
   l.cycle();
   for (int k = 1; k <= 3; ++k) {  // stale_cycles = 3 updates without a new sample pass
-    l.in.time += l.supervisor.params().dt;
-    ++l.in.command_counter;
-    l.supervisor.update(l.in, l.state, l.out);
-    ASSERT_EQ(l.out.level, SafetyLevel::running) << k;
+    ASSERT_EQ(l.cycle_without_new_sample(), SafetyLevel::running) << k;
   }
-  l.in.time += l.supervisor.params().dt;
-  ++l.in.command_counter;
-  l.supervisor.update(l.in, l.state, l.out);
-  EXPECT_EQ(l.out.level, SafetyLevel::safe_stop);
+  EXPECT_EQ(l.cycle_without_new_sample(), SafetyLevel::safe_stop);
   EXPECT_TRUE(l.active(FaultKind::sensor_stale));
   EXPECT_EQ(l.state.fault(0).value, 4);
 }
@@ -476,17 +472,9 @@ TEST(SafetySupervisor, StaleSensorAfterExactlyStaleCycles) {
 TEST(SafetySupervisor, CommandLossAfterTheTimeout) {
   Loop l;
   l.cycle();
-  for (int k = 1; k <= 2; ++k) {
-    l.in.time += l.supervisor.params().dt;
-    ++l.in.sensor_counter;
-    l.supervisor.update(l.in, l.state, l.out);
-    ASSERT_EQ(l.out.level, SafetyLevel::running) << k;
-  }
-  l.in.time += l.supervisor.params().dt;
-  ++l.in.sensor_counter;
+  for (int k = 1; k <= 2; ++k) ASSERT_EQ(l.cycle_without_new_command(), SafetyLevel::running) << k;
   l.in.command_counter = 0;  // out of order counts as no new command
-  l.supervisor.update(l.in, l.state, l.out);
-  EXPECT_EQ(l.out.level, SafetyLevel::safe_stop);
+  EXPECT_EQ(l.cycle_without_new_command(), SafetyLevel::safe_stop);
   EXPECT_TRUE(l.active(FaultKind::command_loss));
 }
 
@@ -686,12 +674,8 @@ TEST(SafetySupervisor, ShortFuzzKeepsEveryGuaranteeAndReachesEveryLevel) {
   const exoctl::SafetySupervisor supervisor(p);
   const auto report = exoctl::fuzz::fuzz_supervisor(supervisor, 100000, 7);
   EXPECT_EQ(report.inputs, 100000u);
-  EXPECT_EQ(report.non_finite_torque, 0u);
-  EXPECT_EQ(report.torque_over_limit, 0u);
-  EXPECT_EQ(report.emergency_torque, 0u);
-  EXPECT_EQ(report.level_fell, 0u);
-  EXPECT_EQ(report.fault_in_running, 0u);
-  EXPECT_EQ(report.unrecorded_fault, 0u);
+  for (const exoctl::fuzz::Guarantee& g : exoctl::fuzz::kGuarantees) EXPECT_EQ(report.*g.violations, 0u) << g.name;
+  EXPECT_EQ(std::size(exoctl::fuzz::kGuarantees), 6u);  // every counter of FuzzReport's list
   EXPECT_LE(report.max_torque_ratio, 1.0);
   for (int level = 0; level < 3; ++level) EXPECT_GE(report.per_level[level], 25000u) << level;
   EXPECT_GT(report.per_level[3], 0u);
