@@ -72,11 +72,7 @@ PidAdmittance::PidAdmittance(PidAdmittanceParams params) : params_(std::move(par
   const Eigen::Index n = params_.B.size();
   params::require(n > 0, "B must have at least one axis");
   params::require_positive("dt", params_.dt);
-  params::require_size("D", params_.D, n);
-  params::require_size("M", params_.M, n);
-  params::require_positive("B", params_.B, true);
-  params::require_positive("D", params_.D, true);
-  params::require_positive("M", params_.M, true);
+  params::require_gains(n, {{"B", params_.B, true}, {"D", params_.D, true}, {"M", params_.M, true}});
   params::require_positive("derivative_cutoff_hz", params_.derivative_cutoff_hz);
   const double nyquist = 0.5 / params_.dt;
   params::require(params_.derivative_cutoff_hz < nyquist,
@@ -149,11 +145,7 @@ ImpedanceFilter::ImpedanceFilter(ImpedanceFilterParams params) : params_(std::mo
   const Eigen::Index n = params_.M.size();
   params::require(n > 0, "M must have at least one axis");
   params::require_positive("dt", params_.dt);
-  params::require_size("B", params_.B, n);
-  params::require_size("D", params_.D, n);
-  params::require_positive("M", params_.M);
-  params::require_positive("B", params_.B, true);
-  params::require_positive("D", params_.D, true);
+  params::require_gains(n, {{"M", params_.M}, {"B", params_.B, true}, {"D", params_.D, true}});
   validate_bounds(params_.bounds, n);
   phi_.resize(4, n);
   gamma_.resize(2, n);

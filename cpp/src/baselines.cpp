@@ -17,10 +17,8 @@ JointPdGravity::JointPdGravity(JointPdGravityParams params)
     : params_(std::move(params)), output_stage_(params_.torque_limit) {
   const Eigen::Index n = params_.Kp.size();
   params::require(n > 0, "Kp must have at least one joint");
-  params::require_size("Kd", params_.Kd, n);
+  params::require_gains(n, {{"Kp", params_.Kp}, {"Kd", params_.Kd}});
   params::require_size("torque_limit", params_.torque_limit, n);
-  params::require_positive("Kp", params_.Kp);
-  params::require_positive("Kd", params_.Kd);
 }
 
 void JointPdGravity::update(const JointPdGravityInput& input,
@@ -50,13 +48,8 @@ ModelImpedance::ModelImpedance(Eigen::Index joints, ModelImpedanceParams params)
       augmentation_(static_cast<Eigen::Index>(params_.task), joints, params_.augmentation),
       output_stage_(params_.torque_limit) {
   params::require_positive("dt", params_.dt);
-  params::require_size("M", params_.M, joints);
-  params::require_size("B", params_.B, joints);
-  params::require_size("D", params_.D, joints);
+  params::require_gains(joints, {{"M", params_.M}, {"B", params_.B, true}, {"D", params_.D, true}});
   params::require_size("torque_limit", params_.torque_limit, joints);
-  params::require_positive("M", params_.M);
-  params::require_positive("B", params_.B, true);
-  params::require_positive("D", params_.D, true);
 }
 
 void ModelImpedance::update(const ModelImpedanceInput& input, ModelImpedanceState& state,

@@ -40,14 +40,9 @@ TaskSpacePid::TaskSpacePid(Eigen::Index joints, TaskSpacePidParams params)
   const Eigen::Index n = coordinates();
   params::fill_if_empty(params_.integral_limit, n, std::numeric_limits<double>::infinity());
   params::require_positive("dt", params_.dt);
-  params::require_size("Kp", params_.Kp, n);
-  params::require_size("Ki", params_.Ki, n);
-  params::require_size("Kd", params_.Kd, n);
+  params::require_gains(n, {{"Kp", params_.Kp}, {"Ki", params_.Ki, true}, {"Kd", params_.Kd}});
   params::require_size("integral_limit", params_.integral_limit, n);
   params::require_size("torque_limit", params_.torque_limit, joints);
-  params::require_positive("Kp", params_.Kp);
-  params::require_positive("Ki", params_.Ki, true);
-  params::require_positive("Kd", params_.Kd);
   params::require_bound("integral_limit", params_.integral_limit);
 }
 

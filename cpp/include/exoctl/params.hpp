@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
 #include <stdexcept>
 #include <string>
 
@@ -48,6 +49,20 @@ inline void require_positive(const std::string& name, const Eigen::Ref<const Eig
             name + "[" + std::to_string(i) + "] must be " + (allow_zero ? ">= 0" : "> 0") +
                 ", got " + number(v));
   }
+}
+
+/// A per-axis gain vector of a law, for require_gains.
+struct Gain {
+  const char* name;
+  const Eigen::VectorXd& value;
+  bool allow_zero = false;  ///< >= 0 instead of > 0
+};
+
+/// Every gain has `size` entries (all sizes checked first, in order), then each entry is finite
+/// and > 0 (>= 0 where allowed).
+inline void require_gains(Eigen::Index size, std::initializer_list<Gain> gains) {
+  for (const Gain& g : gains) require_size(g.name, g.value, size);
+  for (const Gain& g : gains) require_positive(g.name, g.value, g.allow_zero);
 }
 
 /// An empty vector means "the default for every entry": it becomes `size` copies of `fill`.
