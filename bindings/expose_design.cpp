@@ -7,7 +7,6 @@
 #include <optional>
 
 #include "exoctl/certify.hpp"
-#include "exoctl/models/robot_model.hpp"
 #include "expose.hpp"
 
 namespace nb = nanobind;
@@ -34,12 +33,7 @@ void expose_design(nb::module_& m) {
       "Pointwise quantities of Theorem 1 (seed 000, Eq. 21): eigenvalues of M_x = J^-T M J^-1, "
       "k_g(q) = |(dg_x/dq) J^-1|_2 (P3), k_c(q, u) = |C_x u| (P2), max |m_ij| (Remark 1) and "
       "sigma_min(J), with J the augmented Jacobian (Eqs. 3-4) or a plain square J_1.")
-      .def(
-          "__init__",
-          [](Certifier* self, const std::string& mjcf_path, CertifierParams params) {
-            new (self) Certifier(models::load_robot_model(mjcf_path), std::move(params));
-          },
-          "mjcf_path"_a, "params"_a)
+      .def("__init__", init_from_mjcf<Certifier, CertifierParams>(), "mjcf_path"_a, "params"_a)
       .def_prop_ro("joints", &Certifier::joints)
       .def_prop_ro("augmented", &Certifier::augmented)
       .def(

@@ -5,7 +5,6 @@
 
 #include "exoctl/admittance.hpp"
 #include "exoctl/pipeline.hpp"
-#include "exoctl/models/robot_model.hpp"
 #include "expose.hpp"
 
 namespace nb = nanobind;
@@ -45,12 +44,7 @@ void expose_pipeline(nb::module_& m) {
       m, "TaskSpacePipeline",
       "Seed 000 control step: kinematics -> wrench fusion -> PID admittance -> augmented "
       "task-space PID -> saturation.")
-      .def(
-          "__init__",
-          [](TaskSpacePipeline* self, const std::string& mjcf_path, TaskSpacePipelineParams params) {
-            new (self) TaskSpacePipeline(models::load_robot_model(mjcf_path), std::move(params));
-          },
-          "mjcf_path"_a, "params"_a,
+      .def("__init__", init_from_mjcf<TaskSpacePipeline, TaskSpacePipelineParams>(), "mjcf_path"_a, "params"_a,
           "params.reference: pid_admittance (Eqs. 14-15), impedance_filter (Eq. 13) or fixed (a "
           "fixed pose: position hold, or regulation to set_target()).")
       .def("reset", &TaskSpacePipeline::reset, "q"_a, "state"_a)
