@@ -136,21 +136,20 @@ TEST(PidAdmittance, AForceTooLargeToIntegrateIsAFault) {
   }
 }
 
+void expect_refused(const exoctl::PidAdmittanceParams& p, const std::string& message) {
+  try {
+    exoctl::PidAdmittance{p};
+    FAIL() << "accepted; expected: " << message;
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), message);
+  }
+}
+
 TEST(PidAdmittance, RejectsBadParamsNamingThem) {
-  try {
-    exoctl::PidAdmittance({1e-3, Eigen::VectorXd::Ones(6), Eigen::VectorXd::Ones(5),
-                           Eigen::VectorXd::Ones(6), 20, no_bounds(6)});
-    FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(), "D must have 6 entries, got 5");
-  }
-  try {
-    exoctl::PidAdmittance({1e-3, Eigen::VectorXd::Ones(1), Eigen::VectorXd::Ones(1),
-                           Eigen::VectorXd::Ones(1), 600, no_bounds(1)});
-    FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(), "derivative_cutoff_hz must be below the Nyquist frequency 500 Hz, got 600");
-  }
+  expect_refused({1e-3, Eigen::VectorXd::Ones(6), Eigen::VectorXd::Ones(5), Eigen::VectorXd::Ones(6), 20, no_bounds(6)},
+                 "D must have 6 entries, got 5");
+  expect_refused({1e-3, Eigen::VectorXd::Ones(1), Eigen::VectorXd::Ones(1), Eigen::VectorXd::Ones(1), 600, no_bounds(1)},
+                 "derivative_cutoff_hz must be below the Nyquist frequency 500 Hz, got 600");
 }
 
 // Found by fuzzing (benchmarks/fuzz/regressions/impedance_filter): two samples of 1e308 N sum to

@@ -100,6 +100,25 @@ RunnerParams runner_params() {
   return p;
 }
 
+// The controller's side: a runner connected to the device at `port` (the handshake in the
+// constructor) driving EchoController.
+struct ControllerSide {
+  explicit ControllerSide(std::uint16_t port, RunnerParams params = runner_params(), Description expected = l_exos())
+      : runner("127.0.0.1", port, expected, kActuated, {"handle_sensor"}, std::move(params)) {}
+  RunnerResult run(std::size_t cycles) {
+    std::atomic<bool> stop{false};
+    return runner.run(controller, cycles, stop);
+  }
+  // The log's column of each channel.
+  std::map<std::string, int> columns() const {
+    std::map<std::string, int> column;
+    for (const auto& channel : runner.channels(controller)) column[channel.name] = channel.offset;
+    return column;
+  }
+  DeviceRunner runner;
+  EchoController controller;
+};
+
 // Each command lands in its period's window, but for a few at the machine's floor (a late
 // wake-up): the device then keeps the last command it has. So period k applies the answer to
 // state k, or to one older by less than the watchdog's 20 periods, never anything else.
@@ -132,27 +151,24 @@ TEST(DeviceLoop, EveryAppliedTorqueAnswersTheStateOfItsPeriodAndNeitherCycleAllo
   const std::size_t periods = 400;
   Device device(device_params(), periods);
   device.start(100, 300);
-  DeviceRunner runner("127.0.0.1", device.port(), l_exos(), kActuated, {"handle_sensor"}, runner_params());
-  EchoController controller;
-  std::atomic<bool> stop{false};
-  const RunnerResult result = runner.run(controller, periods, stop);
+  ControllerSide side(device.port());
+  const RunnerResult result = side.run(periods);
   device.join();
   EXPECT_EQ(result.cycles, periods);
-  EXPECT_EQ(controller.resets, 1);
+  EXPECT_EQ(side.controller.resets, 1);
   EXPECT_EQ(device.allocations(), 0u);  // the whole process over 200 periods of both loops
   std::size_t first = 0;
   const int in_time = periods_in_time(device, first);
   EXPECT_GE(in_time, static_cast<int>(periods - first) / 2);  // a broken phase makes every one late
-  EXPECT_EQ(runner.link().lost + runner.link().corrupt + runner.link().duplicated, 0u);
+  const LinkCounters& link = side.runner.link();
+  EXPECT_EQ(link.lost + link.corrupt + link.duplicated, 0u);
   // The runner takes the states from its first cycle on (none lost on the loopback; its first
   // cycle may read two and use the newer), and the device stops after its periods: the last few
   // may come after the runner's last cycle.
-  std::map<std::string, int> column;
-  for (const auto& channel : runner.channels(controller)) column[channel.name] = channel.offset;
-  const auto first_state = static_cast<std::size_t>(runner.log()(0, column["link/state_sequence"]));
+  const auto first_state = static_cast<std::size_t>(side.runner.log()(0, side.columns()["link/state_sequence"]));
   EXPECT_LT(first_state, 50u);
-  EXPECT_LE(runner.link().received, periods - first_state + 1);
-  EXPECT_GE(runner.link().received + 5, periods - first_state);
+  EXPECT_LE(link.received, periods - first_state + 1);
+  EXPECT_GE(link.received + 5, periods - first_state);
   EXPECT_FALSE(result.link_lost);
   EXPECT_EQ(device.endpoint().counters().watchdog_cycles, 0u);
 }
@@ -164,10 +180,8 @@ TEST(DeviceLoop, AFirstStateComingLateDoesNotMakeEveryLaterCycleLate) {
   const std::size_t periods = 200;
   Device device(device_params(), periods);
   device.start(-1, -1, 0.7 * kPeriod);
-  DeviceRunner runner("127.0.0.1", device.port(), l_exos(), kActuated, {"handle_sensor"}, runner_params());
-  EchoController controller;
-  std::atomic<bool> stop{false};
-  const RunnerResult result = runner.run(controller, periods, stop);
+  ControllerSide side(device.port());
+  const RunnerResult result = side.run(periods);
   device.join();
   std::size_t first = 0;
   const int in_time = periods_in_time(device, first);
@@ -194,10 +208,7 @@ TEST(DeviceLoop, AMismatchedControllerIsRefusedWithTheFirstDifferingField) {
   Description wrong = l_exos();
   wrong.period_ns = 300000;
   try {
-    DeviceRunner runner("127.0.0.1", device.port(), wrong, kActuated, {"handle_sensor"}, runner_params());
-    EchoController controller;
-    std::atomic<bool> stop{false};
-    runner.run(controller, 10, stop);
+    ControllerSide(device.port(), runner_params(), wrong).run(10);
     FAIL() << "no refusal";
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()), "the device at 127.0.0.1:" + std::to_string(device.port()) +
@@ -210,10 +221,7 @@ TEST(DeviceLoop, NoDeviceIsOneLineAfterTheHandshakeTimeout) {
   RunnerParams p = runner_params();
   p.handshake_timeout = 0.2;
   try {
-    DeviceRunner runner("127.0.0.1", nobody.port(), l_exos(), kActuated, {"handle_sensor"}, p);
-    EchoController controller;
-    std::atomic<bool> stop{false};
-    runner.run(controller, 10, stop);
+    ControllerSide(nobody.port(), p).run(10);
     FAIL() << "no timeout";
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()), "no device answered at udp://127.0.0.1:" + std::to_string(nobody.port()) +
@@ -231,18 +239,15 @@ TEST(DeviceLoop, ASilenceLosesTheLinkWithinItsToleranceAndTheDeviceWatchdogHolds
   dp.link.drop_duration = 0.06;
   Device device(dp, periods);
   device.start();
-  DeviceRunner runner("127.0.0.1", device.port(), l_exos(), kActuated, {"handle_sensor"}, runner_params());
-  EchoController controller;
-  std::atomic<bool> stop{false};
-  const RunnerResult result = runner.run(controller, periods, stop);
+  ControllerSide side(device.port());
+  const RunnerResult result = side.run(periods);
   device.join();
   ASSERT_TRUE(result.link_lost);
   // The silence starts with state 99 (device time 0.1 s): the runner's cycles from the one that
   // used state 98 are silent, and the 11th of them (more than the tolerance of 10) loses the link
   // and asks for the hold.
-  std::map<std::string, int> column;
-  for (const auto& channel : runner.channels(controller)) column[channel.name] = channel.offset;
-  const auto& log = runner.log();
+  std::map<std::string, int> column = side.columns();
+  const auto& log = side.runner.log();
   const auto lost = static_cast<Eigen::Index>(std::lround(result.link_lost_time / kPeriod));
   auto events = [&](Eigen::Index row) { return static_cast<std::uint32_t>(log(row, column["link/events"])); };
   ASSERT_GT(lost, 11);
@@ -258,7 +263,7 @@ TEST(DeviceLoop, ASilenceLosesTheLinkWithinItsToleranceAndTheDeviceWatchdogHolds
   // After the silence the commands return, in mode hold: the device damps, -2 dq (dq = 0 here).
   const auto& applied = device.applied();
   EXPECT_EQ(applied.back(), Eigen::VectorXd::Zero(4)) << applied.back().transpose();
-  EXPECT_EQ(runner.log().rows(), static_cast<Eigen::Index>(periods));
+  EXPECT_EQ(log.rows(), static_cast<Eigen::Index>(periods));
 }
 
 }  // namespace
