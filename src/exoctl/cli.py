@@ -13,12 +13,17 @@ from exoctl.errors import ExoctlError
 from exoctl.safety.faults import FAULT_KINDS
 
 
+def _print_listing(descriptions: dict, width: int) -> int:
+    """One line per name: the name padded to `width`, then its description."""
+    for name, description in descriptions.items():
+        print(f"{name:{width}s} {description}")
+    return 0
+
+
 def _models_list(args) -> int:
     from exoctl import models
 
-    for name, description in models.shipped().items():
-        print(f"{name:10s} {description}")
-    return 0
+    return _print_listing(models.shipped(), 10)
 
 
 def _models_show(args) -> int:
@@ -71,9 +76,7 @@ def _models_human_arm(args) -> int:
 def _scenarios(args) -> int:
     from exoctl import scenarios
 
-    for name, description in scenarios.list_scenarios().items():
-        print(f"{name:22s} {description}")
-    return 0
+    return _print_listing(scenarios.list_scenarios(), 22)
 
 
 def _scenarios_describe(args) -> int:
@@ -586,9 +589,7 @@ def _add_safety(commands) -> None:
 def _studies(args) -> int:
     from exoctl import studies
 
-    for name, description in studies.list_studies().items():
-        print(f"{name:32s} {description}")
-    return 0
+    return _print_listing(studies.list_studies(), 32)
 
 
 def _study(args) -> int:
