@@ -41,15 +41,14 @@ def test_human_arm_to_file(tmp_path):
     ],
 )
 def test_bad_input_is_one_line_and_status_2(args, message):
-    result = exoctl(*args)
-    assert_one_line_error(result, message)
+    assert_one_line_error(exoctl(*args), message)
 
 
 def test_existing_file_survives_a_failed_write(tmp_path):
     out = tmp_path / "arm.xml"
     out.write_text("keep me")
-    result = exoctl("models", "human-arm", "--height", "1.7", "--mass", "-3", "-o", str(out))
-    assert result.returncode == 2
+    assert_one_line_error(exoctl("models", "human-arm", "--height", "1.7", "--mass", "-3", "-o", str(out)),
+                          "mass_kg must be a number in [10, 300], got -3.0")
     assert out.read_text() == "keep me"
 
 

@@ -23,6 +23,12 @@ def run_admittance(admittance, forces, x0=None):
     return np.array(xs)
 
 
+def one_axis_admittance(dt, B, D, M, cutoff_hz):
+    """The Eq. (14) admittance of one axis, no bounds."""
+    return _core.PidAdmittance(make(_core.PidAdmittanceParams, dt=dt, B=np.array([B]), D=np.array([D]),
+                                    M=np.array([M]), derivative_cutoff_hz=cutoff_hz))
+
+
 def tustin(num, den, dt, u):
     b, a, _ = signal.cont2discrete((num, den), dt, method="bilinear")
     return signal.lfilter(np.ravel(b), a, u)
@@ -31,8 +37,7 @@ def tustin(num, den, dt, u):
 def test_pid_admittance_is_the_bilinear_transform_of_eq_14():
     dt, B, D, M, fc = 1e-3, 0.02, 0.3, 0.004, 15.0
     w = 2 * np.pi * fc
-    admittance = _core.PidAdmittance(make(_core.PidAdmittanceParams, dt=dt, B=np.array([B]),
-            D=np.array([D]), M=np.array([M]), derivative_cutoff_hz=fc))
+    admittance = one_axis_admittance(dt, B, D, M, fc)
     # B/s + D/s^2 + M w/(s + w) over the common denominator s^2 (s + w).
     num = [B + M * w, B * w + D, D * w]
     den = [1.0, w, 0.0, 0.0]
@@ -44,27 +49,30 @@ def test_pid_admittance_is_the_bilinear_transform_of_eq_14():
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-8 * np.abs(expected).max())
 
 
-def test_pid_admittance_ramp_matches_closed_form():
-    dt, B, D, M, fc, c = 1e-4, 0.02, 0.3, 0.004, 15.0, 2.0
-    w = 2 * np.pi * fc
-    admittance = _core.PidAdmittance(make(_core.PidAdmittanceParams, dt=dt, B=np.array([B]),
-            D=np.array([D]), M=np.array([M]), derivative_cutoff_hz=fc))
-    t = np.arange(20000) * dt
-    got = run_admittance(admittance, c * t)[:, 0]
-    expected = B * c * t**2 / 2 + D * c * t**3 / 6 + M * c * (t - (1 - np.exp(-w * t)) / w)
-    np.testing.assert_allclose(got, expected, rtol=0, atol=2e-6 * np.abs(expected).max())
-
-
-def test_pid_admittance_step_matches_closed_form():
-    dt, B, D, M, fc, F = 1e-4, 0.02, 0.3, 0.004, 15.0, 5.0
-    w = 2 * np.pi * fc
-    admittance = _core.PidAdmittance(make(_core.PidAdmittanceParams, dt=dt, B=np.array([B]),
-            D=np.array([D]), M=np.array([M]), derivative_cutoff_hz=fc))
-    t = np.arange(20000) * dt
-    got = run_admittance(admittance, np.full_like(t, F))[:, 0]
-    expected = B * F * t + D * F * t**2 / 2 + M * F * (1 - np.exp(-w * t))
+# Closed-form responses of the one-axis admittance B, D, M, derivative filter w = 2 pi fc:
+# (force f(t), x_d(t), tolerance relative to max |x_d|).
+B_1, D_1, M_1, FC_1 = 0.02, 0.3, 0.004, 15.0
+W_1 = 2 * np.pi * FC_1
+RAMP_N_S, STEP_N = 2.0, 5.0
+CLOSED_FORMS = {
+    "ramp": (lambda t: RAMP_N_S * t,
+             lambda t: RAMP_N_S * (B_1 * t**2 / 2 + D_1 * t**3 / 6 + M_1 * (t - (1 - np.exp(-W_1 * t)) / W_1)),
+             2e-6),
     # The sampled step is integrated from half a sample earlier: an O(dt) offset.
-    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-3 * np.abs(expected).max())
+    "step": (lambda t: np.full_like(t, STEP_N),
+             lambda t: STEP_N * (B_1 * t + D_1 * t**2 / 2 + M_1 * (1 - np.exp(-W_1 * t))),
+             1e-3),
+}
+
+
+@pytest.mark.parametrize("kind", CLOSED_FORMS)
+def test_pid_admittance_matches_closed_form(kind):
+    force, closed_form, tolerance = CLOSED_FORMS[kind]
+    dt = 1e-4
+    t = np.arange(20000) * dt
+    got = run_admittance(one_axis_admittance(dt, B_1, D_1, M_1, FC_1), force(t))[:, 0]
+    expected = closed_form(t)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=tolerance * np.abs(expected).max())
 
 
 def test_impedance_filter_is_the_bilinear_transform_of_eq_13():

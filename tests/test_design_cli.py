@@ -61,8 +61,7 @@ def test_sliding_mode_paper_gains():
     ],
 )
 def test_bad_input_is_one_line_and_status_2(args, message):
-    r = exoctl(*args)
-    assert_one_line_error(r, message)
+    assert_one_line_error(exoctl(*args), message)
 
 
 def test_bad_gains_file_is_one_line(tmp_path):
