@@ -14,13 +14,16 @@ from exoctl.scenarios import schema
 from cli_process import assert_one_line_error, exoctl
 
 CPP = Path(__file__).parents[1] / "cpp"
-# The core's headers, and the device runtime's (bound in _core.device).
-HEADERS = {CPP / "include" / "exoctl": _core, CPP / "device" / "include" / "exoctl" / "device": _core.device}
+# The core's headers, the device runtime's (bound in _core.device) and the simulation's (_core.sim).
+HEADERS = {CPP / "include" / "exoctl": _core, CPP / "device" / "include" / "exoctl" / "device": _core.device,
+           CPP / "sim" / "include" / "exoctl" / "sim": _core.sim}
+# The structs filled from configuration: every `struct ...Params`, and those of the plant's parts.
+PARAMS_STRUCT = r"\w*Params|ReferenceBounds|Coupling|ForceSensorModel|HumanModel"
 
 
 def params_structs():
-    """(module, struct, [field names]) of every `struct ...Params` and ReferenceBounds in the
-    headers, read from the C++ source (one member declaration a line)."""
+    """(module, struct, [field names]) of every struct of PARAMS_STRUCT in the headers, read from
+    the C++ source (one member declaration a line)."""
     found = []
     for folder, module in HEADERS.items():
         found += [(module, name, fields) for name, fields in _structs_in(folder)]
@@ -31,17 +34,48 @@ def _structs_in(folder):
     found = []
     for header in sorted(folder.glob("*.hpp")):
         text = header.read_text()
-        for match in re.finditer(r"^struct (\w*Params|ReferenceBounds) \{\n(.*?)^\};", text, re.M | re.S):
+        for match in re.finditer(rf"^struct ({PARAMS_STRUCT}) \{{\n(.*?)^\}};", text, re.M | re.S):
             fields = []
             for line in match.group(2).splitlines():
                 code = line.split("//")[0].strip()
-                if not code or code.startswith(("///", "//")):
-                    continue
-                declaration = re.match(r"^[\w:<>, ]+?\s+(\w+(?:\s*,\s*\w+)*)\s*(?:=[^;]*)?;$", code)
-                assert declaration, f"{header.name}: cannot read the member line '{code}'"
-                fields += [name.strip() for name in declaration.group(1).split(",")]
+                if code:
+                    fields += member_names(code, f"{header.name}: {match.group(1)}")
             found.append((match.group(1), fields))
     return found
+
+
+def member_names(code, where=""):
+    """The names one member declaration line declares: `Type a = f(x, y), b, c = 1;` -> a, b, c."""
+    assert code.endswith(";"), f"{where}: cannot read the member line '{code}'"
+    declarators, depth, current = [], 0, ""
+    for char in code[:-1]:
+        depth += (char in "<({[") - (char in ">)}]")
+        if char == "," and depth == 0:
+            declarators.append(current)
+            current = ""
+        else:
+            current += char
+    declarators.append(current)
+    names = []
+    for k, declarator in enumerate(declarators):
+        before_initializer = re.split(r"=|\{", declarator, maxsplit=1)[0]
+        # The first declarator follows the type: "Type name"; the others are a name alone.
+        name = re.fullmatch(r"\s*[\w:<>, ]+?\s+(\w+)\s*" if k == 0 else r"\s*(\w+)\s*", before_initializer)
+        assert name, f"{where}: cannot read the member line '{code}'"
+        names.append(name.group(1))
+    return names
+
+
+@pytest.mark.parametrize("code, names", [
+    ("double dt = 1e-3;", ["dt"]),
+    ("Eigen::VectorXd Kp, Ki, Kd;", ["Kp", "Ki", "Kd"]),
+    ("int robot_body = -1, human_body = -1;", ["robot_body", "human_body"]),
+    ("Eigen::Matrix<double, 6, 1> full_scale = Eigen::Matrix<double, 6, 1>::Constant(1e9), bias;",
+     ["full_scale", "bias"]),
+    ("std::vector<std::string> sensor_names, coupling_names;", ["sensor_names", "coupling_names"]),
+])
+def test_member_names_reads_every_declarator(code, names):
+    assert member_names(code) == names
 
 
 # Structs built only on the C++ side, from a robot model (no Python construction path).
@@ -52,7 +86,8 @@ def test_every_params_field_is_bound_by_name():
     structs = params_structs()
     assert {name for _, name, _ in structs} >= {"SlidingModeParams", "TaskSpacePidParams", "SafetyParams",
                                                 "PidAdmittanceParams", "ReferenceBounds", "RunnerParams",
-                                                "RealTimeParams", "EndpointParams"}
+                                                "RealTimeParams", "EndpointParams", "SimulationParams",
+                                                "Coupling", "ForceSensorModel", "HumanModel"}
     missing = [f"{name}.{field}" for module, name, fields in structs if name not in NOT_BOUND
                for field in fields if not hasattr(getattr(module, name, None), field)]
     assert not missing, f"C++ Params fields without a binding: {', '.join(missing)}"
