@@ -127,6 +127,25 @@ RunnerParams runner_params() {
   return p;
 }
 
+// The controller's side: a runner connected to the device at `port` (the handshake in the
+// constructor) driving EchoController.
+struct ControllerSide {
+  explicit ControllerSide(std::uint16_t port, RunnerParams params = runner_params(), Description expected = l_exos())
+      : runner("127.0.0.1", port, expected, kActuated, {"handle_sensor"}, std::move(params)) {}
+  RunnerResult run(std::size_t cycles) {
+    std::atomic<bool> stop{false};
+    return runner.run(controller, cycles, stop);
+  }
+  // The log's column of each channel.
+  std::map<std::string, int> columns() const {
+    std::map<std::string, int> column;
+    for (const auto& channel : runner.channels(controller)) column[channel.name] = channel.offset;
+    return column;
+  }
+  DeviceRunner runner;
+  EchoController controller;
+};
+
 // The longest the machine held either loop back, s: the runner's largest wake-up latency over
 // `rows` of its log, and the device's largest pacing lateness. A stall of the machine (this VM's
 // floor reaches 20 ms under load) is not the loop's doing; a test whose accounting a stall of
@@ -177,30 +196,27 @@ TEST(DeviceLoop, EveryAppliedTorqueAnswersTheStateOfItsPeriodAndNeitherCycleAllo
   const std::size_t periods = 400;
   Device device(device_params(), periods);
   device.start({100, 300});
-  DeviceRunner runner("127.0.0.1", device.port(), l_exos(), kActuated, {"handle_sensor"}, runner_params());
-  EchoController controller;
-  std::atomic<bool> stop{false};
-  const RunnerResult result = runner.run(controller, periods, stop);
+  ControllerSide side(device.port());
+  const RunnerResult result = side.run(periods);
   device.join();
   EXPECT_EQ(result.cycles, periods);
-  EXPECT_EQ(controller.resets, 1);
+  EXPECT_EQ(side.controller.resets, 1);
   EXPECT_EQ(device.allocations(), 0u);  // the whole process over 200 periods of both loops
-  if (const double stall = largest_stall(runner, controller, device); stall > 5e-3) {
+  if (const double stall = largest_stall(side.runner, side.controller, device); stall > 5e-3) {
     GTEST_SKIP() << "the machine stalled a loop for " << stall * 1e3 << " ms";
   }
   std::size_t first = 0;
   const int in_time = periods_in_time(device, first);
   EXPECT_GE(in_time, static_cast<int>(periods - first) / 2);  // a broken phase makes every one late
-  EXPECT_EQ(runner.link().lost + runner.link().corrupt + runner.link().duplicated, 0u);
+  const LinkCounters& link = side.runner.link();
+  EXPECT_EQ(link.lost + link.corrupt + link.duplicated, 0u);
   // The runner takes the states from its first cycle on (none lost on the loopback; its first
   // cycle may read a few and use the newest), each once, and the device stops after its periods:
   // the last few may come after the runner's last cycle.
-  std::map<std::string, int> column;
-  for (const auto& channel : runner.channels(controller)) column[channel.name] = channel.offset;
-  const auto first_state = static_cast<std::size_t>(runner.log()(0, column["link/state_sequence"]));
+  const auto first_state = static_cast<std::size_t>(side.runner.log()(0, side.columns()["link/state_sequence"]));
   EXPECT_LT(first_state, 50u);
-  EXPECT_LE(runner.link().received, periods);
-  EXPECT_GE(runner.link().received + 5, periods - first_state);
+  EXPECT_LE(link.received, periods);
+  EXPECT_GE(link.received + 5, periods - first_state);
   EXPECT_FALSE(result.link_lost);
   EXPECT_EQ(device.endpoint().counters().watchdog_cycles, 0u);
 }
@@ -212,12 +228,10 @@ TEST(DeviceLoop, AFirstStateComingLateDoesNotMakeEveryLaterCycleLate) {
   const std::size_t periods = 200;
   Device device(device_params(), periods);
   device.start({-1, -1, 0.7 * kPeriod});
-  DeviceRunner runner("127.0.0.1", device.port(), l_exos(), kActuated, {"handle_sensor"}, runner_params());
-  EchoController controller;
-  std::atomic<bool> stop{false};
-  const RunnerResult result = runner.run(controller, periods, stop);
+  ControllerSide side(device.port());
+  const RunnerResult result = side.run(periods);
   device.join();
-  if (const double stall = largest_stall(runner, controller, device); stall > 5e-3) {
+  if (const double stall = largest_stall(side.runner, side.controller, device); stall > 5e-3) {
     GTEST_SKIP() << "the machine stalled a loop for " << stall * 1e3 << " ms";
   }
   std::size_t first = 0;
@@ -235,18 +249,16 @@ TEST(DeviceLoop, AStallOfTheWholeMachineIsNotALostLink) {
   const std::size_t periods = 200;
   Device device(device_params(), periods);
   device.start({-1, -1, 0, 100, 0.015});
-  DeviceRunner runner("127.0.0.1", device.port(), l_exos(), kActuated, {"handle_sensor"}, runner_params());
-  EchoController controller;
-  controller.stall_at = 100;
-  controller.stall_s = 0.015 - 0.5 * kPeriod;
-  std::atomic<bool> stop{false};
-  const RunnerResult result = runner.run(controller, periods, stop);
+  ControllerSide side(device.port());
+  side.controller.stall_at = 100;
+  side.controller.stall_s = 0.015 - 0.5 * kPeriod;
+  const RunnerResult result = side.run(periods);
   device.join();
-  if (const double stall = largest_stall(runner, controller, device); stall > 0.015 + 5e-3) {
+  if (const double stall = largest_stall(side.runner, side.controller, device); stall > 0.015 + 5e-3) {
     GTEST_SKIP() << "the machine stalled a loop for " << stall * 1e3 << " ms, the test's own 15 ms included";
   }
   EXPECT_FALSE(result.link_lost);
-  EXPECT_EQ(runner.link().lost, 0u);
+  EXPECT_EQ(side.runner.link().lost, 0u);
 }
 
 TEST(DeviceLoop, TheLinkToleranceIsTheWholeCyclesOfItsTime) {
@@ -268,10 +280,7 @@ TEST(DeviceLoop, AMismatchedControllerIsRefusedWithTheFirstDifferingField) {
   Description wrong = l_exos();
   wrong.period_ns = 300000;
   try {
-    DeviceRunner runner("127.0.0.1", device.port(), wrong, kActuated, {"handle_sensor"}, runner_params());
-    EchoController controller;
-    std::atomic<bool> stop{false};
-    runner.run(controller, 10, stop);
+    ControllerSide(device.port(), runner_params(), wrong).run(10);
     FAIL() << "no refusal";
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()), "the device at 127.0.0.1:" + std::to_string(device.port()) +
@@ -284,10 +293,7 @@ TEST(DeviceLoop, NoDeviceIsOneLineAfterTheHandshakeTimeout) {
   RunnerParams p = runner_params();
   p.handshake_timeout = 0.2;
   try {
-    DeviceRunner runner("127.0.0.1", nobody.port(), l_exos(), kActuated, {"handle_sensor"}, p);
-    EchoController controller;
-    std::atomic<bool> stop{false};
-    runner.run(controller, 10, stop);
+    ControllerSide(nobody.port(), p).run(10);
     FAIL() << "no timeout";
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()), "no device answered at udp://127.0.0.1:" + std::to_string(nobody.port()) +
@@ -305,10 +311,8 @@ TEST(DeviceLoop, ASilenceLosesTheLinkWithinItsToleranceAndTheDeviceWatchdogHolds
   dp.link.drop_duration = 0.06;
   Device device(dp, periods);
   device.start();
-  DeviceRunner runner("127.0.0.1", device.port(), l_exos(), kActuated, {"handle_sensor"}, runner_params());
-  EchoController controller;
-  std::atomic<bool> stop{false};
-  const RunnerResult result = runner.run(controller, periods, stop);
+  ControllerSide side(device.port());
+  const RunnerResult result = side.run(periods);
   device.join();
   // A device that fell behind its schedule runs its silent periods faster than their time (and
   // its watchdog's time is a wall-clock one): the silence would not be the one scripted.
@@ -319,9 +323,8 @@ TEST(DeviceLoop, ASilenceLosesTheLinkWithinItsToleranceAndTheDeviceWatchdogHolds
   // The silence starts with state 99 (device time 0.1 s): the runner's cycles from the one that
   // used state 98 are silent, and the 11th of them (more than the tolerance of 10) loses the link
   // and asks for the hold.
-  std::map<std::string, int> column;
-  for (const auto& channel : runner.channels(controller)) column[channel.name] = channel.offset;
-  const auto& log = runner.log();
+  std::map<std::string, int> column = side.columns();
+  const auto& log = side.runner.log();
   auto events = [&](Eigen::Index row) { return static_cast<std::uint32_t>(log(row, column["link/events"])); };
   Eigen::Index lost = 0;
   while (lost < log.rows() && !(events(lost) & kLinkDown)) ++lost;
@@ -330,8 +333,8 @@ TEST(DeviceLoop, ASilenceLosesTheLinkWithinItsToleranceAndTheDeviceWatchdogHolds
   ASSERT_GT(lost, 11);
   // The cycle accounting below is exact: a stall of the runner of more than half a period around
   // the silence's start shifts it.
-  if (largest_stall(runner, controller, device, lost - 12, lost + 1) > 0.5 * kPeriod) {
-    GTEST_SKIP() << "the machine stalled a loop for " << largest_stall(runner, controller, device) * 1e3 << " ms";
+  if (largest_stall(side.runner, side.controller, device, lost - 12, lost + 1) > 0.5 * kPeriod) {
+    GTEST_SKIP() << "the machine stalled a loop for " << largest_stall(side.runner, side.controller, device) * 1e3 << " ms";
   }
   EXPECT_EQ(log(lost - 11, column["link/state_sequence"]), 98.0);
   EXPECT_FALSE(events(lost - 11) & kLinkSilent);
@@ -345,7 +348,7 @@ TEST(DeviceLoop, ASilenceLosesTheLinkWithinItsToleranceAndTheDeviceWatchdogHolds
   // After the silence the commands return, in mode hold: the device damps, -2 dq (dq = 0 here).
   const auto& applied = device.applied();
   EXPECT_EQ(applied.back(), Eigen::VectorXd::Zero(4)) << applied.back().transpose();
-  EXPECT_EQ(runner.log().rows(), static_cast<Eigen::Index>(periods));
+  EXPECT_EQ(log.rows(), static_cast<Eigen::Index>(periods));
 }
 
 }  // namespace
