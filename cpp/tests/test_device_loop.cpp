@@ -314,9 +314,9 @@ TEST(DeviceLoop, ASilenceLosesTheLinkWithinItsToleranceAndTheDeviceWatchdogHolds
   ControllerSide side(device.port());
   const RunnerResult result = side.run(periods);
   device.join();
-  // A device that fell behind its schedule runs its silent periods faster than their time (and
-  // its watchdog's time is a wall-clock one): the silence would not be the one scripted.
-  if (device.pacing_late_max() > 1e-3) {
+  // A device that fell behind its schedule runs its silent periods faster than their time: by
+  // more than a few ms, the silence would not be the one scripted.
+  if (device.pacing_late_max() > 5e-3) {
     GTEST_SKIP() << "the machine stalled the device for " << device.pacing_late_max() * 1e3 << " ms";
   }
   ASSERT_TRUE(result.link_lost);
@@ -344,7 +344,10 @@ TEST(DeviceLoop, ASilenceLosesTheLinkWithinItsToleranceAndTheDeviceWatchdogHolds
   EXPECT_EQ(log(lost, column["link/hold"]), 1.0);
   EXPECT_EQ(log(lost - 1, column["link/hold"]), 0.0);
   const EndpointCounters& c = device.endpoint().counters();
-  EXPECT_NEAR(c.watchdog_since, 0.1 + 0.02, 0.0015);
+  // 20 ms after the last command, in device time: a device behind its schedule by d reaches
+  // those 20 ms of wall time at a device time up to d earlier.
+  EXPECT_LE(c.watchdog_since, 0.1 + 0.02 + 0.0015);
+  EXPECT_GE(c.watchdog_since, 0.1 + 0.02 - 0.0015 - device.pacing_late_max());
   // After the silence the commands return, in mode hold: the device damps, -2 dq (dq = 0 here).
   const auto& applied = device.applied();
   EXPECT_EQ(applied.back(), Eigen::VectorXd::Zero(4)) << applied.back().transpose();
