@@ -20,9 +20,13 @@ from exoctl import cli, scenarios
 # the cycles late under load, a safe stop); with mu = 30 these fast moves, which bounce the handle,
 # end in a force-jump safe stop (BENCHMARKS.md, issue 14). The start itself runs on the device in
 # test_ctrl_c_ends_the_run_through_the_hold_and_keeps_the_log.
+# This VM preempts the real-time thread for up to ~1 ms at a time, at times in three cycles
+# running (one cycle's compute took 984 us): at 0.3 ms that is three periods in a row over 1.5 of
+# it, the supervisor's default overrun limit, and a safe stop that ends the comparison. The rule
+# has its exact-threshold tests (test_safety.cpp); here it tolerates 10 (3 ms).
 LEXOS = ["task.repetitions=1", "task.move_time_s=1.0", "task.hold_s=0.3", "task.settle_s=0.5",
          "task.force_period_s=1.0", "controller.velocity_estimate=model-observer",
-         "controller.engage=model-gravity", "controller.mu=10"]
+         "controller.engage=model-gravity", "controller.mu=10", "safety.overrun_limit=10"]
 EXO = ["task.methods=['pid-admittance']", "task.move_time_s=0.6", "task.hold_s=0.2"]
 
 

@@ -7,6 +7,7 @@
 #include <pthread.h>
 #include <sched.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <map>
@@ -33,21 +34,28 @@ const std::vector<int> kActuated{0, 1, 2, 3};  // 5 joints, 4 actuators, 1 senso
 Description l_exos() { return describe("l-exos", 5, 4, 1, 1000000); }
 
 // tau_a = 10 q_a + F_z: a torque that names the state it answers.
-// With stall_at >= 0, its cycle answering state stall_at takes stall_s longer (once).
+// With stall_at >= 0, its cycle answering state stall_at takes stall_s longer (once), and each
+// later cycle then_each_s longer.
 class EchoController : public Controller {
  public:
   int resets = 0;
   long stall_at = -1;
-  double stall_s = 0;
+  double stall_s = 0, then_each_s = 0;
   void reset(const Measurement&) override { ++resets; }
   void compute(const Measurement& m, Eigen::Ref<Eigen::VectorXd> tau) noexcept override {
     for (Eigen::Index a = 0; a < tau.size(); ++a) tau[a] = 10.0 * m.q[a] + m.force(2, 0);
     if (stall_at >= 0 && std::lround(1000 * m.q[0]) == stall_at) {
       sleep_until(add_ns(monotonic_now(), std::llround(stall_s * 1e9)));
       stall_at = -1;
+      stalled_ = true;
+    } else if (stalled_ && then_each_s > 0) {
+      sleep_until(add_ns(monotonic_now(), std::llround(then_each_s * 1e9)));
     }
   }
   void declare_channels(LogLayout&, const std::string&) const override {}
+
+ private:
+  bool stalled_ = false;
 };
 
 struct DeviceScript {
@@ -259,6 +267,46 @@ TEST(DeviceLoop, AStallOfTheWholeMachineIsNotALostLink) {
   }
   EXPECT_FALSE(result.link_lost);
   EXPECT_EQ(side.runner.link().lost, 0u);
+}
+
+// The runner late (its controller stalls 3 periods at state 100, and each later cycle computes
+// 0.6 of a period longer: a machine whose waits return late) while the device is silent for 12
+// periods from about state 101. Each late cycle's deadline is a period past the one the cycle
+// before waited out, and at least half a period past its waking: the silent cycles take about
+// 1.1 periods each, under the supervisor's overrun limit of 1.5 (a deadline a period past waking
+// made each take 1.6, three in a row a safe stop), and not less than one (the link's tolerance
+// stays a time).
+TEST(DeviceLoop, ALateRunnerFacingASilentDeviceKeepsItsPeriod) {
+  const std::size_t periods = 200;
+  EndpointParams dp = device_params();
+  dp.link.drop_at = 0.1015;
+  dp.link.drop_duration = 0.012;
+  Device device(dp, periods);
+  device.start();
+  ControllerSide side(device.port());
+  side.controller.stall_at = 100;
+  side.controller.stall_s = 3 * kPeriod;
+  side.controller.then_each_s = 0.6 * kPeriod;
+  const RunnerResult result = side.run(periods);
+  device.join();
+  if (device.pacing_late_max() > 1e-3) {
+    GTEST_SKIP() << "the machine stalled the device for " << device.pacing_late_max() * 1e3 << " ms";
+  }
+  EXPECT_FALSE(result.link_lost);
+  std::map<std::string, int> column = side.columns();
+  const auto& log = side.runner.log();
+  std::vector<double> gaps;
+  for (Eigen::Index row = 1; row < log.rows(); ++row) {
+    if (static_cast<std::uint32_t>(log(row, column["link/events"])) & kLinkSilent) {
+      gaps.push_back(log(row, column["time"]) - log(row - 1, column["time"]));
+    }
+  }
+  ASSERT_GE(gaps.size(), 6u);
+  // The median: a stall of the machine lengthens one gap or two, not most of them.
+  std::nth_element(gaps.begin(), gaps.begin() + static_cast<std::ptrdiff_t>(gaps.size() / 2), gaps.end());
+  const double median = gaps[gaps.size() / 2];
+  EXPECT_GE(median, kPeriod);
+  EXPECT_LT(median, 1.3 * kPeriod);
 }
 
 TEST(DeviceLoop, TheLinkToleranceIsTheWholeCyclesOfItsTime) {

@@ -213,6 +213,8 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
   // cycle, so that it follows a device clock up to that much slower than ours.
   constexpr std::int64_t kDriftFollowed = 10000;  // 1e-4, twice a quartz clock's tolerance [E]
   timespec start = origin;
+  timespec late_deadline{};  // the deadline a late cycle waited out: the next late cycle's chains on it
+  bool chained = false;
   int hold_left = -1;  // cycles of hold before the loop ends, -1: no stop requested
   bool reset = false;
   for (std::size_t k = 0; k < cycles && hold_left != 0; ++k) {
@@ -220,13 +222,24 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
     sleep_until(scheduled);
     const timespec woke = monotonic_now();
     // Its state until a quarter period after it is due; a cycle that wakes after that (catching up
-    // after a stall) waits up to a period from waking. After a stall of the whole machine the
-    // device catches up as the cycles do, and the silent cycles of a device that is silent still
-    // take a period each, so that the link's tolerance stays a time (cycles that ran through at
-    // once would find nothing, and count a short silence as a long one).
+    // after a stall) waits up to a period past the deadline the cycle before waited out, if it was
+    // late too, else past its own waking, and at least half a period. After a stall of the whole machine the device
+    // catches up as the cycles do, and the silent cycles of a device that is silent still take a
+    // period each, so that the link's tolerance stays a time (cycles that ran through at once
+    // would find nothing, and count a short silence as a long one). Chained deadlines keep each
+    // wait's late return from adding to the next cycle's, which would make every period longer
+    // than the supervisor's overrun limit while the device is silent.
     const timespec due_end = add_ns(scheduled, period_ns / 2);
-    const std::uint32_t events = receiver_.read_cycle(after(woke, due_end) ? add_ns(woke, period_ns) : due_end);
+    const bool late = after(woke, due_end);
+    timespec deadline = due_end;
+    if (late) {
+      deadline = add_ns(chained ? late_deadline : woke, period_ns);
+      if (after(add_ns(woke, period_ns / 2), deadline)) deadline = add_ns(woke, period_ns / 2);
+    }
+    const std::uint32_t events = receiver_.read_cycle(deadline);
     const timespec got = monotonic_now();
+    late_deadline = deadline;
+    chained = late && !after(deadline, got);
     start = add_ns(start, period_ns / kDriftFollowed);
     device_round_trip_us_ = NAN;
     if (!(events & kLinkSilent)) {
