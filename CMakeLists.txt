@@ -49,6 +49,9 @@ nanobind_add_module(_core NB_STATIC bindings/module.cpp bindings/expose_kinemati
   bindings/expose_controllers.cpp bindings/expose_pipeline.cpp bindings/expose_sim.cpp
   bindings/expose_design.cpp bindings/expose_safety.cpp bindings/expose_models.cpp bindings/expose_device.cpp)
 target_link_libraries(_core PRIVATE exoctl_core exoctl_device exoctl_sim exoctl_models)
+# C++20 for the bindings alone: Boost.PFR reads a Params struct's field names (bind_params in
+# bindings/expose.hpp) only from C++20 on; the core stays C++17.
+target_compile_features(_core PRIVATE cxx_std_20)
 # At run time pinocchio's shared libraries sit in site-packages/cmeel.prefix/lib and MuJoCo's in
 # site-packages/mujoco.
 set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib;$ORIGIN/../mujoco")

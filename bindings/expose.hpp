@@ -1,4 +1,6 @@
 #pragma once
+#include <boost/pfr/core.hpp>
+#include <boost/pfr/core_name.hpp>
 #include <nanobind/nanobind.h>
 #include <nanobind/stl/string.h>
 
@@ -24,5 +26,30 @@ auto init_from_mjcf() {
   return [](T* self, const std::string& mjcf_path, Params params) {
     new (self) T(models::load_robot_model(mjcf_path), std::move(params));
   };
+}
+
+namespace detail {
+template <typename Params, std::size_t... Field>
+void def_fields(nanobind::class_<Params>& cls, std::index_sequence<Field...>) {
+  constexpr auto names = boost::pfr::names_as_array<Params>();
+  // As def_rw does: the getter returns a reference kept alive by the struct, the setter assigns.
+  (cls.def_prop_rw(std::string(names[Field]).c_str(),
+                   [](const Params& p) -> const auto& { return boost::pfr::get<Field>(p); },
+                   [](Params& p, const boost::pfr::tuple_element_t<Field, Params>& value) {
+                     boost::pfr::get<Field>(p) = value;
+                   }),
+   ...);
+}
+}  // namespace detail
+
+/// The class of a Params struct (an aggregate): default-constructible with the C++ defaults, and
+/// every field read-write under its C++ name. Boost.PFR reads the fields and their names from the
+/// struct's declaration, so a field added to the struct needs no edit here.
+template <typename Params, typename... Extra>
+nanobind::class_<Params> bind_params(nanobind::handle scope, const char* name, const Extra&... extra) {
+  nanobind::class_<Params> cls(scope, name, extra...);
+  cls.def(nanobind::init<>());
+  detail::def_fields(cls, std::make_index_sequence<boost::pfr::tuple_size_v<Params>>{});
+  return cls;
 }
 }

@@ -1,6 +1,6 @@
-// Bindings of the controllers: each C++ Params struct bound field by field by name (def_rw), its
-// C++ defaults the only defaults; a controller is built from its Params and validates them in its
-// constructor. numpy arrays in and out, state and output objects as in C++.
+// Bindings of the controllers: each C++ Params struct bound field by field by name (bind_params),
+// its C++ defaults the only defaults; a controller is built from its Params and validates them in
+// its constructor. numpy arrays in and out, state and output objects as in C++.
 #include <nanobind/eigen/dense.h>
 #include <nanobind/stl/optional.h>
 #include <nanobind/stl/string.h>
@@ -56,11 +56,7 @@ void expose_flags(nb::module_& m) {
 }
 
 void expose_fusion(nb::module_& m) {
-  nb::class_<WrenchFusionParams>(m, "WrenchFusionParams")
-      .def(nb::init<>())
-      .def_rw("force_weights", &WrenchFusionParams::force_weights, "w_i, one per sensor, >= 0")
-      .def_rw("torque_weights", &WrenchFusionParams::torque_weights, "v_i, one per sensor, >= 0")
-      .def_rw("moment_arm", &WrenchFusionParams::moment_arm, "per sensor: add r_i x f_i to its torque");
+  bind_params<WrenchFusionParams>(m, "WrenchFusionParams");
   nb::class_<WrenchFusion>(m, "WrenchFusion",
                            "Multi-sensor wrench fusion (seed 000, Sec. III): f_0 = sum w_i R_i F_i, "
                            "tau_0 = sum v_i (R_i Gamma_i [+ r_i x R_i F_i]).")
@@ -87,33 +83,10 @@ void expose_fusion(nb::module_& m) {
 }
 
 void expose_reference_generators(nb::module_& m) {
-  nb::class_<ReferenceBounds>(m, "ReferenceBounds", "Per-axis bounds; empty vectors: no bound.")
-      .def(nb::init<>())
-      .def_rw("deadband", &ReferenceBounds::deadband, "N, >= 0")
-      .def_rw("velocity_limit", &ReferenceBounds::velocity_limit, "> 0, inf for none")
-      .def_rw("workspace_lower", &ReferenceBounds::workspace_lower, "-inf for none")
-      .def_rw("workspace_upper", &ReferenceBounds::workspace_upper, "inf for none");
-  nb::class_<PidAdmittanceParams>(m, "PidAdmittanceParams")
-      .def(nb::init<>())
-      .def_rw("dt", &PidAdmittanceParams::dt, "control period, s")
-      .def_rw("B", &PidAdmittanceParams::B, "B_a, proportional (Eq. 14), m/(N s)")
-      .def_rw("D", &PidAdmittanceParams::D, "D_a, integral, m/(N s^2)")
-      .def_rw("M", &PidAdmittanceParams::M, "M_a, derivative, m/N")
-      .def_rw("derivative_cutoff_hz", &PidAdmittanceParams::derivative_cutoff_hz,
-              "omega_c / (2 pi) of the derivative filter, Hz")
-      .def_rw("bounds", &PidAdmittanceParams::bounds);
-  nb::class_<ImpedanceFilterParams>(m, "ImpedanceFilterParams")
-      .def(nb::init<>())
-      .def_rw("dt", &ImpedanceFilterParams::dt, "control period, s")
-      .def_rw("M", &ImpedanceFilterParams::M, "M_i, N s^2/m, > 0")
-      .def_rw("B", &ImpedanceFilterParams::B, "B_i, N s/m, >= 0")
-      .def_rw("D", &ImpedanceFilterParams::D, "D_i, N/m, >= 0")
-      .def_rw("bounds", &ImpedanceFilterParams::bounds);
-  nb::class_<TimeBaseGeneratorParams>(m, "TimeBaseGeneratorParams")
-      .def(nb::init<>())
-      .def_rw("convergence_time", &TimeBaseGeneratorParams::convergence_time, "t_b, s, > 0")
-      .def_rw("alpha0", &TimeBaseGeneratorParams::alpha0, "> 0")
-      .def_rw("delta", &TimeBaseGeneratorParams::delta, "in (0, 1)");
+  bind_params<ReferenceBounds>(m, "ReferenceBounds", "Per-axis bounds; empty vectors: no bound.");
+  bind_params<PidAdmittanceParams>(m, "PidAdmittanceParams");
+  bind_params<ImpedanceFilterParams>(m, "ImpedanceFilterParams");
+  bind_params<TimeBaseGeneratorParams>(m, "TimeBaseGeneratorParams");
 
   nb::class_<ReferenceOutput>(m, "ReferenceOutput")
       .def(nb::init<Eigen::Index>(), "axes"_a)
@@ -169,28 +142,8 @@ void expose_reference_generators(nb::module_& m) {
 
 void expose_task_space(nb::module_& m) {
   nb::enum_<TaskKind>(m, "TaskKind").value("position", TaskKind::Position).value("pose", TaskKind::Pose);
-  nb::class_<AugmentedTaskSpaceParams>(m, "AugmentedTaskSpaceParams")
-      .def(nb::init<>())
-      .def_rw("b", &AugmentedTaskSpaceParams::b,
-              "n, the small vector of Eq. (4) (empty: the unit vector along the last joint)")
-      .def_rw("manipulability_threshold", &AugmentedTaskSpaceParams::manipulability_threshold,
-              "w_0, units of det(J_1 J_1^T)^(1/2)")
-      .def_rw("damping_max", &AugmentedTaskSpaceParams::damping_max, "lambda_max");
-  nb::class_<TaskSpacePidParams>(m, "TaskSpacePidParams")
-      .def(nb::init<>())
-      .def_rw("dt", &TaskSpacePidParams::dt, "control period, s")
-      .def_rw("task", &TaskSpacePidParams::task)
-      .def_rw("Kp", &TaskSpacePidParams::Kp, "one per task coordinate (incl. augmented)")
-      .def_rw("Ki", &TaskSpacePidParams::Ki)
-      .def_rw("Kd", &TaskSpacePidParams::Kd)
-      .def_rw("integral_limit", &TaskSpacePidParams::integral_limit,
-              "bound on |xi| per coordinate (empty: none)")
-      .def_rw("torque_limit", &TaskSpacePidParams::torque_limit, "per joint, N m")
-      .def_rw("force_feedthrough", &TaskSpacePidParams::force_feedthrough,
-              "Eq. (17)'s f term: subtract the user's measured wrench f_h = -f")
-      .def_rw("gravity_compensation", &TaskSpacePidParams::gravity_compensation,
-              "Eq. (25): add g_hat(q) given in the input")
-      .def_rw("augmentation", &TaskSpacePidParams::augmentation);
+  bind_params<AugmentedTaskSpaceParams>(m, "AugmentedTaskSpaceParams");
+  bind_params<TaskSpacePidParams>(m, "TaskSpacePidParams");
   nb::class_<AugmentedTaskSpaceOutput>(m, "AugmentedTaskSpaceOutput")
       .def_ro("jacobian", &AugmentedTaskSpaceOutput::jacobian)
       .def_ro("null_row", &AugmentedTaskSpaceOutput::null_row)
@@ -265,23 +218,7 @@ void expose_task_space(nb::module_& m) {
 }
 
 void expose_sliding_mode(nb::module_& m) {
-  nb::class_<SlidingModeParams>(m, "SlidingModeParams")
-      .def(nb::init<>())
-      .def_rw("dt", &SlidingModeParams::dt, "control period, s")
-      .def_rw("Kd", &SlidingModeParams::Kd, "K_d, diagonal, > 0")
-      .def_rw("alpha1", &SlidingModeParams::alpha1, "alpha_1, diagonal, > 0")
-      .def_rw("gamma1", &SlidingModeParams::gamma1, "gamma_1, diagonal, >= 0")
-      .def_rw("alpha2", &SlidingModeParams::alpha2, "alpha_2 > 0")
-      .def_rw("gamma2", &SlidingModeParams::gamma2, "gamma_2 >= 0")
-      .def_rw("rho_position", &SlidingModeParams::rho_position, "rho_0 > 0")
-      .def_rw("rho_force", &SlidingModeParams::rho_force, "rho_1 > 0")
-      .def_rw("eta", &SlidingModeParams::eta, "eta > 0")
-      .def_rw("beta", &SlidingModeParams::beta, "beta > 0")
-      .def_rw("mu", &SlidingModeParams::mu, "mu > 0, slope of tanh(mu S_qF)")
-      .def_rw("force_control", &SlidingModeParams::force_control)
-      .def_rw("use_time_base_generator", &SlidingModeParams::use_time_base_generator)
-      .def_rw("time_base_generator", &SlidingModeParams::time_base_generator)
-      .def_rw("torque_limit", &SlidingModeParams::torque_limit, "per joint, N m");
+  bind_params<SlidingModeParams>(m, "SlidingModeParams");
   nb::class_<SlidingModeState>(m, "SlidingModeState")
       .def(nb::init<Eigen::Index>(), "joints"_a)
       .def_ro("started", &SlidingModeState::started)
@@ -353,20 +290,8 @@ void expose_sliding_mode(nb::module_& m) {
 }
 
 void expose_baselines(nb::module_& m) {
-  nb::class_<JointPdGravityParams>(m, "JointPdGravityParams")
-      .def(nb::init<>())
-      .def_rw("Kp", &JointPdGravityParams::Kp, "N m/rad, > 0")
-      .def_rw("Kd", &JointPdGravityParams::Kd, "N m s/rad, > 0")
-      .def_rw("torque_limit", &JointPdGravityParams::torque_limit, "N m");
-  nb::class_<ModelImpedanceParams>(m, "ModelImpedanceParams")
-      .def(nb::init<>())
-      .def_rw("dt", &ModelImpedanceParams::dt, "control period, s")
-      .def_rw("task", &ModelImpedanceParams::task)
-      .def_rw("M", &ModelImpedanceParams::M, "target inertia per coordinate, > 0")
-      .def_rw("B", &ModelImpedanceParams::B, "target damping, >= 0")
-      .def_rw("D", &ModelImpedanceParams::D, "target stiffness, >= 0")
-      .def_rw("torque_limit", &ModelImpedanceParams::torque_limit, "N m")
-      .def_rw("augmentation", &ModelImpedanceParams::augmentation);
+  bind_params<JointPdGravityParams>(m, "JointPdGravityParams");
+  bind_params<ModelImpedanceParams>(m, "ModelImpedanceParams");
   nb::class_<JointPdGravity>(m, "JointPdGravity",
                              "Joint PD with gravity compensation: Kp (q_d - q) + Kd (dq_d - dq) + g.")
       .def(nb::init<JointPdGravityParams>(), "params"_a)

@@ -19,15 +19,7 @@ using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::R
 }
 
 void expose_design(nb::module_& m) {
-  nb::class_<CertifierParams>(m, "CertifierParams")
-      .def(nb::init<>())
-      .def_rw("frame", &CertifierParams::frame, "task frame (MJCF site, body or joint)")
-      .def_rw("task_rows", &CertifierParams::task_rows, "rows of [v; w] forming J_1: 2, 3 or 6 of 0..5")
-      .def_rw("joints", &CertifierParams::joints,
-              "velocity indices of the moving joints (n = rows or rows + 1)")
-      .def_rw("q_fixed", &CertifierParams::q_fixed, "nq, configuration of the other joints")
-      .def_rw("augmentation", &CertifierParams::augmentation, "b: Eq. (4)'s vector (empty: unit last joint)")
-      .def_rw("fd_step", &CertifierParams::fd_step, "finite-difference step in joint space, rad");
+  bind_params<CertifierParams>(m, "CertifierParams");
   nb::class_<Certifier>(
       m, "Certifier",
       "Pointwise quantities of Theorem 1 (seed 000, Eq. 21): eigenvalues of M_x = J^-T M J^-1, "

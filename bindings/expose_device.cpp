@@ -107,24 +107,8 @@ void expose_device(nb::module_& parent) {
       .def_rw("period_ns", &Description::period_ns);
   m.def("describe", &describe, "robot"_a, "joints"_a, "actuators"_a, "sensors"_a, "period_ns"_a);
 
-  nb::class_<LinkFaults>(m, "LinkFaults")
-      .def(nb::init<>())
-      .def_rw("loss", &LinkFaults::loss)
-      .def_rw("duplicate", &LinkFaults::duplicate)
-      .def_rw("reorder", &LinkFaults::reorder)
-      .def_rw("corrupt", &LinkFaults::corrupt)
-      .def_rw("delay", &LinkFaults::delay)
-      .def_rw("drop_at", &LinkFaults::drop_at)
-      .def_rw("drop_duration", &LinkFaults::drop_duration)
-      .def_rw("seed", &LinkFaults::seed);
-  nb::class_<EndpointParams>(m, "EndpointParams")
-      .def(nb::init<>())
-      .def_rw("description", &EndpointParams::description)
-      .def_rw("actuated", &EndpointParams::actuated)
-      .def_rw("watchdog", &EndpointParams::watchdog)
-      .def_rw("hold_damping", &EndpointParams::hold_damping)
-      .def_rw("command_window", &EndpointParams::command_window)
-      .def_rw("link", &EndpointParams::link);
+  bind_params<LinkFaults>(m, "LinkFaults");
+  bind_params<EndpointParams>(m, "EndpointParams");
   nb::class_<DeviceEndpoint, Controller>(m, "DeviceEndpoint")
       .def(
           "__init__",
@@ -153,20 +137,9 @@ void expose_device(nb::module_& parent) {
       },
       "run"_a, "Calls run() with SIGINT/SIGTERM setting the stop flag instead of raising.");
 
-  nb::class_<RealTimeParams>(m, "RealTimeParams")
-      .def(nb::init<>())
-      .def_rw("priority", &RealTimeParams::priority)
-      .def_rw("cpu", &RealTimeParams::cpu)
-      .def_rw("lock_memory", &RealTimeParams::lock_memory);
-  nb::class_<RunnerParams>(m, "RunnerParams")
-      .def(nb::init<>())
-      .def_rw("period", &RunnerParams::period)
-      .def_rw("realtime", &RunnerParams::realtime)
-      .def_rw("link_tolerance", &RunnerParams::link_tolerance)
-      .def("link_tolerance_cycles", [](const RunnerParams& p) { return link_tolerance_cycles(p); })
-      .def_rw("handshake_timeout", &RunnerParams::handshake_timeout)
-      .def_rw("stop_cycles", &RunnerParams::stop_cycles)
-      .def_rw("ring_rows", &RunnerParams::ring_rows);
+  bind_params<RealTimeParams>(m, "RealTimeParams");
+  bind_params<RunnerParams>(m, "RunnerParams")
+      .def("link_tolerance_cycles", [](const RunnerParams& p) { return link_tolerance_cycles(p); });
   nb::class_<RunnerResult>(m, "RunnerResult")
       .def_ro("cycles", &RunnerResult::cycles)
       .def_ro("stopped", &RunnerResult::stopped)

@@ -49,13 +49,7 @@ void with_joint_vector(const VelocityObserver& o, const nb::DRef<const Eigen::Ve
 }
 
 void expose_velocity_observer(nb::module_& m) {
-  nb::class_<VelocityObserverParams>(m, "VelocityObserverParams")
-      .def(nb::init<>())
-      .def_rw("dt", &VelocityObserverParams::dt, "control period T, s")
-      .def_rw("bandwidth_hz", &VelocityObserverParams::bandwidth_hz,
-              "f_o, the estimation error's poles, Hz; below 1 / (2 pi T)")
-      .def_rw("force_frame", &VelocityObserverParams::force_frame,
-              "frame of the 3-axis force sensor whose reading predict() takes ('' for none)");
+  bind_params<VelocityObserverParams>(m, "VelocityObserverParams");
   nb::class_<VelocityObserver>(m, "VelocityObserver",
                                "Model-based joint velocity observer (exoctl/velocity_observer.hpp): "
                                "pinocchio's ABA under the applied torque and a 3-axis force sensor's "
@@ -102,11 +96,7 @@ void require_signals(const LevantDifferentiator& d, const LevantDifferentiatorSt
 }
 
 void expose_levant_differentiator(nb::module_& m) {
-  nb::class_<LevantDifferentiatorParams>(m, "LevantDifferentiatorParams")
-      .def(nb::init<>())
-      .def_rw("dt", &LevantDifferentiatorParams::dt, "sampling period T, s")
-      .def_rw("order", &LevantDifferentiatorParams::order, "n, the highest derivative estimated, 1 .. 5")
-      .def_rw("lipschitz", &LevantDifferentiatorParams::lipschitz, "L >= |f^(n+1)|, unit of f / s^(n+1)");
+  bind_params<LevantDifferentiatorParams>(m, "LevantDifferentiatorParams");
   nb::class_<LevantDifferentiator>(m, "LevantDifferentiator",
                                    "Levant's robust exact differentiator of order n "
                                    "(exoctl/levant_differentiator.hpp), one per signal: no model of what "

@@ -29,17 +29,7 @@ void expose_pipeline(nb::module_& m) {
       .value("pid_admittance", ReferenceKind::PidAdmittance)
       .value("impedance_filter", ReferenceKind::ImpedanceFilter)
       .value("fixed", ReferenceKind::Fixed);
-  nb::class_<TaskSpacePipelineParams>(m, "TaskSpacePipelineParams")
-      .def(nb::init<>())
-      .def_rw("task_frame", &TaskSpacePipelineParams::task_frame)
-      .def_rw("sensor_frames", &TaskSpacePipelineParams::sensor_frames)
-      .def_rw("torque_reference", &TaskSpacePipelineParams::torque_reference)
-      .def_rw("fusion", &TaskSpacePipelineParams::fusion)
-      .def_rw("reference", &TaskSpacePipelineParams::reference)
-      .def_rw("admittance", &TaskSpacePipelineParams::admittance, "6 axes; with ReferenceKind.pid_admittance")
-      .def_rw("impedance_filter", &TaskSpacePipelineParams::impedance_filter,
-              "6 axes; with ReferenceKind.impedance_filter")
-      .def_rw("controller", &TaskSpacePipelineParams::controller, "task must be pose");
+  bind_params<TaskSpacePipelineParams>(m, "TaskSpacePipelineParams");
   nb::class_<TaskSpacePipeline>(
       m, "TaskSpacePipeline",
       "Seed 000 control step: kinematics -> wrench fusion -> PID admittance -> augmented "

@@ -39,40 +39,7 @@ void expose_safety(nb::module_& m) {
   for (int k = 0; k < kFaultKinds; ++k) names.append(fault_name(static_cast<FaultKind>(k)));
   m.attr("FAULT_KINDS") = names;
 
-  nb::class_<SafetyParams>(m, "SafetyParams", "Limits of the supervisor (see exoctl/safety.hpp).")
-      .def(nb::init<>())
-      .def_rw("dt", &SafetyParams::dt)
-      .def_rw("actuated", &SafetyParams::actuated)
-      .def_rw("torque_limit", &SafetyParams::torque_limit)
-      .def_rw("torque_rate_limit", &SafetyParams::torque_rate_limit)
-      .def_rw("velocity_limit", &SafetyParams::velocity_limit)
-      .def_rw("joint_lower", &SafetyParams::joint_lower)
-      .def_rw("joint_upper", &SafetyParams::joint_upper)
-      .def_rw("robot_lower", &SafetyParams::robot_lower)
-      .def_rw("robot_upper", &SafetyParams::robot_upper)
-      .def_rw("encoder_jump", &SafetyParams::encoder_jump)
-      .def_rw("force_jump", &SafetyParams::force_jump)
-      .def_rw("force_limit", &SafetyParams::force_limit)
-      .def_rw("moment_limit", &SafetyParams::moment_limit)
-      .def_rw("full_scale", &SafetyParams::full_scale)
-      .def_rw("bias_drift_limit", &SafetyParams::bias_drift_limit)
-      .def_rw("bias_time_constant", &SafetyParams::bias_time_constant)
-      .def_rw("workspace_lower", &SafetyParams::workspace_lower)
-      .def_rw("workspace_upper", &SafetyParams::workspace_upper)
-      .def_rw("stale_cycles", &SafetyParams::stale_cycles)
-      .def_rw("command_timeout_cycles", &SafetyParams::command_timeout_cycles)
-      .def_rw("overrun_tolerance", &SafetyParams::overrun_tolerance)
-      .def_rw("overrun_limit", &SafetyParams::overrun_limit)
-      .def_rw("saturation_limit", &SafetyParams::saturation_limit)
-      .def_rw("hold_damping", &SafetyParams::hold_damping)
-      .def_rw("yield_gain", &SafetyParams::yield_gain)
-      .def_rw("rom_stiffness", &SafetyParams::rom_stiffness)
-      .def_rw("brake_zone", &SafetyParams::brake_zone)
-      .def_rw("brake_damping", &SafetyParams::brake_damping)
-      .def_rw("brake_time", &SafetyParams::brake_time)
-      .def_rw("switch_time", &SafetyParams::switch_time)
-      .def_rw("holding_brake_delay", &SafetyParams::holding_brake_delay)
-      .def_rw("fault_capacity", &SafetyParams::fault_capacity);
+  bind_params<SafetyParams>(m, "SafetyParams", "Limits of the supervisor (see exoctl/safety.hpp).");
 
   nb::class_<SafetySupervisor> supervisor(m, "SafetySupervisor");
   nb::class_<SafetyInput>(m, "SafetyInput")

@@ -51,65 +51,13 @@ void expose_sim(nb::module_& parent) {
   nb::module_ m = parent.def_submodule("sim", "Human-in-the-loop MuJoCo plant and closed loop.");
   using namespace exoctl::sim;
 
-  nb::class_<Coupling>(m, "Coupling", "Zero-length spring-damper between a cuff and an arm segment.")
-      .def(nb::init<>())
-      .def_rw("robot_body", &Coupling::robot_body)
-      .def_rw("human_body", &Coupling::human_body)
-      .def_rw("robot_point", &Coupling::robot_point)
-      .def_rw("human_point", &Coupling::human_point)
-      .def_rw("stiffness", &Coupling::stiffness)
-      .def_rw("damping", &Coupling::damping)
-      .def_rw("rotational_stiffness", &Coupling::rotational_stiffness)
-      .def_rw("rotational_damping", &Coupling::rotational_damping);
-  nb::class_<ForceSensorModel>(m, "ForceSensorModel")
-      .def(nb::init<>())
-      .def_rw("force_address", &ForceSensorModel::force_address)
-      .def_rw("torque_address", &ForceSensorModel::torque_address)
-      .def_rw("full_scale", &ForceSensorModel::full_scale)
-      .def_rw("noise_std", &ForceSensorModel::noise_std)
-      .def_rw("bias", &ForceSensorModel::bias)
-      .def_rw("adc_bits", &ForceSensorModel::adc_bits)
-      .def_rw("tare", &ForceSensorModel::tare);
-  nb::class_<HumanModel>(m, "HumanModel")
-      .def(nb::init<>())
-      .def_rw("dofs", &HumanModel::dofs)
-      .def_rw("voluntary", &HumanModel::voluntary)
-      .def_rw("hand_body", &HumanModel::hand_body)
-      .def_rw("hand_point", &HumanModel::hand_point)
-      .def_rw("K_m", &HumanModel::K_m)
-      .def_rw("T_m", &HumanModel::T_m)
-      .def_rw("xi_m", &HumanModel::xi_m)
-      .def_rw("endpoint_damping", &HumanModel::endpoint_damping)
-      .def_rw("target", &HumanModel::target)
-      .def_rw("tremor_hz", &HumanModel::tremor_hz)
-      .def_rw("tremor_amplitude", &HumanModel::tremor_amplitude)
-      .def_rw("tremor_wander_hz", &HumanModel::tremor_wander_hz)
-      .def_rw("tremor_gain", &HumanModel::tremor_gain);
-  nb::class_<SimulationParams>(m, "SimulationParams")
-      .def(nb::init<>())
-      .def_rw("control_period", &SimulationParams::control_period)
-      .def_rw("robot_dofs", &SimulationParams::robot_dofs)
-      .def_rw("actuated", &SimulationParams::actuated)
-      .def_rw("couplings", &SimulationParams::couplings)
-      .def_rw("sensors", &SimulationParams::sensors)
-      .def_rw("counts_per_revolution", &SimulationParams::counts_per_revolution)
-      .def_rw("gear_ratio", &SimulationParams::gear_ratio)
-      .def_rw("velocity_cutoff_hz", &SimulationParams::velocity_cutoff_hz)
-      .def_rw("velocity_filter_order", &SimulationParams::velocity_filter_order)
-      .def_rw("coulomb_friction", &SimulationParams::coulomb_friction)
-      .def_rw("short_circuit_damping", &SimulationParams::short_circuit_damping)
-      .def_rw("holding_brake_torque", &SimulationParams::holding_brake_torque)
-      .def_rw("holding_brake_stiffness", &SimulationParams::holding_brake_stiffness)
-      .def_rw("coulomb_velocity", &SimulationParams::coulomb_velocity)
-      .def_rw("human", &SimulationParams::human)
-      .def_rw("delay_samples", &SimulationParams::delay_samples)
-      .def_rw("seed", &SimulationParams::seed)
-      .def_rw("divergence_velocity", &SimulationParams::divergence_velocity)
-      .def_rw("task_site", &SimulationParams::task_site)
-      .def_rw("sensor_names", &SimulationParams::sensor_names)
-      .def_rw("coupling_names", &SimulationParams::coupling_names);
+  bind_params<Coupling>(m, "Coupling", "Zero-length spring-damper between a cuff and an arm segment.");
+  bind_params<ForceSensorModel>(m, "ForceSensorModel");
+  bind_params<HumanModel>(m, "HumanModel");
+  bind_params<SimulationParams>(m, "SimulationParams");
 
-  nb::class_<FaultInjection> injection(m, "FaultInjection", "A fault injected while time is in [time, time + duration).");
+  auto injection = bind_params<FaultInjection>(
+      m, "FaultInjection", "A fault injected while time is in [time, time + duration).");
   nb::enum_<FaultInjection::Kind>(injection, "Kind")
       .value("sensor_nan", FaultInjection::Kind::sensor_nan)
       .value("encoder_nan", FaultInjection::Kind::encoder_nan)
@@ -121,12 +69,6 @@ void expose_sim(nb::module_& parent) {
       .value("command_loss", FaultInjection::Kind::command_loss)
       .value("loop_overrun", FaultInjection::Kind::loop_overrun)
       .value("spasm", FaultInjection::Kind::spasm);
-  injection.def(nb::init<>())
-      .def_rw("kind", &FaultInjection::kind)
-      .def_rw("time", &FaultInjection::time)
-      .def_rw("duration", &FaultInjection::duration)
-      .def_rw("param", &FaultInjection::param)
-      .def_rw("index", &FaultInjection::index);
 
   nb::class_<RunResult>(m, "RunResult")
       .def_ro("steps", &RunResult::steps)

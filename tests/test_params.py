@@ -93,6 +93,19 @@ def test_every_params_field_is_bound_by_name():
     assert not missing, f"C++ Params fields without a binding: {', '.join(missing)}"
 
 
+def test_bound_fields_are_the_structs_own():
+    """bind_params binds a field as def_rw does: a nested struct is its parent's own, not a copy,
+    and a value of the wrong type is refused."""
+    p = _core.TaskSpacePipelineParams()
+    p.admittance.bounds.deadband = np.array([0.5, 1.5])
+    p.controller.augmentation.damping_max = 0.25
+    assert p.admittance.bounds.deadband.tolist() == [0.5, 1.5]
+    assert p.controller.augmentation.damping_max == 0.25
+    assert _core.TaskSpacePipelineParams().controller.augmentation.damping_max == 0.05  # C++ default
+    with pytest.raises(TypeError):
+        p.admittance.dt = "1 ms"
+
+
 def test_make_sets_fields_by_name_and_refuses_unknown_ones():
     p = make(_core.SlidingModeParams, alpha2=7.5, mu=3.0)
     assert (p.alpha2, p.mu, p.eta) == (7.5, 3.0, 3.1)  # eta: the C++ default

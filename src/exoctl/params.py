@@ -1,8 +1,9 @@
 """Parameters: the C++ Params structs filled by field name, and every scenario parameter
 declared once.
 
-Every Params struct of the core is bound field by field (nanobind ``def_rw``); a default-constructed
-one carries the C++ defaults, the only defaults of the C++ side. ``make`` sets the named fields
+Every Params struct of the core is bound field by field by its C++ names (``bind_params`` of
+bindings/expose.hpp reads them from the struct); a default-constructed one carries the C++ defaults,
+the only defaults of the C++ side. ``make`` sets the named fields
 and refuses a name the struct does not have, so a misspelt field never passes silently.
 """
 
