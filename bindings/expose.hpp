@@ -5,6 +5,7 @@
 #include <nanobind/stl/string.h>
 
 #include <string>
+#include <string_view>
 #include <utility>
 
 #include "exoctl/models/robot_model.hpp"
@@ -51,5 +52,15 @@ nanobind::class_<Params> bind_params(nanobind::handle scope, const char* name, c
   cls.def(nanobind::init<>());
   detail::def_fields(cls, std::make_index_sequence<boost::pfr::tuple_size_v<Params>>{});
   return cls;
+}
+
+/// A dict of every field of an aggregate under its C++ name (Boost.PFR, as bind_params).
+template <typename Aggregate>
+nanobind::dict fields_as_dict(const Aggregate& value) {
+  nanobind::dict d;
+  boost::pfr::for_each_field_with_name(value, [&d](std::string_view name, const auto& field) {
+    d[std::string(name).c_str()] = field;
+  });
+  return d;
 }
 }

@@ -39,6 +39,23 @@ void require_size(const char* name, Eigen::Index got, Eigen::Index expected) {
   }
 }
 
+// q, dq, q_desired and dq_desired (n,) checked against a joint-space controller's n joints and
+// copied into a new Input of it.
+template <typename Input>
+Input joint_tracking_input(Eigen::Index n, const Vector& q, const Vector& dq, const Vector& q_desired,
+                           const Vector& dq_desired) {
+  require_size("q", q.size(), n);
+  require_size("dq", dq.size(), n);
+  require_size("q_desired", q_desired.size(), n);
+  require_size("dq_desired", dq_desired.size(), n);
+  Input in(n);
+  in.q = q;
+  in.dq = dq;
+  in.q_desired = q_desired;
+  in.dq_desired = dq_desired;
+  return in;
+}
+
 void expose_flags(nb::module_& m) {
   nb::class_<TorqueFlags>(m, "TorqueFlags", "Output-stage flags.")
       .def_ro("saturated", &TorqueFlags::saturated, "Some joint was clamped to its torque limit.")
@@ -265,21 +282,13 @@ void expose_sliding_mode(nb::module_& m) {
              const Vector& q_desired, const Vector& dq_desired, SlidingModeState& state,
              SlidingModeOutput& output, double lambda_measured, double lambda_desired,
              const OptionalVector& constraint_jacobian) {
-            const Eigen::Index n = c.joints();
-            require_size("q", q.size(), n);
-            require_size("dq", dq.size(), n);
-            require_size("q_desired", q_desired.size(), n);
-            require_size("dq_desired", dq_desired.size(), n);
-            SlidingModeInput in(n);
+            SlidingModeInput in =
+                joint_tracking_input<SlidingModeInput>(c.joints(), q, dq, q_desired, dq_desired);
             in.time = time;
-            in.q = q;
-            in.dq = dq;
-            in.q_desired = q_desired;
-            in.dq_desired = dq_desired;
             in.lambda = lambda_measured;
             in.lambda_desired = lambda_desired;
             if (constraint_jacobian) {
-              require_size("constraint_jacobian", constraint_jacobian->size(), n);
+              require_size("constraint_jacobian", constraint_jacobian->size(), c.joints());
               in.constraint_jacobian = *constraint_jacobian;
             }
             c.update(in, state, output);
@@ -299,19 +308,11 @@ void expose_baselines(nb::module_& m) {
           "update",
           [](const JointPdGravity& c, const Vector& q, const Vector& dq, const Vector& q_desired,
              const Vector& dq_desired, const Vector& gravity) {
-            const Eigen::Index n = c.joints();
-            require_size("q", q.size(), n);
-            require_size("dq", dq.size(), n);
-            require_size("q_desired", q_desired.size(), n);
-            require_size("dq_desired", dq_desired.size(), n);
-            require_size("gravity", gravity.size(), n);
-            JointPdGravityInput in(n);
-            in.q = q;
-            in.dq = dq;
-            in.q_desired = q_desired;
-            in.dq_desired = dq_desired;
+            JointPdGravityInput in =
+                joint_tracking_input<JointPdGravityInput>(c.joints(), q, dq, q_desired, dq_desired);
+            require_size("gravity", gravity.size(), c.joints());
             in.gravity = gravity;
-            JointPdGravityOutput out(n);
+            JointPdGravityOutput out(c.joints());
             c.update(in, out);
             return nb::make_tuple(out.tau, out.flags);
           },

@@ -49,17 +49,6 @@ class CatchStopSignals {
   struct sigaction previous_int_ {}, previous_term_ {};
 };
 
-nb::dict link_counters(const device::LinkCounters& c) {
-  nb::dict d;
-  d["received"] = c.received;
-  d["lost"] = c.lost;
-  d["late"] = c.late;
-  d["duplicated"] = c.duplicated;
-  d["reordered"] = c.reordered;
-  d["corrupt"] = c.corrupt;
-  return d;
-}
-
 nb::dict endpoint_counters(const device::EndpointCounters& c) {
   nb::dict d;
   d["states_sent"] = c.states_sent;
@@ -178,7 +167,7 @@ void expose_device(nb::module_& parent) {
           "controller"_a, "cycles"_a)
       .def("log", [](const DeviceRunner& r) { return Eigen::MatrixXd(r.log()); })
       .def("channels", &channel_tuples<DeviceRunner>, "controller"_a)
-      .def("link", [](const DeviceRunner& r) { return link_counters(r.link()); })
+      .def("link", [](const DeviceRunner& r) { return fields_as_dict(r.link()); })
       .def(
           "safety_faults",
           [](const DeviceRunner& r) {
