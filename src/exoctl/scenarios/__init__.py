@@ -42,7 +42,7 @@ def load(name_or_path: str, overrides: list[str] = (), faults: list[str] = ()) -
         # A scenario names its gains file from its own folder; --set controller.gains from the cwd.
         raw["controller"] = dict(raw["controller"], gains=str(path.parent / gains))
     for assignment in overrides:
-        raw = apply_override(raw, assignment)
+        apply_override(raw, assignment)
     if faults:
         from exoctl.safety import FaultSpec
 

@@ -82,18 +82,18 @@ def measured_task_position(robot, log) -> np.ndarray:
 
 
 def run_in_chunks(plant, controller, duration, progress):
-    """Run `duration` s in chunks of about a second so that the progress bar moves; one log."""
+    """Run `duration` s in chunks of about a second so that the progress bar moves; one log
+    (joined once at the end: joining each chunk to the log so far copied it again every second)."""
     dt = plant.config.control_period
     total = int(round(duration / dt))
     chunk = max(1, int(round(1.0 / dt)))
-    log, done = None, 0
+    parts, done = [], 0
     while done < total:
         steps = min(chunk, total - done)
-        part = plant.run(controller, steps * dt)
-        log = part if log is None else log.extend(part)
+        parts.append(plant.run(controller, steps * dt))
         done += steps
         progress(done / total)
-    return log
+    return sim.Log.joined(parts)
 
 
 # ----------------------------------------------------------------------------- L-Exos (seed 003)

@@ -233,8 +233,10 @@ def parse_file(path: Path) -> dict:
         raise ConfigError(f"{path}: cannot read: {e.strerror}") from None
 
 
-def apply_override(raw: dict, assignment: str) -> dict:
-    """`a.b.c=VALUE` with VALUE in TOML syntax (a bare word is taken as a string)."""
+def apply_override(raw: dict, assignment: str) -> None:
+    """`a.b.c=VALUE` with VALUE in TOML syntax (a bare word is taken as a string), set in `raw`
+    (a configuration just parsed: a study case applies ~16, and a copy of the whole for each
+    was a third of its time outside the simulation)."""
     if "=" not in assignment:
         raise ConfigError(f"--set {assignment}: expected KEY=VALUE")
     key, text = assignment.split("=", 1)
@@ -245,15 +247,13 @@ def apply_override(raw: dict, assignment: str) -> dict:
         value = tomllib.loads(f"v = {text.strip()}")["v"]
     except tomllib.TOMLDecodeError:
         value = text.strip()
-    result = copy.deepcopy(raw)
-    table = result
+    table = raw
     parts = key.split(".")
     for part in parts[:-1]:
         table = table.setdefault(part, {})
         if not isinstance(table, dict):
             raise ConfigError(f"--set {key}: {part} is not a table")
     table[parts[-1]] = value
-    return result
 
 
 def to_toml(config: dict) -> str:

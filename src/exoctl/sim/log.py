@@ -44,15 +44,17 @@ class Log:
     def time(self) -> np.ndarray:
         return self["time"]
 
-    def extend(self, other: Log) -> Log:
-        """This log followed by `other` (same channels)."""
-        channels = {name: Channel(np.concatenate([ch.data, other.channels[name].data]), ch.unit, ch.frame)
-                    for name, ch in self.channels.items()}
-        attributes = dict(other.attributes)
-        attributes["steps"] = int(self.attributes.get("steps", 0)) + int(other.attributes.get("steps", 0))
-        attributes["wall_time_s"] = (float(self.attributes.get("wall_time_s", 0.0))
-                                     + float(other.attributes.get("wall_time_s", 0.0)))
-        return Log(channels, attributes)
+    @classmethod
+    def joined(cls, parts: list[Log]) -> Log:
+        """The logs `parts` (same channels) one after another, in one copy; the attributes of the
+        last, with the steps and wall times summed."""
+        first = parts[0]
+        channels = {name: Channel(np.concatenate([part.channels[name].data for part in parts]), ch.unit, ch.frame)
+                    for name, ch in first.channels.items()}
+        attributes = dict(parts[-1].attributes)
+        attributes["steps"] = sum(int(part.attributes.get("steps", 0)) for part in parts)
+        attributes["wall_time_s"] = sum(float(part.attributes.get("wall_time_s", 0.0)) for part in parts)
+        return cls(channels, attributes)
 
     def save(self, path: str | Path, **attributes) -> Path:
         """Write an HDF5 file atomically: a temporary file in the same folder, then a rename."""
