@@ -277,6 +277,22 @@ def test_a_local_ray_cluster_gives_identical_rows(one_worker, tmp_path, no_ray_l
     assert os.path.isfile(tmp_path / "ray" / "report.html")
 
 
+def test_a_local_ray_cluster_runs_its_cases_at_the_callers_priority(no_ray_left, monkeypatch):
+    # Ray's own default starts workers 15 nice levels down: beside any other work they lost half
+    # their time (BENCHMARKS.md, issue 15).
+    import ray
+
+    from exoctl.studies.execute import RayPool
+
+    monkeypatch.delenv("RAY_worker_niceness", raising=False)
+    pool = RayPool("local", 1)
+    try:
+        niceness = ray.remote(num_cpus=0)(lambda: os.nice(0))
+        assert ray.get(niceness.remote()) == os.nice(0)
+    finally:
+        pool.close()
+
+
 def _default_sigint():
     """SIGINT unblocked and at its default disposition, as a shell starts a command: the child
     would otherwise inherit whatever the libraries of earlier tests left in this process (in the

@@ -122,6 +122,10 @@ class RayPool:
         if self._started_here:
             try:
                 if address == "local":
+                    # Ray starts its workers at nice 15 (its raylet's worker_niceness), as background
+                    # work: here they are the study, and any other work on the machine would take
+                    # their share (measured: each case twice as long beside a nice-19 build).
+                    os.environ.setdefault("RAY_worker_niceness", "0")
                     ray.init(address="local", num_cpus=workers or os.cpu_count(), include_dashboard=False,
                              _node_ip_address="127.0.0.1", log_to_driver=False, logging_level="ERROR")
                 else:
