@@ -125,6 +125,8 @@ def main() -> int:
                 row = {"scenario": scenario, "period_us": period_us, "load": load, "cyclictest": floor,
                        "loop": loop, "link": link, "device": sessions[0] if sessions else None,
                        "supervisor_final_level": metrics["supervisor_final_level"],
+                       "stops": [f for f in metrics["faults"]
+                                 if f["source"] == "supervisor" and f["action"] in ("safe_stop", "emergency_stop")],
                        "metrics": {str(k): (metric(metrics, k), metric(simulated, k)) for k in METRICS[scenario]}}
                 device_log = Log.load(folder / "log.h5")
                 for sensor in SENSORS[scenario]:
@@ -146,6 +148,9 @@ def main() -> int:
                           f"{sessions[0]['watchdog_cycles']}")
                 print(f"  {'':14s} link: received {link['received']}, lost {link['lost']}, late {link['late']}, "
                       f"link lost {link['lost_link']}; supervisor {metrics['supervisor_final_level']}")
+                for stop in row["stops"][:1]:  # what brought the safe state first
+                    print(f"  {'':14s} first stop: {stop['kind']} at {stop['time_s']:.3f} s "
+                          f"(value {stop['value']:.4g}, limit {stop['limit']:.4g}), {stop['action']}")
                 for key, (on_device, in_process) in row["metrics"].items():
                     print(f"  {'':14s} {key}: device {on_device:.4g}, simulation {in_process:.4g} "
                           f"({(on_device / in_process - 1) * 100:+.1f} %)")
