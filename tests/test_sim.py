@@ -248,7 +248,7 @@ def test_consecutive_runs_continue_the_voluntary_human_target():
     whole = p1.run(exo_hold(p1.robot), 0.8)
     p2, _ = plant()
     controller = exo_hold(p2.robot)
-    split = p2.run(controller, 0.3).extend(p2.run(controller, 0.5))
+    split = sim.Log.joined([p2.run(controller, 0.3), p2.run(controller, 0.5)])
     np.testing.assert_allclose(whole["human/target"], target, atol=1e-15)
     for name in whole.channels:
         np.testing.assert_array_equal(split[name], whole[name])

@@ -251,8 +251,9 @@ TEST(DeviceLoop, AFirstStateComingLateDoesNotMakeEveryLaterCycleLate) {
 // The whole machine stalls for about 15 ms (more than the link tolerance of 10 cycles): the
 // runner's cycle answering state 100 sleeps 14.5 ms, the device 15 ms from the end of that
 // period's window, so the runner resumes a millisecond before the device. Its late cycles then
-// wait for each state up to a period from waking and catch up as the device does: not a lost
-// link. (Cycles run through at once would find nothing, and be 15 silent cycles.)
+// wait for each state up to a period (from waking, or past the deadline the cycle before waited
+// out) and catch up as the device does: not a lost link. (Cycles run through at once would find
+// nothing, and be 15 silent cycles.)
 TEST(DeviceLoop, AStallOfTheWholeMachineIsNotALostLink) {
   const std::size_t periods = 200;
   Device device(device_params(), periods);
