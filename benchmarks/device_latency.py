@@ -139,7 +139,8 @@ def main() -> int:
                       f"{floor['later_than_period']} of {floor['samples']} later than the period")
                 print(f"  {'':14s} runner     p50/p99/p99.9/max {w['p50']:.0f}/{w['p99']:.0f}/{w['p999']:.0f}/"
                       f"{w['max']:.0f} us, deadline misses {loop['deadline_misses']} of {loop['cycles']}; "
-                      f"compute p99.9 {c['p999']:.1f} us ({c['p999'] / period_us * 100:.1f} % of the period), "
+                      f"compute p99.9 {c['p999']:.1f} us ({c['p999'] / period_us * 100:.1f} % of the period; "
+                      f"the thread's CPU time {loop['compute_cpu_us']['p999']:.1f} us), "
                       f"send p99.9 {loop['send_us']['p999']:.1f} us")
                 if sessions:
                     rt = sessions[0]["round_trip_us"]

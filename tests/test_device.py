@@ -8,6 +8,7 @@ import subprocess
 import sys
 from contextlib import contextmanager
 
+import numpy as np
 import pytest
 
 from exoctl import cli, scenarios
@@ -90,12 +91,20 @@ def test_lexos_on_the_device_sim_matches_the_simulation(tmp_path, capsys):
     # the same torque, limited); the floor of this VM has them. No safe stop.
     assert metrics["supervisor_final_level"]["run"] in ("running", "degraded")
     assert len(served) == 1 and served[0]["watchdog_cycles"] == 0
+    # The loop thread's CPU time in its compute is the step's own work, some microseconds, and part
+    # of that compute's wall time: to within the two clocks' reading order, but for a few cycles
+    # (2-41 of 4,333 more than 1 us over, up to 37.6 us, in three runs here: the guest's CPU clock
+    # less its steal time does not keep exact step with CLOCK_MONOTONIC).
+    from exoctl.sim.log import Log
+
+    log = Log.load(tmp_path / "run" / "log.h5")
+    cpu, wall = log["loop/compute_cpu_us"], log["loop/compute_us"]
+    assert 1.0 < np.median(cpu) <= np.median(wall) and np.percentile(cpu - wall, 99) <= 3.0
+    assert metrics["loop"]["compute_cpu_us"]["p50"] == pytest.approx(np.median(cpu))
     assert {"config.toml", "log.h5", "metrics.json", "report.html"} <= {p.name for p in (tmp_path / "run").iterdir()}
 
 
 def test_exoul7_admittance_on_the_device_sim_matches_the_simulation(tmp_path):
-    import numpy as np
-
     from exoctl.sim.log import Log
 
     with device_sim("exoul7-admittance", EXO) as (url, process):

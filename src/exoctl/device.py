@@ -147,6 +147,7 @@ class OnDevice:
                      "deadline_misses": int(np.count_nonzero(log["loop/deadline_miss"])),
                      "wakeup_latency_us": _percentiles(log["loop/wakeup_latency_us"]),
                      "compute_us": _percentiles(log["loop/compute_us"]),
+                     "compute_cpu_us": _percentiles(log["loop/compute_cpu_us"]),
                      "send_us": _percentiles(log["loop/send_us"]),
                      "ring_overflows": int(result.ring_overflows), "stopped": bool(result.stopped)},
             "link": {"sent": int(result.sent), **{k: int(v) for k, v in runner.link().items()}, "late_cycles": late,

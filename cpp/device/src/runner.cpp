@@ -133,6 +133,8 @@ LogLayout DeviceRunner::layout(const Controller& controller) const {
   out.add("loop/wakeup_latency_us", 1, "us", "", scalar(wakeup_latency_us_));
   out.add("loop/wait_us", 1, "us", "", scalar(wait_us_));
   out.add("loop/compute_us", 1, "us, state in hand to command encoded", "", scalar(compute_us_));
+  out.add("loop/compute_cpu_us", 1, "us, the loop thread's CPU time in compute_us (less what the kernel gave "
+          "other threads and the hypervisor took)", "", scalar(compute_cpu_us_));
   out.add("loop/send_us", 1, "us, the send system call", "", scalar(send_us_));
   out.add("loop/deadline_miss", 1, "1: the command left after the cycle's end", "", scalar(deadline_miss_));
   out.add("link/events", 1, "bit mask of LinkEvent", "", scalar(link_events_));
@@ -237,7 +239,7 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
       if (after(add_ns(woke, period_ns / 2), deadline)) deadline = add_ns(woke, period_ns / 2);
     }
     const std::uint32_t events = receiver_.read_cycle(deadline);
-    const timespec got = monotonic_now();
+    const timespec got = monotonic_now(), cpu_got = thread_cpu_now();
     late_deadline = deadline;
     chained = late && !after(deadline, got);
     start = add_ns(start, period_ns / kDriftFollowed);
@@ -281,13 +283,14 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
     command_.mode = hold ? CommandMode::hold : CommandMode::torque;
     command_.tau = tau;
     const std::size_t bytes = encode_command(command_, shape_, command_bytes_.data());
-    const timespec encoded = monotonic_now();
+    const timespec encoded = monotonic_now(), cpu_encoded = thread_cpu_now();
     if (socket_.send(command_bytes_.data(), bytes)) ++result.sent;
     const timespec sent = monotonic_now();
     if (hold_left > 0) --hold_left;
     wakeup_latency_us_ = static_cast<double>(ns_between(scheduled, woke)) * 1e-3;
     wait_us_ = static_cast<double>(ns_between(woke, got)) * 1e-3;
     compute_us_ = static_cast<double>(ns_between(got, encoded)) * 1e-3;
+    compute_cpu_us_ = static_cast<double>(ns_between(cpu_got, cpu_encoded)) * 1e-3;
     send_us_ = static_cast<double>(ns_between(encoded, sent)) * 1e-3;
     deadline_miss_ = after(sent, add_ns(scheduled, period_ns)) ? 1.0 : 0.0;
     link_events_ = events;

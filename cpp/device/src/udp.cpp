@@ -173,6 +173,12 @@ timespec monotonic_now() noexcept {
   return t;
 }
 
+timespec thread_cpu_now() noexcept {
+  timespec t;
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t;
+}
+
 bool after(const timespec& a, const timespec& b) noexcept {
   return a.tv_sec != b.tv_sec ? a.tv_sec > b.tv_sec : a.tv_nsec > b.tv_nsec;
 }

@@ -130,7 +130,8 @@ class DeviceRunner {
   std::vector<std::uint8_t> command_bytes_;
   std::uint64_t sensor_counter_ = 0;
   // The cycle's values for the log.
-  double cycle_time_ = 0, wakeup_latency_us_ = 0, wait_us_ = 0, compute_us_ = 0, send_us_ = 0, deadline_miss_ = 0;
+  double cycle_time_ = 0, wakeup_latency_us_ = 0, wait_us_ = 0, compute_us_ = 0, compute_cpu_us_ = 0, send_us_ = 0,
+         deadline_miss_ = 0;
   double link_events_ = 0, state_sequence_ = 0, device_status_ = 0, device_round_trip_us_ = NAN, hold_ = 0;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> log_;
 };

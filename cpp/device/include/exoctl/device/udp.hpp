@@ -103,6 +103,9 @@ class StateReceiver {
 timespec add_ns(timespec t, std::int64_t ns) noexcept;
 /// CLOCK_MONOTONIC now.
 timespec monotonic_now() noexcept;
+/// This thread's CPU time now (CLOCK_THREAD_CPUTIME_ID): without the time other threads, or the
+/// hypervisor (with the kernel's steal-time accounting), had the CPU.
+timespec thread_cpu_now() noexcept;
 /// Whether `a` is after `b`.
 bool after(const timespec& a, const timespec& b) noexcept;
 /// Nanoseconds from `from` to `to`.
