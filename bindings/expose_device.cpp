@@ -158,6 +158,10 @@ void expose_device(nb::module_& parent) {
       .def_rw("priority", &RealTimeParams::priority)
       .def_rw("cpu", &RealTimeParams::cpu)
       .def_rw("lock_memory", &RealTimeParams::lock_memory);
+  m.def(
+      "enter_realtime", [](const RealTimeParams& p) { return enter_realtime(p).warning; }, "params"_a,
+      "Memory locked, the calling thread pinned and SCHED_FIFO, as `params` asks; returns what was "
+      "refused, as one line (empty: all granted).");
   nb::class_<RunnerParams>(m, "RunnerParams")
       .def(nb::init<>())
       .def_rw("period", &RunnerParams::period)

@@ -48,6 +48,12 @@ def device_sim(scenario, settings, *options):
         process.wait(timeout=30)
 
 
+def may_lock_memory() -> bool:
+    import resource
+
+    return os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_MEMLOCK)[0] == resource.RLIM_INFINITY
+
+
 def sessions(process) -> list[dict]:
     out, err = process.communicate(timeout=60)
     assert process.returncode == 0, err
@@ -108,6 +114,10 @@ def test_exoul7_admittance_on_the_device_sim_matches_the_simulation(tmp_path):
     from exoctl.sim.log import Log
 
     with device_sim("exoul7-admittance", EXO) as (url, process):
+        # The device sim's memory is locked, as the runner's is, where the process may lock it.
+        locked_kb = next(int(line.split()[1]) for line in open(f"/proc/{process.pid}/status")
+                         if line.startswith("VmLck:"))
+        assert (locked_kb > 0) == may_lock_memory(), locked_kb
         assert run_on_device(url, "exoul7-admittance", EXO, tmp_path / "run", "--link-tolerance-ms", "30") == 0
         sessions(process)
     result, _ = scenarios.evaluate(scenarios.load("exoul7-admittance", EXO))

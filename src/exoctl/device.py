@@ -12,7 +12,6 @@ per plant the scenario makes (the admittance scenario's methods one after anothe
 """
 from __future__ import annotations
 
-import os
 import re
 import sys
 
@@ -38,22 +37,15 @@ def parse_address(text: str, what: str) -> tuple[str, int]:
 
 
 def enter_realtime(priority: int, cpu: int) -> str:
-    """SCHED_FIFO at `priority` (0: none) and pinning to `cpu` (-1: none) for this process, as the
-    runner's thread asks for them (cpp/device/runner.hpp); what is refused, as one line."""
+    """The calling thread SCHED_FIFO at `priority` (0: none) and pinned to `cpu` (-1: none), and
+    the process's memory locked, as the runner's loop asks for them (cpp/device/runner.hpp); what
+    is refused, as one line. Locked, as a real device's loop is: a page the kernel reclaimed (this
+    machine runs a DAMON pageout scheme on cold memory) would stall the loop when touched again."""
     if not 0 <= priority <= 99:
         raise ConfigError(f"--priority must be in [0, 99], got {priority}")
-    refused = []
-    if cpu >= 0:
-        try:
-            os.sched_setaffinity(0, {cpu})
-        except OSError as e:
-            refused.append(f"pinning to CPU {cpu} refused ({e.strerror})")
-    if priority > 0:
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-        except OSError as e:
-            refused.append(f"SCHED_FIFO priority {priority} refused ({e.strerror})")
-    return "; ".join(refused)
+    params = _core.device.RealTimeParams()
+    params.priority, params.cpu = priority, cpu
+    return _core.device.enter_realtime(params)
 
 
 def check_kind(config: dict) -> None:

@@ -13,11 +13,6 @@
 
 namespace exoctl::device {
 
-namespace {
-
-constexpr std::int64_t kNsPerS = 1000000000;
-
-// Asks for what RealTimeParams names, on the calling thread; what is refused is a warning.
 RealTimeStatus enter_realtime(const RealTimeParams& p) noexcept {
   RealTimeStatus status;
   auto refused = [&status](const std::string& what, int error) {
@@ -44,6 +39,10 @@ RealTimeStatus enter_realtime(const RealTimeParams& p) noexcept {
   }
   return status;
 }
+
+namespace {
+
+constexpr std::int64_t kNsPerS = 1000000000;
 
 // Touches a stack's worth of pages so that the loop takes no page fault on them.
 void prefault_stack() noexcept {

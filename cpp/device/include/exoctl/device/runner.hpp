@@ -59,6 +59,11 @@ struct RealTimeStatus {
   std::string warning;  ///< one line per refusal, empty when all was granted
 };
 
+/// Asks for what `p` names: mlockall for the process, pinning and SCHED_FIFO for the calling
+/// thread. What is refused is a warning, and the thread runs without it. The runner's loop thread
+/// and the device sim's loop (exoctl device sim) both enter real time through this.
+RealTimeStatus enter_realtime(const RealTimeParams& p) noexcept;
+
 struct RunnerParams {
   double period = 1e-3;          ///< s, the device's and the controller's
   RealTimeParams realtime;
