@@ -127,6 +127,14 @@ EndpointParams device_params() {
   return p;
 }
 
+// The device silent (sending no state) for `duration` s from device time `at`.
+EndpointParams silent_device_params(double at, double duration) {
+  EndpointParams p = device_params();
+  p.link.drop_at = at;
+  p.link.drop_duration = duration;
+  return p;
+}
+
 RunnerParams runner_params() {
   RunnerParams p;
   p.period = kPeriod;
@@ -279,10 +287,7 @@ TEST(DeviceLoop, AStallOfTheWholeMachineIsNotALostLink) {
 // stays a time).
 TEST(DeviceLoop, ALateRunnerFacingASilentDeviceKeepsItsPeriod) {
   const std::size_t periods = 200;
-  EndpointParams dp = device_params();
-  dp.link.drop_at = 0.1015;
-  dp.link.drop_duration = 0.012;
-  Device device(dp, periods);
+  Device device(silent_device_params(0.1015, 0.012), periods);
   device.start();
   ControllerSide side(device.port());
   side.controller.stall_at = 100;
@@ -355,10 +360,7 @@ TEST(DeviceLoop, NoDeviceIsOneLineAfterTheHandshakeTimeout) {
 // 20 ms after the last command it heard.
 TEST(DeviceLoop, ASilenceLosesTheLinkWithinItsToleranceAndTheDeviceWatchdogHolds) {
   const std::size_t periods = 300;
-  EndpointParams dp = device_params();
-  dp.link.drop_at = 0.1;
-  dp.link.drop_duration = 0.06;
-  Device device(dp, periods);
+  Device device(silent_device_params(0.1, 0.06), periods);
   device.start();
   ControllerSide side(device.port());
   const RunnerResult result = side.run(periods);
