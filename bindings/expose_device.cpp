@@ -127,6 +127,10 @@ void expose_device(nb::module_& parent) {
       "run"_a, "Calls run() with SIGINT/SIGTERM setting the stop flag instead of raising.");
 
   bind_params<RealTimeParams>(m, "RealTimeParams");
+  m.def(
+      "enter_realtime", [](const RealTimeParams& p) { return enter_realtime(p).warning; }, "params"_a,
+      "Memory locked, the calling thread pinned and SCHED_FIFO, as `params` asks; returns what was "
+      "refused, as one line (empty: all granted).");
   bind_params<RunnerParams>(m, "RunnerParams")
       .def("link_tolerance_cycles", [](const RunnerParams& p) { return link_tolerance_cycles(p); });
   nb::class_<RunnerResult>(m, "RunnerResult")
