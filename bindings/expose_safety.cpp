@@ -108,6 +108,7 @@ void expose_safety(nb::module_& m) {
       .def(nb::init<const SafetySupervisor&>(), "supervisor"_a)
       .def_ro("level", &SafetyState::level)
       .def_ro("yielding", &SafetyState::yielding)
+      .def_ro("patient_stop", &SafetyState::patient_stop)
       .def_ro("cycle", &SafetyState::cycle)
       .def_ro("recorded", &SafetyState::recorded)
       .def("faults", &fault_records, "Recorded faults, oldest first: dicts of cycle, time, kind, index, "

@@ -46,6 +46,23 @@ constexpr std::uint32_t kYieldTriggers = bit(FaultKind::interaction_force) | bit
 constexpr std::uint32_t kYieldCompatible = kYieldTriggers | bit(FaultKind::joint_range) | bit(FaultKind::torque_limit) |
                                            bit(FaultKind::torque_rate) | bit(FaultKind::command_loss) | bit(FaultKind::velocity_limit) |
                                            bit(FaultKind::command_non_finite) | bit(FaultKind::workspace);
+// The faults against the force data: once one is seen, the cuff torques no longer say who drives
+// a joint (escalate).
+constexpr std::uint32_t kForceDataFaults = bit(FaultKind::sensor_non_finite) | bit(FaultKind::sensor_saturated) |
+                                           bit(FaultKind::force_jump) | bit(FaultKind::sensor_stale) |
+                                           bit(FaultKind::bias_drift);
+
+// The joint torque of the measured cuff wrenches on joint j, sum_i J_i^T w_i: what the patient
+// applies to that joint through the cuffs.
+double cuff_torque(const SafetyInput& in, Eigen::Index j) noexcept {
+  double torque = 0;
+  for (Eigen::Index i = 0; i < in.force.cols(); ++i) {
+    Eigen::Matrix<double, 6, 1> wrench;
+    wrench << in.force.col(i), in.moment.col(i);
+    torque += in.sensor_jacobian.col(j).segment<6>(6 * i).dot(wrench);
+  }
+  return torque;
+}
 
 int blend_cycles(const SafetyParams& p) {
   return p.switch_time > 0 ? std::max(1, static_cast<int>(std::lround(p.switch_time / p.dt))) : 0;
@@ -195,6 +212,7 @@ const FaultRecord& SafetyState::fault(std::size_t i) const {
 void SafetySupervisor::reset(SafetyState& state) const noexcept {
   state.level = kRunning;
   state.yielding = false;
+  state.patient_stop = false;
   state.primed = false;
   state.stale = state.command_age = state.overruns = state.saturated = 0;
   state.blend_from = state.tau_previous;
@@ -323,11 +341,25 @@ void check_command(const SafetyParams& p, const SafetyInput& in, SafetyState& st
   if (state.saturated > p.saturation_limit) f.flag(FaultKind::torque_limit, -1, state.saturated, p.saturation_limit, kSafeStop);
 }
 
+// Whether the patient drives actuated joint a (joint j) this cycle: the cuffs' torque on it
+// pushes the way it moves, cuff_torque dq > 0 (0: not driven), so the patient does work on it
+// (after a spasm, the patient's own muscles moving the arm back). A drive running away pushes
+// the patient (cuff_torque dq < 0), one that lets go drags the arm (cuff_torque dq <= 0 but for
+// the arm's weight, see escalate). Test: APatientDrivenJointIsNoBrakeFailure.
+bool patient_drives(const SafetyParams& p, const SafetyInput& in, std::size_t a) noexcept {
+  const Eigen::Index j = p.actuated[a];
+  return cuff_torque(in, j) * in.dq[j] > 0;
+}
+
 // Raises the level to what the checks ask for; a damped hold still too fast brake_time after it
 // began is a brake failure. A yielding safe stop is not braking (the patient drives the motion:
-// a spasm, not a failing brake), so its hold begins when the yield ends. Tests:
-// BrakeFailureEscalatesToEmergencyStop, YieldEndsForGoodOnAnyFaultAgainstItsData,
-// AYieldingSafeStopIsNoBrakeFailure.
+// a spasm, not a failing brake), so its hold begins when the yield ends. In a safe stop that
+// began yielding (the patient's push started it), nor is an actuated joint the patient drives
+// (patient_drives), until a fault against the force data is seen: the stops that did not begin
+// with the patient's push (where the arm's weight in the cuffs could pass for the patient's push
+// on a falling joint) keep the plain check. Tests: BrakeFailureEscalatesToEmergencyStop,
+// YieldEndsForGoodOnAnyFaultAgainstItsData, AYieldingSafeStopIsNoBrakeFailure,
+// APatientDrivenJointIsNoBrakeFailure.
 void escalate(const SafetyParams& p, const SafetyInput& in, SafetyState& state, Findings& f) noexcept {
   const SafetyLevel before = state.level;
   const bool was_yielding = state.yielding;
@@ -335,12 +367,19 @@ void escalate(const SafetyParams& p, const SafetyInput& in, SafetyState& state, 
   if (state.level >= kSafeStop && before < kSafeStop) {
     state.hold_since = state.last_time;
     state.yielding = p.yield_gain > 0 && (f.active & kYieldTriggers);
+    state.patient_stop = state.yielding;
   }
+  if (f.active & kForceDataFaults) state.patient_stop = false;
   if (state.level != kSafeStop || (f.active & ~kYieldCompatible)) state.yielding = false;
   if (was_yielding && !state.yielding) state.hold_since = state.last_time;
   if (state.level == kSafeStop && !state.yielding && state.last_time - state.hold_since > p.brake_time) {
     for (Eigen::Index j = 0; j < in.dq.size(); ++j) {
       if (std::abs(in.dq[j]) > p.velocity_limit[j]) {
+        const auto actuated = std::find(p.actuated.begin(), p.actuated.end(), static_cast<int>(j));
+        if (state.patient_stop && actuated != p.actuated.end() &&
+            patient_drives(p, in, static_cast<std::size_t>(actuated - p.actuated.begin()))) {
+          continue;
+        }
         f.flag(FaultKind::brake_failure, static_cast<int>(j), std::abs(in.dq[j]), p.velocity_limit[j], kEmergency);
         state.level = kEmergency;
         break;
@@ -447,13 +486,7 @@ bool SafetySupervisor::yield_torque(const SafetyInput& in, Eigen::VectorXd& tau)
   for (Eigen::Index a = 0; a < actuated(); ++a) {
     const Eigen::Index j = p.actuated[static_cast<std::size_t>(a)];
     const double q = in.q[j], dq = in.dq[j];
-    double feed = 0;
-    for (Eigen::Index i = 0; i < sensors(); ++i) {
-      Eigen::Matrix<double, 6, 1> wrench;
-      wrench << in.force.col(i), in.moment.col(i);
-      feed += in.sensor_jacobian.col(j).segment<6>(6 * i).dot(wrench);
-    }
-    feed *= p.yield_gain;
+    double feed = p.yield_gain * cuff_torque(in, j);
     if (feed > 0) feed *= share(p.joint_upper[j] - q);
     if (feed < 0) feed *= share(q - p.joint_lower[j]);
     double brake = 0;

@@ -557,6 +557,68 @@ TEST(SafetySupervisor, AYieldingSafeStopIsNoBrakeFailure) {
   EXPECT_TRUE(l.active(FaultKind::brake_failure));
 }
 
+// escalate / patient_drives: in a safe stop that began yielding, an actuated joint above the
+// velocity limit whose cuff torque pushes the way it moves (J^T w dq > 0) is the patient's motion,
+// no brake failure; at J^T w dq = 0 it is. Cuff torque on joint 0: 0.125 F_y - M_z.
+TEST(SafetySupervisor, APatientDrivenJointIsNoBrakeFailure) {
+  Loop l(yielding_params());
+  set_yield_inputs(l);  // 0.125 * 32 - 0.5 = 3.5 N m on joint 0
+  l.in.dq[0] = above(2);
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+  EXPECT_TRUE(l.out.yielding);
+  l.in.q[0] = above(2);  // outside the robot's range: the yield ends, the damped hold begins
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+  EXPECT_FALSE(l.out.yielding);
+  // Just inside: 0.125 * 8 - (1 - 2^-53) = 2^-53 N m the way joint 0 moves.
+  l.in.force.col(0) << 0, 8, 0;
+  l.in.moment.col(0) << 0, 0, std::nextafter(1.0, 0.0);
+  for (int k = 1; k <= 20; ++k) {
+    ASSERT_EQ(l.cycle(), SafetyLevel::safe_stop) << k;  // well past brake_time = 8 cycles
+    ASSERT_FALSE(l.active(FaultKind::brake_failure)) << k;
+  }
+  l.in.moment(2, 0) = 1;  // just outside: 0 N m, nobody drives the joint
+  EXPECT_EQ(l.cycle(), SafetyLevel::emergency_stop);
+  EXPECT_TRUE(l.active(FaultKind::brake_failure));
+}
+
+// The same push against the joint's motion (the drive pushing the patient) is a brake failure.
+TEST(SafetySupervisor, AJointMovingAgainstThePatientsPushIsABrakeFailure) {
+  Loop l(yielding_params());
+  set_yield_inputs(l);  // 3.5 N m on joint 0
+  l.in.dq[0] = -above(2);
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+  l.in.q[0] = above(2);
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);  // the hold begins
+  for (int k = 1; k <= 8; ++k) ASSERT_EQ(l.cycle(), SafetyLevel::safe_stop) << k;
+  EXPECT_EQ(l.cycle(), SafetyLevel::emergency_stop);  // 9 cycles > brake_time after the hold began
+  EXPECT_TRUE(l.active(FaultKind::brake_failure));
+}
+
+// Only a stop the patient's push began, and only while the force data is trusted, reads the cuff
+// torque: a stop that did not yield, and one after a saturated sensor reading, keep the plain check.
+TEST(SafetySupervisor, OnlyAStopThatYieldedWithTrustedForcesReadsWhoDrives) {
+  Loop plain;  // yield_gain 0: the interaction-force trip holds without yielding
+  set_yield_inputs(plain);  // 3.5 N m the way joint 0 moves
+  plain.in.dq[0] = above(2);
+  EXPECT_EQ(plain.cycle(), SafetyLevel::safe_stop);
+  EXPECT_FALSE(plain.state.patient_stop);
+  for (int k = 1; k <= 8; ++k) ASSERT_EQ(plain.cycle(), SafetyLevel::safe_stop) << k;
+  EXPECT_EQ(plain.cycle(), SafetyLevel::emergency_stop);
+
+  Loop l(yielding_params());
+  set_yield_inputs(l);
+  l.in.dq[0] = above(2);
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+  EXPECT_TRUE(l.state.patient_stop);
+  l.in.force(1, 0) = 40;  // at full scale: saturated, the yield ends and the force data is suspect
+  EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
+  EXPECT_FALSE(l.state.patient_stop);
+  l.in.force(1, 0) = 32;  // back in range, 3.5 N m the way joint 0 moves: no longer believed
+  for (int k = 1; k <= 8; ++k) ASSERT_EQ(l.cycle(), SafetyLevel::safe_stop) << k;
+  EXPECT_EQ(l.cycle(), SafetyLevel::emergency_stop);
+  EXPECT_TRUE(l.active(FaultKind::brake_failure));
+}
+
 TEST(SafetySupervisor, EmergencyRequestZeroesTorqueUntilReset) {
   Loop l;
   l.in.tau_command << 4, 2;

@@ -35,7 +35,9 @@
 //   emergency  non-finite joint data or gravity torque (no hold possible), emergency request,
 //              safe stop still above the velocity limit brake_time after its damped hold began
 //              (not while it yields: then the patient drives the motion; the hold begins at the
-//              yield's end)
+//              yield's end; nor, in a safe stop that began yielding, on an actuated joint the
+//              patient drives: the cuffs' torque on it pushes the way it moves, (J^T w)_j dq_j > 0,
+//              until a fault against the force data is seen)
 // Yielding safe stop (yield_gain k > 0): when the cycle that enters safe stop finds only
 // interaction_force / interaction_torque faults, the hold also feeds the measured cuff wrenches
 // w_i = [F_i; T_i] (sensor frame, about its origin) through to the joints, tau = k J_i^T w_i with
@@ -167,7 +169,8 @@ struct SafetyInput {
   Eigen::VectorXd gravity;               ///< g(q) per actuated joint, N m (e.g. Dynamics::gravity)
   /// 6 sensors x joints: rows 6i..6i+5 are J_i, the Jacobian of sensor i's frame origin in the
   /// sensor frame's own axes ([v; w] = J_i dq, pinocchio's LOCAL), so that J_i^T [F_i; T_i] is
-  /// the joint torque of sensor i's wrench. Read only by the yielding safe stop.
+  /// the joint torque of sensor i's wrench. Read by the yielding safe stop and the brake-failure
+  /// check (who drives a joint).
   Eigen::MatrixXd sensor_jacobian;
   bool has_reference = false;            ///< x_reference is given this cycle
   Eigen::Vector3d x_reference = Eigen::Vector3d::Zero();  ///< task-space reference, base, m
@@ -195,6 +198,7 @@ struct SafetyState {
   double hold_since = 0;                 ///< time stamp the damped hold began (safe stop, or the yield's end), s
   double emergency_since = 0;            ///< time stamp of entering emergency stop, s
   bool yielding = false;                 ///< in the yielding safe stop
+  bool patient_stop = false;             ///< the safe stop began yielding, no force-data fault since
   Eigen::VectorXd q_previous;            ///< last finite q
   Eigen::VectorXd tau_previous;          ///< last output
   Eigen::VectorXd blend_from;            ///< output held at the last switch
