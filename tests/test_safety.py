@@ -53,6 +53,15 @@ def test_sweep_detects_every_fault_within_one_cycle():
     assert rows["encoder-nan"]["action"] == "emergency_stop"
     assert rows["actuator-saturation"]["safe_state_latency_s"] == pytest.approx(0.005)  # 5 clamped cycles
     assert rows["loop-overrun"]["safe_state_latency_s"] == pytest.approx(0.004)  # 2 overruns of 2 ms
+    # The sweep's spasm (20 N m, 0.3 s) under the transient rule (BENCHMARKS.md): 72 ms above 30 N,
+    # all of them while the spasm lasts (0.432-0.503 s); the patient's muscles then move the arm
+    # back in the damped hold, which is no brake failure (main before: an emergency stop at 0.700 s
+    # braking that motion, 137 ms above, 40.29 N).
+    rule = rows["spasm"]["spasm_rule"]
+    assert rule["rule_met"] and rows["spasm"]["targets_met"] and report["all_targets_met"]
+    assert rule["emergency_stop_s"] is None and rule["final_level"] == "safe_stop"
+    assert rule["time_above_s"] == pytest.approx(0.072) and rule["last_above_s"] == pytest.approx(0.503)
+    assert rule["peak_n"] == pytest.approx(35.99, abs=0.01)
 
 
 def test_short_fuzz_keeps_every_guarantee_and_reaches_every_level():
