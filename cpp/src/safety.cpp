@@ -341,15 +341,12 @@ void check_command(const SafetyParams& p, const SafetyInput& in, SafetyState& st
   if (state.saturated > p.saturation_limit) f.flag(FaultKind::torque_limit, -1, state.saturated, p.saturation_limit, kSafeStop);
 }
 
-// Whether the patient drives actuated joint a (joint j) this cycle: the cuffs' torque on it
-// pushes the way it moves, cuff_torque dq > 0 (0: not driven), so the patient does work on it
-// (after a spasm, the patient's own muscles moving the arm back). A drive running away pushes
-// the patient (cuff_torque dq < 0), one that lets go drags the arm (cuff_torque dq <= 0 but for
-// the arm's weight, see escalate). Test: APatientDrivenJointIsNoBrakeFailure.
-bool patient_drives(const SafetyParams& p, const SafetyInput& in, std::size_t a) noexcept {
-  const Eigen::Index j = p.actuated[a];
-  return cuff_torque(in, j) * in.dq[j] > 0;
-}
+// Whether the patient drives joint j this cycle: the cuffs' torque on it pushes the way it moves,
+// cuff_torque dq > 0 (0 or not finite: not driven), so the patient does work on it (after a
+// spasm, the patient's own muscles moving the arm back). A drive running away pushes the patient
+// (cuff_torque dq < 0); one that lets go drags the arm (cuff_torque dq <= 0 but for the arm's
+// weight, see escalate). Test: APatientDrivenJointIsNoBrakeFailure.
+bool patient_drives(const SafetyInput& in, Eigen::Index j) noexcept { return cuff_torque(in, j) * in.dq[j] > 0; }
 
 // Raises the level to what the checks ask for; a damped hold still too fast brake_time after it
 // began is a brake failure. A yielding safe stop is not braking (the patient drives the motion:
@@ -375,11 +372,8 @@ void escalate(const SafetyParams& p, const SafetyInput& in, SafetyState& state, 
   if (state.level == kSafeStop && !state.yielding && state.last_time - state.hold_since > p.brake_time) {
     for (Eigen::Index j = 0; j < in.dq.size(); ++j) {
       if (std::abs(in.dq[j]) > p.velocity_limit[j]) {
-        const auto actuated = std::find(p.actuated.begin(), p.actuated.end(), static_cast<int>(j));
-        if (state.patient_stop && actuated != p.actuated.end() &&
-            patient_drives(p, in, static_cast<std::size_t>(actuated - p.actuated.begin()))) {
-          continue;
-        }
+        const bool actuated = std::find(p.actuated.begin(), p.actuated.end(), static_cast<int>(j)) != p.actuated.end();
+        if (state.patient_stop && actuated && patient_drives(in, j)) continue;
         f.flag(FaultKind::brake_failure, static_cast<int>(j), std::abs(in.dq[j]), p.velocity_limit[j], kEmergency);
         state.level = kEmergency;
         break;
