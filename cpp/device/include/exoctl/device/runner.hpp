@@ -59,6 +59,11 @@ struct RealTimeStatus {
   std::string warning;  ///< one line per refusal, empty when all was granted
 };
 
+/// Asks for what `p` names: mlockall for the process, pinning and SCHED_FIFO for the calling
+/// thread. What is refused is a warning, and the thread runs without it. The runner's loop thread
+/// and the device sim's loop (exoctl device sim) both enter real time through this.
+RealTimeStatus enter_realtime(const RealTimeParams& p) noexcept;
+
 struct RunnerParams {
   double period = 1e-3;          ///< s, the device's and the controller's
   RealTimeParams realtime;
@@ -130,7 +135,8 @@ class DeviceRunner {
   std::vector<std::uint8_t> command_bytes_;
   std::uint64_t sensor_counter_ = 0;
   // The cycle's values for the log.
-  double cycle_time_ = 0, wakeup_latency_us_ = 0, wait_us_ = 0, compute_us_ = 0, send_us_ = 0, deadline_miss_ = 0;
+  double cycle_time_ = 0, wakeup_latency_us_ = 0, wait_us_ = 0, compute_us_ = 0, compute_cpu_us_ = 0, send_us_ = 0,
+         deadline_miss_ = 0;
   double link_events_ = 0, state_sequence_ = 0, device_status_ = 0, device_round_trip_us_ = NAN, hold_ = 0;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> log_;
 };
