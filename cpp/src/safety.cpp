@@ -200,13 +200,26 @@ SafetyState::SafetyState(const SafetySupervisor& s)
   previous_action.fill(kRunning);
 }
 
+namespace {
+
+// The ring's slot of record r (0: the first recorded): the first half of the capacity keeps the
+// first records, the rest turns over with the newest. What brought a stop is among the first;
+// later faults, such as a slow machine's overruns, must not push it out.
+std::size_t fault_slot(std::uint64_t r, std::size_t capacity) noexcept {
+  const std::size_t first = capacity / 2, newest = capacity - first;
+  return r < first ? static_cast<std::size_t>(r) : first + static_cast<std::size_t>((r - first) % newest);
+}
+
+}  // namespace
+
 std::size_t SafetyState::faults() const {
   return static_cast<std::size_t>(std::min<std::uint64_t>(recorded, ring.size()));
 }
 
 const FaultRecord& SafetyState::fault(std::size_t i) const {
-  const std::size_t start = recorded > ring.size() ? static_cast<std::size_t>(recorded % ring.size()) : 0;
-  return ring.at((start + i) % ring.size());
+  const std::size_t capacity = ring.size(), first = capacity / 2;
+  if (recorded <= capacity || i < first) return ring.at(i);
+  return ring.at(fault_slot(recorded - (capacity - i), capacity));  // the newest, oldest first
 }
 
 void SafetySupervisor::reset(SafetyState& state) const noexcept {
@@ -410,7 +423,7 @@ void limited_command(const SafetyParams& p, const SafetyInput& in, SafetyState& 
 }
 
 // Each kind on its rising edge, or when it asks for a higher level than it did, into the ring.
-// Test: FaultRingKeepsTheNewestOldestFirst.
+// Test: FaultRecordsKeepTheFirstAndTheNewest.
 void record_faults(const Findings& f, double time, SafetyState& state) noexcept {
   for (int k = 0; k < kFaultKinds; ++k) {
     const bool active = f.active & (1u << k);
@@ -418,7 +431,7 @@ void record_faults(const Findings& f, double time, SafetyState& state) noexcept 
       FaultRecord record = f.first[k];
       record.cycle = state.cycle;
       record.time = time;
-      state.ring[static_cast<std::size_t>(state.recorded % state.ring.size())] = record;
+      state.ring[fault_slot(state.recorded, state.ring.size())] = record;
       ++state.recorded;
     }
     state.previous_action[k] = active ? higher(state.previous_action[k], f.first[k].action) : kRunning;

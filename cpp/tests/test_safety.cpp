@@ -683,24 +683,28 @@ TEST(SafetySupervisor, BumplessSwitchBetweenControllers) {
   }
 }
 
-TEST(SafetySupervisor, FaultRingKeepsTheNewestOldestFirst) {
-  Loop l;
+TEST(SafetySupervisor, FaultRecordsKeepTheFirstAndTheNewest) {
+  Loop l;  // fault_capacity 4: the first 2 records and the newest 2
   l.in.has_reference = true;
-  // Six separate workspace excursions (rising edges), each reset: the ring keeps the last four.
-  for (int k = 0; k < 6; ++k) {
+  // Separate workspace excursions (rising edges) at z = 2 + k, each reset; the records kept after
+  // each, by their values.
+  const std::vector<std::vector<double>> kept{
+      {2}, {2, 3}, {2, 3, 4}, {2, 3, 4, 5}, {2, 3, 5, 6}, {2, 3, 6, 7}, {2, 3, 7, 8}};
+  for (int k = 0; k < 7; ++k) {
     l.in.x_reference << 0, 0, 2 + k;
     l.cycle();
     l.supervisor.reset(l.state);
     l.in.x_reference << 0, 0, 0.5;
     l.cycle();
-  }
-  EXPECT_EQ(l.state.recorded, 6u);
-  ASSERT_EQ(l.state.faults(), 4u);
-  for (std::size_t i = 0; i < 4; ++i) {
-    EXPECT_EQ(l.state.fault(i).kind, FaultKind::workspace);
-    EXPECT_EQ(l.state.fault(i).value, 4.0 + i);
-    EXPECT_EQ(l.state.fault(i).cycle, 5u + 2 * i);
-    EXPECT_EQ(l.state.fault(i).action, SafetyLevel::safe_stop);
+    EXPECT_EQ(l.state.recorded, static_cast<std::uint64_t>(k + 1));
+    ASSERT_EQ(l.state.faults(), kept[static_cast<std::size_t>(k)].size());
+    for (std::size_t i = 0; i < l.state.faults(); ++i) {
+      const double value = kept[static_cast<std::size_t>(k)][i];
+      EXPECT_EQ(l.state.fault(i).value, value) << k << " " << i;
+      EXPECT_EQ(l.state.fault(i).cycle, static_cast<std::uint64_t>(1 + 2 * (value - 2))) << k << " " << i;
+      EXPECT_EQ(l.state.fault(i).kind, FaultKind::workspace);
+      EXPECT_EQ(l.state.fault(i).action, SafetyLevel::safe_stop);
+    }
   }
   EXPECT_STREQ(exoctl::fault_name(FaultKind::workspace), "workspace");
 }

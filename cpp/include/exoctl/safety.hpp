@@ -143,7 +143,7 @@ struct SafetyParams {
   double brake_time = 0.2;               ///< s of damped hold before the velocity must be in limit
   double switch_time = 0.05;             ///< s, bumpless blend after a switch or reset
   double holding_brake_delay = 0.05;     ///< s from the emergency stop to the holding brakes, >= 0
-  int fault_capacity = 64;               ///< records kept (oldest overwritten)
+  int fault_capacity = 64;               ///< records kept: the first half of it, the newest the rest
 };
 
 struct FaultRecord {
@@ -211,7 +211,8 @@ struct SafetyState {
   std::array<SafetyLevel, kFaultKinds> previous_action;  ///< per kind, while it stays active
   std::vector<FaultRecord> ring;         ///< capacity fault_capacity
   std::uint64_t recorded = 0;            ///< faults recorded in total
-  /// Record i, oldest first, of the min(recorded, capacity) kept.
+  /// Record i, oldest first, of the min(recorded, capacity) kept (the first capacity / 2
+  /// recorded, then the newest).
   const FaultRecord& fault(std::size_t i) const;
   std::size_t faults() const;
 };
