@@ -224,12 +224,12 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
     const timespec woke = monotonic_now();
     // Its state until a quarter period after it is due; a cycle that wakes after that (catching up
     // after a stall) waits up to a period past the deadline the cycle before waited out, if it was
-    // late too, else past its own waking, and at least half a period. After a stall of the whole machine the device
-    // catches up as the cycles do, and the silent cycles of a device that is silent still take a
-    // period each, so that the link's tolerance stays a time (cycles that ran through at once
-    // would find nothing, and count a short silence as a long one). Chained deadlines keep each
-    // wait's late return from adding to the next cycle's, which would make every period longer
-    // than the supervisor's overrun limit while the device is silent.
+    // late too, else past its own waking, and at least half a period. After a stall of the whole
+    // machine the device catches up as the cycles do, and the silent cycles of a device that is
+    // silent still take a period each, so that the link's tolerance stays a time (cycles that ran
+    // through at once would find nothing, and count a short silence as a long one). Chained
+    // deadlines keep each wait's late return from adding to the next cycle's, which would make
+    // every period longer than the supervisor's overrun limit while the device is silent.
     const timespec due_end = add_ns(scheduled, period_ns / 2);
     const bool late = after(woke, due_end);
     timespec deadline = due_end;

@@ -236,7 +236,7 @@ def parse_file(path: Path) -> dict:
 def apply_override(raw: dict, assignment: str) -> None:
     """`a.b.c=VALUE` with VALUE in TOML syntax (a bare word is taken as a string), set in `raw`
     (a configuration just parsed: a study case applies ~16, and a copy of the whole for each
-    was a third of its time outside the simulation)."""
+    was most of its load time)."""
     if "=" not in assignment:
         raise ConfigError(f"--set {assignment}: expected KEY=VALUE")
     key, text = assignment.split("=", 1)
