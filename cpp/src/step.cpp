@@ -74,15 +74,17 @@ const Eigen::VectorXd& SupervisedStep::supervise(const Measurement& measurement,
   for (std::size_t a = 0; a < actuated_.size(); ++a) {
     in.gravity[static_cast<Eigen::Index>(a)] = dynamics_state_->gravity[actuated_[a]];
   }
-  // J_i in sensor i's axes: the base-axes Jacobian rotated by R_base_sensor^T (the yield and the
-  // brake-failure check read it).
-  sensor_kinematics_->update(measurement.q, *sensor_kinematics_state_);
-  for (std::size_t i = 0; i < sensor_kinematics_state_->rotation_base.size(); ++i) {
-    const Eigen::Matrix3d& R = sensor_kinematics_state_->rotation_base[i];
-    const auto& J = sensor_kinematics_state_->jacobian_base[i];
-    const auto r = static_cast<Eigen::Index>(6 * i);
-    in.sensor_jacobian.middleRows<3>(r).noalias() = R.transpose() * J.topRows<3>();
-    in.sensor_jacobian.middleRows<3>(r + 3).noalias() = R.transpose() * J.bottomRows<3>();
+  // J_i in sensor i's axes: the base-axes Jacobian rotated by R_base_sensor^T. Only the yield
+  // and the brake-failure check of a stop that yielded read it, and both need a yield gain.
+  if (supervisor_->params().yield_gain > 0) {
+    sensor_kinematics_->update(measurement.q, *sensor_kinematics_state_);
+    for (std::size_t i = 0; i < sensor_kinematics_state_->rotation_base.size(); ++i) {
+      const Eigen::Matrix3d& R = sensor_kinematics_state_->rotation_base[i];
+      const auto& J = sensor_kinematics_state_->jacobian_base[i];
+      const auto r = static_cast<Eigen::Index>(6 * i);
+      in.sensor_jacobian.middleRows<3>(r).noalias() = R.transpose() * J.topRows<3>();
+      in.sensor_jacobian.middleRows<3>(r + 3).noalias() = R.transpose() * J.bottomRows<3>();
+    }
   }
   supervisor_->update(in, *safety_state_, *safety_output_);
   tau_command_ = safety_output_->tau;
