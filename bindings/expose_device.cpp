@@ -131,6 +131,10 @@ void expose_device(nb::module_& parent) {
       "enter_realtime", [](const RealTimeParams& p) { return enter_realtime(p).warning; }, "params"_a,
       "Memory locked, the calling thread pinned and SCHED_FIFO, as `params` asks; returns what was "
       "refused, as one line (empty: all granted).");
+  nb::class_<IdlePoller>(m, "IdlePoller", "Keeps one CPU out of idle until stop(): a SCHED_IDLE thread spinning on it.")
+      .def(nb::init<int>(), "cpu"_a)
+      .def_prop_ro("warning", &IdlePoller::warning, "what was refused, one line; empty: it polls")
+      .def("stop", &IdlePoller::stop, nb::call_guard<nb::gil_scoped_release>());
   bind_params<RunnerParams>(m, "RunnerParams")
       .def("link_tolerance_cycles", [](const RunnerParams& p) { return link_tolerance_cycles(p); });
   nb::class_<RunnerResult>(m, "RunnerResult")

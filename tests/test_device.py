@@ -151,6 +151,53 @@ def test_a_silence_brings_the_hold_on_both_sides_and_is_counted(tmp_path):
     assert served[0]["watchdog_since_s"] == pytest.approx(0.5 + 0.020, abs=0.0015)
 
 
+def idle_threads_cpus(pid="self") -> list[str]:
+    """The CPUs each SCHED_IDLE thread of process `pid` may run on (/proc), as /proc writes them."""
+    found = []
+    for task in os.listdir(f"/proc/{pid}/task"):
+        try:
+            stat = open(f"/proc/{pid}/task/{task}/stat").read()
+            status = open(f"/proc/{pid}/task/{task}/status").read()
+        except FileNotFoundError:  # the thread ended
+            continue
+        if int(stat[stat.rindex(")") + 2:].split()[38]) == os.SCHED_IDLE:  # field 41: the policy
+            found += [line.split()[1] for line in status.splitlines() if line.startswith("Cpus_allowed_list:")]
+    return found
+
+
+def test_poll_idle_keeps_each_loops_cpu_out_of_idle_while_it_runs(tmp_path):
+    import threading
+
+    assert idle_threads_cpus() == []
+    seen, running = set(), threading.Event()
+
+    def sample():  # the runner's poller lives in this process while its loop runs
+        while not running.wait(0.02):
+            seen.update(idle_threads_cpus())
+
+    with device_sim("exoul7-admittance", EXO, "--poll-idle") as (url, process):
+        assert idle_threads_cpus(process.pid) == ["0"]  # the device sim's, on its CPU
+        sampler = threading.Thread(target=sample)
+        sampler.start()
+        try:
+            assert run_on_device(url, "exoul7-admittance", EXO, tmp_path / "run", "--poll-idle") == 0
+        finally:
+            running.set()
+            sampler.join()
+        sessions(process)
+    assert seen == {"1"}  # the runner's, on the loop's CPU
+    assert idle_threads_cpus() == []  # stopped with the loop
+
+
+@pytest.mark.parametrize("command", [["run", "exoul7-admittance", "--device", "udp://127.0.0.1:9", "--out", "RUN"],
+                                     ["device", "sim", "exoul7-admittance", "--listen", "127.0.0.1:0"]])
+def test_poll_idle_without_a_cpu_is_one_line(tmp_path, capsys, command):
+    command = [str(tmp_path / "run") if a == "RUN" else a for a in command]
+    assert cli.main([*command, "--poll-idle", "--cpu", "-1"]) == 2
+    assert capsys.readouterr().err == "exoctl: error: --poll-idle needs --cpu: it keeps the loop's CPU out of idle\n"
+    assert not (tmp_path / "run").exists()
+
+
 def test_a_mismatched_device_is_refused_in_one_line(tmp_path, capsys):
     with device_sim("lexos-force-position", LEXOS + ["plant.control_period_s=0.0006"]) as (url, process):
         assert run_on_device(url, "lexos-force-position", LEXOS, tmp_path / "run") == 2

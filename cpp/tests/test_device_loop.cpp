@@ -8,6 +8,10 @@
 #include <sched.h>
 
 #include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
 #include <atomic>
 #include <cmath>
 #include <map>
@@ -403,6 +407,63 @@ TEST(DeviceLoop, ASilenceLosesTheLinkWithinItsToleranceAndTheDeviceWatchdogHolds
   const auto& applied = device.applied();
   EXPECT_EQ(applied.back(), Eigen::VectorXd::Zero(4)) << applied.back().transpose();
   EXPECT_EQ(log.rows(), static_cast<Eigen::Index>(periods));
+}
+
+// The threads of this process at SCHED_IDLE, with the CPUs each may run on (/proc's view).
+std::vector<std::string> idle_threads() {
+  std::vector<std::string> found;
+  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task")) {
+    std::ifstream stat(task.path() / "stat");
+    std::string line((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+    std::istringstream fields(line.substr(line.rfind(')') + 2));  // after "pid (comm) "
+    std::string field;
+    for (int i = 3; i <= 41 && fields >> field; ++i) {
+    }
+    if (field != std::to_string(SCHED_IDLE)) continue;  // field 41: the policy
+    std::ifstream status(task.path() / "status");
+    for (std::string entry; std::getline(status, entry);) {
+      if (entry.rfind("Cpus_allowed_list:", 0) == 0) found.push_back(entry.substr(entry.find_first_not_of(" \t", 18)));
+    }
+  }
+  return found;
+}
+
+TEST(IdlePoller, SpinsAtSchedIdlePinnedToItsCpuUntilStopped) {
+  ASSERT_TRUE(idle_threads().empty());
+  IdlePoller poller(0);
+  EXPECT_EQ(poller.warning(), "");
+  EXPECT_EQ(idle_threads(), std::vector<std::string>{"0"});
+  poller.stop();
+  EXPECT_TRUE(idle_threads().empty());
+  poller.stop();  // again: nothing left to stop
+}
+
+TEST(IdlePoller, ACpuItMayNotRunOnIsOneLineAndNoThreadStays) {
+  IdlePoller poller(1000);  // within a cpu_set_t, on no machine this runs on
+  EXPECT_EQ(poller.warning(), "polling the idle CPU 1000 refused (Invalid argument)");
+  EXPECT_TRUE(idle_threads().empty());
+  EXPECT_THROW(IdlePoller(-1), std::invalid_argument);
+}
+
+TEST(DeviceLoop, PollingTheIdleCpuNeedsTheLoopsCpu) {
+  UdpSocket nobody;
+  RunnerParams p = runner_params();
+  p.realtime.poll_idle = true;
+  try {
+    ControllerSide side(nobody.port(), p);
+    FAIL() << "no refusal";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "polling the idle CPU needs the loop's CPU (cpu >= 0)");
+  }
+  p.realtime.cpu = 0;  // with it, the loop runs as without, with no warning of the poller's
+  Device device(device_params(), 50);
+  device.start();
+  ControllerSide side(device.port(), p);
+  const RunnerResult result = side.run(50);
+  device.join();
+  EXPECT_EQ(result.cycles, 50u);
+  EXPECT_EQ(result.realtime.warning.find("idle"), std::string::npos) << result.realtime.warning;
+  EXPECT_TRUE(idle_threads().empty());  // stopped with the loop
 }
 
 }  // namespace

@@ -122,7 +122,7 @@ def _run(args) -> int:
 
         device.check_kind(config)
         on_device = device.OnDevice(args.device, priority=args.priority, cpu=args.cpu,
-                                    link_tolerance_s=args.link_tolerance_ms * 1e-3)
+                                    link_tolerance_s=args.link_tolerance_ms * 1e-3, poll_idle=args.poll_idle)
     out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
     if args.out is None:
         out.parent.mkdir(exist_ok=True)
@@ -665,15 +665,24 @@ def _device_sim(args) -> int:
         if at < 0 or duration <= 0:
             raise ExoctlError(f"--link-drop-at '{args.link_drop_at}': TIME must be >= 0 and DURATION > 0")
         link.update(drop_at=at, drop_duration=duration)
-    warning = device.enter_realtime(args.priority, args.cpu)
-    if warning:
-        print(f"exoctl: warning: device sim: {warning}; it runs without", file=sys.stderr)
-    serve = device.ServeAsDevice(args.listen, link, watchdog_s=args.watchdog_ms * 1e-3,
-                                 announce=lambda line: print(line, flush=True))
-    RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None, execute=serve)
+    poller, warning = device.idle_poller(args.cpu) if args.poll_idle else (None, "")
+    try:
+        warning = "; ".join(w for w in (device.enter_realtime(args.priority, args.cpu), warning) if w)
+        if warning:
+            print(f"exoctl: warning: device sim: {warning}; it runs without", file=sys.stderr)
+        serve = device.ServeAsDevice(args.listen, link, watchdog_s=args.watchdog_ms * 1e-3,
+                                     announce=lambda line: print(line, flush=True))
+        RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None, execute=serve)
+    finally:
+        if poller is not None:
+            poller.stop()
     for label, session in serve.sessions.items():
         print(json.dumps({"session": label, **session}), flush=True)
     return 130 if serve.stopped else 0
+
+
+POLL_IDLE_HELP = ("keep the {what}'s CPU (--cpu) out of idle: a SCHED_IDLE thread spins on it between cycles, "
+                  "the user-space form of idle=poll for that CPU (it costs the CPU's power; see docs/device-protocol.md)")
 
 
 def _add_device(commands) -> None:
@@ -700,6 +709,8 @@ def _add_device(commands) -> None:
                        help="SCHED_FIFO priority of the device sim, 0: an ordinary process (default %(default)s)")
     serve.add_argument("--cpu", type=int, default=defaults.cpu,
                        help="CPU the device sim is pinned to, -1: not pinned (default %(default)s)")
+    serve.add_argument("--poll-idle", action="store_true", default=defaults.poll_idle,
+                       help=POLL_IDLE_HELP.format(what="device sim"))
     serve.add_argument("--link-drop-at", metavar="TIME:DURATION",
                        help="silence in both directions for DURATION s from device time TIME s")
     serve.set_defaults(run=_device_sim)
@@ -765,6 +776,8 @@ def _parser() -> argparse.ArgumentParser:
                      help="SCHED_FIFO priority of the device loop, 0: an ordinary thread (default %(default)s)")
     run.add_argument("--cpu", type=int, default=defaults.realtime.cpu,
                      help="CPU the device loop is pinned to, -1: not pinned (default %(default)s)")
+    run.add_argument("--poll-idle", action="store_true", default=defaults.realtime.poll_idle,
+                     help=POLL_IDLE_HELP.format(what="device loop"))
     run.add_argument("--link-tolerance-ms", type=float, default=defaults.link_tolerance * 1e3,
                      help="ms of silent cycles in a row before the link is lost (default %(default)g)")
     run.set_defaults(run=_run)

@@ -48,6 +48,17 @@ def enter_realtime(priority: int, cpu: int) -> str:
     return _core.device.enter_realtime(params)
 
 
+POLL_IDLE_NEEDS_CPU = "--poll-idle needs --cpu: it keeps the loop's CPU out of idle"
+
+
+def idle_poller(cpu: int):
+    """The C++ IdlePoller on `cpu` (cpp/device/runner.hpp), and what it was refused, as one line."""
+    if cpu < 0:
+        raise ConfigError(POLL_IDLE_NEEDS_CPU)
+    poller = _core.device.IdlePoller(cpu)
+    return poller, poller.warning
+
+
 def check_kind(config: dict) -> None:
     kind = config["scenario"]["kind"]
     if kind not in DEVICE_KINDS:
@@ -77,7 +88,8 @@ class OnDevice:
     def __init__(self, url: str, priority: int = RUNNER_DEFAULTS.realtime.priority,
                  cpu: int = RUNNER_DEFAULTS.realtime.cpu,
                  link_tolerance_s: float = RUNNER_DEFAULTS.link_tolerance,
-                 handshake_timeout_s: float = RUNNER_DEFAULTS.handshake_timeout):
+                 handshake_timeout_s: float = RUNNER_DEFAULTS.handshake_timeout,
+                 poll_idle: bool = RUNNER_DEFAULTS.realtime.poll_idle):
         self.url = url
         self.ip, self.port = parse_address(url, "--device")
         if not 0 <= priority <= 99:
@@ -85,7 +97,10 @@ class OnDevice:
         if not link_tolerance_s >= 0:
             raise ConfigError(f"--link-tolerance-ms must be >= 0, got {link_tolerance_s * 1e3:g}")
         self.params = _core.device.RunnerParams()
+        if poll_idle and cpu < 0:
+            raise ConfigError(POLL_IDLE_NEEDS_CPU)
         self.params.realtime.priority, self.params.realtime.cpu = priority, cpu
+        self.params.realtime.poll_idle = poll_idle
         self.params.link_tolerance = link_tolerance_s
         self.params.handshake_timeout = handshake_timeout_s
         self.sessions: dict[str, dict] = {}

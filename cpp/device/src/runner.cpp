@@ -6,7 +6,10 @@
 
 #include <cerrno>
 #include <cstring>
+#include <future>
+#include <optional>
 #include <stdexcept>
+#include <system_error>
 #include <thread>
 
 #include "exoctl/params.hpp"
@@ -38,6 +41,41 @@ RealTimeStatus enter_realtime(const RealTimeParams& p) noexcept {
     else refused("SCHED_FIFO priority " + std::to_string(p.priority), error);
   }
   return status;
+}
+
+IdlePoller::IdlePoller(int cpu) {
+  params::require(cpu >= 0, "polling the idle CPU needs the loop's CPU (cpu >= 0)");
+  std::promise<std::string> refused;
+  std::future<std::string> started = refused.get_future();
+  try {
+    thread_ = std::thread([this, cpu, &refused] {
+      cpu_set_t set;
+      CPU_ZERO(&set);
+      CPU_SET(cpu, &set);
+      int error = ::pthread_setaffinity_np(::pthread_self(), sizeof set, &set);
+      if (error != 0) {
+        refused.set_value("polling the idle CPU " + std::to_string(cpu) + " refused (" + std::strerror(error) + ")");
+        return;
+      }
+      sched_param sp{};
+      error = ::pthread_setschedparam(::pthread_self(), SCHED_IDLE, &sp);
+      if (error != 0) {
+        refused.set_value(std::string("SCHED_IDLE for the idle poller refused (") + std::strerror(error) + ")");
+        return;
+      }
+      refused.set_value("");
+      while (!stop_.load(std::memory_order_relaxed)) __builtin_ia32_pause();
+    });
+  } catch (const std::system_error& e) {
+    warning_ = std::string("the idle poller's thread refused (") + e.what() + ")";
+    return;
+  }
+  warning_ = started.get();
+}
+
+void IdlePoller::stop() noexcept {
+  stop_.store(true, std::memory_order_relaxed);
+  if (thread_.joinable()) thread_.join();
 }
 
 namespace {
@@ -72,6 +110,7 @@ DeviceRunner::DeviceRunner(const std::string& ip, std::uint16_t port, Descriptio
   params::require(p_.handshake_timeout > 0, "the handshake timeout must be > 0 s");
   params::require(p_.stop_cycles >= 1, "stop_cycles must be >= 1");
   params::require(p_.realtime.priority >= 0 && p_.realtime.priority <= 99, "the priority must be in [0, 99]");
+  params::require(!p_.realtime.poll_idle || p_.realtime.cpu >= 0, "polling the idle CPU needs the loop's CPU (cpu >= 0)");
   params::require(static_cast<Eigen::Index>(sensor_names_.size()) == shape_.sensors,
                   "one name per force sensor is needed");
   socket_.connect(port_, ip_);
@@ -133,7 +172,8 @@ LogLayout DeviceRunner::layout(const Controller& controller) const {
   out.add("loop/wait_us", 1, "us", "", scalar(wait_us_));
   out.add("loop/compute_us", 1, "us, state in hand to command encoded", "", scalar(compute_us_));
   out.add("loop/compute_cpu_us", 1, "us, the loop thread's CPU time in compute_us (less what the kernel gave "
-          "other threads and the hypervisor took)", "", scalar(compute_cpu_us_));
+          "other threads and the hypervisor took; interrupts count as the thread's, unless the kernel "
+          "has IRQ_TIME_ACCOUNTING)", "", scalar(compute_cpu_us_));
   out.add("loop/send_us", 1, "us, the send system call", "", scalar(send_us_));
   out.add("loop/deadline_miss", 1, "1: the command left after the cycle's end", "", scalar(deadline_miss_));
   out.add("link/events", 1, "bit mask of LinkEvent", "", scalar(link_events_));
@@ -171,9 +211,14 @@ RunnerResult DeviceRunner::run(Controller& controller, std::size_t cycles, const
       ring.release();
     }
   });
+  std::optional<IdlePoller> poller;  // polling before the loop first sleeps
+  if (p_.realtime.poll_idle) poller.emplace(p_.realtime.cpu);
   std::string failure;
   std::thread realtime([&] {
     result.realtime = enter_realtime(p_.realtime);
+    if (poller && !poller->warning().empty()) {
+      result.realtime.warning += (result.realtime.warning.empty() ? "" : "; ") + poller->warning();
+    }
     prefault_stack();
     try {
       // Last before the loop: the device's clock and watchdog start at its welcome.
@@ -185,6 +230,7 @@ RunnerResult DeviceRunner::run(Controller& controller, std::size_t cycles, const
     done.store(true, std::memory_order_release);
   });
   realtime.join();
+  poller.reset();
   logger.join();
   if (!failure.empty()) throw std::runtime_error(failure);
   result.ring_overflows = ring.overflows();

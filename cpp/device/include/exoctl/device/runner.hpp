@@ -36,6 +36,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "exoctl/device/link_monitor.hpp"
@@ -51,6 +52,7 @@ struct RealTimeParams {
   int priority = 80;        ///< SCHED_FIFO priority 1..99; 0: an ordinary thread
   int cpu = -1;             ///< the CPU the loop is pinned to; -1: not pinned
   bool lock_memory = true;  ///< mlockall(MCL_CURRENT | MCL_FUTURE)
+  bool poll_idle = false;   ///< keep `cpu` out of idle while the loop runs (IdlePoller); needs cpu >= 0
 };
 
 /// What the loop got of what it asked for.
@@ -63,6 +65,29 @@ struct RealTimeStatus {
 /// thread. What is refused is a warning, and the thread runs without it. The runner's loop thread
 /// and the device sim's loop (exoctl device sim) both enter real time through this.
 RealTimeStatus enter_realtime(const RealTimeParams& p) noexcept;
+
+/// Keeps one CPU out of idle while it lives: a thread pinned to it at SCHED_IDLE that spins on
+/// the pause instruction, so it runs only when nothing else wants the CPU and gives way to the
+/// loop at once. The user-space form, for one CPU, of the kernel's idle=poll. On this VM a CPU
+/// that idles halts its vCPU, and a loop that slept came back late and with cold caches:
+/// cyclictest's p99.9 was 231-253 us idling and 44-48 us polling, a 3.3 us computation's p99.9
+/// after each sleep 38-47 us and 15 us (BENCHMARKS.md). It costs the CPU's power, and on a
+/// hyperthreaded core part of its sibling's speed.
+class IdlePoller {
+ public:
+  explicit IdlePoller(int cpu);  ///< std::invalid_argument for cpu < 0
+  ~IdlePoller() { stop(); }
+  IdlePoller(const IdlePoller&) = delete;
+  IdlePoller& operator=(const IdlePoller&) = delete;
+  /// What was refused (pinning, SCHED_IDLE, the thread), as one line; empty: it polls.
+  const std::string& warning() const noexcept { return warning_; }
+  void stop() noexcept;  ///< ends the polling (the destructor's; idempotent)
+
+ private:
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+  std::string warning_;
+};
 
 struct RunnerParams {
   double period = 1e-3;          ///< s, the device's and the controller's
