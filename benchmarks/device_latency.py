@@ -8,8 +8,11 @@ For each scenario (lexos-force-position at 0.3 ms, exoul7-admittance at 1 ms) an
      same priority) for the same duration: the runner's wake-up latency, compute time, deadline
      misses, link counts, the device's round trip, and the scenario's metrics next to the
      in-process simulation of the same configuration and seed.
+With --poll-idle, both CPUs are kept out of idle throughout (the runner's and the device sim's
+--poll-idle, and the same C++ IdlePoller on both CPUs while cyclictest runs): the same floor for both.
 
     .venv/bin/python benchmarks/device_latency.py --duration 60 --json device-latency.json
+    .venv/bin/python benchmarks/device_latency.py --duration 60 --poll-idle --json device-latency-poll.json
 """
 from __future__ import annotations
 
@@ -67,8 +70,8 @@ def busy(cpu: int) -> subprocess.Popen:
                             start_new_session=True)
 
 
-def device_run(scenario: str, settings: list[str], out: Path) -> tuple[dict, list[dict]]:
-    sets = [a for s in settings for a in ("--set", s)]
+def device_run(scenario: str, settings: list[str], out: Path, poll_idle: bool) -> tuple[dict, list[dict]]:
+    sets = [a for s in settings for a in ("--set", s)] + (["--poll-idle"] if poll_idle else [])
     exoctl = [sys.executable, "-m", "exoctl.cli"]
     sim = subprocess.Popen([*exoctl, "device", "sim", scenario, "--listen", "127.0.0.1:0", "--cpu", str(DEVICE_CPU),
                             "--priority", str(PRIORITY), *sets], stdout=subprocess.PIPE, text=True,
@@ -95,12 +98,13 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=60.0, help="s per run (default 60)")
     parser.add_argument("--json", help="write every number here")
+    parser.add_argument("--poll-idle", action="store_true", help="keep both CPUs out of idle (see above)")
     args = parser.parse_args()
-    from exoctl import scenarios
+    from exoctl import _core, scenarios
     from exoctl.sim.log import Log
 
     print(f"kernel {os.uname().release}; loop on CPU {RUNNER_CPU}, device sim on CPU {DEVICE_CPU}, "
-          f"SCHED_FIFO {PRIORITY}; {args.duration:g} s per run")
+          f"SCHED_FIFO {PRIORITY}; {args.duration:g} s per run{'; both CPUs polled when idle' if args.poll_idle else ''}")
     results = []
     with tempfile.TemporaryDirectory() as tmp:
         for scenario, settings_for in SCENARIOS.items():
@@ -114,15 +118,19 @@ def main() -> int:
             for load in (False, True):
                 spinner = busy(DEVICE_CPU) if load else None
                 try:
+                    pollers = [_core.device.IdlePoller(cpu) for cpu in (DEVICE_CPU, RUNNER_CPU)] if args.poll_idle else []
                     floor = cyclictest(period_us, args.duration)
+                    for poller in pollers:
+                        poller.stop()
                     folder = Path(tmp) / f"{scenario}-{load}"
-                    metrics, sessions = device_run(scenario, settings, folder)
+                    metrics, sessions = device_run(scenario, settings, folder, args.poll_idle)
                 finally:
                     if spinner is not None:
                         os.killpg(spinner.pid, signal.SIGKILL)
                         spinner.wait()
                 loop, link = metrics["loop"], metrics["link"]
-                row = {"scenario": scenario, "period_us": period_us, "load": load, "cyclictest": floor,
+                row = {"scenario": scenario, "period_us": period_us, "load": load, "poll_idle": args.poll_idle,
+                       "cyclictest": floor,
                        "loop": loop, "link": link, "device": sessions[0] if sessions else None,
                        "supervisor_final_level": metrics["supervisor_final_level"],
                        "stops": [f for f in metrics["faults"]

@@ -1,12 +1,13 @@
 """What this machine gives any program, against which issues 13 and 15 measure (BENCHMARKS.md).
 
 1. The floor's own repeatability: cyclictest (the settings of device_latency.py) in consecutive
-   windows. The latency targets compare the runner with one cyclictest window at 1.5x; windows
-   that differ from each other by more than that cannot decide them.
+   windows, alternately with its CPU idling and polling (exoctl's IdlePoller on it, as
+   --poll-idle does). The latency targets compare the runner with one cyclictest window at 1.5x;
+   windows that differ from each other by more than that cannot decide them.
 2. Compute after a sleep: a fixed computation of about the loop step's size (machine_floor.c)
    timed back to back, after a clock_nanosleep to each period's deadline (as the runner waits),
-   and after a busy wait to it, on the loop's CPU at SCHED_FIFO. What a loop's compute tail is
-   here whatever the program.
+   the same with the CPU polling, and after a busy wait to it, on the loop's CPU at SCHED_FIFO.
+   What a loop's compute tail is here whatever the program.
 3. A neighbour's cost: one exoctl simulation (four runs of exoul7-admittance, pid-admittance) on
    CPU 0 with CPU 1 idle, running a loop of `pause`, or running a second such simulation. What
    two local workers can get here.
@@ -69,7 +70,7 @@ def neighbour(kind: str, floor_binary: Path) -> float:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--windows", type=int, default=6, help="consecutive cyclictest windows (default 6)")
+    parser.add_argument("--windows", type=int, default=4, help="cyclictest windows of each kind (default 4)")
     parser.add_argument("--window-s", type=float, default=20.0, help="s per window and per compute run (default 20)")
     parser.add_argument("--repeats", type=int, default=3, help="of each compute mode and neighbour (default 3)")
     parser.add_argument("--json", help="write every number here")
@@ -81,29 +82,41 @@ def main() -> int:
     report: dict = {"kernel": os.uname().release, "cpu": RUNNER_CPU, "priority": PRIORITY, "period_us": PERIOD_US}
     print(f"kernel {report['kernel']}; CPU {RUNNER_CPU}, SCHED_FIFO {PRIORITY}, {PERIOD_US} us")
 
-    windows = []
-    for _ in range(args.windows):
-        windows.append(cyclictest(PERIOD_US, args.window_s))
-        w = windows[-1]
-        print(f"cyclictest {time.strftime('%H:%M:%S')}: p50/p99/p99.9 {w['p50']:.0f}/{w['p99']:.0f}/{w['p999']:.0f} us, "
-              f"{w['later_than_period']} later than the period")
-    spread = {key: max(w[key] for w in windows) / max(min(w[key] for w in windows), 1)
-              for key in ("p99", "p999", "later_than_period")}
-    print("  largest / smallest window: " + ", ".join(f"{k} {v:.2f}x" for k, v in spread.items()))
-    report["cyclictest"] = {"windows": windows, "largest_over_smallest": spread}
+    from exoctl import _core
+
+    windows = {"idle": [], "polled": []}
+    for i in range(2 * args.windows):
+        cpu_state = "polled" if i % 2 else "idle"
+        poller = _core.device.IdlePoller(RUNNER_CPU) if cpu_state == "polled" else None
+        windows[cpu_state].append(cyclictest(PERIOD_US, args.window_s))
+        if poller is not None:
+            poller.stop()
+        w = windows[cpu_state][-1]
+        print(f"cyclictest {time.strftime('%H:%M:%S')}, CPU {cpu_state:6s}: p50/p99/p99.9/max {w['p50']:.0f}/{w['p99']:.0f}/"
+              f"{w['p999']:.0f}/{w['max']:.0f} us, {w['later_than_period']} later than the period")
+    report["cyclictest"] = {}
+    for cpu_state, runs in windows.items():
+        spread = {key: max(w[key] for w in runs) / max(min(w[key] for w in runs), 1)
+                  for key in ("p99", "p999", "later_than_period")}
+        print(f"  CPU {cpu_state}, largest / smallest window: " + ", ".join(f"{k} {v:.2f}x" for k, v in spread.items()))
+        report["cyclictest"][cpu_state] = {"windows": runs, "largest_over_smallest": spread}
 
     with tempfile.TemporaryDirectory() as tmp:
         binary = Path(tmp) / "machine_floor"
         subprocess.run(["cc", "-O2", "-o", str(binary), str(Path(__file__).with_suffix(".c"))], check=True)
         cycles = round(args.window_s / (PERIOD_US * 1e-6))
-        compute = {mode: [] for mode in ("hot", "sleep", "spin")}
+        compute = {mode: [] for mode in ("hot", "sleep", "sleep, CPU polled", "spin")}
         for _ in range(args.repeats):
             for mode, runs in compute.items():
-                out = subprocess.run([str(binary), "compute", mode, str(cycles), str(PERIOD_US), str(WORK_REPS),
-                                      str(RUNNER_CPU), str(PRIORITY)], capture_output=True, text=True, check=True)
+                poller = _core.device.IdlePoller(RUNNER_CPU) if mode.endswith("polled") else None
+                out = subprocess.run([str(binary), "compute", mode.split(",")[0], str(cycles), str(PERIOD_US),
+                                      str(WORK_REPS), str(RUNNER_CPU), str(PRIORITY)],
+                                     capture_output=True, text=True, check=True)
+                if poller is not None:
+                    poller.stop()
                 runs.append(json.loads(out.stdout))
                 r = runs[-1]
-                print(f"compute {mode:5s}: p50/p99/p99.9/max {r['p50']:.1f}/{r['p99']:.1f}/{r['p999']:.1f}/"
+                print(f"compute {mode:17s}: p50/p99/p99.9/max {r['p50']:.1f}/{r['p99']:.1f}/{r['p999']:.1f}/"
                       f"{r['max']:.0f} us ({r['p999'] / PERIOD_US * 100:.1f} % of the period at p99.9)")
         report["compute"] = compute
 
