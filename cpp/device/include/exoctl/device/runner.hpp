@@ -70,9 +70,9 @@ RealTimeStatus enter_realtime(const RealTimeParams& p) noexcept;
 /// the pause instruction, so it runs only when nothing else wants the CPU and gives way to the
 /// loop at once. The user-space form, for one CPU, of the kernel's idle=poll. On this VM a CPU
 /// that idles halts its vCPU, and a loop that slept came back late and with cold caches:
-/// cyclictest's p99.9 was 231-253 us idling and 44-48 us polling, a 3.3 us computation's p99.9
-/// after each sleep 38-47 us and 15 us (BENCHMARKS.md). It costs the CPU's power, and on a
-/// hyperthreaded core part of its sibling's speed.
+/// cyclictest's p99.9 was 330-1,058 us idling and 35-138 us polled, a 3.3 us computation's p99.9
+/// after each sleep 34-48 us and 14-33 us (benchmarks/machine_floor.py). It costs the CPU's
+/// power, and on a hyperthreaded core part of its sibling's speed.
 class IdlePoller {
  public:
   explicit IdlePoller(int cpu);  ///< std::invalid_argument for cpu < 0
