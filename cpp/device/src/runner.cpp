@@ -43,8 +43,14 @@ RealTimeStatus enter_realtime(const RealTimeParams& p) noexcept {
   return status;
 }
 
+namespace {
+
+constexpr const char* kPollingNeedsCpu = "polling the idle CPU needs the loop's CPU (cpu >= 0)";
+
+}  // namespace
+
 IdlePoller::IdlePoller(int cpu) {
-  params::require(cpu >= 0, "polling the idle CPU needs the loop's CPU (cpu >= 0)");
+  params::require(cpu >= 0, kPollingNeedsCpu);
   std::promise<std::string> refused;
   std::future<std::string> started = refused.get_future();
   try {
@@ -110,7 +116,7 @@ DeviceRunner::DeviceRunner(const std::string& ip, std::uint16_t port, Descriptio
   params::require(p_.handshake_timeout > 0, "the handshake timeout must be > 0 s");
   params::require(p_.stop_cycles >= 1, "stop_cycles must be >= 1");
   params::require(p_.realtime.priority >= 0 && p_.realtime.priority <= 99, "the priority must be in [0, 99]");
-  params::require(!p_.realtime.poll_idle || p_.realtime.cpu >= 0, "polling the idle CPU needs the loop's CPU (cpu >= 0)");
+  params::require(!p_.realtime.poll_idle || p_.realtime.cpu >= 0, kPollingNeedsCpu);
   params::require(static_cast<Eigen::Index>(sensor_names_.size()) == shape_.sensors,
                   "one name per force sensor is needed");
   socket_.connect(port_, ip_);
