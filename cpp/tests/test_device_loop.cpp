@@ -15,6 +15,7 @@
 #include <atomic>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <thread>
@@ -138,6 +139,23 @@ EndpointParams silent_device_params(double at, double duration) {
   p.link.drop_duration = duration;
   return p;
 }
+
+// Keeps every CPU the test may run on out of idle while it lives (IdlePoller), so that a sleep
+// returns within tens of microseconds, not the hundreds an idle vCPU's wake-up takes here.
+class PollEveryCpu {
+ public:
+  PollEveryCpu() {
+    cpu_set_t allowed;
+    CPU_ZERO(&allowed);
+    if (::sched_getaffinity(0, sizeof(allowed), &allowed) != 0) return;
+    for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu) {
+      if (CPU_ISSET(cpu, &allowed)) pollers_.push_back(std::make_unique<IdlePoller>(cpu));
+    }
+  }
+
+ private:
+  std::vector<std::unique_ptr<IdlePoller>> pollers_;
+};
 
 RunnerParams runner_params() {
   RunnerParams p;
@@ -284,12 +302,18 @@ TEST(DeviceLoop, AStallOfTheWholeMachineIsNotALostLink) {
 
 // The runner late (its controller stalls 3 periods at state 100, and each later cycle computes
 // 0.6 of a period longer: a machine whose waits return late) while the device is silent for 12
-// periods from about state 101. Each late cycle's deadline is a period past the one the cycle
-// before waited out, and at least half a period past its waking: the silent cycles take about
-// 1.1 periods each, under the supervisor's overrun limit of 1.5 (a deadline a period past waking
-// made each take 1.6, three in a row a safe stop), and not less than one (the link's tolerance
-// stays a time).
+// periods from about state 101. A late cycle (woken past a quarter period after its state was
+// due) waits at least half a period from its waking, and here, where its compute is longer than
+// the rest of a period, no longer: a silent one then takes about 1.1 periods, under the
+// supervisor's overrun limit of 1.5 (a deadline a period past waking made each take 1.6, three in
+// a row a safe stop), and not less than one (cycles run through at once would count a short
+// silence as a long one). Each wait, as logged, is that deadline plus how late the wait returned,
+// up to 0.9 ms here with idle vCPUs (docs/device-protocol.md), so every CPU is polled, and the
+// least wait is asserted: one returning within a quarter period tells half a period from a period.
+// The late silent cycles only: the machine also makes a state late now and then, and those
+// silent cycles woke in time.
 TEST(DeviceLoop, ALateRunnerFacingASilentDeviceKeepsItsPeriod) {
+  const PollEveryCpu polling;
   const std::size_t periods = 200;
   Device device(silent_device_params(0.1015, 0.012), periods);
   device.start();
@@ -305,18 +329,16 @@ TEST(DeviceLoop, ALateRunnerFacingASilentDeviceKeepsItsPeriod) {
   EXPECT_FALSE(result.link_lost);
   std::map<std::string, int> column = side.columns();
   const auto& log = side.runner.log();
-  std::vector<double> gaps;
-  for (Eigen::Index row = 1; row < log.rows(); ++row) {
-    if (static_cast<std::uint32_t>(log(row, column["link/events"])) & kLinkSilent) {
-      gaps.push_back(log(row, column["time"]) - log(row - 1, column["time"]));
-    }
+  std::vector<double> waits;
+  for (Eigen::Index row = 0; row < log.rows(); ++row) {
+    const bool silent = static_cast<std::uint32_t>(log(row, column["link/events"])) & kLinkSilent;
+    const bool late = log(row, column["loop/wakeup_latency_us"]) * 1e-6 > 0.5 * kPeriod;
+    if (silent && late) waits.push_back(log(row, column["loop/wait_us"]) * 1e-6);
   }
-  ASSERT_GE(gaps.size(), 6u);
-  // The median: a stall of the machine lengthens one gap or two, not most of them.
-  std::nth_element(gaps.begin(), gaps.begin() + static_cast<std::ptrdiff_t>(gaps.size() / 2), gaps.end());
-  const double median = gaps[gaps.size() / 2];
-  EXPECT_GE(median, kPeriod);
-  EXPECT_LT(median, 1.3 * kPeriod);
+  ASSERT_GE(waits.size(), 3u);
+  const double least = *std::min_element(waits.begin(), waits.end());
+  EXPECT_GE(least, 0.5 * kPeriod);
+  EXPECT_LT(least, 0.75 * kPeriod);
 }
 
 TEST(DeviceLoop, TheLinkToleranceIsTheWholeCyclesOfItsTime) {
