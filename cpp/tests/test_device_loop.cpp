@@ -71,13 +71,18 @@ struct DeviceScript {
 };
 
 // The device: a plant whose q_j = 0.001 k (k: the period) and F_z = 1, stepping the endpoint once
-// per period; records the torque it applied in each period.
+// per period; records the torque it applied in each period, the commands it had taken by its end,
+// and how late that end was (s past the period's scheduled start, from a clock read just before
+// the endpoint's own: at least as late as anything in the period).
 class Device {
  public:
-  Device(EndpointParams params, std::size_t periods) : endpoint_(socket_, std::move(params)), applied_(periods) {}
+  Device(EndpointParams params, std::size_t periods)
+      : endpoint_(socket_, std::move(params)), applied_(periods), commands_(periods), late_(periods) {}
   std::uint16_t port() const { return socket_.port(); }
   DeviceEndpoint& endpoint() { return endpoint_; }
   const std::vector<Eigen::VectorXd>& applied() const { return applied_; }
+  const std::vector<std::uint64_t>& commands() const { return commands_; }
+  const std::vector<double>& late() const { return late_; }
   void start(DeviceScript script = {}) {
     thread_ = std::thread([this, script] {
       const int count_from = script.count_from, count_to = script.count_to;
@@ -87,6 +92,7 @@ class Device {
       if (!endpoint_.accept(stop_)) return;
       Measurement m(5, 1, 4);
       m.force(2, 0) = 1.0;
+      const timespec start = monotonic_now();
       endpoint_.reset(m);
       if (script.first_state_late > 0) {
         sleep_until(add_ns(monotonic_now(), std::llround((kPeriod + script.first_state_late) * 1e9)));
@@ -103,6 +109,8 @@ class Device {
         m.q.setConstant(0.001 * static_cast<double>(k));
         endpoint_.compute(m, tau);
         applied_[k] = tau;
+        commands_[k] = endpoint_.counters().commands;
+        late_[k] = static_cast<double>(ns_between(start, monotonic_now())) * 1e-9 - static_cast<double>(k + 1) * kPeriod;
         if (static_cast<int>(k) == script.stall_after) sleep_until(add_ns(monotonic_now(), std::llround(script.stall_s * 1e9)));
       }
     });
@@ -119,6 +127,8 @@ class Device {
   UdpSocket socket_;
   DeviceEndpoint endpoint_;
   std::vector<Eigen::VectorXd> applied_;
+  std::vector<std::uint64_t> commands_;
+  std::vector<double> late_;
   std::atomic<bool> stop_{false};
   std::thread thread_;
   std::size_t allocations_ = 99;
@@ -231,6 +241,7 @@ int periods_in_time(const Device& device, std::size_t& first) {
 }
 
 TEST(DeviceLoop, EveryAppliedTorqueAnswersTheStateOfItsPeriodAndNeitherCycleAllocates) {
+  const PollEveryCpu polling;
   const std::size_t periods = 400;
   Device device(device_params(), periods);
   device.start({100, 300});
@@ -263,6 +274,7 @@ TEST(DeviceLoop, EveryAppliedTorqueAnswersTheStateOfItsPeriodAndNeitherCycleAllo
 // would wake after its state and answer after the device's window (half a period); the lock on
 // the earliest reception brings the phase back within a few cycles.
 TEST(DeviceLoop, AFirstStateComingLateDoesNotMakeEveryLaterCycleLate) {
+  const PollEveryCpu polling;
   const std::size_t periods = 200;
   Device device(device_params(), periods);
   device.start({-1, -1, 0.7 * kPeriod});
@@ -285,6 +297,7 @@ TEST(DeviceLoop, AFirstStateComingLateDoesNotMakeEveryLaterCycleLate) {
 // out) and catch up as the device does: not a lost link. (Cycles run through at once would find
 // nothing, and be 15 silent cycles.)
 TEST(DeviceLoop, AStallOfTheWholeMachineIsNotALostLink) {
+  const PollEveryCpu polling;
   const std::size_t periods = 200;
   Device device(device_params(), periods);
   device.start({-1, -1, 0, 100, 0.015});
@@ -385,6 +398,7 @@ TEST(DeviceLoop, NoDeviceIsOneLineAfterTheHandshakeTimeout) {
 // silent cycles (10 at 1 ms) and it asks for the hold from then on; the device's watchdog holds
 // 20 ms after the last command it heard.
 TEST(DeviceLoop, ASilenceLosesTheLinkWithinItsToleranceAndTheDeviceWatchdogHolds) {
+  const PollEveryCpu polling;
   const std::size_t periods = 300;
   Device device(silent_device_params(0.1, 0.06), periods);
   device.start();
@@ -420,11 +434,22 @@ TEST(DeviceLoop, ASilenceLosesTheLinkWithinItsToleranceAndTheDeviceWatchdogHolds
   EXPECT_FALSE(events(lost - 1) & kLinkDown);
   EXPECT_EQ(log(lost, column["link/hold"]), 1.0);
   EXPECT_EQ(log(lost - 1, column["link/hold"]), 0.0);
+  // The watchdog holds from the first period that checks, at its end, more than 20 ms after the
+  // last command. That command came in period `last` (device time t: the answer to state 98, or
+  // to 97 when that one missed its window), between its start and its end. So the watchdog's
+  // device time is past t + 0.02 less how late its own period ended, and at most a period past
+  // t + 0.02 plus how late period `last` ended. Checked once a period, the bounds are a period
+  // wide: a watchdog of 21 ms failed them in 10 runs of 10, one of 19 ms in 1 of 10.
   const EndpointCounters& c = device.endpoint().counters();
-  // 20 ms after the last command, in device time: a device behind its schedule by d reaches
-  // those 20 ms of wall time at a device time up to d earlier.
-  EXPECT_LE(c.watchdog_since, 0.1 + 0.02 + 0.0015);
-  EXPECT_GE(c.watchdog_since, 0.1 + 0.02 - 0.0015 - device.pacing_late_max());
+  ASSERT_GT(c.watchdog_since, 0.0);
+  const std::vector<std::uint64_t>& commands = device.commands();
+  std::size_t last = 98;
+  while (last > 0 && commands[last] == commands[last - 1]) --last;
+  const double t = static_cast<double>(last + 1) * kPeriod;
+  EXPECT_GE(t, 0.098);
+  const auto watchdog_period = static_cast<std::size_t>(std::lround(c.watchdog_since / kPeriod)) - 1;
+  EXPECT_GT(c.watchdog_since, t + 0.02 - device.late()[watchdog_period]);
+  EXPECT_LE(c.watchdog_since, t + 0.02 + kPeriod + device.late()[last]);
   // After the silence the commands return, in mode hold: the device damps, -2 dq (dq = 0 here).
   const auto& applied = device.applied();
   EXPECT_EQ(applied.back(), Eigen::VectorXd::Zero(4)) << applied.back().transpose();
@@ -437,7 +462,9 @@ std::vector<std::string> idle_threads() {
   for (const auto& task : std::filesystem::directory_iterator("/proc/self/task")) {
     std::ifstream stat(task.path() / "stat");
     std::string line((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
-    std::istringstream fields(line.substr(line.rfind(')') + 2));  // after "pid (comm) "
+    const std::size_t comm_end = line.rfind(')');
+    if (comm_end == std::string::npos) continue;  // a thread that ended while it was listed
+    std::istringstream fields(line.substr(comm_end + 2));  // after "pid (comm) "
     std::string field;
     for (int i = 3; i <= 41 && fields >> field; ++i) {
     }
