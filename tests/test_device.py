@@ -158,7 +158,7 @@ def idle_threads_cpus(pid="self") -> list[str]:
         try:
             stat = open(f"/proc/{pid}/task/{task}/stat").read()
             status = open(f"/proc/{pid}/task/{task}/status").read()
-        except FileNotFoundError:  # the thread ended
+        except (FileNotFoundError, ProcessLookupError):  # the thread ended before the open, or before the read
             continue
         if int(stat[stat.rindex(")") + 2:].split()[38]) == os.SCHED_IDLE:  # field 41: the policy
             found += [line.split()[1] for line in status.splitlines() if line.startswith("Cpus_allowed_list:")]
