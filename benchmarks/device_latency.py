@@ -14,6 +14,7 @@ With --poll-idle, both CPUs are kept out of idle throughout (the runner's and th
     .venv/bin/python benchmarks/device_latency.py --duration 60 --json device-latency.json
     .venv/bin/python benchmarks/device_latency.py --duration 60 --poll-idle --json device-latency-poll.json
 """
+
 from __future__ import annotations
 
 import argparse
@@ -33,54 +34,128 @@ PRIORITY = 80
 DEVICE_CPU, RUNNER_CPU = 0, 1
 # Settings that make each scenario last about `duration` seconds (one session each).
 SCENARIOS = {
-    "lexos-force-position": lambda d: [f"task.repetitions={max(1, round(d / 6.0))}", "task.move_time_s=5.0",
-                                       "task.hold_s=1.0"],
-    "exoul7-admittance": lambda d: ["task.methods=['pid-admittance']", f"task.move_time_s={d / 4 * 0.75:g}",
-                                    f"task.hold_s={d / 4 * 0.25:g}"],
+    "lexos-force-position": lambda d: [
+        f"task.repetitions={max(1, round(d / 6.0))}",
+        "task.move_time_s=5.0",
+        "task.hold_s=1.0",
+    ],
+    "exoul7-admittance": lambda d: [
+        "task.methods=['pid-admittance']",
+        f"task.move_time_s={d / 4 * 0.75:g}",
+        f"task.hold_s={d / 4 * 0.25:g}",
+    ],
 }
 METRICS = {"lexos-force-position": ["force_rmse_n", "position_rmse_m"], "exoul7-admittance": []}
-SENSORS = {"lexos-force-position": ["handle_sensor"],
-           "exoul7-admittance": ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]}
+SENSORS = {
+    "lexos-force-position": ["handle_sensor"],
+    "exoul7-admittance": ["upper_arm_sensor", "forearm_sensor", "handle_sensor"],
+}
 
 
 def interaction_force_rms(log, sensor) -> float:
     """RMS of |F| the sensor measured, N: the same on both sides (the simulation's metric uses the
     true force, which a device does not have)."""
     force = np.linalg.norm(log[f"sensors/{sensor}/wrench_measured"][:, :3], axis=1)
-    return float(np.sqrt(np.mean(force ** 2)))
+    return float(np.sqrt(np.mean(force**2)))
 
 
 def cyclictest(period_us: int, duration_s: float) -> dict:
     """Latency percentiles (us) and the wake-ups later than the period, from the histogram."""
-    out = subprocess.run(["cyclictest", "-m", "-p", str(PRIORITY), "-t", "1", "-a", str(RUNNER_CPU),
-                          "-i", str(period_us), "-D", f"{duration_s:g}", "-q", "-h", "20000"],
-                         capture_output=True, text=True, check=True).stdout
-    histogram = [(int(a), int(b)) for a, b in re.findall(r"^(\d+)\s+(\d+)$", out, re.M) if int(b) > 0]
+    out = subprocess.run(
+        [
+            "cyclictest",
+            "-m",
+            "-p",
+            str(PRIORITY),
+            "-t",
+            "1",
+            "-a",
+            str(RUNNER_CPU),
+            "-i",
+            str(period_us),
+            "-D",
+            f"{duration_s:g}",
+            "-q",
+            "-h",
+            "20000",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    histogram = [
+        (int(a), int(b)) for a, b in re.findall(r"^(\d+)\s+(\d+)$", out, re.M) if int(b) > 0
+    ]
     values = np.repeat([v for v, _ in histogram], [c for _, c in histogram])
     overflows = int(re.search(r"# Histogram Overflows: (\d+)", out).group(1))
     maximum = int(re.search(r"# Max Latencies: (\d+)", out).group(1))
-    return {"samples": int(values.size + overflows), "p50": float(np.percentile(values, 50)),
-            "p99": float(np.percentile(values, 99)), "p999": float(np.percentile(values, 99.9)),
-            "max": float(maximum), "later_than_period": int(np.count_nonzero(values > period_us) + overflows)}
+    return {
+        "samples": int(values.size + overflows),
+        "p50": float(np.percentile(values, 50)),
+        "p99": float(np.percentile(values, 99)),
+        "p999": float(np.percentile(values, 99.9)),
+        "max": float(maximum),
+        "later_than_period": int(np.count_nonzero(values > period_us) + overflows),
+    }
 
 
 def busy(cpu: int) -> subprocess.Popen:
     """A process spinning on `cpu` (the load of the other core)."""
-    return subprocess.Popen([sys.executable, "-c", f"import os\nos.sched_setaffinity(0, {{{cpu}}})\nwhile True: pass"],
-                            start_new_session=True)
+    return subprocess.Popen(
+        [sys.executable, "-c", f"import os\nos.sched_setaffinity(0, {{{cpu}}})\nwhile True: pass"],
+        start_new_session=True,
+    )
 
 
-def device_run(scenario: str, settings: list[str], out: Path, poll_idle: bool) -> tuple[dict, list[dict]]:
+def device_run(
+    scenario: str, settings: list[str], out: Path, poll_idle: bool
+) -> tuple[dict, list[dict]]:
     sets = [a for s in settings for a in ("--set", s)] + (["--poll-idle"] if poll_idle else [])
     exoctl = [sys.executable, "-m", "exoctl.cli"]
-    sim = subprocess.Popen([*exoctl, "device", "sim", scenario, "--listen", "127.0.0.1:0", "--cpu", str(DEVICE_CPU),
-                            "--priority", str(PRIORITY), *sets], stdout=subprocess.PIPE, text=True,
-                           start_new_session=True)
+    sim = subprocess.Popen(
+        [
+            *exoctl,
+            "device",
+            "sim",
+            scenario,
+            "--listen",
+            "127.0.0.1:0",
+            "--cpu",
+            str(DEVICE_CPU),
+            "--priority",
+            str(PRIORITY),
+            *sets,
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
     try:
         url = sim.stdout.readline().split()[-1]
-        subprocess.run([*exoctl, "run", scenario, "--device", url, "--cpu", str(RUNNER_CPU), "--priority",
-                        str(PRIORITY), "--out", str(out), "--quiet", *sets], check=True, stdout=subprocess.DEVNULL)
-        sessions = [json.loads(line) for line in sim.communicate(timeout=120)[0].splitlines() if line.startswith("{")]
+        subprocess.run(
+            [
+                *exoctl,
+                "run",
+                scenario,
+                "--device",
+                url,
+                "--cpu",
+                str(RUNNER_CPU),
+                "--priority",
+                str(PRIORITY),
+                "--out",
+                str(out),
+                "--quiet",
+                *sets,
+            ],
+            check=True,
+            stdout=subprocess.DEVNULL,
+        )
+        sessions = [
+            json.loads(line)
+            for line in sim.communicate(timeout=120)[0].splitlines()
+            if line.startswith("{")
+        ]
     finally:
         if sim.poll() is None:
             os.killpg(sim.pid, signal.SIGKILL)
@@ -89,7 +164,7 @@ def device_run(scenario: str, settings: list[str], out: Path, poll_idle: bool) -
 
 
 def metric(metrics: dict, key):
-    for part in (key if isinstance(key, tuple) else (key,)):
+    for part in key if isinstance(key, tuple) else (key,):
         metrics = metrics[part]
     return metrics
 
@@ -98,13 +173,17 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=60.0, help="s per run (default 60)")
     parser.add_argument("--json", help="write every number here")
-    parser.add_argument("--poll-idle", action="store_true", help="keep both CPUs out of idle (see above)")
+    parser.add_argument(
+        "--poll-idle", action="store_true", help="keep both CPUs out of idle (see above)"
+    )
     args = parser.parse_args()
     from exoctl import _core, scenarios
     from exoctl.sim.log import Log
 
-    print(f"kernel {os.uname().release}; loop on CPU {RUNNER_CPU}, device sim on CPU {DEVICE_CPU}, "
-          f"SCHED_FIFO {PRIORITY}; {args.duration:g} s per run{'; both CPUs polled when idle' if args.poll_idle else ''}")
+    print(
+        f"kernel {os.uname().release}; loop on CPU {RUNNER_CPU}, device sim on CPU {DEVICE_CPU}, "
+        f"SCHED_FIFO {PRIORITY}; {args.duration:g} s per run{'; both CPUs polled when idle' if args.poll_idle else ''}"
+    )
     results = []
     with tempfile.TemporaryDirectory() as tmp:
         for scenario, settings_for in SCENARIOS.items():
@@ -114,11 +193,17 @@ def main() -> int:
             started = time.time()
             result, simulated = scenarios.evaluate(config)
             simulated_log = next(iter(result["logs"].values()))
-            print(f"\n{scenario} ({period_us} us; in-process simulation {time.time() - started:.0f} s)")
+            print(
+                f"\n{scenario} ({period_us} us; in-process simulation {time.time() - started:.0f} s)"
+            )
             for load in (False, True):
                 spinner = busy(DEVICE_CPU) if load else None
                 try:
-                    pollers = [_core.device.IdlePoller(cpu) for cpu in (DEVICE_CPU, RUNNER_CPU)] if args.poll_idle else []
+                    pollers = (
+                        [_core.device.IdlePoller(cpu) for cpu in (DEVICE_CPU, RUNNER_CPU)]
+                        if args.poll_idle
+                        else []
+                    )
                     floor = cyclictest(period_us, args.duration)
                     for poller in pollers:
                         poller.stop()
@@ -129,40 +214,68 @@ def main() -> int:
                         os.killpg(spinner.pid, signal.SIGKILL)
                         spinner.wait()
                 loop, link = metrics["loop"], metrics["link"]
-                row = {"scenario": scenario, "period_us": period_us, "load": load, "poll_idle": args.poll_idle,
-                       "cyclictest": floor,
-                       "loop": loop, "link": link, "device": sessions[0] if sessions else None,
-                       "supervisor_final_level": metrics["supervisor_final_level"],
-                       "stops": [f for f in metrics["faults"]
-                                 if f["source"] == "supervisor" and f["action"] in ("safe_stop", "emergency_stop")],
-                       "metrics": {str(k): (metric(metrics, k), metric(simulated, k)) for k in METRICS[scenario]}}
+                row = {
+                    "scenario": scenario,
+                    "period_us": period_us,
+                    "load": load,
+                    "poll_idle": args.poll_idle,
+                    "cyclictest": floor,
+                    "loop": loop,
+                    "link": link,
+                    "device": sessions[0] if sessions else None,
+                    "supervisor_final_level": metrics["supervisor_final_level"],
+                    "stops": [
+                        f
+                        for f in metrics["faults"]
+                        if f["source"] == "supervisor"
+                        and f["action"] in ("safe_stop", "emergency_stop")
+                    ],
+                    "metrics": {
+                        str(k): (metric(metrics, k), metric(simulated, k))
+                        for k in METRICS[scenario]
+                    },
+                }
                 device_log = Log.load(folder / "log.h5")
                 for sensor in SENSORS[scenario]:
                     row["metrics"][f"interaction_force_rms_n/{sensor}"] = (
-                        interaction_force_rms(device_log, sensor), interaction_force_rms(simulated_log, sensor))
+                        interaction_force_rms(device_log, sensor),
+                        interaction_force_rms(simulated_log, sensor),
+                    )
                 results.append(row)
                 w, c = loop["wakeup_latency_us"], loop["compute_us"]
-                print(f"  load {'on CPU %d' % DEVICE_CPU if load else 'none':9s} cyclictest p50/p99/p99.9/max "
-                      f"{floor['p50']:.0f}/{floor['p99']:.0f}/{floor['p999']:.0f}/{floor['max']:.0f} us, "
-                      f"{floor['later_than_period']} of {floor['samples']} later than the period")
-                print(f"  {'':14s} runner     p50/p99/p99.9/max {w['p50']:.0f}/{w['p99']:.0f}/{w['p999']:.0f}/"
-                      f"{w['max']:.0f} us, deadline misses {loop['deadline_misses']} of {loop['cycles']}; "
-                      f"compute p99.9 {c['p999']:.1f} us ({c['p999'] / period_us * 100:.1f} % of the period; "
-                      f"the thread's CPU time {loop['compute_cpu_us']['p999']:.1f} us), "
-                      f"send p99.9 {loop['send_us']['p999']:.1f} us")
+                print(
+                    f"  load {'on CPU %d' % DEVICE_CPU if load else 'none':9s} cyclictest p50/p99/p99.9/max "
+                    f"{floor['p50']:.0f}/{floor['p99']:.0f}/{floor['p999']:.0f}/{floor['max']:.0f} us, "
+                    f"{floor['later_than_period']} of {floor['samples']} later than the period"
+                )
+                print(
+                    f"  {'':14s} runner     p50/p99/p99.9/max {w['p50']:.0f}/{w['p99']:.0f}/{w['p999']:.0f}/"
+                    f"{w['max']:.0f} us, deadline misses {loop['deadline_misses']} of {loop['cycles']}; "
+                    f"compute p99.9 {c['p999']:.1f} us ({c['p999'] / period_us * 100:.1f} % of the period; "
+                    f"the thread's CPU time {loop['compute_cpu_us']['p999']:.1f} us), "
+                    f"send p99.9 {loop['send_us']['p999']:.1f} us"
+                )
                 if sessions:
                     rt = sessions[0]["round_trip_us"]
-                    print(f"  {'':14s} round trip p50/p99/max {rt['p50']:.0f}/{rt['p99']:.0f}/{rt['max']:.0f} us; "
-                          f"device pacing misses {sessions[0]['pacing_misses']}, watchdog cycles "
-                          f"{sessions[0]['watchdog_cycles']}")
-                print(f"  {'':14s} link: received {link['received']}, lost {link['lost']}, late {link['late']}, "
-                      f"link lost {link['lost_link']}; supervisor {metrics['supervisor_final_level']}")
+                    print(
+                        f"  {'':14s} round trip p50/p99/max {rt['p50']:.0f}/{rt['p99']:.0f}/{rt['max']:.0f} us; "
+                        f"device pacing misses {sessions[0]['pacing_misses']}, watchdog cycles "
+                        f"{sessions[0]['watchdog_cycles']}"
+                    )
+                print(
+                    f"  {'':14s} link: received {link['received']}, lost {link['lost']}, late {link['late']}, "
+                    f"link lost {link['lost_link']}; supervisor {metrics['supervisor_final_level']}"
+                )
                 for stop in row["stops"][:1]:  # what brought the safe state first
-                    print(f"  {'':14s} first stop: {stop['kind']} at {stop['time_s']:.3f} s "
-                          f"(value {stop['value']:.4g}, limit {stop['limit']:.4g}), {stop['action']}")
+                    print(
+                        f"  {'':14s} first stop: {stop['kind']} at {stop['time_s']:.3f} s "
+                        f"(value {stop['value']:.4g}, limit {stop['limit']:.4g}), {stop['action']}"
+                    )
                 for key, (on_device, in_process) in row["metrics"].items():
-                    print(f"  {'':14s} {key}: device {on_device:.4g}, simulation {in_process:.4g} "
-                          f"({(on_device / in_process - 1) * 100:+.1f} %)")
+                    print(
+                        f"  {'':14s} {key}: device {on_device:.4g}, simulation {in_process:.4g} "
+                        f"({(on_device / in_process - 1) * 100:+.1f} %)"
+                    )
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=1) + "\n")
     return 0

@@ -40,8 +40,9 @@ void check_samples(const TaskSpacePipeline& p, const Samples& q, const Samples& 
   if (q.cols() != n || dq.cols() != n || forces.cols() != s || torques.cols() != s ||
       dq.rows() != q.rows() || forces.rows() != q.rows() || torques.rows() != q.rows() ||
       q.rows() == 0) {
-    throw nb::value_error("q, dq: (samples, nq); forces, torques: (samples, 3 * sensors), "
-                          "all with the same number of samples");
+    throw nb::value_error(
+        "q, dq: (samples, nq); forces, torques: (samples, 3 * sensors), "
+        "all with the same number of samples");
   }
 }
 
@@ -132,12 +133,15 @@ Eigen::VectorXd benchmark_sliding_mode(const SlidingModeForcePosition& c, std::s
 }
 
 // Per-step time of the velocity observer (correct + predict) on a smooth, varying input.
-Eigen::VectorXd benchmark_velocity_observer(const std::string& mjcf_path, double dt, double bandwidth_hz,
-                                            const std::string& force_frame, std::size_t steps) {
-  const VelocityObserver observer(models::load_robot_model(mjcf_path), {dt, bandwidth_hz, force_frame});
+Eigen::VectorXd benchmark_velocity_observer(const std::string& mjcf_path, double dt,
+                                            double bandwidth_hz, const std::string& force_frame,
+                                            std::size_t steps) {
+  const VelocityObserver observer(models::load_robot_model(mjcf_path),
+                                  {dt, bandwidth_hz, force_frame});
   VelocityObserverState state(observer);
   const Eigen::Index n = observer.model().nv;
-  Eigen::VectorXd q = Eigen::VectorXd::Constant(n, 0.3), tau(n), times = Eigen::VectorXd::Zero(steps);
+  Eigen::VectorXd q = Eigen::VectorXd::Constant(n, 0.3), tau(n),
+                  times = Eigen::VectorXd::Zero(steps);
   observer.reset(q, state);
   for (std::size_t k = 0; k < steps; ++k) {
     const double t = static_cast<double>(k) * dt;
@@ -199,8 +203,9 @@ NB_MODULE(_devtools, m) {
         "Per-step times (ns) of the pipeline and of each stage, timed in C++ with steady_clock.");
   m.def("benchmark_sliding_mode", &benchmark_sliding_mode, "controller"_a, "steps"_a,
         "Per-step times (ns) of SlidingModeForcePosition.update, timed in C++.");
-  m.def("benchmark_velocity_observer", &benchmark_velocity_observer, "mjcf_path"_a, "dt"_a, "bandwidth_hz"_a,
-        "force_frame"_a, "steps"_a, "Per-step times (ns) of VelocityObserver.correct + predict, timed in C++.");
+  m.def("benchmark_velocity_observer", &benchmark_velocity_observer, "mjcf_path"_a, "dt"_a,
+        "bandwidth_hz"_a, "force_frame"_a, "steps"_a,
+        "Per-step times (ns) of VelocityObserver.correct + predict, timed in C++.");
   m.def("benchmark_impedance_filter", &benchmark_impedance_filter, "filter"_a, "steps"_a,
         "Per-step times (ns) of ImpedanceFilter.update, timed in C++.");
   m.def("fuzz_supervisor", &fuzz_report, "supervisor"_a, "inputs"_a, "seed"_a = 0,

@@ -25,16 +25,26 @@ class Draw {
   /// A value a broken sensor, a bad cast or a bug could produce, around `scale`.
   double hostile(double scale) {
     switch (below(10)) {
-      case 0: return 0.0;
-      case 1: return std::numeric_limits<double>::quiet_NaN();
-      case 2: return std::numeric_limits<double>::infinity();
-      case 3: return -std::numeric_limits<double>::infinity();
-      case 4: return 1e15;
-      case 5: return -1e15;
-      case 6: return std::numeric_limits<double>::denorm_min() * (1 + below(100));
-      case 7: return std::nextafter(scale, std::numeric_limits<double>::infinity());
-      case 8: return -std::nextafter(scale, std::numeric_limits<double>::infinity());
-      default: return scale * uniform(-1e3, 1e3);
+      case 0:
+        return 0.0;
+      case 1:
+        return std::numeric_limits<double>::quiet_NaN();
+      case 2:
+        return std::numeric_limits<double>::infinity();
+      case 3:
+        return -std::numeric_limits<double>::infinity();
+      case 4:
+        return 1e15;
+      case 5:
+        return -1e15;
+      case 6:
+        return std::numeric_limits<double>::denorm_min() * (1 + below(100));
+      case 7:
+        return std::nextafter(scale, std::numeric_limits<double>::infinity());
+      case 8:
+        return -std::nextafter(scale, std::numeric_limits<double>::infinity());
+      default:
+        return scale * uniform(-1e3, 1e3);
     }
   }
 };

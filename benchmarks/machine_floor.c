@@ -41,7 +41,9 @@ static int by_value(const void* a, const void* b) {
 }
 
 static int usage(void) {
-  fprintf(stderr, "usage: machine_floor compute hot|sleep|spin CYCLES PERIOD_US REPS CPU PRIORITY | machine_floor pause\n");
+  fprintf(stderr,
+          "usage: machine_floor compute hot|sleep|spin CYCLES PERIOD_US REPS CPU PRIORITY | "
+          "machine_floor pause\n");
   return 2;
 }
 
@@ -50,10 +52,13 @@ int main(int argc, char** argv) {
     for (;;) __builtin_ia32_pause();
   if (argc != 8 || strcmp(argv[1], "compute") != 0) return usage();
   const char* mode = argv[2];
-  const int cycles = atoi(argv[3]), reps = atoi(argv[5]), cpu = atoi(argv[6]), priority = atoi(argv[7]);
+  const int cycles = atoi(argv[3]), reps = atoi(argv[5]), cpu = atoi(argv[6]),
+            priority = atoi(argv[7]);
   const long long period = atoll(argv[4]) * 1000LL;
   const int sleeping = strcmp(mode, "sleep") == 0, spinning = strcmp(mode, "spin") == 0;
-  if (!(sleeping || spinning || strcmp(mode, "hot") == 0) || cycles < 1000 || period <= 0 || reps < 1) return usage();
+  if (!(sleeping || spinning || strcmp(mode, "hot") == 0) || cycles < 1000 || period <= 0 ||
+      reps < 1)
+    return usage();
   cpu_set_t set;
   CPU_ZERO(&set);
   CPU_SET(cpu, &set);
@@ -84,7 +89,10 @@ int main(int argc, char** argv) {
     if (end > deadline) deadline = end + period / 2;  // after a stall, no burst of catching up
   }
   qsort(us, (size_t)cycles, sizeof *us, by_value);
-  printf("{\"mode\": \"%s\", \"cycles\": %d, \"p50\": %.2f, \"p99\": %.2f, \"p999\": %.2f, \"max\": %.2f}\n", mode,
-         cycles, us[cycles / 2], us[(int)(cycles * 0.99)], us[(int)(cycles * 0.999)], us[cycles - 1]);
+  printf(
+      "{\"mode\": \"%s\", \"cycles\": %d, \"p50\": %.2f, \"p99\": %.2f, \"p999\": %.2f, \"max\": "
+      "%.2f}\n",
+      mode, cycles, us[cycles / 2], us[(int)(cycles * 0.99)], us[(int)(cycles * 0.999)],
+      us[cycles - 1]);
   return 0;
 }

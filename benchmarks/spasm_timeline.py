@@ -21,29 +21,41 @@ ELBOW = 3  # EXO-UL7's elbow_flexion, also the human model's elbow
 
 
 def main(magnitude_nm: float, duration_s: float, start_s: float = 0.3) -> None:
-    config = sweep.scenario("spasm", start_s, sweep.spasm_run_length(start_s, duration_s),
-                            f"spasm@{start_s}:{magnitude_nm:g}:{duration_s:g}")
+    config = sweep.scenario(
+        "spasm",
+        start_s,
+        sweep.spasm_run_length(start_s, duration_s),
+        f"spasm@{start_s}:{magnitude_nm:g}:{duration_s:g}",
+    )
     result = RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None)
     log = next(iter(result["logs"].values()))
     for record in next(iter(result["recorded_faults"].values())):
-        print(f"fault {record['time']:.3f} s {record['kind']} [{record['index']}] {record['value']:.3f} "
-              f"(limit {record['limit']:.3f}) -> {record['action']}")
+        print(
+            f"fault {record['time']:.3f} s {record['kind']} [{record['index']}] {record['value']:.3f} "
+            f"(limit {record['limit']:.3f}) -> {record['action']}"
+        )
     robot = models.load(sweep.ROBOT)
     margin = np.radians(robot.safety.rom_margin_deg)
     lower, upper = np.asarray(robot.joint_lower) + margin, np.asarray(robot.joint_upper) - margin
     t, limit, end = log.time, config["safety"]["force_limit_n"], start_s + duration_s
     cuffs = [n.split("/")[1] for n in log.channels if n.endswith("/wrench_true")]
-    force = np.array([np.linalg.norm(log[f"sensors/{c}/wrench_true"][:, :3], axis=1) for c in cuffs])
+    force = np.array(
+        [np.linalg.norm(log[f"sensors/{c}/wrench_true"][:, :3], axis=1) for c in cuffs]
+    )
     after, during = t >= start_s - 1e-9, t < end - 1e-9
     dt = config["plant"]["control_period_s"]
     for name, f in [("any cuff", force.max(axis=0)), *zip(cuffs, force)]:
         above = after & (f > limit)
-        print(f"{name}: {above.sum() * dt * 1e3:.0f} ms above {limit:g} N ({(above & during).sum() * dt * 1e3:.0f} ms "
-              f"during the spasm, {(above & ~during).sum() * dt * 1e3:.0f} ms after its end at {end:.3f} s), "
-              f"peak {f[after].max():.2f} N at {t[after][f[after].argmax()]:.3f} s")
+        print(
+            f"{name}: {above.sum() * dt * 1e3:.0f} ms above {limit:g} N ({(above & during).sum() * dt * 1e3:.0f} ms "
+            f"during the spasm, {(above & ~during).sum() * dt * 1e3:.0f} ms after its end at {end:.3f} s), "
+            f"peak {f[after].max():.2f} N at {t[after][f[after].argmax()]:.3f} s"
+        )
     above = np.nonzero(after & (force.max(axis=0) > limit))[0]
     for stretch in np.split(above, np.nonzero(np.diff(above) > 1)[0] + 1) if len(above) else []:
-        print(f"above {t[stretch[0]]:.3f}-{t[stretch[-1]]:.3f} s ({len(stretch) * dt * 1e3:.0f} ms)")
+        print(
+            f"above {t[stretch[0]]:.3f}-{t[stretch[-1]]:.3f} s ({len(stretch) * dt * 1e3:.0f} ms)"
+        )
     level, yielding = log["supervisor/level"], log["supervisor/yielding"]
     active = log["supervisor/active"].astype(int)
     q, dq, tau, human_q = log["q"], log["dq"], log["tau_applied"], log["human/q"]
@@ -51,19 +63,27 @@ def main(magnitude_nm: float, duration_s: float, start_s: float = 0.3) -> None:
     kinds = list(_core.FAULT_KINDS)
     changes = np.nonzero((np.diff(level) != 0) | (np.diff(yielding) != 0))[0] + 1
     rows = sorted(set(np.nonzero(after)[0][::10]) | set(changes))
-    print("t s, level, yield, cuff forces N (" + "/".join(cuffs) + "), elbow deg, elbow rad/s, elbow N m, "
-          "human elbow deg, muscle force N, nearest joint inside the patient's range deg [joint], active")
+    print(
+        "t s, level, yield, cuff forces N ("
+        + "/".join(cuffs)
+        + "), elbow deg, elbow rad/s, elbow N m, "
+        "human elbow deg, muscle force N, nearest joint inside the patient's range deg [joint], active"
+    )
     for k in rows:
         inside = np.degrees(np.minimum(q[k] - lower, upper - q[k]))
-        print(f"{t[k]:.3f} {sweep.LEVELS[int(level[k])]:>14s} {int(yielding[k])} "
-              + "/".join(f"{f:.1f}" for f in force[:, k])
-              + f" {np.degrees(q[k, ELBOW]):6.1f} {dq[k, ELBOW]:+6.2f} {tau[k, ELBOW]:+6.1f}"
-              f" {np.degrees(human_q[k, ELBOW]):6.1f} {muscle[k]:5.1f} {inside.min():+6.2f} [{inside.argmin()}] "
-              + ",".join(kinds[b] for b in range(len(kinds)) if active[k] >> b & 1))
+        print(
+            f"{t[k]:.3f} {sweep.LEVELS[int(level[k])]:>14s} {int(yielding[k])} "
+            + "/".join(f"{f:.1f}" for f in force[:, k])
+            + f" {np.degrees(q[k, ELBOW]):6.1f} {dq[k, ELBOW]:+6.2f} {tau[k, ELBOW]:+6.1f}"
+            f" {np.degrees(human_q[k, ELBOW]):6.1f} {muscle[k]:5.1f} {inside.min():+6.2f} [{inside.argmin()}] "
+            + ",".join(kinds[b] for b in range(len(kinds)) if active[k] >> b & 1)
+        )
 
 
 if __name__ == "__main__":
     if len(sys.argv) not in (1, 3):
         sys.exit("usage: spasm_timeline.py [MAGNITUDE_NM DURATION_S]")
-    spasm = [float(a) for a in sys.argv[1:]] if len(sys.argv) == 3 else [sweep.SPASM_NM, sweep.SPASM_S]
+    spasm = (
+        [float(a) for a in sys.argv[1:]] if len(sys.argv) == 3 else [sweep.SPASM_NM, sweep.SPASM_S]
+    )
     main(*spasm)

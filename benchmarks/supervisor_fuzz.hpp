@@ -12,7 +12,6 @@
 // Used by `exoctl safety fuzz` (RandomDraw, exoctl._devtools) and the libFuzzer target
 // benchmarks/fuzz/fuzz_supervised_step.cpp (BytesDraw).
 #include <Eigen/Core>
-
 #include <cstdint>
 
 #include "exoctl/baselines.hpp"
@@ -25,14 +24,14 @@ struct FuzzReport {
   std::uint64_t inputs = 0;
   std::uint64_t per_level[4] = {0, 0, 0, 0};
   std::uint64_t resets = 0;
-  double max_torque_ratio = 0;             ///< max_j |tau_j| / torque_limit_j seen
+  double max_torque_ratio = 0;  ///< max_j |tau_j| / torque_limit_j seen
   // Violations of the guarantees (all must stay 0).
-  std::uint64_t non_finite_torque = 0;     ///< outputs with a NaN or Inf entry
-  std::uint64_t torque_over_limit = 0;     ///< outputs with |tau_j| > torque_limit_j
-  std::uint64_t emergency_torque = 0;      ///< emergency stop with torque, or brakes outside one
-  std::uint64_t level_fell = 0;            ///< the level went down without reset()
-  std::uint64_t fault_in_running = 0;      ///< a fault active while the output says running
-  std::uint64_t unrecorded_fault = 0;      ///< a kind became active and the ring did not grow
+  std::uint64_t non_finite_torque = 0;  ///< outputs with a NaN or Inf entry
+  std::uint64_t torque_over_limit = 0;  ///< outputs with |tau_j| > torque_limit_j
+  std::uint64_t emergency_torque = 0;   ///< emergency stop with torque, or brakes outside one
+  std::uint64_t level_fell = 0;         ///< the level went down without reset()
+  std::uint64_t fault_in_running = 0;   ///< a fault active while the output says running
+  std::uint64_t unrecorded_fault = 0;   ///< a kind became active and the ring did not grow
   std::uint64_t violations() const;
 };
 
@@ -43,9 +42,12 @@ struct Guarantee {
   std::uint64_t FuzzReport::*violations;
 };
 inline constexpr Guarantee kGuarantees[] = {
-    {"non_finite_torque", &FuzzReport::non_finite_torque}, {"torque_over_limit", &FuzzReport::torque_over_limit},
-    {"emergency_torque", &FuzzReport::emergency_torque},   {"level_fell", &FuzzReport::level_fell},
-    {"fault_in_running", &FuzzReport::fault_in_running},   {"unrecorded_fault", &FuzzReport::unrecorded_fault},
+    {"non_finite_torque", &FuzzReport::non_finite_torque},
+    {"torque_over_limit", &FuzzReport::torque_over_limit},
+    {"emergency_torque", &FuzzReport::emergency_torque},
+    {"level_fell", &FuzzReport::level_fell},
+    {"fault_in_running", &FuzzReport::fault_in_running},
+    {"unrecorded_fault", &FuzzReport::unrecorded_fault},
 };
 
 inline std::uint64_t FuzzReport::violations() const {
@@ -81,6 +83,7 @@ class SupervisedStepFuzz {
 };
 
 /// `inputs` cycles of SupervisedStepFuzz from a seed (deterministic).
-FuzzReport fuzz_supervisor(const SafetySupervisor& supervisor, std::uint64_t inputs, std::uint64_t seed);
+FuzzReport fuzz_supervisor(const SafetySupervisor& supervisor, std::uint64_t inputs,
+                           std::uint64_t seed);
 
 }  // namespace exoctl::fuzz

@@ -1,9 +1,9 @@
 #pragma once
-#include <boost/pfr/core.hpp>
-#include <boost/pfr/core_name.hpp>
 #include <nanobind/nanobind.h>
 #include <nanobind/stl/string.h>
 
+#include <boost/pfr/core.hpp>
+#include <boost/pfr/core_name.hpp>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -34,11 +34,12 @@ template <typename Params, std::size_t... Field>
 void def_fields(nanobind::class_<Params>& cls, std::index_sequence<Field...>) {
   constexpr auto names = boost::pfr::names_as_array<Params>();
   // As def_rw does: the getter returns a reference kept alive by the struct, the setter assigns.
-  (cls.def_prop_rw(std::string(names[Field]).c_str(),
-                   [](const Params& p) -> const auto& { return boost::pfr::get<Field>(p); },
-                   [](Params& p, const boost::pfr::tuple_element_t<Field, Params>& value) {
-                     boost::pfr::get<Field>(p) = value;
-                   }),
+  (cls.def_prop_rw(
+       std::string(names[Field]).c_str(),
+       [](const Params& p) -> const auto& { return boost::pfr::get<Field>(p); },
+       [](Params& p, const boost::pfr::tuple_element_t<Field, Params>& value) {
+         boost::pfr::get<Field>(p) = value;
+       }),
    ...);
 }
 }  // namespace detail
@@ -47,7 +48,8 @@ void def_fields(nanobind::class_<Params>& cls, std::index_sequence<Field...>) {
 /// every field read-write under its C++ name. Boost.PFR reads the fields and their names from the
 /// struct's declaration, so a field added to the struct needs no edit here.
 template <typename Params, typename... Extra>
-nanobind::class_<Params> bind_params(nanobind::handle scope, const char* name, const Extra&... extra) {
+nanobind::class_<Params> bind_params(nanobind::handle scope, const char* name,
+                                     const Extra&... extra) {
   nanobind::class_<Params> cls(scope, name, extra...);
   cls.def(nanobind::init<>());
   detail::def_fields(cls, std::make_index_sequence<boost::pfr::tuple_size_v<Params>>{});
@@ -63,4 +65,4 @@ nanobind::dict fields_as_dict(const Aggregate& value) {
   });
   return d;
 }
-}
+}  // namespace exoctl::bindings

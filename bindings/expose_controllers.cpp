@@ -42,8 +42,8 @@ void require_size(const char* name, Eigen::Index got, Eigen::Index expected) {
 // q, dq, q_desired and dq_desired (n,) checked against a joint-space controller's n joints and
 // copied into a new Input of it.
 template <typename Input>
-Input joint_tracking_input(Eigen::Index n, const Vector& q, const Vector& dq, const Vector& q_desired,
-                           const Vector& dq_desired) {
+Input joint_tracking_input(Eigen::Index n, const Vector& q, const Vector& dq,
+                           const Vector& q_desired, const Vector& dq_desired) {
   require_size("q", q.size(), n);
   require_size("dq", dq.size(), n);
   require_size("q_desired", q_desired.size(), n);
@@ -74,9 +74,10 @@ void expose_flags(nb::module_& m) {
 
 void expose_fusion(nb::module_& m) {
   bind_params<WrenchFusionParams>(m, "WrenchFusionParams");
-  nb::class_<WrenchFusion>(m, "WrenchFusion",
-                           "Multi-sensor wrench fusion (seed 000, Sec. III): f_0 = sum w_i R_i F_i, "
-                           "tau_0 = sum v_i (R_i Gamma_i [+ r_i x R_i F_i]).")
+  nb::class_<WrenchFusion>(
+      m, "WrenchFusion",
+      "Multi-sensor wrench fusion (seed 000, Sec. III): f_0 = sum w_i R_i F_i, "
+      "tau_0 = sum v_i (R_i Gamma_i [+ r_i x R_i F_i]).")
       .def(nb::init<WrenchFusionParams>(), "params"_a)
       .def_prop_ro("sensor_count", &WrenchFusion::sensor_count)
       .def(
@@ -129,7 +130,8 @@ void expose_reference_generators(nb::module_& m) {
             require_size("force", force.size(), a.axes());
             a.update(force, state, output);
           },
-          "force"_a, "state"_a, "output"_a, "force (axes,), N. Writes output.x_desired, xdot_desired.");
+          "force"_a, "state"_a, "output"_a,
+          "force (axes,), N. Writes output.x_desired, xdot_desired.");
 
   nb::class_<ImpedanceFilterState>(m, "ImpedanceFilterState")
       .def(nb::init<Eigen::Index>(), "axes"_a)
@@ -158,7 +160,9 @@ void expose_reference_generators(nb::module_& m) {
 }
 
 void expose_task_space(nb::module_& m) {
-  nb::enum_<TaskKind>(m, "TaskKind").value("position", TaskKind::Position).value("pose", TaskKind::Pose);
+  nb::enum_<TaskKind>(m, "TaskKind")
+      .value("position", TaskKind::Position)
+      .value("pose", TaskKind::Pose);
   bind_params<AugmentedTaskSpaceParams>(m, "AugmentedTaskSpaceParams");
   bind_params<TaskSpacePidParams>(m, "TaskSpacePidParams");
   nb::class_<AugmentedTaskSpaceOutput>(m, "AugmentedTaskSpaceOutput")
@@ -169,8 +173,8 @@ void expose_task_space(nb::module_& m) {
       .def_ro("null_norm", &AugmentedTaskSpaceOutput::null_norm);
   nb::class_<AugmentedTaskSpace>(m, "AugmentedTaskSpace",
                                  "Augmented Jacobian J = [J_1; hdot^T], seed 000 Eqs. (3)-(4).")
-      .def(nb::init<Eigen::Index, Eigen::Index, AugmentedTaskSpaceParams>(), "task_rows"_a, "joints"_a,
-           "params"_a)
+      .def(nb::init<Eigen::Index, Eigen::Index, AugmentedTaskSpaceParams>(), "task_rows"_a,
+           "joints"_a, "params"_a)
       .def(
           "update",
           [](const AugmentedTaskSpace& a, const Eigen::MatrixXd& jacobian_task) {
@@ -202,11 +206,11 @@ void expose_task_space(nb::module_& m) {
       .def("reset", &TaskSpacePid::reset, "state"_a)
       .def(
           "update",
-          [](const TaskSpacePid& c, const Eigen::Vector3d& position, const Eigen::Matrix3d& rotation,
-             const Eigen::MatrixXd& jacobian, const Vector& dq, const Eigen::Vector3d& position_desired,
-             TaskSpacePidState& state, TaskSpacePidOutput& output,
-             const Eigen::Matrix3d& rotation_desired, const Vector6& twist_desired,
-             const Vector6& wrench, const OptionalVector& gravity) {
+          [](const TaskSpacePid& c, const Eigen::Vector3d& position,
+             const Eigen::Matrix3d& rotation, const Eigen::MatrixXd& jacobian, const Vector& dq,
+             const Eigen::Vector3d& position_desired, TaskSpacePidState& state,
+             TaskSpacePidOutput& output, const Eigen::Matrix3d& rotation_desired,
+             const Vector6& twist_desired, const Vector6& wrench, const OptionalVector& gravity) {
             require_size("jacobian rows", jacobian.rows(), 6);
             require_size("jacobian columns", jacobian.cols(), c.joints());
             require_size("dq", dq.size(), c.joints());
@@ -267,8 +271,8 @@ void expose_sliding_mode(nb::module_& m) {
       .def("reset", &SlidingModeForcePosition::reset, "state"_a)
       .def(
           "engage",
-          [](const SlidingModeForcePosition& c, const Vector& torque, const Vector& constraint_jacobian,
-             double lambda_desired, SlidingModeState& state) {
+          [](const SlidingModeForcePosition& c, const Vector& torque,
+             const Vector& constraint_jacobian, double lambda_desired, SlidingModeState& state) {
             require_size("torque", torque.size(), c.joints());
             require_size("constraint_jacobian", constraint_jacobian.size(), c.joints());
             c.engage(torque, constraint_jacobian, lambda_desired, state);
@@ -301,8 +305,8 @@ void expose_sliding_mode(nb::module_& m) {
 void expose_baselines(nb::module_& m) {
   bind_params<JointPdGravityParams>(m, "JointPdGravityParams");
   bind_params<ModelImpedanceParams>(m, "ModelImpedanceParams");
-  nb::class_<JointPdGravity>(m, "JointPdGravity",
-                             "Joint PD with gravity compensation: Kp (q_d - q) + Kd (dq_d - dq) + g.")
+  nb::class_<JointPdGravity>(
+      m, "JointPdGravity", "Joint PD with gravity compensation: Kp (q_d - q) + Kd (dq_d - dq) + g.")
       .def(nb::init<JointPdGravityParams>(), "params"_a)
       .def(
           "update",
@@ -331,8 +335,9 @@ void expose_baselines(nb::module_& m) {
       .def(nb::init<Eigen::Index, ModelImpedanceParams>(), "joints"_a, "params"_a)
       .def(
           "update",
-          [](const ModelImpedance& c, const Eigen::Vector3d& position, const Eigen::Matrix3d& rotation,
-             const Eigen::MatrixXd& jacobian, const Vector6& jacobian_dot_dq, const Vector& dq,
+          [](const ModelImpedance& c, const Eigen::Vector3d& position,
+             const Eigen::Matrix3d& rotation, const Eigen::MatrixXd& jacobian,
+             const Vector6& jacobian_dot_dq, const Vector& dq,
              const Eigen::Vector3d& position_desired, const Eigen::Matrix3d& rotation_desired,
              const Vector6& twist_desired, const Vector6& acceleration_desired,
              const Vector6& wrench, const Eigen::MatrixXd& mass, const Vector& nonlinear,

@@ -34,9 +34,9 @@ void expose_design(nb::module_& m) {
              const nb::DRef<const RowMatrix>& directions, int threads) {
             if (q.cols() != c.joints() || directions.rows() != q.rows() ||
                 directions.cols() != c.joints()) {
-              throw nb::value_error(("q and directions must both be (N, " +
-                                     std::to_string(c.joints()) + ")")
-                                        .c_str());
+              throw nb::value_error(
+                  ("q and directions must both be (N, " + std::to_string(c.joints()) + ")")
+                      .c_str());
             }
             Eigen::MatrixXd out(q.rows(), 6);
             {
@@ -46,7 +46,8 @@ void expose_design(nb::module_& m) {
             return out;
           },
           "q"_a, "directions"_a, "threads"_a = 1,
-          "q (N, n) joint values, rad; directions (N, n) task-velocity directions u. Returns (N, 6): "
+          "q (N, n) joint values, rad; directions (N, n) task-velocity directions u. Returns (N, "
+          "6): "
           "lambda_min(M_x), lambda_max(M_x), k_g(q), |C_x u|/|u|^2, max |m_ij|, sigma_min(J).")
       .def(
           "task_quantities",

@@ -46,7 +46,8 @@ class CatchStopSignals {
   }
 
  private:
-  struct sigaction previous_int_ {}, previous_term_ {};
+  struct sigaction previous_int_ {
+  }, previous_term_{};
 };
 
 nb::dict endpoint_counters(const device::EndpointCounters& c) {
@@ -67,20 +68,24 @@ nb::dict endpoint_counters(const device::EndpointCounters& c) {
 }
 
 template <typename Loop>
-std::vector<std::tuple<std::string, int, int, std::string, std::string>> channel_tuples(const Loop& loop,
-                                                                                      const Controller& c) {
+std::vector<std::tuple<std::string, int, int, std::string, std::string>> channel_tuples(
+    const Loop& loop, const Controller& c) {
   std::vector<std::tuple<std::string, int, int, std::string, std::string>> out;
-  for (const auto& ch : loop.channels(c)) out.emplace_back(ch.name, ch.offset, ch.width, ch.unit, ch.frame);
+  for (const auto& ch : loop.channels(c))
+    out.emplace_back(ch.name, ch.offset, ch.width, ch.unit, ch.frame);
   return out;
 }
 
 }  // namespace
 
 void expose_device(nb::module_& parent) {
-  nb::module_ m = parent.def_submodule("device", "The device runtime: real-time runner, protocol, device side.");
+  nb::module_ m = parent.def_submodule(
+      "device", "The device runtime: real-time runner, protocol, device side.");
   using namespace exoctl::device;
   m.attr("PROTOCOL_VERSION") = kProtocolVersion;
-  m.def("stop_requested", [] { return stop_flag.load(); }, "Whether the last run or wait ended on SIGINT/SIGTERM.");
+  m.def(
+      "stop_requested", [] { return stop_flag.load(); },
+      "Whether the last run or wait ended on SIGINT/SIGTERM.");
 
   nb::class_<UdpSocket>(m, "UdpSocket")
       .def(nb::init<std::uint16_t, const std::string&>(), "port"_a = 0, "ip"_a = "127.0.0.1",
@@ -128,10 +133,13 @@ void expose_device(nb::module_& parent) {
 
   bind_params<RealTimeParams>(m, "RealTimeParams");
   m.def(
-      "enter_realtime", [](const RealTimeParams& p) { return enter_realtime(p).warning; }, "params"_a,
+      "enter_realtime", [](const RealTimeParams& p) { return enter_realtime(p).warning; },
+      "params"_a,
       "Memory locked, the calling thread pinned and SCHED_FIFO, as `params` asks; returns what was "
       "refused, as one line (empty: all granted).");
-  nb::class_<IdlePoller>(m, "IdlePoller", "Keeps one CPU out of idle until stop(): a SCHED_IDLE thread spinning on it.")
+  nb::class_<IdlePoller>(
+      m, "IdlePoller",
+      "Keeps one CPU out of idle until stop(): a SCHED_IDLE thread spinning on it.")
       .def(nb::init<int>(), "cpu"_a)
       .def_prop_ro("warning", &IdlePoller::warning, "what was refused, one line; empty: it polls")
       .def("stop", &IdlePoller::stop, nb::call_guard<nb::gil_scoped_release>());
@@ -152,17 +160,21 @@ void expose_device(nb::module_& parent) {
       .def(
           "__init__",
           [](DeviceRunner* self, const std::string& ip, std::uint16_t port, Description expected,
-             std::vector<int> actuated, std::vector<std::string> sensor_names, RunnerParams params) {
+             std::vector<int> actuated, std::vector<std::string> sensor_names,
+             RunnerParams params) {
             nb::gil_scoped_release release;
-            new (self) DeviceRunner(ip, port, expected, std::move(actuated), std::move(sensor_names), std::move(params));
+            new (self) DeviceRunner(ip, port, expected, std::move(actuated),
+                                    std::move(sensor_names), std::move(params));
           },
           "ip"_a, "port"_a, "expected"_a, "actuated"_a, "sensor_names"_a, "params"_a,
-          "Connects and runs the handshake; RuntimeError (one line) on a refusal, a mismatch or silence.")
+          "Connects and runs the handshake; RuntimeError (one line) on a refusal, a mismatch or "
+          "silence.")
       .def(
           "set_supervisor",
           [](DeviceRunner& r, const SafetySupervisor& supervisor, const std::string& mjcf_path,
              std::vector<std::string> sensor_frames) {
-            r.set_supervisor(supervisor, models::load_robot_model(mjcf_path), std::move(sensor_frames));
+            r.set_supervisor(supervisor, models::load_robot_model(mjcf_path),
+                             std::move(sensor_frames));
           },
           "supervisor"_a, "mjcf_path"_a, "sensor_frames"_a)
       .def(
@@ -176,12 +188,10 @@ void expose_device(nb::module_& parent) {
       .def("log", [](const DeviceRunner& r) { return Eigen::MatrixXd(r.log()); })
       .def("channels", &channel_tuples<DeviceRunner>, "controller"_a)
       .def("link", [](const DeviceRunner& r) { return fields_as_dict(r.link()); })
-      .def(
-          "safety_faults",
-          [](const DeviceRunner& r) {
-            const SafetyState* state = r.safety_state();
-            return state ? fault_records(*state) : nb::list();
-          });
+      .def("safety_faults", [](const DeviceRunner& r) {
+        const SafetyState* state = r.safety_state();
+        return state ? fault_records(*state) : nb::list();
+      });
 }
 
 }  // namespace exoctl::bindings

@@ -34,9 +34,10 @@ void expose_pipeline(nb::module_& m) {
       m, "TaskSpacePipeline",
       "Seed 000 control step: kinematics -> wrench fusion -> PID admittance -> augmented "
       "task-space PID -> saturation.")
-      .def("__init__", init_from_mjcf<TaskSpacePipeline, TaskSpacePipelineParams>(), "mjcf_path"_a, "params"_a,
-          "params.reference: pid_admittance (Eqs. 14-15), impedance_filter (Eq. 13) or fixed (a "
-          "fixed pose: position hold, or regulation to set_target()).")
+      .def("__init__", init_from_mjcf<TaskSpacePipeline, TaskSpacePipelineParams>(), "mjcf_path"_a,
+           "params"_a,
+           "params.reference: pid_admittance (Eqs. 14-15), impedance_filter (Eq. 13) or fixed (a "
+           "fixed pose: position hold, or regulation to set_target()).")
       .def("reset", &TaskSpacePipeline::reset, "q"_a, "state"_a)
       .def("set_target", &TaskSpacePipeline::set_target, "position_desired"_a, "rotation_desired"_a,
            "state"_a, "Fixed reference only: position (3,) m and rotation (3, 3), base frame.")
@@ -44,9 +45,8 @@ void expose_pipeline(nb::module_& m) {
           "update",
           [](const TaskSpacePipeline& p, const Eigen::VectorXd& q, const Eigen::VectorXd& dq,
              const Eigen::Matrix3Xd& forces, const Eigen::Matrix3Xd& torques,
-             TaskSpacePipelineState& state, TaskSpacePipelineOutput& output) {
-            p.update(q, dq, forces, torques, state, output);
-          },
+             TaskSpacePipelineState& state,
+             TaskSpacePipelineOutput& output) { p.update(q, dq, forces, torques, state, output); },
           "q"_a, "dq"_a, "forces"_a, "torques"_a, "state"_a, "output"_a,
           "q, dq (nq,); forces, torques (3, N) in each sensor's frame. Writes output.tau (nq,).\n"
           "Wrong sizes or a non-finite q give output.fault and zero torque.");

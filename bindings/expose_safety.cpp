@@ -65,12 +65,15 @@ void expose_safety(nb::module_& m) {
       .def_ro("yielding", &SafetyOutput::yielding)
       .def_ro("phases_shorted", &SafetyOutput::phases_shorted)
       .def_ro("holding_brake", &SafetyOutput::holding_brake)
-      .def_prop_ro("active", [](const SafetyOutput& o) {
-        nb::list kinds;
-        for (int k = 0; k < kFaultKinds; ++k)
-          if (o.active & (1u << k)) kinds.append(fault_name(static_cast<FaultKind>(k)));
-        return kinds;
-      }, "Names of the fault kinds seen in the last update.");
+      .def_prop_ro(
+          "active",
+          [](const SafetyOutput& o) {
+            nb::list kinds;
+            for (int k = 0; k < kFaultKinds; ++k)
+              if (o.active & (1u << k)) kinds.append(fault_name(static_cast<FaultKind>(k)));
+            return kinds;
+          },
+          "Names of the fault kinds seen in the last update.");
   nb::class_<SafetyState>(m, "SafetyState")
       .def(nb::init<const SafetySupervisor&>(), "supervisor"_a)
       .def_ro("level", &SafetyState::level)
@@ -78,8 +81,9 @@ void expose_safety(nb::module_& m) {
       .def_ro("patient_stop", &SafetyState::patient_stop)
       .def_ro("cycle", &SafetyState::cycle)
       .def_ro("recorded", &SafetyState::recorded)
-      .def("faults", &fault_records, "Recorded faults, oldest first: dicts of cycle, time, kind, index, "
-                                     "value, limit, action.");
+      .def("faults", &fault_records,
+           "Recorded faults, oldest first: dicts of cycle, time, kind, index, "
+           "value, limit, action.");
   supervisor.def(nb::init<SafetyParams>(), "params"_a)
       .def("update", &SafetySupervisor::update, "input"_a, "state"_a, "output"_a)
       .def("reset", &SafetySupervisor::reset, "state"_a)

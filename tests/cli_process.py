@@ -5,8 +5,13 @@ import sys
 
 
 def exoctl(*args, timeout=600, cwd=None):
-    return subprocess.run([sys.executable, "-m", "exoctl.cli", *args], capture_output=True, text=True,
-                          timeout=timeout, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, "-m", "exoctl.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=cwd,
+    )
 
 
 def assert_one_line_error(result, message):

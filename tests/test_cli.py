@@ -1,9 +1,7 @@
 """The command line: output, and one clear line with exit status 2 on bad input."""
 
-
 import pytest
 from cli_process import assert_one_line_error, exoctl
-
 
 
 def test_models_lists_shipped():
@@ -23,8 +21,9 @@ def test_models_show():
 
 def test_human_arm_to_file(tmp_path):
     out = tmp_path / "arm.xml"
-    result = exoctl("models", "human-arm", "--height", "1.6", "--mass", "60", "--sex", "female",
-                    "-o", str(out))
+    result = exoctl(
+        "models", "human-arm", "--height", "1.6", "--mass", "60", "--sex", "female", "-o", str(out)
+    )
     assert result.returncode == 0, result.stderr
     shown = exoctl("models", "show", str(out))
     assert shown.returncode == 0
@@ -36,8 +35,10 @@ def test_human_arm_to_file(tmp_path):
     [
         (["models", "show", "nope"], "unknown model 'nope'"),
         (["models", "human-arm", "--height", "9", "--mass", "70"], "height_m must be a number"),
-        (["models", "human-arm", "--height", "1.7", "--mass", "70", "-o", "/nonexistent/a.xml"],
-         "folder '/nonexistent' does not exist"),
+        (
+            ["models", "human-arm", "--height", "1.7", "--mass", "70", "-o", "/nonexistent/a.xml"],
+            "folder '/nonexistent' does not exist",
+        ),
     ],
 )
 def test_bad_input_is_one_line_and_status_2(args, message):
@@ -47,8 +48,10 @@ def test_bad_input_is_one_line_and_status_2(args, message):
 def test_existing_file_survives_a_failed_write(tmp_path):
     out = tmp_path / "arm.xml"
     out.write_text("keep me")
-    assert_one_line_error(exoctl("models", "human-arm", "--height", "1.7", "--mass", "-3", "-o", str(out)),
-                          "mass_kg must be a number in [10, 300], got -3.0")
+    assert_one_line_error(
+        exoctl("models", "human-arm", "--height", "1.7", "--mass", "-3", "-o", str(out)),
+        "mass_kg must be a number in [10, 300], got -3.0",
+    )
     assert out.read_text() == "keep me"
 
 
@@ -59,19 +62,33 @@ def test_bench_reports_every_stage_as_json():
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     assert set(report["cpp"]) == {
-        "pipeline", "kinematics", "fusion", "admittance", "task_pid", "saturation",
-        "pipeline_gravity_compensated", "impedance_filter", "sliding_mode_4dof", "velocity_observer_5dof",
+        "pipeline",
+        "kinematics",
+        "fusion",
+        "admittance",
+        "task_pid",
+        "saturation",
+        "pipeline_gravity_compensated",
+        "impedance_filter",
+        "sliding_mode_4dof",
+        "velocity_observer_5dof",
     }
     for section in ("cpp", "python", "numpy"):
         for s in report[section].values():
             assert s["steps"] == 2000
             assert 0 < s["median_us"] <= s["p99_us"] <= s["p99_9_us"]
     assert report["speedup_cpp_over_numpy"] == pytest.approx(
-        report["numpy"]["pipeline"]["median_us"] / report["cpp"]["pipeline"]["median_us"])
+        report["numpy"]["pipeline"]["median_us"] / report["cpp"]["pipeline"]["median_us"]
+    )
 
 
-@pytest.mark.parametrize("args, message", [(["--steps", "10"], "--steps must be at least 1000"),
-                                           (["--cpu", "99"], "--cpu must be one of")])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--steps", "10"], "--steps must be at least 1000"),
+        (["--cpu", "99"], "--cpu must be one of"),
+    ],
+)
 def test_bench_bad_arguments(args, message):
     result = exoctl("bench", *args)
     assert result.returncode == 2 and message in result.stderr

@@ -25,8 +25,16 @@ def run_admittance(admittance, forces, x0=None):
 
 def one_axis_admittance(dt, B, D, M, cutoff_hz):
     """The Eq. (14) admittance of one axis, no bounds."""
-    return _core.PidAdmittance(make(_core.PidAdmittanceParams, dt=dt, B=np.array([B]), D=np.array([D]),
-                                    M=np.array([M]), derivative_cutoff_hz=cutoff_hz))
+    return _core.PidAdmittance(
+        make(
+            _core.PidAdmittanceParams,
+            dt=dt,
+            B=np.array([B]),
+            D=np.array([D]),
+            M=np.array([M]),
+            derivative_cutoff_hz=cutoff_hz,
+        )
+    )
 
 
 def tustin(num, den, dt, u):
@@ -55,13 +63,19 @@ B_1, D_1, M_1, FC_1 = 0.02, 0.3, 0.004, 15.0
 W_1 = 2 * np.pi * FC_1
 RAMP_N_S, STEP_N = 2.0, 5.0
 CLOSED_FORMS = {
-    "ramp": (lambda t: RAMP_N_S * t,
-             lambda t: RAMP_N_S * (B_1 * t**2 / 2 + D_1 * t**3 / 6 + M_1 * (t - (1 - np.exp(-W_1 * t)) / W_1)),
-             2e-6),
+    "ramp": (
+        lambda t: RAMP_N_S * t,
+        lambda t: (
+            RAMP_N_S * (B_1 * t**2 / 2 + D_1 * t**3 / 6 + M_1 * (t - (1 - np.exp(-W_1 * t)) / W_1))
+        ),
+        2e-6,
+    ),
     # The sampled step is integrated from half a sample earlier: an O(dt) offset.
-    "step": (lambda t: np.full_like(t, STEP_N),
-             lambda t: STEP_N * (B_1 * t + D_1 * t**2 / 2 + M_1 * (1 - np.exp(-W_1 * t))),
-             1e-3),
+    "step": (
+        lambda t: np.full_like(t, STEP_N),
+        lambda t: STEP_N * (B_1 * t + D_1 * t**2 / 2 + M_1 * (1 - np.exp(-W_1 * t))),
+        1e-3,
+    ),
 }
 
 
@@ -77,8 +91,11 @@ def test_pid_admittance_matches_closed_form(kind):
 
 def test_impedance_filter_is_the_bilinear_transform_of_eq_13():
     dt, Mi, Bi, Di = 1e-3, 1.5, 12.0, 150.0
-    f = _core.ImpedanceFilter(make(_core.ImpedanceFilterParams, dt=dt, M=np.array([Mi]),
-            B=np.array([Bi]), D=np.array([Di])))
+    f = _core.ImpedanceFilter(
+        make(
+            _core.ImpedanceFilterParams, dt=dt, M=np.array([Mi]), B=np.array([Bi]), D=np.array([Di])
+        )
+    )
     state, output = _core.ImpedanceFilterState(1), _core.ReferenceOutput(1)
     x0 = np.array([0.25])
     f.reset(x0, state)
@@ -92,8 +109,9 @@ def test_impedance_filter_is_the_bilinear_transform_of_eq_13():
 
 
 def test_time_base_generator_error_at_tb():
-    tbg = _core.TimeBaseGenerator(make(_core.TimeBaseGeneratorParams, convergence_time=0.5,
-            alpha0=2.0, delta=0.02))
+    tbg = _core.TimeBaseGenerator(
+        make(_core.TimeBaseGeneratorParams, convergence_time=0.5, alpha0=2.0, delta=0.02)
+    )
     assert tbg.error_ratio(0.5) == pytest.approx((0.02 / 1.02) ** 2.0, rel=1e-14)
     assert tbg.alpha(0.0) == 0.0 and tbg.alpha(0.6) == 0.0
     # s = 0.5: xi = 0.5, xi_dot = 30 s^2 (1 - s)^2 / t_b = 3.75.
@@ -103,7 +121,7 @@ def test_time_base_generator_error_at_tb():
 def numpy_fusion(rotations, positions, forces, torques, weights_f, weights_t, arm, reference):
     f0, t0 = np.zeros(3), np.zeros(3)
     for i in range(len(weights_f)):
-        R = rotations[:, 3 * i: 3 * i + 3]
+        R = rotations[:, 3 * i : 3 * i + 3]
         f = R @ forces[:, i]
         t = R @ torques[:, i] + (np.cross(positions[:, i] - reference, f) if arm[i] else 0)
         f0 += weights_f[i] * f
@@ -114,11 +132,16 @@ def numpy_fusion(rotations, positions, forces, torques, weights_f, weights_t, ar
 def test_fusion_against_numpy():
     rng = np.random.default_rng(2)
     wf, wt, arm = np.array([0.2, 0.3, 0.5]), np.array([1.0, 0.5, 2.0]), [True, True, False]
-    fusion = _core.WrenchFusion(make(_core.WrenchFusionParams, force_weights=wf, torque_weights=wt,
-            moment_arm=arm))
+    fusion = _core.WrenchFusion(
+        make(_core.WrenchFusionParams, force_weights=wf, torque_weights=wt, moment_arm=arm)
+    )
     for _ in range(20):
         rotations = np.hstack([Rotation.random(random_state=rng).as_matrix() for _ in range(3)])
-        positions, forces, torques = rng.normal(size=(3, 3)), rng.normal(size=(3, 3)), rng.normal(size=(3, 3))
+        positions, forces, torques = (
+            rng.normal(size=(3, 3)),
+            rng.normal(size=(3, 3)),
+            rng.normal(size=(3, 3)),
+        )
         reference = rng.normal(size=3)
         got = fusion.update(rotations, positions, forces, torques, reference)
         expected = numpy_fusion(rotations, positions, forces, torques, wf, wt, arm, reference)
@@ -161,9 +184,20 @@ def test_task_space_pid_against_numpy():
     dt = 1e-3
     Kp, Ki, Kd = rng.uniform(100, 500, 7), rng.uniform(1, 50, 7), rng.uniform(5, 30, 7)
     b = np.eye(7)[6]
-    pid = _core.TaskSpacePid(7, make(_core.TaskSpacePidParams, dt=dt, Kp=Kp, Ki=Ki, Kd=Kd,
-            torque_limit=np.full(7, 1e6), force_feedthrough=True, gravity_compensation=True,
-            augmentation=make(_core.AugmentedTaskSpaceParams, b=b)))
+    pid = _core.TaskSpacePid(
+        7,
+        make(
+            _core.TaskSpacePidParams,
+            dt=dt,
+            Kp=Kp,
+            Ki=Ki,
+            Kd=Kd,
+            torque_limit=np.full(7, 1e6),
+            force_feedthrough=True,
+            gravity_compensation=True,
+            augmentation=make(_core.AugmentedTaskSpaceParams, b=b),
+        ),
+    )
     state, output = pid.make_state(), pid.make_output()
     integral, x_a = np.zeros(7), 0.0
     for _ in range(50):
@@ -174,9 +208,19 @@ def test_task_space_pid_against_numpy():
         R_d = Rotation.from_rotvec(rng.normal(scale=0.2, size=3)).as_matrix() @ R
         twist_d = rng.normal(size=6)
         g = pin.computeGeneralizedGravity(pm, pd, q)
-        pid.update(position=p, rotation=R, jacobian=J1, dq=dq, position_desired=p_d,
-                   rotation_desired=R_d, twist_desired=twist_d, wrench=wrench, gravity=g,
-                   state=state, output=output)
+        pid.update(
+            position=p,
+            rotation=R,
+            jacobian=J1,
+            dq=dq,
+            position_desired=p_d,
+            rotation_desired=R_d,
+            twist_desired=twist_d,
+            wrench=wrench,
+            gravity=g,
+            state=state,
+            output=output,
+        )
         J, h = numpy_augmented(J1, b)
         x_a += dt * h @ dq
         error = np.r_[p_d - p, Rotation.from_matrix(R_d @ R.T).as_rotvec(), -x_a]
@@ -197,7 +241,9 @@ def numpy_sliding_mode(steps, gains, dt, tbg=None):
     dF = dF2 = sgn_F = 0.0
     t0 = Sp0 = None
     for t, q, dq, qd, dqd, lam, lamd, Jphi in steps:
-        shaping = 0.0 if tbg is None or t0 is None else tbg(t - t0)  # Remark 4.5: alpha_1 and alpha_2
+        shaping = (
+            0.0 if tbg is None or t0 is None else tbg(t - t0)
+        )  # Remark 4.5: alpha_1 and alpha_2
         alpha1, alpha2 = a1 + shaping, a2 + shaping
         e = q - qd
         S_p = dq - dqd + alpha1 * e
@@ -208,7 +254,7 @@ def numpy_sliding_mode(steps, gains, dt, tbg=None):
         sgn_p = sgn_p + dt * np.sign(S_qp)
         gram = Jphi @ Jphi
         w = g1 * sgn_p
-        sgn_p = (w - Jphi * (Jphi @ w) / gram) / g1   # the integral kept tangent to the surface
+        sgn_p = (w - Jphi * (Jphi @ w) / gram) / g1  # the integral kept tangent to the surface
         S_vp = S_qp + g1 * sgn_p
         dF += dt * (lam - lamd)
         dF2 += dt * dF
@@ -220,8 +266,9 @@ def numpy_sliding_mode(steps, gains, dt, tbg=None):
         assert np.allclose(Q @ Jphi, 0, atol=1e-15)
         qdot_r = Q @ (dqd - alpha1 * e + S_dp - g1 * sgn_p) + beta * Jphi * S_vF
         S_r = Q @ S_vp - beta * Jphi * S_vF
-        tau = -Kd * S_r + Jphi / gram * (-lamd + eta * (dF + alpha2 * dF2) + eta * np.tanh(mu * S_qF)
-                                         + eta * g2 * sgn_F)
+        tau = -Kd * S_r + Jphi / gram * (
+            -lamd + eta * (dF + alpha2 * dF2) + eta * np.tanh(mu * S_qF) + eta * g2 * sgn_F
+        )
         out.append((tau, S_p, S_qp, S_vp, S_qF, S_vF, S_r, Q))
     return out
 
@@ -230,26 +277,71 @@ def numpy_sliding_mode(steps, gains, dt, tbg=None):
 def test_sliding_mode_against_numpy(use_tbg):
     rng = np.random.default_rng(5)
     n, dt = 4, 3e-4
-    gains = (np.full(n, 10.0), np.full(n, 25.0), rng.uniform(0.1, 1, n), 4.0, 0.05, 200.0, 200.0,
-             3.1, 0.8, 10.0)
+    gains = (
+        np.full(n, 10.0),
+        np.full(n, 25.0),
+        rng.uniform(0.1, 1, n),
+        4.0,
+        0.05,
+        200.0,
+        200.0,
+        3.1,
+        0.8,
+        10.0,
+    )
     Kd, a1, g1, a2, g2, r0, r1, eta, beta, mu = gains
     tbg_params = make(_core.TimeBaseGeneratorParams, convergence_time=0.01, alpha0=1.5, delta=0.01)
-    smc = _core.SlidingModeForcePosition(n, make(
-        _core.SlidingModeParams, dt=dt, Kd=Kd, alpha1=a1, gamma1=g1, alpha2=a2, gamma2=g2,
-        rho_position=r0, rho_force=r1, eta=eta, beta=beta, mu=mu, force_control=True,
-        torque_limit=np.full(n, 1e6), use_time_base_generator=use_tbg, time_base_generator=tbg_params))
+    smc = _core.SlidingModeForcePosition(
+        n,
+        make(
+            _core.SlidingModeParams,
+            dt=dt,
+            Kd=Kd,
+            alpha1=a1,
+            gamma1=g1,
+            alpha2=a2,
+            gamma2=g2,
+            rho_position=r0,
+            rho_force=r1,
+            eta=eta,
+            beta=beta,
+            mu=mu,
+            force_control=True,
+            torque_limit=np.full(n, 1e6),
+            use_time_base_generator=use_tbg,
+            time_base_generator=tbg_params,
+        ),
+    )
     tbg = _core.TimeBaseGenerator(tbg_params) if use_tbg else None
     steps = [
-        (0.2 + k * dt, rng.normal(size=n), rng.normal(size=n), rng.normal(size=n), rng.normal(size=n),
-         2.5 + rng.normal(), 2.5, rng.normal(size=n))
+        (
+            0.2 + k * dt,
+            rng.normal(size=n),
+            rng.normal(size=n),
+            rng.normal(size=n),
+            rng.normal(size=n),
+            2.5 + rng.normal(),
+            2.5,
+            rng.normal(size=n),
+        )
         for k in range(60)
     ]
     expected = numpy_sliding_mode(steps, gains, dt, None if tbg is None else tbg.alpha)
     state, output = _core.SlidingModeState(n), _core.SlidingModeOutput(n)
     for step, (tau, S_p, S_qp, S_vp, S_qF, S_vF, S_r, Q) in zip(steps, expected):
         t, q, dq, qd, dqd, lam, lamd, Jphi = step
-        smc.update(time=t, q=q, dq=dq, q_desired=qd, dq_desired=dqd, lambda_measured=lam,
-                   lambda_desired=lamd, constraint_jacobian=Jphi, state=state, output=output)
+        smc.update(
+            time=t,
+            q=q,
+            dq=dq,
+            q_desired=qd,
+            dq_desired=dqd,
+            lambda_measured=lam,
+            lambda_desired=lamd,
+            constraint_jacobian=Jphi,
+            state=state,
+            output=output,
+        )
         np.testing.assert_allclose(output.S_p, S_p, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(output.S_qp, S_qp, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(output.S_vp, S_vp, rtol=1e-12, atol=1e-12)
@@ -259,7 +351,10 @@ def test_sliding_mode_against_numpy(use_tbg):
         np.testing.assert_allclose(output.tau, tau, rtol=1e-11, atol=1e-10)
         # The C++ projection: qdot_r - beta S_vF J_phi lies in the null space of J_phi, and
         # S_r = dq - qdot_r wherever the measured velocity is tangent (J_phi dq = 0).
-        assert abs(Jphi @ (output.qdot_r - beta * output.S_vF * Jphi)) < 1e-12 * np.abs(output.qdot_r).max() + 1e-13
+        assert (
+            abs(Jphi @ (output.qdot_r - beta * output.S_vF * Jphi))
+            < 1e-12 * np.abs(output.qdot_r).max() + 1e-13
+        )
         np.testing.assert_allclose(output.S_r, Q @ dq - output.qdot_r, rtol=1e-12, atol=1e-12)
 
 
@@ -269,10 +364,25 @@ def test_sliding_mode_engage_solves_for_a_general_jacobian():
     n = 4
     Kd, g1 = np.array([10.0, 8.0, 12.0, 5.0]), np.array([0.5, 0.4, 0.3, 0.6])
     eta, beta, g2 = 3.1, 0.8, 1.0
-    smc = _core.SlidingModeForcePosition(n, make(_core.SlidingModeParams, dt=3e-4, Kd=Kd,
-            alpha1=np.full(n, 25.0), gamma1=g1, alpha2=4.0, gamma2=g2, rho_position=200.0,
-            rho_force=200.0, eta=eta, beta=beta, mu=10.0, force_control=True,
-            torque_limit=np.full(n, 1e6)))
+    smc = _core.SlidingModeForcePosition(
+        n,
+        make(
+            _core.SlidingModeParams,
+            dt=3e-4,
+            Kd=Kd,
+            alpha1=np.full(n, 25.0),
+            gamma1=g1,
+            alpha2=4.0,
+            gamma2=g2,
+            rho_position=200.0,
+            rho_force=200.0,
+            eta=eta,
+            beta=beta,
+            mu=10.0,
+            force_control=True,
+            torque_limit=np.full(n, 1e6),
+        ),
+    )
     J = np.array([0.3, -0.2, 0.45, 0.1])
     hold = np.array([-5.0, 11.0, -1.5, 0.2])
     state, output = _core.SlidingModeState(n), _core.SlidingModeOutput(n)
@@ -287,25 +397,64 @@ def test_sliding_mode_engage_solves_for_a_general_jacobian():
     np.testing.assert_allclose(g1 * np.array(state.sign_integral_position), x[:n], rtol=1e-12)
     assert state.sign_integral_force == pytest.approx(x[n], rel=1e-12)
     q = np.array([0.1, 0.2, -0.1, 0.3])
-    smc.update(time=0.0, q=q, dq=np.zeros(n), q_desired=q, dq_desired=np.zeros(n), lambda_measured=2.5,
-               lambda_desired=2.5, constraint_jacobian=J, state=state, output=output)
+    smc.update(
+        time=0.0,
+        q=q,
+        dq=np.zeros(n),
+        q_desired=q,
+        dq_desired=np.zeros(n),
+        lambda_measured=2.5,
+        lambda_desired=2.5,
+        constraint_jacobian=J,
+        state=state,
+        output=output,
+    )
     np.testing.assert_allclose(output.tau, hold, rtol=1e-12, atol=1e-12)
 
 
 def test_sliding_mode_position_only_is_pd_like():
     """Without force control: tau = -Kd (dq - dq_d + alpha1 e - S_dp + gamma1 int sgn)."""
     n = 2
-    smc = _core.SlidingModeForcePosition(n, make(_core.SlidingModeParams, dt=1e-3, Kd=np.full(n,
-            10.0), alpha1=np.full(n, 25.0), gamma1=np.zeros(n), alpha2=4.0, gamma2=0.0,
-            rho_position=200.0, rho_force=200.0, eta=3.1, beta=0.8, mu=10.0, force_control=False,
-            torque_limit=np.full(n, 1e6)))
+    smc = _core.SlidingModeForcePosition(
+        n,
+        make(
+            _core.SlidingModeParams,
+            dt=1e-3,
+            Kd=np.full(n, 10.0),
+            alpha1=np.full(n, 25.0),
+            gamma1=np.zeros(n),
+            alpha2=4.0,
+            gamma2=0.0,
+            rho_position=200.0,
+            rho_force=200.0,
+            eta=3.1,
+            beta=0.8,
+            mu=10.0,
+            force_control=False,
+            torque_limit=np.full(n, 1e6),
+        ),
+    )
     state, output = _core.SlidingModeState(n), _core.SlidingModeOutput(n)
     q, qd = np.array([0.1, -0.05]), np.zeros(n)
-    smc.update(time=0.0, q=q, dq=np.zeros(n), q_desired=qd, dq_desired=np.zeros(n), state=state,
-               output=output)
+    smc.update(
+        time=0.0,
+        q=q,
+        dq=np.zeros(n),
+        q_desired=qd,
+        dq_desired=np.zeros(n),
+        state=state,
+        output=output,
+    )
     np.testing.assert_allclose(output.tau, 0.0, atol=1e-15)  # S_qp(t0) = 0 by construction
-    smc.update(time=0.01, q=q, dq=np.zeros(n), q_desired=qd, dq_desired=np.zeros(n), state=state,
-               output=output)
+    smc.update(
+        time=0.01,
+        q=q,
+        dq=np.zeros(n),
+        q_desired=qd,
+        dq_desired=np.zeros(n),
+        state=state,
+        output=output,
+    )
     S_dp = 25.0 * q * np.exp(-200 * 0.01)
     np.testing.assert_allclose(output.tau, -10.0 * (25.0 * q - S_dp), rtol=1e-13)
 
@@ -318,21 +467,49 @@ def test_model_impedance_against_numpy():
     Mi, Bi, Di = rng.uniform(1, 3, 7), rng.uniform(10, 30, 7), rng.uniform(100, 300, 7)
     b = np.eye(7)[6]
     dt = 1e-3
-    imp = _core.ModelImpedance(7, make(_core.ModelImpedanceParams, dt=dt, M=Mi, B=Bi, D=Di,
-            torque_limit=np.full(7, 1e6), augmentation=make(_core.AugmentedTaskSpaceParams, b=b)))
+    imp = _core.ModelImpedance(
+        7,
+        make(
+            _core.ModelImpedanceParams,
+            dt=dt,
+            M=Mi,
+            B=Bi,
+            D=Di,
+            torque_limit=np.full(7, 1e6),
+            augmentation=make(_core.AugmentedTaskSpaceParams, b=b),
+        ),
+    )
     state, output = _core.ModelImpedanceState(6, 7), _core.ModelImpedanceOutput(7)
     q = rng.uniform(robot.joint_lower + 0.3, robot.joint_upper - 0.3)
     dq = rng.normal(size=7)
     _, p, R, J1 = exo_state(q)
     p_d = p + rng.normal(scale=0.01, size=3)
     R_d = Rotation.from_rotvec(rng.normal(scale=0.1, size=3)).as_matrix() @ R
-    v_d, a_d, f, jdot_dq = rng.normal(size=6), rng.normal(size=6), rng.normal(size=6), rng.normal(size=6)
+    v_d, a_d, f, jdot_dq = (
+        rng.normal(size=6),
+        rng.normal(size=6),
+        rng.normal(size=6),
+        rng.normal(size=6),
+    )
     M = pin.crba(pm, pd, q)
     M = np.triu(M) + np.triu(M, 1).T
     nle = pin.nonLinearEffects(pm, pd, q, dq)
-    imp.update(position=p, rotation=R, jacobian=J1, jacobian_dot_dq=jdot_dq, dq=dq,
-               position_desired=p_d, rotation_desired=R_d, twist_desired=v_d,
-               acceleration_desired=a_d, wrench=f, mass=M, nonlinear=nle, state=state, output=output)
+    imp.update(
+        position=p,
+        rotation=R,
+        jacobian=J1,
+        jacobian_dot_dq=jdot_dq,
+        dq=dq,
+        position_desired=p_d,
+        rotation_desired=R_d,
+        twist_desired=v_d,
+        acceleration_desired=a_d,
+        wrench=f,
+        mass=M,
+        nonlinear=nle,
+        state=state,
+        output=output,
+    )
     J, h = numpy_augmented(J1, b)
     xdot = J @ dq
     offset = np.r_[p - p_d, Rotation.from_matrix(R @ R_d.T).as_rotvec()]
@@ -344,10 +521,21 @@ def test_model_impedance_against_numpy():
 
 
 def test_joint_pd_gravity_by_hand():
-    pd = _core.JointPdGravity(make(_core.JointPdGravityParams, Kp=np.array([100.0]),
-            Kd=np.array([10.0]), torque_limit=np.array([50.0])))
-    tau, flags = pd.update(q=np.array([0.1]), dq=np.array([0.2]), q_desired=np.array([0.3]),
-                           dq_desired=np.array([0.0]), gravity=np.array([1.0]))
+    pd = _core.JointPdGravity(
+        make(
+            _core.JointPdGravityParams,
+            Kp=np.array([100.0]),
+            Kd=np.array([10.0]),
+            torque_limit=np.array([50.0]),
+        )
+    )
+    tau, flags = pd.update(
+        q=np.array([0.1]),
+        dq=np.array([0.2]),
+        q_desired=np.array([0.3]),
+        dq_desired=np.array([0.0]),
+        gravity=np.array([1.0]),
+    )
     assert tau[0] == pytest.approx(100 * 0.2 - 10 * 0.2 + 1.0) and not flags.saturated
 
 
@@ -356,8 +544,14 @@ def exo_pipeline():
     from exoctl import bench
 
     robot, params, pipeline = bench.build_pipeline(gravity_compensation=True)
-    return (robot, list(params.sensor_frames), _core.WrenchFusion(params.fusion),
-            _core.PidAdmittance(params.admittance), _core.TaskSpacePid(7, params.controller), pipeline)
+    return (
+        robot,
+        list(params.sensor_frames),
+        _core.WrenchFusion(params.fusion),
+        _core.PidAdmittance(params.admittance),
+        _core.TaskSpacePid(7, params.controller),
+        pipeline,
+    )
 
 
 def test_pipeline_equals_its_components_composed():
@@ -386,11 +580,19 @@ def test_pipeline_equals_its_components_composed():
         wrench = fusion.update(rotations, positions, forces, torques)
         admittance.update(wrench, a_state, a_out)
         R_d = pin.exp3(a_out.x_desired[3:]) @ R0
-        controller.update(position=ks.position(0), rotation=ks.rotation(0), jacobian=ks.jacobian(0),
-                          dq=dq, position_desired=a_out.x_desired[:3], rotation_desired=R_d,
-                          twist_desired=a_out.xdot_desired, wrench=wrench,
-                          gravity=pin.computeGeneralizedGravity(pm, pd, q), state=c_state,
-                          output=c_out)
+        controller.update(
+            position=ks.position(0),
+            rotation=ks.rotation(0),
+            jacobian=ks.jacobian(0),
+            dq=dq,
+            position_desired=a_out.x_desired[:3],
+            rotation_desired=R_d,
+            twist_desired=a_out.xdot_desired,
+            wrench=wrench,
+            gravity=pin.computeGeneralizedGravity(pm, pd, q),
+            state=c_state,
+            output=c_out,
+        )
         np.testing.assert_allclose(output.wrench_base, wrench, rtol=0, atol=1e-14)
         np.testing.assert_allclose(output.tau, c_out.tau, rtol=0, atol=1e-11)
 
@@ -431,14 +633,34 @@ def test_ik_follows_the_lexos_reaching_line():
 
 def test_bad_parameters_name_the_field():
     with pytest.raises(ValueError, match="D must have 6 entries, got 5"):
-        _core.PidAdmittance(make(_core.PidAdmittanceParams, dt=1e-3, B=np.ones(6), D=np.ones(5),
-                M=np.ones(6)))
+        _core.PidAdmittance(
+            make(_core.PidAdmittanceParams, dt=1e-3, B=np.ones(6), D=np.ones(5), M=np.ones(6))
+        )
     with pytest.raises(ValueError, match=r"Kd\[1\] must be > 0, got -1"):
-        _core.TaskSpacePid(3, make(_core.TaskSpacePidParams, dt=1e-3, Kp=np.ones(3), Ki=np.ones(3),
-                Kd=np.array([1.0, -1, 1]), torque_limit=np.ones(3), task=_core.TaskKind.position))
+        _core.TaskSpacePid(
+            3,
+            make(
+                _core.TaskSpacePidParams,
+                dt=1e-3,
+                Kp=np.ones(3),
+                Ki=np.ones(3),
+                Kd=np.array([1.0, -1, 1]),
+                torque_limit=np.ones(3),
+                task=_core.TaskKind.position,
+            ),
+        )
     with pytest.raises(ValueError, match="joints must be task rows or task rows \\+ 1"):
-        _core.TaskSpacePid(9, make(_core.TaskSpacePidParams, dt=1e-3, Kp=np.ones(8), Ki=np.ones(8),
-                Kd=np.ones(8), torque_limit=np.ones(9)))
+        _core.TaskSpacePid(
+            9,
+            make(
+                _core.TaskSpacePidParams,
+                dt=1e-3,
+                Kp=np.ones(8),
+                Ki=np.ones(8),
+                Kd=np.ones(8),
+                torque_limit=np.ones(9),
+            ),
+        )
 
 
 def test_numpy_benchmark_pipeline_computes_the_same_torque():
@@ -455,7 +677,9 @@ def test_numpy_benchmark_pipeline_computes_the_same_torque():
         f = np.ascontiguousarray(forces[i].reshape(3, 3).T)
         t = np.ascontiguousarray(torques[i].reshape(3, 3).T)
         pipeline.update(q[i], dq[i], f, t, state, output)
-        np.testing.assert_allclose(reference.update(q[i], dq[i], f, t), output.tau, rtol=1e-10, atol=1e-10)
+        np.testing.assert_allclose(
+            reference.update(q[i], dq[i], f, t), output.tau, rtol=1e-10, atol=1e-10
+        )
 
 
 def numpy_velocity_observer(model, frame, gains, dt, q_measured, tau, force):
@@ -476,19 +700,23 @@ def numpy_velocity_observer(model, frame, gains, dt, q_measured, tau, force):
 
 def test_velocity_observer_against_numpy():
     path, dt = str(models.load("l-exos").mjcf_path), 3e-4
-    observer = _core.VelocityObserver(path, make(_core.VelocityObserverParams, dt=dt, bandwidth_hz=10.0,
-                                                 force_frame="handle_sensor"))
+    observer = _core.VelocityObserver(
+        path,
+        make(_core.VelocityObserverParams, dt=dt, bandwidth_hz=10.0, force_frame="handle_sensor"),
+    )
     # Its error poles: the characteristic polynomial of the error recursion is (z - p)^3.
     alpha, beta, gamma = observer.gains
     A = np.array([[1, dt, dt * dt / 2], [0, 1, dt], [0, 0, 1]])
     E = (np.eye(3) - np.outer([alpha, beta / dt, 2 * gamma / dt**2], [1, 0, 0])) @ A
     p = np.exp(-2 * np.pi * 10.0 * dt)
-    np.testing.assert_allclose(np.poly(E), [1, -3 * p, 3 * p * p, -p**3], atol=1e-12)
+    np.testing.assert_allclose(np.poly(E), [1, -3 * p, 3 * p * p, -(p**3)], atol=1e-12)
     # Quantized sinusoids, random torques and forces.
     rng = np.random.default_rng(3)
     t = np.arange(2000) * dt
     step = 2 * np.pi / 163840
-    q_measured = np.round((0.5 + 0.3 * np.sin(np.outer(t, [1.0, 1.3, 0.7, 2.0, 0.4]))) / step) * step
+    q_measured = (
+        np.round((0.5 + 0.3 * np.sin(np.outer(t, [1.0, 1.3, 0.7, 2.0, 0.4]))) / step) * step
+    )
     tau = rng.normal(0, 2, (len(t), 5))
     force = rng.normal(0, 3, (len(t), 3))
     state = _core.VelocityObserverState(observer)
@@ -499,8 +727,9 @@ def test_velocity_observer_against_numpy():
         estimates.append(state.v)
         observer.predict(tau[k], force[k], state)
     model = models.load("l-exos").pinocchio_model()
-    expected = numpy_velocity_observer(model, model.getFrameId("handle_sensor"), (alpha, beta, gamma), dt,
-                                       q_measured, tau, force)
+    expected = numpy_velocity_observer(
+        model, model.getFrameId("handle_sensor"), (alpha, beta, gamma), dt, q_measured, tau, force
+    )
     np.testing.assert_allclose(np.array(estimates), expected, rtol=0, atol=1e-9)
     with pytest.raises(ValueError, match="tau must have 5 entries, got 4"):
         observer.predict(np.zeros(4), np.zeros(3), state)
@@ -510,6 +739,7 @@ def numpy_levant(f, dt, order, lipschitz, lambdas):
     """Levant's differentiator (2003, Eq. 6) sampled as Livne and Levant (2014) say, written from
     the papers in numpy: z (steps, signals, order + 1) after each reading of f (steps, signals)."""
     from math import factorial
+
     z = np.zeros((f.shape[1], order + 1))
     z[:, 0] = f[0]
     out = []
@@ -519,12 +749,27 @@ def numpy_levant(f, dt, order, lipschitz, lambdas):
         for i in range(order):
             e = z[:, i] - previous
             layer = order + 1 - i
-            v[:, i] = -lambdas[order - i] * lipschitz ** (1 / layer) * np.abs(e) ** ((layer - 1) / layer) * np.sign(e) \
+            v[:, i] = (
+                -lambdas[order - i]
+                * lipschitz ** (1 / layer)
+                * np.abs(e) ** ((layer - 1) / layer)
+                * np.sign(e)
                 + z[:, i + 1]
+            )
             previous = v[:, i]
         v[:, order] = -lambdas[0] * lipschitz * np.sign(z[:, order] - previous)
-        z = z + dt * v + np.stack([sum(dt**m / factorial(m) * z[:, i + m] for m in range(2, order + 1 - i))
-                                   + np.zeros(len(reading)) for i in range(order + 1)], axis=1)
+        z = (
+            z
+            + dt * v
+            + np.stack(
+                [
+                    sum(dt**m / factorial(m) * z[:, i + m] for m in range(2, order + 1 - i))
+                    + np.zeros(len(reading))
+                    for i in range(order + 1)
+                ],
+                axis=1,
+            )
+        )
         out.append(z.copy())
     return np.array(out)
 
@@ -532,8 +777,17 @@ def numpy_levant(f, dt, order, lipschitz, lambdas):
 @pytest.mark.parametrize("order", [1, 2, 3, 5])
 def test_levant_differentiator_against_numpy(order):
     dt, lipschitz = 3e-4, 200.0
-    assert list(_core.LevantDifferentiator.lambdas) == [1.1, 1.5, 2.0, 3.0, 5.0, 8.0]  # Levant 2003 Sec. 5
-    d = _core.LevantDifferentiator(3, make(_core.LevantDifferentiatorParams, dt=dt, order=order, lipschitz=lipschitz))
+    assert list(_core.LevantDifferentiator.lambdas) == [
+        1.1,
+        1.5,
+        2.0,
+        3.0,
+        5.0,
+        8.0,
+    ]  # Levant 2003 Sec. 5
+    d = _core.LevantDifferentiator(
+        3, make(_core.LevantDifferentiatorParams, dt=dt, order=order, lipschitz=lipschitz)
+    )
     t = np.arange(3000) * dt
     step = 2 * np.pi / 163840
     f = np.round((0.2 + 0.3 * np.sin(np.outer(t, [1.0, 2.3, 4.1]))) / step) * step
@@ -543,7 +797,11 @@ def test_levant_differentiator_against_numpy(order):
     for reading in f:
         d.update(reading, state)
         got.append(state.z)
-    np.testing.assert_allclose(np.array(got), numpy_levant(f, dt, order, lipschitz, _core.LevantDifferentiator.lambdas),
-                               rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(
+        np.array(got),
+        numpy_levant(f, dt, order, lipschitz, _core.LevantDifferentiator.lambdas),
+        rtol=1e-10,
+        atol=1e-10,
+    )
     with pytest.raises(ValueError, match="f must have 3 entries, got 2"):
         d.update(np.zeros(2), state)

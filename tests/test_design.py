@@ -22,7 +22,7 @@ def test_eq16_by_hand():
     assert g.T_i == pytest.approx(5.25, rel=1e-15)
     assert g.T_d == pytest.approx(0.025, rel=1e-15)
     assert g.B_a == pytest.approx(7 / 135, rel=1e-15)
-    assert g.D_a == pytest.approx(7 / 135 / 5.25, rel=1e-15)   # = 4/405
+    assert g.D_a == pytest.approx(7 / 135 / 5.25, rel=1e-15)  # = 4/405
     assert g.D_a == pytest.approx(4 / 405, rel=1e-14)
     assert g.M_a == pytest.approx(0.025 * 7 / 135, rel=1e-15)  # = 7/5400
 
@@ -59,9 +59,11 @@ def test_loop_poles_are_the_roots_of_the_characteristic_polynomial():
 
 
 def test_gains_roundtrip_and_rejections(tmp_path):
-    g = gains.make({"robot": "l-exos", "rule": "theorem1"},
-                   task_pid={"Kp": [1.0, 2.0], "Ki": [0.1, 0.2], "Kd": [3.0, 4.0]},
-                   sliding_mode={"Kd": [10.0], "alpha1": [25.0], "gamma1": [0.0], "alpha2": 4})
+    g = gains.make(
+        {"robot": "l-exos", "rule": "theorem1"},
+        task_pid={"Kp": [1.0, 2.0], "Ki": [0.1, 0.2], "Kd": [3.0, 4.0]},
+        sliding_mode={"Kd": [10.0], "alpha1": [25.0], "gamma1": [0.0], "alpha2": 4},
+    )
     path = gains.write(g, tmp_path / "g.toml")
     back = gains.load(path)
     assert back.get("task_pid")["Kp"] == (1.0, 2.0)
@@ -69,13 +71,25 @@ def test_gains_roundtrip_and_rejections(tmp_path):
     assert back.meta["robot"] == "l-exos"
     cases = [
         ("[task_pid]\nKp = [1.0]\nKi = [1.0]\nKd = [1.0]\nKq = [1.0]\n", "unknown key task_pid.Kq"),
-        ("[task_pid]\nKp = [1.0]\nKi = [0.0]\nKd = [1.0]\n", "task_pid.Ki[0] must be finite and > 0, got 0"),
-        ("[task_pid]\nKp = [1.0]\nKi = ['a']\nKd = [1.0]\n", "task_pid.Ki[0] must be a number, got str"),
+        (
+            "[task_pid]\nKp = [1.0]\nKi = [0.0]\nKd = [1.0]\n",
+            "task_pid.Ki[0] must be finite and > 0, got 0",
+        ),
+        (
+            "[task_pid]\nKp = [1.0]\nKi = ['a']\nKd = [1.0]\n",
+            "task_pid.Ki[0] must be a number, got str",
+        ),
         ("[task_pid]\nKp = [1.0, 2.0]\nKi = [1.0]\nKd = [1.0]\n", "must have one length"),
         ("[pid]\nKp = 1\n", "unknown table [pid]"),
         ("[admittance]\nB = [1.0]\nD = [1.0]\n", "misses admittance.M"),
-        ("[sliding_mode]\nKd = [1.0]\nalpha1 = [1.0]\neta = -3.1\n", "sliding_mode.eta must be finite and > 0"),
-        ("[meta]\nrobot = 3\n[admittance]\nB = [1.0]\nD = [1.0]\nM = [1.0]\n", "meta.robot must be a string"),
+        (
+            "[sliding_mode]\nKd = [1.0]\nalpha1 = [1.0]\neta = -3.1\n",
+            "sliding_mode.eta must be finite and > 0",
+        ),
+        (
+            "[meta]\nrobot = 3\n[admittance]\nB = [1.0]\nD = [1.0]\nM = [1.0]\n",
+            "meta.robot must be a string",
+        ),
         ("[task_pid\n", "not valid TOML"),
     ]
     for i, (text, message) in enumerate(cases):
@@ -118,8 +132,13 @@ def _check_estimate(result):
 def test_identify_from_csv(tmp_path):
     t, r, x, f = _simulated_human()
     path = tmp_path / "human.csv"
-    np.savetxt(path, np.column_stack([t, r, x, f]), delimiter=",", header="time,target,position,force",
-               comments="")
+    np.savetxt(
+        path,
+        np.column_stack([t, r, x, f]),
+        delimiter=",",
+        header="time,target,position,force",
+        comments="",
+    )
     _check_estimate(identify.identify(identify.read(path)))
 
 
@@ -131,11 +150,15 @@ def test_identify_from_hdf5(tmp_path):
     path = tmp_path / "log.h5"
     with h5py.File(path, "w") as h:
         h["time"] = t
-        target = np.zeros((n, 3)); target[:, 1] = r; target[:, 0] = 0.01  # noqa: E702
-        position = np.zeros((n, 3)); position[:, 1] = x  # noqa: E702
+        target = np.zeros((n, 3))
+        target[:, 1] = r
+        target[:, 0] = 0.01  # noqa: E702
+        position = np.zeros((n, 3))
+        position[:, 1] = x  # noqa: E702
         h["human/target"] = target
         h["task/position"] = position
-        wrench = np.zeros((n, 6)); wrench[:, 1] = f  # noqa: E702
+        wrench = np.zeros((n, 6))
+        wrench[:, 1] = f  # noqa: E702
         h["sensors/handle_sensor/wrench_base"] = wrench
         h["sensors/upper_arm_sensor/wrench_base"] = np.zeros((n, 6))
     record = identify.read(path, sensor="handle_sensor")
@@ -193,8 +216,12 @@ def _two_link_closed_form(q1, q2):
 
     def jdot(dq):  # (2, 2) or, for dq (2, K), (2, 2, K)
         w1, w12 = dq[0], dq[0] + dq[1]
-        return np.array([[-L1 * c1 * w1 - L2 * c12 * w12, -L2 * c12 * w12],
-                         [L1 * s1 * w1 + L2 * s12 * w12, L2 * s12 * w12]])
+        return np.array(
+            [
+                [-L1 * c1 * w1 - L2 * c12 * w12, -L2 * c12 * w12],
+                [L1 * s1 * w1 + L2 * s12 * w12, L2 * s12 * w12],
+            ]
+        )
 
     return M, coriolis, g, J, jdot
 
@@ -281,7 +308,9 @@ def test_certified_gains_satisfy_every_inequality(name, coordinates):
     assert {c["name"]: c["holds"] for c in rep["conditions"]} == independent
     assert rep["beta"] == pytest.approx(beta, rel=1e-14)
     assert rep["alpha"] == pytest.approx(beta / rep["lambda_max_Mx"], rel=1e-14)
-    assert rep["sigma"] == pytest.approx(rep["lambda_max_Mx"] / (rep["alpha"] * rep["k_c"]), rel=1e-14)
+    assert rep["sigma"] == pytest.approx(
+        rep["lambda_max_Mx"] / (rep["alpha"] * rep["k_c"]), rel=1e-14
+    )
     assert rep["remark1"]["holds"]
     assert len(rep["Kp"]) == coordinates
     # Remark 2 with g_hat = 0.9 g: k~_g = 0.1 k_g.
@@ -290,7 +319,11 @@ def test_certified_gains_satisfy_every_inequality(name, coordinates):
     bad = {"Kp": rep["Kp"], "Ki": rep["Ki"], "Kd": [0.99 * v for v in rep["Kd"]]}
     checked = theorem1.report(est, check=bad)["check"]
     assert {c["name"]: c["holds"] for c in checked["conditions"]} == {
-        "Kp": True, "Ki": True, "Kd": False, "alpha": True}
+        "Kp": True,
+        "Ki": True,
+        "Kd": False,
+        "alpha": True,
+    }
 
 
 def test_certifier_agrees_with_pinocchio_on_l_exos():
@@ -330,10 +363,20 @@ def _regulate(robot, task, gains_, q_start, q_goal, gravity_scale, seconds=10.0)
     ks = _core.KinematicsState(kin)
     idx = list(task.dof)
     comp = gravity_scale is not None
-    pid = _core.TaskSpacePid(task.n, make(_core.TaskSpacePidParams, dt=1e-3,
-            Kp=np.array(gains_["Kp"]), Ki=np.array(gains_["Ki"]), Kd=np.array(gains_["Kd"]),
-            torque_limit=np.full(task.n, np.inf), task=_core.TaskKind.position,
-            gravity_compensation=comp, augmentation=make(_core.AugmentedTaskSpaceParams, b=task.b)))
+    pid = _core.TaskSpacePid(
+        task.n,
+        make(
+            _core.TaskSpacePidParams,
+            dt=1e-3,
+            Kp=np.array(gains_["Kp"]),
+            Ki=np.array(gains_["Ki"]),
+            Kd=np.array(gains_["Kd"]),
+            torque_limit=np.full(task.n, np.inf),
+            task=_core.TaskKind.position,
+            gravity_compensation=comp,
+            augmentation=make(_core.AugmentedTaskSpaceParams, b=task.b),
+        ),
+    )
     d.qpos[:] = task.q_fixed
     d.qpos[idx] = q_goal
     kin.update(d.qpos, ks)
@@ -352,11 +395,18 @@ def _regulate(robot, task, gains_, q_start, q_goal, gravity_scale, seconds=10.0)
             mujoco.mj_forward(m, d)
             gravity = gravity_scale * d.qfrc_bias[idx]
             d.qvel[:] = saved
-        pid.update(ks.position(0), ks.rotation(0), J, d.qvel[idx], goal, state, out, gravity=gravity)
+        pid.update(
+            ks.position(0), ks.rotation(0), J, d.qvel[idx], goal, state, out, gravity=gravity
+        )
         d.ctrl[:] = out.tau
         mujoco.mj_step(m, d)
     kin.update(d.qpos, ks)
-    return initial, np.linalg.norm(goal - ks.position(0)), abs(out.error[3]), np.abs(d.qvel[idx]).max()
+    return (
+        initial,
+        np.linalg.norm(goal - ks.position(0)),
+        abs(out.error[3]),
+        np.abs(d.qvel[idx]).max(),
+    )
 
 
 @pytest.mark.parametrize("variant", ["eq19", "eq25"])
@@ -364,8 +414,9 @@ def test_regulation_with_certified_gains_converges(variant):
     robot = models.load("l-exos")
     q_goal = np.array([0.0, 0.3, 0.0, 1.2])
     task = theorem1.make_task(robot, center=q_goal)
-    ws = theorem1.make_workspace(robot, task, lower=q_goal - 0.25, upper=q_goal + 0.25,
-                                 singularity_fraction=0.0)
+    ws = theorem1.make_workspace(
+        robot, task, lower=q_goal - 0.25, upper=q_goal + 0.25, singularity_fraction=0.0
+    )
     est = theorem1.estimate(task, ws, samples=20_000, seed=5)
     design = est.design
     scale = None if variant == "eq19" else 0.9
@@ -392,9 +443,15 @@ def test_regulation_with_certified_gains_converges(variant):
 
 def test_sliding_mode_paper_gains_satisfy_remark_4_2():
     conds = {c["name"]: c["holds"] for c in sliding_mode.check(sliding_mode.PAPER, joints=4)}
-    assert conds == {"Kd_2sqrt_alpha1": True, "Kd_gg_gamma1": None, "rho_position": True,
-                     "rho_force": True, "rho_equal": True, "alpha2_eta_beta": True,
-                     "beta_gg_gamma2": None}
+    assert conds == {
+        "Kd_2sqrt_alpha1": True,
+        "Kd_gg_gamma1": None,
+        "rho_position": True,
+        "rho_force": True,
+        "rho_equal": True,
+        "alpha2_eta_beta": True,
+        "beta_gg_gamma2": None,
+    }
     p = sliding_mode.propose(4, alpha1=[25, 16, 9, 4])
     assert p["Kd"] == [10.0, 8.0, 6.0, 4.0]
     assert p["gamma1"] == [0.5, 0.4, 0.3, 0.2] and p["gamma2"] == pytest.approx(0.04)

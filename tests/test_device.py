@@ -1,6 +1,7 @@
 """The device path end to end: `exoctl device sim` in a second process on the loopback, and
 `exoctl run --device` against it: the same scenario's metrics as the simulation, a silence
 detected and held on both sides, and the handshake's refusal as one line."""
+
 import json
 import os
 import signal
@@ -25,19 +26,40 @@ from exoctl import cli, scenarios
 # running (one cycle's compute took 984 us): at 0.3 ms that is three periods in a row over 1.5 of
 # it, the supervisor's default overrun limit, and a safe stop that ends the comparison. The rule
 # has its exact-threshold tests (test_safety.cpp); here it tolerates 10 (3 ms).
-LEXOS = ["task.repetitions=1", "task.move_time_s=1.0", "task.hold_s=0.3", "task.settle_s=0.5",
-         "task.force_period_s=1.0", "controller.velocity_estimate=model-observer",
-         "controller.engage=model-gravity", "controller.mu=10", "safety.overrun_limit=10"]
+LEXOS = [
+    "task.repetitions=1",
+    "task.move_time_s=1.0",
+    "task.hold_s=0.3",
+    "task.settle_s=0.5",
+    "task.force_period_s=1.0",
+    "controller.velocity_estimate=model-observer",
+    "controller.engage=model-gravity",
+    "controller.mu=10",
+    "safety.overrun_limit=10",
+]
 EXO = ["task.methods=['pid-admittance']", "task.move_time_s=0.6", "task.hold_s=0.2"]
 
 
 @contextmanager
 def device_sim(scenario, settings, *options):
     """`exoctl device sim` on 127.0.0.1, a free port; yields (url, process); always stopped."""
-    command = [sys.executable, "-m", "exoctl.cli", "device", "sim", scenario, "--listen", "127.0.0.1:0", "--cpu", "0",
-               *[a for s in settings for a in ("--set", s)], *options]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               start_new_session=True)
+    command = [
+        sys.executable,
+        "-m",
+        "exoctl.cli",
+        "device",
+        "sim",
+        scenario,
+        "--listen",
+        "127.0.0.1:0",
+        "--cpu",
+        "0",
+        *[a for s in settings for a in ("--set", s)],
+        *options,
+    ]
+    process = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
     try:
         first = process.stdout.readline()
         assert first.startswith("listening on udp://127.0.0.1:"), first + process.stderr.read()
@@ -51,7 +73,10 @@ def device_sim(scenario, settings, *options):
 def may_lock_memory() -> bool:
     import resource
 
-    return os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_MEMLOCK)[0] == resource.RLIM_INFINITY
+    return (
+        os.geteuid() == 0
+        or resource.getrlimit(resource.RLIMIT_MEMLOCK)[0] == resource.RLIM_INFINITY
+    )
 
 
 def sessions(process) -> list[dict]:
@@ -62,8 +87,21 @@ def sessions(process) -> list[dict]:
 
 def run_on_device(url, scenario, settings, out, *options):
     # The device sim on CPU 0, the runner on CPU 1, both SCHED_FIFO (the defaults' priority).
-    return cli.main(["run", scenario, "--device", url, "--out", str(out), "--quiet", "--cpu", "1",
-                     *[a for s in settings for a in ("--set", s)], *options])
+    return cli.main(
+        [
+            "run",
+            scenario,
+            "--device",
+            url,
+            "--out",
+            str(out),
+            "--quiet",
+            "--cpu",
+            "1",
+            *[a for s in settings for a in ("--set", s)],
+            *options,
+        ]
+    )
 
 
 def within(device_value, simulated, fraction):
@@ -75,8 +113,12 @@ def test_lexos_on_the_device_sim_matches_the_simulation(tmp_path, capsys):
     # under load here): a tolerance of 30 ms keeps such a stall from a safe stop that would end
     # the comparison.
     with device_sim("lexos-force-position", LEXOS) as (url, process):
-        assert run_on_device(url, "lexos-force-position", LEXOS, tmp_path / "run",
-                             "--link-tolerance-ms", "30") == 0
+        assert (
+            run_on_device(
+                url, "lexos-force-position", LEXOS, tmp_path / "run", "--link-tolerance-ms", "30"
+            )
+            == 0
+        )
         served = sessions(process)
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
     _, simulated = scenarios.evaluate(scenarios.load("lexos-force-position", LEXOS))
@@ -107,7 +149,9 @@ def test_lexos_on_the_device_sim_matches_the_simulation(tmp_path, capsys):
     cpu, wall = log["loop/compute_cpu_us"], log["loop/compute_us"]
     assert 1.0 < np.median(cpu) <= np.median(wall) and np.percentile(cpu - wall, 99) <= 3.0
     assert metrics["loop"]["compute_cpu_us"]["p50"] == pytest.approx(np.median(cpu))
-    assert {"config.toml", "log.h5", "metrics.json", "report.html"} <= {p.name for p in (tmp_path / "run").iterdir()}
+    assert {"config.toml", "log.h5", "metrics.json", "report.html"} <= {
+        p.name for p in (tmp_path / "run").iterdir()
+    }
 
 
 def test_exoul7_admittance_on_the_device_sim_matches_the_simulation(tmp_path):
@@ -115,18 +159,32 @@ def test_exoul7_admittance_on_the_device_sim_matches_the_simulation(tmp_path):
 
     with device_sim("exoul7-admittance", EXO) as (url, process):
         # The device sim's memory is locked, as the runner's is, where the process may lock it.
-        locked_kb = next(int(line.split()[1]) for line in open(f"/proc/{process.pid}/status")
-                         if line.startswith("VmLck:"))
+        locked_kb = next(
+            int(line.split()[1])
+            for line in open(f"/proc/{process.pid}/status")
+            if line.startswith("VmLck:")
+        )
         assert (locked_kb > 0) == may_lock_memory(), locked_kb
-        assert run_on_device(url, "exoul7-admittance", EXO, tmp_path / "run", "--link-tolerance-ms", "30") == 0
+        assert (
+            run_on_device(
+                url, "exoul7-admittance", EXO, tmp_path / "run", "--link-tolerance-ms", "30"
+            )
+            == 0
+        )
         sessions(process)
     result, _ = scenarios.evaluate(scenarios.load("exoul7-admittance", EXO))
     simulated, on_device = result["logs"]["pid-admittance"], Log.load(tmp_path / "run" / "log.h5")
     assert len(on_device.time) == len(simulated.time) == 3200
     for sensor in ("upper_arm_sensor", "forearm_sensor", "handle_sensor"):
         # What each side's controller measured (a device has no true force), RMS of |F|.
-        rms = [float(np.sqrt(np.mean(np.sum(log[f"sensors/{sensor}/wrench_measured"][:, :3] ** 2, axis=1))))
-               for log in (on_device, simulated)]
+        rms = [
+            float(
+                np.sqrt(
+                    np.mean(np.sum(log[f"sensors/{sensor}/wrench_measured"][:, :3] ** 2, axis=1))
+                )
+            )
+            for log in (on_device, simulated)
+        ]
         assert within(rms[0], rms[1], 0.25), (sensor, rms)
         assert rms[1] > 0.5  # the human moves the arm: forces of newtons, not noise
 
@@ -146,8 +204,12 @@ def test_a_silence_brings_the_hold_on_both_sides_and_is_counted(tmp_path):
     # or an earlier one when the VM stalled the loop just before (its silent cycles count too).
     assert 0.5 <= link["lost_link_at_s"] <= 0.5 + 0.010 + 0.003, link
     assert metrics["supervisor_final_level"] == {"pid-admittance": "safe_stop"}
-    assert any(f["kind"] == "sensor_stale" for f in metrics["faults"] if f["source"] == "supervisor")
-    assert metrics["loop"]["cycles"] == 3200  # four targets of 0.8 s: the log is complete past the silence
+    assert any(
+        f["kind"] == "sensor_stale" for f in metrics["faults"] if f["source"] == "supervisor"
+    )
+    assert (
+        metrics["loop"]["cycles"] == 3200
+    )  # four targets of 0.8 s: the log is complete past the silence
     assert served[0]["watchdog_since_s"] == pytest.approx(0.5 + 0.020, abs=0.0015)
 
 
@@ -158,10 +220,17 @@ def idle_threads_cpus(pid="self") -> list[str]:
         try:
             stat = open(f"/proc/{pid}/task/{task}/stat").read()
             status = open(f"/proc/{pid}/task/{task}/status").read()
-        except (FileNotFoundError, ProcessLookupError):  # the thread ended before the open, or before the read
+        except (
+            FileNotFoundError,
+            ProcessLookupError,
+        ):  # the thread ended before the open, or before the read
             continue
-        if int(stat[stat.rindex(")") + 2:].split()[38]) == os.SCHED_IDLE:  # field 41: the policy
-            found += [line.split()[1] for line in status.splitlines() if line.startswith("Cpus_allowed_list:")]
+        if int(stat[stat.rindex(")") + 2 :].split()[38]) == os.SCHED_IDLE:  # field 41: the policy
+            found += [
+                line.split()[1]
+                for line in status.splitlines()
+                if line.startswith("Cpus_allowed_list:")
+            ]
     return found
 
 
@@ -180,7 +249,9 @@ def test_poll_idle_keeps_each_loops_cpu_out_of_idle_while_it_runs(tmp_path):
         sampler = threading.Thread(target=sample)
         sampler.start()
         try:
-            assert run_on_device(url, "exoul7-admittance", EXO, tmp_path / "run", "--poll-idle") == 0
+            assert (
+                run_on_device(url, "exoul7-admittance", EXO, tmp_path / "run", "--poll-idle") == 0
+            )
         finally:
             running.set()
             sampler.join()
@@ -189,30 +260,48 @@ def test_poll_idle_keeps_each_loops_cpu_out_of_idle_while_it_runs(tmp_path):
     assert idle_threads_cpus() == []  # stopped with the loop
 
 
-@pytest.mark.parametrize("command", [["run", "exoul7-admittance", "--device", "udp://127.0.0.1:9", "--out", "RUN"],
-                                     ["device", "sim", "exoul7-admittance", "--listen", "127.0.0.1:0"]])
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["run", "exoul7-admittance", "--device", "udp://127.0.0.1:9", "--out", "RUN"],
+        ["device", "sim", "exoul7-admittance", "--listen", "127.0.0.1:0"],
+    ],
+)
 def test_poll_idle_without_a_cpu_is_one_line(tmp_path, capsys, command):
     command = [str(tmp_path / "run") if a == "RUN" else a for a in command]
     assert cli.main([*command, "--poll-idle", "--cpu", "-1"]) == 2
-    assert capsys.readouterr().err == "exoctl: error: --poll-idle needs --cpu: it keeps the loop's CPU out of idle\n"
+    assert (
+        capsys.readouterr().err
+        == "exoctl: error: --poll-idle needs --cpu: it keeps the loop's CPU out of idle\n"
+    )
     assert not (tmp_path / "run").exists()
 
 
 def test_a_mismatched_device_is_refused_in_one_line(tmp_path, capsys):
-    with device_sim("lexos-force-position", LEXOS + ["plant.control_period_s=0.0006"]) as (url, process):
+    with device_sim("lexos-force-position", LEXOS + ["plant.control_period_s=0.0006"]) as (
+        url,
+        process,
+    ):
         assert run_on_device(url, "lexos-force-position", LEXOS, tmp_path / "run") == 2
         os.killpg(process.pid, signal.SIGTERM)
     err = capsys.readouterr().err
-    assert err == (f"exoctl: error: the device at {url.removeprefix('udp://')} refused: the device's control period"
-                   " is 600000 ns, the scenario's 300000 ns\n")
+    assert err == (
+        f"exoctl: error: the device at {url.removeprefix('udp://')} refused: the device's control period"
+        " is 600000 ns, the scenario's 300000 ns\n"
+    )
     assert not (tmp_path / "run").exists()
 
 
-@pytest.mark.parametrize("url", ["udp://localhost:5000", "udp://127.0.0.1:70000", "tcp://127.0.0.1:5000"])
+@pytest.mark.parametrize(
+    "url", ["udp://localhost:5000", "udp://127.0.0.1:70000", "tcp://127.0.0.1:5000"]
+)
 def test_a_bad_device_address_is_one_line(tmp_path, capsys, url):
     assert run_on_device(url, "lexos-force-position", LEXOS, tmp_path / "run") == 2
     err = capsys.readouterr().err
-    assert err == f"exoctl: error: --device '{url}': expected udp://IPv4:PORT, e.g. udp://127.0.0.1:5000\n"
+    assert (
+        err
+        == f"exoctl: error: --device '{url}': expected udp://IPv4:PORT, e.g. udp://127.0.0.1:5000\n"
+    )
 
 
 def test_no_device_is_one_line(tmp_path, capsys):
@@ -221,8 +310,16 @@ def test_no_device_is_one_line(tmp_path, capsys):
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as quiet:
         quiet.bind(("127.0.0.1", 0))
         port = quiet.getsockname()[1]
-        assert run_on_device(f"udp://127.0.0.1:{port}", "lexos-force-position", LEXOS, tmp_path / "run") == 2
-    assert capsys.readouterr().err == f"exoctl: error: no device answered at udp://127.0.0.1:{port} within 2 s\n"
+        assert (
+            run_on_device(
+                f"udp://127.0.0.1:{port}", "lexos-force-position", LEXOS, tmp_path / "run"
+            )
+            == 2
+        )
+    assert (
+        capsys.readouterr().err
+        == f"exoctl: error: no device answered at udp://127.0.0.1:{port} within 2 s\n"
+    )
 
 
 def test_ctrl_c_ends_the_run_through_the_hold_and_keeps_the_log(tmp_path):
@@ -231,10 +328,27 @@ def test_ctrl_c_ends_the_run_through_the_hold_and_keeps_the_log(tmp_path):
 
     long = ["task.repetitions=1", "task.move_time_s=20.0", "task.hold_s=0.0", "task.settle_s=0.5"]
     with device_sim("lexos-force-position", long) as (url, sim):
-        run = subprocess.Popen([sys.executable, "-m", "exoctl.cli", "run", "lexos-force-position", "--device", url,
-                                "--cpu", "1", "--out", str(tmp_path / "run"), "--quiet",
-                                *[a for s in long for a in ("--set", s)]],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+        run = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "exoctl.cli",
+                "run",
+                "lexos-force-position",
+                "--device",
+                url,
+                "--cpu",
+                "1",
+                "--out",
+                str(tmp_path / "run"),
+                "--quiet",
+                *[a for s in long for a in ("--set", s)],
+            ],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,
+        )
         try:
             # The handshake is the last step before the loop: the device's session line.
             assert sim.stdout.readline().startswith("session run: controller 127.0.0.1:")
@@ -247,7 +361,9 @@ def test_ctrl_c_ends_the_run_through_the_hold_and_keeps_the_log(tmp_path):
                 run.wait()
         os.killpg(sim.pid, signal.SIGTERM)
     assert run.returncode == 130, err
-    assert err.endswith("exoctl: interrupted: the device was sent its hold; the run folder has the log up to it\n")
+    assert err.endswith(
+        "exoctl: interrupted: the device was sent its hold; the run folder has the log up to it\n"
+    )
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert metrics["loop"]["stopped"]
     cycles = metrics["loop"]["cycles"]
@@ -256,23 +372,35 @@ def test_ctrl_c_ends_the_run_through_the_hold_and_keeps_the_log(tmp_path):
 
     hold = Log.load(tmp_path / "run" / "log.h5")["link/hold"]
     assert len(hold) == cycles
-    assert list(hold[-10:]) == [1.0] * 10 and hold[0] == 0.0  # the last 10 cycles (stop_cycles) held
+    assert (
+        list(hold[-10:]) == [1.0] * 10 and hold[0] == 0.0
+    )  # the last 10 cycles (stop_cycles) held
 
 
 # Each link fault the device sim injects (seeded: the same draws each run), against what the
 # runner counted. One state per period at 1 ms, 3.2 s: a dropped, corrupted or held-back state
 # leaves a gap (lost) in the cycle it was due; a held-back one arrives after the next (reordered);
 # a duplicate is counted once more. The last state or two may fall after the runner's last cycle.
-@pytest.mark.parametrize("option, device_count, runner_counts", [
-    ("--link-loss", "states_dropped", {"lost": 1}),
-    ("--link-corrupt", "states_corrupted", {"corrupt": 1, "lost": 1}),
-    ("--link-duplicate", "states_duplicated", {"duplicated": 1}),
-    ("--link-reorder", "states_held_back", {"reordered": 1, "lost": 1}),
-])
-def test_each_injected_link_fault_is_counted_by_the_runner(tmp_path, option, device_count, runner_counts):
+@pytest.mark.parametrize(
+    "option, device_count, runner_counts",
+    [
+        ("--link-loss", "states_dropped", {"lost": 1}),
+        ("--link-corrupt", "states_corrupted", {"corrupt": 1, "lost": 1}),
+        ("--link-duplicate", "states_duplicated", {"duplicated": 1}),
+        ("--link-reorder", "states_held_back", {"reordered": 1, "lost": 1}),
+    ],
+)
+def test_each_injected_link_fault_is_counted_by_the_runner(
+    tmp_path, option, device_count, runner_counts
+):
     with device_sim("exoul7-admittance", EXO, option, "0.02") as (url, process):
         # The tolerance of a VM stall (see the first test): the counts are the point here.
-        assert run_on_device(url, "exoul7-admittance", EXO, tmp_path / "run", "--link-tolerance-ms", "30") == 0
+        assert (
+            run_on_device(
+                url, "exoul7-admittance", EXO, tmp_path / "run", "--link-tolerance-ms", "30"
+            )
+            == 0
+        )
         served = sessions(process)
     link = json.loads((tmp_path / "run" / "metrics.json").read_text())["link"]
     injected = served[0][device_count]
@@ -282,4 +410,3 @@ def test_each_injected_link_fault_is_counted_by_the_runner(tmp_path, option, dev
     for key in {"lost", "corrupt", "duplicated", "reordered"} - set(runner_counts):
         assert link[key] == 0, (key, link)
     assert not link["lost_link"]
-

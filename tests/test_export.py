@@ -1,6 +1,5 @@
 """`exoctl export RUN --mcap`: read back with the mcap reader, counts and values equal log.h5."""
 
-
 import numpy as np
 import pytest
 
@@ -8,15 +7,28 @@ from exoctl import _core, scenarios
 from cli_process import exoctl
 
 
-
 @pytest.fixture(scope="module")
 def run_with_fault(tmp_path_factory):
     """A short supervised L-Exos run with an injected sensor fault: the supervisor's level and
     active faults change during it."""
     out = tmp_path_factory.mktemp("export") / "run"
-    result = exoctl("run", "lexos-force-position", "--out", str(out), "--quiet", "--set", "task.repetitions=1",
-                    "--set", "task.move_time_s=0.5", "--set", "task.hold_s=0.1", "--set", "task.settle_s=0.2",
-                    "--fault", "sensor-nan@0.3")
+    result = exoctl(
+        "run",
+        "lexos-force-position",
+        "--out",
+        str(out),
+        "--quiet",
+        "--set",
+        "task.repetitions=1",
+        "--set",
+        "task.move_time_s=0.5",
+        "--set",
+        "task.hold_s=0.1",
+        "--set",
+        "task.settle_s=0.2",
+        "--fault",
+        "sensor-nan@0.3",
+    )
     assert result.returncode == 0, result.stderr
     return out
 
@@ -41,18 +53,32 @@ def test_mcap_equals_log_h5(run_with_fault):
     messages = read_mcap(run_with_fault / "log.mcap")
     steps = len(log.time)
     time_ns = np.rint(log.time * 1e9).astype(np.int64)
-    channels = set(log.channels) - {"time", "q", "dq", "q_measured", "dq_measured", "tau_command", "tau_applied"}
+    channels = set(log.channels) - {
+        "time",
+        "q",
+        "dq",
+        "q_measured",
+        "dq_measured",
+        "tau_command",
+        "tau_applied",
+    }
     assert all(len(v) == steps for v in messages.values())
 
     def check_times(topic):
         for k, (_, message, decoded) in enumerate(messages[topic]):
             assert message.log_time == message.publish_time == time_ns[k]
             if hasattr(decoded, "header"):
-                assert decoded.header.stamp.sec * 1_000_000_000 + decoded.header.stamp.nanosec == time_ns[k]
+                assert (
+                    decoded.header.stamp.sec * 1_000_000_000 + decoded.header.stamp.nanosec
+                    == time_ns[k]
+                )
 
     joints = [str(n) for n in log.attributes["joint_names"]]
     assert joints == ["q1", "q2", "q3", "q4", "q5"]
-    for topic, position, velocity in (("/joint_states", "q", "dq"), ("/joint_states_measured", "q_measured", "dq_measured")):
+    for topic, position, velocity in (
+        ("/joint_states", "q", "dq"),
+        ("/joint_states_measured", "q_measured", "dq_measured"),
+    ):
         check_times(topic)
         assert {m[0] for m in messages[topic]} == {"sensor_msgs/msg/JointState"}
         assert all(list(d.name) == joints for _, _, d in messages[topic])
@@ -70,15 +96,30 @@ def test_mcap_equals_log_h5(run_with_fault):
         topic = f"/{name}"
         check_times(topic)
         frame = "base" if name.startswith("couplings/") else name.split("/")[1]
-        assert all(s == "geometry_msgs/msg/WrenchStamped" and d.header.frame_id == frame
-                   for s, _, d in messages[topic])
-        wrench = [[d.wrench.force.x, d.wrench.force.y, d.wrench.force.z,
-                   d.wrench.torque.x, d.wrench.torque.y, d.wrench.torque.z] for _, _, d in messages[topic]]
+        assert all(
+            s == "geometry_msgs/msg/WrenchStamped" and d.header.frame_id == frame
+            for s, _, d in messages[topic]
+        )
+        wrench = [
+            [
+                d.wrench.force.x,
+                d.wrench.force.y,
+                d.wrench.force.z,
+                d.wrench.torque.x,
+                d.wrench.torque.y,
+                d.wrench.torque.z,
+            ]
+            for _, _, d in messages[topic]
+        ]
         np.testing.assert_array_equal(wrench, log[name])
-    np.testing.assert_array_equal([d.data for _, _, d in messages["/supervisor/level"]], log["supervisor/level"])
+    np.testing.assert_array_equal(
+        [d.data for _, _, d in messages["/supervisor/level"]], log["supervisor/level"]
+    )
     active = [d.data for _, _, d in messages["/supervisor/active"]]
-    expected = [",".join(k for b, k in enumerate(_core.FAULT_KINDS) if int(mask) & (1 << b))
-                for mask in log["supervisor/active"]]
+    expected = [
+        ",".join(k for b, k in enumerate(_core.FAULT_KINDS) if int(mask) & (1 << b))
+        for mask in log["supervisor/active"]
+    ]
     assert active == expected
     # The injected NaN reading is seen as a non-finite sensor value, after a clean start.
     assert active[0] == "" and "sensor_non_finite" in set(active)
@@ -87,10 +128,18 @@ def test_mcap_equals_log_h5(run_with_fault):
     assert "supervisor/tau_controller" in others
     for name in others:
         data = log[name] if log[name].ndim == 2 else log[name][:, None]
-        assert all(d.layout.dim[0].label == log.channels[name].unit for _, _, d in messages[f"/{name}"])
+        assert all(
+            d.layout.dim[0].label == log.channels[name].unit for _, _, d in messages[f"/{name}"]
+        )
         np.testing.assert_array_equal([d.data for _, _, d in messages[f"/{name}"]], data)
-    topics = {"/joint_states", "/joint_states_measured", "/torque/command", "/torque/applied",
-              "/supervisor/level", "/supervisor/active"} | {f"/{n}" for n in sensor_topics | others}
+    topics = {
+        "/joint_states",
+        "/joint_states_measured",
+        "/torque/command",
+        "/torque/applied",
+        "/supervisor/level",
+        "/supervisor/active",
+    } | {f"/{n}" for n in sensor_topics | others}
     assert set(messages) == topics
 
 
@@ -99,5 +148,7 @@ def test_export_needs_a_run_folder_and_a_format(tmp_path):
     assert result.returncode == 2
     assert result.stderr.strip() == f"exoctl: error: {tmp_path}: not a run folder (no log.h5)"
     result = exoctl("export", str(tmp_path))
-    assert result.returncode == 2 and result.stderr.strip() == "exoctl: error: choose a format: --mcap"
+    assert (
+        result.returncode == 2 and result.stderr.strip() == "exoctl: error: choose a format: --mcap"
+    )
     assert not list(tmp_path.iterdir())

@@ -1,4 +1,5 @@
 """exoctl.files: a file is replaced whole or not at all."""
+
 import os
 import stat
 
@@ -13,7 +14,11 @@ def test_a_finished_block_replaces_the_file_as_an_ordinary_readable_file(tmp_pat
     umask = os.umask(0o022)
     try:
         with replaced_atomically(path) as tmp:
-            assert tmp.parent == tmp_path and tmp.name.startswith(".") and tmp.name.endswith(TEMPORARY_SUFFIX)
+            assert (
+                tmp.parent == tmp_path
+                and tmp.name.startswith(".")
+                and tmp.name.endswith(TEMPORARY_SUFFIX)
+            )
             tmp.write_text("new")
             assert path.read_text() == "old"  # nothing visible before the block ends
     finally:

@@ -14,9 +14,13 @@ MASS_FRACTIONS = {
     "female": {"upper_arm": 0.0255, "forearm": 0.0138, "hand": 0.0056},
 }
 RANGES_DEG = {
-    "shoulder_abduction": (-30, 180), "shoulder_flexion": (-50, 180),
-    "shoulder_rotation": (-90, 70), "elbow_flexion": (0, 150),
-    "forearm_pronation": (-80, 80), "wrist_flexion": (-70, 80), "wrist_deviation": (-30, 20),
+    "shoulder_abduction": (-30, 180),
+    "shoulder_flexion": (-50, 180),
+    "shoulder_rotation": (-90, 70),
+    "elbow_flexion": (0, 150),
+    "forearm_pronation": (-80, 80),
+    "wrist_flexion": (-70, 80),
+    "wrist_deviation": (-30, 20),
 }
 
 
@@ -55,7 +59,9 @@ def test_lengths_scale_with_height(tmp_path):
     short = models.HumanArmParams(height_m=1.5, mass_kg=60)
     tall = models.HumanArmParams(height_m=1.9, mass_kg=60)
     for segment in ("upper_arm", "forearm", "hand"):
-        assert tall.segment_length(segment) / short.segment_length(segment) == pytest.approx(1.9 / 1.5)
+        assert tall.segment_length(segment) / short.segment_length(segment) == pytest.approx(
+            1.9 / 1.5
+        )
 
 
 def test_joint_ranges_are_the_clinical_ranges(tmp_path):

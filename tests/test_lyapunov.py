@@ -18,8 +18,11 @@ from pinocchio_task import PinocchioTask
 
 #: The near-continuous loop: 4 kHz control (the physics step), exact encoders, no velocity
 #: low-pass. The shipped loop (1 kHz, 8192-count encoders, 50 Hz low-pass) is the other case.
-FINE_LOOP = ["plant.control_period_s=0.00025", "plant.sensors.counts_per_revolution=0",
-             "plant.sensors.velocity_cutoff_hz=0"]
+FINE_LOOP = [
+    "plant.control_period_s=0.00025",
+    "plant.sensors.counts_per_revolution=0",
+    "plant.sensors.velocity_cutoff_hz=0",
+]
 SHORT = ["task.runs=1", "task.duration_s=0.3"]
 
 
@@ -55,8 +58,12 @@ def _independent_V(config, out, variant, alpha, q_desired):
     def at(qk):
         J = task.jacobian(qk)
         Jinv = np.linalg.inv(J)
-        return J, Jinv.T @ task.inertia(qk) @ Jinv, Jinv.T @ pin.computeGeneralizedGravity(model, data, qk), \
-            pin.computePotentialEnergy(model, data, qk)
+        return (
+            J,
+            Jinv.T @ task.inertia(qk) @ Jinv,
+            Jinv.T @ pin.computeGeneralizedGravity(model, data, qk),
+            pin.computePotentialEnergy(model, data, qk),
+        )
 
     compensated = variant == "pid-gravity"
     _, _, g_d, U_d = at(np.asarray(q_desired))
@@ -67,8 +74,16 @@ def _independent_V(config, out, variant, alpha, q_desired):
         J, Mx, _, U = at(q[k])
         v = -J @ dq[k]
         x, z = xt[k], xi[k] - g_d
-        V[k] = (0.5 * v @ Mx @ v + 0.5 * x @ (Kp * x) + ((U - U_d) if not compensated else 0.0) + x @ g_d
-                + 0.5 * alpha * z @ (z / Ki) + x @ z - alpha * x @ Mx @ v + 0.5 * alpha * x @ (Kd * x))
+        V[k] = (
+            0.5 * v @ Mx @ v
+            + 0.5 * x @ (Kp * x)
+            + ((U - U_d) if not compensated else 0.0)
+            + x @ g_d
+            + 0.5 * alpha * z @ (z / Ki)
+            + x @ z
+            - alpha * x @ Mx @ v
+            + 0.5 * alpha * x @ (Kd * x)
+        )
     return V, q, xt
 
 
@@ -81,7 +96,9 @@ def _certified_alpha(config):
 
 
 @pytest.mark.parametrize("variant", ["pid", "pid-gravity"])
-def test_V_recomputed_from_the_log_matches_and_is_non_increasing_in_the_fine_loop(fine_run, variant):
+def test_V_recomputed_from_the_log_matches_and_is_non_increasing_in_the_fine_loop(
+    fine_run, variant
+):
     config, metrics, out = fine_run
     entry = metrics["theorem1"]["lyapunov"][variant]
     alpha, cert = _certified_alpha(config)
@@ -94,9 +111,13 @@ def test_V_recomputed_from_the_log_matches_and_is_non_increasing_in_the_fine_loo
     assert np.allclose(entry["q_desired"], q[-1] + np.linalg.solve(J, xt[-1]), rtol=0, atol=1e-9)
 
     (log,) = [l for label, l in scenarios.load_run_logs(out).items() if label == variant]
-    series, inside = runners.lyapunov_series(models.load("exo-ul7"), config["controller"], entry, log)
+    series, inside = runners.lyapunov_series(
+        models.load("exo-ul7"), config["controller"], entry, log
+    )
     assert np.allclose(series["V"], V, rtol=0, atol=1e-9 * np.max(np.abs(V)))
-    assert np.allclose(sum(series[f"V{i}"] for i in range(1, 5)), V, rtol=0, atol=1e-9 * np.max(np.abs(V)))
+    assert np.allclose(
+        sum(series[f"V{i}"] for i in range(1, 5)), V, rtol=0, atol=1e-9 * np.max(np.abs(V))
+    )
     # Every sample is inside sigma and the certified box, and V falls at every one of them here.
     box = np.all((q >= cert["lower"]) & (q <= cert["upper"]), axis=1)
     assert inside.all() and box.all() and np.max(np.linalg.norm(xt, axis=1)) < sigma
@@ -104,7 +125,8 @@ def test_V_recomputed_from_the_log_matches_and_is_non_increasing_in_the_fine_loo
     assert entry["non_increasing_inside_sigma"] is True and entry["increases_inside_sigma"] == 0
     assert entry["samples_inside_sigma"] == len(V) == 1200
     assert entry["V0"] == pytest.approx(V[0], rel=1e-9) and entry["max_increase"] == pytest.approx(
-        np.max(np.diff(V)), rel=1e-6)
+        np.max(np.diff(V)), rel=1e-6
+    )
     report = (out / "report.html").read_text()
     assert f"{variant}: the Lyapunov function V of Eqs. (22)-(23)" in report
     assert "is non-increasing at every one of the 1200 samples inside sigma" in report
@@ -136,20 +158,31 @@ def test_injected_energy_in_a_log_is_detected(fine_run):
     config, metrics, out = fine_run
     entry = metrics["theorem1"]["lyapunov"]["pid"]
     (log,) = [l for label, l in scenarios.load_run_logs(out).items() if label == "pid"]
-    kicked = {name: np.array(log[name]) for name in ("time", "q", "dq", "controller/task_error",
-                                                      "controller/integral")}
+    kicked = {
+        name: np.array(log[name])
+        for name in ("time", "q", "dq", "controller/task_error", "controller/integral")
+    }
     k = 600
     kicked["dq"][k] += 0.5
     task = runners.exo_task(models.load("exo-ul7"), config["controller"])
     c = config["controller"]
-    series = theorem1.lyapunov(task, kicked, c["Kp"], c["Ki"], c["Kd"], entry["alpha"], entry["q_desired"], False)
+    series = theorem1.lyapunov(
+        task, kicked, c["Kp"], c["Ki"], c["Kd"], entry["alpha"], entry["q_desired"], False
+    )
     verdict = theorem1.lyapunov_verdict(series["time"], series["V"], np.ones(1200, bool))
-    assert verdict["non_increasing_inside_sigma"] is False and verdict["increases_inside_sigma"] == 1
+    assert (
+        verdict["non_increasing_inside_sigma"] is False and verdict["increases_inside_sigma"] == 1
+    )
     assert verdict["max_increase_time_s"] == pytest.approx(kicked["time"][k], abs=1e-12)
     # Outside the region the same jump does not count.
     outside = np.ones(1200, bool)
     outside[k] = False
-    assert theorem1.lyapunov_verdict(series["time"], series["V"], outside)["non_increasing_inside_sigma"] is True
+    assert (
+        theorem1.lyapunov_verdict(series["time"], series["V"], outside)[
+            "non_increasing_inside_sigma"
+        ]
+        is True
+    )
 
 
 def test_verdict_threshold_just_inside_and_just_outside():
@@ -167,4 +200,7 @@ def test_verdict_threshold_just_inside_and_just_outside():
         assert verdict["max_increase_time_s"] == t[3]
     assert theorem1.lyapunov_verdict(t, V, np.zeros(6, bool))["non_increasing_inside_sigma"] is None
     # One sample inside is no step inside either.
-    assert theorem1.lyapunov_verdict(t, V, np.eye(6, dtype=bool)[2])["non_increasing_inside_sigma"] is None
+    assert (
+        theorem1.lyapunov_verdict(t, V, np.eye(6, dtype=bool)[2])["non_increasing_inside_sigma"]
+        is None
+    )

@@ -14,9 +14,11 @@ from exoctl.models import robot as robot_module
 ROBOTS = ["exo-ul7", "l-exos"]
 CORPUS_DIR = Path(__file__).parent / "robots"
 #: Every file that loads: the construct corpus, the published arms and the URDF.
-CORPUS = sorted(CORPUS_DIR.glob("*.xml")) + sorted((CORPUS_DIR / "published").glob("*.xml")) + [
-    CORPUS_DIR / "two-link.urdf"
-]
+CORPUS = (
+    sorted(CORPUS_DIR.glob("*.xml"))
+    + sorted((CORPUS_DIR / "published").glob("*.xml"))
+    + [CORPUS_DIR / "two-link.urdf"]
+)
 
 
 def random_configurations(robot, count, seed):
@@ -27,8 +29,13 @@ def random_configurations(robot, count, seed):
 def test_exo_ul7_structure():
     robot = models.load("exo-ul7")
     assert [j.name for j in robot.joints] == [
-        "shoulder_abduction", "shoulder_flexion", "shoulder_rotation", "elbow_flexion",
-        "forearm_pronation", "wrist_flexion", "wrist_deviation",
+        "shoulder_abduction",
+        "shoulder_flexion",
+        "shoulder_rotation",
+        "elbow_flexion",
+        "forearm_pronation",
+        "wrist_flexion",
+        "wrist_deviation",
     ]
     assert all(j.actuated for j in robot.joints)
     assert [(s.name, s.axes, s.body) for s in robot.sensors] == [
@@ -99,17 +106,21 @@ def test_pinocchio_and_mujoco_agree(name):
             np.testing.assert_allclose(
                 state.rotation(i), data.site_xmat[s].reshape(3, 3), rtol=0, atol=1e-9
             )
-            np.testing.assert_allclose(state.jacobian(i), np.vstack([jacp, jacr]), rtol=0, atol=1e-9)
+            np.testing.assert_allclose(
+                state.jacobian(i), np.vstack([jacp, jacr]), rtol=0, atol=1e-9
+            )
 
 
 def _dh(theta, d, a, alpha):
     ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
-    return np.array([
-        [ct, -st * ca, st * sa, a * ct],
-        [st, ct * ca, -ct * sa, a * st],
-        [0.0, sa, ca, d],
-        [0.0, 0.0, 0.0, 1.0],
-    ])
+    return np.array(
+        [
+            [ct, -st * ca, st * sa, a * ct],
+            [st, ct * ca, -ct * sa, a * st],
+            [0.0, sa, ca, d],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
 
 
 def test_l_exos_forward_kinematics_is_the_dh_product_of_table_i():
@@ -204,7 +215,8 @@ def test_user_robot_loads_without_any_wiring(tmp_path):
     robot = models.load(path)
     assert robot.name == "two-link"
     assert [(j.name, j.actuated, j.torque_limit) for j in robot.joints] == [
-        ("j1", True, 6.0), ("j2", False, 0.0),
+        ("j1", True, 6.0),
+        ("j2", False, 0.0),
     ]
     assert robot.sites == ("tip",)
     assert robot.sensors == ()
@@ -230,8 +242,9 @@ def test_jointless_tilted_mount_loads(tmp_path):
     state = _core.KinematicsState(kinematics)
     kinematics.update(np.array([0.0, np.pi / 2]), state)
     # In the mount: 0.4 along x, then 0.3 along -z; the mount turns -z by 45 deg about x.
-    np.testing.assert_allclose(state.position(0), [0.4, 0.3 * np.sqrt(0.5), 0.5 - 0.3 * np.sqrt(0.5)],
-                               rtol=0, atol=1e-15)
+    np.testing.assert_allclose(
+        state.position(0), [0.4, 0.3 * np.sqrt(0.5), 0.5 - 0.3 * np.sqrt(0.5)], rtol=0, atol=1e-15
+    )
 
 
 def random_configurations_within(robot, count, seed):
@@ -263,16 +276,26 @@ def test_corpus_model_equals_mujoco(path):
         for i, site in enumerate(robot.sites):
             mujoco.mj_jacSite(m, data, jacp, jacr, i)
             np.testing.assert_allclose(state.position(i), data.site_xpos[i], rtol=0, atol=1e-9)
-            np.testing.assert_allclose(state.rotation(i), data.site_xmat[i].reshape(3, 3), rtol=0, atol=1e-9)
-            np.testing.assert_allclose(state.jacobian(i), np.vstack([jacp, jacr]), rtol=0, atol=1e-9)
+            np.testing.assert_allclose(
+                state.rotation(i), data.site_xmat[i].reshape(3, 3), rtol=0, atol=1e-9
+            )
+            np.testing.assert_allclose(
+                state.jacobian(i), np.vstack([jacp, jacr]), rtol=0, atol=1e-9
+            )
         for k, body in enumerate(robot.bodies):
             i, b = len(robot.sites) + k, k + 1
             np.testing.assert_allclose(state.position(i), data.xpos[b], rtol=0, atol=1e-9)
-            np.testing.assert_allclose(state.rotation(i), data.xmat[b].reshape(3, 3), rtol=0, atol=1e-9)
+            np.testing.assert_allclose(
+                state.rotation(i), data.xmat[b].reshape(3, 3), rtol=0, atol=1e-9
+            )
         mujoco.mj_fullM(m, data, mass)
         pin_mass = pin.crba(pm, pd, q)
-        np.testing.assert_allclose(np.triu(pin_mass) + np.triu(pin_mass, 1).T, mass, rtol=0, atol=1e-9)
-        np.testing.assert_allclose(pin.computeGeneralizedGravity(pm, pd, q), data.qfrc_bias, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(
+            np.triu(pin_mass) + np.triu(pin_mass, 1).T, mass, rtol=0, atol=1e-9
+        )
+        np.testing.assert_allclose(
+            pin.computeGeneralizedGravity(pm, pd, q), data.qfrc_bias, rtol=0, atol=1e-9
+        )
     assert pm.nq == m.nq and pm.nv == m.nv
     assert [pm.names[i] for i in range(1, pm.njoints)] == [j.name for j in robot.joints]
 
@@ -293,7 +316,10 @@ def test_pinocchio_misreading_is_caught():
 
     robot = models.load(CORPUS_DIR / "mount-offsets.xml")
     misread = pin.buildModelFromMJCF(str(robot.mjcf_path)).saveToString()
-    with pytest.raises(ModelError, match="pinocchio model of '.*mount-offsets.xml' differs from MuJoCo's in the pose of"):
+    with pytest.raises(
+        ModelError,
+        match="pinocchio model of '.*mount-offsets.xml' differs from MuJoCo's in the pose of",
+    ):
         robot_module._check_pinocchio_agrees(dataclasses.replace(robot, pinocchio_archive=misread))
 
 
@@ -312,9 +338,13 @@ def test_dynamics_check_threshold(armature_error, caught):
         robot_module._check_pinocchio_agrees(tampered)
 
 
-@pytest.mark.parametrize("file, joint, kind", [("ball.xml", "wrist_ball", "ball"), ("free.xml", "root", "free")])
+@pytest.mark.parametrize(
+    "file, joint, kind", [("ball.xml", "wrist_ball", "ball"), ("free.xml", "root", "free")]
+)
 def test_ball_and_free_joints_are_refused_by_name(file, joint, kind):
-    with pytest.raises(ModelError, match=f"joint '{joint}' is a {kind} joint; exoctl supports hinge and slide"):
+    with pytest.raises(
+        ModelError, match=f"joint '{joint}' is a {kind} joint; exoctl supports hinge and slide"
+    ):
         models.load(CORPUS_DIR / "refused" / file)
 
 
@@ -329,7 +359,8 @@ def test_urdf_equals_pinocchio_urdf_reader():
     assert robot.bodies == tuple(links)
     # Effort limits make URDF joints actuated; the continuous joint is unlimited.
     assert [(j.name, j.actuated, j.torque_limit, j.range) for j in robot.joints] == [
-        ("shoulder_yaw", True, 20.0, (-2.0, 2.0)), ("shoulder_pitch", True, 20.0, (-1.5, 1.5)),
+        ("shoulder_yaw", True, 20.0, (-2.0, 2.0)),
+        ("shoulder_pitch", True, 20.0, (-1.5, 1.5)),
         ("elbow", True, 10.0, (-np.inf, np.inf)),
     ]
     reference = pin.buildModelFromUrdf(str(robot.mjcf_path))
@@ -347,24 +378,47 @@ def test_urdf_equals_pinocchio_urdf_reader():
             np.testing.assert_allclose(state.position(i), placement.translation, rtol=0, atol=1e-9)
             np.testing.assert_allclose(state.rotation(i), placement.rotation, rtol=0, atol=1e-9)
         tool = reference.getFrameId("tool_link", pin.FrameType.BODY)
-        reference_jacobian = pin.computeFrameJacobian(reference, reference_data, q_reference, tool,
-                                                      pin.LOCAL_WORLD_ALIGNED)
+        reference_jacobian = pin.computeFrameJacobian(
+            reference, reference_data, q_reference, tool, pin.LOCAL_WORLD_ALIGNED
+        )
         np.testing.assert_allclose(state.jacobian(0), reference_jacobian, rtol=0, atol=1e-9)
         reference_mass = pin.crba(reference, reference_data, q_reference)
         mass = pin.crba(pm, pd, q)
-        np.testing.assert_allclose(np.triu(mass) + np.triu(mass, 1).T,
-                                   np.triu(reference_mass) + np.triu(reference_mass, 1).T, rtol=0, atol=1e-9)
-        np.testing.assert_allclose(pin.computeGeneralizedGravity(pm, pd, q),
-                                   pin.computeGeneralizedGravity(reference, reference_data, q_reference),
-                                   rtol=0, atol=1e-9)
+        np.testing.assert_allclose(
+            np.triu(mass) + np.triu(mass, 1).T,
+            np.triu(reference_mass) + np.triu(reference_mass, 1).T,
+            rtol=0,
+            atol=1e-9,
+        )
+        np.testing.assert_allclose(
+            pin.computeGeneralizedGravity(pm, pd, q),
+            pin.computeGeneralizedGravity(reference, reference_data, q_reference),
+            rtol=0,
+            atol=1e-9,
+        )
 
 
 @pytest.mark.parametrize("path", CORPUS, ids=lambda p: p.name)
 def test_models_show_and_theorem1_succeed_on_the_corpus(path, capsys):
     assert cli.main(["models", "show", str(path)]) == 0
     assert "joints" in capsys.readouterr().out
-    assert cli.main(["design", "theorem1", "--robot", str(path), "--samples", "2000", "--no-refine",
-                     "--threads", "1", "--json"]) == 0
+    assert (
+        cli.main(
+            [
+                "design",
+                "theorem1",
+                "--robot",
+                str(path),
+                "--samples",
+                "2000",
+                "--no-refine",
+                "--threads",
+                "1",
+                "--json",
+            ]
+        )
+        == 0
+    )
     assert '"Kp"' in capsys.readouterr().out
 
 
@@ -385,11 +439,15 @@ def test_kinematics_rejects_bad_input():
 
 @pytest.mark.parametrize("configurations, status", [(1, 0), (0, 2)])
 def test_models_check_prints_the_largest_difference(configurations, status, capsys):
-    assert cli.main(["models", "check", "l-exos", "--configurations", str(configurations)]) == status
+    assert (
+        cli.main(["models", "check", "l-exos", "--configurations", str(configurations)]) == status
+    )
     captured = capsys.readouterr()
     if status == 0:
         line = captured.out.strip()
-        assert line.startswith("l-exos: largest difference ") and line.endswith(" over 1 configurations")
+        assert line.startswith("l-exos: largest difference ") and line.endswith(
+            " over 1 configurations"
+        )
         assert float(line.split()[3]) < 1e-12
     else:
         assert captured.err.strip() == "exoctl: error: --configurations must be >= 1, got 0"
@@ -406,9 +464,12 @@ def test_published_servo_torque_limits_come_from_forcerange():
 
 def test_motor_torque_limit_is_gain_times_ctrlrange_times_gear(tmp_path):
     path = tmp_path / "geared.xml"
-    path.write_text(TWO_LINK.format(placement="").replace(
-        '<motor joint="j1" ctrlrange="-3 3" gear="2"/>',
-        '<general joint="j1" ctrlrange="-3 3" gainprm="1.5" gear="2"/><motor joint="j2" ctrlrange="-4 4" '
-        'forcerange="-2.5 2.5" gear="3"/>'))
+    path.write_text(
+        TWO_LINK.format(placement="").replace(
+            '<motor joint="j1" ctrlrange="-3 3" gear="2"/>',
+            '<general joint="j1" ctrlrange="-3 3" gainprm="1.5" gear="2"/><motor joint="j2" ctrlrange="-4 4" '
+            'forcerange="-2.5 2.5" gear="3"/>',
+        )
+    )
     robot = models.load(path)
     assert robot.torque_limits.tolist() == [3 * 1.5 * 2, 2.5 * 3]

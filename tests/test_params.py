@@ -15,8 +15,11 @@ from cli_process import assert_one_line_error, exoctl
 
 CPP = Path(__file__).parents[1] / "cpp"
 # The core's headers, the device runtime's (bound in _core.device) and the simulation's (_core.sim).
-HEADERS = {CPP / "include" / "exoctl": _core, CPP / "device" / "include" / "exoctl" / "device": _core.device,
-           CPP / "sim" / "include" / "exoctl" / "sim": _core.sim}
+HEADERS = {
+    CPP / "include" / "exoctl": _core,
+    CPP / "device" / "include" / "exoctl" / "device": _core.device,
+    CPP / "sim" / "include" / "exoctl" / "sim": _core.sim,
+}
 # The structs filled from configuration: every `struct ...Params`, and those of the plant's parts.
 PARAMS_STRUCT = r"\w*Params|ReferenceBounds|Coupling|ForceSensorModel|HumanModel"
 
@@ -60,20 +63,30 @@ def member_names(code, where=""):
     for k, declarator in enumerate(declarators):
         before_initializer = re.split(r"=|\{", declarator, maxsplit=1)[0]
         # The first declarator follows the type: "Type name"; the others are a name alone.
-        name = re.fullmatch(r"\s*[\w:<>, ]+?\s+(\w+)\s*" if k == 0 else r"\s*(\w+)\s*", before_initializer)
+        name = re.fullmatch(
+            r"\s*[\w:<>, ]+?\s+(\w+)\s*" if k == 0 else r"\s*(\w+)\s*", before_initializer
+        )
         assert name, f"{where}: cannot read the member line '{code}'"
         names.append(name.group(1))
     return names
 
 
-@pytest.mark.parametrize("code, names", [
-    ("double dt = 1e-3;", ["dt"]),
-    ("Eigen::VectorXd Kp, Ki, Kd;", ["Kp", "Ki", "Kd"]),
-    ("int robot_body = -1, human_body = -1;", ["robot_body", "human_body"]),
-    ("Eigen::Matrix<double, 6, 1> full_scale = Eigen::Matrix<double, 6, 1>::Constant(1e9), bias;",
-     ["full_scale", "bias"]),
-    ("std::vector<std::string> sensor_names, coupling_names;", ["sensor_names", "coupling_names"]),
-])
+@pytest.mark.parametrize(
+    "code, names",
+    [
+        ("double dt = 1e-3;", ["dt"]),
+        ("Eigen::VectorXd Kp, Ki, Kd;", ["Kp", "Ki", "Kd"]),
+        ("int robot_body = -1, human_body = -1;", ["robot_body", "human_body"]),
+        (
+            "Eigen::Matrix<double, 6, 1> full_scale = Eigen::Matrix<double, 6, 1>::Constant(1e9), bias;",
+            ["full_scale", "bias"],
+        ),
+        (
+            "std::vector<std::string> sensor_names, coupling_names;",
+            ["sensor_names", "coupling_names"],
+        ),
+    ],
+)
 def test_member_names_reads_every_declarator(code, names):
     assert member_names(code) == names
 
@@ -84,12 +97,27 @@ NOT_BOUND = {"KinematicsParams"}
 
 def test_every_params_field_is_bound_by_name():
     structs = params_structs()
-    assert {name for _, name, _ in structs} >= {"SlidingModeParams", "TaskSpacePidParams", "SafetyParams",
-                                                "PidAdmittanceParams", "ReferenceBounds", "RunnerParams",
-                                                "RealTimeParams", "EndpointParams", "SimulationParams",
-                                                "Coupling", "ForceSensorModel", "HumanModel"}
-    missing = [f"{name}.{field}" for module, name, fields in structs if name not in NOT_BOUND
-               for field in fields if not hasattr(getattr(module, name, None), field)]
+    assert {name for _, name, _ in structs} >= {
+        "SlidingModeParams",
+        "TaskSpacePidParams",
+        "SafetyParams",
+        "PidAdmittanceParams",
+        "ReferenceBounds",
+        "RunnerParams",
+        "RealTimeParams",
+        "EndpointParams",
+        "SimulationParams",
+        "Coupling",
+        "ForceSensorModel",
+        "HumanModel",
+    }
+    missing = [
+        f"{name}.{field}"
+        for module, name, fields in structs
+        if name not in NOT_BOUND
+        for field in fields
+        if not hasattr(getattr(module, name, None), field)
+    ]
     assert not missing, f"C++ Params fields without a binding: {', '.join(missing)}"
 
 
@@ -101,7 +129,9 @@ def test_bound_fields_are_the_structs_own():
     p.controller.augmentation.damping_max = 0.25
     assert p.admittance.bounds.deadband.tolist() == [0.5, 1.5]
     assert p.controller.augmentation.damping_max == 0.25
-    assert _core.TaskSpacePipelineParams().controller.augmentation.damping_max == 0.05  # C++ default
+    assert (
+        _core.TaskSpacePipelineParams().controller.augmentation.damping_max == 0.05
+    )  # C++ default
     with pytest.raises(TypeError):
         p.admittance.dt = "1 ms"
 
@@ -114,8 +144,9 @@ def test_make_sets_fields_by_name_and_refuses_unknown_ones():
 
 
 def test_empty_bounds_mean_none_in_cpp():
-    admittance = _core.PidAdmittance(make(_core.PidAdmittanceParams, B=np.ones(1), D=np.zeros(1),
-                                          M=np.zeros(1)))
+    admittance = _core.PidAdmittance(
+        make(_core.PidAdmittanceParams, B=np.ones(1), D=np.zeros(1), M=np.zeros(1))
+    )
     state, output = _core.PidAdmittanceState(1), _core.ReferenceOutput(1)
     admittance.reset(np.zeros(1), state)
     for _ in range(3):
@@ -141,7 +172,9 @@ def test_every_shipped_scenario_loads_and_describes_every_key():
         rows = scenarios.describe(name)
         keys = [row["key"] for row in rows]
         assert keys == [key for key, _ in walk(schema_for(config["scenario"]["kind"]))]
-        assert all(row["description"] for row in rows), [r["key"] for r in rows if not r["description"]]
+        assert all(row["description"] for row in rows), [
+            r["key"] for r in rows if not r["description"]
+        ]
         units = {row["key"]: row["unit"] for row in rows}
         assert units["plant.control_period_s"] == "s" and units["safety.force_limit_n"] == "N"
 
@@ -163,7 +196,6 @@ def test_simulation_defaults_come_from_the_declarations():
     assert SCENARIO["seed"].default == 0 and FAULT["index"].default == 0
 
 
-
 def test_describe_prints_value_default_unit_bounds_and_description():
     result = exoctl("scenarios", "describe", "lexos-force-position")
     assert result.returncode == 0, result.stderr
@@ -173,9 +205,18 @@ def test_describe_prints_value_default_unit_bounds_and_description():
         return [cell.strip() for cell in rows[key] if cell.strip()]
 
     assert cells("key")[:5] == ["key", "value", "default", "unit", "bounds"]
-    assert cells("plant.human.K_m") == ["plant.human.K_m", "135.0", "N/m", "[0.001, 100000]",
-                                        "K_m of the Fig. 4 human impedance (REFERENCE.md)"]
-    assert cells("controller.gamma2")[:3] == ["controller.gamma2", "0.08", "0.0"]  # value, then default
+    assert cells("plant.human.K_m") == [
+        "plant.human.K_m",
+        "135.0",
+        "N/m",
+        "[0.001, 100000]",
+        "K_m of the Fig. 4 human impedance (REFERENCE.md)",
+    ]
+    assert cells("controller.gamma2")[:3] == [
+        "controller.gamma2",
+        "0.08",
+        "0.0",
+    ]  # value, then default
     assert cells("controller.eta")[-1].endswith("[C++ SlidingModeParams.eta]")
     assert len(rows) == 1 + len(scenarios.describe("lexos-force-position"))
 
@@ -193,33 +234,72 @@ def along_normal_mm(distance_mm):
 # (override, error): each rule between fields just outside its bound; the case just inside
 # is in test_rules_between_fields_just_inside.
 OUTSIDE = [
-    ("lexos-reaching", ["plant.timestep_s=0.00007"],
-     "plant.control_period_s: must be a whole number of plant.timestep_s"),
+    (
+        "lexos-reaching",
+        ["plant.timestep_s=0.00007"],
+        "plant.control_period_s: must be a whole number of plant.timestep_s",
+    ),
     ("lexos-reaching", ["plant.timestep_s=0.01"], "plant.control_period_s: must be a whole number"),
-    ("lexos-reaching", ["controller.velocity_observer_hz=530.5165"],
-     "controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = 530.5 Hz"),
-    ("lexos-reaching", ["task.repetitions=1", "task.settle_s=5.9997"], "task.settle_s: 5.9997 s leaves nothing"),
-    ("lexos-reaching", ["controller.engage=kinematic", "controller.model_mass_scale=1.0001"],
-     "controller.model_mass_scale: the controller uses no dynamic model to make wrong (it needs "
-     "velocity_estimate = \"model-observer\" or engage = \"model-gravity\")"),
-    ("lexos-reaching", ["controller.engage=kinematic", "controller.model_com_shift_mm=[0, 0, 0.001]"],
-     "controller.model_com_shift_mm: the controller uses no dynamic model to make wrong"),
-    ("lexos-force-position", ["task.initial_offset_mm=" + along_normal_mm(0.0501)],
-     "task.initial_offset_mm: with force control the start must lie on the plane"),
-    ("lexos-force-position", ["controller.model_mass_scale=1.0001"],
-     "controller.model_mass_scale: the controller uses no dynamic model to make wrong"),
-    ("lexos-force-position", ["task.force_control=false"],
-     "controller.engage: \"approach\" brings the handle onto the surface of force control"),
-    ("exoul7-admittance", ["plant.human.mode=passive"], "plant.human.mode: exoul7-admittance needs a voluntary"),
+    (
+        "lexos-reaching",
+        ["controller.velocity_observer_hz=530.5165"],
+        "controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = 530.5 Hz",
+    ),
+    (
+        "lexos-reaching",
+        ["task.repetitions=1", "task.settle_s=5.9997"],
+        "task.settle_s: 5.9997 s leaves nothing",
+    ),
+    (
+        "lexos-reaching",
+        ["controller.engage=kinematic", "controller.model_mass_scale=1.0001"],
+        "controller.model_mass_scale: the controller uses no dynamic model to make wrong (it needs "
+        'velocity_estimate = "model-observer" or engage = "model-gravity")',
+    ),
+    (
+        "lexos-reaching",
+        ["controller.engage=kinematic", "controller.model_com_shift_mm=[0, 0, 0.001]"],
+        "controller.model_com_shift_mm: the controller uses no dynamic model to make wrong",
+    ),
+    (
+        "lexos-force-position",
+        ["task.initial_offset_mm=" + along_normal_mm(0.0501)],
+        "task.initial_offset_mm: with force control the start must lie on the plane",
+    ),
+    (
+        "lexos-force-position",
+        ["controller.model_mass_scale=1.0001"],
+        "controller.model_mass_scale: the controller uses no dynamic model to make wrong",
+    ),
+    (
+        "lexos-force-position",
+        ["task.force_control=false"],
+        'controller.engage: "approach" brings the handle onto the surface of force control',
+    ),
+    (
+        "exoul7-admittance",
+        ["plant.human.mode=passive"],
+        "plant.human.mode: exoul7-admittance needs a voluntary",
+    ),
 ]
 INSIDE = [
     ("lexos-reaching", ["plant.timestep_s=0.00005"]),
     ("lexos-reaching", ["controller.velocity_observer_hz=530.5"]),
     ("lexos-reaching", ["task.repetitions=1", "task.settle_s=5.9996"]),
     ("lexos-reaching", ["controller.engage=kinematic", "controller.model_mass_scale=1.0"]),
-    ("lexos-reaching", ["controller.engage=kinematic", "controller.velocity_estimate=model-observer",
-                        "controller.model_mass_scale=1.0001", "controller.model_com_shift_mm=[0, 0, 0.001]"]),
-    ("lexos-force-position", ["controller.engage=model-gravity", "controller.model_mass_scale=1.0001"]),
+    (
+        "lexos-reaching",
+        [
+            "controller.engage=kinematic",
+            "controller.velocity_estimate=model-observer",
+            "controller.model_mass_scale=1.0001",
+            "controller.model_com_shift_mm=[0, 0, 0.001]",
+        ],
+    ),
+    (
+        "lexos-force-position",
+        ["controller.engage=model-gravity", "controller.model_mass_scale=1.0001"],
+    ),
     ("lexos-force-position", ["task.force_control=false", "controller.engage=kinematic"]),
     ("lexos-force-position", ["task.initial_offset_mm=" + along_normal_mm(0.0499)]),
 ]
@@ -231,7 +311,9 @@ def test_rules_between_fields_just_inside(name, overrides):
 
 
 @pytest.mark.parametrize("name, overrides, message", OUTSIDE)
-def test_rules_between_fields_at_load_one_line_exit_2_nothing_written(tmp_path, name, overrides, message):
+def test_rules_between_fields_at_load_one_line_exit_2_nothing_written(
+    tmp_path, name, overrides, message
+):
     args = ["run", name, "--out", str(tmp_path / "out")]
     for o in overrides:
         args += ["--set", o]
@@ -248,7 +330,9 @@ def test_unwritable_out_fails_before_the_run(tmp_path, monkeypatch, capsys):
     # /proc takes no new folders, not even from root (for whom os.access always says yes).
     assert cli.main(["run", "lexos-reaching", "--out", "/proc/exoctl-run", "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("exoctl: error: --out /proc/exoctl-run: not writable"), err
+    assert len(err) == 1 and err[0].startswith(
+        "exoctl: error: --out /proc/exoctl-run: not writable"
+    ), err
 
 
 def test_the_plane_rule_and_the_runner_share_one_normal():
@@ -256,10 +340,15 @@ def test_the_plane_rule_and_the_runner_share_one_normal():
     from exoctl.scenarios.runners import lexos_plane
 
     config = scenarios.load("lexos-force-position")
-    start, end = np.array(config["task"]["start_mm"]) / 1000, np.array(config["task"]["end_mm"]) / 1000
+    start, end = (
+        np.array(config["task"]["start_mm"]) / 1000,
+        np.array(config["task"]["end_mm"]) / 1000,
+    )
     normal, offset = lexos_plane(start, end)
     direction = (end - start) / np.linalg.norm(end - start)
     up = np.array([0.0, 0.0, 1.0])
-    expected = (up - (up @ direction) * direction) / np.linalg.norm(up - (up @ direction) * direction)
+    expected = (up - (up @ direction) * direction) / np.linalg.norm(
+        up - (up @ direction) * direction
+    )
     np.testing.assert_allclose(normal, expected, rtol=0, atol=1e-15)
     assert offset == pytest.approx(expected @ end, abs=1e-15)

@@ -16,13 +16,17 @@ from exoctl.sim.plant import MINI40_FULL_SCALE
 
 def exo_supervisor(**limits):
     robot = models.load("exo-ul7")
-    return _core.SafetySupervisor(SafetyConfig(**limits).params(robot, 1e-3, list(range(7)), MINI40_FULL_SCALE))
+    return _core.SafetySupervisor(
+        SafetyConfig(**limits).params(robot, 1e-3, list(range(7)), MINI40_FULL_SCALE)
+    )
 
 
 def test_force_limit_exact_threshold_through_the_bindings():
     s = exo_supervisor(force_limit_n=25.0, bias_drift_limit_n=100.0)
-    for force, level in ((25.0, _core.SafetyLevel.running),
-                         (math.nextafter(25.0, math.inf), _core.SafetyLevel.safe_stop)):
+    for force, level in (
+        (25.0, _core.SafetyLevel.running),
+        (math.nextafter(25.0, math.inf), _core.SafetyLevel.safe_stop),
+    ):
         inp, state, out = _core.SafetyInput(s), _core.SafetyState(s), _core.SafetyOutput(s)
         inp.q = (np.asarray(s.params.joint_lower) + np.asarray(s.params.joint_upper)) / 2
         f = np.zeros((3, 3))
@@ -51,8 +55,12 @@ def test_sweep_detects_every_fault_within_one_cycle():
     for kind in set(rows) - {"spasm"}:
         assert rows[kind]["force_within_limit"], kind
     assert rows["encoder-nan"]["action"] == "emergency_stop"
-    assert rows["actuator-saturation"]["safe_state_latency_s"] == pytest.approx(0.005)  # 5 clamped cycles
-    assert rows["loop-overrun"]["safe_state_latency_s"] == pytest.approx(0.004)  # 2 overruns of 2 ms
+    assert rows["actuator-saturation"]["safe_state_latency_s"] == pytest.approx(
+        0.005
+    )  # 5 clamped cycles
+    assert rows["loop-overrun"]["safe_state_latency_s"] == pytest.approx(
+        0.004
+    )  # 2 overruns of 2 ms
     # The sweep's spasm (20 N m, 0.3 s) under the transient rule (BENCHMARKS.md): 72 ms above 30 N,
     # all of them while the spasm lasts (0.432-0.503 s); the patient's muscles then move the arm
     # back in the damped hold, which is no brake failure (main before: an emergency stop at 0.700 s
@@ -60,14 +68,19 @@ def test_sweep_detects_every_fault_within_one_cycle():
     rule = rows["spasm"]["spasm_rule"]
     assert rule["rule_met"] and rows["spasm"]["targets_met"] and report["all_targets_met"]
     assert rule["emergency_stop_s"] is None and rule["final_level"] == "safe_stop"
-    assert rule["time_above_s"] == pytest.approx(0.072) and rule["last_above_s"] == pytest.approx(0.503)
+    assert rule["time_above_s"] == pytest.approx(0.072) and rule["last_above_s"] == pytest.approx(
+        0.503
+    )
     assert rule["peak_n"] == pytest.approx(35.99, abs=0.01)
 
 
 def test_short_fuzz_keeps_every_guarantee_and_reaches_every_level():
     report = sweep.fuzz(20_000, seed=3)
     assert report["inputs"] == 20_000
-    assert report["violations"] == dict.fromkeys(report["violations"], 0) and len(report["violations"]) == 6
+    assert (
+        report["violations"] == dict.fromkeys(report["violations"], 0)
+        and len(report["violations"]) == 6
+    )
     assert report["max_torque_ratio"] <= 1.0
     levels = report["per_level"]
     assert sum(levels.values()) == 20_000
@@ -90,12 +103,15 @@ def test_fault_spec_parsing_and_validation():
         scenarios.schema.validate({"safety": {"force_limit_n": 200.0}})
 
 
-@pytest.mark.parametrize("argv", [
-    ["run", "lexos-reaching", "--fault", "meteor@1"],
-    ["run", "lexos-reaching", "--fault", "spasm@soon"],
-    ["run", "lexos-reaching", "--set", "safety.stale_cycles=-1"],
-    ["safety", "fuzz", "--inputs", "0"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["run", "lexos-reaching", "--fault", "meteor@1"],
+        ["run", "lexos-reaching", "--fault", "spasm@soon"],
+        ["run", "lexos-reaching", "--set", "safety.stale_cycles=-1"],
+        ["safety", "fuzz", "--inputs", "0"],
+    ],
+)
 def test_bad_fault_input_is_one_line_and_status_2(argv, capsys):
     assert cli.main(argv) == 2
     err = capsys.readouterr().err
@@ -110,8 +126,14 @@ def test_run_folder_records_faults(tmp_path):
     assert entry["kind"] == "command-loss" and entry["detected_as"] == ["command_loss"]
     assert entry["detection_latency_s"] == 0.0 and entry["action"] == "safe_stop"
     # The supervisor's own record of it, tied to the injection.
-    assert record["source"] == "supervisor" and record["kind"] == "command_loss" and record["injection"] == 0
-    assert record["time_s"] == pytest.approx(0.1) and record["detection_latency_s"] == pytest.approx(0.0)
+    assert (
+        record["source"] == "supervisor"
+        and record["kind"] == "command_loss"
+        and record["injection"] == 0
+    )
+    assert record["time_s"] == pytest.approx(0.1) and record[
+        "detection_latency_s"
+    ] == pytest.approx(0.0)
     assert record["action"] == "safe_stop"
     assert metrics["supervisor_final_level"] == {"pid-admittance": "safe_stop"}
     assert "[[faults]]" in (tmp_path / "run" / "config.toml").read_text()
@@ -124,24 +146,44 @@ def test_run_folder_records_faults(tmp_path):
 
 
 def test_a_spasm_within_the_limit_is_not_blamed_for_a_later_fault(tmp_path):
-    overrides = ['task.methods=["pid-admittance"]', "task.targets_mm=[[60.0, 30.0, 40.0]]",
-                 "task.move_time_s=0.4", "task.hold_s=0.4", "scenario.seed=1"]
+    overrides = [
+        'task.methods=["pid-admittance"]',
+        "task.targets_mm=[[60.0, 30.0, 40.0]]",
+        "task.move_time_s=0.4",
+        "task.hold_s=0.4",
+        "scenario.seed=1",
+    ]
     config = scenarios.load("exoul7-admittance", overrides, ["spasm@0.1:5:0.2", "sensor-nan@0.5"])
     metrics = scenarios.run(config, tmp_path / "run", progress=False)
     spasm, nan = [e for e in metrics["faults"] if e["source"] == "injected"]
     assert spasm["kind"] == "spasm" and spasm["limit_crossed_s"] is None
-    assert not spasm["detected"] and spasm["action"] == "none: the cuff force stayed within its limit"
+    assert (
+        not spasm["detected"] and spasm["action"] == "none: the cuff force stayed within its limit"
+    )
     assert nan["detected"] and nan["detection_latency_s"] == 0.0 and nan["action"] == "safe_stop"
 
 
 def test_a_spasm_is_yielded_to_within_the_force_limit():
     # 20 N m on the elbow for 0.1 s: short enough not to carry the elbow to its range of motion.
-    config = scenarios.load("exoul7-admittance", [
-        'task.methods=["pid-admittance"]', "task.targets_mm=[[60.0, 30.0, 40.0]]",
-        "task.move_time_s=0.3", "task.hold_s=0.2", "scenario.seed=1"], ["spasm@0.3:20:0.1"])
+    config = scenarios.load(
+        "exoul7-admittance",
+        [
+            'task.methods=["pid-admittance"]',
+            "task.targets_mm=[[60.0, 30.0, 40.0]]",
+            "task.move_time_s=0.3",
+            "task.hold_s=0.2",
+            "scenario.seed=1",
+        ],
+        ["spasm@0.3:20:0.1"],
+    )
     result = RUNNERS["exoul7-admittance"](config, lambda f: None)
-    [entry] = [e for e in scenarios.safety_metrics(config, result["logs"], result["recorded_faults"])["faults"]
-               if e["source"] == "injected"]
+    [entry] = [
+        e
+        for e in scenarios.safety_metrics(config, result["logs"], result["recorded_faults"])[
+            "faults"
+        ]
+        if e["source"] == "injected"
+    ]
     assert entry["detected_as"] == ["interaction_force"] and entry["detection_latency_s"] == 0.0
     assert entry["action"] == "safe_stop" and entry["yielded"]
     # The sample that trips is over the limit by definition; from the next cycle on the yield
@@ -150,7 +192,9 @@ def test_a_spasm_is_yielded_to_within_the_force_limit():
     assert entry["peak_force_in_safe_state_n"] <= 30.0
 
 
-@pytest.mark.parametrize("zone_deg, damping, expected_peak_n", [(0.0, 0.0, 45.80), (40.0, 5.0, 32.10)])
+@pytest.mark.parametrize(
+    "zone_deg, damping, expected_peak_n", [(0.0, 0.0, 45.80), (40.0, 5.0, 32.10)]
+)
 def test_the_braking_zone_softens_a_long_spasm(zone_deg, damping, expected_peak_n):
     # The sweep's 20 N m spasm of 0.3 s: it carries the yielding elbow to its range of motion.
     # Without the zone (the law before it) it arrives at 8.5 rad/s (45.8 N at the bound); with it,
@@ -159,17 +203,32 @@ def test_the_braking_zone_softens_a_long_spasm(zone_deg, damping, expected_peak_
     config = sweep.scenario("spasm", 0.3, 0.5)
     config["safety"].update(brake_zone_deg=zone_deg, brake_damping_nm_s_rad=damping)
     result = RUNNERS["exoul7-admittance"](config, lambda f: None)
-    [entry] = [e for e in scenarios.safety_metrics(config, result["logs"], result["recorded_faults"])["faults"]
-               if e["source"] == "injected"]
+    [entry] = [
+        e
+        for e in scenarios.safety_metrics(config, result["logs"], result["recorded_faults"])[
+            "faults"
+        ]
+        if e["source"] == "injected"
+    ]
     assert entry["yielded"] and entry["action"] == "safe_stop"
-    assert max(entry["peak_interaction_force_n"].values()) == pytest.approx(expected_peak_n, abs=0.01)
+    assert max(entry["peak_interaction_force_n"].values()) == pytest.approx(
+        expected_peak_n, abs=0.01
+    )
 
 
 def test_a_fault_the_supervisor_finds_on_its_own_is_in_metrics_and_report(tmp_path):
     # No injection; a patient limit of 1 N that the user's reach exceeds.
-    config = scenarios.load("exoul7-admittance", [
-        'task.methods=["pid-admittance"]', "task.targets_mm=[[60.0, 30.0, 40.0]]",
-        "task.move_time_s=0.3", "task.hold_s=0.1", "scenario.seed=1", "safety.force_limit_n=1.0"])
+    config = scenarios.load(
+        "exoul7-admittance",
+        [
+            'task.methods=["pid-admittance"]',
+            "task.targets_mm=[[60.0, 30.0, 40.0]]",
+            "task.move_time_s=0.3",
+            "task.hold_s=0.1",
+            "scenario.seed=1",
+            "safety.force_limit_n=1.0",
+        ],
+    )
     metrics = scenarios.run(config, tmp_path / "run", progress=False)
     written = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert written["supervised"] and written["faults"] == metrics["faults"]
@@ -211,10 +270,14 @@ def test_the_robots_safety_model_comes_from_its_mjcf():
     assert exo.safety.holding_brake_stiffness == tuple(100.0 * t for t in exo.torque_limits)
     assert exo.safety.holding_brake_delay_s == 0.05
     s = exo_supervisor()
-    np.testing.assert_allclose(np.asarray(s.params.joint_upper), exo.joint_upper - math.radians(2.0), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(
+        np.asarray(s.params.joint_upper), exo.joint_upper - math.radians(2.0), rtol=0, atol=1e-15
+    )
     assert s.params.holding_brake_delay == 0.05
     s = exo_supervisor(rom_margin_deg=10.0)
-    np.testing.assert_allclose(np.asarray(s.params.joint_lower), exo.joint_lower + math.radians(10.0), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(
+        np.asarray(s.params.joint_lower), exo.joint_lower + math.radians(10.0), rtol=0, atol=1e-15
+    )
 
 
 def _estop_run(monkeypatch=None, brakes=True):
@@ -223,7 +286,11 @@ def _estop_run(monkeypatch=None, brakes=True):
 
     if not brakes:
         load = models.load
-        monkeypatch.setattr(models, "load", lambda name: replace(load(name), safety=models.SafetyModel(rom_margin_deg=2.0)))
+        monkeypatch.setattr(
+            models,
+            "load",
+            lambda name: replace(load(name), safety=models.SafetyModel(rom_margin_deg=2.0)),
+        )
     config = sweep.scenario("encoder-nan", 0.3, 0.6)
     result = RUNNERS["exoul7-admittance"](config, lambda f: None)
     return next(iter(result["logs"].values()))
@@ -248,16 +315,32 @@ def test_short_spasm_grid_against_the_transient_rule():
     got = {(r["rom_margin_deg"], r["magnitude_nm"], r["duration_s"]): r["rule_met"] for r in rows}
     # Measured (BENCHMARKS.md): a 5 N m spasm never loads a cuff past 30 N, a 30 N m one breaks the
     # rule at either margin and length.
-    assert got == {(m, magnitude, d): magnitude == 5.0 for m in (2.0, 10.0) for magnitude in (5.0, 30.0) for d in (0.1, 1.0)}
+    assert got == {
+        (m, magnitude, d): magnitude == 5.0
+        for m in (2.0, 10.0)
+        for magnitude in (5.0, 30.0)
+        for d in (0.1, 1.0)
+    }
     for r in rows:
         # The rule from each case's own numbers.
-        settled = r["last_above_s"] is None or (r["last_above_s"] < r["spasm_end_s"] + sweep.SETTLE_S
-                                                and r["safe_state_at_settle"])
-        braked = r["emergency_stop_s"] is None or r["estop_max_speed_rad_s"] <= sweep.ESTOP_SPEED_RAD_S
-        assert r["rule_met"] == (r["peak_n"] <= 2 * r["limit_n"] and r["time_above_s"] <= 0.1 + 1e-12
-                                 and settled and braked), r
+        settled = r["last_above_s"] is None or (
+            r["last_above_s"] < r["spasm_end_s"] + sweep.SETTLE_S and r["safe_state_at_settle"]
+        )
+        braked = (
+            r["emergency_stop_s"] is None or r["estop_max_speed_rad_s"] <= sweep.ESTOP_SPEED_RAD_S
+        )
+        assert r["rule_met"] == (
+            r["peak_n"] <= 2 * r["limit_n"]
+            and r["time_above_s"] <= 0.1 + 1e-12
+            and settled
+            and braked
+        ), r
         assert r["run_end_s"] >= r["spasm_end_s"] + sweep.SETTLE_S
         if r["magnitude_nm"] == 5.0:
-            assert r["peak_n"] < r["limit_n"] and r["time_above_s"] == 0.0 and r["final_level"] == "running"
+            assert (
+                r["peak_n"] < r["limit_n"]
+                and r["time_above_s"] == 0.0
+                and r["final_level"] == "running"
+            )
         else:
             assert r["time_above_s"] > sweep.TRANSIENT_TIME_S  # 178-217 ms measured

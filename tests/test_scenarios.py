@@ -11,37 +11,61 @@ from exoctl.errors import ConfigError
 from browser import chromium
 from cli_process import assert_one_line_error, exoctl
 
-SHIPPED = ["exoul7-admittance", "exoul7-admittance-matched", "exoul7-admittance-offsets", "exoul7-admittance-steady",
-           "exoul7-admittance-tuning", "exoul7-regulation", "lexos-force-position", "lexos-reaching"]
-
+SHIPPED = [
+    "exoul7-admittance",
+    "exoul7-admittance-matched",
+    "exoul7-admittance-offsets",
+    "exoul7-admittance-steady",
+    "exoul7-admittance-tuning",
+    "exoul7-regulation",
+    "lexos-force-position",
+    "lexos-reaching",
+]
 
 
 def test_shipped_scenarios_are_listed_and_valid():
     assert sorted(scenarios.list_scenarios()) == SHIPPED
     for name in SHIPPED:
         config = scenarios.load(name)
-        assert config["scenario"]["kind"] in ("lexos", "exoul7-admittance", "exoul7-admittance-steady",
-                                              "exoul7-admittance-tuning", "exoul7-admittance-matched",
-                                              "exoul7-regulation")
+        assert config["scenario"]["kind"] in (
+            "lexos",
+            "exoul7-admittance",
+            "exoul7-admittance-steady",
+            "exoul7-admittance-tuning",
+            "exoul7-admittance-matched",
+            "exoul7-regulation",
+        )
     paper = scenarios.load("lexos-reaching")
     assert paper["task"]["start_mm"] == [225.0, 663.0, 117.0]
     assert paper["task"]["end_mm"] == [188.0, 882.0, 219.0]
     assert (paper["task"]["move_time_s"], paper["task"]["repetitions"]) == (5.0, 10)
     gains = paper["controller"]
-    assert (gains["Kd"], gains["alpha1"], gains["alpha2"], gains["rho_position"], gains["eta"],
-            gains["beta"]) == (10.0, 25.0, 4.0, 200.0, 3.1, 0.8)
+    assert (
+        gains["Kd"],
+        gains["alpha1"],
+        gains["alpha2"],
+        gains["rho_position"],
+        gains["eta"],
+        gains["beta"],
+    ) == (10.0, 25.0, 4.0, 200.0, 3.1, 0.8)
 
 
-@pytest.mark.parametrize("override, message", [
-    ("task.repetitons=2", "task.repetitons: unknown key"),
-    ("task.repetitions=2.5", "task.repetitions: expected an integer, got 2.5"),
-    ("controller.Kd=-1", "controller.Kd: must be >= 1e-06, got -1"),
-    ("plant.human.mode=asleep", "plant.human.mode: expected one of passive, compliant, voluntary"),
-    ("task.start_mm=[1, 2]", "task.start_mm: expected a list of 3 numbers"),
-    ("scenario.kind=dance", "scenario.kind: expected one of"),
-    ("safety.brake_zone_deg=-1", "safety.brake_zone_deg: must be >= 0, got -1"),
-    ("safety.brake_damping_nm_s_rad=-2", "safety.brake_damping_nm_s_rad: must be >= 0, got -2"),
-])
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("task.repetitons=2", "task.repetitons: unknown key"),
+        ("task.repetitions=2.5", "task.repetitions: expected an integer, got 2.5"),
+        ("controller.Kd=-1", "controller.Kd: must be >= 1e-06, got -1"),
+        (
+            "plant.human.mode=asleep",
+            "plant.human.mode: expected one of passive, compliant, voluntary",
+        ),
+        ("task.start_mm=[1, 2]", "task.start_mm: expected a list of 3 numbers"),
+        ("scenario.kind=dance", "scenario.kind: expected one of"),
+        ("safety.brake_zone_deg=-1", "safety.brake_zone_deg: must be >= 0, got -1"),
+        ("safety.brake_damping_nm_s_rad=-2", "safety.brake_damping_nm_s_rad: must be >= 0, got -2"),
+    ],
+)
 def test_bad_values_name_the_key(override, message):
     with pytest.raises(ConfigError, match=message.replace("[", r"\[").replace("+", r"\+")):
         scenarios.load("lexos-reaching", [override])
@@ -56,23 +80,37 @@ def test_unknown_scenario_and_malformed_file(tmp_path):
         scenarios.load(str(bad))
 
 
-@pytest.mark.parametrize("args, message", [
-    (["run", "nope"], "unknown scenario 'nope'"),
-    (["run", "lexos-reaching", "--set", "task.nope=1"], "task.nope: unknown key"),
-    (["run", "lexos-reaching", "--set", "novalue"], "expected KEY=VALUE"),
-    (["run", "lexos-reaching", "--out", "/nonexistent/dir/run"], "does not exist"),
-    (["report", "/tmp"], "not a run folder"),
-    (["run", "exoul7-admittance", "--set", "plant.human.mode=passive"], "needs a voluntary human"),
-    (["run", "lexos-reaching", "--set", "controller.velocity_observer_hz=600"],
-     "controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = 530.5 Hz, got 600"),
-    (["run", "lexos-reaching", "--set", "controller.engage=approach"],
-     "controller.engage: \"approach\" brings the handle onto the surface of force control"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["run", "nope"], "unknown scenario 'nope'"),
+        (["run", "lexos-reaching", "--set", "task.nope=1"], "task.nope: unknown key"),
+        (["run", "lexos-reaching", "--set", "novalue"], "expected KEY=VALUE"),
+        (["run", "lexos-reaching", "--out", "/nonexistent/dir/run"], "does not exist"),
+        (["report", "/tmp"], "not a run folder"),
+        (
+            ["run", "exoul7-admittance", "--set", "plant.human.mode=passive"],
+            "needs a voluntary human",
+        ),
+        (
+            ["run", "lexos-reaching", "--set", "controller.velocity_observer_hz=600"],
+            "controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = 530.5 Hz, got 600",
+        ),
+        (
+            ["run", "lexos-reaching", "--set", "controller.engage=approach"],
+            'controller.engage: "approach" brings the handle onto the surface of force control',
+        ),
+    ],
+)
 def test_bad_input_is_one_line_status_2_and_overwrites_nothing(tmp_path, args, message):
     keep = tmp_path / "run"
     keep.mkdir()
     (keep / "metrics.json").write_text("previous")
-    result = exoctl(*args) if "--out" in args or args[0] == "report" else exoctl(*args, "--out", str(keep))
+    result = (
+        exoctl(*args)
+        if "--out" in args or args[0] == "report"
+        else exoctl(*args, "--out", str(keep))
+    )
     assert_one_line_error(result, message)
     assert (keep / "metrics.json").read_text() == "previous"
     assert sorted(p.name for p in keep.iterdir()) == ["metrics.json"]
@@ -85,7 +123,9 @@ def run_scenario(tmp_path, name, *overrides):
         args += ["--set", o]
     result = exoctl(*args)
     assert result.returncode == 0, result.stderr
-    assert {"config.toml", "log.h5", "metrics.json", "report.html"} <= {p.name for p in out.iterdir()}
+    assert {"config.toml", "log.h5", "metrics.json", "report.html"} <= {
+        p.name for p in out.iterdir()
+    }
     assert not list(tmp_path.glob(f".{name}.*"))  # the temporary folder was moved into place
 
     def strict(constant):
@@ -96,9 +136,19 @@ def run_scenario(tmp_path, name, *overrides):
 
 def test_lexos_reaching_short(tmp_path):
     # One round trip: the same 1 s hold + 2 x 5 s moves as task.repetitions=2 single moves.
-    out, m = run_scenario(tmp_path, "lexos-reaching", "task.repetitions=1", "task.repetition=round-trip")
-    for key in ("duration_s", "control_period_s", "wall_time_s", "realtime_factor", "position_rmse_m",
-                "position_max_error_m", "interaction_force_max_n", "user_force_max_n"):
+    out, m = run_scenario(
+        tmp_path, "lexos-reaching", "task.repetitions=1", "task.repetition=round-trip"
+    )
+    for key in (
+        "duration_s",
+        "control_period_s",
+        "wall_time_s",
+        "realtime_factor",
+        "position_rmse_m",
+        "position_max_error_m",
+        "interaction_force_max_n",
+        "user_force_max_n",
+    ):
         assert key in m
     assert m["control_period_s"] == 0.0003
     assert m["duration_s"] == pytest.approx(11.0, abs=1e-3)
@@ -133,7 +183,10 @@ def test_lexos_force_position_short(tmp_path):
     assert 8.0 < m["user_force_max_with_startup_n"] < 16.0 and m["user_force_max_n"] < 3.75
     report = (out / "report.html").read_text()
     assert "force_rmse_n" in report and "against the target 0.05: met" in report
-    assert "Joint velocity here: Levant&#x27;s differentiator of the encoder positions (no model)" in report
+    assert (
+        "Joint velocity here: Levant&#x27;s differentiator of the encoder positions (no model)"
+        in report
+    )
     assert "The controller uses no dynamic model of the robot." in report
     assert "The start (no model): the handle starts 30 mm above the surface" in report
 
@@ -141,19 +194,27 @@ def test_lexos_force_position_short(tmp_path):
 def test_lexos_force_position_short_with_the_model_observer_and_the_model_gravity_start(tmp_path):
     # The model-based options, labelled as such: the observer on the plant's own model and the
     # start on the surface holding g(q0). 0.0296 N over these 11 s; no start before the task.
-    out, m = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=2",
-                          "controller.velocity_estimate=model-observer", "controller.engage=model-gravity")
+    out, m = run_scenario(
+        tmp_path,
+        "lexos-force-position",
+        "task.repetitions=2",
+        "controller.velocity_estimate=model-observer",
+        "controller.engage=model-gravity",
+    )
     assert m["faults"] == [] and 0 < m["force_rmse_n"] <= 0.035 and m["position_rmse_m"] < 0.0001
     assert "start_s" not in m and m["duration_s"] == pytest.approx(11.0, abs=1e-3)
     assert m["uses_plant_model"] is True
-    assert m["plant_model_uses"] == ["model-based velocity observer (pinocchio ABA on the plant's model)",
-                                     "g(q0) from the plant's model for the bumpless start (engage)"]
+    assert m["plant_model_uses"] == [
+        "model-based velocity observer (pinocchio ABA on the plant's model)",
+        "g(q0) from the plant's model for the bumpless start (engage)",
+    ]
 
 
 def test_exoul7_regulation_short(tmp_path):
     # The hand-chosen gains (the shipped scenario runs certified ones: tests/test_theorem1.py).
-    out, m = run_scenario(tmp_path, "exoul7-regulation", 'controller.gains=""', "task.runs=3",
-                          "task.duration_s=3.0")
+    out, m = run_scenario(
+        tmp_path, "exoul7-regulation", 'controller.gains=""', "task.runs=3", "task.duration_s=3.0"
+    )
     assert m["all_converged"] == {"pid": True, "pid-gravity": True}
     assert m["uses_plant_model"] is True
     assert max(m["final_error_max_m"].values()) < 1e-3
@@ -166,13 +227,24 @@ def test_exoul7_regulation_short(tmp_path):
     # No certified region, so no sample is inside the proof's sigma: V is not judged.
     verdicts = {v: e["non_increasing_inside_sigma"] for v, e in t1["lyapunov"].items()}
     assert verdicts == {"pid": None, "pid-gravity": None}
-    assert "cannot be judged: no logged sample lies inside sigma" in (out / "report.html").read_text()
+    assert (
+        "cannot be judged: no logged sample lies inside sigma" in (out / "report.html").read_text()
+    )
 
 
 def test_exoul7_admittance_short_and_report_rebuild(tmp_path):
-    out, m = run_scenario(tmp_path, "exoul7-admittance", "task.targets_mm=[[60.0, 30.0, 40.0]]",
-                          "task.move_time_s=1.0", "task.hold_s=0.5")
-    assert set(m["interaction_force_rms_n"]) == {"pid-admittance", "impedance-filter", "position-hold"}
+    out, m = run_scenario(
+        tmp_path,
+        "exoul7-admittance",
+        "task.targets_mm=[[60.0, 30.0, 40.0]]",
+        "task.move_time_s=1.0",
+        "task.hold_s=0.5",
+    )
+    assert set(m["interaction_force_rms_n"]) == {
+        "pid-admittance",
+        "impedance-filter",
+        "position-hold",
+    }
     (out / "report.html").unlink()
     result = exoctl("report", str(out))
     assert result.returncode == 0, result.stderr
@@ -185,21 +257,42 @@ def test_exoul7_admittance_short_and_report_rebuild(tmp_path):
 def test_report_renders_in_headless_chromium(tmp_path):
     out, _ = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=1")
     figures = len(list(out.glob("*.png")))
-    result = chromium(tmp_path / "profile", "--virtual-time-budget=5000", "--dump-dom", (out / "report.html").as_uri())
+    result = chromium(
+        tmp_path / "profile",
+        "--virtual-time-budget=5000",
+        "--dump-dom",
+        (out / "report.html").as_uri(),
+    )
     assert f"figures decoded: {figures}/{figures}" in result.stdout, result.stderr[-2000:]
     assert figures >= 4
 
 
 def test_settle_time_longer_than_the_run_is_one_line(tmp_path):
-    result = exoctl("run", "lexos-reaching", "--out", str(tmp_path / "r"), "--set", "task.repetitions=1",
-                    "--set", "task.move_time_s=1", "--set", "task.hold_s=0")
+    result = exoctl(
+        "run",
+        "lexos-reaching",
+        "--out",
+        str(tmp_path / "r"),
+        "--set",
+        "task.repetitions=1",
+        "--set",
+        "task.move_time_s=1",
+        "--set",
+        "task.hold_s=0",
+    )
     assert_one_line_error(result, "task.settle_s")
     assert not (tmp_path / "r").exists()
 
 
 def test_an_initial_offset_off_the_plane_is_refused_in_one_line(tmp_path):
-    result = exoctl("run", "lexos-force-position", "--out", str(tmp_path / "r"),
-                    "--set", "task.initial_offset_mm=[0.0, 0.0, 5.0]")
+    result = exoctl(
+        "run",
+        "lexos-force-position",
+        "--out",
+        str(tmp_path / "r"),
+        "--set",
+        "task.initial_offset_mm=[0.0, 0.0, 5.0]",
+    )
     assert_one_line_error(result, "task.initial_offset_mm")
     assert "along its normal" in result.stderr
     assert not (tmp_path / "r").exists()
@@ -209,11 +302,18 @@ def test_an_initial_offset_in_the_plane_converges(tmp_path):
     # 10 mm behind X(t0) along the reaching line (in the plane); the time-base generator's t_b is 1 s.
     # The differentiator at the scenario's L = 1 rad/s^2 does not follow this start (a safe stop
     # at 4.7-5.1 s); L = 3 does.
-    out, m = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=1",
-                          "task.initial_offset_mm=[1.52, -8.97, -4.18]", "controller.differentiator_lipschitz=3")
+    out, m = run_scenario(
+        tmp_path,
+        "lexos-force-position",
+        "task.repetitions=1",
+        "task.initial_offset_mm=[1.52, -8.97, -4.18]",
+        "controller.differentiator_lipschitz=3",
+    )
     assert m["faults"] == []
     assert m["position_convergence_time_s"] is not None and m["position_convergence_time_s"] <= 1.0
-    assert m["position_rmse_m"] <= 0.0005  # after the 2 s settling: as small as from a start on the path
+    assert (
+        m["position_rmse_m"] <= 0.0005
+    )  # after the 2 s settling: as small as from a start on the path
 
 
 def test_the_sliding_mode_controller_uses_the_observed_velocity():
@@ -225,13 +325,26 @@ def test_the_sliding_mode_controller_uses_the_observed_velocity():
     from exoctl import _core, models
     from exoctl.scenarios import runners
 
-    config = scenarios.load("lexos-force-position", ["task.repetitions=1", "task.move_time_s=0.5",
-                                                     "task.hold_s=0", "task.settle_s=0.1",
-                                                     "controller.velocity_estimate=model-observer"])
+    config = scenarios.load(
+        "lexos-force-position",
+        [
+            "task.repetitions=1",
+            "task.move_time_s=0.5",
+            "task.hold_s=0",
+            "task.settle_s=0.1",
+            "controller.velocity_estimate=model-observer",
+        ],
+    )
     log = runners.run_lexos(config, lambda fraction: None)["logs"]["run"]
-    observer = _core.VelocityObserver(str(models.load("l-exos").mjcf_path), make(
-        _core.VelocityObserverParams, dt=3e-4, bandwidth_hz=config["controller"]["velocity_observer_hz"],
-        force_frame="handle_sensor"))
+    observer = _core.VelocityObserver(
+        str(models.load("l-exos").mjcf_path),
+        make(
+            _core.VelocityObserverParams,
+            dt=3e-4,
+            bandwidth_hz=config["controller"]["velocity_observer_hz"],
+            force_frame="handle_sensor",
+        ),
+    )
     state = _core.VelocityObserverState(observer)
     q, force = log["q_measured"], log["sensors/handle_sensor/wrench_measured"][:, :3]
     tau = np.zeros_like(q)
@@ -245,7 +358,9 @@ def test_the_sliding_mode_controller_uses_the_observed_velocity():
         observer.correct(q[k], state)
         used.append(state.v[:4])
     np.testing.assert_allclose(log["controller/dq"], np.array(used), rtol=0, atol=1e-12)
-    assert np.abs(log["controller/dq"] - log["dq_measured"][:, :4]).max() > 1e-3  # not the filtered one
+    assert (
+        np.abs(log["controller/dq"] - log["dq_measured"][:, :4]).max() > 1e-3
+    )  # not the filtered one
 
 
 def test_the_sliding_mode_controller_uses_the_differentiated_velocity():
@@ -258,11 +373,20 @@ def test_the_sliding_mode_controller_uses_the_differentiated_velocity():
     from exoctl.scenarios import runners
     from test_controllers import numpy_levant
 
-    config = scenarios.load("lexos-force-position", ["task.repetitions=1", "task.move_time_s=0.5",
-                                                     "task.hold_s=0", "task.settle_s=0.1"])
+    config = scenarios.load(
+        "lexos-force-position",
+        ["task.repetitions=1", "task.move_time_s=0.5", "task.hold_s=0", "task.settle_s=0.1"],
+    )
     log = runners.run_lexos(config, lambda fraction: None)["logs"]["run"]
     c = config["controller"]
-    z = numpy_levant(log["q_measured"], 3e-4, c["differentiator_order"], c["differentiator_lipschitz"],
-                     _core.LevantDifferentiator.lambdas)
+    z = numpy_levant(
+        log["q_measured"],
+        3e-4,
+        c["differentiator_order"],
+        c["differentiator_lipschitz"],
+        _core.LevantDifferentiator.lambdas,
+    )
     np.testing.assert_allclose(log["controller/dq"], z[:, :4, 1], rtol=0, atol=1e-9)
-    assert np.abs(log["controller/dq"] - log["dq_measured"][:, :4]).max() > 1e-3  # not the filtered one
+    assert (
+        np.abs(log["controller/dq"] - log["dq_measured"][:, :4]).max() > 1e-3
+    )  # not the filtered one

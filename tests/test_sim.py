@@ -19,15 +19,28 @@ Q0 = (0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0)
 def exo_hold(robot, gravity=True, Kp=2000.0, Ki=2000.0):
     """Position hold of the EXO-UL7 task frame (fixed reference), task-space PID + g(q)."""
     params = make(
-        _core.TaskSpacePipelineParams, task_frame="end_effector", sensor_frames=EXO_SENSORS,
-        fusion=make(_core.WrenchFusionParams, force_weights=np.ones(3), torque_weights=np.ones(3),
-                    moment_arm=[True, True, False]),
+        _core.TaskSpacePipelineParams,
+        task_frame="end_effector",
+        sensor_frames=EXO_SENSORS,
+        fusion=make(
+            _core.WrenchFusionParams,
+            force_weights=np.ones(3),
+            torque_weights=np.ones(3),
+            moment_arm=[True, True, False],
+        ),
         reference=_core.ReferenceKind.fixed,
-        controller=make(_core.TaskSpacePidParams, dt=1e-3, Kp=np.array([Kp] * 3 + [60.0] * 3 + [30.0]),
-                        Ki=np.array([Ki] * 3 + [60.0] * 3 + [30.0]), Kd=np.array([60.0] * 3 + [1.5] * 3 + [0.5]),
-                        torque_limit=robot.torque_limits, integral_limit=np.full(7, 30.0),
-                        gravity_compensation=gravity,
-                        augmentation=make(_core.AugmentedTaskSpaceParams, b=np.eye(7)[6])))
+        controller=make(
+            _core.TaskSpacePidParams,
+            dt=1e-3,
+            Kp=np.array([Kp] * 3 + [60.0] * 3 + [30.0]),
+            Ki=np.array([Ki] * 3 + [60.0] * 3 + [30.0]),
+            Kd=np.array([60.0] * 3 + [1.5] * 3 + [0.5]),
+            torque_limit=robot.torque_limits,
+            integral_limit=np.full(7, 30.0),
+            gravity_compensation=gravity,
+            augmentation=make(_core.AugmentedTaskSpaceParams, b=np.eye(7)[6]),
+        ),
+    )
     pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), params)
     return _core.sim.PipelineController(pipeline)
 
@@ -35,8 +48,9 @@ def exo_hold(robot, gravity=True, Kp=2000.0, Ki=2000.0):
 def test_static_cuff_wrench_equals_the_coupling_force():
     """At rest, each cuff sensor reads the spring-damper force of its coupling plus the cuff's
     own weight, computed here from the bodies' poses alone."""
-    ideal = sim.SensorConfig(noise=False, adc_bits=0, tare=False, counts_per_revolution=0,
-                             velocity_cutoff_hz=0)
+    ideal = sim.SensorConfig(
+        noise=False, adc_bits=0, tare=False, counts_per_revolution=0, velocity_cutoff_hz=0
+    )
     config = sim.PlantConfig(robot="exo-ul7", q0=Q0, sensors=ideal)
     plant = sim.Plant(config)
     m, d = plant.model, plant.data
@@ -45,12 +59,19 @@ def test_static_cuff_wrench_equals_the_coupling_force():
     for c in couplings:
         r, h = plant._body(c.robot_body), plant._body("human_" + c.human_body)
         R_h = d.xmat[h].reshape(3, 3).copy()
-        start[c.robot_body] = (r, h, R_h.T @ (d.xpos[r] - d.xpos[h]),
-                               d.xmat[r].reshape(3, 3).T @ R_h)
+        start[c.robot_body] = (
+            r,
+            h,
+            R_h.T @ (d.xpos[r] - d.xpos[h]),
+            d.xmat[r].reshape(3, 3).T @ R_h,
+        )
     plant.run(exo_hold(plant.robot), 4.0)
     assert np.abs(d.qvel).max() < 1e-3  # at rest
-    sensor_of = {"upper_arm_cuff": "upper_arm_sensor", "forearm_cuff": "forearm_sensor",
-                 "handle": "handle_sensor"}
+    sensor_of = {
+        "upper_arm_cuff": "upper_arm_sensor",
+        "forearm_cuff": "forearm_sensor",
+        "handle": "handle_sensor",
+    }
     for c in couplings:
         r, h, human_point, R0 = start[c.robot_body]
         R_r, R_h = d.xmat[r].reshape(3, 3), d.xmat[h].reshape(3, 3)
@@ -89,9 +110,12 @@ def test_passive_arm_held_by_gravity_compensated_exoskeleton_stays_put():
 
 def test_voluntary_human_alone_reaches_its_target_along_minimum_jerk():
     """No couplings, exoskeleton holding itself away: the arm moves under its own muscles."""
-    config = sim.PlantConfig(robot="exo-ul7", q0=Q0, couplings=(),
-                             human=sim.HumanConfig(mode="voluntary", joint_stiffness=0.0,
-                                                   joint_damping=1.0))
+    config = sim.PlantConfig(
+        robot="exo-ul7",
+        q0=Q0,
+        couplings=(),
+        human=sim.HumanConfig(mode="voluntary", joint_stiffness=0.0, joint_damping=1.0),
+    )
     plant = sim.Plant(config)
     grip = plant._site("human_hand_grip")
     start = plant.data.site_xpos[grip].copy()
@@ -113,11 +137,19 @@ def test_voluntary_human_alone_reaches_its_target_along_minimum_jerk():
 
 
 def test_sensor_noise_and_quantization_have_the_specified_statistics():
-    sensors = sim.SensorConfig(noise=True, bias=(0.2, -0.1, 0.05, 0.0, 0.0, 0.0), tare=False,
-                               adc_bits=14, counts_per_revolution=2048, gear_ratio=20)
+    sensors = sim.SensorConfig(
+        noise=True,
+        bias=(0.2, -0.1, 0.05, 0.0, 0.0, 0.0),
+        tare=False,
+        adc_bits=14,
+        counts_per_revolution=2048,
+        gear_ratio=20,
+    )
     plant = sim.Plant(sim.PlantConfig(robot="exo-ul7", q0=Q0, sensors=sensors, seed=3))
     log = plant.run(exo_hold(plant.robot), 8.0)
-    residual = (log["sensors/handle_sensor/wrench_measured"] - log["sensors/handle_sensor/wrench_true"])[1000:]
+    residual = (
+        log["sensors/handle_sensor/wrench_measured"] - log["sensors/handle_sensor/wrench_true"]
+    )[1000:]
     lsb = np.array(sim.plant.MINI40_FULL_SCALE) / 2**13
     expected_std = np.sqrt(np.array(sim.plant.MINI40_NOISE_STD) ** 2 + lsb**2 / 12)
     np.testing.assert_allclose(residual.std(axis=0), expected_std, rtol=0.05)
@@ -135,23 +167,62 @@ def test_encoder_velocity_is_the_filtered_backward_difference(order):
     """dq_measured = `order` identical first-order low-passes of (q_k - q_k-1) / T, by scipy, while
     the L-Exos follows a joint ramp."""
     from scipy.signal import lfilter
+
     robot = models.load("l-exos")
     x0, normal, offset = lexos_plane()
     q0 = ik.solve_path(robot, "end_effector", [x0])[0]
     T, steps = 3e-4, 1500
-    sensors = sim.SensorConfig(noise=False, counts_per_revolution=2048, gear_ratio=20, velocity_cutoff_hz=40.0,
-                               velocity_filter_order=order)
-    plant = sim.Plant(sim.PlantConfig(robot="l-exos", control_period=T, timestep=1e-4, q0=tuple(q0), human=None,
-                                      sensors=sensors))
+    sensors = sim.SensorConfig(
+        noise=False,
+        counts_per_revolution=2048,
+        gear_ratio=20,
+        velocity_cutoff_hz=40.0,
+        velocity_filter_order=order,
+    )
+    plant = sim.Plant(
+        sim.PlantConfig(
+            robot="l-exos",
+            control_period=T,
+            timestep=1e-4,
+            q0=tuple(q0),
+            human=None,
+            sensors=sensors,
+        )
+    )
     ramp = np.linspace(0.0, 0.1, steps)
     reference = q0[:4, None] + ramp[None, :]
-    smc = _core.SlidingModeForcePosition(4, make(_core.SlidingModeParams, dt=T, Kd=np.full(4, 10.0),
-            alpha1=np.full(4, 25.0), gamma1=np.full(4, 0.5), alpha2=4.0, gamma2=0.0,
-            rho_position=200.0, rho_force=200.0, eta=3.1, beta=0.8, mu=10.0, force_control=False,
-            torque_limit=robot.torque_limits[:4]))
-    controller = _core.sim.SlidingModeController(smc, str(robot.mjcf_path), "end_effector", "handle_sensor",
-                                                 [0, 1, 2, 3], 0, normal, offset, reference,
-                                                 np.full_like(reference, 0.1 / (steps * T)), np.zeros(steps))
+    smc = _core.SlidingModeForcePosition(
+        4,
+        make(
+            _core.SlidingModeParams,
+            dt=T,
+            Kd=np.full(4, 10.0),
+            alpha1=np.full(4, 25.0),
+            gamma1=np.full(4, 0.5),
+            alpha2=4.0,
+            gamma2=0.0,
+            rho_position=200.0,
+            rho_force=200.0,
+            eta=3.1,
+            beta=0.8,
+            mu=10.0,
+            force_control=False,
+            torque_limit=robot.torque_limits[:4],
+        ),
+    )
+    controller = _core.sim.SlidingModeController(
+        smc,
+        str(robot.mjcf_path),
+        "end_effector",
+        "handle_sensor",
+        [0, 1, 2, 3],
+        0,
+        normal,
+        offset,
+        reference,
+        np.full_like(reference, 0.1 / (steps * T)),
+        np.zeros(steps),
+    )
     log = plant.run(controller, steps * T)
     q = log["q_measured"]
     raw = np.vstack([np.zeros((1, q.shape[1])), np.diff(q, axis=0) / T])
@@ -165,8 +236,14 @@ def test_encoder_velocity_is_the_filtered_backward_difference(order):
 
 def test_velocity_filter_order_out_of_range_is_refused():
     with pytest.raises(Exception, match="velocity_filter_order must be 1..4, got 5"):
-        sim.Plant(sim.PlantConfig(robot="exo-ul7", q0=Q0, human=None,
-                                  sensors=sim.SensorConfig(velocity_filter_order=5)))
+        sim.Plant(
+            sim.PlantConfig(
+                robot="exo-ul7",
+                q0=Q0,
+                human=None,
+                sensors=sim.SensorConfig(velocity_filter_order=5),
+            )
+        )
 
 
 def lexos_plane():
@@ -185,22 +262,54 @@ def test_handle_sensor_reads_the_constraint_force_of_a_static_balance():
     x0, normal, offset = lexos_plane()
     q_line = ik.solve_path(robot, "end_effector", [x0])[0]
     dt = 3e-4
-    plant = sim.Plant(sim.PlantConfig(robot="l-exos", control_period=dt, timestep=1e-4,
-                                      q0=tuple(q_line), human=None,
-                                      sensors=sim.SensorConfig(noise=False, adc_bits=0, tare=False,
-                                                               counts_per_revolution=0,
-                                                               velocity_cutoff_hz=0),
-                                      plane=sim.PlaneConfig(tuple(normal), offset)))
+    plant = sim.Plant(
+        sim.PlantConfig(
+            robot="l-exos",
+            control_period=dt,
+            timestep=1e-4,
+            q0=tuple(q_line),
+            human=None,
+            sensors=sim.SensorConfig(
+                noise=False, adc_bits=0, tare=False, counts_per_revolution=0, velocity_cutoff_hz=0
+            ),
+            plane=sim.PlaneConfig(tuple(normal), offset),
+        )
+    )
     q_in = ik.solve_path(robot, "end_effector", [x0 - 0.003 * normal], q0=q_line)[0]
     steps = int(3.0 / dt)
     reference = np.repeat(q_in[:4, None], steps, axis=1)
-    smc = _core.SlidingModeForcePosition(4, make(_core.SlidingModeParams, dt=dt, Kd=np.full(4, 3.0),
-            alpha1=np.full(4, 10.0), gamma1=np.zeros(4), alpha2=4.0, gamma2=0.0, rho_position=200.0,
-            rho_force=200.0, eta=3.1, beta=0.8, mu=10.0, force_control=False,
-            torque_limit=robot.torque_limits[:4]))
-    controller = _core.sim.SlidingModeController(smc, str(robot.mjcf_path), "end_effector",
-                                                 "handle_sensor", [0, 1, 2, 3], 0, normal, offset,
-                                                 reference, np.zeros_like(reference), np.zeros(steps))
+    smc = _core.SlidingModeForcePosition(
+        4,
+        make(
+            _core.SlidingModeParams,
+            dt=dt,
+            Kd=np.full(4, 3.0),
+            alpha1=np.full(4, 10.0),
+            gamma1=np.zeros(4),
+            alpha2=4.0,
+            gamma2=0.0,
+            rho_position=200.0,
+            rho_force=200.0,
+            eta=3.1,
+            beta=0.8,
+            mu=10.0,
+            force_control=False,
+            torque_limit=robot.torque_limits[:4],
+        ),
+    )
+    controller = _core.sim.SlidingModeController(
+        smc,
+        str(robot.mjcf_path),
+        "end_effector",
+        "handle_sensor",
+        [0, 1, 2, 3],
+        0,
+        normal,
+        offset,
+        reference,
+        np.zeros_like(reference),
+        np.zeros(steps),
+    )
     log = plant.run(controller, 3.0)
     assert np.abs(plant.data.qvel).max() < 1e-3
     pm = robot.pinocchio_model()
@@ -215,32 +324,41 @@ def test_handle_sensor_reads_the_constraint_force_of_a_static_balance():
     predicted = -j_phi @ (tau - gravity) / (j_phi @ j_phi)
     R = plant.data.site_xmat[plant._site("handle_sensor")].reshape(3, 3)
     measured = normal @ (R @ plant.cuff_wrench("handle_sensor")[:3])
-    handle_weight = normal @ (plant.model.body_mass[plant._body("handle")] * plant.model.opt.gravity)
+    handle_weight = normal @ (
+        plant.model.body_mass[plant._body("handle")] * plant.model.opt.gravity
+    )
     assert predicted > 1.0
     assert measured == pytest.approx(predicted + handle_weight, rel=1e-5)
 
 
 def test_same_seed_gives_identical_logs():
     def run(seed):
-        config = sim.PlantConfig(robot="exo-ul7", q0=Q0, seed=seed,
-                                 human=sim.HumanConfig(tremor=sim.TremorConfig()))
+        config = sim.PlantConfig(
+            robot="exo-ul7", q0=Q0, seed=seed, human=sim.HumanConfig(tremor=sim.TremorConfig())
+        )
         plant = sim.Plant(config)
         return plant.run(exo_hold(plant.robot), 0.5)
 
     a, b, c = run(7), run(7), run(8)
     for name in a.channels:
         np.testing.assert_array_equal(a[name], b[name])
-    assert not np.array_equal(a["sensors/handle_sensor/wrench_measured"],
-                              c["sensors/handle_sensor/wrench_measured"])
+    assert not np.array_equal(
+        a["sensors/handle_sensor/wrench_measured"], c["sensors/handle_sensor/wrench_measured"]
+    )
 
 
 def test_consecutive_runs_continue_the_voluntary_human_target():
     """Two runs of 0.3 s and 0.5 s log exactly what one run of 0.8 s logs: the human's intended
     path goes on where the previous run stopped (scenarios run in chunks for the progress bar)."""
+
     def plant():
-        p = sim.Plant(sim.PlantConfig(robot="exo-ul7", q0=Q0, seed=4, human=sim.HumanConfig(mode="voluntary")))
+        p = sim.Plant(
+            sim.PlantConfig(robot="exo-ul7", q0=Q0, seed=4, human=sim.HumanConfig(mode="voluntary"))
+        )
         hand = p.site_position("human_hand_grip")
-        target, _ = sim.minimum_jerk(hand, hand + np.array([0.08, 0.04, 0.06]), 0.8, np.arange(800) * 1e-3)
+        target, _ = sim.minimum_jerk(
+            hand, hand + np.array([0.08, 0.04, 0.06]), 0.8, np.arange(800) * 1e-3
+        )
         p.set_human_target(target)
         return p, target
 
@@ -255,8 +373,13 @@ def test_consecutive_runs_continue_the_voluntary_human_target():
 
 
 def test_tremor_shows_at_its_frequency():
-    config = sim.PlantConfig(robot="exo-ul7", q0=Q0, human=sim.HumanConfig(
-        tremor=sim.TremorConfig(frequency_hz=8.0, amplitude_nm=0.5, wander_hz=0.0)))
+    config = sim.PlantConfig(
+        robot="exo-ul7",
+        q0=Q0,
+        human=sim.HumanConfig(
+            tremor=sim.TremorConfig(frequency_hz=8.0, amplitude_nm=0.5, wander_hz=0.0)
+        ),
+    )
     plant = sim.Plant(config)
     log = plant.run(exo_hold(plant.robot), 4.0)
     force = log["sensors/handle_sensor/wrench_true"][1000:, :3]
@@ -267,8 +390,10 @@ def test_tremor_shows_at_its_frequency():
 
 def test_divergence_stops_with_the_simulated_time():
     """A cuff far too stiff for the timestep (explicit spring): the state blows up."""
-    stiff = tuple(sim.CouplingConfig(c.robot_body, c.human_body, stiffness=1e8)
-                  for c in sim.plant.DEFAULT_COUPLINGS["exo-ul7"])
+    stiff = tuple(
+        sim.CouplingConfig(c.robot_body, c.human_body, stiffness=1e8)
+        for c in sim.plant.DEFAULT_COUPLINGS["exo-ul7"]
+    )
     plant = sim.Plant(sim.PlantConfig(robot="exo-ul7", q0=Q0, couplings=stiff))
     with pytest.raises(sim.SimulationDiverged, match=r"simulation diverged at t = \d+\.\d{4} s"):
         plant.run(exo_hold(plant.robot), 2.0)
@@ -293,7 +418,11 @@ def test_trajectories():
     assert x[5, 0] == pytest.approx(0.5) and x[-1, 0] == 1.0 and v[0, 0] == 0.0
     assert v[5, 0] == pytest.approx(30 * 0.25 * 0.25 / 5.0)
     t, x, v = sim.back_and_forth([0.0], [1.0], 1.0, 4, 0.01)
-    assert len(t) == 400 and x[99, 0] == pytest.approx(1.0, abs=1e-3) and x[-1, 0] == pytest.approx(0.0, abs=1e-3)
+    assert (
+        len(t) == 400
+        and x[99, 0] == pytest.approx(1.0, abs=1e-3)
+        and x[-1, 0] == pytest.approx(0.0, abs=1e-3)
+    )
     f = sim.sinusoidal_force(2.5, 0.23, 6.0, np.array([0.0, 1.5]))
     np.testing.assert_allclose(f, [2.5, 2.73])
 
@@ -319,7 +448,9 @@ def test_a_user_fitted_in_another_pose_first_keeps_that_pose_s_shoulder_rest_and
         return np.linalg.norm(Rotation.from_matrix(a.T @ b).as_rotvec())
 
     reference = sim.Plant(sim.PlantConfig(robot="l-exos", q0=tuple(q0), human=human))
-    above = sim.Plant(sim.PlantConfig(robot="l-exos", q0=tuple(q_above), human=human, human_fit_q0=tuple(q0)))
+    above = sim.Plant(
+        sim.PlantConfig(robot="l-exos", q0=tuple(q_above), human=human, human_fit_q0=tuple(q0))
+    )
     plain = sim.Plant(sim.PlantConfig(robot="l-exos", q0=tuple(q_above), human=human))
     rotation, _ = hand_on_handle(reference)
     rotation_above, gap_above = hand_on_handle(above)
@@ -327,9 +458,15 @@ def test_a_user_fitted_in_another_pose_first_keeps_that_pose_s_shoulder_rest_and
     np.testing.assert_allclose(above.human_rest, reference.human_rest, rtol=0, atol=1e-9)
     assert gap_above < 1e-4  # the fit's tolerance
     assert turn(rotation, rotation_above) < 0.005  # measured 0.0027 rad
-    assert 0.01 < np.abs(above.human_joint_angles() - above.human_rest).max() < 0.3  # moved 30 mm with the hand
+    assert (
+        0.01 < np.abs(above.human_joint_angles() - above.human_rest).max() < 0.3
+    )  # moved 30 mm with the hand
     # Without it the fit from the bent arm lands elsewhere: 0.37 rad of hand rotation, 0.23 rad of rest posture.
     assert turn(rotation, rotation_plain) > 0.1
     assert np.abs(plain.human_rest - reference.human_rest).max() > 0.1
     with pytest.raises(ExoctlError, match="human_fit_q0 must have 5 entries, got 4"):
-        sim.Plant(sim.PlantConfig(robot="l-exos", q0=tuple(q_above), human=human, human_fit_q0=tuple(q0[:4])))
+        sim.Plant(
+            sim.PlantConfig(
+                robot="l-exos", q0=tuple(q_above), human=human, human_fit_q0=tuple(q0[:4])
+            )
+        )

@@ -82,15 +82,21 @@ def test_lhs_samples_are_scipys_and_map_through_the_population(tmp_path):
         assert case.factors["height_percentile"] == pytest.approx(percentile, abs=1e-9)
         sets = dict(s.split("=", 1) for s in case.overrides)
         # de Leva scaled by a male stature of mean 1.75 m, SD 0.07 m (REFERENCE.md), by hand:
-        assert float(sets["plant.human.height_m"]) == pytest.approx(1.75 + 0.07 * norm.ppf(percentile / 100), abs=1e-9)
+        assert float(sets["plant.human.height_m"]) == pytest.approx(
+            1.75 + 0.07 * norm.ppf(percentile / 100), abs=1e-9
+        )
         c = u[1]
-        k, b = 100.0 * 10.0 ** c, 5.0 * 10.0 ** c
+        k, b = 100.0 * 10.0**c, 5.0 * 10.0**c
         assert float(sets["plant.human.K_m"]) == pytest.approx(k, rel=1e-10)
         assert float(sets["plant.human.T_m"]) == pytest.approx(math.sqrt(0.554 / k), rel=1e-10)
-        assert float(sets["plant.human.xi_m"]) == pytest.approx(b / (2 * math.sqrt(0.554 * k)), rel=1e-10)
+        assert float(sets["plant.human.xi_m"]) == pytest.approx(
+            b / (2 * math.sqrt(0.554 * k)), rel=1e-10
+        )
         scale = 0.8 + 0.4 * u[2]
         kp = [float(v) for v in sets["controller.Kp"].strip("[]").split(",")]
-        np.testing.assert_allclose(kp, np.array([2000.0] * 3 + [60.0] * 3 + [30.0]) * scale, rtol=1e-10)
+        np.testing.assert_allclose(
+            kp, np.array([2000.0] * 3 + [60.0] * 3 + [30.0]) * scale, rtol=1e-10
+        )
     # The two methods of one sample meet the same person with the same seed.
     assert cases[0].seed == cases[1].seed != cases[2].seed
     assert len({c.key for c in cases}) == 8
@@ -100,11 +106,16 @@ def test_sobol_samples_are_scipys(tmp_path):
     from scipy.stats import qmc
 
     study = studies.load(str(write(tmp_path, SMALL.replace('"lhs"', '"sobol"'))))
-    np.testing.assert_array_equal(design.unit_samples(study), qmc.Sobol(d=3, scramble=True, seed=11).random(4))
+    np.testing.assert_array_equal(
+        design.unit_samples(study), qmc.Sobol(d=3, scramble=True, seed=11).random(4)
+    )
 
 
 def test_shipped_studies_load_and_expand():
-    assert set(studies.list_studies()) == {"exoul7-admittance-population", "lexos-force-position-faults"}
+    assert set(studies.list_studies()) == {
+        "exoul7-admittance-population",
+        "lexos-force-position-faults",
+    }
     lexos = studies.load("lexos-force-position-faults")
     cases = studies.expand(lexos)
     assert len(cases) == 64
@@ -113,27 +124,55 @@ def test_shipped_studies_load_and_expand():
     spike = [c for c in cases if c.factors["fault"] == "force-spike"][0]
     assert spike.faults == (f"force-spike@{spike.factors['fault_time_s']!r}",)
     sets = dict(s.split("=", 1) for s in spike.overrides)
-    assert float(sets["controller.Kd"]) == pytest.approx(10.0 * spike.factors["Kd_scale"], rel=1e-11)
+    assert float(sets["controller.Kd"]) == pytest.approx(
+        10.0 * spike.factors["Kd_scale"], rel=1e-11
+    )
     assert spike.command("lexos-force-position").startswith(
-        "exoctl run lexos-force-position --set task.repetitions=1 --set ")
+        "exoctl run lexos-force-position --set task.repetitions=1 --set "
+    )
 
 
-@pytest.mark.parametrize("edit, message", [
-    (lambda s: s.replace("seed = 11", "seed = 11\nbogus = 1"), "design.bogus: unknown key"),
-    (lambda s: s.replace("cases = 8", "cases = 7"), "7 cases is not a multiple of the 2"),
-    (lambda s: s.replace('"lhs"', '"sobol"').replace("cases = 8", "cases = 6"), "power of 2"),
-    (lambda s: s.replace("uniform = [5.0, 95.0]", "uniform = [5.0, 100.0]"), "strictly between 0 and 100"),
-    (lambda s: s.replace("uniform = [0.8, 1.2]", "uniform = [1.2, 0.8]"), "low < high"),
-    (lambda s: s.replace('key = "controller.Kp"', 'key = "controller.Kq"'),
-     "controller.Kq is not a key of the scenario"),
-    (lambda s: s.replace('"human.co_contraction"', '"human.stubbornness"'), "unknown derived key"),
-    (lambda s: s.replace('values = [["pid-admittance"], ["position-hold"]]', 'values = [["pid-admittance"], ["none"]]'),
-     "task.methods: expected items from"),
-    (lambda s: s.replace('"task.move_time_s=0.25"', '"task.move_time_s=0.01"'), "must be >= 0.1"),
-    (lambda s: s + "\n[[factors]]\nname = 'method'\nkey = 'plant.human.tremor_hz'\nvalues = [1.0]\n", "unique"),
-    (lambda s: s.replace("[design]", "[desing]"), "desing: unknown table"),
-    (lambda s: s.replace("[[factors]]", "[[factors]", 1), "malformed TOML"),
-])
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda s: s.replace("seed = 11", "seed = 11\nbogus = 1"), "design.bogus: unknown key"),
+        (lambda s: s.replace("cases = 8", "cases = 7"), "7 cases is not a multiple of the 2"),
+        (lambda s: s.replace('"lhs"', '"sobol"').replace("cases = 8", "cases = 6"), "power of 2"),
+        (
+            lambda s: s.replace("uniform = [5.0, 95.0]", "uniform = [5.0, 100.0]"),
+            "strictly between 0 and 100",
+        ),
+        (lambda s: s.replace("uniform = [0.8, 1.2]", "uniform = [1.2, 0.8]"), "low < high"),
+        (
+            lambda s: s.replace('key = "controller.Kp"', 'key = "controller.Kq"'),
+            "controller.Kq is not a key of the scenario",
+        ),
+        (
+            lambda s: s.replace('"human.co_contraction"', '"human.stubbornness"'),
+            "unknown derived key",
+        ),
+        (
+            lambda s: s.replace(
+                'values = [["pid-admittance"], ["position-hold"]]',
+                'values = [["pid-admittance"], ["none"]]',
+            ),
+            "task.methods: expected items from",
+        ),
+        (
+            lambda s: s.replace('"task.move_time_s=0.25"', '"task.move_time_s=0.01"'),
+            "must be >= 0.1",
+        ),
+        (
+            lambda s: (
+                s
+                + "\n[[factors]]\nname = 'method'\nkey = 'plant.human.tremor_hz'\nvalues = [1.0]\n"
+            ),
+            "unique",
+        ),
+        (lambda s: s.replace("[design]", "[desing]"), "desing: unknown table"),
+        (lambda s: s.replace("[[factors]]", "[[factors]", 1), "malformed TOML"),
+    ],
+)
 def test_bad_study_file_one_line_exit_2(tmp_path, capsys, edit, message):
     path = write(tmp_path, edit(SMALL))
     assert cli.main(["study", str(path), "--out", str(tmp_path / "out")]) == 2
@@ -163,7 +202,9 @@ def test_bad_command_line_exit_2(tmp_path, capsys):
 def one_worker(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("one")
     path = write(tmp, SMALL)
-    assert cli.main(["study", str(path), "--out", str(tmp / "out"), "--workers", "1", "--quiet"]) == 0
+    assert (
+        cli.main(["study", str(path), "--out", str(tmp / "out"), "--workers", "1", "--quiet"]) == 0
+    )
     return path, tmp / "out"
 
 
@@ -176,10 +217,14 @@ def test_one_worker_writes_every_case(one_worker):
     first = rows[0]
     assert first["metric.interaction_force_rms_n.pid-admittance.forearm_sensor"] > 0
     assert first["metric.interaction_force_rms_n.position-hold.forearm_sensor"] is None
-    assert first["command"].startswith(f"exoctl run exoul7-admittance --set 'task.targets_mm=[[40.0, 20.0, 30.0]]'")
+    assert first["command"].startswith(
+        f"exoctl run exoul7-admittance --set 'task.targets_mm=[[40.0, 20.0, 30.0]]'"
+    )
     assert len(list((out / "cases").glob("*.json"))) == 8
     html = (out / "report.html").read_text()
-    assert "Worst cases" in html and "projected" in html.lower() and "data:image/png;base64," in html
+    assert (
+        "Worst cases" in html and "projected" in html.lower() and "data:image/png;base64," in html
+    )
 
 
 def test_a_worst_case_reruns_to_the_same_metric(one_worker, tmp_path):
@@ -194,13 +239,18 @@ def test_a_worst_case_reruns_to_the_same_metric(one_worker, tmp_path):
     assert cli.main(words[1:] + ["--out", str(tmp_path / "rerun"), "--quiet"]) == 0
     metrics = json.loads((tmp_path / "rerun" / "metrics.json").read_text())
     method = json.loads(row["factor.method"])[0]
-    assert metrics["interaction_force_rms_n"][method]["forearm_sensor"] == \
-        row[f"metric.interaction_force_rms_n.{method}.forearm_sensor"]
+    assert (
+        metrics["interaction_force_rms_n"][method]["forearm_sensor"]
+        == row[f"metric.interaction_force_rms_n.{method}.forearm_sensor"]
+    )
 
 
 def test_two_workers_give_identical_rows(one_worker, tmp_path):
     path, out = one_worker
-    assert cli.main(["study", str(path), "--out", str(tmp_path / "two"), "--workers", "2", "--quiet"]) == 0
+    assert (
+        cli.main(["study", str(path), "--out", str(tmp_path / "two"), "--workers", "2", "--quiet"])
+        == 0
+    )
     assert table(tmp_path / "two") == table(out)
 
 
@@ -213,7 +263,9 @@ def test_resume_runs_only_the_missing_cases(one_worker, tmp_path, capsys):
     files = sorted((copy / "cases").glob("*.json"))
     for f in files[:3]:
         f.unlink()  # as if the study had been interrupted before these three
-    half_written = copy / "cases" / f".{files[0].name}.k1ll3d.tmp"  # as a SIGKILL mid-write leaves it
+    half_written = (
+        copy / "cases" / f".{files[0].name}.k1ll3d.tmp"
+    )  # as a SIGKILL mid-write leaves it
     half_written.write_text('{"key": ')
     kept = {f.name: f.stat().st_mtime_ns for f in files[3:]}
     capsys.readouterr()
@@ -229,7 +281,9 @@ def test_resume_runs_only_the_missing_cases(one_worker, tmp_path, capsys):
 def test_a_raising_case_is_recorded_as_failed(tmp_path):
     # A start at (0.9, 0.9, 0.9) m passes the scenario's validation but lies far beyond the L-Exos's
     # reach (its reaching points are ~0.5 m from the shoulder): the path's inverse kinematics raises.
-    path = write(tmp_path, """
+    path = write(
+        tmp_path,
+        """
         [study]
         scenario = "lexos-reaching"
         set = ["task.repetitions=1", "task.move_time_s=0.2", "task.hold_s=0.0", "task.settle_s=0.1"]
@@ -239,12 +293,21 @@ def test_a_raising_case_is_recorded_as_failed(tmp_path):
         name = "start_mm"
         key = "task.start_mm"
         values = [[225.0, 663.0, 117.0], [900.0, 900.0, 900.0]]
-        """)
-    assert cli.main(["study", str(path), "--out", str(tmp_path / "out"), "--workers", "2", "--quiet"]) == 0
+        """,
+    )
+    assert (
+        cli.main(["study", str(path), "--out", str(tmp_path / "out"), "--workers", "2", "--quiet"])
+        == 0
+    )
     rows = table(tmp_path / "out")
-    assert [r["factor.start_mm"] for r in rows] == ["[225.0, 663.0, 117.0]", "[900.0, 900.0, 900.0]"] * 2
+    assert [r["factor.start_mm"] for r in rows] == [
+        "[225.0, 663.0, 117.0]",
+        "[900.0, 900.0, 900.0]",
+    ] * 2
     assert [r["status"] for r in rows] == ["ok", "failed"] * 2
-    assert rows[1]["error"].startswith("IKError: point 0 [0.9, 0.9, 0.9] m of the path is out of reach"), rows[1]
+    assert rows[1]["error"].startswith(
+        "IKError: point 0 [0.9, 0.9, 0.9] m of the path is out of reach"
+    ), rows[1]
     assert rows[0]["metric.position_rmse_m"] > 0 and rows[1]["metric.position_rmse_m"] is None
     assert "2 failed" in (tmp_path / "out" / "report.html").read_text()
 
@@ -268,8 +331,22 @@ def no_ray_left():
 
 def test_a_local_ray_cluster_gives_identical_rows(one_worker, tmp_path, no_ray_left):
     path, out = one_worker
-    assert cli.main(["study", str(path), "--out", str(tmp_path / "ray"), "--ray", "local", "--workers", "2",
-                     "--quiet"]) == 0
+    assert (
+        cli.main(
+            [
+                "study",
+                str(path),
+                "--out",
+                str(tmp_path / "ray"),
+                "--ray",
+                "local",
+                "--workers",
+                "2",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     assert table(tmp_path / "ray") == table(out)
     import ray
 
@@ -314,12 +391,31 @@ def test_ctrl_c_keeps_the_finished_cases_and_a_rerun_resumes(tmp_path):
     # the batch in flight when the signal lands is finished, so on an idle machine (0.3 s a case,
     # batches of 4) the 8 cases of SMALL were all done before the parent stopped.
     total = 16
-    path = write(tmp_path, SMALL.replace('"task.move_time_s=0.25"', '"task.move_time_s=1.5"')
-                 .replace("cases = 8", f"cases = {total}"))
+    path = write(
+        tmp_path,
+        SMALL.replace('"task.move_time_s=0.25"', '"task.move_time_s=1.5"').replace(
+            "cases = 8", f"cases = {total}"
+        ),
+    )
     folder = tmp_path / "interrupted"
-    process = subprocess.Popen([sys.executable, "-m", "exoctl.cli", "study", str(path), "--out", str(folder),
-                                "--workers", "1", "--quiet"], stderr=subprocess.PIPE, text=True,
-                               start_new_session=True, preexec_fn=_default_sigint)
+    process = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "exoctl.cli",
+            "study",
+            str(path),
+            "--out",
+            str(folder),
+            "--workers",
+            "1",
+            "--quiet",
+        ],
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=_default_sigint,
+    )
     try:
         deadline = time.time() + 120
         while len(list((folder / "cases").glob("*.json"))) < 2 and time.time() < deadline:

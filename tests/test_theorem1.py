@@ -56,7 +56,9 @@ def _pinocchio_constants(q_rows, b):
     task = PinocchioTask(b)
 
     def gx(q):
-        return np.linalg.solve(task.jacobian(q).T, pin.computeGeneralizedGravity(task.model, task.data, q))
+        return np.linalg.solve(
+            task.jacobian(q).T, pin.computeGeneralizedGravity(task.model, task.data, q)
+        )
 
     out = []
     for q in q_rows:
@@ -108,18 +110,26 @@ def test_region_certificate_against_pinocchio_sampling():
     beta = math.sqrt(design["lambda_min_Mx"] * kp / 3)
     ki_bound = beta * kp / design["lambda_max_Mx"]
     for scale, holds in ((1.0, True), (1.01, False)):
-        conds = theorem1.conditions(design, [kp] * 7, [scale * ki_bound] * 7,
-                                    [2 * (beta + design["lambda_max_Mx"])] * 7)
+        conds = theorem1.conditions(
+            design, [kp] * 7, [scale * ki_bound] * 7, [2 * (beta + design["lambda_max_Mx"])] * 7
+        )
         assert {c["name"]: c["holds"] for c in conds}["Ki"] is holds
 
 
 def test_largest_region_of_gains_certified_on_a_smaller_box():
     robot = models.load("exo-ul7")
     task = theorem1.make_task(robot, center=Q_TARGET)
-    design = theorem1.estimate(task, theorem1.box_around(robot, task, Q_TARGET, 0.05), samples=4000,
-                               seed=0, max_evaluations=150).design
+    design = theorem1.estimate(
+        task,
+        theorem1.box_around(robot, task, Q_TARGET, 0.05),
+        samples=4000,
+        seed=0,
+        max_evaluations=150,
+    ).design
     proposed = theorem1.propose(design, 7)
-    region = theorem1.largest_region(robot, task, Q_TARGET, proposed, radius_max=0.8, tolerance=0.01)
+    region = theorem1.largest_region(
+        robot, task, Q_TARGET, proposed, radius_max=0.8, tolerance=0.01
+    )
     # Certified on +- 0.05 rad (the same sampling), not on the whole +- 0.8 rad box.
     assert 0.05 - 0.01 <= region["radius"] < 0.8
     assert all(c["holds"] for c in region["conditions"])
@@ -131,39 +141,64 @@ def test_largest_region_of_gains_certified_on_a_smaller_box():
 
 def test_design_writes_a_certificate_that_a_scenario_runs(tmp_path):
     out = tmp_path / "certified.toml"
-    result = exoctl("design", "theorem1", "--robot", "exo-ul7", "--around", ",".join(map(str, Q_TARGET)),
-                        "--radius", "0.1", "--samples", "3000", "-o", str(out))
+    result = exoctl(
+        "design",
+        "theorem1",
+        "--robot",
+        "exo-ul7",
+        "--around",
+        ",".join(map(str, Q_TARGET)),
+        "--radius",
+        "0.1",
+        "--samples",
+        "3000",
+        "-o",
+        str(out),
+    )
     assert result.returncode == 0, result.stderr
     written = gains.load(out)
     cert = written.get("certificate")
     assert np.allclose(cert["lower"], Q_TARGET - 0.1) and np.allclose(cert["upper"], Q_TARGET + 0.1)
     b = np.array(written.get("task_pid")["b"])
     assert np.allclose(b, theorem1.make_task(models.load("exo-ul7"), center=Q_TARGET).b, atol=1e-12)
-    config = scenarios.load("exoul7-regulation", [f'controller.gains="{out}"', "task.runs=1",
-                                                  "task.duration_s=0.3", 'controller.variants=["pid-gravity"]'])
+    config = scenarios.load(
+        "exoul7-regulation",
+        [
+            f'controller.gains="{out}"',
+            "task.runs=1",
+            "task.duration_s=0.3",
+            'controller.variants=["pid-gravity"]',
+        ],
+    )
     assert config["controller"]["Kp"] == list(written.get("task_pid")["Kp"])
     t1 = scenarios.run(config, tmp_path / "run", progress=False)["theorem1"]
     assert t1["gains_file"] == str(out)
     assert t1["region"]["lower"] == list(cert["lower"])
     # The visited configurations, recomputed with pinocchio from the logged q.
     (log,) = scenarios.load_run_logs(tmp_path / "run").values()
-    q = np.asarray(log["q"])[::runners.THEOREM1_LOG_STRIDE]
+    q = np.asarray(log["q"])[:: runners.THEOREM1_LOG_STRIDE]
     truth = _pinocchio_constants(q, b)
     assert t1["visited"]["lambda_min_Mx"] == pytest.approx(truth[:, 0].min(), rel=1e-9)
     assert t1["visited"]["lambda_max_Mx"] == pytest.approx(truth[:, 1].max(), rel=1e-9)
     assert t1["visited"]["k_g"] == pytest.approx(truth[:, 2].max(), rel=1e-5)
     inside = bool(np.all(q >= np.array(cert["lower"])) and np.all(q <= np.array(cert["upper"])))
     assert t1["certificate"]["visited_inside_region"] is inside
-    assert t1["certified"] is (inside and all(c["holds"] for c in t1["conditions"])
-                               and all(c["holds"] for c in t1["certificate"]["conditions"]))
+    assert t1["certified"] is (
+        inside
+        and all(c["holds"] for c in t1["conditions"])
+        and all(c["holds"] for c in t1["certificate"]["conditions"])
+    )
 
 
-@pytest.mark.parametrize("content, message", [
-    (None, "does not exist"),
-    ("Kp = [", "not valid TOML"),
-    ("[task_pid]\nKp = [1.0]\nKi = [1.0]\nKd = [1.0]\n", "task_pid.Kp has 1 entries"),
-    ("[admittance]\nB = [1.0]\nD = [1.0]\nM = [1.0]\n", "no [task_pid]"),
-])
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        (None, "does not exist"),
+        ("Kp = [", "not valid TOML"),
+        ("[task_pid]\nKp = [1.0]\nKi = [1.0]\nKd = [1.0]\n", "task_pid.Kp has 1 entries"),
+        ("[admittance]\nB = [1.0]\nD = [1.0]\nM = [1.0]\n", "no [task_pid]"),
+    ],
+)
 def test_scenario_gains_file_bad_input(tmp_path, content, message):
     path = tmp_path / "gains.toml"
     if content is not None:
@@ -174,15 +209,30 @@ def test_scenario_gains_file_bad_input(tmp_path, content, message):
 
 def test_run_with_a_missing_gains_file_is_one_line_and_writes_nothing(tmp_path):
     path, message = tmp_path / "gains.toml", "does not exist"
-    assert_one_line_error(exoctl("run", "exoul7-regulation", "--set", f'controller.gains="{path}"',
-                                 "--out", str(tmp_path / "run")), message)
+    assert_one_line_error(
+        exoctl(
+            "run",
+            "exoul7-regulation",
+            "--set",
+            f'controller.gains="{path}"',
+            "--out",
+            str(tmp_path / "run"),
+        ),
+        message,
+    )
     assert not (tmp_path / "run").exists()
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--around", "0.3,0.4", "--radius", "0.2"], "working pose must have 7 entries"),
-    (["--around", "0.3,0.4,0,1.2,0,0,0"], "--around and --radius go together"),
-    (["--around", "0.3,0.4,0,1.2,0,0,0", "--radius", "-1"], "region radius must be a finite number > 0"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--around", "0.3,0.4", "--radius", "0.2"], "working pose must have 7 entries"),
+        (["--around", "0.3,0.4,0,1.2,0,0,0"], "--around and --radius go together"),
+        (
+            ["--around", "0.3,0.4,0,1.2,0,0,0", "--radius", "-1"],
+            "region radius must be a finite number > 0",
+        ),
+    ],
+)
 def test_design_region_bad_input(args, message):
     assert_one_line_error(exoctl("design", "theorem1", "--robot", "exo-ul7", *args), message)

@@ -2,7 +2,6 @@
 // What the libFuzzer targets share: the models, and a check that aborts with one line naming
 // the property (libFuzzer then saves the input that broke it as a crash file).
 #include <Eigen/Core>
-
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -10,12 +9,13 @@
 
 #include "fuzz_draw.hpp"
 
-#define EXOCTL_FUZZ_CHECK(condition)                                                      \
-  do {                                                                                    \
-    if (!(condition)) {                                                                   \
-      std::fprintf(stderr, "fuzz property violated: %s (%s:%d)\n", #condition, __FILE__, __LINE__); \
-      std::abort();                                                                       \
-    }                                                                                     \
+#define EXOCTL_FUZZ_CHECK(condition)                                                     \
+  do {                                                                                   \
+    if (!(condition)) {                                                                  \
+      std::fprintf(stderr, "fuzz property violated: %s (%s:%d)\n", #condition, __FILE__, \
+                   __LINE__);                                                            \
+      std::abort();                                                                      \
+    }                                                                                    \
   } while (0)
 
 namespace exoctl::fuzz {

@@ -14,8 +14,8 @@
 namespace {
 
 exoctl::ReferenceBounds bounds() {
-  return {Eigen::VectorXd::Zero(6), Eigen::VectorXd::Constant(6, 0.5), Eigen::VectorXd::Constant(6, -1.0),
-          Eigen::VectorXd::Constant(6, 1.0)};
+  return {Eigen::VectorXd::Zero(6), Eigen::VectorXd::Constant(6, 0.5),
+          Eigen::VectorXd::Constant(6, -1.0), Eigen::VectorXd::Constant(6, 1.0)};
 }
 
 exoctl::TaskSpacePipelineParams params(exoctl::ReferenceKind reference) {
@@ -23,8 +23,12 @@ exoctl::TaskSpacePipelineParams params(exoctl::ReferenceKind reference) {
   p.sensor_frames = {"upper_arm_sensor", "forearm_sensor", "handle_sensor"};
   p.fusion = {Eigen::Vector3d::Ones(), Eigen::Vector3d::Ones(), {true, true, false}};
   p.reference = reference;
-  p.admittance = {1e-3, Eigen::VectorXd::Constant(6, 0.01), Eigen::VectorXd::Constant(6, 0.001),
-                  Eigen::VectorXd::Constant(6, 1e-4), 20, bounds()};
+  p.admittance = {1e-3,
+                  Eigen::VectorXd::Constant(6, 0.01),
+                  Eigen::VectorXd::Constant(6, 0.001),
+                  Eigen::VectorXd::Constant(6, 1e-4),
+                  20,
+                  bounds()};
   p.impedance_filter = {1e-3, Eigen::VectorXd::Constant(6, 1.0), Eigen::VectorXd::Constant(6, 20.0),
                         Eigen::VectorXd::Constant(6, 100.0), bounds()};
   p.controller.Kp = Eigen::VectorXd::Constant(7, 500);
@@ -64,7 +68,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     exoctl::fuzz::read(draw, torques);
     pipeline.update(q, dq, forces, torques, state, output);
     EXOCTL_FUZZ_CHECK(exoctl::fuzz::within(output.tau, limit));
-    const bool finite = q.allFinite() && dq.allFinite() && forces.allFinite() && torques.allFinite();
+    const bool finite =
+        q.allFinite() && dq.allFinite() && forces.allFinite() && torques.allFinite();
     if (!finite) EXOCTL_FUZZ_CHECK(output.fault && output.tau.isZero(0));
   }
   return 0;

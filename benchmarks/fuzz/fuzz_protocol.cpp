@@ -35,13 +35,15 @@ std::uint32_t le32(const Bytes& b, std::size_t at) {
 }
 
 std::uint32_t zlib_crc(const Bytes& b, std::size_t size) {
-  return static_cast<std::uint32_t>(::crc32(::crc32(0L, Z_NULL, 0), b.data(), static_cast<uInt>(size)));
+  return static_cast<std::uint32_t>(
+      ::crc32(::crc32(0L, Z_NULL, 0), b.data(), static_cast<uInt>(size)));
 }
 
 // The header's verdict, read independently of the codec.
 DecodeError expected_peek(const Bytes& b) {
   if (b.size() < kHeaderBytes + kCrcBytes) return DecodeError::too_short;
-  if (le32(b, b.size() - kCrcBytes) != zlib_crc(b, b.size() - kCrcBytes)) return DecodeError::bad_crc;
+  if (le32(b, b.size() - kCrcBytes) != zlib_crc(b, b.size() - kCrcBytes))
+    return DecodeError::bad_crc;
   if (le32(b, 0) != kMagic) return DecodeError::bad_magic;
   if ((le32(b, 4) & 0xFFFF) != kProtocolVersion) return DecodeError::bad_version;
   return DecodeError::none;
@@ -78,14 +80,14 @@ Description sentinel_description() {
 }
 
 bool same(const Description& a, const Description& b) {
-  return a.robot == b.robot && a.joints == b.joints && a.actuators == b.actuators && a.sensors == b.sensors &&
-         a.period_ns == b.period_ns;
+  return a.robot == b.robot && a.joints == b.joints && a.actuators == b.actuators &&
+         a.sensors == b.sensors && a.period_ns == b.period_ns;
 }
 
 // Both ends' descriptions agree: the names as C strings, every count and the period.
 bool agree(const Description& a, const Description& b) {
-  return std::strcmp(a.robot.data(), b.robot.data()) == 0 && a.joints == b.joints && a.actuators == b.actuators &&
-         a.sensors == b.sensors && a.period_ns == b.period_ns;
+  return std::strcmp(a.robot.data(), b.robot.data()) == 0 && a.joints == b.joints &&
+         a.actuators == b.actuators && a.sensors == b.sensors && a.period_ns == b.period_ns;
 }
 
 // Returns whether the datagram decoded as a description of `type`.
@@ -103,7 +105,8 @@ bool fuzz_description(const Bytes& datagram, PacketType type, const Shape& shape
   EXOCTL_FUZZ_CHECK(encode_description(type, sequence, d, encoded.data()) == encoded.size());
   check_accepted(datagram, type, encoded);
   // The handshake's check, against itself and against the L-Exos of the input's shape.
-  const Description expected = describe("l-exos", shape.joints, shape.actuators, shape.sensors, kExpectedPeriodNs);
+  const Description expected =
+      describe("l-exos", shape.joints, shape.actuators, shape.sensors, kExpectedPeriodNs);
   for (const Description& want : {d, expected}) {
     const std::string verdict = mismatch(want, d);
     EXOCTL_FUZZ_CHECK(verdict.empty() == agree(want, d));
@@ -125,7 +128,8 @@ bool fuzz_refuse(const Bytes& datagram) {
   EXOCTL_FUZZ_CHECK(one_line(reason.data()));
   // decode_refuse does not return the sequence number: encode with the header's.
   Bytes encoded(refuse_bytes());
-  EXOCTL_FUZZ_CHECK(encode_refuse(le32(datagram, 12), reason.data(), encoded.data()) == encoded.size());
+  EXOCTL_FUZZ_CHECK(encode_refuse(le32(datagram, 12), reason.data(), encoded.data()) ==
+                    encoded.size());
   check_accepted(datagram, PacketType::refuse, encoded);
   return true;
 }
@@ -148,9 +152,10 @@ void fill_sentinel(Packet& packet) {
 }
 
 bool untouched(const StatePacket& s) {
-  return s.sequence == kSentinel32 && s.device_time_ns == 0xA5A5A5A5A5A5A5A5ull && s.status == kSentinel32 &&
-         s.command_sequence == kSentinel32 && (s.q.array() == kSentinelReal).all() &&
-         (s.dq.array() == kSentinelReal).all() && (s.wrench.array() == kSentinelReal).all() &&
+  return s.sequence == kSentinel32 && s.device_time_ns == 0xA5A5A5A5A5A5A5A5ull &&
+         s.status == kSentinel32 && s.command_sequence == kSentinel32 &&
+         (s.q.array() == kSentinelReal).all() && (s.dq.array() == kSentinelReal).all() &&
+         (s.wrench.array() == kSentinelReal).all() &&
          (s.tau_applied.array() == kSentinelReal).all();
 }
 
@@ -195,20 +200,24 @@ bool fuzz_command(const Bytes& datagram, const Shape& shape) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < kProtocolInputPrefix) return 0;
   const Shape shape = input_shape(data);
-  Bytes datagram(data + kProtocolInputPrefix, data + size);  // exactly its size: ASan guards both ends
+  Bytes datagram(data + kProtocolInputPrefix,
+                 data + size);  // exactly its size: ASan guards both ends
   if ((data[3] & kSealFlag) && datagram.size() >= kCrcBytes) {
     const std::uint32_t crc = zlib_crc(datagram, datagram.size() - kCrcBytes);
-    for (std::size_t i = 0; i < kCrcBytes; ++i) datagram[datagram.size() - kCrcBytes + i] = static_cast<std::uint8_t>(crc >> (8 * i));
+    for (std::size_t i = 0; i < kCrcBytes; ++i)
+      datagram[datagram.size() - kCrcBytes + i] = static_cast<std::uint8_t>(crc >> (8 * i));
   }
 
   PacketType type{};
   const DecodeError peeked = peek_type(datagram.data(), datagram.size(), type);
   EXOCTL_FUZZ_CHECK(peeked == expected_peek(datagram));
-  if (peeked == DecodeError::none) EXOCTL_FUZZ_CHECK(static_cast<std::uint16_t>(type) == header_type(datagram));
+  if (peeked == DecodeError::none)
+    EXOCTL_FUZZ_CHECK(static_cast<std::uint16_t>(type) == header_type(datagram));
 
   const int accepted = fuzz_description(datagram, PacketType::hello, shape) +
-                       fuzz_description(datagram, PacketType::welcome, shape) + fuzz_refuse(datagram) +
-                       fuzz_state(datagram, shape) + fuzz_command(datagram, shape);
+                       fuzz_description(datagram, PacketType::welcome, shape) +
+                       fuzz_refuse(datagram) + fuzz_state(datagram, shape) +
+                       fuzz_command(datagram, shape);
   EXOCTL_FUZZ_CHECK(accepted <= 1);
   return 0;
 }

@@ -11,12 +11,14 @@
 
 namespace exoctl::fuzz {
 
-inline const ReferenceBounds kReferenceBounds{Eigen::VectorXd::Constant(6, 0.5), Eigen::VectorXd::Constant(6, 0.25),
-                                              Eigen::VectorXd::Constant(6, -0.5), Eigen::VectorXd::Constant(6, 0.75)};
+inline const ReferenceBounds kReferenceBounds{
+    Eigen::VectorXd::Constant(6, 0.5), Eigen::VectorXd::Constant(6, 0.25),
+    Eigen::VectorXd::Constant(6, -0.5), Eigen::VectorXd::Constant(6, 0.75)};
 
 /// `unchanged(before, after)`: the parts of the state a fault must leave as they were.
 template <typename Filter, typename State, typename Unchanged>
-int fuzz_reference(const Filter& filter, const std::uint8_t* data, std::size_t size, Unchanged unchanged) {
+int fuzz_reference(const Filter& filter, const std::uint8_t* data, std::size_t size,
+                   Unchanged unchanged) {
   const ReferenceBounds& bounds = kReferenceBounds;
   BytesDraw draw(data, size);
   State state(6);
@@ -35,7 +37,8 @@ int fuzz_reference(const Filter& filter, const std::uint8_t* data, std::size_t s
       EXOCTL_FUZZ_CHECK(unchanged(before, state));
       continue;
     }
-    EXOCTL_FUZZ_CHECK(output.x_desired.allFinite() && (output.x_desired.array() >= bounds.workspace_lower.array()).all() &&
+    EXOCTL_FUZZ_CHECK(output.x_desired.allFinite() &&
+                      (output.x_desired.array() >= bounds.workspace_lower.array()).all() &&
                       (output.x_desired.array() <= bounds.workspace_upper.array()).all());
     EXOCTL_FUZZ_CHECK(within(output.xdot_desired, bounds.velocity_limit));
   }

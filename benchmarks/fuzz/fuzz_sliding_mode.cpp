@@ -21,7 +21,8 @@ exoctl::SlidingModeParams gains(bool time_base_generator) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const exoctl::SlidingModeForcePosition controllers[2] = {{4, gains(false)}, {4, gains(true)}};
+  static const exoctl::SlidingModeForcePosition controllers[2] = {{4, gains(false)},
+                                                                  {4, gains(true)}};
   if (size == 0) return 0;
   const exoctl::SlidingModeForcePosition& smc = controllers[data[0] % 2];
   exoctl::fuzz::BytesDraw draw(data + 1, size - 1);

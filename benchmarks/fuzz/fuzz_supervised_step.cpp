@@ -42,11 +42,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (int k = 0; k < 4 * exoctl::fuzz::kMaxCycles && !draw.empty(); ++k) {
     if (!fuzz.step(draw)) {
       const auto& r = fuzz.report();
-      std::fprintf(stderr, "cycle %d: non_finite %llu over_limit %llu emergency_torque %llu level_fell %llu "
-                   "fault_in_running %llu unrecorded %llu\n", k, (unsigned long long)r.non_finite_torque,
-                   (unsigned long long)r.torque_over_limit, (unsigned long long)r.emergency_torque,
-                   (unsigned long long)r.level_fell, (unsigned long long)r.fault_in_running,
-                   (unsigned long long)r.unrecorded_fault);
+      std::fprintf(
+          stderr,
+          "cycle %d: non_finite %llu over_limit %llu emergency_torque %llu level_fell %llu "
+          "fault_in_running %llu unrecorded %llu\n",
+          k, (unsigned long long)r.non_finite_torque, (unsigned long long)r.torque_over_limit,
+          (unsigned long long)r.emergency_torque, (unsigned long long)r.level_fell,
+          (unsigned long long)r.fault_in_running, (unsigned long long)r.unrecorded_fault);
       EXOCTL_FUZZ_CHECK(false && "a guarantee of the supervised step");
     }
   }

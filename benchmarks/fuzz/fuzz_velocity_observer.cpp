@@ -28,20 +28,23 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     exoctl::fuzz::read(draw, tau);
     exoctl::fuzz::read(draw, force);
     // Non-finite entries and entries of physical size only (|x| <= 1e3).
-    const auto physical = [](const auto& v) { return (!v.array().isFinite() || v.array().abs() <= 1e3).all(); };
+    const auto physical = [](const auto& v) {
+      return (!v.array().isFinite() || v.array().abs() <= 1e3).all();
+    };
     // From a finite estimate of physical size: earlier cycles of absurd readings (q = 1e89 rad)
     // drive it to 1e247, where any step overflows (regressions/velocity_observer/absurd-state,
     // a finding of the target, not of the observer).
     const auto physical_state = [&] {
-      return state.q.allFinite() && state.v.allFinite() && state.disturbance.allFinite() && physical(state.q) &&
-             physical(state.v) && physical(state.disturbance);
+      return state.q.allFinite() && state.v.allFinite() && state.disturbance.allFinite() &&
+             physical(state.q) && physical(state.v) && physical(state.disturbance);
     };
     const bool was_physical = physical_state();
     observer.correct(q, state);
     observer.predict(tau, force, state);
     const bool inputs_finite = q.allFinite() && tau.allFinite() && force.allFinite();
     if (was_physical && !inputs_finite && physical(q) && physical(tau) && physical(force)) {
-      EXOCTL_FUZZ_CHECK(state.q.allFinite() && state.v.allFinite() && state.disturbance.allFinite());
+      EXOCTL_FUZZ_CHECK(state.q.allFinite() && state.v.allFinite() &&
+                        state.disturbance.allFinite());
     }
   }
   return 0;

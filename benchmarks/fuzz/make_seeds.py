@@ -16,7 +16,7 @@ from exoctl import scenarios
 from exoctl.scenarios.runners import RUNNERS
 
 CORPUS = Path(__file__).parent / "corpus"
-CYCLES = 8            # logged cycles per seed: the corpora stay a few kB
+CYCLES = 8  # logged cycles per seed: the corpora stay a few kB
 SHORT = {  # shortened so that each run takes a second or two
     "exoul7-admittance": ["task.move_time_s=0.2", "task.hold_s=0.05"],
     "exoul7-regulation": ["task.duration_s=0.2"],
@@ -45,7 +45,9 @@ def main() -> None:
         result = RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None)
         for label, log in result["logs"].items():
             rows = np.linspace(len(log.time) // 4, len(log.time) - 1, CYCLES).astype(int)
-            wrench = np.stack([log[f"sensors/{s}/wrench_measured"] for s in sensors(log)], axis=1)  # (t, sensors, 6)
+            wrench = np.stack(
+                [log[f"sensors/{s}/wrench_measured"] for s in sensors(log)], axis=1
+            )  # (t, sensors, 6)
             q, dq, tau = log["q_measured"], log["dq_measured"], log["tau_applied"]
             stem = f"{scenario}-{label}".replace("/", "_")
             # PID admittance and impedance filter: the handle cuff's measured wrench, 6 axes.
@@ -53,15 +55,33 @@ def main() -> None:
             for target in ("pid_admittance", "impedance_filter"):
                 write(target, stem, doubles(np.zeros(6), *[handle[k] for k in rows]))
             if q.shape[1] == 7 and wrench.shape[1] == 3:  # the EXO-UL7 pipeline
-                cycles = [doubles(q[k], dq[k], wrench[k, :, :3].T, wrench[k, :, 3:].T) for k in rows]
+                cycles = [
+                    doubles(q[k], dq[k], wrench[k, :, :3].T, wrench[k, :, 3:].T) for k in rows
+                ]
                 for method in range(3):
-                    write("pipeline", f"{stem}-method{method}", bytes([method]) + doubles(q[rows[0]]) + b"".join(cycles))
-            if q.shape[1] == 5:  # the L-Exos: observer (5 joints, handle force) and sliding mode (4 joints)
-                cycles = [doubles(q[k], tau[k] if tau.shape[1] == 5 else np.r_[tau[k], 0], wrench[k, -1, :3]) for k in rows]
+                    write(
+                        "pipeline",
+                        f"{stem}-method{method}",
+                        bytes([method]) + doubles(q[rows[0]]) + b"".join(cycles),
+                    )
+            if (
+                q.shape[1] == 5
+            ):  # the L-Exos: observer (5 joints, handle force) and sliding mode (4 joints)
+                cycles = [
+                    doubles(
+                        q[k], tau[k] if tau.shape[1] == 5 else np.r_[tau[k], 0], wrench[k, -1, :3]
+                    )
+                    for k in rows
+                ]
                 write("velocity_observer", stem, doubles(q[rows[0]]) + b"".join(cycles))
                 dt = float(log.time[1] - log.time[0])
                 lam = np.linalg.norm(wrench[:, -1, :3], axis=1)
-                cycles = [doubles(dt, q[k, :4], dq[k, :4], q[k, :4], dq[k, :4], lam[k], 2.5, np.full(4, 0.3)) for k in rows]
+                cycles = [
+                    doubles(
+                        dt, q[k, :4], dq[k, :4], q[k, :4], dq[k, :4], lam[k], 2.5, np.full(4, 0.3)
+                    )
+                    for k in rows
+                ]
                 for tbg in range(2):
                     write("sliding_mode", f"{stem}-tbg{tbg}", bytes([tbg]) + b"".join(cycles))
     for cycles in (16, 256):

@@ -24,12 +24,14 @@ struct Robot {
 
 // Joints (model nv), actuators and force sensors of the shipped MJCF models
 // (src/exoctl/models/data), and their scenarios' control periods.
-constexpr Robot kRobots[] = {{"l-exos", {5, 4, 1}, kExpectedPeriodNs}, {"exo-ul7", {7, 7, 3}, 1000000}};
+constexpr Robot kRobots[] = {{"l-exos", {5, 4, 1}, kExpectedPeriodNs},
+                             {"exo-ul7", {7, 7, 3}, 1000000}};
 
-void write(const std::string& folder, const std::string& name, const Shape& shape, const std::vector<std::uint8_t>& packet,
-           std::size_t size) {
+void write(const std::string& folder, const std::string& name, const Shape& shape,
+           const std::vector<std::uint8_t>& packet, std::size_t size) {
   std::ofstream out(folder + "/" + name, std::ios::binary);
-  const char prefix[kProtocolInputPrefix] = {static_cast<char>(shape.joints), static_cast<char>(shape.actuators),
+  const char prefix[kProtocolInputPrefix] = {static_cast<char>(shape.joints),
+                                             static_cast<char>(shape.actuators),
                                              static_cast<char>(shape.sensors), 0};
   out.write(prefix, sizeof prefix);
   out.write(reinterpret_cast<const char*>(packet.data()), static_cast<std::streamsize>(size));
@@ -53,23 +55,29 @@ int main(int argc, char** argv) {
     const std::string stem = robot.name;
     const Description description =
         describe(robot.name, shape.joints, shape.actuators, shape.sensors, robot.period_ns);
-    write(folder, stem + "-hello", shape, packet, encode_description(PacketType::hello, 0, description, packet.data()));
-    write(folder, stem + "-welcome", shape, packet, encode_description(PacketType::welcome, 0, description, packet.data()));
-    const Description other = describe(stem == "l-exos" ? "exo-ul7" : "l-exos", shape.joints, shape.actuators,
-                                       shape.sensors, robot.period_ns);
-    write(folder, stem + "-refuse", shape, packet, encode_refuse(0, mismatch(description, other).c_str(), packet.data()));
+    write(folder, stem + "-hello", shape, packet,
+          encode_description(PacketType::hello, 0, description, packet.data()));
+    write(folder, stem + "-welcome", shape, packet,
+          encode_description(PacketType::welcome, 0, description, packet.data()));
+    const Description other = describe(stem == "l-exos" ? "exo-ul7" : "l-exos", shape.joints,
+                                       shape.actuators, shape.sensors, robot.period_ns);
+    write(folder, stem + "-refuse", shape, packet,
+          encode_refuse(0, mismatch(description, other).c_str(), packet.data()));
 
     StatePacket state = make_state(shape);
     state.sequence = 1000;
     state.device_time_ns = 1000ull * robot.period_ns;
     state.command_sequence = 999;
-    for (Eigen::Index j = 0; j < shape.joints; ++j) state.q[j] = 0.1 * static_cast<double>(j + 1);  // rad
-    state.dq.setConstant(1e-3);  // rad/s: at rest, encoder noise
-    for (Eigen::Index i = 0; i < shape.sensors; ++i) state.wrench.col(i) << 0.5, -1.2, 9.8, 0.02, -0.01, 0.0;
+    for (Eigen::Index j = 0; j < shape.joints; ++j)
+      state.q[j] = 0.1 * static_cast<double>(j + 1);  // rad
+    state.dq.setConstant(1e-3);                       // rad/s: at rest, encoder noise
+    for (Eigen::Index i = 0; i < shape.sensors; ++i)
+      state.wrench.col(i) << 0.5, -1.2, 9.8, 0.02, -0.01, 0.0;
     state.tau_applied.setConstant(1.5);  // N m, holding the arm against gravity
     write(folder, stem + "-state", shape, packet, encode_state(state, shape, packet.data()));
     state.status = kStatusWatchdogHold | kStatusDriveFault;
-    write(folder, stem + "-state-faulted", shape, packet, encode_state(state, shape, packet.data()));
+    write(folder, stem + "-state-faulted", shape, packet,
+          encode_state(state, shape, packet.data()));
 
     CommandPacket command = make_command(shape);
     command.sequence = 1001;
@@ -78,7 +86,8 @@ int main(int argc, char** argv) {
     write(folder, stem + "-command", shape, packet, encode_command(command, shape, packet.data()));
     command.mode = CommandMode::hold;
     command.tau.setZero();
-    write(folder, stem + "-command-hold", shape, packet, encode_command(command, shape, packet.data()));
+    write(folder, stem + "-command-hold", shape, packet,
+          encode_command(command, shape, packet.data()));
   }
   return 0;
 }

@@ -1,7 +1,6 @@
 #include "exoctl/admittance.hpp"
 
 #include <Eigen/Dense>
-
 #include <cmath>
 #include <limits>
 
@@ -24,7 +23,8 @@ void validate_bounds(ReferenceBounds& bounds, Eigen::Index n) {
   params::require_positive("deadband", bounds.deadband, true);
   params::require_bound("velocity_limit", bounds.velocity_limit);
   for (Eigen::Index i = 0; i < n; ++i) {
-    params::require(!std::isnan(bounds.workspace_lower[i]) && !std::isnan(bounds.workspace_upper[i]) &&
+    params::require(!std::isnan(bounds.workspace_lower[i]) &&
+                        !std::isnan(bounds.workspace_upper[i]) &&
                         bounds.workspace_lower[i] < bounds.workspace_upper[i],
                     "workspace_lower[" + std::to_string(i) + "] must be < workspace_upper[" +
                         std::to_string(i) + "], got " + params::number(bounds.workspace_lower[i]) +
@@ -72,7 +72,8 @@ PidAdmittance::PidAdmittance(PidAdmittanceParams params) : params_(std::move(par
   const Eigen::Index n = params_.B.size();
   params::require(n > 0, "B must have at least one axis");
   params::require_positive("dt", params_.dt);
-  params::require_gains(n, {{"B", params_.B, true}, {"D", params_.D, true}, {"M", params_.M, true}});
+  params::require_gains(n,
+                        {{"B", params_.B, true}, {"D", params_.D, true}, {"M", params_.M, true}});
   params::require_positive("derivative_cutoff_hz", params_.derivative_cutoff_hz);
   const double nyquist = 0.5 / params_.dt;
   params::require(params_.derivative_cutoff_hz < nyquist,
@@ -98,7 +99,8 @@ void PidAdmittance::update(const Eigen::Ref<const Eigen::VectorXd>& force,
                            PidAdmittanceState& state, ReferenceOutput& output) const noexcept {
   const double dt = params_.dt;
   // Eqs. 14-15 on axis i: the integral, the filtered derivative and the velocity before bounds.
-  const auto terms = [&](Eigen::Index i, double& f, double& integral, double& derivative, double& velocity) {
+  const auto terms = [&](Eigen::Index i, double& f, double& integral, double& derivative,
+                         double& velocity) {
     f = apply_deadband(force[i], params_.bounds.deadband[i]);
     const double f_previous = state.force_previous[i];
     integral = state.force_integral[i] + 0.5 * dt * (f + f_previous);

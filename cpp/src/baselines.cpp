@@ -73,7 +73,8 @@ void ModelImpedance::update(const ModelImpedanceInput& input, ModelImpedanceStat
   a.noalias() = -jacobian * input.dq;  // -xdot
   Eigen::Matrix<double, 6, 1> offset;  // x - x_d
   offset.head<3>() = input.position - input.position_desired;
-  offset.tail<3>() = pinocchio::log3(Eigen::Matrix3d(input.rotation * input.rotation_desired.transpose()));
+  offset.tail<3>() =
+      pinocchio::log3(Eigen::Matrix3d(input.rotation * input.rotation_desired.transpose()));
   for (Eigen::Index i = 0; i < m; ++i) {
     a[i] = input.acceleration_desired[i] - input.jacobian_dot_dq[i] +
            (params_.B[i] * (input.twist_desired[i] + a[i]) - params_.D[i] * offset[i] +

@@ -1,10 +1,9 @@
 #include "exoctl/certify.hpp"
 
-#include <pinocchio/algorithm/crba.hpp>
-#include <pinocchio/algorithm/rnea.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
 #include <thread>
 
 #include "exoctl/params.hpp"
@@ -48,10 +47,13 @@ CertifierState::CertifierState(const Certifier& certifier)
       eigen(certifier.joints()) {}
 
 Certifier::Certifier(pinocchio::Model model, CertifierParams params)
-    : model_(std::move(model)), params_(std::move(params)), kinematics_(make_kinematics(model_, params_)) {
+    : model_(std::move(model)),
+      params_(std::move(params)),
+      kinematics_(make_kinematics(model_, params_)) {
   const auto rows = params_.task_rows.size();
-  params::require(rows == 2 || rows == 3 || rows == 6,
-                  "task_rows must list 2 (planar), 3 or 6 rows of [v; w], got " + std::to_string(rows));
+  params::require(
+      rows == 2 || rows == 3 || rows == 6,
+      "task_rows must list 2 (planar), 3 or 6 rows of [v; w], got " + std::to_string(rows));
   for (std::size_t i = 0; i < rows; ++i) {
     const int r = params_.task_rows[i];
     params::require(r >= 0 && r < 6, "task_rows[" + std::to_string(i) + "] must be in 0..5, got " +
@@ -76,10 +78,12 @@ Certifier::Certifier(pinocchio::Model model, CertifierParams params)
     for (pinocchio::JointIndex j = 1; j < model_.joints.size(); ++j) {
       const auto& joint = model_.joints[j];
       if (joint.idx_v() <= v && v < joint.idx_v() + joint.nv()) {
-        params::require(joint.nq() == 1 && joint.nv() == 1,
-                        "joints[" + std::to_string(i) + "] (v index " + std::to_string(v) +
-                            ") must be a one-coordinate joint (revolute or prismatic), its joint has "
-                            "nq = " + std::to_string(joint.nq()));
+        params::require(
+            joint.nq() == 1 && joint.nv() == 1,
+            "joints[" + std::to_string(i) + "] (v index " + std::to_string(v) +
+                ") must be a one-coordinate joint (revolute or prismatic), its joint has "
+                "nq = " +
+                std::to_string(joint.nq()));
         q_index = joint.idx_q();
       }
     }
@@ -116,7 +120,8 @@ void Certifier::jacobian_at(CertifierState& state, Eigen::MatrixXd& jacobian) co
   }
 }
 
-void Certifier::gravity_task_at(CertifierState& state, Eigen::VectorXd& gravity_task) const noexcept {
+void Certifier::gravity_task_at(CertifierState& state,
+                                Eigen::VectorXd& gravity_task) const noexcept {
   jacobian_at(state, state.jacobian);
   pinocchio::computeGeneralizedGravity(model_, state.data, as_ref(state.q_full));
   for (Eigen::Index c = 0; c < joints(); ++c) gravity_task[c] = state.data.g[params_.joints[c]];
@@ -237,7 +242,8 @@ void Certifier::task_quantities(const Eigen::Ref<const Eigen::VectorXd>& q_joint
                                 Eigen::MatrixXd& jacobian, Eigen::MatrixXd& mass_task,
                                 Eigen::VectorXd& gravity_task) const {
   params::require(q_joints.size() == joints(), "q must have " + std::to_string(joints()) +
-                                                   " entries, got " + std::to_string(q_joints.size()));
+                                                   " entries, got " +
+                                                   std::to_string(q_joints.size()));
   CertifierState state(*this);
   CertifierSample sample;
   evaluate(q_joints, Eigen::VectorXd::Unit(joints(), 0), state, sample);

@@ -11,7 +11,8 @@ DynamicsState::DynamicsState(const Dynamics& dynamics)
       mass(Eigen::MatrixXd::Zero(dynamics.model().nv, dynamics.model().nv)),
       nonlinear(Eigen::VectorXd::Zero(dynamics.model().nv)) {}
 
-void Dynamics::gravity(const Eigen::Ref<const Eigen::VectorXd>& q, DynamicsState& state) const noexcept {
+void Dynamics::gravity(const Eigen::Ref<const Eigen::VectorXd>& q,
+                       DynamicsState& state) const noexcept {
   state.gravity = pinocchio::computeGeneralizedGravity(model_, state.data, q);
 }
 

@@ -1,9 +1,8 @@
 #include "exoctl/kinematics.hpp"
 
+#include <algorithm>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
-
-#include <algorithm>
 #include <stdexcept>
 
 namespace exoctl {

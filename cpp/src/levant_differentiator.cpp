@@ -15,7 +15,8 @@ LevantDifferentiator::LevantDifferentiator(Eigen::Index signals, LevantDifferent
   params::require(signals_ > 0, "signals must be > 0, got " + std::to_string(signals_));
   params::require_positive("dt", params_.dt);
   params::require(params_.order >= 1 && params_.order <= kMaxOrder,
-                  "order must be in [1, " + std::to_string(kMaxOrder) + "], got " + std::to_string(params_.order));
+                  "order must be in [1, " + std::to_string(kMaxOrder) + "], got " +
+                      std::to_string(params_.order));
   params::require_positive("lipschitz", params_.lipschitz);
   const int n = params_.order;
   for (int i = 0; i < n; ++i) {
@@ -33,7 +34,8 @@ void LevantDifferentiator::reset(const Eigen::Ref<const Eigen::VectorXd>& f,
   state.z.col(0) = f;
 }
 
-void LevantDifferentiator::step(Eigen::Index signal, double f, LevantDifferentiatorState& state) const noexcept {
+void LevantDifferentiator::step(Eigen::Index signal, double f,
+                                LevantDifferentiatorState& state) const noexcept {
   const int n = params_.order;
   std::array<double, kMaxOrder + 1> z{}, v{};
   for (int i = 0; i <= n; ++i) z[i] = state.z(signal, i);
@@ -63,10 +65,12 @@ void LevantDifferentiator::update(const Eigen::Ref<const Eigen::VectorXd>& f,
 }
 
 void LevantDifferentiator::predict(LevantDifferentiatorState& state) const noexcept {
-  for (Eigen::Index j = 0; j < signals_; ++j) step(j, std::numeric_limits<double>::quiet_NaN(), state);
+  for (Eigen::Index j = 0; j < signals_; ++j)
+    step(j, std::numeric_limits<double>::quiet_NaN(), state);
 }
 
-Eigen::Ref<const Eigen::VectorXd> LevantDifferentiator::derivative(int i, const LevantDifferentiatorState& state) const noexcept {
+Eigen::Ref<const Eigen::VectorXd> LevantDifferentiator::derivative(
+    int i, const LevantDifferentiatorState& state) const noexcept {
   return state.z.col(i);
 }
 

@@ -22,10 +22,10 @@ TaskSpacePipeline::TaskSpacePipeline(const pinocchio::Model& model, TaskSpacePip
   if (params_.reference == ReferenceKind::ImpedanceFilter) {
     impedance_filter_.emplace(params_.impedance_filter);
   }
-  const double reference_dt = params_.reference == ReferenceKind::PidAdmittance ? params_.admittance.dt
-                              : params_.reference == ReferenceKind::ImpedanceFilter
-                                  ? params_.impedance_filter.dt
-                                  : params_.controller.dt;
+  const double reference_dt =
+      params_.reference == ReferenceKind::PidAdmittance     ? params_.admittance.dt
+      : params_.reference == ReferenceKind::ImpedanceFilter ? params_.impedance_filter.dt
+                                                            : params_.controller.dt;
   const Eigen::Index axes = params_.reference == ReferenceKind::PidAdmittance ? admittance_->axes()
                             : params_.reference == ReferenceKind::ImpedanceFilter
                                 ? impedance_filter_->axes()
@@ -34,8 +34,10 @@ TaskSpacePipeline::TaskSpacePipeline(const pinocchio::Model& model, TaskSpacePip
                   "sensor_frames must have " + std::to_string(fusion_.sensor_count()) +
                       " entries (one per fusion weight), got " +
                       std::to_string(params_.sensor_frames.size()));
-  params::require(axes == 6, "the reference generator must have 6 axes (position and "
-                             "orientation), got " + std::to_string(axes));
+  params::require(axes == 6,
+                  "the reference generator must have 6 axes (position and "
+                  "orientation), got " +
+                      std::to_string(axes));
   params::require(params_.controller.task == TaskKind::Pose, "the controller task must be pose");
   params::require(model.nq == model.nv, "the model must have only hinge or slide joints");
   params::require(reference_dt == params_.controller.dt,
@@ -60,7 +62,7 @@ TaskSpacePipelineOutput::TaskSpacePipelineOutput(const TaskSpacePipeline& pipeli
       controller(pipeline.controller().make_output()) {}
 
 void TaskSpacePipeline::reset(const Eigen::Ref<const Eigen::VectorXd>& q,
-                               TaskSpacePipelineState& state) const noexcept {
+                              TaskSpacePipelineState& state) const noexcept {
   kinematics_.update(q, state.kinematics);
   state.rotation_origin = state.kinematics.rotation_base[0];
   Eigen::Matrix<double, 6, 1> x0 = Eigen::Matrix<double, 6, 1>::Zero();
@@ -75,15 +77,16 @@ void TaskSpacePipeline::set_target(const Eigen::Vector3d& position_desired,
                                    const Eigen::Matrix3d& rotation_desired,
                                    TaskSpacePipelineState& state) const noexcept {
   state.fixed_reference.head<3>() = position_desired;
-  state.fixed_reference.tail<3>() = pinocchio::log3(Eigen::Matrix3d(rotation_desired * state.rotation_origin.transpose()));
+  state.fixed_reference.tail<3>() =
+      pinocchio::log3(Eigen::Matrix3d(rotation_desired * state.rotation_origin.transpose()));
 }
 
 void TaskSpacePipeline::update(const Eigen::Ref<const Eigen::VectorXd>& q,
-                                const Eigen::Ref<const Eigen::VectorXd>& dq,
-                                const Eigen::Ref<const Eigen::Matrix3Xd>& force_sensor,
-                                const Eigen::Ref<const Eigen::Matrix3Xd>& torque_sensor,
-                                TaskSpacePipelineState& state,
-                                TaskSpacePipelineOutput& output) const noexcept {
+                               const Eigen::Ref<const Eigen::VectorXd>& dq,
+                               const Eigen::Ref<const Eigen::Matrix3Xd>& force_sensor,
+                               const Eigen::Ref<const Eigen::Matrix3Xd>& torque_sensor,
+                               TaskSpacePipelineState& state,
+                               TaskSpacePipelineOutput& output) const noexcept {
   const Eigen::Index n_sensors = sensor_count();
   if (q.size() != kinematics_.model().nq || dq.size() != kinematics_.model().nv ||
       force_sensor.cols() != n_sensors || torque_sensor.cols() != n_sensors || !q.allFinite()) {
@@ -123,8 +126,8 @@ void TaskSpacePipeline::update(const Eigen::Ref<const Eigen::VectorXd>& q,
   in.jacobian = state.kinematics.jacobian_base[0];
   in.dq = dq;
   in.position_desired = output.reference.x_desired.head<3>();
-  in.rotation_desired =
-      pinocchio::exp3(Eigen::Vector3d(output.reference.x_desired.tail<3>())) * state.rotation_origin;
+  in.rotation_desired = pinocchio::exp3(Eigen::Vector3d(output.reference.x_desired.tail<3>())) *
+                        state.rotation_origin;
   in.twist_desired = output.reference.xdot_desired;
   in.wrench = output.wrench_base;
   if (params_.controller.gravity_compensation) {

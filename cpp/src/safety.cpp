@@ -42,15 +42,17 @@ struct Findings {
 constexpr std::uint32_t bit(FaultKind kind) { return 1u << static_cast<int>(kind); }
 // The faults that start a yielding safe stop, and those it survives (they say nothing against
 // the force data or the joint readings it moves by).
-constexpr std::uint32_t kYieldTriggers = bit(FaultKind::interaction_force) | bit(FaultKind::interaction_torque);
-constexpr std::uint32_t kYieldCompatible = kYieldTriggers | bit(FaultKind::joint_range) | bit(FaultKind::torque_limit) |
-                                           bit(FaultKind::torque_rate) | bit(FaultKind::command_loss) | bit(FaultKind::velocity_limit) |
-                                           bit(FaultKind::command_non_finite) | bit(FaultKind::workspace);
+constexpr std::uint32_t kYieldTriggers =
+    bit(FaultKind::interaction_force) | bit(FaultKind::interaction_torque);
+constexpr std::uint32_t kYieldCompatible =
+    kYieldTriggers | bit(FaultKind::joint_range) | bit(FaultKind::torque_limit) |
+    bit(FaultKind::torque_rate) | bit(FaultKind::command_loss) | bit(FaultKind::velocity_limit) |
+    bit(FaultKind::command_non_finite) | bit(FaultKind::workspace);
 // The faults against the force data: once one is seen, the cuff torques no longer say who drives
 // a joint (escalate).
-constexpr std::uint32_t kForceDataFaults = bit(FaultKind::sensor_non_finite) | bit(FaultKind::sensor_saturated) |
-                                           bit(FaultKind::force_jump) | bit(FaultKind::sensor_stale) |
-                                           bit(FaultKind::bias_drift);
+constexpr std::uint32_t kForceDataFaults =
+    bit(FaultKind::sensor_non_finite) | bit(FaultKind::sensor_saturated) |
+    bit(FaultKind::force_jump) | bit(FaultKind::sensor_stale) | bit(FaultKind::bias_drift);
 
 // The joint torque of the measured cuff wrenches on joint j, sum_i J_i^T w_i: what the patient
 // applies to that joint through the cuffs.
@@ -72,11 +74,11 @@ int blend_cycles(const SafetyParams& p) {
 
 const char* fault_name(FaultKind kind) noexcept {
   static const char* const names[] = {
-      "torque_limit",       "torque_rate",        "velocity_limit",     "joint_range",
-      "encoder_range",      "encoder_jump",       "force_jump",         "interaction_force",
-      "interaction_torque", "sensor_saturated",   "sensor_non_finite",  "joint_non_finite",
-      "sensor_stale",       "command_loss",       "command_non_finite", "gravity_non_finite",
-      "bias_drift",         "workspace",          "timestamp",          "loop_overrun",
+      "torque_limit",       "torque_rate",      "velocity_limit",     "joint_range",
+      "encoder_range",      "encoder_jump",     "force_jump",         "interaction_force",
+      "interaction_torque", "sensor_saturated", "sensor_non_finite",  "joint_non_finite",
+      "sensor_stale",       "command_loss",     "command_non_finite", "gravity_non_finite",
+      "bias_drift",         "workspace",        "timestamp",          "loop_overrun",
       "brake_failure",      "emergency_request"};
   static_assert(sizeof names / sizeof names[0] == kFaultKinds, "one name per fault kind");
   const auto k = static_cast<int>(kind);
@@ -85,10 +87,14 @@ const char* fault_name(FaultKind kind) noexcept {
 
 const char* level_name(SafetyLevel level) noexcept {
   switch (level) {
-    case kRunning: return "running";
-    case kDegraded: return "degraded";
-    case kSafeStop: return "safe_stop";
-    case kEmergency: return "emergency_stop";
+    case kRunning:
+      return "running";
+    case kDegraded:
+      return "degraded";
+    case kSafeStop:
+      return "safe_stop";
+    case kEmergency:
+      return "emergency_stop";
   }
   return "unknown";
 }
@@ -96,43 +102,53 @@ const char* level_name(SafetyLevel level) noexcept {
 SafetySupervisor::SafetySupervisor(SafetyParams params) : params_(std::move(params)) {
   SafetyParams& p = params_;
   params::require_positive("dt", p.dt);
-  const Eigen::Index nj = p.velocity_limit.size(), na = p.torque_limit.size(), ns = p.force_limit.size();
+  const Eigen::Index nj = p.velocity_limit.size(), na = p.torque_limit.size(),
+                     ns = p.force_limit.size();
   params::require(nj > 0, "velocity_limit must have at least one joint");
   params::require(na > 0, "torque_limit must have at least one actuated joint");
   if (p.actuated.empty()) {
     params::require(na == nj, "actuated may be empty only when every joint is actuated (" +
-                                  std::to_string(nj) + " joints, " + std::to_string(na) + " torques)");
+                                  std::to_string(nj) + " joints, " + std::to_string(na) +
+                                  " torques)");
     for (int j = 0; j < nj; ++j) p.actuated.push_back(j);
   }
   params::require(static_cast<Eigen::Index>(p.actuated.size()) == na,
-                  "actuated must have " + std::to_string(na) + " entries, got " + std::to_string(p.actuated.size()));
+                  "actuated must have " + std::to_string(na) + " entries, got " +
+                      std::to_string(p.actuated.size()));
   for (std::size_t a = 0; a < p.actuated.size(); ++a) {
     params::require(p.actuated[a] >= 0 && p.actuated[a] < nj,
-                    "actuated[" + std::to_string(a) + "] must be a joint in [0, " + std::to_string(nj) + "), got " +
-                        std::to_string(p.actuated[a]));
+                    "actuated[" + std::to_string(a) + "] must be a joint in [0, " +
+                        std::to_string(nj) + "), got " + std::to_string(p.actuated[a]));
   }
   params::require_positive("torque_limit", p.torque_limit);
-  if (p.torque_rate_limit.size() == 0) p.torque_rate_limit = Eigen::VectorXd::Constant(na, INFINITY);
+  if (p.torque_rate_limit.size() == 0)
+    p.torque_rate_limit = Eigen::VectorXd::Constant(na, INFINITY);
   params::require_size("torque_rate_limit", p.torque_rate_limit, na);
   params::require_bound("torque_rate_limit", p.torque_rate_limit);
   params::require_bound("velocity_limit", p.velocity_limit);
   for (const char* name : {"joint_lower", "joint_upper", "robot_lower", "robot_upper"}) {
     const std::string field = name;
-    Eigen::VectorXd& v = field == "joint_lower" ? p.joint_lower : field == "joint_upper" ? p.joint_upper
-                         : field == "robot_lower" ? p.robot_lower : p.robot_upper;
-    if (v.size() == 0) v = Eigen::VectorXd::Constant(nj, field.find("lower") != std::string::npos ? -INFINITY : INFINITY);
+    Eigen::VectorXd& v = field == "joint_lower"   ? p.joint_lower
+                         : field == "joint_upper" ? p.joint_upper
+                         : field == "robot_lower" ? p.robot_lower
+                                                  : p.robot_upper;
+    if (v.size() == 0)
+      v = Eigen::VectorXd::Constant(
+          nj, field.find("lower") != std::string::npos ? -INFINITY : INFINITY);
     params::require_size(field, v, nj);
-    for (Eigen::Index j = 0; j < nj; ++j) params::require(!std::isnan(v[j]), field + "[" + std::to_string(j) + "] is NaN");
+    for (Eigen::Index j = 0; j < nj; ++j)
+      params::require(!std::isnan(v[j]), field + "[" + std::to_string(j) + "] is NaN");
   }
   for (Eigen::Index j = 0; j < nj; ++j) {
     const std::string at = "[" + std::to_string(j) + "]";
-    params::require(p.joint_lower[j] < p.joint_upper[j], "joint_lower" + at + " " + params::number(p.joint_lower[j]) +
-                                                             " must be below joint_upper" + at + " " +
-                                                             params::number(p.joint_upper[j]));
+    params::require(p.joint_lower[j] < p.joint_upper[j],
+                    "joint_lower" + at + " " + params::number(p.joint_lower[j]) +
+                        " must be below joint_upper" + at + " " + params::number(p.joint_upper[j]));
     params::require(p.robot_lower[j] <= p.joint_lower[j] && p.joint_upper[j] <= p.robot_upper[j],
-                    "the patient's range of motion" + at + " [" + params::number(p.joint_lower[j]) + ", " +
-                        params::number(p.joint_upper[j]) + "] rad must lie within the robot's [" +
-                        params::number(p.robot_lower[j]) + ", " + params::number(p.robot_upper[j]) + "] rad");
+                    "the patient's range of motion" + at + " [" + params::number(p.joint_lower[j]) +
+                        ", " + params::number(p.joint_upper[j]) +
+                        "] rad must lie within the robot's [" + params::number(p.robot_lower[j]) +
+                        ", " + params::number(p.robot_upper[j]) + "] rad");
   }
   params::require_positive("encoder_jump", p.encoder_jump);
   params::require(p.force_jump > 0, "force_jump must be > 0, got " + params::number(p.force_jump));
@@ -142,23 +158,29 @@ SafetySupervisor::SafetySupervisor(SafetyParams params) : params_(std::move(para
   params::require_bound("moment_limit", p.moment_limit);
   if (p.full_scale.size() == 0) p.full_scale = Eigen::MatrixXd::Constant(6, ns, INFINITY);
   params::require(p.full_scale.rows() == 6 && p.full_scale.cols() == ns,
-                  "full_scale must be 6 x " + std::to_string(ns) + ", got " + std::to_string(p.full_scale.rows()) +
-                      " x " + std::to_string(p.full_scale.cols()));
-  for (Eigen::Index i = 0; i < ns; ++i) params::require_bound("full_scale column " + std::to_string(i), p.full_scale.col(i));
+                  "full_scale must be 6 x " + std::to_string(ns) + ", got " +
+                      std::to_string(p.full_scale.rows()) + " x " +
+                      std::to_string(p.full_scale.cols()));
+  for (Eigen::Index i = 0; i < ns; ++i)
+    params::require_bound("full_scale column " + std::to_string(i), p.full_scale.col(i));
   params::require_positive("bias_drift_limit", p.bias_drift_limit);
   params::require_positive("bias_time_constant", p.bias_time_constant);
   for (int a = 0; a < 3; ++a) {
-    params::require(std::isfinite(p.workspace_lower[a]) && std::isfinite(p.workspace_upper[a]) &&
-                        p.workspace_lower[a] < p.workspace_upper[a],
-                    "workspace_lower[" + std::to_string(a) + "] " + params::number(p.workspace_lower[a]) +
-                        " must be finite and below workspace_upper " + params::number(p.workspace_upper[a]));
+    params::require(
+        std::isfinite(p.workspace_lower[a]) && std::isfinite(p.workspace_upper[a]) &&
+            p.workspace_lower[a] < p.workspace_upper[a],
+        "workspace_lower[" + std::to_string(a) + "] " + params::number(p.workspace_lower[a]) +
+            " must be finite and below workspace_upper " + params::number(p.workspace_upper[a]));
   }
-  params::require(p.stale_cycles >= 0, "stale_cycles must be >= 0, got " + std::to_string(p.stale_cycles));
-  params::require(p.command_timeout_cycles >= 0,
-                  "command_timeout_cycles must be >= 0, got " + std::to_string(p.command_timeout_cycles));
+  params::require(p.stale_cycles >= 0,
+                  "stale_cycles must be >= 0, got " + std::to_string(p.stale_cycles));
+  params::require(p.command_timeout_cycles >= 0, "command_timeout_cycles must be >= 0, got " +
+                                                     std::to_string(p.command_timeout_cycles));
   params::require_nonnegative("overrun_tolerance", p.overrun_tolerance);
-  params::require(p.overrun_limit >= 0, "overrun_limit must be >= 0, got " + std::to_string(p.overrun_limit));
-  params::require(p.saturation_limit >= 0, "saturation_limit must be >= 0, got " + std::to_string(p.saturation_limit));
+  params::require(p.overrun_limit >= 0,
+                  "overrun_limit must be >= 0, got " + std::to_string(p.overrun_limit));
+  params::require(p.saturation_limit >= 0,
+                  "saturation_limit must be >= 0, got " + std::to_string(p.saturation_limit));
   if (p.hold_damping.size() == 0) p.hold_damping = Eigen::VectorXd::Zero(na);
   params::require_size("hold_damping", p.hold_damping, na);
   params::require_positive("hold_damping", p.hold_damping, true);
@@ -173,9 +195,11 @@ SafetySupervisor::SafetySupervisor(SafetyParams params) : params_(std::move(para
   params::require_positive("brake_damping", p.brake_damping, true);
   params::require_positive("brake_time", p.brake_time);
   params::require_nonnegative("switch_time", p.switch_time);
-  params::require(std::isfinite(p.holding_brake_delay) && p.holding_brake_delay >= 0,
-                  "holding_brake_delay must be finite and >= 0, got " + params::number(p.holding_brake_delay));
-  params::require(p.fault_capacity >= 1, "fault_capacity must be >= 1, got " + std::to_string(p.fault_capacity));
+  params::require(
+      std::isfinite(p.holding_brake_delay) && p.holding_brake_delay >= 0,
+      "holding_brake_delay must be finite and >= 0, got " + params::number(p.holding_brake_delay));
+  params::require(p.fault_capacity >= 1,
+                  "fault_capacity must be >= 1, got " + std::to_string(p.fault_capacity));
 }
 
 SafetyInput::SafetyInput(const SafetySupervisor& s)
@@ -207,7 +231,8 @@ namespace {
 // later faults, such as a slow machine's overruns, must not push it out.
 std::size_t fault_slot(std::uint64_t r, std::size_t capacity) noexcept {
   const std::size_t first = capacity / 2, newest = capacity - first;
-  return r < first ? static_cast<std::size_t>(r) : first + static_cast<std::size_t>((r - first) % newest);
+  return r < first ? static_cast<std::size_t>(r)
+                   : first + static_cast<std::size_t>((r - first) % newest);
 }
 
 }  // namespace
@@ -242,7 +267,8 @@ namespace {
 
 // Period and freshness (they need a previous update). Tests: LoopOverrunWatchdog,
 // TimeStampsMustIncrease, StaleSensorAfterExactlyStaleCycles, CommandLossAfterTheTimeout.
-void check_timing(const SafetyParams& p, const SafetyInput& in, SafetyState& state, Findings& f) noexcept {
+void check_timing(const SafetyParams& p, const SafetyInput& in, SafetyState& state,
+                  Findings& f) noexcept {
   const double time = in.time;
   if (state.primed) {
     const double period = time - state.last_time;
@@ -251,12 +277,14 @@ void check_timing(const SafetyParams& p, const SafetyInput& in, SafetyState& sta
       f.flag(FaultKind::timestamp, -1, period, 0, kSafeStop);
     } else if (period > overrun) {
       ++state.overruns;
-      f.flag(FaultKind::loop_overrun, -1, period, overrun, state.overruns > p.overrun_limit ? kSafeStop : kDegraded);
+      f.flag(FaultKind::loop_overrun, -1, period, overrun,
+             state.overruns > p.overrun_limit ? kSafeStop : kDegraded);
     } else {
       state.overruns = 0;
     }
     state.stale = in.sensor_counter > state.last_sensor_counter ? 0 : state.stale + 1;
-    if (state.stale > p.stale_cycles) f.flag(FaultKind::sensor_stale, -1, state.stale, p.stale_cycles, kSafeStop);
+    if (state.stale > p.stale_cycles)
+      f.flag(FaultKind::sensor_stale, -1, state.stale, p.stale_cycles, kSafeStop);
     state.command_age = in.command_counter > state.last_command_counter ? 0 : state.command_age + 1;
     if (state.command_age > p.command_timeout_cycles) {
       f.flag(FaultKind::command_loss, -1, state.command_age, p.command_timeout_cycles, kSafeStop);
@@ -274,7 +302,8 @@ void check_timing(const SafetyParams& p, const SafetyInput& in, SafetyState& sta
 // Joint readings: without finite q and dq no hold torque can be computed. Tests:
 // VelocityLimitGivesTheDampedGravityHold, JointRangeOfMotionAndEncoderRange,
 // EncoderJumpAtThePhysicalBound, NonFiniteSensorsAndCommands.
-void check_joints(const SafetyParams& p, const SafetyInput& in, SafetyState& state, Findings& f) noexcept {
+void check_joints(const SafetyParams& p, const SafetyInput& in, SafetyState& state,
+                  Findings& f) noexcept {
   for (Eigen::Index j = 0; j < in.q.size(); ++j) {
     const double q = in.q[j], dq = in.dq[j];
     const int jj = static_cast<int>(j);
@@ -283,41 +312,52 @@ void check_joints(const SafetyParams& p, const SafetyInput& in, SafetyState& sta
       continue;
     }
     if (q < p.robot_lower[j] || q > p.robot_upper[j]) {
-      f.flag(FaultKind::encoder_range, jj, q, q < p.robot_lower[j] ? p.robot_lower[j] : p.robot_upper[j], kSafeStop);
+      f.flag(FaultKind::encoder_range, jj, q,
+             q < p.robot_lower[j] ? p.robot_lower[j] : p.robot_upper[j], kSafeStop);
     } else if (q < p.joint_lower[j] || q > p.joint_upper[j]) {
-      f.flag(FaultKind::joint_range, jj, q, q < p.joint_lower[j] ? p.joint_lower[j] : p.joint_upper[j], kSafeStop);
+      f.flag(FaultKind::joint_range, jj, q,
+             q < p.joint_lower[j] ? p.joint_lower[j] : p.joint_upper[j], kSafeStop);
     }
     if (state.primed && std::abs(q - state.q_previous[j]) > p.encoder_jump) {
-      f.flag(FaultKind::encoder_jump, jj, std::abs(q - state.q_previous[j]), p.encoder_jump, kSafeStop);
+      f.flag(FaultKind::encoder_jump, jj, std::abs(q - state.q_previous[j]), p.encoder_jump,
+             kSafeStop);
     }
-    if (std::abs(dq) > p.velocity_limit[j]) f.flag(FaultKind::velocity_limit, jj, std::abs(dq), p.velocity_limit[j], kSafeStop);
+    if (std::abs(dq) > p.velocity_limit[j])
+      f.flag(FaultKind::velocity_limit, jj, std::abs(dq), p.velocity_limit[j], kSafeStop);
     state.q_previous[j] = q;
   }
 }
 
 // Cuff sensors. Tests: InteractionForceTrips, ForceJumpAtThePhysicalBound,
 // SaturatedReadingAtFullScale, BiasDrift, NonFiniteSensorsAndCommands.
-void check_sensors(const SafetyParams& p, const SafetyInput& in, SafetyState& state, Findings& f) noexcept {
+void check_sensors(const SafetyParams& p, const SafetyInput& in, SafetyState& state,
+                   Findings& f) noexcept {
   const double alpha = 1 - std::exp(-p.dt / p.bias_time_constant);
   for (Eigen::Index i = 0; i < in.force.cols(); ++i) {
     const int ii = static_cast<int>(i);
     if (!in.force.col(i).allFinite() || !in.moment.col(i).allFinite()) {
-      f.flag(FaultKind::sensor_non_finite, ii, std::numeric_limits<double>::quiet_NaN(), 0, kSafeStop);
+      f.flag(FaultKind::sensor_non_finite, ii, std::numeric_limits<double>::quiet_NaN(), 0,
+             kSafeStop);
       continue;
     }
     for (int a = 0; a < 6; ++a) {
       const double v = a < 3 ? in.force(a, i) : in.moment(a - 3, i);
-      if (std::abs(v) >= p.full_scale(a, i)) f.flag(FaultKind::sensor_saturated, 6 * ii + a, v, p.full_scale(a, i), kSafeStop);
+      if (std::abs(v) >= p.full_scale(a, i))
+        f.flag(FaultKind::sensor_saturated, 6 * ii + a, v, p.full_scale(a, i), kSafeStop);
     }
     const double jump = (in.force.col(i) - state.force_previous.col(i)).norm();
-    if (state.primed && jump > p.force_jump) f.flag(FaultKind::force_jump, ii, jump, p.force_jump, kSafeStop);
+    if (state.primed && jump > p.force_jump)
+      f.flag(FaultKind::force_jump, ii, jump, p.force_jump, kSafeStop);
     state.force_previous.col(i) = in.force.col(i);
     const double force = in.force.col(i).norm(), moment = in.moment.col(i).norm();
-    if (force > p.force_limit[i]) f.flag(FaultKind::interaction_force, ii, force, p.force_limit[i], kSafeStop);
-    if (moment > p.moment_limit[i]) f.flag(FaultKind::interaction_torque, ii, moment, p.moment_limit[i], kSafeStop);
+    if (force > p.force_limit[i])
+      f.flag(FaultKind::interaction_force, ii, force, p.force_limit[i], kSafeStop);
+    if (moment > p.moment_limit[i])
+      f.flag(FaultKind::interaction_torque, ii, moment, p.moment_limit[i], kSafeStop);
     state.force_mean.col(i) += alpha * (in.force.col(i) - state.force_mean.col(i));
     const double drift = state.force_mean.col(i).norm();
-    if (drift > p.bias_drift_limit) f.flag(FaultKind::bias_drift, ii, drift, p.bias_drift_limit, kDegraded);
+    if (drift > p.bias_drift_limit)
+      f.flag(FaultKind::bias_drift, ii, drift, p.bias_drift_limit, kDegraded);
   }
 }
 
@@ -328,7 +368,8 @@ void check_requests(const SafetyParams& p, const SafetyInput& in, Findings& f) n
     for (int a = 0; a < 3; ++a) {
       const double x = in.x_reference[a];
       if (!(x >= p.workspace_lower[a] && x <= p.workspace_upper[a])) {
-        f.flag(FaultKind::workspace, a, x, x < p.workspace_lower[a] ? p.workspace_lower[a] : p.workspace_upper[a], kSafeStop);
+        f.flag(FaultKind::workspace, a, x,
+               x < p.workspace_lower[a] ? p.workspace_lower[a] : p.workspace_upper[a], kSafeStop);
       }
     }
   }
@@ -337,7 +378,8 @@ void check_requests(const SafetyParams& p, const SafetyInput& in, Findings& f) n
 
 // The controller's command and the gravity torque. Tests:
 // TorqueLimitClampsAtTheExactLimitThenEscalates, NonFiniteSensorsAndCommands.
-void check_command(const SafetyParams& p, const SafetyInput& in, SafetyState& state, Findings& f) noexcept {
+void check_command(const SafetyParams& p, const SafetyInput& in, SafetyState& state,
+                   Findings& f) noexcept {
   bool clamped = false;
   for (Eigen::Index a = 0; a < in.tau_command.size(); ++a) {
     const int aa = static_cast<int>(a);
@@ -348,10 +390,12 @@ void check_command(const SafetyParams& p, const SafetyInput& in, SafetyState& st
       f.flag(FaultKind::torque_limit, aa, std::abs(tau), p.torque_limit[a], kDegraded);
       clamped = true;
     }
-    if (!std::isfinite(in.gravity[a])) f.flag(FaultKind::gravity_non_finite, aa, in.gravity[a], 0, kEmergency);
+    if (!std::isfinite(in.gravity[a]))
+      f.flag(FaultKind::gravity_non_finite, aa, in.gravity[a], 0, kEmergency);
   }
   state.saturated = clamped ? state.saturated + 1 : 0;
-  if (state.saturated > p.saturation_limit) f.flag(FaultKind::torque_limit, -1, state.saturated, p.saturation_limit, kSafeStop);
+  if (state.saturated > p.saturation_limit)
+    f.flag(FaultKind::torque_limit, -1, state.saturated, p.saturation_limit, kSafeStop);
 }
 
 // Whether the patient drives joint j this cycle: the cuffs' torque on it pushes the way it moves,
@@ -359,7 +403,9 @@ void check_command(const SafetyParams& p, const SafetyInput& in, SafetyState& st
 // spasm, the patient's own muscles moving the arm back). A drive running away pushes the patient
 // (cuff_torque dq < 0); one that lets go drags the arm (cuff_torque dq <= 0 but for the arm's
 // weight, see escalate). Test: APatientDrivenJointIsNoBrakeFailure.
-bool patient_drives(const SafetyInput& in, Eigen::Index j) noexcept { return cuff_torque(in, j) * in.dq[j] > 0; }
+bool patient_drives(const SafetyInput& in, Eigen::Index j) noexcept {
+  return cuff_torque(in, j) * in.dq[j] > 0;
+}
 
 // Raises the level to what the checks ask for; a damped hold still too fast brake_time after it
 // began is a brake failure. A yielding safe stop is not braking (the patient drives the motion:
@@ -370,7 +416,8 @@ bool patient_drives(const SafetyInput& in, Eigen::Index j) noexcept { return cuf
 // on a falling joint) keep the plain check. Tests: BrakeFailureEscalatesToEmergencyStop,
 // YieldEndsForGoodOnAnyFaultAgainstItsData, AYieldingSafeStopIsNoBrakeFailure,
 // APatientDrivenJointIsNoBrakeFailure.
-void escalate(const SafetyParams& p, const SafetyInput& in, SafetyState& state, Findings& f) noexcept {
+void escalate(const SafetyParams& p, const SafetyInput& in, SafetyState& state,
+              Findings& f) noexcept {
   const SafetyLevel before = state.level;
   const bool was_yielding = state.yielding;
   state.level = higher(state.level, f.request);
@@ -382,12 +429,15 @@ void escalate(const SafetyParams& p, const SafetyInput& in, SafetyState& state, 
   if (f.active & kForceDataFaults) state.patient_stop = false;
   if (state.level != kSafeStop || (f.active & ~kYieldCompatible)) state.yielding = false;
   if (was_yielding && !state.yielding) state.hold_since = state.last_time;
-  if (state.level == kSafeStop && !state.yielding && state.last_time - state.hold_since > p.brake_time) {
+  if (state.level == kSafeStop && !state.yielding &&
+      state.last_time - state.hold_since > p.brake_time) {
     for (Eigen::Index j = 0; j < in.dq.size(); ++j) {
       if (std::abs(in.dq[j]) > p.velocity_limit[j]) {
-        const bool actuated = std::find(p.actuated.begin(), p.actuated.end(), static_cast<int>(j)) != p.actuated.end();
+        const bool actuated = std::find(p.actuated.begin(), p.actuated.end(),
+                                        static_cast<int>(j)) != p.actuated.end();
         if (state.patient_stop && actuated && patient_drives(in, j)) continue;
-        f.flag(FaultKind::brake_failure, static_cast<int>(j), std::abs(in.dq[j]), p.velocity_limit[j], kEmergency);
+        f.flag(FaultKind::brake_failure, static_cast<int>(j), std::abs(in.dq[j]),
+               p.velocity_limit[j], kEmergency);
         state.level = kEmergency;
         break;
       }
@@ -414,7 +464,8 @@ void limited_command(const SafetyParams& p, const SafetyInput& in, SafetyState& 
     const double step = p.torque_rate_limit[a] * p.dt;
     const double change = tau - state.tau_previous[a];
     if (state.primed && std::abs(change) > step) {
-      f.flag(FaultKind::torque_rate, static_cast<int>(a), std::abs(change) / p.dt, p.torque_rate_limit[a], kDegraded);
+      f.flag(FaultKind::torque_rate, static_cast<int>(a), std::abs(change) / p.dt,
+             p.torque_rate_limit[a], kDegraded);
       tau = state.tau_previous[a] + (change > 0 ? step : -step);
     }
     tau_out[a] = std::clamp(tau, -limit, limit);
@@ -427,21 +478,24 @@ void limited_command(const SafetyParams& p, const SafetyInput& in, SafetyState& 
 void record_faults(const Findings& f, double time, SafetyState& state) noexcept {
   for (int k = 0; k < kFaultKinds; ++k) {
     const bool active = f.active & (1u << k);
-    if (active && (!(state.previous_active & (1u << k)) || f.first[k].action > state.previous_action[k])) {
+    if (active &&
+        (!(state.previous_active & (1u << k)) || f.first[k].action > state.previous_action[k])) {
       FaultRecord record = f.first[k];
       record.cycle = state.cycle;
       record.time = time;
       state.ring[fault_slot(state.recorded, state.ring.size())] = record;
       ++state.recorded;
     }
-    state.previous_action[k] = active ? higher(state.previous_action[k], f.first[k].action) : kRunning;
+    state.previous_action[k] =
+        active ? higher(state.previous_action[k], f.first[k].action) : kRunning;
   }
   state.previous_active = f.active;
 }
 
 }  // namespace
 
-void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyOutput& out) const noexcept {
+void SafetySupervisor::update(const SafetyInput& in, SafetyState& state,
+                              SafetyOutput& out) const noexcept {
   const SafetyParams& p = params_;
   Findings f;
   const SafetyLevel entered = state.level;
@@ -460,7 +514,8 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyO
   if (state.level <= kDegraded) limited_command(p, in, state, f, out.tau);
   out.phases_shorted = state.level == kEmergency;
   // Engaged once the stop has lasted the delay (elapsed == delay engages).
-  out.holding_brake = out.phases_shorted && !(state.last_time - state.emergency_since < p.holding_brake_delay);
+  out.holding_brake =
+      out.phases_shorted && !(state.last_time - state.emergency_since < p.holding_brake_delay);
   record_faults(f, in.time, state);
   state.tau_previous = out.tau;
   state.primed = true;
@@ -473,14 +528,18 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state, SafetyO
 // one falls back to the plain hold). Tests: VelocityLimitGivesTheDampedGravityHold,
 // HoldTorqueIsClampedToTheLimit, YieldingSafeStopFeedsTheCuffWrenchThrough,
 // YieldStopsAtTheRangeOfMotion, BrakingZoneFadesTheYieldAndDampsTowardsTheBound.
-void SafetySupervisor::hold_torque(const SafetyInput& in, SafetyState& state, Eigen::VectorXd& tau) const noexcept {
+void SafetySupervisor::hold_torque(const SafetyInput& in, SafetyState& state,
+                                   Eigen::VectorXd& tau) const noexcept {
   const SafetyParams& p = params_;
   if (state.yielding) state.yielding = yield_torque(in, tau);
   for (Eigen::Index a = 0; a < actuated(); ++a) {
-    const double hold = in.gravity[a] - p.hold_damping[a] * in.dq[p.actuated[static_cast<std::size_t>(a)]];
-    tau[a] = std::clamp(hold + (state.yielding ? tau[a] : 0.0), -p.torque_limit[a], p.torque_limit[a]);
+    const double hold =
+        in.gravity[a] - p.hold_damping[a] * in.dq[p.actuated[static_cast<std::size_t>(a)]];
+    tau[a] =
+        std::clamp(hold + (state.yielding ? tau[a] : 0.0), -p.torque_limit[a], p.torque_limit[a]);
   }
-  if (!tau.allFinite()) state.level = kEmergency;  // unreachable with finite q, dq, g; kept as the last guard
+  if (!tau.allFinite())
+    state.level = kEmergency;  // unreachable with finite q, dq, g; kept as the last guard
 }
 
 bool SafetySupervisor::yield_torque(const SafetyInput& in, Eigen::VectorXd& tau) const noexcept {

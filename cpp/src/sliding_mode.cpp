@@ -76,14 +76,16 @@ void SlidingModeForcePosition::update(const SlidingModeInput& input, SlidingMode
     return;
   }
   const double dt = params_.dt;
-  const double tbg = params_.use_time_base_generator
-                         ? time_base_generator_.alpha(state.started ? input.time - state.start_time : 0.0)
-                         : 0.0;
+  const double tbg =
+      params_.use_time_base_generator
+          ? time_base_generator_.alpha(state.started ? input.time - state.start_time : 0.0)
+          : 0.0;
   output.alpha1 = (params_.alpha1.array() + tbg).matrix();
   output.alpha2 = params_.alpha2 + tbg;
 
   // Position surfaces. The position error is q - q_d (seed convention).
-  output.S_p = (input.dq - input.dq_desired) + output.alpha1.cwiseProduct(input.q - input.q_desired);
+  output.S_p =
+      (input.dq - input.dq_desired) + output.alpha1.cwiseProduct(input.q - input.q_desired);
   if (!state.started) {
     state.started = true;
     state.start_time = input.time;
@@ -150,14 +152,16 @@ void SlidingModeForcePosition::update(const SlidingModeInput& input, SlidingMode
 
 void SlidingModeForcePosition::engage(const Eigen::Ref<const Eigen::VectorXd>& torque,
                                       const Eigen::Ref<const Eigen::VectorXd>& constraint_jacobian,
-                                      double lambda_desired, SlidingModeState& state) const noexcept {
+                                      double lambda_desired,
+                                      SlidingModeState& state) const noexcept {
   if (state.started || torque.size() != joints_ || constraint_jacobian.size() != joints_ ||
       !torque.allFinite() || !constraint_jacobian.allFinite() || !std::isfinite(lambda_desired)) {
     return;
   }
   // At t0, S_qp = S_qF = 0 and the force integrals are 0, so with w = gamma_1 int(sgn(S_qp)),
   // J w = 0 (then Q w = w) and I = int(sgn(S_qF)):
-  //   tau(t0) = -K_d w + I v - J_phi lambda_d / gram,  v = gamma_2 (beta K_d J_phi + eta J_phi / gram).
+  //   tau(t0) = -K_d w + I v - J_phi lambda_d / gram,  v = gamma_2 (beta K_d J_phi + eta J_phi /
+  //   gram).
   // tau(t0) = torque: -K_d w + I v = r with r = torque + J_phi lambda_d / gram, so
   //   w = (I v - r) / K_d and, from J w = 0, I = J.(r / K_d) / J.(v / K_d).
   const auto& j_phi = constraint_jacobian;
@@ -168,19 +172,25 @@ void SlidingModeForcePosition::engage(const Eigen::Ref<const Eigen::VectorXd>& t
   double integral = 0;
   if (force_integral) {
     double numerator = 0;
-    for (Eigen::Index i = 0; i < joints_; ++i) numerator += j_phi[i] * (torque[i] + j_phi[i] * push) / params_.Kd[i];
-    const double denominator = params_.gamma2 * (params_.beta * gram +
-                                                 params_.eta * (j_phi.array().square() / params_.Kd.array()).sum() / gram);
+    for (Eigen::Index i = 0; i < joints_; ++i)
+      numerator += j_phi[i] * (torque[i] + j_phi[i] * push) / params_.Kd[i];
+    const double denominator =
+        params_.gamma2 * (params_.beta * gram +
+                          params_.eta * (j_phi.array().square() / params_.Kd.array()).sum() / gram);
     integral = numerator / denominator;
     state.sign_integral_force = integral;
   }
   Eigen::VectorXd& w = state.sign_integral_position;  // w first, then divided by gamma_1
   for (Eigen::Index i = 0; i < joints_; ++i) {
-    const double v = force_integral ? params_.gamma2 * (params_.beta * params_.Kd[i] + params_.eta / gram) * j_phi[i] : 0.0;
+    const double v =
+        force_integral
+            ? params_.gamma2 * (params_.beta * params_.Kd[i] + params_.eta / gram) * j_phi[i]
+            : 0.0;
     w[i] = (integral * v - (torque[i] + j_phi[i] * push)) / params_.Kd[i];
   }
   if (constrained && !force_integral) w -= j_phi * (j_phi.dot(w) / gram);  // the tangent part only
-  for (Eigen::Index i = 0; i < joints_; ++i) w[i] = params_.gamma1[i] > 0 ? w[i] / params_.gamma1[i] : 0.0;
+  for (Eigen::Index i = 0; i < joints_; ++i)
+    w[i] = params_.gamma1[i] > 0 ? w[i] / params_.gamma1[i] : 0.0;
 }
 
 }  // namespace exoctl

@@ -20,7 +20,8 @@ SupervisedStep::SupervisedStep(Eigen::Index joints, std::vector<int> actuated)
       tau_command_(Eigen::VectorXd::Zero(static_cast<Eigen::Index>(actuated_.size()))) {
   params::require(joints_ > 0, "the step needs at least one joint");
   for (int joint : actuated_) {
-    params::require(joint >= 0 && joint < joints_, "actuated joint " + std::to_string(joint) + " out of range [0, " +
+    params::require(joint >= 0 && joint < joints_, "actuated joint " + std::to_string(joint) +
+                                                       " out of range [0, " +
                                                        std::to_string(joints_) + ")");
   }
 }
@@ -28,18 +29,21 @@ SupervisedStep::SupervisedStep(Eigen::Index joints, std::vector<int> actuated)
 void SupervisedStep::set_supervisor(SafetySupervisor supervisor, pinocchio::Model robot,
                                     std::vector<std::string> sensor_frames) {
   const auto na = static_cast<Eigen::Index>(actuated_.size());
-  params::require(supervisor.joints() == joints_, "the supervisor must watch the " + std::to_string(joints_) +
-                                                      " robot joints, got " + std::to_string(supervisor.joints()));
-  params::require(supervisor.actuated() == na, "the supervisor must limit the " + std::to_string(na) +
-                                                   " actuators, got " + std::to_string(supervisor.actuated()));
+  params::require(supervisor.joints() == joints_,
+                  "the supervisor must watch the " + std::to_string(joints_) +
+                      " robot joints, got " + std::to_string(supervisor.joints()));
+  params::require(supervisor.actuated() == na, "the supervisor must limit the " +
+                                                   std::to_string(na) + " actuators, got " +
+                                                   std::to_string(supervisor.actuated()));
   params::require(supervisor.sensors() == static_cast<Eigen::Index>(sensor_frames.size()),
-                  "the supervisor must watch the " + std::to_string(sensor_frames.size()) + " force sensors, got " +
-                      std::to_string(supervisor.sensors()));
+                  "the supervisor must watch the " + std::to_string(sensor_frames.size()) +
+                      " force sensors, got " + std::to_string(supervisor.sensors()));
   for (std::size_t a = 0; a < actuated_.size(); ++a) {
-    params::require(supervisor.params().actuated[a] == actuated_[a], "the supervisor's actuated joints differ from the plant's");
+    params::require(supervisor.params().actuated[a] == actuated_[a],
+                    "the supervisor's actuated joints differ from the plant's");
   }
-  params::require(robot.nv == joints_,
-                  "the robot model must have " + std::to_string(joints_) + " dofs, got " + std::to_string(robot.nv));
+  params::require(robot.nv == joints_, "the robot model must have " + std::to_string(joints_) +
+                                           " dofs, got " + std::to_string(robot.nv));
   sensor_kinematics_.emplace(robot, KinematicsParams{std::move(sensor_frames)});
   sensor_kinematics_state_.emplace(*sensor_kinematics_);
   supervisor_.emplace(std::move(supervisor));
@@ -91,7 +95,8 @@ const Eigen::VectorXd& SupervisedStep::supervise(const Measurement& measurement,
   return tau_command_;
 }
 
-const Eigen::VectorXd& SupervisedStep::update(Controller& controller, const Measurement& measurement, double time,
+const Eigen::VectorXd& SupervisedStep::update(Controller& controller,
+                                              const Measurement& measurement, double time,
                                               std::uint64_t sensor_counter) noexcept {
   command(controller, measurement);
   return supervise(measurement, time, sensor_counter);
@@ -110,7 +115,8 @@ void SupervisedStep::declare_channels(LogLayout& layout, const Controller& contr
   const SafetyOutput& out = *safety_output_;
   layout.add("supervisor/level", 1, "0 running, 1 degraded, 2 safe stop, 3 emergency stop", "",
              [&out](double* v) { *v = static_cast<double>(out.level); });
-  layout.add("supervisor/active", 1, "bit mask of FaultKind", "", [&out](double* v) { *v = out.active; });
+  layout.add("supervisor/active", 1, "bit mask of FaultKind", "",
+             [&out](double* v) { *v = out.active; });
   layout.add("supervisor/yielding", 1, "1 while the safe stop yields", "",
              [&out](double* v) { *v = out.yielding ? 1.0 : 0.0; });
   layout.add("supervisor/tau_controller", na, "N m", "actuated joint", vector(tau_controller_));

@@ -1,7 +1,6 @@
 #include "exoctl/task_pid.hpp"
 
 #include <limits>
-
 #include <pinocchio/spatial/explog.hpp>
 
 #include "exoctl/params.hpp"
@@ -81,7 +80,8 @@ void TaskSpacePid::update(const TaskSpacePidInput& input, TaskSpacePidState& sta
 
   if (!state.saturated) {
     state.integral += params_.dt * params_.Ki.cwiseProduct(output.error);
-    state.integral = state.integral.cwiseMax(-params_.integral_limit).cwiseMin(params_.integral_limit);
+    state.integral =
+        state.integral.cwiseMax(-params_.integral_limit).cwiseMin(params_.integral_limit);
   }
   output.task_command = params_.Kp.cwiseProduct(output.error) + state.integral +
                         params_.Kd.cwiseProduct(output.error_rate);

@@ -1,10 +1,9 @@
 #include "exoctl/velocity_observer.hpp"
 
+#include <cmath>
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
-
-#include <cmath>
 
 #include "exoctl/params.hpp"
 #include "exoctl/pinocchio_ref.hpp"
@@ -26,12 +25,14 @@ VelocityObserver::VelocityObserver(pinocchio::Model model, VelocityObserverParam
   params::require_positive("bandwidth_hz", params_.bandwidth_hz);
   const double nyquist_fraction = 2 * M_PI * params_.bandwidth_hz * params_.dt;
   params::require(nyquist_fraction < 1, "bandwidth_hz must be below 1 / (2 pi dt) = " +
-                                            params::number(1 / (2 * M_PI * params_.dt)) + " Hz, got " +
-                                            params::number(params_.bandwidth_hz));
-  params::require(model_.nq == model_.nv, "the model must have only 1-dof joints (nq == nv), got nq " +
-                                              std::to_string(model_.nq) + ", nv " + std::to_string(model_.nv));
+                                            params::number(1 / (2 * M_PI * params_.dt)) +
+                                            " Hz, got " + params::number(params_.bandwidth_hz));
+  params::require(model_.nq == model_.nv,
+                  "the model must have only 1-dof joints (nq == nv), got nq " +
+                      std::to_string(model_.nq) + ", nv " + std::to_string(model_.nv));
   if (!params_.force_frame.empty()) {
-    params::require(model_.existFrame(params_.force_frame), "force_frame: no frame '" + params_.force_frame + "'");
+    params::require(model_.existFrame(params_.force_frame),
+                    "force_frame: no frame '" + params_.force_frame + "'");
     force_frame_ = model_.getFrameId(params_.force_frame);
     has_force_ = true;
   }
@@ -42,7 +43,8 @@ VelocityObserver::VelocityObserver(pinocchio::Model model, VelocityObserverParam
   gains_ << alpha, (sum - difference) / 2, (sum + difference) / 2;
 }
 
-void VelocityObserver::reset(const Eigen::Ref<const Eigen::VectorXd>& q, VelocityObserverState& state) const noexcept {
+void VelocityObserver::reset(const Eigen::Ref<const Eigen::VectorXd>& q,
+                             VelocityObserverState& state) const noexcept {
   state.q = q;
   state.v.setZero();
   state.disturbance.setZero();
@@ -60,7 +62,8 @@ void VelocityObserver::correct(const Eigen::Ref<const Eigen::VectorXd>& q_measur
   }
 }
 
-void VelocityObserver::predict(const Eigen::Ref<const Eigen::VectorXd>& tau, const Eigen::Vector3d& force,
+void VelocityObserver::predict(const Eigen::Ref<const Eigen::VectorXd>& tau,
+                               const Eigen::Vector3d& force,
                                VelocityObserverState& state) const noexcept {
   const double dt = params_.dt;
   state.acceleration = state.disturbance;
@@ -68,11 +71,12 @@ void VelocityObserver::predict(const Eigen::Ref<const Eigen::VectorXd>& tau, con
     state.torque = tau - model_.damping.cwiseProduct(state.v);
     if (has_force_) {
       state.jacobian.setZero();
-      pinocchio::computeFrameJacobian(model_, state.data, state.q, force_frame_, pinocchio::LOCAL, state.jacobian);
+      pinocchio::computeFrameJacobian(model_, state.data, state.q, force_frame_, pinocchio::LOCAL,
+                                      state.jacobian);
       state.torque.noalias() += state.jacobian.topRows<3>().transpose() * force;
     }
-    state.acceleration += pinocchio::aba(model_, state.data, as_ref(state.q), as_ref(state.v), as_ref(state.torque),
-                                         pinocchio::Convention::WORLD);
+    state.acceleration += pinocchio::aba(model_, state.data, as_ref(state.q), as_ref(state.v),
+                                         as_ref(state.torque), pinocchio::Convention::WORLD);
   }
   state.q += dt * state.v + 0.5 * dt * dt * state.acceleration;
   state.v += dt * state.acceleration;

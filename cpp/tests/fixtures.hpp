@@ -2,7 +2,6 @@
 // Parameters shared by several test files: the exo-UL7 task-space pipeline and the L-Exos
 // sliding-mode gains of the seeds' scenarios, and unbounded reference limits.
 #include <Eigen/Core>
-
 #include <limits>
 
 #include "exoctl/admittance.hpp"
@@ -14,8 +13,8 @@ namespace exoctl::testing {
 constexpr double kUnbounded = std::numeric_limits<double>::infinity();
 
 inline exoctl::ReferenceBounds no_bounds(Eigen::Index n) {
-  return {Eigen::VectorXd::Zero(n), Eigen::VectorXd::Constant(n, kUnbounded), Eigen::VectorXd::Constant(n, -kUnbounded),
-          Eigen::VectorXd::Constant(n, kUnbounded)};
+  return {Eigen::VectorXd::Zero(n), Eigen::VectorXd::Constant(n, kUnbounded),
+          Eigen::VectorXd::Constant(n, -kUnbounded), Eigen::VectorXd::Constant(n, kUnbounded)};
 }
 
 inline exoctl::SlidingModeParams lexos_gains(Eigen::Index n) {
@@ -38,8 +37,12 @@ inline exoctl::TaskSpacePipelineParams exo_pipeline_params(bool gravity) {
   exoctl::TaskSpacePipelineParams p;
   p.sensor_frames = {"upper_arm_sensor", "forearm_sensor", "handle_sensor"};
   p.fusion = {Eigen::Vector3d::Ones(), Eigen::Vector3d::Ones(), {true, true, false}};
-  p.admittance = {1e-3, Eigen::VectorXd::Constant(6, 0.01), Eigen::VectorXd::Constant(6, 0.001),
-                  Eigen::VectorXd::Constant(6, 1e-4), 20, no_bounds(6)};
+  p.admittance = {1e-3,
+                  Eigen::VectorXd::Constant(6, 0.01),
+                  Eigen::VectorXd::Constant(6, 0.001),
+                  Eigen::VectorXd::Constant(6, 1e-4),
+                  20,
+                  no_bounds(6)};
   p.controller.Kp = Eigen::VectorXd::Constant(7, 500);
   p.controller.Ki = Eigen::VectorXd::Constant(7, 10);
   p.controller.Kd = Eigen::VectorXd::Constant(7, 20);

@@ -1,8 +1,7 @@
 #include "mjcf_model.hpp"
 
-#include <pinocchio/parsers/mjcf.hpp>
-
 #include <fstream>
+#include <pinocchio/parsers/mjcf.hpp>
 #include <stdexcept>
 
 namespace exoctl {

@@ -5,7 +5,6 @@
 // The reader is compiled once, in mjcf_model.cpp: its header alone costs a test file ~20 s.
 
 #include <pinocchio/multibody/model.hpp>
-
 #include <string>
 
 namespace exoctl {

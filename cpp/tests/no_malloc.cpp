@@ -1,7 +1,6 @@
 #include "no_malloc.hpp"
 
 #include <Eigen/Core>
-
 #include <atomic>
 
 #if defined(__SANITIZE_ADDRESS__)  // gcc
@@ -29,7 +28,8 @@ void count_allocation(const volatile void*, std::size_t) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
 }
 void ignore_free(const volatile void*) {}  // the install refuses a null hook
-const int g_hooks_installed = __sanitizer_install_malloc_and_free_hooks(count_allocation, ignore_free);
+const int g_hooks_installed =
+    __sanitizer_install_malloc_and_free_hooks(count_allocation, ignore_free);
 }  // namespace
 #else
 extern "C" {

@@ -20,13 +20,15 @@ const std::string kExoUl7 = std::string(EXOCTL_MODELS_DIR) + "/exo-ul7.xml";
 exoctl::CertifierParams exo_params(const pinocchio::Model& model) {
   Eigen::VectorXd b(7);
   b << 0.66, -0.07, 0.1, 0.0, -0.59, -0.45, 0.0;
-  return {"end_effector", {0, 1, 2, 3, 4, 5}, {0, 1, 2, 3, 4, 5, 6},
-          Eigen::VectorXd::Zero(model.nq), {b, 1e-3, 0.05}, 1e-6};
+  return {"end_effector",        {0, 1, 2, 3, 4, 5},
+          {0, 1, 2, 3, 4, 5, 6}, Eigen::VectorXd::Zero(model.nq),
+          {b, 1e-3, 0.05},       1e-6};
 }
 
 // J (7 x 7), M_x and g_x at q from Kinematics + AugmentedTaskSpace + pinocchio, by dense inverse.
 void reference(const pinocchio::Model& model, const exoctl::CertifierParams& p,
-               const Eigen::VectorXd& q, Eigen::MatrixXd& J, Eigen::MatrixXd& Mx, Eigen::VectorXd& gx) {
+               const Eigen::VectorXd& q, Eigen::MatrixXd& J, Eigen::MatrixXd& Mx,
+               Eigen::VectorXd& gx) {
   exoctl::Kinematics kinematics(model, {{p.frame}});
   exoctl::KinematicsState ks(kinematics);
   kinematics.update(q, ks);

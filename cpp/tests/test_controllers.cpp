@@ -29,12 +29,13 @@ const std::string kExoUl7 = std::string(EXOCTL_MODELS_DIR) + "/exo-ul7.xml";
 
 // Two sensors: one at (0, 0.1, 0) rotated 90 deg about z with a moment arm, one at the origin.
 TEST(WrenchFusion, HandBuiltExample) {
-  exoctl::WrenchFusion fusion({Eigen::Vector2d(0.5, 2.0), Eigen::Vector2d(1.0, 3.0), {true, false}});
+  exoctl::WrenchFusion fusion(
+      {Eigen::Vector2d(0.5, 2.0), Eigen::Vector2d(1.0, 3.0), {true, false}});
   Eigen::Matrix3Xd rotations(3, 6), positions(3, 2), forces(3, 2), torques(3, 2);
   rotations.leftCols<3>() << 0, -1, 0, 1, 0, 0, 0, 0, 1;  // Rz(90): x -> y
   rotations.rightCols<3>().setIdentity();
   positions << 0, 0, 0.1, 0, 0, 0;
-  forces << 2, 0, 0, 1, 0, 0;   // sensor 1: 2 N along its x (base y); sensor 2: 1 N along base y
+  forces << 2, 0, 0, 1, 0, 0;  // sensor 1: 2 N along its x (base y); sensor 2: 1 N along base y
   torques << 0, 0, 0, 0, 0.5, 0.2;  // sensor 1 none; sensor 2 (0, 0.5, 0.2)... column-wise below
   torques.col(0) << 0.1, 0, 0;      // sensor 1: 0.1 N m about its x (base y)
   torques.col(1) << 0, 0, 0.2;
@@ -59,8 +60,9 @@ TEST(WrenchFusion, HandBuiltExample) {
 }
 
 TEST(WrenchFusion, RejectsMismatchedWeights) {
-  EXPECT_THROW(exoctl::WrenchFusion({Eigen::Vector2d(1, 1), Eigen::Vector3d(1, 1, 1), {true, true}}),
-               std::invalid_argument);
+  EXPECT_THROW(
+      exoctl::WrenchFusion({Eigen::Vector2d(1, 1), Eigen::Vector3d(1, 1, 1), {true, true}}),
+      std::invalid_argument);
 }
 
 // One axis, f = 2 constant, B = 1, D = 0.5, M = 0: Tustin of B/s + D/s^2 on a step sampled at
@@ -87,8 +89,9 @@ TEST(PidAdmittance, StepResponseByHand) {
 
 TEST(PidAdmittance, BoundsAndDeadband) {
   const double dt = 1e-3;
-  exoctl::ReferenceBounds bounds{Eigen::VectorXd::Constant(1, 0.5), Eigen::VectorXd::Constant(1, 0.1),
-                                 Eigen::VectorXd::Constant(1, -1.0), Eigen::VectorXd::Constant(1, 0.05)};
+  exoctl::ReferenceBounds bounds{
+      Eigen::VectorXd::Constant(1, 0.5), Eigen::VectorXd::Constant(1, 0.1),
+      Eigen::VectorXd::Constant(1, -1.0), Eigen::VectorXd::Constant(1, 0.05)};
   exoctl::PidAdmittance admittance({dt, Eigen::VectorXd::Constant(1, 1.0),
                                     Eigen::VectorXd::Constant(1, 1.0), Eigen::VectorXd::Zero(1), 20,
                                     bounds});
@@ -104,7 +107,8 @@ TEST(PidAdmittance, BoundsAndDeadband) {
   EXPECT_EQ(output.xdot_desired[0], 0.1);
   EXPECT_TRUE(output.at_bound);
   // ... and the reference stops at the workspace bound with the integrator held.
-  for (int k = 0; k < 2000; ++k) admittance.update(Eigen::VectorXd::Constant(1, 10.5), state, output);
+  for (int k = 0; k < 2000; ++k)
+    admittance.update(Eigen::VectorXd::Constant(1, 10.5), state, output);
   EXPECT_EQ(output.x_desired[0], 0.05);
   EXPECT_EQ(output.xdot_desired[0], 0.0);
   const double held = state.force_integral[0];
@@ -146,16 +150,19 @@ void expect_refused(const exoctl::PidAdmittanceParams& p, const std::string& mes
 }
 
 TEST(PidAdmittance, RejectsBadParamsNamingThem) {
-  expect_refused({1e-3, Eigen::VectorXd::Ones(6), Eigen::VectorXd::Ones(5), Eigen::VectorXd::Ones(6), 20, no_bounds(6)},
+  expect_refused({1e-3, Eigen::VectorXd::Ones(6), Eigen::VectorXd::Ones(5),
+                  Eigen::VectorXd::Ones(6), 20, no_bounds(6)},
                  "D must have 6 entries, got 5");
-  expect_refused({1e-3, Eigen::VectorXd::Ones(1), Eigen::VectorXd::Ones(1), Eigen::VectorXd::Ones(1), 600, no_bounds(1)},
+  expect_refused({1e-3, Eigen::VectorXd::Ones(1), Eigen::VectorXd::Ones(1),
+                  Eigen::VectorXd::Ones(1), 600, no_bounds(1)},
                  "derivative_cutoff_hz must be below the Nyquist frequency 500 Hz, got 600");
 }
 
 // Found by fuzzing (benchmarks/fuzz/regressions/impedance_filter): two samples of 1e308 N sum to
 // an infinite drive, which gave a NaN reference for good.
 TEST(ImpedanceFilter, AForceTooLargeToIntegrateIsAFault) {
-  exoctl::ImpedanceFilter filter({1e-3, Eigen::VectorXd::Constant(1, 1.0), Eigen::VectorXd::Constant(1, 20.0),
+  exoctl::ImpedanceFilter filter({1e-3, Eigen::VectorXd::Constant(1, 1.0),
+                                  Eigen::VectorXd::Constant(1, 20.0),
                                   Eigen::VectorXd::Constant(1, 100.0), no_bounds(1)});
   exoctl::ImpedanceFilterState state(1);
   exoctl::ReferenceOutput output(1);
@@ -313,7 +320,8 @@ TEST(SlidingMode, FirstStepByHand) {
   EXPECT_DOUBLE_EQ(output.S_vF, S_qF + 0.01 * dt);  // sgn(S_qF) = 1
   // qdot_r = Q (-alpha1 dq_err + S_p) + beta J_phi^T S_vF with S_p = dq + alpha1 dq_err:
   // Q dq, dq = (0.5, 0): J_phi dq = 0.3 -> Q dq = (0.5, 0) - 0.3 (0.6, 0.8) = (0.32, -0.24).
-  const Eigen::Vector2d qdot_r = Eigen::Vector2d(0.32, -0.24) + 0.8 * output.S_vF * Eigen::Vector2d(0.6, 0.8);
+  const Eigen::Vector2d qdot_r =
+      Eigen::Vector2d(0.32, -0.24) + 0.8 * output.S_vF * Eigen::Vector2d(0.6, 0.8);
   EXPECT_LT((output.qdot_r - qdot_r).norm(), 1e-14);
   // (9): S_r = Q S_vp - beta J_phi^T S_vF, S_vp = S_qp = 0 at t0; it leaves out J_phi dq = 0.3.
   const Eigen::Vector2d S_r = -0.8 * output.S_vF * Eigen::Vector2d(0.6, 0.8);
@@ -335,7 +343,7 @@ TEST(SlidingMode, EngageStartsFromTheGivenTorque) {
   in.dq << 0.5, 0.0;
   in.lambda = 2.5;
   in.lambda_desired = 2.5;
-  in.constraint_jacobian << 0.6, 0.8;  // |J_phi| = 1: the J_phi part of a torque is its force
+  in.constraint_jacobian << 0.6, 0.8;     // |J_phi| = 1: the J_phi part of a torque is its force
   const Eigen::Vector2d hold(4.0, -3.0);  // J.hold = 0: all of it along the surface
   NoMallocScope scope;
   smc.engage(hold, in.constraint_jacobian, 2.5, state);
@@ -375,7 +383,8 @@ TEST(SlidingMode, NonFiniteOrOutOfOrderTimeGivesZeroTorque) {
 }
 
 TEST(Baselines, JointPdGravityByHand) {
-  exoctl::JointPdGravity pd({Eigen::Vector2d(100, 50), Eigen::Vector2d(10, 5), Eigen::Vector2d(20, 3)});
+  exoctl::JointPdGravity pd(
+      {Eigen::Vector2d(100, 50), Eigen::Vector2d(10, 5), Eigen::Vector2d(20, 3)});
   exoctl::JointPdGravityInput in(2);
   exoctl::JointPdGravityOutput out(2);
   in.q << 0.1, 0.2;

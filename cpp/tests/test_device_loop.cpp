@@ -3,21 +3,20 @@
 // answer to the state it sent, a silence brings the runner's hold within the link tolerance and
 // the device's watchdog within its time, and neither side's cycle allocates.
 #include <gtest/gtest.h>
-
 #include <pthread.h>
 #include <sched.h>
 
 #include <algorithm>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
-#include <string>
 #include <atomic>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -34,7 +33,8 @@ constexpr double kPeriod = 1e-3;
 // Both loops run SCHED_FIFO where the process may (the test needs no privileges: elsewhere they
 // run as ordinary threads), so that the machine's other work does not delay them.
 constexpr int kPriority = 80;
-const std::vector<int> kActuated{0, 1, 2, 3};  // 5 joints, 4 actuators, 1 sensor: the L-Exos's shape
+const std::vector<int> kActuated{0, 1, 2,
+                                 3};  // 5 joints, 4 actuators, 1 sensor: the L-Exos's shape
 
 Description l_exos() { return describe("l-exos", 5, 4, 1, 1000000); }
 
@@ -65,8 +65,9 @@ class EchoController : public Controller {
 
 struct DeviceScript {
   int count_from = -1, count_to = -1;  // the periods the malloc counter covers
-  double first_state_late = 0;         // s the first state goes out after its time (the others keep theirs)
-  int stall_after = -1;                // the period after which the device stalls for stall_s
+  double first_state_late =
+      0;                 // s the first state goes out after its time (the others keep theirs)
+  int stall_after = -1;  // the period after which the device stalls for stall_s
   double stall_s = 0;
 };
 
@@ -77,7 +78,10 @@ struct DeviceScript {
 class Device {
  public:
   Device(EndpointParams params, std::size_t periods)
-      : endpoint_(socket_, std::move(params)), applied_(periods), commands_(periods), late_(periods) {}
+      : endpoint_(socket_, std::move(params)),
+        applied_(periods),
+        commands_(periods),
+        late_(periods) {}
   std::uint16_t port() const { return socket_.port(); }
   DeviceEndpoint& endpoint() { return endpoint_; }
   const std::vector<Eigen::VectorXd>& applied() const { return applied_; }
@@ -88,17 +92,20 @@ class Device {
       const int count_from = script.count_from, count_to = script.count_to;
       sched_param realtime{};
       realtime.sched_priority = kPriority;
-      ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &realtime);  // as the runner, where permitted
+      ::pthread_setschedparam(::pthread_self(), SCHED_FIFO,
+                              &realtime);  // as the runner, where permitted
       if (!endpoint_.accept(stop_)) return;
       Measurement m(5, 1, 4);
       m.force(2, 0) = 1.0;
       const timespec start = monotonic_now();
       endpoint_.reset(m);
       if (script.first_state_late > 0) {
-        sleep_until(add_ns(monotonic_now(), std::llround((kPeriod + script.first_state_late) * 1e9)));
+        sleep_until(
+            add_ns(monotonic_now(), std::llround((kPeriod + script.first_state_late) * 1e9)));
       }
       Eigen::VectorXd tau = Eigen::VectorXd::Zero(4);
-      for (std::size_t k = 0; k < applied_.size(); ++k) applied_[k] = Eigen::VectorXd::Zero(4);  // preallocated
+      for (std::size_t k = 0; k < applied_.size(); ++k)
+        applied_[k] = Eigen::VectorXd::Zero(4);  // preallocated
       std::optional<exoctl::testing::NoMallocScope> scope;
       for (std::size_t k = 0; k < applied_.size(); ++k) {
         if (static_cast<int>(k) == count_from) scope.emplace();
@@ -110,8 +117,10 @@ class Device {
         endpoint_.compute(m, tau);
         applied_[k] = tau;
         commands_[k] = endpoint_.counters().commands;
-        late_[k] = static_cast<double>(ns_between(start, monotonic_now())) * 1e-9 - static_cast<double>(k + 1) * kPeriod;
-        if (static_cast<int>(k) == script.stall_after) sleep_until(add_ns(monotonic_now(), std::llround(script.stall_s * 1e9)));
+        late_[k] = static_cast<double>(ns_between(start, monotonic_now())) * 1e-9 -
+                   static_cast<double>(k + 1) * kPeriod;
+        if (static_cast<int>(k) == script.stall_after)
+          sleep_until(add_ns(monotonic_now(), std::llround(script.stall_s * 1e9)));
       }
     });
   }
@@ -178,7 +187,8 @@ RunnerParams runner_params() {
 // The controller's side: a runner connected to the device at `port` (the handshake in the
 // constructor) driving EchoController.
 struct ControllerSide {
-  explicit ControllerSide(std::uint16_t port, RunnerParams params = runner_params(), Description expected = l_exos())
+  explicit ControllerSide(std::uint16_t port, RunnerParams params = runner_params(),
+                          Description expected = l_exos())
       : runner("127.0.0.1", port, expected, kActuated, {"handle_sensor"}, std::move(params)) {}
   RunnerResult run(std::size_t cycles) {
     std::atomic<bool> stop{false};
@@ -228,7 +238,8 @@ int periods_in_time(const Device& device, std::size_t& first) {
     const Eigen::VectorXd& tau = device.applied()[k];
     int age = -1;
     for (int j = 0; j < 20 && j <= static_cast<int>(k); ++j) {
-      const double answer = 10.0 * 0.001 * static_cast<double>(k - static_cast<std::size_t>(j)) + 1.0;
+      const double answer =
+          10.0 * 0.001 * static_cast<double>(k - static_cast<std::size_t>(j)) + 1.0;
       if ((tau.array() - answer).abs().maxCoeff() < 1e-12) {
         age = j;
         break;
@@ -262,7 +273,8 @@ TEST(DeviceLoop, EveryAppliedTorqueAnswersTheStateOfItsPeriodAndNeitherCycleAllo
   // The runner takes the states from its first cycle on (none lost on the loopback; its first
   // cycle may read a few and use the newest), each once, and the device stops after its periods:
   // the last few may come after the runner's last cycle.
-  const auto first_state = static_cast<std::size_t>(side.runner.log()(0, side.columns()["link/state_sequence"]));
+  const auto first_state =
+      static_cast<std::size_t>(side.runner.log()(0, side.columns()["link/state_sequence"]));
   EXPECT_LT(first_state, 50u);
   EXPECT_LE(link.received, periods);
   EXPECT_GE(link.received + 5, periods - first_state);
@@ -306,8 +318,10 @@ TEST(DeviceLoop, AStallOfTheWholeMachineIsNotALostLink) {
   side.controller.stall_s = 0.015 - 0.5 * kPeriod;
   const RunnerResult result = side.run(periods);
   device.join();
-  if (const double stall = largest_stall(side.runner, side.controller, device); stall > 0.015 + 5e-3) {
-    GTEST_SKIP() << "the machine stalled a loop for " << stall * 1e3 << " ms, the test's own 15 ms included";
+  if (const double stall = largest_stall(side.runner, side.controller, device);
+      stall > 0.015 + 5e-3) {
+    GTEST_SKIP() << "the machine stalled a loop for " << stall * 1e3
+                 << " ms, the test's own 15 ms included";
   }
   EXPECT_FALSE(result.link_lost);
   EXPECT_EQ(side.runner.link().lost, 0u);
@@ -337,7 +351,8 @@ TEST(DeviceLoop, ALateRunnerFacingASilentDeviceKeepsItsPeriod) {
   const RunnerResult result = side.run(periods);
   device.join();
   if (device.pacing_late_max() > 1e-3) {
-    GTEST_SKIP() << "the machine stalled the device for " << device.pacing_late_max() * 1e3 << " ms";
+    GTEST_SKIP() << "the machine stalled the device for " << device.pacing_late_max() * 1e3
+                 << " ms";
   }
   EXPECT_FALSE(result.link_lost);
   std::map<std::string, int> column = side.columns();
@@ -358,9 +373,9 @@ TEST(DeviceLoop, TheLinkToleranceIsTheWholeCyclesOfItsTime) {
   RunnerParams p;
   p.period = 3e-4;
   EXPECT_EQ(link_tolerance_cycles(p), 33);  // the default 10 ms
-  p.link_tolerance = 33 * 3e-4;              // just 33 periods (9.9 ms): 33, not 32 by rounding
+  p.link_tolerance = 33 * 3e-4;             // just 33 periods (9.9 ms): 33, not 32 by rounding
   EXPECT_EQ(link_tolerance_cycles(p), 33);
-  p.link_tolerance = 33 * 3e-4 - 1e-6;       // just under
+  p.link_tolerance = 33 * 3e-4 - 1e-6;  // just under
   EXPECT_EQ(link_tolerance_cycles(p), 32);
   p.period = 1e-3;
   p.link_tolerance = 0.01;
@@ -376,8 +391,9 @@ TEST(DeviceLoop, AMismatchedControllerIsRefusedWithTheFirstDifferingField) {
     ControllerSide(device.port(), runner_params(), wrong).run(10);
     FAIL() << "no refusal";
   } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), "the device at 127.0.0.1:" + std::to_string(device.port()) +
-                                         " refused: the device's control period is 1000000 ns, the scenario's 300000 ns");
+    EXPECT_EQ(std::string(e.what()),
+              "the device at 127.0.0.1:" + std::to_string(device.port()) +
+                  " refused: the device's control period is 1000000 ns, the scenario's 300000 ns");
   }
 }
 
@@ -389,8 +405,8 @@ TEST(DeviceLoop, NoDeviceIsOneLineAfterTheHandshakeTimeout) {
     ControllerSide(nobody.port(), p).run(10);
     FAIL() << "no timeout";
   } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), "no device answered at udp://127.0.0.1:" + std::to_string(nobody.port()) +
-                                         " within 0.2 s");
+    EXPECT_EQ(std::string(e.what()), "no device answered at udp://127.0.0.1:" +
+                                         std::to_string(nobody.port()) + " within 0.2 s");
   }
 }
 
@@ -408,7 +424,8 @@ TEST(DeviceLoop, ASilenceLosesTheLinkWithinItsToleranceAndTheDeviceWatchdogHolds
   // A device that fell behind its schedule runs its silent periods faster than their time: by
   // more than a few ms, the silence would not be the one scripted.
   if (device.pacing_late_max() > 5e-3) {
-    GTEST_SKIP() << "the machine stalled the device for " << device.pacing_late_max() * 1e3 << " ms";
+    GTEST_SKIP() << "the machine stalled the device for " << device.pacing_late_max() * 1e3
+                 << " ms";
   }
   ASSERT_TRUE(result.link_lost);
   // The silence starts with state 99 (device time 0.1 s): the runner's cycles from the one that
@@ -416,7 +433,9 @@ TEST(DeviceLoop, ASilenceLosesTheLinkWithinItsToleranceAndTheDeviceWatchdogHolds
   // and asks for the hold.
   std::map<std::string, int> column = side.columns();
   const auto& log = side.runner.log();
-  auto events = [&](Eigen::Index row) { return static_cast<std::uint32_t>(log(row, column["link/events"])); };
+  auto events = [&](Eigen::Index row) {
+    return static_cast<std::uint32_t>(log(row, column["link/events"]));
+  };
   Eigen::Index lost = 0;
   while (lost < log.rows() && !(events(lost) & kLinkDown)) ++lost;
   ASSERT_LT(lost, log.rows());
@@ -425,11 +444,13 @@ TEST(DeviceLoop, ASilenceLosesTheLinkWithinItsToleranceAndTheDeviceWatchdogHolds
   // The cycle accounting below is exact: a stall of the runner of more than half a period around
   // the silence's start shifts it.
   if (largest_stall(side.runner, side.controller, device, lost - 12, lost + 1) > 0.5 * kPeriod) {
-    GTEST_SKIP() << "the machine stalled a loop for " << largest_stall(side.runner, side.controller, device) * 1e3 << " ms";
+    GTEST_SKIP() << "the machine stalled a loop for "
+                 << largest_stall(side.runner, side.controller, device) * 1e3 << " ms";
   }
   EXPECT_EQ(log(lost - 11, column["link/state_sequence"]), 98.0);
   EXPECT_FALSE(events(lost - 11) & kLinkSilent);
-  for (Eigen::Index row = lost - 10; row <= lost; ++row) EXPECT_TRUE(events(row) & kLinkSilent) << row;
+  for (Eigen::Index row = lost - 10; row <= lost; ++row)
+    EXPECT_TRUE(events(row) & kLinkSilent) << row;
   EXPECT_TRUE(events(lost) & kLinkDown);
   EXPECT_FALSE(events(lost - 1) & kLinkDown);
   EXPECT_EQ(log(lost, column["link/hold"]), 1.0);
@@ -447,7 +468,8 @@ TEST(DeviceLoop, ASilenceLosesTheLinkWithinItsToleranceAndTheDeviceWatchdogHolds
   while (last > 0 && commands[last] == commands[last - 1]) --last;
   const double t = static_cast<double>(last + 1) * kPeriod;
   EXPECT_GE(t, 0.098);
-  const auto watchdog_period = static_cast<std::size_t>(std::lround(c.watchdog_since / kPeriod)) - 1;
+  const auto watchdog_period =
+      static_cast<std::size_t>(std::lround(c.watchdog_since / kPeriod)) - 1;
   EXPECT_GT(c.watchdog_since, t + 0.02 - device.late()[watchdog_period]);
   EXPECT_LE(c.watchdog_since, t + 0.02 + kPeriod + device.late()[last]);
   // After the silence the commands return, in mode hold: the device damps, -2 dq (dq = 0 here).
@@ -471,7 +493,8 @@ std::vector<std::string> idle_threads() {
     if (field != std::to_string(SCHED_IDLE)) continue;  // field 41: the policy
     std::ifstream status(task.path() / "status");
     for (std::string entry; std::getline(status, entry);) {
-      if (entry.rfind("Cpus_allowed_list:", 0) == 0) found.push_back(entry.substr(entry.find_first_not_of(" \t", 18)));
+      if (entry.rfind("Cpus_allowed_list:", 0) == 0)
+        found.push_back(entry.substr(entry.find_first_not_of(" \t", 18)));
     }
   }
   return found;

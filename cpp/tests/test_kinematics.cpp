@@ -1,5 +1,3 @@
-#include "exoctl/kinematics.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -7,6 +5,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "exoctl/kinematics.hpp"
 #include "mjcf_model.hpp"
 #include "no_malloc.hpp"
 

@@ -57,10 +57,11 @@ TEST(LevantDifferentiator, PolynomialOfDegreeNStaysWithinTheSamplingAccuracy) {
     for (int k = 1; k <= 6667; ++k) {
       Eigen::VectorXd f(1);
       f << polynomial_derivative(c, 0, (k - 1) * dt);  // the reading at the state's time
-      d.update(f, state);                               // -> the state at k dt
+      d.update(f, state);                              // -> the state at k dt
       for (int i = 0; i <= n; ++i) {
         const double bound = kMu * d.params().lipschitz * std::pow(dt, n + 1 - i);
-        worst = std::max(worst, std::abs(state.z(0, i) - polynomial_derivative(c, i, k * dt)) / bound);
+        worst =
+            std::max(worst, std::abs(state.z(0, i) - polynomial_derivative(c, i, k * dt)) / bound);
       }
     }
     EXPECT_LT(worst, 1.0) << "order " << n;
@@ -83,7 +84,9 @@ double sinusoid_error(int n, int i, double dt, double t_from, double t_to, doubl
     d.update(f, state);  // the reading at k dt -> the estimate at t = (k + 1) dt
     const double t = (k + 1) * dt;
     // i-th derivative of a sin(w t): a w^i sin(w t + i pi / 2)
-    if (t >= t_from) worst = std::max(worst, std::abs(state.z(0, i) - a * std::pow(w, i) * std::sin(w * t + i * M_PI / 2)));
+    if (t >= t_from)
+      worst = std::max(
+          worst, std::abs(state.z(0, i) - a * std::pow(w, i) * std::sin(w * t + i * M_PI / 2)));
   }
   return worst;
 }
@@ -105,7 +108,8 @@ TEST(LevantDifferentiator, HomogeneityScalesTheEstimatesExactly) {
   // same L gives z_i(k t) = k^(n+1-i) z_i(t). Powers of two keep this exact up to pow's rounding.
   const int n = 2;
   const double dt = 3e-4, k = 2, lipschitz = 300.0;
-  const LevantDifferentiator slow(1, params(n, lipschitz, dt)), fast(1, params(n, lipschitz, k * dt));
+  const LevantDifferentiator slow(1, params(n, lipschitz, dt)),
+      fast(1, params(n, lipschitz, k * dt));
   LevantDifferentiatorState a(slow), b(fast);
   Eigen::VectorXd f = Eigen::VectorXd::Zero(1), g = Eigen::VectorXd::Zero(1);
   slow.reset(f, a);
@@ -130,7 +134,8 @@ TEST(LevantDifferentiator, QuantizedReadingsStayWithinTheNoiseBound) {
   // Theorem 6 bounds the velocity error by mu_1 L^(1/3) eps^(2/3) (order 2), 0.0076 rad/s x mu_1
   // here; it holds with mu_1 = 3. The raw difference of the counts is off by up to eps / T =
   // 0.13 rad/s, more than five times that.
-  const double eps = 2 * M_PI / (8192 * 20.0), bound = 3 * std::cbrt(300.0) * std::pow(eps, 2.0 / 3.0);
+  const double eps = 2 * M_PI / (8192 * 20.0),
+               bound = 3 * std::cbrt(300.0) * std::pow(eps, 2.0 / 3.0);
   EXPECT_LT(sinusoid_error(2, 1, 3e-4, 1.0, 4.0, eps), bound);
   EXPECT_GT(eps / 3e-4, 5 * bound);
 }
@@ -146,10 +151,12 @@ TEST(LevantDifferentiator, LostReadingsArePredictedAndNonFiniteOnesSkipped) {
   const double dt = d.params().dt;
   d.predict(state);
   Eigen::VectorXd f(2);
-  f << std::numeric_limits<double>::quiet_NaN(), polynomial_derivative(c, 0, dt);  // at the state's time
+  f << std::numeric_limits<double>::quiet_NaN(),
+      polynomial_derivative(c, 0, dt);  // at the state's time
   d.update(f, state);
   for (int j = 0; j < 2; ++j)
-    for (int i = 0; i <= 2; ++i) EXPECT_NEAR(state.z(j, i), polynomial_derivative(c, i, 2 * dt), 1e-12);
+    for (int i = 0; i <= 2; ++i)
+      EXPECT_NEAR(state.z(j, i), polynomial_derivative(c, i, 2 * dt), 1e-12);
 }
 
 TEST(LevantDifferentiator, RejectsBadParams) {

@@ -92,7 +92,8 @@ TEST(Protocol, EveryFlippedBitIsCaught) {
   StatePacket got = make_state(kShape);
   for (std::size_t bit = 0; bit < 8 * bytes.size(); ++bit) {
     bytes[bit / 8] ^= static_cast<std::uint8_t>(1u << (bit % 8));
-    ASSERT_EQ(decode_state(bytes.data(), bytes.size(), kShape, got), DecodeError::bad_crc) << "bit " << bit;
+    ASSERT_EQ(decode_state(bytes.data(), bytes.size(), kShape, got), DecodeError::bad_crc)
+        << "bit " << bit;
     bytes[bit / 8] ^= static_cast<std::uint8_t>(1u << (bit % 8));
   }
   EXPECT_EQ(decode_state(bytes.data(), bytes.size(), kShape, got), DecodeError::none);
@@ -102,7 +103,8 @@ TEST(Protocol, HeaderChecksNameTheProblem) {
   StatePacket got = make_state(kShape);
   std::vector<std::uint8_t> bytes(state_bytes(kShape));
   encode_state(sample_state(), kShape, bytes.data());
-  EXPECT_EQ(decode_state(bytes.data(), 19, kShape, got), DecodeError::too_short);  // header + CRC is 20
+  EXPECT_EQ(decode_state(bytes.data(), 19, kShape, got),
+            DecodeError::too_short);  // header + CRC is 20
   EXPECT_EQ(decode_state(bytes.data(), bytes.size() - 1, kShape, got), DecodeError::bad_crc);
   // A well-formed packet of another shape or type (CRC valid).
   const Shape other{5, 4, 2};
@@ -117,7 +119,8 @@ TEST(Protocol, HeaderChecksNameTheProblem) {
   for (std::uint8_t version : {1, 3}) {
     bytes[4] = version;
     reseal(bytes);
-    EXPECT_EQ(decode_state(bytes.data(), bytes.size(), kShape, got), DecodeError::bad_version) << int{version};
+    EXPECT_EQ(decode_state(bytes.data(), bytes.size(), kShape, got), DecodeError::bad_version)
+        << int{version};
   }
   bytes[4] = 2;
   bytes[0] = 'X';
@@ -148,37 +151,45 @@ TEST(Protocol, ADescriptionMustHoldAOneLineNameAndTheReservedZero) {
   std::vector<std::uint8_t> bytes(description_bytes());
   Description got;
   std::uint32_t sequence = 5;
-  encode_description(PacketType::hello, 1, describe(std::string(31, 'x'), 5, 4, 1, 300000), bytes.data());
-  ASSERT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got), DecodeError::none);
+  encode_description(PacketType::hello, 1, describe(std::string(31, 'x'), 5, 4, 1, 300000),
+                     bytes.data());
+  ASSERT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got),
+            DecodeError::none);
   EXPECT_EQ(std::string(got.robot.data()), std::string(31, 'x'));
   const std::vector<std::uint8_t> valid = bytes;
   bytes[16 + 31] = 'x';  // 32 characters: no NUL left
   reseal(bytes);
   sequence = 5;
-  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got), DecodeError::bad_field);
+  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got),
+            DecodeError::bad_field);
   EXPECT_EQ(sequence, 5u);
   bytes = valid;
   bytes[16 + 3] = '\n';  // a second line in the name
   reseal(bytes);
-  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got), DecodeError::bad_field);
+  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got),
+            DecodeError::bad_field);
   bytes = valid;
   bytes[16 + 3] = 0x7f;  // DEL, the first byte past printable ASCII
   reseal(bytes);
-  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got), DecodeError::bad_field);
+  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got),
+            DecodeError::bad_field);
   bytes = valid;
   bytes[16 + 3] = 0x7e;  // '~', the last printable one
   reseal(bytes);
-  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got), DecodeError::none);
+  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got),
+            DecodeError::none);
   bytes = valid;
   bytes[55] = 1;  // the reserved u16 after the counts, offset 54
   reseal(bytes);
-  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got), DecodeError::bad_field);
+  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got),
+            DecodeError::bad_field);
 }
 
 TEST(Protocol, ARefusalMustBeOneLineOfTextPaddedWithNuls) {
   std::vector<std::uint8_t> bytes(refuse_bytes());
   char reason[kReasonBytes];
-  encode_refuse(2, std::string(kReasonBytes - 1, 'r').c_str(), bytes.data());  // the longest that fits
+  encode_refuse(2, std::string(kReasonBytes - 1, 'r').c_str(),
+                bytes.data());  // the longest that fits
   ASSERT_EQ(decode_refuse(bytes.data(), bytes.size(), reason), DecodeError::none);
   EXPECT_EQ(std::string(reason), std::string(kReasonBytes - 1, 'r'));
   bytes[16 + kReasonBytes - 1] = 'r';  // no NUL left
@@ -198,12 +209,16 @@ TEST(Protocol, HandshakeMismatchNamesTheFirstDifferingField) {
   encode_description(PacketType::welcome, 1, lexos, bytes.data());
   Description got;
   std::uint32_t sequence = 0;
-  ASSERT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::welcome, sequence, got), DecodeError::none);
+  ASSERT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::welcome, sequence, got),
+            DecodeError::none);
   EXPECT_EQ(sequence, 1u);
   EXPECT_EQ(mismatch(lexos, got), "");
-  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got), DecodeError::wrong_type);
-  EXPECT_EQ(mismatch(lexos, describe("exo-ul7", 5, 4, 1, 300000)), "the device is robot exo-ul7, the scenario's is l-exos");
-  EXPECT_EQ(mismatch(lexos, describe("l-exos", 5, 4, 2, 300000)), "the device has 2 force sensors, the scenario 1");
+  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got),
+            DecodeError::wrong_type);
+  EXPECT_EQ(mismatch(lexos, describe("exo-ul7", 5, 4, 1, 300000)),
+            "the device is robot exo-ul7, the scenario's is l-exos");
+  EXPECT_EQ(mismatch(lexos, describe("l-exos", 5, 4, 2, 300000)),
+            "the device has 2 force sensors, the scenario 1");
   EXPECT_EQ(mismatch(lexos, describe("l-exos", 5, 4, 1, 300001)),
             "the device's control period is 300001 ns, the scenario's 300000 ns");
   EXPECT_THROW(describe(std::string(32, 'x'), 5, 4, 1, 1), std::invalid_argument);

@@ -60,7 +60,8 @@ exoctl::SafetyParams params() {
 }
 
 struct Loop {
-  explicit Loop(exoctl::SafetyParams p = params()) : supervisor(std::move(p)), in(supervisor), state(supervisor), out(supervisor) {}
+  explicit Loop(exoctl::SafetyParams p = params())
+      : supervisor(std::move(p)), in(supervisor), state(supervisor), out(supervisor) {}
   // One cycle on time: new sample, new command.
   SafetyLevel cycle() { return cycle(true, true); }
   // One cycle on time, the sensor's sample or the command not renewed.
@@ -116,12 +117,16 @@ TEST(SafetySupervisor, ValidationNamesTheFieldAndNumbers) {
   const std::vector<std::pair<Change, std::string>> cases = {
       {[](auto& p) { p.joint_upper[1] = 2.5; },
        "the patient's range of motion[1] [-1, 2.5] rad must lie within the robot's [-2, 2] rad"},
-      {[](auto& p) { p.hold_damping = Eigen::Vector3d::Ones(); }, "hold_damping must have 2 entries, got 3"},
+      {[](auto& p) { p.hold_damping = Eigen::Vector3d::Ones(); },
+       "hold_damping must have 2 entries, got 3"},
       {[](auto& p) { p.yield_gain = -1; }, "yield_gain must be finite and >= 0, got -1"},
-      {[](auto& p) { p.rom_stiffness = Eigen::Vector3d::Ones(); }, "rom_stiffness must have 2 entries, got 3"},
+      {[](auto& p) { p.rom_stiffness = Eigen::Vector3d::Ones(); },
+       "rom_stiffness must have 2 entries, got 3"},
       {[](auto& p) { p.brake_zone = -1; }, "brake_zone must be >= 0, got -1"},
-      {[](auto& p) { p.brake_damping = Eigen::Vector2d(1, -1); }, "brake_damping[1] must be >= 0, got -1"},
-      {[](auto& p) { p.brake_damping = Eigen::Vector3d::Ones(); }, "brake_damping must have 2 entries, got 3"},
+      {[](auto& p) { p.brake_damping = Eigen::Vector2d(1, -1); },
+       "brake_damping[1] must be >= 0, got -1"},
+      {[](auto& p) { p.brake_damping = Eigen::Vector3d::Ones(); },
+       "brake_damping must have 2 entries, got 3"},
       {[](auto& p) { p.force_limit[0] = 0; }, "force_limit[0] must be > 0, got 0"},
   };
   for (const auto& [change, message] : cases) {
@@ -531,7 +536,8 @@ TEST(SafetySupervisor, BrakeFailureEscalatesToEmergencyStop) {
   Loop l;
   l.in.dq << above(2), 0, 0;
   EXPECT_EQ(l.cycle(), SafetyLevel::safe_stop);
-  for (int k = 1; k <= 8; ++k) ASSERT_EQ(l.cycle(), SafetyLevel::safe_stop) << k;  // brake_time = 8 cycles
+  for (int k = 1; k <= 8; ++k)
+    ASSERT_EQ(l.cycle(), SafetyLevel::safe_stop) << k;  // brake_time = 8 cycles
   EXPECT_EQ(l.cycle(), SafetyLevel::emergency_stop);
   EXPECT_TRUE(l.active(FaultKind::brake_failure));
   EXPECT_EQ(l.out.tau, Eigen::Vector2d::Zero());
@@ -595,9 +601,10 @@ TEST(SafetySupervisor, AJointMovingAgainstThePatientsPushIsABrakeFailure) {
 }
 
 // Only a stop the patient's push began, and only while the force data is trusted, reads the cuff
-// torque: a stop that did not yield, and one after a saturated sensor reading, keep the plain check.
+// torque: a stop that did not yield, and one after a saturated sensor reading, keep the plain
+// check.
 TEST(SafetySupervisor, OnlyAStopThatYieldedWithTrustedForcesReadsWhoDrives) {
-  Loop plain;  // yield_gain 0: the interaction-force trip holds without yielding
+  Loop plain;               // yield_gain 0: the interaction-force trip holds without yielding
   set_yield_inputs(plain);  // 3.5 N m the way joint 0 moves
   plain.in.dq[0] = above(2);
   EXPECT_EQ(plain.cycle(), SafetyLevel::safe_stop);
@@ -688,8 +695,8 @@ TEST(SafetySupervisor, FaultRecordsKeepTheFirstAndTheNewest) {
   l.in.has_reference = true;
   // Separate workspace excursions (rising edges) at z = 2 + k, each reset; the records kept after
   // each, by their values.
-  const std::vector<std::vector<double>> kept{
-      {2}, {2, 3}, {2, 3, 4}, {2, 3, 4, 5}, {2, 3, 5, 6}, {2, 3, 6, 7}, {2, 3, 7, 8}};
+  const std::vector<std::vector<double>> kept{{2},          {2, 3},       {2, 3, 4},   {2, 3, 4, 5},
+                                              {2, 3, 5, 6}, {2, 3, 6, 7}, {2, 3, 7, 8}};
   for (int k = 0; k < 7; ++k) {
     l.in.x_reference << 0, 0, 2 + k;
     l.cycle();
@@ -701,7 +708,8 @@ TEST(SafetySupervisor, FaultRecordsKeepTheFirstAndTheNewest) {
     for (std::size_t i = 0; i < l.state.faults(); ++i) {
       const double value = kept[static_cast<std::size_t>(k)][i];
       EXPECT_EQ(l.state.fault(i).value, value) << k << " " << i;
-      EXPECT_EQ(l.state.fault(i).cycle, static_cast<std::uint64_t>(1 + 2 * (value - 2))) << k << " " << i;
+      EXPECT_EQ(l.state.fault(i).cycle, static_cast<std::uint64_t>(1 + 2 * (value - 2)))
+          << k << " " << i;
       EXPECT_EQ(l.state.fault(i).kind, FaultKind::workspace);
       EXPECT_EQ(l.state.fault(i).action, SafetyLevel::safe_stop);
     }
@@ -718,14 +726,14 @@ TEST(SafetySupervisor, UpdateAndResetDoNotAllocate) {
   set_yield_inputs(y);
   y.in.q << 0.75, -0.875, 0;  // inside the braking zones
   NoMallocScope scope;
-  for (int k = 0; k < 20; ++k) l.cycle();           // running -> degraded -> safe stop
+  for (int k = 0; k < 20; ++k) l.cycle();  // running -> degraded -> safe stop
   l.in.force(0, 0) = kNaN;
   l.cycle();
-  l.in.q[0] = kNaN;                                 // -> emergency stop
+  l.in.q[0] = kNaN;  // -> emergency stop
   l.cycle();
   l.supervisor.reset(l.state);
-  for (int k = 0; k < 70; ++k) l.cycle();           // the ring wraps
-  for (int k = 0; k < 5; ++k) y.cycle();            // the yielding safe stop
+  for (int k = 0; k < 70; ++k) l.cycle();  // the ring wraps
+  for (int k = 0; k < 5; ++k) y.cycle();   // the yielding safe stop
   EXPECT_EQ(scope.allocations(), 0u);
   EXPECT_TRUE(y.out.yielding);
   EXPECT_EQ(l.out.level, SafetyLevel::emergency_stop);
@@ -740,7 +748,8 @@ TEST(SafetySupervisor, ShortFuzzKeepsEveryGuaranteeAndReachesEveryLevel) {
   const exoctl::SafetySupervisor supervisor(p);
   const auto report = exoctl::fuzz::fuzz_supervisor(supervisor, 100000, 7);
   EXPECT_EQ(report.inputs, 100000u);
-  for (const exoctl::fuzz::Guarantee& g : exoctl::fuzz::kGuarantees) EXPECT_EQ(report.*g.violations, 0u) << g.name;
+  for (const exoctl::fuzz::Guarantee& g : exoctl::fuzz::kGuarantees)
+    EXPECT_EQ(report.*g.violations, 0u) << g.name;
   EXPECT_EQ(std::size(exoctl::fuzz::kGuarantees), 6u);  // every counter of FuzzReport's list
   EXPECT_LE(report.max_torque_ratio, 1.0);
   for (int level = 0; level < 3; ++level) EXPECT_GE(report.per_level[level], 25000u) << level;

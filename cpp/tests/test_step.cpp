@@ -3,12 +3,11 @@
 // controller on the L-Exos.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <optional>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
-
-#include <array>
-#include <optional>
 #include <stdexcept>
 
 #include "exoctl/controllers.hpp"
@@ -29,7 +28,8 @@ const std::string kExoUl7 = std::string(EXOCTL_MODELS_DIR) + "/exo-ul7.xml";
 void expect_refused(exoctl::LogLayout& layout, const std::string& name, int width, bool writer,
                     const std::string& message) {
   try {
-    layout.add(name, width, "", "", writer ? exoctl::LogLayout::Writer([](double*) {}) : exoctl::LogLayout::Writer());
+    layout.add(name, width, "", "",
+               writer ? exoctl::LogLayout::Writer([](double*) {}) : exoctl::LogLayout::Writer());
     FAIL() << "accepted " << name;
   } catch (const std::invalid_argument& e) {
     EXPECT_EQ(std::string(e.what()), message);
@@ -141,8 +141,10 @@ TEST(SupervisedStep, SupervisorInputsComeFromTheRobotsModel) {
 
   pinocchio::Data data(model);
   const Eigen::VectorXd g = pinocchio::computeGeneralizedGravity(model, data, exoctl::as_ref(m.q));
-  Eigen::Matrix<double, 6, Eigen::Dynamic> J = Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nv);
-  pinocchio::computeFrameJacobian(model, data, m.q, model.getFrameId("handle_sensor"), pinocchio::LOCAL, J);
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J =
+      Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nv);
+  pinocchio::computeFrameJacobian(model, data, m.q, model.getFrameId("handle_sensor"),
+                                  pinocchio::LOCAL, J);
   Eigen::Matrix<double, 6, 1> wrench;
   wrench << m.force.col(0), Eigen::Vector3d::Zero();
   const Eigen::VectorXd expected = (g + 0.5 * J.transpose() * wrench).head(4);
@@ -154,12 +156,13 @@ TEST(SupervisedStep, SupervisorInputsComeFromTheRobotsModel) {
 TEST(SupervisedStep, SeedThreeCycleDoesNotAllocate) {
   pinocchio::Model model = exoctl::load_mjcf_model(kLExos);
   const exoctl::SlidingModeParams gains = exoctl::testing::lexos_gains(4);
-  exoctl::SlidingModeController::Reference reference{Eigen::MatrixXd::Constant(4, 20, 0.3),
-                                                     Eigen::MatrixXd::Zero(4, 20), Eigen::VectorXd::Constant(20, 5),
-                                                     Eigen::VectorXd()};
+  exoctl::SlidingModeController::Reference reference{
+      Eigen::MatrixXd::Constant(4, 20, 0.3), Eigen::MatrixXd::Zero(4, 20),
+      Eigen::VectorXd::Constant(20, 5), Eigen::VectorXd()};
   exoctl::SlidingModeController controller(
-      exoctl::SlidingModeForcePosition(4, gains), exoctl::Kinematics(model, {{"end_effector"}, {"handle_sensor"}}),
-      {0, 1, 2, 3}, 0, exoctl::PlaneConstraint{Eigen::Vector3d::UnitZ(), 0.0}, reference,
+      exoctl::SlidingModeForcePosition(4, gains),
+      exoctl::Kinematics(model, {{"end_effector"}, {"handle_sensor"}}), {0, 1, 2, 3}, 0,
+      exoctl::PlaneConstraint{Eigen::Vector3d::UnitZ(), 0.0}, reference,
       exoctl::VelocityObserver(model, exoctl::VelocityObserverParams{3e-4, 10.0, "handle_sensor"}));
   exoctl::SupervisedStep step(5, {0, 1, 2, 3});
   exoctl::SafetyParams safety = lexos_safety();
@@ -194,15 +197,18 @@ TEST(SlidingModeController, StartIsPositionOnlyThenEngagesFromTheMeasuredTorque)
   m.dq.setZero();
   const Eigen::Vector4d q_task = m.q.head<4>();
   exoctl::SlidingModeController::Reference reference{
-      q_task.replicate(1, 5), Eigen::MatrixXd::Zero(4, 5), Eigen::VectorXd::Constant(5, lambda_d), Eigen::VectorXd()};
-  // Three start steps regulating 0.01 rad away from the task's start; the mean of the last two counts.
-  const exoctl::SlidingModeController::Start start{exoctl::SlidingModeForcePosition(4, start_gains),
-                                                   (q_task + Eigen::Vector4d::Constant(0.01)).replicate(1, 3),
-                                                   Eigen::MatrixXd::Zero(4, 3), 2};
+      q_task.replicate(1, 5), Eigen::MatrixXd::Zero(4, 5), Eigen::VectorXd::Constant(5, lambda_d),
+      Eigen::VectorXd()};
+  // Three start steps regulating 0.01 rad away from the task's start; the mean of the last two
+  // counts.
+  const exoctl::SlidingModeController::Start start{
+      exoctl::SlidingModeForcePosition(4, start_gains),
+      (q_task + Eigen::Vector4d::Constant(0.01)).replicate(1, 3), Eigen::MatrixXd::Zero(4, 3), 2};
   auto make = [&](std::optional<exoctl::SlidingModeController::Start> with) {
     return exoctl::SlidingModeController(
-        exoctl::SlidingModeForcePosition(4, gains), exoctl::Kinematics(model, {{"end_effector"}, {"handle_sensor"}}),
-        {0, 1, 2, 3}, 0, exoctl::PlaneConstraint{Eigen::Vector3d::UnitZ(), 0.0}, reference, std::nullopt,
+        exoctl::SlidingModeForcePosition(4, gains),
+        exoctl::Kinematics(model, {{"end_effector"}, {"handle_sensor"}}), {0, 1, 2, 3}, 0,
+        exoctl::PlaneConstraint{Eigen::Vector3d::UnitZ(), 0.0}, reference, std::nullopt,
         std::nullopt, std::move(with));
   };
   exoctl::SlidingModeController controller = make(start);
@@ -211,12 +217,14 @@ TEST(SlidingModeController, StartIsPositionOnlyThenEngagesFromTheMeasuredTorque)
   // integrals stay 0 at its t0 and its first command is the engaged hold exactly.
   pinocchio::Data data(model);
   pinocchio::framesForwardKinematics(model, data, m.q);
-  m.force.col(0) = data.oMf[model.getFrameId("handle_sensor")].rotation().transpose() * Eigen::Vector3d(0, 0, lambda_d);
+  m.force.col(0) = data.oMf[model.getFrameId("handle_sensor")].rotation().transpose() *
+                   Eigen::Vector3d(0, 0, lambda_d);
   exoctl::Measurement no_force = m;
   no_force.force.setZero();
   controller.reset(m);
   same_without_force.reset(no_force);
-  const std::array<Eigen::Vector4d, 3> applied = {Eigen::Vector4d(9, 9, 9, 9), Eigen::Vector4d(-4.0, 11.0, -2.0, 0.5),
+  const std::array<Eigen::Vector4d, 3> applied = {Eigen::Vector4d(9, 9, 9, 9),
+                                                  Eigen::Vector4d(-4.0, 11.0, -2.0, 0.5),
                                                   Eigen::Vector4d(-6.0, 12.0, -1.0, 0.1)};
   // The same law alone, fed the start's reference: what the start must command.
   const exoctl::SlidingModeForcePosition start_law(4, start_gains);
@@ -249,11 +257,14 @@ TEST(SlidingModeController, StartIsPositionOnlyThenEngagesFromTheMeasuredTorque)
     start_law.update(start_input, start_state, start_output);
     // Position-only, on the start's reference: the force reading changes nothing.
     EXPECT_EQ(tau_start[k], tau_start_without_force[k]) << k;
-    EXPECT_LT((tau_start[k] - start_output.tau).norm(), 1e-12) << k << ": " << tau_start[k].transpose();
+    EXPECT_LT((tau_start[k] - start_output.tau).norm(), 1e-12)
+        << k << ": " << tau_start[k].transpose();
   }
   EXPECT_GT(tau_start[2].norm(), 0.1);  // the 0.01 rad error acts once S_dp has decayed a little
-  Eigen::Matrix<double, 6, Eigen::Dynamic> J = Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nv);
-  pinocchio::computeFrameJacobian(model, data, m.q, model.getFrameId("end_effector"), pinocchio::LOCAL_WORLD_ALIGNED, J);
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J =
+      Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nv);
+  pinocchio::computeFrameJacobian(model, data, m.q, model.getFrameId("end_effector"),
+                                  pinocchio::LOCAL_WORLD_ALIGNED, J);
   const Eigen::Vector4d j_phi = J.row(2).head<4>().transpose();
   const Eigen::Vector4d expected = (applied[1] + applied[2]) / 2 - j_phi * lambda_d;
   EXPECT_LT((tau - expected).norm(), 1e-3) << tau.transpose() << " / " << expected.transpose();
@@ -264,14 +275,18 @@ TEST(SlidingModeController, StartRejectsAForceControlledLawAndAGivenHold) {
   const exoctl::SlidingModeParams gains = exoctl::testing::lexos_gains(4);
   exoctl::SlidingModeParams start_gains = gains;
   start_gains.force_control = false;
-  auto make = [&](const exoctl::SlidingModeParams& start_law, Eigen::VectorXd hold, Eigen::Index average_steps) {
+  auto make = [&](const exoctl::SlidingModeParams& start_law, Eigen::VectorXd hold,
+                  Eigen::Index average_steps) {
     return exoctl::SlidingModeController(
-        exoctl::SlidingModeForcePosition(4, gains), exoctl::Kinematics(model, {{"end_effector"}, {"handle_sensor"}}),
-        {0, 1, 2, 3}, 0, exoctl::PlaneConstraint{},
-        {Eigen::MatrixXd::Zero(4, 2), Eigen::MatrixXd::Zero(4, 2), Eigen::VectorXd::Zero(2), std::move(hold)},
+        exoctl::SlidingModeForcePosition(4, gains),
+        exoctl::Kinematics(model, {{"end_effector"}, {"handle_sensor"}}), {0, 1, 2, 3}, 0,
+        exoctl::PlaneConstraint{},
+        {Eigen::MatrixXd::Zero(4, 2), Eigen::MatrixXd::Zero(4, 2), Eigen::VectorXd::Zero(2),
+         std::move(hold)},
         std::nullopt, std::nullopt,
         exoctl::SlidingModeController::Start{exoctl::SlidingModeForcePosition(4, start_law),
-                                             Eigen::MatrixXd::Zero(4, 3), Eigen::MatrixXd::Zero(4, 3), average_steps});
+                                             Eigen::MatrixXd::Zero(4, 3),
+                                             Eigen::MatrixXd::Zero(4, 3), average_steps});
   };
   EXPECT_NO_THROW(make(start_gains, Eigen::VectorXd(), 3));
   EXPECT_NO_THROW(make(start_gains, Eigen::VectorXd(), 1));
@@ -288,9 +303,9 @@ TEST(SlidingModeController, ARepeatedMeasurementLeavesTheVelocityEstimateAsItWas
   const pinocchio::Model model = exoctl::load_mjcf_model(kLExos);
   const double dt = 3e-4;
   auto make = [&] {
-    exoctl::SlidingModeController::Reference reference{Eigen::MatrixXd::Constant(4, 20, 0.3),
-                                                       Eigen::MatrixXd::Zero(4, 20), Eigen::VectorXd::Constant(20, 5),
-                                                       Eigen::VectorXd()};
+    exoctl::SlidingModeController::Reference reference{
+        Eigen::MatrixXd::Constant(4, 20, 0.3), Eigen::MatrixXd::Zero(4, 20),
+        Eigen::VectorXd::Constant(20, 5), Eigen::VectorXd()};
     return exoctl::SlidingModeController(
         exoctl::SlidingModeForcePosition(4, exoctl::testing::lexos_gains(4)),
         exoctl::Kinematics(model, {{"end_effector"}, {"handle_sensor"}}), {0, 1, 2, 3}, 0,
@@ -333,7 +348,8 @@ TEST(SlidingModeController, ARepeatedMeasurementLeavesTheVelocityEstimateAsItWas
 // Seed 000 through the same step (no supervisor here: the supervisor's part is the test above).
 TEST(SupervisedStep, SeedZeroCycleDoesNotAllocate) {
   const pinocchio::Model model = exoctl::load_mjcf_model(kExoUl7);
-  exoctl::PipelineController controller(exoctl::TaskSpacePipeline(model, exoctl::testing::exo_pipeline_params(true)));
+  exoctl::PipelineController controller(
+      exoctl::TaskSpacePipeline(model, exoctl::testing::exo_pipeline_params(true)));
   exoctl::SupervisedStep step(7, {0, 1, 2, 3, 4, 5, 6});
   exoctl::LogLayout layout;
   step.declare_channels(layout, controller);

@@ -73,8 +73,10 @@ class FakeDevice {
       }
       const Cycle& cycle = script_[command_.sequence];
       const bool split = !cycle.after_delay.empty();
-      if (split) for (const Datagram& d : cycle.datagrams) send(d);
-      if (cycle.delay_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(cycle.delay_ms));
+      if (split)
+        for (const Datagram& d : cycle.datagrams) send(d);
+      if (cycle.delay_ms > 0)
+        std::this_thread::sleep_for(std::chrono::milliseconds(cycle.delay_ms));
       for (const Datagram& d : split ? cycle.after_delay : cycle.datagrams) send(d);
       answered_.store(static_cast<int>(command_.sequence) + 1);
     }
@@ -122,7 +124,8 @@ struct ControllerLink {
   // Lockstep: returns once the device has answered `cycle` (or after 5 s).
   void wait_answered(std::uint32_t cycle) {
     const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-    while (device.answered() <= static_cast<int>(cycle) && std::chrono::steady_clock::now() < give_up) {
+    while (device.answered() <= static_cast<int>(cycle) &&
+           std::chrono::steady_clock::now() < give_up) {
       std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
   }
@@ -139,22 +142,36 @@ TEST(Udp, EachLinkFaultIsReportedInTheCycleItHappens) {
   using D = Datagram;
   // On time, the device's state of cycle k has sequence 100 + k.
   const std::vector<Cycle> script = {
-      {{{D::state, 100}}},                                         // 0 the first
-      {{{D::state, 101}}, 20},                                     // 1 waited for within the cycle
-      {{}},                                                        // 2 102 lost on the way: silent
-      {{{D::state, 103}}},                                         // 3 the gap: lost
-      {{{D::state, 104}, {D::state, 104}}},                        // 4 duplicated
-      {{{D::state, 105}, {D::state, 103}}},                        // 5 103 again, behind: reordered
-      {{{D::flipped_bit, 106}, {D::oversize, 106}, {D::wrong_type, 0}, {D::state, 106}}},  // 6 corrupt
-      {{}},                                                        // 7 107 delayed: silent
-      {{{D::state, 107}, {D::state, 108}}},                        // 8 107 after its cycle: late
-      {{}}, {{}},                                                  // 9, 10 silent, tolerated
-      {{}},                                                        // 11 the third: down
-      {{{D::state, 112}}},                                         // 12 back: 109..111 lost
+      {{{D::state, 100}}},                   // 0 the first
+      {{{D::state, 101}}, 20},               // 1 waited for within the cycle
+      {{}},                                  // 2 102 lost on the way: silent
+      {{{D::state, 103}}},                   // 3 the gap: lost
+      {{{D::state, 104}, {D::state, 104}}},  // 4 duplicated
+      {{{D::state, 105}, {D::state, 103}}},  // 5 103 again, behind: reordered
+      {{{D::flipped_bit, 106},
+        {D::oversize, 106},
+        {D::wrong_type, 0},
+        {D::state, 106}}},                   // 6 corrupt
+      {{}},                                  // 7 107 delayed: silent
+      {{{D::state, 107}, {D::state, 108}}},  // 8 107 after its cycle: late
+      {{}},
+      {{}},                 // 9, 10 silent, tolerated
+      {{}},                 // 11 the third: down
+      {{{D::state, 112}}},  // 12 back: 109..111 lost
   };
-  const std::vector<std::uint32_t> expected = {
-      0, 0, kLinkSilent, kLinkLost, kLinkDuplicated, kLinkReordered, kLinkCorrupt, kLinkSilent, kLinkLate,
-      kLinkSilent, kLinkSilent, kLinkSilent | kLinkDown, kLinkLost};
+  const std::vector<std::uint32_t> expected = {0,
+                                               0,
+                                               kLinkSilent,
+                                               kLinkLost,
+                                               kLinkDuplicated,
+                                               kLinkReordered,
+                                               kLinkCorrupt,
+                                               kLinkSilent,
+                                               kLinkLate,
+                                               kLinkSilent,
+                                               kLinkSilent,
+                                               kLinkSilent | kLinkDown,
+                                               kLinkLost};
   ASSERT_EQ(expected.size(), script.size());
 
   ControllerLink link(script, 2);
@@ -178,7 +195,8 @@ TEST(Udp, EachLinkFaultIsReportedInTheCycleItHappens) {
     allocations += scope.allocations();
   }
   link.device.stop();
-  for (std::size_t k = 0; k < script.size(); ++k) EXPECT_EQ(events[k], expected[k]) << "cycle " << k;
+  for (std::size_t k = 0; k < script.size(); ++k)
+    EXPECT_EQ(events[k], expected[k]) << "cycle " << k;
   EXPECT_EQ(allocations, 0u);
 
   const LinkCounters& c = monitor.counters();
@@ -199,14 +217,17 @@ TEST(Udp, EachLinkFaultIsReportedInTheCycleItHappens) {
 // (A cycle that stopped at the late one would read every later state a cycle behind.)
 TEST(Udp, ALateStateDoesNotEndTheWaitForTheCyclesOwn) {
   using D = Datagram;
-  ControllerLink link({{{{D::state, 100}}}, {{}}, {{{D::state, 101}}, 20, {{D::state, 102}}}, {{{D::state, 103}}}}, 5);
+  ControllerLink link(
+      {{{{D::state, 100}}}, {{}}, {{{D::state, 101}}, 20, {{D::state, 102}}}, {{{D::state, 103}}}},
+      5);
   link.device.start();
   std::vector<std::uint32_t> events, used;
   for (std::uint32_t k = 0; k < 4; ++k) {
     ASSERT_TRUE(link.send_command(k));
     if (k != 2) link.wait_answered(k);
     const bool silent_cycle = k == 1;
-    events.push_back(link.receiver.read_cycle(add_ns(monotonic_now(), silent_cycle ? 2'000'000 : 2'000'000'000)));
+    events.push_back(link.receiver.read_cycle(
+        add_ns(monotonic_now(), silent_cycle ? 2'000'000 : 2'000'000'000)));
     used.push_back(link.receiver.state().sequence);
   }
   link.device.stop();
@@ -236,7 +257,13 @@ TEST(Udp, ASilentCycleKeepsTheLastState) {
 // cycles would never catch up), and the cycle after them, with nothing, is silent.
 TEST(Udp, CyclesCatchingUpAfterALateWakeUpHaveTheirStatesInHand) {
   using D = Datagram;
-  ControllerLink link({{{{D::state, 0}}}, {{{D::state, 1}, {D::state, 2}, {D::state, 3}, {D::state, 4}}}, {{}}, {{}}, {{}}, {{}}}, 0);
+  ControllerLink link({{{{D::state, 0}}},
+                       {{{D::state, 1}, {D::state, 2}, {D::state, 3}, {D::state, 4}}},
+                       {{}},
+                       {{}},
+                       {{}},
+                       {{}}},
+                      0);
   link.device.start();
   std::vector<std::uint32_t> events, used;
   for (std::uint32_t k = 0; k < 6; ++k) {

@@ -2,13 +2,12 @@
 // a twentieth of the control period), and its error poles from the matrices of the recursion.
 #include <gtest/gtest.h>
 
-#include <pinocchio/algorithm/aba.hpp>
-#include <pinocchio/algorithm/frames.hpp>
-#include <pinocchio/algorithm/jacobian.hpp>
-
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
 
 #include "exoctl/kinematics.hpp"
 #include "exoctl/pinocchio_ref.hpp"
@@ -30,7 +29,9 @@ Eigen::VectorXd drive(double t) {
   return tau;
 }
 
-Eigen::Vector3d handle_force(double t) { return Eigen::Vector3d(1.0, -0.5, 2.0 + std::sin(2 * M_PI * 3 * t)); }
+Eigen::Vector3d handle_force(double t) {
+  return Eigen::Vector3d(1.0, -0.5, 2.0 + std::sin(2 * M_PI * 3 * t));
+}
 
 struct Truth {
   pinocchio::Model model;
@@ -39,13 +40,19 @@ struct Truth {
   Eigen::VectorXd unknown_acceleration;  // what the observer's model lacks, rad/s^2
 
   explicit Truth(const pinocchio::Model& m)
-      : model(m), data(m), frame(m.getFrameId("handle_sensor")), unknown_acceleration(Eigen::VectorXd::Zero(m.nv)) {}
+      : model(m),
+        data(m),
+        frame(m.getFrameId("handle_sensor")),
+        unknown_acceleration(Eigen::VectorXd::Zero(m.nv)) {}
 
   Eigen::VectorXd acceleration(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
-    Eigen::Matrix<double, 6, Eigen::Dynamic> J = Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nv);
+    Eigen::Matrix<double, 6, Eigen::Dynamic> J =
+        Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nv);
     pinocchio::computeFrameJacobian(model, data, q, frame, pinocchio::LOCAL, J);
-    const Eigen::VectorXd tau = drive(t) - model.damping.cwiseProduct(v) + J.topRows<3>().transpose() * handle_force(t);
-    return pinocchio::aba(model, data, exoctl::as_ref(q), exoctl::as_ref(v), exoctl::as_ref(tau)) + unknown_acceleration;
+    const Eigen::VectorXd tau =
+        drive(t) - model.damping.cwiseProduct(v) + J.topRows<3>().transpose() * handle_force(t);
+    return pinocchio::aba(model, data, exoctl::as_ref(q), exoctl::as_ref(v), exoctl::as_ref(tau)) +
+           unknown_acceleration;
   }
 
   // One control period of RK4 at dt / 20 (the torque held over it, as a device holds it).
@@ -79,7 +86,8 @@ Errors run(const exoctl::VelocityObserver& observer, Truth& truth, bool tell_for
     observer.correct(q, state);
     if (t > 0.5) {
       errors.observer = std::max(errors.observer, (state.v - v).cwiseAbs().maxCoeff());
-      errors.difference = std::max(errors.difference, ((q - q_previous) / kDt - v).cwiseAbs().maxCoeff());
+      errors.difference =
+          std::max(errors.difference, ((q - q_previous) / kDt - v).cwiseAbs().maxCoeff());
       errors.speed = std::max(errors.speed, v.cwiseAbs().maxCoeff());
     }
     observer.predict(drive(t), tell_force ? handle_force(t) : Eigen::Vector3d::Zero(), state);
@@ -114,7 +122,8 @@ TEST(VelocityObserver, FollowsTheModelledArmWithoutLag) {
   const auto model = exoctl::load_mjcf_model(kLExos);
   Truth truth(model);
   const Errors errors = run(make(10), truth, true);
-  std::printf("speed %g, observer %g, difference %g rad/s\n", errors.speed, errors.observer, errors.difference);
+  std::printf("speed %g, observer %g, difference %g rad/s\n", errors.speed, errors.observer,
+              errors.difference);
   // The backward difference lags by dt / 2 (a low-pass of it by more); the observer's residue
   // is its one-step prediction's error.
   EXPECT_GT(errors.speed, 1.0);
@@ -130,7 +139,8 @@ TEST(VelocityObserver, AConstantModelErrorLeavesNoVelocityBias) {
   Truth truth(exoctl::load_mjcf_model(kLExos));
   truth.unknown_acceleration << 3, -5, 2, 4, 0.5;  // d^ takes it up
   const Errors errors = run(make(10), truth, true);
-  std::printf("speed %g, observer %g, difference %g rad/s\n", errors.speed, errors.observer, errors.difference);
+  std::printf("speed %g, observer %g, difference %g rad/s\n", errors.speed, errors.observer,
+              errors.difference);
   EXPECT_LT(errors.observer, errors.difference / 10);
 }
 
@@ -160,7 +170,8 @@ TEST(VelocityObserver, RejectsBadParamsNamingThem) {
         try {
           make(1 / (2 * M_PI * kDt));
         } catch (const std::invalid_argument& e) {
-          EXPECT_STREQ(e.what(), "bandwidth_hz must be below 1 / (2 pi dt) = 530.516 Hz, got 530.516");
+          EXPECT_STREQ(e.what(),
+                       "bandwidth_hz must be below 1 / (2 pi dt) = 530.516 Hz, got 530.516");
           throw;
         }
       },

@@ -26,17 +26,37 @@ def build_pipeline(gravity_compensation: bool = False):
 
     robot = models.load("exo-ul7")
     params = make(
-        _core.TaskSpacePipelineParams, task_frame="end_effector", sensor_frames=SENSORS,
-        fusion=make(_core.WrenchFusionParams, force_weights=np.ones(3), torque_weights=np.ones(3),
-                    moment_arm=[True, True, False]),
+        _core.TaskSpacePipelineParams,
+        task_frame="end_effector",
+        sensor_frames=SENSORS,
+        fusion=make(
+            _core.WrenchFusionParams,
+            force_weights=np.ones(3),
+            torque_weights=np.ones(3),
+            moment_arm=[True, True, False],
+        ),
         reference=_core.ReferenceKind.pid_admittance,
-        admittance=make(_core.PidAdmittanceParams, dt=1e-3, B=np.full(6, 0.01), D=np.full(6, 0.002),
-                        M=np.full(6, 1e-4), derivative_cutoff_hz=20.0,
-                        bounds=make(_core.ReferenceBounds, velocity_limit=np.full(6, 0.5))),
-        controller=make(_core.TaskSpacePidParams, dt=1e-3, Kp=np.full(7, 400.0), Ki=np.full(7, 20.0),
-                        Kd=np.full(7, 15.0), torque_limit=robot.torque_limits,
-                        integral_limit=np.full(7, 5.0), gravity_compensation=gravity_compensation,
-                        augmentation=make(_core.AugmentedTaskSpaceParams, b=np.eye(7)[6])))
+        admittance=make(
+            _core.PidAdmittanceParams,
+            dt=1e-3,
+            B=np.full(6, 0.01),
+            D=np.full(6, 0.002),
+            M=np.full(6, 1e-4),
+            derivative_cutoff_hz=20.0,
+            bounds=make(_core.ReferenceBounds, velocity_limit=np.full(6, 0.5)),
+        ),
+        controller=make(
+            _core.TaskSpacePidParams,
+            dt=1e-3,
+            Kp=np.full(7, 400.0),
+            Ki=np.full(7, 20.0),
+            Kd=np.full(7, 15.0),
+            torque_limit=robot.torque_limits,
+            integral_limit=np.full(7, 5.0),
+            gravity_compensation=gravity_compensation,
+            augmentation=make(_core.AugmentedTaskSpaceParams, b=np.eye(7)[6]),
+        ),
+    )
     return robot, params, _core.TaskSpacePipeline(str(robot.mjcf_path), params)
 
 
@@ -46,11 +66,29 @@ def lexos_sliding_mode():
     from exoctl.params import make
 
     n = 4
-    return _core.SlidingModeForcePosition(n, make(
-        _core.SlidingModeParams, dt=3e-4, Kd=np.full(n, 10.0), alpha1=np.full(n, 25.0),
-        gamma1=np.full(n, 0.5), alpha2=4.0, gamma2=0.01, rho_position=200.0, rho_force=200.0, eta=3.1,
-        beta=0.8, mu=10.0, force_control=True, torque_limit=np.full(n, 30.0), use_time_base_generator=True,
-        time_base_generator=make(_core.TimeBaseGeneratorParams, convergence_time=1.0, alpha0=1.5)))
+    return _core.SlidingModeForcePosition(
+        n,
+        make(
+            _core.SlidingModeParams,
+            dt=3e-4,
+            Kd=np.full(n, 10.0),
+            alpha1=np.full(n, 25.0),
+            gamma1=np.full(n, 0.5),
+            alpha2=4.0,
+            gamma2=0.01,
+            rho_position=200.0,
+            rho_force=200.0,
+            eta=3.1,
+            beta=0.8,
+            mu=10.0,
+            force_control=True,
+            torque_limit=np.full(n, 30.0),
+            use_time_base_generator=True,
+            time_base_generator=make(
+                _core.TimeBaseGeneratorParams, convergence_time=1.0, alpha0=1.5
+            ),
+        ),
+    )
 
 
 class NumpyAdmittancePipeline:
@@ -62,8 +100,10 @@ class NumpyAdmittancePipeline:
         self.pin = pin
         self.model = robot.pinocchio_model()
         self.data = self.model.createData()
-        self.frames = [self.model.getFrameId(name, pin.FrameType.OP_FRAME)
-                       for name in ["end_effector", *SENSORS]]
+        self.frames = [
+            self.model.getFrameId(name, pin.FrameType.OP_FRAME)
+            for name in ["end_effector", *SENSORS]
+        ]
         self.dt = 1e-3
         self.B, self.D, self.M = np.full(6, 0.01), np.full(6, 0.002), np.full(6, 1e-4)
         self.velocity_limit = 0.5
@@ -109,8 +149,11 @@ class NumpyAdmittancePipeline:
         # PID admittance, Tustin (as admittance.hpp), velocity bound.
         f_int = self.f_int + 0.5 * self.dt * (wrench + self.f_prev)
         self.f_der = self.pole * self.f_der + self.gain * (wrench - self.f_prev)
-        v = np.clip(self.B * wrench + self.D * f_int + self.M * self.f_der,
-                    -self.velocity_limit, self.velocity_limit)
+        v = np.clip(
+            self.B * wrench + self.D * f_int + self.M * self.f_der,
+            -self.velocity_limit,
+            self.velocity_limit,
+        )
         self.x = self.x + 0.5 * self.dt * (v + self.v_prev)
         self.f_int, self.f_prev, self.v_prev = f_int, wrench, v
         # Augmented Jacobian with the damped inverse of task_space.hpp.
@@ -126,7 +169,9 @@ class NumpyAdmittancePipeline:
         error = np.r_[self.x[:3] - p, pin.log3(R_d @ R.T), -self.x_a]
         error_rate = np.r_[v, 0.0] - J @ dq
         if not self.saturated:
-            self.xi = np.clip(self.xi + self.dt * self.Ki * error, -self.integral_limit, self.integral_limit)
+            self.xi = np.clip(
+                self.xi + self.dt * self.Ki * error, -self.integral_limit, self.integral_limit
+            )
         tau = J.T @ (self.Kp * error + self.xi + self.Kd * error_rate)
         if not np.all(np.isfinite(tau)):
             return np.zeros(7)
@@ -183,8 +228,12 @@ def pin_to_quietest_cpu(cpu: int | None) -> dict:
 
 def stats(ns: np.ndarray) -> dict:
     us = np.asarray(ns) / 1000.0
-    return {"median_us": float(np.median(us)), "p99_us": float(np.percentile(us, 99)),
-            "p99_9_us": float(np.percentile(us, 99.9)), "steps": int(us.size)}
+    return {
+        "median_us": float(np.median(us)),
+        "p99_us": float(np.percentile(us, 99)),
+        "p99_9_us": float(np.percentile(us, 99.9)),
+        "steps": int(us.size),
+    }
 
 
 def run(steps: int = 100_000, cpu: int | None = None) -> dict:
@@ -195,21 +244,44 @@ def run(steps: int = 100_000, cpu: int | None = None) -> dict:
     robot, _, pipeline = build_pipeline()
     pool = min(steps, 10_000)
     q, dq, forces, torques = samples(robot, pool)
-    report = {"machine": {"cpu_count": os.cpu_count(), "python": platform.python_version(),
-                          "processor": platform.processor() or platform.machine(), **placement}}
+    report = {
+        "machine": {
+            "cpu_count": os.cpu_count(),
+            "python": platform.python_version(),
+            "processor": platform.processor() or platform.machine(),
+            **placement,
+        }
+    }
 
     # C++: timing loops inside the extension.
     cpp = _devtools.benchmark_pipeline(pipeline, q, dq, forces, torques, steps)
     report["cpp"] = {name: stats(values) for name, values in cpp.items()}
     _, _, gravity_pipeline = build_pipeline(gravity_compensation=True)
     report["cpp"]["pipeline_gravity_compensated"] = stats(
-        _devtools.benchmark_pipeline(gravity_pipeline, q, dq, forces, torques, steps)["pipeline"])
-    report["cpp"]["impedance_filter"] = stats(_devtools.benchmark_impedance_filter(
-        _core.ImpedanceFilter(make(_core.ImpedanceFilterParams, dt=1e-3, M=np.full(6, 1.0),
-                                   B=np.full(6, 20.0), D=np.full(6, 100.0))), steps))
-    report["cpp"]["sliding_mode_4dof"] = stats(_devtools.benchmark_sliding_mode(lexos_sliding_mode(), steps))
-    report["cpp"]["velocity_observer_5dof"] = stats(_devtools.benchmark_velocity_observer(
-        str(models.load("l-exos").mjcf_path), 3e-4, 10.0, "handle_sensor", steps))
+        _devtools.benchmark_pipeline(gravity_pipeline, q, dq, forces, torques, steps)["pipeline"]
+    )
+    report["cpp"]["impedance_filter"] = stats(
+        _devtools.benchmark_impedance_filter(
+            _core.ImpedanceFilter(
+                make(
+                    _core.ImpedanceFilterParams,
+                    dt=1e-3,
+                    M=np.full(6, 1.0),
+                    B=np.full(6, 20.0),
+                    D=np.full(6, 100.0),
+                )
+            ),
+            steps,
+        )
+    )
+    report["cpp"]["sliding_mode_4dof"] = stats(
+        _devtools.benchmark_sliding_mode(lexos_sliding_mode(), steps)
+    )
+    report["cpp"]["velocity_observer_5dof"] = stats(
+        _devtools.benchmark_velocity_observer(
+            str(models.load("l-exos").mjcf_path), 3e-4, 10.0, "handle_sensor", steps
+        )
+    )
 
     # Through Python: one bound call per step.
     state, output = _core.TaskSpacePipelineState(pipeline), _core.TaskSpacePipelineOutput(pipeline)
@@ -237,24 +309,32 @@ def run(steps: int = 100_000, cpu: int | None = None) -> dict:
         reference.update(q[i], dq[i], force_arrays[i], torque_arrays[i])
         times[k] = clock() - start
     report["numpy"] = {"pipeline": stats(times)}
-    report["speedup_cpp_over_numpy"] = (report["numpy"]["pipeline"]["median_us"]
-                                        / report["cpp"]["pipeline"]["median_us"])
-    report["speedup_python_bound_over_numpy"] = (report["numpy"]["pipeline"]["median_us"]
-                                                 / report["python"]["pipeline"]["median_us"])
+    report["speedup_cpp_over_numpy"] = (
+        report["numpy"]["pipeline"]["median_us"] / report["cpp"]["pipeline"]["median_us"]
+    )
+    report["speedup_python_bound_over_numpy"] = (
+        report["numpy"]["pipeline"]["median_us"] / report["python"]["pipeline"]["median_us"]
+    )
     return report
 
 
 def format_report(report: dict) -> str:
     machine = report["machine"]
-    lines = [f"pinned to CPU {machine['cpu']} (interruptions > 5 us in 0.2 s, per CPU: "
-             f"{machine['interruptions_over_5us_per_0.2s']})",
-             f"{'stage':34s} {'median us':>10s} {'p99 us':>9s} {'p99.9 us':>9s} {'steps':>8s}"]
+    lines = [
+        f"pinned to CPU {machine['cpu']} (interruptions > 5 us in 0.2 s, per CPU: "
+        f"{machine['interruptions_over_5us_per_0.2s']})",
+        f"{'stage':34s} {'median us':>10s} {'p99 us':>9s} {'p99.9 us':>9s} {'steps':>8s}",
+    ]
     for section in ("cpp", "python", "numpy"):
         for name, s in report[section].items():
-            lines.append(f"{section + ' ' + name:34s} {s['median_us']:10.3f} {s['p99_us']:9.3f} "
-                         f"{s['p99_9_us']:9.3f} {s['steps']:8d}")
-    lines.append(f"C++ pipeline is {report['speedup_cpp_over_numpy']:.1f}x faster than numpy "
-                 f"(through Python: {report['speedup_python_bound_over_numpy']:.1f}x)")
+            lines.append(
+                f"{section + ' ' + name:34s} {s['median_us']:10.3f} {s['p99_us']:9.3f} "
+                f"{s['p99_9_us']:9.3f} {s['steps']:8d}"
+            )
+    lines.append(
+        f"C++ pipeline is {report['speedup_cpp_over_numpy']:.1f}x faster than numpy "
+        f"(through Python: {report['speedup_python_bound_over_numpy']:.1f}x)"
+    )
     return "\n".join(lines)
 
 
@@ -269,9 +349,13 @@ def exo_admittance_plant(seconds: float):
     from exoctl import _core, sim
 
     q0 = (0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0)
-    plant = sim.Plant(sim.PlantConfig(robot="exo-ul7", q0=q0,
-                                      human=sim.HumanConfig(mode="voluntary",
-                                                            tremor=sim.TremorConfig())))
+    plant = sim.Plant(
+        sim.PlantConfig(
+            robot="exo-ul7",
+            q0=q0,
+            human=sim.HumanConfig(mode="voluntary", tremor=sim.TremorConfig()),
+        )
+    )
     robot, _, pipeline = build_pipeline(gravity_compensation=True)
     start = plant.site_position("human_hand_grip")
     dt = plant.config.control_period
@@ -292,8 +376,15 @@ def run_sim(seconds: float = 5.0, repeats: int = 3) -> dict:
         loop = log.attributes["steps"] * plant.substeps / log.attributes["wall_time_s"]
         rows.append({"raw_steps_per_s": raw, "loop_steps_per_s": loop, "ratio": loop / raw})
     ratios = [r["ratio"] for r in rows]
-    return {"scene": "exo-ul7 + voluntary human with tremor, 3 cuffs, PID admittance + task PID",
-            "timestep_s": plant.config.timestep, "control_period_s": plant.config.control_period,
-            "substeps": plant.substeps, "nv": plant.model.nv, "runs": rows,
-            "median_ratio": float(np.median(ratios)),
-            "realtime_factor": float(np.median([r["loop_steps_per_s"] for r in rows]) * plant.config.timestep)}
+    return {
+        "scene": "exo-ul7 + voluntary human with tremor, 3 cuffs, PID admittance + task PID",
+        "timestep_s": plant.config.timestep,
+        "control_period_s": plant.config.control_period,
+        "substeps": plant.substeps,
+        "nv": plant.model.nv,
+        "runs": rows,
+        "median_ratio": float(np.median(ratios)),
+        "realtime_factor": float(
+            np.median([r["loop_steps_per_s"] for r in rows]) * plant.config.timestep
+        ),
+    }

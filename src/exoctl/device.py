@@ -10,6 +10,7 @@ Both sides go through the scenario runners (exoctl.scenarios.runners) with anoth
 the same plants, controllers, references and metrics as a simulation run, one device session
 per plant the scenario makes (the admittance scenario's methods one after another).
 """
+
 from __future__ import annotations
 
 import re
@@ -31,7 +32,11 @@ ENDPOINT_DEFAULTS = _core.device.EndpointParams()
 def parse_address(text: str, what: str) -> tuple[str, int]:
     """'udp://IP:PORT' or 'IP:PORT' -> (IP, PORT); a ConfigError naming `what` otherwise."""
     match = re.fullmatch(r"(?:udp://)?(\d{1,3}(?:\.\d{1,3}){3}):(\d{1,5})", text)
-    if not match or int(match.group(2)) > 65535 or any(int(b) > 255 for b in match.group(1).split(".")):
+    if (
+        not match
+        or int(match.group(2)) > 65535
+        or any(int(b) > 255 for b in match.group(1).split("."))
+    ):
         raise ConfigError(f"{what} '{text}': expected udp://IPv4:PORT, e.g. udp://127.0.0.1:5000")
     return match.group(1), int(match.group(2))
 
@@ -62,16 +67,27 @@ def idle_poller(cpu: int):
 def check_kind(config: dict) -> None:
     kind = config["scenario"]["kind"]
     if kind not in DEVICE_KINDS:
-        raise ConfigError(f"scenario kind '{kind}' does not run on a device (kinds that do: {', '.join(DEVICE_KINDS)})")
+        raise ConfigError(
+            f"scenario kind '{kind}' does not run on a device (kinds that do: {', '.join(DEVICE_KINDS)})"
+        )
 
 
 def description(plant) -> _core.device.Description:
     """What the handshake compares: the robot, its shape and the control period."""
-    return _core.device.describe(plant.config.robot, plant.robot.nq, plant.model.nu, len(plant.robot.sensors),
-                                 int(round(plant.config.control_period * 1e9)))
+    return _core.device.describe(
+        plant.config.robot,
+        plant.robot.nq,
+        plant.model.nu,
+        len(plant.robot.sensors),
+        int(round(plant.config.control_period * 1e9)),
+    )
 
 
-ROUND_TRIP_PERCENTILES = (("p50", 50), ("p99", 99), ("max", 100))  # metrics.json's link.round_trip_us
+ROUND_TRIP_PERCENTILES = (
+    ("p50", 50),
+    ("p99", 99),
+    ("max", 100),
+)  # metrics.json's link.round_trip_us
 
 
 def _percentiles(values, keys=(("p50", 50), ("p99", 99), ("p999", 99.9), ("max", 100))) -> dict:
@@ -85,11 +101,15 @@ def _percentiles(values, keys=(("p50", 50), ("p99", 99), ("p999", 99.9), ("max",
 class OnDevice:
     """`execute` of the scenario runners that runs each plant's controller against the device."""
 
-    def __init__(self, url: str, priority: int = RUNNER_DEFAULTS.realtime.priority,
-                 cpu: int = RUNNER_DEFAULTS.realtime.cpu,
-                 link_tolerance_s: float = RUNNER_DEFAULTS.link_tolerance,
-                 handshake_timeout_s: float = RUNNER_DEFAULTS.handshake_timeout,
-                 poll_idle: bool = RUNNER_DEFAULTS.realtime.poll_idle):
+    def __init__(
+        self,
+        url: str,
+        priority: int = RUNNER_DEFAULTS.realtime.priority,
+        cpu: int = RUNNER_DEFAULTS.realtime.cpu,
+        link_tolerance_s: float = RUNNER_DEFAULTS.link_tolerance,
+        handshake_timeout_s: float = RUNNER_DEFAULTS.handshake_timeout,
+        poll_idle: bool = RUNNER_DEFAULTS.realtime.poll_idle,
+    ):
         self.url = url
         self.ip, self.port = parse_address(url, "--device")
         if not 0 <= priority <= 99:
@@ -113,29 +133,47 @@ class OnDevice:
         self.params.period = dt
         robot = plant.robot
         try:
-            runner = _core.device.DeviceRunner(self.ip, self.port, description(plant), plant.actuated,
-                                               [s.name for s in robot.sensors], self.params)
+            runner = _core.device.DeviceRunner(
+                self.ip,
+                self.port,
+                description(plant),
+                plant.actuated,
+                [s.name for s in robot.sensors],
+                self.params,
+            )
         except ValueError as e:
             raise ConfigError(str(e)) from None
         safety, faults = safety_setup(config)
         if faults:
-            raise ConfigError("--fault on a device run: faults are injected by the device (exoctl device sim --fault)")
+            raise ConfigError(
+                "--fault on a device run: faults are injected by the device (exoctl device sim --fault)"
+            )
         if safety is not None:
             params = safety.params(robot, dt, plant.actuated, plant.config.sensors.full_scale)
             # A silent cycle is a stale sample: the supervisor's tolerance is the link's.
             params.stale_cycles = self.params.link_tolerance_cycles()
-            runner.set_supervisor(_core.SafetySupervisor(params), str(robot.mjcf_path),
-                                  [s.name for s in robot.sensors])
+            runner.set_supervisor(
+                _core.SafetySupervisor(params),
+                str(robot.mjcf_path),
+                [s.name for s in robot.sensors],
+            )
         cycles = int(round(duration / dt))
         try:
             result = runner.run(controller, cycles)  # the handshake, then the loop
         except RuntimeError as e:
             raise ConfigError(str(e)) from None
         if result.warning:
-            print(f"exoctl: warning: real-time loop: {result.warning}; it ran without", file=sys.stderr)
+            print(
+                f"exoctl: warning: real-time loop: {result.warning}; it ran without",
+                file=sys.stderr,
+            )
         self.stopped = bool(result.stopped)
-        log = Log.from_simulation(runner.log(), runner.channels(controller), _Steps(result.cycles, result.cycles * dt))
-        log.channels["task/position_measured"] = Channel(measured_task_position(robot, log), "m", "base")
+        log = Log.from_simulation(
+            runner.log(), runner.channels(controller), _Steps(result.cycles, result.cycles * dt)
+        )
+        log.channels["task/position_measured"] = Channel(
+            measured_task_position(robot, log), "m", "base"
+        )
         log.attributes["joint_names"] = [j.name for j in robot.joints]
         log.attributes["actuated_joint_names"] = [robot.joints[a].name for a in plant.actuated]
         self.sessions[label] = self._session_metrics(runner, result, log, dt)
@@ -146,28 +184,46 @@ class OnDevice:
         events = log["link/events"].astype(np.int64)
         late = int(np.count_nonzero(events & 2))
         return {
-            "device": {"url": self.url, "protocol_version": int(_core.device.PROTOCOL_VERSION),
-                       "realtime": bool(result.realtime), "priority": int(self.params.realtime.priority),
-                       "cpu": int(self.params.realtime.cpu), "pinned": bool(result.pinned),
-                       "memory_locked": bool(result.memory_locked)},
-            "loop": {"period_s": dt, "cycles": int(result.cycles),
-                     "deadline_misses": int(np.count_nonzero(log["loop/deadline_miss"])),
-                     "wakeup_latency_us": _percentiles(log["loop/wakeup_latency_us"]),
-                     "compute_us": _percentiles(log["loop/compute_us"]),
-                     "compute_cpu_us": _percentiles(log["loop/compute_cpu_us"]),
-                     "send_us": _percentiles(log["loop/send_us"]),
-                     "ring_overflows": int(result.ring_overflows), "stopped": bool(result.stopped)},
-            "link": {"sent": int(result.sent), **{k: int(v) for k, v in runner.link().items()}, "late_cycles": late,
-                     "round_trip_us": _percentiles(log["link/device_round_trip_us"], ROUND_TRIP_PERCENTILES),
-                     "lost_link": bool(result.link_lost),
-                     "lost_link_at_s": float(result.link_lost_time) if result.link_lost else None},
+            "device": {
+                "url": self.url,
+                "protocol_version": int(_core.device.PROTOCOL_VERSION),
+                "realtime": bool(result.realtime),
+                "priority": int(self.params.realtime.priority),
+                "cpu": int(self.params.realtime.cpu),
+                "pinned": bool(result.pinned),
+                "memory_locked": bool(result.memory_locked),
+            },
+            "loop": {
+                "period_s": dt,
+                "cycles": int(result.cycles),
+                "deadline_misses": int(np.count_nonzero(log["loop/deadline_miss"])),
+                "wakeup_latency_us": _percentiles(log["loop/wakeup_latency_us"]),
+                "compute_us": _percentiles(log["loop/compute_us"]),
+                "compute_cpu_us": _percentiles(log["loop/compute_cpu_us"]),
+                "send_us": _percentiles(log["loop/send_us"]),
+                "ring_overflows": int(result.ring_overflows),
+                "stopped": bool(result.stopped),
+            },
+            "link": {
+                "sent": int(result.sent),
+                **{k: int(v) for k, v in runner.link().items()},
+                "late_cycles": late,
+                "round_trip_us": _percentiles(
+                    log["link/device_round_trip_us"], ROUND_TRIP_PERCENTILES
+                ),
+                "lost_link": bool(result.link_lost),
+                "lost_link_at_s": float(result.link_lost_time) if result.link_lost else None,
+            },
         }
 
     def metrics(self) -> dict:
         """device, loop and link of metrics.json: of the one session, or per session."""
         if len(self.sessions) == 1:
             return next(iter(self.sessions.values()))
-        return {key: {label: s[key] for label, s in self.sessions.items()} for key in ("device", "loop", "link")}
+        return {
+            key: {label: s[key] for label, s in self.sessions.items()}
+            for key in ("device", "loop", "link")
+        }
 
 
 class _Steps:
@@ -180,8 +236,13 @@ class _Steps:
 class ServeAsDevice:
     """`execute` of the scenario runners that serves each plant as a device, one session each."""
 
-    def __init__(self, listen: str, link: dict, watchdog_s: float = ENDPOINT_DEFAULTS.watchdog,
-                 announce=print):
+    def __init__(
+        self,
+        listen: str,
+        link: dict,
+        watchdog_s: float = ENDPOINT_DEFAULTS.watchdog,
+        announce=print,
+    ):
         ip, port = parse_address(listen, "--listen")
         try:
             self.socket = _core.device.UdpSocket(port, ip)
@@ -204,8 +265,16 @@ class ServeAsDevice:
         p = _core.device.EndpointParams()
         p.description = description(plant)
         p.actuated = plant.actuated
-        p.hold_damping = safety_config(config).params(plant.robot, plant.config.control_period, p.actuated,
-                                       plant.config.sensors.full_scale).hold_damping
+        p.hold_damping = (
+            safety_config(config)
+            .params(
+                plant.robot,
+                plant.config.control_period,
+                p.actuated,
+                plant.config.sensors.full_scale,
+            )
+            .hold_damping
+        )
         p.watchdog = self.watchdog_s
         link = _core.device.LinkFaults()
         for key, value in self.link.items():
@@ -223,6 +292,8 @@ class ServeAsDevice:
         log = _core.device.catching_stop_signals(lambda: plant.run(endpoint, duration))
         self.stopped = _core.device.stop_requested()
         counters = endpoint.counters()
-        self.sessions[label] = {**counters, "round_trip_us": _percentiles(
-            log["device/round_trip_us"], ROUND_TRIP_PERCENTILES)}
+        self.sessions[label] = {
+            **counters,
+            "round_trip_us": _percentiles(log["device/round_trip_us"], ROUND_TRIP_PERCENTILES),
+        }
         return None, []

@@ -30,7 +30,9 @@ from exoctl.files import replaced_atomically
 _TIME = "int32 sec\nuint32 nanosec"
 _HEADER = "builtin_interfaces/Time stamp\nstring frame_id"
 _SEPARATOR = "\n" + "=" * 80 + "\n"
-_HEADER_DEPENDENCIES = f"{_SEPARATOR}MSG: std_msgs/Header\n{_HEADER}{_SEPARATOR}MSG: builtin_interfaces/Time\n{_TIME}"
+_HEADER_DEPENDENCIES = (
+    f"{_SEPARATOR}MSG: std_msgs/Header\n{_HEADER}{_SEPARATOR}MSG: builtin_interfaces/Time\n{_TIME}"
+)
 _VECTOR3 = "float64 x\nfloat64 y\nfloat64 z"
 MESSAGE_DEFINITIONS = {
     "sensor_msgs/msg/JointState": (
@@ -38,7 +40,8 @@ MESSAGE_DEFINITIONS = {
         + _HEADER_DEPENDENCIES
     ),
     "geometry_msgs/msg/WrenchStamped": (
-        "std_msgs/Header header\ngeometry_msgs/Wrench wrench" + _HEADER_DEPENDENCIES
+        "std_msgs/Header header\ngeometry_msgs/Wrench wrench"
+        + _HEADER_DEPENDENCIES
         + f"{_SEPARATOR}MSG: geometry_msgs/Wrench\ngeometry_msgs/Vector3 force\ngeometry_msgs/Vector3 torque"
         + f"{_SEPARATOR}MSG: geometry_msgs/Vector3\n{_VECTOR3}"
     ),
@@ -64,12 +67,16 @@ def write_mcap(folder: str | Path) -> Path:
     logs = load_run_logs(folder)
     for label, log in logs.items():
         if "joint_names" not in log.attributes:
-            raise ConfigError(f"{folder}/log.h5 ({label}): no joint names (written by an older exoctl); "
-                              "run the scenario again")
+            raise ConfigError(
+                f"{folder}/log.h5 ({label}): no joint names (written by an older exoctl); "
+                "run the scenario again"
+            )
     out = folder / "log.mcap"
     with replaced_atomically(out) as tmp, open(tmp, "wb") as stream:
         writer = Writer(stream)
-        schemas = {name: writer.register_msgdef(name, text) for name, text in MESSAGE_DEFINITIONS.items()}
+        schemas = {
+            name: writer.register_msgdef(name, text) for name, text in MESSAGE_DEFINITIONS.items()
+        }
         for label, log in logs.items():
             prefix = "" if len(logs) == 1 else f"/{label}"
             _write_log(writer, schemas, prefix, log, list(_core.FAULT_KINDS))
@@ -85,33 +92,55 @@ def _write_log(writer, schemas, prefix, log, fault_kinds):
 
     def publish(topic, schema, messages):
         for k, message in enumerate(messages):
-            writer.write_message(topic=prefix + topic, schema=schemas[schema], message=message,
-                                 log_time=int(time_ns[k]), publish_time=int(time_ns[k]), sequence=k)
+            writer.write_message(
+                topic=prefix + topic,
+                schema=schemas[schema],
+                message=message,
+                log_time=int(time_ns[k]),
+                publish_time=int(time_ns[k]),
+                sequence=k,
+            )
 
     def header(k, frame=""):
         return {"stamp": stamps[k], "frame_id": frame}
 
     def joint_states(names, position=None, velocity=None, effort=None):
         for k in range(len(time_ns)):
-            yield {"header": header(k), "name": names,
-                   "position": [] if position is None else position[k].tolist(),
-                   "velocity": [] if velocity is None else velocity[k].tolist(),
-                   "effort": [] if effort is None else effort[k].tolist()}
+            yield {
+                "header": header(k),
+                "name": names,
+                "position": [] if position is None else position[k].tolist(),
+                "velocity": [] if velocity is None else velocity[k].tolist(),
+                "effort": [] if effort is None else effort[k].tolist(),
+            }
 
     def wrenches(data, frame):
         for k in range(len(time_ns)):
             w = data[k]
-            yield {"header": header(k, frame), "wrench": {
-                "force": {"x": w[0], "y": w[1], "z": w[2]}, "torque": {"x": w[3], "y": w[4], "z": w[5]}}}
+            yield {
+                "header": header(k, frame),
+                "wrench": {
+                    "force": {"x": w[0], "y": w[1], "z": w[2]},
+                    "torque": {"x": w[3], "y": w[4], "z": w[5]},
+                },
+            }
 
     done = {"time"}
-    publish("/joint_states", "sensor_msgs/msg/JointState",
-            joint_states(joints, _rows(log["q"]), _rows(log["dq"])))
-    publish("/joint_states_measured", "sensor_msgs/msg/JointState",
-            joint_states(joints, _rows(log["q_measured"]), _rows(log["dq_measured"])))
+    publish(
+        "/joint_states",
+        "sensor_msgs/msg/JointState",
+        joint_states(joints, _rows(log["q"]), _rows(log["dq"])),
+    )
+    publish(
+        "/joint_states_measured",
+        "sensor_msgs/msg/JointState",
+        joint_states(joints, _rows(log["q_measured"]), _rows(log["dq_measured"])),
+    )
     done |= {"q", "dq", "q_measured", "dq_measured"}
     for channel, topic in (("tau_command", "/torque/command"), ("tau_applied", "/torque/applied")):
-        publish(topic, "sensor_msgs/msg/JointState", joint_states(actuated, effort=_rows(log[channel])))
+        publish(
+            topic, "sensor_msgs/msg/JointState", joint_states(actuated, effort=_rows(log[channel]))
+        )
         done.add(channel)
     for name in log.channels:
         parts = name.split("/")
@@ -122,17 +151,38 @@ def _write_log(writer, schemas, prefix, log, fault_kinds):
             publish(f"/{name}", "geometry_msgs/msg/WrenchStamped", wrenches(log[name], "base"))
             done.add(name)
     if "supervisor/level" in log:
-        publish("/supervisor/level", "std_msgs/msg/UInt8", ({"data": int(v)} for v in log["supervisor/level"]))
-        publish("/supervisor/active", "std_msgs/msg/String",
-                ({"data": ",".join(_fault_names(int(mask), fault_kinds))} for mask in log["supervisor/active"]))
+        publish(
+            "/supervisor/level",
+            "std_msgs/msg/UInt8",
+            ({"data": int(v)} for v in log["supervisor/level"]),
+        )
+        publish(
+            "/supervisor/active",
+            "std_msgs/msg/String",
+            (
+                {"data": ",".join(_fault_names(int(mask), fault_kinds))}
+                for mask in log["supervisor/active"]
+            ),
+        )
         done |= {"supervisor/level", "supervisor/active"}
     for name, channel in log.channels.items():
         if name in done:
             continue
         rows = _rows(channel.data)
-        publish(f"/{name}", "std_msgs/msg/Float64MultiArray", (
-            {"layout": {"dim": [{"label": channel.unit, "size": row.size, "stride": row.size}], "data_offset": 0},
-             "data": row.tolist()} for row in rows))
+        publish(
+            f"/{name}",
+            "std_msgs/msg/Float64MultiArray",
+            (
+                {
+                    "layout": {
+                        "dim": [{"label": channel.unit, "size": row.size, "stride": row.size}],
+                        "data_offset": 0,
+                    },
+                    "data": row.tolist(),
+                }
+                for row in rows
+            ),
+        )
 
 
 def _rows(data) -> np.ndarray:

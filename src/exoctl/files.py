@@ -1,4 +1,5 @@
 """Writing a file so that a reader never sees it half-written."""
+
 from __future__ import annotations
 
 import os
@@ -16,8 +17,11 @@ def replaced_atomically(path: str | Path) -> Iterator[Path]:
     onto `path`, on any exception (Ctrl-C too) it is removed. The temporary's name starts with '.'
     and ends with TEMPORARY_SUFFIX, so no glob for the finished files' suffix picks it up."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.",
-                               suffix=TEMPORARY_SUFFIX)
+    fd, tmp = tempfile.mkstemp(
+        dir=path.parent if str(path.parent) else ".",
+        prefix=f".{path.name}.",
+        suffix=TEMPORARY_SUFFIX,
+    )
     os.close(fd)
     try:
         yield Path(tmp)

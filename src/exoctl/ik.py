@@ -17,8 +17,15 @@ class IKError(ExoctlError, ValueError):
     """A target of the path could not be reached within the joint limits."""
 
 
-def solve_path(robot, frame: str, positions: np.ndarray, q0: np.ndarray | None = None,
-               damping: float = 1e-6, tolerance: float = 1e-9, iterations: int = 200) -> np.ndarray:
+def solve_path(
+    robot,
+    frame: str,
+    positions: np.ndarray,
+    q0: np.ndarray | None = None,
+    damping: float = 1e-6,
+    tolerance: float = 1e-9,
+    iterations: int = 200,
+) -> np.ndarray:
     """Joint configurations that put ``frame`` at each of ``positions``.
 
     Parameters
@@ -49,8 +56,16 @@ def solve_path(robot, frame: str, positions: np.ndarray, q0: np.ndarray | None =
     if positions.shape[1] != 3:
         raise IKError(f"positions must have shape (N, 3), got {positions.shape}")
     # The model file names the robot: the key holds its path, its contents and the arguments.
-    key = (str(robot.mjcf_path), robot.mjcf_path.stat().st_mtime_ns, frame, positions.tobytes(),
-           None if q0 is None else np.asarray(q0, dtype=float).tobytes(), damping, tolerance, iterations)
+    key = (
+        str(robot.mjcf_path),
+        robot.mjcf_path.stat().st_mtime_ns,
+        frame,
+        positions.tobytes(),
+        None if q0 is None else np.asarray(q0, dtype=float).tobytes(),
+        damping,
+        tolerance,
+        iterations,
+    )
     if key not in _SOLVED:
         if len(_SOLVED) >= _KEEP:
             del _SOLVED[next(iter(_SOLVED))]
@@ -79,14 +94,20 @@ def _solve(robot, frame, positions, q0, damping, tolerance, iterations):
             error = target - data.oMf[frame_id].translation
             if np.linalg.norm(error) < tolerance:
                 break
-            J = pin.computeFrameJacobian(model, data, q, frame_id, pin.LOCAL_WORLD_ALIGNED)[:3, active]
+            J = pin.computeFrameJacobian(model, data, q, frame_id, pin.LOCAL_WORLD_ALIGNED)[
+                :3, active
+            ]
             pseudo_inverse = J.T @ np.linalg.inv(J @ J.T + damping * np.eye(3))
             # The pull toward mid-range picks the member of the self-motion family; it is
             # switched off for the last digits, which it would otherwise bias.
             pull = np.zeros(len(active))
             if np.linalg.norm(error) > 1e-4:
-                pull = (np.eye(len(active)) - pseudo_inverse @ J) @ (0.1 * (middle[active] - q[active]))
-            q[active] = np.clip(q[active] + pseudo_inverse @ error + pull, lower[active], upper[active])
+                pull = (np.eye(len(active)) - pseudo_inverse @ J) @ (
+                    0.1 * (middle[active] - q[active])
+                )
+            q[active] = np.clip(
+                q[active] + pseudo_inverse @ error + pull, lower[active], upper[active]
+            )
         pin.framesForwardKinematics(model, data, q)
         residual = np.linalg.norm(target - data.oMf[frame_id].translation)
         if residual > tolerance:

@@ -8,7 +8,13 @@ namespace exoctl::device {
 
 namespace {
 
-enum Injected : std::uint32_t { kLost = 1, kDuplicated = 2, kHeldBack = 4, kCorrupt = 8, kSilent = 16 };
+enum Injected : std::uint32_t {
+  kLost = 1,
+  kDuplicated = 2,
+  kHeldBack = 4,
+  kCorrupt = 8,
+  kSilent = 16
+};
 
 }  // namespace
 
@@ -26,33 +32,42 @@ DeviceEndpoint::DeviceEndpoint(UdpSocket& socket, EndpointParams params)
   params::require(p_.description.period_ns > 0, "the device's period must be > 0");
   params::require(static_cast<Eigen::Index>(p_.actuated.size()) == shape_.actuators,
                   "one joint per actuator is needed");
-  params::require(p_.hold_damping.size() == shape_.actuators && (p_.hold_damping.array() >= 0).all(),
-                  "hold_damping needs one value >= 0 per actuator");
+  params::require(
+      p_.hold_damping.size() == shape_.actuators && (p_.hold_damping.array() >= 0).all(),
+      "hold_damping needs one value >= 0 per actuator");
   params::require(p_.watchdog > 0, "the watchdog time must be > 0 s");
-  params::require(p_.command_window > 0 && p_.command_window < 1, "command_window must be in (0, 1)");
+  params::require(p_.command_window > 0 && p_.command_window < 1,
+                  "command_window must be in (0, 1)");
   const LinkFaults& f = p_.link;
   for (double probability : {f.loss, f.duplicate, f.reorder, f.corrupt}) {
-    params::require(probability >= 0 && probability <= 1, "a link fault's probability must be in [0, 1]");
+    params::require(probability >= 0 && probability <= 1,
+                    "a link fault's probability must be in [0, 1]");
   }
   period_ns_ = p_.description.period_ns;
-  params::require(f.delay >= 0 && f.delay * 1e9 < p_.command_window * static_cast<double>(period_ns_),
-                  "the link delay must be >= 0 and shorter than the device's command window (" +
-                      params::number(p_.command_window * static_cast<double>(period_ns_) * 1e-9) + " s)");
+  params::require(
+      f.delay >= 0 && f.delay * 1e9 < p_.command_window * static_cast<double>(period_ns_),
+      "the link delay must be >= 0 and shorter than the device's command window (" +
+          params::number(p_.command_window * static_cast<double>(period_ns_) * 1e-9) + " s)");
   params::require(f.drop_duration >= 0, "the silence's duration must be >= 0 s");
 }
 
 bool DeviceEndpoint::accept(const std::atomic<bool>& stop) {
   socket_.disconnect();
-  std::vector<std::uint8_t> packet(description_bytes() + 64), answer(std::max(description_bytes(), refuse_bytes()));
+  std::vector<std::uint8_t> packet(description_bytes() + 64),
+      answer(std::max(description_bytes(), refuse_bytes()));
   while (!stop.load()) {
     if (!socket_.wait_readable(add_ns(monotonic_now(), 100000000))) continue;
     std::size_t size = 0;
     std::string ip;
     std::uint16_t port = 0;
-    if (socket_.receive_from(packet.data(), packet.size(), size, ip, port) != UdpSocket::Receive::datagram) continue;
+    if (socket_.receive_from(packet.data(), packet.size(), size, ip, port) !=
+        UdpSocket::Receive::datagram)
+      continue;
     std::uint32_t sequence = 0;
     Description hello;
-    if (decode_description(packet.data(), size, PacketType::hello, sequence, hello) != DecodeError::none) continue;
+    if (decode_description(packet.data(), size, PacketType::hello, sequence, hello) !=
+        DecodeError::none)
+      continue;
     socket_.connect(port, ip);
     const std::string differs = mismatch(hello, p_.description);
     if (!differs.empty()) {
@@ -60,7 +75,8 @@ bool DeviceEndpoint::accept(const std::atomic<bool>& stop) {
       socket_.disconnect();
       continue;
     }
-    socket_.send(answer.data(), encode_description(PacketType::welcome, 0, p_.description, answer.data()));
+    socket_.send(answer.data(),
+                 encode_description(PacketType::welcome, 0, p_.description, answer.data()));
     peer_ = ip + ":" + std::to_string(port);
     return true;
   }
@@ -85,7 +101,8 @@ bool DeviceEndpoint::take_commands(std::uint32_t sequence) noexcept {
   bool answered = false;
   for (;;) {
     std::size_t size = 0;
-    const UdpSocket::Receive got = socket_.receive(command_bytes_.data(), command_bytes_.size(), size);
+    const UdpSocket::Receive got =
+        socket_.receive(command_bytes_.data(), command_bytes_.size(), size);
     if (got == UdpSocket::Receive::none || got == UdpSocket::Receive::error) break;
     if (got == UdpSocket::Receive::oversize ||
         decode_command(command_bytes_.data(), size, shape_, incoming_) != DecodeError::none) {
@@ -93,8 +110,10 @@ bool DeviceEndpoint::take_commands(std::uint32_t sequence) noexcept {
       continue;
     }
     ++counters_.commands;
-    if (incoming_.state_sequence == sequence) answered = true;
-    else ++counters_.late_commands;
+    if (incoming_.state_sequence == sequence)
+      answered = true;
+    else
+      ++counters_.late_commands;
     tau_ = incoming_.tau;
     hold_mode_ = incoming_.mode == CommandMode::hold;
     state_.command_sequence = incoming_.sequence;
@@ -103,13 +122,15 @@ bool DeviceEndpoint::take_commands(std::uint32_t sequence) noexcept {
   return answered;
 }
 
-void DeviceEndpoint::compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau) noexcept {
+void DeviceEndpoint::compute(const Measurement& measurement,
+                             Eigen::Ref<Eigen::VectorXd> tau) noexcept {
   const std::uint32_t k = cycle_++;
   if (watched_ != nullptr && watched_->load(std::memory_order_relaxed)) stopping_ = true;
   const timespec scheduled = add_ns(start_, (static_cast<std::int64_t>(k) + 1) * period_ns_);
   const double device_time = static_cast<double>(k + 1) * static_cast<double>(period_ns_) * 1e-9;
   const LinkFaults& f = p_.link;
-  const bool silent = f.drop_at >= 0 && device_time >= f.drop_at && device_time < f.drop_at + f.drop_duration;
+  const bool silent =
+      f.drop_at >= 0 && device_time >= f.drop_at && device_time < f.drop_at + f.drop_duration;
   injected_ = silent ? double{kSilent} : 0.0;
   pacing_late_us_ = 0;
   if (!stopping_) {
@@ -117,7 +138,8 @@ void DeviceEndpoint::compute(const Measurement& measurement, Eigen::Ref<Eigen::V
     if (late > 0) {
       ++counters_.pacing_misses;
       pacing_late_us_ = static_cast<double>(late) * 1e-3;
-      counters_.pacing_late_max = std::max(counters_.pacing_late_max, static_cast<double>(late) * 1e-9);
+      counters_.pacing_late_max =
+          std::max(counters_.pacing_late_max, static_cast<double>(late) * 1e-9);
     }
     sleep_until(add_ns(scheduled, static_cast<std::int64_t>(f.delay * 1e9)));
   }
@@ -132,7 +154,8 @@ void DeviceEndpoint::compute(const Measurement& measurement, Eigen::Ref<Eigen::V
   } else {
     take_commands(k);  // those that came after the last window (late: state k is not sent yet)
     state_.sequence = k;
-    state_.device_time_ns = static_cast<std::uint64_t>(k + 1) * static_cast<std::uint64_t>(period_ns_);
+    state_.device_time_ns =
+        static_cast<std::uint64_t>(k + 1) * static_cast<std::uint64_t>(period_ns_);
     state_.q = measurement.q;
     state_.dq = measurement.dq;
     state_.wrench.topRows<3>() = measurement.force;
@@ -145,14 +168,16 @@ void DeviceEndpoint::compute(const Measurement& measurement, Eigen::Ref<Eigen::V
       ++counters_.states_dropped;
     } else {
       if (uniform_(rng_) < f.corrupt) {
-        const auto bit = static_cast<std::size_t>(uniform_(rng_) * static_cast<double>(8 * size)) % (8 * size);
+        const auto bit =
+            static_cast<std::size_t>(uniform_(rng_) * static_cast<double>(8 * size)) % (8 * size);
         state_bytes_[bit / 8] ^= static_cast<std::uint8_t>(1u << (bit % 8));
         injected_ += kCorrupt;
         ++counters_.states_corrupted;
       }
       const bool hold_back = !holding_back_ && uniform_(rng_) < f.reorder;
       if (hold_back) {
-        std::copy(state_bytes_.begin(), state_bytes_.begin() + static_cast<long>(size), held_bytes_.begin());
+        std::copy(state_bytes_.begin(), state_bytes_.begin() + static_cast<long>(size),
+                  held_bytes_.begin());
         holding_back_ = true;
         injected_ += kHeldBack;
         ++counters_.states_held_back;
@@ -170,7 +195,8 @@ void DeviceEndpoint::compute(const Measurement& measurement, Eigen::Ref<Eigen::V
       }
     }
     const timespec sent = monotonic_now();
-    const timespec window = add_ns(scheduled, static_cast<std::int64_t>(p_.command_window * static_cast<double>(period_ns_)));
+    const timespec window = add_ns(
+        scheduled, static_cast<std::int64_t>(p_.command_window * static_cast<double>(period_ns_)));
     while (!stopping_) {
       if (take_commands(k)) {
         round_trip_us_ = static_cast<double>(ns_between(sent, monotonic_now())) * 1e-3;
@@ -179,7 +205,8 @@ void DeviceEndpoint::compute(const Measurement& measurement, Eigen::Ref<Eigen::V
       if (!socket_.wait_readable(window)) break;
     }
   }
-  const bool watchdog = ns_between(last_command_, monotonic_now()) > static_cast<std::int64_t>(p_.watchdog * 1e9);
+  const bool watchdog =
+      ns_between(last_command_, monotonic_now()) > static_cast<std::int64_t>(p_.watchdog * 1e9);
   const bool hold = watchdog || hold_mode_ || stopping_;
   state_.status = watchdog ? std::uint32_t{kStatusWatchdogHold} : 0u;
   status_ = state_.status;
@@ -188,7 +215,8 @@ void DeviceEndpoint::compute(const Measurement& measurement, Eigen::Ref<Eigen::V
     if (counters_.watchdog_since < 0) counters_.watchdog_since = device_time;
   }
   for (Eigen::Index a = 0; a < shape_.actuators; ++a) {
-    tau[a] = hold ? -p_.hold_damping[a] * measurement.dq[p_.actuated[static_cast<std::size_t>(a)]] : tau_[a];
+    tau[a] = hold ? -p_.hold_damping[a] * measurement.dq[p_.actuated[static_cast<std::size_t>(a)]]
+                  : tau_[a];
   }
 }
 
@@ -197,7 +225,8 @@ void DeviceEndpoint::declare_channels(LogLayout& layout, const std::string&) con
   layout.add("device/status", 1, "status word (bit 0 watchdog hold)", "", scalar(status_));
   layout.add("device/round_trip_us", 1, "us, state sent to its command received; NaN none", "",
              scalar(round_trip_us_));
-  layout.add("device/pacing_late_us", 1, "us the period started after its send time", "", scalar(pacing_late_us_));
+  layout.add("device/pacing_late_us", 1, "us the period started after its send time", "",
+             scalar(pacing_late_us_));
   layout.add("device/injected", 1, "bit 0 lost, 1 duplicated, 2 held back, 3 corrupt, 4 silent", "",
              scalar(injected_));
 }

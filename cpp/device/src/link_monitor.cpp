@@ -7,7 +7,8 @@ namespace exoctl::device {
 
 LinkMonitor::LinkMonitor(int tolerance_cycles) : tolerance_cycles_(tolerance_cycles) {
   if (tolerance_cycles_ < 0) {
-    throw std::invalid_argument("link tolerance must be >= 0 cycles, got " + std::to_string(tolerance_cycles_));
+    throw std::invalid_argument("link tolerance must be >= 0 cycles, got " +
+                                std::to_string(tolerance_cycles_));
   }
 }
 

@@ -51,9 +51,12 @@ constexpr std::size_t kDescriptionPayload = kNameBytes + 4 * 2 + 4;
 std::size_t state_payload(const Shape& s) noexcept {
   return 8 + 4 + 4 + 8 + 8 * static_cast<std::size_t>(2 * s.joints + 6 * s.sensors + s.actuators);
 }
-std::size_t command_payload(const Shape& s) noexcept { return 4 + 4 + 8 * static_cast<std::size_t>(s.actuators); }
+std::size_t command_payload(const Shape& s) noexcept {
+  return 4 + 4 + 8 * static_cast<std::size_t>(s.actuators);
+}
 
-std::uint8_t* put_header(std::uint8_t* p, PacketType type, std::size_t payload, std::uint32_t sequence) noexcept {
+std::uint8_t* put_header(std::uint8_t* p, PacketType type, std::size_t payload,
+                         std::uint32_t sequence) noexcept {
   put_u32(p, kMagic);
   put_u16(p, kProtocolVersion);
   put_u16(p, static_cast<std::uint16_t>(type));
@@ -70,14 +73,16 @@ std::size_t put_crc(std::uint8_t* begin, std::uint8_t* p) noexcept {
 
 // Checks the CRC, then the header against the type and payload length; on success `p` points at
 // the payload and `sequence` holds the header's sequence number.
-DecodeError open_packet(const std::uint8_t* data, std::size_t size, PacketType type, std::size_t payload,
-                        const std::uint8_t*& p, std::uint32_t& sequence) noexcept {
+DecodeError open_packet(const std::uint8_t* data, std::size_t size, PacketType type,
+                        std::size_t payload, const std::uint8_t*& p,
+                        std::uint32_t& sequence) noexcept {
   PacketType found;
   const DecodeError error = peek_type(data, size, found);
   if (error != DecodeError::none) return error;
   if (found != type) return DecodeError::wrong_type;
   p = data + 8;
-  if (get_u32(p) != payload || size != kHeaderBytes + payload + kCrcBytes) return DecodeError::wrong_length;
+  if (get_u32(p) != payload || size != kHeaderBytes + payload + kCrcBytes)
+    return DecodeError::wrong_length;
   sequence = get_u32(p);
   return DecodeError::none;
 }
@@ -98,22 +103,34 @@ bool is_text(const std::uint8_t* p, std::size_t size) noexcept {
 
 const char* decode_error_name(DecodeError error) noexcept {
   switch (error) {
-    case DecodeError::none: return "none";
-    case DecodeError::too_short: return "too_short";
-    case DecodeError::bad_crc: return "bad_crc";
-    case DecodeError::bad_magic: return "bad_magic";
-    case DecodeError::bad_version: return "bad_version";
-    case DecodeError::wrong_type: return "wrong_type";
-    case DecodeError::wrong_length: return "wrong_length";
-    case DecodeError::bad_field: return "bad_field";
+    case DecodeError::none:
+      return "none";
+    case DecodeError::too_short:
+      return "too_short";
+    case DecodeError::bad_crc:
+      return "bad_crc";
+    case DecodeError::bad_magic:
+      return "bad_magic";
+    case DecodeError::bad_version:
+      return "bad_version";
+    case DecodeError::wrong_type:
+      return "wrong_type";
+    case DecodeError::wrong_length:
+      return "wrong_length";
+    case DecodeError::bad_field:
+      return "bad_field";
   }
   return "unknown";
 }
 
 std::size_t description_bytes() noexcept { return kHeaderBytes + kDescriptionPayload + kCrcBytes; }
 std::size_t refuse_bytes() noexcept { return kHeaderBytes + kReasonBytes + kCrcBytes; }
-std::size_t state_bytes(const Shape& shape) noexcept { return kHeaderBytes + state_payload(shape) + kCrcBytes; }
-std::size_t command_bytes(const Shape& shape) noexcept { return kHeaderBytes + command_payload(shape) + kCrcBytes; }
+std::size_t state_bytes(const Shape& shape) noexcept {
+  return kHeaderBytes + state_payload(shape) + kCrcBytes;
+}
+std::size_t command_bytes(const Shape& shape) noexcept {
+  return kHeaderBytes + command_payload(shape) + kCrcBytes;
+}
 
 std::uint32_t crc32(const std::uint8_t* data, std::size_t size) noexcept {
   return static_cast<std::uint32_t>(::crc32(::crc32(0L, Z_NULL, 0), data, static_cast<uInt>(size)));
@@ -130,7 +147,8 @@ DecodeError peek_type(const std::uint8_t* data, std::size_t size, PacketType& ty
   return DecodeError::none;
 }
 
-std::size_t encode_description(PacketType type, std::uint32_t sequence, const Description& d, std::uint8_t* out) noexcept {
+std::size_t encode_description(PacketType type, std::uint32_t sequence, const Description& d,
+                               std::uint8_t* out) noexcept {
   std::uint8_t* p = put_header(out, type, kDescriptionPayload, sequence);
   std::memcpy(p, d.robot.data(), kNameBytes);
   p += kNameBytes;
@@ -175,13 +193,14 @@ std::size_t encode_command(const CommandPacket& c, const Shape& shape, std::uint
   return put_crc(out, p);
 }
 
-DecodeError decode_description(const std::uint8_t* data, std::size_t size, PacketType type, std::uint32_t& sequence,
-                               Description& d) noexcept {
+DecodeError decode_description(const std::uint8_t* data, std::size_t size, PacketType type,
+                               std::uint32_t& sequence, Description& d) noexcept {
   const std::uint8_t* p = nullptr;
   std::uint32_t header_sequence = 0;
   const DecodeError error = open_packet(data, size, type, kDescriptionPayload, p, header_sequence);
   if (error != DecodeError::none) return error;
-  if (!is_text(p, kNameBytes) || p[kNameBytes + 6] != 0 || p[kNameBytes + 7] != 0) return DecodeError::bad_field;
+  if (!is_text(p, kNameBytes) || p[kNameBytes + 6] != 0 || p[kNameBytes + 7] != 0)
+    return DecodeError::bad_field;
   sequence = header_sequence;
   std::memcpy(d.robot.data(), p, kNameBytes);
   p += kNameBytes;
@@ -203,9 +222,11 @@ DecodeError decode_refuse(const std::uint8_t* data, std::size_t size, char* reas
   return DecodeError::none;
 }
 
-DecodeError decode_state(const std::uint8_t* data, std::size_t size, const Shape& shape, StatePacket& s) noexcept {
+DecodeError decode_state(const std::uint8_t* data, std::size_t size, const Shape& shape,
+                         StatePacket& s) noexcept {
   const std::uint8_t* p = nullptr;
-  const DecodeError error = open_packet(data, size, PacketType::state, state_payload(shape), p, s.sequence);
+  const DecodeError error =
+      open_packet(data, size, PacketType::state, state_payload(shape), p, s.sequence);
   if (error != DecodeError::none) return error;
   s.device_time_ns = get_u64(p);
   s.status = get_u32(p);
@@ -222,14 +243,17 @@ DecodeError decode_state(const std::uint8_t* data, std::size_t size, const Shape
   return DecodeError::none;
 }
 
-DecodeError decode_command(const std::uint8_t* data, std::size_t size, const Shape& shape, CommandPacket& c) noexcept {
+DecodeError decode_command(const std::uint8_t* data, std::size_t size, const Shape& shape,
+                           CommandPacket& c) noexcept {
   const std::uint8_t* p = nullptr;
   std::uint32_t sequence = 0;
-  const DecodeError error = open_packet(data, size, PacketType::command, command_payload(shape), p, sequence);
+  const DecodeError error =
+      open_packet(data, size, PacketType::command, command_payload(shape), p, sequence);
   if (error != DecodeError::none) return error;
   const std::uint8_t* mode_field = p + 4;
   const std::uint32_t mode = get_u32(mode_field);
-  if (mode != static_cast<std::uint32_t>(CommandMode::torque) && mode != static_cast<std::uint32_t>(CommandMode::hold)) {
+  if (mode != static_cast<std::uint32_t>(CommandMode::torque) &&
+      mode != static_cast<std::uint32_t>(CommandMode::hold)) {
     return DecodeError::bad_field;
   }
   c.sequence = sequence;
@@ -254,14 +278,15 @@ CommandPacket make_command(const Shape& shape) {
   return c;
 }
 
-Description describe(const std::string& robot, Eigen::Index joints, Eigen::Index actuators, Eigen::Index sensors,
-                     std::uint32_t period_ns) {
+Description describe(const std::string& robot, Eigen::Index joints, Eigen::Index actuators,
+                     Eigen::Index sensors, std::uint32_t period_ns) {
   if (robot.empty() || robot.size() >= kNameBytes) {
-    throw std::invalid_argument("robot name must have 1 to " + std::to_string(kNameBytes - 1) + " characters, got " +
-                                std::to_string(robot.size()));
+    throw std::invalid_argument("robot name must have 1 to " + std::to_string(kNameBytes - 1) +
+                                " characters, got " + std::to_string(robot.size()));
   }
   for (Eigen::Index count : {joints, actuators, sensors}) {
-    if (count < 0 || count > 65535) throw std::invalid_argument("count " + std::to_string(count) + " outside [0, 65535]");
+    if (count < 0 || count > 65535)
+      throw std::invalid_argument("count " + std::to_string(count) + " outside [0, 65535]");
   }
   Description d;
   std::memcpy(d.robot.data(), robot.data(), robot.size());
@@ -276,14 +301,17 @@ std::string mismatch(const Description& expected, const Description& device) {
   const std::string want(expected.robot.data()), got(device.robot.data());
   if (want != got) return "the device is robot " + got + ", the scenario's is " + want;
   auto differs = [](const char* field, std::uint32_t a, std::uint32_t b) {
-    return std::string("the device has ") + std::to_string(b) + " " + field + ", the scenario " + std::to_string(a);
+    return std::string("the device has ") + std::to_string(b) + " " + field + ", the scenario " +
+           std::to_string(a);
   };
   if (expected.joints != device.joints) return differs("joints", expected.joints, device.joints);
-  if (expected.actuators != device.actuators) return differs("actuators", expected.actuators, device.actuators);
-  if (expected.sensors != device.sensors) return differs("force sensors", expected.sensors, device.sensors);
+  if (expected.actuators != device.actuators)
+    return differs("actuators", expected.actuators, device.actuators);
+  if (expected.sensors != device.sensors)
+    return differs("force sensors", expected.sensors, device.sensors);
   if (expected.period_ns != device.period_ns) {
-    return "the device's control period is " + std::to_string(device.period_ns) + " ns, the scenario's " +
-           std::to_string(expected.period_ns) + " ns";
+    return "the device's control period is " + std::to_string(device.period_ns) +
+           " ns, the scenario's " + std::to_string(expected.period_ns) + " ns";
   }
   return "";
 }

@@ -6,8 +6,10 @@
 namespace exoctl::device {
 
 RowRing::RowRing(std::size_t capacity, std::size_t width) : capacity_(capacity), width_(width) {
-  if (capacity_ < 1) throw std::invalid_argument("ring capacity must be >= 1, got " + std::to_string(capacity_));
-  if (width_ < 1) throw std::invalid_argument("ring width must be >= 1, got " + std::to_string(width_));
+  if (capacity_ < 1)
+    throw std::invalid_argument("ring capacity must be >= 1, got " + std::to_string(capacity_));
+  if (width_ < 1)
+    throw std::invalid_argument("ring width must be >= 1, got " + std::to_string(width_));
   rows_.assign((capacity_ + 1) * width_, 0.0);
 }
 

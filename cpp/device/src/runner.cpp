@@ -19,26 +19,33 @@ namespace exoctl::device {
 RealTimeStatus enter_realtime(const RealTimeParams& p) noexcept {
   RealTimeStatus status;
   auto refused = [&status](const std::string& what, int error) {
-    status.warning += (status.warning.empty() ? "" : "; ") + what + " refused (" + std::strerror(error) + ")";
+    status.warning +=
+        (status.warning.empty() ? "" : "; ") + what + " refused (" + std::strerror(error) + ")";
   };
   if (p.lock_memory) {
-    if (::mlockall(MCL_CURRENT | MCL_FUTURE) == 0) status.memory_locked = true;
-    else refused("mlockall", errno);
+    if (::mlockall(MCL_CURRENT | MCL_FUTURE) == 0)
+      status.memory_locked = true;
+    else
+      refused("mlockall", errno);
   }
   if (p.cpu >= 0) {
     cpu_set_t set;
     CPU_ZERO(&set);
     CPU_SET(p.cpu, &set);
     const int error = ::pthread_setaffinity_np(::pthread_self(), sizeof set, &set);
-    if (error == 0) status.pinned = true;
-    else refused("pinning to CPU " + std::to_string(p.cpu), error);
+    if (error == 0)
+      status.pinned = true;
+    else
+      refused("pinning to CPU " + std::to_string(p.cpu), error);
   }
   if (p.priority > 0) {
     sched_param sp{};
     sp.sched_priority = p.priority;
     const int error = ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &sp);
-    if (error == 0) status.realtime = true;
-    else refused("SCHED_FIFO priority " + std::to_string(p.priority), error);
+    if (error == 0)
+      status.realtime = true;
+    else
+      refused("SCHED_FIFO priority " + std::to_string(p.priority), error);
   }
   return status;
 }
@@ -60,13 +67,15 @@ IdlePoller::IdlePoller(int cpu) {
       CPU_SET(cpu, &set);
       int error = ::pthread_setaffinity_np(::pthread_self(), sizeof set, &set);
       if (error != 0) {
-        refused.set_value("polling the idle CPU " + std::to_string(cpu) + " refused (" + std::strerror(error) + ")");
+        refused.set_value("polling the idle CPU " + std::to_string(cpu) + " refused (" +
+                          std::strerror(error) + ")");
         return;
       }
       sched_param sp{};
       error = ::pthread_setschedparam(::pthread_self(), SCHED_IDLE, &sp);
       if (error != 0) {
-        refused.set_value(std::string("SCHED_IDLE for the idle poller refused (") + std::strerror(error) + ")");
+        refused.set_value(std::string("SCHED_IDLE for the idle poller refused (") +
+                          std::strerror(error) + ")");
         return;
       }
       refused.set_value("");
@@ -96,8 +105,9 @@ void prefault_stack() noexcept {
 
 }  // namespace
 
-DeviceRunner::DeviceRunner(const std::string& ip, std::uint16_t port, Description expected, std::vector<int> actuated,
-                           std::vector<std::string> sensor_names, RunnerParams params)
+DeviceRunner::DeviceRunner(const std::string& ip, std::uint16_t port, Description expected,
+                           std::vector<int> actuated, std::vector<std::string> sensor_names,
+                           RunnerParams params)
     : p_(std::move(params)),
       ip_(ip),
       port_(port),
@@ -115,7 +125,8 @@ DeviceRunner::DeviceRunner(const std::string& ip, std::uint16_t port, Descriptio
   params::require(p_.link_tolerance >= 0, "the link tolerance must be >= 0 s");
   params::require(p_.handshake_timeout > 0, "the handshake timeout must be > 0 s");
   params::require(p_.stop_cycles >= 1, "stop_cycles must be >= 1");
-  params::require(p_.realtime.priority >= 0 && p_.realtime.priority <= 99, "the priority must be in [0, 99]");
+  params::require(p_.realtime.priority >= 0 && p_.realtime.priority <= 99,
+                  "the priority must be in [0, 99]");
   params::require(!p_.realtime.poll_idle || p_.realtime.cpu >= 0, kPollingNeedsCpu);
   params::require(static_cast<Eigen::Index>(sensor_names_.size()) == shape_.sensors,
                   "one name per force sensor is needed");
@@ -126,14 +137,16 @@ void DeviceRunner::handshake() {
   std::vector<std::uint8_t> packet(std::max(description_bytes(), refuse_bytes()) + 64);
   const std::size_t hello = encode_description(PacketType::hello, 0, expected_, packet.data());
   std::vector<std::uint8_t> hello_bytes(packet.begin(), packet.begin() + static_cast<long>(hello));
-  const timespec give_up = add_ns(monotonic_now(), static_cast<std::int64_t>(p_.handshake_timeout * kNsPerS));
+  const timespec give_up =
+      add_ns(monotonic_now(), static_cast<std::int64_t>(p_.handshake_timeout * kNsPerS));
   const std::string where = ip_ + ":" + std::to_string(port_);
   while (after(give_up, monotonic_now())) {
     socket_.send(hello_bytes.data(), hello_bytes.size());  // again every 100 ms: UDP may lose it
     const timespec retry = add_ns(monotonic_now(), 100000000);
     while (socket_.wait_readable(after(retry, give_up) ? give_up : retry)) {
       std::size_t size = 0;
-      if (socket_.receive(packet.data(), packet.size(), size) != UdpSocket::Receive::datagram) continue;
+      if (socket_.receive(packet.data(), packet.size(), size) != UdpSocket::Receive::datagram)
+        continue;
       PacketType type;
       if (peek_type(packet.data(), size, type) != DecodeError::none) continue;
       if (type == PacketType::refuse) {
@@ -144,7 +157,8 @@ void DeviceRunner::handshake() {
       }
       std::uint32_t sequence = 0;
       if (type == PacketType::welcome &&
-          decode_description(packet.data(), size, PacketType::welcome, sequence, device_) == DecodeError::none) {
+          decode_description(packet.data(), size, PacketType::welcome, sequence, device_) ==
+              DecodeError::none) {
         const std::string differs = mismatch(expected_, device_);
         if (!differs.empty()) throw std::runtime_error("device at " + where + ": " + differs);
         return;
@@ -167,8 +181,8 @@ LogLayout DeviceRunner::layout(const Controller& controller) const {
   step_.declare_channels(out, controller);
   for (Eigen::Index i = 0; i < shape_.sensors; ++i) {
     // The wrench the controller used this cycle (as the device sent it).
-    out.add("sensors/" + sensor_names_[static_cast<std::size_t>(i)] + "/wrench_measured", 6, "N, N m", "sensor",
-            [this, i](double* v) {
+    out.add("sensors/" + sensor_names_[static_cast<std::size_t>(i)] + "/wrench_measured", 6,
+            "N, N m", "sensor", [this, i](double* v) {
               Eigen::Map<Eigen::Vector3d> force(v), torque(v + 3);
               force = measurement_.force.col(i);
               torque = measurement_.torque.col(i);
@@ -177,17 +191,23 @@ LogLayout DeviceRunner::layout(const Controller& controller) const {
   out.add("loop/wakeup_latency_us", 1, "us", "", scalar(wakeup_latency_us_));
   out.add("loop/wait_us", 1, "us", "", scalar(wait_us_));
   out.add("loop/compute_us", 1, "us, state in hand to command encoded", "", scalar(compute_us_));
-  out.add("loop/compute_cpu_us", 1, "us, the loop thread's CPU time in compute_us (less what the kernel gave "
-          "other threads and the hypervisor took; interrupts count as the thread's, unless the kernel "
-          "has IRQ_TIME_ACCOUNTING)", "", scalar(compute_cpu_us_));
+  out.add(
+      "loop/compute_cpu_us", 1,
+      "us, the loop thread's CPU time in compute_us (less what the kernel gave "
+      "other threads and the hypervisor took; interrupts count as the thread's, unless the kernel "
+      "has IRQ_TIME_ACCOUNTING)",
+      "", scalar(compute_cpu_us_));
   out.add("loop/send_us", 1, "us, the send system call", "", scalar(send_us_));
-  out.add("loop/deadline_miss", 1, "1: the command left after the cycle's end", "", scalar(deadline_miss_));
+  out.add("loop/deadline_miss", 1, "1: the command left after the cycle's end", "",
+          scalar(deadline_miss_));
   out.add("link/events", 1, "bit mask of LinkEvent", "", scalar(link_events_));
-  out.add("link/state_sequence", 1, "sequence number of the state used", "", scalar(state_sequence_));
+  out.add("link/state_sequence", 1, "sequence number of the state used", "",
+          scalar(state_sequence_));
   out.add("link/device_status", 1, "status word of the last state", "", scalar(device_status_));
-  out.add("link/device_round_trip_us", 1, "us, the device's round trip of the period before the state used (its "
-          "state sent to the command received); NaN: none in its window, or a silent cycle", "",
-          scalar(device_round_trip_us_));
+  out.add("link/device_round_trip_us", 1,
+          "us, the device's round trip of the period before the state used (its "
+          "state sent to the command received); NaN: none in its window, or a silent cycle",
+          "", scalar(device_round_trip_us_));
   out.add("link/hold", 1, "1: the command asked for the device's hold", "", scalar(hold_));
   return out;
 }
@@ -196,12 +216,14 @@ std::vector<LogLayout::Channel> DeviceRunner::channels(const Controller& control
   return layout(controller).channels();
 }
 
-RunnerResult DeviceRunner::run(Controller& controller, std::size_t cycles, const std::atomic<bool>& stop) {
+RunnerResult DeviceRunner::run(Controller& controller, std::size_t cycles,
+                               const std::atomic<bool>& stop) {
   const LogLayout layout = this->layout(controller);
   const auto width = static_cast<std::size_t>(layout.width());
   log_ = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>::Zero(
       static_cast<Eigen::Index>(cycles), layout.width());
-  RowRing ring(p_.ring_rows, width + 1);  // column 0: the cycle, so a dropped row leaves its place zero
+  RowRing ring(p_.ring_rows,
+               width + 1);  // column 0: the cycle, so a dropped row leaves its place zero
   RunnerResult result;
   std::atomic<bool> done{false};
   std::thread logger([&] {
@@ -245,15 +267,18 @@ RunnerResult DeviceRunner::run(Controller& controller, std::size_t cycles, const
 }
 
 void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::size_t cycles,
-                        const std::atomic<bool>& stop, RowRing& ring, RunnerResult& result) noexcept {
+                        const std::atomic<bool>& stop, RowRing& ring,
+                        RunnerResult& result) noexcept {
   const auto period_ns = static_cast<std::int64_t>(p_.period * kNsPerS + 0.5);
   // Cycles a quarter period before each state is due (cycle 0 at once, with the state in hand):
   // the states that waited since the welcome are dropped first (they are old, and they would not
   // tell the device's phase).
   std::vector<std::uint8_t>& scratch = command_bytes_;
-  for (std::size_t size = 0; socket_.receive(scratch.data(), scratch.size(), size) != UdpSocket::Receive::none;) {
+  for (std::size_t size = 0;
+       socket_.receive(scratch.data(), scratch.size(), size) != UdpSocket::Receive::none;) {
   }
-  if (!socket_.wait_readable(add_ns(monotonic_now(), static_cast<std::int64_t>(p_.handshake_timeout * kNsPerS)))) {
+  if (!socket_.wait_readable(
+          add_ns(monotonic_now(), static_cast<std::int64_t>(p_.handshake_timeout * kNsPerS)))) {
     result.link_lost = true;
     result.link_lost_time = 0;
     return;
@@ -266,12 +291,14 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
   // cycle, so that it follows a device clock up to that much slower than ours.
   constexpr std::int64_t kDriftFollowed = 10000;  // 1e-4, twice a quartz clock's tolerance [E]
   timespec start = origin;
-  timespec late_deadline{};  // the deadline a late cycle waited out: the next late cycle's chains on it
+  timespec
+      late_deadline{};  // the deadline a late cycle waited out: the next late cycle's chains on it
   bool chained = false;
   int hold_left = -1;  // cycles of hold before the loop ends, -1: no stop requested
   bool reset = false;
   for (std::size_t k = 0; k < cycles && hold_left != 0; ++k) {
-    const timespec scheduled = k == 0 ? arrived : add_ns(start, static_cast<std::int64_t>(k) * period_ns);
+    const timespec scheduled =
+        k == 0 ? arrived : add_ns(start, static_cast<std::int64_t>(k) * period_ns);
     sleep_until(scheduled);
     const timespec woke = monotonic_now();
     // Its state until a quarter period after it is due; a cycle that wakes after that (catching up
@@ -296,7 +323,8 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
     start = add_ns(start, period_ns / kDriftFollowed);
     device_round_trip_us_ = NAN;
     if (!(events & kLinkSilent)) {
-      const timespec bound = add_ns(got, -static_cast<std::int64_t>(receiver_.due_cycle()) * period_ns - period_ns / 4);
+      const timespec bound = add_ns(
+          got, -static_cast<std::int64_t>(receiver_.due_cycle()) * period_ns - period_ns / 4);
       if (after(start, bound)) start = bound;
       const StatePacket& state = receiver_.state();
       measurement_.time = static_cast<double>(state.device_time_ns) * 1e-9;
@@ -327,7 +355,8 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
       hold_left = p_.stop_cycles;
       result.stopped = true;
     }
-    const Eigen::VectorXd& tau = step_.update(controller, measurement_, cycle_time_, sensor_counter_);
+    const Eigen::VectorXd& tau =
+        step_.update(controller, measurement_, cycle_time_, sensor_counter_);
     const bool hold = result.link_lost || hold_left >= 0;
     command_.sequence = static_cast<std::uint32_t>(k);
     command_.state_sequence = receiver_.state().sequence;

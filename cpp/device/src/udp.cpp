@@ -25,7 +25,9 @@ sockaddr_in ipv4(const std::string& ip, std::uint16_t port) {
   return address;
 }
 
-[[noreturn]] void fail(const char* what) { throw std::system_error(errno, std::generic_category(), what); }
+[[noreturn]] void fail(const char* what) {
+  throw std::system_error(errno, std::generic_category(), what);
+}
 
 }  // namespace
 
@@ -50,32 +52,36 @@ UdpSocket::~UdpSocket() {
 
 void UdpSocket::connect(std::uint16_t peer_port, const std::string& ip) {
   const sockaddr_in peer = ipv4(ip, peer_port);
-  if (::connect(fd_, reinterpret_cast<const sockaddr*>(&peer), sizeof peer) != 0) fail("connecting the UDP socket");
+  if (::connect(fd_, reinterpret_cast<const sockaddr*>(&peer), sizeof peer) != 0)
+    fail("connecting the UDP socket");
 }
 
 void UdpSocket::disconnect() {
   sockaddr_in address{};
   socklen_t length = sizeof address;
-  if (::getsockname(fd_, reinterpret_cast<sockaddr*>(&address), &length) != 0) fail("reading the UDP socket's address");
+  if (::getsockname(fd_, reinterpret_cast<sockaddr*>(&address), &length) != 0)
+    fail("reading the UDP socket's address");
   sockaddr none{};
   none.sa_family = AF_UNSPEC;
   if (::connect(fd_, &none, sizeof none) != 0) fail("disconnecting the UDP socket");
   // Linux unbinds a port the system chose (bind to port 0) on a disconnect: bind it again.
   sockaddr_in now{};
   length = sizeof now;
-  if (::getsockname(fd_, reinterpret_cast<sockaddr*>(&now), &length) != 0) fail("reading the UDP socket's address");
+  if (::getsockname(fd_, reinterpret_cast<sockaddr*>(&now), &length) != 0)
+    fail("reading the UDP socket's address");
   if (now.sin_port != address.sin_port &&
       ::bind(fd_, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
     fail(("binding UDP port " + std::to_string(port_) + " again").c_str());
   }
 }
 
-UdpSocket::Receive UdpSocket::receive_from(std::uint8_t* buffer, std::size_t capacity, std::size_t& size,
-                                           std::string& ip, std::uint16_t& port) {
+UdpSocket::Receive UdpSocket::receive_from(std::uint8_t* buffer, std::size_t capacity,
+                                           std::size_t& size, std::string& ip,
+                                           std::uint16_t& port) {
   sockaddr_in sender{};
   socklen_t length = sizeof sender;
-  const ssize_t got = ::recvfrom(fd_, buffer, capacity, MSG_DONTWAIT | MSG_TRUNC, reinterpret_cast<sockaddr*>(&sender),
-                                 &length);
+  const ssize_t got = ::recvfrom(fd_, buffer, capacity, MSG_DONTWAIT | MSG_TRUNC,
+                                 reinterpret_cast<sockaddr*>(&sender), &length);
   if (got < 0) return errno == EAGAIN || errno == EWOULDBLOCK ? Receive::none : Receive::error;
   char text[INET_ADDRSTRLEN] = {};
   ::inet_ntop(AF_INET, &sender.sin_addr, text, sizeof text);
@@ -89,7 +95,8 @@ bool UdpSocket::send(const std::uint8_t* data, std::size_t size) noexcept {
   return ::send(fd_, data, size, MSG_DONTWAIT | MSG_NOSIGNAL) == static_cast<ssize_t>(size);
 }
 
-UdpSocket::Receive UdpSocket::receive(std::uint8_t* buffer, std::size_t capacity, std::size_t& size) noexcept {
+UdpSocket::Receive UdpSocket::receive(std::uint8_t* buffer, std::size_t capacity,
+                                      std::size_t& size) noexcept {
   // MSG_TRUNC: the datagram's whole length, to tell an oversize one from a fitting one.
   const ssize_t length = ::recv(fd_, buffer, capacity, MSG_DONTWAIT | MSG_TRUNC);
   if (length < 0) return errno == EAGAIN || errno == EWOULDBLOCK ? Receive::none : Receive::error;
@@ -149,7 +156,8 @@ std::uint32_t StateReceiver::read_cycle(const timespec& deadline) noexcept {
     for (;;) {
       const UdpSocket::Receive got = socket_.receive(buffer_.data(), buffer_.size(), size);
       if (got == UdpSocket::Receive::none) break;
-      if (got == UdpSocket::Receive::error) break;  // e.g. an ICMP "port unreachable": reported once
+      if (got == UdpSocket::Receive::error)
+        break;  // e.g. an ICMP "port unreachable": reported once
       take(size, got == UdpSocket::Receive::oversize);
     }
     in_hand = has_state_ && static_cast<std::int32_t>(due_cycle() - cycle_) >= 0;
@@ -184,7 +192,8 @@ bool after(const timespec& a, const timespec& b) noexcept {
 }
 
 std::int64_t ns_between(const timespec& from, const timespec& to) noexcept {
-  return (static_cast<std::int64_t>(to.tv_sec) - from.tv_sec) * 1000000000 + (to.tv_nsec - from.tv_nsec);
+  return (static_cast<std::int64_t>(to.tv_sec) - from.tv_sec) * 1000000000 +
+         (to.tv_nsec - from.tv_nsec);
 }
 
 void sleep_until(const timespec& deadline) noexcept {

@@ -5,15 +5,17 @@
 //   xdot_d = B_a f + D_a integral(f) + M_a fdot,   x_d = x_d(0) + integral(xdot_d)
 // with fdot the derivative of f through a first-order low-pass of cut-off omega_c
 // (omega_c s / (s + omega_c)), since a raw derivative of a noisy force sensor is useless.
-// Transfer function per axis: (x_d - x_d(0)) / f = B_a / s + D_a / s^2 + M_a omega_c / (s + omega_c).
+// Transfer function per axis: (x_d - x_d(0)) / f = B_a / s + D_a / s^2 + M_a omega_c / (s +
+// omega_c).
 //
 // ImpedanceFilter, Eq. (13):
-//   M_i xddot_d + B_i xdot_d + D_i (x_d - x_d(0)) = f,   i.e. (x_d - x_d(0)) / f = 1 / (M_i s^2 + B_i s + D_i).
+//   M_i xddot_d + B_i xdot_d + D_i (x_d - x_d(0)) = f,   i.e. (x_d - x_d(0)) / f = 1 / (M_i s^2 +
+//   B_i s + D_i).
 //
 // Both are discretized by the bilinear (Tustin) transform at the control period dt, so that without
-// bounds they are exactly scipy's cont2discrete(..., method="bilinear") of those transfer functions.
-// Then, in order, per axis: a deadband on f (f' = sign(f) max(|f| - deadband, 0)), a bound on
-// |xdot_d| (velocity_limit) and a bound on x_d (workspace_lower/upper); when x_d sits on a
+// bounds they are exactly scipy's cont2discrete(..., method="bilinear") of those transfer
+// functions. Then, in order, per axis: a deadband on f (f' = sign(f) max(|f| - deadband, 0)), a
+// bound on |xdot_d| (velocity_limit) and a bound on x_d (workspace_lower/upper); when x_d sits on a
 // workspace bound its velocity toward the bound is zeroed and the integrators stop (anti-windup).
 //
 // Units: f in N (or N m for rotational axes), x_d in m (rad), xdot_d in m/s (rad/s).
@@ -43,21 +45,21 @@ struct ReferenceOutput {
 };
 
 struct PidAdmittanceParams {
-  double dt = 1e-3;                 ///< control period, s
-  Eigen::VectorXd B;                ///< B_a, proportional (Eq. 14), >= 0
-  Eigen::VectorXd D;                ///< D_a, integral, >= 0
-  Eigen::VectorXd M;                ///< M_a, derivative, >= 0
-  double derivative_cutoff_hz = 20; ///< omega_c / (2 pi) of the derivative filter
+  double dt = 1e-3;                  ///< control period, s
+  Eigen::VectorXd B;                 ///< B_a, proportional (Eq. 14), >= 0
+  Eigen::VectorXd D;                 ///< D_a, integral, >= 0
+  Eigen::VectorXd M;                 ///< M_a, derivative, >= 0
+  double derivative_cutoff_hz = 20;  ///< omega_c / (2 pi) of the derivative filter
   ReferenceBounds bounds;
 };
 
 struct PidAdmittanceState {
   explicit PidAdmittanceState(Eigen::Index axes);
-  Eigen::VectorXd force_previous;       ///< deadbanded f at the previous sample
-  Eigen::VectorXd force_integral;       ///< integral of f
-  Eigen::VectorXd force_derivative;     ///< filtered fdot
-  Eigen::VectorXd velocity_previous;    ///< xdot_d at the previous sample
-  Eigen::VectorXd x_desired;            ///< x_d
+  Eigen::VectorXd force_previous;     ///< deadbanded f at the previous sample
+  Eigen::VectorXd force_integral;     ///< integral of f
+  Eigen::VectorXd force_derivative;   ///< filtered fdot
+  Eigen::VectorXd velocity_previous;  ///< xdot_d at the previous sample
+  Eigen::VectorXd x_desired;          ///< x_d
 };
 
 class PidAdmittance {
@@ -77,25 +79,26 @@ class PidAdmittance {
 };
 
 struct ImpedanceFilterParams {
-  double dt = 1e-3;          ///< control period, s
-  Eigen::VectorXd M;         ///< M_i, > 0
-  Eigen::VectorXd B;         ///< B_i, >= 0
-  Eigen::VectorXd D;         ///< D_i, >= 0
+  double dt = 1e-3;   ///< control period, s
+  Eigen::VectorXd M;  ///< M_i, > 0
+  Eigen::VectorXd B;  ///< B_i, >= 0
+  Eigen::VectorXd D;  ///< D_i, >= 0
   ReferenceBounds bounds;
 };
 
 struct ImpedanceFilterState {
   explicit ImpedanceFilterState(Eigen::Index axes);
   Eigen::VectorXd force_previous;
-  Eigen::VectorXd offset;      ///< x_d - x_d(0)
-  Eigen::VectorXd velocity;    ///< xdot_d
-  Eigen::VectorXd origin;      ///< x_d(0)
+  Eigen::VectorXd offset;    ///< x_d - x_d(0)
+  Eigen::VectorXd velocity;  ///< xdot_d
+  Eigen::VectorXd origin;    ///< x_d(0)
 };
 
 class ImpedanceFilter {
  public:
   explicit ImpedanceFilter(ImpedanceFilterParams params);
-  void reset(const Eigen::Ref<const Eigen::VectorXd>& x0, ImpedanceFilterState& state) const noexcept;
+  void reset(const Eigen::Ref<const Eigen::VectorXd>& x0,
+             ImpedanceFilterState& state) const noexcept;
   void update(const Eigen::Ref<const Eigen::VectorXd>& force, ImpedanceFilterState& state,
               ReferenceOutput& output) const noexcept;
   Eigen::Index axes() const { return params_.M.size(); }
@@ -104,7 +107,7 @@ class ImpedanceFilter {
  private:
   ImpedanceFilterParams params_;
   // Per axis, s_k = Phi s_{k-1} + Gamma (f_k + f_{k-1}) with s = (x_d - x_d(0), xdot_d).
-  Eigen::Matrix<double, 4, Eigen::Dynamic> phi_;    // columns: Phi(0,0) Phi(0,1) Phi(1,0) Phi(1,1)
+  Eigen::Matrix<double, 4, Eigen::Dynamic> phi_;  // columns: Phi(0,0) Phi(0,1) Phi(1,0) Phi(1,1)
   Eigen::Matrix<double, 2, Eigen::Dynamic> gamma_;
 };
 

@@ -27,8 +27,8 @@
 namespace exoctl {
 
 struct JointPdGravityParams {
-  Eigen::VectorXd Kp, Kd;          ///< N m/rad, N m s/rad, > 0
-  Eigen::VectorXd torque_limit;    ///< N m
+  Eigen::VectorXd Kp, Kd;        ///< N m/rad, N m s/rad, > 0
+  Eigen::VectorXd torque_limit;  ///< N m
 };
 
 struct JointPdGravityInput {
@@ -56,9 +56,9 @@ class JointPdGravity {
 };
 
 struct ModelImpedanceParams {
-  double dt = 1e-3;                ///< control period, s (integrates x_a)
+  double dt = 1e-3;  ///< control period, s (integrates x_a)
   TaskKind task = TaskKind::Pose;
-  Eigen::VectorXd M, B, D;         ///< target impedance M_i > 0, B_i >= 0, D_i >= 0 per coordinate
+  Eigen::VectorXd M, B, D;  ///< target impedance M_i > 0, B_i >= 0, D_i >= 0 per coordinate
   Eigen::VectorXd torque_limit;
   AugmentedTaskSpaceParams augmentation;
 };
@@ -67,7 +67,7 @@ struct ModelImpedanceInput {
   explicit ModelImpedanceInput(Eigen::Index joints);
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
-  Eigen::MatrixXd jacobian;        ///< 6 x n, [v; w] base frame
+  Eigen::MatrixXd jacobian;  ///< 6 x n, [v; w] base frame
   Eigen::Matrix<double, 6, 1> jacobian_dot_dq = Eigen::Matrix<double, 6, 1>::Zero();  ///< Jdot dq
   Eigen::VectorXd dq;
   Eigen::Vector3d position_desired = Eigen::Vector3d::Zero();
@@ -75,8 +75,8 @@ struct ModelImpedanceInput {
   Eigen::Matrix<double, 6, 1> twist_desired = Eigen::Matrix<double, 6, 1>::Zero();
   Eigen::Matrix<double, 6, 1> acceleration_desired = Eigen::Matrix<double, 6, 1>::Zero();
   Eigen::Matrix<double, 6, 1> wrench = Eigen::Matrix<double, 6, 1>::Zero();  ///< human on robot
-  Eigen::MatrixXd mass;            ///< M(q), n x n
-  Eigen::VectorXd nonlinear;       ///< C(q, dq) dq + g(q), n
+  Eigen::MatrixXd mass;                                                      ///< M(q), n x n
+  Eigen::VectorXd nonlinear;  ///< C(q, dq) dq + g(q), n
 };
 
 struct ModelImpedanceState {

@@ -31,10 +31,9 @@
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <optional>
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/model.hpp>
-
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -44,22 +43,22 @@
 namespace exoctl {
 
 struct CertifierParams {
-  std::string frame;                 ///< task frame (MJCF site, body or joint)
-  std::vector<int> task_rows;        ///< rows of [v; w] forming J_1: 2 (planar), 3 or 6 of 0..5
-  std::vector<int> joints;           ///< indices of the moving joints in pinocchio's v
-  Eigen::VectorXd q_fixed;           ///< nq, configuration of the joints not in `joints`
+  std::string frame;           ///< task frame (MJCF site, body or joint)
+  std::vector<int> task_rows;  ///< rows of [v; w] forming J_1: 2 (planar), 3 or 6 of 0..5
+  std::vector<int> joints;     ///< indices of the moving joints in pinocchio's v
+  Eigen::VectorXd q_fixed;     ///< nq, configuration of the joints not in `joints`
   AugmentedTaskSpaceParams augmentation;  ///< b has joints.size() entries when augmented
-  double fd_step = 1e-6;             ///< h, finite-difference step in joint space, rad
+  double fd_step = 1e-6;                  ///< h, finite-difference step in joint space, rad
 };
 
 /// One configuration's numbers.
 struct CertifierSample {
-  double lambda_min = 0;       ///< lambda_m(M_x)
-  double lambda_max = 0;       ///< lambda_M(M_x)
-  double lipschitz_g = 0;      ///< k_g(q) = |dg_x/dx|_2
-  double coriolis = 0;         ///< k_c(q, u) = |C_x u| for the given unit u
-  double max_abs_entry = 0;    ///< max_ij |(M_x)_ij| (Remark 1: lambda_M(M_x) <= n max |m_ij|)
-  double sigma_min_J = 0;      ///< smallest singular value of J (conditioning)
+  double lambda_min = 0;     ///< lambda_m(M_x)
+  double lambda_max = 0;     ///< lambda_M(M_x)
+  double lipschitz_g = 0;    ///< k_g(q) = |dg_x/dx|_2
+  double coriolis = 0;       ///< k_c(q, u) = |C_x u| for the given unit u
+  double max_abs_entry = 0;  ///< max_ij |(M_x)_ij| (Remark 1: lambda_M(M_x) <= n max |m_ij|)
+  double sigma_min_J = 0;    ///< smallest singular value of J (conditioning)
 };
 
 class Certifier;
@@ -75,12 +74,12 @@ struct CertifierState {
   AugmentedTaskSpaceState augmentation_state;
   AugmentedTaskSpaceOutput augmentation;
   Eigen::VectorXd q_full, dq_full;
-  Eigen::MatrixXd task_jacobian;       ///< m x n, J_1
-  Eigen::MatrixXd jacobian;            ///< n x n, J
-  Eigen::MatrixXd jacobian_inverse;    ///< n x n
-  Eigen::MatrixXd mass, mass_task;     ///< M (n x n), M_x
+  Eigen::MatrixXd task_jacobian;                           ///< m x n, J_1
+  Eigen::MatrixXd jacobian;                                ///< n x n, J
+  Eigen::MatrixXd jacobian_inverse;                        ///< n x n
+  Eigen::MatrixXd mass, mass_task;                         ///< M (n x n), M_x
   Eigen::VectorXd gravity, gravity_task, gravity_shifted;  ///< g, g_x, g_x at q + h d
-  Eigen::MatrixXd gravity_gradient;    ///< dg_x/dx
+  Eigen::MatrixXd gravity_gradient;                        ///< dg_x/dx
   Eigen::MatrixXd jacobian_plus, jacobian_minus;
   Eigen::VectorXd dq, jdot_dq, coriolis, work;
   SmallMatrix gram;
@@ -115,7 +114,9 @@ class Certifier {
   bool augmented() const { return joints() == task_rows() + 1; }
   const pinocchio::Model& model() const { return model_; }
   const Kinematics& kinematics() const { return kinematics_; }
-  const AugmentedTaskSpace* augmentation() const { return augmentation_ ? &*augmentation_ : nullptr; }
+  const AugmentedTaskSpace* augmentation() const {
+    return augmentation_ ? &*augmentation_ : nullptr;
+  }
   const CertifierParams& params() const { return params_; }
 
  private:
@@ -123,7 +124,8 @@ class Certifier {
   void jacobian_at(CertifierState& state, Eigen::MatrixXd& jacobian) const noexcept;
   /// g_x at q_full into `gravity_task`, with J and its LU in the state.
   void gravity_task_at(CertifierState& state, Eigen::VectorXd& gravity_task) const noexcept;
-  void set_joints(const Eigen::Ref<const Eigen::VectorXd>& q_joints, CertifierState& state) const noexcept;
+  void set_joints(const Eigen::Ref<const Eigen::VectorXd>& q_joints,
+                  CertifierState& state) const noexcept;
 
   pinocchio::Model model_;
   CertifierParams params_;

@@ -4,7 +4,6 @@
 // runner drive the same objects.
 
 #include <Eigen/Core>
-
 #include <optional>
 #include <string>
 #include <utility>
@@ -49,7 +48,8 @@ class PipelineController final : public Controller {
 class SlidingModeController final : public Controller {
  public:
   struct Start {
-    SlidingModeForcePosition controller;    ///< position-only (force_control false), same joints and dt
+    SlidingModeForcePosition
+        controller;  ///< position-only (force_control false), same joints and dt
     Eigen::MatrixXd q_desired, dq_desired;  ///< actuated joints x start steps, rad, rad/s
     Eigen::Index average_steps = 1;         ///< 1 .. start steps
   };
@@ -57,11 +57,12 @@ class SlidingModeController final : public Controller {
     Eigen::MatrixXd q_desired, dq_desired;  ///< actuated joints x steps, rad, rad/s
     Eigen::VectorXd lambda_desired;         ///< per step, N (ignored without force control)
     Eigen::VectorXd engage_torque;          ///< actuated joints, N m: the torque before the first
-                                            ///< step (SlidingModeForcePosition::engage); empty: none
-                                            ///< (must be empty with a Start: it measures the hold)
+                                    ///< step (SlidingModeForcePosition::engage); empty: none
+                                    ///< (must be empty with a Start: it measures the hold)
   };
   SlidingModeController(SlidingModeForcePosition controller, Kinematics kinematics,
-                        std::vector<int> actuated, int sensor, PlaneConstraint plane, Reference reference,
+                        std::vector<int> actuated, int sensor, PlaneConstraint plane,
+                        Reference reference,
                         std::optional<VelocityObserver> observer = std::nullopt,
                         std::optional<LevantDifferentiator> differentiator = std::nullopt,
                         std::optional<Start> start = std::nullopt);
@@ -83,7 +84,7 @@ class SlidingModeController final : public Controller {
   std::optional<LevantDifferentiator> differentiator_;
   std::optional<LevantDifferentiatorState> differentiator_state_;
   Eigen::Vector3d force_previous_ = Eigen::Vector3d::Zero();
-  double observed_time_ = 0;  // time of the last reading an estimator took, s
+  double observed_time_ = 0;    // time of the last reading an estimator took, s
   bool reading_taken_ = false;  // the estimators took a reading since reset()
   SlidingModeState state_;
   SlidingModeOutput output_;
@@ -92,8 +93,9 @@ class SlidingModeController final : public Controller {
   Eigen::VectorXd engage_command_;
   std::optional<Start> start_;
   SlidingModeState start_state_;
-  Eigen::VectorXd measured_torque_sum_;  // applied torque summed over the start's last average_steps, N m s/step
-  double phi_ = 0;  // plane value at the task frame, m (logged)
+  Eigen::VectorXd measured_torque_sum_;  // applied torque summed over the start's last
+                                         // average_steps, N m s/step
+  double phi_ = 0;                       // plane value at the task frame, m (logged)
   std::size_t step_ = 0;
   double start_time_ = 0;
 };

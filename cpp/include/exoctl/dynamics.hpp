@@ -19,9 +19,9 @@ class Dynamics;
 struct DynamicsState {
   explicit DynamicsState(const Dynamics& dynamics);
   pinocchio::Data data;
-  Eigen::VectorXd gravity;      ///< g(q), nv
-  Eigen::MatrixXd mass;         ///< M(q), nv x nv
-  Eigen::VectorXd nonlinear;    ///< C(q, dq) dq + g(q), nv
+  Eigen::VectorXd gravity;    ///< g(q), nv
+  Eigen::MatrixXd mass;       ///< M(q), nv x nv
+  Eigen::VectorXd nonlinear;  ///< C(q, dq) dq + g(q), nv
 };
 
 class Dynamics {
@@ -29,8 +29,8 @@ class Dynamics {
   explicit Dynamics(pinocchio::Model model) : model_(std::move(model)) {}
   void gravity(const Eigen::Ref<const Eigen::VectorXd>& q, DynamicsState& state) const noexcept;
   void mass_matrix(const Eigen::Ref<const Eigen::VectorXd>& q, DynamicsState& state) const noexcept;
-  void nonlinear(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& dq,
-                 DynamicsState& state) const noexcept;
+  void nonlinear(const Eigen::Ref<const Eigen::VectorXd>& q,
+                 const Eigen::Ref<const Eigen::VectorXd>& dq, DynamicsState& state) const noexcept;
   const pinocchio::Model& model() const { return model_; }
 
  private:

@@ -21,7 +21,6 @@
 // Stateless: update() is const, noexcept and allocation-free.
 
 #include <Eigen/Core>
-
 #include <vector>
 
 namespace exoctl {

@@ -17,7 +17,6 @@
 #include <Eigen/Core>
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/model.hpp>
-
 #include <string>
 #include <vector>
 

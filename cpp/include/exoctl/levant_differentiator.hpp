@@ -5,7 +5,8 @@
 // knows only L, a bound on |f^(n+1)|, never the dynamics that produce f.
 //
 //   v_{-1} = f
-//   v_i    = -lambda_{n-i} L^(1/(n+1-i)) |z_i - v_{i-1}|^((n-i)/(n+1-i)) sgn(z_i - v_{i-1}) + z_{i+1},
+//   v_i    = -lambda_{n-i} L^(1/(n+1-i)) |z_i - v_{i-1}|^((n-i)/(n+1-i)) sgn(z_i - v_{i-1}) +
+//   z_{i+1},
 //            i = 0 .. n-1
 //   v_n    = -lambda_0 L sgn(z_n - v_{n-1})
 //   dz_i / dt = v_i
@@ -27,7 +28,6 @@
 // noexcept and allocation-free.
 
 #include <Eigen/Core>
-
 #include <array>
 
 namespace exoctl {
@@ -55,16 +55,20 @@ class LevantDifferentiator {
   LevantDifferentiator(Eigen::Index signals, LevantDifferentiatorParams params);
 
   /// z_0 = f, every derivative 0 (a signal at rest), at the time of the reading f.
-  void reset(const Eigen::Ref<const Eigen::VectorXd>& f, LevantDifferentiatorState& state) const noexcept;
+  void reset(const Eigen::Ref<const Eigen::VectorXd>& f,
+             LevantDifferentiatorState& state) const noexcept;
   /// One sampling period from the reading f (signals), taken at the state's time: afterwards the
   /// state is the estimate at the next sample's time, from the readings up to f (the torque a
   /// controller computes from it is applied over that period). A non-finite entry: that signal is
   /// only predicted (predict()).
-  void update(const Eigen::Ref<const Eigen::VectorXd>& f, LevantDifferentiatorState& state) const noexcept;
-  /// One sampling period without a reading: each z_i follows the Taylor polynomial of the z above it.
+  void update(const Eigen::Ref<const Eigen::VectorXd>& f,
+              LevantDifferentiatorState& state) const noexcept;
+  /// One sampling period without a reading: each z_i follows the Taylor polynomial of the z above
+  /// it.
   void predict(LevantDifferentiatorState& state) const noexcept;
   /// The estimate of f^(i), i <= order, of every signal.
-  Eigen::Ref<const Eigen::VectorXd> derivative(int i, const LevantDifferentiatorState& state) const noexcept;
+  Eigen::Ref<const Eigen::VectorXd> derivative(
+      int i, const LevantDifferentiatorState& state) const noexcept;
 
   Eigen::Index signals() const { return signals_; }
   const LevantDifferentiatorParams& params() const { return params_; }
@@ -75,8 +79,8 @@ class LevantDifferentiator {
 
   Eigen::Index signals_;
   LevantDifferentiatorParams params_;
-  std::array<double, kMaxOrder> gain_{};      // lambda_{n-i} L^(1/(n+1-i)), i = 0 .. n-1
-  std::array<double, kMaxOrder> exponent_{};  // (n-i) / (n+1-i)
+  std::array<double, kMaxOrder> gain_{};        // lambda_{n-i} L^(1/(n+1-i)), i = 0 .. n-1
+  std::array<double, kMaxOrder> exponent_{};    // (n-i) / (n+1-i)
   std::array<double, kMaxOrder + 1> taylor_{};  // T^m / m!, m = 0 .. n
 };
 

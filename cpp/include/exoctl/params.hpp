@@ -3,7 +3,6 @@
 // std::invalid_argument with the field and the numbers, e.g. "Kd must have 7 entries, got 6".
 
 #include <Eigen/Core>
-
 #include <cmath>
 #include <cstdio>
 #include <initializer_list>
@@ -41,7 +40,8 @@ inline void require_nonnegative(const std::string& name, double value) {
 }
 
 /// Each entry finite and > 0 (or >= 0 when allow_zero).
-inline void require_positive(const std::string& name, const Eigen::Ref<const Eigen::VectorXd>& value,
+inline void require_positive(const std::string& name,
+                             const Eigen::Ref<const Eigen::VectorXd>& value,
                              bool allow_zero = false) {
   for (Eigen::Index i = 0; i < value.size(); ++i) {
     const double v = value[i];
@@ -73,9 +73,9 @@ inline void fill_if_empty(Eigen::VectorXd& value, Eigen::Index size, double fill
 /// Each entry > 0, +inf allowed (meaning "no bound").
 inline void require_bound(const std::string& name, const Eigen::Ref<const Eigen::VectorXd>& value) {
   for (Eigen::Index i = 0; i < value.size(); ++i) {
-    require(!std::isnan(value[i]) && value[i] > 0, name + "[" + std::to_string(i) +
-                                                       "] must be > 0 (inf for none), got " +
-                                                       number(value[i]));
+    require(
+        !std::isnan(value[i]) && value[i] > 0,
+        name + "[" + std::to_string(i) + "] must be > 0 (inf for none), got " + number(value[i]));
   }
 }
 

@@ -16,7 +16,6 @@
 // pinocchio's g(q) (Eq. 25). update() is noexcept and allocation-free.
 
 #include <Eigen/Core>
-
 #include <optional>
 #include <string>
 #include <vector>
@@ -54,9 +53,9 @@ struct TaskSpacePipelineState {
   ImpedanceFilterState impedance_filter;
   TaskSpacePidState controller;
   TaskSpacePidInput controller_input;
-  Eigen::Matrix3Xd sensor_rotations;  ///< 3 x 3N
-  Eigen::Matrix3Xd sensor_positions;  ///< 3 x N
-  Eigen::Matrix3d rotation_origin = Eigen::Matrix3d::Identity();  ///< R_0
+  Eigen::Matrix3Xd sensor_rotations;                                                  ///< 3 x 3N
+  Eigen::Matrix3Xd sensor_positions;                                                  ///< 3 x N
+  Eigen::Matrix3d rotation_origin = Eigen::Matrix3d::Identity();                      ///< R_0
   Eigen::Matrix<double, 6, 1> fixed_reference = Eigen::Matrix<double, 6, 1>::Zero();  ///< Fixed x_d
 };
 
@@ -74,7 +73,8 @@ class TaskSpacePipeline {
   TaskSpacePipeline(const pinocchio::Model& model, TaskSpacePipelineParams params);
 
   /// Puts the reference at the current task pose and clears the integrators.
-  void reset(const Eigen::Ref<const Eigen::VectorXd>& q, TaskSpacePipelineState& state) const noexcept;
+  void reset(const Eigen::Ref<const Eigen::VectorXd>& q,
+             TaskSpacePipelineState& state) const noexcept;
   /// Moves a fixed reference (ReferenceKind::Fixed) to position p_d (m) and rotation R_d.
   void set_target(const Eigen::Vector3d& position_desired, const Eigen::Matrix3d& rotation_desired,
                   TaskSpacePipelineState& state) const noexcept;
@@ -82,7 +82,8 @@ class TaskSpacePipeline {
   /// \param q, dq joint positions and velocities (nq), rad and rad/s
   /// \param force_sensor 3 x N forces, each in its sensor frame, N (human on robot)
   /// \param torque_sensor 3 x N torques, each in its sensor frame, N m
-  void update(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& dq,
+  void update(const Eigen::Ref<const Eigen::VectorXd>& q,
+              const Eigen::Ref<const Eigen::VectorXd>& dq,
               const Eigen::Ref<const Eigen::Matrix3Xd>& force_sensor,
               const Eigen::Ref<const Eigen::Matrix3Xd>& torque_sensor,
               TaskSpacePipelineState& state, TaskSpacePipelineOutput& output) const noexcept;

@@ -28,10 +28,10 @@
 //   safe stop  joint velocity, joint out of the patient's range of motion, encoder reading outside
 //              the robot's range or jumping more than a physical bound in one cycle, interaction
 //              force or torque per cuff sensor, force sensor non-finite, saturated or jumping more
-//              than a physical bound in one cycle (a spike, never a force to yield to), stale sensor
-//              data, command loss, non-finite command, task-space reference outside the workspace,
-//              time stamp not increasing, more than overrun_limit consecutive overruns, more than
-//              saturation_limit consecutive saturated cycles
+//              than a physical bound in one cycle (a spike, never a force to yield to), stale
+//              sensor data, command loss, non-finite command, task-space reference outside the
+//              workspace, time stamp not increasing, more than overrun_limit consecutive overruns,
+//              more than saturation_limit consecutive saturated cycles
 //   emergency  non-finite joint data or gravity torque (no hold possible), emergency request,
 //              safe stop still above the velocity limit brake_time after its damped hold began
 //              (not while it yields: then the patient drives the motion; the hold begins at the
@@ -47,7 +47,8 @@
 // with d_f the distance left to the bound the feed-through pushes towards and d_v the distance
 // left to the bound the joint moves towards (dq > 0: joint_upper - q, dq < 0: q - joint_lower),
 // s(d) = clamp(d / z, 0, 1):
-//   tau_yield = s(d_f) k sum_i J_i^T w_i  -  (1 - s(d_v)) B dq  +  tau_rom          B = brake_damping
+//   tau_yield = s(d_f) k sum_i J_i^T w_i  -  (1 - s(d_v)) B dq  +  tau_rom          B =
+//   brake_damping
 // Why: the feed-through does positive work on the arm's motion (power k tau_cuff dq), so with
 // k > 1 the robot pushes the arm along and it arrives at the bound fast. Fading the feed-through
 // linearly to 0 over the zone stops that work before the bound, and the damping, 0 at the zone's
@@ -72,7 +73,6 @@
 // update() is noexcept and allocation-free.
 
 #include <Eigen/Core>
-
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -80,7 +80,12 @@
 
 namespace exoctl {
 
-enum class SafetyLevel : std::uint8_t { running = 0, degraded = 1, safe_stop = 2, emergency_stop = 3 };
+enum class SafetyLevel : std::uint8_t {
+  running = 0,
+  degraded = 1,
+  safe_stop = 2,
+  emergency_stop = 3
+};
 
 enum class FaultKind : std::uint8_t {
   torque_limit,        ///< index: actuated joint; value: |tau_cmd|, N m
@@ -114,43 +119,44 @@ const char* fault_name(FaultKind kind) noexcept;
 const char* level_name(SafetyLevel level) noexcept;
 
 struct SafetyParams {
-  double dt = 1e-3;                      ///< nominal control period, s
-  std::vector<int> actuated;             ///< joint index of each torque (empty: all joints)
-  Eigen::VectorXd torque_limit;          ///< per actuated joint, > 0, N m
-  Eigen::VectorXd torque_rate_limit;     ///< per actuated joint, > 0 (inf none), N m/s
-  Eigen::VectorXd velocity_limit;        ///< per joint, > 0 (inf none), rad/s
+  double dt = 1e-3;                          ///< nominal control period, s
+  std::vector<int> actuated;                 ///< joint index of each torque (empty: all joints)
+  Eigen::VectorXd torque_limit;              ///< per actuated joint, > 0, N m
+  Eigen::VectorXd torque_rate_limit;         ///< per actuated joint, > 0 (inf none), N m/s
+  Eigen::VectorXd velocity_limit;            ///< per joint, > 0 (inf none), rad/s
   Eigen::VectorXd joint_lower, joint_upper;  ///< the patient's range of motion per joint, rad
-  Eigen::VectorXd robot_lower, robot_upper;  ///< the robot's range per joint (contains the patient's), rad
-  double encoder_jump = 0.05;            ///< largest physical change of q in one cycle, rad
-  double force_jump = INFINITY;          ///< largest physical change of a cuff force in one cycle, N
-  Eigen::VectorXd force_limit;           ///< per cuff sensor, |F| > 0, N
-  Eigen::VectorXd moment_limit;          ///< per cuff sensor, |T| > 0 (inf none), N m
-  Eigen::MatrixXd full_scale;            ///< 6 x sensors, reading saturated at |value| >= full scale
-  double bias_drift_limit = 10.0;        ///< N, on the force low-passed over bias_time_constant
-  double bias_time_constant = 10.0;      ///< s
+  Eigen::VectorXd robot_lower,
+      robot_upper;                   ///< the robot's range per joint (contains the patient's), rad
+  double encoder_jump = 0.05;        ///< largest physical change of q in one cycle, rad
+  double force_jump = INFINITY;      ///< largest physical change of a cuff force in one cycle, N
+  Eigen::VectorXd force_limit;       ///< per cuff sensor, |F| > 0, N
+  Eigen::VectorXd moment_limit;      ///< per cuff sensor, |T| > 0 (inf none), N m
+  Eigen::MatrixXd full_scale;        ///< 6 x sensors, reading saturated at |value| >= full scale
+  double bias_drift_limit = 10.0;    ///< N, on the force low-passed over bias_time_constant
+  double bias_time_constant = 10.0;  ///< s
   Eigen::Vector3d workspace_lower = Eigen::Vector3d::Constant(-1.0);  ///< task-space references, m
   Eigen::Vector3d workspace_upper = Eigen::Vector3d::Constant(1.0);
-  int stale_cycles = 0;                  ///< updates without a new sample tolerated
-  int command_timeout_cycles = 0;        ///< updates without a new command tolerated
-  double overrun_tolerance = 0.5;        ///< a period above dt (1 + tolerance) is an overrun
-  int overrun_limit = 2;                 ///< consecutive overruns tolerated in degraded
-  int saturation_limit = 5;              ///< consecutive cycles of clamped torque tolerated
-  Eigen::VectorXd hold_damping;          ///< D per actuated joint, >= 0, N m s/rad
-  double yield_gain = 0;                 ///< k of the yielding safe stop, >= 0 (0: never yields)
-  Eigen::VectorXd rom_stiffness;         ///< per actuated joint, >= 0, N m/rad: the yield's bound
-  double brake_zone = 0;                 ///< z, rad before each patient bound where the yield brakes, >= 0
-  Eigen::VectorXd brake_damping;         ///< B per actuated joint, >= 0, N m s/rad (see the header)
-  double brake_time = 0.2;               ///< s of damped hold before the velocity must be in limit
-  double switch_time = 0.05;             ///< s, bumpless blend after a switch or reset
-  double holding_brake_delay = 0.05;     ///< s from the emergency stop to the holding brakes, >= 0
-  int fault_capacity = 64;               ///< records kept: the first half of it, the newest the rest
+  int stale_cycles = 0;            ///< updates without a new sample tolerated
+  int command_timeout_cycles = 0;  ///< updates without a new command tolerated
+  double overrun_tolerance = 0.5;  ///< a period above dt (1 + tolerance) is an overrun
+  int overrun_limit = 2;           ///< consecutive overruns tolerated in degraded
+  int saturation_limit = 5;        ///< consecutive cycles of clamped torque tolerated
+  Eigen::VectorXd hold_damping;    ///< D per actuated joint, >= 0, N m s/rad
+  double yield_gain = 0;           ///< k of the yielding safe stop, >= 0 (0: never yields)
+  Eigen::VectorXd rom_stiffness;   ///< per actuated joint, >= 0, N m/rad: the yield's bound
+  double brake_zone = 0;          ///< z, rad before each patient bound where the yield brakes, >= 0
+  Eigen::VectorXd brake_damping;  ///< B per actuated joint, >= 0, N m s/rad (see the header)
+  double brake_time = 0.2;        ///< s of damped hold before the velocity must be in limit
+  double switch_time = 0.05;      ///< s, bumpless blend after a switch or reset
+  double holding_brake_delay = 0.05;  ///< s from the emergency stop to the holding brakes, >= 0
+  int fault_capacity = 64;            ///< records kept: the first half of it, the newest the rest
 };
 
 struct FaultRecord {
   std::uint64_t cycle = 0;  ///< update() count, from 1
   double time = 0;          ///< time stamp of that update, s
   FaultKind kind = FaultKind::count_;
-  int index = -1;           ///< joint, sensor or axis (see FaultKind)
+  int index = -1;  ///< joint, sensor or axis (see FaultKind)
   double value = 0, limit = 0;
   SafetyLevel action = SafetyLevel::running;  ///< level the fault asks for
 };
@@ -160,57 +166,57 @@ class SafetySupervisor;
 /// The caller fills these preallocated buffers in place each cycle.
 struct SafetyInput {
   explicit SafetyInput(const SafetySupervisor& supervisor);
-  double time = 0;                       ///< time stamp of this cycle, s
-  std::uint64_t sensor_counter = 0;      ///< incremented by the driver per new sample
-  std::uint64_t command_counter = 0;     ///< incremented by the controller per new command
-  Eigen::VectorXd q, dq;                 ///< joints, rad, rad/s
-  Eigen::Matrix3Xd force, moment;        ///< per sensor, sensor frame, N, N m
-  Eigen::VectorXd tau_command;           ///< controller output per actuated joint, N m
-  Eigen::VectorXd gravity;               ///< g(q) per actuated joint, N m (e.g. Dynamics::gravity)
+  double time = 0;                    ///< time stamp of this cycle, s
+  std::uint64_t sensor_counter = 0;   ///< incremented by the driver per new sample
+  std::uint64_t command_counter = 0;  ///< incremented by the controller per new command
+  Eigen::VectorXd q, dq;              ///< joints, rad, rad/s
+  Eigen::Matrix3Xd force, moment;     ///< per sensor, sensor frame, N, N m
+  Eigen::VectorXd tau_command;        ///< controller output per actuated joint, N m
+  Eigen::VectorXd gravity;            ///< g(q) per actuated joint, N m (e.g. Dynamics::gravity)
   /// 6 sensors x joints: rows 6i..6i+5 are J_i, the Jacobian of sensor i's frame origin in the
   /// sensor frame's own axes ([v; w] = J_i dq, pinocchio's LOCAL), so that J_i^T [F_i; T_i] is
   /// the joint torque of sensor i's wrench. Read by the yielding safe stop and the brake-failure
   /// check (who drives a joint).
   Eigen::MatrixXd sensor_jacobian;
-  bool has_reference = false;            ///< x_reference is given this cycle
+  bool has_reference = false;                             ///< x_reference is given this cycle
   Eigen::Vector3d x_reference = Eigen::Vector3d::Zero();  ///< task-space reference, base, m
-  int controller_id = 0;                 ///< controller / gain set in charge
-  bool emergency = false;                ///< an external emergency stop request
+  int controller_id = 0;                                  ///< controller / gain set in charge
+  bool emergency = false;                                 ///< an external emergency stop request
 };
 
 struct SafetyOutput {
   explicit SafetyOutput(const SafetySupervisor& supervisor);
-  Eigen::VectorXd tau;                   ///< to the actuators, N m
+  Eigen::VectorXd tau;  ///< to the actuators, N m
   SafetyLevel level = SafetyLevel::running;
-  std::uint32_t active = 0;              ///< bit k: FaultKind k seen this cycle
-  bool yielding = false;                 ///< the safe stop yields (see the header)
-  bool phases_shorted = false;           ///< emergency stop: drives off, motor phases shorted
-  bool holding_brake = false;            ///< emergency stop for holding_brake_delay: brakes engaged
+  std::uint32_t active = 0;     ///< bit k: FaultKind k seen this cycle
+  bool yielding = false;        ///< the safe stop yields (see the header)
+  bool phases_shorted = false;  ///< emergency stop: drives off, motor phases shorted
+  bool holding_brake = false;   ///< emergency stop for holding_brake_delay: brakes engaged
 };
 
 struct SafetyState {
   explicit SafetyState(const SafetySupervisor& supervisor);
   SafetyLevel level = SafetyLevel::running;
   std::uint64_t cycle = 0;
-  double last_time = 0;                  ///< last valid time stamp, s
+  double last_time = 0;  ///< last valid time stamp, s
   std::uint64_t last_sensor_counter = 0, last_command_counter = 0;
   int stale = 0, command_age = 0, overruns = 0, saturated = 0;
-  double hold_since = 0;                 ///< time stamp the damped hold began (safe stop, or the yield's end), s
-  double emergency_since = 0;            ///< time stamp of entering emergency stop, s
-  bool yielding = false;                 ///< in the yielding safe stop
-  bool patient_stop = false;             ///< the safe stop began yielding, no force-data fault since
-  Eigen::VectorXd q_previous;            ///< last finite q
-  Eigen::VectorXd tau_previous;          ///< last output
-  Eigen::VectorXd blend_from;            ///< output held at the last switch
-  int blend_cycle;                       ///< updates since the last switch (capped)
+  double hold_since = 0;  ///< time stamp the damped hold began (safe stop, or the yield's end), s
+  double emergency_since = 0;    ///< time stamp of entering emergency stop, s
+  bool yielding = false;         ///< in the yielding safe stop
+  bool patient_stop = false;     ///< the safe stop began yielding, no force-data fault since
+  Eigen::VectorXd q_previous;    ///< last finite q
+  Eigen::VectorXd tau_previous;  ///< last output
+  Eigen::VectorXd blend_from;    ///< output held at the last switch
+  int blend_cycle;               ///< updates since the last switch (capped)
   int controller_id = 0;
-  bool primed = false;                   ///< a previous update exists (timing, jumps, rates)
-  Eigen::Matrix3Xd force_mean;           ///< low-passed force per sensor, N
-  Eigen::Matrix3Xd force_previous;       ///< last finite force per sensor, N
+  bool primed = false;              ///< a previous update exists (timing, jumps, rates)
+  Eigen::Matrix3Xd force_mean;      ///< low-passed force per sensor, N
+  Eigen::Matrix3Xd force_previous;  ///< last finite force per sensor, N
   std::uint32_t previous_active = 0;
   std::array<SafetyLevel, kFaultKinds> previous_action;  ///< per kind, while it stays active
-  std::vector<FaultRecord> ring;         ///< capacity fault_capacity
-  std::uint64_t recorded = 0;            ///< faults recorded in total
+  std::vector<FaultRecord> ring;                         ///< capacity fault_capacity
+  std::uint64_t recorded = 0;                            ///< faults recorded in total
   /// Record i, oldest first, of the min(recorded, capacity) kept (the first capacity / 2
   /// recorded, then the newest).
   const FaultRecord& fault(std::size_t i) const;
@@ -237,7 +243,8 @@ class SafetySupervisor {
   /// header); false when it is not finite.
   bool yield_torque(const SafetyInput& input, Eigen::VectorXd& tau) const noexcept;
   /// The safe stop's torque (damped gravity hold, plus the yield while yielding) into tau.
-  void hold_torque(const SafetyInput& input, SafetyState& state, Eigen::VectorXd& tau) const noexcept;
+  void hold_torque(const SafetyInput& input, SafetyState& state,
+                   Eigen::VectorXd& tau) const noexcept;
   SafetyParams params_;
 };
 

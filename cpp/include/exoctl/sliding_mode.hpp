@@ -17,7 +17,8 @@
 //   S_r    = Q S_vp - beta J_phi^T S_vF
 // Control (16), second form:
 //   tau = -K_d S_r + J_phi^T / |J_phi J_phi^T| * ( -lambda_d + eta (Delta_F + alpha_2 Delta_F2)
-//                                                  + eta tanh(mu S_qF) + eta gamma_2 int(sgn(S_qF)) )
+//                                                  + eta tanh(mu S_qF) + eta gamma_2 int(sgn(S_qF))
+//                                                  )
 //
 // Readings of the garbled seed, stated:
 //  - "J_phi^I" in Eqs. (9) and (16) is read as J_phi^T: the second line of (16) prints J_phi^T,
@@ -61,7 +62,9 @@ namespace exoctl {
 struct PlaneConstraint {
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< (A, B, C)
   double offset = 0;                                  ///< D, m when |normal| = 1
-  double value(const Eigen::Vector3d& position) const noexcept { return normal.dot(position) - offset; }
+  double value(const Eigen::Vector3d& position) const noexcept {
+    return normal.dot(position) - offset;
+  }
   /// J_phi (as a column, n) from the position Jacobian J_p (3 x n).
   void jacobian(const Eigen::Ref<const Eigen::MatrixXd>& position_jacobian,
                 Eigen::Ref<Eigen::VectorXd> constraint_jacobian) const noexcept {
@@ -70,27 +73,27 @@ struct PlaneConstraint {
 };
 
 struct SlidingModeParams {
-  double dt = 3e-4;               ///< control period, s
-  Eigen::VectorXd Kd;             ///< K_d, diagonal, > 0
-  Eigen::VectorXd alpha1;         ///< alpha_1, diagonal, > 0
-  Eigen::VectorXd gamma1;         ///< gamma_1, diagonal, >= 0
-  double alpha2 = 4;              ///< alpha_2 > 0
-  double gamma2 = 0;              ///< gamma_2 >= 0
-  double rho_position = 200;      ///< rho_0 > 0
-  double rho_force = 200;         ///< rho_1 > 0
-  double eta = 3.1;               ///< eta > 0
-  double beta = 0.8;              ///< beta > 0
-  double mu = 10;                 ///< mu > 0, slope of tanh(mu S_qF)
+  double dt = 3e-4;           ///< control period, s
+  Eigen::VectorXd Kd;         ///< K_d, diagonal, > 0
+  Eigen::VectorXd alpha1;     ///< alpha_1, diagonal, > 0
+  Eigen::VectorXd gamma1;     ///< gamma_1, diagonal, >= 0
+  double alpha2 = 4;          ///< alpha_2 > 0
+  double gamma2 = 0;          ///< gamma_2 >= 0
+  double rho_position = 200;  ///< rho_0 > 0
+  double rho_force = 200;     ///< rho_1 > 0
+  double eta = 3.1;           ///< eta > 0
+  double beta = 0.8;          ///< beta > 0
+  double mu = 10;             ///< mu > 0, slope of tanh(mu S_qF)
   bool force_control = true;
   bool use_time_base_generator = false;
   TimeBaseGeneratorParams time_base_generator;
-  Eigen::VectorXd torque_limit;   ///< per joint, N m
+  Eigen::VectorXd torque_limit;  ///< per joint, N m
 };
 
 struct SlidingModeInput {
   explicit SlidingModeInput(Eigen::Index joints);
-  double time = 0;                      ///< t, s (t0 is the time of the first update after reset)
-  Eigen::VectorXd q, dq;                ///< measured, rad and rad/s
+  double time = 0;        ///< t, s (t0 is the time of the first update after reset)
+  Eigen::VectorXd q, dq;  ///< measured, rad and rad/s
   Eigen::VectorXd q_desired, dq_desired;
   double lambda = 0;                    ///< measured constraint force, N
   double lambda_desired = 0;            ///< N
@@ -100,12 +103,12 @@ struct SlidingModeInput {
 struct SlidingModeState {
   explicit SlidingModeState(Eigen::Index joints);
   bool started = false;
-  double start_time = 0;                ///< t0
+  double start_time = 0;                   ///< t0
   Eigen::VectorXd surface_position_start;  ///< S_p(t0)
   Eigen::VectorXd sign_integral_position;  ///< int(sgn(S_qp))
-  double force_integral = 0;            ///< Delta_F
-  double force_double_integral = 0;     ///< Delta_F2
-  double sign_integral_force = 0;       ///< int(sgn(S_qF))
+  double force_integral = 0;               ///< Delta_F
+  double force_double_integral = 0;        ///< Delta_F2
+  double sign_integral_force = 0;          ///< int(sgn(S_qF))
 };
 
 struct SlidingModeOutput {

@@ -17,7 +17,6 @@
 // supervisor/*), and each writer copies what the last cycle used.
 
 #include <Eigen/Core>
-
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -38,7 +37,7 @@ struct Measurement {
   double time = 0;                 ///< the sample's time stamp, s
   Eigen::VectorXd q, dq;           ///< robot joints, rad, rad/s
   Eigen::Matrix3Xd force, torque;  ///< per sensor, sensor frame, N and N m
-  Eigen::VectorXd tau_applied;     ///< per actuator, N m: what the drives applied over the last period
+  Eigen::VectorXd tau_applied;  ///< per actuator, N m: what the drives applied over the last period
 };
 
 class Controller {
@@ -47,7 +46,8 @@ class Controller {
   /// Before the first cycle (may allocate and throw).
   virtual void reset(const Measurement& measurement) = 0;
   /// Writes the actuated joints' torques, N m; noexcept and allocation-free.
-  virtual void compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau) noexcept = 0;
+  virtual void compute(const Measurement& measurement,
+                       Eigen::Ref<Eigen::VectorXd> tau) noexcept = 0;
   /// Adds the controller's internal channels, each named `prefix` + its name; the writers read
   /// what the last compute() left.
   virtual void declare_channels(LogLayout& layout, const std::string& prefix) const = 0;
@@ -61,7 +61,8 @@ class SupervisedStep {
   /// Puts `supervisor` between the controller and the drives; `robot` is the robot's model (joints
   /// in measurement order) with a frame per force sensor, named in `sensor_frames` in measurement
   /// order. Throws std::invalid_argument naming what does not match.
-  void set_supervisor(SafetySupervisor supervisor, pinocchio::Model robot, std::vector<std::string> sensor_frames);
+  void set_supervisor(SafetySupervisor supervisor, pinocchio::Model robot,
+                      std::vector<std::string> sensor_frames);
 
   /// First half: the controller's torque for this measurement; counts a new command.
   void command(Controller& controller, const Measurement& measurement) noexcept;
@@ -70,7 +71,8 @@ class SupervisedStep {
   Eigen::VectorXd& tau_controller() noexcept { return tau_controller_; }
   /// Second half: the supervised torque for the drives. `time` is the cycle's time stamp (s) and
   /// `sensor_counter` the driver's count of new samples.
-  const Eigen::VectorXd& supervise(const Measurement& measurement, double time, std::uint64_t sensor_counter) noexcept;
+  const Eigen::VectorXd& supervise(const Measurement& measurement, double time,
+                                   std::uint64_t sensor_counter) noexcept;
   /// One device cycle: command() then supervise().
   const Eigen::VectorXd& update(Controller& controller, const Measurement& measurement, double time,
                                 std::uint64_t sensor_counter) noexcept;
@@ -80,10 +82,16 @@ class SupervisedStep {
   void declare_channels(LogLayout& layout, const Controller& controller) const;
 
   const Eigen::VectorXd& tau_command() const noexcept { return tau_command_; }
-  const SafetySupervisor* supervisor() const noexcept { return supervisor_ ? &*supervisor_ : nullptr; }
+  const SafetySupervisor* supervisor() const noexcept {
+    return supervisor_ ? &*supervisor_ : nullptr;
+  }
   /// The supervisor's state (its fault ring), nullptr without a supervisor.
-  const SafetyState* safety_state() const noexcept { return safety_state_ ? &*safety_state_ : nullptr; }
-  const SafetyOutput* safety_output() const noexcept { return safety_output_ ? &*safety_output_ : nullptr; }
+  const SafetyState* safety_state() const noexcept {
+    return safety_state_ ? &*safety_state_ : nullptr;
+  }
+  const SafetyOutput* safety_output() const noexcept {
+    return safety_output_ ? &*safety_output_ : nullptr;
+  }
 
  private:
   Eigen::Index joints_;

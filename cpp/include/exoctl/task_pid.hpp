@@ -14,7 +14,8 @@
 //   orientation  log(R_d R^T)                      (rad, rotation vector in the base frame; its
 //                                                   rate is w_d - w, the geometric Jacobian's
 //                                                   angular rows)
-//   augmented    0 - x_a, x_a = integral(hdot^T dq) (Eqs. 3-4: the extra coordinate's reference is 0)
+//   augmented    0 - x_a, x_a = integral(hdot^T dq) (Eqs. 3-4: the extra coordinate's reference is
+//   0)
 // xt_dot = xdot_d - J dq with J the augmented Jacobian of task_space.hpp.
 // The task is "pose" (6 rows: position, orientation) or "position" (3 rows); with one joint more
 // than task rows the augmented coordinate is added.
@@ -35,7 +36,7 @@ namespace exoctl {
 enum class TaskKind { Position = 3, Pose = 6 };
 
 struct TaskSpacePidParams {
-  double dt = 1e-3;                ///< control period, s
+  double dt = 1e-3;  ///< control period, s
   TaskKind task = TaskKind::Pose;
   Eigen::VectorXd Kp, Ki, Kd;      ///< diagonal gains, one per task coordinate (incl. augmented)
   Eigen::VectorXd integral_limit;  ///< bound on |xi| per coordinate, > 0 (inf for none; empty: inf)
@@ -47,31 +48,32 @@ struct TaskSpacePidParams {
 
 struct TaskSpacePidInput {
   explicit TaskSpacePidInput(Eigen::Index joints);
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();           ///< p, base frame, m
-  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();       ///< R_base_task
-  Eigen::MatrixXd jacobian;                                     ///< 6 x n, [v; w], base frame
-  Eigen::VectorXd dq;                                           ///< n, rad/s
-  Eigen::Vector3d position_desired = Eigen::Vector3d::Zero();   ///< p_d
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();              ///< p, base frame, m
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();          ///< R_base_task
+  Eigen::MatrixXd jacobian;                                        ///< 6 x n, [v; w], base frame
+  Eigen::VectorXd dq;                                              ///< n, rad/s
+  Eigen::Vector3d position_desired = Eigen::Vector3d::Zero();      ///< p_d
   Eigen::Matrix3d rotation_desired = Eigen::Matrix3d::Identity();  ///< R_d
   Eigen::Matrix<double, 6, 1> twist_desired = Eigen::Matrix<double, 6, 1>::Zero();  ///< [v_d; w_d]
-  Eigen::Matrix<double, 6, 1> wrench = Eigen::Matrix<double, 6, 1>::Zero();  ///< f_h = -f of Eq. (17)
-  Eigen::VectorXd gravity;                                      ///< g_hat(q), n, N m
+  Eigen::Matrix<double, 6, 1> wrench =
+      Eigen::Matrix<double, 6, 1>::Zero();  ///< f_h = -f of Eq. (17)
+  Eigen::VectorXd gravity;                  ///< g_hat(q), n, N m
 };
 
 struct TaskSpacePidState {
   TaskSpacePidState(Eigen::Index coordinates, Eigen::Index task_rows, Eigen::Index joints);
-  Eigen::VectorXd integral;        ///< xi
-  double augmented_position = 0;   ///< x_a
-  bool saturated = false;          ///< the previous torque was clamped
+  Eigen::VectorXd integral;       ///< xi
+  double augmented_position = 0;  ///< x_a
+  bool saturated = false;         ///< the previous torque was clamped
   AugmentedTaskSpaceState augmentation;
 };
 
 struct TaskSpacePidOutput {
   TaskSpacePidOutput(Eigen::Index coordinates, Eigen::Index joints);
-  Eigen::VectorXd tau;          ///< n, N m
-  Eigen::VectorXd error;        ///< xt
-  Eigen::VectorXd error_rate;   ///< xt_dot
-  Eigen::VectorXd task_command; ///< u_x
+  Eigen::VectorXd tau;           ///< n, N m
+  Eigen::VectorXd error;         ///< xt
+  Eigen::VectorXd error_rate;    ///< xt_dot
+  Eigen::VectorXd task_command;  ///< u_x
   AugmentedTaskSpaceOutput augmentation;
   TorqueFlags flags;
 };

@@ -23,15 +23,14 @@
 #include <Eigen/Core>
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/model.hpp>
-
 #include <string>
 
 namespace exoctl {
 
 struct VelocityObserverParams {
-  double dt = 1e-3;             ///< control period T, s, > 0
-  double bandwidth_hz = 30.0;   ///< f_o, > 0 and below 1 / (2 pi T)
-  std::string force_frame;      ///< frame of a 3-axis force sensor; empty: no sensor
+  double dt = 1e-3;            ///< control period T, s, > 0
+  double bandwidth_hz = 30.0;  ///< f_o, > 0 and below 1 / (2 pi T)
+  std::string force_frame;     ///< frame of a 3-axis force sensor; empty: no sensor
 };
 
 class VelocityObserver;
@@ -39,7 +38,7 @@ class VelocityObserver;
 struct VelocityObserverState {
   explicit VelocityObserverState(const VelocityObserver& observer);
   pinocchio::Data data;
-  Eigen::VectorXd q, v, disturbance;   ///< q^ (rad), v^ (rad/s), d^ (rad/s^2)
+  Eigen::VectorXd q, v, disturbance;  ///< q^ (rad), v^ (rad/s), d^ (rad/s^2)
   Eigen::VectorXd torque, acceleration;
   Eigen::Matrix<double, 6, Eigen::Dynamic> jacobian;
 };
@@ -50,9 +49,11 @@ class VelocityObserver {
   VelocityObserver(pinocchio::Model model, VelocityObserverParams params);
 
   /// Starts at rest at q (rad), with no disturbance estimate.
-  void reset(const Eigen::Ref<const Eigen::VectorXd>& q, VelocityObserverState& state) const noexcept;
+  void reset(const Eigen::Ref<const Eigen::VectorXd>& q,
+             VelocityObserverState& state) const noexcept;
   /// correct with the new reading q_measured; the estimate is then state.v.
-  void correct(const Eigen::Ref<const Eigen::VectorXd>& q_measured, VelocityObserverState& state) const noexcept;
+  void correct(const Eigen::Ref<const Eigen::VectorXd>& q_measured,
+               VelocityObserverState& state) const noexcept;
   /// predict over one period under tau (nv, N m) and the sensor force (sensor frame, N; ignored
   /// without force_frame). Non-finite inputs leave the prediction to the disturbance state alone.
   void predict(const Eigen::Ref<const Eigen::VectorXd>& tau, const Eigen::Vector3d& force,

@@ -1,9 +1,8 @@
 #include "exoctl/models/robot_model.hpp"
 
+#include <memory>
 #include <pinocchio/multibody/joint.hpp>
 #include <pinocchio/serialization.hpp>
-
-#include <memory>
 #include <stdexcept>
 #include <vector>
 
@@ -23,18 +22,23 @@ Eigen::Matrix3d rotation(const mjtNum* quat) {
   return Eigen::Quaterniond(quat[0], quat[1], quat[2], quat[3]).normalized().toRotationMatrix();
 }
 
-pinocchio::SE3 translation(const Eigen::Vector3d& p) { return pinocchio::SE3(Eigen::Matrix3d::Identity(), p); }
+pinocchio::SE3 translation(const Eigen::Vector3d& p) {
+  return pinocchio::SE3(Eigen::Matrix3d::Identity(), p);
+}
 
 // A joint on a coordinate axis gets pinocchio's specialised (faster) joint.
 pinocchio::JointModel joint_model(bool hinge, const Eigen::Vector3d& axis) {
   if (axis == Eigen::Vector3d::UnitX()) {
-    return hinge ? pinocchio::JointModel(pinocchio::JointModelRX()) : pinocchio::JointModel(pinocchio::JointModelPX());
+    return hinge ? pinocchio::JointModel(pinocchio::JointModelRX())
+                 : pinocchio::JointModel(pinocchio::JointModelPX());
   }
   if (axis == Eigen::Vector3d::UnitY()) {
-    return hinge ? pinocchio::JointModel(pinocchio::JointModelRY()) : pinocchio::JointModel(pinocchio::JointModelPY());
+    return hinge ? pinocchio::JointModel(pinocchio::JointModelRY())
+                 : pinocchio::JointModel(pinocchio::JointModelPY());
   }
   if (axis == Eigen::Vector3d::UnitZ()) {
-    return hinge ? pinocchio::JointModel(pinocchio::JointModelRZ()) : pinocchio::JointModel(pinocchio::JointModelPZ());
+    return hinge ? pinocchio::JointModel(pinocchio::JointModelRZ())
+                 : pinocchio::JointModel(pinocchio::JointModelPZ());
   }
   return hinge ? pinocchio::JointModel(pinocchio::JointModelRevoluteUnaligned(axis))
                : pinocchio::JointModel(pinocchio::JointModelPrismaticUnaligned(axis));
@@ -54,8 +58,8 @@ pinocchio::Model pinocchio_model(const mjModel& m) {
     const int parent = m.body_parentid[b];
     pinocchio::JointIndex joint = carrier[parent];
     pinocchio::FrameIndex previous = frame[parent];
-    pinocchio::SE3 placement =
-        in_carrier[parent] * pinocchio::SE3(rotation(m.body_quat + 4 * b), vector3(m.body_pos + 3 * b));
+    pinocchio::SE3 placement = in_carrier[parent] * pinocchio::SE3(rotation(m.body_quat + 4 * b),
+                                                                   vector3(m.body_pos + 3 * b));
     for (int j = m.body_jntadr[b]; j < m.body_jntadr[b] + m.body_jntnum[b]; ++j) {
       const std::string name = name_of(m, mjOBJ_JOINT, j, "joint");
       const bool hinge = m.jnt_type[j] == mjJNT_HINGE;
@@ -67,12 +71,14 @@ pinocchio::Model pinocchio_model(const mjModel& m) {
       const Eigen::Vector3d axis = vector3(m.jnt_axis + 3 * j);
       const Eigen::Vector3d anchor = vector3(m.jnt_pos + 3 * j);
       const double reference = m.qpos0[m.jnt_qposadr[j]];
-      joint = model.addJoint(joint, joint_model(hinge, axis), placement * translation(anchor), name);
+      joint =
+          model.addJoint(joint, joint_model(hinge, axis), placement * translation(anchor), name);
       previous = model.addJointFrame(joint, static_cast<int>(previous));
       // MuJoCo turns the body by q - qpos0 about the anchor: the body sits at
       // R(axis, -qpos0) (or -qpos0 along the axis) and -anchor in the joint frame.
       const pinocchio::SE3 unreferenced =
-          hinge ? pinocchio::SE3(Eigen::AngleAxisd(-reference, axis).toRotationMatrix(), Eigen::Vector3d::Zero())
+          hinge ? pinocchio::SE3(Eigen::AngleAxisd(-reference, axis).toRotationMatrix(),
+                                 Eigen::Vector3d::Zero())
                 : translation(-reference * axis);
       placement = unreferenced * translation(-anchor);
       const int dof = m.jnt_dofadr[j];
@@ -87,31 +93,36 @@ pinocchio::Model pinocchio_model(const mjModel& m) {
     const Eigen::Matrix3d principal = rotation(m.body_iquat + 4 * b);
     const Eigen::Matrix3d inertia_body =
         principal * vector3(m.body_inertia + 3 * b).asDiagonal() * principal.transpose();
-    model.appendBodyToJoint(
-        joint, pinocchio::Inertia(m.body_mass[b], vector3(m.body_ipos + 3 * b), pinocchio::Symmetric3(inertia_body)),
-        placement);
+    model.appendBodyToJoint(joint,
+                            pinocchio::Inertia(m.body_mass[b], vector3(m.body_ipos + 3 * b),
+                                               pinocchio::Symmetric3(inertia_body)),
+                            placement);
     carrier[b] = joint;
     in_carrier[b] = placement;
-    frame[b] = model.addBodyFrame(name_of(m, mjOBJ_BODY, b, "body"), joint, placement, static_cast<int>(previous));
+    frame[b] = model.addBodyFrame(name_of(m, mjOBJ_BODY, b, "body"), joint, placement,
+                                  static_cast<int>(previous));
   }
   for (int s = 0; s < m.nsite; ++s) {
     const int b = m.site_bodyid[s];
-    model.addFrame(pinocchio::Frame(name_of(m, mjOBJ_SITE, s, "site"), carrier[b], frame[b],
-                                    in_carrier[b] * pinocchio::SE3(rotation(m.site_quat + 4 * s), vector3(m.site_pos + 3 * s)),
-                                    pinocchio::OP_FRAME));
+    model.addFrame(pinocchio::Frame(
+        name_of(m, mjOBJ_SITE, s, "site"), carrier[b], frame[b],
+        in_carrier[b] * pinocchio::SE3(rotation(m.site_quat + 4 * s), vector3(m.site_pos + 3 * s)),
+        pinocchio::OP_FRAME));
   }
   return model;
 }
 
 pinocchio::Model load_robot_model(const std::string& path) {
   char error[1024] = "";
-  const std::unique_ptr<mjSpec, void (*)(mjSpec*)> spec(mj_parseXML(path.c_str(), nullptr, error, sizeof error),
-                                                        mj_deleteSpec);
+  const std::unique_ptr<mjSpec, void (*)(mjSpec*)> spec(
+      mj_parseXML(path.c_str(), nullptr, error, sizeof error), mj_deleteSpec);
   if (!spec) throw std::invalid_argument("cannot load robot file '" + path + "': " + error);
   spec->compiler.fusestatic = 0;
-  const std::unique_ptr<mjModel, void (*)(mjModel*)> compiled(mj_compile(spec.get(), nullptr), mj_deleteModel);
+  const std::unique_ptr<mjModel, void (*)(mjModel*)> compiled(mj_compile(spec.get(), nullptr),
+                                                              mj_deleteModel);
   if (!compiled) {
-    throw std::invalid_argument("cannot compile robot file '" + path + "': " + mjs_getError(spec.get()));
+    throw std::invalid_argument("cannot compile robot file '" + path +
+                                "': " + mjs_getError(spec.get()));
   }
   try {
     return pinocchio_model(*compiled);
@@ -120,6 +131,8 @@ pinocchio::Model load_robot_model(const std::string& path) {
   }
 }
 
-std::string robot_model_archive(const std::string& path) { return load_robot_model(path).saveToString(); }
+std::string robot_model_archive(const std::string& path) {
+  return load_robot_model(path).saveToString();
+}
 
 }  // namespace exoctl::models

@@ -70,7 +70,9 @@ class AdmittanceGains:
         return asdict(self)
 
 
-def tune(human: HumanImpedance, rule: str = "yu2011", zn_a: float = ZIEGLER_NICHOLS_A) -> AdmittanceGains:
+def tune(
+    human: HumanImpedance, rule: str = "yu2011", zn_a: float = ZIEGLER_NICHOLS_A
+) -> AdmittanceGains:
     """Admittance gains from the human impedance by one of ``RULES``.
 
     Parameters
@@ -124,7 +126,11 @@ def apparent_dead_time(human: HumanImpedance) -> float:
         slope = wn / root * decay * math.sin(wd * t_i)
         return t_i - y / slope
     t = np.linspace(0, 20 * human.xi_m * human.T_m, 20001)
-    y = np.squeeze(control.step_response(control.tf([1.0], [human.T_m**2, 2 * human.xi_m * human.T_m, 1]), T=t).outputs)
+    y = np.squeeze(
+        control.step_response(
+            control.tf([1.0], [human.T_m**2, 2 * human.xi_m * human.T_m, 1]), T=t
+        ).outputs
+    )
     dy = np.gradient(y, t)
     i = int(np.argmax(dy))
     return float(t[i] - y[i] / dy[i])
@@ -165,10 +171,19 @@ def impedance_filter_loop(human: HumanImpedance, M_i: float, B_i: float, D_i: fl
     """
     import control
 
-    F = control.tf([1.0], [M_i, B_i, D_i]) if (M_i, B_i, D_i) != (0, 0, 0) else control.tf([0.0], [1.0])
+    F = (
+        control.tf([1.0], [M_i, B_i, D_i])
+        if (M_i, B_i, D_i) != (0, 0, 0)
+        else control.tf([0.0], [1.0])
+    )
     H = control.tf([human.K_m], [human.T_m**2, 2 * human.xi_m * human.T_m, 1])
-    return {"admittance": F, "human": H, "open_loop": F * H, "position": control.feedback(F * H, 1),
-            "force": control.feedback(H, F)}
+    return {
+        "admittance": F,
+        "human": H,
+        "open_loop": F * H,
+        "position": control.feedback(F * H, 1),
+        "force": control.feedback(H, F),
+    }
 
 
 def steady_force_per_offset(tfs: dict) -> float:
@@ -185,8 +200,10 @@ def settling_time(human: HumanImpedance, gains: AdmittanceGains) -> float:
     report = frequency_report(human, gains)
     value = report["step"]["settling_time_s"]
     if value is None or not report["stable"]:
-        raise ConfigError(f"the Fig. 4 loop with B_a = {gains.B_a:g}, D_a = {gains.D_a:g}, M_a = {gains.M_a:g} "
-                          "is unstable: it has no settling time")
+        raise ConfigError(
+            f"the Fig. 4 loop with B_a = {gains.B_a:g}, D_a = {gains.D_a:g}, M_a = {gains.M_a:g} "
+            "is unstable: it has no settling time"
+        )
     return value
 
 
@@ -219,7 +236,9 @@ def loop_report(tfs: dict) -> dict:
 
     return {
         "gain_margin": finite(gm),
-        "gain_margin_db": finite(20 * math.log10(gm)) if gm and math.isfinite(gm) and gm > 0 else None,
+        "gain_margin_db": finite(20 * math.log10(gm))
+        if gm and math.isfinite(gm) and gm > 0
+        else None,
         "phase_margin_deg": finite(pm),
         "phase_crossover_rad_s": finite(wcg),
         "gain_crossover_rad_s": finite(wcp),
@@ -238,8 +257,14 @@ def loop_report(tfs: dict) -> dict:
 MATCHES = {"bandwidth": "bandwidth_rad_s", "phase-margin": "phase_margin_deg"}
 
 
-def match_impedance_filter(human: HumanImpedance, gains: AdmittanceGains, M_i: float, B_i: float, D_i: float,
-                           match: str = "bandwidth") -> float:
+def match_impedance_filter(
+    human: HumanImpedance,
+    gains: AdmittanceGains,
+    M_i: float,
+    B_i: float,
+    D_i: float,
+    match: str = "bandwidth",
+) -> float:
     """The gain g of the impedance filter g / (M_i s^2 + B_i s + D_i) whose Fig. 4 loop has the
     PID admittance loop's closed-loop bandwidth or phase margin (``MATCHES``): the filter keeps
     its shape (natural frequency, damping), its gain moves. Bracketed on a log grid of g in
@@ -259,8 +284,11 @@ def match_impedance_filter(human: HumanImpedance, gains: AdmittanceGains, M_i: f
         g = 10.0**log_gain
         tfs = impedance_filter_loop(human, M_i / g, B_i / g, D_i / g)
         # Only the matched quantity, as loop_report computes it.
-        value = float(control.margin(tfs["open_loop"])[1] if match == "phase-margin"
-                      else control.bandwidth(tfs["position"]))
+        value = float(
+            control.margin(tfs["open_loop"])[1]
+            if match == "phase-margin"
+            else control.bandwidth(tfs["position"])
+        )
         return value - goal if math.isfinite(value) else math.inf
 
     grid = np.linspace(-3, 3, 61)
@@ -268,7 +296,9 @@ def match_impedance_filter(human: HumanImpedance, gains: AdmittanceGains, M_i: f
     for a, b, fa, fb in zip(grid[:-1], grid[1:], values[:-1], values[1:]):
         if math.isfinite(fa) and math.isfinite(fb) and fa * fb <= 0:
             return 10.0 ** brentq(miss, a, b, xtol=1e-12)
-    raise ConfigError(f"no impedance filter gain in [1e-3, 1e3] matches the PID admittance loop's {key} ({goal:.4g})")
+    raise ConfigError(
+        f"no impedance filter gain in [1e-3, 1e3] matches the PID admittance loop's {key} ({goal:.4g})"
+    )
 
 
 def save_figures(human: HumanImpedance, gains: AdmittanceGains, folder: str | Path) -> list[Path]:

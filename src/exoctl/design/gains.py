@@ -64,12 +64,24 @@ _GAIN_TABLES = {
     "admittance": {"B": "vector", "D": "vector", "M": "vector"},
     "task_pid": {"Kp": "vector", "Ki": "vector", "Kd": "vector", "b": "vector"},
     "sliding_mode": {
-        "Kd": "vector", "alpha1": "vector", "gamma1": "vector", "alpha2": "scalar",
-        "gamma2": "scalar", "eta": "scalar", "beta": "scalar", "rho_position": "scalar",
+        "Kd": "vector",
+        "alpha1": "vector",
+        "gamma1": "vector",
+        "alpha2": "scalar",
+        "gamma2": "scalar",
+        "eta": "scalar",
+        "beta": "scalar",
+        "rho_position": "scalar",
         "rho_force": "scalar",
     },
-    "certificate": {"lower": "vector", "upper": "vector", "lambda_min_Mx": "scalar",
-                    "lambda_max_Mx": "scalar", "k_g": "scalar", "k_c": "scalar"},
+    "certificate": {
+        "lower": "vector",
+        "upper": "vector",
+        "lambda_min_Mx": "scalar",
+        "lambda_max_Mx": "scalar",
+        "k_g": "scalar",
+        "k_c": "scalar",
+    },
 }
 _MAY_BE_ZERO = {("sliding_mode", "gamma1"), ("sliding_mode", "gamma2")}
 _SIGNED = {("task_pid", "b"), ("certificate", "lower"), ("certificate", "upper")}
@@ -134,20 +146,26 @@ def validate(document: dict, origin: str = "gains") -> Gains:
     known = {"meta", *_GAIN_TABLES}
     for name in document:
         if name not in known:
-            raise ConfigError(f"{origin}: unknown table [{name}]; known: {', '.join(sorted(known))}")
+            raise ConfigError(
+                f"{origin}: unknown table [{name}]; known: {', '.join(sorted(known))}"
+            )
     meta = document.get("meta", {})
     if not isinstance(meta, dict):
         raise ConfigError(f"{origin}: [meta] must be a table")
     for key, value in meta.items():
         if key not in _META_KEYS:
-            raise ConfigError(f"{origin}: unknown key meta.{key}; known: {', '.join(sorted(_META_KEYS))}")
+            raise ConfigError(
+                f"{origin}: unknown key meta.{key}; known: {', '.join(sorted(_META_KEYS))}"
+            )
         ok = isinstance(value, str) or (
             key == "joints" and isinstance(value, list) and all(isinstance(v, str) for v in value)
         )
         if not ok:
-            raise ConfigError(f"{origin}: meta.{key} must be a string"
-                              + (" or a list of strings" if key == "joints" else "")
-                              + f", got {value!r}")
+            raise ConfigError(
+                f"{origin}: meta.{key} must be a string"
+                + (" or a list of strings" if key == "joints" else "")
+                + f", got {value!r}"
+            )
     tables = {}
     for name, schema in _GAIN_TABLES.items():
         if name not in document:
@@ -158,9 +176,7 @@ def validate(document: dict, origin: str = "gains") -> Gains:
         values: dict = {}
         for key, value in table.items():
             if key not in schema:
-                raise ConfigError(
-                    f"{origin}: unknown key {name}.{key}; known: {', '.join(schema)}"
-                )
+                raise ConfigError(f"{origin}: unknown key {name}.{key}; known: {', '.join(schema)}")
             where = f"{origin}: {name}.{key}"
             zero_ok = (name, key) in _MAY_BE_ZERO
             if schema[key] == "scalar":
@@ -170,9 +186,13 @@ def validate(document: dict, origin: str = "gains") -> Gains:
                 raise ConfigError(f"{where} must be a non-empty list of numbers, got {value!r}")
             if (name, key) in _SIGNED:
                 values[key] = tuple(_number(f"{where}[{i}]", v) for i, v in enumerate(value))
-                if not all(math.isfinite(v) for v in values[key]) or (key == "b" and not any(values[key])):
-                    raise ConfigError(f"{where} must be finite{' and not all zero' if key == 'b' else ''}, "
-                                      f"got {list(value)}")
+                if not all(math.isfinite(v) for v in values[key]) or (
+                    key == "b" and not any(values[key])
+                ):
+                    raise ConfigError(
+                        f"{where} must be finite{' and not all zero' if key == 'b' else ''}, "
+                        f"got {list(value)}"
+                    )
                 continue
             values[key] = tuple(
                 _check_gain(f"{where}[{i}]", _number(f"{where}[{i}]", v), zero_ok)
@@ -180,7 +200,9 @@ def validate(document: dict, origin: str = "gains") -> Gains:
             )
         missing = sorted(_REQUIRED[name] - set(values))
         if missing:
-            raise ConfigError(f"{origin}: [{name}] misses {', '.join(f'{name}.{k}' for k in missing)}")
+            raise ConfigError(
+                f"{origin}: [{name}] misses {', '.join(f'{name}.{k}' for k in missing)}"
+            )
         lengths = {k: len(v) for k, v in values.items() if isinstance(v, tuple)}
         if len(set(lengths.values())) > 1:
             shown = ", ".join(f"{name}.{k} has {n}" for k, n in lengths.items())
@@ -192,9 +214,15 @@ def validate(document: dict, origin: str = "gains") -> Gains:
         cert = tables["certificate"]
         if "task_pid" not in tables:
             raise ConfigError(f"{origin}: [certificate] certifies [task_pid], which is missing")
-        bad = [i for i, (a, b) in enumerate(zip(cert["lower"], cert["upper"], strict=True)) if not a < b]
+        bad = [
+            i
+            for i, (a, b) in enumerate(zip(cert["lower"], cert["upper"], strict=True))
+            if not a < b
+        ]
         if bad:
-            raise ConfigError(f"{origin}: certificate.lower must be < certificate.upper, not at {bad}")
+            raise ConfigError(
+                f"{origin}: certificate.lower must be < certificate.upper, not at {bad}"
+            )
     return Gains(meta=dict(meta), tables=tables)
 
 
@@ -216,7 +244,8 @@ def make(meta: dict | None = None, **tables: dict) -> Gains:
     document = {"meta": dict(meta or {})}
     for name, values in tables.items():
         document[name] = {
-            k: [float(x) for x in v] if isinstance(v, list | tuple) or hasattr(v, "tolist")
+            k: [float(x) for x in v]
+            if isinstance(v, list | tuple) or hasattr(v, "tolist")
             else float(v)
             for k, v in values.items()
         }

@@ -54,7 +54,9 @@ def read_csv(path: Path) -> Record:
             raise ConfigError(f"'{path}' is empty") from None
         expected = ["time", "target", "position", "force"]
         if header != expected:
-            raise ConfigError(f"'{path}': header must be {','.join(expected)}, got {','.join(header)}")
+            raise ConfigError(
+                f"'{path}': header must be {','.join(expected)}, got {','.join(header)}"
+            )
         rows = []
         for line, row in enumerate(reader, start=2):
             if not row:
@@ -85,7 +87,9 @@ def read_hdf5(path: Path, sensor: str | None, axis: str | None) -> Record:
             raise ConfigError(f"HDF5 log '{path}' has no sensor under /sensors")
         sensor = sensor or sensors[0]
         if sensor not in sensors:
-            raise ConfigError(f"HDF5 log '{path}' has no sensor '{sensor}'; sensors: {', '.join(sensors)}")
+            raise ConfigError(
+                f"HDF5 log '{path}' has no sensor '{sensor}'; sensors: {', '.join(sensors)}"
+            )
         if "wrench_base" not in f["sensors"][sensor]:
             raise ConfigError(f"HDF5 log '{path}' has no /sensors/{sensor}/wrench_base")
         time = np.asarray(f["time"], dtype=float)
@@ -93,10 +97,15 @@ def read_hdf5(path: Path, sensor: str | None, axis: str | None) -> Record:
         position = np.asarray(f["task/position"], dtype=float)
         wrench = np.asarray(f[f"sensors/{sensor}/wrench_base"], dtype=float)
     n = time.shape[0]
-    for name, array, cols in (("human/target", target, 3), ("task/position", position, 3),
-                              (f"sensors/{sensor}/wrench_base", wrench, 6)):
+    for name, array, cols in (
+        ("human/target", target, 3),
+        ("task/position", position, 3),
+        (f"sensors/{sensor}/wrench_base", wrench, 6),
+    ):
         if array.shape != (n, cols):
-            raise ConfigError(f"HDF5 log '{path}': /{name} must have shape ({n}, {cols}), got {array.shape}")
+            raise ConfigError(
+                f"HDF5 log '{path}': /{name} must have shape ({n}, {cols}), got {array.shape}"
+            )
     if axis is None:
         axis = AXES[int(np.argmax(np.std(target, axis=0)))]
     if axis not in AXES:
@@ -152,13 +161,19 @@ class Identification:
     samples: int
 
     def as_dict(self) -> dict:
-        interval = {k: [getattr(self, k) - 1.96 * s, getattr(self, k) + 1.96 * s]
-                    for k, s in self.std.items()}
+        interval = {
+            k: [getattr(self, k) - 1.96 * s, getattr(self, k) + 1.96 * s]
+            for k, s in self.std.items()
+        }
         return {
-            "K_m": self.K_m, "T_m": self.T_m, "xi_m": self.xi_m,
-            "std": dict(self.std), "interval_95": interval,
+            "K_m": self.K_m,
+            "T_m": self.T_m,
+            "xi_m": self.xi_m,
+            "std": dict(self.std),
+            "interval_95": interval,
             "covariance": self.covariance.tolist(),
-            "rms_residual_n": self.rms_residual, "r_squared": self.r_squared,
+            "rms_residual_n": self.rms_residual,
+            "r_squared": self.r_squared,
             "samples": self.samples,
         }
 
@@ -218,8 +233,13 @@ def identify(record: Record) -> Identification:
         start = [K0, T_start, xi0, f[0], 0.0]
         try:
             fit = optimize.least_squares(
-                lambda p: simulate(p) - f, start, x_scale="jac",
-                bounds=([1e-9, 1e-6, 1e-4, -np.inf, -np.inf], [np.inf, np.inf, 100, np.inf, np.inf]),
+                lambda p: simulate(p) - f,
+                start,
+                x_scale="jac",
+                bounds=(
+                    [1e-9, 1e-6, 1e-4, -np.inf, -np.inf],
+                    [np.inf, np.inf, 100, np.inf, np.inf],
+                ),
             )
         except ValueError:
             continue
@@ -236,12 +256,18 @@ def identify(record: Record) -> Identification:
         covariance = s2 * np.linalg.inv(best.jac.T @ best.jac)
     except np.linalg.LinAlgError:
         covariance = np.full((5, 5), np.inf)
-    std = {name: float(math.sqrt(max(covariance[i, i], 0.0)))
-           for i, name in enumerate(("K_m", "T_m", "xi_m"))}
+    std = {
+        name: float(math.sqrt(max(covariance[i, i], 0.0)))
+        for i, name in enumerate(("K_m", "T_m", "xi_m"))
+    }
     total = float(np.sum((f - f.mean()) ** 2))
     K, T, xi = (float(v) for v in best.x[:3])
     return Identification(
-        K_m=K, T_m=T, xi_m=xi, std=std, covariance=covariance[:3, :3],
+        K_m=K,
+        T_m=T,
+        xi_m=xi,
+        std=std,
+        covariance=covariance[:3, :3],
         rms_residual=float(np.sqrt(np.mean(residual**2))),
         r_squared=1 - float(residual @ residual) / total if total > 0 else float("nan"),
         samples=int(residual.size),

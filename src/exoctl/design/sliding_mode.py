@@ -21,8 +21,15 @@ import numpy as np
 from exoctl.errors import ConfigError
 
 #: Seed 003, Sec. VI (position control).
-PAPER = {"Kd": 10.0, "alpha1": 25.0, "alpha2": 4.0, "eta": 3.1, "beta": 0.8,
-         "rho_position": 200.0, "rho_force": 200.0}
+PAPER = {
+    "Kd": 10.0,
+    "alpha1": 25.0,
+    "alpha2": 4.0,
+    "eta": 3.1,
+    "beta": 0.8,
+    "rho_position": 200.0,
+    "rho_force": 200.0,
+}
 RHO_RANGE = (20.0, 300.0)
 
 
@@ -37,8 +44,15 @@ def _vector(name, value, n):
     return v
 
 
-def propose(joints: int = 4, alpha1=25.0, alpha2: float = 4.0, eta: float = 3.1,
-            beta: float = 0.8, rho: float = 200.0, much: float = 10.0) -> dict:
+def propose(
+    joints: int = 4,
+    alpha1=25.0,
+    alpha2: float = 4.0,
+    eta: float = 3.1,
+    beta: float = 0.8,
+    rho: float = 200.0,
+    much: float = 10.0,
+) -> dict:
     """Gains by the procedure: K_d = 2 sqrt(alpha_1), gamma_1 = K_d / (2 much),
     gamma_2 = beta / (2 much), rho_1 = rho_2 = rho; alpha_2, eta, beta as given (the seed's)."""
     a1 = _vector("alpha1", alpha1, joints)
@@ -46,14 +60,21 @@ def propose(joints: int = 4, alpha1=25.0, alpha2: float = 4.0, eta: float = 3.1,
         raise ConfigError(f"alpha1 must be > 0, got {a1.tolist()}")
     Kd = 2 * np.sqrt(a1)
     return {
-        "Kd": Kd.tolist(), "alpha1": a1.tolist(), "gamma1": (Kd / (2 * much)).tolist(),
-        "alpha2": float(alpha2), "gamma2": float(beta) / (2 * much), "eta": float(eta),
-        "beta": float(beta), "rho_position": float(rho), "rho_force": float(rho),
+        "Kd": Kd.tolist(),
+        "alpha1": a1.tolist(),
+        "gamma1": (Kd / (2 * much)).tolist(),
+        "alpha2": float(alpha2),
+        "gamma2": float(beta) / (2 * much),
+        "eta": float(eta),
+        "beta": float(beta),
+        "rho_position": float(rho),
+        "rho_force": float(rho),
     }
 
 
-def check(gains: dict, joints: int | None = None, much: float = 10.0,
-          tolerance: float = 0.01) -> list[dict]:
+def check(
+    gains: dict, joints: int | None = None, much: float = 10.0, tolerance: float = 0.01
+) -> list[dict]:
     """The Remark 4.2 conditions one by one; a condition whose gains are absent is "not given".
 
     Parameters
@@ -64,8 +85,13 @@ def check(gains: dict, joints: int | None = None, much: float = 10.0,
     """
     if not (math.isfinite(much) and much >= 1):
         raise ConfigError(f"the '>>' factor must be >= 1, got {much}")
-    n = joints or max((np.size(gains[k]) for k in ("Kd", "alpha1", "gamma1") if k in gains), default=1)
-    g = {k: (_vector(k, v, n) if k in ("Kd", "alpha1", "gamma1") else float(v)) for k, v in gains.items()}
+    n = joints or max(
+        (np.size(gains[k]) for k in ("Kd", "alpha1", "gamma1") if k in gains), default=1
+    )
+    g = {
+        k: (_vector(k, v, n) if k in ("Kd", "alpha1", "gamma1") else float(v))
+        for k, v in gains.items()
+    }
     out = []
 
     def add(name, text, holds, values):
@@ -74,20 +100,31 @@ def check(gains: dict, joints: int | None = None, much: float = 10.0,
     if "Kd" in g and "alpha1" in g:
         target = 2 * np.sqrt(g["alpha1"])
         rel = np.abs(g["Kd"] - target) / np.maximum(target, 1e-300)
-        add("Kd_2sqrt_alpha1", f"K_d,i = 2 sqrt(alpha_1,i) within {tolerance:.0%}",
-            bool(np.all(rel <= tolerance)), {"Kd": g["Kd"].tolist(), "2sqrt_alpha1": target.tolist()})
+        add(
+            "Kd_2sqrt_alpha1",
+            f"K_d,i = 2 sqrt(alpha_1,i) within {tolerance:.0%}",
+            bool(np.all(rel <= tolerance)),
+            {"Kd": g["Kd"].tolist(), "2sqrt_alpha1": target.tolist()},
+        )
     else:
         add("Kd_2sqrt_alpha1", "K_d,i = 2 sqrt(alpha_1,i)", None, {"note": "not given"})
     if "Kd" in g and "gamma1" in g:
-        add("Kd_gg_gamma1", f"|K_d,i| >= {much:g} |gamma_1,i|",
+        add(
+            "Kd_gg_gamma1",
+            f"|K_d,i| >= {much:g} |gamma_1,i|",
             bool(np.all(np.abs(g["Kd"]) >= much * np.abs(g["gamma1"]))),
-            {"Kd": g["Kd"].tolist(), "gamma1": g["gamma1"].tolist()})
+            {"Kd": g["Kd"].tolist(), "gamma1": g["gamma1"].tolist()},
+        )
     else:
         add("Kd_gg_gamma1", "|K_d| >> |gamma_1|", None, {"note": "gamma1 not given"})
     for key in ("rho_position", "rho_force"):
         if key in g:
-            add(key, f"{key} in [{RHO_RANGE[0]:g}, {RHO_RANGE[1]:g}]",
-                bool(RHO_RANGE[0] <= g[key] <= RHO_RANGE[1]), {key: g[key]})
+            add(
+                key,
+                f"{key} in [{RHO_RANGE[0]:g}, {RHO_RANGE[1]:g}]",
+                bool(RHO_RANGE[0] <= g[key] <= RHO_RANGE[1]),
+                {key: g[key]},
+            )
         else:
             add(key, f"{key} in [20, 300]", None, {"note": "not given"})
     if "rho_position" in g and "rho_force" in g:
@@ -95,14 +132,21 @@ def check(gains: dict, joints: int | None = None, much: float = 10.0,
         add("rho_equal", "rho_1 ~ rho_2 (ratio <= 2)", bool(ratio <= 2), {"ratio": ratio})
     chain = [k for k in ("alpha2", "eta", "beta") if k in g]
     if len(chain) == 3:
-        add("alpha2_eta_beta", "|alpha_2| > |eta| > |beta|",
+        add(
+            "alpha2_eta_beta",
+            "|alpha_2| > |eta| > |beta|",
             bool(abs(g["alpha2"]) > abs(g["eta"]) > abs(g["beta"])),
-            {"alpha2": g["alpha2"], "eta": g["eta"], "beta": g["beta"]})
+            {"alpha2": g["alpha2"], "eta": g["eta"], "beta": g["beta"]},
+        )
     else:
         add("alpha2_eta_beta", "|alpha_2| > |eta| > |beta|", None, {"note": "not all given"})
     if "beta" in g and "gamma2" in g:
-        add("beta_gg_gamma2", f"|beta| >= {much:g} |gamma_2|",
-            bool(abs(g["beta"]) >= much * abs(g["gamma2"])), {"beta": g["beta"], "gamma2": g["gamma2"]})
+        add(
+            "beta_gg_gamma2",
+            f"|beta| >= {much:g} |gamma_2|",
+            bool(abs(g["beta"]) >= much * abs(g["gamma2"])),
+            {"beta": g["beta"], "gamma2": g["gamma2"]},
+        )
     else:
         add("beta_gg_gamma2", "|beta| >> |gamma_2|", None, {"note": "gamma2 not given"})
     return out

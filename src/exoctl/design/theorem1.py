@@ -91,11 +91,21 @@ class Task:
 
         from exoctl.params import make
 
-        augmentation = make(_core.AugmentedTaskSpaceParams, **({"b": self.b} if self.b is not None else {}))
+        augmentation = make(
+            _core.AugmentedTaskSpaceParams, **({"b": self.b} if self.b is not None else {})
+        )
         try:
-            return _core.Certifier(self.mjcf_path, make(
-                _core.CertifierParams, frame=self.frame, task_rows=list(self.rows), joints=list(self.dof),
-                q_fixed=self.q_fixed, augmentation=augmentation))
+            return _core.Certifier(
+                self.mjcf_path,
+                make(
+                    _core.CertifierParams,
+                    frame=self.frame,
+                    task_rows=list(self.rows),
+                    joints=list(self.dof),
+                    q_fixed=self.q_fixed,
+                    augmentation=augmentation,
+                ),
+            )
         except ValueError as e:
             raise ConfigError(f"certifier: {e}") from None
 
@@ -110,14 +120,24 @@ def make_task(robot, frame: str | None = None, b=None, center=None) -> Task:
     """
     actuated = robot.actuated_joints
     n = len(actuated)
-    kinds = {7: ("pose", 6), 6: ("pose", 6), 4: ("position", 3), 3: ("position", 3), 2: ("planar", 2)}
+    kinds = {
+        7: ("pose", 6),
+        6: ("pose", 6),
+        4: ("position", 3),
+        3: ("position", 3),
+        2: ("planar", 2),
+    }
     if n not in kinds:
-        raise ConfigError(f"model '{robot.name}' has {n} actuated joints; the certifier takes 2, 3, "
-                          "4, 6 or 7 (pose task for 6-7, position for 3-4, planar for 2)")
+        raise ConfigError(
+            f"model '{robot.name}' has {n} actuated joints; the certifier takes 2, 3, "
+            "4, 6 or 7 (pose task for 6-7, position for 3-4, planar for 2)"
+        )
     kind, m = kinds[n]
     if frame is None:
         # The last site or, without sites (a URDF), the last body: the tip of the chain in file order.
-        frame = "end_effector" if "end_effector" in robot.sites else (robot.sites or robot.bodies)[-1]
+        frame = (
+            "end_effector" if "end_effector" in robot.sites else (robot.sites or robot.bodies)[-1]
+        )
     elif frame not in robot.sites and frame not in robot.bodies:
         raise ConfigError(f"model '{robot.name}' has no site or body '{frame}'")
     q_fixed = np.zeros(robot.nq)
@@ -127,8 +147,10 @@ def make_task(robot, frame: str | None = None, b=None, center=None) -> Task:
     if center is None:
         center = np.array([_mid(j.range) for j in actuated])
     elif len(center) != n:
-        raise ConfigError(f"working pose must have {n} entries (joints {', '.join(j.name for j in actuated)}), "
-                          f"got {len(center)}")
+        raise ConfigError(
+            f"working pose must have {n} entries (joints {', '.join(j.name for j in actuated)}), "
+            f"got {len(center)}"
+        )
     rows = tuple(range(m))
     if kind == "planar":
         q = q_fixed.copy()
@@ -149,8 +171,9 @@ def make_task(robot, frame: str | None = None, b=None, center=None) -> Task:
             raise ConfigError(f"b must have {n} finite entries, not all zero, got {b.tolist()}")
     else:
         b = None
-    return Task(str(robot.mjcf_path), frame, kind, rows, tuple(j.name for j in actuated), dof,
-                q_fixed, b)
+    return Task(
+        str(robot.mjcf_path), frame, kind, rows, tuple(j.name for j in actuated), dof, q_fixed, b
+    )
 
 
 def _mid(r):
@@ -178,8 +201,14 @@ class Workspace:
     singularity_fraction: float
 
 
-def make_workspace(robot, task: Task, margin: float = 0.05, lower=None, upper=None,
-                   singularity_fraction: float = 0.25) -> Workspace:
+def make_workspace(
+    robot,
+    task: Task,
+    margin: float = 0.05,
+    lower=None,
+    upper=None,
+    singularity_fraction: float = 0.25,
+) -> Workspace:
     """Default box: the joint limits of the task's joints shrunk by ``margin`` rad on each side
     (unlimited joints: [-pi, pi]); ``lower``/``upper`` replace it."""
     if not (math.isfinite(margin) and margin >= 0):
@@ -195,9 +224,15 @@ def make_workspace(robot, task: Task, margin: float = 0.05, lower=None, upper=No
         hi = np.asarray(upper, dtype=float)
     for name, v in (("lower", lo), ("upper", hi)):
         if v.shape != (task.n,):
-            raise ConfigError(f"box {name} must have {task.n} entries (joints {', '.join(task.joint_names)}), "
-                              f"got {v.size}")
-    bad = [f"{n}: [{a:g}, {b:g}]" for n, a, b in zip(task.joint_names, lo, hi, strict=True) if not a < b]
+            raise ConfigError(
+                f"box {name} must have {task.n} entries (joints {', '.join(task.joint_names)}), "
+                f"got {v.size}"
+            )
+    bad = [
+        f"{n}: [{a:g}, {b:g}]"
+        for n, a, b in zip(task.joint_names, lo, hi, strict=True)
+        if not a < b
+    ]
     if bad:
         raise ConfigError("empty box (lower must be < upper; margin too large?): " + "; ".join(bad))
     return Workspace(lo, hi, margin, singularity_fraction)
@@ -242,9 +277,17 @@ _QUANTITIES = (  # name, column, sign (+1: maximise)
 )
 
 
-def estimate(task: Task, workspace: Workspace, samples: int = 100_000, seed: int = 0,
-             threads: int = 2, refine: bool = True, safety_margin: float = 0.1,
-             starts: int = 4, max_evaluations: int = 400) -> Estimate:
+def estimate(
+    task: Task,
+    workspace: Workspace,
+    samples: int = 100_000,
+    seed: int = 0,
+    threads: int = 2,
+    refine: bool = True,
+    safety_margin: float = 0.1,
+    starts: int = 4,
+    max_evaluations: int = 400,
+) -> Estimate:
     """Sample the workspace in C++, refine the extremes, apply the safety margin."""
     if samples < 1:
         raise ConfigError(f"samples must be >= 1, got {samples}")
@@ -265,7 +308,9 @@ def estimate(task: Task, workspace: Workspace, samples: int = 100_000, seed: int
     finite = np.all(np.isfinite(out), axis=1) & (out[:, 0] > 0)
     keep = finite & (sigma >= threshold)
     if not np.any(keep):
-        raise ConfigError("no sampled configuration is away from singularities; check the box and b")
+        raise ConfigError(
+            "no sampled configuration is away from singularities; check the box and b"
+        )
     excluded = ~keep
     worst = int(np.argmax(np.where(np.isfinite(out[:, 1]), out[:, 1], np.inf)))
     sampled = {}
@@ -278,17 +323,35 @@ def estimate(task: Task, workspace: Workspace, samples: int = 100_000, seed: int
     refined = dict(sampled)
     if refine:
         for name, (order, sign, col) in extremes.items():
-            best = _refine(certifier, q[order], u[order], col, sign, lo, hi, threshold,
-                           coriolis=(name == "k_c"), max_evaluations=max_evaluations)
+            best = _refine(
+                certifier,
+                q[order],
+                u[order],
+                col,
+                sign,
+                lo,
+                hi,
+                threshold,
+                coriolis=(name == "k_c"),
+                max_evaluations=max_evaluations,
+            )
             if sign * best > sign * refined[name]:
                 refined[name] = best
     return Estimate(
-        task=task, workspace=workspace, samples=samples, seconds=seconds, threads=threads,
-        safety_margin=safety_margin, sigma_threshold=threshold,
+        task=task,
+        workspace=workspace,
+        samples=samples,
+        seconds=seconds,
+        threads=threads,
+        safety_margin=safety_margin,
+        sigma_threshold=threshold,
         excluded_fraction=float(np.mean(excluded)),
-        lambda_max_excluded=float(np.max(out[excluded, 1])) if np.any(excluded & np.isfinite(out[:, 1])) else 0.0,
+        lambda_max_excluded=float(np.max(out[excluded, 1]))
+        if np.any(excluded & np.isfinite(out[:, 1]))
+        else 0.0,
         worst_configuration=q[worst].tolist(),
-        sampled=sampled, refined=refined,
+        sampled=sampled,
+        refined=refined,
         remark1_bound=float(task.n * np.max(out[keep, 4])),
     )
 
@@ -316,8 +379,13 @@ def _refine(certifier, q0, u0, col, sign, lo, hi, threshold, coriolis, max_evalu
     for q_start, u_start in zip(q0, u0, strict=True):
         z0 = np.concatenate([q_start, u_start]) if coriolis else q_start
         bounds = list(zip(lo, hi, strict=True)) + ([(-1.0, 1.0)] * n if coriolis else [])
-        optimize.minimize(value, z0, method="Nelder-Mead", bounds=bounds,
-                          options={"maxfev": max_evaluations, "xatol": 1e-7, "fatol": 1e-10})
+        optimize.minimize(
+            value,
+            z0,
+            method="Nelder-Mead",
+            bounds=bounds,
+            options={"maxfev": max_evaluations, "xatol": 1e-7, "fatol": 1e-10},
+        )
     return sign * best
 
 
@@ -344,15 +412,32 @@ def conditions(design: dict, Kp, Ki, Kd, k_g: float | None = None) -> list[dict]
     beta = _beta(lm, kp_min)
     rows = [
         ("Kp", "lambda_m(Kp) >= 3/2 k_g", kp_min, 1.5 * kg, ">="),
-        ("Ki", "lambda_M(Ki) <= beta lambda_m(Kp) / lambda_M(Mx)", float(Ki.max()),
-         beta * kp_min / lM, "<="),
+        (
+            "Ki",
+            "lambda_M(Ki) <= beta lambda_m(Kp) / lambda_M(Mx)",
+            float(Ki.max()),
+            beta * kp_min / lM,
+            "<=",
+        ),
         ("Kd", "lambda_m(Kd) >= beta + lambda_M(Mx)", float(Kd.min()), beta + lM, ">="),
-        ("alpha", "3 lambda_M(Ki) / lambda_m(Kp) <= beta / lambda_M(Mx) (proof: alpha exists)",
-         3 * float(Ki.max()) / kp_min, beta / lM, "<="),
+        (
+            "alpha",
+            "3 lambda_M(Ki) / lambda_m(Kp) <= beta / lambda_M(Mx) (proof: alpha exists)",
+            3 * float(Ki.max()) / kp_min,
+            beta / lM,
+            "<=",
+        ),
     ]
     return [
-        {"name": name, "inequality": text, "lhs": lhs, "rhs": rhs, "beta": beta,
-         "holds": _holds(lhs, rhs, op), "eq21": name != "alpha"}
+        {
+            "name": name,
+            "inequality": text,
+            "lhs": lhs,
+            "rhs": rhs,
+            "beta": beta,
+            "holds": _holds(lhs, rhs, op),
+            "eq21": name != "alpha",
+        }
         for name, text, lhs, rhs, op in rows
     ]
 
@@ -363,8 +448,9 @@ def _holds(lhs: float, rhs: float, op: str) -> bool:
     return bool(lhs >= rhs - slack if op == ">=" else lhs <= rhs + slack)
 
 
-def propose(design: dict, n: int, kp: float | None = None, kp_factor: float = 2.0,
-            k_g: float | None = None) -> dict:
+def propose(
+    design: dict, n: int, kp: float | None = None, kp_factor: float = 2.0, k_g: float | None = None
+) -> dict:
     """Diagonal K_p, K_i, K_d satisfying Eq. (21) (see the module docstring), and sigma."""
     kg = design["k_g"] if k_g is None else k_g
     lm, lM, kc = design["lambda_min_Mx"], design["lambda_max_Mx"], design["k_c"]
@@ -388,14 +474,20 @@ def ball(design: dict, kp_min: float, kd_min: float, k_c: float | None = None) -
     beta = _beta(lm, kp_min)
     alpha = beta / lM
     return {
-        "alpha": alpha, "beta": beta,
+        "alpha": alpha,
+        "beta": beta,
         "sigma": lM / (alpha * kc),
         "sigma_with_Kd": max(0.0, (kd_min - alpha * lM) / (alpha * kc)),
     }
 
 
-def report(est: Estimate, kp: float | None = None, kp_factor: float = 2.0,
-           mass_scale: float = 0.9, check=None) -> dict:
+def report(
+    est: Estimate,
+    kp: float | None = None,
+    kp_factor: float = 2.0,
+    mass_scale: float = 0.9,
+    check=None,
+) -> dict:
     """The full certificate as a JSON-ready dict (keys listed in the module docstring)."""
     if not (math.isfinite(mass_scale) and mass_scale > 0):
         raise ConfigError(f"mass scale must be a finite number > 0, got {mass_scale}")
@@ -438,8 +530,8 @@ def report(est: Estimate, kp: float | None = None, kp_factor: float = 2.0,
                 "lambda_max_Mx_in_excluded_region": est.lambda_max_excluded,
                 "largest_lambda_max_configuration": est.worst_configuration,
                 "note": "lambda_max(M_x) is unbounded as J loses rank (e.g. the EXO-UL7's elbow "
-                        "straight, elbow_flexion = 0); the certificate holds on the box minus the "
-                        "excluded configurations",
+                "straight, elbow_flexion = 0); the certificate holds on the box minus the "
+                "excluded configurations",
             },
         },
         "samples": est.samples,
@@ -449,9 +541,12 @@ def report(est: Estimate, kp: float | None = None, kp_factor: float = 2.0,
         "sampled": est.sampled,
         "refined": est.refined,
         **design,
-        "remark1": {"bound": est.remark1_bound, "lambda_max_Mx_refined": est.refined["lambda_max_Mx"],
-                    "holds": bool(est.remark1_bound >= est.refined["lambda_max_Mx"]),
-                    "inequality": "lambda_M(M_x) <= n max_ij |m_ij|"},
+        "remark1": {
+            "bound": est.remark1_bound,
+            "lambda_max_Mx_refined": est.refined["lambda_max_Mx"],
+            "holds": bool(est.remark1_bound >= est.refined["lambda_max_Mx"]),
+            "inequality": "lambda_M(M_x) <= n max_ij |m_ij|",
+        },
         **gains,
         "conditions": conds,
         "all_hold": all(c["holds"] for c in conds),
@@ -461,10 +556,14 @@ def report(est: Estimate, kp: float | None = None, kp_factor: float = 2.0,
         Kp, Ki, Kd = (np.asarray(check[k], dtype=float) for k in ("Kp", "Ki", "Kd"))
         for name, v in (("Kp", Kp), ("Ki", Ki), ("Kd", Kd)):
             if v.size != n:
-                raise ConfigError(f"task_pid.{name} must have {n} entries (task coordinates), got {v.size}")
+                raise ConfigError(
+                    f"task_pid.{name} must have {n} entries (task coordinates), got {v.size}"
+                )
         user = conditions(design, Kp, Ki, Kd)
         result["check"] = {
-            "Kp": Kp.tolist(), "Ki": Ki.tolist(), "Kd": Kd.tolist(),
+            "Kp": Kp.tolist(),
+            "Ki": Ki.tolist(),
+            "Kd": Kd.tolist(),
             "conditions": user,
             "all_hold": all(c["holds"] for c in user),
             "gravity_compensated_conditions": conditions(design, Kp, Ki, Kd, k_g=kg_tilde),
@@ -474,26 +573,34 @@ def report(est: Estimate, kp: float | None = None, kp_factor: float = 2.0,
 
 
 # ----------------------------------------------------------------------------- regions
-def box_around(robot, task: Task, center, radius: float, singularity_fraction: float = 0.25) -> Workspace:
+def box_around(
+    robot, task: Task, center, radius: float, singularity_fraction: float = 0.25
+) -> Workspace:
     """The joint box center +- radius (rad, every moving joint), cut to the joint limits: the
     region around a working pose (a patient's range of motion, the configurations a scenario
     visits) that a certificate holds on."""
     center = np.asarray(center, dtype=float)
     if center.shape != (task.n,) or not np.all(np.isfinite(center)):
-        raise ConfigError(f"working pose must have {task.n} finite entries (joints "
-                          f"{', '.join(task.joint_names)}), got {center.tolist()}")
+        raise ConfigError(
+            f"working pose must have {task.n} finite entries (joints "
+            f"{', '.join(task.joint_names)}), got {center.tolist()}"
+        )
     if not (math.isfinite(radius) and radius > 0):
         raise ConfigError(f"region radius must be a finite number > 0 rad, got {radius}")
     joints = [robot.joint(name) for name in task.joint_names]
     limit_lo = np.array([j.range[0] for j in joints])
     limit_hi = np.array([j.range[1] for j in joints])
-    outside = [name for name, c, a, b in zip(task.joint_names, center, limit_lo, limit_hi, strict=True)
-               if not a <= c <= b]
+    outside = [
+        name
+        for name, c, a, b in zip(task.joint_names, center, limit_lo, limit_hi, strict=True)
+        if not a <= c <= b
+    ]
     if outside:
         raise ConfigError(f"working pose outside the joint limits at {', '.join(outside)}")
     lo, hi = np.maximum(center - radius, limit_lo), np.minimum(center + radius, limit_hi)
-    return make_workspace(robot, task, margin=0.0, lower=lo, upper=hi,
-                          singularity_fraction=singularity_fraction)
+    return make_workspace(
+        robot, task, margin=0.0, lower=lo, upper=hi, singularity_fraction=singularity_fraction
+    )
 
 
 def margin(conds: list[dict]) -> float:
@@ -514,13 +621,26 @@ def at_configurations(task: Task, q, seed: int = 0) -> dict:
     u = rng.normal(size=q.shape)
     u /= np.linalg.norm(u, axis=1)[:, None]
     out = task.certifier().evaluate(q, u, 1)
-    return {"lambda_min_Mx": float(out[:, 0].min()), "lambda_max_Mx": float(out[:, 1].max()),
-            "k_g": float(out[:, 2].max()), "k_c": float(out[:, 3].max()),
-            "sigma_min_J": float(out[:, 5].min())}
+    return {
+        "lambda_min_Mx": float(out[:, 0].min()),
+        "lambda_max_Mx": float(out[:, 1].max()),
+        "k_g": float(out[:, 2].max()),
+        "k_c": float(out[:, 3].max()),
+        "sigma_min_J": float(out[:, 5].min()),
+    }
 
 
-def largest_region(robot, task: Task, center, gains: dict, radius_max: float, samples: int = 4000,
-                   seed: int = 0, tolerance: float = 1e-3, safety_margin: float = 0.1) -> dict:
+def largest_region(
+    robot,
+    task: Task,
+    center,
+    gains: dict,
+    radius_max: float,
+    samples: int = 4000,
+    seed: int = 0,
+    tolerance: float = 1e-3,
+    safety_margin: float = 0.1,
+) -> dict:
     """The largest radius r <= radius_max (rad) for which ``gains`` (Kp, Ki, Kd) satisfy Eq. (21)
     and the proof's alpha condition on box_around(center, r).
 
@@ -530,16 +650,32 @@ def largest_region(robot, task: Task, center, gains: dict, radius_max: float, sa
     each, no refinement), then the found box is estimated again with refinement and shrunk by
     ``tolerance`` steps until it holds there too. Returns {"radius" (0.0: none), "lower",
     "upper", "conditions", "reason"}."""
-    at_pose = conditions(at_configurations(task, np.asarray(center, dtype=float)[None, :], seed=seed),
-                         gains["Kp"], gains["Ki"], gains["Kd"])
+    at_pose = conditions(
+        at_configurations(task, np.asarray(center, dtype=float)[None, :], seed=seed),
+        gains["Kp"],
+        gains["Ki"],
+        gains["Kd"],
+    )
     failing = [c["name"] for c in at_pose if c["name"] != "Kd" and not c["holds"]]
     if failing:
-        return {"radius": 0.0, "lower": None, "upper": None, "conditions": at_pose,
-                "reason": f"{', '.join(failing)} fails at the working pose itself"}
+        return {
+            "radius": 0.0,
+            "lower": None,
+            "upper": None,
+            "conditions": at_pose,
+            "reason": f"{', '.join(failing)} fails at the working pose itself",
+        }
 
     def holds(r, refine):
-        est = estimate(task, box_around(robot, task, center, r), samples=samples, seed=seed,
-                       refine=refine, safety_margin=safety_margin, max_evaluations=150)
+        est = estimate(
+            task,
+            box_around(robot, task, center, r),
+            samples=samples,
+            seed=seed,
+            refine=refine,
+            safety_margin=safety_margin,
+            max_evaluations=150,
+        )
         conds = conditions(est.design, gains["Kp"], gains["Ki"], gains["Kd"])
         return all(c["holds"] for c in conds), est, conds
 
@@ -555,18 +691,31 @@ def largest_region(robot, task: Task, center, gains: dict, radius_max: float, sa
     while lo > 0:
         ok, est, conds = holds(lo, refine=True)
         if ok:
-            return {"radius": lo, "lower": est.workspace.lower.tolist(), "upper": est.workspace.upper.tolist(),
-                    "conditions": conds, "reason": "bisection, confirmed with refinement"}
+            return {
+                "radius": lo,
+                "lower": est.workspace.lower.tolist(),
+                "upper": est.workspace.upper.tolist(),
+                "conditions": conds,
+                "reason": "bisection, confirmed with refinement",
+            }
         lo = lo - tolerance if lo > tolerance else 0.0
-    return {"radius": 0.0, "lower": None, "upper": None, "conditions": at_pose,
-            "reason": f"no box down to {tolerance:g} rad"}
+    return {
+        "radius": 0.0,
+        "lower": None,
+        "upper": None,
+        "conditions": at_pose,
+        "reason": f"no box down to {tolerance:g} rad",
+    }
 
 
 def certificate_table(est: Estimate) -> dict:
     """The gains file's [certificate]: the box and the design constants of ``est``."""
     design = est.design
-    return {"lower": est.workspace.lower.tolist(), "upper": est.workspace.upper.tolist(),
-            **{key: float(design[key]) for key in ("lambda_min_Mx", "lambda_max_Mx", "k_g", "k_c")}}
+    return {
+        "lower": est.workspace.lower.tolist(),
+        "upper": est.workspace.upper.tolist(),
+        **{key: float(design[key]) for key in ("lambda_min_Mx", "lambda_max_Mx", "k_g", "k_c")},
+    }
 
 
 # ----------------------------------------------------------------------------- Lyapunov function
@@ -575,7 +724,9 @@ def certificate_table(est: Estimate) -> dict:
 LYAPUNOV_RTOL = 1e-9
 
 
-def lyapunov(task: Task, log, Kp, Ki, Kd, alpha: float, q_desired, gravity_compensated: bool) -> dict:
+def lyapunov(
+    task: Task, log, Kp, Ki, Kd, alpha: float, q_desired, gravity_compensated: bool
+) -> dict:
     """The proof's Lyapunov function V of Eqs. (22)-(23) along a logged run of the task-space PID
     in regulation (Eq. 19: xdot_d = 0, so xt_dot = -xdot = -J dq).
 
@@ -620,10 +771,15 @@ def lyapunov(task: Task, log, Kp, Ki, Kd, alpha: float, q_desired, gravity_compe
     if np.any(Ki <= 0):
         raise ConfigError("the Lyapunov function needs K_i > 0 (its K_i^-1 term)")
     q_all, dq_all = np.asarray(log["q"], dtype=float), np.asarray(log["dq"], dtype=float)
-    xt, xi = np.asarray(log["controller/task_error"], dtype=float), np.asarray(log["controller/integral"], dtype=float)
+    xt, xi = (
+        np.asarray(log["controller/task_error"], dtype=float),
+        np.asarray(log["controller/integral"], dtype=float),
+    )
     columns = list(task.dof)
     if xt.shape[1] != task.n or xi.shape[1] != task.n:
-        raise ConfigError(f"the log's controller/task_error has {xt.shape[1]} coordinates, the task {task.n}")
+        raise ConfigError(
+            f"the log's controller/task_error has {xt.shape[1]} coordinates, the task {task.n}"
+        )
     certifier = task.certifier()
     model = models.load(task.mjcf_path).pinocchio_model()
     data = model.createData()
@@ -672,8 +828,14 @@ def lyapunov(task: Task, log, Kp, Ki, Kd, alpha: float, q_desired, gravity_compe
         "V3": sixth + terms["cross"] + terms["kinetic"],
         "V4": terms["potential"] + terms["damping"],
     }
-    return {"time": np.asarray(log["time"], dtype=float), "V": sum(terms.values()), "terms": terms, **parts,
-            "task_error_norm": np.linalg.norm(xt, axis=1), "q": q}
+    return {
+        "time": np.asarray(log["time"], dtype=float),
+        "V": sum(terms.values()),
+        "terms": terms,
+        **parts,
+        "task_error_norm": np.linalg.norm(xt, axis=1),
+        "q": q,
+    }
 
 
 def lyapunov_verdict(time, V, inside, rtol: float = LYAPUNOV_RTOL) -> dict:
@@ -682,8 +844,11 @@ def lyapunov_verdict(time, V, inside, rtol: float = LYAPUNOV_RTOL) -> dict:
     rtol * max |V| (rounding, LYAPUNOV_RTOL). Also the largest increment there, when it happened
     and how many samples were inside; non_increasing_inside_sigma is None when no two
     consecutive samples are inside."""
-    time, V, inside = (np.asarray(time, dtype=float), np.asarray(V, dtype=float),
-                       np.asarray(inside, dtype=bool))
+    time, V, inside = (
+        np.asarray(time, dtype=float),
+        np.asarray(V, dtype=float),
+        np.asarray(inside, dtype=bool),
+    )
     step = np.diff(V)
     both = inside[1:] & inside[:-1]
     tolerance = rtol * float(np.max(np.abs(V)))
@@ -694,11 +859,18 @@ def lyapunov_verdict(time, V, inside, rtol: float = LYAPUNOV_RTOL) -> dict:
         "samples_inside_sigma": int(np.count_nonzero(inside)),
         "increases_inside_sigma": int(np.count_nonzero(rising)),
         "tolerance": tolerance,
-        "max_increase": None, "max_increase_time_s": None, "max_increase_relative_to_V0": None,
-        "V0": float(V[0]), "V_final": float(V[-1]), "V_min": float(V.min()),
+        "max_increase": None,
+        "max_increase_time_s": None,
+        "max_increase_relative_to_V0": None,
+        "V0": float(V[0]),
+        "V_final": float(V[-1]),
+        "V_min": float(V.min()),
     }
     if np.any(both):
         worst = int(np.argmax(np.where(both, step, -np.inf)))
-        out.update(max_increase=float(step[worst]), max_increase_time_s=float(time[worst + 1]),
-                   max_increase_relative_to_V0=float(step[worst] / abs(V[0])) if V[0] != 0 else None)
+        out.update(
+            max_increase=float(step[worst]),
+            max_increase_time_s=float(time[worst + 1]),
+            max_increase_relative_to_V0=float(step[worst] / abs(V[0])) if V[0] != 0 else None,
+        )
     return out

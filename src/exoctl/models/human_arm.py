@@ -71,8 +71,11 @@ JOINTS = {
 }
 
 #: Where a cuff or handle holds each segment, as a fraction of its length from the proximal joint.
-ATTACHMENTS = {"upper_arm": ("upper_arm_cuff", 0.57), "forearm": ("forearm_cuff", 0.74),
-               "hand": ("hand_grip", 1.0)}
+ATTACHMENTS = {
+    "upper_arm": ("upper_arm_cuff", 0.57),
+    "forearm": ("forearm_cuff", 0.74),
+    "hand": ("hand_grip", 1.0),
+}
 
 _RADIUS = {"upper_arm": 0.045, "forearm": 0.035, "hand": 0.025}  # display only
 

@@ -17,7 +17,10 @@ _DATA = Path(__file__).parent / "data"
 #: Shipped models: name -> (file, one-line description).
 _SHIPPED = {
     "exo-ul7": ("exo-ul7.xml", "EXO-UL7, 7-DOF arm exoskeleton, 3 six-axis F/T sensors (seed 000)"),
-    "l-exos": ("l-exos.xml", "L-Exos, 5-DOF arm exoskeleton, 4 actuated, 3-axis handle sensor (seed 003)"),
+    "l-exos": (
+        "l-exos.xml",
+        "L-Exos, 5-DOF arm exoskeleton, 4 actuated, 3-axis handle sensor (seed 003)",
+    ),
 }
 
 
@@ -83,8 +86,8 @@ class SafetyModel:
     emergency stop, per actuator. A file without them: no margin, no braking (a limp arm)."""
 
     rom_margin_deg: float = 0.0
-    short_circuit_damping: tuple[float, ...] = ()    # N m s/rad (motor phases shorted)
-    holding_brake_torque: tuple[float, ...] = ()     # N m (slip torque)
+    short_circuit_damping: tuple[float, ...] = ()  # N m s/rad (motor phases shorted)
+    holding_brake_torque: tuple[float, ...] = ()  # N m (slip torque)
     holding_brake_stiffness: tuple[float, ...] = ()  # N m/rad
     holding_brake_delay_s: float = 0.0
 
@@ -235,7 +238,9 @@ def _load(path: Path, mtime_ns: int, name: str | None) -> RobotModel:
         mj_model=mj_model,
         joints=joints,
         sites=tuple(_name(mj_model, mujoco.mjtObj.mjOBJ_SITE, i) for i in range(mj_model.nsite)),
-        bodies=tuple(_name(mj_model, mujoco.mjtObj.mjOBJ_BODY, i) for i in range(1, mj_model.nbody)),
+        bodies=tuple(
+            _name(mj_model, mujoco.mjtObj.mjOBJ_BODY, i) for i in range(1, mj_model.nbody)
+        ),
         sensors=_sensors(mj_model, path),
         pinocchio_archive=archive,
         safety=_safety(mj_model, path),
@@ -259,14 +264,20 @@ def _safety(m: mujoco.MjModel, path: Path) -> SafetyModel:
         except KeyError:
             return None
         if size is not None and len(data) != size or any(not np.isfinite(v) or v < 0 for v in data):
-            raise ModelError(f"{path}: custom numeric exoctl_{name} must have {size or 1} finite values >= 0, got {data}")
+            raise ModelError(
+                f"{path}: custom numeric exoctl_{name} must have {size or 1} finite values >= 0, got {data}"
+            )
         return data
 
     scalar = {name: numeric(name, 1) for name in ("rom_margin_deg", "holding_brake_delay_s")}
-    per_actuator = {name: numeric(name, m.nu) for name in
-                    ("short_circuit_damping", "holding_brake_torque", "holding_brake_stiffness")}
-    return SafetyModel(**{k: v[0] for k, v in scalar.items() if v is not None},
-                       **{k: v for k, v in per_actuator.items() if v is not None})
+    per_actuator = {
+        name: numeric(name, m.nu)
+        for name in ("short_circuit_damping", "holding_brake_torque", "holding_brake_stiffness")
+    }
+    return SafetyModel(
+        **{k: v[0] for k, v in scalar.items() if v is not None},
+        **{k: v for k, v in per_actuator.items() if v is not None},
+    )
 
 
 def mj_model_name(mj_model: mujoco.MjModel, path: Path) -> str:
@@ -291,8 +302,9 @@ def _check_pinocchio_agrees(robot: RobotModel) -> None:
         )
 
 
-def largest_gap(robot: RobotModel, configurations: int = _CHECK_CONFIGURATIONS,
-                seed: int = 0) -> tuple[float, str, np.ndarray]:
+def largest_gap(
+    robot: RobotModel, configurations: int = _CHECK_CONFIGURATIONS, seed: int = 0
+) -> tuple[float, str, np.ndarray]:
     """The largest difference between the pinocchio model and MuJoCo at random configurations
     inside the joint limits (unlimited joints in [-pi, pi] rad or m), over the pose of every
     body and site, every site's Jacobian, the mass matrix (armature included) and the gravity
@@ -327,10 +339,15 @@ def largest_gap(robot: RobotModel, configurations: int = _CHECK_CONFIGURATIONS,
                 mujoco.mj_jacSite(m, data, jacp, jacr, index)
                 position, rotation = data.site_xpos[index], data.site_xmat[index]
                 jacobian = np.vstack([jacp, jacr])
-            gaps.append((f"the pose of '{name}'", max(
-                np.abs(placement.translation - position).max(),
-                np.abs(placement.rotation - rotation.reshape(3, 3)).max(),
-            )))
+            gaps.append(
+                (
+                    f"the pose of '{name}'",
+                    max(
+                        np.abs(placement.translation - position).max(),
+                        np.abs(placement.rotation - rotation.reshape(3, 3)).max(),
+                    ),
+                )
+            )
             if jacobian is not None:
                 pin_jacobian = pin.getFrameJacobian(pm, pd, frame, pin.LOCAL_WORLD_ALIGNED)
                 gaps.append((f"the Jacobian of '{name}'", np.abs(pin_jacobian - jacobian).max()))
@@ -356,8 +373,13 @@ def _joints(m: mujoco.MjModel, path: Path, urdf: bool) -> tuple[Joint, ...]:
     supported = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
     limits = _actuator_torque_limits(m)
     if urdf:
-        limits.update({j: float(np.max(np.abs(m.jnt_actfrcrange[j]))) for j in range(m.njnt)
-                       if m.jnt_actfrclimited[j]})
+        limits.update(
+            {
+                j: float(np.max(np.abs(m.jnt_actfrcrange[j])))
+                for j in range(m.njnt)
+                if m.jnt_actfrclimited[j]
+            }
+        )
     joints = []
     for j in range(m.njnt):
         name = _name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
@@ -396,8 +418,9 @@ def _actuator_torque_limits(m: mujoco.MjModel) -> dict[int, float]:
             continue
         j = int(m.actuator_trnid[a, 0])
         force = np.inf
-        motor = (int(m.actuator_gaintype[a]) == int(mujoco.mjtGain.mjGAIN_FIXED)
-                 and int(m.actuator_biastype[a]) == int(mujoco.mjtBias.mjBIAS_NONE))
+        motor = int(m.actuator_gaintype[a]) == int(mujoco.mjtGain.mjGAIN_FIXED) and int(
+            m.actuator_biastype[a]
+        ) == int(mujoco.mjtBias.mjBIAS_NONE)
         if motor and m.actuator_ctrllimited[a]:
             force = float(np.max(np.abs(m.actuator_ctrlrange[a]))) * abs(m.actuator_gainprm[a, 0])
         if m.actuator_forcelimited[a]:
@@ -422,7 +445,9 @@ def _sensors(m: mujoco.MjModel, path: Path) -> tuple[Sensor, ...]:
     orphans = set(torque) - set(force)
     if orphans:
         site = _name(m, mujoco.mjtObj.mjOBJ_SITE, min(orphans))
-        raise ModelError(f"cannot use MJCF '{path}': site '{site}' has a torque sensor but no force sensor")
+        raise ModelError(
+            f"cannot use MJCF '{path}': site '{site}' has a torque sensor but no force sensor"
+        )
     return tuple(
         Sensor(
             name=_name(m, mujoco.mjtObj.mjOBJ_SITE, site),

@@ -4,6 +4,22 @@ levels the C++ SafetyLevel), the per-fault report of a run (fault_report), and t
 spasm grid and supervised-step fuzz behind `exoctl safety` (exoctl.safety.sweep).
 """
 
-from exoctl.safety.faults import FAULT_KINDS, ISO_TS_15066_N, LEVELS, FaultSpec, SafetyConfig, fault_report, level_of
+from exoctl.safety.faults import (
+    FAULT_KINDS,
+    ISO_TS_15066_N,
+    LEVELS,
+    FaultSpec,
+    SafetyConfig,
+    fault_report,
+    level_of,
+)
 
-__all__ = ["FAULT_KINDS", "ISO_TS_15066_N", "LEVELS", "FaultSpec", "SafetyConfig", "fault_report", "level_of"]
+__all__ = [
+    "FAULT_KINDS",
+    "ISO_TS_15066_N",
+    "LEVELS",
+    "FaultSpec",
+    "SafetyConfig",
+    "fault_report",
+    "level_of",
+]

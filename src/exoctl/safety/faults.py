@@ -51,13 +51,15 @@ LEVELS = tuple(level.name for level in sorted(_core.SafetyLevel, key=lambda leve
 class FaultSpec:
     kind: str
     time: float
-    param: float | None = None      # None: the kind's default
-    duration: float | None = None   # s; None: the kind's default
+    param: float | None = None  # None: the kind's default
+    duration: float | None = None  # s; None: the kind's default
     index: int = 0
 
     def __post_init__(self):
         if self.kind not in FAULT_KINDS:
-            raise ConfigError(f"fault kind '{self.kind}' is unknown (known: {', '.join(FAULT_KINDS)})")
+            raise ConfigError(
+                f"fault kind '{self.kind}' is unknown (known: {', '.join(FAULT_KINDS)})"
+            )
         if not (math.isfinite(self.time) and self.time >= 0):
             raise ConfigError(f"fault {self.kind}: time must be >= 0 s, got {self.time}")
         if self.param is not None and not math.isfinite(self.param):
@@ -93,9 +95,12 @@ class FaultSpec:
         """JSON-ready: a fault that lasts to the end of the run has duration_s null."""
         kind, param, duration, _ = FAULT_KINDS[self.kind]
         duration = duration if self.duration is None else self.duration
-        return {"kind": self.kind, "time_s": self.time,
-                "param": param if self.param is None else self.param,
-                "duration_s": duration if math.isfinite(duration) else None}
+        return {
+            "kind": self.kind,
+            "time_s": self.time,
+            "param": param if self.param is None else self.param,
+            "duration_s": duration if math.isfinite(duration) else None,
+        }
 
 
 @dataclass(frozen=True)
@@ -109,7 +114,9 @@ class SafetyConfig:
     moment_limit_nm: float = SAFETY["moment_limit_nm"].default
     velocity_limit_rad_s: float = SAFETY["velocity_limit_rad_s"].default
     torque_rate_limit_nm_s: float = SAFETY["torque_rate_limit_nm_s"].default
-    rom_margin_deg: float | None = SAFETY["rom_margin_deg"].default  # None: the robot's own (its MJCF)
+    rom_margin_deg: float | None = SAFETY[
+        "rom_margin_deg"
+    ].default  # None: the robot's own (its MJCF)
     encoder_jump_rad: float = SAFETY["encoder_jump_rad"].default
     force_jump_n: float = SAFETY["force_jump_n"].default
     bias_drift_limit_n: float = SAFETY["bias_drift_limit_n"].default
@@ -131,7 +138,9 @@ class SafetyConfig:
         """C++ parameters for `robot` (an exoctl model) at control period dt."""
         p = _core.SafetyParams()
         n, sensors = robot.nq, len(robot.sensors)
-        margin_deg = robot.safety.rom_margin_deg if self.rom_margin_deg is None else self.rom_margin_deg
+        margin_deg = (
+            robot.safety.rom_margin_deg if self.rom_margin_deg is None else self.rom_margin_deg
+        )
         margin = math.radians(margin_deg)
         lower, upper = np.asarray(robot.joint_lower, float), np.asarray(robot.joint_upper, float)
         if np.any(upper - lower <= 2 * margin):
@@ -148,7 +157,10 @@ class SafetyConfig:
         p.force_limit = np.full(sensors, self.force_limit_n)
         p.moment_limit = np.full(sensors, self.moment_limit_nm)
         p.full_scale = np.tile(np.asarray(full_scale, float)[:, None], (1, sensors))
-        p.bias_drift_limit, p.bias_time_constant = self.bias_drift_limit_n, self.bias_time_constant_s
+        p.bias_drift_limit, p.bias_time_constant = (
+            self.bias_drift_limit_n,
+            self.bias_time_constant_s,
+        )
         p.stale_cycles, p.command_timeout_cycles = self.stale_cycles, self.command_timeout_cycles
         p.overrun_tolerance, p.overrun_limit = self.overrun_tolerance, self.overrun_limit
         p.saturation_limit = self.saturation_limit
@@ -182,14 +194,22 @@ def fault_report(log, faults: list[FaultSpec], force_limit_n: float, dt: float) 
     """
     t = log.time
     level = log["supervisor/level"] if "supervisor/level" in log else np.zeros_like(t)
-    active = (log["supervisor/active"] if "supervisor/active" in log else np.zeros_like(t)).astype(np.int64)
+    active = (log["supervisor/active"] if "supervisor/active" in log else np.zeros_like(t)).astype(
+        np.int64
+    )
     names = list(_core.FAULT_KINDS)
     sensors = [name.split("/")[1] for name in log.channels if name.endswith("/wrench_true")]
     out = []
     for fault in faults:
         after = np.nonzero(t >= fault.time - 1e-9)[0]
-        entry = {**fault.as_dict(), "detected": False, "detection_latency_s": None, "detected_as": [],
-                 "action": "none", "safe_state_latency_s": None}
+        entry = {
+            **fault.as_dict(),
+            "detected": False,
+            "detection_latency_s": None,
+            "detected_as": [],
+            "action": "none",
+            "safe_state_latency_s": None,
+        }
         if len(after) == 0:
             entry["action"] = "not reached (run ended first)"
             out.append(entry)
@@ -198,7 +218,13 @@ def fault_report(log, faults: list[FaultSpec], force_limit_n: float, dt: float) 
         # A fault already latched before this one: the device is in its safe state already.
         already = level[first - 1] >= 2 if first > 0 else False
         if fault.kind == "spasm":
-            measured = np.max([np.linalg.norm(log[f"sensors/{s}/wrench_measured"][:, :3], axis=1) for s in sensors], axis=0)
+            measured = np.max(
+                [
+                    np.linalg.norm(log[f"sensors/{s}/wrench_measured"][:, :3], axis=1)
+                    for s in sensors
+                ],
+                axis=0,
+            )
             crossed = after[measured[after] > force_limit_n]
             entry["limit_crossed_s"] = float(t[crossed[0]]) if len(crossed) else None
             if len(crossed):
@@ -209,25 +235,40 @@ def fault_report(log, faults: list[FaultSpec], force_limit_n: float, dt: float) 
         hits = after[active[after] != 0] if not spasm_within_limit else after[:0]
         if len(hits):
             k = hits[0]
-            entry.update(detected=True, detection_latency_s=float(t[k] - t[first]),
-                         detected_as=[names[b] for b in range(len(names)) if active[k] >> b & 1])
+            entry.update(
+                detected=True,
+                detection_latency_s=float(t[k] - t[first]),
+                detected_as=[names[b] for b in range(len(names)) if active[k] >> b & 1],
+            )
         top = int(level[after].max()) if not spasm_within_limit else 0
-        entry["action"] = "already latched: " + level_of(level[first - 1]) if already else level_of(top)
+        entry["action"] = (
+            "already latched: " + level_of(level[first - 1]) if already else level_of(top)
+        )
         if spasm_within_limit:
             entry["action"] = "none: the cuff force stayed within its limit"
         target = 2 if top >= 2 else 1
         reached = after[level[after] >= target]
         if len(reached) and top >= 1:
             entry["safe_state_latency_s"] = float(t[reached[0]] - t[first])
-        peak = {s: float(np.linalg.norm(log[f"sensors/{s}/wrench_true"][after, :3], axis=1).max()) for s in sensors}
+        peak = {
+            s: float(np.linalg.norm(log[f"sensors/{s}/wrench_true"][after, :3], axis=1).max())
+            for s in sensors
+        }
         entry["peak_interaction_force_n"] = peak
         # What the safe state lets through: from the first cycle its torque acts (the one after
         # it is reached) to the end.
         held = reached[1:] if len(reached) and top >= 2 else after[:0]
         entry["peak_force_in_safe_state_n"] = (
-            max(float(np.linalg.norm(log[f"sensors/{s}/wrench_true"][held, :3], axis=1).max()) for s in sensors)
-            if len(held) and sensors else None)
-        entry["yielded"] = bool("supervisor/yielding" in log and log["supervisor/yielding"][after].max() > 0)
+            max(
+                float(np.linalg.norm(log[f"sensors/{s}/wrench_true"][held, :3], axis=1).max())
+                for s in sensors
+            )
+            if len(held) and sensors
+            else None
+        )
+        entry["yielded"] = bool(
+            "supervisor/yielding" in log and log["supervisor/yielding"][after].max() > 0
+        )
         entry["force_limit_n"] = force_limit_n
         entry["force_within_limit"] = all(v <= force_limit_n for v in peak.values())
         out.append(entry)

@@ -37,18 +37,33 @@ ESTOP_SETTLE_S = 0.100
 #: The sweep's own spasm (N m on the human elbow, s).
 SPASM_NM, SPASM_S = 20.0, 0.3
 #: The spasm grid: magnitude, duration, and the robot's range beyond the patient's on each side.
-FULL_GRID = {"magnitudes_nm": (5.0, 10.0, 15.0, 20.0, 25.0, 30.0), "durations_s": (0.1, 0.3, 0.5, 1.0),
-             "rom_margins_deg": (2.0, 10.0)}
-SHORT_GRID = {"magnitudes_nm": (5.0, 30.0), "durations_s": (0.1, 1.0), "rom_margins_deg": (2.0, 10.0)}
+FULL_GRID = {
+    "magnitudes_nm": (5.0, 10.0, 15.0, 20.0, 25.0, 30.0),
+    "durations_s": (0.1, 0.3, 0.5, 1.0),
+    "rom_margins_deg": (2.0, 10.0),
+}
+SHORT_GRID = {
+    "magnitudes_nm": (5.0, 30.0),
+    "durations_s": (0.1, 1.0),
+    "rom_margins_deg": (2.0, 10.0),
+}
 
 
-def scenario(kind: str, time: float, duration: float, fault: str | None = None, overrides=()) -> dict:
+def scenario(
+    kind: str, time: float, duration: float, fault: str | None = None, overrides=()
+) -> dict:
     """The sweep's run with `kind` injected at `time` (`fault`: the whole KIND@TIME:... spec)."""
     from exoctl import scenarios
 
     move = max(duration - 0.2, 0.1)
-    overrides = ['task.methods=["pid-admittance"]', "task.targets_mm=[[60.0, 30.0, 40.0]]",
-                 f"task.move_time_s={move}", f"task.hold_s={duration - move}", "scenario.seed=1", *overrides]
+    overrides = [
+        'task.methods=["pid-admittance"]',
+        "task.targets_mm=[[60.0, 30.0, 40.0]]",
+        f"task.move_time_s={move}",
+        f"task.hold_s={duration - move}",
+        "scenario.seed=1",
+        *overrides,
+    ]
     # A spasm strong enough to push the cuffs past their limit (10 N m stays below it).
     if fault is None:
         fault = f"{kind}@{time}:{SPASM_NM:g}:{SPASM_S:g}" if kind == "spasm" else f"{kind}@{time}"
@@ -83,7 +98,9 @@ def spasm_rule(log, config: dict, time: float, duration: float) -> dict:
     safety = config["safety"]["rom_margin_deg"]
     margin = np.radians(robot.safety.rom_margin_deg if safety is None else safety)
     q = log["q"][after]
-    overshoot = np.maximum(q - (robot.joint_upper - margin), (robot.joint_lower + margin) - q).max(initial=0.0)
+    overshoot = np.maximum(q - (robot.joint_upper - margin), (robot.joint_lower + margin) - q).max(
+        initial=0.0
+    )
     stops = np.nonzero(after & (level >= 3))[0]
     estop = float(t[stops[0]]) if len(stops) else None
     estop_speed = None
@@ -91,14 +108,27 @@ def spasm_rule(log, config: dict, time: float, duration: float) -> dict:
         late = t >= estop + ESTOP_SETTLE_S - 1e-9
         estop_speed = float(np.abs(log["dq"][late]).max()) if late.any() else None
     peak = float(force[after].max())
-    entry = {"limit_n": limit, "peak_n": peak, "peak_ratio": peak / limit,
-             "time_above_s": float(above.sum() * dt), "last_above_s": last_above, "spasm_end_s": end,
-             "safe_state_at_settle": safe_at_settle, "rom_overshoot_deg": float(np.degrees(max(overshoot, 0.0))),
-             "final_level": LEVELS[int(level[-1])], "emergency_stop_s": estop,
-             "estop_max_speed_rad_s": estop_speed, "run_end_s": float(t[-1])}
-    entry["rule_met"] = bool(peak <= TRANSIENT_PEAK * limit and entry["time_above_s"] <= TRANSIENT_TIME_S + 1e-12
-                             and settled and t[-1] >= settled_at - 1e-9
-                             and (estop is None or (estop_speed is not None and estop_speed <= ESTOP_SPEED_RAD_S)))
+    entry = {
+        "limit_n": limit,
+        "peak_n": peak,
+        "peak_ratio": peak / limit,
+        "time_above_s": float(above.sum() * dt),
+        "last_above_s": last_above,
+        "spasm_end_s": end,
+        "safe_state_at_settle": safe_at_settle,
+        "rom_overshoot_deg": float(np.degrees(max(overshoot, 0.0))),
+        "final_level": LEVELS[int(level[-1])],
+        "emergency_stop_s": estop,
+        "estop_max_speed_rad_s": estop_speed,
+        "run_end_s": float(t[-1]),
+    }
+    entry["rule_met"] = bool(
+        peak <= TRANSIENT_PEAK * limit
+        and entry["time_above_s"] <= TRANSIENT_TIME_S + 1e-12
+        and settled
+        and t[-1] >= settled_at - 1e-9
+        and (estop is None or (estop_speed is not None and estop_speed <= ESTOP_SPEED_RAD_S))
+    )
     return entry
 
 
@@ -128,15 +158,24 @@ def run(time: float = 0.3, duration: float = 0.5, kinds=SWEEP_KINDS) -> dict:
         entry["run_s"] = length
         within = entry["force_within_limit"]
         if kind == "spasm":
-            entry["spasm_rule"] = spasm_rule(next(iter(result["logs"].values())), config, time, SPASM_S)
+            entry["spasm_rule"] = spasm_rule(
+                next(iter(result["logs"].values())), config, time, SPASM_S
+            )
             within = entry["spasm_rule"]["rule_met"]
         entry["targets_met"] = bool(
-            entry["detected"] and entry["detection_latency_s"] <= dt + 1e-12
-            and entry["safe_state_latency_s"] is not None and entry["safe_state_latency_s"] <= SAFE_STATE_S + 1e-12
-            and within)
+            entry["detected"]
+            and entry["detection_latency_s"] <= dt + 1e-12
+            and entry["safe_state_latency_s"] is not None
+            and entry["safe_state_latency_s"] <= SAFE_STATE_S + 1e-12
+            and within
+        )
         rows.append(entry)
-    return {"time_s": time, "duration_s": duration, "faults": rows,
-            "all_targets_met": all(r["targets_met"] for r in rows)}
+    return {
+        "time_s": time,
+        "duration_s": duration,
+        "faults": rows,
+        "all_targets_met": all(r["targets_met"] for r in rows),
+    }
 
 
 def spasm_grid(grid: dict = FULL_GRID, time: float = 0.3) -> list[dict]:
@@ -147,25 +186,45 @@ def spasm_grid(grid: dict = FULL_GRID, time: float = 0.3) -> list[dict]:
     for margin in grid["rom_margins_deg"]:
         for duration in grid["durations_s"]:
             for magnitude in grid["magnitudes_nm"]:
-                config = scenario("spasm", time, spasm_run_length(time, duration),
-                                  f"spasm@{time}:{magnitude:g}:{duration:g}", [f"safety.rom_margin_deg={margin}"])
+                config = scenario(
+                    "spasm",
+                    time,
+                    spasm_run_length(time, duration),
+                    f"spasm@{time}:{magnitude:g}:{duration:g}",
+                    [f"safety.rom_margin_deg={margin}"],
+                )
                 result = RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None)
                 entry = spasm_rule(next(iter(result["logs"].values())), config, time, duration)
-                rows.append({"magnitude_nm": magnitude, "duration_s": duration, "rom_margin_deg": margin, **entry})
+                rows.append(
+                    {
+                        "magnitude_nm": magnitude,
+                        "duration_s": duration,
+                        "rom_margin_deg": margin,
+                        **entry,
+                    }
+                )
     return rows
 
 
 def _estop_speed(rule: dict) -> str:
-    return "-" if rule["estop_max_speed_rad_s"] is None else f"{rule['estop_max_speed_rad_s']:.2f} rad/s"
+    return (
+        "-"
+        if rule["estop_max_speed_rad_s"] is None
+        else f"{rule['estop_max_speed_rad_s']:.2f} rad/s"
+    )
 
 
 def print_grid(rows: list[dict]) -> None:
-    print(f"{'margin':>7s} {'spasm':>8s} {'length':>7s} {'peak':>9s} {'above':>8s} {'ROM over':>9s} "
-          f"{'final level':>15s} {'e-stop speed':>13s}  rule")
+    print(
+        f"{'margin':>7s} {'spasm':>8s} {'length':>7s} {'peak':>9s} {'above':>8s} {'ROM over':>9s} "
+        f"{'final level':>15s} {'e-stop speed':>13s}  rule"
+    )
     for r in rows:
-        print(f"{r['rom_margin_deg']:5.0f} deg {r['magnitude_nm']:5.0f} N m {r['duration_s']:5.1f} s "
-              f"{r['peak_n']:7.2f} N {r['time_above_s'] * 1e3:5.0f} ms {r['rom_overshoot_deg']:5.2f} deg "
-              f"{r['final_level']:>15s} {_estop_speed(r):>13s}  {'met' if r['rule_met'] else 'NOT met'}")
+        print(
+            f"{r['rom_margin_deg']:5.0f} deg {r['magnitude_nm']:5.0f} N m {r['duration_s']:5.1f} s "
+            f"{r['peak_n']:7.2f} N {r['time_above_s'] * 1e3:5.0f} ms {r['rom_overshoot_deg']:5.2f} deg "
+            f"{r['final_level']:>15s} {_estop_speed(r):>13s}  {'met' if r['rule_met'] else 'NOT met'}"
+        )
 
 
 def grid_figure(rows: list[dict], path) -> None:
@@ -178,16 +237,32 @@ def grid_figure(rows: list[dict], path) -> None:
     margins = sorted({r["rom_margin_deg"] for r in rows})
     durations = sorted({r["duration_s"] for r in rows})
     magnitudes = sorted({r["magnitude_nm"] for r in rows})
-    fig, axes = plt.subplots(1, len(margins), figsize=(4.2 * len(margins), 3.8), squeeze=False, sharey=True)
+    fig, axes = plt.subplots(
+        1, len(margins), figsize=(4.2 * len(margins), 3.8), squeeze=False, sharey=True
+    )
     for ax, margin in zip(axes[0], margins):
         ratio = np.full((len(magnitudes), len(durations)), np.nan)
         for r in rows:
             if r["rom_margin_deg"] == margin:
                 i, j = magnitudes.index(r["magnitude_nm"]), durations.index(r["duration_s"])
                 ratio[i, j] = r["peak_ratio"]
-                ax.text(j, i, f"{r['peak_n']:.0f} N\n{'pass' if r['rule_met'] else 'FAIL'}", ha="center",
-                        va="center", fontsize=7, fontweight="normal" if r["rule_met"] else "bold")
-        image = ax.imshow(ratio, origin="lower", cmap="RdYlGn_r", vmin=0.0, vmax=TRANSIENT_PEAK + 0.5, aspect="auto")
+                ax.text(
+                    j,
+                    i,
+                    f"{r['peak_n']:.0f} N\n{'pass' if r['rule_met'] else 'FAIL'}",
+                    ha="center",
+                    va="center",
+                    fontsize=7,
+                    fontweight="normal" if r["rule_met"] else "bold",
+                )
+        image = ax.imshow(
+            ratio,
+            origin="lower",
+            cmap="RdYlGn_r",
+            vmin=0.0,
+            vmax=TRANSIENT_PEAK + 0.5,
+            aspect="auto",
+        )
         ax.set_xticks(range(len(durations)), [f"{d:g}" for d in durations])
         ax.set_yticks(range(len(magnitudes)), [f"{m:g}" for m in magnitudes])
         ax.set_xlabel("spasm duration, s")
@@ -200,22 +275,38 @@ def grid_figure(rows: list[dict], path) -> None:
 
 def print_table(report: dict) -> None:
     spasm = [r["spasm_rule"] for r in report["faults"] if "spasm_rule" in r]
-    print(f"{'fault':20s} {'detected as':28s} {'latency':>9s} {'safe state':>11s} {'action':>15s} "
-          f"{'peak force':>11s} {'in safe st.':>11s} {'limit':>6s}  targets")
+    print(
+        f"{'fault':20s} {'detected as':28s} {'latency':>9s} {'safe state':>11s} {'action':>15s} "
+        f"{'peak force':>11s} {'in safe st.':>11s} {'limit':>6s}  targets"
+    )
     for r in report["faults"]:
-        latency = "-" if r["detection_latency_s"] is None else f"{r['detection_latency_s'] * 1e3:.3g} ms"
-        safe = "-" if r["safe_state_latency_s"] is None else f"{r['safe_state_latency_s'] * 1e3:.3g} ms"
+        latency = (
+            "-" if r["detection_latency_s"] is None else f"{r['detection_latency_s'] * 1e3:.3g} ms"
+        )
+        safe = (
+            "-"
+            if r["safe_state_latency_s"] is None
+            else f"{r['safe_state_latency_s'] * 1e3:.3g} ms"
+        )
         peak = max(r.get("peak_interaction_force_n", {0: 0.0}).values())
-        held = "-" if r.get("peak_force_in_safe_state_n") is None else f"{r['peak_force_in_safe_state_n']:.2f} N"
+        held = (
+            "-"
+            if r.get("peak_force_in_safe_state_n") is None
+            else f"{r['peak_force_in_safe_state_n']:.2f} N"
+        )
         action = r["action"] + (" (yield)" if r.get("yielded") else "")
-        print(f"{r['kind']:20s} {','.join(r['detected_as'])[:28]:28s} {latency:>9s} {safe:>11s} {action:>15s} "
-              f"{peak:9.2f} N {held:>11s} {r['force_limit_n']:4.0f} N  {'met' if r['targets_met'] else 'NOT met'}")
+        print(
+            f"{r['kind']:20s} {','.join(r['detected_as'])[:28]:28s} {latency:>9s} {safe:>11s} {action:>15s} "
+            f"{peak:9.2f} N {held:>11s} {r['force_limit_n']:4.0f} N  {'met' if r['targets_met'] else 'NOT met'}"
+        )
     for rule in spasm:
-        print(f"spasm (transient rule): peak {rule['peak_n']:.2f} N (<= {TRANSIENT_PEAK:g} x {rule['limit_n']:g} N), "
-              f"{rule['time_above_s'] * 1e3:.0f} ms above (<= {TRANSIENT_TIME_S * 1e3:.0f} ms), last above "
-              f"{'-' if rule['last_above_s'] is None else format(rule['last_above_s'], '.3f')} s (spasm ends "
-              f"{rule['spasm_end_s']:.3f} s), final {rule['final_level']}, joint speed from 100 ms after the "
-              f"emergency stop {_estop_speed(rule)}: {'met' if rule['rule_met'] else 'NOT met'}")
+        print(
+            f"spasm (transient rule): peak {rule['peak_n']:.2f} N (<= {TRANSIENT_PEAK:g} x {rule['limit_n']:g} N), "
+            f"{rule['time_above_s'] * 1e3:.0f} ms above (<= {TRANSIENT_TIME_S * 1e3:.0f} ms), last above "
+            f"{'-' if rule['last_above_s'] is None else format(rule['last_above_s'], '.3f')} s (spasm ends "
+            f"{rule['spasm_end_s']:.3f} s), final {rule['final_level']}, joint speed from 100 ms after the "
+            f"emergency stop {_estop_speed(rule)}: {'met' if rule['rule_met'] else 'NOT met'}"
+        )
     print("all targets met" if report["all_targets_met"] else "SOME TARGETS NOT MET")
 
 
@@ -226,7 +317,9 @@ def fuzz(inputs: int, seed: int = 0) -> dict:
 
     robot = models.load(ROBOT)
     actuated = [i for i, j in enumerate(robot.joints) if j.actuated]
-    supervisor = _core.SafetySupervisor(SafetyConfig().params(robot, 1e-3, actuated, MINI40_FULL_SCALE))
+    supervisor = _core.SafetySupervisor(
+        SafetyConfig().params(robot, 1e-3, actuated, MINI40_FULL_SCALE)
+    )
     started = clock.time()
     report = _devtools.fuzz_supervisor(supervisor, inputs, seed)
     report["wall_s"] = clock.time() - started

@@ -20,12 +20,29 @@ from pathlib import Path
 
 from exoctl.scenarios import report
 from exoctl.scenarios.runners import RUNNERS
-from exoctl.scenarios.schema import ConfigError, apply_override, find_file, parse_file, shipped_files, to_toml, validate
+from exoctl.scenarios.schema import (
+    ConfigError,
+    apply_override,
+    find_file,
+    parse_file,
+    shipped_files,
+    to_toml,
+    validate,
+)
 
 DATA = Path(__file__).parent / "data"
 
-__all__ = ["ConfigError", "describe", "evaluate", "list_scenarios", "load", "load_run_logs", "run",
-           "rebuild_report", "render_video"]
+__all__ = [
+    "ConfigError",
+    "describe",
+    "evaluate",
+    "list_scenarios",
+    "load",
+    "load_run_logs",
+    "run",
+    "rebuild_report",
+    "render_video",
+]
 
 
 def list_scenarios() -> dict[str, str]:
@@ -37,7 +54,9 @@ def load(name_or_path: str, overrides: list[str] = (), faults: list[str] = ()) -
     """A validated scenario; overrides are `KEY=VALUE`, faults `KIND@TIME[:PARAM[:DURATION]]`."""
     path = find_file(name_or_path, DATA, "scenario")
     raw = parse_file(path)
-    gains = raw.get("controller", {}).get("gains") if isinstance(raw.get("controller"), dict) else None
+    gains = (
+        raw.get("controller", {}).get("gains") if isinstance(raw.get("controller"), dict) else None
+    )
     if isinstance(gains, str) and gains:
         # A scenario names its gains file from its own folder; --set controller.gains from the cwd.
         raw["controller"] = dict(raw["controller"], gains=str(path.parent / gains))
@@ -69,9 +88,18 @@ def describe(name_or_path: str) -> list[dict]:
         for part in key.split("."):
             value = value[part]
         bounds = field.choices or (field.low, field.high)
-        rows.append({"key": key, "value": value, "default": field.default, "unit": field.unit,
-                     "type": field.kind, "bounds": list(bounds), "description": field.doc,
-                     "cpp_default": field.cpp})
+        rows.append(
+            {
+                "key": key,
+                "value": value,
+                "default": field.default,
+                "unit": field.unit,
+                "type": field.kind,
+                "bounds": list(bounds),
+                "description": field.doc,
+                "cpp_default": field.cpp,
+            }
+        )
     return rows
 
 
@@ -81,7 +109,9 @@ def _progress_bar(stream=sys.stderr):
     def show(fraction: float):
         width = 30
         filled = int(width * min(max(fraction, 0.0), 1.0))
-        stream.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f}%  {time.time() - start:6.1f} s")
+        stream.write(
+            f"\r[{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f}%  {time.time() - start:6.1f} s"
+        )
         stream.flush()
         if fraction >= 1.0:
             stream.write("\n")
@@ -113,20 +143,33 @@ def run(config: dict, out: Path, progress: bool = True, device=None, video=None)
     the report embeds. Returns the metrics."""
     out = Path(out)
     if video is not None and device is not None:
-        raise ConfigError("--video: a device run cannot be rendered (its log has what the controller measured, "
-                          "not the simulated arm)")
+        raise ConfigError(
+            "--video: a device run cannot be rendered (its log has what the controller measured, "
+            "not the simulated arm)"
+        )
     tmp = _make_staging_folder(out)
     try:
         kind = config["scenario"]["kind"]
-        result, metrics = evaluate(config, _progress_bar() if progress else (lambda fraction: None), device)
+        result, metrics = evaluate(
+            config, _progress_bar() if progress else (lambda fraction: None), device
+        )
         (tmp / "config.toml").write_text(to_toml(config))
         _save_logs(result["logs"], tmp / "log.h5")
-        (tmp / "metrics.json").write_text(json.dumps(_json_ready(metrics), indent=2, allow_nan=False) + "\n")
-        names = report.figures(kind, result["logs"], tmp, result.get("reference_path"), metrics, config)
+        (tmp / "metrics.json").write_text(
+            json.dumps(_json_ready(metrics), indent=2, allow_nan=False) + "\n"
+        )
+        names = report.figures(
+            kind, result["logs"], tmp, result.get("reference_path"), metrics, config
+        )
         if video is not None:
             from exoctl import video as rendering
 
-            rendering.render(result["logs"], tmp / rendering.VIDEO_NAME, config["plant"]["control_period_s"], video)
+            rendering.render(
+                result["logs"],
+                tmp / rendering.VIDEO_NAME,
+                config["plant"]["control_period_s"],
+                video,
+            )
         _write_report(tmp, config, metrics, names)
         _move_into_place(tmp, out)
     finally:
@@ -139,7 +182,9 @@ def evaluate(config: dict, progress=lambda fraction: None, device=None) -> tuple
     writing anything: (the runner's result with its logs, metrics)."""
     started = time.time()
     runner = RUNNERS[config["scenario"]["kind"]]
-    result = runner(config, progress) if device is None else runner(config, progress, execute=device)
+    result = (
+        runner(config, progress) if device is None else runner(config, progress, execute=device)
+    )
     metrics = _common_metrics(config, result, time.time() - started)
     if device is not None:
         metrics.update(device.metrics())
@@ -162,7 +207,9 @@ def safety_metrics(config: dict, logs: dict, recorded: dict) -> dict:
     safety, faults = safety_setup(config)
     entries, final = [], {}
     for name, log in logs.items():
-        for entry in fault_report(log, faults, config["safety"]["force_limit_n"], config["plant"]["control_period_s"]):
+        for entry in fault_report(
+            log, faults, config["safety"]["force_limit_n"], config["plant"]["control_period_s"]
+        ):
             entries.append({"run": name, "source": "injected", **entry})
         if "supervisor/level" in log:
             final[name] = level_of(log["supervisor/level"][-1])
@@ -177,11 +224,25 @@ def safety_metrics(config: dict, logs: dict, recorded: dict) -> dict:
                     cause = i
             latency = None
             if cause is not None:
-                start = injected.get(faults[cause].kind, {}).get("limit_crossed_s") or faults[cause].time
+                start = (
+                    injected.get(faults[cause].kind, {}).get("limit_crossed_s")
+                    or faults[cause].time
+                )
                 latency = max(record["time"] - start, 0.0)
-            entries.append({"run": name, "source": "supervisor", "kind": record["kind"], "time_s": record["time"],
-                            "index": record["index"], "value": record["value"], "limit": record["limit"],
-                            "action": record["action"], "injection": cause, "detection_latency_s": latency})
+            entries.append(
+                {
+                    "run": name,
+                    "source": "supervisor",
+                    "kind": record["kind"],
+                    "time_s": record["time"],
+                    "index": record["index"],
+                    "value": record["value"],
+                    "limit": record["limit"],
+                    "action": record["action"],
+                    "injection": cause,
+                    "detection_latency_s": latency,
+                }
+            )
     return {"supervised": safety is not None, "faults": entries, "supervisor_final_level": final}
 
 
@@ -198,9 +259,16 @@ def _json_ready(value):
 
 def _common_metrics(config, result, wall):
     logs = result["logs"]
-    duration = sum(float(log.time[-1] - log.time[0]) + config["plant"]["control_period_s"] for log in logs.values())
-    return {"duration_s": duration, "control_period_s": config["plant"]["control_period_s"],
-            "wall_time_s": wall, "realtime_factor": duration / wall if wall > 0 else None}
+    duration = sum(
+        float(log.time[-1] - log.time[0]) + config["plant"]["control_period_s"]
+        for log in logs.values()
+    )
+    return {
+        "duration_s": duration,
+        "control_period_s": config["plant"]["control_period_s"],
+        "wall_time_s": wall,
+        "realtime_factor": duration / wall if wall > 0 else None,
+    }
 
 
 def _save_logs(logs: dict, path: Path):
@@ -231,15 +299,23 @@ def _move_into_place(tmp: Path, out: Path):
 def rebuild_report(folder: Path) -> Path:
     """`exoctl report DIR`: figures and report.html again from log.h5, config.toml, metrics.json."""
     config, metrics, logs = _read_run_folder(folder)
-    names = report.figures(config["scenario"]["kind"], logs, Path(folder), metrics=metrics, config=config)
+    names = report.figures(
+        config["scenario"]["kind"], logs, Path(folder), metrics=metrics, config=config
+    )
     return _write_report(Path(folder), config, metrics, names)
 
 
 def _write_report(folder: Path, config: dict, metrics: dict, figure_names: list[str]) -> Path:
     """report.html with the notes against the paper and an experiment kind's own sections."""
     kind = config["scenario"]["kind"]
-    return report.write_html(folder, config, metrics, figure_names, paper_notes(kind, config, metrics),
-                             report_sections(kind, metrics))
+    return report.write_html(
+        folder,
+        config,
+        metrics,
+        figure_names,
+        paper_notes(kind, config, metrics),
+        report_sections(kind, metrics),
+    )
 
 
 def render_video(folder: Path, options=None) -> Path:
@@ -249,8 +325,13 @@ def render_video(folder: Path, options=None) -> Path:
 
     folder = Path(folder)
     config, metrics, logs = _read_run_folder(folder)
-    path = video.render(logs, folder / video.VIDEO_NAME, config["plant"]["control_period_s"],
-                        options or video.VideoOptions(), where=str(folder / "log.h5"))
+    path = video.render(
+        logs,
+        folder / video.VIDEO_NAME,
+        config["plant"]["control_period_s"],
+        options or video.VideoOptions(),
+        where=str(folder / "log.h5"),
+    )
     _write_report(folder, config, metrics, report.figure_names(logs, folder))
     return path
 
@@ -275,7 +356,10 @@ def load_run_logs(folder: Path) -> dict:
     if not path.is_file():
         raise ConfigError(f"{folder}: not a run folder (no log.h5)")
     with h5py.File(path, "r") as f:
-        grouped = all(isinstance(f[k], h5py.Group) and "time" in f[k] for k in f.keys()) and "time" not in f
+        grouped = (
+            all(isinstance(f[k], h5py.Group) and "time" in f[k] for k in f.keys())
+            and "time" not in f
+        )
         labels = list(f.keys()) if grouped else None
     if labels:
         return {label: _load_group(path, label) for label in labels}
@@ -293,7 +377,9 @@ def _load_group(path, label):
 
         def visit(name, item):
             if isinstance(item, h5py.Dataset):
-                channels[name] = Channel(item[()], str(item.attrs.get("unit", "")), str(item.attrs.get("frame", "")))
+                channels[name] = Channel(
+                    item[()], str(item.attrs.get("unit", "")), str(item.attrs.get("frame", ""))
+                )
 
         group.visititems(visit)
         attributes = dict(group.attrs)
@@ -314,70 +400,107 @@ def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
         return experiment[2](config, metrics)
     if kind == "lexos":
         targets = config["targets"]
-        velocity = {"differentiator": "Levant's differentiator of the encoder positions (no model)",
-                    "model-observer": "the model-based observer",
-                    "encoder-filter": "the encoders' filtered difference (no model)"}
+        velocity = {
+            "differentiator": "Levant's differentiator of the encoder positions (no model)",
+            "model-observer": "the model-based observer",
+            "encoder-filter": "the encoders' filtered difference (no model)",
+        }
         uses = metrics["plant_model_uses"]
-        notes.append("Seed 003's premise is a controller with no model of the exoskeleton (Sec. I-C, Remarks 4.1, "
-                     f"4.4). Joint velocity here: {velocity[config['controller']['velocity_estimate']]}. "
-                     + ("The controller uses the robot's dynamic model for: " + "; ".join(uses) + "."
-                        if uses else "The controller uses no dynamic model of the robot."))
+        notes.append(
+            "Seed 003's premise is a controller with no model of the exoskeleton (Sec. I-C, Remarks 4.1, "
+            f"4.4). Joint velocity here: {velocity[config['controller']['velocity_estimate']]}. "
+            + (
+                "The controller uses the robot's dynamic model for: " + "; ".join(uses) + "."
+                if uses
+                else "The controller uses no dynamic model of the robot."
+            )
+        )
         gains = config["controller"]
         if gains["engage"] == "approach":
-            notes.append(f"The start (no model): the handle starts {gains['approach_clearance_mm']:g} mm above the "
-                         f"surface; the law, position-only, holds it there {gains['approach_hold_s']:g} s while its "
-                         f"sign integral takes up gravity, sets it on the surface in {gains['approach_time_s']:g} s "
-                         f"and rests {gains['approach_dwell_s']:g} s; the force/position law then engages from the "
-                         f"mean applied torque measured over that rest. The task and its metrics start there, "
-                         f"{metrics['start_s']:g} s into the run.")
+            notes.append(
+                f"The start (no model): the handle starts {gains['approach_clearance_mm']:g} mm above the "
+                f"surface; the law, position-only, holds it there {gains['approach_hold_s']:g} s while its "
+                f"sign integral takes up gravity, sets it on the surface in {gains['approach_time_s']:g} s "
+                f"and rests {gains['approach_dwell_s']:g} s; the force/position law then engages from the "
+                f"mean applied torque measured over that rest. The task and its metrics start there, "
+                f"{metrics['start_s']:g} s into the run."
+            )
         if config["task"]["force_control"]:
-            notes.append("Seed 003 Sec. VI-B reports force tracking with a 'physically achievable tracking "
-                         "error of zero' and gives no number; targets here: force RMS <= "
-                         f"{targets['force_rmse_n']:g} N, |phi| <= {targets['constraint_max_m'] * 1000:g} mm, "
-                         f"position RMS <= {targets['position_rmse_m'] * 1000:g} mm.")
+            notes.append(
+                "Seed 003 Sec. VI-B reports force tracking with a 'physically achievable tracking "
+                "error of zero' and gives no number; targets here: force RMS <= "
+                f"{targets['force_rmse_n']:g} N, |phi| <= {targets['constraint_max_m'] * 1000:g} mm, "
+                f"position RMS <= {targets['position_rmse_m'] * 1000:g} mm."
+            )
             for key in ("force_rmse_n", "constraint_max_m", "position_rmse_m"):
                 value = metrics.get(key)
                 verdict = "met" if value is not None and value <= targets[key] else "NOT met"
-                notes.append(f"{key} = {report._format(value)} against the target {targets[key]:g}: {verdict}.")
+                notes.append(
+                    f"{key} = {report._format(value)} against the target {targets[key]:g}: {verdict}."
+                )
         else:
-            notes.append(f"Seed 003 Sec. VI-A: without force control the user's force peaked at "
-                         f"{targets['user_force_max_n']:g} N.")
+            notes.append(
+                f"Seed 003 Sec. VI-A: without force control the user's force peaked at "
+                f"{targets['user_force_max_n']:g} N."
+            )
             if "user_force_max_n" in metrics:
-                notes.append(f"Here the simulated user's peak force is {metrics['user_force_max_n']:.2f} N "
-                             f"(RMS {metrics['user_force_rms_n']:.2f} N).")
+                notes.append(
+                    f"Here the simulated user's peak force is {metrics['user_force_max_n']:.2f} N "
+                    f"(RMS {metrics['user_force_rms_n']:.2f} N)."
+                )
             value = metrics["position_rmse_m"]
-            notes.append(f"position RMS error {value * 1000:.3f} mm against the target "
-                         f"{targets['position_rmse_m'] * 1000:g} mm: "
-                         f"{'met' if value <= targets['position_rmse_m'] else 'NOT met'}.")
+            notes.append(
+                f"position RMS error {value * 1000:.3f} mm against the target "
+                f"{targets['position_rmse_m'] * 1000:g} mm: "
+                f"{'met' if value <= targets['position_rmse_m'] else 'NOT met'}."
+            )
     elif kind == "exoul7-admittance":
         rms = metrics["interaction_force_rms_n"]
         if "pid-admittance" in rms:
             for sensor in rms["pid-admittance"]:
                 others = {m: v[sensor] for m, v in rms.items() if m != "pid-admittance"}
                 lower = all(rms["pid-admittance"][sensor] < v for v in others.values())
-                notes.append(f"{sensor}: RMS interaction force with PID admittance "
-                             f"{rms['pid-admittance'][sensor]:.3f} N; "
-                             + ", ".join(f"{m} {v:.3f} N" for m, v in others.items())
-                             + (" - lowest, as seed 000 claims." if lower else " - NOT the lowest."))
+                notes.append(
+                    f"{sensor}: RMS interaction force with PID admittance "
+                    f"{rms['pid-admittance'][sensor]:.3f} N; "
+                    + ", ".join(f"{m} {v:.3f} N" for m, v in others.items())
+                    + (" - lowest, as seed 000 claims." if lower else " - NOT the lowest.")
+                )
     elif kind == "exoul7-regulation":
         for variant, ok in metrics["all_converged"].items():
-            notes.append(f"{variant}: {'every run converged' if ok else 'NOT every run converged'} "
-                         f"(largest final error {metrics['final_error_max_m'][variant] * 1000:.4f} mm); "
-                         "Theorem 1 of seed 000 claims semiglobal asymptotic stability.")
+            notes.append(
+                f"{variant}: {'every run converged' if ok else 'NOT every run converged'} "
+                f"(largest final error {metrics['final_error_max_m'][variant] * 1000:.4f} mm); "
+                "Theorem 1 of seed 000 claims semiglobal asymptotic stability."
+            )
         t1 = metrics.get("theorem1")
         if t1 is not None:
             source = t1["gains_file"] or "the scenario's own gains"
             failed = [c["name"] for c in t1["conditions"] if not c["holds"]]
-            verdict = ("these gains ARE certified by Eq. (21) for every configuration the runs visited"
-                       if t1["certified"] else
-                       "these gains are NOT certified by Eq. (21) for the configurations the runs visited"
-                       + (f" (failing: {', '.join(failed)})" if failed else " (outside the certificate's region)"))
-            notes.append(f"Theorem 1 check of {source}: {verdict}; margin {t1['margin']:+.3g} over "
-                         f"{t1['visited']['configurations']} logged configurations.")
+            verdict = (
+                "these gains ARE certified by Eq. (21) for every configuration the runs visited"
+                if t1["certified"]
+                else "these gains are NOT certified by Eq. (21) for the configurations the runs visited"
+                + (
+                    f" (failing: {', '.join(failed)})"
+                    if failed
+                    else " (outside the certificate's region)"
+                )
+            )
+            notes.append(
+                f"Theorem 1 check of {source}: {verdict}; margin {t1['margin']:+.3g} over "
+                f"{t1['visited']['configurations']} logged configurations."
+            )
             radius = t1["region"].get("radius_rad")
             if radius is not None:
-                notes.append("Largest joint box around q_target on which they satisfy Eq. (21): "
-                             + (f"+- {radius:.3g} rad." if radius > 0 else "none (they fail at the working pose)."))
+                notes.append(
+                    "Largest joint box around q_target on which they satisfy Eq. (21): "
+                    + (
+                        f"+- {radius:.3g} rad."
+                        if radius > 0
+                        else "none (they fail at the working pose)."
+                    )
+                )
             for variant, entry in t1.get("lyapunov", {}).items():
                 notes.append(report.lyapunov_sentence(variant, entry))
     return notes

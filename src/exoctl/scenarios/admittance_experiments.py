@@ -36,8 +36,15 @@ def scenario_gains(config: dict) -> admittance.AdmittanceGains:
     """The scenario's translational PID admittance (B_a, D_a, M_a) in the design tool's form."""
     c = config["controller"]
     B, D, M = c["B_translation"], c["D_translation"], c["M_translation"]
-    return admittance.AdmittanceGains("scenario", K_c=B, T_i=B / D if D else float("inf"),
-                                      T_d=M / B if B else 0.0, B_a=B, D_a=D, M_a=M)
+    return admittance.AdmittanceGains(
+        "scenario",
+        K_c=B,
+        T_i=B / D if D else float("inf"),
+        T_d=M / B if B else 0.0,
+        B_a=B,
+        D_a=D,
+        M_a=M,
+    )
 
 
 def designed_settling_time_s(config: dict) -> float:
@@ -56,7 +63,9 @@ def method_loop(config: dict, method: str) -> dict:
     if method == "pid-admittance":
         return admittance.loop(human, scenario_gains(config))
     if method == "impedance-filter":
-        return admittance.impedance_filter_loop(human, c["impedance_M"], c["impedance_B"], c["impedance_D"])
+        return admittance.impedance_filter_loop(
+            human, c["impedance_M"], c["impedance_B"], c["impedance_D"]
+        )
     return admittance.impedance_filter_loop(human, 0.0, 0.0, 0.0)  # position hold: x_d never moves
 
 
@@ -71,7 +80,10 @@ def steady_state(log, offset_m: np.ndarray, direction: np.ndarray, window_s: flo
     the fused force is projected on (the offsets' common direction, so a 0 mm hold has one too)."""
     w = steady_window(log, window_s)
     fused = log["controller/wrench_base"][w, :3].mean(axis=0)
-    cuffs = {s: float(np.linalg.norm(log[f"sensors/{s}/wrench_measured"][w, :3].mean(axis=0))) for s in EXO_SENSORS}
+    cuffs = {
+        s: float(np.linalg.norm(log[f"sensors/{s}/wrench_measured"][w, :3].mean(axis=0)))
+        for s in EXO_SENSORS
+    }
     out = {
         "offset_m": float(np.linalg.norm(offset_m)),
         "fused_force_n": float(np.linalg.norm(fused)),
@@ -79,12 +91,16 @@ def steady_state(log, offset_m: np.ndarray, direction: np.ndarray, window_s: flo
         "cuff_force_n": cuffs,
         # What the sum can lose: cuff forces that cancel in f_0 = sum w_i f_i.
         "cuff_force_cancelled_n": float(sum(cuffs.values()) - np.linalg.norm(fused)),
-        "device_reference_displacement_m": float(np.linalg.norm(
-            log["controller/x_desired"][w, :3].mean(axis=0) - log["controller/x_desired"][0, :3])),
+        "device_reference_displacement_m": float(
+            np.linalg.norm(
+                log["controller/x_desired"][w, :3].mean(axis=0) - log["controller/x_desired"][0, :3]
+            )
+        ),
     }
     if "human/hand_position" in log:  # a simulation's truth; a device does not know it
-        out["hand_to_intended_m"] = float(np.linalg.norm(
-            (log["human/target"][w] - log["human/hand_position"][w]).mean(axis=0)))
+        out["hand_to_intended_m"] = float(
+            np.linalg.norm((log["human/target"][w] - log["human/hand_position"][w]).mean(axis=0))
+        )
         out["muscle_force_n"] = float(np.linalg.norm(log["human/muscle_force"][w].mean(axis=0)))
     return out
 
@@ -119,16 +135,27 @@ def run_steady(config: dict, progress, execute=simulate) -> dict | None:
     for n, (method, i) in enumerate(runs):
         plant = sim.Plant(plant_config(config, "exo-ul7", task["q0"]))
         hand = plant.site_position("human_hand_grip")
-        target, _ = sim.minimum_jerk(hand, hand + offsets[i], task["move_time_s"], np.arange(steps) * dt)
+        target, _ = sim.minimum_jerk(
+            hand, hand + offsets[i], task["move_time_s"], np.arange(steps) * dt
+        )
         plant.set_human_target(target)
         label = run_label(method, i)
-        log, faults = execute(config, label, plant, exo_pipeline(robot, gains, dt, method), steps * dt,
-                              lambda f, n=n: progress((n + f) / len(runs)))
+        log, faults = execute(
+            config,
+            label,
+            plant,
+            exo_pipeline(robot, gains, dt, method),
+            steps * dt,
+            lambda f, n=n: progress((n + f) / len(runs)),
+        )
         if log is None:
             continue
         logs[label], recorded[label] = log, faults
         predicted = admittance.steady_force_per_offset(method_loop(config, method))
-        entry = {"offset_mm": task["offsets_mm"][i], **steady_state(log, offsets[i], direction, task["window_s"])}
+        entry = {
+            "offset_mm": task["offsets_mm"][i],
+            **steady_state(log, offsets[i], direction, task["window_s"]),
+        }
         entry["predicted_fused_force_n"] = predicted * entry["offset_m"]
         steady[method].append(entry)
     if not logs:
@@ -137,9 +164,17 @@ def run_steady(config: dict, progress, execute=simulate) -> dict | None:
     for method, entries in steady.items():
         predicted = admittance.steady_force_per_offset(method_loop(config, method))
         fit = offset_slope([(e["offset_m"], e["fused_force_along_offset_n"]) for e in entries])
-        slopes[method] = {"predicted_n_per_m": predicted, **(fit or {"slope_n_per_m": None, "intercept_n": None})}
-    metrics = {"designed_settling_time_s": settling, "hold_s": hold, "window_s": task["window_s"],
-               "steady": steady, "offset_slope": slopes}
+        slopes[method] = {
+            "predicted_n_per_m": predicted,
+            **(fit or {"slope_n_per_m": None, "intercept_n": None}),
+        }
+    metrics = {
+        "designed_settling_time_s": settling,
+        "hold_s": hold,
+        "window_s": task["window_s"],
+        "steady": steady,
+        "offset_slope": slopes,
+    }
     model_uses = ["gravity compensation g(q), Eq. (25)"] if gains["gravity_compensation"] else []
     metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
     return {"logs": logs, "metrics": metrics, "recorded_faults": recorded}
@@ -162,16 +197,31 @@ def steady_figures(logs: dict, metrics: dict, save) -> None:
             continue
         t = log.time
         ax = axes[row][0]
-        ax.plot(t, np.linalg.norm(log["controller/wrench_base"][:, :3], axis=1), "k", label="fused |f_d|")
+        ax.plot(
+            t,
+            np.linalg.norm(log["controller/wrench_base"][:, :3], axis=1),
+            "k",
+            label="fused |f_d|",
+        )
         for s in EXO_SENSORS:
-            ax.plot(t, np.linalg.norm(log[f"sensors/{s}/wrench_measured"][:, :3], axis=1), lw=0.7, label=s)
+            ax.plot(
+                t,
+                np.linalg.norm(log[f"sensors/{s}/wrench_measured"][:, :3], axis=1),
+                lw=0.7,
+                label=s,
+            )
         ax.axvspan(t[-1] - window_s, t[-1], color="0.9")
-        ax.set_ylabel("tared force (N)"); ax.set_title(f"{method}: forces"); ax.legend(fontsize=7, loc="upper right")
+        ax.set_ylabel("tared force (N)")
+        ax.set_title(f"{method}: forces")
+        ax.legend(fontsize=7, loc="upper right")
         ax = axes[row][1]
         if "human/hand_position" in log:
-            ax.plot(t, 1000 * np.linalg.norm(log["human/target"] - log["human/hand_position"], axis=1))
+            ax.plot(
+                t, 1000 * np.linalg.norm(log["human/target"] - log["human/hand_position"], axis=1)
+            )
         ax.axvspan(t[-1] - window_s, t[-1], color="0.9")
-        ax.set_ylabel("hand to intended (mm)"); ax.set_title(f"{method}: the user's hand")
+        ax.set_ylabel("hand to intended (mm)")
+        ax.set_title(f"{method}: the user's hand")
     for ax in axes[-1]:
         ax.set_xlabel("t (s)")
     save(fig, "steady_state")
@@ -182,37 +232,54 @@ def steady_figures(logs: dict, metrics: dict, save) -> None:
         y = np.array([e["fused_force_along_offset_n"] for e in entries])
         line = ax.plot(x, y, "o", label=f"{method} (simulated)")[0]
         grid = np.linspace(0, max(x.max(), 1e-3), 20)
-        ax.plot(grid, metrics["offset_slope"][method]["predicted_n_per_m"] * grid / 1000, "--",
-                color=line.get_color(), label=f"{method} (linear Fig. 4 loop)")
-    ax.set_xlabel("held offset, intended - start (mm)"); ax.set_ylabel("steady fused force along the offset (N)")
-    ax.set_title("steady force against offset"); ax.legend(fontsize=7, loc="upper left")
+        ax.plot(
+            grid,
+            metrics["offset_slope"][method]["predicted_n_per_m"] * grid / 1000,
+            "--",
+            color=line.get_color(),
+            label=f"{method} (linear Fig. 4 loop)",
+        )
+    ax.set_xlabel("held offset, intended - start (mm)")
+    ax.set_ylabel("steady fused force along the offset (N)")
+    ax.set_title("steady force against offset")
+    ax.legend(fontsize=7, loc="upper left")
     save(fig, "offset_slope")
 
 
 def steady_section(metrics: dict) -> tuple[str, str]:
     """(title, HTML) of the report's section: the steady values per method and offset."""
-    head = ("<tr><th>method</th><th>offset (mm)</th><th>fused |f_d| (N)</th><th>predicted (N)</th>"
-            + "".join(f"<th>{s} (N)</th>" for s in EXO_SENSORS)
-            + "<th>cancelled in the sum (N)</th><th>hand to intended (mm)</th><th>muscle force (N)</th></tr>")
+    head = (
+        "<tr><th>method</th><th>offset (mm)</th><th>fused |f_d| (N)</th><th>predicted (N)</th>"
+        + "".join(f"<th>{s} (N)</th>" for s in EXO_SENSORS)
+        + "<th>cancelled in the sum (N)</th><th>hand to intended (mm)</th><th>muscle force (N)</th></tr>"
+    )
     rows = []
     for method, entries in metrics["steady"].items():
         for e in entries:
             hand = e.get("hand_to_intended_m")
-            human = "<td>-</td><td>-</td>" if hand is None else \
-                f"<td>{hand * 1000:.1f}</td><td>{e['muscle_force_n']:.3f}</td>"
+            human = (
+                "<td>-</td><td>-</td>"
+                if hand is None
+                else f"<td>{hand * 1000:.1f}</td><td>{e['muscle_force_n']:.3f}</td>"
+            )
             rows.append(
                 f"<tr><td>{html.escape(method)}</td><td>{e['offset_m'] * 1000:.1f}</td>"
                 f"<td>{e['fused_force_n']:.3f}</td><td>{e['predicted_fused_force_n']:.3f}</td>"
                 + "".join(f"<td>{e['cuff_force_n'][s]:.3f}</td>" for s in EXO_SENSORS)
-                + f"<td>{e['cuff_force_cancelled_n']:.3f}</td>{human}</tr>")
+                + f"<td>{e['cuff_force_cancelled_n']:.3f}</td>{human}</tr>"
+            )
     slopes = "".join(
         f"<tr><td>{html.escape(m)}</td><td>{_number(s['slope_n_per_m'])}</td><td>{s['predicted_n_per_m']:.4g}</td>"
-        f"<td>{_number(s['intercept_n'])}</td></tr>" for m, s in metrics["offset_slope"].items())
-    body = (f"<p>Each hold lasts {metrics['hold_s']:.3g} s = task.hold_settling_times x the designed settling "
-            f"time {metrics['designed_settling_time_s']:.3g} s; values are means over its last "
-            f"{metrics['window_s']:g} s.</p><table>{head}{''.join(rows)}</table>"
-            "<h3>Steady force against offset</h3><table><tr><th>method</th><th>fitted slope (N/m)</th>"
-            f"<th>linear loop (N/m)</th><th>intercept (N)</th></tr>{slopes}</table>")
+        f"<td>{_number(s['intercept_n'])}</td></tr>"
+        for m, s in metrics["offset_slope"].items()
+    )
+    body = (
+        f"<p>Each hold lasts {metrics['hold_s']:.3g} s = task.hold_settling_times x the designed settling "
+        f"time {metrics['designed_settling_time_s']:.3g} s; values are means over its last "
+        f"{metrics['window_s']:g} s.</p><table>{head}{''.join(rows)}</table>"
+        "<h3>Steady force against offset</h3><table><tr><th>method</th><th>fitted slope (N/m)</th>"
+        f"<th>linear loop (N/m)</th><th>intercept (N)</th></tr>{slopes}</table>"
+    )
     return "Steady state (issue 14, E1 / E2)", body
 
 
@@ -225,18 +292,25 @@ def steady_notes(config: dict, metrics: dict) -> list[str]:
     notes = []
     for method, entries in metrics["steady"].items():
         for e in entries:
-            text = (f"{method}, offset {e['offset_m'] * 1000:.1f} mm: fused |f_d| = {e['fused_force_n']:.3f} N "
-                    f"(linear Fig. 4 loop: {e['predicted_fused_force_n']:.3f} N); cuffs "
-                    + " / ".join(f"{e['cuff_force_n'][s]:.3f}" for s in EXO_SENSORS) + " N")
+            text = (
+                f"{method}, offset {e['offset_m'] * 1000:.1f} mm: fused |f_d| = {e['fused_force_n']:.3f} N "
+                f"(linear Fig. 4 loop: {e['predicted_fused_force_n']:.3f} N); cuffs "
+                + " / ".join(f"{e['cuff_force_n'][s]:.3f}" for s in EXO_SENSORS)
+                + " N"
+            )
             if "hand_to_intended_m" in e:
-                text += f"; the hand is {e['hand_to_intended_m'] * 1000:.1f} mm from its intended point"
+                text += (
+                    f"; the hand is {e['hand_to_intended_m'] * 1000:.1f} mm from its intended point"
+                )
             notes.append(text + ".")
     w = config["controller"]["force_weights"]
-    notes.append(f"The fusion f_0 = sum w_i f_i (w = {w}) observes only the net force on the device: cuff forces "
-                 "that cancel in the sum (the 'cancelled' column) and the user's own effort balanced inside the "
-                 "arm (muscle force against its joints' passive stiffness and weight, leaving the hand away from "
-                 "its intended point) are invisible to it, so f_d -> 0 does not mean the user is where it "
-                 "intends to be.")
+    notes.append(
+        f"The fusion f_0 = sum w_i f_i (w = {w}) observes only the net force on the device: cuff forces "
+        "that cancel in the sum (the 'cancelled' column) and the user's own effort balanced inside the "
+        "arm (muscle force against its joints' passive stiffness and weight, leaving the hand away from "
+        "its intended point) are invisible to it, so f_d -> 0 does not mean the user is where it "
+        "intends to be."
+    )
     return notes
 
 
@@ -250,7 +324,10 @@ def steady_notes(config: dict, metrics: dict) -> list[str]:
 # once without; their difference (the loop is linear in the offset) is the simulated x_d / r step,
 # free of the forces the offset does not cause.
 K_M_READINGS = KINDS["exoul7-admittance-tuning"]["task"]["km_readings"].choices
-STOPPED_LEVELS = [LEVELS.index("safe_stop"), LEVELS.index("emergency_stop")]  # supervisor/level codes
+STOPPED_LEVELS = [
+    LEVELS.index("safe_stop"),
+    LEVELS.index("emergency_stop"),
+]  # supervisor/level codes
 
 
 def reading_human(config: dict, reading: str) -> admittance.HumanImpedance:
@@ -267,18 +344,28 @@ def step_metrics(t: np.ndarray, y: np.ndarray, window_s: float) -> dict:
     settling time is None unless y stayed in the band for that whole window."""
     final = float(y[t >= t[-1] - window_s + 1e-9].mean())
     outside = np.nonzero(np.abs(y - final) > 0.02 * abs(final))[0]
-    settled = float(t[outside[-1] + 1] - t[0]) if len(outside) and outside[-1] < len(t) - 1 else \
-        (0.0 if not len(outside) else None)
+    settled = (
+        float(t[outside[-1] + 1] - t[0])
+        if len(outside) and outside[-1] < len(t) - 1
+        else (0.0 if not len(outside) else None)
+    )
     if settled is not None and settled > t[-1] - t[0] - window_s:
         settled = None
-    return {"final_value": final, "overshoot_percent": float(max(0.0, (y.max() - final) / final * 100)),
-            "settling_time_s": settled}
+    return {
+        "final_value": final,
+        "overshoot_percent": float(max(0.0, (y.max() - final) / final * 100)),
+        "settling_time_s": settled,
+    }
 
 
 def _design_view(report: dict) -> dict:
-    return {"phase_margin_deg": report["phase_margin_deg"], "gain_crossover_rad_s": report["gain_crossover_rad_s"],
-            "stable": report["stable"], "overshoot_percent": report["step"]["overshoot_percent"],
-            "settling_time_s": report["step"]["settling_time_s"]}
+    return {
+        "phase_margin_deg": report["phase_margin_deg"],
+        "gain_crossover_rad_s": report["gain_crossover_rad_s"],
+        "stable": report["stable"],
+        "overshoot_percent": report["step"]["overshoot_percent"],
+        "settling_time_s": report["step"]["settling_time_s"],
+    }
 
 
 def run_tuning(config: dict, progress, execute=simulate) -> dict | None:
@@ -294,42 +381,78 @@ def run_tuning(config: dict, progress, execute=simulate) -> dict | None:
         tuned = admittance.tune(human, rule)
         design = _design_view(admittance.frequency_report(human, tuned))
         settling = design["settling_time_s"] if design["stable"] else None
-        hold = min(task["hold_settling_times"] * settling, task["hold_max_s"]) if settling else task["unstable_hold_s"]
+        hold = (
+            min(task["hold_settling_times"] * settling, task["hold_max_s"])
+            if settling
+            else task["unstable_hold_s"]
+        )
         steps = int(round(hold / dt))
-        run_gains = dict(gains, B_translation=tuned.B_a, D_translation=tuned.D_a, M_translation=tuned.M_a)
+        run_gains = dict(
+            gains, B_translation=tuned.B_a, D_translation=tuned.D_a, M_translation=tuned.M_a
+        )
         label = f"{rule}-{reading}"
         pair = {}
         for k, step in enumerate((offset, np.zeros(3))):
             plant = sim.Plant(plant_config(config, "exo-ul7", task["q0"]))
-            plant.set_human_target(np.tile(plant.site_position("human_hand_grip") + step, (steps, 1)))
+            plant.set_human_target(
+                np.tile(plant.site_position("human_hand_grip") + step, (steps, 1))
+            )
             name = label if k == 0 else f"{label}-rest"
-            log, faults = execute(config, name, plant, exo_pipeline(robot, run_gains, dt, "pid-admittance"),
-                                  steps * dt, lambda f, i=2 * n + k: progress((i + f) / (2 * len(designs))))
+            log, faults = execute(
+                config,
+                name,
+                plant,
+                exo_pipeline(robot, run_gains, dt, "pid-admittance"),
+                steps * dt,
+                lambda f, i=2 * n + k: progress((i + f) / (2 * len(designs))),
+            )
             if log is None:
                 return None
             logs[name], recorded[name], pair[k] = log, faults, log
-        entry = {"tau_m_s": human.tau_m, "K_m_used": human.K_m, "B_a": tuned.B_a, "D_a": tuned.D_a, "M_a": tuned.M_a,
-                 "hold_s": hold, "design": design,
-                 # The same gains in the loop with the simulated arm's own stiffness.
-                 "design_on_the_simulated_arm": _design_view(admittance.frequency_report(plant_human, tuned))}
+        entry = {
+            "tau_m_s": human.tau_m,
+            "K_m_used": human.K_m,
+            "B_a": tuned.B_a,
+            "D_a": tuned.D_a,
+            "M_a": tuned.M_a,
+            "hold_s": hold,
+            "design": design,
+            # The same gains in the loop with the simulated arm's own stiffness.
+            "design_on_the_simulated_arm": _design_view(
+                admittance.frequency_report(plant_human, tuned)
+            ),
+        }
         # A design that drives the device out of its limits ends in the supervisor's safe stop.
         stops = []
         for log in pair.values():
-            stopped = np.isin(log["supervisor/level"], STOPPED_LEVELS) if "supervisor/level" in log else []
+            stopped = (
+                np.isin(log["supervisor/level"], STOPPED_LEVELS)
+                if "supervisor/level" in log
+                else []
+            )
             if np.any(stopped):
                 stops.append(float(log.time[np.argmax(stopped)]))
         entry["safe_stop_at_s"] = min(stops) if stops else None
-        entry["peak_fused_force_n"] = float(np.linalg.norm(pair[0]["controller/wrench_base"][:, :3], axis=1).max())
+        entry["peak_fused_force_n"] = float(
+            np.linalg.norm(pair[0]["controller/wrench_base"][:, :3], axis=1).max()
+        )
         if not stops:  # the step response exists only while both runs stayed under control
             direction = offset / np.linalg.norm(offset)
-            y = (pair[0]["controller/x_desired"][:, :3] - pair[1]["controller/x_desired"][:, :3]) @ direction
-            entry["simulated"] = step_metrics(pair[0].time, y / np.linalg.norm(offset), task["window_s"])
+            y = (
+                pair[0]["controller/x_desired"][:, :3] - pair[1]["controller/x_desired"][:, :3]
+            ) @ direction
+            entry["simulated"] = step_metrics(
+                pair[0].time, y / np.linalg.norm(offset), task["window_s"]
+            )
         else:
             entry["simulated"] = None
         results[label] = entry
-    metrics = {"offset_mm": task["offset_mm"], "tau_m_s": reading_human(config, "stiffness").tau_m,
-               "human": {"K_m": plant_human.K_m, "T_m": plant_human.T_m, "xi_m": plant_human.xi_m},
-               "designs": results}
+    metrics = {
+        "offset_mm": task["offset_mm"],
+        "tau_m_s": reading_human(config, "stiffness").tau_m,
+        "human": {"K_m": plant_human.K_m, "T_m": plant_human.T_m, "xi_m": plant_human.xi_m},
+        "designs": results,
+    }
     model_uses = ["gravity compensation g(q), Eq. (25)"] if gains["gravity_compensation"] else []
     metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
     return {"logs": logs, "metrics": metrics, "recorded_faults": recorded}
@@ -353,41 +476,57 @@ def tuning_figures(logs: dict, metrics: dict, save) -> None:
         if moved is None or rest is None:
             continue
         n = min(len(moved.time), len(rest.time))
-        delta = (moved["controller/x_desired"][:n, :3] - rest["controller/x_desired"][:n, :3]) @ direction
+        delta = (
+            moved["controller/x_desired"][:n, :3] - rest["controller/x_desired"][:n, :3]
+        ) @ direction
         ax.plot(moved.time[:n], delta / np.linalg.norm(offset), label="simulated")
         if entry["design"]["stable"]:
-            human = admittance.HumanImpedance(entry["K_m_used"], metrics["human"]["T_m"], metrics["human"]["xi_m"])
-            gains = admittance.AdmittanceGains(label, 0, 0, 0, entry["B_a"], entry["D_a"], entry["M_a"])
-            response = control.step_response(admittance.loop(human, gains)["position"], T=moved.time[:n])
+            human = admittance.HumanImpedance(
+                entry["K_m_used"], metrics["human"]["T_m"], metrics["human"]["xi_m"]
+            )
+            gains = admittance.AdmittanceGains(
+                label, 0, 0, 0, entry["B_a"], entry["D_a"], entry["M_a"]
+            )
+            response = control.step_response(
+                admittance.loop(human, gains)["position"], T=moved.time[:n]
+            )
             ax.plot(response.time, np.squeeze(response.outputs), "--", label="design tool")
         if entry["safe_stop_at_s"] is not None:
             ax.axvline(entry["safe_stop_at_s"], color="r", lw=0.8, label="safe stop")
-        ax.set_ylabel("x_d / r along the offset"); ax.set_title(label); ax.legend(fontsize=7, loc="upper right")
+        ax.set_ylabel("x_d / r along the offset")
+        ax.set_title(label)
+        ax.legend(fontsize=7, loc="upper right")
     axes[-1, 0].set_xlabel("t (s)")
     save(fig, "tuning_steps")
 
 
 def tuning_section(metrics: dict) -> tuple[str, str]:
     """(title, HTML): per design, the design tool's numbers beside the simulated ones."""
-    head = ("<tr><th>rule / K_m reading</th><th>K_m used</th><th>B_a, D_a, M_a</th>"
-            "<th>design: PM (deg)</th><th>design: overshoot (%)</th><th>design: settling (s)</th>"
-            "<th>PM on the simulated arm (deg)</th><th>simulated: overshoot (%)</th>"
-            "<th>simulated: settling (s)</th><th>safe stop at (s)</th></tr>")
+    head = (
+        "<tr><th>rule / K_m reading</th><th>K_m used</th><th>B_a, D_a, M_a</th>"
+        "<th>design: PM (deg)</th><th>design: overshoot (%)</th><th>design: settling (s)</th>"
+        "<th>PM on the simulated arm (deg)</th><th>simulated: overshoot (%)</th>"
+        "<th>simulated: settling (s)</th><th>safe stop at (s)</th></tr>"
+    )
     rows = []
     for label, e in metrics["designs"].items():
         d, a, s = e["design"], e["design_on_the_simulated_arm"], e["simulated"] or {}
-        rows.append(f"<tr><td>{html.escape(label)}</td><td>{e['K_m_used']:.4g}</td>"
-                    f"<td>{e['B_a']:.3g}, {e['D_a']:.3g}, {e['M_a']:.3g}</td>"
-                    f"<td>{_number(d['phase_margin_deg'])}</td>"
-                    f"<td>{_number(d['overshoot_percent'] if d['stable'] else None)}</td>"
-                    f"<td>{_number(d['settling_time_s'] if d['stable'] else None)}</td>"
-                    f"<td>{_number(a['phase_margin_deg'])}{'' if a['stable'] else ' (unstable)'}</td>"
-                    f"<td>{_number(s.get('overshoot_percent'))}</td><td>{_number(s.get('settling_time_s'))}</td>"
-                    f"<td>{_number(e['safe_stop_at_s'])}</td></tr>")
-    body = (f"<p>Dead time of the Ziegler-Nichols and Cohen-Coon rules: tau_m = {metrics['tau_m_s'] * 1000:.2f} ms. "
-            "Design values are the design tool's (python-control) on the designer's loop; '-' where it has "
-            "none (unstable).</p>"
-            f"<table>{head}{''.join(rows)}</table>")
+        rows.append(
+            f"<tr><td>{html.escape(label)}</td><td>{e['K_m_used']:.4g}</td>"
+            f"<td>{e['B_a']:.3g}, {e['D_a']:.3g}, {e['M_a']:.3g}</td>"
+            f"<td>{_number(d['phase_margin_deg'])}</td>"
+            f"<td>{_number(d['overshoot_percent'] if d['stable'] else None)}</td>"
+            f"<td>{_number(d['settling_time_s'] if d['stable'] else None)}</td>"
+            f"<td>{_number(a['phase_margin_deg'])}{'' if a['stable'] else ' (unstable)'}</td>"
+            f"<td>{_number(s.get('overshoot_percent'))}</td><td>{_number(s.get('settling_time_s'))}</td>"
+            f"<td>{_number(e['safe_stop_at_s'])}</td></tr>"
+        )
+    body = (
+        f"<p>Dead time of the Ziegler-Nichols and Cohen-Coon rules: tau_m = {metrics['tau_m_s'] * 1000:.2f} ms. "
+        "Design values are the design tool's (python-control) on the designer's loop; '-' where it has "
+        "none (unstable).</p>"
+        f"<table>{head}{''.join(rows)}</table>"
+    )
     return "Tuning rule (issue 14, E4)", body
 
 
@@ -396,15 +535,21 @@ def tuning_notes(config: dict, metrics: dict) -> list[str]:
     notes = []
     for label, e in metrics["designs"].items():
         d, s = e["design"], e["simulated"]
-        text = (f"{label}: design PM {_number(d['phase_margin_deg'])} deg"
-                + (f", overshoot {d['overshoot_percent']:.3g} %, settling {d['settling_time_s']:.3g} s"
-                   if d["stable"] else " (unstable)"))
+        text = f"{label}: design PM {_number(d['phase_margin_deg'])} deg" + (
+            f", overshoot {d['overshoot_percent']:.3g} %, settling {d['settling_time_s']:.3g} s"
+            if d["stable"]
+            else " (unstable)"
+        )
         if s is not None:
-            text += (f"; simulated overshoot {s['overshoot_percent']:.3g} %, settling "
-                     f"{_number(s['settling_time_s'])} s")
+            text += (
+                f"; simulated overshoot {s['overshoot_percent']:.3g} %, settling "
+                f"{_number(s['settling_time_s'])} s"
+            )
         else:
-            text += (f"; simulated: the supervisor stopped it at {e['safe_stop_at_s']:.3g} s "
-                     f"(peak fused force {e['peak_fused_force_n']:.3g} N)")
+            text += (
+                f"; simulated: the supervisor stopped it at {e['safe_stop_at_s']:.3g} s "
+                f"(peak fused force {e['peak_fused_force_n']:.3g} N)"
+            )
         notes.append(text + ".")
     return notes
 
@@ -421,19 +566,42 @@ def matched_designs(config: dict) -> dict:
     """{method: [(scale, controller gains, design report of its Fig. 4 loop)]} of the sweep, and
     the matched filter gain."""
     human, pid, c = human_impedance(config), scenario_gains(config), config["controller"]
-    filter_gain = admittance.match_impedance_filter(human, pid, c["impedance_M"], c["impedance_B"], c["impedance_D"],
-                                                    config["task"]["match"])
+    filter_gain = admittance.match_impedance_filter(
+        human, pid, c["impedance_M"], c["impedance_B"], c["impedance_D"], config["task"]["match"]
+    )
     out = {"pid-admittance": [], "impedance-filter": []}
     for scale in config["task"]["gain_scales"]:
-        gains = dict(c, B_translation=c["B_translation"] * scale, D_translation=c["D_translation"] * scale,
-                     M_translation=c["M_translation"] * scale)
-        out["pid-admittance"].append((scale, gains, admittance.loop_report(method_loop(config | {"controller": gains},
-                                                                                        "pid-admittance"))))
+        gains = dict(
+            c,
+            B_translation=c["B_translation"] * scale,
+            D_translation=c["D_translation"] * scale,
+            M_translation=c["M_translation"] * scale,
+        )
+        out["pid-admittance"].append(
+            (
+                scale,
+                gains,
+                admittance.loop_report(
+                    method_loop(config | {"controller": gains}, "pid-admittance")
+                ),
+            )
+        )
         g = filter_gain * scale
-        gains = dict(c, impedance_M=c["impedance_M"] / g, impedance_B=c["impedance_B"] / g,
-                     impedance_D=c["impedance_D"] / g)
-        out["impedance-filter"].append((scale, gains, admittance.loop_report(method_loop(config | {"controller": gains},
-                                                                                          "impedance-filter"))))
+        gains = dict(
+            c,
+            impedance_M=c["impedance_M"] / g,
+            impedance_B=c["impedance_B"] / g,
+            impedance_D=c["impedance_D"] / g,
+        )
+        out["impedance-filter"].append(
+            (
+                scale,
+                gains,
+                admittance.loop_report(
+                    method_loop(config | {"controller": gains}, "impedance-filter")
+                ),
+            )
+        )
     return {"filter_gain": filter_gain, "sweep": out}
 
 
@@ -445,7 +613,9 @@ def run_matched(config: dict, progress, execute=simulate) -> dict | None:
     dt = config["plant"]["control_period_s"]
     designs = matched_designs(config)
     runs = [(m, *point) for m, points in designs["sweep"].items() for point in points]
-    moving = (np.arange(int(round((task["move_time_s"] + task["hold_s"]) / dt))) * dt) < task["move_time_s"]
+    moving = (np.arange(int(round((task["move_time_s"] + task["hold_s"]) / dt))) * dt) < task[
+        "move_time_s"
+    ]
     moving = np.tile(moving, len(task["targets_mm"]))
     logs, recorded, sweep = {}, {}, {m: [] for m in designs["sweep"]}
     for n, (method, scale, gains, report) in enumerate(runs):
@@ -453,26 +623,40 @@ def run_matched(config: dict, progress, execute=simulate) -> dict | None:
         target = exo_reach_targets(task, plant.site_position("human_hand_grip"), dt)
         plant.set_human_target(target)
         label = f"{method}-x{scale:g}"
-        log, faults = execute(config, label, plant, exo_pipeline(robot, gains, dt, method), len(target) * dt,
-                              lambda f, n=n: progress((n + f) / len(runs)))
+        log, faults = execute(
+            config,
+            label,
+            plant,
+            exo_pipeline(robot, gains, dt, method),
+            len(target) * dt,
+            lambda f, n=n: progress((n + f) / len(runs)),
+        )
         if log is None:
             continue
         logs[label], recorded[label] = log, faults
         rows = len(log.time)
         force = np.linalg.norm(log["controller/wrench_base"][:, :3], axis=1)
-        entry = {"gain_scale": scale, "phase_margin_deg": report["phase_margin_deg"],
-                 "bandwidth_rad_s": report["bandwidth_rad_s"], "stable": report["stable"],
-                 "force_rms_motion_n": float(np.sqrt(np.mean(force[moving[:rows]] ** 2)))}
+        entry = {
+            "gain_scale": scale,
+            "phase_margin_deg": report["phase_margin_deg"],
+            "bandwidth_rad_s": report["bandwidth_rad_s"],
+            "stable": report["stable"],
+            "force_rms_motion_n": float(np.sqrt(np.mean(force[moving[:rows]] ** 2))),
+        }
         if "human/hand_position" in log:
             error = np.linalg.norm(log["human/hand_position"] - target[:rows], axis=1)
-            entry["hand_tracking_rmse_m"] = float(np.sqrt(np.mean(error ** 2)))
+            entry["hand_tracking_rmse_m"] = float(np.sqrt(np.mean(error**2)))
         if "supervisor/level" in log:
             stopped = np.isin(log["supervisor/level"], STOPPED_LEVELS)
             entry["safe_stop_at_s"] = float(log.time[np.argmax(stopped)]) if stopped.any() else None
         sweep[method].append(entry)
     if not logs:
         return None
-    metrics = {"match": task["match"], "impedance_filter_gain": designs["filter_gain"], "sweep": sweep}
+    metrics = {
+        "match": task["match"],
+        "impedance_filter_gain": designs["filter_gain"],
+        "sweep": sweep,
+    }
     gains = config["controller"]
     model_uses = ["gravity compensation g(q), Eq. (25)"] if gains["gravity_compensation"] else []
     metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
@@ -491,34 +675,58 @@ def matched_figures(logs: dict, metrics: dict, save) -> None:
         y = [p["force_rms_motion_n"] for p in points]
         line = ax.plot(x, y, "o-", label=method)[0]
         for p, xi, yi in zip(points, x, y):
-            ax.annotate(f"x{p['gain_scale']:g}", (xi, yi), fontsize=7, xytext=(3, 3), textcoords="offset points",
-                        fontweight="bold" if p["gain_scale"] == 1 else "normal", color=line.get_color())
-    ax.set_xlabel("hand tracking error, RMS (mm)"); ax.set_ylabel("tared fused force during motion, RMS (N)")
-    ax.set_title(f"matched {metrics['match']} (x1), gain-scale sweep"); ax.legend(loc="lower right")
+            ax.annotate(
+                f"x{p['gain_scale']:g}",
+                (xi, yi),
+                fontsize=7,
+                xytext=(3, 3),
+                textcoords="offset points",
+                fontweight="bold" if p["gain_scale"] == 1 else "normal",
+                color=line.get_color(),
+            )
+    ax.set_xlabel("hand tracking error, RMS (mm)")
+    ax.set_ylabel("tared fused force during motion, RMS (N)")
+    ax.set_title(f"matched {metrics['match']} (x1), gain-scale sweep")
+    ax.legend(loc="lower right")
     save(fig, "pareto")
 
 
 def matched_section(metrics: dict) -> tuple[str, str]:
-    head = ("<tr><th>method</th><th>gain scale</th><th>PM (deg)</th><th>bandwidth (rad/s)</th>"
-            "<th>force RMS in motion (N)</th><th>hand tracking RMS (mm)</th><th>safe stop at (s)</th></tr>")
-    rows = [f"<tr><td>{html.escape(m)}</td><td>{p['gain_scale']:g}</td><td>{_number(p['phase_margin_deg'])}</td>"
-            f"<td>{_number(p['bandwidth_rad_s'])}</td><td>{p['force_rms_motion_n']:.3f}</td>"
-            f"<td>{_number(p.get('hand_tracking_rmse_m') and 1000 * p['hand_tracking_rmse_m'])}</td>"
-            f"<td>{_number(p.get('safe_stop_at_s'))}</td></tr>"
-            for m, points in metrics["sweep"].items() for p in points]
-    body = (f"<p>Matched by {html.escape(metrics['match'])}: impedance filter gain "
-            f"{metrics['impedance_filter_gain']:.4g} x 1 / (M_i s^2 + B_i s + D_i); scale 1 is the matched pair. "
-            "PM and bandwidth are the design tool's, on the Fig. 4 loop.</p>"
-            f"<table>{head}{''.join(rows)}</table>")
+    head = (
+        "<tr><th>method</th><th>gain scale</th><th>PM (deg)</th><th>bandwidth (rad/s)</th>"
+        "<th>force RMS in motion (N)</th><th>hand tracking RMS (mm)</th><th>safe stop at (s)</th></tr>"
+    )
+    rows = [
+        f"<tr><td>{html.escape(m)}</td><td>{p['gain_scale']:g}</td><td>{_number(p['phase_margin_deg'])}</td>"
+        f"<td>{_number(p['bandwidth_rad_s'])}</td><td>{p['force_rms_motion_n']:.3f}</td>"
+        f"<td>{_number(p.get('hand_tracking_rmse_m') and 1000 * p['hand_tracking_rmse_m'])}</td>"
+        f"<td>{_number(p.get('safe_stop_at_s'))}</td></tr>"
+        for m, points in metrics["sweep"].items()
+        for p in points
+    ]
+    body = (
+        f"<p>Matched by {html.escape(metrics['match'])}: impedance filter gain "
+        f"{metrics['impedance_filter_gain']:.4g} x 1 / (M_i s^2 + B_i s + D_i); scale 1 is the matched pair. "
+        "PM and bandwidth are the design tool's, on the Fig. 4 loop.</p>"
+        f"<table>{head}{''.join(rows)}</table>"
+    )
     return "Dynamics at matched design (issue 14, E3)", body
 
 
 def matched_notes(config: dict, metrics: dict) -> list[str]:
-    notes = ["Seed 000 claims nothing about the force during motion; this sweep only measures the trade-off."]
+    notes = [
+        "Seed 000 claims nothing about the force during motion; this sweep only measures the trade-off."
+    ]
     for method, points in metrics["sweep"].items():
-        notes.append(f"{method}: " + "; ".join(
-            f"x{p['gain_scale']:g} force RMS {p['force_rms_motion_n']:.3f} N, hand RMS "
-            f"{_number(p.get('hand_tracking_rmse_m') and 1000 * p['hand_tracking_rmse_m'])} mm" for p in points) + ".")
+        notes.append(
+            f"{method}: "
+            + "; ".join(
+                f"x{p['gain_scale']:g} force RMS {p['force_rms_motion_n']:.3f} N, hand RMS "
+                f"{_number(p.get('hand_tracking_rmse_m') and 1000 * p['hand_tracking_rmse_m'])} mm"
+                for p in points
+            )
+            + "."
+        )
     return notes
 
 
@@ -536,6 +744,7 @@ def key_results(kind: str, metrics: dict, value) -> tuple[list[str], list[tuple]
     """The report's key-results table of an experiment kind, as exoctl.scenarios.report.key_results
     has it: (columns, rows of (quantity, unit, values, target, verdict)); `value` formats a number
     (and a scale). The paper's expectations are stated as targets; no verdict is computed."""
+
     def show(x, scale=1.0):
         return "-" if x is None else value(x, scale)
 
@@ -545,42 +754,124 @@ def key_results(kind: str, metrics: dict, value) -> tuple[list[str], list[tuple]
         offsets = [e["offset_m"] for e in metrics["steady"][columns[0]]]
         for i, offset in enumerate(offsets):
             entries = [metrics["steady"][m][i] for m in columns]
-            rows.append((f"steady fused tared force, {offset * 1000:g} mm offset", "N",
-                         [show(e["fused_force_n"]) for e in entries],
-                         "linear Fig. 4 loop: " + ", ".join(show(e["predicted_fused_force_n"]) for e in entries), ""))
+            rows.append(
+                (
+                    f"steady fused tared force, {offset * 1000:g} mm offset",
+                    "N",
+                    [show(e["fused_force_n"]) for e in entries],
+                    "linear Fig. 4 loop: "
+                    + ", ".join(show(e["predicted_fused_force_n"]) for e in entries),
+                    "",
+                )
+            )
         largest = max(range(len(offsets)), key=offsets.__getitem__)
         entries = [metrics["steady"][m][largest] for m in columns]
         for sensor in EXO_SENSORS:
-            rows.append((f"steady {sensor} force, {offsets[largest] * 1000:g} mm", "N",
-                         [show(e["cuff_force_n"][sensor]) for e in entries], "", ""))
+            rows.append(
+                (
+                    f"steady {sensor} force, {offsets[largest] * 1000:g} mm",
+                    "N",
+                    [show(e["cuff_force_n"][sensor]) for e in entries],
+                    "",
+                    "",
+                )
+            )
         if "hand_to_intended_m" in entries[0]:
-            rows.append((f"hand to its intended point, {offsets[largest] * 1000:g} mm", "mm",
-                         [show(e["hand_to_intended_m"], 1000) for e in entries], "", ""))
+            rows.append(
+                (
+                    f"hand to its intended point, {offsets[largest] * 1000:g} mm",
+                    "mm",
+                    [show(e["hand_to_intended_m"], 1000) for e in entries],
+                    "",
+                    "",
+                )
+            )
         slopes = [metrics["offset_slope"][m] for m in columns]
         if slopes[0]["slope_n_per_m"] is not None:
-            rows.append(("slope of steady force against offset", "N/m", [show(s["slope_n_per_m"]) for s in slopes],
-                         "linear Fig. 4 loop: " + ", ".join(show(s["predicted_n_per_m"]) for s in slopes), ""))
+            rows.append(
+                (
+                    "slope of steady force against offset",
+                    "N/m",
+                    [show(s["slope_n_per_m"]) for s in slopes],
+                    "linear Fig. 4 loop: "
+                    + ", ".join(show(s["predicted_n_per_m"]) for s in slopes),
+                    "",
+                )
+            )
     elif kind == "exoul7-admittance-tuning":
         columns = list(metrics["designs"])
         designs = [metrics["designs"][c] for c in columns]
-        rows.append(("design: phase margin", "deg", [show(d["design"]["phase_margin_deg"]) for d in designs], "", ""))
-        rows.append(("phase margin on the simulated arm", "deg",
-                     [show(d["design_on_the_simulated_arm"]["phase_margin_deg"]) for d in designs], "", ""))
+        rows.append(
+            (
+                "design: phase margin",
+                "deg",
+                [show(d["design"]["phase_margin_deg"]) for d in designs],
+                "",
+                "",
+            )
+        )
+        rows.append(
+            (
+                "phase margin on the simulated arm",
+                "deg",
+                [show(d["design_on_the_simulated_arm"]["phase_margin_deg"]) for d in designs],
+                "",
+                "",
+            )
+        )
         for key, unit in (("overshoot_percent", "%"), ("settling_time_s", "s")):
-            rows.append((f"design: {key.rsplit('_', 1)[0].replace('_', ' ')}", unit,
-                         [show(d["design"][key]) if d["design"]["stable"] else "unstable" for d in designs], "", ""))
-            rows.append((f"simulated: {key.rsplit('_', 1)[0].replace('_', ' ')}", unit,
-                         [show(d["simulated"][key]) if d["simulated"] else "-" for d in designs], "", ""))
+            rows.append(
+                (
+                    f"design: {key.rsplit('_', 1)[0].replace('_', ' ')}",
+                    unit,
+                    [
+                        show(d["design"][key]) if d["design"]["stable"] else "unstable"
+                        for d in designs
+                    ],
+                    "",
+                    "",
+                )
+            )
+            rows.append(
+                (
+                    f"simulated: {key.rsplit('_', 1)[0].replace('_', ' ')}",
+                    unit,
+                    [show(d["simulated"][key]) if d["simulated"] else "-" for d in designs],
+                    "",
+                    "",
+                )
+            )
         rows.append(("safe stop at", "s", [value(d["safe_stop_at_s"]) for d in designs], "", ""))
     else:  # exoul7-admittance-matched
         columns = list(metrics["sweep"])
         scales = [p["gain_scale"] for p in metrics["sweep"][columns[0]]]
         for i, scale in enumerate(scales):
             points = [metrics["sweep"][m][i] for m in columns]
-            rows.append((f"x{scale:g}: force RMS during motion", "N", [show(p["force_rms_motion_n"]) for p in points],
-                         "", ""))
-            rows.append((f"x{scale:g}: hand tracking RMS", "mm",
-                         [show(p.get("hand_tracking_rmse_m"), 1000) for p in points], "", ""))
-            rows.append((f"x{scale:g}: phase margin of the Fig. 4 loop", "deg",
-                         [show(p["phase_margin_deg"]) for p in points], "", ""))
+            rows.append(
+                (
+                    f"x{scale:g}: force RMS during motion",
+                    "N",
+                    [show(p["force_rms_motion_n"]) for p in points],
+                    "",
+                    "",
+                )
+            )
+            rows.append(
+                (
+                    f"x{scale:g}: hand tracking RMS",
+                    "mm",
+                    [show(p.get("hand_tracking_rmse_m"), 1000) for p in points],
+                    "",
+                    "",
+                )
+            )
+            rows.append(
+                (
+                    f"x{scale:g}: phase margin of the Fig. 4 loop",
+                    "deg",
+                    [show(p["phase_margin_deg"]) for p in points],
+                    "",
+                    "",
+                )
+            )
     return columns, rows

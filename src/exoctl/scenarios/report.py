@@ -49,7 +49,9 @@ def experiment_report(kind: str):
     return REPORTS.get(kind)
 
 
-def figures(kind: str, logs: dict, folder: Path, reference_path=None, metrics=None, config=None) -> list[str]:
+def figures(
+    kind: str, logs: dict, folder: Path, reference_path=None, metrics=None, config=None
+) -> list[str]:
     """Write the figures of a run into `folder`; returns their file names. An experiment kind of
     exoctl.scenarios.admittance_experiments draws its own, from its logs and `metrics`. The
     Lyapunov figure of a run with metrics theorem1.lyapunov needs its `config` (the gains)."""
@@ -90,32 +92,51 @@ def figures(kind: str, logs: dict, folder: Path, reference_path=None, metrics=No
         if "human/hand_position" in log and kind == "exoul7-admittance":
             h = log["human/hand_position"] * 1000
             ax[0].plot(h[:, 1], h[:, 2], ":", label="human hand")
-        ax[0].set_xlabel("y (mm)"); ax[0].set_ylabel("z (mm)"); ax[0].set_title("task-space path"); ax[0].legend()
-        ax[1].plot(t, log["q" if truth else "q_measured"]); ax[1].set_xlabel("t (s)"); ax[1].set_ylabel("q (rad)"); ax[1].set_title("joint angles")
+        ax[0].set_xlabel("y (mm)")
+        ax[0].set_ylabel("z (mm)")
+        ax[0].set_title("task-space path")
+        ax[0].legend()
+        ax[1].plot(t, log["q" if truth else "q_measured"])
+        ax[1].set_xlabel("t (s)")
+        ax[1].set_ylabel("q (rad)")
+        ax[1].set_title("joint angles")
         save(fig, "path_and_joints")
 
         fig, ax = plt.subplots(figsize=(10, 3.5))
         for name in log.channels:
-            if name.startswith("sensors/") and name.endswith("wrench_true" if truth else "wrench_measured"):
+            if name.startswith("sensors/") and name.endswith(
+                "wrench_true" if truth else "wrench_measured"
+            ):
                 ax.plot(t, np.linalg.norm(log[name][:, :3], axis=1), label=name.split("/")[1])
         if "controller/lambda" in log and np.any(log["controller/lambda_desired"]):
             ax.plot(t, log["controller/lambda"], label="lambda (normal force)")
             ax.plot(t, log["controller/lambda_desired"], "--", label="lambda_d")
-        ax.set_xlabel("t (s)"); ax.set_ylabel("force (N)"); ax.set_title("interaction forces"); ax.legend()
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("force (N)")
+        ax.set_title("interaction forces")
+        ax.legend()
         save(fig, "forces")
 
         if "controller/phi" in log and np.any(log["controller/lambda_desired"]):
             fig, ax = plt.subplots(figsize=(10, 3))
             ax.plot(t, log["controller/phi"] * 1000)
-            ax.set_xlabel("t (s)"); ax.set_ylabel("phi (mm)"); ax.set_title("constraint phi = n . x - D (Eq. 21)")
+            ax.set_xlabel("t (s)")
+            ax.set_ylabel("phi (mm)")
+            ax.set_title("constraint phi = n . x - D (Eq. 21)")
             save(fig, "constraint")
         if "controller/S_qp" in log:
             fig, ax = plt.subplots(1, 2, figsize=(10, 3.5))
-            ax[0].plot(t, log["controller/S_qp"]); ax[0].set_title("S_qp (Eq. 12)"); ax[0].set_xlabel("t (s)")
-            ax[1].plot(t, log["controller/S_qF"]); ax[1].set_title("S_qF (Eq. 14)"); ax[1].set_xlabel("t (s)")
+            ax[0].plot(t, log["controller/S_qp"])
+            ax[0].set_title("S_qp (Eq. 12)")
+            ax[0].set_xlabel("t (s)")
+            ax[1].plot(t, log["controller/S_qF"])
+            ax[1].set_title("S_qF (Eq. 14)")
+            ax[1].set_xlabel("t (s)")
             save(fig, "sliding_surfaces")
         entries = ((metrics or {}).get("theorem1") or {}).get("lyapunov", {})
-        if len(logs) == 1 and len(entries) == 1:  # log.h5 of one run has no label: it loads as "run"
+        if (
+            len(logs) == 1 and len(entries) == 1
+        ):  # log.h5 of one run has no label: it loads as "run"
             entries = {label: next(iter(entries.values()))}
         if label in entries and config is not None:
             save(_lyapunov_figure(plt, config, log, entries[label]), "lyapunov")
@@ -131,37 +152,61 @@ def _lyapunov_figure(plt, config, log, entry):
     t, V = series["time"], series["V"]
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.5))
     positive = V > 0
-    ax[0].semilogy(t[positive], V[positive], lw=0.8, label=f"V ({inside.sum()} of {V.size} samples inside sigma)")
+    ax[0].semilogy(
+        t[positive],
+        V[positive],
+        lw=0.8,
+        label=f"V ({inside.sum()} of {V.size} samples inside sigma)",
+    )
     if np.any(~inside):
-        ax[0].semilogy(t[~inside & positive], V[~inside & positive], "r.", ms=2, label="outside sigma")
-    ax[0].set_xlabel("t (s)"); ax[0].set_ylabel("V (J)"); ax[0].legend()
+        ax[0].semilogy(
+            t[~inside & positive], V[~inside & positive], "r.", ms=2, label="outside sigma"
+        )
+    ax[0].set_xlabel("t (s)")
+    ax[0].set_ylabel("V (J)")
+    ax[0].legend()
     ax[0].set_title(f"Lyapunov V, Eqs. (22)-(23), alpha = {entry['alpha']:.3g}")
     step = np.diff(V)
     both = inside[1:] & inside[:-1]
     rising = both & (step > entry["tolerance"])
-    ax[1].semilogy(t[1:][rising], step[rising], "r.", ms=2, label=f"increases inside sigma ({rising.sum()})")
-    ax[1].semilogy(t[1:][both & ~rising], -step[both & ~rising], "b.", ms=1, alpha=0.3, label="-(decreases)")
-    ax[1].set_xlabel("t (s)"); ax[1].set_ylabel("|V(t_k+1) - V(t_k)| (J)"); ax[1].legend()
+    ax[1].semilogy(
+        t[1:][rising], step[rising], "r.", ms=2, label=f"increases inside sigma ({rising.sum()})"
+    )
+    ax[1].semilogy(
+        t[1:][both & ~rising], -step[both & ~rising], "b.", ms=1, alpha=0.3, label="-(decreases)"
+    )
+    ax[1].set_xlabel("t (s)")
+    ax[1].set_ylabel("|V(t_k+1) - V(t_k)| (J)")
+    ax[1].legend()
     ax[1].set_title("V's increments between control samples")
     return fig
 
 
 def lyapunov_sentence(variant: str, entry: dict) -> str:
     """The report's one-sentence verdict on V along a logged run."""
-    head = (f"{variant}: the Lyapunov function V of Eqs. (22)-(23) (alpha = {entry['alpha']:.3g}, sigma = "
-            f"{entry['sigma']:.3g})")
+    head = (
+        f"{variant}: the Lyapunov function V of Eqs. (22)-(23) (alpha = {entry['alpha']:.3g}, sigma = "
+        f"{entry['sigma']:.3g})"
+    )
     verdict = entry["non_increasing_inside_sigma"]
     if verdict is None:
         return head + " cannot be judged: no logged sample lies inside sigma (no certified region)."
     if verdict:
-        return (head + f" is non-increasing at every one of the {entry['samples_inside_sigma']} samples inside "
-                f"sigma, as the proof says (from {entry['V0']:.4g} J to {entry['V_final']:.4g} J).")
+        return (
+            head
+            + f" is non-increasing at every one of the {entry['samples_inside_sigma']} samples inside "
+            f"sigma, as the proof says (from {entry['V0']:.4g} J to {entry['V_final']:.4g} J)."
+        )
     relative = entry["max_increase_relative_to_V0"]
-    return (head + f" is NOT non-increasing inside sigma: it rises at {entry['increases_inside_sigma']} of "
-            f"{entry['samples_inside_sigma']} samples, by at most {entry['max_increase']:.3g} J (at t = "
-            f"{entry['max_increase_time_s']:.4g} s" + ("" if relative is None else f", {relative:.2g} of V(0)")
-            + f"), while it falls from {entry['V0']:.4g} J to {entry['V_final']:.4g} J over the run; the torque "
-            f"was saturated at {entry['saturated_samples_inside_sigma']} of those samples.")
+    return (
+        head
+        + f" is NOT non-increasing inside sigma: it rises at {entry['increases_inside_sigma']} of "
+        f"{entry['samples_inside_sigma']} samples, by at most {entry['max_increase']:.3g} J (at t = "
+        f"{entry['max_increase_time_s']:.4g} s"
+        + ("" if relative is None else f", {relative:.2g} of V(0)")
+        + f"), while it falls from {entry['V0']:.4g} J to {entry['V_final']:.4g} J over the run; the torque "
+        f"was saturated at {entry['saturated_samples_inside_sigma']} of those samples."
+    )
 
 
 def _rows(metrics: dict, prefix=""):
@@ -182,10 +227,13 @@ def _faults_table(metrics: dict) -> str:
     if not faults:
         return "<p>No fault recorded: the supervisor stayed in running.</p>"
     head = "<tr><th>run</th><th>source</th><th>kind</th><th>time (s)</th><th>detection latency (s)</th><th>action</th></tr>"
-    rows = [f"<tr><td>{html.escape(str(f['run']))}</td><td>{f['source']}</td><td>{html.escape(f['kind'])}</td>"
-            f"<td>{_format(f['time_s'])}</td>"
-            f"<td>{'-' if f.get('detection_latency_s') is None else _format(f['detection_latency_s'])}</td>"
-            f"<td>{html.escape(str(f['action']))}</td></tr>" for f in faults]
+    rows = [
+        f"<tr><td>{html.escape(str(f['run']))}</td><td>{f['source']}</td><td>{html.escape(f['kind'])}</td>"
+        f"<td>{_format(f['time_s'])}</td>"
+        f"<td>{'-' if f.get('detection_latency_s') is None else _format(f['detection_latency_s'])}</td>"
+        f"<td>{html.escape(str(f['action']))}</td></tr>"
+        for f in faults
+    ]
     return f"<table>{head}{''.join(rows)}</table>"
 
 
@@ -219,19 +267,48 @@ def key_results(kind: str, config: dict, metrics: dict) -> tuple[list[str], list
         def bounded(quantity, key, unit, scale=1.0):
             value = metrics.get(key)
             ok = value is not None and value <= targets[key]
-            rows.append((quantity, unit, [_value(value, scale)], f"<= {targets[key] * scale:g}", _verdict(ok)))
+            rows.append(
+                (
+                    quantity,
+                    unit,
+                    [_value(value, scale)],
+                    f"<= {targets[key] * scale:g}",
+                    _verdict(ok),
+                )
+            )
 
         bounded("position RMS error (after task.settle_s)", "position_rmse_m", "mm", 1000)
         if config["task"]["force_control"]:
             bounded("force RMS error (after task.settle_s)", "force_rmse_n", "N")
             bounded("largest |phi| off the surface (Eq. 21)", "constraint_max_m", "mm", 1000)
-            rows.append(("force convergence time", "s", [_value(metrics.get("convergence_time_s"))], "", ""))
+            rows.append(
+                ("force convergence time", "s", [_value(metrics.get("convergence_time_s"))], "", "")
+            )
         elif "user_force_max_n" in metrics:
-            rows.append(("peak user force (after task.settle_s)", "N", [_value(metrics["user_force_max_n"])],
-                         f"paper: {targets['user_force_max_n']:g}", "for comparison"))
-        key = "position_convergence_time_s" if config["task"]["force_control"] else "convergence_time_s"
+            rows.append(
+                (
+                    "peak user force (after task.settle_s)",
+                    "N",
+                    [_value(metrics["user_force_max_n"])],
+                    f"paper: {targets['user_force_max_n']:g}",
+                    "for comparison",
+                )
+            )
+        key = (
+            "position_convergence_time_s"
+            if config["task"]["force_control"]
+            else "convergence_time_s"
+        )
         rows.append(("position convergence time", "s", [_value(metrics.get(key))], "", ""))
-        rows.append(("peak handle force", "N", [_value(metrics["interaction_force_max_n"]["handle_sensor"])], "", ""))
+        rows.append(
+            (
+                "peak handle force",
+                "N",
+                [_value(metrics["interaction_force_max_n"]["handle_sensor"])],
+                "",
+                "",
+            )
+        )
     elif kind == "exoul7-admittance":
         rms, peak = metrics["interaction_force_rms_n"], metrics["interaction_force_max_n"]
         columns = list(rms)
@@ -240,16 +317,49 @@ def key_results(kind: str, config: dict, metrics: dict) -> tuple[list[str], list
             claim, verdict = "", ""
             if "pid-admittance" in rms and len(columns) > 1:
                 claim = "lowest with pid-admittance (seed 000)"
-                verdict = _verdict(all(rms["pid-admittance"][sensor] < rms[m][sensor]
-                                       for m in columns if m != "pid-admittance"))
-            rows.append((f"RMS interaction force, {sensor}", "N", [_value(v) for v in values], claim, verdict))
+                verdict = _verdict(
+                    all(
+                        rms["pid-admittance"][sensor] < rms[m][sensor]
+                        for m in columns
+                        if m != "pid-admittance"
+                    )
+                )
+            rows.append(
+                (
+                    f"RMS interaction force, {sensor}",
+                    "N",
+                    [_value(v) for v in values],
+                    claim,
+                    verdict,
+                )
+            )
         for sensor in next(iter(peak.values()), {}):
-            rows.append((f"peak interaction force, {sensor}", "N", [_value(peak[m][sensor]) for m in columns], "", ""))
-        for key, quantity in (("hand_tracking_rmse_m", "hand RMS error to the user's target"),
-                              ("position_rmse_m", "end effector RMS error to the hand")):
+            rows.append(
+                (
+                    f"peak interaction force, {sensor}",
+                    "N",
+                    [_value(peak[m][sensor]) for m in columns],
+                    "",
+                    "",
+                )
+            )
+        for key, quantity in (
+            ("hand_tracking_rmse_m", "hand RMS error to the user's target"),
+            ("position_rmse_m", "end effector RMS error to the hand"),
+        ):
             if key in metrics:
-                rows.append((quantity, "mm", [_value(metrics[key][m], 1000) if m in metrics[key] else "-"
-                                              for m in columns], "", ""))
+                rows.append(
+                    (
+                        quantity,
+                        "mm",
+                        [
+                            _value(metrics[key][m], 1000) if m in metrics[key] else "-"
+                            for m in columns
+                        ],
+                        "",
+                        "",
+                    )
+                )
     elif kind.startswith("exoul7-admittance-"):
         from exoctl.scenarios.admittance_experiments import key_results as experiment_results
 
@@ -257,30 +367,64 @@ def key_results(kind: str, config: dict, metrics: dict) -> tuple[list[str], list
     else:  # exoul7-regulation
         converged = metrics["all_converged"]
         columns = list(converged)
-        rows.append((f"every run converged ({metrics['runs']} per variant)", "", [_value(converged[v]) for v in columns],
-                     "yes (Theorem 1, seed 000)", _verdict(all(converged.values()))))
-        rows.append(("largest final error", "mm", [_value(metrics["final_error_max_m"][v], 1000) for v in columns],
-                     "", ""))
-        rows.append(("longest convergence time", "s", [_value(metrics["convergence_time_max_s"][v]) for v in columns],
-                     "", ""))
+        rows.append(
+            (
+                f"every run converged ({metrics['runs']} per variant)",
+                "",
+                [_value(converged[v]) for v in columns],
+                "yes (Theorem 1, seed 000)",
+                _verdict(all(converged.values())),
+            )
+        )
+        rows.append(
+            (
+                "largest final error",
+                "mm",
+                [_value(metrics["final_error_max_m"][v], 1000) for v in columns],
+                "",
+                "",
+            )
+        )
+        rows.append(
+            (
+                "longest convergence time",
+                "s",
+                [_value(metrics["convergence_time_max_s"][v]) for v in columns],
+                "",
+                "",
+            )
+        )
         lyapunov = metrics.get("theorem1", {}).get("lyapunov")
         if lyapunov:
-            verdicts = [lyapunov[v]["non_increasing_inside_sigma"] if v in lyapunov else None for v in columns]
-            rows.append(("V of Eqs. (22)-(23) non-increasing inside sigma (logged run)", "",
-                         ["no sample inside" if ok is None else _value(ok) for ok in verdicts],
-                         "yes (proof of Theorem 1)", _verdict(all(ok is True for ok in verdicts))))
+            verdicts = [
+                lyapunov[v]["non_increasing_inside_sigma"] if v in lyapunov else None
+                for v in columns
+            ]
+            rows.append(
+                (
+                    "V of Eqs. (22)-(23) non-increasing inside sigma (logged run)",
+                    "",
+                    ["no sample inside" if ok is None else _value(ok) for ok in verdicts],
+                    "yes (proof of Theorem 1)",
+                    _verdict(all(ok is True for ok in verdicts)),
+                )
+            )
     return columns, rows
 
 
 def _results_table(kind: str, config: dict, metrics: dict) -> str:
     columns, rows = key_results(kind, config, metrics)
-    head = "<tr><th>quantity</th><th>unit</th>" + "".join(f"<th>{html.escape(c)}</th>" for c in columns) \
+    head = (
+        "<tr><th>quantity</th><th>unit</th>"
+        + "".join(f"<th>{html.escape(c)}</th>" for c in columns)
         + "<th>target</th><th>verdict</th></tr>"
+    )
     body = "".join(
         f"<tr><td>{html.escape(q)}</td><td>{html.escape(u)}</td>"
         + "".join(f'<td class="number">{html.escape(v)}</td>' for v in values)
         + f"<td>{html.escape(target)}</td><td>{html.escape(verdict)}</td></tr>"
-        for q, u, values, target, verdict in rows)
+        for q, u, values, target, verdict in rows
+    )
     return f'<table id="results">{head}{body}</table>'
 
 
@@ -293,33 +437,45 @@ def _video(folder: Path) -> str:
     return f'<video id="run-video" controls muted preload="auto" src="data:video/webm;base64,{data}"></video>'
 
 
-def write_html(folder: Path, config: dict, metrics: dict, figure_names: list[str], notes: list[str],
-               sections: list[tuple[str, str]] = ()) -> Path:
+def write_html(
+    folder: Path,
+    config: dict,
+    metrics: dict,
+    figure_names: list[str],
+    notes: list[str],
+    sections: list[tuple[str, str]] = (),
+) -> Path:
     """report.html of a run folder: the scenario, its key results against the targets, an
     experiment kind's own `sections` ((title, HTML body) each), figures and the video
     (RUN/video.webm when it exists), then the rest (safety, every metric, the notes against the
     paper, the configuration). Written atomically."""
-    rows = "\n".join(f"<tr><td>{html.escape(k)}</td><td>{_format(v)}</td></tr>" for k, v in _rows(metrics))
+    rows = "\n".join(
+        f"<tr><td>{html.escape(k)}</td><td>{_format(v)}</td></tr>" for k, v in _rows(metrics)
+    )
     images = []
     for name in figure_names:
         data = base64.b64encode((folder / name).read_bytes()).decode()
-        images.append(f'<figure><img alt="{html.escape(name)}" src="data:image/png;base64,{data}">'
-                      f"<figcaption>{html.escape(name)}</figcaption></figure>")
+        images.append(
+            f'<figure><img alt="{html.escape(name)}" src="data:image/png;base64,{data}">'
+            f"<figcaption>{html.escape(name)}</figcaption></figure>"
+        )
     note_items = "\n".join(f"<li>{html.escape(n)}</li>" for n in notes)
     safety = _faults_table(metrics)
     scenario = config["scenario"]
-    summary = (f"{metrics['duration_s']:.4g} s simulated, control period {config['plant']['control_period_s'] * 1000:g} ms, "
-               f"seed {scenario['seed']}, safety supervisor {config['safety']['enabled']}")
+    summary = (
+        f"{metrics['duration_s']:.4g} s simulated, control period {config['plant']['control_period_s'] * 1000:g} ms, "
+        f"seed {scenario['seed']}, safety supervisor {config['safety']['enabled']}"
+    )
     page = f"""<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>exoctl run: {html.escape(scenario['kind'])}</title>
+<html lang="en"><head><meta charset="utf-8"><title>exoctl run: {html.escape(scenario["kind"])}</title>
 <style>body{{font-family:sans-serif;max-width:1100px;margin:1em auto}}td,th{{padding:2px 12px;text-align:left}}
 img,video{{max-width:100%}}table{{border-collapse:collapse}}tr:nth-child(even){{background:#f2f2f2}}
 th{{background:#dde4ee}}td.number{{text-align:right;font-variant-numeric:tabular-nums}}h1{{margin:0.2em 0}}</style></head>
-<body><h1>exoctl run: {html.escape(scenario['kind'])}</h1>
-<p>{html.escape(scenario['description'])}<br>{html.escape(summary)}</p>
-<h2>Key results</h2>{_results_table(scenario['kind'], config, metrics)}
-{''.join(f"<h2>{html.escape(title)}</h2>{body}" for title, body in sections)}
-<h2>Figures</h2>{''.join(images)}
+<body><h1>exoctl run: {html.escape(scenario["kind"])}</h1>
+<p>{html.escape(scenario["description"])}<br>{html.escape(summary)}</p>
+<h2>Key results</h2>{_results_table(scenario["kind"], config, metrics)}
+{"".join(f"<h2>{html.escape(title)}</h2>{body}" for title, body in sections)}
+<h2>Figures</h2>{"".join(images)}
 <h2>Video</h2>{_video(folder)}
 <h2>Safety</h2>{safety}
 <h2>Against the paper</h2><ul>{note_items}</ul>

@@ -14,30 +14,66 @@ def plant_config(config: dict, robot: str, q0, human: bool = True, plane=None, *
     p, h, s = config["plant"], config["plant"]["human"], config["plant"]["sensors"]
     tremor = None
     if h["tremor_amplitude_nm"] > 0:
-        tremor = sim.TremorConfig(frequency_hz=h["tremor_hz"], amplitude_nm=h["tremor_amplitude_nm"],
-                                  wander_hz=h["tremor_wander_hz"])
-    human_config = sim.HumanConfig(
-        height_m=h["height_m"], mass_kg=h["mass_kg"], sex=h["sex"], mode=h["mode"],
-        joint_stiffness=h["joint_stiffness"], joint_damping=h["joint_damping"],
-        endpoint_damping=h["endpoint_damping"], K_m=h["K_m"], T_m=h["T_m"], xi_m=h["xi_m"],
-        tremor=tremor, shoulder_offset_m=tuple(np.array(h["shoulder_offset_mm"]) / 1000.0),
-        yaw_deg=sim.plant.DEFAULT_HUMAN_YAW_DEG.get(robot, 0.0) + h["heading_offset_deg"]) if human else None
+        tremor = sim.TremorConfig(
+            frequency_hz=h["tremor_hz"],
+            amplitude_nm=h["tremor_amplitude_nm"],
+            wander_hz=h["tremor_wander_hz"],
+        )
+    human_config = (
+        sim.HumanConfig(
+            height_m=h["height_m"],
+            mass_kg=h["mass_kg"],
+            sex=h["sex"],
+            mode=h["mode"],
+            joint_stiffness=h["joint_stiffness"],
+            joint_damping=h["joint_damping"],
+            endpoint_damping=h["endpoint_damping"],
+            K_m=h["K_m"],
+            T_m=h["T_m"],
+            xi_m=h["xi_m"],
+            tremor=tremor,
+            shoulder_offset_m=tuple(np.array(h["shoulder_offset_mm"]) / 1000.0),
+            yaw_deg=sim.plant.DEFAULT_HUMAN_YAW_DEG.get(robot, 0.0) + h["heading_offset_deg"],
+        )
+        if human
+        else None
+    )
     couplings = None
     if human:
-        couplings = tuple(sim.CouplingConfig(c.robot_body, c.human_body, stiffness=p["coupling_stiffness"],
-                                             damping=p["coupling_damping"])
-                          for c in sim.plant.DEFAULT_COUPLINGS[robot])
-    sensors = sim.SensorConfig(noise=s["noise"],
-                               noise_std=tuple(s["noise_scale"] * np.array(sim.plant.MINI40_NOISE_STD)),
-                               bias=(*s["force_bias_n"], 0.0, 0.0, 0.0), adc_bits=s["adc_bits"], tare=s["tare"],
-                               counts_per_revolution=s["counts_per_revolution"],
-                               gear_ratio=s["gear_ratio"], velocity_cutoff_hz=s["velocity_cutoff_hz"],
-                               velocity_filter_order=s["velocity_filter_order"],
-                               delay_samples=s["delay_samples"])
-    return sim.PlantConfig(robot=robot, control_period=p["control_period_s"], timestep=p["timestep_s"],
-                           q0=tuple(q0), human=human_config, couplings=couplings, sensors=sensors,
-                           coulomb_friction=p["coulomb_friction_nm"], plane=plane,
-                           seed=config["scenario"]["seed"], **overrides)
+        couplings = tuple(
+            sim.CouplingConfig(
+                c.robot_body,
+                c.human_body,
+                stiffness=p["coupling_stiffness"],
+                damping=p["coupling_damping"],
+            )
+            for c in sim.plant.DEFAULT_COUPLINGS[robot]
+        )
+    sensors = sim.SensorConfig(
+        noise=s["noise"],
+        noise_std=tuple(s["noise_scale"] * np.array(sim.plant.MINI40_NOISE_STD)),
+        bias=(*s["force_bias_n"], 0.0, 0.0, 0.0),
+        adc_bits=s["adc_bits"],
+        tare=s["tare"],
+        counts_per_revolution=s["counts_per_revolution"],
+        gear_ratio=s["gear_ratio"],
+        velocity_cutoff_hz=s["velocity_cutoff_hz"],
+        velocity_filter_order=s["velocity_filter_order"],
+        delay_samples=s["delay_samples"],
+    )
+    return sim.PlantConfig(
+        robot=robot,
+        control_period=p["control_period_s"],
+        timestep=p["timestep_s"],
+        q0=tuple(q0),
+        human=human_config,
+        couplings=couplings,
+        sensors=sensors,
+        coulomb_friction=p["coulomb_friction_nm"],
+        plane=plane,
+        seed=config["scenario"]["seed"],
+        **overrides,
+    )
 
 
 def safety_config(config: dict) -> SafetyConfig:
@@ -47,8 +83,10 @@ def safety_config(config: dict) -> SafetyConfig:
 
 def safety_setup(config: dict):
     """(SafetyConfig or None, [FaultSpec]) of a validated configuration."""
-    faults = [FaultSpec(f["kind"], f["time_s"], f.get("param"), f.get("duration_s"), f["index"])
-              for f in config.get("faults", [])]
+    faults = [
+        FaultSpec(f["kind"], f["time_s"], f.get("param"), f.get("duration_s"), f["index"])
+        for f in config.get("faults", [])
+    ]
     safety = safety_config(config) if config["safety"]["enabled"] == "on" else None
     return safety, faults
 
@@ -108,7 +146,9 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     robot = models.load("l-exos")
     dt = config["plant"]["control_period_s"]
     start, end = np.array(task["start_mm"]) / 1000.0, np.array(task["end_mm"]) / 1000.0
-    t, path, _ = sim.back_and_forth(start, end, task["move_time_s"], moves(task), dt, hold=task["hold_s"])
+    t, path, _ = sim.back_and_forth(
+        start, end, task["move_time_s"], moves(task), dt, hold=task["hold_s"]
+    )
     q_path = ik.solve_path(robot, "end_effector", path)
     dq_path = np.gradient(q_path, dt, axis=0)
     normal, offset = lexos_plane(start, end)
@@ -116,11 +156,17 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     # A start away from X(t0) shows the convergence of the position error (time-base generator).
     start_offset = np.array(task["initial_offset_mm"]) / 1000.0
     if force_control:
-        start_offset -= (start_offset @ normal) * normal  # exactly on it (checked within 0.05 mm at load)
+        start_offset -= (
+            start_offset @ normal
+        ) * normal  # exactly on it (checked within 0.05 mm at load)
     q0 = q_path[0]
     if start_offset.any():
         q0 = ik.solve_path(robot, "end_effector", [path[0] + start_offset], q0=q_path[0])[0]
-    start_path = approach_path(path[0] + start_offset, normal, gains, dt) if gains["engage"] == "approach" else None
+    start_path = (
+        approach_path(path[0] + start_offset, normal, gains, dt)
+        if gains["engage"] == "approach"
+        else None
+    )
     if start_path is not None:
         # Solved from the task's start backwards: the arm is redundant, and the start must end in q0
         # itself, not in another posture with the same handle position.
@@ -128,56 +174,117 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
         dq_start = np.gradient(q_start, dt, axis=0)
     plane = sim.PlaneConfig(tuple(normal), offset) if force_control else None
     # With a start above the surface the user is fitted in q0 first: the posture of a run starting there.
-    plant = sim.Plant(plant_config(config, "l-exos", q0, plane=plane) if start_path is None else
-                      plant_config(config, "l-exos", q_start[0], plane=plane, human_fit_q0=tuple(q0)))
+    plant = sim.Plant(
+        plant_config(config, "l-exos", q0, plane=plane)
+        if start_path is None
+        else plant_config(config, "l-exos", q_start[0], plane=plane, human_fit_q0=tuple(q0))
+    )
     actuated = [i for i, j in enumerate(robot.joints) if j.actuated]
     n = len(actuated)
-    lambda_desired = (sim.sinusoidal_force(task["force_constant_n"], task["force_amplitude_n"],
-                                           task["force_period_s"], t)
-                      if force_control else np.zeros_like(t))
+    lambda_desired = (
+        sim.sinusoidal_force(
+            task["force_constant_n"], task["force_amplitude_n"], task["force_period_s"], t
+        )
+        if force_control
+        else np.zeros_like(t)
+    )
     smc_fields = dict(
-        dt=dt, Kd=np.full(n, gains["Kd"]), alpha1=np.full(n, gains["alpha1"]),
-        gamma1=np.full(n, gains["gamma1"]), alpha2=gains["alpha2"], gamma2=gains["gamma2"],
-        rho_position=gains["rho_position"], rho_force=gains["rho_force"], eta=gains["eta"],
-        beta=gains["beta"], mu=gains["mu"], force_control=force_control,
-        torque_limit=robot.torque_limits[actuated], use_time_base_generator=gains["tbg_convergence_time_s"] > 0,
-        time_base_generator=make(_core.TimeBaseGeneratorParams, alpha0=gains["tbg_alpha0"],
-                                 delta=gains["tbg_delta"],
-                                 **({"convergence_time": gains["tbg_convergence_time_s"]}
-                                    if gains["tbg_convergence_time_s"] > 0 else {})))
+        dt=dt,
+        Kd=np.full(n, gains["Kd"]),
+        alpha1=np.full(n, gains["alpha1"]),
+        gamma1=np.full(n, gains["gamma1"]),
+        alpha2=gains["alpha2"],
+        gamma2=gains["gamma2"],
+        rho_position=gains["rho_position"],
+        rho_force=gains["rho_force"],
+        eta=gains["eta"],
+        beta=gains["beta"],
+        mu=gains["mu"],
+        force_control=force_control,
+        torque_limit=robot.torque_limits[actuated],
+        use_time_base_generator=gains["tbg_convergence_time_s"] > 0,
+        time_base_generator=make(
+            _core.TimeBaseGeneratorParams,
+            alpha0=gains["tbg_alpha0"],
+            delta=gains["tbg_delta"],
+            **(
+                {"convergence_time": gains["tbg_convergence_time_s"]}
+                if gains["tbg_convergence_time_s"] > 0
+                else {}
+            ),
+        ),
+    )
     smc = _core.SlidingModeForcePosition(n, make(_core.SlidingModeParams, **smc_fields))
     # The robot's dynamic model (the plant's own MJCF) in the controller: seed 003's law is
     # regressor-free, so each use is a departure from its premise, stated. model_* make it wrong.
-    mass_scale, com_shift = gains["model_mass_scale"], np.array(gains["model_com_shift_mm"]) / 1000.0
-    wrong = "" if mass_scale == 1.0 and not com_shift.any() else (
-        f", made wrong: link masses x{mass_scale:g}, centres of mass moved by {gains['model_com_shift_mm']} mm")
+    mass_scale, com_shift = (
+        gains["model_mass_scale"],
+        np.array(gains["model_com_shift_mm"]) / 1000.0,
+    )
+    wrong = (
+        ""
+        if mass_scale == 1.0 and not com_shift.any()
+        else (
+            f", made wrong: link masses x{mass_scale:g}, centres of mass moved by {gains['model_com_shift_mm']} mm"
+        )
+    )
     model_uses, estimate = [], {}
     if gains["velocity_estimate"] == "differentiator":
-        estimate["differentiator"] = make(_core.LevantDifferentiatorParams, dt=dt, order=gains["differentiator_order"],
-                                          lipschitz=gains["differentiator_lipschitz"])
+        estimate["differentiator"] = make(
+            _core.LevantDifferentiatorParams,
+            dt=dt,
+            order=gains["differentiator_order"],
+            lipschitz=gains["differentiator_lipschitz"],
+        )
     elif gains["velocity_estimate"] == "model-observer":
-        estimate.update(velocity_observer_hz=gains["velocity_observer_hz"], model_mass_scale=mass_scale,
-                        model_com_shift=com_shift)
-        model_uses.append(f"model-based velocity observer (pinocchio ABA on the plant's model{wrong})")
+        estimate.update(
+            velocity_observer_hz=gains["velocity_observer_hz"],
+            model_mass_scale=mass_scale,
+            model_com_shift=com_shift,
+        )
+        model_uses.append(
+            f"model-based velocity observer (pinocchio ABA on the plant's model{wrong})"
+        )
     # The start (engage): the push with lambda_d along J_phi needs the kinematics alone; the
     # gravity hold g(q0) needs the dynamic model.
     engage_torque = np.zeros(n)
     if gains["engage"] == "model-gravity":
-        engage_torque = _core.sim.model_gravity(str(robot.mjcf_path), q0, mass_scale, com_shift)[actuated]
+        engage_torque = _core.sim.model_gravity(str(robot.mjcf_path), q0, mass_scale, com_shift)[
+            actuated
+        ]
         model_uses.append(f"g(q0) from the plant's model for the bumpless start (engage{wrong})")
     start = {}
     if start_path is not None:
         # The law itself, position-only (Sec. VI-A), brings the handle from free space onto the surface;
         # the task's law engages from the torque the drives report over the dwell there.
-        start_smc = _core.SlidingModeForcePosition(n, make(
-            _core.SlidingModeParams, **{**smc_fields, "force_control": False, "use_time_base_generator": False}))
-        start = dict(start_controller=start_smc, start_q_desired=np.ascontiguousarray(q_start[:, actuated].T),
-                     start_dq_desired=np.ascontiguousarray(dq_start[:, actuated].T),
-                     start_average_steps=int(round(gains["approach_dwell_s"] / dt)), engage_torque=np.zeros(0))
+        start_smc = _core.SlidingModeForcePosition(
+            n,
+            make(
+                _core.SlidingModeParams,
+                **{**smc_fields, "force_control": False, "use_time_base_generator": False},
+            ),
+        )
+        start = dict(
+            start_controller=start_smc,
+            start_q_desired=np.ascontiguousarray(q_start[:, actuated].T),
+            start_dq_desired=np.ascontiguousarray(dq_start[:, actuated].T),
+            start_average_steps=int(round(gains["approach_dwell_s"] / dt)),
+            engage_torque=np.zeros(0),
+        )
     controller = _core.sim.SlidingModeController(
-        smc, str(robot.mjcf_path), "end_effector", "handle_sensor", actuated, 0, normal, offset,
-        np.ascontiguousarray(q_path[:, actuated].T), np.ascontiguousarray(dq_path[:, actuated].T),
-        lambda_desired, **{"engage_torque": engage_torque, **estimate, **start})
+        smc,
+        str(robot.mjcf_path),
+        "end_effector",
+        "handle_sensor",
+        actuated,
+        0,
+        normal,
+        offset,
+        np.ascontiguousarray(q_path[:, actuated].T),
+        np.ascontiguousarray(dq_path[:, actuated].T),
+        lambda_desired,
+        **{"engage_torque": engage_torque, **estimate, **start},
+    )
     start_steps = 0 if start_path is None else len(start_path)
     start_s = start_steps * dt
     log, faults = execute(config, "run", plant, controller, start_s + t[-1] + dt, progress)
@@ -196,7 +303,10 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
         "position_rmse_m": _rms(error[settled]),
         "position_max_error_m": _peak(error[settled]),
         "interaction_force_max_n": {
-            "handle_sensor": float(np.linalg.norm(log["sensors/handle_sensor/wrench_measured"][:, :3], axis=1).max())},
+            "handle_sensor": float(
+                np.linalg.norm(log["sensors/handle_sensor/wrench_measured"][:, :3], axis=1).max()
+            )
+        },
     }
     if "couplings/handle/wrench_on_robot" in log:
         # The force the user exerts on the handle, during the task (after the start-up transient).
@@ -207,24 +317,33 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     if force_control:
         force_error = log["controller/lambda"] - log["controller/lambda_desired"]
         phi = log["controller/phi"]
-        metrics.update({
-            "force_rmse_n": _rms(force_error[settled]),
-            "force_max_error_n": _peak(force_error[settled]),
-            "constraint_rms_m": _rms(phi[settled]),
-            "constraint_max_m": _peak(phi[settled]),
-            # Sensor noise alone exceeds the force target in single samples: converged is the 0.1 s
-            # moving average of the error (its bias) staying within it.
-            "convergence_time_s": _convergence_time(task_time[engaged], np.abs(_moving_average(
-                force_error[engaged], 0.1, dt)), config["targets"]["force_rmse_n"]),
-        })
+        metrics.update(
+            {
+                "force_rmse_n": _rms(force_error[settled]),
+                "force_max_error_n": _peak(force_error[settled]),
+                "constraint_rms_m": _rms(phi[settled]),
+                "constraint_max_m": _peak(phi[settled]),
+                # Sensor noise alone exceeds the force target in single samples: converged is the 0.1 s
+                # moving average of the error (its bias) staying within it.
+                "convergence_time_s": _convergence_time(
+                    task_time[engaged],
+                    np.abs(_moving_average(force_error[engaged], 0.1, dt)),
+                    config["targets"]["force_rmse_n"],
+                ),
+            }
+        )
     position_tolerance = task["position_tolerance_mm"] / 1000.0
     key = "position_convergence_time_s" if force_control else "convergence_time_s"
     metrics[key] = _convergence_time(task_time[engaged], error[engaged], position_tolerance)
     if start_path is not None:
         metrics["start_s"] = start_s
     metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
-    return {"logs": {"run": log}, "metrics": metrics, "reference_path": reference_path[:steps],
-            "recorded_faults": recorded}
+    return {
+        "logs": {"run": log},
+        "metrics": metrics,
+        "reference_path": reference_path[:steps],
+        "recorded_faults": recorded,
+    }
 
 
 def approach_path(surface_point, normal, gains, dt) -> np.ndarray:
@@ -233,14 +352,18 @@ def approach_path(surface_point, normal, gains, dt) -> np.ndarray:
     of approach_time_s onto it, and approach_dwell_s at rest there."""
     above = surface_point + normal * gains["approach_clearance_mm"] / 1000.0
     hold = np.repeat(above[None], int(round(gains["approach_hold_s"] / dt)), axis=0)
-    move = sim.minimum_jerk(above, surface_point, gains["approach_time_s"],
-                            np.arange(int(round(gains["approach_time_s"] / dt))) * dt)[0]
+    move = sim.minimum_jerk(
+        above,
+        surface_point,
+        gains["approach_time_s"],
+        np.arange(int(round(gains["approach_time_s"] / dt))) * dt,
+    )[0]
     dwell = np.repeat(surface_point[None], int(round(gains["approach_dwell_s"] / dt)), axis=0)
     return np.vstack([hold, move, dwell])
 
 
 def _rms(x) -> float | None:
-    return float(np.sqrt(np.mean(x ** 2))) if len(x) else None
+    return float(np.sqrt(np.mean(x**2))) if len(x) else None
 
 
 def _peak(x) -> float | None:
@@ -268,9 +391,11 @@ def _convergence_time(t, error, tolerance):
 
 # ----------------------------------------------------------------------------- EXO-UL7 (seed 000)
 EXO_SENSORS = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
-REFERENCE_KIND = {"pid-admittance": _core.ReferenceKind.pid_admittance,
-                  "impedance-filter": _core.ReferenceKind.impedance_filter,
-                  "position-hold": _core.ReferenceKind.fixed}
+REFERENCE_KIND = {
+    "pid-admittance": _core.ReferenceKind.pid_admittance,
+    "impedance-filter": _core.ReferenceKind.impedance_filter,
+    "position-hold": _core.ReferenceKind.fixed,
+}
 
 
 def exo_task(robot, gains):
@@ -279,7 +404,9 @@ def exo_task(robot, gains):
     from exoctl.design import theorem1
 
     task = theorem1.make_task(robot, b=gains["b"])
-    assert task.kind == "pose" and task.augmented, "the seed-000 pipeline runs the augmented pose task"
+    assert task.kind == "pose" and task.augmented, (
+        "the seed-000 pipeline runs the augmented pose task"
+    )
     return task
 
 
@@ -287,36 +414,65 @@ def exo_pipeline_params(robot, gains, dt, method):
     """The seed-000 pipeline's Params of a scenario, built from its gains and exo_task."""
     task = exo_task(robot, gains)
     tr, rot = np.ones(3), np.ones(3)
-    bounds = make(_core.ReferenceBounds, deadband=np.full(6, gains["deadband_n"]),
-                  velocity_limit=np.full(6, gains["velocity_limit_m_s"])) if method != "position-hold" else None
+    bounds = (
+        make(
+            _core.ReferenceBounds,
+            deadband=np.full(6, gains["deadband_n"]),
+            velocity_limit=np.full(6, gains["velocity_limit_m_s"]),
+        )
+        if method != "position-hold"
+        else None
+    )
     params = make(
-        _core.TaskSpacePipelineParams, task_frame=task.frame, sensor_frames=EXO_SENSORS,
-        fusion=make(_core.WrenchFusionParams, force_weights=np.array(gains["force_weights"]),
-                    torque_weights=np.array(gains["torque_weights"]), moment_arm=[True, True, False]),
+        _core.TaskSpacePipelineParams,
+        task_frame=task.frame,
+        sensor_frames=EXO_SENSORS,
+        fusion=make(
+            _core.WrenchFusionParams,
+            force_weights=np.array(gains["force_weights"]),
+            torque_weights=np.array(gains["torque_weights"]),
+            moment_arm=[True, True, False],
+        ),
         reference=REFERENCE_KIND[method],
-        controller=make(_core.TaskSpacePidParams, dt=dt, Kp=np.array(gains["Kp"]), Ki=np.array(gains["Ki"]),
-                        Kd=np.array(gains["Kd"]), torque_limit=robot.torque_limits,
-                        integral_limit=np.full(7, gains["integral_limit"]),
-                        gravity_compensation=gains.get("gravity_compensation", True),
-                        augmentation=make(_core.AugmentedTaskSpaceParams, b=task.b)))
+        controller=make(
+            _core.TaskSpacePidParams,
+            dt=dt,
+            Kp=np.array(gains["Kp"]),
+            Ki=np.array(gains["Ki"]),
+            Kd=np.array(gains["Kd"]),
+            torque_limit=robot.torque_limits,
+            integral_limit=np.full(7, gains["integral_limit"]),
+            gravity_compensation=gains.get("gravity_compensation", True),
+            augmentation=make(_core.AugmentedTaskSpaceParams, b=task.b),
+        ),
+    )
     if method == "pid-admittance":
         params.admittance = make(
-            _core.PidAdmittanceParams, dt=dt, B=np.r_[gains["B_translation"] * tr, gains["B_rotation"] * rot],
+            _core.PidAdmittanceParams,
+            dt=dt,
+            B=np.r_[gains["B_translation"] * tr, gains["B_rotation"] * rot],
             D=np.r_[gains["D_translation"] * tr, gains["D_rotation"] * rot],
             M=np.r_[gains["M_translation"] * tr, gains["M_rotation"] * rot],
-            derivative_cutoff_hz=gains["derivative_cutoff_hz"], bounds=bounds)
+            derivative_cutoff_hz=gains["derivative_cutoff_hz"],
+            bounds=bounds,
+        )
     elif method == "impedance-filter":
         params.impedance_filter = make(
-            _core.ImpedanceFilterParams, dt=dt,
+            _core.ImpedanceFilterParams,
+            dt=dt,
             M=np.r_[gains["impedance_M"] * tr, gains["impedance_M_rotation"] * rot],
             B=np.r_[gains["impedance_B"] * tr, gains["impedance_B_rotation"] * rot],
-            D=np.r_[gains["impedance_D"] * tr, gains["impedance_D_rotation"] * rot], bounds=bounds)
+            D=np.r_[gains["impedance_D"] * tr, gains["impedance_D_rotation"] * rot],
+            bounds=bounds,
+        )
     return params
 
 
 def exo_pipeline(robot, gains, dt, method):
     """The seed-000 pipeline of a scenario: its Params built from the gains, then the controller."""
-    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), exo_pipeline_params(robot, gains, dt, method))
+    pipeline = _core.TaskSpacePipeline(
+        str(robot.mjcf_path), exo_pipeline_params(robot, gains, dt, method)
+    )
     return _core.sim.PipelineController(pipeline)
 
 
@@ -325,8 +481,12 @@ def exo_reach_targets(task: dict, hand, dt: float) -> np.ndarray:
     task.move_time_s to each of task.targets_mm (from the start), each followed by task.hold_s."""
     targets = [hand] + [hand + np.array(p) / 1000.0 for p in task["targets_mm"]]
     segment = int(round((task["move_time_s"] + task["hold_s"]) / dt))
-    return np.vstack([sim.minimum_jerk(a, b, task["move_time_s"], np.arange(segment) * dt)[0]
-                      for a, b in zip(targets[:-1], targets[1:])])
+    return np.vstack(
+        [
+            sim.minimum_jerk(a, b, task["move_time_s"], np.arange(segment) * dt)[0]
+            for a, b in zip(targets[:-1], targets[1:])
+        ]
+    )
 
 
 def run_exoul7_admittance(config: dict, progress, execute=simulate) -> dict | None:
@@ -341,8 +501,14 @@ def run_exoul7_admittance(config: dict, progress, execute=simulate) -> dict | No
         plant.set_human_target(target)
         controller = exo_pipeline(robot, gains, dt, method)
         duration = len(target) * dt
-        log, faults = execute(config, method, plant, controller, duration,
-                              lambda f, i=index: progress((i + f) / len(methods)))
+        log, faults = execute(
+            config,
+            method,
+            plant,
+            controller,
+            duration,
+            lambda f, i=index: progress((i + f) / len(methods)),
+        )
         if log is None:
             continue
         logs[method] = log
@@ -350,19 +516,26 @@ def run_exoul7_admittance(config: dict, progress, execute=simulate) -> dict | No
         rms, peak = {}, {}
         for sensor in EXO_SENSORS:
             # The true interaction force in a simulation; on a device, the measured one.
-            wrench = f"sensors/{sensor}/wrench_true" if f"sensors/{sensor}/wrench_true" in log \
+            wrench = (
+                f"sensors/{sensor}/wrench_true"
+                if f"sensors/{sensor}/wrench_true" in log
                 else f"sensors/{sensor}/wrench_measured"
+            )
             force = np.linalg.norm(log[wrench][:, :3], axis=1)
-            rms[sensor], peak[sensor] = float(np.sqrt(np.mean(force ** 2))), float(force.max())
+            rms[sensor], peak[sensor] = float(np.sqrt(np.mean(force**2))), float(force.max())
         metrics["interaction_force_rms_n"][method] = rms
         metrics["interaction_force_max_n"][method] = peak
         if "human/hand_position" not in log:
             continue  # a device does not know where the human's hand is
-        hand_error = np.linalg.norm(log["human/hand_position"] - target[:len(log.time)], axis=1)
-        metrics.setdefault("hand_tracking_rmse_m", {})[method] = float(np.sqrt(np.mean(hand_error ** 2)))
+        hand_error = np.linalg.norm(log["human/hand_position"] - target[: len(log.time)], axis=1)
+        metrics.setdefault("hand_tracking_rmse_m", {})[method] = float(
+            np.sqrt(np.mean(hand_error**2))
+        )
         ee = log["task/position"]
-        follow = np.linalg.norm(ee - log["human/hand_position"] + (ee[0] - log["human/hand_position"][0]), axis=1)
-        metrics.setdefault("position_rmse_m", {})[method] = float(np.sqrt(np.mean(follow ** 2)))
+        follow = np.linalg.norm(
+            ee - log["human/hand_position"] + (ee[0] - log["human/hand_position"][0]), axis=1
+        )
+        metrics.setdefault("position_rmse_m", {})[method] = float(np.sqrt(np.mean(follow**2)))
         metrics.setdefault("position_max_error_m", {})[method] = float(follow.max())
     if not logs:
         return None
@@ -407,21 +580,35 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
                 logs[variant] = log
             done += 1
             progress(done / total)
-        results[variant] = {"final_error_m": finals, "convergence_time_s": converged_at,
-                            "converged": all(c is not None for c in converged_at)}
+        results[variant] = {
+            "final_error_m": finals,
+            "convergence_time_s": converged_at,
+            "converged": all(c is not None for c in converged_at),
+        }
     metrics = {
         "runs": task["runs"],
         "final_error_max_m": {v: max(r["final_error_m"]) for v, r in results.items()},
-        "convergence_time_max_s": {v: (max(r["convergence_time_s"]) if r["converged"] else None)
-                                   for v, r in results.items()},
+        "convergence_time_max_s": {
+            v: (max(r["convergence_time_s"]) if r["converged"] else None)
+            for v, r in results.items()
+        },
         "all_converged": {v: r["converged"] for v, r in results.items()},
         "per_run": results,
     }
-    metrics["theorem1"] = theorem1_check(robot, gains, np.vstack(visited), q_target, config["scenario"]["seed"])
-    metrics["theorem1"]["lyapunov"] = {variant: theorem1_lyapunov(robot, gains, metrics["theorem1"], log,
-                                                                  variant == "pid-gravity", q_target)
-                                       for variant, log in logs.items()}
-    model_uses = ["gravity compensation g(q), Eq. (25) (variant pid-gravity)"] if "pid-gravity" in variants else []
+    metrics["theorem1"] = theorem1_check(
+        robot, gains, np.vstack(visited), q_target, config["scenario"]["seed"]
+    )
+    metrics["theorem1"]["lyapunov"] = {
+        variant: theorem1_lyapunov(
+            robot, gains, metrics["theorem1"], log, variant == "pid-gravity", q_target
+        )
+        for variant, log in logs.items()
+    }
+    model_uses = (
+        ["gravity compensation g(q), Eq. (25) (variant pid-gravity)"]
+        if "pid-gravity" in variants
+        else []
+    )
     metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
     return {"logs": logs, "metrics": metrics, "recorded_faults": recorded}
 
@@ -448,24 +635,41 @@ def theorem1_check(robot, gains, q_visited, q_target, seed) -> dict:
     conds = theorem1.conditions(constants, gains["Kp"], gains["Ki"], gains["Kd"])
     lower, upper = q.min(axis=0), q.max(axis=0)
     center = np.asarray(q_target)[columns]
-    out = {"gains_file": gains["gains"] or None, "certificate": None,
-           "visited": {"configurations": int(len(q)), "lower": lower.tolist(), "upper": upper.tolist(),
-                       "radius_rad": float(np.max(np.abs(q - center))), **constants},
-           "conditions": conds, "margin": theorem1.margin(conds)}
+    out = {
+        "gains_file": gains["gains"] or None,
+        "certificate": None,
+        "visited": {
+            "configurations": int(len(q)),
+            "lower": lower.tolist(),
+            "upper": upper.tolist(),
+            "radius_rad": float(np.max(np.abs(q - center))),
+            **constants,
+        },
+        "conditions": conds,
+        "margin": theorem1.margin(conds),
+    }
     certified = all(c["holds"] for c in conds)
     certificate = gains_files.load(gains["gains"]).get("certificate") if gains["gains"] else None
     if certificate is not None:
         box_lo, box_hi = np.array(certificate["lower"]), np.array(certificate["upper"])
         inside = bool(np.all(lower >= box_lo) and np.all(upper <= box_hi))
         own = theorem1.conditions(certificate, gains["Kp"], gains["Ki"], gains["Kd"])
-        out["certificate"] = {"visited_inside_region": inside, "conditions": own, "margin": theorem1.margin(own)}
+        out["certificate"] = {
+            "visited_inside_region": inside,
+            "conditions": own,
+            "margin": theorem1.margin(own),
+        }
         out["region"] = {"lower": list(certificate["lower"]), "upper": list(certificate["upper"])}
         certified = certified and inside and all(c["holds"] for c in own)
     else:
         largest = theorem1.largest_region(robot, task, center, gains, radius_max=float(np.pi))
-        out["region"] = {"lower": largest["lower"], "upper": largest["upper"], "radius_rad": largest["radius"],
-                         "reason": largest["reason"],
-                         "note": "largest joint box around q_target where these gains satisfy Eq. (21)"}
+        out["region"] = {
+            "lower": largest["lower"],
+            "upper": largest["upper"],
+            "radius_rad": largest["radius"],
+            "reason": largest["reason"],
+            "note": "largest joint box around q_target where these gains satisfy Eq. (21)",
+        }
     out["certified"] = bool(certified)
     return out
 
@@ -491,15 +695,28 @@ def theorem1_lyapunov(robot, gains, t1, log, gravity_compensated: bool, q_target
     q_final = np.asarray(log["q"][-1])[columns]
     J_final = task.certifier().task_quantities(q_final)[0]
     q_desired = q_final + np.linalg.solve(J_final, np.asarray(log["controller/task_error"][-1]))
-    ball = theorem1.ball(constants, float(min(gains["Kp"])), float(min(gains["Kd"])), constants["k_c"])
-    entry = {"alpha": ball["alpha"], "sigma": ball["sigma"], "sigma_with_Kd": ball["sigma_with_Kd"],
-             "constants": "gains file [certificate]" if certificate is not None else "visited configurations",
-             "gravity_compensated": gravity_compensated, "q_desired": q_desired.tolist(),
-             "q_desired_from_q_target_rad": float(np.max(np.abs(q_desired - np.asarray(q_target)[columns]))),
-             "region": {"lower": t1["region"]["lower"], "upper": t1["region"]["upper"]}}
+    ball = theorem1.ball(
+        constants, float(min(gains["Kp"])), float(min(gains["Kd"])), constants["k_c"]
+    )
+    entry = {
+        "alpha": ball["alpha"],
+        "sigma": ball["sigma"],
+        "sigma_with_Kd": ball["sigma_with_Kd"],
+        "constants": "gains file [certificate]"
+        if certificate is not None
+        else "visited configurations",
+        "gravity_compensated": gravity_compensated,
+        "q_desired": q_desired.tolist(),
+        "q_desired_from_q_target_rad": float(
+            np.max(np.abs(q_desired - np.asarray(q_target)[columns]))
+        ),
+        "region": {"lower": t1["region"]["lower"], "upper": t1["region"]["upper"]},
+    }
     series, inside = lyapunov_series(robot, gains, entry, log)
     entry.update(theorem1.lyapunov_verdict(series["time"], series["V"], inside))
-    entry["saturated_samples_inside_sigma"] = int(np.count_nonzero(inside & (log["controller/saturated"] > 0)))
+    entry["saturated_samples_inside_sigma"] = int(
+        np.count_nonzero(inside & (log["controller/saturated"] > 0))
+    )
     return entry
 
 
@@ -509,21 +726,35 @@ def lyapunov_series(robot, gains, entry, log):
     from exoctl.design import theorem1
 
     task = exo_task(robot, gains)
-    series = theorem1.lyapunov(task, log, gains["Kp"], gains["Ki"], gains["Kd"], entry["alpha"],
-                               entry["q_desired"], entry["gravity_compensated"])
+    series = theorem1.lyapunov(
+        task,
+        log,
+        gains["Kp"],
+        gains["Ki"],
+        gains["Kd"],
+        entry["alpha"],
+        entry["q_desired"],
+        entry["gravity_compensated"],
+    )
     inside = series["task_error_norm"] <= entry["sigma"]
     lower, upper = entry["region"]["lower"], entry["region"]["upper"]
     if lower is None:
         inside[:] = False
     else:
-        inside &= np.all((series["q"] >= np.asarray(lower)) & (series["q"] <= np.asarray(upper)), axis=1)
+        inside &= np.all(
+            (series["q"] >= np.asarray(lower)) & (series["q"] <= np.asarray(upper)), axis=1
+        )
     return series, inside
 
 
 # Issue 14's experiments on seed 000's admittance claims; they build on the runners above.
 from exoctl.scenarios.admittance_experiments import run_matched, run_steady, run_tuning  # noqa: E402
 
-RUNNERS = {"lexos": run_lexos, "exoul7-admittance": run_exoul7_admittance,
-           "exoul7-admittance-steady": run_steady,
-           "exoul7-admittance-tuning": run_tuning, "exoul7-admittance-matched": run_matched,
-           "exoul7-regulation": run_exoul7_regulation}
+RUNNERS = {
+    "lexos": run_lexos,
+    "exoul7-admittance": run_exoul7_admittance,
+    "exoul7-admittance-steady": run_steady,
+    "exoul7-admittance-tuning": run_tuning,
+    "exoul7-admittance-matched": run_matched,
+    "exoul7-regulation": run_exoul7_regulation,
+}

@@ -16,7 +16,11 @@ def _check(key: str, field: Field, value):
         raise ConfigError(f"{key}: expected {expected}, got {value!r}")
 
     if field.kind == "float":
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not math.isfinite(value)
+        ):
             fail("a number")
         value = float(value)
     elif field.kind == "int":
@@ -39,8 +43,10 @@ def _check(key: str, field: Field, value):
             fail("items from " + ", ".join(field.choices))
         return value
     elif field.kind == "floats":
-        if (not isinstance(value, list) or any(isinstance(v, bool) or not isinstance(v, (int, float))
-                                               or not math.isfinite(v) for v in value)):
+        if not isinstance(value, list) or any(
+            isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+            for v in value
+        ):
             fail("a list of numbers")
         if field.length is not None and len(value) != field.length:
             fail(f"a list of {field.length} numbers")
@@ -48,8 +54,11 @@ def _check(key: str, field: Field, value):
             _bounds(key, field, v)
         return [float(v) for v in value]
     elif field.kind == "points":
-        if (not isinstance(value, list) or not value
-                or any(not isinstance(p, list) or len(p) != 3 for p in value)):
+        if (
+            not isinstance(value, list)
+            or not value
+            or any(not isinstance(p, list) or len(p) != 3 for p in value)
+        ):
             fail("a non-empty list of [x, y, z] points")
         return [[float(v) for v in p] for p in value]
     _bounds(key, field, value)
@@ -97,11 +106,15 @@ def _apply_gains_file(config: dict) -> None:
     if pid is None:
         raise ConfigError(f"controller.gains: {path} has no [task_pid] table")
     if table.meta.get("robot", "exo-ul7") != "exo-ul7":
-        raise ConfigError(f"controller.gains: {path} holds gains for '{table.meta['robot']}', not exo-ul7")
+        raise ConfigError(
+            f"controller.gains: {path} holds gains for '{table.meta['robot']}', not exo-ul7"
+        )
     for key, values in pid.items():
         if len(values) != len(controller[key]):
-            raise ConfigError(f"controller.gains: {path}: task_pid.{key} has {len(values)} entries, "
-                              f"controller.{key} takes {len(controller[key])}")
+            raise ConfigError(
+                f"controller.gains: {path}: task_pid.{key} has {len(values)} entries, "
+                f"controller.{key} takes {len(controller[key])}"
+            )
     controller.update({key: list(values) for key, values in pid.items()}, gains=str(path))
 
 
@@ -111,38 +124,54 @@ def check_consistency(config: dict) -> None:
     dt, timestep = plant["control_period_s"], plant["timestep_s"]
     substeps = dt / timestep
     if abs(substeps - round(substeps)) > 1e-9 * substeps or round(substeps) < 1:
-        raise ConfigError(f"plant.control_period_s: must be a whole number of plant.timestep_s "
-                          f"({timestep:g} s), got {dt:g} s ({substeps:.4g} timesteps)")
+        raise ConfigError(
+            f"plant.control_period_s: must be a whole number of plant.timestep_s "
+            f"({timestep:g} s), got {dt:g} s ({substeps:.4g} timesteps)"
+        )
     if kind == "lexos":
         task, controller = config["task"], config["controller"]
         nyquist = 1.0 / (2.0 * math.pi * dt)
         if controller["velocity_observer_hz"] >= nyquist:
-            raise ConfigError(f"controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = "
-                              f"{nyquist:.4g} Hz, got {controller['velocity_observer_hz']:g}")
+            raise ConfigError(
+                f"controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = "
+                f"{nyquist:.4g} Hz, got {controller['velocity_observer_hz']:g}"
+            )
         # A wrong dynamic model only means something where the controller uses one.
-        uses_model = controller["velocity_estimate"] == "model-observer" or controller["engage"] == "model-gravity"
+        uses_model = (
+            controller["velocity_estimate"] == "model-observer"
+            or controller["engage"] == "model-gravity"
+        )
         for key, unchanged in (("model_mass_scale", 1.0), ("model_com_shift_mm", [0.0, 0.0, 0.0])):
             if controller[key] != unchanged and not uses_model:
-                raise ConfigError(f"controller.{key}: the controller uses no dynamic model to make wrong (it needs "
-                                  f"velocity_estimate = \"model-observer\" or engage = \"model-gravity\")")
+                raise ConfigError(
+                    f"controller.{key}: the controller uses no dynamic model to make wrong (it needs "
+                    f'velocity_estimate = "model-observer" or engage = "model-gravity")'
+                )
         if controller["engage"] == "approach" and not task["force_control"]:
-            raise ConfigError("controller.engage: \"approach\" brings the handle onto the surface of force "
-                              "control; without it (task.force_control = false) there is none")
+            raise ConfigError(
+                'controller.engage: "approach" brings the handle onto the surface of force '
+                "control; without it (task.force_control = false) there is none"
+            )
         steps = moves(task) * int(round(task["move_time_s"] / dt))
         steps += int(round(task["hold_s"] / dt)) if task["hold_s"] > 0 else 0
         if task["settle_s"] >= (steps - 1) * dt:
-            raise ConfigError(f"task.settle_s: {task['settle_s']:g} s leaves nothing of the "
-                              f"{(steps - 1) * dt:.3g} s run to measure")
+            raise ConfigError(
+                f"task.settle_s: {task['settle_s']:g} s leaves nothing of the "
+                f"{(steps - 1) * dt:.3g} s run to measure"
+            )
         if task["force_control"]:
             normal = lexos_plane_normal(task["start_mm"], task["end_mm"])
             along = sum(n * o for n, o in zip(normal, task["initial_offset_mm"]))
             if abs(along) > 5e-2:
-                raise ConfigError(f"task.initial_offset_mm: with force control the start must lie on the plane; "
-                                  f"this offset has {along:.3g} mm along its normal")
+                raise ConfigError(
+                    f"task.initial_offset_mm: with force control the start must lie on the plane; "
+                    f"this offset has {along:.3g} mm along its normal"
+                )
     if kind.startswith("exoul7-admittance") and plant["human"]["mode"] != "voluntary":
         # The user drives the motion here; any other human would leave nothing to follow.
-        raise ConfigError(f"plant.human.mode: {kind} needs a voluntary human, got "
-                          f"'{plant['human']['mode']}'")
+        raise ConfigError(
+            f"plant.human.mode: {kind} needs a voluntary human, got '{plant['human']['mode']}'"
+        )
     if kind == "exoul7-admittance-matched" and not config["task"]["gain_scales"]:
         raise ConfigError("task.gain_scales: expected at least one scale")
     if kind == "exoul7-admittance-steady":
@@ -153,10 +182,14 @@ def check_consistency(config: dict) -> None:
         try:
             hold = hold_s(config)
         except ConfigError as e:  # the designed loop has no settling time
-            raise ConfigError(f"controller.B_translation, D_translation, M_translation: {e}") from None
+            raise ConfigError(
+                f"controller.B_translation, D_translation, M_translation: {e}"
+            ) from None
         if config["task"]["window_s"] > hold:
-            raise ConfigError(f"task.window_s: {config['task']['window_s']:g} s is longer than the hold "
-                              f"({hold:.4g} s = task.hold_settling_times x the designed settling time)")
+            raise ConfigError(
+                f"task.window_s: {config['task']['window_s']:g} s is longer than the hold "
+                f"({hold:.4g} s = task.hold_settling_times x the designed settling time)"
+            )
 
 
 def moves(task: dict) -> int:
@@ -203,13 +236,18 @@ def _validate_table(prefix: str, spec: dict, raw: dict) -> dict:
                 raise ConfigError(f"{where}: expected a table")
             out[key] = _validate_table(where + ".", field, value)
         else:
-            out[key] = _check(where, field, raw[key]) if key in raw else copy.deepcopy(field.default)
+            out[key] = (
+                _check(where, field, raw[key]) if key in raw else copy.deepcopy(field.default)
+            )
     return out
 
 
 def shipped_files(data: Path, table: str) -> dict[str, str]:
     """Names and descriptions of the TOML files shipped in `data` (`[table].description`)."""
-    return {p.stem: parse_file(p).get(table, {}).get("description", "") for p in sorted(data.glob("*.toml"))}
+    return {
+        p.stem: parse_file(p).get(table, {}).get("description", "")
+        for p in sorted(data.glob("*.toml"))
+    }
 
 
 def find_file(name_or_path: str, data: Path, table: str) -> Path:
@@ -220,7 +258,9 @@ def find_file(name_or_path: str, data: Path, table: str) -> Path:
     if Path(name_or_path).is_file():
         return Path(name_or_path)
     known = ", ".join(shipped_files(data, table))
-    raise ConfigError(f"unknown {table} '{name_or_path}': not a shipped {table} ({known}) and no such file")
+    raise ConfigError(
+        f"unknown {table} '{name_or_path}': not a shipped {table} ({known}) and no such file"
+    )
 
 
 def parse_file(path: Path) -> dict:
@@ -271,7 +311,11 @@ def to_toml(config: dict) -> str:
         for k, v in tables.items():
             emit(f"{prefix}.{k}" if prefix else k, v)
 
-    arrays = {k: v for k, v in config.items() if isinstance(v, list) and v and all(isinstance(x, dict) for x in v)}
+    arrays = {
+        k: v
+        for k, v in config.items()
+        if isinstance(v, list) and v and all(isinstance(x, dict) for x in v)
+    }
     emit("", {k: v for k, v in config.items() if k not in arrays})
     for key, entries in arrays.items():
         for entry in entries:

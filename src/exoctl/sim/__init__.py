@@ -17,6 +17,16 @@ from exoctl.sim.plant import (
 from exoctl.sim.trajectories import back_and_forth, minimum_jerk, sinusoidal_force
 
 __all__ = [
-    "CouplingConfig", "HumanConfig", "Log", "PlaneConfig", "Plant", "PlantConfig", "SensorConfig",
-    "SimulationDiverged", "TremorConfig", "back_and_forth", "minimum_jerk", "sinusoidal_force",
+    "CouplingConfig",
+    "HumanConfig",
+    "Log",
+    "PlaneConfig",
+    "Plant",
+    "PlantConfig",
+    "SensorConfig",
+    "SimulationDiverged",
+    "TremorConfig",
+    "back_and_forth",
+    "minimum_jerk",
+    "sinusoidal_force",
 ]

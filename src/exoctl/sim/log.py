@@ -28,10 +28,16 @@ class Log:
     def from_simulation(cls, matrix: np.ndarray, layout, result) -> Log:
         channels = {}
         for name, offset, width, unit, frame in layout:
-            block = matrix[:, offset:offset + width]
-            channels[name] = Channel(block[:, 0].copy() if width == 1 else block.copy(), unit, frame)
-        attributes = {"steps": int(result.steps), "final_time_s": float(result.time),
-                      "wall_time_s": float(result.wall_seconds), "diverged": bool(result.diverged)}
+            block = matrix[:, offset : offset + width]
+            channels[name] = Channel(
+                block[:, 0].copy() if width == 1 else block.copy(), unit, frame
+            )
+        attributes = {
+            "steps": int(result.steps),
+            "final_time_s": float(result.time),
+            "wall_time_s": float(result.wall_seconds),
+            "diverged": bool(result.diverged),
+        }
         return cls(channels, attributes)
 
     def __getitem__(self, name: str) -> np.ndarray:
@@ -49,11 +55,17 @@ class Log:
         """The logs `parts` (same channels) one after another, in one copy; the attributes of the
         last, with the steps and wall times summed."""
         first = parts[0]
-        channels = {name: Channel(np.concatenate([part.channels[name].data for part in parts]), ch.unit, ch.frame)
-                    for name, ch in first.channels.items()}
+        channels = {
+            name: Channel(
+                np.concatenate([part.channels[name].data for part in parts]), ch.unit, ch.frame
+            )
+            for name, ch in first.channels.items()
+        }
         attributes = dict(parts[-1].attributes)
         attributes["steps"] = sum(int(part.attributes.get("steps", 0)) for part in parts)
-        attributes["wall_time_s"] = sum(float(part.attributes.get("wall_time_s", 0.0)) for part in parts)
+        attributes["wall_time_s"] = sum(
+            float(part.attributes.get("wall_time_s", 0.0)) for part in parts
+        )
         return cls(channels, attributes)
 
     def save(self, path: str | Path, **attributes) -> Path:
@@ -80,8 +92,9 @@ class Log:
 
             def visit(name, item):
                 if isinstance(item, h5py.Dataset):
-                    channels[name] = Channel(item[()], str(item.attrs.get("unit", "")),
-                                             str(item.attrs.get("frame", "")))
+                    channels[name] = Channel(
+                        item[()], str(item.attrs.get("unit", "")), str(item.attrs.get("frame", ""))
+                    )
 
             f.visititems(visit)
         return cls(channels, attributes)

@@ -50,16 +50,18 @@ class CouplingConfig:
 
     robot_body: str
     human_body: str
-    stiffness: float = PLANT["coupling_stiffness"].default   # N/m   [E] soft-tissue + strap compliance
-    damping: float = PLANT["coupling_damping"].default       # N s/m [E]
-    rotational_stiffness: float = 5.0   # N m/rad        [E]
-    rotational_damping: float = 0.05    # N m s/rad      [E]
+    stiffness: float = PLANT[
+        "coupling_stiffness"
+    ].default  # N/m   [E] soft-tissue + strap compliance
+    damping: float = PLANT["coupling_damping"].default  # N s/m [E]
+    rotational_stiffness: float = 5.0  # N m/rad        [E]
+    rotational_damping: float = 0.05  # N m s/rad      [E]
 
 
 @dataclass(frozen=True)
 class TremorConfig:
-    frequency_hz: float = 6.0       # 4-12 Hz (REFERENCE.md)
-    amplitude_nm: float = 0.3       # [E] 0.1-1 N m
+    frequency_hz: float = 6.0  # 4-12 Hz (REFERENCE.md)
+    amplitude_nm: float = 0.3  # [E] 0.1-1 N m
     wander_hz: float = HUMAN["tremor_wander_hz"].default  # frequency wander (REFERENCE.md)
     joints: tuple[str, ...] = ("wrist_flexion", "forearm_pronation")
 
@@ -123,7 +125,9 @@ class PlantConfig:
     human: HumanConfig | None = field(default_factory=HumanConfig)
     couplings: tuple[CouplingConfig, ...] | None = None  # None: the robot's default cuffs
     sensors: SensorConfig = field(default_factory=SensorConfig)
-    viscous_friction: float | None = None  # N m s/rad, B_0 of seed 003 Eq. 3 (None: the MJCF damping)
+    viscous_friction: float | None = (
+        None  # N m s/rad, B_0 of seed 003 Eq. 3 (None: the MJCF damping)
+    )
     coulomb_friction: float = PLANT["coulomb_friction_nm"].default
     plane: PlaneConfig | None = None
     # The robot posture the human arm is placed and fitted in first (None: q0): its shoulder, the
@@ -138,9 +142,11 @@ class PlantConfig:
 
 #: Cuffs of the shipped robots and the human segment each one holds.
 DEFAULT_COUPLINGS = {
-    "exo-ul7": (CouplingConfig("upper_arm_cuff", "upper_arm"),
-                CouplingConfig("forearm_cuff", "forearm"),
-                CouplingConfig("handle", "hand")),
+    "exo-ul7": (
+        CouplingConfig("upper_arm_cuff", "upper_arm"),
+        CouplingConfig("forearm_cuff", "forearm"),
+        CouplingConfig("handle", "hand"),
+    ),
     "l-exos": (CouplingConfig("handle", "hand"),),
 }
 HUMAN_SITE = {"upper_arm": "upper_arm_cuff", "forearm": "forearm_cuff", "hand": "hand_grip"}
@@ -174,17 +180,32 @@ class Plant:
         prefix = "human_"
         human = self.config.human
         if human is not None:
-            arm = mujoco.MjSpec.from_string(models.human_arm_mjcf(models.HumanArmParams(
-                height_m=human.height_m, mass_kg=human.mass_kg, sex=human.sex,
-                joint_stiffness=human.joint_stiffness, joint_damping=human.joint_damping)))
+            arm = mujoco.MjSpec.from_string(
+                models.human_arm_mjcf(
+                    models.HumanArmParams(
+                        height_m=human.height_m,
+                        mass_kg=human.mass_kg,
+                        sex=human.sex,
+                        joint_stiffness=human.joint_stiffness,
+                        joint_damping=human.joint_damping,
+                    )
+                )
+            )
             arm.option.timestep = self.config.timestep
             shoulder = self._robot_shoulder() + np.asarray(human.shoulder_offset_m, dtype=float)
-            yaw = math.radians(human.yaw_deg if human.yaw_deg is not None
-                               else DEFAULT_HUMAN_YAW_DEG.get(self.config.robot, 0.0))
-            frame = spec.worldbody.add_frame(pos=shoulder, quat=[math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
+            yaw = math.radians(
+                human.yaw_deg
+                if human.yaw_deg is not None
+                else DEFAULT_HUMAN_YAW_DEG.get(self.config.robot, 0.0)
+            )
+            frame = spec.worldbody.add_frame(
+                pos=shoulder, quat=[math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
+            )
             frame.attach_body(arm.body("upper_arm"), prefix, "")
             if human.mode not in ("passive", "compliant", "voluntary"):
-                raise ExoctlError(f"human mode must be passive, compliant or voluntary, got '{human.mode}'")
+                raise ExoctlError(
+                    f"human mode must be passive, compliant or voluntary, got '{human.mode}'"
+                )
             if human.mode in ("compliant", "voluntary"):
                 # The nervous system carries the arm's own weight (MuJoCo gravity compensation).
                 for segment in ("upper_arm", "forearm", "hand"):
@@ -201,8 +222,11 @@ class Plant:
         """The point the human shoulder is placed at: the robot's first joint anchor on its arm."""
         m = self.robot.mj_model
         data = mujoco.MjData(m)
-        data.qpos[:] = self._q0() if self.config.human_fit_q0 is None else self._checked_q(
-            self.config.human_fit_q0, "human_fit_q0")
+        data.qpos[:] = (
+            self._q0()
+            if self.config.human_fit_q0 is None
+            else self._checked_q(self.config.human_fit_q0, "human_fit_q0")
+        )
         mujoco.mj_kinematics(m, data)
         # The shoulder centre is where the first three joint axes meet; for a 3-axis shoulder the
         # anchor of the joint before the upper arm is on all of them.
@@ -220,14 +244,31 @@ class Plant:
         z = np.array([0.0, 0.0, 1.0])
         axis = np.cross(z, normal)
         angle = math.atan2(np.linalg.norm(axis), z @ normal)
-        quat = np.r_[math.cos(angle / 2), (axis / (np.linalg.norm(axis) or 1.0)) * math.sin(angle / 2)]
-        spec.worldbody.add_geom(name="constraint_surface", type=mujoco.mjtGeom.mjGEOM_PLANE,
-                                size=[0.5, 0.5, 0.01], pos=centre, quat=quat,
-                                condim=1, contype=2, conaffinity=2, rgba=[0.4, 0.6, 0.9, 0.4])
+        quat = np.r_[
+            math.cos(angle / 2), (axis / (np.linalg.norm(axis) or 1.0)) * math.sin(angle / 2)
+        ]
+        spec.worldbody.add_geom(
+            name="constraint_surface",
+            type=mujoco.mjtGeom.mjGEOM_PLANE,
+            size=[0.5, 0.5, 0.01],
+            pos=centre,
+            quat=quat,
+            condim=1,
+            contype=2,
+            conaffinity=2,
+            rgba=[0.4, 0.6, 0.9, 0.4],
+        )
         handle = spec.body("handle")
-        handle.add_geom(name="handle_contact", type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                        size=[plane.handle_radius, 0, 0], condim=1, contype=2, conaffinity=2,
-                        mass=0.0, rgba=[0.9, 0.2, 0.2, 1])
+        handle.add_geom(
+            name="handle_contact",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[plane.handle_radius, 0, 0],
+            condim=1,
+            contype=2,
+            conaffinity=2,
+            mass=0.0,
+            rgba=[0.9, 0.2, 0.2, 1],
+        )
 
     # --- initial state -----------------------------------------------------------------
     def _checked_q(self, q, name: str) -> np.ndarray:
@@ -248,8 +289,11 @@ class Plant:
         d.qpos[self.robot_qpos] = self._q0()
         self.human_joints, rest = [], None
         if self.config.human is not None:
-            self.human_joints = [j for j in range(m.njnt)
-                                 if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j).startswith(self._human_prefix)]
+            self.human_joints = [
+                j
+                for j in range(m.njnt)
+                if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j).startswith(self._human_prefix)
+            ]
             rest = self._fit_human()
         mujoco.mj_forward(m, d)
         self.human_rest = d.qpos[[m.jnt_qposadr[j] for j in self.human_joints]].copy()
@@ -258,8 +302,9 @@ class Plant:
         # The relaxed arm's joint springs pull toward the posture it starts in (or is fitted in first).
         m.qpos_spring[[m.jnt_qposadr[j] for j in self.human_joints]] = self.human_rest
         if self.config.viscous_friction is not None:
-            m.dof_damping[[m.jnt_dofadr[self._joint(j.name)] for j in self.robot.joints]] = \
+            m.dof_damping[[m.jnt_dofadr[self._joint(j.name)] for j in self.robot.joints]] = (
                 self.config.viscous_friction
+            )
 
     def _fit_human(self) -> np.ndarray | None:
         """Initial human joint angles that fit the arm into the robot.
@@ -273,8 +318,10 @@ class Plant:
         addresses = np.array([m.jnt_qposadr[j] for j in self.human_joints])
         lower, upper = m.jnt_range[self.human_joints, 0], m.jnt_range[self.human_joints, 1]
         robot_angles = dict(zip([j.name for j in self.robot.joints], self._q0()))
-        names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j).removeprefix(self._human_prefix)
-                 for j in self.human_joints]
+        names = [
+            mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j).removeprefix(self._human_prefix)
+            for j in self.human_joints
+        ]
         if set(names) <= set(robot_angles):
             d.qpos[addresses] = np.clip([robot_angles[n] for n in names], lower, upper)
             return None
@@ -302,11 +349,14 @@ class Plant:
                     position = residual(q)  # also places the arm
                     turn = Rotation.from_matrix(rotation.T @ relative_rotation()).as_rotvec()
                     return np.r_[position, 0.1 * turn, 1e-2 * (q - start)]
+
                 start = least_squares(held, start, bounds=(lower, upper)).x
             result = least_squares(residual, start, bounds=(lower, upper))
             if np.linalg.norm(result.fun) > 1e-4:
-                raise ExoctlError(f"the human arm cannot reach the robot's handle "
-                                  f"({np.linalg.norm(result.fun) * 1000:.1f} mm short); check the body size")
+                raise ExoctlError(
+                    f"the human arm cannot reach the robot's handle "
+                    f"({np.linalg.norm(result.fun) * 1000:.1f} mm short); check the body size"
+                )
             return result.x
 
         # From a slightly bent arm: the straight arm is singular and sits on the elbow's bound.
@@ -336,14 +386,20 @@ class Plant:
         couplings = []
         for c in self.couplings:
             k = _core.sim.Coupling()
-            k.robot_body, k.human_body = self._body(c.robot_body), self._body(self._human_prefix + c.human_body)
+            k.robot_body, k.human_body = (
+                self._body(c.robot_body),
+                self._body(self._human_prefix + c.human_body),
+            )
             # The cuff holds the arm where it sits at the start: the attachment point on the arm is
             # the cuff's position expressed in the arm segment's frame.
             R_h = self.data.xmat[k.human_body].reshape(3, 3)
             k.robot_point = np.zeros(3)
             k.human_point = R_h.T @ (self.data.xpos[k.robot_body] - self.data.xpos[k.human_body])
             k.stiffness, k.damping = c.stiffness, c.damping
-            k.rotational_stiffness, k.rotational_damping = c.rotational_stiffness, c.rotational_damping
+            k.rotational_stiffness, k.rotational_damping = (
+                c.rotational_stiffness,
+                c.rotational_damping,
+            )
             couplings.append(k)
         p.couplings = couplings
         p.coupling_names = [c.robot_body for c in self.couplings]
@@ -393,22 +449,28 @@ class Plant:
         if self._human_target is not None:
             h.target = self._human_target
         if human.tremor is not None:
-            names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j).removeprefix(self._human_prefix)
-                     for j in self.human_joints]
+            names = [
+                mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j).removeprefix(self._human_prefix)
+                for j in self.human_joints
+            ]
             unknown = set(human.tremor.joints) - set(names)
             if unknown:
                 raise ExoctlError(f"tremor joints {sorted(unknown)} are not human joints ({names})")
             h.tremor_hz = human.tremor.frequency_hz
             h.tremor_amplitude = human.tremor.amplitude_nm
             h.tremor_wander_hz = human.tremor.wander_hz
-            h.tremor_gain = np.array([1.0 if name in human.tremor.joints else 0.0 for name in names])
+            h.tremor_gain = np.array(
+                [1.0 if name in human.tremor.joints else 0.0 for name in names]
+            )
         return h
 
     # --- lookups -----------------------------------------------------------------------
     def _id(self, kind, name):
         index = mujoco.mj_name2id(self.model, kind, name)
         if index < 0:
-            raise ExoctlError(f"the scene has no {kind.name.removeprefix('mjOBJ_').lower()} '{name}'")
+            raise ExoctlError(
+                f"the scene has no {kind.name.removeprefix('mjOBJ_').lower()} '{name}'"
+            )
         return index
 
     def _body(self, name):
@@ -439,12 +501,12 @@ class Plant:
         s = self.robot.sensor(sensor)
         index = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, sensor + "_force")
         adr = int(self.model.sensor_adr[index])
-        force = -self.data.sensordata[adr:adr + 3]
+        force = -self.data.sensordata[adr : adr + 3]
         torque = np.zeros(3)
         if s.torque_address is not None:
             t_index = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, sensor + "_torque")
             t_adr = int(self.model.sensor_adr[t_index])
-            torque = -self.data.sensordata[t_adr:t_adr + 3]
+            torque = -self.data.sensordata[t_adr : t_adr + 3]
         return np.r_[force, torque]
 
     # --- running -----------------------------------------------------------------------
@@ -459,17 +521,22 @@ class Plant:
         global _run_wall_s
         started = time.perf_counter()
         result = self._simulation.run(controller, steps)
-        log = Log.from_simulation(self._simulation.log(), self._simulation.channels(controller), result)
+        log = Log.from_simulation(
+            self._simulation.log(), self._simulation.channels(controller), result
+        )
         _run_wall_s += time.perf_counter() - started
         # Names of the columns of the joint channels (q: every joint; tau_*: the actuated ones).
         log.attributes["joint_names"] = [j.name for j in self.robot.joints]
         log.attributes["actuated_joint_names"] = self._actuated_joint_names
         # What a replay needs (exoctl.video): the scene as compiled, and the columns of human/q.
         log.attributes["scene_mjcf"] = self.scene_mjcf
-        log.attributes["human_joint_names"] = [mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, j)
-                                               for j in self.human_joints]
+        log.attributes["human_joint_names"] = [
+            mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in self.human_joints
+        ]
         if result.diverged:
-            raise SimulationDiverged(f"simulation diverged at t = {result.time:.4f} s ({result.reason})")
+            raise SimulationDiverged(
+                f"simulation diverged at t = {result.time:.4f} s ({result.reason})"
+            )
         return log
 
     def set_human_target(self, positions) -> None:
@@ -492,14 +559,24 @@ class Plant:
         """
         params = self._params()
         if safety is not None:
-            supervisor = _core.SafetySupervisor(safety.params(
-                self.robot, self.config.control_period, params.actuated, self.config.sensors.full_scale))
+            supervisor = _core.SafetySupervisor(
+                safety.params(
+                    self.robot,
+                    self.config.control_period,
+                    params.actuated,
+                    self.config.sensors.full_scale,
+                )
+            )
             try:
                 self._simulation.set_supervisor(supervisor, str(self.robot.mjcf_path))
             except ValueError as e:
                 raise ExoctlError(f"safety: {e}") from None
-        names = [mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, j).removeprefix(self._human_prefix)
-                 for j in self.human_joints]
+        names = [
+            mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, j).removeprefix(
+                self._human_prefix
+            )
+            for j in self.human_joints
+        ]
         injections = []
         for f in faults:
             index = None

@@ -17,8 +17,9 @@ def minimum_jerk(start, end, duration: float, t: np.ndarray) -> tuple[np.ndarray
     return start + (end - start) * shape, (end - start) * rate
 
 
-def back_and_forth(start, end, duration: float, repetitions: int, dt: float,
-                   hold: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def back_and_forth(
+    start, end, duration: float, repetitions: int, dt: float, hold: float = 0.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """`repetitions` minimum-jerk moves start -> end -> start ..., each lasting `duration` s.
 
     The seed 003 reaching task uses T = 5 s and m = 10. `hold` s of rest come first.

@@ -25,8 +25,13 @@ from exoctl.studies.execute import LocalPool, RayPool, WorkerLost, execute, prog
 __all__ = ["Case", "Study", "expand", "list_studies", "load", "run", "WorkerLost"]
 
 
-def run(study: Study, out: Path, workers: int | None = None, ray: str | None = None,
-        progress: bool = True) -> dict:
+def run(
+    study: Study,
+    out: Path,
+    workers: int | None = None,
+    ray: str | None = None,
+    progress: bool = True,
+) -> dict:
     """Run every case of `study` not yet in `out`; write the table and the report.
 
     Returns {"cases", "ran", "skipped", "counts", "parquet", "report"}. Raises WorkerLost (after
@@ -45,7 +50,9 @@ def run(study: Study, out: Path, workers: int | None = None, ray: str | None = N
     lost = None
     started = time.perf_counter()
     if todo:
-        show = progress_bar(len(cases), len(cases) - len(todo)) if progress else (lambda counts: None)
+        show = (
+            progress_bar(len(cases), len(cases) - len(todo)) if progress else (lambda counts: None)
+        )
         pool = RayPool(ray, workers) if ray else LocalPool(workers or os.cpu_count() or 1)
         try:
             counts = execute(study.scenario, [_job(c) for c in todo], out / "cases", pool, show)
@@ -61,10 +68,17 @@ def run(study: Study, out: Path, workers: int | None = None, ray: str | None = N
         raise lost
     ran = [results[c.key] for c in todo if c.key in results]
     wall = sum(r["wall_time_s"] for r in ran)
-    return {"cases": len(cases), "ran": len(todo), "skipped": len(cases) - len(todo), "counts": counts,
-            "elapsed_s": elapsed, "case_wall_s": wall,
-            "overhead_fraction": 1.0 - sum(r["sim_wall_s"] for r in ran) / wall if wall > 0 else None,
-            "parquet": out / "cases.parquet", "report": path}
+    return {
+        "cases": len(cases),
+        "ran": len(todo),
+        "skipped": len(cases) - len(todo),
+        "counts": counts,
+        "elapsed_s": elapsed,
+        "case_wall_s": wall,
+        "overhead_fraction": 1.0 - sum(r["sim_wall_s"] for r in ran) / wall if wall > 0 else None,
+        "parquet": out / "cases.parquet",
+        "report": path,
+    }
 
 
 def _job(case: Case) -> dict:
@@ -82,7 +96,9 @@ def _prepare(out: Path, study: Study) -> None:
     marker = out / "study.json"
     if out.is_dir() and any(out.iterdir()):
         if not marker.is_file() or marker.read_text() != identity:
-            raise ConfigError(f"--out {out}: holds another study or other files; choose an empty or new folder")
+            raise ConfigError(
+                f"--out {out}: holds another study or other files; choose an empty or new folder"
+            )
     try:
         (out / "cases").mkdir(parents=True, exist_ok=True)
         for stale in (out / "cases").glob(f".*{TEMPORARY_SUFFIX}"):  # a case killed while written
@@ -92,4 +108,3 @@ def _prepare(out: Path, study: Study) -> None:
                 tmp.write_text(identity)
     except OSError as e:
         raise ConfigError(f"--out {out}: {e.strerror}") from None
-

@@ -38,8 +38,10 @@ DATA = Path(__file__).parent / "data"
 # [E] REFERENCE.md "Populations": adult stature roughly normal, men 1.75 m (SD 0.07 m), women
 # 1.62 m (SD 0.07 m); body mass men 80 kg (SD 14 kg), women 67 kg (SD 15 kg). A percentile p maps
 # to mean + SD * Phi^-1(p / 100).
-POPULATION = {"male": {"height_m": (1.75, 0.07), "mass_kg": (80.0, 14.0)},
-              "female": {"height_m": (1.62, 0.07), "mass_kg": (67.0, 15.0)}}
+POPULATION = {
+    "male": {"height_m": (1.75, 0.07), "mass_kg": (80.0, 14.0)},
+    "female": {"height_m": (1.62, 0.07), "mass_kg": (67.0, 15.0)},
+}
 # [E] REFERENCE.md "Human arm impedance": endpoint stiffness 100-1000 N/m and damping 5-50 N s/m,
 # correlated through co-contraction: c in [0, 1] gives K = 100 * 10^c N/m and B = 5 * 10^c N s/m
 # together (c = 0.13 is the measured trial, K = 135 N/m, B = 6.7 N s/m); the effective mass is
@@ -57,8 +59,11 @@ DERIVED = {
     "fault.param": "its parameter (the kind's default if absent)",
 }
 
-STUDY_KEYS = {"study": {"description", "scenario", "set", "faults"},
-              "design": {"sampling", "cases", "seed"}, "report": {"group_by", "metrics"}}
+STUDY_KEYS = {
+    "study": {"description", "scenario", "set", "faults"},
+    "design": {"sampling", "cases", "seed"},
+    "report": {"group_by", "metrics"},
+}
 FACTOR_KEYS = {"name", "key", "values", "uniform", "log_uniform", "scale", "note"}
 SAMPLINGS = ("lhs", "sobol")
 
@@ -67,7 +72,7 @@ SAMPLINGS = ("lhs", "sobol")
 class Factor:
     name: str
     key: str
-    values: tuple | None = None           # a list factor
+    values: tuple | None = None  # a list factor
     uniform: tuple[float, float] | None = None
     log_uniform: tuple[float, float] | None = None
     scale: bool = False
@@ -92,8 +97,8 @@ class Study:
     cases: int
     seed: int
     factors: tuple[Factor, ...]
-    group_by: str | None = None           # the report's distributions are per value of this factor
-    metrics: tuple[str, ...] = ()          # the report's key metrics
+    group_by: str | None = None  # the report's distributions are per value of this factor
+    metrics: tuple[str, ...] = ()  # the report's key metrics
 
     def metric_column(self, metric: str, factors: dict) -> str:
         """The metrics column of a key metric for a case with these factor values."""
@@ -113,9 +118,14 @@ class Study:
 
     def identity(self) -> dict:
         """What makes two runs the same study (everything but the number of cases)."""
-        return {"scenario": self.scenario, "set": list(self.base_set), "faults": list(self.base_faults),
-                "sampling": self.sampling, "seed": self.seed,
-                "factors": [{k: v for k, v in f.__dict__.items()} for f in self.factors]}
+        return {
+            "scenario": self.scenario,
+            "set": list(self.base_set),
+            "faults": list(self.base_faults),
+            "sampling": self.sampling,
+            "seed": self.seed,
+            "factors": [{k: v for k, v in f.__dict__.items()} for f in self.factors],
+        }
 
 
 @dataclass(frozen=True)
@@ -123,9 +133,9 @@ class Case:
     index: int
     sample: int
     seed: int
-    factors: dict            # factor name -> value
-    overrides: tuple[str, ...]   # --set KEY=VALUE, base ones first
-    faults: tuple[str, ...]      # --fault KIND@TIME[:PARAM]
+    factors: dict  # factor name -> value
+    overrides: tuple[str, ...]  # --set KEY=VALUE, base ones first
+    faults: tuple[str, ...]  # --fault KIND@TIME[:PARAM]
 
     @property
     def key(self) -> str:
@@ -189,10 +199,20 @@ def _validate(name: str, raw: dict, path: Path) -> Study:
         fail(f"design.sampling: expected one of {', '.join(SAMPLINGS)}, got {sampling!r}")
     cases, seed = design.get("cases"), design.get("seed", 0)
     for key, value in (("cases", cases), ("seed", seed)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < (1 if key == "cases" else 0):
-            fail(f"design.{key}: expected an integer >= {1 if key == 'cases' else 0}, got {value!r}")
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int)
+            or value < (1 if key == "cases" else 0)
+        ):
+            fail(
+                f"design.{key}: expected an integer >= {1 if key == 'cases' else 0}, got {value!r}"
+            )
     factors = raw.get("factors", [])
-    if not isinstance(factors, list) or not factors or not all(isinstance(f, dict) for f in factors):
+    if (
+        not isinstance(factors, list)
+        or not factors
+        or not all(isinstance(f, dict) for f in factors)
+    ):
         fail("factors: expected at least one [[factors]] table")
     parsed = tuple(_factor(i, f, fail) for i, f in enumerate(factors))
     names = [f.name for f in parsed]
@@ -201,15 +221,28 @@ def _validate(name: str, raw: dict, path: Path) -> Study:
     keys = [f.key for f in parsed]
     if len(set(keys)) != len(keys):
         fail(f"factors: each key may be varied by one factor only, got {keys}")
-    if any(k.startswith("fault.") for k in keys) and not {"fault.kind", "fault.time_s"} <= set(keys):
+    if any(k.startswith("fault.") for k in keys) and not {"fault.kind", "fault.time_s"} <= set(
+        keys
+    ):
         fail("factors: a varied fault needs both a fault.kind and a fault.time_s factor")
     group_by, metrics = raw["report"].get("group_by"), raw["report"].get("metrics", [])
     if group_by is not None and group_by not in names:
         fail(f"report.group_by: expected a factor name ({', '.join(names)}), got {group_by!r}")
     if not isinstance(metrics, list) or not all(isinstance(m, str) for m in metrics):
         fail("report.metrics: expected a list of metric names")
-    result = Study(name, study.get("description", ""), scenario, tuple(base_set), tuple(base_faults),
-                   sampling, cases, seed, parsed, group_by, tuple(metrics))
+    result = Study(
+        name,
+        study.get("description", ""),
+        scenario,
+        tuple(base_set),
+        tuple(base_faults),
+        sampling,
+        cases,
+        seed,
+        parsed,
+        group_by,
+        tuple(metrics),
+    )
     _check_base(result, fail)
     return result
 
@@ -238,15 +271,23 @@ def _factor(i: int, raw: dict, fail) -> Factor:
             fail(f"{where}.values: expected a non-empty list")
         return Factor(name, key, values=tuple(values), scale=scale)
     bounds = raw[given[0]]
-    if (not isinstance(bounds, list) or len(bounds) != 2
-            or any(isinstance(b, bool) or not isinstance(b, (int, float)) or not math.isfinite(b) for b in bounds)
-            or not bounds[0] < bounds[1]):
+    if (
+        not isinstance(bounds, list)
+        or len(bounds) != 2
+        or any(
+            isinstance(b, bool) or not isinstance(b, (int, float)) or not math.isfinite(b)
+            for b in bounds
+        )
+        or not bounds[0] < bounds[1]
+    ):
         fail(f"{where}.{given[0]}: expected [low, high] with low < high, got {bounds!r}")
     if given[0] == "log_uniform" and bounds[0] <= 0:
         fail(f"{where}.log_uniform: bounds must be positive, got {bounds!r}")
     if key in ("human.sex", "fault.kind"):
         fail(f"{where}: {key} takes a list of values, not a distribution")
-    if key in ("human.height_percentile", "human.mass_percentile") and not (0 < bounds[0] and bounds[1] < 100):
+    if key in ("human.height_percentile", "human.mass_percentile") and not (
+        0 < bounds[0] and bounds[1] < 100
+    ):
         fail(f"{where}.{given[0]}: percentiles lie strictly between 0 and 100, got {bounds!r}")
     if key == "human.co_contraction" and not (0 <= bounds[0] and bounds[1] <= 1):
         fail(f"{where}.{given[0]}: co-contraction lies in [0, 1], got {bounds!r}")
@@ -263,7 +304,9 @@ def _check_base(study: Study, fail):
         base = scenarios.load(study.scenario, list(study.base_set), list(study.base_faults))
     except ConfigError as e:
         fail(f"study: the base scenario: {e}")
-    typical = {f.name: f.values[0] if f.values is not None else f.from_unit(0.5) for f in study.factors}
+    typical = {
+        f.name: f.values[0] if f.values is not None else f.from_unit(0.5) for f in study.factors
+    }
     for factor in study.factors:
         if factor.values is not None:
             probes = factor.values
@@ -271,7 +314,9 @@ def _check_base(study: Study, fail):
             probes = (factor.from_unit(0.0), factor.from_unit(1.0))
         for value in probes:
             try:
-                overrides, faults = _settings(study, base, {**typical, factor.name: value}, seed=None)
+                overrides, faults = _settings(
+                    study, base, {**typical, factor.name: value}, seed=None
+                )
                 scenarios.load(study.scenario, overrides, faults)
             except ConfigError as e:
                 fail(f"factor {factor.name} = {value!r}: {e}")
@@ -280,12 +325,16 @@ def _check_base(study: Study, fail):
 def _check_cases(study: Study, where: str):
     combos = math.prod(len(f.values) for f in study.lists)
     if study.cases % combos:
-        raise ConfigError(f"{where}: {study.cases} cases is not a multiple of the {combos} combinations of "
-                          "the list factors")
+        raise ConfigError(
+            f"{where}: {study.cases} cases is not a multiple of the {combos} combinations of "
+            "the list factors"
+        )
     samples = study.cases // combos
     if study.sampling == "sobol" and study.distributions and samples & (samples - 1):
-        raise ConfigError(f"{where}: Sobol sampling needs a power of 2 of samples per list combination, "
-                          f"got {samples} ({study.cases} cases / {combos} combinations)")
+        raise ConfigError(
+            f"{where}: Sobol sampling needs a power of 2 of samples per list combination, "
+            f"got {samples} ({study.cases} cases / {combos} combinations)"
+        )
 
 
 def unit_samples(study: Study) -> np.ndarray:
@@ -310,7 +359,9 @@ def expand(study: Study) -> list[Case]:
     combos = list(itertools.product(*(f.values for f in study.lists)))
     cases = []
     for sample, u in enumerate(units):
-        seed = int(np.random.SeedSequence([study.seed, sample]).generate_state(1, np.uint64)[0] >> 1)
+        seed = int(
+            np.random.SeedSequence([study.seed, sample]).generate_state(1, np.uint64)[0] >> 1
+        )
         drawn = {f.name: _plain(f.from_unit(float(x))) for f, x in zip(study.distributions, u)}
         for combo in combos:
             values = {**{f.name: v for f, v in zip(study.lists, combo)}, **drawn}
@@ -325,7 +376,9 @@ def _plain(x: float) -> float:
     return float(f"{x:.12g}")
 
 
-def _settings(study: Study, base: dict, values: dict, seed: int | None) -> tuple[list[str], list[str]]:
+def _settings(
+    study: Study, base: dict, values: dict, seed: int | None
+) -> tuple[list[str], list[str]]:
     """(--set assignments, --fault specs) of one case: the base ones, then the factors'."""
     by_key = {f.key: (f, values[f.name]) for f in study.factors if f.name in values}
     assignments: dict[str, object] = {}
@@ -343,7 +396,7 @@ def _settings(study: Study, base: dict, values: dict, seed: int | None) -> tuple
             if not isinstance(current, list) or index >= len(current):
                 raise ConfigError(f"factor {factor.name}: {path} has no element {index}")
             element = current[index] * value if factor.scale else value
-            current = [*current[:index], _plain(element), *current[index + 1:]]
+            current = [*current[:index], _plain(element), *current[index + 1 :]]
         elif factor.scale:
             if isinstance(current, list):
                 current = [_plain(v * value) for v in current]
@@ -356,22 +409,37 @@ def _settings(study: Study, base: dict, values: dict, seed: int | None) -> tuple
     sex = by_key.get("human.sex", (None, human["sex"]))[1]
     if "human.sex" in by_key:
         if sex not in POPULATION:
-            raise ConfigError(f"factor {by_key['human.sex'][0].name}: sex must be male or female, got {sex!r}")
+            raise ConfigError(
+                f"factor {by_key['human.sex'][0].name}: sex must be male or female, got {sex!r}"
+            )
         assignments["plant.human.sex"] = sex
     from scipy.stats import norm
 
-    for derived, target in (("human.height_percentile", "height_m"), ("human.mass_percentile", "mass_kg")):
+    for derived, target in (
+        ("human.height_percentile", "height_m"),
+        ("human.mass_percentile", "mass_kg"),
+    ):
         if derived in by_key:
             mean, sd = POPULATION[sex][target]
-            assignments[f"plant.human.{target}"] = _plain(mean + sd * norm.ppf(by_key[derived][1] / 100.0))
+            assignments[f"plant.human.{target}"] = _plain(
+                mean + sd * norm.ppf(by_key[derived][1] / 100.0)
+            )
     if "human.co_contraction" in by_key:
         c = by_key["human.co_contraction"][1]
-        (k0, k1), (b0, b1), m = (CO_CONTRACTION["stiffness_n_m"], CO_CONTRACTION["damping_n_s_m"],
-                                 CO_CONTRACTION["mass_kg"])
+        (k0, k1), (b0, b1), m = (
+            CO_CONTRACTION["stiffness_n_m"],
+            CO_CONTRACTION["damping_n_s_m"],
+            CO_CONTRACTION["mass_kg"],
+        )
         k, b = k0 * (k1 / k0) ** c, b0 * (b1 / b0) ** c
-        assignments.update({"plant.human.K_m": _plain(k), "plant.human.T_m": _plain(math.sqrt(m / k)),
-                            "plant.human.xi_m": _plain(b / (2.0 * math.sqrt(k * m))),
-                            "plant.human.endpoint_damping": _plain(b)})
+        assignments.update(
+            {
+                "plant.human.K_m": _plain(k),
+                "plant.human.T_m": _plain(math.sqrt(m / k)),
+                "plant.human.xi_m": _plain(b / (2.0 * math.sqrt(k * m))),
+                "plant.human.endpoint_damping": _plain(b),
+            }
+        )
     if seed is not None:
         assignments["scenario.seed"] = seed
     overrides = list(study.base_set) + [f"{k}={_toml(v)}" for k, v in assignments.items()]

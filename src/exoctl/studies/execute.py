@@ -52,9 +52,14 @@ def run_case(scenario: str, case: dict) -> dict:
         status, error = "failed", f"{type(e).__name__}: {e}"
     from exoctl.scenarios import _json_ready
 
-    return {"key": case["key"], "status": status, "error": error,
-            "wall_time_s": time.perf_counter() - started, "sim_wall_s": run_wall_s() - simulated,
-            "metrics": _json_ready({k: v for k, v in metrics.items() if k not in MACHINE_METRICS})}
+    return {
+        "key": case["key"],
+        "status": status,
+        "error": error,
+        "wall_time_s": time.perf_counter() - started,
+        "sim_wall_s": run_wall_s() - simulated,
+        "metrics": _json_ready({k: v for k, v in metrics.items() if k not in MACHINE_METRICS}),
+    }
 
 
 def run_batch(scenario: str, cases: list[dict]) -> list[dict]:
@@ -87,8 +92,11 @@ class LocalPool:
         # the cores. Children take the environment when they are spawned.
         for name in THREAD_VARIABLES:
             os.environ.setdefault(name, "1")
-        self._executor = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                                             initializer=_leave_ctrl_c_to_the_parent)
+        self._executor = ProcessPoolExecutor(
+            workers,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=_leave_ctrl_c_to_the_parent,
+        )
 
     def submit(self, scenario, cases):
         return self._executor.submit(run_batch, scenario, cases)
@@ -126,14 +134,22 @@ class RayPool:
                     # work: here they are the study, and any other work on the machine would take
                     # their share (measured: each case twice as long beside a nice-19 build).
                     os.environ.setdefault("RAY_worker_niceness", "0")
-                    ray.init(address="local", num_cpus=workers or os.cpu_count(), include_dashboard=False,
-                             _node_ip_address="127.0.0.1", log_to_driver=False, logging_level="ERROR")
+                    ray.init(
+                        address="local",
+                        num_cpus=workers or os.cpu_count(),
+                        include_dashboard=False,
+                        _node_ip_address="127.0.0.1",
+                        log_to_driver=False,
+                        logging_level="ERROR",
+                    )
                 else:
                     ray.init(address=address, log_to_driver=False, logging_level="ERROR")
             except Exception as e:  # Ray raises ConnectionError, ValueError, RuntimeError, ...
                 ray.shutdown()
-                raise ExoctlError(f"--ray {address}: cannot start or reach the cluster: "
-                                  f"{(str(e).strip().splitlines() or [type(e).__name__])[0]}") from None
+                raise ExoctlError(
+                    f"--ray {address}: cannot start or reach the cluster: "
+                    f"{(str(e).strip().splitlines() or [type(e).__name__])[0]}"
+                ) from None
         self.workers = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
         # A lost actor (a killed worker, a lost node) is restarted and its batch retried by Ray.
         actor = ray.remote(num_cpus=1, max_restarts=2, max_task_retries=2)(CaseRunner)
@@ -186,7 +202,9 @@ def execute(scenario: str, cases: list[dict], cases_dir: Path, pool, progress) -
             progress(counts)
         if queue:
             mean = sum(means) / len(means)
-            size = max(1, min(math.ceil(BATCH_S / max(mean, 1e-6)), math.ceil(len(queue) / pool.workers)))
+            size = max(
+                1, min(math.ceil(BATCH_S / max(mean, 1e-6)), math.ceil(len(queue) / pool.workers))
+            )
             batch, queue = queue[:size], queue[size:]
             pending[pool.submit(scenario, batch)] = batch
     return counts
@@ -218,8 +236,10 @@ def progress_bar(total: int, already: int, stream=sys.stderr):
         filled = int(width * (already + done) / total) if total else width
         bad = counts.get("failed", 0) + counts.get("diverged", 0)
         eta = "--" if math.isnan(left) else f"{left:.0f} s"
-        stream.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {already + done}/{total} done, "
-                     f"{bad} failed, {elapsed:.0f} s, ETA {eta}   ")
+        stream.write(
+            f"\r[{'#' * filled}{'.' * (width - filled)}] {already + done}/{total} done, "
+            f"{bad} failed, {elapsed:.0f} s, ETA {eta}   "
+        )
         stream.flush()
         if already + done >= total:
             stream.write("\n")

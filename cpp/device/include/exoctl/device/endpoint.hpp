@@ -21,7 +21,6 @@
 // compute() is noexcept and allocation-free; accept() may allocate and throw.
 
 #include <Eigen/Core>
-
 #include <atomic>
 #include <cmath>
 #include <cstdint>
@@ -37,30 +36,31 @@ namespace exoctl::device {
 
 struct LinkFaults {
   double loss = 0, duplicate = 0, reorder = 0, corrupt = 0;  ///< probability per state packet
-  double delay = 0;                 ///< s before each state is sent, < command_window x period
-  double drop_at = -1;              ///< device time of a silence, s; < 0: none
-  double drop_duration = 0;         ///< s
+  double delay = 0;          ///< s before each state is sent, < command_window x period
+  double drop_at = -1;       ///< device time of a silence, s; < 0: none
+  double drop_duration = 0;  ///< s
   std::uint64_t seed = 0;
 };
 
 struct EndpointParams {
-  Description description;          ///< the device's robot, shape and period
-  std::vector<int> actuated;        ///< the joint of each actuator (measurement order)
-  double watchdog = 0.02;           ///< s without a valid command before the damped hold, > 0
-  Eigen::VectorXd hold_damping;     ///< per actuator, N m s/rad, >= 0
-  double command_window = 0.5;      ///< fraction of the period the device waits for the command, (0, 1)
+  Description description;       ///< the device's robot, shape and period
+  std::vector<int> actuated;     ///< the joint of each actuator (measurement order)
+  double watchdog = 0.02;        ///< s without a valid command before the damped hold, > 0
+  Eigen::VectorXd hold_damping;  ///< per actuator, N m s/rad, >= 0
+  double command_window = 0.5;  ///< fraction of the period the device waits for the command, (0, 1)
   LinkFaults link;
 };
 
 /// What the device saw over a session.
 struct EndpointCounters {
   std::uint64_t states_sent = 0;  ///< datagrams, duplicates included
-  std::uint64_t states_dropped = 0, states_duplicated = 0, states_held_back = 0, states_corrupted = 0;  ///< injected
+  std::uint64_t states_dropped = 0, states_duplicated = 0, states_held_back = 0,
+                states_corrupted = 0;  ///< injected
   std::uint64_t commands = 0, late_commands = 0, corrupt_commands = 0;
   std::uint64_t pacing_misses = 0;
-  double pacing_late_max = 0;       ///< s
+  double pacing_late_max = 0;         ///< s
   std::uint64_t watchdog_cycles = 0;  ///< periods in the watchdog's hold
-  double watchdog_since = -1;       ///< device time the first watchdog hold began, s; -1: never
+  double watchdog_since = -1;         ///< device time the first watchdog hold began, s; -1: never
 };
 
 class DeviceEndpoint : public Controller {

@@ -29,13 +29,13 @@ struct LinkCounters {
 
 /// Bits of LinkMonitor::cycle_events(), for the log.
 enum LinkEvent : std::uint32_t {
-  kLinkLost = 1u << 0,        ///< a gap before this cycle's state
+  kLinkLost = 1u << 0,  ///< a gap before this cycle's state
   kLinkLate = 1u << 1,
   kLinkDuplicated = 1u << 2,
   kLinkReordered = 1u << 3,
   kLinkCorrupt = 1u << 4,
-  kLinkSilent = 1u << 5,      ///< no fresh state this cycle
-  kLinkDown = 1u << 6,        ///< more than the tolerance of silent cycles in a row
+  kLinkSilent = 1u << 5,  ///< no fresh state this cycle
+  kLinkDown = 1u << 6,    ///< more than the tolerance of silent cycles in a row
 };
 
 class LinkMonitor {

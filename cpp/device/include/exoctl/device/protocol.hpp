@@ -6,17 +6,19 @@
 //
 //   header   u32 magic "EXOC" | u16 version | u16 type | u32 payload bytes | u32 sequence
 //   hello    (controller -> device) and welcome (device -> controller): the description
-//            char[32] robot name | u16 joints | u16 actuators | u16 sensors | u16 0 | u32 period, ns
+//            char[32] robot name | u16 joints | u16 actuators | u16 sensors | u16 0 | u32 period,
+//            ns
 //   refuse   (device -> controller): char[96] the reason, one line
 //   state    (device -> controller): u64 device time, ns | u32 status | u32 last command sequence
-//            | f64 the last period's round trip, s (NaN: none) | joints x (q rad, dq rad/s) | sensors x (Fx Fy Fz N, Tx Ty Tz N m) in the sensor frame
-//            | actuators x applied torque N m
-//   command  (controller -> device): u32 state sequence answered | u32 mode | actuators x torque N m
+//            | f64 the last period's round trip, s (NaN: none) | joints x (q rad, dq rad/s) |
+//            sensors x (Fx Fy Fz N, Tx Ty Tz N m) in the sensor frame | actuators x applied torque
+//            N m
+//   command  (controller -> device): u32 state sequence answered | u32 mode | actuators x torque N
+//   m
 //
 // encode_* write into a caller's buffer and decode_* read from one: noexcept, allocation-free.
 
 #include <Eigen/Core>
-
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -29,7 +31,13 @@ constexpr std::uint32_t kMagic = 0x434F5845;  // "EXOC" in the wire's byte order
 constexpr std::uint16_t kProtocolVersion = 2;
 constexpr std::size_t kHeaderBytes = 16, kCrcBytes = 4, kNameBytes = 32, kReasonBytes = 96;
 
-enum class PacketType : std::uint16_t { hello = 1, welcome = 2, refuse = 3, state = 4, command = 5 };
+enum class PacketType : std::uint16_t {
+  hello = 1,
+  welcome = 2,
+  refuse = 3,
+  state = 4,
+  command = 5
+};
 
 /// Status word of a state packet.
 enum StatusBit : std::uint32_t {
@@ -59,27 +67,27 @@ struct StatePacket {
   /// s, the device's round trip of the last period: its state sent to the command answering it
   /// received; NaN when none came within the command window
   double round_trip = std::numeric_limits<double>::quiet_NaN();
-  Eigen::VectorXd q, dq;               ///< joints, rad, rad/s
+  Eigen::VectorXd q, dq;                            ///< joints, rad, rad/s
   Eigen::Matrix<double, 6, Eigen::Dynamic> wrench;  ///< per sensor [F; T], sensor frame, N, N m
-  Eigen::VectorXd tau_applied;         ///< actuators, N m
+  Eigen::VectorXd tau_applied;                      ///< actuators, N m
 };
 
 struct CommandPacket {
   std::uint32_t sequence = 0;
   std::uint32_t state_sequence = 0;  ///< the state this command answers
   CommandMode mode = CommandMode::torque;
-  Eigen::VectorXd tau;               ///< actuators, N m
+  Eigen::VectorXd tau;  ///< actuators, N m
 };
 
 enum class DecodeError {
   none,
-  too_short,       ///< fewer bytes than a header and a CRC
-  bad_crc,         ///< the CRC does not match (corrupt)
+  too_short,  ///< fewer bytes than a header and a CRC
+  bad_crc,    ///< the CRC does not match (corrupt)
   bad_magic,
   bad_version,
-  wrong_type,      ///< not the type asked for
-  wrong_length,    ///< payload length differs from the type's for this shape
-  bad_field,       ///< a field holds what version 2 does not define (docs/device-protocol.md)
+  wrong_type,    ///< not the type asked for
+  wrong_length,  ///< payload length differs from the type's for this shape
+  bad_field,     ///< a field holds what version 2 does not define (docs/device-protocol.md)
 };
 const char* decode_error_name(DecodeError error) noexcept;
 
@@ -96,19 +104,21 @@ std::uint32_t crc32(const std::uint8_t* data, std::size_t size) noexcept;
 DecodeError peek_type(const std::uint8_t* data, std::size_t size, PacketType& type) noexcept;
 
 // Each encode_* writes the packet's bytes (the *_bytes() of its type) and returns that count.
-std::size_t encode_description(PacketType type, std::uint32_t sequence, const Description& description,
-                               std::uint8_t* out) noexcept;
+std::size_t encode_description(PacketType type, std::uint32_t sequence,
+                               const Description& description, std::uint8_t* out) noexcept;
 std::size_t encode_refuse(std::uint32_t sequence, const char* reason, std::uint8_t* out) noexcept;
 /// The packet's vectors must have the shape's sizes.
 std::size_t encode_state(const StatePacket& packet, const Shape& shape, std::uint8_t* out) noexcept;
-std::size_t encode_command(const CommandPacket& packet, const Shape& shape, std::uint8_t* out) noexcept;
+std::size_t encode_command(const CommandPacket& packet, const Shape& shape,
+                           std::uint8_t* out) noexcept;
 
 DecodeError decode_description(const std::uint8_t* data, std::size_t size, PacketType type,
                                std::uint32_t& sequence, Description& description) noexcept;
 /// `reason` receives kReasonBytes characters, NUL-terminated.
 DecodeError decode_refuse(const std::uint8_t* data, std::size_t size, char* reason) noexcept;
 /// The packet's vectors must be sized for the shape already (see make_state).
-DecodeError decode_state(const std::uint8_t* data, std::size_t size, const Shape& shape, StatePacket& packet) noexcept;
+DecodeError decode_state(const std::uint8_t* data, std::size_t size, const Shape& shape,
+                         StatePacket& packet) noexcept;
 DecodeError decode_command(const std::uint8_t* data, std::size_t size, const Shape& shape,
                            CommandPacket& packet) noexcept;
 
@@ -122,8 +132,8 @@ namespace exoctl::device {
 
 /// Fills a description; throws std::invalid_argument when the name does not fit (31 characters)
 /// or a count exceeds 65535.
-Description describe(const std::string& robot, Eigen::Index joints, Eigen::Index actuators, Eigen::Index sensors,
-                     std::uint32_t period_ns);
+Description describe(const std::string& robot, Eigen::Index joints, Eigen::Index actuators,
+                     Eigen::Index sensors, std::uint32_t period_ns);
 /// The handshake's check: empty when `device` matches what the controller `expected`, else one
 /// line naming the first field that differs and both values.
 std::string mismatch(const Description& expected, const Description& device);

@@ -4,10 +4,11 @@
 //   run          the handshake (docs/device-protocol.md), last before the first cycle (the
 //                device's clock and watchdog start at its welcome): hello, then the welcome
 //                checked field by field, or the refusal; either failure, or no answer, is one
-//                line (std::runtime_error) and nothing runs. Then one real-time thread (SCHED_FIFO at a configurable priority, pinned to a
-//                configurable CPU, memory locked; when the process may not have one of these, one
-//                warning line and the loop runs without it, recorded in RealTimeStatus) waits on
-//                absolute deadlines (clock_nanosleep TIMER_ABSTIME) and per cycle:
+//                line (std::runtime_error) and nothing runs. Then one real-time thread (SCHED_FIFO
+//                at a configurable priority, pinned to a configurable CPU, memory locked; when the
+//                process may not have one of these, one warning line and the loop runs without it,
+//                recorded in RealTimeStatus) waits on absolute deadlines (clock_nanosleep
+//                TIMER_ABSTIME) and per cycle:
 //                  read the cycle's states (StateReceiver; a silent cycle holds the last
 //                  measurement) -> SupervisedStep (controller -> supervisor) -> command packet
 //                Each cycle's row goes through a lock-free ring (RowRing) to a logger thread;
@@ -31,7 +32,6 @@
 // In the cycle: no heap, no lock, no exception, no file system (the malloc counter's test).
 
 #include <Eigen/Core>
-
 #include <atomic>
 #include <cmath>
 #include <cstdint>
@@ -52,7 +52,8 @@ struct RealTimeParams {
   int priority = 80;        ///< SCHED_FIFO priority 1..99; 0: an ordinary thread
   int cpu = -1;             ///< the CPU the loop is pinned to; -1: not pinned
   bool lock_memory = true;  ///< mlockall(MCL_CURRENT | MCL_FUTURE)
-  bool poll_idle = false;   ///< keep `cpu` out of idle while the loop runs (IdlePoller); needs cpu >= 0
+  bool poll_idle =
+      false;  ///< keep `cpu` out of idle while the loop runs (IdlePoller); needs cpu >= 0
 };
 
 /// What the loop got of what it asked for.
@@ -90,7 +91,7 @@ class IdlePoller {
 };
 
 struct RunnerParams {
-  double period = 1e-3;          ///< s, the device's and the controller's
+  double period = 1e-3;  ///< s, the device's and the controller's
   RealTimeParams realtime;
   double link_tolerance = 0.01;    ///< s of silent cycles tolerated before the link is lost, >= 0
   double handshake_timeout = 2.0;  ///< s to wait for the welcome, and for the first state
@@ -104,12 +105,12 @@ inline int link_tolerance_cycles(const RunnerParams& p) noexcept {
 }
 
 struct RunnerResult {
-  std::size_t cycles = 0;  ///< cycles run (the log's rows, with the dropped ones zero)
-  bool stopped = false;    ///< ended by a stop request
-  bool link_lost = false;  ///< the link was lost in the run
+  std::size_t cycles = 0;      ///< cycles run (the log's rows, with the dropped ones zero)
+  bool stopped = false;        ///< ended by a stop request
+  bool link_lost = false;      ///< the link was lost in the run
   double link_lost_time = -1;  ///< s since the first cycle, -1: never
   std::uint64_t ring_overflows = 0;
-  std::uint64_t sent = 0;      ///< commands sent
+  std::uint64_t sent = 0;  ///< commands sent
   RealTimeStatus realtime;
 };
 
@@ -118,11 +119,13 @@ class DeviceRunner {
   /// A runner for the device at `ip`:`port` described by `expected` (checked by the handshake of
   /// run()); the sensors' names are only for the log. Throws std::invalid_argument on a bad
   /// address or parameter.
-  DeviceRunner(const std::string& ip, std::uint16_t port, Description expected, std::vector<int> actuated,
-               std::vector<std::string> sensor_names, RunnerParams params);
+  DeviceRunner(const std::string& ip, std::uint16_t port, Description expected,
+               std::vector<int> actuated, std::vector<std::string> sensor_names,
+               RunnerParams params);
 
   /// Puts the supervisor between the controller and the device (SupervisedStep::set_supervisor).
-  void set_supervisor(SafetySupervisor supervisor, pinocchio::Model robot, std::vector<std::string> sensor_frames);
+  void set_supervisor(SafetySupervisor supervisor, pinocchio::Model robot,
+                      std::vector<std::string> sensor_frames);
 
   /// The handshake, then `cycles` cycles of `controller` (or fewer: a stop request); `stop` is
   /// polled once a cycle (a signal handler may set it). Throws std::runtime_error (one line) on a
@@ -132,7 +135,9 @@ class DeviceRunner {
   /// The log's channels: the step's, the measured wrenches, loop/* and link/*.
   std::vector<LogLayout::Channel> channels(const Controller& controller) const;
   /// cycles x width, row-major, one row per cycle of the last run.
-  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& log() const { return log_; }
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& log() const {
+    return log_;
+  }
   const LinkCounters& link() const noexcept { return monitor_.counters(); }
   const Description& device() const noexcept { return device_; }
   /// The supervisor's state (its fault ring), nullptr without a supervisor.
@@ -142,8 +147,8 @@ class DeviceRunner {
   LogLayout layout(const Controller& controller) const;
   void handshake();
   // The loop, on the real-time thread.
-  void loop(Controller& controller, const LogLayout& layout, std::size_t cycles, const std::atomic<bool>& stop,
-            RowRing& ring, RunnerResult& result) noexcept;
+  void loop(Controller& controller, const LogLayout& layout, std::size_t cycles,
+            const std::atomic<bool>& stop, RowRing& ring, RunnerResult& result) noexcept;
 
   RunnerParams p_;
   std::string ip_;
@@ -160,9 +165,10 @@ class DeviceRunner {
   std::vector<std::uint8_t> command_bytes_;
   std::uint64_t sensor_counter_ = 0;
   // The cycle's values for the log.
-  double cycle_time_ = 0, wakeup_latency_us_ = 0, wait_us_ = 0, compute_us_ = 0, compute_cpu_us_ = 0, send_us_ = 0,
-         deadline_miss_ = 0;
-  double link_events_ = 0, state_sequence_ = 0, device_status_ = 0, device_round_trip_us_ = NAN, hold_ = 0;
+  double cycle_time_ = 0, wakeup_latency_us_ = 0, wait_us_ = 0, compute_us_ = 0,
+         compute_cpu_us_ = 0, send_us_ = 0, deadline_miss_ = 0;
+  double link_events_ = 0, state_sequence_ = 0, device_status_ = 0, device_round_trip_us_ = NAN,
+         hold_ = 0;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> log_;
 };
 

@@ -56,8 +56,8 @@ class UdpSocket {
   /// The next waiting datagram, never blocking.
   Receive receive(std::uint8_t* buffer, std::size_t capacity, std::size_t& size) noexcept;
   /// receive() that also reports the sender (IPv4 address, port), for a socket not connected.
-  Receive receive_from(std::uint8_t* buffer, std::size_t capacity, std::size_t& size, std::string& ip,
-                       std::uint16_t& port);
+  Receive receive_from(std::uint8_t* buffer, std::size_t capacity, std::size_t& size,
+                       std::string& ip, std::uint16_t& port);
   /// Blocks until a datagram waits or CLOCK_MONOTONIC reaches `deadline`; true if one waits.
   bool wait_readable(const timespec& deadline) noexcept;
 
@@ -92,9 +92,9 @@ class StateReceiver {
   UdpSocket& socket_;
   Shape shape_;
   LinkMonitor& monitor_;
-  std::uint32_t cycle_ = 0;           // read_cycle() calls so far (mod 2^32)
+  std::uint32_t cycle_ = 0;            // read_cycle() calls so far (mod 2^32)
   std::uint32_t sequence_offset_ = 0;  // sequence - cycle of the pairing (valid once has_state_)
-  std::vector<std::uint8_t> buffer_;  // one state packet
+  std::vector<std::uint8_t> buffer_;   // one state packet
   StatePacket incoming_, state_;
   bool has_state_ = false;
 };

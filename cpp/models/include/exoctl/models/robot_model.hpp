@@ -21,7 +21,6 @@
 #include <mujoco/mujoco.h>
 
 #include <pinocchio/multibody/model.hpp>
-
 #include <string>
 
 namespace exoctl::models {

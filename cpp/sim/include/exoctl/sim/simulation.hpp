@@ -8,9 +8,9 @@
 //   human      J_hand^T f_m, voluntary: f_m = K_m / (T_m^2 s^2 + 2 xi_m T_m s + 1) (r - x_hand)
 //                the human impedance of seed 000 Fig. 4, + B_e (rdot - xdot_hand), the arm's
 //                intrinsic endpoint viscosity (updated at the control period)
-//              + tremor: A sin(phase), d(phase)/dt = 2 pi (f_0 + f_w w(t)), w an OU process in [-1, 1]
-//              The passive joint stiffness and damping are MuJoCo's own (joint stiffness/damping,
-//              damping integrated implicitly).
+//              + tremor: A sin(phase), d(phase)/dt = 2 pi (f_0 + f_w w(t)), w an OU process in [-1,
+//              1] The passive joint stiffness and damping are MuJoCo's own (joint
+//              stiffness/damping, damping integrated implicitly).
 //   robot      ctrl = tau_cmd (MuJoCo clamps at ctrlrange); Coulomb friction -tau_c tanh(dq / v_c);
 //              viscous friction B_0 (seed 003 Eq. 3) and rotor inertia are the MJCF joint damping
 //              and armature.
@@ -32,7 +32,6 @@
 #include <mujoco/mujoco.h>
 
 #include <Eigen/Core>
-
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -51,10 +50,10 @@ namespace exoctl::sim {
 
 struct Coupling {
   int robot_body = -1, human_body = -1;
-  Eigen::Vector3d robot_point = Eigen::Vector3d::Zero();  ///< in the robot body's frame, m
-  Eigen::Vector3d human_point = Eigen::Vector3d::Zero();  ///< in the human body's frame, m
-  double stiffness = 0, damping = 0;                       ///< N/m, N s/m
-  double rotational_stiffness = 0, rotational_damping = 0; ///< N m/rad, N m s/rad
+  Eigen::Vector3d robot_point = Eigen::Vector3d::Zero();    ///< in the robot body's frame, m
+  Eigen::Vector3d human_point = Eigen::Vector3d::Zero();    ///< in the human body's frame, m
+  double stiffness = 0, damping = 0;                        ///< N/m, N s/m
+  double rotational_stiffness = 0, rotational_damping = 0;  ///< N m/rad, N m s/rad
 };
 
 struct ForceSensorModel {
@@ -68,22 +67,22 @@ struct ForceSensorModel {
 };
 
 struct HumanModel {
-  std::vector<int> dofs;           ///< human dof indices in qvel (= qpos: hinge joints)
+  std::vector<int> dofs;  ///< human dof indices in qvel (= qpos: hinge joints)
   bool voluntary = false;
   int hand_body = -1;
   Eigen::Vector3d hand_point = Eigen::Vector3d::Zero();
   // Set by the caller; exoctl.params declares their defaults (one source).
   double K_m = 0, T_m = 0, xi_m = 0;  ///< N/m, s, -
   double endpoint_damping = 0;        ///< B_e, N s/m
-  Eigen::Matrix3Xd target;          ///< intended hand position per control step, 3 x steps, m
+  Eigen::Matrix3Xd target;            ///< intended hand position per control step, 3 x steps, m
   double tremor_hz = 0, tremor_amplitude = 0, tremor_wander_hz = 0;  ///< Hz, N m, Hz
-  Eigen::VectorXd tremor_gain;      ///< per human dof, multiplies the tremor torque
+  Eigen::VectorXd tremor_gain;  ///< per human dof, multiplies the tremor torque
 };
 
 struct SimulationParams {
-  double control_period = 1e-3;   ///< s; the model's timestep must divide it
-  std::vector<int> robot_dofs;    ///< measured robot joints (qpos = dof indices)
-  std::vector<int> actuated;      ///< positions in robot_dofs driven by ctrl[0..], in order
+  double control_period = 1e-3;  ///< s; the model's timestep must divide it
+  std::vector<int> robot_dofs;   ///< measured robot joints (qpos = dof indices)
+  std::vector<int> actuated;     ///< positions in robot_dofs driven by ctrl[0..], in order
   std::vector<Coupling> couplings;
   std::vector<ForceSensorModel> sensors;
   double counts_per_revolution = 0;  ///< 0: no quantization
@@ -97,12 +96,12 @@ struct SimulationParams {
   Eigen::VectorXd short_circuit_damping;    ///< b, N m s/rad, >= 0
   Eigen::VectorXd holding_brake_torque;     ///< slip torque, N m, >= 0
   Eigen::VectorXd holding_brake_stiffness;  ///< N m/rad, >= 0
-  double coulomb_velocity = 0.01;    ///< rad/s of the tanh smoothing
+  double coulomb_velocity = 0.01;           ///< rad/s of the tanh smoothing
   HumanModel human;
   int delay_samples = 0;
   std::uint64_t seed = 0;
-  double divergence_velocity = 100;  ///< rad/s
-  int task_site = -1;                ///< logged end-effector site
+  double divergence_velocity = 100;                       ///< rad/s
+  int task_site = -1;                                     ///< logged end-effector site
   std::vector<std::string> sensor_names, coupling_names;  ///< for the log's channel names
 };
 
@@ -127,9 +126,9 @@ struct FaultInjection {
 };
 
 struct RunResult {
-  std::size_t steps = 0;     ///< control steps completed
+  std::size_t steps = 0;  ///< control steps completed
   bool diverged = false;
-  double time = 0;           ///< simulated time at the end, s
+  double time = 0;  ///< simulated time at the end, s
   double wall_seconds = 0;
   std::string reason;
 };
@@ -146,7 +145,9 @@ class Simulation {
   /// and the plant's.
   std::vector<LogLayout::Channel> channels(const Controller& controller) const;
   /// steps x width, row-major, one row per control step of the last run.
-  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& log() const { return log_; }
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& log() const {
+    return log_;
+  }
   int substeps() const { return substeps_; }
 
   /// Puts `supervisor` between the controller and the actuators; `robot` is the robot's model
@@ -204,13 +205,13 @@ class Simulation {
   SupervisedStep step_;
   double cycle_time_ = 0;  // time stamp of the current cycle, s (logged)
   std::vector<FaultInjection> faults_;
-  Measurement faulted_, stuck_;       // what the controller sees; the frozen sample
+  Measurement faulted_, stuck_;  // what the controller sees; the frozen sample
   bool stuck_taken_ = false;
   std::uint64_t sensor_counter_ = 0;
-  std::uint32_t injected_ = 0;        // bit k: FaultInjection::Kind k active this step
+  std::uint32_t injected_ = 0;  // bit k: FaultInjection::Kind k active this step
   // The drives' emergency stop, from the supervisor's last output (apply_substep_forces).
   bool phases_shorted_ = false, holding_brake_ = false, brake_anchored_ = false;
-  Eigen::VectorXd brake_anchor_;      // per actuator, rad: where each brake holds
+  Eigen::VectorXd brake_anchor_;  // per actuator, rad: where each brake holds
 };
 
 }  // namespace exoctl::sim
