@@ -13,6 +13,7 @@
 
 #include "exoctl/device/endpoint.hpp"
 #include "exoctl/device/runner.hpp"
+#include "exoctl/device/udp.hpp"
 #include "exoctl/models/robot_model.hpp"
 #include "expose.hpp"
 
@@ -98,7 +99,28 @@ void expose_device(nb::module_& parent) {
       .def_rw("joints", &Description::joints)
       .def_rw("actuators", &Description::actuators)
       .def_rw("sensors", &Description::sensors)
-      .def_rw("period_ns", &Description::period_ns);
+      .def_rw("period_ns", &Description::period_ns)
+      .def_rw("flags", &Description::flags)
+      .def_prop_rw(
+          "settings",
+          [](const Description& d) {
+            return std::vector<std::uint32_t>(d.settings.begin(), d.settings.end());
+          },
+          [](Description& d, const std::vector<std::uint32_t>& hashes) {
+            if (hashes.size() != d.settings.size()) {
+              throw nb::value_error(("settings needs " + std::to_string(d.settings.size()) +
+                                     " hashes, got " + std::to_string(hashes.size()))
+                                        .c_str());
+            }
+            std::copy(hashes.begin(), hashes.end(), d.settings.begin());
+          },
+          "CRC-32 of the scenario's sections SETTINGS_SECTIONS, in order (0: not checked)");
+  m.attr("LOCKSTEP") = static_cast<int>(kLockstep);
+  {
+    nb::list names;
+    for (const char* name : kSettingsSectionNames) names.append(name);
+    m.attr("SETTINGS_SECTIONS") = nb::tuple(names);
+  }
   m.def("describe", &describe, "robot"_a, "joints"_a, "actuators"_a, "sensors"_a, "period_ns"_a);
 
   bind_params<LinkFaults>(m, "LinkFaults");
@@ -163,7 +185,15 @@ void expose_device(nb::module_& parent) {
              std::vector<int> actuated, std::vector<std::string> sensor_names,
              RunnerParams params) {
             nb::gil_scoped_release release;
-            new (self) DeviceRunner(ip, port, expected, std::move(actuated),
+            UdpLinkParams link;
+            link.ip = ip;
+            link.port = port;
+            link.tolerance_cycles = link_tolerance_cycles(params);
+            link.give_up = params.handshake_timeout;
+            std::vector<std::unique_ptr<Link>> links;
+            links.push_back(std::make_unique<UdpLink>(
+                link, Shape{expected.joints, expected.actuators, expected.sensors}));
+            new (self) DeviceRunner(std::move(links), expected, std::move(actuated),
                                     std::move(sensor_names), std::move(params));
           },
           "ip"_a, "port"_a, "expected"_a, "actuated"_a, "sensor_names"_a, "params"_a,

@@ -138,7 +138,7 @@ template <typename Packet>
 void fill_sentinel(Packet& packet) {
   packet.sequence = kSentinel32;
   if constexpr (std::is_same_v<Packet, StatePacket>) {
-    packet.device_time_ns = 0xA5A5A5A5A5A5A5A5ull;
+    packet.time = kSentinelReal;
     packet.status = packet.command_sequence = kSentinel32;
     packet.q.setConstant(kSentinelReal);
     packet.dq.setConstant(kSentinelReal);
@@ -152,10 +152,9 @@ void fill_sentinel(Packet& packet) {
 }
 
 bool untouched(const StatePacket& s) {
-  return s.sequence == kSentinel32 && s.device_time_ns == 0xA5A5A5A5A5A5A5A5ull &&
-         s.status == kSentinel32 && s.command_sequence == kSentinel32 &&
-         (s.q.array() == kSentinelReal).all() && (s.dq.array() == kSentinelReal).all() &&
-         (s.wrench.array() == kSentinelReal).all() &&
+  return s.sequence == kSentinel32 && s.time == kSentinelReal && s.status == kSentinel32 &&
+         s.command_sequence == kSentinel32 && (s.q.array() == kSentinelReal).all() &&
+         (s.dq.array() == kSentinelReal).all() && (s.wrench.array() == kSentinelReal).all() &&
          (s.tau_applied.array() == kSentinelReal).all();
 }
 

@@ -66,7 +66,7 @@ int main(int argc, char** argv) {
 
     StatePacket state = make_state(shape);
     state.sequence = 1000;
-    state.device_time_ns = 1000ull * robot.period_ns;
+    state.time = 1000 * robot.period_ns * 1e-9;
     state.command_sequence = 999;
     for (Eigen::Index j = 0; j < shape.joints; ++j)
       state.q[j] = 0.1 * static_cast<double>(j + 1);  // rad

@@ -22,6 +22,7 @@
 
 #include "exoctl/device/endpoint.hpp"
 #include "exoctl/device/runner.hpp"
+#include "exoctl/device/udp.hpp"
 #include "no_malloc.hpp"
 
 namespace {
@@ -189,7 +190,17 @@ RunnerParams runner_params() {
 struct ControllerSide {
   explicit ControllerSide(std::uint16_t port, RunnerParams params = runner_params(),
                           Description expected = l_exos())
-      : runner("127.0.0.1", port, expected, kActuated, {"handle_sensor"}, std::move(params)) {}
+      : runner(udp_links(port, params, expected), expected, kActuated, {"handle_sensor"}, params) {}
+  static std::vector<std::unique_ptr<Link>> udp_links(std::uint16_t port, const RunnerParams& p,
+                                                      const Description& expected) {
+    UdpLinkParams link;
+    link.port = port;
+    link.tolerance_cycles = link_tolerance_cycles(p);
+    std::vector<std::unique_ptr<Link>> links;
+    links.push_back(std::make_unique<UdpLink>(
+        link, Shape{expected.joints, expected.actuators, expected.sensors}));
+    return links;
+  }
   RunnerResult run(std::size_t cycles) {
     std::atomic<bool> stop{false};
     return runner.run(controller, cycles, stop);

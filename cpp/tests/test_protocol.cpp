@@ -30,7 +30,7 @@ void reseal(std::vector<std::uint8_t>& b) {
 StatePacket sample_state() {
   StatePacket s = make_state(kShape);
   s.sequence = 0xA1B2C3D4;
-  s.device_time_ns = 0x0102030405060708ull;
+  s.time = 8.20492721379e-300;  // eight different bytes: their order shows
   s.status = kStatusWatchdogHold;
   s.command_sequence = 77;
   s.round_trip = 41.25e-6;
@@ -56,9 +56,12 @@ TEST(Protocol, StateRoundTripIsExactAndLittleEndian) {
   EXPECT_EQ(bytes[0], 'E');
   EXPECT_EQ(bytes[3], 'C');
   EXPECT_EQ(bytes[12], 0xD4);  // the sequence's low byte first
-  EXPECT_EQ(bytes[16], 0x08);  // the device time's low byte first
+  std::uint64_t time_bits;
+  std::memcpy(&time_bits, &sent.time, sizeof time_bits);
+  EXPECT_EQ(bytes[16], static_cast<std::uint8_t>(time_bits));  // the time's low byte first
+  EXPECT_EQ(bytes[23], static_cast<std::uint8_t>(time_bits >> 56));
   EXPECT_EQ(got.sequence, sent.sequence);
-  EXPECT_EQ(got.device_time_ns, sent.device_time_ns);
+  EXPECT_EQ(got.time, sent.time);
   EXPECT_EQ(got.status, sent.status);
   EXPECT_EQ(got.command_sequence, sent.command_sequence);
   EXPECT_EQ(got.round_trip, sent.round_trip);
@@ -115,14 +118,15 @@ TEST(Protocol, HeaderChecksNameTheProblem) {
   std::vector<std::uint8_t> command(command_bytes(kShape));
   encode_command(make_command(kShape), kShape, command.data());
   EXPECT_EQ(decode_state(command.data(), command.size(), kShape, got), DecodeError::wrong_type);
-  // Version 1 (whose state had no round trip) and 3, and a wrong magic, re-sealed with a valid CRC.
-  for (std::uint8_t version : {1, 3}) {
+  // Version 2 (whose state had the device time in ns) and 4, and a wrong magic, re-sealed with a
+  // valid CRC.
+  for (std::uint8_t version : {2, 4}) {
     bytes[4] = version;
     reseal(bytes);
     EXPECT_EQ(decode_state(bytes.data(), bytes.size(), kShape, got), DecodeError::bad_version)
         << int{version};
   }
-  bytes[4] = 2;
+  bytes[4] = 3;
   bytes[0] = 'X';
   reseal(bytes);
   EXPECT_EQ(decode_state(bytes.data(), bytes.size(), kShape, got), DecodeError::bad_magic);
@@ -147,7 +151,54 @@ TEST(Protocol, ACommandModeOtherThanTorqueOrHoldIsRejected) {
   EXPECT_STREQ(decode_error_name(DecodeError::bad_field), "bad_field");
 }
 
-TEST(Protocol, ADescriptionMustHoldAOneLineNameAndTheReservedZero) {
+TEST(Protocol, ADescriptionCarriesItsFlagsAndSettingsAndNoUndefinedFlag) {
+  Description sent = describe("l-exos", 5, 4, 1, 300000);
+  sent.flags = kLockstep;
+  sent.settings = {0x11223344u, 0xFFFFFFFFu, 1u};
+  std::vector<std::uint8_t> bytes(description_bytes());
+  // 16 header + 32 name + 4 x u16 + u32 period + 3 x u32 settings + 4 CRC
+  ASSERT_EQ(bytes.size(), 16u + 32u + 8u + 4u + 12u + 4u);
+  encode_description(PacketType::hello, 1, sent, bytes.data());
+  EXPECT_EQ(bytes[16 + 38], 1);     // the flags' low byte
+  EXPECT_EQ(bytes[16 + 44], 0x44);  // the first hash's low byte
+  Description got;
+  std::uint32_t sequence = 0;
+  ASSERT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got),
+            DecodeError::none);
+  EXPECT_EQ(got.flags, kLockstep);
+  EXPECT_EQ(got.settings, sent.settings);
+  bytes[16 + 38] = 2;  // bit 1: not defined in version 3
+  reseal(bytes);
+  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got),
+            DecodeError::bad_field);
+  bytes[16 + 38] = 0;
+  reseal(bytes);
+  EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got),
+            DecodeError::none);
+  EXPECT_EQ(got.flags, 0);
+}
+
+TEST(Protocol, ATickIsAHeaderAndItsCrc) {
+  std::vector<std::uint8_t> bytes(tick_bytes());
+  ASSERT_EQ(bytes.size(), 20u);
+  {
+    NoMallocScope scope;
+    EXPECT_EQ(encode_tick(0xA1B2C3D4u, bytes.data()), 20u);
+    EXPECT_EQ(scope.allocations(), 0u);
+  }
+  std::uint32_t sequence = 0;
+  ASSERT_EQ(decode_tick(bytes.data(), bytes.size(), sequence), DecodeError::none);
+  EXPECT_EQ(sequence, 0xA1B2C3D4u);
+  EXPECT_EQ(bytes[6], 6);      // the type, 6
+  EXPECT_EQ(bytes[12], 0xD4);  // the sequence, low byte first
+  StatePacket state = make_state(kShape);
+  EXPECT_EQ(decode_state(bytes.data(), bytes.size(), kShape, state), DecodeError::wrong_type);
+  bytes[8] = 1;  // a payload length that a tick has not
+  reseal(bytes);
+  EXPECT_EQ(decode_tick(bytes.data(), bytes.size(), sequence), DecodeError::wrong_length);
+}
+
+TEST(Protocol, ADescriptionMustHoldAOneLineNameAndDefinedFlags) {
   std::vector<std::uint8_t> bytes(description_bytes());
   Description got;
   std::uint32_t sequence = 5;
@@ -179,7 +230,7 @@ TEST(Protocol, ADescriptionMustHoldAOneLineNameAndTheReservedZero) {
   EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got),
             DecodeError::none);
   bytes = valid;
-  bytes[55] = 1;  // the reserved u16 after the counts, offset 54
+  bytes[55] = 1;  // the flags' high byte (offset 54): bit 8, not defined
   reseal(bytes);
   EXPECT_EQ(decode_description(bytes.data(), bytes.size(), PacketType::hello, sequence, got),
             DecodeError::bad_field);
@@ -221,6 +272,24 @@ TEST(Protocol, HandshakeMismatchNamesTheFirstDifferingField) {
             "the device has 2 force sensors, the scenario 1");
   EXPECT_EQ(mismatch(lexos, describe("l-exos", 5, 4, 1, 300001)),
             "the device's control period is 300001 ns, the scenario's 300000 ns");
+  Description lockstep = lexos;
+  lockstep.flags = kLockstep;
+  EXPECT_EQ(mismatch(lexos, lockstep),
+            "the device runs in lockstep and the runner does not (--lockstep on both sides)");
+  EXPECT_EQ(mismatch(lockstep, lexos),
+            "the runner runs in lockstep and the device does not (--lockstep on both sides)");
+  Description settings = lexos, other = lexos;
+  settings.settings = {1, 2, 3};
+  EXPECT_EQ(mismatch(settings, lexos), "");  // 0: not checked
+  other.settings = {1, 5, 3};
+  EXPECT_EQ(mismatch(settings, other),
+            "the device's [plant] settings differ: give both sides the same --set");
+  other.settings = {4, 5, 6};
+  const std::string all = mismatch(settings, other);
+  EXPECT_EQ(
+      all,
+      "the device's [scenario], [plant], [task] settings differ: give both sides the same --set");
+  EXPECT_LT(all.size(), kReasonBytes);  // it fits a refusal
   EXPECT_THROW(describe(std::string(32, 'x'), 5, 4, 1, 1), std::invalid_argument);
   EXPECT_NO_THROW(describe(std::string(31, 'x'), 5, 4, 1, 1));  // 31 characters + NUL fit
   char reason[kReasonBytes];

@@ -12,6 +12,8 @@
 #include <cstdlib>
 #include <exception>
 #include <exoctl/device/runner.hpp>
+#include <exoctl/device/udp.hpp>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -54,8 +56,13 @@ int main(int argc, char** argv) {
     for (int s = 0; s < sensors; ++s) sensor_names.push_back("sensor" + std::to_string(s));
     const Description expected = describe(argv[3], joints, actuators, sensors,
                                           static_cast<std::uint32_t>(params.period * 1e9 + 0.5));
-    DeviceRunner runner(argv[1], static_cast<std::uint16_t>(std::stoi(argv[2])), expected, actuated,
-                        sensor_names, params);
+    UdpLinkParams link;
+    link.ip = argv[1];
+    link.port = static_cast<std::uint16_t>(std::stoi(argv[2]));
+    link.tolerance_cycles = link_tolerance_cycles(params);
+    std::vector<std::unique_ptr<Link>> links;
+    links.push_back(std::make_unique<UdpLink>(link, Shape{joints, actuators, sensors}));
+    DeviceRunner runner(std::move(links), expected, actuated, sensor_names, params);
     PdHold controller;
     std::atomic<bool> stop{false};
     const auto cycles = static_cast<std::size_t>(std::stod(argv[8]) / params.period + 0.5);

@@ -144,6 +144,7 @@ def _run(args) -> int:
             cpu=args.cpu,
             link_tolerance_s=args.link_tolerance_ms * 1e-3,
             poll_idle=args.poll_idle,
+            lockstep=args.lockstep,
         )
     out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
     if args.out is None:
@@ -880,6 +881,8 @@ def _device_sim(args) -> int:
     for name in ("loss", "duplicate", "reorder", "corrupt"):
         if not 0 <= link[name] <= 1:
             raise ExoctlError(f"--link-{name} must be a probability in [0, 1], got {link[name]}")
+    if args.lockstep and link["delay"] != 0:
+        raise ExoctlError("--link-delay-us has no meaning with --lockstep (no wall clock)")
     if args.link_drop_at is not None:
         try:
             at, duration = (float(x) for x in args.link_drop_at.split(":"))
@@ -903,6 +906,7 @@ def _device_sim(args) -> int:
             args.listen,
             link,
             watchdog_s=args.watchdog_ms * 1e-3,
+            lockstep=args.lockstep,
             announce=lambda line: print(line, flush=True),
         )
         RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None, execute=serve)
@@ -920,12 +924,19 @@ POLL_IDLE_HELP = (
 )
 
 
+LOCKSTEP_HELP = (
+    "no wall clock: the {what} steps once per exchange of a state and its command, as fast as "
+    "the two processes go (the device sim and the runner both need it)"
+)
+
+
 def _add_device(commands) -> None:
     dev = commands.add_parser("device", help="serve a scenario's plant as a device (UDP protocol)")
     sub = dev.add_subparsers(dest="device_command", required=True)
     serve = sub.add_parser(
         "sim",
-        help="the scenario's plant, paced to the wall clock, as a device for exoctl run --device",
+        help="the scenario's plant, paced to the wall clock (or in lockstep), as a device for "
+        "exoctl run --device",
     )
     serve.add_argument("scenario", help="shipped scenario name or TOML file")
     serve.add_argument(
@@ -991,6 +1002,7 @@ def _add_device(commands) -> None:
         metavar="TIME:DURATION",
         help="silence in both directions for DURATION s from device time TIME s",
     )
+    serve.add_argument("--lockstep", action="store_true", help=LOCKSTEP_HELP.format(what="plant"))
     serve.set_defaults(run=_device_sim)
 
 
@@ -1099,6 +1111,7 @@ def _parser() -> argparse.ArgumentParser:
         default=defaults.link_tolerance * 1e3,
         help="ms of silent cycles in a row before the link is lost (default %(default)g)",
     )
+    run.add_argument("--lockstep", action="store_true", help=LOCKSTEP_HELP.format(what="loop"))
     run.set_defaults(run=_run)
     rep = commands.add_parser(
         "report", help="rebuild a run folder's figures and report.html from its log"

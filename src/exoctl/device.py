@@ -4,7 +4,8 @@
 supervisor in the real-time runner (exoctl._core.device.DeviceRunner, cpp/device) against a
 device speaking the protocol of docs/device-protocol.md, and writes the usual run folder.
 `exoctl device sim SCENARIO --listen HOST:PORT` serves the scenario's plant (robot, human,
-sensors, faults) as such a device, paced to the wall clock.
+sensors, faults) as such a device, paced to the wall clock, or in lockstep (`--lockstep` on both
+sides: the plant steps once per command, and the run's log is the in-process run's).
 
 Both sides go through the scenario runners (exoctl.scenarios.runners) with another `execute`:
 the same plants, controllers, references and metrics as a simulation run, one device session
@@ -13,8 +14,10 @@ per plant the scenario makes (the admittance scenario's methods one after anothe
 
 from __future__ import annotations
 
+import json
 import re
 import sys
+import zlib
 
 import numpy as np
 
@@ -72,15 +75,29 @@ def check_kind(config: dict) -> None:
         )
 
 
-def description(plant) -> _core.device.Description:
-    """What the handshake compares: the robot, its shape and the control period."""
-    return _core.device.describe(
+def settings_hashes(config: dict) -> list[int]:
+    """CRC-32 of each section the handshake compares (_core.device.SETTINGS_SECTIONS), of its
+    resolved values as canonical JSON; never 0 (0 is "not checked")."""
+    hashes = []
+    for section in _core.device.SETTINGS_SECTIONS:
+        text = json.dumps(config.get(section, {}), sort_keys=True, default=str)
+        hashes.append(zlib.crc32(text.encode()) or 1)
+    return hashes
+
+
+def description(plant, config: dict, lockstep: bool) -> _core.device.Description:
+    """What the handshake compares: the robot, its shape, the control period, lockstep and the
+    scenario's settings."""
+    d = _core.device.describe(
         plant.config.robot,
         plant.robot.nq,
         plant.model.nu,
         len(plant.robot.sensors),
         int(round(plant.config.control_period * 1e9)),
     )
+    d.flags = _core.device.LOCKSTEP if lockstep else 0
+    d.settings = settings_hashes(config)
+    return d
 
 
 ROUND_TRIP_PERCENTILES = (
@@ -109,6 +126,7 @@ class OnDevice:
         link_tolerance_s: float = RUNNER_DEFAULTS.link_tolerance,
         handshake_timeout_s: float = RUNNER_DEFAULTS.handshake_timeout,
         poll_idle: bool = RUNNER_DEFAULTS.realtime.poll_idle,
+        lockstep: bool = RUNNER_DEFAULTS.lockstep,
     ):
         self.url = url
         self.ip, self.port = parse_address(url, "--device")
@@ -123,6 +141,7 @@ class OnDevice:
         self.params.realtime.poll_idle = poll_idle
         self.params.link_tolerance = link_tolerance_s
         self.params.handshake_timeout = handshake_timeout_s
+        self.params.lockstep = lockstep
         self.sessions: dict[str, dict] = {}
         self.stopped = False
 
@@ -136,7 +155,7 @@ class OnDevice:
             runner = _core.device.DeviceRunner(
                 self.ip,
                 self.port,
-                description(plant),
+                description(plant, config, self.params.lockstep),
                 plant.actuated,
                 [s.name for s in robot.sensors],
                 self.params,
@@ -187,6 +206,7 @@ class OnDevice:
             "device": {
                 "url": self.url,
                 "protocol_version": int(_core.device.PROTOCOL_VERSION),
+                "lockstep": bool(self.params.lockstep),
                 "realtime": bool(result.realtime),
                 "priority": int(self.params.realtime.priority),
                 "cpu": int(self.params.realtime.cpu),
@@ -241,6 +261,7 @@ class ServeAsDevice:
         listen: str,
         link: dict,
         watchdog_s: float = ENDPOINT_DEFAULTS.watchdog,
+        lockstep: bool = False,
         announce=print,
     ):
         ip, port = parse_address(listen, "--listen")
@@ -250,11 +271,16 @@ class ServeAsDevice:
             raise ConfigError(f"--listen {listen}: {e}") from None
         if watchdog_s <= 0:
             raise ConfigError(f"--watchdog-ms must be > 0, got {watchdog_s * 1000:g}")
-        self.link, self.watchdog_s = link, watchdog_s
+        if lockstep and link.get("delay", 0) != 0:
+            raise ConfigError("a link delay has no meaning in lockstep (no wall clock)")
+        self.link, self.watchdog_s, self.lockstep = link, watchdog_s, lockstep
         self.ip = ip
         self.sessions: dict[str, dict] = {}
         self.stopped = False
-        announce(f"listening on udp://{ip}:{self.socket.port}")
+        # The address is announced once the first session's plant is ready: a device that is
+        # still preparing must not look like no device.
+        self.announce = announce
+        self.announced = False
 
     def __call__(self, config: dict, label: str, plant, controller, duration: float, progress):
         if self.stopped:
@@ -263,7 +289,7 @@ class ServeAsDevice:
         if faults:
             plant.supervise(None, faults)  # injected into what the device measures and does
         p = _core.device.EndpointParams()
-        p.description = description(plant)
+        p.description = description(plant, config, self.lockstep)
         p.actuated = plant.actuated
         p.hold_damping = (
             safety_config(config)
@@ -285,6 +311,9 @@ class ServeAsDevice:
             endpoint = _core.device.DeviceEndpoint(self.socket, p)
         except ValueError as e:
             raise ConfigError(str(e)) from None
+        if not self.announced:
+            self.announce(f"listening on udp://{self.ip}:{self.socket.port}")
+            self.announced = True
         if not endpoint.accept():
             self.stopped = True
             return None, []

@@ -49,6 +49,9 @@ DeviceEndpoint::DeviceEndpoint(UdpSocket& socket, EndpointParams params)
       "the link delay must be >= 0 and shorter than the device's command window (" +
           params::number(p_.command_window * static_cast<double>(period_ns_) * 1e-9) + " s)");
   params::require(f.drop_duration >= 0, "the silence's duration must be >= 0 s");
+  lockstep_ = p_.description.flags & kLockstep;
+  params::require(!lockstep_ || f.delay == 0, "a link delay has no meaning in lockstep");
+  params::require(p_.give_up > 0, "the give-up time must be > 0 s");
 }
 
 bool DeviceEndpoint::accept(const std::atomic<bool>& stop) {
@@ -86,6 +89,7 @@ bool DeviceEndpoint::accept(const std::atomic<bool>& stop) {
 void DeviceEndpoint::reset(const Measurement&) {
   start_ = monotonic_now();
   last_command_ = start_;
+  last_command_cycle_ = 0;
   cycle_ = 0;
   tau_.setZero();
   hold_mode_ = false;
@@ -97,29 +101,53 @@ void DeviceEndpoint::send_state(const std::uint8_t* bytes, std::size_t size) noe
   if (socket_.send(bytes, size)) ++counters_.states_sent;
 }
 
+int DeviceEndpoint::take_one(bool apply) noexcept {
+  std::size_t size = 0;
+  const UdpSocket::Receive got =
+      socket_.receive(command_bytes_.data(), command_bytes_.size(), size);
+  if (got == UdpSocket::Receive::none || got == UdpSocket::Receive::error) return -1;
+  if (got == UdpSocket::Receive::oversize ||
+      decode_command(command_bytes_.data(), size, shape_, incoming_) != DecodeError::none) {
+    if (apply) ++counters_.corrupt_commands;
+    return 0;
+  }
+  if (!apply) return 1;  // a silence: nothing heard
+  ++counters_.commands;
+  tau_ = incoming_.tau;
+  hold_mode_ = incoming_.mode == CommandMode::hold;
+  state_.command_sequence = incoming_.sequence;
+  last_command_ = monotonic_now();
+  last_command_cycle_ = cycle_ - 1;
+  return 1;
+}
+
 bool DeviceEndpoint::take_commands(std::uint32_t sequence) noexcept {
   bool answered = false;
-  for (;;) {
-    std::size_t size = 0;
-    const UdpSocket::Receive got =
-        socket_.receive(command_bytes_.data(), command_bytes_.size(), size);
-    if (got == UdpSocket::Receive::none || got == UdpSocket::Receive::error) break;
-    if (got == UdpSocket::Receive::oversize ||
-        decode_command(command_bytes_.data(), size, shape_, incoming_) != DecodeError::none) {
-      ++counters_.corrupt_commands;
-      continue;
-    }
-    ++counters_.commands;
+  for (int got; (got = take_one(true)) >= 0;) {
+    if (got == 0) continue;
     if (incoming_.state_sequence == sequence)
       answered = true;
     else
       ++counters_.late_commands;
-    tau_ = incoming_.tau;
-    hold_mode_ = incoming_.mode == CommandMode::hold;
-    state_.command_sequence = incoming_.sequence;
-    last_command_ = monotonic_now();
   }
   return answered;
+}
+
+bool DeviceEndpoint::await_command(std::uint32_t k, bool apply) noexcept {
+  const timespec give_up = add_ns(monotonic_now(), static_cast<std::int64_t>(p_.give_up * 1e9));
+  for (;;) {
+    const int got = take_one(apply);
+    if (got == 1 && incoming_.sequence == k) return true;
+    if (got < 0 && !socket_.wait_readable(give_up)) {
+      stopping_ = true;  // the controller is gone: the rest in hold, at the plant's speed
+      return false;
+    }
+  }
+}
+
+std::int64_t DeviceEndpoint::since_command_ns(std::uint32_t k) const noexcept {
+  return lockstep_ ? static_cast<std::int64_t>(k - last_command_cycle_) * period_ns_
+                   : ns_between(last_command_, monotonic_now());
 }
 
 void DeviceEndpoint::compute(const Measurement& measurement,
@@ -133,7 +161,7 @@ void DeviceEndpoint::compute(const Measurement& measurement,
       f.drop_at >= 0 && device_time >= f.drop_at && device_time < f.drop_at + f.drop_duration;
   injected_ = silent ? double{kSilent} : 0.0;
   pacing_late_us_ = 0;
-  if (!stopping_) {
+  if (!stopping_ && !lockstep_) {
     const std::int64_t late = ns_between(scheduled, monotonic_now());
     if (late > 0) {
       ++counters_.pacing_misses;
@@ -145,7 +173,11 @@ void DeviceEndpoint::compute(const Measurement& measurement,
   }
   state_.round_trip = round_trip_us_ * 1e-6;  // the last period's
   round_trip_us_ = NAN;
-  if (silent) {
+  std::uint8_t tick[kHeaderBytes + kCrcBytes];
+  if (silent && lockstep_) {
+    socket_.send(tick, encode_tick(k, tick));  // nothing said: the period ends
+    if (!stopping_) await_command(k, false);   // nothing heard
+  } else if (silent) {
     std::size_t size = 0;  // nothing heard, nothing said
     for (UdpSocket::Receive got = UdpSocket::Receive::datagram;
          got == UdpSocket::Receive::datagram || got == UdpSocket::Receive::oversize;) {
@@ -154,8 +186,7 @@ void DeviceEndpoint::compute(const Measurement& measurement,
   } else {
     take_commands(k);  // those that came after the last window (late: state k is not sent yet)
     state_.sequence = k;
-    state_.device_time_ns =
-        static_cast<std::uint64_t>(k + 1) * static_cast<std::uint64_t>(period_ns_);
+    state_.time = measurement.time;
     state_.q = measurement.q;
     state_.dq = measurement.dq;
     state_.wrench.topRows<3>() = measurement.force;
@@ -194,10 +225,14 @@ void DeviceEndpoint::compute(const Measurement& measurement,
         }
       }
     }
+    if (lockstep_) socket_.send(tick, encode_tick(k, tick));  // every packet of period k is out
     const timespec sent = monotonic_now();
     const timespec window = add_ns(
         scheduled, static_cast<std::int64_t>(p_.command_window * static_cast<double>(period_ns_)));
-    while (!stopping_) {
+    if (lockstep_ && !stopping_ && await_command(k, true)) {
+      round_trip_us_ = static_cast<double>(ns_between(sent, monotonic_now())) * 1e-3;
+    }
+    while (!stopping_ && !lockstep_) {
       if (take_commands(k)) {
         round_trip_us_ = static_cast<double>(ns_between(sent, monotonic_now())) * 1e-3;
         break;
@@ -205,8 +240,7 @@ void DeviceEndpoint::compute(const Measurement& measurement,
       if (!socket_.wait_readable(window)) break;
     }
   }
-  const bool watchdog =
-      ns_between(last_command_, monotonic_now()) > static_cast<std::int64_t>(p_.watchdog * 1e9);
+  const bool watchdog = since_command_ns(k) > static_cast<std::int64_t>(p_.watchdog * 1e9 + 0.5);
   const bool hold = watchdog || hold_mode_ || stopping_;
   state_.status = watchdog ? std::uint32_t{kStatusWatchdogHold} : 0u;
   status_ = state_.status;

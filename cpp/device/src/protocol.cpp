@@ -46,7 +46,7 @@ double get_f64(const std::uint8_t*& p) noexcept {
   return v;
 }
 
-constexpr std::size_t kDescriptionPayload = kNameBytes + 4 * 2 + 4;
+constexpr std::size_t kDescriptionPayload = kNameBytes + 4 * 2 + 4 + 4 * kSettingsSections;
 
 std::size_t state_payload(const Shape& s) noexcept {
   return 8 + 4 + 4 + 8 + 8 * static_cast<std::size_t>(2 * s.joints + 6 * s.sensors + s.actuators);
@@ -131,6 +131,7 @@ std::size_t state_bytes(const Shape& shape) noexcept {
 std::size_t command_bytes(const Shape& shape) noexcept {
   return kHeaderBytes + command_payload(shape) + kCrcBytes;
 }
+std::size_t tick_bytes() noexcept { return kHeaderBytes + kCrcBytes; }
 
 std::uint32_t crc32(const std::uint8_t* data, std::size_t size) noexcept {
   return static_cast<std::uint32_t>(::crc32(::crc32(0L, Z_NULL, 0), data, static_cast<uInt>(size)));
@@ -155,8 +156,9 @@ std::size_t encode_description(PacketType type, std::uint32_t sequence, const De
   put_u16(p, d.joints);
   put_u16(p, d.actuators);
   put_u16(p, d.sensors);
-  put_u16(p, 0);
+  put_u16(p, d.flags);
   put_u32(p, d.period_ns);
+  for (std::uint32_t hash : d.settings) put_u32(p, hash);
   return put_crc(out, p);
 }
 
@@ -168,9 +170,13 @@ std::size_t encode_refuse(std::uint32_t sequence, const char* reason, std::uint8
   return put_crc(out, p);
 }
 
+std::size_t encode_tick(std::uint32_t sequence, std::uint8_t* out) noexcept {
+  return put_crc(out, put_header(out, PacketType::tick, 0, sequence));
+}
+
 std::size_t encode_state(const StatePacket& s, const Shape& shape, std::uint8_t* out) noexcept {
   std::uint8_t* p = put_header(out, PacketType::state, state_payload(shape), s.sequence);
-  put_u64(p, s.device_time_ns);
+  put_f64(p, s.time);
   put_u32(p, s.status);
   put_u32(p, s.command_sequence);
   put_f64(p, s.round_trip);
@@ -199,7 +205,8 @@ DecodeError decode_description(const std::uint8_t* data, std::size_t size, Packe
   std::uint32_t header_sequence = 0;
   const DecodeError error = open_packet(data, size, type, kDescriptionPayload, p, header_sequence);
   if (error != DecodeError::none) return error;
-  if (!is_text(p, kNameBytes) || p[kNameBytes + 6] != 0 || p[kNameBytes + 7] != 0)
+  const std::uint8_t* flags = p + kNameBytes + 6;
+  if (!is_text(p, kNameBytes) || (get_u16(flags) & ~std::uint16_t{kLockstep}) != 0)
     return DecodeError::bad_field;
   sequence = header_sequence;
   std::memcpy(d.robot.data(), p, kNameBytes);
@@ -207,9 +214,16 @@ DecodeError decode_description(const std::uint8_t* data, std::size_t size, Packe
   d.joints = get_u16(p);
   d.actuators = get_u16(p);
   d.sensors = get_u16(p);
-  get_u16(p);
+  d.flags = get_u16(p);
   d.period_ns = get_u32(p);
+  for (std::uint32_t& hash : d.settings) hash = get_u32(p);
   return DecodeError::none;
+}
+
+DecodeError decode_tick(const std::uint8_t* data, std::size_t size,
+                        std::uint32_t& sequence) noexcept {
+  const std::uint8_t* p = nullptr;
+  return open_packet(data, size, PacketType::tick, 0, p, sequence);
 }
 
 DecodeError decode_refuse(const std::uint8_t* data, std::size_t size, char* reason) noexcept {
@@ -228,7 +242,7 @@ DecodeError decode_state(const std::uint8_t* data, std::size_t size, const Shape
   const DecodeError error =
       open_packet(data, size, PacketType::state, state_payload(shape), p, s.sequence);
   if (error != DecodeError::none) return error;
-  s.device_time_ns = get_u64(p);
+  s.time = get_f64(p);
   s.status = get_u32(p);
   s.command_sequence = get_u32(p);
   s.round_trip = get_f64(p);
@@ -312,6 +326,21 @@ std::string mismatch(const Description& expected, const Description& device) {
   if (expected.period_ns != device.period_ns) {
     return "the device's control period is " + std::to_string(device.period_ns) +
            " ns, the scenario's " + std::to_string(expected.period_ns) + " ns";
+  }
+  const bool lockstep = expected.flags & kLockstep;
+  if (lockstep != static_cast<bool>(device.flags & kLockstep)) {
+    return lockstep
+               ? "the runner runs in lockstep and the device does not (--lockstep on both sides)"
+               : "the device runs in lockstep and the runner does not (--lockstep on both sides)";
+  }
+  std::string sections;
+  for (std::size_t i = 0; i < kSettingsSections; ++i) {
+    const std::uint32_t a = expected.settings[i], b = device.settings[i];
+    if (a != 0 && b != 0 && a != b)
+      sections += (sections.empty() ? "[" : ", [") + std::string(kSettingsSectionNames[i]) + "]";
+  }
+  if (!sections.empty()) {
+    return "the device's " + sections + " settings differ: give both sides the same --set";
   }
   return "";
 }

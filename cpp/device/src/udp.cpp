@@ -6,10 +6,13 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <stdexcept>
 #include <string>
 #include <system_error>
+
+#include "exoctl/params.hpp"
 
 namespace exoctl::device {
 
@@ -128,10 +131,16 @@ StateReceiver::StateReceiver(UdpSocket& socket, const Shape& shape, LinkMonitor&
       incoming_(make_state(shape)),
       state_(make_state(shape)) {}
 
-void StateReceiver::take(std::size_t size, bool oversize) noexcept {
+bool StateReceiver::take(std::size_t size, bool oversize) noexcept {
+  PacketType type;
+  std::uint32_t tick = 0;
+  if (!oversize && peek_type(buffer_.data(), size, type) == DecodeError::none &&
+      type == PacketType::tick && decode_tick(buffer_.data(), size, tick) == DecodeError::none) {
+    return true;
+  }
   if (oversize || decode_state(buffer_.data(), size, shape_, incoming_) != DecodeError::none) {
     monitor_.on_corrupt();
-    return;
+    return false;
   }
   const std::uint32_t sequence = incoming_.sequence;
   // Fresh when ahead of the last fresh one (LinkMonitor's rule); late when its cycle has passed.
@@ -140,17 +149,24 @@ void StateReceiver::take(std::size_t size, bool oversize) noexcept {
   // move the pairing, or every later state would seem late.
   const bool ahead = has_state_ && static_cast<std::int32_t>(sequence - state_.sequence) > 0;
   const bool late = ahead && static_cast<std::int32_t>(sequence - (sequence_offset_ + cycle_)) < 0;
-  if (monitor_.on_state(sequence, late) != LinkMonitor::Arrival::fresh) return;
+  if (monitor_.on_state(sequence, late) != LinkMonitor::Arrival::fresh) return false;
   if (!has_state_) sequence_offset_ = sequence - cycle_;
   state_ = incoming_;  // same sizes: a copy, no allocation
   has_state_ = true;
+  return false;
+}
+
+std::uint32_t StateReceiver::end_cycle() noexcept {
+  // In hand: the newest fresh state is this cycle's or a later one's (read in a burst by an
+  // earlier cycle that woke late).
+  const bool in_hand = has_state_ && static_cast<std::int32_t>(due_cycle() - cycle_) >= 0;
+  ++cycle_;
+  return monitor_.end_cycle(in_hand);
 }
 
 std::uint32_t StateReceiver::read_cycle(const timespec& deadline) noexcept {
-  // In hand: the newest fresh state is this cycle's or a later one's (read in a burst by an
-  // earlier cycle that woke late). A late state is used too, but the cycle's own may still come;
-  // a cycle with its state in hand does not wait, or cycles catching up would never catch up.
-  bool in_hand = false;
+  // A late state is used too, but the cycle's own may still come; a cycle with its state in hand
+  // does not wait, or cycles catching up would never catch up.
   for (;;) {
     std::size_t size = 0;
     for (;;) {
@@ -160,45 +176,126 @@ std::uint32_t StateReceiver::read_cycle(const timespec& deadline) noexcept {
         break;  // e.g. an ICMP "port unreachable": reported once
       take(size, got == UdpSocket::Receive::oversize);
     }
-    in_hand = has_state_ && static_cast<std::int32_t>(due_cycle() - cycle_) >= 0;
+    const bool in_hand = has_state_ && static_cast<std::int32_t>(due_cycle() - cycle_) >= 0;
     if (in_hand || !socket_.wait_readable(deadline)) break;
   }
-  ++cycle_;
-  return monitor_.end_cycle(in_hand);
+  return end_cycle();
 }
 
-timespec add_ns(timespec t, std::int64_t ns) noexcept {
-  t.tv_sec += static_cast<time_t>(ns / 1000000000L);
-  t.tv_nsec += static_cast<long>(ns % 1000000000L);
-  if (t.tv_nsec >= 1000000000L) ++t.tv_sec, t.tv_nsec -= 1000000000L;
-  if (t.tv_nsec < 0) --t.tv_sec, t.tv_nsec += 1000000000L;
-  return t;
-}
-
-timespec monotonic_now() noexcept {
-  timespec t;
-  ::clock_gettime(CLOCK_MONOTONIC, &t);
-  return t;
-}
-
-timespec thread_cpu_now() noexcept {
-  timespec t;
-  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return t;
-}
-
-bool after(const timespec& a, const timespec& b) noexcept {
-  return a.tv_sec != b.tv_sec ? a.tv_sec > b.tv_sec : a.tv_nsec > b.tv_nsec;
-}
-
-std::int64_t ns_between(const timespec& from, const timespec& to) noexcept {
-  return (static_cast<std::int64_t>(to.tv_sec) - from.tv_sec) * 1000000000 +
-         (to.tv_nsec - from.tv_nsec);
-}
-
-void sleep_until(const timespec& deadline) noexcept {
-  while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &deadline, nullptr) == EINTR) {
+bool StateReceiver::read_until_tick(const timespec& give_up, std::uint32_t& events) noexcept {
+  // The device sends every packet of its period, then the tick: what came before the tick is the
+  // cycle's, whatever the two processes' timing.
+  bool ticked = false;
+  while (!ticked) {
+    std::size_t size = 0;
+    const UdpSocket::Receive got = socket_.receive(buffer_.data(), buffer_.size(), size);
+    if (got == UdpSocket::Receive::datagram || got == UdpSocket::Receive::oversize) {
+      ticked = take(size, got == UdpSocket::Receive::oversize);
+    } else if (!socket_.wait_readable(give_up)) {
+      break;
+    }
   }
+  events = end_cycle();
+  return ticked;
+}
+
+UdpLink::UdpLink(const UdpLinkParams& p, const Shape& shape)
+    : p_(p),
+      shape_(shape),
+      socket_(0, p.ip == "127.0.0.1" ? "127.0.0.1" : "0.0.0.0"),
+      monitor_(p.tolerance_cycles),
+      receiver_(socket_, shape_, monitor_),
+      command_bytes_(command_bytes(shape_)) {
+  params::require(p_.give_up > 0, "the lockstep give-up time must be > 0 s");
+  socket_.connect(p_.port, p_.ip);
+}
+
+Description UdpLink::handshake(const Description& expected, double timeout_s) {
+  std::vector<std::uint8_t> packet(std::max(description_bytes(), refuse_bytes()) + 64);
+  const std::size_t hello = encode_description(PacketType::hello, 0, expected, packet.data());
+  std::vector<std::uint8_t> hello_bytes(packet.begin(), packet.begin() + static_cast<long>(hello));
+  const timespec give_up = add_ns(monotonic_now(), static_cast<std::int64_t>(timeout_s * 1e9));
+  const std::string where = p_.ip + ":" + std::to_string(p_.port);
+  while (after(give_up, monotonic_now())) {
+    socket_.send(hello_bytes.data(), hello_bytes.size());  // again every 100 ms: UDP may lose it
+    const timespec retry = add_ns(monotonic_now(), 100000000);
+    while (socket_.wait_readable(after(retry, give_up) ? give_up : retry)) {
+      std::size_t size = 0;
+      if (socket_.receive(packet.data(), packet.size(), size) != UdpSocket::Receive::datagram)
+        continue;
+      PacketType type;
+      if (peek_type(packet.data(), size, type) != DecodeError::none) continue;
+      if (type == PacketType::refuse) {
+        char reason[kReasonBytes];
+        if (decode_refuse(packet.data(), size, reason) == DecodeError::none) {
+          throw std::runtime_error("the device at " + where + " refused: " + std::string(reason));
+        }
+      }
+      std::uint32_t sequence = 0;
+      Description device;
+      if (type == PacketType::welcome &&
+          decode_description(packet.data(), size, PacketType::welcome, sequence, device) ==
+              DecodeError::none) {
+        const std::string differs = mismatch(expected, device);
+        if (!differs.empty()) throw std::runtime_error("device at " + where + ": " + differs);
+        lockstep_ = device.flags & kLockstep;
+        return device;
+      }
+    }
+  }
+  throw std::runtime_error("no device answered at udp://" + where + " within " +
+                           params::number(timeout_s) + " s");
+}
+
+bool UdpLink::first_state(TimeSource& time, double timeout_s, timespec& arrived) noexcept {
+  // Paced: the states that waited since the welcome are old. In lockstep none is sent before the
+  // device's first period, which waits for its command: nothing to drop.
+  if (!lockstep_) {
+    std::uint8_t* scratch = command_bytes_.data();
+    for (std::size_t size = 0;
+         socket_.receive(scratch, command_bytes_.size(), size) != UdpSocket::Receive::none;) {
+    }
+  }
+  if (!socket_.wait_readable(add_ns(monotonic_now(), static_cast<std::int64_t>(timeout_s * 1e9)))) {
+    return false;
+  }
+  arrived = time.now();
+  return true;
+}
+
+std::uint32_t UdpLink::read_cycle(const CycleTimes& cycle, Measurement& m) noexcept {
+  std::uint32_t events = 0;
+  if (!cycle.bounded) {
+    if (gone_ ||
+        !receiver_.read_until_tick(
+            add_ns(monotonic_now(), static_cast<std::int64_t>(p_.give_up * 1e9)), events)) {
+      gone_ = true;
+      if (events == 0)
+        events = kLinkSilent;  // a cycle after the device went: closed without reading
+    }
+  } else {
+    events = receiver_.read_cycle(cycle.deadline);
+  }
+  if (!(events & kLinkSilent)) {
+    const StatePacket& state = receiver_.state();
+    m.time = state.time;
+    m.q = state.q;
+    m.dq = state.dq;
+    m.force = state.wrench.topRows<3>();
+    m.torque = state.wrench.bottomRows<3>();
+    m.tau_applied = state.tau_applied;
+  }
+  return gone_ ? events | kLinkDown : events;
+}
+
+bool UdpLink::send(const CommandPacket& command) noexcept {
+  const std::size_t bytes = encode_command(command, shape_, command_bytes_.data());
+  return socket_.send(command_bytes_.data(), bytes);
+}
+
+LinkStatus UdpLink::status() const noexcept {
+  const StatePacket& state = receiver_.state();
+  return {state.sequence, state.status, state.round_trip};
 }
 
 }  // namespace exoctl::device

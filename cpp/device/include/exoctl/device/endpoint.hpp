@@ -14,6 +14,11 @@
 //   watchdog   with no valid command for `watchdog` seconds, or a command in mode hold, the
 //              device applies its own damped hold, tau = -hold_damping dq per actuator, and sets
 //              status bit 0 (watchdog) until valid torque commands return.
+//   lockstep   with kLockstep in its description the device keeps no wall clock: each period
+//              sends state k (or nothing, as the faults say), then the tick k, and waits for the
+//              command of the controller's cycle k however long it takes (up to `give_up` s: then
+//              the controller is gone, and the rest runs in hold); its time, its watchdog and its
+//              faults' times are the plant's periods. The delay fault has no meaning there.
 //   link faults (LinkFaults) act on the states it sends, from one seeded generator: loss,
 //              duplication, reordering (the packet is sent after the next one), one flipped bit
 //              (corrupt), a delay before sending, and a silence in both directions for a span of
@@ -48,6 +53,7 @@ struct EndpointParams {
   double watchdog = 0.02;        ///< s without a valid command before the damped hold, > 0
   Eigen::VectorXd hold_damping;  ///< per actuator, N m s/rad, >= 0
   double command_window = 0.5;  ///< fraction of the period the device waits for the command, (0, 1)
+  double give_up = 2.0;  ///< s a lockstep device waits for a command before the controller is gone
   LinkFaults link;
 };
 
@@ -90,6 +96,13 @@ class DeviceEndpoint : public Controller {
   void send_state(const std::uint8_t* bytes, std::size_t size) noexcept;
   // Takes waiting commands; true when one answers `sequence`.
   bool take_commands(std::uint32_t sequence) noexcept;
+  // Lockstep: waits for the controller's command of cycle k; false when it is gone.
+  bool await_command(std::uint32_t k, bool apply) noexcept;
+  // One waiting datagram: 1 a valid command (in incoming_, applied when `apply`), 0 another, -1
+  // none.
+  int take_one(bool apply) noexcept;
+  // Nanoseconds since the last valid command: wall time, or the plant's periods in lockstep.
+  std::int64_t since_command_ns(std::uint32_t k) const noexcept;
 
   UdpSocket& socket_;
   EndpointParams p_;
@@ -107,6 +120,8 @@ class DeviceEndpoint : public Controller {
   Eigen::VectorXd tau_;        // the command in effect
   bool hold_mode_ = false;     // it asks for the hold
   timespec last_command_{};
+  std::uint32_t last_command_cycle_ = 0;  // lockstep: the period of the last valid command
+  bool lockstep_ = false;
   bool stopping_ = false;
   const std::atomic<bool>* watched_ = nullptr;
   EndpointCounters counters_;

@@ -1,29 +1,23 @@
 #pragma once
-// The real-time runner: one controller cycle per period against a device on UDP.
+// The real-time runner: one controller cycle per period against a device, over Links (link.hpp:
+// the exoctl UDP protocol, a test's fake) and a Clock (clock.hpp: the wall clock, or lockstep).
 //
-//   run          the handshake (docs/device-protocol.md), last before the first cycle (the
-//                device's clock and watchdog start at its welcome): hello, then the welcome
-//                checked field by field, or the refusal; either failure, or no answer, is one
-//                line (std::runtime_error) and nothing runs. Then one real-time thread (SCHED_FIFO
-//                at a configurable priority, pinned to a configurable CPU, memory locked; when the
-//                process may not have one of these, one warning line and the loop runs without it,
-//                recorded in RealTimeStatus) waits on absolute deadlines (clock_nanosleep
-//                TIMER_ABSTIME) and per cycle:
-//                  read the cycle's states (StateReceiver; a silent cycle holds the last
-//                  measurement) -> SupervisedStep (controller -> supervisor) -> command packet
+//   run          the handshake of every link (docs/device-protocol.md), last before the first
+//                cycle (the device's clock and watchdog start at its welcome): a refusal, a
+//                mismatch or no answer is one line (std::runtime_error) and nothing runs. Then one
+//                real-time thread (SCHED_FIFO at a configurable priority, pinned to a configurable
+//                CPU, memory locked; when the process may not have one of these, one warning line
+//                and the loop runs without it, recorded in RealTimeStatus) runs the cycles:
+//                  the clock begins the cycle -> each link reads its part of the Measurement (a
+//                  silent cycle holds the last) -> SupervisedStep (controller -> supervisor) ->
+//                  the command, on the first link
 //                Each cycle's row goes through a lock-free ring (RowRing) to a logger thread;
 //                a full ring drops the row and counts it, it never blocks the loop.
 // Timing per cycle, in the log: wake-up latency (woken minus scheduled), the wait for the state,
 // compute (state in hand to command encoded: exoctl's own work: controller, supervisor, codec),
 // the send (the kernel's), and a deadline miss (the command left after the cycle's scheduled end).
-//
-// The cycle's phase: each cycle is scheduled a quarter period before its state is due and waits
-// for it until a quarter period after it was due (a cycle that wakes after that, catching up after
-// a stall, up to a period from waking: the cycles catch up as the device does, and a silence still
-// counts a period a cycle); the command goes out as soon as the state is in
-// (the round trip is the device's wait). When a state is due is locked to the earliest reception
-// seen (a state cannot come before it is sent), so one state noticed late does not make every
-// later cycle late; the lock follows a device clock up to 1e-4 slower than ours.
+// In lockstep (RunnerParams::lockstep, the device's --lockstep) a cycle waits for the device's
+// tick, its time is its state's, and it never misses a deadline: the log is the in-process run's.
 // The link: silent cycles in a row for more than link_tolerance (the cycles of that many seconds,
 // floor) is a lost link (Franka's rule of consecutive lost packets, in time). From then on
 // every command asks for the device's own damped hold (mode hold), and the supervisor, whose
@@ -35,14 +29,15 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
 
-#include "exoctl/device/link_monitor.hpp"
+#include "exoctl/device/clock.hpp"
+#include "exoctl/device/link.hpp"
 #include "exoctl/device/protocol.hpp"
 #include "exoctl/device/row_ring.hpp"
-#include "exoctl/device/udp.hpp"
 #include "exoctl/log_layout.hpp"
 #include "exoctl/step.hpp"
 
@@ -97,6 +92,7 @@ struct RunnerParams {
   double handshake_timeout = 2.0;  ///< s to wait for the welcome, and for the first state
   int stop_cycles = 10;            ///< hold cycles sent after a stop request before the loop ends
   std::size_t ring_rows = 16384;   ///< rows the ring holds for the logger thread
+  bool lockstep = false;  ///< the device's ticks pace the loop, with no wall clock (LockstepClock)
 };
 
 /// The silent cycles p.link_tolerance tolerates at p.period (the whole cycles of it).
@@ -116,12 +112,15 @@ struct RunnerResult {
 
 class DeviceRunner {
  public:
-  /// A runner for the device at `ip`:`port` described by `expected` (checked by the handshake of
-  /// run()); the sensors' names are only for the log. Throws std::invalid_argument on a bad
-  /// address or parameter.
-  DeviceRunner(const std::string& ip, std::uint16_t port, Description expected,
+  /// A runner over `links` (the first paces the loop and takes the command) for the device
+  /// described by `expected` (checked by each link's handshake in run(); lockstep is added from
+  /// params); the sensors' names are only for the log. Throws std::invalid_argument on a bad
+  /// parameter.
+  DeviceRunner(std::vector<std::unique_ptr<Link>> links, Description expected,
                std::vector<int> actuated, std::vector<std::string> sensor_names,
                RunnerParams params);
+  DeviceRunner(const DeviceRunner&) = delete;
+  DeviceRunner& operator=(const DeviceRunner&) = delete;
 
   /// Puts the supervisor between the controller and the device (SupervisedStep::set_supervisor).
   void set_supervisor(SafetySupervisor supervisor, pinocchio::Model robot,
@@ -129,8 +128,12 @@ class DeviceRunner {
 
   /// The handshake, then `cycles` cycles of `controller` (or fewer: a stop request); `stop` is
   /// polled once a cycle (a signal handler may set it). Throws std::runtime_error (one line) on a
-  /// refusal, a mismatch or no answer.
+  /// refusal, a mismatch or no answer. On the wall clock (PacedClock over CLOCK_MONOTONIC), or in
+  /// lockstep as params.lockstep says.
   RunnerResult run(Controller& controller, std::size_t cycles, const std::atomic<bool>& stop);
+  /// The same on `clock` (a test's fake time), on the calling thread, without real-time requests.
+  RunnerResult run(Controller& controller, std::size_t cycles, const std::atomic<bool>& stop,
+                   Clock& clock);
 
   /// The log's channels: the step's, the measured wrenches, loop/* and link/*.
   std::vector<LogLayout::Channel> channels(const Controller& controller) const;
@@ -138,7 +141,8 @@ class DeviceRunner {
   const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& log() const {
     return log_;
   }
-  const LinkCounters& link() const noexcept { return monitor_.counters(); }
+  /// The first link's counters.
+  const LinkCounters& link() const noexcept { return links_.front()->counters(); }
   const Description& device() const noexcept { return device_; }
   /// The supervisor's state (its fault ring), nullptr without a supervisor.
   const SafetyState* safety_state() const noexcept { return step_.safety_state(); }
@@ -146,23 +150,23 @@ class DeviceRunner {
  private:
   LogLayout layout(const Controller& controller) const;
   void handshake();
+  // The run with its logger thread; `body` runs the handshake and the loop.
+  template <typename Body>
+  RunnerResult logged_run(const LogLayout& layout, std::size_t cycles, RunnerResult& result,
+                          Body body);
   // The loop, on the real-time thread.
   void loop(Controller& controller, const LogLayout& layout, std::size_t cycles,
-            const std::atomic<bool>& stop, RowRing& ring, RunnerResult& result) noexcept;
+            const std::atomic<bool>& stop, Clock& clock, RowRing& ring,
+            RunnerResult& result) noexcept;
 
   RunnerParams p_;
-  std::string ip_;
-  std::uint16_t port_;
+  std::vector<std::unique_ptr<Link>> links_;
   Description expected_, device_;
   Shape shape_;
   std::vector<std::string> sensor_names_;
-  UdpSocket socket_;
-  LinkMonitor monitor_;
-  StateReceiver receiver_;
   SupervisedStep step_;
   Measurement measurement_;
   CommandPacket command_;
-  std::vector<std::uint8_t> command_bytes_;
   std::uint64_t sensor_counter_ = 0;
   // The cycle's values for the log.
   double cycle_time_ = 0, wakeup_latency_us_ = 0, wait_us_ = 0, compute_us_ = 0,

@@ -6,7 +6,10 @@
 //                  address and the kernel drops datagrams from anyone else.
 //   StateReceiver  the controller side of one cycle: reads the state datagrams of the cycle,
 //                  hands each to the LinkMonitor (fresh, lost gap, duplicated, reordered, late,
-//                  corrupt) and keeps the newest fresh state.
+//                  corrupt) and keeps the newest fresh state. In lockstep a cycle ends with the
+//                  device's tick, not at a deadline.
+//   UdpLink        the exoctl protocol as a Link (link.hpp): the handshake, the receiver, the
+//                  command's codec.
 //
 // Lateness is judged by sequence, not by clock: the device sends one state per period, so the
 // first fresh state pairs a sequence number with a cycle, and a fresh state whose number belongs
@@ -23,6 +26,8 @@
 #include <string>
 #include <vector>
 
+#include "exoctl/device/clock.hpp"
+#include "exoctl/device/link.hpp"
 #include "exoctl/device/link_monitor.hpp"
 #include "exoctl/device/protocol.hpp"
 
@@ -78,6 +83,10 @@ class StateReceiver {
   /// state; a cycle without one leaves the last.
   std::uint32_t read_cycle(const timespec& deadline) noexcept;
 
+  /// read_cycle() in lockstep: the cycle's packets until the device's tick; false when none came
+  /// by `give_up` (the device is gone), and the cycle is closed as silent.
+  bool read_until_tick(const timespec& give_up, std::uint32_t& events) noexcept;
+
   /// Whether read_cycle() has ever received a fresh state.
   bool has_state() const noexcept { return has_state_; }
   const StatePacket& state() const noexcept { return state_; }
@@ -86,8 +95,11 @@ class StateReceiver {
   std::uint32_t due_cycle() const noexcept { return state_.sequence - sequence_offset_; }
 
  private:
-  // Classifies one datagram; a fresh state (late or not) becomes state().
-  void take(std::size_t size, bool oversize) noexcept;
+  // Classifies one datagram; a fresh state (late or not) becomes state(). A tick is not a state:
+  // true when the datagram was one.
+  bool take(std::size_t size, bool oversize) noexcept;
+  // Closes the cycle: its events.
+  std::uint32_t end_cycle() noexcept;
 
   UdpSocket& socket_;
   Shape shape_;
@@ -99,18 +111,36 @@ class StateReceiver {
   bool has_state_ = false;
 };
 
-/// CLOCK_MONOTONIC `ns` nanoseconds after `t`.
-timespec add_ns(timespec t, std::int64_t ns) noexcept;
-/// CLOCK_MONOTONIC now.
-timespec monotonic_now() noexcept;
-/// This thread's CPU time now (CLOCK_THREAD_CPUTIME_ID): without the time other threads, or the
-/// hypervisor (with the kernel's steal-time accounting), had the CPU.
-timespec thread_cpu_now() noexcept;
-/// Whether `a` is after `b`.
-bool after(const timespec& a, const timespec& b) noexcept;
-/// Nanoseconds from `from` to `to`.
-std::int64_t ns_between(const timespec& from, const timespec& to) noexcept;
-/// Sleeps until CLOCK_MONOTONIC reaches `deadline` (clock_nanosleep TIMER_ABSTIME, again on EINTR).
-void sleep_until(const timespec& deadline) noexcept;
+struct UdpLinkParams {
+  std::string ip = "127.0.0.1";  ///< the device's IPv4 address
+  std::uint16_t port = 0;
+  int tolerance_cycles = 10;  ///< silent cycles in a row tolerated (LinkMonitor)
+  double give_up = 2.0;       ///< s without the device's tick before it is gone (lockstep)
+};
+
+class UdpLink final : public Link {
+ public:
+  /// A link to the device at p.ip:p.port with the shape of `expected`; std::invalid_argument on a
+  /// bad address.
+  UdpLink(const UdpLinkParams& p, const Shape& shape);
+  Description handshake(const Description& expected, double timeout_s) override;
+  bool first_state(TimeSource& time, double timeout_s, timespec& arrived) noexcept override;
+  std::uint32_t read_cycle(const CycleTimes& cycle, Measurement& measurement) noexcept override;
+  bool has_state() const noexcept override { return receiver_.has_state(); }
+  std::uint32_t due_cycle() const noexcept override { return receiver_.due_cycle(); }
+  bool link_down() const noexcept override { return monitor_.link_down() || gone_; }
+  bool send(const CommandPacket& command) noexcept override;
+  const LinkCounters& counters() const noexcept override { return monitor_.counters(); }
+  LinkStatus status() const noexcept override;
+
+ private:
+  UdpLinkParams p_;
+  Shape shape_;
+  UdpSocket socket_;
+  LinkMonitor monitor_;
+  StateReceiver receiver_;
+  std::vector<std::uint8_t> command_bytes_;
+  bool lockstep_ = false, gone_ = false;
+};
 
 }  // namespace exoctl::device
