@@ -52,6 +52,7 @@ void PacedClock::start(const timespec& arrived) noexcept {
 
 CycleTimes PacedClock::begin(std::size_t k) noexcept {
   CycleTimes c;
+  c.k = k;
   c.scheduled = k == 0 ? arrived_ : add_ns(start_, static_cast<std::int64_t>(k) * period_ns_);
   time_.sleep_until(c.scheduled);
   c.woke = time_.now();
@@ -84,8 +85,9 @@ double PacedClock::cycle_time(const CycleTimes& cycle, double) const noexcept {
   return static_cast<double>(ns_between(origin_, cycle.woke)) * 1e-9;
 }
 
-CycleTimes LockstepClock::begin(std::size_t) noexcept {
+CycleTimes LockstepClock::begin(std::size_t k) noexcept {
   CycleTimes c;
+  c.k = k;
   c.scheduled = c.woke = c.deadline = time_.now();
   c.bounded = false;
   return c;

@@ -237,7 +237,7 @@ RunnerResult DeviceRunner::run(Controller& controller, std::size_t cycles,
       prefault_stack();
       MonotonicTime time;
       PacedClock paced(time, static_cast<std::int64_t>(p_.period * kNsPerS + 0.5));
-      LockstepClock lockstep(time);
+      LockstepClock lockstep(time, p_.period);
       try {
         // Last before the loop: the device's clock and watchdog start at its welcome.
         handshake();

@@ -18,7 +18,8 @@
 //                  (a state cannot come before it is sent), so one state noticed late does not make
 //                  every later cycle late; the lock follows a device clock up to 1e-4 slower.
 //   LockstepClock  the device's states set the pace: a cycle begins at once, waits for the
-//                  device's tick with no deadline, and its time is its state's.
+//                  device's tick with no deadline, and its time is its state's (a silent cycle's:
+//                  the last state's and a period for each cycle since).
 // Every call is noexcept and allocation-free.
 
 #include <cstddef>
@@ -56,6 +57,7 @@ class MonotonicTime final : public TimeSource {
 
 /// One cycle's times on the clock's time line.
 struct CycleTimes {
+  std::size_t k = 0;  ///< the cycle
   timespec scheduled{}, woke{};
   timespec deadline{};  ///< the wait for the state ends here (unbounded: lockstep)
   bool bounded = true;  ///< false: wait for the device's tick, however long (lockstep)
@@ -105,18 +107,26 @@ class PacedClock final : public Clock {
 
 class LockstepClock final : public Clock {
  public:
-  explicit LockstepClock(TimeSource& time) noexcept : time_(time) {}
+  /// Cycles of `period_s` (a silent cycle's time), measured on `time`.
+  LockstepClock(TimeSource& time, double period_s) noexcept : time_(time), period_s_(period_s) {}
   TimeSource& time() noexcept override { return time_; }
   void start(const timespec&) noexcept override {}
   CycleTimes begin(std::size_t k) noexcept override;
-  void state_in(const CycleTimes&, const timespec&, bool, std::uint32_t) noexcept override {}
-  double cycle_time(const CycleTimes&, double state_time) const noexcept override {
-    return state_time;
+  void state_in(const CycleTimes& cycle, const timespec&, bool fresh,
+                std::uint32_t) noexcept override {
+    if (fresh) fresh_cycle_ = cycle.k;
+  }
+  double cycle_time(const CycleTimes& cycle, double state_time) const noexcept override {
+    return cycle.k == fresh_cycle_
+               ? state_time
+               : state_time + static_cast<double>(cycle.k - fresh_cycle_) * period_s_;
   }
   bool lockstep() const noexcept override { return true; }
 
  private:
   TimeSource& time_;
+  double period_s_;
+  std::size_t fresh_cycle_ = 0;  // the last cycle with a fresh state
 };
 
 }  // namespace exoctl::device
