@@ -1,6 +1,9 @@
 """The device path end to end: `exoctl device sim` in a second process on the loopback, and
-`exoctl run --device` against it: the same scenario's metrics as the simulation, a silence
-detected and held on both sides, and the handshake's refusal as one line."""
+`exoctl run --device` against it. Every correctness test runs in lockstep (both sides
+`--lockstep`), so that it does not depend on the machine's timing: the log equals the in-process
+run's bit for bit, a silence and each injected link fault are counted exactly, the handshake
+refuses a mismatch by name. A few short wall-clock runs remain, and skip when the machine stalled
+the loop."""
 
 import json
 import os
@@ -85,6 +88,27 @@ def sessions(process) -> list[dict]:
     return [json.loads(line) for line in out.splitlines() if line.startswith("{")]
 
 
+def lockstep_run(scenario, settings, out, *device_options, runner_options=()):
+    """A lockstep session: the device sim with `device_options`, the runner; (metrics, sessions)."""
+    with device_sim(scenario, settings, "--lockstep", *device_options) as (url, process):
+        assert run_on_device(url, scenario, settings, out, "--lockstep", *runner_options) == 0
+        served = sessions(process)
+    return json.loads((out / "metrics.json").read_text()), served
+
+
+def differing_channels(simulated, on_device) -> dict:
+    """Each channel both logs have whose samples are not bit-identical (NaN equals NaN): its
+    largest difference."""
+    differ = {}
+    for name in sorted(set(simulated.channels) & set(on_device.channels)):
+        a, b = np.asarray(simulated[name], float), np.asarray(on_device[name], float)
+        if a.shape != b.shape:
+            differ[name] = f"shape {a.shape} != {b.shape}"
+        elif not np.array_equal(a, b, equal_nan=True):
+            differ[name] = float(np.nanmax(np.abs(a - b)))
+    return differ
+
+
 def run_on_device(url, scenario, settings, out, *options):
     # The device sim on CPU 0, the runner on CPU 1, both SCHED_FIFO (the defaults' priority).
     return cli.main(
@@ -121,6 +145,11 @@ def test_lexos_on_the_device_sim_matches_the_simulation(tmp_path, capsys):
         )
         served = sessions(process)
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    # A wall-clock smoke test: where the machine held either loop back by more than 1 ms (a
+    # third of the supervisor's overrun tolerance here), it measured the machine, not the path.
+    stall = max(metrics["loop"]["wakeup_latency_us"]["max"] * 1e-6, served[0]["pacing_late_max_s"])
+    if stall > 1e-3:
+        pytest.skip(f"the machine stalled a loop for {stall * 1e3:.1f} ms")
     _, simulated = scenarios.evaluate(scenarios.load("lexos-force-position", LEXOS))
     for key in ("force_rmse_n", "position_rmse_m"):
         assert within(metrics[key], simulated[key], 0.25), (key, metrics[key], simulated[key])
@@ -129,7 +158,7 @@ def test_lexos_on_the_device_sim_matches_the_simulation(tmp_path, capsys):
     cycles = round(1.3 / 0.0003)  # one move of 1 s and a hold of 0.3 s
     assert metrics["loop"]["cycles"] == cycles
     assert metrics["link"]["received"] >= cycles - 50 and not metrics["link"]["lost_link"]
-    assert metrics["device"]["url"] == url and metrics["device"]["protocol_version"] == 2
+    assert metrics["device"]["url"] == url and metrics["device"]["protocol_version"] == 3
     # The device's round trips reach the controller in its states: those of the states it used
     # (all but the last, and but those a late cycle read in a burst and passed over).
     ours, theirs = metrics["link"]["round_trip_us"], served[0]["round_trip_us"]
@@ -154,63 +183,63 @@ def test_lexos_on_the_device_sim_matches_the_simulation(tmp_path, capsys):
     }
 
 
-def test_exoul7_admittance_on_the_device_sim_matches_the_simulation(tmp_path):
+LOCKSTEP_LEXOS = [
+    "task.repetitions=1",
+    "task.move_time_s=1.0",
+    "task.hold_s=0.3",
+    "task.settle_s=0.5",
+]
+
+
+@pytest.mark.parametrize(
+    "scenario, settings",
+    [("lexos-force-position", LOCKSTEP_LEXOS), ("exoul7-admittance", EXO)],
+)
+def test_a_lockstep_device_run_logs_what_the_in_process_run_logs_bit_for_bit(
+    tmp_path, scenario, settings
+):
+    # The same plant, controller, references and supervisor, with the real protocol, codec and
+    # runner between them: each state the device sends is the in-process sample, each command
+    # the in-process torque, applied in the same period (the device waits for it). q and dq as
+    # measured, the wrenches, tau_command, the references, every controller and supervisor
+    # channel, and the time stamps: equal to the last bit.
     from exoctl.sim.log import Log
 
-    with device_sim("exoul7-admittance", EXO) as (url, process):
-        # The device sim's memory is locked, as the runner's is, where the process may lock it.
-        locked_kb = next(
-            int(line.split()[1])
-            for line in open(f"/proc/{process.pid}/status")
-            if line.startswith("VmLck:")
-        )
-        assert (locked_kb > 0) == may_lock_memory(), locked_kb
-        assert (
-            run_on_device(
-                url, "exoul7-admittance", EXO, tmp_path / "run", "--link-tolerance-ms", "30"
-            )
-            == 0
-        )
-        sessions(process)
-    result, _ = scenarios.evaluate(scenarios.load("exoul7-admittance", EXO))
-    simulated, on_device = result["logs"]["pid-admittance"], Log.load(tmp_path / "run" / "log.h5")
-    assert len(on_device.time) == len(simulated.time) == 3200
-    for sensor in ("upper_arm_sensor", "forearm_sensor", "handle_sensor"):
-        # What each side's controller measured (a device has no true force), RMS of |F|.
-        rms = [
-            float(
-                np.sqrt(
-                    np.mean(np.sum(log[f"sensors/{sensor}/wrench_measured"][:, :3] ** 2, axis=1))
-                )
-            )
-            for log in (on_device, simulated)
-        ]
-        assert within(rms[0], rms[1], 0.25), (sensor, rms)
-        assert rms[1] > 0.5  # the human moves the arm: forces of newtons, not noise
+    metrics, served = lockstep_run(scenario, settings, tmp_path / "run")
+    result, simulated_metrics = scenarios.evaluate(scenarios.load(scenario, settings))
+    simulated = next(iter(result["logs"].values()))
+    on_device = Log.load(tmp_path / "run" / "log.h5")
+    assert len(on_device.time) == len(simulated.time) > 1000
+    shared = set(simulated.channels) & set(on_device.channels)
+    assert {"q_measured", "dq_measured", "tau_command", "supervisor/level", "time"} <= shared
+    assert sum(name.startswith("controller/") for name in shared) >= 5
+    assert differing_channels(simulated, on_device) == {}
+    assert metrics["device"]["lockstep"] and metrics["loop"]["deadline_misses"] == 0
+    assert metrics["link"]["received"] == len(simulated.time) and not metrics["link"]["lost_link"]
+    assert served[0]["commands"] == len(simulated.time) and served[0]["late_commands"] == 0
+    assert metrics["supervisor_final_level"] == simulated_metrics["supervisor_final_level"]
 
 
-def test_a_silence_brings_the_hold_on_both_sides_and_is_counted(tmp_path):
-    # 1 ms periods (the EXO-UL7): the runner's 10-cycle tolerance is 10 ms, the device's watchdog 20 ms.
-    # An overrun only past 4 ms: this VM, when slow, recorded 32 overruns of 1.5-2 ms in the first 0.27 s
-    # before the silence, and the supervisor's records keep the first 32 and the newest 32.
-    settings = EXO + ["safety.overrun_tolerance=3"]
-    with device_sim("exoul7-admittance", settings, "--link-drop-at", "0.5:0.2") as (url, process):
-        assert run_on_device(url, "exoul7-admittance", settings, tmp_path / "run") == 0
-        served = sessions(process)
-    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+def test_a_silence_in_lockstep_loses_the_link_on_its_eleventh_cycle_and_the_watchdog_holds(
+    tmp_path,
+):
+    # 1 ms periods. The device is silent from the state of device time 0.5 s, state 499 (device
+    # time (k + 1) ms), for 0.2 s. The runner's tolerance is 10 cycles: its 11th silent cycle,
+    # 509, loses the link; a silent cycle's time is the last state's (498 ms) and a period per
+    # cycle since, so 509 ms. The device heard its last command in period 498 and holds once more
+    # than its watchdog's 20 ms have passed: period 519, device time 520 ms.
+    metrics, served = lockstep_run(
+        "exoul7-admittance", EXO, tmp_path / "run", "--link-drop-at", "0.5:0.2"
+    )
     link = metrics["link"]
-    assert link["lost_link"]
-    # The silence starts with the state of device time 0.5 s; the 11th silent cycle loses the link,
-    # or an earlier one when the VM stalled the loop just before (its silent cycles count too).
-    assert 0.5 <= link["lost_link_at_s"] <= 0.5 + 0.010 + 0.003, link
+    assert link["lost_link"] and link["lost_link_at_s"] == pytest.approx(0.509, abs=1e-9)
+    assert served[0]["watchdog_since_s"] == pytest.approx(0.520, abs=1e-9)
+    assert link["lost"] == 200  # the gap the silence left, counted when state 699 came
     assert metrics["supervisor_final_level"] == {"pid-admittance": "safe_stop"}
     assert any(
         f["kind"] == "sensor_stale" for f in metrics["faults"] if f["source"] == "supervisor"
     )
-    assert (
-        metrics["loop"]["cycles"] == 3200
-    )  # four targets of 0.8 s: the log is complete past the silence
-    assert served[0]["watchdog_since_s"] == pytest.approx(0.5 + 0.020, abs=0.0015)
+    assert metrics["loop"]["cycles"] == 3200  # the log is complete past the silence
 
 
 def idle_threads_cpus(pid="self") -> list[str]:
@@ -378,9 +407,10 @@ def test_ctrl_c_ends_the_run_through_the_hold_and_keeps_the_log(tmp_path):
 
 
 # Each link fault the device sim injects (seeded: the same draws each run), against what the
-# runner counted. One state per period at 1 ms, 3.2 s: a dropped, corrupted or held-back state
-# leaves a gap (lost) in the cycle it was due; a held-back one arrives after the next (reordered);
-# a duplicate is counted once more. The last state or two may fall after the runner's last cycle.
+# runner counted, exactly: in lockstep every packet of a period reaches the runner in that
+# period's cycle. One state per period at 1 ms, 3.2 s: a dropped, corrupted or held-back state
+# leaves a gap (lost), counted when the next state comes; a held-back one arrives after the next
+# (reordered); a duplicate is counted once more.
 @pytest.mark.parametrize(
     "option, device_count, runner_counts",
     [
@@ -393,20 +423,47 @@ def test_ctrl_c_ends_the_run_through_the_hold_and_keeps_the_log(tmp_path):
 def test_each_injected_link_fault_is_counted_by_the_runner(
     tmp_path, option, device_count, runner_counts
 ):
-    with device_sim("exoul7-admittance", EXO, option, "0.02") as (url, process):
-        # The tolerance of a VM stall (see the first test): the counts are the point here.
-        assert (
-            run_on_device(
-                url, "exoul7-admittance", EXO, tmp_path / "run", "--link-tolerance-ms", "30"
-            )
-            == 0
-        )
-        served = sessions(process)
-    link = json.loads((tmp_path / "run" / "metrics.json").read_text())["link"]
+    metrics, served = lockstep_run("exoul7-admittance", EXO, tmp_path / "run", option, "0.02")
+    link = metrics["link"]
     injected = served[0][device_count]
     assert 30 <= injected <= 100  # 2 % of 3200
     for key, per_fault in runner_counts.items():
-        assert injected * per_fault - 2 <= link[key] <= injected * per_fault, (key, link, served[0])
+        assert link[key] == injected * per_fault, (key, link, served[0])
     for key in {"lost", "corrupt", "duplicated", "reordered"} - set(runner_counts):
         assert link[key] == 0, (key, link)
     assert not link["lost_link"]
+
+
+@pytest.mark.parametrize(
+    "device_options, runner_options, reason",
+    [
+        (("--lockstep",), (), "the device runs in lockstep and the runner does not"),
+        ((), ("--lockstep",), "the runner runs in lockstep and the device does not"),
+    ],
+)
+def test_lockstep_on_one_side_only_is_refused_in_one_line(
+    tmp_path, capsys, device_options, runner_options, reason
+):
+    with device_sim("exoul7-admittance", EXO, *device_options) as (url, process):
+        assert run_on_device(url, "exoul7-admittance", EXO, tmp_path / "run", *runner_options) == 2
+        os.killpg(process.pid, signal.SIGTERM)
+    assert capsys.readouterr().err == (
+        f"exoctl: error: the device at {url.removeprefix('udp://')} refused: {reason} "
+        "(--lockstep on both sides)\n"
+    )
+    assert not (tmp_path / "run").exists()
+
+
+def test_settings_the_device_sim_was_not_given_are_refused_by_section(tmp_path, capsys):
+    # The issue's case: the runner's --set task.repetitions=2, a device sim without it.
+    with device_sim("lexos-force-position", LOCKSTEP_LEXOS, "--lockstep") as (url, process):
+        settings = [*LOCKSTEP_LEXOS, "task.repetitions=2"]
+        assert (
+            run_on_device(url, "lexos-force-position", settings, tmp_path / "run", "--lockstep")
+            == 2
+        )
+        os.killpg(process.pid, signal.SIGTERM)
+    assert capsys.readouterr().err == (
+        f"exoctl: error: the device at {url.removeprefix('udp://')} refused: the device's [task] "
+        "settings differ: give both sides the same --set\n"
+    )
