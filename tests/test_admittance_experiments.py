@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
-from cli_process import assert_one_line_error, exoctl
 
+from cli_process import assert_one_line_error, exoctl
 from exoctl import scenarios
 from exoctl.design import admittance
 from exoctl.errors import ConfigError

@@ -1,6 +1,7 @@
 """The command line: output, and one clear line with exit status 2 on bad input."""
 
 import pytest
+
 from cli_process import assert_one_line_error, exoctl
 
 

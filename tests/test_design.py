@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from exoctl import _core, models
-from exoctl.params import make
 from exoctl.design import admittance, gains, identify, sliding_mode, theorem1
 from exoctl.errors import ConfigError
+from exoctl.params import make
 
 # ----------------------------------------------------------------------------- admittance
 

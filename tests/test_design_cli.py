@@ -3,6 +3,7 @@
 import json
 
 import pytest
+
 from cli_process import assert_one_line_error, exoctl
 
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from exoctl import _core, scenarios
 from cli_process import exoctl
+from exoctl import _core, scenarios
 
 
 @pytest.fixture(scope="module")

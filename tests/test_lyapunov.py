@@ -13,7 +13,6 @@ import pytest
 from exoctl import models, scenarios
 from exoctl.design import theorem1
 from exoctl.scenarios import runners
-
 from pinocchio_task import PinocchioTask
 
 #: The near-continuous loop: 4 kHz control (the physics step), exact encoders, no velocity

@@ -7,11 +7,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cli_process import assert_one_line_error, exoctl
 from exoctl import _core, cli, scenarios
-from exoctl.params import KINDS, FAULT, PLANT, SAFETY, SCENARIO, make, schema_for, walk
+from exoctl.params import FAULT, KINDS, PLANT, SAFETY, SCENARIO, make, schema_for, walk
 from exoctl.safety import SafetyConfig
 from exoctl.scenarios import schema
-from cli_process import assert_one_line_error, exoctl
 
 CPP = Path(__file__).parents[1] / "cpp"
 # The core's headers, the device runtime's (bound in _core.device) and the simulation's (_core.sim).

@@ -5,11 +5,11 @@ import shutil
 
 import pytest
 
-from exoctl import scenarios
-from exoctl.params import make
-from exoctl.errors import ConfigError
 from browser import chromium
 from cli_process import assert_one_line_error, exoctl
+from exoctl import scenarios
+from exoctl.errors import ConfigError
+from exoctl.params import make
 
 SHIPPED = [
     "exoul7-admittance",

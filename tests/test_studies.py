@@ -218,7 +218,7 @@ def test_one_worker_writes_every_case(one_worker):
     assert first["metric.interaction_force_rms_n.pid-admittance.forearm_sensor"] > 0
     assert first["metric.interaction_force_rms_n.position-hold.forearm_sensor"] is None
     assert first["command"].startswith(
-        f"exoctl run exoul7-admittance --set 'task.targets_mm=[[40.0, 20.0, 30.0]]'"
+        "exoctl run exoul7-admittance --set 'task.targets_mm=[[40.0, 20.0, 30.0]]'"
     )
     assert len(list((out / "cases").glob("*.json"))) == 8
     html = (out / "report.html").read_text()

@@ -9,12 +9,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from cli_process import assert_one_line_error, exoctl
 from exoctl import _core, models, scenarios
 from exoctl.design import gains, theorem1
 from exoctl.errors import ConfigError
 from exoctl.scenarios import runners
-
-from cli_process import assert_one_line_error, exoctl
 from pinocchio_task import PinocchioTask
 
 Q_TARGET = np.array([0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0])

@@ -9,12 +9,11 @@ import mujoco
 import numpy as np
 import pytest
 
+from browser import WINDOW, chromium
+from cli_process import assert_one_line_error, exoctl
 from exoctl import scenarios, video
 from exoctl.errors import ConfigError
 from exoctl.scenarios import report
-
-from browser import WINDOW, chromium
-from cli_process import assert_one_line_error, exoctl
 
 # Two methods of 0.15 s each (a 0.1 s move and a 0.05 s hold): the video plays them in a row.
 SHORT_ADMITTANCE = [

@@ -88,7 +88,6 @@ class Task:
 
     def certifier(self):
         from exoctl import _core
-
         from exoctl.params import make
 
         augmentation = make(
@@ -761,9 +760,9 @@ def lyapunov(
 
     Returns {"time", "V", "terms" {name: (N,)}, "V1".."V4", "task_error_norm", "q" (N, n)}.
     """
-    from exoctl import models
-
     import pinocchio as pin
+
+    from exoctl import models
 
     Kp, Ki, Kd = (np.asarray(v, dtype=float) for v in (Kp, Ki, Kd))
     if not (math.isfinite(alpha) and alpha > 0):

@@ -79,7 +79,7 @@ def load(name_or_path: str, overrides: list[str] = (), faults: list[str] = ()) -
 
 def describe(name_or_path: str) -> list[dict]:
     """Every parameter of a scenario: its key, value here, default, unit, bounds and description."""
-    from exoctl.params import walk, schema_for
+    from exoctl.params import schema_for, walk
 
     config = load(name_or_path)
     rows = []
@@ -201,8 +201,8 @@ def safety_metrics(config: dict, logs: dict, recorded: dict) -> dict:
     found on its own). `recorded` maps a run to its supervisor's fault ring (Plant.safety_faults),
     runs without a log included. Also the supervisor's final level per logged run, and
     `supervised`."""
-    from exoctl.scenarios.runners import safety_setup
     from exoctl.safety.faults import fault_report, level_of
+    from exoctl.scenarios.runners import safety_setup
 
     safety, faults = safety_setup(config)
     entries, final = [], {}

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from exoctl import _core, ik, models, sim
-from exoctl.scenarios.schema import lexos_plane_normal, moves
 from exoctl.params import make
 from exoctl.safety import FaultSpec, SafetyConfig
+from exoctl.scenarios.schema import lexos_plane_normal, moves
 
 
 def plant_config(config: dict, robot: str, q0, human: bool = True, plane=None, **overrides):
