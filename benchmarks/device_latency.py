@@ -244,7 +244,7 @@ def main() -> int:
                 results.append(row)
                 w, c = loop["wakeup_latency_us"], loop["compute_us"]
                 print(
-                    f"  load {'on CPU %d' % DEVICE_CPU if load else 'none':9s} cyclictest p50/p99/p99.9/max "
+                    f"  load {f'on CPU {DEVICE_CPU}' if load else 'none':9s} cyclictest p50/p99/p99.9/max "
                     f"{floor['p50']:.0f}/{floor['p99']:.0f}/{floor['p999']:.0f}/{floor['max']:.0f} us, "
                     f"{floor['later_than_period']} of {floor['samples']} later than the period"
                 )

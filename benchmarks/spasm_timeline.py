@@ -44,7 +44,7 @@ def main(magnitude_nm: float, duration_s: float, start_s: float = 0.3) -> None:
     )
     after, during = t >= start_s - 1e-9, t < end - 1e-9
     dt = config["plant"]["control_period_s"]
-    for name, f in [("any cuff", force.max(axis=0)), *zip(cuffs, force)]:
+    for name, f in [("any cuff", force.max(axis=0)), *zip(cuffs, force, strict=True)]:
         above = after & (f > limit)
         print(
             f"{name}: {above.sum() * dt * 1e3:.0f} ms above {limit:g} N ({(above & during).sum() * dt * 1e3:.0f} ms "

@@ -264,7 +264,6 @@ def numpy_sliding_mode(steps, gains, dt, tbg=None):
         gram = Jphi @ Jphi
         Q = np.eye(len(Kd)) - np.outer(Jphi, Jphi) / gram
         assert np.allclose(Q @ Jphi, 0, atol=1e-15)
-        qdot_r = Q @ (dqd - alpha1 * e + S_dp - g1 * sgn_p) + beta * Jphi * S_vF
         S_r = Q @ S_vp - beta * Jphi * S_vF
         tau = -Kd * S_r + Jphi / gram * (
             -lamd + eta * (dF + alpha2 * dF2) + eta * np.tanh(mu * S_qF) + eta * g2 * sgn_F
@@ -328,7 +327,7 @@ def test_sliding_mode_against_numpy(use_tbg):
     ]
     expected = numpy_sliding_mode(steps, gains, dt, None if tbg is None else tbg.alpha)
     state, output = _core.SlidingModeState(n), _core.SlidingModeOutput(n)
-    for step, (tau, S_p, S_qp, S_vp, S_qF, S_vF, S_r, Q) in zip(steps, expected):
+    for step, (tau, S_p, S_qp, S_vp, S_qF, S_vF, S_r, Q) in zip(steps, expected, strict=True):
         t, q, dq, qd, dqd, lam, lamd, Jphi = step
         smc.update(
             time=t,
@@ -623,7 +622,7 @@ def test_ik_follows_the_lexos_reaching_line():
     q = ik.solve_path(robot, "end_effector", path)
     kin = robot.kinematics(["end_effector"])
     state = _core.KinematicsState(kin)
-    for qk, target in zip(q, path):
+    for qk, target in zip(q, path, strict=True):
         kin.update(qk, state)
         assert np.linalg.norm(state.position(0) - target) < 1e-9
     assert np.abs(np.diff(q, axis=0)).max() < 0.05  # continuous: no branch switch along the path

@@ -109,7 +109,7 @@ def test_V_recomputed_from_the_log_matches_and_is_non_increasing_in_the_fine_loo
     J = PinocchioTask(config["controller"]["b"]).jacobian(q[-1])
     assert np.allclose(entry["q_desired"], q[-1] + np.linalg.solve(J, xt[-1]), rtol=0, atol=1e-9)
 
-    (log,) = [l for label, l in scenarios.load_run_logs(out).items() if label == variant]
+    (log,) = [run for label, run in scenarios.load_run_logs(out).items() if label == variant]
     series, inside = runners.lyapunov_series(
         models.load("exo-ul7"), config["controller"], entry, log
     )
@@ -156,7 +156,7 @@ def test_injected_energy_in_a_log_is_detected(fine_run):
     V jumps there, and only there."""
     config, metrics, out = fine_run
     entry = metrics["theorem1"]["lyapunov"]["pid"]
-    (log,) = [l for label, l in scenarios.load_run_logs(out).items() if label == "pid"]
+    (log,) = [run for label, run in scenarios.load_run_logs(out).items() if label == "pid"]
     kicked = {
         name: np.array(log[name])
         for name in ("time", "q", "dq", "controller/task_error", "controller/integral")

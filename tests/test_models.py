@@ -273,7 +273,7 @@ def test_corpus_model_equals_mujoco(path):
         data.qpos[:] = q
         mujoco.mj_forward(m, data)
         kinematics.update(q, state)
-        for i, site in enumerate(robot.sites):
+        for i in range(len(robot.sites)):
             mujoco.mj_jacSite(m, data, jacp, jacr, i)
             np.testing.assert_allclose(state.position(i), data.site_xpos[i], rtol=0, atol=1e-9)
             np.testing.assert_allclose(
@@ -282,7 +282,7 @@ def test_corpus_model_equals_mujoco(path):
             np.testing.assert_allclose(
                 state.jacobian(i), np.vstack([jacp, jacr]), rtol=0, atol=1e-9
             )
-        for k, body in enumerate(robot.bodies):
+        for k in range(len(robot.bodies)):
             i, b = len(robot.sites) + k, k + 1
             np.testing.assert_allclose(state.position(i), data.xpos[b], rtol=0, atol=1e-9)
             np.testing.assert_allclose(

@@ -88,7 +88,7 @@ def test_region_certificate_against_pinocchio_sampling():
     assert np.allclose(ws.lower, Q_TARGET - radius) and np.allclose(ws.upper, Q_TARGET + radius)
     est = theorem1.estimate(task, ws, samples=4000, seed=3, max_evaluations=200)
     # The same box sampled here: its 128 corners and 200 uniform points.
-    corners = np.array(list(itertools.product(*zip(ws.lower, ws.upper))))
+    corners = np.array(list(itertools.product(*zip(ws.lower, ws.upper, strict=True))))
     rng = np.random.default_rng(11)
     q = np.vstack([corners, ws.lower + (ws.upper - ws.lower) * rng.random((200, 7))])
     truth = _pinocchio_constants(q, task.b)

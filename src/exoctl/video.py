@@ -109,7 +109,7 @@ def _replay(label: str, log, where: str) -> _Replay:
 
     def joints(names):
         ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, str(name)) for name in names]
-        for name, joint in zip(names, ids):
+        for name, joint in zip(names, ids, strict=True):
             if joint < 0:
                 raise ConfigError(f"{where}: joint '{name}' is not a joint of the scene")
         return np.array(ids, dtype=int)
@@ -278,7 +278,7 @@ class _Renderer:
         mj.mjv_updateScene(
             self._model, d, self._option, None, self._camera, mj.mjtCatBit.mjCAT_ALL, scene
         )
-        for body, force in zip(replay.cuff_bodies, replay.cuff_forces[row]):
+        for body, force in zip(replay.cuff_bodies, replay.cuff_forces[row], strict=True):
             if scene.ngeom >= scene.maxgeom or not np.any(force):
                 continue
             geom = scene.geoms[scene.ngeom]

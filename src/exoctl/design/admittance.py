@@ -293,7 +293,7 @@ def match_impedance_filter(
 
     grid = np.linspace(-3, 3, 61)
     values = [miss(x) for x in grid]
-    for a, b, fa, fb in zip(grid[:-1], grid[1:], values[:-1], values[1:]):
+    for a, b, fa, fb in zip(grid[:-1], grid[1:], values[:-1], values[1:], strict=True):
         if math.isfinite(fa) and math.isfinite(fb) and fa * fb <= 0:
             return 10.0 ** brentq(miss, a, b, xtol=1e-12)
     raise ConfigError(

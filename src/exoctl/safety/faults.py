@@ -42,7 +42,9 @@ _DEFAULTS = {
 }
 #: name -> (C++ kind, default param, default duration s, meaning of param); the names are the
 #: C++ enum's, with hyphens ("actuator-saturation").
-FAULT_KINDS = {name: (kind, *_DEFAULTS[kind]) for name, kind in zip(FAULT_KIND_NAMES, Kind)}
+FAULT_KINDS = {
+    name: (kind, *_DEFAULTS[kind]) for name, kind in zip(FAULT_KIND_NAMES, Kind, strict=True)
+}
 #: The supervisor's levels, lowest first (the C++ enum SafetyLevel).
 LEVELS = tuple(level.name for level in sorted(_core.SafetyLevel, key=lambda level: level.value))
 

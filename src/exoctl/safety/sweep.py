@@ -240,7 +240,7 @@ def grid_figure(rows: list[dict], path) -> None:
     fig, axes = plt.subplots(
         1, len(margins), figsize=(4.2 * len(margins), 3.8), squeeze=False, sharey=True
     )
-    for ax, margin in zip(axes[0], margins):
+    for ax, margin in zip(axes[0], margins, strict=True):
         ratio = np.full((len(magnitudes), len(durations)), np.nan)
         for r in rows:
             if r["rom_margin_deg"] == margin:

@@ -470,7 +470,7 @@ def tuning_figures(logs: dict, metrics: dict, save) -> None:
     direction = offset / np.linalg.norm(offset)
     labels = list(metrics["designs"])
     fig, axes = plt.subplots(len(labels), 1, figsize=(9, 2.6 * len(labels)), squeeze=False)
-    for ax, label in zip(axes[:, 0], labels):
+    for ax, label in zip(axes[:, 0], labels, strict=True):
         entry = metrics["designs"][label]
         moved, rest = logs.get(label), logs.get(f"{label}-rest")
         if moved is None or rest is None:
@@ -674,7 +674,7 @@ def matched_figures(logs: dict, metrics: dict, save) -> None:
         x = [1000 * p["hand_tracking_rmse_m"] for p in points]
         y = [p["force_rms_motion_n"] for p in points]
         line = ax.plot(x, y, "o-", label=method)[0]
-        for p, xi, yi in zip(points, x, y):
+        for p, xi, yi in zip(points, x, y, strict=True):
             ax.annotate(
                 f"x{p['gain_scale']:g}",
                 (xi, yi),

@@ -484,7 +484,7 @@ def exo_reach_targets(task: dict, hand, dt: float) -> np.ndarray:
     return np.vstack(
         [
             sim.minimum_jerk(a, b, task["move_time_s"], np.arange(segment) * dt)[0]
-            for a, b in zip(targets[:-1], targets[1:])
+            for a, b in zip(targets[:-1], targets[1:], strict=True)
         ]
     )
 

@@ -161,7 +161,7 @@ def check_consistency(config: dict) -> None:
             )
         if task["force_control"]:
             normal = lexos_plane_normal(task["start_mm"], task["end_mm"])
-            along = sum(n * o for n, o in zip(normal, task["initial_offset_mm"]))
+            along = sum(n * o for n, o in zip(normal, task["initial_offset_mm"], strict=True))
             if abs(along) > 5e-2:
                 raise ConfigError(
                     f"task.initial_offset_mm: with force control the start must lie on the plane; "
@@ -200,7 +200,7 @@ def moves(task: dict) -> int:
 def lexos_plane_normal(start, end) -> list[float]:
     """Normal of the plane of Eq. (21) through the reaching line start -> end: the upward vertical
     made orthogonal to the line (a table-like surface the handle slides on)."""
-    d = [b - a for a, b in zip(start, end)]
+    d = [b - a for a, b in zip(start, end, strict=True)]
     norm = math.sqrt(sum(x * x for x in d))
     d = [x / norm for x in d]
     normal = [(1.0 if i == 2 else 0.0) - d[2] * d[i] for i in range(3)]

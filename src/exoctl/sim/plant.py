@@ -317,7 +317,7 @@ class Plant:
         m, d = self.model, self.data
         addresses = np.array([m.jnt_qposadr[j] for j in self.human_joints])
         lower, upper = m.jnt_range[self.human_joints, 0], m.jnt_range[self.human_joints, 1]
-        robot_angles = dict(zip([j.name for j in self.robot.joints], self._q0()))
+        robot_angles = dict(zip([j.name for j in self.robot.joints], self._q0(), strict=True))
         names = [
             mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j).removeprefix(self._human_prefix)
             for j in self.human_joints

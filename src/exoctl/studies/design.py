@@ -362,9 +362,12 @@ def expand(study: Study) -> list[Case]:
         seed = int(
             np.random.SeedSequence([study.seed, sample]).generate_state(1, np.uint64)[0] >> 1
         )
-        drawn = {f.name: _plain(f.from_unit(float(x))) for f, x in zip(study.distributions, u)}
+        drawn = {
+            f.name: _plain(f.from_unit(float(x)))
+            for f, x in zip(study.distributions, u, strict=True)
+        }
         for combo in combos:
-            values = {**{f.name: v for f, v in zip(study.lists, combo)}, **drawn}
+            values = {**{f.name: v for f, v in zip(study.lists, combo, strict=True)}, **drawn}
             values = {f.name: values[f.name] for f in study.factors}
             overrides, faults = _settings(study, base, values, seed)
             cases.append(Case(len(cases), sample, seed, values, tuple(overrides), tuple(faults)))
