@@ -181,8 +181,9 @@ def main() -> int:
     from exoctl.sim.log import Log
 
     print(
-        f"kernel {os.uname().release}; loop on CPU {RUNNER_CPU}, device sim on CPU {DEVICE_CPU}, "
-        f"SCHED_FIFO {PRIORITY}; {args.duration:g} s per run{'; both CPUs polled when idle' if args.poll_idle else ''}"
+        f"kernel {os.uname().release}; loop on CPU {RUNNER_CPU}, device sim "
+        f"on CPU {DEVICE_CPU}, SCHED_FIFO {PRIORITY}; {args.duration:g} s "
+        f"per run{'; both CPUs polled when idle' if args.poll_idle else ''}"
     )
     results = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -194,7 +195,8 @@ def main() -> int:
             result, simulated = scenarios.evaluate(config)
             simulated_log = next(iter(result["logs"].values()))
             print(
-                f"\n{scenario} ({period_us} us; in-process simulation {time.time() - started:.0f} s)"
+                f"\n{scenario} ({period_us} us; in-process "
+                f"simulation {time.time() - started:.0f} s)"
             )
             for load in (False, True):
                 spinner = busy(DEVICE_CPU) if load else None
@@ -244,27 +246,31 @@ def main() -> int:
                 results.append(row)
                 w, c = loop["wakeup_latency_us"], loop["compute_us"]
                 print(
-                    f"  load {f'on CPU {DEVICE_CPU}' if load else 'none':9s} cyclictest p50/p99/p99.9/max "
-                    f"{floor['p50']:.0f}/{floor['p99']:.0f}/{floor['p999']:.0f}/{floor['max']:.0f} us, "
-                    f"{floor['later_than_period']} of {floor['samples']} later than the period"
+                    f"  load {f'on CPU {DEVICE_CPU}' if load else 'none':9s} cyclictest "
+                    "p50/p99/p99.9/max "
+                    f"{floor['p50']:.0f}/{floor['p99']:.0f}/{floor['p999']:.0f}/{floor['max']:.0f} "
+                    f"us, {floor['later_than_period']} of {floor['samples']} later than the period"
                 )
                 print(
-                    f"  {'':14s} runner     p50/p99/p99.9/max {w['p50']:.0f}/{w['p99']:.0f}/{w['p999']:.0f}/"
-                    f"{w['max']:.0f} us, deadline misses {loop['deadline_misses']} of {loop['cycles']}; "
-                    f"compute p99.9 {c['p999']:.1f} us ({c['p999'] / period_us * 100:.1f} % of the period; "
-                    f"the thread's CPU time {loop['compute_cpu_us']['p999']:.1f} us), "
-                    f"send p99.9 {loop['send_us']['p999']:.1f} us"
+                    f"  {'':14s} runner     p50/p99/p99.9/max "
+                    f"{w['p50']:.0f}/{w['p99']:.0f}/{w['p999']:.0f}/{w['max']:.0f} us, "
+                    f"deadline misses {loop['deadline_misses']} of {loop['cycles']}; compute "
+                    f"p99.9 {c['p999']:.1f} us ({c['p999'] / period_us * 100:.1f} % of the "
+                    f"period; the thread's CPU time {loop['compute_cpu_us']['p999']:.1f} "
+                    f"us), send p99.9 {loop['send_us']['p999']:.1f} us"
                 )
                 if sessions:
                     rt = sessions[0]["round_trip_us"]
                     print(
-                        f"  {'':14s} round trip p50/p99/max {rt['p50']:.0f}/{rt['p99']:.0f}/{rt['max']:.0f} us; "
-                        f"device pacing misses {sessions[0]['pacing_misses']}, watchdog cycles "
-                        f"{sessions[0]['watchdog_cycles']}"
+                        f"  {'':14s} round trip p50/p99/max "
+                        f"{rt['p50']:.0f}/{rt['p99']:.0f}/{rt['max']:.0f} us; "
+                        f"device pacing misses {sessions[0]['pacing_misses']}, "
+                        f"watchdog cycles {sessions[0]['watchdog_cycles']}"
                     )
                 print(
-                    f"  {'':14s} link: received {link['received']}, lost {link['lost']}, late {link['late']}, "
-                    f"link lost {link['lost_link']}; supervisor {metrics['supervisor_final_level']}"
+                    f"  {'':14s} link: received {link['received']}, lost {link['lost']}, "
+                    f"late {link['late']}, link lost {link['lost_link']}; supervisor "
+                    f"{metrics['supervisor_final_level']}"
                 )
                 for stop in row["stops"][:1]:  # what brought the safe state first
                     print(

@@ -113,8 +113,9 @@ def main() -> int:
             poller.stop()
         w = windows[cpu_state][-1]
         print(
-            f"cyclictest {time.strftime('%H:%M:%S')}, CPU {cpu_state:6s}: p50/p99/p99.9/max {w['p50']:.0f}/{w['p99']:.0f}/"
-            f"{w['p999']:.0f}/{w['max']:.0f} us, {w['later_than_period']} later than the period"
+            f"cyclictest {time.strftime('%H:%M:%S')}, CPU {cpu_state:6s}: p50/p99/p99.9/max "
+            f"{w['p50']:.0f}/{w['p99']:.0f}/{w['p999']:.0f}/{w['max']:.0f} us, "
+            f"{w['later_than_period']} later than the period"
         )
     report["cyclictest"] = {}
     for cpu_state, runs in windows.items():
@@ -158,8 +159,9 @@ def main() -> int:
                 runs.append(json.loads(out.stdout))
                 r = runs[-1]
                 print(
-                    f"compute {mode:17s}: p50/p99/p99.9/max {r['p50']:.1f}/{r['p99']:.1f}/{r['p999']:.1f}/"
-                    f"{r['max']:.0f} us ({r['p999'] / PERIOD_US * 100:.1f} % of the period at p99.9)"
+                    f"compute {mode:17s}: p50/p99/p99.9/max "
+                    f"{r['p50']:.1f}/{r['p99']:.1f}/{r['p999']:.1f}/{r['max']:.0f} us "
+                    f"({r['p999'] / PERIOD_US * 100:.1f} % of the period at p99.9)"
                 )
         report["compute"] = compute
 
@@ -174,8 +176,8 @@ def main() -> int:
             )
         two_workers = 2 * median["idle"] / median["simulation"]
         print(
-            f"  two simulations at once give {two_workers:.2f}x the throughput of one; a pause loop beside one "
-            f"makes it {median['pause'] / median['idle']:.2f}x slower"
+            f"  two simulations at once give {two_workers:.2f}x the throughput of one; a "
+            f"pause loop beside one makes it {median['pause'] / median['idle']:.2f}x slower"
         )
         report["neighbour_s"] = seconds
         report["two_workers_speedup"] = two_workers

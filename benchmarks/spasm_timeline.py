@@ -31,8 +31,8 @@ def main(magnitude_nm: float, duration_s: float, start_s: float = 0.3) -> None:
     log = next(iter(result["logs"].values()))
     for record in next(iter(result["recorded_faults"].values())):
         print(
-            f"fault {record['time']:.3f} s {record['kind']} [{record['index']}] {record['value']:.3f} "
-            f"(limit {record['limit']:.3f}) -> {record['action']}"
+            f"fault {record['time']:.3f} s {record['kind']} [{record['index']}] "
+            f"{record['value']:.3f} (limit {record['limit']:.3f}) -> {record['action']}"
         )
     robot = models.load(sweep.ROBOT)
     margin = np.radians(robot.safety.rom_margin_deg)
@@ -47,9 +47,10 @@ def main(magnitude_nm: float, duration_s: float, start_s: float = 0.3) -> None:
     for name, f in [("any cuff", force.max(axis=0)), *zip(cuffs, force, strict=True)]:
         above = after & (f > limit)
         print(
-            f"{name}: {above.sum() * dt * 1e3:.0f} ms above {limit:g} N ({(above & during).sum() * dt * 1e3:.0f} ms "
-            f"during the spasm, {(above & ~during).sum() * dt * 1e3:.0f} ms after its end at {end:.3f} s), "
-            f"peak {f[after].max():.2f} N at {t[after][f[after].argmax()]:.3f} s"
+            f"{name}: {above.sum() * dt * 1e3:.0f} ms above {limit:g} N "
+            f"({(above & during).sum() * dt * 1e3:.0f} ms during the spasm, "
+            f"{(above & ~during).sum() * dt * 1e3:.0f} ms after its end at {end:.3f} "
+            f"s), peak {f[after].max():.2f} N at {t[after][f[after].argmax()]:.3f} s"
         )
     above = np.nonzero(after & (force.max(axis=0) > limit))[0]
     for stretch in np.split(above, np.nonzero(np.diff(above) > 1)[0] + 1) if len(above) else []:
@@ -67,7 +68,8 @@ def main(magnitude_nm: float, duration_s: float, start_s: float = 0.3) -> None:
         "t s, level, yield, cuff forces N ("
         + "/".join(cuffs)
         + "), elbow deg, elbow rad/s, elbow N m, "
-        "human elbow deg, muscle force N, nearest joint inside the patient's range deg [joint], active"
+        "human elbow deg, muscle force N, nearest joint "
+        "inside the patient's range deg [joint], active"
     )
     for k in rows:
         inside = np.degrees(np.minimum(q[k] - lower, upper - q[k]))
@@ -75,7 +77,8 @@ def main(magnitude_nm: float, duration_s: float, start_s: float = 0.3) -> None:
             f"{t[k]:.3f} {sweep.LEVELS[int(level[k])]:>14s} {int(yielding[k])} "
             + "/".join(f"{f:.1f}" for f in force[:, k])
             + f" {np.degrees(q[k, ELBOW]):6.1f} {dq[k, ELBOW]:+6.2f} {tau[k, ELBOW]:+6.1f}"
-            f" {np.degrees(human_q[k, ELBOW]):6.1f} {muscle[k]:5.1f} {inside.min():+6.2f} [{inside.argmin()}] "
+            f" {np.degrees(human_q[k, ELBOW]):6.1f} {muscle[k]:5.1f} "
+            f"{inside.min():+6.2f} [{inside.argmin()}] "
             + ",".join(kinds[b] for b in range(len(kinds)) if active[k] >> b & 1)
         )
 

@@ -286,8 +286,8 @@ def test_a_mismatched_device_is_refused_in_one_line(tmp_path, capsys):
         os.killpg(process.pid, signal.SIGTERM)
     err = capsys.readouterr().err
     assert err == (
-        f"exoctl: error: the device at {url.removeprefix('udp://')} refused: the device's control period"
-        " is 600000 ns, the scenario's 300000 ns\n"
+        f"exoctl: error: the device at {url.removeprefix('udp://')} refused: "
+        "the device's control period is 600000 ns, the scenario's 300000 ns\n"
     )
     assert not (tmp_path / "run").exists()
 

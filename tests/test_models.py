@@ -232,7 +232,8 @@ def test_jointless_tilted_mount_loads(tmp_path):
     the rotation puts it."""
     path = tmp_path / "tilted.xml"
     path.write_text(
-        '<mujoco><worldbody><body name="mount" pos="0 0 0.5" quat="0.9238795325112867 0.3826834323650898 0 0">'
+        '<mujoco><worldbody><body name="mount" pos="0 0 0.5" quat="0.9238795325112867 '
+        '0.3826834323650898 0 0">'
         '<inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>'
         + TWO_LINK.split("<worldbody>")[1].split("</worldbody>")[0].format(placement="")
         + "</body></worldbody></mujoco>"
@@ -467,7 +468,8 @@ def test_motor_torque_limit_is_gain_times_ctrlrange_times_gear(tmp_path):
     path.write_text(
         TWO_LINK.format(placement="").replace(
             '<motor joint="j1" ctrlrange="-3 3" gear="2"/>',
-            '<general joint="j1" ctrlrange="-3 3" gainprm="1.5" gear="2"/><motor joint="j2" ctrlrange="-4 4" '
+            '<general joint="j1" ctrlrange="-3 3" gainprm="1.5" gear="2"/><motor joint="j2" '
+            'ctrlrange="-4 4" '
             'forcerange="-2.5 2.5" gear="3"/>',
         )
     )

@@ -78,7 +78,8 @@ def member_names(code, where=""):
         ("Eigen::VectorXd Kp, Ki, Kd;", ["Kp", "Ki", "Kd"]),
         ("int robot_body = -1, human_body = -1;", ["robot_body", "human_body"]),
         (
-            "Eigen::Matrix<double, 6, 1> full_scale = Eigen::Matrix<double, 6, 1>::Constant(1e9), bias;",
+            "Eigen::Matrix<double, 6, 1> full_scale = "
+            "Eigen::Matrix<double, 6, 1>::Constant(1e9), bias;",
             ["full_scale", "bias"],
         ),
         (

@@ -94,7 +94,8 @@ def test_unknown_scenario_and_malformed_file(tmp_path):
         ),
         (
             ["run", "lexos-reaching", "--set", "controller.velocity_observer_hz=600"],
-            "controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = 530.5 Hz, got 600",
+            "controller.velocity_observer_hz: must be below "
+            "1 / (2 pi control_period_s) = 530.5 Hz, got 600",
         ),
         (
             ["run", "lexos-reaching", "--set", "controller.engage=approach"],

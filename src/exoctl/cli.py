@@ -50,7 +50,8 @@ def _models_show(args) -> int:
     print("sensors:" if robot.sensors else "sensors: none")
     for s in robot.sensors:
         print(
-            f"  {s.name:20s} {s.axes}-axis {'force/torque' if s.axes == 6 else 'force'} on body {s.body}"
+            f"  {s.name:20s} {s.axes}-axis "
+            f"{'force/torque' if s.axes == 6 else 'force'} on body {s.body}"
         )
     print("sites: " + ", ".join(robot.sites))
     return 0
@@ -65,7 +66,8 @@ def _models_check(args) -> int:
     for name in args.model:
         gap, what, _ = largest_gap(models.load(name), configurations=args.configurations, seed=1)
         print(
-            f"{name}: largest difference {gap:.3g} ({what}) over {args.configurations} configurations"
+            f"{name}: largest difference {gap:.3g} ({what}) "
+            f"over {args.configurations} configurations"
         )
     return 0
 
@@ -161,7 +163,8 @@ def _run(args) -> int:
         config, out, progress=not args.quiet and on_device is None, device=on_device, video=video
     )
     print(
-        f"wrote {out}/ (config.toml, log.h5, metrics.json, figures, {'video, ' if video else ''}report.html)"
+        f"wrote {out}/ (config.toml, log.h5, metrics.json, "
+        f"figures, {'video, ' if video else ''}report.html)"
     )
     for key in (
         "position_rmse_m",
@@ -189,7 +192,8 @@ def _run(args) -> int:
         else:
             cause = "on its own" if f["injection"] is None else f"injected fault {f['injection']}"
             print(
-                f"  supervisor: {f['kind']} at {f['time_s']:g} s ({f['run']}, {cause}), action {f['action']}"
+                f"  supervisor: {f['kind']} at {f['time_s']:g} "
+                f"s ({f['run']}, {cause}), action {f['action']}"
             )
     print(f"report: {(out / 'report.html').resolve()}")
     if on_device is not None and on_device.stopped:
@@ -353,7 +357,8 @@ def _design_admittance(args) -> int:
         return 0
     f = report["frequency"]
     print(
-        f"rule {tuned.rule}: K_c = {tuned.K_c:.6g}, T_i = {tuned.T_i:.6g} s, T_d = {tuned.T_d:.6g} s"
+        f"rule {tuned.rule}: K_c = {tuned.K_c:.6g}, T_i "
+        f"= {tuned.T_i:.6g} s, T_d = {tuned.T_d:.6g} s"
     )
     print(
         f"Eq. (14): B_a = {tuned.B_a:.6g} (m/s)/N, D_a = {tuned.D_a:.6g} m/(N s), "
@@ -499,22 +504,23 @@ def _design_theorem1(args) -> int:
         else "the given box"
     )
     print(
-        f"workspace: {region}, excluding sigma_min(J) < "
-        f"{ws['sigma_min_J_threshold']:.3g} ({ws['excluded_fraction']:.1%} of samples; lambda_max(M_x) "
-        f"reaches {ws['lambda_max_Mx_in_excluded_region']:.3g} there: unbounded near singularities)"
+        f"workspace: {region}, excluding sigma_min(J) < {ws['sigma_min_J_threshold']:.3g} "
+        f"({ws['excluded_fraction']:.1%} of samples; lambda_max(M_x) reaches "
+        f"{ws['lambda_max_Mx_in_excluded_region']:.3g} there: unbounded near singularities)"
     )
     print(
-        f"safety margin {report['safety_margin']:.0%}: lambda_min(M_x) = {report['lambda_min_Mx']:.6g}, "
-        f"lambda_max(M_x) = {report['lambda_max_Mx']:.6g}, k_g = {report['k_g']:.6g}, "
-        f"k_c = {report['k_c']:.6g}"
+        f"safety margin {report['safety_margin']:.0%}: lambda_min(M_x) = "
+        f"{report['lambda_min_Mx']:.6g}, lambda_max(M_x) = {report['lambda_max_Mx']:.6g}, "
+        f"k_g = {report['k_g']:.6g}, k_c = {report['k_c']:.6g}"
     )
     print(
         f"Remark 1: n max|m_ij| = {report['remark1']['bound']:.6g} >= lambda_max "
         f"({'holds' if report['remark1']['holds'] else 'FAILS'})"
     )
     print(
-        f"proposed: Kp = {report['Kp'][0]:.6g}, Ki = {report['Ki'][0]:.6g}, Kd = {report['Kd'][0]:.6g} "
-        f"(x I); beta = {report['beta']:.6g}, alpha = {report['alpha']:.6g}, sigma = {report['sigma']:.6g}"
+        f"proposed: Kp = {report['Kp'][0]:.6g}, Ki = {report['Ki'][0]:.6g}, "
+        f"Kd = {report['Kd'][0]:.6g} (x I); beta = {report['beta']:.6g}, "
+        f"alpha = {report['alpha']:.6g}, sigma = {report['sigma']:.6g}"
     )
     rows = [("proposed", report["conditions"])]
     if "check" in report:
@@ -528,19 +534,21 @@ def _design_theorem1(args) -> int:
     if "check" in report:
         verdict = "satisfy" if report["check"]["all_hold"] else "do NOT satisfy"
         print(
-            f"check: {args.check} {verdict} Eq. (21) on this region (margin {report['check']['margin']:+.3g})"
+            f"check: {args.check} {verdict} Eq. (21) on this "
+            f"region (margin {report['check']['margin']:+.3g})"
         )
         region = report["check"].get("largest_region")
         if region is not None:
             if region["radius"] > 0:
                 print(
-                    f"  largest certified region around the working pose: +- {region['radius']:.4g} rad "
-                    f"(lower {_fmt(region['lower'])}, upper {_fmt(region['upper'])})"
+                    "  largest certified region around the working pose: +- "
+                    f"{region['radius']:.4g} "
+                    f"rad (lower {_fmt(region['lower'])}, upper {_fmt(region['upper'])})"
                 )
             else:
                 print(
-                    "  no region around the working pose certifies them (they fail Eq. (21) at every radius "
-                    "down to the bisection tolerance)"
+                    "  no region around the working pose certifies them (they fail "
+                    "Eq. (21) at every radius down to the bisection tolerance)"
                 )
     comp = report["gravity_compensated"]
     print(
@@ -803,8 +811,8 @@ def _study(args) -> int:
         )
     except KeyboardInterrupt:
         print(
-            f"exoctl: interrupted; the finished cases are kept in {args.out}/cases, run the same command "
-            "again to resume",
+            "exoctl: interrupted; the finished cases are kept in "
+            f"{args.out}/cases, run the same command again to resume",
             file=sys.stderr,
         )
         return 130
@@ -823,8 +831,8 @@ def _study(args) -> int:
         print(
             f"  {summary['elapsed_s']:.1f} s for {summary['ran']} cases: "
             f"{3600 * summary['ran'] / summary['elapsed_s']:.0f} cases/hour; mean case "
-            f"{summary['case_wall_s'] / summary['ran']:.3f} s, {100 * summary['overhead_fraction']:.1f} % of it "
-            "outside the simulation loop"
+            f"{summary['case_wall_s'] / summary['ran']:.3f} s, "
+            f"{100 * summary['overhead_fraction']:.1f} % of it outside the simulation loop"
         )
     print(f"wrote {summary['parquet']}")
     print(f"report: {summary['report'].resolve()}")
@@ -919,8 +927,9 @@ def _device_sim(args) -> int:
 
 
 POLL_IDLE_HELP = (
-    "keep the {what}'s CPU (--cpu) out of idle: a SCHED_IDLE thread spins on it between cycles, "
-    "the user-space form of idle=poll for that CPU (it costs the CPU's power; see docs/device-protocol.md)"
+    "keep the {what}'s CPU (--cpu) out of idle: a SCHED_IDLE thread "
+    "spins on it between cycles, the user-space form of idle=poll for "
+    "that CPU (it costs the CPU's power; see docs/device-protocol.md)"
 )
 
 
@@ -1062,7 +1071,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--video",
         action="store_true",
-        help="also render video.webm (as exoctl render RUN with its defaults), embedded in the report",
+        help="also render video.webm (as exoctl render RUN with its defaults), embedded in the "
+        "report",
     )
     run.add_argument(
         "--fault",
@@ -1074,7 +1084,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--device",
         metavar="udp://IP:PORT",
-        help="run the controller in the real-time runner against this device (e.g. exoctl device sim)",
+        help="run the controller in the real-time runner against this device (e.g. exoctl device "
+        "sim)",
     )
     from exoctl import _core
 
@@ -1115,7 +1126,8 @@ def _parser() -> argparse.ArgumentParser:
 
     bench = commands.add_parser(
         "bench",
-        help="per-step time of the control core (C++, Python, numpy), or the simulation's throughput",
+        help="per-step time of the control core (C++, Python, numpy), or the simulation's "
+        "throughput",
     )
     bench.add_argument("what", nargs="?", choices=["core", "sim"], default="core")
     bench.add_argument("--steps", type=int, default=100_000, help="steps per measurement")

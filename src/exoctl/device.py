@@ -68,7 +68,8 @@ def check_kind(config: dict) -> None:
     kind = config["scenario"]["kind"]
     if kind not in DEVICE_KINDS:
         raise ConfigError(
-            f"scenario kind '{kind}' does not run on a device (kinds that do: {', '.join(DEVICE_KINDS)})"
+            f"scenario kind '{kind}' does not run on a device "
+            f"(kinds that do: {', '.join(DEVICE_KINDS)})"
         )
 
 
@@ -146,7 +147,8 @@ class OnDevice:
         safety, faults = safety_setup(config)
         if faults:
             raise ConfigError(
-                "--fault on a device run: faults are injected by the device (exoctl device sim --fault)"
+                "--fault on a device run: faults are injected "
+                "by the device (exoctl device sim --fault)"
             )
         if safety is not None:
             params = safety.params(robot, dt, plant.actuated, plant.config.sensors.full_scale)

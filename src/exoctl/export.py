@@ -36,20 +36,22 @@ _HEADER_DEPENDENCIES = (
 _VECTOR3 = "float64 x\nfloat64 y\nfloat64 z"
 MESSAGE_DEFINITIONS = {
     "sensor_msgs/msg/JointState": (
-        "std_msgs/Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort"
-        + _HEADER_DEPENDENCIES
+        "std_msgs/Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] "
+        "effort" + _HEADER_DEPENDENCIES
     ),
     "geometry_msgs/msg/WrenchStamped": (
         "std_msgs/Header header\ngeometry_msgs/Wrench wrench"
         + _HEADER_DEPENDENCIES
-        + f"{_SEPARATOR}MSG: geometry_msgs/Wrench\ngeometry_msgs/Vector3 force\ngeometry_msgs/Vector3 torque"
+        + f"{_SEPARATOR}MSG: geometry_msgs/Wrench\ngeometry_msgs/Vector3 "
+        "force\ngeometry_msgs/Vector3 torque"
         + f"{_SEPARATOR}MSG: geometry_msgs/Vector3\n{_VECTOR3}"
     ),
     "std_msgs/msg/UInt8": "uint8 data",
     "std_msgs/msg/String": "string data",
     "std_msgs/msg/Float64MultiArray": (
         "std_msgs/MultiArrayLayout layout\nfloat64[] data"
-        + f"{_SEPARATOR}MSG: std_msgs/MultiArrayLayout\nstd_msgs/MultiArrayDimension[] dim\nuint32 data_offset"
+        + f"{_SEPARATOR}MSG: std_msgs/MultiArrayLayout\nstd_msgs/MultiArrayDimension[] dim\nuint32 "
+        "data_offset"
         + f"{_SEPARATOR}MSG: std_msgs/MultiArrayDimension\nstring label\nuint32 size\nuint32 stride"
     ),
 }

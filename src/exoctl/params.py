@@ -108,8 +108,8 @@ HUMAN = {
     "mode": S(
         "passive",
         ("passive", "compliant", "voluntary"),
-        doc="passive: relaxed arm on the cuffs; compliant: carries its weight, lets the robot guide; "
-        "voluntary: moves toward its targets",
+        doc="passive: relaxed arm on the cuffs; compliant: carries its weight, lets the robot "
+        "guide; voluntary: moves toward its targets",
     ),
     "height_m": F(1.75, 0.5, 2.5, "m", "body height (de Leva segment model)"),
     "mass_kg": F(75.0, 10.0, 300.0, "kg", "body mass (de Leva segment model)"),
@@ -377,7 +377,8 @@ _TASK_PID = {
     "gains": S(
         "",
         doc="gains file written by `exoctl design theorem1` (path; relative: from the scenario's "
-        "folder); its [task_pid] Kp, Ki, Kd and b replace the ones here, its [certificate] is checked",
+        "folder); its [task_pid] Kp, Ki, Kd and b replace "
+        "the ones here, its [certificate] is checked",
     ),
 }
 
@@ -520,10 +521,10 @@ KINDS = {
             "engage": S(
                 "kinematic",
                 ("kinematic", "model-gravity", "approach"),
-                doc="the start: kinematic presses with lambda_d along J_phi and leaves gravity to the "
-                "law's sign integral (no model); model-gravity adds g(q0) of the plant's model; "
-                "approach starts above the surface, brings the handle onto it with the law "
-                "position-only and engages from the applied torque measured there (no model)",
+                doc="the start: kinematic presses with lambda_d along J_phi and leaves gravity to "
+                "the law's sign integral (no model); model-gravity adds g(q0) of the plant's "
+                "model; approach starts above the surface, brings the handle onto it with the "
+                "law position-only and engages from the applied torque measured there (no model)",
             ),
             "approach_clearance_mm": F(
                 30.0,

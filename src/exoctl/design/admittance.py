@@ -297,7 +297,8 @@ def match_impedance_filter(
         if math.isfinite(fa) and math.isfinite(fb) and fa * fb <= 0:
             return 10.0 ** brentq(miss, a, b, xtol=1e-12)
     raise ConfigError(
-        f"no impedance filter gain in [1e-3, 1e3] matches the PID admittance loop's {key} ({goal:.4g})"
+        "no impedance filter gain in [1e-3, 1e3] matches "
+        f"the PID admittance loop's {key} ({goal:.4g})"
     )
 
 

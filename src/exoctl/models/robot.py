@@ -265,7 +265,8 @@ def _safety(m: mujoco.MjModel, path: Path) -> SafetyModel:
             return None
         if size is not None and len(data) != size or any(not np.isfinite(v) or v < 0 for v in data):
             raise ModelError(
-                f"{path}: custom numeric exoctl_{name} must have {size or 1} finite values >= 0, got {data}"
+                f"{path}: custom numeric exoctl_{name} must have "
+                f"{size or 1} finite values >= 0, got {data}"
             )
         return data
 

@@ -221,9 +221,10 @@ def print_grid(rows: list[dict]) -> None:
     )
     for r in rows:
         print(
-            f"{r['rom_margin_deg']:5.0f} deg {r['magnitude_nm']:5.0f} N m {r['duration_s']:5.1f} s "
-            f"{r['peak_n']:7.2f} N {r['time_above_s'] * 1e3:5.0f} ms {r['rom_overshoot_deg']:5.2f} deg "
-            f"{r['final_level']:>15s} {_estop_speed(r):>13s}  {'met' if r['rule_met'] else 'NOT met'}"
+            f"{r['rom_margin_deg']:5.0f} deg {r['magnitude_nm']:5.0f} N m "
+            f"{r['duration_s']:5.1f} s {r['peak_n']:7.2f} N {r['time_above_s'] * 1e3:5.0f} "
+            f"ms {r['rom_overshoot_deg']:5.2f} deg {r['final_level']:>15s} "
+            f"{_estop_speed(r):>13s}  {'met' if r['rule_met'] else 'NOT met'}"
         )
 
 
@@ -296,16 +297,19 @@ def print_table(report: dict) -> None:
         )
         action = r["action"] + (" (yield)" if r.get("yielded") else "")
         print(
-            f"{r['kind']:20s} {','.join(r['detected_as'])[:28]:28s} {latency:>9s} {safe:>11s} {action:>15s} "
-            f"{peak:9.2f} N {held:>11s} {r['force_limit_n']:4.0f} N  {'met' if r['targets_met'] else 'NOT met'}"
+            f"{r['kind']:20s} {','.join(r['detected_as'])[:28]:28s} {latency:>9s} "
+            f"{safe:>11s} {action:>15s} {peak:9.2f} N {held:>11s} "
+            f"{r['force_limit_n']:4.0f} N  {'met' if r['targets_met'] else 'NOT met'}"
         )
     for rule in spasm:
         print(
-            f"spasm (transient rule): peak {rule['peak_n']:.2f} N (<= {TRANSIENT_PEAK:g} x {rule['limit_n']:g} N), "
-            f"{rule['time_above_s'] * 1e3:.0f} ms above (<= {TRANSIENT_TIME_S * 1e3:.0f} ms), last above "
-            f"{'-' if rule['last_above_s'] is None else format(rule['last_above_s'], '.3f')} s (spasm ends "
-            f"{rule['spasm_end_s']:.3f} s), final {rule['final_level']}, joint speed from 100 ms after the "
-            f"emergency stop {_estop_speed(rule)}: {'met' if rule['rule_met'] else 'NOT met'}"
+            f"spasm (transient rule): peak {rule['peak_n']:.2f} N (<= {TRANSIENT_PEAK:g} "
+            f"x {rule['limit_n']:g} N), {rule['time_above_s'] * 1e3:.0f} ms above (<= "
+            f"{TRANSIENT_TIME_S * 1e3:.0f} ms), last above "
+            f"{'-' if rule['last_above_s'] is None else format(rule['last_above_s'], '.3f')} "
+            f"s (spasm ends {rule['spasm_end_s']:.3f} s), final {rule['final_level']}, "
+            f"joint speed from 100 ms after the emergency stop {_estop_speed(rule)}: "
+            f"{'met' if rule['rule_met'] else 'NOT met'}"
         )
     print("all targets met" if report["all_targets_met"] else "SOME TARGETS NOT MET")
 

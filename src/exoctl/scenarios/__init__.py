@@ -110,7 +110,8 @@ def _progress_bar(stream=sys.stderr):
         width = 30
         filled = int(width * min(max(fraction, 0.0), 1.0))
         stream.write(
-            f"\r[{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f}%  {time.time() - start:6.1f} s"
+            f"\r[{'#' * filled}{'.' * (width - filled)}] "
+            f"{100 * fraction:5.1f}%  {time.time() - start:6.1f} s"
         )
         stream.flush()
         if fraction >= 1.0:
@@ -407,8 +408,9 @@ def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
         }
         uses = metrics["plant_model_uses"]
         notes.append(
-            "Seed 003's premise is a controller with no model of the exoskeleton (Sec. I-C, Remarks 4.1, "
-            f"4.4). Joint velocity here: {velocity[config['controller']['velocity_estimate']]}. "
+            "Seed 003's premise is a controller with no model of the "
+            "exoskeleton (Sec. I-C, Remarks 4.1, 4.4). Joint velocity "
+            f"here: {velocity[config['controller']['velocity_estimate']]}. "
             + (
                 "The controller uses the robot's dynamic model for: " + "; ".join(uses) + "."
                 if uses
@@ -418,25 +420,27 @@ def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
         gains = config["controller"]
         if gains["engage"] == "approach":
             notes.append(
-                f"The start (no model): the handle starts {gains['approach_clearance_mm']:g} mm above the "
-                f"surface; the law, position-only, holds it there {gains['approach_hold_s']:g} s while its "
-                f"sign integral takes up gravity, sets it on the surface in {gains['approach_time_s']:g} s "
-                f"and rests {gains['approach_dwell_s']:g} s; the force/position law then engages from the "
-                f"mean applied torque measured over that rest. The task and its metrics start there, "
-                f"{metrics['start_s']:g} s into the run."
+                f"The start (no model): the handle starts {gains['approach_clearance_mm']:g} "
+                "mm above the surface; the law, position-only, holds it there "
+                f"{gains['approach_hold_s']:g} s while its sign integral takes up gravity, "
+                f"sets it on the surface in {gains['approach_time_s']:g} s and rests "
+                f"{gains['approach_dwell_s']:g} s; the force/position law then engages from "
+                "the mean applied torque measured over that rest. The task and its metrics "
+                f"start there, {metrics['start_s']:g} s into the run."
             )
         if config["task"]["force_control"]:
             notes.append(
-                "Seed 003 Sec. VI-B reports force tracking with a 'physically achievable tracking "
-                "error of zero' and gives no number; targets here: force RMS <= "
-                f"{targets['force_rmse_n']:g} N, |phi| <= {targets['constraint_max_m'] * 1000:g} mm, "
-                f"position RMS <= {targets['position_rmse_m'] * 1000:g} mm."
+                "Seed 003 Sec. VI-B reports force tracking with a 'physically achievable "
+                "tracking error of zero' and gives no number; targets here: force RMS <= "
+                f"{targets['force_rmse_n']:g} N, |phi| <= {targets['constraint_max_m'] * 1000:g} "
+                f"mm, position RMS <= {targets['position_rmse_m'] * 1000:g} mm."
             )
             for key in ("force_rmse_n", "constraint_max_m", "position_rmse_m"):
                 value = metrics.get(key)
                 verdict = "met" if value is not None and value <= targets[key] else "NOT met"
                 notes.append(
-                    f"{key} = {report._format(value)} against the target {targets[key]:g}: {verdict}."
+                    f"{key} = {report._format(value)} against "
+                    f"the target {targets[key]:g}: {verdict}."
                 )
         else:
             notes.append(
@@ -480,7 +484,8 @@ def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
             verdict = (
                 "these gains ARE certified by Eq. (21) for every configuration the runs visited"
                 if t1["certified"]
-                else "these gains are NOT certified by Eq. (21) for the configurations the runs visited"
+                else "these gains are NOT certified by Eq. (21) for the configurations the runs "
+                "visited"
                 + (
                     f" (failing: {', '.join(failed)})"
                     if failed

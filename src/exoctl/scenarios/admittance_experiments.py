@@ -251,7 +251,8 @@ def steady_section(metrics: dict) -> tuple[str, str]:
     head = (
         "<tr><th>method</th><th>offset (mm)</th><th>fused |f_d| (N)</th><th>predicted (N)</th>"
         + "".join(f"<th>{s} (N)</th>" for s in EXO_SENSORS)
-        + "<th>cancelled in the sum (N)</th><th>hand to intended (mm)</th><th>muscle force (N)</th></tr>"
+        + "<th>cancelled in the sum (N)</th><th>hand to intended (mm)</th><th>muscle force "
+        "(N)</th></tr>"
     )
     rows = []
     for method, entries in metrics["steady"].items():
@@ -274,11 +275,11 @@ def steady_section(metrics: dict) -> tuple[str, str]:
         for m, s in metrics["offset_slope"].items()
     )
     body = (
-        f"<p>Each hold lasts {metrics['hold_s']:.3g} s = task.hold_settling_times x the designed settling "
-        f"time {metrics['designed_settling_time_s']:.3g} s; values are means over its last "
-        f"{metrics['window_s']:g} s.</p><table>{head}{''.join(rows)}</table>"
-        "<h3>Steady force against offset</h3><table><tr><th>method</th><th>fitted slope (N/m)</th>"
-        f"<th>linear loop (N/m)</th><th>intercept (N)</th></tr>{slopes}</table>"
+        f"<p>Each hold lasts {metrics['hold_s']:.3g} s = task.hold_settling_times x the designed "
+        f"settling time {metrics['designed_settling_time_s']:.3g} s; values are means over its "
+        f"last {metrics['window_s']:g} s.</p><table>{head}{''.join(rows)}</table><h3>Steady "
+        "force against offset</h3><table><tr><th>method</th><th>fitted slope "
+        f"(N/m)</th><th>linear loop (N/m)</th><th>intercept (N)</th></tr>{slopes}</table>"
     )
     return "Steady state (issue 14, E1 / E2)", body
 
@@ -293,8 +294,9 @@ def steady_notes(config: dict, metrics: dict) -> list[str]:
     for method, entries in metrics["steady"].items():
         for e in entries:
             text = (
-                f"{method}, offset {e['offset_m'] * 1000:.1f} mm: fused |f_d| = {e['fused_force_n']:.3f} N "
-                f"(linear Fig. 4 loop: {e['predicted_fused_force_n']:.3f} N); cuffs "
+                f"{method}, offset {e['offset_m'] * 1000:.1f} mm: fused "
+                f"|f_d| = {e['fused_force_n']:.3f} N (linear Fig. 4 "
+                f"loop: {e['predicted_fused_force_n']:.3f} N); cuffs "
                 + " / ".join(f"{e['cuff_force_n'][s]:.3f}" for s in EXO_SENSORS)
                 + " N"
             )
@@ -305,11 +307,11 @@ def steady_notes(config: dict, metrics: dict) -> list[str]:
             notes.append(text + ".")
     w = config["controller"]["force_weights"]
     notes.append(
-        f"The fusion f_0 = sum w_i f_i (w = {w}) observes only the net force on the device: cuff forces "
-        "that cancel in the sum (the 'cancelled' column) and the user's own effort balanced inside the "
-        "arm (muscle force against its joints' passive stiffness and weight, leaving the hand away from "
-        "its intended point) are invisible to it, so f_d -> 0 does not mean the user is where it "
-        "intends to be."
+        f"The fusion f_0 = sum w_i f_i (w = {w}) observes only the net force on the "
+        "device: cuff forces that cancel in the sum (the 'cancelled' column) and the "
+        "user's own effort balanced inside the arm (muscle force against its joints' "
+        "passive stiffness and weight, leaving the hand away from its intended point) are "
+        "invisible to it, so f_d -> 0 does not mean the user is where it intends to be."
     )
     return notes
 
@@ -522,10 +524,10 @@ def tuning_section(metrics: dict) -> tuple[str, str]:
             f"<td>{_number(e['safe_stop_at_s'])}</td></tr>"
         )
     body = (
-        f"<p>Dead time of the Ziegler-Nichols and Cohen-Coon rules: tau_m = {metrics['tau_m_s'] * 1000:.2f} ms. "
-        "Design values are the design tool's (python-control) on the designer's loop; '-' where it has "
-        "none (unstable).</p>"
-        f"<table>{head}{''.join(rows)}</table>"
+        "<p>Dead time of the Ziegler-Nichols and Cohen-Coon rules: tau_m "
+        f"= {metrics['tau_m_s'] * 1000:.2f} ms. Design values are the "
+        "design tool's (python-control) on the designer's loop; '-' where "
+        f"it has none (unstable).</p><table>{head}{''.join(rows)}</table>"
     )
     return "Tuning rule (issue 14, E4)", body
 
@@ -693,8 +695,9 @@ def matched_figures(logs: dict, metrics: dict, save) -> None:
 
 def matched_section(metrics: dict) -> tuple[str, str]:
     head = (
-        "<tr><th>method</th><th>gain scale</th><th>PM (deg)</th><th>bandwidth (rad/s)</th>"
-        "<th>force RMS in motion (N)</th><th>hand tracking RMS (mm)</th><th>safe stop at (s)</th></tr>"
+        "<tr><th>method</th><th>gain scale</th><th>PM (deg)</th><th>bandwidth "
+        "(rad/s)</th><th>force RMS in motion (N)</th><th>hand tracking RMS "
+        "(mm)</th><th>safe stop at (s)</th></tr>"
     )
     rows = [
         f"<tr><td>{html.escape(m)}</td><td>{p['gain_scale']:g}</td><td>{_number(p['phase_margin_deg'])}</td>"
@@ -706,16 +709,17 @@ def matched_section(metrics: dict) -> tuple[str, str]:
     ]
     body = (
         f"<p>Matched by {html.escape(metrics['match'])}: impedance filter gain "
-        f"{metrics['impedance_filter_gain']:.4g} x 1 / (M_i s^2 + B_i s + D_i); scale 1 is the matched pair. "
-        "PM and bandwidth are the design tool's, on the Fig. 4 loop.</p>"
-        f"<table>{head}{''.join(rows)}</table>"
+        f"{metrics['impedance_filter_gain']:.4g} x 1 / (M_i s^2 + B_i s + "
+        "D_i); scale 1 is the matched pair. PM and bandwidth are the design "
+        f"tool's, on the Fig. 4 loop.</p><table>{head}{''.join(rows)}</table>"
     )
     return "Dynamics at matched design (issue 14, E3)", body
 
 
 def matched_notes(config: dict, metrics: dict) -> list[str]:
     notes = [
-        "Seed 000 claims nothing about the force during motion; this sweep only measures the trade-off."
+        "Seed 000 claims nothing about the force during "
+        "motion; this sweep only measures the trade-off."
     ]
     for method, points in metrics["sweep"].items():
         notes.append(

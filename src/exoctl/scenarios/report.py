@@ -185,8 +185,8 @@ def _lyapunov_figure(plt, config, log, entry):
 def lyapunov_sentence(variant: str, entry: dict) -> str:
     """The report's one-sentence verdict on V along a logged run."""
     head = (
-        f"{variant}: the Lyapunov function V of Eqs. (22)-(23) (alpha = {entry['alpha']:.3g}, sigma = "
-        f"{entry['sigma']:.3g})"
+        f"{variant}: the Lyapunov function V of Eqs. (22)-(23) (alpha "
+        f"= {entry['alpha']:.3g}, sigma = {entry['sigma']:.3g})"
     )
     verdict = entry["non_increasing_inside_sigma"]
     if verdict is None:
@@ -194,18 +194,19 @@ def lyapunov_sentence(variant: str, entry: dict) -> str:
     if verdict:
         return (
             head
-            + f" is non-increasing at every one of the {entry['samples_inside_sigma']} samples inside "
-            f"sigma, as the proof says (from {entry['V0']:.4g} J to {entry['V_final']:.4g} J)."
+            + f" is non-increasing at every one of the {entry['samples_inside_sigma']} samples "
+            "inside sigma, as the proof says (from "
+            f"{entry['V0']:.4g} J to {entry['V_final']:.4g} J)."
         )
     relative = entry["max_increase_relative_to_V0"]
     return (
         head
         + f" is NOT non-increasing inside sigma: it rises at {entry['increases_inside_sigma']} of "
-        f"{entry['samples_inside_sigma']} samples, by at most {entry['max_increase']:.3g} J (at t = "
-        f"{entry['max_increase_time_s']:.4g} s"
+        f"{entry['samples_inside_sigma']} samples, by at most "
+        f"{entry['max_increase']:.3g} J (at t = {entry['max_increase_time_s']:.4g} s"
         + ("" if relative is None else f", {relative:.2g} of V(0)")
-        + f"), while it falls from {entry['V0']:.4g} J to {entry['V_final']:.4g} J over the run; the torque "
-        f"was saturated at {entry['saturated_samples_inside_sigma']} of those samples."
+        + f"), while it falls from {entry['V0']:.4g} J to {entry['V_final']:.4g} J over the run; "
+        f"the torque was saturated at {entry['saturated_samples_inside_sigma']} of those samples."
     )
 
 
@@ -226,7 +227,10 @@ def _faults_table(metrics: dict) -> str:
     faults = metrics.get("faults", [])
     if not faults:
         return "<p>No fault recorded: the supervisor stayed in running.</p>"
-    head = "<tr><th>run</th><th>source</th><th>kind</th><th>time (s)</th><th>detection latency (s)</th><th>action</th></tr>"
+    head = (
+        "<tr><th>run</th><th>source</th><th>kind</th><th>time "
+        "(s)</th><th>detection latency (s)</th><th>action</th></tr>"
+    )
     rows = [
         f"<tr><td>{html.escape(str(f['run']))}</td><td>{f['source']}</td><td>{html.escape(f['kind'])}</td>"
         f"<td>{_format(f['time_s'])}</td>"
@@ -432,9 +436,15 @@ def _video(folder: Path) -> str:
     """The run's video as a data URI (the report stays one self-contained file), or a note."""
     path = folder / VIDEO_NAME
     if not path.is_file():
-        return "<p>No video: <code>exoctl render RUN</code> (or <code>exoctl run ... --video</code>) makes one.</p>"
+        return (
+            "<p>No video: <code>exoctl render RUN</code> (or "
+            "<code>exoctl run ... --video</code>) makes one.</p>"
+        )
     data = base64.b64encode(path.read_bytes()).decode()
-    return f'<video id="run-video" controls muted preload="auto" src="data:video/webm;base64,{data}"></video>'
+    return (
+        '<video id="run-video" controls muted preload="auto" '
+        f'src="data:video/webm;base64,{data}"></video>'
+    )
 
 
 def write_html(
@@ -463,8 +473,9 @@ def write_html(
     safety = _faults_table(metrics)
     scenario = config["scenario"]
     summary = (
-        f"{metrics['duration_s']:.4g} s simulated, control period {config['plant']['control_period_s'] * 1000:g} ms, "
-        f"seed {scenario['seed']}, safety supervisor {config['safety']['enabled']}"
+        f"{metrics['duration_s']:.4g} s simulated, control period "
+        f"{config['plant']['control_period_s'] * 1000:g} ms, seed "
+        f"{scenario['seed']}, safety supervisor {config['safety']['enabled']}"
     )
     page = f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>exoctl run: {html.escape(scenario["kind"])}</title>

@@ -225,7 +225,8 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
         ""
         if mass_scale == 1.0 and not com_shift.any()
         else (
-            f", made wrong: link masses x{mass_scale:g}, centres of mass moved by {gains['model_com_shift_mm']} mm"
+            f", made wrong: link masses x{mass_scale:g}, centres "
+            f"of mass moved by {gains['model_com_shift_mm']} mm"
         )
     )
     model_uses, estimate = [], {}

@@ -144,7 +144,8 @@ def check_consistency(config: dict) -> None:
         for key, unchanged in (("model_mass_scale", 1.0), ("model_com_shift_mm", [0.0, 0.0, 0.0])):
             if controller[key] != unchanged and not uses_model:
                 raise ConfigError(
-                    f"controller.{key}: the controller uses no dynamic model to make wrong (it needs "
+                    f"controller.{key}: the controller uses no "
+                    "dynamic model to make wrong (it needs "
                     f'velocity_estimate = "model-observer" or engage = "model-gravity")'
                 )
         if controller["engage"] == "approach" and not task["force_control"]:

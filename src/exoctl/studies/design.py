@@ -53,7 +53,8 @@ DERIVED = {
     "human.sex": "plant.human.sex (and the population of the percentiles)",
     "human.height_percentile": "plant.human.height_m from the sex's stature distribution",
     "human.mass_percentile": "plant.human.mass_kg from the sex's body-mass distribution",
-    "human.co_contraction": "plant.human.K_m, T_m, xi_m and endpoint_damping jointly (0 relaxed, 1 stiff)",
+    "human.co_contraction": "plant.human.K_m, T_m, xi_m and endpoint_damping jointly (0 relaxed, 1 "
+    "stiff)",
     "fault.kind": "the kind of one injected fault ('none': no fault)",
     "fault.time_s": "its time, s",
     "fault.param": "its parameter (the kind's default if absent)",

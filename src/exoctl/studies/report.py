@@ -167,7 +167,8 @@ def write_html(study, cases, results, table_rows, path: Path) -> Path:
     parts = [
         f"<h1>Study {e(study.name)}</h1><p>{e(study.description)}</p>",
         f"<p>Base scenario <code>{e(study.scenario)}</code>; {len(cases)} cases "
-        f"({study.sampling} design of the distributions, seed {study.seed}; lists in full factorial); "
+        f"({study.sampling} design of the distributions, seed {study.seed}; lists in full "
+        "factorial); "
         f"{len(table_rows)} finished: {counts['ok']} ok, {counts['failed']} failed, "
         f"{counts['diverged']} diverged; the supervisor tripped in {n_tripped}.</p>",
     ]
@@ -197,11 +198,16 @@ def write_html(study, cases, results, table_rows, path: Path) -> Path:
         overhead = float(1.0 - sims.sum() / total) if total > 0 else 0.0
         parts.append(
             "<h2>Cost</h2>"
-            f"<p>Measured per-case cost: mean {walls.mean():.3g} s of one core (median {np.median(walls):.3g} s, "
-            f"max {walls.max():.3g} s), {total:.4g} core-seconds in all; {100 * overhead:.1f} % of it outside "
-            "the simulation loop (model building, IK, metrics). Projected wall time of the whole study on a "
-            "cluster of C cores, total / C from these measured costs (a projection assuming the cases spread "
-            "evenly, not a measurement; see BENCHMARKS.md for the measured scaling):</p><table><tr><th>cores C"
+            f"<p>Measured per-case cost: mean {walls.mean():.3g} s of one core (median "
+            f"{np.median(walls):.3g} s, "
+            f"max {walls.max():.3g} s), {total:.4g} core-seconds in all; {100 * overhead:.1f} % of "
+            "it outside "
+            "the simulation loop (model building, IK, metrics). Projected wall time of the whole "
+            "study on a "
+            "cluster of C cores, total / C from these measured costs (a projection assuming the "
+            "cases spread "
+            "evenly, not a measurement; see BENCHMARKS.md for the measured "
+            "scaling):</p><table><tr><th>cores C"
             "</th><th>projected time</th></tr>"
             + "".join(
                 f"<tr><td>{c}</td><td>{_duration(total * len(cases) / len(walls) / c)}</td></tr>"
@@ -257,7 +263,8 @@ def write_html(study, cases, results, table_rows, path: Path) -> Path:
     ]
     if numeric and metrics:
         parts.append(
-            "<h2>What drives them</h2><p>Spearman rank correlation of each numeric factor with each "
+            "<h2>What drives them</h2><p>Spearman rank correlation of each numeric factor with "
+            "each "
             "key metric over the ok cases, within each group (|rho| near 1: the factor orders the "
             "metric; near 0: it does not).</p>"
         )
@@ -292,7 +299,8 @@ def write_html(study, cases, results, table_rows, path: Path) -> Path:
                 parts.append(
                     f"<h3>{e(metric)}</h3><ul>"
                     + "".join(
-                        f"<li>{v:.4g} (case {r['case']}, {e(_group(study, r))}): <code>{e(r['command'])}</code></li>"
+                        f"<li>{v:.4g} (case {r['case']}, {e(_group(study, r))}): "
+                        f"<code>{e(r['command'])}</code></li>"
                         for v, r in scored[:WORST]
                     )
                     + "</ul>"
@@ -302,7 +310,8 @@ def write_html(study, cases, results, table_rows, path: Path) -> Path:
         parts.append(
             "<h2>Failed, diverged and tripped cases</h2><ul>"
             + "".join(
-                f"<li>case {r['case']} {r['status']}{' (supervisor tripped)' if r['tripped'] else ''}"
+                f"<li>case {r['case']} "
+                f"{r['status']}{' (supervisor tripped)' if r['tripped'] else ''}"
                 f"{': ' + e(r['error']) if r['error'] else ''}<br><code>{e(r['command'])}</code></li>"
                 for r in bad[:50]
             )
@@ -311,7 +320,8 @@ def write_html(study, cases, results, table_rows, path: Path) -> Path:
         if len(bad) > 50:
             parts.append(f"<p>... and {len(bad) - 50} more (cases.parquet).</p>")
     style = (
-        "body{font-family:sans-serif;max-width:1100px;margin:2em auto}table{border-collapse:collapse}"
+        "body{font-family:sans-serif;max-width:1100px;margin:2em "
+        "auto}table{border-collapse:collapse}"
         "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}code{font-size:85%}"
     )
     text = (
