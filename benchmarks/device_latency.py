@@ -9,10 +9,12 @@ For each scenario (lexos-force-position at 0.3 ms, exoul7-admittance at 1 ms) an
      misses, link counts, the device's round trip, and the scenario's metrics next to the
      in-process simulation of the same configuration and seed.
 With --poll-idle, both CPUs are kept out of idle throughout (the runner's and the device sim's
---poll-idle, and the same C++ IdlePoller on both CPUs while cyclictest runs): the same floor for both.
+--poll-idle, and the same C++ IdlePoller on both CPUs while cyclictest runs): the same floor for
+both.
 
     .venv/bin/python benchmarks/device_latency.py --duration 60 --json device-latency.json
-    .venv/bin/python benchmarks/device_latency.py --duration 60 --poll-idle --json device-latency-poll.json
+    .venv/bin/python benchmarks/device_latency.py --duration 60 --poll-idle \
+        --json device-latency-poll.json
 """
 
 from __future__ import annotations

@@ -21,7 +21,8 @@ HUMAN = admittance.HumanImpedance(
 
 def quartic_stability_limit_D(human, B, M):
     """The integral gain D_a at which s^2 (T^2 s^2 + 2 xi T s + 1) + K (M s^2 + B s + D) loses
-    stability (Routh-Hurwitz of a4 s^4 + a3 s^3 + a2 s^2 + a1 s + a0: (a3 a2 - a4 a1) a1 = a3^2 a0)."""
+    stability (Routh-Hurwitz of a4 s^4 + a3 s^3 + a2 s^2 + a1 s + a0:
+    (a3 a2 - a4 a1) a1 = a3^2 a0)."""
     a4, a3, a2, a1 = human.T_m**2, 2 * human.xi_m * human.T_m, 1 + human.K_m * M, human.K_m * B
     return (a3 * a2 - a4 * a1) * a1 / (a3**2 * human.K_m)
 
@@ -117,7 +118,8 @@ def test_steady_state_short(tmp_path):
     assert m["duration_s"] == pytest.approx(2 * (1.0 + 5 * m["designed_settling_time_s"]), abs=2e-3)
     (pid,) = m["steady"]["pid-admittance"]
     (filt,) = m["steady"]["impedance-filter"]
-    # The integral of Eq. (14) leaves no steady fused force; 0.02 N is a bound the filter fails by 30x.
+    # The integral of Eq. (14) leaves no steady fused force; 0.02 N is a bound the filter fails by
+    # 30x.
     assert pid["fused_force_n"] < 0.02 < filt["fused_force_n"]
     # The filter's own static law x_d = f_d / D_i (D_i = 100 N/m): its steady force is D_i times
     # how far it moved the reference; a sign error in the filter or fusion would not settle there.

@@ -190,9 +190,10 @@ def test_exoul7_admittance_on_the_device_sim_matches_the_simulation(tmp_path):
 
 
 def test_a_silence_brings_the_hold_on_both_sides_and_is_counted(tmp_path):
-    # 1 ms periods (the EXO-UL7): the runner's 10-cycle tolerance is 10 ms, the device's watchdog 20 ms.
-    # An overrun only past 4 ms: this VM, when slow, recorded 32 overruns of 1.5-2 ms in the first 0.27 s
-    # before the silence, and the supervisor's records keep the first 32 and the newest 32.
+    # 1 ms periods (the EXO-UL7): the runner's 10-cycle tolerance is 10 ms, the device's
+    # watchdog 20 ms. An overrun only past 4 ms: this VM, when slow, recorded 32 overruns of
+    # 1.5-2 ms in the first 0.27 s before the silence, and the supervisor's records keep the
+    # first 32 and the newest 32.
     settings = EXO + ["safety.overrun_tolerance=3"]
     with device_sim("exoul7-admittance", settings, "--link-drop-at", "0.5:0.2") as (url, process):
         assert run_on_device(url, "exoul7-admittance", settings, tmp_path / "run") == 0
@@ -323,7 +324,8 @@ def test_no_device_is_one_line(tmp_path, capsys):
 
 
 def test_ctrl_c_ends_the_run_through_the_hold_and_keeps_the_log(tmp_path):
-    """SIGINT to `exoctl run --device` mid-run: hold commands, then the run folder up to there, 130."""
+    """SIGINT to `exoctl run --device` mid-run: hold commands, then the run folder up to there,
+    130."""
     import time
 
     long = ["task.repetitions=1", "task.move_time_s=20.0", "task.hold_s=0.0", "task.settle_s=0.5"]

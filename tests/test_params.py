@@ -337,7 +337,7 @@ def test_unwritable_out_fails_before_the_run(tmp_path, monkeypatch, capsys):
 
 
 def test_the_plane_rule_and_the_runner_share_one_normal():
-    """The plane is n . x = offset with n the upward vertical made orthogonal to the reaching line."""
+    """The plane is n . x = offset, n the upward vertical made orthogonal to the reaching line."""
     from exoctl.scenarios.runners import lexos_plane
 
     config = scenarios.load("lexos-force-position")

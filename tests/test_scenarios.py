@@ -300,9 +300,9 @@ def test_an_initial_offset_off_the_plane_is_refused_in_one_line(tmp_path):
 
 
 def test_an_initial_offset_in_the_plane_converges(tmp_path):
-    # 10 mm behind X(t0) along the reaching line (in the plane); the time-base generator's t_b is 1 s.
-    # The differentiator at the scenario's L = 1 rad/s^2 does not follow this start (a safe stop
-    # at 4.7-5.1 s); L = 3 does.
+    # 10 mm behind X(t0) along the reaching line (in the plane); the time-base generator's t_b
+    # is 1 s. The differentiator at the scenario's L = 1 rad/s^2 does not follow this start (a safe
+    # stop at 4.7-5.1 s); L = 3 does.
     out, m = run_scenario(
         tmp_path,
         "lexos-force-position",

@@ -461,7 +461,8 @@ def test_a_user_fitted_in_another_pose_first_keeps_that_pose_s_shoulder_rest_and
     assert (
         0.01 < np.abs(above.human_joint_angles() - above.human_rest).max() < 0.3
     )  # moved 30 mm with the hand
-    # Without it the fit from the bent arm lands elsewhere: 0.37 rad of hand rotation, 0.23 rad of rest posture.
+    # Without it the fit from the bent arm lands elsewhere: 0.37 rad of hand rotation, 0.23 rad of
+    # rest posture.
     assert turn(rotation, rotation_plain) > 0.1
     assert np.abs(plain.human_rest - reference.human_rest).max() > 0.1
     with pytest.raises(ExoctlError, match="human_fit_q0 must have 5 entries, got 4"):

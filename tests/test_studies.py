@@ -280,7 +280,8 @@ def test_resume_runs_only_the_missing_cases(one_worker, tmp_path, capsys):
 
 def test_a_raising_case_is_recorded_as_failed(tmp_path):
     # A start at (0.9, 0.9, 0.9) m passes the scenario's validation but lies far beyond the L-Exos's
-    # reach (its reaching points are ~0.5 m from the shoulder): the path's inverse kinematics raises.
+    # reach (its reaching points are ~0.5 m from the shoulder): the path's inverse kinematics
+    # raises.
     path = write(
         tmp_path,
         """

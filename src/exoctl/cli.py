@@ -198,7 +198,8 @@ def _run(args) -> int:
     print(f"report: {(out / 'report.html').resolve()}")
     if on_device is not None and on_device.stopped:
         print(
-            "exoctl: interrupted: the device was sent its hold; the run folder has the log up to it",
+            "exoctl: interrupted: the device was sent its hold; "
+            "the run folder has the log up to it",
             file=sys.stderr,
         )
         return 130

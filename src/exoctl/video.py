@@ -74,7 +74,8 @@ class _Replay:
 
 
 def frame_count(duration_s: float, fps: int) -> int:
-    """Frames of a video of `duration_s` at `fps`: its length is within half a frame of the run's."""
+    """Frames of a video of `duration_s` at `fps`: its length is within half a frame of the
+    run's."""
     return max(1, round(duration_s * fps))
 
 
@@ -178,7 +179,8 @@ def render(
         try:
             stream = container.add_stream("libvpx-vp9", rate=Fraction(options.fps))
             stream.width, stream.height, stream.pix_fmt = options.width, options.height, "yuv420p"
-            # Constant quality at libvpx's fastest setting: the renderer, not the encoder, sets the pace.
+            # Constant quality at libvpx's fastest setting: the renderer, not the encoder, sets the
+            # pace.
             stream.options = {"crf": "32", "b": "0", "deadline": "realtime", "cpu-used": "8"}
             for index, rows in enumerate(
                 _frame_rows([len(r.time) for r in replays], control_period_s, frames, options.fps)
@@ -243,7 +245,8 @@ class _Renderer:
         self._context = mujoco.MjrContext(model, mujoco.mjtFontScale(scale))
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._context)
         self._scene = mujoco.MjvScene(model, maxgeom=model.ngeom + 64)
-        # Shadows and reflections cost most of a software renderer's time and show nothing of the run.
+        # Shadows and reflections cost most of a software renderer's time and show nothing of the
+        # run.
         self._scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
         self._scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
         self._camera = mujoco.MjvCamera()

@@ -3,14 +3,14 @@
 Model (seed 000, after Eq. 15), with e = r - x the error between the human's target r and the
 hand position x, and f the force the human applies:
 
-    T_m^2 fddot + 2 xi_m T_m fdot + f = K_m e          f(s) = K_m / (T_m^2 s^2 + 2 xi_m T_m s + 1) e(s)
+    T_m^2 fddot + 2 xi_m T_m fdot + f = K_m e,   f(s) = K_m / (T_m^2 s^2 + 2 xi_m T_m s + 1) e(s)
 
 Method: output-error nonlinear least squares (scipy.optimize.least_squares) of the simulated
-force (e linear between samples, as scipy.signal.lsim; run with lfilter) against the measured one, over
-(K_m, T_m, xi_m) and the two initial states f(0), fdot(0); initial guess from a discrete ARX(2, 2)
-fit mapped to continuous time. Uncertainty: parameter covariance s^2 (J^T J)^-1 from the
-Jacobian at the optimum, s^2 = RSS / (N - 5) the residual variance; standard errors and
-95 % intervals (+-1.96 sigma) are reported.
+force (e linear between samples, as scipy.signal.lsim; run with lfilter) against the measured
+one, over (K_m, T_m, xi_m) and the two initial states f(0), fdot(0); initial guess from a
+discrete ARX(2, 2) fit mapped to continuous time. Uncertainty: parameter covariance
+s^2 (J^T J)^-1 from the Jacobian at the optimum, s^2 = RSS / (N - 5) the residual variance;
+standard errors and 95 % intervals (+-1.96 sigma) are reported.
 
 Inputs: a CSV with header ``time,target,position,force`` (one axis, SI units), or an exoctl
 HDF5 log with ``/time`` (N,), ``/human/target`` (N, 3) m, ``/task/position`` (N, 3) m and

@@ -133,7 +133,8 @@ def make_task(robot, frame: str | None = None, b=None, center=None) -> Task:
         )
     kind, m = kinds[n]
     if frame is None:
-        # The last site or, without sites (a URDF), the last body: the tip of the chain in file order.
+        # The last site or, without sites (a URDF), the last body: the tip of the chain in file
+        # order.
         frame = (
             "end_effector" if "end_effector" in robot.sites else (robot.sites or robot.bodies)[-1]
         )

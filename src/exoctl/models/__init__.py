@@ -2,8 +2,8 @@
 controllers' pinocchio model is built from MuJoCo's compiled model.
 
 ``load(name_or_path)`` accepts a shipped model name (``shipped()``) or any MJCF or URDF path and
-returns a :class:`RobotModel`. Nothing downstream is wired to a particular robot: joints, frames, sensors
-and limits all come from the file.
+returns a :class:`RobotModel`. Nothing downstream is wired to a particular robot: joints, frames,
+sensors and limits all come from the file.
 """
 
 from exoctl.models.human_arm import HumanArmParams, human_arm_mjcf, write_human_arm

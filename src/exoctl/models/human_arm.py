@@ -175,7 +175,7 @@ def human_arm_mjcf(params: HumanArmParams) -> str:
 {"".join(close)}
   </worldbody>
 </mujoco>
-"""
+"""  # noqa: E501 (the MJCF lines, kept as written to the file)
 
 
 def write_human_arm(params: HumanArmParams, path: str | Path) -> Path:

@@ -8,7 +8,8 @@ only transiently; and after an emergency stop no joint moves faster than 1 rad/s
 The run is the exoul7-admittance scenario shortened to one 0.3 s reach with PID admittance and a
 voluntary user; one fault per run, injected mid-movement. `spasm_grid` maps the rule over spasm
 magnitude x duration x the robot's range beyond the patient's (rom_margin_deg).
-`exoctl safety fuzz`: the supervised-step fuzzer (benchmarks/supervisor_fuzz.hpp, in exoctl._devtools).
+`exoctl safety fuzz`: the supervised-step fuzzer (benchmarks/supervisor_fuzz.hpp, in
+exoctl._devtools).
 """
 
 from __future__ import annotations

@@ -48,7 +48,10 @@ def scenario_gains(config: dict) -> admittance.AdmittanceGains:
 
 
 def designed_settling_time_s(config: dict) -> float:
-    """The design tool's settling time of the scenario's PID admittance loop (ConfigError if none)."""
+    """The design tool's settling time of the scenario's PID admittance loop.
+
+    Raises ConfigError if the loop has none.
+    """
     return admittance.settling_time(human_impedance(config), scenario_gains(config))
 
 

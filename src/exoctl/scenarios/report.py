@@ -232,9 +232,12 @@ def _faults_table(metrics: dict) -> str:
         "(s)</th><th>detection latency (s)</th><th>action</th></tr>"
     )
     rows = [
-        f"<tr><td>{html.escape(str(f['run']))}</td><td>{f['source']}</td><td>{html.escape(f['kind'])}</td>"
+        f"<tr><td>{html.escape(str(f['run']))}</td><td>{f['source']}</td>"
+        f"<td>{html.escape(f['kind'])}</td>"
         f"<td>{_format(f['time_s'])}</td>"
-        f"<td>{'-' if f.get('detection_latency_s') is None else _format(f['detection_latency_s'])}</td>"
+        "<td>"
+        f"{'-' if f.get('detection_latency_s') is None else _format(f['detection_latency_s'])}"
+        "</td>"
         f"<td>{html.escape(str(f['action']))}</td></tr>"
         for f in faults
     ]
@@ -517,7 +520,7 @@ if (video) {{
 }}
 </script>
 </body></html>
-"""
+"""  # noqa: E501 (the page's HTML, CSS and JavaScript lines, kept as the browser gets them)
     path = folder / "report.html"
     with replaced_atomically(path) as tmp:
         tmp.write_text(page)

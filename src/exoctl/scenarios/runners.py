@@ -173,7 +173,8 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
         q_start = ik.solve_path(robot, "end_effector", start_path[::-1], q0=q0)[::-1]
         dq_start = np.gradient(q_start, dt, axis=0)
     plane = sim.PlaneConfig(tuple(normal), offset) if force_control else None
-    # With a start above the surface the user is fitted in q0 first: the posture of a run starting there.
+    # With a start above the surface the user is fitted in q0 first: the posture of a run
+    # starting there.
     plant = sim.Plant(
         plant_config(config, "l-exos", q0, plane=plane)
         if start_path is None
@@ -256,8 +257,8 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
         model_uses.append(f"g(q0) from the plant's model for the bumpless start (engage{wrong})")
     start = {}
     if start_path is not None:
-        # The law itself, position-only (Sec. VI-A), brings the handle from free space onto the surface;
-        # the task's law engages from the torque the drives report over the dwell there.
+        # The law itself, position-only (Sec. VI-A), brings the handle from free space onto the
+        # surface; the task's law engages from the torque the drives report over the dwell there.
         start_smc = _core.SlidingModeForcePosition(
             n,
             make(
@@ -324,8 +325,8 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
                 "force_max_error_n": _peak(force_error[settled]),
                 "constraint_rms_m": _rms(phi[settled]),
                 "constraint_max_m": _peak(phi[settled]),
-                # Sensor noise alone exceeds the force target in single samples: converged is the 0.1 s
-                # moving average of the error (its bias) staying within it.
+                # Sensor noise alone exceeds the force target in single samples: converged is the
+                # 0.1 s moving average of the error (its bias) staying within it.
                 "convergence_time_s": _convergence_time(
                     task_time[engaged],
                     np.abs(_moving_average(force_error[engaged], 0.1, dt)),

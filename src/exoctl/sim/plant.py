@@ -132,8 +132,8 @@ class PlantConfig:
     plane: PlaneConfig | None = None
     # The robot posture the human arm is placed and fitted in first (None: q0): its shoulder, the
     # rest posture of its joint springs and the hand's rotation on the handle come from there, and
-    # the fit in q0 is the nearest one that keeps that rotation. The fit of a redundant arm depends on
-    # where it starts: with this, a run that starts elsewhere (e.g. above a surface) has the user
+    # the fit in q0 is the nearest one that keeps that rotation. The fit of a redundant arm depends
+    # on where it starts: with this, a run that starts elsewhere (e.g. above a surface) has the user
     # of a run starting here.
     human_fit_q0: tuple[float, ...] | None = None
     gravity: bool = True
@@ -299,7 +299,8 @@ class Plant:
         self.human_rest = d.qpos[[m.jnt_qposadr[j] for j in self.human_joints]].copy()
         if rest is not None:
             self.human_rest = rest
-        # The relaxed arm's joint springs pull toward the posture it starts in (or is fitted in first).
+        # The relaxed arm's joint springs pull toward the posture it starts in (or is fitted
+        # in first).
         m.qpos_spring[[m.jnt_qposadr[j] for j in self.human_joints]] = self.human_rest
         if self.config.viscous_friction is not None:
             m.dof_damping[[m.jnt_dofadr[self._joint(j.name)] for j in self.robot.joints]] = (
@@ -337,7 +338,8 @@ class Plant:
             mujoco.mj_kinematics(m, d)
             return d.site_xpos[site] - d.xpos[body]
 
-        def relative_rotation():  # the hand's rotation in the handle's frame: the cuff's rest rotation
+        # The hand's rotation in the handle's frame: the cuff's rest rotation.
+        def relative_rotation():
             return d.xmat[body].reshape(3, 3).T @ d.xmat[hand].reshape(3, 3)
 
         def fit(robot_q, start, rotation=None):
@@ -540,7 +542,8 @@ class Plant:
         return log
 
     def set_human_target(self, positions) -> None:
-        """The voluntary human's intended hand positions, one per control step (N, 3), m, base frame.
+        """The voluntary human's intended hand positions, one per control step (N, 3), m, base
+        frame.
 
         Call before the first run and before supervise(): the simulation is rebuilt with them.
         """
@@ -589,7 +592,10 @@ class Plant:
             raise ExoctlError(str(e)) from None
 
     def safety_faults(self) -> list[dict]:
-        """The supervisor's fault ring, oldest first: cycle, time, kind, index, value, limit, action."""
+        """The supervisor's fault ring, oldest first.
+
+        Each entry: cycle, time, kind, index, value, limit, action.
+        """
         return self._simulation.safety_faults()
 
     def raw_step_rate(self, steps: int = 20000) -> float:

@@ -6,7 +6,8 @@ import numpy as np
 
 
 def minimum_jerk(start, end, duration: float, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Flash-Hogan minimum jerk x = x0 + (x1 - x0)(10 s^3 - 15 s^4 + 6 s^5), s = t / T, held after T.
+    """Flash-Hogan minimum jerk x = x0 + (x1 - x0)(10 s^3 - 15 s^4 + 6 s^5), s = t / T, held
+    after T.
 
     Returns positions and velocities, shape (len(t), dim).
     """
@@ -43,5 +44,8 @@ def back_and_forth(
 
 
 def sinusoidal_force(constant: float, amplitude: float, period: float, t: np.ndarray) -> np.ndarray:
-    """lambda_d(t) = constant + amplitude sin(2 pi t / period) (seed 003 Sec. VI-B: 2.5, 0.23, 6 s)."""
+    """lambda_d(t) = constant + amplitude sin(2 pi t / period).
+
+    Seed 003 Sec. VI-B: constant 2.5 N, amplitude 0.23 N, period 6 s.
+    """
     return constant + amplitude * np.sin(2 * np.pi * np.asarray(t, dtype=float) / period)

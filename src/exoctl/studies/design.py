@@ -4,7 +4,8 @@ A study file (TOML, see data/*.toml):
 
     [study]   description, scenario (shipped name or file), set = [KEY=VALUE...], faults = [...]
     [design]  sampling = "lhs" | "sobol", cases = N, seed
-    [[factors]]  name, key, and either values = [...] (a list) or uniform / log_uniform = [low, high]
+    [[factors]]  name, key, and either values = [...] (a list)
+                 or uniform / log_uniform = [low, high]
     [report]  group_by = a factor name, metrics = [metric paths, "{factor}" replaced by its value]
 
 A factor's key is a scenario key by its `--set` path (`plant.human.K_m`), an element of a list

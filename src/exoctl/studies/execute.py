@@ -36,7 +36,8 @@ class WorkerLost(ExoctlError):
 
 
 def run_case(scenario: str, case: dict) -> dict:
-    """One case in this process: status ok / diverged / failed, metrics, wall and simulation time."""
+    """One case in this process: status ok / diverged / failed, metrics, wall and simulation
+    time."""
     from exoctl import scenarios
     from exoctl.sim import SimulationDiverged
     from exoctl.sim.plant import run_wall_s
@@ -130,9 +131,10 @@ class RayPool:
         if self._started_here:
             try:
                 if address == "local":
-                    # Ray starts its workers at nice 15 (its raylet's worker_niceness), as background
-                    # work: here they are the study, and any other work on the machine would take
-                    # their share (measured: each case twice as long beside a nice-19 build).
+                    # Ray starts its workers at nice 15 (its raylet's worker_niceness), as
+                    # background work: here they are the study, and any other work on the machine
+                    # would take their share (measured: each case twice as long beside a nice-19
+                    # build).
                     os.environ.setdefault("RAY_worker_niceness", "0")
                     ray.init(
                         address="local",

@@ -175,7 +175,8 @@ def write_html(study, cases, results, table_rows, path: Path) -> Path:
     parts.append(
         "<h2>Factors</h2><table><tr><th>name</th><th>key</th><th>values</th></tr>"
         + "".join(
-            f"<tr><td>{e(f.name)}</td><td><code>{e(f.key)}</code>{' (scale)' if f.scale else ''}</td><td>"
+            f"<tr><td>{e(f.name)}</td><td><code>{e(f.key)}</code>"
+            f"{' (scale)' if f.scale else ''}</td><td>"
             + e(
                 json.dumps(list(f.values))
                 if f.values is not None
@@ -312,7 +313,8 @@ def write_html(study, cases, results, table_rows, path: Path) -> Path:
             + "".join(
                 f"<li>case {r['case']} "
                 f"{r['status']}{' (supervisor tripped)' if r['tripped'] else ''}"
-                f"{': ' + e(r['error']) if r['error'] else ''}<br><code>{e(r['command'])}</code></li>"
+                f"{': ' + e(r['error']) if r['error'] else ''}"
+                f"<br><code>{e(r['command'])}</code></li>"
                 for r in bad[:50]
             )
             + "</ul>"
