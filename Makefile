@@ -1,27 +1,30 @@
 # The two commands of the README:
 #   make demo  - create .venv, install exoctl into it, run the main job (lexos-force-position)
-#   make test  - create/update .venv with the test extras, run the C++ and Python test suites
+#   make test  - create/update .venv with the test extras, check lint and format, run the C++ and
+#                Python test suites
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.build-deps
 BUILD_DEPS = $$($(PY) -c "import tomllib; print(' '.join(tomllib.load(open('pyproject.toml', 'rb'))['build-system']['requires']))")
 
-.PHONY: demo test install install-with-tests system-deps cpp-test py-test wheel-test clean sanitize sanitize-system-deps
+.PHONY: demo test install install-with-tests system-deps lint cpp-test py-test wheel-test clean sanitize sanitize-system-deps
 
 demo: install
 	$(VENV)/bin/exoctl run lexos-force-position
 
-test: install-with-tests cpp-test py-test
+test: install-with-tests lint cpp-test py-test
 
 # Debian packages the tests need: GoogleTest for the C++ suite, Chromium to render report.html,
-# zlib (the device protocol's CRC-32), rt-tests (cyclictest, the device benchmarks' floor) and
-# Mesa's EGL with its software renderer (exoctl render draws offscreen through EGL).
+# zlib (the device protocol's CRC-32), rt-tests (cyclictest, the device benchmarks' floor),
+# Mesa's EGL with its software renderer (exoctl render draws offscreen through EGL) and
+# clang-format (make lint; the tree is formatted by Debian 12's clang-format 14).
 system-deps:
 	@test -f /usr/include/gtest/gtest.h && command -v chromium > /dev/null && test -f /usr/include/zlib.h && \
-	  command -v cyclictest > /dev/null && test -f /usr/share/glvnd/egl_vendor.d/50_mesa.json || \
+	  command -v cyclictest > /dev/null && test -f /usr/share/glvnd/egl_vendor.d/50_mesa.json && \
+	  command -v clang-format > /dev/null || \
 	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libgtest-dev chromium zlib1g-dev rt-tests \
-	    libegl1 libegl-mesa0 libgl1-mesa-dri > /dev/null)
+	    libegl1 libegl-mesa0 libgl1-mesa-dri clang-format > /dev/null)
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -38,6 +41,13 @@ install: system-deps $(STAMP)
 
 install-with-tests: $(STAMP) system-deps
 	$(PY) -m pip install --quiet --no-build-isolation --config-settings=cmake.define.EXOCTL_BUILD_TESTS=ON '.[test]'
+
+# The house rules (pyproject's [tool.ruff], .clang-format) on every tracked file; ruff is pinned in
+# the test extra, so a newer release cannot fail CI on its own.
+lint: install-with-tests
+	$(VENV)/bin/ruff check --quiet .
+	$(VENV)/bin/ruff format --check --quiet .
+	git ls-files -z '*.cpp' '*.hpp' '*.c' | xargs -0 clang-format --dry-run -Werror
 
 cpp-test: install-with-tests
 	LD_LIBRARY_PATH="$$($(PY) -m cmeel cmake 2>/dev/null)/lib" ctest --test-dir build/core/cpp --output-on-failure --no-tests=error
