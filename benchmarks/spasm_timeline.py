@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/spasm_timeline.py [MAGNITUDE_NM DURATION_S]
 
-Runs the sweep's spasm (default 20 N m, 0.3 s; exoctl.safety.sweep) and prints the supervisor's
+Runs the sweep's spasm (default 20 N m, 0.3 s; exoctl.safety_sweep) and prints the supervisor's
 recorded faults, the time each cuff spends above its limit during the spasm and after its end,
 the stretches above, and every 10 ms (and at each level or yield change): the level, whether it
 yields, the true force per cuff, the elbow's angle, speed and torque, the human's elbow angle
@@ -14,8 +14,8 @@ import sys
 import numpy as np
 
 from exoctl import _core, models
-from exoctl.safety import sweep
-from exoctl.scenarios.runners import RUNNERS
+from exoctl import safety_sweep as sweep
+from exoctl.scenarios.kinds import RUNNERS
 
 ELBOW = 3  # EXO-UL7's elbow_flexion, also the human model's elbow
 

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from exoctl import _core, cli, models, scenarios
+from exoctl import safety_sweep as sweep
 from exoctl.errors import ConfigError
-from exoctl.safety import FaultSpec, SafetyConfig, sweep
-from exoctl.scenarios.runners import RUNNERS
+from exoctl.safety import FaultSpec, SafetyConfig
+from exoctl.scenarios.kinds import RUNNERS
 from exoctl.sim.plant import MINI40_FULL_SCALE
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from exoctl import scenarios
-from exoctl.scenarios.runners import RUNNERS
+from exoctl.scenarios.kinds import RUNNERS
 
 CORPUS = Path(__file__).parent / "corpus"
 CYCLES = 8  # logged cycles per seed: the corpora stay a few kB

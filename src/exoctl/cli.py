@@ -726,7 +726,7 @@ def _add_design(commands) -> None:
 
 
 def _safety_sweep(args) -> int:
-    from exoctl.safety import sweep
+    from exoctl import safety_sweep as sweep
 
     if args.figure and (
         args.spasm_grid == "none"
@@ -751,7 +751,7 @@ def _safety_sweep(args) -> int:
 
 
 def _safety_fuzz(args) -> int:
-    from exoctl.safety import sweep
+    from exoctl import safety_sweep as sweep
 
     if args.inputs < 1:
         raise ExoctlError(f"--inputs must be >= 1, got {args.inputs}")
@@ -879,7 +879,7 @@ def _device_sim(args) -> int:
     import json
 
     from exoctl import device, scenarios
-    from exoctl.scenarios.runners import RUNNERS
+    from exoctl.scenarios.kinds import RUNNERS
 
     config = scenarios.load(args.scenario, args.set or [], args.fault or [])
     device.check_kind(config)

@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from exoctl.scenarios import report
-from exoctl.scenarios.runners import RUNNERS
+from exoctl.scenarios.kinds import RUNNERS
 from exoctl.scenarios.schema import (
     ConfigError,
     apply_override,

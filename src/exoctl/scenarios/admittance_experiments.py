@@ -23,41 +23,13 @@ from exoctl import models, sim
 from exoctl.design import admittance
 from exoctl.params import KINDS
 from exoctl.safety.faults import LEVELS
+from exoctl.scenarios.admittance_design import (
+    designed_settling_time_s,
+    hold_s,
+    human_impedance,
+    scenario_gains,
+)
 from exoctl.scenarios.runners import EXO_SENSORS, exo_pipeline, plant_config, simulate
-
-
-def human_impedance(config: dict) -> admittance.HumanImpedance:
-    """The plant's voluntary human as the Fig. 4 human impedance (K_m, T_m, xi_m)."""
-    h = config["plant"]["human"]
-    return admittance.HumanImpedance(h["K_m"], h["T_m"], h["xi_m"])
-
-
-def scenario_gains(config: dict) -> admittance.AdmittanceGains:
-    """The scenario's translational PID admittance (B_a, D_a, M_a) in the design tool's form."""
-    c = config["controller"]
-    B, D, M = c["B_translation"], c["D_translation"], c["M_translation"]
-    return admittance.AdmittanceGains(
-        "scenario",
-        K_c=B,
-        T_i=B / D if D else float("inf"),
-        T_d=M / B if B else 0.0,
-        B_a=B,
-        D_a=D,
-        M_a=M,
-    )
-
-
-def designed_settling_time_s(config: dict) -> float:
-    """The design tool's settling time of the scenario's PID admittance loop.
-
-    Raises ConfigError if the loop has none.
-    """
-    return admittance.settling_time(human_impedance(config), scenario_gains(config))
-
-
-def hold_s(config: dict) -> float:
-    """Length of each hold: task.hold_settling_times designed settling times."""
-    return config["task"]["hold_settling_times"] * designed_settling_time_s(config)
 
 
 def method_loop(config: dict, method: str) -> dict:
@@ -188,7 +160,7 @@ def steady_figures(logs: dict, metrics: dict, save) -> None:
     """E1: fused and per-cuff force and the hand's distance from its intended point against time
     (first offset of each method); E2: steady force along the offset against the offset, with the
     linear loop's line."""
-    from exoctl.scenarios.report import _pyplot
+    from exoctl.figures import pyplot as _pyplot
 
     plt = _pyplot()
     window_s = metrics["window_s"]
@@ -468,7 +440,7 @@ def tuning_figures(logs: dict, metrics: dict, save) -> None:
     design tool's step response of the same gains and the designer's K_m."""
     import control
 
-    from exoctl.scenarios.report import _pyplot
+    from exoctl.figures import pyplot as _pyplot
 
     plt = _pyplot()
     offset = np.array(metrics["offset_mm"]) / 1000.0
@@ -670,7 +642,7 @@ def run_matched(config: dict, progress, execute=simulate) -> dict | None:
 
 def matched_figures(logs: dict, metrics: dict, save) -> None:
     """One Pareto figure: RMS tared force during motion against hand tracking error."""
-    from exoctl.scenarios.report import _pyplot
+    from exoctl.figures import pyplot as _pyplot
 
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 5))

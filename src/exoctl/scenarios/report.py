@@ -9,18 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
+from exoctl.figures import pyplot as _pyplot
 from exoctl.files import replaced_atomically
 from exoctl.video import VIDEO_NAME
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
 
 #: The figures of a run, in the report's order; each log of a run of several has its own, named
 #: <figure>_<label>.png.

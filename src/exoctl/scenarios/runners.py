@@ -747,16 +747,3 @@ def lyapunov_series(robot, gains, entry, log):
             (series["q"] >= np.asarray(lower)) & (series["q"] <= np.asarray(upper)), axis=1
         )
     return series, inside
-
-
-# Issue 14's experiments on seed 000's admittance claims; they build on the runners above.
-from exoctl.scenarios.admittance_experiments import run_matched, run_steady, run_tuning  # noqa: E402
-
-RUNNERS = {
-    "lexos": run_lexos,
-    "exoul7-admittance": run_exoul7_admittance,
-    "exoul7-admittance-steady": run_steady,
-    "exoul7-admittance-tuning": run_tuning,
-    "exoul7-admittance-matched": run_matched,
-    "exoul7-regulation": run_exoul7_regulation,
-}

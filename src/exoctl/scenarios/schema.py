@@ -178,7 +178,7 @@ def check_consistency(config: dict) -> None:
     if kind == "exoul7-admittance-steady":
         if not any(any(v != 0 for v in p) for p in config["task"]["offsets_mm"]):
             raise ConfigError("task.offsets_mm: at least one offset must be non-zero")
-        from exoctl.scenarios.admittance_experiments import hold_s
+        from exoctl.scenarios.admittance_design import hold_s
 
         try:
             hold = hold_s(config)

@@ -144,7 +144,7 @@ def run(time: float = 0.3, duration: float = 0.5, kinds=SWEEP_KINDS) -> dict:
     The spasm's run lasts until its rule can be judged (spasm_run_length), the others `duration`.
     """
     from exoctl.scenarios import safety_metrics
-    from exoctl.scenarios.runners import RUNNERS
+    from exoctl.scenarios.kinds import RUNNERS
 
     rows = []
     for kind in kinds:
@@ -181,7 +181,7 @@ def run(time: float = 0.3, duration: float = 0.5, kinds=SWEEP_KINDS) -> dict:
 
 def spasm_grid(grid: dict = FULL_GRID, time: float = 0.3) -> list[dict]:
     """The transient rule over spasm magnitude x duration x rom margin (one run per case)."""
-    from exoctl.scenarios.runners import RUNNERS
+    from exoctl.scenarios.kinds import RUNNERS
 
     rows = []
     for margin in grid["rom_margins_deg"]:

@@ -1,0 +1,142 @@
+"""exoctl's imports form layers: no circle, and no import runs back up (issue 25).
+
+Read from the source, every import counted, those inside functions too: a late import that runs
+back up is still a circle, only one that fails later.
+"""
+
+import ast
+from pathlib import Path
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+
+#: Top first. A module may import its own group and any group below its own, never one above.
+#: Groups on one line are siblings: neither imports the other.
+LAYERS = [
+    ["exoctl.cli"],
+    ["exoctl.bench", "exoctl.device", "exoctl.export", "exoctl.safety_sweep", "exoctl.studies"],
+    ["exoctl.scenarios"],
+    ["exoctl.design", "exoctl.ik", "exoctl.safety", "exoctl.sim", "exoctl.video"],
+    ["exoctl.models"],
+    ["exoctl.params", "exoctl.figures", "exoctl.files"],
+    ["exoctl.errors", "exoctl._core", "exoctl._devtools"],
+]
+#: The same inside exoctl.scenarios (its __init__ is the package's face, at the top).
+SCENARIO_LAYERS = [
+    ["exoctl.scenarios"],
+    ["exoctl.scenarios.kinds", "exoctl.scenarios.report"],
+    ["exoctl.scenarios.admittance_experiments"],
+    ["exoctl.scenarios.runners"],
+    ["exoctl.scenarios.schema"],
+    ["exoctl.scenarios.admittance_design"],
+]
+COMPILED = {"exoctl._core", "exoctl._devtools"}
+
+
+def modules() -> dict[str, Path]:
+    found = {}
+    for path in (SRC / "exoctl").rglob("*.py"):
+        parts = path.relative_to(SRC).with_suffix("").parts
+        found[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    return found
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the exoctl modules it imports (`from exoctl import models`: exoctl.models)."""
+    mods = modules()
+    known = set(mods) | COMPILED
+
+    def owner(name):
+        while name not in known:
+            name = name.rpartition(".")[0]
+        return name
+
+    graph = {}
+    for name, path in mods.items():
+        targets = set()
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                targets |= {owner(a.name) for a in node.names if a.name.startswith("exoctl")}
+            elif isinstance(node, ast.ImportFrom) and (node.module or "").startswith("exoctl"):
+                assert node.level == 0, f"{name}: relative import"
+                for a in node.names:
+                    full = f"{node.module}.{a.name}"
+                    targets.add(full if full in known else owner(node.module))
+        graph[name] = targets - {name}
+    return graph
+
+
+def rank(module: str, layers) -> tuple[int, str] | None:
+    """(layer index, group) of the longest group that holds `module`."""
+    best = None
+    for index, groups in enumerate(layers):
+        for group in groups:
+            if module == group or module.startswith(group + "."):
+                if best is None or len(group) > len(best[1]):
+                    best = (index, group)
+    return best
+
+
+def test_every_module_has_a_layer():
+    missing = [m for m in modules() if m != "exoctl" and rank(m, LAYERS) is None]
+    assert not missing, f"modules in no layer of LAYERS: {missing}"
+
+
+def upward_imports(graph) -> list[str]:
+    found = []
+    for source, targets in graph.items():
+        for target in targets:
+            if target == "exoctl":  # the package itself: its __init__ imports only errors
+                continue
+            for layers in (LAYERS, SCENARIO_LAYERS):
+                a, b = rank(source, layers), rank(target, layers)
+                if a is None or b is None or a[1] == b[1]:
+                    continue
+                if b[0] <= a[0]:
+                    found.append(f"{source} -> {target}")
+                break
+    return sorted(found)
+
+
+def circle(graph) -> list[str] | None:
+    done, stack = set(), []
+
+    def visit(module):
+        if module in stack:
+            return stack[stack.index(module) :] + [module]
+        if module in done:
+            return None
+        stack.append(module)
+        for target in sorted(graph.get(module, ())):
+            if found := visit(target):
+                return found
+        stack.pop()
+        done.add(module)
+        return None
+
+    for module in sorted(graph):
+        if found := visit(module):
+            return found
+    return None
+
+
+def test_no_import_runs_back_up():
+    found = upward_imports(import_graph())
+    assert not found, "imports up or sideways across layers:\n" + "\n".join(found)
+
+
+def test_no_circle():
+    found = circle(import_graph())
+    assert found is None, "import circle: " + " -> ".join(found)
+
+
+def test_the_checks_catch_the_circles_of_before():
+    # Two of the imports issue 25 removed: runners.py's late import of admittance_experiments, and
+    # the fault sweep inside exoctl.safety importing the scenarios that import exoctl.safety.
+    graph = import_graph()
+    graph["exoctl.scenarios.runners"].add("exoctl.scenarios.admittance_experiments")
+    graph["exoctl.safety.faults"].add("exoctl.scenarios.runners")
+    assert upward_imports(graph) == [
+        "exoctl.safety.faults -> exoctl.scenarios.runners",
+        "exoctl.scenarios.runners -> exoctl.scenarios.admittance_experiments",
+    ]
+    assert circle(graph) is not None
