@@ -315,8 +315,8 @@ def test_a_mismatched_device_is_refused_in_one_line(tmp_path, capsys):
         os.killpg(process.pid, signal.SIGTERM)
     err = capsys.readouterr().err
     assert err == (
-        f"exoctl: error: the device at {url.removeprefix('udp://')} refused: the device's control period"
-        " is 600000 ns, the scenario's 300000 ns\n"
+        f"exoctl: error: the device at {url.removeprefix('udp://')} refused: "
+        "the device's control period is 600000 ns, the scenario's 300000 ns\n"
     )
     assert not (tmp_path / "run").exists()
 
@@ -352,7 +352,8 @@ def test_no_device_is_one_line(tmp_path, capsys):
 
 
 def test_ctrl_c_ends_the_run_through_the_hold_and_keeps_the_log(tmp_path):
-    """SIGINT to `exoctl run --device` mid-run: hold commands, then the run folder up to there, 130."""
+    """SIGINT to `exoctl run --device` mid-run: hold commands, then the run folder up to there,
+    130."""
     import time
 
     long = ["task.repetitions=1", "task.move_time_s=20.0", "task.hold_s=0.0", "task.settle_s=0.5"]

@@ -7,11 +7,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cli_process import assert_one_line_error, exoctl
 from exoctl import _core, cli, scenarios
-from exoctl.params import KINDS, FAULT, PLANT, SAFETY, SCENARIO, make, schema_for, walk
+from exoctl.params import FAULT, KINDS, PLANT, SAFETY, SCENARIO, make, schema_for, walk
 from exoctl.safety import SafetyConfig
 from exoctl.scenarios import schema
-from cli_process import assert_one_line_error, exoctl
 
 CPP = Path(__file__).parents[1] / "cpp"
 # The core's headers, the device runtime's (bound in _core.device) and the simulation's (_core.sim).
@@ -78,7 +78,8 @@ def member_names(code, where=""):
         ("Eigen::VectorXd Kp, Ki, Kd;", ["Kp", "Ki", "Kd"]),
         ("int robot_body = -1, human_body = -1;", ["robot_body", "human_body"]),
         (
-            "Eigen::Matrix<double, 6, 1> full_scale = Eigen::Matrix<double, 6, 1>::Constant(1e9), bias;",
+            "Eigen::Matrix<double, 6, 1> full_scale = "
+            "Eigen::Matrix<double, 6, 1>::Constant(1e9), bias;",
             ["full_scale", "bias"],
         ),
         (
@@ -336,7 +337,7 @@ def test_unwritable_out_fails_before_the_run(tmp_path, monkeypatch, capsys):
 
 
 def test_the_plane_rule_and_the_runner_share_one_normal():
-    """The plane is n . x = offset with n the upward vertical made orthogonal to the reaching line."""
+    """The plane is n . x = offset, n the upward vertical made orthogonal to the reaching line."""
     from exoctl.scenarios.runners import lexos_plane
 
     config = scenarios.load("lexos-force-position")

@@ -5,11 +5,11 @@ import shutil
 
 import pytest
 
-from exoctl import scenarios
-from exoctl.params import make
-from exoctl.errors import ConfigError
 from browser import chromium
 from cli_process import assert_one_line_error, exoctl
+from exoctl import scenarios
+from exoctl.errors import ConfigError
+from exoctl.params import make
 
 SHIPPED = [
     "exoul7-admittance",
@@ -94,7 +94,8 @@ def test_unknown_scenario_and_malformed_file(tmp_path):
         ),
         (
             ["run", "lexos-reaching", "--set", "controller.velocity_observer_hz=600"],
-            "controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = 530.5 Hz, got 600",
+            "controller.velocity_observer_hz: must be below "
+            "1 / (2 pi control_period_s) = 530.5 Hz, got 600",
         ),
         (
             ["run", "lexos-reaching", "--set", "controller.engage=approach"],
@@ -299,9 +300,9 @@ def test_an_initial_offset_off_the_plane_is_refused_in_one_line(tmp_path):
 
 
 def test_an_initial_offset_in_the_plane_converges(tmp_path):
-    # 10 mm behind X(t0) along the reaching line (in the plane); the time-base generator's t_b is 1 s.
-    # The differentiator at the scenario's L = 1 rad/s^2 does not follow this start (a safe stop
-    # at 4.7-5.1 s); L = 3 does.
+    # 10 mm behind X(t0) along the reaching line (in the plane); the time-base generator's t_b
+    # is 1 s. The differentiator at the scenario's L = 1 rad/s^2 does not follow this start (a safe
+    # stop at 4.7-5.1 s); L = 3 does.
     out, m = run_scenario(
         tmp_path,
         "lexos-force-position",

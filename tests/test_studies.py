@@ -218,7 +218,7 @@ def test_one_worker_writes_every_case(one_worker):
     assert first["metric.interaction_force_rms_n.pid-admittance.forearm_sensor"] > 0
     assert first["metric.interaction_force_rms_n.position-hold.forearm_sensor"] is None
     assert first["command"].startswith(
-        f"exoctl run exoul7-admittance --set 'task.targets_mm=[[40.0, 20.0, 30.0]]'"
+        "exoctl run exoul7-admittance --set 'task.targets_mm=[[40.0, 20.0, 30.0]]'"
     )
     assert len(list((out / "cases").glob("*.json"))) == 8
     html = (out / "report.html").read_text()
@@ -280,7 +280,8 @@ def test_resume_runs_only_the_missing_cases(one_worker, tmp_path, capsys):
 
 def test_a_raising_case_is_recorded_as_failed(tmp_path):
     # A start at (0.9, 0.9, 0.9) m passes the scenario's validation but lies far beyond the L-Exos's
-    # reach (its reaching points are ~0.5 m from the shoulder): the path's inverse kinematics raises.
+    # reach (its reaching points are ~0.5 m from the shoulder): the path's inverse kinematics
+    # raises.
     path = write(
         tmp_path,
         """

@@ -9,12 +9,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from cli_process import assert_one_line_error, exoctl
 from exoctl import _core, models, scenarios
 from exoctl.design import gains, theorem1
 from exoctl.errors import ConfigError
 from exoctl.scenarios import runners
-
-from cli_process import assert_one_line_error, exoctl
 from pinocchio_task import PinocchioTask
 
 Q_TARGET = np.array([0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0])
@@ -89,7 +88,7 @@ def test_region_certificate_against_pinocchio_sampling():
     assert np.allclose(ws.lower, Q_TARGET - radius) and np.allclose(ws.upper, Q_TARGET + radius)
     est = theorem1.estimate(task, ws, samples=4000, seed=3, max_evaluations=200)
     # The same box sampled here: its 128 corners and 200 uniform points.
-    corners = np.array(list(itertools.product(*zip(ws.lower, ws.upper))))
+    corners = np.array(list(itertools.product(*zip(ws.lower, ws.upper, strict=True))))
     rng = np.random.default_rng(11)
     q = np.vstack([corners, ws.lower + (ws.upper - ws.lower) * rng.random((200, 7))])
     truth = _pinocchio_constants(q, task.b)

@@ -88,7 +88,6 @@ class Task:
 
     def certifier(self):
         from exoctl import _core
-
         from exoctl.params import make
 
         augmentation = make(
@@ -134,7 +133,8 @@ def make_task(robot, frame: str | None = None, b=None, center=None) -> Task:
         )
     kind, m = kinds[n]
     if frame is None:
-        # The last site or, without sites (a URDF), the last body: the tip of the chain in file order.
+        # The last site or, without sites (a URDF), the last body: the tip of the chain in file
+        # order.
         frame = (
             "end_effector" if "end_effector" in robot.sites else (robot.sites or robot.bodies)[-1]
         )
@@ -761,9 +761,9 @@ def lyapunov(
 
     Returns {"time", "V", "terms" {name: (N,)}, "V1".."V4", "task_error_norm", "q" (N, n)}.
     """
-    from exoctl import models
-
     import pinocchio as pin
+
+    from exoctl import models
 
     Kp, Ki, Kd = (np.asarray(v, dtype=float) for v in (Kp, Ki, Kd))
     if not (math.isfinite(alpha) and alpha > 0):

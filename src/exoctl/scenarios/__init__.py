@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from exoctl.scenarios import report
-from exoctl.scenarios.runners import RUNNERS
+from exoctl.scenarios.kinds import RUNNERS
 from exoctl.scenarios.schema import (
     ConfigError,
     apply_override,
@@ -79,7 +79,7 @@ def load(name_or_path: str, overrides: list[str] = (), faults: list[str] = ()) -
 
 def describe(name_or_path: str) -> list[dict]:
     """Every parameter of a scenario: its key, value here, default, unit, bounds and description."""
-    from exoctl.params import walk, schema_for
+    from exoctl.params import schema_for, walk
 
     config = load(name_or_path)
     rows = []
@@ -110,7 +110,8 @@ def _progress_bar(stream=sys.stderr):
         width = 30
         filled = int(width * min(max(fraction, 0.0), 1.0))
         stream.write(
-            f"\r[{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f}%  {time.time() - start:6.1f} s"
+            f"\r[{'#' * filled}{'.' * (width - filled)}] "
+            f"{100 * fraction:5.1f}%  {time.time() - start:6.1f} s"
         )
         stream.flush()
         if fraction >= 1.0:
@@ -201,8 +202,8 @@ def safety_metrics(config: dict, logs: dict, recorded: dict) -> dict:
     found on its own). `recorded` maps a run to its supervisor's fault ring (Plant.safety_faults),
     runs without a log included. Also the supervisor's final level per logged run, and
     `supervised`."""
-    from exoctl.scenarios.runners import safety_setup
     from exoctl.safety.faults import fault_report, level_of
+    from exoctl.scenarios.runners import safety_setup
 
     safety, faults = safety_setup(config)
     entries, final = [], {}
@@ -407,8 +408,9 @@ def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
         }
         uses = metrics["plant_model_uses"]
         notes.append(
-            "Seed 003's premise is a controller with no model of the exoskeleton (Sec. I-C, Remarks 4.1, "
-            f"4.4). Joint velocity here: {velocity[config['controller']['velocity_estimate']]}. "
+            "Seed 003's premise is a controller with no model of the "
+            "exoskeleton (Sec. I-C, Remarks 4.1, 4.4). Joint velocity "
+            f"here: {velocity[config['controller']['velocity_estimate']]}. "
             + (
                 "The controller uses the robot's dynamic model for: " + "; ".join(uses) + "."
                 if uses
@@ -418,25 +420,27 @@ def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
         gains = config["controller"]
         if gains["engage"] == "approach":
             notes.append(
-                f"The start (no model): the handle starts {gains['approach_clearance_mm']:g} mm above the "
-                f"surface; the law, position-only, holds it there {gains['approach_hold_s']:g} s while its "
-                f"sign integral takes up gravity, sets it on the surface in {gains['approach_time_s']:g} s "
-                f"and rests {gains['approach_dwell_s']:g} s; the force/position law then engages from the "
-                f"mean applied torque measured over that rest. The task and its metrics start there, "
-                f"{metrics['start_s']:g} s into the run."
+                f"The start (no model): the handle starts {gains['approach_clearance_mm']:g} "
+                "mm above the surface; the law, position-only, holds it there "
+                f"{gains['approach_hold_s']:g} s while its sign integral takes up gravity, "
+                f"sets it on the surface in {gains['approach_time_s']:g} s and rests "
+                f"{gains['approach_dwell_s']:g} s; the force/position law then engages from "
+                "the mean applied torque measured over that rest. The task and its metrics "
+                f"start there, {metrics['start_s']:g} s into the run."
             )
         if config["task"]["force_control"]:
             notes.append(
-                "Seed 003 Sec. VI-B reports force tracking with a 'physically achievable tracking "
-                "error of zero' and gives no number; targets here: force RMS <= "
-                f"{targets['force_rmse_n']:g} N, |phi| <= {targets['constraint_max_m'] * 1000:g} mm, "
-                f"position RMS <= {targets['position_rmse_m'] * 1000:g} mm."
+                "Seed 003 Sec. VI-B reports force tracking with a 'physically achievable "
+                "tracking error of zero' and gives no number; targets here: force RMS <= "
+                f"{targets['force_rmse_n']:g} N, |phi| <= {targets['constraint_max_m'] * 1000:g} "
+                f"mm, position RMS <= {targets['position_rmse_m'] * 1000:g} mm."
             )
             for key in ("force_rmse_n", "constraint_max_m", "position_rmse_m"):
                 value = metrics.get(key)
                 verdict = "met" if value is not None and value <= targets[key] else "NOT met"
                 notes.append(
-                    f"{key} = {report._format(value)} against the target {targets[key]:g}: {verdict}."
+                    f"{key} = {report._format(value)} against "
+                    f"the target {targets[key]:g}: {verdict}."
                 )
         else:
             notes.append(
@@ -480,7 +484,8 @@ def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
             verdict = (
                 "these gains ARE certified by Eq. (21) for every configuration the runs visited"
                 if t1["certified"]
-                else "these gains are NOT certified by Eq. (21) for the configurations the runs visited"
+                else "these gains are NOT certified by Eq. (21) for the configurations the runs "
+                "visited"
                 + (
                     f" (failing: {', '.join(failed)})"
                     if failed

@@ -23,38 +23,13 @@ from exoctl import models, sim
 from exoctl.design import admittance
 from exoctl.params import KINDS
 from exoctl.safety.faults import LEVELS
+from exoctl.scenarios.admittance_design import (
+    designed_settling_time_s,
+    hold_s,
+    human_impedance,
+    scenario_gains,
+)
 from exoctl.scenarios.runners import EXO_SENSORS, exo_pipeline, plant_config, simulate
-
-
-def human_impedance(config: dict) -> admittance.HumanImpedance:
-    """The plant's voluntary human as the Fig. 4 human impedance (K_m, T_m, xi_m)."""
-    h = config["plant"]["human"]
-    return admittance.HumanImpedance(h["K_m"], h["T_m"], h["xi_m"])
-
-
-def scenario_gains(config: dict) -> admittance.AdmittanceGains:
-    """The scenario's translational PID admittance (B_a, D_a, M_a) in the design tool's form."""
-    c = config["controller"]
-    B, D, M = c["B_translation"], c["D_translation"], c["M_translation"]
-    return admittance.AdmittanceGains(
-        "scenario",
-        K_c=B,
-        T_i=B / D if D else float("inf"),
-        T_d=M / B if B else 0.0,
-        B_a=B,
-        D_a=D,
-        M_a=M,
-    )
-
-
-def designed_settling_time_s(config: dict) -> float:
-    """The design tool's settling time of the scenario's PID admittance loop (ConfigError if none)."""
-    return admittance.settling_time(human_impedance(config), scenario_gains(config))
-
-
-def hold_s(config: dict) -> float:
-    """Length of each hold: task.hold_settling_times designed settling times."""
-    return config["task"]["hold_settling_times"] * designed_settling_time_s(config)
 
 
 def method_loop(config: dict, method: str) -> dict:
@@ -185,7 +160,7 @@ def steady_figures(logs: dict, metrics: dict, save) -> None:
     """E1: fused and per-cuff force and the hand's distance from its intended point against time
     (first offset of each method); E2: steady force along the offset against the offset, with the
     linear loop's line."""
-    from exoctl.scenarios.report import _pyplot
+    from exoctl.figures import pyplot as _pyplot
 
     plt = _pyplot()
     window_s = metrics["window_s"]
@@ -251,7 +226,8 @@ def steady_section(metrics: dict) -> tuple[str, str]:
     head = (
         "<tr><th>method</th><th>offset (mm)</th><th>fused |f_d| (N)</th><th>predicted (N)</th>"
         + "".join(f"<th>{s} (N)</th>" for s in EXO_SENSORS)
-        + "<th>cancelled in the sum (N)</th><th>hand to intended (mm)</th><th>muscle force (N)</th></tr>"
+        + "<th>cancelled in the sum (N)</th><th>hand to intended (mm)</th><th>muscle force "
+        "(N)</th></tr>"
     )
     rows = []
     for method, entries in metrics["steady"].items():
@@ -274,11 +250,11 @@ def steady_section(metrics: dict) -> tuple[str, str]:
         for m, s in metrics["offset_slope"].items()
     )
     body = (
-        f"<p>Each hold lasts {metrics['hold_s']:.3g} s = task.hold_settling_times x the designed settling "
-        f"time {metrics['designed_settling_time_s']:.3g} s; values are means over its last "
-        f"{metrics['window_s']:g} s.</p><table>{head}{''.join(rows)}</table>"
-        "<h3>Steady force against offset</h3><table><tr><th>method</th><th>fitted slope (N/m)</th>"
-        f"<th>linear loop (N/m)</th><th>intercept (N)</th></tr>{slopes}</table>"
+        f"<p>Each hold lasts {metrics['hold_s']:.3g} s = task.hold_settling_times x the designed "
+        f"settling time {metrics['designed_settling_time_s']:.3g} s; values are means over its "
+        f"last {metrics['window_s']:g} s.</p><table>{head}{''.join(rows)}</table><h3>Steady "
+        "force against offset</h3><table><tr><th>method</th><th>fitted slope "
+        f"(N/m)</th><th>linear loop (N/m)</th><th>intercept (N)</th></tr>{slopes}</table>"
     )
     return "Steady state (issue 14, E1 / E2)", body
 
@@ -293,8 +269,9 @@ def steady_notes(config: dict, metrics: dict) -> list[str]:
     for method, entries in metrics["steady"].items():
         for e in entries:
             text = (
-                f"{method}, offset {e['offset_m'] * 1000:.1f} mm: fused |f_d| = {e['fused_force_n']:.3f} N "
-                f"(linear Fig. 4 loop: {e['predicted_fused_force_n']:.3f} N); cuffs "
+                f"{method}, offset {e['offset_m'] * 1000:.1f} mm: fused "
+                f"|f_d| = {e['fused_force_n']:.3f} N (linear Fig. 4 "
+                f"loop: {e['predicted_fused_force_n']:.3f} N); cuffs "
                 + " / ".join(f"{e['cuff_force_n'][s]:.3f}" for s in EXO_SENSORS)
                 + " N"
             )
@@ -305,11 +282,11 @@ def steady_notes(config: dict, metrics: dict) -> list[str]:
             notes.append(text + ".")
     w = config["controller"]["force_weights"]
     notes.append(
-        f"The fusion f_0 = sum w_i f_i (w = {w}) observes only the net force on the device: cuff forces "
-        "that cancel in the sum (the 'cancelled' column) and the user's own effort balanced inside the "
-        "arm (muscle force against its joints' passive stiffness and weight, leaving the hand away from "
-        "its intended point) are invisible to it, so f_d -> 0 does not mean the user is where it "
-        "intends to be."
+        f"The fusion f_0 = sum w_i f_i (w = {w}) observes only the net force on the "
+        "device: cuff forces that cancel in the sum (the 'cancelled' column) and the "
+        "user's own effort balanced inside the arm (muscle force against its joints' "
+        "passive stiffness and weight, leaving the hand away from its intended point) are "
+        "invisible to it, so f_d -> 0 does not mean the user is where it intends to be."
     )
     return notes
 
@@ -463,14 +440,14 @@ def tuning_figures(logs: dict, metrics: dict, save) -> None:
     design tool's step response of the same gains and the designer's K_m."""
     import control
 
-    from exoctl.scenarios.report import _pyplot
+    from exoctl.figures import pyplot as _pyplot
 
     plt = _pyplot()
     offset = np.array(metrics["offset_mm"]) / 1000.0
     direction = offset / np.linalg.norm(offset)
     labels = list(metrics["designs"])
     fig, axes = plt.subplots(len(labels), 1, figsize=(9, 2.6 * len(labels)), squeeze=False)
-    for ax, label in zip(axes[:, 0], labels):
+    for ax, label in zip(axes[:, 0], labels, strict=True):
         entry = metrics["designs"][label]
         moved, rest = logs.get(label), logs.get(f"{label}-rest")
         if moved is None or rest is None:
@@ -522,10 +499,10 @@ def tuning_section(metrics: dict) -> tuple[str, str]:
             f"<td>{_number(e['safe_stop_at_s'])}</td></tr>"
         )
     body = (
-        f"<p>Dead time of the Ziegler-Nichols and Cohen-Coon rules: tau_m = {metrics['tau_m_s'] * 1000:.2f} ms. "
-        "Design values are the design tool's (python-control) on the designer's loop; '-' where it has "
-        "none (unstable).</p>"
-        f"<table>{head}{''.join(rows)}</table>"
+        "<p>Dead time of the Ziegler-Nichols and Cohen-Coon rules: tau_m "
+        f"= {metrics['tau_m_s'] * 1000:.2f} ms. Design values are the "
+        "design tool's (python-control) on the designer's loop; '-' where "
+        f"it has none (unstable).</p><table>{head}{''.join(rows)}</table>"
     )
     return "Tuning rule (issue 14, E4)", body
 
@@ -665,7 +642,7 @@ def run_matched(config: dict, progress, execute=simulate) -> dict | None:
 
 def matched_figures(logs: dict, metrics: dict, save) -> None:
     """One Pareto figure: RMS tared force during motion against hand tracking error."""
-    from exoctl.scenarios.report import _pyplot
+    from exoctl.figures import pyplot as _pyplot
 
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 5))
@@ -674,7 +651,7 @@ def matched_figures(logs: dict, metrics: dict, save) -> None:
         x = [1000 * p["hand_tracking_rmse_m"] for p in points]
         y = [p["force_rms_motion_n"] for p in points]
         line = ax.plot(x, y, "o-", label=method)[0]
-        for p, xi, yi in zip(points, x, y):
+        for p, xi, yi in zip(points, x, y, strict=True):
             ax.annotate(
                 f"x{p['gain_scale']:g}",
                 (xi, yi),
@@ -693,8 +670,9 @@ def matched_figures(logs: dict, metrics: dict, save) -> None:
 
 def matched_section(metrics: dict) -> tuple[str, str]:
     head = (
-        "<tr><th>method</th><th>gain scale</th><th>PM (deg)</th><th>bandwidth (rad/s)</th>"
-        "<th>force RMS in motion (N)</th><th>hand tracking RMS (mm)</th><th>safe stop at (s)</th></tr>"
+        "<tr><th>method</th><th>gain scale</th><th>PM (deg)</th><th>bandwidth "
+        "(rad/s)</th><th>force RMS in motion (N)</th><th>hand tracking RMS "
+        "(mm)</th><th>safe stop at (s)</th></tr>"
     )
     rows = [
         f"<tr><td>{html.escape(m)}</td><td>{p['gain_scale']:g}</td><td>{_number(p['phase_margin_deg'])}</td>"
@@ -706,16 +684,17 @@ def matched_section(metrics: dict) -> tuple[str, str]:
     ]
     body = (
         f"<p>Matched by {html.escape(metrics['match'])}: impedance filter gain "
-        f"{metrics['impedance_filter_gain']:.4g} x 1 / (M_i s^2 + B_i s + D_i); scale 1 is the matched pair. "
-        "PM and bandwidth are the design tool's, on the Fig. 4 loop.</p>"
-        f"<table>{head}{''.join(rows)}</table>"
+        f"{metrics['impedance_filter_gain']:.4g} x 1 / (M_i s^2 + B_i s + "
+        "D_i); scale 1 is the matched pair. PM and bandwidth are the design "
+        f"tool's, on the Fig. 4 loop.</p><table>{head}{''.join(rows)}</table>"
     )
     return "Dynamics at matched design (issue 14, E3)", body
 
 
 def matched_notes(config: dict, metrics: dict) -> list[str]:
     notes = [
-        "Seed 000 claims nothing about the force during motion; this sweep only measures the trade-off."
+        "Seed 000 claims nothing about the force during "
+        "motion; this sweep only measures the trade-off."
     ]
     for method, points in metrics["sweep"].items():
         notes.append(

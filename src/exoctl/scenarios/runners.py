@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from exoctl import _core, ik, models, sim
-from exoctl.scenarios.schema import lexos_plane_normal, moves
 from exoctl.params import make
 from exoctl.safety import FaultSpec, SafetyConfig
+from exoctl.scenarios.schema import lexos_plane_normal, moves
 
 
 def plant_config(config: dict, robot: str, q0, human: bool = True, plane=None, **overrides):
@@ -173,7 +173,8 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
         q_start = ik.solve_path(robot, "end_effector", start_path[::-1], q0=q0)[::-1]
         dq_start = np.gradient(q_start, dt, axis=0)
     plane = sim.PlaneConfig(tuple(normal), offset) if force_control else None
-    # With a start above the surface the user is fitted in q0 first: the posture of a run starting there.
+    # With a start above the surface the user is fitted in q0 first: the posture of a run
+    # starting there.
     plant = sim.Plant(
         plant_config(config, "l-exos", q0, plane=plane)
         if start_path is None
@@ -225,7 +226,8 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
         ""
         if mass_scale == 1.0 and not com_shift.any()
         else (
-            f", made wrong: link masses x{mass_scale:g}, centres of mass moved by {gains['model_com_shift_mm']} mm"
+            f", made wrong: link masses x{mass_scale:g}, centres "
+            f"of mass moved by {gains['model_com_shift_mm']} mm"
         )
     )
     model_uses, estimate = [], {}
@@ -255,8 +257,8 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
         model_uses.append(f"g(q0) from the plant's model for the bumpless start (engage{wrong})")
     start = {}
     if start_path is not None:
-        # The law itself, position-only (Sec. VI-A), brings the handle from free space onto the surface;
-        # the task's law engages from the torque the drives report over the dwell there.
+        # The law itself, position-only (Sec. VI-A), brings the handle from free space onto the
+        # surface; the task's law engages from the torque the drives report over the dwell there.
         start_smc = _core.SlidingModeForcePosition(
             n,
             make(
@@ -323,8 +325,8 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
                 "force_max_error_n": _peak(force_error[settled]),
                 "constraint_rms_m": _rms(phi[settled]),
                 "constraint_max_m": _peak(phi[settled]),
-                # Sensor noise alone exceeds the force target in single samples: converged is the 0.1 s
-                # moving average of the error (its bias) staying within it.
+                # Sensor noise alone exceeds the force target in single samples: converged is the
+                # 0.1 s moving average of the error (its bias) staying within it.
                 "convergence_time_s": _convergence_time(
                     task_time[engaged],
                     np.abs(_moving_average(force_error[engaged], 0.1, dt)),
@@ -484,7 +486,7 @@ def exo_reach_targets(task: dict, hand, dt: float) -> np.ndarray:
     return np.vstack(
         [
             sim.minimum_jerk(a, b, task["move_time_s"], np.arange(segment) * dt)[0]
-            for a, b in zip(targets[:-1], targets[1:])
+            for a, b in zip(targets[:-1], targets[1:], strict=True)
         ]
     )
 
@@ -745,16 +747,3 @@ def lyapunov_series(robot, gains, entry, log):
             (series["q"] >= np.asarray(lower)) & (series["q"] <= np.asarray(upper)), axis=1
         )
     return series, inside
-
-
-# Issue 14's experiments on seed 000's admittance claims; they build on the runners above.
-from exoctl.scenarios.admittance_experiments import run_matched, run_steady, run_tuning  # noqa: E402
-
-RUNNERS = {
-    "lexos": run_lexos,
-    "exoul7-admittance": run_exoul7_admittance,
-    "exoul7-admittance-steady": run_steady,
-    "exoul7-admittance-tuning": run_tuning,
-    "exoul7-admittance-matched": run_matched,
-    "exoul7-regulation": run_exoul7_regulation,
-}

@@ -144,7 +144,8 @@ def check_consistency(config: dict) -> None:
         for key, unchanged in (("model_mass_scale", 1.0), ("model_com_shift_mm", [0.0, 0.0, 0.0])):
             if controller[key] != unchanged and not uses_model:
                 raise ConfigError(
-                    f"controller.{key}: the controller uses no dynamic model to make wrong (it needs "
+                    f"controller.{key}: the controller uses no "
+                    "dynamic model to make wrong (it needs "
                     f'velocity_estimate = "model-observer" or engage = "model-gravity")'
                 )
         if controller["engage"] == "approach" and not task["force_control"]:
@@ -161,7 +162,7 @@ def check_consistency(config: dict) -> None:
             )
         if task["force_control"]:
             normal = lexos_plane_normal(task["start_mm"], task["end_mm"])
-            along = sum(n * o for n, o in zip(normal, task["initial_offset_mm"]))
+            along = sum(n * o for n, o in zip(normal, task["initial_offset_mm"], strict=True))
             if abs(along) > 5e-2:
                 raise ConfigError(
                     f"task.initial_offset_mm: with force control the start must lie on the plane; "
@@ -177,7 +178,7 @@ def check_consistency(config: dict) -> None:
     if kind == "exoul7-admittance-steady":
         if not any(any(v != 0 for v in p) for p in config["task"]["offsets_mm"]):
             raise ConfigError("task.offsets_mm: at least one offset must be non-zero")
-        from exoctl.scenarios.admittance_experiments import hold_s
+        from exoctl.scenarios.admittance_design import hold_s
 
         try:
             hold = hold_s(config)
@@ -200,7 +201,7 @@ def moves(task: dict) -> int:
 def lexos_plane_normal(start, end) -> list[float]:
     """Normal of the plane of Eq. (21) through the reaching line start -> end: the upward vertical
     made orthogonal to the line (a table-like surface the handle slides on)."""
-    d = [b - a for a, b in zip(start, end)]
+    d = [b - a for a, b in zip(start, end, strict=True)]
     norm = math.sqrt(sum(x * x for x in d))
     d = [x / norm for x in d]
     normal = [(1.0 if i == 2 else 0.0) - d[2] * d[i] for i in range(3)]

@@ -4,7 +4,8 @@ A study file (TOML, see data/*.toml):
 
     [study]   description, scenario (shipped name or file), set = [KEY=VALUE...], faults = [...]
     [design]  sampling = "lhs" | "sobol", cases = N, seed
-    [[factors]]  name, key, and either values = [...] (a list) or uniform / log_uniform = [low, high]
+    [[factors]]  name, key, and either values = [...] (a list)
+                 or uniform / log_uniform = [low, high]
     [report]  group_by = a factor name, metrics = [metric paths, "{factor}" replaced by its value]
 
 A factor's key is a scenario key by its `--set` path (`plant.human.K_m`), an element of a list
@@ -53,7 +54,8 @@ DERIVED = {
     "human.sex": "plant.human.sex (and the population of the percentiles)",
     "human.height_percentile": "plant.human.height_m from the sex's stature distribution",
     "human.mass_percentile": "plant.human.mass_kg from the sex's body-mass distribution",
-    "human.co_contraction": "plant.human.K_m, T_m, xi_m and endpoint_damping jointly (0 relaxed, 1 stiff)",
+    "human.co_contraction": "plant.human.K_m, T_m, xi_m and endpoint_damping jointly (0 relaxed, 1 "
+    "stiff)",
     "fault.kind": "the kind of one injected fault ('none': no fault)",
     "fault.time_s": "its time, s",
     "fault.param": "its parameter (the kind's default if absent)",
@@ -362,9 +364,12 @@ def expand(study: Study) -> list[Case]:
         seed = int(
             np.random.SeedSequence([study.seed, sample]).generate_state(1, np.uint64)[0] >> 1
         )
-        drawn = {f.name: _plain(f.from_unit(float(x))) for f, x in zip(study.distributions, u)}
+        drawn = {
+            f.name: _plain(f.from_unit(float(x)))
+            for f, x in zip(study.distributions, u, strict=True)
+        }
         for combo in combos:
-            values = {**{f.name: v for f, v in zip(study.lists, combo)}, **drawn}
+            values = {**{f.name: v for f, v in zip(study.lists, combo, strict=True)}, **drawn}
             values = {f.name: values[f.name] for f in study.factors}
             overrides, faults = _settings(study, base, values, seed)
             cases.append(Case(len(cases), sample, seed, values, tuple(overrides), tuple(faults)))
