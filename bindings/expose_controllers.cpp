@@ -244,6 +244,7 @@ void expose_sliding_mode(nb::module_& m) {
       .def(nb::init<Eigen::Index>(), "joints"_a)
       .def_ro("started", &SlidingModeState::started)
       .def_ro("sign_integral_position", &SlidingModeState::sign_integral_position)
+      .def_ro("surface_force_start", &SlidingModeState::surface_force_start)
       .def_ro("force_integral", &SlidingModeState::force_integral)
       .def_ro("force_double_integral", &SlidingModeState::force_double_integral)
       .def_ro("sign_integral_force", &SlidingModeState::sign_integral_force);

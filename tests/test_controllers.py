@@ -239,7 +239,7 @@ def numpy_sliding_mode(steps, gains, dt, tbg=None):
     out = []
     sgn_p = np.zeros(len(Kd))
     dF = dF2 = sgn_F = 0.0
-    t0 = Sp0 = None
+    t0 = Sp0 = SF0 = None
     for t, q, dq, qd, dqd, lam, lamd, Jphi in steps:
         shaping = (
             0.0 if tbg is None or t0 is None else tbg(t - t0)
@@ -247,7 +247,8 @@ def numpy_sliding_mode(steps, gains, dt, tbg=None):
         alpha1, alpha2 = a1 + shaping, a2 + shaping
         e = q - qd
         S_p = dq - dqd + alpha1 * e
-        if t0 is None:
+        first = t0 is None
+        if first:
             t0, Sp0 = t, S_p.copy()
         S_dp = Sp0 * np.exp(-r0 * (t - t0))
         S_qp = S_p - S_dp
@@ -258,7 +259,10 @@ def numpy_sliding_mode(steps, gains, dt, tbg=None):
         S_vp = S_qp + g1 * sgn_p
         dF += dt * (lam - lamd)
         dF2 += dt * dF
-        S_qF = dF + alpha2 * dF2
+        S_F = dF + alpha2 * dF2
+        if first:
+            SF0 = S_F
+        S_qF = S_F - SF0 * np.exp(-r1 * (t - t0))  # (14), (15)
         sgn_F += dt * np.sign(S_qF)
         S_vF = S_qF + g2 * sgn_F
         gram = Jphi @ Jphi

@@ -58,6 +58,7 @@ void SlidingModeForcePosition::reset(SlidingModeState& state) const noexcept {
   state.started = false;
   state.start_time = 0;
   state.surface_position_start.setZero();
+  state.surface_force_start = 0;
   state.sign_integral_position.setZero();
   state.force_integral = 0;
   state.force_double_integral = 0;
@@ -86,7 +87,8 @@ void SlidingModeForcePosition::update(const SlidingModeInput& input, SlidingMode
   // Position surfaces. The position error is q - q_d (seed convention).
   output.S_p =
       (input.dq - input.dq_desired) + output.alpha1.cwiseProduct(input.q - input.q_desired);
-  if (!state.started) {
+  const bool first = !state.started;
+  if (first) {
     state.started = true;
     state.start_time = input.time;
     state.surface_position_start = output.S_p;
@@ -110,14 +112,16 @@ void SlidingModeForcePosition::update(const SlidingModeInput& input, SlidingMode
   }
   output.S_vp = output.S_qp + params_.gamma1.cwiseProduct(sign_integral);
 
-  // Force surfaces; S_F(t0) = 0 because the integrals start at zero, so S_dF = 0.
+  // Force surfaces (14), (15). The sampled integrals include the current sample, so S_F(t0) is
+  // dt (1 + alpha_2 dt) (lambda - lambda_d)(t0), not 0: S_dF removes it, S_qF(t0) = 0.
   if (constrained) {
     const double force_error = input.lambda - input.lambda_desired;
     state.force_integral += dt * force_error;
     state.force_double_integral += dt * state.force_integral;
   }
   output.S_F = state.force_integral + output.alpha2 * state.force_double_integral;
-  output.S_dF = 0.0;
+  if (first) state.surface_force_start = output.S_F;
+  output.S_dF = state.surface_force_start * std::exp(-params_.rho_force * elapsed);
   output.S_qF = output.S_F - output.S_dF;
   if (constrained) state.sign_integral_force += dt * sign(output.S_qF);
   output.S_vF = output.S_qF + params_.gamma2 * state.sign_integral_force;

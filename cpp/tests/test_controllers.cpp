@@ -313,22 +313,41 @@ TEST(SlidingMode, FirstStepByHand) {
   NoMallocScope scope;
   smc.update(in, state, output);
   EXPECT_EQ(scope.allocations(), 0u);
-  // t = t0: S_dp = S_p, S_qp = 0, sgn(0) = 0. Delta_F = dt * 0.5, Delta_F2 = dt * Delta_F.
+  // t = t0: S_dp = S_p, S_qp = 0, sgn(0) = 0. Delta_F = dt * 0.5, Delta_F2 = dt * Delta_F, and
+  // S_dF = S_F(t0) = Delta_F + alpha_2 Delta_F2 (15), so S_qF = 0, sgn(0) = 0 and S_vF = 0.
   const double dt = 3e-4, dF = dt * 0.5, dF2 = dt * dF;
-  const double S_qF = dF + 4 * dF2;
-  EXPECT_DOUBLE_EQ(output.S_qF, S_qF);
-  EXPECT_DOUBLE_EQ(output.S_vF, S_qF + 0.01 * dt);  // sgn(S_qF) = 1
+  const double S_F0 = dF + 4 * dF2;
+  EXPECT_DOUBLE_EQ(output.S_F, S_F0);
+  EXPECT_DOUBLE_EQ(output.S_dF, S_F0);
+  EXPECT_EQ(output.S_qF, 0.0);
+  EXPECT_EQ(output.S_vF, 0.0);
   // qdot_r = Q (-alpha1 dq_err + S_p) + beta J_phi^T S_vF with S_p = dq + alpha1 dq_err:
   // Q dq, dq = (0.5, 0): J_phi dq = 0.3 -> Q dq = (0.5, 0) - 0.3 (0.6, 0.8) = (0.32, -0.24).
-  const Eigen::Vector2d qdot_r =
-      Eigen::Vector2d(0.32, -0.24) + 0.8 * output.S_vF * Eigen::Vector2d(0.6, 0.8);
-  EXPECT_LT((output.qdot_r - qdot_r).norm(), 1e-14);
-  // (9): S_r = Q S_vp - beta J_phi^T S_vF, S_vp = S_qp = 0 at t0; it leaves out J_phi dq = 0.3.
-  const Eigen::Vector2d S_r = -0.8 * output.S_vF * Eigen::Vector2d(0.6, 0.8);
-  EXPECT_LT((output.S_r - S_r).norm(), 1e-15);
-  const double command = -2.5 + 3.1 * (dF + 4 * dF2) + 3.1 * std::tanh(10 * S_qF) + 3.1 * 0.01 * dt;
-  const Eigen::Vector2d tau = -10 * S_r + Eigen::Vector2d(0.6, 0.8) * command;
-  EXPECT_LT((output.tau - tau).norm(), 1e-12);
+  EXPECT_LT((output.qdot_r - Eigen::Vector2d(0.32, -0.24)).norm(), 1e-14);
+  // (9): S_r = Q S_vp - beta J_phi^T S_vF = 0 at t0; it leaves out J_phi dq = 0.3.
+  EXPECT_LT(output.S_r.norm(), 1e-15);
+  const double command = -2.5 + 3.1 * (dF + 4 * dF2);
+  EXPECT_LT((output.tau - Eigen::Vector2d(0.6, 0.8) * command).norm(), 1e-12);
+
+  // One sample later, rho_1 acts: S_dF = S_F(t0) exp(-rho_1 dt), and S_qF > 0 with it.
+  in.time = dt;
+  smc.update(in, state, output);
+  const double dF_1 = 2 * dF, dF2_1 = dF2 + dt * dF_1;
+  const double S_qF_1 = dF_1 + 4 * dF2_1 - S_F0 * std::exp(-200 * dt);
+  EXPECT_DOUBLE_EQ(output.S_dF, S_F0 * std::exp(-200 * dt));
+  EXPECT_NEAR(output.S_qF, S_qF_1, 1e-18);
+  EXPECT_NEAR(output.S_vF, S_qF_1 + 0.01 * dt, 1e-18);  // sgn(S_qF) = 1
+  exoctl::SlidingModeParams slow = lexos_gains(2);
+  slow.rho_force = 1;
+  exoctl::SlidingModeForcePosition smc_slow(2, slow);
+  exoctl::SlidingModeState state_slow(2);
+  exoctl::SlidingModeOutput output_slow(2);
+  in.time = 0;
+  smc_slow.update(in, state_slow, output_slow);
+  in.time = dt;
+  smc_slow.update(in, state_slow, output_slow);
+  EXPECT_NEAR(output_slow.S_qF, dF_1 + 4 * dF2_1 - S_F0 * std::exp(-dt), 1e-18);
+  EXPECT_GT((output_slow.tau - output.tau).norm(), 1e-4);
 }
 
 TEST(SlidingMode, EngageStartsFromTheGivenTorque) {

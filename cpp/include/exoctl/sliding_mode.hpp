@@ -39,6 +39,18 @@
 //    rho_position (rho_0, S_dp) and rho_force (rho_1, S_dF).
 //  - The double integral Delta_F2 integrates Delta_F from t0 (the two lower limits t1, t0 of the
 //    seed coincide).
+//  - S_F(t0) in (15). In continuous time, with Delta_F and Delta_F2 both from t0, S_F(t0) = 0 and
+//    (15) is identically 0: rho_1 would act on nothing. (15) is (13)'s twin: it makes S_qF(t0) = 0,
+//    the sliding regime "for all time" of Theorem 3.1 with no reaching phase, which matters only
+//    where S_F(t0) != 0. The sampled law has such an S_F(t0): its integrals are rectangle sums that
+//    include the current sample, so after the first sample Delta_F = dt (lambda - lambda_d)(t0)
+//    and S_F(t0) = dt (1 + alpha_2 dt) (lambda - lambda_d)(t0). S_dF = S_F(t0) exp(-rho_1 (t - t0))
+//    is kept as printed with that S_F(t0), as S_dp uses the S_p of the first sample. Its size is
+//    dt times the force error at t0 (7.5e-4 N s for 2.5 N at 0.3 ms): rho_1 changes the torque,
+//    by that much, over the first few 1 / rho_1. Not taken: an outer integral of Delta_F2 from an
+//    earlier t1 (the print's t1), which would need the force before the controller starts.
+//  - (16)'s first form, eta S_vF + eta S_dF, equals its second form for any S_dF (S_vF carries
+//    -S_dF): S_dF acts through S_qF alone, in tanh(mu S_qF), sgn(S_qF) and S_vF in S_r.
 //  - lambda is the measured normal force the constraint exerts on the robot along grad(phi), in N,
 //    the Lagrange multiplier of Eq. (3); J_phi = grad(phi)^T J_p(q) with grad(phi) = (A, B, C).
 // Time-base generator (Remark 4.5: it shapes alpha_1 and alpha_2): alpha_1(t) = alpha_1 +
@@ -105,6 +117,7 @@ struct SlidingModeState {
   bool started = false;
   double start_time = 0;                   ///< t0
   Eigen::VectorXd surface_position_start;  ///< S_p(t0)
+  double surface_force_start = 0;          ///< S_F(t0)
   Eigen::VectorXd sign_integral_position;  ///< int(sgn(S_qp))
   double force_integral = 0;               ///< Delta_F
   double force_double_integral = 0;        ///< Delta_F2
