@@ -134,6 +134,23 @@ def run_scenario(tmp_path, name, *overrides):
     return out, json.loads((out / "metrics.json").read_text(), parse_constant=strict)
 
 
+def _assert_peak_times(out, m, start_s):
+    """The peaks and their task times against the log: |f| of the coupling's wrench."""
+    import h5py
+    import numpy as np
+
+    with h5py.File(out / "log.h5") as f:
+        user = np.linalg.norm(np.asarray(f["couplings/handle/wrench_on_robot"])[:, :3], axis=1)
+        task_time = np.asarray(f["time"]).ravel() - start_s
+    for key, sel in (
+        ("user_force_max_with_startup", task_time > -np.inf),
+        ("user_force_max", task_time >= 2.0 - 1e-9),
+    ):
+        k = np.argmax(np.where(sel, user, -1.0))
+        assert m[f"{key}_n"] == pytest.approx(user[k], rel=1e-12)
+        assert m[f"{key}_time_s"] == pytest.approx(task_time[k], abs=1e-6)
+
+
 def test_lexos_reaching_short(tmp_path):
     # One round trip: the same 1 s hold + 2 x 5 s moves as task.repetitions=2 single moves.
     out, m = run_scenario(
@@ -156,7 +173,14 @@ def test_lexos_reaching_short(tmp_path):
     # gave 3.9 mm RMS after the 2 s settling (1.68 mm over the full 61 s run), 0.18 mm with the
     # model's g(q0). A sign error in the differentiator or the law diverges (metres).
     assert 0.003 < m["position_rmse_m"] < 0.005
-    assert 0.0 < m["user_force_max_n"] < 20.0
+    # The paper's peak user force without force control (Sec. VI-A), 3.75 N, after the 2 s
+    # settling: 3.50 N here. Over the whole run it is not met: the model-free start's sag puts
+    # 11.86 N on the user's hand at 0.08 s (the gap, 8.1 N, issue 26).
+    assert 3.0 < m["user_force_max_n"] < 3.75 and m["user_force_max_time_s"] >= 2.0
+    assert 11.0 < m["user_force_max_with_startup_n"] < 13.0
+    assert 0.0 <= m["user_force_max_with_startup_time_s"] < 0.2
+    assert m["user_force_max_from_engage_n"] == m["user_force_max_with_startup_n"]
+    _assert_peak_times(out, m, start_s=0.0)
     assert m["uses_plant_model"] is False and m["plant_model_uses"] == []
 
 
@@ -179,8 +203,20 @@ def test_lexos_force_position_short(tmp_path):
     assert m["position_rmse_m"] < 0.0002
     assert m["constraint_max_m"] <= 0.001
     assert m["uses_plant_model"] is False and m["plant_model_uses"] == []
-    # The cost of the model-free start: the user's hand takes the sag of its first 0.2 s (12.6 N).
-    assert 8.0 < m["user_force_max_with_startup_n"] < 16.0 and m["user_force_max_n"] < 3.75
+    # The paper's 3.75 N holds from the task's engagement on (first 2 s included: 3.47 N here);
+    # the cost of the model-free start is in the 4.5 s before it: the user's hand takes the sag of
+    # its first 0.2 s (12.6 N at -4.31 s, 8.9 N over the paper's bound).
+    assert m["user_force_max_n"] < 3.75 and m["user_force_max_from_engage_n"] < 3.75
+    assert 8.0 < m["user_force_max_with_startup_n"] < 16.0
+    assert -4.5 <= m["user_force_max_with_startup_time_s"] < -4.2
+    _assert_peak_times(out, m, start_s=4.5)
+    # Theorem 3.1's regime on S_qF: within 1 / mu with its 0.1 s mean rate within the force target
+    # from 0.05 s on (these 11 s: 0.0522 s, |S_qF| <= 0.017 N s after it, not 0: the force
+    # integrals carry the normal load).
+    regime = m["force_sliding_regime"]
+    assert regime["surface_band_n_s"] == pytest.approx(1 / 30) and regime["rate_band_n"] == 0.05
+    assert 0.0 < regime["time_s"] < 0.2
+    assert 0.005 < regime["surface_max_n_s"] < 1 / 30 and regime["rate_max_n"] <= 0.05
     report = (out / "report.html").read_text()
     assert "force_rmse_n" in report and "against the target 0.05: met" in report
     assert (

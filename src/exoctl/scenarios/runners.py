@@ -311,9 +311,15 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     if "couplings/handle/wrench_on_robot" in log:
         # The force the user exerts on the handle, during the task (after the start-up transient).
         user = np.linalg.norm(log["couplings/handle/wrench_on_robot"][:, :3], axis=1)
+        # Peaks over the whole run and without its start (before settle_s of task time), each with
+        # its task time (negative: in the start before the task's law engages).
         metrics["user_force_max_n"] = _peak(user[settled])
+        metrics["user_force_max_time_s"] = _peak_time(task_time[settled], user[settled])
         metrics["user_force_rms_n"] = _rms(user[settled])
         metrics["user_force_max_with_startup_n"] = float(user.max())
+        metrics["user_force_max_with_startup_time_s"] = _peak_time(task_time, user)
+        metrics["user_force_max_from_engage_n"] = _peak(user[engaged])
+        metrics["user_force_max_from_engage_time_s"] = _peak_time(task_time[engaged], user[engaged])
     if force_control:
         force_error = log["controller/lambda"] - log["controller/lambda_desired"]
         phi = log["controller/phi"]
@@ -329,6 +335,13 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
                     task_time[engaged],
                     np.abs(_moving_average(force_error[engaged], 0.1, dt)),
                     config["targets"]["force_rmse_n"],
+                ),
+                "force_sliding_regime": _sliding_regime(
+                    task_time[engaged],
+                    log["controller/S_qF"][engaged].ravel(),
+                    dt,
+                    surface_band=1.0 / gains["mu"],
+                    rate_band=config["targets"]["force_rmse_n"],
                 ),
             }
         )
@@ -368,6 +381,65 @@ def _rms(x) -> float | None:
 
 def _peak(x) -> float | None:
     return float(np.abs(x).max()) if len(x) else None
+
+
+def _peak_time(t, x) -> float | None:
+    return float(t[np.argmax(np.abs(x))]) if len(x) else None
+
+
+REGIME_WINDOW_S = 0.1
+
+
+def _sliding_regime(t, surface, dt, surface_band, rate_band, window_s=REGIME_WINDOW_S) -> dict:
+    """Theorem 3.1's second-order sliding regime on S_qF, measured.
+
+    The regime time is the first time after which |S_qF| <= surface_band and |dS_qF/dt| <=
+    rate_band for the rest of the run (None if they never both stay). dS_qF/dt is estimated by
+    the central difference over window_s, the mean derivative over the window: the per-sample
+    difference is dt (lambda - lambda_d + ...), sensor noise included. The chattering after the
+    regime time: the largest |S_qF| and |dS_qF/dt|, S_qF's peak to peak and mean (its offset
+    from 0), and its sign changes per second.
+
+    Parameters
+    ----------
+    t : ndarray, shape (N,)
+        Task time, s, one entry per control period dt.
+    surface : ndarray, shape (N,)
+        S_qF, N s.
+    surface_band : float
+        N s; the runner uses 1 / mu, the layer where tanh(mu S_qF) is not saturated.
+    rate_band : float
+        N; dS_qF/dt = (lambda - lambda_d) + alpha_2 Delta_F - dS_dF/dt, so the force target.
+    """
+    half = max(1, int(round(window_s / dt / 2)))
+    regime = {
+        "surface_band_n_s": surface_band,
+        "rate_band_n": rate_band,
+        "rate_window_s": 2 * half * dt,
+        "time_s": None,
+    }
+    if len(surface) <= 2 * half:
+        return regime
+    rate = np.empty_like(surface)
+    rate[half:-half] = (surface[2 * half :] - surface[: -2 * half]) / (2 * half * dt)
+    rate[:half], rate[-half:] = rate[half], rate[-half - 1]
+    outside = np.nonzero((np.abs(surface) > surface_band) | (np.abs(rate) > rate_band))[0]
+    if len(outside) and outside[-1] == len(surface) - 1:
+        return regime
+    first = outside[-1] + 1 if len(outside) else 0
+    after, rate_after = surface[first:], rate[first:]
+    duration = (len(after) - 1) * dt
+    regime.update(
+        time_s=float(t[first]),
+        surface_max_n_s=float(np.abs(after).max()),
+        surface_peak_to_peak_n_s=float(after.max() - after.min()),
+        surface_mean_n_s=float(after.mean()),
+        rate_max_n=float(np.abs(rate_after).max()),
+        sign_changes_per_s=(
+            float(np.count_nonzero(np.diff(np.sign(after)))) / duration if duration > 0 else None
+        ),
+    )
+    return regime
 
 
 def _moving_average(x, window_s, dt):
