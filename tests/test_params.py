@@ -26,7 +26,7 @@ PARAMS_STRUCT = r"\w*Params|ReferenceBounds|Coupling|ForceSensorModel|HumanModel
 
 def params_structs():
     """(module, struct, [field names]) of every struct of PARAMS_STRUCT in the headers, read from
-    the C++ source (one member declaration a line)."""
+    the C++ source (a member declaration ends at its `;`: clang-format may wrap it)."""
     found = []
     for folder, module in HEADERS.items():
         found += [(module, name, fields) for name, fields in _structs_in(folder)]
@@ -38,11 +38,13 @@ def _structs_in(folder):
     for header in sorted(folder.glob("*.hpp")):
         text = header.read_text()
         for match in re.finditer(rf"^struct ({PARAMS_STRUCT}) \{{\n(.*?)^\}};", text, re.M | re.S):
-            fields = []
+            fields, code = [], ""
             for line in match.group(2).splitlines():
-                code = line.split("//")[0].strip()
-                if code:
+                code = f"{code} {line.split('//')[0].strip()}".strip()
+                if code.endswith(";"):
                     fields += member_names(code, f"{header.name}: {match.group(1)}")
+                    code = ""
+            assert not code, f"{header.name}: {match.group(1)}: cannot read the member '{code}'"
             found.append((match.group(1), fields))
     return found
 
@@ -92,8 +94,9 @@ def test_member_names_reads_every_declarator(code, names):
     assert member_names(code) == names
 
 
-# Structs built only on the C++ side, from a robot model (no Python construction path).
-NOT_BOUND = {"KinematicsParams"}
+# Structs built only on the C++ side (no Python construction path): from a robot model, and the
+# UDP link's, from RunnerParams and the --device address (bindings/expose_device.cpp).
+NOT_BOUND = {"KinematicsParams", "UdpLinkParams"}
 
 
 def test_every_params_field_is_bound_by_name():

@@ -125,8 +125,8 @@ struct SafetyParams {
   Eigen::VectorXd torque_rate_limit;         ///< per actuated joint, > 0 (inf none), N m/s
   Eigen::VectorXd velocity_limit;            ///< per joint, > 0 (inf none), rad/s
   Eigen::VectorXd joint_lower, joint_upper;  ///< the patient's range of motion per joint, rad
-  Eigen::VectorXd robot_lower,
-      robot_upper;                   ///< the robot's range per joint (contains the patient's), rad
+  Eigen::VectorXd robot_lower;       ///< the robot's range per joint (contains the patient's), rad
+  Eigen::VectorXd robot_upper;       ///< its upper ends, rad
   double encoder_jump = 0.05;        ///< largest physical change of q in one cycle, rad
   double force_jump = INFINITY;      ///< largest physical change of a cuff force in one cycle, N
   Eigen::VectorXd force_limit;       ///< per cuff sensor, |F| > 0, N
