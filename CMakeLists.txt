@@ -47,7 +47,8 @@ target_compile_options(exoctl_sim PRIVATE -Wall -Wextra)
 
 nanobind_add_module(_core NB_STATIC bindings/module.cpp bindings/expose_kinematics.cpp
   bindings/expose_controllers.cpp bindings/expose_pipeline.cpp bindings/expose_sim.cpp
-  bindings/expose_design.cpp bindings/expose_safety.cpp bindings/expose_models.cpp bindings/expose_device.cpp)
+  bindings/expose_design.cpp bindings/expose_safety.cpp bindings/expose_models.cpp bindings/expose_device.cpp
+  bindings/expose_controller_factories.cpp)
 target_link_libraries(_core PRIVATE exoctl_core exoctl_device exoctl_sim exoctl_models)
 # C++20 for the bindings alone: Boost.PFR reads a Params struct's field names (bind_params in
 # bindings/expose.hpp) only from C++20 on; the core stays C++17.
@@ -64,3 +65,15 @@ target_include_directories(_devtools PRIVATE benchmarks)
 target_link_libraries(_devtools PRIVATE exoctl_core exoctl_models)
 set_target_properties(_devtools PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib;$ORIGIN/../mujoco")
 install(TARGETS _devtools LIBRARY DESTINATION exoctl)
+
+# examples/device_runner (a lab's C++ program running seed 003's controller, no Python), built
+# here for its test in tests/test_device.py; its own CMakeLists.txt builds it against an
+# installed core. toml++ comes from Debian's libtomlplusplus-dev.
+if(EXOCTL_BUILD_TESTS)
+  find_package(tomlplusplus REQUIRED)
+  add_executable(device_runner examples/device_runner/main.cpp)
+  target_link_libraries(device_runner PRIVATE exoctl_device exoctl_models
+    tomlplusplus::tomlplusplus)
+  target_compile_features(device_runner PRIVATE cxx_std_20)
+  set_target_properties(device_runner PROPERTIES BUILD_RPATH "${CMEEL_PREFIX}/lib;${MUJOCO_PACKAGE_DIR}")
+endif()

@@ -17,14 +17,16 @@ test: install-with-tests lint cpp-test py-test
 
 # Debian packages the tests need: GoogleTest for the C++ suite, Chromium to render report.html,
 # zlib (the device protocol's CRC-32), rt-tests (cyclictest, the device benchmarks' floor),
-# Mesa's EGL with its software renderer (exoctl render draws offscreen through EGL) and
-# clang-format (make lint; the tree is formatted by Debian 12's clang-format 14).
+# Mesa's EGL with its software renderer (exoctl render draws offscreen through EGL),
+# clang-format (make lint; the tree is formatted by Debian 12's clang-format 14), toml++ (the
+# examples/device_runner program reads exoctl's controller file) and stress-ng (BENCHMARKS.md's
+# make test under load).
 system-deps:
-	@test -f /usr/include/gtest/gtest.h && command -v chromium > /dev/null && test -f /usr/include/zlib.h && \
+	@test -f /usr/include/gtest/gtest.h && command -v chromium > /dev/null && test -f /usr/include/zlib.h && test -f /usr/include/toml++/toml.h && \
 	  command -v cyclictest > /dev/null && test -f /usr/share/glvnd/egl_vendor.d/50_mesa.json && \
-	  command -v clang-format > /dev/null || \
-	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libgtest-dev chromium zlib1g-dev rt-tests \
-	    libegl1 libegl-mesa0 libgl1-mesa-dri clang-format > /dev/null)
+	  command -v clang-format > /dev/null && command -v stress-ng > /dev/null || \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libgtest-dev chromium zlib1g-dev rt-tests libtomlplusplus-dev \
+	    libegl1 libegl-mesa0 libgl1-mesa-dri clang-format stress-ng > /dev/null)
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)

@@ -14,6 +14,7 @@ namespace exoctl::bindings {
 void expose_kinematics(nanobind::module_& m);
 void expose_controllers(nanobind::module_& m);
 void expose_pipeline(nanobind::module_& m);
+void expose_controller_factories(nanobind::module_& m);
 void expose_sim(nanobind::module_& m);
 void expose_design(nanobind::module_& m);
 void expose_safety(nanobind::module_& m);
@@ -53,6 +54,11 @@ nanobind::class_<Params> bind_params(nanobind::handle scope, const char* name,
   nanobind::class_<Params> cls(scope, name, extra...);
   cls.def(nanobind::init<>());
   detail::def_fields(cls, std::make_index_sequence<boost::pfr::tuple_size_v<Params>>{});
+  nanobind::list fields;  // FIELDS: every field's name in declaration order (exoctl.params.as_dict)
+  for (std::string_view field : boost::pfr::names_as_array<Params>()) {
+    fields.append(std::string(field));
+  }
+  cls.attr("FIELDS") = nanobind::tuple(fields);
   return cls;
 }
 

@@ -7,9 +7,6 @@
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
-#include <pinocchio/algorithm/rnea.hpp>
-
-#include "exoctl/controllers.hpp"
 #include "exoctl/kinematics.hpp"
 #include "exoctl/models/robot_model.hpp"
 #include "exoctl/sim/simulation.hpp"
@@ -25,24 +22,6 @@ namespace {
 template <typename T>
 T* address_of(const nb::object& mujoco_object) {
   return reinterpret_cast<T*>(nb::cast<std::uintptr_t>(mujoco_object.attr("_address")));
-}
-
-// The model with every link's mass (and rotational inertia, as for a uniform change of density)
-// scaled and its centre of mass moved in the link's frame: the model-based observer's model made
-// wrong on purpose, to measure what it costs.
-pinocchio::Model with_inertia_error(pinocchio::Model model, double mass_scale,
-                                    const Eigen::Vector3d& com_shift) {
-  if (!(std::isfinite(mass_scale) && mass_scale > 0) || !com_shift.allFinite()) {
-    throw nb::value_error("model_mass_scale must be > 0 and model_com_shift finite");
-  }
-  for (std::size_t i = 1; i < model.inertias.size(); ++i) {
-    const pinocchio::Inertia& link = model.inertias[i];
-    pinocchio::Symmetric3 rotational = link.inertia();  // about the centre of mass
-    rotational.data() *= mass_scale;
-    model.inertias[i] =
-        pinocchio::Inertia(mass_scale * link.mass(), link.lever() + com_shift, rotational);
-  }
-  return model;
 }
 
 }  // namespace
@@ -79,97 +58,6 @@ void expose_sim(nb::module_& parent) {
       .def_ro("time", &RunResult::time)
       .def_ro("wall_seconds", &RunResult::wall_seconds)
       .def_ro("reason", &RunResult::reason);
-
-  nb::class_<Controller>(m, "Controller", "A controller the loop can drive.");
-  nb::class_<PipelineController, Controller>(m, "PipelineController")
-      .def(nb::init<TaskSpacePipeline>(), "pipeline"_a)
-      .def("set_target", &PipelineController::set_target, "position"_a, "rotation"_a);
-  nb::class_<SlidingModeController, Controller>(m, "SlidingModeController")
-      .def(
-          "__init__",
-          [](SlidingModeController* self, const SlidingModeForcePosition& controller,
-             const std::string& mjcf_path, const std::string& task_frame,
-             const std::string& sensor_frame, std::vector<int> actuated, int sensor,
-             const Eigen::Vector3d& plane_normal, double plane_offset, Eigen::MatrixXd q_desired,
-             Eigen::MatrixXd dq_desired, Eigen::VectorXd lambda_desired,
-             Eigen::VectorXd engage_torque,
-             std::optional<LevantDifferentiatorParams> differentiator, double velocity_observer_hz,
-             double model_mass_scale, const Eigen::Vector3d& model_com_shift,
-             std::optional<SlidingModeForcePosition> start_controller,
-             Eigen::MatrixXd start_q_desired, Eigen::MatrixXd start_dq_desired,
-             Eigen::Index start_average_steps) {
-            pinocchio::Model model = models::load_robot_model(mjcf_path);
-            std::optional<VelocityObserver> observer;
-            if (velocity_observer_hz > 0) {
-              observer.emplace(with_inertia_error(model, model_mass_scale, model_com_shift),
-                               VelocityObserverParams{controller.params().dt, velocity_observer_hz,
-                                                      sensor_frame});
-            }
-            std::optional<LevantDifferentiator> levant;
-            if (differentiator) levant.emplace(model.nv, *differentiator);
-            std::optional<SlidingModeController::Start> start;
-            if (start_controller) {
-              start.emplace(
-                  SlidingModeController::Start{*start_controller, std::move(start_q_desired),
-                                               std::move(start_dq_desired), start_average_steps});
-            }
-            new (self) SlidingModeController(
-                controller, Kinematics(std::move(model), {{task_frame}, {sensor_frame}}),
-                std::move(actuated), sensor, PlaneConstraint{plane_normal, plane_offset},
-                {std::move(q_desired), std::move(dq_desired), std::move(lambda_desired),
-                 std::move(engage_torque)},
-                std::move(observer), std::move(levant), std::move(start));
-          },
-          "controller"_a, "mjcf_path"_a, "task_frame"_a, "sensor_frame"_a, "actuated"_a, "sensor"_a,
-          "plane_normal"_a, "plane_offset"_a, "q_desired"_a, "dq_desired"_a, "lambda_desired"_a,
-          "engage_torque"_a = Eigen::VectorXd(), "differentiator"_a = nb::none(),
-          "velocity_observer_hz"_a = 0.0, "model_mass_scale"_a = 1.0,
-          "model_com_shift"_a = Eigen::Vector3d::Zero(), "start_controller"_a = nb::none(),
-          "start_q_desired"_a = Eigen::MatrixXd(), "start_dq_desired"_a = Eigen::MatrixXd(),
-          "start_average_steps"_a = 1,
-          "q_desired, dq_desired: (actuated joints, steps); lambda_desired: (steps,) N;\n"
-          "engage_torque: (actuated joints,) N m held before the first step, or empty (bumpless "
-          "start);\n"
-          "differentiator: LevantDifferentiatorParams: the joint velocity from the encoder "
-          "positions by\n"
-          "Levant's differentiator (no dynamic model);\n"
-          "velocity_observer_hz: > 0 estimates it with a VelocityObserver of that bandwidth (the "
-          "dynamic\n"
-          "model from mjcf_path, its link masses times model_mass_scale and each link's centre of "
-          "mass\n"
-          "moved by model_com_shift (3,) m in the link's frame: a wrong model on purpose; force "
-          "from\n"
-          "sensor_frame); neither: the measured velocity;\n"
-          "plane phi = normal . p - offset (Eq. 21); lambda = normal . (R_s F_s) of sensor "
-          "`sensor`;\n"
-          "start_controller: a position-only SlidingModeForcePosition run first along "
-          "start_q_desired,\n"
-          "start_dq_desired (actuated joints, start steps); the task's law then engages from the "
-          "mean\n"
-          "applied torque of the start's last start_average_steps measurements (engage_torque "
-          "empty).");
-
-  m.def(
-      "model_gravity",
-      [](const std::string& mjcf_path, const nb::DRef<const Eigen::VectorXd>& q,
-         double model_mass_scale, const Eigen::Vector3d& model_com_shift) {
-        const pinocchio::Model model = with_inertia_error(models::load_robot_model(mjcf_path),
-                                                          model_mass_scale, model_com_shift);
-        if (q.size() != model.nq) {
-          throw nb::value_error(("q must have " + std::to_string(model.nq) + " entries, got " +
-                                 std::to_string(q.size()))
-                                    .c_str());
-        }
-        pinocchio::Data data(model);
-        return Eigen::VectorXd(pinocchio::computeGeneralizedGravity(model, data, q));
-      },
-      "mjcf_path"_a, "q"_a, "model_mass_scale"_a = 1.0,
-      "model_com_shift"_a = Eigen::Vector3d::Zero(),
-      "g(q) (nv,), N m, of the model of mjcf_path made wrong as SlidingModeController's "
-      "observer's\n"
-      "(link masses x model_mass_scale, centres of mass moved by model_com_shift (3,) m): the "
-      "gravity\n"
-      "hold of a model-based start.");
 
   nb::class_<Simulation>(m, "Simulation")
       .def(

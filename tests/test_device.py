@@ -11,6 +11,7 @@ import signal
 import subprocess
 import sys
 from contextlib import contextmanager
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -468,3 +469,84 @@ def test_settings_the_device_sim_was_not_given_are_refused_by_section(tmp_path, 
         f"exoctl: error: the device at {url.removeprefix('udp://')} refused: the device's [task] "
         "settings differ: give both sides the same --set\n"
     )
+
+
+DEVICE_RUNNER = Path(__file__).resolve().parents[1] / "build" / "core" / "device_runner"
+
+
+def test_a_labs_cpp_program_runs_seed_003_from_the_file_exoctl_writes(tmp_path):
+    # `exoctl controller export` writes the scenario's resolved controller; examples/device_runner
+    # (C++, no Python) builds it with the factory the bindings use and runs it in lockstep against
+    # the device sim. It runs without the supervisor, so its force error is that of the
+    # in-process run without one (safety.enabled=off), to the last bit printed.
+    import tomllib
+
+    controller_file = tmp_path / "controller.toml"
+    assert (
+        cli.main(
+            [
+                "controller",
+                "export",
+                "lexos-force-position",
+                "-o",
+                str(controller_file),
+                *[a for s in LEXOS for a in ("--set", s)],
+            ]
+        )
+        == 0
+    )
+    exported = tomllib.loads(controller_file.read_text())
+    assert exported["device"]["robot"] == "l-exos" and exported["setup"]["law"]["mu"] == 10.0
+    unsupervised = scenarios.load("lexos-force-position", [*LEXOS, "safety.enabled=off"])
+    result, simulated = scenarios.evaluate(unsupervised)
+    log = result["logs"]["run"]
+    with device_sim("lexos-force-position", LEXOS, "--lockstep") as (url, process):
+        ran = subprocess.run(
+            [str(DEVICE_RUNNER), str(controller_file), url, "--lockstep", "--priority", "0"],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        sessions(process)
+    assert ran.returncode == 0, ran.stderr
+    fields = ran.stdout.split()
+    measured = dict(zip(fields[::2], fields[1::2], strict=True))
+    assert int(measured["cycles"]) == len(log.time) == exported["device"]["cycles"]
+    assert float(measured["force_rmse_n"]) == pytest.approx(simulated["force_rmse_n"], rel=1e-15)
+    assert simulated["force_rmse_n"] < 0.5 * 2.5  # the law works: lambda near lambda_d
+    assert measured["lost"] == "0" and measured["link_lost"] == "no"
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (("mu = 10.0", "mu = 10.0\nmu_typo = 1.0"), "setup.law.mu_typo: no such field"),
+        (("mu = 10.0", 'mu = "ten"'), "setup.law.mu: expected a number"),
+    ],
+)
+def test_the_cpp_program_refuses_a_bad_controller_file_in_one_line(tmp_path, edit, message):
+    controller_file = tmp_path / "controller.toml"
+    assert (
+        cli.main(
+            [
+                "controller",
+                "export",
+                "lexos-force-position",
+                "-o",
+                str(controller_file),
+                *[a for s in LEXOS for a in ("--set", s)],
+            ]
+        )
+        == 0
+    )
+    text = controller_file.read_text()
+    assert edit[0] in text
+    controller_file.write_text(text.replace(edit[0], edit[1], 1))
+    ran = subprocess.run(
+        [str(DEVICE_RUNNER), str(controller_file), "udp://127.0.0.1:9"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert (ran.returncode, ran.stdout) == (2, "")
+    assert ran.stderr == f"device_runner: error: {message}\n"

@@ -42,7 +42,7 @@ def exo_hold(robot, gravity=True, Kp=2000.0, Ki=2000.0):
         ),
     )
     pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), params)
-    return _core.sim.PipelineController(pipeline)
+    return _core.PipelineController(pipeline)
 
 
 def test_static_cuff_wrench_equals_the_coupling_force():
@@ -191,9 +191,9 @@ def test_encoder_velocity_is_the_filtered_backward_difference(order):
     )
     ramp = np.linspace(0.0, 0.1, steps)
     reference = q0[:4, None] + ramp[None, :]
-    smc = _core.SlidingModeForcePosition(
-        4,
-        make(
+    setup = make(
+        _core.SlidingModeSetup,
+        law=make(
             _core.SlidingModeParams,
             dt=T,
             Kd=np.full(4, 10.0),
@@ -209,20 +209,14 @@ def test_encoder_velocity_is_the_filtered_backward_difference(order):
             force_control=False,
             torque_limit=robot.torque_limits[:4],
         ),
+        actuated=[0, 1, 2, 3],
+        plane_normal=normal,
+        plane_offset=offset,
+        q_desired=reference,
+        dq_desired=np.full_like(reference, 0.1 / (steps * T)),
+        lambda_desired=np.zeros(steps),
     )
-    controller = _core.sim.SlidingModeController(
-        smc,
-        str(robot.mjcf_path),
-        "end_effector",
-        "handle_sensor",
-        [0, 1, 2, 3],
-        0,
-        normal,
-        offset,
-        reference,
-        np.full_like(reference, 0.1 / (steps * T)),
-        np.zeros(steps),
-    )
+    controller = _core.SlidingModeController(str(robot.mjcf_path), setup)
     log = plant.run(controller, steps * T)
     q = log["q_measured"]
     raw = np.vstack([np.zeros((1, q.shape[1])), np.diff(q, axis=0) / T])
@@ -278,9 +272,9 @@ def test_handle_sensor_reads_the_constraint_force_of_a_static_balance():
     q_in = ik.solve_path(robot, "end_effector", [x0 - 0.003 * normal], q0=q_line)[0]
     steps = int(3.0 / dt)
     reference = np.repeat(q_in[:4, None], steps, axis=1)
-    smc = _core.SlidingModeForcePosition(
-        4,
-        make(
+    setup = make(
+        _core.SlidingModeSetup,
+        law=make(
             _core.SlidingModeParams,
             dt=dt,
             Kd=np.full(4, 3.0),
@@ -296,20 +290,14 @@ def test_handle_sensor_reads_the_constraint_force_of_a_static_balance():
             force_control=False,
             torque_limit=robot.torque_limits[:4],
         ),
+        actuated=[0, 1, 2, 3],
+        plane_normal=normal,
+        plane_offset=offset,
+        q_desired=reference,
+        dq_desired=np.zeros_like(reference),
+        lambda_desired=np.zeros(steps),
     )
-    controller = _core.sim.SlidingModeController(
-        smc,
-        str(robot.mjcf_path),
-        "end_effector",
-        "handle_sensor",
-        [0, 1, 2, 3],
-        0,
-        normal,
-        offset,
-        reference,
-        np.zeros_like(reference),
-        np.zeros(steps),
-    )
+    controller = _core.SlidingModeController(str(robot.mjcf_path), setup)
     log = plant.run(controller, 3.0)
     assert np.abs(plant.data.qvel).max() < 1e-3
     pm = robot.pinocchio_model()

@@ -363,7 +363,7 @@ def exo_admittance_plant(seconds: float):
     moves = int(np.ceil(seconds / 2.0))
     _, target, _ = sim.back_and_forth(start, start + np.array([0.08, 0.04, 0.06]), 2.0, moves, dt)
     plant.set_human_target(target[:steps])
-    return plant, _core.sim.PipelineController(pipeline)
+    return plant, _core.PipelineController(pipeline)
 
 
 def run_sim(seconds: float = 5.0, repeats: int = 3) -> dict:

@@ -328,3 +328,60 @@ class ServeAsDevice:
             "round_trip_us": _percentiles(log["device/round_trip_us"], ROUND_TRIP_PERCENTILES),
         }
         return None, []
+
+
+class ExportController:
+    """`execute` of the scenario runners that writes seed 003's controller, as the scenario
+    resolved it, to a TOML file for a C++ program (examples/device_runner) instead of running it:
+    [device], what the handshake describes, and [setup], every SlidingModeSetup field by its C++
+    name (controller_factories.hpp)."""
+
+    def __init__(self, path):
+        self.path = path
+
+    def __call__(self, config: dict, label: str, plant, controller, duration: float, progress):
+        import os
+
+        import tomli_w
+
+        from exoctl.params import as_dict
+
+        setup = getattr(controller, "setup", None)
+        if setup is None:
+            raise ConfigError(
+                f"scenario kind '{config['scenario']['kind']}': only seed 003's controller "
+                "(kind lexos) is exported for a C++ program"
+            )
+        d = description(plant, config, lockstep=False)
+        dt = plant.config.control_period
+        document = {
+            "device": {
+                "robot": d.robot,
+                "joints": d.joints,
+                "actuators": d.actuators,
+                "sensors": d.sensors,
+                "period_s": dt,
+                "settings": list(d.settings),
+                "sensor_names": [s.name for s in plant.robot.sensors],
+                "mjcf": str(plant.robot.mjcf_path),
+                "cycles": int(round(duration / dt)),
+            },
+            "setup": as_dict(setup),
+            # The scenario's force_rmse_n is over the cycles from here (runners.run_lexos).
+            "metrics": {"settle_from_cycle": self.settle_from_cycle(config, setup, dt)},
+        }
+        # Whole or not at all: a file the C++ program reads is never half written.
+        partial = f"{self.path}.partial"
+        with open(partial, "wb") as f:
+            tomli_w.dump(document, f)
+        os.replace(partial, self.path)
+        return None, []
+
+    @staticmethod
+    def settle_from_cycle(config, setup, dt) -> int:
+        import numpy as np
+
+        start_steps = setup.start_q_desired.shape[1] if setup.start_q_desired.size else 0
+        cycles = start_steps + int(np.ceil(config["task"]["settle_s"] / dt)) + 2
+        task_time = (np.arange(cycles) - start_steps) * dt
+        return int(np.argmax(task_time >= config["task"]["settle_s"]))

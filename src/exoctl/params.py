@@ -38,6 +38,26 @@ def make(params_type, **fields):
     return params
 
 
+def as_dict(params) -> dict:
+    """Every field of a bound C++ Params struct under its C++ name (its class's FIELDS, in
+    declaration order), nested structs as dicts and Eigen values as (nested) lists: what
+    ``exoctl controller export`` writes for a C++ program to read back field by field."""
+    import numpy as np
+
+    out = {}
+    for name in type(params).FIELDS:
+        value = getattr(params, name)
+        if hasattr(type(value), "FIELDS"):
+            out[name] = as_dict(value)
+        elif isinstance(value, np.ndarray):
+            out[name] = value.tolist()
+        elif isinstance(value, (list, tuple)):
+            out[name] = list(value)
+        else:
+            out[name] = value
+    return out
+
+
 # ----------------------------------------------------------------------------- declarations
 # Every scenario parameter is declared once below: type, unit, bounds, default and a one-line
 # description. TOML validation, the defaults, --set and `exoctl scenarios describe` derive from

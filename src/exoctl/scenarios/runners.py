@@ -215,7 +215,7 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
             ),
         ),
     )
-    smc = _core.SlidingModeForcePosition(n, make(_core.SlidingModeParams, **smc_fields))
+    law = make(_core.SlidingModeParams, **smc_fields)
     # The robot's dynamic model (the plant's own MJCF) in the controller: seed 003's law is
     # regressor-free, so each use is a departure from its premise, stated. model_* make it wrong.
     mass_scale, com_shift = (
@@ -230,11 +230,11 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
             f"of mass moved by {gains['model_com_shift_mm']} mm"
         )
     )
-    model_uses, estimate = [], {}
+    model_uses = []
+    estimate = dict(velocity_estimate=gains["velocity_estimate"])
     if gains["velocity_estimate"] == "differentiator":
         estimate["differentiator"] = make(
             _core.LevantDifferentiatorParams,
-            dt=dt,
             order=gains["differentiator_order"],
             lipschitz=gains["differentiator_lipschitz"],
         )
@@ -251,7 +251,7 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     # gravity hold g(q0) needs the dynamic model.
     engage_torque = np.zeros(n)
     if gains["engage"] == "model-gravity":
-        engage_torque = _core.sim.model_gravity(str(robot.mjcf_path), q0, mass_scale, com_shift)[
+        engage_torque = _core.model_gravity(str(robot.mjcf_path), q0, mass_scale, com_shift)[
             actuated
         ]
         model_uses.append(f"g(q0) from the plant's model for the bumpless start (engage{wrong})")
@@ -259,34 +259,28 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     if start_path is not None:
         # The law itself, position-only (Sec. VI-A), brings the handle from free space onto the
         # surface; the task's law engages from the torque the drives report over the dwell there.
-        start_smc = _core.SlidingModeForcePosition(
-            n,
-            make(
-                _core.SlidingModeParams,
-                **{**smc_fields, "force_control": False, "use_time_base_generator": False},
-            ),
-        )
         start = dict(
-            start_controller=start_smc,
             start_q_desired=np.ascontiguousarray(q_start[:, actuated].T),
             start_dq_desired=np.ascontiguousarray(dq_start[:, actuated].T),
             start_average_steps=int(round(gains["approach_dwell_s"] / dt)),
             engage_torque=np.zeros(0),
         )
-    controller = _core.sim.SlidingModeController(
-        smc,
-        str(robot.mjcf_path),
-        "end_effector",
-        "handle_sensor",
-        actuated,
-        0,
-        normal,
-        offset,
-        np.ascontiguousarray(q_path[:, actuated].T),
-        np.ascontiguousarray(dq_path[:, actuated].T),
-        lambda_desired,
+    setup = make(
+        _core.SlidingModeSetup,
+        law=law,
+        task_frame="end_effector",
+        sensor_frame="handle_sensor",
+        actuated=actuated,
+        sensor=0,
+        plane_normal=normal,
+        plane_offset=offset,
+        q_desired=np.ascontiguousarray(q_path[:, actuated].T),
+        dq_desired=np.ascontiguousarray(dq_path[:, actuated].T),
+        lambda_desired=lambda_desired,
         **{"engage_torque": engage_torque, **estimate, **start},
     )
+    controller = _core.SlidingModeController(str(robot.mjcf_path), setup)
+    controller.setup = setup  # what `exoctl controller export` writes for a C++ program
     start_steps = 0 if start_path is None else len(start_path)
     start_s = start_steps * dt
     log, faults = execute(config, "run", plant, controller, start_s + t[-1] + dt, progress)
@@ -547,7 +541,7 @@ def exo_pipeline(robot, gains, dt, method):
     pipeline = _core.TaskSpacePipeline(
         str(robot.mjcf_path), exo_pipeline_params(robot, gains, dt, method)
     )
-    return _core.sim.PipelineController(pipeline)
+    return _core.PipelineController(pipeline)
 
 
 def exo_reach_targets(task: dict, hand, dt: float) -> np.ndarray:
