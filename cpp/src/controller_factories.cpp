@@ -1,7 +1,7 @@
 #include "exoctl/controller_factories.hpp"
 
-#include <pinocchio/algorithm/rnea.hpp>
 #include <cmath>
+#include <pinocchio/algorithm/rnea.hpp>
 #include <stdexcept>
 
 #include "exoctl/params.hpp"

@@ -10,6 +10,8 @@
 // The controller comes from the same factory the Python side uses (controller_factories.hpp).
 // It runs without the safety supervisor (exoctl run --device runs it): a demonstration, not a
 // program to put beside a patient as it is. Prints one line of what it measured.
+#include <toml++/toml.h>
+
 #include <boost/pfr.hpp>
 #include <cmath>
 #include <cstdio>
@@ -22,7 +24,6 @@
 #include <regex>
 #include <stdexcept>
 #include <string>
-#include <toml++/toml.h>
 #include <type_traits>
 #include <vector>
 
@@ -65,16 +66,22 @@ void read_fields(const toml::node& node, Aggregate& out, const std::string& wher
 template <typename T>
 void read(const toml::node& node, T& out, const std::string& where) {
   if constexpr (std::is_same_v<T, bool>) {
-    if (auto v = node.value_exact<bool>()) out = *v;
-    else throw BadInput(where + ": expected true or false");
+    if (auto v = node.value_exact<bool>())
+      out = *v;
+    else
+      throw BadInput(where + ": expected true or false");
   } else if constexpr (std::is_integral_v<T>) {
-    if (auto v = node.value_exact<std::int64_t>()) out = static_cast<T>(*v);
-    else throw BadInput(where + ": expected an integer");
+    if (auto v = node.value_exact<std::int64_t>())
+      out = static_cast<T>(*v);
+    else
+      throw BadInput(where + ": expected an integer");
   } else if constexpr (std::is_floating_point_v<T>) {
     out = number(node, where);
   } else if constexpr (std::is_same_v<T, std::string>) {
-    if (auto v = node.value_exact<std::string>()) out = *v;
-    else throw BadInput(where + ": expected a string");
+    if (auto v = node.value_exact<std::string>())
+      out = *v;
+    else
+      throw BadInput(where + ": expected a string");
   } else if constexpr (is_std_vector<T>::value) {
     const toml::array* array = node.as_array();
     if (array == nullptr) throw BadInput(where + ": expected an array");
@@ -196,11 +203,10 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "warning: %s\n", result.realtime.warning.c_str());
     }
     // The scenario's force_rmse_n: lambda - lambda_d over the cycles after settling.
-    const Eigen::VectorXd error =
-        column(runner, controller, "controller/lambda") -
-        column(runner, controller, "controller/lambda_desired");
-    const auto settled = static_cast<Eigen::Index>(result.cycles) -
-                         static_cast<Eigen::Index>(settle_from);
+    const Eigen::VectorXd error = column(runner, controller, "controller/lambda") -
+                                  column(runner, controller, "controller/lambda_desired");
+    const auto settled =
+        static_cast<Eigen::Index>(result.cycles) - static_cast<Eigen::Index>(settle_from);
     const double force_rms =
         settled > 0 ? std::sqrt(error.tail(settled).squaredNorm() / static_cast<double>(settled))
                     : NAN;
