@@ -276,6 +276,13 @@ def test_poll_idle_keeps_each_loops_cpu_out_of_idle_while_it_runs(tmp_path):
 
     with device_sim("exoul7-admittance", EXO, "--poll-idle") as (url, process):
         assert idle_threads_cpus(process.pid) == ["0"]  # the device sim's, on its CPU
+        # The device sim's memory is locked, as the runner's is, where the process may lock it.
+        locked_kb = next(
+            int(line.split()[1])
+            for line in open(f"/proc/{process.pid}/status")
+            if line.startswith("VmLck:")
+        )
+        assert (locked_kb > 0) == may_lock_memory(), locked_kb
         sampler = threading.Thread(target=sample)
         sampler.start()
         try:
