@@ -324,7 +324,11 @@ def no_ray_left():
         yield
     finally:
         ray.shutdown()
-        survivors = [p for p in psutil.Process().children(recursive=True) if p.pid not in before]
+        # shutdown() asks the processes to end and returns; on a loaded machine the raylet took
+        # longer than that to go (CI under two other builds). What is still there after 30 s
+        # was left behind: killed, and the test fails.
+        started = [p for p in psutil.Process().children(recursive=True) if p.pid not in before]
+        _, survivors = psutil.wait_procs(started, timeout=30)
         for p in survivors:
             p.kill()
         assert not survivors, f"Ray processes left behind: {[p.name() for p in survivors]}"
