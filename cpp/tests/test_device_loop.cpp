@@ -293,6 +293,38 @@ TEST(DeviceLoop, EveryAppliedTorqueAnswersTheStateOfItsPeriodAndNeitherCycleAllo
   EXPECT_EQ(device.endpoint().counters().watchdog_cycles, 0u);
 }
 
+// In lockstep the device waits for each command and the runner for each tick: every period,
+// from the first, applies the answer to its own state, whatever the machine's timing, and no
+// state is lost, late or read twice.
+TEST(DeviceLoop, InLockstepEveryPeriodAppliesTheAnswerToItsOwnStateAndNeitherSideAllocates) {
+  const std::size_t periods = 400;
+  EndpointParams params = device_params();
+  params.description.flags = kLockstep;
+  Device device(params, periods);
+  device.start({100, 300});
+  RunnerParams runner = runner_params();
+  runner.lockstep = true;
+  ControllerSide side(device.port(), runner);
+  const RunnerResult result = side.run(periods);
+  device.join();
+  EXPECT_EQ(result.cycles, periods);
+  EXPECT_EQ(device.allocations(), 0u);  // the whole process over 200 periods of both loops
+  for (std::size_t k = 0; k < periods; ++k) {
+    // tau_a = 10 q_a + F_z with q = 0.001 k and F_z = 1, as the controller computed it.
+    const double expected = 10.0 * (0.001 * static_cast<double>(k)) + 1.0;
+    EXPECT_EQ(device.applied()[k], Eigen::VectorXd::Constant(4, expected)) << "period " << k;
+    EXPECT_EQ(
+        side.runner.log()(static_cast<Eigen::Index>(k), side.columns()["link/state_sequence"]),
+        static_cast<double>(k));
+  }
+  const LinkCounters& link = side.runner.link();
+  EXPECT_EQ(link.received, periods);
+  EXPECT_EQ(link.lost + link.late + link.corrupt + link.duplicated + link.reordered, 0u);
+  const EndpointCounters& served = device.endpoint().counters();
+  EXPECT_EQ(served.commands, periods);
+  EXPECT_EQ(served.late_commands + served.watchdog_cycles + served.pacing_misses, 0u);
+}
+
 // The device's first state 0.7 periods late, the next on time: locked to the first, every cycle
 // would wake after its state and answer after the device's window (half a period); the lock on
 // the earliest reception brings the phase back within a few cycles.
