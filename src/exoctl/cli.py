@@ -138,6 +138,8 @@ def _run(args) -> int:
 
     from exoctl import scenarios
 
+    if args.lockstep and args.device is None:
+        raise ExoctlError("--lockstep needs --device: it paces a device run by the device's states")
     config = scenarios.load(args.scenario, args.set or [], args.fault or [])
     on_device = None
     if args.device is not None:
