@@ -47,7 +47,8 @@ target_compile_options(exoctl_sim PRIVATE -Wall -Wextra)
 
 nanobind_add_module(_core NB_STATIC bindings/module.cpp bindings/expose_kinematics.cpp
   bindings/expose_controllers.cpp bindings/expose_pipeline.cpp bindings/expose_sim.cpp
-  bindings/expose_design.cpp bindings/expose_safety.cpp bindings/expose_models.cpp bindings/expose_device.cpp)
+  bindings/expose_design.cpp bindings/expose_safety.cpp bindings/expose_models.cpp bindings/expose_device.cpp
+  bindings/expose_canopen.cpp)
 target_link_libraries(_core PRIVATE exoctl_core exoctl_device exoctl_sim exoctl_models)
 # C++20 for the bindings alone: Boost.PFR reads a Params struct's field names (bind_params in
 # bindings/expose.hpp) only from C++20 on; the core stays C++17.

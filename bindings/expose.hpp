@@ -19,6 +19,8 @@ void expose_design(nanobind::module_& m);
 void expose_safety(nanobind::module_& m);
 void expose_models(nanobind::module_& m);
 void expose_device(nanobind::module_& m);
+/// exoctl._core.device.canopen, after expose_device.
+void expose_canopen(nanobind::module_& m);
 
 /// The `__init__(mjcf_path, params)` of a T built from the robot model of an MJCF file (read by
 /// pinocchio) and its Params.

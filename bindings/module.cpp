@@ -9,5 +9,6 @@ NB_MODULE(_core, m) {
   exoctl::bindings::expose_safety(m);
   exoctl::bindings::expose_sim(m);
   exoctl::bindings::expose_device(m);  // after sim: its endpoint is a sim.Controller
+  exoctl::bindings::expose_canopen(m);
   exoctl::bindings::expose_design(m);
 }

@@ -46,7 +46,7 @@ target_compile_options(exoctl_core PRIVATE -Wall -Wextra)
 # no MuJoCo.
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)  # crc32 of the device protocol
-add_library(exoctl_device STATIC device/src/clock.cpp device/src/endpoint.cpp device/src/link_monitor.cpp device/src/protocol.cpp
+add_library(exoctl_device STATIC device/src/can.cpp device/src/canopen.cpp device/src/clock.cpp device/src/endpoint.cpp device/src/link_monitor.cpp device/src/protocol.cpp
   device/src/row_ring.cpp device/src/runner.cpp device/src/udp.cpp)
 add_library(exoctl::device ALIAS exoctl_device)
 target_include_directories(exoctl_device PUBLIC
@@ -75,7 +75,7 @@ if(EXOCTL_BUILD_TESTS)
   add_executable(exoctl_core_tests tests/test_kinematics.cpp tests/test_controllers.cpp
     tests/test_certify.cpp tests/test_safety.cpp tests/test_velocity_observer.cpp tests/test_levant_differentiator.cpp tests/test_step.cpp
     tests/test_row_ring.cpp tests/test_protocol.cpp
-    tests/test_link_monitor.cpp tests/test_udp.cpp tests/test_device_loop.cpp tests/test_runner_loop.cpp tests/no_malloc.cpp tests/mjcf_model.cpp
+    tests/test_link_monitor.cpp tests/test_udp.cpp tests/test_device_loop.cpp tests/test_runner_loop.cpp tests/test_canopen.cpp tests/no_malloc.cpp tests/mjcf_model.cpp
     ../benchmarks/supervisor_fuzz.cpp)
   target_include_directories(exoctl_core_tests PRIVATE ../benchmarks)
   # The tests read the shipped models with pinocchio's MJCF reader (tests/mjcf_model.hpp).

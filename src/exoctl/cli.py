@@ -1020,6 +1020,46 @@ def _add_device(commands) -> None:
     serve.set_defaults(run=_device_sim)
 
 
+def _hardware_describe(args) -> int:
+    from exoctl import hardware
+
+    rows = hardware.describe(hardware.load(args.file))
+    if args.json:
+        _print_json(rows)
+        return 0
+
+    def bounds(r):
+        if not r["bounds"]:
+            return ""
+        if isinstance(r["bounds"][0], str):
+            return "|".join(r["bounds"])
+        low, high = r["bounds"]
+        return f"[{'' if low is None else f'{low:g}'}, {'' if high is None else f'{high:g}'}]"
+
+    def value(v):
+        return (
+            f"0x{v:08X}" if isinstance(v, int) and not isinstance(v, bool) and v > 65535 else str(v)
+        )
+
+    table = [("key", "value", "unit", "bounds", "description")]
+    table += [(r["key"], value(r["value"]), r["unit"], bounds(r), r["description"]) for r in rows]
+    widths = [max(len(row[i]) for row in table) for i in range(4)]
+    for row in table:
+        print("  ".join(c.ljust(w) for c, w in zip(row[:4], widths, strict=True)) + "  " + row[4])
+    return 0
+
+
+def _add_hardware(commands) -> None:
+    hw = commands.add_parser("hardware", help="hardware files: CiA 402 drives on a CAN bus")
+    sub = hw.add_subparsers(dest="hardware_command", required=True)
+    describe = sub.add_parser(
+        "describe", help="every key of a hardware file with its value, unit and bounds"
+    )
+    describe.add_argument("file", help="hardware TOML file, or a shipped one (lexos, exoul7)")
+    describe.add_argument("--json", action="store_true", help="the rows as JSON")
+    describe.set_defaults(run=_hardware_describe)
+
+
 def _add_export(commands) -> None:
     exp = commands.add_parser("export", help="a run folder's log in formats other tools open")
     exp.add_argument("folder", metavar="RUN", help="run folder (with log.h5)")
@@ -1154,6 +1194,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_export(commands)
     _add_render(commands)
     _add_device(commands)
+    _add_hardware(commands)
     return parser
 
 

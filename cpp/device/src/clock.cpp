@@ -85,6 +85,18 @@ double PacedClock::cycle_time(const CycleTimes& cycle, double) const noexcept {
   return static_cast<double>(ns_between(origin_, cycle.woke)) * 1e-9;
 }
 
+CycleTimes SyncClock::begin(std::size_t k) noexcept {
+  CycleTimes c;
+  c.k = k;
+  c.scheduled = add_ns(start_, static_cast<std::int64_t>(k) * period_ns_);
+  time_.sleep_until(c.scheduled);
+  c.woke = time_.now();
+  // The SYNC leaves when the cycle wakes: the TPDOs' window is measured from then.
+  c.deadline = add_ns(c.woke, window_ns_);
+  c.late = after(c.woke, add_ns(c.scheduled, window_ns_));
+  return c;
+}
+
 CycleTimes LockstepClock::begin(std::size_t k) noexcept {
   CycleTimes c;
   c.k = k;

@@ -238,10 +238,13 @@ RunnerResult DeviceRunner::run(Controller& controller, std::size_t cycles,
       MonotonicTime time;
       PacedClock paced(time, static_cast<std::int64_t>(p_.period * kNsPerS + 0.5));
       LockstepClock lockstep(time, p_.period);
+      SyncClock sync(time, static_cast<std::int64_t>(p_.period * kNsPerS + 0.5),
+                     links_.front()->state_window());
+      Clock& wall = links_.front()->time_master() ? static_cast<Clock&>(sync) : paced;
       try {
         // Last before the loop: the device's clock and watchdog start at its welcome.
         handshake();
-        loop(controller, layout, cycles, stop, p_.lockstep ? static_cast<Clock&>(lockstep) : paced,
+        loop(controller, layout, cycles, stop, p_.lockstep ? static_cast<Clock&>(lockstep) : wall,
              ring, result);
       } catch (const std::exception& e) {
         failure = e.what();

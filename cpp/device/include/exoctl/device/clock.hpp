@@ -17,6 +17,11 @@
 //                  period a cycle). When a state is due is locked to the earliest reception seen
 //                  (a state cannot come before it is sent), so one state noticed late does not make
 //                  every later cycle late; the lock follows a device clock up to 1e-4 slower.
+//   SyncClock      the link is the bus's time master (CANopen: it sends the SYNC on which every
+//                  drive samples): cycle k begins at the first state's arrival + k periods and
+//                  waits for its states until `window` of the period after it woke; there is no
+//                  device clock to lock to (a PacedClock's phase lock would pull the schedule
+//                  toward the states' arrival, a fraction of a period after its own SYNC).
 //   LockstepClock  the device's states set the pace: a cycle begins at once, waits for the
 //                  device's tick with no deadline, and its time is its state's (a silent cycle's:
 //                  the last state's and a period for each cycle since).
@@ -103,6 +108,28 @@ class PacedClock final : public Clock {
   timespec
       late_deadline_{};  // the deadline a late cycle waited out: the next late one chains on it
   bool chained_ = false;
+};
+
+/// Cycles of `period_ns` on `time` for a link that is the bus's time master (see above).
+class SyncClock final : public Clock {
+ public:
+  SyncClock(TimeSource& time, std::int64_t period_ns, double window) noexcept
+      : time_(time),
+        period_ns_(period_ns),
+        window_ns_(static_cast<std::int64_t>(window * period_ns)) {}
+  TimeSource& time() noexcept override { return time_; }
+  void start(const timespec& arrived) noexcept override { start_ = arrived; }
+  CycleTimes begin(std::size_t k) noexcept override;
+  void state_in(const CycleTimes&, const timespec&, bool, std::uint32_t) noexcept override {}
+  double cycle_time(const CycleTimes& cycle, double) const noexcept override {
+    return static_cast<double>(ns_between(start_, cycle.scheduled)) * 1e-9;
+  }
+  bool lockstep() const noexcept override { return false; }
+
+ private:
+  TimeSource& time_;
+  std::int64_t period_ns_, window_ns_;
+  timespec start_{};
 };
 
 class LockstepClock final : public Clock {

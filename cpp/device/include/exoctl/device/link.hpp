@@ -47,6 +47,11 @@ class Link {
   virtual bool send(const CommandPacket& command) noexcept = 0;
   virtual const LinkCounters& counters() const noexcept = 0;
   virtual LinkStatus status() const noexcept = 0;
+  /// Whether the link is the bus's time master (CanopenLink: its SYNC makes the devices sample):
+  /// the first link's answer picks the wall-clock run's clock, SyncClock instead of PacedClock.
+  virtual bool time_master() const noexcept { return false; }
+  /// The fraction of the period a time master's cycle waits for its states (SyncClock).
+  virtual double state_window() const noexcept { return 0.5; }
 };
 
 }  // namespace exoctl::device

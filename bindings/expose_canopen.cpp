@@ -1,0 +1,171 @@
+// Bindings of the CiA 402 master (exoctl._core.device.canopen, cpp/device canopen.hpp): the
+// hardware file's structs, and a CanopenLink driven from Python for start-up tools and the tests
+// against the python `canopen` library (tests/test_canopen.py). Every call that waits on the bus
+// releases the GIL: the other side may be Python threads (python-can's notifier).
+#include <nanobind/eigen/dense.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include "exoctl/device/canopen.hpp"
+#include "expose.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+
+namespace exoctl::bindings {
+
+namespace {
+
+using namespace exoctl::device;
+using namespace exoctl::device::canopen;
+
+// A CanopenLink with its bus, and a Measurement and command of its robot's shape.
+struct PyCanopenLink {
+  PyCanopenLink(std::unique_ptr<CanBus> bus, const BusConfig& config,
+                std::vector<DriveConfig> drives, Eigen::Index joints, Eigen::Index actuators)
+      : shape{joints, actuators, 0},
+        measurement(joints, 0, actuators),
+        command(make_command(shape)) {
+    udp = dynamic_cast<UdpCanBus*>(bus.get());
+    link = std::make_unique<CanopenLink>(std::move(bus), config, std::move(drives), shape);
+  }
+  Shape shape;
+  Measurement measurement;
+  CommandPacket command;
+  UdpCanBus* udp = nullptr;
+  std::unique_ptr<CanopenLink> link;
+  std::uint64_t k = 0;
+};
+
+std::unique_ptr<CanBus> make_bus(const std::string& interface, const std::string& gateway_ip,
+                                 std::uint16_t gateway_port, std::uint16_t local_port,
+                                 const std::string& channel) {
+  if (interface == "udp") return std::make_unique<UdpCanBus>(gateway_ip, gateway_port, local_port);
+  if (interface == "socketcan") return std::make_unique<SocketCanBus>(channel);
+  throw std::invalid_argument("bus interface '" + interface + "': expected udp or socketcan");
+}
+
+}  // namespace
+
+void expose_canopen(nb::module_& parent) {
+  nb::module_ device = nb::borrow<nb::module_>(parent.attr("device"));
+  nb::module_ m = device.def_submodule("canopen", "The CiA 402 master over CANopen.");
+  bind_params<BusConfig>(m, "BusConfig");
+  bind_params<DriveConfig>(m, "DriveConfig");
+  m.def("sdo_abort_name", &sdo_abort_name, "code"_a);
+  m.def(
+      "power_state", [](std::uint16_t sw) { return power_state_name(decode_statusword(sw)); },
+      "statusword"_a, "The CiA 402 state of a statusword.");
+  m.def(
+      "encode_can_datagram",
+      [](std::uint32_t id, nb::bytes data) {
+        CanFrame f;
+        f.id = id;
+        f.len = static_cast<std::uint8_t>(std::min<std::size_t>(data.size(), 8));
+        std::memcpy(f.data, data.c_str(), f.len);
+        std::uint8_t out[kCanDatagramBytes];
+        encode_can_datagram(f, out);
+        return nb::bytes(reinterpret_cast<const char*>(out), sizeof out);
+      },
+      "id"_a, "data"_a, "One CAN frame as the UDP framing's datagram (can.hpp).");
+
+  nb::class_<PyCanopenLink>(m, "CanopenLink")
+      .def(
+          "__init__",
+          [](PyCanopenLink* self, const std::string& interface, const std::string& gateway_ip,
+             std::uint16_t gateway_port, std::uint16_t local_port, const std::string& channel,
+             const BusConfig& config, std::vector<DriveConfig> drives, Eigen::Index joints,
+             Eigen::Index actuators) {
+            new (self)
+                PyCanopenLink(make_bus(interface, gateway_ip, gateway_port, local_port, channel),
+                              config, std::move(drives), joints, actuators);
+          },
+          "interface"_a, "gateway_ip"_a = "127.0.0.1", "gateway_port"_a = 0, "local_port"_a = 0,
+          "channel"_a = "can0", "config"_a, "drives"_a, "joints"_a, "actuators"_a)
+      .def_prop_ro("port", [](const PyCanopenLink& l) -> int { return l.udp ? l.udp->port() : -1; })
+      .def(
+          "handshake",
+          [](PyCanopenLink& l, const std::string& robot, std::uint32_t period_ns) {
+            const Description expected =
+                describe(robot, l.shape.joints, l.shape.actuators, 0, period_ns);
+            nb::gil_scoped_release release;
+            l.link->handshake(expected, 0);
+          },
+          "robot"_a, "period_ns"_a,
+          "The bring-up; RuntimeError (one line naming the node and the object) on a refusal.")
+      .def(
+          "cycles",
+          [](PyCanopenLink& l, const Eigen::MatrixXd& tau, bool hold) {
+            // One lockstep cycle per row of tau (SYNC, every TPDO, the RPDOs with that row).
+            if (tau.cols() != l.shape.actuators)
+              throw nb::value_error("tau needs one column per actuator");
+            const Eigen::Index n = tau.rows();
+            Eigen::MatrixXd q(n, l.shape.joints), dq(n, l.shape.joints),
+                applied(n, l.shape.actuators), events(n, 1);
+            {
+              nb::gil_scoped_release release;
+              for (Eigen::Index i = 0; i < n; ++i) {
+                CycleTimes c;
+                c.k = l.k++;
+                c.bounded = false;
+                events(i, 0) = l.link->read_cycle(c, l.measurement);
+                q.row(i) = l.measurement.q.transpose();
+                dq.row(i) = l.measurement.dq.transpose();
+                applied.row(i) = l.measurement.tau_applied.transpose();
+                l.command.tau = tau.row(i).transpose();
+                l.command.mode = hold ? CommandMode::hold : CommandMode::torque;
+                l.link->send(l.command);
+              }
+            }
+            nb::dict d;
+            d["q"] = q;
+            d["dq"] = dq;
+            d["tau_applied"] = applied;
+            d["events"] = events;
+            return d;
+          },
+          "tau"_a, "hold"_a = false)
+      .def(
+          "set_position_target",
+          [](PyCanopenLink& l, std::size_t drive, double q) {
+            l.link->set_position_target(drive, q);
+          },
+          "drive"_a, "q"_a)
+      .def(
+          "sdo_upload",
+          [](PyCanopenLink& l, int node, std::uint16_t index, std::uint8_t sub) {
+            std::vector<std::uint8_t> data;
+            {
+              nb::gil_scoped_release release;
+              data = l.link->sdo().upload(node, index, sub);
+            }
+            return nb::bytes(reinterpret_cast<const char*>(data.data()), data.size());
+          },
+          "node"_a, "index"_a, "sub"_a)
+      .def(
+          "sdo_download",
+          [](PyCanopenLink& l, int node, std::uint16_t index, std::uint8_t sub, nb::bytes data) {
+            std::vector<std::uint8_t> bytes(data.c_str(), data.c_str() + data.size());
+            nb::gil_scoped_release release;
+            l.link->sdo().download(node, index, sub, bytes.data(), bytes.size());
+          },
+          "node"_a, "index"_a, "sub"_a, "data"_a)
+      .def("link_down", [](const PyCanopenLink& l) { return l.link->link_down(); })
+      .def("events",
+           [](const PyCanopenLink& l) {
+             nb::list out;
+             for (const BusEvent& e : l.link->events()) {
+               nb::dict d;
+               d["cycle"] = e.cycle;
+               d["node"] = e.node;
+               d["kind"] = bus_event_name(e.kind);
+               d["code"] = e.code;
+               out.append(d);
+             }
+             return out;
+           })
+      .def("bus_counters",
+           [](const PyCanopenLink& l) { return fields_as_dict(l.link->bus_counters()); });
+}
+
+}  // namespace exoctl::bindings

@@ -1,0 +1,267 @@
+"""Hardware files: the CiA 402 drives of a robot on a CAN bus (docs/canopen.md).
+
+A hardware file is TOML with a ``[bus]`` table and one ``[[drive]]`` table per drive. ``load``
+validates it like a scenario (unknown keys, wrong types, values out of bounds: a ConfigError of
+one line naming the key); ``describe`` gives every key with its value, unit and bounds
+(``exoctl hardware describe FILE``); ``to_cpp`` fills the C++ master's BusConfig and DriveConfig
+(cpp/device/include/exoctl/device/canopen.hpp) for a robot's joints.
+
+The PDO mapping is not a key: it follows from each drive's mode, one fixed layout the master
+decodes at fixed offsets (allocation-free), written by SDO at start-up and read back:
+RPDO1 = 0x6040 controlword + 0x6071 target torque (cst) or 0x607A target position (csp);
+TPDO1 = 0x6041 statusword + 0x6064 position actual; TPDO2 = 0x606C velocity actual + 0x6077
+torque actual; all with transmission type 1 (on every SYNC).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from pathlib import Path
+
+from exoctl.errors import ConfigError
+from exoctl.params import B, F, Field, I, S
+
+DATA = Path(__file__).parent / "hardware_data"
+MODES = {"cst": 10, "csp": 8}
+
+BUS = {
+    "interface": S(
+        "udp",
+        ("udp", "socketcan"),
+        doc="udp: CAN frames over UDP to a gateway (one datagram per frame, the 16 bytes of "
+        "Linux's struct can_frame); socketcan: a Linux CAN interface (untested here)",
+    ),
+    "gateway": S("udp://127.0.0.1:0", doc="udp: the gateway's udp://IPv4:PORT"),
+    "local_port": I(0, 0, 65535, "", "udp: the master's own port (0: the system picks)"),
+    "channel": S("can0", doc="socketcan: the interface (set its bitrate with `ip link`)"),
+    "bitrate": I(1000000, 10000, 1000000, "bit/s", "the bus's bitrate (CiA 301: up to 1 Mbit/s)"),
+    "sync_period": F(1e-3, 2.5e-4, 0.1, "s", "the SYNC period, which is the control period"),
+    "sdo_timeout": F(0.1, 1e-3, 10.0, "s", "wait for one SDO answer [E]"),
+    "boot_timeout": F(2.0, 0.01, 60.0, "s", "wait for every boot-up after reset communication [E]"),
+    "enable_timeout": F(1.0, 0.01, 60.0, "s", "wait for every drive in Operation Enabled [E]"),
+    "tpdo_window": F(
+        0.5, 0.05, 0.95, "", "fraction of the period a cycle waits for the TPDOs after SYNC [E]"
+    ),
+    "tolerance_cycles": I(
+        10, 0, 1000, "", "cycles in a row without a drive's TPDOs before the bus is lost"
+    ),
+    "lockstep": B(False, "every cycle waits for all TPDOs (the device sim steps once per SYNC)"),
+}
+
+DRIVE = {
+    "joint": S("", doc="the robot's joint this drive moves"),
+    "node": I(1, 1, 127, "", "CANopen node id"),
+    "mode": S("cst", tuple(MODES), doc="cst: cyclic synchronous torque (10); csp: position (8)"),
+    "gear_ratio": F(1.0, 1e-3, 1e4, "", "motor revolutions per joint revolution"),
+    "counts_per_rev": F(
+        4096.0, 1.0, 2**31, "increments", "encoder increments per motor revolution"
+    ),
+    "rated_torque": F(
+        1.0, 1e-3, 1e3, "N m", "the motor's rated torque, 0x6076 (read and compared at start-up)"
+    ),
+    "direction": I(1, -1, 1, "", "+1 or -1: the joint's positive sense on the motor"),
+    "zero_offset": F(0.0, -math.pi, math.pi, "rad", "the joint's angle at position increment 0"),
+    "torque_limit": F(1.0, 0.0, 1e3, "N m", "|tau| at the joint clamped to it; 0x6072 from it"),
+    "position_min": F(-math.pi, -2 * math.pi, 2 * math.pi, "rad", "csp targets clamped above it"),
+    "position_max": F(math.pi, -2 * math.pi, 2 * math.pi, "rad", "csp targets clamped below it"),
+    "heartbeat_period": F(0.1, 1e-3, 60.0, "s", "the drive's heartbeat producer time, 0x1017"),
+    "heartbeat_timeout": F(
+        0.25, 1e-3, 120.0, "s", "the consumer time: a silence longer is a fault [E]"
+    ),
+    "device_type": I(0, 0, 2**32 - 1, "", "0x1000 expected (0: its low 16 bits must be 402)"),
+    "vendor_id": I(0, 0, 2**32 - 1, "", "0x1018:01 expected (0: not checked)"),
+    "product_code": I(0, 0, 2**32 - 1, "", "0x1018:02 expected (0: not checked)"),
+}
+
+
+def _value(where: str, field: Field, value):
+    kinds = {"float": (int, float), "int": (int,), "bool": (bool,), "str": (str,)}
+    if isinstance(value, bool) and field.kind != "bool" or not isinstance(value, kinds[field.kind]):
+        raise ConfigError(f"{where} = {value!r}: expected {field.kind}")
+    if field.choices and value not in field.choices:
+        raise ConfigError(f"{where} = {value!r}: expected one of {', '.join(field.choices)}")
+    if field.kind in ("float", "int"):
+        if not math.isfinite(value) or (
+            (field.low is not None and value < field.low)
+            or (field.high is not None and value > field.high)
+        ):
+            raise ConfigError(f"{where} = {value!r} is outside [{field.low:g}, {field.high:g}]")
+        return float(value) if field.kind == "float" else value
+    return value
+
+
+def _table(name: str, table, schema: dict, required: tuple = ()) -> dict:
+    if not isinstance(table, dict):
+        raise ConfigError(f"{name}: expected a table")
+    for key in table:
+        if key not in schema:
+            raise ConfigError(f"{name}.{key}: unknown key (known: {', '.join(schema)})")
+    for key in required:
+        if key not in table:
+            raise ConfigError(f"{name}.{key}: required")
+    return {k: _value(f"{name}.{k}", f, table.get(k, f.default)) for k, f in schema.items()}
+
+
+def _frame_bits(data_bytes: int) -> int:
+    """Worst-case bits of a base CAN frame with its stuff bits and interframe space (CiA 301's
+    bus-load arithmetic: 47 fixed bits, 34 + 8n of them stuffable, one stuff bit per 4)."""
+    return 47 + 8 * data_bytes + (34 + 8 * data_bytes - 1) // 4
+
+
+def bus_load(hardware: dict) -> float:
+    """The fraction of the bitrate one SYNC period's frames take: SYNC (0 bytes), per drive RPDO1
+    (4 bytes cst, 6 csp) and TPDO1, TPDO2 (6 bytes each)."""
+    bits = _frame_bits(0)
+    for d in hardware["drive"]:
+        bits += _frame_bits(4 if d["mode"] == "cst" else 6) + 2 * _frame_bits(6)
+    return bits / (hardware["bus"]["bitrate"] * hardware["bus"]["sync_period"])
+
+
+def validate(raw: dict, name: str = "hardware file") -> dict:
+    """The validated hardware, every default filled in; ConfigError (one line) otherwise."""
+    for key in raw:
+        if key not in ("bus", "drive"):
+            raise ConfigError(f"{name}: unknown table '{key}' (known: bus, drive)")
+    bus = _table(f"{name}: bus", raw.get("bus", {}), BUS)
+    if bus["interface"] == "udp":
+        match = re.fullmatch(r"udp://(\d{1,3}(?:\.\d{1,3}){3}):(\d{1,5})", bus["gateway"])
+        if not match or int(match.group(2)) > 65535:
+            raise ConfigError(
+                f"{name}: bus.gateway = {bus['gateway']!r}: expected udp://IPv4:PORT, "
+                "e.g. udp://192.168.1.10:3000"
+            )
+    drives = raw.get("drive")
+    if not isinstance(drives, list) or not drives:
+        raise ConfigError(f"{name}: no [[drive]] table")
+    out = {"bus": bus, "drive": []}
+    nodes, joints = {}, {}
+    for i, table in enumerate(drives):
+        where = f"{name}: drive[{i}]"
+        d = _table(where, table, DRIVE, required=("joint", "node"))
+        if d["direction"] == 0:
+            raise ConfigError(f"{where}.direction = 0: expected 1 or -1")
+        if d["position_min"] >= d["position_max"]:
+            raise ConfigError(f"{where}: position_min must be below position_max")
+        if d["heartbeat_timeout"] <= d["heartbeat_period"]:
+            raise ConfigError(f"{where}: heartbeat_timeout must exceed heartbeat_period")
+        if d["node"] in nodes:
+            raise ConfigError(f"{where}.node = {d['node']}: drive[{nodes[d['node']]}] has it too")
+        if d["joint"] in joints:
+            raise ConfigError(f"{where}.joint = {d['joint']!r}: drive[{joints[d['joint']]}] too")
+        nodes[d["node"]], joints[d["joint"]] = i, i
+        out["drive"].append(d)
+    load = bus_load(out)
+    if load > 1.0:
+        raise ConfigError(
+            f"{name}: the drives' PDOs need {load:.0%} of {bus['bitrate']} bit/s at a "
+            f"{bus['sync_period'] * 1e3:g} ms SYNC period: fewer drives, a longer period, or a "
+            "faster bus"
+        )
+    return out
+
+
+def load(path_or_name: str) -> dict:
+    """A hardware file by path, or a shipped one by name (exoctl/hardware_data/NAME.toml)."""
+    path = Path(path_or_name)
+    if not path.exists() and (DATA / f"{path_or_name}.toml").exists():
+        path = DATA / f"{path_or_name}.toml"
+    try:
+        raw = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"hardware file '{path_or_name}' not found") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"hardware file '{path}': {e}") from None
+    return validate(raw, f"hardware file '{path.name}'")
+
+
+def mapping(drive: dict) -> dict:
+    """The PDOs of a drive: name -> (COB-ID, [(index, sub, bits), ...])."""
+    n = drive["node"]
+    target = (0x6071, 0, 16) if drive["mode"] == "cst" else (0x607A, 0, 32)
+    return {
+        "rpdo1": (0x200 + n, [(0x6040, 0, 16), target]),
+        "tpdo1": (0x180 + n, [(0x6041, 0, 16), (0x6064, 0, 32)]),
+        "tpdo2": (0x280 + n, [(0x606C, 0, 32), (0x6077, 0, 16)]),
+    }
+
+
+def describe(hardware: dict) -> list[dict]:
+    """Every key with its value, unit, bounds and description, then each drive's PDO mapping."""
+
+    def row(key, field, value):
+        bounds = list(field.choices) if field.choices else [field.low, field.high]
+        return {
+            "key": key,
+            "value": value,
+            "default": field.default,
+            "unit": field.unit,
+            "bounds": bounds if field.kind != "bool" else [],
+            "description": field.doc,
+        }
+
+    rows = [row(f"bus.{k}", f, hardware["bus"][k]) for k, f in BUS.items()]
+    for i, d in enumerate(hardware["drive"]):
+        rows += [row(f"drive[{i}].{k}", f, d[k]) for k, f in DRIVE.items()]
+        for pdo, (cob, entries) in mapping(d).items():
+            text = " + ".join(f"0x{x:04X}:{s:02X}/{b}" for x, s, b in entries)
+            rows.append(
+                {
+                    "key": f"drive[{i}].{pdo}",
+                    "value": f"COB-ID 0x{cob:03X}: {text}",
+                    "default": None,
+                    "unit": "",
+                    "bounds": [],
+                    "description": "PDO mapping from the mode (not a key), on every SYNC",
+                }
+            )
+    rows.append(
+        {
+            "key": "bus load",
+            "value": round(bus_load(hardware), 4),
+            "default": None,
+            "unit": "",
+            "bounds": [0, 1],
+            "description": "fraction of the bitrate the PDOs and SYNC take (worst-case stuffing)",
+        }
+    )
+    return rows
+
+
+def to_cpp(hardware: dict, joints: list[str], actuated: list[int]):
+    """(BusConfig, [DriveConfig]) of the C++ master for a robot with `joints` (names, in the
+    Measurement's order) and `actuated` (the joint of each actuator); ConfigError when a drive
+    names a joint the robot lacks, or a csp drive sits on an actuated joint."""
+    from exoctl import _core
+
+    co = _core.device.canopen
+    b = hardware["bus"]
+    bus = co.BusConfig()
+    for key in ("sync_period", "sdo_timeout", "boot_timeout", "enable_timeout", "tpdo_window"):
+        setattr(bus, key, b[key])
+    bus.tolerance_cycles, bus.lockstep = b["tolerance_cycles"], b["lockstep"]
+    out = []
+    for i, d in enumerate(hardware["drive"]):
+        if d["joint"] not in joints:
+            raise ConfigError(
+                f"drive[{i}].joint = {d['joint']!r}: the robot's joints are {', '.join(joints)}"
+            )
+        c = co.DriveConfig()
+        c.joint_index = joints.index(d["joint"])
+        c.actuator = actuated.index(c.joint_index) if c.joint_index in actuated else -1
+        if d["mode"] == "csp" and c.actuator >= 0:
+            raise ConfigError(
+                f"drive[{i}] ({d['joint']}): mode csp on an actuated joint; the controllers "
+                "command torque (cst)"
+            )
+        for key, value in d.items():
+            setattr(c, key, MODES[value] if key == "mode" else value)
+        out.append(c)
+    return bus, out
+
+
+def gateway(hardware: dict) -> tuple[str, int]:
+    """The udp gateway's (IP, port)."""
+    ip, port = hardware["bus"]["gateway"][len("udp://") :].rsplit(":", 1)
+    return ip, int(port)
