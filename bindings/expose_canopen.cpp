@@ -7,6 +7,7 @@
 #include <nanobind/stl/vector.h>
 
 #include "exoctl/device/canopen.hpp"
+#include "exoctl/device/canopen_drive.hpp"
 #include "expose.hpp"
 
 namespace nb = nanobind;
@@ -166,6 +167,51 @@ void expose_canopen(nb::module_& parent) {
            })
       .def("bus_counters",
            [](const PyCanopenLink& l) { return fields_as_dict(l.link->bus_counters()); });
+
+  nb::class_<DriveServer>(m, "DriveServer")
+      .def(
+          "__init__",
+          [](DriveServer* self, std::uint16_t gateway_port, std::vector<DriveConfig> drives,
+             double period, double inertia, double damping) {
+            std::vector<ServedDrive> served;
+            for (const DriveConfig& c : drives) {
+              ServedDrive s;
+              s.config = c;
+              s.inertia = inertia;
+              s.damping = damping;
+              served.push_back(s);
+            }
+            new (self) DriveServer(std::make_unique<UdpCanBus>("127.0.0.1", gateway_port, 0),
+                                   std::move(served), period);
+          },
+          "gateway_port"_a, "drives"_a, "period"_a, "inertia"_a = 0.05, "damping"_a = 0.5,
+          "CiA 402 drives (canopen_drive.hpp) on a CAN-over-UDP bus on 127.0.0.1 (port 0).")
+      .def_prop_ro("port",
+                   [](DriveServer& s) -> int { return static_cast<UdpCanBus&>(s.bus()).port(); })
+      .def(
+          "connect",
+          [](DriveServer& s, std::uint16_t port) {
+            static_cast<UdpCanBus&>(s.bus()).connect("127.0.0.1", port);
+          },
+          "port"_a)
+      .def(
+          "serve",
+          [](DriveServer& s, std::uint64_t syncs) {
+            nb::gil_scoped_release release;
+            s.serve(syncs);
+          },
+          "syncs"_a = 0, "Answers every frame until stop() (or `syncs` SYNCs); releases the GIL.")
+      .def("stop", &DriveServer::stop)
+      .def("fault", &DriveServer::fault, "drive"_a)
+      .def("mute_heartbeat", &DriveServer::mute_heartbeat, "drive"_a)
+      .def_prop_ro("syncs", &DriveServer::syncs)
+      .def("position", &DriveServer::position, "drive"_a)
+      .def("velocity", &DriveServer::velocity, "drive"_a)
+      .def("statusword", &DriveServer::statusword, "drive"_a)
+      .def("mode", &DriveServer::mode, "drive"_a);
+  m.def("connect_link", [](PyCanopenLink& l, std::uint16_t port) {
+    if (l.udp) l.udp->connect("127.0.0.1", port);
+  });
 }
 
 }  // namespace exoctl::bindings

@@ -362,3 +362,107 @@ def test_csp_on_an_actuated_joint_is_refused_at_load():
     raw = {"bus": {}, "drive": [{"joint": "q1", "node": 1, "mode": "csp"}]}
     with pytest.raises(ConfigError, match=r"drive\[0\] \(q1\): mode csp on an actuated joint"):
         hardware.to_cpp(hardware.validate(raw), ["q1"], [0])
+
+
+@pytest.fixture
+def served(network):
+    """exoctl's CiA 402 drive (node 3, cpp/device canopen_drive.hpp) on the python-can bus,
+    served on a thread that is stopped and joined whatever the test does."""
+    raw = {"bus": {}, "drive": [{**DRIVE5, "node": 3}]}
+    _, drives = hardware.to_cpp(hardware.validate(raw), ["q1"], [0])
+    server = _core.device.canopen.DriveServer(
+        gateway_port=network.bus.port, drives=drives, period=1e-3, inertia=0.02, damping=0.1
+    )
+    network.bus.connect(server.port)
+    thread = threading.Thread(target=server.serve, daemon=True)
+    thread.start()
+    try:
+        yield server
+    finally:
+        server.stop()
+        thread.join(timeout=5)
+        assert not thread.is_alive()
+
+
+def test_canopens_basenode402_drives_exoctls_served_drive(network, served):
+    node = canopen.BaseNode402(3, dictionary())
+    network.add_node(node)
+    boot_ups = []  # heard before the command is sent: canopen's wait_for_bootup would race it
+    network.subscribe(0x703, lambda can_id, data, timestamp: boot_ups.append(bytes(data)))
+    node.nmt.state = "RESET COMMUNICATION"
+    assert wait_for(lambda: boot_ups == [b"\x00"])
+    node.nmt.state = "PRE-OPERATIONAL"
+    node.setup_402_state_machine()  # reads the PDO configuration (all invalid: SDO from here)
+    assert node.sdo[0x1000].raw == 0x00020192
+    assert node.sdo[0x1008].raw == "exoctl CiA 402 drive q1"  # a segmented upload
+    assert node.sdo[0x6076].raw == 250
+    # The power state machine, by canopen's transition table.
+    node.state = "OPERATION ENABLED"
+    assert node.state == "OPERATION ENABLED"
+    assert served.statusword(0) == 0x0227
+    # A mode switch checked against 0x6502 by canopen, confirmed on 0x6061.
+    node.op_mode = "CYCLIC SYNCHRONOUS TORQUE"
+    assert node.op_mode == "CYCLIC SYNCHRONOUS TORQUE"
+    node.nmt.state = "OPERATIONAL"
+    # A CST move: 400 per mille of 0.25 N m through 50:1, direction -1: -5 N m at the joint, on a
+    # 0.02 kg m^2 joint with 0.1 N m s/rad, one semi-implicit Euler step of 1 ms per SYNC.
+    node.sdo[0x6071].raw = 400
+    q, dq, h = 0.5, 0.0, 1e-3
+    for k in range(1, 21):
+        network.sync.transmit()
+        assert wait_for(lambda k=k: served.syncs == k)
+        dq += h * (-5.0 - 0.1 * dq) / 0.02
+        q += h * dq
+    increments = round((q - 0.5) / (-2 * math.pi / (CPR * GEAR)))
+    assert node.sdo[0x6064].raw == increments
+    assert node.sdo[0x6077].raw == 400  # torque actual, per mille
+    # Switch to CSP (in Operation Enabled) and move to a target position in one SYNC.
+    node.op_mode = "CYCLIC SYNCHRONOUS POSITION"
+    assert node.op_mode == "CYCLIC SYNCHRONOUS POSITION"
+    assert served.mode(0) == 8
+    node.sdo[0x607A].raw = -51200  # 25 motor revolutions: half a joint revolution, +pi rad
+    network.sync.transmit()
+    assert wait_for(lambda: served.syncs == 21)
+    assert node.sdo[0x6064].raw == -51200
+    assert served.position(0) == pytest.approx(0.5 + 51200 * 2 * math.pi / (CPR * GEAR), rel=1e-15)
+    # An unsupported mode is refused by canopen on 0x6502 (bit 6, interpolated position: absent).
+    assert not node.is_op_mode_supported("INTERPOLATED POSITION")
+    node.state = "SWITCH ON DISABLED"
+    assert served.statusword(0) == 0x0240
+
+
+def test_exoctls_master_on_exoctls_served_drives_seven_nodes(network):
+    """Both of exoctl's sides over the UDP framing, 7 drives, 2000 lockstep cycles: every frame
+    arrives (loopback), the bring-up and the targets as on canopen's side."""
+    joints = [f"j{i}" for i in range(7)]
+    raw = {
+        "bus": {"gateway": "udp://127.0.0.1:1", "lockstep": True, "sync_period": 0.003},
+        "drive": [
+            {**DRIVE5, "node": i + 1, "joint": j, "vendor_id": 0, "product_code": 0}
+            for i, j in enumerate(joints)
+        ],
+    }
+    bus, drives = hardware.to_cpp(hardware.validate(raw), joints, list(range(7)))
+    co = _core.device.canopen
+    server = co.DriveServer(gateway_port=0, drives=drives, period=3e-3)
+    link = co.CanopenLink(
+        "udp", gateway_port=server.port, config=bus, drives=drives, joints=7, actuators=7
+    )
+    server.connect(link.port)
+    thread = threading.Thread(target=server.serve, daemon=True)
+    thread.start()
+    try:
+        link.handshake("exoul7", 3_000_000)
+        tau = np.tile([0.25 * (i - 3) for i in range(7)], (2000, 1))
+        out = link.cycles(tau)
+        counters = link.bus_counters()
+        assert (counters["tpdos_missed"], counters["tpdos_late"]) == (0, 0)
+        assert not link.link_down()
+        assert set(out["events"][:, 0]) == {0.0}
+        # The torque actual of the last cycle is the target of the one before, exactly
+        # representable: 0.25 N m steps of 12.5 mN m per mille.
+        assert list(out["tau_applied"][-1]) == [0.25 * (i - 3) for i in range(7)]
+    finally:
+        server.stop()
+        thread.join(timeout=5)
+        assert not thread.is_alive()

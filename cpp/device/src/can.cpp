@@ -70,7 +70,7 @@ bool decode_can_datagram(const std::uint8_t* data, std::size_t size, CanFrame& f
 UdpCanBus::UdpCanBus(const std::string& gateway_ip, std::uint16_t gateway_port,
                      std::uint16_t local_port)
     : socket_(local_port, gateway_ip == "127.0.0.1" ? "127.0.0.1" : "0.0.0.0") {
-  socket_.connect(gateway_port, gateway_ip);
+  if (gateway_port != 0) socket_.connect(gateway_port, gateway_ip);
 }
 
 bool UdpCanBus::send(const CanFrame& frame) noexcept {

@@ -68,9 +68,13 @@ class CanBus {
 class UdpCanBus final : public CanBus {
  public:
   /// Bound to 127.0.0.1 (or 0.0.0.0 for another gateway address) at `local_port` (0: the system
-  /// picks), exchanging frames with the gateway at `gateway_ip`:`gateway_port`.
+  /// picks), exchanging frames with the gateway at `gateway_ip`:`gateway_port` (0: not yet, see
+  /// connect()).
   UdpCanBus(const std::string& gateway_ip, std::uint16_t gateway_port,
             std::uint16_t local_port = 0);
+  /// Exchanges frames with `ip`:`port` from now on (the two ends of a loopback bus each bind
+  /// port 0 first, then learn the other's port).
+  void connect(const std::string& ip, std::uint16_t port) { socket_.connect(port, ip); }
   bool send(const CanFrame& frame) noexcept override;
   bool receive(CanFrame& frame) noexcept override;
   bool wait_readable(const timespec& deadline) noexcept override {
