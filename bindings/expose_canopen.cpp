@@ -24,12 +24,14 @@ using namespace exoctl::device::canopen;
 struct PyCanopenLink {
   PyCanopenLink(std::unique_ptr<CanBus> bus, const BusConfig& config,
                 std::vector<DriveConfig> drives, Eigen::Index joints, Eigen::Index actuators)
-      : shape{joints, actuators, 0},
+      : period(config.sync_period),
+        shape{joints, actuators, 0},
         measurement(joints, 0, actuators),
         command(make_command(shape)) {
     udp = dynamic_cast<UdpCanBus*>(bus.get());
     link = std::make_unique<CanopenLink>(std::move(bus), config, std::move(drives), shape);
   }
+  double period;
   Shape shape;
   Measurement measurement;
   CommandPacket command;
@@ -96,26 +98,41 @@ void expose_canopen(nb::module_& parent) {
           "The bring-up; RuntimeError (one line naming the node and the object) on a refusal.")
       .def(
           "cycles",
-          [](PyCanopenLink& l, const Eigen::MatrixXd& tau, bool hold) {
-            // One lockstep cycle per row of tau (SYNC, every TPDO, the RPDOs with that row).
+          [](PyCanopenLink& l, const Eigen::MatrixXd& tau, bool hold, bool paced) {
+            // One cycle per row of tau (SYNC, the TPDOs, the RPDOs with that row): in lockstep
+            // (every TPDO awaited), or paced on the wall clock by a SyncClock (a benchmark's).
             if (tau.cols() != l.shape.actuators)
               throw nb::value_error("tau needs one column per actuator");
             const Eigen::Index n = tau.rows();
             Eigen::MatrixXd q(n, l.shape.joints), dq(n, l.shape.joints),
-                applied(n, l.shape.actuators), events(n, 1);
+                applied(n, l.shape.actuators), events(n, 1), timing(n, 3);
             {
               nb::gil_scoped_release release;
+              MonotonicTime time;
+              SyncClock clock(time, std::llround(l.period * 1e9), l.link->state_window());
+              clock.start(time.now());
               for (Eigen::Index i = 0; i < n; ++i) {
                 CycleTimes c;
-                c.k = l.k++;
-                c.bounded = false;
+                if (paced) {
+                  c = clock.begin(static_cast<std::size_t>(i));
+                } else {
+                  c.k = l.k;
+                  c.bounded = false;
+                  c.woke = time.now();
+                }
+                ++l.k;
                 events(i, 0) = l.link->read_cycle(c, l.measurement);
+                const timespec in = time.now();
                 q.row(i) = l.measurement.q.transpose();
                 dq.row(i) = l.measurement.dq.transpose();
                 applied.row(i) = l.measurement.tau_applied.transpose();
                 l.command.tau = tau.row(i).transpose();
                 l.command.mode = hold ? CommandMode::hold : CommandMode::torque;
                 l.link->send(l.command);
+                const timespec sent = time.now();
+                timing(i, 0) = static_cast<double>(ns_between(c.scheduled, c.woke)) * 1e-3;
+                timing(i, 1) = static_cast<double>(ns_between(c.woke, in)) * 1e-3;
+                timing(i, 2) = static_cast<double>(ns_between(in, sent)) * 1e-3;
               }
             }
             nb::dict d;
@@ -123,9 +140,10 @@ void expose_canopen(nb::module_& parent) {
             d["dq"] = dq;
             d["tau_applied"] = applied;
             d["events"] = events;
+            d["timing_us"] = timing;  // wake-up latency, SYNC to every TPDO in, RPDOs encoded+sent
             return d;
           },
-          "tau"_a, "hold"_a = false)
+          "tau"_a, "hold"_a = false, "paced"_a = false)
       .def(
           "set_position_target",
           [](PyCanopenLink& l, std::size_t drive, double q) {
@@ -202,8 +220,20 @@ void expose_canopen(nb::module_& parent) {
           },
           "syncs"_a = 0, "Answers every frame until stop() (or `syncs` SYNCs); releases the GIL.")
       .def("stop", &DriveServer::stop)
-      .def("fault", &DriveServer::fault, "drive"_a)
-      .def("mute_heartbeat", &DriveServer::mute_heartbeat, "drive"_a)
+      .def(
+          "fault",
+          [](DriveServer& s, std::size_t i) {
+            if (i >= s.size()) throw nb::index_error("no such drive");
+            s.fault(i);
+          },
+          "drive"_a)
+      .def(
+          "mute_heartbeat",
+          [](DriveServer& s, std::size_t i) {
+            if (i >= s.size()) throw nb::index_error("no such drive");
+            s.mute_heartbeat(i);
+          },
+          "drive"_a)
       .def_prop_ro("syncs", &DriveServer::syncs)
       .def("position", &DriveServer::position, "drive"_a)
       .def("velocity", &DriveServer::velocity, "drive"_a)

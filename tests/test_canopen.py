@@ -466,3 +466,71 @@ def test_exoctls_master_on_exoctls_served_drives_seven_nodes(network):
         server.stop()
         thread.join(timeout=5)
         assert not thread.is_alive()
+
+
+@pytest.fixture
+def pair():
+    """exoctl's master and three of exoctl's served drives (nodes 1-3, SYNC 3 ms, heartbeat 50 ms,
+    consumer time 0.5 s) over the UDP framing, in lockstep; the serving thread stopped and joined
+    whatever the test does."""
+    joints = ["a", "b", "c"]
+    raw = {
+        "bus": {"lockstep": True, "sync_period": 0.003},
+        "drive": [
+            {**DRIVE5, "node": i + 1, "joint": j, "vendor_id": 0, "product_code": 0}
+            for i, j in enumerate(joints)
+        ],
+    }
+    bus, drives = hardware.to_cpp(hardware.validate(raw), joints, [0, 1, 2])
+    co = _core.device.canopen
+    server = co.DriveServer(gateway_port=0, drives=drives, period=3e-3)
+    link = co.CanopenLink(
+        "udp", gateway_port=server.port, config=bus, drives=drives, joints=3, actuators=3
+    )
+    server.connect(link.port)
+    thread = threading.Thread(target=server.serve, daemon=True)
+    thread.start()
+    try:
+        link.handshake("lexos", 3_000_000)
+        yield link, server
+    finally:
+        server.stop()
+        thread.join(timeout=5)
+        assert not thread.is_alive()
+
+
+def test_a_served_drives_fault_is_seen_with_its_emcy_in_that_sync(pair):
+    link, server = pair
+    link.cycles(np.zeros((5, 3)))
+    server.fault(1)  # node 2, at the next SYNC
+    out = link.cycles(np.ones((2, 3)))
+    assert [int(e) & 0x40 for e in out["events"][:, 0]] == [0x40, 0x40]
+    events = link.events()
+    assert [(e["node"], e["kind"], e["code"]) for e in events] == [
+        (2, "emcy", 0x015400),
+        (2, "drive-fault", 0x0208),
+        (2, "left-operation-enabled", 0x0208),
+    ]
+    assert len({e["cycle"] for e in events}) == 1
+    # Quick stop on the other drives: operation enabled -> quick stop active.
+    assert wait_for(lambda: server.statusword(0) == 0x0207 and server.statusword(2) == 0x0207)
+
+
+def test_a_heartbeat_loss_is_seen_when_the_consumer_time_has_passed(pair):
+    link, server = pair
+    link.cycles(np.zeros((40, 3)))
+    muted_after = server.syncs  # node 3 sends no heartbeat after this SYNC
+    server.mute_heartbeat(2)
+    # The served drive beats every round(50 ms / 3 ms) = 17 SYNCs; its last heartbeat is the
+    # last multiple of 17 up to `muted_after`. The consumer time is ceil(0.5 s / 3 ms) = 167
+    # SYNC periods: the timeout is seen in the SYNC 168 after that heartbeat, not before.
+    last = muted_after // 17 * 17
+    seen = last + 168
+    before = link.cycles(np.zeros((seen - 1 - muted_after, 3)))
+    assert not link.link_down() and link.events() == []
+    assert set(before["events"][:, 0]) == {0.0}
+    out = link.cycles(np.zeros((1, 3)))
+    assert int(out["events"][0, 0]) & 0x40
+    assert [(e["cycle"], e["node"], e["kind"], e["code"]) for e in link.events()] == [
+        (seen, 3, "heartbeat-timeout", 0x05)
+    ]

@@ -301,9 +301,17 @@ void DriveServer::handle(const CanFrame& f) {
 
 void DriveServer::sync() {
   const std::uint64_t count = syncs_.load() + 1;
-  for (Drive& d : drives_) {
-    if (!d.operational) continue;
+  const std::uint64_t faults = fault_requests_.exchange(0), mutes = mute_requests_.exchange(0);
+  for (std::size_t i = 0; i < drives_.size(); ++i) {
+    Drive& d = drives_[i];
     const auto n = static_cast<std::uint32_t>(d.served.config.node);
+    if (mutes >> i & 1) d.heartbeat_muted = true;
+    if (faults >> i & 1) {
+      d.statusword = 0x0208;
+      const std::uint8_t emcy[8] = {0x00, 0x54, 0x01, 0, 0, 0, 0, 0};  // 0x5400 power section
+      reply(kEmcy + n, emcy, 8);
+    }
+    if (!d.operational) continue;
     // RPDOs latched since the last SYNC, in order.
     for (const CanFrame& f : d.pending_rpdos) {
       for (std::uint16_t k = 0; k < 4; ++k) {
@@ -373,13 +381,6 @@ void DriveServer::sync() {
     d.q += h * d.dq;
   }
   syncs_.store(count);
-}
-
-void DriveServer::fault(std::size_t i) {
-  Drive& d = drives_.at(i);
-  d.statusword = 0x0208;
-  const std::uint8_t emcy[8] = {0x00, 0x54, 0x01, 0, 0, 0, 0, 0};  // 0x5400 power section
-  reply(kEmcy + static_cast<std::uint32_t>(d.served.config.node), emcy, 8);
 }
 
 void DriveServer::serve(std::uint64_t syncs) {

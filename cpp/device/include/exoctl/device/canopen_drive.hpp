@@ -21,7 +21,8 @@
 //                        over one SYNC period (0x1006) per SYNC; cst: tau = the target torque
 //                        while operation is enabled; csp: q = the target position
 //   heartbeat            every 0x1017 ms of SYNC time (counted in SYNCs)
-// Faults: fault(i) sets the fault bit and sends EMCY 0x5400 (power section); mute_heartbeat(i).
+// Faults: fault(i) sets the fault bit and sends EMCY 0x5400 (power section); mute_heartbeat(i)
+// stops its heartbeat (both at the next SYNC).
 // The SYNC order: RPDOs latched since the last SYNC applied, TPDOs sampled and sent, plant step.
 
 #include <atomic>
@@ -51,10 +52,13 @@ class DriveServer {
   /// Answers every frame until stop() or `syncs` SYNCs were served (0: until stop()).
   void serve(std::uint64_t syncs = 0);
   void stop() noexcept { stop_.store(true); }
-  /// The fault of drive i: the fault bit, and one EMCY.
-  void fault(std::size_t i);
-  void mute_heartbeat(std::size_t i) { drives_[i].heartbeat_muted = true; }
+  /// Drive i faults at the next SYNC: the fault bit in that SYNC's TPDOs, and one EMCY before
+  /// them. Thread-safe (a request the serving thread carries out); drives 0..63.
+  void fault(std::size_t i) noexcept { fault_requests_.fetch_or(1ull << i); }
+  /// Drive i sends no heartbeat from the next SYNC on. Thread-safe, drives 0..63.
+  void mute_heartbeat(std::size_t i) noexcept { mute_requests_.fetch_or(1ull << i); }
   std::uint64_t syncs() const noexcept { return syncs_.load(); }
+  std::size_t size() const noexcept { return drives_.size(); }
   /// Drive i's joint angle, rad, velocity, rad/s, statusword, mode display.
   double position(std::size_t i) const { return drives_[i].q; }
   double velocity(std::size_t i) const { return drives_[i].dq; }
@@ -97,6 +101,7 @@ class DriveServer {
   double default_period_;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> syncs_{0};
+  std::atomic<std::uint64_t> fault_requests_{0}, mute_requests_{0};  // bit i: drive i
 };
 
 }  // namespace exoctl::device::canopen
