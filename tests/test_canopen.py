@@ -200,19 +200,12 @@ def network():
 
 
 def make_link(net, drives_toml, joints, actuated, **bus_keys):
+    """The master from a hardware file whose gateway is the python-can bus's port."""
     raw = {
         "bus": {"gateway": f"udp://127.0.0.1:{net.bus.port}", "lockstep": True, **bus_keys},
         "drive": drives_toml,
     }
-    bus, drives = hardware.to_cpp(hardware.validate(raw), joints, actuated)
-    link = _core.device.canopen.CanopenLink(
-        "udp",
-        gateway_port=net.bus.port,
-        config=bus,
-        drives=drives,
-        joints=len(joints),
-        actuators=len(actuated),
-    )
+    link = hardware.open_link(hardware.validate(raw), joints, actuated)
     net.bus.connect(link.port)
     return link
 

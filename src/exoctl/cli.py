@@ -1058,21 +1058,25 @@ def _hardware_describe(args) -> int:
         _print_json(rows)
         return 0
 
-    def bounds(r):
-        if not r["bounds"]:
+    def text(v, hexed):
+        if v is None:
+            return ""
+        if hexed:  # CiA identities and device types, as the manuals print them
+            return f"0x{v:08X}"
+        return str(v) if isinstance(v, int) else f"{v:g}"
+
+    def bounds(r, hexed):
+        if not r["bounds"] or r["bounds"] == [None, None]:
             return ""
         if isinstance(r["bounds"][0], str):
             return "|".join(r["bounds"])
-        low, high = r["bounds"]
-        return f"[{'' if low is None else f'{low:g}'}, {'' if high is None else f'{high:g}'}]"
-
-    def value(v):
-        return (
-            f"0x{v:08X}" if isinstance(v, int) and not isinstance(v, bool) and v > 65535 else str(v)
-        )
+        return f"[{text(r['bounds'][0], hexed)}, {text(r['bounds'][1], hexed)}]"
 
     table = [("key", "value", "unit", "bounds", "description")]
-    table += [(r["key"], value(r["value"]), r["unit"], bounds(r), r["description"]) for r in rows]
+    for r in rows:
+        hexed = r["key"].rsplit(".", 1)[-1] in ("device_type", "vendor_id", "product_code")
+        shown = text(r["value"], hexed) if not isinstance(r["value"], str | bool) else r["value"]
+        table.append((r["key"], str(shown), r["unit"], bounds(r, hexed), r["description"]))
     widths = [max(len(row[i]) for row in table) for i in range(4)]
     for row in table:
         print("  ".join(c.ljust(w) for c, w in zip(row[:4], widths, strict=True)) + "  " + row[4])

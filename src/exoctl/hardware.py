@@ -265,3 +265,24 @@ def gateway(hardware: dict) -> tuple[str, int]:
     """The udp gateway's (IP, port)."""
     ip, port = hardware["bus"]["gateway"][len("udp://") :].rsplit(":", 1)
     return ip, int(port)
+
+
+def open_link(hardware: dict, joints: list[str], actuated: list[int]):
+    """The C++ master (exoctl._core.device.canopen.CanopenLink) on the file's bus, for a robot with
+    `joints` and `actuated` (to_cpp); its bring-up is its handshake()."""
+    from exoctl import _core
+
+    bus, drives = to_cpp(hardware, joints, actuated)
+    b = hardware["bus"]
+    ip, port = gateway(hardware) if b["interface"] == "udp" else ("127.0.0.1", 0)
+    return _core.device.canopen.CanopenLink(
+        b["interface"],
+        gateway_ip=ip,
+        gateway_port=port,
+        local_port=b["local_port"],
+        channel=b["channel"],
+        config=bus,
+        drives=drives,
+        joints=len(joints),
+        actuators=len(actuated),
+    )

@@ -473,7 +473,8 @@ void CanopenLink::send_sync() noexcept {
   ++cycle_;
 }
 
-void CanopenLink::send_rpdos(bool quick_stop, const CommandPacket* command) noexcept {
+bool CanopenLink::send_rpdos(bool quick_stop, const CommandPacket* command) noexcept {
+  bool all = true;
   for (std::size_t i = 0; i < drives_.size(); ++i) {
     const DriveConfig& d = drives_[i];
     CanFrame f;
@@ -490,8 +491,11 @@ void CanopenLink::send_rpdos(bool quick_stop, const CommandPacket* command) noex
              4);
       f.len = 6;
     }
-    if (bus_->send(f)) ++bus_counters_.frames_sent;
+    const bool sent = bus_->send(f);
+    if (sent) ++bus_counters_.frames_sent;
+    all = all && sent;
   }
+  return all;
 }
 
 void CanopenLink::configure(std::size_t i) {
@@ -767,8 +771,7 @@ std::uint32_t CanopenLink::read_cycle(const CycleTimes& cycle, Measurement& m) n
 bool CanopenLink::send(const CommandPacket& command) noexcept {
   const bool quick_stop = faulted_ || gone_ || command.mode == CommandMode::hold;
   quick_stopped_ = quick_stopped_ || quick_stop;
-  send_rpdos(quick_stop, &command);
-  return true;
+  return send_rpdos(quick_stop, &command);
 }
 
 void CanopenLink::set_position_target(std::size_t drive, double q) noexcept {

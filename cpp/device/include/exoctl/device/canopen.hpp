@@ -240,7 +240,8 @@ class CanopenLink final : public Link {
   void dispatch(const CanFrame& frame) noexcept;
   void record(int node, BusEventKind kind, std::uint32_t code) noexcept;
   void send_sync() noexcept;
-  void send_rpdos(bool quick_stop, const CommandPacket* command) noexcept;
+  // Every drive's RPDO1; false when the bus did not take one.
+  bool send_rpdos(bool quick_stop, const CommandPacket* command) noexcept;
   // Waits for every drive's TPDOs until `deadline` (bounded) or give_up; true when all came.
   bool collect(const timespec& deadline) noexcept;
   bool all_in() const noexcept;
