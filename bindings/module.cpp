@@ -10,5 +10,6 @@ NB_MODULE(_core, m) {
   exoctl::bindings::expose_safety(m);
   exoctl::bindings::expose_sim(m);
   exoctl::bindings::expose_device(m);  // its endpoint is a Controller
+  exoctl::bindings::expose_canopen(m);
   exoctl::bindings::expose_design(m);
 }
