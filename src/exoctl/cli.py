@@ -562,6 +562,72 @@ def _design_theorem1(args) -> int:
     return 0
 
 
+def _design_stability(args) -> int:
+    from pathlib import Path
+
+    from exoctl import scenarios
+    from exoctl.design import stability
+
+    config = scenarios.load(args.scenario, args.set or [])
+    result = stability.report(config)
+    written = []
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        written.append(str(stability.save_map(config, result, out)))
+        path = out / "stability.json"
+        path.write_text(json.dumps(result, indent=2, default=float) + "\n")
+        written.append(str(path))
+    result["written"] = written
+    if args.json:
+        _print_json(result)
+        return 0
+
+    def number(v, unit="", fmt=".4g"):
+        return "none in range" if v is None else f"{v:{fmt}}{unit}"
+
+    p = result["person"]
+    print(
+        f"person K_m = {p['K_m']:g} N/m, T_m = {p['T_m']:.4g} s, xi_m = {p['xi_m']:.4g}, "
+        f"B_e = {p['endpoint_damping']:g} N s/m; dt = {result['control_period_s']:g} s, "
+        f"delay {result['delay_samples']} samples"
+    )
+    for method, axes in result["methods"].items():
+        for name, r in axes.items():
+            m = r["margins"]
+            crossings = ", ".join(
+                f"{c['phase_margin_deg']:.1f} deg at {c['omega_rad_s']:.3g} rad/s"
+                for c in m["crossovers"]
+            )
+            print(
+                f"{method} {name}: {'stable' if r['stable'] else 'UNSTABLE'} "
+                f"(max |z| = {r['spectral_radius']:.6f}); gain margin "
+                f"{number(m['gain']['upper'], 'x')}, admittance gain margin "
+                f"{number(m['admittance_gain']['upper'], 'x')}, delay margin "
+                f"{number(m['delay_margin_s'] and m['delay_margin_s'] * 1000, ' ms')}; "
+                f"phase margins: {crossings or 'no crossover'}"
+            )
+            print(
+                f"  critical K_m {number(r['K_m']['high'], ' N/m')}; stable T_m "
+                f"[{number(r['T_m']['low'])}, {number(r['T_m']['high'])}] s, xi_m "
+                f"[{number(r['xi_m']['low'])}, {number(r['xi_m']['high'])}]; Re Y < 0 in "
+                + (
+                    ", ".join(f"[{a:.3g}, {b:.3g}]" for a, b in r["non_passive_bands_rad_s"])
+                    + " rad/s"
+                    if r["non_passive_bands_rad_s"]
+                    else "no band (passive port)"
+                )
+            )
+    for rule, d in result["designs"].items():
+        ks = ", ".join(
+            f"{name} {number(a['K_m']['high'], ' N/m')}" for name, a in d["axes"].items()
+        )
+        print(f"design {rule}: B_a = {d['gains']['B_a']:.4g}; critical K_m {ks}")
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
 def _design_sliding_mode(args) -> int:
     from exoctl.design import gains, sliding_mode
 
@@ -708,6 +774,18 @@ def _add_design(commands) -> None:
     t1.add_argument("--out", "-o", help="write the proposed gains TOML here")
     t1.add_argument("--json", action="store_true")
     t1.set_defaults(run=_design_theorem1)
+
+    st = sub.add_parser(
+        "stability",
+        help="coupled stability with the person: margins, critical K_m, stability map",
+    )
+    st.add_argument("scenario", help="shipped admittance scenario name or TOML file")
+    st.add_argument(
+        "--set", action="append", metavar="KEY=VALUE", help="override a value, as for exoctl run"
+    )
+    st.add_argument("--out", "-o", help="folder for stability.json and stability_map.png")
+    st.add_argument("--json", action="store_true")
+    st.set_defaults(run=_design_stability)
 
     sm = sub.add_parser("sliding-mode", help="sliding-mode gains by seed 003 Remark 4.2")
     sm.add_argument("--joints", type=int, default=4)

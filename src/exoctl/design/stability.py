@@ -1,0 +1,709 @@
+"""Coupled stability of the admittance-controlled exoskeleton with the person in the loop.
+
+One task axis e (x, y or z of the base frame) at the working pose, linearised:
+
+    robot   m_r xddot_r = u + F_c - b_r xdot_r
+    cuffs   F_c = K_c (x_h - x_r) + B_c (xdot_h - xdot_r)          (what the sensors read)
+    person  m_h xddot_h = f_m - B_e xdot_h - F_c
+            f_m = K_m / (T_m^2 s^2 + 2 xi_m T_m s + 1) (r - x_h)     (seed 000, after Eq. 15)
+
+m_r = e^T M_x e with M_x = J^-T M J^-1 of the controller's augmented task (pinocchio, armature
+included), b_r = e^T J^-T B_0 J^-1 e from the joints' viscous friction. m_h, K_c, B_c are the
+plant's arm and cuffs lumped at the hand (`lumped_person`): m_h the free arm's apparent mass at
+the hand, K_c and B_c the hand's stiffness and damping against a held robot through all cuffs
+and the arm's passive joints. B_e is the arm's endpoint viscosity. Coulomb friction, gravity
+(compensated), saturation and the posture's change are left out: that is what linear means.
+
+The controller runs at the period dt (zero-order hold on u; the plant is discretised exactly)
+and sees every measurement `delay` whole samples late, as the simulation's delay line does:
+
+    reference (PID admittance, Eq. 14, Tustin, derivative through omega_c s / (s + omega_c)):
+        v_d = B_a f + D_a int f + M_a fdot_filtered,   x_d = int v_d
+    or (impedance filter, Eq. 13, Tustin):  M_i xddot_d + B_i xdot_d + D_i x_d = f
+    or (position hold):  x_d = 0
+    velocity estimate:  v_hat = the backward difference of x through `velocity_order` first-order
+                        stages of cut-off velocity_cutoff_hz (the plant's encoder filter)
+    task PID (Eqs. 17-19):  e = x_d - x,  xi += dt K_i e,  u = K_p e + xi + K_d (v_d - v_hat)
+
+These are the difference equations of cpp/src/admittance.cpp, task_pid.cpp and the plant's
+sampling, written again here (`controller_matrices`); tests/test_stability.py checks the closed
+loop against one assembled from transfer functions with python-control.
+
+Margins: the loop broken at the actuator (u), L_u = -C(z) z^-delay P(z), gives the gain, phase
+and delay margins of the whole coupled loop (the delay margin is extra measurement delay, as
+the plant's ``delay_samples``); broken at the force input of the reference generator, L_f, its
+gain margin is the factor by which the admittance (B_a, D_a, M_a together) can grow.
+Port admittance: Y(z) = xdot_r / F for a force F applied at the sensor with no person (the
+robot and its controller as the person feels them); Re Y < 0 marks where the port is not
+passive (Colgate & Hogan 1988).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+from scipy.linalg import expm
+
+from exoctl.errors import ConfigError
+
+REFERENCES = ("pid-admittance", "impedance-filter", "position-hold")
+AXES = ("x", "y", "z")
+# Declared bounds of the person's parameters (exoctl.params.HUMAN): the searches stay inside.
+K_M_RANGE = (1e-3, 1e5)
+T_M_RANGE = (1e-4, 10.0)
+XI_M_RANGE = (1e-3, 10.0)
+BISECTIONS = 30
+
+
+@dataclass(frozen=True)
+class Person:
+    """The Fig. 4 human impedance: K_m (N/m), T_m (s), xi_m, and the arm's endpoint viscosity
+    B_e (N s/m)."""
+
+    K_m: float
+    T_m: float
+    xi_m: float
+    endpoint_damping: float = 0.0
+
+
+@dataclass(frozen=True)
+class AxisPlant:
+    """The robot and the person's arm along one axis (the module docstring's symbols)."""
+
+    robot_mass: float  # m_r, kg
+    robot_damping: float  # b_r, N s/m
+    human_mass: float  # m_h, kg
+    coupling_stiffness: float  # K_c, N/m
+    coupling_damping: float  # B_c, N s/m
+
+
+@dataclass(frozen=True)
+class Controller:
+    """One axis of the pipeline: reference generator, task PID, sampling and delay."""
+
+    dt: float
+    Kp: float
+    Ki: float
+    Kd: float
+    reference: str = "pid-admittance"
+    B_a: float = 0.0  # (m/s)/N
+    D_a: float = 0.0  # m/(N s)
+    M_a: float = 0.0  # m/N
+    derivative_cutoff_hz: float = 20.0
+    M_i: float = 1.0  # kg
+    B_i: float = 0.0  # N s/m
+    D_i: float = 0.0  # N/m
+    velocity_cutoff_hz: float = 0.0  # 0: the raw backward difference
+    velocity_order: int = 1
+    delay: int = 0  # whole samples
+
+    def __post_init__(self):
+        if self.reference not in REFERENCES:
+            raise ConfigError(
+                f"unknown reference '{self.reference}'; references: {', '.join(REFERENCES)}"
+            )
+        if not (math.isfinite(self.dt) and self.dt > 0):
+            raise ConfigError(f"dt must be a finite number > 0, got {self.dt}")
+        if not (isinstance(self.delay, int) and self.delay >= 0):
+            raise ConfigError(f"delay must be a whole number of samples >= 0, got {self.delay}")
+        if self.reference == "impedance-filter" and not self.M_i > 0:
+            raise ConfigError(f"the impedance filter needs M_i > 0, got {self.M_i}")
+
+
+def plant_matrices(axis: AxisPlant, person: Person):
+    """Continuous plant (A, B, C): state (x_r, xdot_r, x_h, xdot_h, y, ydot) with f_m = K_m y,
+    input u (N), outputs (F_c, x_r) (N, m)."""
+    m_r, b_r, m_h = axis.robot_mass, axis.robot_damping, axis.human_mass
+    K_c, B_c = axis.coupling_stiffness, axis.coupling_damping
+    K, T, xi, B_e = person.K_m, person.T_m, person.xi_m, person.endpoint_damping
+    force = np.array([-K_c, -B_c, K_c, B_c, 0.0, 0.0])  # F_c as a row over the state
+    A = np.zeros((6, 6))
+    A[0, 1] = 1.0
+    A[1] = force / m_r
+    A[1, 1] -= b_r / m_r
+    A[2, 3] = 1.0
+    A[3] = -force / m_h
+    A[3, 3] -= B_e / m_h
+    A[3, 4] += K / m_h
+    A[4, 5] = 1.0
+    A[5, 2], A[5, 4], A[5, 5] = -1.0 / T**2, -1.0 / T**2, -2.0 * xi / T
+    B = np.zeros((6, 1))
+    B[1, 0] = 1.0 / m_r
+    C = np.vstack([force, np.eye(6)[0]])
+    return A, B, C
+
+
+def zero_order_hold(A, B, dt):
+    """(Ad, Bd) of x' = A x + B u with u held over each period (the augmented exponential)."""
+    n, m = B.shape
+    block = np.zeros((n + m, n + m))
+    block[:n, :n], block[:n, n:] = A, B
+    e = expm(block * dt)
+    return e[:n, :n], e[:n, n:]
+
+
+def controller_matrices(c: Controller):
+    """Discrete controller (Ac, Bc, Cc, Dc): inputs (f, x) (the delayed samples), output u.
+
+    Each quantity of one period is a row over [controller state, f, x]; the new state is the
+    rows listed in ``nxt``. An integrator whose gain is 0 (K_i, D_a) is left out: its state would
+    be a mode at z = 1 that nothing reads, and the closed loop would never count as stable.
+    """
+    dt, h = c.dt, 0.5 * c.dt
+    names = []
+    if c.reference == "pid-admittance":
+        names += ["f_prev", "derivative", "v_prev", "x_d"] + (["integral"] if c.D_a else [])
+    elif c.reference == "impedance-filter":
+        names += ["f_prev", "offset", "velocity"]
+    stages = [f"w{k}" for k in range(c.velocity_order)]
+    names += ["x_prev", *stages] + (["xi"] if c.Ki else [])
+    n = len(names)
+    width = n + 2
+
+    def var(name):
+        row = np.zeros(width)
+        row[names.index(name)] = 1.0
+        return row
+
+    f, x = np.eye(width)[n], np.eye(width)[n + 1]
+    nxt = {}
+    if c.reference == "pid-admittance":
+        omega_dt = 2 * math.pi * c.derivative_cutoff_hz * c.dt
+        pole = (2 - omega_dt) / (2 + omega_dt)
+        gain = 2 * 2 * math.pi * c.derivative_cutoff_hz / (2 + omega_dt)
+        derivative = pole * var("derivative") + gain * (f - var("f_prev"))
+        v_d = c.B_a * f + c.M_a * derivative
+        if c.D_a:
+            integral = var("integral") + h * (f + var("f_prev"))
+            v_d = v_d + c.D_a * integral
+            nxt["integral"] = integral
+        x_d = var("x_d") + h * (v_d + var("v_prev"))
+        nxt.update(f_prev=f, derivative=derivative, v_prev=v_d, x_d=x_d)
+    elif c.reference == "impedance-filter":
+        a = np.array([[0.0, 1.0], [-c.D_i / c.M_i, -c.B_i / c.M_i]])
+        left = np.linalg.inv(np.eye(2) - h * a)
+        phi, gamma = left @ (np.eye(2) + h * a), left @ np.array([0.0, h / c.M_i])
+        drive = f + var("f_prev")
+        x_d = phi[0, 0] * var("offset") + phi[0, 1] * var("velocity") + gamma[0] * drive
+        v_d = phi[1, 0] * var("offset") + phi[1, 1] * var("velocity") + gamma[1] * drive
+        nxt.update(f_prev=f, offset=x_d, velocity=v_d)
+    else:
+        x_d = v_d = np.zeros(width)
+    alpha = (
+        1 - math.exp(-2 * math.pi * c.velocity_cutoff_hz * dt) if c.velocity_cutoff_hz > 0 else 1.0
+    )
+    stage = (x - var("x_prev")) / dt
+    for name in stages:
+        stage = var(name) + alpha * (stage - var(name))
+        nxt[name] = stage
+    nxt["x_prev"] = x
+    error = x_d - x
+    u = c.Kp * error + c.Kd * (v_d - stage)
+    if c.Ki:
+        xi = var("xi") + dt * c.Ki * error
+        nxt["xi"] = xi
+        u = u + xi
+    rows = np.array([nxt[name] for name in names])
+    return rows[:, :n], rows[:, n:], u[None, :n], u[None, n:]
+
+
+def _delay_line(d: int, channels: int = 2):
+    """(Ah, Bh, Ch, Dh): the measurement d samples late (the identity for d = 0)."""
+    if d == 0:
+        return (np.zeros((0, 0)), np.zeros((0, channels)), np.zeros((channels, 0)), np.eye(2))
+    n = d * channels
+    Ah = np.zeros((n, n))
+    Ah[channels:, :-channels] = np.eye(n - channels)
+    Bh = np.zeros((n, channels))
+    Bh[:channels] = np.eye(channels)
+    Ch = np.zeros((channels, n))
+    Ch[:, -channels:] = np.eye(channels)
+    return Ah, Bh, Ch, np.zeros((channels, channels))
+
+
+def open_loop(axis: AxisPlant, person: Person, c: Controller, cut: str = "actuator"):
+    """The discrete loop broken at ``cut`` ("actuator": u; "force": the reference generator's
+    force input) as (A, B, C): state (plant, delay line, controller), input the cut's input,
+    output the signal returned to it. No feedthrough; closing the cut (input = output) gives the
+    closed loop, A + B C."""
+    Ad, Bd = zero_order_hold(*plant_matrices(axis, person)[:2], c.dt)
+    Cp = plant_matrices(axis, person)[2]
+    Ah, Bh, Ch, Dh = _delay_line(c.delay)
+    Ac, Bc, Cc, Dc = controller_matrices(c)
+    ns, nh, nc = Ad.shape[0], Ah.shape[0], Ac.shape[0]
+    N = ns + nh + nc
+    S, H, K = slice(0, ns), slice(ns, ns + nh), slice(ns + nh, N)
+    measured = np.zeros((2, N))  # the delayed (f, x) the controller reads, from the state
+    measured[:, S], measured[:, H] = Dh @ Cp, Ch
+    A = np.zeros((N, N))
+    A[H, S] = Bh @ Cp
+    A[H, H] = Ah
+    A[K, K] = Ac
+    A[S, S] = Ad
+    if cut == "actuator":
+        A[K] += Bc @ measured
+        B = np.zeros((N, 1))
+        B[S] = Bd
+        C = Cc @ np.eye(N)[K] + Dc @ measured
+    elif cut == "force":
+        A[K] += Bc[:, 1:] @ measured[1:]
+        u = Cc @ np.eye(N)[K] + Dc[:, 1:] @ measured[1:]
+        A[S] += Bd @ u
+        B = np.zeros((N, 1))
+        B[K] = Bc[:, :1]
+        B[S] = Bd * Dc[0, 0]
+        C = measured[:1]
+    else:
+        raise ConfigError(f"unknown cut '{cut}'; cuts: actuator, force")
+    return A, B, C
+
+
+def closed_loop(axis: AxisPlant, person: Person, c: Controller) -> np.ndarray:
+    """The state matrix of the discrete coupled closed loop."""
+    A, B, C = open_loop(axis, person, c)
+    return A + B @ C
+
+
+def spectral_radius(axis: AxisPlant, person: Person, c: Controller) -> float:
+    """Largest |z| of the closed-loop poles: < 1 is stable."""
+    return float(np.max(np.abs(np.linalg.eigvals(closed_loop(axis, person, c)))))
+
+
+def stable(axis: AxisPlant, person: Person, c: Controller) -> bool:
+    return spectral_radius(axis, person, c) < 1.0
+
+
+def _boundary(is_stable, lo: float, hi: float, log: bool = True) -> float:
+    """The point between lo (stable) and hi (unstable) where stability is lost, by bisection
+    (geometric when log)."""
+    for _ in range(BISECTIONS):
+        mid = math.sqrt(lo * hi) if log else 0.5 * (lo + hi)
+        if is_stable(mid):
+            lo = mid
+        else:
+            hi = mid
+    return math.sqrt(lo * hi) if log else 0.5 * (lo + hi)
+
+
+def stable_interval(is_stable, nominal: float, bounds: tuple, points: int = 40) -> dict:
+    """The interval of a parameter around ``nominal`` where ``is_stable`` holds, within
+    ``bounds``: scanned on a log grid of ``points`` outward from the nominal value, the first
+    change bisected. {"low", "high"}: None where stability holds up to the bound (then the bound
+    is not a limit of the loop); {"nominal_stable": False} when the nominal point is unstable."""
+    if not is_stable(nominal):
+        return {"nominal_stable": False, "low": None, "high": None}
+    result = {"nominal_stable": True}
+    for side, end in (("low", bounds[0]), ("high", bounds[1])):
+        grid = np.geomspace(nominal, end, points)[1:]
+        previous, found = nominal, None
+        for value in grid:
+            if not is_stable(value):
+                found = _boundary(is_stable, previous, value)
+                break
+            previous = value
+        result[side] = found
+    return result
+
+
+def critical_stiffness(axis: AxisPlant, person: Person, c: Controller) -> dict:
+    """The stable K_m interval around the person's K_m (`stable_interval`): its "high" is the
+    stiffest person this gain set is stable with."""
+    return stable_interval(lambda k: stable(axis, replace(person, K_m=k), c), person.K_m, K_M_RANGE)
+
+
+def critical_delay(axis: AxisPlant, person: Person, c: Controller, most: int = 512):
+    """The smallest whole-sample measurement delay >= c.delay at which the loop is unstable
+    (doubling, then bisection: stability is assumed lost once, as delay grows); None up to
+    ``most``, c.delay when already unstable."""
+
+    def ok(d):
+        return stable(axis, person, replace(c, delay=d))
+
+    lo = c.delay
+    if not ok(lo):
+        return lo
+    step, hi = 1, lo + 1
+    while ok(hi):
+        if hi >= most:
+            return None
+        lo, step = hi, 2 * step
+        hi = min(lo + step, most)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return hi
+
+
+def _ss(A, B, C, dt):
+    import control
+
+    return control.ss(A, B, C, np.zeros((C.shape[0], B.shape[1])), dt)
+
+
+def _scaled_stable(A, B, C, k: float) -> bool:
+    return float(np.max(np.abs(np.linalg.eigvals(A + k * B @ C)))) < 1.0
+
+
+def gain_margins(A, B, C) -> dict:
+    """The gains k of the cut for which the closed loop A + k B C stays stable, around k = 1:
+    {"upper", "lower"} by `stable_interval` on k in [1e-3, 1e3] (None: stable to that bound)."""
+    result = stable_interval(lambda k: _scaled_stable(A, B, C, k), 1.0, (1e-3, 1e3))
+    return {"upper": result["high"], "lower": result["low"]}
+
+
+def crossovers(A, B, C, dt: float, points: int = 4000) -> list[dict]:
+    """Every gain crossover |L| = 1 of L = -C (zI - A)^-1 B up to the Nyquist frequency, with
+    its phase margin 180 deg + angle L (wrapped into (-180, 180]) and that margin's delay, PM / w
+    (python-control's frequency response on a log grid, crossings interpolated in log |L|)."""
+    import control
+
+    omega = np.geomspace(1e-2, math.pi / dt, points)
+    L = np.squeeze(control.frequency_response(-_ss(A, B, C, dt), omega).complex)
+    log_mag = np.log(np.abs(L))
+    out = []
+    for i in np.nonzero(np.sign(log_mag[:-1]) != np.sign(log_mag[1:]))[0]:
+        t = log_mag[i] / (log_mag[i] - log_mag[i + 1])
+        w = float(np.exp(np.log(omega[i]) + t * (np.log(omega[i + 1]) - np.log(omega[i]))))
+        phase = float(np.angle(L[i] + t * (L[i + 1] - L[i]), deg=True))
+        pm = (180.0 + phase + 180.0) % 360.0 - 180.0
+        out.append({"omega_rad_s": w, "phase_margin_deg": pm, "delay_s": math.radians(pm) / w})
+    return out
+
+
+def margins(axis: AxisPlant, person: Person, c: Controller) -> dict:
+    """Margins of the coupled loop, each from the closed loop itself where it can be:
+
+    gain          the actuator gain (u -> k u) range that stays stable
+    admittance    the same for the reference generator's force input (B_a, D_a, M_a scaled)
+    delay         the whole-sample measurement delay that can be added (`critical_delay`), s
+    crossovers    |L_u| = 1 crossings with their phase margins (`crossovers`)
+    """
+    A, B, C = open_loop(axis, person, c, "actuator")
+    Af, Bf, Cf = open_loop(axis, person, c, "force")
+    d = critical_delay(axis, person, c)
+    return {
+        "gain": gain_margins(A, B, C),
+        "admittance_gain": gain_margins(Af, Bf, Cf),
+        "delay_margin_s": None if d is None else (d - c.delay) * c.dt,
+        "crossovers": crossovers(A, B, C, c.dt),
+    }
+
+
+def port_admittance(axis: AxisPlant, c: Controller):
+    """Y(z) = xdot_r / F for a force F at the sensor, without the person (python-control
+    discrete StateSpace, F held over each period)."""
+    m_r, b_r = axis.robot_mass, axis.robot_damping
+    A = np.array([[0.0, 1.0], [0.0, -b_r / m_r]])
+    B = np.array([[0.0, 0.0], [1.0 / m_r, 1.0 / m_r]])  # inputs (u, F)
+    Ad, Bd = zero_order_hold(A, B, c.dt)
+    Ah, Bh, Ch, Dh = _delay_line(c.delay)
+    Ac, Bc, Cc, Dc = controller_matrices(c)
+    ns, nh, nc = 2, Ah.shape[0], Ac.shape[0]
+    N = ns + nh + nc
+    S, H, K = slice(0, ns), slice(ns, ns + nh), slice(ns + nh, N)
+    # Measurements (F, x) = Cm [state] + Fm F: the force is read directly.
+    Cm = np.zeros((2, ns))
+    Cm[1, 0] = 1.0
+    Fm = np.array([[1.0], [0.0]])
+    measured, measured_F = np.zeros((2, N)), Dh @ Fm
+    measured[:, S], measured[:, H] = Dh @ Cm, Ch
+    u, u_F = Cc @ np.eye(N)[K] + Dc @ measured, Dc @ measured_F
+    A_ = np.zeros((N, N))
+    A_[S, S] = Ad
+    A_[S] += Bd[:, :1] @ u
+    A_[H, S], A_[H, H] = Bh @ Cm, Ah
+    A_[K, K] = Ac
+    A_[K] += Bc @ measured
+    B_ = np.zeros((N, 1))
+    B_[S] = Bd[:, :1] @ u_F + Bd[:, 1:]
+    B_[H] = Bh @ Fm
+    B_[K] = Bc @ measured_F
+    C_ = np.zeros((1, N))
+    C_[0, 1] = 1.0
+    return _ss(A_, B_, C_, c.dt)
+
+
+def non_passive_bands(Y, omega) -> list[list[float]]:
+    """[[w_start, w_end], ...] rad/s of ``omega`` where Re Y(e^{j w dt}) < 0."""
+    import control
+
+    response = np.squeeze(control.frequency_response(Y, omega).complex)
+    negative = np.real(response) < 0
+    bands, start = [], None
+    for w, neg in zip(omega, negative, strict=True):
+        if neg and start is None:
+            start = w
+        if not neg and start is not None:
+            bands.append([float(start), float(previous)])
+            start = None
+        previous = w
+    if start is not None:
+        bands.append([float(start), float(omega[-1])])
+    return bands
+
+
+def axis_report(axis: AxisPlant, person: Person, c: Controller) -> dict:
+    """Poles, margins, port passivity and the person's stable ranges of one axis."""
+    Acl = closed_loop(axis, person, c)
+    z = np.linalg.eigvals(Acl)
+    s = np.log(z.astype(complex)) / c.dt
+    omega = np.geomspace(0.1, math.pi / c.dt, 600)
+    Y = port_admittance(axis, c)
+    return {
+        "plant": {
+            "robot_mass_kg": axis.robot_mass,
+            "robot_damping_n_s_m": axis.robot_damping,
+            "human_mass_kg": axis.human_mass,
+            "coupling_stiffness_n_m": axis.coupling_stiffness,
+            "coupling_damping_n_s_m": axis.coupling_damping,
+        },
+        "stable": bool(np.max(np.abs(z)) < 1),
+        "spectral_radius": float(np.max(np.abs(z))),
+        "dominant_poles_s": [
+            [float(p.real), float(p.imag)] for p in sorted(s, key=lambda p: -p.real)[:6]
+        ],
+        "margins": margins(axis, person, c),
+        "non_passive_bands_rad_s": non_passive_bands(Y, omega),
+        "K_m": critical_stiffness(axis, person, c),
+        "T_m": stable_interval(
+            lambda t: stable(axis, replace(person, T_m=t), c), person.T_m, T_M_RANGE
+        ),
+        "xi_m": stable_interval(
+            lambda x: stable(axis, replace(person, xi_m=x), c), person.xi_m, XI_M_RANGE
+        ),
+    }
+
+
+# --- from a scenario ---------------------------------------------------------------------
+
+
+def lumped_person(plant, axis: int) -> dict:
+    """The plant's arm and cuffs lumped at the hand along base axis ``axis`` (0, 1, 2), from
+    MuJoCo's model at the initial posture.
+
+    With the robot held, the cuffs (translational K J_p^T J_p and rotational K_r J_r^T J_r at each
+    cuff point, on the arm's dofs) and the arm's passive joints are springs on the arm's joints;
+    the hand's compliance along e is e^T J K_q^-1 J^T e (J the hand grip's Jacobian), and K_c its
+    inverse; B_c likewise from the dampers. The passive joints (2 N m/rad, 0.5 N m s/rad by
+    default) act against the world, not the robot: counting them in K_c and B_c, where they are
+    a few percent, keeps K_q invertible when a cuff leaves a joint free. m_h is the free arm's
+    apparent mass at the hand, 1 / (e^T J M^-1 J^T e).
+    """
+    import mujoco
+
+    m, d = plant.model, plant.data
+    mujoco.mj_forward(m, d)
+    dofs = [int(m.jnt_dofadr[j]) for j in plant.human_joints]
+    e = np.eye(3)[axis]
+    jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    cuff_k, cuff_b = np.zeros((len(dofs), len(dofs))), np.zeros((len(dofs), len(dofs)))
+    prefix = plant._human_prefix
+    for c in plant.couplings:
+        robot_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, c.robot_body)
+        human_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, prefix + c.human_body)
+        mujoco.mj_jac(m, d, jacp, jacr, d.xpos[robot_body], human_body)
+        Jp, Jr = jacp[:, dofs], jacr[:, dofs]
+        cuff_k += c.stiffness * Jp.T @ Jp + c.rotational_stiffness * Jr.T @ Jr
+        cuff_b += c.damping * Jp.T @ Jp + c.rotational_damping * Jr.T @ Jr
+    joint_k = np.diag(m.jnt_stiffness[plant.human_joints])
+    joint_b = np.diag(m.dof_damping[dofs])
+    site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, prefix + "hand_grip")
+    mujoco.mj_jacSite(m, d, jacp, jacr, site)
+    J = jacp[:, dofs]
+    M = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, M, d.qM)
+    M = M[np.ix_(dofs, dofs)]
+
+    def endpoint(matrix):
+        return 1.0 / float(e @ J @ np.linalg.solve(matrix, J.T @ e))
+
+    return {
+        "human_mass": endpoint(M),
+        "coupling_stiffness": endpoint(cuff_k + joint_k),
+        "coupling_damping": endpoint(cuff_b + joint_b),
+    }
+
+
+ADMITTANCE_KINDS = (
+    "exoul7-admittance",
+    "exoul7-admittance-steady",
+    "exoul7-admittance-tuning",
+    "exoul7-admittance-matched",
+)
+
+
+def scenario_person(config: dict) -> Person:
+    h = config["plant"]["human"]
+    return Person(h["K_m"], h["T_m"], h["xi_m"], h["endpoint_damping"])
+
+
+def scenario_controller(config: dict, axis: int, reference: str, gains: dict | None = None):
+    """The Controller of one translational axis of an admittance scenario; ``gains`` (B_a, D_a,
+    M_a) replaces the scenario's PID admittance."""
+    g, s = config["controller"], config["plant"]["sensors"]
+    adm = gains or {
+        "B_a": g["B_translation"],
+        "D_a": g["D_translation"],
+        "M_a": g["M_translation"],
+    }
+    return Controller(
+        dt=config["plant"]["control_period_s"],
+        Kp=g["Kp"][axis],
+        Ki=g["Ki"][axis],
+        Kd=g["Kd"][axis],
+        reference=reference,
+        derivative_cutoff_hz=g["derivative_cutoff_hz"],
+        M_i=g["impedance_M"],
+        B_i=g["impedance_B"],
+        D_i=g["impedance_D"],
+        velocity_cutoff_hz=s["velocity_cutoff_hz"],
+        velocity_order=s["velocity_filter_order"],
+        delay=s["delay_samples"],
+        **adm,
+    )
+
+
+def scenario_axes(config: dict) -> list[AxisPlant]:
+    """AxisPlant of x, y, z at the scenario's start posture: M_x and the joints' viscous friction
+    from the controller's own task (pinocchio), the arm and cuffs from the plant (`lumped_person`).
+    """
+    from exoctl import models, sim
+    from exoctl.scenarios.runners import exo_task, plant_config
+
+    if config["scenario"]["kind"] not in ADMITTANCE_KINDS:
+        raise ConfigError(
+            f"scenario kind '{config['scenario']['kind']}' has no admittance; "
+            f"kinds: {', '.join(ADMITTANCE_KINDS)}"
+        )
+    robot = models.load("exo-ul7")
+    q0 = np.asarray(config["task"]["q0"], dtype=float)
+    task = exo_task(robot, config["controller"])
+    J, M_x, _ = task.certifier().task_quantities(q0)
+    J, M_x = np.asarray(J), np.asarray(M_x)
+    mj = robot.mj_model
+    damping = np.array(
+        [mj.dof_damping[mj.jnt_dofadr[mj.joint(robot.joints[i].name).id]] for i in task.dof]
+    )
+    J_inv = np.linalg.inv(J)
+    B_x = J_inv.T @ np.diag(damping) @ J_inv
+    plant = sim.Plant(plant_config(config, "exo-ul7", q0))
+    axes = []
+    for i in range(3):
+        lumped = lumped_person(plant, i)
+        axes.append(
+            AxisPlant(
+                robot_mass=float(M_x[i, i]),
+                robot_damping=float(B_x[i, i]),
+                human_mass=lumped["human_mass"],
+                coupling_stiffness=lumped["coupling_stiffness"],
+                coupling_damping=lumped["coupling_damping"],
+            )
+        )
+    return axes
+
+
+def designs(person: Person) -> dict:
+    """B_a, D_a, M_a of Eq. 16 and the two process-control rules (exoctl.design.admittance) for
+    the person, with the reaction-curve dead time for the latter."""
+    from exoctl.design import admittance
+
+    human = admittance.HumanImpedance(person.K_m, person.T_m, person.xi_m)
+    human = admittance.HumanImpedance(
+        person.K_m, person.T_m, person.xi_m, admittance.apparent_dead_time(human)
+    )
+    out = {}
+    for rule in admittance.RULES:
+        t = admittance.tune(human, rule)
+        out[rule] = {"B_a": t.B_a, "D_a": t.D_a, "M_a": t.M_a}
+    return out
+
+
+def report(config: dict) -> dict:
+    """Per reference generator of the scenario and per axis, `axis_report`; the PID admittance
+    also for the Eq. 16, Ziegler-Nichols and Cohen-Coon designs (K_m and delay only)."""
+    person = scenario_person(config)
+    axes = scenario_axes(config)
+    methods = [m for m in config["task"].get("methods", ["pid-admittance"])]
+    out = {
+        "person": vars(person),
+        "control_period_s": config["plant"]["control_period_s"],
+        "delay_samples": config["plant"]["sensors"]["delay_samples"],
+        "methods": {},
+        "designs": {},
+    }
+    for method in methods:
+        out["methods"][method] = {
+            name: axis_report(axis, person, scenario_controller(config, i, method))
+            for i, (name, axis) in enumerate(zip(AXES, axes, strict=True))
+        }
+    for rule, gains in designs(person).items():
+        per_axis = {}
+        for i, (name, axis) in enumerate(zip(AXES, axes, strict=True)):
+            c = scenario_controller(config, i, "pid-admittance", gains)
+            per_axis[name] = {
+                "stable": stable(axis, person, c),
+                "K_m": critical_stiffness(axis, person, c),
+                "critical_delay_samples": critical_delay(axis, person, c),
+            }
+        out["designs"][rule] = {"gains": gains, "axes": per_axis}
+    return out
+
+
+def boundary_curve(axis, person, c, xi_values) -> list:
+    """The critical K_m (None: stable up to the bound) at each xi_m."""
+    return [critical_stiffness(axis, replace(person, xi_m=x), c).get("high") for x in xi_values]
+
+
+def delay_curve(axis, person, c, delays) -> list:
+    """The critical K_m at each whole-sample delay."""
+    return [critical_stiffness(axis, person, replace(c, delay=int(d))).get("high") for d in delays]
+
+
+def save_map(config: dict, result: dict, folder, axis: int = 0) -> Path:
+    """stability_map.png: the critical K_m against xi_m and against the delay, one axis, for the
+    scenario's gains and the three designs; the person marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    person = scenario_person(config)
+    plant = scenario_axes(config)[axis]
+    gains = {"scenario gains": None, **designs(person)}
+    xi_values = np.geomspace(0.05, 2.0, 24)
+    delays = np.arange(0, 41, 2)
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.5))
+    for label, g in gains.items():
+        c = scenario_controller(config, axis, "pid-admittance", g)
+        if not stable(plant, person, c):
+            label += " (unstable for this person)"
+        k_xi = [np.nan if k is None else k for k in boundary_curve(plant, person, c, xi_values)]
+        k_d = [np.nan if k is None else k for k in delay_curve(plant, person, c, delays)]
+        style = "-" if g is None else "--"
+        left.loglog(xi_values, k_xi, style, label=label)
+        right.semilogy(delays * c.dt * 1000, k_d, style, label=label)
+    for ax in (left, right):
+        ax.axhline(person.K_m, color="k", lw=0.8)
+        ax.grid(True, which="both", alpha=0.4)
+        ax.set_ylabel("critical K_m (N/m): unstable above")
+    left.plot([person.xi_m], [person.K_m], "k*", ms=12, label="the scenario's person")
+    left.set_xlabel("xi_m")
+    right.plot(
+        [result["delay_samples"] * config["plant"]["control_period_s"] * 1000],
+        [person.K_m],
+        "k*",
+        ms=12,
+    )
+    right.set_xlabel("measurement delay (ms)")
+    left.legend(fontsize=7)
+    fig.suptitle(f"Coupled stability, axis {AXES[axis]}, PID admittance (linearised loop)")
+    fig.tight_layout()
+    path = folder / "stability_map.png"
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
