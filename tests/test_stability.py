@@ -4,7 +4,6 @@ functions, closed forms of margins, the seed's Fig. 4 loop as a limit, and the C
 import math
 from dataclasses import replace
 
-import control
 import numpy as np
 import pytest
 from scipy.signal import residue
@@ -43,7 +42,9 @@ def zoh_response(num, den, dt):
     assert len(k) == 0 and len(set(np.round(p, 9))) == len(p)
 
     def P(z):
-        return (1 - 1 / z) * sum(ri * z / (z - np.exp(pi * dt)) for ri, pi in zip(r, p))
+        return (1 - 1 / z) * sum(
+            ri * z / (z - np.exp(pi * dt)) for ri, pi in zip(r, p, strict=True)
+        )
 
     return P
 
@@ -214,3 +215,17 @@ def test_bad_inputs_are_one_line_errors():
         replace(PID, delay=-1)
     with pytest.raises(st.ConfigError, match="unknown reference"):
         replace(PID, reference="spring")
+
+
+def test_non_passive_band_of_a_known_admittance():
+    """Y(z) = 1 - 2 / z: Re Y = 1 - 2 cos(w dt) < 0 exactly for w dt < pi / 3."""
+    import control
+
+    dt = 1e-3
+    Y = control.ss([[0.0]], [[1.0]], [[-2.0]], [[1.0]], dt)
+    omega = np.geomspace(1.0, math.pi / dt, 2000)
+    ((start, end),) = st.non_passive_bands(Y, omega)
+    edge = math.pi / 3 / dt
+    assert start == omega[0]
+    assert end == omega[omega < edge][-1]
+    assert st.non_passive_bands(control.ss([[0.0]], [[1.0]], [[0.5]], [[1.0]], dt), omega) == []

@@ -431,18 +431,12 @@ def non_passive_bands(Y, omega) -> list[list[float]]:
     import control
 
     response = np.squeeze(control.frequency_response(Y, omega).complex)
-    negative = np.real(response) < 0
-    bands, start = [], None
-    for w, neg in zip(omega, negative, strict=True):
-        if neg and start is None:
-            start = w
-        if not neg and start is not None:
-            bands.append([float(start), float(previous)])
-            start = None
-        previous = w
-    if start is not None:
-        bands.append([float(start), float(omega[-1])])
-    return bands
+    negative = np.r_[False, np.real(response) < 0, False]
+    edges = np.flatnonzero(np.diff(negative.astype(int)))
+    return [
+        [float(omega[start]), float(omega[end - 1])]
+        for start, end in zip(edges[::2], edges[1::2], strict=True)
+    ]
 
 
 def axis_report(axis: AxisPlant, person: Person, c: Controller) -> dict:
