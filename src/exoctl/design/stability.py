@@ -7,8 +7,9 @@ One task axis e (x, y or z of the base frame) at the working pose, linearised:
     person  m_h xddot_h = f_m - B_e xdot_h - F_c
             f_m = K_m / (T_m^2 s^2 + 2 xi_m T_m s + 1) (r - x_h)     (seed 000, after Eq. 15)
 
-m_r = e^T M_x e with M_x = J^-T M J^-1 of the controller's augmented task (pinocchio, armature
-included), b_r = e^T J^-T B_0 J^-1 e from the joints' viscous friction. m_h, K_c, B_c are the
+m_r = e^T Lambda e with Lambda = (J M^-1 J^T)^-1 of the controller's pose rows (pinocchio's CRBA,
+armature included; the augmented row is left out, see `scenario_axes`), b_r = e^T J#^T B_0 J# e
+from the joints' viscous friction B_0, J# = M^-1 J^T Lambda. m_h, K_c, B_c are the
 plant's arm and cuffs lumped at the hand (`lumped_person`): m_h the free arm's apparent mass at
 the hand, K_c and B_c the hand's stiffness and damping against a held robot through all cuffs
 and the arm's passive joints. B_e is the arm's endpoint viscosity. Coulomb friction, gravity
@@ -508,7 +509,7 @@ def lumped_person(plant, axis: int) -> dict:
     mujoco.mj_jacSite(m, d, jacp, jacr, site)
     J = jacp[:, dofs]
     M = np.zeros((m.nv, m.nv))
-    mujoco.mj_fullM(m, M, d.qM)
+    mujoco.mj_fullM(m, d, M)
     M = M[np.ix_(dofs, dofs)]
 
     def endpoint(matrix):
@@ -561,9 +562,11 @@ def scenario_controller(config: dict, axis: int, reference: str, gains: dict | N
 
 
 def scenario_axes(config: dict) -> list[AxisPlant]:
-    """AxisPlant of x, y, z at the scenario's start posture: M_x and the joints' viscous friction
+    """AxisPlant of x, y, z at the scenario's start posture: Lambda and the joints' viscous friction
     from the controller's own task (pinocchio), the arm and cuffs from the plant (`lumped_person`).
     """
+    import pinocchio as pin
+
     from exoctl import models, sim
     from exoctl.scenarios.runners import exo_task, plant_config
 
@@ -575,21 +578,31 @@ def scenario_axes(config: dict) -> list[AxisPlant]:
     robot = models.load("exo-ul7")
     q0 = np.asarray(config["task"]["q0"], dtype=float)
     task = exo_task(robot, config["controller"])
-    J, M_x, _ = task.certifier().task_quantities(q0)
-    J, M_x = np.asarray(J), np.asarray(M_x)
+    J = np.asarray(task.certifier().task_quantities(q0)[0])[: len(task.rows)]
+    model = robot.pinocchio_model()
+    q = task.q_fixed.copy()
+    q[list(task.dof)] = q0
+    M = pin.crba(model, model.createData(), q)
+    M = (np.triu(M) + np.triu(M, 1).T)[np.ix_(task.dof, task.dof)]
+    # The pose rows only: the augmented row of Eq. (4) can vanish at a working pose (it does at
+    # the shipped q0, b = e_7), and then J^-T M J^-1 does not exist. Lambda is the mass felt
+    # along the pose coordinates with the null space free, and J# its dynamically consistent
+    # inverse, through which the joints' viscous friction B_0 shows at the hand.
+    M_inv = np.linalg.inv(M)
+    Lambda = np.linalg.inv(J @ M_inv @ J.T)
+    J_sharp = M_inv @ J.T @ Lambda
     mj = robot.mj_model
     damping = np.array(
         [mj.dof_damping[mj.jnt_dofadr[mj.joint(robot.joints[i].name).id]] for i in task.dof]
     )
-    J_inv = np.linalg.inv(J)
-    B_x = J_inv.T @ np.diag(damping) @ J_inv
+    B_x = J_sharp.T @ np.diag(damping) @ J_sharp
     plant = sim.Plant(plant_config(config, "exo-ul7", q0))
     axes = []
     for i in range(3):
         lumped = lumped_person(plant, i)
         axes.append(
             AxisPlant(
-                robot_mass=float(M_x[i, i]),
+                robot_mass=float(Lambda[i, i]),
                 robot_damping=float(B_x[i, i]),
                 human_mass=lumped["human_mass"],
                 coupling_stiffness=lumped["coupling_stiffness"],
@@ -646,14 +659,23 @@ def report(config: dict) -> dict:
     return out
 
 
+def lowest_unstable_stiffness(axis, person, c, start: float = 1.0):
+    """The smallest K_m >= start (N/m) at which the loop is unstable, whatever the person's own
+    K_m (None: stable up to the bound; start itself when already unstable there)."""
+    r = stable_interval(
+        lambda k: stable(axis, replace(person, K_m=k), c), start, (start, K_M_RANGE[1])
+    )
+    return r["high"] if r["nominal_stable"] else start
+
+
 def boundary_curve(axis, person, c, xi_values) -> list:
-    """The critical K_m (None: stable up to the bound) at each xi_m."""
-    return [critical_stiffness(axis, replace(person, xi_m=x), c).get("high") for x in xi_values]
+    """`lowest_unstable_stiffness` at each xi_m."""
+    return [lowest_unstable_stiffness(axis, replace(person, xi_m=x), c) for x in xi_values]
 
 
 def delay_curve(axis, person, c, delays) -> list:
-    """The critical K_m at each whole-sample delay."""
-    return [critical_stiffness(axis, person, replace(c, delay=int(d))).get("high") for d in delays]
+    """`lowest_unstable_stiffness` at each whole-sample delay."""
+    return [lowest_unstable_stiffness(axis, person, replace(c, delay=int(d))) for d in delays]
 
 
 def save_map(config: dict, result: dict, folder, axis: int = 0) -> Path:
@@ -668,7 +690,12 @@ def save_map(config: dict, result: dict, folder, axis: int = 0) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     person = scenario_person(config)
     plant = scenario_axes(config)[axis]
-    gains = {"scenario gains": None, **designs(person)}
+    rules = {
+        "yu2011": "Eq. 16 (yu2011)",
+        "ziegler-nichols": "Ziegler-Nichols",
+        "cohen-coon": "Cohen-Coon",
+    }
+    gains = {"scenario gains": None, **{rules[k]: v for k, v in designs(person).items()}}
     xi_values = np.geomspace(0.05, 2.0, 24)
     delays = np.arange(0, 41, 2)
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.5))
@@ -684,7 +711,7 @@ def save_map(config: dict, result: dict, folder, axis: int = 0) -> Path:
     for ax in (left, right):
         ax.axhline(person.K_m, color="k", lw=0.8)
         ax.grid(True, which="both", alpha=0.4)
-        ax.set_ylabel("critical K_m (N/m): unstable above")
+        ax.set_ylabel("lowest unstable K_m (N/m)")
     left.plot([person.xi_m], [person.K_m], "k*", ms=12, label="the scenario's person")
     left.set_xlabel("xi_m")
     right.plot(
