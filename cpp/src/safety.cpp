@@ -73,13 +73,29 @@ int blend_cycles(const SafetyParams& p) {
 }  // namespace
 
 const char* fault_name(FaultKind kind) noexcept {
-  static const char* const names[] = {
-      "torque_limit",       "torque_rate",      "velocity_limit",     "joint_range",
-      "encoder_range",      "encoder_jump",     "force_jump",         "interaction_force",
-      "interaction_torque", "sensor_saturated", "sensor_non_finite",  "joint_non_finite",
-      "sensor_stale",       "command_loss",     "command_non_finite", "gravity_non_finite",
-      "bias_drift",         "workspace",        "timestamp",          "loop_overrun",
-      "brake_failure",      "emergency_request"};
+  static const char* const names[] = {"torque_limit",
+                                      "torque_rate",
+                                      "velocity_limit",
+                                      "joint_range",
+                                      "encoder_range",
+                                      "encoder_jump",
+                                      "force_jump",
+                                      "interaction_force",
+                                      "interaction_torque",
+                                      "sensor_saturated",
+                                      "sensor_non_finite",
+                                      "joint_non_finite",
+                                      "sensor_stale",
+                                      "command_loss",
+                                      "command_non_finite",
+                                      "gravity_non_finite",
+                                      "bias_drift",
+                                      "workspace",
+                                      "timestamp",
+                                      "loop_overrun",
+                                      "brake_failure",
+                                      "emergency_request",
+                                      "interaction_oscillation"};
   static_assert(sizeof names / sizeof names[0] == kFaultKinds, "one name per fault kind");
   const auto k = static_cast<int>(kind);
   return k >= 0 && k < kFaultKinds ? names[k] : "none";
@@ -165,6 +181,16 @@ SafetySupervisor::SafetySupervisor(SafetyParams params) : params_(std::move(para
     params::require_bound("full_scale column " + std::to_string(i), p.full_scale.col(i));
   params::require_positive("bias_drift_limit", p.bias_drift_limit);
   params::require_positive("bias_time_constant", p.bias_time_constant);
+  params::require(p.oscillation_limit > 0,
+                  "oscillation_limit must be > 0, got " + params::number(p.oscillation_limit));
+  params::require_positive("oscillation_window", p.oscillation_window);
+  params::require(
+      std::isfinite(p.oscillation_low_hz) && p.oscillation_low_hz > 0 &&
+          p.oscillation_low_hz < p.oscillation_high_hz && p.oscillation_high_hz < 0.5 / p.dt,
+      "the oscillation band needs 0 < oscillation_low_hz < oscillation_high_hz < "
+      "the Nyquist frequency " +
+          params::number(0.5 / p.dt) + " Hz, got " + params::number(p.oscillation_low_hz) +
+          " and " + params::number(p.oscillation_high_hz));
   for (int a = 0; a < 3; ++a) {
     params::require(
         std::isfinite(p.workspace_lower[a]) && std::isfinite(p.workspace_upper[a]) &&
@@ -220,6 +246,10 @@ SafetyState::SafetyState(const SafetySupervisor& s)
       blend_cycle(blend_cycles(s.params())),
       force_mean(Eigen::Matrix3Xd::Zero(3, s.sensors())),
       force_previous(Eigen::Matrix3Xd::Zero(3, s.sensors())),
+      band_input(Eigen::Matrix3Xd::Zero(3, s.sensors())),
+      band_high(Eigen::Matrix3Xd::Zero(3, s.sensors())),
+      band_force(Eigen::Matrix3Xd::Zero(3, s.sensors())),
+      band_power(Eigen::VectorXd::Zero(s.sensors())),
       ring(static_cast<std::size_t>(s.params().fault_capacity)) {
   previous_action.fill(kRunning);
 }
@@ -256,6 +286,9 @@ void SafetySupervisor::reset(SafetyState& state) const noexcept {
   state.blend_from = state.tau_previous;
   state.blend_cycle = 0;
   state.force_mean.setZero();
+  state.band_high.setZero();
+  state.band_force.setZero();
+  state.band_power.setZero();
   state.previous_active = 0;
   state.previous_action.fill(kRunning);
 }
@@ -358,6 +391,31 @@ void check_sensors(const SafetyParams& p, const SafetyInput& in, SafetyState& st
     const double drift = state.force_mean.col(i).norm();
     if (drift > p.bias_drift_limit)
       f.flag(FaultKind::bias_drift, ii, drift, p.bias_drift_limit, kDegraded);
+  }
+}
+
+// The cuff forces' band-limited RMS (the header's interaction oscillation); the band starts from
+// the first finite sample (primed), so a force present at the start is no step. Tests:
+// OscillationIndexOfASineAtItsExactLimit, OscillationResetClearsTheBand.
+void check_oscillation(const SafetyParams& p, const SafetyInput& in, SafetyState& state,
+                       Findings& f) noexcept {
+  if (!std::isfinite(p.oscillation_limit)) return;
+  const double high = std::exp(-2 * M_PI * p.oscillation_low_hz * p.dt);
+  const double low = 1 - std::exp(-2 * M_PI * p.oscillation_high_hz * p.dt);
+  const double mean = 1 - std::exp(-p.dt / p.oscillation_window);
+  for (Eigen::Index i = 0; i < in.force.cols(); ++i) {
+    if (!in.force.col(i).allFinite()) continue;
+    if (!state.primed) state.band_input.col(i) = in.force.col(i);
+    state.band_high.col(i) =
+        high * (state.band_high.col(i) + in.force.col(i) - state.band_input.col(i));
+    state.band_input.col(i) = in.force.col(i);
+    state.band_force.col(i) += low * (state.band_high.col(i) - state.band_force.col(i));
+    state.band_power[i] += mean * (state.band_force.col(i).squaredNorm() - state.band_power[i]);
+    const double rms = std::sqrt(state.band_power[i]);
+    if (rms > p.oscillation_limit) {
+      f.flag(FaultKind::interaction_oscillation, static_cast<int>(i), rms, p.oscillation_limit,
+             kSafeStop);
+    }
   }
 }
 
@@ -503,6 +561,7 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state,
   check_timing(p, in, state, f);
   check_joints(p, in, state, f);
   check_sensors(p, in, state, f);
+  check_oscillation(p, in, state, f);
   check_requests(p, in, f);
   check_command(p, in, state, f);
   escalate(p, in, state, f);

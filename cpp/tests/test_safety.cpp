@@ -3,7 +3,9 @@
 // allocation in update(), and a short run of the supervised-step fuzz.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <complex>
 #include <functional>
 #include <limits>
 #include <stdexcept>
@@ -128,6 +130,13 @@ TEST(SafetySupervisor, ValidationNamesTheFieldAndNumbers) {
       {[](auto& p) { p.brake_damping = Eigen::Vector3d::Ones(); },
        "brake_damping must have 2 entries, got 3"},
       {[](auto& p) { p.force_limit[0] = 0; }, "force_limit[0] must be > 0, got 0"},
+      {[](auto& p) { p.oscillation_limit = 0; }, "oscillation_limit must be > 0, got 0"},
+      {[](auto& p) { p.oscillation_high_hz = 1.5; },
+       "the oscillation band needs 0 < oscillation_low_hz < oscillation_high_hz < the Nyquist "
+       "frequency 512 Hz, got 1.5 and 1.5"},
+      {[](auto& p) { p.oscillation_high_hz = 512; },
+       "the oscillation band needs 0 < oscillation_low_hz < oscillation_high_hz < the Nyquist "
+       "frequency 512 Hz, got 1.5 and 512"},
   };
   for (const auto& [change, message] : cases) {
     auto p = params();
@@ -717,6 +726,81 @@ TEST(SafetySupervisor, FaultRecordsKeepTheFirstAndTheNewest) {
   EXPECT_STREQ(exoctl::fault_name(FaultKind::workspace), "workspace");
 }
 
+// The oscillation monitor on: band 1.5-8 Hz, window 0.25 s.
+exoctl::SafetyParams oscillation_params(double limit) {
+  auto p = params();
+  p.bias_drift_limit = 100;
+  p.oscillation_limit = limit;
+  p.oscillation_low_hz = 1.5;
+  p.oscillation_high_hz = 8;
+  p.oscillation_window = 0.25;
+  return p;
+}
+
+// The largest band RMS a force A sin(w t) on one axis settles to, in closed form: the band's
+// gain |H| = |a (1 - 1/z) / (1 - a/z)| |c / (1 - (1 - c)/z)| at z = e^{j w dt} gives the band
+// force A |H| sin(.), whose square is A^2 |H|^2 / 2 (1 - cos(2 w t + phi)); the mean square's
+// filter m / (1 - (1 - m)/z) passes the cos term with gain G at 2 w, so the mean square peaks at
+// A^2 |H|^2 / 2 (1 + G).
+double sine_peak_rms(const exoctl::SafetyParams& p, double amplitude, double hz) {
+  using C = std::complex<double>;
+  const double a = std::exp(-2 * M_PI * p.oscillation_low_hz * p.dt);
+  const double c = 1 - std::exp(-2 * M_PI * p.oscillation_high_hz * p.dt);
+  const double m = 1 - std::exp(-p.dt / p.oscillation_window);
+  const C z = std::polar(1.0, 2 * M_PI * hz * p.dt), z2 = z * z;
+  const double gain = std::abs(a * (1.0 - 1.0 / z) / (1.0 - a / z) * c / (1.0 - (1 - c) / z));
+  const double ripple = std::abs(m / (1.0 - (1 - m) / z2));
+  return amplitude * gain / std::sqrt(2.0) * std::sqrt(1 + ripple);
+}
+
+// A 10 N sine on Fy (ramped in over 3 s so that no start transient overshoots), run 7 s: the
+// monitor trips with the limit 1e-4 below the closed-form peak, not 1e-4 above it.
+bool sine_trips(double limit, double hz, double* peak) {
+  Loop l(oscillation_params(limit));
+  *peak = sine_peak_rms(l.supervisor.params(), 10, hz);
+  for (int k = 1; k <= 7 * 1024; ++k) {
+    const double t = k * l.supervisor.params().dt;
+    l.in.force.col(0) << 0, 10 * std::min(t / 3, 1.0) * std::sin(2 * M_PI * hz * t), 0;
+    l.cycle();
+    if (l.active(FaultKind::interaction_oscillation)) {
+      EXPECT_EQ(l.out.level, SafetyLevel::safe_stop);
+      EXPECT_EQ(l.state.fault(0).kind, FaultKind::interaction_oscillation);
+      EXPECT_EQ(l.state.fault(0).limit, limit);
+      EXPECT_GT(l.state.fault(0).value, limit);
+      return true;
+    }
+  }
+  EXPECT_EQ(l.out.level, SafetyLevel::running);
+  return false;
+}
+
+TEST(SafetySupervisor, OscillationIndexOfASineAtItsExactLimit) {
+  for (double hz : {3.0, 5.0}) {
+    double peak = 0;
+    sine_trips(1, hz, &peak);
+    EXPECT_NEAR(peak, hz == 3.0 ? 6.1979 : 5.8961, 1e-4);  // the closed form, as evaluated
+    EXPECT_TRUE(sine_trips(peak * (1 - 1e-4), hz, &peak)) << hz;
+    EXPECT_FALSE(sine_trips(peak * (1 + 1e-4), hz, &peak)) << hz;
+  }
+  EXPECT_STREQ(exoctl::fault_name(FaultKind::interaction_oscillation), "interaction_oscillation");
+}
+
+TEST(SafetySupervisor, OscillationBandIgnoresAConstantForceAndResetClearsIt) {
+  Loop l(oscillation_params(0.5));
+  l.in.force.col(0) << 20, -10, 5;  // present from the first sample: no step into the band
+  for (int k = 0; k < 2048; ++k) l.cycle();
+  EXPECT_EQ(l.out.level, SafetyLevel::running);
+  EXPECT_EQ(l.state.band_power[0], 0.0);
+  l.in.force.col(0) << 26, -10, 5;  // a 6 N step: its band response trips the 0.5 N limit
+  for (int k = 0; k < 64; ++k) l.cycle();
+  EXPECT_TRUE(l.active(FaultKind::interaction_oscillation));
+  l.supervisor.reset(l.state);
+  EXPECT_EQ(l.state.band_power[0], 0.0);
+  EXPECT_EQ(l.state.band_force.col(0).norm(), 0.0);
+  for (int k = 0; k < 64; ++k) l.cycle();  // the held force is the band's new start
+  EXPECT_EQ(l.out.level, SafetyLevel::running);
+}
+
 TEST(SafetySupervisor, UpdateAndResetDoNotAllocate) {
   Loop l;
   l.in.tau_command << 20, -1;
@@ -725,7 +809,12 @@ TEST(SafetySupervisor, UpdateAndResetDoNotAllocate) {
   Loop y(braking_params());
   set_yield_inputs(y);
   y.in.q << 0.75, -0.875, 0;  // inside the braking zones
+  Loop o(oscillation_params(1));
   NoMallocScope scope;
+  for (int k = 0; k < 200; ++k) {  // a 4 N sine at 4 Hz: the monitor trips into safe stop
+    o.in.force.col(0) << 4 * std::sin(2 * M_PI * 4 * k / 1024.0), 0, 0;
+    o.cycle();
+  }
   for (int k = 0; k < 20; ++k) l.cycle();  // running -> degraded -> safe stop
   l.in.force(0, 0) = kNaN;
   l.cycle();
@@ -737,6 +826,7 @@ TEST(SafetySupervisor, UpdateAndResetDoNotAllocate) {
   EXPECT_EQ(scope.allocations(), 0u);
   EXPECT_TRUE(y.out.yielding);
   EXPECT_EQ(l.out.level, SafetyLevel::emergency_stop);
+  EXPECT_TRUE(o.active(FaultKind::interaction_oscillation));
 }
 
 // The supervised-step fuzz (benchmarks/supervisor_fuzz.hpp): every guarantee holds, and at least

@@ -240,6 +240,23 @@ SAFETY = {
     "bias_time_constant_s": CF(
         "SafetyParams.bias_time_constant", 1e-3, 1e4, "s", "time constant of that low-pass"
     ),
+    "oscillation_limit_n": F(
+        6.0,
+        0.01,
+        1e4,
+        "N",
+        "RMS cuff force in the oscillation band that trips interaction_oscillation [E] (C++ "
+        "default: off); above a 4-6 Hz tremor's, below force_limit_n",
+    ),
+    "oscillation_low_hz": CF(
+        "SafetyParams.oscillation_low_hz", 1e-3, 100.0, "Hz", "oscillation band's lower corner"
+    ),
+    "oscillation_high_hz": CF(
+        "SafetyParams.oscillation_high_hz", 1e-3, 400.0, "Hz", "oscillation band's upper corner"
+    ),
+    "oscillation_window_s": CF(
+        "SafetyParams.oscillation_window", 1e-3, 10.0, "s", "oscillation band's RMS window"
+    ),
     "stale_cycles": CI(
         "SafetyParams.stale_cycles", 0, 10000, "cycle", "updates without a new sample tolerated"
     ),

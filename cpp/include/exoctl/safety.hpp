@@ -25,7 +25,8 @@
 // at its full scale counts as saturated. What each fault does:
 //   degraded   torque above its limit (clamped), torque rate above its limit (rate limited), one
 //              loop overrun, force-sensor bias drift
-//   safe stop  joint velocity, joint out of the patient's range of motion, encoder reading outside
+//   safe stop  interaction oscillation, joint velocity, joint out of the patient's range of motion,
+//   encoder reading outside
 //              the robot's range or jumping more than a physical bound in one cycle, interaction
 //              force or torque per cuff sensor, force sensor non-finite, saturated or jumping more
 //              than a physical bound in one cycle (a spike, never a force to yield to), stale
@@ -69,6 +70,19 @@
 // period is the difference of consecutive time stamps.
 // Bumpless switching: when controller_id changes (another controller or gain set) or after
 // reset(), the output blends linearly from the last output to the new command over switch_time.
+// Interaction oscillation (oscillation_limit finite): a gain set beyond the coupled loop's
+// stability boundary with this person (exoctl design stability) shows as a growing oscillation of
+// the cuff forces at the loop's critical frequency, 2-3 Hz for the EXO-UL7 scenarios. Per sensor,
+// its force vector passes a band (first-order high-pass at oscillation_low_hz removes the
+// voluntary reach, below 1 Hz; first-order low-pass at oscillation_high_hz removes sensor noise),
+//   h_k = a (h_{k-1} + F_k - F_{k-1}),   a = exp(-2 pi f_low dt)
+//   b_k = b_{k-1} + c (h_k - b_{k-1}),   c = 1 - exp(-2 pi f_high dt)
+//   P_k = P_{k-1} + m (|b_k|^2 - P_{k-1}),   m = 1 - exp(-dt / oscillation_window)
+// and sqrt(P_k), the band force's RMS over the window (band-limited energy, as Dimeas and
+// Aspragathos' index reads the force's spectrum above the voluntary band), trips the limit: a
+// safe stop, whose damped hold is passive and ends the oscillation. A tremor (4-6 Hz, in the
+// band) stays below the limit by its size: the limit sits between a tremor's cuff force and the
+// interaction force limit, so that a growing oscillation is caught on its way to the latter.
 // Faults are recorded, on their rising edge, into a ring preallocated in the state.
 // update() is noexcept and allocation-free.
 
@@ -110,6 +124,7 @@ enum class FaultKind : std::uint8_t {
   loop_overrun,        ///< value: measured period, s
   brake_failure,       ///< index: joint; value: |dq| after brake_time, rad/s
   emergency_request,
+  interaction_oscillation,  ///< index: sensor; value: RMS of its force in the band (see above), N
   count_
 };
 constexpr int kFaultKinds = static_cast<int>(FaultKind::count_);
@@ -134,6 +149,10 @@ struct SafetyParams {
   Eigen::MatrixXd full_scale;        ///< 6 x sensors, reading saturated at |value| >= full scale
   double bias_drift_limit = 10.0;    ///< N, on the force low-passed over bias_time_constant
   double bias_time_constant = 10.0;  ///< s
+  double oscillation_limit = INFINITY;  ///< N, RMS cuff force in the oscillation band (inf: off)
+  double oscillation_low_hz = 1.5;      ///< the band's high-pass corner, Hz
+  double oscillation_high_hz = 8.0;     ///< the band's low-pass corner, Hz (> low)
+  double oscillation_window = 0.25;     ///< s, time constant of the band force's mean square
   Eigen::Vector3d workspace_lower = Eigen::Vector3d::Constant(-1.0);  ///< task-space references, m
   Eigen::Vector3d workspace_upper = Eigen::Vector3d::Constant(1.0);
   int stale_cycles = 0;            ///< updates without a new sample tolerated
@@ -213,6 +232,10 @@ struct SafetyState {
   bool primed = false;              ///< a previous update exists (timing, jumps, rates)
   Eigen::Matrix3Xd force_mean;      ///< low-passed force per sensor, N
   Eigen::Matrix3Xd force_previous;  ///< last finite force per sensor, N
+  Eigen::Matrix3Xd band_input;      ///< last finite force the oscillation band saw, N
+  Eigen::Matrix3Xd band_high;       ///< its high-passed force, N
+  Eigen::Matrix3Xd band_force;      ///< the band force (high-passed, then low-passed), N
+  Eigen::VectorXd band_power;       ///< mean square of |band force| per sensor, N^2
   std::uint32_t previous_active = 0;
   std::array<SafetyLevel, kFaultKinds> previous_action;  ///< per kind, while it stays active
   std::vector<FaultRecord> ring;                         ///< capacity fault_capacity
