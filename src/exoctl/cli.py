@@ -592,6 +592,12 @@ def _design_stability(args) -> int:
         f"B_e = {p['endpoint_damping']:g} N s/m; dt = {result['control_period_s']:g} s, "
         f"delay {result['delay_samples']} samples"
     )
+    inner = result["inner_loop_critical_delay_samples"]
+    print(
+        "the robot's own position loop turns unstable at a measurement delay of "
+        + ", ".join(f"{k} {number(v, fmt='d')}" for k, v in inner.items())
+        + " samples"
+    )
     for method, axes in result["methods"].items():
         for name, r in axes.items():
             m = r["margins"]

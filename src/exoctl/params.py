@@ -241,12 +241,12 @@ SAFETY = {
         "SafetyParams.bias_time_constant", 1e-3, 1e4, "s", "time constant of that low-pass"
     ),
     "oscillation_limit_n": F(
-        6.0,
+        4.5,
         0.01,
         1e4,
         "N",
         "RMS cuff force in the oscillation band that trips interaction_oscillation [E] (C++ "
-        "default: off); above a 4-6 Hz tremor's, below force_limit_n",
+        "default: off); 1.47x a 1 N m 4-6 Hz tremor's 3.07 N, well below force_limit_n",
     ),
     "oscillation_low_hz": CF(
         "SafetyParams.oscillation_low_hz", 1e-3, 100.0, "Hz", "oscillation band's lower corner"

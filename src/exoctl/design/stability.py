@@ -561,20 +561,41 @@ def scenario_controller(config: dict, axis: int, reference: str, gains: dict | N
     )
 
 
-def scenario_axes(config: dict) -> list[AxisPlant]:
-    """AxisPlant of x, y, z at the scenario's start posture: Lambda and the joints' viscous friction
-    from the controller's own task (pinocchio), the arm and cuffs from the plant (`lumped_person`).
-    """
+POSE_ROWS = ("x", "y", "z", "rx", "ry", "rz")
+
+
+def inner_loop_delays(config: dict) -> dict:
+    """Per pose row, the whole-sample measurement delay at which the robot's own position loop
+    (task PID on e^T Lambda e and its friction, position hold, no person) turns unstable
+    (`critical_delay`; None up to 512). The orientation rows' inertia is small against their
+    gains, so their margin can be far below the translational loop's."""
+    axes = _robot_rows(config)
+    g, s = config["controller"], config["plant"]["sensors"]
+    out = {}
+    for i, name in enumerate(POSE_ROWS):
+        mass, damping = axes[i]
+        plant = AxisPlant(mass, damping, 1.0, 0.0, 0.0)
+        c = Controller(
+            dt=config["plant"]["control_period_s"],
+            Kp=g["Kp"][i],
+            Ki=g["Ki"][i],
+            Kd=g["Kd"][i],
+            reference="position-hold",
+            velocity_cutoff_hz=s["velocity_cutoff_hz"],
+            velocity_order=s["velocity_filter_order"],
+        )
+        # The person decoupled (no cuff) and stable on its own: only the robot's loop counts.
+        out[name] = critical_delay(plant, Person(1.0, 0.1, 1.0, 1.0), replace(c, delay=0))
+    return out
+
+
+def _robot_rows(config: dict) -> list[tuple[float, float]]:
+    """(e^T Lambda e, e^T J#^T B_0 J# e) per pose row at the scenario's start posture."""
     import pinocchio as pin
 
-    from exoctl import models, sim
-    from exoctl.scenarios.runners import exo_task, plant_config
+    from exoctl import models
+    from exoctl.scenarios.runners import exo_task
 
-    if config["scenario"]["kind"] not in ADMITTANCE_KINDS:
-        raise ConfigError(
-            f"scenario kind '{config['scenario']['kind']}' has no admittance; "
-            f"kinds: {', '.join(ADMITTANCE_KINDS)}"
-        )
     robot = models.load("exo-ul7")
     q0 = np.asarray(config["task"]["q0"], dtype=float)
     task = exo_task(robot, config["controller"])
@@ -596,14 +617,31 @@ def scenario_axes(config: dict) -> list[AxisPlant]:
         [mj.dof_damping[mj.jnt_dofadr[mj.joint(robot.joints[i].name).id]] for i in task.dof]
     )
     B_x = J_sharp.T @ np.diag(damping) @ J_sharp
+    return [(float(Lambda[i, i]), float(B_x[i, i])) for i in range(len(task.rows))]
+
+
+def scenario_axes(config: dict) -> list[AxisPlant]:
+    """AxisPlant of x, y, z at the scenario's start posture: Lambda and the joints' viscous friction
+    from the controller's own task (pinocchio), the arm and cuffs from the plant (`lumped_person`).
+    """
+    from exoctl import sim
+    from exoctl.scenarios.runners import plant_config
+
+    if config["scenario"]["kind"] not in ADMITTANCE_KINDS:
+        raise ConfigError(
+            f"scenario kind '{config['scenario']['kind']}' has no admittance; "
+            f"kinds: {', '.join(ADMITTANCE_KINDS)}"
+        )
+    rows = _robot_rows(config)
+    q0 = np.asarray(config["task"]["q0"], dtype=float)
     plant = sim.Plant(plant_config(config, "exo-ul7", q0))
     axes = []
     for i in range(3):
         lumped = lumped_person(plant, i)
         axes.append(
             AxisPlant(
-                robot_mass=float(Lambda[i, i]),
-                robot_damping=float(B_x[i, i]),
+                robot_mass=rows[i][0],
+                robot_damping=rows[i][1],
                 human_mass=lumped["human_mass"],
                 coupling_stiffness=lumped["coupling_stiffness"],
                 coupling_damping=lumped["coupling_damping"],
@@ -638,6 +676,7 @@ def report(config: dict) -> dict:
         "person": vars(person),
         "control_period_s": config["plant"]["control_period_s"],
         "delay_samples": config["plant"]["sensors"]["delay_samples"],
+        "inner_loop_critical_delay_samples": inner_loop_delays(config),
         "methods": {},
         "designs": {},
     }
