@@ -117,9 +117,17 @@ def main(quick: bool) -> None:
             mark = "" if verdict == expected else ", **not as predicted**"
             cells.append(f"{g:.3g} ({verdict}{mark}; {note})")
         lo, hi = simulated_boundary(overrides, k, hold_s, 3 if quick else 6)
+        # lo never moved: unstable at every K_m tried, down to half the prediction.
+        found = (
+            (f"{lo:.0f}-{hi:.0f}", f"{lo / k:.2f}-{hi / k:.2f}")
+            if lo > 0.5 * k
+            else (
+                f"< {hi:.0f}",
+                f"< {hi / k:.2f}",
+            )
+        )
         print(
-            f"| {label} | {k:.0f}, {hz:.2f} | {cells[0]} | {cells[1]} | {lo:.0f}-{hi:.0f} "
-            f"| {lo / k:.2f}-{hi / k:.2f} |",
+            f"| {label} | {k:.0f}, {hz:.2f} | {cells[0]} | {cells[1]} | {found[0]} | {found[1]} |",
             flush=True,
         )
 

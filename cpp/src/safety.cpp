@@ -41,13 +41,15 @@ struct Findings {
 
 constexpr std::uint32_t bit(FaultKind kind) { return 1u << static_cast<int>(kind); }
 // The faults that start a yielding safe stop, and those it survives (they say nothing against
-// the force data or the joint readings it moves by).
+// the force data or the joint readings it moves by; an interaction oscillation during a yield is
+// the patient's push ringing in the band, a spasm's burst: BENCHMARKS.md, issue 29).
 constexpr std::uint32_t kYieldTriggers =
     bit(FaultKind::interaction_force) | bit(FaultKind::interaction_torque);
 constexpr std::uint32_t kYieldCompatible =
     kYieldTriggers | bit(FaultKind::joint_range) | bit(FaultKind::torque_limit) |
     bit(FaultKind::torque_rate) | bit(FaultKind::command_loss) | bit(FaultKind::velocity_limit) |
-    bit(FaultKind::command_non_finite) | bit(FaultKind::workspace);
+    bit(FaultKind::command_non_finite) | bit(FaultKind::workspace) |
+    bit(FaultKind::interaction_oscillation);
 // The faults against the force data: once one is seen, the cuff torques no longer say who drives
 // a joint (escalate).
 constexpr std::uint32_t kForceDataFaults =
