@@ -9,11 +9,14 @@ supervisor is off (the loop itself is measured, not the safety stop), and so are
 and quantization, so that what grows is the loop's own mode. Growth is the ratio of the RMS of
 the end effector's x, high-passed at 0.5 Hz, over the last 2 s of the hold to that over the 2 s
 after the reach: < 1 decays, > 1 grows. A run that diverges (the plant's divergence check) grows.
-Prints one Markdown table row per run.
+The simulated boundary is bisected (6 steps in log K_m between 0.5x and 4x), with the shipped
+plant and, to tell what the linear model leaves out, with its Coulomb friction off.
+Prints one Markdown table row per point.
 """
 
 import math
 import sys
+from dataclasses import replace
 
 import numpy as np
 from scipy.signal import butter, sosfiltfilt
@@ -60,12 +63,23 @@ def predicted(config) -> tuple[float, float]:
     return k, abs(np.angle(crossing)) / (2 * math.pi * c.dt)
 
 
+def predicted_whole_arm(config) -> float | None:
+    """The whole arm's lowest unstable K_m from 1 N/m; None when unstable already there."""
+    loop = stability.MultibodyLoop(config)
+    person = stability.scenario_person(config)
+    delay = config["plant"]["sensors"]["delay_samples"]
+    r = stability.stable_interval(
+        lambda k: loop.stable(replace(person, K_m=k), delay), 1.0, (1.0, stability.K_M_RANGE[1])
+    )
+    return r["high"] if r["nominal_stable"] else None
+
+
 def simulated_boundary(overrides, k, hold_s, steps) -> tuple[float, float]:
     """The K_m where the simulated growth crosses 1, bisected in log between 0.5 k and 4 k."""
     lo, hi = 0.5 * k, 4.0 * k
     for _ in range(steps):
         mid = math.sqrt(lo * hi)
-        run = scenarios.load("exoul7-admittance", BASE + overrides + [f"plant.human.K_m={mid}"])
+        run = scenarios.load("exoul7-admittance", overrides + [f"plant.human.K_m={mid}"])
         if growth(run, hold_s)[0] > 1:
             hi = mid
         else:
@@ -96,16 +110,28 @@ def growth(config, hold_s: float) -> tuple[float, str]:
     return rms_late / rms_early, f"peak cuff force {peak_force:.1f} N"
 
 
+def boundary_cell(overrides, k, hold_s, steps) -> str:
+    lo, hi = simulated_boundary(overrides, k, hold_s, steps)
+    if lo == 0.5 * k:  # never stable: unstable at every K_m tried
+        return f"< {hi:.0f} (< {hi / k:.2f}x)"
+    return f"{lo:.0f}-{hi:.0f} ({lo / k:.2f}-{hi / k:.2f}x)"
+
+
 def main(quick: bool) -> None:
     hold_s = 6.0 if quick else 10.0
+    steps = 3 if quick else 6
     print(
-        "| point | predicted K_m* (N/m), f (Hz) | 0.8 K_m*: growth | 1.25 K_m*: growth "
-        "| simulated boundary (N/m) | simulated / predicted |"
+        "| point | per-axis K_m* (N/m), f (Hz) | whole-arm K_m* (N/m) | 0.8 K_m*: growth "
+        "| 1.25 K_m*: growth | simulated boundary | simulated, Coulomb friction off |"
     )
-    print("|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|")
     for label, overrides in POINTS[: 2 if quick else None]:
         config = scenarios.load("exoul7-admittance", BASE + overrides)
-        k, hz = predicted(config)
+        k_axis, hz = predicted(config)
+        k_arm = predicted_whole_arm(config)
+        # The runs around the whole arm's prediction; around the per-axis one where the whole arm
+        # is unstable for every person.
+        k = k_arm if k_arm is not None else k_axis
         cells = []
         for scale in SCALES:
             run = scenarios.load(
@@ -116,18 +142,14 @@ def main(quick: bool) -> None:
             expected = "decays" if scale < 1 else "grows"
             mark = "" if verdict == expected else ", **not as predicted**"
             cells.append(f"{g:.3g} ({verdict}{mark}; {note})")
-        lo, hi = simulated_boundary(overrides, k, hold_s, 3 if quick else 6)
-        # lo never moved: unstable at every K_m tried, down to half the prediction.
-        found = (
-            (f"{lo:.0f}-{hi:.0f}", f"{lo / k:.2f}-{hi / k:.2f}")
-            if lo > 0.5 * k
-            else (
-                f"< {hi:.0f}",
-                f"< {hi / k:.2f}",
-            )
+        shipped = boundary_cell(BASE + overrides, k, hold_s, steps)
+        frictionless = boundary_cell(
+            BASE + overrides + ["plant.coulomb_friction_nm=0.0"], k, hold_s, steps
         )
+        arm = f"{k_arm:.0f}" if k_arm is not None else "unstable for every K_m"
         print(
-            f"| {label} | {k:.0f}, {hz:.2f} | {cells[0]} | {cells[1]} | {found[0]} | {found[1]} |",
+            f"| {label} | {k_axis:.0f}, {hz:.2f} | {arm} | {cells[0]} | {cells[1]} "
+            f"| {shipped} | {frictionless} |",
             flush=True,
         )
 

@@ -229,3 +229,27 @@ def test_non_passive_band_of_a_known_admittance():
     assert start == omega[0]
     assert end == omega[omega < edge][-1]
     assert st.non_passive_bands(control.ss([[0.0]], [[1.0]], [[0.5]], [[1.0]], dt), omega) == []
+
+
+def test_the_whole_arm_prediction_against_the_frictionless_simulation():
+    """The whole-arm loop's critical K_m against MuJoCo's closed loop (an independent, nonlinear
+    computation) with the one thing the linear model leaves out switched off, Coulomb friction:
+    the person at 0.9x decays, at 1.1x grows (BENCHMARKS.md, issue 29: the simulated boundary
+    is 1.02-1.06x the prediction; with the friction on it moves to 1.24-1.28x)."""
+    import sys
+    from pathlib import Path
+
+    from exoctl import scenarios
+
+    sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
+    import coupled_stability as bench
+
+    base = [*bench.BASE, "plant.coulomb_friction_nm=0.0"]
+    config = scenarios.load("exoul7-admittance", base)
+    loop = st.MultibodyLoop(config)
+    k = loop.critical_stiffness(st.scenario_person(config))["high"]
+    assert 950 < k < 1100  # the value of BENCHMARKS.md's table, 1016 N/m
+    for scale, grows in ((0.9, False), (1.1, True)):
+        run = scenarios.load("exoul7-admittance", [*base, f"plant.human.K_m={scale * k}"])
+        growth, _ = bench.growth(run, 10.0)
+        assert (growth > 1) == grows, (scale, growth)

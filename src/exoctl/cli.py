@@ -598,6 +598,16 @@ def _design_stability(args) -> int:
         + ", ".join(f"{k} {number(v, fmt='d')}" for k, v in inner.items())
         + " samples"
     )
+    w = result["whole_arm"]
+    if w is not None:
+        print(
+            f"whole arm (PID admittance, every joint and cuff): "
+            f"{'stable' if w['stable'] else 'UNSTABLE'}; critical K_m "
+            f"{number(w['K_m']['high'], ' N/m')}; stable xi_m [{number(w['xi_m']['low'])}, "
+            f"{number(w['xi_m']['high'])}], T_m [{number(w['T_m']['low'])}, "
+            f"{number(w['T_m']['high'])}] s; unstable from a delay of "
+            f"{number(w['critical_delay_samples'], fmt='d')} samples"
+        )
     for method, axes in result["methods"].items():
         for name, r in axes.items():
             m = r["margins"]

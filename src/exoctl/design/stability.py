@@ -214,7 +214,12 @@ def controller_matrices(c: Controller):
 def _delay_line(d: int, channels: int = 2):
     """(Ah, Bh, Ch, Dh): the measurement d samples late (the identity for d = 0)."""
     if d == 0:
-        return (np.zeros((0, 0)), np.zeros((0, channels)), np.zeros((channels, 0)), np.eye(2))
+        return (
+            np.zeros((0, 0)),
+            np.zeros((0, channels)),
+            np.zeros((channels, 0)),
+            np.eye(channels),
+        )
     n = d * channels
     Ah = np.zeros((n, n))
     Ah[channels:, :-channels] = np.eye(n - channels)
@@ -650,6 +655,27 @@ def scenario_axes(config: dict) -> list[AxisPlant]:
     return axes
 
 
+def whole_arm_report(config: dict, person: Person) -> dict | None:
+    """The PID admittance's whole-arm loop (`MultibodyLoop`): stable, critical K_m, the xi_m and
+    T_m intervals, the critical delay; None when the scenario admits rotations (not modelled)."""
+    g = config["controller"]
+    if any(g[k] for k in ("B_rotation", "D_rotation", "M_rotation")):
+        return None
+    loop = MultibodyLoop(config)
+    delay = config["plant"]["sensors"]["delay_samples"]
+    return {
+        "stable": loop.stable(person, delay),
+        "K_m": loop.critical_stiffness(person, delay),
+        "xi_m": stable_interval(
+            lambda x: loop.stable(replace(person, xi_m=x), delay), person.xi_m, XI_M_RANGE
+        ),
+        "T_m": stable_interval(
+            lambda t: loop.stable(replace(person, T_m=t), delay), person.T_m, T_M_RANGE
+        ),
+        "critical_delay_samples": loop.critical_delay(person),
+    }
+
+
 def designs(person: Person) -> dict:
     """B_a, D_a, M_a of Eq. 16 and the two process-control rules (exoctl.design.admittance) for
     the person, with the reaction-curve dead time for the latter."""
@@ -677,6 +703,7 @@ def report(config: dict) -> dict:
         "control_period_s": config["plant"]["control_period_s"],
         "delay_samples": config["plant"]["sensors"]["delay_samples"],
         "inner_loop_critical_delay_samples": inner_loop_delays(config),
+        "whole_arm": whole_arm_report(config, person),
         "methods": {},
         "designs": {},
     }
@@ -767,3 +794,254 @@ def save_map(config: dict, result: dict, folder, axis: int = 0) -> Path:
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
+
+
+# --- the whole arm: joint space, both arms, every cuff -------------------------------------
+
+
+def multibody_plant(config: dict, person: Person):
+    """(A, B, C) of `multibody_parts` for ``person``."""
+    return multibody_assemble(multibody_parts(config), person)
+
+
+def multibody_parts(config: dict) -> dict:
+    """The scenario's plant linearised in joint space at the start posture (continuous), from
+    MuJoCo's model: (A, B, C) with state (q_r, dq_r, q_h, dq_h, y, dy) (robot and arm joints, the
+    muscle filter per base axis, f_m = K_m y), input the robot's joint torques, outputs the fused
+    cuff force (3, base frame, the sum of every cuff's force on the robot) and q_r.
+
+        M_r ddq_r = tau - B_0 dq_r + sum_i G_ri^T w_i
+        M_h ddq_h = J^T (K_m y - B_e J dq_h) - K_j q_h - B_j dq_h - sum_i G_hi^T w_i
+        w_i = K_i (G_hi q_h - G_ri q_r) + B_i (G_hi dq_h - G_ri dq_r)       (force and moment)
+        T_m^2 ddy + 2 xi_m T_m dy + y = -J q_h                             (J: the hand grip)
+
+    G the point (translational rows) and angular Jacobians at each cuff point. Gravity is
+    compensated (robot: g(q) of the same model; arm: MuJoCo's gravity compensation), Coulomb
+    friction and the cuff bodies' own inertia between sensor and cuff point are left out.
+    """
+    import mujoco
+
+    from exoctl import sim
+    from exoctl.scenarios.runners import plant_config
+
+    plant = sim.Plant(plant_config(config, "exo-ul7", config["task"]["q0"]))
+    m, d = plant.model, plant.data
+    mujoco.mj_forward(m, d)
+    robot = [int(m.jnt_dofadr[plant._joint(j.name)]) for j in plant.robot.joints]
+    human = [int(m.jnt_dofadr[j]) for j in plant.human_joints]
+    nr, nh = len(robot), len(human)
+    M = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, M)
+    M_r, M_h = M[np.ix_(robot, robot)], M[np.ix_(human, human)]
+    jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    prefix = plant._human_prefix
+    K_rr, K_rh = np.zeros((nr, nr)), np.zeros((nr, nh))
+    K_hh = np.zeros((nh, nh))
+    B_rr, B_rh, B_hh = np.zeros((nr, nr)), np.zeros((nr, nh)), np.zeros((nh, nh))
+    force_q = np.zeros((3, nr + nh))  # fused force = force_q (q_r, q_h) + force_dq (dq_r, dq_h)
+    force_dq = np.zeros((3, nr + nh))
+    for c in plant.couplings:
+        rb = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, c.robot_body)
+        hb = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, prefix + c.human_body)
+        point = d.xpos[rb].copy()
+        mujoco.mj_jac(m, d, jacp, jacr, point, rb)
+        Gr = np.vstack([jacp[:, robot], jacr[:, robot]])
+        mujoco.mj_jac(m, d, jacp, jacr, point, hb)
+        Gh = np.vstack([jacp[:, human], jacr[:, human]])
+        k = np.diag([c.stiffness] * 3 + [c.rotational_stiffness] * 3)
+        b = np.diag([c.damping] * 3 + [c.rotational_damping] * 3)
+        K_rr += Gr.T @ k @ Gr
+        K_rh += Gr.T @ k @ Gh
+        K_hh += Gh.T @ k @ Gh
+        B_rr += Gr.T @ b @ Gr
+        B_rh += Gr.T @ b @ Gh
+        B_hh += Gh.T @ b @ Gh
+        force_q += np.hstack([-c.stiffness * Gr[:3], c.stiffness * Gh[:3]])
+        force_dq += np.hstack([-c.damping * Gr[:3], c.damping * Gh[:3]])
+    site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, prefix + "hand_grip")
+    mujoco.mj_jacSite(m, d, jacp, jacr, site)
+    J = jacp[:, human].copy()
+    B_0 = np.diag(m.dof_damping[robot])
+    K_j = np.diag(m.jnt_stiffness[plant.human_joints])
+    B_j = np.diag(m.dof_damping[human])
+    return {
+        "M_r": M_r,
+        "M_h": M_h,
+        "K_rr": K_rr,
+        "K_rh": K_rh,
+        "K_hh": K_hh,
+        "B_rr": B_rr,
+        "B_rh": B_rh,
+        "B_hh": B_hh,
+        "force_q": force_q,
+        "force_dq": force_dq,
+        "J": J,
+        "B_0": B_0,
+        "K_j": K_j,
+        "B_j": B_j,
+    }
+
+
+def multibody_assemble(parts: dict, person: Person):
+    """(A, B, C) of `multibody_plant` from its person-independent parts."""
+    M_r, M_h, K_rr, K_rh, K_hh = (parts[k] for k in ("M_r", "M_h", "K_rr", "K_rh", "K_hh"))
+    B_rr, B_rh, B_hh, J = (parts[k] for k in ("B_rr", "B_rh", "B_hh", "J"))
+    B_0, K_j, B_j = parts["B_0"], parts["K_j"], parts["B_j"]
+    force_q, force_dq = parts["force_q"], parts["force_dq"]
+    nr, nh = M_r.shape[0], M_h.shape[0]
+    K, T, xi, B_e = person.K_m, person.T_m, person.xi_m, person.endpoint_damping
+    n = 2 * nr + 2 * nh + 6
+    Q_r, D_r = slice(0, nr), slice(nr, 2 * nr)
+    Q_h, D_h = slice(2 * nr, 2 * nr + nh), slice(2 * nr + nh, 2 * nr + 2 * nh)
+    Y, DY = slice(n - 6, n - 3), slice(n - 3, n)
+    A = np.zeros((n, n))
+    A[Q_r, D_r] = np.eye(nr)
+    A[Q_h, D_h] = np.eye(nh)
+    A[Y, DY] = np.eye(3)
+    Mr_inv, Mh_inv = np.linalg.inv(M_r), np.linalg.inv(M_h)
+    A[D_r, Q_r] = -Mr_inv @ K_rr
+    A[D_r, Q_h] = Mr_inv @ K_rh
+    A[D_r, D_r] = -Mr_inv @ (B_rr + B_0)
+    A[D_r, D_h] = Mr_inv @ B_rh
+    A[D_h, Q_r] = Mh_inv @ K_rh.T
+    A[D_h, Q_h] = -Mh_inv @ (K_hh + K_j)
+    A[D_h, D_r] = Mh_inv @ B_rh.T
+    A[D_h, D_h] = -Mh_inv @ (B_hh + B_j + B_e * J.T @ J)
+    A[D_h, Y] = K * Mh_inv @ J.T
+    A[DY, Q_h] = -J / T**2
+    A[DY, Y] = -np.eye(3) / T**2
+    A[DY, DY] = -2 * xi / T * np.eye(3)
+    B = np.zeros((n, nr))
+    B[D_r] = Mr_inv
+    C = np.zeros((3 + nr, n))
+    C[:3, np.r_[Q_r, Q_h]] = force_q
+    C[:3, np.r_[D_r, D_h]] = force_dq
+    C[3:, Q_r] = np.eye(nr)
+    return A, B, C
+
+
+def multibody_controller(config: dict, J_task: np.ndarray, delay: int | None = None):
+    """The pipeline's controller on the whole arm (discrete; inputs the fused force (3) and q_r
+    (n), output tau (n)): the scenario's PID admittance per translational axis
+    (`controller_matrices`' reference rows, rotations held: the shipped rotational admittance is
+    0), the velocity filter per joint, the task PID on the pose rows, tau = J^T u. The augmented
+    row is left out (it vanishes at the shipped q0)."""
+    g, s = config["controller"], config["plant"]["sensors"]
+    if any(g[k] for k in ("B_rotation", "D_rotation", "M_rotation")):
+        raise ConfigError("the whole-arm loop holds rotations: the rotational admittance must be 0")
+    dt, h = config["plant"]["control_period_s"], 0.5 * config["plant"]["control_period_s"]
+    n = J_task.shape[1]
+    order = s["velocity_filter_order"]
+    names = []
+    for a in range(3):
+        names += [f"f_prev{a}", f"derivative{a}", f"v_prev{a}", f"x_d{a}"]
+        names += [f"integral{a}"] if g["D_translation"] else []
+    for j in range(n):
+        names += [f"q_prev{j}"] + [f"w{k}_{j}" for k in range(order)]
+    names += [f"xi{r}" for r in range(6) if g["Ki"][r]]
+    nc, width = len(names), len(names) + 3 + n
+    index = {name: i for i, name in enumerate(names)}
+
+    def var(name):
+        row = np.zeros(width)
+        row[index[name]] = 1.0
+        return row
+
+    inputs = np.eye(width)[nc:]
+    f, q = inputs[:3], inputs[3:]
+    nxt = {}
+    omega_dt = 2 * math.pi * g["derivative_cutoff_hz"] * dt
+    pole = (2 - omega_dt) / (2 + omega_dt)
+    gain = 2 * 2 * math.pi * g["derivative_cutoff_hz"] / (2 + omega_dt)
+    x_d, v_d = np.zeros((6, width)), np.zeros((6, width))
+    for a in range(3):
+        derivative = pole * var(f"derivative{a}") + gain * (f[a] - var(f"f_prev{a}"))
+        v = g["B_translation"] * f[a] + g["M_translation"] * derivative
+        if g["D_translation"]:
+            integral = var(f"integral{a}") + h * (f[a] + var(f"f_prev{a}"))
+            v = v + g["D_translation"] * integral
+            nxt[f"integral{a}"] = integral
+        x = var(f"x_d{a}") + h * (v + var(f"v_prev{a}"))
+        nxt.update({f"f_prev{a}": f[a], f"derivative{a}": derivative, f"v_prev{a}": v})
+        nxt[f"x_d{a}"] = x
+        x_d[a], v_d[a] = x, v
+    cutoff = s["velocity_cutoff_hz"]
+    alpha = 1 - math.exp(-2 * math.pi * cutoff * dt) if cutoff > 0 else 1.0
+    dq_hat = np.zeros((n, width))
+    for j in range(n):
+        stage = (q[j] - var(f"q_prev{j}")) / dt
+        for k in range(order):
+            stage = var(f"w{k}_{j}") + alpha * (stage - var(f"w{k}_{j}"))
+            nxt[f"w{k}_{j}"] = stage
+        nxt[f"q_prev{j}"] = q[j]
+        dq_hat[j] = stage
+    error = x_d - J_task @ q  # positions: x_d - J_v dq; rotations: -J_w dq (R_d = R(q0))
+    rate = v_d - J_task @ dq_hat
+    u = np.zeros((6, width))
+    for r in range(6):
+        u[r] = g["Kp"][r] * error[r] + g["Kd"][r] * rate[r]
+        if g["Ki"][r]:
+            xi = var(f"xi{r}") + dt * g["Ki"][r] * error[r]
+            nxt[f"xi{r}"] = xi
+            u[r] += xi
+    tau = J_task.T @ u
+    rows = np.array([nxt[name] for name in names])
+    return rows[:, :nc], rows[:, nc:], tau[:, :nc], tau[:, nc:]
+
+
+class MultibodyLoop:
+    """The whole-arm coupled loop of a scenario: `multibody_plant` and `multibody_controller`,
+    the measurements (fused force, q_r) ``delay`` samples late. The MuJoCo and pinocchio
+    quantities are read once; `closed_loop` assembles what the person changes."""
+
+    def __init__(self, config: dict):
+        from exoctl import models
+        from exoctl.scenarios.runners import exo_task
+
+        if config["scenario"]["kind"] not in ADMITTANCE_KINDS:
+            raise ConfigError(f"scenario kind '{config['scenario']['kind']}' has no admittance")
+        self.config = config
+        robot = models.load("exo-ul7")
+        task = exo_task(robot, config["controller"])
+        q0 = np.asarray(config["task"]["q0"], dtype=float)
+        self.J_task = np.asarray(task.certifier().task_quantities(q0)[0])[:6]
+        self.controller = multibody_controller(config, self.J_task)
+        self.dt = config["plant"]["control_period_s"]
+        self.parts = multibody_parts(config)
+
+    def closed_loop(self, person: Person, delay: int) -> np.ndarray:
+        A, B, Cp = multibody_assemble(self.parts, person)
+        Ad, Bd = zero_order_hold(A, B, self.dt)
+        channels = Cp.shape[0]
+        Ah, Bh, Ch, Dh = _delay_line(delay, channels)
+        Ac, Bc, Cc, Dc = self.controller
+        ns, nh, nc = Ad.shape[0], Ah.shape[0], Ac.shape[0]
+        N = ns + nh + nc
+        S, H, K = slice(0, ns), slice(ns, ns + nh), slice(ns + nh, N)
+        measured = np.zeros((channels, N))
+        measured[:, S], measured[:, H] = Dh @ Cp, Ch
+        A = np.zeros((N, N))
+        A[S, S] = Ad
+        A[S] += Bd @ (Cc @ np.eye(N)[K] + Dc @ measured)
+        A[H, S], A[H, H] = Bh @ Cp, Ah
+        A[K, K] = Ac
+        A[K] += Bc @ measured
+        return A
+
+    def stable(self, person: Person, delay: int = 0) -> bool:
+        A = self.closed_loop(person, delay)
+        return float(np.max(np.abs(np.linalg.eigvals(A)))) < 1.0
+
+    def critical_stiffness(self, person: Person, delay: int = 0) -> dict:
+        """`stable_interval` of K_m around the person's, for the whole arm."""
+        return stable_interval(
+            lambda k: self.stable(replace(person, K_m=k), delay), person.K_m, K_M_RANGE
+        )
+
+    def critical_delay(self, person: Person, most: int = 200):
+        """The smallest whole-sample delay at which the whole-arm loop is unstable (None up to
+        ``most``): the orientation rows' inner loop is in it."""
+        for d in range(most + 1):
+            if not self.stable(person, d):
+                return d
+        return None
