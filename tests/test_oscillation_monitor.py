@@ -5,7 +5,7 @@ and before the cuff force limit; a voluntary reach and a 4-6 Hz tremor are not.
 Onset is read from the log independently of the monitor: the first time the envelope (Hilbert) of
 any cuff's true force, band-passed 1.5-8 Hz by a zero-phase Butterworth filter, exceeds 5 N, above
 the largest in-band envelope of a voluntary reach (0.8 N) and of a 1 N m tremor (4.88 N at 4 Hz).
-The simulated boundary for the shipped gains is 1267-1309 N/m (BENCHMARKS.md, issue 29): the
+The simulated boundary for the shipped gains is 1261-1303 N/m (BENCHMARKS.md, issue 29): the
 person here has 1600 N/m, 1.25x it.
 """
 
