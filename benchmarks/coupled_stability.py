@@ -23,6 +23,7 @@ from scipy.signal import butter, sosfiltfilt
 
 from exoctl import scenarios
 from exoctl.design import stability
+from exoctl.scenarios import stability as scenario_stability
 from exoctl.scenarios.runners import run_exoul7_admittance
 
 BASE = [
@@ -52,9 +53,9 @@ def predicted(config) -> tuple[float, float]:
     """The critical K_m of axis x and the frequency (Hz) of the pole that crosses there."""
     from dataclasses import replace
 
-    axis = stability.scenario_axes(config)[0]
-    person = stability.scenario_person(config)
-    c = stability.scenario_controller(config, 0, "pid-admittance")
+    axis = scenario_stability.scenario_axes(config)[0]
+    person = scenario_stability.scenario_person(config)
+    c = scenario_stability.scenario_controller(config, 0, "pid-admittance")
     k = stability.critical_stiffness(axis, person, c)["high"]
     if k is None:
         raise SystemExit("the predicted loop is stable over the whole K_m range: no boundary")
@@ -65,8 +66,8 @@ def predicted(config) -> tuple[float, float]:
 
 def predicted_whole_arm(config) -> float | None:
     """The whole arm's lowest unstable K_m from 1 N/m; None when unstable already there."""
-    loop = stability.MultibodyLoop(config)
-    person = stability.scenario_person(config)
+    loop = scenario_stability.multibody_loop(config)
+    person = scenario_stability.scenario_person(config)
     delay = config["plant"]["sensors"]["delay_samples"]
     r = stability.stable_interval(
         lambda k: loop.stable(replace(person, K_m=k), delay), 1.0, (1.0, stability.K_M_RANGE[1])

@@ -23,7 +23,7 @@ LAYERS = [
 #: The same inside exoctl.scenarios (its __init__ is the package's face, at the top).
 SCENARIO_LAYERS = [
     ["exoctl.scenarios"],
-    ["exoctl.scenarios.kinds", "exoctl.scenarios.report"],
+    ["exoctl.scenarios.kinds", "exoctl.scenarios.report", "exoctl.scenarios.stability"],
     ["exoctl.scenarios.admittance_experiments"],
     ["exoctl.scenarios.runners"],
     ["exoctl.scenarios.schema"],

@@ -246,8 +246,10 @@ def test_the_whole_arm_prediction_against_the_frictionless_simulation():
 
     base = [*bench.BASE, "plant.coulomb_friction_nm=0.0"]
     config = scenarios.load("exoul7-admittance", base)
-    loop = st.MultibodyLoop(config)
-    k = loop.critical_stiffness(st.scenario_person(config))["high"]
+    from exoctl.scenarios import stability as scenario_stability
+
+    loop = scenario_stability.multibody_loop(config)
+    k = loop.critical_stiffness(scenario_stability.scenario_person(config))["high"]
     assert 950 < k < 1100  # the value of BENCHMARKS.md's table, 1016 N/m
     for scale, grows in ((0.9, False), (1.1, True)):
         run = scenarios.load("exoul7-admittance", [*base, f"plant.human.K_m={scale * k}"])

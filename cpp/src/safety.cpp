@@ -186,6 +186,8 @@ SafetySupervisor::SafetySupervisor(SafetyParams params) : params_(std::move(para
   params::require(p.oscillation_limit > 0,
                   "oscillation_limit must be > 0, got " + params::number(p.oscillation_limit));
   params::require_positive("oscillation_window", p.oscillation_window);
+  params::require(p.oscillation_swings >= 1,
+                  "oscillation_swings must be >= 1, got " + std::to_string(p.oscillation_swings));
   params::require(
       std::isfinite(p.oscillation_low_hz) && p.oscillation_low_hz > 0 &&
           p.oscillation_low_hz < p.oscillation_high_hz && p.oscillation_high_hz < 0.5 / p.dt,
@@ -252,6 +254,9 @@ SafetyState::SafetyState(const SafetySupervisor& s)
       band_high(Eigen::Matrix3Xd::Zero(3, s.sensors())),
       band_force(Eigen::Matrix3Xd::Zero(3, s.sensors())),
       band_power(Eigen::VectorXd::Zero(s.sensors())),
+      band_side(Eigen::Matrix3Xd::Zero(3, s.sensors())),
+      band_swings(Eigen::Matrix3Xd::Zero(3, s.sensors())),
+      band_swing_time(Eigen::Matrix3Xd::Zero(3, s.sensors())),
       ring(static_cast<std::size_t>(s.params().fault_capacity)) {
   previous_action.fill(kRunning);
 }
@@ -291,6 +296,8 @@ void SafetySupervisor::reset(SafetyState& state) const noexcept {
   state.band_high.setZero();
   state.band_force.setZero();
   state.band_power.setZero();
+  state.band_side.setZero();
+  state.band_swings.setZero();
   state.previous_active = 0;
   state.previous_action.fill(kRunning);
 }
@@ -405,6 +412,7 @@ void check_oscillation(const SafetyParams& p, const SafetyInput& in, SafetyState
   const double high = std::exp(-2 * M_PI * p.oscillation_low_hz * p.dt);
   const double low = 1 - std::exp(-2 * M_PI * p.oscillation_high_hz * p.dt);
   const double mean = 1 - std::exp(-p.dt / p.oscillation_window);
+  const double period = 1 / p.oscillation_low_hz;
   for (Eigen::Index i = 0; i < in.force.cols(); ++i) {
     if (!in.force.col(i).allFinite()) continue;
     if (!state.primed) state.band_input.col(i) = in.force.col(i);
@@ -413,8 +421,21 @@ void check_oscillation(const SafetyParams& p, const SafetyInput& in, SafetyState
     state.band_input.col(i) = in.force.col(i);
     state.band_force.col(i) += low * (state.band_high.col(i) - state.band_force.col(i));
     state.band_power[i] += mean * (state.band_force.col(i).squaredNorm() - state.band_power[i]);
+    double swings = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double b = state.band_force(a, i);
+      const double side = b > p.oscillation_limit ? 1.0 : b < -p.oscillation_limit ? -1.0 : 0.0;
+      if (side != 0 && side == -state.band_side(a, i)) {
+        const bool in_a_row = in.time - state.band_swing_time(a, i) <= period;
+        state.band_swings(a, i) = in_a_row ? state.band_swings(a, i) + 1 : 1;
+        state.band_swing_time(a, i) = in.time;
+      }
+      if (side != 0) state.band_side(a, i) = side;
+      if (in.time - state.band_swing_time(a, i) <= period)
+        swings = std::max(swings, state.band_swings(a, i));
+    }
     const double rms = std::sqrt(state.band_power[i]);
-    if (rms > p.oscillation_limit) {
+    if (rms > p.oscillation_limit && swings >= p.oscillation_swings) {
       f.flag(FaultKind::interaction_oscillation, static_cast<int>(i), rms, p.oscillation_limit,
              kSafeStop);
     }

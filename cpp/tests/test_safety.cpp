@@ -131,6 +131,7 @@ TEST(SafetySupervisor, ValidationNamesTheFieldAndNumbers) {
        "brake_damping must have 2 entries, got 3"},
       {[](auto& p) { p.force_limit[0] = 0; }, "force_limit[0] must be > 0, got 0"},
       {[](auto& p) { p.oscillation_limit = 0; }, "oscillation_limit must be > 0, got 0"},
+      {[](auto& p) { p.oscillation_swings = 0; }, "oscillation_swings must be >= 1, got 0"},
       {[](auto& p) { p.oscillation_high_hz = 1.5; },
        "the oscillation band needs 0 < oscillation_low_hz < oscillation_high_hz < the Nyquist "
        "frequency 512 Hz, got 1.5 and 1.5"},
@@ -785,20 +786,58 @@ TEST(SafetySupervisor, OscillationIndexOfASineAtItsExactLimit) {
   EXPECT_STREQ(exoctl::fault_name(FaultKind::interaction_oscillation), "interaction_oscillation");
 }
 
-TEST(SafetySupervisor, OscillationBandIgnoresAConstantForceAndResetClearsIt) {
-  Loop l(oscillation_params(0.5));
-  l.in.force.col(0) << 20, -10, 5;  // present from the first sample: no step into the band
-  for (int k = 0; k < 2048; ++k) l.cycle();
-  EXPECT_EQ(l.out.level, SafetyLevel::running);
-  EXPECT_EQ(l.state.band_power[0], 0.0);
-  l.in.force.col(0) << 26, -10, 5;  // a 6 N step: its band response trips the 0.5 N limit
-  for (int k = 0; k < 64; ++k) l.cycle();
-  EXPECT_TRUE(l.active(FaultKind::interaction_oscillation));
-  l.supervisor.reset(l.state);
-  EXPECT_EQ(l.state.band_power[0], 0.0);
-  EXPECT_EQ(l.state.band_force.col(0).norm(), 0.0);
-  for (int k = 0; k < 64; ++k) l.cycle();  // the held force is the band's new start
-  EXPECT_EQ(l.out.level, SafetyLevel::running);
+// A square force on Fy of +-10 N from rest, one entry per edge: the time it starts and the level
+// it holds; the run ends at `end`. Limit 2 N, two swings needed. Returns whether it tripped.
+bool square_trips(const std::vector<std::pair<double, double>>& edges, double end, Loop& l) {
+  const double dt = l.supervisor.params().dt;
+  for (int k = 1; k * dt <= end; ++k) {
+    const double t = k * dt;
+    double level = 0;
+    for (const auto& [start, value] : edges)
+      if (t >= start) level = value;
+    l.in.force.col(0) << 0, level, 0;
+    l.cycle();
+    if (l.active(FaultKind::interaction_oscillation)) return true;
+  }
+  return false;
+}
+
+TEST(SafetySupervisor, OscillationNeedsItsSwingsInARow) {
+  {  // a step: band energy well above the limit, one sign, no swing
+    Loop l(oscillation_params(2));
+    EXPECT_FALSE(square_trips({{0.1, 10}}, 2, l));
+    EXPECT_EQ(l.state.band_swings.maxCoeff(), 0.0);
+    EXPECT_EQ(l.out.level, SafetyLevel::running);
+  }
+  {  // up, then down: one swing
+    Loop l(oscillation_params(2));
+    EXPECT_FALSE(square_trips({{0.1, 10}, {0.25, -10}}, 2, l));
+    EXPECT_EQ(l.state.band_swings(1, 0), 1.0);
+  }
+  {  // up, down, up 0.15 s apart: two swings in a row
+    Loop l(oscillation_params(2));
+    EXPECT_TRUE(square_trips({{0.1, 10}, {0.25, -10}, {0.4, 10}}, 2, l));
+    EXPECT_EQ(l.state.band_swings(1, 0), 2.0);
+    EXPECT_EQ(l.out.level, SafetyLevel::safe_stop);
+    EXPECT_EQ(l.state.fault(0).kind, FaultKind::interaction_oscillation);
+    l.supervisor.reset(l.state);
+    EXPECT_EQ(l.state.band_power[0], 0.0);
+    EXPECT_EQ(l.state.band_force.col(0).norm(), 0.0);
+    EXPECT_EQ(l.state.band_swings.maxCoeff(), 0.0);
+    for (int k = 0; k < 64; ++k) l.cycle();  // the held force is the band's new start
+    EXPECT_EQ(l.out.level, SafetyLevel::running);
+  }
+  {  // the same swings 1 s apart, more than the band's longest period (1 / 1.5 Hz): not in a row
+    Loop l(oscillation_params(2));
+    EXPECT_FALSE(square_trips({{0.1, 10}, {0.25, -10}, {1.5, 10}}, 3, l));
+    EXPECT_EQ(l.state.band_swings(1, 0), 1.0);
+  }
+  {  // one swing is enough when one is asked for
+    auto p = oscillation_params(2);
+    p.oscillation_swings = 1;
+    Loop l(p);
+    EXPECT_TRUE(square_trips({{0.1, 10}, {0.25, -10}}, 2, l));
+  }
 }
 
 TEST(SafetySupervisor, UpdateAndResetDoNotAllocate) {
@@ -811,7 +850,7 @@ TEST(SafetySupervisor, UpdateAndResetDoNotAllocate) {
   y.in.q << 0.75, -0.875, 0;  // inside the braking zones
   Loop o(oscillation_params(1));
   NoMallocScope scope;
-  for (int k = 0; k < 200; ++k) {  // a 4 N sine at 4 Hz: the monitor trips into safe stop
+  for (int k = 0; k < 400; ++k) {  // a 4 N sine at 4 Hz: the monitor trips into safe stop
     o.in.force.col(0) << 4 * std::sin(2 * M_PI * 4 * k / 1024.0), 0, 0;
     o.cycle();
   }

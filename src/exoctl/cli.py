@@ -566,7 +566,7 @@ def _design_stability(args) -> int:
     from pathlib import Path
 
     from exoctl import scenarios
-    from exoctl.design import stability
+    from exoctl.scenarios import stability
 
     config = scenarios.load(args.scenario, args.set or [])
     result = stability.report(config)

@@ -241,18 +241,26 @@ SAFETY = {
         "SafetyParams.bias_time_constant", 1e-3, 1e4, "s", "time constant of that low-pass"
     ),
     "oscillation_limit_n": F(
-        4.5,
+        None,
         0.01,
         1e4,
         "N",
-        "RMS cuff force in the oscillation band that trips interaction_oscillation [E] (C++ "
-        "default: off); 1.47x a 1 N m 4-6 Hz tremor's 3.07 N, well below force_limit_n",
+        "RMS cuff force in the oscillation band that trips interaction_oscillation, unset: off "
+        "[E] (exoul7-admittance: 4.5 N, 1.47x a 1 N m tremor's 3.07 N; the L-Exos scenarios' "
+        "start rings at 6.1 N)",
     ),
     "oscillation_low_hz": CF(
         "SafetyParams.oscillation_low_hz", 1e-3, 100.0, "Hz", "oscillation band's lower corner"
     ),
     "oscillation_high_hz": CF(
         "SafetyParams.oscillation_high_hz", 1e-3, 400.0, "Hz", "oscillation band's upper corner"
+    ),
+    "oscillation_swings": CI(
+        "SafetyParams.oscillation_swings",
+        1,
+        100,
+        "",
+        "swings across +-oscillation_limit_n in a row (each within the band's longest period)",
     ),
     "oscillation_window_s": CF(
         "SafetyParams.oscillation_window", 1e-3, 10.0, "s", "oscillation band's RMS window"

@@ -79,12 +79,15 @@
 //   b_k = b_{k-1} + c (h_k - b_{k-1}),   c = 1 - exp(-2 pi f_high dt)
 //   P_k = P_{k-1} + m (|b_k|^2 - P_{k-1}),   m = 1 - exp(-dt / oscillation_window)
 // and sqrt(P_k), the band force's RMS over the window (band-limited energy, as Dimeas and
-// Aspragathos' index reads the force's spectrum above the voluntary band), trips the limit: a
-// safe stop, whose damped hold is passive and ends the oscillation. A tremor (4-6 Hz, in the
-// band) stays below the limit by its size: the limit sits between a tremor's cuff force and the
-// interaction force limit, so that a growing oscillation is caught on its way to the latter.
-// Faults are recorded, on their rising edge, into a ring preallocated in the state.
-// update() is noexcept and allocation-free.
+// Aspragathos' index reads the force's spectrum above the voluntary band), trips the limit when
+// the band force also swings: some axis of it went from above +limit to below -limit (or back)
+// oscillation_swings times in a row, each within 1 / f_low (the band's longest period) of the
+// one before, the last within 1 / f_low of now. A step or a push (a start's sag, a spasm) gives
+// a band response of one sign: energy, no swings. The trip is a safe stop, whose damped hold is
+// passive. A tremor (4-6 Hz, in the band) stays below the limit by its size: the limit sits between
+// a tremor's cuff force and the interaction force limit, so that a growing oscillation is caught on
+// its way to the latter. Faults are recorded, on their rising edge, into a ring preallocated in the
+// state. update() is noexcept and allocation-free.
 
 #include <Eigen/Core>
 #include <array>
@@ -153,6 +156,7 @@ struct SafetyParams {
   double oscillation_low_hz = 1.5;      ///< the band's high-pass corner, Hz
   double oscillation_high_hz = 8.0;     ///< the band's low-pass corner, Hz (> low)
   double oscillation_window = 0.25;     ///< s, time constant of the band force's mean square
+  int oscillation_swings = 2;           ///< swings across +-oscillation_limit needed, >= 1
   Eigen::Vector3d workspace_lower = Eigen::Vector3d::Constant(-1.0);  ///< task-space references, m
   Eigen::Vector3d workspace_upper = Eigen::Vector3d::Constant(1.0);
   int stale_cycles = 0;            ///< updates without a new sample tolerated
@@ -229,13 +233,16 @@ struct SafetyState {
   Eigen::VectorXd blend_from;    ///< output held at the last switch
   int blend_cycle;               ///< updates since the last switch (capped)
   int controller_id = 0;
-  bool primed = false;              ///< a previous update exists (timing, jumps, rates)
-  Eigen::Matrix3Xd force_mean;      ///< low-passed force per sensor, N
-  Eigen::Matrix3Xd force_previous;  ///< last finite force per sensor, N
-  Eigen::Matrix3Xd band_input;      ///< last finite force the oscillation band saw, N
-  Eigen::Matrix3Xd band_high;       ///< its high-passed force, N
-  Eigen::Matrix3Xd band_force;      ///< the band force (high-passed, then low-passed), N
-  Eigen::VectorXd band_power;       ///< mean square of |band force| per sensor, N^2
+  bool primed = false;               ///< a previous update exists (timing, jumps, rates)
+  Eigen::Matrix3Xd force_mean;       ///< low-passed force per sensor, N
+  Eigen::Matrix3Xd force_previous;   ///< last finite force per sensor, N
+  Eigen::Matrix3Xd band_input;       ///< last finite force the oscillation band saw, N
+  Eigen::Matrix3Xd band_high;        ///< its high-passed force, N
+  Eigen::Matrix3Xd band_force;       ///< the band force (high-passed, then low-passed), N
+  Eigen::VectorXd band_power;        ///< mean square of |band force| per sensor, N^2
+  Eigen::Matrix3Xd band_side;        ///< per axis: +1 above +limit last, -1 below -limit, 0 neither
+  Eigen::Matrix3Xd band_swings;      ///< per axis: consecutive swings from one side to the other
+  Eigen::Matrix3Xd band_swing_time;  ///< per axis: time stamp of the last swing, s
   std::uint32_t previous_active = 0;
   std::array<SafetyLevel, kFaultKinds> previous_action;  ///< per kind, while it stays active
   std::vector<FaultRecord> ring;                         ///< capacity fault_capacity

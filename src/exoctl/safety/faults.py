@@ -123,10 +123,11 @@ class SafetyConfig:
     force_jump_n: float = SAFETY["force_jump_n"].default
     bias_drift_limit_n: float = SAFETY["bias_drift_limit_n"].default
     bias_time_constant_s: float = SAFETY["bias_time_constant_s"].default
-    oscillation_limit_n: float = SAFETY["oscillation_limit_n"].default
+    oscillation_limit_n: float | None = SAFETY["oscillation_limit_n"].default  # None: off
     oscillation_low_hz: float = SAFETY["oscillation_low_hz"].default
     oscillation_high_hz: float = SAFETY["oscillation_high_hz"].default
     oscillation_window_s: float = SAFETY["oscillation_window_s"].default
+    oscillation_swings: int = SAFETY["oscillation_swings"].default
     stale_cycles: int = SAFETY["stale_cycles"].default
     command_timeout_cycles: int = SAFETY["command_timeout_cycles"].default
     overrun_tolerance: float = SAFETY["overrun_tolerance"].default
@@ -167,12 +168,15 @@ class SafetyConfig:
             self.bias_drift_limit_n,
             self.bias_time_constant_s,
         )
-        p.oscillation_limit = self.oscillation_limit_n
+        p.oscillation_limit = (
+            math.inf if self.oscillation_limit_n is None else self.oscillation_limit_n
+        )
         p.oscillation_low_hz, p.oscillation_high_hz = (
             self.oscillation_low_hz,
             self.oscillation_high_hz,
         )
         p.oscillation_window = self.oscillation_window_s
+        p.oscillation_swings = self.oscillation_swings
         p.stale_cycles, p.command_timeout_cycles = self.stale_cycles, self.command_timeout_cycles
         p.overrun_tolerance, p.overrun_limit = self.overrun_tolerance, self.overrun_limit
         p.saturation_limit = self.saturation_limit

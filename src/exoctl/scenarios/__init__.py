@@ -191,7 +191,20 @@ def evaluate(config: dict, progress=lambda fraction: None, device=None) -> tuple
         metrics.update(device.metrics())
     metrics.update(result["metrics"])
     metrics.update(safety_metrics(config, result["logs"], result["recorded_faults"]))
+    if kind_has_coupled_stability(config):
+        from exoctl.scenarios import stability
+
+        # The linearised whole-arm loop of these gains with this person (exoctl design
+        # stability): the report states its margins, a study can take them as metrics.
+        metrics["coupled_stability"] = stability.scenario_metrics(config)
     return result, metrics
+
+
+def kind_has_coupled_stability(config: dict) -> bool:
+    """An exoul7-admittance run of the PID admittance (the whole-arm loop's controller)."""
+    return config["scenario"]["kind"] == "exoul7-admittance" and "pid-admittance" in config[
+        "task"
+    ].get("methods", [])
 
 
 def safety_metrics(config: dict, logs: dict, recorded: dict) -> dict:

@@ -358,6 +358,33 @@ def key_results(kind: str, config: dict, metrics: dict) -> tuple[list[str], list
                         "",
                     )
                 )
+        stability = metrics.get("coupled_stability")
+        if stability and "pid-admittance" in columns:
+            person = config["plant"]["human"]["K_m"]
+
+            def pid_only(value):
+                return [value if m == "pid-admittance" else "-" for m in columns]
+
+            k = stability["critical_K_m_n_m"]
+            rows.append(
+                (
+                    "critical human stiffness K_m (linearised whole-arm loop)",
+                    "N/m",
+                    pid_only(_value(k) if k is not None else "none up to 1e5"),
+                    f"above this person's {_value(person)}",
+                    _verdict(stability["stable"]),
+                )
+            )
+            d = stability["critical_delay_samples"]
+            rows.append(
+                (
+                    "measurement delay at which the loop turns unstable",
+                    "samples",
+                    pid_only(str(d) if d is not None else "none up to 200"),
+                    "",
+                    "",
+                )
+            )
     elif kind.startswith("exoul7-admittance-"):
         from exoctl.scenarios.admittance_experiments import key_results as experiment_results
 
