@@ -421,6 +421,16 @@ void check_oscillation(const SafetyParams& p, const SafetyInput& in, SafetyState
     state.band_input.col(i) = in.force.col(i);
     state.band_force.col(i) += low * (state.band_high.col(i) - state.band_force.col(i));
     state.band_power[i] += mean * (state.band_force.col(i).squaredNorm() - state.band_power[i]);
+    if (!std::isfinite(state.band_power[i]) || !state.band_force.col(i).allFinite() ||
+        !state.band_high.col(i).allFinite()) {
+      // A finite but huge reading (its force check trips) overflowed the band: restart it from
+      // this sample, or a NaN would switch the monitor off for good.
+      state.band_high.col(i).setZero();
+      state.band_force.col(i).setZero();
+      state.band_power[i] = 0;
+      state.band_swings.col(i).setZero();
+      continue;
+    }
     double swings = 0;
     for (int a = 0; a < 3; ++a) {
       const double b = state.band_force(a, i);

@@ -832,6 +832,16 @@ TEST(SafetySupervisor, OscillationNeedsItsSwingsInARow) {
     EXPECT_FALSE(square_trips({{0.1, 10}, {0.25, -10}, {1.5, 10}}, 3, l));
     EXPECT_EQ(l.state.band_swings(1, 0), 1.0);
   }
+  {  // a huge reading overflows the band; it restarts, and a later oscillation still trips
+    Loop l(oscillation_params(2));
+    l.in.force.col(0) << 0, 1e308, 0;
+    l.cycle();
+    l.in.force.col(0) << 0, -1e308, 0;
+    l.cycle();
+    EXPECT_EQ(l.state.band_power[0], 0.0);
+    l.supervisor.reset(l.state);
+    EXPECT_TRUE(square_trips({{0.1, 10}, {0.25, -10}, {0.4, 10}}, 2, l));
+  }
   {  // one swing is enough when one is asked for
     auto p = oscillation_params(2);
     p.oscillation_swings = 1;
@@ -872,6 +882,7 @@ TEST(SafetySupervisor, UpdateAndResetDoNotAllocate) {
 // a quarter of the inputs are in each of running, degraded and safe stop.
 TEST(SafetySupervisor, ShortFuzzKeepsEveryGuaranteeAndReachesEveryLevel) {
   auto p = params();
+  p.oscillation_limit = 3;  // the monitor on (above the benign 1.5 N motion), hostile forces too
   p.yield_gain = 2;
   p.rom_stiffness = Eigen::Vector2d(8, 4);
   const exoctl::SafetySupervisor supervisor(p);
