@@ -448,7 +448,8 @@ def axis_report(axis: AxisPlant, person: Person, c: Controller) -> dict:
     """Poles, margins, port passivity and the person's stable ranges of one axis."""
     Acl = closed_loop(axis, person, c)
     z = np.linalg.eigvals(Acl)
-    s = np.log(z.astype(complex)) / c.dt
+    nonzero = z[np.abs(z) > 0]  # the delay line's and the filters' poles at z = 0 have no s
+    s = np.log(nonzero.astype(complex)) / c.dt
     omega = np.geomspace(0.1, math.pi / c.dt, 600)
     Y = port_admittance(axis, c)
     return {

@@ -15,6 +15,7 @@ import numpy as np
 
 from exoctl.design.stability import (
     AXES,
+    K_M_RANGE,
     T_M_RANGE,
     XI_M_RANGE,
     AxisPlant,
@@ -216,9 +217,29 @@ def report(config: dict) -> dict:
     return out
 
 
+def whole_arm_boundary(config: dict, person: Person, xi_values) -> list | None:
+    """The whole arm's lowest unstable K_m from 1 N/m at each xi_m (NaN where it is unstable
+    already at 1 N/m or stable to the bound); None when rotations are admitted."""
+    g = config["controller"]
+    if any(g[k] for k in ("B_rotation", "D_rotation", "M_rotation")):
+        return None
+    loop = multibody_loop(config)
+    delay = config["plant"]["sensors"]["delay_samples"]
+    out = []
+    for x in xi_values:
+        p = replace(person, xi_m=float(x))
+        r = stable_interval(
+            lambda k, p=p: loop.stable(replace(p, K_m=k), delay), 1.0, (1.0, K_M_RANGE[1])
+        )
+        out.append(r["high"] if r["nominal_stable"] and r["high"] is not None else np.nan)
+    return out
+
+
 def save_map(config: dict, result: dict, folder, axis: int = 0) -> Path:
-    """stability_map.png: the critical K_m against xi_m and against the delay, one axis, for the
-    scenario's gains and the three designs; the person marked."""
+    """stability_map.png: the lowest unstable K_m against xi_m and against the delay, per-axis
+    loop of one axis, for the scenario's gains and the three designs, and against xi_m for the
+    whole arm with the scenario's gains (against the delay the whole arm is unstable from 2
+    samples for every K_m: the orientation rows); the person marked."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -246,10 +267,13 @@ def save_map(config: dict, result: dict, folder, axis: int = 0) -> Path:
         style = "-" if g is None else "--"
         left.loglog(xi_values, k_xi, style, label=label)
         right.semilogy(delays * c.dt * 1000, k_d, style, label=label)
+    whole = whole_arm_boundary(config, person, xi_values)
+    if whole is not None:
+        left.loglog(xi_values, whole, "k-", lw=2, label="scenario gains, whole arm")
     for ax in (left, right):
         ax.axhline(person.K_m, color="k", lw=0.8)
         ax.grid(True, which="both", alpha=0.4)
-        ax.set_ylabel("lowest unstable K_m (N/m)")
+        ax.set_ylabel("lowest unstable K_m (N/m); 1: every K_m")
     left.plot([person.xi_m], [person.K_m], "k*", ms=12, label="the scenario's person")
     left.set_xlabel("xi_m")
     right.plot(
