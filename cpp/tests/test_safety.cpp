@@ -3,7 +3,9 @@
 // allocation in update(), and a short run of the supervised-step fuzz.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <complex>
 #include <functional>
 #include <limits>
 #include <stdexcept>
@@ -128,6 +130,14 @@ TEST(SafetySupervisor, ValidationNamesTheFieldAndNumbers) {
       {[](auto& p) { p.brake_damping = Eigen::Vector3d::Ones(); },
        "brake_damping must have 2 entries, got 3"},
       {[](auto& p) { p.force_limit[0] = 0; }, "force_limit[0] must be > 0, got 0"},
+      {[](auto& p) { p.oscillation_limit = 0; }, "oscillation_limit must be > 0, got 0"},
+      {[](auto& p) { p.oscillation_swings = 0; }, "oscillation_swings must be >= 1, got 0"},
+      {[](auto& p) { p.oscillation_high_hz = 1.5; },
+       "the oscillation band needs 0 < oscillation_low_hz < oscillation_high_hz < the Nyquist "
+       "frequency 512 Hz, got 1.5 and 1.5"},
+      {[](auto& p) { p.oscillation_high_hz = 512; },
+       "the oscillation band needs 0 < oscillation_low_hz < oscillation_high_hz < the Nyquist "
+       "frequency 512 Hz, got 1.5 and 512"},
   };
   for (const auto& [change, message] : cases) {
     auto p = params();
@@ -717,6 +727,129 @@ TEST(SafetySupervisor, FaultRecordsKeepTheFirstAndTheNewest) {
   EXPECT_STREQ(exoctl::fault_name(FaultKind::workspace), "workspace");
 }
 
+// The oscillation monitor on: band 1.5-8 Hz, window 0.25 s.
+exoctl::SafetyParams oscillation_params(double limit) {
+  auto p = params();
+  p.bias_drift_limit = 100;
+  p.oscillation_limit = limit;
+  p.oscillation_low_hz = 1.5;
+  p.oscillation_high_hz = 8;
+  p.oscillation_window = 0.25;
+  return p;
+}
+
+// The largest band RMS a force A sin(w t) on one axis settles to, in closed form: the band's
+// gain |H| = |a (1 - 1/z) / (1 - a/z)| |c / (1 - (1 - c)/z)| at z = e^{j w dt} gives the band
+// force A |H| sin(.), whose square is A^2 |H|^2 / 2 (1 - cos(2 w t + phi)); the mean square's
+// filter m / (1 - (1 - m)/z) passes the cos term with gain G at 2 w, so the mean square peaks at
+// A^2 |H|^2 / 2 (1 + G).
+double sine_peak_rms(const exoctl::SafetyParams& p, double amplitude, double hz) {
+  using C = std::complex<double>;
+  const double a = std::exp(-2 * M_PI * p.oscillation_low_hz * p.dt);
+  const double c = 1 - std::exp(-2 * M_PI * p.oscillation_high_hz * p.dt);
+  const double m = 1 - std::exp(-p.dt / p.oscillation_window);
+  const C z = std::polar(1.0, 2 * M_PI * hz * p.dt), z2 = z * z;
+  const double gain = std::abs(a * (1.0 - 1.0 / z) / (1.0 - a / z) * c / (1.0 - (1 - c) / z));
+  const double ripple = std::abs(m / (1.0 - (1 - m) / z2));
+  return amplitude * gain / std::sqrt(2.0) * std::sqrt(1 + ripple);
+}
+
+// A 10 N sine on Fy (ramped in over 3 s so that no start transient overshoots), run 7 s: the
+// monitor trips with the limit 1e-4 below the closed-form peak, not 1e-4 above it.
+bool sine_trips(double limit, double hz, double* peak) {
+  Loop l(oscillation_params(limit));
+  *peak = sine_peak_rms(l.supervisor.params(), 10, hz);
+  for (int k = 1; k <= 7 * 1024; ++k) {
+    const double t = k * l.supervisor.params().dt;
+    l.in.force.col(0) << 0, 10 * std::min(t / 3, 1.0) * std::sin(2 * M_PI * hz * t), 0;
+    l.cycle();
+    if (l.active(FaultKind::interaction_oscillation)) {
+      EXPECT_EQ(l.out.level, SafetyLevel::safe_stop);
+      EXPECT_EQ(l.state.fault(0).kind, FaultKind::interaction_oscillation);
+      EXPECT_EQ(l.state.fault(0).limit, limit);
+      EXPECT_GT(l.state.fault(0).value, limit);
+      return true;
+    }
+  }
+  EXPECT_EQ(l.out.level, SafetyLevel::running);
+  return false;
+}
+
+TEST(SafetySupervisor, OscillationIndexOfASineAtItsExactLimit) {
+  for (double hz : {3.0, 5.0}) {
+    double peak = 0;
+    sine_trips(1, hz, &peak);
+    EXPECT_NEAR(peak, hz == 3.0 ? 6.1979 : 5.8961, 1e-4);  // the closed form, as evaluated
+    EXPECT_TRUE(sine_trips(peak * (1 - 1e-4), hz, &peak)) << hz;
+    EXPECT_FALSE(sine_trips(peak * (1 + 1e-4), hz, &peak)) << hz;
+  }
+  EXPECT_STREQ(exoctl::fault_name(FaultKind::interaction_oscillation), "interaction_oscillation");
+}
+
+// A square force on Fy of +-10 N from rest, one entry per edge: the time it starts and the level
+// it holds; the run ends at `end`. Limit 2 N, two swings needed. Returns whether it tripped.
+bool square_trips(const std::vector<std::pair<double, double>>& edges, double end, Loop& l) {
+  const double dt = l.supervisor.params().dt;
+  for (int k = 1; k * dt <= end; ++k) {
+    const double t = k * dt;
+    double level = 0;
+    for (const auto& [start, value] : edges)
+      if (t >= start) level = value;
+    l.in.force.col(0) << 0, level, 0;
+    l.cycle();
+    if (l.active(FaultKind::interaction_oscillation)) return true;
+  }
+  return false;
+}
+
+TEST(SafetySupervisor, OscillationNeedsItsSwingsInARow) {
+  {  // a step: band energy well above the limit, one sign, no swing
+    Loop l(oscillation_params(2));
+    EXPECT_FALSE(square_trips({{0.1, 10}}, 2, l));
+    EXPECT_EQ(l.state.band_swings.maxCoeff(), 0.0);
+    EXPECT_EQ(l.out.level, SafetyLevel::running);
+  }
+  {  // up, then down: one swing
+    Loop l(oscillation_params(2));
+    EXPECT_FALSE(square_trips({{0.1, 10}, {0.25, -10}}, 2, l));
+    EXPECT_EQ(l.state.band_swings(1, 0), 1.0);
+  }
+  {  // up, down, up 0.15 s apart: two swings in a row
+    Loop l(oscillation_params(2));
+    EXPECT_TRUE(square_trips({{0.1, 10}, {0.25, -10}, {0.4, 10}}, 2, l));
+    EXPECT_EQ(l.state.band_swings(1, 0), 2.0);
+    EXPECT_EQ(l.out.level, SafetyLevel::safe_stop);
+    EXPECT_EQ(l.state.fault(0).kind, FaultKind::interaction_oscillation);
+    l.supervisor.reset(l.state);
+    EXPECT_EQ(l.state.band_power[0], 0.0);
+    EXPECT_EQ(l.state.band_force.col(0).norm(), 0.0);
+    EXPECT_EQ(l.state.band_swings.maxCoeff(), 0.0);
+    for (int k = 0; k < 64; ++k) l.cycle();  // the held force is the band's new start
+    EXPECT_EQ(l.out.level, SafetyLevel::running);
+  }
+  {  // the same swings 1 s apart, more than the band's longest period (1 / 1.5 Hz): not in a row
+    Loop l(oscillation_params(2));
+    EXPECT_FALSE(square_trips({{0.1, 10}, {0.25, -10}, {1.5, 10}}, 3, l));
+    EXPECT_EQ(l.state.band_swings(1, 0), 1.0);
+  }
+  {  // a huge reading overflows the band; it restarts, and a later oscillation still trips
+    Loop l(oscillation_params(2));
+    l.in.force.col(0) << 0, 1e308, 0;
+    l.cycle();
+    l.in.force.col(0) << 0, -1e308, 0;
+    l.cycle();
+    EXPECT_EQ(l.state.band_power[0], 0.0);
+    l.supervisor.reset(l.state);
+    EXPECT_TRUE(square_trips({{0.1, 10}, {0.25, -10}, {0.4, 10}}, 2, l));
+  }
+  {  // one swing is enough when one is asked for
+    auto p = oscillation_params(2);
+    p.oscillation_swings = 1;
+    Loop l(p);
+    EXPECT_TRUE(square_trips({{0.1, 10}, {0.25, -10}}, 2, l));
+  }
+}
+
 TEST(SafetySupervisor, UpdateAndResetDoNotAllocate) {
   Loop l;
   l.in.tau_command << 20, -1;
@@ -725,7 +858,12 @@ TEST(SafetySupervisor, UpdateAndResetDoNotAllocate) {
   Loop y(braking_params());
   set_yield_inputs(y);
   y.in.q << 0.75, -0.875, 0;  // inside the braking zones
+  Loop o(oscillation_params(1));
   NoMallocScope scope;
+  for (int k = 0; k < 400; ++k) {  // a 4 N sine at 4 Hz: the monitor trips into safe stop
+    o.in.force.col(0) << 4 * std::sin(2 * M_PI * 4 * k / 1024.0), 0, 0;
+    o.cycle();
+  }
   for (int k = 0; k < 20; ++k) l.cycle();  // running -> degraded -> safe stop
   l.in.force(0, 0) = kNaN;
   l.cycle();
@@ -737,12 +875,14 @@ TEST(SafetySupervisor, UpdateAndResetDoNotAllocate) {
   EXPECT_EQ(scope.allocations(), 0u);
   EXPECT_TRUE(y.out.yielding);
   EXPECT_EQ(l.out.level, SafetyLevel::emergency_stop);
+  EXPECT_TRUE(o.active(FaultKind::interaction_oscillation));
 }
 
 // The supervised-step fuzz (benchmarks/supervisor_fuzz.hpp): every guarantee holds, and at least
 // a quarter of the inputs are in each of running, degraded and safe stop.
 TEST(SafetySupervisor, ShortFuzzKeepsEveryGuaranteeAndReachesEveryLevel) {
   auto p = params();
+  p.oscillation_limit = 3;  // the monitor on (above the benign 1.5 N motion), hostile forces too
   p.yield_gain = 2;
   p.rom_stiffness = Eigen::Vector2d(8, 4);
   const exoctl::SafetySupervisor supervisor(p);
