@@ -481,6 +481,14 @@ def test_settings_the_device_sim_was_not_given_are_refused_by_section(tmp_path, 
 DEVICE_RUNNER = Path(__file__).resolve().parents[1] / "build" / "core" / "device_runner"
 
 
+def exported_controller(folder: Path) -> Path:
+    """`exoctl controller export` of the short L-Exos run (LEXOS) into folder/controller.toml."""
+    path = folder / "controller.toml"
+    sets = [a for s in LEXOS for a in ("--set", s)]
+    assert cli.main(["controller", "export", "lexos-force-position", "-o", str(path), *sets]) == 0
+    return path
+
+
 def test_a_labs_cpp_program_runs_seed_003_from_the_file_exoctl_writes(tmp_path):
     # `exoctl controller export` writes the scenario's resolved controller; examples/device_runner
     # (C++, no Python) builds it with the factory the bindings use and runs it in lockstep against
@@ -488,20 +496,7 @@ def test_a_labs_cpp_program_runs_seed_003_from_the_file_exoctl_writes(tmp_path):
     # in-process run without one (safety.enabled=off), to the last bit printed.
     import tomllib
 
-    controller_file = tmp_path / "controller.toml"
-    assert (
-        cli.main(
-            [
-                "controller",
-                "export",
-                "lexos-force-position",
-                "-o",
-                str(controller_file),
-                *[a for s in LEXOS for a in ("--set", s)],
-            ]
-        )
-        == 0
-    )
+    controller_file = exported_controller(tmp_path)
     exported = tomllib.loads(controller_file.read_text())
     assert exported["device"]["robot"] == "l-exos" and exported["setup"]["law"]["mu"] == 10.0
     unsupervised = scenarios.load("lexos-force-position", [*LEXOS, "safety.enabled=off"])
@@ -532,20 +527,7 @@ def test_a_labs_cpp_program_runs_seed_003_from_the_file_exoctl_writes(tmp_path):
     ],
 )
 def test_the_cpp_program_refuses_a_bad_controller_file_in_one_line(tmp_path, edit, message):
-    controller_file = tmp_path / "controller.toml"
-    assert (
-        cli.main(
-            [
-                "controller",
-                "export",
-                "lexos-force-position",
-                "-o",
-                str(controller_file),
-                *[a for s in LEXOS for a in ("--set", s)],
-            ]
-        )
-        == 0
-    )
+    controller_file = exported_controller(tmp_path)
     text = controller_file.read_text()
     assert edit[0] in text
     controller_file.write_text(text.replace(edit[0], edit[1], 1))
