@@ -191,32 +191,17 @@ def test_encoder_velocity_is_the_filtered_backward_difference(order):
     )
     ramp = np.linspace(0.0, 0.1, steps)
     reference = q0[:4, None] + ramp[None, :]
-    setup = make(
-        _core.SlidingModeSetup,
-        law=make(
-            _core.SlidingModeParams,
-            dt=T,
-            Kd=np.full(4, 10.0),
-            alpha1=np.full(4, 25.0),
-            gamma1=np.full(4, 0.5),
-            alpha2=4.0,
-            gamma2=0.0,
-            rho_position=200.0,
-            rho_force=200.0,
-            eta=3.1,
-            beta=0.8,
-            mu=10.0,
-            force_control=False,
-            torque_limit=robot.torque_limits[:4],
-        ),
-        actuated=[0, 1, 2, 3],
-        plane_normal=normal,
-        plane_offset=offset,
-        q_desired=reference,
-        dq_desired=np.full_like(reference, 0.1 / (steps * T)),
-        lambda_desired=np.zeros(steps),
+    controller = position_only_lexos(
+        robot,
+        T,
+        np.full(4, 10.0),
+        np.full(4, 25.0),
+        np.full(4, 0.5),
+        normal,
+        offset,
+        reference,
+        np.full_like(reference, 0.1 / (steps * T)),
     )
-    controller = _core.SlidingModeController(str(robot.mjcf_path), setup)
     log = plant.run(controller, steps * T)
     q = log["q_measured"]
     raw = np.vstack([np.zeros((1, q.shape[1])), np.diff(q, axis=0) / T])
@@ -226,6 +211,38 @@ def test_encoder_velocity_is_the_filtered_backward_difference(order):
         expected = lfilter([a], [1, a - 1], expected, axis=0)
     assert np.abs(raw).max() > 0.1  # the joints move: a non-trivial check
     np.testing.assert_allclose(log["dq_measured"], expected, rtol=0, atol=1e-9)
+
+
+def position_only_lexos(robot, dt, Kd, alpha1, gamma1, normal, offset, q_desired, dq_desired):
+    """Seed 003's law on the L-Exos's 4 actuated joints, position-only (Sec. VI-A), holding
+    q_desired (4, steps) with dq_desired, built by the factory."""
+    law = make(
+        _core.SlidingModeParams,
+        dt=dt,
+        Kd=Kd,
+        alpha1=alpha1,
+        gamma1=gamma1,
+        alpha2=4.0,
+        gamma2=0.0,
+        rho_position=200.0,
+        rho_force=200.0,
+        eta=3.1,
+        beta=0.8,
+        mu=10.0,
+        force_control=False,
+        torque_limit=robot.torque_limits[:4],
+    )
+    setup = make(
+        _core.SlidingModeSetup,
+        law=law,
+        actuated=[0, 1, 2, 3],
+        plane_normal=normal,
+        plane_offset=offset,
+        q_desired=q_desired,
+        dq_desired=dq_desired,
+        lambda_desired=np.zeros(q_desired.shape[1]),
+    )
+    return _core.SlidingModeController(str(robot.mjcf_path), setup)
 
 
 def test_velocity_filter_order_out_of_range_is_refused():
@@ -272,32 +289,17 @@ def test_handle_sensor_reads_the_constraint_force_of_a_static_balance():
     q_in = ik.solve_path(robot, "end_effector", [x0 - 0.003 * normal], q0=q_line)[0]
     steps = int(3.0 / dt)
     reference = np.repeat(q_in[:4, None], steps, axis=1)
-    setup = make(
-        _core.SlidingModeSetup,
-        law=make(
-            _core.SlidingModeParams,
-            dt=dt,
-            Kd=np.full(4, 3.0),
-            alpha1=np.full(4, 10.0),
-            gamma1=np.zeros(4),
-            alpha2=4.0,
-            gamma2=0.0,
-            rho_position=200.0,
-            rho_force=200.0,
-            eta=3.1,
-            beta=0.8,
-            mu=10.0,
-            force_control=False,
-            torque_limit=robot.torque_limits[:4],
-        ),
-        actuated=[0, 1, 2, 3],
-        plane_normal=normal,
-        plane_offset=offset,
-        q_desired=reference,
-        dq_desired=np.zeros_like(reference),
-        lambda_desired=np.zeros(steps),
+    controller = position_only_lexos(
+        robot,
+        dt,
+        np.full(4, 3.0),
+        np.full(4, 10.0),
+        np.zeros(4),
+        normal,
+        offset,
+        reference,
+        np.zeros_like(reference),
     )
-    controller = _core.SlidingModeController(str(robot.mjcf_path), setup)
     log = plant.run(controller, 3.0)
     assert np.abs(plant.data.qvel).max() < 1e-3
     pm = robot.pinocchio_model()

@@ -23,7 +23,12 @@ import numpy as np
 
 from exoctl import _core
 from exoctl.errors import ConfigError
-from exoctl.scenarios.runners import measured_task_position, safety_config, safety_setup
+from exoctl.scenarios.runners import (
+    lexos_task_time,
+    measured_task_position,
+    safety_config,
+    safety_setup,
+)
 from exoctl.sim.log import Channel, Log
 
 # Scenario kinds whose runner takes an `execute` (the regulation study is a batch of short runs).
@@ -383,5 +388,5 @@ class ExportController:
 
         start_steps = setup.start_q_desired.shape[1] if setup.start_q_desired.size else 0
         cycles = start_steps + int(np.ceil(config["task"]["settle_s"] / dt)) + 2
-        task_time = (np.arange(cycles) - start_steps) * dt
+        task_time = lexos_task_time(cycles, start_steps, dt)
         return int(np.argmax(task_time >= config["task"]["settle_s"]))

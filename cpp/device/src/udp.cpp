@@ -159,9 +159,9 @@ bool StateReceiver::take(std::size_t size, bool oversize) noexcept {
 std::uint32_t StateReceiver::end_cycle() noexcept {
   // In hand: the newest fresh state is this cycle's or a later one's (read in a burst by an
   // earlier cycle that woke late).
-  const bool in_hand = has_state_ && static_cast<std::int32_t>(due_cycle() - cycle_) >= 0;
+  const bool hand = in_hand();
   ++cycle_;
-  return monitor_.end_cycle(in_hand);
+  return monitor_.end_cycle(hand);
 }
 
 std::uint32_t StateReceiver::read_cycle(const timespec& deadline) noexcept {
@@ -176,8 +176,7 @@ std::uint32_t StateReceiver::read_cycle(const timespec& deadline) noexcept {
         break;  // e.g. an ICMP "port unreachable": reported once
       take(size, got == UdpSocket::Receive::oversize);
     }
-    const bool in_hand = has_state_ && static_cast<std::int32_t>(due_cycle() - cycle_) >= 0;
-    if (in_hand || !socket_.wait_readable(deadline)) break;
+    if (in_hand() || !socket_.wait_readable(deadline)) break;
   }
   return end_cycle();
 }

@@ -141,6 +141,12 @@ def lexos_plane(start, end):
     return normal, float(normal @ start)
 
 
+def lexos_task_time(steps: int, start_steps: int, dt: float) -> np.ndarray:
+    """Each cycle's task time, s: 0 when the task's law engages after the start's start_steps;
+    the metrics count from task.settle_s of it."""
+    return (np.arange(steps) - start_steps) * dt
+
+
 def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     task, gains = config["task"], config["controller"]
     robot = models.load("l-exos")
@@ -292,7 +298,7 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     reference_path = path if start_path is None else np.vstack([start_path, path])
     position = log["task/position" if "task/position" in log else "task/position_measured"]
     error = np.linalg.norm(position - reference_path[:steps], axis=1)
-    task_time = (np.arange(steps) - start_steps) * dt  # 0 when the task's law engages
+    task_time = lexos_task_time(steps, start_steps, dt)
     # A log that ends before them (an interrupted device run) has no task metrics: None.
     engaged, settled = task_time >= 0, task_time >= task["settle_s"]
     metrics = {

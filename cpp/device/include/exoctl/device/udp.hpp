@@ -100,6 +100,10 @@ class StateReceiver {
   bool take(std::size_t size, bool oversize) noexcept;
   // Closes the cycle: its events.
   std::uint32_t end_cycle() noexcept;
+  // The newest fresh state is this cycle's or a later one's.
+  bool in_hand() const noexcept {
+    return has_state_ && static_cast<std::int32_t>(due_cycle() - cycle_) >= 0;
+  }
 
   UdpSocket& socket_;
   Shape shape_;
