@@ -36,6 +36,25 @@ SCENARIO_LAYERS = [
     ["exoctl.scenarios.schema"],
     ["exoctl.scenarios.admittance_design"],
 ]
+#: The command line: its __init__ builds the parser from one module per command group; the groups
+#: are siblings and share only _common.
+CLI_LAYERS = [
+    ["exoctl.cli.__main__"],
+    ["exoctl.cli"],
+    [
+        "exoctl.cli.bench",
+        "exoctl.cli.controller",
+        "exoctl.cli.design",
+        "exoctl.cli.device",
+        "exoctl.cli.hardware",
+        "exoctl.cli.models",
+        "exoctl.cli.runs",
+        "exoctl.cli.safety",
+        "exoctl.cli.scenarios",
+        "exoctl.cli.studies",
+    ],
+    ["exoctl.cli._common"],
+]
 COMPILED = {"exoctl._core", "exoctl._devtools"}
 
 
@@ -85,6 +104,11 @@ def rank(module: str, layers) -> tuple[int, str] | None:
 
 def test_every_module_has_a_layer():
     missing = [m for m in modules() if m != "exoctl" and rank(m, LAYERS) is None]
+    missing += [
+        m
+        for m in modules()
+        if m.startswith("exoctl.cli.") and rank(m, CLI_LAYERS)[1] == "exoctl.cli"
+    ]
     assert not missing, f"modules in no layer of LAYERS: {missing}"
 
 
@@ -94,7 +118,7 @@ def upward_imports(graph) -> list[str]:
         for target in targets:
             if target == "exoctl":  # the package itself: its __init__ imports only errors
                 continue
-            for layers in (LAYERS, SCENARIO_LAYERS):
+            for layers in (LAYERS, SCENARIO_LAYERS, CLI_LAYERS):
                 a, b = rank(source, layers), rank(target, layers)
                 if a is None or b is None or a[1] == b[1]:
                     continue
@@ -142,7 +166,9 @@ def test_the_checks_catch_the_circles_of_before():
     graph = import_graph()
     graph["exoctl.scenarios.runners"].add("exoctl.scenarios.admittance_experiments")
     graph["exoctl.safety.faults"].add("exoctl.scenarios.runners")
+    graph["exoctl.cli.device"].add("exoctl.cli.runs")  # one command group through another
     assert upward_imports(graph) == [
+        "exoctl.cli.device -> exoctl.cli.runs",
         "exoctl.safety.faults -> exoctl.scenarios.runners",
         "exoctl.scenarios.runners -> exoctl.scenarios.admittance_experiments",
     ]

@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from exoctl.design import gains
 from exoctl.errors import ConfigError
 
 COLUMNS = ("lambda_min", "lambda_max", "k_g", "k_c", "max_abs_entry", "sigma_min_J")
@@ -706,6 +707,86 @@ def largest_region(
         "conditions": at_pose,
         "reason": f"no box down to {tolerance:g} rad",
     }
+
+
+def certify(
+    robot,
+    *,
+    frame: str | None,
+    b,
+    lower,
+    upper,
+    around,
+    radius: float | None,
+    limit_margin: float,
+    singularity_fraction: float,
+    samples: int,
+    seed: int,
+    threads: int,
+    refine: bool,
+    safety_margin: float,
+    kp: float | None,
+    kp_factor: float,
+    mass_scale: float,
+    check: dict | None,
+    out: str | None,
+    source: str,
+) -> tuple[dict, Task]:
+    """The certification workflow of `exoctl design theorem1`: the task; its workspace (the joint
+    limits less `limit_margin`, the box lower..upper, or the box of `radius` around a working
+    pose); the estimates; the proposed gains; the check of given gains (and, around a pose, the
+    largest region that certifies them); the gains file at `out`. Returns the report and task."""
+    center = around
+    if lower is not None and upper is not None and len(lower) == len(upper):
+        center = [0.5 * (a + c) for a, c in zip(lower, upper, strict=True)]
+    task = make_task(robot, frame=frame, b=b, center=center)
+    if around is not None:
+        workspace = box_around(
+            robot, task, around, radius, singularity_fraction=singularity_fraction
+        )
+    else:
+        workspace = make_workspace(
+            robot,
+            task,
+            margin=limit_margin,
+            lower=lower,
+            upper=upper,
+            singularity_fraction=singularity_fraction,
+        )
+    est = estimate(
+        task,
+        workspace,
+        samples=samples,
+        seed=seed,
+        threads=threads,
+        refine=refine,
+        safety_margin=safety_margin,
+    )
+    result = report(est, kp=kp, kp_factor=kp_factor, mass_scale=mass_scale, check=check)
+    if check is not None:
+        result["check"]["margin"] = margin(result["check"]["conditions"])
+        if around is not None and not result["check"]["all_hold"]:
+            result["check"]["largest_region"] = largest_region(
+                robot, task, around, check, radius, seed=seed, safety_margin=safety_margin
+            )
+    if out:
+        table = {"Kp": result["Kp"], "Ki": result["Ki"], "Kd": result["Kd"]}
+        if task.b is not None:
+            table["b"] = task.b.tolist()
+        g = gains.make(
+            {
+                "robot": robot.name,
+                "rule": "theorem1",
+                "task": task.kind,
+                "frame": task.frame,
+                "joints": list(task.joint_names),
+                "source": source,
+            },
+            task_pid=table,
+            certificate=certificate_table(est),
+        )
+        result["written"] = str(gains.write(g, out))
+    return result, task
 
 
 def certificate_table(est: Estimate) -> dict:

@@ -1,0 +1,139 @@
+"""exoctl device: a scenario's plant served as a device."""
+
+from __future__ import annotations
+
+import sys
+
+from exoctl.cli._common import LOCKSTEP_HELP, POLL_IDLE_HELP
+from exoctl.errors import ExoctlError
+
+
+def _device_sim(args) -> int:
+    import json
+
+    from exoctl import device, scenarios
+    from exoctl.scenarios.kinds import RUNNERS
+
+    config = scenarios.load(args.scenario, args.set or [], args.fault or [])
+    device.check_kind(config)
+    link = {
+        "loss": args.link_loss,
+        "duplicate": args.link_duplicate,
+        "reorder": args.link_reorder,
+        "corrupt": args.link_corrupt,
+        "delay": args.link_delay_us * 1e-6,
+    }
+    for name in ("loss", "duplicate", "reorder", "corrupt"):
+        if not 0 <= link[name] <= 1:
+            raise ExoctlError(f"--link-{name} must be a probability in [0, 1], got {link[name]}")
+    if args.lockstep and link["delay"] != 0:
+        raise ExoctlError("--link-delay-us has no meaning with --lockstep (no wall clock)")
+    if args.link_drop_at is not None:
+        try:
+            at, duration = (float(x) for x in args.link_drop_at.split(":"))
+        except ValueError:
+            raise ExoctlError(
+                f"--link-drop-at '{args.link_drop_at}': expected TIME:DURATION in s, e.g. 1.0:0.05"
+            ) from None
+        if at < 0 or duration <= 0:
+            raise ExoctlError(
+                f"--link-drop-at '{args.link_drop_at}': TIME must be >= 0 and DURATION > 0"
+            )
+        link.update(drop_at=at, drop_duration=duration)
+    poller, warning = device.idle_poller(args.cpu) if args.poll_idle else (None, "")
+    try:
+        warning = "; ".join(
+            w for w in (device.enter_realtime(args.priority, args.cpu), warning) if w
+        )
+        if warning:
+            print(f"exoctl: warning: device sim: {warning}; it runs without", file=sys.stderr)
+        serve = device.ServeAsDevice(
+            args.listen,
+            link,
+            watchdog_s=args.watchdog_ms * 1e-3,
+            lockstep=args.lockstep,
+            announce=lambda line: print(line, flush=True),
+        )
+        RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None, execute=serve)
+    finally:
+        if poller is not None:
+            poller.stop()
+    for label, session in serve.sessions.items():
+        print(json.dumps({"session": label, **session}), flush=True)
+    return 130 if serve.stopped else 0
+
+
+def add(commands) -> None:
+    dev = commands.add_parser("device", help="serve a scenario's plant as a device (UDP protocol)")
+    sub = dev.add_subparsers(dest="device_command", required=True)
+    serve = sub.add_parser(
+        "sim",
+        help="the scenario's plant, paced to the wall clock (or in lockstep), as a device for "
+        "exoctl run --device",
+    )
+    serve.add_argument("scenario", help="shipped scenario name or TOML file")
+    serve.add_argument(
+        "--listen",
+        required=True,
+        metavar="IP:PORT",
+        help="address to serve on; port 0 picks a free one (printed on the first line)",
+    )
+    serve.add_argument(
+        "--set", action="append", metavar="KEY=VALUE", help="override a value, as for exoctl run"
+    )
+    serve.add_argument(
+        "--fault",
+        action="append",
+        metavar="KIND@TIME[:PARAM[:DURATION]]",
+        help="inject a fault into the plant, as for exoctl run",
+    )
+    from exoctl import _core
+
+    serve.add_argument(
+        "--watchdog-ms",
+        type=float,
+        default=_core.device.EndpointParams().watchdog * 1e3,
+        help="ms without a valid command before the device's damped hold (default %(default)s)",
+    )
+    for name, what in (
+        ("loss", "lost"),
+        ("duplicate", "sent twice"),
+        ("reorder", "sent after the next one"),
+        ("corrupt", "sent with one bit flipped"),
+    ):
+        serve.add_argument(
+            f"--link-{name}",
+            type=float,
+            default=0.0,
+            metavar="P",
+            help=f"probability of a state packet {what}",
+        )
+    serve.add_argument(
+        "--link-delay-us", type=float, default=0.0, metavar="D", help="us before each state is sent"
+    )
+    defaults = _core.device.RunnerParams().realtime
+    serve.add_argument(
+        "--priority",
+        type=int,
+        default=defaults.priority,
+        help="SCHED_FIFO priority of the device sim, 0: an ordinary process (default %(default)s)",
+    )
+    serve.add_argument(
+        "--cpu",
+        type=int,
+        default=defaults.cpu,
+        help="CPU the device sim is pinned to, -1: not pinned (default %(default)s)",
+    )
+    serve.add_argument(
+        "--poll-idle",
+        action="store_true",
+        default=defaults.poll_idle,
+        help=POLL_IDLE_HELP.format(what="device sim"),
+    )
+    serve.add_argument(
+        "--link-drop-at",
+        metavar="TIME:DURATION",
+        help="silence in both directions for DURATION s from device time TIME s",
+    )
+    serve.add_argument("--lockstep", action="store_true", help=LOCKSTEP_HELP.format(what="plant"))
+    serve.set_defaults(run=_device_sim)
