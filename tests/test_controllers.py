@@ -600,6 +600,25 @@ def test_pipeline_equals_its_components_composed():
         np.testing.assert_allclose(output.tau, c_out.tau, rtol=0, atol=1e-11)
 
 
+@pytest.mark.parametrize("scale", [0.8, 1.2])
+def test_pipeline_gravity_mass_scale_is_remark_2s_approximate_gravity(scale):
+    """At rest on its own reference the task command is 0, so the torque is g_hat(q) alone:
+    pinocchio's g(q) of the unscaled model times the mass scale (g is linear in the masses)."""
+    from exoctl import bench
+
+    robot, params, _ = bench.build_pipeline(gravity_compensation=True)
+    params.gravity_mass_scale = scale
+    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), params)
+    state, output = _core.TaskSpacePipelineState(pipeline), _core.TaskSpacePipelineOutput(pipeline)
+    q = np.clip(np.full(7, 0.4), robot.joint_lower, robot.joint_upper)
+    pipeline.reset(q, state)
+    pipeline.update(q, np.zeros(7), np.zeros((3, 3)), np.zeros((3, 3)), state, output)
+    pm = robot.pinocchio_model()
+    g = pin.computeGeneralizedGravity(pm, pm.createData(), q)
+    assert np.max(np.abs(g)) > 1.0  # a pose where gravity loads the joints
+    np.testing.assert_allclose(output.tau, scale * g, rtol=1e-12, atol=1e-12)
+
+
 def test_non_finite_inputs_never_give_non_finite_torque():
     robot, sensors, *_, pipeline = exo_pipeline()
     state, output = _core.TaskSpacePipelineState(pipeline), _core.TaskSpacePipelineOutput(pipeline)

@@ -269,6 +269,29 @@ def test_exoul7_regulation_short(tmp_path):
     )
 
 
+def test_exoul7_regulation_joint_box_starts_and_the_paper_law():
+    # Starts across the certified box (run k of N at (k+1)/N x start_radius_rad, max norm) and
+    # Eq. (19) as printed: no anti-windup unless asked for. A sign error in the law makes |xt|
+    # grow; here it falls to below a fifth in 0.5 s.
+    config = scenarios.load(
+        "exoul7-regulation",
+        [
+            "task.start=joint-box",
+            "task.start_radius_rad=0.1",
+            "task.runs=2",
+            "task.duration_s=0.5",
+            'controller.variants=["pid-gravity"]',
+        ],
+    )
+    _, m = scenarios.evaluate(config)
+    assert m["anti_windup"] is False and config["controller"]["anti_windup"] is False
+    runs = m["per_run"]["pid-gravity"]["runs"]
+    assert [r["start_offset_rad"] for r in runs] == pytest.approx([0.05, 0.1], abs=1e-12)
+    for r in runs:
+        assert r["final_task_error"] < 0.2 * r["initial_task_error"]
+        assert r["lyapunov"]["non_increasing_inside_sigma"] is not None
+
+
 def test_exoul7_admittance_short_and_report_rebuild(tmp_path):
     out, m = run_scenario(
         tmp_path,

@@ -241,12 +241,10 @@ def test_key_results_put_methods_side_by_side_against_the_claim():
         "RMS interaction force, handle_sensor",
         "N",
         ["0.5", "0.6"],
-        "lowest with pid-admittance (seed 000)",
-        "met",
+        "no claim (seed 000)",
+        "",
     )
     assert rows[2] == ("hand RMS error to the user's target", "mm", ["1.2", "-"], "", "")
-    metrics["interaction_force_rms_n"]["position-hold"]["handle_sensor"] = 0.5  # a tie is not lower
-    assert report.key_results("exoul7-admittance", config, metrics)[1][0][4] == "NOT met"
 
 
 @pytest.mark.parametrize("value, verdict", [(0.002, "met"), (0.0020001, "NOT met")])
@@ -310,15 +308,14 @@ def test_report_in_headless_chromium_decodes_figures_plays_the_video_and_opens_o
     cells = [re.sub("<[^>]+>", "", c) for c in re.findall(r"<t[dh][^>]*>(.*?)</t[dh]>", table)]
     assert cells[:6] == ["quantity", "unit", "pid-admittance", "position-hold", "target", "verdict"]
     rms = json.loads((short_run / "metrics.json").read_text())["interaction_force_rms_n"]
-    lower = rms["pid-admittance"]["handle_sensor"] < rms["position-hold"]["handle_sensor"]
     row = cells.index("RMS interaction force, handle_sensor")
     assert cells[row : row + 6] == [
         "RMS interaction force, handle_sensor",
         "N",
         f"{rms['pid-admittance']['handle_sensor']:.4g}",
         f"{rms['position-hold']['handle_sensor']:.4g}",
-        "lowest with pid-admittance (seed 000)",
-        "met" if lower else "NOT met",
+        "no claim (seed 000)",
+        "",
     ]
     shot = tmp_path / "top.png"
     result = chromium(tmp_path / "profile", f"--screenshot={shot}", page)

@@ -2,6 +2,7 @@
 
 #include <pinocchio/spatial/explog.hpp>
 
+#include "exoctl/controller_factories.hpp"
 #include "exoctl/params.hpp"
 
 namespace exoctl {
@@ -15,7 +16,7 @@ KinematicsParams kinematics_params(const TaskSpacePipelineParams& params) {
 TaskSpacePipeline::TaskSpacePipeline(const pinocchio::Model& model, TaskSpacePipelineParams params)
     : params_(std::move(params)),
       kinematics_(model, kinematics_params(params_)),
-      dynamics_(model),
+      dynamics_(with_inertia_error(model, params_.gravity_mass_scale, Eigen::Vector3d::Zero())),
       fusion_(params_.fusion),
       controller_(model.nv, params_.controller) {
   if (params_.reference == ReferenceKind::PidAdmittance) admittance_.emplace(params_.admittance);

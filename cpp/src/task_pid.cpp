@@ -78,7 +78,7 @@ void TaskSpacePid::update(const TaskSpacePidInput& input, TaskSpacePidState& sta
     output.error[m] = -state.augmented_position;
   }
 
-  if (!state.saturated) {
+  if (!(params_.anti_windup && state.saturated)) {
     state.integral += params_.dt * params_.Ki.cwiseProduct(output.error);
     state.integral =
         state.integral.cwiseMax(-params_.integral_limit).cwiseMin(params_.integral_limit);

@@ -242,14 +242,23 @@ TEST(TaskSpacePid, OutputByHandAndAntiWindup) {
   EXPECT_NEAR(output.tau[2], 9.0 + 0.002, 1e-12);
   for (int k = 0; k < 100; ++k) pid.update(in, state, output);
   EXPECT_DOUBLE_EQ(state.integral[2], 0.015);
-  // Saturation: a huge error clamps tau at 50 and freezes the integral.
+  // Saturation: a huge error clamps tau at 50. Eq. (19) (the default) keeps integrating; the
+  // labelled anti-windup option freezes every integral while the last torque was clamped.
   in.position_desired << 10, 0.19, 0.32;
+  auto windup_state = state;
   pid.update(in, state, output);
   EXPECT_TRUE(output.flags.saturated);
   EXPECT_EQ(output.tau[0], 50.0);
-  const double held = state.integral[0];
+  const double before = state.integral[0];
   pid.update(in, state, output);
-  EXPECT_EQ(state.integral[0], held);
+  EXPECT_NEAR(state.integral[0] - before, 0.01 * 10 * (10 - 0.1), 1e-12);
+  p.anti_windup = true;
+  exoctl::TaskSpacePid frozen(3, p);
+  frozen.update(in, windup_state, output);
+  EXPECT_TRUE(output.flags.saturated);
+  const double held = windup_state.integral[0];
+  frozen.update(in, windup_state, output);
+  EXPECT_EQ(windup_state.integral[0], held);
 }
 
 TEST(TaskSpacePid, NonFiniteInputGivesZeroTorque) {

@@ -127,7 +127,6 @@ class NumpyAdmittancePipeline:
         self.v_prev = np.zeros(6)
         self.xi = np.zeros(7)
         self.x_a = 0.0
-        self.saturated = False
 
     def update(self, q, dq, forces, torques):
         pin, model, data = self.pin, self.model, self.data
@@ -168,16 +167,14 @@ class NumpyAdmittancePipeline:
         self.x_a += self.dt * h @ dq
         error = np.r_[self.x[:3] - p, pin.log3(R_d @ R.T), -self.x_a]
         error_rate = np.r_[v, 0.0] - J @ dq
-        if not self.saturated:
-            self.xi = np.clip(
-                self.xi + self.dt * self.Ki * error, -self.integral_limit, self.integral_limit
-            )
+        # Eq. (19): xi integrates whether or not the torque saturates (no anti-windup).
+        self.xi = np.clip(
+            self.xi + self.dt * self.Ki * error, -self.integral_limit, self.integral_limit
+        )
         tau = J.T @ (self.Kp * error + self.xi + self.Kd * error_rate)
         if not np.all(np.isfinite(tau)):
             return np.zeros(7)
-        clipped = np.clip(tau, -self.torque_limit, self.torque_limit)
-        self.saturated = bool(np.any(clipped != tau))
-        return clipped
+        return np.clip(tau, -self.torque_limit, self.torque_limit)
 
 
 def samples(robot, count: int, seed: int = 0):

@@ -112,6 +112,11 @@ def B(default, doc=""):
     return Field("bool", default, doc=doc)
 
 
+def CB(cpp, doc=""):
+    """A bool whose default is the C++ default of `cpp` ("Struct.field")."""
+    return Field("bool", bool(_cpp_default(cpp)), doc=doc, cpp=cpp)
+
+
 def S(default, choices=None, doc=""):
     return Field("str", default, doc=doc, choices=choices)
 
@@ -412,6 +417,11 @@ _TASK_PID = {
     "Ki": V(_EXO_KP, 7, 0.0, unit="N/(m s), N m/(rad s)", doc="task PID integral gains [E]"),
     "Kd": V(_EXO_KD, 7, 0.0, unit="N s/m, N m s/rad", doc="task PID derivative gains [E]"),
     "integral_limit": F(30.0, 1e-9, 1e6, "N, N m", "bound on each integral term"),
+    "anti_windup": CB(
+        "TaskSpacePidParams.anti_windup",
+        "not in seed 000: hold every integral while any joint's torque is saturated "
+        "(Eq. (19) integrates always)",
+    ),
     "b": V(
         [0.0] * 6 + [1.0],
         7,
@@ -456,7 +466,25 @@ _EXO_ADMITTANCE_CONTROLLER = {
     "impedance_D_rotation": F(2.0, 0.0, 1e6, "N m/rad", "rotational D_i [E]"),
     **_FUSION,
     **_TASK_PID,
-    "gravity_compensation": B(True, "Eq. (25): add g(q)"),
+    "gravity_compensation": B(True, "Eq. (25): add g_hat(q) (off: Eq. (19), no model)"),
+    "gravity_mass_scale": CF(
+        "TaskSpacePipelineParams.gravity_mass_scale",
+        0.1,
+        10.0,
+        "",
+        "Remark 2's approximate gravity: g_hat from the model with every link mass x this "
+        "(1: the plant's own g, the exact model)",
+    ),
+    "force_feedthrough": CB(
+        "TaskSpacePidParams.force_feedthrough",
+        "Eq. (17)'s +f: the task command minus the fused user wrench f_h (= +f)",
+    ),
+    "torque_reference": S(
+        "base",
+        ("base", "task-frame"),
+        doc="point the fused torque is taken about: the base origin (Sec. III's r_i) or the task "
+        "frame",
+    ),
 }
 
 KINDS = {
@@ -749,7 +777,17 @@ KINDS = {
             "q_target": V(
                 [0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0], 7, unit="rad", doc="configuration regulated to"
             ),
+            "start": S(
+                "task-offset",
+                ("task-offset", "joint-box"),
+                doc="task-offset: the task frame displaced up to initial_offset_m (IK); "
+                "joint-box: run k of N starts at q_target + (k+1)/N start_radius_rad d, d a random "
+                "box-corner direction (max |d_i| = 1), cut to the gains' certificate box",
+            ),
             "initial_offset_m": F(0.05, 0.0, 1.0, "m", "largest start offset of the task frame"),
+            "start_radius_rad": F(
+                0.4, 0.0, 3.2, "rad", "joint-box: the largest start's joint offset (max norm)"
+            ),
             "tolerance_m": F(1e-3, 0.0, 1.0, "m", "band of the convergence time"),
         },
         "controller": {

@@ -41,6 +41,9 @@ struct TaskSpacePipelineParams {
   PidAdmittanceParams admittance;          ///< 6 axes; used with ReferenceKind::PidAdmittance
   ImpedanceFilterParams impedance_filter;  ///< 6 axes; used with ReferenceKind::ImpedanceFilter
   TaskSpacePidParams controller;           ///< task must be Pose
+  /// Remark 2's approximate gravity g_hat (with controller.gravity_compensation): g of the model
+  /// with every link's mass times this (1: the model's own g, Eq. (25) with g_hat = g).
+  double gravity_mass_scale = 1;
 };
 
 class TaskSpacePipeline;

@@ -20,7 +20,8 @@
 // The task is "pose" (6 rows: position, orientation) or "position" (3 rows); with one joint more
 // than task rows the augmented coordinate is added.
 //
-// Anti-windup: |xi_i| <= integral_limit_i, and xi holds while the torque output is saturated.
+// |xi_i| <= integral_limit_i. Not in the paper: with anti_windup, every xi_i holds while any
+// joint's torque was clamped in the previous cycle (off by default: Eq. (19) integrates always).
 // Output stage (output_stage.hpp): torque saturation; non-finite input -> zero torque and fault,
 // state untouched. update() is noexcept and allocation-free.
 //
@@ -43,6 +44,7 @@ struct TaskSpacePidParams {
   Eigen::VectorXd torque_limit;    ///< per joint, N m
   bool force_feedthrough = false;  ///< Eq. (17)'s f term: subtract the user's wrench f_h
   bool gravity_compensation = false;  ///< Eq. (25): add g_hat(q) given in the input
+  bool anti_windup = false;           ///< not in the paper: hold xi while the torque is saturated
   AugmentedTaskSpaceParams augmentation;
 };
 

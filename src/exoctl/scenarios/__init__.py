@@ -476,12 +476,11 @@ def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
         if "pid-admittance" in rms:
             for sensor in rms["pid-admittance"]:
                 others = {m: v[sensor] for m, v in rms.items() if m != "pid-admittance"}
-                lower = all(rms["pid-admittance"][sensor] < v for v in others.values())
                 notes.append(
                     f"{sensor}: RMS interaction force with PID admittance "
                     f"{rms['pid-admittance'][sensor]:.3f} N; "
                     + ", ".join(f"{m} {v:.3f} N" for m, v in others.items())
-                    + (" - lowest, as seed 000 claims." if lower else " - NOT the lowest.")
+                    + " (seed 000 makes no claim about these forces)."
                 )
     elif kind == "exoul7-regulation":
         for variant, ok in metrics["all_converged"].items():

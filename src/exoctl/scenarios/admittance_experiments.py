@@ -29,7 +29,13 @@ from exoctl.scenarios.admittance_design import (
     human_impedance,
     scenario_gains,
 )
-from exoctl.scenarios.runners import EXO_SENSORS, exo_pipeline, plant_config, simulate
+from exoctl.scenarios.runners import (
+    EXO_SENSORS,
+    exo_model_uses,
+    exo_pipeline,
+    plant_config,
+    simulate,
+)
 
 
 def method_loop(config: dict, method: str) -> dict:
@@ -150,7 +156,7 @@ def run_steady(config: dict, progress, execute=simulate) -> dict | None:
         "steady": steady,
         "offset_slope": slopes,
     }
-    model_uses = ["gravity compensation g(q), Eq. (25)"] if gains["gravity_compensation"] else []
+    model_uses = exo_model_uses(gains)
     metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
     return {"logs": logs, "metrics": metrics, "recorded_faults": recorded}
 
@@ -430,7 +436,7 @@ def run_tuning(config: dict, progress, execute=simulate) -> dict | None:
         "human": {"K_m": plant_human.K_m, "T_m": plant_human.T_m, "xi_m": plant_human.xi_m},
         "designs": results,
     }
-    model_uses = ["gravity compensation g(q), Eq. (25)"] if gains["gravity_compensation"] else []
+    model_uses = exo_model_uses(gains)
     metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
     return {"logs": logs, "metrics": metrics, "recorded_faults": recorded}
 
@@ -635,7 +641,7 @@ def run_matched(config: dict, progress, execute=simulate) -> dict | None:
         "sweep": sweep,
     }
     gains = config["controller"]
-    model_uses = ["gravity compensation g(q), Eq. (25)"] if gains["gravity_compensation"] else []
+    model_uses = exo_model_uses(gains)
     metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
     return {"logs": logs, "metrics": metrics, "recorded_faults": recorded}
 

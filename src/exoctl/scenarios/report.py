@@ -312,16 +312,8 @@ def key_results(kind: str, config: dict, metrics: dict) -> tuple[list[str], list
         columns = list(rms)
         for sensor in next(iter(rms.values()), {}):
             values = [rms[m][sensor] for m in columns]
-            claim, verdict = "", ""
-            if "pid-admittance" in rms and len(columns) > 1:
-                claim = "lowest with pid-admittance (seed 000)"
-                verdict = _verdict(
-                    all(
-                        rms["pid-admittance"][sensor] < rms[m][sensor]
-                        for m in columns
-                        if m != "pid-admittance"
-                    )
-                )
+            # Seed 000 makes no claim about force during motion (no experiments section).
+            claim, verdict = "no claim (seed 000)", ""
             rows.append(
                 (
                     f"RMS interaction force, {sensor}",

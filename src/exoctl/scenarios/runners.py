@@ -465,6 +465,10 @@ def _convergence_time(t, error, tolerance):
 
 # ----------------------------------------------------------------------------- EXO-UL7 (seed 000)
 EXO_SENSORS = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
+TORQUE_REFERENCE = {
+    "base": _core.TorqueReference.base,
+    "task-frame": _core.TorqueReference.task_frame,
+}
 REFERENCE_KIND = {
     "pid-admittance": _core.ReferenceKind.pid_admittance,
     "impedance-filter": _core.ReferenceKind.impedance_filter,
@@ -508,6 +512,8 @@ def exo_pipeline_params(robot, gains, dt, method):
             moment_arm=[True, True, False],
         ),
         reference=REFERENCE_KIND[method],
+        torque_reference=TORQUE_REFERENCE[gains.get("torque_reference", "base")],
+        gravity_mass_scale=gains.get("gravity_mass_scale", 1.0),
         controller=make(
             _core.TaskSpacePidParams,
             dt=dt,
@@ -517,6 +523,8 @@ def exo_pipeline_params(robot, gains, dt, method):
             torque_limit=robot.torque_limits,
             integral_limit=np.full(7, gains["integral_limit"]),
             gravity_compensation=gains.get("gravity_compensation", True),
+            anti_windup=gains["anti_windup"],
+            force_feedthrough=gains.get("force_feedthrough", False),
             augmentation=make(_core.AugmentedTaskSpaceParams, b=task.b),
         ),
     )
@@ -540,6 +548,16 @@ def exo_pipeline_params(robot, gains, dt, method):
             bounds=bounds,
         )
     return params
+
+
+def exo_model_uses(gains) -> list[str]:
+    """What of the plant's model a seed-000 controller uses (metrics.json plant_model_uses)."""
+    if not gains["gravity_compensation"]:
+        return []
+    scale = gains.get("gravity_mass_scale", 1.0)
+    if scale == 1.0:
+        return ["gravity compensation g(q), Eq. (25) (the exact model)"]
+    return [f"approximate gravity compensation, Remark 2 / Eq. (25): link masses x{scale:g}"]
 
 
 def exo_pipeline(robot, gains, dt, method):
@@ -599,6 +617,13 @@ def run_exoul7_admittance(config: dict, progress, execute=simulate) -> dict | No
             rms[sensor], peak[sensor] = float(np.sqrt(np.mean(force**2))), float(force.max())
         metrics["interaction_force_rms_n"][method] = rms
         metrics["interaction_force_max_n"][method] = peak
+        # f_d's torque tau_0 (Sec. III), what a rotational admittance regulates, and the device's
+        # distance from its reference x_d, which Eq. (17)'s +f keeps free of the user's force.
+        fused_torque = np.linalg.norm(log["controller/wrench_base"][:, 3:], axis=1)
+        metrics.setdefault("fused_torque_rms_nm", {})[method] = _rms(fused_torque)
+        task_error = np.linalg.norm(log["controller/task_error"][:, :3], axis=1)
+        metrics.setdefault("task_position_error_max_m", {})[method] = _peak(task_error)
+        metrics.setdefault("task_position_error_rms_m", {})[method] = _rms(task_error)
         if "human/hand_position" not in log:
             continue  # a device does not know where the human's hand is
         hand_error = np.linalg.norm(log["human/hand_position"] - target[: len(log.time)], axis=1)
@@ -613,12 +638,14 @@ def run_exoul7_admittance(config: dict, progress, execute=simulate) -> dict | No
         metrics.setdefault("position_max_error_m", {})[method] = float(follow.max())
     if not logs:
         return None
-    model_uses = ["gravity compensation g(q), Eq. (25)"] if gains["gravity_compensation"] else []
+    model_uses = exo_model_uses(gains)
     metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
     return {"logs": logs, "metrics": metrics, "recorded_faults": recorded}
 
 
 def run_exoul7_regulation(config: dict, progress) -> dict:
+    from exoctl.design import gains as gains_files
+
     task, gains = config["task"], config["controller"]
     robot = models.load("exo-ul7")
     dt = config["plant"]["control_period_s"]
@@ -628,17 +655,15 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
     state = _core.KinematicsState(kin)
     kin.update(q_target, state)
     p_target, R_target = state.position(0), state.rotation(0)
+    certificate = gains_files.load(gains["gains"]).get("certificate") if gains["gains"] else None
     results, logs, recorded, visited = {}, {}, {}, []
     variants = gains["variants"]
     total = task["runs"] * len(variants)
     done = 0
     for variant in variants:
-        finals, converged_at = [], []
+        per_run = []
         for run in range(task["runs"]):
-            # A random start within the offset ball, reached through IK of a displaced target.
-            offset = rng.normal(size=3)
-            offset *= task["initial_offset_m"] * rng.uniform(0.3, 1.0) / np.linalg.norm(offset)
-            q0 = ik.solve_path(robot, "end_effector", [p_target + offset], q0=q_target)[0]
+            q0 = _regulation_start(robot, gains, task, run, rng, q_target, p_target, certificate)
             plant = sim.Plant(plant_config(config, "exo-ul7", q0, human=False))
             supervise(plant, config)
             g = dict(gains, gravity_compensation=(variant == "pid-gravity"))
@@ -647,17 +672,29 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
             log = plant.run(controller, task["duration_s"])
             visited.append(log["q"][::THEOREM1_LOG_STRIDE])
             recorded[variant if run == 0 else f"{variant}/run{run}"] = plant.safety_faults()
-            error = np.linalg.norm(log["task/position"] - p_target, axis=1)
-            finals.append(float(error[-1]))
-            converged_at.append(_convergence_time(log.time, error, task["tolerance_m"]))
+            entry = _regulation_run(log, p_target, task["tolerance_m"])
+            entry["start_offset_rad"] = float(np.max(np.abs(q0 - q_target)))
+            if certificate is not None:  # the region is the certificate's: V judged per run
+                region = {"region": {k: certificate[k] for k in ("lower", "upper")}}
+                lyap = theorem1_lyapunov(
+                    robot, gains, region, log, variant == "pid-gravity", q_target
+                )
+                entry["lyapunov"] = {
+                    k: lyap[k]
+                    for k in ("non_increasing_inside_sigma", "increases_inside_sigma", "V0")
+                }
+                entry["lyapunov"]["V_final"] = lyap["V_final"]
+                entry["lyapunov"]["after_saturation"] = lyap["after_saturation"]
+            per_run.append(entry)
             if run == 0:
                 logs[variant] = log
             done += 1
             progress(done / total)
         results[variant] = {
-            "final_error_m": finals,
-            "convergence_time_s": converged_at,
-            "converged": all(c is not None for c in converged_at),
+            "final_error_m": [r["final_error_m"] for r in per_run],
+            "convergence_time_s": [r["convergence_time_s"] for r in per_run],
+            "converged": all(r["convergence_time_s"] is not None for r in per_run),
+            "runs": per_run,
         }
     metrics = {
         "runs": task["runs"],
@@ -667,6 +704,7 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
             for v, r in results.items()
         },
         "all_converged": {v: r["converged"] for v, r in results.items()},
+        "anti_windup": gains["anti_windup"],
         "per_run": results,
     }
     metrics["theorem1"] = theorem1_check(
@@ -685,6 +723,44 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
     )
     metrics.update(uses_plant_model=bool(model_uses), plant_model_uses=model_uses)
     return {"logs": logs, "metrics": metrics, "recorded_faults": recorded}
+
+
+def _regulation_start(robot, gains, task, run, rng, q_target, p_target, certificate):
+    """Run `run`'s initial configuration (params: exoul7-regulation task.start)."""
+    if task["start"] == "task-offset":  # a random start in the offset ball, through IK
+        offset = rng.normal(size=3)
+        offset *= task["initial_offset_m"] * rng.uniform(0.3, 1.0) / np.linalg.norm(offset)
+        return ik.solve_path(robot, "end_effector", [p_target + offset], q0=q_target)[0]
+    direction = rng.uniform(-1.0, 1.0, size=q_target.size)
+    direction /= np.max(np.abs(direction))
+    q0 = q_target + (run + 1) / task["runs"] * task["start_radius_rad"] * direction
+    columns = [robot.joint(name).qpos_index for name in exo_task(robot, gains).joint_names]
+    if certificate is not None:
+        q0[columns] = np.clip(q0[columns], certificate["lower"], certificate["upper"])
+    return q0
+
+
+def _regulation_run(log, p_target, tolerance) -> dict:
+    """One regulation run's x-tilde -> 0: the final position error and full |xt| (every task
+    coordinate: m, rad), the convergence time, the decay rate -d ln|xt|/dt fitted (least squares)
+    over the run's second half, and the torque saturation (outside Theorem 1's premises)."""
+    error = np.linalg.norm(log["task/position"] - p_target, axis=1)
+    xt = np.linalg.norm(np.asarray(log["controller/task_error"]), axis=1)
+    half = log.time >= log.time[-1] / 2
+    rate = -np.polyfit(log.time[half], np.log(np.maximum(xt[half], 1e-300)), 1)[0]
+    saturated = np.asarray(log["controller/saturated"]) > 0
+    return {
+        "final_error_m": float(error[-1]),
+        "final_task_error": float(xt[-1]),
+        "initial_task_error": float(xt[0]),
+        "convergence_time_s": _convergence_time(log.time, error, tolerance),
+        "decay_rate_second_half_1_s": float(rate),
+        "final_integral_max": float(np.abs(np.asarray(log["controller/integral"])[-1]).max()),
+        "saturated_fraction": float(np.mean(saturated)),
+        "last_saturated_s": float(log.time[np.nonzero(saturated)[0][-1]])
+        if saturated.any()
+        else None,
+    }
 
 
 #: every this many control steps of each run, a logged configuration enters the Theorem 1 check
@@ -788,6 +864,15 @@ def theorem1_lyapunov(robot, gains, t1, log, gravity_compensated: bool, q_target
     }
     series, inside = lyapunov_series(robot, gains, entry, log)
     entry.update(theorem1.lyapunov_verdict(series["time"], series["V"], inside))
+    # Theorem 1's plant has no torque limit: from the last saturated sample on, the run is inside
+    # its premises (the state there is a new initial condition).
+    saturated = np.nonzero(log["controller/saturated"] > 0)[0]
+    after = np.arange(len(inside)) > (saturated[-1] if saturated.size else -1)
+    entry["after_saturation"] = {
+        k: v
+        for k, v in theorem1.lyapunov_verdict(series["time"], series["V"], inside & after).items()
+        if k in ("non_increasing_inside_sigma", "samples_inside_sigma", "increases_inside_sigma")
+    }
     entry["saturated_samples_inside_sigma"] = int(
         np.count_nonzero(inside & (log["controller/saturated"] > 0))
     )
