@@ -17,25 +17,13 @@ find_package(nanobind CONFIG REQUIRED)
 # Found here too: imported targets (pinocchio's coal::coal among them) are directory-scoped,
 # and _core links them through exoctl_core.
 find_package(pinocchio REQUIRED)
-add_subdirectory(cpp)
-
-# MuJoCo's C library and headers ship in the `mujoco` wheel; the simulation links the same
-# libmujoco the Python package loads.
+# MuJoCo's C library and headers ship in the `mujoco` wheel; the simulation and cpp/'s
+# exoctl_models link the same libmujoco the Python package loads.
 execute_process(
   COMMAND "${Python_EXECUTABLE}" -c "import mujoco, os; print(os.path.dirname(mujoco.__file__))"
   OUTPUT_VARIABLE MUJOCO_PACKAGE_DIR OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
-file(GLOB MUJOCO_LIBRARY "${MUJOCO_PACKAGE_DIR}/libmujoco.so*")
-add_library(mujoco::mujoco SHARED IMPORTED)
-set_target_properties(mujoco::mujoco PROPERTIES IMPORTED_LOCATION "${MUJOCO_LIBRARY}"
-  INTERFACE_INCLUDE_DIRECTORIES "${MUJOCO_PACKAGE_DIR}/include")
-
-# The controllers' pinocchio model built from MuJoCo's compiled model (exoctl/models/robot_model.hpp):
-# the core takes a pinocchio::Model and never links MuJoCo.
-add_library(exoctl_models STATIC cpp/models/src/robot_model.cpp)
-target_include_directories(exoctl_models PUBLIC cpp/models/include)
-target_link_libraries(exoctl_models PUBLIC pinocchio::pinocchio_default mujoco::mujoco)
-set_target_properties(exoctl_models PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_compile_options(exoctl_models PRIVATE -Wall -Wextra)
+set(MUJOCO_DIR "${MUJOCO_PACKAGE_DIR}")
+add_subdirectory(cpp)
 
 # The simulation: the plant and closed loop on MuJoCo, kept out of the core (controllers never
 # depend on the simulator).

@@ -1,5 +1,6 @@
 # exoctl C++ core: a plain CMake library a C++ user can embed without Python.
 #   cmake -S cpp -B build/cpp -DCMAKE_PREFIX_PATH=<pinocchio prefix> -DEXOCTL_BUILD_TESTS=ON
+# and -DMUJOCO_DIR=<MuJoCo folder> for exoctl::models (examples/device_runner/CMakeLists.txt).
 cmake_minimum_required(VERSION 3.22)
 project(exoctl_core LANGUAGES CXX)
 
@@ -56,17 +57,53 @@ target_link_libraries(exoctl_device PUBLIC exoctl_core Threads::Threads PRIVATE 
 set_target_properties(exoctl_device PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(exoctl_device PRIVATE -Wall -Wextra)
 
+# The controllers' pinocchio model built from MuJoCo's compiled model (exoctl/models/robot_model.hpp):
+# the core takes a pinocchio::Model and never links MuJoCo, so this library is its own. MuJoCo is a
+# folder with include/mujoco/mujoco.h and libmujoco.so* (a MuJoCo release, or the `mujoco` wheel's
+# package folder: the Python build passes that one), given as MUJOCO_DIR; without it, no
+# exoctl::models.
+set(MUJOCO_DIR "" CACHE PATH "MuJoCo: the folder with include/mujoco and libmujoco.so")
+if(MUJOCO_DIR)
+  file(GLOB MUJOCO_LIBRARY "${MUJOCO_DIR}/libmujoco.so*" "${MUJOCO_DIR}/lib/libmujoco.so*")
+  list(SORT MUJOCO_LIBRARY)
+  list(GET MUJOCO_LIBRARY 0 MUJOCO_LIBRARY)
+  if(NOT EXISTS "${MUJOCO_LIBRARY}" OR NOT EXISTS "${MUJOCO_DIR}/include/mujoco/mujoco.h")
+    message(FATAL_ERROR "MUJOCO_DIR=${MUJOCO_DIR}: no libmujoco.so* or include/mujoco/mujoco.h there")
+  endif()
+  add_library(mujoco::mujoco SHARED IMPORTED GLOBAL)
+  set_target_properties(mujoco::mujoco PROPERTIES IMPORTED_LOCATION "${MUJOCO_LIBRARY}"
+    INTERFACE_INCLUDE_DIRECTORIES "${MUJOCO_DIR}/include")
+  add_library(exoctl_models STATIC models/src/robot_model.cpp)
+  add_library(exoctl::models ALIAS exoctl_models)
+  target_include_directories(exoctl_models PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/models/include> $<INSTALL_INTERFACE:include>)
+  target_link_libraries(exoctl_models PUBLIC pinocchio::pinocchio_default mujoco::mujoco)
+  set_target_properties(exoctl_models PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_compile_options(exoctl_models PRIVATE -Wall -Wextra)
+endif()
+
 # Installed alone (cmake -S cpp), the core is a CMake package: find_package(exoctl) gives
-# exoctl::core and exoctl::device (examples/device_runner builds against it).
+# exoctl::core, exoctl::device and, built with MUJOCO_DIR, exoctl::models (examples/device_runner
+# builds against them). The package remembers where that MuJoCo is.
 if(PROJECT_IS_TOP_LEVEL)
   set_target_properties(exoctl_core PROPERTIES EXPORT_NAME core)
   set_target_properties(exoctl_device PROPERTIES EXPORT_NAME device)
-  install(TARGETS exoctl_core exoctl_device EXPORT exoctlTargets ARCHIVE DESTINATION lib)
+  set(installed exoctl_core exoctl_device)
+  set(mujoco_target "")
+  if(TARGET exoctl_models)
+    set_target_properties(exoctl_models PROPERTIES EXPORT_NAME models)
+    list(APPEND installed exoctl_models)
+    install(DIRECTORY models/include/ DESTINATION include)
+    string(CONCAT mujoco_target "if(NOT TARGET mujoco::mujoco)\n  add_library(mujoco::mujoco SHARED IMPORTED)\n"
+      "  set_target_properties(mujoco::mujoco PROPERTIES IMPORTED_LOCATION \"${MUJOCO_LIBRARY}\"\n"
+      "    INTERFACE_INCLUDE_DIRECTORIES \"${MUJOCO_DIR}/include\")\nendif()\n")
+  endif()
+  install(TARGETS ${installed} EXPORT exoctlTargets ARCHIVE DESTINATION lib)
   install(DIRECTORY include/ device/include/ DESTINATION include)
   install(EXPORT exoctlTargets NAMESPACE exoctl:: DESTINATION lib/cmake/exoctl)
   file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/exoctlConfig.cmake
     "include(CMakeFindDependencyMacro)\nfind_dependency(pinocchio)\nfind_dependency(Threads)\n"
-    "find_dependency(ZLIB)\ninclude(\${CMAKE_CURRENT_LIST_DIR}/exoctlTargets.cmake)\n")
+    "find_dependency(ZLIB)\n${mujoco_target}include(\${CMAKE_CURRENT_LIST_DIR}/exoctlTargets.cmake)\n")
   install(FILES ${CMAKE_CURRENT_BINARY_DIR}/exoctlConfig.cmake DESTINATION lib/cmake/exoctl)
 endif()
 
