@@ -341,10 +341,13 @@ def test_position_hold_offset_slope_is_K_m():
     # user at rest pushes K_m (r - x_hand) into the cuffs, 135 N/m; the 0 mm hold takes up the
     # force no offset causes. (84.6 s holds: 134.99 N/m, BENCHMARKS.md; this 1.6 s hold: 132.4,
     # the hand still yielding 0.4 mm into the cuffs.) The impedance filter's 41 N/m would fail it.
+    # The Fig. 4 loop holds x_d rigidly: the hand-chosen stiff task PID (K_p 2000 N/m) is run; the
+    # certified gains' K_p = 700 N/m in series with K_m gives 104 N/m here.
     config = scenarios.load(
         "exoul7-admittance-steady",
         SHORT[:3]
         + [
+            'controller.gains=""',
             "task.methods=['position-hold']",
             "task.offsets_mm=[[0.0, 0.0, 0.0], [10.0, 0.0, 0.0]]",
             "task.move_time_s=1.0",
