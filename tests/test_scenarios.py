@@ -13,8 +13,10 @@ from exoctl.params import make
 
 SHIPPED = [
     "exoul7-admittance",
+    "exoul7-admittance-feedthrough",
     "exoul7-admittance-matched",
     "exoul7-admittance-offsets",
+    "exoul7-admittance-rotation",
     "exoul7-admittance-steady",
     "exoul7-admittance-tuning",
     "exoul7-regulation",
