@@ -1,9 +1,10 @@
 """The README's results table and figures, from the shipped scenarios' runs (issue 26, part 6).
 
-    .venv/bin/python benchmarks/results.py [--runs DIR] [--reuse]
+    .venv/bin/python benchmarks/results.py [--runs DIR] [--reuse] [--render]
 
 Runs every scenario of SCENARIOS as shipped (`exoctl run NAME --out DIR/NAME`; --reuse keeps a
-DIR/NAME that has a metrics.json), then writes
+DIR/NAME that has a metrics.json; --render runs nothing and rewrites README.md from
+docs/results.json), then writes
   - docs/results.json: the numbers the table shows, with the commit and the date of the runs;
   - README.md: the table between the results markers, rendered from docs/results.json;
   - docs/figures/: the figures the README shows, copied from the run folders.
@@ -161,7 +162,13 @@ def table(results: dict) -> str:
         f"| `exoul7-regulation` (Theorem 1) | {reg['runs']} starts, certified gains, final "
         "position error | "
         + "; ".join(
-            f"{k} {_f(v)} mm (1 mm at {_f(reg['convergence_time_max_s'][k], unit=' s')})"
+            f"{k} {_f(v)} mm ("
+            + (
+                "not within 1 mm in every run"
+                if reg["convergence_time_max_s"][k] is None
+                else f"every run within 1 mm from {_f(reg['convergence_time_max_s'][k])} s"
+            )
+            + ")"
             for k, v in reg["final_error_max_mm"].items()
         )
         + f"; certified over the visited configurations: {reg['certified']} "
@@ -211,7 +218,13 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=Path, default=ROOT / "runs" / "results")
     parser.add_argument("--reuse", action="store_true")
+    parser.add_argument(
+        "--render", action="store_true", help="only rewrite README.md from docs/results.json"
+    )
     args = parser.parse_args(argv)
+    if args.render:
+        write_readme(json.loads(RESULTS.read_text()))
+        return 0
     found = {}
     for name in SCENARIOS:
         folder = args.runs / name
