@@ -178,6 +178,11 @@ def region(config, result, stride=100) -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", default=",".join(EXPERIMENTS))
+    parser.add_argument(
+        "--premises",
+        default=",".join(map(str, range(len(PREMISES)))),
+        help="comma-separated indices into PREMISES (0: plain Eq. 19, ..., 3: exact model)",
+    )
     parser.add_argument("--json", type=Path)
     parser.add_argument("--mechanisms", action="store_true")
     args = parser.parse_args(argv)
@@ -188,7 +193,8 @@ def main(argv=None) -> int:
     for key in args.only.split(","):
         name = EXPERIMENTS[key]
         print(f"\n{name}\n\n{HEADERS[key]}", flush=True)
-        for premise, overrides in PREMISES.items():
+        for index in args.premises.split(","):
+            premise, overrides = list(PREMISES.items())[int(index)]
             config = scenarios.load(name, overrides)
             result, metrics = scenarios.evaluate(config)
             metrics["region"] = region(config, result)
