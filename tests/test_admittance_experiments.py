@@ -341,8 +341,9 @@ def test_position_hold_offset_slope_is_K_m():
     # user at rest pushes K_m (r - x_hand) into the cuffs, 135 N/m; the 0 mm hold takes up the
     # force no offset causes. (84.6 s holds: 134.99 N/m, BENCHMARKS.md; this 1.6 s hold: 132.4,
     # the hand still yielding 0.4 mm into the cuffs.) The impedance filter's 41 N/m would fail it.
-    # The Fig. 4 loop holds x_d rigidly: the hand-chosen stiff task PID (K_p 2000 N/m) is run; the
-    # certified gains' K_p = 700 N/m in series with K_m gives 104 N/m here.
+    # The Fig. 4 loop holds x_d rigidly: the hand-chosen stiff task PID (K_i 2000) is run. The
+    # certified gains' integral (K_i / K_p = 0.04 1/s) has not taken the load up in this 1.6 s
+    # hold: 104 N/m (132.4 N/m after 84.6 s, BENCHMARKS.md issue 26).
     config = scenarios.load(
         "exoul7-admittance-steady",
         SHORT[:3]
