@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -32,7 +31,9 @@ from pathlib import Path
 
 import numpy as np
 
-PRIORITY = 80
+from exoctl import bringup
+
+PRIORITY = bringup.CYCLICTEST_PRIORITY
 DEVICE_CPU, RUNNER_CPU = 0, 1
 # Settings that make each scenario last about `duration` seconds (one session each).
 SCENARIOS = {
@@ -62,43 +63,12 @@ def interaction_force_rms(log, sensor) -> float:
 
 
 def cyclictest(period_us: int, duration_s: float) -> dict:
-    """Latency percentiles (us) and the wake-ups later than the period, from the histogram."""
-    out = subprocess.run(
-        [
-            "cyclictest",
-            "-m",
-            "-p",
-            str(PRIORITY),
-            "-t",
-            "1",
-            "-a",
-            str(RUNNER_CPU),
-            "-i",
-            str(period_us),
-            "-D",
-            f"{duration_s:g}",
-            "-q",
-            "-h",
-            "20000",
-        ],
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout
-    histogram = [
-        (int(a), int(b)) for a, b in re.findall(r"^(\d+)\s+(\d+)$", out, re.M) if int(b) > 0
-    ]
-    values = np.repeat([v for v, _ in histogram], [c for _, c in histogram])
-    overflows = int(re.search(r"# Histogram Overflows: (\d+)", out).group(1))
-    maximum = int(re.search(r"# Max Latencies: (\d+)", out).group(1))
-    return {
-        "samples": int(values.size + overflows),
-        "p50": float(np.percentile(values, 50)),
-        "p99": float(np.percentile(values, 99)),
-        "p999": float(np.percentile(values, 99.9)),
-        "max": float(maximum),
-        "later_than_period": int(np.count_nonzero(values > period_us) + overflows),
-    }
+    """Latency percentiles (us) and the wake-ups later than the period, from the histogram
+    (exoctl device check's own run and parse)."""
+    result = bringup.run_cyclictest(period_us, duration_s, RUNNER_CPU)
+    if isinstance(result, str):
+        raise SystemExit(result)
+    return result
 
 
 def busy(cpu: int) -> subprocess.Popen:

@@ -56,6 +56,14 @@ void expose_canopen(nb::module_& parent) {
   bind_params<BusConfig>(m, "BusConfig");
   bind_params<DriveConfig>(m, "DriveConfig");
   m.def("sdo_abort_name", &sdo_abort_name, "code"_a);
+  m.def("device_type_refusal", &device_type_refusal, "drive"_a, "device_type"_a,
+        "Why 0x1000 is not the drive's the file says (the master's refusal), '' when it is.");
+  m.def("identity_refusal", &identity_refusal, "drive"_a, "vendor_id"_a, "product_code"_a,
+        "Why 0x1018:01/:02 are not the file's (each checked when the file gives it), or ''.");
+  m.def("rated_torque_refusal", &rated_torque_refusal, "drive"_a, "rated_torque_mnm"_a,
+        "Why 0x6076 (mN m) is not the file's rated torque, or ''.");
+  m.def("modes_refusal", &modes_refusal, "drive"_a, "supported_modes"_a,
+        "Why 0x6502 lacks the drive's mode, or ''.");
   m.def(
       "power_state", [](std::uint16_t sw) { return power_state_name(decode_statusword(sw)); },
       "statusword"_a, "The CiA 402 state of a statusword.");
@@ -96,6 +104,14 @@ void expose_canopen(nb::module_& parent) {
           },
           "robot"_a, "period_ns"_a,
           "The bring-up; RuntimeError (one line naming the node and the object) on a refusal.")
+      .def(
+          "bring_up_disabled",
+          [](PyCanopenLink& l) {
+            nb::gil_scoped_release release;
+            l.link->bring_up_disabled();
+          },
+          "The bring-up with the drives left disabled (exoctl device check); RuntimeError as "
+          "handshake.")
       .def(
           "cycles",
           [](PyCanopenLink& l, const Eigen::MatrixXd& tau, bool hold, bool paced) {

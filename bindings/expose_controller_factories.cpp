@@ -14,8 +14,24 @@ using namespace nb::literals;
 
 namespace exoctl::bindings {
 
+namespace {
+
+// No torque on any actuator: exoctl device check's communication test on a device of the exoctl
+// protocol, which has no disabled state (a disabled drive applies no torque either).
+struct ZeroTorque final : Controller {
+  void reset(const Measurement&) override {}
+  void compute(const Measurement&, Eigen::Ref<Eigen::VectorXd> tau) noexcept override {
+    tau.setZero();
+  }
+  void declare_channels(LogLayout&, const std::string&) const override {}
+};
+
+}  // namespace
+
 void expose_controller_factories(nb::module_& m) {
   nb::class_<Controller>(m, "Controller", "A controller the loops (simulation, device) drive.");
+  nb::class_<ZeroTorque, Controller>(m, "ZeroTorque", "Commands no torque (exoctl device check).")
+      .def(nb::init<>());
   nb::class_<PipelineController, Controller>(m, "PipelineController")
       .def(nb::init<TaskSpacePipeline>(), "pipeline"_a)
       .def("set_target", &PipelineController::set_target, "position"_a, "rotation"_a);

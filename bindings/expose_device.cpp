@@ -117,6 +117,17 @@ void expose_device(nb::module_& parent) {
           "CRC-32 of the scenario's sections SETTINGS_SECTIONS, in order (0: not checked)");
   m.attr("LOCKSTEP") = static_cast<int>(kLockstep);
   {
+    nb::dict bits;  // a cycle's link events (link/events in the log)
+    bits["lost"] = static_cast<int>(kLinkLost);
+    bits["late"] = static_cast<int>(kLinkLate);
+    bits["duplicated"] = static_cast<int>(kLinkDuplicated);
+    bits["reordered"] = static_cast<int>(kLinkReordered);
+    bits["corrupt"] = static_cast<int>(kLinkCorrupt);
+    bits["silent"] = static_cast<int>(kLinkSilent);
+    bits["down"] = static_cast<int>(kLinkDown);
+    m.attr("LINK_EVENTS") = bits;
+  }
+  {
     nb::list names;
     for (const char* name : kSettingsSectionNames) names.append(name);
     m.attr("SETTINGS_SECTIONS") = nb::tuple(names);

@@ -1,7 +1,10 @@
 """The exoctl command as a child process, the way a user runs it (shared by the CLI tests)."""
 
+import os
+import signal
 import subprocess
 import sys
+from contextlib import contextmanager
 
 
 def exoctl(*args, timeout=600, cwd=None):
@@ -20,3 +23,33 @@ def assert_one_line_error(result, message):
     assert result.stdout == ""
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], result.stderr
+
+
+@contextmanager
+def device_sim(scenario, settings, *options):
+    """`exoctl device sim` on 127.0.0.1, a free port; yields (url, process); always stopped."""
+    command = [
+        sys.executable,
+        "-m",
+        "exoctl.cli",
+        "device",
+        "sim",
+        scenario,
+        "--listen",
+        "127.0.0.1:0",
+        "--cpu",
+        "0",
+        *[a for s in settings for a in ("--set", s)],
+        *options,
+    ]
+    process = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
+    try:
+        first = process.stdout.readline()
+        assert first.startswith("listening on udp://127.0.0.1:"), first + process.stderr.read()
+        yield first.split()[-1], process
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+        process.wait(timeout=30)

@@ -10,12 +10,12 @@ import os
 import signal
 import subprocess
 import sys
-from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from cli_process import device_sim
 from exoctl import cli, scenarios
 
 # A short L-Exos force/position run: 1.3 s of reaching at 0.3 ms.
@@ -42,36 +42,6 @@ LEXOS = [
     "safety.overrun_limit=10",
 ]
 EXO = ["task.methods=['pid-admittance']", "task.move_time_s=0.6", "task.hold_s=0.2"]
-
-
-@contextmanager
-def device_sim(scenario, settings, *options):
-    """`exoctl device sim` on 127.0.0.1, a free port; yields (url, process); always stopped."""
-    command = [
-        sys.executable,
-        "-m",
-        "exoctl.cli",
-        "device",
-        "sim",
-        scenario,
-        "--listen",
-        "127.0.0.1:0",
-        "--cpu",
-        "0",
-        *[a for s in settings for a in ("--set", s)],
-        *options,
-    ]
-    process = subprocess.Popen(
-        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
-    )
-    try:
-        first = process.stdout.readline()
-        assert first.startswith("listening on udp://127.0.0.1:"), first + process.stderr.read()
-        yield first.split()[-1], process
-    finally:
-        if process.poll() is None:
-            os.killpg(process.pid, signal.SIGKILL)
-        process.wait(timeout=30)
 
 
 def may_lock_memory() -> bool:

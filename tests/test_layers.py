@@ -13,6 +13,7 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 #: Groups on one line are siblings: neither imports the other.
 LAYERS = [
     ["exoctl.cli"],
+    ["exoctl.bringup"],  # exoctl device check: above exoctl.device, whose parts it uses
     ["exoctl.bench", "exoctl.device", "exoctl.export", "exoctl.safety_sweep", "exoctl.studies"],
     ["exoctl.scenarios"],
     [

@@ -185,6 +185,38 @@ const char* bus_event_name(BusEventKind kind) noexcept {
   return "unknown";
 }
 
+// ------------------------------------------------------------------------------ refusals
+
+std::string device_type_refusal(const DriveConfig& d, std::uint32_t type) {
+  if (d.device_type != 0 ? type == d.device_type : (type & 0xFFFF) == 402) return "";
+  return "0x1000 device type is " + hex(type, 8) + ", the file says " +
+         (d.device_type != 0 ? hex(d.device_type, 8) : "a CiA 402 drive (0x....0192)");
+}
+
+std::string identity_refusal(const DriveConfig& d, std::uint32_t vendor, std::uint32_t product) {
+  if (d.vendor_id != 0 && vendor != d.vendor_id)
+    return "0x1018:01 vendor id is " + hex(vendor, 8) + ", the file says " + hex(d.vendor_id, 8);
+  if (d.product_code != 0 && product != d.product_code) {
+    return "0x1018:02 product code is " + hex(product, 8) + ", the file says " +
+           hex(d.product_code, 8);
+  }
+  return "";
+}
+
+std::string rated_torque_refusal(const DriveConfig& d, std::uint32_t rated) {
+  const auto rated_file = static_cast<std::uint32_t>(std::lround(d.rated_torque * 1000));
+  if (rated == rated_file) return "";
+  return "0x6076 motor rated torque is " + std::to_string(rated) + " mN m, the file says " +
+         std::to_string(rated_file) + " mN m";
+}
+
+std::string modes_refusal(const DriveConfig& d, std::uint32_t modes) {
+  const std::uint32_t bit = d.mode == kModeCst ? 1u << 9 : 1u << 7;
+  if (modes & bit) return "";
+  return "0x6502 supported drive modes " + hex(modes, 8) + " lacks " +
+         (d.mode == kModeCst ? "cst (10, bit 9)" : "csp (8, bit 7)");
+}
+
 // ------------------------------------------------------------------------------------ units
 
 DriveUnits::DriveUnits(const DriveConfig& d)
@@ -503,35 +535,16 @@ void CanopenLink::configure(std::size_t i) {
   const int n = d.node;
   const std::string who = "node " + std::to_string(n) + " ('" + d.joint + "')";
   auto refuse = [&](const std::string& why) { throw std::runtime_error(who + ": " + why); };
-  const std::uint32_t type = sdo_.upload_u32(n, 0x1000, 0);
-  if (d.device_type != 0 ? type != d.device_type : (type & 0xFFFF) != 402) {
-    refuse("0x1000 device type is " + hex(type, 8) + ", the file says " +
-           (d.device_type != 0 ? hex(d.device_type, 8) : "a CiA 402 drive (0x....0192)"));
-  }
-  if (d.vendor_id != 0) {
-    const std::uint32_t vendor = sdo_.upload_u32(n, 0x1018, 1);
-    if (vendor != d.vendor_id)
-      refuse("0x1018:01 vendor id is " + hex(vendor, 8) + ", the file says " + hex(d.vendor_id, 8));
-  }
-  if (d.product_code != 0) {
-    const std::uint32_t product = sdo_.upload_u32(n, 0x1018, 2);
-    if (product != d.product_code) {
-      refuse("0x1018:02 product code is " + hex(product, 8) + ", the file says " +
-             hex(d.product_code, 8));
-    }
-  }
-  const std::uint32_t rated = sdo_.upload_u32(n, 0x6076, 0);
-  const auto rated_file = static_cast<std::uint32_t>(std::lround(d.rated_torque * 1000));
-  if (rated != rated_file) {
-    refuse("0x6076 motor rated torque is " + std::to_string(rated) + " mN m, the file says " +
-           std::to_string(rated_file) + " mN m");
-  }
-  const std::uint32_t modes = sdo_.upload_u32(n, 0x6502, 0);
-  const std::uint32_t bit = d.mode == kModeCst ? 1u << 9 : 1u << 7;
-  if (!(modes & bit)) {
-    refuse("0x6502 supported drive modes " + hex(modes, 8) + " lacks " +
-           (d.mode == kModeCst ? "cst (10, bit 9)" : "csp (8, bit 7)"));
-  }
+  auto check = [&](const std::string& why) {
+    if (!why.empty()) refuse(why);
+  };
+  check(device_type_refusal(d, sdo_.upload_u32(n, 0x1000, 0)));
+  // The identity's objects are read only when the file gives them (a drive may lack 0x1018:02).
+  const std::uint32_t vendor = d.vendor_id != 0 ? sdo_.upload_u32(n, 0x1018, 1) : 0;
+  const std::uint32_t product = d.product_code != 0 ? sdo_.upload_u32(n, 0x1018, 2) : 0;
+  check(identity_refusal(d, vendor, product));
+  check(rated_torque_refusal(d, sdo_.upload_u32(n, 0x6076, 0)));
+  check(modes_refusal(d, sdo_.upload_u32(n, 0x6502, 0)));
   const std::uint32_t target = d.mode == kModeCst ? 0x60710010 : 0x607A0020;
   struct Pdo {
     std::uint16_t communication, mapping;
@@ -648,8 +661,9 @@ void CanopenLink::enable() {
   }
 }
 
-void CanopenLink::bring_up() {
+void CanopenLink::bring_up(bool enable_drives) {
   running_ = faulted_ = gone_ = has_state_ = quick_stopped_ = false;
+  std::fill(controlword_.begin(), controlword_.end(), static_cast<std::uint16_t>(kDisableVoltage));
   std::fill(booted_.begin(), booted_.end(), 0);
   for (const DriveConfig& d : drives_) nmt(kNmtResetCommunication, d.node);
   const timespec give_up = after_s(config_.boot_timeout);
@@ -671,7 +685,10 @@ void CanopenLink::bring_up() {
   }
   for (std::size_t i = 0; i < drives_.size(); ++i) configure(i);
   for (const DriveConfig& d : drives_) nmt(kNmtStart, d.node);
-  enable();
+  if (enable_drives)
+    enable();
+  else
+    quick_stopped_ = true;
   // The heartbeat consumer starts now; counted in SYNC periods from here.
   std::fill(heartbeat_cycle_.begin(), heartbeat_cycle_.end(), cycle_);
   std::fill(reported_.begin(), reported_.end(), 0);
@@ -693,7 +710,7 @@ Description CanopenLink::handshake(const Description& expected, double) {
                              " cst drives on actuated joints, the robot " +
                              std::to_string(expected.actuators) + " actuators");
   }
-  bring_up();
+  bring_up(true);
   Description device = expected;
   if (config_.lockstep) device.flags |= kLockstep;
   return device;

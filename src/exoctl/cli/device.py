@@ -63,6 +63,54 @@ def _device_sim(args) -> int:
     return 130 if serve.stopped else 0
 
 
+def _device_check(args) -> int:
+    import json
+    import os
+
+    from exoctl import bringup, device, hardware, scenarios
+    from exoctl.scenarios.kinds import RUNNERS
+
+    if (args.hardware is None) == (args.device is None):
+        raise ExoctlError("device check: give --hardware FILE or --device udp://IP:PORT")
+    if args.device is not None and args.scenario is None:
+        raise ExoctlError("device check --device: give the scenario the device serves (--scenario)")
+    if not 0 < args.seconds <= 3600:
+        raise ExoctlError(f"--seconds must be in (0, 3600], got {args.seconds:g}")
+    if not -1 <= args.cpu < (os.cpu_count() or 1):
+        raise ExoctlError(f"--cpu {args.cpu}: this machine has CPUs 0-{(os.cpu_count() or 1) - 1}")
+    if not 0 <= args.priority <= 99:
+        raise ExoctlError(f"--priority must be in [0, 99], got {args.priority}")
+    if args.hardware is not None:
+        hw = hardware.load(args.hardware)
+        period = hw["bus"]["sync_period"]
+    else:
+        config = scenarios.load(args.scenario, args.set or [])
+        device.check_kind(config)
+        device.parse_address(args.device, "--device")
+        period = config["plant"]["control_period_s"]
+    lines = bringup.pc_lines(period, args.cpu, args.seconds)
+    if args.hardware is not None:
+        lines += bringup.canopen_lines(hw, args.seconds, args.priority, args.cpu)
+    else:
+        check = bringup.CheckOnDevice(
+            args.device, args.seconds, args.priority, args.cpu, args.lockstep
+        )
+        RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None, execute=check)
+        lines += check.lines
+    summary = bringup.summary(lines)
+    target = f"--hardware {args.hardware}" if args.hardware else f"--device {args.device}"
+    if args.json:
+        report = {"target": target, "period_s": period, "cpu": args.cpu, "seconds": args.seconds}
+        print(json.dumps(report | {"lines": lines, "summary": summary}, indent=2, default=float))
+    else:
+        print(
+            f"exoctl device check {target}: period {period * 1e3:g} ms, the loop's CPU "
+            f"{args.cpu}, {args.seconds:g} s per test"
+        )
+        print(bringup.format_report(lines))
+    return 0 if summary["ok"] else 1
+
+
 def add(commands) -> None:
     dev = commands.add_parser("device", help="serve a scenario's plant as a device (UDP protocol)")
     sub = dev.add_subparsers(dest="device_command", required=True)
@@ -137,3 +185,48 @@ def add(commands) -> None:
     )
     serve.add_argument("--lockstep", action="store_true", help=LOCKSTEP_HELP.format(what="plant"))
     serve.set_defaults(run=_device_sim)
+
+    import os
+
+    check = sub.add_parser(
+        "check",
+        help="the bring-up report: can this PC and bus hold the loop? (docs/bring-up.md); exit 0 "
+        "when every line passes, 1 when one fails",
+    )
+    check.add_argument("--hardware", metavar="FILE", help="a hardware file: its CiA 402 bus")
+    check.add_argument(
+        "--device",
+        metavar="udp://IP:PORT",
+        help="a device of the exoctl protocol (with --scenario)",
+    )
+    check.add_argument("--scenario", help="--device: the scenario the device serves")
+    check.add_argument(
+        "--set", action="append", metavar="KEY=VALUE", help="--device: as for exoctl device sim"
+    )
+    check.add_argument(
+        "--seconds",
+        type=float,
+        default=10.0,
+        help="length of the communication test and of each cyclictest run (default %(default)s)",
+    )
+    check.add_argument(
+        "--cpu",
+        type=int,
+        default=(os.cpu_count() or 1) - 1,
+        help="the loop's CPU: cyclictest, --poll-idle and the test run on it (default the last, "
+        "%(default)s)",
+    )
+    check.add_argument(
+        "--priority",
+        type=int,
+        default=defaults.priority,
+        help="SCHED_FIFO priority of the communication test (default %(default)s)",
+    )
+    check.add_argument(
+        "--lockstep",
+        action="store_true",
+        help="--device: the device steps once per command (exoctl device sim --lockstep); the "
+        "counts then do not depend on the machine's timing",
+    )
+    check.add_argument("--json", action="store_true", help="the same report as JSON")
+    check.set_defaults(run=_device_check)

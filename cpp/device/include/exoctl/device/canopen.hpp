@@ -118,6 +118,18 @@ struct DriveConfig {
   std::uint32_t product_code = 0;   ///< 0x1018:02 expected, 0: not checked
 };
 
+/// The master's start-up refusals of what a drive answered, one object each: why the drive is not
+/// the one `d` describes ("0x1000 device type is ..., the file says ..."), "" when it is.
+/// CanopenLink's bring-up refuses with them; exoctl device check judges its lines with them.
+std::string device_type_refusal(const DriveConfig& d, std::uint32_t device_type);
+/// 0x1018:01 vendor id and :02 product code, each checked when the file gives it (non-zero).
+std::string identity_refusal(const DriveConfig& d, std::uint32_t vendor_id,
+                             std::uint32_t product_code);
+/// 0x6076 motor rated torque, mN m.
+std::string rated_torque_refusal(const DriveConfig& d, std::uint32_t rated_torque_mnm);
+/// 0x6502 supported drive modes: the drive's mode among them.
+std::string modes_refusal(const DriveConfig& d, std::uint32_t supported_modes);
+
 struct BusConfig {
   double sync_period = 1e-3;    ///< s, the control period
   double sdo_timeout = 0.1;     ///< s for one SDO answer
@@ -204,6 +216,12 @@ class CanopenLink final : public Link {
   /// The description is `expected` once its period is the SYNC period and its actuators are the
   /// cst drives.
   Description handshake(const Description& expected, double timeout_s) override;
+  /// The bring-up without the power state machine: handshake()'s checks and PDO configuration,
+  /// then NMT start, and the drives stay disabled: read_cycle() and send() then carry controlword
+  /// 0 (disable voltage) and zero targets, and a drive outside Operation Enabled is expected (a
+  /// fault, an EMCY, a heartbeat timeout are still recorded). exoctl device check's communication
+  /// test. std::runtime_error as handshake().
+  void bring_up_disabled() { bring_up(false); }
   bool first_state(TimeSource& time, double timeout_s, timespec& arrived) noexcept override;
   std::uint32_t read_cycle(const CycleTimes& cycle, Measurement& measurement) noexcept override;
   bool has_state() const noexcept override { return has_state_; }
@@ -233,7 +251,7 @@ class CanopenLink final : public Link {
   static constexpr std::size_t kMaxEvents = 256;
 
  private:
-  void bring_up();
+  void bring_up(bool enable_drives);
   void configure(std::size_t i);
   void enable();
   // Every frame that is not an SDO answer.
@@ -273,8 +291,9 @@ class CanopenLink final : public Link {
   std::uint64_t cycle_ = 0;
   std::uint64_t first_cycle_ = 0;  // the last SYNC of the bring-up
   bool has_state_ = false, gone_ = false, faulted_ = false, running_ = false;
-  bool collecting_ = false;     // a TPDO now belongs to this cycle's SYNC (else it is late)
-  bool quick_stopped_ = false;  // quick stop was sent: leaving Operation Enabled is expected
+  bool collecting_ = false;  // a TPDO now belongs to this cycle's SYNC (else it is late)
+  // Quick stop was sent, or the drives were left disabled: outside Operation Enabled is expected.
+  bool quick_stopped_ = false;
 };
 
 }  // namespace exoctl::device::canopen
