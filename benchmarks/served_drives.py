@@ -2,8 +2,8 @@
 without hardware (the way tests/test_canopen.py serves them: exoctl's DriveServer, a rigid joint
 [E] per drive stepped once per SYNC).
 
-    .venv/bin/python benchmarks/served_drives.py lexos --out served-lexos.toml &
-    exoctl device check --hardware served-lexos.toml
+    .venv/bin/python benchmarks/served_drives.py lexos --out served-lexos.toml &  # CPU 0, FIFO 80
+    exoctl device check --hardware served-lexos.toml                                 # CPU 1
 
 Writes the file with bus.gateway and bus.local_port set to this bus's two ends, prints its path,
 and serves until SIGINT/SIGTERM.
@@ -25,6 +25,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("hardware", help="a hardware file or a shipped one's name (lexos, exoul7)")
     parser.add_argument("--out", required=True, help="the hardware file to write for the check")
+    parser.add_argument(
+        "--priority", type=int, default=80, help="SCHED_FIFO of the drives' thread (0: none)"
+    )
+    parser.add_argument("--cpu", type=int, default=0, help="its CPU (-1: not pinned)")
     args = parser.parse_args()
     hw = hardware.load(args.hardware)
     joints = [d["joint"] for d in hw["drive"]]
@@ -43,7 +47,16 @@ def main() -> int:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    thread = threading.Thread(target=server.serve, daemon=True)
+
+    def serve():  # as exoctl device sim runs: real-time, pinned, memory locked
+        params = _core.device.RealTimeParams()
+        params.priority, params.cpu = args.priority, args.cpu
+        warning = _core.device.enter_realtime(params)
+        if warning:
+            print(f"served_drives: {warning}; it runs without", flush=True)
+        server.serve()
+
+    thread = threading.Thread(target=serve, daemon=True)
     thread.start()
     stop.wait()
     server.stop()

@@ -661,36 +661,45 @@ def comm_lines(result: dict, record: str) -> list[dict]:
     period_us = result["period_s"] * 1e6
     rt = _stats(result["round_trip_us"])
     success = result["successful_cycles"] / n
-    lines = [
-        line(
+
+    def fraction(name, count, of, limit, what, fix, **data):
+        return line(
             "comm",
+            name,
+            f"{count} of {of}{what}",
+            count <= limit * of,
+            f"at most {_pct(limit)}",
+            fix,
+            **data,
+        )
+
+    lines = [
+        fraction(
             "missed SYNCs" if record == "TPDO" else "missed cycles",
-            f"{result['missed_syncs']} of {n} cycles woke a period late"
-            if result["paced"]
-            else "lockstep: not timed",
-            result["missed_syncs"] <= MISSED_SYNC_MAX * n,
-            f"at most {_pct(MISSED_SYNC_MAX)}",
+            result["missed_syncs"],
+            n,
+            MISSED_SYNC_MAX,
+            " cycles woke a period late" if result["paced"] else " (lockstep: not timed)",
             "the master's thread wakes late: see the cyclictest lines",
             missed=result["missed_syncs"],
             cycles=n,
         ),
-        line(
-            "comm",
+        fraction(
             f"late {record}s",
-            f"{result['late_records']} of {records}",
-            result["late_records"] <= LATE_RECORDS_MAX * records,
-            f"at most {_pct(LATE_RECORDS_MAX)}",
+            result["late_records"],
+            records,
+            LATE_RECORDS_MAX,
+            "",
             "answers come after the cycle's window: a loaded bus or gateway, or a slow device",
             late=result["late_records"],
             records=records,
         ),
-        line(
-            "comm",
+        fraction(
             f"lost {record}s",
-            f"{result['lost_records']} of {lost_of}"
-            + (" drive-cycles" if record == "TPDO" else ""),
-            result["lost_records"] <= LOST_RECORDS_MAX * lost_of,
-            f"at most {_pct(LOST_RECORDS_MAX)}",
+            result["lost_records"],
+            lost_of,
+            LOST_RECORDS_MAX,
+            " drive-cycles" if record == "TPDO" else "",
             "records do not arrive: wiring, termination, bitrate, or the network between",
             lost=result["lost_records"],
             of=lost_of,
