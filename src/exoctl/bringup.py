@@ -679,8 +679,10 @@ def comm_lines(result: dict, record: str) -> list[dict]:
             result["missed_syncs"],
             n,
             MISSED_SYNC_MAX,
-            " cycles woke a period late" if result["paced"] else " (lockstep: not timed)",
-            "the master's thread wakes late: see the cyclictest lines",
+            (" cycles woke a period late" if record == "TPDO" else " cycles past their deadline")
+            if result["paced"]
+            else " (lockstep: not timed)",
+            "the loop's thread wakes late: see the cyclictest lines",
             missed=result["missed_syncs"],
             cycles=n,
         ),
