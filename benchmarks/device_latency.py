@@ -2,8 +2,9 @@
 
 For each scenario (lexos-force-position at 0.3 ms, exoul7-admittance at 1 ms) and each load
 (none, or a busy process on the device sim's core):
-  1. cyclictest (Debian rt-tests): -m -p PRIORITY -t 1 -a RUNNER_CPU -i PERIOD -D DURATION, the
-     wake-up latency this kernel gives a SCHED_FIFO thread;
+  1. cyclictest (Debian rt-tests) as exoctl device check runs it (exoctl.bringup: -m -p PRIORITY
+     -t 1 -a RUNNER_CPU -i PERIOD -l DURATION/PERIOD), the wake-up latency this kernel gives a
+     SCHED_FIFO thread;
   2. `exoctl device sim` (CPU 0, SCHED_FIFO) and `exoctl run --device` (its loop on CPU 1, the
      same priority) for the same duration: the runner's wake-up latency, compute time, deadline
      misses, link counts, the device's round trip, and the scenario's metrics next to the
