@@ -662,12 +662,12 @@ def comm_lines(result: dict, record: str) -> list[dict]:
     rt = _stats(result["round_trip_us"])
     success = result["successful_cycles"] / n
 
-    def fraction(name, count, of, limit, what, fix, **data):
+    def fraction(name, count, total, limit, what, fix, **data):
         return line(
             "comm",
             name,
-            f"{count} of {of}{what}",
-            count <= limit * of,
+            f"{count} of {total}{what}",
+            count <= limit * total,
             f"at most {_pct(limit)}",
             fix,
             **data,
