@@ -4,16 +4,24 @@
 // releases the GIL: the other side may be Python threads (python-can's notifier).
 #include <nanobind/eigen/dense.h>
 #include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
+#include <nanobind/stl/unique_ptr.h>
 #include <nanobind/stl/vector.h>
 
 #include "exoctl/device/canopen.hpp"
 #include "exoctl/device/canopen_drive.hpp"
+#include "exoctl/device/hardware_endpoint.hpp"
+#include "exoctl/device/netft.hpp"
+#include "exoctl/device/runner.hpp"
 #include "expose.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
 
 namespace exoctl::bindings {
+
+void expose_hardware(nb::module_& device, nb::module_& m);
+const std::atomic<bool>& device_stop_flag();  // expose_device.cpp: SIGINT/SIGTERM
 
 namespace {
 
@@ -46,6 +54,29 @@ std::unique_ptr<CanBus> make_bus(const std::string& interface, const std::string
   if (interface == "udp") return std::make_unique<UdpCanBus>(gateway_ip, gateway_port, local_port);
   if (interface == "socketcan") return std::make_unique<SocketCanBus>(channel);
   throw std::invalid_argument("bus interface '" + interface + "': expected udp or socketcan");
+}
+
+HardwareFault::Kind fault_kind(const std::string& name) {
+  for (int k = 0; k <= static_cast<int>(HardwareFault::Kind::netft_saturation); ++k) {
+    const auto kind = static_cast<HardwareFault::Kind>(k);
+    if (name == hardware_fault_name(kind)) return kind;
+  }
+  throw nb::value_error(("no hardware fault kind '" + name + "'").c_str());
+}
+
+// The events; `run_cycles`: each cycle as the runner's (0: the first after the bring-up), else the
+// bus's SYNC count.
+nb::list bus_events(const CanopenLink& link, bool run_cycles) {
+  nb::list out;
+  for (const BusEvent& e : link.events()) {
+    nb::dict d;
+    d["cycle"] = run_cycles ? link.run_cycle(e.cycle) : static_cast<std::int64_t>(e.cycle);
+    d["node"] = e.node;
+    d["kind"] = bus_event_name(e.kind);
+    d["code"] = e.code;
+    out.append(d);
+  }
+  return out;
 }
 
 }  // namespace
@@ -170,19 +201,7 @@ void expose_canopen(nb::module_& parent) {
           },
           "node"_a, "index"_a, "sub"_a, "data"_a)
       .def("link_down", [](const PyCanopenLink& l) { return l.link->link_down(); })
-      .def("events",
-           [](const PyCanopenLink& l) {
-             nb::list out;
-             for (const BusEvent& e : l.link->events()) {
-               nb::dict d;
-               d["cycle"] = e.cycle;
-               d["node"] = e.node;
-               d["kind"] = bus_event_name(e.kind);
-               d["code"] = e.code;
-               out.append(d);
-             }
-             return out;
-           })
+      .def("events", [](const PyCanopenLink& l) { return bus_events(*l.link, false); })
       .def("bus_counters",
            [](const PyCanopenLink& l) { return fields_as_dict(l.link->bus_counters()); });
 
@@ -242,6 +261,121 @@ void expose_canopen(nb::module_& parent) {
   m.def("connect_link", [](PyCanopenLink& l, std::uint16_t port) {
     if (l.udp) l.udp->connect("127.0.0.1", port);
   });
+
+  expose_hardware(device, m);
+}
+
+void expose_hardware(nb::module_& device, nb::module_& m) {
+  // The device sim on a hardware file, and the runner over its drives and sensors.
+  namespace netft = exoctl::device::netft;
+  bind_params<netft::SensorConfig>(m, "SensorConfig");
+  {
+    nb::list names;
+    for (int k = 0; k <= static_cast<int>(HardwareFault::Kind::netft_saturation); ++k)
+      names.append(hardware_fault_name(static_cast<HardwareFault::Kind>(k)));
+    m.attr("HARDWARE_FAULT_KINDS") = nb::tuple(names);
+  }
+  nb::class_<UdpCanBus>(m, "CanGateway")
+      .def(
+          "__init__",
+          [](UdpCanBus* self, const std::string& ip, std::uint16_t port) {
+            new (self) UdpCanBus(ip, 0, port);
+          },
+          "ip"_a, "port"_a, "The device sim's end of a CAN-over-UDP bus, bound at ip:port.")
+      .def_prop_ro("port", &UdpCanBus::port);
+  nb::class_<netft::NetFtBox>(m, "NetFtBox")
+      .def(nb::init<const netft::SensorConfig&, std::uint16_t, const std::string&>(), "config"_a,
+           "port"_a, "ip"_a)
+      .def_prop_ro("port", &netft::NetFtBox::port)
+      .def("poll", &netft::NetFtBox::poll)
+      .def(
+          "send",
+          [](netft::NetFtBox& b, const Eigen::Vector3d& f, const Eigen::Vector3d& t,
+             std::uint32_t status, bool saturate) { b.send(f, t, status, saturate, false); },
+          "force"_a, "torque"_a, "status"_a = 0, "saturate"_a = false);
+  nb::class_<HardwareEndpoint, Controller>(m, "HardwareEndpoint")
+      .def(
+          "__init__",
+          [](HardwareEndpoint* self, UdpCanBus& bus, std::vector<netft::NetFtBox*> boxes,
+             double period, std::vector<DriveConfig> drives,
+             std::vector<netft::SensorConfig> sensors, Eigen::VectorXd hold_damping,
+             std::vector<std::tuple<std::string, double, int, double>> faults, double loss,
+             std::uint64_t seed, double give_up) {
+            HardwareEndpointParams p;
+            p.period = period;
+            for (const DriveConfig& c : drives) {
+              ServedDrive s;
+              s.config = c;
+              p.drives.push_back(s);
+            }
+            p.sensors = std::move(sensors);
+            p.hold_damping = std::move(hold_damping);
+            for (const auto& [kind, time, index, duration] : faults)
+              p.faults.push_back({fault_kind(kind), time, index, duration});
+            p.loss = loss;
+            p.seed = seed;
+            p.give_up = give_up;
+            new (self) HardwareEndpoint(bus, std::move(boxes), std::move(p));
+            self->watch(device_stop_flag());
+          },
+          "bus"_a, "boxes"_a, "period"_a, "drives"_a, "sensors"_a, "hold_damping"_a, "faults"_a,
+          "loss"_a = 0.0, "seed"_a = 0, "give_up"_a = 2.0, nb::keep_alive<1, 2>(),
+          nb::keep_alive<1, 3>())
+      .def("counters", [](const HardwareEndpoint& e) { return fields_as_dict(e.counters()); });
+
+  m.def(
+      "hardware_runner",
+      [](const std::string& gateway_ip, std::uint16_t gateway_port, std::uint16_t local_port,
+         const BusConfig& config, std::vector<DriveConfig> drives,
+         std::vector<netft::SensorConfig> sensors, Description expected, std::vector<int> actuated,
+         std::vector<std::string> sensor_names, RunnerParams params) {
+        const Shape shape{expected.joints, expected.actuators, expected.sensors};
+        std::vector<std::unique_ptr<Link>> links;
+        links.push_back(std::make_unique<CanopenLink>(
+            std::make_unique<UdpCanBus>(gateway_ip, gateway_port, local_port), config,
+            std::move(drives), shape));
+        for (netft::SensorConfig& s : sensors) {
+          s.tolerance_cycles = link_tolerance_cycles(params);
+          links.push_back(std::make_unique<netft::NetFtLink>(s, shape));
+        }
+        return std::make_unique<DeviceRunner>(std::move(links), expected, std::move(actuated),
+                                              std::move(sensor_names), std::move(params));
+      },
+      "gateway_ip"_a, "gateway_port"_a, "local_port"_a, "config"_a, "drives"_a, "sensors"_a,
+      "expected"_a, "actuated"_a, "sensor_names"_a, "params"_a,
+      "A DeviceRunner over the CiA 402 master (the pacing link) and one Net F/T link per sensor.");
+  m.def(
+      "runner_bus",
+      [](const DeviceRunner& r) {
+        // The bus block of metrics.json: the master's counters and events, each sensor's.
+        nb::dict out;
+        const auto* bus = dynamic_cast<const CanopenLink*>(&r.link_at(0));
+        if (bus == nullptr) return out;
+        out["counters"] = fields_as_dict(bus->bus_counters());
+        out["events"] = bus_events(*bus, true);
+        nb::list sensors;
+        for (std::size_t i = 1; i < r.link_count(); ++i) {
+          const auto* s = dynamic_cast<const netft::NetFtLink*>(&r.link_at(i));
+          if (s == nullptr) continue;
+          nb::dict d;
+          d["name"] = s->config().name;
+          d["counters"] = fields_as_dict(s->counters());
+          nb::list events;
+          for (const netft::SensorEvent& e : s->events()) {
+            nb::dict ev;
+            ev["cycle"] = e.cycle;
+            ev["kind"] = netft::sensor_event_name(e.kind);
+            ev["code"] = e.code;
+            events.append(ev);
+          }
+          d["events"] = events;
+          sensors.append(d);
+        }
+        out["sensors"] = sensors;
+        return out;
+      },
+      "runner"_a);
+  (void)device;
 }
 
 }  // namespace exoctl::bindings

@@ -28,6 +28,12 @@ namespace {
 
 std::atomic<bool> stop_flag{false};
 
+}  // namespace
+
+const std::atomic<bool>& device_stop_flag() { return stop_flag; }
+
+namespace {
+
 void request_stop(int) { stop_flag.store(true); }
 
 // SIGINT and SIGTERM set stop_flag while it lives.

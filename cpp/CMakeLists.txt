@@ -47,7 +47,7 @@ target_compile_options(exoctl_core PRIVATE -Wall -Wextra)
 # no MuJoCo.
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)  # crc32 of the device protocol
-add_library(exoctl_device STATIC device/src/can.cpp device/src/canopen.cpp device/src/canopen_drive.cpp device/src/clock.cpp device/src/endpoint.cpp device/src/link_monitor.cpp device/src/protocol.cpp
+add_library(exoctl_device STATIC device/src/can.cpp device/src/canopen.cpp device/src/canopen_drive.cpp device/src/clock.cpp device/src/hardware_endpoint.cpp device/src/netft.cpp device/src/endpoint.cpp device/src/link_monitor.cpp device/src/protocol.cpp
   device/src/row_ring.cpp device/src/runner.cpp device/src/udp.cpp)
 add_library(exoctl::device ALIAS exoctl_device)
 target_include_directories(exoctl_device PUBLIC

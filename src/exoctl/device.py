@@ -133,7 +133,13 @@ class OnDevice:
         handshake_timeout_s: float = RUNNER_DEFAULTS.handshake_timeout,
         poll_idle: bool = RUNNER_DEFAULTS.realtime.poll_idle,
         lockstep: bool = RUNNER_DEFAULTS.lockstep,
+        hardware: dict | None = None,
     ):
+        # With `hardware` (a validated hardware file) the drives are its CiA 402 bus (the pacing
+        # link, cpp/device canopen.hpp) and the force sensors its Net F/T boxes (netft.hpp).
+        self.hardware = hardware
+        if hardware is not None:
+            url = hardware["bus"]["gateway"]
         self.url = url
         self.ip, self.port = parse_address(url, "--device")
         if not 0 <= priority <= 99:
@@ -158,14 +164,7 @@ class OnDevice:
         self.params.period = dt
         robot = plant.robot
         try:
-            runner = _core.device.DeviceRunner(
-                self.ip,
-                self.port,
-                description(plant, config, self.params.lockstep),
-                plant.actuated,
-                [s.name for s in robot.sensors],
-                self.params,
-            )
+            runner = self._runner(plant, config)
         except ValueError as e:
             raise ConfigError(str(e)) from None
         safety, faults = safety_setup(config)
@@ -203,8 +202,72 @@ class OnDevice:
         log.attributes["joint_names"] = [j.name for j in robot.joints]
         log.attributes["actuated_joint_names"] = [robot.joints[a].name for a in plant.actuated]
         self.sessions[label] = self._session_metrics(runner, result, log, dt)
+        if self.hardware is not None:
+            self.sessions[label]["bus"] = self._bus_metrics(runner)
         progress(1.0)
         return log, runner.safety_faults()
+
+    def _runner(self, plant, config):
+        robot = plant.robot
+        names = [s.name for s in robot.sensors]
+        expected = description(plant, config, self.params.lockstep)
+        if self.hardware is None:
+            return _core.device.DeviceRunner(
+                self.ip, self.port, expected, plant.actuated, names, self.params
+            )
+        from exoctl import hardware
+
+        hardware.check_period(self.hardware, plant.config.control_period)
+        bus, drives = hardware.to_cpp(self.hardware, [j.name for j in robot.joints], plant.actuated)
+        bus.lockstep = bus.lockstep or self.params.lockstep
+        # The SYNC is the bus's time: a lockstep master steps the device sim's plant.
+        expected.flags = 0
+        return _core.device.canopen.hardware_runner(
+            self.ip,
+            self.port,
+            self.hardware["bus"]["local_port"],
+            bus,
+            drives,
+            hardware.sensors_to_cpp(self.hardware, names),
+            expected,
+            plant.actuated,
+            names,
+            self.params,
+        )
+
+    def _bus_metrics(self, runner) -> dict:
+        """metrics.json's bus block: the master's counters and events, per node its mode and
+        heartbeat state, and each sensor's link."""
+        raw = _core.device.canopen.runner_bus(runner)
+        events = raw["events"]
+        nodes = {}
+        for d in self.hardware["drive"]:
+            mine = [e for e in events if e["node"] == d["node"]]
+            nodes[str(d["node"])] = {
+                "joint": d["joint"],
+                "mode": d["mode"],
+                "heartbeat": "timeout"
+                if any(e["kind"] == "heartbeat-timeout" for e in mine)
+                else "alive",
+                "events": [e for e in mine if e["kind"] not in ("missed-tpdo", "late-tpdo")][:20],
+            }
+        c = raw["counters"]
+        return {
+            "interface": self.hardware["bus"]["interface"],
+            "gateway": self.url,
+            "sync_period_s": self.hardware["bus"]["sync_period"],
+            "syncs": c["syncs"],
+            "frames_sent": c["frames_sent"],
+            "frames_received": c["frames_received"],
+            "tpdos_missed": c["tpdos_missed"],
+            "tpdos_late": c["tpdos_late"],
+            "emcy": c["emcy"],
+            "heartbeat_timeouts": c["heartbeat_timeouts"],
+            "nodes": nodes,
+            "sensors": {
+                s["name"]: {**s["counters"], "events": s["events"][:20]} for s in raw["sensors"]
+            },
+        }
 
     def _session_metrics(self, runner, result, log, dt) -> dict:
         events = log["link/events"].astype(np.int64)
@@ -249,7 +312,7 @@ class OnDevice:
             return next(iter(self.sessions.values()))
         return {
             key: {label: s[key] for label, s in self.sessions.items()}
-            for key in ("device", "loop", "link")
+            for key in ("device", "loop", "link", *(("bus",) if self.hardware else ()))
         }
 
 
@@ -261,7 +324,11 @@ class _Steps:
 
 
 class ServeAsDevice:
-    """`execute` of the scenario runners that serves each plant as a device, one session each."""
+    """`execute` of the scenario runners that serves each plant as a device, one session each:
+    over the exoctl protocol, or with `hardware` (a validated hardware file) as its CiA 402 drives
+    on a CAN-over-UDP bus at `listen` and its force sensors as ATI Net F/T boxes
+    (cpp/device hardware_endpoint.hpp); `hardware_out` then receives the file with the addresses
+    served, for `exoctl run --hardware`."""
 
     def __init__(
         self,
@@ -270,10 +337,16 @@ class ServeAsDevice:
         watchdog_s: float = ENDPOINT_DEFAULTS.watchdog,
         lockstep: bool = False,
         announce=print,
+        hardware: dict | None = None,
+        hardware_out: str | None = None,
     ):
         ip, port = parse_address(listen, "--listen")
+        self.hardware, self.hardware_out, self.boxes = hardware, hardware_out, None
         try:
-            self.socket = _core.device.UdpSocket(port, ip)
+            if hardware is None:
+                self.socket = _core.device.UdpSocket(port, ip)
+            else:
+                self.socket = _core.device.canopen.CanGateway(ip, port)
         except (OSError, ValueError) as e:
             raise ConfigError(f"--listen {listen}: {e}") from None
         if watchdog_s <= 0:
@@ -293,8 +366,13 @@ class ServeAsDevice:
         if self.stopped:
             return None, []
         _, faults = safety_setup(config)
-        if faults:
-            plant.supervise(None, faults)  # injected into what the device measures and does
+        plant_faults = [f for f in faults if not f.hardware]
+        if plant_faults:
+            plant.supervise(None, plant_faults)  # injected into what the device measures and does
+        if self.hardware is not None:
+            return self._serve_hardware(config, label, plant, duration, faults)
+        if len(plant_faults) != len(faults):
+            raise ConfigError("hardware faults need the device sim on a hardware file (--hardware)")
         p = _core.device.EndpointParams()
         p.description = description(plant, config, self.lockstep)
         p.actuated = plant.actuated
@@ -333,6 +411,69 @@ class ServeAsDevice:
             "round_trip_us": _percentiles(log["device/round_trip_us"], ROUND_TRIP_PERCENTILES),
         }
         return None, []
+
+    def _serve_hardware(self, config, label, plant, duration, faults):
+        from exoctl import hardware
+
+        robot, dt = plant.robot, plant.config.control_period
+        hardware.check_period(self.hardware, dt)
+        names = [s.name for s in robot.sensors]
+        _, drives = hardware.to_cpp(self.hardware, [j.name for j in robot.joints], plant.actuated)
+        sensors = hardware.sensors_to_cpp(self.hardware, names)
+        if self.boxes is None:
+            try:
+                self.boxes = [
+                    _core.device.canopen.NetFtBox(
+                        s, s.port, s.ip if s.ip == "127.0.0.1" else "0.0.0.0"
+                    )
+                    for s in sensors
+                ]
+            except (OSError, ValueError) as e:
+                raise ConfigError(f"a Net F/T box's address: {e}") from None
+        hold = (
+            safety_config(config)
+            .params(robot, dt, plant.actuated, plant.config.sensors.full_scale)
+            .hold_damping
+        )
+        endpoint = _core.device.canopen.HardwareEndpoint(
+            self.socket,
+            self.boxes,
+            dt,
+            drives,
+            sensors,
+            hold,
+            [f.hardware_tuple() for f in faults if f.hardware],
+            loss=self.link.get("loss", 0.0),
+            seed=config["scenario"]["seed"],
+        )
+        if not self.announced:
+            if self.hardware_out is not None:
+                self._write_hardware(sensors)
+            self.announce(f"listening on udp://{self.ip}:{self.socket.port}")
+            for s, box in zip(sensors, self.boxes, strict=True):
+                self.announce(f"sensor {s.name}: ATI Net F/T on udp://{s.ip}:{box.port}")
+            self.announced = True
+        _core.device.catching_stop_signals(lambda: plant.run(endpoint, duration))
+        self.stopped = _core.device.stop_requested()
+        self.sessions[label] = endpoint.counters()
+        return None, []
+
+    def _write_hardware(self, sensors):
+        import copy
+        import os
+
+        import tomli_w
+
+        served = copy.deepcopy(self.hardware)
+        served["bus"]["gateway"] = f"udp://{self.ip}:{self.socket.port}"
+        ports = {s.name: box.port for s, box in zip(sensors, self.boxes, strict=True)}
+        for entry in served["sensors"]:
+            ip, _ = entry["address"][len("udp://") :].rsplit(":", 1)
+            entry["address"] = f"udp://{ip}:{ports[entry['name']]}"
+        partial = f"{self.hardware_out}.partial"
+        with open(partial, "wb") as f:
+            tomli_w.dump(served, f)
+        os.replace(partial, self.hardware_out)
 
 
 class ExportController:

@@ -1,6 +1,8 @@
-"""Hardware files: the CiA 402 drives of a robot on a CAN bus (docs/canopen.md).
+"""Hardware files: the CiA 402 drives of a robot on a CAN bus (docs/canopen.md) and its force
+sensors on ATI Net F/T boxes.
 
-A hardware file is TOML with a ``[bus]`` table and one ``[[drive]]`` table per drive. ``load``
+A hardware file is TOML with a ``[bus]`` table, one ``[[drive]]`` table per drive and one
+``[[sensors]]`` table per force sensor (``kind = "ati-netft"``). ``load``
 validates it like a scenario (unknown keys, wrong types, values out of bounds: a ConfigError of
 one line naming the key); ``describe`` gives every key with its value, unit and bounds
 (``exoctl hardware describe FILE``); ``to_cpp`` fills the C++ master's BusConfig and DriveConfig
@@ -19,6 +21,8 @@ import math
 import re
 import tomllib
 from pathlib import Path
+
+import numpy as np
 
 from exoctl.errors import ConfigError
 from exoctl.params import B, F, Field, I, S
@@ -76,6 +80,28 @@ DRIVE = {
 }
 
 
+SENSOR = {
+    "kind": S("ati-netft", ("ati-netft",), doc="ATI Net F/T: RDT over UDP (REFERENCE.md)"),
+    "name": S("", doc="the model's force sensor this box reads"),
+    "address": S(
+        "udp://127.0.0.1:49152",
+        doc="the box's udp://IPv4:PORT (RDT is port 49152; 0: the device sim picks one)",
+    ),
+    "counts_per_force": F(1e6, 1.0, 1e9, "counts/N", "the box's calibration (its web page)"),
+    "counts_per_torque": F(1e6, 1.0, 1e9, "counts/(N m)", "the box's calibration"),
+    "frame_x": F(0.0, -1.0, 1.0, "m", "the box frame's origin in the model's sensor site frame"),
+    "frame_y": F(0.0, -1.0, 1.0, "m", "the box frame's origin in the site frame"),
+    "frame_z": F(0.0, -1.0, 1.0, "m", "the box frame's origin in the site frame"),
+    "frame_roll": F(
+        0.0, -math.pi, math.pi, "rad", "the box frame's rotation: Rz(yaw) Ry(pitch) Rx(roll)"
+    ),
+    "frame_pitch": F(0.0, -math.pi, math.pi, "rad", "(see frame_roll)"),
+    "frame_yaw": F(0.0, -math.pi, math.pi, "rad", "(see frame_roll)"),
+    "tare": B(False, "the first record's wrench is the bias, subtracted from every later one"),
+}
+ADDRESS = re.compile(r"udp://(\d{1,3}(?:\.\d{1,3}){3}):(\d{1,5})")
+
+
 def _value(where: str, field: Field, value):
     kinds = {"float": (int, float), "int": (int,), "bool": (bool,), "str": (str,)}
     if isinstance(value, bool) and field.kind != "bool" or not isinstance(value, kinds[field.kind]):
@@ -122,11 +148,11 @@ def bus_load(hardware: dict) -> float:
 def validate(raw: dict, name: str = "hardware file") -> dict:
     """The validated hardware, every default filled in; ConfigError (one line) otherwise."""
     for key in raw:
-        if key not in ("bus", "drive"):
-            raise ConfigError(f"{name}: unknown table '{key}' (known: bus, drive)")
+        if key not in ("bus", "drive", "sensors"):
+            raise ConfigError(f"{name}: unknown table '{key}' (known: bus, drive, sensors)")
     bus = _table(f"{name}: bus", raw.get("bus", {}), BUS)
     if bus["interface"] == "udp":
-        match = re.fullmatch(r"udp://(\d{1,3}(?:\.\d{1,3}){3}):(\d{1,5})", bus["gateway"])
+        match = ADDRESS.fullmatch(bus["gateway"])
         if not match or int(match.group(2)) > 65535:
             raise ConfigError(
                 f"{name}: bus.gateway = {bus['gateway']!r}: expected udp://IPv4:PORT, "
@@ -135,7 +161,7 @@ def validate(raw: dict, name: str = "hardware file") -> dict:
     drives = raw.get("drive")
     if not isinstance(drives, list) or not drives:
         raise ConfigError(f"{name}: no [[drive]] table")
-    out = {"bus": bus, "drive": []}
+    out = {"bus": bus, "drive": [], "sensors": []}
     nodes, joints = {}, {}
     for i, table in enumerate(drives):
         where = f"{name}: drive[{i}]"
@@ -152,6 +178,25 @@ def validate(raw: dict, name: str = "hardware file") -> dict:
             raise ConfigError(f"{where}.joint = {d['joint']!r}: drive[{joints[d['joint']]}] too")
         nodes[d["node"]], joints[d["joint"]] = i, i
         out["drive"].append(d)
+    sensors = raw.get("sensors", [])
+    if not isinstance(sensors, list):
+        raise ConfigError(f"{name}: sensors: expected [[sensors]] tables")
+    names = {}
+    for i, table in enumerate(sensors):
+        where = f"{name}: sensors[{i}]"
+        sensor = _table(where, table, SENSOR, required=("name",))
+        match = ADDRESS.fullmatch(sensor["address"])
+        if not match or int(match.group(2)) > 65535:
+            raise ConfigError(
+                f"{where}.address = {sensor['address']!r}: expected udp://IPv4:PORT, "
+                "e.g. udp://192.168.1.1:49152"
+            )
+        if sensor["name"] in names:
+            raise ConfigError(
+                f"{where}.name = {sensor['name']!r}: sensors[{names[sensor['name']]}] too"
+            )
+        names[sensor["name"]] = i
+        out["sensors"].append(sensor)
     load = bus_load(out)
     if load > 1.0:
         raise ConfigError(
@@ -216,6 +261,8 @@ def describe(hardware: dict) -> list[dict]:
                     "description": "PDO mapping from the mode (not a key), on every SYNC",
                 }
             )
+    for i, sensor in enumerate(hardware["sensors"]):
+        rows += [row(f"sensors[{i}].{k}", f, sensor[k]) for k, f in SENSOR.items()]
     rows.append(
         {
             "key": "bus load",
@@ -261,10 +308,73 @@ def to_cpp(hardware: dict, joints: list[str], actuated: list[int]):
     return bus, out
 
 
+def address(text: str) -> tuple[str, int]:
+    """'udp://IP:PORT' (validated) -> (IP, PORT)."""
+    ip, port = text[len("udp://") :].rsplit(":", 1)
+    return ip, int(port)
+
+
 def gateway(hardware: dict) -> tuple[str, int]:
     """The udp gateway's (IP, port)."""
-    ip, port = hardware["bus"]["gateway"][len("udp://") :].rsplit(":", 1)
-    return ip, int(port)
+    return address(hardware["bus"]["gateway"])
+
+
+def rotation(sensor: dict) -> np.ndarray:
+    """The box frame's rotation in the site frame, Rz(yaw) Ry(pitch) Rx(roll)."""
+    r, p, y = sensor["frame_roll"], sensor["frame_pitch"], sensor["frame_yaw"]
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(r),
+        math.sin(r),
+        math.cos(p),
+        math.sin(p),
+        math.cos(y),
+        math.sin(y),
+    )
+    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def sensors_to_cpp(hardware: dict, sensor_names: list[str]):
+    """[SensorConfig] of the C++ Net F/T link, one per robot sensor in its order; ConfigError
+    when a robot sensor has no [[sensors]] entry or an entry names no robot sensor."""
+    from exoctl import _core
+
+    by_name = {s["name"]: s for s in hardware["sensors"]}
+    for name in by_name:
+        if name not in sensor_names:
+            raise ConfigError(
+                f"sensors: {name!r} is not one of the robot's force sensors "
+                f"({', '.join(sensor_names)})"
+            )
+    out = []
+    for i, name in enumerate(sensor_names):
+        if name not in by_name:
+            raise ConfigError(
+                f"the robot's force sensor {name!r} has no [[sensors]] entry in the hardware file"
+            )
+        s = by_name[name]
+        c = _core.device.canopen.SensorConfig()
+        c.name, c.sensor = name, i
+        c.ip, c.port = address(s["address"])
+        c.counts_per_force, c.counts_per_torque = s["counts_per_force"], s["counts_per_torque"]
+        c.rotation = rotation(s)
+        c.position = np.array([s["frame_x"], s["frame_y"], s["frame_z"]])
+        c.tare = s["tare"]
+        out.append(c)
+    return out
+
+
+def check_period(hardware: dict, control_period: float) -> None:
+    """One period: the SYNC is the control period. A mismatch is refused by name."""
+    sync = hardware["bus"]["sync_period"]
+    if round(sync * 1e9) != round(control_period * 1e9):
+        raise ConfigError(
+            f"the hardware file's bus.sync_period is {sync:g} s, the scenario's "
+            f"plant.control_period_s {control_period:g} s: they are one period (the SYNC is the "
+            f"control period); give the same, e.g. --set plant.control_period_s={sync:g}"
+        )
 
 
 def open_link(hardware: dict, joints: list[str], actuated: list[int]):

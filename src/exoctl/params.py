@@ -361,8 +361,13 @@ SAFETY = {
 # One [[faults]] entry; param and duration_s default per kind (exoctl.safety.FAULT_KINDS). The
 # kinds are the C++ enum FaultInjection::Kind's, hyphenated ("actuator-saturation").
 FAULT_KIND_NAMES = tuple(kind.name.replace("_", "-") for kind in _core.sim.FaultInjection.Kind)
+# The faults of a lab's hardware, which the device sim injects (exoctl device sim --hardware; the
+# C++ enum HardwareFault::Kind's, hyphenated): param is the drive's node id or the sensor's index.
+HARDWARE_FAULT_KIND_NAMES = tuple(
+    name.replace("_", "-") for name in _core.device.canopen.HARDWARE_FAULT_KINDS
+)
 FAULT = {
-    "kind": S(None, FAULT_KIND_NAMES, doc="fault class"),
+    "kind": S(None, FAULT_KIND_NAMES + HARDWARE_FAULT_KIND_NAMES, doc="fault class"),
     "time_s": F(None, 0.0, 1e6, "s", "injection time (simulated)"),
     "param": F(None, unit="per kind", doc="magnitude (default per kind)"),
     "duration_s": F(None, 1e-9, 1e6, "s", "duration (default per kind)"),

@@ -85,7 +85,19 @@ bool UdpCanBus::receive(CanFrame& frame) noexcept {
   std::uint8_t bytes[kCanDatagramBytes + 1];  // one more: a longer datagram is seen as longer
   for (;;) {
     std::size_t size = 0;
-    const UdpSocket::Receive got = socket_.receive(bytes, sizeof bytes, size);
+    UdpSocket::Receive got;
+    if (following_) {
+      // Not in a real-time cycle: the first datagram of a session, whose sender becomes the peer.
+      std::string ip;
+      std::uint16_t port = 0;
+      got = socket_.receive_from(bytes, sizeof bytes, size, ip, port);
+      if (got == UdpSocket::Receive::datagram) {
+        socket_.connect(port, ip);
+        following_ = false;
+      }
+    } else {
+      got = socket_.receive(bytes, sizeof bytes, size);
+    }
     if (got == UdpSocket::Receive::none) return false;
     if (got == UdpSocket::Receive::error) return false;  // e.g. the gateway's port closed
     if (got == UdpSocket::Receive::datagram && decode_can_datagram(bytes, size, frame)) {

@@ -49,7 +49,13 @@ std::int32_t rounded(double v) {
 
 DriveServer::DriveServer(std::unique_ptr<CanBus> bus, std::vector<ServedDrive> drives,
                          double period_s)
-    : bus_(std::move(bus)), default_period_(period_s) {
+    : DriveServer(*bus, std::move(drives), period_s) {
+  owned_bus_ = std::move(bus);
+  external_ = false;
+}
+
+DriveServer::DriveServer(CanBus& bus, std::vector<ServedDrive> drives, double period_s)
+    : bus_(&bus), external_(true), default_period_(period_s) {
   params::require(period_s > 0, "the SYNC period must be > 0 s");
   for (ServedDrive& s : drives) {
     Drive d(s);
@@ -270,7 +276,9 @@ void DriveServer::sdo(Drive& d, const CanFrame& f) {
   abort(0x05040001, index, sub);
 }
 
-void DriveServer::handle(const CanFrame& f) {
+void DriveServer::handle(const CanFrame& f) { take(f); }
+
+DriveServer::Frame DriveServer::take(const CanFrame& f) {
   if (f.id == kNmt && f.len >= 2) {
     for (Drive& d : drives_) {
       if (f.data[1] != 0 && f.data[1] != d.served.config.node) continue;
@@ -283,20 +291,64 @@ void DriveServer::handle(const CanFrame& f) {
         reply(kHeartbeat + static_cast<std::uint32_t>(d.served.config.node), &boot, 1);
       }
     }
-    return;
+    return Frame::other;
   }
-  if (f.id == kSync) return sync();
+  if (f.id == kSync) {
+    sync();
+    return Frame::sync;
+  }
   for (Drive& d : drives_) {
     const auto n = static_cast<std::uint32_t>(d.served.config.node);
-    if (f.id == kSdoRx + n && f.len == 8) return sdo(d, f);
+    if (f.id == kSdoRx + n && f.len == 8) {
+      sdo(d, f);
+      return Frame::other;
+    }
     if (!d.operational) continue;
     for (std::uint16_t k = 0; k < 4; ++k) {
       const std::uint32_t cob = d.od.at(key(0x1400 + k, 1)).value;
       if (!(cob & 0x80000000u) && (cob & 0x7FF) == f.id) {
-        d.pending_rpdos.push_back(f);  // applied at the next SYNC (synchronous RPDO)
+        d.rpdo_since_sync = true;
+        if (external_) {
+          apply_rpdo(d, f);
+        } else {
+          d.pending_rpdos.push_back(f);  // applied at the next SYNC (synchronous RPDO)
+        }
+        return Frame::rpdo;
       }
     }
   }
+  return Frame::other;
+}
+
+void DriveServer::apply_rpdo(Drive& d, const CanFrame& f) {
+  for (std::uint16_t k = 0; k < 4; ++k) {
+    const std::uint32_t cob = d.od.at(key(0x1400 + k, 1)).value;
+    if ((cob & 0x80000000u) || (cob & 0x7FF) != f.id) continue;
+    std::size_t offset = 0;
+    const std::uint32_t entries = d.od.at(key(0x1600 + k, 0)).value;
+    for (std::uint32_t e = 1; e <= entries; ++e) {
+      const std::uint32_t map = d.od.at(key(0x1600 + k, static_cast<std::uint8_t>(e))).value;
+      const std::size_t bytes = (map & 0xFF) / 8;
+      if (offset + bytes > f.len) break;
+      write(d, key(static_cast<std::uint16_t>(map >> 16), static_cast<std::uint8_t>(map >> 8)),
+            le(f.data + offset, bytes));
+      offset += bytes;
+    }
+  }
+}
+
+void DriveServer::set_state(std::size_t i, double q, double dq, double tau) noexcept {
+  drives_[i].q = q;
+  drives_[i].dq = dq;
+  drives_[i].tau = tau;
+}
+
+double DriveServer::target_torque(std::size_t i) const {
+  const Drive& d = drives_[i];
+  const auto per_mille = static_cast<std::int16_t>(d.od.at(key(0x6071, 0)).value);
+  const auto limit = static_cast<std::int32_t>(d.od.at(key(0x6072, 0)).value);
+  return d.units.torque(
+      static_cast<std::int16_t>(std::clamp<std::int32_t>(per_mille, -limit, limit)));
 }
 
 void DriveServer::sync() {
@@ -311,24 +363,10 @@ void DriveServer::sync() {
       const std::uint8_t emcy[8] = {0x00, 0x54, 0x01, 0, 0, 0, 0, 0};  // 0x5400 power section
       reply(kEmcy + n, emcy, 8);
     }
+    d.rpdo_since_sync = false;
     if (!d.operational) continue;
     // RPDOs latched since the last SYNC, in order.
-    for (const CanFrame& f : d.pending_rpdos) {
-      for (std::uint16_t k = 0; k < 4; ++k) {
-        const std::uint32_t cob = d.od.at(key(0x1400 + k, 1)).value;
-        if ((cob & 0x80000000u) || (cob & 0x7FF) != f.id) continue;
-        std::size_t offset = 0;
-        const std::uint32_t entries = d.od.at(key(0x1600 + k, 0)).value;
-        for (std::uint32_t e = 1; e <= entries; ++e) {
-          const std::uint32_t map = d.od.at(key(0x1600 + k, static_cast<std::uint8_t>(e))).value;
-          const std::size_t bytes = (map & 0xFF) / 8;
-          if (offset + bytes > f.len) break;
-          write(d, key(static_cast<std::uint16_t>(map >> 16), static_cast<std::uint8_t>(map >> 8)),
-                le(f.data + offset, bytes));
-          offset += bytes;
-        }
-      }
-    }
+    for (const CanFrame& f : d.pending_rpdos) apply_rpdo(d, f);
     d.pending_rpdos.clear();
     // TPDOs: the state at this SYNC.
     for (std::uint16_t k = 0; k < 4; ++k) {
@@ -361,6 +399,7 @@ void DriveServer::sync() {
         reply(kHeartbeat + n, &state, 1);
       }
     }
+    if (external_) continue;
     // The plant, one period.
     const bool enabled = decode_statusword(d.statusword) == PowerState::operation_enabled;
     d.tau = 0;

@@ -156,6 +156,11 @@ LogLayout DeviceRunner::layout(const Controller& controller) const {
               torque = measurement_.torque.col(i);
             });
   }
+  out.add("tau_applied_measured", static_cast<int>(shape_.actuators),
+          "N m, what the drives reported applying over the last period", "actuated joint",
+          [this](double* v) {
+            Eigen::Map<Eigen::VectorXd>(v, shape_.actuators) = measurement_.tau_applied;
+          });
   out.add("loop/wakeup_latency_us", 1, "us", "", scalar(wakeup_latency_us_));
   out.add("loop/wait_us", 1, "us", "", scalar(wait_us_));
   out.add("loop/compute_us", 1, "us, state in hand to command encoded", "", scalar(compute_us_));
@@ -292,12 +297,15 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
     const bool fresh = !(events & kLinkSilent);
     clock.state_in(cycle, got, fresh, pacer.has_state() ? pacer.due_cycle() : 0);
     device_round_trip_us_ = NAN;
+    // A link that is down (lost, or a bus that latched a drive's fault) is not trusted: its
+    // samples are not counted new, so the supervisor's stale-sample check stops the run.
+    const bool any_down = (events & kLinkDown) != 0;
     if (fresh) {
       const LinkStatus status = pacer.status();
       device_status_ = status.status;
       device_round_trip_us_ = status.round_trip * 1e6;
       state_sequence_ = status.sequence;
-      ++sensor_counter_;
+      if (!any_down) ++sensor_counter_;
     }
     cycle_time_ = clock.cycle_time(cycle, measurement_.time);
     bool all_in = true;

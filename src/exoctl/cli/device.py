@@ -47,12 +47,28 @@ def _device_sim(args) -> int:
         )
         if warning:
             print(f"exoctl: warning: device sim: {warning}; it runs without", file=sys.stderr)
+        served = None
+        if args.hardware is not None:
+            from exoctl import hardware
+
+            served = hardware.load(args.hardware)
+            hardware.check_period(served, config["plant"]["control_period_s"])
+            if any(link[k] for k in ("duplicate", "reorder", "corrupt", "delay")) or (
+                args.link_drop_at is not None
+            ):
+                raise ExoctlError(
+                    "on a hardware file only --link-loss applies (the bus's lost frames)"
+                )
+        elif args.hardware_out is not None:
+            raise ExoctlError("--hardware-out needs --hardware")
         serve = device.ServeAsDevice(
             args.listen,
             link,
             watchdog_s=args.watchdog_ms * 1e-3,
             lockstep=args.lockstep,
             announce=lambda line: print(line, flush=True),
+            hardware=served,
+            hardware_out=args.hardware_out,
         )
         RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None, execute=serve)
     finally:
@@ -136,4 +152,17 @@ def add(commands) -> None:
         help="silence in both directions for DURATION s from device time TIME s",
     )
     serve.add_argument("--lockstep", action="store_true", help=LOCKSTEP_HELP.format(what="plant"))
+    serve.add_argument(
+        "--hardware",
+        metavar="FILE",
+        help="serve the plant as this hardware file's CiA 402 drives (a CAN-over-UDP bus at "
+        "--listen) and its force sensors as ATI Net F/T boxes; faults: drive-fault@T:NODE, "
+        "heartbeat-loss@T:NODE, netft-stream-stop@T:SENSOR[:S], netft-status@T:SENSOR[:S], "
+        "netft-saturation@T:SENSOR[:S]",
+    )
+    serve.add_argument(
+        "--hardware-out",
+        metavar="FILE",
+        help="write the hardware file with the addresses served (for exoctl run --hardware)",
+    )
     serve.set_defaults(run=_device_sim)

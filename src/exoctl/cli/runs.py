@@ -14,16 +14,24 @@ def _run(args) -> int:
 
     from exoctl import scenarios
 
-    if args.lockstep and args.device is None:
-        raise ExoctlError("--lockstep needs --device: it paces a device run by the device's states")
+    if args.lockstep and args.device is None and args.hardware is None:
+        raise ExoctlError(
+            "--lockstep needs --device or --hardware: it paces a device run by the device's states"
+        )
+    if args.device is not None and args.hardware is not None:
+        raise ExoctlError("--device and --hardware: give one (the hardware file names its bus)")
     config = scenarios.load(args.scenario, args.set or [], args.fault or [])
     on_device = None
-    if args.device is not None:
-        from exoctl import device
+    if args.device is not None or args.hardware is not None:
+        from exoctl import device, hardware
 
         device.check_kind(config)
+        served = hardware.load(args.hardware) if args.hardware is not None else None
+        if served is not None:
+            hardware.check_period(served, config["plant"]["control_period_s"])
         on_device = device.OnDevice(
-            args.device,
+            args.device or "udp://127.0.0.1:0",
+            hardware=served,
             priority=args.priority,
             cpu=args.cpu,
             link_tolerance_s=args.link_tolerance_ms * 1e-3,
@@ -197,6 +205,13 @@ def add(commands) -> None:
         help="ms of silent cycles in a row before the link is lost (default %(default)g)",
     )
     run.add_argument("--lockstep", action="store_true", help=LOCKSTEP_HELP.format(what="loop"))
+    run.add_argument(
+        "--hardware",
+        metavar="FILE",
+        help="run on the CiA 402 drives and Net F/T sensors of this hardware file "
+        "(docs/canopen.md; "
+        "its bus.sync_period is the scenario's control period)",
+    )
     run.set_defaults(run=_run)
     rep = commands.add_parser(
         "report", help="rebuild a run folder's figures and report.html from its log"

@@ -19,7 +19,7 @@ import numpy as np
 
 from exoctl import _core
 from exoctl.errors import ConfigError
-from exoctl.params import FAULT_KIND_NAMES, SAFETY
+from exoctl.params import FAULT_KIND_NAMES, HARDWARE_FAULT_KIND_NAMES, SAFETY
 
 #: ISO/TS 15066 quasi-static contact limits (REFERENCE.md), N: the ceiling, not the default.
 ISO_TS_15066_N = {"hand": 140.0, "forearm": 160.0, "upper_arm": 150.0}
@@ -45,6 +45,17 @@ _DEFAULTS = {
 FAULT_KINDS = {
     name: (kind, *_DEFAULTS[kind]) for name, kind in zip(FAULT_KIND_NAMES, Kind, strict=True)
 }
+#: The hardware's faults (exoctl.params.HARDWARE_FAULT_KIND_NAMES), injected by the device sim on a
+#: hardware file: name -> (None, default param, default duration s, meaning of param).
+HARDWARE_FAULT_KINDS = {
+    name: (
+        None,
+        1.0,
+        math.inf,
+        "node id" if name in ("drive-fault", "heartbeat-loss") else "sensor index",
+    )
+    for name in HARDWARE_FAULT_KIND_NAMES
+}
 #: The supervisor's levels, lowest first (the C++ enum SafetyLevel).
 LEVELS = tuple(level.name for level in sorted(_core.SafetyLevel, key=lambda level: level.value))
 
@@ -58,9 +69,10 @@ class FaultSpec:
     index: int = 0
 
     def __post_init__(self):
-        if self.kind not in FAULT_KINDS:
+        if self.kind not in FAULT_KINDS and self.kind not in HARDWARE_FAULT_KINDS:
             raise ConfigError(
-                f"fault kind '{self.kind}' is unknown (known: {', '.join(FAULT_KINDS)})"
+                f"fault kind '{self.kind}' is unknown "
+                f"(known: {', '.join([*FAULT_KINDS, *HARDWARE_FAULT_KINDS])})"
             )
         if not (math.isfinite(self.time) and self.time >= 0):
             raise ConfigError(f"fault {self.kind}: time must be >= 0 s, got {self.time}")
@@ -84,7 +96,24 @@ class FaultSpec:
             raise ConfigError(f"--fault {text}: TIME, PARAM and DURATION must be numbers") from None
         return cls(kind.strip(), numbers[0], *numbers[1:])
 
+    @property
+    def hardware(self) -> bool:
+        """A fault of the hardware (a drive, a heartbeat, a Net F/T box): the device sim's."""
+        return self.kind in HARDWARE_FAULT_KINDS
+
+    def hardware_tuple(self) -> tuple[str, float, int, float]:
+        """(C++ kind name, time s, node or sensor index, duration s) for the device sim."""
+        _, param, duration, _ = HARDWARE_FAULT_KINDS[self.kind]
+        index = int(param if self.param is None else self.param)
+        duration = duration if self.duration is None else self.duration
+        return self.kind.replace("-", "_"), self.time, index, min(duration, 1e300)
+
     def injection(self, index: int | None = None):
+        if self.hardware:
+            raise ConfigError(
+                f"fault {self.kind} is the hardware's: the device sim injects it "
+                "(exoctl device sim SCENARIO --hardware FILE --fault ...)"
+            )
         kind, param, duration, _ = FAULT_KINDS[self.kind]
         f = _core.sim.FaultInjection()
         f.kind, f.time = kind, self.time
@@ -95,7 +124,7 @@ class FaultSpec:
 
     def as_dict(self) -> dict:
         """JSON-ready: a fault that lasts to the end of the run has duration_s null."""
-        kind, param, duration, _ = FAULT_KINDS[self.kind]
+        kind, param, duration, _ = {**FAULT_KINDS, **HARDWARE_FAULT_KINDS}[self.kind]
         duration = duration if self.duration is None else self.duration
         return {
             "kind": self.kind,

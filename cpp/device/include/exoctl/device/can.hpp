@@ -75,6 +75,12 @@ class UdpCanBus final : public CanBus {
   /// Exchanges frames with `ip`:`port` from now on (the two ends of a loopback bus each bind
   /// port 0 first, then learn the other's port).
   void connect(const std::string& ip, std::uint16_t port) { socket_.connect(port, ip); }
+  /// Forgets the peer: the next datagram's sender is the peer from then on (the device sim's bus
+  /// waiting for a master, whose port it does not know).
+  void follow_next_sender() {
+    socket_.disconnect();
+    following_ = true;
+  }
   bool send(const CanFrame& frame) noexcept override;
   bool receive(CanFrame& frame) noexcept override;
   bool wait_readable(const timespec& deadline) noexcept override {
@@ -84,6 +90,7 @@ class UdpCanBus final : public CanBus {
 
  private:
   UdpSocket socket_;
+  bool following_ = false;
 };
 
 class SocketCanBus final : public CanBus {

@@ -230,6 +230,10 @@ class CanopenLink final : public Link {
   /// Whether a reaction latched (a fault, an EMCY, a heartbeat timeout, a drive leaving
   /// Operation Enabled), and the first one.
   bool faulted() const noexcept { return faulted_; }
+  /// The runner's cycle an event's `cycle` is in (0: the first after the bring-up).
+  std::int64_t run_cycle(std::uint64_t cycle) const noexcept {
+    return static_cast<std::int64_t>(cycle) - static_cast<std::int64_t>(first_cycle_) - 1;
+  }
   static constexpr std::size_t kMaxEvents = 256;
 
  private:

@@ -24,6 +24,10 @@
 // Faults: fault(i) sets the fault bit and sends EMCY 0x5400 (power section); mute_heartbeat(i)
 // stops its heartbeat (both at the next SYNC).
 // The SYNC order: RPDOs latched since the last SYNC applied, TPDOs sampled and sent, plant step.
+// With an external plant (the device sim's: hardware_endpoint.hpp) the caller sets each drive's
+// state before a SYNC (set_state), an RPDO takes effect when it arrives (so the torque answering
+// SYNC k acts over period k, as in the in-process run; a real drive applies it at SYNC k + 1, one
+// period later), and a SYNC steps nothing.
 
 #include <atomic>
 #include <cstdint>
@@ -49,6 +53,22 @@ struct ServedDrive {
 class DriveServer {
  public:
   DriveServer(std::unique_ptr<CanBus> bus, std::vector<ServedDrive> drives, double period_s);
+  /// On a bus the caller keeps (the device sim's, across its sessions), with an external plant.
+  DriveServer(CanBus& bus, std::vector<ServedDrive> drives, double period_s);
+  enum class Frame { other, sync, rpdo };
+  /// Handles one frame (external plant: the caller reads the bus).
+  Frame take(const CanFrame& frame);
+  /// External plant: drive i's joint angle, rad, velocity, rad/s, and applied torque, N m.
+  void set_state(std::size_t i, double q, double dq, double tau) noexcept;
+  /// Drive i's torque target at the joint, N m (cst, clamped to 0x6072).
+  double target_torque(std::size_t i) const;
+  PowerState power_state(std::size_t i) const { return decode_statusword(drives_[i].statusword); }
+  bool operational(std::size_t i) const { return drives_[i].operational; }
+  /// Whether drive i's RPDO came since the last SYNC.
+  bool rpdo_since_sync(std::size_t i) const { return drives_[i].rpdo_since_sync; }
+  const DriveConfig& config(std::size_t i) const { return drives_[i].served.config; }
+  /// The SYNC count starts again (external plant: heartbeats timed from the plant's period 0).
+  void restart_sync_count() noexcept { syncs_.store(0); }
   /// Answers every frame until stop() or `syncs` SYNCs were served (0: until stop()).
   void serve(std::uint64_t syncs = 0);
   void stop() noexcept { stop_.store(true); }
@@ -79,7 +99,7 @@ class DriveServer {
     std::map<std::uint32_t, Entry> od;  // (index << 8 | sub)
     std::uint16_t statusword = 0x0240, controlword = 0;
     std::int8_t mode = 0, mode_display = 0;
-    bool operational = false, heartbeat_muted = false;
+    bool operational = false, heartbeat_muted = false, rpdo_since_sync = false;
     double q = 0, dq = 0, tau = 0;
     std::vector<std::uint8_t> upload, download;  // a segmented transfer's bytes
     std::size_t upload_at = 0;
@@ -95,8 +115,11 @@ class DriveServer {
   std::uint32_t read(Drive& d, std::uint32_t key, std::uint32_t& abort) const;
   std::uint32_t write(Drive& d, std::uint32_t key, std::uint32_t value);  // the abort code, 0 ok
   void reply(std::uint32_t id, const std::uint8_t* data, std::uint8_t len);
+  void apply_rpdo(Drive& d, const CanFrame& f);
 
-  std::unique_ptr<CanBus> bus_;
+  std::unique_ptr<CanBus> owned_bus_;
+  CanBus* bus_;
+  bool external_ = false;
   std::vector<Drive> drives_;
   double default_period_;
   std::atomic<bool> stop_{false};

@@ -143,6 +143,9 @@ class DeviceRunner {
   }
   /// The first link's counters.
   const LinkCounters& link() const noexcept { return links_.front()->counters(); }
+  /// Link i (0: the pacing one), in the order given.
+  const Link& link_at(std::size_t i) const { return *links_.at(i); }
+  std::size_t link_count() const noexcept { return links_.size(); }
   const Description& device() const noexcept { return device_; }
   /// The supervisor's state (its fault ring), nullptr without a supervisor.
   const SafetyState* safety_state() const noexcept { return step_.safety_state(); }
