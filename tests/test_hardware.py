@@ -60,7 +60,7 @@ def test_bus_load_by_hand():
         (('joint = "q1"\n', ""), "drive[0].joint: required"),
         (("udp://127.0.0.1:4000", "127.0.0.1"), "bus.gateway = '127.0.0.1': expected udp://"),
         (("[bus]", "[bus]\nsync_period = 0.0001"), "bus.sync_period = 0.0001 is outside"),
-        (("[bus]", "[buss]"), "unknown table 'buss' (known: bus, drive)"),
+        (("[bus]", "[buss]"), "unknown table 'buss' (known: bus, drive, sensors)"),
         (
             ("node = 3", "node = 3\nheartbeat_timeout = 0.05"),
             "heartbeat_timeout must exceed heartbeat_period",

@@ -294,3 +294,19 @@ def test_a_stopped_sensor_stream_is_silent_in_its_own_cycle(tmp_path):
     assert sensor["lost"] == 0  # the box's rdt_sequence counts records sent, none skipped
     stale = supervisor_faults(metrics, "sensor_stale")
     assert stale[0]["time_s"] == pytest.approx((FAULT_CYCLE + STALE) * PERIOD, abs=1e-12)
+
+
+@pytest.mark.parametrize("command", ["run", "device"])
+def test_a_scenario_period_other_than_the_sync_period_is_refused_by_name(tmp_path, capsys, command):
+    # One period: the scenario's 1 ms control period against the file's 3 ms SYNC, on both sides.
+    args = {
+        "run": ["run", SCENARIO, "--hardware", "exoul7", "--out", str(tmp_path / "run")],
+        "device": ["device", "sim", SCENARIO, "--hardware", "exoul7", "--listen", "127.0.0.1:0"],
+    }[command]
+    assert cli.main(args) == 2
+    assert capsys.readouterr().err == (
+        "exoctl: error: the hardware file's bus.sync_period is 0.003 s, the scenario's "
+        "plant.control_period_s 0.001 s: they are one period (the SYNC is the control period); "
+        "give the same, e.g. --set plant.control_period_s=0.003\n"
+    )
+    assert not (tmp_path / "run").exists()

@@ -288,13 +288,18 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
   for (std::size_t k = 0; k < cycles && hold_left != 0; ++k) {
     const CycleTimes cycle = clock.begin(k);
     std::uint32_t events = pacer.read_cycle(cycle, measurement_);
+    // The pacing link's state times the cycle; a silent other link only makes its sample old.
+    const bool fresh = !(events & kLinkSilent);
     // The other links' parts: what each has in hand by now (the first link set the pace).
     CycleTimes now = cycle;
     now.deadline = time.now();
-    for (std::size_t i = 1; i < links_.size(); ++i)
-      events |= links_[i]->read_cycle(now, measurement_);
+    bool others_fresh = true;
+    for (std::size_t i = 1; i < links_.size(); ++i) {
+      const std::uint32_t other = links_[i]->read_cycle(now, measurement_);
+      others_fresh = others_fresh && !(other & kLinkSilent);
+      events |= other;
+    }
     const timespec got = time.now(), cpu_got = thread_cpu_now();
-    const bool fresh = !(events & kLinkSilent);
     clock.state_in(cycle, got, fresh, pacer.has_state() ? pacer.due_cycle() : 0);
     device_round_trip_us_ = NAN;
     // A link that is down (lost, or a bus that latched a drive's fault) is not trusted: its
@@ -305,7 +310,7 @@ void DeviceRunner::loop(Controller& controller, const LogLayout& layout, std::si
       device_status_ = status.status;
       device_round_trip_us_ = status.round_trip * 1e6;
       state_sequence_ = status.sequence;
-      if (!any_down) ++sensor_counter_;
+      if (others_fresh && !any_down) ++sensor_counter_;
     }
     cycle_time_ = clock.cycle_time(cycle, measurement_.time);
     bool all_in = true;
