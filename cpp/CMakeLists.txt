@@ -113,7 +113,7 @@ if(EXOCTL_BUILD_TESTS)
   add_executable(exoctl_core_tests tests/test_kinematics.cpp tests/test_controllers.cpp
     tests/test_certify.cpp tests/test_safety.cpp tests/test_velocity_observer.cpp tests/test_levant_differentiator.cpp tests/test_step.cpp
     tests/test_row_ring.cpp tests/test_protocol.cpp
-    tests/test_link_monitor.cpp tests/test_udp.cpp tests/test_device_loop.cpp tests/test_runner_loop.cpp tests/test_controller_factories.cpp tests/test_canopen.cpp tests/no_malloc.cpp tests/mjcf_model.cpp
+    tests/test_link_monitor.cpp tests/test_udp.cpp tests/test_device_loop.cpp tests/test_runner_loop.cpp tests/test_controller_factories.cpp tests/test_canopen.cpp tests/test_netft.cpp tests/no_malloc.cpp tests/mjcf_model.cpp
     ../benchmarks/supervisor_fuzz.cpp)
   target_include_directories(exoctl_core_tests PRIVATE ../benchmarks)
   # The tests read the shipped models with pinocchio's MJCF reader (tests/mjcf_model.hpp).

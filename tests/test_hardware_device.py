@@ -11,16 +11,13 @@ SYNC periods. pynetft (PyPI, unmodified) reads a simulated sensor."""
 
 import json
 import math
-import os
-import signal
-import subprocess
-import sys
 from contextlib import contextmanager
 
 import numpy as np
 import pytest
 
 from exoctl import cli, hardware, scenarios
+from test_device import device_sim
 
 PERIOD = 0.003  # the shipped exoul7 hardware file's SYNC period (7 drives on one 1 Mbit/s bus)
 # The EXO-UL7's admittance scenario, one method, at the bus's period: 1,068 cycles.
@@ -35,41 +32,13 @@ SCENARIO = "exoul7-admittance"
 
 @contextmanager
 def hardware_sim(tmp_path, scenario, settings, *options, file="exoul7"):
-    """`exoctl device sim --hardware FILE --lockstep` on 127.0.0.1; yields (the hardware file it
+    """`exoctl device sim --hardware FILE --lockstep` (test_device's device_sim: 127.0.0.1, CPU 0,
+    so that its sends reach the loopback in order: docs/canopen.md); yields (the hardware file it
     served, with its addresses; the process); always stopped."""
     served = tmp_path / "served.toml"
-    command = [
-        sys.executable,
-        "-m",
-        "exoctl.cli",
-        "device",
-        "sim",
-        scenario,
-        "--listen",
-        "127.0.0.1:0",
-        "--hardware",
-        file,
-        "--hardware-out",
-        str(served),
-        "--lockstep",
-        "--priority",
-        "0",
-        "--cpu",
-        "0",  # one CPU: its sends reach the loopback in order (docs/canopen.md)
-        *[a for s in settings for a in ("--set", s)],
-        *options,
-    ]
-    process = subprocess.Popen(
-        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
-    )
-    try:
-        first = process.stdout.readline()
-        assert first.startswith("listening on udp://127.0.0.1:"), first + process.stderr.read()
+    hardware_options = ("--hardware", file, "--hardware-out", str(served), "--lockstep")
+    with device_sim(scenario, settings, *hardware_options, *options) as (_, process):
         yield served, process
-    finally:
-        if process.poll() is None:
-            os.killpg(process.pid, signal.SIGKILL)
-        process.wait(timeout=30)
 
 
 def run_on_hardware(served, scenario, settings, out):
