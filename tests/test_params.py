@@ -94,9 +94,11 @@ def test_member_names_reads_every_declarator(code, names):
     assert member_names(code) == names
 
 
-# Structs built only on the C++ side (no Python construction path): from a robot model, and the
-# UDP link's, from RunnerParams and the --device address (bindings/expose_device.cpp).
-NOT_BOUND = {"KinematicsParams", "UdpLinkParams"}
+# Structs built only on the C++ side (no Python construction path): from a robot model, the
+# UDP link's, from RunnerParams and the --device address (bindings/expose_device.cpp), and the
+# device sim's on a hardware file, from the file's drives, sensors and faults
+# (bindings/expose_canopen.cpp's HardwareEndpoint).
+NOT_BOUND = {"KinematicsParams", "UdpLinkParams", "HardwareEndpointParams"}
 
 
 def test_every_params_field_is_bound_by_name():

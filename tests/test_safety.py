@@ -259,7 +259,12 @@ def test_fault_kinds_and_levels_are_the_cpp_enums():
     assert all(FAULT_KINDS[k.name.replace("_", "-")][0] == k for k in kinds)
     assert LEVELS == ("running", "degraded", "safe_stop", "emergency_stop")
     assert [_core.SafetyLevel[name].value for name in LEVELS] == [0, 1, 2, 3]
-    assert scenarios.schema.FAULT["kind"].choices == tuple(FAULT_KINDS)
+    # The hardware's faults (the device sim's on a hardware file) are the C++ HardwareFault kinds.
+    from exoctl.safety.faults import HARDWARE_FAULT_KINDS
+
+    hardware_kinds = _core.device.canopen.HARDWARE_FAULT_KINDS
+    assert list(HARDWARE_FAULT_KINDS) == [k.replace("_", "-") for k in hardware_kinds]
+    assert scenarios.schema.FAULT["kind"].choices == (*FAULT_KINDS, *HARDWARE_FAULT_KINDS)
     assert sweep.SWEEP_KINDS == tuple(k for k in FAULT_KINDS if k != "bias-drift")
 
 
