@@ -544,6 +544,7 @@ def test_the_cpp_program_refuses_a_bad_controller_file_in_one_line(tmp_path, edi
 def test_lockstep_without_a_device_is_one_line(tmp_path, capsys):
     assert cli.main(["run", "lexos-reaching", "--lockstep", "--out", str(tmp_path / "run")]) == 2
     assert capsys.readouterr().err == (
-        "exoctl: error: --lockstep needs --device: it paces a device run by the device's states\n"
+        "exoctl: error: --lockstep needs --device or --hardware: it paces a device run by the "
+        "device's states\n"
     )
     assert not (tmp_path / "run").exists()
