@@ -4,6 +4,14 @@ project(exoctl LANGUAGES CXX)
 
 find_package(Python 3.10 COMPONENTS Interpreter Development.Module REQUIRED)
 
+# Unity builds: every translation unit here parses pinocchio's, Eigen's and nanobind's headers
+# (10-12 CPU s each before a line of our code) and instantiates the same templates again; batches
+# of 8 sources compile them once per batch. The bindings went from 206 to 80 CPU s (BENCHMARKS.md,
+# "The test suite's cost"). -DCMAKE_UNITY_BUILD=OFF compiles file by file.
+if(NOT DEFINED CMAKE_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+endif()
+
 # pinocchio's C++ library and CMake package ship inside the `pin` wheel (a cmeel prefix).
 execute_process(
   COMMAND "${Python_EXECUTABLE}" -m cmeel cmake

@@ -54,8 +54,10 @@ lint: install-with-tests
 cpp-test: install-with-tests
 	LD_LIBRARY_PATH="$$($(PY) -m cmeel cmake 2>/dev/null)/lib" ctest --test-dir build/core/cpp --output-on-failure --no-tests=error
 
+# Two workers (pytest-xdist), a test file per worker at a time: a file's module-scoped fixtures
+# (a run, a Ray cluster) are built once, and its device sims and clusters use free ports.
 py-test: install-with-tests
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n 2 --dist loadfile
 
 # The wheel alone: `pip wheel .`, installed into a fresh venv with nothing but the wheel (its
 # dependencies from the index), used from a folder outside the source tree; then its video extra,

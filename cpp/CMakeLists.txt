@@ -11,6 +11,12 @@ endif()
 
 find_package(pinocchio REQUIRED)
 
+# Unity builds (batches of 8 sources): pinocchio's headers parsed once per batch, not per file
+# (the top-level CMakeLists.txt says why). -DCMAKE_UNITY_BUILD=OFF compiles file by file.
+if(NOT DEFINED CMAKE_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+endif()
+
 add_library(exoctl_core STATIC
   src/admittance.cpp
   src/baselines.cpp
@@ -84,6 +90,9 @@ if(EXOCTL_BUILD_TESTS)
     GTest::gtest_main)
   target_compile_definitions(exoctl_core_tests PRIVATE
     EXOCTL_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../src/exoctl/models/data")
+  # The test code itself at -O1 (after the build type's -O3, so it wins): it compiles in about half
+  # the time, and the code under test is the core library's, built at the build type's level.
+  target_compile_options(exoctl_core_tests PRIVATE -O1)
   include(GoogleTest)
   gtest_discover_tests(exoctl_core_tests)
 endif()

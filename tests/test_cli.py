@@ -76,8 +76,10 @@ def test_bench_reports_every_stage_as_json():
     }
     for section in ("cpp", "python", "numpy"):
         for s in report[section].values():
-            assert s["steps"] == 2000
+            # The numpy step, ~100x the C++ one, runs a tenth of the steps.
+            assert s["steps"] == (200 if section == "numpy" else 2000)
             assert 0 < s["median_us"] <= s["p99_us"] <= s["p99_9_us"]
+            assert 0 < s["block_median_min_us"] <= s["block_median_max_us"] <= s["p99_9_us"]
     assert report["speedup_cpp_over_numpy"] == pytest.approx(
         report["numpy"]["pipeline"]["median_us"] / report["cpp"]["pipeline"]["median_us"]
     )

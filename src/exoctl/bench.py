@@ -226,12 +226,22 @@ def pin_to_quietest_cpu(cpu: int | None) -> dict:
     return {"cpu": chosen, "interruptions_over_5us_per_0.2s": probes}
 
 
+# The spread of a measurement: the medians of this many consecutive blocks of its steps.
+BLOCKS = 5
+# The numpy step is ~100x the C++ one (BENCHMARKS.md): it runs this fraction of the steps, so
+# that it does not take most of the run's time.
+NUMPY_STEP_FRACTION = 10
+
+
 def stats(ns: np.ndarray) -> dict:
     us = np.asarray(ns) / 1000.0
+    blocks = [float(np.median(b)) for b in np.array_split(us, BLOCKS)]
     return {
         "median_us": float(np.median(us)),
         "p99_us": float(np.percentile(us, 99)),
         "p99_9_us": float(np.percentile(us, 99.9)),
+        "block_median_min_us": min(blocks),
+        "block_median_max_us": max(blocks),
         "steps": int(us.size),
     }
 
@@ -302,8 +312,8 @@ def run(steps: int = 100_000, cpu: int | None = None) -> dict:
     # numpy + pinocchio Python bindings.
     reference = NumpyAdmittancePipeline(robot)
     reference.reset(q[0])
-    times = np.full(steps, 0.0)
-    for k in range(steps):
+    times = np.full(steps // NUMPY_STEP_FRACTION, 0.0)
+    for k in range(times.size):
         i = k % pool
         start = clock()
         reference.update(q[i], dq[i], force_arrays[i], torque_arrays[i])
@@ -323,13 +333,15 @@ def format_report(report: dict) -> str:
     lines = [
         f"pinned to CPU {machine['cpu']} (interruptions > 5 us in 0.2 s, per CPU: "
         f"{machine['interruptions_over_5us_per_0.2s']})",
-        f"{'stage':34s} {'median us':>10s} {'p99 us':>9s} {'p99.9 us':>9s} {'steps':>8s}",
+        f"{'stage':34s} {'median us':>10s} {f'{BLOCKS} blocks':>15s} {'p99 us':>9s} "
+        f"{'p99.9 us':>9s} {'steps':>8s}",
     ]
     for section in ("cpp", "python", "numpy"):
         for name, s in report[section].items():
             lines.append(
-                f"{section + ' ' + name:34s} {s['median_us']:10.3f} {s['p99_us']:9.3f} "
-                f"{s['p99_9_us']:9.3f} {s['steps']:8d}"
+                f"{section + ' ' + name:34s} {s['median_us']:10.3f} "
+                f"{s['block_median_min_us']:7.3f}-{s['block_median_max_us']:<7.3f} "
+                f"{s['p99_us']:9.3f} {s['p99_9_us']:9.3f} {s['steps']:8d}"
             )
     lines.append(
         f"C++ pipeline is {report['speedup_cpp_over_numpy']:.1f}x faster than numpy "
