@@ -61,6 +61,9 @@ target_include_directories(exoctl_device PUBLIC
 target_link_libraries(exoctl_device PUBLIC exoctl_core Threads::Threads PRIVATE ZLIB::ZLIB)
 set_target_properties(exoctl_device PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(exoctl_device PRIVATE -Wall -Wextra)
+# File by file: the codecs' sources each keep their own byte helpers (put_u32, get_u32) under the
+# same names, which a unity batch would make ambiguous or, worse, silently overload.
+set_target_properties(exoctl_device PROPERTIES UNITY_BUILD OFF)
 
 # Installed alone (cmake -S cpp), the core is a CMake package: find_package(exoctl) gives
 # exoctl::core and exoctl::device (examples/device_runner builds against it).
@@ -93,6 +96,8 @@ if(EXOCTL_BUILD_TESTS)
   # The test code itself at -O1 (after the build type's -O3, so it wins): it compiles in about half
   # the time, and the code under test is the core library's, built at the build type's level.
   target_compile_options(exoctl_core_tests PRIVATE -O1)
+  # File by file: the test files each keep their own kExoUl7, kLExos, kNaN, ... constants.
+  set_target_properties(exoctl_core_tests PROPERTIES UNITY_BUILD OFF)
   include(GoogleTest)
   gtest_discover_tests(exoctl_core_tests)
 endif()

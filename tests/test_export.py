@@ -10,7 +10,8 @@ from exoctl import _core, scenarios
 @pytest.fixture(scope="module")
 def run_with_fault(tmp_path_factory):
     """A short supervised L-Exos run with an injected sensor fault: the supervisor's level and
-    active faults change during it."""
+    active faults change during it. Started on the surface (engage=model-gravity): the model-free
+    start's 4.5 s would add 15,000 steps of messages that check nothing more."""
     out = tmp_path_factory.mktemp("export") / "run"
     result = exoctl(
         "run",
@@ -26,6 +27,8 @@ def run_with_fault(tmp_path_factory):
         "task.hold_s=0.1",
         "--set",
         "task.settle_s=0.2",
+        "--set",
+        "controller.engage=model-gravity",
         "--fault",
         "sensor-nan@0.3",
     )
