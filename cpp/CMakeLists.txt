@@ -130,8 +130,9 @@ if(EXOCTL_BUILD_TESTS)
     GTest::gtest_main)
   target_compile_definitions(exoctl_core_tests PRIVATE
     EXOCTL_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../src/exoctl/models/data")
-  # The test code itself at -O1 (after the build type's -O3, so it wins): it compiles in about half
-  # the time, and the code under test is the core library's, built at the build type's level.
+  # The test code itself at -O1 (after the build type's -O3, so it wins): less to optimize in the
+  # build's costliest files (test_step, test_velocity_observer); the code under test is the core
+  # library's, built at the build type's level. Not yet measured on its own (BENCHMARKS.md).
   target_compile_options(exoctl_core_tests PRIVATE -O1)
   # File by file: the test files each keep their own kExoUl7, kLExos, kNaN, ... constants.
   set_target_properties(exoctl_core_tests PROPERTIES UNITY_BUILD OFF)
