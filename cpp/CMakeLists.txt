@@ -12,6 +12,12 @@ endif()
 
 find_package(pinocchio REQUIRED)
 
+# Unity builds (batches of 8 sources): pinocchio's headers parsed once per batch, not per file
+# (the top-level CMakeLists.txt says why). -DCMAKE_UNITY_BUILD=OFF compiles file by file.
+if(NOT DEFINED CMAKE_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+endif()
+
 add_library(exoctl_core STATIC
   src/admittance.cpp
   src/baselines.cpp
@@ -56,6 +62,9 @@ target_include_directories(exoctl_device PUBLIC
 target_link_libraries(exoctl_device PUBLIC exoctl_core Threads::Threads PRIVATE ZLIB::ZLIB)
 set_target_properties(exoctl_device PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(exoctl_device PRIVATE -Wall -Wextra)
+# File by file: the codecs' sources each keep their own byte helpers (put_u32, get_u32) under the
+# same names, which a unity batch would make ambiguous or, worse, silently overload.
+set_target_properties(exoctl_device PROPERTIES UNITY_BUILD OFF)
 
 # The controllers' pinocchio model built from MuJoCo's compiled model (exoctl/models/robot_model.hpp):
 # the core takes a pinocchio::Model and never links MuJoCo, so this library is its own. MuJoCo is a
@@ -121,6 +130,12 @@ if(EXOCTL_BUILD_TESTS)
     GTest::gtest_main)
   target_compile_definitions(exoctl_core_tests PRIVATE
     EXOCTL_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../src/exoctl/models/data")
+  # The test code itself at -O1 (after the build type's -O3, so it wins): less to optimize in the
+  # build's costliest files (test_step, test_velocity_observer); the code under test is the core
+  # library's, built at the build type's level. Not yet measured on its own (BENCHMARKS.md).
+  target_compile_options(exoctl_core_tests PRIVATE -O1)
+  # File by file: the test files each keep their own kExoUl7, kLExos, kNaN, ... constants.
+  set_target_properties(exoctl_core_tests PROPERTIES UNITY_BUILD OFF)
   include(GoogleTest)
   gtest_discover_tests(exoctl_core_tests)
 endif()
