@@ -335,7 +335,7 @@ void expose_hardware(nb::module_& device, nb::module_& m) {
             self->watch(device_stop_flag());
           },
           "bus"_a, "boxes"_a, "period"_a, "drives"_a, "sensors"_a, "hold_damping"_a, "faults"_a,
-          "loss"_a = 0.0, "seed"_a = 0, "give_up"_a = 2.0, nb::keep_alive<1, 2>(),
+          "loss"_a = 0.0, "seed"_a = 0, "give_up"_a = kLockstepGiveUp, nb::keep_alive<1, 2>(),
           nb::keep_alive<1, 3>())
       .def("counters", [](const HardwareEndpoint& e) { return fields_as_dict(e.counters()); });
 

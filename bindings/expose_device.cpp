@@ -206,7 +206,6 @@ void expose_device(nb::module_& parent) {
             link.ip = ip;
             link.port = port;
             link.tolerance_cycles = link_tolerance_cycles(params);
-            link.give_up = params.handshake_timeout;
             std::vector<std::unique_ptr<Link>> links;
             links.push_back(std::make_unique<UdpLink>(
                 link, Shape{expected.joints, expected.actuators, expected.sensors}));

@@ -81,13 +81,16 @@ def differing_channels(simulated, on_device) -> dict:
 
 
 def run_on_device(url, scenario, settings, out, *options):
-    # The device sim on CPU 0, the runner on CPU 1, both SCHED_FIFO (the defaults' priority).
+    # The device sim on CPU 0, the runner on CPU 1, both SCHED_FIFO (the defaults' priority). The
+    # handshake's wait is long: a loaded machine may hold a paced device sim back for seconds.
     return cli.main(
         [
             "run",
             scenario,
             "--device",
             url,
+            "--handshake-timeout-ms",
+            "30000",
             "--out",
             str(out),
             "--quiet",

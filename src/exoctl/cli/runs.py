@@ -35,6 +35,7 @@ def _run(args) -> int:
             priority=args.priority,
             cpu=args.cpu,
             link_tolerance_s=args.link_tolerance_ms * 1e-3,
+            handshake_timeout_s=args.handshake_timeout_ms * 1e-3,
             poll_idle=args.poll_idle,
             lockstep=args.lockstep,
         )
@@ -203,6 +204,12 @@ def add(commands) -> None:
         type=float,
         default=defaults.link_tolerance * 1e3,
         help="ms of silent cycles in a row before the link is lost (default %(default)g)",
+    )
+    run.add_argument(
+        "--handshake-timeout-ms",
+        type=float,
+        default=defaults.handshake_timeout * 1e3,
+        help="ms to wait for the device's welcome and its first state (default %(default)g)",
     )
     run.add_argument("--lockstep", action="store_true", help=LOCKSTEP_HELP.format(what="loop"))
     run.add_argument(

@@ -42,6 +42,12 @@ enum class PacketType : std::uint16_t {
   tick = 6,
 };
 
+/// s a lockstep peer may stay silent before it is taken as gone. Lockstep is a simulation mode
+/// (no wall clock, no patient): this bound only ends a run whose peer died, so it is long enough
+/// that a loaded machine's stall is never mistaken for a death (the device tests run in lockstep
+/// beside other work).
+inline constexpr double kLockstepGiveUp = 30.0;
+
 /// Flags of a description.
 enum DescriptionFlag : std::uint16_t {
   kLockstep = 1u << 0,  ///< the device steps once per command, with no wall clock (--lockstep)
