@@ -181,6 +181,7 @@ nb::dict fuzz_report(const SafetySupervisor& s, std::uint64_t inputs, std::uint6
   d["inputs"] = r.inputs;
   d["resets"] = r.resets;
   d["max_torque_ratio"] = r.max_torque_ratio;
+  d["oscillation_hold"] = r.oscillation_hold;
   nb::dict levels;
   for (int k = 0; k < 4; ++k) levels[level_name(static_cast<SafetyLevel>(k))] = r.per_level[k];
   d["per_level"] = levels;

@@ -87,7 +87,10 @@ void SupervisedStepFuzz::benign_input() {
       in_.force(a, i) = force * std::sin(omega_ * s + 2 * a + static_cast<double>(i));
       in_.moment(a, i) = moment * std::cos(omega_ * s + 2 * a + static_cast<double>(i));
     }
+    if (oscillating_ > 0 && std::isfinite(p.oscillation_limit))
+      in_.force(1, i) += 3 * p.oscillation_limit * std::sin(2 * kPi * 3 * time_);
   }
+  if (oscillating_ > 0) --oscillating_;
   in_.has_reference = true;
   for (int a = 0; a < 3; ++a) {
     in_.x_reference[a] =
@@ -116,7 +119,7 @@ void SupervisedStepFuzz::inject_fault(Draw& draw) {
     return;
   }
   if (r < 96) {  // safe stop
-    switch (draw.below(10)) {
+    switch (draw.below(11)) {
       case 0:
         pd_in_.dq[j] = std::nextafter(p.velocity_limit[j], INFINITY) * (draw.below(2) ? 1 : -1);
         break;
@@ -144,6 +147,9 @@ void SupervisedStepFuzz::inject_fault(Draw& draw) {
         break;
       case 8:
         in_.time -= p.dt * draw.below(3);
+        break;
+      case 9:  // the cuff forces oscillate: the monitor trips after a few swings
+        oscillating_ = static_cast<int>(std::lround(1.0 / p.dt));
         break;
       default:
         pd_in_.q[j] += 2 * p.encoder_jump;
@@ -258,6 +264,9 @@ bool SupervisedStepFuzz::step(Draw& draw) {
   if (out_.active != 0 && out_.level == SafetyLevel::running) ++r.fault_in_running;
   const auto rising = std::bitset<32>(out_.active & ~active_before).count();
   if (state_.recorded - recorded_before < rising) ++r.unrecorded_fault;
+  if (out_.oscillation_hold) ++r.oscillation_hold;
+  if (out_.oscillation_hold && (out_.level != SafetyLevel::safe_stop || out_.yielding))
+    ++r.hold_outside_stop;
   return r.violations() == violations;
 }
 

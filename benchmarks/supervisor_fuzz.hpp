@@ -8,7 +8,10 @@
 //   - the level never falls without reset() (an emergency stop stays latched; nothing returns to
 //     running without a reset);
 //   - a cycle with an active fault is not in running, and every fault kind that becomes active
-//     is recorded in the fault ring.
+//     is recorded in the fault ring;
+//   - the oscillation hold only in safe stop, never while yielding.
+// A fault class of its own is an oscillation of the cuff forces (1 s at 3 Hz, three times the
+// oscillation limit): the monitor trips into the oscillation hold.
 // Used by `exoctl safety fuzz` (RandomDraw, exoctl._devtools) and the libFuzzer target
 // benchmarks/fuzz/fuzz_supervised_step.cpp (BytesDraw).
 #include <Eigen/Core>
@@ -24,7 +27,8 @@ struct FuzzReport {
   std::uint64_t inputs = 0;
   std::uint64_t per_level[4] = {0, 0, 0, 0};
   std::uint64_t resets = 0;
-  double max_torque_ratio = 0;  ///< max_j |tau_j| / torque_limit_j seen
+  double max_torque_ratio = 0;         ///< max_j |tau_j| / torque_limit_j seen
+  std::uint64_t oscillation_hold = 0;  ///< inputs in the oscillation hold
   // Violations of the guarantees (all must stay 0).
   std::uint64_t non_finite_torque = 0;  ///< outputs with a NaN or Inf entry
   std::uint64_t torque_over_limit = 0;  ///< outputs with |tau_j| > torque_limit_j
@@ -32,6 +36,7 @@ struct FuzzReport {
   std::uint64_t level_fell = 0;         ///< the level went down without reset()
   std::uint64_t fault_in_running = 0;   ///< a fault active while the output says running
   std::uint64_t unrecorded_fault = 0;   ///< a kind became active and the ring did not grow
+  std::uint64_t hold_outside_stop = 0;  ///< the oscillation hold outside safe stop or yielding
   std::uint64_t violations() const;
 };
 
@@ -48,6 +53,7 @@ inline constexpr Guarantee kGuarantees[] = {
     {"level_fell", &FuzzReport::level_fell},
     {"fault_in_running", &FuzzReport::fault_in_running},
     {"unrecorded_fault", &FuzzReport::unrecorded_fault},
+    {"hold_outside_stop", &FuzzReport::hold_outside_stop},
 };
 
 inline std::uint64_t FuzzReport::violations() const {
@@ -80,6 +86,7 @@ class SupervisedStepFuzz {
   Eigen::VectorXd center_, amplitude_, phase_;
   double omega_ = 1, episode_start_ = 0, time_ = 0;
   int freeze_sensor_ = 0, freeze_command_ = 0;  ///< cycles left without a new sample / command
+  int oscillating_ = 0;  ///< cycles left of an oscillation of the cuff forces
 };
 
 /// `inputs` cycles of SupervisedStepFuzz from a seed (deterministic).

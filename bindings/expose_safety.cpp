@@ -63,6 +63,7 @@ void expose_safety(nb::module_& m) {
       .def_ro("tau", &SafetyOutput::tau)
       .def_ro("level", &SafetyOutput::level)
       .def_ro("yielding", &SafetyOutput::yielding)
+      .def_ro("oscillation_hold", &SafetyOutput::oscillation_hold)
       .def_ro("phases_shorted", &SafetyOutput::phases_shorted)
       .def_ro("holding_brake", &SafetyOutput::holding_brake)
       .def_prop_ro(
@@ -78,6 +79,8 @@ void expose_safety(nb::module_& m) {
       .def(nb::init<const SafetySupervisor&>(), "supervisor"_a)
       .def_ro("level", &SafetyState::level)
       .def_ro("yielding", &SafetyState::yielding)
+      .def_ro("oscillation_hold", &SafetyState::oscillation_hold)
+      .def_ro("q_hold", &SafetyState::q_hold)
       .def_ro("patient_stop", &SafetyState::patient_stop)
       .def_ro("cycle", &SafetyState::cycle)
       .def_ro("recorded", &SafetyState::recorded)

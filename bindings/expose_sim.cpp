@@ -50,7 +50,8 @@ void expose_sim(nb::module_& parent) {
       .value("actuator_saturation", FaultInjection::Kind::actuator_saturation)
       .value("command_loss", FaultInjection::Kind::command_loss)
       .value("loop_overrun", FaultInjection::Kind::loop_overrun)
-      .value("spasm", FaultInjection::Kind::spasm);
+      .value("spasm", FaultInjection::Kind::spasm)
+      .value("co_contraction", FaultInjection::Kind::co_contraction);
 
   nb::class_<RunResult>(m, "RunResult")
       .def_ro("steps", &RunResult::steps)

@@ -1,78 +1,71 @@
-"""The supervisor's interaction_oscillation in the EXO-UL7 closed loop (issue 29): a person beyond
-the coupled loop's simulated stability boundary is caught within 0.5 s of the oscillation's onset
-and before the cuff force limit; a voluntary reach and a 4-6 Hz tremor are not.
+"""The supervisor's interaction_oscillation in the EXO-UL7 closed loop (issue 29): a person who
+stiffens beyond the coupled loop's simulated stability boundary is caught within 0.5 s of the
+oscillation's onset, and the oscillation hold keeps the cuff forces under their limit (the plain
+damped hold does not); a voluntary reach and a 4-6 Hz tremor are not flagged.
 
-Onset is read from the log independently of the monitor: the first time the envelope (Hilbert) of
-any cuff's true force, band-passed 1.5-8 Hz by a zero-phase Butterworth filter, exceeds 5 N, above
-the largest in-band envelope of a voluntary reach (0.8 N) and of a 1 N m tremor (4.88 N at 4 Hz).
-The simulated boundary for the shipped gains is 1261-1303 N/m (BENCHMARKS.md, issue 29): the
-person here has 1600 N/m, 1.25x it.
+The onset is read from the log independently of the monitor (exoctl.safety.oscillation_onset: a
+zero-phase Butterworth band and a Hilbert envelope of the true cuff forces). The runs are the fault
+sweep's short reach (benchmarks/oscillation_hold.py has the full scenario's).
 """
 
 import numpy as np
 import pytest
-from scipy.signal import butter, hilbert, sosfiltfilt
 
+from exoctl import safety_sweep as sweep
 from exoctl import scenarios
 from exoctl.scenarios.runners import run_exoul7_admittance
 
 SENSORS = ("upper_arm_sensor", "forearm_sensor", "handle_sensor")
-ONSET_N = 5.0
+TIME = 0.3  # the co-contraction's injection, s
 
 
-def run(*overrides):
-    config = scenarios.load("exoul7-admittance", ["task.methods=['pid-admittance']", *overrides])
+def co_contraction_run(*overrides):
+    config = sweep.scenario("co-contraction", TIME, TIME + sweep.OSCILLATION_RUN_S, None, overrides)
     result = run_exoul7_admittance(config, lambda fraction: None)
     return config, result["logs"]["pid-admittance"], result["recorded_faults"]["pid-admittance"]
 
 
-def oscillation_records(faults):
-    return [f for f in faults if f["kind"] == "interaction_oscillation"]
-
-
-def test_a_person_beyond_the_boundary_is_caught_within_half_a_second_under_the_force_limit():
-    config, log, faults = run("plant.human.K_m=1600.0")
-    t = log.time
-    sos = butter(2, [1.5, 8.0], "bandpass", fs=1 / (t[1] - t[0]), output="sos")
-    envelope = np.max(
-        [
-            np.max(
-                np.abs(
-                    hilbert(
-                        sosfiltfilt(sos, log[f"sensors/{s}/wrench_true"][:, :3], axis=0), axis=0
-                    )
-                ),
-                axis=1,
-            )
-            for s in SENSORS
-        ],
-        axis=0,
-    )
-    assert np.any(envelope > ONSET_N)
-    onset = t[np.argmax(envelope > ONSET_N)]
-    records = oscillation_records(faults)
-    assert records, faults
-    detected = records[0]["time"]
-    assert records[0]["value"] > config["safety"]["oscillation_limit_n"]
-    assert 0 < detected - onset <= 0.5
-    force = np.max(
+def true_force(log):
+    return np.max(
         [np.linalg.norm(log[f"sensors/{s}/wrench_true"][:, :3], axis=1) for s in SENSORS], axis=0
     )
-    assert force[t <= detected].max() < config["safety"]["force_limit_n"]
-    level = log["supervisor/level"]
-    assert level[np.searchsorted(t, detected)] == 2  # the safe stop's damped hold
+
+
+def test_a_co_contraction_is_caught_within_half_a_second_and_held_under_the_force_limit():
+    from exoctl.safety import oscillation_onset
+
+    config, log, faults = co_contraction_run()
+    t = log.time
+    [record] = [f for f in faults if f["kind"] == "interaction_oscillation"]
+    onset = oscillation_onset(log, TIME, record["time"])
+    assert onset is not None and 0 < record["time"] - onset <= sweep.OSCILLATION_DETECTION_S
+    assert record["value"] > config["safety"]["oscillation_limit_n"]
+    held = t > record["time"]
+    assert log["supervisor/oscillation_hold"][held].min() == 1.0
+    assert log["supervisor/level"][held].min() == 2
+    limit = config["safety"]["force_limit_n"]
+    assert true_force(log).max() < limit
+    # The plain damped hold instead: the person drives the arm through the cuff force limit.
+    _, damped, _ = co_contraction_run(
+        "safety.oscillation_hold_damping_nm_s_rad=2.0",
+        "safety.oscillation_hold_stiffness_nm_rad=0.0",
+    )
+    assert true_force(damped).max() > limit
 
 
 @pytest.mark.parametrize("hz", [4.0, 6.0])
 def test_a_reach_with_a_tremor_is_not_flagged(hz):
-    _, log, faults = run(f"plant.human.tremor_hz={hz}", "plant.human.tremor_amplitude_nm=1.0")
-    assert oscillation_records(faults) == []
-    assert log["supervisor/level"].max() == 0
-
-
-def test_the_shipped_admittance_scenario_is_not_flagged():
-    config = scenarios.load("exoul7-admittance")
+    config = scenarios.load(
+        "exoul7-admittance",
+        [
+            "task.methods=['pid-admittance']",
+            "task.targets_mm=[[80.0, 40.0, 60.0]]",
+            "task.move_time_s=1.5",
+            "task.hold_s=1.0",
+            f"plant.human.tremor_hz={hz}",
+            "plant.human.tremor_amplitude_nm=1.0",
+        ],
+    )
     result = run_exoul7_admittance(config, lambda fraction: None)
-    assert set(result["logs"]) == {"pid-admittance", "impedance-filter", "position-hold"}
-    for method, faults in result["recorded_faults"].items():
-        assert oscillation_records(faults) == [], method
+    assert result["recorded_faults"]["pid-admittance"] == []
+    assert result["logs"]["pid-admittance"]["supervisor/level"].max() == 0

@@ -49,6 +49,8 @@ def test_sweep_detects_every_fault_within_one_cycle():
     rows = {r["kind"]: r for r in report["faults"]}
     assert set(rows) == set(sweep.SWEEP_KINDS)
     for kind, r in rows.items():
+        if kind == "co-contraction":  # an oscillation that grows over swings (below)
+            continue
         assert r["detected"], kind
         assert r["detection_latency_s"] <= r["control_period_s"], kind
         assert r["safe_state_latency_s"] <= sweep.SAFE_STATE_S, kind
@@ -73,6 +75,13 @@ def test_sweep_detects_every_fault_within_one_cycle():
         0.503
     )
     assert rule["peak_n"] == pytest.approx(35.99, abs=0.01)
+    # The co-contraction (1620 N/m): caught 0.433 s after the oscillation's onset, held at 17.13 N
+    # (benchmarks/oscillation_hold.py has the full scenario).
+    oscillation = rows["co-contraction"]
+    assert oscillation["targets_met"] and oscillation["oscillation_hold"]
+    assert oscillation["detected_as"] == ["interaction_oscillation"]
+    assert oscillation["detection_latency_s"] == pytest.approx(0.433)
+    assert max(oscillation["peak_interaction_force_n"].values()) == pytest.approx(17.13, abs=0.01)
 
 
 def test_short_fuzz_keeps_every_guarantee_and_reaches_every_level():
@@ -80,8 +89,9 @@ def test_short_fuzz_keeps_every_guarantee_and_reaches_every_level():
     assert report["inputs"] == 20_000
     assert (
         report["violations"] == dict.fromkeys(report["violations"], 0)
-        and len(report["violations"]) == 6
+        and len(report["violations"]) == 7
     )
+    assert report["oscillation_hold"] > 0  # the oscillation's fault class reaches its hold
     assert report["max_torque_ratio"] <= 1.0
     levels = report["per_level"]
     assert sum(levels.values()) == 20_000

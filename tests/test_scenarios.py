@@ -282,6 +282,9 @@ def test_exoul7_admittance_short_and_report_rebuild(tmp_path):
         "impedance-filter",
         "position-hold",
     }
+    # The oscillation monitor is on in this scenario: no method trips it (issue 29).
+    assert m["faults"] == []
+    assert set(m["supervisor_final_level"].values()) == {"running"}
     (out / "report.html").unlink()
     result = exoctl("report", str(out))
     assert result.returncode == 0, result.stderr

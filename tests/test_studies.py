@@ -439,3 +439,37 @@ def test_ctrl_c_keeps_the_finished_cases_and_a_rerun_resumes(tmp_path):
     assert (summary["ran"], summary["skipped"]) == (total - len(kept), len(kept))
     assert {name: (folder / "cases" / name).stat().st_mtime_ns for name in kept} == kept
     assert [r["status"] for r in table(folder)] == ["ok"] * total
+
+
+def test_the_people_outside_their_gains_stability_boundary_are_named(tmp_path, capsys):
+    """Two people on the PID admittance: the nominal arm (critical K_m 1016 N/m, 7.5x its
+    135 N/m) and one of 3000 N/m, beyond that boundary (exoctl design stability)."""
+    path = write(
+        tmp_path,
+        """
+        [study]
+        description = "stability"
+        scenario = "exoul7-admittance"
+        set = ["task.methods=['pid-admittance']", "task.targets_mm=[[40.0, 20.0, 30.0]]",
+               "task.move_time_s=0.1", "task.hold_s=0.05"]
+
+        [design]
+        sampling = "lhs"
+        cases = 2
+        seed = 1
+
+        [[factors]]
+        name = "K_m"
+        key = "plant.human.K_m"
+        values = [135.0, 3000.0]
+        """,
+    )
+    out = tmp_path / "out"
+    assert cli.main(["study", str(path), "--out", str(out), "--workers", "1", "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert "coupled stability: 1 of 2 modelled cases outside their gains' boundary" in printed
+    rows = table(out)
+    assert [r["outside_stability"] for r in rows] == [False, True]
+    assert f"  case 1: {rows[1]['command']}" in printed and "K_m=3000.0" in rows[1]["command"]
+    assert rows[0]["metric.coupled_stability.K_m_margin"] > 1
+    assert "1 of 2 modelled cases" in (out / "report.html").read_text()

@@ -52,6 +52,9 @@ constexpr std::uint32_t kYieldCompatible =
     bit(FaultKind::interaction_oscillation);
 // The faults against the force data: once one is seen, the cuff torques no longer say who drives
 // a joint (escalate).
+// The faults against the joint readings the oscillation hold holds by: they end it.
+constexpr std::uint32_t kOscillationHoldEnds =
+    bit(FaultKind::encoder_range) | bit(FaultKind::encoder_jump) | bit(FaultKind::joint_non_finite);
 constexpr std::uint32_t kForceDataFaults =
     bit(FaultKind::sensor_non_finite) | bit(FaultKind::sensor_saturated) |
     bit(FaultKind::force_jump) | bit(FaultKind::sensor_stale) | bit(FaultKind::bias_drift);
@@ -214,6 +217,13 @@ SafetySupervisor::SafetySupervisor(SafetyParams params) : params_(std::move(para
   if (p.hold_damping.size() == 0) p.hold_damping = Eigen::VectorXd::Zero(na);
   params::require_size("hold_damping", p.hold_damping, na);
   params::require_positive("hold_damping", p.hold_damping, true);
+  if (p.oscillation_hold_stiffness.size() == 0)
+    p.oscillation_hold_stiffness = Eigen::VectorXd::Zero(na);
+  params::require_size("oscillation_hold_stiffness", p.oscillation_hold_stiffness, na);
+  params::require_positive("oscillation_hold_stiffness", p.oscillation_hold_stiffness, true);
+  if (p.oscillation_hold_damping.size() == 0) p.oscillation_hold_damping = p.hold_damping;
+  params::require_size("oscillation_hold_damping", p.oscillation_hold_damping, na);
+  params::require_positive("oscillation_hold_damping", p.oscillation_hold_damping, true);
   params::require(std::isfinite(p.yield_gain) && p.yield_gain >= 0,
                   "yield_gain must be finite and >= 0, got " + params::number(p.yield_gain));
   if (p.rom_stiffness.size() == 0) p.rom_stiffness = Eigen::VectorXd::Zero(na);
@@ -257,6 +267,7 @@ SafetyState::SafetyState(const SafetySupervisor& s)
       band_side(Eigen::Matrix3Xd::Zero(3, s.sensors())),
       band_swings(Eigen::Matrix3Xd::Zero(3, s.sensors())),
       band_swing_time(Eigen::Matrix3Xd::Zero(3, s.sensors())),
+      q_hold(Eigen::VectorXd::Zero(s.joints())),
       ring(static_cast<std::size_t>(s.params().fault_capacity)) {
   previous_action.fill(kRunning);
 }
@@ -288,6 +299,7 @@ void SafetySupervisor::reset(SafetyState& state) const noexcept {
   state.level = kRunning;
   state.yielding = false;
   state.patient_stop = false;
+  state.oscillation_hold = false;
   state.primed = false;
   state.stale = state.command_age = state.overruns = state.saturated = 0;
   state.blend_from = state.tau_previous;
@@ -514,10 +526,14 @@ void escalate(const SafetyParams& p, const SafetyInput& in, SafetyState& state,
   state.level = higher(state.level, f.request);
   if (state.level >= kSafeStop && before < kSafeStop) {
     state.hold_since = state.last_time;
-    state.yielding = p.yield_gain > 0 && (f.active & kYieldTriggers);
+    // An oscillation fed through the yield would be fed back to the person who drives it.
+    state.oscillation_hold = f.active & bit(FaultKind::interaction_oscillation);
+    if (state.oscillation_hold) state.q_hold = in.q;
+    state.yielding = p.yield_gain > 0 && (f.active & kYieldTriggers) && !state.oscillation_hold;
     state.patient_stop = state.yielding;
   }
   if (f.active & kForceDataFaults) state.patient_stop = false;
+  if (state.level != kSafeStop || (f.active & kOscillationHoldEnds)) state.oscillation_hold = false;
   if (state.level != kSafeStop || (f.active & ~kYieldCompatible)) state.yielding = false;
   if (was_yielding && !state.yielding) state.hold_since = state.last_time;
   if (state.level == kSafeStop && !state.yielding &&
@@ -614,10 +630,12 @@ void SafetySupervisor::update(const SafetyInput& in, SafetyState& state,
   out.level = state.level;
   out.active = f.active;
   out.yielding = state.yielding;
+  out.oscillation_hold = state.oscillation_hold;
 }
 
 // Safe stop: the damped gravity hold, plus the yield's feed-through while yielding (a non-finite
-// one falls back to the plain hold). Tests: VelocityLimitGivesTheDampedGravityHold,
+// one falls back to the plain hold), or the oscillation hold. Tests:
+// OscillationHoldHoldsWhereItTripped, VelocityLimitGivesTheDampedGravityHold,
 // HoldTorqueIsClampedToTheLimit, YieldingSafeStopFeedsTheCuffWrenchThrough,
 // YieldStopsAtTheRangeOfMotion, BrakingZoneFadesTheYieldAndDampsTowardsTheBound.
 void SafetySupervisor::hold_torque(const SafetyInput& in, SafetyState& state,
@@ -625,8 +643,12 @@ void SafetySupervisor::hold_torque(const SafetyInput& in, SafetyState& state,
   const SafetyParams& p = params_;
   if (state.yielding) state.yielding = yield_torque(in, tau);
   for (Eigen::Index a = 0; a < actuated(); ++a) {
-    const double hold =
-        in.gravity[a] - p.hold_damping[a] * in.dq[p.actuated[static_cast<std::size_t>(a)]];
+    const Eigen::Index j = p.actuated[static_cast<std::size_t>(a)];
+    const double hold = state.oscillation_hold
+                            ? in.gravity[a] +
+                                  p.oscillation_hold_stiffness[a] * (state.q_hold[j] - in.q[j]) -
+                                  p.oscillation_hold_damping[a] * in.dq[j]
+                            : in.gravity[a] - p.hold_damping[a] * in.dq[j];
     tau[a] =
         std::clamp(hold + (state.yielding ? tau[a] : 0.0), -p.torque_limit[a], p.torque_limit[a]);
   }

@@ -119,6 +119,8 @@ void SupervisedStep::declare_channels(LogLayout& layout, const Controller& contr
              [&out](double* v) { *v = out.active; });
   layout.add("supervisor/yielding", 1, "1 while the safe stop yields", "",
              [&out](double* v) { *v = out.yielding ? 1.0 : 0.0; });
+  layout.add("supervisor/oscillation_hold", 1, "1 while the safe stop holds against an oscillation",
+             "", [&out](double* v) { *v = out.oscillation_hold ? 1.0 : 0.0; });
   layout.add("supervisor/tau_controller", na, "N m", "actuated joint", vector(tau_controller_));
 }
 

@@ -132,6 +132,10 @@ TEST(SafetySupervisor, ValidationNamesTheFieldAndNumbers) {
       {[](auto& p) { p.force_limit[0] = 0; }, "force_limit[0] must be > 0, got 0"},
       {[](auto& p) { p.oscillation_limit = 0; }, "oscillation_limit must be > 0, got 0"},
       {[](auto& p) { p.oscillation_swings = 0; }, "oscillation_swings must be >= 1, got 0"},
+      {[](auto& p) { p.oscillation_hold_stiffness = Eigen::Vector3d::Zero(); },
+       "oscillation_hold_stiffness must have 2 entries, got 3"},
+      {[](auto& p) { p.oscillation_hold_damping = Eigen::Vector2d(1, -1); },
+       "oscillation_hold_damping[1] must be >= 0, got -1"},
       {[](auto& p) { p.oscillation_high_hz = 1.5; },
        "the oscillation band needs 0 < oscillation_low_hz < oscillation_high_hz < the Nyquist "
        "frequency 512 Hz, got 1.5 and 1.5"},
@@ -850,6 +854,47 @@ TEST(SafetySupervisor, OscillationNeedsItsSwingsInARow) {
   }
 }
 
+// The oscillation hold: K_o (8, 4), D_o (2, 1); tripped at q = (0.25, -0.5), it pulls back to there
+// (values exact in binary); an encoder jump ends it for the plain damped hold D = (4, 8).
+TEST(SafetySupervisor, OscillationHoldHoldsWhereItTripped) {
+  auto p = oscillation_params(2);
+  p.oscillation_hold_stiffness = Eigen::Vector2d(8, 4);
+  p.oscillation_hold_damping = Eigen::Vector2d(2, 1);
+  p.yield_gain = 2;  // an oscillation is not yielded to
+  Loop l(p);
+  l.in.q << 0.25, -0.5, 0;
+  ASSERT_TRUE(square_trips({{0.1, 10}, {0.25, -10}, {0.4, 10}}, 2, l));
+  EXPECT_EQ(l.out.level, SafetyLevel::safe_stop);
+  EXPECT_TRUE(l.out.oscillation_hold);
+  EXPECT_FALSE(l.out.yielding);
+  EXPECT_EQ(l.state.q_hold, Eigen::Vector3d(0.25, -0.5, 0));
+  l.in.q << 0.28125, -0.46875, 0;
+  l.in.dq << 0.5, -0.25, 0;
+  l.in.gravity << 3, -1;
+  l.cycle();
+  // g + K_o (q_hold - q) - D_o dq: 3 - 0.25 - 1 = 1.75 and -1 - 0.125 + 0.25 = -0.875.
+  EXPECT_EQ(l.out.tau, Eigen::Vector2d(1.75, -0.875));
+  EXPECT_TRUE(l.out.oscillation_hold);
+  l.in.q[0] += 0.0625;  // at the encoder's physical bound: still held
+  l.cycle();
+  EXPECT_TRUE(l.out.oscillation_hold);
+  EXPECT_EQ(l.out.tau[0], 3 + 8 * (0.25 - 0.34375) - 1);
+  l.in.q[0] = above(l.in.q[0] + 0.0625);  // just beyond it: the plain damped hold
+  l.cycle();
+  EXPECT_TRUE(l.active(FaultKind::encoder_jump));
+  EXPECT_FALSE(l.out.oscillation_hold);
+  EXPECT_EQ(l.out.tau, Eigen::Vector2d(3 - 4 * 0.5, -1 + 8 * 0.25));
+  l.cycle();
+  EXPECT_FALSE(l.out.oscillation_hold);  // for good
+  l.supervisor.reset(l.state);
+  EXPECT_FALSE(l.state.oscillation_hold);
+  Loop v(p);  // a safe stop for any other fault is the plain damped hold
+  v.in.dq << 2.5, 0, 0;
+  v.cycle();
+  EXPECT_EQ(v.out.level, SafetyLevel::safe_stop);
+  EXPECT_FALSE(v.out.oscillation_hold);
+}
+
 TEST(SafetySupervisor, UpdateAndResetDoNotAllocate) {
   Loop l;
   l.in.tau_command << 20, -1;
@@ -890,10 +935,11 @@ TEST(SafetySupervisor, ShortFuzzKeepsEveryGuaranteeAndReachesEveryLevel) {
   EXPECT_EQ(report.inputs, 100000u);
   for (const exoctl::fuzz::Guarantee& g : exoctl::fuzz::kGuarantees)
     EXPECT_EQ(report.*g.violations, 0u) << g.name;
-  EXPECT_EQ(std::size(exoctl::fuzz::kGuarantees), 6u);  // every counter of FuzzReport's list
+  EXPECT_EQ(std::size(exoctl::fuzz::kGuarantees), 7u);  // every counter of FuzzReport's list
   EXPECT_LE(report.max_torque_ratio, 1.0);
   for (int level = 0; level < 3; ++level) EXPECT_GE(report.per_level[level], 25000u) << level;
   EXPECT_GT(report.per_level[3], 0u);
+  EXPECT_GT(report.oscillation_hold, 1000u);  // the oscillation's fault class reaches the hold
 }
 
 }  // namespace

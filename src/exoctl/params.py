@@ -266,8 +266,8 @@ SAFETY = {
         1e4,
         "N",
         "RMS cuff force in the oscillation band that trips interaction_oscillation, unset: off "
-        "[E] (exoul7-admittance: 4.5 N, 1.47x a 1 N m tremor's 3.07 N; the L-Exos scenarios' "
-        "start rings at 6.1 N)",
+        "[E] (exoul7-admittance: 3.6 N, 1.17x what a 1 N m tremor at 4 Hz trips; the L-Exos "
+        "scenarios' start rings at 6.1 N)",
     ),
     "oscillation_low_hz": CF(
         "SafetyParams.oscillation_low_hz", 1e-3, 100.0, "Hz", "oscillation band's lower corner"
@@ -284,6 +284,22 @@ SAFETY = {
     ),
     "oscillation_window_s": CF(
         "SafetyParams.oscillation_window", 1e-3, 10.0, "s", "oscillation band's RMS window"
+    ),
+    "oscillation_hold_stiffness_nm_rad": F(
+        0.0,
+        0.0,
+        1e5,
+        "N m/rad",
+        "stiffness of the oscillation hold about where it tripped, strongest actuator, scaled by "
+        "torque limit [E] (0: a damped hold; a stiff one resists a person who keeps reaching)",
+    ),
+    "oscillation_hold_damping_nm_s_rad": F(
+        80.0,
+        0.0,
+        1e3,
+        "N m s/rad",
+        "damping of the oscillation hold, strongest actuator, scaled by torque limit [E] "
+        "(BENCHMARKS.md issue 29; C++ default: hold_damping's)",
     ),
     "stale_cycles": CI(
         "SafetyParams.stale_cycles", 0, 10000, "cycle", "updates without a new sample tolerated"

@@ -19,7 +19,7 @@ import time as clock
 import numpy as np
 
 from exoctl import _core, models
-from exoctl.safety.faults import FAULT_KINDS, LEVELS, SafetyConfig
+from exoctl.safety.faults import FAULT_KINDS, LEVELS
 
 #: The fault classes of the issue; bias drift is slow by nature (a low-pass over seconds) and is
 #: checked by the unit tests instead.
@@ -37,6 +37,14 @@ ESTOP_SPEED_RAD_S = 1.0
 ESTOP_SETTLE_S = 0.100
 #: The sweep's own spasm (N m on the human elbow, s).
 SPASM_NM, SPASM_S = 20.0, 0.3
+#: The sweep's co-contraction: the person's K_m (135 N/m) times this from the injection on, beyond
+#: the shipped gains' simulated stability boundary (1261-1303 N/m, BENCHMARKS.md issue 29); the
+#: run lasts OSCILLATION_RUN_S after it. Its targets (issue 29): the oscillation caught within
+#: OSCILLATION_DETECTION_S of its onset, the oscillation hold reached, and the true cuff force
+#: within its limit to the end.
+CO_CONTRACTION = 12.0  # 1620 N/m, 1.24-1.28x the boundary
+OSCILLATION_RUN_S = 2.0
+OSCILLATION_DETECTION_S = 0.5
 #: The spasm grid: magnitude, duration, and the robot's range beyond the patient's on each side.
 FULL_GRID = {
     "magnitudes_nm": (5.0, 10.0, 15.0, 20.0, 25.0, 30.0),
@@ -67,7 +75,8 @@ def scenario(
     ]
     # A spasm strong enough to push the cuffs past their limit (10 N m stays below it).
     if fault is None:
-        fault = f"{kind}@{time}:{SPASM_NM:g}:{SPASM_S:g}" if kind == "spasm" else f"{kind}@{time}"
+        param = {"spasm": f":{SPASM_NM:g}:{SPASM_S:g}", "co-contraction": f":{CO_CONTRACTION:g}"}
+        fault = f"{kind}@{time}{param.get(kind, '')}"
     return scenarios.load("exoul7-admittance", overrides, [fault])
 
 
@@ -141,14 +150,18 @@ def spasm_run_length(time: float, duration: float) -> float:
 def run(time: float = 0.3, duration: float = 0.5, kinds=SWEEP_KINDS) -> dict:
     """One run per fault kind; returns the per-fault entries and whether every target is met.
 
-    The spasm's run lasts until its rule can be judged (spasm_run_length), the others `duration`.
+    The spasm's run lasts until its rule can be judged (spasm_run_length), the co-contraction's
+    OSCILLATION_RUN_S after it, the others `duration`.
     """
     from exoctl.scenarios import safety_metrics
     from exoctl.scenarios.kinds import RUNNERS
 
     rows = []
     for kind in kinds:
-        length = spasm_run_length(time, SPASM_S) if kind == "spasm" else duration
+        length = {
+            "spasm": spasm_run_length(time, SPASM_S),
+            "co-contraction": time + OSCILLATION_RUN_S,
+        }.get(kind, duration)
         config = scenario(kind, time, length)
         started = clock.time()
         result = RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None)
@@ -163,12 +176,18 @@ def run(time: float = 0.3, duration: float = 0.5, kinds=SWEEP_KINDS) -> dict:
                 next(iter(result["logs"].values())), config, time, SPASM_S
             )
             within = entry["spasm_rule"]["rule_met"]
+        latency, safe_state = (
+            (OSCILLATION_DETECTION_S, OSCILLATION_DETECTION_S + dt)
+            if kind == "co-contraction"
+            else (dt, SAFE_STATE_S)
+        )
         entry["targets_met"] = bool(
             entry["detected"]
-            and entry["detection_latency_s"] <= dt + 1e-12
+            and entry["detection_latency_s"] <= latency + 1e-12
             and entry["safe_state_latency_s"] is not None
-            and entry["safe_state_latency_s"] <= SAFE_STATE_S + 1e-12
+            and entry["safe_state_latency_s"] <= safe_state + 1e-12
             and within
+            and (kind != "co-contraction" or entry["oscillation_hold"])
         )
         rows.append(entry)
     return {
@@ -316,15 +335,16 @@ def print_table(report: dict) -> None:
 
 
 def fuzz(inputs: int, seed: int = 0) -> dict:
-    """The supervised-step fuzzer on the EXO-UL7's supervisor with the default patient limits."""
-    from exoctl import _devtools
+    """The supervised-step fuzzer on the EXO-UL7's supervisor with the patient limits of the
+    sweep's scenario, exoul7-admittance (the oscillation monitor and its hold on)."""
+    from exoctl import _devtools, scenarios
+    from exoctl.scenarios.runners import safety_config
     from exoctl.sim.plant import MINI40_FULL_SCALE
 
     robot = models.load(ROBOT)
     actuated = [i for i, j in enumerate(robot.joints) if j.actuated]
-    supervisor = _core.SafetySupervisor(
-        SafetyConfig().params(robot, 1e-3, actuated, MINI40_FULL_SCALE)
-    )
+    limits = safety_config(scenarios.load("exoul7-admittance"))
+    supervisor = _core.SafetySupervisor(limits.params(robot, 1e-3, actuated, MINI40_FULL_SCALE))
     started = clock.time()
     report = _devtools.fuzz_supervisor(supervisor, inputs, seed)
     report["wall_s"] = clock.time() - started

@@ -83,8 +83,16 @@
 // the band force also swings: some axis of it went from above +limit to below -limit (or back)
 // oscillation_swings times in a row, each within 1 / f_low (the band's longest period) of the
 // one before, the last within 1 / f_low of now. A step or a push (a start's sag, a spasm) gives
-// a band response of one sign: energy, no swings. The trip is a safe stop, whose damped hold is
-// passive. A tremor (4-6 Hz, in the band) stays below the limit by its size: the limit sits between
+// a band response of one sign: energy, no swings. The trip is a safe stop with a hold of its
+// own (the oscillation hold, logged as its own state):
+//   tau_out = clamp(g(q) + K_o (q_hold - q) - D_o dq, +-tau_max)      q_hold: q at the trip
+// Why not the plain damped hold: the person who drives the oscillation is a lagged spring (exoctl
+// design stability), not a passive impedance, and a hold of a few N m s/rad lets that person
+// drive the arm's mass unstable by itself (BENCHMARKS.md, issue 29). Heavier damping (D_o) keeps
+// the hold passive and lets the person move against it; a stiffness (K_o) holds the arm where it
+// tripped, against a person who keeps reaching. Any fault against the joint readings it holds by
+// (encoder range or jump, non-finite) ends the hold for good: the plain damped hold takes over.
+// A tremor (4-6 Hz, in the band) stays below the limit by its size: the limit sits between
 // a tremor's cuff force and the interaction force limit, so that a growing oscillation is caught on
 // its way to the latter. Faults are recorded, on their rising edge, into a ring preallocated in the
 // state. update() is noexcept and allocation-free.
@@ -157,6 +165,8 @@ struct SafetyParams {
   double oscillation_high_hz = 8.0;     ///< the band's low-pass corner, Hz (> low)
   double oscillation_window = 0.25;     ///< s, time constant of the band force's mean square
   int oscillation_swings = 2;           ///< swings across +-oscillation_limit needed, >= 1
+  Eigen::VectorXd oscillation_hold_stiffness;  ///< K_o per actuated joint, >= 0 (empty: 0), N m/rad
+  Eigen::VectorXd oscillation_hold_damping;  ///< D_o per actuated joint, >= 0 (empty: hold_damping)
   Eigen::Vector3d workspace_lower = Eigen::Vector3d::Constant(-1.0);  ///< task-space references, m
   Eigen::Vector3d workspace_upper = Eigen::Vector3d::Constant(1.0);
   int stale_cycles = 0;            ///< updates without a new sample tolerated
@@ -211,10 +221,11 @@ struct SafetyOutput {
   explicit SafetyOutput(const SafetySupervisor& supervisor);
   Eigen::VectorXd tau;  ///< to the actuators, N m
   SafetyLevel level = SafetyLevel::running;
-  std::uint32_t active = 0;     ///< bit k: FaultKind k seen this cycle
-  bool yielding = false;        ///< the safe stop yields (see the header)
-  bool phases_shorted = false;  ///< emergency stop: drives off, motor phases shorted
-  bool holding_brake = false;   ///< emergency stop for holding_brake_delay: brakes engaged
+  std::uint32_t active = 0;       ///< bit k: FaultKind k seen this cycle
+  bool yielding = false;          ///< the safe stop yields (see the header)
+  bool oscillation_hold = false;  ///< the safe stop holds against an interaction oscillation
+  bool phases_shorted = false;    ///< emergency stop: drives off, motor phases shorted
+  bool holding_brake = false;     ///< emergency stop for holding_brake_delay: brakes engaged
 };
 
 struct SafetyState {
@@ -225,13 +236,15 @@ struct SafetyState {
   std::uint64_t last_sensor_counter = 0, last_command_counter = 0;
   int stale = 0, command_age = 0, overruns = 0, saturated = 0;
   double hold_since = 0;  ///< time stamp the damped hold began (safe stop, or the yield's end), s
-  double emergency_since = 0;    ///< time stamp of entering emergency stop, s
-  bool yielding = false;         ///< in the yielding safe stop
-  bool patient_stop = false;     ///< the safe stop began yielding, no force-data fault since
-  Eigen::VectorXd q_previous;    ///< last finite q
-  Eigen::VectorXd tau_previous;  ///< last output
-  Eigen::VectorXd blend_from;    ///< output held at the last switch
-  int blend_cycle;               ///< updates since the last switch (capped)
+  double emergency_since = 0;     ///< time stamp of entering emergency stop, s
+  bool yielding = false;          ///< in the yielding safe stop
+  bool patient_stop = false;      ///< the safe stop began yielding, no force-data fault since
+  bool oscillation_hold = false;  ///< in the oscillation hold (see the header)
+  Eigen::VectorXd q_hold;         ///< joints when the oscillation hold began, rad
+  Eigen::VectorXd q_previous;     ///< last finite q
+  Eigen::VectorXd tau_previous;   ///< last output
+  Eigen::VectorXd blend_from;     ///< output held at the last switch
+  int blend_cycle;                ///< updates since the last switch (capped)
   int controller_id = 0;
   bool primed = false;               ///< a previous update exists (timing, jumps, rates)
   Eigen::Matrix3Xd force_mean;       ///< low-passed force per sensor, N

@@ -223,6 +223,9 @@ void Simulation::set_faults(std::vector<FaultInjection> faults) {
     if (f.kind == K::loop_overrun)
       params::require(f.param >= 0,
                       name + ": overrun must be >= 0 s, got " + params::number(f.param));
+    if (f.kind == K::co_contraction)
+      params::require(f.param > 0,
+                      name + ": the stiffness factor must be > 0, got " + params::number(f.param));
   }
   faults_ = std::move(faults);
 }
@@ -394,7 +397,15 @@ void Simulation::update_human(std::size_t step) {
             : Eigen::Vector3d::Zero();
     hand_velocity_.setZero();
     for (Eigen::Index j = 0; j < m_->nv; ++j) hand_velocity_ += hand_jacobian_.col(j) * d_->qvel[j];
-    muscle_force_ = human_force_.x_desired + h.endpoint_damping * (target_rate - hand_velocity_);
+    // K_m scales f / e = K_m / (T^2 s^2 + 2 xi T s + 1) as a whole: a co-contraction scales the
+    // filter's force.
+    double stiffening = 1;
+    for (const FaultInjection& f : faults_) {
+      if (f.kind == FaultInjection::Kind::co_contraction && fault_active(f, cycle_time_))
+        stiffening *= f.param;
+    }
+    muscle_force_ =
+        stiffening * human_force_.x_desired + h.endpoint_damping * (target_rate - hand_velocity_);
     for (Eigen::Index j = 0; j < nh; ++j) {
       human_torque_[j] = hand_jacobian_.col(h.dofs[static_cast<std::size_t>(j)]).dot(muscle_force_);
     }

@@ -51,6 +51,14 @@ def _study(args) -> int:
             f"{summary['case_wall_s'] / summary['ran']:.3f} s, "
             f"{100 * summary['overhead_fraction']:.1f} % of it outside the simulation loop"
         )
+    if summary["modelled_stability"]:
+        outside = summary["outside_stability"]
+        print(
+            f"coupled stability: {len(outside)} of {summary['modelled_stability']} modelled "
+            "cases outside their gains' boundary"
+        )
+        for row in outside:
+            print(f"  case {row['case']}: {row['command']}")
     print(f"wrote {summary['parquet']}")
     print(f"report: {summary['report'].resolve()}")
     return 0

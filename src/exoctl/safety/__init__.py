@@ -13,6 +13,7 @@ from exoctl.safety.faults import (
     SafetyConfig,
     fault_report,
     level_of,
+    oscillation_onset,
 )
 
 __all__ = [
@@ -23,4 +24,5 @@ __all__ = [
     "SafetyConfig",
     "fault_report",
     "level_of",
+    "oscillation_onset",
 ]

@@ -39,6 +39,7 @@ _DEFAULTS = {
     Kind.command_loss: (0.0, math.inf, "unused"),
     Kind.loop_overrun: (1e-3, math.inf, "s added to every cycle"),
     Kind.spasm: (10.0, 0.3, "N m on the human elbow (index: human joint)"),
+    Kind.co_contraction: (12.0, math.inf, "x the voluntary person's K_m"),
 }
 #: name -> (C++ kind, default param, default duration s, meaning of param); the names are the
 #: C++ enum's, with hyphens ("actuator-saturation").
@@ -128,6 +129,8 @@ class SafetyConfig:
     oscillation_high_hz: float = SAFETY["oscillation_high_hz"].default
     oscillation_window_s: float = SAFETY["oscillation_window_s"].default
     oscillation_swings: int = SAFETY["oscillation_swings"].default
+    oscillation_hold_stiffness_nm_rad: float = SAFETY["oscillation_hold_stiffness_nm_rad"].default
+    oscillation_hold_damping_nm_s_rad: float = SAFETY["oscillation_hold_damping_nm_s_rad"].default
     stale_cycles: int = SAFETY["stale_cycles"].default
     command_timeout_cycles: int = SAFETY["command_timeout_cycles"].default
     overrun_tolerance: float = SAFETY["overrun_tolerance"].default
@@ -182,14 +185,53 @@ class SafetyConfig:
         p.saturation_limit = self.saturation_limit
         # Scaled with each actuator's size: the light wrist joints, sampled once per cycle, would
         # ring under the shoulder's damping.
-        p.hold_damping = self.hold_damping_nm_s_rad * p.torque_limit / p.torque_limit.max()
+        scale = p.torque_limit / p.torque_limit.max()
+        p.hold_damping = self.hold_damping_nm_s_rad * scale
+        p.oscillation_hold_stiffness = self.oscillation_hold_stiffness_nm_rad * scale
+        p.oscillation_hold_damping = self.oscillation_hold_damping_nm_s_rad * scale
         p.yield_gain = self.yield_gain
-        p.rom_stiffness = self.rom_stiffness_nm_rad * p.torque_limit / p.torque_limit.max()
+        p.rom_stiffness = self.rom_stiffness_nm_rad * scale
         p.brake_zone = math.radians(self.brake_zone_deg)
-        p.brake_damping = self.brake_damping_nm_s_rad * p.torque_limit / p.torque_limit.max()
+        p.brake_damping = self.brake_damping_nm_s_rad * scale
         p.brake_time, p.switch_time = self.brake_time_s, self.switch_time_s
         p.holding_brake_delay = robot.safety.holding_brake_delay_s
         return p
+
+
+#: The onset of an interaction oscillation, read offline from a log (oscillation_onset): the
+#: band of the supervisor's monitor, and an envelope above the largest in-band envelope of a
+#: voluntary reach (0.8 N) and of a 1 N m tremor at 4-6 Hz (4.88 N) in exoul7-admittance.
+ONSET_BAND_HZ = (1.5, 8.0)
+ONSET_ENVELOPE_N = 5.0
+ONSET_SKIP_S = 0.5  # the start's settling, and the zero-phase filter's edge
+
+
+def oscillation_onset(
+    log, after_s: float = ONSET_SKIP_S, until_s: float | None = None
+) -> float | None:
+    """When a growing oscillation of the cuff forces begins, read from the true forces
+    independently of the supervisor: the first time after `after_s` that the envelope (Hilbert)
+    of any cuff's force, band-passed by a zero-phase second-order Butterworth, exceeds
+    ONSET_ENVELOPE_N; None when it never does. Only the samples up to `until_s` (the detection)
+    are read: the zero-phase filter would spread what the supervisor did after it backwards."""
+    from scipy.signal import butter, hilbert, sosfiltfilt
+
+    t = log.time
+    end = len(t) if until_s is None else int(np.searchsorted(t, until_s + 1e-9))
+    if end < 16:
+        return None
+    t = t[:end]
+    sos = butter(2, ONSET_BAND_HZ, "bandpass", fs=1 / (t[1] - t[0]), output="sos")
+    envelope = np.max(
+        [
+            np.max(np.abs(hilbert(sosfiltfilt(sos, log[name][:end, :3], axis=0), axis=0)), axis=1)
+            for name in log.channels
+            if name.endswith("/wrench_true")
+        ],
+        axis=0,
+    )
+    above = (envelope > ONSET_ENVELOPE_N) & (t >= after_s)
+    return float(t[np.argmax(above)]) if above.any() else None
 
 
 def level_of(code: float) -> str:
@@ -202,11 +244,14 @@ def fault_report(log, faults: list[FaultSpec], force_limit_n: float, dt: float) 
     Read from the log: detection is the first control step at or after the injection whose
     supervisor/active mask is not empty (latency 0 = detected in the cycle the fault appears);
     a spasm becomes a fault only when the measured cuff force exceeds its limit, so its latency
-    counts from that step (`limit_crossed_s`);
+    counts from that step (`limit_crossed_s`); a co-contraction only when the cuff forces begin to
+    oscillate, so its latency counts from that onset (`oscillation_onset_s`, oscillation_onset
+    from the injection on; negative: caught before it);
     the safe state is safe stop or emergency stop, or degraded for faults that only degrade.
     The peak interaction force is the largest true cuff force from the injection to the end;
     `peak_force_in_safe_state_n` the largest from the cycle after the safe stop was reached
-    (when its torque first acts); `yielded`: the safe stop yielded to the cuff forces.
+    (when its torque first acts); `yielded`: the safe stop yielded to the cuff forces;
+    `oscillation_hold`: the safe stop held against an interaction oscillation.
     """
     t = log.time
     level = log["supervisor/level"] if "supervisor/level" in log else np.zeros_like(t)
@@ -245,10 +290,20 @@ def fault_report(log, faults: list[FaultSpec], force_limit_n: float, dt: float) 
             entry["limit_crossed_s"] = float(t[crossed[0]]) if len(crossed) else None
             if len(crossed):
                 after, first = after[after >= crossed[0]], crossed[0]
-        spasm_within_limit = fault.kind == "spasm" and entry["limit_crossed_s"] is None
-        # A spasm that never loads a cuff past its limit is no fault: a later detection belongs
-        # to whatever else was injected.
-        hits = after[active[after] != 0] if not spasm_within_limit else after[:0]
+        searched = after
+        if fault.kind == "co-contraction":
+            oscillating = after[active[after] >> names.index("interaction_oscillation") & 1 == 1]
+            until = float(t[oscillating[0]]) if len(oscillating) else None
+            onset = oscillation_onset(log, fault.time, until)
+            entry["oscillation_onset_s"] = onset
+            if onset is not None:
+                first = int(np.searchsorted(t, onset - 1e-9))
+        spasm_within_limit = (fault.kind == "spasm" and entry["limit_crossed_s"] is None) or (
+            fault.kind == "co-contraction" and entry["oscillation_onset_s"] is None
+        )
+        # A spasm that never loads a cuff past its limit, or a co-contraction that leaves the
+        # loop stable, is no fault: a later detection belongs to whatever else was injected.
+        hits = searched[active[searched] != 0] if not spasm_within_limit else after[:0]
         if len(hits):
             k = hits[0]
             entry.update(
@@ -261,7 +316,11 @@ def fault_report(log, faults: list[FaultSpec], force_limit_n: float, dt: float) 
             "already latched: " + level_of(level[first - 1]) if already else level_of(top)
         )
         if spasm_within_limit:
-            entry["action"] = "none: the cuff force stayed within its limit"
+            entry["action"] = (
+                "none: the cuff force stayed within its limit"
+                if fault.kind == "spasm"
+                else "none: the cuff forces did not oscillate"
+            )
         target = 2 if top >= 2 else 1
         reached = after[level[after] >= target]
         if len(reached) and top >= 1:
@@ -282,9 +341,10 @@ def fault_report(log, faults: list[FaultSpec], force_limit_n: float, dt: float) 
             if len(held) and sensors
             else None
         )
-        entry["yielded"] = bool(
-            "supervisor/yielding" in log and log["supervisor/yielding"][after].max() > 0
-        )
+        for flag, channel in (("yielded", "yielding"), ("oscillation_hold", "oscillation_hold")):
+            entry[flag] = bool(
+                f"supervisor/{channel}" in log and log[f"supervisor/{channel}"][after].max() > 0
+            )
         entry["force_limit_n"] = force_limit_n
         entry["force_within_limit"] = all(v <= force_limit_n for v in peak.values())
         out.append(entry)

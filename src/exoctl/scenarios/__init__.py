@@ -238,8 +238,10 @@ def safety_metrics(config: dict, logs: dict, recorded: dict) -> dict:
                     cause = i
             latency = None
             if cause is not None:
+                entry = injected.get(faults[cause].kind, {})
                 start = (
-                    injected.get(faults[cause].kind, {}).get("limit_crossed_s")
+                    entry.get("limit_crossed_s")
+                    or entry.get("oscillation_onset_s")
                     or faults[cause].time
                 )
                 latency = max(record["time"] - start, 0.0)

@@ -76,6 +76,8 @@ def run(
         "elapsed_s": elapsed,
         "case_wall_s": wall,
         "overhead_fraction": 1.0 - sum(r["sim_wall_s"] for r in ran) / wall if wall > 0 else None,
+        "modelled_stability": sum(1 for r in table if r["outside_stability"] is not None),
+        "outside_stability": report.outside_rows(table),
         "parquet": out / "cases.parquet",
         "report": path,
     }

@@ -37,6 +37,19 @@ def tripped(metrics: dict) -> bool:
     return any(level != "running" for level in metrics.get("supervisor_final_level", {}).values())
 
 
+def outside_stability(metrics: dict) -> bool | None:
+    """The case's person is outside its gains' coupled-stability boundary: the linearised
+    whole-arm loop of its PID admittance with that person (and its delay) is unstable (exoctl
+    design stability); None where the loop is not modelled."""
+    stability = metrics.get("coupled_stability")
+    return None if stability is None else not stability["stable"]
+
+
+def outside_rows(table_rows) -> list[dict]:
+    """The rows of the people outside their gains' boundary, in design order."""
+    return [r for r in table_rows if r["status"] == "ok" and r["outside_stability"]]
+
+
 def rows(study, cases, results) -> list[dict]:
     """One row per finished case, in design order."""
     out = []
@@ -55,6 +68,7 @@ def rows(study, cases, results) -> list[dict]:
             "wall_time_s": result["wall_time_s"],
             "sim_wall_s": result["sim_wall_s"],
             "tripped": tripped(metrics),
+            "outside_stability": outside_stability(metrics),
             "supervisor_faults": sum(
                 1 for f in metrics.get("faults", []) if f["source"] == "supervisor"
             ),
@@ -306,6 +320,25 @@ def write_html(study, cases, results, table_rows, path: Path) -> Path:
                     )
                     + "</ul>"
                 )
+    modelled = [r for r in ok if r["outside_stability"] is not None]
+    if modelled:
+        outside = outside_rows(table_rows)
+        parts.append(
+            "<h2>Coupled stability</h2><p>The people outside their gains' stability boundary (the "
+            "linearised whole-arm loop with the person, exoctl design stability): "
+            f"{len(outside)} of {len(modelled)} modelled cases.</p>"
+        )
+        if outside:
+            parts.append(
+                "<ul>"
+                + "".join(
+                    f"<li>case {r['case']} ({e(_group(study, r))}), K_m margin "
+                    f"{_none_nan(r.get('metric.coupled_stability.K_m_margin')):.3g}: "
+                    f"<code>{e(r['command'])}</code></li>"
+                    for r in outside
+                )
+                + "</ul>"
+            )
     bad = [r for r in table_rows if r["status"] != "ok" or r["tripped"]]
     if bad:
         parts.append(

@@ -118,6 +118,7 @@ struct FaultInjection {
     command_loss,         ///< the controller stops answering: the last command is repeated
     loop_overrun,         ///< each cycle takes `param` s longer, with the previous command applied
     spasm,                ///< `param` N m on human dof `index` (position in HumanModel::dofs)
+    co_contraction,       ///< the voluntary person's K_m times `param` (> 0): the arm stiffens
   };
   Kind kind = Kind::sensor_nan;
   double time = 0, duration = INFINITY;  ///< s
