@@ -355,3 +355,17 @@ def test_short_spasm_grid_against_the_transient_rule():
             )
         else:
             assert r["time_above_s"] > sweep.TRANSIENT_TIME_S  # 178-217 ms measured
+
+
+def test_a_co_contraction_needs_a_positive_factor():
+    from exoctl.errors import ExoctlError
+
+    for factor, refused in ((0.0, True), (1e-9, False)):
+        config = sweep.scenario("co-contraction", 0.05, 0.1, f"co-contraction@0.05:{factor}")
+        if refused:
+            with pytest.raises(
+                ExoctlError, match=r"fault 0: the stiffness factor must be > 0, got 0$"
+            ):
+                RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None)
+        else:
+            RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None)
