@@ -316,6 +316,7 @@ def print_table(report: dict) -> None:
             else f"{r['peak_force_in_safe_state_n']:.2f} N"
         )
         action = r["action"] + (" (yield)" if r.get("yielded") else "")
+        action += " (osc. hold)" if r.get("oscillation_hold") else ""
         print(
             f"{r['kind']:20s} {','.join(r['detected_as'])[:28]:28s} {latency:>9s} "
             f"{safe:>11s} {action:>15s} {peak:9.2f} N {held:>11s} "
