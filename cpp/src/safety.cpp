@@ -50,11 +50,11 @@ constexpr std::uint32_t kYieldCompatible =
     bit(FaultKind::torque_rate) | bit(FaultKind::command_loss) | bit(FaultKind::velocity_limit) |
     bit(FaultKind::command_non_finite) | bit(FaultKind::workspace) |
     bit(FaultKind::interaction_oscillation);
-// The faults against the force data: once one is seen, the cuff torques no longer say who drives
-// a joint (escalate).
 // The faults against the joint readings the oscillation hold holds by: they end it.
 constexpr std::uint32_t kOscillationHoldEnds =
     bit(FaultKind::encoder_range) | bit(FaultKind::encoder_jump) | bit(FaultKind::joint_non_finite);
+// The faults against the force data: once one is seen, the cuff torques no longer say who drives
+// a joint (escalate).
 constexpr std::uint32_t kForceDataFaults =
     bit(FaultKind::sensor_non_finite) | bit(FaultKind::sensor_saturated) |
     bit(FaultKind::force_jump) | bit(FaultKind::sensor_stale) | bit(FaultKind::bias_drift);
