@@ -137,8 +137,8 @@ struct BusConfig {
   double enable_timeout = 1.0;  ///< s for every drive to reach Operation Enabled
   double tpdo_window = 0.5;     ///< fraction of the period the cycle waits for the TPDOs (paced)
   int tolerance_cycles = 10;    ///< cycles in a row without a drive's TPDOs before the link is lost
-  double give_up = kLockstepGiveUp;         ///< s without the TPDOs in lockstep before the bus is gone
-  bool lockstep = false;        ///< every cycle waits for all TPDOs (the device sim steps per SYNC)
+  double give_up = kLockstepGiveUp;  ///< s without the TPDOs in lockstep before the bus is gone
+  bool lockstep = false;  ///< every cycle waits for all TPDOs (the device sim steps per SYNC)
 };
 
 /// Units of one drive (the only conversion between the drive's and the joint's units).

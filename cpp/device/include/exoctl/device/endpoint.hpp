@@ -53,7 +53,8 @@ struct EndpointParams {
   double watchdog = 0.02;        ///< s without a valid command before the damped hold, > 0
   Eigen::VectorXd hold_damping;  ///< per actuator, N m s/rad, >= 0
   double command_window = 0.5;  ///< fraction of the period the device waits for the command, (0, 1)
-  double give_up = kLockstepGiveUp;  ///< s a lockstep device waits for a command before the controller is gone
+  double give_up =
+      kLockstepGiveUp;  ///< s a lockstep device waits for a command before the controller is gone
   LinkFaults link;
 };
 

@@ -60,7 +60,8 @@ struct HardwareEndpointParams {
   std::vector<HardwareFault> faults;
   double loss = 0;  ///< probability per PDO or heartbeat frame, once the plant runs
   std::uint64_t seed = 0;
-  double give_up = kLockstepGiveUp;  ///< s without the period's RPDOs or SYNC before the master is gone
+  double give_up =
+      kLockstepGiveUp;  ///< s without the period's RPDOs or SYNC before the master is gone
 };
 
 /// A CanBus that drops what it sends with a probability while armed (frame loss).

@@ -118,8 +118,8 @@ class StateReceiver {
 struct UdpLinkParams {
   std::string ip = "127.0.0.1";  ///< the device's IPv4 address
   std::uint16_t port = 0;
-  int tolerance_cycles = 10;  ///< silent cycles in a row tolerated (LinkMonitor)
-  double give_up = kLockstepGiveUp;       ///< s without the device's tick before it is gone (lockstep)
+  int tolerance_cycles = 10;         ///< silent cycles in a row tolerated (LinkMonitor)
+  double give_up = kLockstepGiveUp;  ///< s without the device's tick before it is gone (lockstep)
 };
 
 class UdpLink final : public Link {
