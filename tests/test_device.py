@@ -322,13 +322,18 @@ def test_no_device_is_one_line(tmp_path, capsys):
         port = quiet.getsockname()[1]
         assert (
             run_on_device(
-                f"udp://127.0.0.1:{port}", "lexos-force-position", LEXOS, tmp_path / "run"
+                f"udp://127.0.0.1:{port}",
+                "lexos-force-position",
+                LEXOS,
+                tmp_path / "run",
+                "--handshake-timeout-ms",
+                "250",
             )
             == 2
         )
     assert (
         capsys.readouterr().err
-        == f"exoctl: error: no device answered at udp://127.0.0.1:{port} within 2 s\n"
+        == f"exoctl: error: no device answered at udp://127.0.0.1:{port} within 0.25 s\n"
     )
 
 
