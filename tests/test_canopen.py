@@ -512,6 +512,9 @@ def test_a_served_drives_fault_is_seen_with_its_emcy_in_that_sync(pair):
 def test_a_heartbeat_loss_is_seen_when_the_consumer_time_has_passed(pair):
     link, server = pair
     link.cycles(np.zeros((40, 3)))
+    # The master goes on once the TPDOs are in, maybe before the serving thread has counted that
+    # SYNC: wait until it has, or the count below is one short.
+    assert wait_for(lambda: server.syncs == link.bus_counters()["syncs"])
     muted_after = server.syncs  # node 3 sends no heartbeat after this SYNC
     server.mute_heartbeat(2)
     # The served drive beats every round(50 ms / 3 ms) = 17 SYNCs; its last heartbeat is the
