@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 import struct
 import threading
+from contextlib import contextmanager
 
 import numpy as np
 import pytest
@@ -424,6 +425,34 @@ def test_canopens_basenode402_drives_exoctls_served_drive(network, served):
     assert served.statusword(0) == 0x0240
 
 
+@contextmanager
+def served_link(raw: dict, joints: list[str], robot: str):
+    """exoctl's master on exoctl's served drives of the hardware table `raw` (one joint each, in
+    order) over the UDP framing, handshaken; yields (link, server); the serving thread stopped and
+    joined whatever the test does."""
+    bus, drives = hardware.to_cpp(hardware.validate(raw), joints, list(range(len(joints))))
+    co = _core.device.canopen
+    server = co.DriveServer(gateway_port=0, drives=drives, period=3e-3)
+    link = co.CanopenLink(
+        "udp",
+        gateway_port=server.port,
+        config=bus,
+        drives=drives,
+        joints=len(joints),
+        actuators=len(joints),
+    )
+    server.connect(link.port)
+    thread = threading.Thread(target=server.serve, daemon=True)
+    thread.start()
+    try:
+        link.handshake(robot, 3_000_000)
+        yield link, server
+    finally:
+        server.stop()
+        thread.join(timeout=5)
+        assert not thread.is_alive()
+
+
 def test_exoctls_master_on_exoctls_served_drives_seven_nodes(network):
     """Both of exoctl's sides over the UDP framing, 7 drives, 2000 lockstep cycles: every frame
     arrives (loopback), the bring-up and the targets as on canopen's side."""
@@ -435,17 +464,7 @@ def test_exoctls_master_on_exoctls_served_drives_seven_nodes(network):
             for i, j in enumerate(joints)
         ],
     }
-    bus, drives = hardware.to_cpp(hardware.validate(raw), joints, list(range(7)))
-    co = _core.device.canopen
-    server = co.DriveServer(gateway_port=0, drives=drives, period=3e-3)
-    link = co.CanopenLink(
-        "udp", gateway_port=server.port, config=bus, drives=drives, joints=7, actuators=7
-    )
-    server.connect(link.port)
-    thread = threading.Thread(target=server.serve, daemon=True)
-    thread.start()
-    try:
-        link.handshake("exoul7", 3_000_000)
+    with served_link(raw, joints, "exoul7") as (link, _):
         tau = np.tile([0.25 * (i - 3) for i in range(7)], (2000, 1))
         out = link.cycles(tau)
         counters = link.bus_counters()
@@ -455,10 +474,6 @@ def test_exoctls_master_on_exoctls_served_drives_seven_nodes(network):
         # The torque actual of the last cycle is the target of the one before, exactly
         # representable: 0.25 N m steps of 12.5 mN m per mille.
         assert list(out["tau_applied"][-1]) == [0.25 * (i - 3) for i in range(7)]
-    finally:
-        server.stop()
-        thread.join(timeout=5)
-        assert not thread.is_alive()
 
 
 @pytest.fixture
@@ -474,22 +489,8 @@ def pair():
             for i, j in enumerate(joints)
         ],
     }
-    bus, drives = hardware.to_cpp(hardware.validate(raw), joints, [0, 1, 2])
-    co = _core.device.canopen
-    server = co.DriveServer(gateway_port=0, drives=drives, period=3e-3)
-    link = co.CanopenLink(
-        "udp", gateway_port=server.port, config=bus, drives=drives, joints=3, actuators=3
-    )
-    server.connect(link.port)
-    thread = threading.Thread(target=server.serve, daemon=True)
-    thread.start()
-    try:
-        link.handshake("lexos", 3_000_000)
-        yield link, server
-    finally:
-        server.stop()
-        thread.join(timeout=5)
-        assert not thread.is_alive()
+    with served_link(raw, joints, "lexos") as pair:
+        yield pair
 
 
 def test_a_served_drives_fault_is_seen_with_its_emcy_in_that_sync(pair):
