@@ -7,6 +7,7 @@
 
 #include "exoctl/controller_factories.hpp"
 #include "exoctl/models/robot_model.hpp"
+#include "exoctl/params.hpp"
 #include "expose.hpp"
 
 namespace nb = nanobind;
@@ -19,11 +20,16 @@ namespace {
 // No torque on any actuator: exoctl device check's communication test on a device of the exoctl
 // protocol, which has no disabled state (a disabled drive applies no torque either).
 struct ZeroTorque final : Controller {
+  explicit ZeroTorque(double period) : period_(period) {
+    params::require_positive("period", period);
+  }
+  double period() const noexcept override { return period_; }
   void reset(const Measurement&) override {}
   void compute(const Measurement&, Eigen::Ref<Eigen::VectorXd> tau) noexcept override {
     tau.setZero();
   }
   void declare_channels(LogLayout&, const std::string&) const override {}
+  double period_;
 };
 
 }  // namespace
@@ -31,7 +37,7 @@ struct ZeroTorque final : Controller {
 void expose_controller_factories(nb::module_& m) {
   nb::class_<Controller>(m, "Controller", "A controller the loops (simulation, device) drive.");
   nb::class_<ZeroTorque, Controller>(m, "ZeroTorque", "Commands no torque (exoctl device check).")
-      .def(nb::init<>());
+      .def(nb::init<double>(), "period"_a, "s: the loop's");
   nb::class_<PipelineController, Controller>(m, "PipelineController")
       .def(nb::init<TaskSpacePipeline>(), "pipeline"_a)
       .def("set_target", &PipelineController::set_target, "position"_a, "rotation"_a);

@@ -17,6 +17,7 @@ LAYERS = [
     ["exoctl.bench", "exoctl.device", "exoctl.export", "exoctl.safety_sweep", "exoctl.studies"],
     ["exoctl.scenarios"],
     [
+        "exoctl.core_params",
         "exoctl.design",
         "exoctl.hardware",
         "exoctl.ik",

@@ -9,8 +9,7 @@ import pytest
 
 from cli_process import assert_one_line_error, exoctl
 from exoctl import _core, cli, scenarios
-from exoctl.params import FAULT, KINDS, PLANT, SAFETY, SCENARIO, make, schema_for, walk
-from exoctl.safety import SafetyConfig
+from exoctl.params import FAULT, KINDS, PLANT, SCENARIO, make, schema_for, walk
 from exoctl.scenarios import schema
 
 CPP = Path(__file__).parents[1] / "cpp"
@@ -194,10 +193,6 @@ def test_simulation_defaults_come_from_the_declarations():
         config = human if group == "human" else sensors
         if hasattr(config, name):
             assert getattr(config, name) == field.default, key
-    safety = SafetyConfig()
-    for key, field in SAFETY.items():
-        if key != "enabled":
-            assert getattr(safety, key) == field.default, key
     assert sim.PlantConfig().control_period == PLANT["control_period_s"].default
     assert SCENARIO["seed"].default == 0 and FAULT["index"].default == 0
 

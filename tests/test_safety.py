@@ -9,17 +9,17 @@ import pytest
 
 from exoctl import _core, cli, models, scenarios
 from exoctl import safety_sweep as sweep
+from exoctl.core_params import safety_params
 from exoctl.errors import ConfigError
-from exoctl.safety import FaultSpec, SafetyConfig
+from exoctl.safety import FaultSpec
 from exoctl.scenarios.kinds import RUNNERS
 from exoctl.sim.plant import MINI40_FULL_SCALE
 
 
 def exo_supervisor(**limits):
     robot = models.load("exo-ul7")
-    return _core.SafetySupervisor(
-        SafetyConfig(**limits).params(robot, 1e-3, list(range(7)), MINI40_FULL_SCALE)
-    )
+    config = scenarios.schema.validate({"safety": limits})
+    return _core.SafetySupervisor(safety_params(config, robot, list(range(7)), MINI40_FULL_SCALE))
 
 
 def test_force_limit_exact_threshold_through_the_bindings():

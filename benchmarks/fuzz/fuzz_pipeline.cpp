@@ -31,6 +31,7 @@ exoctl::TaskSpacePipelineParams params(exoctl::ReferenceKind reference) {
                   bounds()};
   p.impedance_filter = {1e-3, Eigen::VectorXd::Constant(6, 1.0), Eigen::VectorXd::Constant(6, 20.0),
                         Eigen::VectorXd::Constant(6, 100.0), bounds()};
+  p.controller.dt = 1e-3;  // the references'
   p.controller.Kp = Eigen::VectorXd::Constant(7, 500);
   p.controller.Ki = Eigen::VectorXd::Constant(7, 10);
   p.controller.Kd = Eigen::VectorXd::Constant(7, 20);

@@ -11,19 +11,28 @@ Measurement::Measurement(Eigen::Index joints, Eigen::Index sensors, Eigen::Index
       torque(Eigen::Matrix3Xd::Zero(3, sensors)),
       tau_applied(Eigen::VectorXd::Zero(actuators)) {}
 
-SupervisedStep::SupervisedStep(Eigen::Index joints, std::vector<int> actuated)
+SupervisedStep::SupervisedStep(Eigen::Index joints, std::vector<int> actuated, double period)
     : joints_(joints),
       actuated_(std::move(actuated)),
+      period_(period),
       q_measured_(Eigen::VectorXd::Zero(joints)),
       dq_measured_(Eigen::VectorXd::Zero(joints)),
       tau_controller_(Eigen::VectorXd::Zero(static_cast<Eigen::Index>(actuated_.size()))),
       tau_command_(Eigen::VectorXd::Zero(static_cast<Eigen::Index>(actuated_.size()))) {
   params::require(joints_ > 0, "the step needs at least one joint");
+  params::require_positive("the loop's period", period_);
   for (int joint : actuated_) {
     params::require(joint >= 0 && joint < joints_, "actuated joint " + std::to_string(joint) +
                                                        " out of range [0, " +
                                                        std::to_string(joints_) + ")");
   }
+}
+
+void SupervisedStep::check(const Controller& controller) const {
+  params::require(same_period(controller.period(), period_),
+                  "the controller was built for a period of " +
+                      params::number(controller.period()) + " s, the loop runs every " +
+                      params::number(period_) + " s");
 }
 
 void SupervisedStep::set_supervisor(SafetySupervisor supervisor, pinocchio::Model robot,
@@ -42,6 +51,10 @@ void SupervisedStep::set_supervisor(SafetySupervisor supervisor, pinocchio::Mode
     params::require(supervisor.params().actuated[a] == actuated_[a],
                     "the supervisor's actuated joints differ from the plant's");
   }
+  params::require(same_period(supervisor.params().dt, period_),
+                  "the supervisor was built for a period of " +
+                      params::number(supervisor.params().dt) + " s, the loop runs every " +
+                      params::number(period_) + " s");
   params::require(robot.nv == joints_, "the robot model must have " + std::to_string(joints_) +
                                            " dofs, got " + std::to_string(robot.nv));
   sensor_kinematics_.emplace(robot, KinematicsParams{std::move(sensor_frames)});

@@ -43,6 +43,7 @@ inline exoctl::TaskSpacePipelineParams exo_pipeline_params(bool gravity) {
                   Eigen::VectorXd::Constant(6, 1e-4),
                   20,
                   no_bounds(6)};
+  p.controller.dt = 1e-3;  // the admittance's
   p.controller.Kp = Eigen::VectorXd::Constant(7, 500);
   p.controller.Ki = Eigen::VectorXd::Constant(7, 10);
   p.controller.Kd = Eigen::VectorXd::Constant(7, 20);

@@ -468,6 +468,7 @@ class Constant : public Controller {
  public:
   FakeBus* bus = nullptr;
   long fault_at = -1, k = 0;
+  double period() const noexcept override { return 1e-3; }  // the bus's SYNC period
   void reset(const Measurement&) override {}
   void compute(const Measurement&, Eigen::Ref<Eigen::VectorXd> tau) noexcept override {
     tau << 1.5, -0.75;

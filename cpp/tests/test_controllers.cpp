@@ -263,6 +263,7 @@ TEST(TaskSpacePid, OutputByHandAndAntiWindup) {
 
 TEST(TaskSpacePid, NonFiniteInputGivesZeroTorque) {
   exoctl::TaskSpacePidParams p;
+  p.dt = 1e-3;
   p.Kp = p.Kd = p.Ki = Eigen::VectorXd::Ones(7);
   p.integral_limit = Eigen::VectorXd::Constant(7, kInf);
   p.torque_limit = Eigen::VectorXd::Constant(7, 10);
@@ -443,6 +444,7 @@ TEST(Dynamics, UpdatesDoNotAllocate) {
 TEST(ModelImpedance, UpdateDoesNotAllocate) {
   const auto model = exoctl::load_mjcf_model(kExoUl7);
   exoctl::ModelImpedanceParams p;
+  p.dt = 1e-3;
   p.M = Eigen::VectorXd::Ones(7);
   p.B = Eigen::VectorXd::Constant(7, 20);
   p.D = Eigen::VectorXd::Constant(7, 100);

@@ -47,6 +47,7 @@ class EchoController : public Controller {
   int resets = 0;
   long stall_at = -1;
   double stall_s = 0, then_each_s = 0;
+  double period() const noexcept override { return kPeriod; }
   void reset(const Measurement&) override { ++resets; }
   void compute(const Measurement& m, Eigen::Ref<Eigen::VectorXd> tau) noexcept override {
     for (Eigen::Index a = 0; a < tau.size(); ++a) tau[a] = 10.0 * m.q[a] + m.force(2, 0);

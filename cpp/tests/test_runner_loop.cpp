@@ -117,6 +117,7 @@ class Echo : public Controller {
   explicit Echo(FakeTime& time) : time_(time) {}
   long stall_at = -1;
   std::int64_t stall_ns = 0;
+  double period() const noexcept override { return 1e-3; }  // the runner's (Fixture)
   void reset(const Measurement&) override {}
   void compute(const Measurement& m, Eigen::Ref<Eigen::VectorXd> tau) noexcept override {
     for (Eigen::Index a = 0; a < tau.size(); ++a) tau[a] = 10.0 * m.q[a] + m.force(2, 0);

@@ -13,6 +13,7 @@
 #include "exoctl/controllers.hpp"
 #include "exoctl/kinematics.hpp"
 #include "exoctl/log_layout.hpp"
+#include "exoctl/params.hpp"
 #include "exoctl/pinocchio_ref.hpp"
 #include "exoctl/step.hpp"
 #include "fixtures.hpp"
@@ -59,9 +60,13 @@ TEST(LogLayout, OffsetsFollowTheDeclarationsAndWritersFillTheirColumns) {
 }
 
 // A controller with a fixed torque and one internal channel.
+constexpr double kStepPeriod = 1.0 / 1024;  // lexos_safety()'s dt: exact time stamps
+
 class FixedTorque final : public exoctl::Controller {
  public:
-  explicit FixedTorque(Eigen::VectorXd tau) : tau_(std::move(tau)) {}
+  explicit FixedTorque(Eigen::VectorXd tau, double period = kStepPeriod)
+      : tau_(std::move(tau)), period_(period) {}
+  double period() const noexcept override { return period_; }
   void reset(const exoctl::Measurement&) override { calls_ = 0; }
   void compute(const exoctl::Measurement&, Eigen::Ref<Eigen::VectorXd> tau) noexcept override {
     tau = tau_;
@@ -73,6 +78,7 @@ class FixedTorque final : public exoctl::Controller {
 
  private:
   Eigen::VectorXd tau_;
+  double period_;
   double calls_ = 0;
 };
 
@@ -107,7 +113,7 @@ exoctl::Measurement lexos_measurement() {
 }
 
 TEST(SupervisedStep, WithoutSupervisorTheCommandIsTheControllersTorque) {
-  exoctl::SupervisedStep step(5, {0, 1, 2, 3});
+  exoctl::SupervisedStep step(5, {0, 1, 2, 3}, kStepPeriod);
   FixedTorque controller(Eigen::Vector4d(1, -2, 3, -4));
   exoctl::Measurement m = lexos_measurement();
   exoctl::LogLayout layout;
@@ -123,11 +129,38 @@ TEST(SupervisedStep, WithoutSupervisorTheCommandIsTheControllersTorque) {
   EXPECT_EQ(row[14], 1.0);
 }
 
+// The loop meets the controller in check(): the same period passes, any other is refused, one
+// line naming both; the supervisor's dt likewise. Equal means within half a nanosecond (the
+// device protocol's whole nanoseconds).
+TEST(SupervisedStep, RefusesAControllerOrSupervisorBuiltForAnotherPeriod) {
+  exoctl::SupervisedStep step(5, {0, 1, 2, 3}, 1e-3);
+  EXPECT_NO_THROW(step.check(FixedTorque(Eigen::Vector4d::Zero(), 1e-3)));
+  EXPECT_NO_THROW(step.check(FixedTorque(Eigen::Vector4d::Zero(), 1e-3 + 0.49e-9)));
+  for (const double other : {1e-3 + 0.51e-9, 1e-3 - 0.51e-9, 5e-4, 3e-4}) {
+    try {
+      step.check(FixedTorque(Eigen::Vector4d::Zero(), other));
+      ADD_FAILURE() << "a controller of " << other << " s passed a loop of 1 ms";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()), "the controller was built for a period of " +
+                                           exoctl::params::number(other) +
+                                           " s, the loop runs every 0.001 s");
+    }
+  }
+  const pinocchio::Model model = exoctl::load_mjcf_model(kLExos);
+  exoctl::SafetyParams safety = lexos_safety();
+  safety.dt = 1e-3 + 0.51e-9;
+  EXPECT_THROW(step.set_supervisor(exoctl::SafetySupervisor(safety), model, {"handle_sensor"}),
+               std::invalid_argument);
+  safety.dt = 1e-3;
+  EXPECT_NO_THROW(step.set_supervisor(exoctl::SafetySupervisor(safety), model, {"handle_sensor"}));
+  EXPECT_THROW(exoctl::SupervisedStep(5, {0, 1, 2, 3}, 0.0), std::invalid_argument);
+}
+
 // Entering the yielding safe stop on an interaction force at rest: tau = g(q) + k J^T [F; 0] on the
 // driven joints, with g and the handle frame's LOCAL Jacobian computed here by pinocchio directly.
 TEST(SupervisedStep, SupervisorInputsComeFromTheRobotsModel) {
   pinocchio::Model model = exoctl::load_mjcf_model(kLExos);
-  exoctl::SupervisedStep step(5, {0, 1, 2, 3});
+  exoctl::SupervisedStep step(5, {0, 1, 2, 3}, kStepPeriod);
   step.set_supervisor(exoctl::SafetySupervisor(lexos_safety()), model, {"handle_sensor"});
   FixedTorque controller(Eigen::Vector4d(1, -2, 3, -4));
   exoctl::Measurement m = lexos_measurement();
@@ -164,7 +197,7 @@ TEST(SupervisedStep, SeedThreeCycleDoesNotAllocate) {
       exoctl::Kinematics(model, {{"end_effector"}, {"handle_sensor"}}), {0, 1, 2, 3}, 0,
       exoctl::PlaneConstraint{Eigen::Vector3d::UnitZ(), 0.0}, reference,
       exoctl::VelocityObserver(model, exoctl::VelocityObserverParams{3e-4, 10.0, "handle_sensor"}));
-  exoctl::SupervisedStep step(5, {0, 1, 2, 3});
+  exoctl::SupervisedStep step(5, {0, 1, 2, 3}, 3e-4);
   exoctl::SafetyParams safety = lexos_safety();
   safety.dt = 3e-4;
   step.set_supervisor(exoctl::SafetySupervisor(safety), model, {"handle_sensor"});
@@ -350,7 +383,7 @@ TEST(SupervisedStep, SeedZeroCycleDoesNotAllocate) {
   const pinocchio::Model model = exoctl::load_mjcf_model(kExoUl7);
   exoctl::PipelineController controller(
       exoctl::TaskSpacePipeline(model, exoctl::testing::exo_pipeline_params(true)));
-  exoctl::SupervisedStep step(7, {0, 1, 2, 3, 4, 5, 6});
+  exoctl::SupervisedStep step(7, {0, 1, 2, 3, 4, 5, 6}, 1e-3);
   exoctl::LogLayout layout;
   step.declare_channels(layout, controller);
   std::vector<double> row(static_cast<std::size_t>(layout.width()));

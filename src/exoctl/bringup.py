@@ -828,7 +828,7 @@ class CheckOnDevice:
             )
         )
         cycles = max(1, int(round(self.seconds / dt)))
-        zero = _core.ZeroTorque()
+        zero = _core.ZeroTorque(dt)
         result = runner.run(zero, cycles)
         log = Log.from_simulation(runner.log(), runner.channels(zero), _NoSteps())
         events = log["link/events"].astype(np.int64)

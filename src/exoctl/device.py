@@ -22,11 +22,11 @@ import zlib
 import numpy as np
 
 from exoctl import _core
+from exoctl.core_params import safety_params
 from exoctl.errors import ConfigError
 from exoctl.scenarios.runners import (
     lexos_task_time,
     measured_task_position,
-    safety_config,
     safety_setup,
 )
 from exoctl.sim.log import Channel, Log
@@ -167,14 +167,14 @@ class OnDevice:
             runner = self._runner(plant, config)
         except ValueError as e:
             raise ConfigError(str(e)) from None
-        safety, faults = safety_setup(config)
+        supervised, faults = safety_setup(config)
         if faults:
             raise ConfigError(
                 "--fault on a device run: faults are injected "
                 "by the device (exoctl device sim --fault)"
             )
-        if safety is not None:
-            params = safety.params(robot, dt, plant.actuated, plant.config.sensors.full_scale)
+        if supervised:
+            params = safety_params(config, robot, plant.actuated, plant.config.sensors.full_scale)
             # A silent cycle is a stale sample: the supervisor's tolerance is the link's.
             params.stale_cycles = self.params.link_tolerance_cycles()
             runner.set_supervisor(
@@ -185,7 +185,7 @@ class OnDevice:
         cycles = int(round(duration / dt))
         try:
             result = runner.run(controller, cycles)  # the handshake, then the loop
-        except RuntimeError as e:
+        except (RuntimeError, ValueError) as e:  # ValueError: a controller of another period
             raise ConfigError(str(e)) from None
         if result.warning:
             print(
@@ -376,16 +376,9 @@ class ServeAsDevice:
         p = _core.device.EndpointParams()
         p.description = description(plant, config, self.lockstep)
         p.actuated = plant.actuated
-        p.hold_damping = (
-            safety_config(config)
-            .params(
-                plant.robot,
-                plant.config.control_period,
-                p.actuated,
-                plant.config.sensors.full_scale,
-            )
-            .hold_damping
-        )
+        p.hold_damping = safety_params(
+            config, plant.robot, p.actuated, plant.config.sensors.full_scale
+        ).hold_damping
         p.watchdog = self.watchdog_s
         link = _core.device.LinkFaults()
         for key, value in self.link.items():
@@ -430,11 +423,9 @@ class ServeAsDevice:
                 ]
             except (OSError, ValueError) as e:
                 raise ConfigError(f"a Net F/T box's address: {e}") from None
-        hold = (
-            safety_config(config)
-            .params(robot, dt, plant.actuated, plant.config.sensors.full_scale)
-            .hold_damping
-        )
+        hold = safety_params(
+            config, robot, plant.actuated, plant.config.sensors.full_scale
+        ).hold_damping
         endpoint = _core.device.canopen.HardwareEndpoint(
             self.socket,
             self.boxes,

@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 from exoctl import _core
+from exoctl.errors import ConfigError
 
 
 def make(params_type, **fields):
@@ -66,12 +67,30 @@ def as_dict(params) -> dict:
 # default-constructed C++ Params struct (CF, CI), so the two cannot differ.
 
 
+#: How a declared value becomes its C++ field's (Field.convert): the declaration's unit to the
+#: struct's SI one.
+CONVERSIONS = {
+    "": lambda value: value,
+    "deg": math.radians,
+    "mm": lambda value: value / 1000.0,
+    "unset-inf": lambda value: math.inf if value is None else value,  # unset: off (C++'s inf)
+}
+#: How one declared value is sized for its C++ field (Field.per): a scalar as it is; one entry per
+#: robot joint, per actuated joint, per actuated joint scaled by its torque limit over the
+#: strongest one's, or per force sensor (cuff), where the value may also be a table keyed by the
+#: robot's sensor names.
+PER = ("", "joint", "actuator", "actuator-scaled", "sensor")
+
+
 @dataclass(frozen=True)
 class Field:
     """One parameter.
 
     kind: "float", "int", "bool", "str", "strs" (list of strings), "floats" (list of numbers,
     `length` of them when given), "points" (list of [x, y, z]).
+    fills: the C++ fields ("Struct.field") exoctl.core_params fills from it, through `convert`
+    (CONVERSIONS) and sized by `per` (PER); cpp: the one of them whose C++ default is this
+    declaration's default.
     """
 
     kind: str
@@ -83,6 +102,17 @@ class Field:
     choices: tuple | None = None
     length: int | None = None
     cpp: str | None = None  # "Struct.field" whose C++ default this is
+    fills: tuple[str, ...] = ()
+    convert: str = ""
+    per: str = ""
+
+    def __post_init__(self):
+        assert self.convert in CONVERSIONS and self.per in PER, (self.convert, self.per)
+        assert self.cpp is None or self.cpp in self.fills, (self.cpp, self.fills)
+
+    def to_cpp(self, value):
+        """The declared value in its C++ field's unit (before `per` sizes it)."""
+        return CONVERSIONS[self.convert](value)
 
 
 def _cpp_default(cpp: str):
@@ -90,22 +120,30 @@ def _cpp_default(cpp: str):
     return getattr(getattr(_core, struct)(), name)
 
 
-def F(default, low=None, high=None, unit="", doc=""):
-    return Field("float", default, unit, doc, low, high)
+def _fills(fills) -> tuple[str, ...]:
+    return (fills,) if isinstance(fills, str) else tuple(fills)
+
+
+def F(default, low=None, high=None, unit="", doc="", fills=(), convert="", per=""):
+    return Field(
+        "float", default, unit, doc, low, high, fills=_fills(fills), convert=convert, per=per
+    )
 
 
 def I(default, low=None, high=None, unit="", doc=""):  # noqa: E743 (an int field)
     return Field("int", default, unit, doc, low, high)
 
 
-def CF(cpp, low=None, high=None, unit="", doc=""):
-    """A float whose default is the C++ default of `cpp` ("Struct.field")."""
-    return Field("float", float(_cpp_default(cpp)), unit, doc, low, high, cpp=cpp)
+def CF(cpp, low=None, high=None, unit="", doc="", per=""):
+    """A float that fills `cpp` ("Struct.field") and takes its C++ default."""
+    return Field(
+        "float", float(_cpp_default(cpp)), unit, doc, low, high, cpp=cpp, fills=(cpp,), per=per
+    )
 
 
 def CI(cpp, low=None, high=None, unit="", doc=""):
-    """An int whose default is the C++ default of `cpp` ("Struct.field")."""
-    return Field("int", int(_cpp_default(cpp)), unit, doc, low, high, cpp=cpp)
+    """An int that fills `cpp` ("Struct.field") and takes its C++ default."""
+    return Field("int", int(_cpp_default(cpp)), unit, doc, low, high, cpp=cpp, fills=(cpp,))
 
 
 def B(default, doc=""):
@@ -113,8 +151,8 @@ def B(default, doc=""):
 
 
 def CB(cpp, doc=""):
-    """A bool whose default is the C++ default of `cpp` ("Struct.field")."""
-    return Field("bool", bool(_cpp_default(cpp)), doc=doc, cpp=cpp)
+    """A bool that fills `cpp` ("Struct.field") and takes its C++ default."""
+    return Field("bool", bool(_cpp_default(cpp)), doc=doc, cpp=cpp, fills=(cpp,))
 
 
 def S(default, choices=None, doc=""):
@@ -218,8 +256,31 @@ SENSORS = {
         "constant force offset of every F/T sensor, sensor frame (a tared sensor removes it)",
     ),
 }
+#: Every C++ field that holds the control period, filled from plant.control_period_s alone: none of
+#: them has a default of its own (each constructor refuses a period left at 0), and the loops
+#: (Simulation::run, DeviceRunner::run) refuse a controller built for another period.
+CONTROL_PERIOD_FIELDS = (
+    "SimulationParams.control_period",
+    "RunnerParams.period",
+    "SafetyParams.dt",
+    "SlidingModeParams.dt",
+    "LevantDifferentiatorParams.dt",
+    "VelocityObserverParams.dt",
+    "TaskSpacePidParams.dt",
+    "PidAdmittanceParams.dt",
+    "ImpedanceFilterParams.dt",
+)
 PLANT = {
-    "control_period_s": F(1e-3, 1e-5, 0.1, "s", "controller period; a whole number of timesteps"),
+    "control_period_s": F(
+        1e-3,
+        1e-5,
+        0.1,
+        "s",
+        "controller period; a whole number of timesteps. The one period of a run: every C++ "
+        "struct's period below is filled from it, and the loop refuses a controller built for "
+        "another",
+        fills=CONTROL_PERIOD_FIELDS,
+    ),
     "timestep_s": F(2.5e-4, 1e-6, 0.01, "s", "MuJoCo integration step"),
     "coupling_stiffness": F(2000.0, 1.0, 1e6, "N/m", "cuff strap and soft-tissue stiffness [E]"),
     "coupling_damping": F(20.0, 0.0, 1e4, "N s/m", "cuff damping [E]"),
@@ -227,20 +288,49 @@ PLANT = {
     "human": HUMAN,
     "sensors": SENSORS,
 }
-# The supervisor's limits for this patient (exoctl.safety.SafetyConfig). Every run is
+# The supervisor's limits for this patient (exoctl.core_params.safety_params). Every run is
 # supervised; "off" is for debugging a controller without it (injected faults still act, and
 # metrics.json says the run was unsupervised). ISO/TS 15066's hand limit (140 N) bounds the cuff
 # force limit.
 SAFETY = {
     "enabled": S("on", ("on", "off"), doc="off: unsupervised (debugging only)"),
     "force_limit_n": F(
-        30.0, 0.1, 140.0, "N", "cuff force limit, a fifth of ISO/TS 15066's hand limit [E]"
+        30.0,
+        0.1,
+        140.0,
+        "N",
+        "cuff force limit, a fifth of ISO/TS 15066's hand limit [E]; a number for every cuff, or "
+        "a table of one per force sensor by name",
+        fills="SafetyParams.force_limit",
+        per="sensor",
     ),
     "moment_limit_nm": F(
-        1.8, 1e-3, 100.0, "N m", "cuff moment limit, below the Mini40's 2 N m full scale"
+        1.8,
+        1e-3,
+        100.0,
+        "N m",
+        "cuff moment limit, below the Mini40's 2 N m full scale; a number, or a table by sensor",
+        fills="SafetyParams.moment_limit",
+        per="sensor",
     ),
-    "velocity_limit_rad_s": F(3.0, 1e-3, 100.0, "rad/s", "joint speed limit [E]"),
-    "torque_rate_limit_nm_s": F(5000.0, 1e-3, 1e7, "N m/s", "commanded torque rate limit"),
+    "velocity_limit_rad_s": F(
+        3.0,
+        1e-3,
+        100.0,
+        "rad/s",
+        "joint speed limit [E]",
+        fills="SafetyParams.velocity_limit",
+        per="joint",
+    ),
+    "torque_rate_limit_nm_s": F(
+        5000.0,
+        1e-3,
+        1e7,
+        "N m/s",
+        "commanded torque rate limit",
+        fills="SafetyParams.torque_rate_limit",
+        per="actuator",
+    ),
     "rom_margin_deg": F(
         None,
         0.0,
@@ -248,6 +338,9 @@ SAFETY = {
         "deg",
         "patient range = robot range narrowed by this on each side "
         "(unset: the robot's own, exoctl_rom_margin_deg in its MJCF [E])",
+        fills=("SafetyParams.joint_lower", "SafetyParams.joint_upper"),
+        convert="deg",
+        per="joint",
     ),
     "encoder_jump_rad": CF(
         "SafetyParams.encoder_jump", 1e-6, 10.0, "rad", "largest physical change of q in one cycle"
@@ -258,6 +351,7 @@ SAFETY = {
         1e4,
         "N",
         "largest physical change of a cuff force in one cycle [E] (C++ default: off)",
+        fills="SafetyParams.force_jump",
     ),
     "bias_drift_limit_n": CF(
         "SafetyParams.bias_drift_limit", 1e-3, 1e3, "N", "limit on the slowly low-passed cuff force"
@@ -273,6 +367,8 @@ SAFETY = {
         "RMS cuff force in the oscillation band that trips interaction_oscillation, unset: off "
         "[E] (exoul7-admittance: 3.6 N, 1.17x what a 1 N m tremor at 4 Hz trips; the L-Exos "
         "scenarios' start rings at 6.1 N)",
+        fills="SafetyParams.oscillation_limit",
+        convert="unset-inf",
     ),
     "oscillation_low_hz": CF(
         "SafetyParams.oscillation_low_hz", 1e-3, 100.0, "Hz", "oscillation band's lower corner"
@@ -297,6 +393,8 @@ SAFETY = {
         "N m/rad",
         "stiffness of the oscillation hold about where it tripped, strongest actuator, scaled by "
         "torque limit [E] (0: a damped hold; a stiff one resists a person who keeps reaching)",
+        fills="SafetyParams.oscillation_hold_stiffness",
+        per="actuator-scaled",
     ),
     "oscillation_hold_damping_nm_s_rad": F(
         80.0,
@@ -305,6 +403,8 @@ SAFETY = {
         "N m s/rad",
         "damping of the oscillation hold, strongest actuator, scaled by torque limit [E] "
         "(BENCHMARKS.md issue 29; C++ default: hold_damping's)",
+        fills="SafetyParams.oscillation_hold_damping",
+        per="actuator-scaled",
     ),
     "stale_cycles": CI(
         "SafetyParams.stale_cycles", 0, 10000, "cycle", "updates without a new sample tolerated"
@@ -343,6 +443,8 @@ SAFETY = {
         1e3,
         "N m s/rad",
         "safe-stop hold damping on the strongest actuator, scaled by torque limit",
+        fills="SafetyParams.hold_damping",
+        per="actuator-scaled",
     ),
     "brake_time_s": CF(
         "SafetyParams.brake_time",
@@ -360,9 +462,16 @@ SAFETY = {
         100.0,
         "",
         "k of the yielding safe stop, tau += k J^T F [E] (C++ default 0: never yields)",
+        fills="SafetyParams.yield_gain",
     ),
     "rom_stiffness_nm_rad": F(
-        400.0, 0.0, 1e5, "N m/rad", "one-sided spring stopping the yield at the patient's range [E]"
+        400.0,
+        0.0,
+        1e5,
+        "N m/rad",
+        "one-sided spring stopping the yield at the patient's range [E]",
+        fills="SafetyParams.rom_stiffness",
+        per="actuator-scaled",
     ),
     "brake_zone_deg": F(
         40.0,
@@ -370,6 +479,8 @@ SAFETY = {
         90.0,
         "deg",
         "braking zone before each bound of the patient's range [E] (C++ default 0)",
+        fills="SafetyParams.brake_zone",
+        convert="deg",
     ),
     "brake_damping_nm_s_rad": F(
         5.0,
@@ -377,6 +488,8 @@ SAFETY = {
         1e4,
         "N m s/rad",
         "damping at the bound of the braking zone, strongest actuator [E]",
+        fills="SafetyParams.brake_damping",
+        per="actuator-scaled",
     ),
 }
 # One [[faults]] entry; param and duration_s default per kind (exoctl.safety.FAULT_KINDS). The
@@ -838,3 +951,26 @@ def walk(tree: dict, prefix: str = ""):
             yield from walk(value, f"{prefix}{key}.")
         else:
             yield prefix + key, value
+
+
+def by_sensor(key: str, value, names) -> dict[str, float]:
+    """A per-sensor parameter (Field.per == "sensor") for the sensors `names`, in their order: a
+    number is every sensor's; a table must name each of them once, and only them."""
+    names = list(names)
+    if not isinstance(value, dict):
+        return {name: value for name in names}
+    missing = [n for n in names if n not in value]
+    unknown = [n for n in value if n not in names]
+    if missing or unknown:
+        said = "; ".join(
+            part
+            for part in (
+                f"missing {', '.join(missing)}" if missing else "",
+                f"unknown {', '.join(unknown)}" if unknown else "",
+            )
+            if part
+        )
+        raise ConfigError(
+            f"{key}: a table must name each force sensor of the robot ({', '.join(names)}): {said}"
+        )
+    return {name: value[name] for name in names}

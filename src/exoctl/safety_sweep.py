@@ -19,6 +19,7 @@ import time as clock
 import numpy as np
 
 from exoctl import _core, models
+from exoctl.params import by_sensor
 from exoctl.safety.faults import FAULT_KINDS, LEVELS
 
 #: The fault classes of the issue; bias drift is slow by nature (a low-pass over seconds) and is
@@ -90,13 +91,16 @@ def spasm_rule(log, config: dict, time: float, duration: float) -> dict:
     or emergency stop within 0.5 s of the spasm's end (or never above), and after an emergency
     stop no joint above 1 rad/s.
     """
-    limit = config["safety"]["force_limit_n"]
     dt = config["plant"]["control_period_s"]
     t = log.time
     after = t >= time - 1e-9
-    sensors = [n for n in log.channels if n.endswith("/wrench_true")]
-    force = np.max([np.linalg.norm(log[n][:, :3], axis=1) for n in sensors], axis=0)
-    above = after & (force > limit)
+    sensors = [n.split("/")[1] for n in log.channels if n.endswith("/wrench_true")]
+    limits = by_sensor("safety.force_limit_n", config["safety"]["force_limit_n"], sensors)
+    forces = [np.linalg.norm(log[f"sensors/{s}/wrench_true"][:, :3], axis=1) for s in sensors]
+    force = np.max(forces, axis=0)
+    # Each cuff against its own limit: the largest ratio is the cuff nearest to (or past) it.
+    ratio = np.max([f / limits[s] for f, s in zip(forces, sensors, strict=True)], axis=0)
+    above = after & (ratio > 1.0)
     end = time + duration
     settled_at = end + SETTLE_S
     level = log["supervisor/level"]
@@ -118,10 +122,11 @@ def spasm_rule(log, config: dict, time: float, duration: float) -> dict:
         late = t >= estop + ESTOP_SETTLE_S - 1e-9
         estop_speed = float(np.abs(log["dq"][late]).max()) if late.any() else None
     peak = float(force[after].max())
+    peak_ratio = float(ratio[after].max())
     entry = {
-        "limit_n": limit,
+        "limit_n": config["safety"]["force_limit_n"],
         "peak_n": peak,
-        "peak_ratio": peak / limit,
+        "peak_ratio": peak_ratio,
         "time_above_s": float(above.sum() * dt),
         "last_above_s": last_above,
         "spasm_end_s": end,
@@ -133,7 +138,7 @@ def spasm_rule(log, config: dict, time: float, duration: float) -> dict:
         "run_end_s": float(t[-1]),
     }
     entry["rule_met"] = bool(
-        peak <= TRANSIENT_PEAK * limit
+        peak_ratio <= TRANSIENT_PEAK
         and entry["time_above_s"] <= TRANSIENT_TIME_S + 1e-12
         and settled
         and t[-1] >= settled_at - 1e-9
@@ -339,13 +344,13 @@ def fuzz(inputs: int, seed: int = 0) -> dict:
     """The supervised-step fuzzer on the EXO-UL7's supervisor with the patient limits of the
     sweep's scenario, exoul7-admittance (the oscillation monitor and its hold on)."""
     from exoctl import _devtools, scenarios
-    from exoctl.scenarios.runners import safety_config
+    from exoctl.core_params import safety_params
     from exoctl.sim.plant import MINI40_FULL_SCALE
 
     robot = models.load(ROBOT)
     actuated = [i for i, j in enumerate(robot.joints) if j.actuated]
-    limits = safety_config(scenarios.load("exoul7-admittance"))
-    supervisor = _core.SafetySupervisor(limits.params(robot, 1e-3, actuated, MINI40_FULL_SCALE))
+    params = safety_params(scenarios.load("exoul7-admittance"), robot, actuated, MINI40_FULL_SCALE)
+    supervisor = _core.SafetySupervisor(params)
     started = clock.time()
     report = _devtools.fuzz_supervisor(supervisor, inputs, seed)
     report["wall_s"] = clock.time() - started

@@ -114,7 +114,7 @@ DeviceRunner::DeviceRunner(std::vector<std::unique_ptr<Link>> links, Description
       expected_(expected),
       shape_{expected.joints, expected.actuators, expected.sensors},
       sensor_names_(std::move(sensor_names)),
-      step_(expected.joints, std::move(actuated)),
+      step_(expected.joints, std::move(actuated), p_.period),
       measurement_(expected.joints, expected.sensors, expected.actuators),
       command_(make_command(shape_)) {
   params::require(!links_.empty(), "the runner needs a link to the device");
@@ -227,6 +227,7 @@ RunnerResult DeviceRunner::logged_run(const LogLayout& layout, std::size_t cycle
 
 RunnerResult DeviceRunner::run(Controller& controller, std::size_t cycles,
                                const std::atomic<bool>& stop) {
+  step_.check(controller);
   const LogLayout layout = this->layout(controller);
   RunnerResult result;
   return logged_run(layout, cycles, result, [&](RowRing& ring) {
@@ -262,6 +263,7 @@ RunnerResult DeviceRunner::run(Controller& controller, std::size_t cycles,
 
 RunnerResult DeviceRunner::run(Controller& controller, std::size_t cycles,
                                const std::atomic<bool>& stop, Clock& clock) {
+  step_.check(controller);
   const LogLayout layout = this->layout(controller);
   RunnerResult result;
   return logged_run(layout, cycles, result, [&](RowRing& ring) {

@@ -45,7 +45,7 @@ struct ReferenceOutput {
 };
 
 struct PidAdmittanceParams {
-  double dt = 1e-3;                  ///< control period, s
+  double dt = 0;                     ///< control period, s, > 0 (no default: the loop's)
   Eigen::VectorXd B;                 ///< B_a, proportional (Eq. 14), >= 0
   Eigen::VectorXd D;                 ///< D_a, integral, >= 0
   Eigen::VectorXd M;                 ///< M_a, derivative, >= 0
@@ -79,7 +79,7 @@ class PidAdmittance {
 };
 
 struct ImpedanceFilterParams {
-  double dt = 1e-3;   ///< control period, s
+  double dt = 0;      ///< control period, s, > 0 (no default: the loop's)
   Eigen::VectorXd M;  ///< M_i, > 0
   Eigen::VectorXd B;  ///< B_i, >= 0
   Eigen::VectorXd D;  ///< D_i, >= 0

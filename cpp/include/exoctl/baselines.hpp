@@ -56,7 +56,7 @@ class JointPdGravity {
 };
 
 struct ModelImpedanceParams {
-  double dt = 1e-3;  ///< control period, s (integrates x_a)
+  double dt = 0;  ///< control period, s, > 0 (integrates x_a; no default: the loop's)
   TaskKind task = TaskKind::Pose;
   Eigen::VectorXd M, B, D;  ///< target impedance M_i > 0, B_i >= 0, D_i >= 0 per coordinate
   Eigen::VectorXd torque_limit;

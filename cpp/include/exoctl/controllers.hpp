@@ -22,6 +22,7 @@ namespace exoctl {
 class PipelineController final : public Controller {
  public:
   explicit PipelineController(TaskSpacePipeline pipeline);
+  double period() const noexcept override { return pipeline_.params().controller.dt; }
   void reset(const Measurement& measurement) override;
   void compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau) noexcept override;
   void declare_channels(LogLayout& layout, const std::string& prefix) const override;
@@ -66,6 +67,7 @@ class SlidingModeController final : public Controller {
                         std::optional<VelocityObserver> observer = std::nullopt,
                         std::optional<LevantDifferentiator> differentiator = std::nullopt,
                         std::optional<Start> start = std::nullopt);
+  double period() const noexcept override { return controller_.params().dt; }
   void reset(const Measurement& measurement) override;
   void compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau) noexcept override;
   void declare_channels(LogLayout& layout, const std::string& prefix) const override;

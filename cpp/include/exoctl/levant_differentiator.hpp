@@ -33,7 +33,7 @@
 namespace exoctl {
 
 struct LevantDifferentiatorParams {
-  double dt = 3e-4;          ///< sampling period T, s, > 0
+  double dt = 0;             ///< sampling period T, s, > 0 (no default: the loop's)
   int order = 2;             ///< n, the highest derivative estimated, 1 .. 5
   double lipschitz = 300.0;  ///< L >= |f^(n+1)|, u/s^(n+1), > 0
 };

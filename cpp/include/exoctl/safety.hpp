@@ -145,7 +145,7 @@ const char* fault_name(FaultKind kind) noexcept;
 const char* level_name(SafetyLevel level) noexcept;
 
 struct SafetyParams {
-  double dt = 1e-3;                          ///< nominal control period, s
+  double dt = 0;                             ///< control period, s, > 0 (the loop's)
   std::vector<int> actuated;                 ///< joint index of each torque (empty: all joints)
   Eigen::VectorXd torque_limit;              ///< per actuated joint, > 0, N m
   Eigen::VectorXd torque_rate_limit;         ///< per actuated joint, > 0 (inf none), N m/s

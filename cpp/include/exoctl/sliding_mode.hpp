@@ -85,7 +85,7 @@ struct PlaneConstraint {
 };
 
 struct SlidingModeParams {
-  double dt = 3e-4;           ///< control period, s
+  double dt = 0;              ///< control period, s, > 0 (no default: the loop's)
   Eigen::VectorXd Kd;         ///< K_d, diagonal, > 0
   Eigen::VectorXd alpha1;     ///< alpha_1, diagonal, > 0
   Eigen::VectorXd gamma1;     ///< gamma_1, diagonal, >= 0

@@ -17,6 +17,7 @@
 // supervisor/*), and each writer copies what the last cycle used.
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -40,9 +41,16 @@ struct Measurement {
   Eigen::VectorXd tau_applied;  ///< per actuator, N m: what the drives applied over the last period
 };
 
+/// Two control periods are one when they differ by less than half a nanosecond: the device
+/// protocol carries the period in whole nanoseconds (protocol.hpp's Description::period_ns).
+inline bool same_period(double a, double b) noexcept { return std::abs(a - b) < 0.5e-9; }
+
 class Controller {
  public:
   virtual ~Controller() = default;
+  /// The control period the controller was built for, s (its integrators' and filters' dt): a
+  /// loop of another period refuses it (SupervisedStep::check).
+  virtual double period() const noexcept = 0;
   /// Before the first cycle (may allocate and throw).
   virtual void reset(const Measurement& measurement) = 0;
   /// Writes the actuated joints' torques, N m; noexcept and allocation-free.
@@ -55,14 +63,20 @@ class Controller {
 
 class SupervisedStep {
  public:
-  /// A step for `joints` measured joints driving `actuated` (joint index per actuator).
-  SupervisedStep(Eigen::Index joints, std::vector<int> actuated);
+  /// A step for `joints` measured joints driving `actuated` (joint index per actuator), once every
+  /// `period` s (the loop's; > 0).
+  SupervisedStep(Eigen::Index joints, std::vector<int> actuated, double period);
 
   /// Puts `supervisor` between the controller and the drives; `robot` is the robot's model (joints
   /// in measurement order) with a frame per force sensor, named in `sensor_frames` in measurement
-  /// order. Throws std::invalid_argument naming what does not match.
+  /// order. Throws std::invalid_argument naming what does not match (the supervisor's dt included).
   void set_supervisor(SafetySupervisor supervisor, pinocchio::Model robot,
                       std::vector<std::string> sensor_frames);
+
+  /// Where the loop meets the controller, before its first cycle: std::invalid_argument, one line
+  /// with both periods, when `controller` was built for another period than the loop's.
+  void check(const Controller& controller) const;
+  double period() const noexcept { return period_; }
 
   /// First half: the controller's torque for this measurement; counts a new command.
   void command(Controller& controller, const Measurement& measurement) noexcept;
@@ -96,6 +110,7 @@ class SupervisedStep {
  private:
   Eigen::Index joints_;
   std::vector<int> actuated_;
+  double period_;
   Eigen::VectorXd q_measured_, dq_measured_;  // what the last supervise() saw (for the log)
   Eigen::VectorXd tau_controller_, tau_command_;
   std::uint64_t command_counter_ = 0;

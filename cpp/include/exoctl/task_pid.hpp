@@ -37,7 +37,7 @@ namespace exoctl {
 enum class TaskKind { Position = 3, Pose = 6 };
 
 struct TaskSpacePidParams {
-  double dt = 1e-3;  ///< control period, s
+  double dt = 0;  ///< control period, s, > 0 (no default: the loop's)
   TaskKind task = TaskKind::Pose;
   Eigen::VectorXd Kp, Ki, Kd;      ///< diagonal gains, one per task coordinate (incl. augmented)
   Eigen::VectorXd integral_limit;  ///< bound on |xi| per coordinate, > 0 (inf for none; empty: inf)

@@ -28,7 +28,7 @@
 namespace exoctl {
 
 struct VelocityObserverParams {
-  double dt = 1e-3;            ///< control period T, s, > 0
+  double dt = 0;               ///< control period T, s, > 0 (no default: the loop's)
   double bandwidth_hz = 30.0;  ///< f_o, > 0 and below 1 / (2 pi T)
   std::string force_frame;     ///< frame of a 3-axis force sensor; empty: no sensor
 };

@@ -34,7 +34,7 @@ Simulation::Simulation(const mjModel* model, mjData* data, SimulationParams para
       d_(data),
       p_(std::move(params)),
       rng_(p_.seed),
-      step_(static_cast<Eigen::Index>(p_.robot_dofs.size()), p_.actuated) {
+      step_(static_cast<Eigen::Index>(p_.robot_dofs.size()), p_.actuated, p_.control_period) {
   params::require(m_ != nullptr && d_ != nullptr, "model and data must be given");
   params::require_positive("control_period", p_.control_period);
   const double ratio = p_.control_period / m_->opt.timestep;
@@ -422,6 +422,7 @@ void Simulation::update_human(std::size_t step) {
 }
 
 RunResult Simulation::run(Controller& controller, std::size_t steps) {
+  step_.check(controller);
   RunResult result;
   const LogLayout layout = this->layout(controller);
   log_ = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>::Zero(

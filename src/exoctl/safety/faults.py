@@ -1,7 +1,8 @@
 """Safety supervision and fault injection for the simulated plant (exoctl.safety).
 
-`SafetyConfig` holds one patient's limits and becomes the C++ `SafetySupervisor` that sits between
-the controller and the actuators (exoctl/safety.hpp): running -> degraded -> safe stop (damped
+The C++ `SafetySupervisor` (exoctl/safety.hpp; its limits are one patient's, the configuration's
+safety table, filled by exoctl.core_params.safety_params) sits between the controller and the
+actuators: running -> degraded -> safe stop (damped
 hold with gravity compensation, tau = g(q) - D dq, yielding to the cuff forces,
 + k J^T F, after an interaction-force trip) -> emergency stop (zero torque, the drives' motor phases
 shorted, their holding brakes engaged after the robot's delay), latched.
@@ -19,7 +20,7 @@ import numpy as np
 
 from exoctl import _core
 from exoctl.errors import ConfigError
-from exoctl.params import FAULT_KIND_NAMES, HARDWARE_FAULT_KIND_NAMES, SAFETY
+from exoctl.params import FAULT_KIND_NAMES, HARDWARE_FAULT_KIND_NAMES, by_sensor
 
 #: ISO/TS 15066 quasi-static contact limits (REFERENCE.md), N: the ceiling, not the default.
 ISO_TS_15066_N = {"hand": 140.0, "forearm": 160.0, "upper_arm": 150.0}
@@ -135,98 +136,6 @@ class FaultSpec:
         }
 
 
-@dataclass(frozen=True)
-class SafetyConfig:
-    """One patient's limits (exoctl.params.SAFETY declares each one: unit, bounds, source).
-    Defaults are far below ISO/TS 15066 (hand 140 N, forearm 160 N, upper arm 150 N): 30 N at
-    every cuff, about a fifth of them [E]."""
-
-    # Defaults, units and sources: exoctl.params.SAFETY.
-    force_limit_n: float = SAFETY["force_limit_n"].default
-    moment_limit_nm: float = SAFETY["moment_limit_nm"].default
-    velocity_limit_rad_s: float = SAFETY["velocity_limit_rad_s"].default
-    torque_rate_limit_nm_s: float = SAFETY["torque_rate_limit_nm_s"].default
-    rom_margin_deg: float | None = SAFETY[
-        "rom_margin_deg"
-    ].default  # None: the robot's own (its MJCF)
-    encoder_jump_rad: float = SAFETY["encoder_jump_rad"].default
-    force_jump_n: float = SAFETY["force_jump_n"].default
-    bias_drift_limit_n: float = SAFETY["bias_drift_limit_n"].default
-    bias_time_constant_s: float = SAFETY["bias_time_constant_s"].default
-    oscillation_limit_n: float | None = SAFETY["oscillation_limit_n"].default  # None: off
-    oscillation_low_hz: float = SAFETY["oscillation_low_hz"].default
-    oscillation_high_hz: float = SAFETY["oscillation_high_hz"].default
-    oscillation_window_s: float = SAFETY["oscillation_window_s"].default
-    oscillation_swings: int = SAFETY["oscillation_swings"].default
-    oscillation_hold_stiffness_nm_rad: float = SAFETY["oscillation_hold_stiffness_nm_rad"].default
-    oscillation_hold_damping_nm_s_rad: float = SAFETY["oscillation_hold_damping_nm_s_rad"].default
-    stale_cycles: int = SAFETY["stale_cycles"].default
-    command_timeout_cycles: int = SAFETY["command_timeout_cycles"].default
-    overrun_tolerance: float = SAFETY["overrun_tolerance"].default
-    overrun_limit: int = SAFETY["overrun_limit"].default
-    saturation_limit: int = SAFETY["saturation_limit"].default
-    hold_damping_nm_s_rad: float = SAFETY["hold_damping_nm_s_rad"].default
-    yield_gain: float = SAFETY["yield_gain"].default
-    rom_stiffness_nm_rad: float = SAFETY["rom_stiffness_nm_rad"].default
-    brake_zone_deg: float = SAFETY["brake_zone_deg"].default
-    brake_damping_nm_s_rad: float = SAFETY["brake_damping_nm_s_rad"].default
-    brake_time_s: float = SAFETY["brake_time_s"].default
-    switch_time_s: float = SAFETY["switch_time_s"].default
-
-    def params(self, robot, dt: float, actuated, full_scale) -> _core.SafetyParams:
-        """C++ parameters for `robot` (an exoctl model) at control period dt."""
-        p = _core.SafetyParams()
-        n, sensors = robot.nq, len(robot.sensors)
-        margin_deg = (
-            robot.safety.rom_margin_deg if self.rom_margin_deg is None else self.rom_margin_deg
-        )
-        margin = math.radians(margin_deg)
-        lower, upper = np.asarray(robot.joint_lower, float), np.asarray(robot.joint_upper, float)
-        if np.any(upper - lower <= 2 * margin):
-            raise ConfigError(f"safety.rom_margin_deg: {margin_deg} deg leaves no range of motion")
-        p.dt = dt
-        p.actuated = list(actuated)
-        p.torque_limit = np.asarray(robot.torque_limits, float)[list(actuated)]
-        p.torque_rate_limit = np.full(len(actuated), self.torque_rate_limit_nm_s)
-        p.velocity_limit = np.full(n, self.velocity_limit_rad_s)
-        p.robot_lower, p.robot_upper = lower, upper
-        p.joint_lower, p.joint_upper = lower + margin, upper - margin
-        p.encoder_jump = self.encoder_jump_rad
-        p.force_jump = self.force_jump_n
-        p.force_limit = np.full(sensors, self.force_limit_n)
-        p.moment_limit = np.full(sensors, self.moment_limit_nm)
-        p.full_scale = np.tile(np.asarray(full_scale, float)[:, None], (1, sensors))
-        p.bias_drift_limit, p.bias_time_constant = (
-            self.bias_drift_limit_n,
-            self.bias_time_constant_s,
-        )
-        p.oscillation_limit = (
-            math.inf if self.oscillation_limit_n is None else self.oscillation_limit_n
-        )
-        p.oscillation_low_hz, p.oscillation_high_hz = (
-            self.oscillation_low_hz,
-            self.oscillation_high_hz,
-        )
-        p.oscillation_window = self.oscillation_window_s
-        p.oscillation_swings = self.oscillation_swings
-        p.stale_cycles, p.command_timeout_cycles = self.stale_cycles, self.command_timeout_cycles
-        p.overrun_tolerance, p.overrun_limit = self.overrun_tolerance, self.overrun_limit
-        p.saturation_limit = self.saturation_limit
-        # Scaled with each actuator's size: the light wrist joints, sampled once per cycle, would
-        # ring under the shoulder's damping.
-        scale = p.torque_limit / p.torque_limit.max()
-        p.hold_damping = self.hold_damping_nm_s_rad * scale
-        p.oscillation_hold_stiffness = self.oscillation_hold_stiffness_nm_rad * scale
-        p.oscillation_hold_damping = self.oscillation_hold_damping_nm_s_rad * scale
-        p.yield_gain = self.yield_gain
-        p.rom_stiffness = self.rom_stiffness_nm_rad * scale
-        p.brake_zone = math.radians(self.brake_zone_deg)
-        p.brake_damping = self.brake_damping_nm_s_rad * scale
-        p.brake_time, p.switch_time = self.brake_time_s, self.switch_time_s
-        p.holding_brake_delay = robot.safety.holding_brake_delay_s
-        return p
-
-
 #: The onset of an interaction oscillation, read offline from a log (oscillation_onset): the
 #: band of the supervisor's monitor, and an envelope above the largest in-band envelope of a
 #: voluntary reach (0.8 N) and of a 1 N m tremor at 4-6 Hz (4.88 N) in exoul7-admittance.
@@ -267,7 +176,7 @@ def level_of(code: float) -> str:
     return LEVELS[int(code)]
 
 
-def fault_report(log, faults: list[FaultSpec], force_limit_n: float, dt: float) -> list[dict]:
+def fault_report(log, faults: list[FaultSpec], force_limit_n, dt: float) -> list[dict]:
     """Per injected fault: detection latency, action, time to the safe state, peak force.
 
     Read from the log: detection is the first control step at or after the injection whose
@@ -277,6 +186,7 @@ def fault_report(log, faults: list[FaultSpec], force_limit_n: float, dt: float) 
     oscillate, so its latency counts from that onset (`oscillation_onset_s`, oscillation_onset
     from the injection on; negative: caught before it);
     the safe state is safe stop or emergency stop, or degraded for faults that only degrade.
+    `force_limit_n` is the configuration's safety.force_limit_n: a number, or one per sensor.
     The peak interaction force is the largest true cuff force from the injection to the end;
     `peak_force_in_safe_state_n` the largest from the cycle after the safe stop was reached
     (when its torque first acts); `yielded`: the safe stop yielded to the cuff forces;
@@ -289,6 +199,7 @@ def fault_report(log, faults: list[FaultSpec], force_limit_n: float, dt: float) 
     )
     names = list(_core.FAULT_KINDS)
     sensors = [name.split("/")[1] for name in log.channels if name.endswith("/wrench_true")]
+    limits = by_sensor("safety.force_limit_n", force_limit_n, sensors)
     out = []
     for fault in faults:
         after = np.nonzero(t >= fault.time - 1e-9)[0]
@@ -308,14 +219,15 @@ def fault_report(log, faults: list[FaultSpec], force_limit_n: float, dt: float) 
         # A fault already latched before this one: the device is in its safe state already.
         already = level[first - 1] >= 2 if first > 0 else False
         if fault.kind == "spasm":
-            measured = np.max(
+            # Each cuff against its own limit.
+            over = np.any(
                 [
-                    np.linalg.norm(log[f"sensors/{s}/wrench_measured"][:, :3], axis=1)
+                    np.linalg.norm(log[f"sensors/{s}/wrench_measured"][:, :3], axis=1) > limits[s]
                     for s in sensors
                 ],
                 axis=0,
             )
-            crossed = after[measured[after] > force_limit_n]
+            crossed = after[over[after]]
             entry["limit_crossed_s"] = float(t[crossed[0]]) if len(crossed) else None
             if len(crossed):
                 after, first = after[after >= crossed[0]], crossed[0]
@@ -375,6 +287,6 @@ def fault_report(log, faults: list[FaultSpec], force_limit_n: float, dt: float) 
                 f"supervisor/{channel}" in log and log[f"supervisor/{channel}"][after].max() > 0
             )
         entry["force_limit_n"] = force_limit_n
-        entry["force_within_limit"] = all(v <= force_limit_n for v in peak.values())
+        entry["force_within_limit"] = all(v <= limits[s] for s, v in peak.items())
         out.append(entry)
     return out

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from exoctl import _core, ik, models, sim
+from exoctl.core_params import safety_params
 from exoctl.params import make
-from exoctl.safety import FaultSpec, SafetyConfig
+from exoctl.safety import FaultSpec
 from exoctl.scenarios.schema import lexos_plane_normal, moves
 
 
@@ -76,24 +77,23 @@ def plant_config(config: dict, robot: str, q0, human: bool = True, plane=None, *
     )
 
 
-def safety_config(config: dict) -> SafetyConfig:
-    """The configuration's safety limits, whether the supervisor is on or not."""
-    return SafetyConfig(**{k: v for k, v in config["safety"].items() if k != "enabled"})
-
-
 def safety_setup(config: dict):
-    """(SafetyConfig or None, [FaultSpec]) of a validated configuration."""
+    """(whether the run is supervised, [FaultSpec]) of a validated configuration."""
     faults = [
         FaultSpec(f["kind"], f["time_s"], f.get("param"), f.get("duration_s"), f["index"])
         for f in config.get("faults", [])
     ]
-    safety = safety_config(config) if config["safety"]["enabled"] == "on" else None
-    return safety, faults
+    return config["safety"]["enabled"] == "on", faults
 
 
 def supervise(plant, config: dict):
-    safety, faults = safety_setup(config)
-    if safety is not None or faults:
+    supervised, faults = safety_setup(config)
+    if supervised or faults:
+        safety = (
+            safety_params(config, plant.robot, plant.actuated, plant.config.sensors.full_scale)
+            if supervised
+            else None
+        )
         plant.supervise(safety, faults)
 
 

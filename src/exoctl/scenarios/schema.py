@@ -15,6 +15,12 @@ def _check(key: str, field: Field, value):
     def fail(expected):
         raise ConfigError(f"{key}: expected {expected}, got {value!r}")
 
+    if field.per == "sensor" and isinstance(value, dict):
+        # One value per force sensor, by name; exoctl.params.by_sensor checks the names against
+        # the robot's sensors when the struct is built.
+        if not value:
+            fail("a number or a table of one number per force sensor")
+        return {name: _check(f"{key}.{name}", field, v) for name, v in value.items()}
     if field.kind == "float":
         if (
             isinstance(value, bool)

@@ -21,7 +21,7 @@ from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from exoctl import _core, models
-from exoctl.errors import ExoctlError
+from exoctl.errors import ConfigError, ExoctlError
 from exoctl.params import HUMAN, PLANT, SENSORS
 from exoctl.sim.log import Log
 
@@ -522,7 +522,10 @@ class Plant:
             raise ExoctlError(f"duration {duration} s is shorter than one control period")
         global _run_wall_s
         started = time.perf_counter()
-        result = self._simulation.run(controller, steps)
+        try:
+            result = self._simulation.run(controller, steps)
+        except ValueError as e:  # a controller built for another period: one line, before a step
+            raise ConfigError(str(e)) from None
         log = Log.from_simulation(
             self._simulation.log(), self._simulation.channels(controller), result
         )
@@ -556,20 +559,13 @@ class Plant:
     def supervise(self, safety, faults=()) -> None:
         """Put a safety supervisor between the controller and the actuators and inject faults.
 
-        safety : exoctl.safety.SafetyConfig or None (no supervisor, faults still injected).
+        safety : exoctl._core.SafetyParams or None (no supervisor, faults still injected), for
+            this plant's robot, actuators and sensors (exoctl.core_params.safety_params).
         faults : FaultSpec sequence; a spasm without an explicit index acts on the human elbow.
         Call again after replacing the simulation; the supervisor's state carries across runs.
         """
-        params = self._params()
         if safety is not None:
-            supervisor = _core.SafetySupervisor(
-                safety.params(
-                    self.robot,
-                    self.config.control_period,
-                    params.actuated,
-                    self.config.sensors.full_scale,
-                )
-            )
+            supervisor = _core.SafetySupervisor(safety)
             try:
                 self._simulation.set_supervisor(supervisor, str(self.robot.mjcf_path))
             except ValueError as e:

@@ -131,7 +131,7 @@ std::string rated_torque_refusal(const DriveConfig& d, std::uint32_t rated_torqu
 std::string modes_refusal(const DriveConfig& d, std::uint32_t supported_modes);
 
 struct BusConfig {
-  double sync_period = 1e-3;    ///< s, the control period
+  double sync_period = 0;       ///< s, > 0: the control period
   double sdo_timeout = 0.1;     ///< s for one SDO answer
   double boot_timeout = 2.0;    ///< s for the boot-ups after reset communication
   double enable_timeout = 1.0;  ///< s for every drive to reach Operation Enabled

@@ -80,6 +80,8 @@ class DeviceEndpoint : public Controller {
   /// After accept(): its controller's address.
   const std::string& peer() const noexcept { return peer_; }
 
+  /// The described period: the plant's loop must run at it.
+  double period() const noexcept override { return static_cast<double>(period_ns_) * 1e-9; }
   void reset(const Measurement& measurement) override;
   void compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau) noexcept override;
   /// Channels device/status, device/round_trip_us (NaN: no answer in the window),

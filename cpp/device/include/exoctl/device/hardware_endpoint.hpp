@@ -53,7 +53,7 @@ struct HardwareFault {
 const char* hardware_fault_name(HardwareFault::Kind kind) noexcept;
 
 struct HardwareEndpointParams {
-  double period = 1e-3;                      ///< s, the SYNC period = the control period
+  double period = 0;                         ///< s, the SYNC period = the control period, > 0
   std::vector<canopen::ServedDrive> drives;  ///< config.joint_index / actuator set
   std::vector<netft::SensorConfig> sensors;  ///< one box each, in the Measurement's order
   Eigen::VectorXd hold_damping;              ///< per actuator, N m s/rad (quick stop)
@@ -96,6 +96,8 @@ class HardwareEndpoint : public Controller {
   /// On `bus` (kept by the caller across sessions; it follows the next master that sends) and
   /// `boxes` (one per sensor, kept by the caller).
   HardwareEndpoint(UdpCanBus& bus, std::vector<netft::NetFtBox*> boxes, HardwareEndpointParams p);
+  /// The SYNC period: the plant's loop must run at it.
+  double period() const noexcept override { return p_.period; }
   void reset(const Measurement& measurement) override;
   void compute(const Measurement& measurement, Eigen::Ref<Eigen::VectorXd> tau) noexcept override;
   /// device/enabled (drives in Operation Enabled), device/rpdos (RPDOs in for the period).

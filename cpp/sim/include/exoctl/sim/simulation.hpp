@@ -80,7 +80,7 @@ struct HumanModel {
 };
 
 struct SimulationParams {
-  double control_period = 1e-3;  ///< s; the model's timestep must divide it
+  double control_period = 0;     ///< s, > 0; the model's timestep must divide it
   std::vector<int> robot_dofs;   ///< measured robot joints (qpos = dof indices)
   std::vector<int> actuated;     ///< positions in robot_dofs driven by ctrl[0..], in order
   std::vector<Coupling> couplings;

@@ -1,0 +1,108 @@
+"""The C++ Params structs of a run, filled from a validated configuration: one path from each
+declaration of exoctl.params (its `fills`, `convert` and `per`) to its C++ field.
+
+`fill` sets every field a declaration names; what is not a scenario parameter comes from the
+robot's model (FROM_ROBOT, set by the struct's builder here) or is deliberately left at the
+struct's C++ value (INTERNAL). tests/test_core_params.py checks that every field of each struct
+below is one of the three, so a new C++ field cannot be left at its default unnoticed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from exoctl import _core
+from exoctl.errors import ConfigError
+from exoctl.params import by_sensor, schema_for, walk
+
+#: Per struct: its fields that come from the robot's model (or the sensors' data sheets), and why.
+FROM_ROBOT = {
+    "SafetyParams": {
+        "actuated": "the robot's actuated joints",
+        "torque_limit": "each actuator's torque range (the MJCF's actuator ctrlrange x gear)",
+        "robot_lower": "the robot's own joint range (MJCF)",
+        "robot_upper": "the robot's own joint range (MJCF)",
+        "full_scale": "each force sensor's full scale (its data sheet: the plant's SensorConfig)",
+        "holding_brake_delay": "the drives' holding-brake delay (exoctl_holding_brake_delay_s in "
+        "the MJCF)",
+    },
+}
+#: Per struct: its fields deliberately left at the C++ value, and why.
+INTERNAL = {
+    "SafetyParams": {
+        "workspace_lower": "the task-space reference box (+-1 m about the base): a bound on "
+        "references, checked only when a controller gives one; no scenario sets it",
+        "workspace_upper": "as workspace_lower",
+        "fault_capacity": "the size of the supervisor's fault ring, not a limit",
+    },
+}
+
+
+def _struct_fields(config: dict, struct: str):
+    """(dotted key, Field, C++ field name) of every declaration of the configuration's kind that
+    fills a field of `struct`."""
+    for key, field in walk(schema_for(config["scenario"]["kind"])):
+        for target in field.fills:
+            owner, name = target.split(".")
+            if owner == struct:
+                yield key, field, name
+
+
+def _value(config: dict, key: str):
+    value = config
+    for part in key.split("."):
+        value = value[part]
+    return value
+
+
+def fill(params, config: dict, robot=None, actuated=()):
+    """Sets every field of `params` (a bound C++ struct) that a declaration of the configuration
+    fills, converted and sized for `robot` (joints, `actuated`, sensors); returns `params`."""
+    struct = type(params).__name__
+    scale = None
+    if robot is not None and len(actuated):
+        limits = np.asarray(robot.torque_limits, float)[list(actuated)]
+        scale = limits / limits.max()  # per actuator: its torque limit over the strongest one's
+    for key, field, name in _struct_fields(config, struct):
+        value = _value(config, key)
+        if field.per == "sensor":
+            per = by_sensor(key, value, [s.name for s in robot.sensors])
+            setattr(params, name, np.array([field.to_cpp(v) for v in per.values()], float))
+            continue
+        value = field.to_cpp(value)
+        if field.per == "joint":
+            value = np.full(robot.nq, value, float)
+        elif field.per == "actuator":
+            value = np.full(len(actuated), value, float)
+        elif field.per == "actuator-scaled":
+            value = value * scale
+        setattr(params, name, value)
+    return params
+
+
+def safety_params(config: dict, robot, actuated, full_scale) -> _core.SafetyParams:
+    """The supervisor's C++ parameters of a validated configuration for `robot`, driving
+    `actuated` (joint index per actuator), its force sensors of `full_scale` (6 values, shared)."""
+    p = _core.SafetyParams()
+    actuated = list(actuated)
+    lower, upper = np.asarray(robot.joint_lower, float), np.asarray(robot.joint_upper, float)
+    p.actuated = actuated
+    p.torque_limit = np.asarray(robot.torque_limits, float)[actuated]
+    p.robot_lower, p.robot_upper = lower, upper
+    p.full_scale = np.tile(np.asarray(full_scale, float)[:, None], (1, len(robot.sensors)))
+    p.holding_brake_delay = robot.safety.holding_brake_delay_s
+    # The patient's range: the robot's narrowed by safety.rom_margin_deg (unset: the robot's own).
+    margin_deg = config["safety"]["rom_margin_deg"]
+    if margin_deg is None:
+        config = {
+            **config,
+            "safety": {**config["safety"], "rom_margin_deg": robot.safety.rom_margin_deg},
+        }
+        margin_deg = robot.safety.rom_margin_deg
+    if np.any(upper - lower <= 2 * math.radians(margin_deg)):
+        raise ConfigError(f"safety.rom_margin_deg: {margin_deg} deg leaves no range of motion")
+    fill(p, config, robot, actuated)
+    p.joint_lower, p.joint_upper = lower + p.joint_lower, upper - p.joint_upper
+    return p

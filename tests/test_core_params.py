@@ -1,0 +1,155 @@
+"""One path from a declared parameter to its C++ field (issue 25, part 3): every field of each
+struct exoctl.core_params builds is filled from a declaration, from the robot, or listed as
+internal; each declaration reaches its field; per-cuff force limits at their bound."""
+
+import math
+
+import numpy as np
+import pytest
+
+from exoctl import _core, models, scenarios
+from exoctl.core_params import FROM_ROBOT, INTERNAL, safety_params
+from exoctl.errors import ConfigError
+from exoctl.params import CONTROL_PERIOD_FIELDS, KINDS, SAFETY, schema_for, walk
+from exoctl.sim.plant import MINI40_FULL_SCALE
+
+#: The structs core_params fills (their builders).
+BUILT = ("SafetyParams",)
+EXO_CUFFS = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
+
+
+def declared_fields(struct: str) -> set[str]:
+    return {
+        target.split(".")[1]
+        for kind in KINDS
+        for _, field in walk(schema_for(kind))
+        for target in field.fills
+        if target.split(".")[0] == struct
+    }
+
+
+@pytest.mark.parametrize("struct", BUILT)
+def test_every_field_is_declared_from_the_robot_or_internal(struct):
+    fields = set(getattr(_core, struct).FIELDS)
+    declared = declared_fields(struct)
+    robot, internal = set(FROM_ROBOT[struct]), set(INTERNAL[struct])
+    assert not (declared & robot) and not (declared & internal) and not (robot & internal)
+    assert declared | robot | internal == fields, {
+        "not filled": sorted(fields - declared - robot - internal),
+        "no such field": sorted((declared | robot | internal) - fields),
+    }
+
+
+def test_every_fill_names_a_field_of_a_bound_struct():
+    targets = {t for kind in KINDS for _, f in walk(schema_for(kind)) for t in f.fills}
+    assert set(CONTROL_PERIOD_FIELDS) <= targets
+    for target in targets:
+        struct, name = target.split(".")
+        assert name in getattr(_core, struct).FIELDS, target
+
+
+def exo_params(**safety):
+    robot = models.load("exo-ul7")
+    config = scenarios.schema.validate({"safety": safety})
+    return robot, safety_params(config, robot, list(range(7)), MINI40_FULL_SCALE)
+
+
+@pytest.mark.parametrize(
+    "key", [k for k, f in SAFETY.items() if any(t.startswith("SafetyParams.") for t in f.fills)]
+)
+def test_each_safety_declaration_reaches_its_field(key):
+    field = SAFETY[key]
+    # A value other than the default, inside the bounds.
+    value = 0.5 * (field.low + min(field.high, 2 * (field.default or field.low) + 1))
+    if field.kind == "int":
+        value = int(value) + 1
+    robot, p = exo_params(**{key: value})
+    torque = np.asarray(robot.torque_limits, float)
+    expected = {
+        "": lambda v: v,
+        "joint": lambda v: np.full(7, v),
+        "actuator": lambda v: np.full(7, v),
+        "actuator-scaled": lambda v: v * torque / torque.max(),
+        "sensor": lambda v: np.full(3, v),
+    }[field.per](math.radians(value) if field.unit == "deg" else value)
+    if key == "rom_margin_deg":  # the patient's range: the robot's narrowed on each side
+        np.testing.assert_allclose(p.joint_lower, robot.joint_lower + expected, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(p.joint_upper, robot.joint_upper - expected, rtol=0, atol=1e-15)
+        return
+    (target,) = field.fills
+    np.testing.assert_allclose(getattr(p, target.split(".")[1]), expected, rtol=1e-15)
+
+
+def test_the_control_period_is_the_plants():
+    _, p = exo_params()
+    assert p.dt == 1e-3
+    robot = models.load("exo-ul7")
+    config = scenarios.schema.validate({"plant": {"control_period_s": 5e-4}})
+    assert safety_params(config, robot, list(range(7)), MINI40_FULL_SCALE).dt == 5e-4
+
+
+def test_force_limit_per_cuff_by_name():
+    limits = {"handle_sensor": 30.0, "upper_arm_sensor": 20.0, "forearm_sensor": 25.0}
+    robot, p = exo_params(force_limit_n=limits, moment_limit_nm=1.5)
+    assert [s.name for s in robot.sensors] == EXO_CUFFS
+    np.testing.assert_array_equal(p.force_limit, [20.0, 25.0, 30.0])  # the robot's sensor order
+    np.testing.assert_array_equal(p.moment_limit, [1.5, 1.5, 1.5])
+
+
+@pytest.mark.parametrize(
+    "table, said",
+    [
+        ({"handle_sensor": 30.0, "forearm_sensor": 25.0}, "missing upper_arm_sensor"),
+        (
+            {"handle_sensor": 30.0, "forearm_sensor": 25.0, "upper_arm_sensor": 20.0, "wrist": 9.0},
+            "unknown wrist",
+        ),
+    ],
+)
+def test_a_table_names_every_cuff_and_only_them(table, said):
+    with pytest.raises(
+        ConfigError,
+        match=f"^safety.force_limit_n: a table must name each force "
+        f"sensor of the robot \\(upper_arm_sensor, forearm_sensor, handle_sensor\\): "
+        f"{said}$",
+    ):
+        exo_params(force_limit_n=table)
+
+
+def test_each_entry_of_a_table_is_bounded():
+    field = SAFETY["force_limit_n"]
+    scenarios.schema.validate({"safety": {"force_limit_n": {"handle_sensor": field.high}}})
+    with pytest.raises(ConfigError, match=r"^safety\.force_limit_n\.handle_sensor: must be <= 140"):
+        scenarios.schema.validate(
+            {"safety": {"force_limit_n": {"handle_sensor": math.nextafter(field.high, math.inf)}}}
+        )
+    with pytest.raises(
+        ConfigError, match=r"^safety\.force_limit_n\.handle_sensor: expected a number"
+    ):
+        scenarios.schema.validate({"safety": {"force_limit_n": {"handle_sensor": "x"}}})
+
+
+def trips(supervisor, sensor: int, force: float):
+    """The level after one update with `force` N along z on `sensor`, everything else at rest."""
+    inp = _core.SafetyInput(supervisor)
+    state, out = _core.SafetyState(supervisor), _core.SafetyOutput(supervisor)
+    inp.q = (
+        np.asarray(supervisor.params.joint_lower) + np.asarray(supervisor.params.joint_upper)
+    ) / 2
+    f = np.zeros((3, 3))
+    f[2, sensor] = force
+    inp.force = f
+    inp.gravity = np.zeros(7)
+    supervisor.update(inp, state, out)
+    return out.level
+
+
+def test_each_cuff_trips_at_its_own_limit():
+    limits = {"upper_arm_sensor": 20.0, "forearm_sensor": 25.0, "handle_sensor": 30.0}
+    _, p = exo_params(force_limit_n=limits, bias_drift_limit_n=100.0)
+    s = _core.SafetySupervisor(p)
+    running, safe_stop = _core.SafetyLevel.running, _core.SafetyLevel.safe_stop
+    for sensor, limit in enumerate(limits.values()):
+        assert trips(s, sensor, limit) == running
+        assert trips(s, sensor, math.nextafter(limit, math.inf)) == safe_stop
+    assert trips(s, 0, 25.0) == safe_stop  # the forearm's limit is past the upper arm's
