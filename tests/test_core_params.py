@@ -10,7 +10,7 @@ import pytest
 from exoctl import _core, models, scenarios
 from exoctl.core_params import FROM_ROBOT, INTERNAL, safety_params
 from exoctl.errors import ConfigError
-from exoctl.params import CONTROL_PERIOD_FIELDS, KINDS, SAFETY, schema_for, walk
+from exoctl.params import CONTROL_PERIOD_FIELDS, KINDS, SAFETY, core_struct, schema_for, walk
 from exoctl.sim.plant import MINI40_FULL_SCALE
 
 #: The structs core_params fills (their builders).
@@ -30,7 +30,7 @@ def declared_fields(struct: str) -> set[str]:
 
 @pytest.mark.parametrize("struct", BUILT)
 def test_every_field_is_declared_from_the_robot_or_internal(struct):
-    fields = set(getattr(_core, struct).FIELDS)
+    fields = set(core_struct(struct).FIELDS)
     declared = declared_fields(struct)
     robot, internal = set(FROM_ROBOT[struct]), set(INTERNAL[struct])
     assert not (declared & robot) and not (declared & internal) and not (robot & internal)
@@ -45,7 +45,7 @@ def test_every_fill_names_a_field_of_a_bound_struct():
     assert set(CONTROL_PERIOD_FIELDS) <= targets
     for target in targets:
         struct, name = target.split(".")
-        assert name in getattr(_core, struct).FIELDS, target
+        assert name in core_struct(struct).FIELDS, target
 
 
 def exo_params(**safety):
@@ -153,3 +153,25 @@ def test_each_cuff_trips_at_its_own_limit():
         assert trips(s, sensor, limit) == running
         assert trips(s, sensor, math.nextafter(limit, math.inf)) == safe_stop
     assert trips(s, 0, 25.0) == safe_stop  # the forearm's limit is past the upper arm's
+
+
+@pytest.fixture(scope="module")
+def lexos_plant():
+    from exoctl import sim
+
+    return sim.Plant(sim.PlantConfig(robot="l-exos", human=None, control_period=1e-3))
+
+
+@pytest.mark.parametrize("offset_ns", [0.0, 0.49, -0.49])
+def test_a_controller_of_the_loops_period_runs(lexos_plant, offset_ns):
+    log = lexos_plant.run(_core.ZeroTorque(1e-3 + offset_ns * 1e-9), 3e-3)
+    assert len(log.time) == 3
+
+
+@pytest.mark.parametrize("period", [1e-3 + 0.51e-9, 1e-3 - 0.51e-9, 5e-4, 2e-3])
+def test_a_controller_of_another_period_is_refused_in_one_line(lexos_plant, period):
+    with pytest.raises(ConfigError) as refused:
+        lexos_plant.run(_core.ZeroTorque(period), 3e-3)
+    assert str(refused.value) == (
+        f"the controller was built for a period of {period:g} s, the loop runs every 0.001 s"
+    )

@@ -15,7 +15,11 @@ import numpy as np
 
 from exoctl import _core
 from exoctl.errors import ConfigError
-from exoctl.params import by_sensor, schema_for, walk
+from exoctl.params import PLANT, SAFETY, by_sensor, walk
+
+#: The tables every scenario has, whose declarations fill the structs of every run (the control
+#: period among them); a kind's own tables are given to `fill` by its module.
+COMMON = {"plant": PLANT, "safety": SAFETY}
 
 #: Per struct: its fields that come from the robot's model (or the sensors' data sheets), and why.
 FROM_ROBOT = {
@@ -28,6 +32,11 @@ FROM_ROBOT = {
         "holding_brake_delay": "the drives' holding-brake delay (exoctl_holding_brake_delay_s in "
         "the MJCF)",
     },
+    "SlidingModeParams": {
+        "torque_limit": "each actuator's torque range (MJCF)",
+        "use_time_base_generator": "controller.tbg_convergence_time_s > 0 (0: no TBG)",
+        "time_base_generator": "the nested TimeBaseGeneratorParams, filled by its declarations",
+    },
 }
 #: Per struct: its fields deliberately left at the C++ value, and why.
 INTERNAL = {
@@ -37,13 +46,15 @@ INTERNAL = {
         "workspace_upper": "as workspace_lower",
         "fault_capacity": "the size of the supervisor's fault ring, not a limit",
     },
+    "SlidingModeParams": {},
+    "TimeBaseGeneratorParams": {},
 }
 
 
-def _struct_fields(config: dict, struct: str):
-    """(dotted key, Field, C++ field name) of every declaration of the configuration's kind that
-    fills a field of `struct`."""
-    for key, field in walk(schema_for(config["scenario"]["kind"])):
+def _struct_fields(tables: dict, struct: str):
+    """(dotted key, Field, C++ field name) of every declaration in `tables` that fills a field of
+    `struct`."""
+    for key, field in walk(tables):
         for target in field.fills:
             owner, name = target.split(".")
             if owner == struct:
@@ -57,21 +68,24 @@ def _value(config: dict, key: str):
     return value
 
 
-def fill(params, config: dict, robot=None, actuated=()):
-    """Sets every field of `params` (a bound C++ struct) that a declaration of the configuration
-    fills, converted and sized for `robot` (joints, `actuated`, sensors); returns `params`."""
+def fill(params, config: dict, tables: dict | None = None, robot=None, actuated=()):
+    """Sets every field of `params` (a bound C++ struct) that a declaration of COMMON or of
+    `tables` (a kind's own) fills, from the validated `config`, converted and sized for `robot`
+    (joints, `actuated`, sensors); returns `params`."""
     struct = type(params).__name__
     scale = None
     if robot is not None and len(actuated):
         limits = np.asarray(robot.torque_limits, float)[list(actuated)]
         scale = limits / limits.max()  # per actuator: its torque limit over the strongest one's
-    for key, field, name in _struct_fields(config, struct):
+    for key, field, name in _struct_fields({**COMMON, **(tables or {})}, struct):
         value = _value(config, key)
         if field.per == "sensor":
             per = by_sensor(key, value, [s.name for s in robot.sensors])
             setattr(params, name, np.array([field.to_cpp(v) for v in per.values()], float))
             continue
         value = field.to_cpp(value)
+        if value is None:  # unset and unused (e.g. a TBG's t_b with no TBG): the struct's own
+            continue
         if field.per == "joint":
             value = np.full(robot.nq, value, float)
         elif field.per == "actuator":
@@ -103,6 +117,17 @@ def safety_params(config: dict, robot, actuated, full_scale) -> _core.SafetyPara
         margin_deg = robot.safety.rom_margin_deg
     if np.any(upper - lower <= 2 * math.radians(margin_deg)):
         raise ConfigError(f"safety.rom_margin_deg: {margin_deg} deg leaves no range of motion")
-    fill(p, config, robot, actuated)
+    fill(p, config, robot=robot, actuated=actuated)
     p.joint_lower, p.joint_upper = lower + p.joint_lower, upper - p.joint_upper
+    return p
+
+
+def sliding_mode_law(config: dict, tables: dict, robot, actuated) -> _core.SlidingModeParams:
+    """Seed 003's law (SlidingModeForcePosition) of a validated configuration whose kind declares
+    `tables`, on `robot`'s `actuated` joints."""
+    actuated = list(actuated)
+    p = fill(_core.SlidingModeParams(), config, tables, robot, actuated)
+    p.torque_limit = np.asarray(robot.torque_limits, float)[actuated]
+    p.time_base_generator = fill(_core.TimeBaseGeneratorParams(), config, tables)
+    p.use_time_base_generator = config["controller"]["tbg_convergence_time_s"] > 0
     return p

@@ -74,6 +74,7 @@ CONVERSIONS = {
     "deg": math.radians,
     "mm": lambda value: value / 1000.0,
     "unset-inf": lambda value: math.inf if value is None else value,  # unset: off (C++'s inf)
+    "zero-unset": lambda value: value if value > 0 else None,  # 0: unused, the field not set
 }
 #: How one declared value is sized for its C++ field (Field.per): a scalar as it is; one entry per
 #: robot joint, per actuated joint, per actuated joint scaled by its torque limit over the
@@ -115,9 +116,17 @@ class Field:
         return CONVERSIONS[self.convert](value)
 
 
+def core_struct(name: str):
+    """The bound C++ struct `name` of exoctl._core or of its sim and device modules."""
+    for module in (_core, _core.sim, _core.device, _core.device.canopen):
+        if hasattr(module, name):
+            return getattr(module, name)
+    raise KeyError(f"no bound C++ struct {name}")
+
+
 def _cpp_default(cpp: str):
     struct, name = cpp.split(".")
-    return getattr(getattr(_core, struct)(), name)
+    return getattr(core_struct(struct)(), name)
 
 
 def _fills(fills) -> tuple[str, ...]:
@@ -146,8 +155,8 @@ def CI(cpp, low=None, high=None, unit="", doc=""):
     return Field("int", int(_cpp_default(cpp)), unit, doc, low, high, cpp=cpp, fills=(cpp,))
 
 
-def B(default, doc=""):
-    return Field("bool", default, doc=doc)
+def B(default, doc="", fills=()):
+    return Field("bool", default, doc=doc, fills=_fills(fills))
 
 
 def CB(cpp, doc=""):
