@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
-from cli_process import assert_one_line_error, exoctl
 
+from cli_process import assert_one_line_error, exoctl
 from exoctl import _core, models, scenarios
 from exoctl.core_params import FROM_ROBOT, INTERNAL, safety_params
 from exoctl.errors import ConfigError
