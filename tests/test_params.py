@@ -150,7 +150,7 @@ def test_make_sets_fields_by_name_and_refuses_unknown_ones():
 
 def test_empty_bounds_mean_none_in_cpp():
     admittance = _core.PidAdmittance(
-        make(_core.PidAdmittanceParams, B=np.ones(1), D=np.zeros(1), M=np.zeros(1))
+        make(_core.PidAdmittanceParams, dt=1e-3, B=np.ones(1), D=np.zeros(1), M=np.zeros(1))
     )
     state, output = _core.PidAdmittanceState(1), _core.ReferenceOutput(1)
     admittance.reset(np.zeros(1), state)
