@@ -174,7 +174,7 @@ def test_a_controller_of_another_period_is_refused_in_one_line(lexos_plant, peri
     with pytest.raises(ConfigError) as refused:
         lexos_plant.run(_core.ZeroTorque(period), 3e-3)
     assert str(refused.value) == (
-        f"the controller was built for a period of {period:g} s, the loop runs every 0.001 s"
+        f"the controller was built for a period of {period:.12g} s, the loop runs every 0.001 s"
     )
 
 

@@ -1,5 +1,8 @@
 #include "exoctl/step.hpp"
 
+#include <cstdio>
+#include <string>
+
 #include "exoctl/params.hpp"
 
 namespace exoctl {
@@ -10,6 +13,17 @@ Measurement::Measurement(Eigen::Index joints, Eigen::Index sensors, Eigen::Index
       force(Eigen::Matrix3Xd::Zero(3, sensors)),
       torque(Eigen::Matrix3Xd::Zero(3, sensors)),
       tau_applied(Eigen::VectorXd::Zero(actuators)) {}
+
+namespace {
+
+// A period to the nanosecond and below (%g's six digits would print two periods 1 ns apart as one).
+std::string period_text(double seconds) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.12g", seconds);
+  return buffer;
+}
+
+}  // namespace
 
 SupervisedStep::SupervisedStep(Eigen::Index joints, std::vector<int> actuated, double period)
     : joints_(joints),
@@ -30,9 +44,8 @@ SupervisedStep::SupervisedStep(Eigen::Index joints, std::vector<int> actuated, d
 
 void SupervisedStep::check(const Controller& controller) const {
   params::require(same_period(controller.period(), period_),
-                  "the controller was built for a period of " +
-                      params::number(controller.period()) + " s, the loop runs every " +
-                      params::number(period_) + " s");
+                  "the controller was built for a period of " + period_text(controller.period()) +
+                      " s, the loop runs every " + period_text(period_) + " s");
 }
 
 void SupervisedStep::set_supervisor(SafetySupervisor supervisor, pinocchio::Model robot,
@@ -53,8 +66,8 @@ void SupervisedStep::set_supervisor(SafetySupervisor supervisor, pinocchio::Mode
   }
   params::require(same_period(supervisor.params().dt, period_),
                   "the supervisor was built for a period of " +
-                      params::number(supervisor.params().dt) + " s, the loop runs every " +
-                      params::number(period_) + " s");
+                      period_text(supervisor.params().dt) + " s, the loop runs every " +
+                      period_text(period_) + " s");
   params::require(robot.nv == joints_, "the robot model must have " + std::to_string(joints_) +
                                            " dofs, got " + std::to_string(robot.nv));
   sensor_kinematics_.emplace(robot, KinematicsParams{std::move(sensor_frames)});

@@ -9,6 +9,8 @@
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <stdexcept>
+#include <string>
+#include <utility>
 
 #include "exoctl/controllers.hpp"
 #include "exoctl/kinematics.hpp"
@@ -136,14 +138,17 @@ TEST(SupervisedStep, RefusesAControllerOrSupervisorBuiltForAnotherPeriod) {
   exoctl::SupervisedStep step(5, {0, 1, 2, 3}, 1e-3);
   EXPECT_NO_THROW(step.check(FixedTorque(Eigen::Vector4d::Zero(), 1e-3)));
   EXPECT_NO_THROW(step.check(FixedTorque(Eigen::Vector4d::Zero(), 1e-3 + 0.49e-9)));
-  for (const double other : {1e-3 + 0.51e-9, 1e-3 - 0.51e-9, 5e-4, 3e-4}) {
+  const std::pair<double, const char*> others[] = {{1e-3 + 0.51e-9, "0.00100000051"},
+                                                    {1e-3 - 0.51e-9, "0.00099999949"},
+                                                    {5e-4, "0.0005"},
+                                                    {3e-4, "0.0003"}};
+  for (const auto& [other, text] : others) {
     try {
       step.check(FixedTorque(Eigen::Vector4d::Zero(), other));
       ADD_FAILURE() << "a controller of " << other << " s passed a loop of 1 ms";
     } catch (const std::invalid_argument& e) {
-      EXPECT_EQ(std::string(e.what()), "the controller was built for a period of " +
-                                           exoctl::params::number(other) +
-                                           " s, the loop runs every 0.001 s");
+      EXPECT_EQ(std::string(e.what()), std::string("the controller was built for a period of ") +
+                                           text + " s, the loop runs every 0.001 s");
     }
   }
   const pinocchio::Model model = exoctl::load_mjcf_model(kLExos);
