@@ -9,7 +9,7 @@ import pytest
 
 from cli_process import assert_one_line_error, exoctl
 from exoctl import _core, models, scenarios
-from exoctl.core_params import FROM_ROBOT, INTERNAL, safety_params
+from exoctl.core_params import BUILDER, INTERNAL, safety_params
 from exoctl.errors import ConfigError
 from exoctl.params import CONTROL_PERIOD_FIELDS, KINDS, SAFETY, core_struct, schema_for, walk
 from exoctl.sim.plant import MINI40_FULL_SCALE
@@ -33,7 +33,7 @@ def declared_fields(struct: str) -> set[str]:
 def test_every_field_is_declared_from_the_robot_or_internal(struct):
     fields = set(core_struct(struct).FIELDS)
     declared = declared_fields(struct)
-    robot, internal = set(FROM_ROBOT[struct]), set(INTERNAL[struct])
+    robot, internal = set(BUILDER[struct]), set(INTERNAL[struct])
     assert not (declared & robot) and not (declared & internal) and not (robot & internal)
     assert declared | robot | internal == fields, {
         "not filled": sorted(fields - declared - robot - internal),

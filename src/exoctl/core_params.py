@@ -1,10 +1,11 @@
 """The C++ Params structs of a run, filled from a validated configuration: one path from each
 declaration of exoctl.params (its `fills`, `convert` and `per`) to its C++ field.
 
-`fill` sets every field a declaration names; what is not a scenario parameter comes from the
-robot's model (FROM_ROBOT, set by the struct's builder here) or is deliberately left at the
-struct's C++ value (INTERNAL). tests/test_core_params.py checks that every field of each struct
-below is one of the three, so a new C++ field cannot be left at its default unnoticed.
+`fill` sets every field a declaration names; what is not a scenario parameter is set by the
+struct's builder here, from the robot's model or from another declaration (BUILDER), or is
+deliberately left at the struct's C++ value (INTERNAL). tests/test_core_params.py checks that
+every field of each struct below is one of the three, so a new C++ field cannot be left at its
+default unnoticed.
 """
 
 from __future__ import annotations
@@ -21,8 +22,9 @@ from exoctl.params import PLANT, SAFETY, by_sensor, walk
 #: period among them); a kind's own tables are given to `fill` by its module.
 COMMON = {"plant": PLANT, "safety": SAFETY}
 
-#: Per struct: its fields that come from the robot's model (or the sensors' data sheets), and why.
-FROM_ROBOT = {
+#: Per struct: its fields its builder below sets from the robot's model (or the sensors' data
+#: sheets) or from another declaration, and from what.
+BUILDER = {
     "SafetyParams": {
         "actuated": "the robot's actuated joints",
         "torque_limit": "each actuator's torque range (the MJCF's actuator ctrlrange x gear)",
