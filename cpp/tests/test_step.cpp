@@ -139,9 +139,9 @@ TEST(SupervisedStep, RefusesAControllerOrSupervisorBuiltForAnotherPeriod) {
   EXPECT_NO_THROW(step.check(FixedTorque(Eigen::Vector4d::Zero(), 1e-3)));
   EXPECT_NO_THROW(step.check(FixedTorque(Eigen::Vector4d::Zero(), 1e-3 + 0.49e-9)));
   const std::pair<double, const char*> others[] = {{1e-3 + 0.51e-9, "0.00100000051"},
-                                                    {1e-3 - 0.51e-9, "0.00099999949"},
-                                                    {5e-4, "0.0005"},
-                                                    {3e-4, "0.0003"}};
+                                                   {1e-3 - 0.51e-9, "0.00099999949"},
+                                                   {5e-4, "0.0005"},
+                                                   {3e-4, "0.0003"}};
   for (const auto& [other, text] : others) {
     try {
       step.check(FixedTorque(Eigen::Vector4d::Zero(), other));

@@ -86,7 +86,7 @@ class IdlePoller {
 };
 
 struct RunnerParams {
-  double period = 0;     ///< s, > 0: the device's and the controller's
+  double period = 0;  ///< s, > 0: the device's and the controller's
   RealTimeParams realtime;
   double link_tolerance = 0.01;    ///< s of silent cycles tolerated before the link is lost, >= 0
   double handshake_timeout = 2.0;  ///< s to wait for the welcome, and for the first state

@@ -80,9 +80,9 @@ struct HumanModel {
 };
 
 struct SimulationParams {
-  double control_period = 0;     ///< s, > 0; the model's timestep must divide it
-  std::vector<int> robot_dofs;   ///< measured robot joints (qpos = dof indices)
-  std::vector<int> actuated;     ///< positions in robot_dofs driven by ctrl[0..], in order
+  double control_period = 0;    ///< s, > 0; the model's timestep must divide it
+  std::vector<int> robot_dofs;  ///< measured robot joints (qpos = dof indices)
+  std::vector<int> actuated;    ///< positions in robot_dofs driven by ctrl[0..], in order
   std::vector<Coupling> couplings;
   std::vector<ForceSensorModel> sensors;
   double counts_per_revolution = 0;  ///< 0: no quantization
