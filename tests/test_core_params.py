@@ -9,12 +9,12 @@ import pytest
 
 from cli_process import assert_one_line_error, exoctl
 from exoctl import _core, models, scenarios
-from exoctl.core_params import BUILDER, INTERNAL, safety_params
+from exoctl.core_params import BUILDER, ELSEWHERE, INTERNAL, safety_params
 from exoctl.errors import ConfigError
 from exoctl.params import CONTROL_PERIOD_FIELDS, KINDS, SAFETY, core_struct, schema_for, walk
 from exoctl.sim.plant import MINI40_FULL_SCALE
 
-#: The structs core_params fills (their builders).
+#: The structs core_params builds whose every field is checked.
 BUILT = ("SafetyParams",)
 EXO_CUFFS = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
 
@@ -38,6 +38,20 @@ def test_every_field_is_declared_from_the_robot_or_internal(struct):
     assert declared | robot | internal == fields, {
         "not filled": sorted(fields - declared - robot - internal),
         "no such field": sorted((declared | robot | internal) - fields),
+    }
+
+
+def test_every_bound_struct_is_built_here_or_says_where_it_is_filled():
+    bound = {
+        name
+        for module in (_core, _core.sim, _core.device, _core.device.canopen)
+        for name in dir(module)
+        if isinstance(getattr(module, name), type) and hasattr(getattr(module, name), "FIELDS")
+    }
+    assert set(BUILDER) == set(INTERNAL) and not set(BUILDER) & set(ELSEWHERE)
+    assert bound == set(BUILDER) | set(ELSEWHERE), {
+        "neither built nor listed": sorted(bound - set(BUILDER) - set(ELSEWHERE)),
+        "listed, not bound": sorted((set(BUILDER) | set(ELSEWHERE)) - bound),
     }
 
 

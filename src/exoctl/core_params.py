@@ -39,6 +39,8 @@ BUILDER = {
         "use_time_base_generator": "controller.tbg_convergence_time_s > 0 (0: no TBG)",
         "time_base_generator": "the nested TimeBaseGeneratorParams, filled by its declarations",
     },
+    "TimeBaseGeneratorParams": {},
+    "LevantDifferentiatorParams": {},
 }
 #: Per struct: its fields deliberately left at the C++ value, and why.
 INTERNAL = {
@@ -50,6 +52,38 @@ INTERNAL = {
     },
     "SlidingModeParams": {},
     "TimeBaseGeneratorParams": {},
+    "LevantDifferentiatorParams": {},
+}
+
+
+#: The bound structs not built here yet, and where each is filled today (by hand, field by field,
+#: from the named source): the issue-25 work left. tests/test_core_params.py checks that every
+#: bound struct is built here or listed here, so a new one cannot go unnoticed.
+ELSEWHERE = {
+    "TaskSpacePipelineParams": "scenarios: exo_pipeline_params from the kind's controller table",
+    "TaskSpacePidParams": "scenarios: exo_pipeline_params (its dt by fill)",
+    "PidAdmittanceParams": "scenarios: exo_pipeline_params (its dt by fill)",
+    "ImpedanceFilterParams": "scenarios: exo_pipeline_params (its dt by fill)",
+    "ReferenceBounds": "scenarios: exo_pipeline_params",
+    "WrenchFusionParams": "scenarios: exo_pipeline_params",
+    "AugmentedTaskSpaceParams": "scenarios: exo_pipeline_params, b from design.theorem1's task",
+    "SlidingModeSetup": "scenarios: the lexos kind's runner (references from IK, the law here)",
+    "VelocityObserverParams": "C++: the sliding-mode factory, from SlidingModeSetup (dt = law's)",
+    "JointPdGravityParams": "baseline laws: tests and benchmarks only, no scenario",
+    "ModelImpedanceParams": "baseline laws: tests and benchmarks only, no scenario",
+    "CertifierParams": "design.theorem1 (the certificate's own arguments)",
+    "SimulationParams": "sim.Plant from sim.PlantConfig (scenarios' plant_config)",
+    "Coupling": "sim.Plant from sim.CouplingConfig",
+    "ForceSensorModel": "sim.Plant from sim.SensorConfig and the MJCF's sensors",
+    "HumanModel": "sim.Plant from sim.HumanConfig",
+    "FaultInjection": "safety.FaultSpec.injection ([[faults]] entries)",
+    "RunnerParams": "device.OnDevice from the command line and the plant's period",
+    "RealTimeParams": "device.OnDevice from the command line",
+    "EndpointParams": "device.ServeAsDevice from the command line and the plant",
+    "LinkFaults": "device.ServeAsDevice from --link",
+    "BusConfig": "hardware.to_cpp from the hardware file",
+    "DriveConfig": "hardware.to_cpp from the hardware file",
+    "SensorConfig": "hardware.sensors_to_cpp from the hardware file",
 }
 
 
