@@ -32,11 +32,32 @@ def print_json(obj) -> None:
     print(json.dumps(obj, indent=2, default=float))
 
 
-POLL_IDLE_HELP = (
-    "keep the {what}'s CPU (--cpu) out of idle: a SCHED_IDLE thread "
-    "spins on it between cycles, the user-space form of idle=poll for "
-    "that CPU (it costs the CPU's power; see docs/device-protocol.md)"
-)
+def add_realtime_args(parser, what: str, cpu_default: int | None = None, poll_idle: bool = True):
+    """--priority, --cpu and --poll-idle for a loop (`what`), with the runner's own defaults."""
+    from exoctl import _core
+
+    defaults = _core.device.RunnerParams().realtime
+    parser.add_argument(
+        "--priority",
+        type=int,
+        default=defaults.priority,
+        help=f"SCHED_FIFO priority of the {what}, 0: not real-time (default %(default)s)",
+    )
+    parser.add_argument(
+        "--cpu",
+        type=int,
+        default=defaults.cpu if cpu_default is None else cpu_default,
+        help=f"CPU the {what} is pinned to, -1: not pinned (default %(default)s)",
+    )
+    if poll_idle:
+        parser.add_argument(
+            "--poll-idle",
+            action="store_true",
+            default=defaults.poll_idle,
+            help=f"keep the {what}'s CPU (--cpu) out of idle: a SCHED_IDLE thread spins on it "
+            "between cycles, the user-space form of idle=poll for that CPU (it costs the CPU's "
+            "power; see docs/device-protocol.md)",
+        )
 
 
 LOCKSTEP_HELP = (

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from exoctl.cli._common import LOCKSTEP_HELP, POLL_IDLE_HELP
+from exoctl.cli._common import LOCKSTEP_HELP, add_realtime_args
 from exoctl.errors import ExoctlError
 
 
@@ -175,25 +175,7 @@ def add(commands) -> None:
     serve.add_argument(
         "--link-delay-us", type=float, default=0.0, metavar="D", help="us before each state is sent"
     )
-    defaults = _core.device.RunnerParams().realtime
-    serve.add_argument(
-        "--priority",
-        type=int,
-        default=defaults.priority,
-        help="SCHED_FIFO priority of the device sim, 0: an ordinary process (default %(default)s)",
-    )
-    serve.add_argument(
-        "--cpu",
-        type=int,
-        default=defaults.cpu,
-        help="CPU the device sim is pinned to, -1: not pinned (default %(default)s)",
-    )
-    serve.add_argument(
-        "--poll-idle",
-        action="store_true",
-        default=defaults.poll_idle,
-        help=POLL_IDLE_HELP.format(what="device sim"),
-    )
+    add_realtime_args(serve, "device sim")
     serve.add_argument(
         "--link-drop-at",
         metavar="TIME:DURATION",
@@ -238,18 +220,11 @@ def add(commands) -> None:
         default=10.0,
         help="length of the communication test and of each cyclictest run (default %(default)s)",
     )
-    check.add_argument(
-        "--cpu",
-        type=int,
-        default=(os.cpu_count() or 1) - 1,
-        help="the loop's CPU: cyclictest, --poll-idle and the test run on it (default the last, "
-        "%(default)s)",
-    )
-    check.add_argument(
-        "--priority",
-        type=int,
-        default=defaults.priority,
-        help="SCHED_FIFO priority of the communication test (default %(default)s)",
+    add_realtime_args(
+        check,
+        "loop under test (the communication test and cyclictest)",
+        cpu_default=(os.cpu_count() or 1) - 1,
+        poll_idle=False,
     )
     check.add_argument(
         "--lockstep",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from exoctl.cli._common import LOCKSTEP_HELP, POLL_IDLE_HELP
+from exoctl.cli._common import LOCKSTEP_HELP, add_realtime_args
 from exoctl.errors import ExoctlError
 from exoctl.safety.faults import FAULT_KINDS
 
@@ -181,24 +181,7 @@ def add(commands) -> None:
     from exoctl import _core
 
     defaults = _core.device.RunnerParams()
-    run.add_argument(
-        "--priority",
-        type=int,
-        default=defaults.realtime.priority,
-        help="SCHED_FIFO priority of the device loop, 0: an ordinary thread (default %(default)s)",
-    )
-    run.add_argument(
-        "--cpu",
-        type=int,
-        default=defaults.realtime.cpu,
-        help="CPU the device loop is pinned to, -1: not pinned (default %(default)s)",
-    )
-    run.add_argument(
-        "--poll-idle",
-        action="store_true",
-        default=defaults.realtime.poll_idle,
-        help=POLL_IDLE_HELP.format(what="device loop"),
-    )
+    add_realtime_args(run, "device loop")
     run.add_argument(
         "--link-tolerance-ms",
         type=float,
