@@ -26,7 +26,7 @@ import numpy as np
 
 from exoctl import models, scenarios
 from exoctl.design import gains as gains_files
-from exoctl.scenarios.runners import exo_task
+from exoctl.scenarios.kinds.common import exo_task
 
 # Eq. (19) bounds no integral: every premise runs without the scenarios' 30 N bound.
 NO_BOUND = "controller.integral_limit=1e6"

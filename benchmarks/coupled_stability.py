@@ -24,7 +24,7 @@ from scipy.signal import butter, sosfiltfilt
 from exoctl import scenarios
 from exoctl.design import stability
 from exoctl.scenarios import stability as scenario_stability
-from exoctl.scenarios.runners import run_exoul7_admittance
+from exoctl.scenarios.kinds.exoul7_admittance import run_exoul7_admittance
 
 BASE = [
     "task.methods=['pid-admittance']",

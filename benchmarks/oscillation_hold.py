@@ -28,7 +28,8 @@ import numpy as np
 
 from exoctl import scenarios, sim
 from exoctl.safety import oscillation_onset
-from exoctl.scenarios.runners import run_exoul7_admittance, supervise
+from exoctl.scenarios.kinds.common import supervise
+from exoctl.scenarios.kinds.exoul7_admittance import run_exoul7_admittance
 
 SENSORS = ("upper_arm_sensor", "forearm_sensor", "handle_sensor")
 PERSONS = (1350.0, 1450.0, 1600.0, 2000.0)
@@ -45,7 +46,7 @@ HOLDS = (
 
 
 def execute(config, label, plant, controller, duration, progress):
-    """As runners.simulate, but a diverging run keeps its log up to the divergence."""
+    """As kinds.common.simulate, but a diverging run keeps its log up to the divergence."""
     supervise(plant, config)
     parts, reason, done = [], None, 0.0
     while done < duration - 1e-9:

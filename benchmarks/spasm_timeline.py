@@ -15,7 +15,7 @@ import numpy as np
 
 from exoctl import _core, models
 from exoctl import safety_sweep as sweep
-from exoctl.scenarios.kinds import RUNNERS
+from exoctl.scenarios.kinds import kind_of
 
 ELBOW = 3  # EXO-UL7's elbow_flexion, also the human model's elbow
 
@@ -27,7 +27,7 @@ def main(magnitude_nm: float, duration_s: float, start_s: float = 0.3) -> None:
         sweep.spasm_run_length(start_s, duration_s),
         f"spasm@{start_s}:{magnitude_nm:g}:{duration_s:g}",
     )
-    result = RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None)
+    result = kind_of(config).run(config, lambda fraction: None)
     log = next(iter(result["logs"].values()))
     for record in next(iter(result["recorded_faults"].values())):
         print(

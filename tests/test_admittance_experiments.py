@@ -11,7 +11,9 @@ from cli_process import assert_one_line_error, exoctl
 from exoctl import scenarios
 from exoctl.design import admittance
 from exoctl.errors import ConfigError
-from exoctl.scenarios import admittance_experiments as experiments
+from exoctl.scenarios import admittance_design
+from exoctl.scenarios.kinds import exoul7_admittance_steady as steady
+from exoctl.scenarios.kinds import exoul7_admittance_tuning as tuning
 
 # The plant's default human (REFERENCE.md's trial M = 0.554 kg, B = 6.45 N s/m, K = 135 N/m).
 HUMAN = admittance.HumanImpedance(
@@ -54,10 +56,10 @@ def test_settling_time_exists_just_inside_the_stability_limit_only():
 
 
 def test_offset_slope_is_the_least_squares_line():
-    fit = experiments.offset_slope([(0.0, 0.3), (0.01, 0.8), (0.02, 1.3)])
+    fit = steady.offset_slope([(0.0, 0.3), (0.01, 0.8), (0.02, 1.3)])
     assert fit["slope_n_per_m"] == pytest.approx(50.0, rel=1e-12)
     assert fit["intercept_n"] == pytest.approx(0.3, rel=1e-12)
-    assert experiments.offset_slope([(0.01, 0.8), (0.01, 0.9)]) is None
+    assert steady.offset_slope([(0.01, 0.8), (0.01, 0.9)]) is None
 
 
 def test_the_hold_is_the_design_tools_settling_time_and_the_window_fits_in_it():
@@ -65,8 +67,8 @@ def test_the_hold_is_the_design_tools_settling_time_and_the_window_fits_in_it():
     settling = admittance.settling_time(
         HUMAN, admittance.AdmittanceGains("t", 0, 0, 0, 0.00354, 0.00988, 1.45e-6)
     )
-    assert experiments.hold_s(config) == pytest.approx(5.0 * settling, rel=1e-9)
-    hold = experiments.hold_s(config)
+    assert admittance_design.hold_s(config) == pytest.approx(5.0 * settling, rel=1e-9)
+    hold = admittance_design.hold_s(config)
     scenarios.load("exoul7-admittance-steady", [f"task.window_s={hold - 0.01}"])
     with pytest.raises(ConfigError, match="task.window_s: .* is longer than the hold"):
         scenarios.load("exoul7-admittance-steady", [f"task.window_s={hold + 0.01}"])
@@ -171,14 +173,12 @@ def test_eq16_loop_gain_does_not_depend_on_the_reading_of_K_m():
     # tool predicts the same margins; on the simulated arm (135 N/m) the admittance reading's gains
     # are 135^2 times the loop gain.
     config = scenarios.load("exoul7-admittance-tuning")
-    designs = {
-        r: admittance.tune(experiments.reading_human(config, r)) for r in experiments.K_M_READINGS
-    }
+    designs = {r: admittance.tune(tuning.reading_human(config, r)) for r in tuning.K_M_READINGS}
     assert designs["admittance"].B_a / designs["stiffness"].B_a == pytest.approx(
         135.0**2, rel=1e-12
     )
     reports = {
-        r: admittance.frequency_report(experiments.reading_human(config, r), g)
+        r: admittance.frequency_report(tuning.reading_human(config, r), g)
         for r, g in designs.items()
     }
     assert reports["admittance"]["phase_margin_deg"] == pytest.approx(
@@ -198,7 +198,7 @@ def test_step_metrics_match_python_control_on_a_second_order_step():
     )  # w_n = 2, zeta = 0.2: overshoot exp(-pi 0.2 / sqrt(0.96))
     t = np.linspace(0, 60, 60001)
     y = np.squeeze(control.step_response(sys2, T=t).outputs)
-    got = experiments.step_metrics(t, y, 2.0)
+    got = tuning.step_metrics(t, y, 2.0)
     info = control.step_info(sys2, T=t)
     assert got["overshoot_percent"] == pytest.approx(
         100 * math.exp(-math.pi * 0.2 / math.sqrt(0.96)), abs=1e-3
@@ -208,10 +208,10 @@ def test_step_metrics_match_python_control_on_a_second_order_step():
     # covers the 2 s window after it; a 2.9 s record does not, and shows no settling.
     ramp_t = np.arange(0, 3001) * 1e-3
     ramp = np.minimum(ramp_t, 1.0)
-    assert experiments.step_metrics(ramp_t, ramp, 2.0)["settling_time_s"] == pytest.approx(
+    assert tuning.step_metrics(ramp_t, ramp, 2.0)["settling_time_s"] == pytest.approx(
         0.981, abs=1e-9
     )
-    assert experiments.step_metrics(ramp_t[:2901], ramp[:2901], 2.0)["settling_time_s"] is None
+    assert tuning.step_metrics(ramp_t[:2901], ramp[:2901], 2.0)["settling_time_s"] is None
 
 
 def test_tuning_short(tmp_path):

@@ -28,13 +28,20 @@ LAYERS = [
     ["exoctl.params", "exoctl.figures", "exoctl.files"],
     ["exoctl.errors", "exoctl._core", "exoctl._devtools"],
 ]
-#: The same inside exoctl.scenarios (its __init__ is the package's face, at the top).
+#: The same inside exoctl.scenarios (its __init__ is the package's face, at the top): the registry
+#: of kinds above one module per kind, siblings that share only what lies below them.
 SCENARIO_LAYERS = [
     ["exoctl.scenarios"],
-    ["exoctl.scenarios.kinds", "exoctl.scenarios.report", "exoctl.scenarios.stability"],
-    ["exoctl.scenarios.admittance_experiments"],
-    ["exoctl.scenarios.runners"],
     ["exoctl.scenarios.schema"],
+    ["exoctl.scenarios.kinds"],
+    # One module per kind (every module of exoctl.scenarios.kinds but common), siblings.
+    sorted(
+        f"exoctl.scenarios.kinds.{path.stem}"
+        for path in (SRC / "exoctl" / "scenarios" / "kinds").glob("*.py")
+        if path.stem not in ("__init__", "common")
+    ),
+    ["exoctl.scenarios.report", "exoctl.scenarios.stability"],
+    ["exoctl.scenarios.kinds.common"],
     ["exoctl.scenarios.admittance_design"],
 ]
 #: The command line: its __init__ builds the parser from one module per command group; the groups
@@ -105,12 +112,18 @@ def rank(module: str, layers) -> tuple[int, str] | None:
 
 def test_every_module_has_a_layer():
     missing = [m for m in modules() if m != "exoctl" and rank(m, LAYERS) is None]
+    # Each module of exoctl.scenarios is a group of SCENARIO_LAYERS of its own.
+    missing += [
+        m
+        for m in modules()
+        if m.startswith("exoctl.scenarios.") and rank(m, SCENARIO_LAYERS)[1] != m
+    ]
     missing += [
         m
         for m in modules()
         if m.startswith("exoctl.cli.") and rank(m, CLI_LAYERS)[1] == "exoctl.cli"
     ]
-    assert not missing, f"modules in no layer of LAYERS: {missing}"
+    assert not missing, f"modules in no layer of their LAYERS: {missing}"
 
 
 def upward_imports(graph) -> list[str]:
@@ -162,15 +175,18 @@ def test_no_circle():
 
 
 def test_the_checks_catch_the_circles_of_before():
-    # Two of the imports issue 25 removed: runners.py's late import of admittance_experiments, and
-    # the fault sweep inside exoctl.safety importing the scenarios that import exoctl.safety.
+    # Imports issue 25 removed: one kind's module through another's (runners.py's late import of
+    # admittance_experiments was one), the registry from below it, and the fault sweep inside
+    # exoctl.safety importing the scenarios that import exoctl.safety.
     graph = import_graph()
-    graph["exoctl.scenarios.runners"].add("exoctl.scenarios.admittance_experiments")
-    graph["exoctl.safety.faults"].add("exoctl.scenarios.runners")
+    graph["exoctl.scenarios.kinds.lexos"].add("exoctl.scenarios.kinds.exoul7_admittance")
+    graph["exoctl.scenarios.kinds.common"].add("exoctl.scenarios.kinds")
+    graph["exoctl.safety.faults"].add("exoctl.scenarios.kinds.common")
     graph["exoctl.cli.device"].add("exoctl.cli.runs")  # one command group through another
     assert upward_imports(graph) == [
         "exoctl.cli.device -> exoctl.cli.runs",
-        "exoctl.safety.faults -> exoctl.scenarios.runners",
-        "exoctl.scenarios.runners -> exoctl.scenarios.admittance_experiments",
+        "exoctl.safety.faults -> exoctl.scenarios.kinds.common",
+        "exoctl.scenarios.kinds.common -> exoctl.scenarios.kinds",
+        "exoctl.scenarios.kinds.lexos -> exoctl.scenarios.kinds.exoul7_admittance",
     ]
     assert circle(graph) is not None

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from exoctl.scenarios import runners
+from exoctl.scenarios.kinds import common, lexos
 
 DT, A, F_HZ, PHASE = 1e-3, 0.01, 2.0, 0.3
 OMEGA = 2 * math.pi * F_HZ
@@ -20,7 +20,7 @@ def signal(end_s=3.0):
 
 def test_regime_time_and_chattering_from_the_closed_form():
     t, s = signal()
-    r = runners._sliding_regime(t, s, DT, SURFACE_BAND, RATE_BAND, window_s=0.1)
+    r = lexos._sliding_regime(t, s, DT, SURFACE_BAND, RATE_BAND, window_s=0.1)
     half = 50
     # The central difference over +-50 samples sees the 0.5 step until sample 1000 + 50: the
     # regime starts at 1.05 s.
@@ -47,17 +47,17 @@ def test_regime_never_reached_or_from_the_start():
     # A last sample outside the surface band: never in the regime.
     s_out = s.copy()
     s_out[-1] = 0.2
-    r = runners._sliding_regime(t, s_out, DT, SURFACE_BAND, RATE_BAND, window_s=0.1)
+    r = lexos._sliding_regime(t, s_out, DT, SURFACE_BAND, RATE_BAND, window_s=0.1)
     assert r["time_s"] is None and "surface_max_n_s" not in r
     # A surface band below the last sample's |S_qF| = A sin(0.3) = 0.296 A: never either.
-    assert runners._sliding_regime(t, s, DT, 0.29 * A, RATE_BAND)["time_s"] is None
-    assert runners._sliding_regime(t, s, DT, 0.3 * A, RATE_BAND)["time_s"] is not None
+    assert lexos._sliding_regime(t, s, DT, 0.29 * A, RATE_BAND)["time_s"] is None
+    assert lexos._sliding_regime(t, s, DT, 0.3 * A, RATE_BAND)["time_s"] is not None
     # Inside from the first sample.
-    inside = runners._sliding_regime(t[1000:], s[1000:], DT, SURFACE_BAND, RATE_BAND)
+    inside = lexos._sliding_regime(t[1000:], s[1000:], DT, SURFACE_BAND, RATE_BAND)
     assert inside["time_s"] == pytest.approx(1.0, abs=1e-12)
 
 
 def test_peak_time_is_the_time_of_the_largest_magnitude():
     t = np.array([-1.0, 0.0, 0.5, 2.0])
-    assert runners._peak_time(t, np.array([1.0, -3.0, 2.0, 0.5])) == 0.0
-    assert runners._peak_time(t[:0], t[:0]) is None
+    assert common.peak_time_of(t, np.array([1.0, -3.0, 2.0, 0.5])) == 0.0
+    assert common.peak_time_of(t[:0], t[:0]) is None

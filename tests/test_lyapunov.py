@@ -12,7 +12,7 @@ import pytest
 
 from exoctl import models, scenarios
 from exoctl.design import theorem1
-from exoctl.scenarios import runners
+from exoctl.scenarios.kinds import common, exoul7_regulation
 from pinocchio_task import PinocchioTask
 
 #: The near-continuous loop: 4 kHz control (the physics step), exact encoders, no velocity
@@ -110,7 +110,7 @@ def test_V_recomputed_from_the_log_matches_and_is_non_increasing_in_the_fine_loo
     assert np.allclose(entry["q_desired"], q[-1] + np.linalg.solve(J, xt[-1]), rtol=0, atol=1e-9)
 
     (log,) = [run for label, run in scenarios.load_run_logs(out).items() if label == variant]
-    series, inside = runners.lyapunov_series(
+    series, inside = exoul7_regulation.lyapunov_series(
         models.load("exo-ul7"), config["controller"], entry, log
     )
     assert np.allclose(series["V"], V, rtol=0, atol=1e-9 * np.max(np.abs(V)))
@@ -163,7 +163,7 @@ def test_injected_energy_in_a_log_is_detected(fine_run):
     }
     k = 600
     kicked["dq"][k] += 0.5
-    task = runners.exo_task(models.load("exo-ul7"), config["controller"])
+    task = common.exo_task(models.load("exo-ul7"), config["controller"])
     c = config["controller"]
     series = theorem1.lyapunov(
         task, kicked, c["Kp"], c["Ki"], c["Kd"], entry["alpha"], entry["q_desired"], False

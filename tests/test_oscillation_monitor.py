@@ -13,7 +13,7 @@ import pytest
 
 from exoctl import safety_sweep as sweep
 from exoctl import scenarios
-from exoctl.scenarios.runners import run_exoul7_admittance
+from exoctl.scenarios.kinds.exoul7_admittance import run_exoul7_admittance
 
 SENSORS = ("upper_arm_sensor", "forearm_sensor", "handle_sensor")
 TIME = 0.3  # the co-contraction's injection, s

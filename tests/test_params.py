@@ -1,6 +1,7 @@
 """One declaration per parameter: C++ Params bound by name, defaults from one place, the rules
 between fields checked at load, and bad input as one line with exit status 2."""
 
+import dataclasses
 import re
 from pathlib import Path
 
@@ -9,9 +10,10 @@ import pytest
 
 from cli_process import assert_one_line_error, exoctl
 from exoctl import _core, cli, scenarios
-from exoctl.params import FAULT, KINDS, PLANT, SAFETY, SCENARIO, make, schema_for, walk
+from exoctl.params import FAULT, PLANT, SAFETY, SCENARIO, make, walk
 from exoctl.safety import SafetyConfig
 from exoctl.scenarios import schema
+from exoctl.scenarios.kinds import KINDS, schema_for
 
 CPP = Path(__file__).parents[1] / "cpp"
 # The core's headers, the device runtime's (bound in _core.device) and the simulation's (_core.sim).
@@ -332,7 +334,7 @@ def test_unwritable_out_fails_before_the_run(tmp_path, monkeypatch, capsys):
     def must_not_run(config, progress):
         raise AssertionError("the simulation ran before --out was checked")
 
-    monkeypatch.setitem(scenarios.RUNNERS, "lexos", must_not_run)
+    monkeypatch.setitem(KINDS, "lexos", dataclasses.replace(KINDS["lexos"], run=must_not_run))
     # /proc takes no new folders, not even from root (for whom os.access always says yes).
     assert cli.main(["run", "lexos-reaching", "--out", "/proc/exoctl-run", "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -343,7 +345,7 @@ def test_unwritable_out_fails_before_the_run(tmp_path, monkeypatch, capsys):
 
 def test_the_plane_rule_and_the_runner_share_one_normal():
     """The plane is n . x = offset, n the upward vertical made orthogonal to the reaching line."""
-    from exoctl.scenarios.runners import lexos_plane
+    from exoctl.scenarios.kinds.lexos import lexos_plane
 
     config = scenarios.load("lexos-force-position")
     start, end = (

@@ -11,7 +11,7 @@ from exoctl import _core, cli, models, scenarios
 from exoctl import safety_sweep as sweep
 from exoctl.errors import ConfigError
 from exoctl.safety import FaultSpec, SafetyConfig
-from exoctl.scenarios.kinds import RUNNERS
+from exoctl.scenarios.kinds import KINDS, kind_of
 from exoctl.sim.plant import MINI40_FULL_SCALE
 
 
@@ -187,7 +187,7 @@ def test_a_spasm_is_yielded_to_within_the_force_limit():
         ],
         ["spasm@0.3:20:0.1"],
     )
-    result = RUNNERS["exoul7-admittance"](config, lambda f: None)
+    result = KINDS["exoul7-admittance"].run(config, lambda f: None)
     [entry] = [
         e
         for e in scenarios.safety_metrics(config, result["logs"], result["recorded_faults"])[
@@ -213,7 +213,7 @@ def test_the_braking_zone_softens_a_long_spasm(zone_deg, damping, expected_peak_
     # hold's 39.74 N.
     config = sweep.scenario("spasm", 0.3, 0.5)
     config["safety"].update(brake_zone_deg=zone_deg, brake_damping_nm_s_rad=damping)
-    result = RUNNERS["exoul7-admittance"](config, lambda f: None)
+    result = KINDS["exoul7-admittance"].run(config, lambda f: None)
     [entry] = [
         e
         for e in scenarios.safety_metrics(config, result["logs"], result["recorded_faults"])[
@@ -308,7 +308,7 @@ def _estop_run(monkeypatch=None, brakes=True):
             lambda name: replace(load(name), safety=models.SafetyModel(rom_margin_deg=2.0)),
         )
     config = sweep.scenario("encoder-nan", 0.3, 0.6)
-    result = RUNNERS["exoul7-admittance"](config, lambda f: None)
+    result = KINDS["exoul7-admittance"].run(config, lambda f: None)
     return next(iter(result["logs"].values()))
 
 
@@ -371,6 +371,6 @@ def test_a_co_contraction_needs_a_positive_factor():
             with pytest.raises(
                 ExoctlError, match=r"fault 0: the stiffness factor must be > 0, got 0$"
             ):
-                RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None)
+                kind_of(config).run(config, lambda fraction: None)
         else:
-            RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None)
+            kind_of(config).run(config, lambda fraction: None)

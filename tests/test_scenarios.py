@@ -388,7 +388,7 @@ def test_the_sliding_mode_controller_uses_the_observed_velocity():
     import numpy as np
 
     from exoctl import _core, models
-    from exoctl.scenarios import runners
+    from exoctl.scenarios.kinds import lexos
 
     config = scenarios.load(
         "lexos-force-position",
@@ -400,7 +400,7 @@ def test_the_sliding_mode_controller_uses_the_observed_velocity():
             "controller.velocity_estimate=model-observer",
         ],
     )
-    log = runners.run_lexos(config, lambda fraction: None)["logs"]["run"]
+    log = lexos.run_lexos(config, lambda fraction: None)["logs"]["run"]
     observer = _core.VelocityObserver(
         str(models.load("l-exos").mjcf_path),
         make(
@@ -435,14 +435,14 @@ def test_the_sliding_mode_controller_uses_the_differentiated_velocity():
     import numpy as np
 
     from exoctl import _core
-    from exoctl.scenarios import runners
+    from exoctl.scenarios.kinds import lexos
     from test_controllers import numpy_levant
 
     config = scenarios.load(
         "lexos-force-position",
         ["task.repetitions=1", "task.move_time_s=0.5", "task.hold_s=0", "task.settle_s=0.1"],
     )
-    log = runners.run_lexos(config, lambda fraction: None)["logs"]["run"]
+    log = lexos.run_lexos(config, lambda fraction: None)["logs"]["run"]
     c = config["controller"]
     z = numpy_levant(
         log["q_measured"],

@@ -13,7 +13,7 @@ from cli_process import assert_one_line_error, exoctl
 from exoctl import _core, models, scenarios
 from exoctl.design import gains, theorem1
 from exoctl.errors import ConfigError
-from exoctl.scenarios import runners
+from exoctl.scenarios.kinds import common, exoul7_regulation
 from pinocchio_task import PinocchioTask
 
 Q_TARGET = np.array([0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0])
@@ -22,7 +22,7 @@ Q_TARGET = np.array([0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0])
 def _controller_jacobian(config, q):
     """J = [J_1; hdot^T] that the scenario's pipeline computes at q (one control step)."""
     robot = models.load("exo-ul7")
-    params = runners.exo_pipeline_params(robot, config["controller"], 1e-3, "position-hold")
+    params = common.exo_pipeline_params(robot, config["controller"], 1e-3, "position-hold")
     pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), params)
     state, output = _core.TaskSpacePipelineState(pipeline), _core.TaskSpacePipelineOutput(pipeline)
     pipeline.reset(q, state)
@@ -35,7 +35,7 @@ def test_controller_and_certifier_run_one_augmented_task(b):
     config = scenarios.load("exoul7-regulation", [f"controller.b=[{b}]"] if b else [])
     robot = models.load("exo-ul7")
     q = Q_TARGET + np.array([0.05, -0.1, 0.2, 0.1, -0.3, 0.2, 0.1])
-    certifier_J, _, _ = runners.exo_task(robot, config["controller"]).certifier().task_quantities(q)
+    certifier_J, _, _ = common.exo_task(robot, config["controller"]).certifier().task_quantities(q)
     assert np.allclose(_controller_jacobian(config, q), certifier_J, rtol=0, atol=1e-12)
     # Independently: J_1 of the frame and hdot = (I - J_1^+ J_1) b with the scenario's b.
     model = robot.pinocchio_model()
@@ -175,7 +175,7 @@ def test_design_writes_a_certificate_that_a_scenario_runs(tmp_path):
     assert t1["region"]["lower"] == list(cert["lower"])
     # The visited configurations, recomputed with pinocchio from the logged q.
     (log,) = scenarios.load_run_logs(tmp_path / "run").values()
-    q = np.asarray(log["q"])[:: runners.THEOREM1_LOG_STRIDE]
+    q = np.asarray(log["q"])[:: exoul7_regulation.THEOREM1_LOG_STRIDE]
     truth = _pinocchio_constants(q, b)
     assert t1["visited"]["lambda_min_Mx"] == pytest.approx(truth[:, 0].min(), rel=1e-9)
     assert t1["visited"]["lambda_max_Mx"] == pytest.approx(truth[:, 1].max(), rel=1e-9)

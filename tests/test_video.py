@@ -14,6 +14,7 @@ from cli_process import assert_one_line_error, exoctl
 from exoctl import scenarios, video
 from exoctl.errors import ConfigError
 from exoctl.scenarios import report
+from exoctl.scenarios.kinds import KINDS
 
 # Two methods of 0.15 s each (a 0.1 s move and a 0.05 s hold): the video plays them in a row.
 SHORT_ADMITTANCE = [
@@ -219,7 +220,11 @@ def test_render_writes_the_video_and_embeds_it(short_run, tmp_path, capsys):
     assert len(frames) == 3 and (frames[0].width, frames[0].height) == (32, 24)
     page = (copy / "report.html").read_text()
     assert page.count('<video id="run-video"') == 1 and "data:video/webm;base64," in page
-    assert page.count("<img ") == len(report.figure_names(scenarios.load_run_logs(copy), copy)) == 4
+    assert (
+        page.count("<img ")
+        == len(report.figure_names(KINDS["exoul7-admittance"], scenarios.load_run_logs(copy), copy))
+        == 4
+    )
 
 
 def test_key_results_put_methods_side_by_side_against_the_claim():
@@ -235,7 +240,7 @@ def test_key_results_put_methods_side_by_side_against_the_claim():
         },
         "hand_tracking_rmse_m": {"pid-admittance": 0.0012},
     }
-    columns, rows = report.key_results("exoul7-admittance", config, metrics)
+    columns, rows = KINDS["exoul7-admittance"].key_results(config, metrics)
     assert columns == ["pid-admittance", "position-hold"]
     assert rows[0] == (
         "RMS interaction force, handle_sensor",
@@ -257,7 +262,7 @@ def test_key_results_bound_by_the_scenario_targets(value, verdict):
         "convergence_time_s": None,
         "interaction_force_max_n": {"handle_sensor": 3.0},
     }
-    columns, rows = report.key_results("lexos", config, metrics)
+    columns, rows = KINDS["lexos"].key_results(config, metrics)
     assert columns == ["this run"]
     assert rows[0] == (
         "position RMS error (after task.settle_s)",

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from exoctl import scenarios
-from exoctl.scenarios.kinds import RUNNERS
+from exoctl.scenarios.kinds import kind_of
 
 CORPUS = Path(__file__).parent / "corpus"
 CYCLES = 8  # logged cycles per seed: the corpora stay a few kB
@@ -42,7 +42,7 @@ def sensors(log) -> list[str]:
 def main() -> None:
     for scenario, overrides in SHORT.items():
         config = scenarios.load(scenario, overrides)
-        result = RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None)
+        result = kind_of(config).run(config, lambda fraction: None)
         for label, log in result["logs"].items():
             rows = np.linspace(len(log.time) // 4, len(log.time) - 1, CYCLES).astype(int)
             wrench = np.stack(

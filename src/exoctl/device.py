@@ -7,7 +7,7 @@ device speaking the protocol of docs/device-protocol.md, and writes the usual ru
 sensors, faults) as such a device, paced to the wall clock, or in lockstep (`--lockstep` on both
 sides: the plant steps once per command, and the run's log is the in-process run's).
 
-Both sides go through the scenario runners (exoctl.scenarios.runners) with another `execute`:
+Both sides go through the scenario runners (exoctl.scenarios.kinds) with another `execute`:
 the same plants, controllers, references and metrics as a simulation run, one device session
 per plant the scenario makes (the admittance scenario's methods one after another).
 """
@@ -23,16 +23,11 @@ import numpy as np
 
 from exoctl import _core
 from exoctl.errors import ConfigError
-from exoctl.scenarios.runners import (
-    lexos_task_time,
-    measured_task_position,
-    safety_config,
-    safety_setup,
-)
+from exoctl.scenarios.kinds import KINDS, device_kinds
+from exoctl.scenarios.kinds.common import measured_task_position, safety_config, safety_setup
+from exoctl.scenarios.kinds.lexos import lexos_task_time
 from exoctl.sim.log import Channel, Log
 
-# Scenario kinds whose runner takes an `execute` (the regulation study is a batch of short runs).
-DEVICE_KINDS = ("lexos", "exoul7-admittance")
 RUNNER_DEFAULTS = _core.device.RunnerParams()
 ENDPOINT_DEFAULTS = _core.device.EndpointParams()
 
@@ -73,11 +68,13 @@ def idle_poller(cpu: int):
 
 
 def check_kind(config: dict) -> None:
+    """A kind whose runner takes a device's `execute` (Kind.on_device; the regulation study is a
+    batch of short runs)."""
     kind = config["scenario"]["kind"]
-    if kind not in DEVICE_KINDS:
+    if not KINDS[kind].on_device:
         raise ConfigError(
             f"scenario kind '{kind}' does not run on a device "
-            f"(kinds that do: {', '.join(DEVICE_KINDS)})"
+            f"(kinds that do: {', '.join(device_kinds())})"
         )
 
 
@@ -513,7 +510,7 @@ class ExportController:
                 "cycles": int(round(duration / dt)),
             },
             "setup": as_dict(setup),
-            # The scenario's force_rmse_n is over the cycles from here (runners.run_lexos).
+            # The scenario's force_rmse_n is over the cycles from here (kinds/lexos.py: run_lexos).
             "metrics": {"settle_from_cycle": self.settle_from_cycle(config, setup, dt)},
         }
         # Whole or not at all: a file the C++ program reads is never half written.

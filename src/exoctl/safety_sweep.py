@@ -154,7 +154,7 @@ def run(time: float = 0.3, duration: float = 0.5, kinds=SWEEP_KINDS) -> dict:
     OSCILLATION_RUN_S after it, the others `duration`.
     """
     from exoctl.scenarios import safety_metrics
-    from exoctl.scenarios.kinds import RUNNERS
+    from exoctl.scenarios.kinds import kind_of
 
     rows = []
     for kind in kinds:
@@ -164,7 +164,7 @@ def run(time: float = 0.3, duration: float = 0.5, kinds=SWEEP_KINDS) -> dict:
         }.get(kind, duration)
         config = scenario(kind, time, length)
         started = clock.time()
-        result = RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None)
+        result = kind_of(config).run(config, lambda fraction: None)
         entry = safety_metrics(config, result["logs"], result["recorded_faults"])["faults"][0]
         dt = config["plant"]["control_period_s"]
         entry["wall_s"] = clock.time() - started
@@ -200,7 +200,7 @@ def run(time: float = 0.3, duration: float = 0.5, kinds=SWEEP_KINDS) -> dict:
 
 def spasm_grid(grid: dict = FULL_GRID, time: float = 0.3) -> list[dict]:
     """The transient rule over spasm magnitude x duration x rom margin (one run per case)."""
-    from exoctl.scenarios.kinds import RUNNERS
+    from exoctl.scenarios.kinds import kind_of
 
     rows = []
     for margin in grid["rom_margins_deg"]:
@@ -213,7 +213,7 @@ def spasm_grid(grid: dict = FULL_GRID, time: float = 0.3) -> list[dict]:
                     f"spasm@{time}:{magnitude:g}:{duration:g}",
                     [f"safety.rom_margin_deg={margin}"],
                 )
-                result = RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None)
+                result = kind_of(config).run(config, lambda fraction: None)
                 entry = spasm_rule(next(iter(result["logs"].values())), config, time, duration)
                 rows.append(
                     {
@@ -339,7 +339,7 @@ def fuzz(inputs: int, seed: int = 0) -> dict:
     """The supervised-step fuzzer on the EXO-UL7's supervisor with the patient limits of the
     sweep's scenario, exoul7-admittance (the oscillation monitor and its hold on)."""
     from exoctl import _devtools, scenarios
-    from exoctl.scenarios.runners import safety_config
+    from exoctl.scenarios.kinds.common import safety_config
     from exoctl.sim.plant import MINI40_FULL_SCALE
 
     robot = models.load(ROBOT)

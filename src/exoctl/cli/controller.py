@@ -5,12 +5,10 @@ from __future__ import annotations
 
 def _controller_export(args) -> int:
     from exoctl import device, scenarios
-    from exoctl.scenarios.kinds import RUNNERS
+    from exoctl.scenarios.kinds import kind_of
 
     config = scenarios.load(args.scenario, args.set or [])
-    RUNNERS[config["scenario"]["kind"]](
-        config, lambda fraction: None, execute=device.ExportController(args.output)
-    )
+    kind_of(config).run(config, lambda fraction: None, execute=device.ExportController(args.output))
     print(f"wrote {args.output}")
     return 0
 

@@ -12,7 +12,7 @@ def _device_sim(args) -> int:
     import json
 
     from exoctl import device, scenarios
-    from exoctl.scenarios.kinds import RUNNERS
+    from exoctl.scenarios.kinds import kind_of
 
     config = scenarios.load(args.scenario, args.set or [], args.fault or [])
     device.check_kind(config)
@@ -70,7 +70,7 @@ def _device_sim(args) -> int:
             hardware=served,
             hardware_out=args.hardware_out,
         )
-        RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None, execute=serve)
+        kind_of(config).run(config, lambda fraction: None, execute=serve)
     finally:
         if poller is not None:
             poller.stop()
@@ -84,7 +84,7 @@ def _device_check(args) -> int:
     import os
 
     from exoctl import bringup, device, hardware, scenarios
-    from exoctl.scenarios.kinds import RUNNERS
+    from exoctl.scenarios.kinds import kind_of
 
     if (args.hardware is None) == (args.device is None):
         raise ExoctlError("device check: give --hardware FILE or --device udp://IP:PORT")
@@ -111,7 +111,7 @@ def _device_check(args) -> int:
         check = bringup.CheckOnDevice(
             args.device, args.seconds, args.priority, args.cpu, args.lockstep
         )
-        RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None, execute=check)
+        kind_of(config).run(config, lambda fraction: None, execute=check)
         lines += check.lines
     summary = bringup.summary(lines)
     target = f"--hardware {args.hardware}" if args.hardware else f"--device {args.device}"

@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from exoctl.scenarios import report
-from exoctl.scenarios.kinds import RUNNERS
+from exoctl.scenarios.kinds import kind_of, schema_for
 from exoctl.scenarios.schema import (
     ConfigError,
     apply_override,
@@ -79,7 +79,7 @@ def load(name_or_path: str, overrides: list[str] = (), faults: list[str] = ()) -
 
 def describe(name_or_path: str) -> list[dict]:
     """Every parameter of a scenario: its key, value here, default, unit, bounds and description."""
-    from exoctl.params import schema_for, walk
+    from exoctl.params import walk
 
     config = load(name_or_path)
     rows = []
@@ -150,7 +150,6 @@ def run(config: dict, out: Path, progress: bool = True, device=None, video=None)
         )
     tmp = _make_staging_folder(out)
     try:
-        kind = config["scenario"]["kind"]
         result, metrics = evaluate(
             config, _progress_bar() if progress else (lambda fraction: None), device
         )
@@ -160,7 +159,7 @@ def run(config: dict, out: Path, progress: bool = True, device=None, video=None)
             json.dumps(_json_ready(metrics), indent=2, allow_nan=False) + "\n"
         )
         names = report.figures(
-            kind, result["logs"], tmp, result.get("reference_path"), metrics, config
+            kind_of(config), result["logs"], tmp, result.get("reference_path"), metrics, config
         )
         if video is not None:
             from exoctl import video as rendering
@@ -182,29 +181,17 @@ def evaluate(config: dict, progress=lambda fraction: None, device=None) -> tuple
     """Simulate `config`, or run its controller on `device` (exoctl.device.OnDevice), without
     writing anything: (the runner's result with its logs, metrics)."""
     started = time.time()
-    runner = RUNNERS[config["scenario"]["kind"]]
+    kind = kind_of(config)
     result = (
-        runner(config, progress) if device is None else runner(config, progress, execute=device)
+        kind.run(config, progress) if device is None else kind.run(config, progress, execute=device)
     )
     metrics = _common_metrics(config, result, time.time() - started)
     if device is not None:
         metrics.update(device.metrics())
     metrics.update(result["metrics"])
     metrics.update(safety_metrics(config, result["logs"], result["recorded_faults"]))
-    if kind_has_coupled_stability(config):
-        from exoctl.scenarios import stability
-
-        # The linearised whole-arm loop of these gains with this person (exoctl design
-        # stability): the report states its margins, a study can take them as metrics.
-        metrics["coupled_stability"] = stability.scenario_metrics(config)
+    metrics.update(kind.extra_metrics(config))
     return result, metrics
-
-
-def kind_has_coupled_stability(config: dict) -> bool:
-    """An exoul7-admittance run of the PID admittance (the whole-arm loop's controller)."""
-    return config["scenario"]["kind"] == "exoul7-admittance" and "pid-admittance" in config[
-        "task"
-    ].get("methods", [])
 
 
 def safety_metrics(config: dict, logs: dict, recorded: dict) -> dict:
@@ -216,7 +203,7 @@ def safety_metrics(config: dict, logs: dict, recorded: dict) -> dict:
     runs without a log included. Also the supervisor's final level per logged run, and
     `supervised`."""
     from exoctl.safety.faults import fault_report, level_of
-    from exoctl.scenarios.runners import safety_setup
+    from exoctl.scenarios.kinds.common import safety_setup
 
     safety, faults = safety_setup(config)
     entries, final = [], {}
@@ -315,22 +302,21 @@ def _move_into_place(tmp: Path, out: Path):
 def rebuild_report(folder: Path) -> Path:
     """`exoctl report DIR`: figures and report.html again from log.h5, config.toml, metrics.json."""
     config, metrics, logs = _read_run_folder(folder)
-    names = report.figures(
-        config["scenario"]["kind"], logs, Path(folder), metrics=metrics, config=config
-    )
+    names = report.figures(kind_of(config), logs, Path(folder), metrics=metrics, config=config)
     return _write_report(Path(folder), config, metrics, names)
 
 
 def _write_report(folder: Path, config: dict, metrics: dict, figure_names: list[str]) -> Path:
-    """report.html with the notes against the paper and an experiment kind's own sections."""
-    kind = config["scenario"]["kind"]
+    """report.html with the kind's key results, notes against the paper and own section."""
+    kind = kind_of(config)
     return report.write_html(
         folder,
         config,
         metrics,
         figure_names,
-        paper_notes(kind, config, metrics),
-        report_sections(kind, metrics),
+        kind.paper_notes(config, metrics),
+        kind.key_results(config, metrics),
+        [] if kind.section is None else [kind.section(metrics)],
     )
 
 
@@ -348,7 +334,7 @@ def render_video(folder: Path, options=None) -> Path:
         options or video.VideoOptions(),
         where=str(folder / "log.h5"),
     )
-    _write_report(folder, config, metrics, report.figure_names(logs, folder))
+    _write_report(folder, config, metrics, report.figure_names(kind_of(config), logs, folder))
     return path
 
 
@@ -400,126 +386,3 @@ def _load_group(path, label):
         group.visititems(visit)
         attributes = dict(group.attrs)
     return Log(channels, attributes)
-
-
-def report_sections(kind: str, metrics: dict) -> list[tuple[str, str]]:
-    """An experiment kind's own sections of report.html, (title, HTML body) each."""
-    experiment = report.experiment_report(kind)
-    return [] if experiment is None else [experiment[1](metrics)]
-
-
-def paper_notes(kind: str, config: dict, metrics: dict) -> list[str]:
-    """The papers' own numbers next to this run's, stated plainly."""
-    notes = []
-    experiment = report.experiment_report(kind)
-    if experiment is not None:
-        return experiment[2](config, metrics)
-    if kind == "lexos":
-        targets = config["targets"]
-        velocity = {
-            "differentiator": "Levant's differentiator of the encoder positions (no model)",
-            "model-observer": "the model-based observer",
-            "encoder-filter": "the encoders' filtered difference (no model)",
-        }
-        uses = metrics["plant_model_uses"]
-        notes.append(
-            "Seed 003's premise is a controller with no model of the "
-            "exoskeleton (Sec. I-C, Remarks 4.1, 4.4). Joint velocity "
-            f"here: {velocity[config['controller']['velocity_estimate']]}. "
-            + (
-                "The controller uses the robot's dynamic model for: " + "; ".join(uses) + "."
-                if uses
-                else "The controller uses no dynamic model of the robot."
-            )
-        )
-        gains = config["controller"]
-        if gains["engage"] == "approach":
-            notes.append(
-                f"The start (no model): the handle starts {gains['approach_clearance_mm']:g} "
-                "mm above the surface; the law, position-only, holds it there "
-                f"{gains['approach_hold_s']:g} s while its sign integral takes up gravity, "
-                f"sets it on the surface in {gains['approach_time_s']:g} s and rests "
-                f"{gains['approach_dwell_s']:g} s; the force/position law then engages from "
-                "the mean applied torque measured over that rest. The task and its metrics "
-                f"start there, {metrics['start_s']:g} s into the run."
-            )
-        if config["task"]["force_control"]:
-            notes.append(
-                "Seed 003 Sec. VI-B reports force tracking with a 'physically achievable "
-                "tracking error of zero' and gives no number; targets here: force RMS <= "
-                f"{targets['force_rmse_n']:g} N, |phi| <= {targets['constraint_max_m'] * 1000:g} "
-                f"mm, position RMS <= {targets['position_rmse_m'] * 1000:g} mm."
-            )
-            for key in ("force_rmse_n", "constraint_max_m", "position_rmse_m"):
-                value = metrics.get(key)
-                verdict = "met" if value is not None and value <= targets[key] else "NOT met"
-                notes.append(
-                    f"{key} = {report._format(value)} against "
-                    f"the target {targets[key]:g}: {verdict}."
-                )
-        else:
-            notes.append(
-                f"Seed 003 Sec. VI-A: without force control the user's force peaked at "
-                f"{targets['user_force_max_n']:g} N."
-            )
-            if "user_force_max_n" in metrics:
-                notes.append(
-                    f"Here the simulated user's peak force is {metrics['user_force_max_n']:.2f} N "
-                    f"(RMS {metrics['user_force_rms_n']:.2f} N)."
-                )
-            value = metrics["position_rmse_m"]
-            notes.append(
-                f"position RMS error {value * 1000:.3f} mm against the target "
-                f"{targets['position_rmse_m'] * 1000:g} mm: "
-                f"{'met' if value <= targets['position_rmse_m'] else 'NOT met'}."
-            )
-    elif kind == "exoul7-admittance":
-        rms = metrics["interaction_force_rms_n"]
-        if "pid-admittance" in rms:
-            for sensor in rms["pid-admittance"]:
-                others = {m: v[sensor] for m, v in rms.items() if m != "pid-admittance"}
-                notes.append(
-                    f"{sensor}: RMS interaction force with PID admittance "
-                    f"{rms['pid-admittance'][sensor]:.3f} N; "
-                    + ", ".join(f"{m} {v:.3f} N" for m, v in others.items())
-                    + " (seed 000 makes no claim about these forces)."
-                )
-    elif kind == "exoul7-regulation":
-        for variant, ok in metrics["all_converged"].items():
-            notes.append(
-                f"{variant}: {'every run converged' if ok else 'NOT every run converged'} "
-                f"(largest final error {metrics['final_error_max_m'][variant] * 1000:.4f} mm); "
-                "Theorem 1 of seed 000 claims semiglobal asymptotic stability."
-            )
-        t1 = metrics.get("theorem1")
-        if t1 is not None:
-            source = t1["gains_file"] or "the scenario's own gains"
-            failed = [c["name"] for c in t1["conditions"] if not c["holds"]]
-            verdict = (
-                "these gains ARE certified by Eq. (21) for every configuration the runs visited"
-                if t1["certified"]
-                else "these gains are NOT certified by Eq. (21) for the configurations the runs "
-                "visited"
-                + (
-                    f" (failing: {', '.join(failed)})"
-                    if failed
-                    else " (outside the certificate's region)"
-                )
-            )
-            notes.append(
-                f"Theorem 1 check of {source}: {verdict}; margin {t1['margin']:+.3g} over "
-                f"{t1['visited']['configurations']} logged configurations."
-            )
-            radius = t1["region"].get("radius_rad")
-            if radius is not None:
-                notes.append(
-                    "Largest joint box around q_target on which they satisfy Eq. (21): "
-                    + (
-                        f"+- {radius:.3g} rad."
-                        if radius > 0
-                        else "none (they fail at the working pose)."
-                    )
-                )
-            for variant, entry in t1.get("lyapunov", {}).items():
-                notes.append(report.lyapunov_sentence(variant, entry))
-    return notes

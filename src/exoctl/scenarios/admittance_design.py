@@ -1,7 +1,7 @@
 """The design tool's reading of an admittance scenario: its human impedance, PID admittance gains,
 designed settling time and hold length (exoctl.design.admittance on the scenario's numbers).
 
-Below schema.py, which checks the holds, and admittance_experiments.py, which runs them.
+Below the admittance kinds (exoctl.scenarios.kinds), which check the holds at load and run them.
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""Scenario files: TOML validated against the declarations of exoctl.params; errors name the key."""
+"""Scenario files: TOML validated against the declarations of exoctl.params and of its kind
+(exoctl.scenarios.kinds); errors name the key."""
 
 from __future__ import annotations
 
@@ -8,7 +9,8 @@ import tomllib
 from pathlib import Path
 
 from exoctl.errors import ConfigError
-from exoctl.params import FAULT, FAULT_REQUIRED, KINDS, Field, schema_for
+from exoctl.params import FAULT, FAULT_REQUIRED, Field
+from exoctl.scenarios.kinds import kind_of, schema_for
 
 
 def _check(key: str, field: Field, value):
@@ -76,12 +78,10 @@ def validate(raw: dict) -> dict:
     """A complete, checked configuration: defaults filled in, unknown keys rejected."""
     if not isinstance(raw.get("scenario", {}), dict):
         raise ConfigError("scenario: expected a table")
-    kind = raw.get("scenario", {}).get("kind", "lexos")
-    if kind not in KINDS:
-        raise ConfigError(f"scenario.kind: expected one of {', '.join(KINDS)}, got {kind!r}")
+    kind = kind_of(raw)
     raw = dict(raw)
     faults = raw.pop("faults", [])
-    out = _validate_table("", schema_for(kind), raw)
+    out = _validate_table("", schema_for(kind.name), raw)
     out["faults"] = _validate_faults(faults)
     check_consistency(out)
     _apply_gains_file(out)
@@ -119,8 +119,9 @@ def _apply_gains_file(config: dict) -> None:
 
 
 def check_consistency(config: dict) -> None:
-    """The rules between fields, checked when the file is loaded (never mid-run)."""
-    plant, kind = config["plant"], config["scenario"]["kind"]
+    """The rules between fields, checked when the file is loaded (never mid-run): the period's,
+    then the kind's own (its Kind.check)."""
+    plant = config["plant"]
     dt, timestep = plant["control_period_s"], plant["timestep_s"]
     substeps = dt / timestep
     if abs(substeps - round(substeps)) > 1e-9 * substeps or round(substeps) < 1:
@@ -128,85 +129,7 @@ def check_consistency(config: dict) -> None:
             f"plant.control_period_s: must be a whole number of plant.timestep_s "
             f"({timestep:g} s), got {dt:g} s ({substeps:.4g} timesteps)"
         )
-    if kind == "lexos":
-        task, controller = config["task"], config["controller"]
-        nyquist = 1.0 / (2.0 * math.pi * dt)
-        if controller["velocity_observer_hz"] >= nyquist:
-            raise ConfigError(
-                f"controller.velocity_observer_hz: must be below 1 / (2 pi control_period_s) = "
-                f"{nyquist:.4g} Hz, got {controller['velocity_observer_hz']:g}"
-            )
-        # A wrong dynamic model only means something where the controller uses one.
-        uses_model = (
-            controller["velocity_estimate"] == "model-observer"
-            or controller["engage"] == "model-gravity"
-        )
-        for key, unchanged in (("model_mass_scale", 1.0), ("model_com_shift_mm", [0.0, 0.0, 0.0])):
-            if controller[key] != unchanged and not uses_model:
-                raise ConfigError(
-                    f"controller.{key}: the controller uses no "
-                    "dynamic model to make wrong (it needs "
-                    f'velocity_estimate = "model-observer" or engage = "model-gravity")'
-                )
-        if controller["engage"] == "approach" and not task["force_control"]:
-            raise ConfigError(
-                'controller.engage: "approach" brings the handle onto the surface of force '
-                "control; without it (task.force_control = false) there is none"
-            )
-        steps = moves(task) * int(round(task["move_time_s"] / dt))
-        steps += int(round(task["hold_s"] / dt)) if task["hold_s"] > 0 else 0
-        if task["settle_s"] >= (steps - 1) * dt:
-            raise ConfigError(
-                f"task.settle_s: {task['settle_s']:g} s leaves nothing of the "
-                f"{(steps - 1) * dt:.3g} s run to measure"
-            )
-        if task["force_control"]:
-            normal = lexos_plane_normal(task["start_mm"], task["end_mm"])
-            along = sum(n * o for n, o in zip(normal, task["initial_offset_mm"], strict=True))
-            if abs(along) > 5e-2:
-                raise ConfigError(
-                    f"task.initial_offset_mm: with force control the start must lie on the plane; "
-                    f"this offset has {along:.3g} mm along its normal"
-                )
-    if kind.startswith("exoul7-admittance") and plant["human"]["mode"] != "voluntary":
-        # The user drives the motion here; any other human would leave nothing to follow.
-        raise ConfigError(
-            f"plant.human.mode: {kind} needs a voluntary human, got '{plant['human']['mode']}'"
-        )
-    if kind == "exoul7-admittance-matched" and not config["task"]["gain_scales"]:
-        raise ConfigError("task.gain_scales: expected at least one scale")
-    if kind == "exoul7-admittance-steady":
-        if not any(any(v != 0 for v in p) for p in config["task"]["offsets_mm"]):
-            raise ConfigError("task.offsets_mm: at least one offset must be non-zero")
-        from exoctl.scenarios.admittance_design import hold_s
-
-        try:
-            hold = hold_s(config)
-        except ConfigError as e:  # the designed loop has no settling time
-            raise ConfigError(
-                f"controller.B_translation, D_translation, M_translation: {e}"
-            ) from None
-        if config["task"]["window_s"] > hold:
-            raise ConfigError(
-                f"task.window_s: {config['task']['window_s']:g} s is longer than the hold "
-                f"({hold:.4g} s = task.hold_settling_times x the designed settling time)"
-            )
-
-
-def moves(task: dict) -> int:
-    """Single moves of a lexos task: task.repetitions of them, or twice as many round trips."""
-    return task["repetitions"] * (2 if task["repetition"] == "round-trip" else 1)
-
-
-def lexos_plane_normal(start, end) -> list[float]:
-    """Normal of the plane of Eq. (21) through the reaching line start -> end: the upward vertical
-    made orthogonal to the line (a table-like surface the handle slides on)."""
-    d = [b - a for a, b in zip(start, end, strict=True)]
-    norm = math.sqrt(sum(x * x for x in d))
-    d = [x / norm for x in d]
-    normal = [(1.0 if i == 2 else 0.0) - d[2] * d[i] for i in range(3)]
-    norm = math.sqrt(sum(x * x for x in normal))
-    return [x / norm for x in normal]
+    kind_of(config).check(config)
 
 
 def _validate_faults(faults) -> list[dict]:

@@ -35,14 +35,16 @@ from exoctl.design.stability import (
     stable_interval,
 )
 from exoctl.errors import ConfigError
-from exoctl.scenarios.runners import exo_task, plant_config
+from exoctl.scenarios.kinds.common import ADMITTANCE_CONTROLLER, exo_task, plant_config
 
-ADMITTANCE_KINDS = (
-    "exoul7-admittance",
-    "exoul7-admittance-steady",
-    "exoul7-admittance-tuning",
-    "exoul7-admittance-matched",
-)
+
+def require_admittance(config: dict) -> None:
+    """ConfigError unless the scenario's kind declares seed 000's admittance controller."""
+    if any(key not in config["controller"] for key in ADMITTANCE_CONTROLLER):
+        raise ConfigError(
+            f"scenario kind '{config['scenario']['kind']}' has no admittance (its controller "
+            "table is not the admittance kinds')"
+        )
 
 
 def scenario_person(config: dict) -> Person:
@@ -140,11 +142,7 @@ def scenario_axes(config: dict) -> list[AxisPlant]:
     """
     from exoctl import sim
 
-    if config["scenario"]["kind"] not in ADMITTANCE_KINDS:
-        raise ConfigError(
-            f"scenario kind '{config['scenario']['kind']}' has no admittance; "
-            f"kinds: {', '.join(ADMITTANCE_KINDS)}"
-        )
+    require_admittance(config)
     rows = _robot_rows(config)
     q0 = np.asarray(config["task"]["q0"], dtype=float)
     plant = sim.Plant(plant_config(config, "exo-ul7", q0))
@@ -297,8 +295,7 @@ def multibody_loop(config: dict) -> MultibodyLoop:
     PID admittance pipeline's `multibody_controller`."""
     from exoctl import models, sim
 
-    if config["scenario"]["kind"] not in ADMITTANCE_KINDS:
-        raise ConfigError(f"scenario kind '{config['scenario']['kind']}' has no admittance")
+    require_admittance(config)
     q0 = np.asarray(config["task"]["q0"], dtype=float)
     task = exo_task(models.load("exo-ul7"), config["controller"])
     J_task = np.asarray(task.certifier().task_quantities(q0)[0])[:6]
