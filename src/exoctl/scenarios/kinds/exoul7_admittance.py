@@ -114,7 +114,7 @@ def coupled_stability(config: dict) -> dict:
     return {"coupled_stability": stability.scenario_metrics(config)}
 
 
-def draw(logs, metrics, config, reference_path, save) -> None:
+def draw(logs, metrics, save, config, reference_path) -> None:
     run_figures(logs, save, reference_path, hand=True)
 
 

@@ -383,7 +383,7 @@ def lyapunov_sentence(variant: str, entry: dict) -> str:
     )
 
 
-def draw(logs, metrics, config, reference_path, save) -> None:
+def draw(logs, metrics, save, config, reference_path) -> None:
     """The run figures of each logged run, and V along it (metrics theorem1.lyapunov)."""
 
     def lyapunov(label, log, save):

@@ -547,7 +547,7 @@ def check(config: dict) -> None:
             )
 
 
-def draw(logs, metrics, config, reference_path, save) -> None:
+def draw(logs, metrics, save, config, reference_path) -> None:
     run_figures(logs, save, reference_path)
 
 
