@@ -276,14 +276,14 @@ def theorem1_lyapunov(robot, gains, t1, log, gravity_compensated: bool, q_target
         "region": {"lower": t1["region"]["lower"], "upper": t1["region"]["upper"]},
     }
     series, inside = lyapunov_series(robot, gains, entry, log)
-    entry.update(theorem1.lyapunovverdict_of(series["time"], series["V"], inside))
+    entry.update(theorem1.lyapunov_verdict(series["time"], series["V"], inside))
     # Theorem 1's plant has no torque limit: from the last saturated sample on, the run is inside
     # its premises (the state there is a new initial condition).
     saturated = np.nonzero(log["controller/saturated"] > 0)[0]
     after = np.arange(len(inside)) > (saturated[-1] if saturated.size else -1)
     entry["after_saturation"] = {
         k: v
-        for k, v in theorem1.lyapunovverdict_of(series["time"], series["V"], inside & after).items()
+        for k, v in theorem1.lyapunov_verdict(series["time"], series["V"], inside & after).items()
         if k in ("non_increasing_inside_sigma", "samples_inside_sigma", "increases_inside_sigma")
     }
     entry["saturated_samples_inside_sigma"] = int(
