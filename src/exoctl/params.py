@@ -59,9 +59,11 @@ def as_dict(params) -> dict:
 
 
 # ----------------------------------------------------------------------------- declarations
-# Every scenario parameter is declared once below: type, unit, bounds, default and a one-line
-# description. TOML validation, the defaults, --set and `exoctl scenarios describe` derive from
-# these tables, and so do the defaults of the simulation's config objects (exoctl.sim). Where the
+# Every scenario parameter is declared once: type, unit, bounds, default and a one-line
+# description; the tables every scenario has below, each kind's own in its module of
+# exoctl.scenarios.kinds (seed 000's shared ones in kinds/common.py). TOML validation, the
+# defaults, --set and `exoctl scenarios describe` derive from these tables, and so do the
+# defaults of the simulation's config objects (exoctl.sim). Where the
 # C++ core has the same parameter with the same meaning, the default is read from a
 # default-constructed C++ Params struct (CF, CI), so the two cannot differ.
 
