@@ -11,11 +11,17 @@ from cli_process import assert_one_line_error, exoctl
 from exoctl import _core, models, scenarios
 from exoctl.core_params import BUILDER, ELSEWHERE, INTERNAL, safety_params
 from exoctl.errors import ConfigError
-from exoctl.params import CONTROL_PERIOD_FIELDS, KINDS, SAFETY, core_struct, schema_for, walk
+from exoctl.params import CONTROL_PERIOD_FIELDS, SAFETY, core_struct, walk
+from exoctl.scenarios.kinds import KINDS, schema_for
 from exoctl.sim.plant import MINI40_FULL_SCALE
 
 #: The structs core_params builds whose every field is checked.
-BUILT = ("SafetyParams",)
+BUILT = (
+    "SafetyParams",
+    "SlidingModeParams",
+    "TimeBaseGeneratorParams",
+    "LevantDifferentiatorParams",
+)
 EXO_CUFFS = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
 
 
@@ -230,3 +236,50 @@ def test_a_run_with_one_limit_per_cuff_trips_on_the_cuff_past_its_own(tmp_path):
     # The run's config.toml holds the table, and loads back to the same limits.
     again = scenarios.schema.validate(scenarios.schema.parse_file(tmp_path / "run" / "config.toml"))
     assert again["safety"]["force_limit_n"] == config["safety"]["force_limit_n"]
+
+
+def test_the_lexos_law_is_its_declarations():
+    from exoctl.core_params import sliding_mode_law
+    from exoctl.scenarios.kinds import lexos
+
+    robot = models.load("l-exos")
+    actuated = [i for i, j in enumerate(robot.joints) if j.actuated]
+    n = len(actuated)
+    config = scenarios.load(
+        "lexos-force-position",
+        [
+            "plant.control_period_s=0.0005",
+            "controller.Kd=12.5",
+            "controller.alpha1=30.0",
+            "controller.gamma1=0.75",
+            "controller.mu=12.0",
+            "controller.tbg_convergence_time_s=2.5",
+            "controller.tbg_alpha0=1.25",
+        ],
+    )
+    law = sliding_mode_law(config, lexos.SCHEMA, robot, actuated)
+    assert law.dt == 5e-4 and law.mu == 12.0 and law.force_control
+    np.testing.assert_array_equal(law.Kd, np.full(n, 12.5))
+    np.testing.assert_array_equal(law.alpha1, np.full(n, 30.0))
+    np.testing.assert_array_equal(law.gamma1, np.full(n, 0.75))
+    np.testing.assert_array_equal(law.torque_limit, np.asarray(robot.torque_limits)[actuated])
+    tbg = law.time_base_generator
+    assert law.use_time_base_generator and tbg.convergence_time == 2.5 and tbg.alpha0 == 1.25
+    # No TBG (t_b = 0): off, and its t_b left at the struct's own (unused).
+    config = scenarios.load("lexos-force-position", ["controller.tbg_convergence_time_s=0.0"])
+    law = sliding_mode_law(config, lexos.SCHEMA, robot, actuated)
+    assert not law.use_time_base_generator
+    assert (
+        law.time_base_generator.convergence_time == _core.TimeBaseGeneratorParams().convergence_time
+    )
+    assert law.dt == 3e-4 and law.force_control
+
+
+def test_every_controller_of_a_run_has_the_plants_period():
+    from exoctl.scenarios.kinds import common
+
+    robot = models.load("exo-ul7")
+    config = scenarios.load("exoul7-admittance", ["plant.control_period_s=0.0005"])
+    for method in ("pid-admittance", "impedance-filter", "position-hold"):
+        p = common.exo_pipeline_params(robot, config["controller"], config, method)
+        assert p.controller.dt == p.admittance.dt == p.impedance_filter.dt == 5e-4
