@@ -283,3 +283,28 @@ def test_every_controller_of_a_run_has_the_plants_period():
     for method in ("pid-admittance", "impedance-filter", "position-hold"):
         p = common.exo_pipeline_params(robot, config["controller"], config, method)
         assert p.controller.dt == p.admittance.dt == p.impedance_filter.dt == 5e-4
+
+
+def test_a_run_whose_controller_has_another_period_is_one_line_exit_2(
+    monkeypatch, capsys, tmp_path
+):
+    # Every struct's period is the plant's, so only a broken builder can make them differ: one is
+    # made here (the law at twice the period), and the loop refuses it before its first step.
+    from exoctl import cli
+    from exoctl.scenarios.kinds import lexos
+
+    built = lexos.sliding_mode_law
+
+    def twice_the_period(*args):
+        law = built(*args)
+        law.dt = 2 * law.dt
+        return law
+
+    monkeypatch.setattr(lexos, "sliding_mode_law", twice_the_period)
+    argv = ["run", "lexos-reaching", "--set", "task.repetitions=1", "--set", "task.move_time_s=0.5"]
+    argv += ["--set", "task.settle_s=0.1"]
+    assert cli.main([*argv, "--out", str(tmp_path / "run"), "--quiet"]) == 2
+    assert capsys.readouterr().err.splitlines() == [
+        "exoctl: error: the controller was built for a period of 0.0006 s, the loop runs every "
+        "0.0003 s"
+    ]
