@@ -308,3 +308,4 @@ def test_a_run_whose_controller_has_another_period_is_one_line_exit_2(
         "exoctl: error: the controller was built for a period of 0.0006 s, the loop runs every "
         "0.0003 s"
     ]
+    assert not (tmp_path / "run").exists()
