@@ -215,29 +215,6 @@ def test_a_table_that_misses_a_cuff_is_one_line_before_anything_is_written(tmp_p
     assert not (tmp_path / "run").exists()
 
 
-def test_a_run_with_one_limit_per_cuff_trips_on_the_cuff_past_its_own(tmp_path):
-    # The user's reach loads every cuff past 1 N; only the handle's limit is 1 N.
-    limits = "{upper_arm_sensor = 140.0, forearm_sensor = 140.0, handle_sensor = 1.0}"
-    config = scenarios.load(
-        "exoul7-admittance",
-        [
-            'task.methods=["pid-admittance"]',
-            "task.targets_mm=[[60.0, 30.0, 40.0]]",
-            "task.move_time_s=0.3",
-            "task.hold_s=0.1",
-            "scenario.seed=1",
-            f"safety.force_limit_n={limits}",
-        ],
-    )
-    metrics = scenarios.run(config, tmp_path / "run", progress=False)
-    first = metrics["faults"][0]
-    assert first["kind"] == "interaction_force" and first["limit"] == 1.0
-    assert first["index"] == EXO_CUFFS.index("handle_sensor")
-    # The run's config.toml holds the table, and loads back to the same limits.
-    again = scenarios.schema.validate(scenarios.schema.parse_file(tmp_path / "run" / "config.toml"))
-    assert again["safety"]["force_limit_n"] == config["safety"]["force_limit_n"]
-
-
 def test_the_lexos_law_is_its_declarations():
     from exoctl.core_params import sliding_mode_law
     from exoctl.scenarios.kinds import lexos

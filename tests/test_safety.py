@@ -228,7 +228,9 @@ def test_the_braking_zone_softens_a_long_spasm(zone_deg, damping, expected_peak_
 
 
 def test_a_fault_the_supervisor_finds_on_its_own_is_in_metrics_and_report(tmp_path):
-    # No injection; a patient limit of 1 N that the user's reach exceeds.
+    # No injection; a patient limit of 1 N at the handle (one limit per cuff: the others at
+    # ISO/TS 15066's 140 N) that the user's reach exceeds there.
+    limits = "{upper_arm_sensor = 140.0, forearm_sensor = 140.0, handle_sensor = 1.0}"
     config = scenarios.load(
         "exoul7-admittance",
         [
@@ -237,7 +239,7 @@ def test_a_fault_the_supervisor_finds_on_its_own_is_in_metrics_and_report(tmp_pa
             "task.move_time_s=0.3",
             "task.hold_s=0.1",
             "scenario.seed=1",
-            "safety.force_limit_n=1.0",
+            f"safety.force_limit_n={limits}",
         ],
     )
     metrics = scenarios.run(config, tmp_path / "run", progress=False)
@@ -247,6 +249,10 @@ def test_a_fault_the_supervisor_finds_on_its_own_is_in_metrics_and_report(tmp_pa
     assert first["source"] == "supervisor" and first["kind"] == "interaction_force"
     assert first["injection"] is None and first["detection_latency_s"] is None
     assert first["action"] == "safe_stop" and first["limit"] == 1.0 and first["value"] > 1.0
+    assert first["index"] == 2  # the handle, the robot's third force sensor
+    # The run's config.toml holds the table, and loads back to the same limits.
+    again = scenarios.schema.validate(scenarios.schema.parse_file(tmp_path / "run" / "config.toml"))
+    assert again["safety"]["force_limit_n"] == config["safety"]["force_limit_n"]
     # The time is the log's first safe-stop cycle.
     from exoctl.sim.log import Log
 
