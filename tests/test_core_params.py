@@ -35,7 +35,7 @@ def declared_fields(struct: str) -> set[str]:
     }
 
 
-@pytest.mark.parametrize("struct", BUILT)
+@pytest.mark.parametrize("struct", sorted(BUILDER))
 def test_every_field_is_declared_from_the_robot_or_internal(struct):
     fields = set(core_struct(struct).FIELDS)
     declared = declared_fields(struct)
