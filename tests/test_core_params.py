@@ -15,13 +15,6 @@ from exoctl.params import CONTROL_PERIOD_FIELDS, SAFETY, core_struct, walk
 from exoctl.scenarios.kinds import KINDS, schema_for
 from exoctl.sim.plant import MINI40_FULL_SCALE
 
-#: The structs core_params builds whose every field is checked.
-BUILT = (
-    "SafetyParams",
-    "SlidingModeParams",
-    "TimeBaseGeneratorParams",
-    "LevantDifferentiatorParams",
-)
 EXO_CUFFS = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
 
 
