@@ -117,7 +117,8 @@ class Echo : public Controller {
   explicit Echo(FakeTime& time) : time_(time) {}
   long stall_at = -1;
   std::int64_t stall_ns = 0;
-  double period() const noexcept override { return 1e-3; }  // the runner's (Fixture)
+  double period_s = 1e-3;  // the Loop's runner's
+  double period() const noexcept override { return period_s; }
   void reset(const Measurement&) override {}
   void compute(const Measurement& m, Eigen::Ref<Eigen::VectorXd> tau) noexcept override {
     for (Eigen::Index a = 0; a < tau.size(); ++a) tau[a] = 10.0 * m.q[a] + m.force(2, 0);
@@ -186,6 +187,24 @@ TEST(RunnerLoop, OnTimeStatesAreAwaitedAQuarterPeriodAndEveryCycleAnswersItsOwn)
     EXPECT_DOUBLE_EQ(loop.at(k, "time"), 1e-3 * static_cast<double>(k)) << k;  // since the origin
     EXPECT_DOUBLE_EQ(loop.link->sent_[k], 10.0 * 0.001 * static_cast<double>(k) + 1.0 + k) << k;
   }
+}
+
+// The loop meets the controller before the handshake: a controller built for another period
+// than the runner's is refused in one line, and nothing is sent.
+TEST(RunnerLoop, AControllerOfAnotherPeriodIsRefusedBeforeTheHandshake) {
+  Loop loop(on_time(5));
+  loop.controller.period_s = 2e-3;
+  try {
+    loop.run(5);
+    ADD_FAILURE() << "a 2 ms controller ran in a 1 ms loop";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(),
+                 "the controller was built for a period of 0.002 s, the loop runs every "
+                 "0.001 s");
+  }
+  EXPECT_TRUE(loop.link->sent_.empty());
+  loop.controller.period_s = 1e-3;
+  EXPECT_EQ(loop.run(5).cycles, 5u);
 }
 
 TEST(RunnerLoop, AfterAStallTheCyclesCatchUpOnTheStatesInHandWithoutWaiting) {
