@@ -154,6 +154,8 @@ def safety_params(config: dict, robot, actuated, full_scale) -> _core.SafetyPara
     if np.any(upper - lower <= 2 * math.radians(margin_deg)):
         raise ConfigError(f"safety.rom_margin_deg: {margin_deg} deg leaves no range of motion")
     fill(p, config, robot=robot, actuated=actuated)
+    # rom_margin_deg filled joint_lower and joint_upper with the margin, rad per joint: the
+    # patient's range is the robot's narrowed by it on each side.
     p.joint_lower, p.joint_upper = lower + p.joint_lower, upper - p.joint_upper
     return p
 
