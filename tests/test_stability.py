@@ -255,3 +255,17 @@ def test_the_whole_arm_prediction_against_the_frictionless_simulation():
         run = scenarios.load("exoul7-admittance", [*base, f"plant.human.K_m={scale * k}"])
         growth, _ = bench.growth(run, 10.0)
         assert (growth > 1) == grows, (scale, growth)
+
+
+def test_a_critical_value_is_shown_in_words_when_there_is_none():
+    # A person the loop is unstable with has no critical K_m above its own (the search's nominal
+    # point fails); a loop stable up to the searched bound has none below it. Neither is "nan".
+    def shown(v):
+        return f"{v:.3g}"
+
+    assert st.critical_text(None, False, shown) == (
+        "beyond the boundary: unstable at this person's own K_m"
+    )
+    assert st.critical_text(math.nan, False, shown) == st.BEYOND_BOUNDARY
+    assert st.critical_text(None, True, shown) == "none up to K_m 100000 N/m"
+    assert st.critical_text(7.52, True, shown) == "7.52"

@@ -472,4 +472,14 @@ def test_the_people_outside_their_gains_stability_boundary_are_named(tmp_path, c
     assert [r["outside_stability"] for r in rows] == [False, True]
     assert f"  case 1: {rows[1]['command']}" in printed and "K_m=3000.0" in rows[1]["command"]
     assert rows[0]["metric.coupled_stability.K_m_margin"] > 1
-    assert "1 of 2 modelled cases" in (out / "report.html").read_text()
+    page = (out / "report.html").read_text()
+    assert "1 of 2 modelled cases" in page
+    # The person beyond the boundary has no critical K_m above its own, hence no margin: said in
+    # words, never "nan".
+    assert rows[1]["metric.coupled_stability.K_m_margin"] is None
+    outside = page.split("<h2>Coupled stability</h2>")[1].split("</ul>")[0]
+    assert (
+        "<li>case 1 (" in outside
+        and "K_m margin: beyond the boundary: unstable at this person&#x27;s own K_m: " in outside
+    )
+    assert "nan" not in outside

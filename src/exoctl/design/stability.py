@@ -56,6 +56,19 @@ K_M_RANGE = (1e-3, 1e5)
 T_M_RANGE = (1e-4, 10.0)
 XI_M_RANGE = (1e-3, 10.0)
 BISECTIONS = 30
+# A person whose own K_m is already unstable has no critical K_m above it, hence no margin.
+BEYOND_BOUNDARY = "beyond the boundary: unstable at this person's own K_m"
+
+
+def critical_text(value, stable: bool, shown) -> str:
+    """A critical K_m (or its margin) as a report shows it: `shown(value)`; BEYOND_BOUNDARY for
+    a person the loop is unstable with (no critical value: `stable_interval`'s nominal point is
+    unstable); "none up to" the searched bound for a loop stable to it."""
+    if not stable:
+        return BEYOND_BOUNDARY
+    if value is None or not math.isfinite(value):
+        return f"none up to K_m {K_M_RANGE[1]:g} N/m"
+    return shown(value)
 
 
 @dataclass(frozen=True)

@@ -352,6 +352,8 @@ def key_results(kind: str, config: dict, metrics: dict) -> tuple[list[str], list
                 )
         stability = metrics.get("coupled_stability")
         if stability and "pid-admittance" in columns:
+            from exoctl.design.stability import critical_text
+
             person = config["plant"]["human"]["K_m"]
 
             def pid_only(value):
@@ -362,7 +364,7 @@ def key_results(kind: str, config: dict, metrics: dict) -> tuple[list[str], list
                 (
                     "critical human stiffness K_m (linearised whole-arm loop)",
                     "N/m",
-                    pid_only(_value(k) if k is not None else "none up to 1e5"),
+                    pid_only(critical_text(k, stability["stable"], _value)),
                     f"above this person's {_value(person)}",
                     _verdict(stability["stable"]),
                 )

@@ -322,6 +322,8 @@ def write_html(study, cases, results, table_rows, path: Path) -> Path:
                 )
     modelled = [r for r in ok if r["outside_stability"] is not None]
     if modelled:
+        from exoctl.design.stability import critical_text
+
         outside = outside_rows(table_rows)
         parts.append(
             "<h2>Coupled stability</h2><p>The people outside their gains' stability boundary (the "
@@ -332,9 +334,15 @@ def write_html(study, cases, results, table_rows, path: Path) -> Path:
             parts.append(
                 "<ul>"
                 + "".join(
-                    f"<li>case {r['case']} ({e(_group(study, r))}), K_m margin "
-                    f"{_none_nan(r.get('metric.coupled_stability.K_m_margin')):.3g}: "
-                    f"<code>{e(r['command'])}</code></li>"
+                    f"<li>case {r['case']} ({e(_group(study, r))}), K_m margin: "
+                    + e(
+                        critical_text(
+                            r.get("metric.coupled_stability.K_m_margin"),
+                            not r["outside_stability"],
+                            lambda v: f"{v:.3g}",
+                        )
+                    )
+                    + f": <code>{e(r['command'])}</code></li>"
                     for r in outside
                 )
                 + "</ul>"
