@@ -48,6 +48,17 @@ struct PyCanopenLink {
   std::uint64_t k = 0;
 };
 
+// A Net F/T link and a Measurement with its sensor's column (exoctl device check).
+struct PyNetFtLink {
+  PyNetFtLink(const netft::SensorConfig& config, Eigen::Index sensors)
+      : shape{0, 0, sensors},
+        measurement(0, sensors, 0),
+        link(std::make_unique<netft::NetFtLink>(config, shape)) {}
+  Shape shape;
+  Measurement measurement;
+  std::unique_ptr<netft::NetFtLink> link;
+};
+
 std::unique_ptr<CanBus> make_bus(const std::string& interface, const std::string& gateway_ip,
                                  std::uint16_t gateway_port, std::uint16_t local_port,
                                  const std::string& channel) {
@@ -145,14 +156,18 @@ void expose_canopen(nb::module_& parent) {
           "handshake.")
       .def(
           "cycles",
-          [](PyCanopenLink& l, const Eigen::MatrixXd& tau, bool hold, bool paced) {
-            // One cycle per row of tau (SYNC, the TPDOs, the RPDOs with that row): in lockstep
-            // (every TPDO awaited), or paced on the wall clock by a SyncClock (a benchmark's).
+          [](PyCanopenLink& l, const Eigen::MatrixXd& tau, bool hold, bool paced,
+             std::vector<PyNetFtLink*> sensors) {
+            // One cycle per row of tau (SYNC, the TPDOs, then each sensor link's newest record,
+            // the RPDOs with that row): in lockstep (every TPDO awaited), or paced on the wall
+            // clock by a SyncClock (a benchmark's).
             if (tau.cols() != l.shape.actuators)
               throw nb::value_error("tau needs one column per actuator");
             const Eigen::Index n = tau.rows();
+            const auto m = static_cast<Eigen::Index>(sensors.size());
             Eigen::MatrixXd q(n, l.shape.joints), dq(n, l.shape.joints),
-                applied(n, l.shape.actuators), events(n, 1), timing(n, 3);
+                applied(n, l.shape.actuators), events(n, 1), timing(n, 3), sensor_events(n, m),
+                sensor_status(n, m), sensor_peak(n, m);
             {
               nb::gil_scoped_release release;
               MonotonicTime time;
@@ -169,6 +184,18 @@ void expose_canopen(nb::module_& parent) {
                 }
                 ++l.k;
                 events(i, 0) = l.link->read_cycle(c, l.measurement);
+                for (Eigen::Index j = 0; j < m; ++j) {
+                  PyNetFtLink& s = *sensors[static_cast<std::size_t>(j)];
+                  CycleTimes now;  // what came with the SYNC's answer, without waiting
+                  now.bounded = false;
+                  sensor_events(i, j) = s.link->read_cycle(now, s.measurement);
+                  const netft::Record& r = s.link->record();
+                  sensor_status(i, j) = r.status;
+                  double peak = 0;
+                  for (const std::int32_t count : r.counts)
+                    peak = std::max(peak, std::abs(static_cast<double>(count)));
+                  sensor_peak(i, j) = peak;
+                }
                 const timespec in = time.now();
                 q.row(i) = l.measurement.q.transpose();
                 dq.row(i) = l.measurement.dq.transpose();
@@ -188,9 +215,12 @@ void expose_canopen(nb::module_& parent) {
             d["tau_applied"] = applied;
             d["events"] = events;
             d["timing_us"] = timing;  // wake-up latency, SYNC to every TPDO in, RPDOs encoded+sent
+            d["sensor_events"] = sensor_events;     // LinkEvent bits, per sensor
+            d["sensor_status"] = sensor_status;     // the newest record's status word
+            d["sensor_peak_counts"] = sensor_peak;  // its largest |count|
             return d;
           },
-          "tau"_a, "hold"_a = false, "paced"_a = false)
+          "tau"_a, "hold"_a = false, "paced"_a = false, "sensors"_a = std::vector<PyNetFtLink*>{})
       .def(
           "set_position_target",
           [](PyCanopenLink& l, std::size_t drive, double q) {
@@ -309,6 +339,19 @@ void expose_hardware(nb::module_& device, nb::module_& m) {
           [](netft::NetFtBox& b, const Eigen::Vector3d& f, const Eigen::Vector3d& t,
              std::uint32_t status, bool saturate) { b.send(f, t, status, saturate, false); },
           "force"_a, "torque"_a, "status"_a = 0, "saturate"_a = false);
+  nb::class_<PyNetFtLink>(m, "NetFtLink")
+      .def(nb::init<const netft::SensorConfig&, Eigen::Index>(), "config"_a, "sensors"_a,
+           "An ATI Net F/T RDT client (netft.hpp) for sensor config.sensor of `sensors`.")
+      .def(
+          "handshake",
+          [](PyNetFtLink& s, double timeout_s) {
+            nb::gil_scoped_release release;
+            s.link->handshake(Description{}, timeout_s);
+          },
+          "timeout_s"_a,
+          "Starts the stream; RuntimeError (one line naming the sensor) without a record.")
+      .def("stop", [](PyNetFtLink& s) { s.link->stop(); })
+      .def("counters", [](const PyNetFtLink& s) { return fields_as_dict(s.link->counters()); });
   nb::class_<HardwareEndpoint, Controller>(m, "HardwareEndpoint")
       .def(
           "__init__",
@@ -316,7 +359,7 @@ void expose_hardware(nb::module_& device, nb::module_& m) {
              double period, std::vector<DriveConfig> drives,
              std::vector<netft::SensorConfig> sensors, Eigen::VectorXd hold_damping,
              std::vector<std::tuple<std::string, double, int, double>> faults, double loss,
-             std::uint64_t seed, double give_up) {
+             std::uint64_t seed, double give_up, double drop_at, double drop_duration) {
             HardwareEndpointParams p;
             p.period = period;
             for (const DriveConfig& c : drives) {
@@ -331,13 +374,24 @@ void expose_hardware(nb::module_& device, nb::module_& m) {
             p.loss = loss;
             p.seed = seed;
             p.give_up = give_up;
+            p.drop_at = drop_at;
+            p.drop_duration = drop_duration;
             new (self) HardwareEndpoint(bus, std::move(boxes), std::move(p));
             self->watch(device_stop_flag());
           },
           "bus"_a, "boxes"_a, "period"_a, "drives"_a, "sensors"_a, "hold_damping"_a, "faults"_a,
-          "loss"_a = 0.0, "seed"_a = 0, "give_up"_a = kLockstepGiveUp, nb::keep_alive<1, 2>(),
-          nb::keep_alive<1, 3>())
-      .def("counters", [](const HardwareEndpoint& e) { return fields_as_dict(e.counters()); });
+          "loss"_a = 0.0, "seed"_a = 0, "give_up"_a = kLockstepGiveUp, "drop_at"_a = -1.0,
+          "drop_duration"_a = 0.0, nb::keep_alive<1, 2>(), nb::keep_alive<1, 3>())
+      .def("counters", [](const HardwareEndpoint& e) { return fields_as_dict(e.counters()); })
+      .def(
+          "dropped_tpdos",
+          [](const HardwareEndpoint& e) {
+            nb::list out;
+            for (const DroppedTpdo& d : e.dropped_tpdos())
+              out.append(nb::make_tuple(d.period, d.cob_id));
+            return out;
+          },
+          "The TPDOs dropped, (period, COB-ID) in order.");
 
   m.def(
       "hardware_runner",

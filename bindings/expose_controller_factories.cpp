@@ -16,22 +16,29 @@ namespace exoctl::bindings {
 
 namespace {
 
-// No torque on any actuator: exoctl device check's communication test on a device of the exoctl
-// protocol, which has no disabled state (a disabled drive applies no torque either).
-struct ZeroTorque final : Controller {
+// A fixed torque on each actuator: exoctl device check's communication test on a device of the
+// exoctl protocol, which has no disabled state: the robot's gravity at its start pose holds the
+// plant where it starts (with none it falls onto the person's hand, and the cuff sensors read
+// its weight, not the person).
+struct ConstantTorque final : Controller {
+  explicit ConstantTorque(Eigen::VectorXd torque) : torque_(std::move(torque)) {}
   void reset(const Measurement&) override {}
   void compute(const Measurement&, Eigen::Ref<Eigen::VectorXd> tau) noexcept override {
-    tau.setZero();
+    tau = torque_;
   }
   void declare_channels(LogLayout&, const std::string&) const override {}
+
+ private:
+  Eigen::VectorXd torque_;
 };
 
 }  // namespace
 
 void expose_controller_factories(nb::module_& m) {
   nb::class_<Controller>(m, "Controller", "A controller the loops (simulation, device) drive.");
-  nb::class_<ZeroTorque, Controller>(m, "ZeroTorque", "Commands no torque (exoctl device check).")
-      .def(nb::init<>());
+  nb::class_<ConstantTorque, Controller>(m, "ConstantTorque",
+                                         "Commands a fixed torque (exoctl device check).")
+      .def(nb::init<Eigen::VectorXd>(), "torque"_a);
   nb::class_<PipelineController, Controller>(m, "PipelineController")
       .def(nb::init<TaskSpacePipeline>(), "pipeline"_a)
       .def("set_target", &PipelineController::set_target, "position"_a, "rotation"_a);

@@ -366,6 +366,88 @@ def test_a_missing_node_a_wrong_device_type_and_a_wrong_identity_fail_their_line
     )
 
 
+# ------------------------------------------------------------------ Net F/T sensors
+
+
+def netft(fresh=1000, of=1000, status=0, peak=0.0, cpf=1e6, cpt=1e6, period=MS):
+    """netft_lines of `of` cycles, the first `fresh` with a new record; by name."""
+    lines = bringup.netft_lines(
+        "s",
+        period,
+        np.arange(of) < fresh,
+        np.full(of, status),
+        np.full(of, peak),
+        cpf,
+        cpt,
+    )
+    return {x["name"]: x for x in lines}
+
+
+def test_a_sensors_stream_rate_is_judged_against_the_control_rate():
+    # SENSOR_RATE_MIN = 0.999 of 1 kHz: 999 records/s pass, 998 fail.
+    assert netft(fresh=999)["s stream rate"]["ok"]
+    assert not netft(fresh=998)["s stream rate"]["ok"]
+    assert netft(fresh=999)["s stream rate"]["value"] == "999.0 records/s"
+
+
+def test_a_sensors_status_word_and_a_saturated_gauge_fail_their_line():
+    assert netft()["s status word"]["value"] == "0x00000000 in every record of 1000 cycles"
+    bad = netft(status=0x80000000)["s status word"]
+    assert not bad["ok"] and bad["value"] == "0x80000000 in 1000 of 1000 cycles (first in cycle 0)"
+    # A count one below the int32 limit is a reading, at it a saturated gauge.
+    assert netft(peak=2**31 - 2)["s status word"]["ok"]
+    saturated = netft(peak=2**31 - 1)["s status word"]
+    assert not saturated["ok"] and saturated["value"].endswith("(first in cycle 0): saturated")
+    # A status only counts with a record: cycles without one are the rate's.
+    assert netft(fresh=0, status=0x80000000)["s status word"]["ok"]
+
+
+@pytest.mark.parametrize(
+    "cpf, cpt, ok",
+    [
+        # The int32 range: (2^31 - 1) / counts at least the Mini40's 120 N and 2 N m.
+        ((2**31 - 1) / 120 * (1 - 1e-9), 1e6, True),
+        ((2**31 - 1) / 120 * (1 + 1e-9), 1e6, False),
+        (1e6, (2**31 - 1) / 2 * (1 - 1e-9), True),
+        (1e6, (2**31 - 1) / 2 * (1 + 1e-9), False),
+        # One count at most its resolution, 0.01 N and 0.00025 N m.
+        (100 * (1 + 1e-9), 1e6, True),
+        (100 * (1 - 1e-9), 1e6, False),
+        (1e6, 4000 * (1 + 1e-9), True),
+        (1e6, 4000 * (1 - 1e-9), False),
+    ],
+)
+def test_a_sensors_counts_per_unit_span_the_mini40s_range_and_resolution(cpf, cpt, ok):
+    assert netft(cpf=cpf, cpt=cpt)["s counts per unit"]["ok"] is ok
+
+
+def test_the_check_reads_the_device_sims_netft_sensors_over_their_own_links(tmp_path):
+    # The EXO-UL7's file against `exoctl device sim --hardware exoul7 --lockstep` with the
+    # forearm's box (sensor 1) reporting status 0x80000000 from the start: the drives stay
+    # disabled, every SYNC's answer carries each box's record first, so in lockstep each of the
+    # 100 cycles has a new record of each sensor: 1 / 3 ms = 333.3 records/s, above 0.999 of it.
+    from test_hardware_device import EXO, SCENARIO, hardware_sim
+
+    with hardware_sim(tmp_path, SCENARIO, EXO, "--fault", "netft-status@0:1") as (served, _):
+        hw = hardware.load(str(served))
+        hw["bus"]["lockstep"] = True
+        lines = {x["name"]: x for x in bringup.canopen_lines(hw, 0.3, 0, -1)}
+    names = ("upper_arm_sensor", "forearm_sensor", "handle_sensor")
+    for name in names:
+        assert lines[f"{name} present"]["ok"], lines[f"{name} present"]
+        rate = lines[f"{name} stream rate"]
+        assert rate["ok"] and rate["data"]["rate_hz"] == pytest.approx(1 / 0.003, rel=1e-12)
+        assert lines[f"{name} counts per unit"]["ok"]
+        assert lines[f"{name} counts per unit"]["value"].startswith(
+            "1e+06 counts/N, 1e+06 counts/N m: one count 1e-06 N, 1e-06 N m;"
+        )
+    assert lines["upper_arm_sensor status word"]["ok"] and lines["handle_sensor status word"]["ok"]
+    forearm = lines["forearm_sensor status word"]
+    assert not forearm["ok"]
+    assert forearm["value"] == "0x80000000 in 100 of 100 cycles (first in cycle 0)"
+    assert lines["success rate"]["ok"] and lines["lost TPDOs"]["data"]["lost"] == 0
+
+
 # ------------------------------------------------------- the exoctl protocol, and the command
 
 
@@ -373,6 +455,38 @@ SCENARIO = "lexos-force-position"
 # A short task: both sides prepare the scenario's path (its inverse kinematics) before the check.
 SHORT = ["task.repetitions=1", "task.move_time_s=1.0", "task.hold_s=0.3", "task.settle_s=0.5"]
 SHORT += ["controller.engage=model-gravity"]
+
+
+def lexos_plant():
+    """The L-Exos scenario's plant (SHORT), as the device sim and the check build it."""
+    from exoctl import scenarios
+    from exoctl.scenarios.kinds import RUNNERS
+
+    config = scenarios.load(SCENARIO, SHORT)
+    plants = []
+
+    def grab(config, label, plant, controller, duration, progress):
+        plants.append(plant)
+        return None, []
+
+    RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None, execute=grab)
+    return plants[0]
+
+
+@pytest.mark.parametrize("held", [False, True])
+def test_the_device_checks_gravity_hold_keeps_the_handle_sensor_off_its_full_scale(held):
+    # The premise of the --device communication test: a fixed torque holds the plant. With none,
+    # the L-Exos falls onto the person's hand and its handle sensor reads the arm's weight, beyond
+    # the Mini40's full scale (the check failed that sensor); with the robot's gravity at its start
+    # pose (what CheckOnDevice sends) it stays inside. 0.3 s in process, the check's window.
+    plant = lexos_plant()
+    dt = plant.config.control_period
+    gravity = _core.model_gravity(str(plant.robot.mjcf_path), plant.exo_joint_angles())
+    torque = np.asarray(gravity)[list(plant.actuated)] if held else np.zeros(len(plant.actuated))
+    log = plant.run(_core.ConstantTorque(torque), 0.3)
+    wrench = log["sensors/handle_sensor/wrench_measured"]
+    _, status = bringup.sensor_stream(wrench, dt, plant.config.sensors.full_scale)
+    assert status == ("ok" if held else "saturated")
 
 
 def test_the_check_against_the_device_sim_in_lockstep_finds_a_frozen_sensor():

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from exoctl import cli, hardware, scenarios
-from test_device import device_sim
+from test_device import device_sim, sessions
 
 PERIOD = 0.003  # the shipped exoul7 hardware file's SYNC period (7 drives on one 1 Mbit/s bus)
 # The EXO-UL7's admittance scenario, one method, at the bus's period: 1,068 cycles.
@@ -60,13 +60,14 @@ def run_on_hardware(served, scenario, settings, out):
 
 
 def lockstep_run(tmp_path, scenario, settings, *device_options):
+    """(metrics.json, the log, the device sim's sessions) of a lockstep run on the hardware."""
     from exoctl.sim.log import Log
 
     with hardware_sim(tmp_path, scenario, settings, *device_options) as (served, process):
         assert run_on_hardware(served, scenario, settings, tmp_path / "run") == 0
-        process.communicate(timeout=60)
+        device_sessions = sessions(process)
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
-    return metrics, Log.load(tmp_path / "run" / "log.h5")
+    return metrics, Log.load(tmp_path / "run" / "log.h5"), device_sessions
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +90,7 @@ def test_the_exoul7_over_cia402_and_netft_in_lockstep_follows_the_in_process_run
     tmp_path, in_process
 ):
     simulated, simulated_metrics = in_process
-    metrics, on_device = lockstep_run(tmp_path, SCENARIO, EXO)
+    metrics, on_device, _ = lockstep_run(tmp_path, SCENARIO, EXO)
     n = len(simulated.time)
     assert len(on_device.time) == n == 1068
     # The bus's SYNC is the time master: cycle k's time stamp is k periods (the in-process run
@@ -209,7 +210,7 @@ def test_a_drive_fault_is_seen_in_its_own_sync_and_every_drive_quick_stops(tmp_p
     # link is down from then (0.3 s), every drive is sent quick stop, and the runner counts no
     # sample new from cycle 100, so the supervisor's stale check trips in its (STALE + 1)-th
     # cycle without a new sample, 103.
-    metrics, log = lockstep_run(tmp_path, SCENARIO, EXO, "--fault", "drive-fault@0.3:2")
+    metrics, log, _ = lockstep_run(tmp_path, SCENARIO, EXO, "--fault", "drive-fault@0.3:2")
     events = metrics["bus"]["nodes"]["2"]["events"]
     assert [(e["cycle"], e["kind"]) for e in events][:2] == [
         (FAULT_CYCLE, "emcy"),
@@ -230,7 +231,7 @@ def test_a_heartbeat_loss_is_seen_when_its_consumer_time_has_passed(tmp_path):
     # node 3's last heartbeat before its loss at period 100 is period 98's. The file's consumer
     # time, 0.25 s, is ceil(83.3) = 84 SYNC periods: the timeout is seen in the cycle 85 after
     # that heartbeat, 183.
-    metrics, _ = lockstep_run(tmp_path, SCENARIO, EXO, "--fault", "heartbeat-loss@0.3:3")
+    metrics, _, _ = lockstep_run(tmp_path, SCENARIO, EXO, "--fault", "heartbeat-loss@0.3:3")
     seen = 98 + 85
     events = metrics["bus"]["nodes"]["3"]["events"]
     assert [(e["cycle"], e["kind"]) for e in events] == [(seen, "heartbeat-timeout")]
@@ -244,7 +245,7 @@ def test_a_heartbeat_loss_is_seen_when_its_consumer_time_has_passed(tmp_path):
 def test_a_sensor_status_error_is_a_non_finite_wrench_in_its_own_cycle(tmp_path):
     # The box's records carry a status error from period 100: the link reads it in cycle 100 and
     # gives NaN for that wrench, the supervisor's sensor_non_finite (a safe stop) in that cycle.
-    metrics, _ = lockstep_run(tmp_path, SCENARIO, EXO, "--fault", "netft-status@0.3:0")
+    metrics, _, _ = lockstep_run(tmp_path, SCENARIO, EXO, "--fault", "netft-status@0.3:0")
     events = metrics["bus"]["sensors"]["upper_arm_sensor"]["events"]
     assert (events[0]["cycle"], events[0]["kind"]) == (FAULT_CYCLE, "status-error")
     assert events[0]["code"] == 0x80000000
@@ -257,7 +258,7 @@ def test_a_stopped_sensor_stream_is_silent_in_its_own_cycle(tmp_path):
     # The upper arm's box sends nothing for 30 ms from period 100: cycle 100 is silent for its link
     # (recorded), the cycle's samples are not new, and the supervisor's stale check trips in the
     # (STALE + 1)-th such cycle, 103.
-    metrics, _ = lockstep_run(tmp_path, SCENARIO, EXO, "--fault", "netft-stream-stop@0.3:0:0.03")
+    metrics, _, _ = lockstep_run(tmp_path, SCENARIO, EXO, "--fault", "netft-stream-stop@0.3:0:0.03")
     sensor = metrics["bus"]["sensors"]["upper_arm_sensor"]
     assert (sensor["events"][0]["cycle"], sensor["events"][0]["kind"]) == (FAULT_CYCLE, "silent")
     assert sensor["lost"] == 0  # the box's rdt_sequence counts records sent, none skipped
@@ -265,17 +266,99 @@ def test_a_stopped_sensor_stream_is_silent_in_its_own_cycle(tmp_path):
     assert stale[0]["time_s"] == pytest.approx((FAULT_CYCLE + STALE) * PERIOD, abs=1e-12)
 
 
+def test_a_saturated_sensor_is_a_safe_stop_in_its_own_cycle(tmp_path):
+    # The upper arm's box sends every count at the int32 limit of its sign from period 100 (ATI's
+    # gauge saturation): at the file's 1e6 counts per N (and N m) that is 2147.48 N on each axis,
+    # beyond the sensor's full scale, so the supervisor's sensor_saturated (a safe stop) is in
+    # cycle 100, for sensor 0's axes (index 6 x 0 + axis). The status word stays 0: no event of
+    # the link.
+    metrics, _, _ = lockstep_run(tmp_path, SCENARIO, EXO, "--fault", "netft-saturation@0.3:0")
+    saturated = supervisor_faults(metrics, "sensor_saturated")
+    assert saturated and saturated[0]["time_s"] == pytest.approx(FAULT_CYCLE * PERIOD, abs=1e-12)
+    assert {f["index"] for f in saturated} <= set(range(6))
+    assert saturated[0]["value"] == pytest.approx((2**31 - 1) / 1e6, abs=1e-6) or saturated[0][
+        "value"
+    ] == pytest.approx(2**31 / 1e6, abs=1e-6)
+    earlier = [f for f in metrics["faults"] if f["time_s"] < FAULT_CYCLE * PERIOD - 1e-12]
+    assert earlier == []
+    assert metrics["bus"]["sensors"]["upper_arm_sensor"]["events"] == []
+    assert metrics["supervisor_final_level"]["pid-admittance"] == "safe_stop"
+
+
+def missed_tpdos(metrics):
+    """The master's missed TPDOs, (cycle, node), from metrics.json's bus block."""
+    return sorted(
+        (cycle, int(node))
+        for node, n in metrics["bus"]["nodes"].items()
+        for cycle in n["missed_tpdo_cycles"]
+    )
+
+
+def test_each_lost_tpdo_is_missed_in_its_own_cycle_and_the_run_goes_on(tmp_path):
+    # --link-loss 0.002: each frame the drives send is dropped with that probability (seeded).
+    # In lockstep the device sim ends a SYNC's answer that lost a TPDO with its loss report, so
+    # the master misses the TPDO in the cycle of its SYNC and goes on (before, it waited for the
+    # TPDO until the 30 s give-up): every TPDO the device dropped, (its period, its node), is one
+    # of the master's missed TPDOs in that cycle, and the master missed no other. One cycle
+    # without a TPDO is within the stale-sample tolerance (3 cycles), and 4 in a row at this rate
+    # are unlikely (2.8 % of cycles lose one of the 14 TPDOs): the run ends as it began.
+    metrics, log, served = lockstep_run(tmp_path, SCENARIO, EXO, "--link-loss", "0.002")
+    dropped = served[0]["dropped_tpdos"]
+    assert 10 <= len(dropped) <= 70  # 0.2 % of 14 x 1,067 periods: 30
+    assert all(cob & 0x780 in (0x180, 0x280) for _, cob in dropped)
+    expected = sorted({(period, cob & 0x7F) for period, cob in dropped})
+    assert missed_tpdos(metrics) == expected
+    assert metrics["bus"]["tpdos_missed"] == len(expected)
+    assert len(log.time) == 1068
+    assert not metrics["link"]["lost_link"]
+    assert metrics["faults"] == []
+
+
+def test_a_silent_bus_is_missed_in_its_first_cycle_and_the_supervisor_stops(tmp_path):
+    # --link-drop-at 0.3:0.06: the drives send nothing for 20 periods from period 100 (a cable
+    # pulled). Every node's TPDOs are missed in cycles 100-119; the runner counts no new sample
+    # from cycle 100, so the supervisor's stale check trips in the (STALE + 1)-th such cycle, 103;
+    # the bus is lost after the file's tolerance_cycles (10) silent cycles in a row, in the 11th,
+    # cycle 110.
+    metrics, _, served = lockstep_run(tmp_path, SCENARIO, EXO, "--link-drop-at", "0.3:0.06")
+    silent = range(FAULT_CYCLE, FAULT_CYCLE + 20)
+    nodes = [d["node"] for d in hardware.load("exoul7")["drive"]]
+    assert missed_tpdos(metrics) == sorted((c, n) for c in silent for n in nodes)
+    assert sorted({p for p, _ in served[0]["dropped_tpdos"]}) == list(silent)
+    stale = supervisor_faults(metrics, "sensor_stale")
+    assert stale[0]["time_s"] == pytest.approx((FAULT_CYCLE + STALE) * PERIOD, abs=1e-12)
+    assert [f["time_s"] for f in metrics["faults"]][0] == stale[0]["time_s"]
+    tolerance = hardware.load("exoul7")["bus"]["tolerance_cycles"]
+    assert metrics["link"]["lost_link_at_s"] == pytest.approx(
+        (FAULT_CYCLE + tolerance) * PERIOD, abs=1e-12
+    )
+
+
 @pytest.mark.parametrize("command", ["run", "device"])
 def test_a_scenario_period_other_than_the_sync_period_is_refused_by_name(tmp_path, capsys, command):
-    # One period: the scenario's 1 ms control period against the file's 3 ms SYNC, on both sides.
+    # One period, from the hardware file: its 3 ms SYNC is the scenario's control period unless a
+    # --set gives another, which both sides refuse by name.
     args = {
         "run": ["run", SCENARIO, "--hardware", "exoul7", "--out", str(tmp_path / "run")],
         "device": ["device", "sim", SCENARIO, "--hardware", "exoul7", "--listen", "127.0.0.1:0"],
     }[command]
-    assert cli.main(args) == 2
+    assert cli.main([*args, "--set", "plant.control_period_s=0.001"]) == 2
     assert capsys.readouterr().err == (
         "exoctl: error: the hardware file's bus.sync_period is 0.003 s, the scenario's "
-        "plant.control_period_s 0.001 s: they are one period (the SYNC is the control period); "
-        "give the same, e.g. --set plant.control_period_s=0.003\n"
+        "plant.control_period_s 0.001 s: they are one period (the SYNC is the control period, "
+        "taken from the file); leave out --set plant.control_period_s or give 0.003\n"
     )
     assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize("file, sync", [("exoul7", 0.003), ("lexos", 0.002)])
+def test_the_hardware_files_sync_period_is_the_scenarios_control_period(file, sync):
+    # The shipped files' SYNC periods (3 ms, 2 ms: what one bus carries for their drives), not
+    # the scenarios' own 1 ms and 0.3 ms; a --set after it is the user's and stays last.
+    served = hardware.load(file)
+    assert served["bus"]["sync_period"] == sync
+    scenario = {"exoul7": SCENARIO, "lexos": "lexos-force-position"}[file]
+    assert scenarios.load(scenario)["plant"]["control_period_s"] != sync
+    overrides = hardware.scenario_overrides(served, ["task.hold_s=0.2"])
+    assert overrides == [f"plant.control_period_s={sync}", "task.hold_s=0.2"]
+    assert scenarios.load(scenario, overrides)["plant"]["control_period_s"] == sync

@@ -56,9 +56,12 @@ class FakeBus final : public CanBus {
   FrameRing to_master;
   int heartbeat_every = 100;  // SYNCs per heartbeat (0x1017 / the SYNC period)
 
+  bool loss_report_on_sync = false;  // the device sim's lockstep loss report after each SYNC
+
   bool send(const CanFrame& f) noexcept override {
     ++counters_.sent;
     for (FakeDrive& d : drives) handle(d, f);
+    if (f.id == 0x80 && loss_report_on_sync) reply(kLockstepLoss, {2});
     return true;
   }
   bool receive(CanFrame& f) noexcept override {
@@ -387,6 +390,43 @@ TEST(Canopen, EmcyHeartbeatAndMissedTpdo) {
   EXPECT_EQ(rig.link->events()[1].kind, BusEventKind::emcy);
   EXPECT_EQ(rig.link->events()[1].node, 2);
   EXPECT_EQ(rig.link->events()[1].code, 0x032310u);
+}
+
+TEST(Canopen, ALockstepLossReportEndsTheCycleWithItsTpdosMissed) {
+  // Both drives go silent after the bring-up. Without a report a lockstep master that hears no
+  // TPDO takes the bus as gone; with the device sim's loss report after each SYNC, each cycle
+  // misses both drives' TPDOs (recorded, last values held) and the bus is lost only after the
+  // tolerance: more than tolerance_cycles (10) silent cycles in a row, in the 11th.
+  Rig reported({drive(1), drive(2)});
+  reported.up();
+  reported.cycle();
+  for (FakeDrive& d : reported.bus->drives) d.answers = false;
+  reported.bus->loss_report_on_sync = true;
+  for (int i = 0; i < 10; ++i) {
+    const std::uint32_t events = reported.cycle();
+    ASSERT_TRUE(events & kLinkSilent) << i;
+    ASSERT_FALSE(events & kLinkDown) << i;
+  }
+  EXPECT_EQ(reported.link->bus_counters().tpdos_missed, 20u);
+  EXPECT_TRUE(reported.cycle() & kLinkDown);
+  EXPECT_EQ(reported.link->events()[0].kind, BusEventKind::missed_tpdo);
+  EXPECT_EQ(reported.link->run_cycle(reported.link->events()[0].cycle), 1);
+
+  Rig silent({drive(1), drive(2)});
+  silent.up();
+  silent.cycle();
+  for (FakeDrive& d : silent.bus->drives) d.answers = false;
+  EXPECT_TRUE(silent.cycle() & kLinkDown);  // gone: nothing heard, nothing reported
+}
+
+TEST(Canopen, ALossReportReadBeforeTheSyncIsIgnored) {
+  // A report read before the SYNC (the last cycle's) does not end this cycle: with every TPDO
+  // in, the cycle is whole.
+  Rig rig({drive(1), drive(2)});
+  rig.up();
+  rig.bus->reply(kLockstepLoss, {1});
+  EXPECT_FALSE(rig.cycle() & kLinkSilent);
+  EXPECT_EQ(rig.link->bus_counters().tpdos_missed, 0u);
 }
 
 TEST(Canopen, HeartbeatTimeoutWithinItsConsumerTime) {

@@ -10,7 +10,8 @@ Three parts, each a list of lines with a verdict against one threshold below:
   back (the C++ master, exoctl._core.device.canopen); or, for a device of the exoctl protocol,
   its handshake; and each force sensor's stream rate and status.
 - a communication test at the control period with the drives disabled (CiA 402: controlword 0,
-  disable voltage; the exoctl protocol: zero torque), like libfranka's communication_test.
+  disable voltage; the exoctl protocol: the robot's gravity at its start pose, which holds it
+  there), like libfranka's communication_test.
 
 A line is a dict: part, name, value (text), ok, threshold (text), fix (what to change, when it
 fails), data (the numbers, for --json).
@@ -40,6 +41,14 @@ LOST_RECORDS_MAX = 0.001  # communication test: fraction of records that never c
 LATE_RECORDS_MAX = 0.001  # communication test: fraction of records that came after their cycle
 ROUND_TRIP_P99_MAX = 0.5  # communication test: round trip p99, fraction of the period
 SENSOR_RATE_MIN = 0.999  # a sensor's new readings per control period
+# A Net F/T box's counts per unit (the hardware file's) against the ATI Mini40 SI-40-2 the
+# EXO-UL7 carries (REFERENCE.md): int32 counts must span its full scale, one count resolve its
+# resolution.
+NETFT_FORCE_RANGE_MIN_N = 120.0  # Fz full scale
+NETFT_TORQUE_RANGE_MIN_NM = 2.0
+NETFT_FORCE_COUNT_MAX_N = 0.01  # Fx, Fy resolution
+NETFT_TORQUE_COUNT_MAX_NM = 0.00025
+NETFT_START_TIMEOUT_S = 1.0  # a box's first record after the start request [E]
 CSTATE_EXIT_MAX = 0.05  # deepest enabled C-state's exit latency, fraction of the period [E]
 RT_RUNTIME_MIN = 0.95  # sched_rt_runtime_us / sched_rt_period_us (-1: no throttling)
 MEMLOCK_MIN_BYTES = 1 << 30  # RLIMIT_MEMLOCK the runner's mlockall needs [E]
@@ -590,9 +599,10 @@ def canopen_lines(hw: dict, seconds: float, priority: int, cpu: int) -> list[dic
                 mapping_threshold,
             )
         )
+    sensors, sensor_lines = _netft_start(hw)
     before = link.bus_counters()
     cycles = max(1, int(round(seconds / period)))
-    out = _paced(link, np.zeros((cycles, len(cst))), priority, cpu, hw["bus"]["lockstep"])
+    out = _paced(link, np.zeros((cycles, len(cst))), priority, cpu, hw["bus"]["lockstep"], sensors)
     after = link.bus_counters()
     delta = {k: after[k] - before[k] for k in after}
     events = out["events"][:, 0].astype(np.int64)
@@ -601,35 +611,52 @@ def canopen_lines(hw: dict, seconds: float, priority: int, cpu: int) -> list[dic
     paced = not hw["bus"]["lockstep"]
     late_wake = timing[:, 0] > period * 1e6 if paced else np.zeros(cycles, bool)
     faults = [e for e in link.events() if e["kind"] not in ("missed-tpdo", "late-tpdo")]
-    return lines + comm_lines(
-        {
-            "cycles": cycles,
-            "period_s": period,
-            "paced": paced,
-            "missed_syncs": int(np.count_nonzero(late_wake)),
-            "records": 2 * len(hw["drive"]) * cycles,  # TPDO frames
-            "late_records": int(delta["tpdos_late"]),
-            "lost_of": len(hw["drive"]) * cycles,  # drive-cycles
-            "lost_records": int(delta["tpdos_missed"]),
-            "successful_cycles": int(
-                np.count_nonzero(((events & bits["silent"]) == 0) & ~late_wake)
-            ),
-            "round_trip_us": list(timing[:, 1]),
-            "faults": [f"node {e['node']} {e['kind']} 0x{e['code']:X}" for e in faults],
-        },
-        record="TPDO",
+    for j, (s, _) in enumerate(sensors):
+        sensor_lines += netft_lines(
+            s["name"],
+            period,
+            (out["sensor_events"][:, j].astype(np.int64) & bits["silent"]) == 0,
+            out["sensor_status"][:, j].astype(np.int64),
+            out["sensor_peak_counts"][:, j],
+            s["counts_per_force"],
+            s["counts_per_torque"],
+        )
+    for _, sensor in sensors:
+        sensor.stop()
+    return (
+        lines
+        + sensor_lines
+        + comm_lines(
+            {
+                "cycles": cycles,
+                "period_s": period,
+                "paced": paced,
+                "missed_syncs": int(np.count_nonzero(late_wake)),
+                "records": 2 * len(hw["drive"]) * cycles,  # TPDO frames
+                "late_records": int(delta["tpdos_late"]),
+                "lost_of": len(hw["drive"]) * cycles,  # drive-cycles
+                "lost_records": int(delta["tpdos_missed"]),
+                "successful_cycles": int(
+                    np.count_nonzero(((events & bits["silent"]) == 0) & ~late_wake)
+                ),
+                "round_trip_us": list(timing[:, 1]),
+                "faults": [f"node {e['node']} {e['kind']} 0x{e['code']:X}" for e in faults],
+            },
+            record="TPDO",
+        )
     )
 
 
-def _paced(link, tau, priority: int, cpu: int, lockstep: bool) -> dict:
-    """link.cycles on a thread of its own at the loop's real-time settings (which end with it)."""
+def _paced(link, tau, priority: int, cpu: int, lockstep: bool, sensors=()) -> dict:
+    """link.cycles on a thread of its own at the loop's real-time settings (which end with it),
+    each cycle reading the Net F/T links of `sensors` ((entry, link) pairs) after the TPDOs."""
     result = {}
 
     def run():
         params = _core.device.RealTimeParams()
         params.priority, params.cpu, params.lock_memory = priority, cpu, priority > 0
         _core.device.enter_realtime(params)
-        result["out"] = link.cycles(tau, paced=not lockstep)
+        result["out"] = link.cycles(tau, paced=not lockstep, sensors=[s for _, s in sensors])
 
     t = threading.Thread(target=run)
     t.start()
@@ -775,12 +802,121 @@ def sensor_stream(wrench: np.ndarray, period_s: float, full_scale) -> tuple[floa
     return rate, "ok"
 
 
+# ----------------------------------------------------------------- Net F/T sensors
+
+INT32_MAX = 2**31 - 1
+
+
+def _netft_start(hw: dict) -> tuple[list, list[dict]]:
+    """Each [[sensors]] entry's Net F/T link (the C++ NetFtLink) with its stream started, and the
+    presence lines: ([(entry, link)] of the boxes that stream, [line])."""
+    names = [s["name"] for s in hw["sensors"]]
+    started, lines = [], []
+    for s, config in zip(hw["sensors"], hardware.sensors_to_cpp(hw, names), strict=True):
+        sensor = _core.device.canopen.NetFtLink(config, len(names))
+        try:
+            sensor.handshake(NETFT_START_TIMEOUT_S)
+        except RuntimeError as e:
+            value, ok = str(e), False
+        else:
+            value, ok = f"streams from {s['address']}", True
+            started.append((s, sensor))
+        lines.append(
+            line(
+                "sensor",
+                f"{s['name']} present",
+                value,
+                ok,
+                f"a record within {NETFT_START_TIMEOUT_S:g} s of the start request",
+                "check the box's power, address (its web page), network and that no other "
+                "client streams from it",
+            )
+        )
+    return started, lines
+
+
+def netft_lines(
+    name: str,
+    period_s: float,
+    fresh,
+    status,
+    peak_counts,
+    counts_per_force: float,
+    counts_per_torque: float,
+) -> list[dict]:
+    """A streaming Net F/T sensor's lines from its communication test, one entry per cycle:
+    `fresh` (a new record that cycle), `status` (the newest record's status word) and
+    `peak_counts` (its largest |count|); then its counts per unit against the Mini40's range and
+    resolution."""
+    fresh, status = np.asarray(fresh, bool), np.asarray(status, np.int64)
+    peak = np.asarray(peak_counts, float)
+    n = len(fresh)
+    rate = float(np.count_nonzero(fresh)) / (n * period_s)
+    rate_min = SENSOR_RATE_MIN / period_s
+    bad = np.flatnonzero(fresh & (status != 0))
+    saturated = np.flatnonzero(fresh & (peak >= INT32_MAX))
+    if bad.size:
+        word = f"0x{int(status[bad[0]]):08X} in {bad.size} of {n} cycles (first in cycle {bad[0]})"
+    elif saturated.size:
+        word = (
+            f"0x00000000, but counts at the int32 limit in {saturated.size} of {n} cycles "
+            f"(first in cycle {saturated[0]}): saturated"
+        )
+    else:
+        word = f"0x00000000 in every record of {n} cycles"
+    force_range, torque_range = INT32_MAX / counts_per_force, INT32_MAX / counts_per_torque
+    force_count, torque_count = 1 / counts_per_force, 1 / counts_per_torque
+    return [
+        line(
+            "sensor",
+            f"{name} stream rate",
+            f"{rate:.1f} records/s",
+            rate >= rate_min,
+            f"at least {rate_min:g} records/s ({_pct(SENSOR_RATE_MIN)} of the control rate)",
+            "set the box's RDT output rate (its web page) at or above the control rate; check "
+            "the network between",
+            rate_hz=rate,
+        ),
+        line(
+            "sensor",
+            f"{name} status word",
+            word,
+            bad.size == 0 and saturated.size == 0,
+            "0 in every record, counts inside the int32 range",
+            "the box reports an error (its status bits: ATI manual 9620-05-NET FT) or a "
+            "saturated gauge: unload the sensor, check its cable, reset the box",
+            cycles_with_error=int(bad.size),
+            cycles_saturated=int(saturated.size),
+        ),
+        line(
+            "sensor",
+            f"{name} counts per unit",
+            f"{counts_per_force:g} counts/N, {counts_per_torque:g} counts/N m: one count "
+            f"{force_count:.3g} N, {torque_count:.3g} N m; int32 range {force_range:.4g} N, "
+            f"{torque_range:.4g} N m",
+            force_range >= NETFT_FORCE_RANGE_MIN_N
+            and torque_range >= NETFT_TORQUE_RANGE_MIN_NM
+            and force_count <= NETFT_FORCE_COUNT_MAX_N
+            and torque_count <= NETFT_TORQUE_COUNT_MAX_NM,
+            f"range at least {NETFT_FORCE_RANGE_MIN_N:g} N, {NETFT_TORQUE_RANGE_MIN_NM:g} N m; "
+            f"one count at most {NETFT_FORCE_COUNT_MAX_N:g} N, {NETFT_TORQUE_COUNT_MAX_NM:g} N m "
+            "(ATI Mini40 SI-40-2)",
+            "give the file's counts_per_force and counts_per_torque as the box's calibration "
+            "says (its web page: Counts per Force, Counts per Torque)",
+            force_range_n=force_range,
+            torque_range_nm=torque_range,
+        ),
+    ]
+
+
 # ----------------------------------------------------------------- the exoctl protocol
 
 
 class CheckOnDevice:
     """`execute` of the scenario runners that runs the communication test against a device of the
-    exoctl protocol with zero torque (the drives' disabled state), on the first plant only."""
+    exoctl protocol with the robot's gravity at its start pose as a fixed torque (the protocol has
+    no disabled state; this holds the plant still, as disabled drives on their brakes), on the
+    first plant only."""
 
     def __init__(self, url: str, seconds: float, priority: int, cpu: int, lockstep: bool = False):
         self.ip, self.port = device.parse_address(url, "--device")
@@ -828,9 +964,14 @@ class CheckOnDevice:
             )
         )
         cycles = max(1, int(round(self.seconds / dt)))
-        zero = _core.ZeroTorque()
-        result = runner.run(zero, cycles)
-        log = Log.from_simulation(runner.log(), runner.channels(zero), _NoSteps())
+        # The robot's gravity at its start pose: the plant stays where it starts, as a lab's arm
+        # held by its brakes or its drives; with no torque it falls onto the person's hand and the
+        # cuff sensors read its weight (the L-Exos handle sensor at its full scale).
+        q0 = plant.exo_joint_angles()
+        gravity = _core.model_gravity(str(robot.mjcf_path), q0)
+        hold = _core.ConstantTorque(np.asarray(gravity)[list(plant.actuated)])
+        result = runner.run(hold, cycles)
+        log = Log.from_simulation(runner.log(), runner.channels(hold), _NoSteps())
         events = log["link/events"].astype(np.int64)
         bits = _core.device.LINK_EVENTS
         fresh = (events & bits["silent"]) == 0

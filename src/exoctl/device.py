@@ -250,6 +250,8 @@ class OnDevice:
                 if any(e["kind"] == "heartbeat-timeout" for e in mine)
                 else "alive",
                 "events": [e for e in mine if e["kind"] not in ("missed-tpdo", "late-tpdo")][:20],
+                # The cycles it missed a TPDO in (of the master's first 256 events).
+                "missed_tpdo_cycles": [e["cycle"] for e in mine if e["kind"] == "missed-tpdo"],
             }
         c = raw["counters"]
         return {
@@ -445,6 +447,8 @@ class ServeAsDevice:
             [f.hardware_tuple() for f in faults if f.hardware],
             loss=self.link.get("loss", 0.0),
             seed=config["scenario"]["seed"],
+            drop_at=self.link.get("drop_at", -1.0),
+            drop_duration=self.link.get("drop_duration", 0.0),
         )
         if not self.announced:
             if self.hardware_out is not None:
@@ -455,7 +459,10 @@ class ServeAsDevice:
             self.announced = True
         _core.device.catching_stop_signals(lambda: plant.run(endpoint, duration))
         self.stopped = _core.device.stop_requested()
-        self.sessions[label] = endpoint.counters()
+        self.sessions[label] = {
+            **endpoint.counters(),
+            "dropped_tpdos": [list(d) for d in endpoint.dropped_tpdos()],
+        }
         return None, []
 
     def _write_hardware(self, sensors):

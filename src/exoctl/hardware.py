@@ -366,6 +366,15 @@ def sensors_to_cpp(hardware: dict, sensor_names: list[str]):
     return out
 
 
+def scenario_overrides(hardware: dict | None, overrides: list[str]) -> list[str]:
+    """A scenario's --set values on this hardware file: the file's SYNC period is the control
+    period (plant.control_period_s), before the user's, so that a --set of another period is
+    seen and refused by check_period."""
+    if hardware is None:
+        return list(overrides)
+    return [f"plant.control_period_s={hardware['bus']['sync_period']!r}", *overrides]
+
+
 def check_period(hardware: dict, control_period: float) -> None:
     """One period: the SYNC is the control period. A mismatch is refused by name."""
     sync = hardware["bus"]["sync_period"]
@@ -373,7 +382,8 @@ def check_period(hardware: dict, control_period: float) -> None:
         raise ConfigError(
             f"the hardware file's bus.sync_period is {sync:g} s, the scenario's "
             f"plant.control_period_s {control_period:g} s: they are one period (the SYNC is the "
-            f"control period); give the same, e.g. --set plant.control_period_s={sync:g}"
+            f"control period, taken from the file); leave out --set plant.control_period_s or "
+            f"give {sync:g}"
         )
 
 

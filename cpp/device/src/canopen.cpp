@@ -445,6 +445,10 @@ void CanopenLink::nmt(std::uint8_t command, int node) noexcept {
 }
 
 void CanopenLink::dispatch(const CanFrame& f) noexcept {
+  if (f.id == kLockstepLoss) {  // not a bus frame: the device sim's (canopen.hpp)
+    loss_reported_ = loss_reported_ || (config_.lockstep && collecting_);
+    return;
+  }
   ++bus_counters_.frames_received;
   const std::uint32_t function = f.id & 0x780, node = f.id & 0x7F;
   const int i = drive_of_node_[node];
@@ -490,6 +494,7 @@ bool CanopenLink::collect(const timespec& deadline) noexcept {
     CanFrame f;
     while (bus_->receive(f)) dispatch(f);
     if (all_in()) return true;
+    if (loss_reported_) return false;
     if (!bus_->wait_readable(deadline)) return false;
   }
 }
@@ -500,6 +505,7 @@ void CanopenLink::send_sync() noexcept {
   f.id = kSync;
   f.len = 0;
   collecting_ = true;
+  loss_reported_ = false;
   if (bus_->send(f)) ++bus_counters_.frames_sent;
   ++bus_counters_.syncs;
   ++cycle_;
@@ -767,7 +773,7 @@ std::uint32_t CanopenLink::read_cycle(const CycleTimes& cycle, Measurement& m) n
     collect(deadline);
     collecting_ = false;
     for (const std::uint8_t in : tpdo_in_) any = any || in != 0;
-    if (!cycle.bounded && !any) gone_ = true;
+    if (!cycle.bounded && !any && !loss_reported_) gone_ = true;
   }
   check();
   if (all_in()) monitor_.on_state(static_cast<std::uint32_t>(cycle_), false);

@@ -1,5 +1,6 @@
 #include "exoctl/device/hardware_endpoint.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "exoctl/params.hpp"
@@ -26,10 +27,14 @@ const char* hardware_fault_name(HardwareFault::Kind kind) noexcept {
 }
 
 bool LossyCanBus::send(const CanFrame& frame) noexcept {
-  // SDO answers are never dropped: a lost one is an SDO timeout, which the master refuses.
   const bool sdo = frame.id >= canopen::kSdoTx && frame.id < canopen::kSdoTx + 0x80;
-  if (armed_ && loss_ > 0 && !sdo && uniform_(rng_) < loss_) {
+  if (armed_ && !sdo && (silent_ || (loss_ > 0 && uniform_(rng_) < loss_))) {
     ++dropped_;
+    const std::uint32_t function = frame.id & 0x780;
+    if (function == canopen::kTpdo1 || function == canopen::kTpdo2) {
+      ++tpdos_dropped_in_answer_;
+      if (recorded_.size() < kMaxRecorded) recorded_.push_back({period_, frame.id});
+    }
     return true;
   }
   return inner_.send(frame);
@@ -40,6 +45,7 @@ HardwareEndpoint::HardwareEndpoint(UdpCanBus& bus, std::vector<netft::NetFtBox*>
     : udp_(bus), bus_(bus, p.loss, p.seed), boxes_(std::move(boxes)), p_(std::move(p)) {
   params::require(p_.period > 0, "the SYNC period must be > 0 s");
   params::require(p_.loss >= 0 && p_.loss <= 1, "the frame loss must be a probability");
+  params::require(p_.drop_at < 0 || p_.drop_duration > 0, "a bus silence needs a duration > 0");
   params::require(boxes_.size() == p_.sensors.size(), "one Net F/T box per sensor is needed");
   int actuators = 0;
   for (const auto& d : p_.drives) actuators += d.config.actuator >= 0;
@@ -72,12 +78,22 @@ void HardwareEndpoint::take_sync(double t) {
   // A period's SYNC: the boxes' records first, then the drives' TPDOs (DriveServer), all from
   // this thread, so on the loopback they arrive in that order: once a master has every TPDO of
   // the SYNC, the period's records are in too (the runner's sensor links read without waiting).
-  if (started_ || all_enabled_) {
-    for (std::size_t s = 0; s < boxes_.size(); ++s) send_record(s, t);
-  }
+  // A box streams whether or not the drives are enabled (exoctl device check leaves them
+  // disabled); before the plant starts its record is the first measurement's.
+  for (std::size_t s = 0; s < boxes_.size(); ++s) send_record(s, t);
+  bus_.begin_answer(counters_.periods, p_.drop_at >= 0 && t >= p_.drop_at - 1e-9 &&
+                                           t < p_.drop_at + p_.drop_duration - 1e-9);
   CanFrame sync;
   sync.id = canopen::kSync;
   server_->take(sync);
+  if (bus_.tpdos_dropped_in_answer() > 0) {
+    CanFrame report;
+    report.id = canopen::kLockstepLoss;
+    report.len = 1;
+    report.data[0] =
+        static_cast<std::uint8_t>(std::min<std::uint32_t>(bus_.tpdos_dropped_in_answer(), 255));
+    udp_.send(report);
+  }
 }
 
 bool HardwareEndpoint::until_sync(const timespec* deadline) {

@@ -14,7 +14,13 @@ def _device_sim(args) -> int:
     from exoctl import device, scenarios
     from exoctl.scenarios.kinds import RUNNERS
 
-    config = scenarios.load(args.scenario, args.set or [], args.fault or [])
+    overrides, served = args.set or [], None
+    if args.hardware is not None:
+        from exoctl import hardware
+
+        served = hardware.load(args.hardware)
+        overrides = hardware.scenario_overrides(served, overrides)
+    config = scenarios.load(args.scenario, overrides, args.fault or [])
     device.check_kind(config)
     link = {
         "loss": args.link_loss,
@@ -47,17 +53,12 @@ def _device_sim(args) -> int:
         )
         if warning:
             print(f"exoctl: warning: device sim: {warning}; it runs without", file=sys.stderr)
-        served = None
-        if args.hardware is not None:
-            from exoctl import hardware
-
-            served = hardware.load(args.hardware)
+        if served is not None:
             hardware.check_period(served, config["plant"]["control_period_s"])
-            if any(link[k] for k in ("duplicate", "reorder", "corrupt", "delay")) or (
-                args.link_drop_at is not None
-            ):
+            if any(link[k] for k in ("duplicate", "reorder", "corrupt", "delay")):
                 raise ExoctlError(
-                    "on a hardware file only --link-loss applies (the bus's lost frames)"
+                    "on a hardware file only --link-loss and --link-drop-at apply (the bus's "
+                    "lost frames)"
                 )
         elif args.hardware_out is not None:
             raise ExoctlError("--hardware-out needs --hardware")
@@ -197,7 +198,8 @@ def add(commands) -> None:
     serve.add_argument(
         "--link-drop-at",
         metavar="TIME:DURATION",
-        help="silence in both directions for DURATION s from device time TIME s",
+        help="silence in both directions for DURATION s from device time TIME s (on a hardware "
+        "file: every frame the drives send is dropped, the bus silent)",
     )
     serve.add_argument("--lockstep", action="store_true", help=LOCKSTEP_HELP.format(what="plant"))
     serve.add_argument(

@@ -20,13 +20,18 @@ def _run(args) -> int:
         )
     if args.device is not None and args.hardware is not None:
         raise ExoctlError("--device and --hardware: give one (the hardware file names its bus)")
-    config = scenarios.load(args.scenario, args.set or [], args.fault or [])
+    overrides, served = args.set or [], None
+    if args.hardware is not None:
+        from exoctl import hardware
+
+        served = hardware.load(args.hardware)
+        overrides = hardware.scenario_overrides(served, overrides)
+    config = scenarios.load(args.scenario, overrides, args.fault or [])
     on_device = None
     if args.device is not None or args.hardware is not None:
         from exoctl import device, hardware
 
         device.check_kind(config)
-        served = hardware.load(args.hardware) if args.hardware is not None else None
         if served is not None:
             hardware.check_period(served, config["plant"]["control_period_s"])
         on_device = device.OnDevice(

@@ -24,7 +24,8 @@
 //                Then each cycle:
 //                  read_cycle  late frames of the last period are drained (a TPDO there is late:
 //                              counted, not used), SYNC is sent, the TPDOs of every drive are read
-//                              until the deadline (lockstep: until all are in) with EMCY and
+//                              until the deadline (lockstep: until all are in, or the device sim's
+//                              loss report, kLockstepLoss, says some never will) with EMCY and
 //                              heartbeats on the way; the Measurement's q, dq and tau_applied
 //                  send        one RPDO per drive: enable operation with the target (cst: the
 //                              command's torque; csp: the drive's position target), or quick stop
@@ -61,6 +62,13 @@ constexpr std::uint32_t kNmt = 0x000, kSync = 0x080, kEmcy = 0x080, kTpdo1 = 0x1
 constexpr std::uint8_t kNmtStart = 0x01, kNmtStop = 0x02, kNmtPreOperational = 0x80,
                        kNmtResetCommunication = 0x82;
 constexpr std::uint8_t kModeCsp = 8, kModeCst = 10;
+// The device sim's loss report, lockstep only: its answer to a SYNC dropped a TPDO (--link-loss),
+// sent after the rest of that answer (data[0]: the TPDOs dropped), so that a master waiting for
+// every TPDO misses the lost one in its own cycle instead of waiting until the give-up. Sent only
+// when a TPDO was dropped: a cycle's report can never arrive in the next, which ends at its last
+// TPDO otherwise. A COB-ID CiA 301 restricts (0x780-0x7FF): no CANopen device sends it; a paced
+// master ignores it (its cycle ends at the deadline, as on a real bus).
+constexpr std::uint32_t kLockstepLoss = 0x7FF;
 
 enum Controlword : std::uint16_t {
   kDisableVoltage = 0x0000,
@@ -138,7 +146,7 @@ struct BusConfig {
   double tpdo_window = 0.5;     ///< fraction of the period the cycle waits for the TPDOs (paced)
   int tolerance_cycles = 10;    ///< cycles in a row without a drive's TPDOs before the link is lost
   double give_up = kLockstepGiveUp;  ///< s without the TPDOs in lockstep before the bus is gone
-  bool lockstep = false;  ///< every cycle waits for all TPDOs (the device sim steps per SYNC)
+  bool lockstep = false;  ///< every cycle waits for all TPDOs or the device sim's loss report
 };
 
 /// Units of one drive (the only conversion between the drive's and the joint's units).
@@ -295,7 +303,8 @@ class CanopenLink final : public Link {
   std::uint64_t cycle_ = 0;
   std::uint64_t first_cycle_ = 0;  // the last SYNC of the bring-up
   bool has_state_ = false, gone_ = false, faulted_ = false, running_ = false;
-  bool collecting_ = false;  // a TPDO now belongs to this cycle's SYNC (else it is late)
+  bool collecting_ = false;     // a TPDO now belongs to this cycle's SYNC (else it is late)
+  bool loss_reported_ = false;  // lockstep: the device sim reported this SYNC's lost TPDOs
   // Quick stop was sent, or the drives were left disabled: outside Operation Enabled is expected.
   bool quick_stopped_ = false;
 };

@@ -15,13 +15,19 @@
 //               Per drive: Operation Enabled and cst: the target torque; quick stop active: the
 //               drive's own braking, tau = -hold_damping dq [E] (0x605A's slow-down ramp, as the
 //               UDP device's hold); any other state (fault, disabled): 0, the power stage off.
+//               Each streaming box sends its record at every SYNC, the bring-up's too.
 //   faults      (HardwareFault, at the plant's period round(time / period)) drive_fault: the
 //               drive faults (its statusword's fault bit and an EMCY 0x5400); heartbeat_loss: its
 //               heartbeats stop; netft_stream_stop: the box sends no record (for `duration`);
 //               netft_status: records carry status 0x8000_0000 (for `duration`); netft_saturation:
 //               every count at the int32 limit of its sign (for `duration`).
-//   frame loss  `loss`: each PDO or heartbeat the drives send is dropped with this probability
-//               once the plant runs (one seeded generator), as a bus's lost frames.
+//   frame loss  `loss`: each PDO, EMCY or heartbeat the drives send is dropped with this
+//               probability once the plant runs (one seeded generator), as a bus's lost frames;
+//               `drop_at` / `drop_duration`: every one of them is dropped in that window of the
+//               plant's time (the bus silent: a cable pulled). A SYNC's answer that lost a TPDO
+//               ends with the loss report (canopen.hpp's kLockstepLoss, never dropped), so that a
+//               lockstep master misses the TPDO in its own cycle. Each dropped TPDO is recorded
+//               with its period (dropped_tpdos()).
 
 #include <Eigen/Core>
 #include <atomic>
@@ -60,30 +66,54 @@ struct HardwareEndpointParams {
   std::vector<HardwareFault> faults;
   double loss = 0;  ///< probability per PDO or heartbeat frame, once the plant runs
   std::uint64_t seed = 0;
+  double drop_at = -1;       ///< s, the plant's time the bus falls silent (< 0: never)
+  double drop_duration = 0;  ///< s
   double give_up =
       kLockstepGiveUp;  ///< s without the period's RPDOs or SYNC before the master is gone
 };
 
-/// A CanBus that drops what it sends with a probability while armed (frame loss).
+/// A TPDO the device sim dropped: the plant's period (the master's run cycle) and its COB-ID.
+struct DroppedTpdo {
+  std::uint64_t period = 0;
+  std::uint32_t cob_id = 0;
+};
+
+/// A CanBus that drops what it sends with a probability, or all of it while silent, once armed
+/// (frame loss). SDO answers are never dropped: a lost one is an SDO timeout, which the master
+/// refuses.
 class LossyCanBus final : public CanBus {
  public:
+  static constexpr std::size_t kMaxRecorded = 4096;
   LossyCanBus(CanBus& inner, double loss, std::uint64_t seed)
-      : inner_(inner), loss_(loss), rng_(seed) {}
+      : inner_(inner), loss_(loss), rng_(seed) {
+    recorded_.reserve(kMaxRecorded);
+  }
   bool send(const CanFrame& frame) noexcept override;
   bool receive(CanFrame& frame) noexcept override { return inner_.receive(frame); }
   bool wait_readable(const timespec& deadline) noexcept override {
     return inner_.wait_readable(deadline);
   }
   void arm() noexcept { armed_ = true; }
+  /// The answer to the SYNC of `period` starts; `silent`: all of it is dropped.
+  void begin_answer(std::uint64_t period, bool silent) noexcept {
+    period_ = period;
+    silent_ = silent;
+    tpdos_dropped_in_answer_ = 0;
+  }
+  std::uint32_t tpdos_dropped_in_answer() const noexcept { return tpdos_dropped_in_answer_; }
   std::uint64_t dropped() const noexcept { return dropped_; }
+  /// The dropped TPDOs, in order (the first kMaxRecorded).
+  const std::vector<DroppedTpdo>& dropped_tpdos() const noexcept { return recorded_; }
 
  private:
   CanBus& inner_;
   double loss_;
   std::mt19937_64 rng_;
   std::uniform_real_distribution<double> uniform_{0.0, 1.0};
-  bool armed_ = false;
-  std::uint64_t dropped_ = 0;
+  bool armed_ = false, silent_ = false;
+  std::uint64_t dropped_ = 0, period_ = 0;
+  std::uint32_t tpdos_dropped_in_answer_ = 0;
+  std::vector<DroppedTpdo> recorded_;
 };
 
 struct HardwareEndpointCounters {
@@ -102,6 +132,7 @@ class HardwareEndpoint : public Controller {
   void declare_channels(LogLayout& layout, const std::string& prefix) const override;
   void watch(const std::atomic<bool>& flag) noexcept { watched_ = &flag; }
   const HardwareEndpointCounters& counters() const noexcept { return counters_; }
+  const std::vector<DroppedTpdo>& dropped_tpdos() const noexcept { return bus_.dropped_tpdos(); }
 
  private:
   // Serves frames until a SYNC (true) or `deadline` / a stop (false); unbounded: until a stop.
