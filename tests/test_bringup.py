@@ -460,7 +460,7 @@ SHORT += ["controller.engage=model-gravity"]
 def lexos_plant():
     """The L-Exos scenario's plant (SHORT), as the device sim and the check build it."""
     from exoctl import scenarios
-    from exoctl.scenarios.kinds import RUNNERS
+    from exoctl.scenarios.kinds import kind_of
 
     config = scenarios.load(SCENARIO, SHORT)
     plants = []
@@ -469,7 +469,7 @@ def lexos_plant():
         plants.append(plant)
         return None, []
 
-    RUNNERS[config["scenario"]["kind"]](config, lambda fraction: None, execute=grab)
+    kind_of(config).run(config, lambda fraction: None, execute=grab)
     return plants[0]
 
 
