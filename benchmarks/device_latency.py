@@ -215,19 +215,17 @@ def main() -> int:
                         os.killpg(spinner.pid, signal.SIGKILL)
                         spinner.wait()
                 for transport, (folder, metrics, sessions) in runs.items():
-                    report_row(
-                        results,
-                        scenario,
-                        period_us,
-                        load,
-                        args.poll_idle,
-                        floor,
-                        transport,
-                        folder,
-                        metrics,
-                        sessions,
-                        simulated,
-                        simulated_log,
+                    case = {
+                        "scenario": scenario,
+                        "period_us": period_us,
+                        "load": load,
+                        "poll_idle": args.poll_idle,
+                        "floor": floor,
+                    }
+                    results.append(
+                        report_row(
+                            case, transport, folder, metrics, sessions, simulated, simulated_log
+                        )
                     )
                 if "cia402" in runs:  # the last two rows: the exoctl protocol's, CiA 402's
                     udp, cia = results[-2]["metrics"], results[-1]["metrics"]
@@ -241,30 +239,20 @@ def main() -> int:
     return 0
 
 
-def report_row(
-    results,
-    scenario,
-    period_us,
-    load,
-    poll_idle,
-    floor,
-    transport,
-    folder,
-    metrics,
-    sessions,
-    simulated,
-    simulated_log,
-):
-    """One run's row (appended to `results`) and its printed lines."""
+def report_row(case, transport, folder, metrics, sessions, simulated, simulated_log) -> dict:
+    """One run's row, printed; `case`: the scenario, period_us, load, poll_idle and the floor
+    (cyclictest) it ran with."""
     from exoctl.sim.log import Log
+
+    scenario, period_us, floor = case["scenario"], case["period_us"], case["floor"]
 
     loop, link = metrics["loop"], metrics["link"]
     row = {
         "scenario": scenario,
         "period_us": period_us,
-        "load": load,
+        "load": case["load"],
         "transport": transport,
-        "poll_idle": poll_idle,
+        "poll_idle": case["poll_idle"],
         "cyclictest": floor,
         "loop": loop,
         "link": link,
@@ -284,10 +272,9 @@ def report_row(
             interaction_force_rms(device_log, sensor),
             interaction_force_rms(simulated_log, sensor),
         )
-    results.append(row)
     w, c = loop["wakeup_latency_us"], loop["compute_us"]
     print(
-        f"  {transport}: load {f'on CPU {DEVICE_CPU}' if load else 'none':9s} cyclictest "
+        f"  {transport}: load {f'on CPU {DEVICE_CPU}' if case['load'] else 'none':9s} cyclictest "
         "p50/p99/p99.9/max "
         f"{floor['p50']:.0f}/{floor['p99']:.0f}/{floor['p999']:.0f}/{floor['max']:.0f} "
         f"us, {floor['later_than_period']} of {floor['samples']} later than the period"
@@ -330,6 +317,7 @@ def report_row(
             f"  {'':14s} {key}: device {on_device:.4g}, simulation {in_process:.4g} "
             f"({(on_device / in_process - 1) * 100:+.1f} %)"
         )
+    return row
 
 
 if __name__ == "__main__":
