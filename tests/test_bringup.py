@@ -474,19 +474,23 @@ def lexos_plant():
 
 
 @pytest.mark.parametrize("held", [False, True])
-def test_the_device_checks_gravity_hold_keeps_the_handle_sensor_off_its_full_scale(held):
-    # The premise of the --device communication test: a fixed torque holds the plant. With none,
-    # the L-Exos falls onto the person's hand and its handle sensor reads the arm's weight, beyond
-    # the Mini40's full scale (the check failed that sensor); with the robot's gravity at its start
-    # pose (what CheckOnDevice sends) it stays inside. 0.3 s in process, the check's window.
+def test_the_device_checks_gravity_hold_keeps_the_plant_where_it_starts(held):
+    # The premise of the --device communication test: nothing moves. With no torque the L-Exos
+    # falls (here 0.13-0.64 rad per joint in 0.3 s, in process) and the person's hand takes its
+    # weight on the handle sensor (19 N, inside the Mini40's full scale); with the robot's gravity
+    # at its start pose as a fixed torque (what CheckOnDevice sends) it stays within 1e-3 rad.
     plant = lexos_plant()
     dt = plant.config.control_period
     gravity = _core.model_gravity(str(plant.robot.mjcf_path), plant.exo_joint_angles())
     torque = np.asarray(gravity)[list(plant.actuated)] if held else np.zeros(len(plant.actuated))
     log = plant.run(_core.ConstantTorque(torque), 0.3)
-    wrench = log["sensors/handle_sensor/wrench_measured"]
-    _, status = bringup.sensor_stream(wrench, dt, plant.config.sensors.full_scale)
-    assert status == ("ok" if held else "saturated")
+    q = log["q_measured"]
+    drift = np.abs(q - q[0]).max()
+    assert drift < 1e-3 if held else drift > 0.1
+    _, status = bringup.sensor_stream(
+        log["sensors/handle_sensor/wrench_measured"], dt, plant.config.sensors.full_scale
+    )
+    assert status == "ok"
 
 
 def test_the_check_against_the_device_sim_in_lockstep_finds_a_frozen_sensor():

@@ -965,8 +965,8 @@ class CheckOnDevice:
         )
         cycles = max(1, int(round(self.seconds / dt)))
         # The robot's gravity at its start pose: the plant stays where it starts, as a lab's arm
-        # held by its brakes or its drives; with no torque it falls onto the person's hand and the
-        # cuff sensors read its weight (the L-Exos handle sensor at its full scale).
+        # held by its brakes; with no torque it falls onto the person's hand and the cuff sensors
+        # read its weight, not the sensor's health (tests/test_bringup.py).
         q0 = plant.exo_joint_angles()
         gravity = _core.model_gravity(str(robot.mjcf_path), q0)
         hold = _core.ConstantTorque(np.asarray(gravity)[list(plant.actuated)])
