@@ -71,20 +71,25 @@ def run(overrides):
 def oscillation_row(config, log, faults) -> dict:
     t = log.time
     limit = config["safety"]["force_limit_n"]
-    force = np.max(
-        [np.linalg.norm(log[f"sensors/{s}/wrench_true"][:, :3], axis=1) for s in SENSORS], axis=0
+    per_sensor = np.array(
+        [np.linalg.norm(log[f"sensors/{s}/wrench_true"][:, :3], axis=1) for s in SENSORS]
     )
+    force = per_sensor.max(axis=0)
     records = [f for f in faults if f["kind"] == "interaction_oscillation"]
     detected = records[0]["time"] if records else None
     onset = oscillation_onset(log, until_s=detected)
     before = force[t <= detected] if detected is not None else force
     after = force[t > detected] if detected is not None else np.zeros(0)
+    # Where and when the peak after the detection is: in the oscillation's last swings, or later.
+    peak = int(np.argmax(np.where(t > detected, force, -1.0))) if len(after) else None
     return {
         "onset_s": onset,
         "detected_s": detected,
         "latency_s": None if detected is None or onset is None else detected - onset,
         "peak_before_n": float(before.max()),
         "peak_after_n": float(after.max()) if len(after) else None,
+        "peak_after_s": None if peak is None else float(t[peak] - detected),
+        "peak_after_sensor": None if peak is None else SENSORS[int(np.argmax(per_sensor[:, peak]))],
         "time_above_s": float((force > limit).sum() * config["plant"]["control_period_s"]),
         "final_level": int(log["supervisor/level"][-1]),
         "holding_at_end": bool(log["supervisor/oscillation_hold"][-1]),
@@ -116,7 +121,8 @@ def main(quick: bool) -> None:
     holds = [h for h in HOLDS if h[1] is None] if quick else HOLDS
     print(
         "| hold | K_m (N/m) | onset (s) | detected (s) | latency (s) | peak before (N) | "
-        "peak after (N) | above limit (s) | final level, hold | diverged |"
+        "peak after (N), s after the detection, sensor | above limit (s) | final level, hold | "
+        "diverged |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for label, stiffness, damping in holds:
@@ -136,7 +142,8 @@ def main(quick: bool) -> None:
             print(
                 f"| {label} | {k:g} | {fmt(r['onset_s'])} | {fmt(r['detected_s'])} | "
                 f"{fmt(r['latency_s'])} | {r['peak_before_n']:.1f} | "
-                f"{fmt(r['peak_after_n'], '.1f')} | "
+                f"{fmt(r['peak_after_n'], '.1f')}, {fmt(r['peak_after_s'], '.2f')}, "
+                f"{r['peak_after_sensor'] or '-'} | "
                 f"{r['time_above_s']:.3f} | {r['final_level']}, {int(r['holding_at_end'])} | "
                 f"{r['diverged'] or 'no'} |",
                 flush=True,
