@@ -178,14 +178,14 @@ def lexos_plant():
 
 @pytest.mark.parametrize("offset_ns", [0.0, 0.49, -0.49])
 def test_a_controller_of_the_loops_period_runs(lexos_plant, offset_ns):
-    log = lexos_plant.run(_core.ZeroTorque(1e-3 + offset_ns * 1e-9), 3e-3)
+    log = lexos_plant.run(_core.ConstantTorque(np.zeros(4), 1e-3 + offset_ns * 1e-9), 3e-3)
     assert len(log.time) == 3
 
 
 @pytest.mark.parametrize("period", [1e-3 + 0.51e-9, 1e-3 - 0.51e-9, 5e-4, 2e-3])
 def test_a_controller_of_another_period_is_refused_in_one_line(lexos_plant, period):
     with pytest.raises(ConfigError) as refused:
-        lexos_plant.run(_core.ZeroTorque(period), 3e-3)
+        lexos_plant.run(_core.ConstantTorque(np.zeros(4), period), 3e-3)
     assert str(refused.value) == (
         f"the controller was built for a period of {period:.12g} s, the loop runs every 0.001 s"
     )

@@ -162,6 +162,8 @@ def key_results(config: dict, metrics: dict) -> tuple[list[str], list[tuple]]:
             )
     stability = metrics.get("coupled_stability")
     if stability and "pid-admittance" in columns:
+        from exoctl.design.stability import critical_text
+
         person = config["plant"]["human"]["K_m"]
 
         def pid_only(value):
@@ -172,7 +174,7 @@ def key_results(config: dict, metrics: dict) -> tuple[list[str], list[tuple]]:
             (
                 "critical human stiffness K_m (linearised whole-arm loop)",
                 "N/m",
-                pid_only(cell(k) if k is not None else "none up to 1e5"),
+                pid_only(critical_text(k, stability["stable"], cell)),
                 f"above this person's {cell(person)}",
                 verdict_of(stability["stable"]),
             )
