@@ -12,6 +12,7 @@ from exoctl.errors import ConfigError
 from exoctl.params import make
 
 SHIPPED = [
+    "cuff-arm-admittance",
     "exoul7-admittance",
     "exoul7-admittance-feedthrough",
     "exoul7-admittance-matched",

@@ -73,7 +73,9 @@ class Field:
     """One parameter.
 
     kind: "float", "int", "bool", "str", "strs" (list of strings), "floats" (list of numbers,
-    `length` of them when given), "points" (list of [x, y, z]).
+    `length` of them when given), "points" (list of [x, y, z]). sized_by: a "floats" with one
+    entry per joint of the scenario's robot ("joints") or per actuated joint ("actuated"),
+    checked against the robot at load (exoctl.scenarios.schema).
     """
 
     kind: str
@@ -84,6 +86,7 @@ class Field:
     high: float | None = None
     choices: tuple | None = None
     length: int | None = None
+    sized_by: str | None = None
     cpp: str | None = None  # "Struct.field" whose C++ default this is
 
 
@@ -123,8 +126,8 @@ def S(default, choices=None, doc=""):
     return Field("str", default, doc=doc, choices=choices)
 
 
-def V(default, length=None, low=None, high=None, unit="", doc=""):
-    return Field("floats", default, unit, doc, low, high, length=length)
+def V(default, length=None, low=None, high=None, unit="", doc="", sized_by=None):
+    return Field("floats", default, unit, doc, low, high, length=length, sized_by=sized_by)
 
 
 # REFERENCE.md's measured endpoint trial M = 0.554 kg, B = 6.45 N s/m, K = 135 N/m, read as the

@@ -60,6 +60,10 @@ def load(name_or_path: str, overrides: list[str] = (), faults: list[str] = ()) -
     if isinstance(gains, str) and gains:
         # A scenario names its gains file from its own folder; --set controller.gains from the cwd.
         raw["controller"] = dict(raw["controller"], gains=str(path.parent / gains))
+    robot = raw.get("scenario", {}).get("robot") if isinstance(raw.get("scenario"), dict) else None
+    if isinstance(robot, str) and robot and (path.parent / robot).is_file():
+        # A robot file the same way (a shipped robot is a name, not a file beside the scenario).
+        raw["scenario"] = dict(raw["scenario"], robot=str(path.parent / robot))
     for assignment in overrides:
         apply_override(raw, assignment)
     if faults:

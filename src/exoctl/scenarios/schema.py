@@ -9,7 +9,7 @@ import tomllib
 from pathlib import Path
 
 from exoctl.errors import ConfigError
-from exoctl.params import FAULT, FAULT_REQUIRED, Field
+from exoctl.params import FAULT, FAULT_REQUIRED, Field, walk
 from exoctl.scenarios.kinds import kind_of, schema_for
 
 
@@ -83,6 +83,7 @@ def validate(raw: dict) -> dict:
     faults = raw.pop("faults", [])
     out = _validate_table("", schema_for(kind.name), raw)
     out["faults"] = _validate_faults(faults)
+    _check_robot(out, kind)
     check_consistency(out)
     _apply_gains_file(out)
     return out
@@ -105,9 +106,12 @@ def _apply_gains_file(config: dict) -> None:
     pid = table.get("task_pid")
     if pid is None:
         raise ConfigError(f"controller.gains: {path} has no [task_pid] table")
-    if table.meta.get("robot", "exo-ul7") != "exo-ul7":
+    from exoctl import models
+
+    robot = models.load(config["scenario"]["robot"]).name
+    if table.meta.get("robot", "exo-ul7") != robot:
         raise ConfigError(
-            f"controller.gains: {path} holds gains for '{table.meta['robot']}', not exo-ul7"
+            f"controller.gains: {path} holds gains for '{table.meta['robot']}', not {robot}"
         )
     for key, values in pid.items():
         if len(values) != len(controller[key]):
@@ -116,6 +120,45 @@ def _apply_gains_file(config: dict) -> None:
                 f"controller.{key} takes {len(controller[key])}"
             )
     controller.update({key: list(values) for key, values in pid.items()}, gains=str(path))
+
+
+def _check_robot(config: dict, kind) -> None:
+    """scenario.robot: loads, has the sites the kind needs, and every vector sized by the robot
+    (Field.sized_by) has its size. A file's path is made absolute, so that the run's config.toml
+    names the file it ran."""
+    from exoctl import models
+    from exoctl.errors import ExoctlError
+
+    name = config["scenario"]["robot"]
+    if name not in models.shipped():
+        name = config["scenario"]["robot"] = str(Path(name).resolve())
+    try:
+        robot = models.load(name)
+    except ExoctlError as e:
+        raise ConfigError(f"scenario.robot: {e}") from None
+    sensors = {s.name for s in robot.sensors}
+    missing = [kind.task_frame] if kind.task_frame not in robot.sites else []
+    missing += [site for site, _ in kind.cuffs if site not in sensors]
+    if missing:
+        raise ConfigError(
+            f"scenario.robot: {robot.name} lacks the sites kind {kind.name} needs: "
+            + ", ".join(missing)
+        )
+    sizes = {
+        "joints": (robot.nq, "joint"),
+        "actuated": (len(robot.actuated_joints), "actuated joint"),
+    }
+    for key, field in walk(schema_for(kind.name)):
+        if field.sized_by is None:
+            continue
+        value = config
+        for part in key.split("."):
+            value = value[part]
+        size, what = sizes[field.sized_by]
+        if len(value) != size:
+            raise ConfigError(
+                f"{key}: expected {size} entries, one per {what} of {robot.name}, got {len(value)}"
+            )
 
 
 def check_consistency(config: dict) -> None:

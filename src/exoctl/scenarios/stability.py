@@ -35,7 +35,13 @@ from exoctl.design.stability import (
     stable_interval,
 )
 from exoctl.errors import ConfigError
-from exoctl.scenarios.kinds.common import ADMITTANCE_CONTROLLER, exo_task, plant_config
+from exoctl.scenarios.kinds.common import (
+    ADMITTANCE_CONTROLLER,
+    ADMITTANCE_CUFFS,
+    exo_task,
+    plant_config,
+    robot_of,
+)
 
 
 def require_admittance(config: dict) -> None:
@@ -110,9 +116,7 @@ def _robot_rows(config: dict) -> list[tuple[float, float]]:
     """(e^T Lambda e, e^T J#^T B_0 J# e) per pose row at the scenario's start posture."""
     import pinocchio as pin
 
-    from exoctl import models
-
-    robot = models.load("exo-ul7")
+    robot = robot_of(config)
     q0 = np.asarray(config["task"]["q0"], dtype=float)
     task = exo_task(robot, config["controller"])
     J = np.asarray(task.certifier().task_quantities(q0)[0])[: len(task.rows)]
@@ -145,7 +149,7 @@ def scenario_axes(config: dict) -> list[AxisPlant]:
     require_admittance(config)
     rows = _robot_rows(config)
     q0 = np.asarray(config["task"]["q0"], dtype=float)
-    plant = sim.Plant(plant_config(config, "exo-ul7", q0))
+    plant = sim.Plant(plant_config(config, q0, ADMITTANCE_CUFFS))
     axes = []
     for i in range(3):
         lumped = lumped_person(plant, i)
@@ -293,13 +297,13 @@ def save_map(config: dict, result: dict, folder, axis: int = 0) -> Path:
 def multibody_loop(config: dict) -> MultibodyLoop:
     """The scenario's whole-arm loop: its plant's `multibody_parts` at the start posture and its
     PID admittance pipeline's `multibody_controller`."""
-    from exoctl import models, sim
+    from exoctl import sim
 
     require_admittance(config)
     q0 = np.asarray(config["task"]["q0"], dtype=float)
-    task = exo_task(models.load("exo-ul7"), config["controller"])
+    task = exo_task(robot_of(config), config["controller"])
     J_task = np.asarray(task.certifier().task_quantities(q0)[0])[:6]
-    plant = sim.Plant(plant_config(config, "exo-ul7", q0))
+    plant = sim.Plant(plant_config(config, q0, ADMITTANCE_CUFFS))
     return MultibodyLoop(
         multibody_parts(plant),
         multibody_controller(config, J_task),

@@ -34,11 +34,18 @@ def kind_of(config: dict) -> Kind:
 
 def schema_for(name: str) -> dict:
     """The declaration tree of one scenario kind: the shared tables and the kind's own."""
+    kind = KINDS[name]
+    robot = S(
+        kind.robot,
+        doc="the robot: a shipped name or an MJCF or URDF file, as `exoctl models show` takes "
+        f"(relative: from the scenario's folder); it needs the site {kind.task_frame}"
+        + "".join(f" and the sensor site {site}" for site, _ in kind.cuffs),
+    )
     return {
-        "scenario": {"kind": KIND_FIELD, **SCENARIO},
+        "scenario": {"kind": KIND_FIELD, "robot": robot, **SCENARIO},
         "plant": PLANT,
         "safety": SAFETY,
-        **KINDS[name].schema,
+        **kind.schema,
     }
 
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from exoctl import _core, sim
+from exoctl import _core, models, sim
 from exoctl.design import admittance
 from exoctl.errors import ConfigError
 from exoctl.params import CB, CF, B, F, Field, S, V, make
@@ -37,6 +37,8 @@ class Kind:
     section(metrics) -> (title, HTML) or None: a section of its own in report.html. check(config):
     its rules between fields, at load (ConfigError). extra_metrics(config) -> dict: metrics it
     adds from its configuration alone. on_device: its runner takes a device's `execute`.
+    robot: scenario.robot's default; task_frame and cuffs ((sensor site, human segment)): what
+    it needs of any robot, checked at load.
     """
 
     name: str
@@ -51,9 +53,20 @@ class Kind:
     check: Callable = field(default=lambda config: None)
     extra_metrics: Callable = field(default=lambda config: {})
     on_device: bool = False
+    robot: str = "exo-ul7"
+    task_frame: str = "end_effector"
+    cuffs: tuple[tuple[str, str], ...] = ()
 
 
-def plant_config(config: dict, robot: str, q0, human: bool = True, plane=None, **overrides):
+def robot_of(config: dict):
+    """The scenario's robot (scenario.robot: a shipped name or a file), its models.RobotModel."""
+    return models.load(config["scenario"]["robot"])
+
+
+def plant_config(config: dict, q0, cuffs=(), human: bool = True, plane=None, **overrides):
+    """The PlantConfig of the scenario's robot in `q0`; with the human, strapped to the robot at
+    each cuff of `cuffs` ((sensor site, human segment): the body the site is on holds it)."""
+    robot = config["scenario"]["robot"]
     p, h, s = config["plant"], config["plant"]["human"], config["plant"]["sensors"]
     tremor = None
     if h["tremor_amplitude_nm"] > 0:
@@ -83,14 +96,15 @@ def plant_config(config: dict, robot: str, q0, human: bool = True, plane=None, *
     )
     couplings = None
     if human:
+        model = models.load(robot)
         couplings = tuple(
             sim.CouplingConfig(
-                c.robot_body,
-                c.human_body,
+                model.sensor(site).body,
+                segment,
                 stiffness=p["coupling_stiffness"],
                 damping=p["coupling_damping"],
             )
-            for c in sim.plant.DEFAULT_COUPLINGS[robot]
+            for site, segment in cuffs
         )
     sensors = sim.SensorConfig(
         noise=s["noise"],
@@ -202,7 +216,13 @@ def convergence_time(t, error, tolerance):
 
 
 # ----------------------------------------------------------------------------- EXO-UL7 (seed 000)
-EXO_SENSORS = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
+#: The admittance kinds' cuffs: (sensor site, the person's segment strapped to its body).
+ADMITTANCE_CUFFS = (
+    ("upper_arm_sensor", "upper_arm"),
+    ("forearm_sensor", "forearm"),
+    ("handle_sensor", "hand"),
+)
+EXO_SENSORS = [site for site, _ in ADMITTANCE_CUFFS]
 TORQUE_REFERENCE = {
     "base": _core.TorqueReference.base,
     "task-frame": _core.TorqueReference.task_frame,
@@ -259,7 +279,7 @@ def exo_pipeline_params(robot, gains, dt, method):
             Ki=np.array(gains["Ki"]),
             Kd=np.array(gains["Kd"]),
             torque_limit=robot.torque_limits,
-            integral_limit=np.full(7, gains["integral_limit"]),
+            integral_limit=np.full(task.n, gains["integral_limit"]),
             gravity_compensation=gains.get("gravity_compensation", True),
             anti_windup=gains["anti_windup"],
             force_feedthrough=gains.get("force_feedthrough", False),
@@ -358,15 +378,31 @@ FUSION = {
     ),
 }
 TASK_PID = {
+    # One gain per task row: the augmented pose task has as many rows as actuated joints.
     "Kp": V(
         _EXO_KP,
-        7,
+        None,
         0.0,
         unit="N/m, N m/rad",
         doc="task PID proportional gains (x, y, z, rx, ry, rz, aug) [E]",
+        sized_by="actuated",
     ),
-    "Ki": V(_EXO_KP, 7, 0.0, unit="N/(m s), N m/(rad s)", doc="task PID integral gains [E]"),
-    "Kd": V(_EXO_KD, 7, 0.0, unit="N s/m, N m s/rad", doc="task PID derivative gains [E]"),
+    "Ki": V(
+        _EXO_KP,
+        None,
+        0.0,
+        unit="N/(m s), N m/(rad s)",
+        doc="task PID integral gains [E]",
+        sized_by="actuated",
+    ),
+    "Kd": V(
+        _EXO_KD,
+        None,
+        0.0,
+        unit="N s/m, N m s/rad",
+        doc="task PID derivative gains [E]",
+        sized_by="actuated",
+    ),
     "integral_limit": F(30.0, 1e-9, 1e6, "N, N m", "bound on each integral term"),
     "anti_windup": CB(
         "TaskSpacePidParams.anti_windup",
@@ -375,8 +411,9 @@ TASK_PID = {
     ),
     "b": V(
         [0.0] * 6 + [1.0],
-        7,
+        None,
         unit="",
+        sized_by="actuated",
         doc="b of Eq. (4), the augmented row hdot = (I - J_1^+ J_1) b "
         "(per joint); the controller and the Theorem 1 check read this one",
     ),
@@ -389,7 +426,12 @@ TASK_PID = {
 }
 
 ADMITTANCE_START = {
-    "q0": V([0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0], 7, unit="rad", doc="initial joint configuration"),
+    "q0": V(
+        [0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0],
+        unit="rad",
+        doc="initial joint configuration",
+        sized_by="joints",
+    ),
     "methods": Field(
         "strs",
         ["pid-admittance", "impedance-filter", "position-hold"],

@@ -6,10 +6,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from exoctl import models, sim
+from exoctl import sim
 from exoctl.params import F, Field
 from exoctl.scenarios.kinds.common import (
     ADMITTANCE_CONTROLLER,
+    ADMITTANCE_CUFFS,
     ADMITTANCE_START,
     EXO_SENSORS,
     Kind,
@@ -20,6 +21,7 @@ from exoctl.scenarios.kinds.common import (
     plant_config,
     require_voluntary_human,
     rms_of,
+    robot_of,
     simulate,
 )
 from exoctl.scenarios.report import RUN_FIGURES, cell, run_figures, verdict_of
@@ -43,12 +45,12 @@ SCHEMA = {
 
 def run_exoul7_admittance(config: dict, progress, execute=simulate) -> dict | None:
     task, gains = config["task"], config["controller"]
-    robot = models.load("exo-ul7")
+    robot = robot_of(config)
     dt = config["plant"]["control_period_s"]
     logs, metrics, recorded = {}, {"interaction_force_rms_n": {}, "interaction_force_max_n": {}}, {}
     methods = task["methods"]
     for index, method in enumerate(methods):
-        plant = sim.Plant(plant_config(config, "exo-ul7", task["q0"]))
+        plant = sim.Plant(plant_config(config, task["q0"], ADMITTANCE_CUFFS))
         target = exo_reach_targets(task, plant.site_position("human_hand_grip"), dt)
         plant.set_human_target(target)
         controller = exo_pipeline(robot, gains, dt, method)
@@ -207,6 +209,7 @@ def paper_notes(config: dict, metrics: dict) -> list[str]:
 
 
 KIND = Kind(
+    cuffs=ADMITTANCE_CUFFS,
     name="exoul7-admittance",
     schema=SCHEMA,
     run=run_exoul7_admittance,

@@ -6,13 +6,14 @@ import html
 
 import numpy as np
 
-from exoctl import models, sim
+from exoctl import sim
 from exoctl.design import admittance
 from exoctl.errors import ConfigError
 from exoctl.params import F, Field, S, V
 from exoctl.scenarios.admittance_design import human_impedance, scenario_gains
 from exoctl.scenarios.kinds.common import (
     ADMITTANCE_CONTROLLER,
+    ADMITTANCE_CUFFS,
     ADMITTANCE_START,
     STOPPED_LEVELS,
     Kind,
@@ -23,6 +24,7 @@ from exoctl.scenarios.kinds.common import (
     number,
     plant_config,
     require_voluntary_human,
+    robot_of,
     simulate,
 )
 from exoctl.scenarios.report import shown
@@ -110,7 +112,7 @@ def matched_designs(config: dict) -> dict:
 
 def run_matched(config: dict, progress, execute=simulate) -> dict | None:
     task = config["task"]
-    robot = models.load("exo-ul7")
+    robot = robot_of(config)
     dt = config["plant"]["control_period_s"]
     designs = matched_designs(config)
     runs = [(m, *point) for m, points in designs["sweep"].items() for point in points]
@@ -120,7 +122,7 @@ def run_matched(config: dict, progress, execute=simulate) -> dict | None:
     moving = np.tile(moving, len(task["targets_mm"]))
     logs, recorded, sweep = {}, {}, {m: [] for m in designs["sweep"]}
     for n, (method, scale, gains, report) in enumerate(runs):
-        plant = sim.Plant(plant_config(config, "exo-ul7", task["q0"]))
+        plant = sim.Plant(plant_config(config, task["q0"], ADMITTANCE_CUFFS))
         target = exo_reach_targets(task, plant.site_position("human_hand_grip"), dt)
         plant.set_human_target(target)
         label = f"{method}-x{scale:g}"
@@ -281,6 +283,7 @@ def key_results(config: dict, metrics: dict) -> tuple[list[str], list[tuple]]:
 
 
 KIND = Kind(
+    cuffs=ADMITTANCE_CUFFS,
     name="exoul7-admittance-matched",
     schema=SCHEMA,
     run=run_matched,

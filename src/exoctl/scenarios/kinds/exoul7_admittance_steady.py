@@ -19,13 +19,14 @@ import html
 
 import numpy as np
 
-from exoctl import models, sim
+from exoctl import sim
 from exoctl.design import admittance
 from exoctl.errors import ConfigError
 from exoctl.params import F, Field
 from exoctl.scenarios.admittance_design import designed_settling_time_s, hold_s
 from exoctl.scenarios.kinds.common import (
     ADMITTANCE_CONTROLLER,
+    ADMITTANCE_CUFFS,
     ADMITTANCE_START,
     EXO_SENSORS,
     Kind,
@@ -35,6 +36,7 @@ from exoctl.scenarios.kinds.common import (
     number,
     plant_config,
     require_voluntary_human,
+    robot_of,
     simulate,
 )
 from exoctl.scenarios.report import shown
@@ -120,7 +122,7 @@ def run_label(method: str, index: int) -> str:
 
 def run_steady(config: dict, progress, execute=simulate) -> dict | None:
     task, gains = config["task"], config["controller"]
-    robot = models.load("exo-ul7")
+    robot = robot_of(config)
     dt = config["plant"]["control_period_s"]
     settling = designed_settling_time_s(config)
     hold = hold_s(config)
@@ -131,7 +133,7 @@ def run_steady(config: dict, progress, execute=simulate) -> dict | None:
     runs = [(m, i) for m in task["methods"] for i in range(len(offsets))]
     logs, recorded, steady = {}, {}, {m: [] for m in task["methods"]}
     for n, (method, i) in enumerate(runs):
-        plant = sim.Plant(plant_config(config, "exo-ul7", task["q0"]))
+        plant = sim.Plant(plant_config(config, task["q0"], ADMITTANCE_CUFFS))
         hand = plant.site_position("human_hand_grip")
         target, _ = sim.minimum_jerk(
             hand, hand + offsets[i], task["move_time_s"], np.arange(steps) * dt
@@ -384,6 +386,7 @@ def key_results(config: dict, metrics: dict) -> tuple[list[str], list[tuple]]:
 
 
 KIND = Kind(
+    cuffs=ADMITTANCE_CUFFS,
     name="exoul7-admittance-steady",
     schema=SCHEMA,
     run=run_steady,

@@ -6,12 +6,13 @@ import html
 
 import numpy as np
 
-from exoctl import models, sim
+from exoctl import sim
 from exoctl.design import admittance
 from exoctl.params import F, Field, V
 from exoctl.scenarios.admittance_design import human_impedance
 from exoctl.scenarios.kinds.common import (
     ADMITTANCE_CONTROLLER,
+    ADMITTANCE_CUFFS,
     ADMITTANCE_START,
     STOPPED_LEVELS,
     Kind,
@@ -20,6 +21,7 @@ from exoctl.scenarios.kinds.common import (
     number,
     plant_config,
     require_voluntary_human,
+    robot_of,
     simulate,
 )
 from exoctl.scenarios.report import cell, shown
@@ -123,7 +125,7 @@ def _design_view(report: dict) -> dict:
 
 def run_tuning(config: dict, progress, execute=simulate) -> dict | None:
     task, gains = config["task"], config["controller"]
-    robot = models.load("exo-ul7")
+    robot = robot_of(config)
     dt = config["plant"]["control_period_s"]
     offset = np.array(task["offset_mm"]) / 1000.0
     plant_human = human_impedance(config)
@@ -146,7 +148,7 @@ def run_tuning(config: dict, progress, execute=simulate) -> dict | None:
         label = f"{rule}-{reading}"
         pair = {}
         for k, step in enumerate((offset, np.zeros(3))):
-            plant = sim.Plant(plant_config(config, "exo-ul7", task["q0"]))
+            plant = sim.Plant(plant_config(config, task["q0"], ADMITTANCE_CUFFS))
             plant.set_human_target(
                 np.tile(plant.site_position("human_hand_grip") + step, (steps, 1))
             )
@@ -354,6 +356,7 @@ def key_results(config: dict, metrics: dict) -> tuple[list[str], list[tuple]]:
 
 
 KIND = Kind(
+    cuffs=ADMITTANCE_CUFFS,
     name="exoul7-admittance-tuning",
     schema=SCHEMA,
     run=run_tuning,

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from exoctl import _core, ik, models, sim
+from exoctl import _core, ik, sim
 from exoctl.figures import pyplot as _pyplot
 from exoctl.params import F, Field, I, S, V
 from exoctl.scenarios.kinds.common import (
@@ -18,6 +18,7 @@ from exoctl.scenarios.kinds.common import (
     exo_pipeline,
     exo_task,
     plant_config,
+    robot_of,
     supervise,
 )
 from exoctl.scenarios.report import RUN_FIGURES, cell, run_figures, verdict_of
@@ -27,7 +28,10 @@ SCHEMA = {
         "runs": I(20, 1, 1000, "", "random starts"),
         "duration_s": F(4.0, 0.1, 600.0, "s", "length of each run"),
         "q_target": V(
-            [0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0], 7, unit="rad", doc="configuration regulated to"
+            [0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0],
+            unit="rad",
+            doc="configuration regulated to",
+            sized_by="joints",
         ),
         "start": S(
             "task-offset",
@@ -60,7 +64,7 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
     from exoctl.design import gains as gains_files
 
     task, gains = config["task"], config["controller"]
-    robot = models.load("exo-ul7")
+    robot = robot_of(config)
     dt = config["plant"]["control_period_s"]
     rng = np.random.default_rng(config["scenario"]["seed"])
     q_target = np.array(task["q_target"])
@@ -77,7 +81,7 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
         per_run = []
         for run in range(task["runs"]):
             q0 = _regulation_start(robot, gains, task, run, rng, q_target, p_target, certificate)
-            plant = sim.Plant(plant_config(config, "exo-ul7", q0, human=False))
+            plant = sim.Plant(plant_config(config, q0, human=False))
             supervise(plant, config)
             g = dict(gains, gravity_compensation=(variant == "pid-gravity"))
             controller = exo_pipeline(robot, g, dt, "position-hold")
@@ -321,7 +325,7 @@ def lyapunov_series(robot, gains, entry, log):
 
 def lyapunov_figure(plt, config, log, entry):
     """V(t) of Eqs. (22)-(23) (log scale), samples outside sigma marked, and V's increments."""
-    series, inside = lyapunov_series(models.load("exo-ul7"), config["controller"], entry, log)
+    series, inside = lyapunov_series(robot_of(config), config["controller"], entry, log)
     t, V = series["time"], series["V"]
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.5))
     positive = V > 0

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from exoctl import _core, ik, models, sim
+from exoctl import _core, ik, sim
 from exoctl.errors import ConfigError
 from exoctl.params import CF, CI, B, F, I, S, V, make
 from exoctl.scenarios.kinds.common import (
@@ -18,6 +18,7 @@ from exoctl.scenarios.kinds.common import (
     peak_time_of,
     plant_config,
     rms_of,
+    robot_of,
     simulate,
 )
 from exoctl.scenarios.report import RUN_FIGURES, cell, format_value, run_figures, verdict_of
@@ -179,6 +180,10 @@ SCHEMA = {
 }
 
 
+#: The L-Exos user's hand holds the handle, where the force sensor is.
+CUFFS = (("handle_sensor", "hand"),)
+
+
 def moves(task: dict) -> int:
     """Single moves of a lexos task: task.repetitions of them, or twice as many round trips."""
     return task["repetitions"] * (2 if task["repetition"] == "round-trip" else 1)
@@ -210,7 +215,7 @@ def lexos_task_time(steps: int, start_steps: int, dt: float) -> np.ndarray:
 
 def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     task, gains = config["task"], config["controller"]
-    robot = models.load("l-exos")
+    robot = robot_of(config)
     dt = config["plant"]["control_period_s"]
     start, end = np.array(task["start_mm"]) / 1000.0, np.array(task["end_mm"]) / 1000.0
     t, path, _ = sim.back_and_forth(
@@ -243,9 +248,9 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     # With a start above the surface the user is fitted in q0 first: the posture of a run
     # starting there.
     plant = sim.Plant(
-        plant_config(config, "l-exos", q0, plane=plane)
+        plant_config(config, q0, CUFFS, plane=plane)
         if start_path is None
-        else plant_config(config, "l-exos", q_start[0], plane=plane, human_fit_q0=tuple(q0))
+        else plant_config(config, q_start[0], CUFFS, plane=plane, human_fit_q0=tuple(q0))
     )
     actuated = [i for i, j in enumerate(robot.joints) if j.actuated]
     n = len(actuated)
@@ -664,6 +669,8 @@ def paper_notes(config: dict, metrics: dict) -> list[str]:
 
 
 KIND = Kind(
+    robot="l-exos",
+    cuffs=CUFFS,
     name="lexos",
     schema=SCHEMA,
     run=run_lexos,
