@@ -20,6 +20,9 @@ from exoctl.safety import FaultSpec, SafetyConfig
 from exoctl.safety.faults import LEVELS
 from exoctl.scenarios.admittance_design import human_impedance, scenario_gains
 
+#: The task frame every kind uses: a site of that name on the robot.
+TASK_FRAME = "end_effector"
+
 
 @dataclass(frozen=True)
 class Kind:
@@ -54,7 +57,7 @@ class Kind:
     extra_metrics: Callable = field(default=lambda config: {})
     on_device: bool = False
     robot: str = "exo-ul7"
-    task_frame: str = "end_effector"
+    task_frame: str = TASK_FRAME
     cuffs: tuple[tuple[str, str], ...] = ()
 
 
@@ -167,7 +170,7 @@ def measured_task_position(robot, log) -> np.ndarray:
     """The end effector's position by forward kinematics of the measured joint angles, (N, 3) m:
     what a device run knows of it (the log's task/position_measured; a simulation's task/position
     is the plant's truth)."""
-    kinematics = robot.kinematics(["end_effector"])
+    kinematics = robot.kinematics([TASK_FRAME])
     state = _core.KinematicsState(kinematics)
     out = np.empty((len(log.time), 3))
     for row, q in enumerate(log["q_measured"]):

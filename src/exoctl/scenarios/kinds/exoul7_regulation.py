@@ -12,6 +12,7 @@ from exoctl.figures import pyplot as _pyplot
 from exoctl.params import F, Field, I, S, V
 from exoctl.scenarios.kinds.common import (
     FUSION,
+    TASK_FRAME,
     TASK_PID,
     Kind,
     convergence_time,
@@ -68,7 +69,7 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
     dt = config["plant"]["control_period_s"]
     rng = np.random.default_rng(config["scenario"]["seed"])
     q_target = np.array(task["q_target"])
-    kin = robot.kinematics(["end_effector"])
+    kin = robot.kinematics([TASK_FRAME])
     state = _core.KinematicsState(kin)
     kin.update(q_target, state)
     p_target, R_target = state.position(0), state.rotation(0)
@@ -147,7 +148,7 @@ def _regulation_start(robot, gains, task, run, rng, q_target, p_target, certific
     if task["start"] == "task-offset":  # a random start in the offset ball, through IK
         offset = rng.normal(size=3)
         offset *= task["initial_offset_m"] * rng.uniform(0.3, 1.0) / np.linalg.norm(offset)
-        return ik.solve_path(robot, "end_effector", [p_target + offset], q0=q_target)[0]
+        return ik.solve_path(robot, TASK_FRAME, [p_target + offset], q0=q_target)[0]
     direction = rng.uniform(-1.0, 1.0, size=q_target.size)
     direction /= np.max(np.abs(direction))
     q0 = q_target + (run + 1) / task["runs"] * task["start_radius_rad"] * direction

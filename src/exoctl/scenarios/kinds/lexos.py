@@ -12,6 +12,7 @@ from exoctl import _core, ik, sim
 from exoctl.errors import ConfigError
 from exoctl.params import CF, CI, B, F, I, S, V, make
 from exoctl.scenarios.kinds.common import (
+    TASK_FRAME,
     Kind,
     convergence_time,
     peak_of,
@@ -181,7 +182,8 @@ SCHEMA = {
 
 
 #: The L-Exos user's hand holds the handle, where the force sensor is.
-CUFFS = (("handle_sensor", "hand"),)
+SENSOR = "handle_sensor"
+CUFFS = ((SENSOR, "hand"),)
 
 
 def moves(task: dict) -> int:
@@ -221,7 +223,7 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     t, path, _ = sim.back_and_forth(
         start, end, task["move_time_s"], moves(task), dt, hold=task["hold_s"]
     )
-    q_path = ik.solve_path(robot, "end_effector", path)
+    q_path = ik.solve_path(robot, TASK_FRAME, path)
     dq_path = np.gradient(q_path, dt, axis=0)
     normal, offset = lexos_plane(start, end)
     force_control = task["force_control"]
@@ -233,7 +235,7 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
         ) * normal  # exactly on it (checked within 0.05 mm at load)
     q0 = q_path[0]
     if start_offset.any():
-        q0 = ik.solve_path(robot, "end_effector", [path[0] + start_offset], q0=q_path[0])[0]
+        q0 = ik.solve_path(robot, TASK_FRAME, [path[0] + start_offset], q0=q_path[0])[0]
     start_path = (
         approach_path(path[0] + start_offset, normal, gains, dt)
         if gains["engage"] == "approach"
@@ -242,7 +244,7 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     if start_path is not None:
         # Solved from the task's start backwards: the arm is redundant, and the start must end in q0
         # itself, not in another posture with the same handle position.
-        q_start = ik.solve_path(robot, "end_effector", start_path[::-1], q0=q0)[::-1]
+        q_start = ik.solve_path(robot, TASK_FRAME, start_path[::-1], q0=q0)[::-1]
         dq_start = np.gradient(q_start, dt, axis=0)
     plane = sim.PlaneConfig(tuple(normal), offset) if force_control else None
     # With a start above the surface the user is fitted in q0 first: the posture of a run
@@ -340,10 +342,10 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     setup = make(
         _core.SlidingModeSetup,
         law=law,
-        task_frame="end_effector",
-        sensor_frame="handle_sensor",
+        task_frame=TASK_FRAME,
+        sensor_frame=SENSOR,
         actuated=actuated,
-        sensor=0,
+        sensor=[s.name for s in robot.sensors].index(SENSOR),
         plane_normal=normal,
         plane_offset=offset,
         q_desired=np.ascontiguousarray(q_path[:, actuated].T),
@@ -371,8 +373,8 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
         "position_rmse_m": rms_of(error[settled]),
         "position_max_error_m": peak_of(error[settled]),
         "interaction_force_max_n": {
-            "handle_sensor": float(
-                np.linalg.norm(log["sensors/handle_sensor/wrench_measured"][:, :3], axis=1).max()
+            SENSOR: float(
+                np.linalg.norm(log[f"sensors/{SENSOR}/wrench_measured"][:, :3], axis=1).max()
             )
         },
     }
@@ -597,7 +599,7 @@ def key_results(config: dict, metrics: dict) -> tuple[list[str], list[tuple]]:
         (
             "peak handle force",
             "N",
-            [cell(metrics["interaction_force_max_n"]["handle_sensor"])],
+            [cell(metrics["interaction_force_max_n"][SENSOR])],
             "",
             "",
         )
