@@ -1,20 +1,23 @@
 """Seed 000's E1-E4 under the paper's model-free premise (issue 26, part 5).
 
     .venv/bin/python benchmarks/admittance_premise.py [--only steady,offsets,tuning,matched]
-        [--json PATH]
-    .venv/bin/python benchmarks/admittance_premise.py --mechanisms
+        [--premises plain,mass-0.8,mass-1.2,exact] [--runs DIR] [--reuse]
+    .venv/bin/python benchmarks/admittance_premise.py --mechanisms [--runs DIR] [--reuse]
 
+Each experiment scenario as shipped (the certified gains file gains/exoul7-admittance.toml: its
+b is J_1's null vector at q0, not e_7), run under each of PREMISES:
+  - plain Eq. (19): no gravity model (the paper's premise, Remark 1: "No modeling information");
+  - Remark 2 / Eq. (25) with an approximate gravity: every link mass x0.8, then x1.2;
+  - Eq. (25) with the plant's own g: the exact model, labelled (a departure from the premise).
 --mechanisms runs the two scenarios of the mechanisms no other scenario uses, each as shipped and
 with the mechanism off: exoul7-admittance-feedthrough (Eq. 17's +f) and exoul7-admittance-rotation
 (the rotational admittance on the fused torque).
 
-Each experiment scenario as shipped (the certified gains file gains/exoul7-admittance.toml: its
-b is J_1's null vector at q0, not e_7), run four times:
-  - plain Eq. (19): no gravity model (the paper's premise, Remark 1: "No modeling information");
-  - Remark 2 / Eq. (25) with an approximate gravity: every link mass x0.8, then x1.2;
-  - Eq. (25) with the plant's own g: the exact model, labelled (a departure from the premise).
-Prints one Markdown table per experiment, a row per (premise, method); --json writes the
-metrics. The supervisor runs as shipped.
+Each run's metrics (and `region`: where it went against the gains' certificate) go to
+DIR/EXPERIMENT/PREMISE/metrics.json (DIR: runs/results/premise); --reuse keeps a run whose file exists.
+Prints one Markdown table per experiment, a row per (premise, method). benchmarks/results.py
+runs the same grid through `metrics` and writes the tables into BENCHMARKS.md and the README.
+The supervisor runs as shipped.
 """
 
 import argparse
@@ -25,28 +28,31 @@ from pathlib import Path
 import numpy as np
 
 from exoctl import models, scenarios
+from exoctl.scenarios import _json_ready
 from exoctl.design import gains as gains_files
-from exoctl.scenarios.runners import exo_task
 
+ROOT = Path(__file__).resolve().parent.parent
+RUNS = ROOT / "runs" / "results" / "premise"  # benchmarks/results.py runs the same grid there
 # Eq. (19) bounds no integral: every premise runs without the scenarios' 30 N bound.
 NO_BOUND = "controller.integral_limit=1e6"
+# key (the run folder's name): (the tables' label, the scenario overrides)
 PREMISES = {
-    "plain Eq. (19), no model": [NO_BOUND, "controller.gravity_compensation=false"],
-    "Remark 2, masses x0.8": [
-        NO_BOUND,
-        "controller.gravity_compensation=true",
-        "controller.gravity_mass_scale=0.8",
-    ],
-    "Remark 2, masses x1.2": [
-        NO_BOUND,
-        "controller.gravity_compensation=true",
-        "controller.gravity_mass_scale=1.2",
-    ],
-    "exact model (Eq. 25, g_hat = g) [departure]": [
-        NO_BOUND,
-        "controller.gravity_compensation=true",
-        "controller.gravity_mass_scale=1.0",
-    ],
+    "plain": (
+        "plain Eq. (19), no model",
+        [NO_BOUND, "controller.gravity_compensation=false"],
+    ),
+    "mass-0.8": (
+        "Remark 2, masses x0.8",
+        [NO_BOUND, "controller.gravity_compensation=true", "controller.gravity_mass_scale=0.8"],
+    ),
+    "mass-1.2": (
+        "Remark 2, masses x1.2",
+        [NO_BOUND, "controller.gravity_compensation=true", "controller.gravity_mass_scale=1.2"],
+    ),
+    "exact": (
+        "exact model (Eq. 25, g_hat = g) [departure]",
+        [NO_BOUND, "controller.gravity_compensation=true", "controller.gravity_mass_scale=1.0"],
+    ),
 }
 EXPERIMENTS = {
     "steady": "exoul7-admittance-steady",
@@ -54,6 +60,49 @@ EXPERIMENTS = {
     "tuning": "exoul7-admittance-tuning",
     "matched": "exoul7-admittance-matched",
 }
+MECHANISMS = {
+    "exoul7-admittance-feedthrough": ("+f", ["controller.force_feedthrough=false"]),
+    "exoul7-admittance-rotation": (
+        "rotational admittance",
+        ["controller.B_rotation=0", "controller.D_rotation=0"],
+    ),
+}
+
+
+def cached(folder: Path, reuse: bool, evaluate) -> dict:
+    """folder/metrics.json, written by `evaluate()` (the metrics of one run) unless `reuse` and
+    it exists already. Written whole or not at all (a stopped grid leaves no half file)."""
+    path = folder / "metrics.json"
+    if reuse and path.is_file():
+        return json.loads(path.read_text())
+    metrics = _json_ready(evaluate())
+    folder.mkdir(parents=True, exist_ok=True)
+    partial = path.with_suffix(".partial")
+    partial.write_text(json.dumps(metrics, indent=1, allow_nan=False) + "\n")
+    partial.replace(path)
+    return metrics
+
+
+def metrics(key: str, premise: str, runs: Path = RUNS, reuse: bool = False) -> dict:
+    """Metrics of experiment `key` (of EXPERIMENTS) under premise `premise` (of PREMISES)."""
+
+    def evaluate():
+        config = scenarios.load(EXPERIMENTS[key], PREMISES[premise][1])
+        result, out = scenarios.evaluate(config)
+        out["region"] = region(config, result)
+        return out
+
+    return cached(runs / key / premise, reuse, evaluate)
+
+
+def mechanism_metrics(name: str, on: bool, runs: Path = RUNS, reuse: bool = False) -> dict:
+    """Metrics of mechanism scenario `name` (of MECHANISMS) as shipped (`on`) or with it off."""
+
+    def evaluate():
+        overrides = [] if on else MECHANISMS[name][1]
+        return scenarios.evaluate(scenarios.load(name, overrides))[1]
+
+    return cached(runs / name / ("on" if on else "off"), reuse, evaluate)
 
 
 def _g(value, scale=1.0, digits=4):
@@ -118,38 +167,32 @@ ROWS = {
 }
 
 
-MECHANISMS = {
-    "exoul7-admittance-feedthrough": ("+f", "controller.force_feedthrough=false"),
-    "exoul7-admittance-rotation": (
-        "rotational admittance",
-        "controller.B_rotation=0 controller.D_rotation=0",
-    ),
-}
+MECHANISMS_HEADER = (
+    "| scenario | run | fused torque RMS (N m) | device to x_d, max / RMS (mm) "
+    "| handle force RMS (N) | hand tracking RMS (mm) |\n|---|---|---|---|---|---|"
+)
 
 
-def mechanisms() -> None:
-    print(
-        "| scenario | mechanism | fused torque RMS (N m) | device to x_d, max / RMS (mm) "
-        "| handle force RMS (N) | hand tracking RMS (mm) |\n|---|---|---|---|---|---|"
-    )
-    for name, (mechanism, off) in MECHANISMS.items():
-        for label, overrides in ((f"{mechanism} on", []), (f"{mechanism} off", off.split())):
-            _, m = scenarios.evaluate(scenarios.load(name, overrides))
-            for method in m["fused_torque_rms_nm"]:
-                print(
-                    f"| {name} | {label} ({method}) | {_g(m['fused_torque_rms_nm'][method])} "
-                    f"| {_g(m['task_position_error_max_m'][method], 1000)} / "
-                    f"{_g(m['task_position_error_rms_m'][method], 1000)} "
-                    f"| {_g(m['interaction_force_rms_n'][method]['handle_sensor'])} "
-                    f"| {_g(m.get('hand_tracking_rmse_m', {}).get(method), 1000)} |",
-                    flush=True,
-                )
+def mechanism_rows(name, on, m):
+    mechanism = MECHANISMS[name][0]
+    label = f"{mechanism} {'on' if on else 'off'}"
+    for method in m["fused_torque_rms_nm"]:
+        yield (
+            f"| {name} | {label} ({method}) | {_g(m['fused_torque_rms_nm'][method])} "
+            f"| {_g(m['task_position_error_max_m'][method], 1000)} / "
+            f"{_g(m['task_position_error_rms_m'][method], 1000)} "
+            f"| {_g(m['interaction_force_rms_n'][method]['handle_sensor'])} "
+            f"| {_g(m.get('hand_tracking_rmse_m', {}).get(method), 1000)} |"
+        )
 
 
-def region(config, result, stride=100) -> str:
-    """Where the runs went against the gains' certificate: the largest joint offset from q0, whether
-    every visited configuration is inside the certificate's box, and sigma_min of the augmented
-    Jacobian J over them (every `stride`-th logged sample)."""
+def region(config, result, stride=100) -> dict:
+    """Where the runs went against the gains' certificate: the largest joint offset from q0
+    (rad), whether every visited configuration is inside the certificate's box (None without a
+    certificate), and the least sigma_min of the augmented Jacobian J over them (every
+    `stride`-th logged sample)."""
+    from exoctl.scenarios.runners import exo_task
+
     robot = models.load("exo-ul7")
     task = exo_task(robot, config["controller"])
     columns = [robot.joint(name).qpos_index for name in task.joint_names]
@@ -159,51 +202,54 @@ def region(config, result, stride=100) -> str:
     sigma = min(np.linalg.svd(certifier.task_quantities(row)[0], compute_uv=False)[-1] for row in q)
     gains_file = config["controller"]["gains"]
     certificate = gains_files.load(gains_file).get("certificate") if gains_file else None
-    inside = (
-        "no certificate"
-        if certificate is None
-        else str(
-            bool(
-                np.all(q >= np.asarray(certificate["lower"]))
-                and np.all(q <= np.asarray(certificate["upper"]))
-            )
+    inside = None
+    if certificate is not None:
+        inside = bool(
+            np.all(q >= np.asarray(certificate["lower"]))
+            and np.all(q <= np.asarray(certificate["upper"]))
         )
-    )
+    return {
+        "max_joint_offset_rad": float(np.max(np.abs(q - q0))),
+        "inside_certificate": inside,
+        "sigma_min": float(sigma),
+    }
+
+
+def region_text(r: dict) -> str:
+    inside = "no certificate" if r["inside_certificate"] is None else r["inside_certificate"]
     return (
-        f"visited: max |q - q0| {np.max(np.abs(q - q0)):.3f} rad, inside the certificate box: "
-        f"{inside}, sigma_min(J) >= {sigma:.3g}"
+        f"visited: max \\|q - q0\\| {r['max_joint_offset_rad']:.3f} rad, inside the certificate "
+        f"box: {inside}, sigma_min(J) >= {r['sigma_min']:.3g}"
     )
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", default=",".join(EXPERIMENTS))
-    parser.add_argument(
-        "--premises",
-        default=",".join(map(str, range(len(PREMISES)))),
-        help="comma-separated indices into PREMISES (0: plain Eq. 19, ..., 3: exact model)",
-    )
-    parser.add_argument("--json", type=Path)
+    parser.add_argument("--premises", default=",".join(PREMISES))
+    parser.add_argument("--runs", type=Path, default=RUNS)
+    parser.add_argument("--reuse", action="store_true")
     parser.add_argument("--mechanisms", action="store_true")
     args = parser.parse_args(argv)
+    keys, premises = args.only.split(","), args.premises.split(",")
+    unknown = sorted(set(keys) - set(EXPERIMENTS)) + sorted(set(premises) - set(PREMISES))
+    if unknown:
+        print(f"admittance_premise: unknown experiment or premise {', '.join(unknown)}", file=sys.stderr)
+        return 2
     if args.mechanisms:
-        mechanisms()
+        print(MECHANISMS_HEADER)
+        for name in MECHANISMS:
+            for on in (True, False):
+                for row in mechanism_rows(name, on, mechanism_metrics(name, on, args.runs, args.reuse)):
+                    print(row, flush=True)
         return 0
-    out = {}
-    for key in args.only.split(","):
-        name = EXPERIMENTS[key]
-        print(f"\n{name}\n\n{HEADERS[key]}", flush=True)
-        for index in args.premises.split(","):
-            premise, overrides = list(PREMISES.items())[int(index)]
-            config = scenarios.load(name, overrides)
-            result, metrics = scenarios.evaluate(config)
-            metrics["region"] = region(config, result)
-            out.setdefault(name, {})[premise] = metrics
-            for row in ROWS[key](premise, metrics):
+    for key in keys:
+        print(f"\n{EXPERIMENTS[key]}\n\n{HEADERS[key]}", flush=True)
+        for premise in premises:
+            m = metrics(key, premise, args.runs, args.reuse)
+            for row in ROWS[key](PREMISES[premise][0], m):
                 print(row, flush=True)
-            print(f"| {premise}: {metrics['region']} |", flush=True)
-            if args.json:
-                args.json.write_text(json.dumps(out, indent=1, default=str))
+            print(f"| {PREMISES[premise][0]}: {region_text(m['region'])} |", flush=True)
     return 0
 
 

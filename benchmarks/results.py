@@ -1,16 +1,20 @@
-"""The README's results table and figures, from the shipped scenarios' runs (issue 26, part 6).
+"""The README's results, its seed-000 claims and BENCHMARKS.md's E1-E4 tables, from the shipped
+scenarios' runs (issue 26, part 6).
 
     .venv/bin/python benchmarks/results.py [--runs DIR] [--reuse] [--render]
 
-Runs every scenario of SCENARIOS as shipped (`exoctl run NAME --out DIR/NAME`; --reuse keeps a
-DIR/NAME that has a metrics.json; --render runs nothing and rewrites README.md from
-docs/results.json), then writes
-  - docs/results.json: the numbers the table shows, with the commit and the date of the runs;
-  - README.md: the table between the results markers, rendered from docs/results.json;
+Runs every scenario of SCENARIOS as shipped (`exoctl run NAME --out DIR/NAME`), and seed 000's
+E1-E4 under each premise of benchmarks/admittance_premise.py with its two mechanism scenarios
+(into DIR/premise/...); --reuse keeps every run that has its metrics.json; --render runs nothing
+and rewrites the documents from docs/results.json. Then writes
+  - docs/results.json: the numbers the documents show, with the commit and the date of the runs;
+  - README.md: the results table and the seed-000 claims with their prose, between their
+    markers, rendered from docs/results.json;
+  - BENCHMARKS.md: the E1-E4 and mechanism tables between their markers, the same way;
   - docs/figures/: the figures the README shows, copied from the run folders.
-tests/test_results.py checks that README.md's table is the one docs/results.json renders, so a
-number typed by hand into the table fails the suite. Each "paper" cell quotes the paper with its
-section, or says "no claim" (an issue's target is labelled as such).
+tests/test_results.py checks that every block is the one docs/results.json renders, so a number
+typed by hand into one fails the suite. Each "paper" cell quotes the paper with its section, or
+says "no claim" (an issue's target is labelled as such).
 """
 
 from __future__ import annotations
@@ -23,11 +27,29 @@ import subprocess
 import sys
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import admittance_premise as premise  # noqa: E402  (benchmarks/ is no package)
+
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "docs" / "results.json"
 README = ROOT / "README.md"
-BEGIN = "<!-- results table: written by benchmarks/results.py from docs/results.json -->"
-END = "<!-- end of results table -->"
+BENCHMARKS = ROOT / "BENCHMARKS.md"
+# (document, first marker, last marker) of every block this command writes
+TABLE = (
+    README,
+    "<!-- results table: written by benchmarks/results.py from docs/results.json -->",
+    "<!-- end of results table -->",
+)
+SEED000_README = (
+    README,
+    "<!-- seed 000 claims: written by benchmarks/results.py from docs/results.json -->",
+    "<!-- end of seed 000 claims -->",
+)
+SEED000_TABLES = (
+    BENCHMARKS,
+    "<!-- seed 000 E1-E4 tables: written by benchmarks/results.py from docs/results.json -->",
+    "<!-- end of seed 000 E1-E4 tables -->",
+)
 
 SCENARIOS = ("lexos-reaching", "lexos-force-position", "exoul7-admittance", "exoul7-regulation")
 # (run folder's figure, the README's copy, its caption)
@@ -189,16 +211,282 @@ def table(results: dict) -> str:
     return "\n".join([*figures, "", *rows, "", stamp])
 
 
-def readme_block(text: str) -> str:
-    """The results table of README text `text` (between the markers)."""
-    start, end = text.index(BEGIN) + len(BEGIN), text.index(END)
-    return text[start:end].strip("\n")
+# --- seed 000: E1-E4 under each premise, the mechanisms (benchmarks/admittance_premise.py) ---
+
+# What results.json keeps of each experiment's metrics: what the tables and the prose show.
+SEED000_KEEP = {
+    "steady": ("steady", "offset_slope", "hold_s", "designed_settling_time_s", "region"),
+    "offsets": ("steady", "offset_slope", "hold_s", "region"),
+    "tuning": ("designs", "tau_m_s", "region"),
+    "matched": ("sweep", "impedance_filter_gain", "region"),
+}
+MECHANISM_KEEP = (
+    "fused_torque_rms_nm",
+    "task_position_error_max_m",
+    "task_position_error_rms_m",
+    "interaction_force_rms_n",
+    "hand_tracking_rmse_m",
+)
+# E-number and title of each experiment of admittance_premise.EXPERIMENTS (issue 14's numbering)
+SEED000_TITLES = {
+    "steady": "E1, steady state after the reach",
+    "offsets": "E2, held offsets",
+    "matched": "E3, matched design and gain-scale sweep",
+    "tuning": "E4, tuning rules",
+}
+PLAIN, EXACT = "plain", "exact"
 
 
-def write_readme(results: dict) -> None:
-    text = README.read_text()
-    start, end = text.index(BEGIN) + len(BEGIN), text.index(END)
-    README.write_text(text[:start] + "\n" + table(results) + "\n" + text[end:])
+def seed000_runs(runs: Path, reuse: bool) -> dict:
+    """Every E1-E4 run under every premise and both mechanism runs, cut to what is shown."""
+    experiments = {
+        key: {
+            p: {k: m[k] for k in SEED000_KEEP[key]}
+            for p in premise.PREMISES
+            for m in [premise.metrics(key, p, runs, reuse)]
+        }
+        for key in SEED000_TITLES
+    }
+    mechanisms = {
+        name: {
+            state: {k: m[k] for k in MECHANISM_KEEP}
+            for state, on in (("on", True), ("off", False))
+            for m in [premise.mechanism_metrics(name, on, runs, reuse)]
+        }
+        for name in premise.MECHANISMS
+    }
+    return {"experiments": experiments, "mechanisms": mechanisms}
+
+
+def seed000_tables(seed000: dict) -> str:
+    """BENCHMARKS.md's E1-E4 tables (a row per premise and method) and the mechanisms' table."""
+    out = []
+    for key, title in SEED000_TITLES.items():
+        runs = seed000["experiments"][key]
+        out += [
+            f"**{title}** (`{premise.EXPERIMENTS[key]}`):",
+            "",
+            premise.HEADERS[key],
+            *(row for p, m in runs.items() for row in premise.ROWS[key](premise.PREMISES[p][0], m)),
+            "",
+            *(
+                f"- {premise.PREMISES[p][0]}: {premise.region_text(m['region'])}"
+                for p, m in runs.items()
+            ),
+            "",
+        ]
+    out += ["**The mechanisms no other scenario uses:**", "", premise.MECHANISMS_HEADER]
+    for name, states in seed000["mechanisms"].items():
+        for state, m in states.items():
+            out += list(premise.mechanism_rows(name, state == "on", m))
+    return "\n".join(out)
+
+
+def _largest(entries: list) -> dict:
+    return max(entries, key=lambda e: e["offset_m"])
+
+
+def _at_offset_zero(entries: list) -> dict:
+    return min(entries, key=lambda e: e["offset_m"])
+
+
+def seed000_readme(seed000: dict) -> str:
+    """The README's seed-000 claims table and the numbers of its prose: the paper's premise (plain
+    Eq. 19, no model) with the exact model's value beside it, labelled."""
+    ex, mech = seed000["experiments"], seed000["mechanisms"]
+    e1 = {p: {meth: _largest(v) for meth, v in m["steady"].items()} for p, m in ex["steady"].items()}
+    pid, filt, hold = (e1[PLAIN][k] for k in ("pid-admittance", "impedance-filter", "position-hold"))
+    slope = ex["offsets"][PLAIN]["offset_slope"]
+    s_pid, s_filt, s_hold = (
+        slope[k] for k in ("pid-admittance", "impedance-filter", "position-hold")
+    )
+    designs = ex["tuning"][PLAIN]["designs"]
+    settled = [
+        label
+        for label, d in designs.items()
+        if d["simulated"] is not None and d["simulated"]["settling_time_s"] is not None
+    ]
+    eq16 = designs["yu2011-stiffness"]
+    eq16_sim = eq16["simulated"]
+    sweep = {
+        p: {meth: next(e for e in pts if e["gain_scale"] == 1.0) for meth, pts in m["sweep"].items()}
+        for p, m in ex["matched"].items()
+    }
+    m_pid, m_filt = sweep[PLAIN]["pid-admittance"], sweep[PLAIN]["impedance-filter"]
+    rest = _at_offset_zero(ex["offsets"][PLAIN]["steady"]["pid-admittance"])
+    rest_hold = _at_offset_zero(ex["offsets"][PLAIN]["steady"]["position-hold"])
+    ft_on, ft_off = (
+        mech["exoul7-admittance-feedthrough"][s]["task_position_error_max_m"]["position-hold"]
+        for s in ("on", "off")
+    )
+    ft_force = {
+        s: mech["exoul7-admittance-feedthrough"][s]["interaction_force_rms_n"]["position-hold"][
+            "handle_sensor"
+        ]
+        for s in ("on", "off")
+    }
+    cuffs = " / ".join(_f(v) for v in pid["cuff_force_n"].values())
+    e1_verdict = (
+        "**reproduced** for the fused force (under 1 % of the position hold's)"
+        if pid["fused_force_n"] < 0.01 * hold["fused_force_n"]
+        else "**not reproduced** (1 % of the position hold's or more)"
+    )
+    e2_verdict = (
+        "**reproduced**"
+        if abs(s_pid["slope_n_per_m"]) < 0.01 * s_hold["predicted_n_per_m"]
+        and s_filt["slope_n_per_m"] > 0.1 * s_filt["predicted_n_per_m"]
+        else "**not reproduced**"
+    ) + (
+        " (criterion: the PID admittance's slope under 1 % of K_m, the filter's over 10 % of "
+        "its loop's)"
+    )
+    others = [label for label in settled if label != "yu2011-stiffness"]
+    e4_verdict = (
+        "**not reproduced**: Eq. (16) (stiffness) does not settle"
+        if "yu2011-stiffness" not in settled
+        else "**reproduced only in that sense**: Eq. (16) on the stiffness reading is the only "
+        "design that settles"
+        if not others
+        else "**not reproduced**: " + ", ".join(others) + " settle too"
+    )
+
+    def sim(label):
+        return _response(designs[label])
+
+    def sim_exact(label):
+        return _response(ex["tuning"][EXACT]["designs"][label])
+
+    rows = [
+        "| claim (seed 000 Sec. III) | experiment | measured, plain Eq. (19) (the paper's premise) "
+        "| exact model, labelled | verdict |",
+        "|---|---|---|---|---|",
+        f"| PID admittance: zero contact force at rest | `exoul7-admittance-steady` (E1, "
+        f"{_f(pid['offset_m'] * 1000)} mm reach) | fused tared force {_f(pid['fused_force_n'])} N "
+        f"(linear loop: {_f(pid['predicted_fused_force_n'])}) "
+        f"| {_f(e1[EXACT]['pid-admittance']['fused_force_n'])} N | {e1_verdict} |",
+        f"| impedance filter: force D_i K_m / (D_i + K_m) x offset | same | filter "
+        f"{_f(filt['fused_force_n'])} N against {_f(filt['predicted_fused_force_n'])} N "
+        f"({_f(100 * filt['fused_force_n'] / filt['predicted_fused_force_n'])} %); position hold "
+        f"{_f(hold['fused_force_n'])} N against K_m x offset = "
+        f"{_f(hold['predicted_fused_force_n'])} N "
+        f"| filter {_f(e1[EXACT]['impedance-filter']['fused_force_n'])} N, hold "
+        f"{_f(e1[EXACT]['position-hold']['fused_force_n'])} N | "
+        + (
+            "**reproduced in kind** (nonzero), smaller than the linear loop"
+            if 0 < filt["fused_force_n"] < filt["predicted_fused_force_n"]
+            else "**reproduced in kind** (nonzero)"
+            if filt["fused_force_n"] > 10 * pid["fused_force_n"]
+            else "**not reproduced**"
+        )
+        + " |",
+        f"| small offsets: the filter \"can not guarantee zero contact force\" | "
+        f"`exoul7-admittance-offsets` (E2), slope of steady force along the offset | "
+        f"PID admittance {_f(s_pid['slope_n_per_m'])} N/m (loop: {_f(s_pid['predicted_n_per_m'])}); "
+        f"filter {_f(s_filt['slope_n_per_m'])} N/m (loop: {_f(s_filt['predicted_n_per_m'])}); hold "
+        f"{_f(s_hold['slope_n_per_m'])} N/m (loop: {_f(s_hold['predicted_n_per_m'])}) | "
+        + "; ".join(
+            f"{k} {_f(ex['offsets'][EXACT]['offset_slope'][k]['slope_n_per_m'])} N/m"
+            for k in ("pid-admittance", "impedance-filter", "position-hold")
+        )
+        + f" | {e2_verdict} |",
+        f"| Eq. (16) tunes the admittance from (K_m, T_m, xi_m) | `exoul7-admittance-tuning` (E4), "
+        f"both readings of K_m | K_m = stiffness: design PM {_f(eq16['design']['phase_margin_deg'])} "
+        f"deg, simulated {sim('yu2011-stiffness')}; K_m = the low-pass form's gain: "
+        f"{sim('yu2011-admittance')} | stiffness: {sim_exact('yu2011-stiffness')}; admittance: "
+        f"{sim_exact('yu2011-admittance')} | settles on the stiffness reading only: "
+        + ("yes" if "yu2011-stiffness" in settled and "yu2011-admittance" not in settled else "no")
+        + " |",
+        f"| Eq. (16) suits mechanical systems better than Ziegler-Nichols / Cohen-Coon | same, "
+        f"tau_m = {_f(ex['tuning'][PLAIN]['tau_m_s'] * 1000)} ms | ZN (stiffness) design PM "
+        f"{_f(designs['ziegler-nichols-stiffness']['design']['phase_margin_deg'])} deg, simulated "
+        f"{sim('ziegler-nichols-stiffness')}; CC design PM "
+        f"{_f(designs['cohen-coon-stiffness']['design']['phase_margin_deg'])} deg, simulated "
+        f"{sim('cohen-coon-stiffness')} | ZN {sim_exact('ziegler-nichols-stiffness')}; CC "
+        f"{sim_exact('cohen-coon-stiffness')} | {e4_verdict} |",
+        f"| (no claim) force during motion | `exoul7-admittance-matched` (E3), filter gain matched "
+        f"to the PID loop's phase margin, scale 1 | PID admittance "
+        f"{_f(m_pid['force_rms_motion_n'])} N RMS, hand {_f(m_pid['hand_tracking_rmse_m'] * 1000)} "
+        f"mm RMS; filter {_f(m_filt['force_rms_motion_n'])} N, "
+        f"{_f(m_filt['hand_tracking_rmse_m'] * 1000)} mm | PID admittance "
+        f"{_f(sweep[EXACT]['pid-admittance']['force_rms_motion_n'])} N; filter "
+        f"{_f(sweep[EXACT]['impedance-filter']['force_rms_motion_n'])} N | - |",
+    ]
+    hold_s = ex["steady"][PLAIN]["hold_s"]
+    settling = ex["steady"][PLAIN]["designed_settling_time_s"]
+    prose = [
+        f"Each hold lasts {_f(hold_s / settling)} designed settling times of the Eq. (16) loop "
+        f"({_f(settling)} s from `exoctl design admittance`, read by the scenario: {_f(hold_s)} s). "
+        "Every run uses the gains certified for the experiments' region with b = J_1's null vector "
+        "(`gains/exoul7-admittance.toml`); BENCHMARKS.md has every premise's full table "
+        "(Remark 2's masses x0.8 and x1.2 too) and where the runs went against the certificate.",
+        "",
+        "What the fusion can and cannot observe: with w_i = 1 the reference generator sees only "
+        "f_0 = sum f_i, the net force on the device. At the E1 hold (plain Eq. 19) the PID "
+        f"admittance drives f_0 to {_f(pid['fused_force_n'])} N while the cuffs still carry "
+        f"{cuffs} N (upper arm / forearm / handle; {_f(pid['cuff_force_cancelled_n'])} N cancel "
+        f"in the sum), and the user's hand stays {_f(pid['hand_to_intended_m'] * 1000)} mm from "
+        f"where it intends to be, its muscles pushing {_f(pid['muscle_force_n'])} N against the "
+        "other loads on the simulated arm: the cuff forces (which cancel as a net force, not in "
+        "their moments about the arm's joints), its passive joint stiffness and its weight. None "
+        "of that is in f_0, so f_0 -> 0 does not mean the user is where it intends to be. Part "
+        "of that: the sensors are tared at t = 0, before the arm settles onto the cuffs; with the "
+        "user at rest and the device holding, the tared fused force is "
+        f"{_f(rest_hold['fused_force_n'])} N (E2's 0 mm hold), and the PID admittance yields to "
+        f"it (its reference moves {_f(rest['device_reference_displacement_m'] * 1000)} mm with no "
+        "offset at all).",
+        "",
+        "Eq. (17)'s `+f` term (`controller.force_feedthrough`, off by default; "
+        "`exoul7-admittance-feedthrough` tests its claim, that a position hold stays at x_d under "
+        f"the user's push): the hold's largest distance from x_d is {_f(ft_on * 1000)} mm with "
+        f"the term and {_f(ft_off * 1000)} mm without it; the handle force RMS "
+        f"{_f(ft_force['on'])} N and {_f(ft_force['off'])} N (BENCHMARKS.md, issue 26).",
+        "",
+        f"Without the model the PID admittance's force in motion (E3, scale 1) is "
+        f"{_f(m_pid['force_rms_motion_n'])} N against {_f(sweep[EXACT]['pid-admittance']['force_rms_motion_n'])} N "
+        "with the exact model: the certified K_i / K_p takes up gravity slowly, so the arm sags "
+        "into the cuffs.",
+    ]
+    return "\n".join([*rows, "", *prose])
+
+
+def _response(design: dict) -> str:
+    """E4's simulated step response of one design entry, or its safe stop."""
+    d = design["simulated"]
+    if d is None:
+        return f"safe stop at {_f(design['safe_stop_at_s'])} s"
+    settling = d["settling_time_s"]
+    return f"overshoot {_f(d['overshoot_percent'])} %, " + (
+        "not settled" if settling is None else f"settling {_f(settling)} s"
+    )
+
+
+# --- the blocks of the documents ---
+
+BLOCKS = (
+    (TABLE, lambda results: table(results)),
+    (SEED000_README, lambda results: seed000_readme(results["seed000"])),
+    (SEED000_TABLES, lambda results: seed000_tables(results["seed000"])),
+)
+
+
+def block(text: str, begin: str, end: str) -> str:
+    """The block of document text `text` between markers `begin` and `end`."""
+    start, stop = text.index(begin) + len(begin), text.index(end)
+    return text[start:stop].strip("\n")
+
+
+def write_blocks(results: dict) -> None:
+    """Every block of BLOCKS rendered from `results` into its document; each document is
+    written whole (a temporary file moved over it) once all its blocks are rendered."""
+    texts = {}
+    for (document, begin, end), render in BLOCKS:
+        text = texts.get(document) or document.read_text()
+        start, stop = text.index(begin) + len(begin), text.index(end)
+        texts[document] = text[:start] + "\n" + render(results) + "\n" + text[stop:]
+    for document, text in texts.items():
+        partial = document.with_suffix(".partial")
+        partial.write_text(text)
+        partial.replace(document)
 
 
 def _git(*args) -> str:
@@ -219,11 +507,11 @@ def main(argv=None) -> int:
     parser.add_argument("--runs", type=Path, default=ROOT / "runs" / "results")
     parser.add_argument("--reuse", action="store_true")
     parser.add_argument(
-        "--render", action="store_true", help="only rewrite README.md from docs/results.json"
+        "--render", action="store_true", help="only rewrite the documents' blocks from docs/results.json"
     )
     args = parser.parse_args(argv)
     if args.render:
-        write_readme(json.loads(RESULTS.read_text()))
+        write_blocks(json.loads(RESULTS.read_text()))
         return 0
     found = {}
     for name in SCENARIOS:
@@ -236,9 +524,12 @@ def main(argv=None) -> int:
         "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
         "command": ".venv/bin/python benchmarks/results.py",
         "scenarios": found,
+        "seed000": seed000_runs(args.runs / "premise", args.reuse),
     }
-    RESULTS.write_text(json.dumps(results, indent=1) + "\n")
-    write_readme(results)
+    partial = RESULTS.with_suffix(".partial")
+    partial.write_text(json.dumps(results, indent=1) + "\n")
+    partial.replace(RESULTS)
+    write_blocks(results)
     for name, source, target, _ in FIGURES:
         shutil.copyfile(args.runs / name / source, ROOT / "docs" / "figures" / target)
     return 0

@@ -1,41 +1,178 @@
-"""The README's results table is the one benchmarks/results.py last wrote (issue 26, part 6): the
-table is rendered again from docs/results.json (the command's output file, no scenario is run)
-and compared with README.md, so a number typed into the table by hand, or a table left behind
-by a newer run, fails."""
+"""Every block benchmarks/results.py writes (issue 26, part 6) is the one it last wrote: each is
+rendered again from docs/results.json (the command's output file, no scenario is run) and
+compared with its document, so a number typed into the README's table, its seed-000 claims or
+BENCHMARKS.md's E1-E4 tables by hand, or a block left behind by a newer run, fails."""
 
+import copy
 import importlib.util
 import json
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _results_module():
-    spec = importlib.util.spec_from_file_location("results", ROOT / "benchmarks" / "results.py")
+def _module(name):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
 
 
-def test_readme_table_is_the_one_results_py_wrote():
-    results = _results_module()
-    written = json.loads(results.RESULTS.read_text())
+@pytest.fixture(scope="module")
+def results():
+    return _module("results")
+
+
+@pytest.fixture(scope="module")
+def written(results):
+    return json.loads(results.RESULTS.read_text())
+
+
+def test_every_block_is_the_one_results_py_wrote(results, written):
     assert written["commit"] and written["date"]
     assert set(written["scenarios"]) == set(results.SCENARIOS)
-    assert results.readme_block(results.README.read_text()) == results.table(written)
+    assert len(results.BLOCKS) == 3
+    for (document, begin, end), render in results.BLOCKS:
+        assert results.block(document.read_text(), begin, end) == render(written), document.name
 
 
-def test_a_changed_number_is_seen():
-    results = _results_module()
-    written = json.loads(results.RESULTS.read_text())
+def test_every_premise_and_experiment_was_run(results, written):
+    seed000 = written["seed000"]
+    assert set(seed000["experiments"]) == set(results.premise.EXPERIMENTS)
+    for runs in seed000["experiments"].values():
+        assert set(runs) == set(results.premise.PREMISES)
+    assert set(seed000["mechanisms"]) == set(results.premise.MECHANISMS)
+
+
+def test_a_changed_number_is_seen(results, written):
     before = results.table(written)
-    written["scenarios"]["lexos-reaching"]["position_rmse_mm"] *= 1.01
-    assert results.table(written) != before
+    changed = copy.deepcopy(written)
+    changed["scenarios"]["lexos-reaching"]["position_rmse_mm"] *= 1.01
+    assert results.table(changed) != before
 
 
-def test_the_readme_shows_the_figures_results_py_copied():
-    results = _results_module()
-    block = results.readme_block(results.README.read_text())
+@pytest.mark.parametrize(
+    "experiment, path",
+    [
+        ("steady", ("steady", "pid-admittance", -1, "fused_force_n")),
+        ("offsets", ("offset_slope", "impedance-filter", "slope_n_per_m")),
+        ("tuning", ("designs", "yu2011-stiffness", "peak_fused_force_n")),
+        ("matched", ("sweep", "pid-admittance", 2, "force_rms_motion_n")),
+    ],
+)
+def test_a_changed_seed000_number_is_seen_in_the_benchmarks_tables(
+    results, written, experiment, path
+):
+    seed000 = copy.deepcopy(written["seed000"])
+    before = results.seed000_tables(seed000)
+    node = seed000["experiments"][experiment]["mass-1.2"]  # a row of BENCHMARKS.md only
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] *= 1.5
+    assert results.seed000_tables(seed000) != before
+
+
+def _seed000_with(written, pid_fused, hold_fused):
+    seed000 = copy.deepcopy(written["seed000"])
+    for method, value in (("pid-admittance", pid_fused), ("position-hold", hold_fused)):
+        entries = seed000["experiments"]["steady"]["plain"]["steady"][method]
+        max(entries, key=lambda e: e["offset_m"])["fused_force_n"] = value
+    return seed000
+
+
+def test_e1_is_reproduced_just_under_1_percent_of_the_hold_and_not_at_it(results, written):
+    assert "**reproduced** for the fused force" in results.seed000_readme(
+        _seed000_with(written, 0.0999, 10.0)
+    )
+    assert "**not reproduced** (1 % of the position hold's" in results.seed000_readme(
+        _seed000_with(written, 0.1001, 10.0)
+    )
+
+
+def _seed000_with_slopes(written, pid_slope, filter_slope):
+    seed000 = copy.deepcopy(written["seed000"])
+    fits = seed000["experiments"]["offsets"]["plain"]["offset_slope"]
+    fits["position-hold"]["predicted_n_per_m"] = 100.0
+    fits["impedance-filter"]["predicted_n_per_m"] = 50.0
+    fits["pid-admittance"]["slope_n_per_m"] = pid_slope
+    fits["impedance-filter"]["slope_n_per_m"] = filter_slope
+    return seed000
+
+
+@pytest.mark.parametrize(
+    "pid_slope, filter_slope, verdict",
+    [
+        (0.99, 5.01, "| **reproduced** (criterion"),
+        (-0.99, 5.01, "| **reproduced** (criterion"),
+        (1.01, 5.01, "| **not reproduced** (criterion"),
+        (-1.01, 5.01, "| **not reproduced** (criterion"),
+        (0.99, 4.99, "| **not reproduced** (criterion"),
+    ],
+)
+def test_e2_criterion_on_both_sides_of_its_bounds(
+    results, written, pid_slope, filter_slope, verdict
+):
+    assert verdict in results.seed000_readme(
+        _seed000_with_slopes(written, pid_slope, filter_slope)
+    )
+
+
+def test_the_readme_shows_the_figures_results_py_copied(results):
+    document, begin, end = results.TABLE
+    text = results.block(document.read_text(), begin, end)
     for _, _, target, _ in results.FIGURES:
-        assert f"(docs/figures/{target})" in block
+        assert f"(docs/figures/{target})" in text
         assert (ROOT / "docs" / "figures" / target).is_file()
+
+
+def test_write_blocks_replaces_only_the_blocks(results, written, tmp_path, monkeypatch):
+    documents = {}
+    blocks = []
+    for (document, begin, end), render in results.BLOCKS:
+        copy_path = tmp_path / document.name
+        if copy_path not in documents.values():
+            copy_path.write_text(f"before\n{begin}\nstale 1.23 N\n{end}\nafter\n")
+        else:
+            copy_path.write_text(copy_path.read_text() + f"{begin}\nstale\n{end}\n")
+        documents[document] = copy_path
+        blocks.append(((copy_path, begin, end), render))
+    monkeypatch.setattr(results, "BLOCKS", tuple(blocks))
+    results.write_blocks(written)
+    for (path, begin, end), render in blocks:
+        text = path.read_text()
+        assert text.startswith("before\n") and "stale" not in text
+        assert results.block(text, begin, end) == render(written)
+    assert not list(tmp_path.glob("*.partial"))
+
+
+def test_a_premise_run_is_reused_written_whole_and_lost_on_failure(tmp_path):
+    premise = _module("admittance_premise")
+    calls = []
+
+    def evaluate():
+        calls.append(1)
+        return {"never": float("inf"), "force_n": 1.5}
+
+    assert premise.cached(tmp_path / "a", False, evaluate) == {"never": None, "force_n": 1.5}
+    assert premise.cached(tmp_path / "a", True, lambda: pytest.fail("reran")) == {
+        "never": None,
+        "force_n": 1.5,
+    }
+    premise.cached(tmp_path / "a", False, evaluate)
+    assert len(calls) == 2
+
+    def stopped():
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        premise.cached(tmp_path / "b", False, stopped)
+    assert not (tmp_path / "b" / "metrics.json").exists()
+
+
+def test_the_premise_command_refuses_an_unknown_premise(capsys):
+    premise = _module("admittance_premise")
+    assert premise.main(["--premises", "plain,masses-0.8"]) == 2
+    err = capsys.readouterr().err
+    assert err == "admittance_premise: unknown experiment or premise masses-0.8\n"
