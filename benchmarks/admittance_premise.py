@@ -14,22 +14,25 @@ with the mechanism off: exoul7-admittance-feedthrough (Eq. 17's +f) and exoul7-a
 (the rotational admittance on the fused torque).
 
 Each run's metrics (and `region`: where it went against the gains' certificate) go to
-DIR/EXPERIMENT/PREMISE/metrics.json (DIR: runs/results/premise); --reuse keeps a run whose file exists.
+DIR/EXPERIMENT/PREMISE/metrics.json (DIR: runs/results/premise); --reuse keeps a run whose file
+exists.
 Prints one Markdown table per experiment, a row per (premise, method). benchmarks/results.py
 runs the same grid through `metrics` and writes the tables into BENCHMARKS.md and the README.
 The supervisor runs as shipped.
 """
 
 import argparse
+import datetime
 import json
+import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from exoctl import models, scenarios
-from exoctl.scenarios import _json_ready
 from exoctl.design import gains as gains_files
+from exoctl.scenarios import _json_ready
 
 ROOT = Path(__file__).resolve().parent.parent
 RUNS = ROOT / "runs" / "results" / "premise"  # benchmarks/results.py runs the same grid there
@@ -69,13 +72,31 @@ MECHANISMS = {
 }
 
 
+def _git(*args) -> str:
+    return subprocess.run(
+        ["git", "-C", str(ROOT), *args], capture_output=True, text=True, check=True
+    ).stdout.strip()
+
+
+def commit() -> str:
+    """HEAD's short hash, "+changes" when tracked files differ from it."""
+    dirty = _git("status", "--porcelain", "--untracked-files=no")
+    return _git("rev-parse", "--short", "HEAD") + ("+changes" if dirty else "")
+
+
+def now() -> str:
+    return datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
+
+
 def cached(folder: Path, reuse: bool, evaluate) -> dict:
-    """folder/metrics.json, written by `evaluate()` (the metrics of one run) unless `reuse` and
-    it exists already. Written whole or not at all (a stopped grid leaves no half file)."""
+    """folder/metrics.json, written by `evaluate()` (the metrics of one run, with the commit and
+    the date it ran at as `provenance`) unless `reuse` and it exists already. Written whole or
+    not at all (a stopped grid leaves no half file)."""
     path = folder / "metrics.json"
     if reuse and path.is_file():
         return json.loads(path.read_text())
-    metrics = _json_ready(evaluate())
+    provenance = {"commit": commit(), "date": now()}
+    metrics = _json_ready(dict(evaluate(), provenance=provenance))
     folder.mkdir(parents=True, exist_ok=True)
     partial = path.with_suffix(".partial")
     partial.write_text(json.dumps(metrics, indent=1, allow_nan=False) + "\n")
@@ -234,13 +255,18 @@ def main(argv=None) -> int:
     keys, premises = args.only.split(","), args.premises.split(",")
     unknown = sorted(set(keys) - set(EXPERIMENTS)) + sorted(set(premises) - set(PREMISES))
     if unknown:
-        print(f"admittance_premise: unknown experiment or premise {', '.join(unknown)}", file=sys.stderr)
+        print(
+            f"admittance_premise: unknown experiment or premise {', '.join(unknown)}",
+            file=sys.stderr,
+        )
         return 2
     if args.mechanisms:
         print(MECHANISMS_HEADER)
         for name in MECHANISMS:
             for on in (True, False):
-                for row in mechanism_rows(name, on, mechanism_metrics(name, on, args.runs, args.reuse)):
+                for row in mechanism_rows(
+                    name, on, mechanism_metrics(name, on, args.runs, args.reuse)
+                ):
                     print(row, flush=True)
         return 0
     for key in keys:

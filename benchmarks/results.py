@@ -20,10 +20,8 @@ says "no claim" (an issue's target is labelled as such).
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import shutil
-import subprocess
 import sys
 from pathlib import Path
 
@@ -51,6 +49,8 @@ SEED000_TABLES = (
     "<!-- end of seed 000 E1-E4 tables -->",
 )
 
+# beside a run's metrics.json: the commit and the date it ran at
+PROVENANCE = "provenance.json"
 SCENARIOS = ("lexos-reaching", "lexos-force-position", "exoul7-admittance", "exoul7-regulation")
 # (run folder's figure, the README's copy, its caption)
 FIGURES = (
@@ -215,12 +215,20 @@ def table(results: dict) -> str:
 
 # What results.json keeps of each experiment's metrics: what the tables and the prose show.
 SEED000_KEEP = {
-    "steady": ("steady", "offset_slope", "hold_s", "designed_settling_time_s", "region"),
-    "offsets": ("steady", "offset_slope", "hold_s", "region"),
-    "tuning": ("designs", "tau_m_s", "region"),
-    "matched": ("sweep", "impedance_filter_gain", "region"),
+    "steady": (
+        "steady",
+        "offset_slope",
+        "hold_s",
+        "designed_settling_time_s",
+        "region",
+        "provenance",
+    ),
+    "offsets": ("steady", "offset_slope", "hold_s", "region", "provenance"),
+    "tuning": ("designs", "tau_m_s", "region", "provenance"),
+    "matched": ("sweep", "impedance_filter_gain", "region", "provenance"),
 }
 MECHANISM_KEEP = (
+    "provenance",
     "fused_torque_rms_nm",
     "task_position_error_max_m",
     "task_position_error_rms_m",
@@ -279,7 +287,19 @@ def seed000_tables(seed000: dict) -> str:
     for name, states in seed000["mechanisms"].items():
         for state, m in states.items():
             out += list(premise.mechanism_rows(name, state == "on", m))
-    return "\n".join(out)
+    return "\n".join([*out, "", seed000_stamp(seed000)])
+
+
+def seed000_stamp(seed000: dict) -> str:
+    """The commits and dates the seed-000 runs ran at (a reused run keeps its own)."""
+    runs = [m for runs in seed000["experiments"].values() for m in runs.values()]
+    runs += [m for states in seed000["mechanisms"].values() for m in states.values()]
+    commits = sorted({m["provenance"]["commit"] for m in runs})
+    dates = sorted(m["provenance"]["date"] for m in runs)
+    return (
+        f"Runs of commit{'s' if len(commits) > 1 else ''} {', '.join(commits)}, "
+        f"{dates[0]} to {dates[-1]} (`benchmarks/results.py`)."
+    )
 
 
 def _largest(entries: list) -> dict:
@@ -294,8 +314,12 @@ def seed000_readme(seed000: dict) -> str:
     """The README's seed-000 claims table and the numbers of its prose: the paper's premise (plain
     Eq. 19, no model) with the exact model's value beside it, labelled."""
     ex, mech = seed000["experiments"], seed000["mechanisms"]
-    e1 = {p: {meth: _largest(v) for meth, v in m["steady"].items()} for p, m in ex["steady"].items()}
-    pid, filt, hold = (e1[PLAIN][k] for k in ("pid-admittance", "impedance-filter", "position-hold"))
+    e1 = {
+        p: {meth: _largest(v) for meth, v in m["steady"].items()} for p, m in ex["steady"].items()
+    }
+    pid, filt, hold = (
+        e1[PLAIN][k] for k in ("pid-admittance", "impedance-filter", "position-hold")
+    )
     slope = ex["offsets"][PLAIN]["offset_slope"]
     s_pid, s_filt, s_hold = (
         slope[k] for k in ("pid-admittance", "impedance-filter", "position-hold")
@@ -307,9 +331,10 @@ def seed000_readme(seed000: dict) -> str:
         if d["simulated"] is not None and d["simulated"]["settling_time_s"] is not None
     ]
     eq16 = designs["yu2011-stiffness"]
-    eq16_sim = eq16["simulated"]
     sweep = {
-        p: {meth: next(e for e in pts if e["gain_scale"] == 1.0) for meth, pts in m["sweep"].items()}
+        p: {
+            meth: next(e for e in pts if e["gain_scale"] == 1.0) for meth, pts in m["sweep"].items()
+        }
         for p, m in ex["matched"].items()
     }
     m_pid, m_filt = sweep[PLAIN]["pid-admittance"], sweep[PLAIN]["impedance-filter"]
@@ -379,9 +404,10 @@ def seed000_readme(seed000: dict) -> str:
             else "**not reproduced**"
         )
         + " |",
-        f"| small offsets: the filter \"can not guarantee zero contact force\" | "
+        f'| small offsets: the filter "can not guarantee zero contact force" | '
         f"`exoul7-admittance-offsets` (E2), slope of steady force along the offset | "
-        f"PID admittance {_f(s_pid['slope_n_per_m'])} N/m (loop: {_f(s_pid['predicted_n_per_m'])}); "
+        f"PID admittance {_f(s_pid['slope_n_per_m'])} N/m "
+        f"(loop: {_f(s_pid['predicted_n_per_m'])}); "
         f"filter {_f(s_filt['slope_n_per_m'])} N/m (loop: {_f(s_filt['predicted_n_per_m'])}); hold "
         f"{_f(s_hold['slope_n_per_m'])} N/m (loop: {_f(s_hold['predicted_n_per_m'])}) | "
         + "; ".join(
@@ -390,7 +416,8 @@ def seed000_readme(seed000: dict) -> str:
         )
         + f" | {e2_verdict} |",
         f"| Eq. (16) tunes the admittance from (K_m, T_m, xi_m) | `exoul7-admittance-tuning` (E4), "
-        f"both readings of K_m | K_m = stiffness: design PM {_f(eq16['design']['phase_margin_deg'])} "
+        "both readings of K_m | K_m = stiffness: design PM "
+        f"{_f(eq16['design']['phase_margin_deg'])} "
         f"deg, simulated {sim('yu2011-stiffness')}; K_m = the low-pass form's gain: "
         f"{sim('yu2011-admittance')} | stiffness: {sim_exact('yu2011-stiffness')}; admittance: "
         f"{sim_exact('yu2011-admittance')} | settles on the stiffness reading only: "
@@ -415,7 +442,8 @@ def seed000_readme(seed000: dict) -> str:
     settling = ex["steady"][PLAIN]["designed_settling_time_s"]
     prose = [
         f"Each hold lasts {_f(hold_s / settling)} designed settling times of the Eq. (16) loop "
-        f"({_f(settling)} s from `exoctl design admittance`, read by the scenario: {_f(hold_s)} s). "
+        f"({_f(settling)} s from `exoctl design admittance`, read by the scenario: "
+        f"{_f(hold_s)} s). "
         "Every run uses the gains certified for the experiments' region with b = J_1's null vector "
         "(`gains/exoul7-admittance.toml`); BENCHMARKS.md has every premise's full table "
         "(Remark 2's masses x0.8 and x1.2 too) and where the runs went against the certificate.",
@@ -435,18 +463,28 @@ def seed000_readme(seed000: dict) -> str:
         f"it (its reference moves {_f(rest['device_reference_displacement_m'] * 1000)} mm with no "
         "offset at all).",
         "",
-        "Eq. (17)'s `+f` term (`controller.force_feedthrough`, off by default; "
+        "Eq. (17)'s `+f` term (`controller.force_feedthrough`, off by default): f is Eq. (2)'s "
+        "end-effector contact wrench, the handle sensor's (`contact_sensor`; it was the fused "
+        "f_d of all three sensors, which destabilised the wrist: BENCHMARKS.md). "
         "`exoul7-admittance-feedthrough` tests its claim, that a position hold stays at x_d under "
-        f"the user's push): the hold's largest distance from x_d is {_f(ft_on * 1000)} mm with "
-        f"the term and {_f(ft_off * 1000)} mm without it; the handle force RMS "
-        f"{_f(ft_force['on'])} N and {_f(ft_force['off'])} N (BENCHMARKS.md, issue 26).",
+        f"the user's push: the hold's largest distance from x_d is {_f(ft_on * 1000)} mm with "
+        f"the term and {_f(ft_off * 1000)} mm without it, the handle force RMS "
+        f"{_f(ft_force['on'])} N and {_f(ft_force['off'])} N: "
+        + (
+            "**reproduced** (our criterion: under 10 % of the distance without it)"
+            if ft_on < 0.1 * ft_off
+            else "**not reproduced** (our criterion: under 10 % of the distance without it). "
+            "The two cuffs' forces, which Eq. (2) does not model, still move the hold"
+        )
+        + ".",
         "",
         f"Without the model the PID admittance's force in motion (E3, scale 1) is "
-        f"{_f(m_pid['force_rms_motion_n'])} N against {_f(sweep[EXACT]['pid-admittance']['force_rms_motion_n'])} N "
+        f"{_f(m_pid['force_rms_motion_n'])} N against "
+        f"{_f(sweep[EXACT]['pid-admittance']['force_rms_motion_n'])} N "
         "with the exact model: the certified K_i / K_p takes up gravity slowly, so the arm sags "
         "into the cuffs.",
     ]
-    return "\n".join([*rows, "", *prose])
+    return "\n".join([*rows, "", *prose, "", seed000_stamp(seed000)])
 
 
 def _response(design: dict) -> str:
@@ -489,17 +527,6 @@ def write_blocks(results: dict) -> None:
         partial.replace(document)
 
 
-def _git(*args) -> str:
-    return subprocess.run(
-        ["git", "-C", str(ROOT), *args], capture_output=True, text=True, check=True
-    ).stdout.strip()
-
-
-def _commit() -> str:
-    dirty = _git("status", "--porcelain", "--untracked-files=no")
-    return _git("rev-parse", "--short", "HEAD") + ("+changes" if dirty else "")
-
-
 def main(argv=None) -> int:
     from exoctl import scenarios
 
@@ -507,21 +534,27 @@ def main(argv=None) -> int:
     parser.add_argument("--runs", type=Path, default=ROOT / "runs" / "results")
     parser.add_argument("--reuse", action="store_true")
     parser.add_argument(
-        "--render", action="store_true", help="only rewrite the documents' blocks from docs/results.json"
+        "--render",
+        action="store_true",
+        help="only rewrite the documents' blocks from docs/results.json",
     )
     args = parser.parse_args(argv)
     if args.render:
         write_blocks(json.loads(RESULTS.read_text()))
         return 0
-    found = {}
+    found, provenance = {}, []
     for name in SCENARIOS:
         folder = args.runs / name
-        if not (args.reuse and (folder / "metrics.json").is_file()):
+        if not (args.reuse and (folder / PROVENANCE).is_file()):
+            stamp = {"commit": premise.commit(), "date": premise.now()}
             scenarios.run(scenarios.load(name), folder, progress=False)
+            (folder / PROVENANCE).write_text(json.dumps(stamp) + "\n")
         found[name] = extract(name, json.loads((folder / "metrics.json").read_text()))
+        provenance.append(json.loads((folder / PROVENANCE).read_text()))
     results = {
-        "commit": _commit(),
-        "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+        # the commits and the first date the scenarios' runs ran at (a reused run keeps its own)
+        "commit": ", ".join(sorted({p["commit"] for p in provenance})),
+        "date": min(p["date"] for p in provenance),
         "command": ".venv/bin/python benchmarks/results.py",
         "scenarios": found,
         "seed000": seed000_runs(args.runs / "premise", args.reuse),

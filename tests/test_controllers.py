@@ -827,3 +827,59 @@ def test_levant_differentiator_against_numpy(order):
     )
     with pytest.raises(ValueError, match="f must have 3 entries, got 2"):
         d.update(np.zeros(2), state)
+
+
+@pytest.mark.parametrize("sensor", [0, 1, 2])
+def test_eq17s_f_is_the_end_effector_contact_wrench(sensor):
+    """Seed 000 Eq. (2): f is "the contact force and torque in the end-effector" and enters the
+    dynamics as -J_1^T f; Eq. (17) adds f to u_x, and u = J^T u_x (18), so the torque changes by
+    J_1^T f = -J_1^T f_h for the user's wrench f_h on the handle (Force Sensor-3, "mounted on the
+    handle at the hand", at the task frame), and by nothing for a cuff's: the fused f_d of the
+    three sensors is the reference generator's input (Sec. III), not Eq. (17)'s f. A fixed
+    reference, so the fused wrench moves nothing else. J_1 from pinocchio, not the pipeline."""
+    from exoctl import bench
+
+    robot, params, _ = bench.build_pipeline()
+    params.reference = _core.ReferenceKind.fixed
+    params.controller.force_feedthrough = True
+    params.contact_sensor = 2
+    pipeline = _core.TaskSpacePipeline(str(robot.mjcf_path), params)
+    q = np.clip(
+        np.array([0.3, 0.4, 0.1, 1.2, 0.2, -0.1, 0.1]), robot.joint_lower, robot.joint_upper
+    )
+    wrench = np.array([[1.5, -0.7, 2.0], [0.05, 0.1, -0.08]])  # force N, torque N m, sensor frame
+
+    def tau(forces, torques):
+        state, out = _core.TaskSpacePipelineState(pipeline), _core.TaskSpacePipelineOutput(pipeline)
+        pipeline.reset(q, state)
+        pipeline.update(q, np.zeros(7), forces, torques, state, out)
+        assert not out.fault
+        return out.tau.copy()
+
+    forces, torques = np.zeros((3, 3)), np.zeros((3, 3))
+    forces[:, sensor], torques[:, sensor] = wrench
+    change = tau(forces, torques) - tau(np.zeros((3, 3)), np.zeros((3, 3)))
+    pm = robot.pinocchio_model()
+    pd = pm.createData()
+    pin.framesForwardKinematics(pm, pd, q)
+    if sensor != 2:
+        np.testing.assert_array_equal(change, 0.0)
+        return
+    R = pd.oMf[pm.getFrameId("handle_sensor")].rotation
+    J1 = pin.computeFrameJacobian(pm, pd, q, pm.getFrameId("end_effector"), pin.LOCAL_WORLD_ALIGNED)
+    f_h = np.r_[R @ wrench[0], R @ wrench[1]]
+    assert np.max(np.abs(J1.T @ f_h)) > 0.1  # the handle's wrench loads the joints
+    np.testing.assert_allclose(change, -J1.T @ f_h, rtol=0, atol=1e-12)
+
+
+def test_force_feedthrough_needs_the_end_effector_sensor():
+    from exoctl import bench
+
+    robot, params, _ = bench.build_pipeline()
+    params.controller.force_feedthrough = True
+    for contact in (-1, 3):
+        params.contact_sensor = contact
+        with pytest.raises(ValueError, match="contact_sensor"):
+            _core.TaskSpacePipeline(str(robot.mjcf_path), params)
+    params.contact_sensor = 2
+    _core.TaskSpacePipeline(str(robot.mjcf_path), params)

@@ -114,9 +114,7 @@ def _seed000_with_slopes(written, pid_slope, filter_slope):
 def test_e2_criterion_on_both_sides_of_its_bounds(
     results, written, pid_slope, filter_slope, verdict
 ):
-    assert verdict in results.seed000_readme(
-        _seed000_with_slopes(written, pid_slope, filter_slope)
-    )
+    assert verdict in results.seed000_readme(_seed000_with_slopes(written, pid_slope, filter_slope))
 
 
 def test_the_readme_shows_the_figures_results_py_copied(results):
@@ -176,3 +174,14 @@ def test_the_premise_command_refuses_an_unknown_premise(capsys):
     assert premise.main(["--premises", "plain,masses-0.8"]) == 2
     err = capsys.readouterr().err
     assert err == "admittance_premise: unknown experiment or premise masses-0.8\n"
+
+
+@pytest.mark.parametrize("on_mm, verdict", [(2.49, "**reproduced**"), (2.51, "**not reproduced**")])
+def test_the_feedthrough_claim_on_both_sides_of_its_bound(results, written, on_mm, verdict):
+    seed000 = copy.deepcopy(written["seed000"])
+    runs = seed000["mechanisms"]["exoul7-admittance-feedthrough"]
+    runs["on"]["task_position_error_max_m"]["position-hold"] = on_mm / 1000
+    runs["off"]["task_position_error_max_m"]["position-hold"] = 0.025
+    assert f"{verdict} (our criterion: under 10 % of the distance without it)" in (
+        results.seed000_readme(seed000)
+    )

@@ -40,6 +40,13 @@ TaskSpacePipeline::TaskSpacePipeline(const pinocchio::Model& model, TaskSpacePip
                   "orientation), got " +
                       std::to_string(axes));
   params::require(params_.controller.task == TaskKind::Pose, "the controller task must be pose");
+  params::require(
+      !params_.controller.force_feedthrough ||
+          (params_.contact_sensor >= 0 && params_.contact_sensor < fusion_.sensor_count()),
+      "force_feedthrough needs contact_sensor, the index of the end effector's sensor "
+      "(0 to " +
+          std::to_string(fusion_.sensor_count() - 1) + "), got " +
+          std::to_string(params_.contact_sensor));
   params::require(model.nq == model.nv, "the model must have only hinge or slide joints");
   params::require(reference_dt == params_.controller.dt,
                   "reference dt and controller dt must be equal, got " +
@@ -130,7 +137,17 @@ void TaskSpacePipeline::update(const Eigen::Ref<const Eigen::VectorXd>& q,
   in.rotation_desired = pinocchio::exp3(Eigen::Vector3d(output.reference.x_desired.tail<3>())) *
                         state.rotation_origin;
   in.twist_desired = output.reference.xdot_desired;
-  in.wrench = output.wrench_base;
+  if (params_.controller.force_feedthrough) {
+    // Eq. (17)'s f is Eq. (2)'s, the end effector's contact wrench (about the task frame); the
+    // cuffs' forces act on their own links, which J_1^T does not map them to.
+    const Eigen::Index c = params_.contact_sensor;
+    const Eigen::Matrix3d& rotation = state.kinematics.rotation_base[1 + c];
+    const Eigen::Vector3d force = rotation * force_sensor.col(c);
+    in.wrench.head<3>() = force;
+    in.wrench.tail<3>() =
+        rotation * torque_sensor.col(c) +
+        (state.kinematics.position_base[1 + c] - state.kinematics.position_base[0]).cross(force);
+  }
   if (params_.controller.gravity_compensation) {
     dynamics_.gravity(q, state.dynamics);
     in.gravity = state.dynamics.gravity;

@@ -498,7 +498,8 @@ _EXO_ADMITTANCE_CONTROLLER = {
     ),
     "force_feedthrough": CB(
         "TaskSpacePidParams.force_feedthrough",
-        "Eq. (17)'s +f: the task command minus the fused user wrench f_h (= +f)",
+        "Eq. (17)'s +f: the task command minus the user's wrench f_h (= +f) on the handle, the "
+        "end effector's sensor (Eq. 2's f; not the fused f_d of the three sensors)",
     ),
     "torque_reference": S(
         "base",

@@ -6,7 +6,8 @@
 //     -> fusion         f_d = [f_0; tau_0], base frame                          (fusion.hpp)
 //     -> reference      from f_d: PID admittance, Eqs. (14)-(15), or the        (admittance.hpp)
 //                       impedance filter, Eq. (13); or a fixed pose (position hold, regulation)
-//     -> controller     augmented task-space PID, Eqs. (3)-(4), (17)-(19)[, (25)] (task_pid.hpp)
+//     -> controller     augmented task-space PID, Eqs. (3)-(4), (17)-(19)[, (25)] (task_pid.hpp);
+//                       Eq. (17)'s f: the end effector's sensor's wrench (contact_sensor)
 //     -> output stage   saturation, non-finite -> zero torque                   (output_stage.hpp)
 //
 // The reference is x_d = [p_d; phi_d]: p_d is the task-frame position (m, base frame) and phi_d
@@ -34,6 +35,12 @@ enum class ReferenceKind { PidAdmittance, ImpedanceFilter, Fixed };
 struct TaskSpacePipelineParams {
   std::string task_frame = "end_effector";
   std::vector<std::string> sensor_frames;
+  /// Eq. (17)'s f (controller.force_feedthrough): the index into sensor_frames of the sensor at
+  /// the end effector, its wrench taken about the task frame. Eqs. (2), (5) and (17) have one f,
+  /// "the contact force and torque in the end-effector", which J_1^T maps to the joints; the fused
+  /// f_d of all the sensors (Sec. III) is the reference generator's input, not (17)'s f. -1: none
+  /// (refused with force_feedthrough).
+  int contact_sensor = -1;
   /// Point the fused torque is taken about: the base origin (the seed's r_i) or the task frame.
   TorqueReference torque_reference = TorqueReference::Base;
   WrenchFusionParams fusion;

@@ -505,6 +505,7 @@ def exo_pipeline_params(robot, gains, dt, method):
         _core.TaskSpacePipelineParams,
         task_frame=task.frame,
         sensor_frames=EXO_SENSORS,
+        contact_sensor=EXO_SENSORS.index("handle_sensor"),  # Eq. (17)'s f: the end effector's
         fusion=make(
             _core.WrenchFusionParams,
             force_weights=np.array(gains["force_weights"]),
