@@ -33,6 +33,7 @@ import numpy as np
 from exoctl import models, scenarios
 from exoctl.design import gains as gains_files
 from exoctl.scenarios import _json_ready
+from exoctl.scenarios.kinds.common import exo_task
 
 ROOT = Path(__file__).resolve().parent.parent
 RUNS = ROOT / "runs" / "results" / "premise"  # benchmarks/results.py runs the same grid there
@@ -212,8 +213,6 @@ def region(config, result, stride=100) -> dict:
     (rad), whether every visited configuration is inside the certificate's box (None without a
     certificate), and the least sigma_min of the augmented Jacobian J over them (every
     `stride`-th logged sample)."""
-    from exoctl.scenarios.runners import exo_task
-
     robot = models.load("exo-ul7")
     task = exo_task(robot, config["controller"])
     columns = [robot.joint(name).qpos_index for name in task.joint_names]

@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from exoctl import models, scenarios
-from exoctl.scenarios.runners import EXO_SENSORS
+from exoctl.scenarios.kinds.common import EXO_SENSORS
 
 
 def joint_torques(log, robot):
