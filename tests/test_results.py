@@ -153,11 +153,10 @@ def test_a_premise_run_is_reused_written_whole_and_lost_on_failure(tmp_path):
         calls.append(1)
         return {"never": float("inf"), "force_n": 1.5}
 
-    assert premise.cached(tmp_path / "a", False, evaluate) == {"never": None, "force_n": 1.5}
-    assert premise.cached(tmp_path / "a", True, lambda: pytest.fail("reran")) == {
-        "never": None,
-        "force_n": 1.5,
-    }
+    first = premise.cached(tmp_path / "a", False, evaluate)
+    assert set(first["provenance"]) == {"commit", "date"}
+    assert {k: v for k, v in first.items() if k != "provenance"} == {"never": None, "force_n": 1.5}
+    assert premise.cached(tmp_path / "a", True, lambda: pytest.fail("reran")) == first
     premise.cached(tmp_path / "a", False, evaluate)
     assert len(calls) == 2
 
