@@ -150,13 +150,17 @@ def offsets_rows(premise, m):
         )
 
 
+def _settling(value):
+    return "not settled" if value is None else f"{value:.3g} s"
+
+
 def tuning_rows(premise, m):
     for label, e in m["designs"].items():
         sim = e["simulated"]
         yield (
             f"| {premise} | {label} | {_g(e['design']['phase_margin_deg'], 1, 3)} deg "
             f"| {'-' if sim is None else _g(sim['overshoot_percent'], 1, 3) + ' %'} "
-            f"| {'-' if sim is None else _g(sim['settling_time_s'], 1, 3) + ' s'} "
+            f"| {'-' if sim is None else _settling(sim['settling_time_s'])} "
             f"| {'-' if sim is None else _g(sim['final_value'], 1, 3)} "
             f"| {_g(e['safe_stop_at_s'], 1, 3)} | {_g(e['peak_fused_force_n'], 1, 3)} |"
         )
