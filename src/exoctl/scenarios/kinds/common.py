@@ -267,6 +267,7 @@ def exo_pipeline_params(robot, gains, config, method):
         _core.TaskSpacePipelineParams,
         task_frame=task.frame,
         sensor_frames=EXO_SENSORS,
+        contact_sensor=EXO_SENSORS.index("handle_sensor"),  # Eq. (17)'s f: the end effector's
         fusion=make(
             _core.WrenchFusionParams,
             force_weights=np.array(gains["force_weights"]),
@@ -474,7 +475,8 @@ ADMITTANCE_CONTROLLER = {
     ),
     "force_feedthrough": CB(
         "TaskSpacePidParams.force_feedthrough",
-        "Eq. (17)'s +f: the task command minus the fused user wrench f_h (= +f)",
+        "Eq. (17)'s +f: the task command minus the user's wrench f_h (= +f) on the handle, the "
+        "end effector's sensor (Eq. 2's f; not the fused f_d of the three sensors)",
     ),
     "torque_reference": S(
         "base",
