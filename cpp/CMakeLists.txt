@@ -62,9 +62,6 @@ target_include_directories(exoctl_device PUBLIC
 target_link_libraries(exoctl_device PUBLIC exoctl_core Threads::Threads PRIVATE ZLIB::ZLIB)
 set_target_properties(exoctl_device PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(exoctl_device PRIVATE -Wall -Wextra)
-# File by file: the codecs' sources each keep their own byte helpers (put_u32, get_u32) under the
-# same names, which a unity batch would make ambiguous or, worse, silently overload.
-set_target_properties(exoctl_device PROPERTIES UNITY_BUILD OFF)
 
 # The controllers' pinocchio model built from MuJoCo's compiled model (exoctl/models/robot_model.hpp):
 # the core takes a pinocchio::Model and never links MuJoCo, so this library is its own. MuJoCo is a
@@ -134,8 +131,6 @@ if(EXOCTL_BUILD_TESTS)
   # build's costliest files (test_step, test_velocity_observer); the code under test is the core
   # library's, built at the build type's level. Not yet measured on its own (BENCHMARKS.md).
   target_compile_options(exoctl_core_tests PRIVATE -O1)
-  # File by file: the test files each keep their own kExoUl7, kLExos, kNaN, ... constants.
-  set_target_properties(exoctl_core_tests PROPERTIES UNITY_BUILD OFF)
   include(GoogleTest)
   gtest_discover_tests(exoctl_core_tests)
 endif()

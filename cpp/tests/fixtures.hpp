@@ -1,6 +1,6 @@
 #pragma once
 // Parameters shared by several test files: the exo-UL7 task-space pipeline and the L-Exos
-// sliding-mode gains of the seeds' scenarios, and unbounded reference limits.
+// sliding-mode gains of the seeds' scenarios, unbounded reference limits, and NaN and infinity.
 #include <Eigen/Core>
 #include <limits>
 
@@ -11,6 +11,9 @@
 namespace exoctl::testing {
 
 constexpr double kUnbounded = std::numeric_limits<double>::infinity();
+// Bad inputs.
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 inline exoctl::ReferenceBounds no_bounds(Eigen::Index n) {
   return {Eigen::VectorXd::Zero(n), Eigen::VectorXd::Constant(n, kUnbounded),

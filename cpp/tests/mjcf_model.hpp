@@ -9,6 +9,10 @@
 
 namespace exoctl {
 
+/// The shipped models (src/exoctl/models/data).
+inline const std::string kExoUl7 = std::string(EXOCTL_MODELS_DIR) + "/exo-ul7.xml";
+inline const std::string kLExos = std::string(EXOCTL_MODELS_DIR) + "/l-exos.xml";
+
 /// Throws std::invalid_argument naming the file when it cannot be read or parsed.
 pinocchio::Model load_mjcf_model(const std::string& mjcf_path);
 

@@ -15,7 +15,7 @@
 
 namespace {
 
-const std::string kExoUl7 = std::string(EXOCTL_MODELS_DIR) + "/exo-ul7.xml";
+using exoctl::kExoUl7;
 
 exoctl::CertifierParams exo_params(const pinocchio::Model& model) {
   Eigen::VectorXd b(7);

@@ -15,7 +15,6 @@ namespace {
 using namespace exoctl;
 using exoctl::testing::lexos_gains;
 
-const std::string kLExos = std::string(EXOCTL_MODELS_DIR) + "/l-exos.xml";
 constexpr Eigen::Index kSteps = 40;
 
 SlidingModeSetup lexos_setup() {

@@ -19,13 +19,13 @@
 
 namespace {
 
+using exoctl::kExoUl7;
 using exoctl::testing::exo_pipeline_params;
+using exoctl::testing::kInf;
+using exoctl::testing::kNaN;
 using exoctl::testing::lexos_gains;
 using exoctl::testing::no_bounds;
 using exoctl::testing::NoMallocScope;
-const double kNaN = std::numeric_limits<double>::quiet_NaN();
-const double kInf = std::numeric_limits<double>::infinity();
-const std::string kExoUl7 = std::string(EXOCTL_MODELS_DIR) + "/exo-ul7.xml";
 
 // Two sensors: one at (0, 0.1, 0) rotated 90 deg about z with a moment arm, one at the origin.
 TEST(WrenchFusion, HandBuiltExample) {
@@ -140,7 +140,7 @@ TEST(PidAdmittance, AForceTooLargeToIntegrateIsAFault) {
   }
 }
 
-void expect_refused(const exoctl::PidAdmittanceParams& p, const std::string& message) {
+void expect_admittance_refused(const exoctl::PidAdmittanceParams& p, const std::string& message) {
   try {
     exoctl::PidAdmittance{p};
     FAIL() << "accepted; expected: " << message;
@@ -150,12 +150,13 @@ void expect_refused(const exoctl::PidAdmittanceParams& p, const std::string& mes
 }
 
 TEST(PidAdmittance, RejectsBadParamsNamingThem) {
-  expect_refused({1e-3, Eigen::VectorXd::Ones(6), Eigen::VectorXd::Ones(5),
-                  Eigen::VectorXd::Ones(6), 20, no_bounds(6)},
-                 "D must have 6 entries, got 5");
-  expect_refused({1e-3, Eigen::VectorXd::Ones(1), Eigen::VectorXd::Ones(1),
-                  Eigen::VectorXd::Ones(1), 600, no_bounds(1)},
-                 "derivative_cutoff_hz must be below the Nyquist frequency 500 Hz, got 600");
+  expect_admittance_refused({1e-3, Eigen::VectorXd::Ones(6), Eigen::VectorXd::Ones(5),
+                             Eigen::VectorXd::Ones(6), 20, no_bounds(6)},
+                            "D must have 6 entries, got 5");
+  expect_admittance_refused(
+      {1e-3, Eigen::VectorXd::Ones(1), Eigen::VectorXd::Ones(1), Eigen::VectorXd::Ones(1), 600,
+       no_bounds(1)},
+      "derivative_cutoff_hz must be below the Nyquist frequency 500 Hz, got 600");
 }
 
 // Found by fuzzing (benchmarks/fuzz/regressions/impedance_filter): two samples of 1e308 N sum to

@@ -11,8 +11,8 @@
 
 namespace {
 
-const std::string kExoUl7 = std::string(EXOCTL_MODELS_DIR) + "/exo-ul7.xml";
-const std::string kLExos = std::string(EXOCTL_MODELS_DIR) + "/l-exos.xml";
+using exoctl::kExoUl7;
+using exoctl::kLExos;
 
 Eigen::VectorXd random_configuration(const pinocchio::Model& model, std::mt19937& rng) {
   Eigen::VectorXd q(model.nq);

@@ -134,8 +134,9 @@ std::vector<std::int64_t> on_time(std::size_t states) {
   return arrival;
 }
 
-struct Loop {
-  explicit Loop(std::vector<std::int64_t> arrival, std::vector<std::int64_t> sensor_arrival = {}) {
+struct FakeLoop {
+  explicit FakeLoop(std::vector<std::int64_t> arrival,
+                    std::vector<std::int64_t> sensor_arrival = {}) {
     auto drives = std::make_unique<FakeLink>(time, std::move(arrival), true, 1.0);
     link = drives.get();
     std::vector<std::unique_ptr<Link>> links;
@@ -171,7 +172,7 @@ struct Loop {
 };
 
 TEST(RunnerLoop, OnTimeStatesAreAwaitedAQuarterPeriodAndEveryCycleAnswersItsOwn) {
-  Loop loop(on_time(50));
+  FakeLoop loop(on_time(50));
   const RunnerResult result = loop.run(50);
   ASSERT_EQ(result.cycles, 50u);
   EXPECT_EQ(result.sent, 50u);
@@ -189,7 +190,7 @@ TEST(RunnerLoop, OnTimeStatesAreAwaitedAQuarterPeriodAndEveryCycleAnswersItsOwn)
 
 TEST(RunnerLoop, AfterAStallTheCyclesCatchUpOnTheStatesInHandWithoutWaiting) {
   // Cycle 10's compute takes 5 periods: state 10 came at 10 P, so the command leaves at 15 P.
-  Loop loop(on_time(40));
+  FakeLoop loop(on_time(40));
   loop.controller.stall_at = 10;
   loop.controller.stall_ns = 5 * kPeriodNs;
   ASSERT_EQ(loop.run(40).cycles, 40u);
@@ -214,7 +215,7 @@ TEST(RunnerLoop, AfterAStallTheCyclesCatchUpOnTheStatesInHandWithoutWaiting) {
 TEST(RunnerLoop, ASilenceLosesTheLinkOnItsEleventhCycleAndEachSilentCycleTakesAPeriod) {
   std::vector<std::int64_t> arrival = on_time(60);
   for (std::size_t k = 20; k < 40; ++k) arrival[k] = -1;  // the device silent for 20 periods
-  Loop loop(arrival);
+  FakeLoop loop(arrival);
   const RunnerResult result = loop.run(60);
   ASSERT_EQ(result.cycles, 60u);
   EXPECT_TRUE(result.link_lost);
@@ -236,7 +237,7 @@ TEST(RunnerLoop, ASilenceLosesTheLinkOnItsEleventhCycleAndEachSilentCycleTakesAP
 
 TEST(RunnerLoop, ASecondLinkFillsItsPartOfTheMeasurement) {
   // The drives on one link (q), the force sensor on another (F_z = 100 + k), each on time.
-  Loop loop(on_time(20), on_time(20));
+  FakeLoop loop(on_time(20), on_time(20));
   ASSERT_EQ(loop.run(20).cycles, 20u);
   for (std::size_t k = 1; k < 20; ++k) {
     EXPECT_DOUBLE_EQ(loop.link->sent_[k], 10.0 * 0.001 * static_cast<double>(k) + 100.0 + k) << k;

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "exoctl/safety.hpp"
+#include "fixtures.hpp"
 #include "no_malloc.hpp"
 #include "supervisor_fuzz.hpp"
 
@@ -21,9 +22,9 @@ namespace {
 
 using exoctl::FaultKind;
 using exoctl::SafetyLevel;
+using exoctl::testing::kInf;
+using exoctl::testing::kNaN;
 using exoctl::testing::NoMallocScope;
-const double kNaN = std::numeric_limits<double>::quiet_NaN();
-const double kInf = std::numeric_limits<double>::infinity();
 
 double above(double x) { return std::nextafter(x, kInf); }
 

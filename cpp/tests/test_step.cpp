@@ -21,12 +21,12 @@
 
 namespace {
 
+using exoctl::kExoUl7;
+using exoctl::kLExos;
 using exoctl::testing::NoMallocScope;
-const std::string kLExos = std::string(EXOCTL_MODELS_DIR) + "/l-exos.xml";
-const std::string kExoUl7 = std::string(EXOCTL_MODELS_DIR) + "/exo-ul7.xml";
 
-void expect_refused(exoctl::LogLayout& layout, const std::string& name, int width, bool writer,
-                    const std::string& message) {
+void expect_layout_refused(exoctl::LogLayout& layout, const std::string& name, int width,
+                           bool writer, const std::string& message) {
   try {
     layout.add(name, width, "", "",
                writer ? exoctl::LogLayout::Writer([](double*) {}) : exoctl::LogLayout::Writer());
@@ -50,10 +50,10 @@ TEST(LogLayout, OffsetsFollowTheDeclarationsAndWritersFillTheirColumns) {
   layout.write(row);
   const double expected[6] = {1.5, 2, 3, 4, -1, -2};
   for (int i = 0; i < 6; ++i) EXPECT_EQ(row[i], expected[i]) << i;
-  expect_refused(layout, "b", 1, true, "log channel b is declared twice");
-  expect_refused(layout, "", 1, true, "a log channel needs a name");
-  expect_refused(layout, "d", 0, true, "log channel d: width must be >= 1, got 0");
-  expect_refused(layout, "d", 1, false, "log channel d needs a writer");
+  expect_layout_refused(layout, "b", 1, true, "log channel b is declared twice");
+  expect_layout_refused(layout, "", 1, true, "a log channel needs a name");
+  expect_layout_refused(layout, "d", 0, true, "log channel d: width must be >= 1, got 0");
+  expect_layout_refused(layout, "d", 1, false, "log channel d needs a writer");
   layout.add("d", 1, "", "", [](double* v) { *v = 0; });  // width 1 is the smallest accepted
   EXPECT_EQ(layout.width(), 7);
 }

@@ -19,7 +19,7 @@ namespace {
 
 using namespace exoctl::device;
 
-const Shape kShape{5, 4, 1};  // the L-Exos
+const Shape kLExosShape{5, 4, 1};  // the L-Exos
 
 // One datagram the fake device sends.
 struct Datagram {
@@ -40,10 +40,10 @@ class FakeDevice {
  public:
   explicit FakeDevice(std::vector<Cycle> script)
       : script_(std::move(script)),
-        state_(make_state(kShape)),
-        command_(make_command(kShape)),
-        out_(state_bytes(kShape) + 8),
-        in_(command_bytes(kShape)) {}
+        state_(make_state(kLExosShape)),
+        command_(make_command(kLExosShape)),
+        out_(state_bytes(kLExosShape) + 8),
+        in_(command_bytes(kLExosShape)) {}
 
   UdpSocket& socket() { return socket_; }
   int answered() const { return answered_.load(); }
@@ -68,7 +68,7 @@ class FakeDevice {
       if (!socket_.wait_readable(add_ns(monotonic_now(), 20'000'000))) continue;
       std::size_t size = 0;
       if (socket_.receive(in_.data(), in_.size(), size) != UdpSocket::Receive::datagram ||
-          decode_command(in_.data(), size, kShape, command_) != DecodeError::none) {
+          decode_command(in_.data(), size, kLExosShape, command_) != DecodeError::none) {
         continue;
       }
       const Cycle& cycle = script_[command_.sequence];
@@ -85,10 +85,10 @@ class FakeDevice {
   void send(const Datagram& d) {
     state_.sequence = d.sequence;
     state_.q[0] = 1e-3 * d.sequence;  // tells the kept state apart
-    std::size_t size = encode_state(state_, kShape, out_.data());
+    std::size_t size = encode_state(state_, kLExosShape, out_.data());
     if (d.kind == Datagram::flipped_bit) out_[40] ^= 0x08;
     if (d.kind == Datagram::oversize) size += 8;
-    if (d.kind == Datagram::wrong_type) size = encode_command(command_, kShape, out_.data());
+    if (d.kind == Datagram::wrong_type) size = encode_command(command_, kLExosShape, out_.data());
     socket_.send(out_.data(), size);
   }
 
@@ -108,9 +108,9 @@ struct ControllerLink {
   FakeDevice device;
   UdpSocket controller;
   LinkMonitor monitor;
-  StateReceiver receiver{controller, kShape, monitor};
-  CommandPacket command = make_command(kShape);
-  std::vector<std::uint8_t> out = std::vector<std::uint8_t>(command_bytes(kShape));
+  StateReceiver receiver{controller, kLExosShape, monitor};
+  CommandPacket command = make_command(kLExosShape);
+  std::vector<std::uint8_t> out = std::vector<std::uint8_t>(command_bytes(kLExosShape));
 
   ControllerLink(std::vector<Cycle> script, int silent_cycles_tolerated)
       : device(std::move(script)), monitor(silent_cycles_tolerated) {
@@ -119,7 +119,7 @@ struct ControllerLink {
   }
   bool send_command(std::uint32_t cycle) {
     command.sequence = cycle;
-    return controller.send(out.data(), encode_command(command, kShape, out.data()));
+    return controller.send(out.data(), encode_command(command, kLExosShape, out.data()));
   }
   // Lockstep: returns once the device has answered `cycle` (or after 5 s).
   void wait_answered(std::uint32_t cycle) {

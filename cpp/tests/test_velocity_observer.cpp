@@ -17,8 +17,8 @@
 
 namespace {
 
+using exoctl::kLExos;
 using exoctl::testing::NoMallocScope;
-const std::string kLExos = std::string(EXOCTL_MODELS_DIR) + "/l-exos.xml";
 constexpr double kDt = 3e-4;
 
 // The torque the truth is driven by: a hold near gravity plus a sinusoid per joint, N m.

@@ -10,6 +10,8 @@
 #include <cstring>
 #include <system_error>
 
+#include "byte_order.hpp"
+
 // Linux's CAN socket API. The constants are the kernel's ABI (linux/can.h); the header may be
 // missing on a build machine without kernel headers, so the few that are needed are stated here.
 #if __has_include(<linux/can.h>)
@@ -21,15 +23,6 @@
 namespace exoctl::device {
 
 namespace {
-
-void put_u32(std::uint8_t* out, std::uint32_t v) noexcept {
-  for (int i = 0; i < 4; ++i) out[i] = static_cast<std::uint8_t>(v >> (8 * i));
-}
-
-std::uint32_t get_u32(const std::uint8_t* in) noexcept {
-  return static_cast<std::uint32_t>(in[0]) | static_cast<std::uint32_t>(in[1]) << 8 |
-         static_cast<std::uint32_t>(in[2]) << 16 | static_cast<std::uint32_t>(in[3]) << 24;
-}
 
 bool poll_until(int fd, const timespec& deadline) noexcept {
   pollfd entry{fd, POLLIN, 0};
@@ -51,14 +44,14 @@ bool poll_until(int fd, const timespec& deadline) noexcept {
 
 void encode_can_datagram(const CanFrame& frame, std::uint8_t* out) noexcept {
   std::memset(out, 0, kCanDatagramBytes);
-  put_u32(out, frame.id & 0x7FF);
+  put_le(out, frame.id & 0x7FF, 4);
   out[4] = frame.len;
   std::memcpy(out + 8, frame.data, 8);
 }
 
 bool decode_can_datagram(const std::uint8_t* data, std::size_t size, CanFrame& frame) noexcept {
   if (size != kCanDatagramBytes) return false;
-  const std::uint32_t id = get_u32(data);
+  const std::uint32_t id = get_le(data);
   if (id & (kCanExtendedFlag | kCanRemoteFlag | kCanErrorFlag) || id > 0x7FF || data[4] > 8)
     return false;
   frame.id = id;

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <limits>
 
+#include "byte_order.hpp"
 #include "exoctl/params.hpp"
 
 namespace exoctl::device::canopen {
@@ -27,16 +28,6 @@ std::string object(std::uint16_t index, std::uint8_t sub) {
 }
 
 std::string node_name(int node) { return "node " + std::to_string(node); }
-
-std::uint32_t get_le(const std::uint8_t* p, std::size_t n) noexcept {
-  std::uint32_t v = 0;
-  for (std::size_t i = 0; i < n; ++i) v |= static_cast<std::uint32_t>(p[i]) << (8 * i);
-  return v;
-}
-
-void put_le(std::uint8_t* p, std::uint32_t v, std::size_t n) noexcept {
-  for (std::size_t i = 0; i < n; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
-}
 
 CanFrame sdo_request(std::uint8_t command, std::uint16_t index, std::uint8_t sub) noexcept {
   CanFrame f;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "byte_order.hpp"
 #include "exoctl/params.hpp"
 
 namespace exoctl::device::canopen {
@@ -12,16 +13,6 @@ namespace {
 
 constexpr std::uint32_t key(std::uint16_t index, std::uint8_t sub) {
   return static_cast<std::uint32_t>(index) << 8 | sub;
-}
-
-std::uint32_t le(const std::uint8_t* p, std::size_t n) {
-  std::uint32_t v = 0;
-  for (std::size_t i = 0; i < n; ++i) v |= static_cast<std::uint32_t>(p[i]) << (8 * i);
-  return v;
-}
-
-void put(std::uint8_t* p, std::uint32_t v, std::size_t n) {
-  for (std::size_t i = 0; i < n; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
 }
 
 bool mappable(std::uint16_t index) {
@@ -183,7 +174,7 @@ void DriveServer::power(Drive& d, std::uint16_t cw) {
 
 void DriveServer::sdo(Drive& d, const CanFrame& f) {
   const std::uint8_t cmd = f.data[0];
-  const auto index = static_cast<std::uint16_t>(le(f.data + 1, 2));
+  const auto index = static_cast<std::uint16_t>(get_le(f.data + 1, 2));
   const std::uint8_t sub = f.data[3];
   const std::uint32_t tx = 0x580u + static_cast<std::uint32_t>(d.served.config.node);
   std::uint8_t out[8] = {};
@@ -193,9 +184,9 @@ void DriveServer::sdo(Drive& d, const CanFrame& f) {
   };
   auto abort = [&](std::uint32_t code, std::uint16_t i, std::uint8_t s) {
     out[0] = 0x80;
-    put(out + 1, i, 2);
+    put_le(out + 1, i, 2);
     out[3] = s;
-    put(out + 4, code, 4);
+    put_le(out + 4, code, 4);
     reply(tx, out, 8);
     d.upload.clear();
     d.download.clear();
@@ -209,14 +200,14 @@ void DriveServer::sdo(Drive& d, const CanFrame& f) {
       d.upload_at = 0;
       d.toggle = 0;
       d.segmented_key = key(index, sub);
-      put(out + 4, static_cast<std::uint32_t>(d.upload.size()), 4);
+      put_le(out + 4, static_cast<std::uint32_t>(d.upload.size()), 4);
       return answer(0x41);  // segmented, size indicated
     }
     std::uint32_t code = 0;
     const std::uint32_t value = read(d, key(index, sub), code);
     if (code != 0) return abort(code, index, sub);
     const std::uint8_t bytes = d.od.at(key(index, sub)).bytes;
-    put(out + 4, value, bytes);
+    put_le(out + 4, value, bytes);
     return answer(static_cast<std::uint8_t>(0x43 | (4 - bytes) << 2));
   }
   if (ccs == 3) {  // upload segment
@@ -241,12 +232,12 @@ void DriveServer::sdo(Drive& d, const CanFrame& f) {
     if (cmd & 0x02) {  // expedited
       const std::size_t n = (cmd & 0x01) ? 4 - ((cmd >> 2) & 0x03) : 4;
       if ((cmd & 0x01) && n != it->second.bytes) return abort(0x06070010, index, sub);
-      const std::uint32_t code = write(d, key(index, sub), le(f.data + 4, n));
+      const std::uint32_t code = write(d, key(index, sub), get_le(f.data + 4, n));
       if (code != 0) return abort(code, index, sub);
       return answer(0x60);
     }
     d.segmented_key = key(index, sub);
-    d.download_size = (cmd & 0x01) ? le(f.data + 4, 4) : 0;
+    d.download_size = (cmd & 0x01) ? get_le(f.data + 4, 4) : 0;
     d.download.clear();
     d.toggle = 0;
     return answer(0x60);
@@ -262,7 +253,7 @@ void DriveServer::sdo(Drive& d, const CanFrame& f) {
     if (cmd & 0x01) {
       const Entry& e = d.od.at(d.segmented_key);
       if (d.download.size() != e.bytes) return abort(0x06070010, i, s);
-      const std::uint32_t code = write(d, d.segmented_key, le(d.download.data(), e.bytes));
+      const std::uint32_t code = write(d, d.segmented_key, get_le(d.download.data(), e.bytes));
       d.download.clear();
       if (code != 0) return abort(code, i, s);
     }
@@ -331,7 +322,7 @@ void DriveServer::apply_rpdo(Drive& d, const CanFrame& f) {
       const std::size_t bytes = (map & 0xFF) / 8;
       if (offset + bytes > f.len) break;
       write(d, key(static_cast<std::uint16_t>(map >> 16), static_cast<std::uint8_t>(map >> 8)),
-            le(f.data + offset, bytes));
+            get_le(f.data + offset, bytes));
       offset += bytes;
     }
   }
@@ -383,7 +374,7 @@ void DriveServer::sync() {
         const std::size_t bytes = (map & 0xFF) / 8;
         if (t.len + bytes > 8) break;
         std::uint32_t abort = 0;
-        put(t.data + t.len, read(d, map >> 8, abort), bytes);
+        put_le(t.data + t.len, read(d, map >> 8, abort), bytes);
         t.len = static_cast<std::uint8_t>(t.len + bytes);
       }
       bus_->send(t);

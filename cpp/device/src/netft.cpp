@@ -5,19 +5,11 @@
 #include <limits>
 #include <stdexcept>
 
+#include "byte_order.hpp"
+
 namespace exoctl::device::netft {
 
 namespace {
-
-void put_be(std::uint8_t* p, std::uint32_t v, std::size_t n) noexcept {
-  for (std::size_t i = 0; i < n; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * (n - 1 - i)));
-}
-
-std::uint32_t get_be(const std::uint8_t* p, std::size_t n) noexcept {
-  std::uint32_t v = 0;
-  for (std::size_t i = 0; i < n; ++i) v = v << 8 | p[i];
-  return v;
-}
 
 std::int32_t to_counts(double v) noexcept {
   if (!std::isfinite(v)) return 0;

@@ -5,42 +5,38 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "byte_order.hpp"
+
 namespace exoctl::device {
 
 namespace {
 
-// Little-endian writes and reads, independent of the host's byte order.
+// Little-endian writes and reads that move p past the field.
 void put_u16(std::uint8_t*& p, std::uint16_t v) noexcept {
-  for (int i = 0; i < 2; ++i) *p++ = static_cast<std::uint8_t>(v >> (8 * i));
+  put_le(p, v, 2);
+  p += 2;
 }
 void put_u32(std::uint8_t*& p, std::uint32_t v) noexcept {
-  for (int i = 0; i < 4; ++i) *p++ = static_cast<std::uint8_t>(v >> (8 * i));
-}
-void put_u64(std::uint8_t*& p, std::uint64_t v) noexcept {
-  for (int i = 0; i < 8; ++i) *p++ = static_cast<std::uint8_t>(v >> (8 * i));
+  put_le(p, v, 4);
+  p += 4;
 }
 void put_f64(std::uint8_t*& p, double v) noexcept {
   std::uint64_t bits;
   std::memcpy(&bits, &v, sizeof bits);
-  put_u64(p, bits);
+  put_le(p, bits, 8);
+  p += 8;
 }
 std::uint16_t get_u16(const std::uint8_t*& p) noexcept {
-  std::uint16_t v = 0;
-  for (int i = 0; i < 2; ++i) v = static_cast<std::uint16_t>(v | (std::uint16_t{*p++} << (8 * i)));
-  return v;
+  p += 2;
+  return get_le<std::uint16_t>(p - 2);
 }
 std::uint32_t get_u32(const std::uint8_t*& p) noexcept {
-  std::uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) v |= std::uint32_t{*p++} << (8 * i);
-  return v;
-}
-std::uint64_t get_u64(const std::uint8_t*& p) noexcept {
-  std::uint64_t v = 0;
-  for (int i = 0; i < 8; ++i) v |= std::uint64_t{*p++} << (8 * i);
-  return v;
+  p += 4;
+  return get_le(p - 4);
 }
 double get_f64(const std::uint8_t*& p) noexcept {
-  const std::uint64_t bits = get_u64(p);
+  const std::uint64_t bits = get_le<std::uint64_t>(p);
+  p += 8;
   double v;
   std::memcpy(&v, &bits, sizeof v);
   return v;
