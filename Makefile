@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.build-deps
 BUILD_DEPS = $$($(PY) -c "import tomllib; print(' '.join(tomllib.load(open('pyproject.toml', 'rb'))['build-system']['requires']))")
 
-.PHONY: demo test install install-with-tests system-deps lint cpp-test py-test wheel-test clean sanitize sanitize-system-deps
+.PHONY: demo test install install-with-tests system-deps lint stubs cpp-test py-test wheel-test clean sanitize sanitize-system-deps
 
 demo: install
 	$(VENV)/bin/exoctl run lexos-force-position
@@ -45,11 +45,27 @@ install-with-tests: $(STAMP) system-deps
 	$(PY) -m pip install --quiet --no-build-isolation --config-settings=cmake.define.EXOCTL_BUILD_TESTS=ON '.[test]'
 
 # The house rules (pyproject's [tool.ruff], .clang-format) on every tracked file; ruff is pinned in
-# the test extra, so a newer release cannot fail CI on its own.
+# the test extra, so a newer release cannot fail CI on its own. Then the types: the compiled
+# modules' stubs (src/exoctl/*.pyi, nanobind's stubgen on the modules just built; `make stubs`
+# rewrites them) must be current, and mypy (pyproject's [tool.mypy], pinned too) checks src/.
 lint: install-with-tests
 	$(VENV)/bin/ruff check --quiet .
 	$(VENV)/bin/ruff format --check --quiet .
 	git ls-files -z '*.cpp' '*.hpp' '*.c' | xargs -0 clang-format --dry-run -Werror
+	rm -rf $(STUB_CHECK) && $(call stubgen,$(STUB_CHECK))
+	@stale=$$(cd $(STUB_CHECK) && find . -name '*.pyi' | while read f; do cmp -s $$f $(CURDIR)/src/exoctl/$$f || echo $$f; done; \
+	  cd $(CURDIR)/src/exoctl && find $(STUB_FILES) -name '*.pyi' | while read f; do test -f $(CURDIR)/$(STUB_CHECK)/$$f || echo $$f; done); \
+	  test -z "$$stale" || { echo "src/exoctl: stubs not those of the modules built ($$stale): run make stubs"; exit 1; }
+	$(VENV)/bin/mypy
+
+# The stubs of the compiled modules, written by nanobind's stubgen (its version pinned in
+# pyproject's build requirements) from the modules installed in the venv. _core's submodules
+# (device, device.canopen, sim) make its stubs a package, src/exoctl/_core/.
+STUB_CHECK := build/stubs
+STUB_FILES := _core _devtools.pyi
+stubgen = $(PY) -m nanobind.stubgen -q -r -m exoctl._core -m exoctl._devtools -O $(1)
+stubs: install-with-tests
+	rm -rf src/exoctl/_core && $(call stubgen,src/exoctl)
 
 cpp-test: install-with-tests
 	LD_LIBRARY_PATH="$$($(PY) -m cmeel cmake 2>/dev/null)/lib" ctest --test-dir build/core/cpp --output-on-failure --no-tests=error

@@ -123,7 +123,7 @@ void expose_canopen(nb::module_& parent) {
                               config, std::move(drives), joints, actuators);
           },
           "interface"_a, "gateway_ip"_a = "127.0.0.1", "gateway_port"_a = 0, "local_port"_a = 0,
-          "channel"_a = "can0", "config"_a, "drives"_a, "joints"_a, "actuators"_a)
+          "channel"_a = "can0", nb::kw_only(), "config"_a, "drives"_a, "joints"_a, "actuators"_a)
       .def_prop_ro("port", [](const PyCanopenLink& l) -> int { return l.udp ? l.udp->port() : -1; })
       .def(
           "handshake",
