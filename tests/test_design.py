@@ -3,14 +3,12 @@
 
 import math
 
-import mujoco
 import numpy as np
 import pytest
 
-from exoctl import _core, models
+from exoctl import models
 from exoctl.design import admittance, gains, identify, sliding_mode, theorem1
 from exoctl.errors import ConfigError
-from exoctl.params import make
 
 # ----------------------------------------------------------------------------- admittance
 
@@ -353,87 +351,25 @@ def test_certifier_agrees_with_pinocchio_on_l_exos():
 # ----------------------------------------------------------------------------- regulation
 
 
-def _regulate(robot, task, gains_, q_start, q_goal, gravity_scale, seconds=10.0):
-    """mj_step at 1 kHz with the C++ TaskSpacePid (Eq. 19, or Eq. 25 with g_hat = scale g)."""
-    m = robot.mj_model
-    m.opt.timestep = 1e-3
-    m.actuator_ctrllimited[:] = 0  # Theorem 1 has no saturation
-    d = mujoco.MjData(m)
-    kin = _core.Kinematics(str(robot.mjcf_path), [task.frame])
-    ks = _core.KinematicsState(kin)
-    idx = list(task.dof)
-    comp = gravity_scale is not None
-    pid = _core.TaskSpacePid(
-        task.n,
-        make(
-            _core.TaskSpacePidParams,
-            dt=1e-3,
-            Kp=np.array(gains_["Kp"]),
-            Ki=np.array(gains_["Ki"]),
-            Kd=np.array(gains_["Kd"]),
-            torque_limit=np.full(task.n, np.inf),
-            task=_core.TaskKind.position,
-            gravity_compensation=comp,
-            augmentation=make(_core.AugmentedTaskSpaceParams, b=task.b),
-        ),
-    )
-    d.qpos[:] = task.q_fixed
-    d.qpos[idx] = q_goal
-    kin.update(d.qpos, ks)
-    goal = ks.position(0).copy()
-    d.qpos[idx] = q_start
-    kin.update(d.qpos, ks)
-    initial = np.linalg.norm(goal - ks.position(0))
-    state, out = pid.make_state(), pid.make_output()
-    gravity = None
-    for _ in range(int(seconds / 1e-3)):
-        kin.update(d.qpos, ks)
-        J = np.asarray(ks.jacobian(0))[:, idx]
-        if comp:
-            saved = d.qvel.copy()
-            d.qvel[:] = 0
-            mujoco.mj_forward(m, d)
-            gravity = gravity_scale * d.qfrc_bias[idx]
-            d.qvel[:] = saved
-        pid.update(
-            ks.position(0), ks.rotation(0), J, d.qvel[idx], goal, state, out, gravity=gravity
-        )
-        d.ctrl[:] = out.tau
-        mujoco.mj_step(m, d)
-    kin.update(d.qpos, ks)
-    return (
-        initial,
-        np.linalg.norm(goal - ks.position(0)),
-        abs(out.error[3]),
-        np.abs(d.qvel[idx]).max(),
-    )
-
-
 @pytest.mark.parametrize("variant", ["eq19", "eq25"])
 def test_regulation_with_certified_gains_converges(variant):
-    robot = models.load("l-exos")
-    q_goal = np.array([0.0, 0.3, 0.0, 1.2])
-    task = theorem1.make_task(robot, center=q_goal)
-    ws = theorem1.make_workspace(
-        robot, task, lower=q_goal - 0.25, upper=q_goal + 0.25, singularity_fraction=0.0
-    )
-    est = theorem1.estimate(task, ws, samples=20_000, seed=5)
-    design = est.design
-    scale = None if variant == "eq19" else 0.9
-    k_g = design["k_g"] if scale is None else abs(1 - scale) * design["k_g"]
-    # A Kp above the minimum, for an integral time constant of about 1.5 s.
-    proposed = theorem1.propose(design, task.n, kp=20_000.0, k_g=k_g)
+    # 4 starts per variant, each run as long as in benchmarks/certified_regulation.py (10 s),
+    # which runs 20; a sign error in the law diverges from the first start.
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
+    import certified_regulation as bench
+
+    robot, task, design, proposed, k_g = bench.certified(variant)
     conds = theorem1.conditions(design, proposed["Kp"], proposed["Ki"], proposed["Kd"], k_g=k_g)
     assert all(c["holds"] for c in conds)
-    sigma = proposed["sigma"]
-    rng = np.random.default_rng(7)
-    starts = 0
-    while starts < 20:
-        q0 = q_goal + rng.uniform(-0.25, 0.25, task.n)
-        initial, final, final_aug, speed = _regulate(robot, task, proposed, q0, q_goal, scale)
-        if initial > sigma:
-            continue  # outside the ball of the proof
-        starts += 1
+    scale = bench.VARIANTS[variant]
+    for q0 in bench.starts(robot, task, proposed["sigma"], 4):
+        initial, final, final_aug, speed = bench.regulate(
+            robot, task, proposed, q0, bench.Q_GOAL, scale
+        )
+        assert initial <= proposed["sigma"]
         assert final < 1e-5, (q0, initial, final)
         assert final_aug < 1e-6 and speed < 1e-4
 

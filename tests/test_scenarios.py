@@ -187,18 +187,21 @@ def test_lexos_reaching_short(tmp_path):
     assert m["uses_plant_model"] is False and m["plant_model_uses"] == []
 
 
-def test_lexos_force_position_runs_clean_under_the_supervisor(tmp_path):
-    out, m = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=1")
-    assert m["faults"] == [] and m["supervisor_final_level"] == {"run": "running"}
+@pytest.fixture(scope="module")
+def lexos_force_position_short(tmp_path_factory):
+    """One run for the tests below: the costliest of this file's runs, made once."""
+    return run_scenario(
+        tmp_path_factory.mktemp("run"), "lexos-force-position", "task.repetitions=2"
+    )
 
 
-def test_lexos_force_position_short(tmp_path):
+def test_lexos_force_position_short(lexos_force_position_short):
     # The default, no dynamic model anywhere: Levant's differentiator for the velocity, and the
     # start above the surface, set on it by the law position-only, engaged from the measured
     # applied torque (4.5 s before the task). These 11 s of task gave force RMS 0.0424 N and
     # position RMS 0.075 mm; a sign error in the differentiator, the law or the engaged hold loses
-    # the surface (metres, a safe stop).
-    out, m = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=2")
+    # the surface (metres, a safe stop). It runs clean under the supervisor.
+    out, m = lexos_force_position_short
     assert m["faults"] == [] and m["supervisor_final_level"] == {"run": "running"}
     assert m["start_s"] == pytest.approx(4.5, abs=1e-9)
     assert m["duration_s"] == pytest.approx(4.5 + 11.0, abs=1e-3)
@@ -319,8 +322,8 @@ def test_exoul7_admittance_short_and_report_rebuild(tmp_path):
 
 
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="chromium is installed by make test")
-def test_report_renders_in_headless_chromium(tmp_path):
-    out, _ = run_scenario(tmp_path, "lexos-force-position", "task.repetitions=1")
+def test_report_renders_in_headless_chromium(tmp_path, lexos_force_position_short):
+    out, _ = lexos_force_position_short
     figures = len(list(out.glob("*.png")))
     result = chromium(
         tmp_path / "profile",
