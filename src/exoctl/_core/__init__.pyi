@@ -1023,10 +1023,10 @@ class TaskSpacePipeline:
 class Controller:
     """A controller the loops (simulation, device) drive."""
 
-class ZeroTorque(Controller):
-    """Commands no torque (exoctl device check)."""
+class ConstantTorque(Controller):
+    """Commands a fixed torque (exoctl device check)."""
 
-    def __init__(self) -> None: ...
+    def __init__(self, torque: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]) -> None: ...
 
 class PipelineController(Controller):
     def __init__(self, pipeline: TaskSpacePipeline) -> None: ...

@@ -216,7 +216,7 @@ class CanopenLink:
         The bring-up with the drives left disabled (exoctl device check); RuntimeError as handshake.
         """
 
-    def cycles(self, tau: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')], hold: bool = False, paced: bool = False) -> dict: ...
+    def cycles(self, tau: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')], hold: bool = False, paced: bool = False, sensors: Sequence[NetFtLink] = []) -> dict: ...
 
     def set_position_target(self, drive: int, q: float) -> None: ...
 
@@ -347,10 +347,28 @@ class NetFtBox:
 
     def send(self, force: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], torque: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], status: int = 0, saturate: bool = False) -> None: ...
 
-class HardwareEndpoint(exoctl._core.Controller):
-    def __init__(self, bus: CanGateway, boxes: Sequence[NetFtBox], period: float, drives: Sequence[DriveConfig], sensors: Sequence[SensorConfig], hold_damping: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], faults: Sequence[tuple[str, float, int, float]], loss: float = 0.0, seed: int = 0, give_up: float = 30.0) -> None: ...
+class NetFtLink:
+    def __init__(self, config: SensorConfig, sensors: int) -> None:
+        """
+        An ATI Net F/T RDT client (netft.hpp) for sensor config.sensor of `sensors`.
+        """
+
+    def handshake(self, timeout_s: float) -> None:
+        """
+        Starts the stream; RuntimeError (one line naming the sensor) without a record.
+        """
+
+    def stop(self) -> None: ...
 
     def counters(self) -> dict: ...
+
+class HardwareEndpoint(exoctl._core.Controller):
+    def __init__(self, bus: CanGateway, boxes: Sequence[NetFtBox], period: float, drives: Sequence[DriveConfig], sensors: Sequence[SensorConfig], hold_damping: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], faults: Sequence[tuple[str, float, int, float]], loss: float = 0.0, seed: int = 0, give_up: float = 30.0, drop_at: float = -1.0, drop_duration: float = 0.0) -> None: ...
+
+    def counters(self) -> dict: ...
+
+    def dropped_tpdos(self) -> list:
+        """The TPDOs dropped, (period, COB-ID) in order."""
 
 def hardware_runner(gateway_ip: str, gateway_port: int, local_port: int, config: BusConfig, drives: Sequence[DriveConfig], sensors: Sequence[SensorConfig], expected: exoctl._core.device.Description, actuated: Sequence[int], sensor_names: Sequence[str], params: exoctl._core.device.RunnerParams) -> exoctl._core.device.DeviceRunner:
     """
