@@ -8,16 +8,18 @@ import math
 
 import numpy as np
 
-from exoctl import _core, ik, models, sim
+from exoctl import _core, ik, sim
 from exoctl.errors import ConfigError
 from exoctl.params import CF, CI, B, F, I, S, V, make
 from exoctl.scenarios.kinds.common import (
+    TASK_FRAME,
     Kind,
     convergence_time,
     peak_of,
     peak_time_of,
     plant_config,
     rms_of,
+    robot_of,
     simulate,
 )
 from exoctl.scenarios.report import RUN_FIGURES, cell, format_value, run_figures, verdict_of
@@ -179,6 +181,11 @@ SCHEMA = {
 }
 
 
+#: The L-Exos user's hand holds the handle, where the force sensor is.
+SENSOR = "handle_sensor"
+CUFFS = ((SENSOR, "hand"),)
+
+
 def moves(task: dict) -> int:
     """Single moves of a lexos task: task.repetitions of them, or twice as many round trips."""
     return task["repetitions"] * (2 if task["repetition"] == "round-trip" else 1)
@@ -210,13 +217,13 @@ def lexos_task_time(steps: int, start_steps: int, dt: float) -> np.ndarray:
 
 def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     task, gains = config["task"], config["controller"]
-    robot = models.load("l-exos")
+    robot = robot_of(config)
     dt = config["plant"]["control_period_s"]
     start, end = np.array(task["start_mm"]) / 1000.0, np.array(task["end_mm"]) / 1000.0
     t, path, _ = sim.back_and_forth(
         start, end, task["move_time_s"], moves(task), dt, hold=task["hold_s"]
     )
-    q_path = ik.solve_path(robot, "end_effector", path)
+    q_path = ik.solve_path(robot, TASK_FRAME, path)
     dq_path = np.gradient(q_path, dt, axis=0)
     normal, offset = lexos_plane(start, end)
     force_control = task["force_control"]
@@ -228,7 +235,7 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
         ) * normal  # exactly on it (checked within 0.05 mm at load)
     q0 = q_path[0]
     if start_offset.any():
-        q0 = ik.solve_path(robot, "end_effector", [path[0] + start_offset], q0=q_path[0])[0]
+        q0 = ik.solve_path(robot, TASK_FRAME, [path[0] + start_offset], q0=q_path[0])[0]
     start_path = (
         approach_path(path[0] + start_offset, normal, gains, dt)
         if gains["engage"] == "approach"
@@ -237,15 +244,15 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     if start_path is not None:
         # Solved from the task's start backwards: the arm is redundant, and the start must end in q0
         # itself, not in another posture with the same handle position.
-        q_start = ik.solve_path(robot, "end_effector", start_path[::-1], q0=q0)[::-1]
+        q_start = ik.solve_path(robot, TASK_FRAME, start_path[::-1], q0=q0)[::-1]
         dq_start = np.gradient(q_start, dt, axis=0)
     plane = sim.PlaneConfig(tuple(normal), offset) if force_control else None
     # With a start above the surface the user is fitted in q0 first: the posture of a run
     # starting there.
     plant = sim.Plant(
-        plant_config(config, "l-exos", q0, plane=plane)
+        plant_config(config, q0, CUFFS, plane=plane)
         if start_path is None
-        else plant_config(config, "l-exos", q_start[0], plane=plane, human_fit_q0=tuple(q0))
+        else plant_config(config, q_start[0], CUFFS, plane=plane, human_fit_q0=tuple(q0))
     )
     actuated = [i for i, j in enumerate(robot.joints) if j.actuated]
     n = len(actuated)
@@ -335,10 +342,10 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     setup = make(
         _core.SlidingModeSetup,
         law=law,
-        task_frame="end_effector",
-        sensor_frame="handle_sensor",
+        task_frame=TASK_FRAME,
+        sensor_frame=SENSOR,
         actuated=actuated,
-        sensor=0,
+        sensor=[s.name for s in robot.sensors].index(SENSOR),
         plane_normal=normal,
         plane_offset=offset,
         q_desired=np.ascontiguousarray(q_path[:, actuated].T),
@@ -366,8 +373,8 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
         "position_rmse_m": rms_of(error[settled]),
         "position_max_error_m": peak_of(error[settled]),
         "interaction_force_max_n": {
-            "handle_sensor": float(
-                np.linalg.norm(log["sensors/handle_sensor/wrench_measured"][:, :3], axis=1).max()
+            SENSOR: float(
+                np.linalg.norm(log[f"sensors/{SENSOR}/wrench_measured"][:, :3], axis=1).max()
             )
         },
     }
@@ -592,7 +599,7 @@ def key_results(config: dict, metrics: dict) -> tuple[list[str], list[tuple]]:
         (
             "peak handle force",
             "N",
-            [cell(metrics["interaction_force_max_n"]["handle_sensor"])],
+            [cell(metrics["interaction_force_max_n"][SENSOR])],
             "",
             "",
         )
@@ -664,6 +671,8 @@ def paper_notes(config: dict, metrics: dict) -> list[str]:
 
 
 KIND = Kind(
+    robot="l-exos",
+    cuffs=CUFFS,
     name="lexos",
     schema=SCHEMA,
     run=run_lexos,
