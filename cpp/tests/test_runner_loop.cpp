@@ -193,7 +193,7 @@ TEST(RunnerLoop, OnTimeStatesAreAwaitedAQuarterPeriodAndEveryCycleAnswersItsOwn)
 // The loop meets the controller before the handshake: a controller built for another period
 // than the runner's is refused in one line, and nothing is sent.
 TEST(RunnerLoop, AControllerOfAnotherPeriodIsRefusedBeforeTheHandshake) {
-  Loop loop(on_time(5));
+  FakeLoop loop(on_time(5));
   loop.controller.period_s = 2e-3;
   try {
     loop.run(5);
