@@ -31,11 +31,12 @@ set(FUZZ_TARGETS supervised_step pipeline pid_admittance impedance_filter slidin
 add_library(exoctl_fuzz_support STATIC supervisor_fuzz.cpp ../cpp/tests/mjcf_model.cpp)
 target_include_directories(exoctl_fuzz_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/../cpp/tests)
 target_link_libraries(exoctl_fuzz_support PUBLIC exoctl_core pinocchio::pinocchio_parsers)
+# mjcf_model.hpp names the shipped models from this directory (in the support library and its users).
+target_compile_definitions(exoctl_fuzz_support PUBLIC EXOCTL_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../src/exoctl/models/data")
 foreach(name IN LISTS FUZZ_TARGETS)
   add_executable(fuzz_${name} fuzz/fuzz_${name}.cpp)
   target_link_libraries(fuzz_${name} PRIVATE exoctl_fuzz_support)
   target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
-  target_compile_definitions(fuzz_${name} PRIVATE EXOCTL_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../src/exoctl/models/data")
   # New inputs go to a scratch corpus in the build tree; the seeds in the repo are only read.
   set(scratch ${CMAKE_CURRENT_BINARY_DIR}/corpus/${name})
   file(MAKE_DIRECTORY ${scratch})
