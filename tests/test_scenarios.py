@@ -459,3 +459,30 @@ def test_the_sliding_mode_controller_uses_the_differentiated_velocity():
     assert (
         np.abs(log["controller/dq"] - log["dq_measured"][:, :4]).max() > 1e-3
     )  # not the filtered one
+
+
+@pytest.mark.parametrize(
+    "choice, in_cpp",
+    [
+        ("differentiator", "differentiator"),
+        ("model-observer", "model-observer"),
+        ("encoder-filter", "measured"),  # the measurement's own (filtered encoder) velocity
+    ],
+)
+def test_every_lexos_velocity_estimate_builds_its_controller(choice, in_cpp):
+    # Each choice the schema offers reaches the C++ factory under a name it accepts
+    # ("encoder-filter" once ended in a traceback: the factory knows it as "measured").
+    from exoctl import scenarios
+    from exoctl.scenarios.kinds import kind_of
+    from exoctl.scenarios.kinds.lexos import SCHEMA
+
+    assert choice in SCHEMA["controller"]["velocity_estimate"].choices
+    config = scenarios.load("lexos-force-position", [f"controller.velocity_estimate={choice}"])
+    built = []
+
+    def grab(config, label, plant, controller, duration, progress):
+        built.append(controller)
+        return None, []
+
+    kind_of(config).run(config, lambda fraction: None, execute=grab)
+    assert built[0].setup.velocity_estimate == in_cpp
