@@ -28,10 +28,15 @@ system-deps:
 	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libgtest-dev chromium zlib1g-dev rt-tests libtomlplusplus-dev \
 	    libegl1 libegl-mesa0 libgl1-mesa-dri clang-format stress-ng > /dev/null)
 
+# --no-compile everywhere: pip would byte-compile every module of every package it installs (9,400
+# files with the test extras, Ray's 2,700 among them: about 45 CPU s, BENCHMARKS.md "The test suite's
+# cost"); Python compiles the few a run imports, once, when it first imports them.
+PIP_INSTALL := $(PY) -m pip install --quiet --no-compile
+
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet $(BUILD_DEPS)
+	$(PIP_INSTALL) --upgrade pip
+	$(PIP_INSTALL) $(BUILD_DEPS)
 	touch $@
 
 # Built without isolation against the venv's own pin, so the module links the pinocchio it runs with.
@@ -39,10 +44,10 @@ $(STAMP): pyproject.toml
 # GoogleTest suite too: the core is compiled once. System packages first: the device library
 # needs zlib's header.
 install: system-deps $(STAMP)
-	$(PY) -m pip install --quiet --no-build-isolation '.[test]'
+	$(PIP_INSTALL) --no-build-isolation '.[test]'
 
 install-with-tests: $(STAMP) system-deps
-	$(PY) -m pip install --quiet --no-build-isolation --config-settings=cmake.define.EXOCTL_BUILD_TESTS=ON '.[test]'
+	$(PIP_INSTALL) --no-build-isolation --config-settings=cmake.define.EXOCTL_BUILD_TESTS=ON '.[test]'
 
 # The house rules (pyproject's [tool.ruff], .clang-format) on every tracked file; ruff is pinned in
 # the test extra, so a newer release cannot fail CI on its own. Then the types: the compiled

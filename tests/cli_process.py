@@ -1,10 +1,13 @@
 """The exoctl command as a child process, the way a user runs it (shared by the CLI tests)."""
 
+import ctypes
+import io
 import os
 import signal
 import subprocess
 import sys
-from contextlib import contextmanager
+import tempfile
+from contextlib import contextmanager, redirect_stderr, redirect_stdout
 
 
 def exoctl(*args, timeout=600, cwd=None):
@@ -15,6 +18,41 @@ def exoctl(*args, timeout=600, cwd=None):
         timeout=timeout,
         cwd=cwd,
     )
+
+
+def exoctl_in_process(*args):
+    """The same command run by `exoctl.cli.main` inside the test's process: its exit status and
+    what it wrote, Python's and the C++ core's alike (captured at file descriptors 1 and 2). For
+    bad input, where starting an interpreter and importing exoctl (about 1.2 CPU s) would be most of
+    a test's cost; an uncaught exception still fails the test. The entry point itself (`python -m
+    exoctl.cli`) is tested through `exoctl` above."""
+    from exoctl.cli import main
+
+    python_out, python_err = io.StringIO(), io.StringIO()
+    with tempfile.TemporaryFile() as fd_out, tempfile.TemporaryFile() as fd_err:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        saved = os.dup(1), os.dup(2)
+        os.dup2(fd_out.fileno(), 1)
+        os.dup2(fd_err.fileno(), 2)
+        try:
+            with redirect_stdout(python_out), redirect_stderr(python_err):
+                try:
+                    status = main(list(args))
+                except SystemExit as exit_:  # argparse's errors, --help
+                    status = 0 if exit_.code is None else exit_.code
+        finally:
+            ctypes.CDLL(None).fflush(None)  # C stdio's buffers, before the descriptors go back
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            os.close(saved[0])
+            os.close(saved[1])
+        fd_out.seek(0)
+        fd_err.seek(0)
+        stdout = python_out.getvalue() + fd_out.read().decode()
+        stderr = python_err.getvalue() + fd_err.read().decode()
+    assert isinstance(status, int), f"exit status {status!r}, not a number"
+    return subprocess.CompletedProcess(["exoctl", *args], status, stdout, stderr)
 
 
 def assert_one_line_error(result, message):

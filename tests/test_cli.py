@@ -2,7 +2,7 @@
 
 import pytest
 
-from cli_process import assert_one_line_error, exoctl
+from cli_process import assert_one_line_error, exoctl, exoctl_in_process
 
 
 def test_models_lists_shipped():
@@ -43,7 +43,7 @@ def test_human_arm_to_file(tmp_path):
     ],
 )
 def test_bad_input_is_one_line_and_status_2(args, message):
-    assert_one_line_error(exoctl(*args), message)
+    assert_one_line_error(exoctl_in_process(*args), message)
 
 
 def test_existing_file_survives_a_failed_write(tmp_path):

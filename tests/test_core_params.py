@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from cli_process import assert_one_line_error, exoctl
+from cli_process import assert_one_line_error, exoctl_in_process
 from exoctl import _core, models, scenarios
 from exoctl.core_params import BUILDER, ELSEWHERE, INTERNAL, safety_params
 from exoctl.errors import ConfigError
@@ -192,7 +192,7 @@ def test_a_controller_of_another_period_is_refused_in_one_line(lexos_plant, peri
 
 
 def test_a_table_that_misses_a_cuff_is_one_line_before_anything_is_written(tmp_path):
-    result = exoctl(
+    result = exoctl_in_process(
         "run",
         "exoul7-admittance",
         "--set",

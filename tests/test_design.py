@@ -199,7 +199,7 @@ def _two_link_closed_form(q1, q2):
     a = I1 + I2 + M1 * LC1**2 + M2 * (L1**2 + LC2**2)
     m11 = a + 2 * M2 * L1 * LC2 * c2
     m12 = I2 + M2 * (LC2**2 + L1 * LC2 * c2)
-    m22 = I2 + M2 * LC2**2
+    m22 = np.full_like(c2, I2 + M2 * LC2**2)  # like q2: the forms take arrays of poses too
     M = np.array([[m11, m12], [m12, m22]])
     hh = -M2 * L1 * LC2 * s2
 
@@ -238,20 +238,30 @@ def _two_link_truth(lo, hi):
         jd_dq = np.einsum("ijk,jk->ik", jdot(dq), dq)
         h = Ji.T @ (cor(dq) - M @ Ji @ jd_dq)
         kc = max(kc, np.linalg.norm(h, axis=0).max())
-    kg = 0.0
+    # k_g: the largest ||d(J^-T g)/dx||_2 over a 161 x 161 grid of poses, all poses at once; the
+    # derivative's columns are central differences along the columns of J^-1.
+    q1, q2 = (
+        a.ravel()
+        for a in np.meshgrid(
+            np.linspace(lo[0], hi[0], 161), np.linspace(lo[1], hi[1], 161), indexing="ij"
+        )
+    )
+
+    def gx(q1, q2):  # (poses, 2)
+        _, _, g, J, _ = _two_link_closed_form(q1, q2)
+        return np.linalg.solve(np.moveaxis(J, 2, 0).transpose(0, 2, 1), g.T[..., None])[..., 0]
+
+    Ji = np.linalg.inv(np.moveaxis(_two_link_closed_form(q1, q2)[3], 2, 0))  # (poses, 2, 2)
     h = 1e-6
-    for q1 in np.linspace(lo[0], hi[0], 161):
-        for q2 in np.linspace(lo[1], hi[1], 161):
-            _, _, _, J, _ = _two_link_closed_form(q1, q2)
-            Ji = np.linalg.inv(J)
-
-            def gx(q):
-                _, _, g, Jq, _ = _two_link_closed_form(*q)
-                return np.linalg.solve(Jq.T, g)
-
-            q = np.array([q1, q2])
-            D = np.column_stack([(gx(q + h * d) - gx(q - h * d)) / (2 * h) for d in Ji.T])
-            kg = max(kg, np.linalg.norm(D, 2))
+    D = np.stack(
+        [
+            (gx(q1 + h * d[:, 0], q2 + h * d[:, 1]) - gx(q1 - h * d[:, 0], q2 - h * d[:, 1]))
+            / (2 * h)
+            for d in (Ji[:, :, 0], Ji[:, :, 1])
+        ],
+        axis=2,
+    )
+    kg = np.linalg.norm(D, 2, axis=(1, 2)).max()
     return lam_min, lam_max, kg, kc
 
 

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from cli_process import assert_one_line_error, exoctl
+from cli_process import assert_one_line_error, exoctl, exoctl_in_process
 
 
 def test_admittance_json_toml_and_figures(tmp_path):
@@ -101,13 +101,15 @@ def test_sliding_mode_paper_gains():
     ],
 )
 def test_bad_input_is_one_line_and_status_2(args, message):
-    assert_one_line_error(exoctl(*args), message)
+    assert_one_line_error(exoctl_in_process(*args), message)
 
 
 def test_bad_gains_file_is_one_line(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[task_pid]\nKp = [1.0]\nKi = [1.0]\nKd = [-1.0]\n")
-    r = exoctl("design", "theorem1", "--robot", "l-exos", "--samples", "100", "--check", str(bad))
+    r = exoctl_in_process(
+        "design", "theorem1", "--robot", "l-exos", "--samples", "100", "--check", str(bad)
+    )
     assert r.returncode == 2
     assert (
         r.stderr.strip() == f"exoctl: error: {bad}: task_pid.Kd[0] must be finite and > 0, got -1"
@@ -117,6 +119,6 @@ def test_bad_gains_file_is_one_line(tmp_path):
 def test_bad_csv_is_one_line(tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("time,force\n0,1\n")
-    r = exoctl("design", "identify", str(bad))
+    r = exoctl_in_process("design", "identify", str(bad))
     assert r.returncode == 2 and "header must be time,target,position,force" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1

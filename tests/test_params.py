@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cli_process import assert_one_line_error, exoctl
+from cli_process import assert_one_line_error, exoctl, exoctl_in_process
 from exoctl import _core, cli, scenarios
 from exoctl.params import FAULT, PLANT, SCENARIO, make, walk
 from exoctl.scenarios import schema
@@ -320,7 +320,7 @@ def test_rules_between_fields_at_load_one_line_exit_2_nothing_written(
     args = ["run", name, "--out", str(tmp_path / "out")]
     for o in overrides:
         args += ["--set", o]
-    result = exoctl(*args)
+    result = exoctl_in_process(*args)
     assert_one_line_error(result, message)
     assert list(tmp_path.iterdir()) == []
 

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from cli_process import assert_one_line_error, exoctl
+from cli_process import assert_one_line_error, exoctl_in_process
 from exoctl import scenarios
 from exoctl.errors import ConfigError
 
@@ -14,7 +14,7 @@ CUFF_ARM = Path(scenarios.DATA / "robots" / "cuff-arm.xml").resolve()
 
 def test_a_robot_without_the_kinds_sites_is_refused_naming_them(tmp_path):
     # The L-Exos has the task frame and the handle sensor, not the two arm cuffs' sensors.
-    result = exoctl(
+    result = exoctl_in_process(
         "run", "exoul7-admittance", "--set", "scenario.robot=l-exos", "--out", str(tmp_path / "r")
     )
     assert_one_line_error(result, "")
@@ -37,7 +37,7 @@ def test_a_robot_with_the_sites_a_kind_needs_loads():
 
 
 def test_vectors_are_sized_by_the_robot_one_line_exit_2(tmp_path):
-    result = exoctl(
+    result = exoctl_in_process(
         "run", "exoul7-regulation", "--set", "scenario.robot=l-exos", "--out", str(tmp_path / "r")
     )
     assert_one_line_error(
@@ -46,7 +46,7 @@ def test_vectors_are_sized_by_the_robot_one_line_exit_2(tmp_path):
 
 
 def test_an_unreadable_robot_is_one_line(tmp_path):
-    result = exoctl(
+    result = exoctl_in_process(
         "run",
         "exoul7-admittance",
         "--set",

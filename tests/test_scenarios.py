@@ -6,7 +6,7 @@ import shutil
 import pytest
 
 from browser import chromium
-from cli_process import assert_one_line_error, exoctl
+from cli_process import assert_one_line_error, exoctl, exoctl_in_process
 from exoctl import scenarios
 from exoctl.errors import ConfigError
 from exoctl.params import make
@@ -111,9 +111,9 @@ def test_bad_input_is_one_line_status_2_and_overwrites_nothing(tmp_path, args, m
     keep.mkdir()
     (keep / "metrics.json").write_text("previous")
     result = (
-        exoctl(*args)
+        exoctl_in_process(*args)
         if "--out" in args or args[0] == "report"
-        else exoctl(*args, "--out", str(keep))
+        else exoctl_in_process(*args, "--out", str(keep))
     )
     assert_one_line_error(result, message)
     assert (keep / "metrics.json").read_text() == "previous"

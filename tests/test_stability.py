@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.signal import residue
 
-from cli_process import assert_one_line_error, exoctl
+from cli_process import assert_one_line_error, exoctl_in_process
 from exoctl.design import stability as st
 
 PERSON = st.Person(K_m=135.0, T_m=0.0641, xi_m=0.373, endpoint_damping=6.45)
@@ -207,9 +207,14 @@ def test_stable_interval_brackets_the_change():
 
 
 def test_bad_inputs_are_one_line_errors():
-    assert_one_line_error(exoctl("design", "stability", "exoul7-regulation"), "has no admittance")
     assert_one_line_error(
-        exoctl("design", "stability", "exoul7-admittance", "--set", "plant.human.K_m=-1"), "K_m"
+        exoctl_in_process("design", "stability", "exoul7-regulation"), "has no admittance"
+    )
+    assert_one_line_error(
+        exoctl_in_process(
+            "design", "stability", "exoul7-admittance", "--set", "plant.human.K_m=-1"
+        ),
+        "K_m",
     )
     with pytest.raises(st.ConfigError, match="delay"):
         replace(PID, delay=-1)

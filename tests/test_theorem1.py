@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from cli_process import assert_one_line_error, exoctl
+from cli_process import assert_one_line_error, exoctl, exoctl_in_process
 from exoctl import _core, models, scenarios
 from exoctl.design import gains, theorem1
 from exoctl.errors import ConfigError
@@ -234,4 +234,6 @@ def test_run_with_a_missing_gains_file_is_one_line_and_writes_nothing(tmp_path):
     ],
 )
 def test_design_region_bad_input(args, message):
-    assert_one_line_error(exoctl("design", "theorem1", "--robot", "exo-ul7", *args), message)
+    assert_one_line_error(
+        exoctl_in_process("design", "theorem1", "--robot", "exo-ul7", *args), message
+    )

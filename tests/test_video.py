@@ -2,7 +2,6 @@
 
 import json
 import shutil
-from types import SimpleNamespace
 
 import h5py
 import mujoco
@@ -10,7 +9,7 @@ import numpy as np
 import pytest
 
 from browser import WINDOW, chromium
-from cli_process import assert_one_line_error, exoctl
+from cli_process import assert_one_line_error, exoctl, exoctl_in_process
 from exoctl import scenarios, video
 from exoctl.errors import ConfigError
 from exoctl.scenarios import report
@@ -141,15 +140,6 @@ def _copy_run(short_run, tmp_path):
     return copy
 
 
-def cli(capsys, *args):
-    """exoctl in this process (no interpreter start-up), its result as cli_process.exoctl's."""
-    from exoctl.cli import main
-
-    status = main(list(args))
-    out = capsys.readouterr()
-    return SimpleNamespace(returncode=status, stdout=out.out, stderr=out.err)
-
-
 @pytest.mark.parametrize(
     "damage, message",
     [
@@ -159,7 +149,7 @@ def cli(capsys, *args):
     ],
 )
 def test_a_log_that_cannot_be_replayed_is_one_line_and_keeps_the_video(
-    short_run, tmp_path, capsys, damage, message
+    short_run, tmp_path, damage, message
 ):
     copy = _copy_run(short_run, tmp_path)
     with h5py.File(copy / "log.h5", "a") as f:
@@ -168,17 +158,19 @@ def test_a_log_that_cannot_be_replayed_is_one_line_and_keeps_the_video(
         else:
             del f["position-hold"][damage]
     assert_one_line_error(
-        cli(capsys, "render", str(copy), "--width", "32", "--height", "24"), message
+        exoctl_in_process("render", str(copy), "--width", "32", "--height", "24"), message
     )
     assert (copy / video.VIDEO_NAME).read_bytes() == b"previous"
     assert not list(copy.glob(".*.tmp"))
 
 
-def test_render_refuses_what_is_not_a_run_and_bad_sizes(short_run, tmp_path, capsys):
-    assert_one_line_error(cli(capsys, "render", str(tmp_path)), "not a run folder (no config.toml)")
+def test_render_refuses_what_is_not_a_run_and_bad_sizes(short_run, tmp_path):
+    assert_one_line_error(
+        exoctl_in_process("render", str(tmp_path)), "not a run folder (no config.toml)"
+    )
     copy = _copy_run(short_run, tmp_path)
     assert_one_line_error(
-        cli(capsys, "render", str(copy), "--width", "33"), "width must be an even number"
+        exoctl_in_process("render", str(copy), "--width", "33"), "width must be an even number"
     )
     assert (copy / video.VIDEO_NAME).read_bytes() == b"previous"
     with pytest.raises(ConfigError, match="--video: a device run cannot be rendered"):
@@ -208,10 +200,12 @@ def test_an_interrupted_render_leaves_the_previous_video(short_run, tmp_path, mo
     assert sorted(p.name for p in copy.iterdir()) == sorted(p.name for p in short_run.iterdir())
 
 
-def test_render_writes_the_video_and_embeds_it(short_run, tmp_path, capsys):
+def test_render_writes_the_video_and_embeds_it(short_run, tmp_path):
     copy = _copy_run(short_run, tmp_path)
     (copy / "report.html").unlink()
-    result = cli(capsys, "render", str(copy), "--width", "32", "--height", "24", "--fps", "10")
+    result = exoctl_in_process(
+        "render", str(copy), "--width", "32", "--height", "24", "--fps", "10"
+    )
     assert result.returncode == 0, result.stderr
     import av
 
