@@ -477,7 +477,11 @@ def test_every_lexos_velocity_estimate_builds_its_controller(choice, in_cpp):
     from exoctl.scenarios.kinds.lexos import SCHEMA
 
     assert choice in SCHEMA["controller"]["velocity_estimate"].choices
-    config = scenarios.load("lexos-force-position", [f"controller.velocity_estimate={choice}"])
+    # A short task: the path's IK is the runner's cost before it builds the controller.
+    config = scenarios.load(
+        "lexos-force-position",
+        [f"controller.velocity_estimate={choice}", "task.repetitions=1", "task.settle_s=0.1"],
+    )
     built = []
 
     def grab(config, label, plant, controller, duration, progress):

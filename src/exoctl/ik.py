@@ -88,28 +88,34 @@ def _solve(robot, frame, positions, q0, damping, tolerance, iterations):
     active = np.array([j.dof_index for j in robot.actuated_joints])
     q = middle.copy() if q0 is None else np.asarray(q0, dtype=float).copy()
     result = np.empty((len(positions), robot.nq))
+    # Hoisted out of the loop (most points converge in one step, so the loop's overhead is
+    # most of the cost): the same numbers as computed inside it.
+    damping_3 = damping * np.eye(3)
+    identity = np.eye(len(active))
+    no_pull = np.zeros(len(active))
+    lower_active, upper_active, middle_active = lower[active], upper[active], middle[active]
     for k, target in enumerate(positions):
+        residual = None  # the norm of the error at q, while q has not moved since
         for _ in range(iterations):
-            pin.framesForwardKinematics(model, data, q)
-            error = target - data.oMf[frame_id].translation
-            if np.linalg.norm(error) < tolerance:
+            error = target - _frame_position(pin, model, data, q, frame_id)
+            norm = np.linalg.norm(error)
+            if norm < tolerance:
+                residual = norm
                 break
             J = pin.computeFrameJacobian(model, data, q, frame_id, pin.LOCAL_WORLD_ALIGNED)[
                 :3, active
             ]
-            pseudo_inverse = J.T @ np.linalg.inv(J @ J.T + damping * np.eye(3))
+            pseudo_inverse = J.T @ np.linalg.inv(J @ J.T + damping_3)
             # The pull toward mid-range picks the member of the self-motion family; it is
             # switched off for the last digits, which it would otherwise bias.
-            pull = np.zeros(len(active))
-            if np.linalg.norm(error) > 1e-4:
-                pull = (np.eye(len(active)) - pseudo_inverse @ J) @ (
-                    0.1 * (middle[active] - q[active])
-                )
+            pull = no_pull
+            if norm > 1e-4:
+                pull = (identity - pseudo_inverse @ J) @ (0.1 * (middle_active - q[active]))
             q[active] = np.clip(
-                q[active] + pseudo_inverse @ error + pull, lower[active], upper[active]
+                q[active] + pseudo_inverse @ error + pull, lower_active, upper_active
             )
-        pin.framesForwardKinematics(model, data, q)
-        residual = np.linalg.norm(target - data.oMf[frame_id].translation)
+        if residual is None:
+            residual = np.linalg.norm(target - _frame_position(pin, model, data, q, frame_id))
         if residual > tolerance:
             raise IKError(
                 f"point {k} {np.round(target, 4).tolist()} m of the path is out of reach of "
@@ -117,6 +123,13 @@ def _solve(robot, frame, positions, q0, damping, tolerance, iterations):
             )
         result[k] = q
     return result
+
+
+def _frame_position(pin, model, data, q, frame_id):
+    """The frame's origin at q: the joints' placements, then this one frame's (what
+    framesForwardKinematics gives it, without placing every other frame)."""
+    pin.forwardKinematics(model, data, q)
+    return pin.updateFramePlacement(model, data, frame_id).translation
 
 
 def _frame_id(pin, model, frame: str) -> int:
