@@ -5,11 +5,16 @@ project(exoctl LANGUAGES CXX)
 find_package(Python 3.10 COMPONENTS Interpreter Development.Module REQUIRED)
 
 # Unity builds: every translation unit here parses pinocchio's, Eigen's and nanobind's headers
-# (10-12 CPU s each before a line of our code) and instantiates the same templates again; batches
-# of 8 sources compile them once per batch. The bindings went from 206 to 80 CPU s (BENCHMARKS.md,
+# (10-12 CPU s each before a line of our code) and instantiates the same templates again (pinocchio's
+# Model, Data and joint visitors); one batch per target (batch size 0) compiles them once per
+# target. Batches of 8 took the bindings from 206 to 80 CPU s; one batch instead of two, 57.2 to
+# 42.9 CPU s, back to back on this machine (BENCHMARKS.md,
 # "The test suite's cost"). -DCMAKE_UNITY_BUILD=OFF compiles file by file.
 if(NOT DEFINED CMAKE_UNITY_BUILD)
   set(CMAKE_UNITY_BUILD ON)
+endif()
+if(NOT DEFINED CMAKE_UNITY_BUILD_BATCH_SIZE)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 0)
 endif()
 
 # pinocchio's C++ library and CMake package ship inside the `pin` wheel (a cmeel prefix).

@@ -12,10 +12,13 @@ endif()
 
 find_package(pinocchio REQUIRED)
 
-# Unity builds (batches of 8 sources): pinocchio's headers parsed once per batch, not per file
+# Unity builds, one batch per target: pinocchio's headers parsed once per target, not per file
 # (the top-level CMakeLists.txt says why). -DCMAKE_UNITY_BUILD=OFF compiles file by file.
 if(NOT DEFINED CMAKE_UNITY_BUILD)
   set(CMAKE_UNITY_BUILD ON)
+endif()
+if(NOT DEFINED CMAKE_UNITY_BUILD_BATCH_SIZE)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 0)
 endif()
 
 add_library(exoctl_core STATIC
