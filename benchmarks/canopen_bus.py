@@ -14,11 +14,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import threading
 
 import numpy as np
 
-from exoctl import _core, device, hardware
+from exoctl import device, hardware
 
 
 def main() -> None:
@@ -32,42 +31,24 @@ def main() -> None:
     args = parser.parse_args()
     joints = [f"j{i}" for i in range(args.drives)]
     raw = {
-        "bus": {"sync_period": 0.01},
+        "bus": {"sync_period": args.period},
         "drive": [
             {"joint": j, "node": i + 1, "gear_ratio": 50.0, "rated_torque": 0.25}
             for i, j in enumerate(joints)
         ],
     }
-    bus, drives = hardware.to_cpp(hardware.validate(raw), joints, list(range(args.drives)))
-    bus.sync_period = args.period
-    co = _core.device.canopen
-    server = co.DriveServer(gateway_port=0, drives=drives, period=args.period)
-    link = co.CanopenLink(
-        "udp",
-        gateway_port=server.port,
-        config=bus,
-        drives=drives,
-        joints=len(joints),
-        actuators=len(joints),
-    )
-    server.connect(link.port)
     refused = []
 
-    def serve():
+    def serve(server):
         refused.append(device.enter_realtime(args.priority, -1) if args.priority else "")
         server.serve()
 
-    thread = threading.Thread(target=serve, daemon=True)
-    thread.start()
-    if args.priority:
-        refused.append(device.enter_realtime(args.priority, -1))
-    try:
+    with hardware.served_bus(hardware.validate(raw), joints, serve) as (link, server):
+        if args.priority:
+            refused.append(device.enter_realtime(args.priority, -1))
         link.handshake("bench", round(args.period * 1e9))
         cycles = round(args.seconds / args.period)
         out = link.cycles(np.zeros((cycles, len(joints))), paced=True)
-    finally:
-        server.stop()
-        thread.join(timeout=5)
     t = out["timing_us"]
 
     def pct(v):

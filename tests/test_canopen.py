@@ -427,30 +427,10 @@ def test_canopens_basenode402_drives_exoctls_served_drive(network, served):
 
 @contextmanager
 def served_link(raw: dict, joints: list[str], robot: str):
-    """exoctl's master on exoctl's served drives of the hardware table `raw` (one joint each, in
-    order) over the UDP framing, handshaken; yields (link, server); the serving thread stopped and
-    joined whatever the test does."""
-    bus, drives = hardware.to_cpp(hardware.validate(raw), joints, list(range(len(joints))))
-    co = _core.device.canopen
-    server = co.DriveServer(gateway_port=0, drives=drives, period=3e-3)
-    link = co.CanopenLink(
-        "udp",
-        gateway_port=server.port,
-        config=bus,
-        drives=drives,
-        joints=len(joints),
-        actuators=len(joints),
-    )
-    server.connect(link.port)
-    thread = threading.Thread(target=server.serve, daemon=True)
-    thread.start()
-    try:
+    """hardware.served_bus on the hardware table `raw`, handshaken; yields (link, server)."""
+    with hardware.served_bus(hardware.validate(raw), joints) as (link, server):
         link.handshake(robot, 3_000_000)
         yield link, server
-    finally:
-        server.stop()
-        thread.join(timeout=5)
-        assert not thread.is_alive()
 
 
 def test_exoctls_master_on_exoctls_served_drives_seven_nodes(network):

@@ -17,8 +17,10 @@ torque actual; all with transmission type 1 (on every SYNC).
 
 from __future__ import annotations
 
+import contextlib
 import math
 import re
+import threading
 import tomllib
 from pathlib import Path
 
@@ -406,3 +408,35 @@ def open_link(hardware: dict, joints: list[str], actuated: list[int]):
         joints=len(joints),
         actuators=len(actuated),
     )
+
+
+@contextlib.contextmanager
+def served_bus(hardware: dict, joints: list[str], serve=None):
+    """exoctl's master on exoctl's own served drives (DriveServer), one drive per joint of the
+    validated `hardware` table, in order, over the UDP framing at its bus.sync_period, without
+    hardware: yields (link, server), not handshaken. `serve(server)` (default: server.serve())
+    runs in the serving thread; the server is stopped and the thread joined however the block
+    ends."""
+    from exoctl import _core
+
+    bus, drives = to_cpp(hardware, joints, list(range(len(joints))))
+    co = _core.device.canopen
+    server = co.DriveServer(gateway_port=0, drives=drives, period=hardware["bus"]["sync_period"])
+    link = co.CanopenLink(
+        "udp",
+        gateway_port=server.port,
+        config=bus,
+        drives=drives,
+        joints=len(joints),
+        actuators=len(joints),
+    )
+    server.connect(link.port)
+    thread = threading.Thread(target=(serve or type(server).serve), args=(server,), daemon=True)
+    thread.start()
+    try:
+        yield link, server
+    finally:
+        server.stop()
+        thread.join(timeout=5)
+        if thread.is_alive():
+            raise RuntimeError("the served drives' thread did not stop within 5 s")
