@@ -10,6 +10,7 @@ from cli_process import assert_one_line_error, exoctl
 from exoctl import scenarios
 from exoctl.errors import ConfigError
 from exoctl.params import make
+from exoctl.scenarios.kinds.lexos import SCHEMA as LEXOS_SCHEMA
 
 SHIPPED = [
     "cuff-arm-admittance",
@@ -461,22 +462,12 @@ def test_the_sliding_mode_controller_uses_the_differentiated_velocity():
     )  # not the filtered one
 
 
-@pytest.mark.parametrize(
-    "choice, in_cpp",
-    [
-        ("differentiator", "differentiator"),
-        ("model-observer", "model-observer"),
-        ("encoder-filter", "measured"),  # the measurement's own (filtered encoder) velocity
-    ],
-)
-def test_every_lexos_velocity_estimate_builds_its_controller(choice, in_cpp):
-    # Each choice the schema offers reaches the C++ factory under a name it accepts
-    # ("encoder-filter" once ended in a traceback: the factory knows it as "measured").
-    from exoctl import scenarios
+@pytest.mark.parametrize("choice", LEXOS_SCHEMA["controller"]["velocity_estimate"].choices)
+def test_every_lexos_velocity_estimate_builds_its_controller(choice):
+    # Each choice the schema offers reaches the C++ factory under its own name ("encoder-filter"
+    # once ended in a traceback: the factory knew it as "measured").
     from exoctl.scenarios.kinds import kind_of
-    from exoctl.scenarios.kinds.lexos import SCHEMA
 
-    assert choice in SCHEMA["controller"]["velocity_estimate"].choices
     config = scenarios.load("lexos-force-position", [f"controller.velocity_estimate={choice}"])
     built = []
 
@@ -485,4 +476,4 @@ def test_every_lexos_velocity_estimate_builds_its_controller(choice, in_cpp):
         return None, []
 
     kind_of(config).run(config, lambda fraction: None, execute=grab)
-    assert built[0].setup.velocity_estimate == in_cpp
+    assert built[0].setup.velocity_estimate == choice

@@ -39,12 +39,13 @@ PipelineController make_pipeline_controller(const pinocchio::Model& robot,
 SlidingModeController make_sliding_mode_controller(const pinocchio::Model& robot,
                                                    const SlidingModeSetup& s) {
   const auto n = static_cast<Eigen::Index>(s.actuated.size());
-  const bool measured = s.velocity_estimate == "measured",
+  const bool filtered = s.velocity_estimate == "encoder-filter",
              differentiated = s.velocity_estimate == "differentiator",
              observed = s.velocity_estimate == "model-observer";
-  params::require(measured || differentiated || observed,
-                  "velocity_estimate must be measured, differentiator or model-observer, got '" +
-                      s.velocity_estimate + "'");
+  params::require(
+      filtered || differentiated || observed,
+      "velocity_estimate must be encoder-filter, differentiator or model-observer, got '" +
+          s.velocity_estimate + "'");
   SlidingModeForcePosition law(n, s.law);
   std::optional<VelocityObserver> observer;
   if (observed) {

@@ -110,7 +110,7 @@ TEST(ControllerFactories, AnUnknownVelocityEstimateIsRefusedByName) {
     FAIL() << "accepted";
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(),
-                 "velocity_estimate must be measured, differentiator or model-observer, got "
+                 "velocity_estimate must be encoder-filter, differentiator or model-observer, got "
                  "'observer'");
   }
 }

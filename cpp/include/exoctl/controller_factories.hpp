@@ -6,9 +6,9 @@
 //   make_pipeline_controller      seed 000: TaskSpacePipeline (fusion -> admittance / impedance
 //                                 filter / fixed -> task PID) on the robot's model
 //   make_sliding_mode_controller  seed 003: SlidingModeForcePosition with its velocity estimate
-//                                 (measured | Levant's differentiator | the model-based observer)
-//                                 and its engage logic (a held torque, or a position-only start
-//                                 from free space whose measured hold engages the task's law)
+//                                 (encoder-filter | Levant's differentiator | the model-based
+//                                 observer) and its engage logic (a held torque, or a position-only
+//                                 start from free space whose measured hold engages the task's law)
 // Construction may allocate and throws std::invalid_argument on inconsistent parameters.
 
 #include <Eigen/Core>
@@ -32,9 +32,10 @@ struct SlidingModeSetup {
   Eigen::MatrixXd q_desired, dq_desired;                    ///< actuated joints x steps, rad, rad/s
   Eigen::VectorXd lambda_desired;                           ///< per step, N
   Eigen::VectorXd engage_torque;  ///< actuated joints, N m held before step 0; empty: none
-  std::string velocity_estimate = "measured";  ///< measured | differentiator | model-observer
-  LevantDifferentiatorParams differentiator;   ///< for "differentiator" (its dt is law.dt)
-  double velocity_observer_hz = 20;            ///< for "model-observer", > 0
+  /// encoder-filter (the plant's filtered encoder difference) | differentiator | model-observer
+  std::string velocity_estimate = "encoder-filter";
+  LevantDifferentiatorParams differentiator;  ///< for "differentiator" (its dt is law.dt)
+  double velocity_observer_hz = 20;           ///< for "model-observer", > 0
   /// The model-observer's model made wrong on purpose: link masses (and rotational inertia)
   /// times model_mass_scale, centres of mass moved by model_com_shift in each link's frame, m.
   double model_mass_scale = 1;

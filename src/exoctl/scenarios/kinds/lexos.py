@@ -314,12 +314,7 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
         )
     )
     model_uses = []
-    # "encoder-filter" is the plant's filtered encoder velocity, which C++ calls "measured".
-    estimate = dict(
-        velocity_estimate={"encoder-filter": "measured"}.get(
-            gains["velocity_estimate"], gains["velocity_estimate"]
-        )
-    )
+    estimate = dict(velocity_estimate=gains["velocity_estimate"])
     if gains["velocity_estimate"] == "differentiator":
         estimate["differentiator"] = fill(_core.LevantDifferentiatorParams(), config, SCHEMA)
     elif gains["velocity_estimate"] == "model-observer":
