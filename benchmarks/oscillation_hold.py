@@ -8,9 +8,11 @@ scenario's limit) and a person beyond the simulated stability boundary of the sh
 (1261-1303 N/m, benchmarks/coupled_stability.py): K_m 1350 (1.04x), 1450 (1.12x), 1600 (1.25x),
 2000 (1.56x). Per person and hold: the oscillation's onset (exoctl.safety.oscillation_onset, read
 from the true cuff forces), the detection and its latency, the largest true cuff force before
-the detection and after it, the time above the force limit, the final level and whether the
-oscillation hold holds at the end. The holds (N m s/rad, N m/rad on the strongest actuator, scaled
-by torque limit): the plain damped hold's 2, heavier damping, and a stiff hold.
+the detection and after it (and there, how far the person's target leads the hand and their
+muscle force: what the person does against the hold), the time above the force limit, the final
+level and whether the oscillation hold holds at the end. The holds (N m s/rad, N m/rad on the
+strongest actuator, scaled by torque limit): the plain damped hold's 2, heavier damping, and a
+stiff hold.
 Then the runs that must not be flagged: the shipped scenario (its three methods), and the PID
 admittance with a 1 N m tremor at 4, 5 and 6 Hz. --quick: the shipped hold and 1.12x only.
 
@@ -27,6 +29,7 @@ import sys
 import numpy as np
 
 from exoctl import scenarios, sim
+from exoctl.params import by_sensor
 from exoctl.safety import oscillation_onset
 from exoctl.scenarios.kinds.common import supervise
 from exoctl.scenarios.kinds.exoul7_admittance import run_exoul7_admittance
@@ -70,10 +73,11 @@ def run(overrides):
 
 def oscillation_row(config, log, faults) -> dict:
     t = log.time
-    limit = config["safety"]["force_limit_n"]
+    limits = by_sensor("safety.force_limit_n", config["safety"]["force_limit_n"], SENSORS)
     per_sensor = np.array(
         [np.linalg.norm(log[f"sensors/{s}/wrench_true"][:, :3], axis=1) for s in SENSORS]
     )
+    over = (per_sensor > np.array([limits[s] for s in SENSORS])[:, None]).any(axis=0)
     force = per_sensor.max(axis=0)
     records = [f for f in faults if f["kind"] == "interaction_oscillation"]
     detected = records[0]["time"] if records else None
@@ -82,6 +86,8 @@ def oscillation_row(config, log, faults) -> dict:
     after = force[t > detected] if detected is not None else np.zeros(0)
     # Where and when the peak after the detection is: in the oscillation's last swings, or later.
     peak = int(np.argmax(np.where(t > detected, force, -1.0))) if len(after) else None
+    # What the person does there: how far their target leads the hand, and their muscle force.
+    lead = log["human/target"] - log["human/hand_position"]
     return {
         "onset_s": onset,
         "detected_s": detected,
@@ -90,7 +96,11 @@ def oscillation_row(config, log, faults) -> dict:
         "peak_after_n": float(after.max()) if len(after) else None,
         "peak_after_s": None if peak is None else float(t[peak] - detected),
         "peak_after_sensor": None if peak is None else SENSORS[int(np.argmax(per_sensor[:, peak]))],
-        "time_above_s": float((force > limit).sum() * config["plant"]["control_period_s"]),
+        "peak_lead_mm": None if peak is None else float(1e3 * np.linalg.norm(lead[peak])),
+        "peak_muscle_n": None
+        if peak is None
+        else float(np.linalg.norm(log["human/muscle_force"][peak])),
+        "time_above_s": float(over.sum() * config["plant"]["control_period_s"]),
         "final_level": int(log["supervisor/level"][-1]),
         "holding_at_end": bool(log["supervisor/oscillation_hold"][-1]),
         "diverged": log.attributes["diverged"],
@@ -121,10 +131,10 @@ def main(quick: bool) -> None:
     holds = [h for h in HOLDS if h[1] is None] if quick else HOLDS
     print(
         "| hold | K_m (N/m) | onset (s) | detected (s) | latency (s) | peak before (N) | "
-        "peak after (N), s after the detection, sensor | above limit (s) | final level, hold | "
-        "diverged |"
+        "peak after (N), s after the detection, sensor | there: target ahead of the hand (mm), "
+        "muscle force (N) | above limit (s) | final level, hold | diverged |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for label, stiffness, damping in holds:
         hold = []
         if stiffness is not None:
@@ -144,6 +154,7 @@ def main(quick: bool) -> None:
                 f"{fmt(r['latency_s'])} | {r['peak_before_n']:.1f} | "
                 f"{fmt(r['peak_after_n'], '.1f')}, {fmt(r['peak_after_s'], '.2f')}, "
                 f"{r['peak_after_sensor'] or '-'} | "
+                f"{fmt(r['peak_lead_mm'], '.1f')}, {fmt(r['peak_muscle_n'], '.1f')} | "
                 f"{r['time_above_s']:.3f} | {r['final_level']}, {int(r['holding_at_end'])} | "
                 f"{r['diverged'] or 'no'} |",
                 flush=True,

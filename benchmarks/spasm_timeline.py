@@ -15,6 +15,7 @@ import numpy as np
 
 from exoctl import _core, models
 from exoctl import safety_sweep as sweep
+from exoctl.params import by_sensor
 from exoctl.scenarios.kinds import kind_of
 
 ELBOW = 3  # EXO-UL7's elbow_flexion, also the human model's elbow
@@ -34,25 +35,30 @@ def main(magnitude_nm: float, duration_s: float, start_s: float = 0.3) -> None:
             f"fault {record['time']:.3f} s {record['kind']} [{record['index']}] "
             f"{record['value']:.3f} (limit {record['limit']:.3f}) -> {record['action']}"
         )
-    robot = models.load(sweep.ROBOT)
+    robot = models.load(config["scenario"]["robot"])
     margin = np.radians(robot.safety.rom_margin_deg)
     lower, upper = np.asarray(robot.joint_lower) + margin, np.asarray(robot.joint_upper) - margin
-    t, limit, end = log.time, config["safety"]["force_limit_n"], start_s + duration_s
+    t, end = log.time, start_s + duration_s
     cuffs = [n.split("/")[1] for n in log.channels if n.endswith("/wrench_true")]
+    limits = by_sensor("safety.force_limit_n", config["safety"]["force_limit_n"], cuffs)
     force = np.array(
         [np.linalg.norm(log[f"sensors/{c}/wrench_true"][:, :3], axis=1) for c in cuffs]
     )
+    # Each cuff against its own limit; "any cuff" is the largest force over its cuff's limit.
+    ratio = np.max([f / limits[c] for f, c in zip(force, cuffs, strict=True)], axis=0)
     after, during = t >= start_s - 1e-9, t < end - 1e-9
     dt = config["plant"]["control_period_s"]
-    for name, f in [("any cuff", force.max(axis=0)), *zip(cuffs, force, strict=True)]:
-        above = after & (f > limit)
+    rows = [("any cuff", force.max(axis=0), ratio > 1.0)]
+    rows += [(c, f, f > limits[c]) for c, f in zip(cuffs, force, strict=True)]
+    for name, f, over in rows:
+        above = after & over
         print(
-            f"{name}: {above.sum() * dt * 1e3:.0f} ms above {limit:g} N "
+            f"{name}: {above.sum() * dt * 1e3:.0f} ms above its limit "
             f"({(above & during).sum() * dt * 1e3:.0f} ms during the spasm, "
             f"{(above & ~during).sum() * dt * 1e3:.0f} ms after its end at {end:.3f} "
             f"s), peak {f[after].max():.2f} N at {t[after][f[after].argmax()]:.3f} s"
         )
-    above = np.nonzero(after & (force.max(axis=0) > limit))[0]
+    above = np.nonzero(after & (ratio > 1.0))[0]
     for stretch in np.split(above, np.nonzero(np.diff(above) > 1)[0] + 1) if len(above) else []:
         print(
             f"above {t[stretch[0]]:.3f}-{t[stretch[-1]]:.3f} s ({len(stretch) * dt * 1e3:.0f} ms)"

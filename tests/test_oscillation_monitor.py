@@ -13,6 +13,7 @@ import pytest
 
 from exoctl import safety_sweep as sweep
 from exoctl import scenarios
+from exoctl.params import by_sensor
 from exoctl.scenarios.kinds.exoul7_admittance import run_exoul7_admittance
 
 SENSORS = ("upper_arm_sensor", "forearm_sensor", "handle_sensor")
@@ -25,9 +26,15 @@ def co_contraction_run(*overrides):
     return config, result["logs"]["pid-admittance"], result["recorded_faults"]["pid-admittance"]
 
 
-def true_force(log):
+def force_over_limit(log, config):
+    """Per sample, the largest true cuff force over its cuff's own limit."""
+    limits = by_sensor("safety.force_limit_n", config["safety"]["force_limit_n"], SENSORS)
     return np.max(
-        [np.linalg.norm(log[f"sensors/{s}/wrench_true"][:, :3], axis=1) for s in SENSORS], axis=0
+        [
+            np.linalg.norm(log[f"sensors/{s}/wrench_true"][:, :3], axis=1) / limits[s]
+            for s in SENSORS
+        ],
+        axis=0,
     )
 
 
@@ -43,14 +50,13 @@ def test_a_co_contraction_is_caught_within_half_a_second_and_held_under_the_forc
     held = t > record["time"]
     assert log["supervisor/oscillation_hold"][held].min() == 1.0
     assert log["supervisor/level"][held].min() == 2
-    limit = config["safety"]["force_limit_n"]
-    assert true_force(log).max() < limit
+    assert force_over_limit(log, config).max() < 1.0
     # The plain damped hold instead: the person drives the arm through the cuff force limit.
-    _, damped, _ = co_contraction_run(
+    damped_config, damped, _ = co_contraction_run(
         "safety.oscillation_hold_damping_nm_s_rad=2.0",
         "safety.oscillation_hold_stiffness_nm_rad=0.0",
     )
-    assert true_force(damped).max() > limit
+    assert force_over_limit(damped, damped_config).max() > 1.0
 
 
 @pytest.mark.parametrize("hz", [4.0, 6.0])

@@ -26,7 +26,6 @@ from exoctl.safety.faults import FAULT_KINDS, LEVELS
 #: checked by the unit tests instead.
 SWEEP_KINDS = tuple(kind for kind in FAULT_KINDS if kind != "bias-drift")
 SAFE_STATE_S = 0.010
-ROBOT = "exo-ul7"  # the robot of the exoul7-admittance runs
 #: The transient contact rule of a spasm (issue 12, after ISO/TS 15066): peak true cuff force at
 #: most TRANSIENT_PEAK x its limit, at most TRANSIENT_TIME_S above it in total, and below it again,
 #: with the device in its safe state, within SETTLE_S of the spasm's end.
@@ -108,7 +107,7 @@ def spasm_rule(log, config: dict, time: float, duration: float) -> dict:
     at_settle = np.nonzero(t >= settled_at - 1e-9)[0]
     safe_at_settle = bool(len(at_settle) and level[at_settle[0]] >= 2)
     settled = not above.any() or (last_above < settled_at and safe_at_settle)
-    robot = models.load(ROBOT)
+    robot = models.load(config["scenario"]["robot"])
     safety = config["safety"]["rom_margin_deg"]
     margin = np.radians(robot.safety.rom_margin_deg if safety is None else safety)
     q = log["q"][after]
@@ -347,9 +346,10 @@ def fuzz(inputs: int, seed: int = 0) -> dict:
     from exoctl.core_params import safety_params
     from exoctl.sim.plant import MINI40_FULL_SCALE
 
-    robot = models.load(ROBOT)
+    config = scenarios.load("exoul7-admittance")
+    robot = models.load(config["scenario"]["robot"])
     actuated = [i for i, j in enumerate(robot.joints) if j.actuated]
-    params = safety_params(scenarios.load("exoul7-admittance"), robot, actuated, MINI40_FULL_SCALE)
+    params = safety_params(config, robot, actuated, MINI40_FULL_SCALE)
     supervisor = _core.SafetySupervisor(params)
     started = clock.time()
     report = _devtools.fuzz_supervisor(supervisor, inputs, seed)
