@@ -526,3 +526,40 @@ def test_lockstep_without_a_device_is_one_line(tmp_path, capsys):
         "device's states\n"
     )
     assert not (tmp_path / "run").exists()
+
+
+def test_a_robot_file_is_described_by_what_it_is_not_where_it_lies(tmp_path):
+    # The handshake's robot and settings name a robot file by its model, not its path: the same
+    # file by two paths (one longer than the protocol's 31-character name) describes one device;
+    # the same file with one link mass changed describes another.
+    from types import SimpleNamespace
+
+    from exoctl import device, models
+
+    text = (scenarios.DATA / "robots" / "cuff-arm.xml").read_text()
+    near, far, heavier = (
+        tmp_path / "a.xml",
+        tmp_path / ("d" * 40) / "cuff-arm.xml",
+        tmp_path / "h.xml",
+    )
+    far.parent.mkdir()
+    near.write_text(text)
+    far.write_text(text)
+    assert text.count('mass="0.3"') >= 1
+    heavier.write_text(text.replace('mass="0.3"', 'mass="0.31"', 1))
+
+    def described(path):
+        robot = models.load(path)
+        plant = SimpleNamespace(
+            robot=robot,
+            model=SimpleNamespace(nu=len(robot.actuated_joints)),
+            config=SimpleNamespace(control_period=1e-3),
+        )
+        config = scenarios.load("cuff-arm-admittance", [f"scenario.robot={path}"])
+        d = device.description(plant, config, lockstep=True)
+        return d.robot, list(d.settings)
+
+    assert described(near) == described(far)
+    assert described(near)[0].startswith("cuff-arm-")
+    assert described(heavier)[0] != described(near)[0]
+    assert described(heavier)[1][0] != described(near)[1][0]  # the scenario section

@@ -79,12 +79,16 @@ def check_kind(config: dict) -> None:
         )
 
 
-def settings_hashes(config: dict) -> list[int]:
+def settings_hashes(config: dict, robot: str) -> list[int]:
     """CRC-32 of each section the handshake compares (_core.device.SETTINGS_SECTIONS), of its
-    resolved values as canonical JSON; never 0 (0 is "not checked")."""
+    resolved values as canonical JSON; never 0 (0 is "not checked"). The scenario's robot counts
+    by its identity `robot` (RobotModel.identity), not by its file's path."""
     hashes = []
     for section in _core.device.SETTINGS_SECTIONS:
-        text = json.dumps(config.get(section, {}), sort_keys=True, default=str)
+        values = config.get(section, {})
+        if section == "scenario":
+            values = {**values, "robot": robot}
+        text = json.dumps(values, sort_keys=True, default=str)
         hashes.append(zlib.crc32(text.encode()) or 1)
     return hashes
 
@@ -93,14 +97,14 @@ def description(plant, config: dict, lockstep: bool) -> _core.device.Description
     """What the handshake compares: the robot, its shape, the control period, lockstep and the
     scenario's settings."""
     d = _core.device.describe(
-        plant.config.robot,
+        plant.robot.identity,
         plant.robot.nq,
         plant.model.nu,
         len(plant.robot.sensors),
         int(round(plant.config.control_period * 1e9)),
     )
     d.flags = _core.device.LOCKSTEP if lockstep else 0
-    d.settings = settings_hashes(config)
+    d.settings = settings_hashes(config, plant.robot.identity)
     return d
 
 

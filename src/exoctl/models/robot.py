@@ -4,6 +4,7 @@ model, joints, frames, sensors, limits."""
 from __future__ import annotations
 
 import functools
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -111,6 +112,16 @@ class RobotModel:
     @property
     def nq(self) -> int:
         return len(self.joints)
+
+    @property
+    def identity(self) -> str:
+        """The robot by what it is, not where its file lies (a device handshake's robot, at most
+        31 characters): a shipped robot's name; for a file, its model's name and the CRC-32 of
+        its pinocchio model, so the same file by another path matches and another robot of that
+        name does not."""
+        if self.name in _SHIPPED and self.mjcf_path == resolve(self.name):
+            return self.name
+        return f"{self.name[:22]}-{zlib.crc32(self.pinocchio_archive.encode()):08x}"
 
     @property
     def actuated_joints(self) -> tuple[Joint, ...]:
