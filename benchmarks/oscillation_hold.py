@@ -9,10 +9,10 @@ scenario's limit) and a person beyond the simulated stability boundary of the sh
 2000 (1.56x). Per person and hold: the oscillation's onset (exoctl.safety.oscillation_onset, read
 from the true cuff forces), the detection and its latency, the largest true cuff force before
 the detection and after it (and there, how far the person's target leads the hand and their
-muscle force: what the person does against the hold), the time above the force limit, the final
-level and whether the oscillation hold holds at the end. The holds (N m s/rad, N m/rad on the
-strongest actuator, scaled by torque limit): the plain damped hold's 2, heavier damping, and a
-stiff hold.
+muscle force: what the person does against the hold), the time above the force limit, whether
+the oscillation goes on around that peak and near the end (band_rms), the final level and
+whether the oscillation hold holds at the end. The holds (N m s/rad, N m/rad on the strongest
+actuator, scaled by torque limit): the plain damped hold's 2, heavier damping, and a stiff hold.
 Then the runs that must not be flagged: the shipped scenario (its three methods), and the PID
 admittance with a 1 N m tremor at 4, 5 and 6 Hz. --quick: the shipped hold and 1.12x only.
 
@@ -31,6 +31,7 @@ import numpy as np
 from exoctl import scenarios, sim
 from exoctl.params import by_sensor
 from exoctl.safety import oscillation_onset
+from exoctl.safety.faults import ONSET_BAND_HZ
 from exoctl.scenarios.kinds.common import supervise
 from exoctl.scenarios.kinds.exoul7_admittance import run_exoul7_admittance
 
@@ -71,6 +72,23 @@ def run(overrides):
     return config, result
 
 
+def band_rms(log, after_s: float, start_s: float, end_s: float) -> float:
+    """Whether the oscillation goes on: the largest cuff's RMS force in oscillation_onset's band
+    (the same zero-phase Butterworth, over the log after `after_s`) from start_s to end_s."""
+    from scipy.signal import butter, sosfiltfilt
+
+    t = log.time
+    part = t > after_s
+    sos = butter(2, ONSET_BAND_HZ, "bandpass", fs=1 / (t[1] - t[0]), output="sos")
+    window = (t[part] >= start_s) & (t[part] < end_s)
+    return max(
+        float(np.sqrt(np.mean(np.sum(band[window] ** 2, axis=1))))
+        for band in (
+            sosfiltfilt(sos, log[f"sensors/{s}/wrench_true"][part, :3], axis=0) for s in SENSORS
+        )
+    )
+
+
 def oscillation_row(config, log, faults) -> dict:
     t = log.time
     limits = by_sensor("safety.force_limit_n", config["safety"]["force_limit_n"], SENSORS)
@@ -101,6 +119,13 @@ def oscillation_row(config, log, faults) -> dict:
         if peak is None
         else float(np.linalg.norm(log["human/muscle_force"][peak])),
         "time_above_s": float(over.sum() * config["plant"]["control_period_s"]),
+        # Around the peak, and in the second before the last 0.5 s (clear of the filter's edge).
+        "band_rms_peak_n": None
+        if peak is None
+        else band_rms(log, detected, t[peak] - 0.5, t[peak] + 0.5),
+        "band_rms_end_n": None
+        if detected is None
+        else band_rms(log, detected, t[-1] - 1.5, t[-1] - 0.5),
         "final_level": int(log["supervisor/level"][-1]),
         "holding_at_end": bool(log["supervisor/oscillation_hold"][-1]),
         "diverged": log.attributes["diverged"],
@@ -132,9 +157,11 @@ def main(quick: bool) -> None:
     print(
         "| hold | K_m (N/m) | onset (s) | detected (s) | latency (s) | peak before (N) | "
         "peak after (N), s after the detection, sensor | there: target ahead of the hand (mm), "
-        "muscle force (N) | above limit (s) | final level, hold | diverged |"
+        "muscle force (N) | above limit (s) | band RMS around the peak, near the end (N) | "
+        "final level, hold | "
+        "diverged |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for label, stiffness, damping in holds:
         hold = []
         if stiffness is not None:
@@ -155,7 +182,9 @@ def main(quick: bool) -> None:
                 f"{fmt(r['peak_after_n'], '.1f')}, {fmt(r['peak_after_s'], '.2f')}, "
                 f"{r['peak_after_sensor'] or '-'} | "
                 f"{fmt(r['peak_lead_mm'], '.1f')}, {fmt(r['peak_muscle_n'], '.1f')} | "
-                f"{r['time_above_s']:.3f} | {r['final_level']}, {int(r['holding_at_end'])} | "
+                f"{r['time_above_s']:.3f} | "
+                f"{fmt(r['band_rms_peak_n'], '.2f')}, {fmt(r['band_rms_end_n'], '.2f')} | "
+                f"{r['final_level']}, {int(r['holding_at_end'])} | "
                 f"{r['diverged'] or 'no'} |",
                 flush=True,
             )
