@@ -380,3 +380,40 @@ def test_a_co_contraction_needs_a_positive_factor():
                 kind_of(config).run(config, lambda fraction: None)
         else:
             kind_of(config).run(config, lambda fraction: None)
+
+
+@pytest.mark.parametrize(
+    "setting, message",
+    [
+        (
+            "safety.oscillation_hold_corner_hz=1.5",
+            "exoctl: error: safety: oscillation_hold_corner_hz must be in [0, oscillation_low_hz "
+            "= 1.5) Hz, got 1.5\n",
+        ),
+        (
+            "safety.oscillation_low_hz=8.0",
+            "exoctl: error: safety: the oscillation band needs 0 < oscillation_low_hz < "
+            "oscillation_high_hz < the Nyquist frequency 500 Hz, got 8 and 8\n",
+        ),
+    ],
+)
+def test_the_supervisors_own_checks_across_fields_are_one_line_and_status_2(
+    setting, message, tmp_path, capsys
+):
+    # Each value is inside its own declared bounds; only the supervisor sees it against another
+    # field (these ended in a traceback).
+    assert (
+        cli.main(["run", "exoul7-admittance", "--set", setting, "--out", str(tmp_path / "r")]) == 2
+    )
+    assert capsys.readouterr().err == message
+    assert not (tmp_path / "r").exists()
+
+
+def test_a_corner_just_below_the_band_is_taken():
+    from exoctl.sim.plant import MINI40_FULL_SCALE
+
+    config = scenarios.load("exoul7-admittance", ["safety.oscillation_hold_corner_hz=1.4999999"])
+    robot = models.load(config["scenario"]["robot"])
+    actuated = [i for i, j in enumerate(robot.joints) if j.actuated]
+    p = safety_params(config, robot, actuated, MINI40_FULL_SCALE)
+    assert p.oscillation_hold_corner_hz == 1.4999999

@@ -224,6 +224,11 @@ SafetySupervisor::SafetySupervisor(SafetyParams params) : params_(std::move(para
   if (p.oscillation_hold_damping.size() == 0) p.oscillation_hold_damping = p.hold_damping;
   params::require_size("oscillation_hold_damping", p.oscillation_hold_damping, na);
   params::require_positive("oscillation_hold_damping", p.oscillation_hold_damping, true);
+  params::require(
+      p.oscillation_hold_corner_hz >= 0 && p.oscillation_hold_corner_hz < p.oscillation_low_hz,
+      "oscillation_hold_corner_hz must be in [0, oscillation_low_hz = " +
+          params::number(p.oscillation_low_hz) + ") Hz, got " +
+          params::number(p.oscillation_hold_corner_hz));
   params::require(std::isfinite(p.yield_gain) && p.yield_gain >= 0,
                   "yield_gain must be finite and >= 0, got " + params::number(p.yield_gain));
   if (p.rom_stiffness.size() == 0) p.rom_stiffness = Eigen::VectorXd::Zero(na);
@@ -268,6 +273,7 @@ SafetyState::SafetyState(const SafetySupervisor& s)
       band_swings(Eigen::Matrix3Xd::Zero(3, s.sensors())),
       band_swing_time(Eigen::Matrix3Xd::Zero(3, s.sensors())),
       q_hold(Eigen::VectorXd::Zero(s.joints())),
+      hold_slow(Eigen::VectorXd::Zero(s.joints())),
       ring(static_cast<std::size_t>(s.params().fault_capacity)) {
   previous_action.fill(kRunning);
 }
@@ -528,7 +534,10 @@ void escalate(const SafetyParams& p, const SafetyInput& in, SafetyState& state,
     state.hold_since = state.last_time;
     // An oscillation fed through the yield would be fed back to the person who drives it.
     state.oscillation_hold = f.active & bit(FaultKind::interaction_oscillation);
-    if (state.oscillation_hold) state.q_hold = in.q;
+    if (state.oscillation_hold) {
+      state.q_hold = in.q;
+      state.hold_slow.setZero();
+    }
     state.yielding = p.yield_gain > 0 && (f.active & kYieldTriggers) && !state.oscillation_hold;
     state.patient_stop = state.yielding;
   }
@@ -642,13 +651,16 @@ void SafetySupervisor::hold_torque(const SafetyInput& in, SafetyState& state,
                                    Eigen::VectorXd& tau) const noexcept {
   const SafetyParams& p = params_;
   if (state.yielding) state.yielding = yield_torque(in, tau);
+  const double slow = 1 - std::exp(-2 * M_PI * p.oscillation_hold_corner_hz * p.dt);
   for (Eigen::Index a = 0; a < actuated(); ++a) {
     const Eigen::Index j = p.actuated[static_cast<std::size_t>(a)];
-    const double hold = state.oscillation_hold
-                            ? in.gravity[a] +
-                                  p.oscillation_hold_stiffness[a] * (state.q_hold[j] - in.q[j]) -
-                                  p.oscillation_hold_damping[a] * in.dq[j]
-                            : in.gravity[a] - p.hold_damping[a] * in.dq[j];
+    double hold = in.gravity[a] - p.hold_damping[a] * in.dq[j];
+    if (state.oscillation_hold) {
+      state.hold_slow[j] += slow * (in.dq[j] - state.hold_slow[j]);
+      hold = in.gravity[a] + p.oscillation_hold_stiffness[a] * (state.q_hold[j] - in.q[j]) -
+             p.oscillation_hold_damping[a] * (in.dq[j] - state.hold_slow[j]) -
+             p.hold_damping[a] * state.hold_slow[j];
+    }
     tau[a] =
         std::clamp(hold + (state.yielding ? tau[a] : 0.0), -p.torque_limit[a], p.torque_limit[a]);
   }

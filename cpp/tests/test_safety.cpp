@@ -896,6 +896,39 @@ TEST(SafetySupervisor, OscillationHoldHoldsWhereItTripped) {
   EXPECT_FALSE(v.out.oscillation_hold);
 }
 
+// The corner f_o: the impedance (D_o s + D w_o) / (s + w_o). At a constant joint speed v from the
+// trip on, its torque goes from D_o v to D v as v (D + (D_o - D) exp(-w_o t)), the step response
+// of that impedance, which the element's first-order hold gives exactly at t = n dt, n the cycles
+// since the trip. D_o (6, 5), D (4, 8): one joint's damping falls, the other's rises.
+TEST(SafetySupervisor, OscillationHoldsCornerLetsASteadyMotionThrough) {
+  auto p = oscillation_params(2);
+  p.oscillation_hold_damping = Eigen::Vector2d(6, 5);
+  p.oscillation_hold_corner_hz = 1;
+  Loop l(p);
+  ASSERT_TRUE(square_trips({{0.1, 10}, {0.25, -10}, {0.4, 10}}, 2, l));
+  ASSERT_TRUE(l.out.oscillation_hold);
+  l.in.dq << 0.5, -0.25, 0;
+  for (int n = 1; n <= 2048; ++n) {
+    l.cycle();
+    const double decay = std::exp(-2 * M_PI * p.oscillation_hold_corner_hz * n * p.dt);
+    ASSERT_NEAR(l.out.tau[0], -0.5 * (4 + (6 - 4) * decay), 1e-12) << n;
+    ASSERT_NEAR(l.out.tau[1], 0.25 * (8 + (5 - 8) * decay), 1e-12) << n;
+  }
+  ASSERT_TRUE(l.out.oscillation_hold);
+  // Its bounds: [0, oscillation_low_hz).
+  for (double corner : {0.0, std::nextafter(1.5, 0.0)}) {
+    p.oscillation_hold_corner_hz = corner;
+    EXPECT_NO_THROW(exoctl::SafetySupervisor{p});
+  }
+  p.oscillation_hold_corner_hz = 1.5;
+  expect_refused(p,
+                 "oscillation_hold_corner_hz must be in [0, oscillation_low_hz = 1.5) Hz, got 1.5");
+  p.oscillation_hold_corner_hz = std::nextafter(0.0, -1.0);
+  expect_refused(
+      p,
+      "oscillation_hold_corner_hz must be in [0, oscillation_low_hz = 1.5) Hz, got -4.94066e-324");
+}
+
 TEST(SafetySupervisor, UpdateAndResetDoNotAllocate) {
   Loop l;
   l.in.tau_command << 20, -1;

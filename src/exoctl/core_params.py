@@ -157,6 +157,10 @@ def safety_params(config: dict, robot, actuated, full_scale) -> _core.SafetyPara
     # rom_margin_deg filled joint_lower and joint_upper with the margin, rad per joint: the
     # patient's range is the robot's narrowed by it on each side.
     p.joint_lower, p.joint_upper = lower + p.joint_lower, upper - p.joint_upper
+    try:  # the supervisor's own checks across fields (a band's corners), before any run
+        _core.SafetySupervisor(p)
+    except ValueError as e:
+        raise ConfigError(f"safety: {e}") from None
     return p
 
 

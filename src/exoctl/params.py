@@ -420,6 +420,15 @@ SAFETY = {
         fills="SafetyParams.oscillation_hold_damping",
         per="actuator-scaled",
     ),
+    "oscillation_hold_corner_hz": CF(
+        "SafetyParams.oscillation_hold_corner_hz",
+        0.0,
+        100.0,  # as oscillation_low_hz's; the supervisor refuses a corner not below the band
+        "Hz",
+        "corner of the oscillation hold's damping, below oscillation_low_hz: above it the hold "
+        "damps with oscillation_hold_damping, below it with the plain hold's damping, so a "
+        "slow reach goes through (0: oscillation_hold_damping at every frequency) [E]",
+    ),
     "stale_cycles": CI(
         "SafetyParams.stale_cycles", 0, 10000, "cycle", "updates without a new sample tolerated"
     ),

@@ -85,7 +85,14 @@
 // one before, the last within 1 / f_low of now. A step or a push (a start's sag, a spasm) gives
 // a band response of one sign: energy, no swings. The trip is a safe stop with a hold of its
 // own (the oscillation hold, logged as its own state):
-//   tau_out = clamp(g(q) + K_o (q_hold - q) - D_o dq, +-tau_max)      q_hold: q at the trip
+//   tau_out = clamp(g(q) + K_o (q_hold - q) - D_o (dq - v_s) - D v_s, +-tau_max)
+//   v_s,k = v_s,k-1 + e (dq_k - v_s,k-1),   e = 1 - exp(-2 pi f_o dt),   v_s = 0 at the trip
+// with q_hold the joints at the trip and D the plain damped hold's hold_damping. Above the corner
+// f_o (oscillation_hold_corner_hz, below the band) the damping is D_o, below it D: the impedance
+// (D_o s + D w_o) / (s + w_o), w_o = 2 pi f_o, has a positive real part at every frequency
+// (passive). It damps the oscillation's band, lets a slow reach through at D times its speed
+// instead of D_o times it, and holds against a gravity-model error as the plain damped hold
+// does. f_o = 0: v_s stays 0, D_o damps all of dq.
 // Why not the plain damped hold: the person who drives the oscillation is a lagged spring (exoctl
 // design stability), not a passive impedance, and a hold of a few N m s/rad lets that person
 // drive the arm's mass unstable by itself (BENCHMARKS.md, issue 29). Heavier damping (D_o) keeps
@@ -167,6 +174,7 @@ struct SafetyParams {
   int oscillation_swings = 2;           ///< swings across +-oscillation_limit needed, >= 1
   Eigen::VectorXd oscillation_hold_stiffness;  ///< K_o per actuated joint, >= 0 (empty: 0), N m/rad
   Eigen::VectorXd oscillation_hold_damping;  ///< D_o per actuated joint, >= 0 (empty: hold_damping)
+  double oscillation_hold_corner_hz = 0;     ///< f_o, in [0, oscillation_low_hz), Hz (see above)
   Eigen::Vector3d workspace_lower = Eigen::Vector3d::Constant(-1.0);  ///< task-space references, m
   Eigen::Vector3d workspace_upper = Eigen::Vector3d::Constant(1.0);
   int stale_cycles = 0;            ///< updates without a new sample tolerated
@@ -241,6 +249,7 @@ struct SafetyState {
   bool patient_stop = false;      ///< the safe stop began yielding, no force-data fault since
   bool oscillation_hold = false;  ///< in the oscillation hold (see the header)
   Eigen::VectorXd q_hold;         ///< joints when the oscillation hold began, rad
+  Eigen::VectorXd hold_slow;      ///< v_s: the oscillation hold's low-passed dq, rad/s
   Eigen::VectorXd q_previous;     ///< last finite q
   Eigen::VectorXd tau_previous;   ///< last output
   Eigen::VectorXd blend_from;     ///< output held at the last switch
