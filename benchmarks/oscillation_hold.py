@@ -6,13 +6,14 @@
 exoul7-admittance with the PID admittance (the shipped four reaches, 12 s, the monitor on at the
 scenario's limit) and a person beyond the simulated stability boundary of the shipped gains
 (1261-1303 N/m, benchmarks/coupled_stability.py): K_m 1350 (1.04x), 1450 (1.12x), 1600 (1.25x),
-2000 (1.56x). Per person and hold: the oscillation's onset (exoctl.safety.oscillation_onset, read
-from the true cuff forces), the detection and its latency, the largest true cuff force before
-the detection and after it (and there, how far the person's target leads the hand and their
-muscle force: what the person does against the hold), the time above the force limit, whether
-the oscillation goes on around that peak and near the end (band_rms), the final level and
-whether the oscillation hold holds at the end. The holds (N m s/rad, N m/rad on the strongest
-actuator, scaled by torque limit): the plain damped hold's 2, heavier damping, and a stiff hold.
+2000 (1.56x), 2500 (1.96x). Per person and hold: the oscillation's onset
+(exoctl.safety.oscillation_onset, read from the true cuff forces), the detection and its latency,
+the largest true cuff force before the detection and after it (and there, how far the person's
+target leads the hand and their muscle force: what the person does against the hold), the time
+above the force limit, whether the oscillation goes on around that peak and near the end
+(band_rms), the final level and whether the oscillation hold holds at the end. The holds (N m
+s/rad, N m/rad on the strongest actuator, scaled by torque limit; corner Hz, see safety.hpp):
+the plain damped hold's 2, damping at every frequency, damping above a corner, a stiff hold.
 Then the runs that must not be flagged: the shipped scenario (its three methods), and the PID
 admittance with a 1 N m tremor at 4, 5 and 6 Hz. --quick: the shipped hold and 1.12x only.
 
@@ -36,16 +37,20 @@ from exoctl.scenarios.kinds.common import supervise
 from exoctl.scenarios.kinds.exoul7_admittance import run_exoul7_admittance
 
 SENSORS = ("upper_arm_sensor", "forearm_sensor", "handle_sensor")
-PERSONS = (1350.0, 1450.0, 1600.0, 2000.0)
-# (label, stiffness N m/rad, damping N m s/rad) on the strongest actuator; None: the shipped.
+PERSONS = (1350.0, 1450.0, 1600.0, 2000.0, 2500.0)
+# (label, stiffness N m/rad, damping N m s/rad on the strongest actuator, corner Hz); None: the
+# shipped hold.
 HOLDS = (
-    ("plain damped hold", 0.0, 2.0),
-    ("damping 60", 0.0, 60.0),
-    ("damping 70", 0.0, 70.0),
-    ("shipped (damping 80)", None, None),
-    ("damping 90", 0.0, 90.0),
-    ("damping 100", 0.0, 100.0),
-    ("stiffness 2000, damping 8", 2000.0, 8.0),
+    ("plain damped hold", 0.0, 2.0, 0.0),
+    ("damping 80 (before)", 0.0, 80.0, 0.0),
+    ("damping 120", 0.0, 120.0, 0.0),
+    ("damping 100, corner 1 Hz", 0.0, 100.0, 1.0),
+    ("shipped (damping 120, corner 1 Hz)", None, None, None),
+    ("damping 160, corner 1 Hz", 0.0, 160.0, 1.0),
+    ("damping 200, corner 1 Hz", 0.0, 200.0, 1.0),
+    ("damping 120, corner 0.75 Hz", 0.0, 120.0, 0.75),
+    ("damping 120, corner 1.25 Hz", 0.0, 120.0, 1.25),
+    ("stiffness 2000, damping 8", 2000.0, 8.0, 0.0),
 )
 
 
@@ -162,12 +167,13 @@ def main(quick: bool) -> None:
         "diverged |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for label, stiffness, damping in holds:
+    for label, stiffness, damping, corner in holds:
         hold = []
         if stiffness is not None:
             hold = [
                 f"safety.oscillation_hold_stiffness_nm_rad={stiffness}",
                 f"safety.oscillation_hold_damping_nm_s_rad={damping}",
+                f"safety.oscillation_hold_corner_hz={corner}",
             ]
         for k in persons:
             config, result = run(["task.methods=['pid-admittance']", f"plant.human.K_m={k}", *hold])

@@ -77,6 +77,8 @@ def test_each_safety_declaration_reaches_its_field(key):
     value = 0.5 * (field.low + min(field.high, 2 * (field.default or field.low) + 1))
     if field.kind == "int":
         value = int(value) + 1
+    if key == "oscillation_hold_corner_hz":  # below the band's 1.5 Hz (the supervisor's check)
+        value = 0.5
     robot, p = exo_params(**{key: value})
     torque = np.asarray(robot.torque_limits, float)
     expected = {

@@ -75,13 +75,14 @@ def test_sweep_detects_every_fault_within_one_cycle():
         0.503
     )
     assert rule["peak_n"] == pytest.approx(35.99, abs=0.01)
-    # The co-contraction (1620 N/m): caught 0.433 s after the oscillation's onset, held at 17.13 N
-    # (benchmarks/oscillation_hold.py has the full scenario).
+    # The co-contraction (1620 N/m): caught 0.433 s after the oscillation's onset, held at 21.01 N
+    # (17.13 N with the hold that damped every frequency at 80; benchmarks/oscillation_hold.py has
+    # the full scenario).
     oscillation = rows["co-contraction"]
     assert oscillation["targets_met"] and oscillation["oscillation_hold"]
     assert oscillation["detected_as"] == ["interaction_oscillation"]
     assert oscillation["detection_latency_s"] == pytest.approx(0.433)
-    assert max(oscillation["peak_interaction_force_n"].values()) == pytest.approx(17.13, abs=0.01)
+    assert max(oscillation["peak_interaction_force_n"].values()) == pytest.approx(21.01, abs=0.01)
 
 
 def test_short_fuzz_keeps_every_guarantee_and_reaches_every_level():

@@ -411,23 +411,25 @@ SAFETY = {
         per="actuator-scaled",
     ),
     "oscillation_hold_damping_nm_s_rad": F(
-        80.0,
+        120.0,
         0.0,
         1e3,
         "N m s/rad",
-        "damping of the oscillation hold, strongest actuator, scaled by torque limit [E] "
-        "(BENCHMARKS.md issue 29; C++ default: hold_damping's)",
+        "damping of the oscillation hold above its corner, strongest actuator, scaled by torque "
+        "limit [E] (BENCHMARKS.md issue 29; C++ default: hold_damping's)",
         fills="SafetyParams.oscillation_hold_damping",
         per="actuator-scaled",
     ),
-    "oscillation_hold_corner_hz": CF(
-        "SafetyParams.oscillation_hold_corner_hz",
+    "oscillation_hold_corner_hz": F(
+        1.0,
         0.0,
         100.0,  # as oscillation_low_hz's; the supervisor refuses a corner not below the band
         "Hz",
         "corner of the oscillation hold's damping, below oscillation_low_hz: above it the hold "
         "damps with oscillation_hold_damping, below it with the plain hold's damping, so a "
-        "slow reach goes through (0: oscillation_hold_damping at every frequency) [E]",
+        "slow reach goes through [E] (BENCHMARKS.md issue 29; 0, the C++ default: "
+        "oscillation_hold_damping at every frequency)",
+        fills="SafetyParams.oscillation_hold_corner_hz",
     ),
     "stale_cycles": CI(
         "SafetyParams.stale_cycles", 0, 10000, "cycle", "updates without a new sample tolerated"
