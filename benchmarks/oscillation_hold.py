@@ -6,11 +6,14 @@
 exoul7-admittance with the PID admittance (the shipped four reaches, 12 s, the monitor on at the
 scenario's limit) and a person beyond the simulated stability boundary of the shipped gains
 (1261-1303 N/m, benchmarks/coupled_stability.py): K_m 1350 (1.04x), 1450 (1.12x), 1600 (1.25x),
-2000 (1.56x). Per person and hold: the oscillation's onset (exoctl.safety.oscillation_onset, read
-from the true cuff forces), the detection and its latency, the largest true cuff force before
-the detection and after it, the time above the force limit, the final level and whether the
-oscillation hold holds at the end. The holds (N m s/rad, N m/rad on the strongest actuator, scaled
-by torque limit): the plain damped hold's 2, heavier damping, and a stiff hold.
+2000 (1.56x), 2500 (1.96x). Per person and hold: the oscillation's onset
+(exoctl.safety.oscillation_onset, read from the true cuff forces), the detection and its latency,
+the largest true cuff force before the detection and after it (and there, how far the person's
+target leads the hand and their muscle force: what the person does against the hold), the time
+above the force limit, whether the oscillation goes on around that peak and near the end
+(band_rms), the final level and whether the oscillation hold holds at the end. The holds (N m
+s/rad, N m/rad on the strongest actuator, scaled by torque limit; corner Hz, see safety.hpp):
+the plain damped hold's 2, damping at every frequency, damping above a corner, a stiff hold.
 Then the runs that must not be flagged: the shipped scenario (its three methods), and the PID
 admittance with a 1 N m tremor at 4, 5 and 6 Hz. --quick: the shipped hold and 1.12x only.
 
@@ -27,21 +30,27 @@ import sys
 import numpy as np
 
 from exoctl import scenarios, sim
+from exoctl.params import by_sensor
 from exoctl.safety import oscillation_onset
+from exoctl.safety.faults import ONSET_BAND_HZ
 from exoctl.scenarios.kinds.common import supervise
 from exoctl.scenarios.kinds.exoul7_admittance import run_exoul7_admittance
 
 SENSORS = ("upper_arm_sensor", "forearm_sensor", "handle_sensor")
-PERSONS = (1350.0, 1450.0, 1600.0, 2000.0)
-# (label, stiffness N m/rad, damping N m s/rad) on the strongest actuator; None: the shipped.
+PERSONS = (1350.0, 1450.0, 1600.0, 2000.0, 2500.0)
+# (label, stiffness N m/rad, damping N m s/rad on the strongest actuator, corner Hz); None: the
+# shipped hold.
 HOLDS = (
-    ("plain damped hold", 0.0, 2.0),
-    ("damping 60", 0.0, 60.0),
-    ("damping 70", 0.0, 70.0),
-    ("shipped (damping 80)", None, None),
-    ("damping 90", 0.0, 90.0),
-    ("damping 100", 0.0, 100.0),
-    ("stiffness 2000, damping 8", 2000.0, 8.0),
+    ("plain damped hold", 0.0, 2.0, 0.0),
+    ("damping 80 (before)", 0.0, 80.0, 0.0),
+    ("damping 120", 0.0, 120.0, 0.0),
+    ("damping 100, corner 1 Hz", 0.0, 100.0, 1.0),
+    ("shipped (damping 120, corner 1 Hz)", None, None, None),
+    ("damping 160, corner 1 Hz", 0.0, 160.0, 1.0),
+    ("damping 200, corner 1 Hz", 0.0, 200.0, 1.0),
+    ("damping 120, corner 0.75 Hz", 0.0, 120.0, 0.75),
+    ("damping 120, corner 1.25 Hz", 0.0, 120.0, 1.25),
+    ("stiffness 2000, damping 8", 2000.0, 8.0, 0.0),
 )
 
 
@@ -68,12 +77,30 @@ def run(overrides):
     return config, result
 
 
+def band_rms(log, after_s: float, start_s: float, end_s: float) -> float:
+    """Whether the oscillation goes on: the largest cuff's RMS force in oscillation_onset's band
+    (the same zero-phase Butterworth, over the log after `after_s`) from start_s to end_s."""
+    from scipy.signal import butter, sosfiltfilt
+
+    t = log.time
+    part = t > after_s
+    sos = butter(2, ONSET_BAND_HZ, "bandpass", fs=1 / (t[1] - t[0]), output="sos")
+    window = (t[part] >= start_s) & (t[part] < end_s)
+    return max(
+        float(np.sqrt(np.mean(np.sum(band[window] ** 2, axis=1))))
+        for band in (
+            sosfiltfilt(sos, log[f"sensors/{s}/wrench_true"][part, :3], axis=0) for s in SENSORS
+        )
+    )
+
+
 def oscillation_row(config, log, faults) -> dict:
     t = log.time
-    limit = config["safety"]["force_limit_n"]
+    limits = by_sensor("safety.force_limit_n", config["safety"]["force_limit_n"], SENSORS)
     per_sensor = np.array(
         [np.linalg.norm(log[f"sensors/{s}/wrench_true"][:, :3], axis=1) for s in SENSORS]
     )
+    over = (per_sensor > np.array([limits[s] for s in SENSORS])[:, None]).any(axis=0)
     force = per_sensor.max(axis=0)
     records = [f for f in faults if f["kind"] == "interaction_oscillation"]
     detected = records[0]["time"] if records else None
@@ -82,6 +109,8 @@ def oscillation_row(config, log, faults) -> dict:
     after = force[t > detected] if detected is not None else np.zeros(0)
     # Where and when the peak after the detection is: in the oscillation's last swings, or later.
     peak = int(np.argmax(np.where(t > detected, force, -1.0))) if len(after) else None
+    # What the person does there: how far their target leads the hand, and their muscle force.
+    lead = log["human/target"] - log["human/hand_position"]
     return {
         "onset_s": onset,
         "detected_s": detected,
@@ -90,7 +119,18 @@ def oscillation_row(config, log, faults) -> dict:
         "peak_after_n": float(after.max()) if len(after) else None,
         "peak_after_s": None if peak is None else float(t[peak] - detected),
         "peak_after_sensor": None if peak is None else SENSORS[int(np.argmax(per_sensor[:, peak]))],
-        "time_above_s": float((force > limit).sum() * config["plant"]["control_period_s"]),
+        "peak_lead_mm": None if peak is None else float(1e3 * np.linalg.norm(lead[peak])),
+        "peak_muscle_n": None
+        if peak is None
+        else float(np.linalg.norm(log["human/muscle_force"][peak])),
+        "time_above_s": float(over.sum() * config["plant"]["control_period_s"]),
+        # Around the peak, and in the second before the last 0.5 s (clear of the filter's edge).
+        "band_rms_peak_n": None
+        if peak is None
+        else band_rms(log, detected, t[peak] - 0.5, t[peak] + 0.5),
+        "band_rms_end_n": None
+        if detected is None
+        else band_rms(log, detected, t[-1] - 1.5, t[-1] - 0.5),
         "final_level": int(log["supervisor/level"][-1]),
         "holding_at_end": bool(log["supervisor/oscillation_hold"][-1]),
         "diverged": log.attributes["diverged"],
@@ -121,16 +161,19 @@ def main(quick: bool) -> None:
     holds = [h for h in HOLDS if h[1] is None] if quick else HOLDS
     print(
         "| hold | K_m (N/m) | onset (s) | detected (s) | latency (s) | peak before (N) | "
-        "peak after (N), s after the detection, sensor | above limit (s) | final level, hold | "
+        "peak after (N), s after the detection, sensor | there: target ahead of the hand (mm), "
+        "muscle force (N) | above limit (s) | band RMS around the peak, near the end (N) | "
+        "final level, hold | "
         "diverged |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
-    for label, stiffness, damping in holds:
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for label, stiffness, damping, corner in holds:
         hold = []
         if stiffness is not None:
             hold = [
                 f"safety.oscillation_hold_stiffness_nm_rad={stiffness}",
                 f"safety.oscillation_hold_damping_nm_s_rad={damping}",
+                f"safety.oscillation_hold_corner_hz={corner}",
             ]
         for k in persons:
             config, result = run(["task.methods=['pid-admittance']", f"plant.human.K_m={k}", *hold])
@@ -144,7 +187,10 @@ def main(quick: bool) -> None:
                 f"{fmt(r['latency_s'])} | {r['peak_before_n']:.1f} | "
                 f"{fmt(r['peak_after_n'], '.1f')}, {fmt(r['peak_after_s'], '.2f')}, "
                 f"{r['peak_after_sensor'] or '-'} | "
-                f"{r['time_above_s']:.3f} | {r['final_level']}, {int(r['holding_at_end'])} | "
+                f"{fmt(r['peak_lead_mm'], '.1f')}, {fmt(r['peak_muscle_n'], '.1f')} | "
+                f"{r['time_above_s']:.3f} | "
+                f"{fmt(r['band_rms_peak_n'], '.2f')}, {fmt(r['band_rms_end_n'], '.2f')} | "
+                f"{r['final_level']}, {int(r['holding_at_end'])} | "
                 f"{r['diverged'] or 'no'} |",
                 flush=True,
             )
