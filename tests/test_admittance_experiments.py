@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from cli_process import assert_one_line_error, exoctl
+from cli_process import assert_one_line_error, exoctl_in_process
 from exoctl import scenarios
 from exoctl.design import admittance
 from exoctl.errors import ConfigError
@@ -87,14 +87,13 @@ def test_the_hold_is_the_design_tools_settling_time_and_the_window_fits_in_it():
 
 
 def test_an_unstable_design_is_one_line_status_2(tmp_path):
-    result = exoctl(
+    result = exoctl_in_process(
         "run",
         "exoul7-admittance-steady",
         "--out",
         str(tmp_path / "r"),
         "--set",
         "controller.D_translation=1.0",
-        timeout=120,
     )
     assert_one_line_error(result, "is unstable: it has no settling time")
     assert not (tmp_path / "r").exists()
