@@ -342,7 +342,15 @@ def test_ctrl_c_ends_the_run_through_the_hold_and_keeps_the_log(tmp_path):
     130."""
     import time
 
-    long = ["task.repetitions=1", "task.move_time_s=20.0", "task.hold_s=0.0", "task.settle_s=0.5"]
+    # A 4 s move after the 4.5 s start: the paced run cannot end within the 1 s before the signal
+    # (a 20 s move cost 15 CPU s, mostly the two processes' IK of its path).
+    move_s = 4.0
+    long = [
+        "task.repetitions=1",
+        f"task.move_time_s={move_s}",
+        "task.hold_s=0.0",
+        "task.settle_s=0.5",
+    ]
     with device_sim("lexos-force-position", long) as (url, sim):
         run = subprocess.Popen(
             [
@@ -383,7 +391,7 @@ def test_ctrl_c_ends_the_run_through_the_hold_and_keeps_the_log(tmp_path):
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert metrics["loop"]["stopped"]
     cycles = metrics["loop"]["cycles"]
-    assert 100 < cycles < round(20.0 / 0.0003)
+    assert 100 < cycles < round(move_s / 0.0003)
     from exoctl.sim.log import Log
 
     hold = Log.load(tmp_path / "run" / "log.h5")["link/hold"]

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cli_process import assert_one_line_error, exoctl, exoctl_in_process
+from cli_process import assert_one_line_error, exoctl_in_process
 from exoctl import _core, cli, scenarios
 from exoctl.params import FAULT, PLANT, SCENARIO, make, walk
 from exoctl.scenarios import schema
@@ -200,7 +200,7 @@ def test_simulation_defaults_come_from_the_declarations():
 
 
 def test_describe_prints_value_default_unit_bounds_and_description():
-    result = exoctl("scenarios", "describe", "lexos-force-position")
+    result = exoctl_in_process("scenarios", "describe", "lexos-force-position")
     assert result.returncode == 0, result.stderr
     rows = {line.split()[0]: line.split("  ") for line in result.stdout.splitlines()}
 

@@ -6,7 +6,7 @@ import shutil
 import pytest
 
 from browser import chromium
-from cli_process import assert_one_line_error, exoctl, exoctl_in_process
+from cli_process import assert_one_line_error, exoctl_in_process
 from exoctl import scenarios
 from exoctl.errors import ConfigError
 from exoctl.params import make
@@ -126,7 +126,7 @@ def run_scenario(tmp_path, name, *overrides):
     args = ["run", name, "--out", str(out), "--quiet"]
     for o in overrides:
         args += ["--set", o]
-    result = exoctl(*args)
+    result = exoctl_in_process(*args)
     assert result.returncode == 0, result.stderr
     assert {"config.toml", "log.h5", "metrics.json", "report.html"} <= {
         p.name for p in out.iterdir()
@@ -316,10 +316,10 @@ def test_exoul7_admittance_short_and_report_rebuild(tmp_path):
     assert m["faults"] == []
     assert set(m["supervisor_final_level"].values()) == {"running"}
     (out / "report.html").unlink()
-    result = exoctl("report", str(out))
+    result = exoctl_in_process("report", str(out))
     assert result.returncode == 0, result.stderr
     assert (out / "report.html").is_file()
-    compare = exoctl("compare", str(out), str(out))
+    compare = exoctl_in_process("compare", str(out), str(out))
     assert compare.returncode == 0 and "realtime_factor" in compare.stdout
 
 
@@ -338,7 +338,7 @@ def test_report_renders_in_headless_chromium(tmp_path, lexos_force_position_shor
 
 
 def test_settle_time_longer_than_the_run_is_one_line(tmp_path):
-    result = exoctl(
+    result = exoctl_in_process(
         "run",
         "lexos-reaching",
         "--out",
@@ -355,7 +355,7 @@ def test_settle_time_longer_than_the_run_is_one_line(tmp_path):
 
 
 def test_an_initial_offset_off_the_plane_is_refused_in_one_line(tmp_path):
-    result = exoctl(
+    result = exoctl_in_process(
         "run",
         "lexos-force-position",
         "--out",
