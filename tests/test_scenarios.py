@@ -157,10 +157,9 @@ def _assert_peak_times(out, m, start_s):
 
 
 def test_lexos_reaching_short(tmp_path):
-    # One round trip: the same 1 s hold + 2 x 5 s moves as task.repetitions=2 single moves.
-    out, m = run_scenario(
-        tmp_path, "lexos-reaching", "task.repetitions=1", "task.repetition=round-trip"
-    )
+    # One move: the 1 s hold and the first 5 s move of the paper's reaching (the round trip's
+    # second move, 11 s in all, added 1.0 CPU s and no peak: the user force peaks in this one).
+    out, m = run_scenario(tmp_path, "lexos-reaching", "task.repetitions=1")
     for key in (
         "duration_s",
         "control_period_s",
@@ -173,11 +172,13 @@ def test_lexos_reaching_short(tmp_path):
     ):
         assert key in m
     assert m["control_period_s"] == 0.0003
-    assert m["duration_s"] == pytest.approx(11.0, abs=1e-3)
-    # No model at all: the arm sags at t0 until the sign integral carries gravity; these 11 s
-    # gave 3.9 mm RMS after the 2 s settling (1.68 mm over the full 61 s run), 0.18 mm with the
-    # model's g(q0). A sign error in the differentiator or the law diverges (metres).
-    assert 0.003 < m["position_rmse_m"] < 0.005
+    assert m["duration_s"] == pytest.approx(6.0, abs=1e-3)
+    # No model at all: the arm sags at t0 until the sign integral carries gravity; these 6 s
+    # gave 5.87 mm RMS after the 2 s settling (a measured value, pinned: 3.9 mm over the round
+    # trip's 11 s, 1.68 mm over the full 61 s run), 0.18 mm with the model's g(q0). A sign error in
+    # the differentiator or the law diverges: the applied torque negated (every motor's gear -1 in
+    # a copy of the model) gave 0.499 m and safe stops.
+    assert 0.005 < m["position_rmse_m"] < 0.007
     # The paper's peak user force without force control (Sec. VI-A), 3.75 N, after the 2 s
     # settling: 3.50 N here. Over the whole run it is not met: the model-free start's sag puts
     # 11.86 N on the user's hand at 0.08 s (the gap, 8.1 N, issue 26).
