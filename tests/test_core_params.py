@@ -279,3 +279,88 @@ def test_a_run_whose_controller_has_another_period_is_one_line_exit_2(
         "0.0003 s"
     ]
     assert not (tmp_path / "run").exists()
+
+
+def test_the_pipeline_is_its_declarations():
+    from exoctl.scenarios.kinds import common
+
+    robot = models.load("exo-ul7")
+    config = scenarios.load(
+        "exoul7-admittance",
+        [
+            "plant.control_period_s=0.0005",
+            "controller.B_translation=0.002",
+            "controller.B_rotation=0.03",
+            "controller.D_translation=0.004",
+            "controller.D_rotation=0.05",
+            "controller.M_translation=1e-6",
+            "controller.M_rotation=0.002",
+            "controller.derivative_cutoff_hz=15.0",
+            "controller.impedance_M=2.0",
+            "controller.impedance_M_rotation=0.5",
+            "controller.impedance_B=30.0",
+            "controller.impedance_B_rotation=0.75",
+            "controller.impedance_D=150.0",
+            "controller.impedance_D_rotation=3.0",
+            "controller.deadband_n=0.25",
+            "controller.velocity_limit_m_s=0.4",
+            "controller.force_weights=[1.0, 0.5, 0.25]",
+            "controller.torque_weights=[0.0, 1.0, 2.0]",
+            "controller.Kp=[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]",
+            "controller.Ki=[8.0, 9.0, 10.0, 11.0, 12.0, 13.0, 14.0]",
+            "controller.Kd=[0.5, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5]",
+            "controller.b=[0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 1.0]",
+            "controller.integral_limit=12.0",
+            "controller.anti_windup=true",
+            "controller.gravity_compensation=false",
+            "controller.gravity_mass_scale=0.8",
+            "controller.force_feedthrough=true",
+            "controller.torque_reference=task-frame",
+        ],
+    )
+    p = common.exo_pipeline_params(robot, config["controller"], config, "pid-admittance")
+    assert p.task_frame == "end_effector" and p.sensor_frames == EXO_CUFFS
+    assert p.contact_sensor == 2 and p.reference == _core.ReferenceKind.pid_admittance
+    assert p.torque_reference == _core.TorqueReference.task_frame and p.gravity_mass_scale == 0.8
+    np.testing.assert_array_equal(p.fusion.force_weights, [1.0, 0.5, 0.25])
+    np.testing.assert_array_equal(p.fusion.torque_weights, [0.0, 1.0, 2.0])
+    assert p.fusion.moment_arm == [True, True, False]  # the handle's: the end effector's
+    a, i = p.admittance, p.impedance_filter
+    assert a.dt == i.dt == p.controller.dt == 5e-4 and a.derivative_cutoff_hz == 15.0
+    np.testing.assert_array_equal(a.B, [0.002] * 3 + [0.03] * 3)
+    np.testing.assert_array_equal(a.D, [0.004] * 3 + [0.05] * 3)
+    np.testing.assert_array_equal(a.M, [1e-6] * 3 + [0.002] * 3)
+    np.testing.assert_array_equal(i.M, [2.0] * 3 + [0.5] * 3)
+    np.testing.assert_array_equal(i.B, [30.0] * 3 + [0.75] * 3)
+    np.testing.assert_array_equal(i.D, [150.0] * 3 + [3.0] * 3)
+    for bounds in (a.bounds, i.bounds):
+        np.testing.assert_array_equal(bounds.deadband, np.full(6, 0.25))
+        np.testing.assert_array_equal(bounds.velocity_limit, np.full(6, 0.4))
+        assert bounds.workspace_lower.size == bounds.workspace_upper.size == 0
+    c = p.controller
+    assert c.task == _core.TaskKind.pose
+    np.testing.assert_array_equal(c.Kp, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0])
+    np.testing.assert_array_equal(c.Ki, [8.0, 9.0, 10.0, 11.0, 12.0, 13.0, 14.0])
+    np.testing.assert_array_equal(c.Kd, [0.5, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5])
+    np.testing.assert_array_equal(c.integral_limit, np.full(7, 12.0))
+    np.testing.assert_array_equal(c.torque_limit, robot.torque_limits)
+    assert c.anti_windup and c.force_feedthrough and not c.gravity_compensation
+    np.testing.assert_array_equal(c.augmentation.b, [0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 1.0])
+    assert [
+        common.exo_pipeline_params(robot, config["controller"], config, m).reference
+        for m in ("impedance-filter", "position-hold")
+    ] == [_core.ReferenceKind.impedance_filter, _core.ReferenceKind.fixed]
+
+
+def test_a_kind_that_declares_part_of_the_pipeline_runs_the_rest_at_their_defaults():
+    from exoctl.scenarios.kinds import common
+
+    robot = models.load("exo-ul7")
+    config = scenarios.load("exoul7-regulation", ["controller.anti_windup=true"])
+    assert "torque_reference" not in config["controller"]
+    gains = dict(config["controller"], gravity_compensation=False)  # its variant "pid"
+    p = common.exo_pipeline_params(robot, gains, config, "position-hold")
+    assert p.reference == _core.ReferenceKind.fixed and not p.controller.gravity_compensation
+    assert p.controller.anti_windup and not p.controller.force_feedthrough
+    assert p.torque_reference == _core.TorqueReference.base and p.gravity_mass_scale == 1.0
+    np.testing.assert_array_equal(p.controller.integral_limit, np.full(7, 30.0))

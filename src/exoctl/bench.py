@@ -218,7 +218,7 @@ def pin_to_quietest_cpu(cpu: int | None) -> dict:
     for candidate in allowed if cpu is None else [cpu]:
         os.sched_setaffinity(0, {candidate})
         probes[candidate] = interruptions()
-    chosen = cpu if cpu is not None else min(probes, key=probes.get)
+    chosen = cpu if cpu is not None else min(probes, key=lambda c: probes[c])
     os.sched_setaffinity(0, {chosen})
     return {"cpu": chosen, "interruptions_over_5us_per_0.2s": probes}
 

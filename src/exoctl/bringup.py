@@ -152,7 +152,8 @@ def cpuidle(root: Path, period_s: float) -> dict:
             driver=driver,
             states=[],
         )
-    states, deepest = [], None
+    states: list[dict] = []
+    deepest: dict | None = None
     for cpu in _cpus(root):
         for state in sorted((cpu / "cpuidle").glob("state*")):
             latency = int(_read(root, str(state.relative_to(root) / "latency")) or 0)
@@ -220,7 +221,7 @@ def isolation(root: Path, cpu: int) -> list[dict]:
         cpus = _read(root, f"sys/devices/system/cpu/{sys_file}")
         ok = bool(cpus)
         value = f"{cpus}" if cpus else "none"
-        if ok and cpu >= 0:
+        if cpus and cpu >= 0:
             ok = cpu in _cpu_list(cpus)
             value += f" (the loop's CPU {cpu} {'is' if ok else 'is not'} among them)"
         out.append(
@@ -252,11 +253,11 @@ def _cpu_list(text: str) -> set[int]:
 
 
 def rt_throttling(root: Path) -> dict:
-    runtime = _read(root, "proc/sys/kernel/sched_rt_runtime_us")
-    period = _read(root, "proc/sys/kernel/sched_rt_period_us")
-    if runtime is None or period is None:
+    runtime_text = _read(root, "proc/sys/kernel/sched_rt_runtime_us")
+    period_text = _read(root, "proc/sys/kernel/sched_rt_period_us")
+    if runtime_text is None or period_text is None:
         return line("pc", "sched_rt_runtime", "not readable", False, "", "mount /proc")
-    runtime, period = int(runtime), int(period)
+    runtime, period = int(runtime_text), int(period_text)
     ok = runtime < 0 or runtime >= RT_RUNTIME_MIN * period
     return line(
         "pc",

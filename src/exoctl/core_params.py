@@ -41,6 +41,28 @@ BUILDER = {
     },
     "TimeBaseGeneratorParams": {},
     "LevantDifferentiatorParams": {},
+    "TaskSpacePipelineParams": {
+        "task_frame": "the task's frame (design.theorem1.make_task: the robot's end_effector site)",
+        "sensor_frames": "the kind's cuffs: their force sensor sites",
+        "contact_sensor": "the cuff at the end effector, the handle (Eq. (17)'s f)",
+        "reference": "the reference generator of the method run (task.methods)",
+        "fusion": "the nested WrenchFusionParams, filled by its declarations",
+        "admittance": "the nested PidAdmittanceParams, filled by its declarations",
+        "impedance_filter": "the nested ImpedanceFilterParams, filled by its declarations",
+        "controller": "the nested TaskSpacePidParams, filled by its declarations",
+    },
+    "WrenchFusionParams": {
+        "moment_arm": "every cuff's r_i x f_i but the contact sensor's (the end effector's)",
+    },
+    "ReferenceBounds": {},
+    "PidAdmittanceParams": {"bounds": "the nested ReferenceBounds, filled by its declarations"},
+    "ImpedanceFilterParams": {"bounds": "the nested ReferenceBounds, filled by its declarations"},
+    "TaskSpacePidParams": {
+        "task": "the task's kind (design.theorem1.make_task: pose for the pipeline)",
+        "torque_limit": "each joint's torque range (MJCF)",
+        "augmentation": "the nested AugmentedTaskSpaceParams, filled by its declarations",
+    },
+    "AugmentedTaskSpaceParams": {},
 }
 #: Per struct: its fields deliberately left at the C++ value, and why.
 INTERNAL = {
@@ -53,6 +75,21 @@ INTERNAL = {
     "SlidingModeParams": {},
     "TimeBaseGeneratorParams": {},
     "LevantDifferentiatorParams": {},
+    "TaskSpacePipelineParams": {},
+    "WrenchFusionParams": {},
+    "ReferenceBounds": {
+        "workspace_lower": "empty: the reference generators bound no workspace (the supervisor's "
+        "joint range bounds the motion)",
+        "workspace_upper": "as workspace_lower",
+    },
+    "PidAdmittanceParams": {},
+    "ImpedanceFilterParams": {},
+    "TaskSpacePidParams": {},
+    "AugmentedTaskSpaceParams": {
+        "manipulability_threshold": "w_0 of the damped inverse near a singularity: the C++ "
+        "value, no scenario parameter",
+        "damping_max": "lambda_max of that damped inverse: the C++ value",
+    },
 }
 
 
@@ -60,13 +97,6 @@ INTERNAL = {
 #: from the named source): the issue-25 work left. tests/test_core_params.py checks that every
 #: bound struct is built here or listed here, so a new one cannot go unnoticed.
 ELSEWHERE = {
-    "TaskSpacePipelineParams": "scenarios: exo_pipeline_params from the kind's controller table",
-    "TaskSpacePidParams": "scenarios: exo_pipeline_params (its dt by fill)",
-    "PidAdmittanceParams": "scenarios: exo_pipeline_params (its dt by fill)",
-    "ImpedanceFilterParams": "scenarios: exo_pipeline_params (its dt by fill)",
-    "ReferenceBounds": "scenarios: exo_pipeline_params",
-    "WrenchFusionParams": "scenarios: exo_pipeline_params",
-    "AugmentedTaskSpaceParams": "scenarios: exo_pipeline_params, b from design.theorem1's task",
     "SlidingModeSetup": "scenarios: the lexos kind's runner (references from IK, the law here)",
     "VelocityObserverParams": "C++: the sliding-mode factory, from SlidingModeSetup (dt = law's)",
     "JointPdGravityParams": "baseline laws: tests and benchmarks only, no scenario",
@@ -104,6 +134,12 @@ def _value(config: dict, key: str):
     return value
 
 
+#: The six task axes (x, y, z, rx, ry, rz) of a field declared per "axis", and the entries of its
+#: "translation" and "rotation" halves.
+TASK_AXES = 6
+HALVES = {"translation": slice(0, 3), "rotation": slice(3, 6)}
+
+
 def fill(params, config: dict, tables: dict | None = None, robot=None, actuated=()):
     """Sets every field of `params` (a bound C++ struct) that a declaration of COMMON or of
     `tables` (a kind's own) fills, from the validated `config`, converted and sized for `robot`
@@ -113,6 +149,7 @@ def fill(params, config: dict, tables: dict | None = None, robot=None, actuated=
     if robot is not None and len(actuated):
         limits = np.asarray(robot.torque_limits, float)[list(actuated)]
         scale = limits / limits.max()  # per actuator: its torque limit over the strongest one's
+    halves: dict[str, np.ndarray] = {}  # six-axis fields filled half by half
     for key, field, name in _struct_fields({**COMMON, **(tables or {})}, struct):
         value = _value(config, key)
         if field.per == "sensor":
@@ -122,12 +159,24 @@ def fill(params, config: dict, tables: dict | None = None, robot=None, actuated=
         value = field.to_cpp(value)
         if value is None:  # unset and unused (e.g. a TBG's t_b with no TBG): the struct's own
             continue
-        if field.per == "joint":
+        if field.convert == "enum":
+            value = getattr(type(getattr(params, name)), value)
+        elif field.kind == "floats":  # a list, its length checked at load (exoctl.scenarios.schema)
+            value = np.asarray(value, float)
+        elif field.per == "joint":
             value = np.full(robot.nq, value, float)
         elif field.per == "actuator":
             value = np.full(len(actuated), value, float)
         elif field.per == "actuator-scaled":
             value = value * scale
+        elif field.per == "axis":
+            value = np.full(TASK_AXES, value, float)
+        elif field.per in HALVES:
+            halves.setdefault(name, np.full(TASK_AXES, np.nan))[HALVES[field.per]] = value
+            continue
+        setattr(params, name, value)
+    for name, value in halves.items():
+        assert not np.isnan(value).any(), f"{struct}.{name}: one half is not declared"
         setattr(params, name, value)
     return params
 
@@ -168,4 +217,36 @@ def sliding_mode_law(config: dict, tables: dict, robot, actuated) -> _core.Slidi
     p.torque_limit = np.asarray(robot.torque_limits, float)[actuated]
     p.time_base_generator = fill(_core.TimeBaseGeneratorParams(), config, tables)
     p.use_time_base_generator = config["controller"]["tbg_convergence_time_s"] > 0
+    return p
+
+
+def task_space_pipeline(
+    config: dict, tables: dict, robot, task, sensor_frames, contact_sensor: int, reference
+) -> _core.TaskSpacePipelineParams:
+    """Seed 000's pipeline (TaskSpacePipeline) of a validated configuration whose pipeline
+    parameters `tables` declares: the augmented pose `task` (exoctl.design.theorem1.make_task) on
+    `robot`, fusing the wrenches of the sensor sites `sensor_frames`, `contact_sensor` the index
+    of the one at the end effector, `reference` its reference generator (_core.ReferenceKind).
+    Every reference generator is filled; the pipeline builds the one `reference` names."""
+    actuated = list(task.dof)
+    p = fill(_core.TaskSpacePipelineParams(), config, tables)
+    p.task_frame, p.sensor_frames = task.frame, list(sensor_frames)
+    p.contact_sensor, p.reference = contact_sensor, reference
+    fusion = fill(_core.WrenchFusionParams(), config, tables)
+    fusion.moment_arm = [i != contact_sensor for i in range(len(sensor_frames))]
+    p.fusion = fusion
+    bounds = fill(_core.ReferenceBounds(), config, tables)
+    admittance = fill(_core.PidAdmittanceParams(), config, tables)
+    admittance.bounds = bounds
+    p.admittance = admittance
+    impedance_filter = fill(_core.ImpedanceFilterParams(), config, tables)
+    impedance_filter.bounds = bounds
+    p.impedance_filter = impedance_filter
+    controller = fill(_core.TaskSpacePidParams(), config, tables, robot, actuated)
+    controller.task = getattr(_core.TaskKind, task.kind)
+    controller.torque_limit = np.asarray(robot.torque_limits, float)
+    controller.augmentation = fill(
+        _core.AugmentedTaskSpaceParams(), config, tables, robot, actuated
+    )
+    p.controller = controller
     return p

@@ -236,6 +236,7 @@ class OnDevice:
     def _bus_metrics(self, runner) -> dict:
         """metrics.json's bus block: the master's counters and events, per node its mode and
         heartbeat state, and each sensor's link."""
+        assert self.hardware is not None, "a bus's metrics: a run over a hardware file"
         raw = _core.device.canopen.runner_bus(runner)
         events = raw["events"]
         nodes = {}
@@ -342,6 +343,7 @@ class ServeAsDevice:
     ):
         ip, port = parse_address(listen, "--listen")
         self.hardware, self.hardware_out, self.boxes = hardware, hardware_out, None
+        self.socket: _core.device.UdpSocket | _core.device.canopen.CanGateway
         try:
             if hardware is None:
                 self.socket = _core.device.UdpSocket(port, ip)
@@ -385,6 +387,7 @@ class ServeAsDevice:
             setattr(link, key, value)
         link.seed = config["scenario"]["seed"]
         p.link = link
+        assert isinstance(self.socket, _core.device.UdpSocket)  # no hardware file: a UDP link
         try:
             endpoint = _core.device.DeviceEndpoint(self.socket, p)
         except ValueError as e:
@@ -397,6 +400,7 @@ class ServeAsDevice:
             return None, []
         print(f"session {label}: controller {endpoint.peer}", flush=True)
         log = _core.device.catching_stop_signals(lambda: plant.run(endpoint, duration))
+        assert isinstance(log, Log)  # plant.run's (the binding returns run()'s value untyped)
         self.stopped = _core.device.stop_requested()
         counters = endpoint.counters()
         self.sessions[label] = {

@@ -108,7 +108,7 @@ def _value(where: str, field: Field, value):
         raise ConfigError(f"{where} = {value!r}: expected {field.kind}")
     if field.choices and value not in field.choices:
         raise ConfigError(f"{where} = {value!r}: expected one of {', '.join(field.choices)}")
-    if field.kind in ("float", "int"):
+    if field.kind in ("float", "int") and isinstance(value, (int, float)):  # (checked above)
         if not math.isfinite(value) or (
             (field.low is not None and value < field.low)
             or (field.high is not None and value > field.high)
@@ -161,8 +161,11 @@ def validate(raw: dict, name: str = "hardware file") -> dict:
     drives = raw.get("drive")
     if not isinstance(drives, list) or not drives:
         raise ConfigError(f"{name}: no [[drive]] table")
-    out = {"bus": bus, "drive": [], "sensors": []}
-    nodes, joints = {}, {}
+    drive_tables: list[dict] = []
+    sensor_tables: list[dict] = []
+    out = {"bus": bus, "drive": drive_tables, "sensors": sensor_tables}
+    nodes: dict[int, int] = {}  # drive index by node id
+    joints: dict[str, int] = {}  # drive index by joint
     for i, table in enumerate(drives):
         where = f"{name}: drive[{i}]"
         d = _table(where, table, DRIVE, required=("joint", "node"))
@@ -177,11 +180,11 @@ def validate(raw: dict, name: str = "hardware file") -> dict:
         if d["joint"] in joints:
             raise ConfigError(f"{where}.joint = {d['joint']!r}: drive[{joints[d['joint']]}] too")
         nodes[d["node"]], joints[d["joint"]] = i, i
-        out["drive"].append(d)
+        drive_tables.append(d)
     sensors = raw.get("sensors", [])
     if not isinstance(sensors, list):
         raise ConfigError(f"{name}: sensors: expected [[sensors]] tables")
-    names = {}
+    names: dict[str, int] = {}  # sensor index by name
     for i, table in enumerate(sensors):
         where = f"{name}: sensors[{i}]"
         sensor = _table(where, table, SENSOR, required=("name",))
@@ -196,7 +199,7 @@ def validate(raw: dict, name: str = "hardware file") -> dict:
                 f"{where}.name = {sensor['name']!r}: sensors[{names[sensor['name']]}] too"
             )
         names[sensor["name"]] = i
-        out["sensors"].append(sensor)
+        sensor_tables.append(sensor)
     load = bus_load(out)
     if load > 1.0:
         raise ConfigError(

@@ -45,7 +45,7 @@ def as_dict(params) -> dict:
     ``exoctl controller export`` writes for a C++ program to read back field by field."""
     import numpy as np
 
-    out = {}
+    out: dict[str, object] = {}
     for name in type(params).FIELDS:
         value = getattr(params, name)
         if hasattr(type(value), "FIELDS"):
@@ -77,12 +77,18 @@ CONVERSIONS = {
     "mm": lambda value: value / 1000.0,
     "unset-inf": lambda value: math.inf if value is None else value,  # unset: off (C++'s inf)
     "zero-unset": lambda value: value if value > 0 else None,  # 0: unused, the field not set
+    # A choice names the C++ enum's member, hyphens for underscores (exoctl.core_params.fill
+    # looks it up in the field's enum).
+    "enum": lambda value: value.replace("-", "_"),
 }
-#: How one declared value is sized for its C++ field (Field.per): a scalar as it is; one entry per
-#: robot joint, per actuated joint, per actuated joint scaled by its torque limit over the
-#: strongest one's, or per force sensor (cuff), where the value may also be a table keyed by the
-#: robot's sensor names.
-PER = ("", "joint", "actuator", "actuator-scaled", "sensor")
+#: What one declared value has one entry per, in the TOML and in its C++ field (Field.per): ""
+#: nothing (a number, or a list of `length`, as it is); per robot joint or per actuated joint (a
+#: number is every one's; a list must have one entry each, checked against the scenario's robot at
+#: load); per actuated joint scaled by its torque limit over the strongest one's (a number); per
+#: force sensor (cuff), where the value may also be a table keyed by the robot's sensor names; per
+#: task axis (x, y, z, rx, ry, rz: a number is every axis'); a number for the three translation
+#: axes or the three rotation axes of a six-axis field (two declarations fill it, one per half).
+PER = ("", "joint", "actuator", "actuator-scaled", "sensor", "axis", "translation", "rotation")
 
 
 @dataclass(frozen=True)
@@ -90,11 +96,11 @@ class Field:
     """One parameter.
 
     kind: "float", "int", "bool", "str", "strs" (list of strings), "floats" (list of numbers,
-    `length` of them when given), "points" (list of [x, y, z]). sized_by: a "floats" with one
-    entry per joint of the scenario's robot ("joints") or per actuated joint ("actuated"),
-    checked against the robot at load (exoctl.scenarios.schema).
+    `length` of them when given), "points" (list of [x, y, z]). per (PER): what it has one entry
+    per, in the TOML and in the C++ fields it fills; a "floats" per joint or per actuated joint is
+    checked against the scenario's robot at load (exoctl.scenarios.schema).
     fills: the C++ fields ("Struct.field") exoctl.core_params fills from it, through `convert`
-    (CONVERSIONS) and sized by `per` (PER); cpp: the one of them whose C++ default is this
+    (CONVERSIONS) and sized by `per`; cpp: the one of them whose C++ default is this
     declaration's default.
     """
 
@@ -106,7 +112,6 @@ class Field:
     high: float | None = None
     choices: tuple | None = None
     length: int | None = None
-    sized_by: str | None = None
     cpp: str | None = None  # "Struct.field" whose C++ default this is
     fills: tuple[str, ...] = ()
     convert: str = ""
@@ -169,12 +174,14 @@ def CB(cpp, doc=""):
     return Field("bool", bool(_cpp_default(cpp)), doc=doc, cpp=cpp, fills=(cpp,))
 
 
-def S(default, choices=None, doc=""):
-    return Field("str", default, doc=doc, choices=choices)
+def S(default, choices=None, doc="", fills=(), convert=""):
+    return Field("str", default, doc=doc, choices=choices, fills=_fills(fills), convert=convert)
 
 
-def V(default, length=None, low=None, high=None, unit="", doc="", sized_by=None):
-    return Field("floats", default, unit, doc, low, high, length=length, sized_by=sized_by)
+def V(default, length=None, low=None, high=None, unit="", doc="", per="", fills=()):
+    return Field(
+        "floats", default, unit, doc, low, high, length=length, fills=_fills(fills), per=per
+    )
 
 
 # REFERENCE.md's measured endpoint trial M = 0.554 kg, B = 6.45 N s/m, K = 135 N/m, read as the

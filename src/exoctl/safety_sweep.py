@@ -107,7 +107,7 @@ def spasm_rule(log, config: dict, time: float, duration: float) -> dict:
     last_above = float(t[above][-1]) if above.any() else None
     at_settle = np.nonzero(t >= settled_at - 1e-9)[0]
     safe_at_settle = bool(len(at_settle) and level[at_settle[0]] >= 2)
-    settled = not above.any() or (last_above < settled_at and safe_at_settle)
+    settled = last_above is None or (last_above < settled_at and safe_at_settle)
     robot = models.load(ROBOT)
     safety = config["safety"]["rom_margin_deg"]
     margin = np.radians(robot.safety.rom_margin_deg if safety is None else safety)

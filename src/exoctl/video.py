@@ -213,7 +213,7 @@ def _frame_rows(
     one after the other and shows the last sample at or before that time (counted in samples, so
     a frame on the boundary between two logs shows the first sample of the second)."""
     ends = np.cumsum(samples)
-    rows = [[] for _ in samples]
+    rows: list[list[int]] = [[] for _ in samples]
     for k in range(frames):
         sample = min(int(math.floor(k / (fps * control_period_s) + 1e-9)), int(ends[-1]) - 1)
         index = int(np.searchsorted(ends, sample, side="right"))

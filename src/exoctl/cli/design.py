@@ -283,8 +283,8 @@ def _design_stability(args) -> int:
             f"{name} {number(a['K_m']['high'], ' N/m')}" for name, a in d["axes"].items()
         )
         print(f"design {rule}: B_a = {d['gains']['B_a']:.4g}; critical K_m {ks}")
-    for path in written:
-        print(f"wrote {path}")
+    for file in written:
+        print(f"wrote {file}")
     return 0
 
 

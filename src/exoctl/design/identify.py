@@ -68,7 +68,8 @@ def read_csv(path: Path) -> Record:
             except ValueError:
                 raise ConfigError(f"'{path}' line {line}: not a number in {row}") from None
     data = np.array(rows).reshape(-1, 4)
-    return Record(*data.T, source=str(path))
+    time, target, position, force = data.T
+    return Record(time, target, position, force, source=str(path))
 
 
 def read_hdf5(path: Path, sensor: str | None, axis: str | None) -> Record:

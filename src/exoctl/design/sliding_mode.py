@@ -88,32 +88,35 @@ def check(
     n = joints or max(
         (np.size(gains[k]) for k in ("Kd", "alpha1", "gamma1") if k in gains), default=1
     )
-    g = {
-        k: (_vector(k, v, n) if k in ("Kd", "alpha1", "gamma1") else float(v))
-        for k, v in gains.items()
-    }
+    v: dict[str, np.ndarray] = {}  # the per-joint gains
+    g: dict[str, float] = {}  # the scalar ones
+    for k, value in gains.items():
+        if k in ("Kd", "alpha1", "gamma1"):
+            v[k] = _vector(k, value, n)
+        else:
+            g[k] = float(value)
     out = []
 
     def add(name, text, holds, values):
         out.append({"name": name, "condition": text, "holds": holds, **values})
 
-    if "Kd" in g and "alpha1" in g:
-        target = 2 * np.sqrt(g["alpha1"])
-        rel = np.abs(g["Kd"] - target) / np.maximum(target, 1e-300)
+    if "Kd" in v and "alpha1" in v:
+        target = 2 * np.sqrt(v["alpha1"])
+        rel = np.abs(v["Kd"] - target) / np.maximum(target, 1e-300)
         add(
             "Kd_2sqrt_alpha1",
             f"K_d,i = 2 sqrt(alpha_1,i) within {tolerance:.0%}",
             bool(np.all(rel <= tolerance)),
-            {"Kd": g["Kd"].tolist(), "2sqrt_alpha1": target.tolist()},
+            {"Kd": v["Kd"].tolist(), "2sqrt_alpha1": target.tolist()},
         )
     else:
         add("Kd_2sqrt_alpha1", "K_d,i = 2 sqrt(alpha_1,i)", None, {"note": "not given"})
-    if "Kd" in g and "gamma1" in g:
+    if "Kd" in v and "gamma1" in v:
         add(
             "Kd_gg_gamma1",
             f"|K_d,i| >= {much:g} |gamma_1,i|",
-            bool(np.all(np.abs(g["Kd"]) >= much * np.abs(g["gamma1"]))),
-            {"Kd": g["Kd"].tolist(), "gamma1": g["gamma1"].tolist()},
+            bool(np.all(np.abs(v["Kd"]) >= much * np.abs(v["gamma1"]))),
+            {"Kd": v["Kd"].tolist(), "gamma1": v["gamma1"].tolist()},
         )
     else:
         add("Kd_gg_gamma1", "|K_d| >> |gamma_1|", None, {"note": "gamma1 not given"})

@@ -247,8 +247,8 @@ def open_loop(axis: AxisPlant, person: Person, c: Controller, cut: str = "actuat
     force input) as (A, B, C): state (plant, delay line, controller), input the cut's input,
     output the signal returned to it. No feedthrough; closing the cut (input = output) gives the
     closed loop, A + B C."""
-    Ad, Bd = zero_order_hold(*plant_matrices(axis, person)[:2], c.dt)
-    Cp = plant_matrices(axis, person)[2]
+    Ap, Bp, Cp = plant_matrices(axis, person)
+    Ad, Bd = zero_order_hold(Ap, Bp, c.dt)
     Ah, Bh, Ch, Dh = _delay_line(c.delay)
     Ac, Bc, Cc, Dc = controller_matrices(c)
     ns, nh, nc = Ad.shape[0], Ah.shape[0], Ac.shape[0]
@@ -313,7 +313,7 @@ def stable_interval(is_stable, nominal: float, bounds: tuple, points: int = 40) 
     is not a limit of the loop); {"nominal_stable": False} when the nominal point is unstable."""
     if not is_stable(nominal):
         return {"nominal_stable": False, "low": None, "high": None}
-    result = {"nominal_stable": True}
+    result: dict[str, bool | float | None] = {"nominal_stable": True}
     for side, end in (("low", bounds[0]), ("high", bounds[1])):
         grid = np.geomspace(nominal, end, points)[1:]
         previous, found = nominal, None

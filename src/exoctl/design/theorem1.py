@@ -736,11 +736,13 @@ def certify(
     limits less `limit_margin`, the box lower..upper, or the box of `radius` around a working
     pose); the estimates; the proposed gains; the check of given gains (and, around a pose, the
     largest region that certifies them); the gains file at `out`. Returns the report and task."""
+    if (around is None) != (radius is None):
+        raise ConfigError("a box around a working pose takes both its pose and its radius")
     center = around
     if lower is not None and upper is not None and len(lower) == len(upper):
         center = [0.5 * (a + c) for a, c in zip(lower, upper, strict=True)]
     task = make_task(robot, frame=frame, b=b, center=center)
-    if around is not None:
+    if around is not None and radius is not None:
         workspace = box_around(
             robot, task, around, radius, singularity_fraction=singularity_fraction
         )
@@ -765,7 +767,7 @@ def certify(
     result = report(est, kp=kp, kp_factor=kp_factor, mass_scale=mass_scale, check=check)
     if check is not None:
         result["check"]["margin"] = margin(result["check"]["conditions"])
-        if around is not None and not result["check"]["all_hold"]:
+        if around is not None and radius is not None and not result["check"]["all_hold"]:
             result["check"]["largest_region"] = largest_region(
                 robot, task, around, check, radius, seed=seed, safety_margin=safety_margin
             )

@@ -4,6 +4,7 @@ model, joints, frames, sensors, limits."""
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -160,7 +161,7 @@ class RobotModel:
         model.loadFromString(self.pinocchio_archive)
         return model
 
-    def kinematics(self, frames: list[str], pose_frames: list[str] = ()):
+    def kinematics(self, frames: Sequence[str], pose_frames: Sequence[str] = ()):
         """The C++ kinematics of ``frames`` (pose and Jacobian) and ``pose_frames`` (pose only):
         sites, bodies (URDF links) or joints by name, on the controllers' model."""
         from exoctl import _core

@@ -96,7 +96,9 @@ class FaultSpec:
             numbers = [float(p) for p in parts]
         except ValueError:
             raise ConfigError(f"--fault {text}: TIME, PARAM and DURATION must be numbers") from None
-        return cls(kind.strip(), numbers[0], *numbers[1:])
+        param = numbers[1] if len(numbers) > 1 else None
+        duration = numbers[2] if len(numbers) > 2 else None
+        return cls(kind.strip(), numbers[0], param, duration)
 
     @property
     def hardware(self) -> bool:
@@ -203,7 +205,7 @@ def fault_report(log, faults: list[FaultSpec], force_limit_n, dt: float) -> list
     out = []
     for fault in faults:
         after = np.nonzero(t >= fault.time - 1e-9)[0]
-        entry = {
+        entry: dict[str, object] = {
             **fault.as_dict(),
             "detected": False,
             "detection_latency_s": None,

@@ -16,6 +16,7 @@ import shutil
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 from exoctl.scenarios import report
@@ -50,7 +51,7 @@ def list_scenarios() -> dict[str, str]:
     return shipped_files(DATA, "scenario")
 
 
-def load(name_or_path: str, overrides: list[str] = (), faults: list[str] = ()) -> dict:
+def load(name_or_path: str, overrides: Sequence[str] = (), faults: Sequence[str] = ()) -> dict:
     """A validated scenario; overrides are `KEY=VALUE`, faults `KIND@TIME[:PARAM[:DURATION]]`."""
     path = find_file(name_or_path, DATA, "scenario")
     raw = parse_file(path)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -207,7 +208,7 @@ def write_html(
     figure_names: list[str],
     notes: list[str],
     results: tuple[list[str], list[tuple]],
-    sections: list[tuple[str, str]] = (),
+    sections: Sequence[tuple[str, str]] = (),
 ) -> Path:
     """report.html of a run folder: the scenario, its key `results` against the targets (its
     kind's key_results: columns, rows), a kind's own `sections` ((title, HTML body) each),

@@ -46,8 +46,7 @@ def _check(key: str, field: Field, value):
     elif field.kind == "strs":
         if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
             fail("a non-empty list of strings")
-        bad = [v for v in value if field.choices and v not in field.choices]
-        if bad:
+        if field.choices and any(v not in field.choices for v in value):
             fail("items from " + ", ".join(field.choices))
         return value
     elif field.kind == "floats":
@@ -130,8 +129,8 @@ def _apply_gains_file(config: dict) -> None:
 
 def _check_robot(config: dict, kind) -> None:
     """scenario.robot: loads, has the sites the kind needs, and every vector sized by the robot
-    (Field.sized_by) has its size. A file's path is made absolute, so that the run's config.toml
-    names the file it ran."""
+    (a "floats" per joint or per actuated joint, Field.per) has its size. A file's path is made
+    absolute, so that the run's config.toml names the file it ran."""
     from exoctl import models
     from exoctl.errors import ExoctlError
 
@@ -151,16 +150,16 @@ def _check_robot(config: dict, kind) -> None:
             + ", ".join(missing)
         )
     sizes = {
-        "joints": (robot.nq, "joint"),
-        "actuated": (len(robot.actuated_joints), "actuated joint"),
+        "joint": (robot.nq, "joint"),
+        "actuator": (len(robot.actuated_joints), "actuated joint"),
     }
     for key, field in walk(schema_for(kind.name)):
-        if field.sized_by is None:
+        if field.kind != "floats" or field.per not in sizes:
             continue
         value = config
         for part in key.split("."):
             value = value[part]
-        size, what = sizes[field.sized_by]
+        size, what = sizes[field.per]
         if len(value) != size:
             raise ConfigError(
                 f"{key}: expected {size} entries, one per {what} of {robot.name}, got {len(value)}"

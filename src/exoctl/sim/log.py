@@ -17,12 +17,24 @@ class Channel:
     frame: str
 
 
+#: A log attribute, one HDF5 attribute: a count, a time, a flag, a name or a list of names.
+Attribute = bool | int | float | str | list[str]
+
+
+def _number(attributes: dict[str, Attribute], name: str) -> float:
+    """The numeric attribute `name` (0 when absent)."""
+    value = attributes.get(name, 0)
+    if not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"log attribute {name} is not a number: {value!r}")
+    return float(value)
+
+
 @dataclass
 class Log:
     """Channels by name (e.g. "q", "sensors/handle_sensor/wrench_measured", "controller/S_qp")."""
 
     channels: dict[str, Channel]
-    attributes: dict[str, object] = field(default_factory=dict)
+    attributes: dict[str, Attribute] = field(default_factory=dict)
 
     @classmethod
     def from_simulation(cls, matrix: np.ndarray, layout, result) -> Log:
@@ -32,7 +44,7 @@ class Log:
             channels[name] = Channel(
                 block[:, 0].copy() if width == 1 else block.copy(), unit, frame
             )
-        attributes = {
+        attributes: dict[str, Attribute] = {
             "steps": int(result.steps),
             "final_time_s": float(result.time),
             "wall_time_s": float(result.wall_seconds),
@@ -62,9 +74,9 @@ class Log:
             for name, ch in first.channels.items()
         }
         attributes = dict(parts[-1].attributes)
-        attributes["steps"] = sum(int(part.attributes.get("steps", 0)) for part in parts)
+        attributes["steps"] = sum(int(_number(part.attributes, "steps")) for part in parts)
         attributes["wall_time_s"] = sum(
-            float(part.attributes.get("wall_time_s", 0.0)) for part in parts
+            float(_number(part.attributes, "wall_time_s")) for part in parts
         )
         return cls(channels, attributes)
 

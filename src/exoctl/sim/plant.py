@@ -159,13 +159,14 @@ class Plant:
     def __init__(self, config: PlantConfig):
         self.config = config
         self.robot = models.load(config.robot)
+        self.couplings: tuple[CouplingConfig, ...]
         if config.human is None:
             self.couplings = ()
         elif config.couplings is None:
             self.couplings = DEFAULT_COUPLINGS.get(config.robot, ())
         else:
             self.couplings = config.couplings
-        self._human_target = None
+        self._human_target: np.ndarray | None = None
         self.model, self._human_prefix, self.scene_mjcf = self._compile()
         self.data = mujoco.MjData(self.model)
         self._initial_posture()

@@ -26,8 +26,10 @@ import itertools
 import json
 import math
 import shlex
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 
@@ -47,7 +49,7 @@ POPULATION = {
 # correlated through co-contraction: c in [0, 1] gives K = 100 * 10^c N/m and B = 5 * 10^c N s/m
 # together (c = 0.13 is the measured trial, K = 135 N/m, B = 6.7 N s/m); the effective mass is
 # that trial's M = 0.554 kg [S]. Then K_m = K, T_m = sqrt(M / K), xi_m = B / (2 sqrt(K M)).
-CO_CONTRACTION = {"stiffness_n_m": (100.0, 1000.0), "damping_n_s_m": (5.0, 50.0), "mass_kg": 0.554}
+CO_STIFFNESS_N_M, CO_DAMPING_N_S_M, CO_MASS_KG = (100.0, 1000.0), (5.0, 50.0), 0.554
 
 #: Derived keys: what a factor on each sets in the scenario.
 DERIVED = {
@@ -84,6 +86,8 @@ class Factor:
         if self.uniform is not None:
             low, high = self.uniform
             return low + (high - low) * u
+        if self.log_uniform is None:
+            raise ValueError(f"factor {self.name} is a list of values, not a distribution")
         low, high = self.log_uniform
         return math.exp(math.log(low) + (math.log(high) - math.log(low)) * u)
 
@@ -113,6 +117,11 @@ class Study:
     @property
     def lists(self) -> tuple[Factor, ...]:
         return tuple(f for f in self.factors if f.values is not None)
+
+    @property
+    def list_values(self) -> tuple[tuple, ...]:
+        """The values of each list factor, in the order of `lists`."""
+        return tuple(f.values for f in self.lists if f.values is not None)
 
     @property
     def distributions(self) -> tuple[Factor, ...]:
@@ -171,7 +180,7 @@ def load(name_or_path: str, cases: int | None = None) -> Study:
 
 
 def _validate(name: str, raw: dict, path: Path) -> Study:
-    def fail(message):
+    def fail(message: str) -> NoReturn:
         raise ConfigError(f"{path}: {message}")
 
     for key in raw:
@@ -249,7 +258,7 @@ def _validate(name: str, raw: dict, path: Path) -> Study:
     return result
 
 
-def _factor(i: int, raw: dict, fail) -> Factor:
+def _factor(i: int, raw: dict, fail: Callable[[str], NoReturn]) -> Factor:
     where = f"factors[{i}]"
     for key in raw:
         if key not in FACTOR_KEYS:
@@ -296,7 +305,7 @@ def _factor(i: int, raw: dict, fail) -> Factor:
     return Factor(name, key, **{given[0]: (float(bounds[0]), float(bounds[1]))}, scale=scale)
 
 
-def _check_base(study: Study, fail):
+def _check_base(study: Study, fail: Callable[[str], NoReturn]):
     """The base scenario loads, and every list value and both ends of every distribution give a
     valid scenario (the other factors at their first value or mid-range): a typo in a key or a
     value out of the scenario's bounds fails here, at once."""
@@ -325,7 +334,7 @@ def _check_base(study: Study, fail):
 
 
 def _check_cases(study: Study, where: str):
-    combos = math.prod(len(f.values) for f in study.lists)
+    combos = math.prod(len(values) for values in study.list_values)
     if study.cases % combos:
         raise ConfigError(
             f"{where}: {study.cases} cases is not a multiple of the {combos} combinations of "
@@ -343,7 +352,7 @@ def unit_samples(study: Study) -> np.ndarray:
     """The design's samples in the unit hypercube, shape (samples, distributions)."""
     from scipy.stats import qmc
 
-    combos = math.prod(len(f.values) for f in study.lists)
+    combos = math.prod(len(values) for values in study.list_values)
     n, d = study.cases // combos, len(study.distributions)
     if d == 0:
         return np.zeros((n, 0))
@@ -358,8 +367,8 @@ def expand(study: Study) -> list[Case]:
 
     base = scenarios.load(study.scenario, list(study.base_set), list(study.base_faults))
     units = unit_samples(study)
-    combos = list(itertools.product(*(f.values for f in study.lists)))
-    cases = []
+    combos = list(itertools.product(*study.list_values))
+    cases: list[Case] = []
     for sample, u in enumerate(units):
         seed = int(
             np.random.SeedSequence([study.seed, sample]).generate_state(1, np.uint64)[0] >> 1
@@ -431,11 +440,7 @@ def _settings(
             )
     if "human.co_contraction" in by_key:
         c = by_key["human.co_contraction"][1]
-        (k0, k1), (b0, b1), m = (
-            CO_CONTRACTION["stiffness_n_m"],
-            CO_CONTRACTION["damping_n_s_m"],
-            CO_CONTRACTION["mass_kg"],
-        )
+        (k0, k1), (b0, b1), m = CO_STIFFNESS_N_M, CO_DAMPING_N_S_M, CO_MASS_KG
         k, b = k0 * (k1 / k0) ** c, b0 * (b1 / b0) ** c
         assignments.update(
             {

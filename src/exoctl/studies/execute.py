@@ -14,15 +14,21 @@ same study skips every case whose file exists.
 from __future__ import annotations
 
 import json
+import logging
 import math
 import os
 import signal
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from exoctl.errors import ExoctlError
 from exoctl.files import replaced_atomically
+
+if TYPE_CHECKING:
+    from ray import ObjectRef
+    from ray.actor import ActorHandle
 
 BATCH_S = 1.0
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
@@ -43,7 +49,8 @@ def run_case(scenario: str, case: dict) -> dict:
     from exoctl.sim.plant import run_wall_s
 
     started, simulated = time.perf_counter(), run_wall_s()
-    status, error, metrics = "ok", None, {}
+    status, error = "ok", None
+    metrics: dict = {}  # the run's metrics.json
     try:
         config = scenarios.load(scenario, case["overrides"], case["faults"])
         _, metrics = scenarios.evaluate(config)
@@ -142,10 +149,10 @@ class RayPool:
                         include_dashboard=False,
                         _node_ip_address="127.0.0.1",
                         log_to_driver=False,
-                        logging_level="ERROR",
+                        logging_level=logging.ERROR,
                     )
                 else:
-                    ray.init(address=address, log_to_driver=False, logging_level="ERROR")
+                    ray.init(address=address, log_to_driver=False, logging_level=logging.ERROR)
             except Exception as e:  # Ray raises ConnectionError, ValueError, RuntimeError, ...
                 ray.shutdown()
                 raise ExoctlError(
@@ -157,7 +164,7 @@ class RayPool:
         actor = ray.remote(num_cpus=1, max_restarts=2, max_task_retries=2)(CaseRunner)
         self._actors = [actor.remote() for _ in range(self.workers)]
         self._idle = list(self._actors)
-        self._busy = {}
+        self._busy: dict[ObjectRef, ActorHandle] = {}  # the worker of each batch in flight
 
     def submit(self, scenario, cases):
         actor = self._idle.pop()  # execute() keeps at most one batch per worker in flight

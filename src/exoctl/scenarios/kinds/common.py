@@ -9,20 +9,23 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from exoctl import _core, models, sim
-from exoctl.core_params import fill, safety_params
+from exoctl.core_params import safety_params, task_space_pipeline
 from exoctl.design import admittance
 from exoctl.errors import ConfigError
-from exoctl.params import CB, CF, B, F, Field, S, V, make
+from exoctl.params import CB, CF, B, F, Field, S, V
 from exoctl.safety import FaultSpec
 from exoctl.safety.faults import LEVELS
 from exoctl.scenarios.admittance_design import human_impedance, scenario_gains
 
 #: The task frame every kind uses: a site of that name on the robot.
 TASK_FRAME = "end_effector"
+#: A run's metrics (metrics.json): a JSON object, numbers, lists and nested objects by name.
+Metrics = dict[str, Any]
 
 
 @dataclass(frozen=True)
@@ -226,10 +229,6 @@ ADMITTANCE_CUFFS = (
     ("handle_sensor", "hand"),
 )
 EXO_SENSORS = [site for site, _ in ADMITTANCE_CUFFS]
-TORQUE_REFERENCE = {
-    "base": _core.TorqueReference.base,
-    "task-frame": _core.TorqueReference.task_frame,
-}
 REFERENCE_KIND = {
     "pid-admittance": _core.ReferenceKind.pid_admittance,
     "impedance-filter": _core.ReferenceKind.impedance_filter,
@@ -250,67 +249,22 @@ def exo_task(robot, gains):
 
 
 def exo_pipeline_params(robot, gains, config, method):
-    """The seed-000 pipeline's Params of a scenario, built from its gains and exo_task; every
-    period is the configuration's (exoctl.core_params.fill: plant.control_period_s)."""
+    """The seed-000 pipeline's Params of a scenario (exoctl.core_params.task_space_pipeline) from
+    the declarations of PIPELINE: its controller table `gains` (the configuration's, or a run's
+    variant of it) on exo_task, with the reference generator of `method`."""
     task = exo_task(robot, gains)
-    tr, rot = np.ones(3), np.ones(3)
-    bounds = (
-        make(
-            _core.ReferenceBounds,
-            deadband=np.full(6, gains["deadband_n"]),
-            velocity_limit=np.full(6, gains["velocity_limit_m_s"]),
-        )
-        if method != "position-hold"
-        else None
+    # A kind that declares part of the pipeline (exoul7-regulation: no reference generator, no
+    # model choice) runs the rest at the declarations' defaults.
+    controller = {key: field.default for key, field in PIPELINE["controller"].items()} | gains
+    return task_space_pipeline(
+        {**config, "controller": controller},
+        PIPELINE,
+        robot,
+        task,
+        EXO_SENSORS,
+        EXO_SENSORS.index("handle_sensor"),  # Eq. (17)'s f: the end effector's
+        REFERENCE_KIND[method],
     )
-    params = make(
-        _core.TaskSpacePipelineParams,
-        task_frame=task.frame,
-        sensor_frames=EXO_SENSORS,
-        contact_sensor=EXO_SENSORS.index("handle_sensor"),  # Eq. (17)'s f: the end effector's
-        fusion=make(
-            _core.WrenchFusionParams,
-            force_weights=np.array(gains["force_weights"]),
-            torque_weights=np.array(gains["torque_weights"]),
-            moment_arm=[True, True, False],
-        ),
-        reference=REFERENCE_KIND[method],
-        torque_reference=TORQUE_REFERENCE[gains.get("torque_reference", "base")],
-        gravity_mass_scale=gains.get("gravity_mass_scale", 1.0),
-        controller=make(
-            _core.TaskSpacePidParams,
-            Kp=np.array(gains["Kp"]),
-            Ki=np.array(gains["Ki"]),
-            Kd=np.array(gains["Kd"]),
-            torque_limit=robot.torque_limits,
-            integral_limit=np.full(task.n, gains["integral_limit"]),
-            gravity_compensation=gains.get("gravity_compensation", True),
-            anti_windup=gains["anti_windup"],
-            force_feedthrough=gains.get("force_feedthrough", False),
-            augmentation=make(_core.AugmentedTaskSpaceParams, b=task.b),
-        ),
-    )
-    if method == "pid-admittance":
-        params.admittance = make(
-            _core.PidAdmittanceParams,
-            B=np.r_[gains["B_translation"] * tr, gains["B_rotation"] * rot],
-            D=np.r_[gains["D_translation"] * tr, gains["D_rotation"] * rot],
-            M=np.r_[gains["M_translation"] * tr, gains["M_rotation"] * rot],
-            derivative_cutoff_hz=gains["derivative_cutoff_hz"],
-            bounds=bounds,
-        )
-    elif method == "impedance-filter":
-        params.impedance_filter = make(
-            _core.ImpedanceFilterParams,
-            M=np.r_[gains["impedance_M"] * tr, gains["impedance_M_rotation"] * rot],
-            B=np.r_[gains["impedance_B"] * tr, gains["impedance_B_rotation"] * rot],
-            D=np.r_[gains["impedance_D"] * tr, gains["impedance_D_rotation"] * rot],
-            bounds=bounds,
-        )
-    params.controller = fill(params.controller, config)
-    params.admittance = fill(params.admittance, config)
-    params.impedance_filter = fill(params.impedance_filter, config)
-    return params
 
 
 def exo_model_uses(gains) -> list[str]:
@@ -377,9 +331,15 @@ FUSION = {
         0.0,
         unit="",
         doc="w_i of the wrench fusion (Sec. III), upper arm, forearm, handle",
+        fills="WrenchFusionParams.force_weights",
     ),
     "torque_weights": V(
-        [1.0, 1.0, 1.0], 3, 0.0, unit="", doc="v_i of the wrench fusion (Sec. III)"
+        [1.0, 1.0, 1.0],
+        3,
+        0.0,
+        unit="",
+        doc="v_i of the wrench fusion (Sec. III)",
+        fills="WrenchFusionParams.torque_weights",
     ),
 }
 TASK_PID = {
@@ -390,7 +350,8 @@ TASK_PID = {
         0.0,
         unit="N/m, N m/rad",
         doc="task PID proportional gains (x, y, z, rx, ry, rz, aug) [E]",
-        sized_by="actuated",
+        per="actuator",
+        fills="TaskSpacePidParams.Kp",
     ),
     "Ki": V(
         _EXO_KP,
@@ -398,7 +359,8 @@ TASK_PID = {
         0.0,
         unit="N/(m s), N m/(rad s)",
         doc="task PID integral gains [E]",
-        sized_by="actuated",
+        per="actuator",
+        fills="TaskSpacePidParams.Ki",
     ),
     "Kd": V(
         _EXO_KD,
@@ -406,9 +368,18 @@ TASK_PID = {
         0.0,
         unit="N s/m, N m s/rad",
         doc="task PID derivative gains [E]",
-        sized_by="actuated",
+        per="actuator",
+        fills="TaskSpacePidParams.Kd",
     ),
-    "integral_limit": F(30.0, 1e-9, 1e6, "N, N m", "bound on each integral term"),
+    "integral_limit": F(
+        30.0,
+        1e-9,
+        1e6,
+        "N, N m",
+        "bound on each integral term",
+        fills="TaskSpacePidParams.integral_limit",
+        per="actuator",
+    ),
     "anti_windup": CB(
         "TaskSpacePidParams.anti_windup",
         "not in seed 000: hold every integral while any joint's torque is saturated "
@@ -418,7 +389,8 @@ TASK_PID = {
         [0.0] * 6 + [1.0],
         None,
         unit="",
-        sized_by="actuated",
+        per="actuator",
+        fills="AugmentedTaskSpaceParams.b",
         doc="b of Eq. (4), the augmented row hdot = (I - J_1^+ J_1) b "
         "(per joint); the controller and the Theorem 1 check read this one",
     ),
@@ -435,7 +407,7 @@ ADMITTANCE_START = {
         [0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0],
         unit="rad",
         doc="initial joint configuration",
-        sized_by="joints",
+        per="joint",
     ),
     "methods": Field(
         "strs",
@@ -445,26 +417,136 @@ ADMITTANCE_START = {
     ),
 }
 ADMITTANCE_CONTROLLER = {
-    "B_translation": F(0.00354, 0.0, 10.0, "m/(N s)", "B_a, proportional admittance (Eq. 14)"),
-    "D_translation": F(0.00988, 0.0, 100.0, "m/(N s^2)", "D_a, integral admittance"),
-    "M_translation": F(1.45e-6, 0.0, 1.0, "m/N", "M_a, derivative admittance"),
-    "B_rotation": F(0.2, 0.0, 100.0, "rad/(N m s)", "rotational B_a"),
-    "D_rotation": F(0.0, 0.0, 1000.0, "rad/(N m s^2)", "rotational D_a"),
-    "M_rotation": F(0.0, 0.0, 10.0, "rad/(N m)", "rotational M_a"),
+    "B_translation": F(
+        0.00354,
+        0.0,
+        10.0,
+        "m/(N s)",
+        "B_a, proportional admittance (Eq. 14)",
+        fills="PidAdmittanceParams.B",
+        per="translation",
+    ),
+    "D_translation": F(
+        0.00988,
+        0.0,
+        100.0,
+        "m/(N s^2)",
+        "D_a, integral admittance",
+        fills="PidAdmittanceParams.D",
+        per="translation",
+    ),
+    "M_translation": F(
+        1.45e-6,
+        0.0,
+        1.0,
+        "m/N",
+        "M_a, derivative admittance",
+        fills="PidAdmittanceParams.M",
+        per="translation",
+    ),
+    "B_rotation": F(
+        0.2,
+        0.0,
+        100.0,
+        "rad/(N m s)",
+        "rotational B_a",
+        fills="PidAdmittanceParams.B",
+        per="rotation",
+    ),
+    "D_rotation": F(
+        0.0,
+        0.0,
+        1000.0,
+        "rad/(N m s^2)",
+        "rotational D_a",
+        fills="PidAdmittanceParams.D",
+        per="rotation",
+    ),
+    "M_rotation": F(
+        0.0, 0.0, 10.0, "rad/(N m)", "rotational M_a", fills="PidAdmittanceParams.M", per="rotation"
+    ),
     "derivative_cutoff_hz": CF(
         "PidAdmittanceParams.derivative_cutoff_hz", 1e-3, 499.0, "Hz", "derivative filter cut-off"
     ),
-    "deadband_n": F(0.0, 0.0, 100.0, "N", "force deadband of the reference generator"),
-    "velocity_limit_m_s": F(0.5, 1e-6, 10.0, "m/s", "bound on the reference velocity"),
-    "impedance_M": F(1.0, 1e-6, 1e3, "kg", "M_i, Eq. (13) [E]"),
-    "impedance_B": F(20.0, 0.0, 1e5, "N s/m", "B_i, Eq. (13) [E]"),
-    "impedance_D": F(100.0, 0.0, 1e6, "N/m", "D_i, Eq. (13) [E]"),
-    "impedance_M_rotation": F(0.01, 1e-6, 1e3, "kg m^2", "rotational M_i [E]"),
-    "impedance_B_rotation": F(0.5, 0.0, 1e5, "N m s/rad", "rotational B_i [E]"),
-    "impedance_D_rotation": F(2.0, 0.0, 1e6, "N m/rad", "rotational D_i [E]"),
+    "deadband_n": F(
+        0.0,
+        0.0,
+        100.0,
+        "N",
+        "force deadband of the reference generator",
+        fills="ReferenceBounds.deadband",
+        per="axis",
+    ),
+    "velocity_limit_m_s": F(
+        0.5,
+        1e-6,
+        10.0,
+        "m/s",
+        "bound on the reference velocity",
+        fills="ReferenceBounds.velocity_limit",
+        per="axis",
+    ),
+    "impedance_M": F(
+        1.0,
+        1e-6,
+        1e3,
+        "kg",
+        "M_i, Eq. (13) [E]",
+        fills="ImpedanceFilterParams.M",
+        per="translation",
+    ),
+    "impedance_B": F(
+        20.0,
+        0.0,
+        1e5,
+        "N s/m",
+        "B_i, Eq. (13) [E]",
+        fills="ImpedanceFilterParams.B",
+        per="translation",
+    ),
+    "impedance_D": F(
+        100.0,
+        0.0,
+        1e6,
+        "N/m",
+        "D_i, Eq. (13) [E]",
+        fills="ImpedanceFilterParams.D",
+        per="translation",
+    ),
+    "impedance_M_rotation": F(
+        0.01,
+        1e-6,
+        1e3,
+        "kg m^2",
+        "rotational M_i [E]",
+        fills="ImpedanceFilterParams.M",
+        per="rotation",
+    ),
+    "impedance_B_rotation": F(
+        0.5,
+        0.0,
+        1e5,
+        "N m s/rad",
+        "rotational B_i [E]",
+        fills="ImpedanceFilterParams.B",
+        per="rotation",
+    ),
+    "impedance_D_rotation": F(
+        2.0,
+        0.0,
+        1e6,
+        "N m/rad",
+        "rotational D_i [E]",
+        fills="ImpedanceFilterParams.D",
+        per="rotation",
+    ),
     **FUSION,
     **TASK_PID,
-    "gravity_compensation": B(True, "Eq. (25): add g_hat(q) (off: Eq. (19), no model)"),
+    "gravity_compensation": B(
+        True,
+        "Eq. (25): add g_hat(q) (off: Eq. (19), no model)",
+        fills="TaskSpacePidParams.gravity_compensation",
+    ),
     "gravity_mass_scale": CF(
         "TaskSpacePipelineParams.gravity_mass_scale",
         0.1,
@@ -483,8 +565,13 @@ ADMITTANCE_CONTROLLER = {
         ("base", "task-frame"),
         doc="point the fused torque is taken about: the base origin (Sec. III's r_i) or the task "
         "frame",
+        fills="TaskSpacePipelineParams.torque_reference",
+        convert="enum",
     ),
 }
+#: The seed-000 pipeline's declarations (exo_pipeline_params): every kind that runs it declares
+#: them, or part of them, as its controller table.
+PIPELINE = {"controller": ADMITTANCE_CONTROLLER}
 
 
 def require_voluntary_human(config: dict) -> None:

@@ -14,6 +14,7 @@ from exoctl.scenarios.kinds.common import (
     ADMITTANCE_START,
     EXO_SENSORS,
     Kind,
+    Metrics,
     exo_model_uses,
     exo_pipeline,
     exo_reach_targets,
@@ -47,7 +48,8 @@ def run_exoul7_admittance(config: dict, progress, execute=simulate) -> dict | No
     task, gains = config["task"], config["controller"]
     robot = robot_of(config)
     dt = config["plant"]["control_period_s"]
-    logs, metrics, recorded = {}, {"interaction_force_rms_n": {}, "interaction_force_max_n": {}}, {}
+    logs, recorded = {}, {}
+    metrics: Metrics = {"interaction_force_rms_n": {}, "interaction_force_max_n": {}}
     methods = task["methods"]
     for index, method in enumerate(methods):
         plant = sim.Plant(plant_config(config, task["q0"], ADMITTANCE_CUFFS))

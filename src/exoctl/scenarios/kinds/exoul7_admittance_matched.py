@@ -17,6 +17,7 @@ from exoctl.scenarios.kinds.common import (
     ADMITTANCE_START,
     STOPPED_LEVELS,
     Kind,
+    Metrics,
     exo_model_uses,
     exo_pipeline,
     exo_reach_targets,
@@ -74,7 +75,7 @@ def matched_designs(config: dict) -> dict:
     filter_gain = admittance.match_impedance_filter(
         human, pid, c["impedance_M"], c["impedance_B"], c["impedance_D"], config["task"]["match"]
     )
-    out = {"pid-admittance": [], "impedance-filter": []}
+    out: dict[str, list[tuple[float, dict, dict]]] = {"pid-admittance": [], "impedance-filter": []}
     for scale in config["task"]["gain_scales"]:
         gains = dict(
             c,
@@ -120,7 +121,8 @@ def run_matched(config: dict, progress, execute=simulate) -> dict | None:
         "move_time_s"
     ]
     moving = np.tile(moving, len(task["targets_mm"]))
-    logs, recorded, sweep = {}, {}, {m: [] for m in designs["sweep"]}
+    logs, recorded = {}, {}
+    sweep: dict[str, list[Metrics]] = {m: [] for m in designs["sweep"]}
     for n, (method, scale, gains, report) in enumerate(runs):
         plant = sim.Plant(plant_config(config, task["q0"], ADMITTANCE_CUFFS))
         target = exo_reach_targets(task, plant.site_position("human_hand_grip"), dt)

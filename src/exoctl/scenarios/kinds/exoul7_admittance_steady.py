@@ -30,6 +30,7 @@ from exoctl.scenarios.kinds.common import (
     ADMITTANCE_START,
     EXO_SENSORS,
     Kind,
+    Metrics,
     exo_model_uses,
     exo_pipeline,
     method_loop,
@@ -131,7 +132,8 @@ def run_steady(config: dict, progress, execute=simulate) -> dict | None:
     direction = largest / np.linalg.norm(largest)  # check_consistency: not all zero
     steps = int(round((task["move_time_s"] + hold) / dt))
     runs = [(m, i) for m in task["methods"] for i in range(len(offsets))]
-    logs, recorded, steady = {}, {}, {m: [] for m in task["methods"]}
+    logs, recorded = {}, {}
+    steady: dict[str, list[Metrics]] = {m: [] for m in task["methods"]}
     for n, (method, i) in enumerate(runs):
         plant = sim.Plant(plant_config(config, task["q0"], ADMITTANCE_CUFFS))
         hand = plant.site_position("human_hand_grip")

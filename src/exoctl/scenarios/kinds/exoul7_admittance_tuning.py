@@ -183,7 +183,7 @@ def run_tuning(config: dict, progress, execute=simulate) -> dict | None:
             stopped = (
                 np.isin(log["supervisor/level"], STOPPED_LEVELS)
                 if "supervisor/level" in log
-                else []
+                else np.zeros(len(log.time), bool)
             )
             if np.any(stopped):
                 stops.append(float(log.time[np.argmax(stopped)]))

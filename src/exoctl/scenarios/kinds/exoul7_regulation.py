@@ -15,6 +15,7 @@ from exoctl.scenarios.kinds.common import (
     TASK_FRAME,
     TASK_PID,
     Kind,
+    Metrics,
     convergence_time,
     exo_pipeline,
     exo_task,
@@ -32,7 +33,7 @@ SCHEMA = {
             [0.3, 0.4, 0.0, 1.2, 0.0, 0.0, 0.0],
             unit="rad",
             doc="configuration regulated to",
-            sized_by="joints",
+            per="joint",
         ),
         "start": S(
             "task-offset",
@@ -73,7 +74,8 @@ def run_exoul7_regulation(config: dict, progress) -> dict:
     kin.update(q_target, state)
     p_target, R_target = state.position(0), state.rotation(0)
     certificate = gains_files.load(gains["gains"]).get("certificate") if gains["gains"] else None
-    results, logs, recorded, visited = {}, {}, {}, []
+    results: dict[str, Metrics] = {}
+    logs, recorded, visited = {}, {}, []
     variants = gains["variants"]
     total = task["runs"] * len(variants)
     done = 0

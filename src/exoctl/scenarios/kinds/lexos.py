@@ -15,6 +15,7 @@ from exoctl.params import CF, CI, B, F, I, S, V, make
 from exoctl.scenarios.kinds.common import (
     TASK_FRAME,
     Kind,
+    Metrics,
     convergence_time,
     peak_of,
     peak_time_of,
@@ -270,7 +271,7 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
         ) * normal  # exactly on it (checked within 0.05 mm at load)
     q0 = q_path[0]
     if start_offset.any():
-        q0 = ik.solve_path(robot, TASK_FRAME, [path[0] + start_offset], q0=q_path[0])[0]
+        q0 = ik.solve_path(robot, TASK_FRAME, np.array([path[0] + start_offset]), q0=q_path[0])[0]
     start_path = (
         approach_path(path[0] + start_offset, normal, gains, dt)
         if gains["engage"] == "approach"
@@ -364,7 +365,9 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
         **{"engage_torque": engage_torque, **estimate, **start},
     )
     controller = _core.SlidingModeController(str(robot.mjcf_path), setup)
-    controller.setup = setup  # what `exoctl controller export` writes for a C++ program
+    # What `exoctl controller export` writes for a C++ program: the class takes attributes
+    # (nb::dynamic_attr), which its stub cannot say.
+    controller.setup = setup  # type: ignore[attr-defined]
     start_steps = 0 if start_path is None else len(start_path)
     start_s = start_steps * dt
     log, faults = execute(config, "run", plant, controller, start_s + t[-1] + dt, progress)
@@ -379,7 +382,7 @@ def run_lexos(config: dict, progress, execute=simulate) -> dict | None:
     task_time = lexos_task_time(steps, start_steps, dt)
     # A log that ends before them (an interrupted device run) has no task metrics: None.
     engaged, settled = task_time >= 0, task_time >= task["settle_s"]
-    metrics = {
+    metrics: Metrics = {
         "position_rmse_m": rms_of(error[settled]),
         "position_max_error_m": peak_of(error[settled]),
         "interaction_force_max_n": {
