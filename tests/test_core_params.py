@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cli_process import assert_one_line_error, exoctl
-from exoctl import _core, models, scenarios
+from exoctl import _core, hardware, models, scenarios
 from exoctl.core_params import BUILDER, ELSEWHERE, INTERNAL, safety_params
 from exoctl.errors import ConfigError
 from exoctl.params import CONTROL_PERIOD_FIELDS, SAFETY, core_struct, walk
@@ -18,11 +18,17 @@ from exoctl.sim.plant import MINI40_FULL_SCALE
 EXO_CUFFS = ["upper_arm_sensor", "forearm_sensor", "handle_sensor"]
 
 
+#: Every declaration tree that fills C++ fields: each kind's and a hardware file's.
+DECLARED = [schema_for(kind) for kind in KINDS] + [
+    {"bus": hardware.BUS, "drive": hardware.DRIVE, "sensors": hardware.SENSOR}
+]
+
+
 def declared_fields(struct: str) -> set[str]:
     return {
         target.split(".")[1]
-        for kind in KINDS
-        for _, field in walk(schema_for(kind))
+        for tree in DECLARED
+        for _, field in walk(tree)
         for target in field.fills
         if target.split(".")[0] == struct
     }
@@ -55,7 +61,7 @@ def test_every_bound_struct_is_built_here_or_says_where_it_is_filled():
 
 
 def test_every_fill_names_a_field_of_a_bound_struct():
-    targets = {t for kind in KINDS for _, f in walk(schema_for(kind)) for t in f.fills}
+    targets = {t for tree in DECLARED for _, f in walk(tree) for t in f.fills}
     assert set(CONTROL_PERIOD_FIELDS) <= targets
     for target in targets:
         struct, name = target.split(".")
@@ -364,3 +370,24 @@ def test_a_kind_that_declares_part_of_the_pipeline_runs_the_rest_at_their_defaul
     assert p.controller.anti_windup and not p.controller.force_feedthrough
     assert p.torque_reference == _core.TorqueReference.base and p.gravity_mass_scale == 1.0
     np.testing.assert_array_equal(p.controller.integral_limit, np.full(7, 30.0))
+
+
+def test_each_hardware_declaration_reaches_its_field():
+    # A value other than the default for every key that fills a C++ field.
+    bus = {"sync_period": 2e-3, "sdo_timeout": 0.2, "boot_timeout": 3.0, "enable_timeout": 1.5}
+    bus |= {"tpdo_window": 0.6, "tolerance_cycles": 7, "lockstep": True}
+    drive = {"joint": "q2", "node": 5, "mode": "csp", "gear_ratio": 50.0, "counts_per_rev": 2048.0}
+    drive |= {"rated_torque": 0.5, "direction": -1, "zero_offset": 0.1, "torque_limit": 3.0}
+    drive |= {"position_min": -1.0, "position_max": 1.5, "heartbeat_period": 0.05}
+    drive |= {"heartbeat_timeout": 0.2, "device_type": 0x20192, "vendor_id": 9, "product_code": 11}
+    sensor = {"name": "s1", "counts_per_force": 2e6, "counts_per_torque": 3e6, "tare": True}
+    for table, given in ((hardware.BUS, bus), (hardware.DRIVE, drive), (hardware.SENSOR, sensor)):
+        assert {key for key, field in table.items() if field.fills} == set(given)
+    hw = hardware.validate({"bus": bus, "drive": [drive], "sensors": [sensor]}, "test")
+    config, (d,) = hardware.to_cpp(hw, ["q1", "q2"], [0])
+    (s,) = hardware.sensors_to_cpp(hw, ["s1"])
+    for struct, given in ((config, bus), (d, drive), (s, sensor)):
+        for key, value in given.items():
+            expected = 8 if key == "mode" else value  # CiA 402: cyclic synchronous position
+            assert getattr(struct, key) == expected, key
+    assert (d.joint_index, d.actuator, s.sensor) == (1, -1, 0)

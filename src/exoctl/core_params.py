@@ -1,11 +1,11 @@
 """The C++ Params structs of a run, filled from a validated configuration: one path from each
 declaration of exoctl.params (its `fills`, `convert` and `per`) to its C++ field.
 
-`fill` sets every field a declaration names; what is not a scenario parameter is set by the
-struct's builder here, from the robot's model or from another declaration (BUILDER), or is
-deliberately left at the struct's C++ value (INTERNAL). tests/test_core_params.py checks that
-every field of each struct below is one of the three, so a new C++ field cannot be left at its
-default unnoticed.
+`fill` (exoctl.params) sets every field a declaration names; what is not a parameter is set by
+the struct's builder here (or exoctl.hardware's, for a hardware file's structs), from the robot's
+model or from another declaration (BUILDER), or is deliberately left at the struct's C++ value
+(INTERNAL). tests/test_core_params.py checks that every field of each struct below is one of the
+three, so a new C++ field cannot be left at its default unnoticed.
 """
 
 from __future__ import annotations
@@ -16,14 +16,10 @@ import numpy as np
 
 from exoctl import _core
 from exoctl.errors import ConfigError
-from exoctl.params import PLANT, SAFETY, by_sensor, walk
+from exoctl.params import fill
 
-#: The tables every scenario has, whose declarations fill the structs of every run (the control
-#: period among them); a kind's own tables are given to `fill` by its module.
-COMMON = {"plant": PLANT, "safety": SAFETY}
-
-#: Per struct: its fields its builder below sets from the robot's model (or the sensors' data
-#: sheets) or from another declaration, and from what.
+#: Per struct: its fields its builder sets from the robot's model (or the sensors' data sheets)
+#: or from another declaration, and from what.
 BUILDER = {
     "SafetyParams": {
         "actuated": "the robot's actuated joints",
@@ -63,6 +59,20 @@ BUILDER = {
         "augmentation": "the nested AugmentedTaskSpaceParams, filled by its declarations",
     },
     "AugmentedTaskSpaceParams": {},
+    # A hardware file's (exoctl.hardware.to_cpp and sensors_to_cpp, from its [bus], [[drive]] and
+    # [[sensors]] declarations).
+    "BusConfig": {},
+    "DriveConfig": {
+        "joint_index": "the robot's joint of that name (drive.joint)",
+        "actuator": "the robot's actuator on that joint (-1: none)",
+    },
+    "SensorConfig": {
+        "sensor": "the robot's force sensor of that name (sensors.name)",
+        "ip": "sensors.address",
+        "port": "sensors.address",
+        "rotation": "sensors.frame_roll, frame_pitch and frame_yaw",
+        "position": "sensors.frame_x, frame_y and frame_z",
+    },
 }
 #: Per struct: its fields deliberately left at the C++ value, and why.
 INTERNAL = {
@@ -90,6 +100,15 @@ INTERNAL = {
         "value, no scenario parameter",
         "damping_max": "lambda_max of that damped inverse: the C++ value",
     },
+    "BusConfig": {
+        "give_up": "how long a lockstep master waits for the TPDOs before the bus is gone: "
+        "the C++ value (kLockstepGiveUp), no hardware key",
+    },
+    "DriveConfig": {},
+    "SensorConfig": {
+        "tolerance_cycles": "silent cycles in a row before a box's link is lost: the C++ value, "
+        "no hardware key",
+    },
 }
 
 
@@ -111,74 +130,7 @@ ELSEWHERE = {
     "RealTimeParams": "device.OnDevice from the command line",
     "EndpointParams": "device.ServeAsDevice from the command line and the plant",
     "LinkFaults": "device.ServeAsDevice from --link",
-    "BusConfig": "hardware.to_cpp from the hardware file",
-    "DriveConfig": "hardware.to_cpp from the hardware file",
-    "SensorConfig": "hardware.sensors_to_cpp from the hardware file",
 }
-
-
-def _struct_fields(tables: dict, struct: str):
-    """(dotted key, Field, C++ field name) of every declaration in `tables` that fills a field of
-    `struct`."""
-    for key, field in walk(tables):
-        for target in field.fills:
-            owner, name = target.split(".")
-            if owner == struct:
-                yield key, field, name
-
-
-def _value(config: dict, key: str):
-    value = config
-    for part in key.split("."):
-        value = value[part]
-    return value
-
-
-#: The six task axes (x, y, z, rx, ry, rz) of a field declared per "axis", and the entries of its
-#: "translation" and "rotation" halves.
-TASK_AXES = 6
-HALVES = {"translation": slice(0, 3), "rotation": slice(3, 6)}
-
-
-def fill(params, config: dict, tables: dict | None = None, robot=None, actuated=()):
-    """Sets every field of `params` (a bound C++ struct) that a declaration of COMMON or of
-    `tables` (a kind's own) fills, from the validated `config`, converted and sized for `robot`
-    (joints, `actuated`, sensors); returns `params`."""
-    struct = type(params).__name__
-    scale = None
-    if robot is not None and len(actuated):
-        limits = np.asarray(robot.torque_limits, float)[list(actuated)]
-        scale = limits / limits.max()  # per actuator: its torque limit over the strongest one's
-    halves: dict[str, np.ndarray] = {}  # six-axis fields filled half by half
-    for key, field, name in _struct_fields({**COMMON, **(tables or {})}, struct):
-        value = _value(config, key)
-        if field.per == "sensor":
-            per = by_sensor(key, value, [s.name for s in robot.sensors])
-            setattr(params, name, np.array([field.to_cpp(v) for v in per.values()], float))
-            continue
-        value = field.to_cpp(value)
-        if value is None:  # unset and unused (e.g. a TBG's t_b with no TBG): the struct's own
-            continue
-        if field.convert == "enum":
-            value = getattr(type(getattr(params, name)), value)
-        elif field.kind == "floats":  # a list, its length checked at load (exoctl.scenarios.schema)
-            value = np.asarray(value, float)
-        elif field.per == "joint":
-            value = np.full(robot.nq, value, float)
-        elif field.per == "actuator":
-            value = np.full(len(actuated), value, float)
-        elif field.per == "actuator-scaled":
-            value = value * scale
-        elif field.per == "axis":
-            value = np.full(TASK_AXES, value, float)
-        elif field.per in HALVES:
-            halves.setdefault(name, np.full(TASK_AXES, np.nan))[HALVES[field.per]] = value
-            continue
-        setattr(params, name, value)
-    for name, value in halves.items():
-        assert not np.isnan(value).any(), f"{struct}.{name}: one half is not declared"
-        setattr(params, name, value)
-    return params
 
 
 def safety_params(config: dict, robot, actuated, full_scale) -> _core.SafetyParams:

@@ -25,10 +25,9 @@ from pathlib import Path
 import numpy as np
 
 from exoctl.errors import ConfigError
-from exoctl.params import B, F, Field, I, S
+from exoctl.params import CIA402_MODES, B, F, Field, I, S, fill
 
 DATA = Path(__file__).parent / "hardware_data"
-MODES = {"cst": 10, "csp": 8}
 
 BUS = {
     "interface": S(
@@ -41,54 +40,181 @@ BUS = {
     "local_port": I(0, 0, 65535, "", "udp: the master's own port (0: the system picks)"),
     "channel": S("can0", doc="socketcan: the interface (set its bitrate with `ip link`)"),
     "bitrate": I(1000000, 10000, 1000000, "bit/s", "the bus's bitrate (CiA 301: up to 1 Mbit/s)"),
-    "sync_period": F(1e-3, 2.5e-4, 0.1, "s", "the SYNC period, which is the control period"),
-    "sdo_timeout": F(0.1, 1e-3, 10.0, "s", "wait for one SDO answer [E]"),
-    "boot_timeout": F(2.0, 0.01, 60.0, "s", "wait for every boot-up after reset communication [E]"),
-    "enable_timeout": F(1.0, 0.01, 60.0, "s", "wait for every drive in Operation Enabled [E]"),
+    "sync_period": F(
+        1e-3,
+        2.5e-4,
+        0.1,
+        "s",
+        "the SYNC period, which is the control period",
+        fills="BusConfig.sync_period",
+    ),
+    "sdo_timeout": F(
+        0.1, 1e-3, 10.0, "s", "wait for one SDO answer [E]", fills="BusConfig.sdo_timeout"
+    ),
+    "boot_timeout": F(
+        2.0,
+        0.01,
+        60.0,
+        "s",
+        "wait for every boot-up after reset communication [E]",
+        fills="BusConfig.boot_timeout",
+    ),
+    "enable_timeout": F(
+        1.0,
+        0.01,
+        60.0,
+        "s",
+        "wait for every drive in Operation Enabled [E]",
+        fills="BusConfig.enable_timeout",
+    ),
     "tpdo_window": F(
-        0.5, 0.05, 0.95, "", "fraction of the period a cycle waits for the TPDOs after SYNC [E]"
+        0.5,
+        0.05,
+        0.95,
+        "",
+        "fraction of the period a cycle waits for the TPDOs after SYNC [E]",
+        fills="BusConfig.tpdo_window",
     ),
     "tolerance_cycles": I(
-        10, 0, 1000, "", "cycles in a row without a drive's TPDOs before the bus is lost"
+        10,
+        0,
+        1000,
+        "",
+        "cycles in a row without a drive's TPDOs before the bus is lost",
+        fills="BusConfig.tolerance_cycles",
     ),
-    "lockstep": B(False, "every cycle waits for all TPDOs (the device sim steps once per SYNC)"),
+    "lockstep": B(
+        False,
+        "every cycle waits for all TPDOs (the device sim steps once per SYNC)",
+        fills="BusConfig.lockstep",
+    ),
 }
 
 DRIVE = {
-    "joint": S("", doc="the robot's joint this drive moves"),
-    "node": I(1, 1, 127, "", "CANopen node id"),
-    "mode": S("cst", tuple(MODES), doc="cst: cyclic synchronous torque (10); csp: position (8)"),
-    "gear_ratio": F(1.0, 1e-3, 1e4, "", "motor revolutions per joint revolution"),
+    "joint": S("", doc="the robot's joint this drive moves", fills="DriveConfig.joint"),
+    "node": I(1, 1, 127, "", "CANopen node id", fills="DriveConfig.node"),
+    "mode": S(
+        "cst",
+        tuple(CIA402_MODES),
+        doc="cst: cyclic synchronous torque (10); csp: position (8)",
+        fills="DriveConfig.mode",
+        convert="cia402-mode",
+    ),
+    "gear_ratio": F(
+        1.0, 1e-3, 1e4, "", "motor revolutions per joint revolution", fills="DriveConfig.gear_ratio"
+    ),
     "counts_per_rev": F(
-        4096.0, 1.0, 2**31, "increments", "encoder increments per motor revolution"
+        4096.0,
+        1.0,
+        2**31,
+        "increments",
+        "encoder increments per motor revolution",
+        fills="DriveConfig.counts_per_rev",
     ),
     "rated_torque": F(
-        1.0, 1e-3, 1e3, "N m", "the motor's rated torque, 0x6076 (read and compared at start-up)"
+        1.0,
+        1e-3,
+        1e3,
+        "N m",
+        "the motor's rated torque, 0x6076 (read and compared at start-up)",
+        fills="DriveConfig.rated_torque",
     ),
-    "direction": I(1, -1, 1, "", "+1 or -1: the joint's positive sense on the motor"),
-    "zero_offset": F(0.0, -math.pi, math.pi, "rad", "the joint's angle at position increment 0"),
-    "torque_limit": F(1.0, 0.0, 1e3, "N m", "|tau| at the joint clamped to it; 0x6072 from it"),
-    "position_min": F(-math.pi, -2 * math.pi, 2 * math.pi, "rad", "csp targets clamped above it"),
-    "position_max": F(math.pi, -2 * math.pi, 2 * math.pi, "rad", "csp targets clamped below it"),
-    "heartbeat_period": F(0.1, 1e-3, 60.0, "s", "the drive's heartbeat producer time, 0x1017"),
+    "direction": I(
+        1,
+        -1,
+        1,
+        "",
+        "+1 or -1: the joint's positive sense on the motor",
+        fills="DriveConfig.direction",
+    ),
+    "zero_offset": F(
+        0.0,
+        -math.pi,
+        math.pi,
+        "rad",
+        "the joint's angle at position increment 0",
+        fills="DriveConfig.zero_offset",
+    ),
+    "torque_limit": F(
+        1.0,
+        0.0,
+        1e3,
+        "N m",
+        "|tau| at the joint clamped to it; 0x6072 from it",
+        fills="DriveConfig.torque_limit",
+    ),
+    "position_min": F(
+        -math.pi,
+        -2 * math.pi,
+        2 * math.pi,
+        "rad",
+        "csp targets clamped above it",
+        fills="DriveConfig.position_min",
+    ),
+    "position_max": F(
+        math.pi,
+        -2 * math.pi,
+        2 * math.pi,
+        "rad",
+        "csp targets clamped below it",
+        fills="DriveConfig.position_max",
+    ),
+    "heartbeat_period": F(
+        0.1,
+        1e-3,
+        60.0,
+        "s",
+        "the drive's heartbeat producer time, 0x1017",
+        fills="DriveConfig.heartbeat_period",
+    ),
     "heartbeat_timeout": F(
-        0.25, 1e-3, 120.0, "s", "the consumer time: a silence longer is a fault [E]"
+        0.25,
+        1e-3,
+        120.0,
+        "s",
+        "the consumer time: a silence longer is a fault [E]",
+        fills="DriveConfig.heartbeat_timeout",
     ),
-    "device_type": I(0, 0, 2**32 - 1, "", "0x1000 expected (0: its low 16 bits must be 402)"),
-    "vendor_id": I(0, 0, 2**32 - 1, "", "0x1018:01 expected (0: not checked)"),
-    "product_code": I(0, 0, 2**32 - 1, "", "0x1018:02 expected (0: not checked)"),
+    "device_type": I(
+        0,
+        0,
+        2**32 - 1,
+        "",
+        "0x1000 expected (0: its low 16 bits must be 402)",
+        fills="DriveConfig.device_type",
+    ),
+    "vendor_id": I(
+        0, 0, 2**32 - 1, "", "0x1018:01 expected (0: not checked)", fills="DriveConfig.vendor_id"
+    ),
+    "product_code": I(
+        0, 0, 2**32 - 1, "", "0x1018:02 expected (0: not checked)", fills="DriveConfig.product_code"
+    ),
 }
 
 
 SENSOR = {
     "kind": S("ati-netft", ("ati-netft",), doc="ATI Net F/T: RDT over UDP (REFERENCE.md)"),
-    "name": S("", doc="the model's force sensor this box reads"),
+    "name": S("", doc="the model's force sensor this box reads", fills="SensorConfig.name"),
     "address": S(
         "udp://127.0.0.1:49152",
         doc="the box's udp://IPv4:PORT (RDT is port 49152; 0: the device sim picks one)",
     ),
-    "counts_per_force": F(1e6, 1.0, 1e9, "counts/N", "the box's calibration (its web page)"),
-    "counts_per_torque": F(1e6, 1.0, 1e9, "counts/(N m)", "the box's calibration"),
+    "counts_per_force": F(
+        1e6,
+        1.0,
+        1e9,
+        "counts/N",
+        "the box's calibration (its web page)",
+        fills="SensorConfig.counts_per_force",
+    ),
+    "counts_per_torque": F(
+        1e6,
+        1.0,
+        1e9,
+        "counts/(N m)",
+        "the box's calibration",
+        fills="SensorConfig.counts_per_torque",
+    ),
     "frame_x": F(0.0, -1.0, 1.0, "m", "the box frame's origin in the model's sensor site frame"),
     "frame_y": F(0.0, -1.0, 1.0, "m", "the box frame's origin in the site frame"),
     "frame_z": F(0.0, -1.0, 1.0, "m", "the box frame's origin in the site frame"),
@@ -97,7 +223,11 @@ SENSOR = {
     ),
     "frame_pitch": F(0.0, -math.pi, math.pi, "rad", "(see frame_roll)"),
     "frame_yaw": F(0.0, -math.pi, math.pi, "rad", "(see frame_roll)"),
-    "tare": B(False, "the first record's wrench is the bias, subtracted from every later one"),
+    "tare": B(
+        False,
+        "the first record's wrench is the bias, subtracted from every later one",
+        fills="SensorConfig.tare",
+    ),
 }
 ADDRESS = re.compile(r"udp://(\d{1,3}(?:\.\d{1,3}){3}):(\d{1,5})")
 
@@ -286,18 +416,14 @@ def to_cpp(hardware: dict, joints: list[str], actuated: list[int]):
     from exoctl import _core
 
     co = _core.device.canopen
-    b = hardware["bus"]
-    bus = co.BusConfig()
-    for key in ("sync_period", "sdo_timeout", "boot_timeout", "enable_timeout", "tpdo_window"):
-        setattr(bus, key, b[key])
-    bus.tolerance_cycles, bus.lockstep = b["tolerance_cycles"], b["lockstep"]
+    bus = fill(co.BusConfig(), hardware, {"bus": BUS})
     out = []
     for i, d in enumerate(hardware["drive"]):
         if d["joint"] not in joints:
             raise ConfigError(
                 f"drive[{i}].joint = {d['joint']!r}: the robot's joints are {', '.join(joints)}"
             )
-        c = co.DriveConfig()
+        c = fill(co.DriveConfig(), {"drive": d}, {"drive": DRIVE})
         c.joint_index = joints.index(d["joint"])
         c.actuator = actuated.index(c.joint_index) if c.joint_index in actuated else -1
         if d["mode"] == "csp" and c.actuator >= 0:
@@ -305,8 +431,6 @@ def to_cpp(hardware: dict, joints: list[str], actuated: list[int]):
                 f"drive[{i}] ({d['joint']}): mode csp on an actuated joint; the controllers "
                 "command torque (cst)"
             )
-        for key, value in d.items():
-            setattr(c, key, MODES[value] if key == "mode" else value)
         out.append(c)
     return bus, out
 
@@ -358,13 +482,11 @@ def sensors_to_cpp(hardware: dict, sensor_names: list[str]):
                 f"the robot's force sensor {name!r} has no [[sensors]] entry in the hardware file"
             )
         s = by_name[name]
-        c = _core.device.canopen.SensorConfig()
-        c.name, c.sensor = name, i
+        c = fill(_core.device.canopen.SensorConfig(), {"sensors": s}, {"sensors": SENSOR})
+        c.sensor = i
         c.ip, c.port = address(s["address"])
-        c.counts_per_force, c.counts_per_torque = s["counts_per_force"], s["counts_per_torque"]
         c.rotation = rotation(s)
         c.position = np.array([s["frame_x"], s["frame_y"], s["frame_z"]])
-        c.tare = s["tare"]
         out.append(c)
     return out
 

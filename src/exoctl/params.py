@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from exoctl import _core
 from exoctl.errors import ConfigError
 
@@ -43,8 +45,6 @@ def as_dict(params) -> dict:
     """Every field of a bound C++ Params struct under its C++ name (its class's FIELDS, in
     declaration order), nested structs as dicts and Eigen values as (nested) lists: what
     ``exoctl controller export`` writes for a C++ program to read back field by field."""
-    import numpy as np
-
     out: dict[str, object] = {}
     for name in type(params).FIELDS:
         value = getattr(params, name)
@@ -69,6 +69,9 @@ def as_dict(params) -> dict:
 # default-constructed C++ Params struct (CF, CI), so the two cannot differ.
 
 
+#: The CiA 402 modes of operation (0x6060) a drive of a hardware file runs in: cyclic synchronous
+#: torque and position.
+CIA402_MODES = {"cst": 10, "csp": 8}
 #: How a declared value becomes its C++ field's (Field.convert): the declaration's unit to the
 #: struct's SI one.
 CONVERSIONS = {
@@ -77,9 +80,10 @@ CONVERSIONS = {
     "mm": lambda value: value / 1000.0,
     "unset-inf": lambda value: math.inf if value is None else value,  # unset: off (C++'s inf)
     "zero-unset": lambda value: value if value > 0 else None,  # 0: unused, the field not set
-    # A choice names the C++ enum's member, hyphens for underscores (exoctl.core_params.fill
-    # looks it up in the field's enum).
+    # A choice names the C++ enum's member, hyphens for underscores (fill looks it up in the
+    # field's enum).
     "enum": lambda value: value.replace("-", "_"),
+    "cia402-mode": lambda value: CIA402_MODES[value],
 }
 #: What one declared value has one entry per, in the TOML and in its C++ field (Field.per): ""
 #: nothing (a number, or a list of `length`, as it is); per robot joint or per actuated joint (a
@@ -149,8 +153,8 @@ def F(default, low=None, high=None, unit="", doc="", fills=(), convert="", per="
     )
 
 
-def I(default, low=None, high=None, unit="", doc=""):  # noqa: E743 (an int field)
-    return Field("int", default, unit, doc, low, high)
+def I(default, low=None, high=None, unit="", doc="", fills=()):  # noqa: E743 (an int field)
+    return Field("int", default, unit, doc, low, high, fills=_fills(fills))
 
 
 def CF(cpp, low=None, high=None, unit="", doc="", per=""):
@@ -538,6 +542,11 @@ SCENARIO = {
 }
 
 
+#: The tables every scenario has, whose declarations fill the structs of every run (the control
+#: period among them); a kind's own tables (or a hardware file's) are given to `fill`.
+COMMON = {"plant": PLANT, "safety": SAFETY}
+
+
 def walk(tree: dict, prefix: str = ""):
     """(dotted key, Field) of every parameter of a declaration tree, in declaration order."""
     for key, value in tree.items():
@@ -568,3 +577,67 @@ def by_sensor(key: str, value, names) -> dict[str, float]:
             f"{key}: a table must name each force sensor of the robot ({', '.join(names)}): {said}"
         )
     return {name: value[name] for name in names}
+
+
+def _struct_fields(tables: dict, struct: str):
+    """(dotted key, Field, C++ field name) of every declaration in `tables` that fills a field of
+    `struct`."""
+    for key, field in walk(tables):
+        for target in field.fills:
+            owner, name = target.split(".")
+            if owner == struct:
+                yield key, field, name
+
+
+def _config_value(config: dict, key: str):
+    value = config
+    for part in key.split("."):
+        value = value[part]
+    return value
+
+
+#: The six task axes (x, y, z, rx, ry, rz) of a field declared per "axis", and the entries of its
+#: "translation" and "rotation" halves.
+TASK_AXES = 6
+HALVES = {"translation": slice(0, 3), "rotation": slice(3, 6)}
+
+
+def fill(params, config: dict, tables: dict | None = None, robot=None, actuated=()):
+    """Sets every field of `params` (a bound C++ struct) that a declaration of COMMON or of
+    `tables` (a kind's own) fills, from the validated `config`, converted and sized for `robot`
+    (joints, `actuated`, sensors); returns `params`."""
+    struct = type(params).__name__
+    scale = None
+    if robot is not None and len(actuated):
+        limits = np.asarray(robot.torque_limits, float)[list(actuated)]
+        scale = limits / limits.max()  # per actuator: its torque limit over the strongest one's
+    halves: dict[str, np.ndarray] = {}  # six-axis fields filled half by half
+    for key, field, name in _struct_fields({**COMMON, **(tables or {})}, struct):
+        value = _config_value(config, key)
+        if field.per == "sensor":
+            per = by_sensor(key, value, [s.name for s in robot.sensors])
+            setattr(params, name, np.array([field.to_cpp(v) for v in per.values()], float))
+            continue
+        value = field.to_cpp(value)
+        if value is None:  # unset and unused (e.g. a TBG's t_b with no TBG): the struct's own
+            continue
+        if field.convert == "enum":
+            value = getattr(type(getattr(params, name)), value)
+        elif field.kind == "floats":  # a list, its length checked at load (exoctl.scenarios.schema)
+            value = np.asarray(value, float)
+        elif field.per == "joint":
+            value = np.full(robot.nq, value, float)
+        elif field.per == "actuator":
+            value = np.full(len(actuated), value, float)
+        elif field.per == "actuator-scaled":
+            value = value * scale
+        elif field.per == "axis":
+            value = np.full(TASK_AXES, value, float)
+        elif field.per in HALVES:
+            halves.setdefault(name, np.full(TASK_AXES, np.nan))[HALVES[field.per]] = value
+            continue
+        setattr(params, name, value)
+    for name, value in halves.items():
+        assert not np.isnan(value).any(), f"{struct}.{name}: one half is not declared"
+        setattr(params, name, value)
+    return params

@@ -271,7 +271,7 @@ def exo_model_uses(gains) -> list[str]:
     """What of the plant's model a seed-000 controller uses (metrics.json plant_model_uses)."""
     if not gains["gravity_compensation"]:
         return []
-    scale = gains.get("gravity_mass_scale", 1.0)
+    scale = gains["gravity_mass_scale"]
     if scale == 1.0:
         return ["gravity compensation g(q), Eq. (25) (the exact model)"]
     return [f"approximate gravity compensation, Remark 2 / Eq. (25): link masses x{scale:g}"]
