@@ -103,7 +103,7 @@ class Field:
     `length` of them when given), "points" (list of [x, y, z]). per (PER): what it has one entry
     per, in the TOML and in the C++ fields it fills; a "floats" per joint or per actuated joint is
     checked against the scenario's robot at load (exoctl.scenarios.schema).
-    fills: the C++ fields ("Struct.field") exoctl.core_params fills from it, through `convert`
+    fills: the C++ fields ("Struct.field") `fill` sets from it, through `convert`
     (CONVERSIONS) and sized by `per`; cpp: the one of them whose C++ default is this
     declaration's default.
     """

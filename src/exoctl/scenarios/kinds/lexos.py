@@ -9,9 +9,9 @@ import math
 import numpy as np
 
 from exoctl import _core, ik, sim
-from exoctl.core_params import fill, sliding_mode_law
+from exoctl.core_params import sliding_mode_law
 from exoctl.errors import ConfigError
-from exoctl.params import CF, CI, B, F, I, S, V, make
+from exoctl.params import CF, CI, B, F, I, S, V, fill, make
 from exoctl.scenarios.kinds.common import (
     TASK_FRAME,
     Kind,
