@@ -75,13 +75,14 @@ def test_sweep_detects_every_fault_within_one_cycle():
         0.503
     )
     assert rule["peak_n"] == pytest.approx(35.99, abs=0.01)
-    # The co-contraction (1620 N/m): caught 0.433 s after the oscillation's onset, held at 17.13 N
-    # (benchmarks/oscillation_hold.py has the full scenario).
+    # The co-contraction (1620 N/m): caught 0.433 s after the oscillation's onset, held at 21.01 N
+    # (17.13 N with the hold that damped every frequency at 80; benchmarks/oscillation_hold.py has
+    # the full scenario).
     oscillation = rows["co-contraction"]
     assert oscillation["targets_met"] and oscillation["oscillation_hold"]
     assert oscillation["detected_as"] == ["interaction_oscillation"]
     assert oscillation["detection_latency_s"] == pytest.approx(0.433)
-    assert max(oscillation["peak_interaction_force_n"].values()) == pytest.approx(17.13, abs=0.01)
+    assert max(oscillation["peak_interaction_force_n"].values()) == pytest.approx(21.01, abs=0.01)
 
 
 def test_short_fuzz_keeps_every_guarantee_and_reaches_every_level():
@@ -380,3 +381,40 @@ def test_a_co_contraction_needs_a_positive_factor():
                 kind_of(config).run(config, lambda fraction: None)
         else:
             kind_of(config).run(config, lambda fraction: None)
+
+
+@pytest.mark.parametrize(
+    "setting, message",
+    [
+        (
+            "safety.oscillation_hold_corner_hz=1.5",
+            "exoctl: error: safety: oscillation_hold_corner_hz must be in [0, oscillation_low_hz "
+            "= 1.5) Hz, got 1.5\n",
+        ),
+        (
+            "safety.oscillation_low_hz=8.0",
+            "exoctl: error: safety: the oscillation band needs 0 < oscillation_low_hz < "
+            "oscillation_high_hz < the Nyquist frequency 500 Hz, got 8 and 8\n",
+        ),
+    ],
+)
+def test_the_supervisors_own_checks_across_fields_are_one_line_and_status_2(
+    setting, message, tmp_path, capsys
+):
+    # Each value is inside its own declared bounds; only the supervisor sees it against another
+    # field (these ended in a traceback).
+    assert (
+        cli.main(["run", "exoul7-admittance", "--set", setting, "--out", str(tmp_path / "r")]) == 2
+    )
+    assert capsys.readouterr().err == message
+    assert not (tmp_path / "r").exists()
+
+
+def test_a_corner_just_below_the_band_is_taken():
+    from exoctl.sim.plant import MINI40_FULL_SCALE
+
+    config = scenarios.load("exoul7-admittance", ["safety.oscillation_hold_corner_hz=1.4999999"])
+    robot = models.load(config["scenario"]["robot"])
+    actuated = [i for i, j in enumerate(robot.joints) if j.actuated]
+    p = safety_params(config, robot, actuated, MINI40_FULL_SCALE)
+    assert p.oscillation_hold_corner_hz == 1.4999999
