@@ -70,9 +70,13 @@ void VelocityObserver::predict(const Eigen::Ref<const Eigen::VectorXd>& tau,
   if (tau.allFinite() && (!has_force_ || force.allFinite())) {
     state.torque = tau - model_.damping.cwiseProduct(state.v);
     if (has_force_) {
+      // computeJointJacobians links to pinocchio's compiled copy; computeFrameJacobian is a
+      // header template that alone cost this file 23 CPU s to compile (issue 25). getFrameJacobian
+      // writes only the columns of the frame's supporting joints.
+      pinocchio::computeJointJacobians(model_, state.data, state.q);
       state.jacobian.setZero();
-      pinocchio::computeFrameJacobian(model_, state.data, state.q, force_frame_, pinocchio::LOCAL,
-                                      state.jacobian);
+      pinocchio::getFrameJacobian(model_, state.data, force_frame_, pinocchio::LOCAL,
+                                  state.jacobian);
       state.torque.noalias() += state.jacobian.topRows<3>().transpose() * force;
     }
     state.acceleration += pinocchio::aba(model_, state.data, as_ref(state.q), as_ref(state.v),
