@@ -359,6 +359,18 @@ void DriveServer::sync() {
     // RPDOs latched since the last SYNC, in order.
     for (const CanFrame& f : d.pending_rpdos) apply_rpdo(d, f);
     d.pending_rpdos.clear();
+    // The heartbeat, in SYNC time, before the TPDOs: a lockstep master ends its cycle on the
+    // TPDOs, and must have this SYNC's heartbeat by then (loopback keeps the order).
+    const std::uint32_t heartbeat_ms = d.od.at(key(0x1017, 0)).value;
+    const std::uint32_t period_us = d.od.at(key(0x1006, 0)).value;
+    const double h = period_us > 0 ? period_us * 1e-6 : default_period_;
+    if (heartbeat_ms > 0 && !d.heartbeat_muted) {
+      const auto every = std::max<std::uint64_t>(1, std::llround(heartbeat_ms * 1e-3 / h));
+      if (count % every == 0) {
+        const std::uint8_t state = 0x05;
+        reply(kHeartbeat + n, &state, 1);
+      }
+    }
     // TPDOs: the state at this SYNC.
     for (std::uint16_t k = 0; k < 4; ++k) {
       const std::uint32_t cob = d.od.at(key(0x1800 + k, 1)).value;
@@ -378,17 +390,6 @@ void DriveServer::sync() {
         t.len = static_cast<std::uint8_t>(t.len + bytes);
       }
       bus_->send(t);
-    }
-    // The heartbeat, in SYNC time.
-    const std::uint32_t heartbeat_ms = d.od.at(key(0x1017, 0)).value;
-    const std::uint32_t period_us = d.od.at(key(0x1006, 0)).value;
-    const double h = period_us > 0 ? period_us * 1e-6 : default_period_;
-    if (heartbeat_ms > 0 && !d.heartbeat_muted) {
-      const auto every = std::max<std::uint64_t>(1, std::llround(heartbeat_ms * 1e-3 / h));
-      if (count % every == 0) {
-        const std::uint8_t state = 0x05;
-        reply(kHeartbeat + n, &state, 1);
-      }
     }
     if (external_) continue;
     // The plant, one period.
