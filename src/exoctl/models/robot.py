@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import functools
 import zlib
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -171,7 +172,7 @@ class RobotModel:
         model.loadFromString(self.pinocchio_archive)
         return model
 
-    def kinematics(self, frames: list[str], pose_frames: list[str] = ()):
+    def kinematics(self, frames: Sequence[str], pose_frames: Sequence[str] = ()):
         """The C++ kinematics of ``frames`` (pose and Jacobian) and ``pose_frames`` (pose only):
         sites, bodies (URDF links) or joints by name, on the controllers' model."""
         from exoctl import _core
