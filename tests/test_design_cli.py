@@ -4,12 +4,12 @@ import json
 
 import pytest
 
-from cli_process import assert_one_line_error, exoctl, exoctl_in_process
+from cli_process import assert_one_line_error, exoctl_in_process
 
 
 def test_admittance_json_toml_and_figures(tmp_path):
     out = tmp_path / "adm.toml"
-    r = exoctl(
+    r = exoctl_in_process(
         "design",
         "admittance",
         "--km",
@@ -45,7 +45,7 @@ def test_admittance_json_toml_and_figures(tmp_path):
 
 def test_theorem1_json_keys_and_check(tmp_path):
     out = tmp_path / "pid.toml"
-    r = exoctl(
+    r = exoctl_in_process(
         "design", "theorem1", "--robot", "l-exos", "--samples", "5000", "--json", "--out", str(out)
     )
     assert r.returncode == 0, r.stderr
@@ -53,7 +53,7 @@ def test_theorem1_json_keys_and_check(tmp_path):
     for key in ("lambda_min_Mx", "lambda_max_Mx", "k_g", "k_c", "beta", "sigma", "Kp", "Ki", "Kd"):
         assert key in rep
     assert [c["holds"] for c in rep["conditions"]] == [True] * 4
-    checked = exoctl(
+    checked = exoctl_in_process(
         "design",
         "theorem1",
         "--robot",
@@ -68,7 +68,7 @@ def test_theorem1_json_keys_and_check(tmp_path):
 
 
 def test_sliding_mode_paper_gains():
-    r = exoctl("design", "sliding-mode", "--kd", "10", "--alpha1", "25", "--json")
+    r = exoctl_in_process("design", "sliding-mode", "--kd", "10", "--alpha1", "25", "--json")
     assert r.returncode == 0, r.stderr
     conds = {c["name"]: c["holds"] for c in json.loads(r.stdout)["given_conditions"]}
     assert conds["Kd_2sqrt_alpha1"] and conds["alpha2_eta_beta"] and conds["rho_position"]
