@@ -6,7 +6,8 @@
 
 Each experiment scenario as shipped (the certified gains file gains/exoul7-admittance.toml: its
 b is J_1's null vector at q0, not e_7), run under each of PREMISES:
-  - plain Eq. (19): no gravity model (the paper's premise, Remark 1: "No modeling information");
+  - plain Eq. (19): no gravity model, no integral bound (the paper's premise, Remark 1: "No
+    modeling information"), the shipped default;
   - Remark 2 / Eq. (25) with an approximate gravity: every link mass x0.8, then x1.2;
   - Eq. (25) with the plant's own g: the exact model, labelled (a departure from the premise).
 --mechanisms runs the two scenarios of the mechanisms no other scenario uses, each as shipped and
@@ -37,25 +38,22 @@ from exoctl.scenarios.kinds.common import exo_task
 
 ROOT = Path(__file__).resolve().parent.parent
 RUNS = ROOT / "runs" / "results" / "premise"  # benchmarks/results.py runs the same grid there
-# Eq. (19) bounds no integral: every premise runs without the scenarios' 30 N bound.
-NO_BOUND = "controller.integral_limit=1e6"
-# key (the run folder's name): (the tables' label, the scenario overrides)
+# key (the run folder's name): (the tables' label, the scenario overrides). The shipped files run
+# the paper's premise (plain Eq. 19: no model, no integral bound); the others add a model.
+WITH_GRAVITY = "controller.gravity_compensation=true"
 PREMISES = {
-    "plain": (
-        "plain Eq. (19), no model",
-        [NO_BOUND, "controller.gravity_compensation=false"],
-    ),
+    "plain": ("plain Eq. (19), no model (as shipped)", []),
     "mass-0.8": (
         "Remark 2, masses x0.8",
-        [NO_BOUND, "controller.gravity_compensation=true", "controller.gravity_mass_scale=0.8"],
+        [WITH_GRAVITY, "controller.gravity_mass_scale=0.8"],
     ),
     "mass-1.2": (
         "Remark 2, masses x1.2",
-        [NO_BOUND, "controller.gravity_compensation=true", "controller.gravity_mass_scale=1.2"],
+        [WITH_GRAVITY, "controller.gravity_mass_scale=1.2"],
     ),
     "exact": (
         "exact model (Eq. 25, g_hat = g) [departure]",
-        [NO_BOUND, "controller.gravity_compensation=true", "controller.gravity_mass_scale=1.0"],
+        [WITH_GRAVITY, "controller.gravity_mass_scale=1.0"],
     ),
 }
 EXPERIMENTS = {

@@ -43,6 +43,21 @@ SEED000_README = (
     "<!-- seed 000 claims: written by benchmarks/results.py from docs/results.json -->",
     "<!-- end of seed 000 claims -->",
 )
+SEED003_README = (
+    README,
+    "<!-- seed 003 prose: written by benchmarks/results.py from docs/results.json -->",
+    "<!-- end of seed 003 prose -->",
+)
+INTERACTION_README = (
+    README,
+    "<!-- interaction forces: written by benchmarks/results.py from docs/results.json -->",
+    "<!-- end of interaction forces -->",
+)
+THEOREM1_README = (
+    README,
+    "<!-- theorem 1 prose: written by benchmarks/results.py from docs/results.json -->",
+    "<!-- end of theorem 1 prose -->",
+)
 SEED000_TABLES = (
     BENCHMARKS,
     "<!-- seed 000 E1-E4 tables: written by benchmarks/results.py from docs/results.json -->",
@@ -100,6 +115,11 @@ def extract(name: str, m: dict) -> dict:
             "user_force_max_with_startup_n": m["user_force_max_with_startup_n"],
             "user_force_max_with_startup_time_s": m["user_force_max_with_startup_time_s"],
             "uses_plant_model": m["uses_plant_model"],
+            "position_convergence_time_s": m.get(
+                "position_convergence_time_s", m.get("convergence_time_s")
+            ),
+            "first_fault": _first_fault(m),
+            "start_s": m.get("start_s"),
         }
         if "force_rmse_n" in m:
             out.update(
@@ -113,6 +133,7 @@ def extract(name: str, m: dict) -> dict:
     if name == "exoul7-admittance":
         return {
             "force_rms_n": m["interaction_force_rms_n"],
+            "force_max_n": m["interaction_force_max_n"],
             "hand_tracking_rmse_mm": {k: _mm(v) for k, v in m["hand_tracking_rmse_m"].items()},
             "uses_plant_model": m["uses_plant_model"],
         }
@@ -128,6 +149,15 @@ def extract(name: str, m: dict) -> dict:
         "V0": {k: v["V0"] for k, v in t1["lyapunov"].items()},
         "V_final": {k: v["V_final"] for k, v in t1["lyapunov"].items()},
     }
+
+
+def _first_fault(m: dict) -> dict | None:
+    """The first fault the supervisor recorded (kind, time, value), or None."""
+    faults = [f for f in m.get("faults", []) if f["source"] == "supervisor"]
+    if not faults:
+        return None
+    f = min(faults, key=lambda f: f["time_s"])
+    return {"kind": f["kind"], "time_s": f["time_s"], "value": f["value"]}
 
 
 def _f(value, digits=3, unit=""):
@@ -498,11 +528,349 @@ def _response(design: dict) -> str:
     )
 
 
+# --- the README's seed-003, interaction-force and Theorem 1 prose: labelled variants ---
+
+OFFSET = "task.initial_offset_mm=[1.52, -8.97, -4.18]"  # 10 mm behind X(t0), in the plane
+# the admittance experiments' certified gains (E1-E4 run them)
+ADMITTANCE_GAINS = (
+    ROOT / "src" / "exoctl" / "scenarios" / "data" / "gains" / "exoul7-admittance.toml"
+)
+# key (the run folder under DIR/variants/): (scenario, overrides). Each is one labelled departure
+# from the shipped scenario whose numbers the prose sets beside it.
+VARIANTS = {
+    "fp-model-observer": ("lexos-force-position", ["controller.velocity_estimate=model-observer"]),
+    "fp-model-gravity": ("lexos-force-position", ["controller.engage=model-gravity"]),
+    "fp-kinematic": ("lexos-force-position", ["task.repetitions=1", "controller.engage=kinematic"]),
+    "fp-offset": ("lexos-force-position", ["task.repetitions=1", OFFSET]),
+    "fp-offset-L3": (
+        "lexos-force-position",
+        ["task.repetitions=1", OFFSET, "controller.differentiator_lipschitz=3"],
+    ),
+    "reaching-model-gravity": ("lexos-reaching", ["controller.engage=model-gravity"]),
+    "admittance-x10": (
+        "exoul7-admittance",
+        [
+            "controller.B_translation=0.0354",
+            "controller.D_translation=0.0988",
+            "controller.M_translation=1.45e-5",
+        ],
+    ),
+    "admittance-certified": ("exoul7-admittance", [f"controller.gains={ADMITTANCE_GAINS}"]),
+}
+# `exoctl design theorem1` over each robot's joint-limit workspace (the command's defaults)
+WORKSPACE_ROBOTS = ("exo-ul7", "l-exos")
+# The settings of the shipped scenarios the prose names: (scenario, section, key)
+SETTINGS = (
+    ("lexos-force-position", "controller", "mu"),
+    ("lexos-force-position", "controller", "gamma1"),
+    ("lexos-force-position", "controller", "gamma2"),
+    ("lexos-force-position", "controller", "Kd"),
+    ("lexos-force-position", "controller", "differentiator_lipschitz"),
+    ("lexos-force-position", "controller", "velocity_observer_hz"),
+    ("lexos-force-position", "controller", "tbg_convergence_time_s"),
+    ("lexos-force-position", "controller", "approach_clearance_mm"),
+    ("lexos-force-position", "controller", "approach_hold_s"),
+    ("lexos-force-position", "controller", "approach_time_s"),
+    ("lexos-force-position", "controller", "approach_dwell_s"),
+    ("lexos-force-position", "task", "settle_s"),
+    ("lexos-force-position", "task", "position_tolerance_mm"),
+    ("lexos-force-position", "safety", "force_limit_n"),
+    ("exoul7-admittance", "controller", "B_translation"),
+    ("exoul7-regulation", "plant", "control_period_s"),
+)
+
+
+def run_folder(folder: Path, name: str, overrides: list, reuse: bool) -> dict:
+    """`exoctl run NAME --set ...` into `folder` (kept if `reuse` and it has its provenance);
+    the run's metrics.json and its provenance."""
+    from exoctl import scenarios
+
+    if not (reuse and (folder / PROVENANCE).is_file()):
+        stamp = {"commit": premise.commit(), "date": premise.now()}
+        scenarios.run(scenarios.load(name, overrides), folder, progress=False)
+        (folder / PROVENANCE).write_text(json.dumps(stamp) + "\n")
+    return json.loads((folder / "metrics.json").read_text()), json.loads(
+        (folder / PROVENANCE).read_text()
+    )
+
+
+def workspace_gains(runs: Path, reuse: bool) -> dict:
+    """K_p, K_i, K_d that `exoctl design theorem1 --robot R --json` certifies over each robot's
+    joint-limit workspace (every row's gain is the same), cached in DIR/theorem1-ROBOT.json."""
+    import subprocess
+
+    out = {}
+    for robot in WORKSPACE_ROBOTS:
+        path = runs / f"theorem1-{robot}.json"
+        if not (reuse and path.is_file()):
+            command = [sys.executable, "-m", "exoctl", "design", "theorem1", "--robot", robot]
+            report = json.loads(
+                subprocess.run(
+                    [*command, "--json"], capture_output=True, text=True, check=True
+                ).stdout
+            )
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps({k: max(report[k]) for k in ("Kp", "Ki", "Kd")}) + "\n")
+        out[robot] = json.loads(path.read_text())
+    return out
+
+
+def settings() -> dict:
+    """SETTINGS' values as the shipped scenarios resolve them, keyed 'scenario.section.key'."""
+    from exoctl import scenarios
+
+    loaded = {name: scenarios.load(name) for name, _, _ in SETTINGS}
+    return {f"{n}.{s}.{k}": loaded[n][s][k] for n, s, k in SETTINGS}
+
+
+def gravity_hold_max_nm() -> float:
+    """max |g(q0)| over the L-Exos' actuated joints at lexos-force-position's start on the
+    surface (the plant's model): what a start with no model leaves the sign integral to carry."""
+    import numpy as np
+
+    from exoctl import _core, ik, models, scenarios
+    from exoctl.scenarios.kinds import lexos
+
+    task = scenarios.load("lexos-force-position")["task"]
+    robot = models.load("l-exos")
+    q0 = ik.solve_path(robot, lexos.TASK_FRAME, [np.array(task["start_mm"]) / 1000.0])[0]
+    g = _core.model_gravity(str(robot.mjcf_path), q0, 1.0, np.zeros(3))
+    return float(max(abs(g[i]) for i, j in enumerate(robot.joints) if j.actuated))
+
+
+def admittance_gains() -> dict:
+    """The task PID gains of the admittance experiments' certified gains file (one per row)."""
+    from exoctl.design import gains as gains_files
+
+    table = gains_files.load(str(ADMITTANCE_GAINS))
+    return {k: max(table["task_pid"][k]) for k in ("Kp", "Ki", "Kd")}
+
+
+def _ranking(force_rms: dict, method: str) -> str:
+    """Where `method`'s RMS force stands against the others at each sensor, in words."""
+    names = {
+        "upper_arm_sensor": "upper-arm",
+        "forearm_sensor": "forearm",
+        "handle_sensor": "handle",
+    }
+    words = {}
+    for sensor in force_rms[method]:
+        values = sorted(force_rms[m][sensor] for m in force_rms)
+        rank = values.index(force_rms[method][sensor])
+        word = "lowest" if rank == 0 else "highest" if rank == len(values) - 1 else "middle"
+        words.setdefault(word, []).append(names[sensor])
+    return "; ".join(
+        f"{word} of the {len(force_rms)} at the {' and '.join(where)} "
+        f"{'cuff' if len(where) == 1 else 'cuffs'}"
+        for word, where in words.items()
+    )
+
+
+def _cuffs(forces: dict) -> str:
+    return " / ".join(_f(v) for v in forces.values()) + " N"
+
+
+def seed003_readme(results: dict) -> str:
+    """The README's paragraphs on seed 003 under the results table: the start, force tracking,
+    the finite time and the model in the controller, every number from results.json."""
+    s, v, c = results["scenarios"], results["variants"], results["settings"]
+    fp, r = s["lexos-force-position"], s["lexos-reaching"]
+    obs, mg, kin = v["fp-model-observer"], v["fp-model-gravity"], v["fp-kinematic"]
+    off, off3, rmg = v["fp-offset"], v["fp-offset-L3"], v["reaching-model-gravity"]
+    fpc = "lexos-force-position.controller."
+    t_b = c[fpc + "tbg_convergence_time_s"]
+    tol = c["lexos-force-position.task.position_tolerance_mm"]
+    settle = c["lexos-force-position.task.settle_s"]
+    fault = kin["first_fault"]
+    kinematic = (
+        "runs on"
+        if fault is None
+        else f"is stopped by the supervisor: {fault['kind']} at {_f(fault['time_s'] * 1000)} ms "
+        f"({_f(fault['value'])} N)"
+    )
+
+    def within(m):
+        t = m["position_convergence_time_s"]
+        return "never" if t is None else f"from {_f(t)} s"
+
+    def miss(m):
+        t = m["position_convergence_time_s"]
+        if t is None:
+            return "never within it"
+        return "within t_b: met" if t <= t_b else f"misses t_b by {_f(t - t_b)} s"
+
+    start_s = fp["start_s"]
+    lines = [
+        f"(`exoctl run NAME` writes these and more into its run folder. `lexos-force-position` "
+        f"starts the handle {_f(c[fpc + 'approach_clearance_mm'])} mm above the surface; the law, "
+        f"position-only (Sec. VI-A), holds it there {_f(c[fpc + 'approach_hold_s'])} s while its "
+        f"sign integral takes up gravity, sets it on the surface in "
+        f"{_f(c[fpc + 'approach_time_s'])} s and rests {_f(c[fpc + 'approach_dwell_s'])} s; the "
+        "force/position law then engages bumpless from the mean applied torque the drives "
+        "reported over that rest (a measured hold, no model), pressing with lambda_d, its sign "
+        "integrals preset (`SlidingModeForcePosition::engage`, `controller.engage = "
+        f'"approach"`). The task and its metrics start there, {_f(start_s)} s into the run '
+        '(`metrics.json` `start_s`). `controller.engage = "model-gravity"` starts on the '
+        "surface from the gravity hold g(q0) of the plant's model instead (labelled as using "
+        "it): the user's peak force over the whole run is then "
+        f"{_f(mg['user_force_max_with_startup_n'])} N, against "
+        f"{_f(fp['user_force_max_with_startup_n'])} N from the approach start.)",
+        "",
+        "What these numbers mean, and what does not reproduce:",
+        f"- **Force tracking (seed 003).** {_f(fp['force_rmse_n'], 2)} N RMS against the 0.05 N "
+        "target with no model in the controller (the default), "
+        f"{_f(obs['force_rmse_n'], 2)} N with the model-based observer "
+        "(`--set controller.velocity_estimate=model-observer`, which uses the plant's model). "
+        "Each change is stated in `sliding_mode.hpp` or the scenario file:",
+        "  - S_r computed by Eq. (9) with its printed sign. Eqs. (7)-(8) give the opposite sign "
+        "of the beta term, which turns K_d beta S_vF against eta's force feedback.",
+        "  - The position sign integral kept tangent to the surface. Its normal part, removed by "
+        "Q, grew unobserved and leaked back as J_phi turned.",
+        "  - A bumpless start from the gravity hold (`engage`), measured (`engage = "
+        '"approach"`, above), not computed from a model.',
+        f"  - mu = {_f(c[fpc + 'mu'])} [E] (not in the paper): eta tanh(mu S_qF) ~ eta mu S_qF "
+        "sets the force loop's gain on the force error's integrals; a larger mu takes out more "
+        "of the 15-150 Hz error that the differentiator's quantization noise excites, until the "
+        "supervisor's torque-rate limit trips. The sweep, and its cost on faster moves than the "
+        "paper's, are in BENCHMARKS.md.",
+        f"  - gamma_1 = {_f(c[fpc + 'gamma1'])} and gamma_2 = {_f(c[fpc + 'gamma2'])} [E] (not in "
+        "the paper). Each is the smallest value whose sign integral follows the disturbance it "
+        "must carry (gravity, the normal load), within Remark 4.2.",
+        "  - The joint velocity by default from Levant's robust exact differentiator of the "
+        "encoder positions (`exoctl/levant_differentiator.hpp`: Levant 2003, arbitrary order, "
+        "sampled as Livne and Levant 2014 say; `controller.velocity_estimate = "
+        f'"differentiator"`, L = {_f(c[fpc + "differentiator_lipschitz"])} rad/s^2 [E]), a '
+        "sliding-mode differentiator of the paper's own family that knows no model. As an "
+        "option, labelled as using the plant's model, a model-based observer "
+        '(`exoctl/velocity_observer.hpp`, `velocity_estimate = "model-observer"`, '
+        f"`velocity_observer_hz` = {_f(c[fpc + 'velocity_observer_hz'])} [E]): it predicts with "
+        "pinocchio's ABA under the commanded torque and the handle force, corrects with the "
+        "encoder counts, and an acceleration-disturbance state takes up what the model lacks. "
+        "`controller.model_mass_scale` and `model_com_shift_mm` make its model (and the start's "
+        "g(q0)) wrong on purpose. Where the model-free force error comes from (quantization, "
+        "the filter's lag, the observer's bandwidth) and what a wrong model costs were measured "
+        "with earlier defaults: BENCHMARKS.md.",
+        f"- **Finite-time convergence (seed 003, Remark 4.5).** The shipped runs start on the "
+        f'path, so they have nothing to converge from. `--set "{OFFSET}"` (one repetition) '
+        f"starts 10 mm behind X(t0) in the plane, with the time-base generator's t_b = "
+        f"{_f(t_b)} s [E]. At the shipped settings the loop is within {_f(tol)} mm "
+        f"{within(off)}: it {miss(off)}, the differentiator not converging on this start "
+        f"(force RMS {_f(off['force_rmse_n'])} N after the {_f(settle)} s settling). With "
+        "`--set controller.differentiator_lipschitz=3` it is within "
+        f"{_f(tol)} mm {within(off3)} ({miss(off3)}), with a force RMS of "
+        f"{_f(off3['force_rmse_n'])} N after the settling, "
+        + ("over" if off3["force_rmse_n"] > 0.05 else "within")
+        + " the 0.05 N target. A larger L follows faster transients and passes more "
+        "quantization noise. The TBG shapes alpha_1 and alpha_2 alike, as Remark 4.5 says. "
+        "Sec. VI-A's reaching experiment lists its gains without a TBG, so `lexos-reaching` runs "
+        "without one (`controller.tbg_convergence_time_s = 0`).",
+        '- **"Back and forth m = 10" (Sec. VI).** Read as 10 single 5 s moves (5 round trips): '
+        '`task.repetitions = 10` with `task.repetition = "move"`; `--set '
+        "task.repetition=round-trip` makes it 10 round trips.",
+        "- **The model in the controller.** `metrics.json` says for every run whether a "
+        "controller used the robot's dynamic model (`uses_plant_model`) and for what "
+        "(`plant_model_uses`); the report says it too. Seed 003's premise is no model of the "
+        "exoskeleton (Sec. I-C, Remarks 4.1, 4.4). Neither L-Exos scenario uses one by default. "
+        "The paper starts its integrals at zero at t0 and says nothing of the hold before it. "
+        'Started on the surface with no model, `controller.engage = "kinematic"` (press with '
+        "lambda_d along J_phi, kinematics only, gravity left to the law's sign integral) fails "
+        f"in `lexos-force-position`: the arm (g(q0) up to {_f(results['gravity_hold_max_nm'])} "
+        f"N m against K_d gamma_1 = {_f(c[fpc + 'Kd'] * c[fpc + 'gamma1'])} N m/s of sign "
+        f"integral) drops onto the surface and {kinematic}. So the default starts in free "
+        'space (`engage = "approach"`, above): the arm sags there before the sign integral '
+        "takes up gravity, which the user's hand takes "
+        f"({_f(fp['user_force_max_with_startup_n'])} N at "
+        f"{_f(fp['user_force_max_with_startup_time_s'])} s of task time, under the supervisor's "
+        f"{_f(c['lexos-force-position.safety.force_limit_n'])} N; "
+        f"{_f(mg['user_force_max_with_startup_n'])} N with the model's g(q0)), and the "
+        "force/position law engages on the surface from the measured hold. The simulated user of "
+        "that start is the one of a run starting on the surface (`PlantConfig.human_fit_q0`: "
+        "placed, fitted and given its rest posture and its hand's rotation on the handle there); "
+        "fitted in the raised pose instead, the redundant arm sits in another posture and lifts "
+        "the handle off the surface during the task (BENCHMARKS.md). `lexos-reaching` (no "
+        "surface) runs with no model at all (`uses_plant_model` "
+        f"{str(r['uses_plant_model']).lower()}): the arm sags at t0 until the sign integral "
+        f"carries gravity, position RMS {_f(r['position_rmse_mm'])} mm after the "
+        f"{_f(settle)} s settling (max {_f(r['position_max_error_mm'])} mm, within 1 mm "
+        f"{within(r)}; {_f(rmg['position_rmse_mm'])} mm with the model's g(q0)).",
+    ]
+    return "\n".join([*lines, "", variants_stamp(results)])
+
+
+def interaction_readme(results: dict) -> str:
+    """The README's paragraph on seed 000's interaction forces (`exoul7-admittance`, plain
+    Eq. 19 as shipped) with its two labelled variants."""
+    adm = results["scenarios"]["exoul7-admittance"]
+    v, c = results["variants"], results["settings"]
+    x10, cert = v["admittance-x10"], v["admittance-certified"]
+    gains = results["admittance_gains"]
+    pid = "pid-admittance"
+    forearm_max = adm["force_max_n"][pid]["forearm_sensor"]
+    lines = [
+        "- **Interaction forces (seed 000; `exoul7-admittance`, plain Eq. 19 with no model, "
+        "hand-chosen task PID gains [E]).** The admittance tuned by Eq. (16) from the human "
+        "impedance of REFERENCE.md (K_m = 135 N/m) has B_a = "
+        f"{_f(c['exoul7-admittance.controller.B_translation'], 2)} m/(N s). RMS force, upper arm "
+        f"/ forearm / handle: PID admittance {_cuffs(adm['force_rms_n'][pid])} (the forearm cuff "
+        f"up to {_f(forearm_max)} N), "
+        + "; ".join(f"{m} {_cuffs(f)}" for m, f in adm["force_rms_n"].items() if m != pid)
+        + f". The PID admittance is the {_ranking(adm['force_rms_n'], pid)}. Seed 000 makes no "
+        "claim about these forces.",
+        "  - Scaling B_a, D_a and M_a together by 10: PID admittance "
+        f"{_cuffs(x10['force_rms_n'][pid])}, the {_ranking(x10['force_rms_n'], pid)}.",
+        "  - With the Theorem 1 gains certified for the admittance experiments' region "
+        "(`scenarios/data/gains/exoul7-admittance.toml`: K_p = "
+        f"{_f(gains['Kp'])}, K_i = {_f(gains['Ki'])}, K_d = {_f(gains['Kd'])}, b = J_1's null "
+        "vector) in place of the hand-chosen ones: PID admittance "
+        f"{_cuffs(cert['force_rms_n'][pid])}, "
+        f"the {_ranking(cert['force_rms_n'], pid)}.",
+    ]
+    return "\n".join(lines)
+
+
+def theorem1_readme(results: dict) -> str:
+    """The README's paragraph on Theorem 1's gains and the proof's V in `exoul7-regulation`."""
+    w, reg = results["workspace_gains"], results["scenarios"]["exoul7-regulation"]
+    rate = 1.0 / results["settings"]["exoul7-regulation.plant.control_period_s"]
+    rises = "; ".join(
+        f"{k} at {_f(100 * reg['lyapunov_increases'][k] / reg['lyapunov_samples'][k], 2)} % of "
+        "its samples"
+        for k in reg["lyapunov_increases"]
+    )
+    return (
+        "- **Theorem 1 gains** certified over the full joint-limit workspaces are very large "
+        f"(EXO-UL7 K_p = {_f(w['exo-ul7']['Kp'])}, L-Exos {_f(w['l-exos']['Kp'])}; `exoctl "
+        "design theorem1 --robot R`), far above what the actuators can deliver. Over a region "
+        "around a working pose (`--around Q --radius R`) they are usable: `exoul7-regulation` "
+        "runs gains certified on q_target +- 0.4 rad (a file written by `exoctl design "
+        "theorem1`, named by `controller.gains`), and `metrics.json` `theorem1` checks them "
+        "against every configuration the log visited (`certified`, `region`, `gains_file`, "
+        "`conditions`, `margin`), and `theorem1.lyapunov` evaluates the proof's V (Eqs. 22-23, "
+        "`exoctl.design.theorem1.lyapunov`) along each logged run with the certificate's alpha: "
+        "whether it is non-increasing inside sigma (the ball |xt| <= lambda_M(M_x) / (alpha "
+        "k_c), within the certified joint box), how often and by how much it rises, and a V(t) "
+        f"figure in the report. At the scenario's {_f(rate)} Hz it is not: it rises {rises} "
+        "(BENCHMARKS.md has the cause, measured)."
+    )
+
+
+def variants_stamp(results: dict) -> str:
+    commits = sorted({p["commit"] for p in results["variants_provenance"].values()})
+    dates = sorted(p["date"] for p in results["variants_provenance"].values())
+    return (
+        f"Shipped runs of {results['commit']} and the variants' of {', '.join(commits)}, "
+        f"{dates[0]} to {dates[-1]} (`benchmarks/results.py`)."
+    )
+
+
 # --- the blocks of the documents ---
 
 BLOCKS = (
     (TABLE, lambda results: table(results)),
+    (SEED003_README, seed003_readme),
+    (INTERACTION_README, interaction_readme),
     (SEED000_README, lambda results: seed000_readme(results["seed000"])),
+    (THEOREM1_README, theorem1_readme),
     (SEED000_TABLES, lambda results: seed000_tables(results["seed000"])),
 )
 
@@ -528,8 +896,6 @@ def write_blocks(results: dict) -> None:
 
 
 def main(argv=None) -> int:
-    from exoctl import scenarios
-
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=Path, default=ROOT / "runs" / "results")
     parser.add_argument("--reuse", action="store_true")
@@ -544,19 +910,27 @@ def main(argv=None) -> int:
         return 0
     found, provenance = {}, []
     for name in SCENARIOS:
-        folder = args.runs / name
-        if not (args.reuse and (folder / PROVENANCE).is_file()):
-            stamp = {"commit": premise.commit(), "date": premise.now()}
-            scenarios.run(scenarios.load(name), folder, progress=False)
-            (folder / PROVENANCE).write_text(json.dumps(stamp) + "\n")
-        found[name] = extract(name, json.loads((folder / "metrics.json").read_text()))
-        provenance.append(json.loads((folder / PROVENANCE).read_text()))
+        m, stamp = run_folder(args.runs / name, name, [], args.reuse)
+        found[name] = extract(name, m)
+        provenance.append(stamp)
+    variants, variants_provenance = {}, {}
+    for key, (name, overrides) in VARIANTS.items():
+        m, variants_provenance[key] = run_folder(
+            args.runs / "variants" / key, name, overrides, args.reuse
+        )
+        variants[key] = extract(name, m)
     results = {
         # the commits and the first date the scenarios' runs ran at (a reused run keeps its own)
         "commit": ", ".join(sorted({p["commit"] for p in provenance})),
         "date": min(p["date"] for p in provenance),
         "command": ".venv/bin/python benchmarks/results.py",
         "scenarios": found,
+        "variants": variants,
+        "variants_provenance": variants_provenance,
+        "settings": settings(),
+        "gravity_hold_max_nm": gravity_hold_max_nm(),
+        "admittance_gains": admittance_gains(),
+        "workspace_gains": workspace_gains(args.runs, args.reuse),
         "seed000": seed000_runs(args.runs / "premise", args.reuse),
     }
     partial = RESULTS.with_suffix(".partial")

@@ -6,6 +6,7 @@ BENCHMARKS.md's E1-E4 tables by hand, or a block left behind by a newer run, fai
 import copy
 import importlib.util
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -33,7 +34,8 @@ def written(results):
 def test_every_block_is_the_one_results_py_wrote(results, written):
     assert written["commit"] and written["date"]
     assert set(written["scenarios"]) == set(results.SCENARIOS)
-    assert len(results.BLOCKS) == 3
+    assert set(written["variants"]) == set(results.VARIANTS) == set(written["variants_provenance"])
+    assert len(results.BLOCKS) == 6
     for (document, begin, end), render in results.BLOCKS:
         assert results.block(document.read_text(), begin, end) == render(written), document.name
 
@@ -183,4 +185,75 @@ def test_the_feedthrough_claim_on_both_sides_of_its_bound(results, written, on_m
     runs["off"]["task_position_error_max_m"]["position-hold"] = 0.025
     assert f"{verdict} (our criterion: under 10 % of the distance without it)" in (
         results.seed000_readme(seed000)
+    )
+
+
+# The README's results section with every block taken out: what is left is typed by hand. A
+# measured number there (a value with a unit) would go stale; the Safety bullet's numbers are
+# `exoctl safety sweep`'s (BENCHMARKS.md), not this command's.
+MEASURED = re.compile(r"(?<![\w.])\d+(\.\d+)?(e-?\d+)? ?(N m|N|mm|ms|s|J|N/m|%|Hz|rad/s)(?![\w/])")
+
+
+def _hand_typed_results_section(results) -> str:
+    text = results.README.read_text()
+    section = text[
+        text.index("## Results of the shipped scenarios") : text.index("## What is here")
+    ]
+    for (document, begin, end), _ in results.BLOCKS:
+        if document == results.README:
+            section = section[: section.index(begin)] + section[section.index(end) + len(end) :]
+    return section[: section.index("- **Safety.**")] + section[section.index("<!-- theorem 1") :]
+
+
+def test_no_measured_number_in_the_readmes_results_is_typed_by_hand(results):
+    left = _hand_typed_results_section(results)
+    assert MEASURED.findall(left) == []
+    # the check sees one: the same text with a number typed in
+    assert MEASURED.search(left + " the hold moved 22.2 mm") is not None
+    assert MEASURED.search(left + " 0.05 N") is not None
+
+
+def test_a_changed_variant_number_is_seen_in_each_prose_block(results, written):
+    for render, key, field in (
+        (results.seed003_readme, "fp-offset", "force_rmse_n"),
+        (results.seed003_readme, "fp-model-observer", "force_rmse_n"),
+        (results.seed003_readme, "reaching-model-gravity", "position_rmse_mm"),
+    ):
+        changed = copy.deepcopy(written)
+        changed["variants"][key][field] *= 1.5
+        assert render(changed) != render(written), key
+    changed = copy.deepcopy(written)
+    changed["variants"]["admittance-x10"]["force_rms_n"]["pid-admittance"]["handle_sensor"] *= 1.5
+    assert results.interaction_readme(changed) != results.interaction_readme(written)
+    changed = copy.deepcopy(written)
+    changed["workspace_gains"]["exo-ul7"]["Kp"] *= 1.5
+    assert results.theorem1_readme(changed) != results.theorem1_readme(written)
+
+
+@pytest.mark.parametrize(
+    "time_s, verdict", [(0.999, "within t_b: met"), (1.001, "misses t_b by 0.001 s")]
+)
+def test_the_finite_time_verdict_on_both_sides_of_t_b(results, written, time_s, verdict):
+    changed = copy.deepcopy(written)
+    assert changed["settings"]["lexos-force-position.controller.tbg_convergence_time_s"] == 1.0
+    changed["variants"]["fp-offset"]["position_convergence_time_s"] = time_s
+    assert f"it {verdict}" in results.seed003_readme(changed)
+
+
+@pytest.mark.parametrize("force_n, word", [(0.0499, "within"), (0.0501, "over")])
+def test_the_offset_start_force_on_both_sides_of_the_target(results, written, force_n, word):
+    changed = copy.deepcopy(written)
+    changed["variants"]["fp-offset-L3"]["force_rmse_n"] = force_n
+    assert f"{word} the 0.05 N target" in results.seed003_readme(changed)
+
+
+def test_the_ranking_of_the_pid_admittance_at_each_cuff(results):
+    forces = {
+        "pid-admittance": {"upper_arm_sensor": 2.0, "forearm_sensor": 1.0, "handle_sensor": 1.5},
+        "impedance-filter": {"upper_arm_sensor": 1.0, "forearm_sensor": 2.0, "handle_sensor": 1.0},
+        "position-hold": {"upper_arm_sensor": 1.5, "forearm_sensor": 3.0, "handle_sensor": 2.0},
+    }
+    assert results._ranking(forces, "pid-admittance") == (
+        "highest of the 3 at the upper-arm cuff; lowest of the 3 at the forearm cuff; "
+        "middle of the 3 at the handle cuff"
     )

@@ -284,7 +284,7 @@ def exo_pipeline_params(robot, gains, config, method):
             Kd=np.array(gains["Kd"]),
             torque_limit=robot.torque_limits,
             integral_limit=np.full(task.n, gains["integral_limit"]),
-            gravity_compensation=gains.get("gravity_compensation", True),
+            gravity_compensation=gains["gravity_compensation"],
             anti_windup=gains["anti_windup"],
             force_feedthrough=gains.get("force_feedthrough", False),
             augmentation=make(_core.AugmentedTaskSpaceParams, b=task.b),
@@ -464,7 +464,10 @@ ADMITTANCE_CONTROLLER = {
     "impedance_D_rotation": F(2.0, 0.0, 1e6, "N m/rad", "rotational D_i [E]"),
     **FUSION,
     **TASK_PID,
-    "gravity_compensation": B(True, "Eq. (25): add g_hat(q) (off: Eq. (19), no model)"),
+    "gravity_compensation": B(
+        False,
+        "Eq. (25): add g_hat(q) (off, the default: Eq. (19), no model, the paper's premise)",
+    ),
     "gravity_mass_scale": CF(
         "TaskSpacePipelineParams.gravity_mass_scale",
         0.1,
