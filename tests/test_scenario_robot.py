@@ -80,9 +80,10 @@ def test_admittance_on_another_arm_follows_the_users_force():
             and "couplings/upper_cuff/wrench_on_robot" in log
         )
         moved[method] = (log["task/position"][-1] - log["task/position"][0]) * 1000  # mm
-    # Measured 2026-12-24: +33.3 mm forward with the PID admittance (x_d +34.6 mm), of the user's
-    # intended 60 mm (the voluntary user's K_m spring is what pushes); the hold 1.7 mm (its cuffs'
-    # give). Reversed, the admittance would drive x_d backwards, away from the user's force.
+    # Measured 2026-12-24 under the paper's premise (plain Eq. 19, no model, the default): +33.8 mm
+    # forward with the PID admittance (+33.3 mm with the exact model), of the user's intended
+    # 60 mm (the voluntary user's K_m spring is what pushes); the hold 1.3 mm (its cuffs' give).
+    # Reversed, the admittance would drive x_d backwards, away from the user's force.
     assert moved["pid-admittance"][0] > 20.0
     assert abs(moved["position-hold"][0]) < 3.0
     assert metrics["faults"] == []
