@@ -176,9 +176,12 @@ def test_a_spasm_within_the_limit_is_not_blamed_for_a_later_fault(tmp_path):
 
 def test_a_spasm_is_yielded_to_within_the_force_limit():
     # 20 N m on the elbow for 0.1 s: short enough not to carry the elbow to its range of motion.
+    # With the sweep's exact gravity model (labelled, safety_sweep.scenario): under the scenario's
+    # default, the paper's premise, this spasm peaks at 29.86 N and trips nothing.
     config = scenarios.load(
         "exoul7-admittance",
         [
+            "controller.gravity_compensation=true",
             'task.methods=["pid-admittance"]',
             "task.targets_mm=[[60.0, 30.0, 40.0]]",
             "task.move_time_s=0.3",

@@ -72,6 +72,10 @@ def scenario(
         f"task.move_time_s={move}",
         f"task.hold_s={duration - move}",
         "scenario.seed=1",
+        # Eq. (25) with the plant's own g (the exact model), labelled: every safety figure of
+        # BENCHMARKS.md and the README was measured with it. The scenario's default is the paper's
+        # premise, no model; there the 20 N m, 0.3 s spasm peaks at 35.5 N instead of 36.0 N.
+        "controller.gravity_compensation=true",
         *overrides,
     ]
     # A spasm strong enough to push the cuffs past their limit (10 N m stays below it).

@@ -284,7 +284,8 @@ def exo_pipeline_params(robot, gains, config, method):
             Kd=np.array(gains["Kd"]),
             torque_limit=robot.torque_limits,
             integral_limit=np.full(task.n, gains["integral_limit"]),
-            gravity_compensation=gains["gravity_compensation"],
+            # a kind without the key (exoul7-regulation sets it per variant): Eq. (19), no model
+            gravity_compensation=gains.get("gravity_compensation", False),
             anti_windup=gains["anti_windup"],
             force_feedthrough=gains.get("force_feedthrough", False),
             augmentation=make(_core.AugmentedTaskSpaceParams, b=task.b),
