@@ -97,6 +97,7 @@ SEED3_FORCE = (
     "force without force control)"
 )
 SEED3_MODEL = 'Abstract: "without explicit knowledge of the regressor"'
+SEED0_MODEL = 'Sec. IV, Remark 1: "No modeling information is needed"'
 
 
 def _mm(value):
@@ -211,6 +212,8 @@ def table(results: dict) -> str:
         "| | hand tracking RMS | "
         + "; ".join(f"{k} {_f(v)} mm" for k, v in adm["hand_tracking_rmse_mm"].items())
         + " | no claim |",
+        f"| | dynamic model in the controller | {'yes' if adm['uses_plant_model'] else 'none'} | "
+        f"{SEED0_MODEL} |",
         f"| `exoul7-regulation` (Theorem 1) | {reg['runs']} starts, certified gains, final "
         "position error | "
         + "; ".join(
@@ -412,7 +415,8 @@ def seed000_readme(seed000: dict) -> str:
         return _response(ex["tuning"][EXACT]["designs"][label])
 
     rows = [
-        "| claim (seed 000 Sec. III) | experiment | measured, plain Eq. (19) (the paper's premise) "
+        "| claim (seed 000 Sec. III) | experiment "
+        "| measured as shipped: plain Eq. (19), the paper's premise "
         "| exact model, labelled | verdict |",
         "|---|---|---|---|---|",
         f"| PID admittance: zero contact force at rest | `exoul7-admittance-steady` (E1, "
@@ -643,7 +647,7 @@ def admittance_gains() -> dict:
     from exoctl.design import gains as gains_files
 
     table = gains_files.load(str(ADMITTANCE_GAINS))
-    return {k: max(table["task_pid"][k]) for k in ("Kp", "Ki", "Kd")}
+    return {k: max(table.get("task_pid")[k]) for k in ("Kp", "Ki", "Kd")}
 
 
 def _ranking(force_rms: dict, method: str) -> str:
@@ -696,8 +700,8 @@ def seed003_readme(results: dict) -> str:
     def miss(m):
         t = m["position_convergence_time_s"]
         if t is None:
-            return "never within it"
-        return "within t_b: met" if t <= t_b else f"misses t_b by {_f(t - t_b)} s"
+            return "misses t_b"
+        return "meets t_b" if t <= t_b else f"misses t_b by {_f(t - t_b)} s"
 
     start_s = fp["start_s"]
     lines = [
@@ -754,8 +758,8 @@ def seed003_readme(results: dict) -> str:
         f'path, so they have nothing to converge from. `--set "{OFFSET}"` (one repetition) '
         f"starts 10 mm behind X(t0) in the plane, with the time-base generator's t_b = "
         f"{_f(t_b)} s [E]. At the shipped settings the loop is within {_f(tol)} mm "
-        f"{within(off)}: it {miss(off)}, the differentiator not converging on this start "
-        f"(force RMS {_f(off['force_rmse_n'])} N after the {_f(settle)} s settling). With "
+        f"{within(off)}: it {miss(off)} (force RMS {_f(off['force_rmse_n'])} N after the "
+        f"{_f(settle)} s settling; BENCHMARKS.md has the differentiator's part in it). With "
         "`--set controller.differentiator_lipschitz=3` it is within "
         f"{_f(tol)} mm {within(off3)} ({miss(off3)}), with a force RMS of "
         f"{_f(off3['force_rmse_n'])} N after the settling, "
@@ -832,14 +836,14 @@ def theorem1_readme(results: dict) -> str:
     """The README's paragraph on Theorem 1's gains and the proof's V in `exoul7-regulation`."""
     w, reg = results["workspace_gains"], results["scenarios"]["exoul7-regulation"]
     rate = 1.0 / results["settings"]["exoul7-regulation.plant.control_period_s"]
-    rises = "; ".join(
-        f"{k} at {_f(100 * reg['lyapunov_increases'][k] / reg['lyapunov_samples'][k], 2)} % of "
-        "its samples"
+    rises = " and ".join(
+        f"{_f(100 * reg['lyapunov_increases'][k] / reg['lyapunov_samples'][k], 2)} % of the "
+        f"samples with {k}"
         for k in reg["lyapunov_increases"]
     )
     return (
         "- **Theorem 1 gains** certified over the full joint-limit workspaces are very large "
-        f"(EXO-UL7 K_p = {_f(w['exo-ul7']['Kp'])}, L-Exos {_f(w['l-exos']['Kp'])}; `exoctl "
+        f"(EXO-UL7 K_p = {w['exo-ul7']['Kp']:,.0f}, L-Exos {w['l-exos']['Kp']:,.0f}; `exoctl "
         "design theorem1 --robot R`), far above what the actuators can deliver. Over a region "
         "around a working pose (`--around Q --radius R`) they are usable: `exoul7-regulation` "
         "runs gains certified on q_target +- 0.4 rad (a file written by `exoctl design "
@@ -849,7 +853,7 @@ def theorem1_readme(results: dict) -> str:
         "`exoctl.design.theorem1.lyapunov`) along each logged run with the certificate's alpha: "
         "whether it is non-increasing inside sigma (the ball |xt| <= lambda_M(M_x) / (alpha "
         "k_c), within the certified joint box), how often and by how much it rises, and a V(t) "
-        f"figure in the report. At the scenario's {_f(rate)} Hz it is not: it rises {rises} "
+        f"figure in the report. At the scenario's {rate:.0f} Hz it is not: V rises at {rises} "
         "(BENCHMARKS.md has the cause, measured)."
     )
 

@@ -231,7 +231,7 @@ def test_a_changed_variant_number_is_seen_in_each_prose_block(results, written):
 
 
 @pytest.mark.parametrize(
-    "time_s, verdict", [(0.999, "within t_b: met"), (1.001, "misses t_b by 0.001 s")]
+    "time_s, verdict", [(0.999, "meets t_b"), (1.0, "meets t_b"), (1.001, "misses t_b by 0.001 s")]
 )
 def test_the_finite_time_verdict_on_both_sides_of_t_b(results, written, time_s, verdict):
     changed = copy.deepcopy(written)
