@@ -199,10 +199,12 @@ def _hand_typed_results_section(results) -> str:
     section = text[
         text.index("## Results of the shipped scenarios") : text.index("## What is here")
     ]
+    theorem1 = results.THEOREM1_README[1]
+    section = section[: section.index("- **Safety.**")] + section[section.index(theorem1) :]
     for (document, begin, end), _ in results.BLOCKS:
         if document == results.README:
             section = section[: section.index(begin)] + section[section.index(end) + len(end) :]
-    return section[: section.index("- **Safety.**")] + section[section.index("<!-- theorem 1") :]
+    return section
 
 
 def test_no_measured_number_in_the_readmes_results_is_typed_by_hand(results):
