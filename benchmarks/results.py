@@ -591,6 +591,7 @@ def run_folder(folder: Path, name: str, overrides: list, reuse: bool) -> dict:
 
     if not (reuse and (folder / PROVENANCE).is_file()):
         stamp = {"commit": premise.commit(), "date": premise.now()}
+        folder.parent.mkdir(parents=True, exist_ok=True)
         scenarios.run(scenarios.load(name, overrides), folder, progress=False)
         (folder / PROVENANCE).write_text(json.dumps(stamp) + "\n")
     return json.loads((folder / "metrics.json").read_text()), json.loads(
