@@ -608,7 +608,8 @@ def workspace_gains(runs: Path, reuse: bool) -> dict:
     for robot in WORKSPACE_ROBOTS:
         path = runs / f"theorem1-{robot}.json"
         if not (reuse and path.is_file()):
-            command = [sys.executable, "-m", "exoctl", "design", "theorem1", "--robot", robot]
+            exoctl = str(Path(sys.executable).parent / "exoctl")
+            command = [exoctl, "design", "theorem1", "--robot", robot]
             report = json.loads(
                 subprocess.run(
                     [*command, "--json"], capture_output=True, text=True, check=True
