@@ -579,6 +579,10 @@ SETTINGS = (
     ("lexos-force-position", "task", "settle_s"),
     ("lexos-force-position", "task", "position_tolerance_mm"),
     ("lexos-force-position", "safety", "force_limit_n"),
+    ("lexos-force-position", "targets", "force_rmse_n"),
+    ("lexos-reaching", "task", "repetitions"),
+    ("lexos-reaching", "task", "move_time_s"),
+    ("exoul7-admittance", "plant.human", "K_m"),
     ("exoul7-admittance", "controller", "B_translation"),
     ("exoul7-regulation", "plant", "control_period_s"),
 )
@@ -626,7 +630,13 @@ def settings() -> dict:
     from exoctl import scenarios
 
     loaded = {name: scenarios.load(name) for name, _, _ in SETTINGS}
-    return {f"{n}.{s}.{k}": loaded[n][s][k] for n, s, k in SETTINGS}
+
+    def table(config, section):
+        for part in section.split("."):
+            config = config[part]
+        return config
+
+    return {f"{n}.{s}.{k}": table(loaded[n], s)[k] for n, s, k in SETTINGS}
 
 
 def gravity_hold_max_nm() -> float:
@@ -687,6 +697,8 @@ def seed003_readme(results: dict) -> str:
     t_b = c[fpc + "tbg_convergence_time_s"]
     tol = c["lexos-force-position.task.position_tolerance_mm"]
     settle = c["lexos-force-position.task.settle_s"]
+    target = c["lexos-force-position.targets.force_rmse_n"]
+    moves, move_s = c["lexos-reaching.task.repetitions"], c["lexos-reaching.task.move_time_s"]
     fault = kin["first_fault"]
     kinematic = (
         "runs on"
@@ -723,8 +735,8 @@ def seed003_readme(results: dict) -> str:
         f"{_f(fp['user_force_max_with_startup_n'])} N from the approach start.)",
         "",
         "What these numbers mean, and what does not reproduce:",
-        f"- **Force tracking (seed 003).** {_f(fp['force_rmse_n'], 2)} N RMS against the 0.05 N "
-        "target with no model in the controller (the default), "
+        f"- **Force tracking (seed 003).** {_f(fp['force_rmse_n'], 2)} N RMS against the "
+        f"{_f(target)} N target with no model in the controller (the default), "
         f"{_f(obs['force_rmse_n'], 2)} N with the model-based observer "
         "(`--set controller.velocity_estimate=model-observer`, which uses the plant's model). "
         "Each change is stated in `sliding_mode.hpp` or the scenario file:",
@@ -736,7 +748,7 @@ def seed003_readme(results: dict) -> str:
         '"approach"`, above), not computed from a model.',
         f"  - mu = {_f(c[fpc + 'mu'])} [E] (not in the paper): eta tanh(mu S_qF) ~ eta mu S_qF "
         "sets the force loop's gain on the force error's integrals; a larger mu takes out more "
-        "of the 15-150 Hz error that the differentiator's quantization noise excites, until the "
+        "of the error that the differentiator's quantization noise excites, until the "
         "supervisor's torque-rate limit trips. The sweep, and its cost on faster moves than the "
         "paper's, are in BENCHMARKS.md.",
         f"  - gamma_1 = {_f(c[fpc + 'gamma1'])} and gamma_2 = {_f(c[fpc + 'gamma2'])} [E] (not in "
@@ -765,14 +777,15 @@ def seed003_readme(results: dict) -> str:
         "`--set controller.differentiator_lipschitz=3` it is within "
         f"{_f(tol)} mm {within(off3)} ({miss(off3)}), with a force RMS of "
         f"{_f(off3['force_rmse_n'])} N after the settling, "
-        + ("over" if off3["force_rmse_n"] > 0.05 else "within")
-        + " the 0.05 N target. A larger L follows faster transients and passes more "
+        + ("over" if off3["force_rmse_n"] > target else "within")
+        + f" the {_f(target)} N target. A larger L follows faster transients and passes more "
         "quantization noise. The TBG shapes alpha_1 and alpha_2 alike, as Remark 4.5 says. "
         "Sec. VI-A's reaching experiment lists its gains without a TBG, so `lexos-reaching` runs "
         "without one (`controller.tbg_convergence_time_s = 0`).",
-        '- **"Back and forth m = 10" (Sec. VI).** Read as 10 single 5 s moves (5 round trips): '
-        '`task.repetitions = 10` with `task.repetition = "move"`; `--set '
-        "task.repetition=round-trip` makes it 10 round trips.",
+        f'- **"Back and forth m = 10" (Sec. VI).** Read as {moves} single {_f(move_s)} s moves '
+        f"({moves // 2} round trips): `task.repetitions = {moves}` with `task.repetition = "
+        '"move"`; `--set task.repetition=round-trip` makes it '
+        f"{moves} round trips.",
         "- **The model in the controller.** `metrics.json` says for every run whether a "
         "controller used the robot's dynamic model (`uses_plant_model`) and for what "
         "(`plant_model_uses`); the report says it too. Seed 003's premise is no model of the "
@@ -815,7 +828,8 @@ def interaction_readme(results: dict) -> str:
     lines = [
         "- **Interaction forces (seed 000; `exoul7-admittance`, plain Eq. 19 with no model, "
         "hand-chosen task PID gains [E]).** The admittance tuned by Eq. (16) from the human "
-        "impedance of REFERENCE.md (K_m = 135 N/m) has B_a = "
+        "impedance of REFERENCE.md (K_m = "
+        f"{_f(c['exoul7-admittance.plant.human.K_m'])} N/m) has B_a = "
         f"{_f(c['exoul7-admittance.controller.B_translation'], 2)} m/(N s). RMS force, upper arm "
         f"/ forearm / handle: PID admittance {_cuffs(adm['force_rms_n'][pid])} (the forearm cuff "
         f"up to {_f(forearm_max)} N), "

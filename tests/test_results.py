@@ -245,6 +245,7 @@ def test_the_finite_time_verdict_on_both_sides_of_t_b(results, written, time_s, 
 @pytest.mark.parametrize("force_n, word", [(0.0499, "within"), (0.0501, "over")])
 def test_the_offset_start_force_on_both_sides_of_the_target(results, written, force_n, word):
     changed = copy.deepcopy(written)
+    assert changed["settings"]["lexos-force-position.targets.force_rmse_n"] == 0.05
     changed["variants"]["fp-offset-L3"]["force_rmse_n"] = force_n
     assert f"{word} the 0.05 N target" in results.seed003_readme(changed)
 
