@@ -438,7 +438,7 @@ def seed000_readme(seed000: dict) -> str:
             else "**not reproduced**"
         )
         + " |",
-        f'| small offsets: the filter "can not guarantee zero contact force" | '
+        f'| small offsets: the filter "can not guarantee zero contract [sic] force" | '
         f"`exoul7-admittance-offsets` (E2), slope of steady force along the offset | "
         f"PID admittance {_f(s_pid['slope_n_per_m'])} N/m "
         f"(loop: {_f(s_pid['predicted_n_per_m'])}); "
