@@ -27,6 +27,9 @@ from exoctl.scenarios import stability as scenario_stability
 from exoctl.scenarios.kinds.exoul7_admittance import run_exoul7_admittance
 
 BASE = [
+    # The exact gravity model (Eq. 25, g_hat = g), labelled: BENCHMARKS.md's boundaries were
+    # measured with it. The scenario's default is now the paper's premise, no model.
+    "controller.gravity_compensation=true",
     "task.methods=['pid-admittance']",
     "task.targets_mm=[[10.0, 0.0, 0.0]]",
     "task.move_time_s=0.5",

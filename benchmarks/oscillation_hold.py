@@ -71,8 +71,13 @@ def execute(config, label, plant, controller, duration, progress):
     return log, plant.safety_faults()
 
 
+# The exact gravity model (Eq. 25, g_hat = g), labelled: BENCHMARKS.md's issue-29 numbers were
+# measured with it. The scenario's default is now the paper's premise, no model.
+EXACT_MODEL = "controller.gravity_compensation=true"
+
+
 def run(overrides):
-    config = scenarios.load("exoul7-admittance", overrides)
+    config = scenarios.load("exoul7-admittance", [EXACT_MODEL, *overrides])
     result = run_exoul7_admittance(config, lambda fraction: None, execute)
     return config, result
 
