@@ -121,7 +121,8 @@ def test_steady_state_short(tmp_path):
     (pid,) = m["steady"]["pid-admittance"]
     (filt,) = m["steady"]["impedance-filter"]
     # The integral of Eq. (14) leaves no steady fused force; 0.02 N is a bound the filter fails by
-    # 30x.
+    # 18x (under the shipped premise, no model: PID admittance 0.0004 N, filter 0.362 N; 0.015 N
+    # and 0.817 N with the exact model and the 30 N integral bound).
     assert pid["fused_force_n"] < 0.02 < filt["fused_force_n"]
     # The filter's own static law x_d = f_d / D_i (D_i = 100 N/m): its steady force is D_i times
     # how far it moved the reference; a sign error in the filter or fusion would not settle there.
@@ -339,8 +340,9 @@ def test_matched_short(tmp_path):
 def test_position_hold_offset_slope_is_K_m():
     # E2's fit on the method whose steady force the Fig. 4 loop gives exactly: with x_d held, the
     # user at rest pushes K_m (r - x_hand) into the cuffs, 135 N/m; the 0 mm hold takes up the
-    # force no offset causes. (84.6 s holds: 134.99 N/m, BENCHMARKS.md; this 1.6 s hold: 132.4,
-    # the hand still yielding 0.4 mm into the cuffs.) The impedance filter's 41 N/m would fail it.
+    # force no offset causes. (84.6 s holds: 134.99 N/m, BENCHMARKS.md; this 1.6 s hold: 132.9
+    # without the model, as shipped, 132.4 with it, the hand still yielding into the cuffs.) The
+    # impedance filter's 41 N/m would fail it.
     # The Fig. 4 loop holds x_d rigidly: the hand-chosen stiff task PID (K_i 2000) is run. The
     # certified gains' integral (K_i / K_p = 0.04 1/s) has not taken the load up in this 1.6 s
     # hold: 104 N/m (132.4 N/m after 84.6 s, BENCHMARKS.md issue 26).
