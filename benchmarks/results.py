@@ -789,11 +789,17 @@ def seed003_readme(results: dict) -> str:
         "- **The model in the controller.** `metrics.json` says for every run whether a "
         "controller used the robot's dynamic model (`uses_plant_model`) and for what "
         "(`plant_model_uses`); the report says it too. Seed 003's premise is no model of the "
-        "exoskeleton (Sec. I-C, Remarks 4.1, 4.4). Neither L-Exos scenario uses one by default. "
-        "The paper starts its integrals at zero at t0 and says nothing of the hold before it. "
+        "exoskeleton (Sec. I-C, Remarks 4.1, 4.4). "
+        + (
+            "Neither L-Exos scenario uses one by default. "
+            if not (r["uses_plant_model"] or fp["uses_plant_model"])
+            else "**A shipped L-Exos scenario uses one.** "
+        )
+        + "The paper starts its integrals at zero at t0 and says nothing of the hold before it. "
         'Started on the surface with no model, `controller.engage = "kinematic"` (press with '
-        "lambda_d along J_phi, kinematics only, gravity left to the law's sign integral) fails "
-        f"in `lexos-force-position`: the arm (g(q0) up to {_f(results['gravity_hold_max_nm'])} "
+        "lambda_d along J_phi, kinematics only, gravity left to the law's sign integral) "
+        f"{'fails' if fault else 'does not fail'} in `lexos-force-position`: the arm (g(q0) "
+        f"up to {_f(results['gravity_hold_max_nm'])} "
         f"N m against K_d gamma_1 = {_f(c[fpc + 'Kd'] * c[fpc + 'gamma1'])} N m/s of sign "
         f"integral) drops onto the surface and {kinematic}. So the default starts in free "
         'space (`engage = "approach"`, above): the arm sags there before the sign integral '
