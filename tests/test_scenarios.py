@@ -6,7 +6,7 @@ import shutil
 import pytest
 
 from browser import chromium
-from cli_process import assert_one_line_error, exoctl
+from cli_process import assert_one_line_error, exoctl, exoctl_in_process
 from exoctl import scenarios
 from exoctl.errors import ConfigError
 from exoctl.params import make
@@ -112,9 +112,9 @@ def test_bad_input_is_one_line_status_2_and_overwrites_nothing(tmp_path, args, m
     keep.mkdir()
     (keep / "metrics.json").write_text("previous")
     result = (
-        exoctl(*args)
+        exoctl_in_process(*args)
         if "--out" in args or args[0] == "report"
-        else exoctl(*args, "--out", str(keep))
+        else exoctl_in_process(*args, "--out", str(keep))
     )
     assert_one_line_error(result, message)
     assert (keep / "metrics.json").read_text() == "previous"
@@ -468,7 +468,11 @@ def test_every_lexos_velocity_estimate_builds_its_controller(choice):
     # once ended in a traceback: the factory knew it as "measured").
     from exoctl.scenarios.kinds import kind_of
 
-    config = scenarios.load("lexos-force-position", [f"controller.velocity_estimate={choice}"])
+    # A short task: the path's IK is the runner's cost before it builds the controller.
+    config = scenarios.load(
+        "lexos-force-position",
+        [f"controller.velocity_estimate={choice}", "task.repetitions=1", "task.settle_s=0.1"],
+    )
     built = []
 
     def grab(config, label, plant, controller, duration, progress):
