@@ -1,11 +1,11 @@
 """The C++ Params structs of a run, filled from a validated configuration: one path from each
 declaration of exoctl.params (its `fills`, `convert` and `per`) to its C++ field.
 
-`fill` sets every field a declaration names; what is not a scenario parameter is set by the
-struct's builder here, from the robot's model or from another declaration (BUILDER), or is
-deliberately left at the struct's C++ value (INTERNAL). tests/test_core_params.py checks that
-every field of each struct below is one of the three, so a new C++ field cannot be left at its
-default unnoticed.
+`fill` (exoctl.params) sets every field a declaration names; what is not a parameter is set by
+the struct's builder here (or exoctl.hardware's, for a hardware file's structs), from the robot's
+model or from another declaration (BUILDER), or is deliberately left at the struct's C++ value
+(INTERNAL). tests/test_core_params.py checks that every field of each struct below is one of the
+three, so a new C++ field cannot be left at its default unnoticed.
 """
 
 from __future__ import annotations
@@ -16,14 +16,10 @@ import numpy as np
 
 from exoctl import _core
 from exoctl.errors import ConfigError
-from exoctl.params import PLANT, SAFETY, by_sensor, walk
+from exoctl.params import fill
 
-#: The tables every scenario has, whose declarations fill the structs of every run (the control
-#: period among them); a kind's own tables are given to `fill` by its module.
-COMMON = {"plant": PLANT, "safety": SAFETY}
-
-#: Per struct: its fields its builder below sets from the robot's model (or the sensors' data
-#: sheets) or from another declaration, and from what.
+#: Per struct: its fields its builder sets from the robot's model (or the sensors' data sheets)
+#: or from another declaration, and from what.
 BUILDER = {
     "SafetyParams": {
         "actuated": "the robot's actuated joints",
@@ -41,6 +37,42 @@ BUILDER = {
     },
     "TimeBaseGeneratorParams": {},
     "LevantDifferentiatorParams": {},
+    "TaskSpacePipelineParams": {
+        "task_frame": "the task's frame (design.theorem1.make_task: the robot's end_effector site)",
+        "sensor_frames": "the kind's cuffs: their force sensor sites",
+        "contact_sensor": "the cuff at the end effector, the handle (Eq. (17)'s f)",
+        "reference": "the reference generator of the method run (task.methods)",
+        "fusion": "the nested WrenchFusionParams, filled by its declarations",
+        "admittance": "the nested PidAdmittanceParams, filled by its declarations",
+        "impedance_filter": "the nested ImpedanceFilterParams, filled by its declarations",
+        "controller": "the nested TaskSpacePidParams, filled by its declarations",
+    },
+    "WrenchFusionParams": {
+        "moment_arm": "every cuff's r_i x f_i but the contact sensor's (the end effector's)",
+    },
+    "ReferenceBounds": {},
+    "PidAdmittanceParams": {"bounds": "the nested ReferenceBounds, filled by its declarations"},
+    "ImpedanceFilterParams": {"bounds": "the nested ReferenceBounds, filled by its declarations"},
+    "TaskSpacePidParams": {
+        "task": "the task's kind (design.theorem1.make_task: pose for the pipeline)",
+        "torque_limit": "each joint's torque range (MJCF)",
+        "augmentation": "the nested AugmentedTaskSpaceParams, filled by its declarations",
+    },
+    "AugmentedTaskSpaceParams": {},
+    # A hardware file's (exoctl.hardware.to_cpp and sensors_to_cpp, from its [bus], [[drive]] and
+    # [[sensors]] declarations).
+    "BusConfig": {},
+    "DriveConfig": {
+        "joint_index": "the robot's joint of that name (drive.joint)",
+        "actuator": "the robot's actuator on that joint (-1: none)",
+    },
+    "SensorConfig": {
+        "sensor": "the robot's force sensor of that name (sensors.name)",
+        "ip": "sensors.address",
+        "port": "sensors.address",
+        "rotation": "sensors.frame_roll, frame_pitch and frame_yaw",
+        "position": "sensors.frame_x, frame_y and frame_z",
+    },
 }
 #: Per struct: its fields deliberately left at the C++ value, and why.
 INTERNAL = {
@@ -53,6 +85,30 @@ INTERNAL = {
     "SlidingModeParams": {},
     "TimeBaseGeneratorParams": {},
     "LevantDifferentiatorParams": {},
+    "TaskSpacePipelineParams": {},
+    "WrenchFusionParams": {},
+    "ReferenceBounds": {
+        "workspace_lower": "empty: the reference generators bound no workspace (the supervisor's "
+        "joint range bounds the motion)",
+        "workspace_upper": "as workspace_lower",
+    },
+    "PidAdmittanceParams": {},
+    "ImpedanceFilterParams": {},
+    "TaskSpacePidParams": {},
+    "AugmentedTaskSpaceParams": {
+        "manipulability_threshold": "w_0 of the damped inverse near a singularity: the C++ "
+        "value, no scenario parameter",
+        "damping_max": "lambda_max of that damped inverse: the C++ value",
+    },
+    "BusConfig": {
+        "give_up": "how long a lockstep master waits for the TPDOs before the bus is gone: "
+        "the C++ value (kLockstepGiveUp), no hardware key",
+    },
+    "DriveConfig": {},
+    "SensorConfig": {
+        "tolerance_cycles": "silent cycles in a row before a box's link is lost: the C++ value, "
+        "no hardware key",
+    },
 }
 
 
@@ -60,13 +116,6 @@ INTERNAL = {
 #: from the named source): the issue-25 work left. tests/test_core_params.py checks that every
 #: bound struct is built here or listed here, so a new one cannot go unnoticed.
 ELSEWHERE = {
-    "TaskSpacePipelineParams": "scenarios: exo_pipeline_params from the kind's controller table",
-    "TaskSpacePidParams": "scenarios: exo_pipeline_params (its dt by fill)",
-    "PidAdmittanceParams": "scenarios: exo_pipeline_params (its dt by fill)",
-    "ImpedanceFilterParams": "scenarios: exo_pipeline_params (its dt by fill)",
-    "ReferenceBounds": "scenarios: exo_pipeline_params",
-    "WrenchFusionParams": "scenarios: exo_pipeline_params",
-    "AugmentedTaskSpaceParams": "scenarios: exo_pipeline_params, b from design.theorem1's task",
     "SlidingModeSetup": "scenarios: the lexos kind's runner (references from IK, the law here)",
     "VelocityObserverParams": "C++: the sliding-mode factory, from SlidingModeSetup (dt = law's)",
     "JointPdGravityParams": "baseline laws: tests and benchmarks only, no scenario",
@@ -81,55 +130,7 @@ ELSEWHERE = {
     "RealTimeParams": "device.OnDevice from the command line",
     "EndpointParams": "device.ServeAsDevice from the command line and the plant",
     "LinkFaults": "device.ServeAsDevice from --link",
-    "BusConfig": "hardware.to_cpp from the hardware file",
-    "DriveConfig": "hardware.to_cpp from the hardware file",
-    "SensorConfig": "hardware.sensors_to_cpp from the hardware file",
 }
-
-
-def _struct_fields(tables: dict, struct: str):
-    """(dotted key, Field, C++ field name) of every declaration in `tables` that fills a field of
-    `struct`."""
-    for key, field in walk(tables):
-        for target in field.fills:
-            owner, name = target.split(".")
-            if owner == struct:
-                yield key, field, name
-
-
-def _value(config: dict, key: str):
-    value = config
-    for part in key.split("."):
-        value = value[part]
-    return value
-
-
-def fill(params, config: dict, tables: dict | None = None, robot=None, actuated=()):
-    """Sets every field of `params` (a bound C++ struct) that a declaration of COMMON or of
-    `tables` (a kind's own) fills, from the validated `config`, converted and sized for `robot`
-    (joints, `actuated`, sensors); returns `params`."""
-    struct = type(params).__name__
-    scale = None
-    if robot is not None and len(actuated):
-        limits = np.asarray(robot.torque_limits, float)[list(actuated)]
-        scale = limits / limits.max()  # per actuator: its torque limit over the strongest one's
-    for key, field, name in _struct_fields({**COMMON, **(tables or {})}, struct):
-        value = _value(config, key)
-        if field.per == "sensor":
-            per = by_sensor(key, value, [s.name for s in robot.sensors])
-            setattr(params, name, np.array([field.to_cpp(v) for v in per.values()], float))
-            continue
-        value = field.to_cpp(value)
-        if value is None:  # unset and unused (e.g. a TBG's t_b with no TBG): the struct's own
-            continue
-        if field.per == "joint":
-            value = np.full(robot.nq, value, float)
-        elif field.per == "actuator":
-            value = np.full(len(actuated), value, float)
-        elif field.per == "actuator-scaled":
-            value = value * scale
-        setattr(params, name, value)
-    return params
 
 
 def safety_params(config: dict, robot, actuated, full_scale) -> _core.SafetyParams:
@@ -172,4 +173,36 @@ def sliding_mode_law(config: dict, tables: dict, robot, actuated) -> _core.Slidi
     p.torque_limit = np.asarray(robot.torque_limits, float)[actuated]
     p.time_base_generator = fill(_core.TimeBaseGeneratorParams(), config, tables)
     p.use_time_base_generator = config["controller"]["tbg_convergence_time_s"] > 0
+    return p
+
+
+def task_space_pipeline(
+    config: dict, tables: dict, robot, task, sensor_frames, contact_sensor: int, reference
+) -> _core.TaskSpacePipelineParams:
+    """Seed 000's pipeline (TaskSpacePipeline) of a validated configuration whose pipeline
+    parameters `tables` declares: the augmented pose `task` (exoctl.design.theorem1.make_task) on
+    `robot`, fusing the wrenches of the sensor sites `sensor_frames`, `contact_sensor` the index
+    of the one at the end effector, `reference` its reference generator (_core.ReferenceKind).
+    Every reference generator is filled; the pipeline builds the one `reference` names."""
+    actuated = list(task.dof)
+    p = fill(_core.TaskSpacePipelineParams(), config, tables)
+    p.task_frame, p.sensor_frames = task.frame, list(sensor_frames)
+    p.contact_sensor, p.reference = contact_sensor, reference
+    fusion = fill(_core.WrenchFusionParams(), config, tables)
+    fusion.moment_arm = [i != contact_sensor for i in range(len(sensor_frames))]
+    p.fusion = fusion
+    bounds = fill(_core.ReferenceBounds(), config, tables)
+    admittance = fill(_core.PidAdmittanceParams(), config, tables)
+    admittance.bounds = bounds
+    p.admittance = admittance
+    impedance_filter = fill(_core.ImpedanceFilterParams(), config, tables)
+    impedance_filter.bounds = bounds
+    p.impedance_filter = impedance_filter
+    controller = fill(_core.TaskSpacePidParams(), config, tables, robot, actuated)
+    controller.task = getattr(_core.TaskKind, task.kind)
+    controller.torque_limit = np.asarray(robot.torque_limits, float)
+    controller.augmentation = fill(
+        _core.AugmentedTaskSpaceParams(), config, tables, robot, actuated
+    )
+    p.controller = controller
     return p
