@@ -543,8 +543,8 @@ ADMITTANCE_CONTROLLER = {
     **FUSION,
     **TASK_PID,
     "gravity_compensation": B(
-        True,
-        "Eq. (25): add g_hat(q) (off: Eq. (19), no model)",
+        False,
+        "Eq. (25): add g_hat(q) (off, the default: Eq. (19), no model, the paper's premise)",
         fills="TaskSpacePidParams.gravity_compensation",
     ),
     "gravity_mass_scale": CF(
