@@ -194,20 +194,22 @@ def test_lexos_reaching_short(tmp_path):
 def lexos_force_position_short(tmp_path_factory):
     """One run for the tests below: the costliest of this file's runs, made once."""
     return run_scenario(
-        tmp_path_factory.mktemp("run"), "lexos-force-position", "task.repetitions=2"
+        tmp_path_factory.mktemp("run"), "lexos-force-position", "task.repetitions=1"
     )
 
 
 def test_lexos_force_position_short(lexos_force_position_short):
     # The default, no dynamic model anywhere: Levant's differentiator for the velocity, and the
     # start above the surface, set on it by the law position-only, engaged from the measured
-    # applied torque (4.5 s before the task). These 11 s of task gave force RMS 0.0424 N and
-    # position RMS 0.075 mm; a sign error in the differentiator, the law or the engaged hold loses
-    # the surface (metres, a safe stop). It runs clean under the supervisor.
+    # applied torque (4.5 s before the task). These 6 s of task (one move) gave force RMS 0.0430 N
+    # and position RMS 0.062 mm (11 s: 0.0424 N, 0.079 mm); a sign error in the differentiator, the
+    # law or the engaged hold loses the surface: with the applied torque negated (every motor's
+    # gear -1) 3.23 N and an emergency stop, with the plane's normal negated in the law's set-up
+    # 0.80 N. It runs clean under the supervisor.
     out, m = lexos_force_position_short
     assert m["faults"] == [] and m["supervisor_final_level"] == {"run": "running"}
     assert m["start_s"] == pytest.approx(4.5, abs=1e-9)
-    assert m["duration_s"] == pytest.approx(4.5 + 11.0, abs=1e-3)
+    assert m["duration_s"] == pytest.approx(4.5 + 6.0, abs=1e-3)
     assert 0.035 < m["force_rmse_n"] < 0.050 and m["force_max_error_n"] >= m["force_rmse_n"]
     assert m["position_rmse_m"] < 0.0002
     assert m["constraint_max_m"] <= 0.001
@@ -220,7 +222,7 @@ def test_lexos_force_position_short(lexos_force_position_short):
     assert -4.5 <= m["user_force_max_with_startup_time_s"] < -4.2
     _assert_peak_times(out, m, start_s=4.5)
     # Theorem 3.1's regime on S_qF: within 1 / mu with its 0.1 s mean rate within the force target
-    # from 0.05 s on (these 11 s: 0.0522 s, |S_qF| <= 0.017 N s after it, not 0: the force
+    # from 0.05 s on (these 6 s: 0.0522 s, |S_qF| <= 0.017 N s after it, not 0: the force
     # integrals carry the normal load).
     regime = m["force_sliding_regime"]
     assert regime["surface_band_n_s"] == pytest.approx(1 / 30) and regime["rate_band_n"] == 0.05
@@ -238,16 +240,17 @@ def test_lexos_force_position_short(lexos_force_position_short):
 
 def test_lexos_force_position_short_with_the_model_observer_and_the_model_gravity_start(tmp_path):
     # The model-based options, labelled as such: the observer on the plant's own model and the
-    # start on the surface holding g(q0). 0.0296 N over these 11 s; no start before the task.
+    # start on the surface holding g(q0). 0.0294 N over these 6 s (0.0296 N over 11 s; the applied
+    # torque negated: 2.91 N); no start before the task.
     out, m = run_scenario(
         tmp_path,
         "lexos-force-position",
-        "task.repetitions=2",
+        "task.repetitions=1",
         "controller.velocity_estimate=model-observer",
         "controller.engage=model-gravity",
     )
     assert m["faults"] == [] and 0 < m["force_rmse_n"] <= 0.035 and m["position_rmse_m"] < 0.0001
-    assert "start_s" not in m and m["duration_s"] == pytest.approx(11.0, abs=1e-3)
+    assert "start_s" not in m and m["duration_s"] == pytest.approx(6.0, abs=1e-3)
     assert m["uses_plant_model"] is True
     assert m["plant_model_uses"] == [
         "model-based velocity observer (pinocchio ABA on the plant's model)",
