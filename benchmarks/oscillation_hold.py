@@ -1,10 +1,11 @@
 """The interaction_oscillation monitor and its oscillation hold in the EXO-UL7 closed loop
 (issue 29).
 
-    .venv/bin/python benchmarks/oscillation_hold.py [--quick]
+    .venv/bin/python benchmarks/oscillation_hold.py [--quick] [--as-shipped]
 
 exoul7-admittance with the PID admittance (the shipped four reaches, 12 s, the monitor on at the
-scenario's limit) and a person beyond the simulated stability boundary of the shipped gains
+scenario's limit; with the exact gravity model, labelled, or --as-shipped the scenario's own
+premise, no model) and a person beyond the simulated stability boundary of the shipped gains
 (1261-1303 N/m, benchmarks/coupled_stability.py): K_m 1350 (1.04x), 1450 (1.12x), 1600 (1.25x),
 2000 (1.56x), 2500 (1.96x). Per person and hold: the oscillation's onset
 (exoctl.safety.oscillation_onset, read from the true cuff forces), the detection and its latency,
@@ -74,10 +75,12 @@ def execute(config, label, plant, controller, duration, progress):
 # The exact gravity model (Eq. 25, g_hat = g), labelled: BENCHMARKS.md's issue-29 numbers were
 # measured with it. The scenario's default is now the paper's premise, no model.
 EXACT_MODEL = "controller.gravity_compensation=true"
+AS_SHIPPED = "--as-shipped" in sys.argv[1:]  # the scenario's own premise instead
 
 
 def run(overrides):
-    config = scenarios.load("exoul7-admittance", [EXACT_MODEL, *overrides])
+    model = [] if AS_SHIPPED else [EXACT_MODEL]
+    config = scenarios.load("exoul7-admittance", [*model, *overrides])
     result = run_exoul7_admittance(config, lambda fraction: None, execute)
     return config, result
 
