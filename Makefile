@@ -31,9 +31,10 @@ system-deps:
 # --no-compile everywhere: pip would byte-compile every module of every package it installs (9,400
 # files with the test extras, Ray's 2,700 among them: about 45 CPU s, BENCHMARKS.md "The test suite's
 # cost"); Python compiles the few a run imports, once, when it first imports them, and keeps the
-# bytecode in __pycache__. Hence no PYTHONDONTWRITEBYTECODE in make's commands: with it set (as it is
-# on this project's build machine), every process compiled every module it imported again, 1.8 of
-# an exoctl process's 3.2 CPU s to start (BENCHMARKS.md, "Fourth pass").
+# bytecode in __pycache__. Hence no PYTHONDONTWRITEBYTECODE in make's commands: with it set (as it
+# is in the shells of the machine BENCHMARKS.md was measured on), every process compiled every
+# module it imported again, 1.8 of an exoctl process's 3.2 CPU s to start (BENCHMARKS.md, "Fourth
+# pass").
 PIP_INSTALL := $(PY) -m pip install --quiet --no-compile
 unexport PYTHONDONTWRITEBYTECODE
 
