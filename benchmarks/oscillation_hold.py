@@ -85,21 +85,24 @@ def run(overrides):
     return config, result
 
 
-def band_rms(log, after_s: float, start_s: float, end_s: float) -> float:
-    """Whether the oscillation goes on: the largest cuff's RMS force in oscillation_onset's band
-    (the same zero-phase Butterworth, over the log after `after_s`) from start_s to end_s."""
+def band_forces(log, after_s: float):
+    """Each cuff's force after `after_s` in oscillation_onset's band (the same zero-phase
+    Butterworth): (times, one array per sensor)."""
     from scipy.signal import butter, sosfiltfilt
 
     t = log.time
     part = t > after_s
     sos = butter(2, ONSET_BAND_HZ, "bandpass", fs=1 / (t[1] - t[0]), output="sos")
-    window = (t[part] >= start_s) & (t[part] < end_s)
-    return max(
-        float(np.sqrt(np.mean(np.sum(band[window] ** 2, axis=1))))
-        for band in (
-            sosfiltfilt(sos, log[f"sensors/{s}/wrench_true"][part, :3], axis=0) for s in SENSORS
-        )
-    )
+    return t[part], [
+        sosfiltfilt(sos, log[f"sensors/{s}/wrench_true"][part, :3], axis=0) for s in SENSORS
+    ]
+
+
+def band_rms(bands, start_s: float, end_s: float) -> float:
+    """Whether the oscillation goes on: the largest cuff's RMS band force from start_s to end_s."""
+    t, forces = bands
+    window = (t >= start_s) & (t < end_s)
+    return max(float(np.sqrt(np.mean(np.sum(f[window] ** 2, axis=1)))) for f in forces)
 
 
 def oscillation_row(config, log, faults) -> dict:
@@ -119,6 +122,7 @@ def oscillation_row(config, log, faults) -> dict:
     peak = int(np.argmax(np.where(t > detected, force, -1.0))) if len(after) else None
     # What the person does there: how far their target leads the hand, and their muscle force.
     lead = log["human/target"] - log["human/hand_position"]
+    bands = None if detected is None else band_forces(log, detected)
     return {
         "onset_s": onset,
         "detected_s": detected,
@@ -133,12 +137,8 @@ def oscillation_row(config, log, faults) -> dict:
         else float(np.linalg.norm(log["human/muscle_force"][peak])),
         "time_above_s": float(over.sum() * config["plant"]["control_period_s"]),
         # Around the peak, and in the second before the last 0.5 s (clear of the filter's edge).
-        "band_rms_peak_n": None
-        if peak is None
-        else band_rms(log, detected, t[peak] - 0.5, t[peak] + 0.5),
-        "band_rms_end_n": None
-        if detected is None
-        else band_rms(log, detected, t[-1] - 1.5, t[-1] - 0.5),
+        "band_rms_peak_n": None if peak is None else band_rms(bands, t[peak] - 0.5, t[peak] + 0.5),
+        "band_rms_end_n": None if bands is None else band_rms(bands, t[-1] - 1.5, t[-1] - 0.5),
         "final_level": int(log["supervisor/level"][-1]),
         "holding_at_end": bool(log["supervisor/oscillation_hold"][-1]),
         "diverged": log.attributes["diverged"],

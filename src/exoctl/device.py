@@ -96,15 +96,16 @@ def settings_hashes(config: dict, robot: str) -> list[int]:
 def description(plant, config: dict, lockstep: bool) -> _core.device.Description:
     """What the handshake compares: the robot, its shape, the control period, lockstep and the
     scenario's settings."""
+    robot = plant.robot.identity  # once: a robot file's identity hashes its model
     d = _core.device.describe(
-        plant.robot.identity,
+        robot,
         plant.robot.nq,
         plant.model.nu,
         len(plant.robot.sensors),
         int(round(plant.config.control_period * 1e9)),
     )
     d.flags = _core.device.LOCKSTEP if lockstep else 0
-    d.settings = settings_hashes(config, plant.robot.identity)
+    d.settings = settings_hashes(config, robot)
     return d
 
 
